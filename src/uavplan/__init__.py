@@ -1,0 +1,45 @@
+"""uavplan: UAV path planning through static and moving threats.
+
+ACO and ACO + APF after Huang et al., "A New Dynamic Path Planning Approach for Unmanned Aerial
+Vehicles" (Complexity, 2018), scored by one evaluator and measured against exact optima.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path as _FilePath
+
+from uavplan.evaluate import Metrics, evaluate
+from uavplan.result import Path, Result, Status
+from uavplan.scenario import Scenario, ScenarioError, load_scenario
+
+__all__ = [
+    "Metrics",
+    "Path",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "Status",
+    "bundled_scenario",
+    "bundled_scenarios",
+    "evaluate",
+    "load_scenario",
+]
+
+__version__ = "0.1.0"
+
+
+def bundled_scenarios() -> list[str]:
+    """Names of the scenario files shipped with uavplan."""
+    folder = resources.files("uavplan") / "data" / "scenarios"
+    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()
+                  if p.name.endswith(".yaml"))
+
+
+def bundled_scenario(name: str) -> _FilePath:
+    """Path of a bundled scenario file by name (see :func:`bundled_scenarios`)."""
+    path = _FilePath(str(resources.files("uavplan") / "data" / "scenarios" / f"{name}.yaml"))
+    if not path.is_file():
+        raise ScenarioError(name, "", f"no bundled scenario of that name; choose from "
+                                      f"{', '.join(bundled_scenarios())}")
+    return path

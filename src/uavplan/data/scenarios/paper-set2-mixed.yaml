@@ -1,0 +1,32 @@
+# Environment set 2 of Huang et al. (Complexity, 2018), "mobile and static threats": eleven
+# static and two mobile threats. The paper does not publish its maps; this one is built to the
+# paper's description, with the two mobile threats crossing the start-destination corridor at
+# about the time the UAV passes.
+schema_version: 1
+name: paper-set2-mixed
+description: >-
+  Set 2 (mixed): eleven static threats and two mobile threats, built to the description of
+  Huang et al. 2018; the paper's own maps are unpublished.
+map: {xmin: 0.0, xmax: 20.0, ymin: 0.0, ymax: 20.0}
+start: [3.0, 3.0]
+goal: [14.0, 9.0]
+uav: {speed: 1.0, radius: 0.0}
+grid: {resolution: 0.5, frame: aligned}
+time_model: distance
+costs: {fuel_weight: 1.0}
+geo_origin: {lat: 31.2854, lon: 121.2110, alt: 0.0}
+static_threats:
+  - {center: [5.6, 4.2], radius: 1.0, influence: 1.0}
+  - {center: [8.4, 6.2], radius: 1.2, influence: 1.0}
+  - {center: [11.4, 7.0], radius: 0.9, influence: 1.0}
+  - {center: [6.0, 7.8], radius: 1.0, influence: 1.0}
+  - {center: [9.6, 2.4], radius: 1.1, influence: 1.0}
+  - {center: [12.6, 4.0], radius: 0.9, influence: 1.0}
+  - {center: [10.2, 10.4], radius: 1.2, influence: 1.0}
+  - {center: [3.0, 6.6], radius: 0.8, influence: 1.0}
+  - {center: [15.8, 6.2], radius: 0.9, influence: 1.0}
+  - {center: [13.6, 12.4], radius: 1.0, influence: 1.0}
+  - {center: [6.8, 11.6], radius: 1.1, influence: 1.0}
+mobile_threats:
+  - {center: [9.4, 0.2], velocity: [-0.10, 0.50], radius: 2.5, weight: 1.0}
+  - {center: [14.6, 13.8], velocity: [-0.25, -0.45], radius: 2.5, weight: 1.0}

@@ -1,0 +1,90 @@
+"""Plane geometry: the paper's coordinate transform (eq. 1) and segment distances.
+
+Everything here is vectorised over arrays of points with a trailing axis of size 2.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["AlignedFrame", "point_segment_distance", "polyline_lengths", "turn_angles"]
+
+
+@dataclass(frozen=True)
+class AlignedFrame:
+    """The frame x'o'y' of eq. 1: origin at S, x' axis along SD.
+
+    ``to_aligned`` is eq. 1, ``[x_t, y_t] = R(θ) (p − S)`` with
+    ``R(θ) = [[cos θ, sin θ], [−sin θ, cos θ]]``; ``to_map`` is its inverse.
+
+    Examples
+    --------
+    >>> frame = AlignedFrame.from_endpoints((1.0, 1.0), (4.0, 5.0))
+    >>> frame.to_aligned([4.0, 5.0]).round(12).tolist()
+    [5.0, 0.0]
+    """
+
+    origin: tuple[float, float]
+    theta: float
+
+    @classmethod
+    def from_endpoints(cls, start: tuple[float, float] | np.ndarray,
+                       goal: tuple[float, float] | np.ndarray) -> AlignedFrame:
+        """The frame with origin ``start`` and x' axis towards ``goal`` (θ = atan2(ΔY, ΔX))."""
+        sx, sy = float(start[0]), float(start[1])
+        theta = math.atan2(float(goal[1]) - sy, float(goal[0]) - sx)
+        return cls((sx, sy), theta)
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """R(θ) of eq. 1: maps original-frame vectors to aligned-frame vectors."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return np.array([[c, s], [-s, c]])
+
+    def rotate_to_aligned(self, vectors: np.ndarray | list[float]) -> np.ndarray:
+        """Rotate free vectors (such as threat velocities) into the aligned frame."""
+        return np.asarray(vectors, dtype=float) @ self.rotation.T
+
+    def rotate_to_map(self, vectors: np.ndarray | list[float]) -> np.ndarray:
+        """Rotate free vectors from the aligned frame back into the original frame."""
+        return np.asarray(vectors, dtype=float) @ self.rotation
+
+    def to_aligned(self, points: np.ndarray | list[float]) -> np.ndarray:
+        """Eq. 1: original-frame points to aligned-frame points."""
+        return self.rotate_to_aligned(np.asarray(points, dtype=float) - np.asarray(self.origin))
+
+    def to_map(self, points: np.ndarray | list[float]) -> np.ndarray:
+        """Inverse of eq. 1: aligned-frame points to original-frame points."""
+        return self.rotate_to_map(points) + np.asarray(self.origin)
+
+
+def point_segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Euclidean distance from points ``c`` to segments ``[a, b]`` (broadcast over leading axes).
+
+    The exact segment–circle test of MODEL.md §3 is ``point_segment_distance(a, b, centre) > r``.
+    """
+    a, b, c = (np.asarray(v, dtype=float) for v in (a, b, c))
+    ab = b - a
+    denom = np.einsum("...i,...i->...", ab, ab)
+    t = np.einsum("...i,...i->...", c - a, ab) / np.where(denom > 0, denom, 1.0)
+    t = np.clip(np.where(denom > 0, t, 0.0), 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.linalg.norm(c - closest, axis=-1)
+
+
+def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:
+    """Length L_i of each subpath of a polyline ``(N, 2) → (N − 1,)``."""
+    return np.linalg.norm(np.diff(np.asarray(waypoints, dtype=float), axis=0), axis=1)
+
+
+def turn_angles(waypoints: np.ndarray) -> np.ndarray:
+    """Heading change in radians at each interior waypoint, ignoring zero-length subpaths."""
+    steps = np.diff(np.asarray(waypoints, dtype=float), axis=0)
+    steps = steps[np.linalg.norm(steps, axis=1) > 1e-12]
+    if len(steps) < 2:
+        return np.zeros(0)
+    headings = np.arctan2(steps[:, 1], steps[:, 0])
+    return np.abs((np.diff(headings) + np.pi) % (2 * np.pi) - np.pi)

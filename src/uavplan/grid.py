@@ -1,0 +1,209 @@
+"""The planning lattice (MODEL.md §3) as flat arrays for compiled kernels.
+
+Nodes are indexed ``k = row * ncols + col`` (the paper's "compress the vertical coordinate into a
+one-dimensional array", Step 2). ``neighbors[k, d]`` is the node reached by move ``d`` of
+:data:`OFFSETS` from node ``k``, or −1 when that move is not allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from uavplan.geometry import AlignedFrame
+from uavplan.obstacles import StaticObstacles
+from uavplan.scenario import Scenario, ScenarioError
+
+__all__ = ["GRID_MARGIN", "OFFSETS", "Lattice", "LatticeTooLargeError", "build_lattice"]
+
+#: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
+OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
+                   dtype=np.int64)
+#: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
+GRID_MARGIN = 1e-9
+#: Bytes per node of a lattice (neighbours, coordinates, flags) used by the memory guard.
+BYTES_PER_NODE = 8 * 8 + 2 * 8 + 2
+DEFAULT_MAX_NODES = 25_000_000
+
+Frame = Literal["aligned", "map"]
+
+
+class LatticeTooLargeError(ScenarioError):
+    """The lattice would not fit in memory: refused before it is built."""
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """A planning lattice in map coordinates.
+
+    Attributes
+    ----------
+    frame : "aligned" or "map"
+    spacing : node spacing h (h' = |SD| / n in the aligned frame)
+    ncols, nrows : lattice shape; node ``k`` is (col, row) = (k % ncols, k // ncols)
+    xy : (n, 2) node positions in the original map frame
+    free : (n,) node is free
+    neighbors : (n, 8) int64, target node of each move of OFFSETS, −1 when not allowed
+    step_length : (8,) length of each move
+    start_node, goal_node : lattice nodes the path starts and ends at (−1 when none is usable)
+    start, goal : S and D; a path is S, [connector], nodes..., [connector], D
+    """
+
+    frame: Frame
+    spacing: float
+    ncols: int
+    nrows: int
+    xy: np.ndarray
+    free: np.ndarray
+    neighbors: np.ndarray
+    step_length: np.ndarray
+    start_node: int
+    goal_node: int
+    start: np.ndarray
+    goal: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of nodes."""
+        return self.ncols * self.nrows
+
+    def node_path_to_waypoints(self, nodes: np.ndarray) -> np.ndarray:
+        """Waypoints S, node positions, D, without zero-length connectors."""
+        points = [self.start[None, :], self.xy[np.asarray(nodes, dtype=np.int64)],
+                  self.goal[None, :]]
+        waypoints = np.concatenate(points)
+        keep = np.ones(len(waypoints), dtype=bool)
+        keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
+        return waypoints[keep]
+
+
+def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, int, int]:
+    """Node positions of the aligned lattice: S + R(θ)ᵀ (i h', j h') over the map's extent."""
+    frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
+    length = math.dist(scenario.start, scenario.goal)
+    steps = max(1, round(length / scenario.grid.resolution))
+    spacing = length / steps if length > 0 else scenario.grid.resolution
+    b = scenario.bounds
+    corners = frame.to_aligned([[b.xmin, b.ymin], [b.xmax, b.ymin], [b.xmin, b.ymax],
+                                [b.xmax, b.ymax]]) / spacing
+    i0, i1 = math.floor(corners[:, 0].min()), math.ceil(corners[:, 0].max())
+    j0, j1 = math.floor(corners[:, 1].min()), math.ceil(corners[:, 1].max())
+    i0, i1 = min(i0, 0), max(i1, steps)
+    j0, j1 = min(j0, 0), max(j1, 0)
+    ncols, nrows = i1 - i0 + 1, j1 - j0 + 1
+    _guard(ncols * nrows, scenario, spacing)
+    cols, rows = np.meshgrid(np.arange(i0, i1 + 1), np.arange(j0, j1 + 1))
+    aligned = np.stack([cols.ravel(), rows.ravel()], axis=1) * spacing
+    xy = frame.to_map(aligned)
+    start_node = (0 - j0) * ncols + (0 - i0)
+    goal_node = (0 - j0) * ncols + (steps - i0)
+    xy[start_node] = scenario.start
+    xy[goal_node] = scenario.goal
+    return xy, spacing, ncols, nrows, start_node, goal_node
+
+
+def _map_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int]:
+    """Cell centres of the map-frame lattice (h = cell_size for occupancy grids)."""
+    b = scenario.bounds
+    if scenario.occupancy is not None:
+        spacing = scenario.occupancy.cell_size
+        x0 = math.floor(b.xmin / spacing + 1e-9) * spacing
+        y0 = math.floor(b.ymin / spacing + 1e-9) * spacing
+    else:
+        spacing = scenario.grid.resolution
+        x0, y0 = b.xmin, b.ymin
+    ncols = max(1, math.floor((b.xmax - x0) / spacing + 1e-9))
+    nrows = max(1, math.floor((b.ymax - y0) / spacing + 1e-9))
+    _guard(ncols * nrows, scenario, spacing)
+    cols, rows = np.meshgrid(np.arange(ncols), np.arange(nrows))
+    xy = np.stack([x0 + (cols.ravel() + 0.5) * spacing, y0 + (rows.ravel() + 0.5) * spacing],
+                  axis=1)
+    return xy, spacing, ncols, nrows
+
+
+def _guard(nodes: int, scenario: Scenario, spacing: float, max_nodes: int = DEFAULT_MAX_NODES
+           ) -> None:
+    if nodes <= max_nodes:
+        return
+    factor = math.sqrt(nodes / max_nodes)
+    raise LatticeTooLargeError(
+        scenario.name, "grid.resolution",
+        f"the lattice would have {nodes:,} nodes (about {nodes * BYTES_PER_NODE / 2**30:.1f} GiB);"
+        f" the limit is {max_nodes:,}: use a resolution of at least {spacing * factor:.3g}",
+        spacing)
+
+
+def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,
+                    obstacles: StaticObstacles) -> np.ndarray:
+    """Allowed moves: both nodes free and the straight move clears every obstacle."""
+    n = ncols * nrows
+    col = np.arange(n) % ncols
+    row = np.arange(n) // ncols
+    neighbors = np.full((n, 8), -1, dtype=np.int64)
+    for d in range(4):
+        dc, dr = OFFSETS[d]
+        target_col, target_row = col + dc, row + dr
+        inside = (target_col >= 0) & (target_col < ncols) & (target_row >= 0) & (target_row < nrows)
+        source = np.flatnonzero(inside & free)
+        target = target_row[source] * ncols + target_col[source]
+        ok = free[target]
+        source, target = source[ok], target[ok]
+        ok = obstacles.segments_free(xy[source], xy[target], margin=GRID_MARGIN)
+        source, target = source[ok], target[ok]
+        neighbors[source, d] = target
+        neighbors[target, d + 4] = source
+    return neighbors
+
+
+def _connect(point: np.ndarray, xy: np.ndarray, free: np.ndarray,
+             obstacles: StaticObstacles) -> int:
+    """The nearest free node whose straight connector from ``point`` is free, or −1."""
+    if not obstacles.points_free(point[None, :], margin=0.0)[0]:
+        return -1
+    candidates = np.flatnonzero(free)
+    if len(candidates) == 0:
+        return -1
+    order = candidates[np.argsort(np.linalg.norm(xy[candidates] - point, axis=1))[:16]]
+    ok = obstacles.segments_free(np.repeat(point[None, :], len(order), axis=0), xy[order],
+                                 margin=GRID_MARGIN)
+    return int(order[np.argmax(ok)]) if ok.any() else -1
+
+
+def build_lattice(scenario: Scenario, frame: Frame | None = None) -> Lattice:
+    """Build the lattice of ``scenario`` on ``frame`` (default: the scenario's grid.frame).
+
+    Occupancy-grid scenarios always use the map frame with h = cell_size (MODEL.md §3).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> lattice = build_lattice(load_scenario(bundled_scenario("paper-set1-mixed")))
+    >>> lattice.frame, bool(lattice.free[lattice.start_node])
+    ('aligned', True)
+    """
+    frame = frame or scenario.grid.frame
+    if scenario.occupancy is not None:
+        frame = "map"
+    obstacles = StaticObstacles.from_scenario(scenario)
+    start = np.asarray(scenario.start, dtype=float)
+    goal = np.asarray(scenario.goal, dtype=float)
+    if frame == "aligned":
+        xy, spacing, ncols, nrows, start_node, goal_node = _aligned_layout(scenario)
+        free = obstacles.points_free(xy, margin=GRID_MARGIN)
+        start_node = start_node if free[start_node] else -1
+        goal_node = goal_node if free[goal_node] else -1
+        neighbors = _neighbor_table(xy, free, ncols, nrows, obstacles)
+    else:
+        xy, spacing, ncols, nrows = _map_layout(scenario)
+        free = obstacles.points_free(xy, margin=GRID_MARGIN)
+        neighbors = _neighbor_table(xy, free, ncols, nrows, obstacles)
+        start_node = _connect(start, xy, free, obstacles)
+        goal_node = _connect(goal, xy, free, obstacles)
+    step = spacing * np.hypot(OFFSETS[:, 0], OFFSETS[:, 1])
+    for array in (xy, free, neighbors):
+        array.setflags(write=False)
+    return Lattice(frame, spacing, ncols, nrows, xy, free, neighbors, step, int(start_node),
+                   int(goal_node), start, goal)

@@ -1,0 +1,119 @@
+"""The artificial potential field (MODEL.md §6; paper eqs. 2–5 and 16–21), vectorised.
+
+Positions ``X`` are arrays with a trailing axis of size 2 in the original map frame.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from uavplan.threats import P_CORE, P_WEIGHT, ThreatTable, threat_position, threat_radius
+
+__all__ = [
+    "attractive_force",
+    "attractive_potential",
+    "mobile_cost",
+    "mobile_field",
+    "mobile_field_at",
+    "repulsive_force",
+    "repulsive_potential",
+]
+
+
+def attractive_potential(X: np.ndarray, goal: np.ndarray, k_a: float = 1.0) -> np.ndarray:
+    """U_a = ½ k_a ‖X − X_d‖² (eq. 18)."""
+    diff = np.asarray(X, dtype=float) - np.asarray(goal, dtype=float)
+    return 0.5 * k_a * np.einsum("...i,...i->...", diff, diff)
+
+
+def attractive_force(X: np.ndarray, goal: np.ndarray, k_a: float = 1.0) -> np.ndarray:
+    """F_a = −∇U_a = k_a (X_d − X) (eq. 19)."""
+    return k_a * (np.asarray(goal, dtype=float) - np.asarray(X, dtype=float))
+
+
+def _rim_distance(X: np.ndarray, centers: np.ndarray, radii: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """ρ = ‖X − X_o‖ − r (distance to each rim) and the unit vectors from X_o towards X."""
+    diff = np.asarray(X, dtype=float)[..., None, :] - np.asarray(centers, dtype=float)
+    dist = np.linalg.norm(diff, axis=-1)
+    unit = diff / np.where(dist > 0, dist, 1.0)[..., None]
+    return dist - np.asarray(radii, dtype=float), unit
+
+
+def repulsive_potential(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                        influence: np.ndarray, k_r: float = 1.0) -> np.ndarray:
+    """U_r = Σ_o ½ k_r (1/ρ − 1/R_s)² for 0 < ρ ≤ R_s, else 0; inf inside a rim (eq. 20).
+
+    ρ is read as the distance to the threat's rim, so that R_s is the range *beyond* it.
+    """
+    rho, _ = _rim_distance(X, centers, radii)
+    influence = np.asarray(influence, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = (rho > 0) & (rho <= influence)
+        term = np.where(inside, 0.5 * k_r * (1 / np.where(rho > 0, rho, 1)
+                                             - 1 / np.where(influence > 0, influence, 1)) ** 2,
+                        0.0)
+    term = np.where(rho <= 0, np.inf, term)
+    return term.sum(axis=-1)
+
+
+def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                    influence: np.ndarray, k_r: float = 1.0) -> np.ndarray:
+    """F_r = −∇U_r = Σ_o k_r (1/ρ − 1/R_s) (1/ρ²) ∇ρ, pointing away from the threat (eq. 21)."""
+    rho, unit = _rim_distance(X, centers, radii)
+    influence = np.asarray(influence, dtype=float)
+    inside = (rho > 0) & (rho <= influence)
+    safe = np.where(inside, rho, 1.0)
+    magnitude = np.where(inside, k_r * (1 / safe - 1 / np.where(influence > 0, influence, 1))
+                         / safe**2, 0.0)
+    return (magnitude[..., None] * unit).sum(axis=-2)
+
+
+@njit(cache=True, nogil=True)
+def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> tuple[float, float]:
+    """Σ_k c_k at (x, y, t), c_k = T_k (X − p_k(t)) / d³ for d ≤ R_k(t) (eqs. 2–5).
+
+    d is floored at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays
+    finite at a threat's centre.
+    """
+    cx = 0.0
+    cy = 0.0
+    for k in range(params.shape[0]):
+        radius = threat_radius(k, t, params)
+        px, py = threat_position(k, t, knot_start, knots, params)
+        dx, dy = x - px, y - py
+        d = math.hypot(dx, dy)
+        if radius <= 0.0 or d > radius or d == 0.0:
+            continue
+        floor = max(params[k, P_CORE], 0.1 * radius)
+        scale = params[k, P_WEIGHT] / (d * max(d, floor) ** 2)
+        cx += scale * dx
+        cy += scale * dy
+    return cx, cy
+
+
+@njit(cache=True)
+def _field_many(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
+                knots: np.ndarray, params: np.ndarray) -> np.ndarray:
+    out = np.empty((points.shape[0], 2))
+    for i in range(points.shape[0]):
+        out[i, 0], out[i, 1] = mobile_field_at(points[i, 0], points[i, 1], times[i], knot_start,
+                                               knots, params)
+    return out
+
+
+def mobile_field(X: np.ndarray, t: float | np.ndarray, threats: ThreatTable) -> np.ndarray:
+    """The mobile field vector Σ_k c_k at positions X and times t (eqs. 2–4)."""
+    X = np.asarray(X, dtype=float)
+    flat = X.reshape(-1, 2)
+    times = np.broadcast_to(np.asarray(t, dtype=float), X.shape[:-1]).reshape(-1)
+    return _field_many(flat, np.ascontiguousarray(times), *threats.arrays()).reshape(X.shape)
+
+
+def mobile_cost(X: np.ndarray, t: float | np.ndarray, threats: ThreatTable) -> np.ndarray:
+    """c_mob = ‖Σ_k c_k‖, the scalar mobile cost of eq. 5."""
+    return np.linalg.norm(mobile_field(X, t, threats), axis=-1)

@@ -1,0 +1,146 @@
+"""Paths, statuses and the one Result type every planner returns (INTERFACE.md)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from uavplan.evaluate import Metrics, PathError
+from uavplan.scenario import read_text
+
+__all__ = ["Path", "Result", "Status", "read_path", "write_path"]
+
+
+class Status(StrEnum):
+    """Why a planner stopped. Only ``SUCCESS`` promises a feasible path."""
+
+    SUCCESS = "success"
+    UNREACHABLE = "unreachable"
+    TIMEOUT = "timeout"
+    INVALID_START = "invalid_start"
+    INVALID_GOAL = "invalid_goal"
+    CANCELLED = "cancelled"
+    INFEASIBLE = "infeasible"
+
+
+@dataclass(frozen=True)
+class Path:
+    """A timed polyline in the original map frame."""
+
+    waypoints: np.ndarray
+    times: np.ndarray
+
+    def to_dict(self) -> dict[str, list[Any]]:
+        """``{"waypoints": [[x, y], ...], "times": [...]}``."""
+        return {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()}
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a planner returns: status, path, metrics from the evaluator, history, stats."""
+
+    planner: str
+    status: Status
+    scenario: str
+    seed: int | None
+    params: dict[str, Any]
+    path: Path | None
+    metrics: Metrics | None
+    message: str = ""
+    history: dict[str, list[float]] = field(default_factory=dict)
+    snapshots: dict[int, list[list[float]]] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status is Status.SUCCESS and (self.metrics is None or not self.metrics.feasible):
+            raise ValueError("a result with status success must carry a feasible path")
+
+    @property
+    def ok(self) -> bool:
+        """True when the planner succeeded."""
+        return self.status is Status.SUCCESS
+
+    def to_dict(self) -> dict[str, Any]:
+        """The INTERFACE.md ``--json`` object."""
+        return {
+            "planner": self.planner,
+            "status": self.status.value,
+            "message": self.message,
+            "seed": self.seed,
+            "scenario": self.scenario,
+            "params": self.params,
+            "path": None if self.path is None else self.path.to_dict(),
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "history": self.history,
+            "snapshots": {str(k): v for k, v in self.snapshots.items()},
+            "stats": self.stats,
+        }
+
+
+def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise PathError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
+                        ) from None
+    if isinstance(data, dict) and isinstance(data.get("path"), dict):
+        data = data["path"]
+    if not isinstance(data, dict) or "waypoints" not in data:
+        raise PathError(source, "waypoints", "a path file needs a 'waypoints' list")
+    unknown = set(data) - {"waypoints", "times"}
+    if unknown:
+        raise PathError(source, sorted(unknown)[0], "unknown field")
+    try:
+        waypoints = np.asarray(data["waypoints"], dtype=float)
+        times = None if data.get("times") is None else np.asarray(data["times"], dtype=float)
+    except (TypeError, ValueError):
+        raise PathError(source, "waypoints", "must be a list of [x, y] numbers") from None
+    return waypoints, times
+
+
+def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
+    reader = csv.DictReader(io.StringIO(text))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    if header[:2] != ["x", "y"] or not set(header) <= {"x", "y", "t"}:
+        raise PathError(source, "header", "a path CSV has the header x,y or x,y,t", header)
+    rows = list(reader)
+    try:
+        waypoints = np.array([[float(r["x"]), float(r["y"])] for r in rows])
+        times = np.array([float(r["t"]) for r in rows]) if "t" in header else None
+    except (TypeError, ValueError) as exc:
+        raise PathError(source, "row", f"not a number: {exc}") from None
+    return waypoints, times
+
+
+def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:
+    """Read a path file (JSON ``{"waypoints", "times"}`` or a result.json, or CSV ``x,y[,t]``)."""
+    path = FilePath(path)
+    text = read_text(path, "path file")
+    if path.suffix.lower() == ".csv":
+        waypoints, times = _path_from_csv(text, str(path))
+    else:
+        waypoints, times = _path_from_json(text, str(path))
+    if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
+        raise PathError(str(path), "waypoints", "must be a list of [x, y] points",
+                        list(waypoints.shape))
+    return waypoints, times
+
+
+def write_path(path: Path, file: str | FilePath) -> None:
+    """Write a path as JSON, or as CSV ``x,y,t`` when the file name ends in .csv."""
+    file = FilePath(file)
+    if file.suffix.lower() == ".csv":
+        rows = np.column_stack([path.waypoints, path.times])
+        with file.open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["x", "y", "t"])
+            writer.writerows(rows.tolist())
+    else:
+        file.write_text(json.dumps(path.to_dict(), indent=1) + "\n")

@@ -1,0 +1,434 @@
+"""The scenario: what the UAV must fly through (MODEL.md §1, INTERFACE.md "Scenario file").
+
+A scenario is a frozen, strictly validated value read from YAML, JSON or TOML. Every problem
+with a file is raised as :class:`ScenarioError`, whose text is one line
+``FILE: field.path: problem (got VALUE)``; syntax errors name ``line:column``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "UAV",
+    "GeoOrigin",
+    "GridSpec",
+    "MapBounds",
+    "MobileThreat",
+    "Occupancy",
+    "Scenario",
+    "ScenarioError",
+    "StaticThreat",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_json_schema",
+]
+
+SCHEMA_VERSION = 1
+
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
+NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
+Point = tuple[Finite, Finite]
+TrajectoryPoint = tuple[Finite, Finite, Finite]
+
+
+class ScenarioError(ValueError):
+    """Bad input: a file, a field or a value. Its text is always a single line."""
+
+    def __init__(self, source: str, field: str, problem: str, value: Any = None) -> None:
+        self.source = source
+        self.field = field
+        self.problem = problem
+        self.value = value
+        got = "" if value is None else f" (got {_short_repr(value)})"
+        where = f"{field}: " if field else ""
+        super().__init__(f"{source}: {where}{problem}{got}")
+
+
+def _short_repr(value: Any, limit: int = 60) -> str:
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class MapBounds(_Strict):
+    """The rectangle a path may not leave, in the original frame xoy."""
+
+    xmin: Finite
+    xmax: Finite
+    ymin: Finite
+    ymax: Finite
+
+    @model_validator(mode="after")
+    def _ordered(self) -> MapBounds:
+        if not self.xmin < self.xmax:
+            raise ValueError(f"xmin must be below xmax (got xmin={self.xmin}, xmax={self.xmax})")
+        if not self.ymin < self.ymax:
+            raise ValueError(f"ymin must be below ymax (got ymin={self.ymin}, ymax={self.ymax})")
+        return self
+
+    def contains(self, point: Point | np.ndarray, tol: float = 1e-9) -> bool:
+        """True when ``point`` lies in the closed rectangle (with a small tolerance)."""
+        x, y = float(point[0]), float(point[1])
+        return (self.xmin - tol <= x <= self.xmax + tol
+                and self.ymin - tol <= y <= self.ymax + tol)
+
+
+class UAV(_Strict):
+    """Constant ground speed and the safety margin added to every threat radius."""
+
+    speed: Positive = 1.0
+    radius: NonNegative = 0.0
+
+
+class GridSpec(_Strict):
+    """Planning lattice: cell size h and frame (``aligned`` is the paper's eq. 1)."""
+
+    resolution: Positive = 0.5
+    frame: Literal["aligned", "map"] = "aligned"
+
+
+class Costs(_Strict):
+    """Weights of the cost terms: w_F of eq. 10."""
+
+    fuel_weight: NonNegative = 1.0
+
+
+class GeoOrigin(_Strict):
+    """Where map point (0, 0) lies on Earth (WGS-84); map x points east, y north."""
+
+    lat: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-90, le=90)]
+    lon: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-180, le=180)]
+    alt: Finite = 0.0
+
+
+class StaticThreat(_Strict):
+    """A no-fly circle of radius r with an APF repulsion range R_s beyond its rim (eq. 20)."""
+
+    center: Point
+    radius: Positive
+    influence: NonNegative = 0.0
+
+
+class MobileThreat(_Strict):
+    """A moving threat: cost inside ``radius`` (eq. 9), hard inside ``core_radius``.
+
+    Motion is either constant velocity from ``center`` at t = 0, or a piecewise-linear
+    ``trajectory`` of ``[t, x, y]`` points (held at its ends).
+    """
+
+    center: Point | None = None
+    velocity: Point | None = None
+    trajectory: list[TrajectoryPoint] | None = None
+    radius: Positive
+    core_radius: NonNegative = 0.0
+    weight: NonNegative = 1.0
+    radius_rate: Finite = 0.0
+
+    @field_validator("trajectory")
+    @classmethod
+    def _increasing_times(cls, value: list[TrajectoryPoint] | None) -> list[TrajectoryPoint] | None:
+        if value is None:
+            return value
+        if len(value) < 1:
+            raise ValueError("a trajectory needs at least one [t, x, y] point")
+        times = [p[0] for p in value]
+        for a, b in itertools.pairwise(times):
+            if not b > a:
+                raise ValueError(f"trajectory times must increase strictly (got {a} then {b})")
+        return value
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> MobileThreat:
+        if self.trajectory is not None and (self.center is not None or self.velocity is not None):
+            raise ValueError("give either center (with velocity) or trajectory, not both")
+        if self.trajectory is None and self.center is None:
+            raise ValueError("give center (with velocity) or trajectory")
+        return self
+
+    def position_at_zero(self) -> tuple[float, float]:
+        """Where the threat is at t = 0."""
+        if self.center is not None:
+            return self.center
+        traj = np.asarray(self.trajectory, dtype=float)
+        return (float(np.interp(0.0, traj[:, 0], traj[:, 1])),
+                float(np.interp(0.0, traj[:, 0], traj[:, 2])))
+
+
+class Occupancy(_Strict):
+    """Static obstacles from an occupancy grid file (Moving AI ``.map``, ``.npy`` or PNG)."""
+
+    file: str
+    format: Literal["movingai", "npy", "png"]
+    cell_size: Positive = 1.0
+
+
+class Scenario(_Strict):
+    """One planning problem (MODEL.md §1). Frozen: planners never change it."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: str = Field(min_length=1)
+    map: MapBounds | None = None
+    start: Point
+    goal: Point
+    uav: UAV = UAV()
+    grid: GridSpec = GridSpec()
+    time_model: Literal["distance", "step"] = "distance"
+    costs: Costs = Costs()
+    geo_origin: GeoOrigin | None = None
+    static_threats: list[StaticThreat] = []
+    mobile_threats: list[MobileThreat] = []
+    occupancy: Occupancy | None = None
+    description: str = ""
+
+    @model_validator(mode="after")
+    def _map_given(self) -> Scenario:
+        if self.map is None and self.occupancy is None:
+            raise ValueError("give map bounds or an occupancy grid")
+        return self
+
+    @property
+    def bounds(self) -> MapBounds:
+        """The map rectangle (from ``map``, or from the occupancy grid's extent)."""
+        if self.map is None:
+            raise ScenarioError(self.name, "map", "an occupancy scenario's extent is set when "
+                                "it is loaded with load_scenario() or scenario_from_dict()")
+        return self.map
+
+
+def _check_points_in_map(scenario: Scenario, source: str) -> None:
+    bounds = scenario.bounds
+    for field in ("start", "goal"):
+        point = getattr(scenario, field)
+        if not bounds.contains(point, tol=0.0):
+            raise ScenarioError(source, field, "point lies outside the map", list(point))
+    if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
+        raise ScenarioError(source, "grid.resolution", "is larger than the map",
+                            scenario.grid.resolution)
+
+
+def _loc_text(loc: tuple[Any, ...]) -> str:
+    text = ""
+    for part in loc:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        elif part in {"tuple[float, float]", "list[tuple[float, float, float]]"} or (
+            isinstance(part, str) and part.startswith(("function-", "tagged-union"))
+        ):
+            continue
+        else:
+            text += ("." if text else "") + str(part)
+    return text
+
+
+def _first_error(exc: ValidationError, source: str) -> ScenarioError:
+    errors = exc.errors(include_url=False)
+    error = errors[0]
+    loc = tuple(error["loc"])
+    problem = error["msg"].removeprefix("Value error, ")
+    if error["type"] == "extra_forbidden":
+        problem = "unknown field"
+    if error["type"] in {"too_long", "too_short"} or (
+            error["type"] == "missing" and loc and isinstance(loc[-1], int)):
+        if error["type"] == "missing":
+            loc = loc[:-1]
+        problem = "must be [t, x, y]" if "trajectory" in loc else "must be [x, y]"
+    if len(errors) > 1:
+        problem += f" [+{len(errors) - 1} more]"
+    value = error.get("input")
+    if isinstance(value, dict):
+        value = None
+    if "(got " in problem:
+        value = None
+    return ScenarioError(source, _loc_text(loc), problem, value)
+
+
+def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None
+                       ) -> Scenario:
+    """Validate a parsed document into a :class:`Scenario`.
+
+    ``base_dir`` resolves a relative ``occupancy.file``; when an occupancy grid is given and
+    ``map`` is not, the map is the grid's extent.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(source, "", "the document must be a mapping of scenario fields",
+                            type(data).__name__)
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _first_error(exc, source) from None
+    if scenario.occupancy is not None:
+        from uavplan.occupancy import load_occupancy
+
+        occ_path = Path(scenario.occupancy.file)
+        if not occ_path.is_absolute() and base_dir is not None:
+            occ_path = base_dir / occ_path
+        blocked = load_occupancy(occ_path, scenario.occupancy.format, source)
+        if scenario.map is None:
+            size = scenario.occupancy.cell_size
+            extent = MapBounds(xmin=0.0, xmax=blocked.shape[1] * size,
+                               ymin=0.0, ymax=blocked.shape[0] * size)
+            scenario = scenario.model_copy(update={"map": extent})
+        scenario = scenario.model_copy(
+            update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
+    _check_points_in_map(scenario, source)
+    return scenario
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A YAML SafeLoader that refuses a key repeated in one mapping."""
+
+
+def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False
+                              ) -> dict[Any, Any]:
+    loader.flatten_mapping(node)
+    mapping: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in mapping:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", mark)
+        mapping[key] = loader.construct_object(value_node, deep=deep)
+    return mapping
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+def _parse_yaml(text: str, source: str) -> Any:
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{mark.line + 1}:{mark.column + 1}" if mark else "?"
+        raise ScenarioError(f"{source}:{where}", "", f"YAML syntax: {exc.problem or exc}") from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, "", f"YAML syntax: {' '.join(str(exc).split())}") from None
+
+
+def _reject_duplicate_json_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    mapping: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in mapping:
+            raise ValueError(f"duplicate key {key!r}")
+        mapping[key] = value
+    return mapping
+
+
+def _reject_json_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number")
+
+
+def _parse_json(text: str, source: str) -> Any:
+    try:
+        return json.loads(text, object_pairs_hook=_reject_duplicate_json_keys,
+                          parse_constant=_reject_json_constant)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
+                            ) from None
+    except ValueError as exc:
+        raise ScenarioError(source, "", f"JSON: {exc}") from None
+
+
+_TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
+
+
+def _parse_toml(text: str, source: str) -> Any:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = str(exc)
+        match = _TOML_WHERE.search(message)
+        where = ""
+        if match:
+            message = message[: match.start()]
+            if match.group(1):
+                where = f":{match.group(1)}:{match.group(2)}"
+            else:
+                lines = text.split("\n")
+                where = f":{len(lines)}:{len(lines[-1]) + 1}"
+        raise ScenarioError(f"{source}{where}", "", f"TOML syntax: {message}") from None
+
+
+def _parse_document(path: Path, text: str) -> Any:
+    source = str(path)
+    suffix = path.suffix.lower()
+    if suffix == ".json":
+        return _parse_json(text, source)
+    if suffix == ".toml":
+        return _parse_toml(text, source)
+    if suffix in {".yaml", ".yml"}:
+        return _parse_yaml(text, source)
+    raise ScenarioError(source, "", "unknown scenario format: use .yaml, .yml, .json or .toml",
+                        suffix or path.name)
+
+
+def read_text(path: Path, what: str = "file") -> str:
+    """Read a UTF-8 text file, turning every OS and decoding error into a ScenarioError."""
+    source = str(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, "", f"{what} not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(source, "", f"{what} is a directory") from None
+    except OSError as exc:
+        raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, "", f"not UTF-8 text (byte {exc.start})") from None
+    if not text.strip():
+        raise ScenarioError(source, "", f"{what} is empty")
+    return text
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (YAML, JSON or TOML by its suffix).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario
+    >>> load_scenario(bundled_scenario("paper-set1-mixed")).name
+    'paper-set1-mixed'
+    """
+    path = Path(path)
+    data = _parse_document(path, read_text(path, "scenario file"))
+    return scenario_from_dict(data, str(path), base_dir=path.parent)
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a scenario file, generated from the model."""
+    schema = Scenario.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "uavplan scenario"
+    return schema
+
+
+def finite_or_none(value: float) -> float | None:
+    """``value`` when finite, else None (JSON has no infinity)."""
+    return value if math.isfinite(value) else None

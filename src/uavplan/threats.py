@@ -1,0 +1,179 @@
+"""Mobile-threat motion (MODEL.md §4) as flat arrays and compiled scalar functions.
+
+Every mobile threat is stored as a list of knots ``(t, x, y)`` with a velocity before the first
+knot and after the last one. A constant-velocity threat (the paper's §3.1 model) is one knot at
+t = 0 with its velocity on both sides; a ``trajectory`` is its knots with zero velocity outside
+them (held at its ends). Between knots motion is linear, so the minimum distance between the UAV
+flying a straight move and a threat has a closed form on each piece.
+
+The ``@njit`` functions take a :class:`ThreatTable`'s arrays so that the planners' kernels call
+exactly the code the evaluator uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from uavplan.scenario import MobileThreat, Scenario
+
+__all__ = [
+    "P_CORE",
+    "P_RADIUS",
+    "P_RATE",
+    "P_WEIGHT",
+    "ThreatTable",
+    "segment_min_distance",
+    "threat_position",
+    "threat_radius",
+]
+
+P_RADIUS, P_RATE, P_CORE, P_WEIGHT, P_VBX, P_VBY, P_VAX, P_VAY = range(8)
+
+
+@dataclass(frozen=True)
+class ThreatTable:
+    """Mobile threats as arrays for compiled code.
+
+    Attributes
+    ----------
+    knot_start : (n + 1,) int64 — threat k's knots are rows ``knot_start[k]:knot_start[k+1]``
+    knots : (K, 3) float64 — ``t, x, y`` per knot, times increasing within a threat
+    params : (n, 8) float64 — radius, radius_rate, core_radius, weight, velocity before the
+        first knot (x, y), velocity after the last knot (x, y)
+    """
+
+    knot_start: np.ndarray
+    knots: np.ndarray
+    params: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of mobile threats."""
+        return len(self.params)
+
+    @classmethod
+    def from_threats(cls, threats: list[MobileThreat]) -> ThreatTable:
+        """Flatten scenario threats into arrays."""
+        starts = [0]
+        knots: list[list[float]] = []
+        params = []
+        for threat in threats:
+            if threat.trajectory is not None:
+                knots.extend([list(p) for p in threat.trajectory])
+                before = after = (0.0, 0.0)
+            else:
+                assert threat.center is not None
+                knots.append([0.0, threat.center[0], threat.center[1]])
+                before = after = threat.velocity or (0.0, 0.0)
+            starts.append(len(knots))
+            params.append([threat.radius, threat.radius_rate, threat.core_radius, threat.weight,
+                           before[0], before[1], after[0], after[1]])
+        return cls(np.asarray(starts, dtype=np.int64),
+                   np.asarray(knots, dtype=np.float64).reshape(-1, 3),
+                   np.asarray(params, dtype=np.float64).reshape(-1, 8))
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> ThreatTable:
+        """The scenario's mobile threats as arrays."""
+        return cls.from_threats(scenario.mobile_threats)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The three arrays in the order the compiled functions take them."""
+        return self.knot_start, self.knots, self.params
+
+    def positions(self, t: float | np.ndarray) -> np.ndarray:
+        """Positions of every threat at time(s) ``t``: shape ``t.shape + (n, 2)``."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        out = _positions_many(times.ravel(), *self.arrays())
+        return out.reshape((*np.shape(t), self.count, 2))
+
+    def radii(self, t: float | np.ndarray) -> np.ndarray:
+        """Influence radii R_k(t) = max(0, R_k + radius_rate · t): shape ``t.shape + (n,)``."""
+        times = np.asarray(t, dtype=float)[..., None]
+        return np.maximum(0.0, self.params[:, P_RADIUS] + self.params[:, P_RATE] * times)
+
+
+@njit(cache=True, nogil=True)
+def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> tuple[float, float]:
+    """Position of threat ``k`` at time ``t`` (linear between knots, extrapolated outside)."""
+    first = knot_start[k]
+    last = knot_start[k + 1] - 1
+    if t <= knots[first, 0]:
+        dt = t - knots[first, 0]
+        return knots[first, 1] + params[k, P_VBX] * dt, knots[first, 2] + params[k, P_VBY] * dt
+    if t >= knots[last, 0]:
+        dt = t - knots[last, 0]
+        return knots[last, 1] + params[k, P_VAX] * dt, knots[last, 2] + params[k, P_VAY] * dt
+    i = first
+    while knots[i + 1, 0] < t:
+        i += 1
+    w = (t - knots[i, 0]) / (knots[i + 1, 0] - knots[i, 0])
+    return (knots[i, 1] + w * (knots[i + 1, 1] - knots[i, 1]),
+            knots[i, 2] + w * (knots[i + 1, 2] - knots[i, 2]))
+
+
+@njit(cache=True, nogil=True)
+def threat_radius(k: int, t: float, params: np.ndarray) -> float:
+    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4)."""
+    return max(0.0, params[k, P_RADIUS] + params[k, P_RATE] * t)
+
+
+@njit(cache=True, nogil=True)
+def _origin_segment_distance(ax: float, ay: float, bx: float, by: float) -> float:
+    """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
+    dx, dy = bx - ax, by - ay
+    dd = dx * dx + dy * dy
+    u = 0.0
+    if dd > 0.0:
+        u = min(max(-(ax * dx + ay * dy) / dd, 0.0), 1.0)
+    return math.hypot(ax + u * dx, ay + u * dy)
+
+
+@njit(cache=True, nogil=True)
+def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
+                         k: int, knot_start: np.ndarray, knots: np.ndarray,
+                         params: np.ndarray) -> float:
+    """Minimum distance between the UAV flying (x0, y0, t0) → (x1, y1, t1) and threat ``k``.
+
+    The time window is split at the threat's knots; on each piece both move linearly, so the
+    relative position moves along a segment and the minimum has a closed form. A window of no
+    duration is read as the whole segment against the threat frozen at ``t0``.
+    """
+    if t1 <= t0:
+        px, py = threat_position(k, t0, knot_start, knots, params)
+        return _origin_segment_distance(x0 - px, y0 - py, x1 - px, y1 - py)
+    best = math.inf
+    a = t0
+    i = knot_start[k]
+    last = knot_start[k + 1]
+    while a < t1:
+        while i < last and knots[i, 0] <= a:
+            i += 1
+        b = t1 if i >= last else min(t1, knots[i, 0])
+        wa = (a - t0) / (t1 - t0)
+        wb = (b - t0) / (t1 - t0)
+        pax, pay = threat_position(k, a, knot_start, knots, params)
+        pbx, pby = threat_position(k, b, knot_start, knots, params)
+        best = min(best, _origin_segment_distance(
+            x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
+            x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby))
+        a = b
+    return best
+
+
+@njit(cache=True)
+def _positions_many(times: np.ndarray, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> np.ndarray:
+    n = params.shape[0]
+    out = np.empty((times.shape[0], n, 2))
+    for i in range(times.shape[0]):
+        for k in range(n):
+            x, y = threat_position(k, times[i], knot_start, knots, params)
+            out[i, k, 0] = x
+            out[i, k, 1] = y
+    return out

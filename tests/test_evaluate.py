@@ -1,0 +1,98 @@
+"""The one evaluator (eqs. 6–10) against arithmetic done by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import make_scenario
+from uavplan import evaluate
+from uavplan.evaluate import PathError
+
+TWO_THREATS = [
+    # A: still at (2, 1), R = 2, T = 2, no core -> d_min = 0.1 R = 0.2.
+    {"center": [2.0, 1.0], "velocity": [0.0, 0.0], "radius": 2.0, "weight": 2.0},
+    # B: starts at (6, 3), moves down at 0.5 m/s, R = 2.5, T = 1.
+    {"center": [6.0, 3.0], "velocity": [0.0, -0.5], "radius": 2.5, "weight": 1.0},
+]
+
+
+def test_eq9_and_eq10_by_hand_on_two_segments_and_two_threats() -> None:
+    scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS,
+                             costs={"fuel_weight": 1.5}, start=[0.0, 0.0], goal=[4.0, 3.0])
+    # Path W0 = (0, 0) -> W1 = (4, 0) -> W2 = (4, 3) at 1 m/s: t = 0, 4, 7; L0 = 4, L1 = 3.
+    metrics = evaluate(scenario, [[0, 0], [4, 0], [4, 3]])
+    # Subpath 0, samples x = 0.4, 1.2, 2.0, 2.8, 3.6 (y = 0), times t = x.
+    #   A: d² = 1.6² + 1 = 3.56, 0.8² + 1 = 1.64, 1, 1.64, 3.56, all ≤ R² = 4.
+    #   B at (6, 3 − 0.5 t): d² = 5.6² + 2.8² = 39.2, 23.04 + 5.76 = 28.8, 16 + 4 = 20,
+    #      10.24 + 2.56 = 12.8, 5.76 + 1.44 = 7.2, all > R² = 6.25: no cost.
+    i_t0 = 4 * 2 * (1 / 3.56 + 1 / 1.64 + 1 / 1 + 1 / 1.64 + 1 / 3.56) / 5
+    # Subpath 1, samples y = 0.3, 0.9, 1.5, 2.1, 2.7 (x = 4) at t = 4.3, 4.9, 5.5, 6.1, 6.7.
+    #   A: d² = 4 + 0.49, 4 + 0.01, 4 + 0.25, 4 + 1.21, 4 + 2.89, all > 4: no cost.
+    #   B at y = 0.85, 0.55, 0.25, −0.05, −0.35: d² = 4 + 0.3025, 4 + 0.1225, 4 + 1.5625,
+    #      4 + 4.6225 = 8.6225 > 6.25, 4 + 9.3025 > 6.25: three samples count.
+    i_t1 = 3 * 1 * (1 / 4.3025 + 1 / 4.1225 + 1 / 5.5625) / 5
+    assert metrics.threat_cost == pytest.approx(i_t0 + i_t1, rel=1e-12)
+    assert metrics.fuel_cost == pytest.approx(1.5 * 7)  # eq. 10: w_F · ΣL_i
+    assert metrics.total_cost == pytest.approx(i_t0 + i_t1 + 10.5)  # eq. 8
+    assert metrics.length == 7 and metrics.duration == 7
+    assert metrics.total_turn_deg == pytest.approx(90) and metrics.max_turn_deg == pytest.approx(90)
+    assert metrics.feasible and metrics.violation is None
+
+
+def test_the_cost_floor_d_min_applies_near_a_threat_centre() -> None:
+    threat = {"center": [2.0, 0.0], "velocity": [0.0, 0.0], "radius": 4.0, "core_radius": 0.0}
+    scenario = make_scenario(static_threats=[], mobile_threats=[threat], start=[0.0, 0.0],
+                             goal=[4.0, 0.0])
+    # Samples at x = 0.4 .. 3.6: d = 1.6, 0.8, 0 (floored at 0.1·4 = 0.4), 0.8, 1.6.
+    expected = 4 * (2 / 1.6**2 + 2 / 0.8**2 + 1 / 0.4**2) / 5
+    assert evaluate(scenario, [[0, 0], [4, 0]]).threat_cost == pytest.approx(expected)
+
+
+def test_given_times_are_used() -> None:
+    scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[0.0, 0.0],
+                             goal=[4.0, 3.0])
+    fast = evaluate(scenario, [[0, 0], [4, 0], [4, 3]], times=[0.0, 4.0, 5.0])
+    slow = evaluate(scenario, [[0, 0], [4, 0], [4, 3]])
+    assert fast.duration == 5 and fast.threat_cost != slow.threat_cost
+
+
+def test_violations_are_named() -> None:
+    scenario = make_scenario()
+    assert "static threat" in evaluate(scenario, [[1, 1], [9, 8]]).violation
+    assert "begin" in evaluate(scenario, [[0, 0], [9, 8]]).violation
+    assert "end" in evaluate(scenario, [[1, 1], [9, 1]]).violation
+    assert "outside the map" in evaluate(scenario, [[1, 1], [1, 12], [9, 8]]).violation
+    core = {"center": [5.0, 0.0], "velocity": [0.0, 0.5], "radius": 3.0, "core_radius": 1.0}
+    moving = make_scenario(static_threats=[], mobile_threats=[core], start=[1.0, 3.0],
+                           goal=[9.0, 3.0])
+    # The core reaches (5, 3) at t = 6: a UAV that crosses x = 5 then flies through it.
+    slow = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 12.0])
+    assert "core of mobile threat 0" in slow.violation
+    # Flying it in 2 s: UAV (1 + 4t, 3), core (5, 0.5t); |rel|² = 16(t − 1)² + (3 − 0.5t)² is
+    # least at 32(t − 1) = 3 − 0.5t, t = 35/32.5, where |rel| = 2.4807: 1.4807 beyond the rim.
+    fast = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 2.0])
+    t = 35 / 32.5
+    expected = math.hypot(4 * t - 4, 3 - 0.5 * t) - 1.0
+    assert fast.feasible and fast.min_mobile_clearance == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(("points", "times", "field"), [
+    ([[1, 1]], None, "waypoints"),
+    ([[1, 1], [math.nan, 2]], None, "waypoints"),
+    ([[1, 1], [2, 2]], [0.0], "times"),
+    ([[1, 1], [2, 2], [3, 3]], [0.0, 2.0, 2.0], "times"),
+])
+def test_malformed_paths_raise(points, times, field) -> None:
+    with pytest.raises(PathError, match=field):
+        evaluate(make_scenario(), np.array(points, dtype=float), times)
+
+
+def test_min_clearances() -> None:
+    scenario = make_scenario(mobile_threats=[], start=[1.0, 4.5], goal=[9.0, 4.5],
+                             static_threats=[{"center": [5.0, 2.5], "radius": 1.0}])
+    metrics = evaluate(scenario, [[1, 4.5], [9, 4.5]])
+    assert metrics.min_static_clearance == pytest.approx(1.0)
+    assert metrics.min_mobile_clearance is None

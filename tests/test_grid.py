@@ -1,0 +1,117 @@
+"""The lattice (MODEL.md §3) against independent checks."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import MOVINGAI, make_scenario
+from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice
+from uavplan.occupancy import read_movingai_map
+from uavplan.scenario import scenario_from_dict
+
+
+@st.composite
+def scenarios(draw):
+    circles = [{"center": [draw(st.floats(0, 10)), draw(st.floats(0, 10))],
+                "radius": draw(st.floats(0.2, 2.0))}
+               for _ in range(draw(st.integers(0, 6)))]
+    return make_scenario(static_threats=circles, mobile_threats=[],
+                         uav={"speed": 1.0, "radius": draw(st.floats(0, 0.5))},
+                         grid={"resolution": draw(st.floats(0.3, 1.5)),
+                               "frame": draw(st.sampled_from(["aligned", "map"]))},
+                         start=[draw(st.floats(0, 10)), draw(st.floats(0, 10))],
+                         goal=[draw(st.floats(0, 10)), draw(st.floats(0, 10))])
+
+
+@settings(max_examples=60, deadline=None)
+@given(scenarios())
+def test_no_allowed_move_crosses_an_inflated_circle(scenario) -> None:
+    lattice = build_lattice(scenario)
+    source, direction = np.nonzero(lattice.neighbors >= 0)
+    target = lattice.neighbors[source, direction]
+    s = np.linspace(0, 1, 65)[:, None, None]
+    samples = lattice.xy[source] + s * (lattice.xy[target] - lattice.xy[source])
+    for threat in scenario.static_threats:
+        inflated = threat.radius + scenario.uav.radius
+        assert (np.linalg.norm(samples - threat.center, axis=-1) > inflated).all()
+    b = scenario.map
+    assert ((samples[..., 0] >= b.xmin) & (samples[..., 0] <= b.xmax)).all()
+    assert ((samples[..., 1] >= b.ymin) & (samples[..., 1] <= b.ymax)).all()
+    # moves are symmetric and join lattice neighbours
+    back = (direction + 4) % 8
+    assert (lattice.neighbors[target, back] == source).all()
+    dcol = target % lattice.ncols - source % lattice.ncols
+    drow = target // lattice.ncols - source // lattice.ncols
+    np.testing.assert_array_equal(np.column_stack([dcol, drow]), OFFSETS[direction])
+
+
+@settings(max_examples=60, deadline=None)
+@given(scenarios())
+def test_aligned_lattice_has_s_and_d_as_nodes(scenario) -> None:
+    lattice = build_lattice(scenario, "aligned")
+    length = math.dist(scenario.start, scenario.goal)
+    n = max(1, round(length / scenario.grid.resolution))
+    assert lattice.spacing == pytest.approx(length / n if length else scenario.grid.resolution)
+    free = lattice.free
+    for node, point in ((lattice.start_node, scenario.start), (lattice.goal_node, scenario.goal)):
+        if node >= 0:
+            assert free[node]
+            np.testing.assert_allclose(lattice.xy[node], point)
+
+
+def test_map_frame_nodes_are_cell_centres() -> None:
+    scenario = make_scenario(static_threats=[], grid={"resolution": 2.0, "frame": "map"})
+    lattice = build_lattice(scenario)
+    assert (lattice.ncols, lattice.nrows) == (5, 5)
+    np.testing.assert_allclose(lattice.xy[0], [1.0, 1.0])
+    np.testing.assert_allclose(lattice.xy[6], [3.0, 3.0])
+    assert lattice.xy[lattice.start_node].tolist() == [1.0, 1.0]
+
+
+def test_movingai_map_has_the_right_free_cell_count() -> None:
+    path = MOVINGAI / "arena.map"
+    text = path.read_text().splitlines()
+    grid_lines = text[4:]
+    expected_free = sum(ch not in "@OTW" for line in grid_lines for ch in line.strip("\r\n"))
+    blocked = read_movingai_map(path)
+    assert blocked.shape == (49, 49)
+    assert (~blocked).sum() == expected_free
+    scenario = scenario_from_dict({
+        "name": "arena", "start": [1.5, 11.5], "goal": [1.5, 12.5],
+        "occupancy": {"file": str(path), "format": "movingai", "cell_size": 1.0}})
+    lattice = build_lattice(scenario)
+    assert lattice.free.sum() == expected_free
+    assert lattice.frame == "map"
+
+
+def test_occupancy_moves_follow_the_no_corner_cutting_rule(tmp_path) -> None:
+    grid = np.zeros((3, 3), dtype=np.uint8)
+    grid[0, 1] = 1  # the cell right of (0, 0)
+    np.save(tmp_path / "g.npy", grid)
+    scenario = scenario_from_dict({"name": "g", "start": [0.5, 0.5], "goal": [2.5, 2.5],
+                                   "occupancy": {"file": "g.npy", "format": "npy"}},
+                                  base_dir=tmp_path)
+    lattice = build_lattice(scenario)
+    node = 0  # (col 0, row 0)
+    assert lattice.neighbors[node, 0] == -1  # E is blocked
+    assert lattice.neighbors[node, 1] == -1  # NE cuts the blocked corner
+    assert lattice.neighbors[node, 2] == 3  # N is free
+    assert lattice.neighbors[3, 7] == -1  # SE from (0, 1) cuts the corner of (1, 0)
+
+
+def test_memory_guard_refuses_a_huge_lattice_with_a_suggestion() -> None:
+    scenario = make_scenario(map={"xmin": 0.0, "xmax": 1e5, "ymin": 0.0, "ymax": 1e5},
+                             grid={"resolution": 1.0, "frame": "map"})
+    with pytest.raises(LatticeTooLargeError, match="use a resolution of at least"):
+        build_lattice(scenario)
+
+
+def test_start_inside_a_threat_has_no_start_node() -> None:
+    scenario = make_scenario(start=[5.0, 4.5])
+    assert build_lattice(scenario, "aligned").start_node == -1
+    assert build_lattice(scenario, "map").start_node == -1

@@ -1,0 +1,52 @@
+"""Threat motion (MODEL.md §4) and the closed-form moving distance against dense sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uavplan.scenario import MobileThreat
+from uavplan.threats import ThreatTable, segment_min_distance
+
+coord = st.floats(-20, 20, allow_nan=False)
+speed = st.floats(-2, 2, allow_nan=False)
+
+
+def test_constant_velocity_and_trajectory_positions_by_hand() -> None:
+    table = ThreatTable.from_threats([
+        MobileThreat(center=(1.0, 2.0), velocity=(0.5, -1.0), radius=1.0),
+        MobileThreat(trajectory=[(2.0, 0.0, 0.0), (4.0, 2.0, 4.0)], radius=2.0, radius_rate=-0.5),
+    ])
+    pos = table.positions(np.array([0.0, 1.0, 3.0, 10.0]))
+    np.testing.assert_allclose(pos[:, 0], [[1, 2], [1.5, 1], [2.5, -1], [6, -8]])
+    np.testing.assert_allclose(pos[:, 1], [[0, 0], [0, 0], [1, 2], [2, 4]])
+    np.testing.assert_allclose(table.radii(np.array([0.0, 2.0, 10.0]))[:, 1], [2.0, 1.0, 0.0])
+
+
+@st.composite
+def threats(draw):
+    if draw(st.booleans()):
+        return MobileThreat(center=(draw(coord), draw(coord)), velocity=(draw(speed), draw(speed)),
+                            radius=1.0)
+    n = draw(st.integers(1, 5))
+    times = np.cumsum(draw(st.lists(st.floats(0.1, 5), min_size=n, max_size=n))) - 2.0
+    return MobileThreat(trajectory=[(float(t), draw(coord), draw(coord)) for t in times],
+                        radius=1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(threats(), coord, coord, coord, coord, st.floats(-3, 3), st.floats(0.0, 8.0))
+def test_segment_min_distance_matches_dense_sampling(threat, x0, y0, x1, y1, t0, duration):
+    table = ThreatTable.from_threats([threat])
+    t1 = t0 + duration
+    exact = segment_min_distance(x0, y0, t0, x1, y1, t1, 0, *table.arrays())
+    s = np.linspace(0.0, 1.0, 40001)
+    uav = np.column_stack([x0 + s * (x1 - x0), y0 + s * (y1 - y0)])
+    threat_xy = table.positions(t0 + s * duration)[:, 0]
+    relative = uav - threat_xy
+    sampled = np.linalg.norm(relative, axis=1).min()
+    # Between two samples the relative position moves by at most the largest sample step.
+    tolerance = np.linalg.norm(np.diff(relative, axis=0), axis=1).max() + 1e-9
+    assert exact <= sampled + 1e-9
+    assert sampled - exact <= tolerance
