@@ -80,3 +80,30 @@ def test_real_process_has_no_traceback(tmp_path) -> None:
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
     assert "JSON syntax" in proc.stderr
+
+
+def test_plan_json_and_out_folder(tmp_path, capsys) -> None:
+    out = tmp_path / "run"
+    code, stdout, _ = run(["plan", "paper-set2-mobile", "--planner", "aco-apf", "--seed", "4",
+                           "--ants", "10", "--iterations", "20", "--set", "beta=5",
+                           "--out", str(out), "--json"], capsys)
+    result = json.loads(stdout)
+    assert code == 0 and result["status"] == "success"
+    assert {"planner", "status", "message", "seed", "scenario", "params", "path", "metrics",
+            "history", "stats"} <= set(result)
+    assert result["params"]["beta"] == 5 and result["params"]["ants"] == 10
+    assert {"iterations", "ants", "ant_steps", "plan_time_s"} <= set(result["stats"])
+    assert {p.name for p in out.iterdir()} == {"result.json", "path.csv", "plot.png"}
+    assert json.loads((out / "result.json").read_text())["path"] == result["path"]
+
+
+def test_plan_exit_codes(tmp_path, capsys) -> None:
+    data = base_dict() | {"start": [5.0, 4.5]}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    code, stdout, _ = run(["plan", str(path), "--planner", "aco", "--json"], capsys)
+    assert code == 1 and json.loads(stdout)["status"] == "invalid_start"
+    code, _, err = run(["plan", str(path), "--planner", "aco", "--set", "rho=1.5"], capsys)
+    assert code == 2 and "rho" in err
+    code, _, err = run(["plan", str(path), "--planner", "nope"], capsys)
+    assert code == 2 and "unknown planner" in err

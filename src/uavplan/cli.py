@@ -12,11 +12,14 @@ from pathlib import Path as FilePath
 from typing import Any
 
 import click
+import numpy as np
+import yaml
 
 from uavplan import bundled_scenario, bundled_scenarios
 from uavplan.evaluate import PathError, evaluate
-from uavplan.result import read_path
-from uavplan.scenario import ScenarioError, load_scenario, scenario_json_schema
+from uavplan.planners.base import IterationInfo, get_planner, planner_names
+from uavplan.result import Result, read_path, write_path
+from uavplan.scenario import Scenario, ScenarioError, load_scenario, scenario_json_schema
 
 __all__ = ["cli", "main"]
 
@@ -41,7 +44,8 @@ def _format_value(value: Any) -> str:
     return "-" if value is None else str(value)
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(context_settings={"help_option_names": ["-h", "--help"]},
+             epilog="Planners: " + ", ".join(planner_names()))
 @click.version_option(package_name="uavplan")
 def cli() -> None:
     """Plan UAV paths through static and moving threats (ACO, ACO + APF, exact optima)."""
@@ -85,6 +89,103 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
         for key, value in metrics.to_dict().items():
             click.echo(f"{key:>22}  {_format_value(value)}")
     return EXIT_OK if metrics.feasible else EXIT_NO_PATH
+
+
+def _parse_settings(settings: tuple[str, ...]) -> dict[str, Any]:
+    """``KEY=VALUE`` pairs, each value read as YAML (``3``, ``0.5``, ``die``, ``[1, 2]``)."""
+    params: dict[str, Any] = {}
+    for item in settings:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ScenarioError("--set", key or item, "expected KEY=VALUE", item)
+        try:
+            params[key.strip()] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise ScenarioError("--set", key, "value is not readable", value) from None
+    return params
+
+
+def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
+    """A stderr progress bar and the callback that advances it (a no-op when disabled)."""
+    if not enabled:
+        return None, None
+    bar = click.progressbar(length=total, file=sys.stderr, label="planning",
+                            show_eta=True, show_pos=True)
+    bar.__enter__()
+
+    def advance(info: IterationInfo) -> None:
+        bar.update(1)
+
+    return bar, advance
+
+
+def write_outputs(result: Result, scenario: Scenario, out: FilePath) -> None:
+    """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
+    from uavplan.plot import plot_path, plot_scenario, save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "result.json").write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    if result.path is None:
+        return
+    write_path(result.path, out / "path.csv")
+    times = result.path.times
+    ax = plot_scenario(scenario, times=np.linspace(times[0], times[-1], 4).tolist(),
+                       track_until=float(times[-1]))
+    plot_path(result.path.waypoints, ax, label=result.planner)
+    ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
+    ax.legend(loc="upper left")
+    save_figure(ax, out / "plot.png")
+
+
+@cli.command()
+@click.argument("scenario")
+@click.option("--planner", "planner_name", required=True, help="Planner name (see --help).")
+@click.option("--seed", type=int, default=None, help="Random seed (reproducible runs).")
+@click.option("--ants", type=int, default=None, help="Ants per iteration (colony planners).")
+@click.option("--iterations", type=int, default=None, help="Iterations.")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="Any planner parameter, repeatable.")
+@click.option("--time-limit", type=float, default=None, help="Seconds before stopping.")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for result.json, path.csv and plot.png.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
+         iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
+         out: FilePath | None, as_json: bool) -> int:
+    """Plan a path for SCENARIO (a file or a bundled name) with one planner.
+
+    Exits 0 on success and 1 when the planner found no valid path (the status says why).
+    """
+    loaded = load_scenario(_scenario_file(scenario))
+    params = _parse_settings(settings)
+    for key, value in (("ants", ants), ("iterations", iterations)):
+        if value is not None:
+            params[key] = value
+    planner = get_planner(planner_name, **params)
+    total = getattr(planner.params, "iterations", 0)
+    bar, callback = _progress(not as_json and sys.stderr.isatty() and total > 0, total)
+    try:
+        result = planner.plan(loaded, seed=seed, time_limit=time_limit, callback=callback)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    if out is not None:
+        write_outputs(result, loaded, out)
+    if as_json:
+        _print_json(result.to_dict())
+    else:
+        _print_summary(result)
+    return EXIT_OK if result.ok else EXIT_NO_PATH
+
+
+def _print_summary(result: Result) -> None:
+    click.echo(f"{result.planner} on {result.scenario}: {result.status.value}"
+               + (f" ({result.message})" if result.message else ""))
+    if result.metrics is not None:
+        for key, value in result.metrics.to_dict().items():
+            click.echo(f"{key:>22}  {_format_value(value)}")
+    if "plan_time_s" in result.stats:
+        click.echo(f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -22,6 +22,8 @@ __all__ = ["GRID_MARGIN", "OFFSETS", "Lattice", "LatticeTooLargeError", "build_l
 #: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
 OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
                    dtype=np.int64)
+_DIRECTION_OF_CODE = np.full(9, -1, dtype=np.int64)
+_DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(8)
 #: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
 GRID_MARGIN = 1e-9
 #: Bytes per node of a lattice (neighbours, coordinates, flags) used by the memory guard.
@@ -69,6 +71,14 @@ class Lattice:
     def size(self) -> int:
         """Number of nodes."""
         return self.ncols * self.nrows
+
+    def move_directions(self, nodes: np.ndarray) -> np.ndarray:
+        """Index into OFFSETS of each move of a node sequence (−1 for a non-neighbour step)."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        dcol = np.diff(nodes % self.ncols)
+        drow = np.diff(nodes // self.ncols)
+        code = np.where((np.abs(dcol) <= 1) & (np.abs(drow) <= 1), (dcol + 1) * 3 + drow + 1, 4)
+        return _DIRECTION_OF_CODE[code]
 
     def node_path_to_waypoints(self, nodes: np.ndarray) -> np.ndarray:
         """Waypoints S, node positions, D, without zero-length connectors."""

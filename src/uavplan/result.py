@@ -19,7 +19,11 @@ __all__ = ["Path", "Result", "Status", "read_path", "write_path"]
 
 
 class Status(StrEnum):
-    """Why a planner stopped. Only ``SUCCESS`` promises a feasible path."""
+    """Why a planner stopped. Only ``SUCCESS`` promises a feasible path.
+
+    ``NOT_FOUND``: a stochastic search used its budget without finding a path although the
+    goal is reachable on its lattice (``UNREACHABLE`` says that no path exists there).
+    """
 
     SUCCESS = "success"
     UNREACHABLE = "unreachable"
@@ -28,6 +32,7 @@ class Status(StrEnum):
     INVALID_GOAL = "invalid_goal"
     CANCELLED = "cancelled"
     INFEASIBLE = "infeasible"
+    NOT_FOUND = "not_found"
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,92 @@
+"""The classic 20 × 20 grid-ACO example (../shared/data/classic-aco-grid): best path length of
+``aco`` with 50 ants and 100 iterations over many seeds, beside the optimum 37.899 (8-connected,
+no corner cutting) and the peers measured in that folder's README.txt.
+
+    .venv/bin/python benchmarks/bench_classic_grid.py [--seeds 21]
+
+Writes benchmarks/results/classic_grid.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from _machine import machine_description
+from uavplan.grid import build_lattice
+from uavplan.planners import get_planner
+from uavplan.planners.aco import goal_distance_field
+from uavplan.scenario import scenario_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+GRID = ROOT.parent / "shared" / "data" / "classic-aco-grid" / "grid.json"
+RESULTS = Path(__file__).parent / "results" / "classic_grid.md"
+OPTIMUM = 37.899
+
+SETTINGS = {
+    "paper's eqs. 14–15 (defaults)": {},
+    "paper's eqs. + backtracking at dead ends": {"dead_end": "backtrack"},
+    "Elitist Ant System, e = 3": {"elitist": 3.0},
+    "geodesic heuristic (distance field)": {"heuristic": "geodesic"},
+}
+
+
+def classic_scenario(folder: Path):
+    grid = np.array(json.loads(GRID.read_text()), dtype=np.uint8)
+    np.save(folder / "grid.npy", grid)
+    return scenario_from_dict({"name": "classic-aco-grid", "start": [0.5, 0.5],
+                               "goal": [19.5, 19.5],
+                               "occupancy": {"file": "grid.npy", "format": "npy"}},
+                              base_dir=folder)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=21)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        scenario = classic_scenario(Path(folder))
+        lattice = build_lattice(scenario)
+        exact = goal_distance_field(lattice)[lattice.start_node]
+        lines = [
+            "# The classic 20 × 20 grid-ACO example",
+            "",
+            f"Machine: {machine_description()}.",
+            f"`aco`, 50 ants, 100 iterations, {args.seeds} seeds (0–{args.seeds - 1}), start "
+            "cell (0, 0), goal cell (19, 19), 8-connected without corner cutting; lattice "
+            f"optimum {exact:.3f} (README: {OPTIMUM}). Other parameters at their defaults "
+            "(α = 1, β = 7, ρ = 0.1, Q = 1, τ0 = 1) unless the row says otherwise "
+            "(`benchmarks/bench_classic_grid.py`).",
+            "",
+            "| setting | best length min / median / max | median gap | seeds at the optimum |"
+            " ant-steps/s |",
+            "|---|---|---|---|---|",
+        ]
+        for label, extra in SETTINGS.items():
+            planner = get_planner("aco", ants=50, iterations=100, **extra)
+            results = [planner.plan(scenario, seed=s) for s in range(args.seeds)]
+            lengths = np.array([r.metrics.length for r in results])
+            rate = (sum(r.stats["ant_steps"] for r in results)
+                    / sum(r.stats["search_time_s"] for r in results))
+            at_opt = int((lengths <= exact + 1e-6).sum())
+            lines.append(f"| {label} | {lengths.min():.2f} / {np.median(lengths):.2f} / "
+                         f"{lengths.max():.2f} | {100 * (np.median(lengths) / exact - 1):.2f}% "
+                         f"| {at_opt} of {args.seeds} | {rate:,.0f} |")
+    lines += [
+        "",
+        "Peers, from ../shared/data/classic-aco-grid/README.txt (3 seeds, min / median / max):",
+        "the classic MATLAB code 35.80 / 36.38 / 36.38 *with* corner cutting (optimum 34.385),",
+        "about 2.1 thousand ant-steps/s; the PythonRobotics pull request 36.38 / 40.04 / 41.46",
+        "with corner cutting, about 90 thousand; ShisatoYano's grid ACO 38.49 / 38.73 / 40.14",
+        "without corner cutting, about 220 thousand.",
+    ]
+    RESULTS.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

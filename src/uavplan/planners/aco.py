@@ -1,0 +1,331 @@
+"""One ant-colony engine and the paper's two planners on it.
+
+``aco`` is the paper's baseline (MODEL.md §7): map-frame grid, η = 1/‖j − D‖, deposit Q / L,
+blind to the mobile threats' cost. ``aco-apf`` is the proposed algorithm (§8, Steps 1–4):
+aligned-frame grid, each ant's clock, the APF heuristic and deposit Q / I. The two differ only
+in the parts plugged into :class:`ColonySetup`; the loop and the kernels are shared.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Annotated, ClassVar, Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from uavplan.grid import Lattice, build_lattice
+from uavplan.obstacles import StaticObstacles
+from uavplan.planners.base import (
+    Callback,
+    IterationInfo,
+    PlannerParams,
+    Termination,
+    finish,
+    lattice_path,
+    register,
+)
+from uavplan.planners.kernels import (
+    BEST_KEY,
+    BEST_NODES,
+    HISTORY_FIELDS,
+    ColonyState,
+    WalkSpec,
+    new_colony_state,
+    run_iterations,
+)
+from uavplan.potential import repulsive_potential
+from uavplan.result import Result, Status
+from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
+from uavplan.threats import P_CORE, ThreatTable
+
+__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "lattice_step_times", "warm_up"]
+
+_EPS = 1e-6
+
+
+class ACOParams(PlannerParams):
+    """Parameters shared by both colony planners (the paper uses one setting for both)."""
+
+    ants: Annotated[int, Field(ge=1, le=100_000, description="ants per iteration (m)")] = 50
+    iterations: Annotated[int, Field(ge=1, description="iterations (K)")] = 400
+    alpha: Annotated[float, Field(ge=0, description="pheromone exponent α (eq. 11)")] = 1.0
+    beta: Annotated[float, Field(ge=0, description="heuristic exponent β (eq. 11)")] = 7.0
+    rho: Annotated[float, Field(gt=0, lt=1, description="evaporation ρ ∈ (0, 1) (eq. 14)")] = 0.1
+    q: Annotated[float, Field(gt=0, description="pheromone intensity Q (eq. 15)")] = 1.0
+    tau0: Annotated[float, Field(gt=0, description="initial pheromone τ0")] = 1.0
+    max_steps: Annotated[int, Field(ge=0, description="moves before an ant dies; 0 = "
+                                                      "4 × (columns + rows)")] = 0
+    stagnation: Annotated[int, Field(ge=0, description="stop after this many iterations "
+                                                       "without improvement; 0 = off")] = 0
+    elitist: Annotated[float, Field(ge=0, description="extra deposit e·Q/quality_best on the "
+                                                      "best-so-far path each iteration (Elitist "
+                                                      "Ant System); 0 = the paper's eqs. 14–15")
+                       ] = 0.0
+    frame: Literal["default", "aligned", "map", "scenario"] = "default"
+    dead_end: Literal["die", "backtrack"] = "die"
+    heuristic: Literal["euclidean", "geodesic"] = "euclidean"
+    lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in η "
+                                                       "(aco-apf)")] = 1.0
+    lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
+                                                       "U_r in η (aco-apf)")] = 0.1
+    threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
+                                                    "cores")] = 1
+    snapshots: tuple[int, ...] = (100, 200, 300, 400)
+
+    @field_validator("snapshots")
+    @classmethod
+    def _positive(cls, value: tuple[int, ...]) -> tuple[int, ...]:
+        if any(i < 1 for i in value):
+            raise ValueError("snapshot iterations must be ≥ 1")
+        return value
+
+
+@dataclass(frozen=True)
+class ColonySetup:
+    """The plugged-in parts that make a colony planner one of the paper's two."""
+
+    lattice: Lattice
+    node_cost: np.ndarray
+    move_weight: float
+    lambda_t: float
+    optimise_cost: bool
+    step_dt: np.ndarray
+    t_start: float
+    t_goal: float
+
+
+def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
+    """Duration of each of the 8 moves: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
+    speed = scenario.uav.speed
+    if scenario.time_model == "step":
+        return np.full(8, lattice.spacing / speed)
+    return lattice.step_length / speed
+
+
+def goal_distance_field(lattice: Lattice) -> np.ndarray:
+    """Shortest lattice distance from every node to the goal node (inf where unreachable)."""
+    source, direction = np.nonzero(lattice.neighbors >= 0)
+    target = lattice.neighbors[source, direction]
+    graph = csr_matrix((lattice.step_length[direction], (source, target)),
+                       shape=(lattice.size, lattice.size))
+    return dijkstra(graph, directed=True, indices=lattice.goal_node)
+
+
+def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
+    speed = scenario.uav.speed
+    return (float(np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed,
+            float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node])) / speed)
+
+
+def _resolve_frame(params: ACOParams, default: str, scenario: Scenario) -> str:
+    if params.frame == "default":
+        return default
+    return scenario.grid.frame if params.frame == "scenario" else params.frame
+
+
+def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> WalkSpec:
+    lattice = setup.lattice
+    table = ThreatTable.from_scenario(scenario)
+    check_cores = table.count > 0 and bool(
+        ((table.params[:, P_CORE] + scenario.uav.radius) > 0).any())
+    return WalkSpec(
+        lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt, setup.node_cost,
+        (1.0 / (_EPS + setup.node_cost)) ** params.beta, setup.move_weight, setup.lambda_t, _EPS,
+        lattice.start_node, lattice.goal_node, lattice.start, lattice.goal, setup.t_start,
+        setup.t_goal, params.max_steps or 4 * (lattice.ncols + lattice.nrows),
+        params.dead_end == "backtrack", check_cores, scenario.uav.radius,
+        scenario.costs.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
+        params.beta, params.rho, params.q, params.elitist, params.stagnation)
+
+
+_compiled = False
+
+
+def warm_up() -> float:
+    """Compile (or load from numba's cache) the colony kernels once per process by planning a
+    tiny scenario with both variants; returns the seconds it took (0 once done)."""
+    global _compiled
+    if _compiled:
+        return 0.0
+    _compiled = True
+    started = time.perf_counter()
+    tiny = Scenario(name="warm-up", map=MapBounds(xmin=0, xmax=2, ymin=0, ymax=2),
+                    start=(0.5, 0.5), goal=(1.5, 1.5), grid=GridSpec(resolution=1.0),
+                    mobile_threats=[MobileThreat(center=(1.0, 1.0), radius=0.5)])
+    for colony in (ACO, ACOAPF):
+        colony(ants=2, iterations=2, snapshots=()).plan(tiny, seed=0)
+    return time.perf_counter() - started
+
+
+class _Colony:
+    """The shared engine: the search loop, history, snapshots and the Result."""
+
+    name: ClassVar[str]
+    default_frame: ClassVar[str]
+
+    def __init__(self, **params: object) -> None:
+        self.params = ACOParams(**params)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.params!r})"
+
+    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
+        """The variant's heuristic, deposit and clocks on ``lattice``."""
+        raise NotImplementedError
+
+    def _distance_to_goal(self, lattice: Lattice) -> np.ndarray:
+        if self.params.heuristic == "geodesic":
+            field = goal_distance_field(lattice)
+            return np.where(np.isfinite(field), field, 1e6)
+        return np.linalg.norm(lattice.xy - lattice.goal, axis=1)
+
+    def plan(self, scenario: Scenario, *, seed: int | None = None,
+             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+        """Run the colony on ``scenario``; see :class:`ACOParams` for the parameters."""
+        compile_s = warm_up()
+        started = time.perf_counter()
+        p = self.params
+        lattice = build_lattice(scenario, _resolve_frame(p, self.default_frame, scenario))
+        if lattice.start_node < 0:
+            return finish(self.name, scenario, seed, p, None, Status.INVALID_START,
+                          "the start is not free (inside a static threat, a blocked cell, or "
+                          "with no free connector to the grid)")
+        if lattice.goal_node < 0:
+            return finish(self.name, scenario, seed, p, None, Status.INVALID_GOAL,
+                          "the goal is not free (inside a static threat, a blocked cell, or "
+                          "with no free connector to the grid)")
+        if not np.isfinite(goal_distance_field(lattice)[lattice.start_node]):
+            return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
+                          "no sequence of free grid moves joins the start to the goal")
+        return self._search(scenario, self.setup(scenario, lattice), seed, time_limit, callback,
+                            started, compile_s)
+
+    def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
+                ) -> int:
+        """How many iterations the next kernel call runs: about 50 ms of work, ending at the
+        next snapshot, one at a time while a callback wants every iteration."""
+        if callback is not None or seconds_per_iteration <= 0:
+            return 1
+        left = self.params.iterations - done
+        count = max(1, min(left, int(0.05 / seconds_per_iteration)))
+        upcoming = [s for s in self.params.snapshots if s > done]
+        return min(count, min(upcoming) - done) if upcoming else count
+
+    def _search(self, scenario: Scenario, setup: ColonySetup, seed: int | None,
+                time_limit: float | None, callback: Callback | None, started: float,
+                compile_s: float) -> Result:
+        import numba
+
+        p = self.params
+        lattice = setup.lattice
+        spec = _walk_spec(setup, scenario, p)
+        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed)
+        history = np.full((p.iterations, len(HISTORY_FIELDS)), np.nan)
+        snapshots: dict[int, list[list[float]]] = {}
+        stop = Termination(p.iterations, time_limit, 0, started)
+        status, message = Status.SUCCESS, ""
+        numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
+        done = 0
+        search_started = time.perf_counter()
+        per_iteration = 0.0
+        try:
+            while not stop.reason:
+                count = self._chunks(done, per_iteration, callback)
+                tick = time.perf_counter()
+                ran = run_iterations(spec, state, count, history[done:done + count])
+                per_iteration = (time.perf_counter() - tick) / ran
+                done += ran
+                best = self._best_nodes(state)
+                if done in p.snapshots and best is not None:
+                    snapshots[done] = lattice.node_path_to_waypoints(best).tolist()
+                if callback is not None:
+                    row = history[done - 1]
+                    callback(IterationInfo(done, p.iterations, float(row[0]), float(row[1]),
+                                           float(row[3])))
+                stop.update(done, state.best[BEST_KEY])
+                if ran < count:
+                    stop.reason = "stagnation"
+        except KeyboardInterrupt:
+            status, message = Status.CANCELLED, f"cancelled after {done} iterations"
+            stop.reason = "cancelled"
+        search_s = time.perf_counter() - search_started
+        best = self._best_nodes(state)
+        path = None if best is None else lattice_path(lattice, best, scenario, setup.step_dt)
+        if path is None and status is Status.SUCCESS:
+            status = Status.TIMEOUT if stop.reason == "time_limit" else Status.NOT_FOUND
+            message = f"no ant reached the goal in {done} iterations"
+        stats = {"iterations": done, "ants": p.ants, "ant_steps": int(state.counters[0]),
+                 "plan_time_s": time.perf_counter() - started, "search_time_s": search_s,
+                 "compile_time_s": compile_s, "termination": stop.reason,
+                 "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
+                 "spacing": lattice.spacing, "max_steps": spec.max_steps}
+        return finish(self.name, scenario, seed, p, path, status, message,
+                      history=_history_lists(history[:done]), snapshots=snapshots, stats=stats)
+
+    @staticmethod
+    def _best_nodes(state: ColonyState) -> np.ndarray | None:
+        count = int(state.best[BEST_NODES])
+        return state.best_nodes[:count].copy() if count else None
+
+
+def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
+    """History columns as JSON-ready lists (None where no ant has succeeded yet)."""
+    return {name: [float(v) if np.isfinite(v) else None for v in history[:, i]]
+            for i, name in enumerate(HISTORY_FIELDS)}
+
+
+@register
+class ACO(_Colony):
+    """Classic grid ACO, the paper's baseline (MODEL.md §7, eqs. 11–15).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> result = ACO(ants=10, iterations=20).plan(
+    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> result.status.value, result.metrics.feasible
+    ('success', True)
+    """
+
+    name = "aco"
+    default_frame = "map"
+
+    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
+        """η_j = 1 / ‖j − D‖; deposit Q / L; threats' cost unseen (cores stay hard)."""
+        t_start, t_goal = _connector_times(lattice, scenario)
+        return ColonySetup(lattice, self._distance_to_goal(lattice), 0.0, 0.0, False,
+                           lattice_step_times(lattice, scenario), t_start, t_goal)
+
+
+@register
+class ACOAPF(_Colony):
+    """ACO guided by the artificial potential field, the paper's proposal (MODEL.md §8).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> result = ACOAPF(ants=10, iterations=20).plan(
+    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> result.status.value, result.stats["frame"]
+    ('success', 'aligned')
+    """
+
+    name = "aco-apf"
+    default_frame = "aligned"
+
+    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
+        """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
+        h_j = w_F ‖j − D‖; deposit Q / I."""
+        obstacles = StaticObstacles.from_scenario(scenario)
+        influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
+        repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
+        repulsion = np.where(np.isfinite(repulsion), repulsion, 0.0)
+        w_f = scenario.costs.fuel_weight
+        node_cost = w_f * self._distance_to_goal(lattice) + self.params.lambda_r * repulsion
+        t_start, t_goal = _connector_times(lattice, scenario)
+        return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True,
+                           lattice_step_times(lattice, scenario), t_start, t_goal)

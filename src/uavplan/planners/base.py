@@ -1,0 +1,174 @@
+"""What every planner shares: parameters, the registry, termination and the Result assembly.
+
+A planner is its hyperparameters (validated at construction, frozen) and one call,
+``plan(scenario, *, seed, time_limit, callback) -> Result``. Run state lives inside the call.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from uavplan.evaluate import evaluate
+from uavplan.grid import Lattice
+from uavplan.result import Path, Result, Status
+from uavplan.scenario import Scenario, ScenarioError
+
+__all__ = [
+    "IterationInfo",
+    "Planner",
+    "PlannerParams",
+    "Termination",
+    "finish",
+    "get_planner",
+    "lattice_path",
+    "planner_names",
+    "register",
+]
+
+
+class PlannerParams(BaseModel):
+    """Base of every planner's parameters: frozen, unknown names refused."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+@dataclass(frozen=True)
+class IterationInfo:
+    """What an iterative planner reports to its callback after each iteration."""
+
+    iteration: int
+    iterations: int
+    best_cost: float
+    best_length: float
+    success_rate: float
+
+
+Callback = Callable[[IterationInfo], None]
+
+
+class Planner(Protocol):
+    """The one planner interface (OMPL's Planner, scikit-learn's estimator rule)."""
+
+    name: ClassVar[str]
+    params: PlannerParams
+
+    def plan(self, scenario: Scenario, *, seed: int | None = None,
+             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+        """Plan a path for ``scenario``; never raises for a planning outcome."""
+        ...
+
+
+_REGISTRY: dict[str, type] = {}
+
+
+def register(cls: type) -> type:
+    """Class decorator: make a planner available by its ``name``."""
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def planner_names() -> list[str]:
+    """Names of every registered planner."""
+    import uavplan.planners  # noqa: F401  (importing the package registers the planners)
+
+    return sorted(_REGISTRY)
+
+
+def get_planner(name: str, **params: Any) -> Planner:
+    """A planner by registry name with validated parameters.
+
+    Raises :class:`ScenarioError` naming the parameter for an unknown name or a bad value.
+
+    Examples
+    --------
+    >>> get_planner("aco", ants=20).params.ants
+    20
+    """
+    names = planner_names()
+    if name not in _REGISTRY:
+        raise ScenarioError("planner", "name", f"unknown planner; choose from {', '.join(names)}",
+                            name)
+    cls = _REGISTRY[name]
+    try:
+        return cls(**params)
+    except ValidationError as exc:
+        error = exc.errors(include_url=False)[0]
+        loc = ".".join(str(p) for p in error["loc"])
+        problem = "unknown parameter" if error["type"] == "extra_forbidden" else error["msg"]
+        raise ScenarioError(f"planner {name}", loc, problem.removeprefix("Value error, "),
+                            error.get("input")) from None
+
+
+@dataclass
+class Termination:
+    """Composable stopping rule: iterations | time limit | stagnation (whichever comes first)."""
+
+    iterations: int
+    time_limit: float | None = None
+    stagnation: int = 0
+    started: float = field(default_factory=time.perf_counter)
+    reason: str = ""
+    _best: float = np.inf
+    _since: int = 0
+
+    def update(self, iteration: int, best: float) -> bool:
+        """Record the best value after ``iteration`` (1-based); True when the run should stop."""
+        if best < self._best - 1e-12:
+            self._best, self._since = best, 0
+        else:
+            self._since += 1
+        if iteration >= self.iterations:
+            self.reason = "iterations"
+        elif self.time_limit is not None and self.elapsed >= self.time_limit:
+            self.reason = "time_limit"
+        elif self.stagnation and self._since >= self.stagnation:
+            self.reason = "stagnation"
+        return bool(self.reason)
+
+    @property
+    def elapsed(self) -> float:
+        """Seconds since the run started."""
+        return time.perf_counter() - self.started
+
+
+def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
+                 step_dt: np.ndarray, start_time: float = 0.0) -> Path:
+    """A lattice node sequence as a timed path S, nodes, D (MODEL.md §4 time models).
+
+    Lattice moves take ``step_dt[d]``; connectors from S and to D take length / v.
+    """
+    nodes = np.asarray(nodes, dtype=np.int64)
+    waypoints = lattice.node_path_to_waypoints(nodes)
+    speed = scenario.uav.speed
+    times = [start_time]
+    first = np.linalg.norm(lattice.xy[nodes[0]] - lattice.start)
+    if first > 1e-12:
+        times.append(times[-1] + first / speed)
+    times.extend(times[-1] + np.cumsum(step_dt[lattice.move_directions(nodes)]))
+    last = np.linalg.norm(lattice.goal - lattice.xy[nodes[-1]])
+    if last > 1e-12:
+        times.append(times[-1] + last / speed)
+    return Path(waypoints, np.asarray(times))
+
+
+def finish(planner: str, scenario: Scenario, seed: int | None, params: PlannerParams,
+           path: Path | None, status: Status, message: str = "", **extra: Any) -> Result:
+    """Score ``path`` with the evaluator and build the Result.
+
+    A path the evaluator finds infeasible never leaves as a success: its status becomes
+    ``infeasible`` with the violation as the message.
+    """
+    metrics = None
+    if path is not None:
+        metrics = evaluate(scenario, path.waypoints, path.times)
+        if status is Status.SUCCESS and not metrics.feasible:
+            status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
+    return Result(planner=planner, status=status, scenario=scenario.name, seed=seed,
+                  params=params.model_dump(mode="json"), path=path, metrics=metrics,
+                  message=message, **extra)

@@ -1,0 +1,111 @@
+"""Figures: the scenario, paths, convergence curves. matplotlib is imported only here, inside
+the functions; each takes ``ax=None`` and returns the axes it drew on."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from uavplan.occupancy import load_occupancy
+from uavplan.scenario import Scenario
+from uavplan.threats import ThreatTable
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario", "save_figure"]
+
+PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
+                  "optimal": "tab:green"}
+MOBILE_COLORS = ("tab:blue", "tab:red", "tab:purple", "tab:brown", "tab:cyan")
+
+
+def _axes(ax: Axes | None) -> Axes:
+    if ax is not None:
+        return ax
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt.figure(figsize=(6, 6)).add_subplot()
+
+
+def plot_scenario(scenario: Scenario, ax: Axes | None = None,
+                  times: Sequence[float] = (0.0,), track_until: float | None = None) -> Axes:
+    """Draw the map, static threats with influence rings, mobile threats at ``times`` with
+    their tracks up to ``track_until``, S and D."""
+    from matplotlib.patches import Circle
+
+    ax = _axes(ax)
+    b = scenario.bounds
+    if scenario.occupancy is not None:
+        blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
+        s = scenario.occupancy.cell_size
+        ax.imshow(blocked, cmap="Greys", origin="lower", vmin=0, vmax=1.5,
+                  extent=(0, blocked.shape[1] * s, 0, blocked.shape[0] * s))
+    for i, threat in enumerate(scenario.static_threats):
+        color = ("gold", "yellowgreen")[i % 2]
+        ax.add_patch(Circle(threat.center, threat.radius, color=color, alpha=0.8, lw=0))
+        if threat.influence > 0:
+            ax.add_patch(Circle(threat.center, threat.radius + threat.influence, fill=False,
+                                ls=":", color=color, lw=0.8))
+    table = ThreatTable.from_scenario(scenario)
+    horizon = track_until if track_until is not None else max(times, default=0.0)
+    track_t = np.linspace(0.0, max(horizon, 1e-9), 100)
+    tracks = table.positions(track_t)
+    for k in range(table.count):
+        color = MOBILE_COLORS[k % len(MOBILE_COLORS)]
+        ax.plot(tracks[:, k, 0], tracks[:, k, 1], color=color, lw=0.8, ls="--")
+        for j, t in enumerate(times):
+            x, y = table.positions(t)[k]
+            ax.add_patch(Circle((x, y), table.radii(t)[k], color=color,
+                                alpha=0.10 + 0.25 * (j + 1) / len(times), lw=0))
+            core = table.params[k, 2]
+            if core > 0:
+                ax.add_patch(Circle((x, y), core, color=color, alpha=0.8, lw=0))
+    ax.plot(*scenario.start, "k^", ms=8, label="S")
+    ax.plot(*scenario.goal, "k*", ms=11, label="D")
+    ax.set_xlim(b.xmin, b.xmax)
+    ax.set_ylim(b.ymin, b.ymax)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    return ax
+
+
+def plot_path(waypoints: Any, ax: Axes | None = None, label: str | None = None,
+              color: str | None = None, **style: Any) -> Axes:
+    """Draw a polyline path."""
+    ax = _axes(ax)
+    points = np.asarray(waypoints, dtype=float)
+    ax.plot(points[:, 0], points[:, 1], "-", lw=style.pop("lw", 1.8), label=label,
+            color=color or PLANNER_COLORS.get(label or ""), **style)
+    return ax
+
+
+def plot_convergence(series: Mapping[str, Sequence[float | None]], ax: Axes | None = None,
+                     ylabel: str = "best path length (m)") -> Axes:
+    """Draw one curve per label against iteration (Figs. 6–7)."""
+    ax = _axes(ax)
+    for label, values in series.items():
+        y = np.array([np.nan if v is None else v for v in values], dtype=float)
+        ax.plot(np.arange(1, len(y) + 1), y, label=label,
+                color=PLANNER_COLORS.get(label))
+    ax.set_xlabel("iteration")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return ax
+
+
+def save_figure(ax: Axes, file: Any, dpi: int = 120) -> None:
+    """Save the figure holding ``ax`` and close it."""
+    import matplotlib.pyplot as plt
+
+    figure = ax.get_figure()
+    figure.tight_layout()
+    figure.savefig(file, dpi=dpi)
+    plt.close(figure)

@@ -1,0 +1,238 @@
+"""The colony planners (MODEL.md §7–8): kernel against eqs. 11–15, seeds, statuses, quality."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import chisquare
+
+from conftest import SHARED, make_scenario
+from uavplan import Status, bundled_scenario, load_scenario
+from uavplan.evaluate import evaluate
+from uavplan.grid import build_lattice
+from uavplan.planners import get_planner
+from uavplan.planners.kernels import (
+    ANT_SUCCESS,
+    WalkSpec,
+    deposit,
+    new_colony_state,
+    walk_colony,
+)
+from uavplan.potential import mobile_cost
+from uavplan.scenario import scenario_from_dict
+from uavplan.threats import ThreatTable
+
+EPS = 1e-6
+
+
+def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, beta, ants,
+                 start_node):
+    """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
+    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
+                    node_cost, (1 / (EPS + node_cost)) ** beta, move_weight, lambda_t, EPS,
+                    start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 1, False,
+                    False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0)
+    state = new_colony_state(ants, lattice.size, 1, 1.0, 7)
+    state.tau[:] = tau
+    walk_colony(spec, state)
+    return state.moves[:, 0]
+
+
+def test_classic_transition_frequencies_follow_eq_11() -> None:
+    scenario = make_scenario(static_threats=[], mobile_threats=[], start=[0.5, 0.5],
+                             goal=[4.5, 3.5], map={"xmin": 0, "xmax": 5, "ymin": 0, "ymax": 4},
+                             grid={"resolution": 1.0, "frame": "map"})
+    lattice = build_lattice(scenario)
+    centre = 1 * lattice.ncols + 1  # (col 1, row 1) at (1.5, 1.5): all 8 moves allowed
+    tau = np.ones((lattice.size, 8))
+    tau[centre] = [1.0, 2.0, 0.5, 1.5, 1.0, 3.0, 0.25, 1.0]
+    node_cost = np.linalg.norm(lattice.xy - lattice.goal, axis=1)
+    alpha, beta = 1.3, 2.0
+    # Hand-computed eq. 11: P_d ∝ τ_d^α η_d^β, η = 1/(‖j − D‖ + ε), D = (4.5, 3.5). The
+    # neighbours E, NE, N, NW, W, SW, S, SE of (1.5, 1.5) lie (2, 2), (2, 1), (3, 1), (4, 1),
+    # (4, 2), (4, 3), (3, 3), (2, 3) from D:
+    dist = [math.sqrt(8), math.sqrt(5), math.sqrt(10), math.sqrt(17), math.sqrt(20), 5.0,
+            math.sqrt(18), math.sqrt(13)]
+    weights = np.array([tau[centre, d] ** alpha * (1 / (dist[d] + EPS)) ** beta
+                        for d in range(8)])
+    expected = weights / weights.sum()
+    ants = 60_000
+    chosen = _first_moves(lattice, tau, node_cost, 0.0, 0.0, ThreatTable.from_threats([]),
+                          alpha, beta, ants, centre)
+    counts = np.bincount(chosen, minlength=8)
+    assert chisquare(counts, expected * ants).pvalue > 1e-3
+    # and the test has power: a different β is rejected
+    wrong = np.array([tau[centre, d] ** alpha * (1 / dist[d]) ** 1.5 for d in range(8)])
+    assert chisquare(counts, wrong / wrong.sum() * ants).pvalue < 1e-6
+
+
+def test_apf_transition_frequencies_follow_eq_11_with_the_apf_heuristic() -> None:
+    scenario = make_scenario(static_threats=[], start=[0.5, 0.5], goal=[2.5, 2.5],
+                             map={"xmin": 0, "xmax": 3, "ymin": 0, "ymax": 3},
+                             grid={"resolution": 1.0, "frame": "map"},
+                             mobile_threats=[{"center": [2.2, 1.0], "velocity": [0.0, 0.3],
+                                              "radius": 2.0, "weight": 2.0}])
+    lattice = build_lattice(scenario)
+    table = ThreatTable.from_scenario(scenario)
+    centre, lambda_t, w_f = 4, 1.5, 1.0
+    h = w_f * np.linalg.norm(lattice.xy - lattice.goal, axis=1)
+    tau = np.ones((lattice.size, 8))
+    # η_ij = 1 / (ε + w_F d_ij + λ_T d_ij c_mob(mid, t_mid) + h_j) (MODEL §8), t_mid = d_ij / 2.
+    weights = []
+    for d in range(8):
+        j = lattice.neighbors[centre, d]
+        d_ij = lattice.step_length[d]
+        mid = 0.5 * (lattice.xy[centre] + lattice.xy[j])
+        c = float(mobile_cost(mid, d_ij / 2, table))
+        weights.append((1 / (EPS + w_f * d_ij + lambda_t * d_ij * c + h[j])) ** 3.0)
+    expected = np.array(weights) / sum(weights)
+    ants = 60_000
+    chosen = _first_moves(lattice, tau, h, w_f, lambda_t, table, 1.0, 3.0, ants, centre)
+    counts = np.bincount(chosen, minlength=8)
+    assert chisquare(counts, expected * ants).pvalue > 1e-3
+
+
+def test_one_pheromone_update_equals_eqs_14_and_15() -> None:
+    tau = np.full((4, 8), 2.0)
+    paths = np.array([[0, 1, 3, 0], [0, 2, 0, 0], [0, 1, 0, 0]])
+    moves = np.array([[0, 2, 0, 0], [2, 0, 0, 0], [0, 0, 0, 0]])
+    lengths = np.array([3, 2, 2])
+    status = np.array([ANT_SUCCESS, ANT_SUCCESS, 1])  # the third ant died
+    quality = np.array([4.0, 5.0, np.inf])
+    deposit(tau, 0.25, 2.0, paths, moves, lengths, status, quality, np.zeros(0, dtype=np.int64),
+            np.zeros(0, dtype=np.int64), 0, 0.0)
+    # τ ← (1 − 0.25)·2 = 1.5 everywhere; ant 0 adds Q/L = 2/4 = 0.5 on (0, E) and (1, N);
+    # ant 1 adds 2/5 = 0.4 on (0, N); the dead ant adds nothing.
+    expected = np.full((4, 8), 1.5)
+    expected[0, 0] += 0.5
+    expected[1, 2] += 0.5
+    expected[0, 2] += 0.4
+    np.testing.assert_allclose(tau, expected)
+
+
+@pytest.mark.parametrize("name", ["aco", "aco-apf"])
+def test_same_seed_same_result_different_seed_different_path(name) -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    planner = get_planner(name, ants=20, iterations=30)
+    a = planner.plan(scenario, seed=11)
+    b = planner.plan(scenario, seed=11)
+    c = planner.plan(scenario, seed=12)
+    assert a.to_dict()["path"] == b.to_dict()["path"]
+    assert a.history == b.history
+    assert a.path.waypoints.shape != c.path.waypoints.shape or not np.array_equal(
+        a.path.waypoints, c.path.waypoints)
+
+
+@pytest.mark.parametrize("name", ["aco", "aco-apf"])
+def test_threads_do_not_change_the_result(name) -> None:
+    scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
+    one = get_planner(name, ants=16, iterations=20, threads=1).plan(scenario, seed=5)
+    two = get_planner(name, ants=16, iterations=20, threads=2).plan(scenario, seed=5)
+    assert one.to_dict()["path"] == two.to_dict()["path"]
+
+
+@pytest.mark.parametrize("name", ["aco", "aco-apf"])
+def test_result_contract(name) -> None:
+    scenario = load_scenario(bundled_scenario("paper-set3-mixed"))
+    result = get_planner(name, ants=20, iterations=60, snapshots=(10, 50)).plan(scenario, seed=2)
+    assert result.status is Status.SUCCESS and result.metrics.feasible
+    np.testing.assert_allclose(result.path.waypoints[0], scenario.start)
+    np.testing.assert_allclose(result.path.waypoints[-1], scenario.goal)
+    assert (np.diff(result.path.times) > 0).all()
+    again = evaluate(scenario, result.path.waypoints, result.path.times)
+    assert again == result.metrics
+    objective = "best_length" if name == "aco" else "best_cost"  # what each variant minimises
+    best = [c for c in result.history[objective] if c is not None]
+    assert all(b2 <= b1 + 1e-12 for b1, b2 in itertools.pairwise(best))
+    assert len(result.history["success_rate"]) == 60
+    assert set(result.snapshots) == {10, 50}
+    assert result.stats["ant_steps"] > 0 and result.stats["iterations"] == 60
+    assert result.seed == 2 and result.params["ants"] == 20
+    straight = evaluate(scenario, [scenario.start, scenario.goal])
+    assert result.metrics.length >= straight.length - 1e-9
+
+
+def test_aco_apf_has_lower_mean_threat_cost_than_aco_on_the_mixed_sets() -> None:
+    seeds = range(10)
+    for i in (1, 2, 3):
+        scenario = load_scenario(bundled_scenario(f"paper-set{i}-mixed"))
+        cost = {name: np.mean([get_planner(name, iterations=200).plan(scenario, seed=s)
+                               .metrics.threat_cost for s in seeds])
+                for name in ("aco", "aco-apf")}
+        assert cost["aco-apf"] < cost["aco"], (i, cost)
+
+
+def _classic_grid(tmp_path):
+    grid = np.array(json.loads((SHARED / "data" / "classic-aco-grid" / "grid.json").read_text()),
+                    dtype=np.uint8)
+    np.save(tmp_path / "grid.npy", grid)
+    return scenario_from_dict({"name": "classic-aco-grid", "start": [0.5, 0.5],
+                               "goal": [19.5, 19.5],
+                               "occupancy": {"file": "grid.npy", "format": "npy"}},
+                              base_dir=tmp_path)
+
+
+def test_classic_grid_median_within_one_percent_of_the_optimum(tmp_path) -> None:
+    scenario = _classic_grid(tmp_path)
+    planner = get_planner("aco", ants=50, iterations=100, elitist=3.0)
+    lengths = [planner.plan(scenario, seed=s).metrics.length for s in range(11)]
+    assert np.median(lengths) <= 37.899 * 1.01
+    assert min(lengths) >= 37.899 - 1e-3  # no path beats the optimum
+
+
+def test_start_goal_and_reachability_statuses(tmp_path) -> None:
+    inside = make_scenario(start=[5.0, 4.5])
+    assert get_planner("aco", iterations=5).plan(inside).status is Status.INVALID_START
+    assert get_planner("aco-apf", iterations=5).plan(
+        make_scenario(goal=[5.0, 4.5])).status is Status.INVALID_GOAL
+    ring = [{"center": [9.0 + 1.6 * math.cos(a), 8.0 + 1.6 * math.sin(a)], "radius": 0.6}
+            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
+    enclosed = make_scenario(static_threats=ring)
+    for name in ("aco", "aco-apf"):
+        result = get_planner(name).plan(enclosed, seed=1)
+        assert result.status is Status.UNREACHABLE and result.path is None
+
+
+def test_cancel_returns_the_best_path_so_far() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+
+    def interrupt(info) -> None:
+        if info.iteration == 5:
+            raise KeyboardInterrupt
+
+    result = get_planner("aco-apf", ants=10).plan(scenario, seed=1, callback=interrupt)
+    assert result.status is Status.CANCELLED and result.metrics.feasible
+    assert result.stats["iterations"] == 5
+
+
+def test_time_limit_and_stagnation_stop_the_run() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+    timed = get_planner("aco", ants=10, iterations=10**6).plan(scenario, seed=1, time_limit=0.3)
+    assert timed.stats["termination"] == "time_limit" and timed.ok
+    flat = get_planner("aco", ants=10, iterations=10**6, stagnation=15).plan(scenario, seed=1)
+    assert flat.stats["termination"] == "stagnation" and flat.ok
+
+
+def test_mobile_cores_are_never_entered() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
+    cored = scenario.model_copy(update={"mobile_threats": [
+        t.model_copy(update={"core_radius": 1.0}) for t in scenario.mobile_threats]})
+    for name in ("aco", "aco-apf"):
+        result = get_planner(name, ants=20, iterations=50).plan(cored, seed=3)
+        assert result.ok and result.metrics.min_mobile_clearance > 0
+
+
+@pytest.mark.parametrize(("params", "field"), [
+    ({"rho": 1.0}, "rho"), ({"rho": 0.0}, "rho"), ({"ants": 0}, "ants"),
+    ({"iterations": 0}, "iterations"), ({"alpha": -1}, "alpha"), ({"beta": -0.5}, "beta"),
+    ({"colour": 1}, "colour"),
+])
+def test_bad_parameters_name_the_field(params, field) -> None:
+    from uavplan import ScenarioError
+
+    with pytest.raises(ScenarioError, match=f": {field}: "):
+        get_planner("aco", **params)
