@@ -94,6 +94,18 @@ class MovingAIQuery:
     start: tuple[int, int]
     goal: tuple[int, int]
     optimal_length: float
+    printed_decimals: int
+
+    @property
+    def tolerance(self) -> float:
+        """How far a length may differ from ``optimal_length``: 1e-6 relative, or half a unit
+        of the last printed digit where the file prints fewer digits than that."""
+        return max(1e-6 * self.optimal_length, 0.5 * 10.0 ** -self.printed_decimals)
+
+    def points(self, cell_size: float = 1.0) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Start and goal as map points: cell centres ((x + 0.5) s, (y + 0.5) s)."""
+        return (((self.start[0] + 0.5) * cell_size, (self.start[1] + 0.5) * cell_size),
+                ((self.goal[0] + 0.5) * cell_size, (self.goal[1] + 0.5) * cell_size))
 
 
 def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
@@ -107,7 +119,8 @@ def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
         if len(parts) != 9:
             raise ScenarioError(f"{source}:{number}", "", "expected 9 tab-separated fields",
                                 line)
+        decimals = len(parts[8].partition(".")[2])
         queries.append(MovingAIQuery(int(parts[0]), parts[1], int(parts[2]), int(parts[3]),
                                      (int(parts[4]), int(parts[5])),
-                                     (int(parts[6]), int(parts[7])), float(parts[8])))
+                                     (int(parts[6]), int(parts[7])), float(parts[8]), decimals))
     return queries

@@ -15,11 +15,13 @@ from uavplan.threats import P_CORE, P_WEIGHT, ThreatTable, threat_position, thre
 __all__ = [
     "attractive_force",
     "attractive_potential",
+    "field_from_states",
     "mobile_cost",
     "mobile_field",
     "mobile_field_at",
     "repulsive_force",
     "repulsive_potential",
+    "threat_states_at",
 ]
 
 
@@ -73,19 +75,28 @@ def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
 
 
 @njit(cache=True, nogil=True)
-def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots: np.ndarray,
-                    params: np.ndarray) -> tuple[float, float]:
-    """Σ_k c_k at (x, y, t), c_k = T_k (X − p_k(t)) / d³ for d ≤ R_k(t) (eqs. 2–5).
+def threat_states_at(t: float, knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
+                     out: np.ndarray) -> None:
+    """Fill ``out[k] = (x, y, R_k(t))`` for every mobile threat at time ``t``."""
+    for k in range(params.shape[0]):
+        out[k, 0], out[k, 1] = threat_position(k, t, knot_start, knots, params)
+        out[k, 2] = threat_radius(k, t, params)
+
+
+@njit(cache=True, nogil=True)
+def field_from_states(x: float, y: float, states: np.ndarray, params: np.ndarray
+                      ) -> tuple[float, float]:
+    """Σ_k c_k at (x, y), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), with the threats at
+    ``states`` (rows x, y, R_k as :func:`threat_states_at` writes them).
 
     d is floored at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays
     finite at a threat's centre.
     """
     cx = 0.0
     cy = 0.0
-    for k in range(params.shape[0]):
-        radius = threat_radius(k, t, params)
-        px, py = threat_position(k, t, knot_start, knots, params)
-        dx, dy = x - px, y - py
+    for k in range(states.shape[0]):
+        radius = states[k, 2]
+        dx, dy = x - states[k, 0], y - states[k, 1]
         d = math.hypot(dx, dy)
         if radius <= 0.0 or d > radius or d == 0.0:
             continue
@@ -94,6 +105,16 @@ def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots:
         cx += scale * dx
         cy += scale * dy
     return cx, cy
+
+
+@njit(cache=True, nogil=True)
+def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> tuple[float, float]:
+    """Σ_k c_k at (x, y, t) (eqs. 2–5): the threats placed at ``t``, then
+    :func:`field_from_states`."""
+    states = np.empty((params.shape[0], 3))
+    threat_states_at(t, knot_start, knots, params, states)
+    return field_from_states(x, y, states, params)
 
 
 @njit(cache=True)

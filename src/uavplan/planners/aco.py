@@ -223,7 +223,8 @@ class _Colony:
         p = self.params
         lattice = setup.lattice
         spec = _walk_spec(setup, scenario, p)
-        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed)
+        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed,
+                                 len(scenario.mobile_threats))
         history = np.full((p.iterations, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
         stop = Termination(p.iterations, time_limit, 0, started)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit, prange
 
 from uavplan.evaluate import subpath_threat_cost
-from uavplan.potential import mobile_field_at
+from uavplan.potential import field_from_states, threat_states_at
 from uavplan.threats import P_CORE, segment_min_distance
 
 __all__ = ["ANT_DEAD_END", "ANT_STEP_LIMIT", "ANT_SUCCESS", "HISTORY_FIELDS", "ColonyState",
@@ -74,6 +74,7 @@ class ColonyState(NamedTuple):
     seeds: np.ndarray
     visited: np.ndarray
     scratch: np.ndarray
+    threat_scratch: np.ndarray
     paths: np.ndarray
     moves: np.ndarray
     lengths: np.ndarray
@@ -87,8 +88,8 @@ class ColonyState(NamedTuple):
     counters: np.ndarray
 
 
-def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: int | None
-                  ) -> ColonyState:
+def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: int | None,
+                     threats: int = 0) -> ColonyState:
     """Fresh run state: τ = τ0, one SplitMix64 state per ant from the run's SeedSequence."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     return ColonyState(
@@ -96,6 +97,7 @@ def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: i
         seeds=rng.integers(0, 2**64, size=ants, dtype=np.uint64),
         visited=np.zeros((ants, nodes), dtype=bool),
         scratch=np.zeros((ants, 8)),
+        threat_scratch=np.zeros((ants, 2, threats, 3)),
         paths=np.zeros((ants, max_steps + 1), dtype=np.int64),
         moves=np.zeros((ants, max_steps + 1), dtype=np.int64),
         lengths=np.zeros(ants, dtype=np.int64),
@@ -152,16 +154,22 @@ def _power(x: float, exponent: float) -> float:
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _transition_weights(cur: int, clock: float, weights: np.ndarray, visited: np.ndarray,
-                        tau: np.ndarray, spec: WalkSpec) -> float:
+def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
+                        visited: np.ndarray, tau: np.ndarray, spec: WalkSpec) -> float:
     """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum.
 
     η_ij = 1 / (ε + move_weight·d_ij + λ_T d_ij c_mob(mid_ij, t_mid) + node_cost[j]). With
     move_weight = λ_T = 0 it depends on j alone and ``eta_beta[j]`` holds η_j^β precomputed:
     the classic η_j = 1/‖j − D‖ of MODEL §7; otherwise it is the APF heuristic of MODEL §8.
+    Moves of one parity of :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a duration, so
+    the threats are placed once per parity in ``threats`` (2 × n × 3 work space).
     """
     xy, step_len, step_dt = spec.xy, spec.step_len, spec.step_dt
     dynamic = spec.move_weight > 0.0 or spec.lambda_t > 0.0
+    if spec.lambda_t > 0.0:  # threats at the middle of an axis (0) and a diagonal (1) move
+        for parity in range(2):
+            threat_states_at(clock + 0.5 * step_dt[parity], spec.knot_start, spec.knots,
+                             spec.threat_params, threats[parity])
     total = 0.0
     for d in range(8):
         weights[d] = 0.0
@@ -176,10 +184,9 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, visited: np
         if dynamic:
             g = spec.move_weight * step_len[d] + spec.node_cost[j]
             if spec.lambda_t > 0.0:
-                fx, fy = mobile_field_at(0.5 * (xy[cur, 0] + xy[j, 0]),
-                                         0.5 * (xy[cur, 1] + xy[j, 1]),
-                                         clock + 0.5 * step_dt[d], spec.knot_start, spec.knots,
-                                         spec.threat_params)
+                fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
+                                           0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1],
+                                           spec.threat_params)
                 g += spec.lambda_t * step_len[d] * math.hypot(fx, fy)
             eta_b = _power(1.0 / (spec.eps + g), spec.beta)
         else:
@@ -264,7 +271,8 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     while taken < spec.max_steps:
         if cur == spec.goal_node:
             break
-        total = _transition_weights(cur, clock, weights, seen, st.tau, spec)
+        total = _transition_weights(cur, clock, weights, st.threat_scratch[a], seen, st.tau,
+                                    spec)
         taken += 1
         if total <= 0.0:
             if not spec.backtrack or n == 1:

@@ -1,0 +1,56 @@
+"""Cost of ``optimal`` against its time resolution (``time_model: distance``).
+
+For ``time_model: distance`` the time-expanded search merges labels that reach a node in the same
+time bucket; this measures the optimum found against the bucket width on every bundled scenario.
+
+    .venv/bin/python benchmarks/bench_optimal_resolution.py
+
+Writes benchmarks/results/optimal_resolution.md.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from _machine import machine_description
+from uavplan import bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.planners import get_planner
+
+RESULTS = Path(__file__).parent / "results" / "optimal_resolution.md"
+FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+
+
+def main() -> None:
+    header = " | ".join(f"h/{round(1 / f)}v" if f < 1 else "h/v" for f in FRACTIONS)
+    lines = [
+        "# `optimal`: total cost against time resolution",
+        "",
+        f"Machine: {machine_description()}.",
+        "Bundled scenarios (`time_model: distance`, aligned lattice, h' ≈ 0.5 m, v = 1 m/s); "
+        "optimum I* for time buckets of h'/v down to h'/(16 v), then the plan time of the "
+        "default h'/(4 v) (`benchmarks/bench_optimal_resolution.py`).",
+        "",
+        f"| scenario | {header} | spread | time at h/4v (s) | states at h/4v |",
+        "|---|" + "---|" * (len(FRACTIONS) + 3),
+    ]
+    for name in bundled_scenarios():
+        scenario = load_scenario(bundled_scenario(name))
+        h = get_planner("astar").plan(scenario).stats["spacing"] / scenario.uav.speed
+        costs = []
+        default = None
+        for fraction in FRACTIONS:
+            result = get_planner("optimal", time_resolution=h * fraction,
+                                 max_states=200_000_000).plan(scenario)
+            costs.append(result.metrics.total_cost)
+            if fraction == 0.25:
+                default = result
+        spread = max(costs) - min(costs)
+        lines.append(f"| {name} | " + " | ".join(f"{c:.4f}" for c in costs)
+                     + f" | {spread:.2e} | {default.stats['plan_time_s']:.2f} | "
+                       f"{default.stats['states']:,} |")
+    RESULTS.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

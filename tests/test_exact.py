@@ -1,0 +1,135 @@
+"""The exact planners (MODEL.md §9) against independent truth."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from conftest import MOVINGAI, make_scenario
+from uavplan import ScenarioError, Status, bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.evaluate import evaluate
+from uavplan.grid import build_lattice
+from uavplan.occupancy import read_movingai_scen
+from uavplan.planners import get_planner
+from uavplan.planners.aco import lattice_step_times
+from uavplan.planners.base import lattice_path
+from uavplan.planners.exact_kernels import astar_lattice
+from uavplan.scenario import scenario_from_dict
+
+MAPS = ["arena", "den520d", "Boston_0_256", "8room_000", "maze512-1-0", "random512-20-0"]
+
+
+def _map_scenario(name: str, start, goal):
+    return scenario_from_dict({"name": name, "start": list(start), "goal": list(goal),
+                               "occupancy": {"file": str(MOVINGAI / f"{name}.map"),
+                                             "format": "movingai"}})
+
+
+@pytest.mark.parametrize("name", MAPS)
+def test_astar_matches_movingai_optimal_lengths(name) -> None:
+    queries = read_movingai_scen(MOVINGAI / f"{name}.map.scen")
+    rng = np.random.default_rng(2012)
+    sample = [queries[i] for i in rng.choice(len(queries), size=6, replace=False)]
+    start, goal = sample[0].points()
+    lattice = build_lattice(_map_scenario(name, start, goal))
+    for query in sample:
+        (sx, sy), (gx, gy) = query.start, query.goal
+        length, nodes, _ = astar_lattice(lattice.neighbors, lattice.step_length, lattice.ncols,
+                                         lattice.spacing, sy * lattice.ncols + sx,
+                                         gy * lattice.ncols + gx)
+        assert abs(length - query.optimal_length) <= query.tolerance, query
+        # the path is a chain of allowed moves
+        assert (lattice.move_directions(nodes) >= 0).all()
+
+
+def test_astar_planner_on_a_movingai_query_is_feasible() -> None:
+    query = read_movingai_scen(MOVINGAI / "den520d.map.scen")[-1]
+    start, goal = query.points()
+    result = get_planner("astar").plan(_map_scenario("den520d", start, goal))
+    assert result.ok and result.metrics.feasible
+    assert abs(result.metrics.length - query.optimal_length) <= query.tolerance
+
+
+def _brute_force(scenario, frame: str, horizon: int) -> float:
+    """Minimum evaluator cost over every lattice walk S → D of at most ``horizon`` moves."""
+    lattice = build_lattice(scenario, frame)
+    step_dt = lattice_step_times(lattice, scenario)
+    best = math.inf
+    stack = [[lattice.start_node]]
+    while stack:
+        nodes = stack.pop()
+        if nodes[-1] == lattice.goal_node:
+            path = lattice_path(lattice, np.array(nodes), scenario, step_dt)
+            metrics = evaluate(scenario, path.waypoints, path.times)
+            if metrics.feasible:
+                best = min(best, metrics.total_cost)
+        if len(nodes) <= horizon:
+            stack.extend([*nodes, int(j)] for j in lattice.neighbors[nodes[-1]] if j >= 0)
+    return best
+
+
+@pytest.mark.parametrize(("frame", "time_model"),
+                         list(itertools.product(["aligned", "map"], ["step", "distance"])))
+def test_optimal_equals_brute_force_on_tiny_grids(frame, time_model) -> None:
+    scenario = make_scenario(
+        map={"xmin": 0.0, "xmax": 3.0, "ymin": 0.0, "ymax": 2.0}, start=[0.5, 0.5],
+        goal=[2.5, 1.5], grid={"resolution": 1.0, "frame": frame}, time_model=time_model,
+        static_threats=[{"center": [1.5, 0.2], "radius": 0.25}],
+        mobile_threats=[{"center": [1.5, 1.9], "velocity": [0.0, -0.6], "radius": 1.2,
+                         "core_radius": 0.2, "weight": 3.0}])
+    horizon = 6
+    result = get_planner("optimal", frame=frame, max_steps=horizon,
+                         time_resolution=1e-3).plan(scenario)
+    truth = _brute_force(scenario, frame, horizon)
+    assert result.ok and math.isfinite(truth)
+    assert result.metrics.total_cost == pytest.approx(truth, rel=1e-9)
+    assert result.stats["search_cost"] == pytest.approx(result.metrics.total_cost, rel=1e-9)
+
+
+def test_optimal_is_a_floor_for_the_colony_planners() -> None:
+    for name in bundled_scenarios():
+        scenario = load_scenario(bundled_scenario(name))
+        for planner, frame in (("aco", "map"), ("aco-apf", "aligned")):
+            floor = get_planner("optimal", frame=frame).plan(scenario).metrics.total_cost
+            for seed in range(3):
+                colony = get_planner(planner, iterations=100).plan(scenario, seed=seed)
+                assert colony.metrics.total_cost >= floor - 1e-9, (name, planner, seed)
+
+
+def test_astar_reports_infeasible_when_it_crosses_a_mobile_core() -> None:
+    scenario = make_scenario(static_threats=[], start=[1.0, 5.0], goal=[9.0, 5.0],
+                             mobile_threats=[{"center": [5.0, 5.0], "velocity": [0.0, 0.0],
+                                              "radius": 2.0, "core_radius": 1.0}])
+    result = get_planner("astar").plan(scenario)
+    assert result.status is Status.INFEASIBLE and "core" in result.message
+    assert get_planner("optimal").plan(scenario).ok
+
+
+def test_statuses_of_the_exact_planners() -> None:
+    for name in ("astar", "optimal"):
+        planner = get_planner(name)
+        assert planner.plan(make_scenario(start=[5.0, 4.5])).status is Status.INVALID_START
+        assert planner.plan(make_scenario(goal=[5.0, 4.5])).status is Status.INVALID_GOAL
+    ring = [{"center": [9.0 + 1.6 * math.cos(a), 8.0 + 1.6 * math.sin(a)], "radius": 0.6}
+            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
+    for name in ("astar", "optimal"):
+        assert get_planner(name).plan(make_scenario(static_threats=ring)).status is (
+            Status.UNREACHABLE)
+
+
+def test_optimal_refuses_a_huge_state_space_up_front() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    with pytest.raises(ScenarioError, match=r"max_states: .* states \(about"):
+        get_planner("optimal", max_states=1000).plan(scenario)
+
+
+def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
+    step = scenario.model_copy(update={"time_model": "step"})
+    assert get_planner("optimal").plan(step).stats["exact"] is True
+    coarse = get_planner("optimal", time_resolution=0.25).plan(scenario)
+    fine = get_planner("optimal", time_resolution=0.0625).plan(scenario)
+    assert fine.metrics.total_cost <= coarse.metrics.total_cost + 1e-3
