@@ -28,10 +28,10 @@ RESULTS = Path(__file__).parent / "results" / "classic_grid.md"
 OPTIMUM = 37.899
 
 SETTINGS = {
-    "paper's eqs. 14–15 (defaults)": {},
-    "paper's eqs. + backtracking at dead ends": {"dead_end": "backtrack"},
-    "Elitist Ant System, e = 3": {"elitist": 3.0},
-    "geodesic heuristic (distance field)": {"heuristic": "geodesic"},
+    "defaults (Elitist Ant System, e = 3)": {},
+    "the paper's eqs. 14–15 alone (e = 0)": {"elitist": 0.0},
+    "e = 0, backtracking at dead ends": {"elitist": 0.0, "dead_end": "backtrack"},
+    "e = 0, geodesic heuristic (distance field)": {"elitist": 0.0, "heuristic": "geodesic"},
 }
 
 
@@ -59,7 +59,7 @@ def main() -> None:
             f"`aco`, 50 ants, 100 iterations, {args.seeds} seeds (0–{args.seeds - 1}), start "
             "cell (0, 0), goal cell (19, 19), 8-connected without corner cutting; lattice "
             f"optimum {exact:.3f} (README: {OPTIMUM}). Other parameters at their defaults "
-            "(α = 1, β = 7, ρ = 0.1, Q = 1, τ0 = 1) unless the row says otherwise "
+            "(α = 1, β = 7, ρ = 0.05, Q = 1, τ0 = 1, e = 3) unless the row says otherwise "
             "(`benchmarks/bench_classic_grid.py`).",
             "",
             "| setting | best length min / median / max | median gap | seeds at the optimum |"

@@ -178,7 +178,7 @@ def _classic_grid(tmp_path):
 
 def test_classic_grid_median_within_one_percent_of_the_optimum(tmp_path) -> None:
     scenario = _classic_grid(tmp_path)
-    planner = get_planner("aco", ants=50, iterations=100, elitist=3.0)
+    planner = get_planner("aco", ants=50, iterations=100)
     lengths = [planner.plan(scenario, seed=s).metrics.length for s in range(11)]
     assert np.median(lengths) <= 37.899 * 1.01
     assert min(lengths) >= 37.899 - 1e-3  # no path beats the optimum

@@ -6,13 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import MOVINGAI, make_scenario
 from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice
 from uavplan.occupancy import read_movingai_map
-from uavplan.scenario import scenario_from_dict
+from uavplan.scenario import ScenarioError, scenario_from_dict
 
 
 @st.composite
@@ -28,9 +28,15 @@ def scenarios(draw):
                          goal=[draw(st.floats(0, 10)), draw(st.floats(0, 10))])
 
 
+def _aligned_possible(scenario) -> bool:
+    length = math.dist(scenario.start, scenario.goal)
+    return length == 0 or length >= scenario.grid.resolution / 2
+
+
 @settings(max_examples=60, deadline=None)
 @given(scenarios())
 def test_no_allowed_move_crosses_an_inflated_circle(scenario) -> None:
+    assume(scenario.grid.frame == "map" or _aligned_possible(scenario))
     lattice = build_lattice(scenario)
     source, direction = np.nonzero(lattice.neighbors >= 0)
     target = lattice.neighbors[source, direction]
@@ -53,6 +59,10 @@ def test_no_allowed_move_crosses_an_inflated_circle(scenario) -> None:
 @settings(max_examples=60, deadline=None)
 @given(scenarios())
 def test_aligned_lattice_has_s_and_d_as_nodes(scenario) -> None:
+    if not _aligned_possible(scenario):
+        with pytest.raises(ScenarioError, match="under half the resolution"):
+            build_lattice(scenario, "aligned")
+        return
     lattice = build_lattice(scenario, "aligned")
     length = math.dist(scenario.start, scenario.goal)
     n = max(1, round(length / scenario.grid.resolution))

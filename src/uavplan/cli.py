@@ -121,7 +121,7 @@ def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
 
 def write_outputs(result: Result, scenario: Scenario, out: FilePath) -> None:
     """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
-    from uavplan.plot import plot_path, plot_scenario, save_figure
+    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "result.json").write_text(json.dumps(result.to_dict(), indent=1) + "\n")
@@ -129,9 +129,10 @@ def write_outputs(result: Result, scenario: Scenario, out: FilePath) -> None:
         return
     write_path(result.path, out / "path.csv")
     times = result.path.times
-    ax = plot_scenario(scenario, times=np.linspace(times[0], times[-1], 4).tolist(),
-                       track_until=float(times[-1]))
+    moments = np.linspace(times[0], times[-1], 4).tolist()
+    ax = plot_scenario(scenario, times=moments, track_until=float(times[-1]))
     plot_path(result.path.waypoints, ax, label=result.planner)
+    plot_uav_positions(result.path.waypoints, times, moments, ax)
     ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
     ax.legend(loc="upper left")
     save_figure(ax, out / "plot.png")
@@ -186,6 +187,101 @@ def _print_summary(result: Result) -> None:
             click.echo(f"{key:>22}  {_format_value(value)}")
     if "plan_time_s" in result.stats:
         click.echo(f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}")
+
+
+def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple[str, dict]]:
+    """``--set NAME.KEY=VALUE`` for one planner, ``--set KEY=VALUE`` for every listed planner
+    whose parameters have KEY; each planner validated before anything runs."""
+    chosen: dict[str, dict[str, Any]] = {name: {} for name in names}
+    for key, value in _parse_settings(settings).items():
+        name, dot, field = key.rpartition(".")
+        if dot and name not in chosen:
+            raise ScenarioError("--set", key, f"{name} is not among --planners")
+        targets = [name] if dot else [n for n in names
+                                      if field in type(get_planner(n).params).model_fields]
+        if not targets:
+            raise ScenarioError("--set", key, "no listed planner has this parameter")
+        for target in targets:
+            chosen[target][field] = value
+    for name, params in chosen.items():
+        get_planner(name, **params)
+    return list(chosen.items())
+
+
+def _write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
+    from uavplan.experiments import paired_tests, summarize, table_csv, table_markdown
+
+    out.mkdir(parents=True, exist_ok=True)
+    summaries = summarize(rows)
+    (out / "table.md").write_text(table_markdown(summaries, paired_tests(rows)))
+    (out / "table.csv").write_text(table_csv(summaries))
+    with (out / "rows.jsonl").open("w") as handle:
+        for row in rows:
+            handle.write(json.dumps(row) + "\n")
+
+
+@cli.command("compare")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option("--planners", required=True, help="Comma-separated planner names.")
+@click.option("--seeds", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Seeds 0 … N−1 per scenario and planner.")
+@click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
+              help="Planner parameter, repeatable.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes (default: every core).")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for table.md, table.csv and rows.jsonl.")
+@click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
+def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
+                    settings: tuple[str, ...], workers: int | None, out: FilePath | None,
+                    as_json: bool) -> int:
+    """Every SCENARIO × planner × seed: a table of mean ± std like the paper's Table 1, the
+    gap to ``optimal`` when it is listed, and Wilcoxon p-values for planner pairs."""
+    from uavplan.experiments import compare, paired_tests, summarize, table_markdown
+
+    files = [str(_scenario_file(s)) for s in scenarios]
+    for file in files:
+        load_scenario(file)
+    names = [n.strip() for n in planners.split(",") if n.strip()]
+    rows = compare(files, _planner_settings(names, settings), range(seeds), workers)
+    if out is not None:
+        _write_table_outputs(rows, out)
+    if as_json:
+        _print_json(rows)
+    else:
+        click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
+    return EXIT_OK
+
+
+@cli.command("reproduce")
+@click.option("--quick", is_flag=True, help="Fewer seeds: every table and figure quickly.")
+@click.option("--seeds", type=click.IntRange(min=1), default=None,
+              help="Seeds per case (default 30, or 6 with --quick).")
+@click.option("--iterations", type=click.IntRange(min=1), default=None,
+              help="Colony iterations (default 400).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes (default: every core).")
+@click.option("--out", type=click.Path(path_type=FilePath), default=FilePath("out/reproduce"),
+              show_default=True, help="Folder for the tables and figures.")
+@click.option("--json", "as_json", is_flag=True, help="Print the list of every run's result.")
+def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
+                      workers: int | None, out: FilePath, as_json: bool) -> int:
+    """The paper's experiments on the six bundled scenarios: Table 1 beside the paper's
+    numbers and the optimum, convergence curves (Figs. 6–7) and path panels (Figs. 8–15)."""
+    from dataclasses import replace
+
+    from uavplan.reproduce import ReproduceConfig, reproduce
+
+    config = ReproduceConfig.quick() if quick else ReproduceConfig()
+    changes = {k: v for k, v in (("seeds", seeds), ("iterations", iterations),
+                                 ("workers", workers)) if v is not None}
+    rows = reproduce(out, replace(config, **changes))
+    if as_json:
+        _print_json(rows)
+    else:
+        click.echo((out / "table1.md").read_text(), nl=False)
+        click.echo(f"tables and figures written to {out}/")
+    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> None:

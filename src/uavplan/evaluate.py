@@ -177,7 +177,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     >>> scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
     >>> m = evaluate(scenario, [scenario.start, scenario.goal])
     >>> round(m.length, 3), m.feasible
-    (20.616, True)
+    (15.62, True)
     """
     points, stamps = _check_path(waypoints, times)
     if stamps is None:

@@ -94,8 +94,14 @@ def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, in
     """Node positions of the aligned lattice: S + R(θ)ᵀ (i h', j h') over the map's extent."""
     frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
     length = math.dist(scenario.start, scenario.goal)
-    steps = max(1, round(length / scenario.grid.resolution))
-    spacing = length / steps if length > 0 else scenario.grid.resolution
+    resolution = scenario.grid.resolution
+    if 0 < length < resolution / 2:
+        raise ScenarioError(scenario.name, "grid.resolution",
+                            f"start and goal are {length:.3g} apart, under half the resolution: "
+                            "the aligned lattice needs both as nodes (use grid.frame map, or a "
+                            f"resolution of at most {2 * length:.3g})", resolution)
+    steps = max(1, round(length / resolution))
+    spacing = length / steps if length > 0 else resolution
     b = scenario.bounds
     corners = frame.to_aligned([[b.xmin, b.ymin], [b.xmax, b.ymin], [b.xmin, b.ymax],
                                 [b.xmax, b.ymax]]) / spacing
@@ -104,7 +110,7 @@ def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, in
     i0, i1 = min(i0, 0), max(i1, steps)
     j0, j1 = min(j0, 0), max(j1, 0)
     ncols, nrows = i1 - i0 + 1, j1 - j0 + 1
-    _guard(ncols * nrows, scenario, spacing)
+    _guard(ncols * nrows, scenario, resolution)
     cols, rows = np.meshgrid(np.arange(i0, i1 + 1), np.arange(j0, j1 + 1))
     aligned = np.stack([cols.ravel(), rows.ravel()], axis=1) * spacing
     xy = frame.to_map(aligned)
@@ -134,16 +140,17 @@ def _map_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int]:
     return xy, spacing, ncols, nrows
 
 
-def _guard(nodes: int, scenario: Scenario, spacing: float, max_nodes: int = DEFAULT_MAX_NODES
-           ) -> None:
+def _guard(nodes: int, scenario: Scenario, resolution: float,
+           max_nodes: int = DEFAULT_MAX_NODES) -> None:
+    """Refuse a lattice of more than ``max_nodes`` nodes before allocating it."""
     if nodes <= max_nodes:
         return
     factor = math.sqrt(nodes / max_nodes)
     raise LatticeTooLargeError(
         scenario.name, "grid.resolution",
         f"the lattice would have {nodes:,} nodes (about {nodes * BYTES_PER_NODE / 2**30:.1f} GiB);"
-        f" the limit is {max_nodes:,}: use a resolution of at least {spacing * factor:.3g}",
-        spacing)
+        f" the limit is {max_nodes:,}: use a resolution of at least {resolution * factor:.3g}",
+        resolution)
 
 
 def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,

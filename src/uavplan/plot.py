@@ -3,6 +3,7 @@ the functions; each takes ``ax=None`` and returns the axes it drew on."""
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -15,7 +16,8 @@ from uavplan.threats import ThreatTable
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario", "save_figure"]
+__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario", "plot_uav_positions",
+           "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -81,19 +83,44 @@ def plot_path(waypoints: Any, ax: Axes | None = None, label: str | None = None,
     """Draw a polyline path."""
     ax = _axes(ax)
     points = np.asarray(waypoints, dtype=float)
-    ax.plot(points[:, 0], points[:, 1], "-", lw=style.pop("lw", 1.8), label=label,
+    style.setdefault("lw", 1.8)
+    ax.plot(points[:, 0], points[:, 1], label=label,
             color=color or PLANNER_COLORS.get(label or ""), **style)
     return ax
 
 
-def plot_convergence(series: Mapping[str, Sequence[float | None]], ax: Axes | None = None,
-                     ylabel: str = "best path length (m)") -> Axes:
-    """Draw one curve per label against iteration (Figs. 6–7)."""
+def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
+                       ax: Axes | None = None, color: str = "black") -> Axes:
+    """Mark where the UAV is at each of ``moments`` (darker later, as the threats in
+    :func:`plot_scenario` at the same times), so paths and threats can be read together."""
     ax = _axes(ax)
-    for label, values in series.items():
-        y = np.array([np.nan if v is None else v for v in values], dtype=float)
-        ax.plot(np.arange(1, len(y) + 1), y, label=label,
-                color=PLANNER_COLORS.get(label))
+    points = np.asarray(waypoints, dtype=float)
+    stamps = np.asarray(times, dtype=float)
+    for j, t in enumerate(moments):
+        x = np.interp(t, stamps, points[:, 0])
+        y = np.interp(t, stamps, points[:, 1])
+        ax.plot(x, y, "o", ms=5, color=color, alpha=0.25 + 0.75 * (j + 1) / len(moments),
+                mec="white", mew=0.6)
+    return ax
+
+
+def plot_convergence(series: Mapping[str, Sequence[Sequence[float | None]]],
+                     ax: Axes | None = None, ylabel: str = "best path length (m)") -> Axes:
+    """Draw, per label, the median over runs against iteration with the band between the
+    quartiles (Figs. 6–7). Each label maps to one sequence per run."""
+    ax = _axes(ax)
+    for label, runs in series.items():
+        y = np.array([[np.nan if v is None else v for v in run] for run in runs], dtype=float)
+        if y.size == 0:
+            continue
+        x = np.arange(1, y.shape[1] + 1)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            low, mid, high = np.nanpercentile(y, [25, 50, 75], axis=0)
+        line = ax.plot(x, mid, label=f"{label} (median of {len(y)})",
+                       color=PLANNER_COLORS.get(label))[0]
+        if len(y) > 1:
+            ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
     ax.set_xlabel("iteration")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

@@ -54,7 +54,7 @@ class ACOParams(PlannerParams):
     iterations: Annotated[int, Field(ge=1, description="iterations (K)")] = 400
     alpha: Annotated[float, Field(ge=0, description="pheromone exponent α (eq. 11)")] = 1.0
     beta: Annotated[float, Field(ge=0, description="heuristic exponent β (eq. 11)")] = 7.0
-    rho: Annotated[float, Field(gt=0, lt=1, description="evaporation ρ ∈ (0, 1) (eq. 14)")] = 0.1
+    rho: Annotated[float, Field(gt=0, lt=1, description="evaporation ρ ∈ (0, 1) (eq. 14)")] = 0.05
     q: Annotated[float, Field(gt=0, description="pheromone intensity Q (eq. 15)")] = 1.0
     tau0: Annotated[float, Field(gt=0, description="initial pheromone τ0")] = 1.0
     max_steps: Annotated[int, Field(ge=0, description="moves before an ant dies; 0 = "
@@ -64,14 +64,14 @@ class ACOParams(PlannerParams):
     elitist: Annotated[float, Field(ge=0, description="extra deposit e·Q/quality_best on the "
                                                       "best-so-far path each iteration (Elitist "
                                                       "Ant System); 0 = the paper's eqs. 14–15")
-                       ] = 0.0
+                       ] = 3.0
     frame: Literal["default", "aligned", "map", "scenario"] = "default"
     dead_end: Literal["die", "backtrack"] = "die"
     heuristic: Literal["euclidean", "geodesic"] = "euclidean"
     lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in η "
-                                                       "(aco-apf)")] = 1.0
+                                                       "(aco-apf)")] = 4.0
     lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
-                                                       "U_r in η (aco-apf)")] = 0.1
+                                                       "U_r in η (aco-apf)")] = 0.01
     threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
                                                     "cores")] = 1
     snapshots: tuple[int, ...] = (100, 200, 300, 400)

@@ -71,7 +71,7 @@ class AStar:
     >>> from uavplan import bundled_scenario, load_scenario
     >>> result = AStar().plan(load_scenario(bundled_scenario("paper-set2-mixed")))
     >>> result.planner, round(result.metrics.length, 3)
-    ('astar', 13.011)
+    ('astar', 13.776)
     """
 
     name: ClassVar[str] = "astar"

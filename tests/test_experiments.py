@@ -1,0 +1,82 @@
+"""Experiments: aggregation and statistics on hand-made rows, compare and reproduce end to end."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from conftest import make_scenario
+from uavplan.experiments import compare, paired_tests, summarize, table_csv, table_markdown
+from uavplan.reproduce import ReproduceConfig, reproduce
+
+
+def _row(planner: str, seed: int, threat: float, fuel: float, scenario: str = "s",
+         status: str = "success", gap: float | None = None) -> dict:
+    return {"planner": planner, "seed": seed, "scenario": scenario, "status": status,
+            "metrics": {"threat_cost": threat, "fuel_cost": fuel, "total_cost": threat + fuel,
+                        "total_turn_deg": 90.0},
+            "stats": {"frame": "aligned", "plan_time_s": 0.5}, "gap_to_optimal": gap}
+
+
+def test_summary_mean_and_sample_std_by_hand() -> None:
+    rows = [_row("a", 0, 1.0, 10.0, gap=0.10), _row("a", 1, 2.0, 11.0, gap=0.30),
+            _row("a", 2, 3.0, 12.0, gap=0.20), _row("a", 3, 9.0, 9.0, status="not_found")]
+    (summary,) = summarize(rows)
+    assert (summary.runs, summary.successes) == (4, 3)
+    # threat costs 1, 2, 3: mean 2, sample std √(((1−2)² + 0 + (3−2)²) / 2) = 1
+    assert summary.mean["threat_cost"] == 2.0 and summary.std["threat_cost"] == 1.0
+    assert summary.mean["total_cost"] == 13.0 and summary.std["total_cost"] == 2.0
+    assert summary.median_gap == pytest.approx(0.20)
+    text = table_markdown([summary], [])
+    assert "2.000 ± 1.000" in text and "20.00%" in text
+    assert table_csv([summary]).splitlines()[1].startswith("s,a,aligned,4,3,2.0,1.0")
+    assert summary.mean["total_turn_deg"] == 90.0 and summary.std["total_turn_deg"] == 0.0
+
+
+def test_wilcoxon_on_paired_seeds_by_hand() -> None:
+    # b is worse on all six paired seeds: the exact two-sided p is 2 / 2⁶ = 0.03125.
+    rows = [_row("a", s, 1.0, 10.0 + s) for s in range(6)]
+    rows += [_row("b", s, 2.0 + 0.1 * s, 10.0 + s) for s in range(6)]
+    rows += [_row("b", 9, 0.0, 0.0)]  # unpaired seed: left out
+    (test,) = paired_tests(rows)
+    assert (test.first, test.second, test.pairs) == ("a", "b", 6)
+    assert test.p_value == pytest.approx(0.03125)
+    assert test.median_difference == pytest.approx(-1.25)
+
+
+def test_identical_planners_have_p_one() -> None:
+    rows = [_row(p, s, 1.0, 2.0) for p in ("a", "b") for s in range(5)]
+    assert paired_tests(rows)[0].p_value == 1.0
+
+
+def test_compare_gives_each_run_its_gap_to_the_optimum(tmp_path) -> None:
+    path = tmp_path / "s.json"
+    data = make_scenario().model_dump(mode="json", exclude_none=True)
+    path.write_text(json.dumps(data))
+    rows = compare([str(path)], [("aco-apf", {"iterations": 30, "ants": 10}), ("optimal", {})],
+                   range(3), workers=2)
+    optimum = [r for r in rows if r["planner"] == "optimal"]
+    colony = [r for r in rows if r["planner"] == "aco-apf"]
+    assert len(optimum) == 1 and len(colony) == 3
+    best = optimum[0]["metrics"]["total_cost"]
+    for row in colony:
+        assert row["gap_to_optimal"] == pytest.approx(row["metrics"]["total_cost"] / best - 1)
+        assert row["gap_to_optimal"] >= -1e-12
+    assert [r["seed"] for r in colony] == [0, 1, 2]
+
+
+def test_reproduce_end_to_end_with_a_tiny_budget(tmp_path) -> None:
+    config = ReproduceConfig(seeds=2, iterations=20, snapshots=(10, 20), workers=2)
+    rows = reproduce(tmp_path, config)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"table1.md", "table1.csv", "table.md", "table.csv", "rows.jsonl"} <= names
+    assert {f"convergence-set{i}.png" for i in (1, 2, 3)} <= names
+    assert {f"paths-set{i}-{k}-{a}.png" for i in (1, 2, 3) for k in ("mixed", "mobile")
+            for a in ("aco", "aco-apf")} <= names
+    assert len(rows) == 6 * 2 * 2 + 12  # colony runs, then one optimum per scenario and frame
+    table = (tmp_path / "table1.md").read_text()
+    assert table.count("| ACO + APF |") == 6 and "30.02" in table  # the paper's value beside
+    assert sum(1 for _ in (tmp_path / "rows.jsonl").open()) == len(rows)
+    assert all(not math.isnan(r["metrics"]["total_cost"]) for r in rows if r["metrics"])
