@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -14,7 +15,10 @@ import yaml
 from uavplan import bundled_scenario
 from uavplan.scenario import Scenario, scenario_from_dict
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared"
+#: The project's shared data (Moving AI maps, the classic grid): ../shared beside the checkout,
+#: or wherever UAVPLAN_SHARED points.
+SHARED = Path(os.environ.get("UAVPLAN_SHARED",
+                             Path(__file__).resolve().parents[1].parent / "shared"))
 MOVINGAI = SHARED / "data" / "movingai"
 
 
