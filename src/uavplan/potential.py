@@ -53,7 +53,7 @@ def repulsive_potential(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     """
     rho, _ = _rim_distance(X, centers, radii)
     influence = np.asarray(influence, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         inside = (rho > 0) & (rho <= influence)
         term = np.where(inside, 0.5 * k_r * (1 / np.where(rho > 0, rho, 1)
                                              - 1 / np.where(influence > 0, influence, 1)) ** 2,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path as FilePath
@@ -83,10 +84,21 @@ class Result:
             "params": self.params,
             "path": None if self.path is None else self.path.to_dict(),
             "metrics": None if self.metrics is None else self.metrics.to_dict(),
-            "history": self.history,
+            "history": _json_safe(self.history),
             "snapshots": {str(k): v for k, v in self.snapshots.items()},
-            "stats": self.stats,
+            "stats": _json_safe(self.stats),
         }
+
+
+def _json_safe(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by None (JSON has no inf or NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
 
 
 def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:

@@ -24,6 +24,7 @@ from uavplan.planners.base import (
     IterationInfo,
     PlannerParams,
     Termination,
+    endpoint_problem,
     finish,
     lattice_path,
     register,
@@ -45,6 +46,8 @@ from uavplan.threats import P_CORE, ThreatTable
 __all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "lattice_step_times", "warm_up"]
 
 _EPS = 1e-6
+#: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
+_MAX_REPULSION = 1e12
 
 
 class ACOParams(PlannerParams):
@@ -190,14 +193,9 @@ class _Colony:
         started = time.perf_counter()
         p = self.params
         lattice = build_lattice(scenario, _resolve_frame(p, self.default_frame, scenario))
-        if lattice.start_node < 0:
-            return finish(self.name, scenario, seed, p, None, Status.INVALID_START,
-                          "the start is not free (inside a static threat, a blocked cell, or "
-                          "with no free connector to the grid)")
-        if lattice.goal_node < 0:
-            return finish(self.name, scenario, seed, p, None, Status.INVALID_GOAL,
-                          "the goal is not free (inside a static threat, a blocked cell, or "
-                          "with no free connector to the grid)")
+        problem = endpoint_problem(scenario, lattice)
+        if problem is not None:
+            return finish(self.name, scenario, seed, p, None, *problem)
         if not np.isfinite(goal_distance_field(lattice)[lattice.start_node]):
             return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
@@ -324,7 +322,7 @@ class ACOAPF(_Colony):
         obstacles = StaticObstacles.from_scenario(scenario)
         influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
         repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
-        repulsion = np.where(np.isfinite(repulsion), repulsion, 0.0)
+        repulsion = np.minimum(repulsion, _MAX_REPULSION)
         w_f = scenario.costs.fuel_weight
         node_cost = w_f * self._distance_to_goal(lattice) + self.params.lambda_r * repulsion
         t_start, t_goal = _connector_times(lattice, scenario)

@@ -6,6 +6,7 @@ A planner is its hyperparameters (validated at construction, frozen) and one cal
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ __all__ = [
     "Planner",
     "PlannerParams",
     "Termination",
+    "endpoint_problem",
     "finish",
     "get_planner",
     "lattice_path",
@@ -135,6 +137,22 @@ class Termination:
     def elapsed(self) -> float:
         """Seconds since the run started."""
         return time.perf_counter() - self.started
+
+
+def endpoint_problem(scenario: Scenario, lattice: Lattice) -> tuple[Status, str] | None:
+    """Why planning cannot start, or None: S or D not free on the lattice, or S inside a
+    mobile core (plus uav.radius) at t = 0."""
+    if lattice.start_node < 0:
+        return Status.INVALID_START, ("the start is not free (inside a static threat, a blocked "
+                                      "cell, or with no free connector to the grid)")
+    if lattice.goal_node < 0:
+        return Status.INVALID_GOAL, ("the goal is not free (inside a static threat, a blocked "
+                                     "cell, or with no free connector to the grid)")
+    for k, threat in enumerate(scenario.mobile_threats):
+        limit = threat.core_radius + scenario.uav.radius
+        if limit > 0 and math.dist(scenario.start, threat.position_at_zero()) <= limit:
+            return Status.INVALID_START, f"the start is inside the core of mobile threat {k} at t=0"
+    return None
 
 
 def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,

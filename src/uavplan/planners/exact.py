@@ -17,7 +17,14 @@ from pydantic import Field
 
 from uavplan.grid import Lattice, build_lattice
 from uavplan.planners.aco import lattice_step_times
-from uavplan.planners.base import Callback, PlannerParams, finish, lattice_path, register
+from uavplan.planners.base import (
+    Callback,
+    PlannerParams,
+    endpoint_problem,
+    finish,
+    lattice_path,
+    register,
+)
 from uavplan.planners.exact_kernels import astar_lattice, space_time_astar
 from uavplan.result import Result, Status
 from uavplan.scenario import Scenario, ScenarioError
@@ -50,14 +57,6 @@ class OptimalParams(PlannerParams):
                           ] = 40_000_000
 
 
-def _endpoint_status(lattice: Lattice) -> tuple[Status, str] | None:
-    if lattice.start_node < 0:
-        return Status.INVALID_START, "the start is not free on the lattice"
-    if lattice.goal_node < 0:
-        return Status.INVALID_GOAL, "the goal is not free on the lattice"
-    return None
-
-
 def _frame(choice: str, scenario: Scenario) -> str:
     return scenario.grid.frame if choice == "scenario" else choice
 
@@ -84,7 +83,7 @@ class AStar:
         """Find the shortest path; status ``infeasible`` if it crosses a mobile core."""
         started = time.perf_counter()
         lattice = build_lattice(scenario, _frame(self.params.frame, scenario))
-        problem = _endpoint_status(lattice)
+        problem = endpoint_problem(scenario, lattice)
         if problem is not None:
             return finish(self.name, scenario, seed, self.params, None, *problem)
         search = time.perf_counter()
@@ -149,7 +148,7 @@ class Optimal:
         """Search the time-expanded lattice for the minimum total cost."""
         started = time.perf_counter()
         lattice = build_lattice(scenario, _frame(self.params.frame, scenario))
-        problem = _endpoint_status(lattice)
+        problem = endpoint_problem(scenario, lattice)
         if problem is not None:
             return finish(self.name, scenario, seed, self.params, None, *problem)
         step_dt = lattice_step_times(lattice, scenario)

@@ -1,0 +1,294 @@
+"""Reliability: bad input gets one line and exit 2, planning outcomes a status and exit 1, and no
+planner ever calls an infeasible path a success, whatever the input."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+from conftest import base_dict
+from uavplan import ScenarioError, Status, evaluate
+from uavplan.cli import main
+from uavplan.planners import get_planner, planner_names
+from uavplan.scenario import load_scenario, scenario_from_dict
+
+
+def _cli(args: list[str], capsys) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as info:
+        main(args)
+    out, err = capsys.readouterr()
+    return info.value.code, out, err
+
+
+def _set(data: dict, path: str, value) -> dict:
+    data = copy.deepcopy(data)
+    node = data
+    keys = [int(k) if k.isdigit() else k for k in path.split(".")]
+    for key in keys[:-1]:
+        node = node[key]
+    node[keys[-1]] = value
+    return data
+
+
+BAD_SCENARIOS = [
+    # (id, document text or mutation, expected text in the one error line)
+    ("yaml syntax", "name: [x\nstart: [1, 2]\n", ":2:6: YAML syntax"),
+    ("json syntax", '{"name": "x" "start": [1, 2]}', ".json:1:14: JSON syntax"),
+    ("toml syntax", 'name = "x\n', ".toml:1:10: TOML syntax"),
+    ("wrong type speed", ("uav.speed", "fast"), "uav.speed: Input should be a valid number"),
+    ("wrong type threats", ("static_threats", {"center": [1, 1]}), "static_threats:"),
+    ("bool as number", ("costs.fuel_weight", True), "costs.fuel_weight"),
+    ("negative radius", ("static_threats.0.radius", -1.0), "static_threats[0].radius"),
+    ("negative weight", ("mobile_threats.0.weight", -2.0), "mobile_threats[0].weight"),
+    ("negative uav radius", ("uav.radius", -0.5), "uav.radius"),
+    ("nan", "name: x\nmap: {xmin: 0, xmax: .nan, ymin: 0, ymax: 1}\nstart: [0, 0]\n"
+            "goal: [1, 1]\n", "map.xmax"),
+    ("inf", "name: x\nmap: {xmin: 0, xmax: 1, ymin: 0, ymax: 1}\nstart: [0, 0]\n"
+            "goal: [1, .inf]\n", "goal"),
+    ("unknown key", ("grid.cellsize", 1.0), "grid.cellsize: unknown field"),
+    ("unknown top-level key", ("threats", []), "threats: unknown field"),
+    ("duplicate key", "name: a\nname: b\n", "duplicate key 'name'"),
+    ("inverted x bounds", ("map", {"xmin": 5, "xmax": 1, "ymin": 0, "ymax": 5}), "map: xmin"),
+    ("inverted y bounds", ("map", {"xmin": 0, "xmax": 5, "ymin": 5, "ymax": 5}), "map: ymin"),
+    ("start outside", ("start", [11.0, 1.0]), "start: point lies outside the map"),
+    ("goal outside", ("goal", [1.0, -1.0]), "goal: point lies outside the map"),
+    ("start not a point", ("start", [1.0, 2.0, 3.0]), "start: must be [x, y]"),
+    ("trajectory times", ("mobile_threats.0", {"trajectory": [[0, 1, 1], [0, 2, 2]],
+                                               "radius": 1.0}), "mobile_threats[0].trajectory"),
+    ("trajectory decreasing", ("mobile_threats.0", {"trajectory": [[2, 1, 1], [1, 2, 2]],
+                                                    "radius": 1.0}),
+     "trajectory times must increase"),
+    ("velocity and trajectory", ("mobile_threats.0", {"center": [1, 1], "velocity": [1, 0],
+                                                      "trajectory": [[0, 1, 1]], "radius": 1}),
+     "mobile_threats[0]: give either center"),
+    ("no motion", ("mobile_threats.0", {"radius": 1.0}), "mobile_threats[0]: give center"),
+    ("resolution zero", ("grid.resolution", 0.0), "grid.resolution: Input should be greater"),
+    ("resolution negative", ("grid.resolution", -1.0), "grid.resolution"),
+    ("resolution too large", ("grid.resolution", 100.0), "grid.resolution: is larger"),
+    ("bad frame", ("grid.frame", "polar"), "grid.frame"),
+    ("bad time model", ("time_model", "warp"), "time_model"),
+    ("bad schema version", ("schema_version", 2), "schema_version"),
+    ("bad geo origin", ("geo_origin", {"lat": 100.0, "lon": 0.0}), "geo_origin.lat"),
+    ("bad occupancy format", ("occupancy", {"file": "x.map", "format": "gif"}),
+     "occupancy.format"),
+    ("missing occupancy file", ("occupancy", {"file": "nope.map", "format": "movingai"}),
+     "occupancy.file: file not found"),
+    ("not a mapping", "- 1\n- 2\n", "mapping of scenario fields"),
+    ("empty file", "\n\n", "scenario file is empty"),
+    ("not utf-8", b"name: \xff\xfe\n", "not UTF-8"),
+]
+
+
+@pytest.mark.parametrize("case", BAD_SCENARIOS, ids=[c[0] for c in BAD_SCENARIOS])
+def test_bad_scenarios_exit_2_with_one_line_naming_the_field(tmp_path, capsys, case) -> None:
+    _, document, expected = case
+    suffix = {"json syntax": ".json", "toml syntax": ".toml"}.get(case[0], ".yaml")
+    path = tmp_path / f"scenario{suffix}"
+    if isinstance(document, tuple):
+        path.write_text(yaml.safe_dump(_set(base_dict(), *document)))
+    elif isinstance(document, bytes):
+        path.write_bytes(document)
+    else:
+        path.write_text(document)
+    for command in (["validate", str(path)], ["plan", str(path), "--planner", "aco"]):
+        code, out, err = _cli(command, capsys)
+        assert code == 2 and out == ""
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+        assert err.startswith(str(path)) and expected in err, err
+
+
+BAD_PLANNER = [
+    ("aco", ["--set", "rho=1.0"], "rho"), ("aco", ["--set", "rho=0"], "rho"),
+    ("aco-apf", ["--ants", "0"], "ants"), ("aco", ["--iterations", "0"], "iterations"),
+    ("aco", ["--set", "alpha=-1"], "alpha"), ("aco-apf", ["--set", "beta=-2"], "beta"),
+    ("aco", ["--set", "colour=red"], "colour: unknown parameter"),
+    ("teleport", [], "unknown planner"), ("optimal", ["--set", "max_states=0"], "max_states"),
+    ("aco", ["--set", "noequals"], "expected KEY=VALUE"),
+    ("aco", ["--set", "snapshots=[-1]"], "snapshots"),
+]
+
+
+@pytest.mark.parametrize(("planner", "extra", "expected"), BAD_PLANNER)
+def test_bad_planner_parameters_exit_2(capsys, planner, extra, expected) -> None:
+    code, out, err = _cli(["plan", "paper-set2-mobile", "--planner", planner, *extra], capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert expected in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(("args", "expected"), [
+    (["validate", "/nonexistent/s.yaml"], "scenario file not found"),
+    (["validate", "/"], "is a directory"),
+    (["evaluate", "paper-set1-mixed", "/nonexistent/p.json"], "path file not found"),
+    (["plan", "paper-set1-mixed"], "Missing option '--planner'"),
+])
+def test_bad_files_and_usage_exit_2(capsys, args, expected) -> None:
+    code, _, err = _cli(args, capsys)
+    assert code == 2 and expected in err and len(err.strip().splitlines()) == 1
+
+
+def _ring(cx: float, cy: float) -> list[dict]:
+    return [{"center": [cx + 1.6 * math.cos(a), cy + 1.6 * math.sin(a)], "radius": 0.6}
+            for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
+
+
+@pytest.mark.parametrize("planner", ["aco", "aco-apf", "astar", "optimal"])
+def test_planning_outcomes_exit_1_with_their_status(tmp_path, capsys, planner) -> None:
+    cases = {
+        "invalid_start": {"start": [5.0, 4.5]},
+        "invalid_goal": {"goal": [5.0, 4.5]},
+        "unreachable": {"static_threats": _ring(9.0, 8.0)},
+    }
+    if planner != "astar":  # astar ignores mobile threats by design
+        cases["invalid_start"] = {"mobile_threats": [{"center": [1.2, 1.0], "radius": 2.0,
+                                                      "core_radius": 0.5}]}
+    for status, change in cases.items():
+        path = tmp_path / f"{status}.yaml"
+        path.write_text(yaml.safe_dump(base_dict() | change))
+        code, out, _ = _cli(["plan", str(path), "--planner", planner, "--json"], capsys)
+        result = json.loads(out)
+        assert code == 1 and result["status"] == status, (planner, status)
+        assert result["path"] is None
+
+
+def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
+    scenario = scenario_from_dict(base_dict() | {"static_threats": _ring(9.0, 8.0)})
+    result = get_planner("aco-apf", iterations=10**6).plan(scenario, seed=1)
+    assert result.status is Status.UNREACHABLE and result.path is None
+    assert result.stats == {}  # refused before any search
+
+
+@st.composite
+def random_scenarios(draw, size: float = 10.0):
+    """A 10 × 10 world with up to 4 static and 3 mobile threats (some with cores)."""
+    def point():
+        return [draw(st.floats(0.5, size - 0.5)), draw(st.floats(0.5, size - 0.5))]
+
+    statics = [{"center": point(), "radius": draw(st.floats(0.3, 1.5)),
+                "influence": draw(st.floats(0, 1))} for _ in range(draw(st.integers(0, 4)))]
+    mobiles = [{"center": point(), "velocity": [draw(st.floats(-0.6, 0.6)),
+                                                draw(st.floats(-0.6, 0.6))],
+                "radius": draw(st.floats(0.5, 3.0)), "weight": draw(st.floats(0.1, 3.0)),
+                "core_radius": draw(st.sampled_from([0.0, 0.0, 0.3]))}
+               for _ in range(draw(st.integers(0, 3)))]
+    start, goal = point(), point()
+    assume(math.dist(start, goal) >= 1.0)
+    return scenario_from_dict({
+        "name": "random", "map": {"xmin": 0.0, "xmax": size, "ymin": 0.0, "ymax": size},
+        "start": start, "goal": goal, "static_threats": statics, "mobile_threats": mobiles,
+        "grid": {"resolution": 0.7, "frame": draw(st.sampled_from(["aligned", "map"]))},
+        "time_model": draw(st.sampled_from(["distance", "step"])),
+        "uav": {"speed": draw(st.floats(0.5, 2.0)), "radius": draw(st.floats(0.0, 0.2))}})
+
+
+PLANNERS = {"aco": {"ants": 10, "iterations": 15}, "aco-apf": {"ants": 10, "iterations": 15},
+            "astar": {}, "optimal": {"max_steps": 60}}
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_scenarios(), st.sampled_from(sorted(PLANNERS)), st.integers(0, 2**31))
+def test_success_means_a_feasible_path_from_s_to_d(scenario, name, seed) -> None:
+    planner = get_planner(name, **PLANNERS[name])
+    result = planner.plan(scenario, seed=seed)
+    if result.status is Status.SUCCESS:
+        metrics = evaluate(scenario, result.path.waypoints, result.path.times)
+        assert metrics.feasible and result.metrics.feasible
+        assert tuple(result.path.waypoints[0]) == scenario.start
+        assert tuple(result.path.waypoints[-1]) == scenario.goal
+        assert (np.diff(result.path.times) > 0).all()
+    elif result.path is not None:
+        assert result.status in (Status.INFEASIBLE, Status.CANCELLED, Status.TIMEOUT)
+    again = planner.plan(scenario, seed=seed)
+    assert again.to_dict()["path"] == result.to_dict()["path"]
+    assert again.status is result.status
+
+
+def test_every_registered_planner_is_covered() -> None:
+    assert set(planner_names()) == set(PLANNERS)
+
+
+def _moved(scenario, angle: float, shift: tuple[float, float], centre: tuple[float, float]):
+    """The whole scenario rotated by ``angle`` about ``centre`` and then shifted."""
+    c, s = math.cos(angle), math.sin(angle)
+
+    def point(p):
+        x, y = p[0] - centre[0], p[1] - centre[1]
+        return [centre[0] + c * x - s * y + shift[0], centre[1] + s * x + c * y + shift[1]]
+
+    def vector(v):
+        return [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+
+    data = scenario.model_dump(mode="json", exclude_none=True)
+    b = data["map"]
+    data["map"] = {"xmin": b["xmin"] + shift[0], "xmax": b["xmax"] + shift[0],
+                   "ymin": b["ymin"] + shift[1], "ymax": b["ymax"] + shift[1]}
+    data["start"], data["goal"] = point(data["start"]), point(data["goal"])
+    for threat in data["static_threats"]:
+        threat["center"] = point(threat["center"])
+    for threat in data["mobile_threats"]:
+        threat["center"] = point(threat["center"])
+        threat["velocity"] = vector(threat["velocity"])
+    return scenario_from_dict(data)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(0, 2 * math.pi), st.floats(-5, 5), st.floats(-5, 5), st.integers(0, 1000))
+def test_rotating_and_translating_the_scenario_leaves_the_costs_unchanged(angle, dx, dy, seed):
+    # Threats, S and D within 4 m of the centre of a 60 m map whose edge no good path reaches.
+    scenario = scenario_from_dict({
+        "name": "invariance", "map": {"xmin": 0.0, "xmax": 60.0, "ymin": 0.0, "ymax": 60.0},
+        "start": [27.0, 28.0], "goal": [33.5, 31.0], "grid": {"resolution": 1.0},
+        "static_threats": [{"center": [30.0, 29.6], "radius": 1.0}],
+        "mobile_threats": [{"center": [31.0, 27.0], "velocity": [0.0, 0.4], "radius": 2.0,
+                            "weight": 2.0}]})
+    moved = _moved(scenario, angle, (dx, dy), (30.0, 30.0))
+    for name, params in (("aco-apf", {"ants": 10, "iterations": 20, "max_steps": 60}),
+                         ("optimal", {"max_steps": 30})):
+        planner = get_planner(name, **params)
+        before = planner.plan(scenario, seed=seed).metrics.total_cost
+        after = planner.plan(moved, seed=seed).metrics.total_cost
+        assert after == pytest.approx(before, rel=1e-9), name
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.binary(max_size=400), st.sampled_from([".yaml", ".json", ".toml"]))
+def test_the_loader_raises_only_its_own_error_on_arbitrary_bytes(tmp_path_factory, data,
+                                                                  suffix) -> None:
+    path = tmp_path_factory.mktemp("fuzz") / f"s{suffix}"
+    path.write_bytes(data)
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        assert "\n" not in str(exc)
+
+
+@st.composite
+def mutated_documents(draw):
+    """Valid scenarios with one field replaced by an arbitrary JSON value."""
+    data = base_dict()
+    paths = ["name", "start", "goal", "map", "map.xmin", "uav", "uav.speed", "grid.resolution",
+             "grid.frame", "time_model", "costs", "static_threats", "static_threats.0",
+             "static_threats.0.center", "mobile_threats.0", "mobile_threats.0.velocity",
+             "mobile_threats.0.radius", "schema_version"]
+    value = draw(st.recursive(
+        st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=5),
+        lambda children: st.lists(children, max_size=3)
+        | st.dictionaries(st.text(max_size=4), children, max_size=3), max_leaves=6))
+    return _set(data, draw(st.sampled_from(paths)), value)
+
+
+@settings(max_examples=300, deadline=None)
+@given(mutated_documents())
+def test_the_loader_raises_only_its_own_error_on_mutated_documents(tmp_path_factory, data):
+    path = tmp_path_factory.mktemp("fuzz") / "s.yaml"
+    path.write_text(yaml.safe_dump(data))
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        assert "\n" not in str(exc)
