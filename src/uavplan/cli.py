@@ -18,7 +18,7 @@ import yaml
 from uavplan import bundled_scenario, bundled_scenarios
 from uavplan.evaluate import PathError, evaluate
 from uavplan.planners.base import IterationInfo, get_planner, planner_names
-from uavplan.result import Result, read_path, write_path
+from uavplan.result import Path, Result, read_path, write_path
 from uavplan.scenario import Scenario, ScenarioError, load_scenario, scenario_json_schema
 
 __all__ = ["cli", "main"]
@@ -32,6 +32,13 @@ def _scenario_file(argument: str) -> FilePath:
     if not path.exists() and argument in bundled_scenarios():
         return bundled_scenario(argument)
     return path
+
+
+def _scenario_reference(argument: str) -> str:
+    """How a result file names its scenario: a bundled name as such, a file by absolute path."""
+    if not FilePath(argument).exists() and argument in bundled_scenarios():
+        return argument
+    return str(FilePath(argument).resolve())
 
 
 def _print_json(data: Any) -> None:
@@ -119,12 +126,13 @@ def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
     return bar, advance
 
 
-def write_outputs(result: Result, scenario: Scenario, out: FilePath) -> None:
+def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: FilePath) -> None:
     """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
     from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "result.json").write_text(json.dumps(result.to_dict(), indent=1) + "\n")
+    document = result.to_dict() | {"scenario_file": scenario_ref}
+    (out / "result.json").write_text(json.dumps(document, indent=1) + "\n")
     if result.path is None:
         return
     write_path(result.path, out / "path.csv")
@@ -171,9 +179,9 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
         if bar is not None:
             bar.__exit__(None, None, None)
     if out is not None:
-        write_outputs(result, loaded, out)
+        write_outputs(result, loaded, _scenario_reference(scenario), out)
     if as_json:
-        _print_json(result.to_dict())
+        _print_json(result.to_dict() | {"scenario_file": _scenario_reference(scenario)})
     else:
         _print_summary(result)
     return EXIT_OK if result.ok else EXIT_NO_PATH
@@ -281,6 +289,86 @@ def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
     else:
         click.echo((out / "table1.md").read_text(), nl=False)
         click.echo(f"tables and figures written to {out}/")
+    return EXIT_OK
+
+
+def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario, Path, str]:
+    """The scenario, path and planner of a result.json (its ``scenario_file``, or SCENARIO)."""
+    from uavplan.evaluate import path_times
+    from uavplan.scenario import read_text
+
+    try:
+        document = json.loads(read_text(result_file, "result file"))
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{result_file}:{exc.lineno}:{exc.colno}", "",
+                            f"JSON syntax: {exc.msg}") from None
+    if not isinstance(document, dict):
+        raise ScenarioError(str(result_file), "", "a result file is a JSON object")
+    source = scenario or document.get("scenario_file")
+    if not source:
+        raise ScenarioError(str(result_file), "scenario_file",
+                            "not in the file: give the scenario with --scenario")
+    loaded = load_scenario(_scenario_file(str(source)))
+    waypoints, times = read_path(result_file)
+    if len(waypoints) < 2:
+        raise ScenarioError(str(result_file), "path", "has no path to use",
+                            document.get("status"))
+    times = path_times(waypoints, loaded.uav.speed) if times is None else times
+    return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))
+
+
+@cli.command("export")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("--format", "fmt", required=True,
+              type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]))
+@click.option("--altitude", type=float, default=30.0, show_default=True,
+              help="Flight altitude above home (m).")
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True)
+def export_command(result: FilePath, fmt: str, altitude: float, scenario: str | None,
+                   output: FilePath) -> int:
+    """Write RESULT's path as a QGroundControl .plan, MAVLink WPL, GeoJSON, KML or CSV file
+    (map x = east, y = north, placed at the scenario's geo_origin)."""
+    from uavplan.export import export_path
+
+    loaded, path, planner = _load_result(result, scenario)
+    output.write_text(export_path(loaded, path, fmt, altitude, planner))
+    click.echo(f"wrote {output}")
+    return EXIT_OK
+
+
+@cli.command("animate")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+              help="GIF, or MP4 with ffmpeg (default: RESULT with .gif).")
+@click.option("--frames", type=click.IntRange(min=2), default=80, show_default=True)
+@click.option("--fps", type=click.IntRange(min=1), default=10, show_default=True)
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
+                    scenario: str | None) -> int:
+    """The UAV and the mobile threats moving together, with the path flown so far."""
+    from uavplan.animate import animate
+
+    loaded, path, planner = _load_result(result, scenario)
+    target = output or result.with_suffix(".gif")
+    animate(loaded, path, target, planner, frames, fps)
+    click.echo(f"wrote {target}")
+    return EXIT_OK
+
+
+@cli.command("view")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+              help="HTML file (default: RESULT with .html).")
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
+    """One self-contained HTML page: threats and UAV at time t, a slider and a play button."""
+    from uavplan.animate import write_viewer
+
+    loaded, path, planner = _load_result(result, scenario)
+    target = output or result.with_suffix(".html")
+    write_viewer(loaded, path, target, planner)
+    click.echo(f"wrote {target}")
     return EXIT_OK
 
 

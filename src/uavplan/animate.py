@@ -1,0 +1,179 @@
+"""The UAV and the mobile threats moving together: a GIF (Pillow) or MP4 (ffmpeg), and a
+self-contained HTML viewer with a time slider."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path as FilePath
+
+import numpy as np
+
+from uavplan.result import Path
+from uavplan.scenario import Scenario, ScenarioError
+from uavplan.threats import ThreatTable
+
+__all__ = ["animate", "timeline", "write_viewer"]
+
+
+def timeline(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarray]:
+    """Samples at ``frames`` evenly spaced times over the flight: the UAV's position, each
+    mobile threat's position and radius, and the core radii."""
+    t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
+    uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, 0]),
+                           np.interp(t, path.times, path.waypoints[:, 1])])
+    table = ThreatTable.from_scenario(scenario)
+    return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t),
+            "cores": table.params[:, 2] + scenario.uav.radius}
+
+
+def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
+            frames: int = 80, fps: int = 10) -> FilePath:
+    """Write the flight as a GIF (any name) or MP4 (``.mp4``, needs ffmpeg)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS, plot_scenario
+
+    if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
+        raise ScenarioError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+    samples = timeline(scenario, path, frames)
+    figure, ax = plt.subplots(figsize=(5.5, 5.5))
+    plot_scenario(scenario, ax, times=(), track_until=float(samples["t"][-1]))
+    ax.plot(path.waypoints[:, 0], path.waypoints[:, 1], color="0.6", lw=1, ls=":")
+    color = PLANNER_COLORS.get(planner, "tab:blue")
+    flown, = ax.plot([], [], color=color, lw=2, label=planner or "path")
+    uav, = ax.plot([], [], "o", color="black", ms=7)
+    zones = [ax.add_patch(Circle((0, 0), 0, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
+                                 alpha=0.3, lw=0)) for k in range(samples["radii"].shape[1])]
+    cores = [ax.add_patch(Circle((0, 0), c, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
+                                 alpha=0.8, lw=0)) for k, c in enumerate(samples["cores"])]
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+    ax.set_title(f"{scenario.name}" + (f": {planner}" if planner else ""), fontsize=10)
+
+    def draw(i: int) -> list:
+        done = path.times <= samples["t"][i]
+        trail = np.vstack([path.waypoints[done], samples["uav"][i]])
+        flown.set_data(trail[:, 0], trail[:, 1])
+        uav.set_data([samples["uav"][i, 0]], [samples["uav"][i, 1]])
+        for k, (zone, core) in enumerate(zip(zones, cores, strict=True)):
+            zone.set_center(samples["threats"][i, k])
+            zone.set_radius(samples["radii"][i, k])
+            core.set_center(samples["threats"][i, k])
+        clock.set_text(f"t = {samples['t'][i]:5.1f} s")
+        return [flown, uav, clock, *zones, *cores]
+
+    movie = FuncAnimation(figure, draw, frames=frames, blit=False)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    writer = FFMpegWriter(fps=fps) if file.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
+    movie.save(file, writer=writer, dpi=80)
+    plt.close(figure)
+    return file
+
+
+_VIEWER = """<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>uavplan: __TITLE__</title>
+<style>
+body { font-family: sans-serif; margin: 1em; }
+canvas { border: 1px solid #999; }
+#controls { margin: 0.5em 0; display: flex; gap: 1em; align-items: center; }
+#slider { width: 420px; }
+</style></head>
+<body>
+<h3>__TITLE__</h3>
+<canvas id="map" width="600" height="600"></canvas>
+<div id="controls">
+  <button id="play" type="button">play</button>
+  <input id="slider" type="range" min="0" max="__LAST__" value="0" step="1">
+  <span id="readout"></span>
+</div>
+<script id="data" type="application/json">__DATA__</script>
+<script>
+"use strict";
+const data = JSON.parse(document.getElementById("data").textContent);
+const canvas = document.getElementById("map");
+const ctx = canvas.getContext("2d");
+const slider = document.getElementById("slider");
+const readout = document.getElementById("readout");
+const b = data.map;
+const scale = Math.min(canvas.width / (b.xmax - b.xmin), canvas.height / (b.ymax - b.ymin));
+const px = (x) => (x - b.xmin) * scale;
+const py = (y) => canvas.height - (y - b.ymin) * scale;
+const colors = ["#1f77b4", "#d62728", "#9467bd", "#8c564b", "#17becf"];
+const fills = ["rgba(31,119,180,0.25)", "rgba(214,39,40,0.25)", "rgba(148,103,189,0.25)",
+               "rgba(140,86,75,0.25)", "rgba(23,190,207,0.25)"];
+function disc(x, y, r, style) {
+  ctx.beginPath(); ctx.arc(px(x), py(y), r * scale, 0, 2 * Math.PI);
+  ctx.fillStyle = style; ctx.fill();
+}
+function draw(i) {
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  for (const s of data.static) { disc(s.x, s.y, s.r, "rgba(230,190,0,0.85)"); }
+  data.threats[i].forEach((p, k) => {
+    disc(p[0], p[1], data.radii[i][k], fills[k % 5]);
+    if (data.cores[k] > 0) { disc(p[0], p[1], data.cores[k], colors[k % 5]); }
+  });
+  ctx.beginPath(); ctx.strokeStyle = "#999"; ctx.setLineDash([3, 3]);
+  data.path.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
+  ctx.stroke(); ctx.setLineDash([]);
+  const t = data.t[i];
+  ctx.beginPath(); ctx.strokeStyle = "#1f77b4"; ctx.lineWidth = 2;
+  ctx.moveTo(px(data.path[0][0]), py(data.path[0][1]));
+  data.path.forEach((p, j) => { if (data.times[j] <= t) { ctx.lineTo(px(p[0]), py(p[1])); } });
+  const u = data.uav[i];
+  ctx.lineTo(px(u[0]), py(u[1])); ctx.stroke(); ctx.lineWidth = 1;
+  ctx.fillStyle = "black"; ctx.font = "bold 14px sans-serif";
+  ctx.fillText("S", px(data.start[0]) + 6, py(data.start[1]) - 6);
+  ctx.fillText("D", px(data.goal[0]) + 6, py(data.goal[1]) - 6);
+  disc(data.start[0], data.start[1], 0.15, "black");
+  disc(data.goal[0], data.goal[1], 0.15, "black");
+  disc(u[0], u[1], 0.25, "black");
+  readout.textContent = "t = " + t.toFixed(2) + " s, UAV at (" + u[0].toFixed(3) + ", " +
+    u[1].toFixed(3) + ")";
+  document.body.dataset.uav = u[0].toFixed(6) + "," + u[1].toFixed(6);
+  document.body.dataset.frame = String(i);
+}
+let timer = null;
+document.getElementById("play").addEventListener("click", () => {
+  if (timer) { clearInterval(timer); timer = null; return; }
+  timer = setInterval(() => {
+    const next = (Number(slider.value) + 1) % data.t.length;
+    slider.value = String(next); draw(next);
+  }, 100);
+});
+slider.addEventListener("input", () => draw(Number(slider.value)));
+const start = new URLSearchParams(window.location.search).get("frame");
+if (start !== null) { slider.value = start; }
+draw(Number(slider.value));
+</script>
+</body></html>
+"""
+
+
+def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
+                 frames: int = 200) -> FilePath:
+    """One self-contained HTML file: threats and UAV at time t, a slider and a play button.
+    ``?frame=N`` in the address opens it at frame N."""
+    samples = timeline(scenario, path, frames)
+    b = scenario.bounds
+    data = {
+        "map": {"xmin": b.xmin, "xmax": b.xmax, "ymin": b.ymin, "ymax": b.ymax},
+        "static": [{"x": s.center[0], "y": s.center[1], "r": s.radius + scenario.uav.radius}
+                   for s in scenario.static_threats],
+        "start": list(scenario.start), "goal": list(scenario.goal),
+        "path": path.waypoints.round(6).tolist(), "times": path.times.round(6).tolist(),
+        "t": samples["t"].round(4).tolist(), "uav": samples["uav"].round(6).tolist(),
+        "threats": samples["threats"].round(5).tolist(),
+        "radii": samples["radii"].round(5).tolist(), "cores": samples["cores"].tolist(),
+    }
+    title = f"{scenario.name}" + (f" — {planner}" if planner else "")
+    html = (_VIEWER.replace("__TITLE__", title.replace("<", "&lt;"))
+            .replace("__LAST__", str(frames - 1))
+            .replace("__DATA__", json.dumps(data, allow_nan=False).replace("</", "<\\/")))
+    file.parent.mkdir(parents=True, exist_ok=True)
+    file.write_text(html)
+    return file

@@ -1,0 +1,206 @@
+"""Export, animation and the browser viewer: each format read back by an independent reader."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+
+import geojson
+import numpy as np
+import pymap3d
+import pytest
+import yaml
+from PIL import Image
+from pymavlink import mavwp
+
+from conftest import base_dict
+from uavplan import ScenarioError, bundled_scenario, load_scenario
+from uavplan.animate import animate, timeline, write_viewer
+from uavplan.cli import main
+from uavplan.export import export_path
+from uavplan.planners import get_planner
+
+ALTITUDE = 42.0
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory):
+    """A planned path on a bundled scenario with a geo_origin, and its result.json."""
+    folder = tmp_path_factory.mktemp("run")
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "paper-set1-mixed", "--planner", "aco-apf", "--seed", "3", "--ants", "20",
+              "--iterations", "60", "--out", str(folder)])
+    assert info.value.code == 0
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    result = get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3)
+    return scenario, result.path, folder / "result.json"
+
+
+def _export(result_file, fmt, output, capsys, *extra):
+    with pytest.raises(SystemExit) as info:
+        main(["export", str(result_file), "--format", fmt, "--altitude", str(ALTITUDE),
+              "-o", str(output), *extra])
+    capsys.readouterr()
+    return info.value.code
+
+
+def _enu(scenario, lat, lon):
+    o = scenario.geo_origin
+    e, n, _ = pymap3d.geodetic2enu(np.asarray(lat), np.asarray(lon), np.zeros(len(lat)), o.lat,
+                                   o.lon, o.alt)
+    return np.column_stack([e, n])
+
+
+def test_wpl_reads_back_with_pymavlink(planned, tmp_path, capsys) -> None:
+    scenario, path, result_file = planned
+    assert _export(result_file, "wpl", tmp_path / "m.waypoints", capsys) == 0
+    loader = mavwp.MAVWPLoader()
+    assert loader.load(str(tmp_path / "m.waypoints")) == len(path.waypoints) + 1
+    items = [loader.wp(i) for i in range(loader.count())]
+    assert items[0].seq == 0 and items[0].current == 1  # home
+    for item in items[1:]:
+        assert (item.command, item.frame, item.z) == (16, 3, ALTITUDE)
+    xy = _enu(scenario, [w.x for w in items[1:]], [w.y for w in items[1:]])
+    np.testing.assert_allclose(xy, path.waypoints, atol=0.01)
+
+
+def test_plan_has_every_documented_field_and_reads_back(planned, tmp_path, capsys) -> None:
+    scenario, path, result_file = planned
+    assert _export(result_file, "plan", tmp_path / "m.plan", capsys) == 0
+    plan = json.loads((tmp_path / "m.plan").read_text())
+    assert set(plan) == {"fileType", "geoFence", "groundStation", "mission", "rallyPoints",
+                         "version"}
+    assert plan["fileType"] == "Plan" and plan["version"] == 1
+    mission = plan["mission"]
+    assert {"cruiseSpeed", "firmwareType", "globalPlanAltitudeMode", "hoverSpeed", "items",
+            "plannedHomePosition", "vehicleType", "version"} <= set(mission)
+    assert len(mission["plannedHomePosition"]) == 3
+    for item in mission["items"]:
+        assert set(item) == {"AMSLAltAboveTerrain", "Altitude", "AltitudeMode", "autoContinue",
+                             "command", "doJumpId", "frame", "params", "type"}
+        assert (item["type"], item["command"], item["frame"]) == ("SimpleItem", 16, 3)
+        assert len(item["params"]) == 7 and item["params"][6] == ALTITUDE
+    assert [i["doJumpId"] for i in mission["items"]] == list(range(1, len(path.waypoints) + 1))
+    fence = plan["geoFence"]
+    assert fence["version"] == 2 and len(fence["circles"]) == len(scenario.static_threats)
+    for circle, threat in zip(fence["circles"], scenario.static_threats, strict=True):
+        assert circle["inclusion"] is False and circle["version"] == 1
+        assert circle["circle"]["radius"] == threat.radius
+        centre = _enu(scenario, [circle["circle"]["center"][0]], [circle["circle"]["center"][1]])
+        np.testing.assert_allclose(centre[0], threat.center, atol=0.01)
+    assert plan["rallyPoints"] == {"points": [], "version": 2}
+    xy = _enu(scenario, [i["params"][4] for i in mission["items"]],
+              [i["params"][5] for i in mission["items"]])
+    np.testing.assert_allclose(xy, path.waypoints, atol=0.01)
+
+
+def test_geojson_is_valid_and_reads_back(planned, tmp_path, capsys) -> None:
+    scenario, path, result_file = planned
+    assert _export(result_file, "geojson", tmp_path / "m.geojson", capsys) == 0
+    text = (tmp_path / "m.geojson").read_text()
+    assert geojson.loads(text).is_valid, geojson.loads(text).errors()
+    line, *zones = json.loads(text)["features"]  # geojson.loads rounds to 6 decimals
+    assert line["geometry"]["type"] == "LineString" and len(zones) == 9
+    coords = np.array(line["geometry"]["coordinates"])
+    np.testing.assert_allclose(_enu(scenario, coords[:, 1], coords[:, 0]), path.waypoints,
+                               atol=0.01)
+    np.testing.assert_allclose(coords[:, 2], ALTITUDE + scenario.geo_origin.alt, atol=1e-6)
+    np.testing.assert_allclose(line["properties"]["times_s"], path.times)
+    ring = np.array(zones[0]["geometry"]["coordinates"][0])
+    assert (ring[0] == ring[-1]).all()
+    xy = _enu(scenario, ring[:, 1], ring[:, 0])
+    # RFC 7946: exterior rings counter-clockwise (positive signed area)
+    area = 0.5 * np.sum(xy[:-1, 0] * xy[1:, 1] - xy[1:, 0] * xy[:-1, 1])
+    assert area > 0
+    assert np.linalg.norm(xy - scenario.static_threats[0].center, axis=1) == pytest.approx(
+        scenario.static_threats[0].radius, abs=0.01)
+
+
+def test_kml_and_csv_read_back(planned, tmp_path, capsys) -> None:
+    scenario, path, result_file = planned
+    assert _export(result_file, "kml", tmp_path / "m.kml", capsys) == 0
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    root = ET.parse(tmp_path / "m.kml").getroot()
+    text = root.find(".//k:LineString/k:coordinates", ns).text.split()
+    lon, lat, alt = np.array([[float(v) for v in c.split(",")] for c in text]).T
+    np.testing.assert_allclose(_enu(scenario, lat, lon), path.waypoints, atol=0.01)
+    assert (alt == ALTITUDE).all()
+    assert _export(result_file, "csv", tmp_path / "m.csv", capsys) == 0
+    rows = np.loadtxt(tmp_path / "m.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(rows[:, :2], path.waypoints, atol=1e-9)
+    np.testing.assert_allclose(_enu(scenario, rows[:, 3], rows[:, 4]), path.waypoints,
+                               atol=0.01)
+
+
+def test_export_without_geo_origin_is_a_one_line_error(tmp_path, capsys) -> None:
+    scenario_file = tmp_path / "s.yaml"
+    scenario_file.write_text(yaml.safe_dump(base_dict()))
+    with pytest.raises(SystemExit):
+        main(["plan", str(scenario_file), "--planner", "astar", "--out", str(tmp_path)])
+    capsys.readouterr()
+    for fmt in ("plan", "wpl", "geojson", "kml"):
+        with pytest.raises(SystemExit) as info:
+            main(["export", str(tmp_path / "result.json"), "--format", fmt, "-o",
+                  str(tmp_path / "x")])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and len(err.strip().splitlines()) == 1
+        assert "geo_origin" in err and "Traceback" not in err
+    assert _export(tmp_path / "result.json", "csv", tmp_path / "m.csv", capsys) == 0
+    assert (tmp_path / "m.csv").read_text().startswith("x,y,t\n")
+
+
+def test_non_finite_coordinates_are_never_written(planned) -> None:
+    scenario, path, _ = planned
+    bad = type(path)(path.waypoints.copy(), path.times)
+    bad.waypoints[3, 0] = math.nan
+    for fmt in ("plan", "wpl", "geojson", "kml", "csv"):
+        with pytest.raises(ScenarioError, match="non-finite"):
+            export_path(scenario, bad, fmt)
+
+
+def test_animation_gif_moves(planned, tmp_path) -> None:
+    scenario, path, _ = planned
+    gif = animate(scenario, path, tmp_path / "a.gif", "aco-apf", frames=12, fps=5)
+    with Image.open(gif) as image:
+        assert image.n_frames == 12
+        image.seek(1)
+        first = np.asarray(image.convert("RGB"), dtype=int)
+        image.seek(11)
+        last = np.asarray(image.convert("RGB"), dtype=int)
+    assert np.abs(first - last).sum() > 0
+
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
+                                             "(scripts/test.sh installs it)")
+def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
+    scenario, path, _ = planned
+    html = write_viewer(scenario, path, tmp_path / "view.html", "aco-apf", frames=50)
+    samples = timeline(scenario, path, 50)
+    positions = []
+    for frame in (0, 30):
+        proc = subprocess.run(
+            [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
+             "--enable-logging=stderr", "--v=0", "--dump-dom",
+             f"file://{html}?frame={frame}"], capture_output=True, text=True, timeout=120,
+            check=False)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert "Uncaught" not in proc.stderr and "CONSOLE" not in proc.stderr.upper().replace(
+            "CONSOLE_", ""), proc.stderr[-2000:]
+        marker = proc.stdout.split('data-uav="', 1)[1].split('"', 1)[0]
+        positions.append([float(v) for v in marker.split(",")])
+        np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
+    assert positions[0] != positions[1]  # the slider moves the UAV
+    shot = tmp_path / "shot.png"
+    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
+                    f"--screenshot={shot}", "--window-size=700,780", f"file://{html}?frame=20"],
+                   capture_output=True, timeout=120, check=True)
+    pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
+    assert pixels.std() > 5  # not blank
