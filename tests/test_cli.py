@@ -93,7 +93,8 @@ def test_plan_json_and_out_folder(tmp_path, capsys) -> None:
             "history", "stats"} <= set(result)
     assert result["params"]["beta"] == 5 and result["params"]["ants"] == 10
     assert {"iterations", "ants", "ant_steps", "plan_time_s"} <= set(result["stats"])
-    assert {p.name for p in out.iterdir()} == {"result.json", "path.csv", "plot.png"}
+    assert {p.name for p in out.iterdir()} == {"result.json", "path.csv", "plot.png",
+                                               "threat.png"}
     assert json.loads((out / "result.json").read_text())["path"] == result["path"]
 
 

@@ -96,3 +96,13 @@ def test_min_clearances() -> None:
     metrics = evaluate(scenario, [[1, 4.5], [9, 4.5]])
     assert metrics.min_static_clearance == pytest.approx(1.0)
     assert metrics.min_mobile_clearance is None
+
+
+def test_subpath_costs_sum_to_the_threat_cost() -> None:
+    from uavplan.evaluate import subpath_threat_costs
+
+    scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[0.0, 0.0],
+                             goal=[4.0, 3.0])
+    parts = subpath_threat_costs(scenario, [[0, 0], [4, 0], [4, 3]])
+    assert parts[0] == pytest.approx(4 * 2 * (2 / 3.56 + 2 / 1.64 + 1) / 5)
+    assert parts.sum() == pytest.approx(evaluate(scenario, [[0, 0], [4, 0], [4, 3]]).threat_cost)

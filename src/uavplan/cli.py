@@ -128,7 +128,13 @@ def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
 
 def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: FilePath) -> None:
     """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
-    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
+    from uavplan.plot import (
+        plot_path,
+        plot_scenario,
+        plot_threat_profile,
+        plot_uav_positions,
+        save_figure,
+    )
 
     out.mkdir(parents=True, exist_ok=True)
     document = result.to_dict() | {"scenario_file": scenario_ref}
@@ -144,6 +150,9 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
     ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
     ax.legend(loc="upper left")
     save_figure(ax, out / "plot.png")
+    profile = plot_threat_profile(scenario, result.path.waypoints, times, label=result.planner)
+    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
+    save_figure(profile, out / "threat.png")
 
 
 @cli.command()
@@ -156,7 +165,7 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
               help="Any planner parameter, repeatable.")
 @click.option("--time-limit", type=float, default=None, help="Seconds before stopping.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
-              help="Folder for result.json, path.csv and plot.png.")
+              help="Folder for result.json, path.csv, plot.png and threat.png.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
          iterations: int | None, settings: tuple[str, ...], time_limit: float | None,

@@ -26,7 +26,7 @@ from uavplan.threats import (
 )
 
 __all__ = ["SAMPLE_FRACTIONS", "Metrics", "PathError", "evaluate", "path_times",
-           "subpath_threat_cost"]
+           "subpath_threat_cost", "subpath_threat_costs"]
 
 #: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
 SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
@@ -110,6 +110,15 @@ def _mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
     return out
 
 
+def subpath_threat_costs(scenario: Scenario, waypoints: np.ndarray,
+                         times: np.ndarray | None = None) -> np.ndarray:
+    """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
+    points, stamps = _check_path(waypoints, times)
+    if stamps is None:
+        stamps = path_times(points, scenario.uav.speed)
+    return _threat_costs(points, stamps, *ThreatTable.from_scenario(scenario).arrays())
+
+
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
     """Times at each waypoint when flying the polyline at constant ``speed``."""
     return start_time + np.concatenate([[0.0], np.cumsum(polyline_lengths(waypoints))]) / speed
@@ -185,7 +194,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     lengths = polyline_lengths(points)
     table = ThreatTable.from_scenario(scenario)
     obstacles = StaticObstacles.from_scenario(scenario)
-    threat = float(_threat_costs(points, stamps, *table.arrays()).sum())
+    threat = float(subpath_threat_costs(scenario, points, stamps).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     static_gap = obstacles.segment_circle_clearance(points[:-1], points[1:])
     blocked = obstacles.segments_touch_blocked(points[:-1], points[1:])

@@ -16,8 +16,8 @@ from uavplan.threats import ThreatTable
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario", "plot_uav_positions",
-           "save_figure"]
+__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario",
+           "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -101,6 +101,25 @@ def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
         y = np.interp(t, stamps, points[:, 1])
         ax.plot(x, y, "o", ms=5, color=color, alpha=0.25 + 0.75 * (j + 1) / len(moments),
                 mec="white", mew=0.6)
+    return ax
+
+
+def plot_threat_profile(scenario: Scenario, waypoints: Any, times: Any, ax: Axes | None = None,
+                        label: str | None = None) -> Axes:
+    """Mobile-threat cost per metre, I_T(i) / L_i (eq. 9), against distance flown."""
+    from uavplan.evaluate import subpath_threat_costs
+    from uavplan.geometry import polyline_lengths
+
+    ax = _axes(ax)
+    points = np.asarray(waypoints, dtype=float)
+    lengths = polyline_lengths(points)
+    costs = subpath_threat_costs(scenario, points, np.asarray(times, dtype=float))
+    density = np.divide(costs, lengths, out=np.zeros_like(costs), where=lengths > 0)
+    edges = np.concatenate([[0.0], np.cumsum(lengths)])
+    ax.stairs(density, edges, label=label, color=PLANNER_COLORS.get(label or ""), lw=1.5)
+    ax.set_xlabel("distance flown (m)")
+    ax.set_ylabel("mobile-threat cost per metre")
+    ax.grid(alpha=0.3)
     return ax
 
 
