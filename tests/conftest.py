@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import math
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -11,6 +12,8 @@ from typing import Any
 
 import pytest
 import yaml
+from hypothesis import assume
+from hypothesis import strategies as st
 
 from uavplan import bundled_scenario
 from uavplan.scenario import Scenario, scenario_from_dict
@@ -66,3 +69,26 @@ def write_scenario(tmp_path: Path) -> Callable[..., Path]:
 @pytest.fixture(scope="session")
 def set1_mixed() -> Path:
     return bundled_scenario("paper-set1-mixed")
+
+
+@st.composite
+def random_scenarios(draw, size: float = 10.0):
+    """A 10 × 10 world with up to 4 static and 3 mobile threats (some with cores)."""
+    def point():
+        return [draw(st.floats(0.5, size - 0.5)), draw(st.floats(0.5, size - 0.5))]
+
+    statics = [{"center": point(), "radius": draw(st.floats(0.3, 1.5)),
+                "influence": draw(st.floats(0, 1))} for _ in range(draw(st.integers(0, 4)))]
+    mobiles = [{"center": point(), "velocity": [draw(st.floats(-0.6, 0.6)),
+                                                draw(st.floats(-0.6, 0.6))],
+                "radius": draw(st.floats(0.5, 3.0)), "weight": draw(st.floats(0.1, 3.0)),
+                "core_radius": draw(st.sampled_from([0.0, 0.0, 0.3]))}
+               for _ in range(draw(st.integers(0, 3)))]
+    start, goal = point(), point()
+    assume(math.dist(start, goal) >= 1.0)
+    return scenario_from_dict({
+        "name": "random", "map": {"xmin": 0.0, "xmax": size, "ymin": 0.0, "ymax": size},
+        "start": start, "goal": goal, "static_threats": statics, "mobile_threats": mobiles,
+        "grid": {"resolution": 0.7, "frame": draw(st.sampled_from(["aligned", "map"]))},
+        "time_model": draw(st.sampled_from(["distance", "step"])),
+        "uav": {"speed": draw(st.floats(0.5, 2.0)), "radius": draw(st.floats(0.0, 0.2))}})

@@ -10,10 +10,10 @@ import math
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import base_dict
+from conftest import base_dict, random_scenarios
 from uavplan import ScenarioError, Status, evaluate
 from uavplan.cli import main
 from uavplan.planners import get_planner, planner_names
@@ -164,31 +164,10 @@ def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
     assert result.stats == {}  # refused before any search
 
 
-@st.composite
-def random_scenarios(draw, size: float = 10.0):
-    """A 10 × 10 world with up to 4 static and 3 mobile threats (some with cores)."""
-    def point():
-        return [draw(st.floats(0.5, size - 0.5)), draw(st.floats(0.5, size - 0.5))]
-
-    statics = [{"center": point(), "radius": draw(st.floats(0.3, 1.5)),
-                "influence": draw(st.floats(0, 1))} for _ in range(draw(st.integers(0, 4)))]
-    mobiles = [{"center": point(), "velocity": [draw(st.floats(-0.6, 0.6)),
-                                                draw(st.floats(-0.6, 0.6))],
-                "radius": draw(st.floats(0.5, 3.0)), "weight": draw(st.floats(0.1, 3.0)),
-                "core_radius": draw(st.sampled_from([0.0, 0.0, 0.3]))}
-               for _ in range(draw(st.integers(0, 3)))]
-    start, goal = point(), point()
-    assume(math.dist(start, goal) >= 1.0)
-    return scenario_from_dict({
-        "name": "random", "map": {"xmin": 0.0, "xmax": size, "ymin": 0.0, "ymax": size},
-        "start": start, "goal": goal, "static_threats": statics, "mobile_threats": mobiles,
-        "grid": {"resolution": 0.7, "frame": draw(st.sampled_from(["aligned", "map"]))},
-        "time_model": draw(st.sampled_from(["distance", "step"])),
-        "uav": {"speed": draw(st.floats(0.5, 2.0)), "radius": draw(st.floats(0.0, 0.2))}})
-
-
 PLANNERS = {"aco": {"ants": 10, "iterations": 15}, "aco-apf": {"ants": 10, "iterations": 15},
-            "astar": {}, "optimal": {"max_steps": 60}}
+            "astar": {}, "optimal": {"max_steps": 60},
+            **{name: {"pop_size": 8, "generations": 5, "waypoints": 4}
+               for name in ("pso", "ga", "de", "fa", "cmaes")}}
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -166,10 +166,13 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
 @click.option("--time-limit", type=float, default=None, help="Seconds before stopping.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for result.json, path.csv, plot.png and threat.png.")
+@click.option("--smooth", is_flag=True,
+              help="Shortcut and spline-smooth the path, keeping every step that stays "
+                   "feasible and no costlier.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
          iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
-         out: FilePath | None, as_json: bool) -> int:
+         out: FilePath | None, smooth: bool, as_json: bool) -> int:
     """Plan a path for SCENARIO (a file or a bundled name) with one planner.
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
@@ -187,6 +190,10 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     finally:
         if bar is not None:
             bar.__exit__(None, None, None)
+    if smooth:
+        from uavplan.smoothing import smooth_result
+
+        result = smooth_result(loaded, result)
     if out is not None:
         write_outputs(result, loaded, _scenario_reference(scenario), out)
     if as_json:
@@ -280,9 +287,11 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
               help="Processes (default: every core).")
 @click.option("--out", type=click.Path(path_type=FilePath), default=FilePath("out/reproduce"),
               show_default=True, help="Folder for the tables and figures.")
+@click.option("--planners", default="aco,aco-apf", show_default=True,
+              help="Planners beside the optimum (the paper's two, and any other).")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of every run's result.")
 def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
-                      workers: int | None, out: FilePath, as_json: bool) -> int:
+                      workers: int | None, out: FilePath, planners: str, as_json: bool) -> int:
     """The paper's experiments on the six bundled scenarios: Table 1 beside the paper's
     numbers and the optimum, convergence curves (Figs. 6–7) and path panels (Figs. 8–15)."""
     from dataclasses import replace
@@ -290,8 +299,11 @@ def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
     from uavplan.reproduce import ReproduceConfig, reproduce
 
     config = ReproduceConfig.quick() if quick else ReproduceConfig()
+    names = tuple(n.strip() for n in planners.split(",") if n.strip())
+    for name in names:
+        get_planner(name)
     changes = {k: v for k, v in (("seeds", seeds), ("iterations", iterations),
-                                 ("workers", workers)) if v is not None}
+                                 ("workers", workers), ("planners", names)) if v is not None}
     rows = reproduce(out, replace(config, **changes))
     if as_json:
         _print_json(rows)

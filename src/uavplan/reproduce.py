@@ -63,6 +63,7 @@ class ReproduceConfig:
     iterations: int = 400
     snapshots: tuple[int, ...] = (100, 200, 300, 400)
     workers: int | None = None
+    planners: tuple[str, ...] = ALGORITHMS
 
     @classmethod
     def quick(cls) -> ReproduceConfig:
@@ -75,9 +76,12 @@ def _name(set_number: int, kind: str) -> str:
 
 
 def _planners(config: ReproduceConfig) -> list[tuple[str, dict[str, Any]]]:
-    params = {"iterations": config.iterations,
+    """The colony planners with one parameter set, any others at their defaults, and optimal."""
+    colony = {"iterations": config.iterations,
               "snapshots": [s for s in config.snapshots if s <= config.iterations]}
-    return [("aco", params), ("aco-apf", params), ("optimal", {})]
+    chosen = [(name, colony if name in ALGORITHMS else {}) for name in config.planners
+              if name != "optimal"]
+    return [*chosen, ("optimal", {})]
 
 
 def _lookup(summaries: Sequence[Summary], scenario: str, planner: str, frame: str | None = None
@@ -89,7 +93,8 @@ def _lookup(summaries: Sequence[Summary], scenario: str, planner: str, frame: st
     return None
 
 
-def _table1(rows: list[dict[str, Any]]) -> tuple[str, str]:
+def _table1(rows: list[dict[str, Any]], planners: Sequence[str] = ALGORITHMS
+            ) -> tuple[str, str]:
     """Table 1 beside the paper's numbers, as Markdown and CSV."""
     summaries = summarize(rows)
     tests = {(t.scenario, t.first, t.second): t for t in paired_tests(rows)}
@@ -101,16 +106,18 @@ def _table1(rows: list[dict[str, Any]]) -> tuple[str, str]:
     for set_number in SETS:
         for kind in KINDS:
             scenario = _name(set_number, kind)
-            for algorithm in ALGORITHMS:
+            for algorithm in planners:
                 s = _lookup(summaries, scenario, algorithm)
                 if s is None:
                     continue
-                paper = PAPER_TABLE1[(set_number, kind, algorithm)]
+                paper = PAPER_TABLE1.get((set_number, kind, algorithm), (math.nan,) * 3)
                 gap = "–" if s.median_gap is None else f"{percent(s.median_gap)}"
                 cells = [f"{s.mean[m]:.3f} ± {s.std[m]:.3f}"
                          for m in ("threat_cost", "fuel_cost", "total_cost")]
-                md.append(f"| {set_number} | {kind} | {LABEL[algorithm]} | " + " | ".join(cells)
-                          + f" | {paper[0]:.2f} / {paper[1]:.2f} / {paper[2]:.2f} | {gap} | "
+                quoted = ("–" if math.isnan(paper[0]) else
+                          f"{paper[0]:.2f} / {paper[1]:.2f} / {paper[2]:.2f}")
+                md.append(f"| {set_number} | {kind} | {LABEL.get(algorithm, algorithm)} | "
+                          + " | ".join(cells) + f" | {quoted} | {gap} | "
                             f"{s.mean['total_turn_deg']:.0f} | {s.frame} |")
                 csv_rows.append(",".join(str(v) for v in (
                     set_number, kind, algorithm,
@@ -218,7 +225,7 @@ def reproduce(out: Path, config: ReproduceConfig | None = None) -> list[dict[str
     with (out / "rows.jsonl").open("w") as handle:
         for row in rows:
             handle.write(json.dumps(row) + "\n")
-    md, csv_text = _table1(rows)
+    md, csv_text = _table1(rows, config.planners)
     (out / "table1.md").write_text(md)
     (out / "table1.csv").write_text(csv_text)
     (out / "table.md").write_text(table_markdown(summarize(rows), paired_tests(rows)))
@@ -226,7 +233,7 @@ def reproduce(out: Path, config: ReproduceConfig | None = None) -> list[dict[str
     for set_number in SETS:
         _convergence_figure(rows, set_number, out / f"convergence-set{set_number}.png")
         for kind in KINDS:
-            for planner in ALGORITHMS:
+            for planner in (p for p in ALGORITHMS if p in config.planners):
                 _path_figure(rows, set_number, kind, planner,
                              out / f"paths-set{set_number}-{kind}-{planner}.png")
     return rows

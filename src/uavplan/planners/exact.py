@@ -57,8 +57,15 @@ class OptimalParams(PlannerParams):
                           ] = 40_000_000
 
 
-def _frame(choice: str, scenario: Scenario) -> str:
-    return scenario.grid.frame if choice == "scenario" else choice
+def _prepare(name: str, params: PlannerParams, scenario: Scenario, seed: int | None
+             ) -> Lattice | Result:
+    """The lattice on the chosen frame, or the Result that says why planning cannot start."""
+    frame = getattr(params, "frame", "scenario")
+    lattice = build_lattice(scenario, scenario.grid.frame if frame == "scenario" else frame)
+    problem = endpoint_problem(scenario, lattice)
+    if problem is not None:
+        return finish(name, scenario, seed, params, None, *problem)
+    return lattice
 
 
 @register
@@ -82,10 +89,9 @@ class AStar:
              time_limit: float | None = None, callback: Callback | None = None) -> Result:
         """Find the shortest path; status ``infeasible`` if it crosses a mobile core."""
         started = time.perf_counter()
-        lattice = build_lattice(scenario, _frame(self.params.frame, scenario))
-        problem = endpoint_problem(scenario, lattice)
-        if problem is not None:
-            return finish(self.name, scenario, seed, self.params, None, *problem)
+        lattice = _prepare(self.name, self.params, scenario, seed)
+        if isinstance(lattice, Result):
+            return lattice
         search = time.perf_counter()
         length, nodes, expanded = astar_lattice(lattice.neighbors, lattice.step_length,
                                                 lattice.ncols, lattice.spacing,
@@ -147,10 +153,9 @@ class Optimal:
              time_limit: float | None = None, callback: Callback | None = None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""
         started = time.perf_counter()
-        lattice = build_lattice(scenario, _frame(self.params.frame, scenario))
-        problem = endpoint_problem(scenario, lattice)
-        if problem is not None:
-            return finish(self.name, scenario, seed, self.params, None, *problem)
+        lattice = _prepare(self.name, self.params, scenario, seed)
+        if isinstance(lattice, Result):
+            return lattice
         step_dt = lattice_step_times(lattice, scenario)
         bucket, buckets, horizon = self._buckets(lattice, scenario, step_dt)
         table = ThreatTable.from_scenario(scenario)

@@ -1,0 +1,270 @@
+"""Population metaheuristics on a waypoint encoding: PSO, GA, DE and CMA-ES from pymoo, and the
+firefly algorithm on pymoo's algorithm interface (the paper's future work asks for PSO, GA and
+FA beside ACO).
+
+Encoding (aligned frame, eq. 1): M interior waypoints at evenly spaced x′ = i |SD| / (M + 1),
+one decision variable y′_i each, bounded so that the waypoint lies in the map. A candidate is
+scored by the one evaluator: its total cost I when feasible, otherwise
+``FEASIBLE_BOUND + 1 + violation``, where FEASIBLE_BOUND exceeds the cost of any feasible
+candidate, so every feasible path beats every infeasible one.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Annotated, Any, ClassVar
+
+import numpy as np
+from pydantic import Field
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.util.display.single import SingleObjectiveOutput
+
+from uavplan.evaluate import Metrics, evaluate, path_times
+from uavplan.geometry import AlignedFrame, polyline_lengths
+from uavplan.obstacles import StaticObstacles
+from uavplan.planners.base import Callback, IterationInfo, PlannerParams, finish, register
+from uavplan.result import Path, Result, Status
+from uavplan.scenario import Scenario
+
+__all__ = ["CMAESPlanner", "DEPlanner", "Firefly", "GAPlanner", "MetaheuristicParams",
+           "PSOPlanner", "WaypointProblem"]
+
+
+class MetaheuristicParams(PlannerParams):
+    """Parameters shared by the population planners."""
+
+    waypoints: Annotated[int, Field(ge=1, le=200, description="interior waypoints M")] = 12
+    pop_size: Annotated[int, Field(ge=2, description="population size")] = 40
+    generations: Annotated[int, Field(ge=1, description="generations")] = 150
+
+
+class WaypointProblem(Problem):
+    """Minimise the evaluator's total cost over the y′ offsets of M waypoints."""
+
+    def __init__(self, scenario: Scenario, waypoints: int) -> None:
+        self.scenario = scenario
+        self.frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
+        length = math.dist(scenario.start, scenario.goal)
+        self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
+        low, high = self._bounds()
+        super().__init__(n_var=waypoints, n_obj=1, xl=low, xu=high)
+        self.feasible_bound = self._feasible_bound(high - low, length)
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """For each x′_i, the y′ interval whose point lies in the map rectangle."""
+        b = self.scenario.bounds
+        c, s = math.cos(self.frame.theta), math.sin(self.frame.theta)
+        sx, sy = self.frame.origin
+        low = np.full(len(self.x_aligned), -np.inf)
+        high = np.full(len(self.x_aligned), np.inf)
+        # map point = S + x′ (c, s) + y′ (−s, c); each bound is linear in y′
+        for base, slope, lo, hi in ((sx + self.x_aligned * c, -s, b.xmin, b.xmax),
+                                    (sy + self.x_aligned * s, c, b.ymin, b.ymax)):
+            if abs(slope) < 1e-12:
+                continue
+            a, z = (lo - base) / slope, (hi - base) / slope
+            low = np.maximum(low, np.minimum(a, z))
+            high = np.minimum(high, np.maximum(a, z))
+        return low, high
+
+    def _feasible_bound(self, spans: np.ndarray, length: float) -> float:
+        """An upper bound on the total cost of any candidate: its longest possible length (each
+        waypoint moves at most its span off the line) times the fuel weight plus the largest
+        threat cost per metre of eq. 9, Σ_k T_k / d_min,k² (for a shrinking threat, d_min is
+        taken at a thousandth of its radius)."""
+        longest = length + 2.0 * float(np.abs(spans).sum()) + 1.0
+        per_metre = self.scenario.costs.fuel_weight
+        for threat in self.scenario.mobile_threats:
+            shrink = 1.0 if threat.radius_rate >= 0 else 1e-3
+            floor = max(threat.core_radius, 0.1 * threat.radius * shrink)
+            per_metre += threat.weight / floor**2
+        return longest * per_metre
+
+    def decode(self, y: np.ndarray) -> np.ndarray:
+        """Waypoints S, W_1..W_M, D in the original frame."""
+        inner = self.frame.to_map(np.column_stack([self.x_aligned, y]))
+        return np.vstack([self.scenario.start, inner, self.scenario.goal])
+
+    def score(self, y: np.ndarray) -> tuple[float, Metrics]:
+        """The penalised cost of one candidate and its metrics."""
+        waypoints = self.decode(y)
+        metrics = evaluate(self.scenario, waypoints)
+        if metrics.feasible:
+            return metrics.total_cost, metrics
+        violation = max(0.0, -(metrics.min_static_clearance or 0.0)) + max(
+            0.0, -(metrics.min_mobile_clearance or 0.0))
+        return self.feasible_bound + 1.0 + violation, metrics
+
+    def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
+        out["F"] = np.array([[self.score(x)[0]] for x in X])
+
+
+class Firefly(Algorithm):
+    """The firefly algorithm (Yang 2008) on pymoo's algorithm interface.
+
+    Each firefly moves towards every brighter one by β0 e^(−γ r²) of the way (r measured in
+    units of the variables' ranges) plus a random step α (u − ½) times the range, with α decaying
+    by ``alpha_decay`` per generation; the brightest only takes the random step.
+    """
+
+    def __init__(self, pop_size: int = 40, alpha: float = 0.2, beta0: float = 1.0,
+                 gamma: float = 1.0, alpha_decay: float = 0.97, **kwargs: Any) -> None:
+        super().__init__(output=SingleObjectiveOutput(), **kwargs)
+        self.pop_size = pop_size
+        self.alpha = alpha
+        self.beta0 = beta0
+        self.gamma = gamma
+        self.alpha_decay = alpha_decay
+        self.sampling = FloatRandomSampling()
+
+    def _initialize_infill(self) -> Population:
+        return self.sampling.do(self.problem, self.pop_size, random_state=self.random_state)
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        self.pop = infills
+
+    def _infill(self) -> Population:
+        low, high = self.problem.bounds()
+        span = high - low
+        X = self.pop.get("X")
+        F = self.pop.get("F")[:, 0]
+        unit = X / span
+        distance2 = ((unit[:, None, :] - unit[None, :, :]) ** 2).sum(axis=-1)
+        pull = self.beta0 * np.exp(-self.gamma * distance2) * (F[None, :] < F[:, None])
+        moved = X + (pull @ X - pull.sum(axis=1, keepdims=True) * X) / np.maximum(
+            1.0, pull.sum(axis=1, keepdims=True))
+        moved += self.alpha * (self.random_state.random(X.shape) - 0.5) * span
+        return Population.new("X", np.clip(moved, low, high))
+
+    def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        self.pop = infills
+        self.alpha *= self.alpha_decay
+
+
+class _PopulationPlanner:
+    """The shared run: encoding, pymoo's minimize, history, time limit and the Result."""
+
+    name: ClassVar[str]
+
+    def __init__(self, **params: object) -> None:
+        self.params = MetaheuristicParams(**params)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.params!r})"
+
+    def algorithm(self) -> Algorithm:
+        """The pymoo algorithm this planner runs."""
+        raise NotImplementedError
+
+    def plan(self, scenario: Scenario, *, seed: int | None = None,
+             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+        """Optimise the waypoint offsets; the best candidate is the path."""
+        from pymoo.core.callback import Callback as PymooCallback
+        from pymoo.optimize import minimize
+        from pymoo.termination.collection import TerminationCollection
+        from pymoo.termination.max_gen import MaximumGenerationTermination
+        from pymoo.termination.max_time import TimeBasedTermination
+
+        started = time.perf_counter()
+        p = self.params
+        obstacles = StaticObstacles.from_scenario(scenario)
+        endpoints = np.array([scenario.start, scenario.goal])
+        if not obstacles.points_free(endpoints[:1])[0]:
+            return finish(self.name, scenario, seed, p, None, Status.INVALID_START,
+                          "the start is inside a static threat or a blocked cell")
+        if not obstacles.points_free(endpoints[1:])[0]:
+            return finish(self.name, scenario, seed, p, None, Status.INVALID_GOAL,
+                          "the goal is inside a static threat or a blocked cell")
+        problem = WaypointProblem(scenario, p.waypoints)
+        history: list[float] = []
+
+        class Record(PymooCallback):
+            def notify(self, algorithm: Algorithm) -> None:
+                best = float(algorithm.opt.get("F")[0, 0])
+                history.append(best)
+                if callback is not None:
+                    callback(IterationInfo(len(history), p.generations, best, math.nan, 0.0))
+
+        termination: Any = MaximumGenerationTermination(p.generations)
+        if time_limit is not None:
+            termination = TerminationCollection(termination, TimeBasedTermination(time_limit))
+        status, message = Status.SUCCESS, ""
+        try:
+            outcome = minimize(problem, self.algorithm(), termination, seed=seed,
+                               callback=Record(), verbose=False)
+            best_y = outcome.X
+        except KeyboardInterrupt:
+            status, message, best_y = Status.CANCELLED, "cancelled", None
+        if best_y is None:
+            return finish(self.name, scenario, seed, p, None, status, message or "no candidate")
+        waypoints = problem.decode(np.asarray(best_y, dtype=float))
+        path = Path(waypoints, path_times(waypoints, scenario.uav.speed))
+        feasible = [h if h <= problem.feasible_bound else None for h in history]
+        stats = {"iterations": len(history), "evaluations": len(history) * p.pop_size,
+                 "plan_time_s": time.perf_counter() - started, "frame": "aligned",
+                 "encoding": f"{p.waypoints} waypoints, y′ offsets",
+                 "length": float(polyline_lengths(waypoints).sum())}
+        return finish(self.name, scenario, seed, p, path, status, message,
+                      history={"best_cost": feasible}, stats=stats)
+
+
+@register
+class PSOPlanner(_PopulationPlanner):
+    """Particle swarm optimisation (pymoo's PSO) on the waypoint encoding."""
+
+    name = "pso"
+
+    def algorithm(self) -> Algorithm:
+        from pymoo.algorithms.soo.nonconvex.pso import PSO
+
+        return PSO(pop_size=self.params.pop_size)
+
+
+@register
+class GAPlanner(_PopulationPlanner):
+    """A real-coded genetic algorithm (pymoo's GA: SBX crossover, polynomial mutation)."""
+
+    name = "ga"
+
+    def algorithm(self) -> Algorithm:
+        from pymoo.algorithms.soo.nonconvex.ga import GA
+
+        return GA(pop_size=self.params.pop_size, eliminate_duplicates=True)
+
+
+@register
+class DEPlanner(_PopulationPlanner):
+    """Differential evolution (pymoo's DE, DE/rand/1/bin)."""
+
+    name = "de"
+
+    def algorithm(self) -> Algorithm:
+        from pymoo.algorithms.soo.nonconvex.de import DE
+
+        return DE(pop_size=self.params.pop_size)
+
+
+@register
+class FireflyPlanner(_PopulationPlanner):
+    """The firefly algorithm (:class:`Firefly`) on the waypoint encoding."""
+
+    name = "fa"
+
+    def algorithm(self) -> Algorithm:
+        return Firefly(pop_size=self.params.pop_size)
+
+
+@register
+class CMAESPlanner(_PopulationPlanner):
+    """CMA-ES (pymoo's wrapper of the ``cma`` package) on the waypoint encoding."""
+
+    name = "cmaes"
+
+    def algorithm(self) -> Algorithm:
+        from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+
+        return CMAES(popsize=self.params.pop_size, sigma=0.3, restarts=2)

@@ -1,0 +1,96 @@
+"""Population planners on the waypoint encoding, and feasibility-keeping smoothing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from pymoo.core.problem import Problem
+from pymoo.optimize import minimize
+
+from conftest import random_scenarios
+from uavplan import Status, bundled_scenario, bundled_scenarios, evaluate, load_scenario
+from uavplan.planners import get_planner
+from uavplan.planners.metaheuristic import Firefly, WaypointProblem
+from uavplan.smoothing import smooth_path, smooth_result
+
+FAST = {"pop_size": 16, "generations": 25, "waypoints": 8}
+
+
+class Sphere(Problem):
+    def __init__(self) -> None:
+        super().__init__(n_var=4, n_obj=1, xl=-5.0, xu=5.0)
+
+    def _evaluate(self, X, out, *args, **kwargs) -> None:
+        out["F"] = ((X - 1.5) ** 2).sum(axis=1, keepdims=True)
+
+
+def test_firefly_minimises_a_sphere() -> None:
+    result = minimize(Sphere(), Firefly(pop_size=20), ("n_gen", 80), seed=3, verbose=False)
+    np.testing.assert_allclose(result.X, 1.5, atol=0.1)
+    again = minimize(Sphere(), Firefly(pop_size=20), ("n_gen", 80), seed=3, verbose=False)
+    np.testing.assert_array_equal(result.X, again.X)
+
+
+def test_every_feasible_candidate_beats_every_infeasible_one() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    problem = WaypointProblem(scenario, 8)
+    rng = np.random.default_rng(0)
+    low, high = problem.bounds()
+    found = get_planner("pso", **FAST).plan(scenario, seed=1)
+    best = problem.frame.to_aligned(found.path.waypoints[1:-1])[:, 1]
+    scores = [problem.score(rng.uniform(low, high)) for _ in range(200)]
+    scores += [problem.score(best + rng.normal(0, 0.05, size=8)) for _ in range(100)]
+    feasible = [f for f, m in scores if m.feasible]
+    infeasible = [f for f, m in scores if not m.feasible]
+    assert feasible and infeasible
+    assert max(feasible) < problem.feasible_bound < min(infeasible)
+    straight = problem.score(np.zeros(8))
+    assert not straight[1].feasible  # the straight line crosses static threats
+    # waypoints stay inside the map for any value inside the bounds
+    for y in (low, high):
+        points = problem.decode(y)
+        b = scenario.bounds
+        assert (points[:, 0] >= b.xmin - 1e-9).all() and (points[:, 0] <= b.xmax + 1e-9).all()
+        assert (points[:, 1] >= b.ymin - 1e-9).all() and (points[:, 1] <= b.ymax + 1e-9).all()
+
+
+@pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
+def test_population_planners_on_the_bundled_scenarios(name) -> None:
+    for scenario_name in bundled_scenarios():
+        scenario = load_scenario(bundled_scenario(scenario_name))
+        result = get_planner(name, **FAST).plan(scenario, seed=4)
+        assert result.path is not None
+        if result.status is Status.SUCCESS:
+            assert evaluate(scenario, result.path.waypoints, result.path.times).feasible
+        else:
+            assert result.status is Status.INFEASIBLE and "evaluator:" in result.message
+        assert len(result.history["best_cost"]) == FAST["generations"]
+    again = get_planner(name, **FAST).plan(scenario, seed=4)
+    assert again.to_dict()["path"] == result.to_dict()["path"]
+
+
+def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
+    for name in bundled_scenarios():
+        scenario = load_scenario(bundled_scenario(name))
+        raw = get_planner("aco-apf", iterations=100).plan(scenario, seed=2)
+        smoothed = smooth_result(scenario, raw)
+        assert smoothed.ok and smoothed.metrics.feasible
+        assert smoothed.metrics.total_cost <= raw.metrics.total_cost + 1e-12
+        if raw.metrics.total_turn_deg > 0:
+            assert smoothed.metrics.total_turn_deg < raw.metrics.total_turn_deg
+        assert smoothed.stats["unsmoothed_total_cost"] == raw.metrics.total_cost
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_scenarios())
+def test_smoothing_never_raises_cost_or_breaks_feasibility(scenario) -> None:
+    result = get_planner("aco-apf", ants=10, iterations=20).plan(scenario, seed=1)
+    if not result.ok:
+        return
+    path, metrics = smooth_path(scenario, result.path)
+    assert metrics.feasible
+    assert metrics.total_cost <= result.metrics.total_cost + 1e-12
+    assert metrics.total_turn_deg <= result.metrics.total_turn_deg + 1e-9
+    assert tuple(path.waypoints[0]) == scenario.start
+    assert tuple(path.waypoints[-1]) == scenario.goal
