@@ -34,7 +34,7 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
                     node_cost, (1 / (EPS + node_cost)) ** beta, move_weight, lambda_t, EPS,
-                    start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 1, False,
+                    start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
                     False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0)
     state = new_colony_state(ants, lattice.size, 1, 1.0, 7, table.count)
     state.tau[:] = tau

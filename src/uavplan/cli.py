@@ -393,6 +393,70 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
     return EXIT_OK
 
 
+@cli.command("simulate")
+@click.argument("belief")
+@click.option("--truth", required=True, help="The same world as it really moves.")
+@click.option("--planner", "planner_name", required=True, help="Planner name.")
+@click.option("--seed", type=int, default=None, help="Random seed.")
+@click.option("--sensing-range", type=click.FloatRange(min=0), default=5.0, show_default=True,
+              help="Mobile threats within this distance are observed (m).")
+@click.option("--replan-every", type=click.FloatRange(min=0, min_open=True), default=2.0,
+              show_default=True, help="Seconds between observations.")
+@click.option("--deviation", type=click.FloatRange(min=0), default=0.5, show_default=True,
+              help="A sensed threat this far from its prediction triggers a replan (m).")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="Planner parameter, repeatable.")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for flown.csv, result.json, plot.png and flight.gif.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def simulate_command(belief: str, truth: str, planner_name: str, seed: int | None,
+                     sensing_range: float, replan_every: float, deviation: float,
+                     settings: tuple[str, ...], out: FilePath | None, as_json: bool) -> int:
+    """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
+    arrives and 1 otherwise (collided, stuck, timeout)."""
+    from uavplan.simulate import simulate
+
+    believed = load_scenario(_scenario_file(belief))
+    real = load_scenario(_scenario_file(truth))
+    planner = get_planner(planner_name, **_parse_settings(settings))
+    outcome = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
+                       replan_every=replan_every, deviation=deviation)
+    document = outcome.to_dict() | {"planner": planner_name, "seed": seed,
+                                    "scenario_file": _scenario_reference(truth)}
+    if out is not None:
+        _write_flight(outcome, real, document, out)
+    if as_json:
+        _print_json(document)
+    else:
+        click.echo(f"{planner_name}: {outcome.status} after {outcome.replans} replans"
+                   + (f" ({outcome.message})" if outcome.message else ""))
+        if outcome.metrics is not None:
+            for key, value in outcome.metrics.to_dict().items():
+                click.echo(f"{key:>22}  {_format_value(value)}")
+    return EXIT_OK if outcome.status == "arrived" else EXIT_NO_PATH
+
+
+def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: FilePath
+                  ) -> None:
+    """The flown path, its result, a plot and an animation of the whole flight (truth)."""
+    from uavplan.animate import animate
+    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    flown = Path(outcome.waypoints, outcome.times)
+    write_path(flown, out / "flown.csv")
+    (out / "result.json").write_text(json.dumps(document | {"path": flown.to_dict()}, indent=1)
+                                     + "\n")
+    moments = np.linspace(flown.times[0], flown.times[-1], 4).tolist()
+    ax = plot_scenario(truth, times=moments, track_until=float(flown.times[-1]))
+    plot_path(flown.waypoints, ax, label=f"flown ({outcome.replans} replans)")
+    plot_uav_positions(flown.waypoints, flown.times, moments, ax)
+    ax.set_title(f"{truth.name}: {outcome.status}")
+    ax.legend(loc="upper left")
+    save_figure(ax, out / "plot.png")
+    animate(truth, flown, out / "flight.gif", document["planner"], frames=60)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI and turn every bad input into one line and exit code 2."""
     try:

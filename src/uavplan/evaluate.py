@@ -115,7 +115,7 @@ def subpath_threat_costs(scenario: Scenario, waypoints: np.ndarray,
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
     points, stamps = _check_path(waypoints, times)
     if stamps is None:
-        stamps = path_times(points, scenario.uav.speed)
+        stamps = path_times(points, scenario.uav.speed, scenario.start_time)
     return _threat_costs(points, stamps, *ThreatTable.from_scenario(scenario).arrays())
 
 
@@ -178,7 +178,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     """Score a polyline against ``scenario`` (eqs. 6–10).
 
     ``times`` (one per waypoint, strictly increasing) are used when given; otherwise they follow
-    from length and ``uav.speed`` starting at t = 0.
+    from length and ``uav.speed`` starting at ``scenario.start_time``.
 
     Examples
     --------
@@ -190,7 +190,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     """
     points, stamps = _check_path(waypoints, times)
     if stamps is None:
-        stamps = path_times(points, scenario.uav.speed)
+        stamps = path_times(points, scenario.uav.speed, scenario.start_time)
     lengths = polyline_lengths(points)
     table = ThreatTable.from_scenario(scenario)
     obstacles = StaticObstacles.from_scenario(scenario)

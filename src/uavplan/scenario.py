@@ -186,13 +186,18 @@ class Occupancy(_Strict):
 
 
 class Scenario(_Strict):
-    """One planning problem (MODEL.md §1). Frozen: planners never change it."""
+    """One planning problem (MODEL.md §1). Frozen: planners never change it.
+
+    ``start_time`` is the time at which the UAV is at ``start`` (0 unless replanning in flight);
+    the threats are where their motion puts them then.
+    """
 
     schema_version: Literal[1] = SCHEMA_VERSION
     name: str = Field(min_length=1)
     map: MapBounds | None = None
     start: Point
     goal: Point
+    start_time: NonNegative = 0.0
     uav: UAV = UAV()
     grid: GridSpec = GridSpec()
     time_model: Literal["distance", "step"] = "distance"

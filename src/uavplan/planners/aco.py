@@ -119,8 +119,10 @@ def goal_distance_field(lattice: Lattice) -> np.ndarray:
 
 
 def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
+    """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
-    return (float(np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed,
+    return (scenario.start_time
+            + float(np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed,
             float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node])) / speed)
 
 
@@ -138,8 +140,9 @@ def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> Wal
     return WalkSpec(
         lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt, setup.node_cost,
         (1.0 / (_EPS + setup.node_cost)) ** params.beta, setup.move_weight, setup.lambda_t, _EPS,
-        lattice.start_node, lattice.goal_node, lattice.start, lattice.goal, setup.t_start,
-        setup.t_goal, params.max_steps or 4 * (lattice.ncols + lattice.nrows),
+        lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
+        scenario.start_time, setup.t_start, setup.t_goal,
+        params.max_steps or 4 * (lattice.ncols + lattice.nrows),
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
         scenario.costs.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
         params.beta, params.rho, params.q, params.elitist, params.stagnation)

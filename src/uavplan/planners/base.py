@@ -6,7 +6,6 @@ A planner is its hyperparameters (validated at construction, frozen) and one cal
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from uavplan.evaluate import evaluate
 from uavplan.grid import Lattice
 from uavplan.result import Path, Result, Status
 from uavplan.scenario import Scenario, ScenarioError
+from uavplan.threats import P_CORE, ThreatTable
 
 __all__ = [
     "IterationInfo",
@@ -148,23 +148,27 @@ def endpoint_problem(scenario: Scenario, lattice: Lattice) -> tuple[Status, str]
     if lattice.goal_node < 0:
         return Status.INVALID_GOAL, ("the goal is not free (inside a static threat, a blocked "
                                      "cell, or with no free connector to the grid)")
-    for k, threat in enumerate(scenario.mobile_threats):
-        limit = threat.core_radius + scenario.uav.radius
-        if limit > 0 and math.dist(scenario.start, threat.position_at_zero()) <= limit:
-            return Status.INVALID_START, f"the start is inside the core of mobile threat {k} at t=0"
+    table = ThreatTable.from_scenario(scenario)
+    if table.count:
+        positions = table.positions(scenario.start_time)
+        limits = table.params[:, P_CORE] + scenario.uav.radius
+        distance = np.linalg.norm(positions - np.asarray(scenario.start), axis=1)
+        inside = np.flatnonzero((limits > 0) & (distance <= limits))
+        if len(inside):
+            return Status.INVALID_START, (f"the start is inside the core of mobile threat "
+                                          f"{inside[0]} at t={scenario.start_time:g}")
     return None
 
 
 def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
-                 step_dt: np.ndarray, start_time: float = 0.0) -> Path:
-    """A lattice node sequence as a timed path S, nodes, D (MODEL.md §4 time models).
-
-    Lattice moves take ``step_dt[d]``; connectors from S and to D take length / v.
+                 step_dt: np.ndarray) -> Path:
+    """A lattice node sequence as a timed path S, nodes, D from ``scenario.start_time``
+    (MODEL.md §4 time models): lattice moves take ``step_dt[d]``; connectors length / v.
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     waypoints = lattice.node_path_to_waypoints(nodes)
     speed = scenario.uav.speed
-    times = [start_time]
+    times = [scenario.start_time]
     first = np.linalg.norm(lattice.xy[nodes[0]] - lattice.start)
     if first > 1e-12:
         times.append(times[-1] + first / speed)

@@ -162,12 +162,14 @@ class Optimal:
         check_cores = table.count > 0 and bool(
             ((table.params[:, P_CORE] + scenario.uav.radius) > 0).any())
         speed = scenario.uav.speed
-        t_start = float(np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed
+        t_origin = scenario.start_time
+        t_start = t_origin + float(
+            np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed
         t_goal = float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node])) / speed
         search = time.perf_counter()
         cost, nodes, expanded = space_time_astar(
             lattice.neighbors, lattice.xy, step_dt, lattice.start_node, lattice.goal_node,
-            lattice.start, lattice.goal, t_start, t_goal, scenario.costs.fuel_weight,
+            lattice.start, lattice.goal, t_origin, t_start, t_goal, scenario.costs.fuel_weight,
             check_cores, scenario.uav.radius, *table.arrays(), bucket, buckets)
         stats = {"expanded": int(expanded), "search_time_s": time.perf_counter() - search,
                  "states": lattice.size * buckets, "time_bucket_s": bucket,

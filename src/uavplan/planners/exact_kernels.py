@@ -150,13 +150,15 @@ def _move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
 @njit(cache=True)
 def space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.ndarray,
                      start_node: int, goal_node: int, start: np.ndarray, goal: np.ndarray,
-                     t_start: float, t_goal: float, fuel_weight: float, check_cores: bool,
+                     t_origin: float, t_start: float, t_goal: float, fuel_weight: float,
+                     check_cores: bool,
                      uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
                      params: np.ndarray, bucket: float, buckets: int
                      ) -> tuple[float, np.ndarray, int]:
     """Minimum total cost I (eq. 8) from S to D over the time-expanded lattice.
 
-    A state is (node, time bucket), bucket = round((t − t_start) / ``bucket``) < ``buckets``;
+    The UAV leaves S at ``t_origin`` and reaches the start node at ``t_start``. A state is
+    (node, time bucket), bucket = round((t − t_start) / ``bucket``) < ``buckets``;
     each state keeps the exact time of its best label. With durations that are multiples of
     ``bucket`` (``time_model: step``) the search is exact. The heuristic w_F ‖j − D‖ is
     admissible and consistent. Reaching D is a terminal label: the goal connector's cost is
@@ -176,9 +178,9 @@ def space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.ndarray,
     items = np.empty(4096, dtype=np.int64)
     sx, sy = start[0], start[1]
     first = start_node * buckets
-    g[first] = (_move_cost(sx, sy, 0.0, xy[start_node, 0], xy[start_node, 1], t_start,
+    g[first] = (_move_cost(sx, sy, t_origin, xy[start_node, 0], xy[start_node, 1], t_start,
                            fuel_weight, check_cores, uav_radius, knot_start, knots, params)
-                if t_start > 0.0 else 0.0)
+                if t_start > t_origin else 0.0)
     if not np.isfinite(g[first]):
         return np.inf, np.zeros(0, dtype=np.int64), 0
     label_t[first] = t_start

@@ -44,6 +44,7 @@ class WalkSpec(NamedTuple):
     goal_node: int
     start: np.ndarray
     goal: np.ndarray
+    t_origin: float
     t_start: float
     t_goal: float
     max_steps: int
@@ -215,17 +216,20 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
 @njit(cache=True, nogil=True)
 def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
                ) -> tuple[float, float]:
-    """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock."""
+    """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
+    leaving S at ``t_origin``."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     start, goal, t_start, t_goal = spec.start, spec.goal, spec.t_start, spec.t_goal
+    t_origin = spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
     length = 0.0
     threat = 0.0
     sx, sy = start[0], start[1]
     x0, y0 = xy[path[0], 0], xy[path[0], 1]
-    if t_start > 0.0:
+    if t_start > t_origin:
         length += math.hypot(x0 - sx, y0 - sy)
-        threat += subpath_threat_cost(sx, sy, 0.0, x0, y0, t_start, knot_start, knots, params)
+        threat += subpath_threat_cost(sx, sy, t_origin, x0, y0, t_start, knot_start, knots,
+                                      params)
     clock = t_start
     for i in range(n - 1):
         d = moves[i]

@@ -202,7 +202,7 @@ class _PopulationPlanner:
         if best_y is None:
             return finish(self.name, scenario, seed, p, None, status, message or "no candidate")
         waypoints = problem.decode(np.asarray(best_y, dtype=float))
-        path = Path(waypoints, path_times(waypoints, scenario.uav.speed))
+        path = Path(waypoints, path_times(waypoints, scenario.uav.speed, scenario.start_time))
         feasible = [h if h <= problem.feasible_bound else None for h in history]
         stats = {"iterations": len(history), "evaluations": len(history) * p.pop_size,
                  "plan_time_s": time.perf_counter() - started, "frame": "aligned",

@@ -1,0 +1,192 @@
+"""Fly the plan, sense, replan: a closed loop against threats that move as they really do.
+
+BELIEF is what is known at t = 0 (its mobile threats' motion is the prediction); TRUTH is the
+same world as it really moves (same static threats, the same mobile threats by index). The UAV
+flies its current plan at uav.speed. Every ``replan_every`` seconds — and at once when a sensed
+threat is farther than ``deviation`` from where the belief puts it — it observes every mobile
+threat within ``sensing_range`` (true position and velocity now), replaces its belief of each by
+a constant-velocity prediction from now, and replans from where it is. A periodic observation
+that finds the belief still right keeps the current plan: replanning on an unchanged belief
+could only reproduce it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uavplan.evaluate import Metrics, evaluate
+from uavplan.planners.base import Planner
+from uavplan.scenario import MobileThreat, Scenario, ScenarioError
+from uavplan.threats import P_CORE, ThreatTable
+
+__all__ = ["SimulationResult", "simulate"]
+
+_VELOCITY_DT = 1e-3
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of a closed-loop flight."""
+
+    status: str
+    message: str
+    waypoints: np.ndarray
+    times: np.ndarray
+    metrics: Metrics | None
+    replans: int
+    plan_times_s: list[float] = field(default_factory=list)
+    beliefs: list[dict[str, Any]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``simulate --json`` object."""
+        return {"status": self.status, "message": self.message,
+                "flown": {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()},
+                "metrics": None if self.metrics is None else self.metrics.to_dict(),
+                "replans": self.replans, "plan_time_s": self.plan_times_s}
+
+
+def _check_pair(belief: Scenario, truth: Scenario) -> None:
+    if len(belief.mobile_threats) != len(truth.mobile_threats):
+        raise ScenarioError(truth.name, "mobile_threats",
+                            "TRUTH needs the same mobile threats as BELIEF, by index",
+                            len(truth.mobile_threats))
+    if belief.static_threats != truth.static_threats:
+        raise ScenarioError(truth.name, "static_threats", "TRUTH needs BELIEF's static threats")
+
+
+def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> MobileThreat:
+    """Threat ``k`` as seen at ``t``: a constant-velocity prediction through where it is now."""
+    now = truth.positions(t)[k]
+    ahead = truth.positions(t + _VELOCITY_DT)[k]
+    velocity = (ahead - now) / _VELOCITY_DT
+    centre = now - velocity * t
+    return MobileThreat(center=(float(centre[0]), float(centre[1])),
+                        velocity=(float(velocity[0]), float(velocity[1])),
+                        radius=source.radius, core_radius=source.core_radius,
+                        weight=source.weight, radius_rate=source.radius_rate)
+
+
+def _collides(truth: ThreatTable, margin: float, a: np.ndarray, ta: float, b: np.ndarray,
+              tb: float) -> int:
+    """Index of a true mobile core the straight flight a → b enters, or −1."""
+    from uavplan.threats import segment_min_distance
+
+    for k in range(truth.count):
+        limit = truth.params[k, P_CORE] + margin
+        if limit > 0 and segment_min_distance(a[0], a[1], ta, b[0], b[1], tb, k,
+                                              *truth.arrays()) < limit:
+            return k
+    return -1
+
+
+def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
+             sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
+             step: float = 0.1, max_time: float | None = None) -> SimulationResult:
+    """Fly ``planner``'s plan for ``belief`` through ``truth``, sensing and replanning.
+
+    With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
+    loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
+    where the UAV is), ``timeout`` (``max_time`` passed).
+    """
+    _check_pair(belief, truth)
+    truth_table = ThreatTable.from_scenario(truth)
+    speed = belief.uav.speed
+    max_time = max_time or 20.0 * math.dist(belief.start, belief.goal) / speed + 60.0
+    current = belief
+    flown = [np.asarray(belief.start, dtype=float)]
+    stamps = [0.0]
+    plan_times: list[float] = []
+    beliefs: list[dict[str, Any]] = []
+    replans = -1
+    status, message = "timeout", f"not at the goal after {max_time:g} s"
+    while stamps[-1] < max_time:
+        tick = time.perf_counter()
+        result = planner.plan(current, seed=seed)
+        plan_times.append(time.perf_counter() - tick)
+        replans += 1
+        beliefs.append({"t": stamps[-1], "mobile_threats": [
+            t.model_dump(mode="json", exclude_none=True) for t in current.mobile_threats]})
+        if result.path is None or result.metrics is None or not result.metrics.feasible:
+            status, message = "stuck", f"no plan from {flown[-1].tolist()}: {result.message}"
+            break
+        outcome = _fly(result.path.waypoints, result.path.times, current, truth_table, belief,
+                       sensing_range, replan_every, deviation, step, max_time, flown, stamps)
+        if outcome in ("arrived", "collided"):
+            status = outcome
+            message = "" if outcome == "arrived" else message_for_collision(flown, stamps)
+            break
+        current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
+    waypoints = np.array(flown)
+    times = np.array(stamps)
+    metrics = evaluate(truth, waypoints, times) if len(waypoints) >= 2 else None
+    return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
+                            plan_times, beliefs)
+
+
+def message_for_collision(flown: list[np.ndarray], stamps: list[float]) -> str:
+    """Where and when the flight entered a core."""
+    return f"entered a mobile core near {np.round(flown[-1], 3).tolist()} at t={stamps[-1]:.2f}"
+
+
+def _fly(waypoints: np.ndarray, times: np.ndarray, current: Scenario, truth: ThreatTable,
+         belief: Scenario, sensing_range: float, replan_every: float, deviation: float,
+         step: float, max_time: float, flown: list[np.ndarray], stamps: list[float]) -> str:
+    """Fly the plan from its start, appending the waypoints passed and the point where flying
+    stopped; return why: ``arrived``, ``collided``, ``replan`` or ``timeout``.
+
+    Every ``step`` seconds the sensed threats are compared with the belief; a departure beyond
+    ``deviation`` stops the flight for a replan at once, and so does the periodic observation
+    every ``replan_every`` seconds when it finds any departure at all (a belief that is still
+    right keeps its plan).
+    """
+    believed = ThreatTable.from_scenario(current)
+    next_look = stamps[-1] + replan_every
+    for i in range(1, len(waypoints)):
+        a, b = waypoints[i - 1], waypoints[i]
+        ta, tb = float(times[i - 1]), float(times[i])
+        pieces = max(1, math.ceil((tb - ta) / step))
+        for j in range(1, pieces + 1):
+            t = ta + (tb - ta) * j / pieces
+            point = a + (b - a) * j / pieces
+            if _collides(truth, belief.uav.radius, a, ta, point, t) >= 0:
+                flown.append(point)
+                stamps.append(t)
+                return "collided"
+            looking = t >= next_look
+            if looking:
+                next_look += replan_every
+            threshold = 1e-6 if looking else deviation
+            stop = (_deviates(truth, believed, t, point, sensing_range, threshold)
+                    or t >= max_time)
+            if stop or j == pieces:
+                flown.append(point)
+                stamps.append(t)
+            if stop:
+                return "timeout" if t >= max_time else "replan"
+    return "arrived"
+
+
+def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarray,
+              sensing_range: float, deviation: float) -> bool:
+    if truth.count == 0 or sensing_range <= 0:
+        return False
+    real = truth.positions(t)
+    seen = np.linalg.norm(real - uav, axis=1) <= sensing_range
+    return bool((seen & (np.linalg.norm(real - believed.positions(t), axis=1) > deviation)).any())
+
+
+def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.ndarray,
+                    sensing_range: float) -> Scenario:
+    """The belief after sensing at ``t`` from ``uav``, planning from there and then."""
+    threats = list(current.mobile_threats)
+    if truth.count and sensing_range > 0:
+        real = truth.positions(t)
+        for k in np.flatnonzero(np.linalg.norm(real - uav, axis=1) <= sensing_range):
+            threats[k] = _observe(truth, int(k), t, threats[k])
+    return current.model_copy(update={"start": (float(uav[0]), float(uav[1])),
+                                      "start_time": float(t), "mobile_threats": threats})

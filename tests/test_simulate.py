@@ -1,0 +1,89 @@
+"""Closed-loop flight: fly the plan, sense, replan (issue: dynamic)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from uavplan.planners import get_planner
+from uavplan.scenario import scenario_from_dict
+from uavplan.simulate import simulate
+
+WORLD = {"name": "turning-threat", "map": {"xmin": 0.0, "xmax": 20.0, "ymin": 0.0, "ymax": 20.0},
+         "start": [2.0, 10.0], "goal": [18.0, 10.0], "grid": {"resolution": 0.5}}
+# Believed: the threat drifts north, away from the route. Truly: it turns south at t = 2 s and
+# crosses the route at x = 10 at t = 8 s, when a UAV flying straight at 1 m/s is there.
+BELIEVED = {"center": [10.0, 16.0], "velocity": [0.0, 0.5], "radius": 2.0, "core_radius": 1.0}
+TRUE = {"trajectory": [[0.0, 10.0, 16.0], [2.0, 10.0, 17.0], [8.0, 10.0, 10.0],
+                       [14.0, 10.0, 3.0]], "radius": 2.0, "core_radius": 1.0}
+
+
+def _pair():
+    belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
+    truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE]})
+    return belief, truth
+
+
+def test_with_a_correct_belief_the_flight_is_the_one_shot_plan() -> None:
+    belief, _ = _pair()
+    planner = get_planner("aco-apf", iterations=150)
+    one_shot = planner.plan(belief, seed=3)
+    flight = simulate(belief, belief, planner, seed=3, sensing_range=6.0, replan_every=1.0)
+    assert flight.status == "arrived" and flight.replans == 0
+    assert flight.metrics.total_cost == pytest.approx(one_shot.metrics.total_cost, rel=1e-9)
+    np.testing.assert_allclose(flight.waypoints[[0, -1]], one_shot.path.waypoints[[0, -1]])
+
+
+def test_a_turning_threat_hits_the_one_shot_plan_but_not_the_replanning_flight() -> None:
+    belief, truth = _pair()
+    planner = get_planner("aco-apf", iterations=150)
+    blind = simulate(belief, truth, planner, seed=1, sensing_range=0.0, replan_every=math.inf)
+    assert blind.status == "collided" and not blind.metrics.feasible
+    flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0)
+    assert flight.status == "arrived", flight.message
+    assert flight.replans >= 1 and flight.metrics.feasible
+    assert flight.metrics.min_mobile_clearance > 0
+    np.testing.assert_allclose(flight.waypoints[-1], truth.goal)
+    assert (np.diff(flight.times) > 0).all()
+
+
+def test_planning_from_a_later_start_time_equals_moving_the_threats(tmp_path) -> None:
+    t0 = 3.0
+    later = scenario_from_dict(WORLD | {"start_time": t0, "mobile_threats": [BELIEVED]})
+    moved = {**BELIEVED, "center": [10.0, 16.0 + 0.5 * t0]}
+    now = scenario_from_dict(WORLD | {"mobile_threats": [moved]})
+    for name, params in (("aco-apf", {"iterations": 40}), ("optimal", {}), ("aco", {}),
+                         ("pso", {"generations": 10, "pop_size": 10})):
+        a = get_planner(name, **params).plan(later, seed=2)
+        b = get_planner(name, **params).plan(now, seed=2)
+        assert a.metrics.total_cost == pytest.approx(b.metrics.total_cost, rel=1e-9), name
+        np.testing.assert_allclose(a.path.times - t0, b.path.times, atol=1e-9)
+
+
+def test_simulate_command(tmp_path, capsys) -> None:
+    import json
+
+    import yaml
+
+    from uavplan.cli import main
+
+    (tmp_path / "belief.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": [BELIEVED]}))
+    (tmp_path / "truth.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": [TRUE]}))
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", str(tmp_path / "belief.yaml"), "--truth", str(tmp_path / "truth.yaml"),
+              "--planner", "aco-apf", "--seed", "1", "--sensing-range", "6",
+              "--replan-every", "1", "--set", "iterations=100", "--json",
+              "--out", str(tmp_path / "out")])
+    document = json.loads(capsys.readouterr().out)
+    assert info.value.code == 0 and document["status"] == "arrived"
+    assert {"status", "flown", "metrics", "replans", "plan_time_s"} <= set(document)
+    assert len(document["plan_time_s"]) == document["replans"] + 1
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"flown.csv", "result.json",
+                                                              "plot.png", "flight.gif"}
+    (tmp_path / "other.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": []}))
+    with pytest.raises(SystemExit) as info:
+        main(["simulate", str(tmp_path / "belief.yaml"), "--truth", str(tmp_path / "other.yaml"),
+              "--planner", "aco-apf"])
+    assert info.value.code == 2 and "same mobile threats" in capsys.readouterr().err
