@@ -457,6 +457,67 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60)
 
 
+@cli.command("generate")
+@click.option("--count", type=click.IntRange(min=1), required=True)
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
+              show_default=True, help="Map side (m).")
+@click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
+@click.option("--n-mobile", type=click.IntRange(min=0), default=2, show_default=True)
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="Folder for the scenario files.")
+def generate_command(count: int, seed: int, size: float, n_static: int, n_mobile: int,
+                     output: FilePath) -> int:
+    """Random scenarios: non-overlapping static threats, mobile threats crossing the
+    start–destination corridor when the UAV passes, free start and goal; reproducible."""
+    from uavplan.generate import generate_scenarios, write_scenarios
+
+    files = write_scenarios(generate_scenarios(count, seed, size, n_static, n_mobile), output)
+    click.echo(f"wrote {len(files)} scenarios to {output}")
+    return EXIT_OK
+
+
+@cli.command("bench")
+@click.argument("arguments", nargs=-1, required=True)
+@click.option("--scheduler", default="local", show_default=True,
+              help="'local' (a LocalCluster sized to this machine) or a scheduler address.")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath),
+              default=FilePath("rows.jsonl"), show_default=True, help="Rows, appended.")
+def bench_command(arguments: tuple[str, ...], scheduler: str, output: FilePath) -> int:
+    """``bench CONFIG``: every scenario × planner × seed of CONFIG on dask.distributed, each
+    finished row appended to the output at once (a rerun skips the rows there).
+    ``bench summarize ROWS.jsonl``: the tables of ``compare`` from those rows."""
+    from uavplan.bench import load_config, read_rows, run_bench
+    from uavplan.experiments import paired_tests, summarize, table_markdown
+
+    if arguments[0] == "summarize":
+        if len(arguments) != 2:
+            raise click.UsageError("bench summarize takes one ROWS.jsonl")
+        rows = list(read_rows(FilePath(arguments[1])))
+        click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
+        return EXIT_OK
+    if len(arguments) != 1:
+        raise click.UsageError("bench takes one CONFIG")
+    config, files = load_config(FilePath(arguments[0]))
+    bar = None
+    if sys.stderr.isatty():
+        bar = click.progressbar(length=1, file=sys.stderr, label="bench")
+        bar.__enter__()
+
+    def advance(done: int, total: int) -> None:
+        if bar is not None:
+            bar.length = total
+            bar.update(1)
+
+    try:
+        written, skipped = run_bench(config, files, output, scheduler, advance)
+    finally:
+        if bar is not None:
+            bar.__exit__(None, None, None)
+    click.echo(f"{written} rows written to {output}, {skipped} already there")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI and turn every bad input into one line and exit code 2."""
     try:

@@ -48,13 +48,14 @@ class RunSpec:
     seed: int | None = None
 
 
-def run_one(spec: RunSpec) -> dict[str, Any]:
+def run_one(spec: RunSpec, time_limit: float | None = None) -> dict[str, Any]:
     """Plan one run and return its row (the result object plus ``scenario_file``)."""
     from uavplan.planners import get_planner
     from uavplan.scenario import load_scenario
 
     scenario = load_scenario(spec.scenario_file)
-    result = get_planner(spec.planner, **dict(spec.params)).plan(scenario, seed=spec.seed)
+    result = get_planner(spec.planner, **dict(spec.params)).plan(scenario, seed=spec.seed,
+                                                                 time_limit=time_limit)
     row = result.to_dict()
     row["scenario_file"] = spec.scenario_file
     return row

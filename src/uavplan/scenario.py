@@ -248,7 +248,8 @@ def _loc_text(loc: tuple[Any, ...]) -> str:
     return text
 
 
-def _first_error(exc: ValidationError, source: str) -> ScenarioError:
+def first_error(exc: ValidationError, source: str) -> ScenarioError:
+    """The first problem of a pydantic ValidationError as a one-line ScenarioError."""
     errors = exc.errors(include_url=False)
     error = errors[0]
     loc = tuple(error["loc"])
@@ -283,7 +284,7 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise _first_error(exc, source) from None
+        raise first_error(exc, source) from None
     if scenario.occupancy is not None:
         from uavplan.occupancy import load_occupancy
 
@@ -379,7 +380,8 @@ def _parse_toml(text: str, source: str) -> Any:
         raise ScenarioError(f"{source}{where}", "", f"TOML syntax: {message}") from None
 
 
-def _parse_document(path: Path, text: str) -> Any:
+def parse_document(path: Path, text: str) -> Any:
+    """Parse YAML, JSON or TOML by the file's suffix; syntax errors carry line:column."""
     source = str(path)
     suffix = path.suffix.lower()
     if suffix == ".json":
@@ -422,7 +424,7 @@ def load_scenario(path: str | Path) -> Scenario:
     'paper-set1-mixed'
     """
     path = Path(path)
-    data = _parse_document(path, read_text(path, "scenario file"))
+    data = parse_document(path, read_text(path, "scenario file"))
     return scenario_from_dict(data, str(path), base_dir=path.parent)
 
 

@@ -145,6 +145,14 @@ class Firefly(Algorithm):
         self.alpha *= self.alpha_decay
 
 
+def _library_seed(seed: int | None) -> int | None:
+    """A seed in [1, 2³¹ − 1] drawn from ``SeedSequence(seed)``: the cma package reads 0 as
+    "pick one at random", so a user's seed 0 must not reach it as 0."""
+    if seed is None:
+        return None
+    return int(np.random.SeedSequence(seed).generate_state(1)[0]) % (2**31 - 1) + 1
+
+
 class _PopulationPlanner:
     """The shared run: encoding, pymoo's minimize, history, time limit and the Result."""
 
@@ -194,8 +202,8 @@ class _PopulationPlanner:
             termination = TerminationCollection(termination, TimeBasedTermination(time_limit))
         status, message = Status.SUCCESS, ""
         try:
-            outcome = minimize(problem, self.algorithm(), termination, seed=seed,
-                               callback=Record(), verbose=False)
+            outcome = minimize(problem, self.algorithm(), termination,
+                               seed=_library_seed(seed), callback=Record(), verbose=False)
             best_y = outcome.X
         except KeyboardInterrupt:
             status, message, best_y = Status.CANCELLED, "cancelled", None

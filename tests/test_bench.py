@@ -1,0 +1,95 @@
+"""Batch experiments on a real dask LocalCluster: rows, resume, and equality with serial runs."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from uavplan import ScenarioError
+from uavplan.bench import load_config, pending_tasks, run_bench
+from uavplan.experiments import RunSpec, run_one
+from uavplan.generate import generate_scenarios
+from uavplan.scenario import load_scenario
+
+CONFIG = {"generate": {"count": 2, "seed": 11, "n_static": 3, "n_mobile": 2},
+          "scenarios": ["extra/*.yaml"],
+          "planners": [{"name": "aco-apf", "params": {"iterations": 30, "ants": 12}},
+                       {"name": "astar"}],
+          "seeds": [3, 4]}
+
+
+@pytest.fixture
+def config_file(tmp_path):
+    from uavplan import bundled_scenario
+
+    (tmp_path / "extra").mkdir()
+    (tmp_path / "extra" / "set2.yaml").write_text(
+        bundled_scenario("paper-set2-mobile").read_text())
+    path = tmp_path / "bench.yaml"
+    path.write_text(yaml.safe_dump(CONFIG))
+    return path
+
+
+def test_generator_is_reproducible_and_its_scenarios_are_valid() -> None:
+    first = generate_scenarios(4, seed=5)
+    again = generate_scenarios(4, seed=5)
+    assert [s.model_dump() for s in first] == [s.model_dump() for s in again]
+    assert [s.model_dump() for s in generate_scenarios(4, seed=6)] != [
+        s.model_dump() for s in first]
+    from uavplan.planners import get_planner
+
+    for scenario in first:
+        statics = scenario.static_threats
+        for i, a in enumerate(statics):
+            for b in statics[i + 1:]:
+                assert np.hypot(*np.subtract(a.center, b.center)) > a.radius + b.radius
+        assert get_planner("astar").plan(scenario).status.value in ("success", "infeasible")
+
+
+def test_bench_on_a_local_cluster_resumes_and_matches_serial_runs(config_file, tmp_path):
+    config, files = load_config(config_file)
+    assert len(files) == 3
+    rows_file = tmp_path / "rows.jsonl"
+    written, skipped = run_bench(config, files, rows_file, "local")
+    assert (written, skipped) == (12, 0)
+    rows = [json.loads(line) for line in rows_file.read_text().splitlines()]
+    assert len({r["task"] for r in rows}) == 12
+    # an interruption: half the rows survive, the last one cut short
+    lines = rows_file.read_text().splitlines()
+    rows_file.write_text("\n".join(lines[:6]) + "\n" + lines[6][:40])
+    assert len(pending_tasks(config, files, rows_file)[0]) == 6
+    written, skipped = run_bench(config, files, rows_file, "local")
+    assert (written, skipped) == (6, 6)
+    resumed = {}
+    for line in rows_file.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        resumed[row["task"]] = row
+    assert len(resumed) == 12
+    for row in resumed.values():
+        params = next(p.get("params", {}) for p in CONFIG["planners"]
+                      if p["name"] == row["planner"])
+        serial = run_one(RunSpec(row["scenario_file"], row["planner"],
+                                 tuple(sorted(params.items())), row["seed"]))
+        assert serial["path"] == row["path"] and serial["metrics"] == row["metrics"]
+    assert run_bench(config, files, rows_file, "local") == (0, 12)
+    load_scenario(files[0])
+
+
+def test_bad_configs_are_one_line_errors(tmp_path) -> None:
+    path = tmp_path / "bad.yaml"
+    for change, field in (({"planners": []}, "planners"), ({"seeds": "x"}, "seeds"),
+                          ({"colour": 1}, "colour"), ({"scenarios": ["none/*.yaml"]},
+                                                      "scenarios")):
+        path.write_text(yaml.safe_dump(CONFIG | change))
+        with pytest.raises(ScenarioError, match=field):
+            load_config(path)
+    path.write_text(yaml.safe_dump(CONFIG | {"planners": [{"name": "aco", "params":
+                                                            {"rho": 3}}]}))
+    with pytest.raises(ScenarioError, match="rho"):
+        load_config(path)
