@@ -27,8 +27,13 @@ def timeline(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarra
 
 
 def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
-            frames: int = 80, fps: int = 10) -> FilePath:
-    """Write the flight as a GIF (any name) or MP4 (``.mp4``, needs ffmpeg)."""
+            frames: int = 80, fps: int = 10,
+            beliefs: list[tuple[float, ThreatTable]] | None = None) -> FilePath:
+    """Write the flight as a GIF (any name) or MP4 (``.mp4``, needs ffmpeg).
+
+    ``beliefs`` — (time from which it held, predicted threats) — draws where the UAV believed
+    the mobile threats were, as dashed rings beside the true ones.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -51,6 +56,9 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
                                  alpha=0.3, lw=0)) for k in range(samples["radii"].shape[1])]
     cores = [ax.add_patch(Circle((0, 0), c, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
                                  alpha=0.8, lw=0)) for k, c in enumerate(samples["cores"])]
+    ghosts = [ax.add_patch(Circle((0, 0), 0, fill=False, ls="--", lw=1.2,
+                                  color=MOBILE_COLORS[k % len(MOBILE_COLORS)]))
+              for k in range(samples["radii"].shape[1])] if beliefs else []
     clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
                     bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
     ax.set_title(f"{scenario.name}" + (f": {planner}" if planner else ""), fontsize=10)
@@ -64,8 +72,16 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
             zone.set_center(samples["threats"][i, k])
             zone.set_radius(samples["radii"][i, k])
             core.set_center(samples["threats"][i, k])
-        clock.set_text(f"t = {samples['t'][i]:5.1f} s")
-        return [flown, uav, clock, *zones, *cores]
+        if beliefs:
+            t = samples["t"][i]
+            held = [table for since, table in beliefs if since <= t]
+            believed = (held[-1] if held else beliefs[0][1])
+            for k, ghost in enumerate(ghosts):
+                ghost.set_center(believed.positions(t)[k])
+                ghost.set_radius(believed.radii(t)[k])
+        clock.set_text(f"t = {samples['t'][i]:5.1f} s"
+                       + ("  (dashed: belief)" if beliefs else ""))
+        return [flown, uav, clock, *zones, *cores, *ghosts]
 
     movie = FuncAnimation(figure, draw, frames=frames, blit=False)
     file.parent.mkdir(parents=True, exist_ok=True)

@@ -438,7 +438,8 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
 
 def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: FilePath
                   ) -> None:
-    """The flown path, its result, a plot and an animation of the whole flight (truth)."""
+    """The flown path, its result, a plot and an animation of the whole flight: the true
+    threats, and dashed where the UAV believed them."""
     from uavplan.animate import animate
     from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
 
@@ -454,7 +455,12 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     ax.set_title(f"{truth.name}: {outcome.status}")
     ax.legend(loc="upper left")
     save_figure(ax, out / "plot.png")
-    animate(truth, flown, out / "flight.gif", document["planner"], frames=60)
+    from uavplan.scenario import MobileThreat
+    from uavplan.threats import ThreatTable
+
+    beliefs = [(b["t"], ThreatTable.from_threats([MobileThreat(**t) for t in b["mobile_threats"]]))
+               for b in outcome.beliefs]
+    animate(truth, flown, out / "flight.gif", document["planner"], frames=60, beliefs=beliefs)
 
 
 @cli.command("generate")
