@@ -67,11 +67,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=50)
     parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--stagnation", type=int, default=30)
     args = parser.parse_args()
     rng = np.random.default_rng(2018)
-    planner = get_planner("aco-apf", iterations=args.iterations)
-    outcomes = {"one-shot": [], "replanning": []}
-    per_replan: list[float] = []
+    planner = get_planner("aco-apf", iterations=args.iterations, stagnation=args.stagnation)
+    outcomes = {"one-shot": [], "replanning": [], "replanning, warm start": []}
+    per_replan: dict[str, list[float]] = {"replanning": [], "replanning, warm start": []}
     tried = 0
     started = time.perf_counter()
     while len(outcomes["one-shot"]) < args.pairs:
@@ -85,36 +86,42 @@ def main() -> None:
                              replan_every=math.inf)
             loop = simulate(belief, truth, planner, seed=tried, sensing_range=6.0,
                             replan_every=1.0)
+            warm = simulate(belief, truth, planner, seed=tried, sensing_range=6.0,
+                            replan_every=1.0, warm_start=True)
         except ScenarioError:
             continue
         outcomes["one-shot"].append(blind)
         outcomes["replanning"].append(loop)
-        per_replan.extend(loop.plan_times_s[1:])
-    both = [i for i in range(args.pairs) if outcomes["one-shot"][i].status == "arrived"
-            and outcomes["replanning"][i].status == "arrived"]
+        outcomes["replanning, warm start"].append(warm)
+        per_replan["replanning"].extend(loop.plan_times_s[1:])
+        per_replan["replanning, warm start"].extend(warm.plan_times_s[1:])
+    both = [i for i in range(args.pairs) if all(runs[i].status == "arrived"
+                                                for runs in outcomes.values())]
     lines = [
         "# Fly, sense, replan: one-shot against closed loop",
         "",
         f"Machine: {machine_description()}.",
         f"{args.pairs} random belief/truth pairs (threats turn by up to ±120° at a random "
-        f"moment), `aco-apf` with {args.iterations} iterations, the same seed for both flights; "
-        f"closed loop: sensing range 6 m, observations every 1 s, deviation 0.5 m "
+        f"moment), `aco-apf` with at most {args.iterations} iterations, stopping after "
+        f"{args.stagnation} without improvement, the same seed for every flight; closed loop: "
+        "sensing range 6 m, observations every 1 s, deviation 0.5 m; the warm start seeds each "
+        "replan with the last plan's pheromone "
         f"({time.perf_counter() - started:.0f} s in all, `benchmarks/bench_simulate.py`).",
         "",
-        "| flight | arrived | collided | stuck | timeout | mean true total cost (both "
-        "arrived) | mean replans |",
-        "|---|---|---|---|---|---|---|",
+        "| flight | arrived | collided | stuck | timeout | mean true total cost (all "
+        "arrived) | mean replans | time per replan, median (ms) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in outcomes.items():
         counts = {k: sum(r.status == k for r in runs)
                   for k in ("arrived", "collided", "stuck", "timeout")}
         cost = np.mean([runs[i].metrics.total_cost for i in both]) if both else math.nan
+        times = per_replan.get(name, [])
+        replan_ms = f"{1e3 * np.median(times):.0f}" if times else "–"
         lines.append(f"| {name} | {counts['arrived']} | {counts['collided']} | "
                      f"{counts['stuck']} | {counts['timeout']} | {cost:.3f} "
-                     f"(n = {len(both)}) | {np.mean([r.replans for r in runs]):.2f} |")
-    lines += ["", f"Time per replan: median {1e3 * np.median(per_replan):.0f} ms, "
-                  f"95th percentile {1e3 * np.percentile(per_replan, 95):.0f} ms over "
-                  f"{len(per_replan)} replans." if per_replan else "No replans."]
+                     f"(n = {len(both)}) | {np.mean([r.replans for r in runs]):.2f} | "
+                     f"{replan_ms} |")
     RESULTS.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -87,3 +87,25 @@ def test_simulate_command(tmp_path, capsys) -> None:
         main(["simulate", str(tmp_path / "belief.yaml"), "--truth", str(tmp_path / "other.yaml"),
               "--planner", "aco-apf"])
     assert info.value.code == 2 and "same mobile threats" in capsys.readouterr().err
+
+
+def test_warm_start_carries_the_pheromone_over() -> None:
+    from uavplan.grid import build_lattice
+    from uavplan.planners.aco import transfer_pheromone
+
+    belief, truth = _pair()
+    planner = get_planner("aco-apf", iterations=60)
+    first = planner.plan(belief, seed=5)
+    same = transfer_pheromone(first.pheromone, build_lattice(belief), 1.0)
+    np.testing.assert_array_equal(same, first.pheromone.tau)  # same lattice: identity
+    # from a point ahead the aligned lattice turns; an edge keeps the pheromone of the old edge
+    # nearest in position and world heading
+    later = belief.model_copy(update={"start": (6.0, 11.0), "start_time": 4.0})
+    lattice = build_lattice(later)
+    moved = transfer_pheromone(first.pheromone, lattice, 1.0)
+    assert moved.shape == (lattice.size, 8) and moved.max() > 1.0 - 1e-12
+    warm = planner.plan(later, seed=5, warm_start=first)
+    assert warm.stats["warm_start"] and warm.ok
+    flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0,
+                      warm_start=True)
+    assert flight.status == "arrived" and flight.metrics.feasible

@@ -404,6 +404,8 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
               show_default=True, help="Seconds between observations.")
 @click.option("--deviation", type=click.FloatRange(min=0), default=0.5, show_default=True,
               help="A sensed threat this far from its prediction triggers a replan (m).")
+@click.option("--warm-start", is_flag=True,
+              help="Seed each replan of a colony planner with the last plan's pheromone.")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="Planner parameter, repeatable.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
@@ -411,7 +413,8 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate_command(belief: str, truth: str, planner_name: str, seed: int | None,
                      sensing_range: float, replan_every: float, deviation: float,
-                     settings: tuple[str, ...], out: FilePath | None, as_json: bool) -> int:
+                     warm_start: bool, settings: tuple[str, ...], out: FilePath | None,
+                     as_json: bool) -> int:
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
     arrives and 1 otherwise (collided, stuck, timeout)."""
     from uavplan.simulate import simulate
@@ -420,7 +423,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     real = load_scenario(_scenario_file(truth))
     planner = get_planner(planner_name, **_parse_settings(settings))
     outcome = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
-                       replan_every=replan_every, deviation=deviation)
+                       replan_every=replan_every, deviation=deviation, warm_start=warm_start)
     document = outcome.to_dict() | {"planner": planner_name, "seed": seed,
                                     "scenario_file": _scenario_reference(truth)}
     if out is not None:

@@ -63,6 +63,8 @@ class Result:
     history: dict[str, list[float]] = field(default_factory=dict)
     snapshots: dict[int, list[list[float]]] = field(default_factory=dict)
     stats: dict[str, Any] = field(default_factory=dict)
+    #: A colony planner's final pheromone and lattice, to warm-start a later run (not in JSON).
+    pheromone: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.status is Status.SUCCESS and (self.metrics is None or not self.metrics.feasible):

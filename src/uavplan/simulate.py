@@ -86,12 +86,14 @@ def _collides(truth: ThreatTable, margin: float, a: np.ndarray, ta: float, b: np
 
 def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
              sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
-             step: float = 0.1, max_time: float | None = None) -> SimulationResult:
+             step: float = 0.1, max_time: float | None = None, warm_start: bool = False
+             ) -> SimulationResult:
     """Fly ``planner``'s plan for ``belief`` through ``truth``, sensing and replanning.
 
     With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
     loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
-    where the UAV is), ``timeout`` (``max_time`` passed).
+    where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan of a
+    colony planner with the previous plan's pheromone.
     """
     _check_pair(belief, truth)
     truth_table = ThreatTable.from_scenario(truth)
@@ -104,9 +106,13 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     beliefs: list[dict[str, Any]] = []
     replans = -1
     status, message = "timeout", f"not at the goal after {max_time:g} s"
+    result = None
     while stamps[-1] < max_time:
         tick = time.perf_counter()
-        result = planner.plan(current, seed=seed)
+        if warm_start and result is not None and result.pheromone is not None:
+            result = planner.plan(current, seed=seed, warm_start=result)  # type: ignore[call-arg]
+        else:
+            result = planner.plan(current, seed=seed)
         plan_times.append(time.perf_counter() - tick)
         replans += 1
         beliefs.append({"t": stamps[-1], "mobile_threats": [

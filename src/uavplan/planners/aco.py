@@ -8,6 +8,7 @@ in the parts plugged into :class:`ColonySetup`; the loop and the kernels are sha
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
@@ -17,7 +18,7 @@ from pydantic import Field, field_validator
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from uavplan.grid import Lattice, build_lattice
+from uavplan.grid import OFFSETS, Lattice, build_lattice
 from uavplan.obstacles import StaticObstacles
 from uavplan.planners.base import (
     Callback,
@@ -43,7 +44,8 @@ from uavplan.result import Result, Status
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
-__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "lattice_step_times", "warm_up"]
+__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "PheromoneMap", "lattice_step_times",
+           "transfer_pheromone", "warm_up"]
 
 _EPS = 1e-6
 #: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
@@ -190,8 +192,14 @@ class _Colony:
         return np.linalg.norm(lattice.xy - lattice.goal, axis=1)
 
     def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None) -> Result:
-        """Run the colony on ``scenario``; see :class:`ACOParams` for the parameters."""
+             time_limit: float | None = None, callback: Callback | None = None,
+             warm_start: Result | None = None) -> Result:
+        """Run the colony on ``scenario``; see :class:`ACOParams` for the parameters.
+
+        ``warm_start``, an earlier colony Result (say, the plan before a replan), seeds the
+        pheromone from its final pheromone, carried node by nearest node and direction by
+        nearest world heading onto this run's lattice (:func:`transfer_pheromone`).
+        """
         compile_s = warm_up()
         started = time.perf_counter()
         p = self.params
@@ -203,7 +211,7 @@ class _Colony:
             return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
         return self._search(scenario, self.setup(scenario, lattice), seed, time_limit, callback,
-                            started, compile_s)
+                            started, compile_s, warm_start)
 
     def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
                 ) -> int:
@@ -218,7 +226,7 @@ class _Colony:
 
     def _search(self, scenario: Scenario, setup: ColonySetup, seed: int | None,
                 time_limit: float | None, callback: Callback | None, started: float,
-                compile_s: float) -> Result:
+                compile_s: float, warm_start: Result | None) -> Result:
         import numba
 
         p = self.params
@@ -226,6 +234,9 @@ class _Colony:
         spec = _walk_spec(setup, scenario, p)
         state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed,
                                  len(scenario.mobile_threats))
+        warm = warm_start.pheromone if warm_start is not None else None
+        if isinstance(warm, PheromoneMap):
+            state.tau[:] = transfer_pheromone(warm, lattice, p.tau0)
         history = np.full((p.iterations, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
         stop = Termination(p.iterations, time_limit, 0, started)
@@ -265,13 +276,48 @@ class _Colony:
                  "compile_time_s": compile_s, "termination": stop.reason,
                  "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
                  "spacing": lattice.spacing, "max_steps": spec.max_steps}
+        stats["warm_start"] = isinstance(warm, PheromoneMap)
         return finish(self.name, scenario, seed, p, path, status, message,
-                      history=_history_lists(history[:done]), snapshots=snapshots, stats=stats)
+                      history=_history_lists(history[:done]), snapshots=snapshots, stats=stats,
+                      pheromone=PheromoneMap(lattice.xy, _orientation(lattice), state.tau.copy()))
 
     @staticmethod
     def _best_nodes(state: ColonyState) -> np.ndarray | None:
         count = int(state.best[BEST_NODES])
         return state.best_nodes[:count].copy() if count else None
+
+
+@dataclass(frozen=True)
+class PheromoneMap:
+    """A run's final pheromone on its lattice: node positions, lattice heading, τ[node, d]."""
+
+    xy: np.ndarray
+    heading: float
+    tau: np.ndarray
+
+
+def _orientation(lattice: Lattice) -> float:
+    """World heading of the lattice's column axis (0 for the map frame)."""
+    if lattice.ncols < 2:
+        return 0.0
+    step = lattice.xy[1] - lattice.xy[0]
+    return math.atan2(step[1], step[0])
+
+
+def transfer_pheromone(old: PheromoneMap, lattice: Lattice, tau0: float) -> np.ndarray:
+    """τ for ``lattice`` from an earlier run's: each node takes the pheromone of the nearest old
+    node (τ0 when none lies within one spacing), each move that of the old move whose world
+    heading is closest."""
+    from scipy.spatial import cKDTree
+
+    distance, nearest = cKDTree(old.xy).query(lattice.xy)
+    headings = np.arctan2(OFFSETS[:, 1], OFFSETS[:, 0])
+    new_world = _orientation(lattice) + headings
+    old_world = old.heading + headings
+    gap = np.abs((new_world[:, None] - old_world[None, :] + np.pi) % (2 * np.pi) - np.pi)
+    tau = old.tau[nearest][:, np.argmin(gap, axis=1)]
+    tau[distance > lattice.spacing] = tau0
+    return tau
 
 
 def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
