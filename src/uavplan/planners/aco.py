@@ -31,7 +31,6 @@ from uavplan.planners.base import (
     register,
 )
 from uavplan.planners.kernels import (
-    BEST_KEY,
     BEST_NODES,
     HISTORY_FIELDS,
     ColonyState,
@@ -239,7 +238,7 @@ class _Colony:
             state.tau[:] = transfer_pheromone(warm, lattice, p.tau0)
         history = np.full((p.iterations, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        stop = Termination(p.iterations, time_limit, 0, started)
+        stop = Termination(p.iterations, time_limit, started)
         status, message = Status.SUCCESS, ""
         numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
         done = 0
@@ -259,7 +258,7 @@ class _Colony:
                     row = history[done - 1]
                     callback(IterationInfo(done, p.iterations, float(row[0]), float(row[1]),
                                            float(row[3])))
-                stop.update(done, state.best[BEST_KEY])
+                stop.update(done)
                 if ran < count:
                     stop.reason = "stagnation"
         except KeyboardInterrupt:

@@ -109,28 +109,23 @@ def get_planner(name: str, **params: Any) -> Planner:
 
 @dataclass
 class Termination:
-    """Composable stopping rule: iterations | time limit | stagnation (whichever comes first)."""
+    """Stopping rule of an iterative search: iterations | time limit, whichever comes first.
+
+    (Stagnation is decided inside the colony kernels, so that it does not depend on how the
+    iterations are batched into kernel calls.)
+    """
 
     iterations: int
     time_limit: float | None = None
-    stagnation: int = 0
     started: float = field(default_factory=time.perf_counter)
     reason: str = ""
-    _best: float = np.inf
-    _since: int = 0
 
-    def update(self, iteration: int, best: float) -> bool:
-        """Record the best value after ``iteration`` (1-based); True when the run should stop."""
-        if best < self._best - 1e-12:
-            self._best, self._since = best, 0
-        else:
-            self._since += 1
+    def update(self, iteration: int) -> bool:
+        """After ``iteration`` (1-based): True, with ``reason`` set, when the run should stop."""
         if iteration >= self.iterations:
             self.reason = "iterations"
         elif self.time_limit is not None and self.elapsed >= self.time_limit:
             self.reason = "time_limit"
-        elif self.stagnation and self._since >= self.stagnation:
-            self.reason = "stagnation"
         return bool(self.reason)
 
     @property
