@@ -17,7 +17,8 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from uavplan.experiments import RunSpec, run_one
+from uavplan.experiments import RunSpec, default_workers, run_one
+from uavplan.planners.aco import warm_up
 from uavplan.scenario import ScenarioError, first_error, parse_document, read_text
 
 __all__ = ["BenchConfig", "load_config", "pending_tasks", "run_bench", "task_key"]
@@ -115,19 +116,11 @@ def pending_tasks(config: BenchConfig, files: list[str], rows_file: Path
 
 
 def _run_task(key: str, spec: RunSpec, time_limit: float | None) -> dict[str, Any]:
-    """One task on a worker (kernels are compiled once per worker process and then cached)."""
-    from uavplan.planners.aco import warm_up
-
+    """One task on a worker (a worker that joined after the start warms its kernels here)."""
     warm_up()
     row = run_one(spec, time_limit)
     row["task"] = key
     return row
-
-
-def _warm_worker() -> float:
-    from uavplan.planners.aco import warm_up
-
-    return warm_up()
 
 
 def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler: str = "local",
@@ -141,16 +134,15 @@ def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler:
     if not pending:
         return 0, done
     if scheduler == "local":
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-        cluster = LocalCluster(n_workers=cores or 1, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
+        cluster = LocalCluster(n_workers=default_workers(), threads_per_worker=1,
+                               processes=True, dashboard_address=None)
         client = Client(cluster)
     else:
         cluster = None
         client = Client(scheduler)
     written = 0
     try:
-        client.run(_warm_worker)
+        client.run(warm_up)
         futures = [client.submit(_run_task, key, spec, config.time_limit, key=f"task-{i}",
                                  pure=False) for i, (key, spec) in enumerate(pending)]
         rows_file.parent.mkdir(parents=True, exist_ok=True)

@@ -18,7 +18,7 @@ import yaml
 from uavplan import bundled_scenario, bundled_scenarios
 from uavplan.evaluate import PathError, evaluate
 from uavplan.planners.base import IterationInfo, get_planner, planner_names
-from uavplan.result import Path, Result, read_path, write_path
+from uavplan.result import Path, Result, path_from_document, read_path, write_path
 from uavplan.scenario import Scenario, ScenarioError, load_scenario, scenario_json_schema
 
 __all__ = ["cli", "main"]
@@ -330,7 +330,10 @@ def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario,
         raise ScenarioError(str(result_file), "scenario_file",
                             "not in the file: give the scenario with --scenario")
     loaded = load_scenario(_scenario_file(str(source)))
-    waypoints, times = read_path(result_file)
+    if not isinstance(document.get("path"), dict):
+        raise ScenarioError(str(result_file), "path", "has no path to use",
+                            document.get("status"))
+    waypoints, times = path_from_document(document, str(result_file))
     if len(waypoints) < 2:
         raise ScenarioError(str(result_file), "path", "has no path to use",
                             document.get("status"))

@@ -194,7 +194,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     lengths = polyline_lengths(points)
     table = ThreatTable.from_scenario(scenario)
     obstacles = StaticObstacles.from_scenario(scenario)
-    threat = float(subpath_threat_costs(scenario, points, stamps).sum())
+    threat = float(_threat_costs(points, stamps, *table.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     static_gap = obstacles.segment_circle_clearance(points[:-1], points[1:])
     blocked = obstacles.segments_touch_blocked(points[:-1], points[1:])

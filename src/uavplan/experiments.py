@@ -26,6 +26,7 @@ __all__ = [
     "RunSpec",
     "Summary",
     "compare",
+    "default_workers",
     "paired_tests",
     "percent",
     "run_many",
@@ -61,14 +62,15 @@ def run_one(spec: RunSpec, time_limit: float | None = None) -> dict[str, Any]:
     return row
 
 
-def _default_workers() -> int:
+def default_workers() -> int:
+    """The cores this process may use."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                else os.cpu_count() or 1)
 
 
 def run_many(specs: Sequence[RunSpec], workers: int | None = None) -> list[dict[str, Any]]:
     """Run ``specs`` over ``workers`` processes (default: every core), rows in spec order."""
-    workers = workers or _default_workers()
+    workers = workers or default_workers()
     if workers == 1 or len(specs) <= 1:
         return [run_one(spec) for spec in specs]
     # spawn, not fork: numba's OpenMP threads make forking the parent process unsafe

@@ -237,10 +237,3 @@ def reproduce(out: Path, config: ReproduceConfig | None = None) -> list[dict[str
                 _path_figure(rows, set_number, kind, planner,
                              out / f"paths-set{set_number}-{kind}-{planner}.png")
     return rows
-
-
-def median_gaps(rows: list[dict[str, Any]]) -> dict[tuple[str, str], float]:
-    """Median gap to the optimum per (scenario, planner), for the docs and the tests."""
-    return {(s.scenario, s.planner): s.median_gap for s in summarize(rows)
-            if s.median_gap is not None and s.planner != "optimal"
-            and not math.isnan(s.median_gap)}

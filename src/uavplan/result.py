@@ -16,7 +16,7 @@ import numpy as np
 from uavplan.evaluate import Metrics, PathError
 from uavplan.scenario import read_text
 
-__all__ = ["Path", "Result", "Status", "read_path", "write_path"]
+__all__ = ["Path", "Result", "Status", "path_from_document", "read_path", "write_path"]
 
 
 class Status(StrEnum):
@@ -109,6 +109,11 @@ def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | No
     except json.JSONDecodeError as exc:
         raise PathError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                         ) from None
+    return path_from_document(data, source)
+
+
+def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """Waypoints and times of a parsed path file or result object (its ``path``)."""
     if isinstance(data, dict) and isinstance(data.get("path"), dict):
         data = data["path"]
     if not isinstance(data, dict) or "waypoints" not in data:
@@ -121,6 +126,9 @@ def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | No
         times = None if data.get("times") is None else np.asarray(data["times"], dtype=float)
     except (TypeError, ValueError):
         raise PathError(source, "waypoints", "must be a list of [x, y] numbers") from None
+    if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
+        raise PathError(source, "waypoints", "must be a list of [x, y] points",
+                        list(waypoints.shape))
     return waypoints, times
 
 
@@ -144,12 +152,11 @@ def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:
     text = read_text(path, "path file")
     if path.suffix.lower() == ".csv":
         waypoints, times = _path_from_csv(text, str(path))
-    else:
-        waypoints, times = _path_from_json(text, str(path))
-    if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
-        raise PathError(str(path), "waypoints", "must be a list of [x, y] points",
-                        list(waypoints.shape))
-    return waypoints, times
+        if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
+            raise PathError(str(path), "waypoints", "must be a list of [x, y] points",
+                            list(waypoints.shape))
+        return waypoints, times
+    return _path_from_json(text, str(path))
 
 
 def write_path(path: Path, file: str | FilePath) -> None:

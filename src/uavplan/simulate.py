@@ -22,7 +22,7 @@ import numpy as np
 from uavplan.evaluate import Metrics, evaluate
 from uavplan.planners.base import Planner
 from uavplan.scenario import MobileThreat, Scenario, ScenarioError
-from uavplan.threats import P_CORE, ThreatTable
+from uavplan.threats import ThreatTable, first_core_entered
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -71,19 +71,6 @@ def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> Mobi
                         weight=source.weight, radius_rate=source.radius_rate)
 
 
-def _collides(truth: ThreatTable, margin: float, a: np.ndarray, ta: float, b: np.ndarray,
-              tb: float) -> int:
-    """Index of a true mobile core the straight flight a → b enters, or −1."""
-    from uavplan.threats import segment_min_distance
-
-    for k in range(truth.count):
-        limit = truth.params[k, P_CORE] + margin
-        if limit > 0 and segment_min_distance(a[0], a[1], ta, b[0], b[1], tb, k,
-                                              *truth.arrays()) < limit:
-            return k
-    return -1
-
-
 def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
              sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
              step: float = 0.1, max_time: float | None = None, warm_start: bool = False
@@ -124,7 +111,7 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
                        sensing_range, replan_every, deviation, step, max_time, flown, stamps)
         if outcome in ("arrived", "collided"):
             status = outcome
-            message = "" if outcome == "arrived" else message_for_collision(flown, stamps)
+            message = "" if outcome == "arrived" else _collision_message(flown, stamps)
             break
         current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
     waypoints = np.array(flown)
@@ -134,7 +121,7 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
                             plan_times, beliefs)
 
 
-def message_for_collision(flown: list[np.ndarray], stamps: list[float]) -> str:
+def _collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:
     """Where and when the flight entered a core."""
     return f"entered a mobile core near {np.round(flown[-1], 3).tolist()} at t={stamps[-1]:.2f}"
 
@@ -159,7 +146,8 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, current: Scenario, truth: Thr
         for j in range(1, pieces + 1):
             t = ta + (tb - ta) * j / pieces
             point = a + (b - a) * j / pieces
-            if _collides(truth, belief.uav.radius, a, ta, point, t) >= 0:
+            if first_core_entered(a[0], a[1], ta, point[0], point[1], t, belief.uav.radius,
+                                  -1e-12, *truth.arrays()) >= 0:
                 flown.append(point)
                 stamps.append(t)
                 return "collided"

@@ -26,6 +26,7 @@ __all__ = [
     "P_RATE",
     "P_WEIGHT",
     "ThreatTable",
+    "first_core_entered",
     "segment_min_distance",
     "threat_position",
     "threat_radius",
@@ -164,6 +165,22 @@ def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, 
             x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby))
         a = b
     return best
+
+
+@njit(cache=True, nogil=True)
+def first_core_entered(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
+                       uav_radius: float, margin: float, knot_start: np.ndarray,
+                       knots: np.ndarray, params: np.ndarray) -> int:
+    """Index of the first threat whose core (plus ``uav_radius``) the move comes within
+    ``margin`` of, or −1 (MODEL.md §4: such a move is forbidden)."""
+    for k in range(params.shape[0]):
+        limit = params[k, P_CORE] + uav_radius
+        if limit <= 0.0:
+            continue
+        if segment_min_distance(x0, y0, t0, x1, y1, t1, k, knot_start, knots,
+                                params) <= limit + margin:
+            return k
+    return -1
 
 
 @njit(cache=True)

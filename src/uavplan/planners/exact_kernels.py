@@ -12,11 +12,10 @@ import numpy as np
 from numba import njit
 
 from uavplan.evaluate import subpath_threat_cost
-from uavplan.threats import P_CORE, segment_min_distance
+from uavplan.planners.kernels import CORE_MARGIN
+from uavplan.threats import first_core_entered
 
 __all__ = ["astar_lattice", "octile_heuristic", "space_time_astar"]
-
-_CORE_MARGIN = 1e-9
 
 
 @njit(cache=True)
@@ -137,12 +136,9 @@ def _move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
                fuel_weight: float, check_cores: bool, uav_radius: float, knot_start: np.ndarray,
                knots: np.ndarray, params: np.ndarray) -> float:
     """I_T + I_F of one straight move at its times (eqs. 8–10), inf when it enters a core."""
-    if check_cores:
-        for k in range(params.shape[0]):
-            limit = params[k, P_CORE] + uav_radius
-            if limit > 0.0 and segment_min_distance(x0, y0, t0, x1, y1, t1, k, knot_start,
-                                                    knots, params) <= limit + _CORE_MARGIN:
-                return np.inf
+    if check_cores and first_core_entered(x0, y0, t0, x1, y1, t1, uav_radius, CORE_MARGIN,
+                                          knot_start, knots, params) >= 0:
+        return np.inf
     return (fuel_weight * math.hypot(x1 - x0, y1 - y0)
             + subpath_threat_cost(x0, y0, t0, x1, y1, t1, knot_start, knots, params))
 

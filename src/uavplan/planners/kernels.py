@@ -16,13 +16,26 @@ from numba import njit, prange
 
 from uavplan.evaluate import subpath_threat_cost
 from uavplan.potential import field_from_states, threat_states_at
-from uavplan.threats import P_CORE, segment_min_distance
+from uavplan.threats import first_core_entered
 
-__all__ = ["ANT_DEAD_END", "ANT_STEP_LIMIT", "ANT_SUCCESS", "HISTORY_FIELDS", "ColonyState",
-           "WalkSpec", "deposit", "new_colony_state", "run_iterations", "uniform", "walk_colony"]
+__all__ = [
+    "ANT_DEAD_END",
+    "ANT_STEP_LIMIT",
+    "ANT_SUCCESS",
+    "CORE_MARGIN",
+    "HISTORY_FIELDS",
+    "ColonyState",
+    "WalkSpec",
+    "deposit",
+    "new_colony_state",
+    "run_iterations",
+    "uniform",
+    "walk_colony",
+]
 
 ANT_SUCCESS, ANT_DEAD_END, ANT_STEP_LIMIT = 0, 1, 2
-_CORE_MARGIN = 1e-9
+#: Planners keep this far clear of a core, so the evaluator accepts every move they allow.
+CORE_MARGIN = 1e-9
 #: Columns of the per-iteration history that :func:`run_iterations` writes.
 HISTORY_FIELDS = ("best_cost", "best_length", "mean_length", "success_rate", "dead_end_rate")
 BEST_NODES, BEST_KEY, BEST_LENGTH, BEST_COST = range(4)
@@ -124,21 +137,6 @@ def uniform(state: np.ndarray) -> float:
     return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True)
-def _move_clears_cores(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-                       uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
-                       params: np.ndarray) -> bool:
-    """True when the move keeps farther than core_radius + uav.radius from every threat."""
-    for k in range(params.shape[0]):
-        limit = params[k, P_CORE] + uav_radius
-        if limit <= 0.0:
-            continue
-        d = segment_min_distance(x0, y0, t0, x1, y1, t1, k, knot_start, knots, params)
-        if d <= limit + _CORE_MARGIN:
-            return False
-    return True
-
-
 @njit(cache=True, nogil=True, inline="always")
 def _power(x: float, exponent: float) -> float:
     """x ** exponent, by repeated squaring when the exponent is a small whole number."""
@@ -178,9 +176,9 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         if j < 0 or visited[j]:
             continue
         t_next = clock + step_dt[d]
-        if spec.check_cores and not _move_clears_cores(
+        if spec.check_cores and first_core_entered(
                 xy[cur, 0], xy[cur, 1], clock, xy[j, 0], xy[j, 1], t_next, spec.uav_radius,
-                spec.knot_start, spec.knots, spec.threat_params):
+                CORE_MARGIN, spec.knot_start, spec.knots, spec.threat_params) >= 0:
             continue
         if dynamic:
             g = spec.move_weight * step_len[d] + spec.node_cost[j]
