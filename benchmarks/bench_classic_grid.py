@@ -1,4 +1,4 @@
-"""The classic 20 × 20 grid-ACO example (../shared/data/classic-aco-grid): best path length of
+"""The classic 20 × 20 grid-ACO example (data/classic-aco-grid): best path length of
 ``aco`` with 50 ants and 100 iterations over many seeds, beside the optimum 37.899 (8-connected,
 no corner cutting) and the peers measured in that folder's README.txt.
 
@@ -23,7 +23,7 @@ from uavplan.planners.aco import goal_distance_field
 from uavplan.scenario import scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT.parent / "shared" / "data" / "classic-aco-grid" / "grid.json"
+GRID = ROOT / "data" / "classic-aco-grid" / "grid.json"
 RESULTS = Path(__file__).parent / "results" / "classic_grid.md"
 OPTIMUM = 37.899
 
@@ -78,7 +78,7 @@ def main() -> None:
                          f"| {at_opt} of {args.seeds} | {rate:,.0f} |")
     lines += [
         "",
-        "Peers, from ../shared/data/classic-aco-grid/README.txt (3 seeds, min / median / max):",
+        "Peers, from data/classic-aco-grid/README.txt (3 seeds, min / median / max):",
         "the classic MATLAB code 35.80 / 36.38 / 36.38 *with* corner cutting (optimum 34.385),",
         "about 2.1 thousand ant-steps/s; the PythonRobotics pull request 36.38 / 40.04 / 41.46",
         "with corner cutting, about 90 thousand; ShisatoYano's grid ACO 38.49 / 38.73 / 40.14",

@@ -1,6 +1,6 @@
 """``astar`` on the Moving AI grid benchmarks (Sturtevant 2012) beside scipy and networkx.
 
-Samples queries across the six maps of ../shared/data/movingai, checks the length of every
+Samples queries across the six maps of data/movingai, checks the length of every
 ``astar`` path against the ``.scen`` optimum, and times one query of each library on the same
 lattice in the same run: the project's compiled A* (octile heuristic, binary heap), scipy's
 ``csgraph.dijkstra`` from the start (C, no early exit) and networkx's ``astar_path_length`` with
@@ -30,7 +30,7 @@ from uavplan.occupancy import read_movingai_scen
 from uavplan.planners.exact_kernels import astar_lattice
 from uavplan.scenario import scenario_from_dict
 
-MOVINGAI = Path(__file__).resolve().parents[2] / "shared" / "data" / "movingai"
+MOVINGAI = Path(__file__).resolve().parents[1] / "data" / "movingai"
 RESULTS = Path(__file__).parent / "results" / "movingai.md"
 MAPS = ["arena", "den520d", "Boston_0_256", "8room_000", "maze512-1-0", "random512-20-0"]
 
@@ -113,7 +113,7 @@ def main() -> None:
         "",
         f"Machine: {machine_description()}.",
         f"{total} queries sampled over the path-length buckets of the six maps of "
-        "../shared/data/movingai (Sturtevant, *Benchmarks for Grid-Based Pathfinding*, IEEE "
+        "data/movingai (Sturtevant, *Benchmarks for Grid-Based Pathfinding*, IEEE "
         "TCIAIG 2012); 8-connected, diagonal √2, no corner cutting "
         "(`benchmarks/bench_movingai.py`).",
         "",

@@ -5,7 +5,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,11 +17,10 @@ from hypothesis import strategies as st
 from uavplan import bundled_scenario
 from uavplan.scenario import Scenario, scenario_from_dict
 
-#: The project's shared data (Moving AI maps, the classic grid): ../shared beside the checkout,
-#: or wherever UAVPLAN_SHARED points.
-SHARED = Path(os.environ.get("UAVPLAN_SHARED",
-                             Path(__file__).resolve().parents[1].parent / "shared"))
-MOVINGAI = SHARED / "data" / "movingai"
+#: The benchmark data vendored with the project (Moving AI maps, the classic grid), with their
+#: licences: data/ at the repository root.
+DATA = Path(__file__).resolve().parents[1] / "data"
+MOVINGAI = DATA / "movingai"
 
 
 def base_dict() -> dict[str, Any]:

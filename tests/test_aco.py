@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.stats import chisquare
 
-from conftest import SHARED, make_scenario
+from conftest import DATA, make_scenario
 from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluate import evaluate
 from uavplan.grid import build_lattice
@@ -167,7 +167,7 @@ def test_aco_apf_has_lower_mean_threat_cost_than_aco_on_the_mixed_sets() -> None
 
 
 def _classic_grid(tmp_path):
-    grid = np.array(json.loads((SHARED / "data" / "classic-aco-grid" / "grid.json").read_text()),
+    grid = np.array(json.loads((DATA / "classic-aco-grid" / "grid.json").read_text()),
                     dtype=np.uint8)
     np.save(tmp_path / "grid.npy", grid)
     return scenario_from_dict({"name": "classic-aco-grid", "start": [0.5, 0.5],
