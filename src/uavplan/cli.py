@@ -470,21 +470,32 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
 
 
 @cli.command("generate")
-@click.option("--count", type=click.IntRange(min=1), required=True)
+@click.option("--count", type=click.IntRange(min=1), help="How many random scenarios.")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
               show_default=True, help="Map side (m).")
 @click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
 @click.option("--n-mobile", type=click.IntRange(min=0), default=2, show_default=True)
+@click.option("--suite", type=click.Choice(["scale"]),
+              help="Write a fixed suite instead: 'scale' is the scaling benchmarks' problems.")
+@click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
+              help="With --suite scale: a folder with Boston_0_256.map and den520d.map (and "
+                   "their .scen files) to add the two city-map cases.")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
               help="Folder for the scenario files.")
-def generate_command(count: int, seed: int, size: float, n_static: int, n_mobile: int,
-                     output: FilePath) -> int:
+def generate_command(count: int | None, seed: int, size: float, n_static: int, n_mobile: int,
+                     suite: str | None, movingai: FilePath | None, output: FilePath) -> int:
     """Random scenarios: non-overlapping static threats, mobile threats crossing the
-    start–destination corridor when the UAV passes, free start and goal; reproducible."""
-    from uavplan.generate import generate_scenarios, write_scenarios
+    start–destination corridor when the UAV passes, free start and goal; reproducible.
+    With --suite scale, the scale suite (20–160 m maps at 0.5 m, 9–200 static and 2–20
+    mobile threats with cores; with --movingai, two city maps with 10 moving threats)."""
+    from uavplan.generate import generate_scenarios, scale_suite, write_scenarios
 
-    files = write_scenarios(generate_scenarios(count, seed, size, n_static, n_mobile), output)
+    if suite is None and count is None:
+        raise click.UsageError("give --count (or --suite)")
+    scenarios = (scale_suite(movingai, seed) if suite == "scale"
+                 else generate_scenarios(count, seed, size, n_static, n_mobile))
+    files = write_scenarios(scenarios, output)
     click.echo(f"wrote {len(files)} scenarios to {output}")
     return EXIT_OK
 

@@ -1,10 +1,17 @@
 """Random scenarios for batch experiments: non-overlapping static threats, mobile threats that
 cross the start–destination corridor at about the time the UAV passes, free start and goal.
-The same seed gives the same scenarios."""
+The same seed gives the same scenarios.
+
+The *scale suite* (:func:`scale_suite`) is the fixed set of large problems every planner's
+scaling is measured on: open maps of 20–160 m at 0.5 m with 9–200 static and 2–20 mobile
+threats (with hard cores), and Moving AI city maps with moving threats placed to cross the
+shortest path when the UAV passes.
+"""
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +19,13 @@ import yaml
 
 from uavplan.scenario import Scenario, scenario_from_dict
 
-__all__ = ["generate_scenario", "generate_scenarios", "write_scenarios"]
+__all__ = ["SCALE_CASES", "PlacementError", "ScaleCase", "generate_scenario",
+           "generate_scenarios", "movingai_scenario", "scale_scenario", "scale_suite",
+           "write_scenarios"]
+
+
+class PlacementError(ValueError):
+    """Raised when the requested threats cannot be placed without overlap."""
 
 
 def _static_threats(rng: np.random.Generator, size: float, count: int,
@@ -89,3 +102,129 @@ def write_scenarios(scenarios: list[Scenario], folder: Path) -> list[Path]:
                                        sort_keys=False))
         files.append(file)
     return files
+
+
+@dataclass(frozen=True)
+class ScaleCase:
+    """One open-map case of the scale suite: a ``side`` × ``side`` m map at 0.5 m."""
+
+    side: float
+    n_static: int
+    n_mobile: int
+
+    @property
+    def name(self) -> str:
+        return f"scale-{self.side:g}m-{self.n_static}s-{self.n_mobile}m"
+
+
+#: The open-map cases of the scale suite (the paper's size first).
+SCALE_CASES = (ScaleCase(20, 9, 2), ScaleCase(40, 20, 5), ScaleCase(80, 60, 10),
+               ScaleCase(160, 200, 20))
+#: Threat sizes of the scale suite, in metres: the same at every map size, as real threats are.
+SCALE_MOBILE_RADIUS = 2.5
+SCALE_MOBILE_CORE = 0.75
+SCALE_STATIC_COVER = 0.2
+
+
+def _scale_statics(rng: np.random.Generator, side: float, count: int,
+                   endpoints: list[np.ndarray], resolution: float) -> list[dict]:
+    """Exactly ``count`` circles covering about ``SCALE_STATIC_COVER`` of the map, each clear of
+    the others by two lattice cells and of the endpoints; :class:`PlacementError` otherwise."""
+    mean_radius = math.sqrt(SCALE_STATIC_COVER * side * side / (count * math.pi))
+    gap = 2 * resolution
+    centres = np.empty((0, 2))
+    radii = np.empty(0)
+    for _ in range(200 * count):
+        if len(radii) == count:
+            break
+        radius = float(rng.uniform(0.6, 1.4) * mean_radius)
+        centre = rng.uniform(radius, side - radius, size=2)
+        if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
+            continue
+        if len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any():
+            continue
+        centres = np.vstack([centres, centre])
+        radii = np.append(radii, radius)
+    if len(radii) < count:
+        raise PlacementError(f"placed {len(radii)} of {count} static threats on a {side:g} m map")
+    return [{"center": c.round(4).tolist(), "radius": round(float(r), 4),
+             "influence": round(0.3 * mean_radius, 4)} for c, r in zip(centres, radii, strict=True)]
+
+
+def _crossing_threats(rng: np.random.Generator, route: np.ndarray, speed: float, count: int,
+                      t0: float = 0.0) -> list[dict]:
+    """``count`` constant-velocity threats, each reaching a point of the polyline ``route``
+    (spread over its middle 80 %) when a UAV flying it at ``speed`` from ``t0`` passes there."""
+    legs = np.hypot(*np.diff(route, axis=0).T)
+    along = np.concatenate([[0.0], np.cumsum(legs)])
+    threats = []
+    for fraction in np.sort(rng.uniform(0.1, 0.9, size=count)):
+        s = fraction * along[-1]
+        crossing = np.array([np.interp(s, along, route[:, 0]), np.interp(s, along, route[:, 1])])
+        arrival = t0 + s / speed
+        heading = rng.uniform(0, 2 * math.pi)
+        velocity = rng.uniform(0.3, 0.8) * speed * np.array([math.cos(heading),
+                                                             math.sin(heading)])
+        threats.append({"center": (crossing - velocity * arrival).round(4).tolist(),
+                        "velocity": velocity.round(4).tolist(), "radius": SCALE_MOBILE_RADIUS,
+                        "core_radius": SCALE_MOBILE_CORE, "weight": 1.0})
+    return threats
+
+
+def scale_scenario(case: ScaleCase, seed: int = 0, resolution: float = 0.5) -> Scenario:
+    """The open-map scale case ``case``: start and goal near opposite edges, static circles
+    covering about a fifth of the map, mobile threats with cores crossing the straight line."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, int(case.side), case.n_static,
+                                                        case.n_mobile]))
+    side = float(case.side)
+    start = np.array([0.05 * side, rng.uniform(0.2, 0.8) * side])
+    goal = np.array([0.95 * side, rng.uniform(0.2, 0.8) * side])
+    speed = 1.0
+    document = {
+        "schema_version": 1, "name": case.name,
+        "description": f"scale suite: {side:g} m map, {case.n_static} static and "
+                       f"{case.n_mobile} mobile threats, seed {seed}",
+        "map": {"xmin": 0.0, "xmax": side, "ymin": 0.0, "ymax": side},
+        "start": start.round(4).tolist(), "goal": goal.round(4).tolist(),
+        "uav": {"speed": speed, "radius": 0.0},
+        "grid": {"resolution": resolution, "frame": "aligned"},
+        "static_threats": _scale_statics(rng, side, case.n_static, [start, goal], resolution),
+        "mobile_threats": _crossing_threats(rng, np.array([start, goal]), speed,
+                                            case.n_mobile),
+    }
+    return scenario_from_dict(document, case.name)
+
+
+def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scenario:
+    """A Moving AI map (1 m cells) planned between the ends of the longest query of its
+    ``.scen`` file, with ``n_mobile`` threats crossing the shortest path when the UAV passes."""
+    from uavplan.occupancy import read_movingai_scen
+    from uavplan.planners.base import get_planner
+
+    query = max(read_movingai_scen(Path(f"{map_file}.scen")), key=lambda q: q.optimal_length)
+    name = f"{Path(map_file).stem}-{n_mobile}m"
+    start, goal = query.points()
+    document = {
+        "schema_version": 1, "name": name,
+        "description": f"Moving AI {Path(map_file).name}, longest query, {n_mobile} mobile "
+                       f"threats crossing its shortest path, seed {seed}",
+        "start": list(start), "goal": list(goal),
+        "uav": {"speed": 1.0, "radius": 0.0},
+        "grid": {"frame": "map"},
+        "occupancy": {"file": str(Path(map_file).resolve()), "format": "movingai"},
+    }
+    shortest = get_planner("astar").plan(scenario_from_dict(document, name))
+    rng = np.random.default_rng(np.random.SeedSequence([seed, n_mobile]))
+    document["mobile_threats"] = _crossing_threats(rng, np.asarray(shortest.path.waypoints),
+                                                   1.0, n_mobile)
+    return scenario_from_dict(document, name)
+
+
+def scale_suite(movingai_dir: Path | None = None, seed: int = 0) -> list[Scenario]:
+    """The open-map cases and, when ``movingai_dir`` holds them, Boston_0_256 and den520d with
+    10 moving threats each."""
+    suite = [scale_scenario(case, seed) for case in SCALE_CASES]
+    if movingai_dir is not None:
+        suite += [movingai_scenario(movingai_dir / f"{stem}.map", 10, seed)
+                  for stem in ("Boston_0_256", "den520d")]
+    return suite
