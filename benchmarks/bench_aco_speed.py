@@ -20,9 +20,9 @@ import numpy as np
 
 from _machine import machine_description
 from uavplan import bundled_scenario, load_scenario
-from uavplan.grid import build_lattice
+from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.planners import get_planner
-from uavplan.planners.aco import ACOParams, lattice_step_times, warm_up
+from uavplan.planners.aco import ACOParams, warm_up
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 

@@ -17,9 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from _machine import machine_description
-from uavplan.grid import build_lattice
+from uavplan.grid import build_lattice, goal_distance_field
 from uavplan.planners import get_planner
-from uavplan.planners.aco import goal_distance_field
 from uavplan.scenario import scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]

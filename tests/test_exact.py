@@ -11,10 +11,9 @@ import pytest
 from conftest import MOVINGAI, make_scenario
 from uavplan import ScenarioError, Status, bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.evaluate import evaluate
-from uavplan.grid import build_lattice
+from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.occupancy import read_movingai_scen
 from uavplan.planners import get_planner
-from uavplan.planners.aco import lattice_step_times
 from uavplan.planners.base import lattice_path
 from uavplan.planners.exact_kernels import astar_lattice
 from uavplan.scenario import scenario_from_dict

@@ -12,12 +12,15 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from uavplan.geometry import AlignedFrame
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario, ScenarioError
 
-__all__ = ["GRID_MARGIN", "OFFSETS", "Lattice", "LatticeTooLargeError", "build_lattice"]
+__all__ = ["GRID_MARGIN", "OFFSETS", "Lattice", "LatticeTooLargeError", "build_lattice",
+           "goal_distance_field", "lattice_step_times"]
 
 #: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
 OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
@@ -224,3 +227,20 @@ def build_lattice(scenario: Scenario, frame: Frame | None = None) -> Lattice:
         array.setflags(write=False)
     return Lattice(frame, spacing, ncols, nrows, xy, free, neighbors, step, int(start_node),
                    int(goal_node), start, goal)
+
+
+def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
+    """Duration of each of the 8 moves: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
+    speed = scenario.uav.speed
+    if scenario.time_model == "step":
+        return np.full(8, lattice.spacing / speed)
+    return lattice.step_length / speed
+
+
+def goal_distance_field(lattice: Lattice) -> np.ndarray:
+    """Shortest lattice distance from every node to the goal node (inf where unreachable)."""
+    source, direction = np.nonzero(lattice.neighbors >= 0)
+    target = lattice.neighbors[source, direction]
+    graph = csr_matrix((lattice.step_length[direction], (source, target)),
+                       shape=(lattice.size, lattice.size))
+    return dijkstra(graph, directed=True, indices=lattice.goal_node)

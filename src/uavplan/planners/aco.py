@@ -15,10 +15,8 @@ from typing import Annotated, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, field_validator
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import dijkstra
 
-from uavplan.grid import OFFSETS, Lattice, build_lattice
+from uavplan.grid import OFFSETS, Lattice, build_lattice, goal_distance_field, lattice_step_times
 from uavplan.obstacles import StaticObstacles
 from uavplan.planners.base import (
     Callback,
@@ -43,7 +41,7 @@ from uavplan.result import Result, Status
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
-__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "PheromoneMap", "lattice_step_times",
+__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "PheromoneMap",
            "transfer_pheromone", "warm_up"]
 
 _EPS = 1e-6
@@ -100,23 +98,6 @@ class ColonySetup:
     step_dt: np.ndarray
     t_start: float
     t_goal: float
-
-
-def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
-    """Duration of each of the 8 moves: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
-    speed = scenario.uav.speed
-    if scenario.time_model == "step":
-        return np.full(8, lattice.spacing / speed)
-    return lattice.step_length / speed
-
-
-def goal_distance_field(lattice: Lattice) -> np.ndarray:
-    """Shortest lattice distance from every node to the goal node (inf where unreachable)."""
-    source, direction = np.nonzero(lattice.neighbors >= 0)
-    target = lattice.neighbors[source, direction]
-    graph = csr_matrix((lattice.step_length[direction], (source, target)),
-                       shape=(lattice.size, lattice.size))
-    return dijkstra(graph, directed=True, indices=lattice.goal_node)
 
 
 def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:

@@ -15,8 +15,7 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from uavplan.grid import Lattice, build_lattice
-from uavplan.planners.aco import lattice_step_times
+from uavplan.grid import Lattice, build_lattice, lattice_step_times
 from uavplan.planners.base import (
     Callback,
     PlannerParams,
