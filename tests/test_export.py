@@ -20,8 +20,12 @@ from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, load_scenario
 from uavplan.animate import animate, timeline, write_viewer
 from uavplan.cli import main
+from uavplan.evaluate import path_times
 from uavplan.export import export_path
+from uavplan.mission import merge_collinear
 from uavplan.planners import get_planner
+from uavplan.result import Path
+from uavplan.scenario import scenario_from_dict
 
 ALTITUDE = 42.0
 
@@ -58,13 +62,12 @@ def test_wpl_reads_back_with_pymavlink(planned, tmp_path, capsys) -> None:
     scenario, path, result_file = planned
     assert _export(result_file, "wpl", tmp_path / "m.waypoints", capsys) == 0
     loader = mavwp.MAVWPLoader()
-    assert loader.load(str(tmp_path / "m.waypoints")) == len(path.waypoints) + 1
-    items = [loader.wp(i) for i in range(loader.count())]
+    items = [loader.wp(i) for i in range(loader.load(str(tmp_path / "m.waypoints")))]
     assert items[0].seq == 0 and items[0].current == 1  # home
-    for item in items[1:]:
-        assert (item.command, item.frame, item.z) == (16, 3, ALTITUDE)
-    xy = _enu(scenario, [w.x for w in items[1:]], [w.y for w in items[1:]])
-    np.testing.assert_allclose(xy, path.waypoints, atol=0.01)
+    waypoints = [item for item in items[1:] if item.command == 16]
+    assert all((item.frame, item.z) == (3, ALTITUDE) for item in waypoints)
+    xy = _enu(scenario, [w.x for w in waypoints], [w.y for w in waypoints])
+    np.testing.assert_allclose(xy, merge_collinear(path).waypoints, atol=0.01)
 
 
 def test_plan_has_every_documented_field_and_reads_back(planned, tmp_path, capsys) -> None:
@@ -78,12 +81,15 @@ def test_plan_has_every_documented_field_and_reads_back(planned, tmp_path, capsy
     assert {"cruiseSpeed", "firmwareType", "globalPlanAltitudeMode", "hoverSpeed", "items",
             "plannedHomePosition", "vehicleType", "version"} <= set(mission)
     assert len(mission["plannedHomePosition"]) == 3
+    common = {"autoContinue", "command", "doJumpId", "frame", "params", "type"}
     for item in mission["items"]:
-        assert set(item) == {"AMSLAltAboveTerrain", "Altitude", "AltitudeMode", "autoContinue",
-                             "command", "doJumpId", "frame", "params", "type"}
-        assert (item["type"], item["command"], item["frame"]) == ("SimpleItem", 16, 3)
-        assert len(item["params"]) == 7 and item["params"][6] == ALTITUDE
-    assert [i["doJumpId"] for i in mission["items"]] == list(range(1, len(path.waypoints) + 1))
+        positioned = item["frame"] == 3
+        assert set(item) == common | ({"AMSLAltAboveTerrain", "Altitude", "AltitudeMode"}
+                                      if positioned else set())
+        assert item["type"] == "SimpleItem" and len(item["params"]) == 7
+        assert not positioned or item["params"][6] in (ALTITUDE, 0.0)  # cruise, or landing
+    assert [i["doJumpId"] for i in mission["items"]] == list(range(1, len(mission["items"]) + 1))
+    waypoints = [i for i in mission["items"] if i["command"] == 16]
     fence = plan["geoFence"]
     assert fence["version"] == 2 and len(fence["circles"]) == len(scenario.static_threats)
     for circle, threat in zip(fence["circles"], scenario.static_threats, strict=True):
@@ -92,9 +98,8 @@ def test_plan_has_every_documented_field_and_reads_back(planned, tmp_path, capsy
         centre = _enu(scenario, [circle["circle"]["center"][0]], [circle["circle"]["center"][1]])
         np.testing.assert_allclose(centre[0], threat.center, atol=0.01)
     assert plan["rallyPoints"] == {"points": [], "version": 2}
-    xy = _enu(scenario, [i["params"][4] for i in mission["items"]],
-              [i["params"][5] for i in mission["items"]])
-    np.testing.assert_allclose(xy, path.waypoints, atol=0.01)
+    xy = _enu(scenario, [i["params"][4] for i in waypoints], [i["params"][5] for i in waypoints])
+    np.testing.assert_allclose(xy, merge_collinear(path).waypoints, atol=0.01)
 
 
 def test_geojson_is_valid_and_reads_back(planned, tmp_path, capsys) -> None:
@@ -127,7 +132,8 @@ def test_kml_and_csv_read_back(planned, tmp_path, capsys) -> None:
     text = root.find(".//k:LineString/k:coordinates", ns).text.split()
     lon, lat, alt = np.array([[float(v) for v in c.split(",")] for c in text]).T
     np.testing.assert_allclose(_enu(scenario, lat, lon), path.waypoints, atol=0.01)
-    assert (alt == ALTITUDE).all()
+    assert root.find(".//k:LineString/k:altitudeMode", ns).text == "absolute"
+    assert (alt == ALTITUDE + scenario.geo_origin.alt).all()  # AMSL, as in GeoJSON and CSV
     assert _export(result_file, "csv", tmp_path / "m.csv", capsys) == 0
     rows = np.loadtxt(tmp_path / "m.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(rows[:, :2], path.waypoints, atol=1e-9)
@@ -157,7 +163,7 @@ def test_non_finite_coordinates_are_never_written(planned) -> None:
     bad = type(path)(path.waypoints.copy(), path.times)
     bad.waypoints[3, 0] = math.nan
     for fmt in ("plan", "wpl", "geojson", "kml", "csv"):
-        with pytest.raises(ScenarioError, match="non-finite"):
+        with pytest.raises(ScenarioError, match=r"non-finite|must be finite"):
             export_path(scenario, bad, fmt)
 
 
@@ -204,3 +210,27 @@ def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
                    capture_output=True, timeout=120, check=True)
     pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
     assert pixels.std() > 5  # not blank
+
+
+def test_geojson_is_cut_at_the_antimeridian() -> None:
+    """RFC 7946 §3.1.9: a path and a zone that cross ±180° are split there."""
+    data = base_dict()
+    data.update(geo_origin={"lat": -16.5, "lon": 179.99995, "alt": 10.0}, mobile_threats=[],
+                static_threats=[{"center": [5.3, 3.0], "radius": 1.0}],
+                start=[1.0, 1.0], goal=[9.0, 1.0])
+    scenario = scenario_from_dict(data)
+    waypoints = np.array([scenario.start, [5.0, 1.0], scenario.goal])
+    text = export_path(scenario, Path(waypoints, path_times(waypoints, 1.0)), "geojson")
+    assert geojson.loads(text).is_valid
+    line, zone = json.loads(text)["features"]
+    assert line["geometry"]["type"] == "MultiLineString"
+    west, east = line["geometry"]["coordinates"]
+    assert west[-1][0] == 180.0 and east[0][0] == -180.0 and west[-1][1:] == east[0][1:]
+    assert all(0 < p[0] <= 180 for p in west) and all(-180 <= p[0] < 0 for p in east)
+    east_of_origin = _enu(scenario, [west[-1][1]], [west[-1][0]])[0]
+    assert east_of_origin[1] == pytest.approx(1.0, abs=0.01)  # the cut lies on the path
+    assert zone["geometry"]["type"] == "MultiPolygon"
+    for piece in zone["geometry"]["coordinates"]:
+        ring = np.array(piece[0])
+        assert (ring[0] == ring[-1]).all()
+        assert (ring[:, 0] >= 0).all() or (ring[:, 0] <= 0).all()

@@ -346,18 +346,42 @@ def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario,
 @click.option("--format", "fmt", required=True,
               type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]))
 @click.option("--altitude", type=float, default=30.0, show_default=True,
-              help="Flight altitude above home (m).")
+              help="Cruise altitude above home (m), above 0 and at most 10000.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4",
+              show_default=True, help="Mission rules to follow (plan and wpl).")
+@click.option("--vehicle", type=click.Choice(["multirotor", "fixed-wing", "vtol"]),
+              default="multirotor", show_default=True,
+              help="Takeoff and landing commands and the smallest acceptance radius.")
+@click.option("--acceptance-radius", type=float, default=None,
+              help="Waypoint acceptance radius (m); default: the largest the path allows.")
+@click.option("--departure-utc", default=None, metavar="HH:MM:SS",
+              help="Leave the start at this time of day (ArduPilot: NAV_DELAY after takeoff).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True)
-def export_command(result: FilePath, fmt: str, altitude: float, scenario: str | None,
-                   output: FilePath) -> int:
-    """Write RESULT's path as a QGroundControl .plan, MAVLink WPL, GeoJSON, KML or CSV file
-    (map x = east, y = north, placed at the scenario's geo_origin)."""
-    from uavplan.export import export_path
+def export_command(result: FilePath, fmt: str, altitude: float, autopilot: str, vehicle: str,
+                   acceptance_radius: float | None, departure_utc: str | None,
+                   scenario: str | None, output: FilePath) -> int:
+    """Write RESULT's path as a flyable mission (QGroundControl .plan or MAVLink WPL: takeoff,
+    planned speed, merged waypoints, landing or return; beside it OUTPUT.schedule.json with the
+    planned time of every waypoint), or as GeoJSON, KML or CSV. Map x = east, y = north,
+    placed at the scenario's geo_origin; altitudes above home."""
+    import json
+
+    from uavplan.export import export_mission, export_path
+    from uavplan.mission import build_mission
 
     loaded, path, planner = _load_result(result, scenario)
-    output.write_text(export_path(loaded, path, fmt, altitude, planner))
-    click.echo(f"wrote {output}")
+    if fmt not in ("plan", "wpl"):
+        output.write_text(export_path(loaded, path, fmt, altitude, planner))
+        click.echo(f"wrote {output}")
+        return EXIT_OK
+    mission = build_mission(loaded, path, autopilot=autopilot, vehicle=vehicle,
+                            altitude=altitude, acceptance_radius=acceptance_radius,
+                            departure_utc=departure_utc)
+    output.write_text(export_mission(loaded, mission, fmt))
+    schedule = output.with_name(output.name + ".schedule.json")
+    schedule.write_text(json.dumps(mission.schedule(), indent=1) + "\n")
+    click.echo(f"wrote {output} and {schedule}")
     return EXIT_OK
 
 
@@ -538,6 +562,57 @@ def bench_command(arguments: tuple[str, ...], scheduler: str, output: FilePath) 
         if bar is not None:
             bar.__exit__(None, None, None)
     click.echo(f"{written} rows written to {output}, {skipped} already there")
+    return EXIT_OK
+
+
+@cli.command("upload")
+@click.argument("mission", type=click.Path(path_type=FilePath))
+@click.option("--connect", required=True, metavar="ADDRESS",
+              help="pymavlink address of the vehicle, e.g. udpout:127.0.0.1:14550 (SITL) or "
+                   "/dev/ttyACM0.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
+              help="Whose numbering to use (default: the .plan's firmware; ArduPilot for WPL).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True, help="Seconds to wait for each answer before sending again.")
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeout: float,
+                   retries: int, wait: float) -> int:
+    """Upload a mission file written by ``export`` (.plan or WPL) to a vehicle over MAVLink."""
+    from uavplan.link import LinkError, read_mission_file, upload_mission
+
+    items, chosen = read_mission_file(mission, autopilot)
+    try:
+        count = upload_mission(items, connect, timeout=timeout, retries=retries,
+                               heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+    return EXIT_OK
+
+
+@cli.command("download")
+@click.option("--connect", required=True, metavar="ADDRESS", help="As for upload.")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True)
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="QGC WPL 110 file to write.")
+def download_command(connect: str, timeout: float, retries: int, wait: float,
+                     output: FilePath) -> int:
+    """Download the vehicle's mission over MAVLink into a QGC WPL 110 file."""
+    from uavplan.link import LinkError, download_mission, write_wpl
+
+    try:
+        items = download_mission(connect, timeout=timeout, retries=retries,
+                                 heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    output.write_text(write_wpl(items))
+    click.echo(f"downloaded {len(items)} items to {output}")
     return EXIT_OK
 
 

@@ -15,29 +15,29 @@ import xml.etree.ElementTree as ET
 from typing import Any, Literal
 
 import numpy as np
-import pymap3d
 
+from uavplan.geodesy import to_geodetic
+from uavplan.mission import (
+    MAV_AUTOPILOT,
+    MAV_CMD_NAV_WAYPOINT,
+    MAV_FRAME_GLOBAL,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_TYPE,
+    Autopilot,
+    Mission,
+    MissionItem,
+    Vehicle,
+    build_mission,
+    check_altitude,
+)
 from uavplan.result import Path
 from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
 
-__all__ = ["FORMATS", "export_path", "to_geodetic"]
+__all__ = ["FORMATS", "export_mission", "export_path", "to_geodetic"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
 FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
-MAV_CMD_NAV_WAYPOINT = 16
-MAV_FRAME_GLOBAL = 0
-MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
 CIRCLE_SIDES = 64
-
-
-def to_geodetic(xy: np.ndarray, origin: GeoOrigin, altitude: float = 0.0
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Map points (east, north in metres from the origin) → lat, lon (degrees) and the height
-    ``altitude`` metres above the origin's (the same for every point: "above home")."""
-    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
-    lat, lon, _ = pymap3d.enu2geodetic(xy[:, 0], xy[:, 1], np.zeros(len(xy)), origin.lat,
-                                       origin.lon, origin.alt)
-    return np.asarray(lat), np.asarray(lon), np.full(len(xy), origin.alt + altitude)
 
 
 def _origin(scenario: Scenario, fmt: str) -> GeoOrigin:
@@ -62,15 +62,20 @@ def _circle_ring(center: tuple[float, float], radius: float) -> np.ndarray:
     return ring
 
 
-def _plan(scenario: Scenario, path: Path, altitude: float, speed: float) -> str:
+def _plan_item(seq: int, item: MissionItem) -> dict[str, Any]:
+    """One QGroundControl ``SimpleItem`` (NaN parameters as ``null``, as QGC writes them)."""
+    params = [None if math.isnan(v) else v for v in (*item.params, item.lat, item.lon, item.alt)]
+    entry: dict[str, Any] = {"autoContinue": True, "command": item.command, "doJumpId": seq,
+                             "frame": item.frame, "params": params, "type": "SimpleItem"}
+    if item.frame == MAV_FRAME_GLOBAL_RELATIVE_ALT:
+        entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.alt, "AltitudeMode": 1})
+    return entry
+
+
+def _plan(scenario: Scenario, mission: Mission) -> str:
+    """A QGroundControl ``.plan`` (file format version 1, mission version 2) with the static
+    threats as exclusion geofence circles."""
     origin = _origin(scenario, "plan")
-    lat, lon, _ = to_geodetic(path.waypoints, origin)
-    _finite(lat, lon)
-    items = [{"AMSLAltAboveTerrain": None, "Altitude": altitude, "AltitudeMode": 1,
-              "autoContinue": True, "command": MAV_CMD_NAV_WAYPOINT, "doJumpId": i + 1,
-              "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-              "params": [0, 0, 0, None, float(a), float(o), altitude], "type": "SimpleItem"}
-             for i, (a, o) in enumerate(zip(lat, lon, strict=True))]
     circles = []
     for threat in scenario.static_threats:
         clat, clon, _ = to_geodetic([threat.center], origin)
@@ -81,50 +86,116 @@ def _plan(scenario: Scenario, path: Path, altitude: float, speed: float) -> str:
         "fileType": "Plan",
         "geoFence": {"circles": circles, "polygons": [], "version": 2},
         "groundStation": "QGroundControl",
-        "mission": {"cruiseSpeed": speed, "firmwareType": 12, "globalPlanAltitudeMode": 1,
-                    "hoverSpeed": speed, "items": items,
-                    "plannedHomePosition": [float(lat[0]), float(lon[0]), origin.alt],
-                    "vehicleType": 2, "version": 2},
+        "mission": {"cruiseSpeed": mission.speed, "firmwareType": MAV_AUTOPILOT[mission.autopilot],
+                    "globalPlanAltitudeMode": 1, "hoverSpeed": mission.speed,
+                    "items": [_plan_item(seq, item)
+                              for seq, item in enumerate(mission.items, start=1)],
+                    "plannedHomePosition": list(mission.home),
+                    "vehicleType": MAV_TYPE[mission.vehicle], "version": 2},
         "rallyPoints": {"points": [], "version": 2},
         "version": 1,
     }
     return json.dumps(plan, indent=2, allow_nan=False) + "\n"
 
 
-def _wpl(scenario: Scenario, path: Path, altitude: float) -> str:
-    origin = _origin(scenario, "wpl")
-    lat, lon, _ = to_geodetic(path.waypoints, origin)
-    _finite(lat, lon)
-    rows = ["QGC WPL 110",
-            "\t".join(str(v) for v in (0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0,
-                                        f"{lat[0]:.9f}", f"{lon[0]:.9f}", origin.alt, 1))]
-    for i, (a, o) in enumerate(zip(lat, lon, strict=True), start=1):
+def _wpl(mission: Mission) -> str:
+    """``QGC WPL 110``: line 0 is home (absolute, AMSL), then the items."""
+    home_lat, home_lon, home_alt = mission.home
+    rows = ["QGC WPL 110", "\t".join(str(v) for v in (
+        0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, f"{home_lat:.9f}",
+        f"{home_lon:.9f}", home_alt, 1))]
+    for seq, item in enumerate(mission.items, start=1):
         rows.append("\t".join(str(v) for v in (
-            i, 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0,
-            f"{a:.9f}", f"{o:.9f}", altitude, 1)))
+            seq, 0, item.frame, item.command, *item.params, f"{item.lat:.9f}",
+            f"{item.lon:.9f}", item.alt, 1)))
     return "\n".join(rows) + "\n"
 
 
+def _unwrapped(lon: np.ndarray) -> np.ndarray:
+    """Longitudes made continuous along a line (steps of more than 180° taken the short way)."""
+    return np.degrees(np.unwrap(np.radians(lon)))
+
+
+def _wrapped(lon: np.ndarray | float) -> np.ndarray:
+    """Longitudes brought into [−180, 180)."""
+    return (np.asarray(lon, dtype=float) + 180.0) % 360.0 - 180.0
+
+
+def _world_copy(lon: float) -> int:
+    """Which 360° copy of the world an unwrapped longitude lies in (0 for [−180, 180))."""
+    return math.floor((lon + 180.0) / 360.0)
+
+
+def _split_line(lon: np.ndarray, lat: np.ndarray, height: np.ndarray) -> list[list[list[float]]]:
+    """A line's ``[lon, lat, h]`` parts, cut where it crosses the antimeridian (RFC 7946
+    §3.1.9), the crossing point interpolated and written on both sides."""
+    lon = _unwrapped(lon)
+    parts: list[list[list[float]]] = [[]]
+    for i in range(len(lon)):
+        if i and _world_copy(lon[i - 1]) != _world_copy(lon[i]):
+            edge = 360.0 * max(_world_copy(lon[i - 1]), _world_copy(lon[i])) - 180.0
+            f = (edge - lon[i - 1]) / (lon[i] - lon[i - 1])
+            cut = [float(lat[i - 1] + f * (lat[i] - lat[i - 1])),
+                   float(height[i - 1] + f * (height[i] - height[i - 1]))]
+            side = 180.0 if lon[i] > lon[i - 1] else -180.0
+            parts[-1].append([side, *cut])
+            parts.append([[-side, *cut]])
+        parts[-1].append([float(_wrapped(lon[i])), float(lat[i]), float(height[i])])
+    return parts
+
+
+def _clip_ring(ring: np.ndarray, meridian: float, west: bool) -> np.ndarray:
+    """Sutherland–Hodgman clip of a convex closed ``[lon, lat]`` ring to the part west (or
+    east) of ``meridian``."""
+    inside = ring[:, 0] <= meridian if west else ring[:, 0] >= meridian
+    out = []
+    for i in range(len(ring) - 1):
+        a, b = ring[i], ring[i + 1]
+        if inside[i]:
+            out.append(a)
+        if inside[i] != inside[i + 1]:
+            f = (meridian - a[0]) / (b[0] - a[0])
+            out.append([meridian, a[1] + f * (b[1] - a[1])])
+    out.append(out[0])
+    return np.asarray(out, dtype=float)
+
+
+def _polygon_geometry(lon: np.ndarray, lat: np.ndarray) -> dict[str, Any]:
+    """A convex ring as a Polygon, or as a MultiPolygon cut at the antimeridian."""
+    ring = np.column_stack([_unwrapped(lon), lat])
+    low, high = _world_copy(ring[:, 0].min()), _world_copy(ring[:, 0].max())
+    if low == high:
+        ring[:, 0] = _wrapped(ring[:, 0])
+        return {"type": "Polygon", "coordinates": [ring.tolist()]}
+    meridian = 360.0 * high - 180.0
+    pieces = []
+    for west, side in ((True, 180.0), (False, -180.0)):
+        piece = _clip_ring(ring, meridian, west)
+        piece[:, 0] = np.where(piece[:, 0] == meridian, side, _wrapped(piece[:, 0]))
+        pieces.append([piece.tolist()])
+    return {"type": "MultiPolygon", "coordinates": pieces}
+
+
 def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
+    """RFC 7946 GeoJSON: the path (heights AMSL, ``geo_origin.alt`` + altitude) and the static
+    threats as polygons; lines and polygons that cross the antimeridian are cut there."""
     origin = _origin(scenario, "geojson")
     lat, lon, alt = to_geodetic(path.waypoints, origin, altitude)
     _finite(lat, lon, alt, path.times)
+    parts = _split_line(lon, lat, alt)
+    line = ({"type": "LineString", "coordinates": parts[0]} if len(parts) == 1
+            else {"type": "MultiLineString", "coordinates": parts})
     features: list[dict[str, Any]] = [{
-        "type": "Feature",
-        "geometry": {"type": "LineString",
-                     "coordinates": [[float(o), float(a), float(h)]
-                                     for a, o, h in zip(lat, lon, alt, strict=True)]},
+        "type": "Feature", "geometry": line,
         "properties": {"kind": "path", "scenario": scenario.name, "planner": planner,
-                       "times_s": path.times.tolist(), "altitude_m": altitude},
+                       "times_s": path.times.tolist(), "altitude_m": altitude,
+                       "height_reference": "AMSL"},
     }]
     for i, threat in enumerate(scenario.static_threats):
         ring = _circle_ring(threat.center, threat.radius + scenario.uav.radius)
         rlat, rlon, _ = to_geodetic(ring, origin)
         features.append({
-            "type": "Feature",
-            "geometry": {"type": "Polygon",
-                         "coordinates": [[[float(o), float(a)] for a, o in
-                                          zip(rlat, rlon, strict=True)]]},
+            "type": "Feature", "geometry": _polygon_geometry(rlon, rlat),
             "properties": {"kind": "static_threat", "index": i,
                            "radius_m": threat.radius + scenario.uav.radius},
         })
@@ -134,7 +205,7 @@ def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> s
 
 def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
     origin = _origin(scenario, "kml")
-    lat, lon, _ = to_geodetic(path.waypoints, origin)
+    lat, lon, height = to_geodetic(path.waypoints, origin, altitude)
     _finite(lat, lon)
     kml = ET.Element("kml", xmlns="http://www.opengis.net/kml/2.2")
     document = ET.SubElement(kml, "Document")
@@ -142,9 +213,9 @@ def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
     placemark = ET.SubElement(document, "Placemark")
     ET.SubElement(placemark, "name").text = "path"
     line = ET.SubElement(placemark, "LineString")
-    ET.SubElement(line, "altitudeMode").text = "relativeToGround"
+    ET.SubElement(line, "altitudeMode").text = "absolute"
     ET.SubElement(line, "coordinates").text = " ".join(
-        f"{o:.9f},{a:.9f},{altitude}" for a, o in zip(lat, lon, strict=True))
+        f"{o:.9f},{a:.9f},{h}" for a, o, h in zip(lat, lon, height, strict=True))
     for i, threat in enumerate(scenario.static_threats):
         rlat, rlon, _ = to_geodetic(_circle_ring(threat.center,
                                                  threat.radius + scenario.uav.radius), origin)
@@ -173,25 +244,37 @@ def _csv(scenario: Scenario, path: Path, altitude: float) -> str:
     return buffer.getvalue()
 
 
+def export_mission(scenario: Scenario, mission: Mission, fmt: Literal["plan", "wpl"]) -> str:
+    """The text of a built mission as a QGroundControl ``.plan`` or a ``QGC WPL 110`` file."""
+    return _plan(scenario, mission) if fmt == "plan" else _wpl(mission)
+
+
 def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 30.0,
-                planner: str = "") -> str:
+                planner: str = "", *, autopilot: Autopilot = "px4",
+                vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
+                departure_utc: str | None = None) -> str:
     """The text of ``path`` in ``fmt``; every format but csv needs ``scenario.geo_origin``.
+
+    ``plan`` and ``wpl`` are flyable missions for ``autopilot`` and ``vehicle``
+    (:func:`uavplan.mission.build_mission`); ``altitude`` is metres above home everywhere.
 
     Examples
     --------
     >>> from uavplan import bundled_scenario, load_scenario
+    >>> from uavplan.evaluate import path_times
     >>> from uavplan.result import Path
     >>> scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
-    >>> path = Path(np.array([scenario.start, scenario.goal]), np.array([0.0, 15.6]))
+    >>> waypoints = np.array([scenario.start, scenario.goal])
+    >>> path = Path(waypoints, path_times(waypoints, scenario.uav.speed))
     >>> export_path(scenario, path, "wpl").splitlines()[0]
     'QGC WPL 110'
     """
-    if not math.isfinite(altitude):
-        raise ScenarioError("export", "altitude", "must be a finite number", altitude)
-    if fmt == "plan":
-        return _plan(scenario, path, altitude, scenario.uav.speed)
-    if fmt == "wpl":
-        return _wpl(scenario, path, altitude)
+    altitude = check_altitude(altitude)
+    if fmt in ("plan", "wpl"):
+        mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                                altitude=altitude, acceptance_radius=acceptance_radius,
+                                departure_utc=departure_utc)
+        return export_mission(scenario, mission, fmt)
     if fmt == "geojson":
         return _geojson(scenario, path, altitude, planner)
     if fmt == "kml":

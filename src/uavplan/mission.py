@@ -1,0 +1,258 @@
+"""Flyable autopilot missions from a planned path, for PX4 and ArduPilot.
+
+A planned path is a timed polyline in local metres. A vehicle flies it in AUTO only as a
+*mission*: a takeoff to the cruise altitude, a speed change to the planned speed (the timing
+that dodges the mobile threats depends on it), the waypoints that matter, and a landing or a
+return to launch. This module builds that item sequence once, independent of file format;
+``export`` writes it as a QGroundControl ``.plan`` or a ``QGC WPL 110`` file and ``link``
+uploads it over MAVLink.
+
+Conventions (docs/model.md, "Missions"):
+
+- Altitudes of mission items are metres above home (``MAV_FRAME_GLOBAL_RELATIVE_ALT``); home
+  is the start point at ``geo_origin.alt``, which is AMSL.
+- Waypoints are the path's vertices after merging collinear lattice steps; the merged path is
+  checked with the evaluator and refused if it is not feasible.
+- The acceptance radius is the largest that keeps the flown corner-cut inside the path's
+  clearance: a vehicle that switches to the next waypoint within ``R`` of the current one
+  leaves the polyline by at most ``R``. It is at most half the shortest leg (so no waypoint is
+  skipped) and at most the smaller of the static and mobile clearances the evaluator reports.
+  A vehicle that cannot fly so tight a radius (a fixed wing's turn radius ``v² / (g tan φ)``)
+  is refused with a one-line error.
+- Timing: the mission flies at the planned ground speed from the start; each waypoint's planned
+  time goes to a companion schedule. On ArduPilot a departure time of day becomes a
+  ``MAV_CMD_NAV_DELAY`` (time-of-day form) after the takeoff; PX4 delays by seconds only, so
+  a time of day is refused there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from uavplan.evaluate import evaluate
+from uavplan.geodesy import to_geodetic
+from uavplan.result import Path
+from uavplan.scenario import Scenario, ScenarioError
+
+__all__ = ["AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission", "MissionItem",
+           "acceptance_floor", "build_mission", "check_altitude", "merge_collinear",
+           ]
+
+Autopilot = Literal["px4", "ardupilot"]
+Vehicle = Literal["multirotor", "fixed-wing", "vtol"]
+AUTOPILOTS: tuple[str, ...] = ("px4", "ardupilot")
+VEHICLES: tuple[str, ...] = ("multirotor", "fixed-wing", "vtol")
+
+# MAVLink common.xml values (checked against pymavlink's dialect in the tests).
+MAV_CMD_NAV_WAYPOINT = 16
+MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_LAND = 21
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_NAV_VTOL_TAKEOFF = 84
+MAV_CMD_NAV_VTOL_LAND = 85
+MAV_CMD_NAV_DELAY = 93
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_FRAME_GLOBAL = 0
+MAV_FRAME_MISSION = 2
+MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+SPEED_TYPE_GROUNDSPEED = 1
+MAV_AUTOPILOT = {"px4": 12, "ardupilot": 3}
+MAV_TYPE = {"multirotor": 2, "fixed-wing": 1, "vtol": 20}
+
+#: Highest cruise altitude accepted (m above home); higher is almost surely a unit mistake.
+MAX_ALTITUDE_M = 10_000.0
+#: Smallest acceptance radius a multirotor autopilot takes: PX4 NAV_ACC_RAD and ArduPilot
+#: WPNAV_RADIUS both stop at 5 cm.
+MULTIROTOR_MIN_RADIUS_M = 0.05
+#: Default roll limits of the fixed-wing controllers (PX4 FW_R_LIM, ArduPlane ROLL_LIMIT_DEG).
+FIXED_WING_ROLL_LIMIT_DEG = {"px4": 50.0, "ardupilot": 45.0}
+#: Takeoff pitch for fixed wings (NAV_TAKEOFF param 1), degrees.
+FIXED_WING_TAKEOFF_PITCH_DEG = 15.0
+GRAVITY = 9.80665
+
+
+@dataclass(frozen=True)
+class MissionItem:
+    """One MAVLink mission item: ``command`` with params 1–4, position (param 5–7)."""
+
+    command: int
+    frame: int
+    params: tuple[float, float, float, float]
+    lat: float
+    lon: float
+    alt: float
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A mission ready to write or upload: ``items`` exclude the home position; ``path`` is the
+    merged path its waypoint items fly, in map metres with the planned times."""
+
+    autopilot: Autopilot
+    vehicle: Vehicle
+    home: tuple[float, float, float]
+    items: tuple[MissionItem, ...]
+    cruise_altitude: float
+    speed: float
+    acceptance_radius: float
+    path: Path
+    departure_utc: str | None = None
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    def schedule(self) -> dict[str, object]:
+        """The companion schedule: when each waypoint item is to be reached (scenario clock)
+        and the vehicle parameters the mission relies on."""
+        waypoints = [(seq, item) for seq, item in enumerate(self.items, start=1)
+                     if item.command == MAV_CMD_NAV_WAYPOINT]
+        return {
+            "autopilot": self.autopilot, "vehicle": self.vehicle,
+            "altitude_reference": "metres above home; home AMSL = geo_origin.alt",
+            "home": list(self.home), "cruise_altitude_m": self.cruise_altitude,
+            "speed_m_s": self.speed, "acceptance_radius_m": self.acceptance_radius,
+            "departure_utc": self.departure_utc, "parameters": self.parameters,
+            "waypoints": [{"item": seq, "lat": item.lat, "lon": item.lon, "alt_m": item.alt,
+                           "t_s": t} for (seq, item), t in
+                          zip(waypoints, self.path.times.tolist(), strict=True)],
+        }
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready form (items as dicts)."""
+        data = asdict(self)
+        data["items"] = [asdict(item) for item in self.items]
+        data["path"] = self.path.to_dict()
+        return data
+
+
+def check_altitude(altitude: float, source: str = "export") -> float:
+    """The cruise altitude above home, refused unless 0 < altitude ≤ MAX_ALTITUDE_M."""
+    if not (math.isfinite(altitude) and 0 < altitude <= MAX_ALTITUDE_M):
+        raise ScenarioError(source, "altitude", f"must be above 0 and at most "
+                            f"{MAX_ALTITUDE_M:g} m above home", altitude)
+    return float(altitude)
+
+
+def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
+    """``path`` without the interior vertices where it goes straight on (same heading before
+    and after): positions and times of the flight are unchanged at constant speed."""
+    points = np.asarray(path.waypoints, dtype=float)
+    if len(points) <= 2:
+        return path
+    before = points[1:-1] - points[:-2]
+    after = points[2:] - points[1:-1]
+    cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+    dot = (before * after).sum(axis=1)
+    scale = np.hypot(*before.T) * np.hypot(*after.T)
+    straight = (np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
+    keep = np.concatenate([[True], ~straight, [True]])
+    return Path(points[keep], np.asarray(path.times, dtype=float)[keep])
+
+
+def acceptance_floor(autopilot: Autopilot, vehicle: Vehicle, speed: float) -> float:
+    """The smallest acceptance radius the vehicle can honour: a multirotor's autopilot limit,
+    or a fixed wing's turn radius v² / (g tan φ_max) at the controller's default roll limit."""
+    if vehicle == "multirotor":
+        return MULTIROTOR_MIN_RADIUS_M
+    roll = math.radians(FIXED_WING_ROLL_LIMIT_DEG[autopilot])
+    return max(MULTIROTOR_MIN_RADIUS_M, speed * speed / (GRAVITY * math.tan(roll)))
+
+
+def _allowed_radius(scenario: Scenario, path: Path) -> float:
+    """The largest acceptance radius that keeps the flight within the path's clearance."""
+    metrics = evaluate(scenario, path.waypoints, path.times)
+    if not metrics.feasible:
+        raise ScenarioError(scenario.name, "path", f"the path to export is not feasible: "
+                            f"{metrics.violation}")
+    legs = np.hypot(*np.diff(path.waypoints, axis=0).T)
+    limits = [0.5 * float(legs.min())]
+    limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
+               if c is not None and math.isfinite(c)]
+    return min(limits)
+
+
+def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:
+    """``MAV_CMD_NAV_DELAY`` until ``HH:MM:SS`` UTC (ArduPilot only)."""
+    if autopilot != "ardupilot":
+        raise ScenarioError("export", "departure_utc", "PX4 missions can wait a number of "
+                            "seconds only, not until a time of day; start the mission on time "
+                            "or use --autopilot ardupilot", departure_utc)
+    try:
+        hour, minute, second = (int(part) for part in departure_utc.split(":"))
+    except ValueError:
+        raise ScenarioError("export", "departure_utc", "expected HH:MM:SS",
+                            departure_utc) from None
+    if not (0 <= hour < 24 and 0 <= minute < 60 and 0 <= second < 60):
+        raise ScenarioError("export", "departure_utc", "expected HH:MM:SS", departure_utc)
+    return MissionItem(MAV_CMD_NAV_DELAY, MAV_FRAME_MISSION,
+                       (-1.0, float(hour), float(minute), float(second)), 0.0, 0.0, 0.0)
+
+
+def _takeoff(autopilot: Autopilot, vehicle: Vehicle, lat: float, lon: float,
+             altitude: float) -> MissionItem:
+    """Takeoff over the start: ArduPilot takes off where it stands (lat/lon 0), PX4 to the
+    item's position."""
+    command = MAV_CMD_NAV_VTOL_TAKEOFF if vehicle == "vtol" else MAV_CMD_NAV_TAKEOFF
+    pitch = FIXED_WING_TAKEOFF_PITCH_DEG if vehicle == "fixed-wing" else 0.0
+    if autopilot == "ardupilot":
+        lat = lon = 0.0
+    return MissionItem(command, MAV_FRAME_GLOBAL_RELATIVE_ALT, (pitch, 0.0, 0.0, math.nan),
+                       lat, lon, altitude)
+
+
+def _ending(vehicle: Vehicle, lat: float, lon: float) -> MissionItem:
+    """Land at the goal (multirotor, VTOL) or return to launch (a fixed wing needs a landing
+    approach the planner does not design)."""
+    if vehicle == "fixed-wing":
+        return MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, (0.0, 0.0, 0.0, 0.0),
+                           0.0, 0.0, 0.0)
+    command = MAV_CMD_NAV_VTOL_LAND if vehicle == "vtol" else MAV_CMD_NAV_LAND
+    return MissionItem(command, MAV_FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, math.nan),
+                       lat, lon, 0.0)
+
+
+def _radius_parameters(autopilot: Autopilot, vehicle: Vehicle, radius: float
+                       ) -> dict[str, float]:
+    """Vehicle parameters that set the acceptance radius where the autopilot ignores the
+    waypoint's own (ArduCopter WPNAV_RADIUS in cm, ArduPlane WP_RADIUS in m)."""
+    if autopilot == "px4":
+        return {}
+    if vehicle == "multirotor":
+        return {"WPNAV_RADIUS": round(radius * 100.0, 1)}
+    return {"WP_RADIUS": round(radius, 2)}
+
+
+def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4",
+                  vehicle: Vehicle = "multirotor", altitude: float = 30.0,
+                  acceptance_radius: float | None = None,
+                  departure_utc: str | None = None) -> Mission:
+    """The flyable mission for ``path`` (see the module docstring for every convention)."""
+    if scenario.geo_origin is None:
+        raise ScenarioError(scenario.name, "geo_origin",
+                            "a mission needs the scenario's geo_origin {lat, lon, alt}")
+    altitude = check_altitude(altitude)
+    merged = merge_collinear(path)
+    allowed = _allowed_radius(scenario, merged)
+    speed = scenario.uav.speed
+    floor = acceptance_floor(autopilot, vehicle, speed)
+    radius = allowed if acceptance_radius is None else acceptance_radius
+    if not (math.isfinite(radius) and floor <= radius <= allowed):
+        raise ScenarioError("export", "acceptance_radius", f"the path allows at most "
+                            f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
+                            f"needs at least {floor:.3g} m", radius)
+    lat, lon, _ = to_geodetic(merged.waypoints, scenario.geo_origin)
+    yaw = math.nan if autopilot == "px4" else 0.0
+    items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude),
+             MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
+                         (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0), 0.0, 0.0, 0.0)]
+    if departure_utc is not None:
+        items.append(_departure_item(autopilot, departure_utc))
+    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                          (0.0, radius, 0.0, yaw), float(a), float(o), altitude)
+              for a, o in zip(lat, lon, strict=True)]
+    items.append(_ending(vehicle, float(lat[-1]), float(lon[-1])))
+    return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), scenario.geo_origin.alt),
+                   tuple(items), altitude, speed, radius, merged, departure_utc,
+                   _radius_parameters(autopilot, vehicle, radius))

@@ -1,0 +1,272 @@
+"""Flyable missions: item sequences read back by pymavlink, merged waypoints that keep the path
+feasible, acceptance radii within the clearance, and upload/download over a real UDP link."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pymap3d
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from pymavlink import mavwp
+from pymavlink.dialects.v20 import common as mavlink
+
+from uavplan import ScenarioError, bundled_scenario, load_scenario
+from uavplan import mission as m
+from uavplan.cli import main
+from uavplan.evaluate import evaluate, path_times
+from uavplan.export import export_mission
+from uavplan.link import LinkError, download_mission, read_mission_file, upload_mission
+from uavplan.planners import get_planner
+from uavplan.result import Path
+from vehicle_endpoint import VehicleEndpoint, free_udp_port
+
+ALTITUDE = 25.0
+
+
+@pytest.fixture(scope="module")
+def planned():
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    return scenario, get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3).path
+
+
+def _enu(scenario, lat, lon):
+    o = scenario.geo_origin
+    e, n, _ = pymap3d.geodetic2enu(np.asarray(lat), np.asarray(lon), np.zeros(len(lat)), o.lat,
+                                   o.lon, o.alt)
+    return np.column_stack([e, n])
+
+
+def test_command_numbers_are_mavlinks() -> None:
+    for name in ("MAV_CMD_NAV_WAYPOINT", "MAV_CMD_NAV_RETURN_TO_LAUNCH", "MAV_CMD_NAV_LAND",
+                 "MAV_CMD_NAV_TAKEOFF", "MAV_CMD_NAV_VTOL_TAKEOFF", "MAV_CMD_NAV_VTOL_LAND",
+                 "MAV_CMD_NAV_DELAY", "MAV_CMD_DO_CHANGE_SPEED", "MAV_FRAME_GLOBAL",
+                 "MAV_FRAME_MISSION", "MAV_FRAME_GLOBAL_RELATIVE_ALT"):
+        assert getattr(m, name) == getattr(mavlink, name), name
+    assert m.MAV_AUTOPILOT == {"px4": mavlink.MAV_AUTOPILOT_PX4,
+                               "ardupilot": mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA}
+    assert m.MAV_TYPE == {"multirotor": mavlink.MAV_TYPE_QUADROTOR,
+                          "fixed-wing": mavlink.MAV_TYPE_FIXED_WING,
+                          "vtol": mavlink.MAV_TYPE_VTOL_QUADROTOR}
+    assert m.SPEED_TYPE_GROUNDSPEED == mavlink.SPEED_TYPE_GROUNDSPEED
+
+
+START = {"multirotor": mavlink.MAV_CMD_NAV_TAKEOFF, "fixed-wing": mavlink.MAV_CMD_NAV_TAKEOFF,
+         "vtol": mavlink.MAV_CMD_NAV_VTOL_TAKEOFF}
+END = {"multirotor": mavlink.MAV_CMD_NAV_LAND, "fixed-wing": mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
+       "vtol": mavlink.MAV_CMD_NAV_VTOL_LAND}
+
+
+@pytest.mark.parametrize("autopilot", m.AUTOPILOTS)
+@pytest.mark.parametrize("vehicle", m.VEHICLES)
+def test_wpl_mission_is_flyable_as_planned(planned, tmp_path, autopilot, vehicle) -> None:
+    scenario, path = planned
+    mission = m.build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                              altitude=ALTITUDE)
+    file = tmp_path / "mission.waypoints"
+    file.write_text(export_mission(scenario, mission, "wpl"))
+    loader = mavwp.MAVWPLoader()
+    count = loader.load(str(file))
+    items = [loader.wp(i) for i in range(count)]
+    home, takeoff, speed, *rest, last = items
+    assert home.seq == 0 and home.frame == mavlink.MAV_FRAME_GLOBAL
+    assert (home.z, takeoff.command, takeoff.z) == (scenario.geo_origin.alt, START[vehicle],
+                                                    ALTITUDE)
+    assert speed.command == mavlink.MAV_CMD_DO_CHANGE_SPEED
+    assert (speed.param1, speed.param2) == (mavlink.SPEED_TYPE_GROUNDSPEED, scenario.uav.speed)
+    assert last.command == END[vehicle]
+    assert all(w.command == mavlink.MAV_CMD_NAV_WAYPOINT for w in rest)
+    assert all((w.frame, w.z) == (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, ALTITUDE) for w in rest)
+    flown = _enu(scenario, [w.x for w in rest], [w.y for w in rest])
+    assert len(flown) < len(path.waypoints)
+    np.testing.assert_allclose(flown, mission.path.waypoints, atol=0.01)
+    metrics = evaluate(scenario, mission.path.waypoints, mission.path.times)
+    assert metrics.feasible and metrics.length == pytest.approx(
+        evaluate(scenario, path.waypoints, path.times).length, rel=1e-6)
+    radius = rest[0].param2
+    assert all(w.param2 == radius for w in rest)
+    assert 0 < radius <= min(metrics.min_static_clearance, metrics.min_mobile_clearance)
+
+
+def test_plan_file_carries_the_autopilot_and_the_mission(planned, tmp_path) -> None:
+    scenario, path = planned
+    mission = m.build_mission(scenario, path, autopilot="ardupilot", vehicle="vtol",
+                              altitude=ALTITUDE)
+    plan = json.loads(export_mission(scenario, mission, "plan"))["mission"]
+    assert (plan["firmwareType"], plan["vehicleType"]) == (3, mavlink.MAV_TYPE_VTOL_QUADROTOR)
+    assert plan["cruiseSpeed"] == scenario.uav.speed
+    commands = [item["command"] for item in plan["items"]]
+    assert commands[:2] == [84, 178] and commands[-1] == 85
+    assert [item["doJumpId"] for item in plan["items"]] == list(range(1, len(commands) + 1))
+    assert all(len(item["params"]) == 7 for item in plan["items"])
+    positioned = [item for item in plan["items"] if item["frame"] == 3]
+    assert all(item["Altitude"] == item["params"][6] for item in positioned)
+
+
+def test_px4_takeoff_is_over_the_start_and_yaw_is_left_to_the_vehicle(planned) -> None:
+    scenario, path = planned
+    mission = m.build_mission(scenario, path, autopilot="px4")
+    takeoff, waypoint = mission.items[0], mission.items[2]
+    np.testing.assert_allclose(_enu(scenario, [takeoff.lat], [takeoff.lon])[0], scenario.start,
+                               atol=0.01)
+    assert math.isnan(waypoint.params[3])
+    plan = json.loads(export_mission(scenario, mission, "plan"))["mission"]
+    assert plan["items"][2]["params"][3] is None  # QGC writes NaN as null
+
+
+def test_departure_time_of_day_is_a_nav_delay_on_ardupilot_only(planned) -> None:
+    scenario, path = planned
+    mission = m.build_mission(scenario, path, autopilot="ardupilot", departure_utc="14:05:30")
+    delay = mission.items[2]
+    assert (delay.command, delay.params) == (mavlink.MAV_CMD_NAV_DELAY, (-1.0, 14.0, 5.0, 30.0))
+    assert mission.schedule()["departure_utc"] == "14:05:30"
+    with pytest.raises(ScenarioError, match="PX4 missions can wait a number of seconds only"):
+        m.build_mission(scenario, path, autopilot="px4", departure_utc="14:05:30")
+    with pytest.raises(ScenarioError, match="HH:MM:SS"):
+        m.build_mission(scenario, path, autopilot="ardupilot", departure_utc="25:00:00")
+
+
+def test_schedule_gives_each_waypoint_its_planned_time(planned) -> None:
+    scenario, path = planned
+    schedule = m.build_mission(scenario, path).schedule()
+    times = [w["t_s"] for w in schedule["waypoints"]]
+    json.dumps(schedule, allow_nan=False)
+    assert times[0] == path.times[0] and times[-1] == pytest.approx(path.times[-1])
+    assert schedule["parameters"] == {}
+    ardu = m.build_mission(scenario, path, autopilot="ardupilot").schedule()
+    assert ardu["parameters"]["WPNAV_RADIUS"] == pytest.approx(
+        100 * ardu["acceptance_radius_m"], abs=0.05)
+
+
+@pytest.mark.parametrize("altitude", [-50.0, 0.0, 1e6, math.nan])
+def test_altitude_out_of_range_is_refused(planned, altitude) -> None:
+    scenario, path = planned
+    with pytest.raises(ScenarioError, match="altitude: must be above 0"):
+        m.build_mission(scenario, path, altitude=altitude)
+
+
+def test_a_radius_wider_than_the_clearance_is_refused(planned) -> None:
+    scenario, path = planned
+    allowed = m.build_mission(scenario, path).acceptance_radius
+    with pytest.raises(ScenarioError, match="acceptance_radius: the path allows at most"):
+        m.build_mission(scenario, path, acceptance_radius=2 * allowed)
+
+
+def test_a_fast_fixed_wing_that_cannot_turn_tightly_enough_is_refused(planned) -> None:
+    scenario, path = planned
+    fast = scenario.model_copy(update={"uav": scenario.uav.model_copy(update={"speed": 20.0})})
+    fast_path = Path(path.waypoints, path_times(path.waypoints, 20.0))
+    floor = m.acceptance_floor("px4", "fixed-wing", 20.0)
+    assert floor == pytest.approx(20.0**2 / (9.80665 * math.tan(math.radians(50))))
+    with pytest.raises(ScenarioError, match="needs at least"):
+        m.build_mission(fast, fast_path, vehicle="fixed-wing")
+
+
+lattice_moves = st.lists(st.sampled_from([(1, 0), (1, 1), (0, 1), (-1, 1), (0, -1), (1, -1)]),
+                         min_size=1, max_size=30)
+
+
+@given(lattice_moves)
+def test_merging_collinear_steps_keeps_every_position_at_its_time(moves) -> None:
+    points = np.cumsum(np.vstack([[0.0, 0.0], np.asarray(moves, dtype=float) * 0.5]), axis=0)
+    keep = np.concatenate([[True], np.hypot(*np.diff(points, axis=0).T) > 0])
+    points = points[keep]
+    times = path_times(points, 1.3)
+    merged = m.merge_collinear(Path(points, times))
+    assert merged.waypoints[0].tolist() == points[0].tolist()
+    assert merged.waypoints[-1].tolist() == points[-1].tolist()
+    # every original vertex is where the merged polyline puts the UAV at that time
+    x = np.interp(times, merged.times, merged.waypoints[:, 0])
+    y = np.interp(times, merged.times, merged.waypoints[:, 1])
+    np.testing.assert_allclose(np.column_stack([x, y]), points, atol=1e-9)
+    headings = np.diff(merged.waypoints, axis=0)
+    turns = headings[:-1, 0] * headings[1:, 1] - headings[:-1, 1] * headings[1:, 0]
+    dots = (headings[:-1] * headings[1:]).sum(axis=1)
+    assert ((np.abs(turns) > 1e-12) | (dots < 0)).all()  # no straight vertex is left
+
+
+@pytest.mark.parametrize("autopilot", m.AUTOPILOTS)
+def test_upload_and_download_round_trip_over_udp_with_lost_packets(planned, tmp_path,
+                                                                   autopilot) -> None:
+    scenario, path = planned
+    file = tmp_path / "mission.plan"
+    file.write_text(export_mission(scenario, m.build_mission(scenario, path,
+                                                             autopilot=autopilot), "plan"))
+    items, chosen = read_mission_file(file)
+    assert chosen == autopilot
+    port = free_udp_port()
+    vehicle = VehicleEndpoint(port, drop={"MISSION_COUNT", "MISSION_ITEM_INT 2",
+                                          "MISSION_REQUEST_INT 1"})
+    vehicle.start()
+    try:
+        address = f"udpout:127.0.0.1:{port}"
+        assert upload_mission(items, address, timeout=0.4) == len(items)
+        assert [i.seq for i in vehicle.stored] == list(range(len(items)))
+        back = download_mission(address, timeout=0.4)
+    finally:
+        vehicle.stop()
+    assert vehicle.dropped == ["MISSION_COUNT", "MISSION_ITEM_INT 2", "MISSION_REQUEST_INT 1"]
+    assert [i.command for i in back] == [i.command for i in items]
+    assert (back[0].command == mavlink.MAV_CMD_NAV_WAYPOINT) == (autopilot == "ardupilot")
+    for sent, got in zip(items, back, strict=True):
+        assert got.frame == sent.frame
+        np.testing.assert_allclose([got.lat, got.lon], [sent.lat, sent.lon], atol=1e-7)
+        np.testing.assert_allclose(got.params, sent.params, atol=1e-6, equal_nan=True)
+
+
+def test_a_silent_address_fails_fast_with_one_line() -> None:
+    with pytest.raises(LinkError, match=r"no vehicle heartbeat within 0\.5 s"):
+        upload_mission([], f"udpout:127.0.0.1:{free_udp_port()}", heartbeat_timeout=0.5)
+
+
+def test_export_writes_the_mission_and_its_schedule(tmp_path, capsys) -> None:
+    result = tmp_path / "result.json"
+    with pytest.raises(SystemExit) as info:
+        main(["plan", "paper-set1-mixed", "--planner", "astar", "--out", str(tmp_path)])
+    assert info.value.code == 0
+    with pytest.raises(SystemExit) as info:
+        main(["export", str(result), "--format", "wpl", "--autopilot", "ardupilot",
+              "--vehicle", "fixed-wing", "-o", str(tmp_path / "m.waypoints")])
+    assert info.value.code == 0
+    schedule = json.loads((tmp_path / "m.waypoints.schedule.json").read_text())
+    assert schedule["vehicle"] == "fixed-wing" and "WP_RADIUS" in schedule["parameters"]
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as info:
+        main(["export", str(result), "--format", "plan", "--altitude", "-50",
+              "-o", str(tmp_path / "m.plan")])
+    assert info.value.code == 2
+    assert capsys.readouterr().err.strip().count("\n") == 0
+
+
+def test_upload_and_download_commands(planned, tmp_path, capsys) -> None:
+    scenario, path = planned
+    file = tmp_path / "mission.waypoints"
+    file.write_text(export_mission(scenario, m.build_mission(scenario, path,
+                                                             autopilot="ardupilot"), "wpl"))
+    port = free_udp_port()
+    vehicle = VehicleEndpoint(port)
+    vehicle.start()
+    try:
+        for argv in (["upload", str(file), "--connect", f"udpout:127.0.0.1:{port}"],
+                     ["download", "--connect", f"udpout:127.0.0.1:{port}",
+                      "-o", str(tmp_path / "back.waypoints")]):
+            with pytest.raises(SystemExit) as info:
+                main(argv)
+            assert info.value.code == 0
+    finally:
+        vehicle.stop()
+    sent, back = mavwp.MAVWPLoader(), mavwp.MAVWPLoader()
+    assert sent.load(str(file)) == back.load(str(tmp_path / "back.waypoints"))
+    for i in range(sent.count()):
+        a, b = sent.wp(i), back.wp(i)
+        assert (a.command, a.frame) == (b.command, b.frame)
+        assert (a.x, a.y) == pytest.approx((b.x, b.y), abs=1e-7)
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as info:
+        main(["upload", str(file), "--connect", f"udpout:127.0.0.1:{free_udp_port()}",
+              "--wait", "0.3"])
+    assert info.value.code == 2
+    assert capsys.readouterr().err.count("\n") == 1
