@@ -129,6 +129,11 @@ function disc(x, y, r, style) {
 function draw(i) {
   ctx.clearRect(0, 0, canvas.width, canvas.height);
   for (const s of data.static) { disc(s.x, s.y, s.r, "rgba(230,190,0,0.85)"); }
+  for (const ring of data.zones) {
+    ctx.beginPath();
+    ring.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
+    ctx.closePath(); ctx.fillStyle = "rgba(200,60,60,0.45)"; ctx.fill();
+  }
   data.threats[i].forEach((p, k) => {
     disc(p[0], p[1], data.radii[i][k], fills[k % 5]);
     if (data.cores[k] > 0) { disc(p[0], p[1], data.cores[k], colors[k % 5]); }
@@ -180,6 +185,7 @@ def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = 
         "map": {"xmin": b.xmin, "xmax": b.xmax, "ymin": b.ymin, "ymax": b.ymax},
         "static": [{"x": s.center[0], "y": s.center[1], "r": s.radius + scenario.uav.radius}
                    for s in scenario.static_threats],
+        "zones": [[list(p) for p in z.polygon] for z in scenario.no_fly_zones],
         "start": list(scenario.start), "goal": list(scenario.goal),
         "path": path.waypoints.round(6).tolist(), "times": path.times.round(6).tolist(),
         "t": samples["t"].round(4).tolist(), "uav": samples["uav"].round(6).tolist(),

@@ -161,8 +161,8 @@ def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndar
         candidates.append((max(i - 1, 0), f"waypoint {i} lies outside the map"))
     if (static_gap < 0).any():
         i = int(np.argmax(static_gap < 0))
-        candidates.append((i, f"subpath {i} enters a static threat (clearance "
-                              f"{static_gap[i]:.4g})"))
+        candidates.append((i, f"subpath {i} enters a static threat or no-fly zone "
+                              f"(clearance {static_gap[i]:.4g})"))
     if touches_blocked.any():
         i = int(np.argmax(touches_blocked))
         candidates.append((i, f"subpath {i} touches a blocked cell"))
@@ -196,7 +196,8 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     obstacles = StaticObstacles.from_scenario(scenario)
     threat = float(_threat_costs(points, stamps, *table.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
-    static_gap = obstacles.segment_circle_clearance(points[:-1], points[1:])
+    static_gap = np.minimum(obstacles.segment_circle_clearance(points[:-1], points[1:]),
+                            obstacles.segment_polygon_clearance(points[:-1], points[1:]))
     blocked = obstacles.segments_touch_blocked(points[:-1], points[1:])
     mobile_gap = _mobile_clearance(points, stamps, scenario.uav.radius, *table.arrays())
     turns = np.degrees(turn_angles(points))

@@ -15,6 +15,8 @@ import xml.etree.ElementTree as ET
 from typing import Any, Literal
 
 import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
 
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
@@ -82,9 +84,11 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
         circles.append({"circle": {"center": [float(clat[0]), float(clon[0])],
                                    "radius": threat.radius + scenario.uav.radius},
                         "inclusion": False, "version": 1})
+    polygons = [{"inclusion": False, "polygon": np.column_stack([lat, lon])[:-1].tolist(),
+                 "version": 1} for (lon, lat), *_ in _zone_rings(scenario, origin)]
     plan = {
         "fileType": "Plan",
-        "geoFence": {"circles": circles, "polygons": [], "version": 2},
+        "geoFence": {"circles": circles, "polygons": polygons, "version": 2},
         "groundStation": "QGroundControl",
         "mission": {"cruiseSpeed": mission.speed, "firmwareType": MAV_AUTOPILOT[mission.autopilot],
                     "globalPlanAltitudeMode": 1, "hoverSpeed": mission.speed,
@@ -156,24 +160,47 @@ def _clip_ring(ring: np.ndarray, meridian: float, west: bool) -> np.ndarray:
         if inside[i] != inside[i + 1]:
             f = (meridian - a[0]) / (b[0] - a[0])
             out.append([meridian, a[1] + f * (b[1] - a[1])])
-    out.append(out[0])
-    return np.asarray(out, dtype=float)
+    if out:
+        out.append(out[0])
+    return np.asarray(out, dtype=float).reshape(-1, 2)
 
 
-def _polygon_geometry(lon: np.ndarray, lat: np.ndarray) -> dict[str, Any]:
-    """A convex ring as a Polygon, or as a MultiPolygon cut at the antimeridian."""
-    ring = np.column_stack([_unwrapped(lon), lat])
-    low, high = _world_copy(ring[:, 0].min()), _world_copy(ring[:, 0].max())
+def _polygon_geometry(rings: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+    """Closed ``(lon, lat)`` rings (the exterior first, then holes) as a Polygon, or as a
+    MultiPolygon of the two sides when the exterior crosses the antimeridian."""
+    unwrapped = [np.column_stack([_unwrapped(lon), lat]) for lon, lat in rings]
+    exterior = unwrapped[0]
+    low, high = _world_copy(exterior[:, 0].min()), _world_copy(exterior[:, 0].max())
     if low == high:
-        ring[:, 0] = _wrapped(ring[:, 0])
-        return {"type": "Polygon", "coordinates": [ring.tolist()]}
+        for ring in unwrapped:
+            ring[:, 0] = _wrapped(ring[:, 0])
+        return {"type": "Polygon", "coordinates": [ring.tolist() for ring in unwrapped]}
     meridian = 360.0 * high - 180.0
     pieces = []
     for west, side in ((True, 180.0), (False, -180.0)):
-        piece = _clip_ring(ring, meridian, west)
-        piece[:, 0] = np.where(piece[:, 0] == meridian, side, _wrapped(piece[:, 0]))
-        pieces.append([piece.tolist()])
+        piece = []
+        for ring in unwrapped:
+            clipped = _clip_ring(ring, meridian, west)
+            if len(clipped) >= 4:
+                clipped[:, 0] = np.where(clipped[:, 0] == meridian, side,
+                                         _wrapped(clipped[:, 0]))
+                piece.append(clipped.tolist())
+        pieces.append(piece)
     return {"type": "MultiPolygon", "coordinates": pieces}
+
+
+def _zone_rings(scenario: Scenario, origin: GeoOrigin) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Each no-fly zone's closed rings as ``(lon, lat)`` arrays, the exterior first and
+    counter-clockwise, holes clockwise (RFC 7946 §3.1.6)."""
+    zones = []
+    for zone in scenario.no_fly_zones:
+        shape = orient(shapely.Polygon(zone.polygon, zone.holes), sign=1.0)
+        rings = []
+        for ring in (shape.exterior, *shape.interiors):
+            lat, lon, _ = to_geodetic(np.asarray(ring.coords), origin)
+            rings.append((lon, lat))
+        zones.append(rings)
+    return zones
 
 
 def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
@@ -195,10 +222,13 @@ def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> s
         ring = _circle_ring(threat.center, threat.radius + scenario.uav.radius)
         rlat, rlon, _ = to_geodetic(ring, origin)
         features.append({
-            "type": "Feature", "geometry": _polygon_geometry(rlon, rlat),
+            "type": "Feature", "geometry": _polygon_geometry([(rlon, rlat)]),
             "properties": {"kind": "static_threat", "index": i,
                            "radius_m": threat.radius + scenario.uav.radius},
         })
+    for i, rings in enumerate(_zone_rings(scenario, origin)):
+        features.append({"type": "Feature", "geometry": _polygon_geometry(rings),
+                         "properties": {"kind": "no_fly_zone", "index": i}})
     return json.dumps({"type": "FeatureCollection", "features": features}, indent=1,
                       allow_nan=False) + "\n"
 
@@ -225,6 +255,15 @@ def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
                                                "outerBoundaryIs"), "LinearRing")
         ET.SubElement(boundary, "coordinates").text = " ".join(
             f"{o:.9f},{a:.9f},0" for a, o in zip(rlat, rlon, strict=True))
+    for i, rings in enumerate(_zone_rings(scenario, origin)):
+        zone = ET.SubElement(document, "Placemark")
+        ET.SubElement(zone, "name").text = f"no-fly zone {i}"
+        polygon = ET.SubElement(zone, "Polygon")
+        for j, (lon_ring, lat_ring) in enumerate(rings):
+            boundary = ET.SubElement(ET.SubElement(
+                polygon, "outerBoundaryIs" if j == 0 else "innerBoundaryIs"), "LinearRing")
+            ET.SubElement(boundary, "coordinates").text = " ".join(
+                f"{o:.9f},{a:.9f},0" for a, o in zip(lat_ring, lon_ring, strict=True))
     ET.indent(kml)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(kml, encoding="unicode") + "\n"
 

@@ -1,5 +1,6 @@
 """Static validity: the one place that says whether a point or a straight move is free of the
-map edge, the inflated static threats and blocked occupancy cells (MODEL.md §3).
+map edge, the inflated static threats, the no-fly polygons and blocked occupancy cells
+(MODEL.md §3).
 
 Both the grid builder and the evaluator ask this module; the grid adds a small safety margin
 (``margin``) so that every move the grid allows is also accepted by the evaluator.
@@ -7,9 +8,10 @@ Both the grid builder and the evaluator ask this module; the grid adds a small s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from numba import njit
 
 from uavplan.geometry import point_segment_distance
@@ -21,13 +23,16 @@ __all__ = ["StaticObstacles"]
 
 @dataclass(frozen=True)
 class StaticObstacles:
-    """Inflated no-fly circles (radius r + uav.radius) and an optional blocked-cell grid."""
+    """Inflated no-fly circles (radius r + uav.radius), no-fly polygons (kept ``margin`` =
+    uav.radius away) and an optional blocked-cell grid."""
 
     bounds: MapBounds
     centers: np.ndarray
     radii: np.ndarray
     blocked: np.ndarray | None = None
     cell_size: float = 1.0
+    polygons: tuple[shapely.Polygon, ...] = field(default=())
+    polygon_margin: float = 0.0
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> StaticObstacles:
@@ -39,7 +44,35 @@ class StaticObstacles:
         if scenario.occupancy is not None:
             blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
             cell = scenario.occupancy.cell_size
-        return cls(scenario.bounds, centers, radii, blocked, cell)
+        polygons = tuple(shapely.Polygon(z.polygon, z.holes) for z in scenario.no_fly_zones)
+        for polygon in polygons:
+            shapely.prepare(polygon)
+        return cls(scenario.bounds, centers, radii, blocked, cell, polygons, scenario.uav.radius)
+
+    def polygon_clearance(self, geometries: np.ndarray) -> np.ndarray:
+        """Distance from each point or segment geometry to the nearest no-fly polygon, less
+        uav.radius; a geometry that enters a polygon's interior gets minus the length (or, for
+        a point, minus the depth) it lies inside. ``inf`` without polygons."""
+        best = np.full(len(geometries), np.inf)
+        for polygon in self.polygons:
+            gap = shapely.distance(geometries, polygon) - self.polygon_margin
+            inside = shapely.intersects(geometries, polygon) & ~shapely.touches(geometries,
+                                                                                polygon)
+            if inside.any():
+                parts = geometries[inside]
+                depth = np.where(shapely.get_type_id(parts) == 0,
+                                 shapely.distance(parts, polygon.boundary),
+                                 shapely.length(shapely.intersection(parts, polygon)))
+                gap[inside] = -np.maximum(depth, 1e-12) - self.polygon_margin
+            best = np.minimum(best, gap)
+        return best
+
+    def segment_polygon_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`polygon_clearance` of each segment [a, b]."""
+        a, b = np.asarray(a, dtype=float).reshape(-1, 2), np.asarray(b, dtype=float).reshape(-1, 2)
+        if not self.polygons:
+            return np.full(len(a), np.inf)
+        return self.polygon_clearance(shapely.linestrings(np.stack([a, b], axis=1)))
 
     def circle_clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance from each point to the nearest inflated circle rim (inf without circles)."""
@@ -79,9 +112,16 @@ class StaticObstacles:
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for points in the map, off blocked cells and farther than r + margin from
-        every inflated circle centre (a node is free iff this holds, MODEL.md §3)."""
-        return (self.points_in_map(points) & ~self.points_in_blocked_cell(points)
+        every inflated circle centre and every polygon (a node is free iff this holds,
+        MODEL.md §3)."""
+        free = (self.points_in_map(points) & ~self.points_in_blocked_cell(points)
                 & (self.circle_clearance(points) > margin))
+        if self.polygons:
+            p = np.asarray(points, dtype=float)
+            flat = p.reshape(-1, 2)
+            clear = self.polygon_clearance(shapely.points(flat)) > margin
+            free &= clear.reshape(p.shape[:-1])
+        return free
 
     def segments_touch_blocked(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0
                                ) -> np.ndarray:
@@ -102,6 +142,7 @@ class StaticObstacles:
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         return (self.points_in_map(a) & self.points_in_map(b)
                 & (self.segment_circle_clearance(a, b) > margin)
+                & (self.segment_polygon_clearance(a, b) > margin)
                 & ~self.segments_touch_blocked(a, b, margin))
 
 

@@ -37,9 +37,10 @@ def _axes(ax: Axes | None) -> Axes:
 
 def plot_scenario(scenario: Scenario, ax: Axes | None = None,
                   times: Sequence[float] = (0.0,), track_until: float | None = None) -> Axes:
-    """Draw the map, static threats with influence rings, mobile threats at ``times`` with
-    their tracks up to ``track_until``, S and D."""
-    from matplotlib.patches import Circle
+    """Draw the map, static threats with influence rings, no-fly polygons, mobile threats at
+    ``times`` with their tracks up to ``track_until``, S and D."""
+    from matplotlib.patches import Circle, PathPatch
+    from matplotlib.path import Path as DrawPath
 
     ax = _axes(ax)
     b = scenario.bounds
@@ -54,6 +55,12 @@ def plot_scenario(scenario: Scenario, ax: Axes | None = None,
         if threat.influence > 0:
             ax.add_patch(Circle(threat.center, threat.radius + threat.influence, fill=False,
                                 ls=":", color=color, lw=0.8))
+    for i, zone in enumerate(scenario.no_fly_zones):
+        rings = [zone.polygon, *zone.holes]
+        outline = DrawPath.make_compound_path(*(DrawPath(np.vstack([r, r[:1]]), closed=True)
+                                                for r in rings))
+        ax.add_patch(PathPatch(outline, facecolor="indianred", edgecolor="darkred", alpha=0.5,
+                               lw=0.8, hatch="//", label="no-fly zone" if i == 0 else None))
     table = ThreatTable.from_scenario(scenario)
     horizon = track_until if track_until is not None else max(times, default=0.0)
     track_t = np.linspace(0.0, max(horizon, 1e-9), 100)

@@ -33,6 +33,7 @@ __all__ = [
     "GridSpec",
     "MapBounds",
     "MobileThreat",
+    "NoFlyZone",
     "Occupancy",
     "Scenario",
     "ScenarioError",
@@ -177,6 +178,25 @@ class MobileThreat(_Strict):
                 float(np.interp(0.0, traj[:, 0], traj[:, 2])))
 
 
+class NoFlyZone(_Strict):
+    """A static no-fly polygon in map metres (with optional holes), inflated by uav.radius
+    like every static obstacle. In a file, ``{file: zones.geojson}`` (or ``.kml``) stands for
+    every polygon of that file, in lon/lat; it is expanded when the scenario is loaded."""
+
+    polygon: list[Point] = Field(min_length=3)
+    holes: list[Annotated[list[Point], Field(min_length=3)]] = []
+
+    @model_validator(mode="after")
+    def _simple(self) -> NoFlyZone:
+        import shapely
+
+        shape = shapely.Polygon(self.polygon, self.holes)
+        if not shape.is_valid or shape.area <= 0:
+            raise ValueError(f"must be a simple polygon with positive area "
+                             f"({shapely.is_valid_reason(shape)})")
+        return self
+
+
 class Occupancy(_Strict):
     """Static obstacles from an occupancy grid file (Moving AI ``.map``, ``.npy`` or PNG)."""
 
@@ -205,6 +225,7 @@ class Scenario(_Strict):
     geo_origin: GeoOrigin | None = None
     static_threats: list[StaticThreat] = []
     mobile_threats: list[MobileThreat] = []
+    no_fly_zones: list[NoFlyZone] = []
     occupancy: Occupancy | None = None
     description: str = ""
 
@@ -275,14 +296,17 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
                        ) -> Scenario:
     """Validate a parsed document into a :class:`Scenario`.
 
-    ``base_dir`` resolves a relative ``occupancy.file``; when an occupancy grid is given and
-    ``map`` is not, the map is the grid's extent.
+    ``base_dir`` resolves a relative ``occupancy.file`` and the zone and track files of
+    geographic input (:mod:`uavplan.geoinput`, which also turns ``{lat, lon}`` points into map
+    metres); when an occupancy grid is given and ``map`` is not, the map is the grid's extent.
     """
     if not isinstance(data, dict):
         raise ScenarioError(source, "", "the document must be a mapping of scenario fields",
                             type(data).__name__)
+    from uavplan.geoinput import localize
+
     try:
-        scenario = Scenario.model_validate(data)
+        scenario = Scenario.model_validate(localize(data, source, base_dir))
     except ValidationError as exc:
         raise first_error(exc, source) from None
     if scenario.occupancy is not None:
