@@ -186,3 +186,27 @@ def test_zones_are_exported_and_read_back(tmp_path) -> None:
     fence = plan["geoFence"]["polygons"]
     assert len(fence) == 1 and fence[0]["inclusion"] is False and len(fence[0]["polygon"]) == 4
     assert math.isclose(fence[0]["polygon"][0][0], ORIGIN["lat"], abs_tol=1e-3)
+
+
+def test_the_airfield_example_is_planned_exported_and_viewed(tmp_path, capsys) -> None:
+    from pathlib import Path as FilePath
+
+    from uavplan.cli import main
+
+    example = FilePath(__file__).resolve().parents[1] / "examples" / "airfield" / "airfield.yaml"
+    scenario = load_scenario(example)
+    assert len(scenario.no_fly_zones) == 3 and len(scenario.mobile_threats) == 2
+    for argv in (["plan", str(example), "--planner", "aco-apf", "--seed", "1", "--ants", "20",
+                  "--iterations", "40", "--out", str(tmp_path)],
+                 ["export", str(tmp_path / "result.json"), "--format", "plan",
+                  "-o", str(tmp_path / "mission.plan")],
+                 ["view", str(tmp_path / "result.json"), "-o", str(tmp_path / "view.html")]):
+        with pytest.raises(SystemExit) as info:
+            main(argv)
+        assert info.value.code == 0, capsys.readouterr().err
+    document = json.loads((tmp_path / "result.json").read_text())
+    assert document["metrics"]["feasible"]
+    assert not FilePath(document["scenario_file"]).is_absolute()
+    fence = json.loads((tmp_path / "mission.plan").read_text())["geoFence"]
+    assert len(fence["polygons"]) == 3 and len(fence["circles"]) == 1
+    assert '"zones": [[[' in (tmp_path / "view.html").read_text()

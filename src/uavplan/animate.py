@@ -3,6 +3,8 @@ self-contained HTML viewer with a time slider."""
 
 from __future__ import annotations
 
+import base64
+import io
 import json
 from pathlib import Path as FilePath
 
@@ -102,6 +104,14 @@ canvas { border: 1px solid #999; }
 <body>
 <h3>__TITLE__</h3>
 <canvas id="map" width="600" height="600"></canvas>
+<div id="legend">
+  <span style="color:#e6be00">&#9679;</span> static threat &nbsp;
+  <span style="color:#d2b48c">&#9632;</span> no-fly zone &nbsp;
+  <span style="color:#555">&#9632;</span> blocked cell &nbsp;
+  <span style="color:__MOBILE__">&#9679;</span> mobile threat (faint: influence, solid: core)
+  &nbsp; <span style="color:#999">- -</span> planned path &nbsp;
+  <span style="color:__PATH__">&#9473;</span> flown so far &nbsp; x east, y north (m)
+</div>
 <div id="controls">
   <button id="play" type="button">play</button>
   <input id="slider" type="range" min="0" max="__LAST__" value="0" step="1">
@@ -116,23 +126,49 @@ const ctx = canvas.getContext("2d");
 const slider = document.getElementById("slider");
 const readout = document.getElementById("readout");
 const b = data.map;
+canvas.height = Math.round(canvas.width * Math.min(1.5, (b.ymax - b.ymin) / (b.xmax - b.xmin)));
 const scale = Math.min(canvas.width / (b.xmax - b.xmin), canvas.height / (b.ymax - b.ymin));
 const px = (x) => (x - b.xmin) * scale;
 const py = (y) => canvas.height - (y - b.ymin) * scale;
-const colors = ["#1f77b4", "#d62728", "#9467bd", "#8c564b", "#17becf"];
-const fills = ["rgba(31,119,180,0.25)", "rgba(214,39,40,0.25)", "rgba(148,103,189,0.25)",
-               "rgba(140,86,75,0.25)", "rgba(23,190,207,0.25)"];
+const colors = data.colors;
+const fills = colors.map((c) => c + "40");
+let blocked = null;
+if (data.occupancy) {
+  blocked = new Image();
+  blocked.onload = () => draw(Number(slider.value));
+  blocked.src = data.occupancy.png;
+}
+function scaleBar() {
+  const width = b.xmax - b.xmin;
+  const step = Math.pow(10, Math.floor(Math.log10(width / 5)));
+  const length = [5, 2, 1].map((m) => m * step).find((l) => l <= width / 4);
+  const x0 = canvas.width - 20 - length * scale, y0 = canvas.height - 14;
+  ctx.strokeStyle = "black"; ctx.lineWidth = 3;
+  ctx.beginPath(); ctx.moveTo(x0, y0); ctx.lineTo(x0 + length * scale, y0); ctx.stroke();
+  ctx.lineWidth = 1; ctx.fillStyle = "black"; ctx.font = "12px sans-serif";
+  ctx.fillText(length + " m", x0, y0 - 5);
+}
+function dot(x, y, pixels, style) {
+  ctx.beginPath(); ctx.arc(px(x), py(y), pixels, 0, 2 * Math.PI);
+  ctx.fillStyle = style; ctx.fill();
+}
 function disc(x, y, r, style) {
   ctx.beginPath(); ctx.arc(px(x), py(y), r * scale, 0, 2 * Math.PI);
   ctx.fillStyle = style; ctx.fill();
 }
 function draw(i) {
   ctx.clearRect(0, 0, canvas.width, canvas.height);
+  if (blocked && blocked.complete) {
+    const e = data.occupancy.extent;
+    ctx.imageSmoothingEnabled = false;
+    ctx.drawImage(blocked, px(e[0]), py(e[3]), (e[1] - e[0]) * scale, (e[3] - e[2]) * scale);
+  }
   for (const s of data.static) { disc(s.x, s.y, s.r, "rgba(230,190,0,0.85)"); }
   for (const ring of data.zones) {
     ctx.beginPath();
     ring.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
-    ctx.closePath(); ctx.fillStyle = "rgba(200,60,60,0.45)"; ctx.fill();
+    ctx.closePath(); ctx.fillStyle = "rgba(210,180,140,0.7)"; ctx.fill();
+    ctx.strokeStyle = "#8b4513"; ctx.stroke();
   }
   data.threats[i].forEach((p, k) => {
     disc(p[0], p[1], data.radii[i][k], fills[k % 5]);
@@ -142,7 +178,7 @@ function draw(i) {
   data.path.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
   ctx.stroke(); ctx.setLineDash([]);
   const t = data.t[i];
-  ctx.beginPath(); ctx.strokeStyle = "#1f77b4"; ctx.lineWidth = 2;
+  ctx.beginPath(); ctx.strokeStyle = data.path_color; ctx.lineWidth = 2;
   ctx.moveTo(px(data.path[0][0]), py(data.path[0][1]));
   data.path.forEach((p, j) => { if (data.times[j] <= t) { ctx.lineTo(px(p[0]), py(p[1])); } });
   const u = data.uav[i];
@@ -150,9 +186,10 @@ function draw(i) {
   ctx.fillStyle = "black"; ctx.font = "bold 14px sans-serif";
   ctx.fillText("S", px(data.start[0]) + 6, py(data.start[1]) - 6);
   ctx.fillText("D", px(data.goal[0]) + 6, py(data.goal[1]) - 6);
-  disc(data.start[0], data.start[1], 0.15, "black");
-  disc(data.goal[0], data.goal[1], 0.15, "black");
-  disc(u[0], u[1], 0.25, "black");
+  dot(data.start[0], data.start[1], 3, "black");
+  dot(data.goal[0], data.goal[1], 3, "black");
+  dot(u[0], u[1], 5, "black");
+  scaleBar();
   readout.textContent = "t = " + t.toFixed(2) + " s, UAV at (" + u[0].toFixed(3) + ", " +
     u[1].toFixed(3) + ")";
   document.body.dataset.uav = u[0].toFixed(6) + "," + u[1].toFixed(6);
@@ -175,10 +212,33 @@ draw(Number(slider.value));
 """
 
 
+def _occupancy_image(scenario: Scenario) -> dict[str, object] | None:
+    """The blocked cells as a PNG data URI (grey on transparent, row 0 at the bottom) with its
+    map extent, or None without an occupancy grid."""
+    if scenario.occupancy is None:
+        return None
+    from PIL import Image
+
+    from uavplan.occupancy import load_occupancy
+
+    blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
+    rgba = np.zeros((*blocked.shape, 4), dtype=np.uint8)
+    rgba[blocked] = (85, 85, 85, 255)
+    buffer = io.BytesIO()
+    Image.fromarray(rgba[::-1]).save(buffer, format="PNG")
+    size = scenario.occupancy.cell_size
+    return {"png": "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode(),
+            "extent": [0.0, blocked.shape[1] * size, 0.0, blocked.shape[0] * size]}
+
+
 def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
                  frames: int = 200) -> FilePath:
     """One self-contained HTML file: threats and UAV at time t, a slider and a play button.
     ``?frame=N`` in the address opens it at frame N."""
+    from matplotlib.colors import to_hex
+
+    from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS
+
     samples = timeline(scenario, path, frames)
     b = scenario.bounds
     data = {
@@ -186,6 +246,8 @@ def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = 
         "static": [{"x": s.center[0], "y": s.center[1], "r": s.radius + scenario.uav.radius}
                    for s in scenario.static_threats],
         "zones": [[list(p) for p in z.polygon] for z in scenario.no_fly_zones],
+        "occupancy": _occupancy_image(scenario), "colors": [to_hex(c) for c in MOBILE_COLORS],
+        "path_color": to_hex(PLANNER_COLORS.get(planner, "tab:blue")),
         "start": list(scenario.start), "goal": list(scenario.goal),
         "path": path.waypoints.round(6).tolist(), "times": path.times.round(6).tolist(),
         "t": samples["t"].round(4).tolist(), "uav": samples["uav"].round(6).tolist(),
@@ -195,6 +257,8 @@ def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = 
     title = f"{scenario.name}" + (f" — {planner}" if planner else "")
     html = (_VIEWER.replace("__TITLE__", title.replace("<", "&lt;"))
             .replace("__LAST__", str(frames - 1))
+            .replace("__MOBILE__", to_hex(MOBILE_COLORS[0]))
+            .replace("__PATH__", to_hex(PLANNER_COLORS.get(planner, "tab:blue")))
             .replace("__DATA__", json.dumps(data, allow_nan=False).replace("</", "<\\/")))
     file.parent.mkdir(parents=True, exist_ok=True)
     file.write_text(html)

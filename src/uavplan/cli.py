@@ -7,6 +7,7 @@ path is infeasible); 2 bad input, reported as one line on stderr with no traceba
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path as FilePath
 from typing import Any
@@ -39,6 +40,14 @@ def _scenario_reference(argument: str) -> str:
     if not FilePath(argument).exists() and argument in bundled_scenarios():
         return argument
     return str(FilePath(argument).resolve())
+
+
+def _relative_to(reference: str, folder: FilePath) -> str:
+    """A scenario file reference as written into ``folder``: relative to it, so the folder can
+    move with the scenario (a bundled name stays a name)."""
+    if not FilePath(reference).is_absolute():
+        return reference
+    return os.path.relpath(reference, folder.resolve())
 
 
 def _print_json(data: Any) -> None:
@@ -129,6 +138,7 @@ def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
 def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: FilePath) -> None:
     """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
     from uavplan.plot import (
+        legend_beside,
         plot_path,
         plot_scenario,
         plot_threat_profile,
@@ -137,7 +147,7 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
     )
 
     out.mkdir(parents=True, exist_ok=True)
-    document = result.to_dict() | {"scenario_file": scenario_ref}
+    document = result.to_dict() | {"scenario_file": _relative_to(scenario_ref, out)}
     (out / "result.json").write_text(json.dumps(document, indent=1) + "\n")
     if result.path is None:
         return
@@ -148,7 +158,7 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
     plot_path(result.path.waypoints, ax, label=result.planner)
     plot_uav_positions(result.path.waypoints, times, moments, ax)
     ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
-    ax.legend(loc="upper left")
+    legend_beside(ax)
     save_figure(ax, out / "plot.png")
     profile = plot_threat_profile(scenario, result.path.waypoints, times, label=result.planner)
     profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
@@ -329,6 +339,9 @@ def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario,
     if not source:
         raise ScenarioError(str(result_file), "scenario_file",
                             "not in the file: give the scenario with --scenario")
+    beside = result_file.parent / str(source)
+    if scenario is None and not FilePath(source).is_absolute() and beside.exists():
+        source = str(beside)
     loaded = load_scenario(_scenario_file(str(source)))
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(str(result_file), "path", "has no path to use",
@@ -471,7 +484,13 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     """The flown path, its result, a plot and an animation of the whole flight: the true
     threats, and dashed where the UAV believed them."""
     from uavplan.animate import animate
-    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
+    from uavplan.plot import (
+        legend_beside,
+        plot_path,
+        plot_scenario,
+        plot_uav_positions,
+        save_figure,
+    )
 
     out.mkdir(parents=True, exist_ok=True)
     flown = Path(outcome.waypoints, outcome.times)
@@ -483,7 +502,7 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     plot_path(flown.waypoints, ax, label=f"flown ({outcome.replans} replans)")
     plot_uav_positions(flown.waypoints, flown.times, moments, ax)
     ax.set_title(f"{truth.name}: {outcome.status}")
-    ax.legend(loc="upper left")
+    legend_beside(ax)
     save_figure(ax, out / "plot.png")
     from uavplan.scenario import MobileThreat
     from uavplan.threats import ThreatTable

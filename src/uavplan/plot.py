@@ -16,12 +16,15 @@ from uavplan.threats import ThreatTable
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-__all__ = ["PLANNER_COLORS", "plot_convergence", "plot_path", "plot_scenario",
+__all__ = ["PLANNER_COLORS", "legend_beside", "plot_convergence", "plot_path", "plot_scenario",
            "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
-MOBILE_COLORS = ("tab:blue", "tab:red", "tab:purple", "tab:brown", "tab:cyan")
+#: Mobile threats' colours: none is a planner's, so a threat is never read as a path.
+MOBILE_COLORS = ("tab:red", "tab:purple", "tab:pink", "tab:olive", "tab:cyan")
+ZONE_STYLE = {"facecolor": "tan", "edgecolor": "saddlebrown", "alpha": 0.6, "lw": 0.8,
+              "hatch": "//"}
 
 
 def _axes(ax: Axes | None) -> Axes:
@@ -38,8 +41,9 @@ def _axes(ax: Axes | None) -> Axes:
 def plot_scenario(scenario: Scenario, ax: Axes | None = None,
                   times: Sequence[float] = (0.0,), track_until: float | None = None) -> Axes:
     """Draw the map, static threats with influence rings, no-fly polygons, mobile threats at
-    ``times`` with their tracks up to ``track_until``, S and D."""
-    from matplotlib.patches import Circle, PathPatch
+    ``times`` with their tracks up to ``track_until``, S and D, with a legend entry for each
+    kind and a scale bar."""
+    from matplotlib.patches import Circle, PathPatch, Rectangle
     from matplotlib.path import Path as DrawPath
 
     ax = _axes(ax)
@@ -49,40 +53,59 @@ def plot_scenario(scenario: Scenario, ax: Axes | None = None,
         s = scenario.occupancy.cell_size
         ax.imshow(blocked, cmap="Greys", origin="lower", vmin=0, vmax=1.5,
                   extent=(0, blocked.shape[1] * s, 0, blocked.shape[0] * s))
+        ax.add_patch(Rectangle((0, 0), 0, 0, color="dimgray", label="blocked cell"))
+    influence_labelled = False
     for i, threat in enumerate(scenario.static_threats):
         color = ("gold", "yellowgreen")[i % 2]
-        ax.add_patch(Circle(threat.center, threat.radius, color=color, alpha=0.8, lw=0))
+        ax.add_patch(Circle(threat.center, threat.radius, color=color, alpha=0.8, lw=0,
+                            label="static threat" if i == 0 else None))
         if threat.influence > 0:
             ax.add_patch(Circle(threat.center, threat.radius + threat.influence, fill=False,
-                                ls=":", color=color, lw=0.8))
+                                ls=":", color=color, lw=0.8,
+                                label=None if influence_labelled else "APF influence"))
+            influence_labelled = True
     for i, zone in enumerate(scenario.no_fly_zones):
         rings = [zone.polygon, *zone.holes]
         outline = DrawPath.make_compound_path(*(DrawPath(np.vstack([r, r[:1]]), closed=True)
                                                 for r in rings))
-        ax.add_patch(PathPatch(outline, facecolor="indianred", edgecolor="darkred", alpha=0.5,
-                               lw=0.8, hatch="//", label="no-fly zone" if i == 0 else None))
+        ax.add_patch(PathPatch(outline, **ZONE_STYLE, label="no-fly zone" if i == 0 else None))
     table = ThreatTable.from_scenario(scenario)
     horizon = track_until if track_until is not None else max(times, default=0.0)
     track_t = np.linspace(0.0, max(horizon, 1e-9), 100)
     tracks = table.positions(track_t)
     for k in range(table.count):
         color = MOBILE_COLORS[k % len(MOBILE_COLORS)]
-        ax.plot(tracks[:, k, 0], tracks[:, k, 1], color=color, lw=0.8, ls="--")
+        first = k == 0
+        ax.plot(tracks[:, k, 0], tracks[:, k, 1], color=color, lw=0.8, ls="--",
+                label="mobile track" if first else None)
         for j, t in enumerate(times):
             x, y = table.positions(t)[k]
             ax.add_patch(Circle((x, y), table.radii(t)[k], color=color,
-                                alpha=0.10 + 0.25 * (j + 1) / len(times), lw=0))
+                                alpha=0.10 + 0.25 * (j + 1) / len(times), lw=0,
+                                label="mobile influence" if first and j == 0 else None))
             core = table.params[k, 2]
             if core > 0:
-                ax.add_patch(Circle((x, y), core, color=color, alpha=0.8, lw=0))
+                ax.add_patch(Circle((x, y), core, color=color, alpha=0.8, lw=0,
+                                    label="mobile core" if first and j == 0 else None))
     ax.plot(*scenario.start, "k^", ms=8, label="S")
     ax.plot(*scenario.goal, "k*", ms=11, label="D")
     ax.set_xlim(b.xmin, b.xmax)
     ax.set_ylim(b.ymin, b.ymax)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel("x (m), east")
+    ax.set_ylabel("y (m), north")
+    _scale_bar(ax, b.xmax - b.xmin)
     return ax
+
+
+def _scale_bar(ax: Axes, width: float) -> None:
+    """A bar of a round length (1, 2 or 5 × 10^k m, about a fifth of the map) in a corner."""
+    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+
+    exponent = 10.0 ** np.floor(np.log10(width / 5))
+    length = max(m * exponent for m in (1, 2, 5) if m * exponent <= width / 4)
+    ax.add_artist(AnchoredSizeBar(ax.transData, length, f"{length:g} m", "lower right",
+                                  pad=0.4, sep=3, frameon=False, size_vertical=width / 200))
 
 
 def plot_path(waypoints: Any, ax: Axes | None = None, label: str | None = None,
@@ -154,11 +177,17 @@ def plot_convergence(series: Mapping[str, Sequence[Sequence[float | None]]],
     return ax
 
 
+def legend_beside(ax: Axes) -> None:
+    """The legend to the right of the map, where it hides nothing."""
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", borderaxespad=0)
+
+
 def save_figure(ax: Axes, file: Any, dpi: int = 120) -> None:
-    """Save the figure holding ``ax`` and close it."""
+    """Save the figure holding ``ax`` (trimmed to what is drawn, legend included) and close
+    it."""
     import matplotlib.pyplot as plt
 
     figure = ax.get_figure()
     figure.tight_layout()
-    figure.savefig(file, dpi=dpi)
+    figure.savefig(file, dpi=dpi, bbox_inches="tight")
     plt.close(figure)
