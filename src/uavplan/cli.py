@@ -7,6 +7,7 @@ path is infeasible); 2 bad input, reported as one line on stderr with no traceba
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path as FilePath
 from typing import Any
@@ -39,6 +40,14 @@ def _scenario_reference(argument: str) -> str:
     if not FilePath(argument).exists() and argument in bundled_scenarios():
         return argument
     return str(FilePath(argument).resolve())
+
+
+def _relative_to(reference: str, folder: FilePath) -> str:
+    """A scenario file reference as written into ``folder``: relative to it, so the folder can
+    move with the scenario (a bundled name stays a name)."""
+    if not FilePath(reference).is_absolute():
+        return reference
+    return os.path.relpath(reference, folder.resolve())
 
 
 def _print_json(data: Any) -> None:
@@ -129,6 +138,7 @@ def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
 def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: FilePath) -> None:
     """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
     from uavplan.plot import (
+        legend_beside,
         plot_path,
         plot_scenario,
         plot_threat_profile,
@@ -137,7 +147,7 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
     )
 
     out.mkdir(parents=True, exist_ok=True)
-    document = result.to_dict() | {"scenario_file": scenario_ref}
+    document = result.to_dict() | {"scenario_file": _relative_to(scenario_ref, out)}
     (out / "result.json").write_text(json.dumps(document, indent=1) + "\n")
     if result.path is None:
         return
@@ -148,7 +158,7 @@ def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: Fi
     plot_path(result.path.waypoints, ax, label=result.planner)
     plot_uav_positions(result.path.waypoints, times, moments, ax)
     ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
-    ax.legend(loc="upper left")
+    legend_beside(ax)
     save_figure(ax, out / "plot.png")
     profile = plot_threat_profile(scenario, result.path.waypoints, times, label=result.planner)
     profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
@@ -329,6 +339,9 @@ def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario,
     if not source:
         raise ScenarioError(str(result_file), "scenario_file",
                             "not in the file: give the scenario with --scenario")
+    beside = result_file.parent / str(source)
+    if scenario is None and not FilePath(source).is_absolute() and beside.exists():
+        source = str(beside)
     loaded = load_scenario(_scenario_file(str(source)))
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(str(result_file), "path", "has no path to use",
@@ -346,18 +359,42 @@ def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario,
 @click.option("--format", "fmt", required=True,
               type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]))
 @click.option("--altitude", type=float, default=30.0, show_default=True,
-              help="Flight altitude above home (m).")
+              help="Cruise altitude above home (m), above 0 and at most 10000.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4",
+              show_default=True, help="Mission rules to follow (plan and wpl).")
+@click.option("--vehicle", type=click.Choice(["multirotor", "fixed-wing", "vtol"]),
+              default="multirotor", show_default=True,
+              help="Takeoff and landing commands and the smallest acceptance radius.")
+@click.option("--acceptance-radius", type=float, default=None,
+              help="Waypoint acceptance radius (m); default: the largest the path allows.")
+@click.option("--departure-utc", default=None, metavar="HH:MM:SS",
+              help="Leave the start at this time of day (ArduPilot: NAV_DELAY after takeoff).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True)
-def export_command(result: FilePath, fmt: str, altitude: float, scenario: str | None,
-                   output: FilePath) -> int:
-    """Write RESULT's path as a QGroundControl .plan, MAVLink WPL, GeoJSON, KML or CSV file
-    (map x = east, y = north, placed at the scenario's geo_origin)."""
-    from uavplan.export import export_path
+def export_command(result: FilePath, fmt: str, altitude: float, autopilot: str, vehicle: str,
+                   acceptance_radius: float | None, departure_utc: str | None,
+                   scenario: str | None, output: FilePath) -> int:
+    """Write RESULT's path as a flyable mission (QGroundControl .plan or MAVLink WPL: takeoff,
+    planned speed, merged waypoints, landing or return; beside it OUTPUT.schedule.json with the
+    planned time of every waypoint), or as GeoJSON, KML or CSV. Map x = east, y = north,
+    placed at the scenario's geo_origin; altitudes above home."""
+    import json
+
+    from uavplan.export import export_mission, export_path
+    from uavplan.mission import build_mission
 
     loaded, path, planner = _load_result(result, scenario)
-    output.write_text(export_path(loaded, path, fmt, altitude, planner))
-    click.echo(f"wrote {output}")
+    if fmt not in ("plan", "wpl"):
+        output.write_text(export_path(loaded, path, fmt, altitude, planner))
+        click.echo(f"wrote {output}")
+        return EXIT_OK
+    mission = build_mission(loaded, path, autopilot=autopilot, vehicle=vehicle,
+                            altitude=altitude, acceptance_radius=acceptance_radius,
+                            departure_utc=departure_utc)
+    output.write_text(export_mission(loaded, mission, fmt))
+    schedule = output.with_name(output.name + ".schedule.json")
+    schedule.write_text(json.dumps(mission.schedule(), indent=1) + "\n")
+    click.echo(f"wrote {output} and {schedule}")
     return EXIT_OK
 
 
@@ -447,7 +484,13 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     """The flown path, its result, a plot and an animation of the whole flight: the true
     threats, and dashed where the UAV believed them."""
     from uavplan.animate import animate
-    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
+    from uavplan.plot import (
+        legend_beside,
+        plot_path,
+        plot_scenario,
+        plot_uav_positions,
+        save_figure,
+    )
 
     out.mkdir(parents=True, exist_ok=True)
     flown = Path(outcome.waypoints, outcome.times)
@@ -459,7 +502,7 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
     plot_path(flown.waypoints, ax, label=f"flown ({outcome.replans} replans)")
     plot_uav_positions(flown.waypoints, flown.times, moments, ax)
     ax.set_title(f"{truth.name}: {outcome.status}")
-    ax.legend(loc="upper left")
+    legend_beside(ax)
     save_figure(ax, out / "plot.png")
     from uavplan.scenario import MobileThreat
     from uavplan.threats import ThreatTable
@@ -538,6 +581,57 @@ def bench_command(arguments: tuple[str, ...], scheduler: str, output: FilePath) 
         if bar is not None:
             bar.__exit__(None, None, None)
     click.echo(f"{written} rows written to {output}, {skipped} already there")
+    return EXIT_OK
+
+
+@cli.command("upload")
+@click.argument("mission", type=click.Path(path_type=FilePath))
+@click.option("--connect", required=True, metavar="ADDRESS",
+              help="pymavlink address of the vehicle, e.g. udpout:127.0.0.1:14550 (SITL) or "
+                   "/dev/ttyACM0.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
+              help="Whose numbering to use (default: the .plan's firmware; ArduPilot for WPL).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True, help="Seconds to wait for each answer before sending again.")
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeout: float,
+                   retries: int, wait: float) -> int:
+    """Upload a mission file written by ``export`` (.plan or WPL) to a vehicle over MAVLink."""
+    from uavplan.link import LinkError, read_mission_file, upload_mission
+
+    items, chosen = read_mission_file(mission, autopilot)
+    try:
+        count = upload_mission(items, connect, timeout=timeout, retries=retries,
+                               heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+    return EXIT_OK
+
+
+@cli.command("download")
+@click.option("--connect", required=True, metavar="ADDRESS", help="As for upload.")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True)
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="QGC WPL 110 file to write.")
+def download_command(connect: str, timeout: float, retries: int, wait: float,
+                     output: FilePath) -> int:
+    """Download the vehicle's mission over MAVLink into a QGC WPL 110 file."""
+    from uavplan.link import LinkError, download_mission, write_wpl
+
+    try:
+        items = download_mission(connect, timeout=timeout, retries=retries,
+                                 heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    output.write_text(write_wpl(items))
+    click.echo(f"downloaded {len(items)} items to {output}")
     return EXIT_OK
 
 
