@@ -270,3 +270,24 @@ def test_upload_and_download_commands(planned, tmp_path, capsys) -> None:
               "--wait", "0.3"])
     assert info.value.code == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_one_altitude_convention_in_every_format(planned) -> None:
+    """Missions: above home (relative frame), home itself AMSL; GIS formats: AMSL heights."""
+    from uavplan.export import export_path
+
+    scenario, path = planned
+    amsl = scenario.geo_origin.alt + ALTITUDE
+    plan = json.loads(export_path(scenario, path, "plan", ALTITUDE))["mission"]
+    assert plan["plannedHomePosition"][2] == scenario.geo_origin.alt
+    assert {i["params"][6] for i in plan["items"] if i["command"] == 16} == {ALTITUDE}
+    wpl = export_path(scenario, path, "wpl", ALTITUDE).splitlines()
+    assert float(wpl[1].split("\t")[10]) == scenario.geo_origin.alt
+    rows = export_path(scenario, path, "csv", ALTITUDE).splitlines()
+    assert rows[0] == "x,y,t,lat,lon,alt"
+    assert {float(r.split(",")[5]) for r in rows[1:]} == {amsl}
+    line = json.loads(export_path(scenario, path, "geojson", ALTITUDE))["features"][0]
+    assert {c[2] for c in line["geometry"]["coordinates"]} == {amsl}
+    assert line["properties"]["height_reference"] == "AMSL"
+    assert "<altitudeMode>absolute</altitudeMode>" in export_path(scenario, path, "kml",
+                                                                  ALTITUDE)
