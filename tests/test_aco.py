@@ -17,7 +17,9 @@ from uavplan.grid import build_lattice
 from uavplan.planners import get_planner
 from uavplan.planners.kernels import (
     ANT_SUCCESS,
+    MIN_QUALITY,
     WalkSpec,
+    build_threat_index,
     deposit,
     new_colony_state,
     walk_colony,
@@ -32,10 +34,13 @@ EPS = 1e-6
 def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, beta, ants,
                  start_node):
     """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
+    index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
+                               0.0, *table.arrays())
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
                     node_cost, (1 / (EPS + node_cost)) ** beta, move_weight, lambda_t, EPS,
                     start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
-                    False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0)
+                    False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0, 0.0,
+                    0.0, *index)
     state = new_colony_state(ants, lattice.size, 1, 1.0, 7, table.count)
     state.tau[:] = tau
     walk_colony(spec, state)
@@ -236,3 +241,81 @@ def test_bad_parameters_name_the_field(params, field) -> None:
 
     with pytest.raises(ScenarioError, match=f": {field}: "):
         get_planner("aco", **params)
+
+
+def _crowded_scenario(**changes):
+    """Twelve mobile threats with cores on a 30 m map: constant velocity, a trajectory, a
+    growing radius and a UAV radius, so that every part of the threat index is exercised."""
+    rng = np.random.default_rng(4)
+    threats = [{"center": rng.uniform(3, 27, 2).round(3).tolist(),
+                "velocity": rng.uniform(-0.7, 0.7, 2).round(3).tolist(),
+                "radius": float(rng.uniform(1.5, 3.0)), "core_radius": 0.6,
+                "weight": float(rng.uniform(0.5, 2.0))} for _ in range(10)]
+    threats.append({"trajectory": [[0, 10, 25], [20, 20, 5], [40, 5, 15]], "radius": 2.5,
+                    "core_radius": 0.8})
+    threats.append({"center": [15, 15], "radius": 1.0, "radius_rate": 0.05, "core_radius": 0.4})
+    document = {"map": {"xmin": 0, "xmax": 30, "ymin": 0, "ymax": 30}, "start": [1.5, 2.0],
+                "goal": [28.0, 27.5], "uav": {"radius": 0.1},
+                "grid": {"resolution": 0.5, "frame": "aligned"},
+                "static_threats": [{"center": [12, 12], "radius": 3, "influence": 1},
+                                   {"center": [20, 22], "radius": 2.5, "influence": 1}],
+                "mobile_threats": threats}
+    document.update(changes)
+    return make_scenario(**document)
+
+
+@pytest.mark.parametrize(("name", "settings"), [
+    ("aco-apf", {}), ("aco", {}),
+    ("aco-apf", {"eta": "cost_to_go", "dead_end": "die", "heuristic": "euclidean"}),
+])
+def test_the_threat_index_never_changes_a_walk(name, settings) -> None:
+    scenario = _crowded_scenario()
+    runs = [get_planner(name, ants=12, iterations=15, threat_index=on, **settings)
+            .plan(scenario, seed=9) for on in (True, False)]
+    assert runs[0].ok
+    assert runs[0].to_dict()["path"] == runs[1].to_dict()["path"]
+    assert runs[0].history == runs[1].history
+    assert runs[0].stats["ant_steps"] == runs[1].stats["ant_steps"]
+
+
+def test_the_threat_index_lists_every_threat_within_reach() -> None:
+    scenario = _crowded_scenario()
+    lattice = build_lattice(scenario)
+    table = ThreatTable.from_scenario(scenario)
+    step_dt = lattice.step_length
+    index = build_threat_index(lattice.xy, lattice.step_length, step_dt, 0.0, 60.0, 0.1,
+                               *table.arrays())
+    assert index.slices > 1 and index.buckets > 1
+    rng = np.random.default_rng(0)
+    for node, clock in zip(rng.integers(0, lattice.size, 400), rng.uniform(0, 59, 400),
+                           strict=True):
+        cell = int(clock // index.dt) * index.buckets + index.node_bucket[node]
+        listed = set(index.ids[index.offsets[cell]:index.offsets[cell + 1]].tolist())
+        # brute force: every threat that comes within its reach + one move of the node during
+        # a move starting at `clock` (sampled finely) must be listed
+        times = np.linspace(clock, clock + step_dt.max(), 20)
+        reach = np.maximum(table.radii(times), table.params[:, 2] + 0.1)
+        gap = np.linalg.norm(table.positions(times) - lattice.xy[node], axis=-1)
+        near = np.flatnonzero((gap <= reach + lattice.step_length.max()).any(axis=0))
+        assert set(near.tolist()) <= listed
+
+
+def test_zero_fuel_weight_minimises_the_threat_cost_alone() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    free_fuel = scenario.model_copy(update={"costs": scenario.costs.model_copy(
+        update={"fuel_weight": 0.0})})
+    priced = get_planner("aco-apf", iterations=100).plan(scenario, seed=0)
+    free = get_planner("aco-apf", iterations=100).plan(free_fuel, seed=0)
+    assert free.ok and free.metrics.feasible
+    assert free.metrics.fuel_cost == 0.0
+    assert free.metrics.total_cost == free.metrics.threat_cost
+    assert free.metrics.threat_cost < priced.metrics.threat_cost  # 0 here; > 1 with w_F = 1
+    assert math.isfinite(free.history["best_cost"][-1])
+
+
+def test_a_path_of_no_cost_deposits_a_finite_amount() -> None:
+    tau = np.ones((2, 8))
+    deposit(tau, 0.5, 1.0, np.array([[0, 1]]), np.array([[0, 0]]), np.array([2]),
+            np.array([ANT_SUCCESS]), np.array([0.0]), np.zeros(0, dtype=np.int64),
+            np.zeros(0, dtype=np.int64), 0, 0.0)
+    assert tau[0, 0] == 0.5 + 1.0 / MIN_QUALITY and np.isfinite(tau).all()

@@ -26,7 +26,7 @@ from uavplan.threats import (
 )
 
 __all__ = ["SAMPLE_FRACTIONS", "Metrics", "PathError", "evaluate", "path_times",
-           "subpath_threat_cost", "subpath_threat_costs"]
+           "subpath_threat_cost", "subpath_threat_costs", "subpath_threat_term"]
 
 #: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
 SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
@@ -72,18 +72,27 @@ def subpath_threat_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t
         return 0.0
     total = 0.0
     for k in range(params.shape[0]):
-        acc = 0.0
-        for s in (0.1, 0.3, 0.5, 0.7, 0.9):
-            t = t0 + s * (t1 - t0)
-            radius = threat_radius(k, t, params)
-            if radius <= 0.0:
-                continue
-            px, py = threat_position(k, t, knot_start, knots, params)
-            d = math.hypot(x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py)
-            if d <= radius:
-                acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
-        total += params[k, P_WEIGHT] * acc / 5.0
+        total += subpath_threat_term(k, x0, y0, t0, x1, y1, t1, knot_start, knots, params)
     return length * total
+
+
+@njit(cache=True, nogil=True)
+def subpath_threat_term(k: int, x0: float, y0: float, t0: float, x1: float, y1: float,
+                        t1: float, knot_start: np.ndarray, knots: np.ndarray,
+                        params: np.ndarray) -> float:
+    """Threat k's part of eq. 9 per unit length, T_k mean_s c_{k,s}: exactly 0 when no sample
+    point is within R_k(t), so a planner may skip threats that cannot reach the subpath."""
+    acc = 0.0
+    for s in (0.1, 0.3, 0.5, 0.7, 0.9):
+        t = t0 + s * (t1 - t0)
+        radius = threat_radius(k, t, params)
+        if radius <= 0.0:
+            continue
+        px, py = threat_position(k, t, knot_start, knots, params)
+        d = math.hypot(x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py)
+        if d <= radius:
+            acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
+    return params[k, P_WEIGHT] * acc / 5.0
 
 
 @njit(cache=True)

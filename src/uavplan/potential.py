@@ -75,28 +75,34 @@ def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
 
 
 @njit(cache=True, nogil=True)
-def threat_states_at(t: float, knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
-                     out: np.ndarray) -> None:
-    """Fill ``out[k] = (x, y, R_k(t))`` for every mobile threat at time ``t``."""
-    for k in range(params.shape[0]):
-        out[k, 0], out[k, 1] = threat_position(k, t, knot_start, knots, params)
-        out[k, 2] = threat_radius(k, t, params)
+def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarray,
+                     knots: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
+    """Fill ``out[i] = (x, y, R_k(t))`` for the mobile threats ``k = ids[i]``, i < ``count``, at
+    time ``t``."""
+    for i in range(count):
+        k = ids[i]
+        out[i, 0], out[i, 1] = threat_position(k, t, knot_start, knots, params)
+        out[i, 2] = threat_radius(k, t, params)
 
 
 @njit(cache=True, nogil=True)
-def field_from_states(x: float, y: float, states: np.ndarray, params: np.ndarray
-                      ) -> tuple[float, float]:
-    """Σ_k c_k at (x, y), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), with the threats at
-    ``states`` (rows x, y, R_k as :func:`threat_states_at` writes them).
+def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, count: int,
+                      params: np.ndarray) -> tuple[float, float]:
+    """Σ_k c_k at (x, y), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), over the threats
+    ``k = ids[i]`` placed at ``states[i]`` (rows x, y, R_k as :func:`threat_states_at` writes
+    them).
 
-    d is floored at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays
-    finite at a threat's centre.
+    A threat farther than R_k adds exactly nothing, so summing over a superset of the threats
+    within reach, in increasing k, gives the same bits as summing over all of them. d is floored
+    at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays finite at a
+    threat's centre.
     """
     cx = 0.0
     cy = 0.0
-    for k in range(states.shape[0]):
-        radius = states[k, 2]
-        dx, dy = x - states[k, 0], y - states[k, 1]
+    for i in range(count):
+        k = ids[i]
+        radius = states[i, 2]
+        dx, dy = x - states[i, 0], y - states[i, 1]
         d = math.hypot(dx, dy)
         if radius <= 0.0 or d > radius or d == 0.0:
             continue
@@ -110,11 +116,13 @@ def field_from_states(x: float, y: float, states: np.ndarray, params: np.ndarray
 @njit(cache=True, nogil=True)
 def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots: np.ndarray,
                     params: np.ndarray) -> tuple[float, float]:
-    """Σ_k c_k at (x, y, t) (eqs. 2–5): the threats placed at ``t``, then
+    """Σ_k c_k at (x, y, t) (eqs. 2–5): every threat placed at ``t``, then
     :func:`field_from_states`."""
-    states = np.empty((params.shape[0], 3))
-    threat_states_at(t, knot_start, knots, params, states)
-    return field_from_states(x, y, states, params)
+    count = params.shape[0]
+    ids = np.arange(count)
+    states = np.empty((count, 3))
+    threat_states_at(t, ids, count, knot_start, knots, params, states)
+    return field_from_states(x, y, states, ids, count, params)
 
 
 @njit(cache=True)

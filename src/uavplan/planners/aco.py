@@ -33,6 +33,7 @@ from uavplan.planners.kernels import (
     HISTORY_FIELDS,
     ColonyState,
     WalkSpec,
+    build_threat_index,
     new_colony_state,
     run_iterations,
 )
@@ -41,10 +42,14 @@ from uavplan.result import Result, Status
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
-__all__ = ["ACO", "ACOAPF", "ACOParams", "ColonySetup", "PheromoneMap",
-           "transfer_pheromone", "warm_up"]
+__all__ = ["ACO", "ACOAPF", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup", "PheromoneMap",
+           "colony_fuel_weight", "transfer_pheromone", "warm_up"]
 
 _EPS = 1e-6
+#: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
+#: threat cost alone (eq. 8 with I_F = 0); this keeps the ants' pull to the goal (h_j) and the
+#: deposit Q / I finite and breaks ties between paths equally clear of threats by length.
+ZERO_FUEL_WEIGHT = 1e-3
 #: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
 _MAX_REPULSION = 1e12
 
@@ -70,6 +75,15 @@ class ACOParams(PlannerParams):
     frame: Literal["default", "aligned", "map", "scenario"] = "default"
     dead_end: Literal["die", "backtrack"] = "die"
     heuristic: Literal["euclidean", "geodesic"] = "euclidean"
+    eta: Literal["cost_to_go", "detour"] = "cost_to_go"
+    tau_ratio: Annotated[float, Field(ge=0, description="MAX–MIN bounds: τ kept in "
+                                                        "[τ_max / ratio, τ_max], τ_max = "
+                                                        "(1 + e) Q / (ρ quality_best); 0 = off")
+                         ] = 0.0
+    threat_index: Annotated[bool, Field(description="skip the mobile threats that cannot "
+                                                    "reach a move (exact: no walk changes); "
+                                                    "off = check every threat at every step")
+                            ] = True
     lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in η "
                                                        "(aco-apf)")] = 4.0
     lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
@@ -95,9 +109,17 @@ class ColonySetup:
     move_weight: float
     lambda_t: float
     optimise_cost: bool
+    fuel_weight: float
+    detour_unit: float
     step_dt: np.ndarray
     t_start: float
     t_goal: float
+
+
+def colony_fuel_weight(scenario: Scenario) -> float:
+    """w_F as the colony ranks, rewards and steers by it: the scenario's, or
+    :data:`ZERO_FUEL_WEIGHT` when that is 0."""
+    return scenario.costs.fuel_weight or ZERO_FUEL_WEIGHT
 
 
 def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
@@ -119,15 +141,20 @@ def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> Wal
     table = ThreatTable.from_scenario(scenario)
     check_cores = table.count > 0 and bool(
         ((table.params[:, P_CORE] + scenario.uav.radius) > 0).any())
+    max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows)
+    index = build_threat_index(lattice.xy, lattice.step_length, setup.step_dt, setup.t_start,
+                               setup.t_start + max_steps * float(setup.step_dt.max()),
+                               scenario.uav.radius, *table.arrays(),
+                               enabled=params.threat_index)
     return WalkSpec(
         lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt, setup.node_cost,
         (1.0 / (_EPS + setup.node_cost)) ** params.beta, setup.move_weight, setup.lambda_t, _EPS,
         lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
-        scenario.start_time, setup.t_start, setup.t_goal,
-        params.max_steps or 4 * (lattice.ncols + lattice.nrows),
+        scenario.start_time, setup.t_start, setup.t_goal, max_steps,
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
-        scenario.costs.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
-        params.beta, params.rho, params.q, params.elitist, params.stagnation)
+        setup.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
+        params.beta, params.rho, params.q, params.elitist, params.stagnation, params.tau_ratio,
+        setup.detour_unit, *index)
 
 
 _compiled = False
@@ -161,14 +188,16 @@ class _Colony:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
-    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
-        """The variant's heuristic, deposit and clocks on ``lattice``."""
+    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+        """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
+        lattice distance field to the goal (:func:`~uavplan.grid.goal_distance_field`)."""
         raise NotImplementedError
 
-    def _distance_to_goal(self, lattice: Lattice) -> np.ndarray:
+    def _distance_to_goal(self, lattice: Lattice, to_goal: np.ndarray) -> np.ndarray:
+        """‖j − D‖, or with ``heuristic: geodesic`` the lattice distance to D (unreachable
+        nodes far away)."""
         if self.params.heuristic == "geodesic":
-            field = goal_distance_field(lattice)
-            return np.where(np.isfinite(field), field, 1e6)
+            return np.where(np.isfinite(to_goal), to_goal, 1e6)
         return np.linalg.norm(lattice.xy - lattice.goal, axis=1)
 
     def plan(self, scenario: Scenario, *, seed: int | None = None,
@@ -187,11 +216,12 @@ class _Colony:
         problem = endpoint_problem(scenario, lattice)
         if problem is not None:
             return finish(self.name, scenario, seed, p, None, *problem)
-        if not np.isfinite(goal_distance_field(lattice)[lattice.start_node]):
+        to_goal = goal_distance_field(lattice)
+        if not np.isfinite(to_goal[lattice.start_node]):
             return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        return self._search(scenario, self.setup(scenario, lattice), seed, time_limit, callback,
-                            started, compile_s, warm_start)
+        return self._search(scenario, self.setup(scenario, lattice, to_goal), seed, time_limit,
+                            callback, started, compile_s, warm_start)
 
     def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
                 ) -> int:
@@ -322,10 +352,14 @@ class ACO(_Colony):
     name = "aco"
     default_frame = "map"
 
-    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
-        """η_j = 1 / ‖j − D‖; deposit Q / L; threats' cost unseen (cores stay hard)."""
+    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+        """η_j = 1 / ‖j − D‖ (``eta: cost_to_go``) or the detour form of d_ij + ‖j − D‖;
+        deposit Q / L; threats' cost unseen (cores stay hard)."""
         t_start, t_goal = _connector_times(lattice, scenario)
-        return ColonySetup(lattice, self._distance_to_goal(lattice), 0.0, 0.0, False,
+        detour = self.params.eta == "detour"
+        return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
+                           0.0, False, colony_fuel_weight(scenario),
+                           lattice.spacing if detour else 0.0,
                            lattice_step_times(lattice, scenario), t_start, t_goal)
 
 
@@ -345,15 +379,17 @@ class ACOAPF(_Colony):
     name = "aco-apf"
     default_frame = "aligned"
 
-    def setup(self, scenario: Scenario, lattice: Lattice) -> ColonySetup:
+    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
         h_j = w_F ‖j − D‖; deposit Q / I."""
         obstacles = StaticObstacles.from_scenario(scenario)
         influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
         repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
         repulsion = np.minimum(repulsion, _MAX_REPULSION)
-        w_f = scenario.costs.fuel_weight
-        node_cost = w_f * self._distance_to_goal(lattice) + self.params.lambda_r * repulsion
+        w_f = colony_fuel_weight(scenario)
+        node_cost = (w_f * self._distance_to_goal(lattice, to_goal)
+                     + self.params.lambda_r * repulsion)
         t_start, t_goal = _connector_times(lattice, scenario)
-        return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True,
+        unit = w_f * lattice.spacing if self.params.eta == "detour" else 0.0
+        return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
                            lattice_step_times(lattice, scenario), t_start, t_goal)

@@ -11,12 +11,22 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
-from uavplan.evaluate import subpath_threat_cost
+from uavplan.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.potential import field_from_states, threat_states_at
-from uavplan.threats import first_core_entered
+from uavplan.threats import (
+    P_CORE,
+    P_VAX,
+    P_VAY,
+    P_VBX,
+    P_VBY,
+    segment_min_distance,
+    threat_position,
+    threat_radius,
+)
 
 __all__ = [
     "ANT_DEAD_END",
@@ -24,8 +34,12 @@ __all__ = [
     "ANT_SUCCESS",
     "CORE_MARGIN",
     "HISTORY_FIELDS",
+    "MIN_QUALITY",
     "ColonyState",
+    "ThreatIndex",
     "WalkSpec",
+    "bound_pheromone",
+    "build_threat_index",
     "deposit",
     "new_colony_state",
     "run_iterations",
@@ -36,13 +50,39 @@ __all__ = [
 ANT_SUCCESS, ANT_DEAD_END, ANT_STEP_LIMIT = 0, 1, 2
 #: Planners keep this far clear of a core, so the evaluator accepts every move they allow.
 CORE_MARGIN = 1e-9
+#: Smallest path quality (length or cost) a deposit divides by.
+MIN_QUALITY = 1e-12
 #: Columns of the per-iteration history that :func:`run_iterations` writes.
 HISTORY_FIELDS = ("best_cost", "best_length", "mean_length", "success_rate", "dead_end_rate")
 BEST_NODES, BEST_KEY, BEST_LENGTH, BEST_COST = range(4)
 
 
+class ThreatIndex(NamedTuple):
+    """Which mobile threats can matter to a move, by time slice and region (built once per run).
+
+    Time from ``t0`` is cut into ``slices`` slices of ``dt``; the lattice's extent into
+    ``buckets`` square buckets, node k lying in ``node_bucket[k]``. Cell ``s·buckets + b`` lists,
+    in increasing k, ``ids[offsets[c]:offsets[c+1]]``: every threat whose influence disk or core
+    (plus uav.radius) can come within one move of a node of bucket b while a move that starts in
+    slice s lasts. The cell after the last lists every threat, for clocks outside the slices. A
+    threat absent from a move's cell adds exactly nothing to its field or threat cost and cannot
+    block it, so the index changes no walk; with no slices it is the plain loop over all threats.
+    """
+
+    node_bucket: np.ndarray
+    offsets: np.ndarray
+    ids: np.ndarray
+    buckets: int
+    t0: float
+    dt: float
+    slices: int
+    speed: float
+
+
 class WalkSpec(NamedTuple):
-    """What the kernels read, fixed for one run: lattice, heuristic, clocks, threats, rules."""
+    """What the kernels read, fixed for one run: lattice, heuristic, clocks, threats, rules,
+    and the fields of the run's :class:`ThreatIndex` (flat: numba's parallel loops take no
+    nested tuples)."""
 
     neighbors: np.ndarray
     xy: np.ndarray
@@ -75,13 +115,26 @@ class WalkSpec(NamedTuple):
     q: float
     elitist: float
     stagnation: int
+    tau_ratio: float
+    detour_unit: float
+    node_bucket: np.ndarray
+    index_offsets: np.ndarray
+    index_ids: np.ndarray
+    buckets: int
+    slice_t0: float
+    slice_dt: float
+    slices: int
+    threat_speed: float
 
 
 class ColonyState(NamedTuple):
     """What the kernels change: pheromone, random states, per-ant outputs, best-so-far path.
 
-    ``best`` holds [node count, key (length or cost), length, total cost] of the best path;
-    ``counters`` holds [ant-steps so far, iterations since the best improved].
+    ``visited[w, k]`` equals the stamp of the walk worker thread w is running when that ant
+    has visited node k: the tabu lists clear in O(1) per walk, and a thread's row stays in
+    cache from one ant to the next; ``best`` holds [node count, key (length or cost), length,
+    total cost] of the best path; ``counters`` holds [ant-steps so far, iterations since the
+    best improved, iterations walked (for the stamps)].
     """
 
     tau: np.ndarray
@@ -89,6 +142,7 @@ class ColonyState(NamedTuple):
     visited: np.ndarray
     scratch: np.ndarray
     threat_scratch: np.ndarray
+    near: np.ndarray
     paths: np.ndarray
     moves: np.ndarray
     lengths: np.ndarray
@@ -109,9 +163,10 @@ def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: i
     return ColonyState(
         tau=np.full((nodes, 8), tau0),
         seeds=rng.integers(0, 2**64, size=ants, dtype=np.uint64),
-        visited=np.zeros((ants, nodes), dtype=bool),
+        visited=np.zeros((numba.config.NUMBA_NUM_THREADS, nodes), dtype=np.int64),
         scratch=np.zeros((ants, 8)),
         threat_scratch=np.zeros((ants, 2, threats, 3)),
+        near=np.zeros((ants, threats), dtype=np.int64),
         paths=np.zeros((ants, max_steps + 1), dtype=np.int64),
         moves=np.zeros((ants, max_steps + 1), dtype=np.int64),
         lengths=np.zeros(ants, dtype=np.int64),
@@ -122,8 +177,125 @@ def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: i
         best_nodes=np.zeros(max_steps + 1, dtype=np.int64),
         best_moves=np.zeros(max_steps + 1, dtype=np.int64),
         best=np.array([0.0, math.inf, math.inf, math.inf]),
-        counters=np.zeros(2, dtype=np.int64),
+        counters=np.zeros(3, dtype=np.int64),
     )
+
+
+#: Most (slice, bucket) cells a threat index may hold; slices lengthen to stay under it.
+MAX_INDEX_CELLS = 1 << 22
+#: Slack added to every reach and time window of the index, against rounding.
+_INDEX_SLACK = 1e-6
+
+
+def _threat_speed_limit(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
+    """Top speed of any mobile threat: its outside velocities and every knot-to-knot leg."""
+    speeds = [np.hypot(params[:, P_VBX], params[:, P_VBY]),
+              np.hypot(params[:, P_VAX], params[:, P_VAY])]
+    for k in range(len(params)):
+        leg = knots[knot_start[k]:knot_start[k + 1]]
+        if len(leg) > 1:
+            speeds.append(np.hypot(*np.diff(leg[:, 1:], axis=0).T) / np.diff(leg[:, 0]))
+    return float(np.concatenate(speeds).max(initial=0.0))
+
+
+def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray,
+                       t_start: float, horizon: float, uav_radius: float,
+                       knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
+                       enabled: bool = True) -> ThreatIndex:
+    """The :class:`ThreatIndex` of a run whose ant clocks lie in [t_start, horizon].
+
+    Buckets are about one threat reach wide (largest influence or core radius plus one move),
+    and a slice lasts as long as the fastest threat takes to cross a bucket, so each threat is
+    listed in a few buckets per slice; ``speed`` is that top speed. ``enabled=False`` gives
+    the index with no slices, where every move checks every threat.
+    """
+    count = len(params)
+    reach = float(np.maximum(params[:, 0], params[:, P_CORE] + uav_radius).max(initial=0.0))
+    step = float(step_len.max())
+    size = max(reach + step, 2 * step)
+    x0, y0 = xy.min(axis=0)
+    cols, rows = (np.floor((xy.max(axis=0) - (x0, y0)) / size).astype(np.int64) + 1)
+    speed = _threat_speed_limit(knot_start, knots, params)
+    span = max(horizon - t_start, float(step_dt.max()))
+    dt = span if speed == 0.0 else max(size / speed, float(step_dt.max()))
+    slices = math.ceil(span / dt) + 1
+    if slices * cols * rows > MAX_INDEX_CELLS:
+        slices = max(1, MAX_INDEX_CELLS // int(cols * rows))
+        dt = span / (slices - 1) if slices > 1 else span * 2
+    node_bucket = (np.floor((xy[:, 1] - y0) / size).astype(np.int64) * cols
+                   + np.floor((xy[:, 0] - x0) / size).astype(np.int64))
+    if not enabled or count == 0 or cols * rows > MAX_INDEX_CELLS:
+        cols = rows = 1
+        slices = 0
+        node_bucket[:] = 0
+    offsets, ids = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start, dt, slices,
+                                      float(step_dt.max()), step, uav_radius, knot_start, knots,
+                                      params)
+    return ThreatIndex(node_bucket, offsets, ids, int(cols * rows), t_start, dt, slices, speed)
+
+
+@njit(cache=True)
+def _threat_box(k: int, ta: float, tb: float, knot_start: np.ndarray, knots: np.ndarray,
+                params: np.ndarray) -> tuple[float, float, float, float, float]:
+    """(xmin, xmax, ymin, ymax, largest R_k) of threat k over the times [ta, tb]: its positions
+    at both ends and at every knot between (motion is linear between knots)."""
+    xa, ya = threat_position(k, ta, knot_start, knots, params)
+    xb, yb = threat_position(k, tb, knot_start, knots, params)
+    xmin, xmax, ymin, ymax = min(xa, xb), max(xa, xb), min(ya, yb), max(ya, yb)
+    for i in range(knot_start[k], knot_start[k + 1]):
+        if ta < knots[i, 0] < tb:
+            xmin, xmax = min(xmin, knots[i, 1]), max(xmax, knots[i, 1])
+            ymin, ymax = min(ymin, knots[i, 2]), max(ymax, knots[i, 2])
+    radius = max(threat_radius(k, ta, params), threat_radius(k, tb, params))
+    return xmin, xmax, ymin, ymax, radius
+
+
+@njit(cache=True)
+def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, t0: float,
+                       dt: float, slices: int, move_time: float, move_length: float,
+                       uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
+                       params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(offsets, ids) of :class:`ThreatIndex`: two passes over slices × threats × covered
+    buckets, the first counting, the second listing (threats in increasing k per cell)."""
+    buckets = cols * rows
+    cells = slices * buckets + 1
+    count = params.shape[0]
+    offsets = np.zeros(cells + 1, dtype=np.int64)
+    ids = np.zeros(0, dtype=np.int64)
+    cursor = np.zeros(cells, dtype=np.int64)
+    for fill in range(2):
+        if fill:
+            offsets[1:] = np.cumsum(offsets[1:])
+            ids = np.empty(offsets[-1], dtype=np.int64)
+            cursor[:] = offsets[:-1]
+        for s in range(slices):
+            ta = t0 + s * dt - _INDEX_SLACK * (1.0 + abs(t0 + s * dt))
+            tb = t0 + (s + 1) * dt + move_time + _INDEX_SLACK * (1.0 + abs(t0 + (s + 1) * dt))
+            for k in range(count):
+                xmin, xmax, ymin, ymax, radius = _threat_box(k, ta, tb, knot_start, knots, params)
+                core = params[k, P_CORE] + uav_radius
+                if radius <= 0.0 and core <= 0.0:
+                    continue
+                reach = max(radius, core + CORE_MARGIN) + move_length + _INDEX_SLACK
+                c0 = max(0.0, math.floor((xmin - reach - x0) / size))
+                c1 = min(cols - 1.0, math.floor((xmax + reach - x0) / size))
+                r0 = max(0.0, math.floor((ymin - reach - y0) / size))
+                r1 = min(rows - 1.0, math.floor((ymax + reach - y0) / size))
+                for r in range(int(r0), int(r1) + 1):
+                    for c in range(int(c0), int(c1) + 1):
+                        cell = s * buckets + r * cols + c
+                        if fill:
+                            ids[cursor[cell]] = k
+                            cursor[cell] += 1
+                        else:
+                            offsets[cell + 1] += 1
+        for k in range(count):  # the last cell: every threat
+            if fill:
+                ids[cursor[cells - 1]] = k
+                cursor[cells - 1] += 1
+            else:
+                offsets[cells] += 1
+    return offsets, ids
 
 
 @njit(cache=True, nogil=True)
@@ -153,41 +325,100 @@ def _power(x: float, exponent: float) -> float:
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
+    """Bounds in ``spec.index_ids`` of the threats that can matter to a move from ``node``
+    starting at ``clock`` (:class:`ThreatIndex`)."""
+    s = (clock - spec.slice_t0) / spec.slice_dt
+    cell = spec.slices * spec.buckets
+    if 0.0 <= s < spec.slices:
+        cell = int(s) * spec.buckets + spec.node_bucket[node]
+    return spec.index_offsets[cell], spec.index_offsets[cell + 1]
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _cores_near(cur: int, clock: float, ids: np.ndarray, near: np.ndarray, spec: WalkSpec
+                ) -> int:
+    """Write into ``near`` the threats of ``ids`` with a core (plus uav.radius) that a move
+    from ``cur`` starting at ``clock`` could touch, and return how many: a threat farther from
+    ``cur`` at ``clock`` than its limit plus the longest move plus the distance the fastest
+    threat covers during it cannot."""
+    params = spec.threat_params
+    x, y = spec.xy[cur, 0], spec.xy[cur, 1]
+    travel = spec.step_len.max() + spec.threat_speed * spec.step_dt.max() + _INDEX_SLACK
+    count = 0
+    for k in ids:
+        limit = params[k, P_CORE] + spec.uav_radius
+        if limit <= 0.0:
+            continue
+        px, py = threat_position(k, clock, spec.knot_start, spec.knots, params)
+        if math.hypot(px - x, py - y) <= limit + CORE_MARGIN + travel:
+            near[count] = k
+            count += 1
+    return count
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _enters_core(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
+                 near: np.ndarray, spec: WalkSpec) -> bool:
+    """Whether the move comes within core_radius + uav.radius (+ :data:`CORE_MARGIN`) of any
+    threat of ``near`` (MODEL.md §4: such a move is forbidden)."""
+    params = spec.threat_params
+    for k in near:
+        limit = params[k, P_CORE] + spec.uav_radius
+        if segment_min_distance(x0, y0, t0, x1, y1, t1, k, spec.knot_start, spec.knots,
+                                params) <= limit + CORE_MARGIN:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
-                        visited: np.ndarray, tau: np.ndarray, spec: WalkSpec) -> float:
+                        near: np.ndarray, visited: np.ndarray, stamp: int, tau: np.ndarray,
+                        spec: WalkSpec) -> float:
     """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum.
 
-    η_ij = 1 / (ε + move_weight·d_ij + λ_T d_ij c_mob(mid_ij, t_mid) + node_cost[j]). With
-    move_weight = λ_T = 0 it depends on j alone and ``eta_beta[j]`` holds η_j^β precomputed:
-    the classic η_j = 1/‖j − D‖ of MODEL §7; otherwise it is the APF heuristic of MODEL §8.
-    Moves of one parity of :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a duration, so
-    the threats are placed once per parity in ``threats`` (2 × n × 3 work space).
+    With g_ij = move_weight·d_ij + λ_T d_ij c_mob(mid_ij, t_mid) + node_cost[j], η_ij =
+    1 / (ε + g_ij): with move_weight = λ_T = 0 it depends on j alone and ``eta_beta[j]`` holds
+    η_j^β precomputed, the classic η_j = 1/‖j − D‖ of MODEL §7; otherwise it is the APF
+    heuristic of MODEL §8. With ``detour_unit`` u > 0 it is the detour form
+    η_ij = 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost still to
+    go, in units u of one step's cost, which tells good moves from bad ones as sharply far from
+    the goal as near it.
+    Only the threats the :class:`ThreatIndex` lists for this node and clock are placed and
+    checked. Moves of one parity of :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a
+    duration, so the threats are placed once per parity in ``threats`` (2 × n × 3 work space).
     """
     xy, step_len, step_dt = spec.xy, spec.step_len, spec.step_dt
+    lo, hi = _threat_cell(cur, clock, spec)
+    ids = spec.index_ids[lo:hi]
     dynamic = spec.move_weight > 0.0 or spec.lambda_t > 0.0
-    if spec.lambda_t > 0.0:  # threats at the middle of an axis (0) and a diagonal (1) move
+    field = spec.lambda_t > 0.0 and hi > lo
+    if field:  # threats at the middle of an axis (0) and a diagonal (1) move
         for parity in range(2):
-            threat_states_at(clock + 0.5 * step_dt[parity], spec.knot_start, spec.knots,
-                             spec.threat_params, threats[parity])
+            threat_states_at(clock + 0.5 * step_dt[parity], ids, hi - lo, spec.knot_start,
+                             spec.knots, spec.threat_params, threats[parity])
+    cores = _cores_near(cur, clock, ids, near, spec) if spec.check_cores and hi > lo else 0
     total = 0.0
     for d in range(8):
         weights[d] = 0.0
         j = spec.neighbors[cur, d]
-        if j < 0 or visited[j]:
+        if j < 0 or visited[j] == stamp:
             continue
-        t_next = clock + step_dt[d]
-        if spec.check_cores and first_core_entered(
-                xy[cur, 0], xy[cur, 1], clock, xy[j, 0], xy[j, 1], t_next, spec.uav_radius,
-                CORE_MARGIN, spec.knot_start, spec.knots, spec.threat_params) >= 0:
+        if cores and _enters_core(xy[cur, 0], xy[cur, 1], clock, xy[j, 0], xy[j, 1],
+                                  clock + step_dt[d], near[:cores], spec):
             continue
         if dynamic:
             g = spec.move_weight * step_len[d] + spec.node_cost[j]
-            if spec.lambda_t > 0.0:
+            if field:
                 fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
-                                           0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1],
-                                           spec.threat_params)
+                                           0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1], ids,
+                                           hi - lo, spec.threat_params)
                 g += spec.lambda_t * step_len[d] * math.hypot(fx, fy)
-            eta_b = _power(1.0 / (spec.eps + g), spec.beta)
+            if spec.detour_unit > 0.0:
+                g = max(0.0, g - spec.node_cost[cur]) / spec.detour_unit
+                eta_b = _power(1.0 / (1.0 + g), spec.beta)
+            else:
+                eta_b = _power(1.0 / (spec.eps + g), spec.beta)
         else:
             eta_b = spec.eta_beta[j]
         t = tau[cur, d]
@@ -212,6 +443,27 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
 
 
 @njit(cache=True, nogil=True)
+def _move_threat_cost(node: int, x0: float, y0: float, t0: float, x1: float, y1: float,
+                      t1: float, spec: WalkSpec) -> float:
+    """I_T(i) of eq. 9 for a lattice move from ``node``, summed over the threats the
+    :class:`ThreatIndex` lists for it that are within reach at its start (R_k plus the move
+    plus the fastest threat's travel during it): the same value as the evaluator's
+    ``subpath_threat_cost``, since every threat left out adds exactly 0."""
+    lo, hi = _threat_cell(node, t0, spec)
+    length = math.hypot(x1 - x0, y1 - y0)
+    travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
+    params = spec.threat_params
+    total = 0.0
+    for k in spec.index_ids[lo:hi]:
+        px, py = threat_position(k, t0, spec.knot_start, spec.knots, params)
+        reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
+        if math.hypot(px - x0, py - y0) <= reach:
+            total += subpath_threat_term(k, x0, y0, t0, x1, y1, t1, spec.knot_start,
+                                         spec.knots, params)
+    return length * total
+
+
+@njit(cache=True, nogil=True)
 def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
                ) -> tuple[float, float]:
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
@@ -232,8 +484,7 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
     for i in range(n - 1):
         d = moves[i]
         x1, y1 = xy[path[i + 1], 0], xy[path[i + 1], 1]
-        threat += subpath_threat_cost(x0, y0, clock, x1, y1, clock + step_dt[d], knot_start,
-                                      knots, params)
+        threat += _move_threat_cost(path[i], x0, y0, clock, x1, y1, clock + step_dt[d], spec)
         length += step_len[d]
         clock += step_dt[d]
         x0, y0 = x1, y1
@@ -261,20 +512,21 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     or uses ``max_steps`` moves (Step 3); its path, status and length go to ``st``."""
     state = st.seeds[a:a + 1]
     weights = st.scratch[a]
-    seen = st.visited[a]
+    seen = st.visited[numba.get_thread_id()]
     paths, moves = st.paths[a], st.moves[a]
+    stamp = st.counters[2] * st.seeds.shape[0] + a + 1
     cur = spec.start_node
     clock = spec.t_start
     n = 1
     paths[0] = cur
-    seen[cur] = True
+    seen[cur] = stamp
     taken = 0
     status = ANT_STEP_LIMIT
     while taken < spec.max_steps:
         if cur == spec.goal_node:
             break
-        total = _transition_weights(cur, clock, weights, st.threat_scratch[a], seen, st.tau,
-                                    spec)
+        total = _transition_weights(cur, clock, weights, st.threat_scratch[a], st.near[a],
+                                    seen, stamp, st.tau, spec)
         taken += 1
         if total <= 0.0:
             if not spec.backtrack or n == 1:
@@ -290,7 +542,7 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
         paths[n] = j
         n += 1
         clock += spec.step_dt[d]
-        seen[j] = True
+        seen[j] = stamp
         cur = j
     if cur == spec.goal_node:
         status = ANT_SUCCESS
@@ -304,7 +556,6 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
             st.length[a], st.cost[a] = _path_cost(paths, moves, n, spec)
         else:
             st.length[a] = _path_length(paths, moves, n, spec)
-    seen[:] = False
 
 
 @njit(cache=True, parallel=True)
@@ -312,8 +563,9 @@ def walk_colony(spec: WalkSpec, st: ColonyState) -> None:
     """One iteration's walks, one ant per prange index (eqs. 11–13).
 
     Each ant draws from its own SplitMix64 state ``st.seeds[a]``, so the outcome does not
-    depend on the number of threads.
+    depend on the number of threads. Each walk's own stamp clears its tabu list.
     """
+    st.counters[2] += 1
     for a in prange(st.seeds.shape[0]):
         _walk_ant(a, spec, st)
 
@@ -324,19 +576,29 @@ def deposit(tau: np.ndarray, rho: float, q: float, paths: np.ndarray, moves: np.
             elite_nodes: np.ndarray, elite_moves: np.ndarray, elite_count: int,
             elite_amount: float) -> None:
     """τ ← (1 − ρ) τ + Σ_t Δτ^t with Δτ^t = Q / quality_t on the edges of each successful ant
-    (eqs. 14–15; quality is the length L_t, or the total cost I_t for ACO + APF), plus
+    (eqs. 14–15; quality is the length L_t, or the total cost I_t for ACO + APF, floored at
+    :data:`MIN_QUALITY` so that a path of no cost still deposits a finite amount), plus
     ``elite_amount`` on the first ``elite_count`` nodes' edges of the best-so-far path (the
     Elitist Ant System; 0 = off)."""
     tau *= 1.0 - rho
     for a in range(paths.shape[0]):
         if status[a] != ANT_SUCCESS:
             continue
-        amount = q / quality[a]
+        amount = q / max(quality[a], MIN_QUALITY)
         for i in range(lengths[a] - 1):
             tau[paths[a, i], moves[a, i]] += amount
     if elite_amount > 0.0:
         for i in range(elite_count - 1):
             tau[elite_nodes[i], elite_moves[i]] += elite_amount
+
+
+@njit(cache=True)
+def bound_pheromone(tau: np.ndarray, tau_max: float, ratio: float) -> None:
+    """Clamp τ into [τ_max / ratio, τ_max] (the MAX–MIN Ant System, Stützle and Hoos 2000)."""
+    tau_min = tau_max / ratio
+    flat = tau.reshape(-1)
+    for i in range(flat.shape[0]):
+        flat[i] = min(max(flat[i], tau_min), tau_max)
 
 
 @njit(cache=True)
@@ -386,9 +648,14 @@ def run_iterations(spec: WalkSpec, st: ColonyState, count: int, history: np.ndar
         history[it, 3] = successes / ants
         history[it, 4] = dead / ants
         quality = st.cost if spec.optimise_cost else st.length
-        elite = spec.elitist * spec.q / st.best[BEST_KEY] if st.best[BEST_NODES] > 0 else 0.0
+        found = st.best[BEST_NODES] > 0
+        best_key = max(st.best[BEST_KEY], MIN_QUALITY)
+        elite = spec.elitist * spec.q / best_key if found else 0.0
         deposit(st.tau, spec.rho, spec.q, st.paths, st.moves, st.lengths, st.status, quality,
                 st.best_nodes, st.best_moves, int(st.best[BEST_NODES]), elite)
+        if spec.tau_ratio > 0.0 and found:
+            bound_pheromone(st.tau, (1.0 + spec.elitist) * spec.q / (spec.rho * best_key),
+                            spec.tau_ratio)
         if spec.stagnation > 0 and st.counters[1] >= spec.stagnation:
             return it + 1
     return count
