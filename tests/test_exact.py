@@ -7,15 +7,19 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
 
-from conftest import MOVINGAI, make_scenario
-from uavplan import ScenarioError, Status, bundled_scenario, bundled_scenarios, load_scenario
+from conftest import MOVINGAI, make_scenario, random_scenarios
+from dense_optimal import dense_optimum
+from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.evaluate import evaluate
+from uavplan.generate import generate_scenario
 from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.occupancy import read_movingai_scen
-from uavplan.planners import get_planner
+from uavplan.planners import exact, get_planner
 from uavplan.planners.base import lattice_path
 from uavplan.planners.exact_kernels import astar_lattice
+from uavplan.result import Result
 from uavplan.scenario import scenario_from_dict
 
 MAPS = ["arena", "den520d", "Boston_0_256", "8room_000", "maze512-1-0", "random512-20-0"]
@@ -70,22 +74,100 @@ def _brute_force(scenario, frame: str, horizon: int) -> float:
     return best
 
 
-@pytest.mark.parametrize(("frame", "time_model"),
-                         list(itertools.product(["aligned", "map"], ["step", "distance"])))
-def test_optimal_equals_brute_force_on_tiny_grids(frame, time_model) -> None:
-    scenario = make_scenario(
+def _tiny_scenario(frame: str, time_model: str, fuel_weight: float = 1.0):
+    return make_scenario(
         map={"xmin": 0.0, "xmax": 3.0, "ymin": 0.0, "ymax": 2.0}, start=[0.5, 0.5],
         goal=[2.5, 1.5], grid={"resolution": 1.0, "frame": frame}, time_model=time_model,
+        costs={"fuel_weight": fuel_weight},
         static_threats=[{"center": [1.5, 0.2], "radius": 0.25}],
         mobile_threats=[{"center": [1.5, 1.9], "velocity": [0.0, -0.6], "radius": 1.2,
                          "core_radius": 0.2, "weight": 3.0}])
+
+
+def _optimum_and_dense(scenario, **params) -> tuple[Result, float]:
+    """``optimal``'s result and the dense oracle's optimum of the same problem."""
+    planner = get_planner("optimal", **params)
+    return planner.plan(scenario), dense_optimum(planner.problem(scenario).spec)
+
+
+@pytest.mark.parametrize(("frame", "time_model", "fuel_weight"),
+                         [(*case, 1.0) for case in itertools.product(["aligned", "map"],
+                                                                     ["step", "distance"])]
+                         + [("aligned", "distance", 0.0)])
+def test_optimal_equals_brute_force_on_tiny_grids(frame, time_model, fuel_weight) -> None:
+    scenario = _tiny_scenario(frame, time_model, fuel_weight)
     horizon = 6
-    result = get_planner("optimal", frame=frame, max_steps=horizon,
-                         time_resolution=1e-3).plan(scenario)
+    result, dense = _optimum_and_dense(scenario, frame=frame, max_steps=horizon,
+                                       time_resolution=1e-3)
     truth = _brute_force(scenario, frame, horizon)
     assert result.ok and math.isfinite(truth)
     assert result.metrics.total_cost == pytest.approx(truth, rel=1e-9)
+    assert dense == pytest.approx(truth, rel=1e-9)
     assert result.stats["search_cost"] == pytest.approx(result.metrics.total_cost, rel=1e-9)
+    assert result.stats["bound"] == result.stats["search_cost"]
+
+
+@pytest.mark.parametrize("frame", ["aligned", "map"])
+@pytest.mark.parametrize("name", bundled_scenarios())
+def test_optimal_equals_the_dense_search_on_the_bundled_scenarios(name, frame) -> None:
+    scenario = load_scenario(bundled_scenario(name))
+    result, dense = _optimum_and_dense(scenario, frame=frame)
+    assert result.ok
+    assert result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
+    # it stores under 1 % of the time-expanded lattice the dense search allocates
+    problem = get_planner("optimal", frame=frame).problem(scenario)
+    assert 100 * result.stats["stored_states"] < problem.lattice.size * problem.spec.buckets
+
+
+@settings(max_examples=20, deadline=None, derandomize=True)
+@given(random_scenarios())
+def test_optimal_equals_the_dense_search_on_random_scenarios(scenario) -> None:
+    planner = get_planner("optimal")
+    problem = planner.problem(scenario)
+    assume(not isinstance(problem, Result))
+    result = planner.plan(scenario)
+    dense = dense_optimum(problem.spec)
+    if math.isfinite(dense):
+        assert result.ok and result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
+    else:
+        assert result.status is Status.UNREACHABLE
+
+
+def _generated_scenario(seed: int):
+    """A generated 10 m scenario (threats crossing the start–goal line when the UAV passes),
+    with cores, cycling through frames, time models and fuel weights."""
+    scenario = generate_scenario(np.random.default_rng(seed), f"generated-{seed}", size=10.0,
+                                 n_static=4, n_mobile=3, resolution=0.7)
+    return scenario.model_copy(update={
+        "grid": scenario.grid.model_copy(update={"frame": ("aligned", "map")[seed % 2]}),
+        "time_model": ("distance", "step")[seed // 2 % 2],
+        "costs": scenario.costs.model_copy(update={"fuel_weight": (1.0, 0.3)[seed // 4 % 2]}),
+        "mobile_threats": [t.model_copy(update={"core_radius": 0.3})
+                           for t in scenario.mobile_threats]})
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_optimal_equals_the_dense_search_on_generated_scenarios(seed) -> None:
+    result, dense = _optimum_and_dense(_generated_scenario(seed))
+    assert result.ok and result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
+
+
+def test_optimal_equals_the_dense_search_with_trajectories_and_growing_threats() -> None:
+    scenario = make_scenario(mobile_threats=[
+        {"trajectory": [[0.0, 8.0, 2.0], [4.0, 4.0, 3.0], [9.0, 5.0, 8.0]], "radius": 1.5,
+         "core_radius": 0.4, "weight": 2.0},
+        {"center": [2.0, 7.0], "velocity": [0.4, -0.3], "radius": 0.5, "radius_rate": 0.2}])
+    result, dense = _optimum_and_dense(scenario)
+    assert result.ok and result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
+
+
+def test_growing_storage_keeps_the_optimum(monkeypatch) -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    expected = get_planner("optimal").plan(scenario)
+    monkeypatch.setattr(exact, "_INITIAL_STATES", 16)
+    grown = get_planner("optimal").plan(scenario)
+    assert grown.metrics.total_cost == expected.metrics.total_cost
+    assert grown.stats["stored_states"] == expected.stats["stored_states"] > 16
 
 
 def test_optimal_is_a_floor_for_the_colony_planners() -> None:
@@ -119,10 +201,37 @@ def test_statuses_of_the_exact_planners() -> None:
             Status.UNREACHABLE)
 
 
-def test_optimal_refuses_a_huge_state_space_up_front() -> None:
+def _lower_bound_checks(result: Result, optimum: float, shortest: float) -> None:
+    """A stopped search's bound lies between w_F × the shortest path (w_F = 1 here) and the
+    optimum, and the message states it."""
+    bound = result.stats["bound"]
+    assert shortest - 1e-9 <= bound <= optimum + 1e-9
+    assert f"{bound:.6g}" in result.message
+
+
+def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    with pytest.raises(ScenarioError, match=r"max_states: .* states \(about"):
-        get_planner("optimal", max_states=1000).plan(scenario)
+    full = get_planner("optimal").plan(scenario)
+    shortest = get_planner("astar").plan(scenario).metrics.length
+    assert full.stats["stored_states"] > 1000 and full.stats["expanded"] > exact._FIRST_CHUNK
+
+    capped = get_planner("optimal", max_states=1000).plan(scenario)
+    assert capped.status is Status.MEMORY_LIMIT and "max_states" in capped.message
+    assert capped.stats["stored_states"] <= 1000
+    _lower_bound_checks(capped, full.metrics.total_cost, shortest)
+
+    timed = get_planner("optimal").plan(scenario, time_limit=0.0)
+    assert timed.status is Status.TIMEOUT and timed.path is None
+    # stopped before the first expansion: the bound is the heuristic at the start
+    assert timed.stats["bound"] == pytest.approx(shortest, rel=1e-6)
+
+    def interrupt(info) -> None:
+        raise KeyboardInterrupt
+
+    cancelled = get_planner("optimal").plan(scenario, callback=interrupt)
+    assert cancelled.status is Status.CANCELLED and cancelled.stats["chunks"] == 1
+    _lower_bound_checks(cancelled, full.metrics.total_cost, shortest)
+    assert cancelled.stats["bound"] > timed.stats["bound"]
 
 
 def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:

@@ -24,6 +24,8 @@ class Status(StrEnum):
 
     ``NOT_FOUND``: a stochastic search used its budget without finding a path although the
     goal is reachable on its lattice (``UNREACHABLE`` says that no path exists there).
+    ``MEMORY_LIMIT``: an exact search reached its cap on stored states before it proved the
+    optimum.
     """
 
     SUCCESS = "success"
@@ -34,6 +36,7 @@ class Status(StrEnum):
     CANCELLED = "cancelled"
     INFEASIBLE = "infeasible"
     NOT_FOUND = "not_found"
+    MEMORY_LIMIT = "memory_limit"
 
 
 @dataclass(frozen=True)

@@ -1,33 +1,68 @@
 """Compiled exact searches: A* on the lattice and A* on the time-expanded lattice (MODEL.md §9).
 
-Both use one binary heap keyed by (f, h): lowest f first, ties to the lower h (the deeper
-label), with lazy deletion of stale entries.
+Both use one binary heap keyed by (f, tie), lowest f first and then the lower tie, with lazy
+deletion of stale entries: the lattice A* ties on h, the space-time search on −g (both prefer
+the deeper label).
+
+The space-time search stores only the states it reaches. A state (node, time bucket) is a row
+of flat arrays (:class:`SpaceTimeState`), found through an open-addressing hash table of its key
+``node × buckets + bucket``, so memory grows with the search and not with nodes × buckets. It
+runs in chunks of expansions (:func:`space_time_chunk`): between chunks the caller watches the
+clock, calls back, takes a KeyboardInterrupt and grows the arrays when a chunk reports them full
+(:func:`grow_space_time_state`).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from uavplan.evaluate import subpath_threat_cost
 from uavplan.planners.kernels import CORE_MARGIN
-from uavplan.threats import first_core_entered
+from uavplan.threats import P_CORE, first_core_entered, threat_position, threat_radius
 
-__all__ = ["astar_lattice", "octile_heuristic", "space_time_astar"]
+__all__ = [
+    "EXHAUSTED",
+    "EXPANDED",
+    "FOUND",
+    "FULL",
+    "HEAP_SIZE",
+    "INCUMBENT",
+    "PAUSED",
+    "STATE_LIMIT",
+    "STORED",
+    "SpaceTimeSpec",
+    "SpaceTimeState",
+    "astar_lattice",
+    "begin_space_time_search",
+    "grow_space_time_state",
+    "move_cost",
+    "new_space_time_state",
+    "octile_heuristic",
+    "open_bound",
+    "resized",
+    "sift_down",
+    "sift_up",
+    "space_time_chunk",
+    "space_time_nodes",
+]
 
 
 @njit(cache=True)
-def _grow(array: np.ndarray) -> np.ndarray:
-    bigger = np.empty(2 * array.shape[0], dtype=array.dtype)
-    bigger[: array.shape[0]] = array
+def resized(array: np.ndarray, size: int, used: int) -> np.ndarray:
+    """A new array of ``size`` elements holding the first ``used`` of ``array``."""
+    bigger = np.empty(size, dtype=array.dtype)
+    bigger[:used] = array[:used]
     return bigger
 
 
 @njit(cache=True, inline="always")
-def _sift_up(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, i: int, key: float,
+def sift_up(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, i: int, key: float,
              tie: float, item: int) -> None:
+    """Place (key, tie, item) at heap slot ``i`` (the new last slot) and move it up."""
     while i > 0:
         parent = (i - 1) >> 1
         if keys[parent] < key or (keys[parent] == key and ties[parent] <= tie):
@@ -42,7 +77,9 @@ def _sift_up(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, i: int, key:
 
 
 @njit(cache=True, inline="always")
-def _sift_down(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, size: int) -> None:
+def sift_down(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, size: int) -> None:
+    """After the top was taken, move the entry at slot ``size`` (the old last) down from the top
+    of a heap of ``size`` entries."""
     key, tie, item = keys[size], ties[size], items[size]
     i = 0
     while True:
@@ -96,7 +133,7 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
         node = items[0]
         size -= 1
         if size > 0:
-            _sift_down(keys, ties, items, size)
+            sift_down(keys, ties, items, size)
         if closed[node]:
             continue
         closed[node] = True
@@ -113,8 +150,10 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
                 parent[j] = node
                 h = octile_heuristic(j, goal, ncols, spacing)
                 if size == keys.shape[0]:
-                    keys, ties, items = _grow(keys), _grow(ties), _grow(items)
-                _sift_up(keys, ties, items, size, cost + h, h, j)
+                    keys, ties, items = (resized(keys, 2 * size, size),
+                                         resized(ties, 2 * size, size),
+                                         resized(items, 2 * size, size))
+                sift_up(keys, ties, items, size, cost + h, h, j)
                 size += 1
     if not closed[goal]:
         return np.inf, np.zeros(0, dtype=np.int64), expanded
@@ -131,10 +170,12 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
     return g[goal], path, expanded
 
 
+
+
 @njit(cache=True, inline="always")
-def _move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-               fuel_weight: float, check_cores: bool, uav_radius: float, knot_start: np.ndarray,
-               knots: np.ndarray, params: np.ndarray) -> float:
+def move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
+              fuel_weight: float, check_cores: bool, uav_radius: float, knot_start: np.ndarray,
+              knots: np.ndarray, params: np.ndarray) -> float:
     """I_T + I_F of one straight move at its times (eqs. 8–10), inf when it enters a core."""
     if check_cores and first_core_entered(x0, y0, t0, x1, y1, t1, uav_radius, CORE_MARGIN,
                                           knot_start, knots, params) >= 0:
@@ -143,111 +184,310 @@ def _move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
             + subpath_threat_cost(x0, y0, t0, x1, y1, t1, knot_start, knots, params))
 
 
-@njit(cache=True)
-def space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.ndarray,
-                     start_node: int, goal_node: int, start: np.ndarray, goal: np.ndarray,
-                     t_origin: float, t_start: float, t_goal: float, fuel_weight: float,
-                     check_cores: bool,
-                     uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
-                     params: np.ndarray, bucket: float, buckets: int
-                     ) -> tuple[float, np.ndarray, int]:
-    """Minimum total cost I (eq. 8) from S to D over the time-expanded lattice.
+#: What :func:`space_time_chunk` returns: the optimum is on top of the heap; the heap ran empty
+#: (no path within the horizon); the expansion budget is used up; the arrays must grow first;
+#: the next expansion could store more than ``max_states`` states.
+FOUND, EXHAUSTED, PAUSED, FULL, STATE_LIMIT = range(5)
+#: Slots of :attr:`SpaceTimeState.counters`.
+STORED, HEAP_SIZE, EXPANDED, INCUMBENT = range(4)
+#: Hash table slots per state of capacity (load factor at most 1/2).
+SLOTS_PER_STATE = 2
 
-    The UAV leaves S at ``t_origin`` and reaches the start node at ``t_start``. A state is
-    (node, time bucket), bucket = round((t − t_start) / ``bucket``) < ``buckets``;
-    each state keeps the exact time of its best label. With durations that are multiples of
-    ``bucket`` (``time_model: step``) the search is exact. The heuristic w_F ‖j − D‖ is
-    admissible and consistent. Reaching D is a terminal label: the goal connector's cost is
-    added before it enters the heap, so the first terminal popped is optimal.
 
-    Returns (cost, node path, states expanded); cost inf and an empty path when no path exists
-    within the horizon.
+class SpaceTimeSpec(NamedTuple):
+    """The time-expanded problem, fixed for one search (MODEL.md §9).
+
+    ``cost_to_go`` is the heuristic per node (inf where the goal cannot be reached);
+    ``threat_speed``, ``move_reach`` and ``move_time`` bound how far a threat and the UAV get
+    during one lattice move, so an expansion far from every threat skips the threat terms
+    (they are exactly zero there).
     """
-    n = neighbors.shape[0]
-    states = n * buckets
-    g = np.full(states, np.inf)
-    label_t = np.zeros(states)
-    parent = np.full(states, -1, dtype=np.int64)
-    closed = np.zeros(states, dtype=np.bool_)
-    keys = np.empty(4096)
-    ties = np.empty(4096)
-    items = np.empty(4096, dtype=np.int64)
-    sx, sy = start[0], start[1]
-    first = start_node * buckets
-    g[first] = (_move_cost(sx, sy, t_origin, xy[start_node, 0], xy[start_node, 1], t_start,
-                           fuel_weight, check_cores, uav_radius, knot_start, knots, params)
-                if t_start > t_origin else 0.0)
-    if not np.isfinite(g[first]):
-        return np.inf, np.zeros(0, dtype=np.int64), 0
-    label_t[first] = t_start
-    h0 = fuel_weight * math.hypot(xy[start_node, 0] - goal[0], xy[start_node, 1] - goal[1])
-    keys[0], ties[0], items[0] = g[first] + h0, h0, first
-    size = 1
-    expanded = 0
-    best_terminal = np.inf
-    terminal = -1
-    while size > 0:
-        item = items[0]
-        key = keys[0]
-        size -= 1
-        if size > 0:
-            _sift_down(keys, ties, items, size)
-        if item >= states:  # a terminal label: state item − states reached D
-            terminal = item - states
-            best_terminal = key
-            break
-        if closed[item]:
+
+    neighbors: np.ndarray
+    xy: np.ndarray
+    step_dt: np.ndarray
+    cost_to_go: np.ndarray
+    start_node: int
+    goal_node: int
+    start: np.ndarray
+    goal: np.ndarray
+    t_origin: float
+    t_start: float
+    t_goal: float
+    fuel_weight: float
+    check_cores: bool
+    uav_radius: float
+    knot_start: np.ndarray
+    knots: np.ndarray
+    threat_params: np.ndarray
+    threat_speed: np.ndarray
+    move_reach: float
+    move_time: float
+    bucket: float
+    buckets: int
+    max_states: int
+
+
+class SpaceTimeState(NamedTuple):
+    """The stored states and the open list of one search.
+
+    State ``s`` is (node, bucket) = divmod(``key[s]``, buckets) with its best cost ``g``, the
+    exact ``time`` of that label, its ``parent`` state (−1 for the first) and ``closed`` flag.
+    ``table`` maps a key's hash slot to its state (−1 empty; linear probing, size a power of
+    two). Heap items are states, or −1 − s for the terminal label of goal state s.
+    ``counters`` holds [stored states, heap entries, expansions, incumbent state (−1: none)],
+    ``incumbent`` the cost of the best terminal label pushed so far.
+    """
+
+    key: np.ndarray
+    g: np.ndarray
+    time: np.ndarray
+    parent: np.ndarray
+    closed: np.ndarray
+    table: np.ndarray
+    heap_f: np.ndarray
+    heap_tie: np.ndarray
+    heap_item: np.ndarray
+    counters: np.ndarray
+    incumbent: np.ndarray
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the arrays."""
+        return sum(array.nbytes for array in self)
+
+
+def new_space_time_state(capacity: int, heap_capacity: int) -> SpaceTimeState:
+    """Empty storage for ``capacity`` states and ``heap_capacity`` open-list entries."""
+    return SpaceTimeState(
+        key=np.empty(capacity, dtype=np.int64), g=np.empty(capacity), time=np.empty(capacity),
+        parent=np.empty(capacity, dtype=np.int32), closed=np.empty(capacity, dtype=np.bool_),
+        table=np.full(_table_slots(capacity), -1, dtype=np.int32),
+        heap_f=np.empty(heap_capacity), heap_tie=np.empty(heap_capacity),
+        heap_item=np.empty(heap_capacity, dtype=np.int32),
+        counters=np.array([0, 0, 0, -1], dtype=np.int64), incumbent=np.array([np.inf]))
+
+
+def _table_slots(capacity: int) -> int:
+    return 1 << max(4, math.ceil(math.log2(SLOTS_PER_STATE * capacity)))
+
+
+def grow_space_time_state(state: SpaceTimeState, spec: SpaceTimeSpec) -> SpaceTimeState:
+    """``state`` with room for twice its states (at most ``spec.max_states``) and twice its
+    heap entries, whichever :func:`space_time_chunk` found short; the table is rebuilt."""
+    stored, heap_size = int(state.counters[STORED]), int(state.counters[HEAP_SIZE])
+    capacity, heap_capacity = state.key.shape[0], state.heap_f.shape[0]
+    if stored + 8 > capacity:
+        capacity = min(2 * capacity, spec.max_states)
+        key = resized(state.key, capacity, stored)
+        state = state._replace(key=key, g=resized(state.g, capacity, stored),
+                               time=resized(state.time, capacity, stored),
+                               parent=resized(state.parent, capacity, stored),
+                               closed=resized(state.closed, capacity, stored),
+                               table=_rebuilt_table(key, stored, _table_slots(capacity)))
+    if heap_size + 9 > heap_capacity:
+        heap_capacity *= 2
+        state = state._replace(heap_f=resized(state.heap_f, heap_capacity, heap_size),
+                               heap_tie=resized(state.heap_tie, heap_capacity, heap_size),
+                               heap_item=resized(state.heap_item, heap_capacity, heap_size))
+    return state
+
+
+@njit(cache=True, inline="always")
+def _hash_slot(key: int, mask: int) -> int:
+    mixed = np.uint64(key) * np.uint64(0x9E3779B97F4A7C15)
+    mixed ^= mixed >> np.uint64(31)
+    return np.int64(mixed & np.uint64(mask))
+
+
+@njit(cache=True, inline="always")
+def _find(table: np.ndarray, keys: np.ndarray, key: int) -> int:
+    """The state with ``key``, or −1 − (the empty slot where it would go)."""
+    mask = table.shape[0] - 1
+    slot = _hash_slot(key, mask)
+    while True:
+        state = table[slot]
+        if state < 0:
+            return -1 - slot
+        if keys[state] == key:
+            return state
+        slot = (slot + 1) & mask
+
+
+@njit(cache=True)
+def _rebuilt_table(keys: np.ndarray, count: int, slots: int) -> np.ndarray:
+    table = np.full(slots, -1, dtype=np.int32)
+    for state in range(count):
+        table[-1 - _find(table, keys, keys[state])] = state
+    return table
+
+
+@njit(cache=True, inline="always")
+def _push(st: SpaceTimeState, f: float, tie: float, item: int) -> None:
+    size = st.counters[HEAP_SIZE]
+    sift_up(st.heap_f, st.heap_tie, st.heap_item, size, f, tie, item)
+    st.counters[HEAP_SIZE] = size + 1
+
+
+@njit(cache=True, inline="always")
+def _pop(st: SpaceTimeState) -> None:
+    size = st.counters[HEAP_SIZE] - 1
+    st.counters[HEAP_SIZE] = size
+    if size > 0:
+        sift_down(st.heap_f, st.heap_tie, st.heap_item, size)
+
+
+@njit(cache=True)
+def _store(st: SpaceTimeState, slot: int, key: int, g: float, t: float, parent: int) -> int:
+    """A new open state in the empty table ``slot``; returns its index."""
+    state = st.counters[STORED]
+    st.key[state] = key
+    st.g[state] = g
+    st.time[state] = t
+    st.parent[state] = parent
+    st.closed[state] = False
+    st.table[slot] = state
+    st.counters[STORED] = state + 1
+    return state
+
+
+@njit(cache=True)
+def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
+    """Store and open the first state: the start node at bucket 0, reached at ``t_start``
+    after the start connector. False when that connector enters a core."""
+    node = spec.start_node
+    x, y = spec.xy[node, 0], spec.xy[node, 1]
+    g = (move_cost(spec.start[0], spec.start[1], spec.t_origin, x, y, spec.t_start,
+                   spec.fuel_weight, spec.check_cores, spec.uav_radius, spec.knot_start,
+                   spec.knots, spec.threat_params)
+         if spec.t_start > spec.t_origin else 0.0)
+    if not np.isfinite(g):
+        return False
+    key = node * spec.buckets
+    state = _store(st, -1 - _find(st.table, st.key, key), key, g, spec.t_start, -1)
+    _push(st, g + spec.cost_to_go[node], -g, state)
+    return True
+
+
+@njit(cache=True)
+def _threats_near(spec: SpaceTimeSpec, x: float, y: float, t: float) -> bool:
+    """False when no move from (x, y) at ``t`` can reach a threat's influence or core: its
+    cost terms are then exactly zero and no core is entered (MODEL.md §4–5)."""
+    params = spec.threat_params
+    for k in range(params.shape[0]):
+        px, py = threat_position(k, t, spec.knot_start, spec.knots, params)
+        radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
+                     params[k, P_CORE] + spec.uav_radius + CORE_MARGIN)
+        reach = radius + spec.move_reach + spec.threat_speed[k] * spec.move_time
+        if math.hypot(x - px, y - py) <= reach * (1.0 + 1e-9) + 1e-9:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
+    """Close ``state``, push its terminal label if it is the goal node, and relax its moves."""
+    st.closed[state] = True
+    st.counters[EXPANDED] += 1
+    buckets = spec.buckets
+    node = st.key[state] // buckets
+    k = st.key[state] - node * buckets
+    t0, g0 = st.time[state], st.g[state]
+    x0, y0 = spec.xy[node, 0], spec.xy[node, 1]
+    params = spec.threat_params
+    if node == spec.goal_node:
+        end = g0 + (move_cost(x0, y0, t0, spec.goal[0], spec.goal[1], t0 + spec.t_goal,
+                              spec.fuel_weight, spec.check_cores, spec.uav_radius,
+                              spec.knot_start, spec.knots, params)
+                    if spec.t_goal > 0.0 else 0.0)
+        if np.isfinite(end):
+            _push(st, end, -np.inf, -1 - state)
+            if end < st.incumbent[0]:
+                st.incumbent[0] = end
+                st.counters[INCUMBENT] = state
+    near = _threats_near(spec, x0, y0, t0)
+    for d in range(8):
+        j = spec.neighbors[node, d]
+        if j < 0 or not np.isfinite(spec.cost_to_go[j]):
             continue
-        closed[item] = True
-        expanded += 1
-        node = item // buckets
-        k = item % buckets
-        t0 = label_t[item]
-        x0, y0 = xy[node, 0], xy[node, 1]
-        if node == goal_node:
-            end = g[item] + (_move_cost(x0, y0, t0, goal[0], goal[1], t0 + t_goal, fuel_weight,
-                                        check_cores, uav_radius, knot_start, knots, params)
-                             if t_goal > 0.0 else 0.0)
-            if np.isfinite(end):
-                if size == keys.shape[0]:
-                    keys, ties, items = _grow(keys), _grow(ties), _grow(items)
-                _sift_up(keys, ties, items, size, end, -1.0, states + item)
-                size += 1
-        for d in range(8):
-            j = neighbors[node, d]
-            if j < 0:
+        t1 = t0 + spec.step_dt[d]
+        k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
+        if k1 >= buckets:
+            continue
+        key = j * buckets + k1
+        found = _find(st.table, st.key, key)
+        if found >= 0 and st.closed[found]:
+            continue
+        x1, y1 = spec.xy[j, 0], spec.xy[j, 1]
+        cost = g0 + (move_cost(x0, y0, t0, x1, y1, t1, spec.fuel_weight, spec.check_cores,
+                               spec.uav_radius, spec.knot_start, spec.knots, params)
+                     if near else spec.fuel_weight * math.hypot(x1 - x0, y1 - y0))
+        if found < 0:
+            if not np.isfinite(cost):
                 continue
-            t1 = t0 + step_dt[d]
-            k1 = round((t1 - t_start) / bucket)
-            if k1 >= buckets:
-                continue
-            k1 = max(k1, k + 1)
-            if k1 >= buckets:
-                continue
-            target = j * buckets + k1
-            if closed[target]:
-                continue
-            cost = g[item] + _move_cost(x0, y0, t0, xy[j, 0], xy[j, 1], t1, fuel_weight,
-                                        check_cores, uav_radius, knot_start, knots, params)
-            if cost < g[target]:
-                g[target] = cost
-                label_t[target] = t1
-                parent[target] = item
-                h = fuel_weight * math.hypot(xy[j, 0] - goal[0], xy[j, 1] - goal[1])
-                if size == keys.shape[0]:
-                    keys, ties, items = _grow(keys), _grow(ties), _grow(items)
-                _sift_up(keys, ties, items, size, cost + h, h, target)
-                size += 1
-    if terminal < 0:
-        return np.inf, np.zeros(0, dtype=np.int64), expanded
+            found = _store(st, -1 - found, key, cost, t1, state)
+        elif cost < st.g[found]:
+            st.g[found] = cost
+            st.time[found] = t1
+            st.parent[found] = state
+        else:
+            continue
+        _push(st, cost + spec.cost_to_go[j], -cost, found)
+
+
+@njit(cache=True)
+def open_bound(st: SpaceTimeState) -> float:
+    """The smallest f on the open list after dropping closed entries from its top: a lower
+    bound on the optimum (inf when the list is empty)."""
+    while st.counters[HEAP_SIZE] > 0:
+        item = st.heap_item[0]
+        if item < 0 or not st.closed[item]:
+            return st.heap_f[0]
+        _pop(st)
+    return np.inf
+
+
+@njit(cache=True)
+def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> int:
+    """Up to ``budget`` expansions of the space-time A* (MODEL.md §9); returns why it stopped.
+
+    A state (node, bucket) has bucket = round((t − t_start) / ``bucket``), at least one more
+    than its parent's, below ``buckets``; it keeps the exact time of its best label. With
+    durations that are multiples of ``bucket`` (``time_model: step``) the search is exact. The
+    heuristic ``cost_to_go`` (w_F × the lattice distance to the goal) is consistent, so a state
+    is closed with its best cost. Reaching D is a terminal label carrying the goal connector's
+    cost, so the first terminal on top of the heap is optimal: ``FOUND`` leaves its state in
+    ``counters[INCUMBENT]`` and its cost in ``incumbent``.
+    """
+    c = st.counters
+    for _ in range(budget):
+        if not np.isfinite(open_bound(st)):
+            return EXHAUSTED
+        item = st.heap_item[0]
+        if item < 0:
+            c[INCUMBENT] = -1 - item
+            st.incumbent[0] = st.heap_f[0]
+            return FOUND
+        if c[STORED] + 8 > spec.max_states:
+            return STATE_LIMIT
+        if c[STORED] + 8 > st.key.shape[0] or c[HEAP_SIZE] + 9 > st.heap_f.shape[0]:
+            return FULL
+        _pop(st)
+        _expand(spec, st, item)
+    return PAUSED
+
+
+@njit(cache=True)
+def space_time_nodes(st: SpaceTimeState, buckets: int, state: int) -> np.ndarray:
+    """Lattice nodes from the first state to ``state`` along the parents."""
     count = 1
-    item = terminal
-    while parent[item] >= 0:
-        item = parent[item]
+    item = state
+    while st.parent[item] >= 0:
+        item = st.parent[item]
         count += 1
-    path = np.empty(count, dtype=np.int64)
-    item = terminal
+    nodes = np.empty(count, dtype=np.int64)
+    item = state
     for i in range(count - 1, -1, -1):
-        path[i] = item // buckets
-        item = parent[item]
-    return best_terminal, path, expanded
+        nodes[i] = st.key[item] // buckets
+        item = st.parent[item]
+    return nodes
