@@ -299,7 +299,8 @@ class Optimal:
                  "bound": float(state.incumbent[0]) if found else open_bound(state),
                  "search_cost": float(state.incumbent[0]), "search_time_s": search.seconds,
                  "chunks": search.chunks, "exact": scenario.time_model == "step",
-                 "time_bucket_s": spec.bucket, "horizon_steps": problem.horizon,
+                 "time_bucket_s": spec.bucket, "time_buckets": spec.buckets,
+                 "horizon_steps": problem.horizon,
                  "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
                  "spacing": lattice.spacing}
         path = None
