@@ -1,7 +1,11 @@
 """Ant-steps per second of the compiled colony against a plain pure-Python walk.
 
-Both walk the same lattice with the same heuristic, roulette and deposit (eqs. 11–15); the
-ratio is measured side by side in one run. Compile time is excluded and reported.
+Both walk the same lattice with the same rules, the paper's (``preset: paper``: η of eq. 12,
+roulette, death at a dead end, deposit of eqs. 14–15; mobile cores are hard), the Python walk
+checking and summing every threat at every step; the ratio is measured side by side in one run,
+on the paper's set 1 and on the scale suite's 80 m and 160 m maps with 10 and 20 mobile threats
+with cores. The compiled colony also runs with its defaults, and with the threat index off.
+Compile time is excluded and reported.
 
     .venv/bin/python benchmarks/bench_aco_speed.py [--iterations 100]
 
@@ -12,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import random
 import time
 from pathlib import Path
@@ -20,6 +25,7 @@ import numpy as np
 
 from _machine import machine_description
 from uavplan import bundled_scenario, load_scenario
+from uavplan.generate import SCALE_CASES, scale_scenario
 from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.planners import get_planner
 from uavplan.planners.aco import ACOParams, warm_up
@@ -38,8 +44,9 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
     gx, gy = lattice.goal
     to_goal = [math.hypot(x - gx, y - gy) for x, y in xy]
     eta_beta = [(1 / (1e-6 + g)) ** params.beta for g in to_goal]
-    threats = [(t.center, t.velocity or (0.0, 0.0), t.radius, t.weight)
+    threats = [(t.center, t.velocity or (0.0, 0.0), t.radius, t.weight, t.core_radius)
                for t in scenario.mobile_threats]
+    uav_radius = scenario.uav.radius
     w_f = scenario.costs.fuel_weight
     tau = [[params.tau0] * 8 for _ in xy]
     rng = random.Random(seed)
@@ -48,7 +55,7 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
 
     def field_cost(x: float, y: float, t: float) -> float:
         fx = fy = 0.0
-        for (cx, cy), (vx, vy), radius, weight in threats:
+        for (cx, cy), (vx, vy), radius, weight, _core in threats:
             dx, dy = x - (cx + vx * t), y - (cy + vy * t)
             d = math.hypot(dx, dy)
             if 0 < d <= radius:
@@ -56,6 +63,19 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
                 fx += scale * dx
                 fy += scale * dy
         return math.hypot(fx, fy)
+
+    def enters_core(a: list[float], b: list[float], t0: float, t1: float) -> bool:
+        for (cx, cy), (vx, vy), _radius, _weight, core in threats:
+            if core + uav_radius <= 0:
+                continue
+            rx, ry = a[0] - (cx + vx * t0), a[1] - (cy + vy * t0)
+            dx = b[0] - a[0] - vx * (t1 - t0)
+            dy = b[1] - a[1] - vy * (t1 - t0)
+            dd = dx * dx + dy * dy
+            u = min(max(-(rx * dx + ry * dy) / dd, 0.0), 1.0) if dd > 0 else 0.0
+            if math.hypot(rx + u * dx, ry + u * dy) <= core + uav_radius + 1e-9:
+                return True
+        return False
 
     started = time.perf_counter()
     for _ in range(iterations):
@@ -69,7 +89,8 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
                 weights = []
                 for d in range(8):
                     j = neighbors[cur][d]
-                    if j < 0 or j in seen:
+                    if j < 0 or j in seen or enters_core(xy[cur], xy[j], clock,
+                                                         clock + step_dt[d]):
                         weights.append(0.0)
                         continue
                     if apf:
@@ -111,51 +132,72 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
     return steps, time.perf_counter() - started
 
 
+SCENARIOS = ("paper-set1-mixed", "scale-80m-60s-10m", "scale-160m-200s-20m")
+
+
+def load(name: str):
+    """A bundled scenario or an open-map case of the scale suite, by name."""
+    if name.startswith("scale-"):
+        return next(scale_scenario(case) for case in SCALE_CASES if case.name == name)
+    return load_scenario(bundled_scenario(name))
+
+
+def compiled_rows(name: str, scenario, iterations: int, py_rate: float) -> list[tuple]:
+    """The compiled colony ``name`` under the paper preset (1 and 2 threads), its defaults and
+    its defaults without the threat index (1 thread)."""
+    rows = []
+    for setting, threads, extra in (("paper preset", 1, {"preset": "paper"}),
+                                    ("paper preset", 2, {"preset": "paper"}),
+                                    ("defaults", 1, {}),
+                                    ("defaults, threat index off", 1, {"threat_index": False})):
+        planner = get_planner(name, iterations=iterations, threads=threads, snapshots=(),
+                              **extra)
+        stats = planner.plan(scenario, seed=1).stats
+        rate = stats["ant_steps"] / stats["search_time_s"]
+        rows.append((scenario.name, name, setting, threads, rate, py_rate, rate / py_rate,
+                     stats["ant_steps"] / stats["plan_time_s"], stats["plan_time_s"],
+                     stats["ant_steps"]))
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=100)
     parser.add_argument("--python-iterations", type=int, default=10)
-    parser.add_argument("--scenario", default="paper-set1-mixed")
     args = parser.parse_args()
-    scenario = load_scenario(bundled_scenario(args.scenario))
     started = time.perf_counter()
     warm_up()
-    for name in ("aco", "aco-apf"):  # first calls: compile or load every kernel, untimed
-        get_planner(name, ants=2, iterations=2, threads=2).plan(scenario, seed=0)
     compile_s = time.perf_counter() - started
     rows = []
-    for name, frame, apf in (("aco", "map", False), ("aco-apf", "aligned", True)):
-        params = ACOParams(iterations=args.python_iterations)
-        py_steps, py_seconds = python_colony(scenario, params, frame, apf, 1,
-                                             args.python_iterations)
-        py_rate = py_steps / py_seconds
-        for threads in (1, 2):
-            planner = get_planner(name, iterations=args.iterations, threads=threads,
-                                  snapshots=())
-            result = planner.plan(scenario, seed=1)
-            rate = result.stats["ant_steps"] / result.stats["search_time_s"]
-            whole = result.stats["ant_steps"] / result.stats["plan_time_s"]
-            rows.append((name, threads, rate, py_rate, rate / py_rate, whole,
-                         result.stats["plan_time_s"], result.stats["ant_steps"]))
+    for scenario_name in SCENARIOS:
+        scenario = load(scenario_name)
+        for name, frame, apf in (("aco", "map", False), ("aco-apf", "aligned", True)):
+            params = ACOParams(iterations=args.python_iterations, preset="paper")
+            py_steps, py_seconds = python_colony(scenario, params, frame, apf, 1,
+                                                 args.python_iterations)
+            rows += compiled_rows(name, scenario, args.iterations, py_steps / py_seconds)
     lines = [
         "# Colony speed: compiled kernels against a pure-Python walk",
         "",
-        f"Machine: {machine_description()}.",
-        f"Scenario `{args.scenario}`, 50 ants, {args.iterations} compiled iterations against "
-        f"{args.python_iterations} pure-Python iterations, measured side by side in one run "
-        "(`benchmarks/bench_aco_speed.py`). Rates count the iterations' walks and pheromone "
-        "updates (the search loop) on both sides; the last columns give the rate over the whole "
-        "`plan` call (lattice, reachability check, history, final evaluation) and its time. "
-        f"Compile time excluded: {compile_s:.2f} s on this run (the first calls of both "
-        "planners; kernels load from numba's on-disk cache once compiled).",
+        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
+        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())} (the machine is shared).",
+        f"50 ants, {args.iterations} compiled iterations against {args.python_iterations} "
+        "pure-Python iterations under the same rules (the paper preset), measured side by side "
+        "in one run (`benchmarks/bench_aco_speed.py`); the compiled colony also runs with its "
+        "defaults and with its threat index off. Rates count the iterations' walks and "
+        "pheromone updates (the search loop) on both sides; the ratio is against the Python "
+        "walk of the same scenario and planner (whatever the compiled setting); the last "
+        "columns give the rate over the whole `plan` call (lattice, distance field, threat "
+        "index, history, final evaluation) and its time. Kernel load time excluded: "
+        f"{compile_s:.2f} s on this run (they load from numba's on-disk cache once compiled).",
         "",
-        "| planner | threads | compiled ant-steps/s | pure Python ant-steps/s | ratio | "
-        "whole plan ant-steps/s | plan time (s) | ant-steps |",
-        "|---|---|---|---|---|---|---|---|",
+        "| scenario | planner | setting | threads | compiled ant-steps/s | pure Python "
+        "ant-steps/s | ratio | whole plan ant-steps/s | plan time (s) | ant-steps |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, threads, rate, py_rate, ratio, whole, plan_s, steps in rows:
-        lines.append(f"| {name} | {threads} | {rate:,.0f} | {py_rate:,.0f} | {ratio:.1f}× | "
-                     f"{whole:,.0f} | {plan_s:.3f} | {steps:,} |")
+    for case, name, setting, threads, rate, py_rate, ratio, whole, plan_s, steps in rows:
+        lines.append(f"| {case} | {name} | {setting} | {threads} | {rate:,.0f} | {py_rate:,.0f} "
+                     f"| {ratio:.1f}× | {whole:,.0f} | {plan_s:.3f} | {steps:,} |")
     RESULTS.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -319,3 +319,41 @@ def test_a_path_of_no_cost_deposits_a_finite_amount() -> None:
             np.array([ANT_SUCCESS]), np.array([0.0]), np.zeros(0, dtype=np.int64),
             np.zeros(0, dtype=np.int64), 0, 0.0)
     assert tau[0, 0] == 0.5 + 1.0 / MIN_QUALITY and np.isfinite(tau).all()
+
+
+def test_the_paper_preset_sets_the_papers_rules_unless_a_parameter_is_given() -> None:
+    paper = get_planner("aco-apf", preset="paper").params
+    assert (paper.eta, paper.heuristic, paper.dead_end, paper.elitist, paper.tau_ratio) == (
+        "cost_to_go", "euclidean", "die", 0.0, 0.0)
+    assert get_planner("aco", preset="paper", elitist=2.0).params.elitist == 2.0
+    defaults = get_planner("aco").params
+    assert (defaults.eta, defaults.heuristic, defaults.dead_end) == ("detour", "geodesic",
+                                                                    "backtrack")
+
+
+def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> None:
+    scenario = make_scenario(static_threats=[], mobile_threats=[], start=[0.5, 0.5],
+                             goal=[4.5, 3.5], map={"xmin": 0, "xmax": 5, "ymin": 0, "ymax": 4},
+                             grid={"resolution": 1.0, "frame": "map"})
+    lattice = build_lattice(scenario)
+    centre = 1 * lattice.ncols + 1
+    h = np.linalg.norm(lattice.xy - lattice.goal, axis=1)
+    table = ThreatTable.from_threats([])
+    index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
+                               0.0, *table.arrays())
+    unit, beta = 2.0, 3.0
+    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
+                    h, h, 1.0, 0.0, EPS, centre, -1, lattice.xy[centre], lattice.goal, 0.0, 0.0,
+                    0.0, 1, False, False, 0.0, 1.0, False, *table.arrays(), 1.0, beta, 0.5,
+                    1.0, 0.0, 0, 0.0, unit, *index)
+    ants = 60_000
+    state = new_colony_state(ants, lattice.size, 1, 1.0, 3, 0)
+    walk_colony(spec, state)
+    counts = np.bincount(state.moves[:, 0], minlength=8)
+    # η_d = 1 / (1 + max(0, d_ij + ‖j − D‖ − ‖i − D‖) / u), ‖i − D‖ = √13 from (1.5, 1.5)
+    dist = np.array([math.sqrt(8), math.sqrt(5), math.sqrt(10), math.sqrt(17), math.sqrt(20),
+                     5.0, math.sqrt(18), math.sqrt(13)])
+    step = np.array([1, math.sqrt(2)] * 4)
+    eta = 1 / (1 + np.maximum(0, step + dist - math.sqrt(13)) / unit)
+    expected = eta**beta / (eta**beta).sum()
+    assert chisquare(counts, expected * ants).pvalue > 1e-3

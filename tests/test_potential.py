@@ -72,3 +72,19 @@ def test_mobile_field_by_hand_eqs_2_to_5() -> None:
     np.testing.assert_allclose(mobile_field(X, 1.0, threats), [-1 / 9, 2 / 9])
     np.testing.assert_allclose(mobile_cost(X, 1.0, threats), np.sqrt(5) / 9)
     assert mobile_cost(np.array([20.0, 20.0]), 1.0, threats) == 0.0
+
+
+def test_repulsive_potential_over_many_points_equals_the_sum_over_every_threat() -> None:
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0, 30, (5000, 2))
+    centers, radii = rng.uniform(0, 30, (25, 2)), rng.uniform(0.5, 3, 25)
+    influence = np.where(rng.random(25) < 0.2, 0.0, rng.uniform(0.5, 2, 25))
+    rho = np.linalg.norm(X[:, None, :] - centers, axis=-1) - radii  # eq. 20, every pair
+    with np.errstate(divide="ignore"):
+        term = 0.5 * (1 / rho - 1 / np.where(influence > 0, influence, np.inf)) ** 2
+    expected = np.where(rho <= 0, np.inf, np.where(rho <= influence, term, 0.0)).sum(axis=1)
+    got = repulsive_potential(X, centers, radii, influence)
+    np.testing.assert_array_equal(np.isinf(got), np.isinf(expected))
+    finite = np.isfinite(expected)
+    np.testing.assert_allclose(got[finite], expected[finite], rtol=1e-12)
+    assert (got[finite] > 0).sum() > 100  # many points feel some threat

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 from numba import njit
+from scipy.spatial import cKDTree
 
 from uavplan.threats import P_CORE, P_WEIGHT, ThreatTable, threat_position, threat_radius
 
@@ -49,17 +50,24 @@ def repulsive_potential(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                         influence: np.ndarray, k_r: float = 1.0) -> np.ndarray:
     """U_r = Σ_o ½ k_r (1/ρ − 1/R_s)² for 0 < ρ ≤ R_s, else 0; inf inside a rim (eq. 20).
 
-    ρ is read as the distance to the threat's rim, so that R_s is the range *beyond* it.
+    ρ is read as the distance to the threat's rim, so that R_s is the range *beyond* it. Each
+    threat is summed over the points within r + R_s of its centre only (a k-d tree finds them),
+    so a whole lattice costs about its nodes near a threat, not nodes × threats.
     """
-    rho, _ = _rim_distance(X, centers, radii)
-    influence = np.asarray(influence, dtype=float)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inside = (rho > 0) & (rho <= influence)
-        term = np.where(inside, 0.5 * k_r * (1 / np.where(rho > 0, rho, 1)
-                                             - 1 / np.where(influence > 0, influence, 1)) ** 2,
-                        0.0)
-    term = np.where(rho <= 0, np.inf, term)
-    return term.sum(axis=-1)
+    points = np.asarray(X, dtype=float)
+    flat = points.reshape(-1, 2)
+    total = np.zeros(len(flat))
+    influence = np.broadcast_to(np.asarray(influence, dtype=float), np.shape(radii))
+    tree = cKDTree(flat)
+    for centre, radius, reach in zip(np.asarray(centers, dtype=float).reshape(-1, 2),
+                                     np.asarray(radii, dtype=float).reshape(-1), influence,
+                                     strict=True):
+        near = np.asarray(tree.query_ball_point(centre, radius + max(reach, 0.0)), dtype=int)
+        rho = np.linalg.norm(flat[near] - centre, axis=1) - radius
+        with np.errstate(divide="ignore"):
+            term = 0.5 * k_r * (1 / rho - (1 / reach if reach > 0 else 0.0)) ** 2
+        total[near] += np.where(rho <= 0, np.inf, np.where(rho <= reach, term, 0.0))
+    return total.reshape(points.shape[:-1])
 
 
 def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from uavplan.grid import OFFSETS, Lattice, build_lattice, goal_distance_field, lattice_step_times
 from uavplan.obstacles import StaticObstacles
@@ -42,8 +42,8 @@ from uavplan.result import Result, Status
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
-__all__ = ["ACO", "ACOAPF", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup", "PheromoneMap",
-           "colony_fuel_weight", "transfer_pheromone", "warm_up"]
+__all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup",
+           "PheromoneMap", "colony_fuel_weight", "transfer_pheromone", "warm_up"]
 
 _EPS = 1e-6
 #: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
@@ -52,6 +52,12 @@ _EPS = 1e-6
 ZERO_FUEL_WEIGHT = 1e-3
 #: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
 _MAX_REPULSION = 1e12
+
+
+#: ``preset: paper``: the paper's eqs. 11–15 alone (MODEL.md §7–8): η = 1/(ε + cost to go), an
+#: ant dies at a dead end, no elitist deposit, no pheromone bounds, ‖j − D‖ as the distance.
+PAPER_PRESET: dict[str, object] = {"eta": "cost_to_go", "heuristic": "euclidean",
+                                   "dead_end": "die", "elitist": 0.0, "tau_ratio": 0.0}
 
 
 class ACOParams(PlannerParams):
@@ -73,9 +79,12 @@ class ACOParams(PlannerParams):
                                                       "Ant System); 0 = the paper's eqs. 14–15")
                        ] = 3.0
     frame: Literal["default", "aligned", "map", "scenario"] = "default"
-    dead_end: Literal["die", "backtrack"] = "die"
-    heuristic: Literal["euclidean", "geodesic"] = "euclidean"
-    eta: Literal["cost_to_go", "detour"] = "cost_to_go"
+    preset: Literal["default", "paper"] = "default"
+    dead_end: Literal["die", "backtrack"] = "backtrack"
+    heuristic: Literal["euclidean", "geodesic"] = "geodesic"
+    eta: Literal["cost_to_go", "detour"] = "detour"
+    detour_unit: Annotated[float, Field(gt=0, description="unit u of the detour form of η, "
+                                                          "in axis moves' fuel cost")] = 4.0
     tau_ratio: Annotated[float, Field(ge=0, description="MAX–MIN bounds: τ kept in "
                                                         "[τ_max / ratio, τ_max], τ_max = "
                                                         "(1 + e) Q / (ρ quality_best); 0 = off")
@@ -85,12 +94,21 @@ class ACOParams(PlannerParams):
                                                     "off = check every threat at every step")
                             ] = True
     lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in η "
-                                                       "(aco-apf)")] = 4.0
+                                                       "(aco-apf)")] = 8.0
     lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
                                                        "U_r in η (aco-apf)")] = 0.01
     threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
                                                     "cores")] = 1
     snapshots: tuple[int, ...] = (100, 200, 300, 400)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_preset(cls, data: object) -> object:
+        """``preset: paper`` sets every parameter of :data:`PAPER_PRESET` not given
+        explicitly."""
+        if isinstance(data, dict) and data.get("preset") == "paper":
+            return {**PAPER_PRESET, **data}
+        return data
 
     @field_validator("snapshots")
     @classmethod
@@ -359,7 +377,7 @@ class ACO(_Colony):
         detour = self.params.eta == "detour"
         return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
                            0.0, False, colony_fuel_weight(scenario),
-                           lattice.spacing if detour else 0.0,
+                           self.params.detour_unit * lattice.spacing if detour else 0.0,
                            lattice_step_times(lattice, scenario), t_start, t_goal)
 
 
@@ -390,6 +408,7 @@ class ACOAPF(_Colony):
         node_cost = (w_f * self._distance_to_goal(lattice, to_goal)
                      + self.params.lambda_r * repulsion)
         t_start, t_goal = _connector_times(lattice, scenario)
-        unit = w_f * lattice.spacing if self.params.eta == "detour" else 0.0
+        unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
+                else 0.0)
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
                            lattice_step_times(lattice, scenario), t_start, t_goal)
