@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 from pathlib import Path
 
@@ -27,10 +28,12 @@ RESULTS = Path(__file__).parent / "results" / "classic_grid.md"
 OPTIMUM = 37.899
 
 SETTINGS = {
-    "defaults (Elitist Ant System, e = 3)": {},
-    "the paper's eqs. 14–15 alone (e = 0)": {"elitist": 0.0},
-    "e = 0, backtracking at dead ends": {"elitist": 0.0, "dead_end": "backtrack"},
-    "e = 0, geodesic heuristic (distance field)": {"elitist": 0.0, "heuristic": "geodesic"},
+    "defaults (detour η, geodesic distance, backtracking, e = 3)": {},
+    "the paper preset (eqs. 11–15 alone: e = 0, dies at dead ends)": {"preset": "paper"},
+    "paper preset with the Elitist Ant System (e = 3)": {"preset": "paper", "elitist": 3.0},
+    "paper preset, backtracking at dead ends": {"preset": "paper", "dead_end": "backtrack"},
+    "paper preset, geodesic distance (distance field)": {"preset": "paper",
+                                                         "heuristic": "geodesic"},
 }
 
 
@@ -58,8 +61,9 @@ def main() -> None:
             f"`aco`, 50 ants, 100 iterations, {args.seeds} seeds (0–{args.seeds - 1}), start "
             "cell (0, 0), goal cell (19, 19), 8-connected without corner cutting; lattice "
             f"optimum {exact:.3f} (README: {OPTIMUM}). Other parameters at their defaults "
-            "(α = 1, β = 7, ρ = 0.05, Q = 1, τ0 = 1, e = 3) unless the row says otherwise "
-            "(`benchmarks/bench_classic_grid.py`).",
+            "(α = 1, β = 7, ρ = 0.05, Q = 1, τ0 = 1) unless the row says otherwise "
+            f"(`benchmarks/bench_classic_grid.py`). Load average at the end: "
+            f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
             "",
             "| setting | best length min / median / max | median gap | seeds at the optimum |"
             " ant-steps/s |",

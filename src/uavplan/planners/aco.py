@@ -301,7 +301,8 @@ class _Colony:
             message = f"no ant reached the goal in {done} iterations"
         stats = {"iterations": done, "ants": p.ants, "ant_steps": int(state.counters[0]),
                  "plan_time_s": time.perf_counter() - started, "search_time_s": search_s,
-                 "compile_time_s": compile_s, "termination": stop.reason,
+                 "setup_time_s": search_started - started, "compile_time_s": compile_s,
+                 "termination": stop.reason,
                  "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
                  "spacing": lattice.spacing, "max_steps": spec.max_steps}
         stats["warm_start"] = isinstance(warm, PheromoneMap)
