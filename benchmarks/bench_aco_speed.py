@@ -35,7 +35,7 @@ RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 
 def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
                   iterations: int) -> tuple[int, float]:
-    """The same colony, one Python statement at a time: (ant-steps walked, loop seconds)."""
+    """The same colony, one Python statement at a time: (ant-steps walked, loop CPU seconds)."""
     lattice = build_lattice(scenario, frame)
     neighbors = lattice.neighbors.tolist()
     xy = lattice.xy.tolist()
@@ -77,7 +77,7 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
                 return True
         return False
 
-    started = time.perf_counter()
+    started = time.process_time()
     for _ in range(iterations):
         walks = []
         for _ant in range(params.ants):
@@ -129,7 +129,7 @@ def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
         for path, moves, length in walks:
             for node, d in zip(path, moves, strict=False):
                 tau[node][d] += params.q / length
-    return steps, time.perf_counter() - started
+    return steps, time.process_time() - started
 
 
 SCENARIOS = ("paper-set1-mixed", "scale-80m-60s-10m", "scale-160m-200s-20m")
@@ -154,9 +154,9 @@ def compiled_rows(name: str, scenario, iterations: int, py_rate: float) -> list[
                               **extra)
         stats = planner.plan(scenario, seed=1).stats
         rate = stats["ant_steps"] / stats["search_time_s"]
-        rows.append((scenario.name, name, setting, threads, rate, py_rate, rate / py_rate,
-                     stats["ant_steps"] / stats["plan_time_s"], stats["plan_time_s"],
-                     stats["ant_steps"]))
+        whole = stats["ant_steps"] / stats["search_cpu_s"]
+        rows.append((scenario.name, name, setting, threads, rate, whole, py_rate,
+                     whole / py_rate, stats["plan_time_s"], stats["ant_steps"]))
     return rows
 
 
@@ -184,20 +184,25 @@ def main() -> None:
         f"50 ants, {args.iterations} compiled iterations against {args.python_iterations} "
         "pure-Python iterations under the same rules (the paper preset), measured side by side "
         "in one run (`benchmarks/bench_aco_speed.py`); the compiled colony also runs with its "
-        "defaults and with its threat index off. Rates count the iterations' walks and "
-        "pheromone updates (the search loop) on both sides; the ratio is against the Python "
-        "walk of the same scenario and planner (whatever the compiled setting); the last "
-        "columns give the rate over the whole `plan` call (lattice, distance field, threat "
-        "index, history, final evaluation) and its time. Kernel load time excluded: "
-        f"{compile_s:.2f} s on this run (they load from numba's on-disk cache once compiled).",
+        "defaults and with its threat index off. *search ant-steps/s* is the compiled search "
+        "loop's rate in wall-clock time (walks and pheromone updates); as the machine is "
+        "shared, the comparison with Python is made in CPU time (`stats['search_cpu_s']`, the "
+        "CPU seconds of every thread of the process during the search loop): *ant-steps per "
+        "CPU-s* on both sides, and *ratio* is that of the two (against the Python walk of the "
+        "same scenario and planner, whatever the compiled setting). *plan time* is the whole "
+        "compiled `plan` call in wall-clock time (lattice, distance field, threat index, "
+        "search, final evaluation). Kernel load "
+        f"time excluded: {compile_s:.2f} s on this run (they load from numba's on-disk cache "
+        "once compiled).",
         "",
-        "| scenario | planner | setting | threads | compiled ant-steps/s | pure Python "
-        "ant-steps/s | ratio | whole plan ant-steps/s | plan time (s) | ant-steps |",
+        "| scenario | planner | setting | threads | search ant-steps/s (wall) | compiled "
+        "ant-steps per CPU-s | pure Python ant-steps per CPU-s | ratio | plan time (s) | "
+        "ant-steps |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for case, name, setting, threads, rate, py_rate, ratio, whole, plan_s, steps in rows:
-        lines.append(f"| {case} | {name} | {setting} | {threads} | {rate:,.0f} | {py_rate:,.0f} "
-                     f"| {ratio:.1f}× | {whole:,.0f} | {plan_s:.3f} | {steps:,} |")
+    for case, name, setting, threads, rate, whole, py_rate, ratio, plan_s, steps in rows:
+        lines.append(f"| {case} | {name} | {setting} | {threads} | {rate:,.0f} | {whole:,.0f} "
+                     f"| {py_rate:,.0f} | {ratio:.1f}× | {plan_s:.3f} | {steps:,} |")
     RESULTS.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

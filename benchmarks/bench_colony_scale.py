@@ -4,10 +4,14 @@ in benchmarks/results/optimal_scale.json, and `aco` on random occupancy grids wi
 cells blocked against the shortest path (`astar`).
 
     .venv/bin/python benchmarks/bench_colony_scale.py [--seeds 5] [--queries 3]
+    .venv/bin/python benchmarks/bench_colony_scale.py --choices [--seeds 2]
 
-Writes benchmarks/results/colony_scale.md. Each run is one `plan` call in this process after
-the kernels are loaded (their load time is reported apart); *time* is the whole call (lattice,
-distance field, threat index, search, evaluation), *ant-steps/s* the search loop's rate.
+Writes benchmarks/results/colony_scale.md; with ``--choices``, the measurements the defaults
+were picked by (each option added in turn to the paper preset, on two scale cases and two of
+the paper's sets) to benchmarks/results/colony_choices.md. Each run is one `plan` call in this
+process after the kernels are loaded (their load time is reported apart); *time* is the whole
+call (lattice, distance field, threat index, search, evaluation), *ant-steps/s* the search
+loop's rate.
 """
 
 from __future__ import annotations
@@ -24,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from _machine import machine_description
-from uavplan.generate import scale_suite
+from uavplan import bundled_scenario, load_scenario
+from uavplan.generate import SCALE_CASES, scale_scenario, scale_suite
 from uavplan.occupancy import read_movingai_scen
 from uavplan.planners import get_planner
 from uavplan.planners.aco import warm_up
@@ -34,6 +39,25 @@ ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT / "data" / "movingai"
 FLOORS = Path(__file__).parent / "results" / "optimal_scale.json"
 RESULTS = Path(__file__).parent / "results" / "colony_scale.md"
+CHOICES = Path(__file__).parent / "results" / "colony_choices.md"
+#: The options tried, each row adding to the paper preset; the last row is the defaults.
+CHOICE_SETTINGS = {
+    "paper preset": {"preset": "paper"},
+    "+ elitist e = 3": {"preset": "paper", "elitist": 3.0},
+    "+ geodesic h": {"preset": "paper", "elitist": 3.0, "heuristic": "geodesic"},
+    "+ backtracking": {"preset": "paper", "elitist": 3.0, "heuristic": "geodesic",
+                       "dead_end": "backtrack"},
+    "+ detour η, u = 1": {"preset": "paper", "elitist": 3.0, "heuristic": "geodesic",
+                          "dead_end": "backtrack", "eta": "detour", "detour_unit": 1.0,
+                          "lambda_t": 4.0},
+    "+ detour η, u = 4": {"preset": "paper", "elitist": 3.0, "heuristic": "geodesic",
+                          "dead_end": "backtrack", "eta": "detour", "lambda_t": 4.0},
+    "+ λ_T = 8 (the defaults)": {},
+    "defaults + MAX–MIN bounds (ratio 50)": {"tau_ratio": 50.0},
+    "defaults + elitist e = 10": {"elitist": 10.0},
+    "defaults with β = 4": {"beta": 4.0},
+}
+CHOICE_CASES = ("paper-set1-mixed", "paper-set3-mixed", "scale-40m-20s-5m", "scale-80m-60s-10m")
 SETTINGS = {"defaults": {}, "paper preset": {"preset": "paper"}}
 #: The issue's goal figures for aco-apf with defaults: (max median gap %, max seconds per run).
 GOALS = {"scale-80m-60s-10m": (5.0, 20.0), "scale-160m-200s-20m": (10.0, 60.0),
@@ -138,12 +162,64 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
             *("| " + " | ".join(r) + " |" for r in rows)]
 
 
+def choices(seeds: int) -> None:
+    """Each option of CHOICE_SETTINGS on CHOICE_CASES: success, median gap, median time."""
+    load_s = warm_up()
+    floors = {r["scenario"]: r["total_cost"] for r in json.loads(FLOORS.read_text())
+              if r["status"] == "success"}
+    scenarios = []
+    for name in CHOICE_CASES:
+        if name.startswith("scale-"):
+            scenarios.append(next(scale_scenario(c) for c in SCALE_CASES if c.name == name))
+        else:
+            scenarios.append(load_scenario(bundled_scenario(name)))
+    for scenario in scenarios:
+        if scenario.name not in floors:
+            floors[scenario.name] = get_planner("optimal").plan(scenario).metrics.total_cost
+    rows = []
+    for label, setting in CHOICE_SETTINGS.items():
+        cells = [label]
+        for scenario in scenarios:
+            gaps, times, ok = [], [], 0
+            for seed in range(seeds):
+                result = get_planner("aco-apf", snapshots=(), **setting).plan(scenario,
+                                                                               seed=seed)
+                times.append(result.stats["plan_time_s"])
+                if result.ok:
+                    ok += 1
+                    gaps.append(100 * (result.metrics.total_cost / floors[scenario.name] - 1))
+            gap = f"{statistics.median(gaps):.2f} %" if ok == seeds else "n/a"
+            cells.append(f"{ok}/{seeds}, {gap}, {statistics.median(times):.1f} s")
+            print(label, scenario.name, cells[-1], flush=True)
+        rows.append(cells)
+    lines = [
+        "# The colony's options, one at a time",
+        "",
+        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
+        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())} (shared machine: times are noisy).",
+        f"`benchmarks/bench_colony_scale.py --choices`: `aco-apf`, seeds 0–{seeds - 1}, 50 ants "
+        f"× 400 iterations, one thread, kernels loaded first ({load_s:.2f} s). Each cell: "
+        "successful runs, median gap to `optimal` (benchmarks/results/optimal_scale.json for "
+        "the scale cases, computed here for the paper's sets), median plan time. Rows add one "
+        "option at a time to the paper preset; the last rows try more on top of the defaults.",
+        "",
+        *table(["setting", *CHOICE_CASES], rows),
+    ]
+    CHOICES.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--queries", type=int, default=3,
                         help="longest random512-20-0 queries to run")
+    parser.add_argument("--choices", action="store_true",
+                        help="measure the options one at a time instead")
     args = parser.parse_args()
+    if args.choices:
+        choices(args.seeds)
+        return
     load_s = warm_up()
     floors = {r["scenario"]: r["total_cost"] for r in json.loads(FLOORS.read_text())
               if r["status"] == "success"}

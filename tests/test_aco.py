@@ -156,6 +156,9 @@ def test_result_contract(name) -> None:
     assert len(result.history["success_rate"]) == 60
     assert set(result.snapshots) == {10, 50}
     assert result.stats["ant_steps"] > 0 and result.stats["iterations"] == 60
+    stats = result.stats  # load/compile time apart from setup and search
+    assert stats["compile_time_s"] >= 0 and stats["search_cpu_s"] > 0
+    assert stats["plan_time_s"] >= stats["setup_time_s"] + stats["search_time_s"]
     assert result.seed == 2 and result.params["ants"] == 20
     straight = evaluate(scenario, [scenario.start, scenario.goal])
     assert result.metrics.length >= straight.length - 1e-9

@@ -272,6 +272,7 @@ class _Colony:
         numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
         done = 0
         search_started = time.perf_counter()
+        search_cpu = time.process_time()
         per_iteration = 0.0
         try:
             while not stop.reason:
@@ -294,6 +295,7 @@ class _Colony:
             status, message = Status.CANCELLED, f"cancelled after {done} iterations"
             stop.reason = "cancelled"
         search_s = time.perf_counter() - search_started
+        search_cpu = time.process_time() - search_cpu
         best = self._best_nodes(state)
         path = None if best is None else lattice_path(lattice, best, scenario, setup.step_dt)
         if path is None and status is Status.SUCCESS:
@@ -301,7 +303,8 @@ class _Colony:
             message = f"no ant reached the goal in {done} iterations"
         stats = {"iterations": done, "ants": p.ants, "ant_steps": int(state.counters[0]),
                  "plan_time_s": time.perf_counter() - started, "search_time_s": search_s,
-                 "setup_time_s": search_started - started, "compile_time_s": compile_s,
+                 "search_cpu_s": search_cpu, "setup_time_s": search_started - started,
+                 "compile_time_s": compile_s,
                  "termination": stop.reason,
                  "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
                  "spacing": lattice.spacing, "max_steps": spec.max_steps}
