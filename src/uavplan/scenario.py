@@ -44,6 +44,26 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
+#: Largest scenario document read (bytes): anything bigger is refused before it is parsed.
+MAX_SCENARIO_BYTES = 8 * 2**20
+#: Largest text file of any other kind (path, map, rows) read.
+MAX_TEXT_BYTES = 256 * 2**20
+#: Deepest nesting of lists and mappings in a document (a scenario needs 5 levels).
+MAX_DEPTH = 32
+#: Most values (scalars, lists, mappings) in a document, a YAML alias counted at every use: a
+#: "billion laughs" document is refused while its aliases are composed, before it grows.
+MAX_VALUES = 250_000
+#: Most static and mobile threats, and trajectory points per mobile threat, in one scenario.
+MAX_STATIC_THREATS = 10_000
+MAX_MOBILE_THREATS = 1_000
+MAX_TRAJECTORY_POINTS = 10_000
+#: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
+#: timestamp check needs (MODEL.md §4).
+MAX_START_TIME = 1e9
+#: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
+#: goal this close to the start is refused.
+POINT_TOLERANCE = 1e-6
+
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
@@ -65,8 +85,36 @@ class ScenarioError(ValueError):
 
 
 def _short_repr(value: Any, limit: int = 60) -> str:
-    text = " ".join(repr(value).split())
+    """A one-line preview of ``value`` of at most ``limit`` characters, built from its first
+    items only: its cost does not grow with the size of the value."""
+    text = " ".join(_preview(value, limit + 1).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _preview(value: Any, budget: int) -> str:
+    """Roughly the start of ``repr(value)``, stopping once ``budget`` characters are written."""
+    if isinstance(value, str | bytes):
+        return repr(value[:budget])
+    if isinstance(value, np.ndarray):
+        return f"array of shape {list(value.shape)}"
+    if isinstance(value, list | tuple | dict):
+        items = value.items() if isinstance(value, dict) else value
+        open_, close = ("{", "}") if isinstance(value, dict) else (
+            ("[", "]") if isinstance(value, list) else ("(", ")"))
+        parts: list[str] = []
+        used = 1
+        for item in itertools.islice(items, budget):
+            if used >= budget:
+                break
+            part = (f"{_preview(item[0], budget - used)}: {_preview(item[1], budget - used)}"
+                    if isinstance(value, dict) else _preview(item, budget - used))
+            parts.append(part)
+            used += len(part) + 2
+        more = ", ..." if len(parts) < len(value) else ""
+        return open_ + ", ".join(parts) + more + close
+    if isinstance(value, bool | int | float | None):
+        return repr(value)[:budget]
+    return f"<{type(value).__name__}>"
 
 
 class _Strict(BaseModel):
@@ -141,7 +189,8 @@ class MobileThreat(_Strict):
 
     center: Point | None = None
     velocity: Point | None = None
-    trajectory: list[TrajectoryPoint] | None = None
+    trajectory: Annotated[list[TrajectoryPoint],
+                          Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
     radius: Positive
     core_radius: NonNegative = 0.0
     weight: NonNegative = 1.0
@@ -197,14 +246,15 @@ class Scenario(_Strict):
     map: MapBounds | None = None
     start: Point
     goal: Point
-    start_time: NonNegative = 0.0
+    start_time: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0,
+                                       le=MAX_START_TIME)] = 0.0
     uav: UAV = UAV()
     grid: GridSpec = GridSpec()
     time_model: Literal["distance", "step"] = "distance"
     costs: Costs = Costs()
     geo_origin: GeoOrigin | None = None
-    static_threats: list[StaticThreat] = []
-    mobile_threats: list[MobileThreat] = []
+    static_threats: Annotated[list[StaticThreat], Field(max_length=MAX_STATIC_THREATS)] = []
+    mobile_threats: Annotated[list[MobileThreat], Field(max_length=MAX_MOBILE_THREATS)] = []
     occupancy: Occupancy | None = None
     description: str = ""
 
@@ -229,6 +279,9 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
         point = getattr(scenario, field)
         if not bounds.contains(point, tol=0.0):
             raise ScenarioError(source, field, "point lies outside the map", list(point))
+    if math.dist(scenario.start, scenario.goal) <= POINT_TOLERANCE:
+        raise ScenarioError(source, "goal", "is the start: there is no path to plan",
+                            list(scenario.goal))
     if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
                             scenario.grid.resolution)
@@ -256,11 +309,14 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     problem = error["msg"].removeprefix("Value error, ")
     if error["type"] == "extra_forbidden":
         problem = "unknown field"
-    if error["type"] in {"too_long", "too_short"} or (
-            error["type"] == "missing" and loc and isinstance(loc[-1], int)):
+    wrong_length = (error["type"] in {"too_long", "too_short"}
+                    and error.get("ctx", {}).get("field_type") == "Tuple")
+    if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
         if error["type"] == "missing":
             loc = loc[:-1]
         problem = "must be [t, x, y]" if "trajectory" in loc else "must be [x, y]"
+    if error["type"] == "too_long" and not wrong_length:
+        problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
     if len(errors) > 1:
         problem += f" [+{len(errors) - 1} more]"
     value = error.get("input")
@@ -303,8 +359,56 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
     return scenario
 
 
+class _TooLarge(yaml.YAMLError):
+    """A YAML document past MAX_DEPTH or MAX_VALUES, with where it happened."""
+
+    def __init__(self, problem: str, mark: yaml.Mark) -> None:
+        super().__init__(problem)
+        self.problem = problem
+        self.mark = mark
+
+
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """A YAML SafeLoader that refuses a key repeated in one mapping."""
+    """A YAML SafeLoader that refuses a key repeated in one mapping, nesting deeper than
+    MAX_DEPTH, and a document that expands to more than MAX_VALUES values.
+
+    The expansion is counted while the document is composed, each alias adding the size of
+    the node it names, so an alias bomb stops at MAX_VALUES values, long before it grows.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._expanded = 0
+        self._sizes: dict[int, int] = {}
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        mark = self.peek_event().start_mark
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            if id(node) not in self._sizes:
+                raise _TooLarge("an alias refers to a node that contains it", mark)
+            self._count(self._sizes[id(node)], mark)
+            return node
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _TooLarge(f"nesting deeper than {MAX_DEPTH} levels", mark)
+        self._count(1, mark)
+        node = super().compose_node(parent, index)
+        self._depth -= 1
+        children: list[yaml.Node] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [child for pair in node.value for child in pair]
+        self._sizes[id(node)] = 1 + sum(self._sizes[id(child)] for child in children)
+        return node
+
+    def _count(self, values: int, mark: yaml.Mark) -> None:
+        self._expanded += values
+        if self._expanded > MAX_VALUES:
+            raise _TooLarge(f"the document expands to more than {MAX_VALUES:,} values "
+                            "(an alias counts at every use)", mark)
 
 
 def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False
@@ -316,7 +420,7 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
         if key in mapping:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r}", mark)
+                None, None, f"duplicate key {_short_repr(key)}", mark)
         mapping[key] = loader.construct_object(value_node, deep=deep)
     return mapping
 
@@ -326,14 +430,25 @@ _UniqueKeyLoader.add_constructor(
 
 
 def _parse_yaml(text: str, source: str) -> Any:
+    loader = None
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
+        loader = _UniqueKeyLoader(text)
+        return loader.get_single_data()
+    except _TooLarge as exc:
+        where = f"{exc.mark.line + 1}:{exc.mark.column + 1}"
+        raise ScenarioError(f"{source}:{where}", "", exc.problem) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         where = f"{mark.line + 1}:{mark.column + 1}" if mark else "?"
-        raise ScenarioError(f"{source}:{where}", "", f"YAML syntax: {exc.problem or exc}") from None
+        problem = " ".join(str(exc.problem or exc).split())
+        raise ScenarioError(f"{source}:{where}", "", f"YAML syntax: {problem}") from None
     except yaml.YAMLError as exc:
         raise ScenarioError(source, "", f"YAML syntax: {' '.join(str(exc).split())}") from None
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(source, "", f"YAML value: {_short_repr(str(exc), 120)}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
 
 
 def _reject_duplicate_json_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -357,7 +472,7 @@ def _parse_json(text: str, source: str) -> Any:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                             ) from None
     except ValueError as exc:
-        raise ScenarioError(source, "", f"JSON: {exc}") from None
+        raise ScenarioError(source, "", f"JSON: {_short_repr(str(exc), 120)}") from None
 
 
 _TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
@@ -366,7 +481,10 @@ _TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\
 def _parse_toml(text: str, source: str) -> Any:
     try:
         return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except ValueError as exc:
+        if not isinstance(exc, tomllib.TOMLDecodeError):
+            raise ScenarioError(source, "", f"TOML value: {_short_repr(str(exc), 120)}"
+                                ) from None
         message = str(exc)
         match = _TOML_WHERE.search(message)
         where = ""
@@ -381,30 +499,63 @@ def _parse_toml(text: str, source: str) -> Any:
 
 
 def parse_document(path: Path, text: str) -> Any:
-    """Parse YAML, JSON or TOML by the file's suffix; syntax errors carry line:column."""
+    """Parse YAML, JSON or TOML by the file's suffix; syntax errors carry line:column.
+
+    A document over MAX_SCENARIO_BYTES, nested deeper than MAX_DEPTH or holding more than
+    MAX_VALUES values is refused with one line, at a cost bounded by those limits.
+    """
     source = str(path)
     suffix = path.suffix.lower()
-    if suffix == ".json":
-        return _parse_json(text, source)
-    if suffix == ".toml":
-        return _parse_toml(text, source)
-    if suffix in {".yaml", ".yml"}:
-        return _parse_yaml(text, source)
-    raise ScenarioError(source, "", "unknown scenario format: use .yaml, .yml, .json or .toml",
-                        suffix or path.name)
+    parsers = {".json": _parse_json, ".toml": _parse_toml, ".yaml": _parse_yaml,
+               ".yml": _parse_yaml}
+    if suffix not in parsers:
+        raise ScenarioError(source, "", "unknown scenario format: use .yaml, .yml, .json or "
+                            ".toml", suffix or path.name)
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(source, "", f"the document is over the limit of "
+                            f"{MAX_SCENARIO_BYTES // 2**20} MiB", f"{len(text):,} characters")
+    try:
+        data = parsers[suffix](text, source)
+    except RecursionError:
+        raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels") from None
+    _check_document_size(data, source)
+    return data
 
 
-def read_text(path: Path, what: str = "file") -> str:
-    """Read a UTF-8 text file, turning every OS and decoding error into a ScenarioError."""
+def _check_document_size(data: Any, source: str) -> None:
+    """Refuse a parsed document nested deeper than MAX_DEPTH or with over MAX_VALUES values
+    (shared values counted at every use); the walk stops at the first limit passed."""
+    stack = [(data, 1)]
+    values = 0
+    while stack:
+        value, depth = stack.pop()
+        values += 1
+        if values > MAX_VALUES:
+            raise ScenarioError(source, "", f"the document holds more than {MAX_VALUES:,} "
+                                "values")
+        if depth > MAX_DEPTH:
+            raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels")
+        if isinstance(value, dict):
+            stack.extend((child, depth + 1) for child in value.values())
+        elif isinstance(value, list):
+            stack.extend((child, depth + 1) for child in value)
+
+
+def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
+    into a ScenarioError (a larger file is refused without reading it all)."""
     source = str(path)
     try:
-        raw = path.read_bytes()
+        with path.open("rb") as handle:
+            raw = handle.read(max_bytes + 1)
     except FileNotFoundError:
         raise ScenarioError(source, "", f"{what} not found") from None
     except IsADirectoryError:
         raise ScenarioError(source, "", f"{what} is a directory") from None
     except OSError as exc:
         raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
+    if len(raw) > max_bytes:
+        raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -424,7 +575,7 @@ def load_scenario(path: str | Path) -> Scenario:
     'paper-set1-mixed'
     """
     path = Path(path)
-    data = parse_document(path, read_text(path, "scenario file"))
+    data = parse_document(path, read_text(path, "scenario file", MAX_SCENARIO_BYTES))
     return scenario_from_dict(data, str(path), base_dir=path.parent)
 
 
