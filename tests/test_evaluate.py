@@ -52,11 +52,14 @@ def test_the_cost_floor_d_min_applies_near_a_threat_centre() -> None:
 
 
 def test_given_times_are_used() -> None:
-    scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[0.0, 0.0],
-                             goal=[4.0, 3.0])
-    fast = evaluate(scenario, [[0, 0], [4, 0], [4, 3]], times=[0.0, 4.0, 5.0])
-    slow = evaluate(scenario, [[0, 0], [4, 0], [4, 3]])
-    assert fast.duration == 5 and fast.threat_cost != slow.threat_cost
+    # Under time_model step a diagonal lattice move takes h / v: flown at √2 v, it passes B's
+    # disc at other times than the same polyline flown at v.
+    scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[3.0, 0.0],
+                             goal=[7.0, 4.0], time_model="step")
+    diagonal = evaluate(scenario, [[3, 0], [7, 4]], times=[0.0, 4.0])
+    straight = evaluate(scenario, [[3, 0], [7, 4]])
+    assert diagonal.duration == 4 and straight.duration == pytest.approx(4 * math.sqrt(2))
+    assert diagonal.threat_cost != straight.threat_cost
 
 
 def test_violations_are_named() -> None:
@@ -67,10 +70,12 @@ def test_violations_are_named() -> None:
     assert "outside the map" in evaluate(scenario, [[1, 1], [1, 12], [9, 8]]).violation
     core = {"center": [5.0, 0.0], "velocity": [0.0, 0.5], "radius": 3.0, "core_radius": 1.0}
     moving = make_scenario(static_threats=[], mobile_threats=[core], start=[1.0, 3.0],
-                           goal=[9.0, 3.0])
+                           goal=[9.0, 3.0], uav={"speed": 8 / 12})
     # The core reaches (5, 3) at t = 6: a UAV that crosses x = 5 then flies through it.
     slow = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 12.0])
     assert "core of mobile threat 0" in slow.violation
+    moving = make_scenario(static_threats=[], mobile_threats=[core], start=[1.0, 3.0],
+                           goal=[9.0, 3.0], uav={"speed": 4.0})
     # Flying it in 2 s: UAV (1 + 4t, 3), core (5, 0.5t); |rel|² = 16(t − 1)² + (3 − 0.5t)² is
     # least at 32(t − 1) = 3 − 0.5t, t = 35/32.5, where |rel| = 2.4807: 1.4807 beyond the rim.
     fast = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 2.0])
@@ -84,6 +89,10 @@ def test_violations_are_named() -> None:
     ([[1, 1], [math.nan, 2]], None, "waypoints"),
     ([[1, 1], [2, 2]], [0.0], "times"),
     ([[1, 1], [2, 2], [3, 3]], [0.0, 2.0, 2.0], "times"),
+    # 62 times too fast, shifted by 1000 s, negative: the times are not the UAV's.
+    ([[1, 1], [9, 8]], [0.0, math.hypot(8, 7) / 62], "times\\[1\\]: subpath 0 lasts"),
+    ([[1, 1], [9, 8]], [1000.0, 1000.0 + math.hypot(8, 7)], "times\\[0\\]: must be the"),
+    ([[1, 1], [9, 8]], [-math.hypot(8, 7), 0.0], "times\\[0\\]"),
 ])
 def test_malformed_paths_raise(points, times, field) -> None:
     with pytest.raises(PathError, match=field):
@@ -106,3 +115,35 @@ def test_subpath_costs_sum_to_the_threat_cost() -> None:
     parts = subpath_threat_costs(scenario, [[0, 0], [4, 0], [4, 3]])
     assert parts[0] == pytest.approx(4 * 2 * (2 / 3.56 + 2 / 1.64 + 1) / 5)
     assert parts.sum() == pytest.approx(evaluate(scenario, [[0, 0], [4, 0], [4, 3]]).threat_cost)
+
+
+def test_times_may_round_but_not_drift() -> None:
+    scenario = make_scenario(static_threats=[], mobile_threats=[], start_time=50.0)
+    length = math.hypot(8, 7)
+    within = 50.0 + length * (1 + 0.5e-6)
+    assert evaluate(scenario, [[1, 1], [9, 8]], times=[50.0, within]).feasible
+    with pytest.raises(PathError, match="disagree with the UAV's speed"):
+        evaluate(scenario, [[1, 1], [9, 8]], times=[50.0, 50.0 + length * (1 + 3e-6)])
+
+
+def test_uav_radius_keeps_the_path_off_blocked_cells(tmp_path) -> None:
+    # One blocked cell [4, 5] x [4, 5]; the path runs 0.05 m below it.
+    grid = np.zeros((10, 10), dtype=np.uint8)
+    grid[4, 4] = 1
+    np.save(tmp_path / "one.npy", grid)
+    occupancy = {"file": str(tmp_path / "one.npy"), "format": "npy"}
+    path = [[1.0, 3.95], [8.0, 3.95]]
+    for radius, feasible in ((0.0, True), (0.04, True), (0.9, False)):
+        scenario = make_scenario(map=None, occupancy=occupancy, static_threats=[],
+                                 mobile_threats=[], start=path[0], goal=path[1],
+                                 uav={"radius": radius})
+        metrics = evaluate(scenario, path)
+        assert metrics.feasible is feasible, radius
+    assert metrics.violation == "subpath 0 comes within uav.radius 0.9 of a blocked cell"
+    # A corner passed diagonally at distance 0.3·√2 ≈ 0.424 (from (5.3, 3.7) outwards).
+    diagonal = [[5.3, 3.7], [8.3, 0.7]]
+    for radius, feasible in ((0.42, True), (0.43, False)):
+        scenario = make_scenario(map=None, occupancy=occupancy, static_threats=[],
+                                 mobile_threats=[], start=diagonal[0], goal=diagonal[1],
+                                 uav={"radius": radius})
+        assert evaluate(scenario, diagonal).feasible is feasible, radius

@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import MOVINGAI, make_scenario
+from uavplan.evaluate import evaluate
 from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice
 from uavplan.occupancy import read_movingai_map
 from uavplan.scenario import ScenarioError, scenario_from_dict
@@ -20,17 +21,19 @@ def scenarios(draw):
     circles = [{"center": [draw(st.floats(0, 10)), draw(st.floats(0, 10))],
                 "radius": draw(st.floats(0.2, 2.0))}
                for _ in range(draw(st.integers(0, 6)))]
+    start = [draw(st.floats(0, 10)), draw(st.floats(0, 10))]
+    goal = [draw(st.floats(0, 10)), draw(st.floats(0, 10))]
+    assume(math.dist(start, goal) > 1e-3)
     return make_scenario(static_threats=circles, mobile_threats=[],
                          uav={"speed": 1.0, "radius": draw(st.floats(0, 0.5))},
                          grid={"resolution": draw(st.floats(0.3, 1.5)),
                                "frame": draw(st.sampled_from(["aligned", "map"]))},
-                         start=[draw(st.floats(0, 10)), draw(st.floats(0, 10))],
-                         goal=[draw(st.floats(0, 10)), draw(st.floats(0, 10))])
+                         start=start, goal=goal)
 
 
 def _aligned_possible(scenario) -> bool:
     length = math.dist(scenario.start, scenario.goal)
-    return length == 0 or length >= scenario.grid.resolution / 2
+    return length >= scenario.grid.resolution / 2
 
 
 @settings(max_examples=60, deadline=None)
@@ -112,6 +115,37 @@ def test_occupancy_moves_follow_the_no_corner_cutting_rule(tmp_path) -> None:
     assert lattice.neighbors[node, 1] == -1  # NE cuts the blocked corner
     assert lattice.neighbors[node, 2] == 3  # N is free
     assert lattice.neighbors[3, 7] == -1  # SE from (0, 1) cuts the corner of (1, 0)
+
+
+def _square_distance(points: np.ndarray, blocked: np.ndarray) -> np.ndarray:
+    """Brute force: distance from each point to the nearest blocked unit square."""
+    rows, cols = np.nonzero(blocked)
+    dx = np.maximum(np.maximum(cols - points[:, :1], 0), points[:, :1] - (cols + 1))
+    dy = np.maximum(np.maximum(rows - points[:, 1:], 0), points[:, 1:] - (rows + 1))
+    return np.hypot(dx, dy).min(axis=1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.booleans(), min_size=64, max_size=64), st.floats(0.0, 1.2))
+def test_occupancy_nodes_and_moves_keep_the_uav_radius(tmp_path_factory, cells, radius):
+    blocked = np.array(cells).reshape(8, 8)
+    blocked[0, 0] = blocked[7, 7] = False
+    assume(blocked.any())
+    folder = tmp_path_factory.mktemp("occ")
+    np.save(folder / "g.npy", blocked.astype(np.uint8))
+    scenario = scenario_from_dict({"name": "g", "start": [0.5, 0.5], "goal": [7.5, 7.5],
+                                   "uav": {"radius": radius},
+                                   "occupancy": {"file": "g.npy", "format": "npy"}},
+                                  base_dir=folder)
+    lattice = build_lattice(scenario)
+    assert (lattice.free == (_square_distance(lattice.xy, blocked) > radius)).all()
+    source, direction = np.nonzero(lattice.neighbors >= 0)
+    for k, d in zip(source, direction, strict=True):
+        move = lattice.xy[[k, lattice.neighbors[k, d]]]
+        samples = move[0] + np.linspace(0, 1, 21)[:, None] * (move[1] - move[0])
+        assert (_square_distance(samples, blocked) > radius).all()
+        assert evaluate(scenario.model_copy(update={"start": tuple(move[0]),
+                                                    "goal": tuple(move[1])}), move).feasible
 
 
 def test_memory_guard_refuses_a_huge_lattice_with_a_suggestion() -> None:

@@ -2,7 +2,8 @@
 
 It takes any polyline with optional times and the scenario, and returns :class:`Metrics`:
 costs, length, duration, smoothness, clearances, and feasibility with the first violation
-named. It knows nothing of how the path was found.
+named. It knows nothing of how the path was found. Given times must agree with the scenario's
+time model and uav.speed (MODEL.md §4), or the path is refused as inconsistent, not scored.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from numba import njit
 
 from uavplan.geometry import polyline_lengths, turn_angles
 from uavplan.obstacles import StaticObstacles
-from uavplan.scenario import Scenario, ScenarioError, finite_or_none
+from uavplan.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
 from uavplan.threats import (
     P_CORE,
     P_WEIGHT,
@@ -25,12 +26,15 @@ from uavplan.threats import (
     threat_radius,
 )
 
-__all__ = ["SAMPLE_FRACTIONS", "Metrics", "PathError", "evaluate", "path_times",
-           "subpath_threat_cost", "subpath_threat_costs"]
+__all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
+           "path_times", "subpath_threat_cost", "subpath_threat_costs"]
 
 #: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
 SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
-_ENDPOINT_TOL = 1e-6
+#: Relative tolerance of a given subpath duration against the time model (MODEL.md §4); the
+#: rounding of the timestamps themselves (a few ulps of the clock) is allowed on top.
+TIME_TOLERANCE = 1e-6
+_CLOCK_ULPS = 16 * np.finfo(float).eps
 
 
 class PathError(ScenarioError):
@@ -113,9 +117,7 @@ def _mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
 def subpath_threat_costs(scenario: Scenario, waypoints: np.ndarray,
                          times: np.ndarray | None = None) -> np.ndarray:
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
-    points, stamps = _check_path(waypoints, times)
-    if stamps is None:
-        stamps = path_times(points, scenario.uav.speed, scenario.start_time)
+    points, stamps = _check_path(scenario, waypoints, times)
     return _threat_costs(points, stamps, *ThreatTable.from_scenario(scenario).arrays())
 
 
@@ -124,15 +126,19 @@ def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> 
     return start_time + np.concatenate([[0.0], np.cumsum(polyline_lengths(waypoints))]) / speed
 
 
-def _check_path(waypoints: np.ndarray, times: np.ndarray | None) -> tuple[np.ndarray,
-                                                                          np.ndarray | None]:
+def _check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints and their times (derived from length and speed when not given), or a
+    PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
+    the time model."""
     points = np.asarray(waypoints, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
-        raise PathError("path", "waypoints", "need at least two [x, y] points", points.shape)
+        raise PathError("path", "waypoints", "need at least two [x, y] points",
+                        list(points.shape))
     if not np.isfinite(points).all():
         raise PathError("path", "waypoints", "must be finite numbers")
     if times is None:
-        return points, None
+        return points, path_times(points, scenario.uav.speed, scenario.start_time)
     stamps = np.asarray(times, dtype=float).reshape(-1)
     if len(stamps) != len(points):
         raise PathError("path", "times", f"need one time per waypoint ({len(points)})",
@@ -142,15 +148,47 @@ def _check_path(waypoints: np.ndarray, times: np.ndarray | None) -> tuple[np.nda
     if (np.diff(stamps) <= 0).any():
         raise PathError("path", "times", "must increase strictly",
                         int(np.argmax(np.diff(stamps) <= 0)) + 1)
+    _check_time_model(scenario, points, stamps)
     return points, stamps
+
+
+def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray) -> None:
+    """Given times must be the UAV's (MODEL.md §4): the first is ``start_time`` and subpath i
+    lasts L_i / v, to TIME_TOLERANCE relative plus the clock's rounding.
+
+    Under ``time_model: step`` every lattice move takes h / v, so a diagonal move is flown at
+    √2 v; subpath i may then last L_i / v or L_i / (√2 v) (a connector, a continuous path or a
+    piece of an axis move at v, a diagonal move or a piece of one at √2 v).
+    """
+    speed = scenario.uav.speed
+    clock = _CLOCK_ULPS * max(abs(float(stamps[0])), abs(float(stamps[-1])), 1.0)
+    if abs(stamps[0] - scenario.start_time) > clock:
+        raise PathError("path", "times[0]", f"must be the scenario's start_time "
+                        f"{scenario.start_time:g} s", float(stamps[0]))
+    durations = np.diff(stamps)
+    flight = polyline_lengths(points) / speed
+    allowed = [flight] if scenario.time_model == "distance" else [flight, flight / math.sqrt(2)]
+    consistent = np.zeros(len(durations), dtype=bool)
+    for expected in allowed:
+        consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + clock
+    if consistent.all():
+        return
+    i = int(np.argmax(~consistent))
+    rule = ("L / v" if scenario.time_model == "distance"
+            else "L / v or, on a diagonal step, L / (√2 v)")
+    raise PathError("path", f"times[{i + 1}]",
+                    f"subpath {i} lasts {durations[i]:.6g} s but its {flight[i] * speed:.6g} m "
+                    f"at uav.speed {speed:g} take {rule} = {flight[i]:.6g} s (time model "
+                    f"{scenario.time_model}, tolerance {TIME_TOLERANCE:g} relative): the times "
+                    "disagree with the UAV's speed", float(stamps[i + 1]))
 
 
 def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndarray,
                      touches_blocked: np.ndarray, mobile_gap: np.ndarray,
                      times: np.ndarray) -> str | None:
-    if np.linalg.norm(points[0] - scenario.start) > _ENDPOINT_TOL:
+    if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
-    if np.linalg.norm(points[-1] - scenario.goal) > _ENDPOINT_TOL:
+    if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
         return f"the path does not end at the goal {list(scenario.goal)}"
     b = scenario.bounds
     outside = ((points[:, 0] < b.xmin - 1e-9) | (points[:, 0] > b.xmax + 1e-9)
@@ -165,7 +203,9 @@ def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndar
                               f"{static_gap[i]:.4g})"))
     if touches_blocked.any():
         i = int(np.argmax(touches_blocked))
-        candidates.append((i, f"subpath {i} touches a blocked cell"))
+        near = ("touches" if scenario.uav.radius == 0
+                else f"comes within uav.radius {scenario.uav.radius:g} of")
+        candidates.append((i, f"subpath {i} {near} a blocked cell"))
     if mobile_gap.size and (mobile_gap < 0).any():
         i, k = np.unravel_index(int(np.argmax(mobile_gap < 0)), mobile_gap.shape)
         candidates.append((int(i), f"subpath {i} enters the core of mobile threat {k} "
@@ -177,8 +217,10 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
              ) -> Metrics:
     """Score a polyline against ``scenario`` (eqs. 6–10).
 
-    ``times`` (one per waypoint, strictly increasing) are used when given; otherwise they follow
-    from length and ``uav.speed`` starting at ``scenario.start_time``.
+    ``times`` (one per waypoint, strictly increasing) are used when given and must agree with
+    the time model (the first is ``scenario.start_time``, each subpath lasts L / v; see
+    ``_check_time_model``), else :class:`PathError`; without them they follow from length and
+    ``uav.speed`` starting at ``scenario.start_time``.
 
     Examples
     --------
@@ -188,9 +230,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     >>> round(m.length, 3), m.feasible
     (15.62, True)
     """
-    points, stamps = _check_path(waypoints, times)
-    if stamps is None:
-        stamps = path_times(points, scenario.uav.speed, scenario.start_time)
+    points, stamps = _check_path(scenario, waypoints, times)
     lengths = polyline_lengths(points)
     table = ThreatTable.from_scenario(scenario)
     obstacles = StaticObstacles.from_scenario(scenario)

@@ -98,13 +98,13 @@ def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, in
     frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
     length = math.dist(scenario.start, scenario.goal)
     resolution = scenario.grid.resolution
-    if 0 < length < resolution / 2:
+    if length < resolution / 2:
         raise ScenarioError(scenario.name, "grid.resolution",
                             f"start and goal are {length:.3g} apart, under half the resolution: "
                             "the aligned lattice needs both as nodes (use grid.frame map, or a "
                             f"resolution of at most {2 * length:.3g})", resolution)
     steps = max(1, round(length / resolution))
-    spacing = length / steps if length > 0 else resolution
+    spacing = length / steps
     b = scenario.bounds
     corners = frame.to_aligned([[b.xmin, b.ymin], [b.xmax, b.ymin], [b.xmin, b.ymax],
                                 [b.xmax, b.ymax]]) / spacing

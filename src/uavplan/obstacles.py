@@ -2,32 +2,38 @@
 map edge, the inflated static threats and blocked occupancy cells (MODEL.md §3).
 
 Both the grid builder and the evaluator ask this module; the grid adds a small safety margin
-(``margin``) so that every move the grid allows is also accepted by the evaluator.
+(``margin``) so that every move the grid allows is also accepted by the evaluator. The safety
+margin uav.radius holds for both kinds of static obstacle: it inflates every circle, and a
+point or move must stay farther than it from every blocked cell.
 """
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from uavplan.geometry import point_segment_distance
 from uavplan.occupancy import load_occupancy
 from uavplan.scenario import MapBounds, Scenario
+from uavplan.threats import origin_segment_distance
 
 __all__ = ["StaticObstacles"]
 
 
 @dataclass(frozen=True)
 class StaticObstacles:
-    """Inflated no-fly circles (radius r + uav.radius) and an optional blocked-cell grid."""
+    """Inflated no-fly circles (radius r + uav.radius) and an optional blocked-cell grid that
+    every point and move must keep ``cell_clearance`` (uav.radius) from."""
 
     bounds: MapBounds
     centers: np.ndarray
     radii: np.ndarray
     blocked: np.ndarray | None = None
     cell_size: float = 1.0
+    cell_clearance: float = 0.0
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> StaticObstacles:
@@ -39,23 +45,32 @@ class StaticObstacles:
         if scenario.occupancy is not None:
             blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
             cell = scenario.occupancy.cell_size
-        return cls(scenario.bounds, centers, radii, blocked, cell)
+        return cls(scenario.bounds, centers, radii, blocked, cell, scenario.uav.radius)
+
+    @functools.cached_property
+    def _circles_by_x(self) -> tuple[np.ndarray, np.ndarray]:
+        """Circle centres and radii sorted by centre x, for the pruned clearance kernel."""
+        order = np.argsort(self.centers[:, 0], kind="stable")
+        return np.ascontiguousarray(self.centers[order]), np.ascontiguousarray(self.radii[order])
 
     def circle_clearance(self, points: np.ndarray) -> np.ndarray:
         """Distance from each point to the nearest inflated circle rim (inf without circles)."""
         points = np.asarray(points, dtype=float)
-        if len(self.radii) == 0:
-            return np.full(points.shape[:-1], np.inf)
-        dist = np.linalg.norm(points[..., None, :] - self.centers, axis=-1)
-        return (dist - self.radii).min(axis=-1)
+        return self.segment_circle_clearance(points, points)
 
     def segment_circle_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        """Distance from each segment [a, b] to the nearest inflated rim (negative: crossing)."""
+        """Distance from each segment [a, b] to the nearest inflated rim (negative: crossing).
+
+        Compiled, with memory linear in the number of segments whatever the number of circles.
+        """
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-        best = np.full(a.shape[:-1], np.inf)
-        for center, radius in zip(self.centers, self.radii, strict=True):
-            best = np.minimum(best, point_segment_distance(a, b, center) - radius)
-        return best
+        shape = a.shape[:-1]
+        if len(self.radii) == 0:
+            return np.full(shape, np.inf)
+        centers, radii = self._circles_by_x
+        return _segment_circle_clearance(np.ascontiguousarray(a.reshape(-1, 2)),
+                                         np.ascontiguousarray(b.reshape(-1, 2)), centers,
+                                         radii, float(radii.max())).reshape(shape)
 
     def points_in_map(self, points: np.ndarray) -> np.ndarray:
         """True for points inside the closed map rectangle."""
@@ -64,37 +79,39 @@ class StaticObstacles:
         return ((p[..., 0] >= b.xmin) & (p[..., 0] <= b.xmax)
                 & (p[..., 1] >= b.ymin) & (p[..., 1] <= b.ymax))
 
-    def points_in_blocked_cell(self, points: np.ndarray) -> np.ndarray:
-        """True for points whose occupancy cell is blocked or off the grid."""
+    def points_off_grid(self, points: np.ndarray) -> np.ndarray:
+        """True for points outside the occupancy grid (never, without one)."""
         p = np.asarray(points, dtype=float)
         if self.blocked is None:
             return np.zeros(p.shape[:-1], dtype=bool)
-        col = np.floor(p[..., 0] / self.cell_size).astype(np.int64)
-        row = np.floor(p[..., 1] / self.cell_size).astype(np.int64)
         rows, cols = self.blocked.shape
-        inside = (col >= 0) & (col < cols) & (row >= 0) & (row < rows)
-        out = np.ones(p.shape[:-1], dtype=bool)
-        out[inside] = self.blocked[row[inside], col[inside]]
-        return out
+        return ((p[..., 0] < 0) | (p[..., 0] > cols * self.cell_size)
+                | (p[..., 1] < 0) | (p[..., 1] > rows * self.cell_size))
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """True for points in the map, off blocked cells and farther than r + margin from
-        every inflated circle centre (a node is free iff this holds, MODEL.md §3)."""
-        return (self.points_in_map(points) & ~self.points_in_blocked_cell(points)
-                & (self.circle_clearance(points) > margin))
+        """True for points in the map and on the grid, farther than uav.radius + margin from
+        every blocked cell and than r + margin from every inflated circle centre (a node is
+        free iff this holds, MODEL.md §3)."""
+        p = np.asarray(points, dtype=float)
+        return (self.points_in_map(p) & ~self.points_off_grid(p)
+                & ~self.segments_touch_blocked(p, p, margin).reshape(p.shape[:-1])
+                & (self.circle_clearance(p) > margin))
 
     def segments_touch_blocked(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0
                                ) -> np.ndarray:
-        """True for segments touching a blocked cell's closed square (grown by ``margin``).
+        """True for segments that come within uav.radius + ``margin`` of a blocked cell's
+        closed square (Euclidean distance).
 
-        Touching a corner counts, so a diagonal between two cells beside a blocked one is not
-        free: the Moving AI rule of no corner cutting falls out of the exact test.
+        With uav.radius 0, touching a corner counts, so a diagonal between two cells beside a
+        blocked one is not free: the Moving AI rule of no corner cutting falls out of the
+        exact test.
         """
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         if self.blocked is None:
             return np.zeros(len(a), dtype=bool)
-        return _segments_touch_blocked(a, b, self.blocked, self.cell_size, margin)
+        return _segments_near_blocked(a, b, self.blocked, self.cell_size,
+                                      self.cell_clearance + margin)
 
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for straight moves that stay in the map and clear every static obstacle."""
@@ -103,6 +120,48 @@ class StaticObstacles:
         return (self.points_in_map(a) & self.points_in_map(b)
                 & (self.segment_circle_clearance(a, b) > margin)
                 & ~self.segments_touch_blocked(a, b, margin))
+
+
+@njit(cache=True)
+def _point_segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float
+                            ) -> float:
+    """Distance from point p to segment [a, b]."""
+    return origin_segment_distance(ax - px, ay - py, bx - px, by - py)
+
+
+@njit(cache=True)
+def _segment_circle_clearance(a: np.ndarray, b: np.ndarray, centers: np.ndarray,
+                              radii: np.ndarray, max_radius: float) -> np.ndarray:
+    """min over circles of (distance from segment s to the centre − radius), for each s.
+
+    ``centers`` are sorted by x: a circle whose centre lies ``g`` beyond the segment's x-range
+    is at least g − max_radius from it, so the scan outwards stops once that exceeds the best
+    found (exact, and close to linear in the number of segments for spread-out threats).
+    """
+    out = np.empty(a.shape[0])
+    cx = centers[:, 0]
+    n = cx.shape[0]
+    for s in range(a.shape[0]):
+        lo = min(a[s, 0], b[s, 0])
+        hi = max(a[s, 0], b[s, 0])
+        i0 = np.searchsorted(cx, lo)
+        i1 = np.searchsorted(cx, hi, side="right")
+        best = math.inf
+        for j in range(i0, i1):
+            best = min(best, _point_segment_distance(cx[j], centers[j, 1], a[s, 0], a[s, 1],
+                                                     b[s, 0], b[s, 1]) - radii[j])
+        j = i1
+        while j < n and cx[j] - hi - max_radius < best:
+            best = min(best, _point_segment_distance(cx[j], centers[j, 1], a[s, 0], a[s, 1],
+                                                     b[s, 0], b[s, 1]) - radii[j])
+            j += 1
+        j = i0 - 1
+        while j >= 0 and lo - cx[j] - max_radius < best:
+            best = min(best, _point_segment_distance(cx[j], centers[j, 1], a[s, 0], a[s, 1],
+                                                     b[s, 0], b[s, 1]) - radii[j])
+            j -= 1
+        out[s] = best
+    return out
 
 
 @njit(cache=True)
@@ -129,22 +188,39 @@ def _segment_touches_box(ax: float, ay: float, bx: float, by: float, x0: float, 
 
 
 @njit(cache=True)
-def _segments_touch_blocked(a: np.ndarray, b: np.ndarray, blocked: np.ndarray, cell: float,
-                            margin: float) -> np.ndarray:
+def _segment_box_distance(ax: float, ay: float, bx: float, by: float, x0: float, y0: float,
+                          x1: float, y1: float) -> float:
+    """Euclidean distance between segment a→b and the closed box [x0, x1] × [y0, y1].
+
+    Zero when they meet; otherwise the minimum is reached at an end of the segment or at a
+    corner of the box (two disjoint convex sets)."""
+    if _segment_touches_box(ax, ay, bx, by, x0, y0, x1, y1):
+        return 0.0
+    best = math.inf
+    for px, py in ((ax, ay), (bx, by)):
+        best = min(best, math.hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1)))
+    for cx, cy in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
+        best = min(best, _point_segment_distance(cx, cy, ax, ay, bx, by))
+    return best
+
+
+@njit(cache=True)
+def _segments_near_blocked(a: np.ndarray, b: np.ndarray, blocked: np.ndarray, cell: float,
+                           clearance: float) -> np.ndarray:
+    """For each segment: is some blocked cell's closed square within ``clearance`` of it?"""
     rows, cols = blocked.shape
+    reach = int(np.ceil(clearance / cell)) + 1
     out = np.zeros(a.shape[0], dtype=np.bool_)
     for s in range(a.shape[0]):
-        lo_x, hi_x = min(a[s, 0], b[s, 0]) - margin, max(a[s, 0], b[s, 0]) + margin
-        lo_y, hi_y = min(a[s, 1], b[s, 1]) - margin, max(a[s, 1], b[s, 1]) + margin
-        c0 = max(0, int(np.floor(lo_x / cell)) - 1)
-        c1 = min(cols - 1, int(np.floor(hi_x / cell)) + 1)
-        r0 = max(0, int(np.floor(lo_y / cell)) - 1)
-        r1 = min(rows - 1, int(np.floor(hi_y / cell)) + 1)
+        c0 = max(0, int(np.floor(min(a[s, 0], b[s, 0]) / cell)) - reach)
+        c1 = min(cols - 1, int(np.floor(max(a[s, 0], b[s, 0]) / cell)) + reach)
+        r0 = max(0, int(np.floor(min(a[s, 1], b[s, 1]) / cell)) - reach)
+        r1 = min(rows - 1, int(np.floor(max(a[s, 1], b[s, 1]) / cell)) + reach)
         for r in range(r0, r1 + 1):
             for c in range(c0, c1 + 1):
-                if blocked[r, c] and _segment_touches_box(
-                        a[s, 0], a[s, 1], b[s, 0], b[s, 1], c * cell - margin, r * cell - margin,
-                        (c + 1) * cell + margin, (r + 1) * cell + margin):
+                if blocked[r, c] and _segment_box_distance(
+                        a[s, 0], a[s, 1], b[s, 0], b[s, 1], c * cell, r * cell,
+                        (c + 1) * cell, (r + 1) * cell) <= clearance:
                     out[s] = True
                     break
             if out[s]:

@@ -22,6 +22,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -264,6 +265,14 @@ class Scenario(_Strict):
             raise ValueError("give map bounds or an occupancy grid")
         return self
 
+    @field_validator("goal")
+    @classmethod
+    def _goal_not_start(cls, goal: Point, info: ValidationInfo) -> Point:
+        start = info.data.get("start")
+        if start is not None and math.dist(start, goal) <= POINT_TOLERANCE:
+            raise ValueError("is the start: there is no path to plan")
+        return goal
+
     @property
     def bounds(self) -> MapBounds:
         """The map rectangle (from ``map``, or from the occupancy grid's extent)."""
@@ -279,9 +288,6 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
         point = getattr(scenario, field)
         if not bounds.contains(point, tol=0.0):
             raise ScenarioError(source, field, "point lies outside the map", list(point))
-    if math.dist(scenario.start, scenario.goal) <= POINT_TOLERANCE:
-        raise ScenarioError(source, "goal", "is the start: there is no path to plan",
-                            list(scenario.goal))
     if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
                             scenario.grid.resolution)

@@ -27,6 +27,7 @@ __all__ = [
     "P_WEIGHT",
     "ThreatTable",
     "first_core_entered",
+    "origin_segment_distance",
     "segment_min_distance",
     "threat_position",
     "threat_radius",
@@ -125,7 +126,7 @@ def threat_radius(k: int, t: float, params: np.ndarray) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _origin_segment_distance(ax: float, ay: float, bx: float, by: float) -> float:
+def origin_segment_distance(ax: float, ay: float, bx: float, by: float) -> float:
     """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
     dx, dy = bx - ax, by - ay
     dd = dx * dx + dy * dy
@@ -147,7 +148,7 @@ def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, 
     """
     if t1 <= t0:
         px, py = threat_position(k, t0, knot_start, knots, params)
-        return _origin_segment_distance(x0 - px, y0 - py, x1 - px, y1 - py)
+        return origin_segment_distance(x0 - px, y0 - py, x1 - px, y1 - py)
     best = math.inf
     a = t0
     i = knot_start[k]
@@ -160,7 +161,7 @@ def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, 
         wb = (b - t0) / (t1 - t0)
         pax, pay = threat_position(k, a, knot_start, knots, params)
         pbx, pby = threat_position(k, b, knot_start, knots, params)
-        best = min(best, _origin_segment_distance(
+        best = min(best, origin_segment_distance(
             x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
             x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby))
         a = b
