@@ -219,7 +219,8 @@ def _moved(scenario, angle: float, shift: tuple[float, float], centre: tuple[flo
 @settings(max_examples=12, deadline=None)
 @given(st.floats(0, 2 * math.pi), st.floats(-5, 5), st.floats(-5, 5), st.integers(0, 1000))
 def test_rotating_and_translating_the_scenario_leaves_the_costs_unchanged(angle, dx, dy, seed):
-    # Threats, S and D within 4 m of the centre of a 60 m map whose edge no good path reaches.
+    # Threats, S and D within 4 m of the centre of a 60 m map, and ants that die before they
+    # could reach its edge (20 m away at least): the edge, which does not turn, is never seen.
     scenario = scenario_from_dict({
         "name": "invariance", "map": {"xmin": 0.0, "xmax": 60.0, "ymin": 0.0, "ymax": 60.0},
         "start": [27.0, 28.0], "goal": [33.5, 31.0], "grid": {"resolution": 1.0},
@@ -227,7 +228,7 @@ def test_rotating_and_translating_the_scenario_leaves_the_costs_unchanged(angle,
         "mobile_threats": [{"center": [31.0, 27.0], "velocity": [0.0, 0.4], "radius": 2.0,
                             "weight": 2.0}]})
     moved = _moved(scenario, angle, (dx, dy), (30.0, 30.0))
-    for name, params in (("aco-apf", {"ants": 10, "iterations": 20, "max_steps": 60}),
+    for name, params in (("aco-apf", {"ants": 10, "iterations": 20, "max_steps": 14}),
                          ("optimal", {"max_steps": 30})):
         planner = get_planner(name, **params)
         before = planner.plan(scenario, seed=seed).metrics.total_cost

@@ -8,6 +8,8 @@ one-dimensional array", Step 2). ``neighbors[k, d]`` is the node reached by move
 from __future__ import annotations
 
 import math
+import os
+import resource
 from dataclasses import dataclass
 from typing import Literal
 
@@ -19,8 +21,8 @@ from uavplan.geometry import AlignedFrame
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario, ScenarioError
 
-__all__ = ["GRID_MARGIN", "OFFSETS", "Lattice", "LatticeTooLargeError", "build_lattice",
-           "goal_distance_field", "lattice_step_times"]
+__all__ = ["GRID_MARGIN", "NODE_BYTES", "OFFSETS", "Lattice", "LatticeTooLargeError",
+           "build_lattice", "goal_distance_field", "lattice_step_times", "memory_budget"]
 
 #: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
 OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
@@ -29,9 +31,20 @@ _DIRECTION_OF_CODE = np.full(9, -1, dtype=np.int64)
 _DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(8)
 #: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
 GRID_MARGIN = 1e-9
-#: Bytes per node of a lattice (neighbours, coordinates, flags) used by the memory guard.
-BYTES_PER_NODE = 8 * 8 + 2 * 8 + 2
-DEFAULT_MAX_NODES = 25_000_000
+#: The memory model of a lattice planner, bytes per lattice node (measured against peak RSS
+#: by benchmarks/memory_model.py and tests/test_hostile.py, within 1.5×):
+#: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
+LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
+#: ... plus the largest working set beside it: the colony's pheromone (8 × float64), tabu rows
+#: (1 byte per ant, 50 ants by default) and per-node heuristic terms (5 × float64). It also
+#: covers the goal distance field (a CSR copy of the moves, 12 bytes each, and the distances)
+#: and the neighbour table's construction.
+PLANNER_WORKING_BYTES = 8 * 8 + 50 + 5 * 8
+NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
+#: Share of the machine's physical memory a lattice may claim.
+MEMORY_SHARE = 0.5
+#: Nodes per block of the neighbour-table construction.
+_BLOCK_NODES = 1 << 18
 
 Frame = Literal["aligned", "map"]
 
@@ -143,38 +156,58 @@ def _map_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int]:
     return xy, spacing, ncols, nrows
 
 
-def _guard(nodes: int, scenario: Scenario, resolution: float,
-           max_nodes: int = DEFAULT_MAX_NODES) -> None:
-    """Refuse a lattice of more than ``max_nodes`` nodes before allocating it."""
-    if nodes <= max_nodes:
+def memory_budget() -> int:
+    """Bytes a lattice may claim: MEMORY_SHARE of physical memory, and no more than what the
+    process's address-space limit (RLIMIT_AS) leaves beyond what it already maps."""
+    budget = int(MEMORY_SHARE * os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    limit = resource.getrlimit(resource.RLIMIT_AS)[0]
+    if limit != resource.RLIM_INFINITY:
+        with open("/proc/self/statm") as statm:
+            mapped = int(statm.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        budget = min(budget, max(0, limit - mapped))
+    return budget
+
+
+def _guard(nodes: int, scenario: Scenario, resolution: float) -> None:
+    """Refuse, before allocating, a lattice whose planner would need more than
+    :func:`memory_budget` by the memory model (NODE_BYTES per node)."""
+    budget = memory_budget()
+    if nodes * NODE_BYTES <= budget:
         return
-    factor = math.sqrt(nodes / max_nodes)
+    factor = math.sqrt(nodes * NODE_BYTES / budget)
     raise LatticeTooLargeError(
         scenario.name, "grid.resolution",
-        f"the lattice would have {nodes:,} nodes (about {nodes * BYTES_PER_NODE / 2**30:.1f} GiB);"
-        f" the limit is {max_nodes:,}: use a resolution of at least {resolution * factor:.3g}",
+        f"the lattice would have {nodes:,} nodes, needing about "
+        f"{nodes * NODE_BYTES / 2**30:.1f} GiB ({NODE_BYTES} bytes per node) of a "
+        f"{budget / 2**30:.1f} GiB budget: use a resolution of at least {resolution * factor:.3g}",
         resolution)
 
 
 def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,
                     obstacles: StaticObstacles) -> np.ndarray:
-    """Allowed moves: both nodes free and the straight move clears every obstacle."""
+    """Allowed moves: both nodes free and the straight move clears every obstacle.
+
+    Built in blocks of rows so that the temporaries stay small beside the table itself.
+    """
     n = ncols * nrows
-    col = np.arange(n) % ncols
-    row = np.arange(n) // ncols
     neighbors = np.full((n, 8), -1, dtype=np.int64)
-    for d in range(4):
-        dc, dr = OFFSETS[d]
-        target_col, target_row = col + dc, row + dr
-        inside = (target_col >= 0) & (target_col < ncols) & (target_row >= 0) & (target_row < nrows)
-        source = np.flatnonzero(inside & free)
-        target = target_row[source] * ncols + target_col[source]
-        ok = free[target]
-        source, target = source[ok], target[ok]
-        ok = obstacles.segments_free(xy[source], xy[target], margin=GRID_MARGIN)
-        source, target = source[ok], target[ok]
-        neighbors[source, d] = target
-        neighbors[target, d + 4] = source
+    block = max(1, _BLOCK_NODES // ncols) * ncols
+    for first in range(0, n, block):
+        nodes = np.arange(first, min(n, first + block))
+        col, row = nodes % ncols, nodes // ncols
+        for d in range(4):
+            dc, dr = OFFSETS[d]
+            target_col, target_row = col + dc, row + dr
+            inside = ((target_col >= 0) & (target_col < ncols) & (target_row >= 0)
+                      & (target_row < nrows))
+            keep = np.flatnonzero(inside & free[nodes])
+            source = nodes[keep]
+            target = target_row[keep] * ncols + target_col[keep]
+            ok = free[target]
+            source, target = source[ok], target[ok]
+            ok = obstacles.segments_free(xy[source], xy[target], margin=GRID_MARGIN)
+            neighbors[source[ok], d] = target[ok]
+            neighbors[target[ok], d + 4] = source[ok]
     return neighbors
 
 
@@ -238,9 +271,16 @@ def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
 
 
 def goal_distance_field(lattice: Lattice) -> np.ndarray:
-    """Shortest lattice distance from every node to the goal node (inf where unreachable)."""
-    source, direction = np.nonzero(lattice.neighbors >= 0)
-    target = lattice.neighbors[source, direction]
-    graph = csr_matrix((lattice.step_length[direction], (source, target)),
-                       shape=(lattice.size, lattice.size))
+    """Shortest lattice distance from every node to the goal node (inf where unreachable).
+
+    The graph is handed to scipy's Dijkstra in CSR form built straight from the neighbour
+    table (its rows are already in node order), without a COO intermediate.
+    """
+    allowed = lattice.neighbors >= 0
+    indptr = np.zeros(lattice.size + 1, dtype=np.int32 if allowed.size < 2**31 else np.int64)
+    np.cumsum(allowed.sum(axis=1), out=indptr[1:])
+    indices = lattice.neighbors[allowed].astype(indptr.dtype)
+    lengths = np.broadcast_to(lattice.step_length, allowed.shape)[allowed]
+    del allowed
+    graph = csr_matrix((lengths, indices, indptr), shape=(lattice.size, lattice.size))
     return dijkstra(graph, directed=True, indices=lattice.goal_node)

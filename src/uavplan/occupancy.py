@@ -18,6 +18,8 @@ __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai
            "read_movingai_scen"]
 
 MOVINGAI_BLOCKED = frozenset("@OTW")
+#: Most cells of an occupancy grid (16384², a quarter GiB as bytes): refused before reading.
+MAX_CELLS = 2**28
 
 
 def read_movingai_map(path: str | Path) -> np.ndarray:
@@ -35,6 +37,7 @@ def read_movingai_map(path: str | Path) -> np.ndarray:
         height, width = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise ScenarioError(source, "header", "needs integer 'height' and 'width' lines") from None
+    _check_shape((height, width), source)
     rows = [line.rstrip("\r\n") for line in lines[index + 1: index + 1 + height]]
     if len(rows) != height or any(len(row) < width for row in rows):
         raise ScenarioError(source, "map", f"expected {height} rows of {width} cells")
@@ -42,15 +45,26 @@ def read_movingai_map(path: str | Path) -> np.ndarray:
     return np.isin(chars, list(MOVINGAI_BLOCKED))
 
 
+def _check_shape(shape: tuple[int, ...], source: str) -> None:
+    """An occupancy grid is 2-D, with at least one and at most MAX_CELLS cells."""
+    if len(shape) != 2 or min(shape) < 1:
+        raise ScenarioError(source, "", "an occupancy grid must be 2-D with at least one row "
+                            "and one column", list(shape))
+    if shape[0] * shape[1] > MAX_CELLS:
+        raise ScenarioError(source, "", f"an occupancy grid may have at most {MAX_CELLS:,} "
+                            "cells", list(shape))
+
+
 def _read_npy(path: Path) -> np.ndarray:
     try:
-        array = np.load(path, allow_pickle=False)
+        array = np.load(path, allow_pickle=False, mmap_mode="r")
     except (OSError, ValueError) as exc:
         raise ScenarioError(str(path), "", f"cannot read .npy: {exc}") from None
-    if array.ndim != 2 or array.size == 0:
-        raise ScenarioError(str(path), "", "an occupancy array must be 2-D and non-empty",
-                            array.shape)
-    return array != 0
+    _check_shape(array.shape, str(path))
+    if array.dtype.kind not in "biuf":
+        raise ScenarioError(str(path), "", "an occupancy array must hold booleans or numbers",
+                            str(array.dtype))
+    return np.asarray(array != 0)
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -58,8 +72,9 @@ def _read_png(path: Path) -> np.ndarray:
 
     try:
         with Image.open(path) as image:
+            _check_shape((image.height, image.width), str(path))
             gray = np.asarray(image.convert("L"))
-    except (OSError, UnidentifiedImageError) as exc:
+    except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
         raise ScenarioError(str(path), "", f"cannot read PNG: {exc}") from None
     return gray < 128
 

@@ -38,10 +38,18 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class Path:
-    """A timed polyline in the original map frame."""
+    """A timed polyline in the original map frame: (n, 2) waypoints and one time for each."""
 
     waypoints: np.ndarray
     times: np.ndarray
+
+    def __post_init__(self) -> None:
+        shape, count = np.shape(self.waypoints), np.shape(self.times)
+        if len(shape) != 2 or shape[1] != 2:
+            raise PathError("path", "waypoints", "must be a list of [x, y] points", list(shape))
+        if count != (shape[0],):
+            raise PathError("path", "times", f"need one time per waypoint ({shape[0]})",
+                            list(count))
 
     def to_dict(self) -> dict[str, list[Any]]:
         """``{"waypoints": [[x, y], ...], "times": [...]}``."""
@@ -133,17 +141,22 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
 
 
 def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
-    reader = csv.DictReader(io.StringIO(text))
-    header = [h.strip() for h in (reader.fieldnames or [])]
-    if header[:2] != ["x", "y"] or not set(header) <= {"x", "y", "t"}:
+    """Rows of a CSV ``x,y[,t]`` (spaces around the names and the numbers are allowed)."""
+    rows = list(csv.reader(io.StringIO(text)))
+    header = [name.strip() for name in rows[0]] if rows else []
+    if header not in (["x", "y"], ["x", "y", "t"]):
         raise PathError(source, "header", "a path CSV has the header x,y or x,y,t", header)
-    rows = list(reader)
+    body = [row for row in rows[1:] if any(cell.strip() for cell in row)]
+    for number, row in enumerate(body, 2):
+        if len(row) != len(header):
+            raise PathError(f"{source}:{number}", "row", f"expected {len(header)} values",
+                            len(row))
     try:
-        waypoints = np.array([[float(r["x"]), float(r["y"])] for r in rows])
-        times = np.array([float(r["t"]) for r in rows]) if "t" in header else None
-    except (TypeError, ValueError) as exc:
+        values = np.array([[float(cell) for cell in row] for row in body]).reshape(-1,
+                                                                                   len(header))
+    except ValueError as exc:
         raise PathError(source, "row", f"not a number: {exc}") from None
-    return waypoints, times
+    return values[:, :2], (values[:, 2] if len(header) == 3 else None)
 
 
 def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:

@@ -52,15 +52,15 @@ _MAX_REPULSION = 1e12
 class ACOParams(PlannerParams):
     """Parameters shared by both colony planners (the paper uses one setting for both)."""
 
-    ants: Annotated[int, Field(ge=1, le=100_000, description="ants per iteration (m)")] = 50
-    iterations: Annotated[int, Field(ge=1, description="iterations (K)")] = 400
+    ants: Annotated[int, Field(ge=1, le=10_000, description="ants per iteration (m)")] = 50
+    iterations: Annotated[int, Field(ge=1, le=1_000_000, description="iterations (K)")] = 400
     alpha: Annotated[float, Field(ge=0, description="pheromone exponent α (eq. 11)")] = 1.0
     beta: Annotated[float, Field(ge=0, description="heuristic exponent β (eq. 11)")] = 7.0
     rho: Annotated[float, Field(gt=0, lt=1, description="evaporation ρ ∈ (0, 1) (eq. 14)")] = 0.05
     q: Annotated[float, Field(gt=0, description="pheromone intensity Q (eq. 15)")] = 1.0
     tau0: Annotated[float, Field(gt=0, description="initial pheromone τ0")] = 1.0
-    max_steps: Annotated[int, Field(ge=0, description="moves before an ant dies; 0 = "
-                                                      "4 × (columns + rows)")] = 0
+    max_steps: Annotated[int, Field(ge=0, le=100_000, description="moves before an ant dies; "
+                                                      "0 = 4 × (columns + rows)")] = 0
     stagnation: Annotated[int, Field(ge=0, description="stop after this many iterations "
                                                        "without improvement; 0 = off")] = 0
     elitist: Annotated[float, Field(ge=0, description="extra deposit e·Q/quality_best on the "

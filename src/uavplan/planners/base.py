@@ -6,13 +6,16 @@ A planner is its hyperparameters (validated at construction, frozen) and one cal
 
 from __future__ import annotations
 
+import functools
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Protocol
 
+import numba
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from uavplan.evaluate import evaluate
 from uavplan.grid import Lattice
@@ -25,6 +28,7 @@ __all__ = [
     "Planner",
     "PlannerParams",
     "Termination",
+    "check_run_arguments",
     "endpoint_problem",
     "finish",
     "get_planner",
@@ -35,9 +39,18 @@ __all__ = [
 
 
 class PlannerParams(BaseModel):
-    """Base of every planner's parameters: frozen, unknown names refused."""
+    """Base of every planner's parameters: frozen, unknown names refused.
+
+    A ``threads`` parameter above the cores numba may use (NUMBA_NUM_THREADS, the machine's
+    cores by default) is clamped to them: a run's result does not depend on its thread count.
+    """
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @field_validator("threads", check_fields=False)
+    @classmethod
+    def _at_most_the_cores(cls, threads: int) -> int:
+        return min(threads, numba.config.NUMBA_NUM_THREADS)
 
 
 @dataclass(frozen=True)
@@ -70,9 +83,36 @@ _REGISTRY: dict[str, type] = {}
 
 
 def register(cls: type) -> type:
-    """Class decorator: make a planner available by its ``name``."""
+    """Class decorator: make a planner available by its ``name``; its ``plan`` refuses a bad
+    seed or time limit (:func:`check_run_arguments`) before any work."""
+    plan = cls.plan
+
+    @functools.wraps(plan)
+    def checked_plan(self: Any, scenario: Scenario, *, seed: int | None = None,
+                     time_limit: float | None = None, **options: Any) -> Result:
+        check_run_arguments(seed, time_limit)
+        return plan(self, scenario, seed=seed, time_limit=time_limit, **options)
+
+    cls.plan = checked_plan
     _REGISTRY[cls.name] = cls
     return cls
+
+
+def check_run_arguments(seed: int | None, time_limit: float | None) -> None:
+    """Refuse a seed that is not a non-negative integer and a time limit that is not a
+    positive finite number of seconds (ScenarioError, one line)."""
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
+                             or seed < 0):
+        raise ScenarioError("planner", "seed", "must be a non-negative integer", seed)
+    if time_limit is not None:
+        _check_time_limit(time_limit)
+
+
+def _check_time_limit(time_limit: float) -> None:
+    if (isinstance(time_limit, bool) or not isinstance(time_limit, int | float)
+            or not math.isfinite(time_limit) or time_limit <= 0):
+        raise ScenarioError("planner", "time_limit", "must be a positive number of seconds",
+                            time_limit)
 
 
 def planner_names() -> list[str]:
@@ -119,6 +159,10 @@ class Termination:
     time_limit: float | None = None
     started: float = field(default_factory=time.perf_counter)
     reason: str = ""
+
+    def __post_init__(self) -> None:
+        if self.time_limit is not None:
+            _check_time_limit(self.time_limit)
 
     def update(self, iteration: int) -> bool:
         """After ``iteration`` (1-based): True, with ``reason`` set, when the run should stop."""

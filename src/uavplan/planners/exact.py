@@ -46,14 +46,14 @@ class OptimalParams(PlannerParams):
     """Parameters of ``optimal``."""
 
     frame: FrameChoice = "scenario"
-    max_steps: Annotated[int, Field(ge=0, description="horizon in moves; 0 = 4 × (columns + "
-                                                      "rows), the colony planners' step limit")
-                         ] = 0
+    max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
+                                                      "4 × (columns + rows), the colony "
+                                                      "planners' step limit")] = 0
     time_resolution: Annotated[float, Field(ge=0, description="time bucket in seconds for "
                                                               "time_model distance; 0 = h / (4 v)"
                                                               )] = 0.0
-    max_states: Annotated[int, Field(ge=1, description="refuse a larger state space up front")
-                          ] = 40_000_000
+    max_states: Annotated[int, Field(ge=1, le=400_000_000, description="refuse a larger "
+                                                       "state space up front")] = 40_000_000
 
 
 def _prepare(name: str, params: PlannerParams, scenario: Scenario, seed: int | None

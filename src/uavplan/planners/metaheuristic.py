@@ -38,8 +38,8 @@ class MetaheuristicParams(PlannerParams):
     """Parameters shared by the population planners."""
 
     waypoints: Annotated[int, Field(ge=1, le=200, description="interior waypoints M")] = 12
-    pop_size: Annotated[int, Field(ge=2, description="population size")] = 40
-    generations: Annotated[int, Field(ge=1, description="generations")] = 150
+    pop_size: Annotated[int, Field(ge=2, le=10_000, description="population size")] = 40
+    generations: Annotated[int, Field(ge=1, le=1_000_000, description="generations")] = 150
 
 
 class WaypointProblem(Problem):
