@@ -36,10 +36,10 @@ GRID_MARGIN = 1e-9
 #: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
 LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
 #: ... plus the largest working set beside it: the colony's pheromone (8 × float64), tabu rows
-#: (1 byte per ant, 50 ants by default) and per-node heuristic terms (5 × float64). It also
-#: covers the goal distance field (a CSR copy of the moves, 12 bytes each, and the distances)
-#: and the neighbour table's construction.
-PLANNER_WORKING_BYTES = 8 * 8 + 50 + 5 * 8
+#: (1 byte per ant, 50 ants by default) and its per-node heuristic terms with their temporaries
+#: (twelve float64 at the peak, as measured). It also covers the goal distance field (a CSR
+#: copy of the moves, 12 bytes each, and the distances) and the neighbour table's construction.
+PLANNER_WORKING_BYTES = 8 * 8 + 50 + 12 * 8
 NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
 #: Share of the machine's physical memory a lattice may claim.
 MEMORY_SHARE = 0.5

@@ -1,0 +1,281 @@
+"""Hostile and extreme input: bounded memory, one line, never a silent wrong.
+
+Every case runs in one child process whose address space is limited to 4 GiB (RLIMIT_AS), so
+a blow-up fails the test (MemoryError, a killed child) instead of taking the machine down.
+Each case states its exit code and the text its one stderr line must hold.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import resource
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from conftest import base_dict
+from uavplan import ScenarioError, bundled_scenario, load_scenario
+from uavplan.evaluate import PathError
+from uavplan.grid import NODE_BYTES
+from uavplan.planners import get_planner, planner_names
+from uavplan.result import Path as TimedPath
+
+ADDRESS_SPACE = 4 * 2**30
+
+_CLI_WORKER = textwrap.dedent("""
+    import contextlib, io, json, sys
+    from uavplan.cli import main
+
+    results = {}
+    for name, args in json.loads(sys.stdin.read()).items():
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                main(args)
+                code = 0
+            except SystemExit as exc:
+                code = exc.code
+        results[name] = [code, out.getvalue(), err.getvalue()]
+    print(json.dumps(results))
+""")
+
+
+def _limit_address_space() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (ADDRESS_SPACE, ADDRESS_SPACE))
+
+
+def run_limited(script: str, stdin: str = "", timeout: float = 300) -> str:
+    """Run ``script`` in a child Python with a 4 GiB address space; its stdout."""
+    done = subprocess.run([sys.executable, "-c", script], input=stdin, capture_output=True,
+                          text=True, timeout=timeout, preexec_fn=_limit_address_space,
+                          check=False)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return done.stdout
+
+
+def _scenario_text(**changes: Any) -> str:
+    return yaml.safe_dump(base_dict() | changes)
+
+
+def _alias_bomb(levels: int = 9, fan: int = 9) -> str:
+    """The "billion laughs": each level a list of ``fan`` aliases of the level below."""
+    lines = ["a0: &a0 [" + ", ".join(['"lol"'] * fan) + "]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * fan) + "]"
+              for i in range(1, levels + 1)]
+    return "\n".join([*lines, f"name: *a{levels}"]) + "\n"
+
+
+def _write_occupancy_files(folder: Path) -> None:
+    grid = np.zeros((10, 10), dtype=np.uint8)
+    grid[4, 4] = 1
+    np.save(folder / "one.npy", grid)
+    np.save(folder / "struct.npy", np.zeros((4, 4), dtype=[("a", "<i4"), ("b", "<f8")]))
+    (folder / "zero.map").write_text("type octile\nheight 0\nwidth 0\nmap\n")
+    for name, occupancy, radius in (("occ-r09", "one.npy", 0.9), ("occ-struct", "struct.npy", 0),
+                                    ("occ-zero", "zero.map", 0)):
+        fmt = "movingai" if occupancy.endswith(".map") else "npy"
+        (folder / f"{name}.yaml").write_text(yaml.safe_dump({
+            "name": name, "start": [0.5, 0.5], "goal": [8.5, 0.5], "uav": {"radius": radius},
+            "occupancy": {"file": occupancy, "format": fmt}}))
+
+
+def _write_files(folder: Path) -> None:
+    """Every hostile input file of the suite, written into ``folder``."""
+    texts = {
+        "bomb.yaml": _alias_bomb(),
+        "deep.yaml": "name: " + "[" * 100_000 + "]" * 100_000 + "\n",
+        "deep.json": '{"name": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        "deep.toml": "name = " + "[" * 100_000 + "]" * 100_000 + "\n",
+        # 40 MB: a 20-million-element list where a name belongs.
+        "huge.json": '{"name": [' + ",".join(["1"] * 20_000_000) + "]}",
+        # Under the size limit, but the wrong type with 200,000 elements.
+        "long.json": json.dumps(base_dict() | {"name": [1] * 200_000}),
+        "threats.json": json.dumps(base_dict() | {"static_threats": [
+            {"center": [1.0 + (i % 100) * 0.08, 2.0 + (i // 100) * 0.06], "radius": 0.01}
+            for i in range(100_001)]}),
+        "threats10k.json": json.dumps(base_dict() | {"static_threats": [
+            {"center": [1.0, 2.0], "radius": 0.01}] * 10_001}),
+        "late.yaml": _scenario_text(start_time=1e300),
+        "same.yaml": _scenario_text(goal=[1.0, 1.0]),
+        "wide.yaml": _scenario_text(map={"xmin": 0.0, "xmax": 1e5, "ymin": 0.0, "ymax": 1e5},
+                                    grid={"resolution": 1.0, "frame": "map"}),
+        "16m.yaml": _scenario_text(map={"xmin": 0.0, "xmax": 4000.0, "ymin": 0.0,
+                                        "ymax": 4000.0}, grid={"resolution": 1.0, "frame": "map"}),
+        "many.json": json.dumps(base_dict() | {"mobile_threats": [], "static_threats": [
+            {"center": [2.0 + (i % 100) * 0.06, 2.5 + (i // 100) * 0.01], "radius": 0.005}
+            for i in range(10_000)]}),
+        "spaces.csv": "x, y\n1, 1\n5, 8\n9, 8\n",
+    }
+    straight = math.hypot(8, 7)
+    for name, times in (("fast.json", [0.0, straight / 62]),
+                        ("shifted.json", [1000.0, 1000.0 + straight]),
+                        ("negative.json", [-straight, 0.0])):
+        texts[name] = json.dumps({"waypoints": [[1, 1], [9, 8]], "times": times})
+    texts["near.json"] = json.dumps({"waypoints": [[0.5, 0.5], [4.5, 3.95], [8.5, 0.5]]})
+    texts["open.yaml"] = _scenario_text(static_threats=[], mobile_threats=[])
+    for name, text in texts.items():
+        (folder / name).write_text(text)
+    _write_occupancy_files(folder)
+
+
+def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
+    """id -> (command line on the files of ``folder``, exit code (None: 0 or 1), text of the
+    one stderr line)."""
+    s = {name: str(folder / name) for name in (
+        "bomb.yaml", "deep.yaml", "deep.json", "deep.toml", "huge.json", "long.json",
+        "threats.json", "threats10k.json", "late.yaml", "same.yaml", "wide.yaml", "16m.yaml",
+        "many.json", "open.yaml", "spaces.csv", "fast.json", "shifted.json", "negative.json",
+        "near.json")}
+    s |= {name: str(folder / f"{name}.yaml") for name in ("occ-r09", "occ-struct", "occ-zero")}
+    mixed = "paper-set1-mixed"
+    return {
+        "alias bomb": (["validate", s["bomb.yaml"]], 2, "expands to more than 250,000 values"),
+        "deep yaml": (["validate", s["deep.yaml"]], 2, "deep.yaml:1:38: nesting deeper than 32"),
+        "deep json": (["validate", s["deep.json"]], 2, "nesting deeper than 32 levels"),
+        "deep toml": (["validate", s["deep.toml"]], 2, "nesting deeper than 32 levels"),
+        "40 MB json": (["validate", s["huge.json"]], 2, "over the limit of 8 MiB"),
+        "wrong-typed long list": (["validate", s["long.json"]], 2,
+                                  "name: Input should be a valid string (got [1, 1, 1"),
+        "1e5 static threats": (["validate", s["threats.json"]], 2,
+                               "the document holds more than 250,000 values"),
+        "10,001 static threats": (["validate", s["threats10k.json"]], 2,
+                                  "static_threats: has more than the limit of 10,000 items"),
+        "start_time 1e300": (["validate", s["late.yaml"]], 2,
+                             "start_time: Input should be less than or equal to 1000000000"),
+        "start is goal": (["validate", s["same.yaml"]], 2, "goal: is the start"),
+        "0 x 0 movingai map": (["validate", s["occ-zero"]], 2, "at least one row and one column"),
+        "structured npy": (["validate", s["occ-struct"]], 2, "must hold booleans or numbers"),
+        "1e10-node lattice": (["plan", s["wide.yaml"], "--planner", "aco"], 2,
+                              "use a resolution of at least"),
+        "16M-node lattice": (["plan", s["16m.yaml"], "--planner", "aco"], 2,
+                             "16,000,000 nodes, needing about"),
+        "1e4 static threats": (["plan", s["many.json"], "--planner", "astar"], None, ""),
+        "iterations 1e9": (["plan", mixed, "--planner", "aco", "--set",
+                            "iterations=1000000000"], 2, "iterations: Input should be less"),
+        "max_steps 1e9": (["plan", mixed, "--planner", "aco", "--set", "max_steps=1000000000"],
+                          2, "max_steps: Input should be less than or equal to 100000"),
+        "optimal max_steps 1e9": (["plan", mixed, "--planner", "optimal", "--set",
+                                   "max_steps=1000000000"], 2, "max_steps: Input should be less"),
+        "pop_size 1e9": (["plan", mixed, "--planner", "pso", "--set", "pop_size=1000000000"], 2,
+                         "pop_size: Input should be less than or equal to 10000"),
+        "threads 64": (["plan", mixed, "--planner", "aco", "--ants", "5", "--iterations", "5",
+                        "--set", "threads=64"], None, ""),
+        "csv header with spaces": (["evaluate", s["open.yaml"], s["spaces.csv"]], 0, ""),
+        "times 62x too fast": (["evaluate", s["open.yaml"], s["fast.json"]], 2,
+                               "times[1]: subpath 0 lasts 0.171"),
+        "times shifted 1000 s": (["evaluate", s["open.yaml"], s["shifted.json"]], 2,
+                                 "times[0]: must be the scenario's start_time 0 s (got 1000.0)"),
+        "negative times": (["evaluate", s["open.yaml"], s["negative.json"]], 2,
+                           "times[0]: must be the scenario's start_time"),
+        "radius 0.9 off a blocked cell": (["evaluate", s["occ-r09"], s["near.json"]], 1, ""),
+        "astar keeps the radius": (["plan", s["occ-r09"], "--planner", "astar"], 0, ""),
+        "aco keeps the radius": (["plan", s["occ-r09"], "--planner", "aco", "--ants", "10",
+                                  "--iterations", "20", "--seed", "1"], 0, ""),
+    }
+
+
+@pytest.fixture(scope="module")
+def outcomes(tmp_path_factory) -> dict[str, tuple[list[Any], tuple[list[str], int | None, str]]]:
+    folder = tmp_path_factory.mktemp("hostile")
+    _write_files(folder)
+    cases = _cases(folder)
+    stdout = run_limited(_CLI_WORKER, json.dumps({k: v[0] for k, v in cases.items()}))
+    results = json.loads(stdout.strip().splitlines()[-1])
+    return {name: (results[name], cases[name]) for name in cases}
+
+
+CASE_IDS = list(_cases(Path()))
+
+
+@pytest.mark.parametrize("case", CASE_IDS)
+def test_hostile_input_gets_its_exit_code_and_one_line(outcomes, case) -> None:
+    (code, out, err), (_, expected_code, expected_text) = outcomes[case]
+    assert "Traceback" not in err and "Traceback" not in out
+    if expected_code is None:
+        assert code in (0, 1), err
+    else:
+        assert code == expected_code, (code, err)
+    if expected_code == 2:
+        assert out == "" and len(err.strip().splitlines()) == 1 and len(err) < 400, err
+        assert expected_text in err, err
+    else:
+        assert err.strip() == "" or code == 1, err
+
+
+def test_the_radius_case_names_the_blocked_cell(outcomes) -> None:
+    (code, out, _), _ = outcomes["radius 0.9 off a blocked cell"]
+    assert code == 1 and "comes within uav.radius 0.9 of a blocked cell" in out
+
+
+def test_circle_clearance_of_1e5_circles_stays_small() -> None:
+    # 10^5 circles against 10^5 points held a (points, circles, 2) array: 149 GiB.
+    script = textwrap.dedent("""
+        import resource
+        import numpy as np
+        from uavplan.obstacles import StaticObstacles
+        from uavplan.scenario import MapBounds
+        rng = np.random.default_rng(1)
+        centers = rng.uniform(0, 1000, (100_000, 2))
+        obstacles = StaticObstacles(MapBounds(xmin=0, xmax=1000, ymin=0, ymax=1000), centers,
+                                    np.full(100_000, 0.5))
+        points = rng.uniform(0, 1000, (100_000, 2))
+        clearance = obstacles.circle_clearance(points)
+        brute = min(np.linalg.norm(points[:50, None] - centers[None], axis=-1).min(axis=1)
+                    - 0.5 - clearance[:50])
+        print(abs(brute), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    """)
+    error, peak_kib = map(float, run_limited(script).split())
+    assert error < 1e-9
+    assert peak_kib < 1.5 * 2**20  # well under 1.5 GiB
+
+
+def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
+    # A 1000 x 1000 map-frame lattice (10^6 nodes), the colony at its defaults for one
+    # iteration: the peak RSS beyond the warmed-up interpreter, per node, against NODE_BYTES.
+    script = textwrap.dedent("""
+        import resource
+        from uavplan.planners import get_planner
+        from uavplan.scenario import scenario_from_dict
+
+        def scenario(side):
+            return scenario_from_dict({
+                "name": "m", "map": {"xmin": 0, "xmax": side, "ymin": 0, "ymax": side},
+                "start": [1.0, 1.0], "goal": [side - 1.0, side - 1.5],
+                "grid": {"resolution": 1.0, "frame": "map"},
+                "static_threats": [{"center": [side / 2, side / 2], "radius": side / 10}]})
+
+        planner = get_planner("aco", iterations=1)
+        planner.plan(scenario(20), seed=1)
+        base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        planner.plan(scenario(1000), seed=1)
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        print((peak - base) / 1_000_000)
+    """)
+    measured = float(run_limited(script))
+    assert NODE_BYTES / 1.5 <= measured <= 1.5 * NODE_BYTES, measured
+
+
+@pytest.mark.parametrize("name", planner_names())
+@pytest.mark.parametrize(("options", "field"), [
+    ({"time_limit": 0.0}, "time_limit"), ({"time_limit": -1.0}, "time_limit"),
+    ({"time_limit": math.nan}, "time_limit"), ({"time_limit": math.inf}, "time_limit"),
+    ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed"),
+])
+def test_every_planner_refuses_bad_run_arguments_before_any_work(name, options, field) -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    with pytest.raises(ScenarioError, match=f"planner: {field}: must be"):
+        get_planner(name).plan(scenario, **options)
+
+
+def test_a_path_needs_one_time_per_waypoint() -> None:
+    with pytest.raises(PathError, match="times: need one time per waypoint"):
+        TimedPath(np.zeros((3, 2)), np.zeros(2))
+    with pytest.raises(PathError, match="waypoints: must be a list of"):
+        TimedPath(np.zeros((3, 3)), np.zeros(3))
