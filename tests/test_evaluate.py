@@ -6,10 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from conftest import make_scenario
 from uavplan import evaluate
-from uavplan.evaluate import PathError
+from uavplan.evaluate import PathError, path_times
 
 TWO_THREATS = [
     # A: still at (2, 1), R = 2, T = 2, no core -> d_min = 0.1 R = 0.2.
@@ -147,3 +149,30 @@ def test_uav_radius_keeps_the_path_off_blocked_cells(tmp_path) -> None:
                                  mobile_threats=[], start=diagonal[0], goal=diagonal[1],
                                  uav={"radius": radius})
         assert evaluate(scenario, diagonal).feasible is feasible, radius
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.floats(0.5, 9.5), st.floats(0.5, 9.5)), min_size=2, max_size=6),
+       st.floats(0.2, 5.0), st.sampled_from(["distance", "step"]), st.floats(0.0, 1e6),
+       st.integers(0, 4), st.floats(-0.9, 100.0).filter(lambda r: abs(r) > 1e-4),
+       st.booleans())
+def test_evaluate_rejects_any_time_vector_inconsistent_with_the_speed(
+        points, speed, time_model, start_time, index, change, shift) -> None:
+    points = np.array(points)
+    assume((np.linalg.norm(np.diff(points, axis=0), axis=1) > 0.01).all())
+    assume(math.dist(points[0], points[-1]) > 1e-3)
+    scenario = make_scenario(start=points[0].tolist(), goal=points[-1].tolist(),
+                             static_threats=[], mobile_threats=[], uav={"speed": speed},
+                             time_model=time_model, start_time=start_time)
+    times = path_times(points, speed, start_time)
+    assert evaluate(scenario, points, times).feasible  # the UAV's own times
+    bad = times.copy()
+    if shift:  # every time moved by the same amount: the first is not start_time
+        bad += change
+    else:  # one subpath flown (1 + change) times slower than the speed allows
+        i = index % (len(points) - 1)
+        if time_model == "step":  # a diagonal step at √2 v is the step model's own speed
+            assume(abs((1 + change) - 1 / math.sqrt(2)) > 1e-4)
+        bad[i + 1:] += (times[i + 1] - times[i]) * change
+    with pytest.raises(PathError, match="times"):
+        evaluate(scenario, points, bad)

@@ -17,7 +17,7 @@ from conftest import base_dict, random_scenarios
 from uavplan import ScenarioError, Status, evaluate
 from uavplan.cli import main
 from uavplan.planners import get_planner, planner_names
-from uavplan.scenario import load_scenario, scenario_from_dict
+from uavplan.scenario import MAX_DEPTH, MAX_VALUES, load_scenario, scenario_from_dict
 
 
 def _cli(args: list[str], capsys) -> tuple[int, str, str]:
@@ -272,3 +272,82 @@ def test_the_loader_raises_only_its_own_error_on_mutated_documents(tmp_path_fact
         load_scenario(path)
     except ScenarioError as exc:
         assert "\n" not in str(exc)
+
+
+_SCALARS = st.sampled_from(["1", "-2.5", "x", '"lol"', "null", "true", "[]", "{}", ".nan"])
+
+
+@st.composite
+def aliased_documents(draw) -> tuple[str, int, int]:
+    """A valid scenario's YAML with anchors and aliases spliced in. Optionally a chain of
+    anchored lists, each holding ``fan`` aliases of the one before (an alias bomb when large;
+    its keys are unknown fields), with some field an alias to one of them; or some field
+    nested ``depth`` lists deep; or an anchor on one field reused by another (or, validly, a
+    static threat's radius reused by a mobile threat).
+    Returns (text, values the chain expands to, depth)."""
+    fan, levels = draw(st.integers(1, 12)), draw(st.integers(0, 7))
+    chain = draw(st.booleans())
+    lines = []
+    if chain:
+        lines = [f"a0: &a0 [{', '.join(draw(st.lists(_SCALARS, min_size=fan, max_size=fan)))}]"]
+        lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * fan)}]"
+                  for i in range(1, levels + 1)]
+    data = base_dict()
+    field = draw(st.sampled_from(sorted(data)))
+    depth = draw(st.integers(0, 60))
+    body = yaml.safe_dump(data, default_flow_style=True, width=10**6).strip()[1:-1]
+    items = dict(item.split(": ", 1) for item in _top_level_items(body))
+    choice = draw(st.sampled_from(["alias", "nest", "anchor", "reuse"] if chain
+                                  else ["nest", "anchor", "reuse"]))
+    if choice == "reuse":  # a valid use: the mobile threat's radius aliases the static one's
+        items["static_threats"] = items["static_threats"].replace("radius: 1.0", "radius: &r 1.0")
+        items["mobile_threats"] = items["mobile_threats"].replace("radius: 2.0", "radius: *r")
+    elif choice == "alias":
+        items[field] = f"*a{draw(st.integers(0, levels))}"
+    elif choice == "nest":
+        items[field] = "[" * depth + draw(_SCALARS) + "]" * depth
+    else:
+        other = draw(st.sampled_from(sorted(data)))
+        items[field] = f"&f {items[field]}"
+        if other != field:
+            items[other] = "*f"
+    lines += [f"{key}: {value}" for key, value in items.items()]
+    expanded = sum(fan ** (level + 1) for level in range(levels + 1)) if chain else 0
+    return "\n".join(lines) + "\n", expanded, depth if choice == "nest" else 0
+
+
+def _top_level_items(flow: str) -> list[str]:
+    """The comma-separated items of a flow mapping's body, split at nesting level 0."""
+    items, level, current = [], 0, ""
+    for char in flow:
+        level += char in "[{"
+        level -= char in "]}"
+        if char == "," and level == 0:
+            items.append(current.strip())
+            current = ""
+        else:
+            current += char
+    return [*items, current.strip()]
+
+
+@settings(max_examples=200, deadline=None)
+@given(aliased_documents())
+def test_the_loader_bounds_anchors_aliases_and_nesting(tmp_path_factory, document) -> None:
+    text, expanded, depth = document
+    path = tmp_path_factory.mktemp("fuzz") / "s.yaml"
+    path.write_text(text)
+    # The document holds the chain's values once or (aliased by a field) at most twice more,
+    # plus fewer than 200 of its own.
+    try:
+        load_scenario(path)
+    except ScenarioError as exc:
+        message = str(exc)
+        assert "\n" not in message and len(message) < 400
+        if expanded > MAX_VALUES:
+            assert "expands to more than" in message
+        elif 2 * expanded + 200 <= MAX_VALUES:
+            assert "expands to more than" not in message
+            assert ("nesting deeper than" in message) == (depth > MAX_DEPTH - 2)
+    else:
+        assert expanded == 0 and depth <= MAX_DEPTH - 2
+        assert "&r" not in text or load_scenario(path).mobile_threats[0].radius == 1.0
