@@ -117,6 +117,10 @@ def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | No
     except json.JSONDecodeError as exc:
         raise PathError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                         ) from None
+    except RecursionError:
+        raise PathError(source, "", "nesting too deep for a path file") from None
+    except ValueError as exc:
+        raise PathError(source, "", f"JSON: {exc}") from None
     return path_from_document(data, source)
 
 

@@ -112,7 +112,8 @@ def _preview(value: Any, budget: int) -> str:
             parts.append(part)
             used += len(part) + 2
         more = ", ..." if len(parts) < len(value) else ""
-        return open_ + ", ".join(parts) + more + close
+        single = "," if isinstance(value, tuple) and len(value) == 1 else ""
+        return open_ + ", ".join(parts) + more + single + close
     if isinstance(value, bool | int | float | None):
         return repr(value)[:budget]
     return f"<{type(value).__name__}>"
@@ -542,6 +543,7 @@ def _check_document_size(data: Any, source: str) -> None:
         if depth > MAX_DEPTH:
             raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels")
         if isinstance(value, dict):
+            values += len(value)  # the keys, as the YAML composer counts them
             stack.extend((child, depth + 1) for child in value.values())
         elif isinstance(value, list):
             stack.extend((child, depth + 1) for child in value)
