@@ -118,6 +118,7 @@ def _write_files(folder: Path) -> None:
                         ("shifted.json", [1000.0, 1000.0 + straight]),
                         ("negative.json", [-straight, 0.0])):
         texts[name] = json.dumps({"waypoints": [[1, 1], [9, 8]], "times": times})
+    texts["huge-path.json"] = '{"waypoints": [' + ", ".join(["[1, 1]"] * 5_000_000) + "]}"
     texts["deep-path.json"] = '{"waypoints": ' + "[" * 100_000 + "]" * 100_000 + "}"
     texts["near.json"] = json.dumps({"waypoints": [[0.5, 0.5], [4.5, 3.95], [8.5, 0.5]]})
     texts["open.yaml"] = _scenario_text(static_threats=[], mobile_threats=[])
@@ -133,7 +134,7 @@ def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
         "bomb.yaml", "deep.yaml", "deep.json", "deep.toml", "huge.json", "long.json",
         "threats.json", "threats10k.json", "late.yaml", "same.yaml", "wide.yaml", "16m.yaml",
         "many.json", "open.yaml", "spaces.csv", "fast.json", "shifted.json", "negative.json",
-        "near.json", "deep-path.json")}
+        "near.json", "deep-path.json", "huge-path.json")}
     s |= {name: str(folder / f"{name}.yaml") for name in ("occ-r09", "occ-struct", "occ-zero")}
     mixed = "paper-set1-mixed"
     return {
@@ -177,6 +178,8 @@ def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
                            "times[0]: must be the scenario's start_time"),
         "deep path file": (["evaluate", s["open.yaml"], s["deep-path.json"]], 2,
                            "deep-path.json: nesting too deep for a path file"),
+        "35 MB path file": (["evaluate", s["open.yaml"], s["huge-path.json"]], 2,
+                            "path file is over the limit of 32 MiB"),
         "radius 0.9 off a blocked cell": (["evaluate", s["occ-r09"], s["near.json"]], 1, ""),
         "astar keeps the radius": (["plan", s["occ-r09"], "--planner", "astar"], 0, ""),
         "aco keeps the radius": (["plan", s["occ-r09"], "--planner", "aco", "--ants", "10",

@@ -103,15 +103,21 @@ def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
 @njit(cache=True)
 def _mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
                       knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
-                      ) -> np.ndarray:
-    """(segments, threats) distance to each core minus core_radius + uav.radius."""
-    out = np.empty((points.shape[0] - 1, params.shape[0]))
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment: the least (distance to a core − core_radius − uav.radius) over the
+    threats, and the first threat whose core it enters (else the nearest; −1 without
+    threats). Memory linear in the segments, whatever the number of threats."""
+    gap = np.full(points.shape[0] - 1, np.inf)
+    which = np.full(points.shape[0] - 1, -1, dtype=np.int64)
     for i in range(points.shape[0] - 1):
         for k in range(params.shape[0]):
             d = segment_min_distance(points[i, 0], points[i, 1], times[i], points[i + 1, 0],
                                      points[i + 1, 1], times[i + 1], k, knot_start, knots, params)
-            out[i, k] = d - params[k, P_CORE] - margin
-    return out
+            clearance = d - params[k, P_CORE] - margin
+            if clearance < gap[i] and not gap[i] < 0:
+                which[i] = k
+            gap[i] = min(gap[i], clearance)
+    return gap, which
 
 
 def subpath_threat_costs(scenario: Scenario, waypoints: np.ndarray,
@@ -184,7 +190,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
 
 
 def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndarray,
-                     touches_blocked: np.ndarray, mobile_gap: np.ndarray,
+                     touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
                      times: np.ndarray) -> str | None:
     if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
@@ -206,10 +212,11 @@ def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndar
         near = ("touches" if scenario.uav.radius == 0
                 else f"comes within uav.radius {scenario.uav.radius:g} of")
         candidates.append((i, f"subpath {i} {near} a blocked cell"))
-    if mobile_gap.size and (mobile_gap < 0).any():
-        i, k = np.unravel_index(int(np.argmax(mobile_gap < 0)), mobile_gap.shape)
-        candidates.append((int(i), f"subpath {i} enters the core of mobile threat {k} "
-                                   f"between t={times[i]:.4g} and t={times[i + 1]:.4g}"))
+    mobile_gap, entered = mobile
+    if (mobile_gap < 0).any():
+        i = int(np.argmax(mobile_gap < 0))
+        candidates.append((i, f"subpath {i} enters the core of mobile threat {entered[i]} "
+                              f"between t={times[i]:.4g} and t={times[i + 1]:.4g}"))
     return min(candidates)[1] if candidates else None
 
 
@@ -238,9 +245,9 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     static_gap = obstacles.segment_circle_clearance(points[:-1], points[1:])
     blocked = obstacles.segments_touch_blocked(points[:-1], points[1:])
-    mobile_gap = _mobile_clearance(points, stamps, scenario.uav.radius, *table.arrays())
+    mobile = _mobile_clearance(points, stamps, scenario.uav.radius, *table.arrays())
     turns = np.degrees(turn_angles(points))
-    violation = _first_violation(scenario, points, static_gap, blocked, mobile_gap, stamps)
+    violation = _first_violation(scenario, points, static_gap, blocked, mobile, stamps)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,
@@ -251,7 +258,7 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
         total_turn_deg=float(turns.sum()),
         max_turn_deg=float(turns.max(initial=0.0)),
         min_static_clearance=finite_or_none(float(static_gap.min(initial=math.inf))),
-        min_mobile_clearance=finite_or_none(float(mobile_gap.min(initial=math.inf))),
+        min_mobile_clearance=finite_or_none(float(mobile[0].min(initial=math.inf))),
         feasible=violation is None,
         violation=violation,
     )

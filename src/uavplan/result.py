@@ -16,7 +16,11 @@ import numpy as np
 from uavplan.evaluate import Metrics, PathError
 from uavplan.scenario import read_text
 
-__all__ = ["Path", "Result", "Status", "path_from_document", "read_path", "write_path"]
+__all__ = ["MAX_PATH_BYTES", "Path", "Result", "Status", "path_from_document", "read_path",
+           "write_path"]
+
+#: Largest path file read (about a million waypoints as text).
+MAX_PATH_BYTES = 32 * 2**20
 
 
 class Status(StrEnum):
@@ -166,7 +170,7 @@ def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | Non
 def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:
     """Read a path file (JSON ``{"waypoints", "times"}`` or a result.json, or CSV ``x,y[,t]``)."""
     path = FilePath(path)
-    text = read_text(path, "path file")
+    text = read_text(path, "path file", MAX_PATH_BYTES)
     if path.suffix.lower() == ".csv":
         waypoints, times = _path_from_csv(text, str(path))
         if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
