@@ -32,7 +32,7 @@ _DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(8)
 #: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
 GRID_MARGIN = 1e-9
 #: The memory model of a lattice planner, bytes per lattice node (measured against peak RSS
-#: by benchmarks/memory_model.py and tests/test_hostile.py, within 1.5×):
+#: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
 #: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
 LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
 #: ... plus the largest working set beside it: the colony's pheromone (8 × float64), tabu rows
