@@ -103,6 +103,9 @@ def _write_files(folder: Path) -> None:
         "threats10k.json": json.dumps(base_dict() | {"static_threats": [
             {"center": [1.0, 2.0], "radius": 0.01}] * 10_001}),
         "late.yaml": _scenario_text(start_time=1e300),
+        "rocket.yaml": _scenario_text(mobile_threats=[{"center": [6.0, 1.0],
+                                                       "velocity": [1e300, 0.0], "radius": 2.0}]),
+        "snail.yaml": _scenario_text(uav={"speed": 1e-300}),
         "same.yaml": _scenario_text(goal=[1.0, 1.0]),
         "wide.yaml": _scenario_text(map={"xmin": 0.0, "xmax": 1e5, "ymin": 0.0, "ymax": 1e5},
                                     grid={"resolution": 1.0, "frame": "map"}),
@@ -132,9 +135,10 @@ def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
     one stderr line)."""
     s = {name: str(folder / name) for name in (
         "bomb.yaml", "deep.yaml", "deep.json", "deep.toml", "huge.json", "long.json",
-        "threats.json", "threats10k.json", "late.yaml", "same.yaml", "wide.yaml", "16m.yaml",
-        "many.json", "open.yaml", "spaces.csv", "fast.json", "shifted.json", "negative.json",
-        "near.json", "deep-path.json", "huge-path.json")}
+        "threats.json", "threats10k.json", "late.yaml", "rocket.yaml", "snail.yaml",
+        "same.yaml", "wide.yaml", "16m.yaml", "many.json", "open.yaml", "spaces.csv",
+        "fast.json", "shifted.json", "negative.json", "near.json", "deep-path.json",
+        "huge-path.json")}
     s |= {name: str(folder / f"{name}.yaml") for name in ("occ-r09", "occ-struct", "occ-zero")}
     mixed = "paper-set1-mixed"
     return {
@@ -151,6 +155,10 @@ def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
                                   "static_threats: has more than the limit of 10,000 items"),
         "start_time 1e300": (["validate", s["late.yaml"]], 2,
                              "start_time: Input should be less than or equal to 1000000000"),
+        "velocity 1e300": (["validate", s["rocket.yaml"]], 2, "mobile_threats[0].velocity[0]: "
+                           "Input should be less than or equal to 1000000000000"),
+        "speed 1e-300": (["validate", s["snail.yaml"]], 2,
+                         "uav.speed: Input should be greater than or equal to 0.000001"),
         "start is goal": (["validate", s["same.yaml"]], 2, "goal: is the start"),
         "0 x 0 movingai map": (["validate", s["occ-zero"]], 2, "at least one row and one column"),
         "structured npy": (["validate", s["occ-struct"]], 2, "must hold booleans or numbers"),

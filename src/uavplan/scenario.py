@@ -61,13 +61,19 @@ MAX_TRAJECTORY_POINTS = 10_000
 #: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
 #: timestamp check needs (MODEL.md §4).
 MAX_START_TIME = 1e9
+#: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
+#: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
+MAX_MAGNITUDE = 1e12
+#: Slowest UAV (m/s): a path's flight time L / v stays finite.
+MIN_SPEED = 1e-6
 #: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
 #: goal this close to the start is refused.
 POINT_TOLERANCE = 1e-6
 
-Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0)]
-NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0)]
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
+                                le=MAX_MAGNITUDE)]
+Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_MAGNITUDE)]
+NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
 Point = tuple[Finite, Finite]
 TrajectoryPoint = tuple[Finite, Finite, Finite]
 
@@ -149,7 +155,8 @@ class MapBounds(_Strict):
 class UAV(_Strict):
     """Constant ground speed and the safety margin added to every threat radius."""
 
-    speed: Positive = 1.0
+    speed: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
+                                  le=MAX_MAGNITUDE)] = 1.0
     radius: NonNegative = 0.0
 
 
