@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import MOVINGAI, make_scenario
+from uavplan.evaluate import evaluate
 from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice
 from uavplan.occupancy import read_movingai_map
 from uavplan.scenario import ScenarioError, scenario_from_dict
@@ -20,17 +21,19 @@ def scenarios(draw):
     circles = [{"center": [draw(st.floats(0, 10)), draw(st.floats(0, 10))],
                 "radius": draw(st.floats(0.2, 2.0))}
                for _ in range(draw(st.integers(0, 6)))]
+    start = [draw(st.floats(0, 10)), draw(st.floats(0, 10))]
+    goal = [draw(st.floats(0, 10)), draw(st.floats(0, 10))]
+    assume(math.dist(start, goal) > 1e-3)
     return make_scenario(static_threats=circles, mobile_threats=[],
                          uav={"speed": 1.0, "radius": draw(st.floats(0, 0.5))},
                          grid={"resolution": draw(st.floats(0.3, 1.5)),
                                "frame": draw(st.sampled_from(["aligned", "map"]))},
-                         start=[draw(st.floats(0, 10)), draw(st.floats(0, 10))],
-                         goal=[draw(st.floats(0, 10)), draw(st.floats(0, 10))])
+                         start=start, goal=goal)
 
 
 def _aligned_possible(scenario) -> bool:
     length = math.dist(scenario.start, scenario.goal)
-    return length == 0 or length >= scenario.grid.resolution / 2
+    return length >= scenario.grid.resolution / 2
 
 
 @settings(max_examples=60, deadline=None)
@@ -114,6 +117,37 @@ def test_occupancy_moves_follow_the_no_corner_cutting_rule(tmp_path) -> None:
     assert lattice.neighbors[3, 7] == -1  # SE from (0, 1) cuts the corner of (1, 0)
 
 
+def _square_distance(points: np.ndarray, blocked: np.ndarray) -> np.ndarray:
+    """Brute force: distance from each point to the nearest blocked unit square."""
+    rows, cols = np.nonzero(blocked)
+    dx = np.maximum(np.maximum(cols - points[:, :1], 0), points[:, :1] - (cols + 1))
+    dy = np.maximum(np.maximum(rows - points[:, 1:], 0), points[:, 1:] - (rows + 1))
+    return np.hypot(dx, dy).min(axis=1)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.booleans(), min_size=64, max_size=64), st.floats(0.0, 1.2))
+def test_occupancy_nodes_and_moves_keep_the_uav_radius(tmp_path_factory, cells, radius):
+    blocked = np.array(cells).reshape(8, 8)
+    blocked[0, 0] = blocked[7, 7] = False
+    assume(blocked.any())
+    folder = tmp_path_factory.mktemp("occ")
+    np.save(folder / "g.npy", blocked.astype(np.uint8))
+    scenario = scenario_from_dict({"name": "g", "start": [0.5, 0.5], "goal": [7.5, 7.5],
+                                   "uav": {"radius": radius},
+                                   "occupancy": {"file": "g.npy", "format": "npy"}},
+                                  base_dir=folder)
+    lattice = build_lattice(scenario)
+    assert (lattice.free == (_square_distance(lattice.xy, blocked) > radius)).all()
+    source, direction = np.nonzero(lattice.neighbors >= 0)
+    for k, d in zip(source, direction, strict=True):
+        move = lattice.xy[[k, lattice.neighbors[k, d]]]
+        samples = move[0] + np.linspace(0, 1, 21)[:, None] * (move[1] - move[0])
+        assert (_square_distance(samples, blocked) > radius).all()
+        assert evaluate(scenario.model_copy(update={"start": tuple(move[0]),
+                                                    "goal": tuple(move[1])}), move).feasible
+
+
 def test_memory_guard_refuses_a_huge_lattice_with_a_suggestion() -> None:
     scenario = make_scenario(map={"xmin": 0.0, "xmax": 1e5, "ymin": 0.0, "ymax": 1e5},
                              grid={"resolution": 1.0, "frame": "map"})
@@ -125,3 +159,23 @@ def test_start_inside_a_threat_has_no_start_node() -> None:
     scenario = make_scenario(start=[5.0, 4.5])
     assert build_lattice(scenario, "aligned").start_node == -1
     assert build_lattice(scenario, "map").start_node == -1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 40), st.integers(0, 2**32 - 1))
+def test_pruned_circle_clearance_equals_brute_force(circles, seed) -> None:
+    from uavplan.geometry import point_segment_distance
+    from uavplan.obstacles import StaticObstacles
+    from uavplan.scenario import MapBounds
+
+    rng = np.random.default_rng(seed)
+    centers = rng.uniform(0, 20, (circles, 2))
+    radii = rng.uniform(0.01, 3.0, circles)
+    obstacles = StaticObstacles(MapBounds(xmin=0, xmax=20, ymin=0, ymax=20), centers, radii)
+    a, b = rng.uniform(-2, 22, (50, 2)), rng.uniform(-2, 22, (50, 2))
+    brute = np.min([point_segment_distance(a, b, c) - r for c, r in zip(centers, radii,
+                                                                         strict=True)], axis=0)
+    assert np.allclose(obstacles.segment_circle_clearance(a, b), brute, rtol=0, atol=1e-12)
+    assert np.allclose(obstacles.circle_clearance(a),
+                       np.min(np.linalg.norm(a[:, None] - centers, axis=-1) - radii, axis=1),
+                       rtol=0, atol=1e-12)

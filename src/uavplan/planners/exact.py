@@ -64,13 +64,13 @@ class OptimalParams(PlannerParams):
     """Parameters of ``optimal``."""
 
     frame: FrameChoice = "scenario"
-    max_steps: Annotated[int, Field(ge=0, description="horizon in moves; 0 = 4 × (columns + "
-                                                      "rows), the colony planners' step limit")
-                         ] = 0
+    max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
+                                                      "4 × (columns + rows), the colony "
+                                                      "planners' step limit")] = 0
     time_resolution: Annotated[float, Field(ge=0, description="time bucket in seconds for "
                                                               "time_model distance; 0 = h / (4 v)"
                                                               )] = 0.0
-    max_states: Annotated[int, Field(ge=1, le=2**31 - 1,
+    max_states: Annotated[int, Field(ge=1, le=400_000_000,
                                      description="cap on stored states: the search stops with "
                                                  "status memory_limit before it would pass it")
                           ] = 40_000_000
