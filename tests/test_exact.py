@@ -220,7 +220,7 @@ def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -
     assert capped.stats["stored_states"] <= 1000
     _lower_bound_checks(capped, full.metrics.total_cost, shortest)
 
-    timed = get_planner("optimal").plan(scenario, time_limit=0.0)
+    timed = get_planner("optimal").plan(scenario, time_limit=1e-9)  # spent on setup
     assert timed.status is Status.TIMEOUT and timed.path is None
     # stopped before the first expansion: the bound is the heuristic at the start
     assert timed.stats["bound"] == pytest.approx(shortest, rel=1e-6)

@@ -13,6 +13,7 @@ import resource
 from dataclasses import dataclass
 from typing import Literal
 
+import numba
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
@@ -35,11 +36,11 @@ GRID_MARGIN = 1e-9
 #: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
 #: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
 LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
-#: ... plus the largest working set beside it: the colony's pheromone (8 × float64), tabu rows
-#: (1 byte per ant, 50 ants by default) and its per-node heuristic terms with their temporaries
-#: (twelve float64 at the peak, as measured). It also covers the goal distance field (a CSR
-#: copy of the moves, 12 bytes each, and the distances) and the neighbour table's construction.
-PLANNER_WORKING_BYTES = 8 * 8 + 50 + 12 * 8
+#: ... plus the larger of the two working sets that follow it: the goal distance field's
+#: construction (a CSR copy of the 8 moves, 12 bytes each, and the distances), or the colony's
+#: pheromone (8 × float64), its per-node heuristic terms (three float64) and one int64 tabu
+#: stamp per node for each compiled thread.
+PLANNER_WORKING_BYTES = max(8 * 12 + 8, 8 * 8 + 3 * 8 + 8 * numba.config.NUMBA_NUM_THREADS)
 NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
 #: Share of the machine's physical memory a lattice may claim.
 MEMORY_SHARE = 0.5

@@ -178,10 +178,10 @@ def _threat_speeds(table: ThreatTable) -> np.ndarray:
 def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
                 callback: Callback | None) -> _Search:
     """Run the compiled search in chunks until it ends, the time limit passes (checked before
-    every chunk, so 0 stops before the first), or a KeyboardInterrupt (Ctrl-C, or raised by
-    ``callback``) cancels it. ``callback`` gets an :class:`IterationInfo` after every chunk:
-    ``iteration`` counts chunks, ``iterations`` is 0 (unknown in advance), ``best_cost`` is
-    the best complete path so far (inf before one)."""
+    every chunk, so one shorter than the setup stops before the first), or a KeyboardInterrupt
+    (Ctrl-C, or raised by ``callback``) cancels it. ``callback`` gets an
+    :class:`IterationInfo` after every chunk: ``iteration`` counts chunks, ``iterations`` is 0
+    (unknown in advance), ``best_cost`` is the best complete path so far (inf before one)."""
     state = new_space_time_state(min(_INITIAL_STATES, spec.max_states), _INITIAL_STATES)
     peak = state.nbytes
     search_started = time.perf_counter()

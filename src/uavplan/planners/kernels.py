@@ -601,15 +601,23 @@ def bound_pheromone(tau: np.ndarray, tau_max: float, ratio: float) -> None:
         flat[i] = min(max(flat[i], tau_min), tau_max)
 
 
+#: Relative difference under which two path keys count as equal (:func:`_record_best`).
+TIE_TOLERANCE = 1e-12
+
+
 @njit(cache=True)
 def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
-    """Keep the iteration's best ant when it beats the best-so-far path; True if it did."""
+    """Keep the iteration's best ant when it beats the best-so-far path; True if it did.
+
+    Keys within a relative :data:`TIE_TOLERANCE` are ties, kept by the earlier ant and the
+    earlier iteration: many lattice paths have the same cost, and rounding must not choose
+    among them (a translated or rotated scenario then gives the same walks)."""
     key = st.cost if spec.optimise_cost else st.length
     a = -1
     for i in range(key.shape[0]):
-        if st.status[i] == ANT_SUCCESS and (a < 0 or key[i] < key[a]):
+        if st.status[i] == ANT_SUCCESS and (a < 0 or key[i] < key[a] * (1.0 - TIE_TOLERANCE)):
             a = i
-    if a < 0 or key[a] >= st.best[BEST_KEY]:
+    if a < 0 or key[a] >= st.best[BEST_KEY] * (1.0 - TIE_TOLERANCE):
         return False
     n = st.lengths[a]
     st.best_nodes[:n] = st.paths[a, :n]
