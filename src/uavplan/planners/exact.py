@@ -182,7 +182,7 @@ def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
     ``callback``) cancels it. ``callback`` gets an :class:`IterationInfo` after every chunk:
     ``iteration`` counts chunks, ``iterations`` is 0 (unknown in advance), ``best_cost`` is
     the best complete path so far (inf before one)."""
-    state = new_space_time_state(min(_INITIAL_STATES, spec.max_states), _INITIAL_STATES)
+    state = new_space_time_state(spec, min(_INITIAL_STATES, spec.max_states), _INITIAL_STATES)
     peak = state.nbytes
     search_started = time.perf_counter()
     code = PAUSED if begin_space_time_search(spec, state) else EXHAUSTED

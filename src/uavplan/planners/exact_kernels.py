@@ -236,7 +236,8 @@ class SpaceTimeState(NamedTuple):
     ``table`` maps a key's hash slot to its state (−1 empty; linear probing, size a power of
     two). Heap items are states, or −1 − s for the terminal label of goal state s.
     ``counters`` holds [stored states, heap entries, expansions, incumbent state (−1: none)],
-    ``incumbent`` the cost of the best terminal label pushed so far.
+    ``incumbent`` the cost of the best terminal label pushed so far. ``near_*`` is room for a
+    threat table of the threats near the state being expanded (:func:`_near_threats`).
     """
 
     key: np.ndarray
@@ -250,6 +251,9 @@ class SpaceTimeState(NamedTuple):
     heap_item: np.ndarray
     counters: np.ndarray
     incumbent: np.ndarray
+    near_knot_start: np.ndarray
+    near_knots: np.ndarray
+    near_params: np.ndarray
 
     @property
     def nbytes(self) -> int:
@@ -257,7 +261,8 @@ class SpaceTimeState(NamedTuple):
         return sum(array.nbytes for array in self)
 
 
-def new_space_time_state(capacity: int, heap_capacity: int) -> SpaceTimeState:
+def new_space_time_state(spec: SpaceTimeSpec, capacity: int, heap_capacity: int
+                         ) -> SpaceTimeState:
     """Empty storage for ``capacity`` states and ``heap_capacity`` open-list entries."""
     return SpaceTimeState(
         key=np.empty(capacity, dtype=np.int64), g=np.empty(capacity), time=np.empty(capacity),
@@ -265,7 +270,9 @@ def new_space_time_state(capacity: int, heap_capacity: int) -> SpaceTimeState:
         table=np.full(_table_slots(capacity), -1, dtype=np.int32),
         heap_f=np.empty(heap_capacity), heap_tie=np.empty(heap_capacity),
         heap_item=np.empty(heap_capacity, dtype=np.int32),
-        counters=np.array([0, 0, 0, -1], dtype=np.int64), incumbent=np.array([np.inf]))
+        counters=np.array([0, 0, 0, -1], dtype=np.int64), incumbent=np.array([np.inf]),
+        near_knot_start=np.zeros_like(spec.knot_start), near_knots=np.empty_like(spec.knots),
+        near_params=np.empty_like(spec.threat_params))
 
 
 def _table_slots(capacity: int) -> int:
@@ -370,18 +377,29 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
 
 
 @njit(cache=True)
-def _threats_near(spec: SpaceTimeSpec, x: float, y: float, t: float) -> bool:
-    """False when no move from (x, y) at ``t`` can reach a threat's influence or core: its
-    cost terms are then exactly zero and no core is entered (MODEL.md §4–5)."""
+def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, t: float
+                  ) -> int:
+    """Copy the threats whose influence or core a move from (x, y) at ``t`` may reach, in
+    their order, into the state's ``near_*`` table; return how many. A threat left out adds
+    exactly zero to every such move's cost and cannot be entered (MODEL.md §4–5), so the
+    costs on the smaller table are the same numbers."""
     params = spec.threat_params
+    count = 0
+    st.near_knot_start[0] = 0
     for k in range(params.shape[0]):
         px, py = threat_position(k, t, spec.knot_start, spec.knots, params)
         radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
                      params[k, P_CORE] + spec.uav_radius + CORE_MARGIN)
         reach = radius + spec.move_reach + spec.threat_speed[k] * spec.move_time
-        if math.hypot(x - px, y - py) <= reach * (1.0 + 1e-9) + 1e-9:
-            return True
-    return False
+        if math.hypot(x - px, y - py) > reach * (1.0 + 1e-9) + 1e-9:
+            continue
+        first, last = spec.knot_start[k], spec.knot_start[k + 1]
+        start = st.near_knot_start[count]
+        st.near_knots[start:start + last - first] = spec.knots[first:last]
+        st.near_params[count] = params[k]
+        count += 1
+        st.near_knot_start[count] = start + last - first
+    return count
 
 
 @njit(cache=True)
@@ -405,7 +423,10 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
             if end < st.incumbent[0]:
                 st.incumbent[0] = end
                 st.counters[INCUMBENT] = state
-    near = _threats_near(spec, x0, y0, t0)
+    near = _near_threats(spec, st, x0, y0, t0)
+    knot_start = st.near_knot_start[:near + 1]
+    knots = st.near_knots[:knot_start[near]]
+    near_params = st.near_params[:near]
     for d in range(8):
         j = spec.neighbors[node, d]
         if j < 0 or not np.isfinite(spec.cost_to_go[j]):
@@ -420,7 +441,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
             continue
         x1, y1 = spec.xy[j, 0], spec.xy[j, 1]
         cost = g0 + (move_cost(x0, y0, t0, x1, y1, t1, spec.fuel_weight, spec.check_cores,
-                               spec.uav_radius, spec.knot_start, spec.knots, params)
+                               spec.uav_radius, knot_start, knots, near_params)
                      if near else spec.fuel_weight * math.hypot(x1 - x0, y1 - y0))
         if found < 0:
             if not np.isfinite(cost):
