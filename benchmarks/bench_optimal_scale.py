@@ -4,8 +4,10 @@ Every case of ``uavplan.generate.scale_suite`` (open maps of 20–160 m at 0.5 m
 den520d with 10 moving threats) is planned by ``optimal`` in its own subprocess, so the peak RSS
 is that case's alone. Beside it, in another fresh process, the dense search (the test oracle
 ``tests/dense_optimal.py``, which allocates nodes × time buckets up front) solves the same
-problem where its table fits in ``DENSE_BUDGET``. A second variant repeats every case with the
-threats' influence radii × 4 (10 m), which the optimum can no longer dodge for free.
+problem where its table fits in ``DENSE_BUDGET``. Harder variants of every case follow
+(:data:`VARIANTS`): threat influence radii × 4 (10 m), which the optimum can no longer dodge
+for free, then also threat weights × 10, then also w_F = 0.1, each making the threat cost a
+larger share of the optimum and so the search's slack larger.
 
     .venv/bin/python benchmarks/bench_optimal_scale.py
 
@@ -35,20 +37,30 @@ from uavplan.scenario import Scenario
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results"
 #: The dense oracle runs only where nodes × buckets × its bytes per state stay below this.
-DENSE_BUDGET = 2 * 2**30
+DENSE_BUDGET = 6 * 2**30
 #: Bytes per state of the dense table (cost, exact time, closed flag).
 DENSE_STATE_BYTES = 8 + 8 + 1
 #: Goal figures on the project's 2-core machine: seconds and GiB per case.
 GOALS = {"scale-80m-60s-10m": (60.0, 3.0), "scale-160m-200s-20m": (180.0, 4.0),
          "Boston_0_256-10m": (120.0, 4.0)}
-WIDE_FACTOR = 4.0
+TIME_LIMIT = 600.0
+#: (title, name suffix, threat radius factor, threat weight factor, fuel weight or None).
+VARIANTS = [("As generated", "", 1.0, 1.0, None),
+            ("Threat radii × 4", "-wide", 4.0, 1.0, None),
+            ("Threat radii × 4, weights × 10", "-wide-heavy", 4.0, 10.0, None),
+            ("Threat radii × 4, weights × 10, w_F = 0.1", "-wide-heavy-light", 4.0, 10.0, 0.1)]
 
 
-def widened(scenario: Scenario) -> Scenario:
-    """``scenario`` with every mobile threat's influence radius × ``WIDE_FACTOR``."""
-    threats = [t.model_copy(update={"radius": WIDE_FACTOR * t.radius})
+def variant(scenario: Scenario, suffix: str, radius: float, weight: float,
+            fuel_weight: float | None) -> Scenario:
+    """``scenario`` with its mobile threats' radii and weights scaled and its fuel weight set."""
+    if not suffix:
+        return scenario
+    threats = [t.model_copy(update={"radius": radius * t.radius, "weight": weight * t.weight})
                for t in scenario.mobile_threats]
-    return scenario.model_copy(update={"name": f"{scenario.name}-wide",
+    costs = scenario.costs.model_copy(update={"fuel_weight": fuel_weight or
+                                              scenario.costs.fuel_weight})
+    return scenario.model_copy(update={"name": scenario.name + suffix, "costs": costs,
                                        "mobile_threats": threats})
 
 
@@ -59,7 +71,7 @@ def child(file: str, mode: str) -> None:
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     started = time.perf_counter()
     if mode == "sparse":
-        result = get_planner("optimal").plan(scenario)
+        result = get_planner("optimal").plan(scenario, time_limit=TIME_LIMIT)
         row = {"status": result.status.value, "exact": result.stats.get("exact"),
                "total_cost": result.metrics.total_cost if result.metrics else None,
                "stats": result.stats}
@@ -94,6 +106,7 @@ def warm_up() -> None:
 
 
 def goal_cell(name: str, row: dict) -> tuple[str, str]:
+    """The goal figures of case ``name`` and whether ``row`` meets them."""
     if name not in GOALS:
         return "–", "–"
     seconds, gib = GOALS[name]
@@ -102,6 +115,7 @@ def goal_cell(name: str, row: dict) -> tuple[str, str]:
 
 
 def table_row(scenario: Scenario, row: dict, dense: dict | None, dense_gib: float) -> str:
+    """One Markdown row: the sparse search's measurements beside the dense search's."""
     stats = row["stats"]
     cost = "–" if row["total_cost"] is None else f"{row['total_cost']:.4f}"
     if dense is None:
@@ -141,16 +155,16 @@ def main() -> None:
         "process's maximum resident set (Python, numba and the lattice included), *load* the "
         "1-minute load average after the case. The dense search is the test oracle that "
         "allocates nodes × time buckets up front, run in its own fresh process where that "
-        f"table fits in {DENSE_BUDGET / 2**30:g} GiB. `time_model: distance`, time bucket "
-        "h/(4v) = 0.125 s: the cost is that of the bucketed optimum (docs/results.md).",
+        f"table fits in {DENSE_BUDGET / 2**30:g} GiB. `time_model: distance` with the default "
+        "time bucket h/(4v): the cost is that of the bucketed optimum (docs/results.md); "
+        f"a case stops at a time limit of {TIME_LIMIT:g} s.",
         "",
     ]
     floors = []
     with tempfile.TemporaryDirectory() as folder:
-        for title, variant in (("As generated", lambda s: s),
-                               (f"Threat influence radii × {WIDE_FACTOR:g}", widened)):
+        for title, suffix, *factors in VARIANTS:
             lines += [f"## {title}", "", header, "|---" * 14 + "|"]
-            for scenario in map(variant, suite):
+            for scenario in (variant(case, suffix, *factors) for case in suite):
                 file = write_scenarios([scenario], Path(folder))[0]
                 row = run_child(file, "sparse")
                 cols, rows = row["stats"]["lattice"]
@@ -158,7 +172,7 @@ def main() -> None:
                 dense = run_child(file, "dense") if size <= DENSE_BUDGET else None
                 lines.append(table_row(scenario, row, dense, size / 2**30))
                 print(lines[-1], flush=True)
-                if variant is not widened:
+                if not suffix:
                     floors.append({"scenario": scenario.name, "status": row["status"],
                                    "total_cost": row["total_cost"], "exact": row["exact"],
                                    "time_s": row["time_s"]})
