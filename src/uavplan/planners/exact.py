@@ -175,15 +175,22 @@ def _threat_speeds(table: ThreatTable) -> np.ndarray:
     return speeds
 
 
+def _bytes_held(*states: SpaceTimeState) -> int:
+    """Bytes of the distinct arrays the states hold (a grown state shares the unchanged ones)."""
+    arrays = {id(array): array for state in states for array in state}
+    return sum(array.nbytes for array in arrays.values())
+
+
 def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
                 callback: Callback | None) -> _Search:
     """Run the compiled search in chunks until it ends, the time limit passes (checked before
     every chunk, so 0 stops before the first), or a KeyboardInterrupt (Ctrl-C, or raised by
     ``callback``) cancels it. ``callback`` gets an :class:`IterationInfo` after every chunk:
     ``iteration`` counts chunks, ``iterations`` is 0 (unknown in advance), ``best_cost`` is
-    the best complete path so far (inf before one)."""
+    the cost of the best complete path so far (inf before one, and ``success_rate`` 0 until
+    then, 1 after), ``best_length`` is nan."""
     state = new_space_time_state(spec, min(_INITIAL_STATES, spec.max_states), _INITIAL_STATES)
-    peak = state.nbytes
+    peak = _bytes_held(state)
     search_started = time.perf_counter()
     code = PAUSED if begin_space_time_search(spec, state) else EXHAUSTED
     chunks, budget = 0, _FIRST_CHUNK
@@ -194,7 +201,7 @@ def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
                 break
             if code == FULL:
                 grown = grow_space_time_state(state, spec)
-                peak = max(peak, state.nbytes + grown.nbytes)
+                peak = max(peak, _bytes_held(state, grown))
                 state = grown
             tick = time.perf_counter()
             before = int(state.counters[EXPANDED])
@@ -203,13 +210,13 @@ def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
                 continue
             chunks += 1
             per_expansion = (time.perf_counter() - tick) / max(1, state.counters[EXPANDED] - before)
-            budget = max(_FIRST_CHUNK, int(_CHUNK_SECONDS / per_expansion))
+            budget = max(_FIRST_CHUNK, int(_CHUNK_SECONDS / max(per_expansion, 1e-9)))
             if callback is not None:
                 best = float(state.incumbent[0])
                 callback(IterationInfo(chunks, 0, best, math.nan, float(math.isfinite(best))))
     except KeyboardInterrupt:
         code = _CANCELLED
-    return _Search(code, state, chunks, max(peak, state.nbytes),
+    return _Search(code, state, chunks, peak,
                    time.perf_counter() - search_started)
 
 

@@ -255,11 +255,6 @@ class SpaceTimeState(NamedTuple):
     near_knots: np.ndarray
     near_params: np.ndarray
 
-    @property
-    def nbytes(self) -> int:
-        """Bytes held by the arrays."""
-        return sum(array.nbytes for array in self)
-
 
 def new_space_time_state(spec: SpaceTimeSpec, capacity: int, heap_capacity: int
                          ) -> SpaceTimeState:
