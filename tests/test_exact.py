@@ -234,6 +234,15 @@ def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -
     assert cancelled.stats["bound"] > timed.stats["bound"]
 
 
+def test_ctrl_c_while_building_the_lattice_is_a_cancelled_result(monkeypatch) -> None:
+    def interrupted(lattice):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(exact, "goal_distance_field", interrupted)
+    result = get_planner("optimal").plan(load_scenario(bundled_scenario("paper-set1-mixed")))
+    assert result.status is Status.CANCELLED and result.path is None
+
+
 def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
     step = scenario.model_copy(update={"time_model": "step"})

@@ -291,7 +291,12 @@ class Optimal:
              time_limit: float | None = None, callback: Callback | None = None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""
         started = time.perf_counter()
-        problem = self.problem(scenario, seed)
+        try:
+            problem = self.problem(scenario, seed)
+        except KeyboardInterrupt:
+            return finish(self.name, scenario, seed, self.params, None, Status.CANCELLED,
+                          "cancelled while building the lattice, before the search",
+                          stats={"plan_time_s": time.perf_counter() - started})
         if isinstance(problem, Result):
             return problem
         spec = problem.spec
