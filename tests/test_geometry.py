@@ -8,7 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavplan.geometry import AlignedFrame, point_segment_distance, turn_angles
+from uavplan.geometry import AlignedFrame, turn_angles
+from uavplan.obstacles import StaticObstacles
+from uavplan.scenario import MapBounds
 
 coord = st.floats(-1e3, 1e3, allow_nan=False)
 point = st.tuples(coord, coord)
@@ -37,11 +39,15 @@ def test_eq1_by_hand() -> None:
 
 @settings(max_examples=200)
 @given(point, point, point)
-def test_point_segment_distance_matches_dense_sampling(a, b, c) -> None:
+def test_segment_circle_clearance_matches_dense_sampling(a, b, c) -> None:
+    """The exact segment–circle test of MODEL.md §3: a circle of radius 0 at c is cleared by
+    the segment's distance to c."""
     s = np.linspace(0.0, 1.0, 20001)[:, None]
     sampled = np.linalg.norm(np.array(a) + s * (np.array(b) - np.array(a)) - np.array(c),
                              axis=1).min()
-    exact = float(point_segment_distance(np.array(a), np.array(b), np.array(c)))
+    bounds = MapBounds(xmin=-1e4, xmax=1e4, ymin=-1e4, ymax=1e4)
+    circle = StaticObstacles(bounds, np.array([c], dtype=float), np.zeros(1))
+    exact = float(circle.segment_circle_clearance(np.array([a]), np.array([b]))[0])
     step = math.dist(a, b) / 20000
     assert exact <= sampled + 1e-9
     assert sampled - exact <= step + 1e-9

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "point_segment_distance", "polyline_lengths", "turn_angles"]
+__all__ = ["AlignedFrame", "polyline_lengths", "turn_angles"]
 
 
 @dataclass(frozen=True)
@@ -59,20 +59,6 @@ class AlignedFrame:
     def to_map(self, points: np.ndarray | list[float]) -> np.ndarray:
         """Inverse of eq. 1: aligned-frame points to original-frame points."""
         return self.rotate_to_map(points) + np.asarray(self.origin)
-
-
-def point_segment_distance(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Euclidean distance from points ``c`` to segments ``[a, b]`` (broadcast over leading axes).
-
-    The exact segment–circle test of MODEL.md §3 is ``point_segment_distance(a, b, centre) > r``.
-    """
-    a, b, c = (np.asarray(v, dtype=float) for v in (a, b, c))
-    ab = b - a
-    denom = np.einsum("...i,...i->...", ab, ab)
-    t = np.einsum("...i,...i->...", c - a, ab) / np.where(denom > 0, denom, 1.0)
-    t = np.clip(np.where(denom > 0, t, 0.0), 0.0, 1.0)
-    closest = a + t[..., None] * ab
-    return np.linalg.norm(c - closest, axis=-1)
 
 
 def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:
