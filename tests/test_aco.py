@@ -19,6 +19,7 @@ from uavplan.planners.kernels import (
     ANT_SUCCESS,
     MIN_QUALITY,
     WalkSpec,
+    bound_pheromone,
     build_threat_index,
     deposit,
     new_colony_state,
@@ -360,3 +361,17 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     eta = 1 / (1 + np.maximum(0, step + dist - math.sqrt(13)) / unit)
     expected = eta**beta / (eta**beta).sum()
     assert chisquare(counts, expected * ants).pvalue > 1e-3
+
+
+def test_max_min_bounds_clamp_every_edge_by_hand() -> None:
+    tau = np.array([[0.01, 0.5, 3.0, 1.0]])
+    bound_pheromone(tau, 2.0, 10.0)  # [τ_max / ratio, τ_max] = [0.2, 2]
+    np.testing.assert_array_equal(tau, [[0.2, 0.5, 2.0, 1.0]])
+
+
+def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
+    scenario = _crowded_scenario()
+    one, two = (get_planner("aco-apf", ants=16, iterations=10, threads=t).plan(scenario, seed=3)
+                for t in (1, 2))
+    assert one.ok and one.metrics.feasible
+    assert one.to_dict()["path"] == two.to_dict()["path"] and one.history == two.history

@@ -79,7 +79,9 @@ class ACOParams(PlannerParams):
                                                       "Ant System); 0 = the paper's eqs. 14–15")
                        ] = 3.0
     frame: Literal["default", "aligned", "map", "scenario"] = "default"
-    preset: Literal["default", "paper"] = "default"
+    preset: Annotated[Literal["default", "paper"],
+                      Field(description="paper: the parameters of PAPER_PRESET not given set to "
+                                        "the paper's eqs. 11–15")] = "default"
     dead_end: Literal["die", "backtrack"] = "backtrack"
     heuristic: Literal["euclidean", "geodesic"] = "geodesic"
     eta: Literal["cost_to_go", "detour"] = "detour"
