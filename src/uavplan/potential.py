@@ -64,7 +64,7 @@ def repulsive_potential(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                                      strict=True):
         near = np.asarray(tree.query_ball_point(centre, radius + max(reach, 0.0)), dtype=int)
         rho = np.linalg.norm(flat[near] - centre, axis=1) - radius
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             term = 0.5 * k_r * (1 / rho - (1 / reach if reach > 0 else 0.0)) ** 2
         total[near] += np.where(rho <= 0, np.inf, np.where(rho <= reach, term, 0.0))
     return total.reshape(points.shape[:-1])
