@@ -24,7 +24,7 @@ from uavplan.grid import NODE_BYTES
 RESULTS = Path(__file__).parent / "results" / "memory_model.md"
 
 _CHILD = textwrap.dedent("""
-    import resource, sys
+    import sys
     from uavplan.grid import build_lattice, goal_distance_field
     from uavplan.planners import get_planner
     from uavplan.scenario import scenario_from_dict
@@ -45,10 +45,16 @@ _CHILD = textwrap.dedent("""
         planner = get_planner(what, **params)
         def run(s):
             planner.plan(s, seed=1)
+    def status(field):
+        with open("/proc/self/status") as lines:
+            return next(int(line.split()[1]) * 1024 for line in lines if line.startswith(field))
+
     run(scenario(20))
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    with open("/proc/self/clear_refs", "w") as refs:  # reset the peak (VmHWM) set by compiling
+        refs.write("5")
+    base = status("VmRSS:")
     run(scenario(side))
-    print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024 - base) / side**2)
+    print((status("VmHWM:") - base) / side**2)
 """)
 
 SUBJECTS = ("lattice + field", "aco", "aco-apf", "astar")

@@ -164,7 +164,8 @@ def test_start_inside_a_threat_has_no_start_node() -> None:
 @settings(max_examples=60, deadline=None)
 @given(st.integers(1, 40), st.integers(0, 2**32 - 1))
 def test_pruned_circle_clearance_equals_brute_force(circles, seed) -> None:
-    from uavplan.geometry import point_segment_distance
+    import shapely
+
     from uavplan.obstacles import StaticObstacles
     from uavplan.scenario import MapBounds
 
@@ -173,8 +174,9 @@ def test_pruned_circle_clearance_equals_brute_force(circles, seed) -> None:
     radii = rng.uniform(0.01, 3.0, circles)
     obstacles = StaticObstacles(MapBounds(xmin=0, xmax=20, ymin=0, ymax=20), centers, radii)
     a, b = rng.uniform(-2, 22, (50, 2)), rng.uniform(-2, 22, (50, 2))
-    brute = np.min([point_segment_distance(a, b, c) - r for c, r in zip(centers, radii,
-                                                                         strict=True)], axis=0)
+    segments = shapely.linestrings(np.stack([a, b], axis=1))
+    brute = np.min([shapely.distance(segments, shapely.Point(c)) - r
+                    for c, r in zip(centers, radii, strict=True)], axis=0)
     assert np.allclose(obstacles.segment_circle_clearance(a, b), brute, rtol=0, atol=1e-12)
     assert np.allclose(obstacles.circle_clearance(a),
                        np.min(np.linalg.norm(a[:, None] - centers, axis=-1) - radii, axis=1),

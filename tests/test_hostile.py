@@ -253,8 +253,9 @@ def test_circle_clearance_of_1e5_circles_stays_small() -> None:
 def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
     # A 1000 x 1000 map-frame lattice (10^6 nodes), the colony at its defaults for one
     # iteration: the peak RSS beyond the warmed-up interpreter, per node, against NODE_BYTES.
+    # The kernels' compilation can set a high-water mark of its own, so the peak (VmHWM) is
+    # reset through /proc/self/clear_refs before the measured run.
     script = textwrap.dedent("""
-        import resource
         from uavplan.planners import get_planner
         from uavplan.scenario import scenario_from_dict
 
@@ -265,12 +266,18 @@ def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
                 "grid": {"resolution": 1.0, "frame": "map"},
                 "static_threats": [{"center": [side / 2, side / 2], "radius": side / 10}]})
 
+        def status(field):
+            with open("/proc/self/status") as lines:
+                return next(int(line.split()[1]) * 1024 for line in lines
+                            if line.startswith(field))
+
         planner = get_planner("aco", iterations=1)
         planner.plan(scenario(20), seed=1)
-        base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        with open("/proc/self/clear_refs", "w") as refs:
+            refs.write("5")
+        base = status("VmRSS:")
         planner.plan(scenario(1000), seed=1)
-        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-        print((peak - base) / 1_000_000)
+        print((status("VmHWM:") - base) / 1_000_000)
     """)
     measured = float(run_limited(script))
     assert NODE_BYTES / 1.5 <= measured <= 1.5 * NODE_BYTES, measured
