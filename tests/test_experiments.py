@@ -4,11 +4,23 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import pytest
 
 from conftest import make_scenario
-from uavplan.experiments import compare, paired_tests, summarize, table_csv, table_markdown
+from uavplan.experiments import (
+    ERROR,
+    RunSpec,
+    compare,
+    gap,
+    paired_tests,
+    run_many,
+    run_one,
+    summarize,
+    table_csv,
+    table_markdown,
+)
 from uavplan.reproduce import ReproduceConfig, reproduce
 
 
@@ -80,3 +92,85 @@ def test_reproduce_end_to_end_with_a_tiny_budget(tmp_path) -> None:
     assert table.count("| ACO + APF |") == 6 and "30.02" in table  # the paper's value beside
     assert sum(1 for _ in (tmp_path / "rows.jsonl").open()) == len(rows)
     assert all(not math.isnan(r["metrics"]["total_cost"]) for r in rows if r["metrics"])
+
+
+def _scenario_file(tmp_path, name: str = "s.json", **changes) -> str:
+    path = tmp_path / name
+    path.write_text(json.dumps(make_scenario(**changes).model_dump(mode="json",
+                                                                   exclude_none=True)))
+    return str(path)
+
+
+def test_a_guard_trip_inside_compare_keeps_the_other_rows(tmp_path) -> None:
+    # the optimum's own state guard trips inside a worker process: its row says so, and the
+    # colony rows (and their table) survive
+    file = _scenario_file(tmp_path)
+    rows = compare([file], [("aco-apf", {"iterations": 20, "ants": 8}),
+                            ("optimal", {"max_states": 1000})], range(2), workers=2)
+    colony = [r for r in rows if r["planner"] == "aco-apf"]
+    (optimum,) = [r for r in rows if r["planner"] == "optimal"]
+    assert [r["status"] for r in colony] == ["success", "success"]
+    assert optimum["status"] == ERROR and "max_states" in optimum["message"]
+    assert optimum["params"]["max_states"] == 1000  # the per-planner setting reached it
+    assert all(r["gap_to_optimal"] is None for r in rows)
+    assert "| aco-apf |" in table_markdown(summarize(rows), paired_tests(rows))
+
+
+def test_optimal_alone_and_its_own_parameters(tmp_path) -> None:
+    file = _scenario_file(tmp_path)
+    (alone,) = compare([file], [("optimal", {"frame": "map"})], range(3), workers=1)
+    assert alone["status"] == "success" and alone["stats"]["frame"] == "map"
+    assert alone["gap_to_optimal"] == 0.0
+    rows = compare([file], [("aco-apf", {"iterations": 10, "ants": 6}),
+                            ("optimal", {"time_resolution": 0.05})], range(1), workers=1)
+    (optimum,) = [r for r in rows if r["planner"] == "optimal"]
+    assert optimum["params"]["time_resolution"] == 0.05  # not the frame alone
+    assert optimum["stats"]["frame"] == rows[0]["stats"]["frame"]
+
+
+def test_gap_by_hand_including_a_zero_cost_optimum() -> None:
+    assert gap(3.0, 2.0) == pytest.approx(0.5)
+    assert gap(0.0, 0.0) == 0.0
+    assert gap(1.0, 0.0) is None
+
+
+def test_zero_fuel_weight_comparison_has_defined_gaps(tmp_path) -> None:
+    # no threats and w_F = 0: every path costs 0, so every successful run's gap is 0
+    file = _scenario_file(tmp_path, costs={"fuel_weight": 0.0}, static_threats=[],
+                          mobile_threats=[])
+    rows = compare([file], [("astar", {}), ("optimal", {})], range(1), workers=1)
+    assert [r["status"] for r in rows] == ["success", "success"]
+    assert [r["gap_to_optimal"] for r in rows] == [0.0, 0.0]
+
+
+def _crash_on_seed_one(spec: RunSpec) -> dict:
+    """A task whose process dies on seed 1 (as one killed by the kernel would)."""
+    if spec.seed == 1:
+        os._exit(3)
+    return run_one(spec)
+
+
+def test_a_worker_that_dies_costs_only_its_own_row(tmp_path) -> None:
+    file = _scenario_file(tmp_path)
+    specs = [RunSpec(file, "astar", (), seed) for seed in range(4)]
+    rows = run_many(specs, workers=2, task=_crash_on_seed_one)
+    assert [r["seed"] for r in rows] == [0, 1, 2, 3]
+    assert [r["status"] for r in rows] == ["success", ERROR, "success", "success"]
+    assert "died" in rows[1]["message"]
+
+
+def test_rows_are_grouped_by_file_and_by_parameters(tmp_path) -> None:
+    rows = [_row("aco", s, 1.0, 10.0) | {"params": {"elitist": 0}, "scenario_file": "a.yaml"}
+            for s in range(3)]
+    rows += [_row("aco", s, 2.0, 10.0) | {"params": {"elitist": 1}, "scenario_file": "a.yaml"}
+             for s in range(3)]
+    rows += [_row("aco", s, 5.0, 10.0) | {"params": {"elitist": 0}, "scenario_file": "b.yaml"}
+             for s in range(3)]
+    summaries = summarize(rows)
+    assert [(s.scenario_label, s.label, s.runs) for s in summaries] == [
+        ("s (a.yaml)", "aco (elitist=0)", 3), ("s (a.yaml)", "aco (elitist=1)", 3),
+        ("s (b.yaml)", "aco (elitist=0)", 3)]
+    assert [s.mean["threat_cost"] for s in summaries] == [1.0, 2.0, 5.0]
+    (test,) = paired_tests(rows)
+    assert (test.scenario, test.first, test.second) == ("s (a.yaml)", "aco (elitist=0)",
+                                                        "aco (elitist=1)")

@@ -17,6 +17,8 @@ import numpy as np
 
 from uavplan import bundled_scenario
 from uavplan.experiments import (
+    ERROR,
+    Progress,
     Summary,
     compare,
     paired_tests,
@@ -25,6 +27,7 @@ from uavplan.experiments import (
     table_csv,
     table_markdown,
 )
+from uavplan.files import make_folder, write_text, writing
 from uavplan.scenario import load_scenario
 
 __all__ = ["PAPER_TABLE1", "ReproduceConfig", "reproduce"]
@@ -160,12 +163,14 @@ def _convergence_figure(rows: list[dict[str, Any]], set_number: int, file: Path)
     for ax, kind, letter in zip(axes, KINDS, "ab", strict=True):
         scenario = _name(set_number, kind)
         series = {a: [r["history"]["best_length"] for r in rows
-                      if r["scenario"] == scenario and r["planner"] == a] for a in ALGORITHMS}
+                      if r["scenario"] == scenario and r["planner"] == a
+                      and r["status"] != ERROR] for a in ALGORITHMS}
         plot_convergence(series, ax)
         ax.set_title(f"({letter}) set {set_number}, "
                      + ("static and mobile threats" if kind == "mixed" else "mobile threats only"))
     figure.tight_layout()
-    figure.savefig(file, dpi=110)
+    with writing(file, "figure"):
+        figure.savefig(file, dpi=110)
     plt.close(figure)
 
 
@@ -211,25 +216,39 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     figure.suptitle(f"{scenario_name}: {LABEL[planner]}, seed {run['seed']} (median run)"
                     + (f" — cf. paper Fig. {paper}" if paper else ""), fontsize=10)
     figure.tight_layout()
-    figure.savefig(file, dpi=100)
+    with writing(file, "figure"):
+        figure.savefig(file, dpi=100)
     plt.close(figure)
 
 
-def reproduce(out: Path, config: ReproduceConfig | None = None) -> list[dict[str, Any]]:
+def _write_tables(rows: list[dict[str, Any]], out: Path, planners: Sequence[str]) -> None:
+    """rows.jsonl, table1.md/.csv and table.md/.csv of ``rows``."""
+    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
+    md, csv_text = _table1(rows, planners)
+    write_text(out / "table1.md", md)
+    write_text(out / "table1.csv", csv_text)
+    write_text(out / "table.md", table_markdown(summarize(rows), paired_tests(rows)))
+    write_text(out / "table.csv", table_csv(summarize(rows)))
+
+
+def reproduce(out: Path, config: ReproduceConfig | None = None,
+              progress: Progress | None = None) -> list[dict[str, Any]]:
     """Run the paper's experiments and write table1.md/.csv, table.md, rows.jsonl and the
-    figures into ``out``; return every run's row."""
+    figures into ``out``; return every run's row.
+
+    On an interrupt (KeyboardInterrupt) the rows and tables of the runs finished so far are
+    written before it propagates; the figures need every run.
+    """
     config = config or ReproduceConfig()
-    out.mkdir(parents=True, exist_ok=True)
+    make_folder(out)
     files = [str(bundled_scenario(_name(i, k))) for i in SETS for k in KINDS]
-    rows = compare(files, _planners(config), range(config.seeds), config.workers)
-    with (out / "rows.jsonl").open("w") as handle:
-        for row in rows:
-            handle.write(json.dumps(row) + "\n")
-    md, csv_text = _table1(rows, config.planners)
-    (out / "table1.md").write_text(md)
-    (out / "table1.csv").write_text(csv_text)
-    (out / "table.md").write_text(table_markdown(summarize(rows), paired_tests(rows)))
-    (out / "table.csv").write_text(table_csv(summarize(rows)))
+    rows: list[dict[str, Any]] = []
+    try:
+        compare(files, _planners(config), range(config.seeds), config.workers, rows, progress)
+    except KeyboardInterrupt:
+        _write_tables(rows, out, config.planners)
+        raise
+    _write_tables(rows, out, config.planners)
     for set_number in SETS:
         _convergence_figure(rows, set_number, out / f"convergence-set{set_number}.png")
         for kind in KINDS:
