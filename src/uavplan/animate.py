@@ -8,11 +8,17 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from uavplan.files import make_folder, write_text, writing
 from uavplan.result import Path
 from uavplan.scenario import Scenario, ScenarioError
 from uavplan.threats import ThreatTable
 
-__all__ = ["animate", "timeline", "write_viewer"]
+__all__ = ["ANIMATION_SUFFIXES", "MAX_FRAMES", "animate", "timeline", "write_viewer"]
+
+#: Frames an animation may have: about a minute and a half at 10 frames per second.
+MAX_FRAMES = 1000
+#: The animation formats by file suffix.
+ANIMATION_SUFFIXES = (".gif", ".mp4")
 
 
 def timeline(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarray]:
@@ -29,7 +35,8 @@ def timeline(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarra
 def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
             frames: int = 80, fps: int = 10,
             beliefs: list[tuple[float, ThreatTable]] | None = None) -> FilePath:
-    """Write the flight as a GIF (any name) or MP4 (``.mp4``, needs ffmpeg).
+    """Write the flight as a GIF (``.gif``) or MP4 (``.mp4``, needs ffmpeg) of ``frames``
+    frames (at most ``MAX_FRAMES``).
 
     ``beliefs`` — (time from which it held, predicted threats) — draws where the UAV believed
     the mobile threats were, as dashed rings beside the true ones.
@@ -43,6 +50,11 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
 
     from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS, plot_scenario
 
+    if file.suffix.lower() not in ANIMATION_SUFFIXES:
+        raise ScenarioError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
+                            file.suffix or file.name)
+    if not 2 <= frames <= MAX_FRAMES:
+        raise ScenarioError(str(file), "frames", f"must be between 2 and {MAX_FRAMES}", frames)
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
         raise ScenarioError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
     samples = timeline(scenario, path, frames)
@@ -84,9 +96,10 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
         return [flown, uav, clock, *zones, *cores, *ghosts]
 
     movie = FuncAnimation(figure, draw, frames=frames, blit=False)
-    file.parent.mkdir(parents=True, exist_ok=True)
+    make_folder(file.parent)
     writer = FFMpegWriter(fps=fps) if file.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
-    movie.save(file, writer=writer, dpi=80)
+    with writing(file, "animation"):
+        movie.save(file, writer=writer, dpi=80)
     plt.close(figure)
     return file
 
@@ -173,7 +186,7 @@ draw(Number(slider.value));
 def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
                  frames: int = 200) -> FilePath:
     """One self-contained HTML file: threats and UAV at time t, a slider and a play button.
-    ``?frame=N`` in the address opens it at frame N."""
+    ``?frame=N`` in the address opens it at frame N; ``-`` writes it to standard output."""
     samples = timeline(scenario, path, frames)
     b = scenario.bounds
     data = {
@@ -190,6 +203,5 @@ def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = 
     html = (_VIEWER.replace("__TITLE__", title.replace("<", "&lt;"))
             .replace("__LAST__", str(frames - 1))
             .replace("__DATA__", json.dumps(data, allow_nan=False).replace("</", "<\\/")))
-    file.parent.mkdir(parents=True, exist_ok=True)
-    file.write_text(html)
+    write_text(file, html, "viewer")
     return file

@@ -1,29 +1,58 @@
 """The ``uavplan`` command line (INTERFACE.md): a thin layer over the library.
 
 Exit codes: 0 success; 1 the planner ran but found no valid path (or, for ``evaluate``, the
-path is infeasible); 2 bad input, reported as one line on stderr with no traceback.
+path is infeasible; for ``compare``, ``reproduce`` and ``bench``, some run did not succeed);
+2 bad input, reported as one line on stderr with no traceback; 130 on Ctrl-C and 143 on
+SIGTERM, after the finished rows are written.
+
+Names of options: ``-o/--output`` is a file (``-`` for standard output where the output is
+text), ``--out`` a folder.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import secrets
 import sys
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path as FilePath
 from typing import Any
 
 import click
-import numpy as np
 import yaml
 
-from uavplan import bundled_scenario, bundled_scenarios
+from uavplan import bundled_scenario, bundled_scenarios, interrupts
 from uavplan.evaluate import PathError, evaluate
+from uavplan.files import STDOUT, write_text, writing
 from uavplan.planners.base import IterationInfo, get_planner, planner_names
-from uavplan.result import Path, Result, path_from_document, read_path, write_path
-from uavplan.scenario import Scenario, ScenarioError, load_scenario, scenario_json_schema
+from uavplan.result import read_path
+from uavplan.scenario import ScenarioError, load_scenario, scenario_json_schema
 
 __all__ = ["cli", "main"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
+#: Seeds are non-negative integers (numpy's SeedSequence entropy).
+SEED = click.IntRange(min=0)
+PLANNERS_HELP = "one of: " + ", ".join(planner_names())
+
+
+class _Seconds(click.ParamType):
+    """A positive, finite number of seconds."""
+
+    name = "seconds"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+                ) -> float:
+        try:
+            seconds = float(value)
+        except (TypeError, ValueError):
+            self.fail(f"{value!r} is not a number of seconds", param, ctx)
+        if not (math.isfinite(seconds) and seconds > 0):
+            self.fail(f"must be a positive, finite number of seconds (got {value})", param, ctx)
+        return seconds
 
 
 def _scenario_file(argument: str) -> FilePath:
@@ -51,6 +80,28 @@ def _format_value(value: Any) -> str:
     return "-" if value is None else str(value)
 
 
+def _print_metrics(metrics: dict[str, Any]) -> None:
+    for key, value in metrics.items():
+        click.echo(f"{key:>22}  {_format_value(value)}")
+
+
+@contextmanager
+def _progress(label: str, enabled: bool = True
+              ) -> Iterator[Callable[[int, int], None] | None]:
+    """A progress bar on stderr when it is a terminal: yields ``advance(done, total)``, or
+    None when there is no bar."""
+    if not (enabled and sys.stderr.isatty()):
+        yield None
+        return
+    with click.progressbar(length=1, file=sys.stderr, label=label, show_eta=True,
+                           show_pos=True) as bar:
+        def advance(done: int, total: int) -> None:
+            bar.length = max(total, 1)
+            bar.update(done - bar.pos)
+
+        yield advance
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]},
              epilog="Planners: " + ", ".join(planner_names()))
 @click.version_option(package_name="uavplan")
@@ -61,7 +112,8 @@ def cli() -> None:
 @cli.command()
 @click.argument("scenario")
 def validate(scenario: str) -> int:
-    """Check a scenario file; print ``ok: NAME`` or one error line."""
+    """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
+    line."""
     loaded = load_scenario(_scenario_file(scenario))
     click.echo(f"ok: {loaded.name}")
     return EXIT_OK
@@ -79,7 +131,8 @@ def schema() -> int:
 @click.argument("path", type=click.Path(path_type=FilePath))
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
 def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
-    """Score any path (JSON or CSV) with the one evaluator (MODEL.md §5).
+    """Score any path (JSON or CSV) with the paper's cost: threat cost, fuel cost, total,
+    length, turns, clearances and feasibility.
 
     SCENARIO is a file or the name of a bundled scenario. Exits 0 when the path is feasible and
     1 when it is not.
@@ -93,8 +146,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     if as_json:
         _print_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
     else:
-        for key, value in metrics.to_dict().items():
-            click.echo(f"{key:>22}  {_format_value(value)}")
+        _print_metrics(metrics.to_dict())
     return EXIT_OK if metrics.feasible else EXIT_NO_PATH
 
 
@@ -112,58 +164,28 @@ def _parse_settings(settings: tuple[str, ...]) -> dict[str, Any]:
     return params
 
 
-def _progress(enabled: bool, total: int) -> tuple[Any, Any]:
-    """A stderr progress bar and the callback that advances it (a no-op when disabled)."""
-    if not enabled:
-        return None, None
-    bar = click.progressbar(length=total, file=sys.stderr, label="planning",
-                            show_eta=True, show_pos=True)
-    bar.__enter__()
-
-    def advance(info: IterationInfo) -> None:
-        bar.update(1)
-
-    return bar, advance
-
-
-def write_outputs(result: Result, scenario: Scenario, scenario_ref: str, out: FilePath) -> None:
-    """``result.json``, ``path.csv`` and ``plot.png`` of one planning run."""
-    from uavplan.plot import (
-        plot_path,
-        plot_scenario,
-        plot_threat_profile,
-        plot_uav_positions,
-        save_figure,
-    )
-
-    out.mkdir(parents=True, exist_ok=True)
-    document = result.to_dict() | {"scenario_file": scenario_ref}
-    (out / "result.json").write_text(json.dumps(document, indent=1) + "\n")
-    if result.path is None:
-        return
-    write_path(result.path, out / "path.csv")
-    times = result.path.times
-    moments = np.linspace(times[0], times[-1], 4).tolist()
-    ax = plot_scenario(scenario, times=moments, track_until=float(times[-1]))
-    plot_path(result.path.waypoints, ax, label=result.planner)
-    plot_uav_positions(result.path.waypoints, times, moments, ax)
-    ax.set_title(f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}")
-    ax.legend(loc="upper left")
-    save_figure(ax, out / "plot.png")
-    profile = plot_threat_profile(scenario, result.path.waypoints, times, label=result.planner)
-    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
-    save_figure(profile, out / "threat.png")
+def _checked_planner(name: str, params: dict[str, Any]) -> Any:
+    """The planner ``name`` with ``params``; a true/false given to a parameter that is not a
+    switch is refused (it would otherwise count as 1 or 0)."""
+    planner = get_planner(name)
+    fields = type(planner.params).model_fields
+    for key, value in params.items():
+        if isinstance(value, bool) and key in fields and fields[key].annotation is not bool:
+            raise ScenarioError(f"planner {name}", key, "expected a number, not true/false",
+                                value)
+    return get_planner(name, **params)
 
 
 @cli.command()
 @click.argument("scenario")
-@click.option("--planner", "planner_name", required=True, help="Planner name (see --help).")
-@click.option("--seed", type=int, default=None, help="Random seed (reproducible runs).")
+@click.option("--planner", "planner_name", required=True, metavar="NAME", help=PLANNERS_HELP)
+@click.option("--seed", type=SEED, default=None,
+              help="Random seed; without it one is drawn and recorded in the result.")
 @click.option("--ants", type=int, default=None, help="Ants per iteration (colony planners).")
 @click.option("--iterations", type=int, default=None, help="Iterations.")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="Any planner parameter, repeatable.")
-@click.option("--time-limit", type=float, default=None, help="Seconds before stopping.")
+@click.option("--time-limit", type=_Seconds(), default=None, help="Seconds before stopping.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for result.json, path.csv, plot.png and threat.png.")
 @click.option("--smooth", is_flag=True,
@@ -177,40 +199,47 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
+    from uavplan.report import write_run_outputs
+
     loaded = load_scenario(_scenario_file(scenario))
     params = _parse_settings(settings)
     for key, value in (("ants", ants), ("iterations", iterations)):
         if value is not None:
             params[key] = value
-    planner = get_planner(planner_name, **params)
+    planner = _checked_planner(planner_name, params)
+    seed = secrets.randbits(32) if seed is None else seed
     total = getattr(planner.params, "iterations", 0)
-    bar, callback = _progress(not as_json and sys.stderr.isatty() and total > 0, total)
-    try:
-        result = planner.plan(loaded, seed=seed, time_limit=time_limit, callback=callback)
-    finally:
-        if bar is not None:
-            bar.__exit__(None, None, None)
+    with _progress("planning", not as_json and total > 0) as advance:
+        def callback(info: IterationInfo) -> None:
+            advance(info.iteration, total)
+
+        result = planner.plan(loaded, seed=seed, time_limit=time_limit,
+                              callback=None if advance is None else callback)
+    interrupts.check()
     if smooth:
         from uavplan.smoothing import smooth_result
 
         result = smooth_result(loaded, result)
+    document = result.to_dict() | {"scenario_file": _scenario_reference(scenario)}
     if out is not None:
-        write_outputs(result, loaded, _scenario_reference(scenario), out)
+        write_run_outputs(result, loaded, document, out)
     if as_json:
-        _print_json(result.to_dict() | {"scenario_file": _scenario_reference(scenario)})
+        _print_json(document)
     else:
-        _print_summary(result)
+        click.echo(f"{result.planner} on {result.scenario}: {result.status.value}"
+                   + (f" ({result.message})" if result.message else "") + f", seed {seed}")
+        if result.metrics is not None:
+            _print_metrics(result.metrics.to_dict())
+        if "plan_time_s" in result.stats:
+            click.echo(f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}")
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 
-def _print_summary(result: Result) -> None:
-    click.echo(f"{result.planner} on {result.scenario}: {result.status.value}"
-               + (f" ({result.message})" if result.message else ""))
-    if result.metrics is not None:
-        for key, value in result.metrics.to_dict().items():
-            click.echo(f"{key:>22}  {_format_value(value)}")
-    if "plan_time_s" in result.stats:
-        click.echo(f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}")
+def _planner_names(planners: str) -> list[str]:
+    names = [n.strip() for n in planners.split(",") if n.strip()]
+    if not names:
+        raise ScenarioError("--planners", "", "give at least one planner", planners)
+    return names
 
 
 def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple[str, dict]]:
@@ -228,29 +257,26 @@ def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple
         for target in targets:
             chosen[target][field] = value
     for name, params in chosen.items():
-        get_planner(name, **params)
+        _checked_planner(name, params)
     return list(chosen.items())
 
 
-def _write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
-    from uavplan.experiments import paired_tests, summarize, table_csv, table_markdown
+def _all_succeeded(rows: list[dict[str, Any]]) -> int:
+    return EXIT_OK if rows and all(r["status"] == "success" for r in rows) else EXIT_NO_PATH
 
-    out.mkdir(parents=True, exist_ok=True)
-    summaries = summarize(rows)
-    (out / "table.md").write_text(table_markdown(summaries, paired_tests(rows)))
-    (out / "table.csv").write_text(table_csv(summaries))
-    with (out / "rows.jsonl").open("w") as handle:
-        for row in rows:
-            handle.write(json.dumps(row) + "\n")
+
+def _report_interrupt(rows: list[dict[str, Any]], where: str) -> None:
+    click.echo(f"uavplan: interrupted; {len(rows)} finished rows {where}", err=True)
 
 
 @cli.command("compare")
 @click.argument("scenarios", nargs=-1, required=True)
-@click.option("--planners", required=True, help="Comma-separated planner names.")
+@click.option("--planners", required=True, metavar="A,B,...",
+              help="Comma-separated planner names, " + PLANNERS_HELP + ".")
 @click.option("--seeds", type=click.IntRange(min=1), default=10, show_default=True,
               help="Seeds 0 … N−1 per scenario and planner.")
 @click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
-              help="Planner parameter, repeatable.")
+              help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes (default: every core).")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
@@ -260,21 +286,37 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
                     settings: tuple[str, ...], workers: int | None, out: FilePath | None,
                     as_json: bool) -> int:
     """Every SCENARIO × planner × seed: a table of mean ± std like the paper's Table 1, the
-    gap to ``optimal`` when it is listed, and Wilcoxon p-values for planner pairs."""
+    gap to the optimum when 'optimal' is listed, and Wilcoxon p-values for planner pairs.
+
+    A run that cannot run is a row with status 'error' and the reason; the exit code is 0
+    when every run succeeded and 1 otherwise.
+    """
     from uavplan.experiments import compare, paired_tests, summarize, table_markdown
+    from uavplan.report import write_table_outputs
 
     files = [str(_scenario_file(s)) for s in scenarios]
     for file in files:
         load_scenario(file)
-    names = [n.strip() for n in planners.split(",") if n.strip()]
-    rows = compare(files, _planner_settings(names, settings), range(seeds), workers)
-    if out is not None:
-        _write_table_outputs(rows, out)
-    if as_json:
-        _print_json(rows)
-    else:
-        click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
-    return EXIT_OK
+    chosen = _planner_settings(_planner_names(planners), settings)
+    rows: list[dict[str, Any]] = []
+
+    def report() -> None:
+        if out is not None:
+            write_table_outputs(rows, out)
+        if as_json:
+            _print_json(rows)
+        else:
+            click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
+
+    try:
+        with _progress("runs") as advance:
+            compare(files, chosen, range(seeds), workers, rows, advance)
+    except KeyboardInterrupt:
+        report()
+        _report_interrupt(rows, "reported" if out is None else f"written to {out}")
+        raise
+    report()
+    return _all_succeeded(rows)
 
 
 @cli.command("reproduce")
@@ -287,7 +329,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
               help="Processes (default: every core).")
 @click.option("--out", type=click.Path(path_type=FilePath), default=FilePath("out/reproduce"),
               show_default=True, help="Folder for the tables and figures.")
-@click.option("--planners", default="aco,aco-apf", show_default=True,
+@click.option("--planners", default="aco,aco-apf", show_default=True, metavar="A,B,...",
               help="Planners beside the optimum (the paper's two, and any other).")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of every run's result.")
 def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
@@ -299,108 +341,103 @@ def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
     from uavplan.reproduce import ReproduceConfig, reproduce
 
     config = ReproduceConfig.quick() if quick else ReproduceConfig()
-    names = tuple(n.strip() for n in planners.split(",") if n.strip())
+    names = tuple(_planner_names(planners))
     for name in names:
         get_planner(name)
     changes = {k: v for k, v in (("seeds", seeds), ("iterations", iterations),
                                  ("workers", workers), ("planners", names)) if v is not None}
-    rows = reproduce(out, replace(config, **changes))
+    try:
+        with _progress("runs") as advance:
+            rows = reproduce(out, replace(config, **changes), advance)
+    except KeyboardInterrupt:
+        click.echo(f"uavplan: interrupted; the finished rows and their tables are in {out}/",
+                   err=True)
+        raise
     if as_json:
         _print_json(rows)
     else:
         click.echo((out / "table1.md").read_text(), nl=False)
         click.echo(f"tables and figures written to {out}/")
-    return EXIT_OK
+    return _all_succeeded(rows)
 
 
-def _load_result(result_file: FilePath, scenario: str | None) -> tuple[Scenario, Path, str]:
-    """The scenario, path and planner of a result.json (its ``scenario_file``, or SCENARIO)."""
-    from uavplan.evaluate import path_times
-    from uavplan.scenario import read_text
-
-    try:
-        document = json.loads(read_text(result_file, "result file"))
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{result_file}:{exc.lineno}:{exc.colno}", "",
-                            f"JSON syntax: {exc.msg}") from None
-    if not isinstance(document, dict):
-        raise ScenarioError(str(result_file), "", "a result file is a JSON object")
-    source = scenario or document.get("scenario_file")
-    if not source:
-        raise ScenarioError(str(result_file), "scenario_file",
-                            "not in the file: give the scenario with --scenario")
-    loaded = load_scenario(_scenario_file(str(source)))
-    if not isinstance(document.get("path"), dict):
-        raise ScenarioError(str(result_file), "path", "has no path to use",
-                            document.get("status"))
-    waypoints, times = path_from_document(document, str(result_file))
-    if len(waypoints) < 2:
-        raise ScenarioError(str(result_file), "path", "has no path to use",
-                            document.get("status"))
-    times = path_times(waypoints, loaded.uav.speed) if times is None else times
-    return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))
+def _written(output: FilePath) -> None:
+    if str(output) != STDOUT:
+        click.echo(f"wrote {output}", err=False)
 
 
 @cli.command("export")
 @click.argument("result", type=click.Path(path_type=FilePath))
-@click.option("--format", "fmt", required=True,
-              type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]))
+@click.option("--format", "fmt", default=None,
+              type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]),
+              help="Default: from the output's suffix (.plan, .waypoints, .wpl, .geojson, "
+                   ".kml, .csv).")
 @click.option("--altitude", type=float, default=30.0, show_default=True,
               help="Flight altitude above home (m).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True)
-def export_command(result: FilePath, fmt: str, altitude: float, scenario: str | None,
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="The file to write, or - for standard output.")
+def export_command(result: FilePath, fmt: str | None, altitude: float, scenario: str | None,
                    output: FilePath) -> int:
     """Write RESULT's path as a QGroundControl .plan, MAVLink WPL, GeoJSON, KML or CSV file
-    (map x = east, y = north, placed at the scenario's geo_origin)."""
-    from uavplan.export import export_path
+    (map x = east, y = north, placed at the scenario's geo_origin). RESULT is the result.json
+    or --json output of plan or simulate."""
+    from uavplan.export import export_path, format_of
+    from uavplan.report import read_result
 
-    loaded, path, planner = _load_result(result, scenario)
-    output.write_text(export_path(loaded, path, fmt, altitude, planner))
-    click.echo(f"wrote {output}")
+    if fmt is None and str(output) == STDOUT:
+        raise click.UsageError("writing to standard output: give --format")
+    fmt = fmt or format_of(str(output))
+    loaded, path, planner = read_result(result, scenario)
+    write_text(output, export_path(loaded, path, fmt, altitude, planner), f"{fmt} file")
+    _written(output)
     return EXIT_OK
 
 
 @cli.command("animate")
 @click.argument("result", type=click.Path(path_type=FilePath))
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
-              help="GIF, or MP4 with ffmpeg (default: RESULT with .gif).")
-@click.option("--frames", type=click.IntRange(min=2), default=80, show_default=True)
-@click.option("--fps", type=click.IntRange(min=1), default=10, show_default=True)
+              help="A .gif, or an .mp4 with ffmpeg (default: RESULT with .gif).")
+@click.option("--frames", type=click.IntRange(min=2, max=1000), default=80, show_default=True)
+@click.option("--fps", type=click.IntRange(min=1, max=60), default=10, show_default=True)
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
                     scenario: str | None) -> int:
     """The UAV and the mobile threats moving together, with the path flown so far."""
     from uavplan.animate import animate
+    from uavplan.report import read_result
 
-    loaded, path, planner = _load_result(result, scenario)
+    loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".gif")
     animate(loaded, path, target, planner, frames, fps)
-    click.echo(f"wrote {target}")
+    _written(target)
     return EXIT_OK
 
 
 @cli.command("view")
 @click.argument("result", type=click.Path(path_type=FilePath))
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
-              help="HTML file (default: RESULT with .html).")
+              help="HTML file, or - for standard output (default: RESULT with .html).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button."""
     from uavplan.animate import write_viewer
+    from uavplan.report import read_result
 
-    loaded, path, planner = _load_result(result, scenario)
+    loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".html")
     write_viewer(loaded, path, target, planner)
-    click.echo(f"wrote {target}")
+    _written(target)
     return EXIT_OK
 
 
 @cli.command("simulate")
 @click.argument("belief")
-@click.option("--truth", required=True, help="The same world as it really moves.")
-@click.option("--planner", "planner_name", required=True, help="Planner name.")
-@click.option("--seed", type=int, default=None, help="Random seed.")
+@click.option("--truth", required=True,
+              help="The same world with the mobile threats moving as they really do.")
+@click.option("--planner", "planner_name", required=True, metavar="NAME", help=PLANNERS_HELP)
+@click.option("--seed", type=SEED, default=None,
+              help="Random seed; without it one is drawn and recorded in the result.")
 @click.option("--sensing-range", type=click.FloatRange(min=0), default=5.0, show_default=True,
               help="Mobile threats within this distance are observed (m).")
 @click.option("--replan-every", type=click.FloatRange(min=0, min_open=True), default=2.0,
@@ -419,59 +456,54 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                      warm_start: bool, settings: tuple[str, ...], out: FilePath | None,
                      as_json: bool) -> int:
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
-    arrives and 1 otherwise (collided, stuck, timeout)."""
+    arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
+    a result file: export, animate and view read it."""
+    from uavplan.report import write_flight_outputs
     from uavplan.simulate import simulate
 
     believed = load_scenario(_scenario_file(belief))
     real = load_scenario(_scenario_file(truth))
-    planner = get_planner(planner_name, **_parse_settings(settings))
-    outcome = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
-                       replan_every=replan_every, deviation=deviation, warm_start=warm_start)
-    document = outcome.to_dict() | {"planner": planner_name, "seed": seed,
-                                    "scenario_file": _scenario_reference(truth)}
+    planner = _checked_planner(planner_name, _parse_settings(settings))
+    seed = secrets.randbits(32) if seed is None else seed
+    with _progress("flying") as advance:
+        flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
+                          replan_every=replan_every, deviation=deviation,
+                          warm_start=warm_start,
+                          progress=None if advance is None else
+                          lambda fraction: advance(round(100 * fraction), 100))
+    interrupts.check()
+    document = flight.to_dict() | {"planner": planner_name, "seed": seed,
+                                   "scenario_file": _scenario_reference(truth)}
     if out is not None:
-        _write_flight(outcome, real, document, out)
+        write_flight_outputs(flight, real, document, out)
     if as_json:
         _print_json(document)
     else:
-        click.echo(f"{planner_name}: {outcome.status} after {outcome.replans} replans"
-                   + (f" ({outcome.message})" if outcome.message else ""))
-        if outcome.metrics is not None:
-            for key, value in outcome.metrics.to_dict().items():
-                click.echo(f"{key:>22}  {_format_value(value)}")
-    return EXIT_OK if outcome.status == "arrived" else EXIT_NO_PATH
+        click.echo(f"{planner_name}: {flight.status} after {flight.replans} replans"
+                   + (f" at t = {', '.join(f'{t:.1f}' for t in flight.replan_times)} s"
+                      if flight.replans else "")
+                   + (f" ({flight.message})" if flight.message else "") + f", seed {seed}")
+        if flight.metrics is not None:
+            _print_metrics(flight.metrics.to_dict())
+    return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
 
 
-def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: FilePath
-                  ) -> None:
-    """The flown path, its result, a plot and an animation of the whole flight: the true
-    threats, and dashed where the UAV believed them."""
-    from uavplan.animate import animate
-    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions, save_figure
-
-    out.mkdir(parents=True, exist_ok=True)
-    flown = Path(outcome.waypoints, outcome.times)
-    write_path(flown, out / "flown.csv")
-    (out / "result.json").write_text(json.dumps(document | {"path": flown.to_dict()}, indent=1)
-                                     + "\n")
-    moments = np.linspace(flown.times[0], flown.times[-1], 4).tolist()
-    ax = plot_scenario(truth, times=moments, track_until=float(flown.times[-1]))
-    plot_path(flown.waypoints, ax, label=f"flown ({outcome.replans} replans)")
-    plot_uav_positions(flown.waypoints, flown.times, moments, ax)
-    ax.set_title(f"{truth.name}: {outcome.status}")
-    ax.legend(loc="upper left")
-    save_figure(ax, out / "plot.png")
-    from uavplan.scenario import MobileThreat
-    from uavplan.threats import ThreatTable
-
-    beliefs = [(b["t"], ThreatTable.from_threats([MobileThreat(**t) for t in b["mobile_threats"]]))
-               for b in outcome.beliefs]
-    animate(truth, flown, out / "flight.gif", document["planner"], frames=60, beliefs=beliefs)
+@contextmanager
+def _warnings_as_lines() -> Iterator[None]:
+    """Show the warnings raised inside the block as one line each on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", UserWarning)
+        try:
+            yield
+        finally:
+            for warning in caught:
+                click.echo(f"uavplan: warning: {warning.message}", err=True)
 
 
 @cli.command("generate")
-@click.option("--count", type=click.IntRange(min=1), help="How many random scenarios.")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--count", type=click.IntRange(min=1, max=100_000),
+              help="How many random scenarios.")
+@click.option("--seed", type=SEED, default=0, show_default=True)
 @click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
               show_default=True, help="Map side (m).")
 @click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
@@ -481,79 +513,123 @@ def _write_flight(outcome: Any, truth: Scenario, document: dict[str, Any], out: 
 @click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
               help="With --suite scale: a folder with Boston_0_256.map and den520d.map (and "
                    "their .scen files) to add the two city-map cases.")
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for the scenario files.")
+@click.option("-o", "--output", "old_out", type=click.Path(path_type=FilePath), default=None,
+              hidden=True)
 def generate_command(count: int | None, seed: int, size: float, n_static: int, n_mobile: int,
-                     suite: str | None, movingai: FilePath | None, output: FilePath) -> int:
+                     suite: str | None, movingai: FilePath | None, out: FilePath | None,
+                     old_out: FilePath | None) -> int:
     """Random scenarios: non-overlapping static threats, mobile threats crossing the
     start–destination corridor when the UAV passes, free start and goal; reproducible.
     With --suite scale, the scale suite (20–160 m maps at 0.5 m, 9–200 static and 2–20
     mobile threats with cores; with --movingai, two city maps with 10 moving threats)."""
     from uavplan.generate import generate_scenarios, scale_suite, write_scenarios
 
+    folder = out or old_out
+    if folder is None:
+        raise click.UsageError("give --out FOLDER")
     if suite is None and count is None:
         raise click.UsageError("give --count (or --suite)")
-    scenarios = (scale_suite(movingai, seed) if suite == "scale"
-                 else generate_scenarios(count, seed, size, n_static, n_mobile))
-    files = write_scenarios(scenarios, output)
-    click.echo(f"wrote {len(files)} scenarios to {output}")
+    with _warnings_as_lines():
+        scenarios = (scale_suite(movingai, seed) if suite == "scale"
+                     else generate_scenarios(count, seed, size, n_static, n_mobile))
+    with writing(folder, "scenarios"):
+        files = write_scenarios(scenarios, folder)
+    click.echo(f"wrote {len(files)} scenarios to {folder}")
     return EXIT_OK
 
 
-@cli.command("bench")
-@click.argument("arguments", nargs=-1, required=True)
+class _BenchGroup(click.Group):
+    """``bench CONFIG`` runs a batch (``bench run CONFIG``); ``bench summarize ROWS``."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if args and args[0] not in self.commands and args[0] not in ("-h", "--help"):
+            args = ["run", *args]
+        return super().parse_args(ctx, args)
+
+
+@cli.group("bench", cls=_BenchGroup)
+def bench_group() -> None:
+    """Batch experiments on dask.distributed: 'bench CONFIG' (or 'bench run CONFIG') runs
+    every scenario × planner × seed of CONFIG; 'bench summarize ROWS.jsonl' makes compare's
+    tables from the rows."""
+
+
+@bench_group.command("run")
+@click.argument("config", type=click.Path(path_type=FilePath))
 @click.option("--scheduler", default="local", show_default=True,
-              help="'local' (a LocalCluster sized to this machine) or a scheduler address.")
+              help="'local' (a cluster of one process per core on this machine) or the "
+                   "address of a dask scheduler, such as tcp://host:8786.")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath),
-              default=FilePath("rows.jsonl"), show_default=True, help="Rows, appended.")
-def bench_command(arguments: tuple[str, ...], scheduler: str, output: FilePath) -> int:
-    """``bench CONFIG``: every scenario × planner × seed of CONFIG on dask.distributed, each
-    finished row appended to the output at once (a rerun skips the rows there).
-    ``bench summarize ROWS.jsonl``: the tables of ``compare`` from those rows."""
-    from uavplan.bench import load_config, read_rows, run_bench
-    from uavplan.experiments import paired_tests, summarize, table_markdown
+              default=FilePath("rows.jsonl"), show_default=True,
+              help="The rows file: each finished row is appended at once, and a rerun runs "
+                   "only the tasks missing from it.")
+def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
+    """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
+    (status 'error' and why) and the batch goes on."""
+    from uavplan.bench import load_config, run_bench
 
-    if arguments[0] == "summarize":
-        if len(arguments) != 2:
-            raise click.UsageError("bench summarize takes one ROWS.jsonl")
-        rows = list(read_rows(FilePath(arguments[1])))
-        click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
-        return EXIT_OK
-    if len(arguments) != 1:
-        raise click.UsageError("bench takes one CONFIG")
-    config, files = load_config(FilePath(arguments[0]))
-    bar = None
-    if sys.stderr.isatty():
-        bar = click.progressbar(length=1, file=sys.stderr, label="bench")
-        bar.__enter__()
-
-    def advance(done: int, total: int) -> None:
-        if bar is not None:
-            bar.length = total
-            bar.update(1)
-
+    if str(output) == STDOUT:
+        raise click.UsageError("bench appends rows to a file: give -o FILE")
+    with _warnings_as_lines():
+        loaded, files = load_config(config)
+    progress = {"done": 0}
     try:
-        written, skipped = run_bench(config, files, output, scheduler, advance)
-    finally:
-        if bar is not None:
-            bar.__exit__(None, None, None)
+        with _progress("bench") as advance:
+            def track(done: int, total: int) -> None:
+                progress["done"] = done
+                if advance is not None:
+                    advance(done, total)
+
+            written, skipped = run_bench(loaded, files, output, scheduler, track)
+    except KeyboardInterrupt:
+        click.echo(f"uavplan: interrupted; {progress['done']} rows written to {output} "
+                   "(run the same command again to finish)", err=True)
+        raise
     click.echo(f"{written} rows written to {output}, {skipped} already there")
     return EXIT_OK
 
 
+@bench_group.command("summarize")
+@click.argument("rows_file", metavar="ROWS.jsonl", type=click.Path(path_type=FilePath))
+def bench_summarize(rows_file: FilePath) -> int:
+    """The tables of compare from the rows of bench: one line per scenario, planner with its
+    parameters, and lattice."""
+    from uavplan.bench import read_rows
+    from uavplan.experiments import paired_tests, summarize, table_markdown
+
+    rows = list(read_rows(rows_file))
+    click.echo(table_markdown(summarize(rows), paired_tests(rows)), nl=False)
+    return EXIT_OK
+
+
+def _exit_code_of(exc: BaseException) -> int:
+    """The exit code of an interrupt: 143 for SIGTERM, 130 for Ctrl-C."""
+    return getattr(exc, "code", None) or interrupts.requested() or 130
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the CLI and turn every bad input into one line and exit code 2."""
+    """Entry point: run the CLI; every bad input is one line and exit code 2, an interrupt
+    exits 130 (143 for SIGTERM) with the worker processes stopped."""
+    interrupts.install()
     try:
         code = cli.main(args=argv, prog_name="uavplan", standalone_mode=False)
     except ScenarioError as exc:
         click.echo(str(exc), err=True)
         sys.exit(EXIT_BAD_INPUT)
-    except click.exceptions.Abort:
-        click.echo("uavplan: aborted", err=True)
-        sys.exit(130)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(f"uavplan: {where}{exc.strerror or exc}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except (KeyboardInterrupt, click.exceptions.Abort) as exc:
+        cause = exc.__cause__ if isinstance(exc, click.exceptions.Abort) else exc
+        interrupts.exit_now(_exit_code_of(cause or exc))
     except click.ClickException as exc:
         click.echo(f"uavplan: {exc.format_message()}", err=True)
         sys.exit(EXIT_BAD_INPUT)
+    finally:
+        interrupts.restore()
     sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 

@@ -12,6 +12,7 @@ import io
 import json
 import math
 import xml.etree.ElementTree as ET
+from pathlib import PurePath
 from typing import Any, Literal
 
 import numpy as np
@@ -20,10 +21,13 @@ import pymap3d
 from uavplan.result import Path
 from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
 
-__all__ = ["FORMATS", "export_path", "to_geodetic"]
+__all__ = ["FORMATS", "SUFFIXES", "export_path", "format_of", "to_geodetic"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
 FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
+#: The format each file suffix stands for.
+SUFFIXES = {".plan": "plan", ".waypoints": "wpl", ".wpl": "wpl", ".geojson": "geojson",
+            ".kml": "kml", ".csv": "csv"}
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
@@ -171,6 +175,19 @@ def _csv(scenario: Scenario, path: Path, altitude: float) -> str:
         for (x, y), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
             writer.writerow([x, y, t, f"{a:.9f}", f"{o:.9f}", h])
     return buffer.getvalue()
+
+
+def format_of(file: str) -> str:
+    """The export format a file name's suffix stands for (:data:`SUFFIXES`).
+
+    >>> format_of("run/mission.waypoints")
+    'wpl'
+    """
+    suffix = PurePath(file).suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ScenarioError(file, "", f"cannot tell the format from the name: give --format or "
+                                      f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
+    return SUFFIXES[suffix]
 
 
 def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 30.0,

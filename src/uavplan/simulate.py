@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,21 +43,51 @@ class SimulationResult:
     plan_times_s: list[float] = field(default_factory=list)
     beliefs: list[dict[str, Any]] = field(default_factory=list)
 
+    @property
+    def replan_times(self) -> list[float]:
+        """The flight time of every replan (the first plan, at the start, not counted)."""
+        return [float(b["t"]) for b in self.beliefs[1:]]
+
+    def belief_tables(self) -> list[tuple[float, ThreatTable]]:
+        """Each belief as (time from which it held, its predicted mobile threats)."""
+        return [(b["t"], ThreatTable.from_threats([MobileThreat(**t)
+                                                   for t in b["mobile_threats"]]))
+                for b in self.beliefs]
+
     def to_dict(self) -> dict[str, Any]:
-        """The ``simulate --json`` object."""
-        return {"status": self.status, "message": self.message,
-                "flown": {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()},
+        """The ``simulate --json`` object: a result file (its ``path`` is the flown path) that
+        ``export``, ``animate`` and ``view`` read, with the replans' flight times and
+        planning times."""
+        flown = {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()}
+        return {"status": self.status, "message": self.message, "path": flown, "flown": flown,
                 "metrics": None if self.metrics is None else self.metrics.to_dict(),
-                "replans": self.replans, "plan_time_s": self.plan_times_s}
+                "replans": self.replans, "replan_times": self.replan_times,
+                "plan_time_s": self.plan_times_s}
+
+
+#: What TRUTH must share with BELIEF: the world apart from how the mobile threats move.
+_SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs")
 
 
 def _check_pair(belief: Scenario, truth: Scenario) -> None:
+    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may differ."""
+    for name in _SAME_WORLD:
+        if getattr(belief, name) != getattr(truth, name):
+            raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}",
+                                _dump(getattr(truth, name)))
     if len(belief.mobile_threats) != len(truth.mobile_threats):
         raise ScenarioError(truth.name, "mobile_threats",
                             "TRUTH needs the same mobile threats as BELIEF, by index",
                             len(truth.mobile_threats))
     if belief.static_threats != truth.static_threats:
         raise ScenarioError(truth.name, "static_threats", "TRUTH needs BELIEF's static threats")
+
+
+def _dump(value: Any) -> Any:
+    """A field's value as it reads in a file."""
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="json", exclude_none=True)
+    return value
 
 
 def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> MobileThreat:
@@ -73,14 +104,15 @@ def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> Mobi
 
 def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
              sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
-             step: float = 0.1, max_time: float | None = None, warm_start: bool = False
-             ) -> SimulationResult:
+             step: float = 0.1, max_time: float | None = None, warm_start: bool = False,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Fly ``planner``'s plan for ``belief`` through ``truth``, sensing and replanning.
 
     With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
     loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
     where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan of a
-    colony planner with the previous plan's pheromone.
+    colony planner with the previous plan's pheromone. ``progress(fraction)`` is told, after
+    each stretch flown, how much of the start–goal distance is behind the UAV.
     """
     _check_pair(belief, truth)
     truth_table = ThreatTable.from_scenario(truth)
@@ -113,12 +145,20 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
             status = outcome
             message = "" if outcome == "arrived" else _collision_message(flown, stamps)
             break
+        if progress is not None:
+            progress(_fraction_done(belief, flown[-1]))
         current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
     waypoints = np.array(flown)
     times = np.array(stamps)
     metrics = evaluate(truth, waypoints, times) if len(waypoints) >= 2 else None
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs)
+
+
+def _fraction_done(belief: Scenario, uav: np.ndarray) -> float:
+    """How much of the start–goal distance is behind a UAV at ``uav`` (0 … 1)."""
+    total = math.dist(belief.start, belief.goal)
+    return min(1.0, max(0.0, 1.0 - math.dist(uav, belief.goal) / total)) if total else 1.0
 
 
 def _collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:

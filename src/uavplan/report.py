@@ -1,0 +1,136 @@
+"""What the commands write and read back: a run's ``--out`` folder, a comparison's tables, a
+flight's files, and result files (of ``plan``, ``simulate`` or ``compare`` rows) read for
+``export``, ``animate`` and ``view``. Every file error is one ScenarioError naming the path.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from uavplan.evaluate import PathError, evaluate
+from uavplan.files import make_folder, write_text, writing
+from uavplan.result import Path, Result, path_from_document, write_path
+from uavplan.scenario import Scenario, ScenarioError, load_scenario, read_text
+
+__all__ = ["read_result", "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+
+
+def _json(document: Any) -> str:
+    return json.dumps(document, indent=1, allow_nan=False) + "\n"
+
+
+def _save(ax: Any, file: FilePath) -> None:
+    from uavplan.plot import save_figure
+
+    with writing(file, "figure"):
+        save_figure(ax, file)
+
+
+def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: FilePath) -> None:
+    """The scenario with its threats at four moments of the flight and the UAV then."""
+    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions
+
+    moments = np.linspace(path.times[0], path.times[-1], 4).tolist()
+    ax = plot_scenario(scenario, times=moments, track_until=float(path.times[-1]))
+    plot_path(path.waypoints, ax, label=label)
+    plot_uav_positions(path.waypoints, path.times, moments, ax)
+    ax.set_title(title)
+    ax.legend(loc="upper left")
+    _save(ax, file)
+
+
+def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, Any],
+                      out: FilePath) -> None:
+    """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
+    planning run."""
+    from uavplan.plot import plot_threat_profile
+
+    make_folder(out)
+    write_text(out / "result.json", _json(document))
+    if result.path is None:
+        return
+    with writing(out / "path.csv"):
+        write_path(result.path, out / "path.csv")
+    _path_figure(scenario, result.path, result.planner,
+                 f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
+                 out / "plot.png")
+    profile = plot_threat_profile(scenario, result.path.waypoints, result.path.times,
+                                  label=result.planner)
+    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
+    _save(profile, out / "threat.png")
+
+
+def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
+    """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
+    from uavplan.experiments import paired_tests, summarize, table_csv, table_markdown
+
+    make_folder(out)
+    summaries = summarize(rows)
+    write_text(out / "table.md", table_markdown(summaries, paired_tests(rows)))
+    write_text(out / "table.csv", table_csv(summaries))
+    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
+
+
+def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
+                         out: FilePath) -> None:
+    """A closed-loop flight's ``flown.csv``, ``result.json`` (``document``), ``plot.png`` and
+    ``flight.gif``: the true threats, and dashed where the UAV believed them."""
+    from uavplan.animate import animate
+
+    make_folder(out)
+    flown = Path(flight.waypoints, flight.times)
+    with writing(out / "flown.csv"):
+        write_path(flown, out / "flown.csv")
+    write_text(out / "result.json", _json(document))
+    _path_figure(truth, flown, f"flown ({flight.replans} replans)",
+                 f"{truth.name}: {flight.status}", out / "plot.png")
+    animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
+            beliefs=flight.belief_tables())
+
+
+def _scenario_of(argument: str) -> FilePath:
+    """A scenario argument: a file, or the name of a bundled scenario."""
+    from uavplan import bundled_scenario, bundled_scenarios
+
+    path = FilePath(argument)
+    if not path.exists() and argument in bundled_scenarios():
+        return bundled_scenario(argument)
+    return path
+
+
+def read_result(result_file: FilePath, scenario: str | None = None
+                ) -> tuple[Scenario, Path, str]:
+    """The scenario, timed path and planner of a result file: the ``--json`` or
+    ``result.json`` of ``plan`` and ``simulate``, or one compare row. The scenario is the
+    file's ``scenario_file`` unless ``scenario`` is given; the path must be one the evaluator
+    can score (finite, times increasing)."""
+    from uavplan.evaluate import path_times
+
+    source = str(result_file)
+    try:
+        document = json.loads(read_text(result_file, "result file"))
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
+                            f"JSON syntax: {exc.msg}") from None
+    if not isinstance(document, dict):
+        raise ScenarioError(source, "", "a result file is a JSON object")
+    reference = scenario or document.get("scenario_file")
+    if not reference:
+        raise ScenarioError(source, "scenario_file",
+                            "not in the file: give the scenario with --scenario")
+    loaded = load_scenario(_scenario_of(str(reference)))
+    if not isinstance(document.get("path"), dict):
+        raise ScenarioError(source, "path", "has no path to use", document.get("status"))
+    waypoints, times = path_from_document(document, source)
+    if len(waypoints) < 2:
+        raise ScenarioError(source, "path", "has no path to use", document.get("status"))
+    try:
+        evaluate(loaded, waypoints, times)
+    except PathError as exc:
+        raise PathError(source, f"path.{exc.field}", exc.problem, exc.value) from None
+    times = path_times(waypoints, loaded.uav.speed, loaded.start_time) if times is None else times
+    return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))
