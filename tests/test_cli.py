@@ -108,3 +108,175 @@ def test_plan_exit_codes(tmp_path, capsys) -> None:
     assert code == 2 and "rho" in err
     code, _, err = run(["plan", str(path), "--planner", "nope"], capsys)
     assert code == 2 and "unknown planner" in err
+
+
+@pytest.fixture
+def tiny_file(tmp_path) -> Path:
+    path = tmp_path / "tiny.yaml"
+    path.write_text(yaml.safe_dump(base_dict()))
+    return path
+
+
+def test_compare_writes_every_row_when_the_optimum_trips_its_guard(tiny_file, tmp_path,
+                                                                    capsys) -> None:
+    out = tmp_path / "cmp"
+    code, stdout, err = run(["compare", str(tiny_file), "--planners", "aco-apf,optimal",
+                             "--set", "aco-apf.iterations=15", "--set", "optimal.max_states=99",
+                             "--seeds", "2", "--workers", "2", "--out", str(out)], capsys)
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert code == 1 and "Traceback" not in err
+    assert sorted(r["status"] for r in rows) == ["error", "success", "success"]
+    assert "| aco-apf |" in stdout and "| optimal |" in stdout
+    assert (out / "table.md").read_text() == stdout
+
+
+def test_compare_with_the_optimum_alone(tiny_file, capsys) -> None:
+    code, stdout, _ = run(["compare", str(tiny_file), "--planners", "optimal", "--seeds", "1",
+                           "--json"], capsys)
+    (row,) = json.loads(stdout)
+    assert code == 0 and row["planner"] == "optimal" and row["gap_to_optimal"] == 0.0
+
+
+def test_plan_without_a_seed_records_the_one_it_drew(tiny_file, capsys) -> None:
+    args = ["plan", str(tiny_file), "--planner", "aco", "--iterations", "15", "--json"]
+    first = json.loads(run(args, capsys)[1])
+    assert isinstance(first["seed"], int) and first["seed"] >= 0
+    again = json.loads(run([*args, "--seed", str(first["seed"])], capsys)[1])
+    assert again["metrics"] == first["metrics"] and again["path"] == first["path"]
+
+
+@pytest.mark.parametrize(("extra", "expected"), [
+    (["--time-limit", "0"], "--time-limit"), (["--time-limit", "-1"], "--time-limit"),
+    (["--time-limit", "nan"], "--time-limit"), (["--seed", "-1"], "--seed"),
+    (["--set", "ants=true"], "ants: expected a number, not true/false"),
+])
+def test_edge_values_of_plan_are_refused(tiny_file, capsys, extra, expected) -> None:
+    code, out, err = run(["plan", str(tiny_file), "--planner", "aco", *extra], capsys)
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and expected in err
+
+
+@pytest.fixture(scope="module")
+def result_file(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("run")
+    with pytest.raises(SystemExit):
+        main(["plan", "paper-set1-mixed", "--planner", "astar", "--out", str(folder)])
+    return folder / "result.json"
+
+
+def test_export_infers_the_format_and_writes_to_stdout(result_file, tmp_path, capsys) -> None:
+    target = tmp_path / "new" / "folder" / "mission.waypoints"  # missing folders are made
+    code, _, _ = run(["export", str(result_file), "-o", str(target)], capsys)
+    assert code == 0 and target.read_text().startswith("QGC WPL 110")
+    code, out, _ = run(["export", str(result_file), "--format", "csv", "-o", "-"], capsys)
+    assert code == 0 and out.startswith("x,y,t,lat,lon,alt")
+    assert not (tmp_path / "-").exists()
+
+
+@pytest.mark.parametrize(("target", "expected"), [
+    ("{tmp}", "is a folder"), ("/dev/full", "No space left on device"),
+    ("{tmp}/a-file/x.plan", "cannot write folder"), ("{tmp}/x.docx", "cannot tell the format"),
+])
+def test_export_output_errors_are_one_line_naming_the_path(result_file, tmp_path, capsys,
+                                                            target, expected) -> None:
+    (tmp_path / "a-file").write_text("")
+    output = target.format(tmp=tmp_path)
+    fmt = [] if output.endswith((".plan", ".docx")) else ["--format", "plan"]
+    code, _, err = run(["export", str(result_file), *fmt, "-o", output], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert expected in err and output.split("/x.")[0] in err
+
+
+def _edited_result(result_file: Path, tmp_path: Path, change) -> Path:
+    document = json.loads(result_file.read_text())
+    change(document["path"])
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(document))
+    return path
+
+
+def test_export_refuses_decreasing_times_and_view_a_nan_waypoint(result_file, tmp_path,
+                                                                  capsys) -> None:
+    def backwards(path):
+        path["times"][2] = path["times"][0]
+
+    def nan(path):
+        path["waypoints"][1][0] = float("nan")
+
+    code, _, err = run(["export", str(_edited_result(result_file, tmp_path, backwards)),
+                        "-o", str(tmp_path / "m.plan")], capsys)
+    assert code == 2 and "path.times: must increase strictly" in err
+    code, _, err = run(["view", str(_edited_result(result_file, tmp_path, nan)),
+                        "-o", str(tmp_path / "v.html")], capsys)
+    assert code == 2 and "path.waypoints: must be finite" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(("args", "expected"), [
+    (["-o", "flight.avi"], "an animation is a .gif"), (["--frames", "100000"], "--frames"),
+])
+def test_animate_refuses_unknown_formats_and_endless_frames(result_file, tmp_path, capsys,
+                                                            args, expected) -> None:
+    args = [a.replace("flight.avi", str(tmp_path / "flight.avi")) for a in args]
+    code, _, err = run(["animate", str(result_file), *args], capsys)
+    assert code == 2 and expected in err and len(err.strip().splitlines()) == 1
+
+
+def test_generate_says_when_it_cannot_place_the_threats(tmp_path, capsys) -> None:
+    code, _, err = run(["generate", "--count", "1", "--n-static", "500", "--out",
+                          str(tmp_path / "g")], capsys)
+    written = yaml.safe_load(next((tmp_path / "g").iterdir()).read_text())
+    placed = len(written["static_threats"])
+    assert code == 0 and placed < 500
+    assert f"placed {placed} of 500 static threats" in err
+    code, _, _ = run(["generate", "--count", "1", "-o", str(tmp_path / "old")], capsys)
+    assert code == 0 and len(list((tmp_path / "old").iterdir())) == 1  # the old spelling
+
+
+def test_bench_summarize_is_a_subcommand_that_groups_by_parameters(tmp_path, capsys) -> None:
+    from uavplan.experiments import RunSpec, run_one
+
+    file = str(tmp_path / "tiny.yaml")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(base_dict()))
+    rows = [run_one(RunSpec(file, "aco", (("elitist", e), ("iterations", 10)), seed))
+            | {"task": f"{e}-{seed}"} for e in (0.0, 1.0) for seed in (0, 1)]
+    rows_file = tmp_path / "rows.jsonl"
+    rows_file.write_text("".join(json.dumps(r) + "\n" for r in rows + rows[:1]))
+    code, out, _ = run(["bench", "summarize", str(rows_file)], capsys)
+    lines = [line for line in out.splitlines()
+             if line.startswith("| tiny | aco (") and "−" not in line]
+    assert code == 0 and len(lines) == 2
+    assert "| tiny | aco (elitist=0.0) − aco (elitist=1.0) | 2 |" in out
+    assert "aco (elitist=0.0) | map | 2 |" in lines[0]  # the repeated task counted once
+    assert "aco (elitist=1.0) | map | 2 |" in lines[1]
+    code, out, _ = run(["bench", "--help"], capsys)
+    assert code == 0 and "summarize" in out and "run" in out
+
+
+def test_help_is_plain_words_and_lists_the_planners(capsys) -> None:
+    from uavplan.planners import planner_names
+
+    for command in ("plan", "simulate", "compare", "evaluate", "validate", "export"):
+        code, out, _ = run([command, "--help"], capsys)
+        assert code == 0 and "``" not in out and "MODEL.md" not in out
+    code, out, _ = run(["plan", "--help"], capsys)
+    assert all(name in out for name in planner_names())
+
+
+def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
+    import socket
+    import time
+
+    with socket.socket() as probe:  # a port nothing listens on
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    config = tmp_path / "b.yaml"
+    config.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile"],
+                                      "planners": [{"name": "astar"}], "seeds": 1}))
+    started = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "uavplan.cli", "bench", str(config),
+                           "--scheduler", f"tcp://127.0.0.1:{port}", "-o",
+                           str(tmp_path / "rows.jsonl")], capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "no dask scheduler answers" in proc.stderr
+    assert time.monotonic() - started < 20  # the connection timeout, not dask's 30 s
