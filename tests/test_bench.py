@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 import yaml
 
 from uavplan import ScenarioError
-from uavplan.bench import load_config, pending_tasks, run_bench
+from uavplan.bench import load_config, pending_tasks, read_rows, run_bench
 from uavplan.experiments import RunSpec, run_one
 from uavplan.generate import generate_scenarios
 from uavplan.scenario import load_scenario
@@ -93,3 +94,56 @@ def test_bad_configs_are_one_line_errors(tmp_path) -> None:
                                                             {"rho": 3}}]}))
     with pytest.raises(ScenarioError, match="rho"):
         load_config(path)
+
+
+def test_a_failing_task_writes_an_error_row_and_the_batch_goes_on(tmp_path) -> None:
+    path = tmp_path / "bench.yaml"
+    path.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile"],  # a bundled name
+                                    "planners": [{"name": "astar"},
+                                                 {"name": "optimal",
+                                                  "params": {"max_states": 10}}],
+                                    "seeds": [0, 1]}))
+    config, files = load_config(path)
+    rows_file = tmp_path / "rows.jsonl"
+    assert run_bench(config, files, rows_file, "local") == (4, 0)
+    rows = list(read_rows(rows_file))
+    by_planner = {p: sorted(r["status"] for r in rows if r["planner"] == p)
+                  for p in ("astar", "optimal")}
+    assert by_planner == {"astar": ["success", "success"], "optimal": ["error", "error"]}
+    assert all("max_states" in r["message"] for r in rows if r["status"] == "error")
+    assert run_bench(config, files, rows_file, "local") == (0, 4)  # error rows count as done
+
+
+def test_a_second_bench_on_the_same_rows_file_is_refused(config_file, tmp_path) -> None:
+    config, files = load_config(config_file)
+    rows_file = tmp_path / "rows.jsonl"
+    with rows_file.open("a") as holder:
+        fcntl.flock(holder, fcntl.LOCK_EX)  # another bench holds the file
+        with pytest.raises(ScenarioError, match="another bench is writing to this file"):
+            run_bench(config, files, rows_file, "local")
+    assert rows_file.read_text() == ""
+
+
+@pytest.mark.parametrize("seeds", [-3, 0, [], [-1]])
+def test_seed_counts_and_lists_must_be_usable(tmp_path, seeds) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(CONFIG | {"seeds": seeds}))
+    with pytest.raises(ScenarioError, match="seeds"):
+        load_config(path)
+
+
+def test_an_interrupt_stops_bench_and_keeps_its_rows(tmp_path) -> None:
+    from test_cli import interrupt_midway
+
+    (tmp_path / "batch.yaml").write_text(yaml.safe_dump(
+        {"scenarios": ["paper-set1-mixed", "paper-set2-mixed"],
+         "planners": [{"name": "aco-apf", "params": {"iterations": 150}}], "seeds": 30}))
+    rows_file = tmp_path / "rows.jsonl"
+    code, took, alive, err = interrupt_midway(
+        ["bench", "batch.yaml", "-o", "rows.jsonl"], tmp_path,
+        lambda seen: rows_file.exists() and rows_file.read_text().count("\n") >= 1)
+    assert code == 130 and took < 5 and alive == []
+    assert "Traceback" not in err and "run the same command again" in err
+    lines = rows_file.read_text().splitlines()
+    assert 1 <= len(lines) < 60 and all(json.loads(line)["status"] == "success"
+                                        for line in lines)

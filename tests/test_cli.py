@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import json
+import os
+import pty
+import select
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -280,3 +286,70 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
     assert "no dask scheduler answers" in proc.stderr
     assert time.monotonic() - started < 20  # the connection timeout, not dask's 30 s
+
+
+def interrupt_midway(args: list[str], cwd: Path, started: Callable[[bytes], bool],
+                     sig: int = signal.SIGINT) -> tuple[int, float, list, str]:
+    """Run ``uavplan ARGS`` with stderr on a terminal; once ``started(stderr so far)``, send
+    ``sig``. Returns the exit code, the seconds it took to exit, the command lines of the
+    processes it had started that outlive it by 3 s, and its stderr."""
+    import psutil
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "uavplan.cli", *args], cwd=cwd,
+                            stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    seen = b""
+    deadline = time.monotonic() + 120
+    while not started(seen) and time.monotonic() < deadline:
+        if select.select([master], [], [], 0.2)[0]:
+            seen += os.read(master, 65536)
+    time.sleep(1.0)
+    children = psutil.Process(proc.pid).children(recursive=True)
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    code = proc.wait(timeout=60)
+    took = time.monotonic() - sent
+    while select.select([master], [], [], 0.2)[0]:
+        try:
+            seen += os.read(master, 65536)
+        except OSError:
+            break
+    os.close(master)
+    _, alive = psutil.wait_procs(children, timeout=3)  # the orphans, should there be any
+    return code, took, [_command_line(c) for c in alive if _running(c)], seen.decode(
+        errors="replace")
+
+
+def _running(process) -> bool:
+    import psutil
+
+    try:
+        return process.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _command_line(process) -> str:
+    import psutil
+
+    try:
+        return " ".join(process.cmdline())
+    except psutil.Error:
+        return str(process)
+
+
+@pytest.mark.parametrize(("workers", "sig", "expected"), [
+    ("1", signal.SIGINT, 130), ("2", signal.SIGINT, 130), ("2", signal.SIGTERM, 143)])
+def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers, sig,
+                                                              expected) -> None:
+    args = ["compare", "paper-set1-mixed", "paper-set2-mixed", "--planners", "aco,aco-apf",
+            "--seeds", "30", "--workers", workers, "--out", "out"]
+    code, took, alive, err = interrupt_midway(args, tmp_path, lambda seen: b"runs" in seen,
+                                              sig)
+    assert code == expected and took < 5 and alive == []
+    assert "Traceback" not in err and "interrupted;" in err
+    lines = (tmp_path / "out" / "rows.jsonl").read_text().splitlines()
+    rows = [json.loads(line) for line in lines]  # every line complete
+    assert len(rows) < 120 and all(r["status"] in ("success", "not_found") for r in rows)
+    assert f"{len(rows)} finished rows" in err

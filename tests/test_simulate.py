@@ -76,10 +76,27 @@ def test_simulate_command(tmp_path, capsys) -> None:
               "--planner", "aco-apf", "--seed", "1", "--sensing-range", "6",
               "--replan-every", "1", "--set", "iterations=100", "--json",
               "--out", str(tmp_path / "out")])
-    document = json.loads(capsys.readouterr().out)
+    printed = capsys.readouterr().out
+    document = json.loads(printed)
     assert info.value.code == 0 and document["status"] == "arrived"
-    assert {"status", "flown", "metrics", "replans", "plan_time_s"} <= set(document)
+    assert {"status", "path", "metrics", "replans", "replan_times", "plan_time_s",
+            "seed"} <= set(document)
     assert len(document["plan_time_s"]) == document["replans"] + 1
+    # the flight time of every replan: after the start, before the arrival, in order
+    replans = document["replan_times"]
+    assert len(replans) == document["replans"] >= 1
+    assert replans[0] > 0 and replans == sorted(replans) and replans[-1] < document["path"][
+        "times"][-1]
+    assert set(replans) <= set(document["path"]["times"])  # each where the UAV then was
+    (tmp_path / "flight.json").write_text(printed)
+    for command in (["export", str(tmp_path / "flight.json"), "--format", "csv", "-o",
+                     str(tmp_path / "flown.csv")],
+                    ["view", str(tmp_path / "flight.json"), "-o", str(tmp_path / "v.html")]):
+        with pytest.raises(SystemExit) as info:
+            main(command)
+        assert info.value.code == 0, capsys.readouterr().err
+    rows = (tmp_path / "flown.csv").read_text().splitlines()
+    assert len(rows) == len(document["path"]["waypoints"]) + 1
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"flown.csv", "result.json",
                                                               "plot.png", "flight.gif"}
     (tmp_path / "other.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": []}))
@@ -109,3 +126,16 @@ def test_warm_start_carries_the_pheromone_over() -> None:
     flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0,
                       warm_start=True)
     assert flight.status == "arrived" and flight.metrics.feasible
+
+
+@pytest.mark.parametrize(("field", "value"), [
+    ("goal", [18.0, 12.0]), ("start", [2.0, 9.0]), ("uav", {"speed": 2.0}),
+    ("map", {"xmin": 0.0, "xmax": 30.0, "ymin": 0.0, "ymax": 20.0}),
+])
+def test_a_truth_of_another_world_is_refused(field, value) -> None:
+    from uavplan.scenario import ScenarioError
+
+    belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
+    truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], field: value})
+    with pytest.raises(ScenarioError, match=f"{field}: TRUTH needs BELIEF's {field}"):
+        simulate(belief, truth, get_planner("astar"))
