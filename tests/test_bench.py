@@ -147,3 +147,11 @@ def test_an_interrupt_stops_bench_and_keeps_its_rows(tmp_path) -> None:
     lines = rows_file.read_text().splitlines()
     assert 1 <= len(lines) < 60 and all(json.loads(line)["status"] == "success"
                                         for line in lines)
+
+
+def test_a_switch_value_for_a_count_is_refused(tmp_path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(CONFIG | {"planners": [{"name": "aco",
+                                                           "params": {"ants": True}}]}))
+    with pytest.raises(ScenarioError, match="ants: expected a number, not true/false"):
+        load_config(path)

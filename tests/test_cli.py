@@ -289,10 +289,11 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
 
 
 def interrupt_midway(args: list[str], cwd: Path, started: Callable[[bytes], bool],
-                     sig: int = signal.SIGINT) -> tuple[int, float, list, str]:
+                     sig: int = signal.SIGINT, times: int = 1) -> tuple[int, float, list, str]:
     """Run ``uavplan ARGS`` with stderr on a terminal; once ``started(stderr so far)``, send
-    ``sig``. Returns the exit code, the seconds it took to exit, the command lines of the
-    processes it had started that outlive it by 3 s, and its stderr."""
+    ``sig`` (``times`` times, 0.2 s apart). Returns the exit code, the seconds it took to
+    exit, the command lines of the processes it had started that outlive it by 3 s, and its
+    stderr."""
     import psutil
 
     master, slave = pty.openpty()
@@ -307,7 +308,9 @@ def interrupt_midway(args: list[str], cwd: Path, started: Callable[[bytes], bool
     time.sleep(1.0)
     children = psutil.Process(proc.pid).children(recursive=True)
     sent = time.monotonic()
-    proc.send_signal(sig)
+    for _ in range(times):
+        proc.send_signal(sig)
+        time.sleep(0.2)
     code = proc.wait(timeout=60)
     took = time.monotonic() - sent
     while select.select([master], [], [], 0.2)[0]:
@@ -339,14 +342,14 @@ def _command_line(process) -> str:
         return str(process)
 
 
-@pytest.mark.parametrize(("workers", "sig", "expected"), [
-    ("1", signal.SIGINT, 130), ("2", signal.SIGINT, 130), ("2", signal.SIGTERM, 143)])
-def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers, sig,
+@pytest.mark.parametrize(("workers", "sig", "times", "expected"), [
+    ("1", signal.SIGINT, 1, 130), ("2", signal.SIGINT, 2, 130), ("2", signal.SIGTERM, 1, 143)])
+def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers, sig, times,
                                                               expected) -> None:
     args = ["compare", "paper-set1-mixed", "paper-set2-mixed", "--planners", "aco,aco-apf",
             "--seeds", "30", "--workers", workers, "--out", "out"]
     code, took, alive, err = interrupt_midway(args, tmp_path, lambda seen: b"runs" in seen,
-                                              sig)
+                                              sig, times)
     assert code == expected and took < 5 and alive == []
     assert "Traceback" not in err and "interrupted;" in err
     lines = (tmp_path / "out" / "rows.jsonl").read_text().splitlines()

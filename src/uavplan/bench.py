@@ -25,7 +25,13 @@ from typing import IO, Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from uavplan import interrupts
-from uavplan.experiments import RunSpec, default_workers, error_row, run_one
+from uavplan.experiments import (
+    RunSpec,
+    default_workers,
+    error_row,
+    planner_from_settings,
+    run_one,
+)
 from uavplan.files import make_folder, writing
 from uavplan.planners.aco import warm_up
 from uavplan.scenario import ScenarioError, first_error, parse_document, read_text
@@ -36,7 +42,7 @@ __all__ = ["MAX_SEEDS", "BenchConfig", "load_config", "pending_tasks", "read_row
 #: Seeds a batch may ask for per scenario and planner.
 MAX_SEEDS = 100_000
 #: Seconds to wait for a scheduler address to answer.
-CONNECT_TIMEOUT_S = 5
+CONNECT_TIMEOUT_S = 3
 
 
 class _Strict(BaseModel):
@@ -80,7 +86,6 @@ def load_config(path: Path) -> tuple[BenchConfig, list[str]]:
     """Read a config and resolve its scenario files (globs, then generated scenarios written
     beside the config in ``generated/``)."""
     from uavplan.generate import generate_scenarios, write_scenarios
-    from uavplan.planners import get_planner
 
     data = parse_document(path, read_text(path, "bench config"))
     try:
@@ -88,7 +93,7 @@ def load_config(path: Path) -> tuple[BenchConfig, list[str]]:
     except ValidationError as exc:
         raise first_error(exc, str(path)) from None
     for planner in config.planners:
-        get_planner(planner.name, **planner.params)
+        planner_from_settings(planner.name, planner.params)
     files: list[str] = []
     for pattern in config.scenarios:
         files.extend(_scenario_files(path, pattern))
@@ -203,6 +208,8 @@ def _client(scheduler: str) -> Iterator[Any]:
         # a cluster drains its busy workers slowly: stop them, leave the rest to the exit
         logging.getLogger("distributed").setLevel(logging.CRITICAL)
         if cluster is not None:
+            for nanny in list(cluster.workers.values()):
+                nanny.close_gracefully()  # a worker process that ends is not restarted
             interrupts.stop_children()
         with suppress(OSError):
             client.close(timeout=1)

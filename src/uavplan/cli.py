@@ -1,7 +1,7 @@
 """The ``uavplan`` command line (INTERFACE.md): a thin layer over the library.
 
 Exit codes: 0 success; 1 the planner ran but found no valid path (or, for ``evaluate``, the
-path is infeasible; for ``compare``, ``reproduce`` and ``bench``, some run did not succeed);
+path is infeasible; for ``compare`` and ``reproduce``, some run did not succeed);
 2 bad input, reported as one line on stderr with no traceback; 130 on Ctrl-C and 143 on
 SIGTERM, after the finished rows are written.
 
@@ -24,10 +24,12 @@ from typing import Any
 import click
 import yaml
 
-from uavplan import bundled_scenario, bundled_scenarios, interrupts
+from uavplan import bundled_scenarios, interrupts
 from uavplan.evaluate import PathError, evaluate
+from uavplan.experiments import planner_from_settings
 from uavplan.files import STDOUT, write_text, writing
 from uavplan.planners.base import IterationInfo, get_planner, planner_names
+from uavplan.report import scenario_path
 from uavplan.result import read_path
 from uavplan.scenario import ScenarioError, load_scenario, scenario_json_schema
 
@@ -53,14 +55,6 @@ class _Seconds(click.ParamType):
         if not (math.isfinite(seconds) and seconds > 0):
             self.fail(f"must be a positive, finite number of seconds (got {value})", param, ctx)
         return seconds
-
-
-def _scenario_file(argument: str) -> FilePath:
-    """A scenario argument is a file, or the name of a bundled scenario."""
-    path = FilePath(argument)
-    if not path.exists() and argument in bundled_scenarios():
-        return bundled_scenario(argument)
-    return path
 
 
 def _scenario_reference(argument: str) -> str:
@@ -97,7 +91,7 @@ def _progress(label: str, enabled: bool = True
                            show_pos=True) as bar:
         def advance(done: int, total: int) -> None:
             bar.length = max(total, 1)
-            bar.update(done - bar.pos)
+            bar.update(max(0, done - bar.pos))
 
         yield advance
 
@@ -114,7 +108,7 @@ def cli() -> None:
 def validate(scenario: str) -> int:
     """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
     line."""
-    loaded = load_scenario(_scenario_file(scenario))
+    loaded = load_scenario(scenario_path(scenario))
     click.echo(f"ok: {loaded.name}")
     return EXIT_OK
 
@@ -137,7 +131,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     SCENARIO is a file or the name of a bundled scenario. Exits 0 when the path is feasible and
     1 when it is not.
     """
-    loaded = load_scenario(_scenario_file(scenario))
+    loaded = load_scenario(scenario_path(scenario))
     waypoints, times = read_path(path)
     try:
         metrics = evaluate(loaded, waypoints, times)
@@ -162,18 +156,6 @@ def _parse_settings(settings: tuple[str, ...]) -> dict[str, Any]:
         except yaml.YAMLError:
             raise ScenarioError("--set", key, "value is not readable", value) from None
     return params
-
-
-def _checked_planner(name: str, params: dict[str, Any]) -> Any:
-    """The planner ``name`` with ``params``; a true/false given to a parameter that is not a
-    switch is refused (it would otherwise count as 1 or 0)."""
-    planner = get_planner(name)
-    fields = type(planner.params).model_fields
-    for key, value in params.items():
-        if isinstance(value, bool) and key in fields and fields[key].annotation is not bool:
-            raise ScenarioError(f"planner {name}", key, "expected a number, not true/false",
-                                value)
-    return get_planner(name, **params)
 
 
 @cli.command()
@@ -201,12 +183,12 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     """
     from uavplan.report import write_run_outputs
 
-    loaded = load_scenario(_scenario_file(scenario))
+    loaded = load_scenario(scenario_path(scenario))
     params = _parse_settings(settings)
     for key, value in (("ants", ants), ("iterations", iterations)):
         if value is not None:
             params[key] = value
-    planner = _checked_planner(planner_name, params)
+    planner = planner_from_settings(planner_name, params)
     seed = secrets.randbits(32) if seed is None else seed
     total = getattr(planner.params, "iterations", 0)
     with _progress("planning", not as_json and total > 0) as advance:
@@ -257,7 +239,7 @@ def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple
         for target in targets:
             chosen[target][field] = value
     for name, params in chosen.items():
-        _checked_planner(name, params)
+        planner_from_settings(name, params)
     return list(chosen.items())
 
 
@@ -294,7 +276,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     from uavplan.experiments import compare, paired_tests, summarize, table_markdown
     from uavplan.report import write_table_outputs
 
-    files = [str(_scenario_file(s)) for s in scenarios]
+    files = [str(scenario_path(s)) for s in scenarios]
     for file in files:
         load_scenario(file)
     chosen = _planner_settings(_planner_names(planners), settings)
@@ -461,9 +443,9 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     from uavplan.report import write_flight_outputs
     from uavplan.simulate import simulate
 
-    believed = load_scenario(_scenario_file(belief))
-    real = load_scenario(_scenario_file(truth))
-    planner = _checked_planner(planner_name, _parse_settings(settings))
+    believed = load_scenario(scenario_path(belief))
+    real = load_scenario(scenario_path(truth))
+    planner = planner_from_settings(planner_name, _parse_settings(settings))
     seed = secrets.randbits(32) if seed is None else seed
     with _progress("flying") as advance:
         flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,

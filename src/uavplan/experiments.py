@@ -31,6 +31,7 @@ from uavplan import interrupts
 __all__ = [
     "ERROR",
     "PairTest",
+    "Progress",
     "RunSpec",
     "Summary",
     "compare",
@@ -39,6 +40,7 @@ __all__ = [
     "gap",
     "paired_tests",
     "percent",
+    "planner_from_settings",
     "run_many",
     "run_one",
     "summarize",
@@ -63,6 +65,20 @@ class RunSpec:
     planner: str
     params: tuple[tuple[str, Any], ...] = ()
     seed: int | None = None
+
+
+def planner_from_settings(name: str, params: dict[str, Any]) -> Any:
+    """The planner ``name`` with ``params`` as a user wrote them: a true/false given to a
+    parameter that is not a switch is refused (validation would count it as 1 or 0)."""
+    from uavplan.planners import get_planner
+    from uavplan.scenario import ScenarioError
+
+    fields = type(get_planner(name).params).model_fields
+    for key, value in params.items():
+        if isinstance(value, bool) and key in fields and fields[key].annotation is not bool:
+            raise ScenarioError(f"planner {name}", key, "expected a number, not true/false",
+                                value)
+    return get_planner(name, **params)
 
 
 def error_row(spec: RunSpec, message: str) -> dict[str, Any]:

@@ -123,4 +123,17 @@ def exit_now(code: int) -> None:
         with suppress(OSError, ValueError):
             stream.flush()
     stop_children()
+    _stop_resource_tracker()
     os._exit(code)
+
+
+def _stop_resource_tracker() -> None:
+    """Close multiprocessing's resource tracker and wait for it to free what the stopped
+    workers held, so that it does not outlive this process. (Python has no public call for
+    this; the one ``multiprocessing`` itself uses is private.)"""
+    from multiprocessing import resource_tracker
+
+    stop = getattr(resource_tracker._resource_tracker, "_stop", None)
+    if stop is not None:
+        with suppress(OSError, ChildProcessError):
+            stop()

@@ -16,7 +16,8 @@ from uavplan.files import make_folder, write_text, writing
 from uavplan.result import Path, Result, path_from_document, write_path
 from uavplan.scenario import Scenario, ScenarioError, load_scenario, read_text
 
-__all__ = ["read_result", "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+__all__ = ["read_result", "scenario_path", "write_flight_outputs", "write_run_outputs",
+           "write_table_outputs"]
 
 
 def _json(document: Any) -> str:
@@ -92,7 +93,7 @@ def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
             beliefs=flight.belief_tables())
 
 
-def _scenario_of(argument: str) -> FilePath:
+def scenario_path(argument: str) -> FilePath:
     """A scenario argument: a file, or the name of a bundled scenario."""
     from uavplan import bundled_scenario, bundled_scenarios
 
@@ -122,7 +123,7 @@ def read_result(result_file: FilePath, scenario: str | None = None
     if not reference:
         raise ScenarioError(source, "scenario_file",
                             "not in the file: give the scenario with --scenario")
-    loaded = load_scenario(_scenario_of(str(reference)))
+    loaded = load_scenario(scenario_path(str(reference)))
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(source, "path", "has no path to use", document.get("status"))
     waypoints, times = path_from_document(document, source)
