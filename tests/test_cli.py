@@ -131,6 +131,7 @@ def test_compare_writes_every_row_when_the_optimum_trips_its_guard(tiny_file, tm
                              "--seeds", "2", "--workers", "2", "--out", str(out)], capsys)
     rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
     assert code == 1 and "Traceback" not in err
+    assert err.startswith("uavplan: could not run optimal on tiny: planner optimal: max_states")
     assert sorted(r["status"] for r in rows) == ["error", "success", "success"]
     assert "| aco-apf |" in stdout and "| optimal |" in stdout
     assert (out / "table.md").read_text() == stdout

@@ -197,7 +197,7 @@ def _client(scheduler: str) -> Iterator[Any]:
         interrupts.quiet_resource_tracker()
         with interrupts.children_ignore_interrupts():
             cluster = LocalCluster(n_workers=default_workers(), threads_per_worker=1,
-                                   processes=True, dashboard_address=None,
+                                   processes=True, dashboard_address=":0",
                                    silence_logs=logging.ERROR)
         client = Client(cluster)
     else:

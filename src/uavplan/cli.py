@@ -244,6 +244,12 @@ def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple
 
 
 def _all_succeeded(rows: list[dict[str, Any]]) -> int:
+    """The exit code of a batch: 0 when every run succeeded; each distinct reason a run could
+    not run is told on stderr, one line each."""
+    reasons = dict.fromkeys(f"{r['planner']} on {r['scenario']}: {r['message']}"
+                            for r in rows if r["status"] == "error")
+    for reason in reasons:
+        click.echo(f"uavplan: could not run {reason}", err=True)
     return EXIT_OK if rows and all(r["status"] == "success" for r in rows) else EXIT_NO_PATH
 
 
