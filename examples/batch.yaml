@@ -1,7 +1,6 @@
 # A small batch for `uavplan bench examples/batch.yaml -o rows.jsonl` (docs/bench.md).
 scenarios: [paper-set1-mixed, paper-set2-mobile]   # files or globs relative to this file, or
                                                    # names of bundled scenarios
-generate: {count: 2, seed: 7, n_static: 6, n_mobile: 2}   # optional: written to generated/
 planners:
   - {name: aco-apf, params: {iterations: 100}}
   - {name: aco, params: {iterations: 100, elitist: 0}}

@@ -1,7 +1,7 @@
 """Every ``uavplan`` command line of the README and docs runs as written.
 
 The lines run in order (later ones read what earlier ones wrote; a line repeated in another
-document runs once), in this process, in an empty folder that sees the repository's
+document runs once), in this process, in an empty folder with a copy of the repository's
 ``examples/``. Lines that set a budget (seeds, iterations, frames) get a tiny
 one appended — a repeated option takes its last value — so the suite stays quick; lines with a
 placeholder for a cluster address cannot run without a cluster and are left out.
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 import shlex
+import shutil
 from pathlib import Path
 
 import pytest
@@ -93,7 +94,7 @@ def _run(command: str, capsys) -> tuple[int, str]:
 
 
 def test_every_documented_command_runs_as_written(tmp_path, monkeypatch, capsys) -> None:
-    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    shutil.copytree(ROOT / "examples", tmp_path / "examples")  # what they write stays here
     monkeypatch.chdir(tmp_path)
     for command in dict.fromkeys(_with_budget(c) for c in documented_commands()):
         code, err = _run(command, capsys)
