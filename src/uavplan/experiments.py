@@ -160,11 +160,26 @@ def _run_in_pool(specs: Sequence[RunSpec], indices: list[int], workers: int, tas
                 except BrokenProcessPool:
                     lost.append(futures[future])
     except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        interrupts.stop_children()
+        _stop_pool(pool)
         raise
     pool.shutdown(wait=True)
     return sorted(lost)
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel what has not started and end the worker processes now, not after their runs.
+
+    (ProcessPoolExecutor has no public call that stops its workers before Python 3.14's
+    ``terminate_workers``; its process table is the one way.)
+    """
+    processes = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
+    for process in processes:
+        process.join(1.0)
+        if process.is_alive():
+            process.kill()
 
 
 def run_many(specs: Sequence[RunSpec], workers: int | None = None,
