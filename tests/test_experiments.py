@@ -174,3 +174,17 @@ def test_rows_are_grouped_by_file_and_by_parameters(tmp_path) -> None:
     (test,) = paired_tests(rows)
     assert (test.scenario, test.first, test.second) == ("s (a.yaml)", "aco (elitist=0)",
                                                         "aco (elitist=1)")
+
+
+def test_files_that_share_a_name_are_kept_apart(tmp_path) -> None:
+    first = _scenario_file(tmp_path, "a.json")
+    second = _scenario_file(tmp_path, "b.json", goal=[9.0, 2.0])  # same name, another goal
+    rows = compare([first, second], [("astar", {}), ("optimal", {})], range(1), workers=1)
+    optimum = {r["scenario_file"]: r["metrics"]["total_cost"] for r in rows
+               if r["planner"] == "optimal"}
+    assert len(optimum) == 2 and optimum[first] != optimum[second]
+    for row in (r for r in rows if r["planner"] == "astar"):
+        assert row["gap_to_optimal"] == pytest.approx(
+            row["metrics"]["total_cost"] / optimum[row["scenario_file"]] - 1)
+    labels = [s.scenario_label for s in summarize(rows)]
+    assert sorted(labels) == sorted([f"tiny ({first})", f"tiny ({second})"] * 2)
