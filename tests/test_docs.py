@@ -4,7 +4,7 @@ The lines run in order (later ones read what earlier ones wrote; a line repeated
 document runs once), in this process, in an empty folder with a copy of the repository's
 ``examples/``. Lines that set a budget (seeds, iterations, frames) get a tiny
 one appended — a repeated option takes its last value — so the suite stays quick; lines with a
-placeholder for a cluster address cannot run without a cluster and are left out.
+placeholder for a cluster address or a vehicle's link cannot run without one and are left out.
 """
 
 from __future__ import annotations
@@ -19,9 +19,10 @@ import pytest
 from uavplan.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCUMENTS = ("README.md", "docs/bench.md", "docs/results.md", "docs/model.md")
-#: Lines that name a machine only a cluster has.
-PLACEHOLDERS = ("SCHEDULER", "<address>", "<the six scenarios>")
+DOCUMENTS = ("README.md", "docs/bench.md", "docs/results.md", "docs/model.md",
+             "docs/geographic.md", "docs/missions.md")
+#: Lines that name a machine only a cluster or a vehicle has.
+PLACEHOLDERS = ("SCHEDULER", "<address>", "<the six scenarios>", "--connect")
 #: Tiny budgets appended per subcommand.
 BUDGETS = {
     "plan": "--iterations 20",
@@ -106,5 +107,5 @@ def test_every_documented_command_runs_as_written(tmp_path, monkeypatch, capsys)
 
 @pytest.mark.parametrize("document", DOCUMENTS)
 def test_documents_name_only_shipped_example_files(document) -> None:
-    for path in re.findall(r"examples/[\w.-]+", (ROOT / document).read_text()):
-        assert (ROOT / path).is_file(), f"{document} names {path}"
+    for path in re.findall(r"examples/[\w./-]*[\w]", (ROOT / document).read_text()):
+        assert (ROOT / path).exists(), f"{document} names {path}"
