@@ -12,6 +12,7 @@ import io
 import json
 import math
 import xml.etree.ElementTree as ET
+from pathlib import PurePath
 from typing import Any, Literal
 
 import numpy as np
@@ -35,10 +36,13 @@ from uavplan.mission import (
 from uavplan.result import Path
 from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
 
-__all__ = ["FORMATS", "export_mission", "export_path", "to_geodetic"]
+__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
 FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
+#: The format each file suffix stands for.
+SUFFIXES = {".plan": "plan", ".waypoints": "wpl", ".wpl": "wpl", ".geojson": "geojson",
+            ".kml": "kml", ".csv": "csv"}
 CIRCLE_SIDES = 64
 
 
@@ -286,6 +290,19 @@ def _csv(scenario: Scenario, path: Path, altitude: float) -> str:
 def export_mission(scenario: Scenario, mission: Mission, fmt: Literal["plan", "wpl"]) -> str:
     """The text of a built mission as a QGroundControl ``.plan`` or a ``QGC WPL 110`` file."""
     return _plan(scenario, mission) if fmt == "plan" else _wpl(mission)
+
+
+def format_of(file: str) -> str:
+    """The export format a file name's suffix stands for (:data:`SUFFIXES`).
+
+    >>> format_of("run/mission.waypoints")
+    'wpl'
+    """
+    suffix = PurePath(file).suffix.lower()
+    if suffix not in SUFFIXES:
+        raise ScenarioError(file, "", f"cannot tell the format from the name: give --format or "
+                                      f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
+    return SUFFIXES[suffix]
 
 
 def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 30.0,
