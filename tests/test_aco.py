@@ -375,3 +375,15 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
                 for t in (1, 2))
     assert one.ok and one.metrics.feasible
     assert one.to_dict()["path"] == two.to_dict()["path"] and one.history == two.history
+
+
+def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
+    from uavplan.planners.aco import _ant_bytes
+    from uavplan.planners.kernels import new_colony_state
+
+    def per_ant(state) -> int:
+        return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
+                   and a.ndim >= 1 and a.shape[0] == 7)
+
+    state = new_colony_state(7, 1000, 300, 1.0, seed=1, threats=4)
+    assert per_ant(state) == _ant_bytes(7, 300, 4)

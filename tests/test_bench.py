@@ -99,18 +99,19 @@ def test_bad_configs_are_one_line_errors(tmp_path) -> None:
 def test_a_failing_task_writes_an_error_row_and_the_batch_goes_on(tmp_path) -> None:
     path = tmp_path / "bench.yaml"
     path.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile"],  # a bundled name
-                                    "planners": [{"name": "astar"},
-                                                 {"name": "optimal",
-                                                  "params": {"max_states": 10}}],
+                                    "planners": [{"name": "astar"},  # ants x steps too many
+                                                 {"name": "aco",
+                                                  "params": {"ants": 10_000,
+                                                             "max_steps": 100_000}}],
                                     "seeds": [0, 1]}))
     config, files = load_config(path)
     rows_file = tmp_path / "rows.jsonl"
     assert run_bench(config, files, rows_file, "local") == (4, 0)
     rows = list(read_rows(rows_file))
     by_planner = {p: sorted(r["status"] for r in rows if r["planner"] == p)
-                  for p in ("astar", "optimal")}
-    assert by_planner == {"astar": ["success", "success"], "optimal": ["error", "error"]}
-    assert all("max_states" in r["message"] for r in rows if r["status"] == "error")
+                  for p in ("astar", "aco")}
+    assert by_planner == {"astar": ["success", "success"], "aco": ["error", "error"]}
+    assert all("fewer ants" in r["message"] for r in rows if r["status"] == "error")
     assert run_bench(config, files, rows_file, "local") == (0, 4)  # error rows count as done
 
 

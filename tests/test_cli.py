@@ -130,11 +130,23 @@ def test_compare_writes_every_row_when_the_optimum_trips_its_guard(tiny_file, tm
                              "--set", "aco-apf.iterations=15", "--set", "optimal.max_states=99",
                              "--seeds", "2", "--workers", "2", "--out", str(out)], capsys)
     rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
-    assert code == 1 and "Traceback" not in err
-    assert err.startswith("uavplan: could not run optimal on tiny: planner optimal: max_states")
-    assert sorted(r["status"] for r in rows) == ["error", "success", "success"]
+    assert code == 1 and "Traceback" not in err  # not every run succeeded
+    assert sorted(r["status"] for r in rows) == ["memory_limit", "success", "success"]
+    (optimum,) = [r for r in rows if r["planner"] == "optimal"]
+    assert "max_states" in optimum["message"] and optimum["stats"]["stored_states"] <= 99
     assert "| aco-apf |" in stdout and "| optimal |" in stdout
     assert (out / "table.md").read_text() == stdout
+
+
+def test_compare_writes_every_row_when_a_run_cannot_run(tiny_file, tmp_path, capsys) -> None:
+    out = tmp_path / "cmp"
+    code, _, err = run(["compare", str(tiny_file), "--planners", "aco,astar", "--set",
+                        "aco.ants=10000", "--set", "aco.max_steps=100000", "--seeds", "2",
+                        "--workers", "1", "--out", str(out)], capsys)
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert code == 1 and "Traceback" not in err
+    assert err.startswith("uavplan: could not run aco on tiny: planner aco: ants:")
+    assert sorted(r["status"] for r in rows) == ["error", "error", "success", "success"]
 
 
 def test_compare_with_the_optimum_alone(tiny_file, capsys) -> None:

@@ -102,16 +102,17 @@ def _scenario_file(tmp_path, name: str = "s.json", **changes) -> str:
 
 
 def test_a_guard_trip_inside_compare_keeps_the_other_rows(tmp_path) -> None:
-    # the optimum's own state guard trips inside a worker process: its row says so, and the
-    # colony rows (and their table) survive
+    # the optimum's own state cap stops it inside a worker process: its row says so (with the
+    # bound it proved), and the colony rows (and their table) survive
     file = _scenario_file(tmp_path)
     rows = compare([file], [("aco-apf", {"iterations": 20, "ants": 8}),
-                            ("optimal", {"max_states": 1000})], range(2), workers=2)
+                            ("optimal", {"max_states": 10})], range(2), workers=2)
     colony = [r for r in rows if r["planner"] == "aco-apf"]
     (optimum,) = [r for r in rows if r["planner"] == "optimal"]
     assert [r["status"] for r in colony] == ["success", "success"]
-    assert optimum["status"] == ERROR and "max_states" in optimum["message"]
-    assert optimum["params"]["max_states"] == 1000  # the per-planner setting reached it
+    assert optimum["status"] == "memory_limit" and "max_states" in optimum["message"]
+    assert optimum["stats"]["bound"] > 0
+    assert optimum["params"]["max_states"] == 10  # the per-planner setting reached it
     assert all(r["gap_to_optimal"] is None for r in rows)
     assert "| aco-apf |" in table_markdown(summarize(rows), paired_tests(rows))
 

@@ -167,6 +167,8 @@ def _cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
         "16M-node lattice": (["plan", s["16m.yaml"], "--planner", "aco"], 2,
                              "16,000,000 nodes, needing about"),
         "1e4 static threats": (["plan", s["many.json"], "--planner", "astar"], None, ""),
+        "ants x max_steps": (["plan", mixed, "--planner", "aco", "--set", "ants=10000", "--set",
+                              "max_steps=100000"], 2, "ants of 100,000 steps on"),
         "iterations 1e9": (["plan", mixed, "--planner", "aco", "--set",
                             "iterations=1000000000"], 2, "iterations: Input should be less"),
         "max_steps 1e9": (["plan", mixed, "--planner", "aco", "--set", "max_steps=1000000000"],

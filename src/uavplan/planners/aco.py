@@ -16,7 +16,15 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from uavplan.grid import OFFSETS, Lattice, build_lattice, goal_distance_field, lattice_step_times
+from uavplan.grid import (
+    NODE_BYTES,
+    OFFSETS,
+    Lattice,
+    build_lattice,
+    goal_distance_field,
+    lattice_step_times,
+    memory_budget,
+)
 from uavplan.obstacles import StaticObstacles
 from uavplan.planners.base import (
     Callback,
@@ -39,7 +47,7 @@ from uavplan.planners.kernels import (
 )
 from uavplan.potential import repulsive_potential
 from uavplan.result import Result, Status
-from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
+from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario, ScenarioError
 from uavplan.threats import P_CORE, ThreatTable
 
 __all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup",
@@ -156,6 +164,26 @@ def _resolve_frame(params: ACOParams, default: str, scenario: Scenario) -> str:
     return scenario.grid.frame if params.frame == "scenario" else params.frame
 
 
+def _ant_bytes(ants: int, max_steps: int, threats: int) -> int:
+    """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step), its
+    move weights (8 float64), threat work space (7 numbers per mobile threat), random state
+    and counters."""
+    return ants * (16 * (max_steps + 1) + 56 * threats + 112)
+
+
+def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: int,
+                      threats: int) -> None:
+    """Refuse, before allocating, ants × max_steps that would not fit beside the lattice in
+    :func:`~uavplan.grid.memory_budget`."""
+    need = _ant_bytes(params.ants, max_steps, threats) + nodes * NODE_BYTES
+    budget = memory_budget()
+    if need > budget:
+        raise ScenarioError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
+                            f"{max_steps:,} steps on {nodes:,} nodes need about "
+                            f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: use "
+                            f"fewer ants or a smaller max_steps", params.ants)
+
+
 def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> WalkSpec:
     lattice = setup.lattice
     table = ThreatTable.from_scenario(scenario)
@@ -262,6 +290,8 @@ class _Colony:
         p = self.params
         lattice = setup.lattice
         spec = _walk_spec(setup, scenario, p)
+        _check_ant_memory(self.name, p, spec.max_steps, lattice.size,
+                          len(scenario.mobile_threats))
         state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed,
                                  len(scenario.mobile_threats))
         warm = warm_start.pheromone if warm_start is not None else None
