@@ -291,3 +291,23 @@ def test_one_altitude_convention_in_every_format(planned) -> None:
     assert line["properties"]["height_reference"] == "AMSL"
     assert "<altitudeMode>absolute</altitudeMode>" in export_path(scenario, path, "kml",
                                                                   ALTITUDE)
+
+
+def test_on_an_occupancy_map_the_radius_keeps_off_the_blocked_cells(tmp_path) -> None:
+    import shapely
+
+    from uavplan.scenario import scenario_from_dict
+
+    blocked = np.zeros((12, 16), dtype=np.uint8)
+    blocked[2:10, 7] = 1  # a wall with a gap at the top and the bottom
+    np.save(tmp_path / "grid.npy", blocked)
+    scenario = scenario_from_dict({
+        "name": "wall", "start": [1.5, 5.5], "goal": [14.5, 6.5],
+        "occupancy": {"file": "grid.npy", "format": "npy", "cell_size": 1.0},
+        "uav": {"speed": 1.0, "radius": 0.1},
+        "geo_origin": {"lat": 47.0, "lon": 8.0, "alt": 400.0}}, "wall", tmp_path)
+    path = get_planner("astar").plan(scenario).path
+    mission = m.build_mission(scenario, path)
+    wall = shapely.box(7, 2, 8, 10)
+    truth = shapely.distance(shapely.LineString(mission.path.waypoints), wall) - 0.1
+    assert 0 < mission.acceptance_radius <= truth + 1e-9

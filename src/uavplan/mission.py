@@ -35,6 +35,7 @@ import numpy as np
 
 from uavplan.evaluate import evaluate
 from uavplan.geodesy import to_geodetic
+from uavplan.obstacles import StaticObstacles
 from uavplan.result import Path
 from uavplan.scenario import Scenario, ScenarioError
 
@@ -161,7 +162,9 @@ def acceptance_floor(autopilot: Autopilot, vehicle: Vehicle, speed: float) -> fl
 
 
 def _allowed_radius(scenario: Scenario, path: Path) -> float:
-    """The largest acceptance radius that keeps the flight within the path's clearance."""
+    """The largest acceptance radius that keeps the flight within the path's clearance: to
+    static circles, polygons and mobile cores (as the evaluator reports them) and to blocked
+    occupancy cells, and at most half the shortest leg."""
     metrics = evaluate(scenario, path.waypoints, path.times)
     if not metrics.feasible:
         raise ScenarioError(scenario.name, "path", f"the path to export is not feasible: "
@@ -170,7 +173,9 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
-    return min(limits)
+    cells = StaticObstacles.from_scenario(scenario).segment_cell_clearance(
+        path.waypoints[:-1], path.waypoints[1:], reach=min(limits) + scenario.uav.radius)
+    return min(min(limits), float(cells.min()))
 
 
 def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:

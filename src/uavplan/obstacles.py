@@ -145,8 +145,19 @@ class StaticObstacles:
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         if self.blocked is None:
             return np.zeros(len(a), dtype=bool)
-        return _segments_near_blocked(a, b, self.blocked, self.cell_size,
-                                      self.standoff + margin)
+        clearance = self.standoff + margin
+        return _blocked_distances(a, b, self.blocked, self.cell_size, clearance) <= clearance
+
+    def segment_cell_clearance(self, a: np.ndarray, b: np.ndarray, reach: float) -> np.ndarray:
+        """Distance from each segment [a, b] to the nearest blocked cell, less uav.radius,
+        looked for up to ``reach`` (a larger clearance reads as ``reach`` − uav.radius; inf
+        without an occupancy grid)."""
+        a = np.asarray(a, dtype=float).reshape(-1, 2)
+        b = np.asarray(b, dtype=float).reshape(-1, 2)
+        if self.blocked is None:
+            return np.full(len(a), np.inf)
+        distance = _blocked_distances(a, b, self.blocked, self.cell_size, reach)
+        return np.minimum(distance, reach) - self.standoff
 
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for straight moves that stay in the map and clear every static obstacle."""
@@ -241,24 +252,24 @@ def _segment_box_distance(ax: float, ay: float, bx: float, by: float, x0: float,
 
 
 @njit(cache=True)
-def _segments_near_blocked(a: np.ndarray, b: np.ndarray, blocked: np.ndarray, cell: float,
-                           clearance: float) -> np.ndarray:
-    """For each segment: is some blocked cell's closed square within ``clearance`` of it?"""
+def _blocked_distances(a: np.ndarray, b: np.ndarray, blocked: np.ndarray, cell: float,
+                       reach: float) -> np.ndarray:
+    """For each segment: the distance to the nearest blocked cell's closed square among the
+    cells within ``reach`` of its bounding box (inf when there is none)."""
     rows, cols = blocked.shape
-    reach = int(np.ceil(clearance / cell)) + 1
-    out = np.zeros(a.shape[0], dtype=np.bool_)
+    span = int(np.ceil(reach / cell)) + 1
+    out = np.full(a.shape[0], np.inf)
     for s in range(a.shape[0]):
-        c0 = max(0, int(np.floor(min(a[s, 0], b[s, 0]) / cell)) - reach)
-        c1 = min(cols - 1, int(np.floor(max(a[s, 0], b[s, 0]) / cell)) + reach)
-        r0 = max(0, int(np.floor(min(a[s, 1], b[s, 1]) / cell)) - reach)
-        r1 = min(rows - 1, int(np.floor(max(a[s, 1], b[s, 1]) / cell)) + reach)
+        c0 = max(0, int(np.floor(min(a[s, 0], b[s, 0]) / cell)) - span)
+        c1 = min(cols - 1, int(np.floor(max(a[s, 0], b[s, 0]) / cell)) + span)
+        r0 = max(0, int(np.floor(min(a[s, 1], b[s, 1]) / cell)) - span)
+        r1 = min(rows - 1, int(np.floor(max(a[s, 1], b[s, 1]) / cell)) + span)
         for r in range(r0, r1 + 1):
             for c in range(c0, c1 + 1):
-                if blocked[r, c] and _segment_box_distance(
+                if blocked[r, c]:
+                    out[s] = min(out[s], _segment_box_distance(
                         a[s, 0], a[s, 1], b[s, 0], b[s, 1], c * cell, r * cell,
-                        (c + 1) * cell, (r + 1) * cell) <= clearance:
-                    out[s] = True
-                    break
-            if out[s]:
+                        (c + 1) * cell, (r + 1) * cell))
+            if out[s] == 0.0:
                 break
     return out
