@@ -200,14 +200,14 @@ def test_occupancy_scenario_takes_the_grid_extent(tmp_path) -> None:
 
 
 def test_error_previews_are_short_and_cost_nothing_for_huge_values() -> None:
-    from uavplan.scenario import _short_repr
+    from uavplan.errors import short_repr
 
     numbers = list(range(10**6))
-    assert _short_repr(numbers) == "[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16..."
-    assert _short_repr([numbers] * 1000).startswith("[[0, 1, 2, 3")
-    assert _short_repr({"a": "x" * 10**6}) == "{'a': '" + "x" * 50 + "..."
-    assert _short_repr([[1, 2], (3,), {"k": None}]) == "[[1, 2], (3,), {'k': None}]"
-    assert _short_repr(object()) == "<object>"
+    assert short_repr(numbers) == "[0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16..."
+    assert short_repr([numbers] * 1000).startswith("[[0, 1, 2, 3")
+    assert short_repr({"a": "x" * 10**6}) == "{'a': '" + "x" * 50 + "..."
+    assert short_repr([[1, 2], (3,), {"k": None}]) == "[[1, 2], (3,), {'k': None}]"
+    assert short_repr(object()) == "<object>"
 
 
 def test_start_and_goal_must_differ(write_scenario) -> None:

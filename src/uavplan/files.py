@@ -1,4 +1,5 @@
-"""Writing output files: every operating-system error becomes one ScenarioError naming the path.
+"""Reading input and writing output files: every operating-system error becomes one
+ScenarioError naming the path.
 
 Folders are created as needed; ``-`` as a file name means standard output where the output is
 text.
@@ -11,10 +12,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from uavplan.scenario import ScenarioError
+from uavplan.errors import ScenarioError
 
-__all__ = ["STDOUT", "make_folder", "write_text", "writing"]
+__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "write_text", "writing"]
 
+#: Largest text file of any other kind (path, map, rows) read.
+MAX_TEXT_BYTES = 256 * 2**20
 #: The file name that means standard output.
 STDOUT = "-"
 
@@ -47,3 +50,27 @@ def write_text(path: Path, text: str, what: str = "output") -> None:
     make_folder(path.parent)
     with writing(path, what), path.open("w") as handle:
         handle.write(text)
+
+
+def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
+    into a ScenarioError (a larger file is refused without reading it all)."""
+    source = str(path)
+    try:
+        with path.open("rb") as handle:
+            raw = handle.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise ScenarioError(source, "", f"{what} not found") from None
+    except IsADirectoryError:
+        raise ScenarioError(source, "", f"{what} is a directory") from None
+    except OSError as exc:
+        raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
+    if len(raw) > max_bytes:
+        raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(source, "", f"not UTF-8 text (byte {exc.start})") from None
+    if not text.strip():
+        raise ScenarioError(source, "", f"{what} is empty")
+    return text

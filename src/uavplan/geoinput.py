@@ -21,11 +21,13 @@ import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from uavplan.scenario import GeoOrigin, ScenarioError, read_text
+from uavplan.errors import ScenarioError
+from uavplan.files import read_text
+from uavplan.geodesy import Origin, to_local
 
 __all__ = ["localize", "read_track", "read_zones"]
 
@@ -35,39 +37,37 @@ KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
 DEFAULT_PREDICTION_S = 600.0
 
 
-def _origin(data: dict[str, Any], source: str, field: str) -> GeoOrigin:
+class _Origin(NamedTuple):
+    lat: float
+    lon: float
+    alt: float
+
+
+def _origin(data: dict[str, Any], source: str, field: str) -> Origin:
+    """The document's ``geo_origin``, checked as the scenario model will check it."""
     raw = data.get("geo_origin")
     if not isinstance(raw, dict):
         raise ScenarioError(source, field, "latitude/longitude input needs geo_origin "
                             "{lat, lon, alt}")
-    try:
-        return GeoOrigin.model_validate(raw)
-    except ValueError:
-        raise ScenarioError(source, "geo_origin", "must be {lat, lon, alt} in range") from None
-
-
-def _to_local(lat: np.ndarray, lon: np.ndarray, origin: GeoOrigin) -> np.ndarray:
-    """WGS-84 lat/lon (degrees) → map metres (east, north) of ``origin``."""
-    import pymap3d
-
-    east, north, _ = pymap3d.geodetic2enu(np.asarray(lat, dtype=float),
-                                          np.asarray(lon, dtype=float), origin.alt, origin.lat,
-                                          origin.lon, origin.alt)
-    return np.column_stack([np.atleast_1d(east), np.atleast_1d(north)])
+    values = [raw.get("lat"), raw.get("lon"), raw.get("alt", 0.0)]
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+               for v in values) or not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
+        raise ScenarioError(source, "geo_origin", "must be {lat, lon, alt} in range")
+    return _Origin(*(float(v) for v in values))
 
 
 def _is_geo_point(value: Any) -> bool:
     return isinstance(value, dict) and set(value) == {"lat", "lon"}
 
 
-def _local_point(value: dict[str, Any], origin: GeoOrigin, source: str, field: str
+def _local_point(value: dict[str, Any], origin: Origin, source: str, field: str
                  ) -> list[float]:
     lat, lon = value["lat"], value["lon"]
     if not all(isinstance(v, int | float) and math.isfinite(v) for v in (lat, lon)) or not (
             -90 <= lat <= 90 and -180 <= lon <= 180):
         raise ScenarioError(source, field, "lat must be in [-90, 90] and lon in [-180, 180]",
                             value)
-    return [round(float(v), 6) for v in _to_local([lat], [lon], origin)[0]]
+    return [round(float(v), 6) for v in to_local([lat], [lon], origin)[0]]
 
 
 def _resolve(file: Any, base_dir: Path | None, source: str, field: str) -> Path:
@@ -127,7 +127,7 @@ def _kml_polygons(text: str, source: str) -> list[list[list[list[float]]]]:
     return polygons
 
 
-def read_zones(file: Path, origin: GeoOrigin) -> list[dict[str, Any]]:
+def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
     """The polygons of a GeoJSON or KML file as zones in map metres
     (``{"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...]}``)."""
     source = str(file)
@@ -139,7 +139,7 @@ def read_zones(file: Path, origin: GeoOrigin) -> list[dict[str, Any]]:
     zones = []
     for number, rings in enumerate(polygons):
         try:
-            local = [_to_local(np.asarray(r, dtype=float)[:, 1], np.asarray(r, dtype=float)[:, 0],
+            local = [to_local(np.asarray(r, dtype=float)[:, 1], np.asarray(r, dtype=float)[:, 0],
                                origin) for r in rings]
         except (ValueError, IndexError, TypeError):
             raise ScenarioError(source, f"polygon {number}",
@@ -181,13 +181,13 @@ def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
     return array
 
 
-def read_track(file: Path, origin: GeoOrigin, prediction_s: float = DEFAULT_PREDICTION_S
+def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICTION_S
                ) -> list[list[float]]:
     """A track file as a ``[[t, x, y], ...]`` trajectory in map metres: the reports, then one
     knot ``prediction_s`` after the last at the last leg's velocity (constant-velocity
     prediction; a single report stays put)."""
     rows = _track_rows(read_text(file, "track file"), str(file), file.suffix.lower())
-    xy = _to_local(rows[:, 1], rows[:, 2], origin)
+    xy = to_local(rows[:, 1], rows[:, 2], origin)
     knots = np.column_stack([rows[:, 0], xy])
     if len(knots) >= 2 and prediction_s > 0:
         (t0, x0, y0), (t1, x1, y1) = knots[-2], knots[-1]

@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from uavplan.scenario import ScenarioError, read_text
+from uavplan.errors import ScenarioError
+from uavplan.files import read_text
 
 __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai_map",
            "read_movingai_scen"]

@@ -27,6 +27,9 @@ from pydantic import (
     model_validator,
 )
 
+from uavplan.errors import ScenarioError, short_repr
+from uavplan.files import read_text
+
 __all__ = [
     "SCHEMA_VERSION",
     "UAV",
@@ -48,8 +51,6 @@ SCHEMA_VERSION = 1
 
 #: Largest scenario document read (bytes): anything bigger is refused before it is parsed.
 MAX_SCENARIO_BYTES = 8 * 2**20
-#: Largest text file of any other kind (path, map, rows) read.
-MAX_TEXT_BYTES = 256 * 2**20
 #: Deepest nesting of lists and mappings in a document (a scenario needs 5 levels).
 MAX_DEPTH = 32
 #: Most values (scalars, lists, mappings) in a document, a YAML alias counted at every use: a
@@ -77,53 +78,6 @@ Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
 Point = tuple[Finite, Finite]
 TrajectoryPoint = tuple[Finite, Finite, Finite]
-
-
-class ScenarioError(ValueError):
-    """Bad input: a file, a field or a value. Its text is always a single line."""
-
-    def __init__(self, source: str, field: str, problem: str, value: Any = None) -> None:
-        self.source = source
-        self.field = field
-        self.problem = problem
-        self.value = value
-        got = "" if value is None else f" (got {_short_repr(value)})"
-        where = f"{field}: " if field else ""
-        super().__init__(f"{source}: {where}{problem}{got}")
-
-
-def _short_repr(value: Any, limit: int = 60) -> str:
-    """A one-line preview of ``value`` of at most ``limit`` characters, built from its first
-    items only: its cost does not grow with the size of the value."""
-    text = " ".join(_preview(value, limit + 1).split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _preview(value: Any, budget: int) -> str:
-    """Roughly the start of ``repr(value)``, stopping once ``budget`` characters are written."""
-    if isinstance(value, str | bytes):
-        return repr(value[:budget])
-    if isinstance(value, np.ndarray):
-        return f"array of shape {list(value.shape)}"
-    if isinstance(value, list | tuple | dict):
-        items = value.items() if isinstance(value, dict) else value
-        open_, close = ("{", "}") if isinstance(value, dict) else (
-            ("[", "]") if isinstance(value, list) else ("(", ")"))
-        parts: list[str] = []
-        used = 1
-        for item in itertools.islice(items, budget):
-            if used >= budget:
-                break
-            part = (f"{_preview(item[0], budget - used)}: {_preview(item[1], budget - used)}"
-                    if isinstance(value, dict) else _preview(item, budget - used))
-            parts.append(part)
-            used += len(part) + 2
-        more = ", ..." if len(parts) < len(value) else ""
-        single = "," if isinstance(value, tuple) and len(value) == 1 else ""
-        return open_ + ", ".join(parts) + more + single + close
-    if isinstance(value, bool | int | float | None):
-        return repr(value)[:budget]
-    return f"<{type(value).__name__}>"
 
 
 class _Strict(BaseModel):
@@ -458,7 +412,7 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
         if key in mapping:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {_short_repr(key)}", mark)
+                None, None, f"duplicate key {short_repr(key)}", mark)
         mapping[key] = loader.construct_object(value_node, deep=deep)
     return mapping
 
@@ -483,7 +437,7 @@ def _parse_yaml(text: str, source: str) -> Any:
     except yaml.YAMLError as exc:
         raise ScenarioError(source, "", f"YAML syntax: {' '.join(str(exc).split())}") from None
     except (ValueError, TypeError) as exc:
-        raise ScenarioError(source, "", f"YAML value: {_short_repr(str(exc), 120)}") from None
+        raise ScenarioError(source, "", f"YAML value: {short_repr(str(exc), 120)}") from None
     finally:
         if loader is not None:
             loader.dispose()
@@ -510,7 +464,7 @@ def _parse_json(text: str, source: str) -> Any:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                             ) from None
     except ValueError as exc:
-        raise ScenarioError(source, "", f"JSON: {_short_repr(str(exc), 120)}") from None
+        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 120)}") from None
 
 
 _TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
@@ -521,7 +475,7 @@ def _parse_toml(text: str, source: str) -> Any:
         return tomllib.loads(text)
     except ValueError as exc:
         if not isinstance(exc, tomllib.TOMLDecodeError):
-            raise ScenarioError(source, "", f"TOML value: {_short_repr(str(exc), 120)}"
+            raise ScenarioError(source, "", f"TOML value: {short_repr(str(exc), 120)}"
                                 ) from None
         message = str(exc)
         match = _TOML_WHERE.search(message)
@@ -578,30 +532,6 @@ def _check_document_size(data: Any, source: str) -> None:
             stack.extend((child, depth + 1) for child in value.values())
         elif isinstance(value, list):
             stack.extend((child, depth + 1) for child in value)
-
-
-def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
-    """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
-    into a ScenarioError (a larger file is refused without reading it all)."""
-    source = str(path)
-    try:
-        with path.open("rb") as handle:
-            raw = handle.read(max_bytes + 1)
-    except FileNotFoundError:
-        raise ScenarioError(source, "", f"{what} not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(source, "", f"{what} is a directory") from None
-    except OSError as exc:
-        raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
-    if len(raw) > max_bytes:
-        raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ScenarioError(source, "", f"not UTF-8 text (byte {exc.start})") from None
-    if not text.strip():
-        raise ScenarioError(source, "", f"{what} is empty")
-    return text
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -116,9 +116,8 @@ def _check_time_limit(time_limit: float) -> None:
 
 
 def planner_names() -> list[str]:
-    """Names of every registered planner."""
-    import uavplan.planners  # noqa: F401  (importing the package registers the planners)
-
+    """Names of every registered planner (importing this module runs ``uavplan.planners``
+    first, whose imports of every planner module register them all)."""
     return sorted(_REGISTRY)
 
 

@@ -1,0 +1,58 @@
+"""Bad input reported as one line: the error every loader, planner parameter and output path
+raises, and the bounded preview of the offending value that it prints."""
+
+from __future__ import annotations
+
+import itertools
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ScenarioError", "short_repr"]
+
+
+class ScenarioError(ValueError):
+    """Bad input: a file, a field or a value. Its text is always a single line."""
+
+    def __init__(self, source: str, field: str, problem: str, value: Any = None) -> None:
+        self.source = source
+        self.field = field
+        self.problem = problem
+        self.value = value
+        got = "" if value is None else f" (got {short_repr(value)})"
+        where = f"{field}: " if field else ""
+        super().__init__(f"{source}: {where}{problem}{got}")
+
+
+def short_repr(value: Any, limit: int = 60) -> str:
+    """A one-line preview of ``value`` of at most ``limit`` characters, built from its first
+    items only: its cost does not grow with the size of the value."""
+    text = " ".join(_preview(value, limit + 1).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _preview(value: Any, budget: int) -> str:
+    """Roughly the start of ``repr(value)``, stopping once ``budget`` characters are written."""
+    if isinstance(value, str | bytes):
+        return repr(value[:budget])
+    if isinstance(value, np.ndarray):
+        return f"array of shape {list(value.shape)}"
+    if isinstance(value, list | tuple | dict):
+        items = value.items() if isinstance(value, dict) else value
+        open_, close = ("{", "}") if isinstance(value, dict) else (
+            ("[", "]") if isinstance(value, list) else ("(", ")"))
+        parts: list[str] = []
+        used = 1
+        for item in itertools.islice(items, budget):
+            if used >= budget:
+                break
+            part = (f"{_preview(item[0], budget - used)}: {_preview(item[1], budget - used)}"
+                    if isinstance(value, dict) else _preview(item, budget - used))
+            parts.append(part)
+            used += len(part) + 2
+        more = ", ..." if len(parts) < len(value) else ""
+        single = "," if isinstance(value, tuple) and len(value) == 1 else ""
+        return open_ + ", ".join(parts) + more + single + close
+    if isinstance(value, bool | int | float | None):
+        return repr(value)[:budget]
+    return f"<{type(value).__name__}>"

@@ -1,0 +1,83 @@
+"""The package's import graph: no cycles, counting the imports inside functions too (a cycle
+through a deferred import is still a cycle), and every module importable on its own."""
+
+from __future__ import annotations
+
+import ast
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
+
+import uavplan
+
+PACKAGE = Path(uavplan.__file__).parent
+
+
+def _modules() -> dict[str, Path]:
+    found = {"uavplan": PACKAGE / "__init__.py"}
+    for info in pkgutil.walk_packages(uavplan.__path__, "uavplan."):
+        relative = info.name.split(".")[1:]
+        path = PACKAGE.joinpath(*relative)
+        found[info.name] = path / "__init__.py" if info.ispkg else path.with_suffix(".py")
+    return found
+
+
+def _imports(path: Path, modules: dict[str, Path]) -> set[str]:
+    """The package modules that ``path`` imports anywhere in its body."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return {name for name in names if name in modules}
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` (as a list of modules), or None."""
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                return [*stack[stack.index(nxt):], nxt]
+            if nxt not in state and (found := visit(nxt)):
+                return found
+        stack.pop()
+        state[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in state and (found := visit(start)):
+            return found
+    return None
+
+
+def test_the_cycle_finder_finds_a_cycle() -> None:
+    assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert _cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_the_package_has_no_import_cycle() -> None:
+    modules = _modules()
+    graph = {name: _imports(path, modules) - {name} for name, path in modules.items()}
+    # a package's __init__ is what importing any module of it runs first, so it is not an edge
+    # back into the package
+    for name in graph:
+        graph[name].discard("uavplan")
+    assert len(graph) > 25 and _cycle(graph) is None, _cycle(graph)
+
+
+def test_each_module_imports_alone() -> None:
+    names = sorted(_modules())
+    script = ("import importlib, sys\n"
+              "for name in sys.argv[1:]:\n"
+              "    for m in [m for m in sys.modules if m.split('.')[0] == 'uavplan']:\n"
+              "        del sys.modules[m]\n"
+              "    importlib.import_module(name)\n")
+    subprocess.run([sys.executable, "-c", script, *names], check=True, timeout=300)
