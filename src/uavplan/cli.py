@@ -642,14 +642,15 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
 def download_command(connect: str, timeout: float, retries: int, wait: float,
                      output: FilePath) -> int:
     """Download the vehicle's mission over MAVLink into a QGC WPL 110 file."""
-    from uavplan.link import LinkError, download_mission, write_wpl
+    from uavplan.link import LinkError, download_mission
+    from uavplan.mission import wpl_text
 
     try:
         items = download_mission(connect, timeout=timeout, retries=retries,
                                  heartbeat_timeout=wait)
     except LinkError as exc:
         raise click.ClickException(str(exc)) from None
-    write_text(output, write_wpl(items), "mission file")
+    write_text(output, wpl_text(items), "mission file")
     click.echo(f"downloaded {len(items)} items to {output}")
     return EXIT_OK
 

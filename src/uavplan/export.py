@@ -22,8 +22,6 @@ from shapely.geometry.polygon import orient
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
     MAV_AUTOPILOT,
-    MAV_CMD_NAV_WAYPOINT,
-    MAV_FRAME_GLOBAL,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_TYPE,
     Autopilot,
@@ -32,6 +30,8 @@ from uavplan.mission import (
     Vehicle,
     build_mission,
     check_altitude,
+    home_item,
+    wpl_text,
 )
 from uavplan.result import Path
 from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
@@ -104,19 +104,6 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
         "version": 1,
     }
     return json.dumps(plan, indent=2, allow_nan=False) + "\n"
-
-
-def _wpl(mission: Mission) -> str:
-    """``QGC WPL 110``: line 0 is home (absolute, AMSL), then the items."""
-    home_lat, home_lon, home_alt = mission.home
-    rows = ["QGC WPL 110", "\t".join(str(v) for v in (
-        0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, 0, 0, 0, 0, f"{home_lat:.9f}",
-        f"{home_lon:.9f}", home_alt, 1))]
-    for seq, item in enumerate(mission.items, start=1):
-        rows.append("\t".join(str(v) for v in (
-            seq, 0, item.frame, item.command, *item.params, f"{item.lat:.9f}",
-            f"{item.lon:.9f}", item.alt, 1)))
-    return "\n".join(rows) + "\n"
 
 
 def _unwrapped(lon: np.ndarray) -> np.ndarray:
@@ -289,7 +276,9 @@ def _csv(scenario: Scenario, path: Path, altitude: float) -> str:
 
 def export_mission(scenario: Scenario, mission: Mission, fmt: Literal["plan", "wpl"]) -> str:
     """The text of a built mission as a QGroundControl ``.plan`` or a ``QGC WPL 110`` file."""
-    return _plan(scenario, mission) if fmt == "plan" else _wpl(mission)
+    if fmt == "plan":
+        return _plan(scenario, mission)
+    return wpl_text([home_item(*mission.home), *mission.items])  # line 0 is home
 
 
 def format_of(file: str) -> str:

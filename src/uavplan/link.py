@@ -19,16 +19,11 @@ from functools import partial
 from pathlib import Path as FilePath
 from typing import Any, Literal
 
-from uavplan.mission import (
-    MAV_AUTOPILOT,
-    MAV_CMD_NAV_WAYPOINT,
-    MAV_FRAME_GLOBAL,
-    MissionItem,
-)
-from uavplan.scenario import ScenarioError, read_text
+from uavplan.errors import ScenarioError
+from uavplan.files import read_text
+from uavplan.mission import MAV_AUTOPILOT, MissionItem, home_item
 
-__all__ = ["LinkError", "download_mission", "read_mission_file", "upload_mission",
-           "write_wpl"]
+__all__ = ["LinkError", "download_mission", "read_mission_file", "upload_mission"]
 
 Autopilot = Literal["px4", "ardupilot"]
 #: Frames with latitude/longitude, and their ``*_INT`` counterparts in MISSION_ITEM_INT.
@@ -64,8 +59,7 @@ def read_mission_file(file: FilePath, autopilot: Autopilot | None = None
                             "mission") from None
     chosen = autopilot or firmware or "px4"
     if chosen == "ardupilot":
-        items.insert(0, MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, (0.0, 0.0, 0.0, 0.0),
-                                    float(home[0]), float(home[1]), float(home[2])))
+        items.insert(0, home_item(float(home[0]), float(home[1]), float(home[2])))
     return items, chosen
 
 
@@ -93,16 +87,6 @@ def _wpl_items(text: str, source: str) -> list[MissionItem]:
     if not items:
         raise ScenarioError(source, "mission", "has no items")
     return items
-
-
-def write_wpl(items: list[MissionItem]) -> str:
-    """``QGC WPL 110`` text of downloaded items, numbered from 0 as received."""
-    rows = ["QGC WPL 110"]
-    for seq, item in enumerate(items):
-        rows.append("\t".join(str(v) for v in (
-            seq, int(seq == 0), item.frame, item.command, *item.params, f"{item.lat:.9f}",
-            f"{item.lon:.9f}", item.alt, 1)))
-    return "\n".join(rows) + "\n"
 
 
 def _connect(address: str, heartbeat_timeout: float) -> Any:

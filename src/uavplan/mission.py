@@ -40,7 +40,8 @@ from uavplan.result import Path
 from uavplan.scenario import Scenario, ScenarioError
 
 __all__ = ["AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission", "MissionItem",
-           "acceptance_floor", "build_mission", "check_altitude", "merge_collinear",
+           "acceptance_floor", "build_mission", "check_altitude", "home_item", "merge_collinear",
+           "wpl_text",
            ]
 
 Autopilot = Literal["px4", "ardupilot"]
@@ -86,6 +87,23 @@ class MissionItem:
     lat: float
     lon: float
     alt: float
+
+
+def home_item(lat: float, lon: float, alt: float) -> MissionItem:
+    """The home position as a mission item (absolute frame, AMSL): item 0 of a WPL file and of
+    an ArduPilot upload."""
+    return MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL, (0.0, 0.0, 0.0, 0.0), lat, lon,
+                       alt)
+
+
+def wpl_text(items: list[MissionItem]) -> str:
+    """``QGC WPL 110`` text of ``items`` numbered from 0, item 0 marked current (home)."""
+    rows = ["QGC WPL 110"]
+    for seq, item in enumerate(items):
+        rows.append("\t".join(str(v) for v in (
+            seq, int(seq == 0), item.frame, item.command, *item.params, f"{item.lat:.9f}",
+            f"{item.lon:.9f}", item.alt, 1)))
+    return "\n".join(rows) + "\n"
 
 
 @dataclass(frozen=True)
