@@ -22,6 +22,7 @@ from uavplan.planners.kernels import (
     bound_pheromone,
     build_threat_index,
     deposit,
+    heuristic_table,
     new_colony_state,
     walk_colony,
 )
@@ -38,10 +39,11 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
                                0.0, *table.arrays())
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    node_cost, (1 / (EPS + node_cost)) ** beta, move_weight, lambda_t, EPS,
+                    node_cost, np.zeros((0, 8)), move_weight, lambda_t, EPS,
                     start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
                     False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0, 0.0,
                     0.0, *index)
+    spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
     state = new_colony_state(ants, lattice.size, 1, 1.0, 7, table.count)
     state.tau[:] = tau
     walk_colony(spec, state)
@@ -347,9 +349,10 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
                                0.0, *table.arrays())
     unit, beta = 2.0, 3.0
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    h, h, 1.0, 0.0, EPS, centre, -1, lattice.xy[centre], lattice.goal, 0.0, 0.0,
-                    0.0, 1, False, False, 0.0, 1.0, False, *table.arrays(), 1.0, beta, 0.5,
-                    1.0, 0.0, 0, 0.0, unit, *index)
+                    h, np.zeros((0, 8)), 1.0, 0.0, EPS, centre, -1, lattice.xy[centre],
+                    lattice.goal, 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, False,
+                    *table.arrays(), 1.0, beta, 0.5, 1.0, 0.0, 0, 0.0, unit, *index)
+    spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
     state = new_colony_state(ants, lattice.size, 1, 1.0, 3, 0)
     walk_colony(spec, state)

@@ -15,12 +15,14 @@ import numpy as np
 from numba import njit
 
 from uavplan.geometry import polyline_lengths, turn_angles
+from uavplan.jit import step_kernel
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
 from uavplan.threats import (
     P_CORE,
     P_WEIGHT,
     ThreatTable,
+    farther_than,
     segment_min_distance,
     threat_position,
     threat_radius,
@@ -63,7 +65,7 @@ class Metrics:
         return asdict(self)
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def subpath_threat_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
                         knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
     """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (MODEL.md §5).
@@ -80,7 +82,7 @@ def subpath_threat_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t
     return length * total
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def subpath_threat_term(k: int, x0: float, y0: float, t0: float, x1: float, y1: float,
                         t1: float, knot_start: np.ndarray, knots: np.ndarray,
                         params: np.ndarray) -> float:
@@ -93,7 +95,10 @@ def subpath_threat_term(k: int, x0: float, y0: float, t0: float, x1: float, y1: 
         if radius <= 0.0:
             continue
         px, py = threat_position(k, t, knot_start, knots, params)
-        d = math.hypot(x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py)
+        dx, dy = x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py
+        if farther_than(dx, dy, radius):
+            continue
+        d = math.hypot(dx, dy)
         if d <= radius:
             acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
     return params[k, P_WEIGHT] * acc / 5.0

@@ -36,11 +36,12 @@ GRID_MARGIN = 1e-9
 #: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
 #: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
 LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
-#: ... plus the colony's working set at its peak, when it holds together its pheromone
-#: (8 × float64), one int64 tabu stamp per node for each compiled thread, and the goal distance
+#: ... plus the colony's working set at its peak, when it holds together its pheromone and its
+#: table of static heuristic values (8 × float64 each), one int64 tabu stamp per node for each
+#: compiled thread, and the goal distance
 #: field under construction (a CSR copy of the 8 moves, 12 bytes each, and the distances).
 #: Every other planner needs less (astar about half: the lattice and its construction).
-PLANNER_WORKING_BYTES = 8 * 8 + 8 * numba.config.NUMBA_NUM_THREADS + (8 * 12 + 8)
+PLANNER_WORKING_BYTES = 2 * 8 * 8 + 8 * numba.config.NUMBA_NUM_THREADS + (8 * 12 + 8)
 NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
 #: Share of the machine's physical memory a lattice may claim.
 MEMORY_SHARE = 0.5

@@ -11,7 +11,14 @@ import numpy as np
 from numba import njit
 from scipy.spatial import cKDTree
 
-from uavplan.threats import P_CORE, P_WEIGHT, ThreatTable, threat_position, threat_radius
+from uavplan.jit import step_kernel
+from uavplan.threats import (
+    P_CORE,
+    P_WEIGHT,
+    ThreatTable,
+    threat_position,
+    threat_radius,
+)
 
 __all__ = [
     "attractive_force",
@@ -82,7 +89,7 @@ def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     return (magnitude[..., None] * unit).sum(axis=-2)
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarray,
                      knots: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
     """Fill ``out[i] = (x, y, R_k(t))`` for the mobile threats ``k = ids[i]``, i < ``count``, at
@@ -93,7 +100,7 @@ def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarr
         out[i, 2] = threat_radius(k, t, params)
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, count: int,
                       params: np.ndarray) -> tuple[float, float]:
     """Σ_k c_k at (x, y), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), over the threats
@@ -101,7 +108,9 @@ def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, c
     them).
 
     A threat farther than R_k adds exactly nothing, so summing over a superset of the threats
-    within reach, in increasing k, gives the same bits as summing over all of them. d is floored
+    within reach, in increasing k, gives the same bits as summing over all of them. d is the
+    plain square root of the squares (the field guides, it is not a cost: libm's overflow-safe
+    hypot would cost four times as much in the colony's inner loop). d is floored
     at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays finite at a
     threat's centre.
     """
@@ -111,9 +120,10 @@ def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, c
         k = ids[i]
         radius = states[i, 2]
         dx, dy = x - states[i, 0], y - states[i, 1]
-        d = math.hypot(dx, dy)
-        if radius <= 0.0 or d > radius or d == 0.0:
+        d2 = dx * dx + dy * dy
+        if radius <= 0.0 or d2 > radius * radius or d2 == 0.0:
             continue
+        d = math.sqrt(d2)
         floor = max(params[k, P_CORE], 0.1 * radius)
         scale = params[k, P_WEIGHT] / (d * max(d, floor) ** 2)
         cx += scale * dx

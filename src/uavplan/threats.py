@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from uavplan.jit import step_kernel
 from uavplan.scenario import MobileThreat, Scenario
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "P_RATE",
     "P_WEIGHT",
     "ThreatTable",
+    "farther_than",
     "first_core_entered",
     "origin_segment_distance",
     "segment_min_distance",
@@ -99,7 +101,7 @@ class ThreatTable:
         return np.maximum(0.0, self.params[:, P_RADIUS] + self.params[:, P_RATE] * times)
 
 
-@njit(cache=True, nogil=True)
+@step_kernel(inline="always")
 def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
                     params: np.ndarray) -> tuple[float, float]:
     """Position of threat ``k`` at time ``t`` (linear between knots, extrapolated outside)."""
@@ -119,13 +121,25 @@ def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
             knots[i, 2] + w * (knots[i + 1, 2] - knots[i, 2]))
 
 
-@njit(cache=True, nogil=True)
+@step_kernel(inline="always")
 def threat_radius(k: int, t: float, params: np.ndarray) -> float:
     """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4)."""
     return max(0.0, params[k, P_RADIUS] + params[k, P_RATE] * t)
 
 
-@njit(cache=True, nogil=True)
+#: Relative slack of :func:`farther_than`, far above the rounding of either side.
+_FARTHER_SLACK = 1e-12
+
+
+@step_kernel(inline="always")
+def farther_than(dx: float, dy: float, reach: float) -> bool:
+    """True only if ``math.hypot(dx, dy) > reach`` for certain, by squares and without the
+    square root (libm's hypot costs five square roots): a filter that never drops a point
+    ``hypot`` would keep, so the exact distance is computed only for what passes it."""
+    return reach < 0.0 or dx * dx + dy * dy > reach * reach * (1.0 + _FARTHER_SLACK)
+
+
+@step_kernel
 def origin_segment_distance(ax: float, ay: float, bx: float, by: float) -> float:
     """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
     dx, dy = bx - ax, by - ay
@@ -136,7 +150,7 @@ def origin_segment_distance(ax: float, ay: float, bx: float, by: float) -> float
     return math.hypot(ax + u * dx, ay + u * dy)
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
                          k: int, knot_start: np.ndarray, knots: np.ndarray,
                          params: np.ndarray) -> float:
@@ -168,7 +182,7 @@ def segment_min_distance(x0: float, y0: float, t0: float, x1: float, y1: float, 
     return best
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def first_core_entered(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
                        uav_radius: float, margin: float, knot_start: np.ndarray,
                        knots: np.ndarray, params: np.ndarray) -> int:

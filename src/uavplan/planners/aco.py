@@ -42,6 +42,7 @@ from uavplan.planners.kernels import (
     ColonyState,
     WalkSpec,
     build_threat_index,
+    heuristic_table,
     new_colony_state,
     run_iterations,
 )
@@ -165,10 +166,10 @@ def _resolve_frame(params: ACOParams, default: str, scenario: Scenario) -> str:
 
 
 def _ant_bytes(ants: int, max_steps: int, threats: int) -> int:
-    """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step), its
-    move weights (8 float64), threat work space (7 numbers per mobile threat), random state
-    and counters."""
-    return ants * (16 * (max_steps + 1) + 56 * threats + 112)
+    """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step) and
+    threatened flags (1 byte per step), its move weights (8 float64), threat work space (8
+    numbers per mobile threat), random state and counters."""
+    return ants * (17 * (max_steps + 1) + 64 * threats + 112)
 
 
 def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: int,
@@ -194,15 +195,17 @@ def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> Wal
                                setup.t_start + max_steps * float(setup.step_dt.max()),
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
-    return WalkSpec(
+    spec = WalkSpec(
         lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt, setup.node_cost,
-        (1.0 / (_EPS + setup.node_cost)) ** params.beta, setup.move_weight, setup.lambda_t, _EPS,
+        np.zeros((0, 8)), setup.move_weight, setup.lambda_t, _EPS,
         lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
         scenario.start_time, setup.t_start, setup.t_goal, max_steps,
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
         setup.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
         params.beta, params.rho, params.q, params.elitist, params.stagnation, params.tau_ratio,
         setup.detour_unit, *index)
+    eta_of_node = (1.0 / (_EPS + setup.node_cost)) ** params.beta
+    return spec._replace(static_eta=heuristic_table(spec, eta_of_node))
 
 
 _compiled = False

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit, prange
 
 from uavplan.evaluate import subpath_threat_cost, subpath_threat_term
+from uavplan.jit import step_kernel
 from uavplan.potential import field_from_states, threat_states_at
 from uavplan.threats import (
     P_CORE,
@@ -23,6 +24,7 @@ from uavplan.threats import (
     P_VAY,
     P_VBX,
     P_VBY,
+    farther_than,
     segment_min_distance,
     threat_position,
     threat_radius,
@@ -41,6 +43,7 @@ __all__ = [
     "bound_pheromone",
     "build_threat_index",
     "deposit",
+    "heuristic_table",
     "new_colony_state",
     "run_iterations",
     "uniform",
@@ -77,19 +80,22 @@ class ThreatIndex(NamedTuple):
     dt: float
     slices: int
     speed: float
+    move_time: float
+    move_travel: float
 
 
 class WalkSpec(NamedTuple):
     """What the kernels read, fixed for one run: lattice, heuristic, clocks, threats, rules,
     and the fields of the run's :class:`ThreatIndex` (flat: numba's parallel loops take no
-    nested tuples)."""
+    nested tuples). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
+    field (:func:`heuristic_table`)."""
 
     neighbors: np.ndarray
     xy: np.ndarray
     step_len: np.ndarray
     step_dt: np.ndarray
     node_cost: np.ndarray
-    eta_beta: np.ndarray
+    static_eta: np.ndarray
     move_weight: float
     lambda_t: float
     eps: float
@@ -125,6 +131,8 @@ class WalkSpec(NamedTuple):
     slice_dt: float
     slices: int
     threat_speed: float
+    move_time: float
+    move_travel: float
 
 
 class ColonyState(NamedTuple):
@@ -132,9 +140,12 @@ class ColonyState(NamedTuple):
 
     ``visited[w, k]`` equals the stamp of the walk worker thread w is running when that ant
     has visited node k: the tabu lists clear in O(1) per walk, and a thread's row stays in
-    cache from one ant to the next; ``best`` holds [node count, key (length or cost), length,
-    total cost] of the best path; ``counters`` holds [ant-steps so far, iterations since the
-    best improved, iterations walked (for the stamps)].
+    cache from one ant to the next; ``near[a]`` and ``reached[a]`` list the threats whose core
+    or influence can touch ant a's next move, and ``threatened[a, i]`` says whether its move i
+    had any threat within reach (only those moves can carry eq. 9 cost); ``best`` holds [node
+    count, key (length or cost), length, total cost] of the best path; ``counters`` holds
+    [ant-steps so far, iterations since the best improved, iterations walked (for the
+    stamps)].
     """
 
     tau: np.ndarray
@@ -143,6 +154,8 @@ class ColonyState(NamedTuple):
     scratch: np.ndarray
     threat_scratch: np.ndarray
     near: np.ndarray
+    reached: np.ndarray
+    threatened: np.ndarray
     paths: np.ndarray
     moves: np.ndarray
     lengths: np.ndarray
@@ -167,6 +180,8 @@ def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: i
         scratch=np.zeros((ants, 8)),
         threat_scratch=np.zeros((ants, 2, threats, 3)),
         near=np.zeros((ants, threats), dtype=np.int64),
+        reached=np.zeros((ants, threats), dtype=np.int64),
+        threatened=np.zeros((ants, max_steps + 1), dtype=np.bool_),
         paths=np.zeros((ants, max_steps + 1), dtype=np.int64),
         moves=np.zeros((ants, max_steps + 1), dtype=np.int64),
         lengths=np.zeros(ants, dtype=np.int64),
@@ -206,8 +221,10 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
 
     Buckets are about one threat reach wide (largest influence or core radius plus one move),
     and a slice lasts as long as the fastest threat takes to cross a bucket, so each threat is
-    listed in a few buckets per slice; ``speed`` is that top speed. ``enabled=False`` gives
-    the index with no slices, where every move checks every threat.
+    listed in a few buckets per slice; ``speed`` is that top speed, ``move_time`` the longest
+    move's duration and ``move_travel`` the longest move plus what the fastest threat covers
+    while it lasts. ``enabled=False`` gives the index with no slices, where every move checks
+    every threat.
     """
     count = len(params)
     reach = float(np.maximum(params[:, 0], params[:, P_CORE] + uav_radius).max(initial=0.0))
@@ -231,7 +248,9 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
     offsets, ids = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start, dt, slices,
                                       float(step_dt.max()), step, uav_radius, knot_start, knots,
                                       params)
-    return ThreatIndex(node_bucket, offsets, ids, int(cols * rows), t_start, dt, slices, speed)
+    move_time = float(step_dt.max())
+    return ThreatIndex(node_bucket, offsets, ids, int(cols * rows), t_start, dt, slices, speed,
+                       move_time, step + speed * move_time + _INDEX_SLACK)
 
 
 @njit(cache=True)
@@ -298,7 +317,7 @@ def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, 
     return offsets, ids
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def uniform(state: np.ndarray) -> float:
     """Next uniform [0, 1) double of a SplitMix64 stream held in ``state[0]`` (uint64)."""
     z = state[0] + np.uint64(0x9E3779B97F4A7C15)
@@ -309,7 +328,7 @@ def uniform(state: np.ndarray) -> float:
     return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True, inline="always")
+@step_kernel(inline="always")
 def _power(x: float, exponent: float) -> float:
     """x ** exponent, by repeated squaring when the exponent is a small whole number."""
     if exponent == math.floor(exponent) and 0.0 <= exponent <= 64.0:
@@ -324,7 +343,7 @@ def _power(x: float, exponent: float) -> float:
     return x ** exponent
 
 
-@njit(cache=True, nogil=True, inline="always")
+@step_kernel(inline="always")
 def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
     """Bounds in ``spec.index_ids`` of the threats that can matter to a move from ``node``
     starting at ``clock`` (:class:`ThreatIndex`)."""
@@ -335,35 +354,48 @@ def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
     return spec.index_offsets[cell], spec.index_offsets[cell + 1]
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _cores_near(cur: int, clock: float, ids: np.ndarray, near: np.ndarray, spec: WalkSpec
-                ) -> int:
-    """Write into ``near`` the threats of ``ids`` with a core (plus uav.radius) that a move
-    from ``cur`` starting at ``clock`` could touch, and return how many: a threat farther from
-    ``cur`` at ``clock`` than its limit plus the longest move plus the distance the fastest
-    threat covers during it cannot."""
+@step_kernel(inline="always")
+def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.ndarray,
+                          reached: np.ndarray, spec: WalkSpec) -> tuple[int, int]:
+    """Sort the threats ``spec.index_ids[lo:hi]`` by what they can do to a move from ``cur``
+    starting at ``clock``; return (cores, reached) counts.
+
+    ``near[:cores]`` gets those whose core (plus uav.radius) the move could touch,
+    ``reached[:reached]`` those whose influence disk it could enter (R_k at either end of the
+    longest move): a threat farther from ``cur`` at ``clock`` than that limit plus
+    ``spec.move_travel`` can do neither, so it adds exactly nothing to the move's field or
+    eq. 9 cost and cannot block it. Both lists keep the increasing k of the index.
+    """
     params = spec.threat_params
     x, y = spec.xy[cur, 0], spec.xy[cur, 1]
-    travel = spec.step_len.max() + spec.threat_speed * spec.step_dt.max() + _INDEX_SLACK
+    t_end = clock + spec.move_time
+    cores = 0
     count = 0
-    for k in ids:
+    for i in range(lo, hi):
+        k = spec.index_ids[i]
+        dx, dy = threat_position(k, clock, spec.knot_start, spec.knots, params)
+        dx -= x
+        dy -= y
         limit = params[k, P_CORE] + spec.uav_radius
-        if limit <= 0.0:
-            continue
-        px, py = threat_position(k, clock, spec.knot_start, spec.knots, params)
-        if math.hypot(px - x, py - y) <= limit + CORE_MARGIN + travel:
-            near[count] = k
+        if (spec.check_cores and limit > 0.0
+                and not farther_than(dx, dy, limit + CORE_MARGIN + spec.move_travel)):
+            near[cores] = k
+            cores += 1
+        radius = max(threat_radius(k, clock, params), threat_radius(k, t_end, params))
+        if radius > 0.0 and not farther_than(dx, dy, radius + spec.move_travel):
+            reached[count] = k
             count += 1
-    return count
+    return cores, count
 
 
-@njit(cache=True, nogil=True, inline="always")
+@step_kernel(inline="always")
 def _enters_core(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-                 near: np.ndarray, spec: WalkSpec) -> bool:
+                 near: np.ndarray, count: int, spec: WalkSpec) -> bool:
     """Whether the move comes within core_radius + uav.radius (+ :data:`CORE_MARGIN`) of any
-    threat of ``near`` (MODEL.md §4: such a move is forbidden)."""
+    threat of ``near[:count]`` (MODEL.md §4: such a move is forbidden)."""
     params = spec.threat_params
-    for k in near:
+    for i in range(count):
+        k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
         if segment_min_distance(x0, y0, t0, x1, y1, t1, k, spec.knot_start, spec.knots,
                                 params) <= limit + CORE_MARGIN:
@@ -371,33 +403,60 @@ def _enters_core(x0: float, y0: float, t0: float, x1: float, y1: float, t1: floa
     return False
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
-                        near: np.ndarray, visited: np.ndarray, stamp: int, tau: np.ndarray,
-                        spec: WalkSpec) -> float:
-    """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum.
+@step_kernel(inline="always")
+def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> float:
+    """η_ij^β of move d from ``cur`` to ``j`` (eqs. 12–13), g_ij = move_weight·d_ij +
+    node_cost[j] + ``field_cost``: 1 / (ε + g_ij) (MODEL §8), or with ``detour_unit`` u > 0
+    the detour form 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost
+    still to go, in units u of one step's cost, which tells good moves from bad ones as
+    sharply far from the goal as near it."""
+    g = spec.move_weight * spec.step_len[d] + spec.node_cost[j] + field_cost
+    if spec.detour_unit > 0.0:
+        g = max(0.0, g - spec.node_cost[cur]) / spec.detour_unit
+        return _power(1.0 / (1.0 + g), spec.beta)
+    return _power(1.0 / (spec.eps + g), spec.beta)
 
-    With g_ij = move_weight·d_ij + λ_T d_ij c_mob(mid_ij, t_mid) + node_cost[j], η_ij =
-    1 / (ε + g_ij): with move_weight = λ_T = 0 it depends on j alone and ``eta_beta[j]`` holds
-    η_j^β precomputed, the classic η_j = 1/‖j − D‖ of MODEL §7; otherwise it is the APF
-    heuristic of MODEL §8. With ``detour_unit`` u > 0 it is the detour form
-    η_ij = 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost still to
-    go, in units u of one step's cost, which tells good moves from bad ones as sharply far from
-    the goal as near it.
-    Only the threats the :class:`ThreatIndex` lists for this node and clock are placed and
-    checked. Moves of one parity of :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a
-    duration, so the threats are placed once per parity in ``threats`` (2 × n × 3 work space).
+
+@njit(cache=True)
+def heuristic_table(spec: WalkSpec, eta_of_node: np.ndarray) -> np.ndarray:
+    """``static_eta`` of :class:`WalkSpec`: η_ij^β of every move with no mobile field, or,
+    when η depends on j alone (move_weight = λ_T = 0: the classic η_j = 1/‖j − D‖ of MODEL
+    §7), ``eta_of_node[j]``; 0 where a move leaves the lattice."""
+    table = np.zeros(spec.neighbors.shape)
+    dynamic = spec.move_weight > 0.0 or spec.lambda_t > 0.0
+    for i in range(table.shape[0]):
+        for d in range(table.shape[1]):
+            j = spec.neighbors[i, d]
+            if j >= 0:
+                table[i, d] = _move_eta(i, d, j, 0.0, spec) if dynamic else eta_of_node[j]
+    return table
+
+
+@step_kernel(inline="always")
+def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
+                        near: np.ndarray, reached: np.ndarray, visited: np.ndarray, stamp: int,
+                        tau: np.ndarray, spec: WalkSpec) -> tuple[float, bool]:
+    """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum
+    and whether any threat's influence can reach the next move.
+
+    η_ij is :func:`_move_eta` of g_ij = move_weight·d_ij + node_cost[j] + λ_T d_ij
+    c_mob(mid_ij, t_mid), read from ``spec.static_eta`` wherever the mobile field at the
+    move's middle is 0 (the same number, computed once per run).
+    Of the threats the :class:`ThreatIndex` lists for this node and clock, only those within
+    reach (:func:`_threats_within_reach`) are placed and checked. Moves of one parity of
+    :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a duration, so the threats are placed
+    once per parity in ``threats`` (2 × n × 3 work space).
     """
     xy, step_len, step_dt = spec.xy, spec.step_len, spec.step_dt
     lo, hi = _threat_cell(cur, clock, spec)
-    ids = spec.index_ids[lo:hi]
-    dynamic = spec.move_weight > 0.0 or spec.lambda_t > 0.0
-    field = spec.lambda_t > 0.0 and hi > lo
+    cores = count = 0
+    if hi > lo:
+        cores, count = _threats_within_reach(cur, clock, lo, hi, near, reached, spec)
+    field = spec.lambda_t > 0.0 and count > 0
     if field:  # threats at the middle of an axis (0) and a diagonal (1) move
         for parity in range(2):
-            threat_states_at(clock + 0.5 * step_dt[parity], ids, hi - lo, spec.knot_start,
+            threat_states_at(clock + 0.5 * step_dt[parity], reached, count, spec.knot_start,
                              spec.knots, spec.threat_params, threats[parity])
-    cores = _cores_near(cur, clock, ids, near, spec) if spec.check_cores and hi > lo else 0
     total = 0.0
     for d in range(8):
         weights[d] = 0.0
@@ -405,30 +464,24 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         if j < 0 or visited[j] == stamp:
             continue
         if cores and _enters_core(xy[cur, 0], xy[cur, 1], clock, xy[j, 0], xy[j, 1],
-                                  clock + step_dt[d], near[:cores], spec):
+                                  clock + step_dt[d], near, cores, spec):
             continue
-        if dynamic:
-            g = spec.move_weight * step_len[d] + spec.node_cost[j]
-            if field:
-                fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
-                                           0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1], ids,
-                                           hi - lo, spec.threat_params)
-                g += spec.lambda_t * step_len[d] * math.hypot(fx, fy)
-            if spec.detour_unit > 0.0:
-                g = max(0.0, g - spec.node_cost[cur]) / spec.detour_unit
-                eta_b = _power(1.0 / (1.0 + g), spec.beta)
-            else:
-                eta_b = _power(1.0 / (spec.eps + g), spec.beta)
-        else:
-            eta_b = spec.eta_beta[j]
+        eta_b = spec.static_eta[cur, d]
+        if field:
+            fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
+                                       0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1], reached,
+                                       count, spec.threat_params)
+            if fx != 0.0 or fy != 0.0:
+                eta_b = _move_eta(cur, d, j, spec.lambda_t * step_len[d]
+                                  * math.sqrt(fx * fx + fy * fy), spec)
         t = tau[cur, d]
         w = _power(t, spec.alpha) * eta_b
         weights[d] = w
         total += w
-    return total
+    return total, count > 0
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
     """Draw a move with probability weights[d] / total (eq. 11)."""
     r = uniform(state) * total
@@ -442,7 +495,7 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
     return chosen
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def _move_threat_cost(node: int, x0: float, y0: float, t0: float, x1: float, y1: float,
                       t1: float, spec: WalkSpec) -> float:
     """I_T(i) of eq. 9 for a lattice move from ``node``, summed over the threats the
@@ -454,20 +507,22 @@ def _move_threat_cost(node: int, x0: float, y0: float, t0: float, x1: float, y1:
     travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     params = spec.threat_params
     total = 0.0
-    for k in spec.index_ids[lo:hi]:
+    for i in range(lo, hi):
+        k = spec.index_ids[i]
         px, py = threat_position(k, t0, spec.knot_start, spec.knots, params)
         reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
-        if math.hypot(px - x0, py - y0) <= reach:
+        if not farther_than(px - x0, py - y0, reach):
             total += subpath_threat_term(k, x0, y0, t0, x1, y1, t1, spec.knot_start,
                                          spec.knots, params)
     return length * total
 
 
-@njit(cache=True, nogil=True)
-def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
-               ) -> tuple[float, float]:
+@step_kernel
+def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: int,
+               spec: WalkSpec) -> tuple[float, float]:
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
-    leaving S at ``t_origin``."""
+    leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost, the
+    others add exactly 0."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     start, goal, t_start, t_goal = spec.start, spec.goal, spec.t_start, spec.t_goal
     t_origin = spec.t_origin
@@ -484,7 +539,9 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
     for i in range(n - 1):
         d = moves[i]
         x1, y1 = xy[path[i + 1], 0], xy[path[i + 1], 1]
-        threat += _move_threat_cost(path[i], x0, y0, clock, x1, y1, clock + step_dt[d], spec)
+        if threatened[i]:
+            threat += _move_threat_cost(path[i], x0, y0, clock, x1, y1, clock + step_dt[d],
+                                        spec)
         length += step_len[d]
         clock += step_dt[d]
         x0, y0 = x1, y1
@@ -495,7 +552,7 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec
     return length, threat + spec.fuel_weight * length
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) -> float:
     """Length of S → path[0..n-1] → D."""
     xy = spec.xy
@@ -506,14 +563,14 @@ def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) ->
                                spec.goal[1] - xy[path[n - 1], 1])
 
 
-@njit(cache=True, nogil=True)
+@step_kernel
 def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     """Ant ``a`` walks from the start node until it reaches the goal node, meets a dead end,
     or uses ``max_steps`` moves (Step 3); its path, status and length go to ``st``."""
     state = st.seeds[a:a + 1]
     weights = st.scratch[a]
     seen = st.visited[numba.get_thread_id()]
-    paths, moves = st.paths[a], st.moves[a]
+    paths, moves, flags = st.paths[a], st.moves[a], st.threatened[a]
     stamp = st.counters[2] * st.seeds.shape[0] + a + 1
     cur = spec.start_node
     clock = spec.t_start
@@ -525,8 +582,9 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     while taken < spec.max_steps:
         if cur == spec.goal_node:
             break
-        total = _transition_weights(cur, clock, weights, st.threat_scratch[a], st.near[a],
-                                    seen, stamp, st.tau, spec)
+        total, threatened = _transition_weights(cur, clock, weights, st.threat_scratch[a],
+                                                st.near[a], st.reached[a], seen, stamp, st.tau,
+                                                spec)
         taken += 1
         if total <= 0.0:
             if not spec.backtrack or n == 1:
@@ -539,6 +597,7 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
         d = _roulette(weights, total, state)
         j = spec.neighbors[cur, d]
         moves[n - 1] = d
+        flags[n - 1] = threatened
         paths[n] = j
         n += 1
         clock += spec.step_dt[d]
@@ -553,7 +612,7 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     st.cost[a] = np.inf
     if status == ANT_SUCCESS:
         if spec.optimise_cost:
-            st.length[a], st.cost[a] = _path_cost(paths, moves, n, spec)
+            st.length[a], st.cost[a] = _path_cost(paths, moves, flags, n, spec)
         else:
             st.length[a] = _path_length(paths, moves, n, spec)
 
@@ -570,7 +629,7 @@ def walk_colony(spec: WalkSpec, st: ColonyState) -> None:
         _walk_ant(a, spec, st)
 
 
-@njit(cache=True)
+@step_kernel
 def deposit(tau: np.ndarray, rho: float, q: float, paths: np.ndarray, moves: np.ndarray,
             lengths: np.ndarray, status: np.ndarray, quality: np.ndarray,
             elite_nodes: np.ndarray, elite_moves: np.ndarray, elite_count: int,
@@ -627,7 +686,8 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
     if spec.optimise_cost:
         st.best[BEST_LENGTH], st.best[BEST_COST] = st.length[a], st.cost[a]
     else:
-        st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.paths[a], st.moves[a], n, spec)
+        st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.paths[a], st.moves[a],
+                                                              st.threatened[a], n, spec)
     return True
 
 
