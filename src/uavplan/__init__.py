@@ -9,17 +9,21 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path as _FilePath
 
+from uavplan.errors import OutputError, ParameterError, UavplanError
 from uavplan.evaluate import Metrics, evaluate
 from uavplan.result import Path, Result, Status
 from uavplan.scenario import Scenario, ScenarioError, load_scenario
 
 __all__ = [
     "Metrics",
+    "OutputError",
+    "ParameterError",
     "Path",
     "Result",
     "Scenario",
     "ScenarioError",
     "Status",
+    "UavplanError",
     "bundled_scenario",
     "bundled_scenarios",
     "evaluate",

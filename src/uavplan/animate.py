@@ -10,9 +10,10 @@ from pathlib import Path as FilePath
 
 import numpy as np
 
+from uavplan.errors import OutputError
 from uavplan.files import make_folder, write_text, writing
 from uavplan.result import Path
-from uavplan.scenario import Scenario, ScenarioError
+from uavplan.scenario import Scenario
 from uavplan.threats import ThreatTable
 
 __all__ = ["ANIMATION_SUFFIXES", "MAX_FRAMES", "animate", "timeline", "write_viewer"]
@@ -53,12 +54,12 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
     from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS, plot_scenario
 
     if file.suffix.lower() not in ANIMATION_SUFFIXES:
-        raise ScenarioError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
-                            file.suffix or file.name)
+        raise OutputError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
+                          file.suffix or file.name)
     if not 2 <= frames <= MAX_FRAMES:
-        raise ScenarioError(str(file), "frames", f"must be between 2 and {MAX_FRAMES}", frames)
+        raise OutputError(str(file), "frames", f"must be between 2 and {MAX_FRAMES}", frames)
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
-        raise ScenarioError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+        raise OutputError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
     samples = timeline(scenario, path, frames)
     figure, ax = plt.subplots(figsize=(5.5, 5.5))
     plot_scenario(scenario, ax, times=(), track_until=float(samples["t"][-1]))

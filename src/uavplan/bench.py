@@ -25,6 +25,7 @@ from typing import IO, Annotated, Any
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from uavplan import interrupts
+from uavplan.errors import OutputError, ParameterError
 from uavplan.experiments import (
     RunSpec,
     default_workers,
@@ -172,8 +173,8 @@ def _locked_rows(rows_file: Path) -> Iterator[IO[str]]:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise ScenarioError(str(rows_file), "", "another bench is writing to this file; "
-                                "wait for it or give another -o") from None
+            raise OutputError(str(rows_file), "", "another bench is writing to this file; "
+                              "wait for it or give another -o") from None
         with writing(rows_file, "rows"):
             handle.seek(0)
             text = handle.read()
@@ -221,13 +222,13 @@ def _client(scheduler: str) -> Iterator[Any]:
 
 
 def _connect(client_type: type, address: str) -> Any:
-    """A client of the scheduler at ``address``, or one ScenarioError when none answers."""
+    """A client of the scheduler at ``address``, or one ParameterError when none answers."""
     try:
         return client_type(address, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise ScenarioError(address, "--scheduler", f"no dask scheduler answers there "
-                            f"({reason[:120]})") from None
+        raise ParameterError(address, "--scheduler", f"no dask scheduler answers there "
+                             f"({reason[:120]})") from None
 
 
 def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler: str = "local",

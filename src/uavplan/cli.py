@@ -25,13 +25,14 @@ import click
 import yaml
 
 from uavplan import bundled_scenarios, interrupts
+from uavplan.errors import ParameterError, UavplanError
 from uavplan.evaluate import PathError, evaluate
 from uavplan.experiments import planner_from_settings
 from uavplan.files import STDOUT, write_text, writing
 from uavplan.planners.base import IterationInfo, get_planner, planner_names
 from uavplan.report import scenario_path
 from uavplan.result import read_path
-from uavplan.scenario import ScenarioError, load_scenario, scenario_json_schema
+from uavplan.scenario import load_scenario, scenario_json_schema
 
 __all__ = ["cli", "main"]
 
@@ -150,11 +151,11 @@ def _parse_settings(settings: tuple[str, ...]) -> dict[str, Any]:
     for item in settings:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise ScenarioError("--set", key or item, "expected KEY=VALUE", item)
+            raise ParameterError("--set", key or item, "expected KEY=VALUE", item)
         try:
             params[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:
-            raise ScenarioError("--set", key, "value is not readable", value) from None
+            raise ParameterError("--set", key, "value is not readable", value) from None
     return params
 
 
@@ -220,7 +221,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 def _planner_names(planners: str) -> list[str]:
     names = [n.strip() for n in planners.split(",") if n.strip()]
     if not names:
-        raise ScenarioError("--planners", "", "give at least one planner", planners)
+        raise ParameterError("--planners", "", "give at least one planner", planners)
     return names
 
 
@@ -231,11 +232,11 @@ def _planner_settings(names: list[str], settings: tuple[str, ...]) -> list[tuple
     for key, value in _parse_settings(settings).items():
         name, dot, field = key.rpartition(".")
         if dot and name not in chosen:
-            raise ScenarioError("--set", key, f"{name} is not among --planners")
+            raise ParameterError("--set", key, f"{name} is not among --planners")
         targets = [name] if dot else [n for n in names
                                       if field in type(get_planner(n).params).model_fields]
         if not targets:
-            raise ScenarioError("--set", key, "no listed planner has this parameter")
+            raise ParameterError("--set", key, "no listed planner has this parameter")
         for target in targets:
             chosen[target][field] = value
     for name, params in chosen.items():
@@ -679,7 +680,7 @@ def main(argv: list[str] | None = None) -> None:
     interrupts.install()
     try:
         code = cli.main(args=argv, prog_name="uavplan", standalone_mode=False)
-    except ScenarioError as exc:
+    except UavplanError as exc:
         click.echo(str(exc), err=True)
         sys.exit(EXIT_BAD_INPUT)
     except OSError as exc:

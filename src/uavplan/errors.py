@@ -1,5 +1,17 @@
-"""Bad input reported as one line: the error every loader, planner parameter and output path
-raises, and the bounded preview of the offending value that it prints."""
+"""Bad input reported as one line, and the bounded preview of the offending value it prints.
+
+Three kinds, one format (``source: field: problem (got value)``) and one base,
+:class:`UavplanError`, that the command line turns into one line on stderr and exit code 2:
+
+- :class:`ScenarioError`: a scenario or other input file, one of its fields or values;
+- :class:`ParameterError`: a planner parameter, a run argument (seed, time limit) or a
+  command-line setting such as ``--set``;
+- :class:`OutputError`: an output that cannot be made or written (an export the scenario or
+  path does not allow, a mission option, a file or folder that cannot be written).
+
+``ParameterError`` and ``OutputError`` subclass ``ScenarioError``, which every such error
+was before they existed: code that catches ``ScenarioError`` still catches all three.
+"""
 
 from __future__ import annotations
 
@@ -8,11 +20,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["ScenarioError", "short_repr"]
+__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "short_repr"]
 
 
-class ScenarioError(ValueError):
-    """Bad input: a file, a field or a value. Its text is always a single line."""
+class UavplanError(ValueError):
+    """Bad input of any kind: where, what is wrong and a preview of the value, on one line."""
 
     def __init__(self, source: str, field: str, problem: str, value: Any = None) -> None:
         self.source = source
@@ -22,6 +34,18 @@ class ScenarioError(ValueError):
         got = "" if value is None else f" (got {short_repr(value)})"
         where = f"{field}: " if field else ""
         super().__init__(f"{source}: {where}{problem}{got}")
+
+
+class ScenarioError(UavplanError):
+    """A bad scenario or other input file (path, result, mission, config), field or value."""
+
+
+class ParameterError(ScenarioError):
+    """A bad planner parameter, run argument or command-line setting."""
+
+
+class OutputError(ScenarioError):
+    """An output that cannot be made from this input, or a file that cannot be written."""
 
 
 def short_repr(value: Any, limit: int = 60) -> str:

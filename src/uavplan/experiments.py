@@ -70,13 +70,13 @@ class RunSpec:
 def planner_from_settings(name: str, params: dict[str, Any]) -> Any:
     """The planner ``name`` with ``params`` as a user wrote them: a true/false given to a
     parameter that is not a switch is refused (validation would count it as 1 or 0)."""
+    from uavplan.errors import ParameterError
     from uavplan.planners import get_planner
-    from uavplan.scenario import ScenarioError
 
     fields = type(get_planner(name).params).model_fields
     for key, value in params.items():
         if isinstance(value, bool) and key in fields and fields[key].annotation is not bool:
-            raise ScenarioError(f"planner {name}", key, "expected a number, not true/false",
+            raise ParameterError(f"planner {name}", key, "expected a number, not true/false",
                                 value)
     return get_planner(name, **params)
 

@@ -19,6 +19,7 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
+from uavplan.errors import OutputError
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
     MAV_AUTOPILOT,
@@ -34,7 +35,7 @@ from uavplan.mission import (
     wpl_text,
 )
 from uavplan.result import Path
-from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
+from uavplan.scenario import GeoOrigin, Scenario
 
 __all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic"]
 
@@ -48,15 +49,15 @@ CIRCLE_SIDES = 64
 
 def _origin(scenario: Scenario, fmt: str) -> GeoOrigin:
     if scenario.geo_origin is None:
-        raise ScenarioError(scenario.name, "geo_origin",
-                            f"a {fmt} export needs the scenario's geo_origin {{lat, lon, alt}}")
+        raise OutputError(scenario.name, "geo_origin",
+                          f"a {fmt} export needs the scenario's geo_origin {{lat, lon, alt}}")
     return scenario.geo_origin
 
 
 def _finite(*arrays: np.ndarray) -> None:
     for array in arrays:
         if not np.isfinite(np.asarray(array, dtype=float)).all():
-            raise ScenarioError("export", "path", "non-finite coordinates cannot be written")
+            raise OutputError("export", "path", "non-finite coordinates cannot be written")
 
 
 def _circle_ring(center: tuple[float, float], radius: float) -> np.ndarray:
@@ -289,7 +290,7 @@ def format_of(file: str) -> str:
     """
     suffix = PurePath(file).suffix.lower()
     if suffix not in SUFFIXES:
-        raise ScenarioError(file, "", f"cannot tell the format from the name: give --format or "
+        raise OutputError(file, "", f"cannot tell the format from the name: give --format or "
                                       f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
     return SUFFIXES[suffix]
 
@@ -326,4 +327,4 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 3
         return _kml(scenario, path, altitude, planner)
     if fmt == "csv":
         return _csv(scenario, path, altitude)
-    raise ScenarioError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+    raise OutputError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)

@@ -1,5 +1,5 @@
-"""Reading input and writing output files: every operating-system error becomes one
-ScenarioError naming the path.
+"""Reading input and writing output files: every operating-system error becomes one line
+naming the path, a ScenarioError when reading and an OutputError when writing.
 
 Folders are created as needed; ``-`` as a file name means standard output where the output is
 text.
@@ -12,7 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from uavplan.errors import ScenarioError
+from uavplan.errors import OutputError, ScenarioError
 
 __all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "write_text", "writing"]
 
@@ -29,7 +29,7 @@ def writing(path: Path | str, what: str = "output") -> Iterator[None]:
         yield
     except OSError as exc:
         reason = exc.strerror or str(exc) or type(exc).__name__
-        raise ScenarioError(str(path), "", f"cannot write {what}: {reason}") from None
+        raise OutputError(str(path), "", f"cannot write {what}: {reason}") from None
 
 
 def make_folder(folder: Path) -> Path:
@@ -46,7 +46,7 @@ def write_text(path: Path, text: str, what: str = "output") -> None:
         sys.stdout.flush()
         return
     if path.is_dir():
-        raise ScenarioError(str(path), "", f"is a folder: give a file name for the {what}")
+        raise OutputError(str(path), "", f"is a folder: give a file name for the {what}")
     make_folder(path.parent)
     with writing(path, what), path.open("w") as handle:
         handle.write(text)

@@ -33,11 +33,12 @@ from typing import Literal
 
 import numpy as np
 
+from uavplan.errors import OutputError
 from uavplan.evaluate import evaluate
 from uavplan.geodesy import to_geodetic
 from uavplan.obstacles import StaticObstacles
 from uavplan.result import Path
-from uavplan.scenario import Scenario, ScenarioError
+from uavplan.scenario import Scenario
 
 __all__ = ["AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission", "MissionItem",
            "acceptance_floor", "build_mission", "check_altitude", "home_item", "merge_collinear",
@@ -149,8 +150,8 @@ class Mission:
 def check_altitude(altitude: float, source: str = "export") -> float:
     """The cruise altitude above home, refused unless 0 < altitude ≤ MAX_ALTITUDE_M."""
     if not (math.isfinite(altitude) and 0 < altitude <= MAX_ALTITUDE_M):
-        raise ScenarioError(source, "altitude", f"must be above 0 and at most "
-                            f"{MAX_ALTITUDE_M:g} m above home", altitude)
+        raise OutputError(source, "altitude", f"must be above 0 and at most "
+                          f"{MAX_ALTITUDE_M:g} m above home", altitude)
     return float(altitude)
 
 
@@ -185,8 +186,8 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     occupancy cells, and at most half the shortest leg."""
     metrics = evaluate(scenario, path.waypoints, path.times)
     if not metrics.feasible:
-        raise ScenarioError(scenario.name, "path", f"the path to export is not feasible: "
-                            f"{metrics.violation}")
+        raise OutputError(scenario.name, "path", f"the path to export is not feasible: "
+                          f"{metrics.violation}")
     legs = np.hypot(*np.diff(path.waypoints, axis=0).T)
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
@@ -199,16 +200,16 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
 def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:
     """``MAV_CMD_NAV_DELAY`` until ``HH:MM:SS`` UTC (ArduPilot only)."""
     if autopilot != "ardupilot":
-        raise ScenarioError("export", "departure_utc", "PX4 missions can wait a number of "
-                            "seconds only, not until a time of day; start the mission on time "
-                            "or use --autopilot ardupilot", departure_utc)
+        raise OutputError("export", "departure_utc", "PX4 missions can wait a number of "
+                          "seconds only, not until a time of day; start the mission on time "
+                          "or use --autopilot ardupilot", departure_utc)
     try:
         hour, minute, second = (int(part) for part in departure_utc.split(":"))
     except ValueError:
-        raise ScenarioError("export", "departure_utc", "expected HH:MM:SS",
-                            departure_utc) from None
+        raise OutputError("export", "departure_utc", "expected HH:MM:SS",
+                          departure_utc) from None
     if not (0 <= hour < 24 and 0 <= minute < 60 and 0 <= second < 60):
-        raise ScenarioError("export", "departure_utc", "expected HH:MM:SS", departure_utc)
+        raise OutputError("export", "departure_utc", "expected HH:MM:SS", departure_utc)
     return MissionItem(MAV_CMD_NAV_DELAY, MAV_FRAME_MISSION,
                        (-1.0, float(hour), float(minute), float(second)), 0.0, 0.0, 0.0)
 
@@ -253,8 +254,8 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
                   departure_utc: str | None = None) -> Mission:
     """The flyable mission for ``path`` (see the module docstring for every convention)."""
     if scenario.geo_origin is None:
-        raise ScenarioError(scenario.name, "geo_origin",
-                            "a mission needs the scenario's geo_origin {lat, lon, alt}")
+        raise OutputError(scenario.name, "geo_origin",
+                          "a mission needs the scenario's geo_origin {lat, lon, alt}")
     altitude = check_altitude(altitude)
     merged = merge_collinear(path)
     allowed = _allowed_radius(scenario, merged)
@@ -262,9 +263,9 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     floor = acceptance_floor(autopilot, vehicle, speed)
     radius = allowed if acceptance_radius is None else acceptance_radius
     if not (math.isfinite(radius) and floor <= radius <= allowed):
-        raise ScenarioError("export", "acceptance_radius", f"the path allows at most "
-                            f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
-                            f"needs at least {floor:.3g} m", radius)
+        raise OutputError("export", "acceptance_radius", f"the path allows at most "
+                          f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
+                          f"needs at least {floor:.3g} m", radius)
     lat, lon, _ = to_geodetic(merged.waypoints, scenario.geo_origin)
     yaw = math.nan if autopilot == "px4" else 0.0
     items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude),

@@ -16,6 +16,7 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from uavplan.errors import ParameterError
 from uavplan.grid import (
     NODE_BYTES,
     OFFSETS,
@@ -47,7 +48,7 @@ from uavplan.planners.kernels import (
 )
 from uavplan.potential import repulsive_potential
 from uavplan.result import Result, Status
-from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario, ScenarioError
+from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
 __all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup",
@@ -178,10 +179,10 @@ def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: in
     need = _ant_bytes(params.ants, max_steps, threats) + nodes * NODE_BYTES
     budget = memory_budget()
     if need > budget:
-        raise ScenarioError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
-                            f"{max_steps:,} steps on {nodes:,} nodes need about "
-                            f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: use "
-                            f"fewer ants or a smaller max_steps", params.ants)
+        raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
+                             f"{max_steps:,} steps on {nodes:,} nodes need about "
+                             f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: "
+                             f"use fewer ants or a smaller max_steps", params.ants)
 
 
 def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> WalkSpec:

@@ -17,10 +17,11 @@ import numba
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
+from uavplan.errors import ParameterError
 from uavplan.evaluate import evaluate
 from uavplan.grid import Lattice
 from uavplan.result import Path, Result, Status
-from uavplan.scenario import Scenario, ScenarioError
+from uavplan.scenario import Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
 __all__ = [
@@ -100,10 +101,10 @@ def register(cls: type) -> type:
 
 def check_run_arguments(seed: int | None, time_limit: float | None) -> None:
     """Refuse a seed that is not a non-negative integer and a time limit that is not a
-    positive finite number of seconds (ScenarioError, one line)."""
+    positive finite number of seconds (ParameterError, one line)."""
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
                              or seed < 0):
-        raise ScenarioError("planner", "seed", "must be a non-negative integer", seed)
+        raise ParameterError("planner", "seed", "must be a non-negative integer", seed)
     if time_limit is not None:
         _check_time_limit(time_limit)
 
@@ -111,7 +112,7 @@ def check_run_arguments(seed: int | None, time_limit: float | None) -> None:
 def _check_time_limit(time_limit: float) -> None:
     if (isinstance(time_limit, bool) or not isinstance(time_limit, int | float)
             or not math.isfinite(time_limit) or time_limit <= 0):
-        raise ScenarioError("planner", "time_limit", "must be a positive number of seconds",
+        raise ParameterError("planner", "time_limit", "must be a positive number of seconds",
                             time_limit)
 
 
@@ -124,7 +125,8 @@ def planner_names() -> list[str]:
 def get_planner(name: str, **params: Any) -> Planner:
     """A planner by registry name with validated parameters.
 
-    Raises :class:`ScenarioError` naming the parameter for an unknown name or a bad value.
+    Raises :class:`~uavplan.errors.ParameterError` naming the parameter for an unknown name or
+    a bad value.
 
     Examples
     --------
@@ -133,7 +135,7 @@ def get_planner(name: str, **params: Any) -> Planner:
     """
     names = planner_names()
     if name not in _REGISTRY:
-        raise ScenarioError("planner", "name", f"unknown planner; choose from {', '.join(names)}",
+        raise ParameterError("planner", "name", f"unknown planner; choose from {', '.join(names)}",
                             name)
     cls = _REGISTRY[name]
     try:
@@ -142,7 +144,7 @@ def get_planner(name: str, **params: Any) -> Planner:
         error = exc.errors(include_url=False)[0]
         loc = ".".join(str(p) for p in error["loc"])
         problem = "unknown parameter" if error["type"] == "extra_forbidden" else error["msg"]
-        raise ScenarioError(f"planner {name}", loc, problem.removeprefix("Value error, "),
+        raise ParameterError(f"planner {name}", loc, problem.removeprefix("Value error, "),
                             error.get("input")) from None
 
 
