@@ -83,12 +83,10 @@ def main() -> None:
 
 
 def plot(results) -> None:
-    import matplotlib
+    from uavplan.plot import new_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, axes = plt.subplots(2, 4, figsize=(14, 6))
+    figure = new_figure(figsize=(14, 6))
+    axes = figure.subplots(2, 4)
     for ax, (parameter, entries) in zip(axes.ravel(), results.items(), strict=True):
         values = [e[0] for e in entries]
         per = np.array([e[1] for e in entries]) * 100
@@ -101,7 +99,6 @@ def plot(results) -> None:
     figure.tight_layout()
     FIGURE.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(FIGURE, dpi=100)
-    plt.close(figure)
 
 
 if __name__ == "__main__":

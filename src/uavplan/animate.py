@@ -44,14 +44,10 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
     ``beliefs`` — (time from which it held, predicted threats) — draws where the UAV believed
     the mobile threats were, as dashed rings beside the true ones.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
-    from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS, plot_scenario
+    from uavplan.plot import MOBILE_COLORS, PLANNER_COLORS, new_figure, plot_scenario
 
     if file.suffix.lower() not in ANIMATION_SUFFIXES:
         raise OutputError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
@@ -61,7 +57,8 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
         raise OutputError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
     samples = timeline(scenario, path, frames)
-    figure, ax = plt.subplots(figsize=(5.5, 5.5))
+    figure = new_figure(figsize=(5.5, 5.5))
+    ax = figure.add_subplot()
     plot_scenario(scenario, ax, times=(), track_until=float(samples["t"][-1]))
     ax.plot(path.waypoints[:, 0], path.waypoints[:, 1], color="0.6", lw=1, ls=":")
     color = PLANNER_COLORS.get(planner, "tab:blue")
@@ -103,7 +100,6 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
     writer = FFMpegWriter(fps=fps) if file.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
     with writing(file, "animation"):
         movie.save(file, writer=writer, dpi=80)
-    plt.close(figure)
     return file
 
 

@@ -1,5 +1,10 @@
-"""Figures: the scenario, paths, convergence curves. matplotlib is imported only here, inside
-the functions; each takes ``ax=None`` and returns the axes it drew on."""
+"""Figures: the scenario, paths, convergence curves. matplotlib is imported only inside the
+functions; each takes ``ax=None`` and returns the axes it drew on.
+
+Figures are :class:`matplotlib.figure.Figure` objects drawn by Agg (:func:`new_figure`), never
+pyplot's: plotting from the library chooses no backend and registers no figure, so it changes
+nothing in the caller's matplotlib session.
+"""
 
 from __future__ import annotations
 
@@ -15,9 +20,10 @@ from uavplan.threats import ThreatTable
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
-__all__ = ["PLANNER_COLORS", "legend_beside", "plot_convergence", "plot_path", "plot_scenario",
-           "plot_threat_profile", "plot_uav_positions", "save_figure"]
+__all__ = ["PLANNER_COLORS", "legend_beside", "new_figure", "plot_convergence", "plot_path",
+           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -27,15 +33,19 @@ ZONE_STYLE = {"facecolor": "tan", "edgecolor": "saddlebrown", "alpha": 0.6, "lw"
               "hatch": "//"}
 
 
+def new_figure(**options: Any) -> Figure:
+    """A figure of its own with an Agg canvas (``options`` as for ``Figure``): no pyplot, so no
+    process-wide backend or figure registry is touched, and nothing needs closing."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(**options)
+    FigureCanvasAgg(figure)
+    return figure
+
+
 def _axes(ax: Axes | None) -> Axes:
-    if ax is not None:
-        return ax
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt.figure(figsize=(6, 6)).add_subplot()
+    return ax if ax is not None else new_figure(figsize=(6, 6)).add_subplot()
 
 
 def plot_scenario(scenario: Scenario, ax: Axes | None = None,
@@ -183,11 +193,7 @@ def legend_beside(ax: Axes) -> None:
 
 
 def save_figure(ax: Axes, file: Any, dpi: int = 120) -> None:
-    """Save the figure holding ``ax`` (trimmed to what is drawn, legend included) and close
-    it."""
-    import matplotlib.pyplot as plt
-
+    """Save the figure holding ``ax``, trimmed to what is drawn (legend included)."""
     figure = ax.get_figure()
     figure.tight_layout()
     figure.savefig(file, dpi=dpi, bbox_inches="tight")
-    plt.close(figure)

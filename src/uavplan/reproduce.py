@@ -152,14 +152,10 @@ def _representative(rows: list[dict[str, Any]], scenario: str, planner: str
 
 
 def _convergence_figure(rows: list[dict[str, Any]], set_number: int, file: Path) -> None:
-    import matplotlib
+    from uavplan.plot import new_figure, plot_convergence
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from uavplan.plot import plot_convergence
-
-    figure, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    figure = new_figure(figsize=(11, 4.2))
+    axes = figure.subplots(1, 2)
     for ax, kind, letter in zip(axes, KINDS, "ab", strict=True):
         scenario = _name(set_number, kind)
         series = {a: [r["history"]["best_length"] for r in rows
@@ -171,17 +167,11 @@ def _convergence_figure(rows: list[dict[str, Any]], set_number: int, file: Path)
     figure.tight_layout()
     with writing(file, "figure"):
         figure.savefig(file, dpi=110)
-    plt.close(figure)
 
 
 def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner: str,
                  file: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from uavplan.plot import plot_path, plot_scenario, plot_uav_positions
+    from uavplan.plot import new_figure, plot_path, plot_scenario, plot_uav_positions
 
     scenario_name = _name(set_number, kind)
     run = _representative(rows, scenario_name, planner)
@@ -195,8 +185,8 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     times = run["path"]["times"]
     moments = np.linspace(0.0, times[-1], 4).tolist()
     snapshots = sorted(run["snapshots"].items(), key=lambda kv: int(kv[0]))
-    figure, axes = plt.subplots(1, 1 + len(snapshots), figsize=(3.3 * (1 + len(snapshots)), 3.6))
-    axes = np.atleast_1d(axes)
+    figure = new_figure(figsize=(3.3 * (1 + len(snapshots)), 3.6))
+    axes = np.atleast_1d(figure.subplots(1, 1 + len(snapshots)))
     plot_scenario(scenario, axes[0], times=moments, track_until=times[-1])
     if optimum is not None:
         plot_path(optimum["path"]["waypoints"], axes[0], label="optimal", ls="--", lw=1.2)
@@ -218,7 +208,6 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     figure.tight_layout()
     with writing(file, "figure"):
         figure.savefig(file, dpi=100)
-    plt.close(figure)
 
 
 def _write_tables(rows: list[dict[str, Any]], out: Path, planners: Sequence[str]) -> None:

@@ -27,6 +27,7 @@ from uavplan.grid import (
     memory_budget,
 )
 from uavplan.obstacles import StaticObstacles
+from uavplan.parallel import numba_threads
 from uavplan.planners.base import (
     Callback,
     IterationInfo,
@@ -269,8 +270,9 @@ class _Colony:
         if not np.isfinite(to_goal[lattice.start_node]):
             return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        return self._search(scenario, self.setup(scenario, lattice, to_goal), seed, time_limit,
-                            callback, started, compile_s, warm_start)
+        with numba_threads(p.threads):
+            return self._search(scenario, self.setup(scenario, lattice, to_goal), seed,
+                                time_limit, callback, started, compile_s, warm_start)
 
     def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
                 ) -> int:
@@ -286,8 +288,6 @@ class _Colony:
     def _search(self, scenario: Scenario, setup: ColonySetup, seed: int | None,
                 time_limit: float | None, callback: Callback | None, started: float,
                 compile_s: float, warm_start: Result | None) -> Result:
-        import numba
-
         p = self.params
         lattice = setup.lattice
         spec = _walk_spec(setup, scenario, p)
@@ -302,7 +302,6 @@ class _Colony:
         snapshots: dict[int, list[list[float]]] = {}
         stop = Termination(p.iterations, time_limit, started)
         status, message = Status.SUCCESS, ""
-        numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
