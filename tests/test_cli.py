@@ -369,3 +369,10 @@ def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers,
     rows = [json.loads(line) for line in lines]  # every line complete
     assert len(rows) < 120 and all(r["status"] in ("success", "not_found") for r in rows)
     assert f"{len(rows)} finished rows" in err
+
+
+def test_the_help_names_every_registered_planner() -> None:
+    from uavplan.commands.common import PLANNER_NAMES
+    from uavplan.planners import planner_names
+
+    assert list(PLANNER_NAMES) == planner_names(), "list the new planner in PLANNER_NAMES"

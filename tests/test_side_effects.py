@@ -1,5 +1,5 @@
 """Library calls leave the process as they found it: no matplotlib backend or pyplot figure,
-no numba thread count beyond the call."""
+no numba thread count beyond the call, and the command line's help imports no planner."""
 
 from __future__ import annotations
 
@@ -33,6 +33,20 @@ print("matplotlib.pyplot" in sys.modules, matplotlib.rcParams._get("backend") ==
 """
     assert _run(script) == "False True"
     assert (tmp_path / "map.png").stat().st_size > 10_000
+
+
+def test_the_help_imports_no_planner() -> None:
+    script = """
+import sys
+from uavplan.cli import main
+try:
+    main(["--help"])
+except SystemExit:
+    pass
+print(any(name.split(".")[0] == "pymoo" or name.startswith("uavplan.planners")
+          for name in sys.modules))
+"""
+    assert _run(script).splitlines()[-1] == "False"
 
 
 def test_a_planners_thread_count_holds_for_its_run_only(tmp_path) -> None:

@@ -12,6 +12,7 @@ import io
 import json
 import math
 import xml.etree.ElementTree as ET
+from pathlib import Path as FilePath
 from pathlib import PurePath
 from typing import Any, Literal
 
@@ -20,6 +21,7 @@ import shapely
 from shapely.geometry.polygon import orient
 
 from uavplan.errors import OutputError
+from uavplan.files import STDOUT, write_text
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
     MAV_AUTOPILOT,
@@ -37,7 +39,8 @@ from uavplan.mission import (
 from uavplan.result import Path
 from uavplan.scenario import GeoOrigin, Scenario
 
-__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic"]
+__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic",
+           "write_export"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
 FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
@@ -328,3 +331,29 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 3
     if fmt == "csv":
         return _csv(scenario, path, altitude)
     raise OutputError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+
+
+def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format | None = None,
+                 altitude: float = 30.0, planner: str = "", *, autopilot: Autopilot = "px4",
+                 vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
+                 departure_utc: str | None = None) -> list[FilePath]:
+    """Write ``path`` in ``fmt`` (default: from the name, :func:`format_of`) to ``output``, or
+    to standard output for ``-``; the options are :func:`export_path`'s.
+
+    A mission (plan, wpl) written to a file gets ``OUTPUT.schedule.json`` beside it: the
+    planned time of every waypoint, which the mission file itself cannot hold. Returns the
+    files written (standard output is not one).
+    """
+    fmt = fmt or format_of(str(output))
+    if fmt not in ("plan", "wpl"):
+        write_text(output, export_path(scenario, path, fmt, altitude, planner), f"{fmt} file")
+        return [] if str(output) == STDOUT else [output]
+    mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                            altitude=altitude, acceptance_radius=acceptance_radius,
+                            departure_utc=departure_utc)
+    write_text(output, export_mission(scenario, mission, fmt), f"{fmt} file")
+    if str(output) == STDOUT:
+        return []
+    schedule = output.with_name(output.name + ".schedule.json")
+    write_text(schedule, json.dumps(mission.schedule(), indent=1) + "\n", "schedule")
+    return [output, schedule]

@@ -1,6 +1,7 @@
 """What the commands write and read back: a run's ``--out`` folder, a comparison's tables, a
-flight's files, and result files (of ``plan``, ``simulate`` or ``compare`` rows) read for
-``export``, ``animate`` and ``view``. Every file error is one ScenarioError naming the path.
+flight's files, the JSON and text they print, and result files (of ``plan``, ``simulate`` or
+``compare`` rows) read for ``export``, ``animate`` and ``view``. Every file error is one
+ScenarioError (reading) or OutputError (writing) naming the path.
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.evaluate import PathError, evaluate
+from uavplan.evaluate import Metrics, PathError, evaluate
 from uavplan.files import make_folder, write_text, writing
-from uavplan.result import Path, Result, path_from_document, write_path
+from uavplan.result import Path, Result, path_from_document, read_path, write_path
 from uavplan.scenario import Scenario, ScenarioError, load_scenario, read_text
 
-__all__ = ["read_result", "scenario_path", "write_flight_outputs", "write_run_outputs",
-           "write_table_outputs"]
+__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
+           "read_result", "run_summary", "scenario_path", "scenario_reference", "score_path_file",
+           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -30,8 +32,49 @@ def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
     return document | {"scenario_file": os.path.relpath(reference, folder.resolve())}
 
 
-def _json(document: Any) -> str:
+def json_text(document: Any) -> str:
+    """``document`` as the commands print and write JSON: indented, strict (no NaN)."""
     return json.dumps(document, indent=1, allow_nan=False) + "\n"
+
+
+def metrics_text(metrics: Metrics) -> str:
+    """The metrics as aligned ``name  value`` lines (floats to four decimals, None as -)."""
+    return "".join(f"{key:>22}  {_value_text(value)}\n"
+                   for key, value in metrics.to_dict().items())
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4f}"
+    return "-" if value is None else str(value)
+
+
+def run_summary(result: Result) -> str:
+    """What ``plan`` prints without ``--json``: planner, status and why, seed, the metrics
+    and the planning time."""
+    text = (f"{result.planner} on {result.scenario}: {result.status.value}"
+            + (f" ({result.message})" if result.message else "") + f", seed {result.seed}\n")
+    if result.metrics is not None:
+        text += metrics_text(result.metrics)
+    if "plan_time_s" in result.stats:
+        text += f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}\n"
+    return text
+
+
+def flight_summary(flight: Any, planner: str, seed: int) -> str:
+    """What ``simulate`` prints without ``--json``: the outcome, when it replanned, why it
+    stopped, the seed and the flown path's metrics."""
+    replans = (f" at t = {', '.join(f'{t:.1f}' for t in flight.replan_times)} s"
+               if flight.replans else "")
+    text = (f"{planner}: {flight.status} after {flight.replans} replans{replans}"
+            + (f" ({flight.message})" if flight.message else "") + f", seed {seed}\n")
+    return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
+
+
+def batch_failures(rows: list[dict[str, Any]]) -> list[str]:
+    """Each distinct reason a run of a batch (compare, reproduce) could not run, once."""
+    return list(dict.fromkeys(f"{r['planner']} on {r['scenario']}: {r['message']}"
+                              for r in rows if r["status"] == "error"))
 
 
 def _save(ax: Any, file: FilePath) -> None:
@@ -61,7 +104,7 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
     from uavplan.plot import plot_threat_profile
 
     make_folder(out)
-    write_text(out / "result.json", _json(_relative_to(document, out)))
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
     if result.path is None:
         return
     with writing(out / "path.csv"):
@@ -77,13 +120,20 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
 
 def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
     """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
-    from uavplan.experiments import paired_tests, summarize, table_csv, table_markdown
+    from uavplan.experiments import summarize, table_csv
 
     make_folder(out)
-    summaries = summarize(rows)
-    write_text(out / "table.md", table_markdown(summaries, paired_tests(rows)))
-    write_text(out / "table.csv", table_csv(summaries))
+    write_text(out / "table.md", comparison_table(rows))
+    write_text(out / "table.csv", table_csv(summarize(rows)))
     write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
+
+
+def comparison_table(rows: list[dict[str, Any]]) -> str:
+    """The Markdown table of a comparison's rows: mean ± std per scenario and planner, and
+    the paired tests between planners."""
+    from uavplan.experiments import paired_tests, summarize, table_markdown
+
+    return table_markdown(summarize(rows), paired_tests(rows))
 
 
 def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
@@ -96,11 +146,31 @@ def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
     flown = Path(flight.waypoints, flight.times)
     with writing(out / "flown.csv"):
         write_path(flown, out / "flown.csv")
-    write_text(out / "result.json", _json(_relative_to(document, out)))
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
     _path_figure(truth, flown, f"flown ({flight.replans} replans)",
                  f"{truth.name}: {flight.status}", out / "plot.png")
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
             beliefs=flight.belief_tables())
+
+
+def scenario_reference(argument: str) -> str:
+    """How a result file names its scenario: a bundled name as such, a file by absolute path
+    (made relative to the folder the result is written in, see ``write_run_outputs``)."""
+    from uavplan import bundled_scenarios
+
+    if not FilePath(argument).exists() and argument in bundled_scenarios():
+        return argument
+    return str(FilePath(argument).resolve())
+
+
+def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
+    """The evaluator's metrics of the path in ``file`` (JSON or CSV); a path it cannot score
+    is a PathError naming the file."""
+    waypoints, times = read_path(file)
+    try:
+        return evaluate(scenario, waypoints, times)
+    except PathError as exc:
+        raise PathError(str(file), exc.field, exc.problem, exc.value) from None
 
 
 def scenario_path(argument: str) -> FilePath:
