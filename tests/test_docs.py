@@ -1,4 +1,5 @@
-"""Every ``uavplan`` command line of the README and docs runs as written.
+"""Every ``uavplan`` command line of the README and docs runs as written, and every name of
+uavplan code in docs/*.md exists.
 
 The lines run in order (later ones read what earlier ones wrote; a line repeated in another
 document runs once), in this process, in an empty folder with a copy of the repository's
@@ -9,14 +10,23 @@ placeholder for a cluster address or a vehicle's link cannot run without one and
 
 from __future__ import annotations
 
+import builtins
+import importlib
+import inspect
+import pkgutil
 import re
 import shlex
 import shutil
+import typing
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import pytest
 
+import uavplan
 from uavplan.cli import main
+from uavplan.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = ("README.md", "docs/bench.md", "docs/results.md", "docs/model.md",
@@ -109,3 +119,111 @@ def test_every_documented_command_runs_as_written(tmp_path, monkeypatch, capsys)
 def test_documents_name_only_shipped_example_files(document) -> None:
     for path in re.findall(r"examples/[\w./-]*[\w]", (ROOT / document).read_text()):
         assert (ROOT / path).exists(), f"{document} names {path}"
+
+
+#: Suffixes that make a dotted name a file name (``evaluate.py``, ``rows.jsonl``), not code.
+FILE_SUFFIXES = {"py", "md", "csv", "json", "jsonl", "yaml", "toml", "png", "gif", "mp4",
+                 "html", "map", "scen", "plan", "waypoints", "wpl", "geojson", "kml", "npy"}
+
+
+def _package_modules() -> dict[str, ModuleType]:
+    """Every uavplan module by each of its dotted tails: ``uavplan.planners.aco`` is also
+    ``planners.aco`` and ``aco``, as the documents name it."""
+    names = [info.name for info in pkgutil.walk_packages(uavplan.__path__, "uavplan.")]
+    found: dict[str, ModuleType] = {}
+    for full in sorted(names, key=lambda n: n.count(".")):
+        parts = full.split(".")
+        for k in range(len(parts)):
+            found.setdefault(".".join(parts[k:]), importlib.import_module(full))
+    return found
+
+
+MODULES = _package_modules()
+CLASSES = {name: obj for module in MODULES.values() for name, obj in vars(module).items()
+           if inspect.isclass(obj) and obj.__module__.startswith("uavplan")}
+
+
+def _has(owner: Any, name: str) -> bool:
+    """``owner.name`` exists: an attribute, or a field of a class (dataclass, pydantic model,
+    named tuple or annotated attribute) that only its instances carry."""
+    if hasattr(owner, name):
+        return True
+    return inspect.isclass(owner) and any(
+        name in getattr(klass, "__annotations__", {}) or name in getattr(klass, "model_fields", {})
+        for klass in owner.__mro__)
+
+
+def _field_type(model: Any, name: str) -> Any:
+    """The pydantic model type of ``model``'s field ``name`` (through ``X | None``), or None."""
+    field = getattr(model, "model_fields", {}).get(name)
+    if field is None:
+        return None
+    kinds = [field.annotation, *typing.get_args(field.annotation)]
+    return next((k for k in kinds if inspect.isclass(k) and hasattr(k, "model_fields")), model)
+
+
+def _resolves(dotted: str) -> bool:
+    """``dotted`` names code that exists: the longest known module prefix (or a class of the
+    package), then attributes; or a scenario-file field such as ``grid.frame``."""
+    parts = dotted.removeprefix("uavplan.").split(".")
+    owner: Any = None
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in MODULES:
+            owner, rest = MODULES[".".join(parts[:k])], parts[k:]
+            break
+    else:
+        owner, rest = CLASSES[parts[0]], parts[1:]
+    for name in rest:
+        if not _has(owner, name):
+            return _is_scenario_field(dotted)
+        owner = getattr(owner, name, None)
+    return True
+
+
+def _is_scenario_field(dotted: str) -> bool:
+    model: Any = Scenario
+    for name in dotted.split("."):
+        model = _field_type(model, name)
+        if model is None:
+            return False
+    return True
+
+
+def _exists_anywhere(name: str) -> bool:
+    """A bare name of a private function or a called ``name()``: defined in some module or
+    class of the package (or a builtin)."""
+    owners = [*MODULES.values(), *CLASSES.values()]
+    return hasattr(builtins, name) or any(_has(owner, name) for owner in owners)
+
+
+def _looks_like_code(name: str, called: bool) -> bool:
+    parts = name.split(".")
+    if len(parts) == 1:
+        return name.startswith("_") or called
+    return parts[-1] not in FILE_SUFFIXES and (parts[0] in MODULES or parts[0] in CLASSES
+                                               or parts[0] == "uavplan")
+
+
+def code_names(text: str) -> list[str]:
+    """The backticked spans of ``text`` that name uavplan code: a dotted name that starts
+    with a uavplan module or class (not a file name such as ``evaluate.py``), a private
+    ``_name``, or a call ``name()``. Plain words (``iterations``, ``geo_origin``) are
+    parameters and fields as often as functions, so they are not taken."""
+    spans = (re.fullmatch(r"([A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)(\(\))?", span.strip())
+             for span in re.findall(r"`([^`\n]+)`", text))
+    return [m.group(1) for m in spans if m and _looks_like_code(m.group(1), bool(m.group(2)))]
+
+
+def test_code_names_picks_code_and_leaves_words_and_files() -> None:
+    text = ("`evaluate.evaluate`, `grid.py`, `rows.jsonl`, `iterations`, `_fly`, `setup()`, "
+            "`uavplan plan x`, `geo_origin.alt`, `Scenario.start_time`")
+    assert code_names(text) == ["evaluate.evaluate", "_fly", "setup", "Scenario.start_time"]
+    assert not _resolves("evaluate.no_such_function") and not _exists_anywhere("_no_such")
+    assert _resolves("grid.frame") and _resolves("kernels.WalkSpec.t_origin")
+
+
+@pytest.mark.parametrize("document", sorted(p.name for p in (ROOT / "docs").glob("*.md")))
+def test_documents_name_only_code_that_exists(document) -> None:
+    names = code_names((ROOT / "docs" / document).read_text())
+    missing = [n for n in names if not (_resolves(n) if "." in n else _exists_anywhere(n))]
+    assert not missing, f"docs/{document} names code that does not exist: {missing}"

@@ -45,7 +45,12 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class Path:
-    """A timed polyline in the original map frame: (n, 2) waypoints and one time for each."""
+    """A timed polyline in the original map frame: (n, 2) waypoints and one time for each.
+
+    Built only from a time per waypoint, each finite and none before the one ahead of it
+    (PathError otherwise): a flight cannot go back in time, and everything that reads a
+    Path (evaluator, missions, animations) relies on it.
+    """
 
     waypoints: np.ndarray
     times: np.ndarray
@@ -57,6 +62,7 @@ class Path:
         if count != (shape[0],):
             raise PathError("path", "times", f"need one time per waypoint ({shape[0]})",
                             list(count))
+        _check_times(self.times)
 
     def to_dict(self) -> dict[str, list[Any]]:
         """``{"waypoints": [[x, y], ...], "times": [...]}``."""
@@ -105,6 +111,24 @@ class Result:
             "snapshots": {str(k): v for k, v in self.snapshots.items()},
             "stats": _json_safe(self.stats),
         }
+
+
+def _check_times(times: Any) -> None:
+    """Refuse times that are not numbers, not finite, or that decrease (PathError naming the
+    first bad one)."""
+    try:
+        values = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise PathError("path", "times", "must be numbers of seconds") from None
+    bad = np.flatnonzero(~np.isfinite(values))
+    if len(bad):
+        raise PathError("path", f"times[{bad[0]}]", "must be a finite number of seconds",
+                        float(values[bad[0]]))
+    back = np.flatnonzero(np.diff(values) < 0)
+    if len(back):
+        i = int(back[0]) + 1
+        raise PathError("path", f"times[{i}]", f"is before times[{i - 1}] = {values[i - 1]:g} "
+                        "(times must not decrease)", float(values[i]))
 
 
 def _json_safe(value: Any) -> Any:
