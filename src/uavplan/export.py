@@ -12,6 +12,7 @@ import io
 import json
 import math
 import xml.etree.ElementTree as ET
+from pathlib import Path as FilePath
 from pathlib import PurePath
 from typing import Any, Literal
 
@@ -19,6 +20,8 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
+from uavplan.errors import OutputError
+from uavplan.files import STDOUT, write_text
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
     MAV_AUTOPILOT,
@@ -34,9 +37,10 @@ from uavplan.mission import (
     wpl_text,
 )
 from uavplan.result import Path
-from uavplan.scenario import GeoOrigin, Scenario, ScenarioError
+from uavplan.scenario import GeoOrigin, Scenario
 
-__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic"]
+__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic",
+           "write_export"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
 FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
@@ -48,15 +52,15 @@ CIRCLE_SIDES = 64
 
 def _origin(scenario: Scenario, fmt: str) -> GeoOrigin:
     if scenario.geo_origin is None:
-        raise ScenarioError(scenario.name, "geo_origin",
-                            f"a {fmt} export needs the scenario's geo_origin {{lat, lon, alt}}")
+        raise OutputError(scenario.name, "geo_origin",
+                          f"a {fmt} export needs the scenario's geo_origin {{lat, lon, alt}}")
     return scenario.geo_origin
 
 
 def _finite(*arrays: np.ndarray) -> None:
     for array in arrays:
         if not np.isfinite(np.asarray(array, dtype=float)).all():
-            raise ScenarioError("export", "path", "non-finite coordinates cannot be written")
+            raise OutputError("export", "path", "non-finite coordinates cannot be written")
 
 
 def _circle_ring(center: tuple[float, float], radius: float) -> np.ndarray:
@@ -289,7 +293,7 @@ def format_of(file: str) -> str:
     """
     suffix = PurePath(file).suffix.lower()
     if suffix not in SUFFIXES:
-        raise ScenarioError(file, "", f"cannot tell the format from the name: give --format or "
+        raise OutputError(file, "", f"cannot tell the format from the name: give --format or "
                                       f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
     return SUFFIXES[suffix]
 
@@ -326,4 +330,30 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 3
         return _kml(scenario, path, altitude, planner)
     if fmt == "csv":
         return _csv(scenario, path, altitude)
-    raise ScenarioError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+    raise OutputError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+
+
+def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format | None = None,
+                 altitude: float = 30.0, planner: str = "", *, autopilot: Autopilot = "px4",
+                 vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
+                 departure_utc: str | None = None) -> list[FilePath]:
+    """Write ``path`` in ``fmt`` (default: from the name, :func:`format_of`) to ``output``, or
+    to standard output for ``-``; the options are :func:`export_path`'s.
+
+    A mission (plan, wpl) written to a file gets ``OUTPUT.schedule.json`` beside it: the
+    planned time of every waypoint, which the mission file itself cannot hold. Returns the
+    files written (standard output is not one).
+    """
+    fmt = fmt or format_of(str(output))
+    if fmt not in ("plan", "wpl"):
+        write_text(output, export_path(scenario, path, fmt, altitude, planner), f"{fmt} file")
+        return [] if str(output) == STDOUT else [output]
+    mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                            altitude=altitude, acceptance_radius=acceptance_radius,
+                            departure_utc=departure_utc)
+    write_text(output, export_mission(scenario, mission, fmt), f"{fmt} file")
+    if str(output) == STDOUT:
+        return []
+    schedule = output.with_name(output.name + ".schedule.json")
+    write_text(schedule, json.dumps(mission.schedule(), indent=1) + "\n", "schedule")
+    return [output, schedule]

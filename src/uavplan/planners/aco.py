@@ -16,6 +16,7 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
+from uavplan.errors import ParameterError
 from uavplan.grid import (
     NODE_BYTES,
     OFFSETS,
@@ -26,6 +27,7 @@ from uavplan.grid import (
     memory_budget,
 )
 from uavplan.obstacles import StaticObstacles
+from uavplan.parallel import numba_threads
 from uavplan.planners.base import (
     Callback,
     IterationInfo,
@@ -48,7 +50,7 @@ from uavplan.planners.kernels import (
 )
 from uavplan.potential import repulsive_potential
 from uavplan.result import Result, Status
-from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario, ScenarioError
+from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.threats import P_CORE, ThreatTable
 
 __all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup",
@@ -179,10 +181,10 @@ def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: in
     need = _ant_bytes(params.ants, max_steps, threats) + nodes * NODE_BYTES
     budget = memory_budget()
     if need > budget:
-        raise ScenarioError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
-                            f"{max_steps:,} steps on {nodes:,} nodes need about "
-                            f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: use "
-                            f"fewer ants or a smaller max_steps", params.ants)
+        raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
+                             f"{max_steps:,} steps on {nodes:,} nodes need about "
+                             f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: "
+                             f"use fewer ants or a smaller max_steps", params.ants)
 
 
 def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> WalkSpec:
@@ -271,8 +273,9 @@ class _Colony:
         if not np.isfinite(to_goal[lattice.start_node]):
             return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        return self._search(scenario, self.setup(scenario, lattice, to_goal), seed, time_limit,
-                            callback, started, compile_s, warm_start)
+        with numba_threads(p.threads):
+            return self._search(scenario, self.setup(scenario, lattice, to_goal), seed,
+                                time_limit, callback, started, compile_s, warm_start)
 
     def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
                 ) -> int:
@@ -288,8 +291,6 @@ class _Colony:
     def _search(self, scenario: Scenario, setup: ColonySetup, seed: int | None,
                 time_limit: float | None, callback: Callback | None, started: float,
                 compile_s: float, warm_start: Result | None) -> Result:
-        import numba
-
         p = self.params
         lattice = setup.lattice
         spec = _walk_spec(setup, scenario, p)
@@ -304,7 +305,6 @@ class _Colony:
         snapshots: dict[int, list[list[float]]] = {}
         stop = Termination(p.iterations, time_limit, started)
         status, message = Status.SUCCESS, ""
-        numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
