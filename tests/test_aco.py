@@ -13,7 +13,7 @@ from scipy.stats import chisquare
 from conftest import DATA, make_scenario
 from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluate import evaluate
-from uavplan.grid import build_lattice
+from uavplan.grid import OFFSETS, build_lattice
 from uavplan.planners import get_planner
 from uavplan.planners.kernels import (
     ANT_SUCCESS,
@@ -23,6 +23,7 @@ from uavplan.planners.kernels import (
     build_threat_index,
     deposit,
     heuristic_table,
+    move_classes,
     new_colony_state,
     walk_colony,
 )
@@ -39,12 +40,13 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
                                0.0, *table.arrays())
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    node_cost, np.zeros((0, 8)), move_weight, lambda_t, EPS,
+                    *move_classes(lattice.step_length), node_cost, np.zeros((0, len(OFFSETS))),
+                    move_weight, lambda_t, EPS,
                     start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
                     False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0, 0.0,
                     0.0, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
-    state = new_colony_state(ants, lattice.size, 1, 1.0, 7, table.count)
+    state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
     walk_colony(spec, state)
     return state.moves[:, 0]
@@ -349,12 +351,13 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
                                0.0, *table.arrays())
     unit, beta = 2.0, 3.0
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    h, np.zeros((0, 8)), 1.0, 0.0, EPS, centre, -1, lattice.xy[centre],
+                    *move_classes(lattice.step_length), h, np.zeros((0, len(OFFSETS))), 1.0,
+                    0.0, EPS, centre, -1, lattice.xy[centre],
                     lattice.goal, 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, False,
                     *table.arrays(), 1.0, beta, 0.5, 1.0, 0.0, 0, 0.0, unit, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
-    state = new_colony_state(ants, lattice.size, 1, 1.0, 3, 0)
+    state = new_colony_state(spec, ants, 1.0, 3)
     walk_colony(spec, state)
     counts = np.bincount(state.moves[:, 0], minlength=8)
     # η_d = 1 / (1 + max(0, d_ij + ‖j − D‖ − ‖i − D‖) / u), ‖i − D‖ = √13 from (1.5, 1.5)
@@ -381,12 +384,19 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 
 
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
-    from uavplan.planners.aco import _ant_bytes
-    from uavplan.planners.kernels import new_colony_state
+    from uavplan.grid import goal_distance_field
+    from uavplan.planners.aco import ACOAPF, _ant_bytes, _walk_spec
 
     def per_ant(state) -> int:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
                    and a.ndim >= 1 and a.shape[0] == 7)
 
-    state = new_colony_state(7, 1000, 300, 1.0, seed=1, threats=4)
-    assert per_ant(state) == _ant_bytes(7, 300, 4)
+    scenario = _crowded_scenario()
+    planner = ACOAPF(max_steps=300)
+    lattice = build_lattice(scenario, "aligned")
+    spec = _walk_spec(planner.setup(scenario, lattice, goal_distance_field(lattice)), scenario,
+                      planner.params)
+    state = new_colony_state(spec, 7, 1.0, seed=1)
+    threats, classes = len(scenario.mobile_threats), len(spec.class_dt)
+    assert threats > 0 and classes == 2
+    assert per_ant(state) == _ant_bytes(7, 300, threats, 8, classes)

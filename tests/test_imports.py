@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import pkgutil
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -81,3 +82,17 @@ def test_each_module_imports_alone() -> None:
               "        del sys.modules[m]\n"
               "    importlib.import_module(name)\n")
     subprocess.run([sys.executable, "-c", script, *names], check=True, timeout=300)
+
+
+#: Code that hard-wires the 2-D lattice's 8 moves instead of reading the move table
+#: (``grid.OFFSETS``, ``grid.OPPOSITE``, a lattice's ``neighbors.shape[1]``); threats.py's 8 is
+#: its parameter columns.
+_MOVE_LITERALS = re.compile(r"range\(8\)|\(\w+, 8\)|np\.full\(8\b|\bd \+ 4\b|\bd & 1\b|\+ 8 >")
+
+
+def test_no_literal_move_count_outside_the_move_tables() -> None:
+    offenders = [f"{path.relative_to(PACKAGE)}:{number}: {line.strip()}"
+                 for path in PACKAGE.rglob("*.py") if path.name != "threats.py"
+                 for number, line in enumerate(path.read_text().splitlines(), 1)
+                 if _MOVE_LITERALS.search(line)]
+    assert not offenders

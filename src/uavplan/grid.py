@@ -22,19 +22,22 @@ from uavplan.geometry import AlignedFrame
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario, ScenarioError
 
-__all__ = ["GRID_MARGIN", "NODE_BYTES", "OFFSETS", "Lattice", "LatticeTooLargeError",
+__all__ = ["GRID_MARGIN", "NODE_BYTES", "OFFSETS", "OPPOSITE", "Lattice", "LatticeTooLargeError",
            "build_lattice", "goal_distance_field", "lattice_step_times", "memory_budget"]
 
 #: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
 OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
                    dtype=np.int64)
+#: OPPOSITE[d]: the move that undoes move d (the lattice's neighbour table is symmetric).
+OPPOSITE = np.array([np.flatnonzero((OFFSETS + offset == 0).all(axis=1))[0] for offset in OFFSETS],
+                    dtype=np.int64)
 _DIRECTION_OF_CODE = np.full(9, -1, dtype=np.int64)
-_DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(8)
+_DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(len(OFFSETS))
 #: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
 GRID_MARGIN = 1e-9
 #: The memory model of a lattice planner, bytes per lattice node (measured against peak RSS
 #: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
-#: the lattice it keeps — neighbours 8 × int64, position 2 × float64, free flag — ...
+#: the lattice it keeps — a neighbour per move (8 × int64), position 2 × float64, free flag — ...
 LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
 #: ... plus the colony's working set at its peak, when it holds together its pheromone and its
 #: table of static heuristic values (8 × float64 each), one int64 tabu stamp per node for each
@@ -66,8 +69,8 @@ class Lattice:
     ncols, nrows : lattice shape; node ``k`` is (col, row) = (k % ncols, k // ncols)
     xy : (n, 2) node positions in the original map frame
     free : (n,) node is free
-    neighbors : (n, 8) int64, target node of each move of OFFSETS, −1 when not allowed
-    step_length : (8,) length of each move
+    neighbors : (n, moves) int64, target node of each move of OFFSETS, −1 when not allowed
+    step_length : (moves,) length of each move
     start_node, goal_node : lattice nodes the path starts and ends at (−1 when none is usable)
     start, goal : S and D; a path is S, [connector], nodes..., [connector], D
     """
@@ -189,15 +192,17 @@ def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,
                     obstacles: StaticObstacles) -> np.ndarray:
     """Allowed moves: both nodes free and the straight move clears every obstacle.
 
-    Built in blocks of rows so that the temporaries stay small beside the table itself.
+    Built in blocks of rows so that the temporaries stay small beside the table itself; each
+    move and its :data:`OPPOSITE` are filled from one test.
     """
     n = ncols * nrows
-    neighbors = np.full((n, 8), -1, dtype=np.int64)
+    neighbors = np.full((n, len(OFFSETS)), -1, dtype=np.int64)
+    forward = [d for d in range(len(OFFSETS)) if d < OPPOSITE[d]]
     block = max(1, _BLOCK_NODES // ncols) * ncols
     for first in range(0, n, block):
         nodes = np.arange(first, min(n, first + block))
         col, row = nodes % ncols, nodes // ncols
-        for d in range(4):
+        for d in forward:
             dc, dr = OFFSETS[d]
             target_col, target_row = col + dc, row + dr
             inside = ((target_col >= 0) & (target_col < ncols) & (target_row >= 0)
@@ -209,7 +214,7 @@ def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,
             source, target = source[ok], target[ok]
             ok = obstacles.segments_free(xy[source], xy[target], margin=GRID_MARGIN)
             neighbors[source[ok], d] = target[ok]
-            neighbors[target[ok], d + 4] = source[ok]
+            neighbors[target[ok], OPPOSITE[d]] = source[ok]
     return neighbors
 
 
@@ -265,10 +270,10 @@ def build_lattice(scenario: Scenario, frame: Frame | None = None) -> Lattice:
 
 
 def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
-    """Duration of each of the 8 moves: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
+    """Duration of each move: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
     speed = scenario.uav.speed
     if scenario.time_model == "step":
-        return np.full(8, lattice.spacing / speed)
+        return np.full(len(lattice.step_length), lattice.spacing / speed)
     return lattice.step_length / speed
 
 

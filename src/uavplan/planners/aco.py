@@ -45,6 +45,7 @@ from uavplan.planners.kernels import (
     WalkSpec,
     build_threat_index,
     heuristic_table,
+    move_classes,
     new_colony_state,
     run_iterations,
 )
@@ -167,18 +168,21 @@ def _resolve_frame(params: ACOParams, default: str, scenario: Scenario) -> str:
     return scenario.grid.frame if params.frame == "scenario" else params.frame
 
 
-def _ant_bytes(ants: int, max_steps: int, threats: int) -> int:
+def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
     """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step) and
-    threatened flags (1 byte per step), its move weights (8 float64), threat work space (8
-    numbers per mobile threat), random state and counters."""
-    return ants * (17 * (max_steps + 1) + 64 * threats + 112)
+    threatened flags (1 byte per step), its move weights (a float64 per move), threat work
+    space (3 float64 per class of moves and 2 int64 per mobile threat), random state and
+    counters (6 numbers)."""
+    return ants * (17 * (max_steps + 1) + (24 * classes + 16) * threats + 8 * moves + 48)
 
 
-def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: int,
-                      threats: int) -> None:
+def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec) -> None:
     """Refuse, before allocating, ants × max_steps that would not fit beside the lattice in
     :func:`~uavplan.grid.memory_budget`."""
-    need = _ant_bytes(params.ants, max_steps, threats) + nodes * NODE_BYTES
+    nodes, moves = spec.neighbors.shape
+    max_steps = spec.max_steps
+    need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
+                       spec.class_dt.shape[0]) + nodes * NODE_BYTES)
     budget = memory_budget()
     if need > budget:
         raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
@@ -198,8 +202,9 @@ def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> Wal
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
     spec = WalkSpec(
-        lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt, setup.node_cost,
-        np.zeros((0, 8)), setup.move_weight, setup.lambda_t, _EPS,
+        lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt,
+        *move_classes(setup.step_dt), setup.node_cost,
+        np.zeros((0, lattice.neighbors.shape[1])), setup.move_weight, setup.lambda_t, _EPS,
         lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
         scenario.start_time, setup.t_start, setup.t_goal, max_steps,
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
@@ -294,10 +299,8 @@ class _Colony:
         p = self.params
         lattice = setup.lattice
         spec = _walk_spec(setup, scenario, p)
-        _check_ant_memory(self.name, p, spec.max_steps, lattice.size,
-                          len(scenario.mobile_threats))
-        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed,
-                                 len(scenario.mobile_threats))
+        _check_ant_memory(self.name, p, spec)
+        state = new_colony_state(spec, p.ants, p.tau0, seed)
         warm = warm_start.pheromone if warm_start is not None else None
         if isinstance(warm, PheromoneMap):
             state.tau[:] = transfer_pheromone(warm, lattice, p.tau0)

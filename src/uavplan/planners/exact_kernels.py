@@ -140,7 +140,7 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
         expanded += 1
         if node == goal:
             break
-        for d in range(8):
+        for d in range(neighbors.shape[1]):
             j = neighbors[node, d]
             if j < 0 or closed[j]:
                 continue
@@ -279,7 +279,8 @@ def grow_space_time_state(state: SpaceTimeState, spec: SpaceTimeSpec) -> SpaceTi
     heap entries, whichever :func:`space_time_chunk` found short; the table is rebuilt."""
     stored, heap_size = int(state.counters[STORED]), int(state.counters[HEAP_SIZE])
     capacity, heap_capacity = state.key.shape[0], state.heap_f.shape[0]
-    if stored + 8 > capacity:
+    moves = spec.neighbors.shape[1]
+    if stored + moves > capacity:
         capacity = min(2 * capacity, spec.max_states)
         key = resized(state.key, capacity, stored)
         state = state._replace(key=key, g=resized(state.g, capacity, stored),
@@ -287,7 +288,7 @@ def grow_space_time_state(state: SpaceTimeState, spec: SpaceTimeSpec) -> SpaceTi
                                parent=resized(state.parent, capacity, stored),
                                closed=resized(state.closed, capacity, stored),
                                table=_rebuilt_table(key, stored, _table_slots(capacity)))
-    if heap_size + 9 > heap_capacity:
+    if heap_size + moves + 1 > heap_capacity:
         heap_capacity *= 2
         state = state._replace(heap_f=resized(state.heap_f, heap_capacity, heap_size),
                                heap_tie=resized(state.heap_tie, heap_capacity, heap_size),
@@ -422,7 +423,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     knot_start = st.near_knot_start[:near + 1]
     knots = st.near_knots[:knot_start[near]]
     near_params = st.near_params[:near]
-    for d in range(8):
+    for d in range(spec.neighbors.shape[1]):
         j = spec.neighbors[node, d]
         if j < 0 or not np.isfinite(spec.cost_to_go[j]):
             continue
@@ -484,9 +485,10 @@ def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> in
             c[INCUMBENT] = -1 - item
             st.incumbent[0] = st.heap_f[0]
             return FOUND
-        if c[STORED] + 8 > spec.max_states:
+        moves = spec.neighbors.shape[1]
+        if c[STORED] + moves > spec.max_states:
             return STATE_LIMIT
-        if c[STORED] + 8 > st.key.shape[0] or c[HEAP_SIZE] + 9 > st.heap_f.shape[0]:
+        if c[STORED] + moves > st.key.shape[0] or c[HEAP_SIZE] + moves + 1 > st.heap_f.shape[0]:
             return FULL
         _pop(st)
         _expand(spec, st, item)

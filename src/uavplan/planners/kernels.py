@@ -44,6 +44,7 @@ __all__ = [
     "build_threat_index",
     "deposit",
     "heuristic_table",
+    "move_classes",
     "new_colony_state",
     "run_iterations",
     "uniform",
@@ -87,13 +88,17 @@ class ThreatIndex(NamedTuple):
 class WalkSpec(NamedTuple):
     """What the kernels read, fixed for one run: lattice, heuristic, clocks, threats, rules,
     and the fields of the run's :class:`ThreatIndex` (flat: numba's parallel loops take no
-    nested tuples). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
+    nested tuples). Moves are columns of ``neighbors``, as many as the lattice's move table
+    has; moves of one *class* take the same time, ``class_dt[move_class[d]]`` = ``step_dt[d]``
+    (:func:`move_classes`). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
     field (:func:`heuristic_table`)."""
 
     neighbors: np.ndarray
     xy: np.ndarray
     step_len: np.ndarray
     step_dt: np.ndarray
+    move_class: np.ndarray
+    class_dt: np.ndarray
     node_cost: np.ndarray
     static_eta: np.ndarray
     move_weight: float
@@ -169,16 +174,25 @@ class ColonyState(NamedTuple):
     counters: np.ndarray
 
 
-def new_colony_state(ants: int, nodes: int, max_steps: int, tau0: float, seed: int | None,
-                     threats: int = 0) -> ColonyState:
-    """Fresh run state: τ = τ0, one SplitMix64 state per ant from the run's SeedSequence."""
+def move_classes(step_dt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(move_class, class_dt) of :class:`WalkSpec`: the moves grouped by duration, so that a
+    step places the threats once per class of moves, at the middle of each."""
+    class_dt, move_class = np.unique(step_dt, return_inverse=True)
+    return move_class.astype(np.int64), class_dt
+
+
+def new_colony_state(spec: WalkSpec, ants: int, tau0: float, seed: int | None) -> ColonyState:
+    """Fresh run state for ``spec``: τ = τ0, one SplitMix64 state per ant from the run's
+    SeedSequence."""
     rng = np.random.default_rng(np.random.SeedSequence(seed))
+    nodes, moves = spec.neighbors.shape
+    max_steps, threats = spec.max_steps, spec.threat_params.shape[0]
     return ColonyState(
-        tau=np.full((nodes, 8), tau0),
+        tau=np.full((nodes, moves), tau0),
         seeds=rng.integers(0, 2**64, size=ants, dtype=np.uint64),
         visited=np.zeros((numba.config.NUMBA_NUM_THREADS, nodes), dtype=np.int64),
-        scratch=np.zeros((ants, 8)),
-        threat_scratch=np.zeros((ants, 2, threats, 3)),
+        scratch=np.zeros((ants, moves)),
+        threat_scratch=np.zeros((ants, spec.class_dt.shape[0], threats, 3)),
         near=np.zeros((ants, threats), dtype=np.int64),
         reached=np.zeros((ants, threats), dtype=np.int64),
         threatened=np.zeros((ants, max_steps + 1), dtype=np.bool_),
@@ -443,9 +457,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
     c_mob(mid_ij, t_mid), read from ``spec.static_eta`` wherever the mobile field at the
     move's middle is 0 (the same number, computed once per run).
     Of the threats the :class:`ThreatIndex` lists for this node and clock, only those within
-    reach (:func:`_threats_within_reach`) are placed and checked. Moves of one parity of
-    :data:`~uavplan.grid.OFFSETS` (axis, diagonal) share a duration, so the threats are placed
-    once per parity in ``threats`` (2 × n × 3 work space).
+    reach (:func:`_threats_within_reach`) are placed and checked, once per class of moves (the
+    moves of one duration) at the middle of its moves, in ``threats`` (classes × n × 3).
     """
     xy, step_len, step_dt = spec.xy, spec.step_len, spec.step_dt
     lo, hi = _threat_cell(cur, clock, spec)
@@ -453,12 +466,12 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
     if hi > lo:
         cores, count = _threats_within_reach(cur, clock, lo, hi, near, reached, spec)
     field = spec.lambda_t > 0.0 and count > 0
-    if field:  # threats at the middle of an axis (0) and a diagonal (1) move
-        for parity in range(2):
-            threat_states_at(clock + 0.5 * step_dt[parity], reached, count, spec.knot_start,
-                             spec.knots, spec.threat_params, threats[parity])
+    if field:
+        for c in range(spec.class_dt.shape[0]):
+            threat_states_at(clock + 0.5 * spec.class_dt[c], reached, count, spec.knot_start,
+                             spec.knots, spec.threat_params, threats[c])
     total = 0.0
-    for d in range(8):
+    for d in range(weights.shape[0]):
         weights[d] = 0.0
         j = spec.neighbors[cur, d]
         if j < 0 or visited[j] == stamp:
@@ -469,7 +482,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         eta_b = spec.static_eta[cur, d]
         if field:
             fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
-                                       0.5 * (xy[cur, 1] + xy[j, 1]), threats[d & 1], reached,
+                                       0.5 * (xy[cur, 1] + xy[j, 1]),
+                                       threats[spec.move_class[d]], reached,
                                        count, spec.threat_params)
             if fx != 0.0 or fy != 0.0:
                 eta_b = _move_eta(cur, d, j, spec.lambda_t * step_len[d]
@@ -486,7 +500,7 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
     """Draw a move with probability weights[d] / total (eq. 11)."""
     r = uniform(state) * total
     chosen = -1
-    for d in range(8):
+    for d in range(weights.shape[0]):
         if weights[d] > 0.0:
             chosen = d
             r -= weights[d]
