@@ -15,16 +15,9 @@ import numpy as np
 from numba import njit
 
 from uavplan.geometry import polyline_lengths, turn_angles
-from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
-from uavplan.threats import (
-    P_CORE,
-    P_WEIGHT,
-    ThreatTable,
-    segment_min_distance,
-    threat_position,
-    threat_radius,
-)
+from uavplan.threats import P_CORE, P_WEIGHT, threat_position, threat_radius
+from uavplan.world import World, as_world
 
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
            "path_times", "subpath_threat_cost", "subpath_threat_costs", "subpath_threat_term"]
@@ -109,31 +102,12 @@ def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
     return out
 
 
-@njit(cache=True)
-def _mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
-                      knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Per segment: the least (distance to a core − core_radius − uav.radius) over the
-    threats, and the first threat whose core it enters (else the nearest; −1 without
-    threats). Memory linear in the segments, whatever the number of threats."""
-    gap = np.full(points.shape[0] - 1, np.inf)
-    which = np.full(points.shape[0] - 1, -1, dtype=np.int64)
-    for i in range(points.shape[0] - 1):
-        for k in range(params.shape[0]):
-            d = segment_min_distance(points[i, 0], points[i, 1], times[i], points[i + 1, 0],
-                                     points[i + 1, 1], times[i + 1], k, knot_start, knots, params)
-            clearance = d - params[k, P_CORE] - margin
-            if clearance < gap[i] and not gap[i] < 0:
-                which[i] = k
-            gap[i] = min(gap[i], clearance)
-    return gap, which
-
-
-def subpath_threat_costs(scenario: Scenario, waypoints: np.ndarray,
+def subpath_threat_costs(problem: Scenario | World, waypoints: np.ndarray,
                          times: np.ndarray | None = None) -> np.ndarray:
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
-    points, stamps = _check_path(scenario, waypoints, times)
-    return _threat_costs(points, stamps, *ThreatTable.from_scenario(scenario).arrays())
+    world = as_world(problem)
+    points, stamps = _check_path(world.scenario, waypoints, times)
+    return _threat_costs(points, stamps, *world.threats.arrays())
 
 
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
@@ -198,16 +172,15 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
                     "disagree with the UAV's speed", float(stamps[i + 1]))
 
 
-def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndarray,
+def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
                      touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
                      times: np.ndarray) -> str | None:
+    scenario = world.scenario
     if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
     if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
         return f"the path does not end at the goal {list(scenario.goal)}"
-    b = scenario.bounds
-    outside = ((points[:, 0] < b.xmin - 1e-9) | (points[:, 0] > b.xmax + 1e-9)
-               | (points[:, 1] < b.ymin - 1e-9) | (points[:, 1] > b.ymax + 1e-9))
+    outside = world.outside_map(points)
     candidates = []
     if outside.any():
         i = int(np.argmax(outside))
@@ -229,9 +202,12 @@ def _first_violation(scenario: Scenario, points: np.ndarray, static_gap: np.ndar
     return min(candidates)[1] if candidates else None
 
 
-def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None = None
-             ) -> Metrics:
-    """Score a polyline against ``scenario`` (eqs. 6–10).
+def evaluate(problem: Scenario | World, waypoints: np.ndarray,
+             times: np.ndarray | None = None) -> Metrics:
+    """Score a polyline against a scenario or its :class:`~uavplan.world.World` (eqs. 6–10).
+
+    Given a World, its threat table and static obstacles are used as they are (a planner
+    scoring many candidates builds them once); given a Scenario, they are built for this call.
 
     ``times`` (one per waypoint, strictly increasing) are used when given and must agree with
     the time model (the first is ``scenario.start_time``, each subpath lasts L / v; see
@@ -246,18 +222,16 @@ def evaluate(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
     >>> round(m.length, 3), m.feasible
     (15.62, True)
     """
+    world = as_world(problem)
+    scenario = world.scenario
     points, stamps = _check_path(scenario, waypoints, times)
     lengths = polyline_lengths(points)
-    table = ThreatTable.from_scenario(scenario)
-    obstacles = StaticObstacles.from_scenario(scenario)
-    threat = float(_threat_costs(points, stamps, *table.arrays()).sum())
+    threat = float(_threat_costs(points, stamps, *world.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
-    static_gap = np.minimum(obstacles.segment_circle_clearance(points[:-1], points[1:]),
-                            obstacles.segment_polygon_clearance(points[:-1], points[1:]))
-    blocked = obstacles.segments_touch_blocked(points[:-1], points[1:])
-    mobile = _mobile_clearance(points, stamps, scenario.uav.radius, *table.arrays())
+    static_gap, blocked = world.static_clearance(points)
+    mobile = world.mobile_clearance(points, stamps)
     turns = np.degrees(turn_angles(points))
-    violation = _first_violation(scenario, points, static_gap, blocked, mobile, stamps)
+    violation = _first_violation(world, points, static_gap, blocked, mobile, stamps)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,

@@ -226,8 +226,10 @@ def _connect(point: np.ndarray, xy: np.ndarray, free: np.ndarray,
     return int(order[np.argmax(ok)]) if ok.any() else -1
 
 
-def build_lattice(scenario: Scenario, frame: Frame | None = None) -> Lattice:
-    """Build the lattice of ``scenario`` on ``frame`` (default: the scenario's grid.frame).
+def build_lattice(scenario: Scenario, frame: Frame | None = None,
+                  obstacles: StaticObstacles | None = None) -> Lattice:
+    """Build the lattice of ``scenario`` on ``frame`` (default: the scenario's grid.frame),
+    testing nodes and moves against ``obstacles`` (default: the scenario's, built here).
 
     Occupancy-grid scenarios always use the map frame with h = cell_size (MODEL.md §3).
 
@@ -241,7 +243,8 @@ def build_lattice(scenario: Scenario, frame: Frame | None = None) -> Lattice:
     frame = frame or scenario.grid.frame
     if scenario.occupancy is not None:
         frame = "map"
-    obstacles = StaticObstacles.from_scenario(scenario)
+    if obstacles is None:
+        obstacles = StaticObstacles.from_scenario(scenario)
     start = np.asarray(scenario.start, dtype=float)
     goal = np.asarray(scenario.goal, dtype=float)
     if frame == "aligned":

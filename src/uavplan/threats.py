@@ -27,6 +27,7 @@ __all__ = [
     "P_WEIGHT",
     "ThreatTable",
     "first_core_entered",
+    "mobile_clearance",
     "origin_segment_distance",
     "segment_min_distance",
     "threat_position",
@@ -182,6 +183,26 @@ def first_core_entered(x0: float, y0: float, t0: float, x1: float, y1: float, t1
                                 params) <= limit + margin:
             return k
     return -1
+
+
+@njit(cache=True)
+def mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
+                     knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment: the least (distance to a core − core_radius − uav.radius) over the
+    threats, and the first threat whose core it enters (else the nearest; −1 without
+    threats). Memory linear in the segments, whatever the number of threats."""
+    gap = np.full(points.shape[0] - 1, np.inf)
+    which = np.full(points.shape[0] - 1, -1, dtype=np.int64)
+    for i in range(points.shape[0] - 1):
+        for k in range(params.shape[0]):
+            d = segment_min_distance(points[i, 0], points[i, 1], times[i], points[i + 1, 0],
+                                     points[i + 1, 1], times[i + 1], k, knot_start, knots, params)
+            clearance = d - params[k, P_CORE] - margin
+            if clearance < gap[i] and not gap[i] < 0:
+                which[i] = k
+            gap[i] = min(gap[i], clearance)
+    return gap, which
 
 
 @njit(cache=True)
