@@ -153,10 +153,10 @@ def compiled_rows(name: str, scenario, iterations: int, py_rate: float) -> list[
         planner = get_planner(name, iterations=iterations, threads=threads, snapshots=(),
                               **extra)
         stats = planner.plan(scenario, seed=1).stats
-        rate = stats["ant_steps"] / stats["search_time_s"]
-        whole = stats["ant_steps"] / stats["search_cpu_s"]
+        rate = stats.extras["ant_steps"] / stats.search_time_s
+        whole = stats.extras["ant_steps"] / stats.extras["search_cpu_s"]
         rows.append((scenario.name, name, setting, threads, rate, whole, py_rate,
-                     whole / py_rate, stats["plan_time_s"], stats["ant_steps"]))
+                     whole / py_rate, stats.plan_time_s, stats.extras["ant_steps"]))
     return rows
 
 

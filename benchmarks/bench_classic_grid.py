@@ -73,8 +73,8 @@ def main() -> None:
             planner = get_planner("aco", ants=50, iterations=100, **extra)
             results = [planner.plan(scenario, seed=s) for s in range(args.seeds)]
             lengths = np.array([r.metrics.length for r in results])
-            rate = (sum(r.stats["ant_steps"] for r in results)
-                    / sum(r.stats["search_time_s"] for r in results))
+            rate = (sum(r.stats.extras["ant_steps"] for r in results)
+                    / sum(r.stats.search_time_s for r in results))
             at_opt = int((lengths <= exact + 1e-6).sum())
             lines.append(f"| {label} | {lengths.min():.2f} / {np.median(lengths):.2f} / "
                          f"{lengths.max():.2f} | {100 * (np.median(lengths) / exact - 1):.2f}% "

@@ -98,15 +98,15 @@ def run_case(scenario: Scenario, floor: float | None, planner: str, setting: str
         result = get_planner(planner, snapshots=(), **SETTINGS[setting]).plan(scenario,
                                                                                seed=seed)
         stats = result.stats
-        row.times.append(stats["plan_time_s"])
-        if stats.get("search_time_s"):
-            row.rates.append(stats["ant_steps"] / stats["search_time_s"])
+        row.times.append(stats.plan_time_s)
+        if stats.search_time_s:
+            row.rates.append(stats.extras["ant_steps"] / stats.search_time_s)
         if result.ok and result.metrics.feasible:
             row.successes += 1
             if floor is not None:
                 row.gaps.append(100 * (result.metrics.total_cost / floor - 1))
         print(scenario.name, planner, setting, seed, result.status.value,
-              f"{stats['plan_time_s']:.1f} s", flush=True)
+              f"{stats.plan_time_s:.1f} s", flush=True)
     return row
 
 
@@ -145,8 +145,8 @@ def grid_rows(scenarios: list[Scenario], seeds: int) -> list[list[str]]:
             for seed in range(seeds):
                 result = get_planner("aco", snapshots=(), **SETTINGS[setting]).plan(
                     scenario, seed=seed)
-                row.times.append(result.stats["plan_time_s"])
-                row.rates.append(result.stats["ant_steps"] / result.stats["search_time_s"])
+                row.times.append(result.stats.plan_time_s)
+                row.rates.append(result.stats.extras["ant_steps"] / result.stats.search_time_s)
                 if result.ok:
                     row.successes += 1
                     row.gaps.append(100 * (result.metrics.length / shortest - 1))
@@ -184,7 +184,7 @@ def choices(seeds: int) -> None:
             for seed in range(seeds):
                 result = get_planner("aco-apf", snapshots=(), **setting).plan(scenario,
                                                                                seed=seed)
-                times.append(result.stats["plan_time_s"])
+                times.append(result.stats.plan_time_s)
                 if result.ok:
                     ok += 1
                     gaps.append(100 * (result.metrics.total_cost / floors[scenario.name] - 1))

@@ -41,7 +41,7 @@ def main() -> None:
     ]
     scenarios = [load_scenario(bundled_scenario(name)) for name in bundled_scenarios()]
     for scenario in scenarios + scale_suite(ROOT / "data" / "movingai"):
-        h = get_planner("astar").plan(scenario).stats["spacing"] / scenario.uav.speed
+        h = get_planner("astar").plan(scenario).stats.spacing / scenario.uav.speed
         costs = []
         default = None
         for fraction in FRACTIONS:
@@ -51,8 +51,8 @@ def main() -> None:
                 default = result
         spread = max(costs) - min(costs)
         lines.append(f"| {scenario.name} | " + " | ".join(f"{c:.4f}" for c in costs)
-                     + f" | {spread:.2e} | {default.stats['plan_time_s']:.2f} | "
-                       f"{default.stats['stored_states']:,} | {os.getloadavg()[0]:.2f} |")
+                     + f" | {spread:.2e} | {default.stats.plan_time_s:.2f} | "
+                       f"{default.stats.extras['stored_states']:,} | {os.getloadavg()[0]:.2f} |")
         print(lines[-1], flush=True)
     RESULTS.write_text("\n".join(lines) + "\n")
 

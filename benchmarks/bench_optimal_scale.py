@@ -72,9 +72,9 @@ def child(file: str, mode: str) -> None:
     started = time.perf_counter()
     if mode == "sparse":
         result = get_planner("optimal").plan(scenario, time_limit=TIME_LIMIT)
-        row = {"status": result.status.value, "exact": result.stats.get("exact"),
+        row = {"status": result.status.value, "exact": result.stats.extras.get("exact"),
                "total_cost": result.metrics.total_cost if result.metrics else None,
-               "stats": result.stats}
+               "stats": result.stats.to_dict()}
     else:
         sys.path.insert(0, str(ROOT / "tests"))
         from dense_optimal import dense_optimum

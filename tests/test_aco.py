@@ -156,10 +156,10 @@ def test_result_contract(name) -> None:
     assert all(b2 <= b1 + 1e-12 for b1, b2 in itertools.pairwise(best))
     assert len(result.history["success_rate"]) == 60
     assert set(result.snapshots) == {10, 50}
-    assert result.stats["ant_steps"] > 0 and result.stats["iterations"] == 60
+    assert result.stats.extras["ant_steps"] > 0 and result.stats.iterations == 60
     stats = result.stats  # load/compile time apart from setup and search
-    assert stats["compile_time_s"] >= 0 and stats["search_cpu_s"] > 0
-    assert stats["plan_time_s"] >= stats["setup_time_s"] + stats["search_time_s"]
+    assert stats.compile_time_s >= 0 and stats.extras["search_cpu_s"] > 0
+    assert stats.plan_time_s >= stats.setup_time_s + stats.search_time_s
     assert result.seed == 2 and result.params["ants"] == 20
     straight = evaluate(scenario, [scenario.start, scenario.goal])
     assert result.metrics.length >= straight.length - 1e-9
@@ -215,15 +215,15 @@ def test_cancel_returns_the_best_path_so_far() -> None:
 
     result = get_planner("aco-apf", ants=10).plan(scenario, seed=1, callback=interrupt)
     assert result.status is Status.CANCELLED and result.metrics.feasible
-    assert result.stats["iterations"] == 5
+    assert result.stats.iterations == 5
 
 
 def test_time_limit_and_stagnation_stop_the_run() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
     timed = get_planner("aco", ants=10, iterations=10**6).plan(scenario, seed=1, time_limit=0.3)
-    assert timed.stats["termination"] == "time_limit" and timed.ok
+    assert timed.stats.termination == "time_limit" and timed.ok
     flat = get_planner("aco", ants=10, iterations=10**6, stagnation=15).plan(scenario, seed=1)
-    assert flat.stats["termination"] == "stagnation" and flat.ok
+    assert flat.stats.termination == "stagnation" and flat.ok
 
 
 def test_mobile_cores_are_never_entered() -> None:
@@ -279,7 +279,7 @@ def test_the_threat_index_never_changes_a_walk(name, settings) -> None:
     assert runs[0].ok
     assert runs[0].to_dict()["path"] == runs[1].to_dict()["path"]
     assert runs[0].history == runs[1].history
-    assert runs[0].stats["ant_steps"] == runs[1].stats["ant_steps"]
+    assert runs[0].stats.extras["ant_steps"] == runs[1].stats.extras["ant_steps"]
 
 
 def test_the_threat_index_lists_every_threat_within_reach() -> None:

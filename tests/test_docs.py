@@ -61,8 +61,8 @@ def documented_commands() -> list[str]:
     return commands
 
 
-#: The budget of the waypoint-encoding planners, when a compare lists one.
-WAYPOINT_BUDGET = "--set generations=3 --set pop_size=6"
+#: The population of the waypoint-encoding planners, when a compare lists one.
+WAYPOINT_BUDGET = "--set pop_size=6"
 
 
 def _with_budget(command: str) -> str:

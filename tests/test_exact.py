@@ -11,7 +11,7 @@ from hypothesis import assume, given, settings
 
 from conftest import MOVINGAI, make_scenario, random_scenarios
 from dense_optimal import dense_optimum
-from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
+from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario, world
 from uavplan.evaluate import evaluate
 from uavplan.generate import generate_scenario
 from uavplan.grid import build_lattice, lattice_step_times
@@ -103,8 +103,8 @@ def test_optimal_equals_brute_force_on_tiny_grids(frame, time_model, fuel_weight
     assert result.ok and math.isfinite(truth)
     assert result.metrics.total_cost == pytest.approx(truth, rel=1e-9)
     assert dense == pytest.approx(truth, rel=1e-9)
-    assert result.stats["search_cost"] == pytest.approx(result.metrics.total_cost, rel=1e-9)
-    assert result.stats["bound"] == result.stats["search_cost"]
+    assert result.stats.extras["search_cost"] == pytest.approx(result.metrics.total_cost, rel=1e-9)
+    assert result.stats.extras["bound"] == result.stats.extras["search_cost"]
 
 
 @pytest.mark.parametrize("frame", ["aligned", "map"])
@@ -116,7 +116,7 @@ def test_optimal_equals_the_dense_search_on_the_bundled_scenarios(name, frame) -
     assert result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
     # it stores under 1 % of the time-expanded lattice the dense search allocates
     problem = get_planner("optimal", frame=frame).problem(scenario)
-    assert 100 * result.stats["stored_states"] < problem.lattice.size * problem.spec.buckets
+    assert 100 * result.stats.extras["stored_states"] < problem.lattice.size * problem.spec.buckets
 
 
 @settings(max_examples=20, deadline=None, derandomize=True)
@@ -167,7 +167,7 @@ def test_growing_storage_keeps_the_optimum(monkeypatch) -> None:
     monkeypatch.setattr(exact, "_INITIAL_STATES", 16)
     grown = get_planner("optimal").plan(scenario)
     assert grown.metrics.total_cost == expected.metrics.total_cost
-    assert grown.stats["stored_states"] == expected.stats["stored_states"] > 16
+    assert grown.stats.extras["stored_states"] == expected.stats.extras["stored_states"] > 16
 
 
 def test_optimal_is_a_floor_for_the_colony_planners() -> None:
@@ -204,7 +204,7 @@ def test_statuses_of_the_exact_planners() -> None:
 def _lower_bound_checks(result: Result, optimum: float, shortest: float) -> None:
     """A stopped search's bound lies between w_F × the shortest path (w_F = 1 here) and the
     optimum, and the message states it."""
-    bound = result.stats["bound"]
+    bound = result.stats.extras["bound"]
     assert shortest - 1e-9 <= bound <= optimum + 1e-9
     assert f"{bound:.6g}" in result.message
 
@@ -213,32 +213,33 @@ def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     full = get_planner("optimal").plan(scenario)
     shortest = get_planner("astar").plan(scenario).metrics.length
-    assert full.stats["stored_states"] > 1000 and full.stats["expanded"] > exact._FIRST_CHUNK
+    extras = full.stats.extras
+    assert extras["stored_states"] > 1000 and extras["expanded"] > exact._FIRST_CHUNK
 
     capped = get_planner("optimal", max_states=1000).plan(scenario)
     assert capped.status is Status.MEMORY_LIMIT and "max_states" in capped.message
-    assert capped.stats["stored_states"] <= 1000
+    assert capped.stats.extras["stored_states"] <= 1000
     _lower_bound_checks(capped, full.metrics.total_cost, shortest)
 
     timed = get_planner("optimal").plan(scenario, time_limit=1e-9)  # spent on setup
     assert timed.status is Status.TIMEOUT and timed.path is None
     # stopped before the first expansion: the bound is the heuristic at the start
-    assert timed.stats["bound"] == pytest.approx(shortest, rel=1e-6)
+    assert timed.stats.extras["bound"] == pytest.approx(shortest, rel=1e-6)
 
     def interrupt(info) -> None:
         raise KeyboardInterrupt
 
     cancelled = get_planner("optimal").plan(scenario, callback=interrupt)
-    assert cancelled.status is Status.CANCELLED and cancelled.stats["chunks"] == 1
+    assert cancelled.status is Status.CANCELLED and cancelled.stats.extras["chunks"] == 1
     _lower_bound_checks(cancelled, full.metrics.total_cost, shortest)
-    assert cancelled.stats["bound"] > timed.stats["bound"]
+    assert cancelled.stats.extras["bound"] > timed.stats.extras["bound"]
 
 
 def test_ctrl_c_while_building_the_lattice_is_a_cancelled_result(monkeypatch) -> None:
     def interrupted(lattice):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(exact, "goal_distance_field", interrupted)
+    monkeypatch.setattr(world, "goal_distance_field", interrupted)
     result = get_planner("optimal").plan(load_scenario(bundled_scenario("paper-set1-mixed")))
     assert result.status is Status.CANCELLED and result.path is None
 
@@ -246,7 +247,7 @@ def test_ctrl_c_while_building_the_lattice_is_a_cancelled_result(monkeypatch) ->
 def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
     step = scenario.model_copy(update={"time_model": "step"})
-    assert get_planner("optimal").plan(step).stats["exact"] is True
+    assert get_planner("optimal").plan(step).stats.extras["exact"] is True
     coarse = get_planner("optimal", time_resolution=0.25).plan(scenario)
     fine = get_planner("optimal", time_resolution=0.0625).plan(scenario)
     assert fine.metrics.total_cost <= coarse.metrics.total_cost + 1e-3

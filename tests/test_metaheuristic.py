@@ -14,7 +14,7 @@ from uavplan.planners import get_planner
 from uavplan.planners.metaheuristic import Firefly, WaypointProblem
 from uavplan.smoothing import smooth_path, smooth_result
 
-FAST = {"pop_size": 16, "generations": 25, "waypoints": 8}
+FAST = {"pop_size": 16, "iterations": 25, "waypoints": 8}
 
 
 class Sphere(Problem):
@@ -65,7 +65,7 @@ def test_population_planners_on_the_bundled_scenarios(name) -> None:
             assert evaluate(scenario, result.path.waypoints, result.path.times).feasible
         else:
             assert result.status is Status.INFEASIBLE and "evaluator:" in result.message
-        assert len(result.history["best_cost"]) == FAST["generations"]
+        assert len(result.history["best_cost"]) == FAST["iterations"]
     again = get_planner(name, **FAST).plan(scenario, seed=4)
     assert again.to_dict()["path"] == result.to_dict()["path"]
 
@@ -79,7 +79,7 @@ def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
         assert smoothed.metrics.total_cost <= raw.metrics.total_cost + 1e-12
         if raw.metrics.total_turn_deg > 0:
             assert smoothed.metrics.total_turn_deg < raw.metrics.total_turn_deg
-        assert smoothed.stats["unsmoothed_total_cost"] == raw.metrics.total_cost
+        assert smoothed.stats.extras["unsmoothed_total_cost"] == raw.metrics.total_cost
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -17,6 +17,8 @@ from conftest import base_dict, random_scenarios
 from uavplan import ScenarioError, Status, evaluate
 from uavplan.cli import main
 from uavplan.planners import get_planner, planner_names
+from uavplan.planners.base import Termination
+from uavplan.result import RunStats
 from uavplan.scenario import MAX_DEPTH, MAX_VALUES, load_scenario, scenario_from_dict
 
 
@@ -161,20 +163,25 @@ def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
     scenario = scenario_from_dict(base_dict() | {"static_threats": _ring(9.0, 8.0)})
     result = get_planner("aco-apf", iterations=10**6).plan(scenario, seed=1)
     assert result.status is Status.UNREACHABLE and result.path is None
-    assert result.stats == {}  # refused before any search
+    assert result.stats == RunStats()  # refused before any search
 
 
-PLANNERS = {"aco": {"ants": 10, "iterations": 15}, "aco-apf": {"ants": 10, "iterations": 15},
-            "astar": {}, "optimal": {"max_steps": 60},
-            **{name: {"pop_size": 8, "generations": 5, "waypoints": 4}
-               for name in ("pso", "ga", "de", "fa", "cmaes")}}
+#: Parameters that keep a planner quick on random scenarios. A planner without a row runs with
+#: its defaults (an iterative one within QUICK_TERMINATION), so a newly registered planner is
+#: covered by registering alone.
+QUICK = {"aco": {"ants": 10, "iterations": 15}, "aco-apf": {"ants": 10, "iterations": 15},
+         "optimal": {"max_steps": 60},
+         **{name: {"pop_size": 8, "iterations": 5, "waypoints": 4}
+            for name in ("pso", "ga", "de", "fa", "cmaes")}}
+QUICK_TERMINATION = Termination(iterations=15)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(random_scenarios(), st.sampled_from(sorted(PLANNERS)), st.integers(0, 2**31))
+@given(random_scenarios(), st.sampled_from(planner_names()), st.integers(0, 2**31))
 def test_success_means_a_feasible_path_from_s_to_d(scenario, name, seed) -> None:
-    planner = get_planner(name, **PLANNERS[name])
-    result = planner.plan(scenario, seed=seed)
+    planner = get_planner(name, **QUICK.get(name, {}))
+    termination = QUICK_TERMINATION if planner.specs.iterative else None
+    result = planner.plan(scenario, seed=seed, termination=termination)
     if result.status is Status.SUCCESS:
         metrics = evaluate(scenario, result.path.waypoints, result.path.times)
         assert metrics.feasible and result.metrics.feasible
@@ -183,13 +190,9 @@ def test_success_means_a_feasible_path_from_s_to_d(scenario, name, seed) -> None
         assert (np.diff(result.path.times) > 0).all()
     elif result.path is not None:
         assert result.status in (Status.INFEASIBLE, Status.CANCELLED, Status.TIMEOUT)
-    again = planner.plan(scenario, seed=seed)
+    again = planner.plan(scenario, seed=seed, termination=termination)
     assert again.to_dict()["path"] == result.to_dict()["path"]
     assert again.status is result.status
-
-
-def test_every_registered_planner_is_covered() -> None:
-    assert set(planner_names()) == set(PLANNERS)
 
 
 def _moved(scenario, angle: float, shift: tuple[float, float], centre: tuple[float, float]):

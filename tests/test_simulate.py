@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from uavplan.planners import get_planner
-from uavplan.scenario import scenario_from_dict
+from uavplan.scenario import ScenarioError, scenario_from_dict
 from uavplan.simulate import simulate
 
 WORLD = {"name": "turning-threat", "map": {"xmin": 0.0, "xmax": 20.0, "ymin": 0.0, "ymax": 20.0},
@@ -55,7 +55,7 @@ def test_planning_from_a_later_start_time_equals_moving_the_threats(tmp_path) ->
     moved = {**BELIEVED, "center": [10.0, 16.0 + 0.5 * t0]}
     now = scenario_from_dict(WORLD | {"mobile_threats": [moved]})
     for name, params in (("aco-apf", {"iterations": 40}), ("optimal", {}), ("aco", {}),
-                         ("pso", {"generations": 10, "pop_size": 10})):
+                         ("pso", {"iterations": 10, "pop_size": 10})):
         a = get_planner(name, **params).plan(later, seed=2)
         b = get_planner(name, **params).plan(now, seed=2)
         assert a.metrics.total_cost == pytest.approx(b.metrics.total_cost, rel=1e-9), name
@@ -113,19 +113,25 @@ def test_warm_start_carries_the_pheromone_over() -> None:
     belief, truth = _pair()
     planner = get_planner("aco-apf", iterations=60)
     first = planner.plan(belief, seed=5)
-    same = transfer_pheromone(first.pheromone, build_lattice(belief), 1.0)
-    np.testing.assert_array_equal(same, first.pheromone.tau)  # same lattice: identity
+    same = transfer_pheromone(first.warm_state, build_lattice(belief), 1.0)
+    np.testing.assert_array_equal(same, first.warm_state.tau)  # same lattice: identity
     # from a point ahead the aligned lattice turns; an edge keeps the pheromone of the old edge
     # nearest in position and world heading
     later = belief.model_copy(update={"start": (6.0, 11.0), "start_time": 4.0})
     lattice = build_lattice(later)
-    moved = transfer_pheromone(first.pheromone, lattice, 1.0)
+    moved = transfer_pheromone(first.warm_state, lattice, 1.0)
     assert moved.shape == (lattice.size, 8) and moved.max() > 1.0 - 1e-12
-    warm = planner.plan(later, seed=5, warm_start=first)
-    assert warm.stats["warm_start"] and warm.ok
+    warm = planner.plan(later, seed=5, warm_start=first.warm_state)
+    assert warm.stats.extras["warm_start"] and warm.ok
     flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0,
                       warm_start=True)
     assert flight.status == "arrived" and flight.metrics.feasible
+
+
+def test_a_warm_start_the_planner_cannot_take_is_refused_before_the_flight() -> None:
+    belief, truth = _pair()
+    with pytest.raises(ScenarioError, match="planner astar: warm_start: not supported"):
+        simulate(belief, truth, get_planner("astar"), warm_start=True)
 
 
 @pytest.mark.parametrize(("field", "value"), [

@@ -212,8 +212,8 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
                    + (f" ({result.message})" if result.message else "") + f", seed {seed}")
         if result.metrics is not None:
             _print_metrics(result.metrics.to_dict())
-        if "plan_time_s" in result.stats:
-            click.echo(f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}")
+        if result.stats.plan_time_s is not None:
+            click.echo(f"{'plan_time_s':>22}  {result.stats.plan_time_s:.3f}")
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 

@@ -22,11 +22,14 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wai
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from uavplan import interrupts
+
+if TYPE_CHECKING:
+    from uavplan.result import RunStats
 
 __all__ = [
     "ERROR",
@@ -41,6 +44,7 @@ __all__ = [
     "paired_tests",
     "percent",
     "planner_from_settings",
+    "row_stats",
     "run_many",
     "run_one",
     "summarize",
@@ -120,6 +124,13 @@ def run_one(spec: RunSpec, time_limit: float | None = None) -> dict[str, Any]:
     row = result.to_dict()
     row["scenario_file"] = spec.scenario_file
     return row
+
+
+def row_stats(row: dict[str, Any]) -> RunStats:
+    """The typed ``stats`` of a row (a row that could not run has none set)."""
+    from uavplan.result import RunStats
+
+    return RunStats.from_dict(row.get("stats") or {})
 
 
 def default_workers() -> int:
@@ -226,8 +237,8 @@ def _optimum_specs(rows: list[dict[str, Any]], files: Sequence[str],
     frame set for the optimum holds for all of its runs."""
     specs = []
     for file in files:
-        frames = sorted({r["stats"]["frame"] for r in rows if r["scenario_file"] == file
-                         and r["stats"].get("frame")})
+        frames = sorted({frame for r in rows if r["scenario_file"] == file
+                         and (frame := row_stats(r).frame)})
         if "frame" in params or not frames:
             specs.append(RunSpec(file, "optimal", tuple(sorted(params.items()))))
         else:
@@ -238,10 +249,10 @@ def _optimum_specs(rows: list[dict[str, Any]], files: Sequence[str],
 
 def _assign_gaps(rows: list[dict[str, Any]], optima: list[dict[str, Any]]) -> None:
     """Give each row its gap to the optimum of its own scenario file and lattice frame."""
-    best = {(o["scenario_file"], o["stats"].get("frame")): o["metrics"]["total_cost"]
+    best = {(o["scenario_file"], row_stats(o).frame): o["metrics"]["total_cost"]
             for o in optima if o["status"] == "success"}
     for row in rows:
-        optimum = best.get((row["scenario_file"], row["stats"].get("frame")))
+        optimum = best.get((row["scenario_file"], row_stats(row).frame))
         row["gap_to_optimal"] = None
         if optimum is not None and row["status"] == "success":
             row["gap_to_optimal"] = gap(row["metrics"]["total_cost"], optimum)
@@ -369,14 +380,13 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[Summary]:
     groups: dict[tuple[str, str, str, str], list[dict[str, Any]]] = defaultdict(list)
     for row in rows:
         groups[(_scenario_key(row), row["planner"], _params_key(row),
-                row["stats"].get("frame", ""))].append(row)
+                row_stats(row).frame or "")].append(row)
     out = []
     for (scenario, planner, params, frame), members in groups.items():
         ok = [r for r in members if r["status"] == "success"]
         stats = {m: _mean_std([r["metrics"][m] for r in ok]) for m in METRICS}
         gaps = [r["gap_to_optimal"] for r in ok if r.get("gap_to_optimal") is not None]
-        times = [r["stats"]["plan_time_s"] for r in members
-                 if r["stats"].get("plan_time_s") is not None]
+        times = [t for r in members if (t := row_stats(r).plan_time_s) is not None]
         out.append(Summary(
             scenario_labels[scenario][0], planner, frame, len(members), len(ok),
             {m: s[0] for m, s in stats.items()}, {m: s[1] for m, s in stats.items()},

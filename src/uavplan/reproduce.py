@@ -23,6 +23,7 @@ from uavplan.experiments import (
     compare,
     paired_tests,
     percent,
+    row_stats,
     summarize,
     table_csv,
     table_markdown,
@@ -188,9 +189,9 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     if run is None:
         return
     scenario = load_scenario(run["scenario_file"])
-    frame = run["stats"]["frame"]
+    frame = row_stats(run).frame
     optimum = next((r for r in rows if r["scenario"] == scenario_name
-                    and r["planner"] == "optimal" and r["stats"].get("frame") == frame
+                    and r["planner"] == "optimal" and row_stats(r).frame == frame
                     and r["status"] == "success"), None)
     times = run["path"]["times"]
     moments = np.linspace(0.0, times[-1], 4).tolist()

@@ -6,7 +6,8 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
 from pathlib import Path as FilePath
 from typing import Any
@@ -16,8 +17,8 @@ import numpy as np
 from uavplan.evaluate import Metrics, PathError
 from uavplan.scenario import read_text
 
-__all__ = ["MAX_PATH_BYTES", "Path", "Result", "Status", "path_from_document", "read_path",
-           "write_path"]
+__all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
+           "path_from_document", "read_path", "write_path"]
 
 #: Largest path file read (about a million waypoints as text).
 MAX_PATH_BYTES = 32 * 2**20
@@ -62,6 +63,69 @@ class Path:
         """``{"waypoints": [[x, y], ...], "times": [...]}``."""
         return {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()}
 
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Path:
+        """The path of a :meth:`to_dict` mapping."""
+        return cls(np.asarray(data["waypoints"], dtype=float).reshape(-1, 2),
+                   np.asarray(data["times"], dtype=float))
+
+
+@dataclass(frozen=True)
+class RunStats:
+    """How a run went, in the fields experiments, bench and reports read (each None when the
+    planner does not measure it), plus the planner's own measures in ``extras``.
+
+    In JSON (INTERFACE.md ``stats``) it is one flat object: the fields that are set, then the
+    extras, so ``{"iterations": 400, "ants": 50, "ant_steps": ..., "plan_time_s": 0.41}``
+    reads back as ``iterations`` and ``plan_time_s`` with ``ants`` and ``ant_steps`` in
+    ``extras``.
+    """
+
+    #: Wall-clock seconds of the whole plan call (kernel compilation excluded).
+    plan_time_s: float | None = None
+    #: Seconds before the search: lattice, distance field, heuristics.
+    setup_time_s: float | None = None
+    #: Seconds of the search loop itself.
+    search_time_s: float | None = None
+    #: Seconds spent compiling or loading compiled kernels in this call.
+    compile_time_s: float | None = None
+    #: Why the search stopped: iterations, time_limit, stagnation, cancelled, or how an exact
+    #: search ended (complete, memory_limit).
+    termination: str | None = None
+    #: Iterations run (colony iterations, generations; None for the exact searches).
+    iterations: int | None = None
+    #: The lattice frame searched on (``aligned`` or ``map``).
+    frame: str | None = None
+    #: Lattice columns and rows.
+    lattice: tuple[int, int] | None = None
+    #: Lattice spacing h' in metres.
+    spacing: float | None = None
+    #: Planner-specific measures (ants, ant_steps, expanded, bound, ...), JSON values.
+    extras: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The flat JSON object: the fields that are set, then the extras."""
+        named = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "extras"}
+        if named["lattice"] is not None:
+            named["lattice"] = list(named["lattice"])
+        return {k: v for k, v in named.items() if v is not None} | dict(self.extras)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> RunStats:
+        """The stats of a flat JSON object; keys that are not fields go to ``extras``."""
+        names = {f.name for f in fields(cls)} - {"extras"}
+        named = {k: v for k, v in data.items() if k in names}
+        if named.get("lattice") is not None:
+            named["lattice"] = tuple(named["lattice"])
+        return cls(**named, extras={k: v for k, v in data.items() if k not in names})
+
+
+@dataclass(frozen=True)
+class WarmState:
+    """What a planner leaves in its Result (``Result.warm_state``) for a later run to start
+    from: opaque to everything but the planner kind that made it, and taken (``warm_start=``)
+    only by planners whose specs declare ``supports_warm_start``. Never written to JSON."""
+
 
 @dataclass(frozen=True)
 class Result:
@@ -77,9 +141,9 @@ class Result:
     message: str = ""
     history: dict[str, list[float]] = field(default_factory=dict)
     snapshots: dict[int, list[list[float]]] = field(default_factory=dict)
-    stats: dict[str, Any] = field(default_factory=dict)
-    #: A colony planner's final pheromone and lattice, to warm-start a later run (not in JSON).
-    pheromone: Any = field(default=None, repr=False, compare=False)
+    stats: RunStats = field(default_factory=RunStats)
+    #: The planner's state to warm-start a later run from (see :class:`WarmState`).
+    warm_state: WarmState | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.status is Status.SUCCESS and (self.metrics is None or not self.metrics.feasible):
@@ -103,8 +167,22 @@ class Result:
             "metrics": None if self.metrics is None else self.metrics.to_dict(),
             "history": _json_safe(self.history),
             "snapshots": {str(k): v for k, v in self.snapshots.items()},
-            "stats": _json_safe(self.stats),
+            "stats": _json_safe(self.stats.to_dict()),
         }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Result:
+        """The Result of a :meth:`to_dict` object (a ``--json`` result or a row); its
+        ``warm_state``, never written, is None."""
+        path, metrics = data.get("path"), data.get("metrics")
+        return cls(planner=data["planner"], status=Status(data["status"]),
+                   scenario=data["scenario"], seed=data.get("seed"),
+                   params=dict(data.get("params", {})),
+                   path=None if path is None else Path.from_dict(path),
+                   metrics=None if metrics is None else Metrics(**metrics),
+                   message=data.get("message", ""), history=dict(data.get("history", {})),
+                   snapshots={int(k): v for k, v in data.get("snapshots", {}).items()},
+                   stats=RunStats.from_dict(data.get("stats", {})))
 
 
 def _json_safe(value: Any) -> Any:

@@ -22,8 +22,10 @@ import numpy as np
 
 from uavplan.evaluate import Metrics, evaluate
 from uavplan.planners.base import Planner
+from uavplan.result import Result
 from uavplan.scenario import MobileThreat, Scenario, ScenarioError
 from uavplan.threats import ThreatTable, first_core_entered
+from uavplan.world import World
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -110,12 +112,17 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
 
     With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
     loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
-    where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan of a
-    colony planner with the previous plan's pheromone. ``progress(fraction)`` is told, after
-    each stretch flown, how much of the start–goal distance is behind the UAV.
+    where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan
+    with the previous plan's ``warm_state`` (a planner whose specs do not declare
+    ``supports_warm_start`` refuses it before the flight). ``progress(fraction)`` is told,
+    after each stretch flown, how much of the start–goal distance is behind the UAV.
     """
     _check_pair(belief, truth)
-    truth_table = ThreatTable.from_scenario(truth)
+    if warm_start and not planner.specs.supports_warm_start:
+        raise ScenarioError(f"planner {planner.name}", "warm_start",
+                            "not supported: this planner cannot start from an earlier run")
+    truth_world = World.from_scenario(truth)
+    truth_table = truth_world.threats
     speed = belief.uav.speed
     max_time = max_time or 20.0 * math.dist(belief.start, belief.goal) / speed + 60.0
     current = belief
@@ -125,13 +132,12 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     beliefs: list[dict[str, Any]] = []
     replans = -1
     status, message = "timeout", f"not at the goal after {max_time:g} s"
-    result = None
+    result: Result | None = None
     while stamps[-1] < max_time:
         tick = time.perf_counter()
-        if warm_start and result is not None and result.pheromone is not None:
-            result = planner.plan(current, seed=seed, warm_start=result)  # type: ignore[call-arg]
-        else:
-            result = planner.plan(current, seed=seed)
+        world = World.from_scenario(current)
+        previous = result.warm_state if warm_start and result is not None else None
+        result = planner.plan(world, seed=seed, warm_start=previous)
         plan_times.append(time.perf_counter() - tick)
         replans += 1
         beliefs.append({"t": stamps[-1], "mobile_threats": [
@@ -139,8 +145,9 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
         if result.path is None or result.metrics is None or not result.metrics.feasible:
             status, message = "stuck", f"no plan from {flown[-1].tolist()}: {result.message}"
             break
-        outcome = _fly(result.path.waypoints, result.path.times, current, truth_table, belief,
-                       sensing_range, replan_every, deviation, step, max_time, flown, stamps)
+        outcome = _fly(result.path.waypoints, result.path.times, world.threats, truth_table,
+                       belief, sensing_range, replan_every, deviation, step, max_time, flown,
+                       stamps)
         if outcome in ("arrived", "collided"):
             status = outcome
             message = "" if outcome == "arrived" else _collision_message(flown, stamps)
@@ -150,7 +157,7 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
         current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
     waypoints = np.array(flown)
     times = np.array(stamps)
-    metrics = evaluate(truth, waypoints, times) if len(waypoints) >= 2 else None
+    metrics = evaluate(truth_world, waypoints, times) if len(waypoints) >= 2 else None
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs)
 
@@ -166,7 +173,7 @@ def _collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:
     return f"entered a mobile core near {np.round(flown[-1], 3).tolist()} at t={stamps[-1]:.2f}"
 
 
-def _fly(waypoints: np.ndarray, times: np.ndarray, current: Scenario, truth: ThreatTable,
+def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: ThreatTable,
          belief: Scenario, sensing_range: float, replan_every: float, deviation: float,
          step: float, max_time: float, flown: list[np.ndarray], stamps: list[float]) -> str:
     """Fly the plan from its start, appending the waypoints passed and the point where flying
@@ -177,7 +184,6 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, current: Scenario, truth: Thr
     every ``replan_every`` seconds when it finds any departure at all (a belief that is still
     right keeps its plan).
     """
-    believed = ThreatTable.from_scenario(current)
     next_look = stamps[-1] + replan_every
     for i in range(1, len(waypoints)):
         a, b = waypoints[i - 1], waypoints[i]

@@ -15,13 +15,14 @@ from scipy.interpolate import make_splprep
 from uavplan.evaluate import Metrics, evaluate, path_times
 from uavplan.result import Path, Result
 from uavplan.scenario import Scenario
+from uavplan.world import World, as_world
 
 __all__ = ["smooth_path", "smooth_result"]
 
 
-def _score(scenario: Scenario, waypoints: np.ndarray, start_time: float) -> tuple[Path, Metrics]:
-    path = Path(waypoints, path_times(waypoints, scenario.uav.speed, start_time))
-    return path, evaluate(scenario, path.waypoints, path.times)
+def _timed(world: World, waypoints: np.ndarray, start_time: float) -> Path:
+    """``waypoints`` flown at uav.speed from ``start_time``."""
+    return Path(waypoints, path_times(waypoints, world.scenario.uav.speed, start_time))
 
 
 def _no_worse(candidate: Metrics, current: Metrics) -> bool:
@@ -29,15 +30,20 @@ def _no_worse(candidate: Metrics, current: Metrics) -> bool:
             and candidate.total_turn_deg <= current.total_turn_deg + 1e-9)
 
 
-def _shortcut(scenario: Scenario, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
+def _shortcut(world: World, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
     """Greedy shortcutting: from each kept waypoint, jump to the farthest later one whose
-    straight join keeps the whole path feasible and no worse."""
+    straight join keeps the whole path feasible and no worse. A join that is not free itself
+    (:meth:`World.motion_free <uavplan.world.World.motion_free>`) cannot make a feasible path,
+    so only the others are scored whole."""
     points = path.waypoints
     start = float(path.times[0])
     i = 0
     while i < len(points) - 2:
         for j in range(len(points) - 1, i + 1, -1):
-            candidate, scored = _score(scenario, np.vstack([points[: i + 1], points[j:]]), start)
+            candidate = _timed(world, np.vstack([points[: i + 1], points[j:]]), start)
+            if not world.motion_free(candidate.waypoints[i:i + 2], candidate.times[i:i + 2])[0]:
+                continue
+            scored = evaluate(world, candidate.waypoints, candidate.times)
             if _no_worse(scored, metrics):
                 points, path, metrics = candidate.waypoints, candidate, scored
                 break
@@ -45,7 +51,7 @@ def _shortcut(scenario: Scenario, path: Path, metrics: Metrics) -> tuple[Path, M
     return path, metrics
 
 
-def _spline(scenario: Scenario, path: Path, metrics: Metrics, samples: int
+def _spline(world: World, path: Path, metrics: Metrics, samples: int
             ) -> tuple[Path, Metrics]:
     """An interpolating-to-smoothing B-spline through the waypoints, re-sampled evenly by
     arc length; the smoothest accepted one wins."""
@@ -62,28 +68,32 @@ def _spline(scenario: Scenario, path: Path, metrics: Metrics, samples: int
             continue
         curve = np.asarray(spline(np.linspace(u[0], u[-1], samples))).T
         curve[0], curve[-1] = points[0], points[-1]
-        candidate, scored = _score(scenario, curve, start)
+        candidate = _timed(world, curve, start)
+        scored = evaluate(world, candidate.waypoints, candidate.times)
         if _no_worse(scored, metrics):
             return candidate, scored
     return path, metrics
 
 
-def smooth_path(scenario: Scenario, path: Path, samples: int = 60) -> tuple[Path, Metrics]:
+def smooth_path(problem: Scenario | World, path: Path, samples: int = 60
+                ) -> tuple[Path, Metrics]:
     """Shortcut, then spline-smooth ``path``; returns the smoothed path and its metrics. A path
     that is infeasible to begin with is returned as it is."""
-    metrics = evaluate(scenario, path.waypoints, path.times)
+    world = as_world(problem)
+    metrics = evaluate(world, path.waypoints, path.times)
     if not metrics.feasible:
         return path, metrics
-    path, metrics = _shortcut(scenario, path, metrics)
-    return _spline(scenario, path, metrics, samples)
+    path, metrics = _shortcut(world, path, metrics)
+    return _spline(world, path, metrics, samples)
 
 
-def smooth_result(scenario: Scenario, result: Result) -> Result:
+def smooth_result(problem: Scenario | World, result: Result) -> Result:
     """``result`` with its path smoothed and re-scored (a planner-independent option)."""
     if result.path is None or result.metrics is None or not result.metrics.feasible:
         return result
-    path, metrics = smooth_path(scenario, result.path)
-    stats = result.stats | {"smoothed": True,
-                            "unsmoothed_total_cost": result.metrics.total_cost,
-                            "unsmoothed_total_turn_deg": result.metrics.total_turn_deg}
-    return replace(result, path=path, metrics=metrics, stats=stats)
+    path, metrics = smooth_path(problem, result.path)
+    extras = {**result.stats.extras, "smoothed": True,
+              "unsmoothed_total_cost": result.metrics.total_cost,
+              "unsmoothed_total_turn_deg": result.metrics.total_turn_deg}
+    return replace(result, path=path, metrics=metrics, stats=replace(result.stats,
+                                                                     extras=extras))

@@ -16,23 +16,17 @@ from typing import Annotated, ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from uavplan.grid import (
-    NODE_BYTES,
-    OFFSETS,
-    Lattice,
-    build_lattice,
-    goal_distance_field,
-    lattice_step_times,
-    memory_budget,
-)
-from uavplan.obstacles import StaticObstacles
+from uavplan.grid import NODE_BYTES, OFFSETS, Frame, Lattice, memory_budget
 from uavplan.planners.base import (
     Callback,
+    FrameChoice,
     IterationInfo,
     PlannerParams,
-    Termination,
-    endpoint_problem,
+    PlannerSpecs,
+    TerminationClock,
+    endpoint_result,
     finish,
+    lattice_frame,
     lattice_path,
     register,
 )
@@ -46,12 +40,12 @@ from uavplan.planners.kernels import (
     run_iterations,
 )
 from uavplan.potential import repulsive_potential
-from uavplan.result import Result, Status
+from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario, ScenarioError
-from uavplan.threats import P_CORE, ThreatTable
+from uavplan.world import World
 
-__all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "ColonySetup",
-           "PheromoneMap", "colony_fuel_weight", "transfer_pheromone", "warm_up"]
+__all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOAPFParams", "ACOParams",
+           "ColonySetup", "PheromoneMap", "colony_fuel_weight", "transfer_pheromone", "warm_up"]
 
 _EPS = 1e-6
 #: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
@@ -69,7 +63,8 @@ PAPER_PRESET: dict[str, object] = {"eta": "cost_to_go", "heuristic": "euclidean"
 
 
 class ACOParams(PlannerParams):
-    """Parameters shared by both colony planners (the paper uses one setting for both)."""
+    """Parameters of ``aco``, shared by both colony planners (the paper uses one setting for
+    both); ``aco-apf`` adds the weights of its potential field (:class:`ACOAPFParams`)."""
 
     ants: Annotated[int, Field(ge=1, le=10_000, description="ants per iteration (m)")] = 50
     iterations: Annotated[int, Field(ge=1, le=1_000_000, description="iterations (K)")] = 400
@@ -86,7 +81,7 @@ class ACOParams(PlannerParams):
                                                       "best-so-far path each iteration (Elitist "
                                                       "Ant System); 0 = the paper's eqs. 14–15")
                        ] = 3.0
-    frame: Literal["default", "aligned", "map", "scenario"] = "default"
+    frame: FrameChoice = "default"
     preset: Annotated[Literal["default", "paper"],
                       Field(description="paper: the parameters of PAPER_PRESET not given set to "
                                         "the paper's eqs. 11–15")] = "default"
@@ -103,10 +98,6 @@ class ACOParams(PlannerParams):
                                                     "reach a move (exact: no walk changes); "
                                                     "off = check every threat at every step")
                             ] = True
-    lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in η "
-                                                       "(aco-apf)")] = 8.0
-    lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
-                                                       "U_r in η (aco-apf)")] = 0.01
     threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
                                                     "cores")] = 1
     snapshots: tuple[int, ...] = (100, 200, 300, 400)
@@ -126,6 +117,15 @@ class ACOParams(PlannerParams):
         if any(i < 1 for i in value):
             raise ValueError("snapshot iterations must be ≥ 1")
         return value
+
+
+class ACOAPFParams(ACOParams):
+    """Parameters of ``aco-apf``: the colony's, and the weights of the potential field in η."""
+
+    lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in "
+                                                       "η")] = 8.0
+    lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
+                                                       "U_r in η")] = 0.01
 
 
 @dataclass(frozen=True)
@@ -158,12 +158,6 @@ def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float
             float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node])) / speed)
 
 
-def _resolve_frame(params: ACOParams, default: str, scenario: Scenario) -> str:
-    if params.frame == "default":
-        return default
-    return scenario.grid.frame if params.frame == "scenario" else params.frame
-
-
 def _ant_bytes(ants: int, max_steps: int, threats: int) -> int:
     """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step), its
     move weights (8 float64), threat work space (7 numbers per mobile threat), random state
@@ -184,11 +178,14 @@ def _check_ant_memory(planner: str, params: ACOParams, max_steps: int, nodes: in
                             f"fewer ants or a smaller max_steps", params.ants)
 
 
-def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> WalkSpec:
+def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: int
+               ) -> WalkSpec:
+    """The compiled walk's input: the lattice, the plugged-in parts, the threats and their
+    index, and the colony's parameters (``stagnation`` in force for this run)."""
     lattice = setup.lattice
-    table = ThreatTable.from_scenario(scenario)
-    check_cores = table.count > 0 and bool(
-        ((table.params[:, P_CORE] + scenario.uav.radius) > 0).any())
+    scenario = world.scenario
+    table = world.threats
+    check_cores = world.cores_block
     max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows)
     index = build_threat_index(lattice.xy, lattice.step_length, setup.step_dt, setup.t_start,
                                setup.t_start + max_steps * float(setup.step_dt.max()),
@@ -201,7 +198,7 @@ def _walk_spec(setup: ColonySetup, scenario: Scenario, params: ACOParams) -> Wal
         scenario.start_time, setup.t_start, setup.t_goal, max_steps,
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
         setup.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
-        params.beta, params.rho, params.q, params.elitist, params.stagnation, params.tau_ratio,
+        params.beta, params.rho, params.q, params.elitist, stagnation, params.tau_ratio,
         setup.detour_unit, *index)
 
 
@@ -228,17 +225,21 @@ class _Colony:
     """The shared engine: the search loop, history, snapshots and the Result."""
 
     name: ClassVar[str]
-    default_frame: ClassVar[str]
+    default_frame: ClassVar[Frame]
+    params_type: ClassVar[type[ACOParams]]
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
+                                                 supports_callback=True,
+                                                 supports_warm_start=True)
 
     def __init__(self, **params: object) -> None:
-        self.params = ACOParams(**params)
+        self.params = self.params_type(**params)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
-    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
-        lattice distance field to the goal (:func:`~uavplan.grid.goal_distance_field`)."""
+        lattice distance field to the goal (:meth:`~uavplan.world.World.goal_distance`)."""
         raise NotImplementedError
 
     def _distance_to_goal(self, lattice: Lattice, to_goal: np.ndarray) -> np.ndarray:
@@ -248,58 +249,62 @@ class _Colony:
             return np.where(np.isfinite(to_goal), to_goal, 1e6)
         return np.linalg.norm(lattice.xy - lattice.goal, axis=1)
 
-    def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None,
-             warm_start: Result | None = None) -> Result:
-        """Run the colony on ``scenario``; see :class:`ACOParams` for the parameters.
+    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
+             callback: Callback | None, warm_start: WarmState | None) -> Result:
+        """Run the colony on ``world``; see :class:`ACOParams` for the parameters.
 
-        ``warm_start``, an earlier colony Result (say, the plan before a replan), seeds the
-        pheromone from its final pheromone, carried node by nearest node and direction by
-        nearest world heading onto this run's lattice (:func:`transfer_pheromone`).
+        ``warm_start``, the ``warm_state`` of an earlier colony Result (say, the plan before a
+        replan), seeds the pheromone from its final pheromone, carried node by nearest node
+        and direction by nearest world heading onto this run's lattice
+        (:func:`transfer_pheromone`).
         """
+        if warm_start is not None and not isinstance(warm_start, PheromoneMap):
+            raise ScenarioError(f"planner {self.name}", "warm_start", "must be a colony "
+                                "planner's warm_state", warm_start)
         compile_s = warm_up()
         started = time.perf_counter()
         p = self.params
-        lattice = build_lattice(scenario, _resolve_frame(p, self.default_frame, scenario))
-        problem = endpoint_problem(scenario, lattice)
-        if problem is not None:
-            return finish(self.name, scenario, seed, p, None, *problem)
-        to_goal = goal_distance_field(lattice)
+        frame = lattice_frame(p.frame, self.default_frame)
+        lattice = world.lattice(frame)
+        refused = endpoint_result(self.name, world, seed, p, lattice)
+        if refused is not None:
+            return refused
+        to_goal = world.goal_distance(frame)
         if not np.isfinite(to_goal[lattice.start_node]):
-            return finish(self.name, scenario, seed, p, None, Status.UNREACHABLE,
+            return finish(self.name, world, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        return self._search(scenario, self.setup(scenario, lattice, to_goal), seed, time_limit,
-                            callback, started, compile_s, warm_start)
+        return self._search(world, self.setup(world, lattice, to_goal), seed, stop, callback,
+                            (started, compile_s), warm_start)
 
-    def _chunks(self, done: int, seconds_per_iteration: float, callback: Callback | None
-                ) -> int:
+    def _chunks(self, done: int, budget: int, seconds_per_iteration: float,
+                callback: Callback | None) -> int:
         """How many iterations the next kernel call runs: about 50 ms of work, ending at the
         next snapshot, one at a time while a callback wants every iteration."""
         if callback is not None or seconds_per_iteration <= 0:
             return 1
-        left = self.params.iterations - done
-        count = max(1, min(left, int(0.05 / seconds_per_iteration)))
+        count = max(1, min(budget - done, int(0.05 / seconds_per_iteration)))
         upcoming = [s for s in self.params.snapshots if s > done]
         return min(count, min(upcoming) - done) if upcoming else count
 
-    def _search(self, scenario: Scenario, setup: ColonySetup, seed: int | None,
-                time_limit: float | None, callback: Callback | None, started: float,
-                compile_s: float, warm_start: Result | None) -> Result:
+    def _search(self, world: World, setup: ColonySetup, seed: int | None,
+                stop: TerminationClock, callback: Callback | None,
+                clock: tuple[float, float], warm_start: PheromoneMap | None) -> Result:
+        """Run the iterations until ``stop`` (``clock``: when the plan began, after
+        compiling, and the seconds compiling took) and build the Result."""
         import numba
 
+        started, compile_s = clock
         p = self.params
         lattice = setup.lattice
-        spec = _walk_spec(setup, scenario, p)
-        _check_ant_memory(self.name, p, spec.max_steps, lattice.size,
-                          len(scenario.mobile_threats))
-        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed,
-                                 len(scenario.mobile_threats))
-        warm = warm_start.pheromone if warm_start is not None else None
-        if isinstance(warm, PheromoneMap):
-            state.tau[:] = transfer_pheromone(warm, lattice, p.tau0)
-        history = np.full((p.iterations, len(HISTORY_FIELDS)), np.nan)
+        budget = stop.budget(p.iterations)
+        spec = _walk_spec(setup, world, p, stop.stagnation(p.stagnation))
+        threats = world.threats.count
+        _check_ant_memory(self.name, p, spec.max_steps, lattice.size, threats)
+        state = new_colony_state(p.ants, lattice.size, spec.max_steps, p.tau0, seed, threats)
+        if warm_start is not None:
+            state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
+        history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        stop = Termination(p.iterations, time_limit, started)
         status, message = Status.SUCCESS, ""
         numba.set_num_threads(p.threads or numba.config.NUMBA_NUM_THREADS)
         done = 0
@@ -308,7 +313,7 @@ class _Colony:
         per_iteration = 0.0
         try:
             while not stop.reason:
-                count = self._chunks(done, per_iteration, callback)
+                count = self._chunks(done, budget, per_iteration, callback)
                 tick = time.perf_counter()
                 ran = run_iterations(spec, state, count, history[done:done + count])
                 per_iteration = (time.perf_counter() - tick) / ran
@@ -318,9 +323,9 @@ class _Colony:
                     snapshots[done] = lattice.node_path_to_waypoints(best).tolist()
                 if callback is not None:
                     row = history[done - 1]
-                    callback(IterationInfo(done, p.iterations, float(row[0]), float(row[1]),
+                    callback(IterationInfo(done, budget, float(row[0]), float(row[1]),
                                            float(row[3])))
-                stop.update(done)
+                stop.update(done, budget)
                 if ran < count:
                     stop.reason = "stagnation"
         except KeyboardInterrupt:
@@ -329,21 +334,21 @@ class _Colony:
         search_s = time.perf_counter() - search_started
         search_cpu = time.process_time() - search_cpu
         best = self._best_nodes(state)
-        path = None if best is None else lattice_path(lattice, best, scenario, setup.step_dt)
+        path = None if best is None else lattice_path(lattice, best, world.scenario, setup.step_dt)
         if path is None and status is Status.SUCCESS:
             status = Status.TIMEOUT if stop.reason == "time_limit" else Status.NOT_FOUND
             message = f"no ant reached the goal in {done} iterations"
-        stats = {"iterations": done, "ants": p.ants, "ant_steps": int(state.counters[0]),
-                 "plan_time_s": time.perf_counter() - started, "search_time_s": search_s,
-                 "search_cpu_s": search_cpu, "setup_time_s": search_started - started,
-                 "compile_time_s": compile_s,
-                 "termination": stop.reason,
-                 "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
-                 "spacing": lattice.spacing, "max_steps": spec.max_steps}
-        stats["warm_start"] = isinstance(warm, PheromoneMap)
-        return finish(self.name, scenario, seed, p, path, status, message,
+        stats = RunStats(plan_time_s=time.perf_counter() - started, setup_time_s=search_started
+                         - started, search_time_s=search_s, compile_time_s=compile_s,
+                         termination=stop.reason, iterations=done, frame=lattice.frame,
+                         lattice=(lattice.ncols, lattice.nrows), spacing=lattice.spacing,
+                         extras={"ants": p.ants, "ant_steps": int(state.counters[0]),
+                                 "search_cpu_s": search_cpu, "max_steps": spec.max_steps,
+                                 "warm_start": warm_start is not None})
+        return finish(self.name, world, seed, p, path, status, message,
                       history=_history_lists(history[:done]), snapshots=snapshots, stats=stats,
-                      pheromone=PheromoneMap(lattice.xy, _orientation(lattice), state.tau.copy()))
+                      warm_state=PheromoneMap(lattice.xy, _orientation(lattice),
+                                              state.tau.copy()))
 
     @staticmethod
     def _best_nodes(state: ColonyState) -> np.ndarray | None:
@@ -352,8 +357,9 @@ class _Colony:
 
 
 @dataclass(frozen=True)
-class PheromoneMap:
-    """A run's final pheromone on its lattice: node positions, lattice heading, τ[node, d]."""
+class PheromoneMap(WarmState):
+    """A colony run's warm state: its final pheromone on its lattice (node positions, lattice
+    heading, τ[node, d])."""
 
     xy: np.ndarray
     heading: float
@@ -405,16 +411,18 @@ class ACO(_Colony):
 
     name = "aco"
     default_frame = "map"
+    params_type = ACOParams
 
-    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """η_j = 1 / ‖j − D‖ (``eta: cost_to_go``) or the detour form of d_ij + ‖j − D‖;
         deposit Q / L; threats' cost unseen (cores stay hard)."""
+        scenario = world.scenario
         t_start, t_goal = _connector_times(lattice, scenario)
         detour = self.params.eta == "detour"
         return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
                            0.0, False, colony_fuel_weight(scenario),
                            self.params.detour_unit * lattice.spacing if detour else 0.0,
-                           lattice_step_times(lattice, scenario), t_start, t_goal)
+                           world.step_times(lattice), t_start, t_goal)
 
 
 @register
@@ -426,17 +434,20 @@ class ACOAPF(_Colony):
     >>> from uavplan import bundled_scenario, load_scenario
     >>> result = ACOAPF(ants=10, iterations=20).plan(
     ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
-    >>> result.status.value, result.stats["frame"]
+    >>> result.status.value, result.stats.frame
     ('success', 'aligned')
     """
 
     name = "aco-apf"
     default_frame = "aligned"
+    params_type = ACOAPFParams
+    params: ACOAPFParams
 
-    def setup(self, scenario: Scenario, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
         h_j = w_F ‖j − D‖; deposit Q / I."""
-        obstacles = StaticObstacles.from_scenario(scenario)
+        scenario = world.scenario
+        obstacles = world.obstacles
         influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
         repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
         repulsion = np.minimum(repulsion, _MAX_REPULSION)
@@ -447,4 +458,4 @@ class ACOAPF(_Colony):
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           lattice_step_times(lattice, scenario), t_start, t_goal)
+                           world.step_times(lattice), t_start, t_goal)

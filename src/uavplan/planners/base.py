@@ -1,7 +1,11 @@
-"""What every planner shares: parameters, the registry, termination and the Result assembly.
+"""What every planner shares: the one contract, parameters, the registry, termination and the
+Result assembly.
 
 A planner is its hyperparameters (validated at construction, frozen) and one call,
-``plan(scenario, *, seed, time_limit, callback) -> Result``. Run state lives inside the call.
+``plan(problem, *, seed, termination, time_limit, callback, warm_start) -> Result`` on a
+Scenario or a :class:`~uavplan.world.World`. Run state lives inside the call. What a planner
+can do beyond a time limit is declared in its :class:`PlannerSpecs` (OMPL's PlannerSpecs); an
+argument asking for more is refused, never ignored.
 """
 
 from __future__ import annotations
@@ -11,31 +15,49 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar, Literal, Protocol
 
 import numba
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from uavplan.evaluate import evaluate
-from uavplan.grid import Lattice
-from uavplan.result import Path, Result, Status
+from uavplan.grid import Frame, Lattice
+from uavplan.result import Path, Result, Status, WarmState
 from uavplan.scenario import Scenario, ScenarioError
-from uavplan.threats import P_CORE, ThreatTable
+from uavplan.world import World, as_world
 
 __all__ = [
+    "FrameChoice",
     "IterationInfo",
     "Planner",
     "PlannerParams",
+    "PlannerSpecs",
     "Termination",
+    "TerminationClock",
     "check_run_arguments",
-    "endpoint_problem",
+    "endpoint_result",
     "finish",
     "get_planner",
+    "lattice_frame",
     "lattice_path",
     "planner_names",
+    "planner_specs",
     "register",
 ]
+
+#: The lattice frame parameter of every lattice planner: ``default`` is the planner's own
+#: (the paper's for the colony planners, the scenario's for the exact ones), ``scenario`` the
+#: scenario's grid.frame, ``aligned`` and ``map`` themselves (occupancy grids are always map).
+FrameChoice = Literal["default", "scenario", "aligned", "map"]
+
+
+def lattice_frame(choice: FrameChoice, default: Frame | None) -> Frame | None:
+    """The frame ``choice`` asks of :meth:`World.lattice <uavplan.world.World.lattice>`, for a
+    planner whose own frame is ``default`` (None: the scenario's)."""
+    if choice == "default":
+        return default
+    return None if choice == "scenario" else choice
 
 
 class PlannerParams(BaseModel):
@@ -55,7 +77,7 @@ class PlannerParams(BaseModel):
 
 @dataclass(frozen=True)
 class IterationInfo:
-    """What an iterative planner reports to its callback after each iteration."""
+    """What a planner reports to its callback after each iteration (or search chunk)."""
 
     iteration: int
     iterations: int
@@ -67,15 +89,115 @@ class IterationInfo:
 Callback = Callable[[IterationInfo], None]
 
 
+@dataclass(frozen=True)
+class PlannerSpecs:
+    """What a planner can do beyond honouring a time limit (OMPL's PlannerSpecs). A run
+    argument needing a capability the planner lacks is refused with a ScenarioError."""
+
+    #: It runs iterations: a Termination's ``iterations`` and ``stagnation`` apply to it.
+    iterative: bool = False
+    #: Stopped early (time limit, Ctrl-C), it returns the best path found so far.
+    anytime: bool = False
+    #: It calls ``callback`` with an :class:`IterationInfo` as it goes.
+    supports_callback: bool = False
+    #: It takes ``warm_start``, the ``warm_state`` of an earlier Result of its kind.
+    supports_warm_start: bool = False
+
+
+@dataclass(frozen=True)
+class Termination:
+    """When a run stops: its time limit, its iteration budget or its stagnation (that many
+    iterations without a better best), whichever comes first (OMPL's
+    PlannerTerminationCondition, pymoo's TerminateIfAny). None is no such limit; a planner's
+    own budget parameters (``iterations``, ``stagnation``) hold as well, the stricter winning.
+    """
+
+    time_limit: float | None = None
+    iterations: int | None = None
+    stagnation: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.time_limit is not None:
+            _check_time_limit(self.time_limit)
+        for name in ("iterations", "stagnation"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int)
+                                      or value < 1):
+                raise ScenarioError("termination", name, "must be a positive integer", value)
+
+    def __or__(self, other: Termination) -> Termination:
+        """Stop when either would: the stricter of each limit."""
+        def stricter(a: Any, b: Any) -> Any:
+            return b if a is None else a if b is None else min(a, b)
+
+        return Termination(stricter(self.time_limit, other.time_limit),
+                           stricter(self.iterations, other.iterations),
+                           stricter(self.stagnation, other.stagnation))
+
+    def start(self, started: float | None = None) -> TerminationClock:
+        """This rule applied to a run that began at ``started`` (perf_counter; now)."""
+        return TerminationClock(self, time.perf_counter() if started is None else started)
+
+
+@dataclass
+class TerminationClock:
+    """A :class:`Termination` applied to one run; ``reason`` says why it stopped once it has
+    (``iterations``, ``time_limit``, ``stagnation``, or what the planner sets)."""
+
+    rule: Termination
+    started: float
+    reason: str = ""
+    _best: float = field(default=math.inf, repr=False)
+    _stale: int = field(default=0, repr=False)
+
+    @property
+    def elapsed(self) -> float:
+        """Seconds since the run started."""
+        return time.perf_counter() - self.started
+
+    def budget(self, planned: int) -> int:
+        """The iterations a run planned for ``planned`` may use."""
+        return min(planned, self.rule.iterations or planned)
+
+    def stagnation(self, planned: int) -> int:
+        """The stricter of a planner's stagnation ``planned`` (0 = off) and the rule's."""
+        limits = [n for n in (planned, self.rule.stagnation) if n]
+        return min(limits, default=0)
+
+    def out_of_time(self) -> bool:
+        """True, with ``reason`` set, once the time limit has passed."""
+        limit = self.rule.time_limit
+        if limit is not None and self.elapsed >= limit:
+            self.reason = "time_limit"
+        return self.reason == "time_limit"
+
+    def update(self, iteration: int, budget: int, best_cost: float | None = None) -> bool:
+        """After ``iteration`` (1-based) of ``budget``: True, with ``reason`` set, when the run
+        should stop. Stagnation is counted here only when ``best_cost`` is given (the colony
+        kernels count their own, so that it does not depend on how iterations are batched)."""
+        if best_cost is not None:
+            self._stale = 0 if best_cost < self._best else self._stale + 1
+            self._best = min(self._best, best_cost)
+        stale = (best_cost is not None and self.rule.stagnation is not None
+                 and self._stale >= self.rule.stagnation)
+        if iteration >= budget:
+            self.reason = "iterations"
+        elif not self.out_of_time() and stale:
+            self.reason = "stagnation"
+        return bool(self.reason)
+
+
 class Planner(Protocol):
     """The one planner interface (OMPL's Planner, scikit-learn's estimator rule)."""
 
     name: ClassVar[str]
+    specs: ClassVar[PlannerSpecs]
     params: PlannerParams
 
-    def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None) -> Result:
-        """Plan a path for ``scenario``; never raises for a planning outcome."""
+    def plan(self, problem: Scenario | World, *, seed: int | None = None,
+             termination: Termination | None = None, time_limit: float | None = None,
+             callback: Callback | None = None, warm_start: WarmState | None = None) -> Result:
+        """Plan a path for ``problem``; never raises for a planning outcome."""
         ...
 
 
@@ -83,19 +205,61 @@ _REGISTRY: dict[str, type] = {}
 
 
 def register(cls: type) -> type:
-    """Class decorator: make a planner available by its ``name``; its ``plan`` refuses a bad
-    seed or time limit (:func:`check_run_arguments`) before any work."""
+    """Class decorator: make a planner available by its ``name``, behind the one contract.
+
+    The class's own ``plan(self, world, *, seed, stop, callback, warm_start)`` gets a
+    :class:`World` (a scenario is converted once) and a started :class:`TerminationClock`
+    (``termination`` and the ``time_limit`` shorthand combined). Before any work the public
+    ``plan`` refuses a bad seed or time limit (:func:`check_run_arguments`) and any argument
+    the class's ``specs`` do not declare (:func:`_check_capabilities`).
+    """
     plan = cls.plan
 
     @functools.wraps(plan)
-    def checked_plan(self: Any, scenario: Scenario, *, seed: int | None = None,
-                     time_limit: float | None = None, **options: Any) -> Result:
+    def checked_plan(self: Any, problem: Scenario | World, *, seed: int | None = None,
+                     termination: Termination | None = None, time_limit: float | None = None,
+                     callback: Callback | None = None, warm_start: WarmState | None = None
+                     ) -> Result:
+        started = time.perf_counter()
         check_run_arguments(seed, time_limit)
-        return plan(self, scenario, seed=seed, time_limit=time_limit, **options)
+        rule = _run_termination(termination, time_limit)
+        _check_capabilities(cls.name, cls.specs, rule, callback, warm_start)
+        return plan(self, as_world(problem), seed=seed, stop=rule.start(started),
+                    callback=callback, warm_start=warm_start)
 
     cls.plan = checked_plan
     _REGISTRY[cls.name] = cls
     return cls
+
+
+def _run_termination(termination: Termination | None, time_limit: float | None
+                     ) -> Termination:
+    """``termination`` with the ``time_limit`` shorthand folded in."""
+    if termination is not None and not isinstance(termination, Termination):
+        raise ScenarioError("planner", "termination", "must be a Termination", termination)
+    return (termination or Termination()) | Termination(time_limit=time_limit)
+
+
+def _check_capabilities(name: str, specs: PlannerSpecs, rule: Termination,
+                        callback: Callback | None, warm_start: WarmState | None) -> None:
+    """Refuse, naming the planner and the argument, what ``specs`` do not declare."""
+    where = f"planner {name}"
+    if not specs.iterative:
+        for field_name in ("iterations", "stagnation"):
+            if getattr(rule, field_name) is not None:
+                raise ScenarioError(where, f"termination.{field_name}",
+                                    "not an iterative planner: only a time limit stops it",
+                                    getattr(rule, field_name))
+    if callback is not None and not specs.supports_callback:
+        raise ScenarioError(where, "callback", "not supported: this planner reports no "
+                                               "progress")
+    if warm_start is not None:
+        if not specs.supports_warm_start:
+            raise ScenarioError(where, "warm_start", "not supported: this planner cannot "
+                                                     "start from an earlier run")
+        if not isinstance(warm_start, WarmState):
+            raise ScenarioError(where, "warm_start", "must be an earlier result's "
+                                                     "warm_state", warm_start)
 
 
 def check_run_arguments(seed: int | None, time_limit: float | None) -> None:
@@ -121,6 +285,18 @@ def planner_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
+def planner_specs(name: str) -> PlannerSpecs:
+    """What the registered planner ``name`` declares it can do (see :class:`PlannerSpecs`)."""
+    return _planner_class(name).specs
+
+
+def _planner_class(name: str) -> type:
+    if name not in _REGISTRY:
+        raise ScenarioError("planner", "name", f"unknown planner; choose from "
+                            f"{', '.join(planner_names())}", name)
+    return _REGISTRY[name]
+
+
 def get_planner(name: str, **params: Any) -> Planner:
     """A planner by registry name with validated parameters.
 
@@ -131,11 +307,7 @@ def get_planner(name: str, **params: Any) -> Planner:
     >>> get_planner("aco", ants=20).params.ants
     20
     """
-    names = planner_names()
-    if name not in _REGISTRY:
-        raise ScenarioError("planner", "name", f"unknown planner; choose from {', '.join(names)}",
-                            name)
-    cls = _REGISTRY[name]
+    cls = _planner_class(name)
     try:
         return cls(**params)
     except ValidationError as exc:
@@ -144,58 +316,6 @@ def get_planner(name: str, **params: Any) -> Planner:
         problem = "unknown parameter" if error["type"] == "extra_forbidden" else error["msg"]
         raise ScenarioError(f"planner {name}", loc, problem.removeprefix("Value error, "),
                             error.get("input")) from None
-
-
-@dataclass
-class Termination:
-    """Stopping rule of an iterative search: iterations | time limit, whichever comes first.
-
-    (Stagnation is decided inside the colony kernels, so that it does not depend on how the
-    iterations are batched into kernel calls.)
-    """
-
-    iterations: int
-    time_limit: float | None = None
-    started: float = field(default_factory=time.perf_counter)
-    reason: str = ""
-
-    def __post_init__(self) -> None:
-        if self.time_limit is not None:
-            _check_time_limit(self.time_limit)
-
-    def update(self, iteration: int) -> bool:
-        """After ``iteration`` (1-based): True, with ``reason`` set, when the run should stop."""
-        if iteration >= self.iterations:
-            self.reason = "iterations"
-        elif self.time_limit is not None and self.elapsed >= self.time_limit:
-            self.reason = "time_limit"
-        return bool(self.reason)
-
-    @property
-    def elapsed(self) -> float:
-        """Seconds since the run started."""
-        return time.perf_counter() - self.started
-
-
-def endpoint_problem(scenario: Scenario, lattice: Lattice) -> tuple[Status, str] | None:
-    """Why planning cannot start, or None: S or D not free on the lattice, or S inside a
-    mobile core (plus uav.radius) at t = 0."""
-    if lattice.start_node < 0:
-        return Status.INVALID_START, ("the start is not free (inside a static threat, a blocked "
-                                      "cell, or with no free connector to the grid)")
-    if lattice.goal_node < 0:
-        return Status.INVALID_GOAL, ("the goal is not free (inside a static threat, a blocked "
-                                     "cell, or with no free connector to the grid)")
-    table = ThreatTable.from_scenario(scenario)
-    if table.count:
-        positions = table.positions(scenario.start_time)
-        limits = table.params[:, P_CORE] + scenario.uav.radius
-        distance = np.linalg.norm(positions - np.asarray(scenario.start), axis=1)
-        inside = np.flatnonzero((limits > 0) & (distance <= limits))
-        if len(inside):
-            return Status.INVALID_START, (f"the start is inside the core of mobile threat "
-                                          f"{inside[0]} at t={scenario.start_time:g}")
-    return None
 
 
 def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
@@ -217,7 +337,7 @@ def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
     return Path(waypoints, np.asarray(times))
 
 
-def finish(planner: str, scenario: Scenario, seed: int | None, params: PlannerParams,
+def finish(planner: str, world: World, seed: int | None, params: PlannerParams,
            path: Path | None, status: Status, message: str = "", **extra: Any) -> Result:
     """Score ``path`` with the evaluator and build the Result.
 
@@ -226,9 +346,20 @@ def finish(planner: str, scenario: Scenario, seed: int | None, params: PlannerPa
     """
     metrics = None
     if path is not None:
-        metrics = evaluate(scenario, path.waypoints, path.times)
+        metrics = evaluate(world, path.waypoints, path.times)
         if status is Status.SUCCESS and not metrics.feasible:
             status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
-    return Result(planner=planner, status=status, scenario=scenario.name, seed=seed,
+    return Result(planner=planner, status=status, scenario=world.scenario.name, seed=seed,
                   params=params.model_dump(mode="json"), path=path, metrics=metrics,
                   message=message, **extra)
+
+
+def endpoint_result(planner: str, world: World, seed: int | None, params: PlannerParams,
+                    lattice: Lattice | None = None) -> Result | None:
+    """The Result of a run that cannot start (:meth:`World.endpoint_problem
+    <uavplan.world.World.endpoint_problem>` on ``lattice``, or on the points without one),
+    or None."""
+    problem = world.endpoint_problem(lattice)
+    if problem is None:
+        return None
+    return finish(planner, world, seed, params, None, Status(problem[0]), problem[1])

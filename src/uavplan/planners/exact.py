@@ -11,18 +11,22 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, ClassVar
 
 import numpy as np
 from pydantic import Field
 
-from uavplan.grid import Lattice, build_lattice, goal_distance_field, lattice_step_times
+from uavplan.grid import Lattice
 from uavplan.planners.base import (
     Callback,
+    FrameChoice,
     IterationInfo,
     PlannerParams,
-    endpoint_problem,
+    PlannerSpecs,
+    TerminationClock,
+    endpoint_result,
     finish,
+    lattice_frame,
     lattice_path,
     register,
 )
@@ -45,13 +49,12 @@ from uavplan.planners.exact_kernels import (
     space_time_chunk,
     space_time_nodes,
 )
-from uavplan.result import Result, Status
+from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.scenario import Scenario
-from uavplan.threats import P_CORE, P_VAX, P_VAY, P_VBX, P_VBY, ThreatTable
+from uavplan.threats import P_VAX, P_VAY, P_VBX, P_VBY, ThreatTable
+from uavplan.world import World, as_world
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
-
-FrameChoice = Literal["scenario", "aligned", "map"]
 
 
 class AStarParams(PlannerParams):
@@ -76,20 +79,26 @@ class OptimalParams(PlannerParams):
                           ] = 40_000_000
 
 
-def _prepare(name: str, params: PlannerParams, scenario: Scenario, seed: int | None
+def _prepare(name: str, params: AStarParams | OptimalParams, world: World, seed: int | None
              ) -> Lattice | Result:
     """The lattice on the chosen frame, or the Result that says why planning cannot start."""
-    frame = getattr(params, "frame", "scenario")
-    lattice = build_lattice(scenario, scenario.grid.frame if frame == "scenario" else frame)
-    problem = endpoint_problem(scenario, lattice)
-    if problem is not None:
-        return finish(name, scenario, seed, params, None, *problem)
-    return lattice
+    lattice = world.lattice(lattice_frame(params.frame, None))
+    refused = endpoint_result(name, world, seed, params, lattice)
+    return lattice if refused is None else refused
+
+
+def _lattice_stats(lattice: Lattice) -> dict[str, object]:
+    """The RunStats fields that describe the lattice searched."""
+    return {"frame": lattice.frame, "lattice": (lattice.ncols, lattice.nrows),
+            "spacing": lattice.spacing}
 
 
 @register
 class AStar:
     """Shortest lattice path, 8-connected, octile heuristic, compiled with a binary heap.
+
+    The search is one compiled call: the time limit is checked before it (after the lattice
+    is built) and the callback told once, when it is done.
 
     Examples
     --------
@@ -100,32 +109,41 @@ class AStar:
     """
 
     name: ClassVar[str] = "astar"
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(supports_callback=True)
 
     def __init__(self, **params: object) -> None:
         self.params = AStarParams(**params)
 
-    def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
+             callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Find the shortest path; status ``infeasible`` if it crosses a mobile core."""
         started = time.perf_counter()
-        lattice = _prepare(self.name, self.params, scenario, seed)
+        lattice = _prepare(self.name, self.params, world, seed)
         if isinstance(lattice, Result):
             return lattice
+        if stop.out_of_time():
+            return finish(self.name, world, seed, self.params, None, Status.TIMEOUT,
+                          f"time limit of {stop.rule.time_limit:g} s reached before the search",
+                          stats=RunStats(plan_time_s=time.perf_counter() - started,
+                                         termination=stop.reason,
+                                         **_lattice_stats(lattice)))
         search = time.perf_counter()
         length, nodes, expanded = astar_lattice(lattice.neighbors, lattice.step_length,
                                                 lattice.ncols, lattice.spacing,
                                                 lattice.start_node, lattice.goal_node)
         search_s = time.perf_counter() - search
-        stats = {"expanded": int(expanded), "search_time_s": search_s, "frame": lattice.frame,
-                 "lattice": [lattice.ncols, lattice.nrows], "spacing": lattice.spacing}
-        if not math.isfinite(length):
-            stats["plan_time_s"] = time.perf_counter() - started
-            return finish(self.name, scenario, seed, self.params, None, Status.UNREACHABLE,
+        found = math.isfinite(length)
+        if callback is not None:
+            callback(IterationInfo(1, 1, math.nan, length, float(found)))
+        stats = RunStats(plan_time_s=time.perf_counter() - started, search_time_s=search_s,
+                         setup_time_s=search - started, termination="complete",
+                         **_lattice_stats(lattice), extras={"expanded": int(expanded)})
+        if not found:
+            return finish(self.name, world, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal",
                           stats=stats)
-        path = lattice_path(lattice, nodes, scenario, lattice_step_times(lattice, scenario))
-        stats["plan_time_s"] = time.perf_counter() - started
-        return finish(self.name, scenario, seed, self.params, path, Status.SUCCESS,
+        path = lattice_path(lattice, nodes, world.scenario, world.step_times(lattice))
+        return finish(self.name, world, seed, self.params, path, Status.SUCCESS,
                       "shortest path; mobile threats ignored", stats=stats)
 
 
@@ -149,10 +167,14 @@ class _Search:
     state: SpaceTimeState
     chunks: int
     peak_bytes: int
+    started: float
     seconds: float
 
 
 _TIMEOUT, _CANCELLED = -1, -2
+#: ``RunStats.termination`` of each way a search ends.
+_TERMINATION = {FOUND: "complete", EXHAUSTED: "complete", STATE_LIMIT: "memory_limit",
+                _TIMEOUT: "time_limit", _CANCELLED: "cancelled"}
 #: Expansions of the first chunk; later chunks aim at :data:`_CHUNK_SECONDS` each.
 _FIRST_CHUNK = 1_000
 _CHUNK_SECONDS = 0.05
@@ -181,8 +203,8 @@ def _bytes_held(*states: SpaceTimeState) -> int:
     return sum(array.nbytes for array in arrays.values())
 
 
-def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
-                callback: Callback | None) -> _Search:
+def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback | None
+                ) -> _Search:
     """Run the compiled search in chunks until it ends, the time limit passes (checked before
     every chunk, so one shorter than the setup stops before the first), or a KeyboardInterrupt
     (Ctrl-C, or raised by ``callback``) cancels it. ``callback`` gets an
@@ -196,7 +218,7 @@ def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
     chunks, budget = 0, _FIRST_CHUNK
     try:
         while code in (PAUSED, FULL):
-            if time_limit is not None and time.perf_counter() - started >= time_limit:
+            if stop.out_of_time():
                 code = _TIMEOUT
                 break
             if code == FULL:
@@ -216,7 +238,7 @@ def _run_search(spec: SpaceTimeSpec, started: float, time_limit: float | None,
                 callback(IterationInfo(chunks, 0, best, math.nan, float(math.isfinite(best))))
     except KeyboardInterrupt:
         code = _CANCELLED
-    return _Search(code, state, chunks, peak,
+    return _Search(code, state, chunks, peak, search_started,
                    time.perf_counter() - search_started)
 
 
@@ -227,7 +249,7 @@ class Optimal:
     A* over the states (node, time bucket) it reaches, with w_F × the lattice distance to the
     goal as heuristic. Exact for ``time_model: step``; for ``distance`` states share a time
     bucket of ``time_resolution`` seconds (see docs/results.md for cost against resolution).
-    ``time_limit``, ``max_states`` and Ctrl-C stop it with status ``timeout``,
+    The time limit, ``max_states`` and Ctrl-C stop it with status ``timeout``,
     ``memory_limit`` or ``cancelled``, the best lower bound it proved in ``stats["bound"]``
     and the best complete path found so far, if any.
 
@@ -240,6 +262,7 @@ class Optimal:
     """
 
     name: ClassVar[str] = "optimal"
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True)
 
     def __init__(self, **params: object) -> None:
         self.params = OptimalParams(**params)
@@ -256,21 +279,23 @@ class Optimal:
             bucket = min(bucket, float(step_dt.min()))
         return bucket, math.ceil(horizon * float(step_dt.max()) / bucket) + 1, horizon
 
-    def problem(self, scenario: Scenario, seed: int | None = None) -> SpaceTimeProblem | Result:
-        """The time-expanded problem of ``scenario``, or the Result that says why there is
-        none (an endpoint not free, or no lattice path at all)."""
-        lattice = _prepare(self.name, self.params, scenario, seed)
+    def problem(self, problem: Scenario | World, seed: int | None = None
+                ) -> SpaceTimeProblem | Result:
+        """The time-expanded problem of a scenario or its World, or the Result that says why
+        there is none (an endpoint not free, or no lattice path at all)."""
+        world = as_world(problem)
+        scenario = world.scenario
+        lattice = _prepare(self.name, self.params, world, seed)
         if isinstance(lattice, Result):
             return lattice
-        distance = goal_distance_field(lattice)
+        distance = world.goal_distance(lattice.frame)
         if not np.isfinite(distance[lattice.start_node]):
-            return finish(self.name, scenario, seed, self.params, None, Status.UNREACHABLE,
+            return finish(self.name, world, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        step_dt = lattice_step_times(lattice, scenario)
+        step_dt = world.step_times(lattice)
         bucket, buckets, horizon = self._buckets(lattice, scenario, step_dt)
-        table = ThreatTable.from_scenario(scenario)
-        check_cores = table.count > 0 and bool(
-            ((table.params[:, P_CORE] + scenario.uav.radius) > 0).any())
+        table = world.threats
+        check_cores = world.cores_block
         speed = scenario.uav.speed
         connector = float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node]))
         w_f = scenario.costs.fuel_weight
@@ -287,44 +312,44 @@ class Optimal:
             bucket, buckets, self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
-    def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
+             callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""
         started = time.perf_counter()
         try:
-            problem = self.problem(scenario, seed)
+            problem = self.problem(world, seed)
         except KeyboardInterrupt:
-            return finish(self.name, scenario, seed, self.params, None, Status.CANCELLED,
+            return finish(self.name, world, seed, self.params, None, Status.CANCELLED,
                           "cancelled while building the lattice, before the search",
-                          stats={"plan_time_s": time.perf_counter() - started})
+                          stats=RunStats(plan_time_s=time.perf_counter() - started,
+                                         termination="cancelled"))
         if isinstance(problem, Result):
             return problem
         spec = problem.spec
-        search = _run_search(spec, started, time_limit, callback)
+        search = _run_search(spec, stop, callback)
         state = search.state
         found = search.code == FOUND
         incumbent = int(state.counters[INCUMBENT])
         lattice = problem.lattice
-        stats = {"expanded": int(state.counters[EXPANDED]),
-                 "stored_states": int(state.counters[STORED]),
-                 "peak_memory_mib": search.peak_bytes / 2**20,
-                 "bound": float(state.incumbent[0]) if found else open_bound(state),
-                 "search_cost": float(state.incumbent[0]), "search_time_s": search.seconds,
-                 "chunks": search.chunks, "exact": scenario.time_model == "step",
-                 "time_bucket_s": spec.bucket, "time_buckets": spec.buckets,
-                 "horizon_steps": problem.horizon,
-                 "frame": lattice.frame, "lattice": [lattice.ncols, lattice.nrows],
-                 "spacing": lattice.spacing}
+        extras = {"expanded": int(state.counters[EXPANDED]),
+                  "stored_states": int(state.counters[STORED]),
+                  "peak_memory_mib": search.peak_bytes / 2**20,
+                  "bound": float(state.incumbent[0]) if found else open_bound(state),
+                  "search_cost": float(state.incumbent[0]), "chunks": search.chunks,
+                  "exact": world.scenario.time_model == "step", "time_bucket_s": spec.bucket,
+                  "time_buckets": spec.buckets, "horizon_steps": problem.horizon}
         path = None
         if incumbent >= 0:
             path = lattice_path(lattice, space_time_nodes(state, spec.buckets, incumbent),
-                                scenario, problem.step_dt)
-        status, message = self._outcome(search, stats, time_limit)
-        stats["plan_time_s"] = time.perf_counter() - started
-        return finish(self.name, scenario, seed, self.params, path, status, message,
-                      stats=stats)
+                                world.scenario, problem.step_dt)
+        status, message = self._outcome(search, extras, stop)
+        stats = RunStats(plan_time_s=time.perf_counter() - started,
+                         setup_time_s=search.started - started, search_time_s=search.seconds,
+                         termination=_TERMINATION[search.code],
+                         **_lattice_stats(lattice), extras=extras)
+        return finish(self.name, world, seed, self.params, path, status, message, stats=stats)
 
-    def _outcome(self, search: _Search, stats: dict, time_limit: float | None
+    def _outcome(self, search: _Search, stats: dict[str, object], stop: TerminationClock
                  ) -> tuple[Status, str]:
         """The status and message of how ``search`` ended."""
         proved = (f"after {stats['expanded']:,} expansions and {stats['stored_states']:,} "
@@ -337,5 +362,5 @@ class Optimal:
             return Status.MEMORY_LIMIT, (f"stopped at max_states = {self.params.max_states:,} "
                                          f"{proved}")
         if search.code == _TIMEOUT:
-            return Status.TIMEOUT, f"time limit of {time_limit:g} s reached {proved}"
+            return Status.TIMEOUT, f"time limit of {stop.rule.time_limit:g} s reached {proved}"
         return Status.CANCELLED, f"cancelled {proved}"

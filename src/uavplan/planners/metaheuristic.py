@@ -20,15 +20,25 @@ from pydantic import Field
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.termination import Termination as PymooTermination
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.single import SingleObjectiveOutput
 
 from uavplan.evaluate import Metrics, evaluate, path_times
 from uavplan.geometry import AlignedFrame, polyline_lengths
-from uavplan.obstacles import StaticObstacles
-from uavplan.planners.base import Callback, IterationInfo, PlannerParams, finish, register
-from uavplan.result import Path, Result, Status
+from uavplan.planners.base import (
+    Callback,
+    IterationInfo,
+    PlannerParams,
+    PlannerSpecs,
+    TerminationClock,
+    endpoint_result,
+    finish,
+    register,
+)
+from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.scenario import Scenario
+from uavplan.world import World, as_world
 
 __all__ = ["CMAESPlanner", "DEPlanner", "Firefly", "GAPlanner", "MetaheuristicParams",
            "PSOPlanner", "WaypointProblem"]
@@ -39,14 +49,16 @@ class MetaheuristicParams(PlannerParams):
 
     waypoints: Annotated[int, Field(ge=1, le=200, description="interior waypoints M")] = 12
     pop_size: Annotated[int, Field(ge=2, le=10_000, description="population size")] = 40
-    generations: Annotated[int, Field(ge=1, le=1_000_000, description="generations")] = 150
+    iterations: Annotated[int, Field(ge=1, le=1_000_000, description="generations")] = 150
 
 
 class WaypointProblem(Problem):
-    """Minimise the evaluator's total cost over the y′ offsets of M waypoints."""
+    """Minimise the evaluator's total cost over the y′ offsets of M waypoints (every
+    candidate scored on the one World, so its threats and obstacles are built once)."""
 
-    def __init__(self, scenario: Scenario, waypoints: int) -> None:
-        self.scenario = scenario
+    def __init__(self, problem: Scenario | World, waypoints: int) -> None:
+        self.world = as_world(problem)
+        self.scenario = scenario = self.world.scenario
         self.frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
         length = math.dist(scenario.start, scenario.goal)
         self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
@@ -92,7 +104,7 @@ class WaypointProblem(Problem):
     def score(self, y: np.ndarray) -> tuple[float, Metrics]:
         """The penalised cost of one candidate and its metrics."""
         waypoints = self.decode(y)
-        metrics = evaluate(self.scenario, waypoints)
+        metrics = evaluate(self.world, waypoints)
         if metrics.feasible:
             return metrics.total_cost, metrics
         violation = max(0.0, -(metrics.min_static_clearance or 0.0)) + max(
@@ -153,10 +165,26 @@ def _library_seed(seed: int | None) -> int | None:
     return int(np.random.SeedSequence(seed).generate_state(1)[0]) % (2**31 - 1) + 1
 
 
+class _Stopping(PymooTermination):
+    """A run's :class:`~uavplan.planners.base.TerminationClock` as pymoo's termination:
+    asked after every generation, with the best score so far for stagnation."""
+
+    def __init__(self, stop: TerminationClock, budget: int) -> None:
+        super().__init__()
+        self.stop = stop
+        self.budget = budget
+
+    def _update(self, algorithm: Algorithm) -> float:
+        best = float(algorithm.opt.get("F")[0, 0])
+        return 1.0 if self.stop.update(algorithm.n_gen, self.budget, best) else 0.0
+
+
 class _PopulationPlanner:
-    """The shared run: encoding, pymoo's minimize, history, time limit and the Result."""
+    """The shared run: encoding, pymoo's minimize, history, termination and the Result."""
 
     name: ClassVar[str]
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
+                                                 supports_callback=True)
 
     def __init__(self, **params: object) -> None:
         self.params = MetaheuristicParams(**params)
@@ -168,26 +196,19 @@ class _PopulationPlanner:
         """The pymoo algorithm this planner runs."""
         raise NotImplementedError
 
-    def plan(self, scenario: Scenario, *, seed: int | None = None,
-             time_limit: float | None = None, callback: Callback | None = None) -> Result:
+    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
+             callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Optimise the waypoint offsets; the best candidate is the path."""
         from pymoo.core.callback import Callback as PymooCallback
         from pymoo.optimize import minimize
-        from pymoo.termination.collection import TerminationCollection
-        from pymoo.termination.max_gen import MaximumGenerationTermination
-        from pymoo.termination.max_time import TimeBasedTermination
 
         started = time.perf_counter()
         p = self.params
-        obstacles = StaticObstacles.from_scenario(scenario)
-        endpoints = np.array([scenario.start, scenario.goal])
-        if not obstacles.points_free(endpoints[:1])[0]:
-            return finish(self.name, scenario, seed, p, None, Status.INVALID_START,
-                          "the start is inside a static threat or a blocked cell")
-        if not obstacles.points_free(endpoints[1:])[0]:
-            return finish(self.name, scenario, seed, p, None, Status.INVALID_GOAL,
-                          "the goal is inside a static threat or a blocked cell")
-        problem = WaypointProblem(scenario, p.waypoints)
+        refused = endpoint_result(self.name, world, seed, p)
+        if refused is not None:
+            return refused
+        problem = WaypointProblem(world, p.waypoints)
+        budget = stop.budget(p.iterations)
         history: list[float] = []
 
         class Record(PymooCallback):
@@ -195,28 +216,32 @@ class _PopulationPlanner:
                 best = float(algorithm.opt.get("F")[0, 0])
                 history.append(best)
                 if callback is not None:
-                    callback(IterationInfo(len(history), p.generations, best, math.nan, 0.0))
+                    callback(IterationInfo(len(history), budget, best, math.nan, 0.0))
 
-        termination: Any = MaximumGenerationTermination(p.generations)
-        if time_limit is not None:
-            termination = TerminationCollection(termination, TimeBasedTermination(time_limit))
         status, message = Status.SUCCESS, ""
+        search_started = time.perf_counter()
         try:
-            outcome = minimize(problem, self.algorithm(), termination,
-                               seed=_library_seed(seed), callback=Record(), verbose=False)
+            outcome = minimize(problem, self.algorithm(), _Stopping(stop, budget),
+                               copy_termination=False, seed=_library_seed(seed),
+                               callback=Record(), verbose=False)
             best_y = outcome.X
         except KeyboardInterrupt:
             status, message, best_y = Status.CANCELLED, "cancelled", None
+            stop.reason = "cancelled"
         if best_y is None:
-            return finish(self.name, scenario, seed, p, None, status, message or "no candidate")
+            return finish(self.name, world, seed, p, None, status, message or "no candidate")
         waypoints = problem.decode(np.asarray(best_y, dtype=float))
+        scenario = world.scenario
         path = Path(waypoints, path_times(waypoints, scenario.uav.speed, scenario.start_time))
         feasible = [h if h <= problem.feasible_bound else None for h in history]
-        stats = {"iterations": len(history), "evaluations": len(history) * p.pop_size,
-                 "plan_time_s": time.perf_counter() - started, "frame": "aligned",
-                 "encoding": f"{p.waypoints} waypoints, y′ offsets",
-                 "length": float(polyline_lengths(waypoints).sum())}
-        return finish(self.name, scenario, seed, p, path, status, message,
+        stats = RunStats(plan_time_s=time.perf_counter() - started,
+                         setup_time_s=search_started - started,
+                         search_time_s=time.perf_counter() - search_started,
+                         termination=stop.reason, iterations=len(history), frame="aligned",
+                         extras={"evaluations": len(history) * p.pop_size,
+                                 "encoding": f"{p.waypoints} waypoints, y′ offsets",
+                                 "length": float(polyline_lengths(waypoints).sum())})
+        return finish(self.name, world, seed, p, path, status, message,
                       history={"best_cost": feasible}, stats=stats)
 
 
