@@ -12,6 +12,9 @@ from __future__ import annotations
 import re
 import shlex
 import shutil
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -109,3 +112,20 @@ def test_every_documented_command_runs_as_written(tmp_path, monkeypatch, capsys)
 def test_documents_name_only_shipped_example_files(document) -> None:
     for path in re.findall(r"examples/[\w./-]*[\w]", (ROOT / document).read_text()):
         assert (ROOT / path).exists(), f"{document} names {path}"
+
+
+def test_the_example_planner_runs_and_passes_the_contract() -> None:
+    """docs/architecture.md's planner, registered in a fresh process, passes every check of
+    tests/test_contract.py by registering alone."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    example = re.search(r"## Adding a planner.*?```python\n(.*?)```", text, flags=re.S)
+    assert example is not None
+    program = example.group(1) + textwrap.dedent("""
+        import test_contract
+        for check in test_contract.CHECKS:
+            check("straight")
+        print("contract ok")
+        """)
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                          cwd=ROOT / "tests", timeout=300)
+    assert done.returncode == 0 and "contract ok" in done.stdout, done.stderr
