@@ -12,6 +12,7 @@ from pathlib import Path as _FilePath
 from uavplan.evaluate import Metrics, evaluate
 from uavplan.result import Path, Result, Status
 from uavplan.scenario import Scenario, ScenarioError, load_scenario
+from uavplan.world import World
 
 __all__ = [
     "Metrics",
@@ -20,6 +21,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "Status",
+    "World",
     "bundled_scenario",
     "bundled_scenarios",
     "evaluate",

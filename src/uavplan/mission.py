@@ -35,9 +35,9 @@ import numpy as np
 
 from uavplan.evaluate import evaluate
 from uavplan.geodesy import to_geodetic
-from uavplan.obstacles import StaticObstacles
 from uavplan.result import Path
 from uavplan.scenario import Scenario, ScenarioError
+from uavplan.world import World
 
 __all__ = ["AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission", "MissionItem",
            "acceptance_floor", "build_mission", "check_altitude", "home_item", "merge_collinear",
@@ -183,7 +183,8 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     """The largest acceptance radius that keeps the flight within the path's clearance: to
     static circles, polygons and mobile cores (as the evaluator reports them) and to blocked
     occupancy cells, and at most half the shortest leg."""
-    metrics = evaluate(scenario, path.waypoints, path.times)
+    world = World.from_scenario(scenario)
+    metrics = evaluate(world, path.waypoints, path.times)
     if not metrics.feasible:
         raise ScenarioError(scenario.name, "path", f"the path to export is not feasible: "
                             f"{metrics.violation}")
@@ -191,7 +192,7 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
-    cells = StaticObstacles.from_scenario(scenario).segment_cell_clearance(
+    cells = world.obstacles.segment_cell_clearance(
         path.waypoints[:-1], path.waypoints[1:], reach=min(limits) + scenario.uav.radius)
     return min(min(limits), float(cells.min()))
 

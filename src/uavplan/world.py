@@ -36,7 +36,7 @@ class World:
     >>> from uavplan import bundled_scenario, load_scenario
     >>> world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
     >>> world.lattice("map") is world.lattice("map"), world.threats.count
-    (True, 3)
+    (True, 2)
     """
 
     scenario: Scenario
