@@ -17,6 +17,9 @@ import pkgutil
 import re
 import shlex
 import shutil
+import subprocess
+import sys
+import textwrap
 import typing
 from pathlib import Path
 from types import ModuleType
@@ -71,8 +74,8 @@ def documented_commands() -> list[str]:
     return commands
 
 
-#: The budget of the waypoint-encoding planners, when a compare lists one.
-WAYPOINT_BUDGET = "--set generations=3 --set pop_size=6"
+#: The population of the waypoint-encoding planners, when a compare lists one.
+WAYPOINT_BUDGET = "--set pop_size=6"
 
 
 def _with_budget(command: str) -> str:
@@ -227,3 +230,20 @@ def test_documents_name_only_code_that_exists(document) -> None:
     names = code_names((ROOT / "docs" / document).read_text())
     missing = [n for n in names if not (_resolves(n) if "." in n else _exists_anywhere(n))]
     assert not missing, f"docs/{document} names code that does not exist: {missing}"
+
+
+def test_the_example_planner_runs_and_passes_the_contract() -> None:
+    """docs/architecture.md's planner, registered in a fresh process, passes every check of
+    tests/test_contract.py by registering alone."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    example = re.search(r"## Adding a planner.*?```python\n(.*?)```", text, flags=re.S)
+    assert example is not None
+    program = example.group(1) + textwrap.dedent("""
+        import test_contract
+        for check in test_contract.CHECKS:
+            check("straight")
+        print("contract ok")
+        """)
+    done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                          cwd=ROOT / "tests", timeout=300)
+    assert done.returncode == 0 and "contract ok" in done.stdout, done.stderr

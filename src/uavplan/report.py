@@ -56,8 +56,8 @@ def run_summary(result: Result) -> str:
             + (f" ({result.message})" if result.message else "") + f", seed {result.seed}\n")
     if result.metrics is not None:
         text += metrics_text(result.metrics)
-    if "plan_time_s" in result.stats:
-        text += f"{'plan_time_s':>22}  {result.stats['plan_time_s']:.3f}\n"
+    if result.stats.plan_time_s is not None:
+        text += f"{'plan_time_s':>22}  {result.stats.plan_time_s:.3f}\n"
     return text
 
 
