@@ -384,18 +384,19 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 
 
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
-    from uavplan.grid import goal_distance_field
     from uavplan.planners.aco import ACOAPF, _ant_bytes, _walk_spec
+    from uavplan.world import World
 
     def per_ant(state) -> int:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
                    and a.ndim >= 1 and a.shape[0] == 7)
 
     scenario = _crowded_scenario()
+    world = World.from_scenario(scenario)
     planner = ACOAPF(max_steps=300)
-    lattice = build_lattice(scenario, "aligned")
-    spec = _walk_spec(planner.setup(scenario, lattice, goal_distance_field(lattice)), scenario,
-                      planner.params)
+    lattice = world.lattice("aligned")
+    spec = _walk_spec(planner.setup(world, lattice, world.goal_distance("aligned")), world,
+                      planner.params, 0)
     state = new_colony_state(spec, 7, 1.0, seed=1)
     threats, classes = len(scenario.mobile_threats), len(spec.class_dt)
     assert threats > 0 and classes == 2
