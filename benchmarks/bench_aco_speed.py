@@ -28,7 +28,7 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.generate import SCALE_CASES, scale_scenario
 from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.planners import get_planner
-from uavplan.planners.aco import ACOParams, warm_up
+from uavplan.planners.colony import ACOParams, warm_up
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 

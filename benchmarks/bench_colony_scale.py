@@ -32,7 +32,7 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.generate import SCALE_CASES, scale_scenario, scale_suite
 from uavplan.occupancy import read_movingai_scen
 from uavplan.planners import get_planner
-from uavplan.planners.aco import warm_up
+from uavplan.planners.colony import warm_up
 from uavplan.scenario import Scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]

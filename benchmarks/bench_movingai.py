@@ -27,7 +27,7 @@ from scipy.sparse.csgraph import dijkstra
 from _machine import machine_description
 from uavplan.grid import build_lattice
 from uavplan.occupancy import read_movingai_scen
-from uavplan.planners.exact_kernels import astar_lattice
+from uavplan.planners.exact.kernels import astar_lattice
 from uavplan.scenario import scenario_from_dict
 
 MOVINGAI = Path(__file__).resolve().parents[1] / "data" / "movingai"

@@ -19,7 +19,7 @@ from _machine import machine_description
 from uavplan.bench import BenchConfig, run_bench
 from uavplan.experiments import RunSpec, run_one
 from uavplan.generate import generate_scenarios, write_scenarios
-from uavplan.planners.aco import warm_up
+from uavplan.planners.colony import warm_up
 
 RESULTS = Path(__file__).parent / "results" / "bench_throughput.md"
 

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from uavplan.planners.exact_kernels import SpaceTimeSpec, move_cost, resized, sift_down, sift_up
+from uavplan.planners.exact.kernels import SpaceTimeSpec, move_cost, resized, sift_down, sift_up
 
 __all__ = ["dense_optimum"]
 

@@ -15,7 +15,7 @@ from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluate import evaluate
 from uavplan.grid import OFFSETS, build_lattice
 from uavplan.planners import get_planner
-from uavplan.planners.kernels import (
+from uavplan.planners.colony.kernels import (
     ANT_SUCCESS,
     MIN_QUALITY,
     WalkSpec,
@@ -384,7 +384,8 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 
 
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
-    from uavplan.planners.aco import ACOAPF, _ant_bytes, _walk_spec
+    from uavplan.planners.colony.aco import ACOAPF
+    from uavplan.planners.colony.engine import _ant_bytes, _walk_spec
     from uavplan.world import World
 
     def per_ant(state) -> int:

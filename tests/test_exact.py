@@ -16,9 +16,10 @@ from uavplan.evaluate import evaluate
 from uavplan.generate import generate_scenario
 from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.occupancy import read_movingai_scen
-from uavplan.planners import exact, get_planner
+from uavplan.planners import get_planner
 from uavplan.planners.base import lattice_path
-from uavplan.planners.exact_kernels import astar_lattice
+from uavplan.planners.exact import search as exact
+from uavplan.planners.exact.kernels import astar_lattice
 from uavplan.result import Result
 from uavplan.scenario import scenario_from_dict
 

@@ -108,7 +108,7 @@ def test_simulate_command(tmp_path, capsys) -> None:
 
 def test_warm_start_carries_the_pheromone_over() -> None:
     from uavplan.grid import build_lattice
-    from uavplan.planners.aco import transfer_pheromone
+    from uavplan.planners.colony import transfer_pheromone
 
     belief, truth = _pair()
     planner = get_planner("aco-apf", iterations=60)

@@ -10,8 +10,8 @@ from uavplan import ScenarioError, bundled_scenario, evaluate, load_scenario
 from uavplan.evaluate import path_times
 from uavplan.obstacles import StaticObstacles
 from uavplan.planners import get_planner
-from uavplan.planners.aco import warm_up
 from uavplan.planners.base import Termination
+from uavplan.planners.colony import warm_up
 from uavplan.threats import ThreatTable
 from uavplan.world import World, as_world
 

@@ -34,7 +34,7 @@ from uavplan.experiments import (
     run_one,
 )
 from uavplan.files import make_folder, writing
-from uavplan.planners.aco import warm_up
+from uavplan.planners.colony import warm_up
 from uavplan.scenario import ScenarioError, first_error, parse_document, read_text
 
 __all__ = ["MAX_SEEDS", "BenchConfig", "load_config", "pending_tasks", "read_rows", "run_bench",

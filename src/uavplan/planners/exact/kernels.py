@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from uavplan.evaluate import subpath_threat_cost
-from uavplan.planners.kernels import CORE_MARGIN
+from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.threats import P_CORE, first_core_entered, threat_position, threat_radius
 
 __all__ = [

@@ -17,6 +17,7 @@ from numba import njit, prange
 
 from uavplan.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import step_kernel
+from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.potential import field_from_states, threat_states_at
 from uavplan.threats import (
     P_CORE,
@@ -34,7 +35,6 @@ __all__ = [
     "ANT_DEAD_END",
     "ANT_STEP_LIMIT",
     "ANT_SUCCESS",
-    "CORE_MARGIN",
     "HISTORY_FIELDS",
     "MIN_QUALITY",
     "ColonyState",
@@ -52,8 +52,6 @@ __all__ = [
 ]
 
 ANT_SUCCESS, ANT_DEAD_END, ANT_STEP_LIMIT = 0, 1, 2
-#: Planners keep this far clear of a core, so the evaluator accepts every move they allow.
-CORE_MARGIN = 1e-9
 #: Smallest path quality (length or cost) a deposit divides by.
 MIN_QUALITY = 1e-12
 #: Columns of the per-iteration history that :func:`run_iterations` writes.

@@ -1,9 +1,8 @@
-"""One ant-colony engine and the paper's two planners on it.
+"""The ant-colony engine (MODEL.md §7–8): parameters, the search loop on the compiled
+kernels, history, snapshots, pheromone carried between runs, and the Result.
 
-``aco`` is the paper's baseline (MODEL.md §7): map-frame grid, η = 1/‖j − D‖, deposit Q / L,
-blind to the mobile threats' cost. ``aco-apf`` is the proposed algorithm (§8, Steps 1–4):
-aligned-frame grid, each ant's clock, the APF heuristic and deposit Q / I. The two differ only
-in the parts plugged into :class:`ColonySetup`; the loop and the kernels are shared.
+A variant (:mod:`uavplan.planners.colony.aco`) subclasses :class:`Colony` and supplies only
+the parts plugged into :class:`ColonySetup`: heuristic, deposit and clocks.
 """
 
 from __future__ import annotations
@@ -30,9 +29,8 @@ from uavplan.planners.base import (
     finish,
     lattice_frame,
     lattice_path,
-    register,
 )
-from uavplan.planners.kernels import (
+from uavplan.planners.colony.kernels import (
     BEST_NODES,
     HISTORY_FIELDS,
     ColonyState,
@@ -43,21 +41,19 @@ from uavplan.planners.kernels import (
     new_colony_state,
     run_iterations,
 )
-from uavplan.potential import repulsive_potential
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.world import World
 
-__all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOAPFParams", "ACOParams",
-           "ColonySetup", "PheromoneMap", "colony_fuel_weight", "transfer_pheromone", "warm_up"]
+__all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
+           "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone",
+           "warm_up"]
 
 _EPS = 1e-6
 #: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
 #: threat cost alone (eq. 8 with I_F = 0); this keeps the ants' pull to the goal (h_j) and the
 #: deposit Q / I finite and breaks ties between paths equally clear of threats by length.
 ZERO_FUEL_WEIGHT = 1e-3
-#: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
-_MAX_REPULSION = 1e12
 
 
 #: ``preset: paper``: the paper's eqs. 11–15 alone (MODEL.md §7–8): η = 1/(ε + cost to go), an
@@ -123,15 +119,6 @@ class ACOParams(PlannerParams):
         return value
 
 
-class ACOAPFParams(ACOParams):
-    """Parameters of ``aco-apf``: the colony's, and the weights of the potential field in η."""
-
-    lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in "
-                                                       "η")] = 8.0
-    lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
-                                                       "U_r in η")] = 0.01
-
-
 @dataclass(frozen=True)
 class ColonySetup:
     """The plugged-in parts that make a colony planner one of the paper's two."""
@@ -154,7 +141,7 @@ def colony_fuel_weight(scenario: Scenario) -> float:
     return scenario.costs.fuel_weight or ZERO_FUEL_WEIGHT
 
 
-def _connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
+def connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
     """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
     return (scenario.start_time
@@ -217,7 +204,8 @@ _compiled = False
 
 def warm_up() -> float:
     """Compile (or load from numba's cache) the colony kernels once per process by planning a
-    tiny scenario with both variants; returns the seconds it took (0 once done)."""
+    tiny scenario with every variant of :class:`Colony`; returns the seconds it took (0 once
+    done)."""
     global _compiled
     if _compiled:
         return 0.0
@@ -226,12 +214,12 @@ def warm_up() -> float:
     tiny = Scenario(name="warm-up", map=MapBounds(xmin=0, xmax=2, ymin=0, ymax=2),
                     start=(0.5, 0.5), goal=(1.5, 1.5), grid=GridSpec(resolution=1.0),
                     mobile_threats=[MobileThreat(center=(1.0, 1.0), radius=0.5)])
-    for colony in (ACO, ACOAPF):
+    for colony in Colony.__subclasses__():
         colony(ants=2, iterations=2, snapshots=()).plan(tiny, seed=0)
     return time.perf_counter() - started
 
 
-class _Colony:
+class Colony:
     """The shared engine: the search loop, history, snapshots and the Result."""
 
     name: ClassVar[str]
@@ -401,68 +389,3 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
     """History columns as JSON-ready lists (None where no ant has succeeded yet)."""
     return {name: [float(v) if np.isfinite(v) else None for v in history[:, i]]
             for i, name in enumerate(HISTORY_FIELDS)}
-
-
-@register
-class ACO(_Colony):
-    """Classic grid ACO, the paper's baseline (MODEL.md §7, eqs. 11–15).
-
-    Examples
-    --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = ACO(ants=10, iterations=20).plan(
-    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
-    >>> result.status.value, result.metrics.feasible
-    ('success', True)
-    """
-
-    name = "aco"
-    default_frame = "map"
-    params_type = ACOParams
-
-    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
-        """η_j = 1 / ‖j − D‖ (``eta: cost_to_go``) or the detour form of d_ij + ‖j − D‖;
-        deposit Q / L; threats' cost unseen (cores stay hard)."""
-        scenario = world.scenario
-        t_start, t_goal = _connector_times(lattice, scenario)
-        detour = self.params.eta == "detour"
-        return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
-                           0.0, False, colony_fuel_weight(scenario),
-                           self.params.detour_unit * lattice.spacing if detour else 0.0,
-                           world.step_times(lattice), t_start, t_goal)
-
-
-@register
-class ACOAPF(_Colony):
-    """ACO guided by the artificial potential field, the paper's proposal (MODEL.md §8).
-
-    Examples
-    --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = ACOAPF(ants=10, iterations=20).plan(
-    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
-    >>> result.status.value, result.stats.frame
-    ('success', 'aligned')
-    """
-
-    name = "aco-apf"
-    default_frame = "aligned"
-    params_type = ACOAPFParams
-    params: ACOAPFParams
-
-    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
-        """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
-        h_j = w_F ‖j − D‖; deposit Q / I."""
-        scenario = world.scenario
-        obstacles = world.obstacles
-        influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
-        repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
-        repulsion = np.minimum(repulsion, _MAX_REPULSION)
-        w_f = colony_fuel_weight(scenario)
-        node_cost = (w_f * self._distance_to_goal(lattice, to_goal)
-                     + self.params.lambda_r * repulsion)
-        t_start, t_goal = _connector_times(lattice, scenario)
-        unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
-                else 0.0)
-        return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           world.step_times(lattice), t_start, t_goal)

@@ -30,7 +30,7 @@ from uavplan.planners.base import (
     lattice_path,
     register,
 )
-from uavplan.planners.exact_kernels import (
+from uavplan.planners.exact.kernels import (
     EXHAUSTED,
     EXPANDED,
     FOUND,

@@ -1,0 +1,106 @@
+"""The paper's two colony planners on one engine (:mod:`uavplan.planners.colony.engine`).
+
+``aco`` is the paper's baseline (MODEL.md §7): map-frame grid, η = 1/‖j − D‖, deposit Q / L,
+blind to the mobile threats' cost. ``aco-apf`` is the proposed algorithm (§8, Steps 1–4):
+aligned-frame grid, each ant's clock, the APF heuristic and deposit Q / I. The two differ only
+in the parts plugged into :class:`~uavplan.planners.colony.engine.ColonySetup`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field
+
+from uavplan.grid import Lattice
+from uavplan.planners.base import register
+from uavplan.planners.colony.engine import (
+    ACOParams,
+    Colony,
+    ColonySetup,
+    colony_fuel_weight,
+    connector_times,
+)
+from uavplan.potential import repulsive_potential
+from uavplan.world import World
+
+__all__ = ["ACO", "ACOAPF", "ACOAPFParams"]
+
+#: U_r grows without bound at a rim; nodes a hair outside one get this finite value instead.
+_MAX_REPULSION = 1e12
+
+
+class ACOAPFParams(ACOParams):
+    """Parameters of ``aco-apf``: the colony's, and the weights of the potential field in η."""
+
+    lambda_t: Annotated[float, Field(ge=0, description="weight λ_T of the mobile field in "
+                                                       "η")] = 8.0
+    lambda_r: Annotated[float, Field(ge=0, description="weight λ_R of the static repulsion "
+                                                       "U_r in η")] = 0.01
+
+
+
+@register
+class ACO(Colony):
+    """Classic grid ACO, the paper's baseline (MODEL.md §7, eqs. 11–15).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> result = ACO(ants=10, iterations=20).plan(
+    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> result.status.value, result.metrics.feasible
+    ('success', True)
+    """
+
+    name = "aco"
+    default_frame = "map"
+    params_type = ACOParams
+
+    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+        """η_j = 1 / ‖j − D‖ (``eta: cost_to_go``) or the detour form of d_ij + ‖j − D‖;
+        deposit Q / L; threats' cost unseen (cores stay hard)."""
+        scenario = world.scenario
+        t_start, t_goal = connector_times(lattice, scenario)
+        detour = self.params.eta == "detour"
+        return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
+                           0.0, False, colony_fuel_weight(scenario),
+                           self.params.detour_unit * lattice.spacing if detour else 0.0,
+                           world.step_times(lattice), t_start, t_goal)
+
+
+@register
+class ACOAPF(Colony):
+    """ACO guided by the artificial potential field, the paper's proposal (MODEL.md §8).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> result = ACOAPF(ants=10, iterations=20).plan(
+    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> result.status.value, result.stats.frame
+    ('success', 'aligned')
+    """
+
+    name = "aco-apf"
+    default_frame = "aligned"
+    params_type = ACOAPFParams
+    params: ACOAPFParams
+
+    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+        """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
+        h_j = w_F ‖j − D‖; deposit Q / I."""
+        scenario = world.scenario
+        obstacles = world.obstacles
+        influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
+        repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
+        repulsion = np.minimum(repulsion, _MAX_REPULSION)
+        w_f = colony_fuel_weight(scenario)
+        node_cost = (w_f * self._distance_to_goal(lattice, to_goal)
+                     + self.params.lambda_r * repulsion)
+        t_start, t_goal = connector_times(lattice, scenario)
+        unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
+                else 0.0)
+        return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
+                           world.step_times(lattice), t_start, t_goal)
