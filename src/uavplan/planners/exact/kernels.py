@@ -43,6 +43,7 @@ __all__ = [
     "new_space_time_state",
     "octile_heuristic",
     "open_bound",
+    "parent_chain",
     "resized",
     "sift_down",
     "sift_up",
@@ -110,6 +111,23 @@ def octile_heuristic(node: int, goal: int, ncols: int, spacing: float) -> float:
 
 
 @njit(cache=True)
+def parent_chain(parent: np.ndarray, last: int) -> np.ndarray:
+    """The items from the root (the one whose parent is −1) to ``last`` along ``parent``: how
+    both searches read their path back."""
+    count = 1
+    item = last
+    while parent[item] >= 0:
+        item = parent[item]
+        count += 1
+    chain = np.empty(count, dtype=np.int64)
+    item = last
+    for i in range(count - 1, -1, -1):
+        chain[i] = item
+        item = parent[item]
+    return chain
+
+
+@njit(cache=True)
 def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spacing: float,
                   start: int, goal: int) -> tuple[float, np.ndarray, int]:
     """Shortest lattice path start → goal with the octile heuristic.
@@ -157,19 +175,7 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
                 size += 1
     if not closed[goal]:
         return np.inf, np.zeros(0, dtype=np.int64), expanded
-    count = 1
-    node = goal
-    while node != start:
-        node = parent[node]
-        count += 1
-    path = np.empty(count, dtype=np.int64)
-    node = goal
-    for i in range(count - 1, -1, -1):
-        path[i] = node
-        node = parent[node]
-    return g[goal], path, expanded
-
-
+    return g[goal], parent_chain(parent, goal), expanded
 
 
 @njit(cache=True, inline="always")
@@ -498,14 +504,4 @@ def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> in
 @njit(cache=True)
 def space_time_nodes(st: SpaceTimeState, buckets: int, state: int) -> np.ndarray:
     """Lattice nodes from the first state to ``state`` along the parents."""
-    count = 1
-    item = state
-    while st.parent[item] >= 0:
-        item = st.parent[item]
-        count += 1
-    nodes = np.empty(count, dtype=np.int64)
-    item = state
-    for i in range(count - 1, -1, -1):
-        nodes[i] = st.key[item] // buckets
-        item = st.parent[item]
-    return nodes
+    return st.key[parent_chain(st.parent, state)] // buckets
