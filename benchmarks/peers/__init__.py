@@ -1,0 +1,1 @@
+"""Peer planners run side by side with uavplan's in the benchmarks (each with its licence)."""
