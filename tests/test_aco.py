@@ -39,7 +39,8 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
     index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
                                0.0, *table.arrays())
-    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
+    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
+                    lattice.step_length,
                     *move_classes(lattice.step_length), node_cost, np.zeros((0, len(OFFSETS))),
                     move_weight, lambda_t, EPS,
                     start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
@@ -350,7 +351,8 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
                                0.0, *table.arrays())
     unit, beta = 2.0, 3.0
-    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
+    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
+                    lattice.step_length,
                     *move_classes(lattice.step_length), h, np.zeros((0, len(OFFSETS))), 1.0,
                     0.0, EPS, centre, -1, lattice.xy[centre],
                     lattice.goal, 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, False,

@@ -36,11 +36,15 @@ def threats(draw):
 
 
 @settings(max_examples=200, deadline=None)
-@given(threats(), coord, coord, coord, coord, st.floats(-3, 3), st.floats(0.0, 8.0))
-def test_segment_min_distance_matches_dense_sampling(threat, x0, y0, x1, y1, t0, duration):
+@given(threats(), coord, coord, coord, coord, st.floats(-3, 3), st.floats(0.0, 8.0), coord,
+       coord)
+def test_segment_min_distance_matches_dense_sampling(threat, x0, y0, x1, y1, t0, duration, z0,
+                                                     z1):
     table = ThreatTable.from_threats([threat])
     t1 = t0 + duration
-    exact = segment_min_distance(x0, y0, t0, x1, y1, t1, 0, *table.arrays())
+    exact = segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, 0, *table.arrays())
+    # A threat without a height is a column: the UAV's altitudes change nothing.
+    assert exact == segment_min_distance(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays())
     s = np.linspace(0.0, 1.0, 40001)
     uav = np.column_stack([x0 + s * (x1 - x0), y0 + s * (y1 - y0)])
     threat_xy = table.positions(t0 + s * duration)[:, 0]

@@ -17,7 +17,15 @@ from numba import njit
 from uavplan.geometry import polyline_lengths, turn_angles
 from uavplan.jit import step_kernel
 from uavplan.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
-from uavplan.threats import P_CORE, P_WEIGHT, farther_than, threat_position, threat_radius
+from uavplan.threats import (
+    P_CORE,
+    P_WEIGHT,
+    farther_than,
+    height_offset,
+    norm3,
+    threat_position,
+    threat_radius,
+)
 from uavplan.world import World, as_world
 
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
@@ -58,39 +66,44 @@ class Metrics:
 
 
 @step_kernel
-def subpath_threat_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-                        knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
-    """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (MODEL.md §5).
+def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                        z1: float, t1: float, knot_start: np.ndarray, knots: np.ndarray,
+                        params: np.ndarray) -> float:
+    """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (MODEL.md §5), L_i
+    the subpath's 3-D length (its length when z0 = z1, as in 2-D).
 
     c_{k,s} = 1 / max(d, d_min,k)² when the sample point is within R_k(t) of threat k, with
     d_min,k = max(core_radius_k, 0.1 R_k).
     """
-    length = math.hypot(x1 - x0, y1 - y0)
+    length = norm3(x1 - x0, y1 - y0, z1 - z0)
     if length == 0.0:
         return 0.0
     total = 0.0
     for k in range(params.shape[0]):
-        total += subpath_threat_term(k, x0, y0, t0, x1, y1, t1, knot_start, knots, params)
+        total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots,
+                                     params)
     return length * total
 
 
 @step_kernel
-def subpath_threat_term(k: int, x0: float, y0: float, t0: float, x1: float, y1: float,
-                        t1: float, knot_start: np.ndarray, knots: np.ndarray,
-                        params: np.ndarray) -> float:
+def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: float,
+                        y1: float, z1: float, t1: float, knot_start: np.ndarray,
+                        knots: np.ndarray, params: np.ndarray) -> float:
     """Threat k's part of eq. 9 per unit length, T_k mean_s c_{k,s}: exactly 0 when no sample
-    point is within R_k(t), so a planner may skip threats that cannot reach the subpath."""
+    point is within R_k(t), so a planner may skip threats that cannot reach the subpath. The
+    distance is 3-D to a threat with a height, horizontal to a column."""
     acc = 0.0
     for s in (0.1, 0.3, 0.5, 0.7, 0.9):
         t = t0 + s * (t1 - t0)
         radius = threat_radius(k, t, params)
         if radius <= 0.0:
             continue
-        px, py = threat_position(k, t, knot_start, knots, params)
+        px, py, pz = threat_position(k, t, knot_start, knots, params)
         dx, dy = x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py
-        if farther_than(dx, dy, radius):
+        dz = height_offset(k, z0 + s * (z1 - z0), pz, params)
+        if farther_than(dx, dy, dz, radius):
             continue
-        d = math.hypot(dx, dy)
+        d = norm3(dx, dy, dz)
         if d <= radius:
             acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
     return params[k, P_WEIGHT] * acc / 5.0
@@ -101,8 +114,11 @@ def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
                   knots: np.ndarray, params: np.ndarray) -> np.ndarray:
     out = np.empty(points.shape[0] - 1)
     for i in range(points.shape[0] - 1):
-        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], times[i], points[i + 1, 0],
-                                     points[i + 1, 1], times[i + 1], knot_start, knots, params)
+        z0 = points[i, 2] if points.shape[1] > 2 else 0.0
+        z1 = points[i + 1, 2] if points.shape[1] > 2 else 0.0
+        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], z0, times[i], points[i + 1, 0],
+                                     points[i + 1, 1], z1, times[i + 1], knot_start, knots,
+                                     params)
     return out
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "polyline_lengths", "turn_angles"]
+__all__ = ["AlignedFrame", "point_height", "polyline_lengths", "turn_angles"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +59,11 @@ class AlignedFrame:
     def to_map(self, points: np.ndarray | list[float]) -> np.ndarray:
         """Inverse of eq. 1: aligned-frame points to original-frame points."""
         return self.rotate_to_map(points) + np.asarray(self.origin)
+
+
+def point_height(point: np.ndarray) -> float:
+    """z of a point [x, y] (0: a 2-D point) or [x, y, z]."""
+    return float(point[2]) if len(point) > 2 else 0.0
 
 
 def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:

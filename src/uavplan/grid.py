@@ -93,6 +93,12 @@ class Lattice:
         """Number of nodes."""
         return self.ncols * self.nrows
 
+    @property
+    def node_z(self) -> np.ndarray:
+        """Node altitudes, empty on this 2-D lattice: every node is at z 0 (a 3-D lattice
+        gives one per node)."""
+        return np.zeros(0)
+
     def move_directions(self, nodes: np.ndarray) -> np.ndarray:
         """Index into OFFSETS of each move of a node sequence (−1 for a non-neighbour step)."""
         nodes = np.asarray(nodes, dtype=np.int64)

@@ -173,7 +173,7 @@ class StaticObstacles:
 def _point_segment_distance(px: float, py: float, ax: float, ay: float, bx: float, by: float
                             ) -> float:
     """Distance from point p to segment [a, b]."""
-    return origin_segment_distance(ax - px, ay - py, bx - px, by - py)
+    return origin_segment_distance(ax - px, ay - py, 0.0, bx - px, by - py, 0.0)
 
 
 @njit(cache=True)

@@ -16,6 +16,7 @@ from uavplan.threats import (
     P_CORE,
     P_WEIGHT,
     ThreatTable,
+    height_offset,
     threat_position,
     threat_radius,
 )
@@ -92,20 +93,20 @@ def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
 @step_kernel
 def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarray,
                      knots: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
-    """Fill ``out[i] = (x, y, R_k(t))`` for the mobile threats ``k = ids[i]``, i < ``count``, at
-    time ``t``."""
+    """Fill ``out[i] = (x, y, z, R_k(t))`` for the mobile threats ``k = ids[i]``, i <
+    ``count``, at time ``t``."""
     for i in range(count):
         k = ids[i]
-        out[i, 0], out[i, 1] = threat_position(k, t, knot_start, knots, params)
-        out[i, 2] = threat_radius(k, t, params)
+        out[i, 0], out[i, 1], out[i, 2] = threat_position(k, t, knot_start, knots, params)
+        out[i, 3] = threat_radius(k, t, params)
 
 
 @step_kernel
-def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, count: int,
-                      params: np.ndarray) -> tuple[float, float]:
-    """Σ_k c_k at (x, y), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), over the threats
-    ``k = ids[i]`` placed at ``states[i]`` (rows x, y, R_k as :func:`threat_states_at` writes
-    them).
+def field_from_states(x: float, y: float, z: float, states: np.ndarray, ids: np.ndarray,
+                      count: int, params: np.ndarray) -> tuple[float, float, float]:
+    """Σ_k c_k at (x, y, z), c_k = T_k (X − p_k) / d³ for d ≤ R_k (eqs. 2–5), over the threats
+    ``k = ids[i]`` placed at ``states[i]`` (rows x, y, z, R_k as :func:`threat_states_at`
+    writes them); X − p_k has no vertical part for a column (the 2-D field).
 
     A threat farther than R_k adds exactly nothing, so summing over a superset of the threats
     within reach, in increasing k, gives the same bits as summing over all of them. d is the
@@ -114,13 +115,13 @@ def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, c
     at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays finite at a
     threat's centre.
     """
-    cx = 0.0
-    cy = 0.0
+    cx = cy = cz = 0.0
     for i in range(count):
         k = ids[i]
-        radius = states[i, 2]
+        radius = states[i, 3]
         dx, dy = x - states[i, 0], y - states[i, 1]
-        d2 = dx * dx + dy * dy
+        dz = height_offset(k, z, states[i, 2], params)
+        d2 = dx * dx + dy * dy + dz * dz
         if radius <= 0.0 or d2 > radius * radius or d2 == 0.0:
             continue
         d = math.sqrt(d2)
@@ -128,35 +129,42 @@ def field_from_states(x: float, y: float, states: np.ndarray, ids: np.ndarray, c
         scale = params[k, P_WEIGHT] / (d * max(d, floor) ** 2)
         cx += scale * dx
         cy += scale * dy
-    return cx, cy
+        cz += scale * dz
+    return cx, cy, cz
 
 
 @njit(cache=True, nogil=True)
-def mobile_field_at(x: float, y: float, t: float, knot_start: np.ndarray, knots: np.ndarray,
-                    params: np.ndarray) -> tuple[float, float]:
-    """Σ_k c_k at (x, y, t) (eqs. 2–5): every threat placed at ``t``, then
+def mobile_field_at(x: float, y: float, z: float, t: float, knot_start: np.ndarray,
+                    knots: np.ndarray, params: np.ndarray) -> tuple[float, float, float]:
+    """Σ_k c_k at (x, y, z) and time t (eqs. 2–5): every threat placed at ``t``, then
     :func:`field_from_states`."""
     count = params.shape[0]
     ids = np.arange(count)
-    states = np.empty((count, 3))
+    states = np.empty((count, 4))
     threat_states_at(t, ids, count, knot_start, knots, params, states)
-    return field_from_states(x, y, states, ids, count, params)
+    return field_from_states(x, y, z, states, ids, count, params)
 
 
 @njit(cache=True)
 def _field_many(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
                 knots: np.ndarray, params: np.ndarray) -> np.ndarray:
-    out = np.empty((points.shape[0], 2))
+    dims = points.shape[1]
+    out = np.empty((points.shape[0], dims))
     for i in range(points.shape[0]):
-        out[i, 0], out[i, 1] = mobile_field_at(points[i, 0], points[i, 1], times[i], knot_start,
-                                               knots, params)
+        z = points[i, 2] if dims > 2 else 0.0
+        cx, cy, cz = mobile_field_at(points[i, 0], points[i, 1], z, times[i], knot_start, knots,
+                                     params)
+        out[i, 0], out[i, 1] = cx, cy
+        if dims > 2:
+            out[i, 2] = cz
     return out
 
 
 def mobile_field(X: np.ndarray, t: float | np.ndarray, threats: ThreatTable) -> np.ndarray:
-    """The mobile field vector Σ_k c_k at positions X and times t (eqs. 2–4)."""
+    """The mobile field vector Σ_k c_k at positions X ([x, y], or [x, y, z] with altitudes)
+    and times t (eqs. 2–4), of X's shape."""
     X = np.asarray(X, dtype=float)
-    flat = X.reshape(-1, 2)
+    flat = X.reshape(-1, X.shape[-1])
     times = np.broadcast_to(np.asarray(t, dtype=float), X.shape[:-1]).reshape(-1)
     return _field_many(flat, np.ascontiguousarray(times), *threats.arrays()).reshape(X.shape)
 

@@ -22,6 +22,7 @@ import numpy as np
 
 from uavplan.errors import ParameterError
 from uavplan.evaluate import Metrics, evaluate
+from uavplan.geometry import point_height
 from uavplan.planners.base import Planner
 from uavplan.result import Result
 from uavplan.scenario import MobileThreat, Scenario, ScenarioError
@@ -193,8 +194,9 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth:
         for j in range(1, pieces + 1):
             t = ta + (tb - ta) * j / pieces
             point = a + (b - a) * j / pieces
-            if first_core_entered(a[0], a[1], ta, point[0], point[1], t, belief.uav.radius,
-                                  -1e-12, *truth.arrays()) >= 0:
+            if first_core_entered(a[0], a[1], point_height(a), ta, point[0], point[1],
+                                  point_height(point),
+                                  t, belief.uav.radius, -1e-12, *truth.arrays()) >= 0:
                 flown.append(point)
                 stamps.append(t)
                 return "collided"

@@ -152,9 +152,9 @@ def connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
     """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step) and
     threatened flags (1 byte per step), its move weights (a float64 per move), threat work
-    space (3 float64 per class of moves and 2 int64 per mobile threat), random state and
+    space (4 float64 per class of moves and 2 int64 per mobile threat), random state and
     counters (6 numbers)."""
-    return ants * (17 * (max_steps + 1) + (24 * classes + 16) * threats + 8 * moves + 48)
+    return ants * (17 * (max_steps + 1) + (32 * classes + 16) * threats + 8 * moves + 48)
 
 
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec) -> None:
@@ -186,7 +186,7 @@ def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: 
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
     spec = WalkSpec(
-        lattice.neighbors, lattice.xy, lattice.step_length, setup.step_dt,
+        lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length, setup.step_dt,
         *move_classes(setup.step_dt), setup.node_cost,
         np.zeros((0, lattice.neighbors.shape[1])), setup.move_weight, setup.lambda_t, _EPS,
         lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,

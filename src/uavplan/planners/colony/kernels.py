@@ -21,14 +21,13 @@ from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.potential import field_from_states, threat_states_at
 from uavplan.threats import (
     P_CORE,
-    P_VAX,
-    P_VAY,
-    P_VBX,
-    P_VBY,
     farther_than,
+    height_offset,
+    norm3,
     segment_min_distance,
     threat_position,
     threat_radius,
+    threat_speeds,
 )
 
 __all__ = [
@@ -46,6 +45,8 @@ __all__ = [
     "heuristic_table",
     "move_classes",
     "new_colony_state",
+    "node_height",
+    "point_height",
     "run_iterations",
     "uniform",
     "walk_colony",
@@ -89,10 +90,13 @@ class WalkSpec(NamedTuple):
     nested tuples). Moves are columns of ``neighbors``, as many as the lattice's move table
     has; moves of one *class* take the same time, ``class_dt[move_class[d]]`` = ``step_dt[d]``
     (:func:`move_classes`). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
-    field (:func:`heuristic_table`)."""
+    field (:func:`heuristic_table`). ``node_z`` holds each node's altitude on a 3-D lattice
+    and is empty on a 2-D one (z 0 throughout, :func:`node_height`); ``start`` and ``goal``
+    have a z on a 3-D lattice."""
 
     neighbors: np.ndarray
     xy: np.ndarray
+    node_z: np.ndarray
     step_len: np.ndarray
     step_dt: np.ndarray
     move_class: np.ndarray
@@ -190,7 +194,7 @@ def new_colony_state(spec: WalkSpec, ants: int, tau0: float, seed: int | None) -
         seeds=rng.integers(0, 2**64, size=ants, dtype=np.uint64),
         visited=np.zeros((numba.config.NUMBA_NUM_THREADS, nodes), dtype=np.int64),
         scratch=np.zeros((ants, moves)),
-        threat_scratch=np.zeros((ants, spec.class_dt.shape[0], threats, 3)),
+        threat_scratch=np.zeros((ants, spec.class_dt.shape[0], threats, 4)),
         near=np.zeros((ants, threats), dtype=np.int64),
         reached=np.zeros((ants, threats), dtype=np.int64),
         threatened=np.zeros((ants, max_steps + 1), dtype=np.bool_),
@@ -214,17 +218,6 @@ MAX_INDEX_CELLS = 1 << 22
 _INDEX_SLACK = 1e-6
 
 
-def _threat_speed_limit(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
-    """Top speed of any mobile threat: its outside velocities and every knot-to-knot leg."""
-    speeds = [np.hypot(params[:, P_VBX], params[:, P_VBY]),
-              np.hypot(params[:, P_VAX], params[:, P_VAY])]
-    for k in range(len(params)):
-        leg = knots[knot_start[k]:knot_start[k + 1]]
-        if len(leg) > 1:
-            speeds.append(np.hypot(*np.diff(leg[:, 1:], axis=0).T) / np.diff(leg[:, 0]))
-    return float(np.concatenate(speeds).max(initial=0.0))
-
-
 def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray,
                        t_start: float, horizon: float, uav_radius: float,
                        knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
@@ -244,7 +237,7 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
     size = max(reach + step, 2 * step)
     x0, y0 = xy.min(axis=0)
     cols, rows = (np.floor((xy.max(axis=0) - (x0, y0)) / size).astype(np.int64) + 1)
-    speed = _threat_speed_limit(knot_start, knots, params)
+    speed = float(threat_speeds(knot_start, knots, params).max(initial=0.0))
     span = max(horizon - t_start, float(step_dt.max()))
     dt = span if speed == 0.0 else max(size / speed, float(step_dt.max()))
     slices = math.ceil(span / dt) + 1
@@ -269,9 +262,10 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
 def _threat_box(k: int, ta: float, tb: float, knot_start: np.ndarray, knots: np.ndarray,
                 params: np.ndarray) -> tuple[float, float, float, float, float]:
     """(xmin, xmax, ymin, ymax, largest R_k) of threat k over the times [ta, tb]: its positions
-    at both ends and at every knot between (motion is linear between knots)."""
-    xa, ya = threat_position(k, ta, knot_start, knots, params)
-    xb, yb = threat_position(k, tb, knot_start, knots, params)
+    at both ends and at every knot between (motion is linear between knots). Heights are left
+    out: the index lists a threat with a height wherever its column would be listed."""
+    xa, ya, _ = threat_position(k, ta, knot_start, knots, params)
+    xb, yb, _ = threat_position(k, tb, knot_start, knots, params)
     xmin, xmax, ymin, ymax = min(xa, xb), max(xa, xb), min(ya, yb), max(ya, yb)
     for i in range(knot_start[k], knot_start[k + 1]):
         if ta < knots[i, 0] < tb:
@@ -356,6 +350,18 @@ def _power(x: float, exponent: float) -> float:
 
 
 @step_kernel(inline="always")
+def node_height(node: int, spec: WalkSpec) -> float:
+    """Altitude of lattice ``node``: 0 on a 2-D lattice (``spec.node_z`` empty)."""
+    return spec.node_z[node] if spec.node_z.shape[0] else 0.0
+
+
+@step_kernel(inline="always")
+def point_height(point: np.ndarray) -> float:
+    """z of a point [x, y] (0) or [x, y, z]."""
+    return point[2] if point.shape[0] > 2 else 0.0
+
+
+@step_kernel(inline="always")
 def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
     """Bounds in ``spec.index_ids`` of the threats that can matter to a move from ``node``
     starting at ``clock`` (:class:`ThreatIndex`)."""
@@ -379,38 +385,42 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
     eq. 9 cost and cannot block it. Both lists keep the increasing k of the index.
     """
     params = spec.threat_params
-    x, y = spec.xy[cur, 0], spec.xy[cur, 1]
+    x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], node_height(cur, spec)
     t_end = clock + spec.move_time
     cores = 0
     count = 0
     for i in range(lo, hi):
         k = spec.index_ids[i]
-        dx, dy = threat_position(k, clock, spec.knot_start, spec.knots, params)
+        dx, dy, pz = threat_position(k, clock, spec.knot_start, spec.knots, params)
         dx -= x
         dy -= y
+        dz = height_offset(k, z, pz, params)
         limit = params[k, P_CORE] + spec.uav_radius
         if (spec.check_cores and limit > 0.0
-                and not farther_than(dx, dy, limit + CORE_MARGIN + spec.move_travel)):
+                and not farther_than(dx, dy, dz, limit + CORE_MARGIN + spec.move_travel)):
             near[cores] = k
             cores += 1
         radius = max(threat_radius(k, clock, params), threat_radius(k, t_end, params))
-        if radius > 0.0 and not farther_than(dx, dy, radius + spec.move_travel):
+        if radius > 0.0 and not farther_than(dx, dy, dz, radius + spec.move_travel):
             reached[count] = k
             count += 1
     return cores, count
 
 
 @step_kernel(inline="always")
-def _enters_core(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-                 near: np.ndarray, count: int, spec: WalkSpec) -> bool:
-    """Whether the move comes within core_radius + uav.radius (+ :data:`CORE_MARGIN`) of any
-    threat of ``near[:count]`` (MODEL.md §4: such a move is forbidden)."""
+def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray, count: int,
+                 spec: WalkSpec) -> bool:
+    """Whether the move from node ``cur`` to ``j`` comes within core_radius + uav.radius
+    (+ :data:`CORE_MARGIN`) of any threat of ``near[:count]`` (MODEL.md §4: such a move is
+    forbidden)."""
     params = spec.threat_params
+    xy = spec.xy
+    z0, z1 = node_height(cur, spec), node_height(j, spec)
     for i in range(count):
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
-        if segment_min_distance(x0, y0, t0, x1, y1, t1, k, spec.knot_start, spec.knots,
-                                params) <= limit + CORE_MARGIN:
+        if segment_min_distance(xy[cur, 0], xy[cur, 1], z0, t0, xy[j, 0], xy[j, 1], z1, t1, k,
+                                spec.knot_start, spec.knots, params) <= limit + CORE_MARGIN:
             return True
     return False
 
@@ -456,7 +466,7 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
     move's middle is 0 (the same number, computed once per run).
     Of the threats the :class:`ThreatIndex` lists for this node and clock, only those within
     reach (:func:`_threats_within_reach`) are placed and checked, once per class of moves (the
-    moves of one duration) at the middle of its moves, in ``threats`` (classes × n × 3).
+    moves of one duration) at the middle of its moves, in ``threats`` (classes × n × 4: x, y, z, R).
     """
     xy, step_len, step_dt = spec.xy, spec.step_len, spec.step_dt
     lo, hi = _threat_cell(cur, clock, spec)
@@ -474,18 +484,18 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         j = spec.neighbors[cur, d]
         if j < 0 or visited[j] == stamp:
             continue
-        if cores and _enters_core(xy[cur, 0], xy[cur, 1], clock, xy[j, 0], xy[j, 1],
-                                  clock + step_dt[d], near, cores, spec):
+        if cores and _enters_core(cur, j, clock, clock + step_dt[d], near, cores, spec):
             continue
         eta_b = spec.static_eta[cur, d]
         if field:
-            fx, fy = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
-                                       0.5 * (xy[cur, 1] + xy[j, 1]),
-                                       threats[spec.move_class[d]], reached,
-                                       count, spec.threat_params)
-            if fx != 0.0 or fy != 0.0:
+            fx, fy, fz = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
+                                           0.5 * (xy[cur, 1] + xy[j, 1]),
+                                           0.5 * (node_height(cur, spec) + node_height(j, spec)),
+                                           threats[spec.move_class[d]], reached, count,
+                                           spec.threat_params)
+            if fx != 0.0 or fy != 0.0 or fz != 0.0:
                 eta_b = _move_eta(cur, d, j, spec.lambda_t * step_len[d]
-                                  * math.sqrt(fx * fx + fy * fy), spec)
+                                  * math.sqrt(fx * fx + fy * fy + fz * fz), spec)
         t = tau[cur, d]
         w = _power(t, spec.alpha) * eta_b
         weights[d] = w
@@ -508,23 +518,24 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
 
 
 @step_kernel
-def _move_threat_cost(node: int, x0: float, y0: float, t0: float, x1: float, y1: float,
-                      t1: float, spec: WalkSpec) -> float:
-    """I_T(i) of eq. 9 for a lattice move from ``node``, summed over the threats the
-    :class:`ThreatIndex` lists for it that are within reach at its start (R_k plus the move
-    plus the fastest threat's travel during it): the same value as the evaluator's
+def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -> float:
+    """I_T(i) of eq. 9 for the lattice move from ``node`` to ``j``, summed over the threats
+    the :class:`ThreatIndex` lists for it that are within reach at its start (R_k plus the
+    move plus the fastest threat's travel during it): the same value as the evaluator's
     ``subpath_threat_cost``, since every threat left out adds exactly 0."""
     lo, hi = _threat_cell(node, t0, spec)
-    length = math.hypot(x1 - x0, y1 - y0)
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(node, spec)
+    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(j, spec)
+    length = norm3(x1 - x0, y1 - y0, z1 - z0)
     travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     params = spec.threat_params
     total = 0.0
     for i in range(lo, hi):
         k = spec.index_ids[i]
-        px, py = threat_position(k, t0, spec.knot_start, spec.knots, params)
+        px, py, pz = threat_position(k, t0, spec.knot_start, spec.knots, params)
         reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
-        if not farther_than(px - x0, py - y0, reach):
-            total += subpath_threat_term(k, x0, y0, t0, x1, y1, t1, spec.knot_start,
+        if not farther_than(px - x0, py - y0, height_offset(k, z0, pz, params), reach):
+            total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, spec.knot_start,
                                          spec.knots, params)
     return length * total
 
@@ -536,30 +547,29 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
     leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost, the
     others add exactly 0."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
-    start, goal, t_start, t_goal = spec.start, spec.goal, spec.t_start, spec.t_goal
-    t_origin = spec.t_origin
+    t_start, t_goal, t_origin = spec.t_start, spec.t_goal, spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
     length = 0.0
     threat = 0.0
-    sx, sy = start[0], start[1]
-    x0, y0 = xy[path[0], 0], xy[path[0], 1]
+    sx, sy, sz = spec.start[0], spec.start[1], point_height(spec.start)
+    first, last = path[0], path[n - 1]
+    x0, y0, z0 = xy[first, 0], xy[first, 1], node_height(first, spec)
     if t_start > t_origin:
-        length += math.hypot(x0 - sx, y0 - sy)
-        threat += subpath_threat_cost(sx, sy, t_origin, x0, y0, t_start, knot_start, knots,
-                                      params)
+        length += norm3(x0 - sx, y0 - sy, z0 - sz)
+        threat += subpath_threat_cost(sx, sy, sz, t_origin, x0, y0, z0, t_start, knot_start,
+                                      knots, params)
     clock = t_start
     for i in range(n - 1):
         d = moves[i]
-        x1, y1 = xy[path[i + 1], 0], xy[path[i + 1], 1]
         if threatened[i]:
-            threat += _move_threat_cost(path[i], x0, y0, clock, x1, y1, clock + step_dt[d],
-                                        spec)
+            threat += _move_threat_cost(path[i], path[i + 1], clock, clock + step_dt[d], spec)
         length += step_len[d]
         clock += step_dt[d]
-        x0, y0 = x1, y1
     if t_goal > 0.0:
-        length += math.hypot(goal[0] - x0, goal[1] - y0)
-        threat += subpath_threat_cost(x0, y0, clock, goal[0], goal[1], clock + t_goal, knot_start,
+        x0, y0, z0 = xy[last, 0], xy[last, 1], node_height(last, spec)
+        gx, gy, gz = spec.goal[0], spec.goal[1], point_height(spec.goal)
+        length += norm3(gx - x0, gy - y0, gz - z0)
+        threat += subpath_threat_cost(x0, y0, z0, clock, gx, gy, gz, clock + t_goal, knot_start,
                                       knots, params)
     return length, threat + spec.fuel_weight * length
 
@@ -568,11 +578,13 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
 def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) -> float:
     """Length of S → path[0..n-1] → D."""
     xy = spec.xy
-    length = math.hypot(xy[path[0], 0] - spec.start[0], xy[path[0], 1] - spec.start[1])
+    first, last = path[0], path[n - 1]
+    length = norm3(xy[first, 0] - spec.start[0], xy[first, 1] - spec.start[1],
+                   node_height(first, spec) - point_height(spec.start))
     for i in range(n - 1):
         length += spec.step_len[moves[i]]
-    return length + math.hypot(spec.goal[0] - xy[path[n - 1], 0],
-                               spec.goal[1] - xy[path[n - 1], 1])
+    return length + norm3(spec.goal[0] - xy[last, 0], spec.goal[1] - xy[last, 1],
+                          point_height(spec.goal) - node_height(last, spec))
 
 
 @step_kernel

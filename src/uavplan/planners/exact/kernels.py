@@ -22,7 +22,14 @@ from numba import njit
 
 from uavplan.evaluate import subpath_threat_cost
 from uavplan.planners.lattice_search import CORE_MARGIN
-from uavplan.threats import P_CORE, first_core_entered, threat_position, threat_radius
+from uavplan.threats import (
+    P_CORE,
+    first_core_entered,
+    height_offset,
+    norm3,
+    threat_position,
+    threat_radius,
+)
 
 __all__ = [
     "EXHAUSTED",
@@ -179,15 +186,27 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
 
 
 @njit(cache=True, inline="always")
-def move_cost(x0: float, y0: float, t0: float, x1: float, y1: float, t1: float,
-              fuel_weight: float, check_cores: bool, uav_radius: float, knot_start: np.ndarray,
-              knots: np.ndarray, params: np.ndarray) -> float:
+def move_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float, z1: float,
+              t1: float, fuel_weight: float, check_cores: bool, uav_radius: float,
+              knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
     """I_T + I_F of one straight move at its times (eqs. 8–10), inf when it enters a core."""
-    if check_cores and first_core_entered(x0, y0, t0, x1, y1, t1, uav_radius, CORE_MARGIN,
-                                          knot_start, knots, params) >= 0:
+    if check_cores and first_core_entered(x0, y0, z0, t0, x1, y1, z1, t1, uav_radius,
+                                          CORE_MARGIN, knot_start, knots, params) >= 0:
         return np.inf
-    return (fuel_weight * math.hypot(x1 - x0, y1 - y0)
-            + subpath_threat_cost(x0, y0, t0, x1, y1, t1, knot_start, knots, params))
+    return (fuel_weight * norm3(x1 - x0, y1 - y0, z1 - z0)
+            + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots, params))
+
+
+@njit(cache=True, inline="always")
+def _height(spec: SpaceTimeSpec, node: int) -> float:
+    """Altitude of lattice ``node``: 0 on a 2-D lattice (``spec.node_z`` empty)."""
+    return spec.node_z[node] if spec.node_z.shape[0] else 0.0
+
+
+@njit(cache=True, inline="always")
+def _point_height(point: np.ndarray) -> float:
+    """z of a point [x, y] (0) or [x, y, z]."""
+    return point[2] if point.shape[0] > 2 else 0.0
 
 
 #: What :func:`space_time_chunk` returns: the optimum is on top of the heap; the heap ran empty
@@ -206,11 +225,13 @@ class SpaceTimeSpec(NamedTuple):
     ``cost_to_go`` is the heuristic per node (inf where the goal cannot be reached);
     ``threat_speed``, ``move_reach`` and ``move_time`` bound how far a threat and the UAV get
     during one lattice move, so an expansion far from every threat skips the threat terms
-    (they are exactly zero there).
+    (they are exactly zero there). ``node_z`` holds the nodes' altitudes on a 3-D lattice and
+    is empty on a 2-D one.
     """
 
     neighbors: np.ndarray
     xy: np.ndarray
+    node_z: np.ndarray
     step_dt: np.ndarray
     cost_to_go: np.ndarray
     start_node: int
@@ -365,10 +386,10 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     """Store and open the first state: the start node at bucket 0, reached at ``t_start``
     after the start connector. False when that connector enters a core."""
     node = spec.start_node
-    x, y = spec.xy[node, 0], spec.xy[node, 1]
-    g = (move_cost(spec.start[0], spec.start[1], spec.t_origin, x, y, spec.t_start,
-                   spec.fuel_weight, spec.check_cores, spec.uav_radius, spec.knot_start,
-                   spec.knots, spec.threat_params)
+    x, y, z = spec.xy[node, 0], spec.xy[node, 1], _height(spec, node)
+    g = (move_cost(spec.start[0], spec.start[1], _point_height(spec.start), spec.t_origin, x, y,
+                   z, spec.t_start, spec.fuel_weight, spec.check_cores, spec.uav_radius,
+                   spec.knot_start, spec.knots, spec.threat_params)
          if spec.t_start > spec.t_origin else 0.0)
     if not np.isfinite(g):
         return False
@@ -379,9 +400,9 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
 
 
 @njit(cache=True)
-def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, t: float
-                  ) -> int:
-    """Copy the threats whose influence or core a move from (x, y) at ``t`` may reach, in
+def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, z: float,
+                  t: float) -> int:
+    """Copy the threats whose influence or core a move from (x, y, z) at ``t`` may reach, in
     their order, into the state's ``near_*`` table; return how many. A threat left out adds
     exactly zero to every such move's cost and cannot be entered (MODEL.md §4–5), so the
     costs on the smaller table are the same numbers."""
@@ -389,11 +410,11 @@ def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, t
     count = 0
     st.near_knot_start[0] = 0
     for k in range(params.shape[0]):
-        px, py = threat_position(k, t, spec.knot_start, spec.knots, params)
+        px, py, pz = threat_position(k, t, spec.knot_start, spec.knots, params)
         radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
                      params[k, P_CORE] + spec.uav_radius + CORE_MARGIN)
         reach = radius + spec.move_reach + spec.threat_speed[k] * spec.move_time
-        if math.hypot(x - px, y - py) > reach * (1.0 + 1e-9) + 1e-9:
+        if norm3(x - px, y - py, height_offset(k, z, pz, params)) > reach * (1.0 + 1e-9) + 1e-9:
             continue
         first, last = spec.knot_start[k], spec.knot_start[k + 1]
         start = st.near_knot_start[count]
@@ -413,19 +434,20 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     node = st.key[state] // buckets
     k = st.key[state] - node * buckets
     t0, g0 = st.time[state], st.g[state]
-    x0, y0 = spec.xy[node, 0], spec.xy[node, 1]
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], _height(spec, node)
     params = spec.threat_params
     if node == spec.goal_node:
-        end = g0 + (move_cost(x0, y0, t0, spec.goal[0], spec.goal[1], t0 + spec.t_goal,
-                              spec.fuel_weight, spec.check_cores, spec.uav_radius,
-                              spec.knot_start, spec.knots, params)
+        end = g0 + (move_cost(x0, y0, z0, t0, spec.goal[0], spec.goal[1],
+                              _point_height(spec.goal), t0 + spec.t_goal, spec.fuel_weight,
+                              spec.check_cores, spec.uav_radius, spec.knot_start, spec.knots,
+                              params)
                     if spec.t_goal > 0.0 else 0.0)
         if np.isfinite(end):
             _push(st, end, -np.inf, -1 - state)
             if end < st.incumbent[0]:
                 st.incumbent[0] = end
                 st.counters[INCUMBENT] = state
-    near = _near_threats(spec, st, x0, y0, t0)
+    near = _near_threats(spec, st, x0, y0, z0, t0)
     knot_start = st.near_knot_start[:near + 1]
     knots = st.near_knots[:knot_start[near]]
     near_params = st.near_params[:near]
@@ -441,10 +463,10 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         found = _find(st.table, st.key, key)
         if found >= 0 and st.closed[found]:
             continue
-        x1, y1 = spec.xy[j, 0], spec.xy[j, 1]
-        cost = g0 + (move_cost(x0, y0, t0, x1, y1, t1, spec.fuel_weight, spec.check_cores,
-                               spec.uav_radius, knot_start, knots, near_params)
-                     if near else spec.fuel_weight * math.hypot(x1 - x0, y1 - y0))
+        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], _height(spec, j)
+        cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
+                               spec.check_cores, spec.uav_radius, knot_start, knots, near_params)
+                     if near else spec.fuel_weight * norm3(x1 - x0, y1 - y0, z1 - z0))
         if found < 0:
             if not np.isfinite(cost):
                 continue

@@ -51,7 +51,7 @@ from uavplan.planners.exact.kernels import (
 )
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.scenario import Scenario
-from uavplan.threats import P_VAX, P_VAY, P_VBX, P_VBY, ThreatTable
+from uavplan.threats import threat_speeds
 from uavplan.world import World, as_world
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
@@ -184,19 +184,6 @@ _INITIAL_STATES = 1 << 16
 _HEURISTIC_SHRINK = 1.0 - 1e-9
 
 
-def _threat_speeds(table: ThreatTable) -> np.ndarray:
-    """An upper bound on each threat's speed: its velocities outside its knots and the speed of
-    every piece between knots (knot times increase strictly)."""
-    speeds = np.maximum(np.hypot(table.params[:, P_VBX], table.params[:, P_VBY]),
-                        np.hypot(table.params[:, P_VAX], table.params[:, P_VAY]))
-    for k in range(table.count):
-        steps = np.diff(table.knots[table.knot_start[k]:table.knot_start[k + 1]], axis=0)
-        if len(steps):
-            speeds[k] = max(speeds[k], float((np.hypot(steps[:, 1], steps[:, 2])
-                                              / steps[:, 0]).max()))
-    return speeds
-
-
 def _bytes_held(*states: SpaceTimeState) -> int:
     """Bytes of the distinct arrays the states hold (a grown state shares the unchanged ones)."""
     arrays = {id(array): array for state in states for array in state}
@@ -303,12 +290,13 @@ class Optimal:
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * _HEURISTIC_SHRINK * (distance[reachable] + connector)
         spec = SpaceTimeSpec(
-            lattice.neighbors, lattice.xy, step_dt, cost_to_go, lattice.start_node,
+            lattice.neighbors, lattice.xy, lattice.node_z, step_dt, cost_to_go,
+            lattice.start_node,
             lattice.goal_node, lattice.start, lattice.goal, scenario.start_time,
             scenario.start_time + float(np.linalg.norm(lattice.xy[lattice.start_node]
                                                        - lattice.start)) / speed,
             connector / speed, w_f, check_cores, scenario.uav.radius, *table.arrays(),
-            _threat_speeds(table), float(lattice.step_length.max()), float(step_dt.max()),
+            threat_speeds(*table.arrays()), float(lattice.step_length.max()), float(step_dt.max()),
             bucket, buckets, self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
