@@ -69,7 +69,7 @@ def main() -> None:
     parser.add_argument("--networkx-per-map", type=int, default=5)
     args = parser.parse_args()
     rng = np.random.default_rng(2012)
-    astar_lattice(np.full((1, 8), -1, dtype=np.int64), np.ones(8), 1, 1.0, 0, 0)  # compile
+    astar_lattice(np.full((1, 8), -1, dtype=np.int64), np.ones(8), 1, 1.0, 1, 0.0, 0, 0)
     rows = []
     total = agree = 0
     for name in MAPS:
@@ -89,7 +89,7 @@ def main() -> None:
             g = query.goal[1] * ncols + query.goal[0]
             tick = time.perf_counter()
             length, _, count = astar_lattice(lattice.neighbors, lattice.step_length, ncols, h,
-                                             s, g)
+                                             lattice.size, 0.0, s, g)
             times["astar"].append(time.perf_counter() - tick)
             expanded.append(count)
             tick = time.perf_counter()

@@ -42,8 +42,8 @@ def test_astar_matches_movingai_optimal_lengths(name) -> None:
     for query in sample:
         (sx, sy), (gx, gy) = query.start, query.goal
         length, nodes, _ = astar_lattice(lattice.neighbors, lattice.step_length, lattice.ncols,
-                                         lattice.spacing, sy * lattice.ncols + sx,
-                                         gy * lattice.ncols + gx)
+                                         lattice.spacing, lattice.size, 0.0,
+                                         sy * lattice.ncols + sx, gy * lattice.ncols + gx)
         assert abs(length - query.optimal_length) <= query.tolerance, query
         # the path is a chain of allowed moves
         assert (lattice.move_directions(nodes) >= 0).all()

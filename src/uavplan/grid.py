@@ -94,6 +94,16 @@ class Lattice:
         return self.ncols * self.nrows
 
     @property
+    def level_size(self) -> int:
+        """Nodes per altitude level: all of them on this 2-D lattice."""
+        return self.size
+
+    @property
+    def vertical_spacing(self) -> float:
+        """Spacing of the altitude levels: 0 on this 2-D lattice (one level)."""
+        return 0.0
+
+    @property
     def node_z(self) -> np.ndarray:
         """Node altitudes, empty on this 2-D lattice: every node is at z 0 (a 3-D lattice
         gives one per node)."""

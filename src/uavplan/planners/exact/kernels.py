@@ -110,11 +110,17 @@ def sift_down(keys: np.ndarray, ties: np.ndarray, items: np.ndarray, size: int) 
 
 
 @njit(cache=True, inline="always")
-def octile_heuristic(node: int, goal: int, ncols: int, spacing: float) -> float:
-    """Octile distance between two lattice nodes: h (max + (√2 − 1) min) of |Δcol|, |Δrow|."""
-    dx = abs(node % ncols - goal % ncols)
-    dy = abs(node // ncols - goal // ncols)
-    return spacing * (max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy))
+def octile_heuristic(node: int, goal: int, ncols: int, spacing: float, level_size: int,
+                     vertical_spacing: float) -> float:
+    """A lower bound on the lattice distance between two nodes: the octile distance h (max +
+    (√2 − 1) min) of |Δcol|, |Δrow| on a level, or the height between their levels (``node //
+    level_size``, ``vertical_spacing`` apart) if that is larger. Consistent, so A* closes
+    each node once; on a 2-D lattice (one level) it is the octile distance."""
+    flat, flat_goal = node % level_size, goal % level_size
+    dx = abs(flat % ncols - flat_goal % ncols)
+    dy = abs(flat // ncols - flat_goal // ncols)
+    octile = spacing * (max(dx, dy) + (math.sqrt(2.0) - 1.0) * min(dx, dy))
+    return max(octile, vertical_spacing * abs(node // level_size - goal // level_size))
 
 
 @njit(cache=True)
@@ -136,8 +142,10 @@ def parent_chain(parent: np.ndarray, last: int) -> np.ndarray:
 
 @njit(cache=True)
 def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spacing: float,
-                  start: int, goal: int) -> tuple[float, np.ndarray, int]:
-    """Shortest lattice path start → goal with the octile heuristic.
+                  level_size: int, vertical_spacing: float, start: int, goal: int
+                  ) -> tuple[float, np.ndarray, int]:
+    """Shortest lattice path start → goal with :func:`octile_heuristic` (``level_size`` =
+    nodes per altitude level: all of them on a 2-D lattice).
 
     Returns (length, node path, nodes expanded); length is inf and the path empty when the goal
     cannot be reached.
@@ -150,7 +158,7 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
     ties = np.empty(1024)
     items = np.empty(1024, dtype=np.int64)
     g[start] = 0.0
-    h0 = octile_heuristic(start, goal, ncols, spacing)
+    h0 = octile_heuristic(start, goal, ncols, spacing, level_size, vertical_spacing)
     keys[0], ties[0], items[0] = h0, h0, start
     size = 1
     expanded = 0
@@ -173,7 +181,7 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
             if cost < g[j]:
                 g[j] = cost
                 parent[j] = node
-                h = octile_heuristic(j, goal, ncols, spacing)
+                h = octile_heuristic(j, goal, ncols, spacing, level_size, vertical_spacing)
                 if size == keys.shape[0]:
                     keys, ties, items = (resized(keys, 2 * size, size),
                                          resized(ties, 2 * size, size),

@@ -130,6 +130,7 @@ class AStar:
         search = time.perf_counter()
         length, nodes, expanded = astar_lattice(lattice.neighbors, lattice.step_length,
                                                 lattice.ncols, lattice.spacing,
+                                                lattice.level_size, lattice.vertical_spacing,
                                                 lattice.start_node, lattice.goal_node)
         search_s = time.perf_counter() - search
         found = math.isfinite(length)
