@@ -33,6 +33,7 @@ from uavplan.files import read_text
 __all__ = [
     "SCHEMA_VERSION",
     "UAV",
+    "Altitude",
     "GeoOrigin",
     "GridSpec",
     "MapBounds",
@@ -42,6 +43,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "StaticThreat",
+    "Terrain",
     "load_scenario",
     "scenario_from_dict",
     "scenario_json_schema",
@@ -78,6 +80,12 @@ Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
 Point = tuple[Finite, Finite]
 TrajectoryPoint = tuple[Finite, Finite, Finite]
+#: A point or vector [x, y], or [x, y, z] in a scenario with an ``altitude`` block.
+Position = Annotated[tuple[Finite, ...], Field(min_length=2, max_length=3)]
+#: A trajectory point [t, x, y], or [t, x, y, z] in a scenario with an ``altitude`` block.
+TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
+#: A climb or descent angle limit (degrees above or below the horizontal; 90 = none).
+Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
 
 
 class _Strict(BaseModel):
@@ -137,23 +145,54 @@ class GeoOrigin(_Strict):
 
 
 class StaticThreat(_Strict):
-    """A no-fly circle of radius r with an APF repulsion range R_s beyond its rim (eq. 20)."""
+    """A no-fly circle of radius r with an APF repulsion range R_s beyond its rim (eq. 20).
+
+    In a scenario with an ``altitude`` block it is a volume: a vertical cylinder from
+    ``z_min`` to ``z_max`` (each unbounded when not given: without either it is an infinite
+    column, the 2-D meaning), or with ``shape: dome`` a hemisphere of radius r centred at
+    (x, y, z_min), a radar dome (``z_min`` required, no ``z_max``). ``shape`` not given is a
+    cylinder.
+    """
 
     center: Point
     radius: Positive
     influence: NonNegative = 0.0
+    z_min: Finite | None = None
+    z_max: Finite | None = None
+    shape: Literal["cylinder", "dome"] | None = None
+
+    @model_validator(mode="after")
+    def _vertical_extent(self) -> StaticThreat:
+        if self.shape == "dome":
+            if self.z_min is None:
+                raise ValueError("a dome needs z_min, the height of its centre")
+            if self.z_max is not None:
+                raise ValueError("a dome ends r above z_min: give no z_max")
+        elif (self.z_min is not None and self.z_max is not None
+              and not self.z_min < self.z_max):
+            raise ValueError(f"z_min must be below z_max (got z_min={self.z_min}, "
+                             f"z_max={self.z_max})")
+        return self
+
+    @property
+    def is_volume(self) -> bool:
+        """True when the threat has a vertical extent (it is not an infinite column)."""
+        return self.z_min is not None or self.z_max is not None or self.shape is not None
 
 
 class MobileThreat(_Strict):
     """A moving threat: cost inside ``radius`` (eq. 9), hard inside ``core_radius``.
 
     Motion is either constant velocity from ``center`` at t = 0, or a piecewise-linear
-    ``trajectory`` of ``[t, x, y]`` points (held at its ends).
+    ``trajectory`` of ``[t, x, y]`` points (held at its ends). With an ``altitude`` block the
+    centre may be [x, y, z], the velocity [vx, vy, vz] and the points [t, x, y, z]: the
+    threat is then a sphere; a threat without z is a vertical column (horizontal distance
+    only), exactly its 2-D meaning.
     """
 
-    center: Point | None = None
-    velocity: Point | None = None
-    trajectory: Annotated[list[TrajectoryPoint],
+    center: Position | None = None
+    velocity: Position | None = None
+    trajectory: Annotated[list[TimedPosition],
                           Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
     radius: Positive
     core_radius: NonNegative = 0.0
@@ -162,11 +201,13 @@ class MobileThreat(_Strict):
 
     @field_validator("trajectory")
     @classmethod
-    def _increasing_times(cls, value: list[TrajectoryPoint] | None) -> list[TrajectoryPoint] | None:
+    def _increasing_times(cls, value: list[TimedPosition] | None) -> list[TimedPosition] | None:
         if value is None:
             return value
         if len(value) < 1:
             raise ValueError("a trajectory needs at least one [t, x, y] point")
+        if len({len(p) for p in value}) > 1:
+            raise ValueError("trajectory points must all be [t, x, y] or all [t, x, y, z]")
         times = [p[0] for p in value]
         for a, b in itertools.pairwise(times):
             if not b > a:
@@ -179,15 +220,26 @@ class MobileThreat(_Strict):
             raise ValueError("give either center (with velocity) or trajectory, not both")
         if self.trajectory is None and self.center is None:
             raise ValueError("give center (with velocity) or trajectory")
+        if (self.velocity is not None and len(self.velocity) == 3 and self.center is not None
+                and len(self.center) == 2):
+            raise ValueError("velocity has a vz but center has no z: a threat without z is a "
+                             "vertical column")
         return self
 
-    def position_at_zero(self) -> tuple[float, float]:
-        """Where the threat is at t = 0."""
+    @property
+    def has_z(self) -> bool:
+        """True for a threat with a height (a sphere), False for a vertical column."""
+        if self.trajectory is not None:
+            return len(self.trajectory[0]) == 4
+        return self.center is not None and len(self.center) == 3
+
+    def position_at_zero(self) -> tuple[float, ...]:
+        """Where the threat is at t = 0 ([x, y], or [x, y, z] for a threat with a height)."""
         if self.center is not None:
             return self.center
         traj = np.asarray(self.trajectory, dtype=float)
-        return (float(np.interp(0.0, traj[:, 0], traj[:, 1])),
-                float(np.interp(0.0, traj[:, 0], traj[:, 2])))
+        return tuple(float(np.interp(0.0, traj[:, 0], traj[:, i]))
+                     for i in range(1, traj.shape[1]))
 
 
 class NoFlyZone(_Strict):
@@ -217,6 +269,91 @@ class Occupancy(_Strict):
     cell_size: Positive = 1.0
 
 
+class Altitude(_Strict):
+    """The flight altitude band and the vertical moves (the 3-D model, docs/model.md "3-D").
+
+    ``min`` and ``max`` bound z (m); ``resolution`` is the lattice's vertical spacing dz;
+    a move may climb at most ``max_climb_angle`` and descend at most ``max_descent_angle``
+    degrees from the horizontal (90, the default, is no limit: a multirotor climbs
+    vertically; a fixed wing wants 10–20); each metre climbed costs ``climb_weight`` metres'
+    worth of fuel on top of eq. 10 (0, the default, is eq. 10 on the 3-D length).
+    """
+
+    min: Finite
+    max: Finite
+    resolution: Positive
+    max_climb_angle: Angle = 90.0
+    max_descent_angle: Angle = 90.0
+    climb_weight: NonNegative = 0.0
+
+    @model_validator(mode="after")
+    def _band(self) -> Altitude:
+        if not self.min < self.max:
+            raise ValueError(f"min must be below max (got min={self.min}, max={self.max})")
+        if self.resolution > self.max - self.min:
+            raise ValueError(f"resolution {self.resolution} is larger than the band "
+                             f"{self.max - self.min}")
+        return self
+
+
+class Terrain(_Strict):
+    """Ground heights: a ``.npy`` heightmap (``heights[row, col]``, row 0 at the south) whose
+    cell (0, 0) has its corner at ``origin`` and side ``cell_size``, or a GeoTIFF (with the
+    ``geo`` extra: rasterio), whose pixel size is its geotransform's and whose lower-left
+    corner is put at ``origin``. Each value is the height at its cell's centre, interpolated
+    bilinearly between centres. A path must stay ``clearance`` metres above the ground.
+    """
+
+    file: str
+    cell_size: Positive | None = None
+    origin: Point = (0.0, 0.0)
+    clearance: NonNegative = 0.0
+
+
+class _AtFieldError(ValueError):
+    """A scenario-level problem located at a field path (reported by :func:`first_error`)."""
+
+    def __init__(self, field: str, problem: str, value: Any = None) -> None:
+        super().__init__(problem)
+        self.field = field
+        self.problem = problem
+        self.value = value
+
+
+def _check_z_use(scenario: Scenario) -> None:
+    """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
+    whose z is outside the band."""
+    band = scenario.altitude
+    if band is None:
+        no_band = "a z needs the scenario's altitude block"
+        for field in ("start", "goal"):
+            if len(getattr(scenario, field)) != 2:
+                raise _AtFieldError(field, f"must be [x, y]; {no_band}",
+                                    list(getattr(scenario, field)))
+        if scenario.terrain is not None:
+            raise _AtFieldError("terrain", "needs the scenario's altitude block")
+        for i, threat in enumerate(scenario.static_threats):
+            for name in ("z_min", "z_max", "shape"):
+                if getattr(threat, name) is not None:
+                    raise _AtFieldError(f"static_threats[{i}].{name}", no_band,
+                                        getattr(threat, name))
+        for i, threat in enumerate(scenario.mobile_threats):
+            for name in ("center", "velocity"):
+                value = getattr(threat, name)
+                if value is not None and len(value) != 2:
+                    raise _AtFieldError(f"mobile_threats[{i}].{name}",
+                                   f"must be [x, y]; {no_band}", list(value))
+            if threat.trajectory is not None and len(threat.trajectory[0]) != 3:
+                raise _AtFieldError(f"mobile_threats[{i}].trajectory",
+                               f"must be [t, x, y] points; {no_band}")
+        return
+    for field in ("start", "goal"):
+        point = getattr(scenario, field)
+        if len(point) == 3 and not band.min <= point[2] <= band.max:
+            raise _AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
+                           f"{band.max:g}]", list(point))
+
+
 class Scenario(_Strict):
     """One planning problem (MODEL.md §1). Frozen: planners never change it.
 
@@ -227,8 +364,8 @@ class Scenario(_Strict):
     schema_version: Literal[1] = SCHEMA_VERSION
     name: str = Field(min_length=1)
     map: MapBounds | None = None
-    start: Point
-    goal: Point
+    start: Position
+    goal: Position
     start_time: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0,
                                        le=MAX_START_TIME)] = 0.0
     uav: UAV = UAV()
@@ -241,20 +378,49 @@ class Scenario(_Strict):
     no_fly_zones: Annotated[list[NoFlyZone], Field(max_length=MAX_STATIC_THREATS)] = []
     occupancy: Occupancy | None = None
     description: str = ""
+    altitude: Altitude | None = None
+    terrain: Terrain | None = None
 
     @model_validator(mode="after")
     def _map_given(self) -> Scenario:
         if self.map is None and self.occupancy is None:
             raise ValueError("give map bounds or an occupancy grid")
+        _check_z_use(self)
+        if self.altitude is not None:
+            # a start or goal given as [x, y] flies at the bottom of the band
+            for field in ("start", "goal"):
+                point = getattr(self, field)
+                if len(point) == 2:
+                    object.__setattr__(self, field, (*point, self.altitude.min))
+            if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
+                raise _AtFieldError("goal", "is the start: there is no path to plan",
+                               list(self.goal))
         return self
 
     @field_validator("goal")
     @classmethod
-    def _goal_not_start(cls, goal: Point, info: ValidationInfo) -> Point:
+    def _goal_not_start(cls, goal: tuple[float, ...], info: ValidationInfo
+                        ) -> tuple[float, ...]:
         start = info.data.get("start")
-        if start is not None and math.dist(start, goal) <= POINT_TOLERANCE:
+        if (start is not None and len(start) == len(goal) == 2
+                and math.dist(start, goal) <= POINT_TOLERANCE):
             raise ValueError("is the start: there is no path to plan")
         return goal
+
+    @property
+    def is_3d(self) -> bool:
+        """True for a scenario with an ``altitude`` block: start and goal are [x, y, z]."""
+        return self.altitude is not None
+
+    @property
+    def start_xy(self) -> tuple[float, float]:
+        """The start's horizontal position."""
+        return (self.start[0], self.start[1])
+
+    @property
+    def goal_xy(self) -> tuple[float, float]:
+        """The goal's horizontal position."""
+        return (self.goal[0], self.goal[1])
 
     @property
     def bounds(self) -> MapBounds:
@@ -295,6 +461,12 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     errors = exc.errors(include_url=False)
     error = errors[0]
     loc = tuple(error["loc"])
+    located = error.get("ctx", {}).get("error")
+    if isinstance(located, _AtFieldError):
+        prefix = _loc_text(loc)
+        field = f"{prefix}.{located.field}" if prefix else located.field
+        problem = located.problem + (f" [+{len(errors) - 1} more]" if len(errors) > 1 else "")
+        return ScenarioError(source, field, problem, located.value)
     problem = error["msg"].removeprefix("Value error, ")
     if error["type"] == "extra_forbidden":
         problem = "unknown field"
@@ -303,7 +475,9 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
         if error["type"] == "missing":
             loc = loc[:-1]
-        problem = "must be [t, x, y]" if "trajectory" in loc else "must be [x, y]"
+        problem = ("must be [t, x, y] (or [t, x, y, z] with an altitude block)"
+                   if "trajectory" in loc
+                   else "must be [x, y] (or [x, y, z] with an altitude block)")
     if error["type"] == "too_long" and not wrong_length:
         problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
     if len(errors) > 1:
@@ -347,8 +521,28 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
             scenario = scenario.model_copy(update={"map": extent})
         scenario = scenario.model_copy(
             update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
+    if scenario.terrain is not None:
+        scenario = _resolve_terrain(scenario, source, base_dir)
     _check_points_in_map(scenario, source)
     return scenario
+
+
+def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None) -> Scenario:
+    """The scenario with its terrain file's path resolved, once the heightmap is read and
+    found to cover the map."""
+    from uavplan.terrain import load_heightmap
+
+    spec = scenario.terrain
+    assert spec is not None
+    file = Path(spec.file)
+    if not file.is_absolute() and base_dir is not None:
+        file = base_dir / file
+    heightmap = load_heightmap(file, spec.cell_size, spec.origin, spec.clearance, source)
+    b = scenario.bounds
+    if not heightmap.covers(b.xmin, b.xmax, b.ymin, b.ymax):
+        raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
+                            "cells span x, y", [round(v, 6) for v in heightmap.extent])
+    return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
 
 
 class _TooLarge(yaml.YAMLError):

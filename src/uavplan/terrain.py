@@ -1,0 +1,316 @@
+"""Ground heights under the map: heightmaps from ``.npy`` or GeoTIFF, bilinear heights, the
+exact highest ground under a straight move, and a synthetic valley for the bundled terrain
+scenario (docs/model.md, "3-D").
+
+A heightmap is ``heights[row, col]`` (float64) with row 0 at the south: value (col, row) is the
+ground height at the centre ((col + ½) s, (row + ½) s) + origin of its cell. Between centres the
+ground is the bilinear interpolation of the four around; in the half-cell border outside the
+centres it is held at the edge value (the nearest centre's row or column). Along a straight
+move the interpolated ground is a quadratic in the move's parameter within each cell, so the
+highest ground and the lowest clearance under a move are computed exactly, cell by cell (no
+sampling can miss a peak).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from uavplan.errors import ScenarioError
+
+__all__ = ["MAX_TERRAIN_CELLS", "Heightmap", "load_heightmap", "synthetic_valley",
+           "terrain_from_scenario"]
+
+#: Most cells of a heightmap (float64: 512 MiB), refused before the array is read.
+MAX_TERRAIN_CELLS = 2**26
+#: Heights beyond this magnitude (m) are refused: no ground on Earth comes near.
+MAX_TERRAIN_HEIGHT = 1e5
+
+
+@dataclass(frozen=True)
+class Heightmap:
+    """Ground heights on a regular grid of square cells (row 0 at the south)."""
+
+    heights: np.ndarray
+    cell_size: float
+    origin: tuple[float, float]
+    clearance: float = 0.0
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) covered by the cells."""
+        rows, cols = self.heights.shape
+        x0, y0 = self.origin
+        return (x0, x0 + cols * self.cell_size, y0, y0 + rows * self.cell_size)
+
+    def covers(self, xmin: float, xmax: float, ymin: float, ymax: float) -> bool:
+        """True when the cells cover the rectangle (to a millionth of a cell)."""
+        ex0, ex1, ey0, ey1 = self.extent
+        tol = 1e-6 * self.cell_size
+        return ex0 <= xmin + tol and ex1 >= xmax - tol and ey0 <= ymin + tol and ey1 >= ymax - tol
+
+    def height_at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Bilinear ground height at (x, y) (any matching shapes; vectorised)."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        rows, cols = self.heights.shape
+        u = np.clip((x - self.origin[0]) / self.cell_size - 0.5, 0.0, cols - 1.0)
+        v = np.clip((y - self.origin[1]) / self.cell_size - 0.5, 0.0, rows - 1.0)
+        i = np.minimum(np.floor(u).astype(np.int64), cols - 2)
+        j = np.minimum(np.floor(v).astype(np.int64), rows - 2)
+        fu, fv = u - i, v - j
+        h = self.heights
+        return ((1 - fu) * (1 - fv) * h[j, i] + fu * (1 - fv) * h[j, i + 1]
+                + (1 - fu) * fv * h[j + 1, i] + fu * fv * h[j + 1, i + 1])
+
+    def max_height_under(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The highest ground under each straight move a → b (only x and y are read; exact)."""
+        a, b = _pairs(a, b)
+        flat = np.zeros((len(a), 3))
+        flat[:, :2] = a[:, :2]
+        flat_b = np.zeros((len(b), 3))
+        flat_b[:, :2] = b[:, :2]
+        return -_segment_ground_gap(flat, flat_b, self._grid(), self.cell_size, *self.origin)
+
+    def segment_ground_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """min over each 3-D move a → b of (z − ground height below it) (exact)."""
+        a, b = _pairs(a, b)
+        return _segment_ground_gap(a, b, self._grid(), self.cell_size, *self.origin)
+
+    def _grid(self) -> np.ndarray:
+        return np.ascontiguousarray(self.heights, dtype=np.float64)
+
+
+def _pairs(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return (np.ascontiguousarray(np.atleast_2d(np.asarray(a, dtype=float))),
+            np.ascontiguousarray(np.atleast_2d(np.asarray(b, dtype=float))))
+
+
+@njit(cache=True)
+def _bilinear(h: np.ndarray, u: float, v: float) -> float:
+    """Height at post coordinates (u, v), clamped to the posts."""
+    rows, cols = h.shape
+    u = min(max(u, 0.0), cols - 1.0)
+    v = min(max(v, 0.0), rows - 1.0)
+    i = min(int(np.floor(u)), cols - 2)
+    j = min(int(np.floor(v)), rows - 2)
+    fu, fv = u - i, v - j
+    return ((1 - fu) * (1 - fv) * h[j, i] + fu * (1 - fv) * h[j, i + 1]
+            + (1 - fu) * fv * h[j + 1, i] + fu * fv * h[j + 1, i + 1])
+
+
+@njit(cache=True)
+def _crossings(p: float, d: float, top: int, out: np.ndarray, count: int) -> int:
+    """Append to ``out`` the parameters t in (0, 1) where p + t d crosses an integer in
+    [0, top] (cell edges of the post grid, the clamp lines included); return the new count."""
+    if d == 0.0:
+        return count
+    lo, hi = min(p, p + d), max(p, p + d)
+    first = max(0, int(np.floor(lo)) + 1)
+    last = min(top, int(np.ceil(hi)) - 1)
+    for k in range(first, last + 1):
+        t = (k - p) / d
+        if 0.0 < t < 1.0:
+            out[count] = t
+            count += 1
+    return count
+
+
+@njit(cache=True)
+def _segment_ground_gap(a: np.ndarray, b: np.ndarray, h: np.ndarray, cell: float, ox: float,
+                        oy: float) -> np.ndarray:
+    """For each move a → b (x, y, z): min over t of z(t) − ground(x(t), y(t)).
+
+    Cut at every cell edge the move crosses: on each piece the clamped post coordinates are
+    linear in t, so the gap is a quadratic whose minimum is at an end of the piece or at its
+    vertex."""
+    rows, cols = h.shape
+    out = np.empty(a.shape[0])
+    for s in range(a.shape[0]):
+        u0 = (a[s, 0] - ox) / cell - 0.5
+        v0 = (a[s, 1] - oy) / cell - 0.5
+        du = (b[s, 0] - ox) / cell - 0.5 - u0
+        dv = (b[s, 1] - oy) / cell - 0.5 - v0
+        z0, dz = a[s, 2], b[s, 2] - a[s, 2]
+        cuts = np.empty(int(abs(du)) + int(abs(dv)) + 6)
+        n = _crossings(u0, du, cols - 1, cuts, 0)
+        n = _crossings(v0, dv, rows - 1, cuts, n)
+        ts = np.empty(n + 2)
+        ts[0] = 0.0
+        ts[1:n + 1] = np.sort(cuts[:n])
+        ts[n + 1] = 1.0
+        best = math.inf
+        for k in range(n + 2):
+            t = ts[k]
+            best = min(best, z0 + t * dz - _bilinear(h, u0 + t * du, v0 + t * dv))
+        for k in range(n + 1):
+            ta, tb = ts[k], ts[k + 1]
+            if tb - ta <= 0.0:
+                continue
+            tm = 0.5 * (ta + tb)
+            um, vm = u0 + tm * du, v0 + tm * dv
+            # the piece's cell and whether each coordinate is clamped on it
+            eu = du if 0.0 < um < cols - 1.0 else 0.0
+            ev = dv if 0.0 < vm < rows - 1.0 else 0.0
+            uc = min(max(um, 0.0), cols - 1.0)
+            vc = min(max(vm, 0.0), rows - 1.0)
+            i = min(int(np.floor(uc)), cols - 2)
+            j = min(int(np.floor(vc)), rows - 2)
+            fu, fv = uc - i, vc - j
+            h00, h10, h01, h11 = h[j, i], h[j, i + 1], h[j + 1, i], h[j + 1, i + 1]
+            cross = h00 - h10 - h01 + h11
+            # ground(t) = g(tm) + g1 (t - tm) + g2 (t - tm)^2
+            g1 = eu * ((h10 - h00) + fv * cross) + ev * ((h01 - h00) + fu * cross)
+            g2 = eu * ev * cross
+            # gap(t) = z(t) - ground(t) is convex when g2 < 0: its vertex may be the minimum
+            if g2 < 0.0:
+                tv = tm + (dz - g1) / (2.0 * g2)
+                if ta < tv < tb:
+                    best = min(best, z0 + tv * dz - _bilinear(h, u0 + tv * du, v0 + tv * dv))
+        out[s] = best
+    return out
+
+
+def _read_npy(path: Path, source: str) -> np.ndarray:
+    try:
+        array = np.load(path, allow_pickle=False, mmap_mode="r")
+    except FileNotFoundError:
+        raise ScenarioError(source, "terrain.file", "heightmap not found", str(path)) from None
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(source, "terrain.file", f"cannot read .npy: {exc}",
+                            str(path)) from None
+    _check_array(array.shape, array.dtype.kind, source, path)
+    return np.array(array, dtype=np.float64)
+
+
+def _check_array(shape: tuple[int, ...], kind: str, source: str, path: Path) -> None:
+    if len(shape) != 2 or min(shape) < 2:
+        raise ScenarioError(source, "terrain.file", "a heightmap must be 2-D with at least 2 "
+                            "rows and 2 columns", list(shape))
+    if shape[0] * shape[1] > MAX_TERRAIN_CELLS:
+        raise ScenarioError(source, "terrain.file", f"a heightmap may have at most "
+                            f"{MAX_TERRAIN_CELLS:,} cells", list(shape))
+    if kind not in "iuf":
+        raise ScenarioError(source, "terrain.file", "a heightmap must hold numbers", kind)
+
+
+def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
+    """Band 1 of a north-up GeoTIFF in a projected (metre) CRS, rows flipped so that row 0 is
+    the south, and its pixel size."""
+    try:
+        import rasterio
+    except ImportError:
+        raise ScenarioError(source, "terrain.file", "GeoTIFF terrain needs rasterio: pip "
+                            "install 'uavplan[geo]' (or give a .npy heightmap)") from None
+    try:
+        with rasterio.open(path) as dataset:
+            _check_array((dataset.height, dataset.width), "f", source, path)
+            transform = dataset.transform
+            if transform.b != 0 or transform.d != 0:
+                raise ScenarioError(source, "terrain.file", "the GeoTIFF must be north-up "
+                                    "(no rotation in its geotransform)", str(path))
+            if dataset.crs is not None and dataset.crs.is_geographic:
+                raise ScenarioError(source, "terrain.file", "the GeoTIFF must be in a projected "
+                                    "CRS in metres, not degrees", str(dataset.crs))
+            dx, dy = float(transform.a), float(-transform.e)
+            if not (dx > 0 and dy > 0 and math.isclose(dx, dy, rel_tol=1e-9)):
+                raise ScenarioError(source, "terrain.file", "the GeoTIFF's pixels must be "
+                                    "square and north-up", [dx, -dy])
+            band = dataset.read(1, masked=True)
+    except ScenarioError:
+        raise
+    except Exception as exc:  # rasterio raises its own error types for every bad file
+        raise ScenarioError(source, "terrain.file", f"cannot read GeoTIFF: "
+                            f"{' '.join(str(exc).split())}", str(path)) from None
+    if np.ma.is_masked(band) and band.mask.any():
+        raise ScenarioError(source, "terrain.file", "the GeoTIFF has no-data cells: fill them "
+                            "first", int(band.mask.sum()))
+    return np.asarray(band, dtype=np.float64)[::-1].copy(), dx
+
+
+@functools.lru_cache(maxsize=8)
+def _load_cached(path: str, stamp: tuple[int, int], cell_size: float | None,
+                 origin: tuple[float, float], clearance: float, source: str) -> Heightmap:
+    file = Path(path)
+    suffix = file.suffix.lower()
+    if suffix == ".npy":
+        heights = _read_npy(file, source)
+        if cell_size is None:
+            cell_size = 1.0
+    elif suffix in (".tif", ".tiff"):
+        heights, pixel = _read_geotiff(file, source)
+        if cell_size is not None and not math.isclose(cell_size, pixel, rel_tol=1e-9):
+            raise ScenarioError(source, "terrain.cell_size", f"disagrees with the GeoTIFF's "
+                                f"pixel size {pixel:g} m (leave it out)", cell_size)
+        cell_size = pixel
+    else:
+        raise ScenarioError(source, "terrain.file", "a heightmap is a .npy or a GeoTIFF "
+                            "(.tif, .tiff)", suffix or file.name)
+    if not np.isfinite(heights).all() or np.abs(heights).max() > MAX_TERRAIN_HEIGHT:
+        raise ScenarioError(source, "terrain.file", f"heights must be finite and within "
+                            f"±{MAX_TERRAIN_HEIGHT:g} m", str(file))
+    heights.setflags(write=False)
+    return Heightmap(heights, float(cell_size), origin, clearance)
+
+
+def load_heightmap(path: str | Path, cell_size: float | None = None,
+                   origin: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0,
+                   source: str = "<scenario>") -> Heightmap:
+    """Read a ``.npy`` or GeoTIFF heightmap (cached while the file is unchanged)."""
+    file = Path(path)
+    try:
+        info = file.stat()
+    except OSError:
+        raise ScenarioError(source, "terrain.file", "heightmap not found", str(file)) from None
+    return _load_cached(str(file), (info.st_mtime_ns, info.st_size), cell_size,
+                        (float(origin[0]), float(origin[1])), float(clearance), source)
+
+
+def terrain_from_scenario(scenario: object) -> Heightmap | None:
+    """The scenario's heightmap, or None without a ``terrain`` block."""
+    spec = getattr(scenario, "terrain", None)
+    if spec is None:
+        return None
+    return load_heightmap(spec.file, spec.cell_size, spec.origin, spec.clearance,
+                          getattr(scenario, "name", "<scenario>"))
+
+
+def synthetic_valley(shape: tuple[int, int] = (64, 64), cell_size: float = 50.0,
+                     seed: int = 0, depth: float = 300.0, ridges: int = 3,
+                     ridge_height: float = 180.0) -> np.ndarray:
+    """A deterministic valley with ridges across it (row 0 at the south), in metres.
+
+    The valley runs west to east, meandering, with walls rising ``depth`` metres to the north
+    and south; ``ridges`` ridges cross it at random positions and heights, each with a saddle
+    (a pass) at a random place; a few smooth random undulations roughen the whole.
+    The same arguments give the same array on every machine (``numpy.random.default_rng``).
+    """
+    rng = np.random.default_rng(seed)
+    rows, cols = shape
+    x = (np.arange(cols) + 0.5) * cell_size
+    y = (np.arange(rows) + 0.5) * cell_size
+    X, Y = np.meshgrid(x, y)
+    width, height = cols * cell_size, rows * cell_size
+    phase = rng.uniform(0, 2 * np.pi)
+    centre = height * (0.5 + 0.12 * np.sin(2 * np.pi * X / width + phase))
+    half = 0.22 * height
+    ground = depth * np.clip(np.abs(Y - centre) / half, 0.0, 1.6) ** 2
+    for _ in range(ridges):
+        position = rng.uniform(0.2, 0.8) * width
+        spread = rng.uniform(0.03, 0.06) * width
+        peak = ridge_height * rng.uniform(0.6, 1.0)
+        saddle_y = rng.uniform(0.3, 0.7) * height
+        saddle = 1.0 - 0.7 * np.exp(-(((Y - saddle_y) / (0.12 * height)) ** 2))
+        ground += peak * saddle * np.exp(-(((X - position) / spread) ** 2))
+    for _ in range(4):
+        kx, ky = rng.uniform(1.0, 4.0, size=2)
+        amp = rng.uniform(5.0, 15.0)
+        shift = rng.uniform(0, 2 * np.pi, size=2)
+        ground += amp * np.sin(2 * np.pi * kx * X / width + shift[0]) * np.sin(
+            2 * np.pi * ky * Y / height + shift[1])
+    return np.round(ground - ground.min(), 3)
