@@ -108,7 +108,7 @@ def test_optimal_equals_brute_force_on_tiny_grids(frame, time_model, fuel_weight
 
 
 @pytest.mark.parametrize("frame", ["aligned", "map"])
-@pytest.mark.parametrize("name", bundled_scenarios())
+@pytest.mark.parametrize("name", bundled_scenarios(dimensions=2))
 def test_optimal_equals_the_dense_search_on_the_bundled_scenarios(name, frame) -> None:
     scenario = load_scenario(bundled_scenario(name))
     result, dense = _optimum_and_dense(scenario, frame=frame)
@@ -171,7 +171,7 @@ def test_growing_storage_keeps_the_optimum(monkeypatch) -> None:
 
 
 def test_optimal_is_a_floor_for_the_colony_planners() -> None:
-    for name in bundled_scenarios():
+    for name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(name))
         for planner, frame in (("aco", "map"), ("aco-apf", "aligned")):
             floor = get_planner("optimal", frame=frame).plan(scenario).metrics.total_cost

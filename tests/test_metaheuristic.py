@@ -57,7 +57,7 @@ def test_every_feasible_candidate_beats_every_infeasible_one() -> None:
 
 @pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
 def test_population_planners_on_the_bundled_scenarios(name) -> None:
-    for scenario_name in bundled_scenarios():
+    for scenario_name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(scenario_name))
         result = get_planner(name, **FAST).plan(scenario, seed=4)
         assert result.path is not None
@@ -71,7 +71,7 @@ def test_population_planners_on_the_bundled_scenarios(name) -> None:
 
 
 def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
-    for name in bundled_scenarios():
+    for name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(name))
         raw = get_planner("aco-apf", iterations=100).plan(scenario, seed=2)
         smoothed = smooth_result(scenario, raw)

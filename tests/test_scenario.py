@@ -14,7 +14,7 @@ from uavplan.scenario import scenario_json_schema
 
 
 def test_all_bundled_scenarios_load_and_describe_their_origin() -> None:
-    names = bundled_scenarios()
+    names = bundled_scenarios(dimensions=2)
     assert {f"paper-set{i}-{kind}" for i in (1, 2, 3) for kind in ("mixed", "mobile")} <= set(
         names)
     for name in names:

@@ -33,11 +33,15 @@ __all__ = [
 __version__ = "0.1.0"
 
 
-def bundled_scenarios() -> list[str]:
-    """Names of the scenario files shipped with uavplan."""
+def bundled_scenarios(dimensions: int | None = None) -> list[str]:
+    """Names of the scenario files shipped with uavplan: all of them, or with ``dimensions``
+    2 or 3 the 2-D ones or the 3-D ones (a bundled 3-D scenario's name ends in ``-3d``)."""
     folder = resources.files("uavplan") / "data" / "scenarios"
-    return sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()
-                  if p.name.endswith(".yaml"))
+    names = sorted(p.name.removesuffix(".yaml") for p in folder.iterdir()
+                   if p.name.endswith(".yaml"))
+    if dimensions is None:
+        return names
+    return [name for name in names if name.endswith("-3d") == (dimensions == 3)]
 
 
 def bundled_scenario(name: str) -> _FilePath:

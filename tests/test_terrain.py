@@ -1,0 +1,116 @@
+"""Heightmaps: bilinear heights by hand, the exact ground under a move against dense sampling,
+loading and its one-line errors, and the bundled valley."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uavplan import ScenarioError, bundled_scenario
+from uavplan.terrain import Heightmap, load_heightmap, synthetic_valley
+
+GRID = np.array([[0.0, 1.0, 2.0], [3.0, 4.0, 5.0], [6.0, 7.0, 9.0]])
+
+
+def test_bilinear_height_matches_hand_values() -> None:
+    ground = Heightmap(GRID, 2.0, (10.0, 20.0))
+    # cell centres are (10 + (col + ½)·2, 20 + (row + ½)·2); row 0 is the south
+    assert ground.height_at(11.0, 21.0) == 0.0
+    assert ground.height_at(13.0, 21.0) == 1.0
+    assert ground.height_at(11.0, 23.0) == 3.0
+    assert ground.height_at(12.0, 22.0) == pytest.approx(2.0)   # mean of 0, 1, 3, 4
+    assert ground.height_at(14.0, 24.0) == pytest.approx(6.25)  # mean of 4, 5, 7, 9
+    assert ground.height_at(12.0, 21.0) == pytest.approx(0.5)
+    # held at the edge values in the half-cell border and beyond
+    assert ground.height_at(10.0, 20.0) == 0.0
+    assert ground.height_at(16.0, 26.0) == 9.0
+    assert ground.height_at(16.0, 21.0) == 2.0
+    np.testing.assert_allclose(ground.height_at([11.0, 12.0], [21.0, 22.0]), [0.0, 2.0])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(-3, 25), min_size=6, max_size=6),
+       st.integers(0, 2**31 - 1))
+def test_exact_ground_gap_is_never_above_dense_sampling(coords, seed) -> None:
+    heights = np.random.default_rng(seed).uniform(0, 10, (6, 7))
+    ground = Heightmap(heights, 3.0, (0.0, 0.0))
+    a, b = np.array(coords[:3]), np.array(coords[3:])
+    t = np.linspace(0.0, 1.0, 4001)[:, None]
+    p = a + t * (b - a)
+    sampled_gap = (p[:, 2] - ground.height_at(p[:, 0], p[:, 1])).min()
+    sampled_top = ground.height_at(p[:, 0], p[:, 1]).max()
+    exact_gap = ground.segment_ground_gap(a, b)[0]
+    exact_top = ground.max_height_under(a, b)[0]
+    assert exact_gap <= sampled_gap + 1e-9
+    assert exact_top >= sampled_top - 1e-9
+    # and close to it: the exact value is attained on the move
+    step = np.linalg.norm(b - a) / 4000
+    assert exact_gap >= sampled_gap - 10 * step - 1e-9
+
+
+def test_a_peak_between_samples_is_found() -> None:
+    heights = np.zeros((3, 3))
+    heights[1, 1] = 100.0
+    ground = Heightmap(heights, 10.0, (0.0, 0.0))
+    # a move passing exactly over the centre post sees its full height
+    assert ground.max_height_under([0.0, 15.0, 0.0], [30.0, 15.0, 0.0])[0] == pytest.approx(100.0)
+
+
+def test_loading_errors_are_one_line(tmp_path) -> None:
+    with pytest.raises(ScenarioError, match=r"terrain\.file: heightmap not found"):
+        load_heightmap(tmp_path / "none.npy")
+    np.save(tmp_path / "flat.npy", np.zeros(5))
+    with pytest.raises(ScenarioError, match="must be 2-D with at least 2 rows"):
+        load_heightmap(tmp_path / "flat.npy")
+    bad = np.zeros((3, 3))
+    bad[1, 1] = np.nan
+    np.save(tmp_path / "nan.npy", bad)
+    with pytest.raises(ScenarioError, match="heights must be finite"):
+        load_heightmap(tmp_path / "nan.npy")
+    (tmp_path / "h.png").write_bytes(b"x")
+    with pytest.raises(ScenarioError, match=r"a heightmap is a \.npy or a GeoTIFF"):
+        load_heightmap(tmp_path / "h.png")
+
+
+def test_geotiff_is_read_with_its_geotransform(tmp_path) -> None:
+    rasterio = pytest.importorskip("rasterio")
+    from affine import Affine
+
+    heights = np.arange(12, dtype=np.float32).reshape(3, 4)  # row 0 is the north
+    file = tmp_path / "dem.tif"
+    with rasterio.open(file, "w", driver="GTiff", height=3, width=4, count=1,
+                       dtype="float32", crs="EPSG:32632",
+                       transform=Affine(10.0, 0.0, 500000.0, 0.0, -10.0, 5000030.0)) as out:
+        out.write(heights, 1)
+    ground = load_heightmap(file, origin=(0.0, 0.0))
+    assert ground.cell_size == 10.0
+    np.testing.assert_array_equal(ground.heights, heights[::-1])
+    assert ground.height_at(5.0, 25.0) == 0.0  # the north-west pixel is at the top
+    with pytest.raises(ScenarioError, match="disagrees with the GeoTIFF's pixel size"):
+        load_heightmap(file, cell_size=5.0)
+
+
+def test_missing_rasterio_is_one_clear_line(tmp_path, monkeypatch) -> None:
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_rasterio(name, *args, **kwargs):
+        if name == "rasterio":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_rasterio)
+    (tmp_path / "dem.tif").write_bytes(b"II*\x00")
+    with pytest.raises(ScenarioError, match=r"GeoTIFF terrain needs rasterio: pip install "
+                                            r"'uavplan\[geo\]'") as info:
+        load_heightmap(tmp_path / "dem.tif")
+    assert "\n" not in str(info.value)
+
+
+def test_the_bundled_valley_is_the_generator_output() -> None:
+    bundled = np.load(bundled_scenario("terrain-valley-3d").parent / "terrain-valley.npy")
+    np.testing.assert_array_equal(bundled, synthetic_valley((40, 64), 50.0, seed=7))
+    assert not np.array_equal(synthetic_valley((40, 64), 50.0, seed=8), bundled)
