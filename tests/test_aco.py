@@ -13,7 +13,7 @@ from scipy.stats import chisquare
 from conftest import DATA, make_scenario
 from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluate import evaluate
-from uavplan.grid import build_lattice
+from uavplan.grid import OFFSETS, build_lattice
 from uavplan.planners import get_planner
 from uavplan.planners.kernels import (
     ANT_SUCCESS,
@@ -23,6 +23,7 @@ from uavplan.planners.kernels import (
     build_threat_index,
     deposit,
     heuristic_table,
+    move_classes,
     new_colony_state,
     walk_colony,
 )
@@ -39,12 +40,13 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
                                0.0, *table.arrays())
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    node_cost, np.zeros((0, 8)), move_weight, lambda_t, EPS,
+                    *move_classes(lattice.step_length), node_cost, np.zeros((0, len(OFFSETS))),
+                    move_weight, lambda_t, EPS,
                     start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
                     False, 0.0, 1.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0, 0.0,
                     0.0, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
-    state = new_colony_state(ants, lattice.size, 1, 1.0, 7, table.count)
+    state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
     walk_colony(spec, state)
     return state.moves[:, 0]
@@ -158,10 +160,10 @@ def test_result_contract(name) -> None:
     assert all(b2 <= b1 + 1e-12 for b1, b2 in itertools.pairwise(best))
     assert len(result.history["success_rate"]) == 60
     assert set(result.snapshots) == {10, 50}
-    assert result.stats["ant_steps"] > 0 and result.stats["iterations"] == 60
+    assert result.stats.extras["ant_steps"] > 0 and result.stats.iterations == 60
     stats = result.stats  # load/compile time apart from setup and search
-    assert stats["compile_time_s"] >= 0 and stats["search_cpu_s"] > 0
-    assert stats["plan_time_s"] >= stats["setup_time_s"] + stats["search_time_s"]
+    assert stats.compile_time_s >= 0 and stats.extras["search_cpu_s"] > 0
+    assert stats.plan_time_s >= stats.setup_time_s + stats.search_time_s
     assert result.seed == 2 and result.params["ants"] == 20
     straight = evaluate(scenario, [scenario.start, scenario.goal])
     assert result.metrics.length >= straight.length - 1e-9
@@ -217,15 +219,15 @@ def test_cancel_returns_the_best_path_so_far() -> None:
 
     result = get_planner("aco-apf", ants=10).plan(scenario, seed=1, callback=interrupt)
     assert result.status is Status.CANCELLED and result.metrics.feasible
-    assert result.stats["iterations"] == 5
+    assert result.stats.iterations == 5
 
 
 def test_time_limit_and_stagnation_stop_the_run() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
     timed = get_planner("aco", ants=10, iterations=10**6).plan(scenario, seed=1, time_limit=0.3)
-    assert timed.stats["termination"] == "time_limit" and timed.ok
+    assert timed.stats.termination == "time_limit" and timed.ok
     flat = get_planner("aco", ants=10, iterations=10**6, stagnation=15).plan(scenario, seed=1)
-    assert flat.stats["termination"] == "stagnation" and flat.ok
+    assert flat.stats.termination == "stagnation" and flat.ok
 
 
 def test_mobile_cores_are_never_entered() -> None:
@@ -281,7 +283,7 @@ def test_the_threat_index_never_changes_a_walk(name, settings) -> None:
     assert runs[0].ok
     assert runs[0].to_dict()["path"] == runs[1].to_dict()["path"]
     assert runs[0].history == runs[1].history
-    assert runs[0].stats["ant_steps"] == runs[1].stats["ant_steps"]
+    assert runs[0].stats.extras["ant_steps"] == runs[1].stats.extras["ant_steps"]
 
 
 def test_the_threat_index_lists_every_threat_within_reach() -> None:
@@ -349,12 +351,13 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
                                0.0, *table.arrays())
     unit, beta = 2.0, 3.0
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.step_length, lattice.step_length,
-                    h, np.zeros((0, 8)), 1.0, 0.0, EPS, centre, -1, lattice.xy[centre],
+                    *move_classes(lattice.step_length), h, np.zeros((0, len(OFFSETS))), 1.0,
+                    0.0, EPS, centre, -1, lattice.xy[centre],
                     lattice.goal, 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, False,
                     *table.arrays(), 1.0, beta, 0.5, 1.0, 0.0, 0, 0.0, unit, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
-    state = new_colony_state(ants, lattice.size, 1, 1.0, 3, 0)
+    state = new_colony_state(spec, ants, 1.0, 3)
     walk_colony(spec, state)
     counts = np.bincount(state.moves[:, 0], minlength=8)
     # η_d = 1 / (1 + max(0, d_ij + ‖j − D‖ − ‖i − D‖) / u), ‖i − D‖ = √13 from (1.5, 1.5)
@@ -381,12 +384,20 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 
 
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
-    from uavplan.planners.aco import _ant_bytes
-    from uavplan.planners.kernels import new_colony_state
+    from uavplan.planners.aco import ACOAPF, _ant_bytes, _walk_spec
+    from uavplan.world import World
 
     def per_ant(state) -> int:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
                    and a.ndim >= 1 and a.shape[0] == 7)
 
-    state = new_colony_state(7, 1000, 300, 1.0, seed=1, threats=4)
-    assert per_ant(state) == _ant_bytes(7, 300, 4)
+    scenario = _crowded_scenario()
+    world = World.from_scenario(scenario)
+    planner = ACOAPF(max_steps=300)
+    lattice = world.lattice("aligned")
+    spec = _walk_spec(planner.setup(world, lattice, world.goal_distance("aligned")), world,
+                      planner.params, 0)
+    state = new_colony_state(spec, 7, 1.0, seed=1)
+    threats, classes = len(scenario.mobile_threats), len(spec.class_dt)
+    assert threats > 0 and classes == 2
+    assert per_ant(state) == _ant_bytes(7, 300, threats, 8, classes)

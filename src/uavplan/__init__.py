@@ -13,6 +13,7 @@ from uavplan.errors import OutputError, ParameterError, UavplanError
 from uavplan.evaluate import Metrics, evaluate
 from uavplan.result import Path, Result, Status
 from uavplan.scenario import Scenario, ScenarioError, load_scenario
+from uavplan.world import World
 
 __all__ = [
     "Metrics",
@@ -24,6 +25,7 @@ __all__ = [
     "ScenarioError",
     "Status",
     "UavplanError",
+    "World",
     "bundled_scenario",
     "bundled_scenarios",
     "evaluate",
