@@ -2,7 +2,9 @@
 110``, GeoJSON (RFC 7946), KML and CSV.
 
 Map x is east and y north, in metres from the scenario's ``geo_origin`` (WGS-84, via pymap3d's
-ENU conversions); waypoints fly at ``altitude`` metres above home.
+ENU conversions); waypoints fly at ``altitude`` metres above home, or, for a 3-D path, at
+their own z (metres above ``geo_origin.alt``; see :func:`uavplan.mission.waypoint_altitudes`
+for the mission frames).
 """
 
 from __future__ import annotations
@@ -24,15 +26,19 @@ from uavplan.errors import OutputError
 from uavplan.files import STDOUT, write_text
 from uavplan.geodesy import to_geodetic
 from uavplan.mission import (
+    DEFAULT_ALTITUDE_M,
     MAV_AUTOPILOT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT,
     MAV_TYPE,
+    AltitudeFrame,
     Autopilot,
     Mission,
     MissionItem,
     Vehicle,
     build_mission,
     check_altitude,
+    check_path_dimensions,
     home_item,
     wpl_text,
 )
@@ -79,7 +85,36 @@ def _plan_item(seq: int, item: MissionItem) -> dict[str, Any]:
                              "frame": item.frame, "params": params, "type": "SimpleItem"}
     if item.frame == MAV_FRAME_GLOBAL_RELATIVE_ALT:
         entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.alt, "AltitudeMode": 1})
+    elif item.frame == MAV_FRAME_GLOBAL_TERRAIN_ALT:  # QGC's AltitudeModeTerrainFrame
+        entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.alt, "AltitudeMode": 4})
     return entry
+
+
+def _fenced(scenario: Scenario) -> list[int]:
+    """The static threats a 2-D geofence may exclude: all of them in 2-D; in 3-D only those
+    that are columns over the whole altitude band (a fence around one the path flies over or
+    under would stop the vehicle)."""
+    band = scenario.altitude
+    if band is None:
+        return list(range(len(scenario.static_threats)))
+    pad = scenario.uav.radius
+    return [i for i, t in enumerate(scenario.static_threats)
+            if t.shape != "dome" and (t.z_min is None or t.z_min - pad <= band.min)
+            and (t.z_max is None or t.z_max + pad >= band.max)]
+
+
+def _heights(scenario: Scenario, path: Path, altitude: float | None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Latitude, longitude and AMSL height of every waypoint: ``altitude`` above the origin
+    for a 2-D path, geo_origin.alt + z for a 3-D one."""
+    origin = scenario.geo_origin
+    assert origin is not None
+    check_path_dimensions(scenario, path, altitude)
+    if path.is_3d:
+        lat, lon, _ = to_geodetic(path.waypoints[:, :2], origin)
+        return lat, lon, origin.alt + path.waypoints[:, 2]
+    return to_geodetic(path.waypoints, origin, DEFAULT_ALTITUDE_M if altitude is None
+                       else altitude)
 
 
 def _plan(scenario: Scenario, mission: Mission) -> str:
@@ -87,7 +122,8 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
     threats as exclusion geofence circles."""
     origin = _origin(scenario, "plan")
     circles = []
-    for threat in scenario.static_threats:
+    for i in _fenced(scenario):
+        threat = scenario.static_threats[i]
         clat, clon, _ = to_geodetic([threat.center], origin)
         circles.append({"circle": {"center": [float(clat[0]), float(clon[0])],
                                    "radius": threat.radius + scenario.uav.radius},
@@ -99,7 +135,8 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
         "geoFence": {"circles": circles, "polygons": polygons, "version": 2},
         "groundStation": "QGroundControl",
         "mission": {"cruiseSpeed": mission.speed, "firmwareType": MAV_AUTOPILOT[mission.autopilot],
-                    "globalPlanAltitudeMode": 1, "hoverSpeed": mission.speed,
+                    "globalPlanAltitudeMode": 4 if mission.altitude_frame == "terrain" else 1,
+                    "hoverSpeed": mission.speed,
                     "items": [_plan_item(seq, item)
                               for seq, item in enumerate(mission.items, start=1)],
                     "plannedHomePosition": list(mission.home),
@@ -198,28 +235,46 @@ def _zone_rings(scenario: Scenario, origin: GeoOrigin) -> list[list[tuple[np.nda
     return zones
 
 
-def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
-    """RFC 7946 GeoJSON: the path (heights AMSL, ``geo_origin.alt`` + altitude) and the static
-    threats as polygons; lines and polygons that cross the antimeridian are cut there."""
+def _threat_extent(scenario: Scenario, index: int) -> dict[str, Any]:
+    """A 3-D static threat's vertical extent as properties (AMSL heights; None: unbounded)."""
+    threat = scenario.static_threats[index]
+    origin = scenario.geo_origin
+    assert origin is not None
+    pad = scenario.uav.radius
+    if threat.shape == "dome":
+        return {"shape": "dome", "center_height_amsl_m": origin.alt + threat.z_min}
+    return {"shape": "cylinder",
+            "bottom_amsl_m": None if threat.z_min is None else origin.alt + threat.z_min - pad,
+            "top_amsl_m": None if threat.z_max is None else origin.alt + threat.z_max + pad}
+
+
+def _geojson(scenario: Scenario, path: Path, altitude: float | None, planner: str) -> str:
+    """RFC 7946 GeoJSON: the path (heights AMSL, ``geo_origin.alt`` + altitude, or + z in 3-D)
+    and the static threats as polygons (in 3-D with their vertical extent as properties);
+    lines and polygons that cross the antimeridian are cut there."""
     origin = _origin(scenario, "geojson")
-    lat, lon, alt = to_geodetic(path.waypoints, origin, altitude)
+    lat, lon, alt = _heights(scenario, path, altitude)
     _finite(lat, lon, alt, path.times)
     parts = _split_line(lon, lat, alt)
     line = ({"type": "LineString", "coordinates": parts[0]} if len(parts) == 1
             else {"type": "MultiLineString", "coordinates": parts})
-    features: list[dict[str, Any]] = [{
-        "type": "Feature", "geometry": line,
-        "properties": {"kind": "path", "scenario": scenario.name, "planner": planner,
-                       "times_s": path.times.tolist(), "altitude_m": altitude,
-                       "height_reference": "AMSL"},
-    }]
+    properties: dict[str, Any] = {"kind": "path", "scenario": scenario.name,
+                                  "planner": planner, "times_s": path.times.tolist()}
+    if path.is_3d:
+        properties["z_m"] = path.waypoints[:, 2].tolist()
+    else:
+        properties["altitude_m"] = DEFAULT_ALTITUDE_M if altitude is None else altitude
+    properties["height_reference"] = "AMSL"
+    features: list[dict[str, Any]] = [{"type": "Feature", "geometry": line,
+                                       "properties": properties}]
     for i, threat in enumerate(scenario.static_threats):
         ring = _circle_ring(threat.center, threat.radius + scenario.uav.radius)
         rlat, rlon, _ = to_geodetic(ring, origin)
+        extra = _threat_extent(scenario, i) if scenario.is_3d else {}
         features.append({
             "type": "Feature", "geometry": _polygon_geometry([(rlon, rlat)]),
             "properties": {"kind": "static_threat", "index": i,
-                           "radius_m": threat.radius + scenario.uav.radius},
+                           "radius_m": threat.radius + scenario.uav.radius, **extra},
         })
     for i, rings in enumerate(_zone_rings(scenario, origin)):
         features.append({"type": "Feature", "geometry": _polygon_geometry(rings),
@@ -228,10 +283,10 @@ def _geojson(scenario: Scenario, path: Path, altitude: float, planner: str) -> s
                       allow_nan=False) + "\n"
 
 
-def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
+def _kml(scenario: Scenario, path: Path, altitude: float | None, planner: str) -> str:
     origin = _origin(scenario, "kml")
-    lat, lon, height = to_geodetic(path.waypoints, origin, altitude)
-    _finite(lat, lon)
+    lat, lon, height = _heights(scenario, path, altitude)
+    _finite(lat, lon, height)
     kml = ET.Element("kml", xmlns="http://www.opengis.net/kml/2.2")
     document = ET.SubElement(kml, "Document")
     ET.SubElement(document, "name").text = f"{scenario.name} ({planner})"
@@ -246,10 +301,17 @@ def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
                                                  threat.radius + scenario.uav.radius), origin)
         zone = ET.SubElement(document, "Placemark")
         ET.SubElement(zone, "name").text = f"static threat {i}"
-        boundary = ET.SubElement(ET.SubElement(ET.SubElement(zone, "Polygon"),
-                                               "outerBoundaryIs"), "LinearRing")
+        polygon = ET.SubElement(zone, "Polygon")
+        top = 0.0
+        if scenario.is_3d:  # a cylinder with a top drawn as a prism up to it (AMSL)
+            extent = _threat_extent(scenario, i)
+            if extent.get("top_amsl_m") is not None:
+                top = extent["top_amsl_m"]
+                ET.SubElement(polygon, "extrude").text = "1"
+                ET.SubElement(polygon, "altitudeMode").text = "absolute"
+        boundary = ET.SubElement(ET.SubElement(polygon, "outerBoundaryIs"), "LinearRing")
         ET.SubElement(boundary, "coordinates").text = " ".join(
-            f"{o:.9f},{a:.9f},0" for a, o in zip(rlat, rlon, strict=True))
+            f"{o:.9f},{a:.9f},{top:g}" for a, o in zip(rlat, rlon, strict=True))
     for i, rings in enumerate(_zone_rings(scenario, origin)):
         zone = ET.SubElement(document, "Placemark")
         ET.SubElement(zone, "name").text = f"no-fly zone {i}"
@@ -263,10 +325,23 @@ def _kml(scenario: Scenario, path: Path, altitude: float, planner: str) -> str:
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(kml, encoding="unicode") + "\n"
 
 
-def _csv(scenario: Scenario, path: Path, altitude: float) -> str:
+def _csv(scenario: Scenario, path: Path, altitude: float | None) -> str:
     _finite(path.waypoints, path.times)
     buffer = io.StringIO()
     writer = csv.writer(buffer)
+    if path.is_3d:
+        check_path_dimensions(scenario, path, altitude)
+        names = ["x", "y", "z", "t"]
+        if scenario.geo_origin is None:
+            writer.writerow(names)
+            writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
+            return buffer.getvalue()
+        lat, lon, alt = _heights(scenario, path, altitude)
+        writer.writerow([*names, "lat", "lon", "alt"])
+        for (x, y, z), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
+            writer.writerow([x, y, z, t, f"{a:.9f}", f"{o:.9f}", h])
+        return buffer.getvalue()
+    altitude = DEFAULT_ALTITUDE_M if altitude is None else altitude
     if scenario.geo_origin is None:
         writer.writerow(["x", "y", "t"])
         writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
@@ -298,14 +373,17 @@ def format_of(file: str) -> str:
     return SUFFIXES[suffix]
 
 
-def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 30.0,
+def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float | None = None,
                 planner: str = "", *, autopilot: Autopilot = "px4",
                 vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
-                departure_utc: str | None = None) -> str:
+                departure_utc: str | None = None,
+                altitude_frame: AltitudeFrame = "relative") -> str:
     """The text of ``path`` in ``fmt``; every format but csv needs ``scenario.geo_origin``.
 
     ``plan`` and ``wpl`` are flyable missions for ``autopilot`` and ``vehicle``
-    (:func:`uavplan.mission.build_mission`); ``altitude`` is metres above home everywhere.
+    (:func:`uavplan.mission.build_mission`); ``altitude`` (default 30) is metres above home
+    everywhere for a 2-D path. A 3-D path flies at its own z (give no ``altitude``); its
+    missions write them in ``altitude_frame``, ``relative`` (above home) or ``terrain``.
 
     Examples
     --------
@@ -318,11 +396,12 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 3
     >>> export_path(scenario, path, "wpl").splitlines()[0]
     'QGC WPL 110'
     """
-    altitude = check_altitude(altitude)
+    if altitude is not None:
+        altitude = check_altitude(altitude)
     if fmt in ("plan", "wpl"):
         mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
                                 altitude=altitude, acceptance_radius=acceptance_radius,
-                                departure_utc=departure_utc)
+                                departure_utc=departure_utc, altitude_frame=altitude_frame)
         return export_mission(scenario, mission, fmt)
     if fmt == "geojson":
         return _geojson(scenario, path, altitude, planner)
@@ -334,9 +413,10 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float = 3
 
 
 def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format | None = None,
-                 altitude: float = 30.0, planner: str = "", *, autopilot: Autopilot = "px4",
-                 vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
-                 departure_utc: str | None = None) -> list[FilePath]:
+                 altitude: float | None = None, planner: str = "", *,
+                 autopilot: Autopilot = "px4", vehicle: Vehicle = "multirotor",
+                 acceptance_radius: float | None = None, departure_utc: str | None = None,
+                 altitude_frame: AltitudeFrame = "relative") -> list[FilePath]:
     """Write ``path`` in ``fmt`` (default: from the name, :func:`format_of`) to ``output``, or
     to standard output for ``-``; the options are :func:`export_path`'s.
 
@@ -348,9 +428,11 @@ def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format |
     if fmt not in ("plan", "wpl"):
         write_text(output, export_path(scenario, path, fmt, altitude, planner), f"{fmt} file")
         return [] if str(output) == STDOUT else [output]
+    if altitude is not None:
+        altitude = check_altitude(altitude)
     mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
                             altitude=altitude, acceptance_radius=acceptance_radius,
-                            departure_utc=departure_utc)
+                            departure_utc=departure_utc, altitude_frame=altitude_frame)
     write_text(output, export_mission(scenario, mission, fmt), f"{fmt} file")
     if str(output) == STDOUT:
         return []

@@ -11,6 +11,12 @@ Conventions (docs/model.md, "Missions"):
 
 - Altitudes of mission items are metres above home (``MAV_FRAME_GLOBAL_RELATIVE_ALT``); home
   is the start point at ``geo_origin.alt``, which is AMSL.
+- A 3-D path carries its own altitudes: map z is metres above ``geo_origin.alt`` (the datum of
+  the heightmap too), and home is the ground under the start (z 0 without terrain, the
+  heightmap's height with it). Each waypoint flies at its own z, written above home
+  (``altitude_frame: relative``, the default) or, in a terrain scenario, above the ground
+  under it (``altitude_frame: terrain``, ``MAV_FRAME_GLOBAL_TERRAIN_ALT``: the autopilot then
+  follows its own terrain data); the takeoff climbs to the first waypoint's altitude.
 - Waypoints are the path's vertices after merging collinear lattice steps; the merged path is
   checked with the evaluator and refused if it is not feasible.
 - The acceptance radius is the largest that keeps the flown corner-cut inside the path's
@@ -40,12 +46,17 @@ from uavplan.result import Path
 from uavplan.scenario import Scenario
 from uavplan.world import World
 
-__all__ = ["AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission", "MissionItem",
-           "acceptance_floor", "build_mission", "check_altitude", "home_item", "merge_collinear",
+__all__ = ["ALTITUDE_FRAMES", "AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission",
+           "MissionItem", "acceptance_floor", "build_mission", "check_altitude",
+           "check_path_dimensions", "home_item", "merge_collinear", "waypoint_altitudes",
            "wpl_text",
            ]
 
 Autopilot = Literal["px4", "ardupilot"]
+AltitudeFrame = Literal["relative", "terrain"]
+ALTITUDE_FRAMES: tuple[str, ...] = ("relative", "terrain")
+#: The cruise altitude of a 2-D path when none is given (m above home).
+DEFAULT_ALTITUDE_M = 30.0
 Vehicle = Literal["multirotor", "fixed-wing", "vtol"]
 AUTOPILOTS: tuple[str, ...] = ("px4", "ardupilot")
 VEHICLES: tuple[str, ...] = ("multirotor", "fixed-wing", "vtol")
@@ -62,6 +73,7 @@ MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_FRAME_GLOBAL = 0
 MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_RELATIVE_ALT = 3
+MAV_FRAME_GLOBAL_TERRAIN_ALT = 10
 SPEED_TYPE_GROUNDSPEED = 1
 MAV_AUTOPILOT = {"px4": 12, "ardupilot": 3}
 MAV_TYPE = {"multirotor": 2, "fixed-wing": 1, "vtol": 20}
@@ -122,6 +134,7 @@ class Mission:
     path: Path
     departure_utc: str | None = None
     parameters: dict[str, float] = field(default_factory=dict)
+    altitude_frame: AltitudeFrame = "relative"
 
     def schedule(self) -> dict[str, object]:
         """The companion schedule: when each waypoint item is to be reached (scenario clock)
@@ -130,7 +143,10 @@ class Mission:
                      if item.command == MAV_CMD_NAV_WAYPOINT]
         return {
             "autopilot": self.autopilot, "vehicle": self.vehicle,
-            "altitude_reference": "metres above home; home AMSL = geo_origin.alt",
+            "altitude_reference": ("metres above the ground under each waypoint (terrain frame)"
+                                   if self.altitude_frame == "terrain" else
+                                   "metres above home; home AMSL = geo_origin.alt"
+                                   + (" + ground at the start" if self.path.is_3d else "")),
             "home": list(self.home), "cruise_altitude_m": self.cruise_altitude,
             "speed_m_s": self.speed, "acceptance_radius_m": self.acceptance_radius,
             "departure_utc": self.departure_utc, "parameters": self.parameters,
@@ -163,9 +179,13 @@ def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
         return path
     before = points[1:-1] - points[:-2]
     after = points[2:] - points[1:-1]
-    cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+    if points.shape[1] == 3:
+        cross = np.linalg.norm(np.cross(before, after), axis=1)
+        scale = np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
+    else:
+        cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
+        scale = np.hypot(*before.T) * np.hypot(*after.T)
     dot = (before * after).sum(axis=1)
-    scale = np.hypot(*before.T) * np.hypot(*after.T)
     straight = (np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
     keep = np.concatenate([[True], ~straight, [True]])
     return Path(points[keep], np.asarray(path.times, dtype=float)[keep])
@@ -189,13 +209,68 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     if not metrics.feasible:
         raise OutputError(scenario.name, "path", f"the path to export is not feasible: "
                           f"{metrics.violation}")
-    legs = np.hypot(*np.diff(path.waypoints, axis=0).T)
+    steps = np.diff(path.waypoints, axis=0)
+    legs = np.linalg.norm(steps, axis=1) if path.is_3d else np.hypot(*steps.T)
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
+    if path.is_3d and scenario.terrain is not None:
+        from uavplan.volumes import StaticVolumes
+
+        ground = StaticVolumes.from_scenario(scenario).segment_ground_gap(
+            path.waypoints[:-1], path.waypoints[1:])
+        limits.append(max(0.0, float(ground.min())))
     cells = world.obstacles.segment_cell_clearance(
-        path.waypoints[:-1], path.waypoints[1:], reach=min(limits) + scenario.uav.radius)
+        path.waypoints[:-1, :2], path.waypoints[1:, :2],
+        reach=min(limits) + scenario.uav.radius)
     return min(min(limits), float(cells.min()))
+
+
+def waypoint_altitudes(scenario: Scenario, waypoints: np.ndarray,
+                       frame: AltitudeFrame = "relative") -> tuple[np.ndarray, int, float]:
+    """Each 3-D waypoint's mission altitude in ``frame``, the MAVLink frame that says so, and
+    home's AMSL height (docs/model.md, "Missions" and "3-D"): ``relative`` is z less the
+    ground under the start (0 without terrain), ``terrain`` z less the ground under each
+    waypoint (a terrain scenario only)."""
+    from uavplan.terrain import terrain_from_scenario
+
+    if scenario.geo_origin is None:
+        raise OutputError(scenario.name, "geo_origin",
+                          "a mission needs the scenario's geo_origin {lat, lon, alt}")
+    points = np.asarray(waypoints, dtype=float)
+    ground = terrain_from_scenario(scenario)
+    home_ground = 0.0 if ground is None else float(ground.height_at(points[0, 0], points[0, 1]))
+    if frame == "terrain":
+        if ground is None:
+            raise OutputError(scenario.name, "altitude_frame", "the terrain frame needs a "
+                              "scenario with terrain", frame)
+        heights = points[:, 2] - ground.height_at(points[:, 0], points[:, 1])
+        mav_frame = MAV_FRAME_GLOBAL_TERRAIN_ALT
+    elif frame == "relative":
+        heights = points[:, 2] - home_ground
+        mav_frame = MAV_FRAME_GLOBAL_RELATIVE_ALT
+    else:
+        raise OutputError("export", "altitude_frame", f"choose from "
+                          f"{', '.join(ALTITUDE_FRAMES)}", frame)
+    if not (np.isfinite(heights).all() and np.abs(heights).max() <= MAX_ALTITUDE_M):
+        raise OutputError("export", "path", f"waypoint altitudes must be finite and within "
+                          f"±{MAX_ALTITUDE_M:g} m of the reference")
+    if heights[0] <= 0:
+        raise OutputError("export", "path", f"the first waypoint is not above the "
+                          f"{'ground' if frame == 'terrain' else 'home'}: nothing to take off "
+                          "to", float(heights[0]))
+    return heights, mav_frame, scenario.geo_origin.alt + home_ground
+
+
+def check_path_dimensions(scenario: Scenario, path: Path, altitude: float | None) -> None:
+    """Refuse a 2-D path for a 3-D scenario and the reverse, and a cruise altitude for a 3-D
+    path (which carries its own)."""
+    if path.is_3d != scenario.is_3d:
+        raise OutputError(scenario.name, "path", f"the path is {3 if path.is_3d else 2}-D but "
+                          f"the scenario is {3 if scenario.is_3d else 2}-D")
+    if path.is_3d and altitude is not None:
+        raise OutputError("export", "altitude", "a 3-D path carries its own altitudes: give "
+                          "no cruise altitude", altitude)
 
 
 def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:
@@ -216,26 +291,25 @@ def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:
 
 
 def _takeoff(autopilot: Autopilot, vehicle: Vehicle, lat: float, lon: float,
-             altitude: float) -> MissionItem:
+             altitude: float, frame: int = MAV_FRAME_GLOBAL_RELATIVE_ALT) -> MissionItem:
     """Takeoff over the start: ArduPilot takes off where it stands (lat/lon 0), PX4 to the
     item's position."""
     command = MAV_CMD_NAV_VTOL_TAKEOFF if vehicle == "vtol" else MAV_CMD_NAV_TAKEOFF
     pitch = FIXED_WING_TAKEOFF_PITCH_DEG if vehicle == "fixed-wing" else 0.0
     if autopilot == "ardupilot":
         lat = lon = 0.0
-    return MissionItem(command, MAV_FRAME_GLOBAL_RELATIVE_ALT, (pitch, 0.0, 0.0, math.nan),
-                       lat, lon, altitude)
+    return MissionItem(command, frame, (pitch, 0.0, 0.0, math.nan), lat, lon, altitude)
 
 
-def _ending(vehicle: Vehicle, lat: float, lon: float) -> MissionItem:
+def _ending(vehicle: Vehicle, lat: float, lon: float,
+            frame: int = MAV_FRAME_GLOBAL_RELATIVE_ALT) -> MissionItem:
     """Land at the goal (multirotor, VTOL) or return to launch (a fixed wing needs a landing
     approach the planner does not design)."""
     if vehicle == "fixed-wing":
         return MissionItem(MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_FRAME_MISSION, (0.0, 0.0, 0.0, 0.0),
                            0.0, 0.0, 0.0)
     command = MAV_CMD_NAV_VTOL_LAND if vehicle == "vtol" else MAV_CMD_NAV_LAND
-    return MissionItem(command, MAV_FRAME_GLOBAL_RELATIVE_ALT, (0.0, 0.0, 0.0, math.nan),
-                       lat, lon, 0.0)
+    return MissionItem(command, frame, (0.0, 0.0, 0.0, math.nan), lat, lon, 0.0)
 
 
 def _radius_parameters(autopilot: Autopilot, vehicle: Vehicle, radius: float
@@ -250,14 +324,22 @@ def _radius_parameters(autopilot: Autopilot, vehicle: Vehicle, radius: float
 
 
 def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4",
-                  vehicle: Vehicle = "multirotor", altitude: float = 30.0,
+                  vehicle: Vehicle = "multirotor", altitude: float | None = None,
                   acceptance_radius: float | None = None,
-                  departure_utc: str | None = None) -> Mission:
-    """The flyable mission for ``path`` (see the module docstring for every convention)."""
+                  departure_utc: str | None = None,
+                  altitude_frame: AltitudeFrame = "relative") -> Mission:
+    """The flyable mission for ``path`` (see the module docstring for every convention):
+    a 2-D path at ``altitude`` (default DEFAULT_ALTITUDE_M) above home, a 3-D path at its own
+    altitudes in ``altitude_frame``."""
     if scenario.geo_origin is None:
         raise OutputError(scenario.name, "geo_origin",
                           "a mission needs the scenario's geo_origin {lat, lon, alt}")
-    altitude = check_altitude(altitude)
+    check_path_dimensions(scenario, path, altitude)
+    if not path.is_3d:
+        altitude = check_altitude(DEFAULT_ALTITUDE_M if altitude is None else altitude)
+    elif altitude_frame not in ALTITUDE_FRAMES:
+        raise OutputError("export", "altitude_frame", f"choose from "
+                          f"{', '.join(ALTITUDE_FRAMES)}", altitude_frame)
     merged = merge_collinear(path)
     allowed = _allowed_radius(scenario, merged)
     speed = scenario.uav.speed
@@ -267,17 +349,24 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
         raise OutputError("export", "acceptance_radius", f"the path allows at most "
                           f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
                           f"needs at least {floor:.3g} m", radius)
-    lat, lon, _ = to_geodetic(merged.waypoints, scenario.geo_origin)
+    lat, lon, _ = to_geodetic(merged.waypoints[:, :2], scenario.geo_origin)
+    home_amsl = scenario.geo_origin.alt
+    heights = np.full(len(lat), altitude)
+    mav_frame = MAV_FRAME_GLOBAL_RELATIVE_ALT
+    if merged.is_3d:
+        heights, mav_frame, home_amsl = waypoint_altitudes(scenario, merged.waypoints,
+                                                           altitude_frame)
+        altitude = float(heights[0])
     yaw = math.nan if autopilot == "px4" else 0.0
-    items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude),
+    items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude, mav_frame),
              MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
                          (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0), 0.0, 0.0, 0.0)]
     if departure_utc is not None:
         items.append(_departure_item(autopilot, departure_utc))
-    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                          (0.0, radius, 0.0, yaw), float(a), float(o), altitude)
-              for a, o in zip(lat, lon, strict=True)]
-    items.append(_ending(vehicle, float(lat[-1]), float(lon[-1])))
-    return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), scenario.geo_origin.alt),
+    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (0.0, radius, 0.0, yaw), float(a),
+                          float(o), float(h)) for a, o, h in zip(lat, lon, heights, strict=True)]
+    items.append(_ending(vehicle, float(lat[-1]), float(lon[-1]), mav_frame))
+    return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), home_amsl),
                    tuple(items), altitude, speed, radius, merged, departure_utc,
-                   _radius_parameters(autopilot, vehicle, radius))
+                   _radius_parameters(autopilot, vehicle, radius),
+                   altitude_frame if merged.is_3d else "relative")

@@ -22,8 +22,9 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["PLANNER_COLORS", "legend_beside", "new_figure", "plot_convergence", "plot_path",
-           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
+__all__ = ["PLANNER_COLORS", "legend_beside", "new_figure", "plot_altitude_profile",
+           "plot_convergence", "plot_path", "plot_result_3d", "plot_scenario",
+           "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -97,8 +98,10 @@ def plot_scenario(scenario: Scenario, ax: Axes | None = None,
             if core > 0:
                 ax.add_patch(Circle((x, y), core, color=color, alpha=0.8, lw=0,
                                     label="mobile core" if first and j == 0 else None))
-    ax.plot(*scenario.start, "k^", ms=8, label="S")
-    ax.plot(*scenario.goal, "k*", ms=11, label="D")
+    if scenario.terrain is not None:
+        _draw_terrain(scenario, ax)
+    ax.plot(*scenario.start_xy, "k^", ms=8, label="S")
+    ax.plot(*scenario.goal_xy, "k*", ms=11, label="D")
     ax.set_xlim(b.xmin, b.xmax)
     ax.set_ylim(b.ymin, b.ymax)
     ax.set_aspect("equal")
@@ -106,6 +109,21 @@ def plot_scenario(scenario: Scenario, ax: Axes | None = None,
     ax.set_ylabel("y (m), north")
     _scale_bar(ax, b.xmax - b.xmin)
     return ax
+
+
+def _draw_terrain(scenario: Scenario, ax: Axes) -> None:
+    """Ground height contours under the top view of a terrain scenario."""
+    from uavplan.terrain import terrain_from_scenario
+
+    ground = terrain_from_scenario(scenario)
+    assert ground is not None
+    b = scenario.bounds
+    xs, ys = np.linspace(b.xmin, b.xmax, 200), np.linspace(b.ymin, b.ymax, 200)
+    X, Y = np.meshgrid(xs, ys)
+    filled = ax.contourf(X, Y, ground.height_at(X, Y), levels=12, cmap="terrain", alpha=0.45,
+                         zorder=0)
+    ax.get_figure().colorbar(filled, ax=ax, shrink=0.7, label="ground height (m)",
+                             orientation="horizontal", pad=0.1)
 
 
 def _scale_bar(ax: Axes, width: float) -> None:
@@ -161,6 +179,72 @@ def plot_threat_profile(scenario: Scenario, waypoints: Any, times: Any, ax: Axes
     ax.set_ylabel("mobile-threat cost per metre")
     ax.grid(alpha=0.3)
     return ax
+
+
+def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = None,
+                          label: str | None = None, samples: int = 600) -> Axes:
+    """A 3-D path's altitude against horizontal distance flown, with the ground and the
+    required clearance under it, the altitude band, and the vertical extent of every static
+    threat where the path passes over, under or through it (its section along the path)."""
+    from uavplan.terrain import terrain_from_scenario
+
+    ax = _axes(ax)
+    points = np.asarray(waypoints, dtype=float)
+    band = scenario.altitude
+    if band is None or points.shape[1] != 3:
+        raise ValueError("an altitude profile needs a 3-D scenario and path")
+    legs = np.hypot(*np.diff(points[:, :2], axis=0).T)
+    edges = np.concatenate([[0.0], np.cumsum(legs)])
+    s = np.linspace(0.0, edges[-1], samples)
+    x, y = np.interp(s, edges, points[:, 0]), np.interp(s, edges, points[:, 1])
+    low, high = band.min, band.max
+    ground = terrain_from_scenario(scenario)
+    if ground is not None:
+        height = ground.height_at(x, y)
+        low = min(low, float(height.min()))
+        ax.fill_between(s, low, height, color="peru", alpha=0.6, lw=0, label="ground")
+        if ground.clearance > 0:
+            ax.plot(s, height + ground.clearance, color="saddlebrown", lw=0.8, ls=":",
+                    label="required clearance")
+    pad = scenario.uav.radius
+    labelled = False
+    for threat in scenario.static_threats:
+        d = np.hypot(x - threat.center[0], y - threat.center[1])
+        r = threat.radius + pad
+        if not (d <= r).any():
+            continue
+        if threat.shape == "dome":
+            half = np.sqrt(np.clip(r * r - d * d, 0.0, None))
+            bottom, top = threat.z_min - half, threat.z_min + half
+        else:
+            bottom = np.full(samples, low if threat.z_min is None else threat.z_min - pad)
+            top = np.full(samples, high if threat.z_max is None else threat.z_max + pad)
+        ax.fill_between(s, np.maximum(bottom, low), top, where=d <= r, color="gold", alpha=0.7,
+                        lw=0, label=None if labelled else "static threat (section)")
+        labelled = True
+    for level, name in ((band.min, "altitude band"), (band.max, None)):
+        ax.axhline(level, color="0.4", lw=0.8, ls="--", label=name)
+    ax.plot(edges, points[:, 2], marker=".", ms=3, label=label or "path",
+            color=PLANNER_COLORS.get(label or "", "tab:blue"), lw=1.8)
+    ax.set_xlabel("horizontal distance flown (m)")
+    ax.set_ylabel("z (m)")
+    ax.set_xlim(0.0, max(edges[-1], 1e-9))
+    ax.grid(alpha=0.3)
+    return ax
+
+
+def plot_result_3d(scenario: Scenario, waypoints: Any, label: str | None = None) -> Figure:
+    """A 3-D path's figure: the top view (scenario and path in plan) above its altitude
+    profile."""
+    figure = new_figure(figsize=(7, 10))
+    top, profile = figure.subplots(2, 1, height_ratios=[2, 1])
+    plot_scenario(scenario, top)
+    points = np.asarray(waypoints, dtype=float)
+    plot_path(points[:, :2], top, label=label)
+    legend_beside(top)
+    plot_altitude_profile(scenario, points, profile, label=label)
+    profile.legend(fontsize="small")
+    return figure
 
 
 def plot_convergence(series: Mapping[str, Sequence[Sequence[float | None]]],

@@ -100,7 +100,7 @@ def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: F
 def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, Any],
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
-    planning run."""
+    planning run, and for a 3-D path ``profile.png``, its altitude profile."""
     from uavplan.plot import plot_threat_profile
 
     make_folder(out)
@@ -112,6 +112,13 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
     _path_figure(scenario, result.path, result.planner,
                  f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
                  out / "plot.png")
+    if result.path.is_3d:
+        from uavplan.plot import plot_altitude_profile
+
+        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=result.planner)
+        altitude.legend(fontsize="small")
+        altitude.set_title(f"{scenario.name}: altitude along the path")
+        _save(altitude, out / "profile.png")
     profile = plot_threat_profile(scenario, result.path.waypoints, result.path.times,
                                   label=result.planner)
     profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")

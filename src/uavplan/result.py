@@ -20,6 +20,8 @@ from uavplan.scenario import read_text
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]
 
+#: How every waypoint-shape message names the 3-D form.
+_OR_3D = "(or [x, y, z] in a 3-D scenario)"
 #: Largest path file read (about a million waypoints as text).
 MAX_PATH_BYTES = 32 * 2**20
 
@@ -46,7 +48,8 @@ class Status(StrEnum):
 
 @dataclass(frozen=True)
 class Path:
-    """A timed polyline in the original map frame: (n, 2) waypoints and one time for each.
+    """A timed polyline in the original map frame: (n, 2) waypoints — (n, 3), [x, y, z], in a
+    3-D scenario — and one time for each.
 
     Built only from a time per waypoint, each finite and none before the one ahead of it
     (PathError otherwise): a flight cannot go back in time, and everything that reads a
@@ -58,22 +61,29 @@ class Path:
 
     def __post_init__(self) -> None:
         shape, count = np.shape(self.waypoints), np.shape(self.times)
-        if len(shape) != 2 or shape[1] != 2:
-            raise PathError("path", "waypoints", "must be a list of [x, y] points", list(shape))
+        if len(shape) != 2 or shape[1] not in (2, 3):
+            raise PathError("path", "waypoints", f"must be a list of [x, y] points {_OR_3D}",
+                            list(shape))
         if count != (shape[0],):
             raise PathError("path", "times", f"need one time per waypoint ({shape[0]})",
                             list(count))
         _check_times(self.times)
 
     def to_dict(self) -> dict[str, list[Any]]:
-        """``{"waypoints": [[x, y], ...], "times": [...]}``."""
+        """``{"waypoints": [[x, y], ...], "times": [...]}`` (``[x, y, z]`` in 3-D)."""
         return {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()}
+
+    @property
+    def is_3d(self) -> bool:
+        """True for waypoints [x, y, z]."""
+        return self.waypoints.shape[1] == 3
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Path:
         """The path of a :meth:`to_dict` mapping."""
-        return cls(np.asarray(data["waypoints"], dtype=float).reshape(-1, 2),
-                   np.asarray(data["times"], dtype=float))
+        waypoints = np.asarray(data["waypoints"], dtype=float)
+        width = waypoints.shape[-1] if waypoints.ndim == 2 and len(waypoints) else 2
+        return cls(waypoints.reshape(-1, width), np.asarray(data["times"], dtype=float))
 
 
 @dataclass(frozen=True)
@@ -246,19 +256,21 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
         waypoints = np.asarray(data["waypoints"], dtype=float)
         times = None if data.get("times") is None else np.asarray(data["times"], dtype=float)
     except (TypeError, ValueError):
-        raise PathError(source, "waypoints", "must be a list of [x, y] numbers") from None
-    if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
-        raise PathError(source, "waypoints", "must be a list of [x, y] points",
+        raise PathError(source, "waypoints", f"must be a list of [x, y] numbers {_OR_3D}"
+                        ) from None
+    if waypoints.ndim != 2 or waypoints.shape[-1] not in (2, 3):
+        raise PathError(source, "waypoints", f"must be a list of [x, y] points {_OR_3D}",
                         list(waypoints.shape))
     return waypoints, times
 
 
 def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """Rows of a CSV ``x,y[,t]`` (spaces around the names and the numbers are allowed)."""
+    """Rows of a CSV ``x,y[,z][,t]`` (spaces around the names and the numbers are allowed)."""
     rows = list(csv.reader(io.StringIO(text)))
     header = [name.strip() for name in rows[0]] if rows else []
-    if header not in (["x", "y"], ["x", "y", "t"]):
-        raise PathError(source, "header", "a path CSV has the header x,y or x,y,t", header)
+    if header not in (["x", "y"], ["x", "y", "t"], ["x", "y", "z"], ["x", "y", "z", "t"]):
+        raise PathError(source, "header", "a path CSV has the header x,y or x,y,t (x,y,z or "
+                        "x,y,z,t in 3-D)", header)
     body = [row for row in rows[1:] if any(cell.strip() for cell in row)]
     for number, row in enumerate(body, 2):
         if len(row) != len(header):
@@ -269,30 +281,33 @@ def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | Non
                                                                                    len(header))
     except ValueError as exc:
         raise PathError(source, "row", f"not a number: {exc}") from None
-    return values[:, :2], (values[:, 2] if len(header) == 3 else None)
+    width = 3 if "z" in header else 2
+    return values[:, :width], (values[:, -1] if header[-1] == "t" else None)
 
 
 def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:
-    """Read a path file (JSON ``{"waypoints", "times"}`` or a result.json, or CSV ``x,y[,t]``)."""
+    """Read a path file (JSON ``{"waypoints", "times"}`` or a result.json, or CSV
+    ``x,y[,z][,t]``)."""
     path = FilePath(path)
     text = read_text(path, "path file", MAX_PATH_BYTES)
     if path.suffix.lower() == ".csv":
         waypoints, times = _path_from_csv(text, str(path))
-        if waypoints.ndim != 2 or waypoints.shape[-1] != 2:
-            raise PathError(str(path), "waypoints", "must be a list of [x, y] points",
+        if waypoints.ndim != 2 or waypoints.shape[-1] not in (2, 3):
+            raise PathError(str(path), "waypoints", f"must be a list of [x, y] points {_OR_3D}",
                             list(waypoints.shape))
         return waypoints, times
     return _path_from_json(text, str(path))
 
 
 def write_path(path: Path, file: str | FilePath) -> None:
-    """Write a path as JSON, or as CSV ``x,y,t`` when the file name ends in .csv."""
+    """Write a path as JSON, or as CSV ``x,y,t`` (``x,y,z,t`` in 3-D) when the file name
+    ends in .csv."""
     file = FilePath(file)
     if file.suffix.lower() == ".csv":
         rows = np.column_stack([path.waypoints, path.times])
         with file.open("w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(["x", "y", "t"])
+            writer.writerow(["x", "y", "z", "t"] if path.is_3d else ["x", "y", "t"])
             writer.writerows(rows.tolist())
     else:
         file.write_text(json.dumps(path.to_dict(), indent=1) + "\n")

@@ -18,8 +18,13 @@ __all__ = ["animate_command", "export_command", "view_command"]
               type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]),
               help="Default: from the output's suffix (.plan, .waypoints, .wpl, .geojson, "
                    ".kml, .csv).")
-@click.option("--altitude", type=float, default=30.0, show_default=True,
-              help="Cruise altitude above home (m), above 0 and at most 10000.")
+@click.option("--altitude", type=float, default=None,
+              help="Cruise altitude above home (m), above 0 and at most 10000; default 30. "
+                   "Not for a 3-D path, which flies at its own altitudes.")
+@click.option("--altitude-frame", type=click.Choice(["relative", "terrain"]),
+              default="relative", show_default=True,
+              help="3-D missions: altitudes above home, or above the ground under each "
+                   "waypoint (terrain scenarios; MAV_FRAME_GLOBAL_TERRAIN_ALT).")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4",
               show_default=True, help="Mission rules to follow (plan and wpl).")
 @click.option("--vehicle", type=click.Choice(["multirotor", "fixed-wing", "vtol"]),
@@ -32,8 +37,9 @@ __all__ = ["animate_command", "export_command", "view_command"]
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
               help="The file to write, or - for standard output.")
-def export_command(result: FilePath, fmt: str | None, altitude: float, autopilot: str,
-                   vehicle: str, acceptance_radius: float | None, departure_utc: str | None,
+def export_command(result: FilePath, fmt: str | None, altitude: float | None,
+                   altitude_frame: str, autopilot: str, vehicle: str,
+                   acceptance_radius: float | None, departure_utc: str | None,
                    scenario: str | None, output: FilePath) -> int:
     """Write RESULT's path as a flyable mission (QGroundControl .plan or MAVLink WPL: takeoff,
     planned speed, merged waypoints, landing or return; beside it OUTPUT.schedule.json with the
@@ -49,7 +55,7 @@ def export_command(result: FilePath, fmt: str | None, altitude: float, autopilot
     loaded, path, planner = read_result(result, scenario)
     written(*write_export(loaded, path, output, fmt, altitude, planner, autopilot=autopilot,
                            vehicle=vehicle, acceptance_radius=acceptance_radius,
-                           departure_utc=departure_utc))
+                           departure_utc=departure_utc, altitude_frame=altitude_frame))
     return EXIT_OK
 
 
@@ -79,12 +85,18 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
               help="HTML file, or - for standard output (default: RESULT with .html).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
-    """One self-contained HTML page: threats and UAV at time t, a slider and a play button."""
+    """One self-contained HTML page: threats and UAV at time t, a slider and a play button
+    (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
     from uavplan.animate import write_viewer
     from uavplan.report import read_result
 
     loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".html")
-    write_viewer(loaded, path, target, planner)
+    if path.is_3d:
+        from uavplan.view3d import write_viewer3d
+
+        write_viewer3d(loaded, path, target, planner)
+    else:
+        write_viewer(loaded, path, target, planner)
     written(target)
     return EXIT_OK
