@@ -301,4 +301,4 @@ def test_a_path_needs_one_time_per_waypoint() -> None:
     with pytest.raises(PathError, match="times: need one time per waypoint"):
         TimedPath(np.zeros((3, 2)), np.zeros(2))
     with pytest.raises(PathError, match="waypoints: must be a list of"):
-        TimedPath(np.zeros((3, 3)), np.zeros(3))
+        TimedPath(np.zeros((3, 4)), np.zeros(3))
