@@ -76,17 +76,15 @@ class ThreatTable:
         for threat in threats:
             if threat.trajectory is not None:
                 knots.extend([[*p, 0.0][:4] for p in threat.trajectory])
-                has_z = len(threat.trajectory[0]) == 4
                 before = after = (0.0, 0.0, 0.0)
             else:
                 assert threat.center is not None
                 knots.append([0.0, *threat.center, 0.0][:4])
-                has_z = len(threat.center) == 3
                 before = after = (*(threat.velocity or (0.0, 0.0)), 0.0)[:3]
             starts.append(len(knots))
             params.append([threat.radius, threat.radius_rate, threat.core_radius, threat.weight,
                            before[0], before[1], after[0], after[1], before[2], after[2],
-                           float(has_z)])
+                           float(threat.has_z)])
         return cls(np.asarray(starts, dtype=np.int64),
                    np.asarray(knots, dtype=np.float64).reshape(-1, 4),
                    np.asarray(params, dtype=np.float64).reshape(-1, 11))

@@ -278,9 +278,9 @@ def _hits(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray, margi
             if ta > tb:
                 continue
             d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
-                                        a[s, 1] + ta * dy - cyl[j, 1],
+                                        a[s, 1] + ta * dy - cyl[j, 1], 0.0,
                                         a[s, 0] + tb * dx - cyl[j, 0],
-                                        a[s, 1] + tb * dy - cyl[j, 1])
+                                        a[s, 1] + tb * dy - cyl[j, 1], 0.0)
             if d <= cyl[j, 2] + margin:
                 out[s] = True
                 break
@@ -340,9 +340,9 @@ def _clearances(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray
             if ta <= tb:
                 dx, dy = b[s, 0] - a[s, 0], b[s, 1] - a[s, 1]
                 d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
-                                            a[s, 1] + ta * dy - cyl[j, 1],
+                                            a[s, 1] + ta * dy - cyl[j, 1], 0.0,
                                             a[s, 0] + tb * dx - cyl[j, 0],
-                                            a[s, 1] + tb * dy - cyl[j, 1])
+                                            a[s, 1] + tb * dy - cyl[j, 1], 0.0)
                 if d <= cyl[j, 2]:
                     g = min(g, 0.0)
             if g < gap[s]:
