@@ -216,7 +216,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[s
                 field = f"{group}[{i}].center"
                 threat["center"] = _local_point(threat["center"], _origin(out, source, field),
                                                 source, field)
-    for i, threat in enumerate(out.get("mobile_threats") or []):
+    mobile = out.get("mobile_threats")
+    for i, threat in enumerate(mobile if isinstance(mobile, list) else []):
         if isinstance(threat, dict) and "track" in threat:
             field = f"mobile_threats[{i}].track"
             track = _resolve(threat.pop("track"), base_dir, source, field)
