@@ -56,8 +56,8 @@ def _dense_space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.n
     items = np.empty(4096, dtype=np.int64)
     first = start_node * buckets
     g[first] = (move_cost(start[0], start[1], 0.0, t_origin, xy[start_node, 0],
-                          xy[start_node, 1], 0.0, t_start, fuel_weight, check_cores, uav_radius,
-                          knot_start, knots, params)
+                          xy[start_node, 1], 0.0, t_start, fuel_weight, 0.0, check_cores,
+                          uav_radius, knot_start, knots, params)
                 if t_start > t_origin else 0.0)
     if not np.isfinite(g[first]):
         return np.inf
@@ -82,8 +82,8 @@ def _dense_space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.n
         x0, y0 = xy[node, 0], xy[node, 1]
         if node == goal_node:
             end = g[item] + (move_cost(x0, y0, 0.0, t0, goal[0], goal[1], 0.0, t0 + t_goal,
-                                       fuel_weight, check_cores, uav_radius, knot_start, knots,
-                                       params)
+                                       fuel_weight, 0.0, check_cores, uav_radius, knot_start,
+                                       knots, params)
                              if t_goal > 0.0 else 0.0)
             if np.isfinite(end):
                 keys, ties, items = _push(keys, ties, items, size, end, -1.0, states + item)
@@ -100,8 +100,8 @@ def _dense_space_time_astar(neighbors: np.ndarray, xy: np.ndarray, step_dt: np.n
             if closed[target]:
                 continue
             cost = g[item] + move_cost(x0, y0, 0.0, t0, xy[j, 0], xy[j, 1], 0.0, t1,
-                                       fuel_weight, check_cores, uav_radius, knot_start, knots,
-                                       params)
+                                       fuel_weight, 0.0, check_cores, uav_radius, knot_start,
+                                       knots, params)
             if cost < g[target]:
                 g[target] = cost
                 label_t[target] = t1

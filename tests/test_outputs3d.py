@@ -15,6 +15,7 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.errors import OutputError
 from uavplan.export import export_path
 from uavplan.mission import waypoint_altitudes
+from uavplan.planners import get_planner
 from uavplan.plot import plot_altitude_profile, plot_result_3d
 from uavplan.result import Path, Result, Status, read_path, write_path
 from uavplan.view3d import timeline3d, write_viewer3d
@@ -100,24 +101,15 @@ def test_mission_altitudes_relative_and_terrain() -> None:
         waypoint_altitudes(SET1, set1.waypoints, "terrain")
 
 
-def _evaluator_scores_3d() -> bool:
-    from uavplan.evaluate import PathError, evaluate
-
-    try:
-        evaluate(SET1, np.array([SET1.start, SET1.goal]))
-    except PathError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _evaluator_scores_3d(), reason="the evaluator does not score 3-D "
-                                                       "paths yet")
 def test_missions_fly_each_waypoint_at_its_altitude() -> None:
-    path = timed(SET1, [SET1.start, [8.0, 10.0, 3.0], SET1.goal])
-    wpl = export_path(SET1, path, "wpl").splitlines()
+    valley_path = get_planner("optimal").plan(VALLEY).path
+    assert np.ptp(valley_path.waypoints[:, 2]) > 0  # over the ridges
+    wpl = export_path(VALLEY, valley_path, "wpl").splitlines()
     waypoints = [row.split("\t") for row in wpl[1:] if row.split("\t")[3] == "16"][1:]
-    np.testing.assert_allclose([float(r[10]) for r in waypoints], path.waypoints[:, 2])
-    plan = json.loads(export_path(VALLEY, VALLEY_PATH, "plan", altitude_frame="terrain"))
+    relative = waypoint_altitudes(VALLEY, valley_path.waypoints, "relative")[0]
+    flown = {round(float(r[10]), 3) for r in waypoints}
+    assert len(flown) > 1 and flown <= {round(float(z), 3) for z in relative}
+    plan = json.loads(export_path(VALLEY, valley_path, "plan", altitude_frame="terrain"))
     assert plan["mission"]["globalPlanAltitudeMode"] == 4
     assert {i["frame"] for i in plan["mission"]["items"] if i["command"] == 16} == {10}
 

@@ -141,8 +141,9 @@ def _check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | N
     PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
     the time model."""
     points = np.asarray(waypoints, dtype=float)
-    if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
-        raise PathError("path", "waypoints", "need at least two [x, y] points",
+    dims, shape = (3, "[x, y, z]") if scenario.is_3d else (2, "[x, y]")
+    if points.ndim != 2 or points.shape[1] != dims or len(points) < 2:
+        raise PathError("path", "waypoints", f"need at least two {shape} points",
                         list(points.shape))
     if not np.isfinite(points).all():
         raise PathError("path", "waypoints", "must be finite numbers")
@@ -167,7 +168,10 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
 
     Under ``time_model: step`` every lattice move takes h / v, so a diagonal move is flown at
     √2 v; subpath i may then last L_i / v or L_i / (√2 v) (a connector, a continuous path or a
-    piece of an axis move at v, a diagonal move or a piece of one at √2 v).
+    piece of an axis move at v, a diagonal move or a piece of one at √2 v). On a 3-D lattice a
+    move of length L in one step is flown at L / h · v: the climbs (Δz = dz, straight up, or
+    with an axis or diagonal step) add the ratios dz / h, √(1 + (dz / h)²) and
+    √(2 + (dz / h)²).
     """
     speed = scenario.uav.speed
     clock = _CLOCK_ULPS * max(abs(float(stamps[0])), abs(float(stamps[-1])), 1.0)
@@ -176,7 +180,9 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
                         f"{scenario.start_time:g} s", float(stamps[0]))
     durations = np.diff(stamps)
     flight = polyline_lengths(points) / speed
-    allowed = [flight] if scenario.time_model == "distance" else [flight, flight / math.sqrt(2)]
+    allowed = [flight]
+    if scenario.time_model == "step":
+        allowed += [flight / ratio for ratio in _step_speed_ratios(scenario)]
     consistent = np.zeros(len(durations), dtype=bool)
     for expected in allowed:
         consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + clock
@@ -190,6 +196,16 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
                     f"at uav.speed {speed:g} take {rule} = {flight[i]:.6g} s (time model "
                     f"{scenario.time_model}, tolerance {TIME_TOLERANCE:g} relative): the times "
                     "disagree with the UAV's speed", float(stamps[i + 1]))
+
+
+def _step_speed_ratios(scenario: Scenario) -> list[float]:
+    """The speeds, in units of v, at which the lattice moves other than an axis step are
+    flown under ``time_model: step`` (a move of length L takes h / v)."""
+    ratios = [math.sqrt(2.0)]
+    if scenario.altitude is not None:
+        q = scenario.altitude.resolution / scenario.grid.resolution
+        ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
+    return ratios
 
 
 def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
@@ -219,6 +235,9 @@ def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
         i = int(np.argmax(mobile_gap < 0))
         candidates.append((i, f"subpath {i} enters the core of mobile threat {entered[i]} "
                               f"between t={times[i]:.4g} and t={times[i + 1]:.4g}"))
+    vertical = world.vertical_problems(points)
+    candidates += [(i, f"subpath {i} {problem}") for i, problem in enumerate(vertical)
+                   if problem is not None][:1]
     return min(candidates)[1] if candidates else None
 
 
@@ -248,6 +267,9 @@ def evaluate(problem: Scenario | World, waypoints: np.ndarray,
     lengths = polyline_lengths(points)
     threat = float(_threat_costs(points, stamps, *world.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
+    if scenario.altitude is not None and scenario.altitude.climb_weight > 0:
+        ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())
+        fuel += scenario.costs.fuel_weight * scenario.altitude.climb_weight * ascent
     static_gap, blocked = world.static_clearance(points)
     mobile = world.mobile_clearance(points, stamps)
     turns = np.degrees(turn_angles(points))

@@ -20,9 +20,9 @@ import yaml
 
 from uavplan.scenario import Scenario, scenario_from_dict
 
-__all__ = ["SCALE_CASES", "PlacementError", "PlacementWarning", "ScaleCase", "generate_scenario",
-           "generate_scenarios", "movingai_scenario", "scale_scenario", "scale_suite",
-           "write_scenarios"]
+__all__ = ["SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
+           "ScaleCase", "generate_scenario", "generate_scenarios", "movingai_scenario",
+           "scale_scenario", "scale_suite", "volume_scenario", "write_scenarios"]
 
 
 class PlacementError(ValueError):
@@ -203,6 +203,56 @@ def scale_scenario(case: ScaleCase, seed: int = 0, resolution: float = 0.5) -> S
                                             case.n_mobile),
     }
     return scenario_from_dict(document, case.name)
+
+
+#: The 3-D benchmark volume's band and cruise height (m).
+VOLUME_BAND = (2.0, 40.0)
+VOLUME_CRUISE = 10.0
+
+
+def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mobile: int = 10,
+                    resolution: float = 1.0, vertical: float = 2.0) -> Scenario:
+    """A 3-D open volume: ``side`` m square, the band :data:`VOLUME_BAND` at ``vertical`` m,
+    climbs and descents up to 45°; static threats covering about a fifth of the map, as
+    towers, low blocks to fly over (tops below the band's), radar domes and columns; mobile
+    threats crossing the straight line when the UAV passes, half of them spheres at about the
+    cruise height (with a small vertical speed), half columns."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, int(side), n_static, n_mobile, 3]))
+    low, high = VOLUME_BAND
+    start = np.array([0.05 * side, rng.uniform(0.2, 0.8) * side])
+    goal = np.array([0.95 * side, rng.uniform(0.2, 0.8) * side])
+    statics = _scale_statics(rng, side, n_static, [start, goal], resolution)
+    for threat, kind in zip(statics, rng.choice(4, size=n_static, p=[0.35, 0.3, 0.2, 0.15]),
+                            strict=True):
+        if kind == 0:
+            threat["z_max"] = round(float(rng.uniform(high, high + 20.0)), 2)
+        elif kind == 1:
+            threat["z_max"] = round(float(rng.uniform(low + 4.0, high - 10.0)), 2)
+        elif kind == 2:
+            threat.update(shape="dome", z_min=0.0)
+    mobiles = _crossing_threats(rng, np.array([start, goal]), 1.0, n_mobile)
+    for i, threat in enumerate(mobiles):
+        if i % 2 == 0:
+            vz = float(rng.uniform(-0.1, 0.1))
+            threat["center"] = [*threat["center"], round(VOLUME_CRUISE
+                                                         + float(rng.uniform(-3.0, 3.0)), 4)]
+            threat["velocity"] = [*threat["velocity"], round(vz, 4)]
+    name = f"volume-{side:g}m-{n_static + n_mobile}t"
+    document = {
+        "schema_version": 1, "name": name,
+        "description": f"3-D volume: {side:g} m × {side:g} m × {high:g} m, {n_static} static "
+                       f"and {n_mobile} mobile threats, seed {seed}",
+        "map": {"xmin": 0.0, "xmax": side, "ymin": 0.0, "ymax": side},
+        "start": [*start.round(4).tolist(), VOLUME_CRUISE],
+        "goal": [*goal.round(4).tolist(), VOLUME_CRUISE],
+        "uav": {"speed": 1.0, "radius": 0.0},
+        "grid": {"resolution": resolution, "frame": "aligned"},
+        "altitude": {"min": low, "max": high, "resolution": vertical,
+                     "max_climb_angle": 45.0, "max_descent_angle": 45.0},
+        "static_threats": statics,
+        "mobile_threats": mobiles,
+    }
+    return scenario_from_dict(document, name)
 
 
 def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scenario:

@@ -109,6 +109,21 @@ class Lattice:
         gives one per node)."""
         return np.zeros(0)
 
+    @property
+    def nlevels(self) -> int:
+        """Altitude levels: one."""
+        return 1
+
+    @property
+    def positions(self) -> np.ndarray:
+        """Node positions as the lattice's points: (n, 2) here, (n, 3) on a 3-D lattice."""
+        return self.xy
+
+    @property
+    def move_rise(self) -> np.ndarray:
+        """Height each move climbs (0 for a level or descending move): none here."""
+        return np.zeros(len(self.step_length))
+
     def move_directions(self, nodes: np.ndarray) -> np.ndarray:
         """Index into OFFSETS of each move of a node sequence (−1 for a non-neighbour step)."""
         nodes = np.asarray(nodes, dtype=np.int64)

@@ -18,6 +18,7 @@ enters a volume, a no-fly column or the terrain clearance).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -114,10 +115,20 @@ class Lattice3D:
         """Nodes per level (n2)."""
         return self.ncols * self.nrows
 
-    @property
+    @functools.cached_property
     def xy(self) -> np.ndarray:
-        """(n, 2) horizontal node positions."""
-        return self.positions[:, :2]
+        """(n, 2) horizontal node positions (contiguous, as the compiled searches read them)."""
+        return np.ascontiguousarray(self.positions[:, :2])
+
+    @property
+    def node_z(self) -> np.ndarray:
+        """(n,) node altitudes."""
+        return self.positions[:, 2]
+
+    @property
+    def move_rise(self) -> np.ndarray:
+        """Height each move climbs (0 for a level or descending move)."""
+        return np.maximum(0.0, self.offsets[:, 2] * self.vertical_spacing)
 
     def node_level(self, nodes: np.ndarray) -> np.ndarray:
         """The level of each node."""
@@ -149,8 +160,7 @@ class Lattice3D:
 
     def move_fuel(self, fuel_weight: float, climb_weight: float) -> np.ndarray:
         """Fuel cost of each move, w_F (L_m + climb_weight · max(0, Δz_m)) (eq. 10 in 3-D)."""
-        rise = np.maximum(0.0, self.offsets[:, 2] * self.vertical_spacing)
-        return fuel_weight * (self.step_length + climb_weight * rise)
+        return fuel_weight * (self.step_length + climb_weight * self.move_rise)
 
 
 def _plan_view(scenario: Scenario) -> Scenario:

@@ -207,23 +207,18 @@ class StaticVolumes:
         index[cylinder] = self.cylinder_index[row[cylinder]]
         return gap, index
 
-    def violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
-        """Why each move is not free (the first reason found), or None when it is."""
+    def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
+        """Why each move leaves the altitude band, comes within the terrain clearance of the
+        ground or climbs or descends too steeply (the first of these), or None."""
         a, b = _rows(a), _rows(b)
-        out: list[str | None] = [None] * len(a)
         band = self.points_in_band(a) & self.points_in_band(b)
-        climb = self.climb_allowed(a, b)
-        columns = self.columns.segments_free(a[:, :2], b[:, :2])
-        gap, which = self.segment_volume_clearance(a, b)
         ground = self.segment_ground_gap(a, b)
+        climb = self.climb_allowed(a, b)
         lo, hi = self.band
+        out: list[str | None] = [None] * len(a)
         for i in range(len(a)):
-            if not columns[i]:
-                out[i] = "leaves the map or enters a no-fly zone or blocked cell"
-            elif not band[i]:
+            if not band[i]:
                 out[i] = f"leaves the altitude band [{lo:g}, {hi:g}]"
-            elif gap[i] <= 0:
-                out[i] = f"enters static threat {which[i]} (clearance {gap[i]:.4g})"
             elif ground[i] < 0:
                 out[i] = (f"comes within the terrain clearance {self.clearance:g} m of the "
                           f"ground (by {-ground[i]:.4g} m)")
@@ -232,6 +227,22 @@ class StaticVolumes:
                           f"{self.max_descent_deg:g}°")
         return out
 
+    def violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
+        """Why each move is not free (the first reason found: map and columns, volumes, then
+        :meth:`vertical_violations`), or None when it is."""
+        a, b = _rows(a), _rows(b)
+        columns = self.columns.segments_free(a[:, :2], b[:, :2])
+        gap, which = self.segment_volume_clearance(a, b)
+        vertical = self.vertical_violations(a, b)
+        out: list[str | None] = []
+        for i in range(len(a)):
+            if not columns[i]:
+                out.append("leaves the map or enters a no-fly zone or blocked cell")
+            elif gap[i] <= 0:
+                out.append(f"enters static threat {which[i]} (clearance {gap[i]:.4g})")
+            else:
+                out.append(vertical[i])
+        return out
 
 def _rows(points: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))

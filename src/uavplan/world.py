@@ -17,9 +17,11 @@ from typing import Literal
 import numpy as np
 
 from uavplan.grid import Frame, Lattice, build_lattice, goal_distance_field, lattice_step_times
+from uavplan.lattice3d import Lattice3D, build_lattice3d, lattice3d_step_times
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario
-from uavplan.threats import P_CORE, ThreatTable, mobile_clearance
+from uavplan.threats import P_CORE, P_HAS_Z, ThreatTable, mobile_clearance
+from uavplan.volumes import StaticVolumes
 
 __all__ = ["EndpointProblem", "World", "as_world"]
 
@@ -42,14 +44,18 @@ class World:
     scenario: Scenario
     threats: ThreatTable
     obstacles: StaticObstacles
-    _lattices: dict[str, Lattice] = field(default_factory=dict, repr=False)
+    volumes: StaticVolumes | None = None
+    _lattices: dict[str, Lattice | Lattice3D] = field(default_factory=dict, repr=False)
     _distances: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
-        """Build the threat table and the static obstacles of ``scenario`` (once)."""
+        """Build the threat table and the static obstacles of ``scenario`` (once): in 3-D
+        also its static volumes (:class:`~uavplan.volumes.StaticVolumes`), which then decide
+        what is free."""
+        volumes = StaticVolumes.from_scenario(scenario) if scenario.is_3d else None
         return cls(scenario, ThreatTable.from_scenario(scenario),
-                   StaticObstacles.from_scenario(scenario))
+                   StaticObstacles.from_scenario(scenario), volumes)
 
     def frame(self, frame: Frame | None = None) -> Frame:
         """The lattice frame a request for ``frame`` gets: the scenario's grid.frame when
@@ -58,11 +64,13 @@ class World:
             return "map"
         return frame or self.scenario.grid.frame
 
-    def lattice(self, frame: Frame | None = None) -> Lattice:
-        """The lattice on ``frame`` (see :meth:`frame`), built on first use and kept."""
+    def lattice(self, frame: Frame | None = None) -> Lattice | Lattice3D:
+        """The lattice on ``frame`` (see :meth:`frame`), built on first use and kept: the
+        stacked 3-D lattice of a scenario with an altitude block."""
         key = self.frame(frame)
         if key not in self._lattices:
-            self._lattices[key] = build_lattice(self.scenario, key, self.obstacles)
+            self._lattices[key] = (build_lattice3d(self.scenario, key) if self.scenario.is_3d
+                                   else build_lattice(self.scenario, key, self.obstacles))
         return self._lattices[key]
 
     def goal_distance(self, frame: Frame | None = None) -> np.ndarray:
@@ -73,8 +81,10 @@ class World:
             self._distances[key] = goal_distance_field(self.lattice(key))
         return self._distances[key]
 
-    def step_times(self, lattice: Lattice) -> np.ndarray:
-        """Duration of each of the 8 moves of ``lattice`` under the time model (MODEL §4)."""
+    def step_times(self, lattice: Lattice | Lattice3D) -> np.ndarray:
+        """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
+        if isinstance(lattice, Lattice3D):
+            return lattice3d_step_times(lattice, self.scenario)
         return lattice_step_times(lattice, self.scenario)
 
     @property
@@ -92,8 +102,11 @@ class World:
             where = "a static threat, a blocked cell, or with no free connector to the grid"
         else:
             endpoints = np.array([self.scenario.start, self.scenario.goal])
-            start_free, goal_free = self.obstacles.points_free(endpoints)
+            start_free, goal_free = (self.obstacles.points_free(endpoints) if self.volumes is None
+                                     else self.volumes.points_free(endpoints))
             where = "a static threat, a no-fly zone or a blocked cell"
+            if self.volumes is not None:
+                where += ", outside the altitude band or too near the ground"
         if not start_free:
             return "invalid_start", f"the start is not free (inside {where})"
         if not goal_free:
@@ -105,8 +118,9 @@ class World:
         if not self.threats.count:
             return None
         limits = self.threats.params[:, P_CORE] + s.uav.radius
-        distance = np.linalg.norm(self.threats.positions(s.start_time) - np.asarray(s.start),
-                                  axis=1)
+        offset = self.threats.positions_3d(s.start_time) - [*s.start, 0.0][:3]
+        offset[:, 2] *= self.threats.params[:, P_HAS_Z]
+        distance = np.linalg.norm(offset, axis=1)
         inside = np.flatnonzero((limits > 0) & (distance <= limits))
         if not len(inside):
             return None
@@ -115,12 +129,25 @@ class World:
 
     def static_clearance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per segment of the polyline ``points``: the clearance to the inflated static
-        circles and the no-fly polygons (negative: entering one), and whether it comes within
-        uav.radius of a blocked cell."""
+        circles (in 3-D the cylinders and domes) and the no-fly polygons (negative: entering
+        one), and whether it comes within uav.radius of a blocked cell."""
         a, b = points[:-1], points[1:]
-        gap = np.minimum(self.obstacles.segment_circle_clearance(a, b),
-                         self.obstacles.segment_polygon_clearance(a, b))
-        return gap, self.obstacles.segments_touch_blocked(a, b)
+        if self.volumes is None:
+            gap = np.minimum(self.obstacles.segment_circle_clearance(a, b),
+                             self.obstacles.segment_polygon_clearance(a, b))
+            return gap, self.obstacles.segments_touch_blocked(a, b)
+        columns = self.volumes.columns
+        gap = np.minimum(self.volumes.segment_volume_clearance(a, b)[0],
+                         columns.segment_polygon_clearance(a[:, :2], b[:, :2]))
+        return gap, columns.segments_touch_blocked(a[:, :2], b[:, :2])
+
+    def vertical_problems(self, points: np.ndarray) -> list[str | None]:
+        """Per segment of a 3-D polyline: why it leaves the altitude band, comes too near the
+        ground or climbs or descends too steeply (the first of these), or None; all None in
+        2-D."""
+        if self.volumes is None:
+            return [None] * (len(points) - 1)
+        return self.volumes.vertical_violations(points[:-1], points[1:])
 
     def mobile_clearance(self, points: np.ndarray, times: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray]:
@@ -143,8 +170,9 @@ class World:
         static_gap, blocked = self.static_clearance(points)
         mobile_gap, _ = self.mobile_clearance(points, np.asarray(times, dtype=float))
         outside = self.outside_map(points)
+        vertical = np.array([p is None for p in self.vertical_problems(points)], dtype=bool)
         return (~outside[:-1] & ~outside[1:] & (static_gap >= 0) & ~blocked
-                & (mobile_gap >= 0))
+                & (mobile_gap >= 0) & vertical)
 
 
 def as_world(problem: Scenario | World) -> World:

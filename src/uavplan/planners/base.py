@@ -329,11 +329,11 @@ def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
     waypoints = lattice.node_path_to_waypoints(nodes)
     speed = scenario.uav.speed
     times = [scenario.start_time]
-    first = np.linalg.norm(lattice.xy[nodes[0]] - lattice.start)
+    first = np.linalg.norm(lattice.positions[nodes[0]] - lattice.start)
     if first > 1e-12:
         times.append(times[-1] + first / speed)
     times.extend(times[-1] + np.cumsum(step_dt[lattice.move_directions(nodes)]))
-    last = np.linalg.norm(lattice.goal - lattice.xy[nodes[-1]])
+    last = np.linalg.norm(lattice.goal - lattice.positions[nodes[-1]])
     if last > 1e-12:
         times.append(times[-1] + last / speed)
     return Path(waypoints, np.asarray(times))

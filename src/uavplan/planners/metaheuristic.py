@@ -53,18 +53,23 @@ class MetaheuristicParams(PlannerParams):
 
 
 class WaypointProblem(Problem):
-    """Minimise the evaluator's total cost over the y′ offsets of M waypoints (every
-    candidate scored on the one World, so its threats and obstacles are built once)."""
+    """Minimise the evaluator's total cost over the y′ offsets of M waypoints, and in 3-D
+    their altitudes too (M more variables, each in the altitude band): every candidate scored
+    on the one World, so its threats and obstacles are built once."""
 
     def __init__(self, problem: Scenario | World, waypoints: int) -> None:
         self.world = as_world(problem)
         self.scenario = scenario = self.world.scenario
-        self.frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
-        length = math.dist(scenario.start, scenario.goal)
+        self.frame = AlignedFrame.from_endpoints(scenario.start_xy, scenario.goal_xy)
+        length = math.dist(scenario.start_xy, scenario.goal_xy)
         self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
         low, high = self._bounds()
-        super().__init__(n_var=waypoints, n_obj=1, xl=low, xu=high)
         self.feasible_bound = self._feasible_bound(high - low, length)
+        band = scenario.altitude
+        if band is not None:
+            low = np.concatenate([low, np.full(waypoints, band.min)])
+            high = np.concatenate([high, np.full(waypoints, band.max)])
+        super().__init__(n_var=len(low), n_obj=1, xl=low, xu=high)
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """For each x′_i, the y′ interval whose point lies in the map rectangle."""
@@ -88,7 +93,11 @@ class WaypointProblem(Problem):
         waypoint moves at most its span off the line) times the fuel weight plus the largest
         threat cost per metre of eq. 9, Σ_k T_k / d_min,k² (for a shrinking threat, d_min is
         taken at a thousandth of its radius)."""
-        longest = length + 2.0 * float(np.abs(spans).sum()) + 1.0
+        band = self.scenario.altitude
+        climb = 0.0 if band is None else (len(spans) + 1) * (band.max - band.min)
+        longest = length + 2.0 * float(np.abs(spans).sum()) + climb + 1.0
+        if band is not None:
+            longest += band.climb_weight * climb
         per_metre = self.scenario.costs.fuel_weight
         for threat in self.scenario.mobile_threats:
             shrink = 1.0 if threat.radius_rate >= 0 else 1e-3
@@ -97,8 +106,11 @@ class WaypointProblem(Problem):
         return longest * per_metre
 
     def decode(self, y: np.ndarray) -> np.ndarray:
-        """Waypoints S, W_1..W_M, D in the original frame."""
-        inner = self.frame.to_map(np.column_stack([self.x_aligned, y]))
+        """Waypoints S, W_1..W_M, D in the original frame (with their altitudes in 3-D)."""
+        count = len(self.x_aligned)
+        inner = self.frame.to_map(np.column_stack([self.x_aligned, y[:count]]))
+        if self.scenario.is_3d:
+            inner = np.column_stack([inner, y[count:]])
         return np.vstack([self.scenario.start, inner, self.scenario.goal])
 
     def score(self, y: np.ndarray) -> tuple[float, Metrics]:

@@ -90,11 +90,15 @@ class ACOAPF(Colony):
 
     def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
-        h_j = w_F ‖j − D‖; deposit Q / I."""
+        h_j = w_F ‖j − D‖; deposit Q / I. In 3-D, U_r counts the static threats that are
+        columns (no vertical extent) only: a volume the UAV may fly over or under is left to
+        the lattice, where it is hard, rather than pushing the ants off a way past it."""
         scenario = world.scenario
         obstacles = world.obstacles
+        columns = np.array([not t.is_volume for t in scenario.static_threats], dtype=bool)
         influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
-        repulsion = repulsive_potential(lattice.xy, obstacles.centers, obstacles.radii, influence)
+        repulsion = repulsive_potential(lattice.xy, obstacles.centers[columns],
+                                        obstacles.radii[columns], influence[columns])
         repulsion = np.minimum(repulsion, _MAX_REPULSION)
         w_f = colony_fuel_weight(scenario)
         node_cost = (w_f * self._distance_to_goal(lattice, to_goal)

@@ -74,7 +74,7 @@ class ACOParams(PlannerParams):
     q: Annotated[float, Field(gt=0, description="pheromone intensity Q (eq. 15)")] = 1.0
     tau0: Annotated[float, Field(gt=0, description="initial pheromone τ0")] = 1.0
     max_steps: Annotated[int, Field(ge=0, le=100_000, description="moves before an ant dies; "
-                                                      "0 = 4 × (columns + rows)")] = 0
+                                                      "0 = 4 × (columns + rows + levels − 1)")] = 0
     stagnation: Annotated[int, Field(ge=0, description="stop after this many iterations "
                                                        "without improvement; 0 = off")] = 0
     elitist: Annotated[float, Field(ge=0, description="extra deposit e·Q/quality_best on the "
@@ -145,8 +145,9 @@ def connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]
     """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
     return (scenario.start_time
-            + float(np.linalg.norm(lattice.xy[lattice.start_node] - lattice.start)) / speed,
-            float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node])) / speed)
+            + float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
+            / speed,
+            float(np.linalg.norm(lattice.goal - lattice.positions[lattice.goal_node])) / speed)
 
 
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
@@ -180,19 +181,21 @@ def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: 
     scenario = world.scenario
     table = world.threats
     check_cores = world.cores_block
-    max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows)
+    max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
     index = build_threat_index(lattice.xy, lattice.step_length, setup.step_dt, setup.t_start,
                                setup.t_start + max_steps * float(setup.step_dt.max()),
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
+    climb_weight = scenario.altitude.climb_weight if scenario.altitude is not None else 0.0
     spec = WalkSpec(
-        lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length, setup.step_dt,
+        lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
+        lattice.step_length + climb_weight * lattice.move_rise, setup.step_dt,
         *move_classes(setup.step_dt), setup.node_cost,
         np.zeros((0, lattice.neighbors.shape[1])), setup.move_weight, setup.lambda_t, _EPS,
         lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
         scenario.start_time, setup.t_start, setup.t_goal, max_steps,
         params.dead_end == "backtrack", check_cores, scenario.uav.radius,
-        setup.fuel_weight, setup.optimise_cost, *table.arrays(), params.alpha,
+        setup.fuel_weight, climb_weight, setup.optimise_cost, *table.arrays(), params.alpha,
         params.beta, params.rho, params.q, params.elitist, stagnation, params.tau_ratio,
         setup.detour_unit, *index)
     eta_of_node = (1.0 / (_EPS + setup.node_cost)) ** params.beta
@@ -245,7 +248,7 @@ class Colony:
         nodes far away)."""
         if self.params.heuristic == "geodesic":
             return np.where(np.isfinite(to_goal), to_goal, 1e6)
-        return np.linalg.norm(lattice.xy - lattice.goal, axis=1)
+        return np.linalg.norm(lattice.positions - lattice.goal, axis=1)
 
     def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
              callback: Callback | None, warm_start: WarmState | None) -> Result:

@@ -90,7 +90,9 @@ class WalkSpec(NamedTuple):
     nested tuples). Moves are columns of ``neighbors``, as many as the lattice's move table
     has; moves of one *class* take the same time, ``class_dt[move_class[d]]`` = ``step_dt[d]``
     (:func:`move_classes`). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
-    field (:func:`heuristic_table`). ``node_z`` holds each node's altitude on a 3-D lattice
+    field (:func:`heuristic_table`). ``fuel_len[d]`` is the length move d costs in fuel:
+    its length plus ``climb_weight`` times the height it climbs (its length in 2-D).
+    ``node_z`` holds each node's altitude on a 3-D lattice
     and is empty on a 2-D one (z 0 throughout, :func:`node_height`); ``start`` and ``goal``
     have a z on a 3-D lattice."""
 
@@ -98,6 +100,7 @@ class WalkSpec(NamedTuple):
     xy: np.ndarray
     node_z: np.ndarray
     step_len: np.ndarray
+    fuel_len: np.ndarray
     step_dt: np.ndarray
     move_class: np.ndarray
     class_dt: np.ndarray
@@ -118,6 +121,7 @@ class WalkSpec(NamedTuple):
     check_cores: bool
     uav_radius: float
     fuel_weight: float
+    climb_weight: float
     optimise_cost: bool
     knot_start: np.ndarray
     knots: np.ndarray
@@ -432,7 +436,7 @@ def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> fl
     the detour form 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost
     still to go, in units u of one step's cost, which tells good moves from bad ones as
     sharply far from the goal as near it."""
-    g = spec.move_weight * spec.step_len[d] + spec.node_cost[j] + field_cost
+    g = spec.move_weight * spec.fuel_len[d] + spec.node_cost[j] + field_cost
     if spec.detour_unit > 0.0:
         g = max(0.0, g - spec.node_cost[cur]) / spec.detour_unit
         return _power(1.0 / (1.0 + g), spec.beta)
@@ -545,17 +549,21 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
                spec: WalkSpec) -> tuple[float, float]:
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
     leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost, the
-    others add exactly 0."""
+    others add exactly 0. The fuel term counts each metre climbed ``climb_weight`` times on
+    top of the length (``fuel_len``)."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     t_start, t_goal, t_origin = spec.t_start, spec.t_goal, spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
     length = 0.0
+    fuel_length = 0.0
     threat = 0.0
     sx, sy, sz = spec.start[0], spec.start[1], point_height(spec.start)
     first, last = path[0], path[n - 1]
     x0, y0, z0 = xy[first, 0], xy[first, 1], node_height(first, spec)
     if t_start > t_origin:
-        length += norm3(x0 - sx, y0 - sy, z0 - sz)
+        step = norm3(x0 - sx, y0 - sy, z0 - sz)
+        length += step
+        fuel_length += step + spec.climb_weight * max(0.0, z0 - sz)
         threat += subpath_threat_cost(sx, sy, sz, t_origin, x0, y0, z0, t_start, knot_start,
                                       knots, params)
     clock = t_start
@@ -564,14 +572,17 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
         if threatened[i]:
             threat += _move_threat_cost(path[i], path[i + 1], clock, clock + step_dt[d], spec)
         length += step_len[d]
+        fuel_length += spec.fuel_len[d]
         clock += step_dt[d]
     if t_goal > 0.0:
         x0, y0, z0 = xy[last, 0], xy[last, 1], node_height(last, spec)
         gx, gy, gz = spec.goal[0], spec.goal[1], point_height(spec.goal)
-        length += norm3(gx - x0, gy - y0, gz - z0)
+        step = norm3(gx - x0, gy - y0, gz - z0)
+        length += step
+        fuel_length += step + spec.climb_weight * max(0.0, gz - z0)
         threat += subpath_threat_cost(x0, y0, z0, clock, gx, gy, gz, clock + t_goal, knot_start,
                                       knots, params)
-    return length, threat + spec.fuel_weight * length
+    return length, threat + spec.fuel_weight * fuel_length
 
 
 @step_kernel

@@ -195,13 +195,15 @@ def astar_lattice(neighbors: np.ndarray, step_len: np.ndarray, ncols: int, spaci
 
 @njit(cache=True, inline="always")
 def move_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float, z1: float,
-              t1: float, fuel_weight: float, check_cores: bool, uav_radius: float,
-              knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
-    """I_T + I_F of one straight move at its times (eqs. 8–10), inf when it enters a core."""
+              t1: float, fuel_weight: float, climb_weight: float, check_cores: bool,
+              uav_radius: float, knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
+              ) -> float:
+    """I_T + I_F of one straight move at its times (eqs. 8–10; in 3-D the fuel counts each
+    metre climbed ``climb_weight`` times more), inf when it enters a core."""
     if check_cores and first_core_entered(x0, y0, z0, t0, x1, y1, z1, t1, uav_radius,
                                           CORE_MARGIN, knot_start, knots, params) >= 0:
         return np.inf
-    return (fuel_weight * norm3(x1 - x0, y1 - y0, z1 - z0)
+    return (fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0) + climb_weight * max(0.0, z1 - z0))
             + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots, params))
 
 
@@ -250,6 +252,7 @@ class SpaceTimeSpec(NamedTuple):
     t_start: float
     t_goal: float
     fuel_weight: float
+    climb_weight: float
     check_cores: bool
     uav_radius: float
     knot_start: np.ndarray
@@ -396,8 +399,8 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     node = spec.start_node
     x, y, z = spec.xy[node, 0], spec.xy[node, 1], _height(spec, node)
     g = (move_cost(spec.start[0], spec.start[1], _point_height(spec.start), spec.t_origin, x, y,
-                   z, spec.t_start, spec.fuel_weight, spec.check_cores, spec.uav_radius,
-                   spec.knot_start, spec.knots, spec.threat_params)
+                   z, spec.t_start, spec.fuel_weight, spec.climb_weight, spec.check_cores,
+                   spec.uav_radius, spec.knot_start, spec.knots, spec.threat_params)
          if spec.t_start > spec.t_origin else 0.0)
     if not np.isfinite(g):
         return False
@@ -447,8 +450,8 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     if node == spec.goal_node:
         end = g0 + (move_cost(x0, y0, z0, t0, spec.goal[0], spec.goal[1],
                               _point_height(spec.goal), t0 + spec.t_goal, spec.fuel_weight,
-                              spec.check_cores, spec.uav_radius, spec.knot_start, spec.knots,
-                              params)
+                              spec.climb_weight, spec.check_cores, spec.uav_radius,
+                              spec.knot_start, spec.knots, params)
                     if spec.t_goal > 0.0 else 0.0)
         if np.isfinite(end):
             _push(st, end, -np.inf, -1 - state)
@@ -473,8 +476,10 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
             continue
         x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], _height(spec, j)
         cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
-                               spec.check_cores, spec.uav_radius, knot_start, knots, near_params)
-                     if near else spec.fuel_weight * norm3(x1 - x0, y1 - y0, z1 - z0))
+                               spec.climb_weight, spec.check_cores, spec.uav_radius, knot_start,
+                               knots, near_params)
+                     if near else spec.fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0)
+                                                      + spec.climb_weight * max(0.0, z1 - z0)))
         if found < 0:
             if not np.isfinite(cost):
                 continue

@@ -87,6 +87,11 @@ def _prepare(name: str, params: AStarParams | OptimalParams, world: World, seed:
     return lattice if refused is None else refused
 
 
+def _climb_weight(scenario: Scenario) -> float:
+    """How many metres of fuel a metre climbed costs on top of its length (0 in 2-D)."""
+    return scenario.altitude.climb_weight if scenario.altitude is not None else 0.0
+
+
 def _lattice_stats(lattice: Lattice) -> dict[str, object]:
     """The RunStats fields that describe the lattice searched."""
     return {"frame": lattice.frame, "lattice": (lattice.ncols, lattice.nrows),
@@ -259,7 +264,7 @@ class Optimal:
                  ) -> tuple[float, int, int]:
         """(bucket width in seconds, buckets in the horizon, horizon in moves)."""
         p = self.params
-        horizon = p.max_steps or 4 * (lattice.ncols + lattice.nrows)
+        horizon = p.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
         if scenario.time_model == "step":
             bucket = float(step_dt[0])
         else:
@@ -285,7 +290,7 @@ class Optimal:
         table = world.threats
         check_cores = world.cores_block
         speed = scenario.uav.speed
-        connector = float(np.linalg.norm(lattice.goal - lattice.xy[lattice.goal_node]))
+        connector = float(np.linalg.norm(lattice.goal - lattice.positions[lattice.goal_node]))
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
@@ -294,9 +299,10 @@ class Optimal:
             lattice.neighbors, lattice.xy, lattice.node_z, step_dt, cost_to_go,
             lattice.start_node,
             lattice.goal_node, lattice.start, lattice.goal, scenario.start_time,
-            scenario.start_time + float(np.linalg.norm(lattice.xy[lattice.start_node]
+            scenario.start_time + float(np.linalg.norm(lattice.positions[lattice.start_node]
                                                        - lattice.start)) / speed,
-            connector / speed, w_f, check_cores, scenario.uav.radius, *table.arrays(),
+            connector / speed, w_f, _climb_weight(scenario), check_cores, scenario.uav.radius,
+            *table.arrays(),
             threat_speeds(*table.arrays()), float(lattice.step_length.max()), float(step_dt.max()),
             bucket, buckets, self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)

@@ -1,0 +1,154 @@
+"""Planning in three dimensions: the lattice planners on the 3-D lattice, eq. 9 and the fuel
+term in 3-D by hand, climb limits and terrain clearance kept by every planner, the optimum
+as the floor, and 2-D runs unchanged by the 3-D code."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import base_dict
+from uavplan import bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.evaluate import evaluate, subpath_threat_cost
+from uavplan.planners import get_planner
+from uavplan.scenario import scenario_from_dict
+from uavplan.threats import ThreatTable
+from uavplan.volumes import StaticVolumes, climb_allowed
+from uavplan.world import World
+
+LATTICE_PLANNERS = ("astar", "optimal", "aco", "aco-apf")
+SMALL = {"aco": {"ants": 10, "iterations": 25}, "aco-apf": {"ants": 10, "iterations": 25}}
+
+
+def scenario3d(climb: float = 45.0, **changes: object):
+    """A 10 m × 10 m map, a 0–3 m band at 0.5 m, a low tower, a dome and a mobile sphere."""
+    data = copy.deepcopy(base_dict())
+    data.update(altitude={"min": 0.0, "max": 3.0, "resolution": 0.5, "max_climb_angle": climb,
+                          "max_descent_angle": climb},
+                grid={"resolution": 0.5, "frame": "aligned"}, uav={"speed": 1.0, "radius": 0.1},
+                static_threats=[{"center": [5.0, 4.5], "radius": 1.0, "z_max": 1.2},
+                                {"center": [3.0, 6.0], "radius": 1.2, "z_min": 0.5,
+                                 "shape": "dome"}],
+                mobile_threats=[{"center": [6.0, 7.0, 1.0], "velocity": [-0.1, -0.2, 0.05],
+                                 "radius": 2.0, "core_radius": 0.4, "weight": 2.0}])
+    data.update(changes)
+    return scenario_from_dict(data)
+
+
+def test_eq9_in_3d_by_hand() -> None:
+    """A subpath 2 m long at 3 m above a still sphere threat (T = 2, R = 5) and below a column:
+    the five samples lie √(x² + 3²) from the sphere, |x| from the column's axis."""
+    sphere = ThreatTable.from_threats(scenario3d(mobile_threats=[
+        {"center": [0.0, 0.0, 0.0], "radius": 5.0, "weight": 2.0}]).mobile_threats)
+    column = ThreatTable.from_threats(scenario3d(mobile_threats=[
+        {"center": [0.0, 0.1], "radius": 5.0, "weight": 2.0}]).mobile_threats)
+    xs = [-1.0 + 2.0 * s for s in (0.1, 0.3, 0.5, 0.7, 0.9)]
+    floor = 0.5  # max(core 0, 0.1 R)
+    by_hand_sphere = 2.0 * 2.0 * sum(1.0 / max(math.hypot(x, 3.0), floor) ** 2 for x in xs) / 5
+    by_hand_column = 2.0 * 2.0 * sum(1.0 / max(math.hypot(x, 0.1), floor) ** 2 for x in xs) / 5
+    args = (-1.0, 0.0, 3.0, 0.0, 1.0, 0.0, 3.0, 2.0)
+    assert subpath_threat_cost(*args, *sphere.arrays()) == pytest.approx(by_hand_sphere, 1e-12)
+    assert subpath_threat_cost(*args, *column.arrays()) == pytest.approx(by_hand_column, 1e-12)
+
+
+def test_fuel_counts_the_climb_weight_and_the_3d_length() -> None:
+    scenario = scenario3d(mobile_threats=[], static_threats=[],
+                          altitude={"min": 0.0, "max": 4.0, "resolution": 0.5,
+                                    "climb_weight": 3.0},
+                          costs={"fuel_weight": 2.0})
+    path = np.array([scenario.start, [4.0, 4.0, 4.0], [7.0, 8.0, 1.0], scenario.goal])
+    metrics = evaluate(scenario, path)
+    lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    ascent = 4.0 - path[0, 2]
+    assert metrics.length == pytest.approx(lengths.sum(), 1e-12)
+    assert metrics.fuel_cost == pytest.approx(2.0 * (lengths.sum() + 3.0 * ascent), 1e-12)
+    assert metrics.feasible
+
+
+def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
+    from uavplan.evaluate import PathError
+
+    scenario = scenario3d()
+    with pytest.raises(PathError, match=r"\[x, y, z\]"):
+        evaluate(scenario, [scenario.start_xy, scenario.goal_xy])
+
+
+@settings(max_examples=6, deadline=None)
+@given(st.floats(15.0, 90.0), st.integers(0, 3))
+def test_no_planner_breaks_the_climb_limits(climb: float, seed: int) -> None:
+    scenario = scenario3d(climb, goal=[9.0, 8.0, 2.5])
+    volumes = StaticVolumes.from_scenario(scenario)
+    for name in (*LATTICE_PLANNERS, "pso"):
+        result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=seed)
+        if not result.ok:
+            continue
+        points = result.path.waypoints
+        assert points.shape[1] == 3
+        assert climb_allowed(points[:-1], points[1:], climb, climb).all(), name
+        assert volumes.segments_free(points[:-1], points[1:]).all(), name
+        assert result.metrics.feasible
+
+
+def test_every_successful_path_keeps_the_terrain_clearance() -> None:
+    scenario = load_scenario(bundled_scenario("terrain-valley-3d"))
+    volumes = World.from_scenario(scenario).volumes
+    successes = 0
+    for name in (*LATTICE_PLANNERS, "pso"):
+        result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=1)
+        if result.ok:
+            successes += 1
+            points = result.path.waypoints
+            assert (volumes.segment_ground_gap(points[:-1], points[1:]) >= 0).all(), name
+    assert successes >= 3
+
+
+@pytest.mark.parametrize("name", bundled_scenarios(3))
+def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
+    scenario = load_scenario(bundled_scenario(name))
+    world = World.from_scenario(scenario)
+    optimum = get_planner("optimal").plan(world)
+    assert optimum.ok and optimum.path.waypoints.shape[1] == 3
+    for planner in ("aco", "aco-apf"):
+        for seed in range(2):
+            run = get_planner(planner, **SMALL[planner]).plan(world, seed=seed)
+            if run.ok:
+                assert optimum.metrics.total_cost <= run.metrics.total_cost * (1 + 1e-9)
+
+
+def test_flying_over_the_low_tower_is_shorter_than_going_round() -> None:
+    """With the band cut below the 1.2 m tower's top the lattice must go round it; with room
+    above, the shortest path flies over."""
+    over = get_planner("astar").plan(scenario3d(start=[1.0, 4.5, 2.0], goal=[9.0, 4.5, 2.0]))
+    low = scenario3d(start=[1.0, 4.5, 0.5], goal=[9.0, 4.5, 0.5],
+                     altitude={"min": 0.0, "max": 1.0, "resolution": 0.5})
+    round_ = get_planner("astar").plan(low)
+    assert over.ok and round_.ok
+    assert over.metrics.length < round_.metrics.length
+    assert over.path.waypoints[:, 2].max() > 1.2
+
+
+#: Costs of 2-D runs before the planners and the evaluator learnt a third dimension (same
+#: seeds and budgets): the 3-D code must leave them bit for bit as they were.
+TWO_D_COSTS = {
+    ("paper-set1-mixed", "astar"): 29.732981690113306,
+    ("paper-set1-mixed", "optimal"): 18.850110078671253,
+    ("paper-set1-mixed", "aco"): 32.694786702517426,
+    ("paper-set1-mixed", "aco-apf"): 19.565516574043983,
+    ("paper-set3-mobile", "astar"): 16.106175064505162,
+    ("paper-set3-mobile", "optimal"): 16.088834816200595,
+    ("paper-set3-mobile", "aco"): 17.797475758838623,
+    ("paper-set3-mobile", "aco-apf"): 16.088834816200595,
+}
+
+
+@pytest.mark.parametrize(("name", "planner"), sorted(TWO_D_COSTS))
+def test_2d_runs_are_what_they_were_before_the_third_dimension(name: str, planner: str) -> None:
+    budget = {"ants": 20, "iterations": 30} if planner.startswith("aco") else {}
+    result = get_planner(planner, **budget).plan(load_scenario(bundled_scenario(name)), seed=5)
+    assert result.metrics.total_cost == TWO_D_COSTS[(name, planner)]
+    assert result.path.waypoints.shape[1] == 2
