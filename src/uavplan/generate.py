@@ -207,14 +207,16 @@ def scale_scenario(case: ScaleCase, seed: int = 0, resolution: float = 0.5) -> S
 
 #: The 3-D benchmark volume's band and cruise height (m).
 VOLUME_BAND = (2.0, 40.0)
-VOLUME_CRUISE = 10.0
+VOLUME_CRUISE = 6.0
 
 
 def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mobile: int = 10,
                     resolution: float = 1.0, vertical: float = 2.0) -> Scenario:
     """A 3-D open volume: ``side`` m square, the band :data:`VOLUME_BAND` at ``vertical`` m,
-    climbs and descents up to 45°; static threats covering about a fifth of the map, as
-    towers, low blocks to fly over (tops below the band's), radar domes and columns; mobile
+    climbs and descents up to 70° (a multirotor's; at 2 m over 1 m every climbing move is
+    steeper than 54°); static threats covering about a fifth of the map, as
+    towers, blocks to fly over (tops between one and three times the cruise height), radar
+    domes and columns; mobile
     threats crossing the straight line when the UAV passes, half of them spheres at about the
     cruise height (with a small vertical speed), half columns."""
     rng = np.random.default_rng(np.random.SeedSequence([seed, int(side), n_static, n_mobile, 3]))
@@ -227,7 +229,7 @@ def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mo
         if kind == 0:
             threat["z_max"] = round(float(rng.uniform(high, high + 20.0)), 2)
         elif kind == 1:
-            threat["z_max"] = round(float(rng.uniform(low + 4.0, high - 10.0)), 2)
+            threat["z_max"] = round(float(rng.uniform(VOLUME_CRUISE, 3.0 * VOLUME_CRUISE)), 2)
         elif kind == 2:
             threat.update(shape="dome", z_min=0.0)
     mobiles = _crossing_threats(rng, np.array([start, goal]), 1.0, n_mobile)
@@ -248,7 +250,7 @@ def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mo
         "uav": {"speed": 1.0, "radius": 0.0},
         "grid": {"resolution": resolution, "frame": "aligned"},
         "altitude": {"min": low, "max": high, "resolution": vertical,
-                     "max_climb_angle": 45.0, "max_descent_angle": 45.0},
+                     "max_climb_angle": 70.0, "max_descent_angle": 70.0},
         "static_threats": statics,
         "mobile_threats": mobiles,
     }
