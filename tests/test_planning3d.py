@@ -15,14 +15,16 @@ from hypothesis import strategies as st
 from conftest import base_dict
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.evaluate import evaluate, subpath_threat_cost
-from uavplan.planners import get_planner
+from uavplan.planners import get_planner, planner_names
 from uavplan.scenario import scenario_from_dict
+from uavplan.simulate import simulate
 from uavplan.threats import ThreatTable
 from uavplan.volumes import StaticVolumes, climb_allowed
 from uavplan.world import World
 
 LATTICE_PLANNERS = ("astar", "optimal", "aco", "aco-apf")
-SMALL = {"aco": {"ants": 10, "iterations": 25}, "aco-apf": {"ants": 10, "iterations": 25}}
+SMALL = {"aco": {"ants": 10, "iterations": 25}, "aco-apf": {"ants": 10, "iterations": 25},
+         **{name: {"iterations": 15} for name in ("pso", "ga", "de", "fa", "cmaes")}}
 
 
 def scenario3d(climb: float = 45.0, **changes: object):
@@ -78,12 +80,12 @@ def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
         evaluate(scenario, [scenario.start_xy, scenario.goal_xy])
 
 
-@settings(max_examples=6, deadline=None)
+@settings(max_examples=5, deadline=None)
 @given(st.floats(15.0, 90.0), st.integers(0, 3))
 def test_no_planner_breaks_the_climb_limits(climb: float, seed: int) -> None:
     scenario = scenario3d(climb, goal=[9.0, 8.0, 2.5])
     volumes = StaticVolumes.from_scenario(scenario)
-    for name in (*LATTICE_PLANNERS, "pso"):
+    for name in planner_names():
         result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=seed)
         if not result.ok:
             continue
@@ -98,7 +100,7 @@ def test_every_successful_path_keeps_the_terrain_clearance() -> None:
     scenario = load_scenario(bundled_scenario("terrain-valley-3d"))
     volumes = World.from_scenario(scenario).volumes
     successes = 0
-    for name in (*LATTICE_PLANNERS, "pso"):
+    for name in planner_names():
         result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=1)
         if result.ok:
             successes += 1
@@ -118,6 +120,20 @@ def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
             run = get_planner(planner, **SMALL[planner]).plan(world, seed=seed)
             if run.ok:
                 assert optimum.metrics.total_cost <= run.metrics.total_cost * (1 + 1e-9)
+
+
+def test_fly_sense_replan_in_3d() -> None:
+    """The closed loop in the valley with the patrol faster than believed: the UAV replans
+    on what it senses and arrives on a path that is feasible in the real world, in 3-D."""
+    belief = load_scenario(bundled_scenario("terrain-valley-3d"))
+    faster = [t.model_copy(update={"velocity": tuple(1.3 * v for v in t.velocity)})
+              for t in belief.mobile_threats]
+    truth = belief.model_copy(update={"mobile_threats": faster})
+    flown = simulate(belief, truth, get_planner("aco-apf", iterations=40), seed=1,
+                     sensing_range=300.0, replan_every=60.0)
+    assert flown.status == "arrived" and flown.replans >= 1
+    assert flown.waypoints.shape[1] == 3
+    assert evaluate(truth, flown.waypoints, flown.times).feasible
 
 
 def test_flying_over_the_low_tower_is_shorter_than_going_round() -> None:

@@ -95,15 +95,24 @@ def _dump(value: Any) -> Any:
 
 
 def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> MobileThreat:
-    """Threat ``k`` as seen at ``t``: a constant-velocity prediction through where it is now."""
-    now = truth.positions(t)[k]
-    ahead = truth.positions(t + _VELOCITY_DT)[k]
+    """Threat ``k`` as seen at ``t``: a constant-velocity prediction through where it is now
+    (in 3-D for a threat with a height)."""
+    dims = 3 if truth.has_height[k] else 2
+    now = truth.positions_3d(t)[k, :dims]
+    ahead = truth.positions_3d(t + _VELOCITY_DT)[k, :dims]
     velocity = (ahead - now) / _VELOCITY_DT
     centre = now - velocity * t
-    return MobileThreat(center=(float(centre[0]), float(centre[1])),
-                        velocity=(float(velocity[0]), float(velocity[1])),
+    return MobileThreat(center=tuple(float(c) for c in centre),
+                        velocity=tuple(float(v) for v in velocity),
                         radius=source.radius, core_radius=source.core_radius,
                         weight=source.weight, radius_rate=source.radius_rate)
+
+
+def _offsets(table: ThreatTable, t: float, point: np.ndarray) -> np.ndarray:
+    """Each threat's position at ``t`` less ``point``, with no vertical part for a column."""
+    offsets = table.positions_3d(t) - np.append(point, 0.0)[:3]
+    offsets[:, 2] *= table.has_height
+    return offsets
 
 
 def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
@@ -218,9 +227,10 @@ def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarr
               sensing_range: float, deviation: float) -> bool:
     if truth.count == 0 or sensing_range <= 0:
         return False
-    real = truth.positions(t)
-    seen = np.linalg.norm(real - uav, axis=1) <= sensing_range
-    return bool((seen & (np.linalg.norm(real - believed.positions(t), axis=1) > deviation)).any())
+    seen = np.linalg.norm(_offsets(truth, t, uav), axis=1) <= sensing_range
+    moved = truth.positions_3d(t) - believed.positions_3d(t)
+    moved[:, 2] *= truth.has_height
+    return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
 
 
 def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.ndarray,
@@ -228,8 +238,8 @@ def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.nda
     """The belief after sensing at ``t`` from ``uav``, planning from there and then."""
     threats = list(current.mobile_threats)
     if truth.count and sensing_range > 0:
-        real = truth.positions(t)
-        for k in np.flatnonzero(np.linalg.norm(real - uav, axis=1) <= sensing_range):
+        near = np.linalg.norm(_offsets(truth, t, uav), axis=1) <= sensing_range
+        for k in np.flatnonzero(near):
             threats[k] = _observe(truth, int(k), t, threats[k])
-    return current.model_copy(update={"start": (float(uav[0]), float(uav[1])),
+    return current.model_copy(update={"start": tuple(float(c) for c in uav),
                                       "start_time": float(t), "mobile_threats": threats})
