@@ -28,12 +28,12 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.generate import SCALE_CASES, scale_scenario
 from uavplan.grid import build_lattice, lattice_step_times
 from uavplan.planners import get_planner
-from uavplan.planners.colony import ACOParams, warm_up
+from uavplan.planners.colony import ACOAPFParams, warm_up
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 
 
-def python_colony(scenario, params: ACOParams, frame: str, apf: bool, seed: int,
+def python_colony(scenario, params: ACOAPFParams, frame: str, apf: bool, seed: int,
                   iterations: int) -> tuple[int, float]:
     """The same colony, one Python statement at a time: (ant-steps walked, loop CPU seconds)."""
     lattice = build_lattice(scenario, frame)
@@ -172,7 +172,7 @@ def main() -> None:
     for scenario_name in SCENARIOS:
         scenario = load(scenario_name)
         for name, frame, apf in (("aco", "map", False), ("aco-apf", "aligned", True)):
-            params = ACOParams(iterations=args.python_iterations, preset="paper")
+            params = ACOAPFParams(iterations=args.python_iterations, preset="paper")
             py_steps, py_seconds = python_colony(scenario, params, frame, apf, 1,
                                                  args.python_iterations)
             rows += compiled_rows(name, scenario, args.iterations, py_steps / py_seconds)
