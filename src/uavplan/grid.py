@@ -22,8 +22,19 @@ from uavplan.geometry import AlignedFrame
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario, ScenarioError
 
-__all__ = ["GRID_MARGIN", "NODE_BYTES", "OFFSETS", "OPPOSITE", "Lattice", "LatticeTooLargeError",
-           "build_lattice", "goal_distance_field", "lattice_step_times", "memory_budget"]
+__all__ = [
+    "GRID_MARGIN",
+    "NODE_BYTES",
+    "OFFSETS",
+    "OPPOSITE",
+    "Lattice",
+    "LatticeTooLargeError",
+    "build_lattice",
+    "goal_distance_field",
+    "lattice_step_times",
+    "memory_budget",
+    "waypoints_through",
+]
 
 #: The 8 moves (dcol, drow): E, NE, N, NW, W, SW, S, SE.
 OFFSETS = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1)],
@@ -134,12 +145,17 @@ class Lattice:
 
     def node_path_to_waypoints(self, nodes: np.ndarray) -> np.ndarray:
         """Waypoints S, node positions, D, without zero-length connectors."""
-        points = [self.start[None, :], self.xy[np.asarray(nodes, dtype=np.int64)],
-                  self.goal[None, :]]
-        waypoints = np.concatenate(points)
-        keep = np.ones(len(waypoints), dtype=bool)
-        keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
-        return waypoints[keep]
+        return waypoints_through(self.start, self.xy[np.asarray(nodes, dtype=np.int64)],
+                                 self.goal)
+
+
+def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The polyline S, ``points``, D without its zero-length steps (a node at S or D is no
+    connector): how a lattice path, 2-D or 3-D, becomes waypoints."""
+    waypoints = np.concatenate([start[None, :], points, goal[None, :]])
+    keep = np.ones(len(waypoints), dtype=bool)
+    keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
+    return waypoints[keep]
 
 
 def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, int, int]:

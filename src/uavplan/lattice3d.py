@@ -33,6 +33,7 @@ from uavplan.grid import (
     LatticeTooLargeError,
     build_lattice,
     memory_budget,
+    waypoints_through,
 )
 from uavplan.scenario import Scenario, ScenarioError
 from uavplan.volumes import StaticVolumes, climb_allowed
@@ -151,12 +152,8 @@ class Lattice3D:
 
     def node_path_to_waypoints(self, nodes: np.ndarray) -> np.ndarray:
         """(N, 3) waypoints S, node positions, D, without zero-length connectors."""
-        points = [self.start[None, :], self.positions[np.asarray(nodes, dtype=np.int64)],
-                  self.goal[None, :]]
-        waypoints = np.concatenate(points)
-        keep = np.ones(len(waypoints), dtype=bool)
-        keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
-        return waypoints[keep]
+        return waypoints_through(self.start, self.positions[np.asarray(nodes, dtype=np.int64)],
+                                 self.goal)
 
     def move_fuel(self, fuel_weight: float, climb_weight: float) -> np.ndarray:
         """Fuel cost of each move, w_F (L_m + climb_weight · max(0, Δz_m)) (eq. 10 in 3-D)."""

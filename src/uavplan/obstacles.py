@@ -39,10 +39,13 @@ class StaticObstacles:
     polygons: tuple[shapely.Polygon, ...] = field(default=())
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> StaticObstacles:
-        """Collect the scenario's static threats (inflated by uav.radius) and occupancy grid."""
-        centers = np.array([t.center for t in scenario.static_threats], dtype=float).reshape(-1, 2)
-        radii = np.array([t.radius for t in scenario.static_threats], dtype=float)
+    def from_scenario(cls, scenario: Scenario, *, circles: bool = True) -> StaticObstacles:
+        """Collect the scenario's static threats (inflated by uav.radius), no-fly polygons and
+        occupancy grid; ``circles=False`` leaves the static threats out (3-D validity tests
+        them as volumes and keeps the rest, infinite columns, here)."""
+        threats = scenario.static_threats if circles else []
+        centers = np.array([t.center for t in threats], dtype=float).reshape(-1, 2)
+        radii = np.array([t.radius for t in threats], dtype=float)
         radii = radii + scenario.uav.radius
         blocked, cell = None, 1.0
         if scenario.occupancy is not None:

@@ -30,7 +30,6 @@ from numba import njit
 
 from uavplan.errors import ScenarioError
 from uavplan.obstacles import StaticObstacles
-from uavplan.occupancy import load_occupancy
 from uavplan.scenario import MapBounds, Scenario
 from uavplan.terrain import Heightmap, terrain_from_scenario
 from uavplan.threats import origin_segment_distance
@@ -107,17 +106,7 @@ class StaticVolumes:
         dome = np.asarray(domes, dtype=float).reshape(-1, 4)
         cyl_order = np.argsort(cyl[:, 0], kind="stable")
         dome_order = np.argsort(dome[:, 0], kind="stable")
-        blocked, cell = None, 1.0
-        if scenario.occupancy is not None:
-            blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
-            cell = scenario.occupancy.cell_size
-        import shapely
-
-        polygons = tuple(shapely.Polygon(z.polygon, z.holes) for z in scenario.no_fly_zones)
-        for polygon in polygons:
-            shapely.prepare(polygon)
-        columns = StaticObstacles(scenario.bounds, np.zeros((0, 2)), np.zeros(0), blocked, cell,
-                                  pad, polygons)
+        columns = StaticObstacles.from_scenario(scenario, circles=False)
         terrain = terrain_from_scenario(scenario)
         return cls(scenario.bounds, (band.min, band.max),
                    np.ascontiguousarray(cyl[cyl_order]), np.ascontiguousarray(dome[dome_order]),
