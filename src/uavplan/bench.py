@@ -34,7 +34,7 @@ from uavplan.experiments import (
     run_one,
 )
 from uavplan.files import make_folder, writing
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import prepare_planners
 from uavplan.scenario import ScenarioError, first_error, parse_document, read_text
 
 __all__ = ["MAX_SEEDS", "BenchConfig", "load_config", "pending_tasks", "read_rows", "run_bench",
@@ -156,7 +156,7 @@ def pending_tasks(config: BenchConfig, files: list[str], rows_file: Path
 
 def _run_task(key: str, spec: RunSpec, time_limit: float | None) -> dict[str, Any]:
     """One task on a worker (a worker that joined after the start warms its kernels here)."""
-    warm_up()
+    prepare_planners()
     row = run_one(spec, time_limit)
     row["task"] = key
     return row
@@ -245,7 +245,7 @@ def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler:
             return 0, done
         written = 0
         with _client(scheduler) as client:
-            client.run(warm_up)
+            client.run(prepare_planners)
             futures = {client.submit(_run_task, key, spec, config.time_limit,
                                      key=f"task-{i}-{os.getpid()}", pure=False): (key, spec)
                        for i, (key, spec) in enumerate(pending)}

@@ -44,6 +44,7 @@ __all__ = [
     "lattice_path",
     "planner_names",
     "planner_specs",
+    "prepare_planners",
     "register",
 ]
 
@@ -284,6 +285,17 @@ def planner_names() -> list[str]:
     """Names of every registered planner (importing this module runs ``uavplan.planners``
     first, whose imports of every planner module register them all)."""
     return sorted(_REGISTRY)
+
+
+def prepare_planners() -> float:
+    """Compile (or load from numba's cache) every registered planner's kernels once per
+    process, through each planner class's optional ``prepare()``, so that timed runs (or a
+    worker's first task) do not pay for it; returns the seconds it took."""
+    started = time.perf_counter()
+    for prepare in dict.fromkeys(getattr(cls, "prepare", None) for cls in _REGISTRY.values()):
+        if prepare is not None:
+            prepare()
+    return time.perf_counter() - started
 
 
 def planner_specs(name: str) -> PlannerSpecs:

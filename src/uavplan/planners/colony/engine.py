@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
 
@@ -231,6 +232,8 @@ class Colony:
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
                                                  supports_callback=True,
                                                  supports_warm_start=True)
+    #: Compiles (or loads) the kernels: see :func:`~uavplan.planners.base.prepare_planners`.
+    prepare: ClassVar[Callable[[], float]] = staticmethod(warm_up)
 
     def __init__(self, **params: object) -> None:
         self.params = self.params_type(**params)
