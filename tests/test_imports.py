@@ -85,14 +85,17 @@ def test_each_module_imports_alone() -> None:
 
 
 #: Code that hard-wires the 2-D lattice's 8 moves instead of reading the move table
-#: (``grid.OFFSETS``, ``grid.OPPOSITE``, a lattice's ``neighbors.shape[1]``); threats.py's 8 is
-#: its parameter columns.
+#: (``grid.OFFSETS``, ``grid.OPPOSITE``, a lattice's ``neighbors.shape[1]`` or
+#: ``move_table``), and uses of the 2-D table outside the lattices that define their moves.
 _MOVE_LITERALS = re.compile(r"range\(8\)|\(\w+, 8\)|np\.full\(8\b|\bd \+ 4\b|\bd & 1\b|\+ 8 >")
+_TWO_D_TABLE = re.compile(r"\b(OFFSETS|OPPOSITE)\b")
+_MOVE_TABLES = ("grid.py", "lattice3d.py")
 
 
 def test_no_literal_move_count_outside_the_move_tables() -> None:
     offenders = [f"{path.relative_to(PACKAGE)}:{number}: {line.strip()}"
-                 for path in PACKAGE.rglob("*.py") if path.name != "threats.py"
+                 for path in PACKAGE.rglob("*.py")
                  for number, line in enumerate(path.read_text().splitlines(), 1)
-                 if _MOVE_LITERALS.search(line)]
+                 if _MOVE_LITERALS.search(line)
+                 or (path.name not in _MOVE_TABLES and _TWO_D_TABLE.search(line))]
     assert not offenders

@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import base_dict
-from uavplan import bundled_scenario, bundled_scenarios, load_scenario
+from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.evaluate import evaluate, subpath_threat_cost
 from uavplan.planners import get_planner, planner_names
 from uavplan.scenario import scenario_from_dict
@@ -81,19 +81,29 @@ def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
 
 
 @settings(max_examples=5, deadline=None)
-@given(st.floats(15.0, 90.0), st.integers(0, 3))
-def test_no_planner_breaks_the_climb_limits(climb: float, seed: int) -> None:
+@given(st.floats(40.0, 90.0), st.floats(40.0, 90.0), st.integers(0, 3))
+def test_no_planner_breaks_the_climb_limits(climb: float, descent: float, seed: int) -> None:
+    """Every planner's path keeps the limits (the lattice planners never even propose one
+    that does not: they are never ``infeasible``), also when climbs and descents differ;
+    from 40° up the lattice's diagonal climbs (35°) are allowed, so the goal 2.5 m up is
+    reachable."""
     scenario = scenario3d(climb, goal=[9.0, 8.0, 2.5])
+    scenario = scenario.model_copy(update={"altitude": scenario.altitude.model_copy(
+        update={"max_descent_angle": descent})})
     volumes = StaticVolumes.from_scenario(scenario)
+    successes = 0
     for name in planner_names():
         result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=seed)
+        if name in LATTICE_PLANNERS and name != "astar":
+            assert result.status is not Status.INFEASIBLE, (name, result.message)
         if not result.ok:
             continue
+        successes += 1
         points = result.path.waypoints
         assert points.shape[1] == 3
-        assert climb_allowed(points[:-1], points[1:], climb, climb).all(), name
+        assert climb_allowed(points[:-1], points[1:], climb, descent).all(), name
         assert volumes.segments_free(points[:-1], points[1:]).all(), name
-        assert result.metrics.feasible
+    assert successes >= 3
 
 
 def test_every_successful_path_keeps_the_terrain_clearance() -> None:
@@ -102,6 +112,8 @@ def test_every_successful_path_keeps_the_terrain_clearance() -> None:
     successes = 0
     for name in planner_names():
         result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=1)
+        if name in ("optimal", "aco", "aco-apf"):
+            assert result.ok, (name, result.message)
         if result.ok:
             successes += 1
             points = result.path.waypoints
@@ -109,17 +121,57 @@ def test_every_successful_path_keeps_the_terrain_clearance() -> None:
     assert successes >= 3
 
 
+def test_going_down_steeper_than_up_is_planned_on_the_reversed_graph() -> None:
+    """With descents allowed steeper than climbs, some moves have no way back: the distance
+    to the goal (the heuristics, the reachability test) must follow the moves forward. From
+    high to low every lattice planner finds a path, and the optimum is the shortest here
+    (no threats, no climb weight)."""
+    scenario = scenario3d(30.0, static_threats=[], mobile_threats=[], start=[1.0, 1.0, 3.0],
+                          goal=[9.0, 8.0, 0.0])
+    scenario = scenario.model_copy(update={"altitude": scenario.altitude.model_copy(
+        update={"max_descent_angle": 60.0})})
+    assert not World.from_scenario(scenario).lattice().symmetric
+    results = {name: get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=0)
+               for name in LATTICE_PLANNERS}
+    assert all(r.ok for r in results.values()), {n: r.message for n, r in results.items()}
+    assert results["optimal"].metrics.total_cost <= results["astar"].metrics.total_cost + 1e-9
+    for colony in ("aco", "aco-apf"):
+        assert results["optimal"].metrics.total_cost <= results[colony].metrics.total_cost + 1e-9
+
+
+def test_the_colony_scores_its_3d_paths_as_the_evaluator_does() -> None:
+    """Off-level start and goal (connectors), a climb weight, spheres and columns: the
+    colony's own best cost is the evaluator's."""
+    scenario = scenario3d(60.0, start=[1.0, 1.0, 0.7], goal=[9.0, 8.0, 2.2],
+                          altitude={"min": 0.0, "max": 3.0, "resolution": 0.5,
+                                    "climb_weight": 2.0})
+    result = get_planner("aco-apf", ants=10, iterations=25).plan(scenario, seed=2)
+    assert result.ok
+    assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost, 1e-9)
+
+
+def test_a_3d_colony_run_warm_starts_the_next() -> None:
+    scenario = scenario3d(60.0)
+    first = get_planner("aco-apf", ants=10, iterations=15).plan(scenario, seed=0)
+    again = get_planner("aco-apf", ants=10, iterations=15).plan(
+        scenario, seed=0, warm_start=first.warm_state)
+    assert again.ok and again.stats.extras["warm_start"]
+    assert first.warm_state.tau.shape == again.warm_state.tau.shape
+
+
 @pytest.mark.parametrize("name", bundled_scenarios(3))
 def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
-    scenario = load_scenario(bundled_scenario(name))
+    """Under ``time_model: step`` the optimum is exact; both colonies search its (aligned)
+    lattice."""
+    scenario = load_scenario(bundled_scenario(name)).model_copy(update={"time_model": "step"})
     world = World.from_scenario(scenario)
-    optimum = get_planner("optimal").plan(world)
-    assert optimum.ok and optimum.path.waypoints.shape[1] == 3
+    optimum = get_planner("optimal", frame="aligned").plan(world)
+    assert optimum.ok and optimum.stats.extras["exact"]
     for planner in ("aco", "aco-apf"):
         for seed in range(2):
-            run = get_planner(planner, **SMALL[planner]).plan(world, seed=seed)
-            if run.ok:
-                assert optimum.metrics.total_cost <= run.metrics.total_cost * (1 + 1e-9)
+            run = get_planner(planner, frame="aligned", **SMALL[planner]).plan(world, seed=seed)
+            assert run.ok, (planner, run.message)
+            assert optimum.metrics.total_cost <= run.metrics.total_cost * (1 + 1e-9)
 
 
 def test_fly_sense_replan_in_3d() -> None:

@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from uavplan.geometry import polyline_lengths, turn_angles
+from uavplan.grid import aligned_spacing
 from uavplan.jit import step_kernel
 from uavplan.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
 from uavplan.threats import (
@@ -203,8 +204,9 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
     flown under ``time_model: step`` (a move of length L takes h / v)."""
     ratios = [math.sqrt(2.0)]
     if scenario.altitude is not None:
-        q = scenario.altitude.resolution / scenario.grid.resolution
-        ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
+        for spacing in {scenario.grid.resolution, aligned_spacing(scenario)}:  # both frames
+            q = scenario.altitude.resolution / spacing
+            ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
     return ratios
 
 
@@ -267,9 +269,9 @@ def evaluate(problem: Scenario | World, waypoints: np.ndarray,
     lengths = polyline_lengths(points)
     threat = float(_threat_costs(points, stamps, *world.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
-    if scenario.altitude is not None and scenario.altitude.climb_weight > 0:
+    if scenario.climb_weight > 0:
         ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())
-        fuel += scenario.costs.fuel_weight * scenario.altitude.climb_weight * ascent
+        fuel += scenario.costs.fuel_weight * scenario.climb_weight * ascent
     static_gap, blocked = world.static_clearance(points)
     mobile = world.mobile_clearance(points, stamps)
     turns = np.degrees(turn_angles(points))

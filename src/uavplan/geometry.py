@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "point_height", "polyline_lengths", "turn_angles"]
+__all__ = ["AlignedFrame", "polyline_lengths", "turn_angles"]
 
 
 @dataclass(frozen=True)
@@ -61,21 +61,20 @@ class AlignedFrame:
         return self.rotate_to_map(points) + np.asarray(self.origin)
 
 
-def point_height(point: np.ndarray) -> float:
-    """z of a point [x, y] (0: a 2-D point) or [x, y, z]."""
-    return float(point[2]) if len(point) > 2 else 0.0
-
-
 def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:
     """Length L_i of each subpath of a polyline ``(N, 2) → (N − 1,)``."""
     return np.linalg.norm(np.diff(np.asarray(waypoints, dtype=float), axis=0), axis=1)
 
 
 def turn_angles(waypoints: np.ndarray) -> np.ndarray:
-    """Heading change in radians at each interior waypoint, ignoring zero-length subpaths."""
+    """Heading change in radians at each interior waypoint, ignoring zero-length subpaths; in
+    3-D the angle between successive steps (a climb or a pitch change turns too)."""
     steps = np.diff(np.asarray(waypoints, dtype=float), axis=0)
     steps = steps[np.linalg.norm(steps, axis=1) > 1e-12]
     if len(steps) < 2:
         return np.zeros(0)
+    if steps.shape[1] > 2:
+        unit = steps / np.linalg.norm(steps, axis=1)[:, None]
+        return np.arccos(np.clip(np.sum(unit[:-1] * unit[1:], axis=1), -1.0, 1.0))
     headings = np.arctan2(steps[:, 1], steps[:, 0])
     return np.abs((np.diff(headings) + np.pi) % (2 * np.pi) - np.pi)

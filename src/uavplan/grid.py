@@ -29,8 +29,11 @@ __all__ = [
     "OPPOSITE",
     "Lattice",
     "LatticeTooLargeError",
+    "aligned_spacing",
+    "aligned_steps",
     "build_lattice",
     "goal_distance_field",
+    "lattice_shape",
     "lattice_step_times",
     "memory_budget",
     "waypoints_through",
@@ -121,6 +124,21 @@ class Lattice:
         return np.zeros(0)
 
     @property
+    def move_table(self) -> np.ndarray:
+        """(moves, 3) int64 (dcol, drow, dlevel) of each move: OFFSETS on the one level."""
+        return np.column_stack([OFFSETS, np.zeros(len(OFFSETS), dtype=np.int64)])
+
+    @property
+    def node_bytes(self) -> int:
+        """Bytes per node of a planner on this lattice (:data:`NODE_BYTES`)."""
+        return NODE_BYTES
+
+    @property
+    def symmetric(self) -> bool:
+        """Every move has its way back (:data:`OPPOSITE`): true of every 2-D lattice."""
+        return True
+
+    @property
     def nlevels(self) -> int:
         """Altitude levels: one."""
         return 1
@@ -149,6 +167,13 @@ class Lattice:
                                  self.goal)
 
 
+def lattice_shape(lattice: Lattice) -> tuple[int, ...]:
+    """(columns, rows), and the number of levels after them on a 3-D lattice: the ``lattice``
+    of a run's stats."""
+    shape = (lattice.ncols, lattice.nrows)
+    return shape if lattice.nlevels == 1 else (*shape, lattice.nlevels)
+
+
 def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The polyline S, ``points``, D without its zero-length steps (a node at S or D is no
     connector): how a lattice path, 2-D or 3-D, becomes waypoints."""
@@ -156,6 +181,18 @@ def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -
     keep = np.ones(len(waypoints), dtype=bool)
     keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
     return waypoints[keep]
+
+
+def aligned_steps(scenario: Scenario) -> int:
+    """n = round(|SD| / h), at least 1 (MODEL.md §3): the aligned lattice's steps from S to D
+    (|SD| in plan in 3-D), its spacing h' = |SD| / n so that S and D are both nodes."""
+    return max(1, round(math.dist(scenario.start_xy, scenario.goal_xy)
+                        / scenario.grid.resolution))
+
+
+def aligned_spacing(scenario: Scenario) -> float:
+    """h' = |SD| / n (:func:`aligned_steps`), the aligned lattice's spacing."""
+    return math.dist(scenario.start_xy, scenario.goal_xy) / aligned_steps(scenario)
 
 
 def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, int, int]:
@@ -168,7 +205,7 @@ def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, in
                             f"start and goal are {length:.3g} apart, under half the resolution: "
                             "the aligned lattice needs both as nodes (use grid.frame map, or a "
                             f"resolution of at most {2 * length:.3g})", resolution)
-    steps = max(1, round(length / resolution))
+    steps = aligned_steps(scenario)
     spacing = length / steps
     b = scenario.bounds
     corners = frame.to_aligned([[b.xmin, b.ymin], [b.xmax, b.ymin], [b.xmin, b.ymax],
@@ -331,7 +368,9 @@ def goal_distance_field(lattice: Lattice) -> np.ndarray:
     """Shortest lattice distance from every node to the goal node (inf where unreachable).
 
     The graph is handed to scipy's Dijkstra in CSR form built straight from the neighbour
-    table (its rows are already in node order), without a COO intermediate.
+    table (its rows are already in node order), without a COO intermediate; on a lattice
+    whose moves are not all reversible (3-D with unequal climb and descent limits) the search
+    from the goal runs on the reversed graph.
     """
     allowed = lattice.neighbors >= 0
     indptr = np.zeros(lattice.size + 1, dtype=np.int32 if allowed.size < 2**31 else np.int64)
@@ -340,4 +379,6 @@ def goal_distance_field(lattice: Lattice) -> np.ndarray:
     lengths = np.broadcast_to(lattice.step_length, allowed.shape)[allowed]
     del allowed
     graph = csr_matrix((lengths, indices, indptr), shape=(lattice.size, lattice.size))
+    if not lattice.symmetric:  # from the goal along reversed moves: each node's way to it
+        graph = graph.T.tocsr()
     return dijkstra(graph, directed=True, indices=lattice.goal_node)

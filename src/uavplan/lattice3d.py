@@ -43,6 +43,8 @@ __all__ = ["ALL_MOVES", "Lattice3D", "build_lattice3d", "lattice3d_step_times",
 
 
 def _all_moves() -> np.ndarray:
+    """The 26 candidate moves (dcol, drow, dlevel): the 8 of ``grid.OFFSETS`` on a level
+    first, then up and down alone, then up and down with each horizontal step."""
     moves = [(int(c), int(r), 0) for c, r in OFFSETS]
     for level in (1, -1):
         moves.append((0, 0, level))
@@ -122,6 +124,21 @@ class Lattice3D:
         return np.ascontiguousarray(self.positions[:, :2])
 
     @property
+    def move_table(self) -> np.ndarray:
+        """(moves, 3) int64 (dcol, drow, dlevel) of each move: ``offsets``."""
+        return self.offsets
+
+    @property
+    def node_bytes(self) -> int:
+        """Bytes per node of a planner on this lattice (:func:`node_bytes_3d`)."""
+        return node_bytes_3d(len(self.offsets))
+
+    @property
+    def symmetric(self) -> bool:
+        """Every move has its way back (no −1 in ``opposite``)."""
+        return bool((self.opposite >= 0).all())
+
+    @property
     def node_z(self) -> np.ndarray:
         """(n,) node altitudes."""
         return self.positions[:, 2]
@@ -183,6 +200,7 @@ def _move_table(spacing: float, dz: float, climb: float, descent: float
 
 
 def _guard(nodes: int, moves: int, scenario: Scenario) -> None:
+    """Refuse, before building, a lattice whose planner would exceed the memory budget."""
     per_node = node_bytes_3d(moves)
     budget = memory_budget()
     if nodes * per_node <= budget:

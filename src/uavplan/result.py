@@ -113,7 +113,7 @@ class RunStats:
     #: The lattice frame searched on (``aligned`` or ``map``).
     frame: str | None = None
     #: Lattice columns and rows.
-    lattice: tuple[int, int] | None = None
+    lattice: tuple[int, ...] | None = None
     #: Lattice spacing h' in metres.
     spacing: float | None = None
     #: Planner-specific measures (ants, ant_steps, expanded, bound, ...), JSON values.

@@ -413,6 +413,11 @@ class Scenario(_Strict):
         return self.altitude is not None
 
     @property
+    def climb_weight(self) -> float:
+        """Metres of fuel each metre climbed costs on top of its length (0 in 2-D)."""
+        return self.altitude.climb_weight if self.altitude is not None else 0.0
+
+    @property
     def start_xy(self) -> tuple[float, float]:
         """The start's horizontal position."""
         return (self.start[0], self.start[1])

@@ -22,8 +22,8 @@ import numpy as np
 
 from uavplan.errors import ParameterError
 from uavplan.evaluate import Metrics, evaluate
-from uavplan.geometry import point_height
 from uavplan.planners.base import Planner
+from uavplan.planners.lattice_search import point_height
 from uavplan.result import Result
 from uavplan.scenario import MobileThreat, Scenario, ScenarioError
 from uavplan.threats import ThreatTable, first_core_entered
@@ -108,11 +108,7 @@ def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> Mobi
                         weight=source.weight, radius_rate=source.radius_rate)
 
 
-def _offsets(table: ThreatTable, t: float, point: np.ndarray) -> np.ndarray:
-    """Each threat's position at ``t`` less ``point``, with no vertical part for a column."""
-    offsets = table.positions_3d(t) - np.append(point, 0.0)[:3]
-    offsets[:, 2] *= table.has_height
-    return offsets
+
 
 
 def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
@@ -227,7 +223,7 @@ def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarr
               sensing_range: float, deviation: float) -> bool:
     if truth.count == 0 or sensing_range <= 0:
         return False
-    seen = np.linalg.norm(_offsets(truth, t, uav), axis=1) <= sensing_range
+    seen = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
     moved = truth.positions_3d(t) - believed.positions_3d(t)
     moved[:, 2] *= truth.has_height
     return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
@@ -238,7 +234,7 @@ def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.nda
     """The belief after sensing at ``t`` from ``uav``, planning from there and then."""
     threats = list(current.mobile_threats)
     if truth.count and sensing_range > 0:
-        near = np.linalg.norm(_offsets(truth, t, uav), axis=1) <= sensing_range
+        near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
         for k in np.flatnonzero(near):
             threats[k] = _observe(truth, int(k), t, threats[k])
     return current.model_copy(update={"start": tuple(float(c) for c in uav),

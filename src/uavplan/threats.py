@@ -109,6 +109,13 @@ class ThreatTable:
         out = _positions_many(times.ravel(), *self.arrays())
         return out.reshape((*np.shape(t), self.count, 3))
 
+    def offsets_from(self, t: float, point: np.ndarray | tuple[float, ...]) -> np.ndarray:
+        """(n, 3): each threat's position at ``t`` less ``point`` ([x, y] or [x, y, z]), with
+        no vertical part for a column: the vector whose norm is the distance to the threat."""
+        offsets = self.positions_3d(t) - np.append(np.asarray(point, dtype=float), 0.0)[:3]
+        offsets[:, 2] *= self.has_height
+        return offsets
+
     @property
     def has_height(self) -> np.ndarray:
         """(n,) bool: the threats with a height (spheres), the others being columns."""

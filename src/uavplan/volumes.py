@@ -233,7 +233,9 @@ class StaticVolumes:
                 out.append(vertical[i])
         return out
 
+
 def _rows(points: np.ndarray) -> np.ndarray:
+    """``points`` as a contiguous (n, 3) float array (one point may come as a flat triple)."""
     return np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
 
 
@@ -251,13 +253,9 @@ def _z_window(z0: float, dz: float, low: float, high: float) -> tuple[float, flo
 @njit(cache=True)
 def _segment_point_distance3(a: np.ndarray, b: np.ndarray, cx: float, cy: float, cz: float
                              ) -> float:
-    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    ax, ay, az = a[0] - cx, a[1] - cy, a[2] - cz
-    dd = dx * dx + dy * dy + dz * dz
-    u = 0.0
-    if dd > 0.0:
-        u = min(max(-(ax * dx + ay * dy + az * dz) / dd, 0.0), 1.0)
-    return math.sqrt((ax + u * dx) ** 2 + (ay + u * dy) ** 2 + (az + u * dz) ** 2)
+    """Distance from (cx, cy, cz) to the 3-D segment [a, b]."""
+    return origin_segment_distance(a[0] - cx, a[1] - cy, a[2] - cz, b[0] - cx, b[1] - cy,
+                                   b[2] - cz)
 
 
 @njit(cache=True)
@@ -298,6 +296,8 @@ def _hits(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray, margi
 
 @njit(cache=True)
 def _cylinder_gap_at(a: np.ndarray, b: np.ndarray, c: np.ndarray, t: float) -> float:
+    """The clearance of cylinder row ``c`` at the point a + t (b − a): max(horizontal gap,
+    below its bottom, above its top)."""
     x = a[0] + t * (b[0] - a[0])
     y = a[1] + t * (b[1] - a[1])
     z = a[2] + t * (b[2] - a[2])
@@ -328,6 +328,8 @@ def _cylinder_gap(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
 @njit(cache=True)
 def _clearances(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per move: the least clearance to the cylinders and domes, the row it is least clear of
+    (−1 without any) and whether that row is a dome."""
     n = a.shape[0]
     gap = np.full(n, np.inf)
     row = np.full(n, -1, dtype=np.int64)

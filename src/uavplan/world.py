@@ -20,7 +20,7 @@ from uavplan.grid import Frame, Lattice, build_lattice, goal_distance_field, lat
 from uavplan.lattice3d import Lattice3D, build_lattice3d, lattice3d_step_times
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario
-from uavplan.threats import P_CORE, P_HAS_Z, ThreatTable, mobile_clearance
+from uavplan.threats import P_CORE, ThreatTable, mobile_clearance
 from uavplan.volumes import StaticVolumes
 
 __all__ = ["EndpointProblem", "World", "as_world"]
@@ -39,6 +39,10 @@ class World:
     >>> world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
     >>> world.lattice("map") is world.lattice("map"), world.threats.count
     (True, 2)
+
+    In 3-D, ``obstacles`` still reads every static threat as an infinite column (the 2-D
+    picture: what plots and the colony's static repulsion of the columns use); what is free is
+    decided by ``volumes``.
     """
 
     scenario: Scenario
@@ -114,13 +118,13 @@ class World:
         return self._start_in_core()
 
     def _start_in_core(self) -> EndpointProblem | None:
+        """``invalid_start`` when S lies inside a mobile core (plus uav.radius) at the start
+        time (3-D distance to a threat with a height), else None."""
         s = self.scenario
         if not self.threats.count:
             return None
         limits = self.threats.params[:, P_CORE] + s.uav.radius
-        offset = self.threats.positions_3d(s.start_time) - [*s.start, 0.0][:3]
-        offset[:, 2] *= self.threats.params[:, P_HAS_Z]
-        distance = np.linalg.norm(offset, axis=1)
+        distance = np.linalg.norm(self.threats.offsets_from(s.start_time, s.start), axis=1)
         inside = np.flatnonzero((limits > 0) & (distance <= limits))
         if not len(inside):
             return None

@@ -120,8 +120,20 @@ class WaypointProblem(Problem):
         if metrics.feasible:
             return metrics.total_cost, metrics
         violation = max(0.0, -(metrics.min_static_clearance or 0.0)) + max(
-            0.0, -(metrics.min_mobile_clearance or 0.0))
+            0.0, -(metrics.min_mobile_clearance or 0.0)) + self._vertical_violation(waypoints)
         return self.feasible_bound + 1.0 + violation, metrics
+
+    def _vertical_violation(self, waypoints: np.ndarray) -> float:
+        """In 3-D, how far the candidate dips under the terrain clearance and leaves the band,
+        in metres (0 in 2-D): the penalty's slope out of the ground."""
+        volumes = self.world.volumes
+        if volumes is None:
+            return 0.0
+        ground = volumes.segment_ground_gap(waypoints[:-1], waypoints[1:])
+        low, high = volumes.band
+        z = waypoints[:, 2]
+        return (float(np.maximum(0.0, -ground).sum())
+                + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum()))
 
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         out["F"] = np.array([[self.score(x)[0]] for x in X])
@@ -251,7 +263,8 @@ class _PopulationPlanner:
                          search_time_s=time.perf_counter() - search_started,
                          termination=stop.reason, iterations=len(history), frame="aligned",
                          extras={"evaluations": len(history) * p.pop_size,
-                                 "encoding": f"{p.waypoints} waypoints, y′ offsets",
+                                 "encoding": f"{p.waypoints} waypoints, y′ offsets"
+                                             + (" and altitudes" if scenario.is_3d else ""),
                                  "length": float(polyline_lengths(waypoints).sum())})
         return finish(self.name, world, seed, p, path, status, message,
                       history={"best_cost": feasible}, stats=stats)

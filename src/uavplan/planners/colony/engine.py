@@ -17,7 +17,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from uavplan.errors import ParameterError
-from uavplan.grid import NODE_BYTES, OFFSETS, Frame, Lattice, memory_budget
+from uavplan.grid import Frame, Lattice, lattice_shape, memory_budget
 from uavplan.parallel import numba_threads
 from uavplan.planners.base import (
     Callback,
@@ -159,13 +159,14 @@ def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int
     return ants * (17 * (max_steps + 1) + (32 * classes + 16) * threats + 8 * moves + 48)
 
 
-def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec) -> None:
-    """Refuse, before allocating, ants × max_steps that would not fit beside the lattice in
-    :func:`~uavplan.grid.memory_budget`."""
+def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int
+                      ) -> None:
+    """Refuse, before allocating, ants × max_steps that would not fit beside the lattice
+    (``node_bytes`` a node) in :func:`~uavplan.grid.memory_budget`."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
     need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
-                       spec.class_dt.shape[0]) + nodes * NODE_BYTES)
+                       spec.class_dt.shape[0]) + nodes * node_bytes)
     budget = memory_budget()
     if need > budget:
         raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
@@ -187,7 +188,7 @@ def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: 
                                setup.t_start + max_steps * float(setup.step_dt.max()),
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
-    climb_weight = scenario.altitude.climb_weight if scenario.altitude is not None else 0.0
+    climb_weight = scenario.climb_weight
     spec = WalkSpec(
         lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
         lattice.step_length + climb_weight * lattice.move_rise, setup.step_dt,
@@ -301,7 +302,7 @@ class Colony:
         lattice = setup.lattice
         budget = stop.budget(p.iterations)
         spec = _walk_spec(setup, world, p, stop.stagnation(p.stagnation))
-        _check_ant_memory(self.name, p, spec)
+        _check_ant_memory(self.name, p, spec, lattice.node_bytes)
         state = new_colony_state(spec, p.ants, p.tau0, seed)
         if warm_start is not None:
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
@@ -342,14 +343,14 @@ class Colony:
         stats = RunStats(plan_time_s=time.perf_counter() - started, setup_time_s=search_started
                          - started, search_time_s=search_s, compile_time_s=compile_s,
                          termination=stop.reason, iterations=done, frame=lattice.frame,
-                         lattice=(lattice.ncols, lattice.nrows), spacing=lattice.spacing,
+                         lattice=lattice_shape(lattice), spacing=lattice.spacing,
                          extras={"ants": p.ants, "ant_steps": int(state.counters[0]),
                                  "search_cpu_s": search_cpu, "max_steps": spec.max_steps,
                                  "warm_start": warm_start is not None})
         return finish(self.name, world, seed, p, path, status, message,
                       history=_history_lists(history[:done]), snapshots=snapshots, stats=stats,
-                      warm_state=PheromoneMap(lattice.xy, _orientation(lattice),
-                                              state.tau.copy()))
+                      warm_state=PheromoneMap(lattice.positions, _orientation(lattice),
+                                                lattice.move_table, state.tau.copy()))
 
     @staticmethod
     def _best_nodes(state: ColonyState) -> np.ndarray | None:
@@ -359,11 +360,12 @@ class Colony:
 
 @dataclass(frozen=True)
 class PheromoneMap(WarmState):
-    """A colony run's warm state: its final pheromone on its lattice (node positions, lattice
-    heading, τ[node, d])."""
+    """A colony run's warm state: its final pheromone on its lattice (node positions, 2-D or
+    3-D, the lattice's heading, its move table (dcol, drow, dlevel) and τ[node, move])."""
 
-    xy: np.ndarray
+    positions: np.ndarray
     heading: float
+    moves: np.ndarray
     tau: np.ndarray
 
 
@@ -377,15 +379,19 @@ def _orientation(lattice: Lattice) -> float:
 
 def transfer_pheromone(old: PheromoneMap, lattice: Lattice, tau0: float) -> np.ndarray:
     """τ for ``lattice`` from an earlier run's: each node takes the pheromone of the nearest old
-    node (τ0 when none lies within one spacing), each move that of the old move whose world
-    heading is closest."""
+    node (τ0 when none lies within one spacing), each move that of the old move with the same
+    change of level whose world heading is closest."""
     from scipy.spatial import cKDTree
 
-    distance, nearest = cKDTree(old.xy).query(lattice.xy)
-    headings = np.arctan2(OFFSETS[:, 1], OFFSETS[:, 0])
-    new_world = _orientation(lattice) + headings
-    old_world = old.heading + headings
+    if old.positions.shape[1] != lattice.positions.shape[1]:
+        raise ParameterError("warm_start", "positions", "an earlier run on a lattice of "
+                             "another dimension cannot seed this one")
+    distance, nearest = cKDTree(old.positions).query(lattice.positions)
+    new_moves, old_moves = lattice.move_table, old.moves
+    new_world = _orientation(lattice) + np.arctan2(new_moves[:, 1], new_moves[:, 0])
+    old_world = old.heading + np.arctan2(old_moves[:, 1], old_moves[:, 0])
     gap = np.abs((new_world[:, None] - old_world[None, :] + np.pi) % (2 * np.pi) - np.pi)
+    gap[new_moves[:, 2][:, None] != old_moves[:, 2][None, :]] = np.inf
     tau = old.tau[nearest][:, np.argmin(gap, axis=1)]
     tau[distance > lattice.spacing] = tau0
     return tau

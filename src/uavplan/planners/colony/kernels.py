@@ -17,7 +17,7 @@ from numba import njit, prange
 
 from uavplan.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import step_kernel
-from uavplan.planners.lattice_search import CORE_MARGIN
+from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
 from uavplan.potential import field_from_states, threat_states_at
 from uavplan.threats import (
     P_CORE,
@@ -45,8 +45,6 @@ __all__ = [
     "heuristic_table",
     "move_classes",
     "new_colony_state",
-    "node_height",
-    "point_height",
     "run_iterations",
     "uniform",
     "walk_colony",
@@ -93,7 +91,8 @@ class WalkSpec(NamedTuple):
     field (:func:`heuristic_table`). ``fuel_len[d]`` is the length move d costs in fuel:
     its length plus ``climb_weight`` times the height it climbs (its length in 2-D).
     ``node_z`` holds each node's altitude on a 3-D lattice
-    and is empty on a 2-D one (z 0 throughout, :func:`node_height`); ``start`` and ``goal``
+    and is empty on a 2-D one (z 0 throughout,
+    :func:`~uavplan.planners.lattice_search.node_height`); ``start`` and ``goal``
     have a z on a 3-D lattice."""
 
     neighbors: np.ndarray
@@ -354,18 +353,6 @@ def _power(x: float, exponent: float) -> float:
 
 
 @step_kernel(inline="always")
-def node_height(node: int, spec: WalkSpec) -> float:
-    """Altitude of lattice ``node``: 0 on a 2-D lattice (``spec.node_z`` empty)."""
-    return spec.node_z[node] if spec.node_z.shape[0] else 0.0
-
-
-@step_kernel(inline="always")
-def point_height(point: np.ndarray) -> float:
-    """z of a point [x, y] (0) or [x, y, z]."""
-    return point[2] if point.shape[0] > 2 else 0.0
-
-
-@step_kernel(inline="always")
 def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
     """Bounds in ``spec.index_ids`` of the threats that can matter to a move from ``node``
     starting at ``clock`` (:class:`ThreatIndex`)."""
@@ -389,7 +376,7 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
     eq. 9 cost and cannot block it. Both lists keep the increasing k of the index.
     """
     params = spec.threat_params
-    x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], node_height(cur, spec)
+    x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], node_height(spec.node_z, cur)
     t_end = clock + spec.move_time
     cores = 0
     count = 0
@@ -419,7 +406,7 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray, count
     forbidden)."""
     params = spec.threat_params
     xy = spec.xy
-    z0, z1 = node_height(cur, spec), node_height(j, spec)
+    z0, z1 = node_height(spec.node_z, cur), node_height(spec.node_z, j)
     for i in range(count):
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
@@ -494,7 +481,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         if field:
             fx, fy, fz = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
                                            0.5 * (xy[cur, 1] + xy[j, 1]),
-                                           0.5 * (node_height(cur, spec) + node_height(j, spec)),
+                                           0.5 * (node_height(spec.node_z, cur)
+                                                  + node_height(spec.node_z, j)),
                                            threats[spec.move_class[d]], reached, count,
                                            spec.threat_params)
             if fx != 0.0 or fy != 0.0 or fz != 0.0:
@@ -528,8 +516,8 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -
     move plus the fastest threat's travel during it): the same value as the evaluator's
     ``subpath_threat_cost``, since every threat left out adds exactly 0."""
     lo, hi = _threat_cell(node, t0, spec)
-    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(node, spec)
-    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(j, spec)
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
+    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(spec.node_z, j)
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
     travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     params = spec.threat_params
@@ -559,7 +547,7 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
     threat = 0.0
     sx, sy, sz = spec.start[0], spec.start[1], point_height(spec.start)
     first, last = path[0], path[n - 1]
-    x0, y0, z0 = xy[first, 0], xy[first, 1], node_height(first, spec)
+    x0, y0, z0 = xy[first, 0], xy[first, 1], node_height(spec.node_z, first)
     if t_start > t_origin:
         step = norm3(x0 - sx, y0 - sy, z0 - sz)
         length += step
@@ -575,7 +563,7 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
         fuel_length += spec.fuel_len[d]
         clock += step_dt[d]
     if t_goal > 0.0:
-        x0, y0, z0 = xy[last, 0], xy[last, 1], node_height(last, spec)
+        x0, y0, z0 = xy[last, 0], xy[last, 1], node_height(spec.node_z, last)
         gx, gy, gz = spec.goal[0], spec.goal[1], point_height(spec.goal)
         step = norm3(gx - x0, gy - y0, gz - z0)
         length += step
@@ -591,11 +579,11 @@ def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) ->
     xy = spec.xy
     first, last = path[0], path[n - 1]
     length = norm3(xy[first, 0] - spec.start[0], xy[first, 1] - spec.start[1],
-                   node_height(first, spec) - point_height(spec.start))
+                   node_height(spec.node_z, first) - point_height(spec.start))
     for i in range(n - 1):
         length += spec.step_len[moves[i]]
     return length + norm3(spec.goal[0] - xy[last, 0], spec.goal[1] - xy[last, 1],
-                          point_height(spec.goal) - node_height(last, spec))
+                          point_height(spec.goal) - node_height(spec.node_z, last))
 
 
 @step_kernel

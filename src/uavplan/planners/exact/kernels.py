@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from uavplan.evaluate import subpath_threat_cost
-from uavplan.planners.lattice_search import CORE_MARGIN
+from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
 from uavplan.threats import (
     P_CORE,
     first_core_entered,
@@ -207,18 +207,6 @@ def move_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float, 
             + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots, params))
 
 
-@njit(cache=True, inline="always")
-def _height(spec: SpaceTimeSpec, node: int) -> float:
-    """Altitude of lattice ``node``: 0 on a 2-D lattice (``spec.node_z`` empty)."""
-    return spec.node_z[node] if spec.node_z.shape[0] else 0.0
-
-
-@njit(cache=True, inline="always")
-def _point_height(point: np.ndarray) -> float:
-    """z of a point [x, y] (0) or [x, y, z]."""
-    return point[2] if point.shape[0] > 2 else 0.0
-
-
 #: What :func:`space_time_chunk` returns: the optimum is on top of the heap; the heap ran empty
 #: (no path within the horizon); the expansion budget is used up; the arrays must grow first;
 #: the next expansion could store more than ``max_states`` states.
@@ -397,8 +385,8 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     """Store and open the first state: the start node at bucket 0, reached at ``t_start``
     after the start connector. False when that connector enters a core."""
     node = spec.start_node
-    x, y, z = spec.xy[node, 0], spec.xy[node, 1], _height(spec, node)
-    g = (move_cost(spec.start[0], spec.start[1], _point_height(spec.start), spec.t_origin, x, y,
+    x, y, z = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
+    g = (move_cost(spec.start[0], spec.start[1], point_height(spec.start), spec.t_origin, x, y,
                    z, spec.t_start, spec.fuel_weight, spec.climb_weight, spec.check_cores,
                    spec.uav_radius, spec.knot_start, spec.knots, spec.threat_params)
          if spec.t_start > spec.t_origin else 0.0)
@@ -445,11 +433,11 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     node = st.key[state] // buckets
     k = st.key[state] - node * buckets
     t0, g0 = st.time[state], st.g[state]
-    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], _height(spec, node)
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
     params = spec.threat_params
     if node == spec.goal_node:
         end = g0 + (move_cost(x0, y0, z0, t0, spec.goal[0], spec.goal[1],
-                              _point_height(spec.goal), t0 + spec.t_goal, spec.fuel_weight,
+                              point_height(spec.goal), t0 + spec.t_goal, spec.fuel_weight,
                               spec.climb_weight, spec.check_cores, spec.uav_radius,
                               spec.knot_start, spec.knots, params)
                     if spec.t_goal > 0.0 else 0.0)
@@ -474,7 +462,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         found = _find(st.table, st.key, key)
         if found >= 0 and st.closed[found]:
             continue
-        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], _height(spec, j)
+        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(spec.node_z, j)
         cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
                                spec.climb_weight, spec.check_cores, spec.uav_radius, knot_start,
                                knots, near_params)

@@ -16,7 +16,7 @@ from typing import Annotated, ClassVar
 import numpy as np
 from pydantic import Field
 
-from uavplan.grid import Lattice
+from uavplan.grid import Lattice, lattice_shape
 from uavplan.planners.base import (
     Callback,
     FrameChoice,
@@ -68,8 +68,8 @@ class OptimalParams(PlannerParams):
 
     frame: FrameChoice = "scenario"
     max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
-                                                      "4 × (columns + rows), the colony "
-                                                      "planners' step limit")] = 0
+                                                      "4 × (columns + rows + levels − 1), the "
+                                                      "colony planners' step limit")] = 0
     time_resolution: Annotated[float, Field(ge=0, description="time bucket in seconds for "
                                                               "time_model distance; 0 = h / (4 v)"
                                                               )] = 0.0
@@ -87,20 +87,17 @@ def _prepare(name: str, params: AStarParams | OptimalParams, world: World, seed:
     return lattice if refused is None else refused
 
 
-def _climb_weight(scenario: Scenario) -> float:
-    """How many metres of fuel a metre climbed costs on top of its length (0 in 2-D)."""
-    return scenario.altitude.climb_weight if scenario.altitude is not None else 0.0
-
-
 def _lattice_stats(lattice: Lattice) -> dict[str, object]:
     """The RunStats fields that describe the lattice searched."""
-    return {"frame": lattice.frame, "lattice": (lattice.ncols, lattice.nrows),
+    return {"frame": lattice.frame, "lattice": lattice_shape(lattice),
             "spacing": lattice.spacing}
 
 
 @register
 class AStar:
-    """Shortest lattice path, 8-connected, octile heuristic, compiled with a binary heap.
+    """Shortest lattice path over the lattice's moves (8 on a level, and the climbs of a 3-D
+    lattice), octile heuristic bounded by the height between levels, compiled with a binary
+    heap.
 
     The search is one compiled call: the time limit is checked before it (after the lattice
     is built) and the callback told once, when it is done.
@@ -301,7 +298,7 @@ class Optimal:
             lattice.goal_node, lattice.start, lattice.goal, scenario.start_time,
             scenario.start_time + float(np.linalg.norm(lattice.positions[lattice.start_node]
                                                        - lattice.start)) / speed,
-            connector / speed, w_f, _climb_weight(scenario), check_cores, scenario.uav.radius,
+            connector / speed, w_f, scenario.climb_weight, check_cores, scenario.uav.radius,
             *table.arrays(),
             threat_speeds(*table.arrays()), float(lattice.step_length.max()), float(step_dt.max()),
             bucket, buckets, self.params.max_states)
