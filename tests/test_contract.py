@@ -167,3 +167,33 @@ def test_every_planner_declares_specs() -> None:
     for name in planner_names():
         planner: Planner = get_planner(name)
         assert planner.specs is planner_specs(name)
+
+
+@functools.cache
+def _scenario_3d() -> Scenario:
+    return load_scenario(bundled_scenario("paper-set2-mixed-3d"))
+
+
+@pytest.mark.parametrize("name", planner_names())
+def test_the_contract_holds_in_3d(name: str) -> None:
+    """The same seed gives the same 3-D result, a success is feasible to the evaluator in 3-D
+    (the population planners may end ``infeasible`` on this budget), the result round-trips
+    through JSON with its altitudes, and a warm start is taken."""
+    budget = _budget(name)
+    first = get_planner(name).plan(_scenario_3d(), seed=1, termination=budget)
+    again = get_planner(name).plan(World.from_scenario(_scenario_3d()), seed=1,
+                                   termination=budget)
+    assert first.to_dict()["path"] == again.to_dict()["path"]
+    assert first.path is not None and first.path.waypoints.shape[1] == 3
+    if name in ("astar", "optimal", "aco", "aco-apf"):  # the lattice planners find a path
+        assert first.ok, first.message
+    if first.ok:
+        metrics = evaluate(_scenario_3d(), first.path.waypoints, first.path.times)
+        assert metrics.feasible and metrics == first.metrics
+    else:
+        assert first.status is Status.INFEASIBLE
+    assert Result.from_dict(first.to_dict()).to_dict() == first.to_dict()
+    if planner_specs(name).supports_warm_start:
+        warm = get_planner(name).plan(_scenario_3d(), seed=1, termination=budget,
+                                      warm_start=first.warm_state)
+        assert warm.stats.extras["warm_start"] and warm.path.waypoints.shape[1] == 3

@@ -214,11 +214,8 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
-    if path.is_3d and scenario.terrain is not None:
-        from uavplan.volumes import StaticVolumes
-
-        ground = StaticVolumes.from_scenario(scenario).segment_ground_gap(
-            path.waypoints[:-1], path.waypoints[1:])
+    if world.volumes is not None and scenario.terrain is not None:
+        ground = world.volumes.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
         limits.append(max(0.0, float(ground.min())))
     cells = world.obstacles.segment_cell_clearance(
         path.waypoints[:-1, :2], path.waypoints[1:, :2],
