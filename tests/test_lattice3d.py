@@ -12,8 +12,14 @@ from hypothesis import strategies as st
 
 from conftest import base_dict
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice, goal_distance_field
-from uavplan.lattice3d import ALL_MOVES, build_lattice3d, lattice3d_step_times
+from uavplan.grid import (
+    OFFSETS,
+    LatticeTooLargeError,
+    build_lattice,
+    goal_distance_field,
+    lattice_step_times,
+)
+from uavplan.lattice3d import ALL_MOVES, build_lattice3d
 from uavplan.scenario import scenario_from_dict
 from uavplan.volumes import StaticVolumes, climb_allowed
 
@@ -118,9 +124,9 @@ def test_fuel_and_step_times() -> None:
     fuel = lattice.move_fuel(1.0, 2.0)
     rise = np.maximum(0, lattice.offsets[:, 2]) * 0.5
     np.testing.assert_allclose(fuel, lattice.step_length + 2.0 * rise)
-    np.testing.assert_allclose(lattice3d_step_times(lattice, scenario), lattice.step_length)
+    np.testing.assert_allclose(lattice_step_times(lattice, scenario), lattice.step_length)
     step = scenario.model_copy(update={"time_model": "step"})
-    assert (lattice3d_step_times(lattice, step) == lattice.spacing).all()
+    assert (lattice_step_times(lattice, step) == lattice.spacing).all()
 
 
 @pytest.mark.parametrize("name", bundled_scenarios(dimensions=3))

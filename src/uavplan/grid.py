@@ -357,7 +357,9 @@ def build_lattice(scenario: Scenario, frame: Frame | None = None,
 
 
 def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
-    """Duration of each move: L / v (``distance``) or h / v (``step``) (MODEL §4)."""
+    """Duration of each move of a 2-D or 3-D lattice: L / v (``distance``: v along the 3-D
+    path) or h / v for every move, climbs included (``step``: each move is one step)
+    (MODEL §4)."""
     speed = scenario.uav.speed
     if scenario.time_model == "step":
         return np.full(len(lattice.step_length), lattice.spacing / speed)

@@ -38,7 +38,7 @@ from uavplan.grid import (
 from uavplan.scenario import Scenario, ScenarioError
 from uavplan.volumes import StaticVolumes, climb_allowed
 
-__all__ = ["ALL_MOVES", "Lattice3D", "build_lattice3d", "lattice3d_step_times",
+__all__ = ["ALL_MOVES", "Lattice3D", "build_lattice3d",
            "node_bytes_3d"]
 
 
@@ -327,12 +327,3 @@ def build_lattice3d(scenario: Scenario, frame: Frame | None = None) -> Lattice3D
     return Lattice3D(plan.frame, plan.spacing, dz, plan.ncols, plan.nrows, nlevels, levels,
                      positions, free, offsets, opposite, neighbors, step, int(ends[0]),
                      int(ends[1]), start, goal)
-
-
-def lattice3d_step_times(lattice: Lattice3D, scenario: Scenario) -> np.ndarray:
-    """Duration of each move: L / v (``distance``: v is the speed along the 3-D path) or
-    h / v for every move, climbs included (``step``: each move is one step)."""
-    speed = scenario.uav.speed
-    if scenario.time_model == "step":
-        return np.full(len(lattice.offsets), lattice.spacing / speed)
-    return lattice.step_length / speed

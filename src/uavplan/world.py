@@ -17,7 +17,7 @@ from typing import Literal
 import numpy as np
 
 from uavplan.grid import Frame, Lattice, build_lattice, goal_distance_field, lattice_step_times
-from uavplan.lattice3d import Lattice3D, build_lattice3d, lattice3d_step_times
+from uavplan.lattice3d import Lattice3D, build_lattice3d
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario
 from uavplan.threats import P_CORE, ThreatTable, mobile_clearance
@@ -87,8 +87,6 @@ class World:
 
     def step_times(self, lattice: Lattice | Lattice3D) -> np.ndarray:
         """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
-        if isinstance(lattice, Lattice3D):
-            return lattice3d_step_times(lattice, self.scenario)
         return lattice_step_times(lattice, self.scenario)
 
     @property
