@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "polyline_lengths", "turn_angles"]
+__all__ = ["AlignedFrame", "nearest_first", "polyline_lengths", "squared_distances", "turn_angles"]
 
 
 @dataclass(frozen=True)
@@ -78,3 +78,40 @@ def turn_angles(waypoints: np.ndarray) -> np.ndarray:
         return np.arccos(np.clip(np.sum(unit[:-1] * unit[1:], axis=1), -1.0, 1.0))
     headings = np.arctan2(steps[:, 1], steps[:, 0])
     return np.abs((np.diff(headings) + np.pi) % (2 * np.pi) - np.pi)
+
+
+def squared_distances(points: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """|p − q|² of each row p of ``points`` from ``point``, summed coordinate by coordinate.
+
+    Each operation is one correctly rounded IEEE multiply or add, so the result is the same
+    bits on every CPU and SIMD path (no reduction whose order a vector kernel may change).
+    """
+    diff = np.asarray(points, dtype=float) - np.asarray(point, dtype=float)
+    total = diff[:, 0] * diff[:, 0]
+    for axis in range(1, diff.shape[1]):
+        total = total + diff[:, axis] * diff[:, axis]
+    return total
+
+
+def nearest_first(distance: np.ndarray, count: int) -> np.ndarray:
+    """Indices of the ``count`` smallest values of ``distance``, nearest first, ties to the
+    lower index: the one order every machine agrees on (docs/model.md, "Same answer
+    everywhere").
+
+    The cut is made at the count-th smallest value, which is unique, and everything up to it
+    is sorted stably, so no tie is broken by the sorting kernel a CPU happens to run.
+
+    Examples
+    --------
+    >>> nearest_first(np.array([2.0, 1.0, 1.0, 0.5, 1.0]), 3).tolist()
+    [3, 1, 2]
+    """
+    count = min(count, len(distance))
+    if count <= 0:
+        return np.zeros(0, dtype=np.int64)
+    if count < len(distance):
+        cut = np.partition(distance, count - 1)[count - 1]
+        near = np.flatnonzero(distance <= cut)
+    else:
+        near = np.arange(len(distance))
+    return near[np.argsort(distance[near], kind="stable")][:count]

@@ -18,7 +18,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from uavplan.geometry import AlignedFrame
+from uavplan.geometry import AlignedFrame, nearest_first, squared_distances
 from uavplan.obstacles import StaticObstacles
 from uavplan.scenario import Scenario, ScenarioError
 
@@ -310,7 +310,7 @@ def _connect(point: np.ndarray, xy: np.ndarray, free: np.ndarray,
     candidates = np.flatnonzero(free)
     if len(candidates) == 0:
         return -1
-    order = candidates[np.argsort(np.linalg.norm(xy[candidates] - point, axis=1))[:16]]
+    order = candidates[nearest_first(squared_distances(xy[candidates], point), 16)]
     ok = obstacles.segments_free(np.repeat(point[None, :], len(order), axis=0), xy[order],
                                  margin=GRID_MARGIN)
     return int(order[np.argmax(ok)]) if ok.any() else -1

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from uavplan.geometry import nearest_first, squared_distances
 from uavplan.grid import (
     _BLOCK_NODES,
     GRID_MARGIN,
@@ -261,10 +262,8 @@ def _connect(point: np.ndarray, positions: np.ndarray, free: np.ndarray,
     candidates = np.flatnonzero(free)
     if len(candidates) == 0:
         return -1
-    distance = np.linalg.norm(positions[candidates] - point, axis=1)
-    count = min(CONNECT_CANDIDATES, len(candidates))
-    nearest = np.argpartition(distance, count - 1)[:count]
-    order = candidates[nearest[np.argsort(distance[nearest], kind="stable")]]
+    order = candidates[nearest_first(squared_distances(positions[candidates], point),
+                                     CONNECT_CANDIDATES)]
     ok = volumes.segments_free(np.repeat(point[None, :], len(order), axis=0), positions[order],
                                GRID_MARGIN)
     return int(order[np.argmax(ok)]) if ok.any() else -1
