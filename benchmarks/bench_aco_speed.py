@@ -25,10 +25,10 @@ import numpy as np
 
 from _machine import machine_description
 from uavplan import bundled_scenario, load_scenario
-from uavplan.generate import SCALE_CASES, scale_scenario
-from uavplan.grid import build_lattice, lattice_step_times
+from uavplan.experiments.generate import SCALE_CASES, scale_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.colony import ACOAPFParams, warm_up
+from uavplan.world.lattice.grid import build_lattice, lattice_step_times
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 

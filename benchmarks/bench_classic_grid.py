@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from _machine import machine_description
-from uavplan.grid import build_lattice, goal_distance_field
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.scenario import scenario_from_dict
+from uavplan.world.lattice.grid import build_lattice, goal_distance_field
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "data" / "classic-aco-grid" / "grid.json"

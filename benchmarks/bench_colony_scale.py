@@ -29,11 +29,11 @@ import numpy as np
 
 from _machine import machine_description
 from uavplan import bundled_scenario, load_scenario
-from uavplan.generate import SCALE_CASES, scale_scenario, scale_suite
-from uavplan.occupancy import read_movingai_scen
+from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suite
+from uavplan.model.occupancy import read_movingai_scen
+from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.colony import warm_up
-from uavplan.scenario import Scenario, scenario_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT / "data" / "movingai"

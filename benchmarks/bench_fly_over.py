@@ -14,8 +14,8 @@ from pathlib import Path
 
 from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
-from uavplan.scenario import Scenario
 
 RESULTS = Path(__file__).parent / "results" / "fly_over.md"
 #: The altitude of the "cruising" variants of the lifted paper sets (their band is 1–5 m).

@@ -26,10 +26,10 @@ from scipy.sparse.csgraph import dijkstra
 from _machine import machine_description
 from bench_colony_scale import movingai_queries, random_grid
 from peers.grid_aco import GridACO
-from uavplan.occupancy import load_occupancy
+from uavplan.model.occupancy import load_occupancy
+from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
 from uavplan.planners.colony import warm_up
-from uavplan.scenario import Scenario
 
 RESULTS = Path(__file__).parent / "results" / "grid_peers.md"
 ANTS, ITERATIONS = 50, 100

@@ -19,15 +19,15 @@ import textwrap
 from pathlib import Path
 
 from _machine import machine_description
-from uavplan.grid import NODE_BYTES
+from uavplan.world.lattice.grid import NODE_BYTES
 
 RESULTS = Path(__file__).parent / "results" / "memory_model.md"
 
 _CHILD = textwrap.dedent("""
     import sys
-    from uavplan.grid import build_lattice, goal_distance_field
+    from uavplan.world.lattice.grid import build_lattice, goal_distance_field
     from uavplan.planners import get_planner
-    from uavplan.scenario import scenario_from_dict
+    from uavplan.model.scenario import scenario_from_dict
 
     def scenario(side):
         return scenario_from_dict({

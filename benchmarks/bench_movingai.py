@@ -25,10 +25,10 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from _machine import machine_description
-from uavplan.grid import build_lattice
-from uavplan.occupancy import read_movingai_scen
+from uavplan.model.occupancy import read_movingai_scen
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners.exact.kernels import astar_lattice
-from uavplan.scenario import scenario_from_dict
+from uavplan.world.lattice.grid import build_lattice
 
 MOVINGAI = Path(__file__).resolve().parents[1] / "data" / "movingai"
 RESULTS = Path(__file__).parent / "results" / "movingai.md"

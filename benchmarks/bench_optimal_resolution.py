@@ -16,7 +16,7 @@ from pathlib import Path
 
 from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.generate import scale_suite
+from uavplan.experiments.generate import scale_suite
 from uavplan.planners import get_planner
 
 ROOT = Path(__file__).resolve().parents[1]

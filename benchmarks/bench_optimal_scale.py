@@ -1,6 +1,7 @@
 """How far ``optimal`` scales: the scale suite, each case in a fresh process.
 
-Every case of ``uavplan.generate.scale_suite`` (open maps of 20–160 m at 0.5 m, Boston_0_256 and
+Every case of ``uavplan.experiments.generate.scale_suite`` (open maps of 20–160 m at 0.5 m,
+Boston_0_256 and
 den520d with 10 moving threats) is planned by ``optimal`` in its own subprocess, so the peak RSS
 is that case's alone. Beside it, in another fresh process, the dense search (the test oracle
 ``tests/dense_optimal.py``, which allocates nodes × time buckets up front) solves the same
@@ -30,9 +31,9 @@ from pathlib import Path
 
 from _machine import machine_description
 from uavplan import load_scenario
-from uavplan.generate import SCALE_CASES, scale_scenario, scale_suite, write_scenarios
+from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suite, write_scenarios
+from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
-from uavplan.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results"

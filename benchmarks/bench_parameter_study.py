@@ -20,7 +20,7 @@ import yaml
 
 from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios
-from uavplan.experiments import compare, summarize
+from uavplan.experiments.compare import compare, summarize
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "parameter_study.md"
@@ -83,7 +83,7 @@ def main() -> None:
 
 
 def plot(results) -> None:
-    from uavplan.plot import new_figure
+    from uavplan.viz.plot import new_figure
 
     figure = new_figure(figsize=(14, 6))
     axes = figure.subplots(2, 4)

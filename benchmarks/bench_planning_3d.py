@@ -1,4 +1,5 @@
-"""Planning in 3-D at size: the benchmark volume of ``uavplan.generate.volume_scenario`` (100 m ×
+"""Planning in 3-D at size: the benchmark volume of
+``uavplan.experiments.generate.volume_scenario`` (100 m ×
 100 m × 40 m at 1 m horizontal and 2 m vertical resolution, 20 static and 10 mobile threats),
 each planner run in a fresh process so its peak RSS is its own.
 
@@ -21,9 +22,9 @@ import time
 from pathlib import Path
 
 from _machine import machine_description
-from uavplan.generate import volume_scenario
+from uavplan.experiments.generate import volume_scenario
 from uavplan.planners import get_planner
-from uavplan.world import World
+from uavplan.world.core import World
 
 RESULTS = Path(__file__).parent / "results" / "planning_3d.md"
 PLANNERS = ("astar", "optimal", "aco", "aco-apf")
@@ -86,7 +87,8 @@ def main() -> None:
         "",
         f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
         f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
-        "`benchmarks/bench_planning_3d.py`: `uavplan.generate.volume_scenario()` (100 m × 100 m "
+        "`benchmarks/bench_planning_3d.py`: `uavplan.experiments.generate.volume_scenario()` "
+        "(100 m × 100 m "
         f"× 40 m band from 2 m, 1 m horizontal and 2 m vertical resolution: {first['nodes']:,} "
         f"nodes, {first['moves']} moves each; 20 static threats as towers, low blocks, domes "
         "and columns, 10 mobile threats crossing the route, half of them spheres), every "

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from _machine import machine_description
+from uavplan.experiments.simulate import simulate
+from uavplan.model.scenario import ScenarioError, scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.scenario import ScenarioError, scenario_from_dict
-from uavplan.simulate import simulate
 
 RESULTS = Path(__file__).parent / "results" / "simulate.md"
 HORIZON = 60.0

@@ -16,7 +16,7 @@ import numpy as np
 from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.planners import get_planner
-from uavplan.smoothing import smooth_result
+from uavplan.planners.smoothing import smooth_result
 
 RESULTS = Path(__file__).parent / "results" / "smoothing.md"
 

@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from _machine import machine_description
-from uavplan.bench import BenchConfig, run_bench
-from uavplan.experiments import RunSpec, run_one
-from uavplan.generate import generate_scenarios, write_scenarios
+from uavplan.experiments.bench import BenchConfig, run_bench
+from uavplan.experiments.compare import RunSpec, run_one
+from uavplan.experiments.generate import generate_scenarios, write_scenarios
 from uavplan.planners.colony import warm_up
 
 RESULTS = Path(__file__).parent / "results" / "bench_throughput.md"

@@ -15,7 +15,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 from uavplan import bundled_scenario
-from uavplan.scenario import Scenario, scenario_from_dict
+from uavplan.model.scenario import Scenario, scenario_from_dict
 
 #: The benchmark data vendored with the project (Moving AI maps, the classic grid), with their
 #: licences: data/ at the repository root.

@@ -12,8 +12,8 @@ from scipy.stats import chisquare
 
 from conftest import DATA, make_scenario
 from uavplan import Status, bundled_scenario, load_scenario
-from uavplan.evaluate import evaluate
-from uavplan.grid import OFFSETS, build_lattice
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.colony.kernels import (
     ANT_SUCCESS,
@@ -27,9 +27,9 @@ from uavplan.planners.colony.kernels import (
     new_colony_state,
     walk_colony,
 )
-from uavplan.potential import mobile_cost
-from uavplan.scenario import scenario_from_dict
-from uavplan.threats import ThreatTable
+from uavplan.world.lattice.grid import OFFSETS, build_lattice
+from uavplan.world.potential import mobile_cost
+from uavplan.world.threats import ThreatTable
 
 EPS = 1e-6
 
@@ -388,7 +388,7 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
     from uavplan.planners.colony.aco import ACOAPF
     from uavplan.planners.colony.engine import _ant_bytes, _walk_spec
-    from uavplan.world import World
+    from uavplan.world.core import World
 
     def per_ant(state) -> int:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)

@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 from conftest import base_dict
-from uavplan.cli import main
+from uavplan.cli.main import main
 
 BUNDLED_PATH = (Path(__file__).resolve().parents[1] / "src" / "uavplan" / "data" / "paths"
                 / "paper-set1-mixed-shortest.json")
@@ -81,7 +81,7 @@ def test_bad_path_file_names_the_file(tmp_path, capsys) -> None:
 def test_real_process_has_no_traceback(tmp_path) -> None:
     path = tmp_path / "bad.json"
     path.write_text('{"name": "x", "start": [1, 2], ')
-    proc = subprocess.run([sys.executable, "-m", "uavplan.cli", "validate", str(path)],
+    proc = subprocess.run([sys.executable, "-m", "uavplan.cli.main", "validate", str(path)],
                           capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
@@ -252,7 +252,7 @@ def test_generate_says_when_it_cannot_place_the_threats(tmp_path, capsys) -> Non
 
 
 def test_bench_summarize_is_a_subcommand_that_groups_by_parameters(tmp_path, capsys) -> None:
-    from uavplan.experiments import RunSpec, run_one
+    from uavplan.experiments.compare import RunSpec, run_one
 
     file = str(tmp_path / "tiny.yaml")
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(base_dict()))
@@ -292,7 +292,7 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
     config.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile"],
                                       "planners": [{"name": "astar"}], "seeds": 1}))
     started = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "uavplan.cli", "bench", str(config),
+    proc = subprocess.run([sys.executable, "-m", "uavplan.cli.main", "bench", str(config),
                            "--scheduler", f"tcp://127.0.0.1:{port}", "-o",
                            str(tmp_path / "rows.jsonl")], capture_output=True, text=True,
                           check=False)
@@ -310,7 +310,7 @@ def interrupt_midway(args: list[str], cwd: Path, started: Callable[[bytes], bool
     import psutil
 
     master, slave = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "uavplan.cli", *args], cwd=cwd,
+    proc = subprocess.Popen([sys.executable, "-m", "uavplan.cli.main", *args], cwd=cwd,
                             stdout=subprocess.DEVNULL, stderr=slave)
     os.close(slave)
     seen = b""
@@ -372,7 +372,7 @@ def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers,
 
 
 def test_the_help_names_every_registered_planner() -> None:
-    from uavplan.commands.common import PLANNER_NAMES
+    from uavplan.cli.commands.common import PLANNER_NAMES
     from uavplan.planners import planner_names
 
     assert list(PLANNER_NAMES) == planner_names(), "list the new planner in PLANNER_NAMES"

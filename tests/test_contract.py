@@ -12,11 +12,11 @@ import pytest
 
 from conftest import base_dict
 from uavplan import ScenarioError, Status, bundled_scenario, evaluate, load_scenario
+from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.planners import get_planner, planner_names
 from uavplan.planners.base import IterationInfo, Planner, Termination, planner_specs
 from uavplan.result import Result, RunStats, WarmState
-from uavplan.scenario import Scenario, scenario_from_dict
-from uavplan.world import World
+from uavplan.world.core import World
 
 #: An iterative planner's budget in these checks.
 BUDGET = Termination(iterations=3)

@@ -28,8 +28,8 @@ from typing import Any
 import pytest
 
 import uavplan
-from uavplan.cli import main
-from uavplan.scenario import Scenario
+from uavplan.cli.main import main
+from uavplan.model.scenario import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = ("README.md", "docs/bench.md", "docs/results.md", "docs/model.md",

@@ -10,9 +10,9 @@ import yaml
 
 from conftest import base_dict
 from uavplan import OutputError, ParameterError, ScenarioError, UavplanError, load_scenario
-from uavplan.cli import main
-from uavplan.files import write_text
-from uavplan.mission import build_mission
+from uavplan.cli.main import main
+from uavplan.model.files import write_text
+from uavplan.outputs.mission import build_mission
 from uavplan.planners import get_planner
 from uavplan.planners.base import check_run_arguments
 from uavplan.result import Path as TimedPath

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from conftest import make_scenario
 from uavplan import evaluate
-from uavplan.evaluate import PathError, path_times
+from uavplan.evaluation.evaluate import PathError, path_times
 
 TWO_THREATS = [
     # A: still at (2, 1), R = 2, T = 2, no core -> d_min = 0.1 R = 0.2.
@@ -110,7 +110,7 @@ def test_min_clearances() -> None:
 
 
 def test_subpath_costs_sum_to_the_threat_cost() -> None:
-    from uavplan.evaluate import subpath_threat_costs
+    from uavplan.evaluation.evaluate import subpath_threat_costs
 
     scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[0.0, 0.0],
                              goal=[4.0, 3.0])

@@ -11,17 +11,18 @@ from hypothesis import assume, given, settings
 
 from conftest import MOVINGAI, make_scenario, random_scenarios
 from dense_optimal import dense_optimum
-from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario, world
-from uavplan.evaluate import evaluate
-from uavplan.generate import generate_scenario
-from uavplan.grid import build_lattice, lattice_step_times
-from uavplan.occupancy import read_movingai_scen
+from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.experiments.generate import generate_scenario
+from uavplan.model.occupancy import read_movingai_scen
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.base import lattice_path
 from uavplan.planners.exact import search as exact
 from uavplan.planners.exact.kernels import astar_lattice
 from uavplan.result import Result
-from uavplan.scenario import scenario_from_dict
+from uavplan.world import core as world
+from uavplan.world.lattice.grid import build_lattice, lattice_step_times
 
 MAPS = ["arena", "den520d", "Boston_0_256", "8room_000", "maze512-1-0", "random512-20-0"]
 

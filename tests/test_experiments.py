@@ -9,7 +9,7 @@ import os
 import pytest
 
 from conftest import make_scenario
-from uavplan.experiments import (
+from uavplan.experiments.compare import (
     ERROR,
     RunSpec,
     compare,
@@ -21,7 +21,7 @@ from uavplan.experiments import (
     table_csv,
     table_markdown,
 )
-from uavplan.reproduce import ReproduceConfig, reproduce
+from uavplan.experiments.reproduce import ReproduceConfig, reproduce
 
 
 def _row(planner: str, seed: int, threat: float, fuel: float, scenario: str = "s",

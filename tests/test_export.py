@@ -18,14 +18,14 @@ from pymavlink import mavwp
 
 from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, load_scenario
-from uavplan.animate import animate, timeline, write_viewer
-from uavplan.cli import main
-from uavplan.evaluate import path_times
-from uavplan.export import export_path
-from uavplan.mission import merge_collinear
+from uavplan.cli.main import main
+from uavplan.evaluation.evaluate import path_times
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.outputs.export import export_path
+from uavplan.outputs.mission import merge_collinear
 from uavplan.planners import get_planner
 from uavplan.result import Path
-from uavplan.scenario import scenario_from_dict
+from uavplan.viz.animate import animate, timeline, write_viewer
 
 ALTITUDE = 42.0
 

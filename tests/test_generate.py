@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from conftest import MOVINGAI
-from uavplan.generate import (
+from uavplan.experiments.generate import (
     SCALE_CASES,
     PlacementError,
     ScaleCase,
     movingai_scenario,
     scale_scenario,
 )
-from uavplan.threats import ThreatTable
+from uavplan.world.threats import ThreatTable
 
 
 @pytest.mark.parametrize("case", SCALE_CASES[:3], ids=lambda c: c.name)

@@ -13,14 +13,14 @@ import shapely
 import yaml
 
 from uavplan import ScenarioError, load_scenario
-from uavplan.evaluate import evaluate
-from uavplan.export import export_path
-from uavplan.geodesy import to_geodetic
-from uavplan.grid import build_lattice
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.geodesy import to_geodetic
+from uavplan.model.scenario import GeoOrigin, scenario_from_dict
+from uavplan.outputs.export import export_path
 from uavplan.planners import get_planner
 from uavplan.result import Path
-from uavplan.scenario import GeoOrigin, scenario_from_dict
-from uavplan.threats import ThreatTable
+from uavplan.world.lattice.grid import build_lattice
+from uavplan.world.threats import ThreatTable
 
 ORIGIN = {"lat": 52.0312, "lon": 4.9876, "alt": 3.0}
 #: Blocked cells of a 14 × 10 grid (row 0 first): an L, a U with a pocket, and a lone cell.
@@ -191,7 +191,7 @@ def test_zones_are_exported_and_read_back(tmp_path) -> None:
 def test_the_airfield_example_is_planned_exported_and_viewed(tmp_path, capsys) -> None:
     from pathlib import Path as FilePath
 
-    from uavplan.cli import main
+    from uavplan.cli.main import main
 
     example = FilePath(__file__).resolve().parents[1] / "examples" / "airfield" / "airfield.yaml"
     scenario = load_scenario(example)

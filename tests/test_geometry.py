@@ -8,9 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavplan.geometry import AlignedFrame, turn_angles
-from uavplan.obstacles import StaticObstacles
-from uavplan.scenario import MapBounds
+from uavplan.model.scenario import MapBounds
+from uavplan.world.geometry import AlignedFrame, turn_angles
+from uavplan.world.validity.obstacles import StaticObstacles
 
 coord = st.floats(-1e3, 1e3, allow_nan=False)
 point = st.tuples(coord, coord)

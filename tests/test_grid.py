@@ -10,10 +10,10 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from conftest import MOVINGAI, make_scenario
-from uavplan.evaluate import evaluate
-from uavplan.grid import OFFSETS, LatticeTooLargeError, build_lattice
-from uavplan.occupancy import read_movingai_map
-from uavplan.scenario import ScenarioError, scenario_from_dict
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.occupancy import read_movingai_map
+from uavplan.model.scenario import ScenarioError, scenario_from_dict
+from uavplan.world.lattice.grid import OFFSETS, LatticeTooLargeError, build_lattice
 
 
 @st.composite
@@ -166,8 +166,8 @@ def test_start_inside_a_threat_has_no_start_node() -> None:
 def test_pruned_circle_clearance_equals_brute_force(circles, seed) -> None:
     import shapely
 
-    from uavplan.obstacles import StaticObstacles
-    from uavplan.scenario import MapBounds
+    from uavplan.model.scenario import MapBounds
+    from uavplan.world.validity.obstacles import StaticObstacles
 
     rng = np.random.default_rng(seed)
     centers = rng.uniform(0, 20, (circles, 2))

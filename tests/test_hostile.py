@@ -22,16 +22,16 @@ import yaml
 
 from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, load_scenario
-from uavplan.evaluate import PathError
-from uavplan.grid import NODE_BYTES
+from uavplan.evaluation.evaluate import PathError
 from uavplan.planners import get_planner, planner_names
 from uavplan.result import Path as TimedPath
+from uavplan.world.lattice.grid import NODE_BYTES
 
 ADDRESS_SPACE = 4 * 2**30
 
 _CLI_WORKER = textwrap.dedent("""
     import contextlib, io, json, sys
-    from uavplan.cli import main
+    from uavplan.cli.main import main
 
     results = {}
     for name, args in json.loads(sys.stdin.read()).items():
@@ -235,8 +235,8 @@ def test_circle_clearance_of_1e5_circles_stays_small() -> None:
     script = textwrap.dedent("""
         import resource
         import numpy as np
-        from uavplan.obstacles import StaticObstacles
-        from uavplan.scenario import MapBounds
+        from uavplan.world.validity.obstacles import StaticObstacles
+        from uavplan.model.scenario import MapBounds
         rng = np.random.default_rng(1)
         centers = rng.uniform(0, 1000, (100_000, 2))
         obstacles = StaticObstacles(MapBounds(xmin=0, xmax=1000, ymin=0, ymax=1000), centers,
@@ -259,7 +259,7 @@ def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
     # reset through /proc/self/clear_refs before the measured run.
     script = textwrap.dedent("""
         from uavplan.planners import get_planner
-        from uavplan.scenario import scenario_from_dict
+        from uavplan.model.scenario import scenario_from_dict
 
         def scenario(side):
             return scenario_from_dict({

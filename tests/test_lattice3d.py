@@ -12,16 +12,16 @@ from hypothesis import strategies as st
 
 from conftest import base_dict
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.grid import (
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.world.lattice.grid import (
     OFFSETS,
     LatticeTooLargeError,
     build_lattice,
     goal_distance_field,
     lattice_step_times,
 )
-from uavplan.lattice3d import ALL_MOVES, build_lattice3d
-from uavplan.scenario import scenario_from_dict
-from uavplan.volumes import StaticVolumes, climb_allowed
+from uavplan.world.lattice.lattice3d import ALL_MOVES, build_lattice3d
+from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
 
 
 def scenario3d(climb=45.0, descent=45.0, frame="aligned", start_z=None, **altitude):
@@ -140,7 +140,7 @@ def test_bundled_3d_scenarios_have_a_lattice_path(name) -> None:
 
 
 def test_too_large_a_lattice_is_refused(monkeypatch) -> None:
-    import uavplan.lattice3d as lattice3d
+    import uavplan.world.lattice.lattice3d as lattice3d
 
     monkeypatch.setattr(lattice3d, "memory_budget", lambda: 10_000)
     with pytest.raises(LatticeTooLargeError, match=r"altitude.resolution: the 3-D lattice "

@@ -15,11 +15,11 @@ from pymavlink import mavwp
 from pymavlink.dialects.v20 import common as mavlink
 
 from uavplan import ScenarioError, bundled_scenario, load_scenario
-from uavplan import mission as m
-from uavplan.cli import main
-from uavplan.evaluate import evaluate, path_times
-from uavplan.export import export_mission
-from uavplan.link import LinkError, download_mission, read_mission_file, upload_mission
+from uavplan.cli.main import main
+from uavplan.evaluation.evaluate import evaluate, path_times
+from uavplan.outputs import mission as m
+from uavplan.outputs.export import export_mission
+from uavplan.outputs.link import LinkError, download_mission, read_mission_file, upload_mission
 from uavplan.planners import get_planner
 from uavplan.result import Path
 from vehicle_endpoint import VehicleEndpoint, free_udp_port
@@ -274,7 +274,7 @@ def test_upload_and_download_commands(planned, tmp_path, capsys) -> None:
 
 def test_one_altitude_convention_in_every_format(planned) -> None:
     """Missions: above home (relative frame), home itself AMSL; GIS formats: AMSL heights."""
-    from uavplan.export import export_path
+    from uavplan.outputs.export import export_path
 
     scenario, path = planned
     amsl = scenario.geo_origin.alt + ALTITUDE
@@ -296,7 +296,7 @@ def test_one_altitude_convention_in_every_format(planned) -> None:
 def test_on_an_occupancy_map_the_radius_keeps_off_the_blocked_cells(tmp_path) -> None:
     import shapely
 
-    from uavplan.scenario import scenario_from_dict
+    from uavplan.model.scenario import scenario_from_dict
 
     blocked = np.zeros((12, 16), dtype=np.uint8)
     blocked[2:10, 7] = 1  # a wall with a gap at the top and the bottom

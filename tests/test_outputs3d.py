@@ -13,12 +13,12 @@ import pytest
 
 from uavplan import bundled_scenario, load_scenario
 from uavplan.errors import OutputError
-from uavplan.export import export_path
-from uavplan.mission import waypoint_altitudes
+from uavplan.outputs.export import export_path
+from uavplan.outputs.mission import waypoint_altitudes
 from uavplan.planners import get_planner
-from uavplan.plot import plot_altitude_profile, plot_result_3d
 from uavplan.result import Path, Result, Status, read_path, write_path
-from uavplan.view3d import timeline3d, write_viewer3d
+from uavplan.viz.plot import plot_altitude_profile, plot_result_3d
+from uavplan.viz.view3d import timeline3d, write_viewer3d
 
 VALLEY = load_scenario(bundled_scenario("terrain-valley-3d"))
 SET1 = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
@@ -86,7 +86,7 @@ def test_a_3d_path_refuses_a_cruise_altitude_and_a_2d_path() -> None:
 def test_mission_altitudes_relative_and_terrain() -> None:
     ground = VALLEY_PATH.waypoints[:, 2]
     relative, frame, home = waypoint_altitudes(VALLEY, VALLEY_PATH.waypoints, "relative")
-    from uavplan.terrain import terrain_from_scenario
+    from uavplan.model.terrain import terrain_from_scenario
 
     heights = terrain_from_scenario(VALLEY)
     start_ground = float(heights.height_at(*VALLEY.start_xy))

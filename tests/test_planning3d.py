@@ -14,13 +14,13 @@ from hypothesis import strategies as st
 
 from conftest import base_dict
 from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.evaluate import evaluate, subpath_threat_cost
+from uavplan.evaluation.evaluate import evaluate, subpath_threat_cost
+from uavplan.experiments.simulate import simulate
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner, planner_names
-from uavplan.scenario import scenario_from_dict
-from uavplan.simulate import simulate
-from uavplan.threats import ThreatTable
-from uavplan.volumes import StaticVolumes, climb_allowed
-from uavplan.world import World
+from uavplan.world.core import World
+from uavplan.world.threats import ThreatTable
+from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
 
 LATTICE_PLANNERS = ("astar", "optimal", "aco", "aco-apf")
 SMALL = {"aco": {"ants": 10, "iterations": 25}, "aco-apf": {"ants": 10, "iterations": 25},
@@ -73,7 +73,7 @@ def test_fuel_counts_the_climb_weight_and_the_3d_length() -> None:
 
 
 def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
-    from uavplan.evaluate import PathError
+    from uavplan.evaluation.evaluate import PathError
 
     scenario = scenario3d()
     with pytest.raises(PathError, match=r"\[x, y, z\]"):

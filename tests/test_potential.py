@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from uavplan.potential import (
+from uavplan.model.scenario import MobileThreat
+from uavplan.world.potential import (
     attractive_force,
     attractive_potential,
     mobile_cost,
@@ -14,8 +15,7 @@ from uavplan.potential import (
     repulsive_force,
     repulsive_potential,
 )
-from uavplan.scenario import MobileThreat
-from uavplan.threats import ThreatTable
+from uavplan.world.threats import ThreatTable
 
 CENTERS = np.array([[2.0, 3.0], [6.0, 1.0]])
 RADII = np.array([1.0, 0.5])

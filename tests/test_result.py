@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 
-from uavplan.evaluate import PathError
+from uavplan.evaluation.evaluate import PathError
 from uavplan.result import Path
 
 WAYPOINTS = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])

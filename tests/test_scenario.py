@@ -10,7 +10,7 @@ import pytest
 
 from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.scenario import scenario_json_schema
+from uavplan.model.scenario import scenario_json_schema
 
 
 def test_all_bundled_scenarios_load_and_describe_their_origin() -> None:
@@ -186,7 +186,7 @@ def test_json_schema_accepts_bundled_files_and_rejects_unknown_keys() -> None:
 def test_occupancy_scenario_takes_the_grid_extent(tmp_path) -> None:
     import numpy as np
 
-    from uavplan.scenario import scenario_from_dict
+    from uavplan.model.scenario import scenario_from_dict
 
     grid = np.zeros((4, 6), dtype=np.uint8)
     grid[1, 2] = 1

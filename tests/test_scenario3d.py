@@ -11,7 +11,7 @@ import yaml
 
 from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, bundled_scenarios, load_scenario
-from uavplan.scenario import scenario_from_dict
+from uavplan.model.scenario import scenario_from_dict
 
 BAND = {"min": 10.0, "max": 100.0, "resolution": 10.0}
 

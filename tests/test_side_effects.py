@@ -25,7 +25,7 @@ def test_plotting_chooses_no_backend_and_keeps_no_pyplot_state(tmp_path) -> None
 import sys
 import matplotlib
 from uavplan import bundled_scenario, load_scenario
-from uavplan.plot import plot_scenario, save_figure
+from uavplan.viz.plot import plot_scenario, save_figure
 before = matplotlib.rcParams._get("backend")
 save_figure(plot_scenario(load_scenario(bundled_scenario("paper-set1-mixed"))),
             {str(tmp_path / "map.png")!r})
@@ -38,7 +38,7 @@ print("matplotlib.pyplot" in sys.modules, matplotlib.rcParams._get("backend") ==
 def test_the_help_imports_no_planner() -> None:
     script = """
 import sys
-from uavplan.cli import main
+from uavplan.cli.main import main
 try:
     main(["--help"])
 except SystemExit:

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from uavplan.experiments.simulate import simulate
+from uavplan.model.scenario import ScenarioError, scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.scenario import ScenarioError, scenario_from_dict
-from uavplan.simulate import simulate
 
 WORLD = {"name": "turning-threat", "map": {"xmin": 0.0, "xmax": 20.0, "ymin": 0.0, "ymax": 20.0},
          "start": [2.0, 10.0], "goal": [18.0, 10.0], "grid": {"resolution": 0.5}}
@@ -67,7 +67,7 @@ def test_simulate_command(tmp_path, capsys) -> None:
 
     import yaml
 
-    from uavplan.cli import main
+    from uavplan.cli.main import main
 
     (tmp_path / "belief.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": [BELIEVED]}))
     (tmp_path / "truth.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": [TRUE]}))
@@ -107,8 +107,8 @@ def test_simulate_command(tmp_path, capsys) -> None:
 
 
 def test_warm_start_carries_the_pheromone_over() -> None:
-    from uavplan.grid import build_lattice
     from uavplan.planners.colony import transfer_pheromone
+    from uavplan.world.lattice.grid import build_lattice
 
     belief, truth = _pair()
     planner = get_planner("aco-apf", iterations=60)
@@ -139,7 +139,7 @@ def test_a_warm_start_the_planner_cannot_take_is_refused_before_the_flight() -> 
     ("map", {"xmin": 0.0, "xmax": 30.0, "ymin": 0.0, "ymax": 20.0}),
 ])
 def test_a_truth_of_another_world_is_refused(field, value) -> None:
-    from uavplan.scenario import ScenarioError
+    from uavplan.model.scenario import ScenarioError
 
     belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
     truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], field: value})

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import ScenarioError, bundled_scenario
-from uavplan.terrain import Heightmap, load_heightmap, synthetic_valley
+from uavplan.model.terrain import Heightmap, load_heightmap, synthetic_valley
 
 GRID = np.array([[0.0, 1.0, 2.0], [3.0, 4.0, 5.0], [6.0, 7.0, 9.0]])
 

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavplan.scenario import MobileThreat
-from uavplan.threats import ThreatTable, segment_min_distance
+from uavplan.model.scenario import MobileThreat
+from uavplan.world.threats import ThreatTable, segment_min_distance
 
 coord = st.floats(-20, 20, allow_nan=False)
 speed = st.floats(-2, 2, allow_nan=False)

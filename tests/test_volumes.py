@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import base_dict
-from uavplan.scenario import scenario_from_dict
-from uavplan.volumes import StaticVolumes, climb_allowed
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
 
 BAND = {"min": 0.0, "max": 10.0, "resolution": 1.0}
 

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 
 from uavplan import ScenarioError, bundled_scenario, evaluate, load_scenario
-from uavplan.evaluate import path_times
-from uavplan.obstacles import StaticObstacles
+from uavplan.evaluation.evaluate import path_times
 from uavplan.planners import get_planner
 from uavplan.planners.base import Termination
 from uavplan.planners.colony import warm_up
-from uavplan.threats import ThreatTable
-from uavplan.world import World, as_world
+from uavplan.world.core import World, as_world
+from uavplan.world.threats import ThreatTable
+from uavplan.world.validity.obstacles import StaticObstacles
 
 
 @pytest.fixture(scope="module")

@@ -10,10 +10,10 @@ from importlib import resources
 from pathlib import Path as _FilePath
 
 from uavplan.errors import OutputError, ParameterError, UavplanError
-from uavplan.evaluate import Metrics, evaluate
+from uavplan.evaluation.evaluate import Metrics, evaluate
+from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
 from uavplan.result import Path, Result, Status
-from uavplan.scenario import Scenario, ScenarioError, load_scenario
-from uavplan.world import World
+from uavplan.world.core import World
 
 __all__ = [
     "Metrics",

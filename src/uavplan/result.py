@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.evaluate import Metrics, PathError
-from uavplan.scenario import read_text
+from uavplan.evaluation.evaluate import Metrics, PathError
+from uavplan.model.scenario import read_text
 
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]

@@ -3,7 +3,7 @@ Result assembly.
 
 A planner is its hyperparameters (validated at construction, frozen) and one call,
 ``plan(problem, *, seed, termination, time_limit, callback, warm_start) -> Result`` on a
-Scenario or a :class:`~uavplan.world.World`. Run state lives inside the call. What a planner
+Scenario or a :class:`~uavplan.world.core.World`. Run state lives inside the call. What a planner
 can do beyond a time limit is declared in its :class:`PlannerSpecs` (OMPL's PlannerSpecs); an
 argument asking for more is refused, never ignored.
 """
@@ -22,11 +22,11 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from uavplan.errors import ParameterError
-from uavplan.evaluate import evaluate
-from uavplan.grid import Frame, Lattice
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.scenario import Scenario
 from uavplan.result import Path, Result, Status, WarmState
-from uavplan.scenario import Scenario
-from uavplan.world import World, as_world
+from uavplan.world.core import World, as_world
+from uavplan.world.lattice.grid import Frame, Lattice
 
 __all__ = [
     "FrameChoice",
@@ -55,7 +55,7 @@ FrameChoice = Literal["default", "scenario", "aligned", "map"]
 
 
 def lattice_frame(choice: FrameChoice, default: Frame | None) -> Frame | None:
-    """The frame ``choice`` asks of :meth:`World.lattice <uavplan.world.World.lattice>`, for a
+    """The frame ``choice`` asks of :meth:`World.lattice <uavplan.world.core.World.lattice>`, for a
     planner whose own frame is ``default`` (None: the scenario's)."""
     if choice == "default":
         return default
@@ -371,7 +371,7 @@ def finish(planner: str, world: World, seed: int | None, params: PlannerParams,
 def endpoint_result(planner: str, world: World, seed: int | None, params: PlannerParams,
                     lattice: Lattice | None = None) -> Result | None:
     """The Result of a run that cannot start (:meth:`World.endpoint_problem
-    <uavplan.world.World.endpoint_problem>` on ``lattice``, or on the points without one),
+    <uavplan.world.core.World.endpoint_problem>` on ``lattice``, or on the points without one),
     or None."""
     problem = world.endpoint_problem(lattice)
     if problem is None:

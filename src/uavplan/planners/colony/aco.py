@@ -13,7 +13,6 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from uavplan.grid import Lattice
 from uavplan.planners.base import register
 from uavplan.planners.colony.engine import (
     ACOParams,
@@ -22,8 +21,9 @@ from uavplan.planners.colony.engine import (
     colony_fuel_weight,
     connector_times,
 )
-from uavplan.potential import repulsive_potential
-from uavplan.world import World
+from uavplan.world.core import World
+from uavplan.world.lattice.grid import Lattice
+from uavplan.world.potential import repulsive_potential
 
 __all__ = ["ACO", "ACOAPF", "ACOAPFParams"]
 

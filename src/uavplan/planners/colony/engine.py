@@ -17,8 +17,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from uavplan.errors import ParameterError
-from uavplan.grid import Frame, Lattice, lattice_shape, memory_budget
-from uavplan.parallel import numba_threads
+from uavplan.model.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.planners.base import (
     Callback,
     FrameChoice,
@@ -42,9 +41,10 @@ from uavplan.planners.colony.kernels import (
     new_colony_state,
     run_iterations,
 )
+from uavplan.planners.parallel import numba_threads
 from uavplan.result import Result, RunStats, Status, WarmState
-from uavplan.scenario import GridSpec, MapBounds, MobileThreat, Scenario
-from uavplan.world import World
+from uavplan.world.core import World
+from uavplan.world.lattice.grid import Frame, Lattice, lattice_shape, memory_budget
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
            "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone",
@@ -162,7 +162,7 @@ def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int
                       ) -> None:
     """Refuse, before allocating, ants × max_steps that would not fit beside the lattice
-    (``node_bytes`` a node) in :func:`~uavplan.grid.memory_budget`."""
+    (``node_bytes`` a node) in :func:`~uavplan.world.lattice.grid.memory_budget`."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
     need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
@@ -244,7 +244,7 @@ class Colony:
 
     def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
         """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
-        lattice distance field to the goal (:meth:`~uavplan.world.World.goal_distance`)."""
+        lattice distance field to the goal (:meth:`~uavplan.world.core.World.goal_distance`)."""
         raise NotImplementedError
 
     def _distance_to_goal(self, lattice: Lattice, to_goal: np.ndarray) -> np.ndarray:

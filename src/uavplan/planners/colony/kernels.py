@@ -15,11 +15,11 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from uavplan.evaluate import subpath_threat_cost, subpath_threat_term
+from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import step_kernel
 from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
-from uavplan.potential import field_from_states, threat_states_at
-from uavplan.threats import (
+from uavplan.world.potential import field_from_states, threat_states_at
+from uavplan.world.threats import (
     P_CORE,
     farther_than,
     height_offset,

@@ -20,9 +20,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from uavplan.evaluate import subpath_threat_cost
+from uavplan.evaluation.evaluate import subpath_threat_cost
 from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
-from uavplan.threats import (
+from uavplan.world.threats import (
     P_CORE,
     first_core_entered,
     height_offset,

@@ -16,7 +16,7 @@ from typing import Annotated, ClassVar
 import numpy as np
 from pydantic import Field
 
-from uavplan.grid import Lattice, lattice_shape
+from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     Callback,
     FrameChoice,
@@ -50,9 +50,9 @@ from uavplan.planners.exact.kernels import (
     space_time_nodes,
 )
 from uavplan.result import Result, RunStats, Status, WarmState
-from uavplan.scenario import Scenario
-from uavplan.threats import threat_speeds
-from uavplan.world import World, as_world
+from uavplan.world.core import World, as_world
+from uavplan.world.lattice.grid import Lattice, lattice_shape
+from uavplan.world.threats import threat_speeds
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
 

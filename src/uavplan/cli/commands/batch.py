@@ -1,0 +1,171 @@
+"""Many runs: compare, reproduce and bench (run, summarize)."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+from typing import Any
+
+import click
+
+from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo_json
+from uavplan.cli.settings import planner_list
+from uavplan.cli.terminal import progress, warnings_as_lines
+from uavplan.model.files import STDOUT
+from uavplan.model.scenario import load_scenario
+from uavplan.outputs.report import json_text, scenario_path
+
+__all__ = ["bench_group", "compare_command", "reproduce_command"]
+
+
+@click.command("compare")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option("--planners", required=True, metavar="A,B,...",
+              help="Comma-separated planner names, " + PLANNERS_HELP + ".")
+@click.option("--seeds", type=click.IntRange(min=1), default=10, show_default=True,
+              help="Seeds 0 … N−1 per scenario and planner.")
+@click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
+              help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes (default: every core).")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for table.md, table.csv and rows.jsonl.")
+@click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
+def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
+                    settings: tuple[str, ...], workers: int | None, out: FilePath | None,
+                    as_json: bool) -> int:
+    """Every SCENARIO × planner × seed: a table of mean ± std like the paper's Table 1, the
+    gap to the optimum when 'optimal' is listed, and Wilcoxon p-values for planner pairs.
+
+    A run that cannot run is a row with status 'error' and the reason; the exit code is 0
+    when every run succeeded and 1 otherwise.
+    """
+    from uavplan.cli.settings import settings_per_planner
+    from uavplan.experiments.compare import compare
+    from uavplan.outputs.report import comparison_table, write_table_outputs
+
+    files = [str(scenario_path(s)) for s in scenarios]
+    for file in files:
+        load_scenario(file)
+    chosen = settings_per_planner(planner_list(planners), settings)
+    rows: list[dict[str, Any]] = []
+
+    def report() -> None:
+        if out is not None:
+            write_table_outputs(rows, out)
+        click.echo(json_text(rows) if as_json else comparison_table(rows), nl=False)
+
+    try:
+        with progress("runs") as advance:
+            compare(files, chosen, range(seeds), workers, rows, advance)
+    except KeyboardInterrupt:
+        report()
+        click.echo(f"uavplan: interrupted; {len(rows)} finished rows "
+                   + ("reported" if out is None else f"written to {out}"), err=True)
+        raise
+    report()
+    return batch_exit(rows)
+
+
+@click.command("reproduce")
+@click.option("--quick", is_flag=True, help="Fewer seeds: every table and figure quickly.")
+@click.option("--seeds", type=click.IntRange(min=1), default=None,
+              help="Seeds per case (default 30, or 6 with --quick).")
+@click.option("--iterations", type=click.IntRange(min=1), default=None,
+              help="Colony iterations (default 400).")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Processes (default: every core).")
+@click.option("--out", type=click.Path(path_type=FilePath), default=FilePath("out/reproduce"),
+              show_default=True, help="Folder for the tables and figures.")
+@click.option("--planners", default="aco,aco-apf", show_default=True, metavar="A,B,...",
+              help="Planners beside the optimum (the paper's two, and any other).")
+@click.option("--json", "as_json", is_flag=True, help="Print the list of every run's result.")
+def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
+                      workers: int | None, out: FilePath, planners: str, as_json: bool) -> int:
+    """The paper's experiments on the six bundled scenarios: Table 1 beside the paper's
+    numbers and the optimum, convergence curves (Figs. 6–7) and path panels (Figs. 8–15)."""
+    from dataclasses import replace
+
+    from uavplan.cli.settings import settings_per_planner
+    from uavplan.experiments.reproduce import ReproduceConfig, reproduce
+
+    config = ReproduceConfig.quick() if quick else ReproduceConfig()
+    names = tuple(planner_list(planners))
+    settings_per_planner(list(names), ())
+    changes = {k: v for k, v in (("seeds", seeds), ("iterations", iterations),
+                                 ("workers", workers)) if v is not None}
+    try:
+        with progress("runs") as advance:
+            rows = reproduce(out, replace(config, planners=names, **changes), advance)
+    except KeyboardInterrupt:
+        click.echo(f"uavplan: interrupted; the finished rows and their tables are in {out}/",
+                   err=True)
+        raise
+    if as_json:
+        echo_json(rows)
+    else:
+        click.echo((out / "table1.md").read_text(), nl=False)
+        click.echo(f"tables and figures written to {out}/")
+    return batch_exit(rows)
+
+
+class _BenchGroup(click.Group):
+    """``bench CONFIG`` runs a batch (``bench run CONFIG``); ``bench summarize ROWS``."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if args and args[0] not in self.commands and args[0] not in ("-h", "--help"):
+            args = ["run", *args]
+        return super().parse_args(ctx, args)
+
+
+@click.group("bench", cls=_BenchGroup)
+def bench_group() -> None:
+    """Batch experiments on dask.distributed: 'bench CONFIG' (or 'bench run CONFIG') runs
+    every scenario × planner × seed of CONFIG; 'bench summarize ROWS.jsonl' makes compare's
+    tables from the rows."""
+
+
+@bench_group.command("run")
+@click.argument("config", type=click.Path(path_type=FilePath))
+@click.option("--scheduler", default="local", show_default=True,
+              help="'local' (a cluster of one process per core on this machine) or the "
+                   "address of a dask scheduler, such as tcp://host:8786.")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath),
+              default=FilePath("rows.jsonl"), show_default=True,
+              help="The rows file: each finished row is appended at once, and a rerun runs "
+                   "only the tasks missing from it.")
+def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
+    """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
+    (status 'error' and why) and the batch goes on."""
+    from uavplan.experiments.bench import load_config, run_bench
+
+    if str(output) == STDOUT:
+        raise click.UsageError("bench appends rows to a file: give -o FILE")
+    with warnings_as_lines():
+        loaded, files = load_config(config)
+    finished = {"done": 0}
+    try:
+        with progress("bench") as advance:
+            def track(done: int, total: int) -> None:
+                finished["done"] = done
+                if advance is not None:
+                    advance(done, total)
+
+            written, skipped = run_bench(loaded, files, output, scheduler, track)
+    except KeyboardInterrupt:
+        click.echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
+                   "(run the same command again to finish)", err=True)
+        raise
+    click.echo(f"{written} rows written to {output}, {skipped} already there")
+    return EXIT_OK
+
+
+@bench_group.command("summarize")
+@click.argument("rows_file", metavar="ROWS.jsonl", type=click.Path(path_type=FilePath))
+def bench_summarize(rows_file: FilePath) -> int:
+    """The tables of compare from the rows of bench: one line per scenario, planner with its
+    parameters, and lattice."""
+    from uavplan.experiments.bench import read_rows
+    from uavplan.outputs.report import comparison_table
+
+    click.echo(comparison_table(list(read_rows(rows_file))), nl=False)
+    return EXIT_OK

@@ -1,0 +1,102 @@
+"""A result's files: export (missions, GIS files), animate and view."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+
+import click
+
+from uavplan.cli.commands.common import EXIT_OK, written
+from uavplan.model.files import STDOUT
+
+__all__ = ["animate_command", "export_command", "view_command"]
+
+
+@click.command("export")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("--format", "fmt", default=None,
+              type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]),
+              help="Default: from the output's suffix (.plan, .waypoints, .wpl, .geojson, "
+                   ".kml, .csv).")
+@click.option("--altitude", type=float, default=None,
+              help="Cruise altitude above home (m), above 0 and at most 10000; default 30. "
+                   "Not for a 3-D path, which flies at its own altitudes.")
+@click.option("--altitude-frame", type=click.Choice(["relative", "terrain"]),
+              default="relative", show_default=True,
+              help="3-D missions: altitudes above home, or above the ground under each "
+                   "waypoint (terrain scenarios; MAV_FRAME_GLOBAL_TERRAIN_ALT).")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4",
+              show_default=True, help="Mission rules to follow (plan and wpl).")
+@click.option("--vehicle", type=click.Choice(["multirotor", "fixed-wing", "vtol"]),
+              default="multirotor", show_default=True,
+              help="Takeoff and landing commands and the smallest acceptance radius.")
+@click.option("--acceptance-radius", type=float, default=None,
+              help="Waypoint acceptance radius (m); default: the largest the path allows.")
+@click.option("--departure-utc", default=None, metavar="HH:MM:SS",
+              help="Leave the start at this time of day (ArduPilot: NAV_DELAY after takeoff).")
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="The file to write, or - for standard output.")
+def export_command(result: FilePath, fmt: str | None, altitude: float | None,
+                   altitude_frame: str, autopilot: str, vehicle: str,
+                   acceptance_radius: float | None, departure_utc: str | None,
+                   scenario: str | None, output: FilePath) -> int:
+    """Write RESULT's path as a flyable mission (QGroundControl .plan or MAVLink WPL: takeoff,
+    planned speed, merged waypoints, landing or return; beside it OUTPUT.schedule.json with the
+    planned time of every waypoint), or as GeoJSON, KML or CSV. Map x = east, y = north,
+    placed at the scenario's geo_origin; altitudes above home. RESULT is the result.json or
+    --json output of plan or simulate."""
+    from uavplan.outputs.export import format_of, write_export
+    from uavplan.outputs.report import read_result
+
+    if fmt is None and str(output) == STDOUT:
+        raise click.UsageError("writing to standard output: give --format")
+    fmt = fmt or format_of(str(output))
+    loaded, path, planner = read_result(result, scenario)
+    written(*write_export(loaded, path, output, fmt, altitude, planner, autopilot=autopilot,
+                           vehicle=vehicle, acceptance_radius=acceptance_radius,
+                           departure_utc=departure_utc, altitude_frame=altitude_frame))
+    return EXIT_OK
+
+
+@click.command("animate")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+              help="A .gif, or an .mp4 with ffmpeg (default: RESULT with .gif).")
+@click.option("--frames", type=click.IntRange(min=2, max=1000), default=80, show_default=True)
+@click.option("--fps", type=click.IntRange(min=1, max=60), default=10, show_default=True)
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
+                    scenario: str | None) -> int:
+    """The UAV and the mobile threats moving together, with the path flown so far."""
+    from uavplan.outputs.report import read_result
+    from uavplan.viz.animate import animate
+
+    loaded, path, planner = read_result(result, scenario)
+    target = output or result.with_suffix(".gif")
+    animate(loaded, path, target, planner, frames, fps)
+    written(target)
+    return EXIT_OK
+
+
+@click.command("view")
+@click.argument("result", type=click.Path(path_type=FilePath))
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+              help="HTML file, or - for standard output (default: RESULT with .html).")
+@click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
+    """One self-contained HTML page: threats and UAV at time t, a slider and a play button
+    (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
+    from uavplan.outputs.report import read_result
+    from uavplan.viz.animate import write_viewer
+
+    loaded, path, planner = read_result(result, scenario)
+    target = output or result.with_suffix(".html")
+    if path.is_3d:
+        from uavplan.viz.view3d import write_viewer3d
+
+        write_viewer3d(loaded, path, target, planner)
+    else:
+        write_viewer(loaded, path, target, planner)
+    written(target)
+    return EXIT_OK

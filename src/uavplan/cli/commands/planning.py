@@ -1,0 +1,113 @@
+"""One run: plan (a path for a scenario) and simulate (a closed-loop flight)."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+
+import click
+
+from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds
+from uavplan.cli.settings import parse_settings, with_seed
+from uavplan.cli.terminal import progress
+from uavplan.experiments import interrupts
+from uavplan.model.scenario import load_scenario
+from uavplan.outputs.report import json_text, scenario_path, scenario_reference
+
+__all__ = ["plan", "simulate_command"]
+
+
+@click.command()
+@click.argument("scenario")
+@click.option("--planner", "planner_name", required=True, metavar="NAME", help=PLANNERS_HELP)
+@click.option("--seed", type=SEED, default=None,
+              help="Random seed; without it one is drawn and recorded in the result.")
+@click.option("--ants", type=int, default=None, help="Ants per iteration (colony planners).")
+@click.option("--iterations", type=int, default=None, help="Iterations.")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="Any planner parameter, repeatable.")
+@click.option("--time-limit", type=Seconds(), default=None, help="Seconds before stopping.")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for result.json, path.csv, plot.png and threat.png.")
+@click.option("--smooth", is_flag=True,
+              help="Shortcut and spline-smooth the path, keeping every step that stays "
+                   "feasible and no costlier.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
+         iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
+         out: FilePath | None, smooth: bool, as_json: bool) -> int:
+    """Plan a path for SCENARIO (a file or a bundled name) with one planner.
+
+    Exits 0 on success and 1 when the planner found no valid path (the status says why).
+    """
+    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.outputs.report import run_summary, write_run_outputs
+
+    loaded = load_scenario(scenario_path(scenario))
+    planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
+                                                                 iterations=iterations))
+    total = getattr(planner.params, "iterations", 0)
+    with progress("planning", not as_json and total > 0) as advance:
+        result = planner.plan(loaded, seed=with_seed(seed), time_limit=time_limit,
+                              callback=None if advance is None else
+                              lambda info: advance(info.iteration, total))
+    interrupts.check()
+    if smooth:
+        from uavplan.planners.smoothing import smooth_result
+
+        result = smooth_result(loaded, result)
+    document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
+    if out is not None:
+        write_run_outputs(result, loaded, document, out)
+    click.echo(json_text(document) if as_json else run_summary(result), nl=False)
+    return EXIT_OK if result.ok else EXIT_NO_PATH
+
+
+@click.command("simulate")
+@click.argument("belief")
+@click.option("--truth", required=True,
+              help="The same world with the mobile threats moving as they really do.")
+@click.option("--planner", "planner_name", required=True, metavar="NAME", help=PLANNERS_HELP)
+@click.option("--seed", type=SEED, default=None,
+              help="Random seed; without it one is drawn and recorded in the result.")
+@click.option("--sensing-range", type=click.FloatRange(min=0), default=5.0, show_default=True,
+              help="Mobile threats within this distance are observed (m).")
+@click.option("--replan-every", type=click.FloatRange(min=0, min_open=True), default=2.0,
+              show_default=True, help="Seconds between observations.")
+@click.option("--deviation", type=click.FloatRange(min=0), default=0.5, show_default=True,
+              help="A sensed threat this far from its prediction triggers a replan (m).")
+@click.option("--warm-start", is_flag=True,
+              help="Seed each replan of a colony planner with the last plan's pheromone.")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="Planner parameter, repeatable.")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for flown.csv, result.json, plot.png and flight.gif.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+def simulate_command(belief: str, truth: str, planner_name: str, seed: int | None,
+                     sensing_range: float, replan_every: float, deviation: float,
+                     warm_start: bool, settings: tuple[str, ...], out: FilePath | None,
+                     as_json: bool) -> int:
+    """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
+    arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
+    a result file: export, animate and view read it."""
+    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.simulate import simulate
+    from uavplan.outputs.report import flight_summary, write_flight_outputs
+
+    believed = load_scenario(scenario_path(belief))
+    real = load_scenario(scenario_path(truth))
+    planner = planner_from_settings(planner_name, parse_settings(settings))
+    seed = with_seed(seed)
+    with progress("flying") as advance:
+        flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
+                          replan_every=replan_every, deviation=deviation,
+                          warm_start=warm_start,
+                          progress=None if advance is None else
+                          lambda fraction: advance(round(100 * fraction), 100))
+    interrupts.check()
+    document = flight.to_dict() | {"planner": planner_name, "seed": seed,
+                                   "scenario_file": scenario_reference(truth)}
+    if out is not None:
+        write_flight_outputs(flight, real, document, out)
+    click.echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
+               nl=False)
+    return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH

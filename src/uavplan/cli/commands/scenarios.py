@@ -1,0 +1,94 @@
+"""Scenario and path files: validate, schema, evaluate, generate."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+
+import click
+
+from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo_json
+from uavplan.cli.terminal import warnings_as_lines
+from uavplan.model.files import writing
+from uavplan.model.scenario import load_scenario, scenario_json_schema
+from uavplan.outputs.report import scenario_path
+
+__all__ = ["evaluate_command", "generate_command", "schema", "validate"]
+
+
+@click.command()
+@click.argument("scenario")
+def validate(scenario: str) -> int:
+    """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
+    line."""
+    loaded = load_scenario(scenario_path(scenario))
+    click.echo(f"ok: {loaded.name}")
+    return EXIT_OK
+
+
+@click.command()
+def schema() -> int:
+    """Print the JSON Schema of scenario files."""
+    echo_json(scenario_json_schema())
+    return EXIT_OK
+
+
+@click.command("evaluate")
+@click.argument("scenario")
+@click.argument("path", type=click.Path(path_type=FilePath))
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
+def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
+    """Score any path (JSON or CSV) with the paper's cost: threat cost, fuel cost, total,
+    length, turns, clearances and feasibility.
+
+    SCENARIO is a file or the name of a bundled scenario. Exits 0 when the path is feasible and
+    1 when it is not.
+    """
+    from uavplan.outputs.report import metrics_text, score_path_file
+
+    loaded = load_scenario(scenario_path(scenario))
+    metrics = score_path_file(loaded, path)
+    if as_json:
+        echo_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
+    else:
+        click.echo(metrics_text(metrics), nl=False)
+    return EXIT_OK if metrics.feasible else EXIT_NO_PATH
+
+
+@click.command("generate")
+@click.option("--count", type=click.IntRange(min=1, max=100_000),
+              help="How many random scenarios.")
+@click.option("--seed", type=SEED, default=0, show_default=True)
+@click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
+              show_default=True, help="Map side (m).")
+@click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
+@click.option("--n-mobile", type=click.IntRange(min=0), default=2, show_default=True)
+@click.option("--suite", type=click.Choice(["scale"]),
+              help="Write a fixed suite instead: 'scale' is the scaling benchmarks' problems.")
+@click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
+              help="With --suite scale: a folder with Boston_0_256.map and den520d.map (and "
+                   "their .scen files) to add the two city-map cases.")
+@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+              help="Folder for the scenario files.")
+@click.option("-o", "--output", "old_out", type=click.Path(path_type=FilePath), default=None,
+              hidden=True)
+def generate_command(count: int | None, seed: int, size: float, n_static: int, n_mobile: int,
+                     suite: str | None, movingai: FilePath | None, out: FilePath | None,
+                     old_out: FilePath | None) -> int:
+    """Random scenarios: non-overlapping static threats, mobile threats crossing the
+    start–destination corridor when the UAV passes, free start and goal; reproducible.
+    With --suite scale, the scale suite (20–160 m maps at 0.5 m, 9–200 static and 2–20
+    mobile threats with cores; with --movingai, two city maps with 10 moving threats)."""
+    from uavplan.experiments.generate import generate_scenarios, scale_suite, write_scenarios
+
+    folder = out or old_out
+    if folder is None:
+        raise click.UsageError("give --out FOLDER")
+    if suite is None and count is None:
+        raise click.UsageError("give --count (or --suite)")
+    with warnings_as_lines():
+        scenarios = (scale_suite(movingai, seed) if suite == "scale"
+                     else generate_scenarios(count, seed, size, n_static, n_mobile))
+    with writing(folder, "scenarios"):
+        files = write_scenarios(scenarios, folder)
+    click.echo(f"wrote {len(files)} scenarios to {folder}")
+    return EXIT_OK

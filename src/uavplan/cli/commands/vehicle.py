@@ -1,0 +1,64 @@
+"""A vehicle's mission over MAVLink: upload and download."""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+
+import click
+
+from uavplan.cli.commands.common import EXIT_OK
+from uavplan.model.files import write_text
+
+__all__ = ["download_command", "upload_command"]
+
+
+@click.command("upload")
+@click.argument("mission", type=click.Path(path_type=FilePath))
+@click.option("--connect", required=True, metavar="ADDRESS",
+              help="pymavlink address of the vehicle, e.g. udpout:127.0.0.1:14550 (SITL) or "
+                   "/dev/ttyACM0.")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
+              help="Whose numbering to use (default: the .plan's firmware; ArduPilot for WPL).")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True, help="Seconds to wait for each answer before sending again.")
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeout: float,
+                   retries: int, wait: float) -> int:
+    """Upload a mission file written by ``export`` (.plan or WPL) to a vehicle over MAVLink."""
+    from uavplan.outputs.link import LinkError, read_mission_file, upload_mission
+
+    items, chosen = read_mission_file(mission, autopilot)
+    try:
+        count = upload_mission(items, connect, timeout=timeout, retries=retries,
+                               heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+    return EXIT_OK
+
+
+@click.command("download")
+@click.option("--connect", required=True, metavar="ADDRESS", help="As for upload.")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
+              show_default=True)
+@click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
+              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+              help="QGC WPL 110 file to write.")
+def download_command(connect: str, timeout: float, retries: int, wait: float,
+                     output: FilePath) -> int:
+    """Download the vehicle's mission over MAVLink into a QGC WPL 110 file."""
+    from uavplan.outputs.link import LinkError, download_mission
+    from uavplan.outputs.mission import wpl_text
+
+    try:
+        items = download_mission(connect, timeout=timeout, retries=retries,
+                                 heartbeat_timeout=wait)
+    except LinkError as exc:
+        raise click.ClickException(str(exc)) from None
+    write_text(output, wpl_text(items), "mission file")
+    click.echo(f"downloaded {len(items)} items to {output}")
+    return EXIT_OK

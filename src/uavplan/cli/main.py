@@ -1,0 +1,72 @@
+"""The ``uavplan`` command line (INTERFACE.md): one group of the commands in
+:mod:`uavplan.cli.commands`, and every error turned into one line and an exit code.
+
+Exit codes: 0 success; 1 the planner ran but found no valid path (or, for ``evaluate``, the
+path is infeasible; for ``compare`` and ``reproduce``, some run did not succeed);
+2 bad input, reported as one line on stderr with no traceback; 130 on Ctrl-C and 143 on
+SIGTERM, after the finished rows are written.
+
+Names of options: ``-o/--output`` is a file (``-`` for standard output where the output is
+text), ``--out`` a folder.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from uavplan.cli.commands import batch, outputs, planning, scenarios, vehicle
+from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, PLANNER_NAMES
+from uavplan.errors import UavplanError
+from uavplan.experiments import interrupts
+
+__all__ = ["cli", "main"]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]},
+             epilog="Planners: " + ", ".join(PLANNER_NAMES))
+@click.version_option(package_name="uavplan")
+def cli() -> None:
+    """Plan UAV paths through static and moving threats (ACO, ACO + APF, exact optima)."""
+
+
+for _command in (scenarios.validate, scenarios.schema, scenarios.evaluate_command,
+                 scenarios.generate_command, planning.plan, planning.simulate_command,
+                 batch.compare_command, batch.reproduce_command, batch.bench_group,
+                 outputs.export_command, outputs.animate_command, outputs.view_command,
+                 vehicle.upload_command, vehicle.download_command):
+    cli.add_command(_command)
+
+
+def _exit_code_of(exc: BaseException) -> int:
+    """The exit code of an interrupt: 143 for SIGTERM, 130 for Ctrl-C."""
+    return getattr(exc, "code", None) or interrupts.requested() or 130
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the CLI; every bad input is one line and exit code 2, an interrupt
+    exits 130 (143 for SIGTERM) with the worker processes stopped."""
+    interrupts.install()
+    try:
+        code = cli.main(args=argv, prog_name="uavplan", standalone_mode=False)
+    except UavplanError as exc:
+        click.echo(str(exc), err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        click.echo(f"uavplan: {where}{exc.strerror or exc}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    except (KeyboardInterrupt, click.exceptions.Abort) as exc:
+        cause = exc.__cause__ if isinstance(exc, click.exceptions.Abort) else exc
+        interrupts.exit_now(_exit_code_of(cause or exc))
+    except click.ClickException as exc:
+        click.echo(f"uavplan: {exc.format_message()}", err=True)
+        sys.exit(EXIT_BAD_INPUT)
+    finally:
+        interrupts.restore()
+    sys.exit(code if isinstance(code, int) else EXIT_OK)
+
+
+if __name__ == "__main__":
+    main()

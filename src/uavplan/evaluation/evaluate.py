@@ -1,0 +1,292 @@
+"""The one evaluator (MODEL.md §5; paper eqs. 6–10): every path of every planner is scored here.
+
+It takes any polyline with optional times and the scenario, and returns :class:`Metrics`:
+costs, length, duration, smoothness, clearances, and feasibility with the first violation
+named. It knows nothing of how the path was found. Given times must agree with the scenario's
+time model and uav.speed (MODEL.md §4), or the path is refused as inconsistent, not scored.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numba import njit
+
+from uavplan.jit import step_kernel
+from uavplan.model.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
+from uavplan.world.core import World, as_world
+from uavplan.world.geometry import polyline_lengths, turn_angles
+from uavplan.world.lattice.grid import aligned_spacing
+from uavplan.world.threats import (
+    P_CORE,
+    P_WEIGHT,
+    farther_than,
+    height_offset,
+    norm3,
+    threat_position,
+    threat_radius,
+)
+
+__all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
+           "path_times", "subpath_threat_cost", "subpath_threat_costs", "subpath_threat_term"]
+
+#: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
+SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
+#: Relative tolerance of a given subpath duration against the time model (MODEL.md §4); the
+#: rounding of the timestamps themselves (a few ulps of the clock) is allowed on top.
+TIME_TOLERANCE = 1e-6
+_CLOCK_ULPS = 16 * np.finfo(float).eps
+
+
+class PathError(ScenarioError):
+    """A path that cannot be scored at all (bad shape, NaN, times not increasing)."""
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Scores of one path (INTERFACE.md ``metrics``)."""
+
+    threat_cost: float
+    fuel_cost: float
+    total_cost: float
+    length: float
+    duration: float
+    waypoints: int
+    total_turn_deg: float
+    max_turn_deg: float
+    min_static_clearance: float | None
+    min_mobile_clearance: float | None
+    feasible: bool
+    violation: str | None
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready mapping with the INTERFACE.md field names."""
+        return asdict(self)
+
+
+@step_kernel
+def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                        z1: float, t1: float, knot_start: np.ndarray, knots: np.ndarray,
+                        params: np.ndarray) -> float:
+    """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (MODEL.md §5), L_i
+    the subpath's 3-D length (its length when z0 = z1, as in 2-D).
+
+    c_{k,s} = 1 / max(d, d_min,k)² when the sample point is within R_k(t) of threat k, with
+    d_min,k = max(core_radius_k, 0.1 R_k).
+    """
+    length = norm3(x1 - x0, y1 - y0, z1 - z0)
+    if length == 0.0:
+        return 0.0
+    total = 0.0
+    for k in range(params.shape[0]):
+        total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots,
+                                     params)
+    return length * total
+
+
+@step_kernel
+def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: float,
+                        y1: float, z1: float, t1: float, knot_start: np.ndarray,
+                        knots: np.ndarray, params: np.ndarray) -> float:
+    """Threat k's part of eq. 9 per unit length, T_k mean_s c_{k,s}: exactly 0 when no sample
+    point is within R_k(t), so a planner may skip threats that cannot reach the subpath. The
+    distance is 3-D to a threat with a height, horizontal to a column."""
+    acc = 0.0
+    for s in (0.1, 0.3, 0.5, 0.7, 0.9):
+        t = t0 + s * (t1 - t0)
+        radius = threat_radius(k, t, params)
+        if radius <= 0.0:
+            continue
+        px, py, pz = threat_position(k, t, knot_start, knots, params)
+        dx, dy = x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py
+        dz = height_offset(k, z0 + s * (z1 - z0), pz, params)
+        if farther_than(dx, dy, dz, radius):
+            continue
+        d = norm3(dx, dy, dz)
+        if d <= radius:
+            acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
+    return params[k, P_WEIGHT] * acc / 5.0
+
+
+@njit(cache=True)
+def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
+                  knots: np.ndarray, params: np.ndarray) -> np.ndarray:
+    out = np.empty(points.shape[0] - 1)
+    for i in range(points.shape[0] - 1):
+        z0 = points[i, 2] if points.shape[1] > 2 else 0.0
+        z1 = points[i + 1, 2] if points.shape[1] > 2 else 0.0
+        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], z0, times[i], points[i + 1, 0],
+                                     points[i + 1, 1], z1, times[i + 1], knot_start, knots,
+                                     params)
+    return out
+
+
+def subpath_threat_costs(problem: Scenario | World, waypoints: np.ndarray,
+                         times: np.ndarray | None = None) -> np.ndarray:
+    """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
+    world = as_world(problem)
+    points, stamps = _check_path(world.scenario, waypoints, times)
+    return _threat_costs(points, stamps, *world.threats.arrays())
+
+
+def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
+    """Times at each waypoint when flying the polyline at constant ``speed``."""
+    return start_time + np.concatenate([[0.0], np.cumsum(polyline_lengths(waypoints))]) / speed
+
+
+def _check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Waypoints and their times (derived from length and speed when not given), or a
+    PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
+    the time model."""
+    points = np.asarray(waypoints, dtype=float)
+    dims, shape = (3, "[x, y, z]") if scenario.is_3d else (2, "[x, y]")
+    if points.ndim != 2 or points.shape[1] != dims or len(points) < 2:
+        raise PathError("path", "waypoints", f"need at least two {shape} points",
+                        list(points.shape))
+    if not np.isfinite(points).all():
+        raise PathError("path", "waypoints", "must be finite numbers")
+    if times is None:
+        return points, path_times(points, scenario.uav.speed, scenario.start_time)
+    stamps = np.asarray(times, dtype=float).reshape(-1)
+    if len(stamps) != len(points):
+        raise PathError("path", "times", f"need one time per waypoint ({len(points)})",
+                        len(stamps))
+    if not np.isfinite(stamps).all():
+        raise PathError("path", "times", "must be finite numbers")
+    if (np.diff(stamps) <= 0).any():
+        raise PathError("path", "times", "must increase strictly",
+                        int(np.argmax(np.diff(stamps) <= 0)) + 1)
+    _check_time_model(scenario, points, stamps)
+    return points, stamps
+
+
+def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray) -> None:
+    """Given times must be the UAV's (MODEL.md §4): the first is ``start_time`` and subpath i
+    lasts L_i / v, to TIME_TOLERANCE relative plus the clock's rounding.
+
+    Under ``time_model: step`` every lattice move takes h / v, so a diagonal move is flown at
+    √2 v; subpath i may then last L_i / v or L_i / (√2 v) (a connector, a continuous path or a
+    piece of an axis move at v, a diagonal move or a piece of one at √2 v). On a 3-D lattice a
+    move of length L in one step is flown at L / h · v: the climbs (Δz = dz, straight up, or
+    with an axis or diagonal step) add the ratios dz / h, √(1 + (dz / h)²) and
+    √(2 + (dz / h)²).
+    """
+    speed = scenario.uav.speed
+    clock = _CLOCK_ULPS * max(abs(float(stamps[0])), abs(float(stamps[-1])), 1.0)
+    if abs(stamps[0] - scenario.start_time) > clock:
+        raise PathError("path", "times[0]", f"must be the scenario's start_time "
+                        f"{scenario.start_time:g} s", float(stamps[0]))
+    durations = np.diff(stamps)
+    flight = polyline_lengths(points) / speed
+    allowed = [flight]
+    if scenario.time_model == "step":
+        allowed += [flight / ratio for ratio in _step_speed_ratios(scenario)]
+    consistent = np.zeros(len(durations), dtype=bool)
+    for expected in allowed:
+        consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + clock
+    if consistent.all():
+        return
+    i = int(np.argmax(~consistent))
+    rule = ("L / v" if scenario.time_model == "distance"
+            else "L / v or, on a diagonal step, L / (√2 v)")
+    raise PathError("path", f"times[{i + 1}]",
+                    f"subpath {i} lasts {durations[i]:.6g} s but its {flight[i] * speed:.6g} m "
+                    f"at uav.speed {speed:g} take {rule} = {flight[i]:.6g} s (time model "
+                    f"{scenario.time_model}, tolerance {TIME_TOLERANCE:g} relative): the times "
+                    "disagree with the UAV's speed", float(stamps[i + 1]))
+
+
+def _step_speed_ratios(scenario: Scenario) -> list[float]:
+    """The speeds, in units of v, at which the lattice moves other than an axis step are
+    flown under ``time_model: step`` (a move of length L takes h / v)."""
+    ratios = [math.sqrt(2.0)]
+    if scenario.altitude is not None:
+        for spacing in {scenario.grid.resolution, aligned_spacing(scenario)}:  # both frames
+            q = scenario.altitude.resolution / spacing
+            ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
+    return ratios
+
+
+def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
+                     touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
+                     times: np.ndarray) -> str | None:
+    scenario = world.scenario
+    if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
+        return f"the path does not begin at the start {list(scenario.start)}"
+    if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
+        return f"the path does not end at the goal {list(scenario.goal)}"
+    outside = world.outside_map(points)
+    candidates = []
+    if outside.any():
+        i = int(np.argmax(outside))
+        candidates.append((max(i - 1, 0), f"waypoint {i} lies outside the map"))
+    if (static_gap < 0).any():
+        i = int(np.argmax(static_gap < 0))
+        candidates.append((i, f"subpath {i} enters a static threat or no-fly zone "
+                              f"(clearance {static_gap[i]:.4g})"))
+    if touches_blocked.any():
+        i = int(np.argmax(touches_blocked))
+        near = ("touches" if scenario.uav.radius == 0
+                else f"comes within uav.radius {scenario.uav.radius:g} of")
+        candidates.append((i, f"subpath {i} {near} a blocked cell"))
+    mobile_gap, entered = mobile
+    if (mobile_gap < 0).any():
+        i = int(np.argmax(mobile_gap < 0))
+        candidates.append((i, f"subpath {i} enters the core of mobile threat {entered[i]} "
+                              f"between t={times[i]:.4g} and t={times[i + 1]:.4g}"))
+    vertical = world.vertical_problems(points)
+    candidates += [(i, f"subpath {i} {problem}") for i, problem in enumerate(vertical)
+                   if problem is not None][:1]
+    return min(candidates)[1] if candidates else None
+
+
+def evaluate(problem: Scenario | World, waypoints: np.ndarray,
+             times: np.ndarray | None = None) -> Metrics:
+    """Score a polyline against a scenario or its :class:`~uavplan.world.core.World` (eqs. 6–10).
+
+    Given a World, its threat table and static obstacles are used as they are (a planner
+    scoring many candidates builds them once); given a Scenario, they are built for this call.
+
+    ``times`` (one per waypoint, strictly increasing) are used when given and must agree with
+    the time model (the first is ``scenario.start_time``, each subpath lasts L / v; see
+    ``_check_time_model``), else :class:`PathError`; without them they follow from length and
+    ``uav.speed`` starting at ``scenario.start_time``.
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+    >>> m = evaluate(scenario, [scenario.start, scenario.goal])
+    >>> round(m.length, 3), m.feasible
+    (15.62, True)
+    """
+    world = as_world(problem)
+    scenario = world.scenario
+    points, stamps = _check_path(scenario, waypoints, times)
+    lengths = polyline_lengths(points)
+    threat = float(_threat_costs(points, stamps, *world.threats.arrays()).sum())
+    fuel = float(scenario.costs.fuel_weight * lengths.sum())
+    if scenario.climb_weight > 0:
+        ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())
+        fuel += scenario.costs.fuel_weight * scenario.climb_weight * ascent
+    static_gap, blocked = world.static_clearance(points)
+    mobile = world.mobile_clearance(points, stamps)
+    turns = np.degrees(turn_angles(points))
+    violation = _first_violation(world, points, static_gap, blocked, mobile, stamps)
+    return Metrics(
+        threat_cost=threat,
+        fuel_cost=fuel,
+        total_cost=threat + fuel,
+        length=float(lengths.sum()),
+        duration=float(stamps[-1] - stamps[0]),
+        waypoints=len(points),
+        total_turn_deg=float(turns.sum()),
+        max_turn_deg=float(turns.max(initial=0.0)),
+        min_static_clearance=finite_or_none(float(static_gap.min(initial=math.inf))),
+        min_mobile_clearance=finite_or_none(float(mobile[0].min(initial=math.inf))),
+        feasible=violation is None,
+        violation=violation,
+    )

@@ -1,0 +1,281 @@
+"""Batch experiments on dask.distributed: one task per (scenario, planner, seed), every finished
+row appended to a JSONL file at once, a rerun skipping the rows already there.
+
+A CONFIG (YAML or JSON) names ``scenarios`` (paths or globs, relative to the config file, or
+names of bundled scenarios), an optional ``generate`` block, ``planners`` [{name, params}],
+``seeds`` (a count or a list) and an optional per-task ``time_limit``.
+
+A task that fails (its planner refuses, a guard trips, its worker dies) writes an error row
+and the batch goes on; an exclusive lock on the rows file keeps a second run on the same file
+from writing the same tasks again.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import glob
+import json
+import logging
+import os
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager, suppress
+from pathlib import Path
+from typing import IO, Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from uavplan.errors import OutputError, ParameterError
+from uavplan.experiments import interrupts
+from uavplan.experiments.compare import (
+    RunSpec,
+    default_workers,
+    error_row,
+    planner_from_settings,
+    run_one,
+)
+from uavplan.model.files import make_folder, writing
+from uavplan.model.scenario import ScenarioError, first_error, parse_document, read_text
+from uavplan.planners.base import prepare_planners
+
+__all__ = ["MAX_SEEDS", "BenchConfig", "load_config", "pending_tasks", "read_rows", "run_bench",
+           "task_key"]
+
+#: Seeds a batch may ask for per scenario and planner.
+MAX_SEEDS = 100_000
+#: Seconds to wait for a scheduler address to answer.
+CONNECT_TIMEOUT_S = 3
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class GenerateSpec(_Strict):
+    """Random scenarios to add to the batch (``uavplan generate`` with these options)."""
+
+    count: Annotated[int, Field(ge=1)]
+    seed: int = 0
+    size: Annotated[float, Field(gt=0)] = 20.0
+    n_static: Annotated[int, Field(ge=0)] = 6
+    n_mobile: Annotated[int, Field(ge=0)] = 2
+
+
+class PlannerSpec(_Strict):
+    """One planner of the batch and its parameters."""
+
+    name: str
+    params: dict[str, Any] = {}
+
+
+class BenchConfig(_Strict):
+    """A batch: scenarios × planners × seeds."""
+
+    scenarios: list[str] = []
+    generate: GenerateSpec | None = None
+    planners: list[PlannerSpec] = Field(min_length=1)
+    seeds: (Annotated[int, Field(ge=1, le=MAX_SEEDS)]
+            | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1,
+                                                               max_length=MAX_SEEDS)]) = 10
+    time_limit: Annotated[float, Field(gt=0)] | None = None
+
+    def seed_list(self) -> list[int]:
+        """The seeds: 0 … N−1 for a count, or the list as given."""
+        return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+
+def load_config(path: Path) -> tuple[BenchConfig, list[str]]:
+    """Read a config and resolve its scenario files (globs, then generated scenarios written
+    beside the config in ``generated/``)."""
+    from uavplan.experiments.generate import generate_scenarios, write_scenarios
+
+    data = parse_document(path, read_text(path, "bench config"))
+    try:
+        config = BenchConfig.model_validate(data)
+    except ValidationError as exc:
+        raise first_error(exc, str(path)) from None
+    for planner in config.planners:
+        planner_from_settings(planner.name, planner.params)
+    files: list[str] = []
+    for pattern in config.scenarios:
+        files.extend(_scenario_files(path, pattern))
+    if config.generate is not None:
+        g = config.generate
+        folder = path.parent / "generated" / f"seed-{g.seed}"
+        files.extend(str(f) for f in write_scenarios(
+            generate_scenarios(g.count, g.seed, g.size, g.n_static, g.n_mobile), folder))
+    if not files:
+        raise ScenarioError(str(path), "scenarios", "no scenario: give scenarios or generate")
+    return config, files
+
+
+def _scenario_files(config_file: Path, pattern: str) -> list[str]:
+    """The files a ``scenarios`` entry names: a path or glob relative to the config file, or
+    the name of a bundled scenario."""
+    from uavplan import bundled_scenario, bundled_scenarios
+
+    full = pattern if os.path.isabs(pattern) else str(config_file.parent / pattern)
+    matches = sorted(glob.glob(full))
+    if not matches and pattern in bundled_scenarios():
+        matches = [str(bundled_scenario(pattern))]
+    if not matches:
+        raise ScenarioError(str(config_file), "scenarios", "matches no file", pattern)
+    return matches
+
+
+def task_key(scenario_file: str, planner: str, params: dict[str, Any], seed: int | None) -> str:
+    """The identity of one task, as stored in its row (for resuming)."""
+    return json.dumps([os.path.abspath(scenario_file), planner, params, seed], sort_keys=True)
+
+
+def _tasks(config: BenchConfig, files: list[str]) -> list[tuple[str, RunSpec]]:
+    return [(task_key(file, p.name, p.params, seed),
+             RunSpec(file, p.name, tuple(sorted(p.params.items())), seed))
+            for file in files for p in config.planners for seed in config.seed_list()]
+
+
+def _done_tasks(text: str) -> set[str]:
+    """The task ids of the complete rows in a rows file's text."""
+    done = set()
+    for line in text.splitlines():
+        try:
+            done.add(json.loads(line)["task"])
+        except (json.JSONDecodeError, KeyError, TypeError):
+            continue  # a line cut short by a crash is simply run again
+    return done
+
+
+def pending_tasks(config: BenchConfig, files: list[str], rows_file: Path
+                  ) -> tuple[list[tuple[str, RunSpec]], int]:
+    """The tasks whose rows are not in ``rows_file`` yet, and how many are."""
+    done = _done_tasks(read_text(rows_file, "rows file")) if (
+        rows_file.exists() and rows_file.stat().st_size) else set()
+    tasks = _tasks(config, files)
+    pending = [t for t in tasks if t[0] not in done]
+    return pending, len(tasks) - len(pending)
+
+
+def _run_task(key: str, spec: RunSpec, time_limit: float | None) -> dict[str, Any]:
+    """One task on a worker (a worker that joined after the start warms its kernels here)."""
+    prepare_planners()
+    row = run_one(spec, time_limit)
+    row["task"] = key
+    return row
+
+
+@contextmanager
+def _locked_rows(rows_file: Path) -> Iterator[IO[str]]:
+    """The rows file opened for appending, held under an exclusive lock (one bench at a time
+    per file), its last line ended if a crash cut it short."""
+    make_folder(rows_file.parent)
+    with writing(rows_file, "rows"):
+        handle = rows_file.open("a+")
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputError(str(rows_file), "", "another bench is writing to this file; "
+                              "wait for it or give another -o") from None
+        with writing(rows_file, "rows"):
+            handle.seek(0)
+            text = handle.read()
+            if text and not text.endswith("\n"):
+                handle.write("\n")
+        yield handle
+    finally:
+        handle.close()
+
+
+@contextmanager
+def _client(scheduler: str) -> Iterator[Any]:
+    """A dask client: of a LocalCluster (one single-threaded worker process per core, started
+    ignoring SIGINT so that only this process handles Ctrl-C) or of a scheduler address.
+
+    On an interrupt the local workers are stopped at once rather than drained."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = None
+    if scheduler == "local":
+        interrupts.quiet_resource_tracker()
+        with interrupts.children_ignore_interrupts():
+            cluster = LocalCluster(n_workers=default_workers(), threads_per_worker=1,
+                                   processes=True, dashboard_address=":0",
+                                   silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        client = _connect(Client, scheduler)
+    try:
+        yield client
+    except BaseException:
+        # a cluster drains its busy workers slowly: stop them, leave the rest to the exit
+        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        if cluster is not None:
+            for nanny in list(cluster.workers.values()):
+                nanny.close_gracefully()  # a worker process that ends is not restarted
+            interrupts.stop_children()
+        with suppress(OSError):
+            client.close(timeout=1)
+        raise
+    with suppress(OSError):  # a close that times out has nothing left to save
+        client.close(timeout=2)
+        if cluster is not None:
+            cluster.close(timeout=2)
+
+
+def _connect(client_type: type, address: str) -> Any:
+    """A client of the scheduler at ``address``, or one ParameterError when none answers."""
+    try:
+        return client_type(address, timeout=CONNECT_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise ParameterError(address, "--scheduler", f"no dask scheduler answers there "
+                             f"({reason[:120]})") from None
+
+
+def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler: str = "local",
+              progress: Callable[[int, int], None] | None = None) -> tuple[int, int]:
+    """Run the pending tasks on dask.distributed, appending each finished row to ``rows_file``
+    at once (a failed task as an error row). ``scheduler`` is ``local`` (a LocalCluster of one
+    single-threaded worker process per core) or a scheduler address. Returns (rows written
+    now, rows already there)."""
+    from dask.distributed import as_completed
+
+    with _locked_rows(rows_file) as handle:
+        pending, done = pending_tasks(config, files, rows_file)
+        if not pending:
+            return 0, done
+        written = 0
+        with _client(scheduler) as client:
+            client.run(prepare_planners)
+            futures = {client.submit(_run_task, key, spec, config.time_limit,
+                                     key=f"task-{i}-{os.getpid()}", pure=False): (key, spec)
+                       for i, (key, spec) in enumerate(pending)}
+            for future in as_completed(futures):
+                with writing(rows_file, "rows"):
+                    handle.write(json.dumps(_row_of(future, *futures[future])) + "\n")
+                    handle.flush()
+                written += 1
+                if progress is not None:
+                    progress(written, len(pending))
+    return written, done
+
+
+def _row_of(future: Any, key: str, spec: RunSpec) -> dict[str, Any]:
+    """A finished task's row; a task whose worker died (or that raised) is an error row."""
+    try:
+        return future.result()
+    except Exception as exc:  # the task's own failures are rows already: this is the worker's
+        return error_row(spec, f"{type(exc).__name__}: {exc}") | {"task": key}
+
+
+def read_rows(rows_file: Path) -> Iterable[dict[str, Any]]:
+    """The complete rows of a JSONL file, one per task (the last written, should a task appear
+    twice)."""
+    rows: dict[Any, dict[str, Any]] = {}
+    for number, line in enumerate(read_text(rows_file, "rows file").splitlines()):
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(row, dict):
+            rows[row.get("task", number)] = row
+    return list(rows.values())

@@ -1,0 +1,241 @@
+"""Fly the plan, sense, replan: a closed loop against threats that move as they really do.
+
+BELIEF is what is known at t = 0 (its mobile threats' motion is the prediction); TRUTH is the
+same world as it really moves (same static threats, the same mobile threats by index). The UAV
+flies its current plan at uav.speed. Every ``replan_every`` seconds — and at once when a sensed
+threat is farther than ``deviation`` from where the belief puts it — it observes every mobile
+threat within ``sensing_range`` (true position and velocity now), replaces its belief of each by
+a constant-velocity prediction from now, and replans from where it is. A periodic observation
+that finds the belief still right keeps the current plan: replanning on an unchanged belief
+could only reproduce it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from uavplan.errors import ParameterError
+from uavplan.evaluation.evaluate import Metrics, evaluate
+from uavplan.model.scenario import MobileThreat, Scenario, ScenarioError
+from uavplan.planners.base import Planner
+from uavplan.planners.lattice_search import point_height
+from uavplan.result import Result
+from uavplan.world.core import World
+from uavplan.world.threats import ThreatTable, first_core_entered
+
+__all__ = ["SimulationResult", "simulate"]
+
+_VELOCITY_DT = 1e-3
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Outcome of a closed-loop flight."""
+
+    status: str
+    message: str
+    waypoints: np.ndarray
+    times: np.ndarray
+    metrics: Metrics | None
+    replans: int
+    plan_times_s: list[float] = field(default_factory=list)
+    beliefs: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def replan_times(self) -> list[float]:
+        """The flight time of every replan (the first plan, at the start, not counted)."""
+        return [float(b["t"]) for b in self.beliefs[1:]]
+
+    def belief_tables(self) -> list[tuple[float, ThreatTable]]:
+        """Each belief as (time from which it held, its predicted mobile threats)."""
+        return [(b["t"], ThreatTable.from_threats([MobileThreat(**t)
+                                                   for t in b["mobile_threats"]]))
+                for b in self.beliefs]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``simulate --json`` object: a result file (its ``path`` is the flown path) that
+        ``export``, ``animate`` and ``view`` read, with the replans' flight times and
+        planning times."""
+        flown = {"waypoints": self.waypoints.tolist(), "times": self.times.tolist()}
+        return {"status": self.status, "message": self.message, "path": flown, "flown": flown,
+                "metrics": None if self.metrics is None else self.metrics.to_dict(),
+                "replans": self.replans, "replan_times": self.replan_times,
+                "plan_time_s": self.plan_times_s}
+
+
+#: What TRUTH must share with BELIEF: the world apart from how the mobile threats move.
+_SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs")
+
+
+def _check_pair(belief: Scenario, truth: Scenario) -> None:
+    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may differ."""
+    for name in _SAME_WORLD:
+        if getattr(belief, name) != getattr(truth, name):
+            raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}",
+                                _dump(getattr(truth, name)))
+    if len(belief.mobile_threats) != len(truth.mobile_threats):
+        raise ScenarioError(truth.name, "mobile_threats",
+                            "TRUTH needs the same mobile threats as BELIEF, by index",
+                            len(truth.mobile_threats))
+    if belief.static_threats != truth.static_threats:
+        raise ScenarioError(truth.name, "static_threats", "TRUTH needs BELIEF's static threats")
+
+
+def _dump(value: Any) -> Any:
+    """A field's value as it reads in a file."""
+    if hasattr(value, "model_dump"):
+        return value.model_dump(mode="json", exclude_none=True)
+    return value
+
+
+def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> MobileThreat:
+    """Threat ``k`` as seen at ``t``: a constant-velocity prediction through where it is now
+    (in 3-D for a threat with a height)."""
+    dims = 3 if truth.has_height[k] else 2
+    now = truth.positions_3d(t)[k, :dims]
+    ahead = truth.positions_3d(t + _VELOCITY_DT)[k, :dims]
+    velocity = (ahead - now) / _VELOCITY_DT
+    centre = now - velocity * t
+    return MobileThreat(center=tuple(float(c) for c in centre),
+                        velocity=tuple(float(v) for v in velocity),
+                        radius=source.radius, core_radius=source.core_radius,
+                        weight=source.weight, radius_rate=source.radius_rate)
+
+
+
+
+
+def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
+             sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
+             step: float = 0.1, max_time: float | None = None, warm_start: bool = False,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
+    """Fly ``planner``'s plan for ``belief`` through ``truth``, sensing and replanning.
+
+    With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
+    loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
+    where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan
+    with the previous plan's ``warm_state`` (a planner whose specs do not declare
+    ``supports_warm_start`` refuses it before the flight). ``progress(fraction)`` is told,
+    after each stretch flown, how much of the start–goal distance is behind the UAV.
+    """
+    _check_pair(belief, truth)
+    if warm_start and not planner.specs.supports_warm_start:
+        raise ParameterError(f"planner {planner.name}", "warm_start",
+                             "not supported: this planner cannot start from an earlier run")
+    truth_world = World.from_scenario(truth)
+    truth_table = truth_world.threats
+    speed = belief.uav.speed
+    max_time = max_time or 20.0 * math.dist(belief.start, belief.goal) / speed + 60.0
+    current = belief
+    flown = [np.asarray(belief.start, dtype=float)]
+    stamps = [0.0]
+    plan_times: list[float] = []
+    beliefs: list[dict[str, Any]] = []
+    replans = -1
+    status, message = "timeout", f"not at the goal after {max_time:g} s"
+    result: Result | None = None
+    while stamps[-1] < max_time:
+        tick = time.perf_counter()
+        world = World.from_scenario(current)
+        previous = result.warm_state if warm_start and result is not None else None
+        result = planner.plan(world, seed=seed, warm_start=previous)
+        plan_times.append(time.perf_counter() - tick)
+        replans += 1
+        beliefs.append({"t": stamps[-1], "mobile_threats": [
+            t.model_dump(mode="json", exclude_none=True) for t in current.mobile_threats]})
+        if result.path is None or result.metrics is None or not result.metrics.feasible:
+            status, message = "stuck", f"no plan from {flown[-1].tolist()}: {result.message}"
+            break
+        outcome = _fly(result.path.waypoints, result.path.times, world.threats, truth_table,
+                       belief, sensing_range, replan_every, deviation, step, max_time, flown,
+                       stamps)
+        if outcome in ("arrived", "collided"):
+            status = outcome
+            message = "" if outcome == "arrived" else _collision_message(flown, stamps)
+            break
+        if progress is not None:
+            progress(_fraction_done(belief, flown[-1]))
+        current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
+    waypoints = np.array(flown)
+    times = np.array(stamps)
+    metrics = evaluate(truth_world, waypoints, times) if len(waypoints) >= 2 else None
+    return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
+                            plan_times, beliefs)
+
+
+def _fraction_done(belief: Scenario, uav: np.ndarray) -> float:
+    """How much of the start–goal distance is behind a UAV at ``uav`` (0 … 1)."""
+    total = math.dist(belief.start, belief.goal)
+    return min(1.0, max(0.0, 1.0 - math.dist(uav, belief.goal) / total)) if total else 1.0
+
+
+def _collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:
+    """Where and when the flight entered a core."""
+    return f"entered a mobile core near {np.round(flown[-1], 3).tolist()} at t={stamps[-1]:.2f}"
+
+
+def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: ThreatTable,
+         belief: Scenario, sensing_range: float, replan_every: float, deviation: float,
+         step: float, max_time: float, flown: list[np.ndarray], stamps: list[float]) -> str:
+    """Fly the plan from its start, appending the waypoints passed and the point where flying
+    stopped; return why: ``arrived``, ``collided``, ``replan`` or ``timeout``.
+
+    Every ``step`` seconds the sensed threats are compared with the belief; a departure beyond
+    ``deviation`` stops the flight for a replan at once, and so does the periodic observation
+    every ``replan_every`` seconds when it finds any departure at all (a belief that is still
+    right keeps its plan).
+    """
+    next_look = stamps[-1] + replan_every
+    for i in range(1, len(waypoints)):
+        a, b = waypoints[i - 1], waypoints[i]
+        ta, tb = float(times[i - 1]), float(times[i])
+        pieces = max(1, math.ceil((tb - ta) / step))
+        for j in range(1, pieces + 1):
+            t = ta + (tb - ta) * j / pieces
+            point = a + (b - a) * j / pieces
+            if first_core_entered(a[0], a[1], point_height(a), ta, point[0], point[1],
+                                  point_height(point),
+                                  t, belief.uav.radius, -1e-12, *truth.arrays()) >= 0:
+                flown.append(point)
+                stamps.append(t)
+                return "collided"
+            looking = t >= next_look
+            if looking:
+                next_look += replan_every
+            threshold = 1e-6 if looking else deviation
+            stop = (_deviates(truth, believed, t, point, sensing_range, threshold)
+                    or t >= max_time)
+            if stop or j == pieces:
+                flown.append(point)
+                stamps.append(t)
+            if stop:
+                return "timeout" if t >= max_time else "replan"
+    return "arrived"
+
+
+def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarray,
+              sensing_range: float, deviation: float) -> bool:
+    if truth.count == 0 or sensing_range <= 0:
+        return False
+    seen = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+    moved = truth.positions_3d(t) - believed.positions_3d(t)
+    moved[:, 2] *= truth.has_height
+    return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
+
+
+def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.ndarray,
+                    sensing_range: float) -> Scenario:
+    """The belief after sensing at ``t`` from ``uav``, planning from there and then."""
+    threats = list(current.mobile_threats)
+    if truth.count and sensing_range > 0:
+        near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+        for k in np.flatnonzero(near):
+            threats[k] = _observe(truth, int(k), t, threats[k])
+    return current.model_copy(update={"start": tuple(float(c) for c in uav),
+                                      "start_time": float(t), "mobile_threats": threats})

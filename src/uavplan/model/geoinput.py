@@ -1,0 +1,240 @@
+"""Geographic input: a scenario document in latitude/longitude and operators' files, brought
+into the local map frame before validation.
+
+- Points (``start``, ``goal``, a static threat's or a mobile threat's ``center``) may be given
+  as ``{lat, lon}``; they become map metres east and north of ``geo_origin`` (pymap3d).
+- ``no_fly_zones`` entries with a ``file`` (GeoJSON Polygon / MultiPolygon features, or KML
+  Polygons, in lon/lat) become one zone per polygon, with its holes.
+- A mobile threat with a ``track`` file (CSV ``t,lat,lon[,alt]`` or GeoJSON Point features
+  with a ``t`` property — e.g. ADS-B reports) becomes a ``trajectory`` through the reports,
+  extended at the last report's velocity for ``prediction_s`` seconds.
+
+Every problem is a one-line :class:`ScenarioError` naming the file and the field.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from uavplan.errors import ScenarioError
+from uavplan.model.files import read_text
+from uavplan.model.geodesy import Origin, to_local
+
+__all__ = ["localize", "read_track", "read_zones"]
+
+KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
+#: Seconds a track is extended past its last report at the last velocity, unless a threat sets
+#: ``prediction_s``.
+DEFAULT_PREDICTION_S = 600.0
+
+
+class _Origin(NamedTuple):
+    lat: float
+    lon: float
+    alt: float
+
+
+def _origin(data: dict[str, Any], source: str, field: str) -> Origin:
+    """The document's ``geo_origin``, checked as the scenario model will check it."""
+    raw = data.get("geo_origin")
+    if not isinstance(raw, dict):
+        raise ScenarioError(source, field, "latitude/longitude input needs geo_origin "
+                            "{lat, lon, alt}")
+    values = [raw.get("lat"), raw.get("lon"), raw.get("alt", 0.0)]
+    if not all(isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+               for v in values) or not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
+        raise ScenarioError(source, "geo_origin", "must be {lat, lon, alt} in range")
+    return _Origin(*(float(v) for v in values))
+
+
+def _is_geo_point(value: Any) -> bool:
+    return isinstance(value, dict) and set(value) == {"lat", "lon"}
+
+
+def _local_point(value: dict[str, Any], origin: Origin, source: str, field: str
+                 ) -> list[float]:
+    lat, lon = value["lat"], value["lon"]
+    if not all(isinstance(v, int | float) and math.isfinite(v) for v in (lat, lon)) or not (
+            -90 <= lat <= 90 and -180 <= lon <= 180):
+        raise ScenarioError(source, field, "lat must be in [-90, 90] and lon in [-180, 180]",
+                            value)
+    return [round(float(v), 6) for v in to_local([lat], [lon], origin)[0]]
+
+
+def _resolve(file: Any, base_dir: Path | None, source: str, field: str) -> Path:
+    if not isinstance(file, str) or not file:
+        raise ScenarioError(source, field, "must be a file name", file)
+    path = Path(file)
+    return path if path.is_absolute() or base_dir is None else base_dir / path
+
+
+def _geojson_polygons(text: str, source: str) -> list[list[list[list[float]]]]:
+    """Every Polygon (and each part of a MultiPolygon) of a GeoJSON document: rings of
+    ``[lon, lat]``, the exterior first."""
+    try:
+        document = json.loads(text)
+    except ValueError as exc:
+        raise ScenarioError(source, "", f"not JSON: {exc}") from None
+    stack, polygons = [document], []
+    while stack:
+        node = stack.pop()
+        if not isinstance(node, dict):
+            continue
+        kind = node.get("type")
+        if kind == "FeatureCollection":
+            stack.extend(reversed(node.get("features") or []))
+        elif kind == "Feature":
+            stack.append(node.get("geometry"))
+        elif kind == "GeometryCollection":
+            stack.extend(reversed(node.get("geometries") or []))
+        elif kind == "Polygon":
+            polygons.append(node.get("coordinates"))
+        elif kind == "MultiPolygon":
+            polygons.extend(node.get("coordinates") or [])
+    return polygons
+
+
+def _kml_ring(element: ET.Element | None, source: str) -> list[list[float]]:
+    text = element.text if element is not None else None
+    if not text:
+        raise ScenarioError(source, "Polygon", "a ring without coordinates")
+    try:
+        return [[float(v) for v in triple.split(",")[:2]] for triple in text.split()]
+    except ValueError:
+        raise ScenarioError(source, "Polygon", "coordinates must be lon,lat[,alt]") from None
+
+
+def _kml_polygons(text: str, source: str) -> list[list[list[list[float]]]]:
+    """Every KML Polygon: outer boundary then inner boundaries, rings of ``[lon, lat]``."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise ScenarioError(source, "", f"not KML: {exc}") from None
+    polygons = []
+    for polygon in root.iter(f"{{{KML_NAMESPACE['k']}}}Polygon"):
+        outer = polygon.find("k:outerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
+        inner = polygon.findall("k:innerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
+        polygons.append([_kml_ring(outer, source)] + [_kml_ring(r, source) for r in inner])
+    return polygons
+
+
+def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
+    """The polygons of a GeoJSON or KML file as zones in map metres
+    (``{"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...]}``)."""
+    source = str(file)
+    text = read_text(file, "zone file")
+    polygons = (_kml_polygons(text, source) if file.suffix.lower() == ".kml"
+                else _geojson_polygons(text, source))
+    if not polygons:
+        raise ScenarioError(source, "", "has no Polygon or MultiPolygon")
+    zones = []
+    for number, rings in enumerate(polygons):
+        try:
+            local = [to_local(np.asarray(r, dtype=float)[:, 1], np.asarray(r, dtype=float)[:, 0],
+                               origin) for r in rings]
+        except (ValueError, IndexError, TypeError):
+            raise ScenarioError(source, f"polygon {number}",
+                                "rings must be lists of [lon, lat]") from None
+        local = [ring[:-1] if len(ring) > 1 and np.allclose(ring[0], ring[-1]) else ring
+                 for ring in local]
+        zones.append({"polygon": local[0].round(6).tolist(),
+                      "holes": [ring.round(6).tolist() for ring in local[1:]]})
+    return zones
+
+
+def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
+    """``[t, lat, lon]`` rows of a CSV (header t,lat,lon[,alt]) or GeoJSON Point track."""
+    if suffix in (".geojson", ".json"):
+        try:
+            features = json.loads(text)["features"]
+            rows = [[f["properties"]["t"], f["geometry"]["coordinates"][1],
+                     f["geometry"]["coordinates"][0]] for f in features]
+        except (ValueError, KeyError, TypeError, IndexError):
+            raise ScenarioError(source, "", "a GeoJSON track needs Point features with a 't' "
+                                "property") from None
+    else:
+        reader = csv.DictReader(io.StringIO(text))
+        header = {name.strip().lower() for name in reader.fieldnames or []}
+        if not {"t", "lat", "lon"} <= header:
+            raise ScenarioError(source, "header", "a CSV track needs columns t, lat, lon",
+                                reader.fieldnames)
+        try:
+            rows = [[float(row[k]) for k in ("t", "lat", "lon")]
+                    for row in ({(key or "").strip().lower(): value for key, value in r.items()}
+                                for r in reader)]
+        except (TypeError, ValueError):
+            raise ScenarioError(source, "", "t, lat and lon must be numbers") from None
+    array = np.asarray(rows, dtype=float).reshape(-1, 3)
+    if len(array) < 1 or not np.isfinite(array).all():
+        raise ScenarioError(source, "", "a track needs at least one finite report")
+    if (np.diff(array[:, 0]) <= 0).any():
+        raise ScenarioError(source, "t", "report times must increase strictly")
+    return array
+
+
+def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICTION_S
+               ) -> list[list[float]]:
+    """A track file as a ``[[t, x, y], ...]`` trajectory in map metres: the reports, then one
+    knot ``prediction_s`` after the last at the last leg's velocity (constant-velocity
+    prediction; a single report stays put)."""
+    rows = _track_rows(read_text(file, "track file"), str(file), file.suffix.lower())
+    xy = to_local(rows[:, 1], rows[:, 2], origin)
+    knots = np.column_stack([rows[:, 0], xy])
+    if len(knots) >= 2 and prediction_s > 0:
+        (t0, x0, y0), (t1, x1, y1) = knots[-2], knots[-1]
+        velocity = np.array([x1 - x0, y1 - y0]) / (t1 - t0)
+        knots = np.vstack([knots, [t1 + prediction_s, *(np.array([x1, y1])
+                                                        + velocity * prediction_s)]])
+    return knots.round(6).tolist()
+
+
+def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[str, Any]:
+    """``data`` with every geographic form replaced by its map-frame equivalent (a copy; the
+    document is returned unchanged when it has none)."""
+    if not isinstance(data, dict):
+        return data
+    out = copy.copy(data)
+    for field in ("start", "goal"):
+        if _is_geo_point(out.get(field)):
+            out[field] = _local_point(out[field], _origin(out, source, field), source, field)
+    for group in ("static_threats", "mobile_threats"):
+        threats = out.get(group)
+        if not isinstance(threats, list):
+            continue
+        out[group] = [dict(t) if isinstance(t, dict) else t for t in threats]
+        for i, threat in enumerate(out[group]):
+            if isinstance(threat, dict) and _is_geo_point(threat.get("center")):
+                field = f"{group}[{i}].center"
+                threat["center"] = _local_point(threat["center"], _origin(out, source, field),
+                                                source, field)
+    mobile = out.get("mobile_threats")
+    for i, threat in enumerate(mobile if isinstance(mobile, list) else []):
+        if isinstance(threat, dict) and "track" in threat:
+            field = f"mobile_threats[{i}].track"
+            track = _resolve(threat.pop("track"), base_dir, source, field)
+            prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
+            if not isinstance(prediction, int | float) or not 0 <= prediction <= 86_400:
+                raise ScenarioError(source, f"mobile_threats[{i}].prediction_s",
+                                    "must be seconds in [0, 86400]", prediction)
+            threat["trajectory"] = read_track(track, _origin(out, source, field), prediction)
+    zones = out.get("no_fly_zones")
+    if isinstance(zones, list) and any(isinstance(z, dict) and "file" in z for z in zones):
+        expanded = []
+        for i, zone in enumerate(zones):
+            if isinstance(zone, dict) and "file" in zone:
+                field = f"no_fly_zones[{i}].file"
+                expanded += read_zones(_resolve(zone["file"], base_dir, source, field),
+                                       _origin(out, source, field))
+            else:
+                expanded.append(zone)
+        out["no_fly_zones"] = expanded
+    return out

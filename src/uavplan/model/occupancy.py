@@ -1,0 +1,142 @@
+"""Occupancy-grid obstacles and the Moving AI benchmark files (Sturtevant 2012).
+
+A grid is a boolean array ``blocked[row, col]``, row 0 being the file's first grid line.
+Cell (col, row) covers ``[col, col+1] × [row, row+1]`` times the cell size (INTERFACE.md).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from uavplan.errors import ScenarioError
+from uavplan.model.files import read_text
+
+__all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai_map",
+           "read_movingai_scen"]
+
+MOVINGAI_BLOCKED = frozenset("@OTW")
+#: Most cells of an occupancy grid (16384², a quarter GiB as bytes): refused before reading.
+MAX_CELLS = 2**28
+
+
+def read_movingai_map(path: str | Path) -> np.ndarray:
+    """Parse a Moving AI ``.map`` file into ``blocked[row, col]`` (``@ O T W`` are blocked)."""
+    source = str(path)
+    lines = read_text(Path(path), "map file").splitlines()
+    header: dict[str, str] = {}
+    index = 0
+    while index < len(lines) and lines[index].strip().lower() != "map":
+        parts = lines[index].split()
+        if len(parts) == 2:
+            header[parts[0].lower()] = parts[1]
+        index += 1
+    try:
+        height, width = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise ScenarioError(source, "header", "needs integer 'height' and 'width' lines") from None
+    _check_shape((height, width), source)
+    rows = [line.rstrip("\r\n") for line in lines[index + 1: index + 1 + height]]
+    if len(rows) != height or any(len(row) < width for row in rows):
+        raise ScenarioError(source, "map", f"expected {height} rows of {width} cells")
+    chars = np.array([list(row[:width]) for row in rows])
+    return np.isin(chars, list(MOVINGAI_BLOCKED))
+
+
+def _check_shape(shape: tuple[int, ...], source: str) -> None:
+    """An occupancy grid is 2-D, with at least one and at most MAX_CELLS cells."""
+    if len(shape) != 2 or min(shape) < 1:
+        raise ScenarioError(source, "", "an occupancy grid must be 2-D with at least one row "
+                            "and one column", list(shape))
+    if shape[0] * shape[1] > MAX_CELLS:
+        raise ScenarioError(source, "", f"an occupancy grid may have at most {MAX_CELLS:,} "
+                            "cells", list(shape))
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    try:
+        array = np.load(path, allow_pickle=False, mmap_mode="r")
+    except (OSError, ValueError) as exc:
+        raise ScenarioError(str(path), "", f"cannot read .npy: {exc}") from None
+    _check_shape(array.shape, str(path))
+    if array.dtype.kind not in "biuf":
+        raise ScenarioError(str(path), "", "an occupancy array must hold booleans or numbers",
+                            str(array.dtype))
+    return np.asarray(array != 0)
+
+
+def _read_png(path: Path) -> np.ndarray:
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            _check_shape((image.height, image.width), str(path))
+            gray = np.asarray(image.convert("L"))
+    except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
+        raise ScenarioError(str(path), "", f"cannot read PNG: {exc}") from None
+    return gray < 128
+
+
+@functools.lru_cache(maxsize=16)
+def _load_cached(path: str, fmt: str, _mtime: float) -> np.ndarray:
+    readers = {"movingai": read_movingai_map, "npy": _read_npy, "png": _read_png}
+    blocked = readers[fmt](Path(path))
+    blocked.setflags(write=False)
+    return blocked
+
+
+def load_occupancy(path: str | Path, fmt: str, source: str = "") -> np.ndarray:
+    """Load an occupancy grid as a read-only ``blocked[row, col]`` array (cached by mtime)."""
+    path = Path(path)
+    try:
+        mtime = path.stat().st_mtime
+    except OSError:
+        raise ScenarioError(source or str(path), "occupancy.file", "file not found",
+                            str(path)) from None
+    return _load_cached(str(path), fmt, mtime)
+
+
+@dataclass(frozen=True)
+class MovingAIQuery:
+    """One line of a Moving AI ``.scen`` file: a start, a goal and the optimal octile length."""
+
+    bucket: int
+    map_name: str
+    width: int
+    height: int
+    start: tuple[int, int]
+    goal: tuple[int, int]
+    optimal_length: float
+    printed_decimals: int
+
+    @property
+    def tolerance(self) -> float:
+        """How far a length may differ from ``optimal_length``: 1e-6 relative, or half a unit
+        of the last printed digit where the file prints fewer digits than that."""
+        return max(1e-6 * self.optimal_length, 0.5 * 10.0 ** -self.printed_decimals)
+
+    def points(self, cell_size: float = 1.0) -> tuple[tuple[float, float], tuple[float, float]]:
+        """Start and goal as map points: cell centres ((x + 0.5) s, (y + 0.5) s)."""
+        return (((self.start[0] + 0.5) * cell_size, (self.start[1] + 0.5) * cell_size),
+                ((self.goal[0] + 0.5) * cell_size, (self.goal[1] + 0.5) * cell_size))
+
+
+def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
+    """Parse a Moving AI ``.scen`` file (version 1); coordinates are (col, row) cells."""
+    source = str(path)
+    queries = []
+    for number, line in enumerate(read_text(Path(path), "scenario list").splitlines(), 1):
+        parts = line.split()
+        if not parts or parts[0].lower() == "version":
+            continue
+        if len(parts) != 9:
+            raise ScenarioError(f"{source}:{number}", "", "expected 9 tab-separated fields",
+                                line)
+        decimals = len(parts[8].partition(".")[2])
+        queries.append(MovingAIQuery(int(parts[0]), parts[1], int(parts[2]), int(parts[3]),
+                                     (int(parts[4]), int(parts[5])),
+                                     (int(parts[6]), int(parts[7])), float(parts[8]), decimals))
+    return queries

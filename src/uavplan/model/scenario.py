@@ -1,0 +1,760 @@
+"""The scenario: what the UAV must fly through (MODEL.md §1, INTERFACE.md "Scenario file").
+
+A scenario is a frozen, strictly validated value read from YAML, JSON or TOML. Every problem
+with a file is raised as :class:`ScenarioError`, whose text is one line
+``FILE: field.path: problem (got VALUE)``; syntax errors name ``line:column``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import re
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from uavplan.errors import ScenarioError, short_repr
+from uavplan.model.files import read_text
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "UAV",
+    "Altitude",
+    "GeoOrigin",
+    "GridSpec",
+    "MapBounds",
+    "MobileThreat",
+    "NoFlyZone",
+    "Occupancy",
+    "Scenario",
+    "ScenarioError",
+    "StaticThreat",
+    "Terrain",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_json_schema",
+]
+
+SCHEMA_VERSION = 1
+
+#: Largest scenario document read (bytes): anything bigger is refused before it is parsed.
+MAX_SCENARIO_BYTES = 8 * 2**20
+#: Deepest nesting of lists and mappings in a document (a scenario needs 5 levels).
+MAX_DEPTH = 32
+#: Most values (scalars, lists, mappings) in a document, a YAML alias counted at every use: a
+#: "billion laughs" document is refused while its aliases are composed, before it grows.
+MAX_VALUES = 250_000
+#: Most static and mobile threats, and trajectory points per mobile threat, in one scenario.
+MAX_STATIC_THREATS = 10_000
+MAX_MOBILE_THREATS = 1_000
+MAX_TRAJECTORY_POINTS = 10_000
+#: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
+#: timestamp check needs (MODEL.md §4).
+MAX_START_TIME = 1e9
+#: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
+#: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
+MAX_MAGNITUDE = 1e12
+#: Slowest UAV (m/s): a path's flight time L / v stays finite.
+MIN_SPEED = 1e-6
+#: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
+#: goal this close to the start is refused.
+POINT_TOLERANCE = 1e-6
+
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
+                                le=MAX_MAGNITUDE)]
+Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_MAGNITUDE)]
+NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
+Point = tuple[Finite, Finite]
+TrajectoryPoint = tuple[Finite, Finite, Finite]
+#: A point or vector [x, y], or [x, y, z] in a scenario with an ``altitude`` block.
+Position = Annotated[tuple[Finite, ...], Field(min_length=2, max_length=3)]
+#: A trajectory point [t, x, y], or [t, x, y, z] in a scenario with an ``altitude`` block.
+TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
+#: A climb or descent angle limit (degrees above or below the horizontal; 90 = none).
+Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class MapBounds(_Strict):
+    """The rectangle a path may not leave, in the original frame xoy."""
+
+    xmin: Finite
+    xmax: Finite
+    ymin: Finite
+    ymax: Finite
+
+    @model_validator(mode="after")
+    def _ordered(self) -> MapBounds:
+        if not self.xmin < self.xmax:
+            raise ValueError(f"xmin must be below xmax (got xmin={self.xmin}, xmax={self.xmax})")
+        if not self.ymin < self.ymax:
+            raise ValueError(f"ymin must be below ymax (got ymin={self.ymin}, ymax={self.ymax})")
+        return self
+
+    def contains(self, point: Point | np.ndarray, tol: float = 1e-9) -> bool:
+        """True when ``point`` lies in the closed rectangle (with a small tolerance)."""
+        x, y = float(point[0]), float(point[1])
+        return (self.xmin - tol <= x <= self.xmax + tol
+                and self.ymin - tol <= y <= self.ymax + tol)
+
+
+class UAV(_Strict):
+    """Constant ground speed and the safety margin added to every threat radius."""
+
+    speed: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
+                                  le=MAX_MAGNITUDE)] = 1.0
+    radius: NonNegative = 0.0
+
+
+class GridSpec(_Strict):
+    """Planning lattice: cell size h and frame (``aligned`` is the paper's eq. 1)."""
+
+    resolution: Positive = 0.5
+    frame: Literal["aligned", "map"] = "aligned"
+
+
+class Costs(_Strict):
+    """Weights of the cost terms: w_F of eq. 10."""
+
+    fuel_weight: NonNegative = 1.0
+
+
+class GeoOrigin(_Strict):
+    """Where map point (0, 0) lies on Earth (WGS-84); map x points east, y north."""
+
+    lat: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-90, le=90)]
+    lon: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-180, le=180)]
+    alt: Finite = 0.0
+
+
+class StaticThreat(_Strict):
+    """A no-fly circle of radius r with an APF repulsion range R_s beyond its rim (eq. 20).
+
+    In a scenario with an ``altitude`` block it is a volume: a vertical cylinder from
+    ``z_min`` to ``z_max`` (each unbounded when not given: without either it is an infinite
+    column, the 2-D meaning), or with ``shape: dome`` a hemisphere of radius r centred at
+    (x, y, z_min), a radar dome (``z_min`` required, no ``z_max``). ``shape`` not given is a
+    cylinder.
+    """
+
+    center: Point
+    radius: Positive
+    influence: NonNegative = 0.0
+    z_min: Finite | None = None
+    z_max: Finite | None = None
+    shape: Literal["cylinder", "dome"] | None = None
+
+    @model_validator(mode="after")
+    def _vertical_extent(self) -> StaticThreat:
+        if self.shape == "dome":
+            if self.z_min is None:
+                raise ValueError("a dome needs z_min, the height of its centre")
+            if self.z_max is not None:
+                raise ValueError("a dome ends r above z_min: give no z_max")
+        elif (self.z_min is not None and self.z_max is not None
+              and not self.z_min < self.z_max):
+            raise ValueError(f"z_min must be below z_max (got z_min={self.z_min}, "
+                             f"z_max={self.z_max})")
+        return self
+
+    @property
+    def is_volume(self) -> bool:
+        """True when the threat has a vertical extent (it is not an infinite column)."""
+        return self.z_min is not None or self.z_max is not None or self.shape is not None
+
+
+class MobileThreat(_Strict):
+    """A moving threat: cost inside ``radius`` (eq. 9), hard inside ``core_radius``.
+
+    Motion is either constant velocity from ``center`` at t = 0, or a piecewise-linear
+    ``trajectory`` of ``[t, x, y]`` points (held at its ends). With an ``altitude`` block the
+    centre may be [x, y, z], the velocity [vx, vy, vz] and the points [t, x, y, z]: the
+    threat is then a sphere; a threat without z is a vertical column (horizontal distance
+    only), exactly its 2-D meaning.
+    """
+
+    center: Position | None = None
+    velocity: Position | None = None
+    trajectory: Annotated[list[TimedPosition],
+                          Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
+    radius: Positive
+    core_radius: NonNegative = 0.0
+    weight: NonNegative = 1.0
+    radius_rate: Finite = 0.0
+
+    @field_validator("trajectory")
+    @classmethod
+    def _increasing_times(cls, value: list[TimedPosition] | None) -> list[TimedPosition] | None:
+        if value is None:
+            return value
+        if len(value) < 1:
+            raise ValueError("a trajectory needs at least one [t, x, y] point")
+        if len({len(p) for p in value}) > 1:
+            raise ValueError("trajectory points must all be [t, x, y] or all [t, x, y, z]")
+        times = [p[0] for p in value]
+        for a, b in itertools.pairwise(times):
+            if not b > a:
+                raise ValueError(f"trajectory times must increase strictly (got {a} then {b})")
+        return value
+
+    @model_validator(mode="after")
+    def _one_motion(self) -> MobileThreat:
+        if self.trajectory is not None and (self.center is not None or self.velocity is not None):
+            raise ValueError("give either center (with velocity) or trajectory, not both")
+        if self.trajectory is None and self.center is None:
+            raise ValueError("give center (with velocity) or trajectory")
+        if (self.velocity is not None and len(self.velocity) == 3 and self.center is not None
+                and len(self.center) == 2):
+            raise ValueError("velocity has a vz but center has no z: a threat without z is a "
+                             "vertical column")
+        return self
+
+    @property
+    def has_z(self) -> bool:
+        """True for a threat with a height (a sphere), False for a vertical column."""
+        if self.trajectory is not None:
+            return len(self.trajectory[0]) == 4
+        return self.center is not None and len(self.center) == 3
+
+    def position_at_zero(self) -> tuple[float, ...]:
+        """Where the threat is at t = 0 ([x, y], or [x, y, z] for a threat with a height)."""
+        if self.center is not None:
+            return self.center
+        traj = np.asarray(self.trajectory, dtype=float)
+        return tuple(float(np.interp(0.0, traj[:, 0], traj[:, i]))
+                     for i in range(1, traj.shape[1]))
+
+
+class NoFlyZone(_Strict):
+    """A static no-fly polygon in map metres (with optional holes), inflated by uav.radius
+    like every static obstacle. In a file, ``{file: zones.geojson}`` (or ``.kml``) stands for
+    every polygon of that file, in lon/lat; it is expanded when the scenario is loaded."""
+
+    polygon: list[Point] = Field(min_length=3)
+    holes: list[Annotated[list[Point], Field(min_length=3)]] = []
+
+    @model_validator(mode="after")
+    def _simple(self) -> NoFlyZone:
+        import shapely
+
+        shape = shapely.Polygon(self.polygon, self.holes)
+        if not shape.is_valid or shape.area <= 0:
+            raise ValueError(f"must be a simple polygon with positive area "
+                             f"({shapely.is_valid_reason(shape)})")
+        return self
+
+
+class Occupancy(_Strict):
+    """Static obstacles from an occupancy grid file (Moving AI ``.map``, ``.npy`` or PNG)."""
+
+    file: str
+    format: Literal["movingai", "npy", "png"]
+    cell_size: Positive = 1.0
+
+
+class Altitude(_Strict):
+    """The flight altitude band and the vertical moves (the 3-D model, docs/model.md "3-D").
+
+    ``min`` and ``max`` bound z (m); ``resolution`` is the lattice's vertical spacing dz;
+    a move may climb at most ``max_climb_angle`` and descend at most ``max_descent_angle``
+    degrees from the horizontal (90, the default, is no limit: a multirotor climbs
+    vertically; a fixed wing wants 10–20); each metre climbed costs ``climb_weight`` metres'
+    worth of fuel on top of eq. 10 (0, the default, is eq. 10 on the 3-D length).
+    """
+
+    min: Finite
+    max: Finite
+    resolution: Positive
+    max_climb_angle: Angle = 90.0
+    max_descent_angle: Angle = 90.0
+    climb_weight: NonNegative = 0.0
+
+    @model_validator(mode="after")
+    def _band(self) -> Altitude:
+        if not self.min < self.max:
+            raise ValueError(f"min must be below max (got min={self.min}, max={self.max})")
+        if self.resolution > self.max - self.min:
+            raise ValueError(f"resolution {self.resolution} is larger than the band "
+                             f"{self.max - self.min}")
+        return self
+
+
+class Terrain(_Strict):
+    """Ground heights: a ``.npy`` heightmap (``heights[row, col]``, row 0 at the south) whose
+    cell (0, 0) has its corner at ``origin`` and side ``cell_size``, or a GeoTIFF (with the
+    ``geo`` extra: rasterio), whose pixel size is its geotransform's and whose lower-left
+    corner is put at ``origin``. Each value is the height at its cell's centre, interpolated
+    bilinearly between centres. A path must stay ``clearance`` metres above the ground.
+    """
+
+    file: str
+    cell_size: Positive | None = None
+    origin: Point = (0.0, 0.0)
+    clearance: NonNegative = 0.0
+
+
+class _AtFieldError(ValueError):
+    """A scenario-level problem located at a field path (reported by :func:`first_error`)."""
+
+    def __init__(self, field: str, problem: str, value: Any = None) -> None:
+        super().__init__(problem)
+        self.field = field
+        self.problem = problem
+        self.value = value
+
+
+def _check_z_use(scenario: Scenario) -> None:
+    """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
+    whose z is outside the band."""
+    band = scenario.altitude
+    if band is None:
+        no_band = "a z needs the scenario's altitude block"
+        for field in ("start", "goal"):
+            if len(getattr(scenario, field)) != 2:
+                raise _AtFieldError(field, f"must be [x, y]; {no_band}",
+                                    list(getattr(scenario, field)))
+        if scenario.terrain is not None:
+            raise _AtFieldError("terrain", "needs the scenario's altitude block")
+        for i, threat in enumerate(scenario.static_threats):
+            for name in ("z_min", "z_max", "shape"):
+                if getattr(threat, name) is not None:
+                    raise _AtFieldError(f"static_threats[{i}].{name}", no_band,
+                                        getattr(threat, name))
+        for i, threat in enumerate(scenario.mobile_threats):
+            for name in ("center", "velocity"):
+                value = getattr(threat, name)
+                if value is not None and len(value) != 2:
+                    raise _AtFieldError(f"mobile_threats[{i}].{name}",
+                                   f"must be [x, y]; {no_band}", list(value))
+            if threat.trajectory is not None and len(threat.trajectory[0]) != 3:
+                raise _AtFieldError(f"mobile_threats[{i}].trajectory",
+                               f"must be [t, x, y] points; {no_band}")
+        return
+    for field in ("start", "goal"):
+        point = getattr(scenario, field)
+        if len(point) == 3 and not band.min <= point[2] <= band.max:
+            raise _AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
+                           f"{band.max:g}]", list(point))
+
+
+class Scenario(_Strict):
+    """One planning problem (MODEL.md §1). Frozen: planners never change it.
+
+    ``start_time`` is the time at which the UAV is at ``start`` (0 unless replanning in flight);
+    the threats are where their motion puts them then.
+    """
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    name: str = Field(min_length=1)
+    map: MapBounds | None = None
+    start: Position
+    goal: Position
+    start_time: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0,
+                                       le=MAX_START_TIME)] = 0.0
+    uav: UAV = UAV()
+    grid: GridSpec = GridSpec()
+    time_model: Literal["distance", "step"] = "distance"
+    costs: Costs = Costs()
+    geo_origin: GeoOrigin | None = None
+    static_threats: Annotated[list[StaticThreat], Field(max_length=MAX_STATIC_THREATS)] = []
+    mobile_threats: Annotated[list[MobileThreat], Field(max_length=MAX_MOBILE_THREATS)] = []
+    no_fly_zones: Annotated[list[NoFlyZone], Field(max_length=MAX_STATIC_THREATS)] = []
+    occupancy: Occupancy | None = None
+    description: str = ""
+    altitude: Altitude | None = None
+    terrain: Terrain | None = None
+
+    @model_validator(mode="after")
+    def _map_given(self) -> Scenario:
+        if self.map is None and self.occupancy is None:
+            raise ValueError("give map bounds or an occupancy grid")
+        _check_z_use(self)
+        if self.altitude is not None:
+            # a start or goal given as [x, y] flies at the bottom of the band
+            for field in ("start", "goal"):
+                point = getattr(self, field)
+                if len(point) == 2:
+                    object.__setattr__(self, field, (*point, self.altitude.min))
+            if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
+                raise _AtFieldError("goal", "is the start: there is no path to plan",
+                               list(self.goal))
+        return self
+
+    @field_validator("goal")
+    @classmethod
+    def _goal_not_start(cls, goal: tuple[float, ...], info: ValidationInfo
+                        ) -> tuple[float, ...]:
+        start = info.data.get("start")
+        if (start is not None and len(start) == len(goal) == 2
+                and math.dist(start, goal) <= POINT_TOLERANCE):
+            raise ValueError("is the start: there is no path to plan")
+        return goal
+
+    @property
+    def is_3d(self) -> bool:
+        """True for a scenario with an ``altitude`` block: start and goal are [x, y, z]."""
+        return self.altitude is not None
+
+    @property
+    def climb_weight(self) -> float:
+        """Metres of fuel each metre climbed costs on top of its length (0 in 2-D)."""
+        return self.altitude.climb_weight if self.altitude is not None else 0.0
+
+    @property
+    def start_xy(self) -> tuple[float, float]:
+        """The start's horizontal position."""
+        return (self.start[0], self.start[1])
+
+    @property
+    def goal_xy(self) -> tuple[float, float]:
+        """The goal's horizontal position."""
+        return (self.goal[0], self.goal[1])
+
+    @property
+    def bounds(self) -> MapBounds:
+        """The map rectangle (from ``map``, or from the occupancy grid's extent)."""
+        if self.map is None:
+            raise ScenarioError(self.name, "map", "an occupancy scenario's extent is set when "
+                                "it is loaded with load_scenario() or scenario_from_dict()")
+        return self.map
+
+
+def _check_points_in_map(scenario: Scenario, source: str) -> None:
+    bounds = scenario.bounds
+    for field in ("start", "goal"):
+        point = getattr(scenario, field)
+        if not bounds.contains(point, tol=0.0):
+            raise ScenarioError(source, field, "point lies outside the map", list(point))
+    if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
+        raise ScenarioError(source, "grid.resolution", "is larger than the map",
+                            scenario.grid.resolution)
+
+
+def _loc_text(loc: tuple[Any, ...]) -> str:
+    text = ""
+    for part in loc:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        elif part in {"tuple[float, float]", "list[tuple[float, float, float]]"} or (
+            isinstance(part, str) and part.startswith(("function-", "tagged-union"))
+        ):
+            continue
+        else:
+            text += ("." if text else "") + str(part)
+    return text
+
+
+def first_error(exc: ValidationError, source: str) -> ScenarioError:
+    """The first problem of a pydantic ValidationError as a one-line ScenarioError."""
+    errors = exc.errors(include_url=False)
+    error = errors[0]
+    loc = tuple(error["loc"])
+    located = error.get("ctx", {}).get("error")
+    if isinstance(located, _AtFieldError):
+        prefix = _loc_text(loc)
+        field = f"{prefix}.{located.field}" if prefix else located.field
+        problem = located.problem + (f" [+{len(errors) - 1} more]" if len(errors) > 1 else "")
+        return ScenarioError(source, field, problem, located.value)
+    problem = error["msg"].removeprefix("Value error, ")
+    if error["type"] == "extra_forbidden":
+        problem = "unknown field"
+    wrong_length = (error["type"] in {"too_long", "too_short"}
+                    and error.get("ctx", {}).get("field_type") == "Tuple")
+    if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
+        if error["type"] == "missing":
+            loc = loc[:-1]
+        problem = ("must be [t, x, y] (or [t, x, y, z] with an altitude block)"
+                   if "trajectory" in loc
+                   else "must be [x, y] (or [x, y, z] with an altitude block)")
+    if error["type"] == "too_long" and not wrong_length:
+        problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
+    if len(errors) > 1:
+        problem += f" [+{len(errors) - 1} more]"
+    value = error.get("input")
+    if isinstance(value, dict):
+        value = None
+    if "(got " in problem:
+        value = None
+    return ScenarioError(source, _loc_text(loc), problem, value)
+
+
+def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None
+                       ) -> Scenario:
+    """Validate a parsed document into a :class:`Scenario`.
+
+    ``base_dir`` resolves a relative ``occupancy.file`` and the zone and track files of
+    geographic input (:mod:`uavplan.model.geoinput`, which also turns ``{lat, lon}`` points into map
+    metres); when an occupancy grid is given and ``map`` is not, the map is the grid's extent.
+    """
+    if not isinstance(data, dict):
+        raise ScenarioError(source, "", "the document must be a mapping of scenario fields",
+                            type(data).__name__)
+    from uavplan.model.geoinput import localize
+
+    try:
+        scenario = Scenario.model_validate(localize(data, source, base_dir))
+    except ValidationError as exc:
+        raise first_error(exc, source) from None
+    if scenario.occupancy is not None:
+        from uavplan.model.occupancy import load_occupancy
+
+        occ_path = Path(scenario.occupancy.file)
+        if not occ_path.is_absolute() and base_dir is not None:
+            occ_path = base_dir / occ_path
+        blocked = load_occupancy(occ_path, scenario.occupancy.format, source)
+        if scenario.map is None:
+            size = scenario.occupancy.cell_size
+            extent = MapBounds(xmin=0.0, xmax=blocked.shape[1] * size,
+                               ymin=0.0, ymax=blocked.shape[0] * size)
+            scenario = scenario.model_copy(update={"map": extent})
+        scenario = scenario.model_copy(
+            update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
+    if scenario.terrain is not None:
+        scenario = _resolve_terrain(scenario, source, base_dir)
+    _check_points_in_map(scenario, source)
+    return scenario
+
+
+def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None) -> Scenario:
+    """The scenario with its terrain file's path resolved, once the heightmap is read and
+    found to cover the map."""
+    from uavplan.model.terrain import load_heightmap
+
+    spec = scenario.terrain
+    assert spec is not None
+    file = Path(spec.file)
+    if not file.is_absolute() and base_dir is not None:
+        file = base_dir / file
+    heightmap = load_heightmap(file, spec.cell_size, spec.origin, spec.clearance, source)
+    b = scenario.bounds
+    if not heightmap.covers(b.xmin, b.xmax, b.ymin, b.ymax):
+        raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
+                            "cells span x, y", [round(v, 6) for v in heightmap.extent])
+    return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
+
+
+class _TooLarge(yaml.YAMLError):
+    """A YAML document past MAX_DEPTH or MAX_VALUES, with where it happened."""
+
+    def __init__(self, problem: str, mark: yaml.Mark) -> None:
+        super().__init__(problem)
+        self.problem = problem
+        self.mark = mark
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A YAML SafeLoader that refuses a key repeated in one mapping, nesting deeper than
+    MAX_DEPTH, and a document that expands to more than MAX_VALUES values.
+
+    The expansion is counted while the document is composed, each alias adding the size of
+    the node it names, so an alias bomb stops at MAX_VALUES values, long before it grows.
+    """
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._expanded = 0
+        self._sizes: dict[int, int] = {}
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        mark = self.peek_event().start_mark
+        if self.check_event(yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            if id(node) not in self._sizes:
+                raise _TooLarge("an alias refers to a node that contains it", mark)
+            self._count(self._sizes[id(node)], mark)
+            return node
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _TooLarge(f"nesting deeper than {MAX_DEPTH} levels", mark)
+        self._count(1, mark)
+        node = super().compose_node(parent, index)
+        self._depth -= 1
+        children: list[yaml.Node] = []
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [child for pair in node.value for child in pair]
+        self._sizes[id(node)] = 1 + sum(self._sizes[id(child)] for child in children)
+        return node
+
+    def _count(self, values: int, mark: yaml.Mark) -> None:
+        self._expanded += values
+        if self._expanded > MAX_VALUES:
+            raise _TooLarge(f"the document expands to more than {MAX_VALUES:,} values "
+                            "(an alias counts at every use)", mark)
+
+
+def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False
+                              ) -> dict[Any, Any]:
+    loader.flatten_mapping(node)
+    mapping: dict[Any, Any] = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in mapping:
+            mark = key_node.start_mark
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {short_repr(key)}", mark)
+        mapping[key] = loader.construct_object(value_node, deep=deep)
+    return mapping
+
+
+_UniqueKeyLoader.add_constructor(
+    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+def _parse_yaml(text: str, source: str) -> Any:
+    loader = None
+    try:
+        loader = _UniqueKeyLoader(text)
+        return loader.get_single_data()
+    except _TooLarge as exc:
+        where = f"{exc.mark.line + 1}:{exc.mark.column + 1}"
+        raise ScenarioError(f"{source}:{where}", "", exc.problem) from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"{mark.line + 1}:{mark.column + 1}" if mark else "?"
+        problem = " ".join(str(exc.problem or exc).split())
+        raise ScenarioError(f"{source}:{where}", "", f"YAML syntax: {problem}") from None
+    except yaml.YAMLError as exc:
+        raise ScenarioError(source, "", f"YAML syntax: {' '.join(str(exc).split())}") from None
+    except (ValueError, TypeError) as exc:
+        raise ScenarioError(source, "", f"YAML value: {short_repr(str(exc), 120)}") from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+
+
+def _reject_duplicate_json_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    mapping: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in mapping:
+            raise ValueError(f"duplicate key {key!r}")
+        mapping[key] = value
+    return mapping
+
+
+def _reject_json_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number")
+
+
+def _parse_json(text: str, source: str) -> Any:
+    try:
+        return json.loads(text, object_pairs_hook=_reject_duplicate_json_keys,
+                          parse_constant=_reject_json_constant)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
+                            ) from None
+    except ValueError as exc:
+        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 120)}") from None
+
+
+_TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
+
+
+def _parse_toml(text: str, source: str) -> Any:
+    try:
+        return tomllib.loads(text)
+    except ValueError as exc:
+        if not isinstance(exc, tomllib.TOMLDecodeError):
+            raise ScenarioError(source, "", f"TOML value: {short_repr(str(exc), 120)}"
+                                ) from None
+        message = str(exc)
+        match = _TOML_WHERE.search(message)
+        where = ""
+        if match:
+            message = message[: match.start()]
+            if match.group(1):
+                where = f":{match.group(1)}:{match.group(2)}"
+            else:
+                lines = text.split("\n")
+                where = f":{len(lines)}:{len(lines[-1]) + 1}"
+        raise ScenarioError(f"{source}{where}", "", f"TOML syntax: {message}") from None
+
+
+def parse_document(path: Path, text: str) -> Any:
+    """Parse YAML, JSON or TOML by the file's suffix; syntax errors carry line:column.
+
+    A document over MAX_SCENARIO_BYTES, nested deeper than MAX_DEPTH or holding more than
+    MAX_VALUES values is refused with one line, at a cost bounded by those limits.
+    """
+    source = str(path)
+    suffix = path.suffix.lower()
+    parsers = {".json": _parse_json, ".toml": _parse_toml, ".yaml": _parse_yaml,
+               ".yml": _parse_yaml}
+    if suffix not in parsers:
+        raise ScenarioError(source, "", "unknown scenario format: use .yaml, .yml, .json or "
+                            ".toml", suffix or path.name)
+    if len(text) > MAX_SCENARIO_BYTES:
+        raise ScenarioError(source, "", f"the document is over the limit of "
+                            f"{MAX_SCENARIO_BYTES // 2**20} MiB", f"{len(text):,} characters")
+    try:
+        data = parsers[suffix](text, source)
+    except RecursionError:
+        raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels") from None
+    _check_document_size(data, source)
+    return data
+
+
+def _check_document_size(data: Any, source: str) -> None:
+    """Refuse a parsed document nested deeper than MAX_DEPTH or with over MAX_VALUES values
+    (shared values counted at every use); the walk stops at the first limit passed."""
+    stack = [(data, 1)]
+    values = 0
+    while stack:
+        value, depth = stack.pop()
+        values += 1
+        if values > MAX_VALUES:
+            raise ScenarioError(source, "", f"the document holds more than {MAX_VALUES:,} "
+                                "values")
+        if depth > MAX_DEPTH:
+            raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels")
+        if isinstance(value, dict):
+            values += len(value)  # the keys, as the YAML composer counts them
+            stack.extend((child, depth + 1) for child in value.values())
+        elif isinstance(value, list):
+            stack.extend((child, depth + 1) for child in value)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file (YAML, JSON or TOML by its suffix).
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario
+    >>> load_scenario(bundled_scenario("paper-set1-mixed")).name
+    'paper-set1-mixed'
+    """
+    path = Path(path)
+    data = parse_document(path, read_text(path, "scenario file", MAX_SCENARIO_BYTES))
+    return scenario_from_dict(data, str(path), base_dir=path.parent)
+
+
+def scenario_json_schema() -> dict[str, Any]:
+    """The JSON Schema of a scenario file, generated from the model."""
+    schema = Scenario.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "uavplan scenario"
+    return schema
+
+
+def finite_or_none(value: float) -> float | None:
+    """``value`` when finite, else None (JSON has no infinity)."""
+    return value if math.isfinite(value) else None

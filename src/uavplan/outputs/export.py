@@ -1,0 +1,441 @@
+"""Autopilot and GIS files from a planned path: QGroundControl ``.plan``, MAVLink ``QGC WPL
+110``, GeoJSON (RFC 7946), KML and CSV.
+
+Map x is east and y north, in metres from the scenario's ``geo_origin`` (WGS-84, via pymap3d's
+ENU conversions); waypoints fly at ``altitude`` metres above home, or, for a 3-D path, at
+their own z (metres above ``geo_origin.alt``; see :func:`uavplan.outputs.mission.waypoint_altitudes`
+for the mission frames).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path as FilePath
+from pathlib import PurePath
+from typing import Any, Literal
+
+import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
+
+from uavplan.errors import OutputError
+from uavplan.model.files import STDOUT, write_text
+from uavplan.model.geodesy import to_geodetic
+from uavplan.model.scenario import GeoOrigin, Scenario
+from uavplan.outputs.mission import (
+    DEFAULT_ALTITUDE_M,
+    MAV_AUTOPILOT,
+    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+    MAV_FRAME_GLOBAL_TERRAIN_ALT,
+    MAV_TYPE,
+    AltitudeFrame,
+    Autopilot,
+    Mission,
+    MissionItem,
+    Vehicle,
+    build_mission,
+    check_altitude,
+    check_path_dimensions,
+    home_item,
+    wpl_text,
+)
+from uavplan.result import Path
+
+__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic",
+           "write_export"]
+
+Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
+FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
+#: The format each file suffix stands for.
+SUFFIXES = {".plan": "plan", ".waypoints": "wpl", ".wpl": "wpl", ".geojson": "geojson",
+            ".kml": "kml", ".csv": "csv"}
+CIRCLE_SIDES = 64
+
+
+def _origin(scenario: Scenario, fmt: str) -> GeoOrigin:
+    if scenario.geo_origin is None:
+        raise OutputError(scenario.name, "geo_origin",
+                          f"a {fmt} export needs the scenario's geo_origin {{lat, lon, alt}}")
+    return scenario.geo_origin
+
+
+def _finite(*arrays: np.ndarray) -> None:
+    for array in arrays:
+        if not np.isfinite(np.asarray(array, dtype=float)).all():
+            raise OutputError("export", "path", "non-finite coordinates cannot be written")
+
+
+def _circle_ring(center: tuple[float, float], radius: float) -> np.ndarray:
+    """A closed counter-clockwise ring of CIRCLE_SIDES vertices around a static threat."""
+    angles = np.linspace(0.0, 2 * math.pi, CIRCLE_SIDES + 1)
+    ring = np.column_stack([center[0] + radius * np.cos(angles),
+                            center[1] + radius * np.sin(angles)])
+    ring[-1] = ring[0]
+    return ring
+
+
+def _plan_item(seq: int, item: MissionItem) -> dict[str, Any]:
+    """One QGroundControl ``SimpleItem`` (NaN parameters as ``null``, as QGC writes them)."""
+    params = [None if math.isnan(v) else v for v in (*item.params, item.lat, item.lon, item.alt)]
+    entry: dict[str, Any] = {"autoContinue": True, "command": item.command, "doJumpId": seq,
+                             "frame": item.frame, "params": params, "type": "SimpleItem"}
+    if item.frame == MAV_FRAME_GLOBAL_RELATIVE_ALT:
+        entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.alt, "AltitudeMode": 1})
+    elif item.frame == MAV_FRAME_GLOBAL_TERRAIN_ALT:  # QGC's AltitudeModeTerrainFrame
+        entry.update({"AMSLAltAboveTerrain": None, "Altitude": item.alt, "AltitudeMode": 4})
+    return entry
+
+
+def _fenced(scenario: Scenario) -> list[int]:
+    """The static threats a 2-D geofence may exclude: all of them in 2-D; in 3-D only those
+    that are columns over the whole altitude band (a fence around one the path flies over or
+    under would stop the vehicle)."""
+    band = scenario.altitude
+    if band is None:
+        return list(range(len(scenario.static_threats)))
+    pad = scenario.uav.radius
+    return [i for i, t in enumerate(scenario.static_threats)
+            if t.shape != "dome" and (t.z_min is None or t.z_min - pad <= band.min)
+            and (t.z_max is None or t.z_max + pad >= band.max)]
+
+
+def _heights(scenario: Scenario, path: Path, altitude: float | None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Latitude, longitude and AMSL height of every waypoint: ``altitude`` above the origin
+    for a 2-D path, geo_origin.alt + z for a 3-D one."""
+    origin = scenario.geo_origin
+    assert origin is not None
+    check_path_dimensions(scenario, path, altitude)
+    if path.is_3d:
+        lat, lon, _ = to_geodetic(path.waypoints[:, :2], origin)
+        return lat, lon, origin.alt + path.waypoints[:, 2]
+    return to_geodetic(path.waypoints, origin, DEFAULT_ALTITUDE_M if altitude is None
+                       else altitude)
+
+
+def _plan(scenario: Scenario, mission: Mission) -> str:
+    """A QGroundControl ``.plan`` (file format version 1, mission version 2) with the static
+    threats as exclusion geofence circles."""
+    origin = _origin(scenario, "plan")
+    circles = []
+    for i in _fenced(scenario):
+        threat = scenario.static_threats[i]
+        clat, clon, _ = to_geodetic([threat.center], origin)
+        circles.append({"circle": {"center": [float(clat[0]), float(clon[0])],
+                                   "radius": threat.radius + scenario.uav.radius},
+                        "inclusion": False, "version": 1})
+    polygons = [{"inclusion": False, "polygon": np.column_stack([lat, lon])[:-1].tolist(),
+                 "version": 1} for (lon, lat), *_ in _zone_rings(scenario, origin)]
+    plan = {
+        "fileType": "Plan",
+        "geoFence": {"circles": circles, "polygons": polygons, "version": 2},
+        "groundStation": "QGroundControl",
+        "mission": {"cruiseSpeed": mission.speed, "firmwareType": MAV_AUTOPILOT[mission.autopilot],
+                    "globalPlanAltitudeMode": 4 if mission.altitude_frame == "terrain" else 1,
+                    "hoverSpeed": mission.speed,
+                    "items": [_plan_item(seq, item)
+                              for seq, item in enumerate(mission.items, start=1)],
+                    "plannedHomePosition": list(mission.home),
+                    "vehicleType": MAV_TYPE[mission.vehicle], "version": 2},
+        "rallyPoints": {"points": [], "version": 2},
+        "version": 1,
+    }
+    return json.dumps(plan, indent=2, allow_nan=False) + "\n"
+
+
+def _unwrapped(lon: np.ndarray) -> np.ndarray:
+    """Longitudes made continuous along a line (steps of more than 180° taken the short way)."""
+    return np.degrees(np.unwrap(np.radians(lon)))
+
+
+def _wrapped(lon: np.ndarray | float) -> np.ndarray:
+    """Longitudes brought into [−180, 180)."""
+    return (np.asarray(lon, dtype=float) + 180.0) % 360.0 - 180.0
+
+
+def _world_copy(lon: float) -> int:
+    """Which 360° copy of the world an unwrapped longitude lies in (0 for [−180, 180))."""
+    return math.floor((lon + 180.0) / 360.0)
+
+
+def _split_line(lon: np.ndarray, lat: np.ndarray, height: np.ndarray) -> list[list[list[float]]]:
+    """A line's ``[lon, lat, h]`` parts, cut where it crosses the antimeridian (RFC 7946
+    §3.1.9), the crossing point interpolated and written on both sides."""
+    lon = _unwrapped(lon)
+    parts: list[list[list[float]]] = [[]]
+    for i in range(len(lon)):
+        if i and _world_copy(lon[i - 1]) != _world_copy(lon[i]):
+            edge = 360.0 * max(_world_copy(lon[i - 1]), _world_copy(lon[i])) - 180.0
+            f = (edge - lon[i - 1]) / (lon[i] - lon[i - 1])
+            cut = [float(lat[i - 1] + f * (lat[i] - lat[i - 1])),
+                   float(height[i - 1] + f * (height[i] - height[i - 1]))]
+            side = 180.0 if lon[i] > lon[i - 1] else -180.0
+            parts[-1].append([side, *cut])
+            parts.append([[-side, *cut]])
+        parts[-1].append([float(_wrapped(lon[i])), float(lat[i]), float(height[i])])
+    return parts
+
+
+def _clip_ring(ring: np.ndarray, meridian: float, west: bool) -> np.ndarray:
+    """Sutherland–Hodgman clip of a convex closed ``[lon, lat]`` ring to the part west (or
+    east) of ``meridian``."""
+    inside = ring[:, 0] <= meridian if west else ring[:, 0] >= meridian
+    out = []
+    for i in range(len(ring) - 1):
+        a, b = ring[i], ring[i + 1]
+        if inside[i]:
+            out.append(a)
+        if inside[i] != inside[i + 1]:
+            f = (meridian - a[0]) / (b[0] - a[0])
+            out.append([meridian, a[1] + f * (b[1] - a[1])])
+    if out:
+        out.append(out[0])
+    return np.asarray(out, dtype=float).reshape(-1, 2)
+
+
+def _polygon_geometry(rings: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, Any]:
+    """Closed ``(lon, lat)`` rings (the exterior first, then holes) as a Polygon, or as a
+    MultiPolygon of the two sides when the exterior crosses the antimeridian."""
+    unwrapped = [np.column_stack([_unwrapped(lon), lat]) for lon, lat in rings]
+    exterior = unwrapped[0]
+    low, high = _world_copy(exterior[:, 0].min()), _world_copy(exterior[:, 0].max())
+    if low == high:
+        for ring in unwrapped:
+            ring[:, 0] = _wrapped(ring[:, 0])
+        return {"type": "Polygon", "coordinates": [ring.tolist() for ring in unwrapped]}
+    meridian = 360.0 * high - 180.0
+    pieces = []
+    for west, side in ((True, 180.0), (False, -180.0)):
+        piece = []
+        for ring in unwrapped:
+            clipped = _clip_ring(ring, meridian, west)
+            if len(clipped) >= 4:
+                clipped[:, 0] = np.where(clipped[:, 0] == meridian, side,
+                                         _wrapped(clipped[:, 0]))
+                piece.append(clipped.tolist())
+        pieces.append(piece)
+    return {"type": "MultiPolygon", "coordinates": pieces}
+
+
+def _zone_rings(scenario: Scenario, origin: GeoOrigin) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Each no-fly zone's closed rings as ``(lon, lat)`` arrays, the exterior first and
+    counter-clockwise, holes clockwise (RFC 7946 §3.1.6)."""
+    zones = []
+    for zone in scenario.no_fly_zones:
+        shape = orient(shapely.Polygon(zone.polygon, zone.holes), sign=1.0)
+        rings = []
+        for ring in (shape.exterior, *shape.interiors):
+            lat, lon, _ = to_geodetic(np.asarray(ring.coords), origin)
+            rings.append((lon, lat))
+        zones.append(rings)
+    return zones
+
+
+def _threat_extent(scenario: Scenario, index: int) -> dict[str, Any]:
+    """A 3-D static threat's vertical extent as properties (AMSL heights; None: unbounded)."""
+    threat = scenario.static_threats[index]
+    origin = scenario.geo_origin
+    assert origin is not None
+    pad = scenario.uav.radius
+    if threat.shape == "dome":
+        return {"shape": "dome", "center_height_amsl_m": origin.alt + threat.z_min}
+    return {"shape": "cylinder",
+            "bottom_amsl_m": None if threat.z_min is None else origin.alt + threat.z_min - pad,
+            "top_amsl_m": None if threat.z_max is None else origin.alt + threat.z_max + pad}
+
+
+def _geojson(scenario: Scenario, path: Path, altitude: float | None, planner: str) -> str:
+    """RFC 7946 GeoJSON: the path (heights AMSL, ``geo_origin.alt`` + altitude, or + z in 3-D)
+    and the static threats as polygons (in 3-D with their vertical extent as properties);
+    lines and polygons that cross the antimeridian are cut there."""
+    origin = _origin(scenario, "geojson")
+    lat, lon, alt = _heights(scenario, path, altitude)
+    _finite(lat, lon, alt, path.times)
+    parts = _split_line(lon, lat, alt)
+    line = ({"type": "LineString", "coordinates": parts[0]} if len(parts) == 1
+            else {"type": "MultiLineString", "coordinates": parts})
+    properties: dict[str, Any] = {"kind": "path", "scenario": scenario.name,
+                                  "planner": planner, "times_s": path.times.tolist()}
+    if path.is_3d:
+        properties["z_m"] = path.waypoints[:, 2].tolist()
+    else:
+        properties["altitude_m"] = DEFAULT_ALTITUDE_M if altitude is None else altitude
+    properties["height_reference"] = "AMSL"
+    features: list[dict[str, Any]] = [{"type": "Feature", "geometry": line,
+                                       "properties": properties}]
+    for i, threat in enumerate(scenario.static_threats):
+        ring = _circle_ring(threat.center, threat.radius + scenario.uav.radius)
+        rlat, rlon, _ = to_geodetic(ring, origin)
+        extra = _threat_extent(scenario, i) if scenario.is_3d else {}
+        features.append({
+            "type": "Feature", "geometry": _polygon_geometry([(rlon, rlat)]),
+            "properties": {"kind": "static_threat", "index": i,
+                           "radius_m": threat.radius + scenario.uav.radius, **extra},
+        })
+    for i, rings in enumerate(_zone_rings(scenario, origin)):
+        features.append({"type": "Feature", "geometry": _polygon_geometry(rings),
+                         "properties": {"kind": "no_fly_zone", "index": i}})
+    return json.dumps({"type": "FeatureCollection", "features": features}, indent=1,
+                      allow_nan=False) + "\n"
+
+
+def _kml(scenario: Scenario, path: Path, altitude: float | None, planner: str) -> str:
+    origin = _origin(scenario, "kml")
+    lat, lon, height = _heights(scenario, path, altitude)
+    _finite(lat, lon, height)
+    kml = ET.Element("kml", xmlns="http://www.opengis.net/kml/2.2")
+    document = ET.SubElement(kml, "Document")
+    ET.SubElement(document, "name").text = f"{scenario.name} ({planner})"
+    placemark = ET.SubElement(document, "Placemark")
+    ET.SubElement(placemark, "name").text = "path"
+    line = ET.SubElement(placemark, "LineString")
+    ET.SubElement(line, "altitudeMode").text = "absolute"
+    ET.SubElement(line, "coordinates").text = " ".join(
+        f"{o:.9f},{a:.9f},{h}" for a, o, h in zip(lat, lon, height, strict=True))
+    for i, threat in enumerate(scenario.static_threats):
+        rlat, rlon, _ = to_geodetic(_circle_ring(threat.center,
+                                                 threat.radius + scenario.uav.radius), origin)
+        zone = ET.SubElement(document, "Placemark")
+        ET.SubElement(zone, "name").text = f"static threat {i}"
+        polygon = ET.SubElement(zone, "Polygon")
+        top = 0.0
+        if scenario.is_3d:  # a cylinder with a top drawn as a prism up to it (AMSL)
+            extent = _threat_extent(scenario, i)
+            if extent.get("top_amsl_m") is not None:
+                top = extent["top_amsl_m"]
+                ET.SubElement(polygon, "extrude").text = "1"
+                ET.SubElement(polygon, "altitudeMode").text = "absolute"
+        boundary = ET.SubElement(ET.SubElement(polygon, "outerBoundaryIs"), "LinearRing")
+        ET.SubElement(boundary, "coordinates").text = " ".join(
+            f"{o:.9f},{a:.9f},{top:g}" for a, o in zip(rlat, rlon, strict=True))
+    for i, rings in enumerate(_zone_rings(scenario, origin)):
+        zone = ET.SubElement(document, "Placemark")
+        ET.SubElement(zone, "name").text = f"no-fly zone {i}"
+        polygon = ET.SubElement(zone, "Polygon")
+        for j, (lon_ring, lat_ring) in enumerate(rings):
+            boundary = ET.SubElement(ET.SubElement(
+                polygon, "outerBoundaryIs" if j == 0 else "innerBoundaryIs"), "LinearRing")
+            ET.SubElement(boundary, "coordinates").text = " ".join(
+                f"{o:.9f},{a:.9f},0" for a, o in zip(lat_ring, lon_ring, strict=True))
+    ET.indent(kml)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(kml, encoding="unicode") + "\n"
+
+
+def _csv(scenario: Scenario, path: Path, altitude: float | None) -> str:
+    _finite(path.waypoints, path.times)
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    if path.is_3d:
+        check_path_dimensions(scenario, path, altitude)
+        names = ["x", "y", "z", "t"]
+        if scenario.geo_origin is None:
+            writer.writerow(names)
+            writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
+            return buffer.getvalue()
+        lat, lon, alt = _heights(scenario, path, altitude)
+        writer.writerow([*names, "lat", "lon", "alt"])
+        for (x, y, z), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
+            writer.writerow([x, y, z, t, f"{a:.9f}", f"{o:.9f}", h])
+        return buffer.getvalue()
+    altitude = DEFAULT_ALTITUDE_M if altitude is None else altitude
+    if scenario.geo_origin is None:
+        writer.writerow(["x", "y", "t"])
+        writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
+    else:
+        lat, lon, alt = to_geodetic(path.waypoints, scenario.geo_origin, altitude)
+        writer.writerow(["x", "y", "t", "lat", "lon", "alt"])
+        for (x, y), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
+            writer.writerow([x, y, t, f"{a:.9f}", f"{o:.9f}", h])
+    return buffer.getvalue()
+
+
+def export_mission(scenario: Scenario, mission: Mission, fmt: Literal["plan", "wpl"]) -> str:
+    """The text of a built mission as a QGroundControl ``.plan`` or a ``QGC WPL 110`` file."""
+    if fmt == "plan":
+        return _plan(scenario, mission)
+    return wpl_text([home_item(*mission.home), *mission.items])  # line 0 is home
+
+
+def format_of(file: str) -> str:
+    """The export format a file name's suffix stands for (:data:`SUFFIXES`).
+
+    >>> format_of("run/mission.waypoints")
+    'wpl'
+    """
+    suffix = PurePath(file).suffix.lower()
+    if suffix not in SUFFIXES:
+        raise OutputError(file, "", f"cannot tell the format from the name: give --format or "
+                                      f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
+    return SUFFIXES[suffix]
+
+
+def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float | None = None,
+                planner: str = "", *, autopilot: Autopilot = "px4",
+                vehicle: Vehicle = "multirotor", acceptance_radius: float | None = None,
+                departure_utc: str | None = None,
+                altitude_frame: AltitudeFrame = "relative") -> str:
+    """The text of ``path`` in ``fmt``; every format but csv needs ``scenario.geo_origin``.
+
+    ``plan`` and ``wpl`` are flyable missions for ``autopilot`` and ``vehicle``
+    (:func:`uavplan.outputs.mission.build_mission`); ``altitude`` (default 30) is metres above home
+    everywhere for a 2-D path. A 3-D path flies at its own z (give no ``altitude``); its
+    missions write them in ``altitude_frame``, ``relative`` (above home) or ``terrain``.
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> from uavplan.evaluation.evaluate import path_times
+    >>> from uavplan.result import Path
+    >>> scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+    >>> waypoints = np.array([scenario.start, scenario.goal])
+    >>> path = Path(waypoints, path_times(waypoints, scenario.uav.speed))
+    >>> export_path(scenario, path, "wpl").splitlines()[0]
+    'QGC WPL 110'
+    """
+    if altitude is not None:
+        altitude = check_altitude(altitude)
+    if fmt in ("plan", "wpl"):
+        mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                                altitude=altitude, acceptance_radius=acceptance_radius,
+                                departure_utc=departure_utc, altitude_frame=altitude_frame)
+        return export_mission(scenario, mission, fmt)
+    if fmt == "geojson":
+        return _geojson(scenario, path, altitude, planner)
+    if fmt == "kml":
+        return _kml(scenario, path, altitude, planner)
+    if fmt == "csv":
+        return _csv(scenario, path, altitude)
+    raise OutputError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+
+
+def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format | None = None,
+                 altitude: float | None = None, planner: str = "", *,
+                 autopilot: Autopilot = "px4", vehicle: Vehicle = "multirotor",
+                 acceptance_radius: float | None = None, departure_utc: str | None = None,
+                 altitude_frame: AltitudeFrame = "relative") -> list[FilePath]:
+    """Write ``path`` in ``fmt`` (default: from the name, :func:`format_of`) to ``output``, or
+    to standard output for ``-``; the options are :func:`export_path`'s.
+
+    A mission (plan, wpl) written to a file gets ``OUTPUT.schedule.json`` beside it: the
+    planned time of every waypoint, which the mission file itself cannot hold. Returns the
+    files written (standard output is not one).
+    """
+    fmt = fmt or format_of(str(output))
+    if fmt not in ("plan", "wpl"):
+        write_text(output, export_path(scenario, path, fmt, altitude, planner), f"{fmt} file")
+        return [] if str(output) == STDOUT else [output]
+    if altitude is not None:
+        altitude = check_altitude(altitude)
+    mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
+                            altitude=altitude, acceptance_radius=acceptance_radius,
+                            departure_utc=departure_utc, altitude_frame=altitude_frame)
+    write_text(output, export_mission(scenario, mission, fmt), f"{fmt} file")
+    if str(output) == STDOUT:
+        return []
+    schedule = output.with_name(output.name + ".schedule.json")
+    write_text(schedule, json.dumps(mission.schedule(), indent=1) + "\n", "schedule")
+    return [output, schedule]

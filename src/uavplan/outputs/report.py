@@ -1,0 +1,227 @@
+"""What the commands write and read back: a run's ``--out`` folder, a comparison's tables, a
+flight's files, the JSON and text they print, and result files (of ``plan``, ``simulate`` or
+``compare`` rows) read for ``export``, ``animate`` and ``view``. Every file error is one
+ScenarioError (reading) or OutputError (writing) naming the path.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
+from uavplan.model.files import make_folder, write_text, writing
+from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
+from uavplan.result import Path, Result, path_from_document, read_path, write_path
+
+__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
+           "read_result", "run_summary", "scenario_path", "scenario_reference", "score_path_file",
+           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+
+
+def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
+    """``document`` with its ``scenario_file`` relative to ``folder``, where it is written, so
+    the folder can move with the scenario (a bundled name stays a name)."""
+    reference = document.get("scenario_file")
+    if not reference or not FilePath(reference).is_absolute():
+        return document
+    return document | {"scenario_file": os.path.relpath(reference, folder.resolve())}
+
+
+def json_text(document: Any) -> str:
+    """``document`` as the commands print and write JSON: indented, strict (no NaN)."""
+    return json.dumps(document, indent=1, allow_nan=False) + "\n"
+
+
+def metrics_text(metrics: Metrics) -> str:
+    """The metrics as aligned ``name  value`` lines (floats to four decimals, None as -)."""
+    return "".join(f"{key:>22}  {_value_text(value)}\n"
+                   for key, value in metrics.to_dict().items())
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4f}"
+    return "-" if value is None else str(value)
+
+
+def run_summary(result: Result) -> str:
+    """What ``plan`` prints without ``--json``: planner, status and why, seed, the metrics
+    and the planning time."""
+    text = (f"{result.planner} on {result.scenario}: {result.status.value}"
+            + (f" ({result.message})" if result.message else "") + f", seed {result.seed}\n")
+    if result.metrics is not None:
+        text += metrics_text(result.metrics)
+    if result.stats.plan_time_s is not None:
+        text += f"{'plan_time_s':>22}  {result.stats.plan_time_s:.3f}\n"
+    return text
+
+
+def flight_summary(flight: Any, planner: str, seed: int) -> str:
+    """What ``simulate`` prints without ``--json``: the outcome, when it replanned, why it
+    stopped, the seed and the flown path's metrics."""
+    replans = (f" at t = {', '.join(f'{t:.1f}' for t in flight.replan_times)} s"
+               if flight.replans else "")
+    text = (f"{planner}: {flight.status} after {flight.replans} replans{replans}"
+            + (f" ({flight.message})" if flight.message else "") + f", seed {seed}\n")
+    return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
+
+
+def batch_failures(rows: list[dict[str, Any]]) -> list[str]:
+    """Each distinct reason a run of a batch (compare, reproduce) could not run, once."""
+    return list(dict.fromkeys(f"{r['planner']} on {r['scenario']}: {r['message']}"
+                              for r in rows if r["status"] == "error"))
+
+
+def _save(ax: Any, file: FilePath) -> None:
+    from uavplan.viz.plot import save_figure
+
+    with writing(file, "figure"):
+        save_figure(ax, file)
+
+
+def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: FilePath) -> None:
+    """The scenario with its threats at four moments of the flight and the UAV then."""
+    from uavplan.viz.plot import legend_beside, plot_path, plot_scenario, plot_uav_positions
+
+    moments = np.linspace(path.times[0], path.times[-1], 4).tolist()
+    ax = plot_scenario(scenario, times=moments, track_until=float(path.times[-1]))
+    plot_path(path.waypoints, ax, label=label)
+    plot_uav_positions(path.waypoints, path.times, moments, ax)
+    ax.set_title(title)
+    legend_beside(ax)
+    _save(ax, file)
+
+
+def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, Any],
+                      out: FilePath) -> None:
+    """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
+    planning run, and for a 3-D path ``profile.png``, its altitude profile."""
+    from uavplan.viz.plot import plot_threat_profile
+
+    make_folder(out)
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    if result.path is None:
+        return
+    with writing(out / "path.csv"):
+        write_path(result.path, out / "path.csv")
+    _path_figure(scenario, result.path, result.planner,
+                 f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
+                 out / "plot.png")
+    if result.path.is_3d:
+        from uavplan.viz.plot import plot_altitude_profile
+
+        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=result.planner)
+        altitude.legend(fontsize="small")
+        altitude.set_title(f"{scenario.name}: altitude along the path")
+        _save(altitude, out / "profile.png")
+    profile = plot_threat_profile(scenario, result.path.waypoints, result.path.times,
+                                  label=result.planner)
+    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
+    _save(profile, out / "threat.png")
+
+
+def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
+    """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
+    from uavplan.experiments.compare import summarize, table_csv
+
+    make_folder(out)
+    write_text(out / "table.md", comparison_table(rows))
+    write_text(out / "table.csv", table_csv(summarize(rows)))
+    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
+
+
+def comparison_table(rows: list[dict[str, Any]]) -> str:
+    """The Markdown table of a comparison's rows: mean ± std per scenario and planner, and
+    the paired tests between planners."""
+    from uavplan.experiments.compare import paired_tests, summarize, table_markdown
+
+    return table_markdown(summarize(rows), paired_tests(rows))
+
+
+def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
+                         out: FilePath) -> None:
+    """A closed-loop flight's ``flown.csv``, ``result.json`` (``document``), ``plot.png`` and
+    ``flight.gif``: the true threats, and dashed where the UAV believed them."""
+    from uavplan.viz.animate import animate
+
+    make_folder(out)
+    flown = Path(flight.waypoints, flight.times)
+    with writing(out / "flown.csv"):
+        write_path(flown, out / "flown.csv")
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    _path_figure(truth, flown, f"flown ({flight.replans} replans)",
+                 f"{truth.name}: {flight.status}", out / "plot.png")
+    animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
+            beliefs=flight.belief_tables())
+
+
+def scenario_reference(argument: str) -> str:
+    """How a result file names its scenario: a bundled name as such, a file by absolute path
+    (made relative to the folder the result is written in, see ``write_run_outputs``)."""
+    from uavplan import bundled_scenarios
+
+    if not FilePath(argument).exists() and argument in bundled_scenarios():
+        return argument
+    return str(FilePath(argument).resolve())
+
+
+def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
+    """The evaluator's metrics of the path in ``file`` (JSON or CSV); a path it cannot score
+    is a PathError naming the file."""
+    waypoints, times = read_path(file)
+    try:
+        return evaluate(scenario, waypoints, times)
+    except PathError as exc:
+        raise PathError(str(file), exc.field, exc.problem, exc.value) from None
+
+
+def scenario_path(argument: str) -> FilePath:
+    """A scenario argument: a file, or the name of a bundled scenario."""
+    from uavplan import bundled_scenario, bundled_scenarios
+
+    path = FilePath(argument)
+    if not path.exists() and argument in bundled_scenarios():
+        return bundled_scenario(argument)
+    return path
+
+
+def read_result(result_file: FilePath, scenario: str | None = None
+                ) -> tuple[Scenario, Path, str]:
+    """The scenario, timed path and planner of a result file: the ``--json`` or
+    ``result.json`` of ``plan`` and ``simulate``, or one compare row. The scenario is the
+    file's ``scenario_file`` unless ``scenario`` is given; the path must be one the evaluator
+    can score (finite, times increasing)."""
+    from uavplan.evaluation.evaluate import path_times
+
+    source = str(result_file)
+    try:
+        document = json.loads(read_text(result_file, "result file"))
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
+                            f"JSON syntax: {exc.msg}") from None
+    if not isinstance(document, dict):
+        raise ScenarioError(source, "", "a result file is a JSON object")
+    reference = scenario or document.get("scenario_file")
+    if not reference:
+        raise ScenarioError(source, "scenario_file",
+                            "not in the file: give the scenario with --scenario")
+    beside = result_file.parent / str(reference)
+    if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
+        reference = str(beside)
+    loaded = load_scenario(scenario_path(str(reference)))
+    if not isinstance(document.get("path"), dict):
+        raise ScenarioError(source, "path", "has no path to use", document.get("status"))
+    waypoints, times = path_from_document(document, source)
+    if len(waypoints) < 2:
+        raise ScenarioError(source, "path", "has no path to use", document.get("status"))
+    try:
+        evaluate(loaded, waypoints, times)
+    except PathError as exc:
+        raise PathError(source, f"path.{exc.field}", exc.problem, exc.value) from None
+    times = path_times(waypoints, loaded.uav.speed, loaded.start_time) if times is None else times
+    return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))

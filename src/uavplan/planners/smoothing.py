@@ -1,0 +1,99 @@
+"""Path smoothing that stays feasible: shortcutting, then a B-spline re-sampled to waypoints.
+
+Every step is kept only if the evaluator finds the new path feasible and neither its total cost
+nor its total heading change is higher than before, so smoothing can only help. The path is
+flown at uav.speed from its start time (times follow from length).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.interpolate import make_splprep
+
+from uavplan.evaluation.evaluate import Metrics, evaluate, path_times
+from uavplan.model.scenario import Scenario
+from uavplan.result import Path, Result
+from uavplan.world.core import World, as_world
+
+__all__ = ["smooth_path", "smooth_result"]
+
+
+def _timed(world: World, waypoints: np.ndarray, start_time: float) -> Path:
+    """``waypoints`` flown at uav.speed from ``start_time``."""
+    return Path(waypoints, path_times(waypoints, world.scenario.uav.speed, start_time))
+
+
+def _no_worse(candidate: Metrics, current: Metrics) -> bool:
+    return (candidate.feasible and candidate.total_cost <= current.total_cost + 1e-12
+            and candidate.total_turn_deg <= current.total_turn_deg + 1e-9)
+
+
+def _shortcut(world: World, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
+    """Greedy shortcutting: from each kept waypoint, jump to the farthest later one whose
+    straight join keeps the whole path feasible and no worse. A join that is not free itself
+    (:meth:`World.motion_free <uavplan.world.core.World.motion_free>`) cannot make a feasible path,
+    so only the others are scored whole."""
+    points = path.waypoints
+    start = float(path.times[0])
+    i = 0
+    while i < len(points) - 2:
+        for j in range(len(points) - 1, i + 1, -1):
+            candidate = _timed(world, np.vstack([points[: i + 1], points[j:]]), start)
+            if not world.motion_free(candidate.waypoints[i:i + 2], candidate.times[i:i + 2])[0]:
+                continue
+            scored = evaluate(world, candidate.waypoints, candidate.times)
+            if _no_worse(scored, metrics):
+                points, path, metrics = candidate.waypoints, candidate, scored
+                break
+        i += 1
+    return path, metrics
+
+
+def _spline(world: World, path: Path, metrics: Metrics, samples: int
+            ) -> tuple[Path, Metrics]:
+    """An interpolating-to-smoothing B-spline through the waypoints, re-sampled evenly by
+    arc length; the smoothest accepted one wins."""
+    points = path.waypoints
+    if len(points) < 3:
+        return path, metrics
+    start = float(path.times[0])
+    scale = float(np.ptp(points, axis=0).max()) or 1.0
+    degree = min(3, len(points) - 1)
+    for smoothing in (0.02, 0.005, 0.001, 0.0):
+        try:
+            spline, u = make_splprep(points.T, k=degree, s=smoothing * scale**2 * len(points))
+        except ValueError:
+            continue
+        curve = np.asarray(spline(np.linspace(u[0], u[-1], samples))).T
+        curve[0], curve[-1] = points[0], points[-1]
+        candidate = _timed(world, curve, start)
+        scored = evaluate(world, candidate.waypoints, candidate.times)
+        if _no_worse(scored, metrics):
+            return candidate, scored
+    return path, metrics
+
+
+def smooth_path(problem: Scenario | World, path: Path, samples: int = 60
+                ) -> tuple[Path, Metrics]:
+    """Shortcut, then spline-smooth ``path``; returns the smoothed path and its metrics. A path
+    that is infeasible to begin with is returned as it is."""
+    world = as_world(problem)
+    metrics = evaluate(world, path.waypoints, path.times)
+    if not metrics.feasible:
+        return path, metrics
+    path, metrics = _shortcut(world, path, metrics)
+    return _spline(world, path, metrics, samples)
+
+
+def smooth_result(problem: Scenario | World, result: Result) -> Result:
+    """``result`` with its path smoothed and re-scored (a planner-independent option)."""
+    if result.path is None or result.metrics is None or not result.metrics.feasible:
+        return result
+    path, metrics = smooth_path(problem, result.path)
+    extras = {**result.stats.extras, "smoothed": True,
+              "unsmoothed_total_cost": result.metrics.total_cost,
+              "unsmoothed_total_turn_deg": result.metrics.total_turn_deg}
+    return replace(result, path=path, metrics=metrics, stats=replace(result.stats,
+                                                                     extras=extras))

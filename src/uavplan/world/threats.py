@@ -1,0 +1,298 @@
+"""Mobile-threat motion (MODEL.md §4) as flat arrays and compiled scalar functions.
+
+Every mobile threat is stored as a list of knots ``(t, x, y)`` with a velocity before the first
+knot and after the last one. A constant-velocity threat (the paper's §3.1 model) is one knot at
+t = 0 with its velocity on both sides; a ``trajectory`` is its knots with zero velocity outside
+them (held at its ends). Between knots motion is linear, so the minimum distance between the UAV
+flying a straight move and a threat has a closed form on each piece.
+
+The ``@njit`` functions take a :class:`ThreatTable`'s arrays so that the planners' kernels call
+exactly the code the evaluator uses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from uavplan.jit import step_kernel
+from uavplan.model.scenario import MobileThreat, Scenario
+
+__all__ = [
+    "P_CORE",
+    "P_HAS_Z",
+    "P_RADIUS",
+    "P_RATE",
+    "P_WEIGHT",
+    "ThreatTable",
+    "farther_than",
+    "first_core_entered",
+    "height_offset",
+    "mobile_clearance",
+    "norm3",
+    "origin_segment_distance",
+    "segment_min_distance",
+    "threat_position",
+    "threat_radius",
+    "threat_speeds",
+]
+
+(P_RADIUS, P_RATE, P_CORE, P_WEIGHT, P_VBX, P_VBY, P_VAX, P_VAY, P_VBZ, P_VAZ,
+ P_HAS_Z) = range(11)
+
+
+@dataclass(frozen=True)
+class ThreatTable:
+    """Mobile threats as arrays for compiled code.
+
+    Attributes
+    ----------
+    knot_start : (n + 1,) int64 — threat k's knots are rows ``knot_start[k]:knot_start[k+1]``
+    knots : (K, 4) float64 — ``t, x, y, z`` per knot, times increasing within a threat
+    params : (n, 11) float64 — radius, radius_rate, core_radius, weight, velocity before the
+        first knot (x, y), velocity after the last knot (x, y), the vertical velocities
+        before and after, and 1 for a threat with a height (a sphere: distances in 3-D) or 0
+        for a vertical column (z 0, distances horizontal: the 2-D meaning)
+    """
+
+    knot_start: np.ndarray
+    knots: np.ndarray
+    params: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of mobile threats."""
+        return len(self.params)
+
+    @classmethod
+    def from_threats(cls, threats: list[MobileThreat]) -> ThreatTable:
+        """Flatten scenario threats into arrays."""
+        starts = [0]
+        knots: list[list[float]] = []
+        params = []
+        for threat in threats:
+            if threat.trajectory is not None:
+                knots.extend([[*p, 0.0][:4] for p in threat.trajectory])
+                before = after = (0.0, 0.0, 0.0)
+            else:
+                assert threat.center is not None
+                knots.append([0.0, *threat.center, 0.0][:4])
+                before = after = (*(threat.velocity or (0.0, 0.0)), 0.0)[:3]
+            starts.append(len(knots))
+            params.append([threat.radius, threat.radius_rate, threat.core_radius, threat.weight,
+                           before[0], before[1], after[0], after[1], before[2], after[2],
+                           float(threat.has_z)])
+        return cls(np.asarray(starts, dtype=np.int64),
+                   np.asarray(knots, dtype=np.float64).reshape(-1, 4),
+                   np.asarray(params, dtype=np.float64).reshape(-1, 11))
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> ThreatTable:
+        """The scenario's mobile threats as arrays."""
+        return cls.from_threats(scenario.mobile_threats)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The three arrays in the order the compiled functions take them."""
+        return self.knot_start, self.knots, self.params
+
+    def positions(self, t: float | np.ndarray) -> np.ndarray:
+        """Horizontal positions of every threat at time(s) ``t``: shape ``t.shape + (n, 2)``."""
+        return self.positions_3d(t)[..., :2]
+
+    def positions_3d(self, t: float | np.ndarray) -> np.ndarray:
+        """Positions (x, y, z) of every threat at time(s) ``t``, z 0 for a column: shape
+        ``t.shape + (n, 3)``."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        out = _positions_many(times.ravel(), *self.arrays())
+        return out.reshape((*np.shape(t), self.count, 3))
+
+    def offsets_from(self, t: float, point: np.ndarray | tuple[float, ...]) -> np.ndarray:
+        """(n, 3): each threat's position at ``t`` less ``point`` ([x, y] or [x, y, z]), with
+        no vertical part for a column: the vector whose norm is the distance to the threat."""
+        offsets = self.positions_3d(t) - np.append(np.asarray(point, dtype=float), 0.0)[:3]
+        offsets[:, 2] *= self.has_height
+        return offsets
+
+    @property
+    def has_height(self) -> np.ndarray:
+        """(n,) bool: the threats with a height (spheres), the others being columns."""
+        return self.params[:, P_HAS_Z] > 0.0
+
+    def radii(self, t: float | np.ndarray) -> np.ndarray:
+        """Influence radii R_k(t) = max(0, R_k + radius_rate · t): shape ``t.shape + (n,)``."""
+        times = np.asarray(t, dtype=float)[..., None]
+        return np.maximum(0.0, self.params[:, P_RADIUS] + self.params[:, P_RATE] * times)
+
+
+@step_kernel(inline="always")
+def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> tuple[float, float, float]:
+    """Position (x, y, z) of threat ``k`` at time ``t`` (linear between knots, extrapolated
+    outside; z 0 for a column)."""
+    first = knot_start[k]
+    last = knot_start[k + 1] - 1
+    if t <= knots[first, 0]:
+        dt = t - knots[first, 0]
+        return (knots[first, 1] + params[k, P_VBX] * dt, knots[first, 2] + params[k, P_VBY] * dt,
+                knots[first, 3] + params[k, P_VBZ] * dt)
+    if t >= knots[last, 0]:
+        dt = t - knots[last, 0]
+        return (knots[last, 1] + params[k, P_VAX] * dt, knots[last, 2] + params[k, P_VAY] * dt,
+                knots[last, 3] + params[k, P_VAZ] * dt)
+    i = first
+    while knots[i + 1, 0] < t:
+        i += 1
+    w = (t - knots[i, 0]) / (knots[i + 1, 0] - knots[i, 0])
+    return (knots[i, 1] + w * (knots[i + 1, 1] - knots[i, 1]),
+            knots[i, 2] + w * (knots[i + 1, 2] - knots[i, 2]),
+            knots[i, 3] + w * (knots[i + 1, 3] - knots[i, 3]))
+
+
+@step_kernel(inline="always")
+def height_offset(k: int, z: float, threat_z: float, params: np.ndarray) -> float:
+    """z − z_k for a threat with a height, 0 for a column (distances to it are horizontal)."""
+    return (z - threat_z) * params[k, P_HAS_Z]
+
+
+@step_kernel(inline="always")
+def norm3(x: float, y: float, z: float) -> float:
+    """|(x, y, z)|, exactly ``math.hypot(x, y)`` when z is 0 (so 2-D numbers stay bit for
+    bit what they were)."""
+    horizontal = math.hypot(x, y)
+    return horizontal if z == 0.0 else math.hypot(horizontal, z)
+
+
+def threat_speeds(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
+                  ) -> np.ndarray:
+    """An upper bound on each threat's speed (3-D for one with a height; a column's vertical
+    speed is 0): its velocities outside its knots and the speed of every piece between knots
+    (knot times increase strictly)."""
+    speeds = np.maximum(np.hypot(np.hypot(params[:, P_VBX], params[:, P_VBY]), params[:, P_VBZ]),
+                        np.hypot(np.hypot(params[:, P_VAX], params[:, P_VAY]), params[:, P_VAZ]))
+    for k in range(len(params)):
+        steps = np.diff(knots[knot_start[k]:knot_start[k + 1]], axis=0)
+        if len(steps):
+            speeds[k] = max(speeds[k], float((np.hypot(np.hypot(steps[:, 1], steps[:, 2]),
+                                                       steps[:, 3]) / steps[:, 0]).max()))
+    return speeds
+
+
+@step_kernel(inline="always")
+def threat_radius(k: int, t: float, params: np.ndarray) -> float:
+    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4)."""
+    return max(0.0, params[k, P_RADIUS] + params[k, P_RATE] * t)
+
+
+#: Relative slack of :func:`farther_than`, far above the rounding of either side.
+_FARTHER_SLACK = 1e-12
+
+
+@step_kernel(inline="always")
+def farther_than(dx: float, dy: float, dz: float, reach: float) -> bool:
+    """True only if ``norm3(dx, dy, dz) > reach`` for certain, by squares and without the
+    square root (libm's hypot costs five square roots): a filter that never drops a point
+    the exact distance would keep, so that distance is computed only for what passes it."""
+    return reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach * (1.0 + _FARTHER_SLACK)
+
+
+@step_kernel
+def origin_segment_distance(ax: float, ay: float, az: float, bx: float, by: float,
+                            bz: float) -> float:
+    """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
+    dx, dy, dz = bx - ax, by - ay, bz - az
+    dd = dx * dx + dy * dy + dz * dz
+    u = 0.0
+    if dd > 0.0:
+        u = min(max(-(ax * dx + ay * dy + az * dz) / dd, 0.0), 1.0)
+    return norm3(ax + u * dx, ay + u * dy, az + u * dz)
+
+
+@step_kernel
+def segment_min_distance(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                         z1: float, t1: float, k: int, knot_start: np.ndarray,
+                         knots: np.ndarray, params: np.ndarray) -> float:
+    """Minimum distance between the UAV flying (x0, y0, z0, t0) → (x1, y1, z1, t1) and threat
+    ``k`` (horizontal for a column).
+
+    The time window is split at the threat's knots; on each piece both move linearly, so the
+    relative position moves along a segment and the minimum has a closed form. A window of no
+    duration is read as the whole segment against the threat frozen at ``t0``.
+    """
+    if t1 <= t0:
+        px, py, pz = threat_position(k, t0, knot_start, knots, params)
+        return origin_segment_distance(x0 - px, y0 - py, height_offset(k, z0, pz, params),
+                                       x1 - px, y1 - py, height_offset(k, z1, pz, params))
+    best = math.inf
+    a = t0
+    i = knot_start[k]
+    last = knot_start[k + 1]
+    while a < t1:
+        while i < last and knots[i, 0] <= a:
+            i += 1
+        b = t1 if i >= last else min(t1, knots[i, 0])
+        wa = (a - t0) / (t1 - t0)
+        wb = (b - t0) / (t1 - t0)
+        pax, pay, paz = threat_position(k, a, knot_start, knots, params)
+        pbx, pby, pbz = threat_position(k, b, knot_start, knots, params)
+        best = min(best, origin_segment_distance(
+            x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
+            height_offset(k, z0 + wa * (z1 - z0), paz, params),
+            x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby,
+            height_offset(k, z0 + wb * (z1 - z0), pbz, params)))
+        a = b
+    return best
+
+
+@step_kernel
+def first_core_entered(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                       z1: float, t1: float, uav_radius: float, margin: float,
+                       knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> int:
+    """Index of the first threat whose core (plus ``uav_radius``) the move comes within
+    ``margin`` of, or −1 (MODEL.md §4: such a move is forbidden)."""
+    for k in range(params.shape[0]):
+        limit = params[k, P_CORE] + uav_radius
+        if limit <= 0.0:
+            continue
+        if segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots,
+                                params) <= limit + margin:
+            return k
+    return -1
+
+
+@njit(cache=True)
+def mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
+                     knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Per segment of ``points`` ((N, 2), or (N, 3) with altitudes): the least (distance to a
+    core − core_radius − uav.radius) over the threats, and the first threat whose core it
+    enters (else the nearest; −1 without threats). Memory linear in the segments, whatever
+    the number of threats."""
+    gap = np.full(points.shape[0] - 1, np.inf)
+    which = np.full(points.shape[0] - 1, -1, dtype=np.int64)
+    for i in range(points.shape[0] - 1):
+        z0 = points[i, 2] if points.shape[1] > 2 else 0.0
+        z1 = points[i + 1, 2] if points.shape[1] > 2 else 0.0
+        for k in range(params.shape[0]):
+            d = segment_min_distance(points[i, 0], points[i, 1], z0, times[i], points[i + 1, 0],
+                                     points[i + 1, 1], z1, times[i + 1], k, knot_start, knots,
+                                     params)
+            clearance = d - params[k, P_CORE] - margin
+            if clearance < gap[i] and not gap[i] < 0:
+                which[i] = k
+            gap[i] = min(gap[i], clearance)
+    return gap, which
+
+
+@njit(cache=True)
+def _positions_many(times: np.ndarray, knot_start: np.ndarray, knots: np.ndarray,
+                    params: np.ndarray) -> np.ndarray:
+    n = params.shape[0]
+    out = np.empty((times.shape[0], n, 3))
+    for i in range(times.shape[0]):
+        for k in range(n):
+            out[i, k, 0], out[i, k, 1], out[i, k, 2] = threat_position(k, times[i], knot_start,
+                                                                       knots, params)
+    return out
