@@ -28,7 +28,9 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.colony import ACOAPFParams, warm_up
-from uavplan.world.lattice.grid import build_lattice, lattice_step_times
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
+from uavplan.world.lattice.grid import lattice_step_times
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
 
@@ -152,7 +154,7 @@ def compiled_rows(name: str, scenario, iterations: int, py_rate: float) -> list[
                                     ("defaults, threat index off", 1, {"threat_index": False})):
         planner = get_planner(name, iterations=iterations, threads=threads, snapshots=(),
                               **extra)
-        stats = planner.plan(scenario, seed=1).stats
+        stats = planner.plan(Problem.from_scenario(scenario), seed=1).stats
         rate = stats.extras["ant_steps"] / stats.search_time_s
         whole = stats.extras["ant_steps"] / stats.extras["search_cpu_s"]
         rows.append((scenario.name, name, setting, threads, rate, whole, py_rate,

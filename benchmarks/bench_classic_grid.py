@@ -20,7 +20,9 @@ import numpy as np
 from _machine import machine_description
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.world.lattice.grid import build_lattice, goal_distance_field
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
+from uavplan.world.lattice.grid import goal_distance_field
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "data" / "classic-aco-grid" / "grid.json"
@@ -71,7 +73,8 @@ def main() -> None:
         ]
         for label, extra in SETTINGS.items():
             planner = get_planner("aco", ants=50, iterations=100, **extra)
-            results = [planner.plan(scenario, seed=s) for s in range(args.seeds)]
+            results = [planner.plan(Problem.from_scenario(scenario),
+                                    seed=s) for s in range(args.seeds)]
             lengths = np.array([r.metrics.length for r in results])
             rate = (sum(r.stats.extras["ant_steps"] for r in results)
                     / sum(r.stats.search_time_s for r in results))

@@ -34,6 +34,7 @@ from uavplan.model.occupancy import read_movingai_scen
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.colony import warm_up
+from uavplan.world.core import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT / "data" / "movingai"
@@ -95,7 +96,8 @@ def run_case(scenario: Scenario, floor: float | None, planner: str, setting: str
     """``seeds`` runs of ``planner`` with ``setting`` on ``scenario``; gaps against ``floor``."""
     row = Row(scenario.name, planner, setting, 0, seeds, [], [], [])
     for seed in range(seeds):
-        result = get_planner(planner, snapshots=(), **SETTINGS[setting]).plan(scenario,
+        result = get_planner(planner, snapshots=(),
+                             **SETTINGS[setting]).plan(Problem.from_scenario(scenario),
                                                                                seed=seed)
         stats = result.stats
         row.times.append(stats.plan_time_s)
@@ -139,12 +141,12 @@ def grid_rows(scenarios: list[Scenario], seeds: int) -> list[list[str]]:
     """`aco` (defaults and paper preset) against `astar` on each occupancy-grid scenario."""
     rows = []
     for scenario in scenarios:
-        shortest = get_planner("astar").plan(scenario).metrics.length
+        shortest = get_planner("astar").plan(Problem.from_scenario(scenario)).metrics.length
         for setting in SETTINGS:
             row = Row(scenario.name, "aco", setting, 0, seeds, [], [], [])
             for seed in range(seeds):
                 result = get_planner("aco", snapshots=(), **SETTINGS[setting]).plan(
-                    scenario, seed=seed)
+                    Problem.from_scenario(scenario), seed=seed)
                 row.times.append(result.stats.plan_time_s)
                 row.rates.append(result.stats.extras["ant_steps"] / result.stats.search_time_s)
                 if result.ok:
@@ -175,14 +177,16 @@ def choices(seeds: int) -> None:
             scenarios.append(load_scenario(bundled_scenario(name)))
     for scenario in scenarios:
         if scenario.name not in floors:
-            floors[scenario.name] = get_planner("optimal").plan(scenario).metrics.total_cost
+            floors[scenario.name] = get_planner("optimal").plan(
+                Problem.from_scenario(scenario)).metrics.total_cost
     rows = []
     for label, setting in CHOICE_SETTINGS.items():
         cells = [label]
         for scenario in scenarios:
             gaps, times, ok = [], [], 0
             for seed in range(seeds):
-                result = get_planner("aco-apf", snapshots=(), **setting).plan(scenario,
+                result = get_planner("aco-apf", snapshots=(),
+                                     **setting).plan(Problem.from_scenario(scenario),
                                                                                seed=seed)
                 times.append(result.stats.plan_time_s)
                 if result.ok:

@@ -16,6 +16,7 @@ from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem
 
 RESULTS = Path(__file__).parent / "results" / "fly_over.md"
 #: The altitude of the "cruising" variants of the lifted paper sets (their band is 1–5 m).
@@ -38,7 +39,7 @@ def cruising(scenario: Scenario) -> Scenario:
 
 def optimum(scenario: Scenario) -> tuple[float, float, float]:
     """(total cost, length, highest altitude) of the optimum (nan when there is none)."""
-    result = get_planner("optimal").plan(scenario)
+    result = get_planner("optimal").plan(Problem.from_scenario(scenario))
     if not result.ok:
         return float("nan"), float("nan"), float("nan")
     top = float(result.path.waypoints[:, 2].max()) if result.path.is_3d else float("nan")

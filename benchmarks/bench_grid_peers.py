@@ -30,6 +30,7 @@ from uavplan.model.occupancy import load_occupancy
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
 from uavplan.planners.colony import warm_up
+from uavplan.world.core import Problem
 
 RESULTS = Path(__file__).parent / "results" / "grid_peers.md"
 ANTS, ITERATIONS = 50, 100
@@ -69,7 +70,7 @@ def shortest_on_cells(free: np.ndarray, start: tuple[int, int], goal: tuple[int,
 
 def compare(scenario: Scenario, seeds: int) -> list[str]:
     """One table row per planner on ``scenario``."""
-    shortest = get_planner("astar").plan(scenario).metrics.length
+    shortest = get_planner("astar").plan(Problem.from_scenario(scenario)).metrics.length
     free = free_cells(scenario)
     start, goal = cell(scenario.start), cell(scenario.goal)
     check = shortest_on_cells(free, start, goal)
@@ -83,7 +84,7 @@ def compare(scenario: Scenario, seeds: int) -> list[str]:
             started = time.process_time()
             if name == "aco":
                 result = get_planner("aco", ants=ANTS, iterations=ITERATIONS,
-                                     snapshots=()).plan(scenario, seed=seed)
+                                     snapshots=()).plan(Problem.from_scenario(scenario), seed=seed)
                 length = result.metrics.length if result.ok else np.inf
                 steps = result.stats.extras["ant_steps"]
             else:

@@ -25,9 +25,11 @@ RESULTS = Path(__file__).parent / "results" / "memory_model.md"
 
 _CHILD = textwrap.dedent("""
     import sys
-    from uavplan.world.lattice.grid import build_lattice, goal_distance_field
+    from uavplan.world.lattice import build_lattice
+    from uavplan.world.lattice.grid import goal_distance_field
     from uavplan.planners import get_planner
     from uavplan.model.scenario import scenario_from_dict
+    from uavplan.world.core import Problem
 
     def scenario(side):
         return scenario_from_dict({
@@ -44,7 +46,7 @@ _CHILD = textwrap.dedent("""
         params = {"iterations": 1, "frame": "map"} if what.startswith("aco") else {}
         planner = get_planner(what, **params)
         def run(s):
-            planner.plan(s, seed=1)
+            planner.plan(Problem.from_scenario(s), seed=1)
     def status(field):
         with open("/proc/self/status") as lines:
             return next(int(line.split()[1]) * 1024 for line in lines if line.startswith(field))

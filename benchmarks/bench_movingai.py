@@ -28,7 +28,7 @@ from _machine import machine_description
 from uavplan.model.occupancy import read_movingai_scen
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners.exact.kernels import astar_lattice
-from uavplan.world.lattice.grid import build_lattice
+from uavplan.world.lattice import build_lattice
 
 MOVINGAI = Path(__file__).resolve().parents[1] / "data" / "movingai"
 RESULTS = Path(__file__).parent / "results" / "movingai.md"

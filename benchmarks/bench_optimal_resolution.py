@@ -18,6 +18,7 @@ from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.experiments.generate import scale_suite
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "optimal_resolution.md"
@@ -41,11 +42,13 @@ def main() -> None:
     ]
     scenarios = [load_scenario(bundled_scenario(name)) for name in bundled_scenarios()]
     for scenario in scenarios + scale_suite(ROOT / "data" / "movingai"):
-        h = get_planner("astar").plan(scenario).stats.spacing / scenario.uav.speed
+        h = get_planner("astar").plan(
+            Problem.from_scenario(scenario)).stats.spacing / scenario.uav.speed
         costs = []
         default = None
         for fraction in FRACTIONS:
-            result = get_planner("optimal", time_resolution=h * fraction).plan(scenario)
+            result = get_planner("optimal",
+                                 time_resolution=h * fraction).plan(Problem.from_scenario(scenario))
             costs.append(result.metrics.total_cost)
             if fraction == 0.25:
                 default = result

@@ -34,6 +34,7 @@ from uavplan import load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suite, write_scenarios
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results"
@@ -72,7 +73,7 @@ def child(file: str, mode: str) -> None:
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     started = time.perf_counter()
     if mode == "sparse":
-        result = get_planner("optimal").plan(scenario, time_limit=TIME_LIMIT)
+        result = get_planner("optimal").plan(Problem.from_scenario(scenario), time_limit=TIME_LIMIT)
         row = {"status": result.status.value, "exact": result.stats.extras.get("exact"),
                "total_cost": result.metrics.total_cost if result.metrics else None,
                "stats": result.stats.to_dict()}
@@ -80,7 +81,8 @@ def child(file: str, mode: str) -> None:
         sys.path.insert(0, str(ROOT / "tests"))
         from dense_optimal import dense_optimum
 
-        row = {"total_cost": dense_optimum(get_planner("optimal").problem(scenario).spec)}
+        expanded = get_planner("optimal").space_time_problem(Problem.from_scenario(scenario))
+        row = {"total_cost": dense_optimum(expanded.spec)}
     row["time_s"] = time.perf_counter() - started
     row["rss_before_mib"] = rss_before / 1024
     row["peak_rss_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -99,11 +101,11 @@ def run_child(file: Path, mode: str) -> dict:
 def warm_up() -> None:
     """Compile (or load) the kernels once so that no child pays for compilation."""
     tiny = scale_scenario(SCALE_CASES[0])
-    get_planner("optimal").plan(tiny)
+    get_planner("optimal").plan(Problem.from_scenario(tiny))
     sys.path.insert(0, str(ROOT / "tests"))
     from dense_optimal import dense_optimum
 
-    dense_optimum(get_planner("optimal").problem(tiny).spec)
+    dense_optimum(get_planner("optimal").space_time_problem(Problem.from_scenario(tiny)).spec)
 
 
 def goal_cell(name: str, row: dict) -> tuple[str, str]:

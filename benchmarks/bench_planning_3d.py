@@ -37,7 +37,7 @@ def child(planner: str, seed: int) -> None:
     started = time.perf_counter()
     lattice = world.lattice()
     lattice_s = time.perf_counter() - started
-    result = get_planner(planner).plan(world, seed=seed)
+    result = get_planner(planner).plan(world.problem(), seed=seed)
     row = {"planner": planner, "seed": seed, "status": result.status.value,
            "total_cost": result.metrics.total_cost if result.metrics else None,
            "feasible": bool(result.metrics and result.metrics.feasible),

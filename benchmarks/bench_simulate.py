@@ -24,6 +24,7 @@ from _machine import machine_description
 from uavplan.experiments.simulate import simulate
 from uavplan.model.scenario import ScenarioError, scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem, World
 
 RESULTS = Path(__file__).parent / "results" / "simulate.md"
 HORIZON = 60.0
@@ -78,15 +79,18 @@ def main() -> None:
     while len(outcomes["one-shot"]) < args.pairs:
         tried += 1
         belief, truth = world_pair(rng)
-        first = planner.plan(belief, seed=tried)
+        first = planner.plan(Problem.from_scenario(belief), seed=tried)
         if not first.ok:  # a belief with no plan at all says nothing about replanning
             continue
         try:
-            blind = simulate(belief, truth, planner, seed=tried, sensing_range=0.0,
+            blind = simulate(World.from_scenario(belief), World.from_scenario(truth), planner,
+                             seed=tried, sensing_range=0.0,
                              replan_every=math.inf)
-            loop = simulate(belief, truth, planner, seed=tried, sensing_range=6.0,
+            loop = simulate(World.from_scenario(belief), World.from_scenario(truth), planner,
+                            seed=tried, sensing_range=6.0,
                             replan_every=1.0)
-            warm = simulate(belief, truth, planner, seed=tried, sensing_range=6.0,
+            warm = simulate(World.from_scenario(belief), World.from_scenario(truth), planner,
+                            seed=tried, sensing_range=6.0,
                             replan_every=1.0, warm_start=True)
         except ScenarioError:
             continue

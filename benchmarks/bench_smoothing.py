@@ -17,6 +17,7 @@ from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.smoothing import smooth_result
+from uavplan.world.core import Problem
 
 RESULTS = Path(__file__).parent / "results" / "smoothing.md"
 
@@ -43,8 +44,9 @@ def main() -> None:
         for planner in ("aco", "aco-apf"):
             pairs = []
             for seed in range(args.seeds):
-                raw = get_planner(planner).plan(scenario, seed=seed)
-                pairs.append((raw.metrics, smooth_result(scenario, raw).metrics))
+                raw = get_planner(planner).plan(Problem.from_scenario(scenario), seed=seed)
+                pairs.append((raw.metrics, smooth_result(Problem.from_scenario(scenario),
+                                                         raw).metrics))
             before = {k: np.mean([getattr(b, k) for b, _ in pairs])
                       for k in ("total_cost", "total_turn_deg", "max_turn_deg", "waypoints")}
             after = {k: np.mean([getattr(a, k) for _, a in pairs])

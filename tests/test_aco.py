@@ -27,7 +27,9 @@ from uavplan.planners.colony.kernels import (
     new_colony_state,
     walk_colony,
 )
-from uavplan.world.lattice.grid import OFFSETS, build_lattice
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
+from uavplan.world.lattice.grid import OFFSETS
 from uavplan.world.potential import mobile_cost
 from uavplan.world.threats import ThreatTable
 
@@ -129,9 +131,9 @@ def test_one_pheromone_update_equals_eqs_14_and_15() -> None:
 def test_same_seed_same_result_different_seed_different_path(name) -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     planner = get_planner(name, ants=20, iterations=30)
-    a = planner.plan(scenario, seed=11)
-    b = planner.plan(scenario, seed=11)
-    c = planner.plan(scenario, seed=12)
+    a = planner.plan(Problem.from_scenario(scenario), seed=11)
+    b = planner.plan(Problem.from_scenario(scenario), seed=11)
+    c = planner.plan(Problem.from_scenario(scenario), seed=12)
     assert a.to_dict()["path"] == b.to_dict()["path"]
     assert a.history == b.history
     assert a.path.waypoints.shape != c.path.waypoints.shape or not np.array_equal(
@@ -141,20 +143,23 @@ def test_same_seed_same_result_different_seed_different_path(name) -> None:
 @pytest.mark.parametrize("name", ["aco", "aco-apf"])
 def test_threads_do_not_change_the_result(name) -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
-    one = get_planner(name, ants=16, iterations=20, threads=1).plan(scenario, seed=5)
-    two = get_planner(name, ants=16, iterations=20, threads=2).plan(scenario, seed=5)
+    one = get_planner(name, ants=16, iterations=20,
+                      threads=1).plan(Problem.from_scenario(scenario), seed=5)
+    two = get_planner(name, ants=16, iterations=20,
+                      threads=2).plan(Problem.from_scenario(scenario), seed=5)
     assert one.to_dict()["path"] == two.to_dict()["path"]
 
 
 @pytest.mark.parametrize("name", ["aco", "aco-apf"])
 def test_result_contract(name) -> None:
     scenario = load_scenario(bundled_scenario("paper-set3-mixed"))
-    result = get_planner(name, ants=20, iterations=60, snapshots=(10, 50)).plan(scenario, seed=2)
+    planner = get_planner(name, ants=20, iterations=60, snapshots=(10, 50))
+    result = planner.plan(Problem.from_scenario(scenario), seed=2)
     assert result.status is Status.SUCCESS and result.metrics.feasible
     np.testing.assert_allclose(result.path.waypoints[0], scenario.start)
     np.testing.assert_allclose(result.path.waypoints[-1], scenario.goal)
     assert (np.diff(result.path.times) > 0).all()
-    again = evaluate(scenario, result.path.waypoints, result.path.times)
+    again = evaluate(Problem.from_scenario(scenario), result.path.waypoints, result.path.times)
     assert again == result.metrics
     objective = "best_length" if name == "aco" else "best_cost"  # what each variant minimises
     best = [c for c in result.history[objective] if c is not None]
@@ -166,7 +171,7 @@ def test_result_contract(name) -> None:
     assert stats.compile_time_s >= 0 and stats.extras["search_cpu_s"] > 0
     assert stats.plan_time_s >= stats.setup_time_s + stats.search_time_s
     assert result.seed == 2 and result.params["ants"] == 20
-    straight = evaluate(scenario, [scenario.start, scenario.goal])
+    straight = evaluate(Problem.from_scenario(scenario), [scenario.start, scenario.goal])
     assert result.metrics.length >= straight.length - 1e-9
 
 
@@ -174,7 +179,9 @@ def test_aco_apf_has_lower_mean_threat_cost_than_aco_on_the_mixed_sets() -> None
     seeds = range(10)
     for i in (1, 2, 3):
         scenario = load_scenario(bundled_scenario(f"paper-set{i}-mixed"))
-        cost = {name: np.mean([get_planner(name, iterations=200).plan(scenario, seed=s)
+        cost = {name: np.mean([get_planner(name,
+                                           iterations=200).plan(Problem.from_scenario(scenario),
+                                                                seed=s)
                                .metrics.threat_cost for s in seeds])
                 for name in ("aco", "aco-apf")}
         assert cost["aco-apf"] < cost["aco"], (i, cost)
@@ -193,21 +200,23 @@ def _classic_grid(tmp_path):
 def test_classic_grid_median_within_one_percent_of_the_optimum(tmp_path) -> None:
     scenario = _classic_grid(tmp_path)
     planner = get_planner("aco", ants=50, iterations=100)
-    lengths = [planner.plan(scenario, seed=s).metrics.length for s in range(11)]
+    lengths = [planner.plan(Problem.from_scenario(scenario),
+                            seed=s).metrics.length for s in range(11)]
     assert np.median(lengths) <= 37.899 * 1.01
     assert min(lengths) >= 37.899 - 1e-3  # no path beats the optimum
 
 
 def test_start_goal_and_reachability_statuses(tmp_path) -> None:
     inside = make_scenario(start=[5.0, 4.5])
-    assert get_planner("aco", iterations=5).plan(inside).status is Status.INVALID_START
+    problem = Problem.from_scenario(inside)
+    assert get_planner("aco", iterations=5).plan(problem).status is Status.INVALID_START
     assert get_planner("aco-apf", iterations=5).plan(
-        make_scenario(goal=[5.0, 4.5])).status is Status.INVALID_GOAL
+        Problem.from_scenario(make_scenario(goal=[5.0, 4.5]))).status is Status.INVALID_GOAL
     ring = [{"center": [9.0 + 1.6 * math.cos(a), 8.0 + 1.6 * math.sin(a)], "radius": 0.6}
             for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
     enclosed = make_scenario(static_threats=ring)
     for name in ("aco", "aco-apf"):
-        result = get_planner(name).plan(enclosed, seed=1)
+        result = get_planner(name).plan(Problem.from_scenario(enclosed), seed=1)
         assert result.status is Status.UNREACHABLE and result.path is None
 
 
@@ -218,16 +227,19 @@ def test_cancel_returns_the_best_path_so_far() -> None:
         if info.iteration == 5:
             raise KeyboardInterrupt
 
-    result = get_planner("aco-apf", ants=10).plan(scenario, seed=1, callback=interrupt)
+    result = get_planner("aco-apf", ants=10).plan(Problem.from_scenario(scenario), seed=1,
+                                                  callback=interrupt)
     assert result.status is Status.CANCELLED and result.metrics.feasible
     assert result.stats.iterations == 5
 
 
 def test_time_limit_and_stagnation_stop_the_run() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
-    timed = get_planner("aco", ants=10, iterations=10**6).plan(scenario, seed=1, time_limit=0.3)
+    timed = get_planner("aco", ants=10, iterations=10**6).plan(Problem.from_scenario(scenario),
+                                                               seed=1, time_limit=0.3)
     assert timed.stats.termination == "time_limit" and timed.ok
-    flat = get_planner("aco", ants=10, iterations=10**6, stagnation=15).plan(scenario, seed=1)
+    flat = get_planner("aco", ants=10, iterations=10**6,
+                       stagnation=15).plan(Problem.from_scenario(scenario), seed=1)
     assert flat.stats.termination == "stagnation" and flat.ok
 
 
@@ -236,7 +248,8 @@ def test_mobile_cores_are_never_entered() -> None:
     cored = scenario.model_copy(update={"mobile_threats": [
         t.model_copy(update={"core_radius": 1.0}) for t in scenario.mobile_threats]})
     for name in ("aco", "aco-apf"):
-        result = get_planner(name, ants=20, iterations=50).plan(cored, seed=3)
+        result = get_planner(name, ants=20, iterations=50).plan(Problem.from_scenario(cored),
+                                                                seed=3)
         assert result.ok and result.metrics.min_mobile_clearance > 0
 
 
@@ -280,7 +293,7 @@ def _crowded_scenario(**changes):
 def test_the_threat_index_never_changes_a_walk(name, settings) -> None:
     scenario = _crowded_scenario()
     runs = [get_planner(name, ants=12, iterations=15, threat_index=on, **settings)
-            .plan(scenario, seed=9) for on in (True, False)]
+            .plan(Problem.from_scenario(scenario), seed=9) for on in (True, False)]
     assert runs[0].ok
     assert runs[0].to_dict()["path"] == runs[1].to_dict()["path"]
     assert runs[0].history == runs[1].history
@@ -313,8 +326,8 @@ def test_zero_fuel_weight_minimises_the_threat_cost_alone() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     free_fuel = scenario.model_copy(update={"costs": scenario.costs.model_copy(
         update={"fuel_weight": 0.0})})
-    priced = get_planner("aco-apf", iterations=100).plan(scenario, seed=0)
-    free = get_planner("aco-apf", iterations=100).plan(free_fuel, seed=0)
+    priced = get_planner("aco-apf", iterations=100).plan(Problem.from_scenario(scenario), seed=0)
+    free = get_planner("aco-apf", iterations=100).plan(Problem.from_scenario(free_fuel), seed=0)
     assert free.ok and free.metrics.feasible
     assert free.metrics.fuel_cost == 0.0
     assert free.metrics.total_cost == free.metrics.threat_cost
@@ -379,7 +392,8 @@ def test_max_min_bounds_clamp_every_edge_by_hand() -> None:
 
 def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
     scenario = _crowded_scenario()
-    one, two = (get_planner("aco-apf", ants=16, iterations=10, threads=t).plan(scenario, seed=3)
+    one, two = (get_planner("aco-apf", ants=16, iterations=10,
+                            threads=t).plan(Problem.from_scenario(scenario), seed=3)
                 for t in (1, 2))
     assert one.ok and one.metrics.feasible
     assert one.to_dict()["path"] == two.to_dict()["path"] and one.history == two.history
@@ -388,14 +402,14 @@ def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
 def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
     from uavplan.planners.colony.aco import ACOAPF
     from uavplan.planners.colony.engine import _ant_bytes, _walk_spec
-    from uavplan.world.core import World
+    from uavplan.world.core import Problem
 
     def per_ant(state) -> int:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
                    and a.ndim >= 1 and a.shape[0] == 7)
 
     scenario = _crowded_scenario()
-    world = World.from_scenario(scenario)
+    world = Problem.from_scenario(scenario)
     planner = ACOAPF(max_steps=300)
     lattice = world.lattice("aligned")
     spec = _walk_spec(planner.setup(world, lattice, world.goal_distance("aligned")), world,

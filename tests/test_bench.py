@@ -14,6 +14,7 @@ from uavplan.experiments.bench import load_config, pending_tasks, read_rows, run
 from uavplan.experiments.compare import RunSpec, run_one
 from uavplan.experiments.generate import generate_scenarios
 from uavplan.model.scenario import load_scenario
+from uavplan.world.core import Problem
 
 CONFIG = {"generate": {"count": 2, "seed": 11, "n_static": 3, "n_mobile": 2},
           "scenarios": ["extra/*.yaml"],
@@ -47,7 +48,8 @@ def test_generator_is_reproducible_and_its_scenarios_are_valid() -> None:
         for i, a in enumerate(statics):
             for b in statics[i + 1:]:
                 assert np.hypot(*np.subtract(a.center, b.center)) > a.radius + b.radius
-        assert get_planner("astar").plan(scenario).status.value in ("success", "infeasible")
+        assert get_planner("astar").plan(
+            Problem.from_scenario(scenario)).status.value in ("success", "infeasible")
 
 
 def test_bench_on_a_local_cluster_resumes_and_matches_serial_runs(config_file, tmp_path):

@@ -234,14 +234,14 @@ def test_documents_name_only_code_that_exists(document) -> None:
 
 def test_the_example_planner_runs_and_passes_the_contract() -> None:
     """docs/architecture.md's planner, registered in a fresh process, passes every check of
-    tests/test_contract.py by registering alone."""
+    the public contract suite."""
     text = (ROOT / "docs" / "architecture.md").read_text()
     example = re.search(r"## Adding a planner.*?```python\n(.*?)```", text, flags=re.S)
     assert example is not None
     program = example.group(1) + textwrap.dedent("""
-        import test_contract
-        for check in test_contract.CHECKS:
-            check("straight")
+        from uavplan.planners import planner_class
+        from uavplan.planners.checks import check_planner
+        check_planner(planner_class("straight"))
         print("contract ok")
         """)
     done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from conftest import make_scenario
 from uavplan import evaluate
 from uavplan.evaluation.evaluate import PathError, path_times
+from uavplan.world.core import Problem
 
 TWO_THREATS = [
     # A: still at (2, 1), R = 2, T = 2, no core -> d_min = 0.1 R = 0.2.
@@ -25,7 +26,7 @@ def test_eq9_and_eq10_by_hand_on_two_segments_and_two_threats() -> None:
     scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS,
                              costs={"fuel_weight": 1.5}, start=[0.0, 0.0], goal=[4.0, 3.0])
     # Path W0 = (0, 0) -> W1 = (4, 0) -> W2 = (4, 3) at 1 m/s: t = 0, 4, 7; L0 = 4, L1 = 3.
-    metrics = evaluate(scenario, [[0, 0], [4, 0], [4, 3]])
+    metrics = evaluate(Problem.from_scenario(scenario), [[0, 0], [4, 0], [4, 3]])
     # Subpath 0, samples x = 0.4, 1.2, 2.0, 2.8, 3.6 (y = 0), times t = x.
     #   A: d² = 1.6² + 1 = 3.56, 0.8² + 1 = 1.64, 1, 1.64, 3.56, all ≤ R² = 4.
     #   B at (6, 3 − 0.5 t): d² = 5.6² + 2.8² = 39.2, 23.04 + 5.76 = 28.8, 16 + 4 = 20,
@@ -50,7 +51,8 @@ def test_the_cost_floor_d_min_applies_near_a_threat_centre() -> None:
                              goal=[4.0, 0.0])
     # Samples at x = 0.4 .. 3.6: d = 1.6, 0.8, 0 (floored at 0.1·4 = 0.4), 0.8, 1.6.
     expected = 4 * (2 / 1.6**2 + 2 / 0.8**2 + 1 / 0.4**2) / 5
-    assert evaluate(scenario, [[0, 0], [4, 0]]).threat_cost == pytest.approx(expected)
+    metrics = evaluate(Problem.from_scenario(scenario), [[0, 0], [4, 0]])
+    assert metrics.threat_cost == pytest.approx(expected)
 
 
 def test_given_times_are_used() -> None:
@@ -58,29 +60,30 @@ def test_given_times_are_used() -> None:
     # disc at other times than the same polyline flown at v.
     scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[3.0, 0.0],
                              goal=[7.0, 4.0], time_model="step")
-    diagonal = evaluate(scenario, [[3, 0], [7, 4]], times=[0.0, 4.0])
-    straight = evaluate(scenario, [[3, 0], [7, 4]])
+    diagonal = evaluate(Problem.from_scenario(scenario), [[3, 0], [7, 4]], times=[0.0, 4.0])
+    straight = evaluate(Problem.from_scenario(scenario), [[3, 0], [7, 4]])
     assert diagonal.duration == 4 and straight.duration == pytest.approx(4 * math.sqrt(2))
     assert diagonal.threat_cost != straight.threat_cost
 
 
 def test_violations_are_named() -> None:
     scenario = make_scenario()
-    assert "static threat" in evaluate(scenario, [[1, 1], [9, 8]]).violation
-    assert "begin" in evaluate(scenario, [[0, 0], [9, 8]]).violation
-    assert "end" in evaluate(scenario, [[1, 1], [9, 1]]).violation
-    assert "outside the map" in evaluate(scenario, [[1, 1], [1, 12], [9, 8]]).violation
+    assert "static threat" in evaluate(Problem.from_scenario(scenario), [[1, 1], [9, 8]]).violation
+    assert "begin" in evaluate(Problem.from_scenario(scenario), [[0, 0], [9, 8]]).violation
+    assert "end" in evaluate(Problem.from_scenario(scenario), [[1, 1], [9, 1]]).violation
+    assert "outside the map" in evaluate(Problem.from_scenario(scenario), [[1, 1], [1, 12], [9,
+                                                                                             8]]).violation
     core = {"center": [5.0, 0.0], "velocity": [0.0, 0.5], "radius": 3.0, "core_radius": 1.0}
     moving = make_scenario(static_threats=[], mobile_threats=[core], start=[1.0, 3.0],
                            goal=[9.0, 3.0], uav={"speed": 8 / 12})
     # The core reaches (5, 3) at t = 6: a UAV that crosses x = 5 then flies through it.
-    slow = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 12.0])
+    slow = evaluate(Problem.from_scenario(moving), [[1, 3], [9, 3]], times=[0.0, 12.0])
     assert "core of mobile threat 0" in slow.violation
     moving = make_scenario(static_threats=[], mobile_threats=[core], start=[1.0, 3.0],
                            goal=[9.0, 3.0], uav={"speed": 4.0})
     # Flying it in 2 s: UAV (1 + 4t, 3), core (5, 0.5t); |rel|² = 16(t − 1)² + (3 − 0.5t)² is
     # least at 32(t − 1) = 3 − 0.5t, t = 35/32.5, where |rel| = 2.4807: 1.4807 beyond the rim.
-    fast = evaluate(moving, [[1, 3], [9, 3]], times=[0.0, 2.0])
+    fast = evaluate(Problem.from_scenario(moving), [[1, 3], [9, 3]], times=[0.0, 2.0])
     t = 35 / 32.5
     expected = math.hypot(4 * t - 4, 3 - 0.5 * t) - 1.0
     assert fast.feasible and fast.min_mobile_clearance == pytest.approx(expected, rel=1e-12)
@@ -98,13 +101,13 @@ def test_violations_are_named() -> None:
 ])
 def test_malformed_paths_raise(points, times, field) -> None:
     with pytest.raises(PathError, match=field):
-        evaluate(make_scenario(), np.array(points, dtype=float), times)
+        evaluate(Problem.from_scenario(make_scenario()), np.array(points, dtype=float), times)
 
 
 def test_min_clearances() -> None:
     scenario = make_scenario(mobile_threats=[], start=[1.0, 4.5], goal=[9.0, 4.5],
                              static_threats=[{"center": [5.0, 2.5], "radius": 1.0}])
-    metrics = evaluate(scenario, [[1, 4.5], [9, 4.5]])
+    metrics = evaluate(Problem.from_scenario(scenario), [[1, 4.5], [9, 4.5]])
     assert metrics.min_static_clearance == pytest.approx(1.0)
     assert metrics.min_mobile_clearance is None
 
@@ -114,18 +117,22 @@ def test_subpath_costs_sum_to_the_threat_cost() -> None:
 
     scenario = make_scenario(static_threats=[], mobile_threats=TWO_THREATS, start=[0.0, 0.0],
                              goal=[4.0, 3.0])
-    parts = subpath_threat_costs(scenario, [[0, 0], [4, 0], [4, 3]])
+    parts = subpath_threat_costs(Problem.from_scenario(scenario), [[0, 0], [4, 0], [4, 3]])
     assert parts[0] == pytest.approx(4 * 2 * (2 / 3.56 + 2 / 1.64 + 1) / 5)
-    assert parts.sum() == pytest.approx(evaluate(scenario, [[0, 0], [4, 0], [4, 3]]).threat_cost)
+    assert parts.sum() == pytest.approx(evaluate(Problem.from_scenario(scenario), [[0, 0], [4, 0],
+                                                                                   [4,
+                                                                                    3]]).threat_cost)
 
 
 def test_times_may_round_but_not_drift() -> None:
     scenario = make_scenario(static_threats=[], mobile_threats=[], start_time=50.0)
     length = math.hypot(8, 7)
     within = 50.0 + length * (1 + 0.5e-6)
-    assert evaluate(scenario, [[1, 1], [9, 8]], times=[50.0, within]).feasible
+    assert evaluate(Problem.from_scenario(scenario), [[1, 1], [9, 8]], times=[50.0,
+                                                                              within]).feasible
     with pytest.raises(PathError, match="disagree with the UAV's speed"):
-        evaluate(scenario, [[1, 1], [9, 8]], times=[50.0, 50.0 + length * (1 + 3e-6)])
+        evaluate(Problem.from_scenario(scenario), [[1, 1], [9, 8]],
+                 times=[50.0, 50.0 + length * (1 + 3e-6)])
 
 
 def test_uav_radius_keeps_the_path_off_blocked_cells(tmp_path) -> None:
@@ -139,7 +146,7 @@ def test_uav_radius_keeps_the_path_off_blocked_cells(tmp_path) -> None:
         scenario = make_scenario(map=None, occupancy=occupancy, static_threats=[],
                                  mobile_threats=[], start=path[0], goal=path[1],
                                  uav={"radius": radius})
-        metrics = evaluate(scenario, path)
+        metrics = evaluate(Problem.from_scenario(scenario), path)
         assert metrics.feasible is feasible, radius
     assert metrics.violation == "subpath 0 comes within uav.radius 0.9 of a blocked cell"
     # A corner passed diagonally at distance 0.3·√2 ≈ 0.424 (from (5.3, 3.7) outwards).
@@ -148,7 +155,7 @@ def test_uav_radius_keeps_the_path_off_blocked_cells(tmp_path) -> None:
         scenario = make_scenario(map=None, occupancy=occupancy, static_threats=[],
                                  mobile_threats=[], start=diagonal[0], goal=diagonal[1],
                                  uav={"radius": radius})
-        assert evaluate(scenario, diagonal).feasible is feasible, radius
+        assert evaluate(Problem.from_scenario(scenario), diagonal).feasible is feasible, radius
 
 
 @settings(max_examples=150, deadline=None)
@@ -165,7 +172,7 @@ def test_evaluate_rejects_any_time_vector_inconsistent_with_the_speed(
                              static_threats=[], mobile_threats=[], uav={"speed": speed},
                              time_model=time_model, start_time=start_time)
     times = path_times(points, speed, start_time)
-    assert evaluate(scenario, points, times).feasible  # the UAV's own times
+    assert evaluate(Problem.from_scenario(scenario), points, times).feasible  # the UAV's own times
     bad = times.copy()
     if shift:  # every time moved by the same amount: the first is not start_time
         bad += change
@@ -175,4 +182,4 @@ def test_evaluate_rejects_any_time_vector_inconsistent_with_the_speed(
             assume(abs((1 + change) - 1 / math.sqrt(2)) > 1e-4)
         bad[i + 1:] += (times[i + 1] - times[i]) * change
     with pytest.raises(PathError, match="times"):
-        evaluate(scenario, points, bad)
+        evaluate(Problem.from_scenario(scenario), points, bad)

@@ -22,7 +22,9 @@ from uavplan.planners.exact import search as exact
 from uavplan.planners.exact.kernels import astar_lattice
 from uavplan.result import Result
 from uavplan.world import core as world
-from uavplan.world.lattice.grid import build_lattice, lattice_step_times
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
+from uavplan.world.lattice.grid import lattice_step_times
 
 MAPS = ["arena", "den520d", "Boston_0_256", "8room_000", "maze512-1-0", "random512-20-0"]
 
@@ -53,7 +55,7 @@ def test_astar_matches_movingai_optimal_lengths(name) -> None:
 def test_astar_planner_on_a_movingai_query_is_feasible() -> None:
     query = read_movingai_scen(MOVINGAI / "den520d.map.scen")[-1]
     start, goal = query.points()
-    result = get_planner("astar").plan(_map_scenario("den520d", start, goal))
+    result = get_planner("astar").plan(Problem.from_scenario(_map_scenario("den520d", start, goal)))
     assert result.ok and result.metrics.feasible
     assert abs(result.metrics.length - query.optimal_length) <= query.tolerance
 
@@ -68,7 +70,7 @@ def _brute_force(scenario, frame: str, horizon: int) -> float:
         nodes = stack.pop()
         if nodes[-1] == lattice.goal_node:
             path = lattice_path(lattice, np.array(nodes), scenario, step_dt)
-            metrics = evaluate(scenario, path.waypoints, path.times)
+            metrics = evaluate(Problem.from_scenario(scenario), path.waypoints, path.times)
             if metrics.feasible:
                 best = min(best, metrics.total_cost)
         if len(nodes) <= horizon:
@@ -89,7 +91,8 @@ def _tiny_scenario(frame: str, time_model: str, fuel_weight: float = 1.0):
 def _optimum_and_dense(scenario, **params) -> tuple[Result, float]:
     """``optimal``'s result and the dense oracle's optimum of the same problem."""
     planner = get_planner("optimal", **params)
-    return planner.plan(scenario), dense_optimum(planner.problem(scenario).spec)
+    problem = Problem.from_scenario(scenario)
+    return planner.plan(problem), dense_optimum(planner.space_time_problem(problem).spec)
 
 
 @pytest.mark.parametrize(("frame", "time_model", "fuel_weight"),
@@ -117,7 +120,8 @@ def test_optimal_equals_the_dense_search_on_the_bundled_scenarios(name, frame) -
     assert result.ok
     assert result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
     # it stores under 1 % of the time-expanded lattice the dense search allocates
-    problem = get_planner("optimal", frame=frame).problem(scenario)
+    problem = get_planner("optimal",
+                          frame=frame).space_time_problem(Problem.from_scenario(scenario))
     assert 100 * result.stats.extras["stored_states"] < problem.lattice.size * problem.spec.buckets
 
 
@@ -125,9 +129,9 @@ def test_optimal_equals_the_dense_search_on_the_bundled_scenarios(name, frame) -
 @given(random_scenarios())
 def test_optimal_equals_the_dense_search_on_random_scenarios(scenario) -> None:
     planner = get_planner("optimal")
-    problem = planner.problem(scenario)
+    problem = planner.space_time_problem(Problem.from_scenario(scenario))
     assume(not isinstance(problem, Result))
-    result = planner.plan(scenario)
+    result = planner.plan(Problem.from_scenario(scenario))
     dense = dense_optimum(problem.spec)
     if math.isfinite(dense):
         assert result.ok and result.metrics.total_cost == pytest.approx(dense, rel=1e-9)
@@ -165,9 +169,9 @@ def test_optimal_equals_the_dense_search_with_trajectories_and_growing_threats()
 
 def test_growing_storage_keeps_the_optimum(monkeypatch) -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    expected = get_planner("optimal").plan(scenario)
+    expected = get_planner("optimal").plan(Problem.from_scenario(scenario))
     monkeypatch.setattr(exact, "_INITIAL_STATES", 16)
-    grown = get_planner("optimal").plan(scenario)
+    grown = get_planner("optimal").plan(Problem.from_scenario(scenario))
     assert grown.metrics.total_cost == expected.metrics.total_cost
     assert grown.stats.extras["stored_states"] == expected.stats.extras["stored_states"] > 16
 
@@ -176,9 +180,11 @@ def test_optimal_is_a_floor_for_the_colony_planners() -> None:
     for name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(name))
         for planner, frame in (("aco", "map"), ("aco-apf", "aligned")):
-            floor = get_planner("optimal", frame=frame).plan(scenario).metrics.total_cost
+            floor = get_planner("optimal",
+                                frame=frame).plan(Problem.from_scenario(scenario)).metrics.total_cost
             for seed in range(3):
-                colony = get_planner(planner, iterations=100).plan(scenario, seed=seed)
+                colony = get_planner(planner, iterations=100).plan(Problem.from_scenario(scenario),
+                                                                   seed=seed)
                 assert colony.metrics.total_cost >= floor - 1e-9, (name, planner, seed)
 
 
@@ -186,20 +192,23 @@ def test_astar_reports_infeasible_when_it_crosses_a_mobile_core() -> None:
     scenario = make_scenario(static_threats=[], start=[1.0, 5.0], goal=[9.0, 5.0],
                              mobile_threats=[{"center": [5.0, 5.0], "velocity": [0.0, 0.0],
                                               "radius": 2.0, "core_radius": 1.0}])
-    result = get_planner("astar").plan(scenario)
+    result = get_planner("astar").plan(Problem.from_scenario(scenario))
     assert result.status is Status.INFEASIBLE and "core" in result.message
-    assert get_planner("optimal").plan(scenario).ok
+    assert get_planner("optimal").plan(Problem.from_scenario(scenario)).ok
 
 
 def test_statuses_of_the_exact_planners() -> None:
     for name in ("astar", "optimal"):
         planner = get_planner(name)
-        assert planner.plan(make_scenario(start=[5.0, 4.5])).status is Status.INVALID_START
-        assert planner.plan(make_scenario(goal=[5.0, 4.5])).status is Status.INVALID_GOAL
+        at_start = Problem.from_scenario(make_scenario(start=[5.0, 4.5]))
+        at_goal = Problem.from_scenario(make_scenario(goal=[5.0, 4.5]))
+        assert planner.plan(at_start).status is Status.INVALID_START
+        assert planner.plan(at_goal).status is Status.INVALID_GOAL
     ring = [{"center": [9.0 + 1.6 * math.cos(a), 8.0 + 1.6 * math.sin(a)], "radius": 0.6}
             for a in np.linspace(0, 2 * math.pi, 16, endpoint=False)]
     for name in ("astar", "optimal"):
-        assert get_planner(name).plan(make_scenario(static_threats=ring)).status is (
+        assert get_planner(name).plan(
+            Problem.from_scenario(make_scenario(static_threats=ring))).status is (
             Status.UNREACHABLE)
 
 
@@ -213,17 +222,18 @@ def _lower_bound_checks(result: Result, optimum: float, shortest: float) -> None
 
 def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    full = get_planner("optimal").plan(scenario)
-    shortest = get_planner("astar").plan(scenario).metrics.length
+    full = get_planner("optimal").plan(Problem.from_scenario(scenario))
+    shortest = get_planner("astar").plan(Problem.from_scenario(scenario)).metrics.length
     extras = full.stats.extras
     assert extras["stored_states"] > 1000 and extras["expanded"] > exact._FIRST_CHUNK
 
-    capped = get_planner("optimal", max_states=1000).plan(scenario)
+    capped = get_planner("optimal", max_states=1000).plan(Problem.from_scenario(scenario))
     assert capped.status is Status.MEMORY_LIMIT and "max_states" in capped.message
     assert capped.stats.extras["stored_states"] <= 1000
     _lower_bound_checks(capped, full.metrics.total_cost, shortest)
 
-    timed = get_planner("optimal").plan(scenario, time_limit=1e-9)  # spent on setup
+    timed = get_planner("optimal").plan(Problem.from_scenario(scenario),
+                                        time_limit=1e-9)  # spent on setup
     assert timed.status is Status.TIMEOUT and timed.path is None
     # stopped before the first expansion: the bound is the heuristic at the start
     assert timed.stats.extras["bound"] == pytest.approx(shortest, rel=1e-6)
@@ -231,7 +241,7 @@ def test_guard_trip_time_limit_and_cancel_stop_with_their_status_and_a_bound() -
     def interrupt(info) -> None:
         raise KeyboardInterrupt
 
-    cancelled = get_planner("optimal").plan(scenario, callback=interrupt)
+    cancelled = get_planner("optimal").plan(Problem.from_scenario(scenario), callback=interrupt)
     assert cancelled.status is Status.CANCELLED and cancelled.stats.extras["chunks"] == 1
     _lower_bound_checks(cancelled, full.metrics.total_cost, shortest)
     assert cancelled.stats.extras["bound"] > timed.stats.extras["bound"]
@@ -242,14 +252,15 @@ def test_ctrl_c_while_building_the_lattice_is_a_cancelled_result(monkeypatch) ->
         raise KeyboardInterrupt
 
     monkeypatch.setattr(world, "goal_distance_field", interrupted)
-    result = get_planner("optimal").plan(load_scenario(bundled_scenario("paper-set1-mixed")))
+    result = get_planner("optimal").plan(
+        Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed"))))
     assert result.status is Status.CANCELLED and result.path is None
 
 
 def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
     step = scenario.model_copy(update={"time_model": "step"})
-    assert get_planner("optimal").plan(step).stats.extras["exact"] is True
-    coarse = get_planner("optimal", time_resolution=0.25).plan(scenario)
-    fine = get_planner("optimal", time_resolution=0.0625).plan(scenario)
+    assert get_planner("optimal").plan(Problem.from_scenario(step)).stats.extras["exact"] is True
+    coarse = get_planner("optimal", time_resolution=0.25).plan(Problem.from_scenario(scenario))
+    fine = get_planner("optimal", time_resolution=0.0625).plan(Problem.from_scenario(scenario))
     assert fine.metrics.total_cost <= coarse.metrics.total_cost + 1e-3

@@ -26,6 +26,7 @@ from uavplan.outputs.mission import merge_collinear
 from uavplan.planners import get_planner
 from uavplan.result import Path
 from uavplan.viz.animate import animate, timeline, write_viewer
+from uavplan.world.core import Problem, World
 
 ALTITUDE = 42.0
 
@@ -39,7 +40,8 @@ def planned(tmp_path_factory):
               "--iterations", "60", "--out", str(folder)])
     assert info.value.code == 0
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    result = get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3)
+    result = get_planner("aco-apf", ants=20, iterations=60).plan(Problem.from_scenario(scenario),
+                                                                 seed=3)
     return scenario, result.path, folder / "result.json"
 
 
@@ -169,7 +171,8 @@ def test_non_finite_coordinates_are_never_written(planned) -> None:
 
 def test_animation_gif_moves(planned, tmp_path) -> None:
     scenario, path, _ = planned
-    gif = animate(scenario, path, tmp_path / "a.gif", "aco-apf", frames=12, fps=5)
+    gif = animate(World.from_scenario(scenario), path, tmp_path / "a.gif", "aco-apf", frames=12,
+                  fps=5)
     with Image.open(gif) as image:
         assert image.n_frames == 12
         image.seek(1)
@@ -188,8 +191,9 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
                                              "(scripts/test.sh installs it)")
 def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
     scenario, path, _ = planned
-    html = write_viewer(scenario, path, tmp_path / "view.html", "aco-apf", frames=50)
-    samples = timeline(scenario, path, 50)
+    html = write_viewer(World.from_scenario(scenario), path, tmp_path / "view.html", "aco-apf",
+                        frames=50)
+    samples = timeline(World.from_scenario(scenario), path, 50)
     positions = []
     for frame in (0, 30):
         proc = subprocess.run(

@@ -13,6 +13,7 @@ from uavplan.experiments.generate import (
     movingai_scenario,
     scale_scenario,
 )
+from uavplan.world.core import Problem
 from uavplan.world.threats import ThreatTable
 
 
@@ -52,4 +53,4 @@ def test_movingai_case_crosses_the_shortest_path() -> None:
     assert scenario.occupancy is not None and len(scenario.mobile_threats) == 4
     from uavplan.planners import get_planner
 
-    assert get_planner("astar").plan(scenario).status.value == "infeasible"
+    assert get_planner("astar").plan(Problem.from_scenario(scenario)).status.value == "infeasible"

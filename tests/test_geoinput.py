@@ -19,7 +19,8 @@ from uavplan.model.scenario import GeoOrigin, scenario_from_dict
 from uavplan.outputs.export import export_path
 from uavplan.planners import get_planner
 from uavplan.result import Path
-from uavplan.world.lattice.grid import build_lattice
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
 from uavplan.world.threats import ThreatTable
 
 ORIGIN = {"lat": 52.0312, "lon": 4.9876, "alt": 3.0}
@@ -95,20 +96,20 @@ def test_the_pocket_of_a_u_is_reached_only_through_its_mouth(tmp_path) -> None:
     _write_geojson(tmp_path / "zones.geojson", polygons)
     scenario = _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},
                          no_fly_zones=[{"file": "zones.geojson"}], goal=[10.5, 3.5])
-    result = get_planner("astar").plan(scenario)
+    result = get_planner("astar").plan(Problem.from_scenario(scenario))
     assert result.status.value == "success"
     assert result.path.waypoints[:, 1].min() < 2.0  # enters the pocket from below
-    assert evaluate(scenario, result.path.waypoints).feasible
+    assert evaluate(Problem.from_scenario(scenario), result.path.waypoints).feasible
 
 
 def test_a_segment_across_a_zone_is_infeasible_and_clearance_is_shapelys(tmp_path) -> None:
     zone = [[4.0, 3.0], [8.0, 3.0], [8.0, 6.0], [4.0, 6.0]]
     scenario = _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},
                          no_fly_zones=[{"polygon": zone}], uav={"speed": 1.0, "radius": 0.2})
-    across = evaluate(scenario, [scenario.start, [6.0, 4.5], scenario.goal])
+    across = evaluate(Problem.from_scenario(scenario), [scenario.start, [6.0, 4.5], scenario.goal])
     assert not across.feasible and "no-fly zone" in across.violation
     waypoints = np.array([scenario.start, [9.0, 2.0], scenario.goal])
-    beside = evaluate(scenario, waypoints)
+    beside = evaluate(Problem.from_scenario(scenario), waypoints)
     truth = min(shapely.distance(shapely.LineString(waypoints[i:i + 2]), shapely.Polygon(zone))
                 for i in range(2))
     assert beside.feasible
@@ -172,7 +173,7 @@ def test_zones_are_exported_and_read_back(tmp_path) -> None:
     hole = [[5.0, 4.0], [6.0, 4.0], [6.0, 5.0]]
     scenario = _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},
                          no_fly_zones=[{"polygon": zone, "holes": [hole]}])
-    path = get_planner("astar").plan(scenario).path
+    path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
     features = json.loads(export_path(scenario, path, "geojson"))["features"]
     polygon = next(f for f in features if f["properties"]["kind"] == "no_fly_zone")
     geometry = polygon["geometry"]

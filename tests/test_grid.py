@@ -13,7 +13,9 @@ from conftest import MOVINGAI, make_scenario
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.occupancy import read_movingai_map
 from uavplan.model.scenario import ScenarioError, scenario_from_dict
-from uavplan.world.lattice.grid import OFFSETS, LatticeTooLargeError, build_lattice
+from uavplan.world.core import Problem
+from uavplan.world.lattice import build_lattice
+from uavplan.world.lattice.grid import OFFSETS, LatticeTooLargeError
 
 
 @st.composite
@@ -144,8 +146,8 @@ def test_occupancy_nodes_and_moves_keep_the_uav_radius(tmp_path_factory, cells, 
         move = lattice.xy[[k, lattice.neighbors[k, d]]]
         samples = move[0] + np.linspace(0, 1, 21)[:, None] * (move[1] - move[0])
         assert (_square_distance(samples, blocked) > radius).all()
-        assert evaluate(scenario.model_copy(update={"start": tuple(move[0]),
-                                                    "goal": tuple(move[1])}), move).feasible
+        assert evaluate(Problem.from_scenario(scenario.model_copy(update={"start": tuple(move[0]),
+                                                    "goal": tuple(move[1])})), move).feasible
 
 
 def test_memory_guard_refuses_a_huge_lattice_with_a_suggestion() -> None:

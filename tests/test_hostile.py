@@ -25,6 +25,7 @@ from uavplan import ScenarioError, bundled_scenario, load_scenario
 from uavplan.evaluation.evaluate import PathError
 from uavplan.planners import get_planner, planner_names
 from uavplan.result import Path as TimedPath
+from uavplan.world.core import Problem
 from uavplan.world.lattice.grid import NODE_BYTES
 
 ADDRESS_SPACE = 4 * 2**30
@@ -260,13 +261,14 @@ def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
     script = textwrap.dedent("""
         from uavplan.planners import get_planner
         from uavplan.model.scenario import scenario_from_dict
+        from uavplan.world.core import Problem
 
         def scenario(side):
-            return scenario_from_dict({
+            return Problem.from_scenario(scenario_from_dict({
                 "name": "m", "map": {"xmin": 0, "xmax": side, "ymin": 0, "ymax": side},
                 "start": [1.0, 1.0], "goal": [side - 1.0, side - 1.5],
                 "grid": {"resolution": 1.0, "frame": "map"},
-                "static_threats": [{"center": [side / 2, side / 2], "radius": side / 10}]})
+                "static_threats": [{"center": [side / 2, side / 2], "radius": side / 10}]}))
 
         def status(field):
             with open("/proc/self/status") as lines:
@@ -294,7 +296,7 @@ def test_the_memory_model_matches_the_peak_rss_of_a_colony_run() -> None:
 def test_every_planner_refuses_bad_run_arguments_before_any_work(name, options, field) -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     with pytest.raises(ScenarioError, match=f"planner: {field}: must be"):
-        get_planner(name).plan(scenario, **options)
+        get_planner(name).plan(Problem.from_scenario(scenario), **options)
 
 
 def test_a_path_needs_one_time_per_waypoint() -> None:

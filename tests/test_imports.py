@@ -99,3 +99,12 @@ def test_no_literal_move_count_outside_the_move_tables() -> None:
                  if _MOVE_LITERALS.search(line)
                  or (path.name not in _MOVE_TABLES and _TWO_D_TABLE.search(line))]
     assert not offenders
+
+
+def test_the_package_has_at_most_twelve_parts() -> None:
+    """One folder a part (docs/architecture.md): at most twelve top-level modules and
+    packages, the package data aside."""
+    parts = [p.name for p in PACKAGE.iterdir()
+             if (p.suffix == ".py" and p.name != "__init__.py")
+             or (p.is_dir() and (p / "__init__.py").exists())]
+    assert len(parts) <= 12, sorted(parts)

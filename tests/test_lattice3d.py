@@ -13,14 +13,14 @@ from hypothesis import strategies as st
 from conftest import base_dict
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.model.scenario import scenario_from_dict
+from uavplan.world.lattice import build_lattice
 from uavplan.world.lattice.grid import (
     OFFSETS,
     LatticeTooLargeError,
-    build_lattice,
     goal_distance_field,
     lattice_step_times,
 )
-from uavplan.world.lattice.lattice3d import ALL_MOVES, build_lattice3d
+from uavplan.world.lattice.lattice3d import ALL_MOVES
 from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
 
 
@@ -60,7 +60,7 @@ def check_moves(scenario, lattice) -> None:
        st.sampled_from([None, 0.0, 0.7, 2.5]))
 def test_every_allowed_move_respects_the_limits_and_volumes(climb, descent, frame, z) -> None:
     scenario = scenario3d(climb, descent, frame, z)
-    lattice = build_lattice3d(scenario)
+    lattice = build_lattice(scenario)
     check_moves(scenario, lattice)
     # the table holds exactly the moves the limits allow
     spacing = lattice.spacing
@@ -78,7 +78,7 @@ def test_every_allowed_move_respects_the_limits_and_volumes(climb, descent, fram
 
 def test_layout_is_the_2d_lattice_stacked() -> None:
     scenario = scenario3d()
-    lattice = build_lattice3d(scenario)
+    lattice = build_lattice(scenario)
     plan = build_lattice(scenario.model_copy(update={
         "start": scenario.start_xy, "goal": scenario.goal_xy, "altitude": None,
         "static_threats": []}))
@@ -97,7 +97,7 @@ def test_layout_is_the_2d_lattice_stacked() -> None:
 
 
 def test_unrestricted_angles_give_26_moves_and_a_vertical_climb() -> None:
-    lattice = build_lattice3d(scenario3d(90.0, 90.0))
+    lattice = build_lattice(scenario3d(90.0, 90.0))
     assert len(lattice.offsets) == 26
     up = lattice.offsets.tolist().index([0, 0, 1])
     node = lattice.start_node
@@ -106,7 +106,7 @@ def test_unrestricted_angles_give_26_moves_and_a_vertical_climb() -> None:
 
 def test_off_level_start_is_connected_and_waypoints_are_3d() -> None:
     scenario = scenario3d(start_z=0.7)
-    lattice = build_lattice3d(scenario)
+    lattice = build_lattice(scenario)
     assert lattice.start_node >= 0
     connector = np.stack([lattice.start, lattice.positions[lattice.start_node]])
     assert StaticVolumes.from_scenario(scenario).segments_free(connector[:1],
@@ -120,7 +120,7 @@ def test_off_level_start_is_connected_and_waypoints_are_3d() -> None:
 
 def test_fuel_and_step_times() -> None:
     scenario = scenario3d(climb_weight=2.0)
-    lattice = build_lattice3d(scenario)
+    lattice = build_lattice(scenario)
     fuel = lattice.move_fuel(1.0, 2.0)
     rise = np.maximum(0, lattice.offsets[:, 2]) * 0.5
     np.testing.assert_allclose(fuel, lattice.step_length + 2.0 * rise)
@@ -132,7 +132,7 @@ def test_fuel_and_step_times() -> None:
 @pytest.mark.parametrize("name", bundled_scenarios(dimensions=3))
 def test_bundled_3d_scenarios_have_a_lattice_path(name) -> None:
     scenario = load_scenario(bundled_scenario(name))
-    lattice = build_lattice3d(scenario)
+    lattice = build_lattice(scenario)
     assert lattice.start_node >= 0 and lattice.goal_node >= 0
     assert np.isfinite(goal_distance_field(lattice)[lattice.start_node])
     assert (lattice.offsets[:, 2] != 0).any()  # it can climb
@@ -145,4 +145,4 @@ def test_too_large_a_lattice_is_refused(monkeypatch) -> None:
     monkeypatch.setattr(lattice3d, "memory_budget", lambda: 10_000)
     with pytest.raises(LatticeTooLargeError, match=r"altitude.resolution: the 3-D lattice "
                                                     r"would have [\d,]+ nodes"):
-        build_lattice3d(scenario3d())
+        build_lattice(scenario3d())

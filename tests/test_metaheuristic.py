@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from pymoo.core.problem import Problem
+from pymoo.core.problem import Problem as PymooProblem
 from pymoo.optimize import minimize
 
 from conftest import random_scenarios
@@ -13,11 +13,12 @@ from uavplan import Status, bundled_scenario, bundled_scenarios, evaluate, load_
 from uavplan.planners import get_planner
 from uavplan.planners.population.metaheuristic import Firefly, WaypointProblem
 from uavplan.planners.smoothing import smooth_path, smooth_result
+from uavplan.world.core import Problem
 
 FAST = {"pop_size": 16, "iterations": 25, "waypoints": 8}
 
 
-class Sphere(Problem):
+class Sphere(PymooProblem):
     def __init__(self) -> None:
         super().__init__(n_var=4, n_obj=1, xl=-5.0, xu=5.0)
 
@@ -34,10 +35,10 @@ def test_firefly_minimises_a_sphere() -> None:
 
 def test_every_feasible_candidate_beats_every_infeasible_one() -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    problem = WaypointProblem(scenario, 8)
+    problem = WaypointProblem(Problem.from_scenario(scenario), 8)
     rng = np.random.default_rng(0)
     low, high = problem.bounds()
-    found = get_planner("pso", **FAST).plan(scenario, seed=1)
+    found = get_planner("pso", **FAST).plan(Problem.from_scenario(scenario), seed=1)
     best = problem.frame.to_aligned(found.path.waypoints[1:-1])[:, 1]
     scores = [problem.score(rng.uniform(low, high)) for _ in range(200)]
     scores += [problem.score(best + rng.normal(0, 0.05, size=8)) for _ in range(100)]
@@ -59,22 +60,23 @@ def test_every_feasible_candidate_beats_every_infeasible_one() -> None:
 def test_population_planners_on_the_bundled_scenarios(name) -> None:
     for scenario_name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(scenario_name))
-        result = get_planner(name, **FAST).plan(scenario, seed=4)
+        result = get_planner(name, **FAST).plan(Problem.from_scenario(scenario), seed=4)
         assert result.path is not None
         if result.status is Status.SUCCESS:
-            assert evaluate(scenario, result.path.waypoints, result.path.times).feasible
+            assert evaluate(Problem.from_scenario(scenario), result.path.waypoints,
+                            result.path.times).feasible
         else:
             assert result.status is Status.INFEASIBLE and "evaluator:" in result.message
         assert len(result.history["best_cost"]) == FAST["iterations"]
-    again = get_planner(name, **FAST).plan(scenario, seed=4)
+    again = get_planner(name, **FAST).plan(Problem.from_scenario(scenario), seed=4)
     assert again.to_dict()["path"] == result.to_dict()["path"]
 
 
 def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
     for name in bundled_scenarios(dimensions=2):
         scenario = load_scenario(bundled_scenario(name))
-        raw = get_planner("aco-apf", iterations=100).plan(scenario, seed=2)
-        smoothed = smooth_result(scenario, raw)
+        raw = get_planner("aco-apf", iterations=100).plan(Problem.from_scenario(scenario), seed=2)
+        smoothed = smooth_result(Problem.from_scenario(scenario), raw)
         assert smoothed.ok and smoothed.metrics.feasible
         assert smoothed.metrics.total_cost <= raw.metrics.total_cost + 1e-12
         if raw.metrics.total_turn_deg > 0:
@@ -85,10 +87,11 @@ def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(random_scenarios())
 def test_smoothing_never_raises_cost_or_breaks_feasibility(scenario) -> None:
-    result = get_planner("aco-apf", ants=10, iterations=20).plan(scenario, seed=1)
+    result = get_planner("aco-apf", ants=10, iterations=20).plan(Problem.from_scenario(scenario),
+                                                                 seed=1)
     if not result.ok:
         return
-    path, metrics = smooth_path(scenario, result.path)
+    path, metrics = smooth_path(Problem.from_scenario(scenario), result.path)
     assert metrics.feasible
     assert metrics.total_cost <= result.metrics.total_cost + 1e-12
     assert metrics.total_turn_deg <= result.metrics.total_turn_deg + 1e-9

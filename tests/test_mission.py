@@ -22,6 +22,7 @@ from uavplan.outputs.export import export_mission
 from uavplan.outputs.link import LinkError, download_mission, read_mission_file, upload_mission
 from uavplan.planners import get_planner
 from uavplan.result import Path
+from uavplan.world.core import Problem
 from vehicle_endpoint import VehicleEndpoint, free_udp_port
 
 ALTITUDE = 25.0
@@ -30,7 +31,8 @@ ALTITUDE = 25.0
 @pytest.fixture(scope="module")
 def planned():
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    return scenario, get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3).path
+    return scenario, get_planner("aco-apf", ants=20,
+                                 iterations=60).plan(Problem.from_scenario(scenario), seed=3).path
 
 
 def _enu(scenario, lat, lon):
@@ -83,9 +85,9 @@ def test_wpl_mission_is_flyable_as_planned(planned, tmp_path, autopilot, vehicle
     flown = _enu(scenario, [w.x for w in rest], [w.y for w in rest])
     assert len(flown) < len(path.waypoints)
     np.testing.assert_allclose(flown, mission.path.waypoints, atol=0.01)
-    metrics = evaluate(scenario, mission.path.waypoints, mission.path.times)
+    metrics = evaluate(Problem.from_scenario(scenario), mission.path.waypoints, mission.path.times)
     assert metrics.feasible and metrics.length == pytest.approx(
-        evaluate(scenario, path.waypoints, path.times).length, rel=1e-6)
+        evaluate(Problem.from_scenario(scenario), path.waypoints, path.times).length, rel=1e-6)
     radius = rest[0].param2
     assert all(w.param2 == radius for w in rest)
     assert 0 < radius <= min(metrics.min_static_clearance, metrics.min_mobile_clearance)
@@ -306,7 +308,7 @@ def test_on_an_occupancy_map_the_radius_keeps_off_the_blocked_cells(tmp_path) ->
         "occupancy": {"file": "grid.npy", "format": "npy", "cell_size": 1.0},
         "uav": {"speed": 1.0, "radius": 0.1},
         "geo_origin": {"lat": 47.0, "lon": 8.0, "alt": 400.0}}, "wall", tmp_path)
-    path = get_planner("astar").plan(scenario).path
+    path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
     mission = m.build_mission(scenario, path)
     wall = shapely.box(7, 2, 8, 10)
     truth = shapely.distance(shapely.LineString(mission.path.waypoints), wall) - 0.1

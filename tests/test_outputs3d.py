@@ -19,6 +19,7 @@ from uavplan.planners import get_planner
 from uavplan.result import Path, Result, Status, read_path, write_path
 from uavplan.viz.plot import plot_altitude_profile, plot_result_3d
 from uavplan.viz.view3d import timeline3d, write_viewer3d
+from uavplan.world.core import Problem, World
 
 VALLEY = load_scenario(bundled_scenario("terrain-valley-3d"))
 SET1 = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
@@ -102,7 +103,7 @@ def test_mission_altitudes_relative_and_terrain() -> None:
 
 
 def test_missions_fly_each_waypoint_at_its_altitude() -> None:
-    valley_path = get_planner("optimal").plan(VALLEY).path
+    valley_path = get_planner("optimal").plan(Problem.from_scenario(VALLEY)).path
     assert np.ptp(valley_path.waypoints[:, 2]) > 0  # over the ridges
     wpl = export_path(VALLEY, valley_path, "wpl").splitlines()
     waypoints = [row.split("\t") for row in wpl[1:] if row.split("\t")[3] == "16"][1:]
@@ -118,7 +119,8 @@ def test_altitude_profile_and_result_figure(tmp_path) -> None:
     ax = plot_altitude_profile(VALLEY, VALLEY_PATH.waypoints, label="aco-apf")
     labels = {t for t in ax.get_legend_handles_labels()[1]}
     assert {"ground", "aco-apf", "altitude band", "static threat (section)"} <= labels
-    figure = plot_result_3d(SET1, timed(SET1, [SET1.start, [11.2, 9.4, 3.0], SET1.goal])
+    figure = plot_result_3d(World.from_scenario(SET1), timed(SET1, [SET1.start, [11.2, 9.4, 3.0],
+                                                                    SET1.goal])
                             .waypoints, "aco-apf")
     figure.savefig(tmp_path / "r.png")
     assert (tmp_path / "r.png").stat().st_size > 10_000
@@ -135,10 +137,11 @@ BENIGN = ("GL Driver Message", "willReadFrequently", "software WebGL")
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
                                              "(scripts/test.sh installs it)")
 def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
-    html = write_viewer3d(VALLEY, VALLEY_PATH, tmp_path / "view.html", "aco-apf", frames=30)
+    html = write_viewer3d(World.from_scenario(VALLEY), VALLEY_PATH, tmp_path / "view.html",
+                          "aco-apf", frames=30)
     text = html.read_text()
     assert "https://cdn" not in text.split("<body>")[0]  # plotly.js is inlined
-    samples = timeline3d(VALLEY, VALLEY_PATH, 30)
+    samples = timeline3d(World.from_scenario(VALLEY), VALLEY_PATH, 30)
     positions = []
     for frame in (0, 20):
         proc = subprocess.run(

@@ -18,7 +18,7 @@ from uavplan.evaluation.evaluate import evaluate, subpath_threat_cost
 from uavplan.experiments.simulate import simulate
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner, planner_names
-from uavplan.world.core import World
+from uavplan.world.core import Problem, World
 from uavplan.world.threats import ThreatTable
 from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
 
@@ -64,7 +64,7 @@ def test_fuel_counts_the_climb_weight_and_the_3d_length() -> None:
                                     "climb_weight": 3.0},
                           costs={"fuel_weight": 2.0})
     path = np.array([scenario.start, [4.0, 4.0, 4.0], [7.0, 8.0, 1.0], scenario.goal])
-    metrics = evaluate(scenario, path)
+    metrics = evaluate(Problem.from_scenario(scenario), path)
     lengths = np.linalg.norm(np.diff(path, axis=0), axis=1)
     ascent = 4.0 - path[0, 2]
     assert metrics.length == pytest.approx(lengths.sum(), 1e-12)
@@ -77,7 +77,7 @@ def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
 
     scenario = scenario3d()
     with pytest.raises(PathError, match=r"\[x, y, z\]"):
-        evaluate(scenario, [scenario.start_xy, scenario.goal_xy])
+        evaluate(Problem.from_scenario(scenario), [scenario.start_xy, scenario.goal_xy])
 
 
 @settings(max_examples=5, deadline=None)
@@ -93,7 +93,8 @@ def test_no_planner_breaks_the_climb_limits(climb: float, descent: float, seed: 
     volumes = StaticVolumes.from_scenario(scenario)
     successes = 0
     for name in planner_names():
-        result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=seed)
+        result = get_planner(name, **SMALL.get(name, {})).plan(Problem.from_scenario(scenario),
+                                                               seed=seed)
         if name in LATTICE_PLANNERS and name != "astar":
             assert result.status is not Status.INFEASIBLE, (name, result.message)
         if not result.ok:
@@ -111,7 +112,8 @@ def test_every_successful_path_keeps_the_terrain_clearance() -> None:
     volumes = World.from_scenario(scenario).volumes
     successes = 0
     for name in planner_names():
-        result = get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=1)
+        result = get_planner(name, **SMALL.get(name, {})).plan(Problem.from_scenario(scenario),
+                                                               seed=1)
         if name in ("optimal", "aco", "aco-apf"):
             assert result.ok, (name, result.message)
         if result.ok:
@@ -130,8 +132,9 @@ def test_going_down_steeper_than_up_is_planned_on_the_reversed_graph() -> None:
                           goal=[9.0, 8.0, 0.0])
     scenario = scenario.model_copy(update={"altitude": scenario.altitude.model_copy(
         update={"max_descent_angle": 60.0})})
-    assert not World.from_scenario(scenario).lattice().symmetric
-    results = {name: get_planner(name, **SMALL.get(name, {})).plan(scenario, seed=0)
+    assert not Problem.from_scenario(scenario).lattice().symmetric
+    results = {name: get_planner(name, **SMALL.get(name, {})).plan(Problem.from_scenario(scenario),
+                                                                   seed=0)
                for name in LATTICE_PLANNERS}
     assert all(r.ok for r in results.values()), {n: r.message for n, r in results.items()}
     assert results["optimal"].metrics.total_cost <= results["astar"].metrics.total_cost + 1e-9
@@ -145,16 +148,18 @@ def test_the_colony_scores_its_3d_paths_as_the_evaluator_does() -> None:
     scenario = scenario3d(60.0, start=[1.0, 1.0, 0.7], goal=[9.0, 8.0, 2.2],
                           altitude={"min": 0.0, "max": 3.0, "resolution": 0.5,
                                     "climb_weight": 2.0})
-    result = get_planner("aco-apf", ants=10, iterations=25).plan(scenario, seed=2)
+    result = get_planner("aco-apf", ants=10, iterations=25).plan(Problem.from_scenario(scenario),
+                                                                 seed=2)
     assert result.ok
     assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost, 1e-9)
 
 
 def test_a_3d_colony_run_warm_starts_the_next() -> None:
     scenario = scenario3d(60.0)
-    first = get_planner("aco-apf", ants=10, iterations=15).plan(scenario, seed=0)
+    first = get_planner("aco-apf", ants=10, iterations=15).plan(Problem.from_scenario(scenario),
+                                                                seed=0)
     again = get_planner("aco-apf", ants=10, iterations=15).plan(
-        scenario, seed=0, warm_start=first.warm_state)
+        Problem.from_scenario(scenario), seed=0, warm_start=first.warm_state)
     assert again.ok and again.stats.extras["warm_start"]
     assert first.warm_state.tau.shape == again.warm_state.tau.shape
 
@@ -165,11 +170,12 @@ def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
     lattice."""
     scenario = load_scenario(bundled_scenario(name)).model_copy(update={"time_model": "step"})
     world = World.from_scenario(scenario)
-    optimum = get_planner("optimal", frame="aligned").plan(world)
+    optimum = get_planner("optimal", frame="aligned").plan(world.problem())
     assert optimum.ok and optimum.stats.extras["exact"]
     for planner in ("aco", "aco-apf"):
         for seed in range(2):
-            run = get_planner(planner, frame="aligned", **SMALL[planner]).plan(world, seed=seed)
+            run = get_planner(planner, frame="aligned", **SMALL[planner]).plan(world.problem(),
+                                                                               seed=seed)
             assert run.ok, (planner, run.message)
             assert optimum.metrics.total_cost <= run.metrics.total_cost * (1 + 1e-9)
 
@@ -181,20 +187,22 @@ def test_fly_sense_replan_in_3d() -> None:
     faster = [t.model_copy(update={"velocity": tuple(1.3 * v for v in t.velocity)})
               for t in belief.mobile_threats]
     truth = belief.model_copy(update={"mobile_threats": faster})
-    flown = simulate(belief, truth, get_planner("aco-apf", iterations=40), seed=1,
+    flown = simulate(World.from_scenario(belief), World.from_scenario(truth),
+                     get_planner("aco-apf", iterations=40), seed=1,
                      sensing_range=300.0, replan_every=60.0)
     assert flown.status == "arrived" and flown.replans >= 1
     assert flown.waypoints.shape[1] == 3
-    assert evaluate(truth, flown.waypoints, flown.times).feasible
+    assert evaluate(Problem.from_scenario(truth), flown.waypoints, flown.times).feasible
 
 
 def test_flying_over_the_low_tower_is_shorter_than_going_round() -> None:
     """With the band cut below the 1.2 m tower's top the lattice must go round it; with room
     above, the shortest path flies over."""
-    over = get_planner("astar").plan(scenario3d(start=[1.0, 4.5, 2.0], goal=[9.0, 4.5, 2.0]))
+    over = get_planner("astar").plan(Problem.from_scenario(scenario3d(start=[1.0, 4.5, 2.0],
+                                                                      goal=[9.0, 4.5, 2.0])))
     low = scenario3d(start=[1.0, 4.5, 0.5], goal=[9.0, 4.5, 0.5],
                      altitude={"min": 0.0, "max": 1.0, "resolution": 0.5})
-    round_ = get_planner("astar").plan(low)
+    round_ = get_planner("astar").plan(Problem.from_scenario(low))
     assert over.ok and round_.ok
     assert over.metrics.length < round_.metrics.length
     assert over.path.waypoints[:, 2].max() > 1.2
@@ -217,6 +225,8 @@ TWO_D_COSTS = {
 @pytest.mark.parametrize(("name", "planner"), sorted(TWO_D_COSTS))
 def test_2d_runs_are_what_they_were_before_the_third_dimension(name: str, planner: str) -> None:
     budget = {"ants": 20, "iterations": 30} if planner.startswith("aco") else {}
-    result = get_planner(planner, **budget).plan(load_scenario(bundled_scenario(name)), seed=5)
+    result = get_planner(planner,
+                         **budget).plan(
+                             Problem.from_scenario(load_scenario(bundled_scenario(name))), seed=5)
     assert result.metrics.total_cost == TWO_D_COSTS[(name, planner)]
     assert result.path.waypoints.shape[1] == 2

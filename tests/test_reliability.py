@@ -20,6 +20,7 @@ from uavplan.model.scenario import MAX_DEPTH, MAX_VALUES, load_scenario, scenari
 from uavplan.planners import get_planner, planner_names
 from uavplan.planners.base import Termination
 from uavplan.result import RunStats
+from uavplan.world.core import Problem
 
 
 def _cli(args: list[str], capsys) -> tuple[int, str, str]:
@@ -161,7 +162,7 @@ def test_planning_outcomes_exit_1_with_their_status(tmp_path, capsys, planner) -
 
 def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
     scenario = scenario_from_dict(base_dict() | {"static_threats": _ring(9.0, 8.0)})
-    result = get_planner("aco-apf", iterations=10**6).plan(scenario, seed=1)
+    result = get_planner("aco-apf", iterations=10**6).plan(Problem.from_scenario(scenario), seed=1)
     assert result.status is Status.UNREACHABLE and result.path is None
     assert result.stats == RunStats()  # refused before any search
 
@@ -181,16 +182,17 @@ QUICK_TERMINATION = Termination(iterations=15)
 def test_success_means_a_feasible_path_from_s_to_d(scenario, name, seed) -> None:
     planner = get_planner(name, **QUICK.get(name, {}))
     termination = QUICK_TERMINATION if planner.specs.iterative else None
-    result = planner.plan(scenario, seed=seed, termination=termination)
+    result = planner.plan(Problem.from_scenario(scenario), seed=seed, termination=termination)
     if result.status is Status.SUCCESS:
-        metrics = evaluate(scenario, result.path.waypoints, result.path.times)
+        metrics = evaluate(Problem.from_scenario(scenario), result.path.waypoints,
+                           result.path.times)
         assert metrics.feasible and result.metrics.feasible
         assert tuple(result.path.waypoints[0]) == scenario.start
         assert tuple(result.path.waypoints[-1]) == scenario.goal
         assert (np.diff(result.path.times) > 0).all()
     elif result.path is not None:
         assert result.status in (Status.INFEASIBLE, Status.CANCELLED, Status.TIMEOUT)
-    again = planner.plan(scenario, seed=seed, termination=termination)
+    again = planner.plan(Problem.from_scenario(scenario), seed=seed, termination=termination)
     assert again.to_dict()["path"] == result.to_dict()["path"]
     assert again.status is result.status
 
@@ -234,8 +236,8 @@ def test_rotating_and_translating_the_scenario_leaves_the_costs_unchanged(angle,
     for name, params in (("aco-apf", {"ants": 10, "iterations": 20, "max_steps": 14}),
                          ("optimal", {"max_steps": 30})):
         planner = get_planner(name, **params)
-        before = planner.plan(scenario, seed=seed).metrics.total_cost
-        after = planner.plan(moved, seed=seed).metrics.total_cost
+        before = planner.plan(Problem.from_scenario(scenario), seed=seed).metrics.total_cost
+        after = planner.plan(Problem.from_scenario(moved), seed=seed).metrics.total_cost
         assert after == pytest.approx(before, rel=1e-9), name
 
 

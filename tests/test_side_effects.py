@@ -12,6 +12,7 @@ import yaml
 from conftest import base_dict
 from uavplan import load_scenario
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem
 
 
 def _run(script: str) -> str:
@@ -26,8 +27,9 @@ import sys
 import matplotlib
 from uavplan import bundled_scenario, load_scenario
 from uavplan.viz.plot import plot_scenario, save_figure
+from uavplan.world.core import World
 before = matplotlib.rcParams._get("backend")
-save_figure(plot_scenario(load_scenario(bundled_scenario("paper-set1-mixed"))),
+save_figure(plot_scenario(World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))),
             {str(tmp_path / "map.png")!r})
 print("matplotlib.pyplot" in sys.modules, matplotlib.rcParams._get("backend") == before)
 """
@@ -58,7 +60,8 @@ def test_a_planners_thread_count_holds_for_its_run_only(tmp_path) -> None:
     numba.set_num_threads(1)
     try:
         get_planner("aco", iterations=2, ants=4, threads=0).plan(
-            scenario, seed=0, callback=lambda info: during.append(numba.get_num_threads()))
+            Problem.from_scenario(scenario), seed=0,
+            callback=lambda info: during.append(numba.get_num_threads()))
         assert during and set(during) == {numba.config.NUMBA_NUM_THREADS}
         assert numba.get_num_threads() == 1
     finally:

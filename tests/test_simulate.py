@@ -10,6 +10,7 @@ import pytest
 from uavplan.experiments.simulate import simulate
 from uavplan.model.scenario import ScenarioError, scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.world.core import Problem, World
 
 WORLD = {"name": "turning-threat", "map": {"xmin": 0.0, "xmax": 20.0, "ymin": 0.0, "ymax": 20.0},
          "start": [2.0, 10.0], "goal": [18.0, 10.0], "grid": {"resolution": 0.5}}
@@ -29,8 +30,9 @@ def _pair():
 def test_with_a_correct_belief_the_flight_is_the_one_shot_plan() -> None:
     belief, _ = _pair()
     planner = get_planner("aco-apf", iterations=150)
-    one_shot = planner.plan(belief, seed=3)
-    flight = simulate(belief, belief, planner, seed=3, sensing_range=6.0, replan_every=1.0)
+    one_shot = planner.plan(Problem.from_scenario(belief), seed=3)
+    flight = simulate(World.from_scenario(belief), World.from_scenario(belief), planner, seed=3,
+                      sensing_range=6.0, replan_every=1.0)
     assert flight.status == "arrived" and flight.replans == 0
     assert flight.metrics.total_cost == pytest.approx(one_shot.metrics.total_cost, rel=1e-9)
     np.testing.assert_allclose(flight.waypoints[[0, -1]], one_shot.path.waypoints[[0, -1]])
@@ -39,9 +41,11 @@ def test_with_a_correct_belief_the_flight_is_the_one_shot_plan() -> None:
 def test_a_turning_threat_hits_the_one_shot_plan_but_not_the_replanning_flight() -> None:
     belief, truth = _pair()
     planner = get_planner("aco-apf", iterations=150)
-    blind = simulate(belief, truth, planner, seed=1, sensing_range=0.0, replan_every=math.inf)
+    blind = simulate(World.from_scenario(belief), World.from_scenario(truth), planner, seed=1,
+                     sensing_range=0.0, replan_every=math.inf)
     assert blind.status == "collided" and not blind.metrics.feasible
-    flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0)
+    flight = simulate(World.from_scenario(belief), World.from_scenario(truth), planner, seed=1,
+                      sensing_range=6.0, replan_every=1.0)
     assert flight.status == "arrived", flight.message
     assert flight.replans >= 1 and flight.metrics.feasible
     assert flight.metrics.min_mobile_clearance > 0
@@ -56,8 +60,8 @@ def test_planning_from_a_later_start_time_equals_moving_the_threats(tmp_path) ->
     now = scenario_from_dict(WORLD | {"mobile_threats": [moved]})
     for name, params in (("aco-apf", {"iterations": 40}), ("optimal", {}), ("aco", {}),
                          ("pso", {"iterations": 10, "pop_size": 10})):
-        a = get_planner(name, **params).plan(later, seed=2)
-        b = get_planner(name, **params).plan(now, seed=2)
+        a = get_planner(name, **params).plan(Problem.from_scenario(later), seed=2)
+        b = get_planner(name, **params).plan(Problem.from_scenario(now), seed=2)
         assert a.metrics.total_cost == pytest.approx(b.metrics.total_cost, rel=1e-9), name
         np.testing.assert_allclose(a.path.times - t0, b.path.times, atol=1e-9)
 
@@ -108,11 +112,11 @@ def test_simulate_command(tmp_path, capsys) -> None:
 
 def test_warm_start_carries_the_pheromone_over() -> None:
     from uavplan.planners.colony import transfer_pheromone
-    from uavplan.world.lattice.grid import build_lattice
+    from uavplan.world.lattice import build_lattice
 
     belief, truth = _pair()
     planner = get_planner("aco-apf", iterations=60)
-    first = planner.plan(belief, seed=5)
+    first = planner.plan(Problem.from_scenario(belief), seed=5)
     same = transfer_pheromone(first.warm_state, build_lattice(belief), 1.0)
     np.testing.assert_array_equal(same, first.warm_state.tau)  # same lattice: identity
     # from a point ahead the aligned lattice turns; an edge keeps the pheromone of the old edge
@@ -121,9 +125,10 @@ def test_warm_start_carries_the_pheromone_over() -> None:
     lattice = build_lattice(later)
     moved = transfer_pheromone(first.warm_state, lattice, 1.0)
     assert moved.shape == (lattice.size, 8) and moved.max() > 1.0 - 1e-12
-    warm = planner.plan(later, seed=5, warm_start=first.warm_state)
+    warm = planner.plan(Problem.from_scenario(later), seed=5, warm_start=first.warm_state)
     assert warm.stats.extras["warm_start"] and warm.ok
-    flight = simulate(belief, truth, planner, seed=1, sensing_range=6.0, replan_every=1.0,
+    flight = simulate(World.from_scenario(belief), World.from_scenario(truth), planner, seed=1,
+                      sensing_range=6.0, replan_every=1.0,
                       warm_start=True)
     assert flight.status == "arrived" and flight.metrics.feasible
 
@@ -131,7 +136,8 @@ def test_warm_start_carries_the_pheromone_over() -> None:
 def test_a_warm_start_the_planner_cannot_take_is_refused_before_the_flight() -> None:
     belief, truth = _pair()
     with pytest.raises(ScenarioError, match="planner astar: warm_start: not supported"):
-        simulate(belief, truth, get_planner("astar"), warm_start=True)
+        simulate(World.from_scenario(belief), World.from_scenario(truth), get_planner("astar"),
+                 warm_start=True)
 
 
 @pytest.mark.parametrize(("field", "value"), [
@@ -144,4 +150,4 @@ def test_a_truth_of_another_world_is_refused(field, value) -> None:
     belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
     truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], field: value})
     with pytest.raises(ScenarioError, match=f"{field}: TRUTH needs BELIEF's {field}"):
-        simulate(belief, truth, get_planner("astar"))
+        simulate(World.from_scenario(belief), World.from_scenario(truth), get_planner("astar"))

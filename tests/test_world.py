@@ -1,5 +1,6 @@
-"""The World: built once per plan, its lattices kept, its validity the evaluator's; the run
-arguments every planner shares (termination, frames, parameters)."""
+"""The World and the Problem: the static tables built once per scenario and passed down, a
+query's lattices kept, the validity the evaluator's; the run arguments every planner shares
+(termination, frames, parameters)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from uavplan.evaluation.evaluate import path_times
 from uavplan.planners import get_planner
 from uavplan.planners.base import Termination
 from uavplan.planners.colony import warm_up
-from uavplan.world.core import World, as_world
+from uavplan.world.core import Problem, Query, World
 from uavplan.world.threats import ThreatTable
 from uavplan.world.validity.obstacles import StaticObstacles
 
@@ -22,10 +23,72 @@ def world() -> World:
 
 
 def test_lattices_and_distance_fields_are_built_once_per_frame(world) -> None:
-    assert world.lattice("map") is world.lattice("map")
-    assert world.lattice() is world.lattice("aligned")  # the scenario's grid.frame
-    assert world.goal_distance("map") is world.goal_distance("map")
-    assert as_world(world) is world
+    problem = world.problem()
+    assert problem.lattice("map") is problem.lattice("map")
+    assert problem.lattice() is problem.lattice("aligned")  # the scenario's grid.frame
+    assert problem.goal_distance("map") is problem.goal_distance("map")
+    assert problem.scenario is world.scenario  # the scenario's own query: no copy
+
+
+def test_a_new_query_shares_the_static_world(world) -> None:
+    first = world.problem()
+    later = world.problem(Query((3.0, 2.0), first.query.goal, 2.5))
+    assert later.world is world and later.threats is first.threats
+    assert later.scenario.start == (3.0, 2.0) and later.scenario.start_time == 2.5
+    assert later.lattice("aligned") is not first.lattice("aligned")
+    np.testing.assert_array_equal(later.lattice("aligned").start, [3.0, 2.0])
+    assert later.endpoint_problem() is None
+
+
+def test_a_new_belief_shares_the_static_tables(world) -> None:
+    believed = world.with_threats(world.scenario.mobile_threats[:1])
+    assert believed.obstacles is world.obstacles and believed.volumes is world.volumes
+    assert believed.threats.count == 1 and world.threats.count == 2
+
+
+def _count_constructions(monkeypatch) -> dict[str, int]:
+    """Count every ThreatTable, StaticObstacles and StaticVolumes built from here on."""
+    from uavplan.world.validity.volumes import StaticVolumes
+
+    calls = {"threats": 0, "obstacles": 0, "volumes": 0}
+    for cls, key in ((ThreatTable, "threats"), (StaticObstacles, "obstacles"),
+                     (StaticVolumes, "volumes")):
+        build = cls.from_scenario.__func__
+
+        def counted(klass, scenario, *args, build=build, key=key, **kwargs):
+            calls[key] += 1
+            return build(klass, scenario, *args, **kwargs)
+
+        monkeypatch.setattr(cls, "from_scenario", classmethod(counted))
+    return calls
+
+
+def test_plan_smooth_out_builds_the_world_once(monkeypatch, tmp_path) -> None:
+    from uavplan.cli.main import main
+
+    warm_up()
+    calls = _count_constructions(monkeypatch)
+    with pytest.raises(SystemExit) as done:
+        main(["plan", "paper-set1-mixed", "--planner", "astar", "--smooth", "--out",
+              str(tmp_path)])
+    assert done.value.code == 0
+    assert (tmp_path / "plot.png").exists() and (tmp_path / "threat.png").exists()
+    assert calls == {"threats": 1, "obstacles": 1, "volumes": 0}
+
+
+def test_a_closed_loop_flight_builds_each_static_world_once(monkeypatch) -> None:
+    from uavplan.experiments.simulate import simulate
+
+    belief = load_scenario(bundled_scenario("paper-set1-mixed"))
+    truth = belief.model_copy(update={"mobile_threats": [
+        t.model_copy(update={"velocity": (t.velocity[0] + 0.2, t.velocity[1])})
+        for t in belief.mobile_threats]})
+    warm_up()
+    calls = _count_constructions(monkeypatch)
+    flight = simulate(World.from_scenario(belief), World.from_scenario(truth),
+                      get_planner("astar"), sensing_range=6.0, replan_every=1.0)
+    assert flight.replans >= 2
+    assert calls["obstacles"] == 2  # the belief's world and the truth's, not one per replan
 
 
 def test_a_plan_builds_the_threat_table_and_obstacles_once(monkeypatch, world) -> None:
@@ -41,7 +104,8 @@ def test_a_plan_builds_the_threat_table_and_obstacles_once(monkeypatch, world) -
         monkeypatch.setattr(cls, "from_scenario", classmethod(counted))
     for name in ("aco-apf", "optimal", "pso"):
         calls.update(threats=0, obstacles=0)
-        get_planner(name).plan(world.scenario, seed=1, termination=Termination(iterations=2)
+        get_planner(name).plan(Problem.from_scenario(world.scenario), seed=1,
+                               termination=Termination(iterations=2)
                                if get_planner(name).specs.iterative else None)
         assert calls == {"threats": 1, "obstacles": 1}, name
 
@@ -53,9 +117,9 @@ def test_the_motion_validator_agrees_with_the_evaluator(world) -> None:
         inner = rng.uniform([s.map.xmin, s.map.ymin], [s.map.xmax, s.map.ymax], size=(2, 2))
         points = np.vstack([s.start, inner, s.goal])
         times = path_times(points, s.uav.speed, s.start_time)
-        metrics = evaluate(world, points, times)
+        metrics = evaluate(world.problem(), points, times)
         assert world.motion_free(points, times).all() == metrics.feasible
-        assert evaluate(s, points, times) == metrics
+        assert evaluate(Problem.from_scenario(s), points, times) == metrics
 
 
 def test_termination_takes_the_stricter_of_each_limit() -> None:
@@ -74,8 +138,8 @@ def test_one_frame_vocabulary_and_planner_specific_parameters(world) -> None:
     for name in ("aco", "aco-apf", "astar", "optimal"):
         for frame in ("default", "scenario", "aligned", "map"):
             assert get_planner(name, frame=frame).params.frame == frame
-    assert get_planner("astar", frame="default").plan(world).stats.frame == "aligned"
-    assert get_planner("aco").plan(world, termination=Termination(iterations=1)
+    assert get_planner("astar", frame="default").plan(world.problem()).stats.frame == "aligned"
+    assert get_planner("aco").plan(world.problem(), termination=Termination(iterations=1)
                                    ).stats.frame == "map"
     with pytest.raises(ScenarioError, match="planner aco: lambda_t: unknown parameter"):
         get_planner("aco", lambda_t=1.0)

@@ -13,13 +13,15 @@ from uavplan.errors import OutputError, ParameterError, UavplanError
 from uavplan.evaluation.evaluate import Metrics, evaluate
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
 from uavplan.result import Path, Result, Status
-from uavplan.world.core import World
+from uavplan.world.core import Problem, Query, World
 
 __all__ = [
     "Metrics",
     "OutputError",
     "ParameterError",
     "Path",
+    "Problem",
+    "Query",
     "Result",
     "Scenario",
     "ScenarioError",

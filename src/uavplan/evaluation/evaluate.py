@@ -16,7 +16,7 @@ from numba import njit
 
 from uavplan.jit import step_kernel
 from uavplan.model.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
-from uavplan.world.core import World, as_world
+from uavplan.world.core import Problem
 from uavplan.world.geometry import polyline_lengths, turn_angles
 from uavplan.world.lattice.grid import aligned_spacing
 from uavplan.world.threats import (
@@ -123,12 +123,11 @@ def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
     return out
 
 
-def subpath_threat_costs(problem: Scenario | World, waypoints: np.ndarray,
+def subpath_threat_costs(problem: Problem, waypoints: np.ndarray,
                          times: np.ndarray | None = None) -> np.ndarray:
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
-    world = as_world(problem)
-    points, stamps = _check_path(world.scenario, waypoints, times)
-    return _threat_costs(points, stamps, *world.threats.arrays())
+    points, stamps = check_path(problem.scenario, waypoints, times)
+    return _threat_costs(points, stamps, *problem.threats.arrays())
 
 
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
@@ -136,7 +135,7 @@ def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> 
     return start_time + np.concatenate([[0.0], np.cumsum(polyline_lengths(waypoints))]) / speed
 
 
-def _check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
+def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints and their times (derived from length and speed when not given), or a
     PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
@@ -210,15 +209,15 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
     return ratios
 
 
-def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
+def _first_violation(problem: Problem, points: np.ndarray, static_gap: np.ndarray,
                      touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
                      times: np.ndarray) -> str | None:
-    scenario = world.scenario
+    scenario = problem.scenario
     if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
     if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
         return f"the path does not end at the goal {list(scenario.goal)}"
-    outside = world.outside_map(points)
+    outside = problem.outside_map(points)
     candidates = []
     if outside.any():
         i = int(np.argmax(outside))
@@ -237,18 +236,18 @@ def _first_violation(world: World, points: np.ndarray, static_gap: np.ndarray,
         i = int(np.argmax(mobile_gap < 0))
         candidates.append((i, f"subpath {i} enters the core of mobile threat {entered[i]} "
                               f"between t={times[i]:.4g} and t={times[i + 1]:.4g}"))
-    vertical = world.vertical_problems(points)
-    candidates += [(i, f"subpath {i} {problem}") for i, problem in enumerate(vertical)
-                   if problem is not None][:1]
+    vertical = problem.vertical_problems(points)
+    candidates += [(i, f"subpath {i} {why}") for i, why in enumerate(vertical)
+                   if why is not None][:1]
     return min(candidates)[1] if candidates else None
 
 
-def evaluate(problem: Scenario | World, waypoints: np.ndarray,
+def evaluate(problem: Problem, waypoints: np.ndarray,
              times: np.ndarray | None = None) -> Metrics:
-    """Score a polyline against a scenario or its :class:`~uavplan.world.core.World` (eqs. 6–10).
+    """Score a polyline for a :class:`~uavplan.world.core.Problem` (eqs. 6–10).
 
-    Given a World, its threat table and static obstacles are used as they are (a planner
-    scoring many candidates builds them once); given a Scenario, they are built for this call.
+    The problem's world — threat table and static obstacles, built once — is used as it is,
+    so a planner scoring many candidates and the report scoring the result share it.
 
     ``times`` (one per waypoint, strictly increasing) are used when given and must agree with
     the time model (the first is ``scenario.start_time``, each subpath lasts L / v; see
@@ -259,23 +258,23 @@ def evaluate(problem: Scenario | World, waypoints: np.ndarray,
     --------
     >>> from uavplan import bundled_scenario, load_scenario
     >>> scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
-    >>> m = evaluate(scenario, [scenario.start, scenario.goal])
+    >>> problem = Problem.from_scenario(scenario)
+    >>> m = evaluate(problem, [scenario.start, scenario.goal])
     >>> round(m.length, 3), m.feasible
     (15.62, True)
     """
-    world = as_world(problem)
-    scenario = world.scenario
-    points, stamps = _check_path(scenario, waypoints, times)
+    scenario = problem.scenario
+    points, stamps = check_path(scenario, waypoints, times)
     lengths = polyline_lengths(points)
-    threat = float(_threat_costs(points, stamps, *world.threats.arrays()).sum())
+    threat = float(_threat_costs(points, stamps, *problem.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     if scenario.climb_weight > 0:
         ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())
         fuel += scenario.costs.fuel_weight * scenario.climb_weight * ascent
-    static_gap, blocked = world.static_clearance(points)
-    mobile = world.mobile_clearance(points, stamps)
+    static_gap, blocked = problem.static_clearance(points)
+    mobile = problem.mobile_clearance(points, stamps)
     turns = np.degrees(turn_angles(points))
-    violation = _first_violation(world, points, static_gap, blocked, mobile, stamps)
+    violation = _first_violation(problem, points, static_gap, blocked, mobile, stamps)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,

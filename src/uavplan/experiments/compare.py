@@ -109,12 +109,14 @@ def run_one(spec: RunSpec, time_limit: float | None = None) -> dict[str, Any]:
     raises is an :func:`error_row`."""
     from uavplan.model.scenario import ScenarioError, load_scenario
     from uavplan.planners import get_planner
+    from uavplan.world.core import Problem
 
     scenario = None
     try:
         scenario = load_scenario(spec.scenario_file)
         planner = get_planner(spec.planner, **dict(spec.params))
-        result = planner.plan(scenario, seed=spec.seed, time_limit=time_limit)
+        result = planner.plan(Problem.from_scenario(scenario), seed=spec.seed,
+                              time_limit=time_limit)
     except Exception as exc:  # any failure of one run becomes its row, never the batch's end
         reason = str(exc) if isinstance(exc, ScenarioError) else f"{type(exc).__name__}: {exc}"
         row = error_row(spec, reason)

@@ -261,7 +261,8 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     """A Moving AI map (1 m cells) planned between the ends of the longest query of its
     ``.scen`` file, with ``n_mobile`` threats crossing the shortest path when the UAV passes."""
     from uavplan.model.occupancy import read_movingai_scen
-    from uavplan.planners.base import get_planner
+    from uavplan.planners.registry import get_planner
+    from uavplan.world.core import Problem
 
     query = max(read_movingai_scen(Path(f"{map_file}.scen")), key=lambda q: q.optimal_length)
     name = f"{Path(map_file).stem}-{n_mobile}m"
@@ -275,7 +276,8 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
         "grid": {"frame": "map"},
         "occupancy": {"file": str(Path(map_file).resolve()), "format": "movingai"},
     }
-    shortest = get_planner("astar").plan(scenario_from_dict(document, name))
+    shortest = get_planner("astar").plan(Problem.from_scenario(scenario_from_dict(document,
+                                                                                  name)))
     rng = np.random.default_rng(np.random.SeedSequence([seed, n_mobile]))
     document["mobile_threats"] = _crossing_threats(rng, np.asarray(shortest.path.waypoints),
                                                    1.0, n_mobile)

@@ -178,7 +178,10 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     run = _representative(rows, scenario_name, planner)
     if run is None:
         return
+    from uavplan.world.core import World
+
     scenario = load_scenario(run["scenario_file"])
+    world = World.from_scenario(scenario)
     frame = row_stats(run).frame
     optimum = next((r for r in rows if r["scenario"] == scenario_name
                     and r["planner"] == "optimal" and row_stats(r).frame == frame
@@ -188,7 +191,7 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     snapshots = sorted(run["snapshots"].items(), key=lambda kv: int(kv[0]))
     figure = new_figure(figsize=(3.3 * (1 + len(snapshots)), 3.6))
     axes = np.atleast_1d(figure.subplots(1, 1 + len(snapshots)))
-    plot_scenario(scenario, axes[0], times=moments, track_until=times[-1])
+    plot_scenario(world, axes[0], times=moments, track_until=times[-1])
     if optimum is not None:
         plot_path(optimum["path"]["waypoints"], axes[0], label="optimal", ls="--", lw=1.2)
     plot_path(run["path"]["waypoints"], axes[0], label=planner)
@@ -196,7 +199,7 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
     axes[0].set_title(f"(a) entire path, I = {run['metrics']['total_cost']:.2f}", fontsize=9)
     axes[0].legend(fontsize=7, loc="best")
     for ax, (iteration, waypoints), letter in zip(axes[1:], snapshots, "bcdefgh", strict=False):
-        plot_scenario(scenario, ax, times=moments, track_until=times[-1])
+        plot_scenario(world, ax, times=moments, track_until=times[-1])
         plot_path(waypoints, ax, label=planner)
         ax.set_title(f"({letter}) k = {iteration}", fontsize=9)
     for ax in axes:

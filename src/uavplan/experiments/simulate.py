@@ -26,7 +26,7 @@ from uavplan.model.scenario import MobileThreat, Scenario, ScenarioError
 from uavplan.planners.base import Planner
 from uavplan.planners.lattice_search import point_height
 from uavplan.result import Result
-from uavplan.world.core import World
+from uavplan.world.core import Query, World
 from uavplan.world.threats import ThreatTable, first_core_entered
 
 __all__ = ["SimulationResult", "simulate"]
@@ -111,11 +111,14 @@ def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> Mobi
 
 
 
-def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int | None = None,
+def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None = None,
              sensing_range: float = 5.0, replan_every: float = 2.0, deviation: float = 0.5,
              step: float = 0.1, max_time: float | None = None, warm_start: bool = False,
              progress: Callable[[float], None] | None = None) -> SimulationResult:
-    """Fly ``planner``'s plan for ``belief`` through ``truth``, sensing and replanning.
+    """Fly ``planner``'s plan for the ``belief`` world through the ``truth`` world, sensing
+    and replanning. Each replan asks the believed world a new query (from where the UAV is,
+    then), and an observation changes only the believed mobile threats: the static tables are
+    built once per flight.
 
     With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
     loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
@@ -124,16 +127,17 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     ``supports_warm_start`` refuses it before the flight). ``progress(fraction)`` is told,
     after each stretch flown, how much of the start–goal distance is behind the UAV.
     """
-    _check_pair(belief, truth)
+    _check_pair(belief.scenario, truth.scenario)
     if warm_start and not planner.specs.supports_warm_start:
         raise ParameterError(f"planner {planner.name}", "warm_start",
                              "not supported: this planner cannot start from an earlier run")
-    truth_world = World.from_scenario(truth)
-    truth_table = truth_world.threats
-    speed = belief.uav.speed
-    max_time = max_time or 20.0 * math.dist(belief.start, belief.goal) / speed + 60.0
-    current = belief
-    flown = [np.asarray(belief.start, dtype=float)]
+    truth_table = truth.threats
+    world = belief
+    stated = belief.scenario
+    query = Query.from_scenario(stated)
+    speed = stated.uav.speed
+    max_time = max_time or 20.0 * math.dist(stated.start, stated.goal) / speed + 60.0
+    flown = [np.asarray(stated.start, dtype=float)]
     stamps = [0.0]
     plan_times: list[float] = []
     beliefs: list[dict[str, Any]] = []
@@ -142,29 +146,30 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     result: Result | None = None
     while stamps[-1] < max_time:
         tick = time.perf_counter()
-        world = World.from_scenario(current)
         previous = result.warm_state if warm_start and result is not None else None
-        result = planner.plan(world, seed=seed, warm_start=previous)
+        result = planner.plan(world.problem(query), seed=seed, warm_start=previous)
         plan_times.append(time.perf_counter() - tick)
         replans += 1
         beliefs.append({"t": stamps[-1], "mobile_threats": [
-            t.model_dump(mode="json", exclude_none=True) for t in current.mobile_threats]})
+            t.model_dump(mode="json", exclude_none=True) for t in world.scenario.mobile_threats]})
         if result.path is None or result.metrics is None or not result.metrics.feasible:
             status, message = "stuck", f"no plan from {flown[-1].tolist()}: {result.message}"
             break
         outcome = _fly(result.path.waypoints, result.path.times, world.threats, truth_table,
-                       belief, sensing_range, replan_every, deviation, step, max_time, flown,
+                       stated, sensing_range, replan_every, deviation, step, max_time, flown,
                        stamps)
         if outcome in ("arrived", "collided"):
             status = outcome
             message = "" if outcome == "arrived" else _collision_message(flown, stamps)
             break
         if progress is not None:
-            progress(_fraction_done(belief, flown[-1]))
-        current = _updated_belief(current, truth_table, stamps[-1], flown[-1], sensing_range)
+            progress(_fraction_done(stated, flown[-1]))
+        world = _updated_belief(world, truth_table, stamps[-1], flown[-1], sensing_range)
+        query = Query(tuple(float(c) for c in flown[-1]), query.goal, float(stamps[-1]))
     waypoints = np.array(flown)
     times = np.array(stamps)
-    metrics = evaluate(truth_world, waypoints, times) if len(waypoints) >= 2 else None
+    metrics = (evaluate(truth.problem(), waypoints, times) if len(waypoints) >= 2
+               else None)
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs)
 
@@ -229,13 +234,14 @@ def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarr
     return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
 
 
-def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.ndarray,
-                    sensing_range: float) -> Scenario:
-    """The belief after sensing at ``t`` from ``uav``, planning from there and then."""
-    threats = list(current.mobile_threats)
-    if truth.count and sensing_range > 0:
-        near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
-        for k in np.flatnonzero(near):
-            threats[k] = _observe(truth, int(k), t, threats[k])
-    return current.model_copy(update={"start": tuple(float(c) for c in uav),
-                                      "start_time": float(t), "mobile_threats": threats})
+def _updated_belief(world: World, truth: ThreatTable, t: float, uav: np.ndarray,
+                    sensing_range: float) -> World:
+    """The world as believed after sensing at ``t`` from ``uav``: the threats observed there
+    take their observed motion, every static table is shared."""
+    if not truth.count or sensing_range <= 0:
+        return world
+    threats = list(world.scenario.mobile_threats)
+    near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+    for k in np.flatnonzero(near):
+        threats[k] = _observe(truth, int(k), t, threats[k])
+    return world.with_threats(threats) if len(np.flatnonzero(near)) else world

@@ -44,7 +44,7 @@ from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import Scenario
 from uavplan.result import Path
-from uavplan.world.core import World
+from uavplan.world.core import Problem
 
 __all__ = ["ALTITUDE_FRAMES", "AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission",
            "MissionItem", "acceptance_floor", "build_mission", "check_altitude",
@@ -204,8 +204,8 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     """The largest acceptance radius that keeps the flight within the path's clearance: to
     static circles, polygons and mobile cores (as the evaluator reports them) and to blocked
     occupancy cells, and at most half the shortest leg."""
-    world = World.from_scenario(scenario)
-    metrics = evaluate(world, path.waypoints, path.times)
+    problem = Problem.from_scenario(scenario)
+    metrics = evaluate(problem, path.waypoints, path.times)
     if not metrics.feasible:
         raise OutputError(scenario.name, "path", f"the path to export is not feasible: "
                           f"{metrics.violation}")
@@ -214,10 +214,10 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
-    if world.volumes is not None and scenario.terrain is not None:
-        ground = world.volumes.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
+    if problem.volumes is not None and scenario.terrain is not None:
+        ground = problem.volumes.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
         limits.append(max(0.0, float(ground.min())))
-    cells = world.obstacles.segment_cell_clearance(
+    cells = problem.obstacles.segment_cell_clearance(
         path.waypoints[:-1, :2], path.waypoints[1:, :2],
         reach=min(limits) + scenario.uav.radius)
     return min(min(limits), float(cells.min()))

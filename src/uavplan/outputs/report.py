@@ -9,14 +9,17 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path as FilePath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
+from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
 from uavplan.model.files import make_folder, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
+
+if TYPE_CHECKING:
+    from uavplan.world.core import Problem, World
 
 __all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
            "read_result", "run_summary", "scenario_path", "scenario_reference", "score_path_file",
@@ -84,12 +87,12 @@ def _save(ax: Any, file: FilePath) -> None:
         save_figure(ax, file)
 
 
-def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: FilePath) -> None:
-    """The scenario with its threats at four moments of the flight and the UAV then."""
+def _path_figure(world: World, path: Path, label: str, title: str, file: FilePath) -> None:
+    """The world with its threats at four moments of the flight and the UAV then."""
     from uavplan.viz.plot import legend_beside, plot_path, plot_scenario, plot_uav_positions
 
     moments = np.linspace(path.times[0], path.times[-1], 4).tolist()
-    ax = plot_scenario(scenario, times=moments, track_until=float(path.times[-1]))
+    ax = plot_scenario(world, times=moments, track_until=float(path.times[-1]))
     plot_path(path.waypoints, ax, label=label)
     plot_uav_positions(path.waypoints, path.times, moments, ax)
     ax.set_title(title)
@@ -97,11 +100,13 @@ def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: F
     _save(ax, file)
 
 
-def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, Any],
+def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any],
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
-    planning run, and for a 3-D path ``profile.png``, its altitude profile."""
+    planning run of ``problem``, and for a 3-D path ``profile.png``, its altitude profile."""
     from uavplan.viz.plot import plot_threat_profile
+
+    scenario = problem.scenario
 
     make_folder(out)
     write_text(out / "result.json", json_text(_relative_to(document, out)))
@@ -109,7 +114,7 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
         return
     with writing(out / "path.csv"):
         write_path(result.path, out / "path.csv")
-    _path_figure(scenario, result.path, result.planner,
+    _path_figure(problem.world, result.path, result.planner,
                  f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
                  out / "plot.png")
     if result.path.is_3d:
@@ -119,7 +124,7 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
         altitude.legend(fontsize="small")
         altitude.set_title(f"{scenario.name}: altitude along the path")
         _save(altitude, out / "profile.png")
-    profile = plot_threat_profile(scenario, result.path.waypoints, result.path.times,
+    profile = plot_threat_profile(problem, result.path.waypoints, result.path.times,
                                   label=result.planner)
     profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
     _save(profile, out / "threat.png")
@@ -143,10 +148,11 @@ def comparison_table(rows: list[dict[str, Any]]) -> str:
     return table_markdown(summarize(rows), paired_tests(rows))
 
 
-def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
+def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
                          out: FilePath) -> None:
     """A closed-loop flight's ``flown.csv``, ``result.json`` (``document``), ``plot.png`` and
-    ``flight.gif``: the true threats, and dashed where the UAV believed them."""
+    ``flight.gif`` in the ``truth`` world: the true threats, and dashed where the UAV
+    believed them."""
     from uavplan.viz.animate import animate
 
     make_folder(out)
@@ -155,7 +161,7 @@ def write_flight_outputs(flight: Any, truth: Scenario, document: dict[str, Any],
         write_path(flown, out / "flown.csv")
     write_text(out / "result.json", json_text(_relative_to(document, out)))
     _path_figure(truth, flown, f"flown ({flight.replans} replans)",
-                 f"{truth.name}: {flight.status}", out / "plot.png")
+                 f"{truth.scenario.name}: {flight.status}", out / "plot.png")
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
             beliefs=flight.belief_tables())
 
@@ -175,7 +181,9 @@ def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
     is a PathError naming the file."""
     waypoints, times = read_path(file)
     try:
-        return evaluate(scenario, waypoints, times)
+        from uavplan.world.core import Problem
+
+        return evaluate(Problem.from_scenario(scenario), waypoints, times)
     except PathError as exc:
         raise PathError(str(file), exc.field, exc.problem, exc.value) from None
 
@@ -220,7 +228,7 @@ def read_result(result_file: FilePath, scenario: str | None = None
     if len(waypoints) < 2:
         raise ScenarioError(source, "path", "has no path to use", document.get("status"))
     try:
-        evaluate(loaded, waypoints, times)
+        check_path(loaded, waypoints, times)
     except PathError as exc:
         raise PathError(source, f"path.{exc.field}", exc.problem, exc.value) from None
     times = path_times(waypoints, loaded.uav.speed, loaded.start_time) if times is None else times

@@ -1,8 +1,8 @@
-"""Planners behind one interface and a registry by name: the colony (:mod:`.colony`), the exact
-references (:mod:`.exact`) and the population metaheuristics (:mod:`.population`);
-importing this package registers them all."""
+"""Planners behind one base class and one registry by name: the colony (:mod:`.colony`), the
+exact references (:mod:`.exact`) and the population metaheuristics (:mod:`.population`).
+Listing the names imports no planner; a planner's module is imported when it is first asked
+for (:mod:`.registry`)."""
 
-from uavplan.planners import colony, exact, population
-from uavplan.planners.base import Planner, get_planner, planner_names
+from uavplan.planners.registry import get_planner, planner_class, planner_names, register
 
-__all__ = ["Planner", "colony", "exact", "get_planner", "planner_names", "population"]
+__all__ = ["get_planner", "planner_class", "planner_names", "register"]

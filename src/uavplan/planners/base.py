@@ -1,34 +1,40 @@
-"""What every planner shares: the one contract, parameters, the registry, termination and the
-Result assembly.
+"""What every planner shares: the base class with the one contract, parameters,
+termination and cancellation, and the Result assembly.
 
 A planner is its hyperparameters (validated at construction, frozen) and one call,
-``plan(problem, *, seed, termination, time_limit, callback, warm_start) -> Result`` on a
-Scenario or a :class:`~uavplan.world.core.World`. Run state lives inside the call. What a planner
-can do beyond a time limit is declared in its :class:`PlannerSpecs` (OMPL's PlannerSpecs); an
-argument asking for more is refused, never ignored.
+``plan(problem, *, seed, termination, time_limit, callback, warm_start, cancel) -> Result`` on
+a :class:`~uavplan.world.core.Problem` (OMPL's ``Planner::solve`` on a ProblemDefinition).
+The public :meth:`Planner.plan` checks the arguments and starts the clock; a subclass
+implements only ``_solve``. Run state lives inside the call. What a planner can do beyond a
+time limit is declared in its :class:`PlannerSpecs` (OMPL's PlannerSpecs); an argument asking
+for more is refused, never ignored.
 """
 
 from __future__ import annotations
 
-import functools
 import math
+import threading
 import time
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal, Protocol
+from typing import Any, ClassVar, Literal
 
 import numba
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import Scenario
+from uavplan.planners.registry import BUILT_IN, planner_class
 from uavplan.result import Path, Result, Status, WarmState
-from uavplan.world.core import World, as_world
-from uavplan.world.lattice.grid import Frame, Lattice
+from uavplan.world.core import Problem
+from uavplan.world.lattice import LatticeLike
+from uavplan.world.lattice.grid import Frame
 
 __all__ = [
+    "CancelToken",
     "FrameChoice",
     "IterationInfo",
     "Planner",
@@ -39,13 +45,11 @@ __all__ = [
     "check_run_arguments",
     "endpoint_result",
     "finish",
-    "get_planner",
     "lattice_frame",
     "lattice_path",
-    "planner_names",
     "planner_specs",
     "prepare_planners",
-    "register",
+    "stop_outcome",
 ]
 
 #: The lattice frame parameter of every lattice planner: ``default`` is the planner's own
@@ -55,8 +59,8 @@ FrameChoice = Literal["default", "scenario", "aligned", "map"]
 
 
 def lattice_frame(choice: FrameChoice, default: Frame | None) -> Frame | None:
-    """The frame ``choice`` asks of :meth:`World.lattice <uavplan.world.core.World.lattice>`, for a
-    planner whose own frame is ``default`` (None: the scenario's)."""
+    """The frame ``choice`` asks of :meth:`Problem.lattice <uavplan.world.core.Problem.lattice>`,
+    for a planner whose own frame is ``default`` (None: the scenario's)."""
     if choice == "default":
         return default
     return None if choice == "scenario" else choice
@@ -79,7 +83,13 @@ class PlannerParams(BaseModel):
 
 @dataclass(frozen=True)
 class IterationInfo:
-    """What a planner reports to its callback after each iteration (or search chunk)."""
+    """What every planner reports to its callback after each unit of progress, meaning the
+    same in each: ``iteration`` counts the reports (1, 2, …: colony iterations, generations,
+    chunks of the exact search); ``iterations`` is how many are planned (0 when unknown in
+    advance); ``best_cost`` is the planner's own cost of the best complete path so far (inf
+    before one; the fuel cost of the shortest path for ``astar``); ``best_length`` its length
+    (nan where the planner does not track it); ``success_rate`` the share of this report's
+    candidates that reached the goal (an exact search: 0 before a path, 1 after)."""
 
     iteration: int
     iterations: int
@@ -136,9 +146,38 @@ class Termination:
                            stricter(self.iterations, other.iterations),
                            stricter(self.stagnation, other.stagnation))
 
-    def start(self, started: float | None = None) -> TerminationClock:
-        """This rule applied to a run that began at ``started`` (perf_counter; now)."""
-        return TerminationClock(self, time.perf_counter() if started is None else started)
+    def start(self, started: float | None = None, cancel: CancelToken | None = None
+              ) -> TerminationClock:
+        """This rule applied to a run that began at ``started`` (perf_counter; now), stopped
+        early when ``cancel`` is set."""
+        return TerminationClock(self, time.perf_counter() if started is None else started,
+                                cancel=cancel)
+
+
+class CancelToken:
+    """Stops a run from another thread (a GUI's stop button, a service's request deadline):
+    the planner sees it at its next check of the clock — between colony iterations, search
+    chunks or generations — and returns what it has, with status ``cancelled``; an anytime
+    planner keeps its best path.
+
+    Examples
+    --------
+    >>> token = CancelToken()
+    >>> token.cancelled, token.cancel(), token.cancelled
+    (False, None, True)
+    """
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+
+    def cancel(self) -> None:
+        """Ask the run to stop."""
+        self._event.set()
+
+    @property
+    def cancelled(self) -> bool:
+        """True once :meth:`cancel` has been called."""
+        return self._event.is_set()
 
 
 @dataclass
@@ -149,6 +188,7 @@ class TerminationClock:
     rule: Termination
     started: float
     reason: str = ""
+    cancel: CancelToken | None = field(default=None, repr=False)
     _best: float = field(default=math.inf, repr=False)
     _stale: int = field(default=0, repr=False)
 
@@ -167,11 +207,18 @@ class TerminationClock:
         return min(limits, default=0)
 
     def out_of_time(self) -> bool:
-        """True, with ``reason`` set, once the time limit has passed."""
+        """True, with ``reason`` set, once the time limit has passed or the run was cancelled
+        (``reason`` ``cancelled``: by the token, or by :meth:`cancelled` on Ctrl-C)."""
+        if self.cancel is not None and self.cancel.cancelled:
+            self.reason = "cancelled"
         limit = self.rule.time_limit
-        if limit is not None and self.elapsed >= limit:
+        if not self.reason and limit is not None and self.elapsed >= limit:
             self.reason = "time_limit"
-        return self.reason == "time_limit"
+        return self.reason in ("time_limit", "cancelled")
+
+    def cancelled(self) -> None:
+        """Record that the run was cancelled (Ctrl-C inside a planner's loop)."""
+        self.reason = "cancelled"
 
     def update(self, iteration: int, budget: int, best_cost: float | None = None) -> bool:
         """After ``iteration`` (1-based) of ``budget``: True, with ``reason`` set, when the run
@@ -189,49 +236,73 @@ class TerminationClock:
         return bool(self.reason)
 
 
-class Planner(Protocol):
-    """The one planner interface (OMPL's Planner, scikit-learn's estimator rule)."""
+class Planner(ABC):
+    """The base of every planner (OMPL's Planner, scikit-learn's estimator rule): its
+    parameters, validated and frozen at construction, and one public call, :meth:`plan`.
+
+    A subclass sets ``name``, ``specs`` and ``params_type`` and implements :meth:`_solve`;
+    :func:`~uavplan.planners.registry.register` makes it available by name, and
+    :func:`uavplan.planners.checks.check_planner` checks it against the contract.
+    """
 
     name: ClassVar[str]
-    specs: ClassVar[PlannerSpecs]
-    params: PlannerParams
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs()
+    params_type: ClassVar[type[PlannerParams]] = PlannerParams
 
-    def plan(self, problem: Scenario | World, *, seed: int | None = None,
+    def __init__(self, **params: object) -> None:
+        self.params = self.params_type(**params)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.params!r})"
+
+    @classmethod
+    def prepare(cls) -> float:
+        """Compile (or load from numba's cache) the planner's kernels; the seconds it took.
+        Nothing to do for a planner without compiled kernels."""
+        return 0.0
+
+    def plan(self, problem: Problem, *, seed: int | None = None,
              termination: Termination | None = None, time_limit: float | None = None,
-             callback: Callback | None = None, warm_start: WarmState | None = None) -> Result:
-        """Plan a path for ``problem``; never raises for a planning outcome."""
-        ...
+             callback: Callback | None = None, warm_start: WarmState | None = None,
+             cancel: CancelToken | None = None) -> Result:
+        """Plan a path for ``problem``; never raises for a planning outcome.
 
-
-_REGISTRY: dict[str, type] = {}
-
-
-def register(cls: type) -> type:
-    """Class decorator: make a planner available by its ``name``, behind the one contract.
-
-    The class's own ``plan(self, world, *, seed, stop, callback, warm_start)`` gets a
-    :class:`World` (a scenario is converted once) and a started :class:`TerminationClock`
-    (``termination`` and the ``time_limit`` shorthand combined). Before any work the public
-    ``plan`` refuses a bad seed or time limit (:func:`check_run_arguments`) and any argument
-    the class's ``specs`` do not declare (:func:`_check_capabilities`).
-    """
-    plan = cls.plan
-
-    @functools.wraps(plan)
-    def checked_plan(self: Any, problem: Scenario | World, *, seed: int | None = None,
-                     termination: Termination | None = None, time_limit: float | None = None,
-                     callback: Callback | None = None, warm_start: WarmState | None = None
-                     ) -> Result:
+        Before any work it refuses a problem that is not a :class:`Problem`, a bad seed or
+        time limit (:func:`check_run_arguments`) and any argument the ``specs`` do not declare,
+        with a one-line :class:`~uavplan.errors.ParameterError`. ``termination`` and the
+        ``time_limit`` shorthand stop the run, whichever comes first, and so does ``cancel``
+        set from another thread.
+        """
         started = time.perf_counter()
+        if not isinstance(problem, Problem):
+            raise ParameterError(f"planner {self.name}", "problem",
+                                 "must be a Problem: Problem.from_scenario(scenario)",
+                                 type(problem).__name__)
         check_run_arguments(seed, time_limit)
         rule = _run_termination(termination, time_limit)
-        _check_capabilities(cls.name, cls.specs, rule, callback, warm_start)
-        return plan(self, as_world(problem), seed=seed, stop=rule.start(started),
-                    callback=callback, warm_start=warm_start)
+        _check_capabilities(self.name, self.specs, rule, callback, warm_start)
+        if cancel is not None and not isinstance(cancel, CancelToken):
+            raise ParameterError(f"planner {self.name}", "cancel", "must be a CancelToken",
+                                 cancel)
+        return self._solve(problem, seed=seed, stop=rule.start(started, cancel),
+                           callback=callback, warm_start=warm_start)
 
-    cls.plan = checked_plan
-    _REGISTRY[cls.name] = cls
-    return cls
+    @abstractmethod
+    def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
+               callback: Callback | None, warm_start: WarmState | None) -> Result:
+        """Solve ``problem`` until ``stop`` says so; arguments already checked."""
+
+
+def stop_outcome(stop: TerminationClock, found: bool, missing: str) -> tuple[Status, str]:
+    """The status every planner gives a run that ended: ``cancelled`` when cancelled (an
+    anytime planner still returns its best path), else ``success`` when a path was found —
+    whatever stopped the search, its ``termination`` says which — else ``timeout`` when the
+    time limit passed and ``not_found`` otherwise, with ``missing`` as the message."""
+    if stop.reason == "cancelled":
+        return Status.CANCELLED, "cancelled"
+    if found:
+        return Status.SUCCESS, ""
+    return (Status.TIMEOUT if stop.reason == "time_limit" else Status.NOT_FOUND), missing
 
 
 def _run_termination(termination: Termination | None, time_limit: float | None
@@ -281,58 +352,22 @@ def _check_time_limit(time_limit: float) -> None:
                             time_limit)
 
 
-def planner_names() -> list[str]:
-    """Names of every registered planner (importing this module runs ``uavplan.planners``
-    first, whose imports of every planner module register them all)."""
-    return sorted(_REGISTRY)
-
-
 def prepare_planners() -> float:
-    """Compile (or load from numba's cache) every registered planner's kernels once per
-    process, through each planner class's optional ``prepare()``, so that timed runs (or a
-    worker's first task) do not pay for it; returns the seconds it took."""
+    """Compile (or load from numba's cache) every built-in planner's kernels once per
+    process, through each planner class's ``prepare()``, so that timed runs (or a worker's
+    first task) do not pay for it; returns the seconds it took."""
     started = time.perf_counter()
-    for prepare in dict.fromkeys(getattr(cls, "prepare", None) for cls in _REGISTRY.values()):
-        if prepare is not None:
-            prepare()
+    for prepare in dict.fromkeys(planner_class(name).prepare for name in BUILT_IN):
+        prepare()
     return time.perf_counter() - started
 
 
 def planner_specs(name: str) -> PlannerSpecs:
-    """What the registered planner ``name`` declares it can do (see :class:`PlannerSpecs`)."""
-    return _planner_class(name).specs
+    """What the planner ``name`` declares it can do (see :class:`PlannerSpecs`)."""
+    return planner_class(name).specs
 
 
-def _planner_class(name: str) -> type:
-    if name not in _REGISTRY:
-        raise ParameterError("planner", "name", f"unknown planner; choose from "
-                            f"{', '.join(planner_names())}", name)
-    return _REGISTRY[name]
-
-
-def get_planner(name: str, **params: Any) -> Planner:
-    """A planner by registry name with validated parameters.
-
-    Raises :class:`~uavplan.errors.ParameterError` naming the parameter for an unknown name or
-    a bad value.
-
-    Examples
-    --------
-    >>> get_planner("aco", ants=20).params.ants
-    20
-    """
-    cls = _planner_class(name)
-    try:
-        return cls(**params)
-    except ValidationError as exc:
-        error = exc.errors(include_url=False)[0]
-        loc = ".".join(str(p) for p in error["loc"])
-        problem = "unknown parameter" if error["type"] == "extra_forbidden" else error["msg"]
-        raise ParameterError(f"planner {name}", loc, problem.removeprefix("Value error, "),
-                            error.get("input")) from None
-
-
-def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
+def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
                  step_dt: np.ndarray) -> Path:
     """A lattice node sequence as a timed path S, nodes, D from ``scenario.start_time``
     (MODEL.md §4 time models): lattice moves take ``step_dt[d]``; connectors length / v.
@@ -351,7 +386,7 @@ def lattice_path(lattice: Lattice, nodes: np.ndarray, scenario: Scenario,
     return Path(waypoints, np.asarray(times))
 
 
-def finish(planner: str, world: World, seed: int | None, params: PlannerParams,
+def finish(planner: str, problem: Problem, seed: int | None, params: PlannerParams,
            path: Path | None, status: Status, message: str = "", **extra: Any) -> Result:
     """Score ``path`` with the evaluator and build the Result.
 
@@ -360,20 +395,20 @@ def finish(planner: str, world: World, seed: int | None, params: PlannerParams,
     """
     metrics = None
     if path is not None:
-        metrics = evaluate(world, path.waypoints, path.times)
+        metrics = evaluate(problem, path.waypoints, path.times)
         if status is Status.SUCCESS and not metrics.feasible:
             status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
-    return Result(planner=planner, status=status, scenario=world.scenario.name, seed=seed,
+    return Result(planner=planner, status=status, scenario=problem.scenario.name, seed=seed,
                   params=params.model_dump(mode="json"), path=path, metrics=metrics,
                   message=message, **extra)
 
 
-def endpoint_result(planner: str, world: World, seed: int | None, params: PlannerParams,
-                    lattice: Lattice | None = None) -> Result | None:
-    """The Result of a run that cannot start (:meth:`World.endpoint_problem
-    <uavplan.world.core.World.endpoint_problem>` on ``lattice``, or on the points without one),
-    or None."""
-    problem = world.endpoint_problem(lattice)
-    if problem is None:
+def endpoint_result(planner: str, problem: Problem, seed: int | None, params: PlannerParams,
+                    lattice: LatticeLike | None = None) -> Result | None:
+    """The Result of a run that cannot start (:meth:`Problem.endpoint_problem
+    <uavplan.world.core.Problem.endpoint_problem>` on ``lattice``, or on the points without
+    one), or None."""
+    refusal = problem.endpoint_problem(lattice)
+    if refusal is None:
         return None
-    return finish(planner, world, seed, params, None, Status(problem[0]), problem[1])
+    return finish(planner, problem, seed, params, None, Status(refusal[0]), refusal[1])

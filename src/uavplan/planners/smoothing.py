@@ -13,16 +13,15 @@ import numpy as np
 from scipy.interpolate import make_splprep
 
 from uavplan.evaluation.evaluate import Metrics, evaluate, path_times
-from uavplan.model.scenario import Scenario
 from uavplan.result import Path, Result
-from uavplan.world.core import World, as_world
+from uavplan.world.core import Problem
 
 __all__ = ["smooth_path", "smooth_result"]
 
 
-def _timed(world: World, waypoints: np.ndarray, start_time: float) -> Path:
+def _timed(problem: Problem, waypoints: np.ndarray, start_time: float) -> Path:
     """``waypoints`` flown at uav.speed from ``start_time``."""
-    return Path(waypoints, path_times(waypoints, world.scenario.uav.speed, start_time))
+    return Path(waypoints, path_times(waypoints, problem.scenario.uav.speed, start_time))
 
 
 def _no_worse(candidate: Metrics, current: Metrics) -> bool:
@@ -30,7 +29,7 @@ def _no_worse(candidate: Metrics, current: Metrics) -> bool:
             and candidate.total_turn_deg <= current.total_turn_deg + 1e-9)
 
 
-def _shortcut(world: World, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
+def _shortcut(problem: Problem, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
     """Greedy shortcutting: from each kept waypoint, jump to the farthest later one whose
     straight join keeps the whole path feasible and no worse. A join that is not free itself
     (:meth:`World.motion_free <uavplan.world.core.World.motion_free>`) cannot make a feasible path,
@@ -40,10 +39,10 @@ def _shortcut(world: World, path: Path, metrics: Metrics) -> tuple[Path, Metrics
     i = 0
     while i < len(points) - 2:
         for j in range(len(points) - 1, i + 1, -1):
-            candidate = _timed(world, np.vstack([points[: i + 1], points[j:]]), start)
-            if not world.motion_free(candidate.waypoints[i:i + 2], candidate.times[i:i + 2])[0]:
+            candidate = _timed(problem, np.vstack([points[: i + 1], points[j:]]), start)
+            if not problem.motion_free(candidate.waypoints[i:i + 2], candidate.times[i:i + 2])[0]:
                 continue
-            scored = evaluate(world, candidate.waypoints, candidate.times)
+            scored = evaluate(problem, candidate.waypoints, candidate.times)
             if _no_worse(scored, metrics):
                 points, path, metrics = candidate.waypoints, candidate, scored
                 break
@@ -51,7 +50,7 @@ def _shortcut(world: World, path: Path, metrics: Metrics) -> tuple[Path, Metrics
     return path, metrics
 
 
-def _spline(world: World, path: Path, metrics: Metrics, samples: int
+def _spline(problem: Problem, path: Path, metrics: Metrics, samples: int
             ) -> tuple[Path, Metrics]:
     """An interpolating-to-smoothing B-spline through the waypoints, re-sampled evenly by
     arc length; the smoothest accepted one wins."""
@@ -68,26 +67,25 @@ def _spline(world: World, path: Path, metrics: Metrics, samples: int
             continue
         curve = np.asarray(spline(np.linspace(u[0], u[-1], samples))).T
         curve[0], curve[-1] = points[0], points[-1]
-        candidate = _timed(world, curve, start)
-        scored = evaluate(world, candidate.waypoints, candidate.times)
+        candidate = _timed(problem, curve, start)
+        scored = evaluate(problem, candidate.waypoints, candidate.times)
         if _no_worse(scored, metrics):
             return candidate, scored
     return path, metrics
 
 
-def smooth_path(problem: Scenario | World, path: Path, samples: int = 60
+def smooth_path(problem: Problem, path: Path, samples: int = 60
                 ) -> tuple[Path, Metrics]:
     """Shortcut, then spline-smooth ``path``; returns the smoothed path and its metrics. A path
     that is infeasible to begin with is returned as it is."""
-    world = as_world(problem)
-    metrics = evaluate(world, path.waypoints, path.times)
+    metrics = evaluate(problem, path.waypoints, path.times)
     if not metrics.feasible:
         return path, metrics
-    path, metrics = _shortcut(world, path, metrics)
-    return _spline(world, path, metrics, samples)
+    path, metrics = _shortcut(problem, path, metrics)
+    return _spline(problem, path, metrics, samples)
 
 
-def smooth_result(problem: Scenario | World, result: Result) -> Result:
+def smooth_result(problem: Problem, result: Result) -> Result:
     """``result`` with its path smoothed and re-scored (a planner-independent option)."""
     if result.path is None or result.metrics is None or not result.metrics.feasible:
         return result

@@ -12,8 +12,8 @@ import numpy as np
 
 from uavplan.errors import OutputError
 from uavplan.model.files import make_folder, write_text, writing
-from uavplan.model.scenario import Scenario
 from uavplan.result import Path
+from uavplan.world.core import World
 from uavplan.world.threats import ThreatTable
 
 __all__ = ["ANIMATION_SUFFIXES", "MAX_FRAMES", "animate", "timeline", "write_viewer"]
@@ -24,18 +24,18 @@ MAX_FRAMES = 1000
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
 
-def timeline(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarray]:
+def timeline(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
     """Samples at ``frames`` evenly spaced times over the flight: the UAV's position, each
     mobile threat's position and radius, and the core radii."""
     t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
     uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, 0]),
                            np.interp(t, path.times, path.waypoints[:, 1])])
-    table = ThreatTable.from_scenario(scenario)
+    table = world.threats
     return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t),
-            "cores": table.params[:, 2] + scenario.uav.radius}
+            "cores": table.params[:, 2] + world.scenario.uav.radius}
 
 
-def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
+def animate(world: World, path: Path, file: FilePath, planner: str = "",
             frames: int = 80, fps: int = 10,
             beliefs: list[tuple[float, ThreatTable]] | None = None) -> FilePath:
     """Write the flight as a GIF (``.gif``) or MP4 (``.mp4``, needs ffmpeg) of ``frames``
@@ -56,10 +56,11 @@ def animate(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
         raise OutputError(str(file), "frames", f"must be between 2 and {MAX_FRAMES}", frames)
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
         raise OutputError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
-    samples = timeline(scenario, path, frames)
+    scenario = world.scenario
+    samples = timeline(world, path, frames)
     figure = new_figure(figsize=(5.5, 5.5))
     ax = figure.add_subplot()
-    plot_scenario(scenario, ax, times=(), track_until=float(samples["t"][-1]))
+    plot_scenario(world, ax, times=(), track_until=float(samples["t"][-1]))
     ax.plot(path.waypoints[:, 0], path.waypoints[:, 1], color="0.6", lw=1, ls=":")
     color = PLANNER_COLORS.get(planner, "tab:blue")
     flown, = ax.plot([], [], color=color, lw=2, label=planner or "path")
@@ -222,26 +223,24 @@ draw(Number(slider.value));
 """
 
 
-def _occupancy_image(scenario: Scenario) -> dict[str, object] | None:
+def _occupancy_image(world: World) -> dict[str, object] | None:
     """The blocked cells as a PNG data URI (grey on transparent, row 0 at the bottom) with its
     map extent, or None without an occupancy grid."""
-    if scenario.occupancy is None:
+    blocked = world.obstacles.blocked
+    if blocked is None:
         return None
     from PIL import Image
 
-    from uavplan.model.occupancy import load_occupancy
-
-    blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
     rgba = np.zeros((*blocked.shape, 4), dtype=np.uint8)
     rgba[blocked] = (85, 85, 85, 255)
     buffer = io.BytesIO()
     Image.fromarray(rgba[::-1]).save(buffer, format="PNG")
-    size = scenario.occupancy.cell_size
+    size = world.obstacles.cell_size
     return {"png": "data:image/png;base64," + base64.b64encode(buffer.getvalue()).decode(),
             "extent": [0.0, blocked.shape[1] * size, 0.0, blocked.shape[0] * size]}
 
 
-def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
+def write_viewer(world: World, path: Path, file: FilePath, planner: str = "",
                  frames: int = 200) -> FilePath:
     """One self-contained HTML file: threats and UAV at time t, a slider and a play button.
     ``?frame=N`` in the address opens it at frame N; ``-`` writes it to standard output."""
@@ -249,14 +248,15 @@ def write_viewer(scenario: Scenario, path: Path, file: FilePath, planner: str = 
 
     from uavplan.viz.plot import MOBILE_COLORS, PLANNER_COLORS
 
-    samples = timeline(scenario, path, frames)
+    scenario = world.scenario
+    samples = timeline(world, path, frames)
     b = scenario.bounds
     data = {
         "map": {"xmin": b.xmin, "xmax": b.xmax, "ymin": b.ymin, "ymax": b.ymax},
         "static": [{"x": s.center[0], "y": s.center[1], "r": s.radius + scenario.uav.radius}
                    for s in scenario.static_threats],
         "zones": [[list(p) for p in z.polygon] for z in scenario.no_fly_zones],
-        "occupancy": _occupancy_image(scenario), "colors": [to_hex(c) for c in MOBILE_COLORS],
+        "occupancy": _occupancy_image(world), "colors": [to_hex(c) for c in MOBILE_COLORS],
         "path_color": to_hex(PLANNER_COLORS.get(planner, "tab:blue")),
         "start": list(scenario.start), "goal": list(scenario.goal),
         "path": path.waypoints.round(6).tolist(), "times": path.times.round(6).tolist(),

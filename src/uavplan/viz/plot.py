@@ -14,13 +14,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from uavplan.model.occupancy import load_occupancy
 from uavplan.model.scenario import Scenario
-from uavplan.world.threats import ThreatTable
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+
+    from uavplan.world.core import Problem, World
 
 __all__ = ["PLANNER_COLORS", "legend_beside", "new_figure", "plot_altitude_profile",
            "plot_convergence", "plot_path", "plot_result_3d", "plot_scenario",
@@ -49,19 +49,20 @@ def _axes(ax: Axes | None) -> Axes:
     return ax if ax is not None else new_figure(figsize=(6, 6)).add_subplot()
 
 
-def plot_scenario(scenario: Scenario, ax: Axes | None = None,
+def plot_scenario(world: World, ax: Axes | None = None,
                   times: Sequence[float] = (0.0,), track_until: float | None = None) -> Axes:
-    """Draw the map, static threats with influence rings, no-fly polygons, mobile threats at
-    ``times`` with their tracks up to ``track_until``, S and D, with a legend entry for each
-    kind and a scale bar."""
+    """Draw the world's map, static threats with influence rings, no-fly polygons, mobile
+    threats at ``times`` with their tracks up to ``track_until``, S and D, with a legend entry
+    for each kind and a scale bar (from the tables the world holds: nothing is rebuilt)."""
     from matplotlib.patches import Circle, PathPatch, Rectangle
     from matplotlib.path import Path as DrawPath
 
     ax = _axes(ax)
+    scenario = world.scenario
     b = scenario.bounds
-    if scenario.occupancy is not None:
-        blocked = load_occupancy(scenario.occupancy.file, scenario.occupancy.format)
-        s = scenario.occupancy.cell_size
+    if world.obstacles.blocked is not None:
+        blocked = world.obstacles.blocked
+        s = world.obstacles.cell_size
         ax.imshow(blocked, cmap="Greys", origin="lower", vmin=0, vmax=1.5,
                   extent=(0, blocked.shape[1] * s, 0, blocked.shape[0] * s))
         ax.add_patch(Rectangle((0, 0), 0, 0, color="dimgray", label="blocked cell"))
@@ -80,7 +81,7 @@ def plot_scenario(scenario: Scenario, ax: Axes | None = None,
         outline = DrawPath.make_compound_path(*(DrawPath(np.vstack([r, r[:1]]), closed=True)
                                                 for r in rings))
         ax.add_patch(PathPatch(outline, **ZONE_STYLE, label="no-fly zone" if i == 0 else None))
-    table = ThreatTable.from_scenario(scenario)
+    table = world.threats
     horizon = track_until if track_until is not None else max(times, default=0.0)
     track_t = np.linspace(0.0, max(horizon, 1e-9), 100)
     tracks = table.positions(track_t)
@@ -162,7 +163,7 @@ def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
     return ax
 
 
-def plot_threat_profile(scenario: Scenario, waypoints: Any, times: Any, ax: Axes | None = None,
+def plot_threat_profile(problem: Problem, waypoints: Any, times: Any, ax: Axes | None = None,
                         label: str | None = None) -> Axes:
     """Mobile-threat cost per metre, I_T(i) / L_i (eq. 9), against distance flown."""
     from uavplan.evaluation.evaluate import subpath_threat_costs
@@ -171,7 +172,7 @@ def plot_threat_profile(scenario: Scenario, waypoints: Any, times: Any, ax: Axes
     ax = _axes(ax)
     points = np.asarray(waypoints, dtype=float)
     lengths = polyline_lengths(points)
-    costs = subpath_threat_costs(scenario, points, np.asarray(times, dtype=float))
+    costs = subpath_threat_costs(problem, points, np.asarray(times, dtype=float))
     density = np.divide(costs, lengths, out=np.zeros_like(costs), where=lengths > 0)
     edges = np.concatenate([[0.0], np.cumsum(lengths)])
     ax.stairs(density, edges, label=label, color=PLANNER_COLORS.get(label or ""), lw=1.5)
@@ -233,12 +234,13 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
     return ax
 
 
-def plot_result_3d(scenario: Scenario, waypoints: Any, label: str | None = None) -> Figure:
-    """A 3-D path's figure: the top view (scenario and path in plan) above its altitude
+def plot_result_3d(world: World, waypoints: Any, label: str | None = None) -> Figure:
+    """A 3-D path's figure: the top view (the world and path in plan) above its altitude
     profile."""
     figure = new_figure(figsize=(7, 10))
     top, profile = figure.subplots(2, 1, height_ratios=[2, 1])
-    plot_scenario(scenario, top)
+    plot_scenario(world, top)
+    scenario = world.scenario
     points = np.asarray(waypoints, dtype=float)
     plot_path(points[:, :2], top, label=label)
     legend_beside(top)

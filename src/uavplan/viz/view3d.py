@@ -18,9 +18,8 @@ import numpy as np
 from uavplan.errors import OutputError
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
-from uavplan.model.terrain import terrain_from_scenario
 from uavplan.result import Path
-from uavplan.world.threats import ThreatTable
+from uavplan.world.core import World
 
 __all__ = ["MAX_VIEW_FRAMES", "figure3d", "timeline3d", "write_viewer3d"]
 
@@ -52,12 +51,12 @@ if (first > 0) {
 """
 
 
-def timeline3d(scenario: Scenario, path: Path, frames: int) -> dict[str, np.ndarray]:
+def timeline3d(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
     """Samples at ``frames`` evenly spaced times: the UAV's (x, y, z) and each mobile threat's
     (x, y) position and radius."""
     t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
     uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, i]) for i in range(3)])
-    table = ThreatTable.from_scenario(scenario)
+    table = world.threats
     return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t)}
 
 
@@ -76,19 +75,20 @@ def _dome(x: float, y: float, z: float, r: float) -> dict[str, Any]:
             "y": (y + r * np.sin(P) * np.sin(A)).ravel(), "z": (z + r * np.cos(P)).ravel()}
 
 
-def figure3d(scenario: Scenario, path: Path, planner: str = "", frames: int = 100) -> Any:
+def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> Any:
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
     import plotly.graph_objects as go
 
+    scenario = world.scenario
     if not path.is_3d or not scenario.is_3d:
         raise OutputError(scenario.name, "path", "a 3-D view needs a 3-D scenario and path")
     if not 2 <= frames <= MAX_VIEW_FRAMES:
         raise OutputError("view", "frames", f"must be between 2 and {MAX_VIEW_FRAMES}", frames)
     band = scenario.altitude
     assert band is not None
-    samples = timeline3d(scenario, path, frames)
+    samples = timeline3d(world, path, frames)
     traces: list[Any] = []
-    ground = terrain_from_scenario(scenario)
+    ground = world.volumes.terrain if world.volumes is not None else None
     low, high = band.min, band.max
     if ground is not None:
         b = scenario.bounds
@@ -169,11 +169,12 @@ def _aspect(scenario: Scenario, low: float, high: float) -> dict[str, float]:
             "z": max(0.15, min(1.0, 2 * (high - low) / side))}
 
 
-def write_viewer3d(scenario: Scenario, path: Path, file: FilePath, planner: str = "",
+def write_viewer3d(world: World, path: Path, file: FilePath, planner: str = "",
                    frames: int = 100) -> FilePath:
-    """Write the 3-D view as one self-contained HTML file (``-``: standard output)."""
-    figure = figure3d(scenario, path, planner, frames)
-    uav = timeline3d(scenario, path, frames)["uav"].round(6).tolist()
+    """Write the 3-D view of a path in ``world`` as one self-contained HTML file (``-``:
+    standard output)."""
+    figure = figure3d(world, path, planner, frames)
+    uav = timeline3d(world, path, frames)["uav"].round(6).tolist()
     html = figure.to_html(include_plotlyjs=True, full_html=True, auto_play=False,
                           post_script=_POST_SCRIPT.replace("__UAV__", json.dumps(uav)),
                           config={"displaylogo": False})

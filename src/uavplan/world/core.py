@@ -1,73 +1,107 @@
-"""The problem instance every planner, the evaluator, smoothing and the closed loop share.
+"""The static world a scenario describes, and the problem one plan solves in it.
 
-A :class:`World` is built once from a :class:`~uavplan.model.scenario.Scenario`: its mobile threats
-as a :class:`~uavplan.world.threats.ThreatTable`, its static obstacles as
-:class:`~uavplan.world.validity.obstacles.StaticObstacles`, and, on demand and kept, the planning
-lattice of
-each frame with its goal distance field. It is also the one place that says whether a timed
-move is free (OMPL's StateValidityChecker and MotionValidator): the evaluator scores paths
-with these answers, and planners ask the same questions, so a scenario's threats, obstacles
-(an occupancy grid is read once) and lattices are built once per plan, not once per question.
+A :class:`World` is built once from a :class:`~uavplan.model.scenario.Scenario`: its mobile
+threats as a :class:`~uavplan.world.threats.ThreatTable`, its static obstacles (the plane's
+:class:`~uavplan.world.validity.obstacles.StaticObstacles`) and, in 3-D, its static volumes
+(:class:`~uavplan.world.validity.volumes.StaticVolumes`); whichever decides what is free is
+its ``validity``. It is the one place that says whether a point or a timed move is free
+(OMPL's SpaceInformation: the StateValidityChecker and MotionValidator), so the evaluator and
+every planner ask the same questions of the same tables.
+
+A :class:`Query` is what changes from plan to plan — start, goal and the time the UAV is at
+the start — and a :class:`Problem` is a world with a query (OMPL's ProblemDefinition): the
+planning lattice of each frame with its goal distance field, built on first use and kept for
+that query. Replanning asks the same world a new query (:meth:`World.problem`), and a new
+belief about the mobile threats shares the static tables (:meth:`World.with_threats`), so
+nothing static is built twice.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
 
-from uavplan.model.scenario import Scenario
-from uavplan.world.lattice.grid import (
-    Frame,
-    Lattice,
+from uavplan.model.scenario import MobileThreat, Scenario
+from uavplan.world.lattice import (
+    LatticeLike,
     build_lattice,
     goal_distance_field,
     lattice_step_times,
 )
-from uavplan.world.lattice.lattice3d import Lattice3D, build_lattice3d
+from uavplan.world.lattice.grid import Frame
 from uavplan.world.threats import P_CORE, ThreatTable, mobile_clearance
-from uavplan.world.validity.obstacles import StaticObstacles
-from uavplan.world.validity.volumes import StaticVolumes
+from uavplan.world.validity import StaticObstacles, StaticValidity, StaticVolumes
 
-__all__ = ["EndpointProblem", "World", "as_world"]
+__all__ = ["EndpointProblem", "Problem", "Query", "World"]
 
 #: Why planning cannot start: the status (``invalid_start`` or ``invalid_goal``) and why.
 EndpointProblem = tuple[Literal["invalid_start", "invalid_goal"], str]
 
 
+@dataclass(frozen=True)
+class Query:
+    """What one plan is asked: from ``start`` to ``goal``, leaving at ``start_time`` (the
+    points have the scenario's dimension)."""
+
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    start_time: float = 0.0
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> Query:
+        """The query a scenario file states."""
+        return cls(tuple(scenario.start), tuple(scenario.goal), scenario.start_time)
+
+
 @dataclass(frozen=True, eq=False)
 class World:
-    """A scenario with its threat table, static obstacles and (cached) lattices.
+    """A scenario's static tables: threat table, obstacles, and (in 3-D) volumes.
 
     Examples
     --------
     >>> from uavplan import bundled_scenario, load_scenario
     >>> world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
-    >>> world.lattice("map") is world.lattice("map"), world.threats.count
+    >>> problem = world.problem()
+    >>> problem.lattice("map") is problem.lattice("map"), world.threats.count
     (True, 2)
 
     In 3-D, ``obstacles`` still reads every static threat as an infinite column (the 2-D
     picture: what plots and the colony's static repulsion of the columns use); what is free is
-    decided by ``volumes``.
+    decided by ``validity``, the volumes.
     """
 
     scenario: Scenario
     threats: ThreatTable
     obstacles: StaticObstacles
     volumes: StaticVolumes | None = None
-    _lattices: dict[str, Lattice | Lattice3D] = field(default_factory=dict, repr=False)
-    _distances: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
-        """Build the threat table and the static obstacles of ``scenario`` (once): in 3-D
-        also its static volumes (:class:`~uavplan.world.validity.volumes.StaticVolumes`), which
-        then decide
-        what is free."""
+        """Build the threat table and the static obstacles of ``scenario`` (once), and in
+        3-D its static volumes."""
+        obstacles = StaticObstacles.from_scenario(scenario)
         volumes = StaticVolumes.from_scenario(scenario) if scenario.is_3d else None
-        return cls(scenario, ThreatTable.from_scenario(scenario),
-                   StaticObstacles.from_scenario(scenario), volumes)
+        return cls(scenario, ThreatTable.from_scenario(scenario), obstacles, volumes)
+
+    @property
+    def validity(self) -> StaticValidity:
+        """What decides whether a point or move is free: the volumes in 3-D, else the
+        obstacles."""
+        return self.obstacles if self.volumes is None else self.volumes
+
+    def with_threats(self, threats: Sequence[MobileThreat]) -> World:
+        """This world with another belief about its mobile threats, sharing every static
+        table (the closed loop's replans)."""
+        scenario = self.scenario.model_copy(update={"mobile_threats": list(threats)})
+        return World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
+                     self.volumes)
+
+    def problem(self, query: Query | None = None) -> Problem:
+        """The problem of flying ``query`` (default: the scenario's own) in this world."""
+        return Problem(self, query or Query.from_scenario(self.scenario))
 
     def frame(self, frame: Frame | None = None) -> Frame:
         """The lattice frame a request for ``frame`` gets: the scenario's grid.frame when
@@ -76,24 +110,7 @@ class World:
             return "map"
         return frame or self.scenario.grid.frame
 
-    def lattice(self, frame: Frame | None = None) -> Lattice | Lattice3D:
-        """The lattice on ``frame`` (see :meth:`frame`), built on first use and kept: the
-        stacked 3-D lattice of a scenario with an altitude block."""
-        key = self.frame(frame)
-        if key not in self._lattices:
-            self._lattices[key] = (build_lattice3d(self.scenario, key) if self.scenario.is_3d
-                                   else build_lattice(self.scenario, key, self.obstacles))
-        return self._lattices[key]
-
-    def goal_distance(self, frame: Frame | None = None) -> np.ndarray:
-        """The lattice distance from every node of :meth:`lattice` to the goal node (inf
-        where unreachable), computed on first use and kept."""
-        key = self.frame(frame)
-        if key not in self._distances:
-            self._distances[key] = goal_distance_field(self.lattice(key))
-        return self._distances[key]
-
-    def step_times(self, lattice: Lattice | Lattice3D) -> np.ndarray:
+    def step_times(self, lattice: LatticeLike) -> np.ndarray:
         """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
         return lattice_step_times(lattice, self.scenario)
 
@@ -103,61 +120,17 @@ class World:
         return self.threats.count > 0 and bool(
             ((self.threats.params[:, P_CORE] + self.scenario.uav.radius) > 0).any())
 
-    def endpoint_problem(self, lattice: Lattice | None = None) -> EndpointProblem | None:
-        """Why planning cannot start, or None: S or D not free — on ``lattice`` when given
-        (inside a static obstacle, or with no free connector to it), else as points — or S
-        inside a mobile core (plus uav.radius) at the start time."""
-        if lattice is not None:
-            start_free, goal_free = lattice.start_node >= 0, lattice.goal_node >= 0
-            where = "a static threat, a blocked cell, or with no free connector to the grid"
-        else:
-            endpoints = np.array([self.scenario.start, self.scenario.goal])
-            start_free, goal_free = (self.obstacles.points_free(endpoints) if self.volumes is None
-                                     else self.volumes.points_free(endpoints))
-            where = "a static threat, a no-fly zone or a blocked cell"
-            if self.volumes is not None:
-                where += ", outside the altitude band or too near the ground"
-        if not start_free:
-            return "invalid_start", f"the start is not free (inside {where})"
-        if not goal_free:
-            return "invalid_goal", f"the goal is not free (inside {where})"
-        return self._start_in_core()
-
-    def _start_in_core(self) -> EndpointProblem | None:
-        """``invalid_start`` when S lies inside a mobile core (plus uav.radius) at the start
-        time (3-D distance to a threat with a height), else None."""
-        s = self.scenario
-        if not self.threats.count:
-            return None
-        limits = self.threats.params[:, P_CORE] + s.uav.radius
-        distance = np.linalg.norm(self.threats.offsets_from(s.start_time, s.start), axis=1)
-        inside = np.flatnonzero((limits > 0) & (distance <= limits))
-        if not len(inside):
-            return None
-        return "invalid_start", (f"the start is inside the core of mobile threat {inside[0]} "
-                                 f"at t={s.start_time:g}")
-
     def static_clearance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per segment of the polyline ``points``: the clearance to the inflated static
-        circles (in 3-D the cylinders and domes) and the no-fly polygons (negative: entering
-        one), and whether it comes within uav.radius of a blocked cell."""
-        a, b = points[:-1], points[1:]
-        if self.volumes is None:
-            gap = np.minimum(self.obstacles.segment_circle_clearance(a, b),
-                             self.obstacles.segment_polygon_clearance(a, b))
-            return gap, self.obstacles.segments_touch_blocked(a, b)
-        columns = self.volumes.columns
-        gap = np.minimum(self.volumes.segment_volume_clearance(a, b)[0],
-                         columns.segment_polygon_clearance(a[:, :2], b[:, :2]))
-        return gap, columns.segments_touch_blocked(a[:, :2], b[:, :2])
+        """Per segment of the polyline ``points``: the clearance to the static threats and
+        the no-fly polygons (negative: entering one), and whether it comes within uav.radius
+        of a blocked cell."""
+        return self.validity.segment_clearance(points[:-1], points[1:])
 
     def vertical_problems(self, points: np.ndarray) -> list[str | None]:
-        """Per segment of a 3-D polyline: why it leaves the altitude band, comes too near the
+        """Per segment of the polyline: why it leaves the altitude band, comes too near the
         ground or climbs or descends too steeply (the first of these), or None; all None in
         2-D."""
-        if self.volumes is None:
-            return [None] * (len(points) - 1)
-        return self.volumes.vertical_violations(points[:-1], points[1:])
+        return self.validity.vertical_violations(points[:-1], points[1:])
 
     def mobile_clearance(self, points: np.ndarray, times: np.ndarray
                          ) -> tuple[np.ndarray, np.ndarray]:
@@ -185,6 +158,136 @@ class World:
                 & (mobile_gap >= 0) & vertical)
 
 
-def as_world(problem: Scenario | World) -> World:
-    """``problem`` as a :class:`World`: itself, or built once from a scenario."""
-    return problem if isinstance(problem, World) else World.from_scenario(problem)
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A :class:`World` with a :class:`Query`: what a planner solves and the evaluator
+    scores. ``scenario`` is the world's scenario with the query's start, goal and start time.
+
+    Examples
+    --------
+    >>> from uavplan import bundled_scenario, load_scenario
+    >>> problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    >>> later = problem.world.problem(Query((4.0, 4.0), problem.query.goal, 2.0))
+    >>> later.world is problem.world, later.scenario.start, later.scenario.start_time
+    (True, (4.0, 4.0), 2.0)
+    """
+
+    world: World
+    query: Query
+    _lattices: dict[str, LatticeLike] = field(default_factory=dict, repr=False)
+    _distances: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    scenario: Scenario = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        own = self.world.scenario
+        scenario = own if Query.from_scenario(own) == self.query else own.model_copy(update={
+            "start": self.query.start, "goal": self.query.goal,
+            "start_time": self.query.start_time})
+        object.__setattr__(self, "scenario", scenario)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> Problem:
+        """The scenario's world, built once, with the scenario's own query."""
+        return World.from_scenario(scenario).problem()
+
+    @property
+    def threats(self) -> ThreatTable:
+        """The world's mobile threats."""
+        return self.world.threats
+
+    @property
+    def obstacles(self) -> StaticObstacles:
+        """The world's static obstacles in plan (2-D picture)."""
+        return self.world.obstacles
+
+    @property
+    def volumes(self) -> StaticVolumes | None:
+        """The world's static volumes (None in 2-D)."""
+        return self.world.volumes
+
+    @property
+    def validity(self) -> StaticValidity:
+        """What decides whether a point or move is free (:attr:`World.validity`)."""
+        return self.world.validity
+
+    def frame(self, frame: Frame | None = None) -> Frame:
+        """The frame a request for ``frame`` gets (:meth:`World.frame`)."""
+        return self.world.frame(frame)
+
+    def lattice(self, frame: Frame | None = None) -> LatticeLike:
+        """The lattice on ``frame`` (see :meth:`frame`) for this query, built on first use and
+        kept: the stacked 3-D lattice of a scenario with an altitude block."""
+        key = self.frame(frame)
+        if key not in self._lattices:
+            self._lattices[key] = build_lattice(self.scenario, key, self.world.validity)
+        return self._lattices[key]
+
+    def goal_distance(self, frame: Frame | None = None) -> np.ndarray:
+        """The lattice distance from every node of :meth:`lattice` to the goal node (inf
+        where unreachable), computed on first use and kept."""
+        key = self.frame(frame)
+        if key not in self._distances:
+            self._distances[key] = goal_distance_field(self.lattice(key))
+        return self._distances[key]
+
+    def step_times(self, lattice: LatticeLike) -> np.ndarray:
+        """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
+        return self.world.step_times(lattice)
+
+    @property
+    def cores_block(self) -> bool:
+        """True when some mobile core (plus uav.radius) has room to be entered."""
+        return self.world.cores_block
+
+    def endpoint_problem(self, lattice: LatticeLike | None = None) -> EndpointProblem | None:
+        """Why planning cannot start, or None: S or D not free — on ``lattice`` when given
+        (inside a static obstacle, or with no free connector to it), else as points — or S
+        inside a mobile core (plus uav.radius) at the start time."""
+        if lattice is not None:
+            start_free, goal_free = lattice.start_node >= 0, lattice.goal_node >= 0
+            where = "a static threat, a blocked cell, or with no free connector to the grid"
+        else:
+            endpoints = np.array([self.query.start, self.query.goal], dtype=float)
+            start_free, goal_free = self.validity.points_free(endpoints)
+            where = self.validity.not_free_where
+        if not start_free:
+            return "invalid_start", f"the start is not free (inside {where})"
+        if not goal_free:
+            return "invalid_goal", f"the goal is not free (inside {where})"
+        return self._start_in_core()
+
+    def _start_in_core(self) -> EndpointProblem | None:
+        """``invalid_start`` when S lies inside a mobile core (plus uav.radius) at the start
+        time (3-D distance to a threat with a height), else None."""
+        threats = self.world.threats
+        if not threats.count:
+            return None
+        limits = threats.params[:, P_CORE] + self.scenario.uav.radius
+        offsets = threats.offsets_from(self.query.start_time, self.query.start)
+        distance = np.linalg.norm(offsets, axis=1)
+        inside = np.flatnonzero((limits > 0) & (distance <= limits))
+        if not len(inside):
+            return None
+        return "invalid_start", (f"the start is inside the core of mobile threat {inside[0]} "
+                                 f"at t={self.query.start_time:g}")
+
+    def static_clearance(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`World.static_clearance`."""
+        return self.world.static_clearance(points)
+
+    def vertical_problems(self, points: np.ndarray) -> list[str | None]:
+        """:meth:`World.vertical_problems`."""
+        return self.world.vertical_problems(points)
+
+    def mobile_clearance(self, points: np.ndarray, times: np.ndarray
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`World.mobile_clearance`."""
+        return self.world.mobile_clearance(points, times)
+
+    def outside_map(self, points: np.ndarray) -> np.ndarray:
+        """:meth:`World.outside_map`."""
+        return self.world.outside_map(points)
+
+    def motion_free(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """:meth:`World.motion_free`."""
+        return self.world.motion_free(points, times)

@@ -71,10 +71,11 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
     """The UAV and the mobile threats moving together, with the path flown so far."""
     from uavplan.outputs.report import read_result
     from uavplan.viz.animate import animate
+    from uavplan.world.core import World
 
     loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".gif")
-    animate(loaded, path, target, planner, frames, fps)
+    animate(World.from_scenario(loaded), path, target, planner, frames, fps)
     written(target)
     return EXIT_OK
 
@@ -89,14 +90,16 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
     (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
     from uavplan.outputs.report import read_result
     from uavplan.viz.animate import write_viewer
+    from uavplan.world.core import World
 
     loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".html")
+    world = World.from_scenario(loaded)
     if path.is_3d:
         from uavplan.viz.view3d import write_viewer3d
 
-        write_viewer3d(loaded, path, target, planner)
+        write_viewer3d(world, path, target, planner)
     else:
-        write_viewer(loaded, path, target, planner)
+        write_viewer(world, path, target, planner)
     written(target)
     return EXIT_OK

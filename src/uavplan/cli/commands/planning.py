@@ -41,23 +41,25 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     """
     from uavplan.experiments.compare import planner_from_settings
     from uavplan.outputs.report import run_summary, write_run_outputs
+    from uavplan.world.core import Problem
 
     loaded = load_scenario(scenario_path(scenario))
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
-        result = planner.plan(loaded, seed=with_seed(seed), time_limit=time_limit,
+        problem = Problem.from_scenario(loaded)
+        result = planner.plan(problem, seed=with_seed(seed), time_limit=time_limit,
                               callback=None if advance is None else
                               lambda info: advance(info.iteration, total))
     interrupts.check()
     if smooth:
         from uavplan.planners.smoothing import smooth_result
 
-        result = smooth_result(loaded, result)
+        result = smooth_result(problem, result)
     document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
     if out is not None:
-        write_run_outputs(result, loaded, document, out)
+        write_run_outputs(result, problem, document, out)
     click.echo(json_text(document) if as_json else run_summary(result), nl=False)
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
@@ -92,9 +94,10 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     from uavplan.experiments.compare import planner_from_settings
     from uavplan.experiments.simulate import simulate
     from uavplan.outputs.report import flight_summary, write_flight_outputs
+    from uavplan.world.core import World
 
-    believed = load_scenario(scenario_path(belief))
-    real = load_scenario(scenario_path(truth))
+    believed = World.from_scenario(load_scenario(scenario_path(belief)))
+    real = World.from_scenario(load_scenario(scenario_path(truth)))
     planner = planner_from_settings(planner_name, parse_settings(settings))
     seed = with_seed(seed)
     with progress("flying") as advance:

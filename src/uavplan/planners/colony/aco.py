@@ -13,7 +13,6 @@ from typing import Annotated
 import numpy as np
 from pydantic import Field
 
-from uavplan.planners.base import register
 from uavplan.planners.colony.engine import (
     ACOParams,
     Colony,
@@ -21,8 +20,9 @@ from uavplan.planners.colony.engine import (
     colony_fuel_weight,
     connector_times,
 )
-from uavplan.world.core import World
-from uavplan.world.lattice.grid import Lattice
+from uavplan.planners.registry import register
+from uavplan.world.core import Problem
+from uavplan.world.lattice import LatticeLike
 from uavplan.world.potential import repulsive_potential
 
 __all__ = ["ACO", "ACOAPF", "ACOAPFParams"]
@@ -47,9 +47,9 @@ class ACO(Colony):
 
     Examples
     --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = ACO(ants=10, iterations=20).plan(
-    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> from uavplan import Problem, bundled_scenario, load_scenario
+    >>> problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    >>> result = ACO(ants=10, iterations=20).plan(problem, seed=1)
     >>> result.status.value, result.metrics.feasible
     ('success', True)
     """
@@ -58,16 +58,16 @@ class ACO(Colony):
     default_frame = "map"
     params_type = ACOParams
 
-    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """η_j = 1 / ‖j − D‖ (``eta: cost_to_go``) or the detour form of d_ij + ‖j − D‖;
         deposit Q / L; threats' cost unseen (cores stay hard)."""
-        scenario = world.scenario
+        scenario = problem.scenario
         t_start, t_goal = connector_times(lattice, scenario)
         detour = self.params.eta == "detour"
         return ColonySetup(lattice, self._distance_to_goal(lattice, to_goal), float(detour),
                            0.0, False, colony_fuel_weight(scenario),
                            self.params.detour_unit * lattice.spacing if detour else 0.0,
-                           world.step_times(lattice), t_start, t_goal)
+                           problem.step_times(lattice), t_start, t_goal)
 
 
 @register
@@ -76,9 +76,9 @@ class ACOAPF(Colony):
 
     Examples
     --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = ACOAPF(ants=10, iterations=20).plan(
-    ...     load_scenario(bundled_scenario("paper-set1-mixed")), seed=1)
+    >>> from uavplan import Problem, bundled_scenario, load_scenario
+    >>> problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    >>> result = ACOAPF(ants=10, iterations=20).plan(problem, seed=1)
     >>> result.status.value, result.stats.frame
     ('success', 'aligned')
     """
@@ -88,13 +88,13 @@ class ACOAPF(Colony):
     params_type = ACOAPFParams
     params: ACOAPFParams
 
-    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
         h_j = w_F ‖j − D‖; deposit Q / I. In 3-D, U_r counts the static threats that are
         columns (no vertical extent) only: a volume the UAV may fly over or under is left to
         the lattice, where it is hard, rather than pushing the ants off a way past it."""
-        scenario = world.scenario
-        obstacles = world.obstacles
+        scenario = problem.scenario
+        obstacles = problem.obstacles
         columns = np.array([not t.is_volume for t in scenario.static_threats], dtype=bool)
         influence = np.array([t.influence for t in scenario.static_threats], dtype=float)
         repulsion = repulsive_potential(lattice.xy, obstacles.centers[columns],
@@ -107,4 +107,4 @@ class ACOAPF(Colony):
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           world.step_times(lattice), t_start, t_goal)
+                           problem.step_times(lattice), t_start, t_goal)

@@ -22,6 +22,7 @@ from uavplan.planners.base import (
     Callback,
     FrameChoice,
     IterationInfo,
+    Planner,
     PlannerParams,
     PlannerSpecs,
     TerminationClock,
@@ -29,6 +30,7 @@ from uavplan.planners.base import (
     finish,
     lattice_frame,
     lattice_path,
+    stop_outcome,
 )
 from uavplan.planners.colony.kernels import (
     BEST_NODES,
@@ -43,8 +45,9 @@ from uavplan.planners.colony.kernels import (
 )
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Result, RunStats, Status, WarmState
-from uavplan.world.core import World
-from uavplan.world.lattice.grid import Frame, Lattice, lattice_shape, memory_budget
+from uavplan.world.core import Problem
+from uavplan.world.lattice import LatticeLike, lattice_shape
+from uavplan.world.lattice.grid import Frame, memory_budget
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
            "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone",
@@ -124,7 +127,7 @@ class ACOParams(PlannerParams):
 class ColonySetup:
     """The plugged-in parts that make a colony planner one of the paper's two."""
 
-    lattice: Lattice
+    lattice: LatticeLike
     node_cost: np.ndarray
     move_weight: float
     lambda_t: float
@@ -142,7 +145,7 @@ def colony_fuel_weight(scenario: Scenario) -> float:
     return scenario.costs.fuel_weight or ZERO_FUEL_WEIGHT
 
 
-def connector_times(lattice: Lattice, scenario: Scenario) -> tuple[float, float]:
+def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, float]:
     """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
     return (scenario.start_time
@@ -175,31 +178,41 @@ def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_byte
                              f"use fewer ants or a smaller max_steps", params.ants)
 
 
-def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: int
+def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnation: int
                ) -> WalkSpec:
     """The compiled walk's input: the lattice, the plugged-in parts, the threats and their
     index, and the colony's parameters (``stagnation`` in force for this run)."""
     lattice = setup.lattice
-    scenario = world.scenario
-    table = world.threats
-    check_cores = world.cores_block
+    scenario = problem.scenario
+    table = problem.threats
+    check_cores = problem.cores_block
     max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
     index = build_threat_index(lattice.xy, lattice.step_length, setup.step_dt, setup.t_start,
                                setup.t_start + max_steps * float(setup.step_dt.max()),
                                scenario.uav.radius, *table.arrays(),
                                enabled=params.threat_index)
     climb_weight = scenario.climb_weight
+    move_class, class_dt = move_classes(setup.step_dt)
+    knot_start, knots, threat_params = table.arrays()
     spec = WalkSpec(
-        lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
-        lattice.step_length + climb_weight * lattice.move_rise, setup.step_dt,
-        *move_classes(setup.step_dt), setup.node_cost,
-        np.zeros((0, lattice.neighbors.shape[1])), setup.move_weight, setup.lambda_t, _EPS,
-        lattice.start_node, lattice.goal_node, lattice.start, lattice.goal,
-        scenario.start_time, setup.t_start, setup.t_goal, max_steps,
-        params.dead_end == "backtrack", check_cores, scenario.uav.radius,
-        setup.fuel_weight, climb_weight, setup.optimise_cost, *table.arrays(), params.alpha,
-        params.beta, params.rho, params.q, params.elitist, stagnation, params.tau_ratio,
-        setup.detour_unit, *index)
+        neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z,
+        step_len=lattice.step_length,
+        fuel_len=lattice.step_length + climb_weight * lattice.move_rise,
+        step_dt=setup.step_dt, move_class=move_class, class_dt=class_dt,
+        node_cost=setup.node_cost, static_eta=np.zeros((0, lattice.neighbors.shape[1])),
+        move_weight=setup.move_weight, lambda_t=setup.lambda_t, eps=_EPS,
+        start_node=lattice.start_node, goal_node=lattice.goal_node, start=lattice.start,
+        goal=lattice.goal, t_origin=scenario.start_time, t_start=setup.t_start,
+        t_goal=setup.t_goal, max_steps=max_steps, backtrack=params.dead_end == "backtrack",
+        check_cores=check_cores, uav_radius=scenario.uav.radius,
+        fuel_weight=setup.fuel_weight, climb_weight=climb_weight,
+        optimise_cost=setup.optimise_cost, knot_start=knot_start, knots=knots,
+        threat_params=threat_params, alpha=params.alpha, beta=params.beta, rho=params.rho,
+        q=params.q, elitist=params.elitist, stagnation=stagnation, tau_ratio=params.tau_ratio,
+        detour_unit=setup.detour_unit, node_bucket=index.node_bucket,
+        index_offsets=index.offsets, index_ids=index.ids, buckets=index.buckets,
+        slice_t0=index.t0, slice_dt=index.dt, slices=index.slices, threat_speed=index.speed,
+        move_time=index.move_time, move_travel=index.move_travel)
     eta_of_node = (1.0 / (_EPS + setup.node_cost)) ** params.beta
     return spec._replace(static_eta=heuristic_table(spec, eta_of_node))
 
@@ -220,11 +233,11 @@ def warm_up() -> float:
                     start=(0.5, 0.5), goal=(1.5, 1.5), grid=GridSpec(resolution=1.0),
                     mobile_threats=[MobileThreat(center=(1.0, 1.0), radius=0.5)])
     for colony in Colony.__subclasses__():
-        colony(ants=2, iterations=2, snapshots=()).plan(tiny, seed=0)
+        colony(ants=2, iterations=2, snapshots=()).plan(Problem.from_scenario(tiny), seed=0)
     return time.perf_counter() - started
 
 
-class Colony:
+class Colony(Planner):
     """The shared engine: the search loop, history, snapshots and the Result."""
 
     name: ClassVar[str]
@@ -236,27 +249,21 @@ class Colony:
     #: Compiles (or loads) the kernels: see :func:`~uavplan.planners.base.prepare_planners`.
     prepare: ClassVar[Callable[[], float]] = staticmethod(warm_up)
 
-    def __init__(self, **params: object) -> None:
-        self.params = self.params_type(**params)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.params!r})"
-
-    def setup(self, world: World, lattice: Lattice, to_goal: np.ndarray) -> ColonySetup:
+    def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
-        lattice distance field to the goal (:meth:`~uavplan.world.core.World.goal_distance`)."""
+        lattice distance field to the goal (:meth:`~uavplan.world.core.Problem.goal_distance`)."""
         raise NotImplementedError
 
-    def _distance_to_goal(self, lattice: Lattice, to_goal: np.ndarray) -> np.ndarray:
+    def _distance_to_goal(self, lattice: LatticeLike, to_goal: np.ndarray) -> np.ndarray:
         """‖j − D‖, or with ``heuristic: geodesic`` the lattice distance to D (unreachable
         nodes far away)."""
         if self.params.heuristic == "geodesic":
             return np.where(np.isfinite(to_goal), to_goal, 1e6)
         return np.linalg.norm(lattice.positions - lattice.goal, axis=1)
 
-    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
-             callback: Callback | None, warm_start: WarmState | None) -> Result:
-        """Run the colony on ``world``; see :class:`ACOParams` for the parameters.
+    def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
+               callback: Callback | None, warm_start: WarmState | None) -> Result:
+        """Run the colony on ``problem``; see :class:`ACOParams` for the parameters.
 
         ``warm_start``, the ``warm_state`` of an earlier colony Result (say, the plan before a
         replan), seeds the pheromone from its final pheromone, carried node by nearest node
@@ -270,16 +277,16 @@ class Colony:
         started = time.perf_counter()
         p = self.params
         frame = lattice_frame(p.frame, self.default_frame)
-        lattice = world.lattice(frame)
-        refused = endpoint_result(self.name, world, seed, p, lattice)
+        lattice = problem.lattice(frame)
+        refused = endpoint_result(self.name, problem, seed, p, lattice)
         if refused is not None:
             return refused
-        to_goal = world.goal_distance(frame)
+        to_goal = problem.goal_distance(frame)
         if not np.isfinite(to_goal[lattice.start_node]):
-            return finish(self.name, world, seed, p, None, Status.UNREACHABLE,
+            return finish(self.name, problem, seed, p, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
         with numba_threads(p.threads):
-            return self._search(world, self.setup(world, lattice, to_goal), seed, stop,
+            return self._search(problem, self.setup(problem, lattice, to_goal), seed, stop,
                                 callback, (started, compile_s), warm_start)
 
     def _chunks(self, done: int, budget: int, seconds_per_iteration: float,
@@ -292,7 +299,7 @@ class Colony:
         upcoming = [s for s in self.params.snapshots if s > done]
         return min(count, min(upcoming) - done) if upcoming else count
 
-    def _search(self, world: World, setup: ColonySetup, seed: int | None,
+    def _search(self, problem: Problem, setup: ColonySetup, seed: int | None,
                 stop: TerminationClock, callback: Callback | None,
                 clock: tuple[float, float], warm_start: PheromoneMap | None) -> Result:
         """Run the iterations until ``stop`` (``clock``: when the plan began, after
@@ -301,14 +308,13 @@ class Colony:
         p = self.params
         lattice = setup.lattice
         budget = stop.budget(p.iterations)
-        spec = _walk_spec(setup, world, p, stop.stagnation(p.stagnation))
+        spec = _walk_spec(setup, problem, p, stop.stagnation(p.stagnation))
         _check_ant_memory(self.name, p, spec, lattice.node_bytes)
         state = new_colony_state(spec, p.ants, p.tau0, seed)
         if warm_start is not None:
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        status, message = Status.SUCCESS, ""
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
@@ -331,15 +337,16 @@ class Colony:
                 if ran < count:
                     stop.reason = "stagnation"
         except KeyboardInterrupt:
-            status, message = Status.CANCELLED, f"cancelled after {done} iterations"
-            stop.reason = "cancelled"
+            stop.cancelled()
         search_s = time.perf_counter() - search_started
         search_cpu = time.process_time() - search_cpu
         best = self._best_nodes(state)
-        path = None if best is None else lattice_path(lattice, best, world.scenario, setup.step_dt)
-        if path is None and status is Status.SUCCESS:
-            status = Status.TIMEOUT if stop.reason == "time_limit" else Status.NOT_FOUND
-            message = f"no ant reached the goal in {done} iterations"
+        path = (None if best is None
+                else lattice_path(lattice, best, problem.scenario, setup.step_dt))
+        status, message = stop_outcome(stop, path is not None,
+                                       f"no ant reached the goal in {done} iterations")
+        if status is Status.CANCELLED:
+            message += f" after {done} iterations"
         stats = RunStats(plan_time_s=time.perf_counter() - started, setup_time_s=search_started
                          - started, search_time_s=search_s, compile_time_s=compile_s,
                          termination=stop.reason, iterations=done, frame=lattice.frame,
@@ -347,7 +354,7 @@ class Colony:
                          extras={"ants": p.ants, "ant_steps": int(state.counters[0]),
                                  "search_cpu_s": search_cpu, "max_steps": spec.max_steps,
                                  "warm_start": warm_start is not None})
-        return finish(self.name, world, seed, p, path, status, message,
+        return finish(self.name, problem, seed, p, path, status, message,
                       history=_history_lists(history[:done]), snapshots=snapshots, stats=stats,
                       warm_state=PheromoneMap(lattice.positions, _orientation(lattice),
                                                 lattice.move_table, state.tau.copy()))
@@ -369,7 +376,7 @@ class PheromoneMap(WarmState):
     tau: np.ndarray
 
 
-def _orientation(lattice: Lattice) -> float:
+def _orientation(lattice: LatticeLike) -> float:
     """World heading of the lattice's column axis (0 for the map frame)."""
     if lattice.ncols < 2:
         return 0.0
@@ -377,7 +384,7 @@ def _orientation(lattice: Lattice) -> float:
     return math.atan2(step[1], step[0])
 
 
-def transfer_pheromone(old: PheromoneMap, lattice: Lattice, tau0: float) -> np.ndarray:
+def transfer_pheromone(old: PheromoneMap, lattice: LatticeLike, tau0: float) -> np.ndarray:
     """τ for ``lattice`` from an earlier run's: each node takes the pheromone of the nearest old
     node (τ0 when none lies within one spacing), each move that of the old move with the same
     change of level whose world heading is closest."""

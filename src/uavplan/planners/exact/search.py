@@ -21,6 +21,7 @@ from uavplan.planners.base import (
     Callback,
     FrameChoice,
     IterationInfo,
+    Planner,
     PlannerParams,
     PlannerSpecs,
     TerminationClock,
@@ -28,7 +29,7 @@ from uavplan.planners.base import (
     finish,
     lattice_frame,
     lattice_path,
-    register,
+    stop_outcome,
 )
 from uavplan.planners.exact.kernels import (
     EXHAUSTED,
@@ -49,9 +50,10 @@ from uavplan.planners.exact.kernels import (
     space_time_chunk,
     space_time_nodes,
 )
+from uavplan.planners.registry import register
 from uavplan.result import Result, RunStats, Status, WarmState
-from uavplan.world.core import World, as_world
-from uavplan.world.lattice.grid import Lattice, lattice_shape
+from uavplan.world.core import Problem
+from uavplan.world.lattice import LatticeLike, lattice_shape
 from uavplan.world.threats import threat_speeds
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
@@ -79,22 +81,22 @@ class OptimalParams(PlannerParams):
                           ] = 40_000_000
 
 
-def _prepare(name: str, params: AStarParams | OptimalParams, world: World, seed: int | None
-             ) -> Lattice | Result:
+def _prepare(name: str, params: AStarParams | OptimalParams, problem: Problem, seed: int | None
+             ) -> LatticeLike | Result:
     """The lattice on the chosen frame, or the Result that says why planning cannot start."""
-    lattice = world.lattice(lattice_frame(params.frame, None))
-    refused = endpoint_result(name, world, seed, params, lattice)
+    lattice = problem.lattice(lattice_frame(params.frame, None))
+    refused = endpoint_result(name, problem, seed, params, lattice)
     return lattice if refused is None else refused
 
 
-def _lattice_stats(lattice: Lattice) -> dict[str, object]:
+def _lattice_stats(lattice: LatticeLike) -> dict[str, object]:
     """The RunStats fields that describe the lattice searched."""
     return {"frame": lattice.frame, "lattice": lattice_shape(lattice),
             "spacing": lattice.spacing}
 
 
 @register
-class AStar:
+class AStar(Planner):
     """Shortest lattice path over the lattice's moves (8 on a level, and the climbs of a 3-D
     lattice), octile heuristic bounded by the height between levels, compiled with a binary
     heap.
@@ -104,28 +106,28 @@ class AStar:
 
     Examples
     --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = AStar().plan(load_scenario(bundled_scenario("paper-set2-mixed")))
+    >>> from uavplan import Problem, bundled_scenario, load_scenario
+    >>> problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mixed")))
+    >>> result = AStar().plan(problem)
     >>> result.planner, round(result.metrics.length, 3)
     ('astar', 13.776)
     """
 
     name: ClassVar[str] = "astar"
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(supports_callback=True)
+    params_type = AStarParams
 
-    def __init__(self, **params: object) -> None:
-        self.params = AStarParams(**params)
-
-    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
-             callback: Callback | None, warm_start: WarmState | None) -> Result:
+    def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
+               callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Find the shortest path; status ``infeasible`` if it crosses a mobile core."""
         started = time.perf_counter()
-        lattice = _prepare(self.name, self.params, world, seed)
+        lattice = _prepare(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
             return lattice
         if stop.out_of_time():
-            return finish(self.name, world, seed, self.params, None, Status.TIMEOUT,
-                          f"time limit of {stop.rule.time_limit:g} s reached before the search",
+            status, _ = stop_outcome(stop, False, "")
+            return finish(self.name, problem, seed, self.params, None, status,
+                          f"{stop.reason.replace('_', ' ')} before the search",
                           stats=RunStats(plan_time_s=time.perf_counter() - started,
                                          termination=stop.reason,
                                          **_lattice_stats(lattice)))
@@ -137,16 +139,17 @@ class AStar:
         search_s = time.perf_counter() - search
         found = math.isfinite(length)
         if callback is not None:
-            callback(IterationInfo(1, 1, math.nan, length, float(found)))
+            cost = problem.scenario.costs.fuel_weight * length
+            callback(IterationInfo(1, 1, cost, length, float(found)))
         stats = RunStats(plan_time_s=time.perf_counter() - started, search_time_s=search_s,
                          setup_time_s=search - started, termination="complete",
                          **_lattice_stats(lattice), extras={"expanded": int(expanded)})
         if not found:
-            return finish(self.name, world, seed, self.params, None, Status.UNREACHABLE,
+            return finish(self.name, problem, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal",
                           stats=stats)
-        path = lattice_path(lattice, nodes, world.scenario, world.step_times(lattice))
-        return finish(self.name, world, seed, self.params, path, Status.SUCCESS,
+        path = lattice_path(lattice, nodes, problem.scenario, problem.step_times(lattice))
+        return finish(self.name, problem, seed, self.params, path, Status.SUCCESS,
                       "shortest path; mobile threats ignored", stats=stats)
 
 
@@ -155,7 +158,7 @@ class SpaceTimeProblem:
     """The time-expanded problem of one scenario: its lattice, the compiled search's input and
     the horizon in moves."""
 
-    lattice: Lattice
+    lattice: LatticeLike
     spec: SpaceTimeSpec
     step_dt: np.ndarray
     horizon: int
@@ -209,7 +212,7 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
     try:
         while code in (PAUSED, FULL):
             if stop.out_of_time():
-                code = _TIMEOUT
+                code = _CANCELLED if stop.reason == "cancelled" else _TIMEOUT
                 break
             if code == FULL:
                 grown = grow_space_time_state(state, spec)
@@ -227,13 +230,14 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
                 best = float(state.incumbent[0])
                 callback(IterationInfo(chunks, 0, best, math.nan, float(math.isfinite(best))))
     except KeyboardInterrupt:
+        stop.cancelled()
         code = _CANCELLED
     return _Search(code, state, chunks, peak, search_started,
                    time.perf_counter() - search_started)
 
 
 @register
-class Optimal:
+class Optimal(Planner):
     """The exact minimum of the total cost I over the time-expanded lattice (MODEL.md §9).
 
     A* over the states (node, time bucket) it reaches, with w_F × the lattice distance to the
@@ -245,19 +249,18 @@ class Optimal:
 
     Examples
     --------
-    >>> from uavplan import bundled_scenario, load_scenario
-    >>> result = Optimal().plan(load_scenario(bundled_scenario("paper-set2-mobile")))
+    >>> from uavplan import Problem, bundled_scenario, load_scenario
+    >>> problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mobile")))
+    >>> result = Optimal().plan(problem)
     >>> result.status.value, result.metrics.total_cost < 14.0
     ('success', True)
     """
 
     name: ClassVar[str] = "optimal"
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True)
+    params_type = OptimalParams
 
-    def __init__(self, **params: object) -> None:
-        self.params = OptimalParams(**params)
-
-    def _buckets(self, lattice: Lattice, scenario: Scenario, step_dt: np.ndarray
+    def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
                  ) -> tuple[float, int, int]:
         """(bucket width in seconds, buckets in the horizon, horizon in moves)."""
         p = self.params
@@ -269,81 +272,84 @@ class Optimal:
             bucket = min(bucket, float(step_dt.min()))
         return bucket, math.ceil(horizon * float(step_dt.max()) / bucket) + 1, horizon
 
-    def problem(self, problem: Scenario | World, seed: int | None = None
-                ) -> SpaceTimeProblem | Result:
-        """The time-expanded problem of a scenario or its World, or the Result that says why
-        there is none (an endpoint not free, or no lattice path at all)."""
-        world = as_world(problem)
-        scenario = world.scenario
-        lattice = _prepare(self.name, self.params, world, seed)
+    def space_time_problem(self, problem: Problem, seed: int | None = None
+                           ) -> SpaceTimeProblem | Result:
+        """The time-expanded problem, or the Result that says why there is none (an endpoint
+        not free, or no lattice path at all)."""
+        scenario = problem.scenario
+        lattice = _prepare(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
             return lattice
-        distance = world.goal_distance(lattice.frame)
+        distance = problem.goal_distance(lattice.frame)
         if not np.isfinite(distance[lattice.start_node]):
-            return finish(self.name, world, seed, self.params, None, Status.UNREACHABLE,
+            return finish(self.name, problem, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal")
-        step_dt = world.step_times(lattice)
+        step_dt = problem.step_times(lattice)
         bucket, buckets, horizon = self._buckets(lattice, scenario, step_dt)
-        table = world.threats
-        check_cores = world.cores_block
+        table = problem.threats
+        check_cores = problem.cores_block
         speed = scenario.uav.speed
         connector = float(np.linalg.norm(lattice.goal - lattice.positions[lattice.goal_node]))
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * _HEURISTIC_SHRINK * (distance[reachable] + connector)
+        knot_start, knots, threat_params = table.arrays()
+        start_gap = float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
         spec = SpaceTimeSpec(
-            lattice.neighbors, lattice.xy, lattice.node_z, step_dt, cost_to_go,
-            lattice.start_node,
-            lattice.goal_node, lattice.start, lattice.goal, scenario.start_time,
-            scenario.start_time + float(np.linalg.norm(lattice.positions[lattice.start_node]
-                                                       - lattice.start)) / speed,
-            connector / speed, w_f, scenario.climb_weight, check_cores, scenario.uav.radius,
-            *table.arrays(),
-            threat_speeds(*table.arrays()), float(lattice.step_length.max()), float(step_dt.max()),
-            bucket, buckets, self.params.max_states)
+            neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
+            cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
+            start=lattice.start, goal=lattice.goal, t_origin=scenario.start_time,
+            t_start=scenario.start_time + start_gap / speed, t_goal=connector / speed,
+            fuel_weight=w_f, climb_weight=scenario.climb_weight, check_cores=check_cores,
+            uav_radius=scenario.uav.radius, knot_start=knot_start, knots=knots,
+            threat_params=threat_params,
+            threat_speed=threat_speeds(knot_start, knots, threat_params),
+            move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
+            bucket=bucket, buckets=buckets, max_states=self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
-    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
-             callback: Callback | None, warm_start: WarmState | None) -> Result:
+    def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
+               callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""
         started = time.perf_counter()
         try:
-            problem = self.problem(world, seed)
+            expanded = self.space_time_problem(problem, seed)
         except KeyboardInterrupt:
-            return finish(self.name, world, seed, self.params, None, Status.CANCELLED,
+            return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
                           "cancelled while building the lattice, before the search",
                           stats=RunStats(plan_time_s=time.perf_counter() - started,
                                          termination="cancelled"))
-        if isinstance(problem, Result):
-            return problem
-        spec = problem.spec
+        if isinstance(expanded, Result):
+            return expanded
+        spec = expanded.spec
         search = _run_search(spec, stop, callback)
         state = search.state
         found = search.code == FOUND
         incumbent = int(state.counters[INCUMBENT])
-        lattice = problem.lattice
+        lattice = expanded.lattice
         extras = {"expanded": int(state.counters[EXPANDED]),
                   "stored_states": int(state.counters[STORED]),
                   "peak_memory_mib": search.peak_bytes / 2**20,
                   "bound": float(state.incumbent[0]) if found else open_bound(state),
                   "search_cost": float(state.incumbent[0]), "chunks": search.chunks,
-                  "exact": world.scenario.time_model == "step", "time_bucket_s": spec.bucket,
-                  "time_buckets": spec.buckets, "horizon_steps": problem.horizon}
+                  "exact": problem.scenario.time_model == "step", "time_bucket_s": spec.bucket,
+                  "time_buckets": spec.buckets, "horizon_steps": expanded.horizon}
         path = None
         if incumbent >= 0:
             path = lattice_path(lattice, space_time_nodes(state, spec.buckets, incumbent),
-                                world.scenario, problem.step_dt)
-        status, message = self._outcome(search, extras, stop)
+                                problem.scenario, expanded.step_dt)
+        status, message = self._outcome(search, extras, stop, path is not None)
         stats = RunStats(plan_time_s=time.perf_counter() - started,
                          setup_time_s=search.started - started, search_time_s=search.seconds,
                          termination=_TERMINATION[search.code],
                          **_lattice_stats(lattice), extras=extras)
-        return finish(self.name, world, seed, self.params, path, status, message, stats=stats)
+        return finish(self.name, problem, seed, self.params, path, status, message, stats=stats)
 
-    def _outcome(self, search: _Search, stats: dict[str, object], stop: TerminationClock
-                 ) -> tuple[Status, str]:
-        """The status and message of how ``search`` ended."""
+    def _outcome(self, search: _Search, stats: dict[str, object], stop: TerminationClock,
+                 found: bool) -> tuple[Status, str]:
+        """The status and message of how ``search`` ended (``found``: it holds a complete
+        path, the optimum or, stopped early, the best so far)."""
         proved = (f"after {stats['expanded']:,} expansions and {stats['stored_states']:,} "
                   f"stored states; the optimum is at least {stats['bound']:.6g}")
         if search.code == FOUND:
@@ -351,8 +357,9 @@ class Optimal:
         if search.code == EXHAUSTED:
             return Status.UNREACHABLE, f"no path within {stats['horizon_steps']} moves"
         if search.code == STATE_LIMIT:
-            return Status.MEMORY_LIMIT, (f"stopped at max_states = {self.params.max_states:,} "
-                                         f"{proved}")
+            stopped = f"stopped at max_states = {self.params.max_states:,} {proved}"
+            return (Status.SUCCESS if found else Status.MEMORY_LIMIT), stopped
         if search.code == _TIMEOUT:
-            return Status.TIMEOUT, f"time limit of {stop.rule.time_limit:g} s reached {proved}"
+            status, _ = stop_outcome(stop, found, "")
+            return status, f"time limit of {stop.rule.time_limit:g} s reached {proved}"
         return Status.CANCELLED, f"cancelled {proved}"

@@ -19,25 +19,26 @@ import numpy as np
 from pydantic import Field
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
-from pymoo.core.problem import Problem
+from pymoo.core.problem import Problem as PymooProblem
 from pymoo.core.termination import Termination as PymooTermination
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.single import SingleObjectiveOutput
 
 from uavplan.evaluation.evaluate import Metrics, evaluate, path_times
-from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     Callback,
     IterationInfo,
+    Planner,
     PlannerParams,
     PlannerSpecs,
     TerminationClock,
     endpoint_result,
     finish,
-    register,
+    stop_outcome,
 )
-from uavplan.result import Path, Result, RunStats, Status, WarmState
-from uavplan.world.core import World, as_world
+from uavplan.planners.registry import register
+from uavplan.result import Path, Result, RunStats, WarmState
+from uavplan.world.core import Problem
 from uavplan.world.geometry import AlignedFrame, polyline_lengths
 
 __all__ = ["CMAESPlanner", "DEPlanner", "Firefly", "GAPlanner", "MetaheuristicParams",
@@ -52,14 +53,14 @@ class MetaheuristicParams(PlannerParams):
     iterations: Annotated[int, Field(ge=1, le=1_000_000, description="generations")] = 150
 
 
-class WaypointProblem(Problem):
+class WaypointProblem(PymooProblem):
     """Minimise the evaluator's total cost over the y′ offsets of M waypoints, and in 3-D
     their altitudes too (M more variables, each in the altitude band): every candidate scored
-    on the one World, so its threats and obstacles are built once."""
+    on the one problem, so its threats and obstacles are built once."""
 
-    def __init__(self, problem: Scenario | World, waypoints: int) -> None:
-        self.world = as_world(problem)
-        self.scenario = scenario = self.world.scenario
+    def __init__(self, problem: Problem, waypoints: int) -> None:
+        self.problem = problem
+        self.scenario = scenario = problem.scenario
         self.frame = AlignedFrame.from_endpoints(scenario.start_xy, scenario.goal_xy)
         length = math.dist(scenario.start_xy, scenario.goal_xy)
         self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
@@ -116,7 +117,7 @@ class WaypointProblem(Problem):
     def score(self, y: np.ndarray) -> tuple[float, Metrics]:
         """The penalised cost of one candidate and its metrics."""
         waypoints = self.decode(y)
-        metrics = evaluate(self.world, waypoints)
+        metrics = evaluate(self.problem, waypoints)
         if metrics.feasible:
             return metrics.total_cost, metrics
         violation = max(0.0, -(metrics.min_static_clearance or 0.0)) + max(
@@ -126,7 +127,7 @@ class WaypointProblem(Problem):
     def _vertical_violation(self, waypoints: np.ndarray) -> float:
         """In 3-D, how far the candidate dips under the terrain clearance and leaves the band,
         in metres (0 in 2-D): the penalty's slope out of the ground."""
-        volumes = self.world.volumes
+        volumes = self.problem.volumes
         if volumes is None:
             return 0.0
         ground = volumes.segment_ground_gap(waypoints[:-1], waypoints[1:])
@@ -203,61 +204,57 @@ class _Stopping(PymooTermination):
         return 1.0 if self.stop.update(algorithm.n_gen, self.budget, best) else 0.0
 
 
-class _PopulationPlanner:
+class _PopulationPlanner(Planner):
     """The shared run: encoding, pymoo's minimize, history, termination and the Result."""
 
     name: ClassVar[str]
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
                                                  supports_callback=True)
-
-    def __init__(self, **params: object) -> None:
-        self.params = MetaheuristicParams(**params)
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({self.params!r})"
+    params_type = MetaheuristicParams
 
     def algorithm(self) -> Algorithm:
         """The pymoo algorithm this planner runs."""
         raise NotImplementedError
 
-    def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
-             callback: Callback | None, warm_start: WarmState | None) -> Result:
-        """Optimise the waypoint offsets; the best candidate is the path."""
+    def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
+               callback: Callback | None, warm_start: WarmState | None) -> Result:
+        """Optimise the waypoint offsets; the best candidate is the path (on a cancel, the
+        best of the last finished generation)."""
         from pymoo.core.callback import Callback as PymooCallback
         from pymoo.optimize import minimize
 
         started = time.perf_counter()
         p = self.params
-        refused = endpoint_result(self.name, world, seed, p)
+        refused = endpoint_result(self.name, problem, seed, p)
         if refused is not None:
             return refused
-        problem = WaypointProblem(world, p.waypoints)
+        encoding = WaypointProblem(problem, p.waypoints)
         budget = stop.budget(p.iterations)
         history: list[float] = []
+        best: list[np.ndarray] = []
 
         class Record(PymooCallback):
             def notify(self, algorithm: Algorithm) -> None:
-                best = float(algorithm.opt.get("F")[0, 0])
-                history.append(best)
+                cost = float(algorithm.opt.get("F")[0, 0])
+                history.append(cost)
+                best[:] = [np.array(algorithm.opt.get("X")[0], dtype=float)]
                 if callback is not None:
-                    callback(IterationInfo(len(history), budget, best, math.nan, 0.0))
+                    callback(IterationInfo(len(history), budget, cost, math.nan,
+                                           float(cost <= encoding.feasible_bound)))
 
-        status, message = Status.SUCCESS, ""
         search_started = time.perf_counter()
         try:
-            outcome = minimize(problem, self.algorithm(), _Stopping(stop, budget),
-                               copy_termination=False, seed=_library_seed(seed),
-                               callback=Record(), verbose=False)
-            best_y = outcome.X
+            minimize(encoding, self.algorithm(), _Stopping(stop, budget), copy_termination=False,
+                     seed=_library_seed(seed), callback=Record(), verbose=False)
         except KeyboardInterrupt:
-            status, message, best_y = Status.CANCELLED, "cancelled", None
-            stop.reason = "cancelled"
-        if best_y is None:
-            return finish(self.name, world, seed, p, None, status, message or "no candidate")
-        waypoints = problem.decode(np.asarray(best_y, dtype=float))
-        scenario = world.scenario
+            stop.cancelled()
+        status, message = stop_outcome(stop, bool(best), "no candidate")
+        if not best:
+            return finish(self.name, problem, seed, p, None, status, message)
+        waypoints = encoding.decode(best[0])
+        scenario = problem.scenario
         path = Path(waypoints, path_times(waypoints, scenario.uav.speed, scenario.start_time))
-        feasible = [h if h <= problem.feasible_bound else None for h in history]
+        feasible = [h if h <= encoding.feasible_bound else None for h in history]
         stats = RunStats(plan_time_s=time.perf_counter() - started,
                          setup_time_s=search_started - started,
                          search_time_s=time.perf_counter() - search_started,
@@ -266,7 +263,7 @@ class _PopulationPlanner:
                                  "encoding": f"{p.waypoints} waypoints, y′ offsets"
                                              + (" and altitudes" if scenario.is_3d else ""),
                                  "length": float(polyline_lengths(waypoints).sum())})
-        return finish(self.name, world, seed, p, path, status, message,
+        return finish(self.name, problem, seed, p, path, status, message,
                       history={"best_cost": feasible}, stats=stats)
 
 

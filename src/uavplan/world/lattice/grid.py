@@ -29,13 +29,15 @@ __all__ = [
     "OPPOSITE",
     "Lattice",
     "LatticeTooLargeError",
+    "PlaneLayout",
     "aligned_spacing",
     "aligned_steps",
-    "build_lattice",
+    "build_plane_lattice",
     "goal_distance_field",
     "lattice_shape",
     "lattice_step_times",
     "memory_budget",
+    "plane_layout",
     "waypoints_through",
 ]
 
@@ -195,10 +197,37 @@ def aligned_spacing(scenario: Scenario) -> float:
     return math.dist(scenario.start_xy, scenario.goal_xy) / aligned_steps(scenario)
 
 
-def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, int, int]:
+@dataclass(frozen=True)
+class PlaneLayout:
+    """Where a lattice's nodes lie in plan, before anything is tested against obstacles.
+
+    ``xy`` are the (ncols × nrows) node positions in the map frame; in the aligned frame S and
+    D are the nodes ``start_node`` and ``goal_node`` (exactly at S and D), in the map frame
+    both are −1 (S and D are joined to the grid by connectors).
+    """
+
+    frame: Frame
+    spacing: float
+    ncols: int
+    nrows: int
+    xy: np.ndarray
+    start_node: int
+    goal_node: int
+
+
+def plane_layout(scenario: Scenario, frame: Frame) -> PlaneLayout:
+    """The plan layout of ``scenario``'s lattice on ``frame`` (S and D in plan; the 3-D
+    lattice stacks it on its levels)."""
+    if frame == "aligned":
+        return _aligned_layout(scenario)
+    return _map_layout(scenario)
+
+
+def _aligned_layout(scenario: Scenario) -> PlaneLayout:
     """Node positions of the aligned lattice: S + R(θ)ᵀ (i h', j h') over the map's extent."""
-    frame = AlignedFrame.from_endpoints(scenario.start, scenario.goal)
-    length = math.dist(scenario.start, scenario.goal)
+    start, goal = scenario.start_xy, scenario.goal_xy
+    frame = AlignedFrame.from_endpoints(start, goal)
+    length = math.dist(start, goal)
     resolution = scenario.grid.resolution
     if length < resolution / 2:
         raise ScenarioError(scenario.name, "grid.resolution",
@@ -221,12 +250,12 @@ def _aligned_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int, in
     xy = frame.to_map(aligned)
     start_node = (0 - j0) * ncols + (0 - i0)
     goal_node = (0 - j0) * ncols + (steps - i0)
-    xy[start_node] = scenario.start
-    xy[goal_node] = scenario.goal
-    return xy, spacing, ncols, nrows, start_node, goal_node
+    xy[start_node] = start
+    xy[goal_node] = goal
+    return PlaneLayout("aligned", spacing, ncols, nrows, xy, start_node, goal_node)
 
 
-def _map_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int]:
+def _map_layout(scenario: Scenario) -> PlaneLayout:
     """Cell centres of the map-frame lattice (h = cell_size for occupancy grids)."""
     b = scenario.bounds
     if scenario.occupancy is not None:
@@ -242,7 +271,7 @@ def _map_layout(scenario: Scenario) -> tuple[np.ndarray, float, int, int]:
     cols, rows = np.meshgrid(np.arange(ncols), np.arange(nrows))
     xy = np.stack([x0 + (cols.ravel() + 0.5) * spacing, y0 + (rows.ravel() + 0.5) * spacing],
                   axis=1)
-    return xy, spacing, ncols, nrows
+    return PlaneLayout("map", spacing, ncols, nrows, xy, -1, -1)
 
 
 def memory_budget() -> int:
@@ -316,44 +345,37 @@ def _connect(point: np.ndarray, xy: np.ndarray, free: np.ndarray,
     return int(order[np.argmax(ok)]) if ok.any() else -1
 
 
-def build_lattice(scenario: Scenario, frame: Frame | None = None,
-                  obstacles: StaticObstacles | None = None) -> Lattice:
-    """Build the lattice of ``scenario`` on ``frame`` (default: the scenario's grid.frame),
-    testing nodes and moves against ``obstacles`` (default: the scenario's, built here).
-
-    Occupancy-grid scenarios always use the map frame with h = cell_size (MODEL.md §3).
+def build_plane_lattice(scenario: Scenario, frame: Frame, obstacles: StaticObstacles
+                        ) -> Lattice:
+    """Build the 2-D lattice of ``scenario`` on ``frame``, testing nodes and moves against
+    ``obstacles`` (:func:`uavplan.world.lattice.build_lattice` picks the frame and the
+    dimension).
 
     Examples
     --------
     >>> from uavplan import bundled_scenario, load_scenario
-    >>> lattice = build_lattice(load_scenario(bundled_scenario("paper-set1-mixed")))
+    >>> scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    >>> lattice = build_plane_lattice(scenario, "aligned", StaticObstacles.from_scenario(scenario))
     >>> lattice.frame, bool(lattice.free[lattice.start_node])
     ('aligned', True)
     """
-    frame = frame or scenario.grid.frame
-    if scenario.occupancy is not None:
-        frame = "map"
-    if obstacles is None:
-        obstacles = StaticObstacles.from_scenario(scenario)
     start = np.asarray(scenario.start, dtype=float)
     goal = np.asarray(scenario.goal, dtype=float)
-    if frame == "aligned":
-        xy, spacing, ncols, nrows, start_node, goal_node = _aligned_layout(scenario)
-        free = obstacles.points_free(xy, margin=GRID_MARGIN)
-        start_node = start_node if free[start_node] else -1
-        goal_node = goal_node if free[goal_node] else -1
-        neighbors = _neighbor_table(xy, free, ncols, nrows, obstacles)
+    layout = plane_layout(scenario, frame)
+    xy = layout.xy
+    free = obstacles.points_free(xy, margin=GRID_MARGIN)
+    neighbors = _neighbor_table(xy, free, layout.ncols, layout.nrows, obstacles)
+    if layout.frame == "aligned":
+        start_node = layout.start_node if free[layout.start_node] else -1
+        goal_node = layout.goal_node if free[layout.goal_node] else -1
     else:
-        xy, spacing, ncols, nrows = _map_layout(scenario)
-        free = obstacles.points_free(xy, margin=GRID_MARGIN)
-        neighbors = _neighbor_table(xy, free, ncols, nrows, obstacles)
         start_node = _connect(start, xy, free, obstacles)
         goal_node = _connect(goal, xy, free, obstacles)
-    step = spacing * np.hypot(OFFSETS[:, 0], OFFSETS[:, 1])
+    step = layout.spacing * np.sqrt((OFFSETS * OFFSETS).sum(axis=1).astype(float))
     for array in (xy, free, neighbors):
         array.setflags(write=False)
-    return Lattice(frame, spacing, ncols, nrows, xy, free, neighbors, step, int(start_node),
-                   int(goal_node), start, goal)
+    return Lattice(layout.frame, layout.spacing, layout.ncols, layout.nrows, xy, free, neighbors,
+                   step, int(start_node), int(goal_node), start, goal)
 
 
 def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:

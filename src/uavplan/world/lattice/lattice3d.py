@@ -35,8 +35,8 @@ from uavplan.world.lattice.grid import (
     OFFSETS,
     Frame,
     LatticeTooLargeError,
-    build_lattice,
     memory_budget,
+    plane_layout,
     waypoints_through,
 )
 from uavplan.world.validity.volumes import StaticVolumes, climb_allowed
@@ -180,14 +180,6 @@ class Lattice3D:
         return fuel_weight * (self.step_length + climb_weight * self.move_rise)
 
 
-def _plan_view(scenario: Scenario) -> Scenario:
-    """The scenario's horizontal layout problem: start and goal in plan, nothing to avoid
-    (the 3-D lattice tests every node and move itself). Not validated: internal only."""
-    return scenario.model_copy(update={
-        "start": scenario.start_xy, "goal": scenario.goal_xy, "altitude": None,
-        "terrain": None, "static_threats": [], "no_fly_zones": [], "mobile_threats": []})
-
-
 def _move_table(spacing: float, dz: float, climb: float, descent: float
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The moves the angle limits allow, their opposites and their lengths."""
@@ -271,9 +263,10 @@ def _connect(point: np.ndarray, positions: np.ndarray, free: np.ndarray,
     return int(order[np.argmax(ok)]) if ok.any() else -1
 
 
-def build_lattice3d(scenario: Scenario, frame: Frame | None = None) -> Lattice3D:
-    """Build the 3-D lattice of a scenario with an ``altitude`` block on ``frame`` (default:
-    the scenario's grid.frame; occupancy scenarios always use the map frame).
+def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) -> Lattice3D:
+    """Build the 3-D lattice of a scenario with an ``altitude`` block on ``frame``, testing
+    nodes and moves against ``volumes`` (:func:`uavplan.world.lattice.build_lattice` picks
+    the frame and the dimension).
 
     In the aligned frame S and D are nodes when their z lies on a level (the default z,
     altitude.min, does); otherwise, and always in the map frame, each is joined to the
@@ -282,7 +275,8 @@ def build_lattice3d(scenario: Scenario, frame: Frame | None = None) -> Lattice3D
     Examples
     --------
     >>> from uavplan import bundled_scenario, load_scenario
-    >>> lattice = build_lattice3d(load_scenario(bundled_scenario("paper-set1-mixed-3d")))
+    >>> scenario = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
+    >>> lattice = build_lattice3d(scenario, "aligned", StaticVolumes.from_scenario(scenario))
     >>> lattice.positions.shape[1], bool(lattice.free[lattice.start_node])
     (3, True)
     """
@@ -290,30 +284,26 @@ def build_lattice3d(scenario: Scenario, frame: Frame | None = None) -> Lattice3D
     if band is None:
         raise ScenarioError(scenario.name, "altitude", "a 3-D lattice needs the scenario's "
                             "altitude block")
-    plan = build_lattice(_plan_view(scenario), frame)
+    plan = plane_layout(scenario, frame)
     dz = band.resolution
     nlevels = math.floor((band.max - band.min) / dz + 1e-9) + 1
     levels = np.minimum(band.min + dz * np.arange(nlevels), band.max)
     offsets, opposite, step = _move_table(plan.spacing, dz, band.max_climb_angle,
                                           band.max_descent_angle)
-    n2 = plan.size
+    n2 = plan.ncols * plan.nrows
     _guard(n2 * nlevels, len(offsets), scenario)
-    volumes = StaticVolumes.from_scenario(scenario)
     positions = np.empty((n2 * nlevels, 3))
     positions[:, :2] = np.tile(plan.xy, (nlevels, 1))
     positions[:, 2] = np.repeat(levels, n2)
     start = np.asarray(scenario.start, dtype=float)
     goal = np.asarray(scenario.goal, dtype=float)
     on_nodes: list[int] = []
-    if plan.frame == "aligned":
-        for point, flat in ((start, plan.start_node), (goal, plan.goal_node)):
-            level = _on_level(point[2], levels, dz)
-            node = -1 if level < 0 or flat < 0 else level * n2 + flat
-            if node >= 0:
-                positions[node] = point
-            on_nodes.append(node)
-    else:
-        on_nodes = [-1, -1]
+    for point, flat in ((start, plan.start_node), (goal, plan.goal_node)):
+        level = _on_level(point[2], levels, dz) if flat >= 0 else -1
+        node = -1 if level < 0 else level * n2 + flat
+        if node >= 0:
+            positions[node] = point
+        on_nodes.append(node)
     free = volumes.points_free(positions, margin=GRID_MARGIN)
     neighbors = _neighbor_table(positions, free, plan.ncols, plan.nrows, nlevels, offsets,
                                 opposite, volumes)

@@ -1,0 +1,42 @@
+"""What is free: the static obstacles of a plane (:mod:`.obstacles`: circles, polygons,
+blocked cells) and the static volumes of a 3-D world (:mod:`.volumes`: cylinders, domes,
+the altitude band, the terrain, the climb limits), behind one protocol."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from uavplan.world.validity.obstacles import StaticObstacles
+from uavplan.world.validity.volumes import StaticVolumes
+
+__all__ = ["StaticObstacles", "StaticValidity", "StaticVolumes"]
+
+
+class StaticValidity(Protocol):
+    """The static half of OMPL's StateValidityChecker and MotionValidator: one answer to
+    "is this point / move free" for a 2-D or 3-D world, so callers never branch on the
+    dimension. Points and moves are (n, d) arrays, d the world's dimension."""
+
+    #: What a point that is not free lies in (for messages).
+    not_free_where: str
+
+    def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """True for each point clear of everything static by more than ``margin``."""
+        ...
+
+    def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """True for each straight move [a, b] clear of everything static by more than
+        ``margin`` (within the climb limits in 3-D)."""
+        ...
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per move: the least clearance to the static threats and no-fly zones (negative:
+        entering one), and whether it touches a blocked cell."""
+        ...
+
+    def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
+        """Per move: why it leaves the band, nears the ground or climbs too steeply, or
+        None (always None in a plane)."""
+        ...

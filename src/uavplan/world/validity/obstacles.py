@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import shapely
@@ -161,6 +162,19 @@ class StaticObstacles:
             return np.full(len(a), np.inf)
         distance = _blocked_distances(a, b, self.blocked, self.cell_size, reach)
         return np.minimum(distance, reach) - self.standoff
+
+    #: What a point that is not free lies in, for the messages of planners and the evaluator.
+    not_free_where: ClassVar[str] = "a static threat, a no-fly zone or a blocked cell"
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per move [a, b]: the clearance to the inflated circles and the no-fly polygons
+        (negative: entering one), and whether it comes within uav.radius of a blocked cell."""
+        gap = np.minimum(self.segment_circle_clearance(a, b), self.segment_polygon_clearance(a, b))
+        return gap, self.segments_touch_blocked(a, b)
+
+    def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
+        """No move of a plane leaves a band, the ground or a climb limit: all None."""
+        return [None] * len(np.asarray(a).reshape(-1, 2))
 
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for straight moves that stay in the map and clear every static obstacle."""

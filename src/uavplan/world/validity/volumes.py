@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -195,6 +196,19 @@ class StaticVolumes:
         index[dome] = self.dome_index[row[dome]]
         index[cylinder] = self.cylinder_index[row[cylinder]]
         return gap, index
+
+    #: What a point that is not free lies in, for the messages of planners and the evaluator.
+    not_free_where: ClassVar[str] = ("a static threat, a no-fly zone or a blocked cell, outside "
+                                     "the altitude band or too near the ground")
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per move [a, b]: the clearance to the cylinders, domes and no-fly polygons
+        (negative: entering one), and whether its plan view comes within uav.radius of a
+        blocked cell."""
+        a, b = _rows(a), _rows(b)
+        gap = np.minimum(self.segment_volume_clearance(a, b)[0],
+                         self.columns.segment_polygon_clearance(a[:, :2], b[:, :2]))
+        return gap, self.columns.segments_touch_blocked(a[:, :2], b[:, :2])
 
     def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
         """Why each move leaves the altitude band, comes within the terrain clearance of the

@@ -1,0 +1,299 @@
+"""The planner contract as checks anyone can run on their own planner (scikit-learn's
+``check_estimator``): :func:`check_planner` runs them all, :func:`planner_checks` yields them
+one by one for a test runner's parametrisation.
+
+Every built-in planner passes them (the project's own tests run them), and a planner written
+outside the package passes them before it is registered::
+
+    from uavplan.planners.checks import check_planner
+    check_planner(MyPlanner)
+
+A check that fails raises :class:`ContractError` naming the planner, the check and what
+broke. Budgets come from a :class:`~uavplan.planners.base.Termination`, not from the
+planner's own parameters, so its defaults are enough.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Iterator
+from dataclasses import replace
+from typing import Any
+
+from uavplan.errors import ParameterError
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.scenario import MobileThreat
+from uavplan.planners.base import CancelToken, IterationInfo, Planner, Termination
+from uavplan.result import Result, RunStats, Status, WarmState
+from uavplan.world.core import Problem
+
+__all__ = ["ContractError", "check_planner", "planner_checks"]
+
+#: An iterative planner's budget in these checks.
+BUDGET = Termination(iterations=3)
+#: How long past a tiny time limit a planner may take to return (setup and one step).
+OVERSHOOT_S = 5.0
+#: The statuses a run may end with.
+STATUSES = frozenset(Status)
+
+
+class ContractError(AssertionError):
+    """A planner broke the contract: ``planner: check: what broke``."""
+
+
+Check = Callable[[type[Planner], Problem], None]
+
+
+def _fail(cls: type[Planner], what: str) -> ContractError:
+    return ContractError(f"{cls.__name__} ({getattr(cls, 'name', '?')}): {what}")
+
+
+def _expect(cls: type[Planner], condition: bool, what: str) -> None:
+    if not condition:
+        raise _fail(cls, what)
+
+
+def _refused(cls: type[Planner], call: Callable[[], Any], field: str, what: str) -> None:
+    """``call`` must raise a one-line ParameterError naming the planner and ``field``."""
+    try:
+        call()
+    except ParameterError as exc:
+        _expect(cls, f"planner {cls.name}: {field}" in str(exc) and "\n" not in str(exc),
+                f"{what}: the error must name the planner and {field} in one line, got "
+                f"{exc}")
+        return
+    raise _fail(cls, f"{what}: not refused")
+
+
+def _budget(cls: type[Planner]) -> Termination | None:
+    return BUDGET if cls.specs.iterative else None
+
+
+def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
+    kwargs.setdefault("termination", _budget(cls))
+    return cls().plan(problem, seed=kwargs.pop("seed", 1), **kwargs)
+
+
+def check_a_tiny_time_limit_stops_it(cls: type[Planner], problem: Problem) -> None:
+    """A time limit is honoured: the run returns soon after it, ``timeout`` without a path
+    and ``success`` (termination ``time_limit``) with one."""
+    result = _run(cls, problem, time_limit=1e-6)
+    _expect(cls, result.status in (Status.TIMEOUT, Status.SUCCESS, Status.INFEASIBLE),
+            f"a tiny time limit ended with status {result.status.value}")
+    if result.status is Status.TIMEOUT:
+        _expect(cls, result.path is None and result.stats.termination == "time_limit",
+                "a timeout carries no path and says termination time_limit")
+    _expect(cls, result.stats.plan_time_s is not None and result.stats.plan_time_s < OVERSHOOT_S,
+            f"returned {result.stats.plan_time_s} s after a 1 µs time limit")
+
+
+def check_an_iteration_budget_is_honoured_or_refused(cls: type[Planner],
+                                                     problem: Problem) -> None:
+    """An iterative planner runs exactly the iterations asked; any other refuses them."""
+    if not cls.specs.iterative:
+        _refused(cls, lambda: cls().plan(problem, termination=Termination(iterations=2)),
+                 "termination.iterations", "an iteration budget for a planner without them")
+        return
+    result = cls().plan(problem, seed=1, termination=Termination(iterations=2))
+    _expect(cls, result.stats.iterations == 2 and result.stats.termination == "iterations",
+            f"2 iterations asked, {result.stats.iterations} run ({result.stats.termination})")
+
+
+def check_stagnation_stops_an_iterative_planner(cls: type[Planner], problem: Problem) -> None:
+    """Stagnation ends an iterative planner early; any other refuses it."""
+    if not cls.specs.iterative:
+        _refused(cls, lambda: cls().plan(problem, termination=Termination(stagnation=2)),
+                 "termination.stagnation", "a stagnation limit for a planner without iterations")
+        return
+    result = cls().plan(problem, seed=1, termination=Termination(iterations=200, stagnation=1))
+    _expect(cls, result.stats.termination == "stagnation" and result.stats.iterations < 200,
+            f"stagnation 1 ended as {result.stats.termination} after "
+            f"{result.stats.iterations} iterations")
+
+
+def check_the_callback_is_called_or_refused(cls: type[Planner], problem: Problem) -> None:
+    """A planner that reports progress calls back with IterationInfo in order; any other
+    refuses a callback."""
+    seen: list[IterationInfo] = []
+    if not cls.specs.supports_callback:
+        _refused(cls, lambda: cls().plan(problem, callback=seen.append), "callback",
+                 "a callback for a planner that reports no progress")
+        return
+    _run(cls, problem, callback=seen.append)
+    _expect(cls, bool(seen) and all(isinstance(info, IterationInfo) for info in seen),
+            "the callback was not called with IterationInfo")
+    steps = [info.iteration for info in seen]
+    _expect(cls, steps == list(range(1, len(steps) + 1)),
+            f"IterationInfo.iteration must count 1, 2, …; got {steps[:5]}")
+
+
+def check_the_same_seed_gives_the_same_result(cls: type[Planner], problem: Problem) -> None:
+    """Two runs with one seed give the same status, path, metrics, history and snapshots."""
+    first, second = _run(cls, problem).to_dict(), _run(cls, problem).to_dict()
+    for key in ("status", "path", "metrics", "params", "history", "snapshots"):
+        _expect(cls, first[key] == second[key], f"the same seed gave another {key}")
+
+
+def check_success_is_feasible_to_the_evaluator(cls: type[Planner], problem: Problem) -> None:
+    """A success is a path the evaluator finds feasible, with the metrics it computes; every
+    status is one of the shared vocabulary."""
+    result = _run(cls, problem)
+    _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
+    if result.ok:
+        metrics = evaluate(problem, result.path.waypoints, result.path.times)
+        _expect(cls, metrics.feasible and metrics == result.metrics,
+                "a success that the evaluator does not score as reported")
+
+
+def check_the_result_round_trips_through_json(cls: type[Planner], problem: Problem) -> None:
+    """The Result is typed (RunStats) and survives JSON."""
+    result = _run(cls, problem)
+    _expect(cls, isinstance(result.stats, RunStats) and result.stats.plan_time_s is not None,
+            "stats must be RunStats with plan_time_s")
+    again = Result.from_dict(result.to_dict())
+    _expect(cls, again.to_dict() == result.to_dict() and again.stats == result.stats,
+            "the result does not round-trip through to_dict/from_dict")
+
+
+def _bad_endpoint_problems(problem: Problem) -> dict[str, tuple[Problem, Status]]:
+    """Queries that cannot start: S or D inside a static obstacle (the middle of the first
+    static threat, when there is one) and S inside a mobile core."""
+    scenario = problem.scenario
+    cases: dict[str, tuple[Problem, Status]] = {}
+    if scenario.static_threats:
+        centre = tuple(scenario.static_threats[0].center)
+        inside = centre + tuple(scenario.start[2:])
+        cases["start in a static threat"] = (problem.world.problem(
+            _query(problem, start=inside)), Status.INVALID_START)
+        cases["goal in a static threat"] = (problem.world.problem(
+            _query(problem, goal=centre + tuple(scenario.goal[2:]))), Status.INVALID_GOAL)
+    core = MobileThreat(center=tuple(scenario.start_xy), radius=2.0, core_radius=0.5)
+    cored = scenario.model_copy(update={"mobile_threats": [core]})
+    cases["start in a mobile core"] = (Problem.from_scenario(cored), Status.INVALID_START)
+    return cases
+
+
+def _query(problem: Problem, **change: tuple[float, ...]) -> Any:
+    return replace(problem.query, **change)
+
+
+def check_bad_endpoints_get_the_same_status(cls: type[Planner], problem: Problem) -> None:
+    """An endpoint that is not free gives ``invalid_start`` / ``invalid_goal`` and no path."""
+    for case, (bad, status) in _bad_endpoint_problems(problem).items():
+        result = _run(cls, bad)
+        _expect(cls, result.status is status and result.path is None,
+                f"{case}: status {result.status.value}, expected {status.value}")
+
+
+def check_a_warm_start_is_taken_or_refused(cls: type[Planner], problem: Problem) -> None:
+    """A planner that declares warm starts takes its own ``warm_state`` and refuses another
+    kind; any other refuses a warm start."""
+    first = _run(cls, problem)
+    if not cls.specs.supports_warm_start:
+        _expect(cls, first.warm_state is None, "a warm_state without supports_warm_start")
+        _refused(cls, lambda: cls().plan(problem, warm_start=WarmState()), "warm_start",
+                 "a warm start for a planner that cannot take one")
+        return
+    _expect(cls, isinstance(first.warm_state, WarmState), "no warm_state to warm-start from")
+    warm = _run(cls, problem, warm_start=first.warm_state)
+    _expect(cls, warm.status is first.status, "a warm start changed the run's status")
+    for alien in (WarmState(), object()):
+        _refused(cls, lambda alien=alien: cls().plan(problem, warm_start=alien), "warm_start",
+                 "another planner's warm state")
+
+
+def check_unknown_parameters_are_refused(cls: type[Planner], problem: Problem) -> None:
+    """Unknown parameters and run arguments are refused, not ignored."""
+    try:
+        cls(colour="red")
+    except Exception as exc:  # pydantic's ValidationError; get_planner makes it one line
+        _expect(cls, "colour" in str(exc), f"the error does not name the parameter: {exc}")
+    else:
+        raise _fail(cls, "an unknown parameter was accepted")
+    try:
+        cls().plan(problem, budget=3)  # type: ignore[call-arg]
+    except TypeError:
+        return
+    raise _fail(cls, "an unknown run argument was accepted")
+
+
+def check_a_scenario_is_refused(cls: type[Planner], problem: Problem) -> None:
+    """``plan`` takes a Problem; a Scenario is refused in one line, not converted."""
+    _refused(cls, lambda: cls().plan(problem.scenario), "problem", "a Scenario")
+
+
+def check_a_cancel_stops_it(cls: type[Planner], problem: Problem) -> None:
+    """A cancel token set from another thread stops the run with status ``cancelled`` (a run
+    that finished first is ``success``), and an anytime planner keeps the best path it had
+    reported."""
+    token = CancelToken()
+    reported: list[float] = []
+    callback = ((lambda info: reported.append(info.best_cost))
+                if cls.specs.supports_callback else None)
+    timer = threading.Timer(0.05, token.cancel)
+    timer.start()
+    try:
+        result = cls().plan(problem, seed=1, cancel=token, callback=callback, time_limit=60.0,
+                            termination=Termination(iterations=10**6) if cls.specs.iterative
+                            else None)
+    finally:
+        timer.cancel()
+    _expect(cls, result.status in (Status.CANCELLED, Status.SUCCESS, Status.INFEASIBLE),
+            f"a cancelled run ended {result.status.value}")
+    if result.status is Status.CANCELLED:
+        _expect(cls, result.stats.termination == "cancelled", "termination must say cancelled")
+        if cls.specs.anytime and any(math.isfinite(cost) for cost in reported):
+            _expect(cls, result.path is not None,
+                    "an anytime planner dropped its best path on cancel")
+    _expect(cls, result.stats.plan_time_s is not None and result.stats.plan_time_s < 30.0,
+            f"returned {result.stats.plan_time_s} s after the cancel")
+
+
+CHECKS: tuple[Check, ...] = (
+    check_a_tiny_time_limit_stops_it,
+    check_an_iteration_budget_is_honoured_or_refused,
+    check_stagnation_stops_an_iterative_planner,
+    check_the_callback_is_called_or_refused,
+    check_the_same_seed_gives_the_same_result,
+    check_success_is_feasible_to_the_evaluator,
+    check_the_result_round_trips_through_json,
+    check_bad_endpoints_get_the_same_status,
+    check_a_warm_start_is_taken_or_refused,
+    check_unknown_parameters_are_refused,
+    check_a_scenario_is_refused,
+    check_a_cancel_stops_it,
+)
+
+
+def default_problem() -> Problem:
+    """The checks' problem: the paper's set 2 with static and mobile threats."""
+    from uavplan import bundled_scenario
+    from uavplan.model.scenario import load_scenario
+
+    return Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mixed")))
+
+
+def planner_checks(cls: type[Planner], problem: Problem | None = None
+                   ) -> Iterator[tuple[str, Callable[[], None]]]:
+    """Each contract check of ``cls`` as (name, call), on ``problem`` (default: the paper's
+    set 2), for a test runner to parametrise over."""
+    problem = problem or default_problem()
+    for check in CHECKS:
+        yield check.__name__, lambda check=check: check(cls, problem)
+
+
+def check_planner(cls: type[Planner], problem: Problem | None = None) -> None:
+    """Run every contract check on the planner class ``cls`` (on ``problem``, default the
+    paper's set 2); raises :class:`ContractError` at the first one it fails.
+
+    Examples
+    --------
+    >>> from uavplan.planners import planner_class
+    >>> check_planner(planner_class("astar"))
+    """
+    _expect(cls, isinstance(cls, type) and issubclass(cls, Planner),
+            "must be a subclass of uavplan.planners.base.Planner")
+    for _, run in planner_checks(cls, problem):
+        run()
+
