@@ -20,7 +20,8 @@ import yaml
 
 from _machine import machine_description
 from uavplan import bundled_scenario, bundled_scenarios
-from uavplan.experiments.compare import compare, summarize
+from uavplan.experiments.compare import compare
+from uavplan.experiments.statistics import summarize
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "parameter_study.md"

@@ -17,8 +17,8 @@ from pathlib import Path
 
 from _machine import machine_description
 from uavplan.experiments.bench import BenchConfig, run_bench
-from uavplan.experiments.compare import RunSpec, run_one
 from uavplan.experiments.generate import generate_scenarios, write_scenarios
+from uavplan.experiments.runs import RunSpec, run_one
 from uavplan.planners.colony import warm_up
 
 RESULTS = Path(__file__).parent / "results" / "bench_throughput.md"

@@ -11,8 +11,8 @@ import yaml
 
 from uavplan import ScenarioError
 from uavplan.experiments.bench import load_config, pending_tasks, read_rows, run_bench
-from uavplan.experiments.compare import RunSpec, run_one
 from uavplan.experiments.generate import generate_scenarios
+from uavplan.experiments.runs import RunSpec, run_one
 from uavplan.model.scenario import load_scenario
 
 CONFIG = {"generate": {"count": 2, "seed": 11, "n_static": 3, "n_mobile": 2},

@@ -252,7 +252,7 @@ def test_generate_says_when_it_cannot_place_the_threats(tmp_path, capsys) -> Non
 
 
 def test_bench_summarize_is_a_subcommand_that_groups_by_parameters(tmp_path, capsys) -> None:
-    from uavplan.experiments.compare import RunSpec, run_one
+    from uavplan.experiments.runs import RunSpec, run_one
 
     file = str(tmp_path / "tiny.yaml")
     (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(base_dict()))

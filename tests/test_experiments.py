@@ -9,19 +9,11 @@ import os
 import pytest
 
 from conftest import make_scenario
-from uavplan.experiments.compare import (
-    ERROR,
-    RunSpec,
-    compare,
-    gap,
-    paired_tests,
-    run_many,
-    run_one,
-    summarize,
-    table_csv,
-    table_markdown,
-)
+from uavplan.experiments.compare import compare, gap
 from uavplan.experiments.reproduce import ReproduceConfig, reproduce
+from uavplan.experiments.runs import ERROR, RunSpec, run_many, run_one
+from uavplan.experiments.statistics import paired_tests, summarize
+from uavplan.experiments.tables import table_csv, table_markdown
 
 
 def _row(planner: str, seed: int, threat: float, fuel: float, scenario: str = "s",

@@ -47,7 +47,7 @@ def settings_per_planner(names: list[str], settings: Iterable[str]
     """Each planner of ``names`` with its parameters: ``NAME.KEY=VALUE`` sets KEY for that
     planner only, ``KEY=VALUE`` for every listed planner whose parameters have KEY. Every
     planner is validated with its parameters before anything runs."""
-    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.runs import planner_from_settings
     from uavplan.planners import get_planner
 
     chosen: dict[str, dict[str, Any]] = {name: {} for name in names}

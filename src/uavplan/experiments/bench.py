@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from uavplan.errors import OutputError, ParameterError
 from uavplan.experiments import interrupts
-from uavplan.experiments.compare import (
+from uavplan.experiments.runs import (
     RunSpec,
     default_workers,
     error_row,

@@ -16,18 +16,10 @@ from typing import Any
 import numpy as np
 
 from uavplan import bundled_scenario
-from uavplan.experiments.compare import (
-    ERROR,
-    Progress,
-    Summary,
-    compare,
-    paired_tests,
-    percent,
-    row_stats,
-    summarize,
-    table_csv,
-    table_markdown,
-)
+from uavplan.experiments.compare import compare
+from uavplan.experiments.runs import ERROR, Progress, row_stats
+from uavplan.experiments.statistics import Summary, paired_tests, summarize
+from uavplan.experiments.tables import percent, table_csv, table_markdown
 from uavplan.model.files import make_folder, write_text, writing
 from uavplan.model.scenario import load_scenario
 

@@ -127,7 +127,8 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
 
 def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
     """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
-    from uavplan.experiments.compare import summarize, table_csv
+    from uavplan.experiments.statistics import summarize
+    from uavplan.experiments.tables import table_csv
 
     make_folder(out)
     write_text(out / "table.md", comparison_table(rows))
@@ -138,7 +139,8 @@ def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
 def comparison_table(rows: list[dict[str, Any]]) -> str:
     """The Markdown table of a comparison's rows: mean ± std per scenario and planner, and
     the paired tests between planners."""
-    from uavplan.experiments.compare import paired_tests, summarize, table_markdown
+    from uavplan.experiments.statistics import paired_tests, summarize
+    from uavplan.experiments.tables import table_markdown
 
     return table_markdown(summarize(rows), paired_tests(rows))
 

@@ -39,7 +39,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
-    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.runs import planner_from_settings
     from uavplan.outputs.report import run_summary, write_run_outputs
 
     loaded = load_scenario(scenario_path(scenario))
@@ -89,7 +89,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
     arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
     a result file: export, animate and view read it."""
-    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.runs import planner_from_settings
     from uavplan.experiments.simulate import simulate
     from uavplan.outputs.report import flight_summary, write_flight_outputs
 
