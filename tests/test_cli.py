@@ -18,6 +18,7 @@ import yaml
 
 from conftest import base_dict
 from uavplan.cli.main import main
+from uavplan.experiments import interrupts
 
 BUNDLED_PATH = (Path(__file__).resolve().parents[1] / "src" / "uavplan" / "data" / "paths"
                 / "paper-set1-mixed-shortest.json")
@@ -369,6 +370,42 @@ def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers,
     rows = [json.loads(line) for line in lines]  # every line complete
     assert len(rows) < 120 and all(r["status"] in ("success", "not_found") for r in rows)
     assert f"{len(rows)} finished rows" in err
+
+
+def _rows_on_disk(file: Path, at_least: int) -> Callable[[bytes], bool]:
+    """True once ``file`` holds ``at_least`` complete rows (written while the batch runs)."""
+    return lambda _: file.exists() and file.read_text().count("\n") >= at_least
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_an_interrupted_compare_out_writes_the_rows_streamed_so_far_and_its_tables(
+        tmp_path, sig) -> None:
+    out = tmp_path / "out"
+    args = ["compare", "paper-set1-mixed", "--planners", "aco,aco-apf", "--seeds", "400",
+            "--workers", "2", "--out", "out"]
+    code, took, alive, err = interrupt_midway(args, tmp_path,
+                                              _rows_on_disk(out / "rows.jsonl", 2), sig)
+    assert code == {signal.SIGTERM: 143, signal.SIGINT: 130}[sig]
+    assert took < interrupts.SHUTDOWN_GRACE_S and alive == [] and "Traceback" not in err
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert 2 <= len(rows) < 800 and f"{len(rows)} finished rows written to out" in err
+    cells = [line.split("|") for line in (out / "table.md").read_text().splitlines()]
+    runs = sum(int(c[4]) for c in cells if len(c) > 4 and c[2].strip() in ("aco", "aco-apf"))
+    assert runs == len(rows) and len((out / "table.csv").read_text().splitlines()) >= 2
+
+
+def test_an_interrupted_reproduce_writes_its_rows_and_tables(tmp_path) -> None:
+    out = tmp_path / "rep"
+    args = ["reproduce", "--quick", "--workers", "2", "--out", "rep"]
+    code, took, alive, err = interrupt_midway(args, tmp_path,
+                                              _rows_on_disk(out / "rows.jsonl", 2),
+                                              signal.SIGTERM)
+    assert code == 143 and took < interrupts.SHUTDOWN_GRACE_S and alive == []
+    assert "Traceback" not in err and "interrupted;" in err
+    rows = [json.loads(line) for line in (out / "rows.jsonl").read_text().splitlines()]
+    assert len(rows) >= 2
+    for table in ("table1.md", "table1.csv", "table.md", "table.csv"):
+        assert (out / table).read_text().strip()
 
 
 def test_the_help_names_every_registered_planner() -> None:

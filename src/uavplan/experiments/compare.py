@@ -59,14 +59,16 @@ def _assign_gaps(rows: list[dict[str, Any]], optima: list[dict[str, Any]]) -> No
 def compare(scenario_files: Sequence[str], planners: Sequence[tuple[str, dict[str, Any]]],
             seeds: Iterable[int], workers: int | None = None,
             finished: list[dict[str, Any]] | None = None,
-            progress: Progress | None = None) -> list[dict[str, Any]]:
+            progress: Progress | None = None,
+            on_row: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
     """Every scenario × planner × seed; ``optimal`` (if listed, alone or not) runs once per
     scenario and lattice frame with its own parameters, and every row gets ``gap_to_optimal``
     against the optimum of its scenario file and lattice.
 
     ``finished``, when given, holds every finished row as it comes: an interrupt
     (KeyboardInterrupt) leaves it with the rows done so far, their gaps assigned from the
-    optima already done. ``progress(done, total)`` follows the runs.
+    optima already done. ``progress(done, total)`` follows the runs, and ``on_row(row)`` gets
+    each row as it finishes (before the gaps, which need the optima).
     """
     files = [str(file) for file in scenario_files]
     seeds = list(seeds)
@@ -83,6 +85,8 @@ def compare(scenario_files: Sequence[str], planners: Sequence[tuple[str, dict[st
         def take(row: dict[str, Any]) -> None:
             into.append(row)
             rows.append(row)
+            if on_row is not None:
+                on_row(row)
             if progress is not None:
                 progress(len(rows), max(total, len(rows)))
         return take

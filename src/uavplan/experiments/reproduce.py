@@ -6,7 +6,6 @@ parameters settings"), over many seeds, beside the exact optimum of each lattice
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from uavplan.experiments.statistics import Summary, paired_tests, summarize
 from uavplan.experiments.tables import percent, table_csv, table_markdown
 from uavplan.model.files import make_folder, write_text, writing
 from uavplan.model.scenario import load_scenario
+from uavplan.outputs.report import row_appender, rows_text
 
 __all__ = ["PAPER_TABLE1", "ReproduceConfig", "reproduce"]
 
@@ -205,7 +205,7 @@ def _path_figure(rows: list[dict[str, Any]], set_number: int, kind: str, planner
 
 def _write_tables(rows: list[dict[str, Any]], out: Path, planners: Sequence[str]) -> None:
     """rows.jsonl, table1.md/.csv and table.md/.csv of ``rows``."""
-    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
+    write_text(out / "rows.jsonl", rows_text(rows))
     md, csv_text = _table1(rows, planners)
     write_text(out / "table1.md", md)
     write_text(out / "table1.csv", csv_text)
@@ -218,15 +218,17 @@ def reproduce(out: Path, config: ReproduceConfig | None = None,
     """Run the paper's experiments and write table1.md/.csv, table.md, rows.jsonl and the
     figures into ``out``; return every run's row.
 
-    On an interrupt (KeyboardInterrupt) the rows and tables of the runs finished so far are
-    written before it propagates; the figures need every run.
+    Each row is appended to rows.jsonl as it finishes; on an interrupt (KeyboardInterrupt)
+    the rows and tables of the runs finished so far are written before it propagates; the
+    figures need every run.
     """
     config = config or ReproduceConfig()
     make_folder(out)
     files = [str(bundled_scenario(_name(i, k))) for i in SETS for k in KINDS]
     rows: list[dict[str, Any]] = []
     try:
-        compare(files, _planners(config), range(config.seeds), config.workers, rows, progress)
+        compare(files, _planners(config), range(config.seeds), config.workers, rows, progress,
+                row_appender(out / "rows.jsonl"))
     except KeyboardInterrupt:
         _write_tables(rows, out, config.planners)
         raise

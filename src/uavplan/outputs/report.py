@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -19,8 +20,9 @@ from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
 __all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
-           "read_result", "run_summary", "scenario_path", "scenario_reference", "score_path_file",
-           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+           "read_result", "row_appender", "rows_text", "run_summary", "scenario_path",
+           "scenario_reference", "score_path_file", "write_flight_outputs", "write_run_outputs",
+           "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -125,15 +127,33 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
     _save(profile, out / "threat.png")
 
 
+def rows_text(rows: list[dict[str, Any]]) -> str:
+    """``rows`` as a rows file holds them: one JSON object a line."""
+    return "".join(json.dumps(row) + "\n" for row in rows)
+
+
+def row_appender(file: FilePath) -> Callable[[dict[str, Any]], None]:
+    """Empty the rows file ``file`` and return ``append(row)``, which adds one row to it at
+    once: the rows finished so far are on disk whatever ends the batch (the whole file, with
+    the gaps to the optimum, is written again at its end)."""
+    write_text(file, "")
+
+    def append(row: dict[str, Any]) -> None:
+        with writing(file), file.open("a") as handle:
+            handle.write(rows_text([row]))
+
+    return append
+
+
 def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
-    """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
+    """``rows.jsonl``, ``table.md`` and ``table.csv`` of a comparison, the rows first."""
     from uavplan.experiments.statistics import summarize
     from uavplan.experiments.tables import table_csv
 
     make_folder(out)
+    write_text(out / "rows.jsonl", rows_text(rows))
     write_text(out / "table.md", comparison_table(rows))
     write_text(out / "table.csv", table_csv(summarize(rows)))
-    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
 
 
 def comparison_table(rows: list[dict[str, Any]]) -> str:

@@ -41,13 +41,14 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     """
     from uavplan.cli.settings import settings_per_planner
     from uavplan.experiments.compare import compare
-    from uavplan.outputs.report import comparison_table, write_table_outputs
+    from uavplan.outputs.report import comparison_table, row_appender, write_table_outputs
 
     files = [str(scenario_path(s)) for s in scenarios]
     for file in files:
         load_scenario(file)
     chosen = settings_per_planner(planner_list(planners), settings)
     rows: list[dict[str, Any]] = []
+    on_row = None if out is None else row_appender(out / "rows.jsonl")
 
     def report() -> None:
         if out is not None:
@@ -56,7 +57,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
 
     try:
         with progress("runs") as advance:
-            compare(files, chosen, range(seeds), workers, rows, advance)
+            compare(files, chosen, range(seeds), workers, rows, advance, on_row)
     except KeyboardInterrupt:
         report()
         click.echo(f"uavplan: interrupted; {len(rows)} finished rows "
