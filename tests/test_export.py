@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import glob
 import json
 import math
+import os
 import shutil
 import subprocess
 import xml.etree.ElementTree as ET
@@ -234,3 +236,58 @@ def test_geojson_is_cut_at_the_antimeridian() -> None:
         ring = np.array(piece[0])
         assert (ring[0] == ring[-1]).all()
         assert (ring[:, 0] >= 0).all() or (ring[:, 0] <= 0).all()
+
+
+def _export_lines(args: list[str], capsys) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as info:
+        main(["export", *args])
+    out, err = capsys.readouterr()
+    return info.value.code, out, err
+
+
+def test_export_never_overwrites_an_input(planned, tmp_path, capsys) -> None:
+    scenario_file = tmp_path / "s.yaml"
+    shutil.copy(bundled_scenario("paper-set1-mixed"), scenario_file)
+    zones = tmp_path / "zones.geojson"
+    zones.write_text(json.dumps({"type": "Polygon", "coordinates": [
+        [[121.21119, 31.28541], [121.21120, 31.28541], [121.21120, 31.28542], [121.21119, 31.28541]]]}))
+    document = scenario_file.read_text() + "\nno_fly_zones:\n  - file: zones.geojson\n"
+    scenario_file.write_text(document)
+    result = json.loads(planned[2].read_text()) | {"scenario_file": "s.yaml"}
+    result_file = tmp_path / "result.json"
+    result_file.write_text(json.dumps(result))
+    before = {f: f.read_bytes() for f in (scenario_file, zones, result_file)}
+    for target, fmt in ((scenario_file, "kml"), (zones, "geojson"), (result_file, "csv"),
+                        (tmp_path / "sub" / ".." / "s.yaml", "kml")):
+        code, _, err = _export_lines([str(result_file), "--format", fmt, "-o", str(target)],
+                                       capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        assert "is an input of this command" in err
+    assert {f: f.read_bytes() for f in before} == before
+
+
+@pytest.mark.parametrize("device", ["/dev/null", "/dev/stdout"])
+def test_a_mission_to_a_device_writes_no_side_file(planned, device, capfd) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["export", str(planned[2]), "--format", "plan", "--altitude", "42", "-o", device])
+    out, err = capfd.readouterr()
+    assert info.value.code == 0 and err == ""
+    assert not glob.glob("/dev/*.schedule.json") and not os.path.exists(device + ".schedule.json")
+    assert "wrote" not in out  # a device is not a file written: nothing mixed into the output
+
+
+def test_terrain_altitude_frame_for_a_2d_path_is_refused(planned, tmp_path, capsys) -> None:
+    for fmt in ("plan", "geojson"):
+        code, _, err = _export_lines([str(planned[2]), "--format", fmt, "--altitude-frame",
+                                      "terrain", "-o", str(tmp_path / f"m.{fmt}")], capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1
+        assert "altitude_frame: terrain is for a 3-D path" in err
+    assert not list(tmp_path.iterdir())
+
+
+def test_every_format_is_one_registered_writer() -> None:
+    from uavplan.outputs.export import WRITERS, format_of
+
+    assert list(WRITERS) == ["plan", "wpl", "geojson", "kml", "csv"]
+    for writer in WRITERS.values():
+        assert all(format_of(f"a{suffix}") == writer.name for suffix in writer.suffixes)

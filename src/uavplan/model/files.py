@@ -8,13 +8,14 @@ text.
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
 from uavplan.errors import OutputError, ScenarioError
 
-__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "write_text", "writing"]
+__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "refuse_input", "write_text",
+           "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
@@ -30,6 +31,17 @@ def writing(path: Path | str, what: str = "output") -> Iterator[None]:
     except OSError as exc:
         reason = exc.strerror or str(exc) or type(exc).__name__
         raise OutputError(str(path), "", f"cannot write {what}: {reason}") from None
+
+
+def refuse_input(output: Path, inputs: Sequence[Path]) -> None:
+    """Refuse to write ``output`` when it is one of ``inputs`` (the same file, by any name):
+    a command never overwrites what it reads."""
+    target = output.resolve()
+    for file in inputs:
+        if file.resolve() == target or (output.exists() and file.exists()
+                                        and output.samefile(file)):
+            raise OutputError(str(output), "", f"is an input of this command ({file}): "
+                              "choose another output file")
 
 
 def make_folder(folder: Path) -> Path:

@@ -14,6 +14,8 @@ import io
 import json
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path as FilePath
 from pathlib import PurePath
 from typing import Any, Literal
@@ -23,7 +25,7 @@ import shapely
 from shapely.geometry.polygon import orient
 
 from uavplan.errors import OutputError
-from uavplan.model.files import STDOUT, write_text
+from uavplan.model.files import STDOUT, refuse_input, write_text
 from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import GeoOrigin, Scenario
 from uavplan.outputs.mission import (
@@ -45,15 +47,60 @@ from uavplan.outputs.mission import (
 )
 from uavplan.result import Path
 
-__all__ = ["FORMATS", "SUFFIXES", "export_mission", "export_path", "format_of", "to_geodetic",
-           "write_export"]
+__all__ = ["WRITERS", "ExportOptions", "Exported", "Writer", "export_mission", "export_path",
+           "format_of", "to_geodetic", "write_export", "writer_of"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
-FORMATS: tuple[str, ...] = ("plan", "wpl", "geojson", "kml", "csv")
-#: The format each file suffix stands for.
-SUFFIXES = {".plan": "plan", ".waypoints": "wpl", ".wpl": "wpl", ".geojson": "geojson",
-            ".kml": "kml", ".csv": "csv"}
 CIRCLE_SIDES = 64
+
+
+@dataclass(frozen=True)
+class ExportOptions:
+    """How to export: the options of :func:`export_path` (missions use them all, the GIS
+    formats the altitude and the planner's name)."""
+
+    altitude: float | None = None
+    planner: str = ""
+    autopilot: Autopilot = "px4"
+    vehicle: Vehicle = "multirotor"
+    acceptance_radius: float | None = None
+    departure_utc: str | None = None
+    altitude_frame: AltitudeFrame = "relative"
+
+
+@dataclass(frozen=True)
+class Exported:
+    """What a writer made: the file's text, and the files to write beside it when it goes to a
+    regular file (name suffix → text), such as a mission's schedule."""
+
+    text: str
+    beside: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Writer:
+    """One export format: its name (``--format``), the file suffixes that stand for it, and the
+    function that writes a path in it."""
+
+    name: str
+    suffixes: tuple[str, ...]
+    write: Callable[[Scenario, Path, ExportOptions], Exported]
+
+
+#: Every export format by name, in the order the help lists them: a new format is one
+#: :func:`_writer` here.
+WRITERS: dict[str, Writer] = {}
+
+
+def _writer(name: str, *suffixes: str
+            ) -> Callable[[Callable[[Scenario, Path, ExportOptions], Exported]],
+                          Callable[[Scenario, Path, ExportOptions], Exported]]:
+    """Register the decorated function as the writer of format ``name``."""
+    def register(write: Callable[[Scenario, Path, ExportOptions], Exported]
+                 ) -> Callable[[Scenario, Path, ExportOptions], Exported]:
+        WRITERS[name] = Writer(name, suffixes, write)
+        return write
+    return register
 
 
 def _origin(scenario: Scenario, fmt: str) -> GeoOrigin:
@@ -360,17 +407,78 @@ def export_mission(scenario: Scenario, mission: Mission, fmt: Literal["plan", "w
     return wpl_text([home_item(*mission.home), *mission.items])  # line 0 is home
 
 
+def _mission(scenario: Scenario, path: Path, options: ExportOptions,
+             fmt: Literal["plan", "wpl"]) -> Exported:
+    """A flyable mission (:func:`uavplan.outputs.mission.build_mission`, built once), with its
+    schedule beside it: the planned time of every waypoint, which the mission cannot hold."""
+    mission = build_mission(scenario, path, autopilot=options.autopilot,
+                            vehicle=options.vehicle, altitude=options.altitude,
+                            acceptance_radius=options.acceptance_radius,
+                            departure_utc=options.departure_utc,
+                            altitude_frame=options.altitude_frame)
+    return Exported(export_mission(scenario, mission, fmt),
+                    {".schedule.json": json.dumps(mission.schedule(), indent=1) + "\n"})
+
+
+@_writer("plan", ".plan")
+def _plan_writer(scenario: Scenario, path: Path, options: ExportOptions) -> Exported:
+    return _mission(scenario, path, options, "plan")
+
+
+@_writer("wpl", ".waypoints", ".wpl")
+def _wpl_writer(scenario: Scenario, path: Path, options: ExportOptions) -> Exported:
+    return _mission(scenario, path, options, "wpl")
+
+
+@_writer("geojson", ".geojson")
+def _geojson_writer(scenario: Scenario, path: Path, options: ExportOptions) -> Exported:
+    return Exported(_geojson(scenario, path, options.altitude, options.planner))
+
+
+@_writer("kml", ".kml")
+def _kml_writer(scenario: Scenario, path: Path, options: ExportOptions) -> Exported:
+    return Exported(_kml(scenario, path, options.altitude, options.planner))
+
+
+@_writer("csv", ".csv")
+def _csv_writer(scenario: Scenario, path: Path, options: ExportOptions) -> Exported:
+    return Exported(_csv(scenario, path, options.altitude))
+
+
+def writer_of(fmt: str) -> Writer:
+    """The registered writer of format ``fmt``; another name is an OutputError."""
+    if fmt not in WRITERS:
+        raise OutputError("export", "format", f"choose from {', '.join(WRITERS)}", fmt)
+    return WRITERS[fmt]
+
+
 def format_of(file: str) -> str:
-    """The export format a file name's suffix stands for (:data:`SUFFIXES`).
+    """The export format a file name's suffix stands for (a :data:`WRITERS` entry's suffixes).
 
     >>> format_of("run/mission.waypoints")
     'wpl'
     """
     suffix = PurePath(file).suffix.lower()
-    if suffix not in SUFFIXES:
+    by_suffix = {s: w.name for w in WRITERS.values() for s in w.suffixes}
+    if suffix not in by_suffix:
         raise OutputError(file, "", f"cannot tell the format from the name: give --format or "
-                                      f"a file ending in {', '.join(SUFFIXES)}", suffix or None)
-    return SUFFIXES[suffix]
+                                      f"a file ending in {', '.join(by_suffix)}", suffix or None)
+    return by_suffix[suffix]
+
+
+def _exported(scenario: Scenario, path: Path, fmt: str, options: ExportOptions) -> Exported:
+    if options.altitude_frame == "terrain" and not path.is_3d:
+        raise OutputError("export", "altitude_frame", "terrain is for a 3-D path; a 2-D path "
+                          "flies at --altitude above home", options.altitude_frame)
+    if options.altitude is not None:
+        options = replace(options, altitude=check_altitude(options.altitude))
+    return writer_of(fmt).write(scenario, path, options)
+
+
+def _regular_file(file: FilePath) -> bool:
+    """Whether ``file`` is a regular file that others can sit beside: not a device, a pipe or
+    a name under /dev or /proc (``/dev/stdout`` may lead to a regular file)."""
+    return file.absolute().parts[1:2] not in (("dev",), ("proc",)) and file.is_file()
 
 
 def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float | None = None,
@@ -396,46 +504,36 @@ def export_path(scenario: Scenario, path: Path, fmt: Format, altitude: float | N
     >>> export_path(scenario, path, "wpl").splitlines()[0]
     'QGC WPL 110'
     """
-    if altitude is not None:
-        altitude = check_altitude(altitude)
-    if fmt in ("plan", "wpl"):
-        mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
-                                altitude=altitude, acceptance_radius=acceptance_radius,
-                                departure_utc=departure_utc, altitude_frame=altitude_frame)
-        return export_mission(scenario, mission, fmt)
-    if fmt == "geojson":
-        return _geojson(scenario, path, altitude, planner)
-    if fmt == "kml":
-        return _kml(scenario, path, altitude, planner)
-    if fmt == "csv":
-        return _csv(scenario, path, altitude)
-    raise OutputError("export", "format", f"choose from {', '.join(FORMATS)}", fmt)
+    options = ExportOptions(altitude, planner, autopilot, vehicle, acceptance_radius,
+                            departure_utc, altitude_frame)
+    return _exported(scenario, path, fmt, options).text
 
 
 def write_export(scenario: Scenario, path: Path, output: FilePath, fmt: Format | None = None,
                  altitude: float | None = None, planner: str = "", *,
                  autopilot: Autopilot = "px4", vehicle: Vehicle = "multirotor",
                  acceptance_radius: float | None = None, departure_utc: str | None = None,
-                 altitude_frame: AltitudeFrame = "relative") -> list[FilePath]:
+                 altitude_frame: AltitudeFrame = "relative",
+                 inputs: Sequence[FilePath] = ()) -> list[FilePath]:
     """Write ``path`` in ``fmt`` (default: from the name, :func:`format_of`) to ``output``, or
     to standard output for ``-``; the options are :func:`export_path`'s.
 
-    A mission (plan, wpl) written to a file gets ``OUTPUT.schedule.json`` beside it: the
-    planned time of every waypoint, which the mission file itself cannot hold. Returns the
-    files written (standard output is not one).
+    A mission (plan, wpl) written to a regular file gets ``OUTPUT.schedule.json`` beside it:
+    the planned time of every waypoint, which the mission file itself cannot hold (a device
+    such as /dev/null or /dev/stdout gets none). No file written may be one of ``inputs``.
+    Returns the regular files written (standard output and devices are none).
     """
     fmt = fmt or format_of(str(output))
-    if fmt not in ("plan", "wpl"):
-        write_text(output, export_path(scenario, path, fmt, altitude, planner), f"{fmt} file")
-        return [] if str(output) == STDOUT else [output]
-    if altitude is not None:
-        altitude = check_altitude(altitude)
-    mission = build_mission(scenario, path, autopilot=autopilot, vehicle=vehicle,
-                            altitude=altitude, acceptance_radius=acceptance_radius,
-                            departure_utc=departure_utc, altitude_frame=altitude_frame)
-    write_text(output, export_mission(scenario, mission, fmt), f"{fmt} file")
-    if str(output) == STDOUT:
+    options = ExportOptions(altitude, planner, autopilot, vehicle, acceptance_radius,
+                            departure_utc, altitude_frame)
+    exported = _exported(scenario, path, fmt, options)
+    beside = [output.with_name(output.name + suffix) for suffix in exported.beside]
+    if str(output) != STDOUT:
+        for file in [output, *beside]:
+            refuse_input(file, inputs)
+    write_text(output, exported.text, f"{fmt} file")
+    if str(output) == STDOUT or not _regular_file(output):
         return []
-    schedule = output.with_name(output.name + ".schedule.json")
-    write_text(schedule, json.dumps(mission.schedule(), indent=1) + "\n", "schedule")
-    return [output, schedule]
+    for file, text in zip(beside, exported.beside.values(), strict=True):
+        write_text(file, text, file.name.split(".")[-2])
+    return [output, *beside]

@@ -20,9 +20,9 @@ from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
 __all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
-           "read_result", "row_appender", "rows_text", "run_summary", "scenario_path",
-           "scenario_reference", "score_path_file", "write_flight_outputs", "write_run_outputs",
-           "write_table_outputs"]
+           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
+           "scenario_path", "scenario_reference", "score_path_file", "write_flight_outputs",
+           "write_run_outputs", "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -212,6 +212,59 @@ def scenario_path(argument: str) -> FilePath:
     return path
 
 
+def _result_document(result_file: FilePath) -> dict[str, Any]:
+    """The JSON object of a result file (a syntax error or another value is one line)."""
+    source = str(result_file)
+    try:
+        document = json.loads(read_text(result_file, "result file"))
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
+                            f"JSON syntax: {exc.msg}") from None
+    if not isinstance(document, dict):
+        raise ScenarioError(source, "", "a result file is a JSON object")
+    return document
+
+
+def _scenario_of(result_file: FilePath, document: dict[str, Any], scenario: str | None
+                 ) -> FilePath:
+    """The scenario file of a result: ``scenario`` when given, else the file's
+    ``scenario_file`` (relative to the result's folder when it is there)."""
+    reference = scenario or document.get("scenario_file")
+    if not reference:
+        raise ScenarioError(str(result_file), "scenario_file",
+                            "not in the file: give the scenario with --scenario")
+    beside = result_file.parent / str(reference)
+    if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
+        reference = str(beside)
+    return scenario_path(str(reference))
+
+
+def _referenced_files(document: Any, folder: FilePath) -> list[FilePath]:
+    """Every file a scenario document names (zone, track, occupancy and terrain files),
+    relative ones resolved in ``folder``, the scenario's."""
+    found: list[FilePath] = []
+    stack = [document]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            found += [folder / value for key, value in node.items()
+                      if key in ("file", "track") and isinstance(value, str) and value]
+            stack += list(node.values())
+        elif isinstance(node, list):
+            stack += node
+    return found
+
+
+def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[FilePath]:
+    """What a command reading ``result_file`` reads: the result, its scenario file and every
+    file the scenario names; none of them may be overwritten by its output."""
+    from uavplan.model.scenario import parse_document
+
+    scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
+    named = parse_document(scenario_file, read_text(scenario_file, "scenario file"))
+    return [result_file, scenario_file, *_referenced_files(named, scenario_file.parent)]
+
+
 def read_result(result_file: FilePath, scenario: str | None = None
                 ) -> tuple[Scenario, Path, str]:
     """The scenario, timed path and planner of a result file: the ``--json`` or
@@ -221,21 +274,8 @@ def read_result(result_file: FilePath, scenario: str | None = None
     from uavplan.evaluation.evaluate import path_times
 
     source = str(result_file)
-    try:
-        document = json.loads(read_text(result_file, "result file"))
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
-                            f"JSON syntax: {exc.msg}") from None
-    if not isinstance(document, dict):
-        raise ScenarioError(source, "", "a result file is a JSON object")
-    reference = scenario or document.get("scenario_file")
-    if not reference:
-        raise ScenarioError(source, "scenario_file",
-                            "not in the file: give the scenario with --scenario")
-    beside = result_file.parent / str(reference)
-    if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
-        reference = str(beside)
-    loaded = load_scenario(scenario_path(str(reference)))
+    document = _result_document(result_file)
+    loaded = load_scenario(_scenario_of(result_file, document, scenario))
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(source, "path", "has no path to use", document.get("status"))
     waypoints, times = path_from_document(document, source)

@@ -47,7 +47,7 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
     placed at the scenario's geo_origin; altitudes above home. RESULT is the result.json or
     --json output of plan or simulate."""
     from uavplan.outputs.export import format_of, write_export
-    from uavplan.outputs.report import read_result
+    from uavplan.outputs.report import read_result, result_inputs
 
     if fmt is None and str(output) == STDOUT:
         raise click.UsageError("writing to standard output: give --format")
@@ -55,7 +55,8 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
     loaded, path, planner = read_result(result, scenario)
     written(*write_export(loaded, path, output, fmt, altitude, planner, autopilot=autopilot,
                            vehicle=vehicle, acceptance_radius=acceptance_radius,
-                           departure_utc=departure_utc, altitude_frame=altitude_frame))
+                           departure_utc=departure_utc, altitude_frame=altitude_frame,
+                           inputs=result_inputs(result, scenario)))
     return EXIT_OK
 
 
