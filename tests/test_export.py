@@ -249,8 +249,8 @@ def test_export_never_overwrites_an_input(planned, tmp_path, capsys) -> None:
     scenario_file = tmp_path / "s.yaml"
     shutil.copy(bundled_scenario("paper-set1-mixed"), scenario_file)
     zones = tmp_path / "zones.geojson"
-    zones.write_text(json.dumps({"type": "Polygon", "coordinates": [
-        [[121.21119, 31.28541], [121.21120, 31.28541], [121.21120, 31.28542], [121.21119, 31.28541]]]}))
+    corner = [[121.21119, 31.28541], [121.21120, 31.28541], [121.21120, 31.28542]]
+    zones.write_text(json.dumps({"type": "Polygon", "coordinates": [[*corner, corner[0]]]}))
     document = scenario_file.read_text() + "\nno_fly_zones:\n  - file: zones.geojson\n"
     scenario_file.write_text(document)
     result = json.loads(planned[2].read_text()) | {"scenario_file": "s.yaml"}

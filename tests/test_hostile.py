@@ -302,3 +302,44 @@ def test_a_path_needs_one_time_per_waypoint() -> None:
         TimedPath(np.zeros((3, 2)), np.zeros(2))
     with pytest.raises(PathError, match="waypoints: must be a list of"):
         TimedPath(np.zeros((3, 4)), np.zeros(3))
+
+
+HOSTILE_NAME = "bad\x01\x0bname\x00\x1b]0;owned\x07\x1b[31m\x9b $\\frac{$ $\\undefined$"
+
+
+def test_hostile_names_reach_the_terminal_escaped(tmp_path) -> None:
+    """validate, the plan summary and the written-files lines print no control character."""
+    data = base_dict() | {"name": HOSTILE_NAME}
+    scenario = tmp_path / "s.json"
+    scenario.write_text(json.dumps(data))
+    for args in (["validate", str(scenario)],
+                 ["plan", str(scenario), "--planner", "astar", "--out", str(tmp_path / "r")]):
+        done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", *args],
+                              capture_output=True, text=True, check=False, timeout=120,
+                              preexec_fn=_limit_address_space)
+        assert done.returncode == 0, done.stderr
+        shown = done.stdout + done.stderr
+        assert not any(c in shown for c in "\x00\x01\x0b\x1b\x07\x9b"), shown
+        assert "bad\\x01\\x0bname\\x00\\x1b]0;owned" in shown
+
+
+def test_exports_with_hostile_strings_parse_in_their_tools(tmp_path) -> None:
+    """KML in an XML parser, GeoJSON in json and the geojson package, .plan as QGC JSON."""
+    import xml.etree.ElementTree as ET
+
+    import geojson
+
+    from uavplan.outputs.export import export_path
+
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    scenario = scenario.model_copy(update={"name": HOSTILE_NAME})
+    path = get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3).path
+    planner = "aco\x00\x1b[2J"
+    name = ET.fromstring(export_path(scenario, path, "kml", 30.0, planner)).find(
+        ".//{http://www.opengis.net/kml/2.2}name")
+    assert name is not None and "\\x01" in name.text and "\x1b" not in name.text
+    text = export_path(scenario, path, "geojson", 30.0, planner)
+    assert json.loads(text)["features"][0]["properties"]["scenario"] == HOSTILE_NAME
+    assert geojson.loads(text).is_valid
+    plan = json.loads(export_path(scenario, path, "plan", 30.0, planner))
+    assert plan["fileType"] == "Plan" and plan["mission"]["items"]

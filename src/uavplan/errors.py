@@ -16,11 +16,13 @@ was before they existed: code that catches ``ScenarioError`` still catches all t
 from __future__ import annotations
 
 import itertools
+import unicodedata
 from typing import Any
 
 import numpy as np
 
-__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "short_repr"]
+__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "printable",
+           "short_repr"]
 
 
 class UavplanError(ValueError):
@@ -80,3 +82,14 @@ def _preview(value: Any, budget: int) -> str:
     if isinstance(value, bool | int | float | None):
         return repr(value)[:budget]
     return f"<{type(value).__name__}>"
+
+
+def printable(text: str, keep: str = "") -> str:
+    """``text`` with every control character but those in ``keep`` written as its escape
+    (``\\x1b``, ``\\x00``): names from input files reach a terminal (ANSI and OSC sequences
+    need ESC or C1 controls) or an XML file (XML 1.0 forbids most C0 controls) only as
+    visible text. Every printer of text that holds input goes through this one function."""
+    if text.isprintable():
+        return text
+    return "".join(c if c in keep or unicodedata.category(c) != "Cc" else repr(c)[1:-1]
+                   for c in text)

@@ -17,7 +17,7 @@ import sys
 import click
 
 from uavplan.cli.commands import batch, outputs, planning, scenarios, vehicle
-from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, PLANNER_NAMES
+from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, PLANNER_NAMES, echo
 from uavplan.errors import UavplanError
 from uavplan.experiments import interrupts
 
@@ -51,17 +51,17 @@ def main(argv: list[str] | None = None) -> None:
     try:
         code = cli.main(args=argv, prog_name="uavplan", standalone_mode=False)
     except UavplanError as exc:
-        click.echo(str(exc), err=True)
+        echo(str(exc), err=True)
         sys.exit(EXIT_BAD_INPUT)
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        click.echo(f"uavplan: {where}{exc.strerror or exc}", err=True)
+        echo(f"uavplan: {where}{exc.strerror or exc}", err=True)
         sys.exit(EXIT_BAD_INPUT)
     except (KeyboardInterrupt, click.exceptions.Abort) as exc:
         cause = exc.__cause__ if isinstance(exc, click.exceptions.Abort) else exc
         interrupts.exit_now(_exit_code_of(cause or exc))
     except click.ClickException as exc:
-        click.echo(f"uavplan: {exc.format_message()}", err=True)
+        echo(f"uavplan: {exc.format_message()}", err=True)
         sys.exit(EXIT_BAD_INPUT)
     finally:
         interrupts.restore()

@@ -10,6 +10,8 @@ from contextlib import contextmanager
 
 import click
 
+from uavplan.cli.commands.common import echo
+
 __all__ = ["Advance", "progress", "warnings_as_lines"]
 
 #: ``advance(done, total)``: move a progress bar to ``done`` of ``total``.
@@ -43,4 +45,4 @@ def warnings_as_lines() -> Iterator[None]:
             yield
         finally:
             for warning in caught:
-                click.echo(f"uavplan: warning: {warning.message}", err=True)
+                echo(f"uavplan: warning: {warning.message}", err=True)

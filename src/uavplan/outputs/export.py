@@ -24,7 +24,7 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
-from uavplan.errors import OutputError
+from uavplan.errors import OutputError, printable
 from uavplan.model.files import STDOUT, refuse_input, write_text
 from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import GeoOrigin, Scenario
@@ -336,7 +336,8 @@ def _kml(scenario: Scenario, path: Path, altitude: float | None, planner: str) -
     _finite(lat, lon, height)
     kml = ET.Element("kml", xmlns="http://www.opengis.net/kml/2.2")
     document = ET.SubElement(kml, "Document")
-    ET.SubElement(document, "name").text = f"{scenario.name} ({planner})"
+    # XML 1.0 cannot hold most control characters, even escaped: names keep them as text
+    ET.SubElement(document, "name").text = printable(f"{scenario.name} ({planner})")
     placemark = ET.SubElement(document, "Placemark")
     ET.SubElement(placemark, "name").text = "path"
     line = ET.SubElement(placemark, "LineString")

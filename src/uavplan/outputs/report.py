@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from uavplan.errors import printable
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
 from uavplan.model.files import make_folder, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
@@ -99,6 +100,17 @@ def _path_figure(scenario: Scenario, path: Path, label: str, title: str, file: F
     _save(ax, file)
 
 
+#: Characters of a name drawn in a figure: a title is one line, and drawing costs grow with it.
+MAX_FIGURE_NAME = 80
+
+
+def figure_text(name: str) -> str:
+    """``name`` as a figure draws it: plain text (control characters escaped, ``$`` escaped
+    so that matplotlib reads no mathtext) of at most :data:`MAX_FIGURE_NAME` characters."""
+    short = name if len(name) <= MAX_FIGURE_NAME else name[:MAX_FIGURE_NAME - 1] + "…"
+    return printable(short).replace("$", r"\$")
+
+
 def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, Any],
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
@@ -111,19 +123,19 @@ def write_run_outputs(result: Result, scenario: Scenario, document: dict[str, An
         return
     with writing(out / "path.csv"):
         write_path(result.path, out / "path.csv")
-    _path_figure(scenario, result.path, result.planner,
-                 f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
-                 out / "plot.png")
+    name, planner = figure_text(scenario.name), figure_text(result.planner)
+    _path_figure(scenario, result.path, planner,
+                 f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / "plot.png")
     if result.path.is_3d:
         from uavplan.viz.plot import plot_altitude_profile
 
-        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=result.planner)
+        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=planner)
         altitude.legend(fontsize="small")
-        altitude.set_title(f"{scenario.name}: altitude along the path")
+        altitude.set_title(f"{name}: altitude along the path")
         _save(altitude, out / "profile.png")
     profile = plot_threat_profile(scenario, result.path.waypoints, result.path.times,
-                                  label=result.planner)
-    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
+                                  label=planner)
+    profile.set_title(f"{name}: I_T = {result.metrics.threat_cost:.3f}")
     _save(profile, out / "threat.png")
 
 

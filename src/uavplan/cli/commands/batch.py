@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo_json
+from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo, echo_json
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
@@ -53,14 +53,14 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     def report() -> None:
         if out is not None:
             write_table_outputs(rows, out)
-        click.echo(json_text(rows) if as_json else comparison_table(rows), nl=False)
+        echo(json_text(rows) if as_json else comparison_table(rows), nl=False)
 
     try:
         with progress("runs") as advance:
             compare(files, chosen, range(seeds), workers, rows, advance, on_row)
     except KeyboardInterrupt:
         report()
-        click.echo(f"uavplan: interrupted; {len(rows)} finished rows "
+        echo(f"uavplan: interrupted; {len(rows)} finished rows "
                    + ("reported" if out is None else f"written to {out}"), err=True)
         raise
     report()
@@ -98,14 +98,14 @@ def reproduce_command(quick: bool, seeds: int | None, iterations: int | None,
         with progress("runs") as advance:
             rows = reproduce(out, replace(config, planners=names, **changes), advance)
     except KeyboardInterrupt:
-        click.echo(f"uavplan: interrupted; the finished rows and their tables are in {out}/",
+        echo(f"uavplan: interrupted; the finished rows and their tables are in {out}/",
                    err=True)
         raise
     if as_json:
         echo_json(rows)
     else:
-        click.echo((out / "table1.md").read_text(), nl=False)
-        click.echo(f"tables and figures written to {out}/")
+        echo((out / "table1.md").read_text(), nl=False)
+        echo(f"tables and figures written to {out}/")
     return batch_exit(rows)
 
 
@@ -153,10 +153,10 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
 
             written, skipped = run_bench(loaded, files, output, scheduler, track)
     except KeyboardInterrupt:
-        click.echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
+        echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
                    "(run the same command again to finish)", err=True)
         raise
-    click.echo(f"{written} rows written to {output}, {skipped} already there")
+    echo(f"{written} rows written to {output}, {skipped} already there")
     return EXIT_OK
 
 
@@ -168,5 +168,5 @@ def bench_summarize(rows_file: FilePath) -> int:
     from uavplan.experiments.bench import read_rows
     from uavplan.outputs.report import comparison_table
 
-    click.echo(comparison_table(list(read_rows(rows_file))), nl=False)
+    echo(comparison_table(list(read_rows(rows_file))), nl=False)
     return EXIT_OK

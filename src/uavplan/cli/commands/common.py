@@ -9,11 +9,12 @@ from typing import Any
 
 import click
 
+from uavplan.errors import printable
 from uavplan.model.files import STDOUT
 from uavplan.outputs.report import json_text
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "PLANNER_NAMES", "SEED",
-           "Seconds", "batch_exit", "echo_json", "written"]
+           "Seconds", "batch_exit", "echo", "echo_json", "written"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 #: Seeds are non-negative integers (numpy's SeedSequence entropy).
@@ -40,6 +41,12 @@ class Seconds(click.ParamType):
         return seconds
 
 
+def echo(text: str, err: bool = False, nl: bool = True) -> None:
+    """Print ``text`` (which may hold names from input files) with its control characters
+    but newlines escaped, so that no input can send escape sequences to the terminal."""
+    click.echo(printable(text, keep="\n"), err=err, nl=nl)
+
+
 def echo_json(document: Any) -> None:
     """Print ``document`` as the commands print JSON."""
     click.echo(json_text(document), nl=False)
@@ -49,7 +56,7 @@ def written(*files: FilePath) -> None:
     """Say which files were written (standard output is not a file)."""
     for file in files:
         if str(file) != STDOUT:
-            click.echo(f"wrote {file}")
+            echo(f"wrote {file}")
 
 
 def batch_exit(rows: list[dict[str, Any]]) -> int:
@@ -57,5 +64,5 @@ def batch_exit(rows: list[dict[str, Any]]) -> int:
     from uavplan.outputs.report import batch_failures
 
     for reason in batch_failures(rows):
-        click.echo(f"uavplan: could not run {reason}", err=True)
+        echo(f"uavplan: could not run {reason}", err=True)
     return EXIT_OK if rows and all(r["status"] == "success" for r in rows) else EXIT_NO_PATH

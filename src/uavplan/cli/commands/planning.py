@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds
+from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds, echo
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
@@ -58,7 +58,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
     if out is not None:
         write_run_outputs(result, loaded, document, out)
-    click.echo(json_text(document) if as_json else run_summary(result), nl=False)
+    echo(json_text(document) if as_json else run_summary(result), nl=False)
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 
@@ -108,6 +108,6 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                                    "scenario_file": scenario_reference(truth)}
     if out is not None:
         write_flight_outputs(flight, real, document, out)
-    click.echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
+    echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
                nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH

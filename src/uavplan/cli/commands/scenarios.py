@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo_json
+from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo, echo_json
 from uavplan.cli.terminal import warnings_as_lines
 from uavplan.model.files import writing
 from uavplan.model.scenario import load_scenario, scenario_json_schema
@@ -21,7 +21,7 @@ def validate(scenario: str) -> int:
     """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
     line."""
     loaded = load_scenario(scenario_path(scenario))
-    click.echo(f"ok: {loaded.name}")
+    echo(f"ok: {loaded.name}")
     return EXIT_OK
 
 
@@ -50,7 +50,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     if as_json:
         echo_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
     else:
-        click.echo(metrics_text(metrics), nl=False)
+        echo(metrics_text(metrics), nl=False)
     return EXIT_OK if metrics.feasible else EXIT_NO_PATH
 
 
@@ -90,5 +90,5 @@ def generate_command(count: int | None, seed: int, size: float, n_static: int, n
                      else generate_scenarios(count, seed, size, n_static, n_mobile))
     with writing(folder, "scenarios"):
         files = write_scenarios(scenarios, folder)
-    click.echo(f"wrote {len(files)} scenarios to {folder}")
+    echo(f"wrote {len(files)} scenarios to {folder}")
     return EXIT_OK

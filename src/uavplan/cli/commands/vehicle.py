@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK
+from uavplan.cli.commands.common import EXIT_OK, echo
 from uavplan.model.files import write_text
 
 __all__ = ["download_command", "upload_command"]
@@ -35,7 +35,7 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
                                heartbeat_timeout=wait)
     except LinkError as exc:
         raise click.ClickException(str(exc)) from None
-    click.echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+    echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
     return EXIT_OK
 
 
@@ -60,5 +60,5 @@ def download_command(connect: str, timeout: float, retries: int, wait: float,
     except LinkError as exc:
         raise click.ClickException(str(exc)) from None
     write_text(output, wpl_text(items), "mission file")
-    click.echo(f"downloaded {len(items)} items to {output}")
+    echo(f"downloaded {len(items)} items to {output}")
     return EXIT_OK
