@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
 
@@ -22,8 +23,9 @@ if TYPE_CHECKING:
     from uavplan.world.core import Problem, World
 
 __all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
-           "read_result", "run_summary", "scenario_path", "scenario_reference", "score_path_file",
-           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
+           "scenario_path", "scenario_reference", "score_path_file", "write_flight_outputs",
+           "write_run_outputs", "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -104,7 +106,7 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
     planning run of ``problem``, and for a 3-D path ``profile.png``, its altitude profile."""
-    from uavplan.viz.plot import plot_threat_profile
+    from uavplan.viz.plot import figure_text, plot_threat_profile
 
     scenario = problem.scenario
 
@@ -114,36 +116,56 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
         return
     with writing(out / "path.csv"):
         write_path(result.path, out / "path.csv")
-    _path_figure(problem.world, result.path, result.planner,
-                 f"{scenario.name}: {result.planner}, I = {result.metrics.total_cost:.3f}",
-                 out / "plot.png")
+    name, planner = figure_text(scenario.name), figure_text(result.planner)
+    _path_figure(problem.world, result.path, planner,
+                 f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / "plot.png")
     if result.path.is_3d:
         from uavplan.viz.plot import plot_altitude_profile
 
-        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=result.planner)
+        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=planner)
         altitude.legend(fontsize="small")
-        altitude.set_title(f"{scenario.name}: altitude along the path")
+        altitude.set_title(f"{name}: altitude along the path")
         _save(altitude, out / "profile.png")
     profile = plot_threat_profile(problem, result.path.waypoints, result.path.times,
-                                  label=result.planner)
-    profile.set_title(f"{scenario.name}: I_T = {result.metrics.threat_cost:.3f}")
+                                  label=planner)
+    profile.set_title(f"{name}: I_T = {result.metrics.threat_cost:.3f}")
     _save(profile, out / "threat.png")
 
 
+def rows_text(rows: list[dict[str, Any]]) -> str:
+    """``rows`` as a rows file holds them: one JSON object a line."""
+    return "".join(json.dumps(row) + "\n" for row in rows)
+
+
+def row_appender(file: FilePath) -> Callable[[dict[str, Any]], None]:
+    """Empty the rows file ``file`` and return ``append(row)``, which adds one row to it at
+    once: the rows finished so far are on disk whatever ends the batch (the whole file, with
+    the gaps to the optimum, is written again at its end)."""
+    write_text(file, "")
+
+    def append(row: dict[str, Any]) -> None:
+        with writing(file), file.open("a") as handle:
+            handle.write(rows_text([row]))
+
+    return append
+
+
 def write_table_outputs(rows: list[dict[str, Any]], out: FilePath) -> None:
-    """``table.md``, ``table.csv`` and ``rows.jsonl`` of a comparison."""
-    from uavplan.experiments.compare import summarize, table_csv
+    """``rows.jsonl``, ``table.md`` and ``table.csv`` of a comparison, the rows first."""
+    from uavplan.experiments.statistics import summarize
+    from uavplan.experiments.tables import table_csv
 
     make_folder(out)
+    write_text(out / "rows.jsonl", rows_text(rows))
     write_text(out / "table.md", comparison_table(rows))
     write_text(out / "table.csv", table_csv(summarize(rows)))
-    write_text(out / "rows.jsonl", "".join(json.dumps(row) + "\n" for row in rows))
 
 
 def comparison_table(rows: list[dict[str, Any]]) -> str:
     """The Markdown table of a comparison's rows: mean ± std per scenario and planner, and
     the paired tests between planners."""
-    from uavplan.experiments.compare import paired_tests, summarize, table_markdown
+    from uavplan.experiments.statistics import paired_tests, summarize
+    from uavplan.experiments.tables import table_markdown
 
     return table_markdown(summarize(rows), paired_tests(rows))
 
@@ -154,6 +176,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     ``flight.gif`` in the ``truth`` world: the true threats, and dashed where the UAV
     believed them."""
     from uavplan.viz.animate import animate
+    from uavplan.viz.plot import figure_text
 
     make_folder(out)
     flown = Path(flight.waypoints, flight.times)
@@ -161,7 +184,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
         write_path(flown, out / "flown.csv")
     write_text(out / "result.json", json_text(_relative_to(document, out)))
     _path_figure(truth, flown, f"flown ({flight.replans} replans)",
-                 f"{truth.scenario.name}: {flight.status}", out / "plot.png")
+                 f"{figure_text(truth.scenario.name)}: {flight.status}", out / "plot.png")
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
             beliefs=flight.belief_tables())
 
@@ -198,6 +221,59 @@ def scenario_path(argument: str) -> FilePath:
     return path
 
 
+def _result_document(result_file: FilePath) -> dict[str, Any]:
+    """The JSON object of a result file (a syntax error or another value is one line)."""
+    source = str(result_file)
+    try:
+        document = json.loads(read_text(result_file, "result file"))
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
+                            f"JSON syntax: {exc.msg}") from None
+    if not isinstance(document, dict):
+        raise ScenarioError(source, "", "a result file is a JSON object")
+    return document
+
+
+def _scenario_of(result_file: FilePath, document: dict[str, Any], scenario: str | None
+                 ) -> FilePath:
+    """The scenario file of a result: ``scenario`` when given, else the file's
+    ``scenario_file`` (relative to the result's folder when it is there)."""
+    reference = scenario or document.get("scenario_file")
+    if not reference:
+        raise ScenarioError(str(result_file), "scenario_file",
+                            "not in the file: give the scenario with --scenario")
+    beside = result_file.parent / str(reference)
+    if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
+        reference = str(beside)
+    return scenario_path(str(reference))
+
+
+def _referenced_files(document: Any, folder: FilePath) -> list[FilePath]:
+    """Every file a scenario document names (zone, track, occupancy and terrain files),
+    relative ones resolved in ``folder``, the scenario's."""
+    found: list[FilePath] = []
+    stack = [document]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, dict):
+            found += [folder / value for key, value in node.items()
+                      if key in ("file", "track") and isinstance(value, str) and value]
+            stack += list(node.values())
+        elif isinstance(node, list):
+            stack += node
+    return found
+
+
+def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[FilePath]:
+    """What a command reading ``result_file`` reads: the result, its scenario file and every
+    file the scenario names; none of them may be overwritten by its output."""
+    from uavplan.model.scenario import parse_document
+
+    scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
+    named = parse_document(scenario_file, read_text(scenario_file, "scenario file"))
+    return [result_file, scenario_file, *_referenced_files(named, scenario_file.parent)]
+
+
 def read_result(result_file: FilePath, scenario: str | None = None
                 ) -> tuple[Scenario, Path, str]:
     """The scenario, timed path and planner of a result file: the ``--json`` or
@@ -207,21 +283,8 @@ def read_result(result_file: FilePath, scenario: str | None = None
     from uavplan.evaluation.evaluate import path_times
 
     source = str(result_file)
-    try:
-        document = json.loads(read_text(result_file, "result file"))
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
-                            f"JSON syntax: {exc.msg}") from None
-    if not isinstance(document, dict):
-        raise ScenarioError(source, "", "a result file is a JSON object")
-    reference = scenario or document.get("scenario_file")
-    if not reference:
-        raise ScenarioError(source, "scenario_file",
-                            "not in the file: give the scenario with --scenario")
-    beside = result_file.parent / str(reference)
-    if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
-        reference = str(beside)
-    loaded = load_scenario(scenario_path(str(reference)))
+    document = _result_document(result_file)
+    loaded = load_scenario(_scenario_of(result_file, document, scenario))
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(source, "path", "has no path to use", document.get("status"))
     waypoints, times = path_from_document(document, source)

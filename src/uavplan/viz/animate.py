@@ -47,7 +47,13 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
-    from uavplan.viz.plot import MOBILE_COLORS, PLANNER_COLORS, new_figure, plot_scenario
+    from uavplan.viz.plot import (
+        MOBILE_COLORS,
+        PLANNER_COLORS,
+        figure_text,
+        new_figure,
+        plot_scenario,
+    )
 
     if file.suffix.lower() not in ANIMATION_SUFFIXES:
         raise OutputError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
@@ -63,7 +69,7 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
     plot_scenario(world, ax, times=(), track_until=float(samples["t"][-1]))
     ax.plot(path.waypoints[:, 0], path.waypoints[:, 1], color="0.6", lw=1, ls=":")
     color = PLANNER_COLORS.get(planner, "tab:blue")
-    flown, = ax.plot([], [], color=color, lw=2, label=planner or "path")
+    flown, = ax.plot([], [], color=color, lw=2, label=figure_text(planner) or "path")
     uav, = ax.plot([], [], "o", color="black", ms=7)
     zones = [ax.add_patch(Circle((0, 0), 0, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
                                  alpha=0.3, lw=0)) for k in range(samples["radii"].shape[1])]
@@ -74,7 +80,8 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
               for k in range(samples["radii"].shape[1])] if beliefs else []
     clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
                     bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
-    ax.set_title(f"{scenario.name}" + (f": {planner}" if planner else ""), fontsize=10)
+    ax.set_title(figure_text(scenario.name) + (f": {figure_text(planner)}" if planner else ""),
+                 fontsize=10)
 
     def draw(i: int) -> list:
         done = path.times <= samples["t"][i]

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from uavplan.errors import printable
 from uavplan.model.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -22,9 +23,9 @@ if TYPE_CHECKING:
 
     from uavplan.world.core import Problem, World
 
-__all__ = ["PLANNER_COLORS", "legend_beside", "new_figure", "plot_altitude_profile",
-           "plot_convergence", "plot_path", "plot_result_3d", "plot_scenario",
-           "plot_threat_profile", "plot_uav_positions", "save_figure"]
+__all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "figure_text", "legend_beside", "new_figure",
+           "plot_altitude_profile", "plot_convergence", "plot_path", "plot_result_3d",
+           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -32,6 +33,17 @@ PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray
 MOBILE_COLORS = ("tab:red", "tab:purple", "tab:pink", "tab:olive", "tab:cyan")
 ZONE_STYLE = {"facecolor": "tan", "edgecolor": "saddlebrown", "alpha": 0.6, "lw": 0.8,
               "hatch": "//"}
+
+
+#: Characters of a name drawn in a figure: a title is one line, and drawing costs grow with it.
+MAX_FIGURE_NAME = 80
+
+
+def figure_text(name: str) -> str:
+    """``name`` as a figure draws it: plain text (control characters escaped, ``$`` escaped
+    so that matplotlib reads no mathtext) of at most :data:`MAX_FIGURE_NAME` characters."""
+    short = name if len(name) <= MAX_FIGURE_NAME else name[:MAX_FIGURE_NAME - 1] + "…"
+    return printable(short).replace("$", r"\$")
 
 
 def new_figure(**options: Any) -> Figure:

@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds
+from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds, echo
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
@@ -39,7 +39,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
-    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.runs import planner_from_settings
     from uavplan.outputs.report import run_summary, write_run_outputs
     from uavplan.world.core import Problem
 
@@ -60,7 +60,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
     if out is not None:
         write_run_outputs(result, problem, document, out)
-    click.echo(json_text(document) if as_json else run_summary(result), nl=False)
+    echo(json_text(document) if as_json else run_summary(result), nl=False)
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 
@@ -91,7 +91,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
     arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
     a result file: export, animate and view read it."""
-    from uavplan.experiments.compare import planner_from_settings
+    from uavplan.experiments.runs import planner_from_settings
     from uavplan.experiments.simulate import simulate
     from uavplan.outputs.report import flight_summary, write_flight_outputs
     from uavplan.world.core import World
@@ -111,6 +111,6 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                                    "scenario_file": scenario_reference(truth)}
     if out is not None:
         write_flight_outputs(flight, real, document, out)
-    click.echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
+    echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
                nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
