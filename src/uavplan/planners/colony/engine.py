@@ -54,6 +54,10 @@ __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySet
            "warm_up"]
 
 _EPS = 1e-6
+#: Headings (rad) and distances (in spacings) this close count as equal when pheromone is
+#: carried onto a new lattice: ties go to the lowest index, on every machine.
+ANGLE_TIE = 1e-9
+DISTANCE_TIE = 1e-9
 #: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
 #: threat cost alone (eq. 8 with I_F = 0); this keeps the ants' pull to the goal (h_j) and the
 #: deposit Q / I finite and breaks ties between paths equally clear of threats by length.
@@ -388,20 +392,35 @@ def transfer_pheromone(old: PheromoneMap, lattice: LatticeLike, tau0: float) -> 
     """τ for ``lattice`` from an earlier run's: each node takes the pheromone of the nearest old
     node (τ0 when none lies within one spacing), each move that of the old move with the same
     change of level whose world heading is closest."""
-    from scipy.spatial import cKDTree
-
     if old.positions.shape[1] != lattice.positions.shape[1]:
         raise ParameterError("warm_start", "positions", "an earlier run on a lattice of "
                              "another dimension cannot seed this one")
-    distance, nearest = cKDTree(old.positions).query(lattice.positions)
+    distance, nearest = _nearest_old_nodes(old.positions, lattice.positions, lattice.spacing)
     new_moves, old_moves = lattice.move_table, old.moves
-    new_world = _orientation(lattice) + np.arctan2(new_moves[:, 1], new_moves[:, 0])
-    old_world = old.heading + np.arctan2(old_moves[:, 1], old_moves[:, 0])
+    new_world = _orientation(lattice) + np.array([math.atan2(dr, dc) for dc, dr, _ in new_moves])
+    old_world = old.heading + np.array([math.atan2(dr, dc) for dc, dr, _ in old_moves])
     gap = np.abs((new_world[:, None] - old_world[None, :] + np.pi) % (2 * np.pi) - np.pi)
     gap[new_moves[:, 2][:, None] != old_moves[:, 2][None, :]] = np.inf
-    tau = old.tau[nearest][:, np.argmin(gap, axis=1)]
-    tau[distance > lattice.spacing] = tau0
+    closest = np.argmax(gap <= gap.min(axis=1, keepdims=True) + ANGLE_TIE, axis=1)
+    tau = old.tau[nearest][:, closest]
+    tau[distance > lattice.spacing * (1 + DISTANCE_TIE)] = tau0
     return tau
+
+
+def _nearest_old_nodes(old: np.ndarray, new: np.ndarray, spacing: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """For each new node, the distance to the nearest old node and its index; nodes within
+    ``DISTANCE_TIE`` · spacing of the nearest count as equally near and the lowest index wins,
+    so that no choice hangs on the last bits of a distance (docs/model.md, "Same answer on
+    every machine")."""
+    from scipy.spatial import cKDTree
+
+    k = min(2, len(old))
+    distance, nearest = cKDTree(old).query(new, k=k)
+    if k == 1:
+        return distance, nearest
+    tie = distance[:, 1] <= distance[:, 0] + DISTANCE_TIE * spacing
+    return distance[:, 0], np.where(tie, nearest.min(axis=1), nearest[:, 0])
 
 
 def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
