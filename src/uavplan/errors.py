@@ -20,7 +20,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "short_repr"]
+__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "glimpse",
+           "short_repr"]
+
+#: Characters of a file's own text an error may quote: enough to recognise what was read,
+#: too few to leak a line of a file that is not the expected kind (a password file).
+GLIMPSE_CHARS = 12
 
 
 class UavplanError(ValueError):
@@ -53,6 +58,15 @@ def short_repr(value: Any, limit: int = 60) -> str:
     items only: its cost does not grow with the size of the value."""
     text = " ".join(_preview(value, limit + 1).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def glimpse(text: Any, limit: int = GLIMPSE_CHARS) -> str:
+    """The start of ``text`` read from a file (``...`` marks a cut), for quoting in an error;
+    lists (a CSV header) are joined with commas first."""
+    if isinstance(text, list | tuple):
+        text = ",".join(str(part) for part in text[:limit])
+    text = str(text)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _preview(value: Any, budget: int) -> str:

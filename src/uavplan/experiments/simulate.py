@@ -238,4 +238,5 @@ def _updated_belief(current: Scenario, truth: ThreatTable, t: float, uav: np.nda
         for k in np.flatnonzero(near):
             threats[k] = _observe(truth, int(k), t, threats[k])
     return current.model_copy(update={"start": tuple(float(c) for c in uav),
-                                      "start_time": float(t), "mobile_threats": threats})
+                                      "start_time": float(t),
+                                      "mobile_threats": tuple(threats)})

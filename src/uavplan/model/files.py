@@ -7,14 +7,21 @@ text.
 
 from __future__ import annotations
 
+import csv
+import io
+import json
+import os
+import stat
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-from uavplan.errors import OutputError, ScenarioError
+from uavplan.errors import OutputError, ScenarioError, short_repr
 
-__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "write_text", "writing"]
+__all__ = ["MAX_TEXT_BYTES", "STDOUT", "csv_rows", "make_folder", "parse_json", "read_text",
+           "regular_file", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
@@ -52,17 +59,44 @@ def write_text(path: Path, text: str, what: str = "output") -> None:
         handle.write(text)
 
 
+def regular_file(path: Path | str, what: str = "file", source: str = "", field: str = ""
+                 ) -> Path:
+    """``path`` when it names a regular file (or a link to one), else one ScenarioError.
+
+    A FIFO, device or socket would block a reader forever or never end, so every input file
+    is checked here before a reader opens it. ``source`` and ``field`` name where the path was
+    given (a scenario and its field); without them the error names the path itself.
+    """
+    path = Path(path)
+    where, quoted = (source, str(path)) if source else (str(path), None)
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise ScenarioError(where, field, f"{what} not found", quoted) from None
+    except OSError as exc:
+        raise ScenarioError(where, field, f"cannot read {what}: {exc.strerror or exc}",
+                            quoted) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ScenarioError(where, field, f"{what} is a directory", quoted)
+    if not stat.S_ISREG(info.st_mode):
+        raise ScenarioError(where, field, f"{what} is not a regular file (a FIFO, device or "
+                            "socket is refused)", quoted)
+    return path
+
+
 def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
     """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
-    into a ScenarioError (a larger file is refused without reading it all)."""
+    into a ScenarioError (a larger file, and anything but a regular file, is refused without
+    reading it)."""
     source = str(path)
+    regular_file(path, what)
     try:
-        with path.open("rb") as handle:
+        # O_NONBLOCK: should a FIFO replace the file after the check, opening it cannot hang
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(descriptor, "rb") as handle:
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                raise ScenarioError(source, "", f"{what} is not a regular file")
             raw = handle.read(max_bytes + 1)
-    except FileNotFoundError:
-        raise ScenarioError(source, "", f"{what} not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(source, "", f"{what} is a directory") from None
     except OSError as exc:
         raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
     if len(raw) > max_bytes:
@@ -74,3 +108,30 @@ def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -
     if not text.strip():
         raise ScenarioError(source, "", f"{what} is empty")
     return text
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number")
+
+
+def parse_json(text: str, source: str) -> Any:
+    """Parse JSON text read from ``source`` (NaN and Infinity refused) into one ScenarioError
+    on any problem: syntax (with line:column), nesting too deep for the parser, a bad value."""
+    try:
+        return json.loads(text, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
+                            ) from None
+    except RecursionError:
+        raise ScenarioError(source, "", "JSON nested too deep") from None
+    except ValueError as exc:
+        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 80)}") from None
+
+
+def csv_rows(text: str, source: str) -> list[list[str]]:
+    """The rows of CSV text read from ``source``; a UTF-8 byte-order mark (spreadsheets write
+    one) is dropped, and a field past the csv module's limit is one ScenarioError."""
+    try:
+        return list(csv.reader(io.StringIO(text.removeprefix("\ufeff"))))
+    except csv.Error as exc:
+        raise ScenarioError(source, "", f"not CSV: {short_repr(str(exc), 80)}") from None

@@ -15,9 +15,6 @@ Every problem is a one-line :class:`ScenarioError` naming the file and the field
 from __future__ import annotations
 
 import copy
-import csv
-import io
-import json
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -25,8 +22,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from uavplan.errors import ScenarioError
-from uavplan.model.files import read_text
+from uavplan.errors import ScenarioError, glimpse
+from uavplan.model.files import csv_rows, parse_json, read_text
 from uavplan.model.geodesy import Origin, to_local
 
 __all__ = ["localize", "read_track", "read_zones"]
@@ -77,30 +74,59 @@ def _resolve(file: Any, base_dir: Path | None, source: str, field: str) -> Path:
     return path if path.is_absolute() or base_dir is None else base_dir / path
 
 
-def _geojson_polygons(text: str, source: str) -> list[list[list[list[float]]]]:
+def _geojson_polygons(text: str, source: str) -> list[Any]:
     """Every Polygon (and each part of a MultiPolygon) of a GeoJSON document: rings of
-    ``[lon, lat]``, the exterior first."""
-    try:
-        document = json.loads(text)
-    except ValueError as exc:
-        raise ScenarioError(source, "", f"not JSON: {exc}") from None
-    stack, polygons = [document], []
+    ``[lon, lat]``, the exterior first (their shapes are checked by :func:`_rings`)."""
+    stack, polygons = [parse_json(text, source)], []
     while stack:
         node = stack.pop()
         if not isinstance(node, dict):
             continue
         kind = node.get("type")
         if kind == "FeatureCollection":
-            stack.extend(reversed(node.get("features") or []))
+            stack.extend(reversed(_members(node, "features", source)))
         elif kind == "Feature":
             stack.append(node.get("geometry"))
         elif kind == "GeometryCollection":
-            stack.extend(reversed(node.get("geometries") or []))
+            stack.extend(reversed(_members(node, "geometries", source)))
         elif kind == "Polygon":
             polygons.append(node.get("coordinates"))
         elif kind == "MultiPolygon":
-            polygons.extend(node.get("coordinates") or [])
+            polygons.extend(_members(node, "coordinates", source))
     return polygons
+
+
+def _members(node: dict[str, Any], key: str, source: str) -> list[Any]:
+    """``node[key]``, which GeoJSON defines as an array (missing is none)."""
+    members = node.get(key, [])
+    if not isinstance(members, list):
+        raise ScenarioError(source, f"{node['type']}.{key}", "must be a list",
+                            type(members).__name__)
+    return members
+
+
+def _rings(polygon: Any, source: str, field: str) -> list[np.ndarray]:
+    """A polygon's rings as float arrays of ``[lon, lat]`` rows, checked: a list of rings,
+    the exterior first, each of at least 3 finite positions within [-180, 180] × [-90, 90]."""
+    if not isinstance(polygon, list) or not polygon:
+        raise ScenarioError(source, field, "a polygon needs an exterior ring of [lon, lat] "
+                            "positions", polygon)
+    rings = []
+    for ring in polygon:
+        try:
+            array = np.asarray(ring, dtype=float)
+        except (ValueError, TypeError):
+            array = np.empty((0, 0))
+        if array.ndim != 2 or array.shape[1] not in (2, 3) or len(array) < 3:
+            raise ScenarioError(source, field, "rings must be lists of at least 3 [lon, lat] "
+                                "positions", ring)
+        lon, lat = array[:, 0], array[:, 1]
+        if not (np.isfinite(array).all() and (np.abs(lon) <= 180).all()
+                and (np.abs(lat) <= 90).all()):
+            raise ScenarioError(source, field, "lon must be in [-180, 180] and lat in [-90, 90]",
+                                ring)
+        rings.append(array[:, :2])
+    return rings
 
 
 def _kml_ring(element: ET.Element | None, source: str) -> list[list[float]]:
@@ -113,7 +139,7 @@ def _kml_ring(element: ET.Element | None, source: str) -> list[list[float]]:
         raise ScenarioError(source, "Polygon", "coordinates must be lon,lat[,alt]") from None
 
 
-def _kml_polygons(text: str, source: str) -> list[list[list[list[float]]]]:
+def _kml_polygons(text: str, source: str) -> list[Any]:
     """Every KML Polygon: outer boundary then inner boundaries, rings of ``[lon, lat]``."""
     try:
         root = ET.fromstring(text)
@@ -137,13 +163,9 @@ def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
     if not polygons:
         raise ScenarioError(source, "", "has no Polygon or MultiPolygon")
     zones = []
-    for number, rings in enumerate(polygons):
-        try:
-            local = [to_local(np.asarray(r, dtype=float)[:, 1], np.asarray(r, dtype=float)[:, 0],
-                               origin) for r in rings]
-        except (ValueError, IndexError, TypeError):
-            raise ScenarioError(source, f"polygon {number}",
-                                "rings must be lists of [lon, lat]") from None
+    for number, polygon in enumerate(polygons):
+        local = [to_local(r[:, 1], r[:, 0], origin)
+                 for r in _rings(polygon, source, f"polygon {number}")]
         local = [ring[:-1] if len(ring) > 1 and np.allclose(ring[0], ring[-1]) else ring
                  for ring in local]
         zones.append({"polygon": local[0].round(6).tolist(),
@@ -151,49 +173,99 @@ def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
     return zones
 
 
+def _geojson_track(text: str, source: str) -> list[list[Any]]:
+    """``[t, lat, lon(, alt)]`` of each Point feature of a GeoJSON track, unchecked."""
+    document = parse_json(text, source)
+    features = document.get("features") if isinstance(document, dict) else None
+    if not isinstance(features, list):
+        raise ScenarioError(source, "features", "a GeoJSON track is a FeatureCollection of "
+                            "Point features with a 't' property")
+    rows = []
+    for number, feature in enumerate(features):
+        try:
+            t = feature["properties"]["t"]
+            position = feature["geometry"]["coordinates"]
+            rows.append([t, position[1], position[0], *position[2:3]])
+        except (KeyError, TypeError, IndexError):
+            raise ScenarioError(source, f"features[{number}]", "must be a Point feature with "
+                                "a 't' property") from None
+    return rows
+
+
+def _csv_track(text: str, source: str) -> list[list[Any]]:
+    """``[t, lat, lon(, alt)]`` of each row of a CSV track (header t,lat,lon[,alt], in any
+    order, other columns ignored), unchecked."""
+    table = csv_rows(text, source)
+    header = [name.strip().lower() for name in table[0]] if table else []
+    wanted = [name for name in ("t", "lat", "lon", "alt") if name in header]
+    if not {"t", "lat", "lon"} <= set(wanted):
+        raise ScenarioError(source, "header", "a CSV track needs columns t, lat, lon",
+                            glimpse(table[0] if table else ""))
+    for name in wanted:
+        if header.count(name) > 1:
+            raise ScenarioError(source, "header", f"column {name!r} appears more than once")
+    columns = [header.index(name) for name in wanted]
+    rows = []
+    for number, row in enumerate(table[1:], 2):
+        if not any(cell.strip() for cell in row):
+            continue
+        if len(row) < len(header):
+            raise ScenarioError(f"{source}:{number}", "", f"expected {len(header)} values",
+                                len(row))
+        try:
+            rows.append([float(row[c]) for c in columns])
+        except ValueError:
+            raise ScenarioError(f"{source}:{number}", "", f"{', '.join(wanted)} must be "
+                                "numbers") from None
+    return rows
+
+
 def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
-    """``[t, lat, lon]`` rows of a CSV (header t,lat,lon[,alt]) or GeoJSON Point track."""
-    if suffix in (".geojson", ".json"):
-        try:
-            features = json.loads(text)["features"]
-            rows = [[f["properties"]["t"], f["geometry"]["coordinates"][1],
-                     f["geometry"]["coordinates"][0]] for f in features]
-        except (ValueError, KeyError, TypeError, IndexError):
-            raise ScenarioError(source, "", "a GeoJSON track needs Point features with a 't' "
-                                "property") from None
-    else:
-        reader = csv.DictReader(io.StringIO(text))
-        header = {name.strip().lower() for name in reader.fieldnames or []}
-        if not {"t", "lat", "lon"} <= header:
-            raise ScenarioError(source, "header", "a CSV track needs columns t, lat, lon",
-                                reader.fieldnames)
-        try:
-            rows = [[float(row[k]) for k in ("t", "lat", "lon")]
-                    for row in ({(key or "").strip().lower(): value for key, value in r.items()}
-                                for r in reader)]
-        except (TypeError, ValueError):
-            raise ScenarioError(source, "", "t, lat and lon must be numbers") from None
-    array = np.asarray(rows, dtype=float).reshape(-1, 3)
-    if len(array) < 1 or not np.isfinite(array).all():
-        raise ScenarioError(source, "", "a track needs at least one finite report")
+    """``[t, lat, lon]`` rows (``[t, lat, lon, alt]`` when every report has an altitude) of a
+    CSV or GeoJSON Point track, checked: numbers (not booleans or text), finite, lat and lon
+    in range, times increasing strictly."""
+    rows = (_geojson_track(text, source) if suffix in (".geojson", ".json")
+            else _csv_track(text, source))
+    if not rows:
+        raise ScenarioError(source, "", "a track needs at least one report")
+    width = len(rows[0])
+    for number, row in enumerate(rows):
+        if len(row) != width:
+            raise ScenarioError(source, f"report {number}", "every report needs an altitude "
+                                "when one has")
+        for name, value in zip(("t", "lat", "lon", "alt"), row, strict=False):
+            if (not isinstance(value, int | float) or isinstance(value, bool)
+                    or not math.isfinite(value)):
+                raise ScenarioError(source, f"report {number}.{name}", "must be a finite number",
+                                    value)
+        if not (-90 <= row[1] <= 90 and -180 <= row[2] <= 180):
+            raise ScenarioError(source, f"report {number}", "lat must be in [-90, 90] and lon "
+                                "in [-180, 180]", row[1:3])
+    array = np.asarray(rows, dtype=float)
     if (np.diff(array[:, 0]) <= 0).any():
         raise ScenarioError(source, "t", "report times must increase strictly")
     return array
 
 
-def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICTION_S
-               ) -> list[list[float]]:
+def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICTION_S,
+               three_d: bool = False) -> list[list[float]]:
     """A track file as a ``[[t, x, y], ...]`` trajectory in map metres: the reports, then one
     knot ``prediction_s`` after the last at the last leg's velocity (constant-velocity
-    prediction; a single report stays put)."""
+    prediction; a single report stays put).
+
+    In a 3-D scenario (``three_d``) a track with altitudes (AMSL) is ``[[t, x, y, z], ...]``
+    with z above ``origin.alt``, the map's datum: the threat is then a sphere at that height.
+    Without altitudes it stays a vertical column, as in 2-D, where altitudes are not used.
+    """
     rows = _track_rows(read_text(file, "track file"), str(file), file.suffix.lower())
     xy = to_local(rows[:, 1], rows[:, 2], origin)
     knots = np.column_stack([rows[:, 0], xy])
+    if three_d and rows.shape[1] == 4:
+        knots = np.column_stack([knots, rows[:, 3] - origin.alt])
     if len(knots) >= 2 and prediction_s > 0:
-        (t0, x0, y0), (t1, x1, y1) = knots[-2], knots[-1]
-        velocity = np.array([x1 - x0, y1 - y0]) / (t1 - t0)
-        knots = np.vstack([knots, [t1 + prediction_s, *(np.array([x1, y1])
-                                                        + velocity * prediction_s)]])
+        last, before = knots[-1], knots[-2]
+        velocity = (last[1:] - before[1:]) / (last[0] - before[0])
+        knots = np.vstack([knots, [last[0] + prediction_s, *(last[1:] + velocity * prediction_s)]])
     return knots.round(6).tolist()
 
 
@@ -222,10 +294,12 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[s
             field = f"mobile_threats[{i}].track"
             track = _resolve(threat.pop("track"), base_dir, source, field)
             prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
-            if not isinstance(prediction, int | float) or not 0 <= prediction <= 86_400:
+            if (not isinstance(prediction, int | float) or isinstance(prediction, bool)
+                    or not 0 <= prediction <= 86_400):
                 raise ScenarioError(source, f"mobile_threats[{i}].prediction_s",
                                     "must be seconds in [0, 86400]", prediction)
-            threat["trajectory"] = read_track(track, _origin(out, source, field), prediction)
+            threat["trajectory"] = read_track(track, _origin(out, source, field), prediction,
+                                              three_d=out.get("altitude") is not None)
     zones = out.get("no_fly_zones")
     if isinstance(zones, list) and any(isinstance(z, dict) and "file" in z for z in zones):
         expanded = []

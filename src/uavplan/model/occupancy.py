@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from uavplan.errors import ScenarioError
-from uavplan.model.files import read_text
+from uavplan.model.files import read_text, regular_file
 
 __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai_map",
            "read_movingai_scen"]
@@ -90,13 +90,8 @@ def _load_cached(path: str, fmt: str, _mtime: float) -> np.ndarray:
 
 def load_occupancy(path: str | Path, fmt: str, source: str = "") -> np.ndarray:
     """Load an occupancy grid as a read-only ``blocked[row, col]`` array (cached by mtime)."""
-    path = Path(path)
-    try:
-        mtime = path.stat().st_mtime
-    except OSError:
-        raise ScenarioError(source or str(path), "occupancy.file", "file not found",
-                            str(path)) from None
-    return _load_cached(str(path), fmt, mtime)
+    path = regular_file(path, "file", source or str(path), "occupancy.file")
+    return _load_cached(str(path), fmt, path.stat().st_mtime)
 
 
 @dataclass(frozen=True)

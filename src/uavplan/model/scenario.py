@@ -70,6 +70,10 @@ MAX_START_TIME = 1e9
 MAX_MAGNITUDE = 1e12
 #: Slowest UAV (m/s): a path's flight time L / v stays finite.
 MIN_SPEED = 1e-6
+#: Smallest area of a no-fly polygon per squared metre of its perimeter (a square has 1/16):
+#: below it the polygon is a sliver of (nearly) collinear points, a digitising mistake whose
+#: inflated outline depends on rounding.
+MIN_ZONE_THINNESS = 1e-9
 #: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
 #: goal this close to the start is refused.
 POINT_TOLERANCE = 1e-6
@@ -192,7 +196,7 @@ class MobileThreat(_Strict):
 
     center: Position | None = None
     velocity: Position | None = None
-    trajectory: Annotated[list[TimedPosition],
+    trajectory: Annotated[tuple[TimedPosition, ...],
                           Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
     radius: Positive
     core_radius: NonNegative = 0.0
@@ -201,7 +205,8 @@ class MobileThreat(_Strict):
 
     @field_validator("trajectory")
     @classmethod
-    def _increasing_times(cls, value: list[TimedPosition] | None) -> list[TimedPosition] | None:
+    def _increasing_times(cls, value: tuple[TimedPosition, ...] | None
+                          ) -> tuple[TimedPosition, ...] | None:
         if value is None:
             return value
         if len(value) < 1:
@@ -247,8 +252,8 @@ class NoFlyZone(_Strict):
     like every static obstacle. In a file, ``{file: zones.geojson}`` (or ``.kml``) stands for
     every polygon of that file, in lon/lat; it is expanded when the scenario is loaded."""
 
-    polygon: list[Point] = Field(min_length=3)
-    holes: list[Annotated[list[Point], Field(min_length=3)]] = []
+    polygon: tuple[Point, ...] = Field(min_length=3)
+    holes: tuple[Annotated[tuple[Point, ...], Field(min_length=3)], ...] = ()
 
     @model_validator(mode="after")
     def _simple(self) -> NoFlyZone:
@@ -258,6 +263,9 @@ class NoFlyZone(_Strict):
         if not shape.is_valid or shape.area <= 0:
             raise ValueError(f"must be a simple polygon with positive area "
                              f"({shapely.is_valid_reason(shape)})")
+        if shape.area <= MIN_ZONE_THINNESS * shape.length ** 2:
+            raise ValueError(f"is degenerate: its points are (nearly) collinear (area "
+                             f"{shape.area:.3g} m² for a perimeter of {shape.length:.3g} m)")
         return self
 
 
@@ -355,7 +363,9 @@ def _check_z_use(scenario: Scenario) -> None:
 
 
 class Scenario(_Strict):
-    """One planning problem (MODEL.md §1). Frozen: planners never change it.
+    """One planning problem (MODEL.md §1). Frozen all the way down: its sequences are tuples,
+    so nothing, planner or caller, changes a validated scenario in place (a change is a new
+    scenario, through :func:`scenario_from_dict` or ``model_validate``).
 
     ``start_time`` is the time at which the UAV is at ``start`` (0 unless replanning in flight);
     the threats are where their motion puts them then.
@@ -373,9 +383,11 @@ class Scenario(_Strict):
     time_model: Literal["distance", "step"] = "distance"
     costs: Costs = Costs()
     geo_origin: GeoOrigin | None = None
-    static_threats: Annotated[list[StaticThreat], Field(max_length=MAX_STATIC_THREATS)] = []
-    mobile_threats: Annotated[list[MobileThreat], Field(max_length=MAX_MOBILE_THREATS)] = []
-    no_fly_zones: Annotated[list[NoFlyZone], Field(max_length=MAX_STATIC_THREATS)] = []
+    static_threats: Annotated[tuple[StaticThreat, ...],
+                              Field(max_length=MAX_STATIC_THREATS)] = ()
+    mobile_threats: Annotated[tuple[MobileThreat, ...],
+                              Field(max_length=MAX_MOBILE_THREATS)] = ()
+    no_fly_zones: Annotated[tuple[NoFlyZone, ...], Field(max_length=MAX_STATIC_THREATS)] = ()
     occupancy: Occupancy | None = None
     description: str = ""
     altitude: Altitude | None = None

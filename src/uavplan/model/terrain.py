@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from uavplan.errors import ScenarioError
+from uavplan.model.files import regular_file
 
 __all__ = ["MAX_TERRAIN_CELLS", "Heightmap", "load_heightmap", "synthetic_valley",
            "terrain_from_scenario"]
@@ -262,11 +263,8 @@ def load_heightmap(path: str | Path, cell_size: float | None = None,
                    origin: tuple[float, float] = (0.0, 0.0), clearance: float = 0.0,
                    source: str = "<scenario>") -> Heightmap:
     """Read a ``.npy`` or GeoTIFF heightmap (cached while the file is unchanged)."""
-    file = Path(path)
-    try:
-        info = file.stat()
-    except OSError:
-        raise ScenarioError(source, "terrain.file", "heightmap not found", str(file)) from None
+    file = regular_file(path, "heightmap", source, "terrain.file")
+    info = file.stat()
     return _load_cached(str(file), (info.st_mtime_ns, info.st_size), cell_size,
                         (float(origin[0]), float(origin[1])), float(clearance), source)
 
