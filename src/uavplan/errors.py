@@ -37,8 +37,8 @@ class UavplanError(ValueError):
         self.problem = problem
         self.value = value
         got = "" if value is None else f" (got {short_repr(value)})"
-        where = f"{field}: " if field else ""
-        super().__init__(f"{source}: {where}{problem}{got}")
+        where = f"{_printable(field)}: " if field else ""
+        super().__init__(f"{_printable(source)}: {where}{_printable(problem)}{got}")
 
 
 class ScenarioError(UavplanError):
@@ -51,6 +51,14 @@ class ParameterError(ScenarioError):
 
 class OutputError(ScenarioError):
     """An output that cannot be made from this input, or a file that cannot be written."""
+
+
+def _printable(text: str) -> str:
+    """``text`` with its control characters (a newline, a terminal escape) written as
+    escapes, so that a file name cannot break the error's one line or drive the terminal."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def short_repr(value: Any, limit: int = 60) -> str:

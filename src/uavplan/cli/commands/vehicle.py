@@ -11,19 +11,27 @@ from uavplan.model.files import write_text
 
 __all__ = ["download_command", "upload_command"]
 
+#: Longest wait for the first heartbeat, and for one answer (s): the whole transfer then has
+#: a deadline too (outputs.link.transfer_deadline).
+MAX_WAIT_S = 3600.0
+MAX_TIMEOUT_S = 60.0
+
 
 @click.command("upload")
 @click.argument("mission", type=click.Path(path_type=FilePath))
 @click.option("--connect", required=True, metavar="ADDRESS",
-              help="pymavlink address of the vehicle, e.g. udpout:127.0.0.1:14550 (SITL) or "
-                   "/dev/ttyACM0.")
+              help="The vehicle: udp:, udpin:, udpout:, tcp: or tcpin:HOST:PORT (e.g. "
+                   "udpout:127.0.0.1:14550 for SITL), or a serial port DEVICE[,BAUD] (e.g. "
+                   "/dev/ttyACM0,57600; needs pyserial). Nothing else is accepted.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default=None,
               help="Whose numbering to use (default: the .plan's firmware; ArduPilot for WPL).")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
-              show_default=True, help="Seconds to wait for each answer before sending again.")
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True, max=MAX_TIMEOUT_S),
+              default=1.5, show_default=True,
+              help="Seconds to wait for each answer before sending again.")
 @click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
-@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
-              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True, max=MAX_WAIT_S),
+              default=10.0, show_default=True,
+              help="Seconds to wait for the vehicle's first heartbeat.")
 def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeout: float,
                    retries: int, wait: float) -> int:
     """Upload a mission file written by ``export`` (.plan or WPL) to a vehicle over MAVLink."""
@@ -41,11 +49,12 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
 
 @click.command("download")
 @click.option("--connect", required=True, metavar="ADDRESS", help="As for upload.")
-@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=1.5,
-              show_default=True)
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True, max=MAX_TIMEOUT_S),
+              default=1.5, show_default=True)
 @click.option("--retries", type=click.IntRange(min=0, max=100), default=5, show_default=True)
-@click.option("--wait", type=click.FloatRange(min=0, min_open=True), default=10.0,
-              show_default=True, help="Seconds to wait for the vehicle's first heartbeat.")
+@click.option("--wait", type=click.FloatRange(min=0, min_open=True, max=MAX_WAIT_S),
+              default=10.0, show_default=True,
+              help="Seconds to wait for the vehicle's first heartbeat.")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
               help="QGC WPL 110 file to write.")
 def download_command(connect: str, timeout: float, retries: int, wait: float,
