@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "glimpse",
-           "short_repr"]
+           "printable", "short_repr"]
 
 #: Characters of a file's own text an error may quote: enough to recognise what was read,
 #: too few to leak a line of a file that is not the expected kind (a password file).
@@ -37,8 +37,8 @@ class UavplanError(ValueError):
         self.problem = problem
         self.value = value
         got = "" if value is None else f" (got {short_repr(value)})"
-        where = f"{_printable(field)}: " if field else ""
-        super().__init__(f"{_printable(source)}: {where}{_printable(problem)}{got}")
+        where = f"{printable(field)}: " if field else ""
+        super().__init__(f"{printable(source)}: {where}{printable(problem)}{got}")
 
 
 class ScenarioError(UavplanError):
@@ -53,7 +53,7 @@ class OutputError(ScenarioError):
     """An output that cannot be made from this input, or a file that cannot be written."""
 
 
-def _printable(text: str) -> str:
+def printable(text: str) -> str:
     """``text`` with its control characters (a newline, a terminal escape) written as
     escapes, so that a file name cannot break the error's one line or drive the terminal."""
     if text.isprintable():

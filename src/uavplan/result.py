@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 from collections.abc import Mapping
@@ -14,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from uavplan.errors import glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
+from uavplan.model.files import csv_rows
 from uavplan.model.scenario import read_text
 
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
@@ -266,11 +267,11 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
 
 def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Rows of a CSV ``x,y[,z][,t]`` (spaces around the names and the numbers are allowed)."""
-    rows = list(csv.reader(io.StringIO(text)))
+    rows = csv_rows(text, source)
     header = [name.strip() for name in rows[0]] if rows else []
     if header not in (["x", "y"], ["x", "y", "t"], ["x", "y", "z"], ["x", "y", "z", "t"]):
         raise PathError(source, "header", "a path CSV has the header x,y or x,y,t (x,y,z or "
-                        "x,y,z,t in 3-D)", header)
+                        "x,y,z,t in 3-D)", glimpse(rows[0] if rows else ""))
     body = [row for row in rows[1:] if any(cell.strip() for cell in row)]
     for number, row in enumerate(body, 2):
         if len(row) != len(header):

@@ -20,13 +20,18 @@ from typing import Any
 
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
-__all__ = ["MAX_TEXT_BYTES", "STDOUT", "csv_rows", "make_folder", "parse_json", "read_text",
-           "regular_file", "write_text", "writing"]
+__all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
+           "make_folder", "parse_json", "read_text", "regular_file", "resolve_reference",
+           "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
 #: The file name that means standard output.
 STDOUT = "-"
+#: The environment variable that, set to anything but ``0``, confines the files every scenario
+#: names to its own folder (the command line's ``--confine-paths`` sets it, so that worker
+#: processes inherit it).
+CONFINE_ENV = "UAVPLAN_CONFINE_PATHS"
 
 
 @contextmanager
@@ -84,6 +89,29 @@ def regular_file(path: Path | str, what: str = "file", source: str = "", field: 
     return path
 
 
+def confined_by_default() -> bool:
+    """True when :data:`CONFINE_ENV` asks every scenario load to confine its files."""
+    return os.environ.get(CONFINE_ENV, "") not in ("", "0")
+
+
+def resolve_reference(file: Any, base_dir: Path | None, source: str, field: str,
+                      confine: bool = False) -> Path:
+    """The path a scenario's ``field`` names: relative to ``base_dir`` (the scenario's folder)
+    unless absolute. With ``confine``, one that leads outside ``base_dir`` (an absolute path,
+    ``..``, a symbolic link out) is refused: for services that load scenarios from others."""
+    if not isinstance(file, str) or not file or "\0" in file:
+        raise ScenarioError(source, field, "must be a file name", file)
+    path = Path(file)
+    if not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    if confine:
+        root = (base_dir if base_dir is not None else Path.cwd()).resolve()
+        if not path.resolve().is_relative_to(root):
+            raise ScenarioError(source, field, "names a file outside the scenario's folder, "
+                                "and paths are confined to it", file)
+    return path
+
+
 def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
     """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
     into a ScenarioError (a larger file, and anything but a regular file, is refused without
@@ -114,11 +142,12 @@ def _refuse_constant(name: str) -> float:
     raise ValueError(f"{name} is not a number")
 
 
-def parse_json(text: str, source: str) -> Any:
-    """Parse JSON text read from ``source`` (NaN and Infinity refused) into one ScenarioError
-    on any problem: syntax (with line:column), nesting too deep for the parser, a bad value."""
+def parse_json(text: str, source: str, allow_nan: bool = False) -> Any:
+    """Parse JSON text read from ``source`` into one ScenarioError on any problem: syntax
+    (with line:column), nesting too deep for the parser, a bad value. NaN and Infinity are
+    refused unless ``allow_nan`` (for a reader that names the field that holds one)."""
     try:
-        return json.loads(text, parse_constant=_refuse_constant)
+        return json.loads(text, parse_constant=None if allow_nan else _refuse_constant)
     except json.JSONDecodeError as exc:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                             ) from None

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from uavplan.errors import ScenarioError, glimpse
-from uavplan.model.files import csv_rows, parse_json, read_text
+from uavplan.model.files import csv_rows, parse_json, read_text, resolve_reference
 from uavplan.model.geodesy import Origin, to_local
 
 __all__ = ["localize", "read_track", "read_zones"]
@@ -65,13 +65,6 @@ def _local_point(value: dict[str, Any], origin: Origin, source: str, field: str
         raise ScenarioError(source, field, "lat must be in [-90, 90] and lon in [-180, 180]",
                             value)
     return [round(float(v), 6) for v in to_local([lat], [lon], origin)[0]]
-
-
-def _resolve(file: Any, base_dir: Path | None, source: str, field: str) -> Path:
-    if not isinstance(file, str) or not file:
-        raise ScenarioError(source, field, "must be a file name", file)
-    path = Path(file)
-    return path if path.is_absolute() or base_dir is None else base_dir / path
 
 
 def _geojson_polygons(text: str, source: str) -> list[Any]:
@@ -269,9 +262,11 @@ def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICT
     return knots.round(6).tolist()
 
 
-def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[str, Any]:
+def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: bool = False
+             ) -> dict[str, Any]:
     """``data`` with every geographic form replaced by its map-frame equivalent (a copy; the
-    document is returned unchanged when it has none)."""
+    document is returned unchanged when it has none). Zone and track files resolve as
+    :func:`uavplan.model.files.resolve_reference` says (``confine``: within ``base_dir``)."""
     if not isinstance(data, dict):
         return data
     out = copy.copy(data)
@@ -292,7 +287,7 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[s
     for i, threat in enumerate(mobile if isinstance(mobile, list) else []):
         if isinstance(threat, dict) and "track" in threat:
             field = f"mobile_threats[{i}].track"
-            track = _resolve(threat.pop("track"), base_dir, source, field)
+            track = resolve_reference(threat.pop("track"), base_dir, source, field, confine)
             prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
             if (not isinstance(prediction, int | float) or isinstance(prediction, bool)
                     or not 0 <= prediction <= 86_400):
@@ -306,7 +301,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None) -> dict[s
         for i, zone in enumerate(zones):
             if isinstance(zone, dict) and "file" in zone:
                 field = f"no_fly_zones[{i}].file"
-                expanded += read_zones(_resolve(zone["file"], base_dir, source, field),
+                expanded += read_zones(resolve_reference(zone["file"], base_dir, source, field,
+                                                         confine),
                                        _origin(out, source, field))
             else:
                 expanded.append(zone)

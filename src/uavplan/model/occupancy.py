@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from uavplan.errors import ScenarioError
+from uavplan.errors import ScenarioError, glimpse
 from uavplan.model.files import read_text, regular_file
 
 __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai_map",
@@ -129,7 +129,7 @@ def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
             continue
         if len(parts) != 9:
             raise ScenarioError(f"{source}:{number}", "", "expected 9 tab-separated fields",
-                                line)
+                                glimpse(line))
         decimals = len(parts[8].partition(".")[2])
         queries.append(MovingAIQuery(int(parts[0]), parts[1], int(parts[2]), int(parts[3]),
                                      (int(parts[4]), int(parts[5])),

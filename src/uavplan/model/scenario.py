@@ -12,6 +12,7 @@ import json
 import math
 import re
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -27,13 +28,14 @@ from pydantic import (
     model_validator,
 )
 
-from uavplan.errors import ScenarioError, short_repr
-from uavplan.model.files import read_text
+from uavplan.errors import ScenarioError, printable, short_repr
+from uavplan.model.files import confined_by_default, read_text, resolve_reference
 
 __all__ = [
     "SCHEMA_VERSION",
     "UAV",
     "Altitude",
+    "ClimbLimitWarning",
     "GeoOrigin",
     "GridSpec",
     "MapBounds",
@@ -440,12 +442,51 @@ class Scenario(_Strict):
         return (self.goal[0], self.goal[1])
 
     @property
+    def horizontal_spacing(self) -> float:
+        """The planning lattice's horizontal node spacing: h' = |SD| / round(|SD| / h) in the
+        aligned frame (S and D both nodes, MODEL.md §3), h in the map frame, an occupancy
+        grid's cell size there (``world.lattice.grid`` lays the lattice out on it)."""
+        if self.grid.frame == "aligned":
+            length = math.dist(self.start_xy, self.goal_xy)
+            return length / max(1, round(length / self.grid.resolution))
+        return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
+
+    @property
     def bounds(self) -> MapBounds:
         """The map rectangle (from ``map``, or from the occupancy grid's extent)."""
         if self.map is None:
             raise ScenarioError(self.name, "map", "an occupancy scenario's extent is set when "
                                 "it is loaded with load_scenario() or scenario_from_dict()")
         return self.map
+
+
+class ClimbLimitWarning(UserWarning):
+    """A climb or descent angle limit that leaves the 3-D lattice no move up (or down)."""
+
+
+def _warn_climb_limits(scenario: Scenario, source: str) -> None:
+    """Warn when an angle limit is below the shallowest climb the 3-D lattice has, one level
+    over a diagonal step (atan(dz / (√2 h'))): the lattice then has no move up (or down) at all,
+    so a ridge becomes unreachable. The warning names the largest altitude.resolution whose
+    shallowest climb is within the limit."""
+    band = scenario.altitude
+    if band is None:
+        return
+    diagonal = math.sqrt(2.0) * scenario.horizontal_spacing
+    shallowest = math.degrees(math.atan2(band.resolution, diagonal))
+    for field, limit, way in (("max_climb_angle", band.max_climb_angle, "climbing"),
+                              ("max_descent_angle", band.max_descent_angle, "descending")):
+        # as the lattice tests a move (world.validity.volumes.climb_allowed)
+        if limit >= 90.0 or band.resolution <= math.tan(math.radians(limit)) * diagonal * (
+                1 + 1e-9) + 1e-12:
+            continue
+        within = diagonal * math.tan(math.radians(limit))
+        suggestion = math.floor(within * 1e3) / 1e3  # rounded down: still within the limit
+        warnings.warn(f"{printable(source)}: altitude.{field}: {limit:g}° leaves no "
+                      f"{way} move: the shallowest is {shallowest:.1f}° (altitude.resolution "
+                      f"{band.resolution:g} m over a diagonal step of {diagonal:.4g} m); an "
+                      f"altitude.resolution of at most {suggestion:g} m gives moves within "
+                      "the limit", ClimbLimitWarning, stacklevel=3)
 
 
 def _check_points_in_map(scenario: Scenario, source: str) -> None:
@@ -507,29 +548,32 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     return ScenarioError(source, _loc_text(loc), problem, value)
 
 
-def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None
-                       ) -> Scenario:
+def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None,
+                       confine: bool | None = None) -> Scenario:
     """Validate a parsed document into a :class:`Scenario`.
 
-    ``base_dir`` resolves a relative ``occupancy.file`` and the zone and track files of
-    geographic input (:mod:`uavplan.model.geoinput`, which also turns ``{lat, lon}`` points into map
-    metres); when an occupancy grid is given and ``map`` is not, the map is the grid's extent.
+    ``base_dir`` resolves a relative ``occupancy.file``, ``terrain.file`` and the zone and
+    track files of geographic input (:mod:`uavplan.model.geoinput`, which also turns
+    ``{lat, lon}`` points into map metres); an absolute path is taken as it is. With
+    ``confine`` (default: :func:`uavplan.model.files.confined_by_default`, the command line's
+    ``--confine-paths``) every such file must lie within ``base_dir``. When an occupancy grid
+    is given and ``map`` is not, the map is the grid's extent.
     """
     if not isinstance(data, dict):
         raise ScenarioError(source, "", "the document must be a mapping of scenario fields",
                             type(data).__name__)
     from uavplan.model.geoinput import localize
 
+    confine = confined_by_default() if confine is None else confine
     try:
-        scenario = Scenario.model_validate(localize(data, source, base_dir))
+        scenario = Scenario.model_validate(localize(data, source, base_dir, confine))
     except ValidationError as exc:
         raise first_error(exc, source) from None
     if scenario.occupancy is not None:
         from uavplan.model.occupancy import load_occupancy
 
-        occ_path = Path(scenario.occupancy.file)
-        if not occ_path.is_absolute() and base_dir is not None:
-            occ_path = base_dir / occ_path
+        occ_path = resolve_reference(scenario.occupancy.file, base_dir, source,
+                                     "occupancy.file", confine)
         blocked = load_occupancy(occ_path, scenario.occupancy.format, source)
         if scenario.map is None:
             size = scenario.occupancy.cell_size
@@ -539,21 +583,21 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
         scenario = scenario.model_copy(
             update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
     if scenario.terrain is not None:
-        scenario = _resolve_terrain(scenario, source, base_dir)
+        scenario = _resolve_terrain(scenario, source, base_dir, confine)
     _check_points_in_map(scenario, source)
+    _warn_climb_limits(scenario, source)
     return scenario
 
 
-def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None) -> Scenario:
+def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, confine: bool
+                     ) -> Scenario:
     """The scenario with its terrain file's path resolved, once the heightmap is read and
     found to cover the map."""
     from uavplan.model.terrain import load_heightmap
 
     spec = scenario.terrain
     assert spec is not None
-    file = Path(spec.file)
-    if not file.is_absolute() and base_dir is not None:
-        file = base_dir / file
+    file = resolve_reference(spec.file, base_dir, source, "terrain.file", confine)
     heightmap = load_heightmap(file, spec.cell_size, spec.origin, spec.clearance, source)
     b = scenario.bounds
     if not heightmap.covers(b.xmin, b.xmax, b.ymin, b.ymax):
@@ -745,8 +789,10 @@ def _check_document_size(data: Any, source: str) -> None:
             stack.extend((child, depth + 1) for child in value)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file (YAML, JSON or TOML by its suffix).
+def load_scenario(path: str | Path, confine: bool | None = None) -> Scenario:
+    """Read and validate a scenario file (YAML, JSON or TOML by its suffix). The files it
+    names resolve relative to its folder; ``confine`` keeps them within it
+    (:func:`scenario_from_dict`).
 
     Examples
     --------
@@ -756,7 +802,7 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     data = parse_document(path, read_text(path, "scenario file", MAX_SCENARIO_BYTES))
-    return scenario_from_dict(data, str(path), base_dir=path.parent)
+    return scenario_from_dict(data, str(path), base_dir=path.parent, confine=confine)
 
 
 def scenario_json_schema() -> dict[str, Any]:

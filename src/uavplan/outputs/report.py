@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
-from uavplan.model.files import make_folder, write_text, writing
+from uavplan.model.files import make_folder, parse_json, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
@@ -199,17 +199,16 @@ def read_result(result_file: FilePath, scenario: str | None = None
     from uavplan.evaluation.evaluate import path_times
 
     source = str(result_file)
-    try:
-        document = json.loads(read_text(result_file, "result file"))
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
-                            f"JSON syntax: {exc.msg}") from None
+    document = parse_json(read_text(result_file, "result file"), source, allow_nan=True)
     if not isinstance(document, dict):
         raise ScenarioError(source, "", "a result file is a JSON object")
     reference = scenario or document.get("scenario_file")
     if not reference:
         raise ScenarioError(source, "scenario_file",
                             "not in the file: give the scenario with --scenario")
+    if not isinstance(reference, str) or "\0" in reference:
+        raise ScenarioError(source, "scenario_file", "must be a file name or the name of a "
+                            "bundled scenario", reference)
     beside = result_file.parent / str(reference)
     if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
         reference = str(beside)

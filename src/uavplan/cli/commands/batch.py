@@ -7,7 +7,13 @@ from typing import Any
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo_json
+from uavplan.cli.commands.common import (
+    EXIT_OK,
+    PLANNERS_HELP,
+    batch_exit,
+    confine_paths_option,
+    echo_json,
+)
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
@@ -30,6 +36,7 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for table.md, table.csv and rows.jsonl.")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
+@confine_paths_option
 def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
                     settings: tuple[str, ...], workers: int | None, out: FilePath | None,
                     as_json: bool) -> int:
@@ -133,6 +140,7 @@ def bench_group() -> None:
               default=FilePath("rows.jsonl"), show_default=True,
               help="The rows file: each finished row is appended at once, and a rerun runs "
                    "only the tasks missing from it.")
+@confine_paths_option
 def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
     """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
     (status 'error' and why) and the batch goes on."""

@@ -4,16 +4,22 @@ the few lines every command prints the same way."""
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable
 from pathlib import Path as FilePath
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from uavplan.model.files import STDOUT
+from uavplan.model.files import CONFINE_ENV, STDOUT
 from uavplan.outputs.report import json_text
 
+if TYPE_CHECKING:
+    from uavplan.model.scenario import Scenario
+
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "PLANNER_NAMES", "SEED",
-           "Seconds", "batch_exit", "echo_json", "written"]
+           "Seconds", "batch_exit", "confine_paths_option", "echo_json", "load_argument",
+           "written"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 #: Seeds are non-negative integers (numpy's SeedSequence entropy).
@@ -38,6 +44,46 @@ class Seconds(click.ParamType):
         if not (math.isfinite(seconds) and seconds > 0):
             self.fail(f"must be a positive, finite number of seconds (got {value})", param, ctx)
         return seconds
+
+
+_Command = TypeVar("_Command", bound=Callable[..., Any])
+
+
+def confine_paths_option(command: _Command) -> _Command:
+    """``--confine-paths``: the files every scenario of the command names (occupancy, terrain,
+    zones, tracks) must lie within that scenario's folder. It sets
+    :data:`uavplan.model.files.CONFINE_ENV` for the command's run, so that worker processes
+    follow it too, and restores it afterwards."""
+    return click.option(
+        "--confine-paths", is_flag=True, expose_value=False, callback=_confine,
+        help="Refuse any file a scenario names outside the scenario's folder (for scenarios "
+             "from others).")(command)
+
+
+def _confine(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
+    if not value:
+        return
+    before = os.environ.get(CONFINE_ENV)
+    os.environ[CONFINE_ENV] = "1"
+
+    def restore() -> None:
+        if before is None:
+            os.environ.pop(CONFINE_ENV, None)
+        else:
+            os.environ[CONFINE_ENV] = before
+
+    ctx.call_on_close(restore)
+
+
+def load_argument(argument: str) -> Scenario:
+    """The scenario a command's argument names (a file or a bundled scenario's name), with
+    the warnings of its loading (a climb limit that leaves no climb) as one line each."""
+    from uavplan.cli.terminal import warnings_as_lines
+    from uavplan.model.scenario import load_scenario
+    from uavplan.outputs.report import scenario_path
+
+    with warnings_as_lines():
+        return load_scenario(scenario_path(argument))
 
 
 def echo_json(document: Any) -> None:

@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, written
+from uavplan.cli.commands.common import EXIT_OK, confine_paths_option, written
 from uavplan.model.files import STDOUT
 
 __all__ = ["animate_command", "export_command", "view_command"]
@@ -37,6 +37,7 @@ __all__ = ["animate_command", "export_command", "view_command"]
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
               help="The file to write, or - for standard output.")
+@confine_paths_option
 def export_command(result: FilePath, fmt: str | None, altitude: float | None,
                    altitude_frame: str, autopilot: str, vehicle: str,
                    acceptance_radius: float | None, departure_utc: str | None,
@@ -66,6 +67,7 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
 @click.option("--frames", type=click.IntRange(min=2, max=1000), default=80, show_default=True)
 @click.option("--fps", type=click.IntRange(min=1, max=60), default=10, show_default=True)
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@confine_paths_option
 def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
                     scenario: str | None) -> int:
     """The UAV and the mobile threats moving together, with the path flown so far."""
@@ -84,6 +86,7 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
               help="HTML file, or - for standard output (default: RESULT with .html).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@confine_paths_option
 def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button
     (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""

@@ -6,12 +6,19 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds
+from uavplan.cli.commands.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    PLANNERS_HELP,
+    SEED,
+    Seconds,
+    confine_paths_option,
+    load_argument,
+)
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
-from uavplan.model.scenario import load_scenario
-from uavplan.outputs.report import json_text, scenario_path, scenario_reference
+from uavplan.outputs.report import json_text, scenario_reference
 
 __all__ = ["plan", "simulate_command"]
 
@@ -32,6 +39,7 @@ __all__ = ["plan", "simulate_command"]
               help="Shortcut and spline-smooth the path, keeping every step that stays "
                    "feasible and no costlier.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@confine_paths_option
 def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
          iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
          out: FilePath | None, smooth: bool, as_json: bool) -> int:
@@ -42,7 +50,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     from uavplan.experiments.compare import planner_from_settings
     from uavplan.outputs.report import run_summary, write_run_outputs
 
-    loaded = load_scenario(scenario_path(scenario))
+    loaded = load_argument(scenario)
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
     total = getattr(planner.params, "iterations", 0)
@@ -82,6 +90,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for flown.csv, result.json, plot.png and flight.gif.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@confine_paths_option
 def simulate_command(belief: str, truth: str, planner_name: str, seed: int | None,
                      sensing_range: float, replan_every: float, deviation: float,
                      warm_start: bool, settings: tuple[str, ...], out: FilePath | None,
@@ -93,8 +102,8 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     from uavplan.experiments.simulate import simulate
     from uavplan.outputs.report import flight_summary, write_flight_outputs
 
-    believed = load_scenario(scenario_path(belief))
-    real = load_scenario(scenario_path(truth))
+    believed = load_argument(belief)
+    real = load_argument(truth)
     planner = planner_from_settings(planner_name, parse_settings(settings))
     seed = with_seed(seed)
     with progress("flying") as advance:

@@ -6,21 +6,28 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo_json
+from uavplan.cli.commands.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    SEED,
+    confine_paths_option,
+    echo_json,
+    load_argument,
+)
 from uavplan.cli.terminal import warnings_as_lines
 from uavplan.model.files import writing
-from uavplan.model.scenario import load_scenario, scenario_json_schema
-from uavplan.outputs.report import scenario_path
+from uavplan.model.scenario import scenario_json_schema
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
 
 @click.command()
 @click.argument("scenario")
+@confine_paths_option
 def validate(scenario: str) -> int:
     """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
     line."""
-    loaded = load_scenario(scenario_path(scenario))
+    loaded = load_argument(scenario)
     click.echo(f"ok: {loaded.name}")
     return EXIT_OK
 
@@ -36,6 +43,7 @@ def schema() -> int:
 @click.argument("scenario")
 @click.argument("path", type=click.Path(path_type=FilePath))
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
+@confine_paths_option
 def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     """Score any path (JSON or CSV) with the paper's cost: threat cost, fuel cost, total,
     length, turns, clearances and feasibility.
@@ -45,7 +53,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     """
     from uavplan.outputs.report import metrics_text, score_path_file
 
-    loaded = load_scenario(scenario_path(scenario))
+    loaded = load_argument(scenario)
     metrics = score_path_file(loaded, path)
     if as_json:
         echo_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
