@@ -10,8 +10,16 @@ import pytest
 import yaml
 
 from uavplan import ScenarioError
-from uavplan.experiments.bench import load_config, pending_tasks, read_rows, run_bench
-from uavplan.experiments.compare import RunSpec, run_one
+from uavplan.experiments.bench import (
+    BadRowsWarning,
+    _locked_rows,
+    _tasks,
+    load_config,
+    pending_tasks,
+    read_rows,
+    run_bench,
+)
+from uavplan.experiments.compare import RunSpec, error_row, run_one
 from uavplan.experiments.generate import generate_scenarios
 from uavplan.model.scenario import load_scenario
 
@@ -61,17 +69,15 @@ def test_bench_on_a_local_cluster_resumes_and_matches_serial_runs(config_file, t
     # an interruption: half the rows survive, the last one cut short
     lines = rows_file.read_text().splitlines()
     rows_file.write_text("\n".join(lines[:6]) + "\n" + lines[6][:40])
-    assert len(pending_tasks(config, files, rows_file)[0]) == 6
-    written, skipped = run_bench(config, files, rows_file, "local")
+    with pytest.warns(BadRowsWarning, match=r"skipped 1 line that is not a complete row \(line 7"):
+        assert len(pending_tasks(config, files, rows_file)[0]) == 6
+    with pytest.warns(BadRowsWarning, match="removed a last line cut short"):
+        written, skipped = run_bench(config, files, rows_file, "local")
     assert (written, skipped) == (6, 6)
-    resumed = {}
-    for line in rows_file.read_text().splitlines():
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        resumed[row["task"]] = row
-    assert len(resumed) == 12
+    # the torn half-line is gone: every line is a row
+    resumed = {(row := json.loads(line))["task"]: row
+               for line in rows_file.read_text().splitlines()}
+    assert len(resumed) == 12 and rows_file.read_text().count("\n") == 12
     for row in resumed.values():
         params = next(p.get("params", {}) for p in CONFIG["planners"]
                       if p["name"] == row["planner"])
@@ -156,3 +162,94 @@ def test_a_switch_value_for_a_count_is_refused(tmp_path) -> None:
                                                            "params": {"ants": True}}]}))
     with pytest.raises(ScenarioError, match="ants: expected a number, not true/false"):
         load_config(path)
+
+
+def _written_config(tmp_path, **changes) -> tuple:
+    path = tmp_path / "bench.yaml"
+    path.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile"],
+                                    "planners": [{"name": "astar"}], "seeds": [0, 1]}
+                                   | changes))
+    return load_config(path)
+
+
+def _done_rows(config, files) -> list[str]:
+    """Every task of ``config`` as a finished (error) row line, in task order."""
+    return [json.dumps(error_row(spec, "done") | {"task": key})
+            for key, spec in _tasks(config, files)]
+
+
+def test_resuming_onto_a_damaged_rows_file_keeps_every_good_row(tmp_path) -> None:
+    config, files = _written_config(tmp_path)
+    good = _done_rows(config, files)
+    first = json.loads(good[0])
+    bad = [json.dumps([1, 2]), json.dumps("row"), json.dumps(first | {"status": 5}),
+           json.dumps({k: v for k, v in first.items() if k != "scenario"}),
+           json.dumps({k: v for k, v in first.items() if k != "planner"}),
+           json.dumps(first | {"status": "success", "metrics": None}),
+           good[1][:30]]
+    rows_file = tmp_path / "rows.jsonl"
+    rows_file.write_bytes(("\n".join([good[0], *bad]) + "\n").encode() + b"\xff\xfe{\n"
+                          + good[1].encode() + b"\n")
+    with pytest.warns(BadRowsWarning, match=r"skipped 8 lines .*\(line 2, 3, 4, 5, 6, \.\.\.\)"):
+        rows = list(read_rows(rows_file))
+    assert sorted(r["task"] for r in rows) == sorted(json.loads(g)["task"] for g in good)
+    with pytest.warns(BadRowsWarning):
+        assert run_bench(config, files, rows_file, "local") == (0, 2)  # nothing to rerun
+
+
+def test_a_torn_last_line_is_removed_and_a_complete_one_ended(tmp_path) -> None:
+    config, files = _written_config(tmp_path)
+    good = _done_rows(config, files)
+    rows_file = tmp_path / "rows.jsonl"
+    rows_file.write_text(good[0] + "\n" + good[1])  # complete, but not ended
+    assert run_bench(config, files, rows_file, "local") == (0, 2)
+    assert rows_file.read_text() == good[0] + "\n" + good[1] + "\n"
+    rows_file.write_bytes((good[0] + "\n" + good[1][:50]).encode() + b"\xc3")  # torn
+    with pytest.warns(BadRowsWarning, match="removed a last line cut short"), _locked_rows(
+            rows_file):
+        pass
+    assert rows_file.read_text() == good[0] + "\n"
+
+
+def test_a_scheduler_that_does_not_answer_leaves_no_rows_file(tmp_path) -> None:
+    config, files = _written_config(tmp_path)
+    rows_file = tmp_path / "rows.jsonl"
+    with pytest.raises(ScenarioError, match="no dask scheduler answers there"):
+        run_bench(config, files, rows_file, "tcp://127.0.0.1:1")
+    assert not rows_file.exists()
+
+
+def test_a_repeated_seed_is_refused(tmp_path) -> None:
+    with pytest.raises(ScenarioError, match="seeds: seed 1 is listed more than once"):
+        _written_config(tmp_path, seeds=[1, 1, 1])
+
+
+def test_the_deterministic_optimum_runs_once_and_summarize_gives_its_gap(tmp_path) -> None:
+    config, files = _written_config(tmp_path, planners=[{"name": "optimal"}, {"name": "aco"}],
+                                    seeds=[0, 1, 2])
+    tasks = _tasks(config, files)
+    assert [spec.planner for _, spec in tasks].count("optimal") == 1
+    assert [spec.seed for _, spec in tasks if spec.planner == "optimal"] == [None]
+
+    def row(task, planner, cost):
+        return {"task": task, "scenario": "s", "scenario_file": "s.yaml", "planner": planner,
+                "status": "success", "params": {}, "stats": {"frame": "aligned"},
+                "metrics": {"threat_cost": 0.0, "fuel_cost": cost, "total_cost": cost,
+                            "total_turn_deg": 0.0}}
+
+    rows_file = tmp_path / "rows.jsonl"
+    rows_file.write_text("".join(json.dumps(r) + "\n" for r in (
+        row("o", "optimal", 100.0), row("a", "aco", 110.0), row("b", "aco", 120.0))))
+    gaps = {r["task"]: r["gap_to_optimal"] for r in read_rows(rows_file)}
+    assert gaps == pytest.approx({"o": 0.0, "a": 0.1, "b": 0.2})
+
+
+@pytest.mark.parametrize(("generate", "field"), [
+    ({"count": 100_000_000}, "generate.count"), ({"count": 1, "n_static": 10_000_000},
+                                                 "generate.n_static"),
+    ({"count": 1, "n_mobile": 10_000_000}, "generate.n_mobile"),
+    ({"count": 1, "size": 1e300}, "generate.size"),
+])
+def test_the_generate_block_is_capped_like_the_command(tmp_path, generate, field) -> None:
+    with pytest.raises(ScenarioError, match=field):
+        _written_config(tmp_path, generate=generate)

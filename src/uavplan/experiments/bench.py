@@ -17,28 +17,39 @@ import glob
 import json
 import logging
 import os
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import IO, Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from uavplan.errors import OutputError, ParameterError
 from uavplan.experiments import interrupts
 from uavplan.experiments.compare import (
+    ERROR,
+    METRICS,
     RunSpec,
+    _assign_gaps,
     default_workers,
     error_row,
     planner_from_settings,
     run_one,
 )
-from uavplan.model.files import make_folder, writing
+from uavplan.experiments.generate import (
+    MAX_COUNT,
+    MAX_GENERATED_MOBILE,
+    MAX_GENERATED_STATIC,
+    MAX_SIZE,
+)
+from uavplan.model.files import MAX_TEXT_BYTES, make_folder, read_bytes, regular_file, writing
 from uavplan.model.scenario import ScenarioError, first_error, parse_document, read_text
 from uavplan.planners.base import prepare_planners
+from uavplan.result import Status
 
-__all__ = ["MAX_SEEDS", "BenchConfig", "load_config", "pending_tasks", "read_rows", "run_bench",
-           "task_key"]
+__all__ = ["MAX_SEEDS", "BadRowsWarning", "BenchConfig", "load_config", "pending_tasks",
+           "read_rows", "run_bench", "task_key"]
 
 #: Seeds a batch may ask for per scenario and planner.
 MAX_SEEDS = 100_000
@@ -53,11 +64,11 @@ class _Strict(BaseModel):
 class GenerateSpec(_Strict):
     """Random scenarios to add to the batch (``uavplan generate`` with these options)."""
 
-    count: Annotated[int, Field(ge=1)]
-    seed: int = 0
-    size: Annotated[float, Field(gt=0)] = 20.0
-    n_static: Annotated[int, Field(ge=0)] = 6
-    n_mobile: Annotated[int, Field(ge=0)] = 2
+    count: Annotated[int, Field(ge=1, le=MAX_COUNT)]
+    seed: Annotated[int, Field(ge=0)] = 0
+    size: Annotated[float, Field(gt=0, le=MAX_SIZE)] = 20.0
+    n_static: Annotated[int, Field(ge=0, le=MAX_GENERATED_STATIC)] = 6
+    n_mobile: Annotated[int, Field(ge=0, le=MAX_GENERATED_MOBILE)] = 2
 
 
 class PlannerSpec(_Strict):
@@ -77,6 +88,14 @@ class BenchConfig(_Strict):
             | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1,
                                                                max_length=MAX_SEEDS)]) = 10
     time_limit: Annotated[float, Field(gt=0)] | None = None
+
+    @field_validator("seeds")
+    @classmethod
+    def _distinct(cls, seeds: int | list[int]) -> int | list[int]:
+        if isinstance(seeds, list) and len(set(seeds)) < len(seeds):
+            repeated = next(seed for seed in seeds if seeds.count(seed) > 1)
+            raise ValueError(f"seed {repeated} is listed more than once: each seed is one task")
+        return seeds
 
     def seed_list(self) -> list[int]:
         """The seeds: 0 … N−1 for a count, or the list as given."""
@@ -127,27 +146,73 @@ def task_key(scenario_file: str, planner: str, params: dict[str, Any], seed: int
     return json.dumps([os.path.abspath(scenario_file), planner, params, seed], sort_keys=True)
 
 
+#: The planner that needs no seed: the exact optimum runs once per scenario, not per seed.
+DETERMINISTIC = frozenset({"optimal"})
+#: The statuses a row may have.
+STATUSES = frozenset({*Status, ERROR})
+
+
+class BadRowsWarning(UserWarning):
+    """A rows file holds lines that are not complete rows (skipped, and rerun on resume)."""
+
+
 def _tasks(config: BenchConfig, files: list[str]) -> list[tuple[str, RunSpec]]:
     return [(task_key(file, p.name, p.params, seed),
              RunSpec(file, p.name, tuple(sorted(p.params.items())), seed))
-            for file in files for p in config.planners for seed in config.seed_list()]
+            for file in files for p in config.planners
+            for seed in ([None] if p.name in DETERMINISTIC else config.seed_list())]
 
 
-def _done_tasks(text: str) -> set[str]:
-    """The task ids of the complete rows in a rows file's text."""
-    done = set()
-    for line in text.splitlines():
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _is_row(row: Any) -> bool:
+    """True for a row bench and summarize can use: an object naming its scenario (and file),
+    planner and a known status, with the metrics of a successful run."""
+    if not isinstance(row, dict) or not all(
+            isinstance(row.get(key), str) for key in ("scenario", "scenario_file", "planner",
+                                                      "status")):
+        return False
+    if row["status"] not in STATUSES or not isinstance(row.get("task", ""), str):
+        return False
+    if not isinstance(row.get("params") or {}, dict) or not isinstance(row.get("stats") or {},
+                                                                      dict):
+        return False
+    metrics = row.get("metrics")
+    return row["status"] != Status.SUCCESS or (
+        isinstance(metrics, dict) and all(_is_number(metrics.get(m)) for m in METRICS))
+
+
+def _parse_rows(raw: bytes, source: str) -> list[dict[str, Any]]:
+    """The complete rows of a rows file's bytes; every other line (cut short by a crash,
+    torn bytes, a value that is no row) is skipped and reported in one BadRowsWarning."""
+    rows, bad = [], []
+    for number, line in enumerate(raw.split(b"\n"), 1):
+        if not line.strip():
+            continue
         try:
-            done.add(json.loads(line)["task"])
-        except (json.JSONDecodeError, KeyError, TypeError):
-            continue  # a line cut short by a crash is simply run again
-    return done
+            row = json.loads(line.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            row = None
+        if _is_row(row):
+            rows.append(row)
+        else:
+            bad.append(number)
+    if bad:
+        shown = ", ".join(map(str, bad[:5])) + (", ..." if len(bad) > 5 else "")
+        warnings.warn(f"{source}: skipped {len(bad)} line{'s' * (len(bad) > 1)} that "
+                      f"{'are' if len(bad) > 1 else 'is'} not a complete row (line "
+                      f"{shown})", BadRowsWarning, stacklevel=3)
+    return rows
 
 
 def pending_tasks(config: BenchConfig, files: list[str], rows_file: Path
                   ) -> tuple[list[tuple[str, RunSpec]], int]:
-    """The tasks whose rows are not in ``rows_file`` yet, and how many are."""
-    done = _done_tasks(read_text(rows_file, "rows file")) if (
+    """The tasks whose rows are not in ``rows_file`` yet, and how many are (a line that is
+    not a complete row is reported and its task run again)."""
+    done = {row["task"] for row in _parse_rows(read_bytes(rows_file, "rows file"),
+                                               str(rows_file)) if "task" in row} if (
         rows_file.exists() and rows_file.stat().st_size) else set()
     tasks = _tasks(config, files)
     pending = [t for t in tasks if t[0] not in done]
@@ -163,12 +228,17 @@ def _run_task(key: str, spec: RunSpec, time_limit: float | None) -> dict[str, An
 
 
 @contextmanager
-def _locked_rows(rows_file: Path) -> Iterator[IO[str]]:
+def _locked_rows(rows_file: Path) -> Iterator[IO[bytes]]:
     """The rows file opened for appending, held under an exclusive lock (one bench at a time
-    per file), its last line ended if a crash cut it short."""
+    per file), repaired if a crash cut its last line short: a complete last row is ended, a
+    torn one removed (its task runs again). A file this run created and left empty (the
+    scheduler did not answer) is removed."""
+    created = not rows_file.exists()
+    if not created:
+        regular_file(rows_file, "rows file")
     make_folder(rows_file.parent)
     with writing(rows_file, "rows"):
-        handle = rows_file.open("a+")
+        handle = rows_file.open("a+b")
     try:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -176,13 +246,35 @@ def _locked_rows(rows_file: Path) -> Iterator[IO[str]]:
             raise OutputError(str(rows_file), "", "another bench is writing to this file; "
                               "wait for it or give another -o") from None
         with writing(rows_file, "rows"):
-            handle.seek(0)
-            text = handle.read()
-            if text and not text.endswith("\n"):
-                handle.write("\n")
+            _repair_last_line(handle, str(rows_file))
         yield handle
     finally:
+        if created and handle.tell() == 0:
+            with suppress(OSError):
+                rows_file.unlink()
         handle.close()
+
+
+def _repair_last_line(handle: IO[bytes], source: str) -> None:
+    """End a last line that has no newline, or cut it off when it is not a complete row."""
+    if handle.seek(0, os.SEEK_END) > MAX_TEXT_BYTES:
+        return  # too large to resume from: pending_tasks refuses it in one line
+    handle.seek(0)
+    data = handle.read()
+    if not data or data.endswith(b"\n"):
+        return
+    cut = data.rfind(b"\n") + 1
+    try:
+        complete = _is_row(json.loads(data[cut:].decode("utf-8")))
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        complete = False
+    if complete:
+        handle.write(b"\n")
+    else:
+        handle.truncate(cut)
+        warnings.warn(f"{source}: removed a last line cut short by an interrupted run (its "
+                      "task runs again)", BadRowsWarning, stacklevel=4)
+    handle.seek(0, os.SEEK_END)
 
 
 @contextmanager
@@ -207,7 +299,7 @@ def _client(scheduler: str) -> Iterator[Any]:
         yield client
     except BaseException:
         # a cluster drains its busy workers slowly: stop them, leave the rest to the exit
-        logging.getLogger("distributed").setLevel(logging.CRITICAL)
+        _quiet_teardown()
         if cluster is not None:
             for nanny in list(cluster.workers.values()):
                 nanny.close_gracefully()  # a worker process that ends is not restarted
@@ -215,10 +307,18 @@ def _client(scheduler: str) -> Iterator[Any]:
         with suppress(OSError):
             client.close(timeout=1)
         raise
+    _quiet_teardown()
     with suppress(OSError):  # a close that times out has nothing left to save
         client.close(timeout=2)
         if cluster is not None:
             cluster.close(timeout=2)
+
+
+def _quiet_teardown() -> None:
+    """Silence what dask logs while its comms close (a CommClosedError traceback, from its
+    own threads, once every row is written): nothing there is news to the user."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def _connect(client_type: type, address: str) -> Any:
@@ -251,7 +351,8 @@ def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler:
                        for i, (key, spec) in enumerate(pending)}
             for future in as_completed(futures):
                 with writing(rows_file, "rows"):
-                    handle.write(json.dumps(_row_of(future, *futures[future])) + "\n")
+                    handle.write((json.dumps(_row_of(future, *futures[future])) + "\n"
+                                  ).encode())
                     handle.flush()
                 written += 1
                 if progress is not None:
@@ -269,13 +370,15 @@ def _row_of(future: Any, key: str, spec: RunSpec) -> dict[str, Any]:
 
 def read_rows(rows_file: Path) -> Iterable[dict[str, Any]]:
     """The complete rows of a JSONL file, one per task (the last written, should a task appear
-    twice)."""
+    twice), each with its ``gap_to_optimal`` when ``optimal`` ran on its scenario and lattice
+    (as compare gives it). A line that is not a complete row is skipped and reported in one
+    BadRowsWarning."""
     rows: dict[Any, dict[str, Any]] = {}
-    for number, line in enumerate(read_text(rows_file, "rows file").splitlines()):
-        try:
-            row = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        if isinstance(row, dict):
-            rows[row.get("task", number)] = row
-    return list(rows.values())
+    for number, row in enumerate(_parse_rows(read_bytes(rows_file, "rows file"),
+                                             str(rows_file))):
+        rows[row.get("task", number)] = row
+    unique = list(rows.values())
+    optima = [row for row in unique if row["planner"] == "optimal"]
+    if optima:
+        _assign_gaps([row for row in unique if row["planner"] != "optimal"], optima)
+    return unique

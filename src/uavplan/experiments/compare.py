@@ -139,6 +139,21 @@ def default_workers() -> int:
                else os.cpu_count() or 1)
 
 
+#: Memory one worker process of a batch needs at its peak (bytes): about 200 MB measured on
+#: the bundled scenarios, with a margin.
+WORKER_BYTES = 256 * 2**20
+
+
+def worker_limit() -> int:
+    """The most worker processes the machine allows: one per core this process may use, and
+    no more than the available memory holds at WORKER_BYTES each (at least one)."""
+    try:
+        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return default_workers()
+    return max(1, min(default_workers(), available // WORKER_BYTES))
+
+
 Task = Callable[[RunSpec], dict[str, Any]]
 
 

@@ -18,11 +18,23 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from uavplan.errors import ParameterError
 from uavplan.model.scenario import Scenario, scenario_from_dict
 
-__all__ = ["SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
+__all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZE",
+           "SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
            "ScaleCase", "generate_scenario", "generate_scenarios", "movingai_scenario",
            "scale_scenario", "scale_suite", "volume_scenario", "write_scenarios"]
+
+
+#: Most random scenarios in one call, static and mobile threats asked of each, and the largest
+#: map side (m): the bounds of ``uavplan generate`` and of a bench config's ``generate``. At
+#: most a few dozen static threats fit on a map without overlap, and placing each costs 50
+#: tries, so a larger count is only unbounded work.
+MAX_COUNT = 100_000
+MAX_GENERATED_STATIC = 1_000
+MAX_GENERATED_MOBILE = 1_000
+MAX_SIZE = 1e6
 
 
 class PlacementError(ValueError):
@@ -96,7 +108,15 @@ def generate_scenario(rng: np.random.Generator, name: str, size: float = 20.0,
 
 def generate_scenarios(count: int, seed: int, size: float = 20.0, n_static: int = 6,
                        n_mobile: int = 2) -> list[Scenario]:
-    """``count`` scenarios, each from its own stream spawned from ``SeedSequence(seed)``."""
+    """``count`` scenarios, each from its own stream spawned from ``SeedSequence(seed)``
+    (each argument within the bounds above, else one ParameterError)."""
+    for name, value, low, high in (("count", count, 1, MAX_COUNT),
+                                   ("size", size, 0, MAX_SIZE),
+                                   ("n_static", n_static, 0, MAX_GENERATED_STATIC),
+                                   ("n_mobile", n_mobile, 0, MAX_GENERATED_MOBILE)):
+        if not low <= value <= high or (name == "size" and value == 0):
+            raise ParameterError("generate", name, f"must be in {'(' if name == 'size' else '['}"
+                                 f"{low:g}, {high:g}]", value)
     streams = np.random.SeedSequence(seed).spawn(count)
     return [generate_scenario(np.random.default_rng(s), f"generated-{seed}-{i:04d}", size,
                               n_static, n_mobile) for i, s in enumerate(streams)]

@@ -29,9 +29,12 @@ from uavplan.result import Result
 from uavplan.world.core import World
 from uavplan.world.threats import ThreatTable, first_core_entered
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["MAX_STEPS", "SimulationResult", "simulate"]
 
 _VELOCITY_DT = 1e-3
+#: Most steps of ``step`` seconds a flight may take (its ``max_time`` / ``step``): the flight
+#: of the slowest UAV allowed (uav.speed 1e-6 m/s) would otherwise step for days.
+MAX_STEPS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,8 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     after each stretch flown, how much of the start–goal distance is behind the UAV.
     """
     _check_pair(belief, truth)
+    _check_numbers(belief.name, sensing_range=sensing_range, replan_every=replan_every,
+                   deviation=deviation, step=step)
     if warm_start and not planner.specs.supports_warm_start:
         raise ParameterError(f"planner {planner.name}", "warm_start",
                              "not supported: this planner cannot start from an earlier run")
@@ -132,6 +137,10 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     truth_table = truth_world.threats
     speed = belief.uav.speed
     max_time = max_time or 20.0 * math.dist(belief.start, belief.goal) / speed + 60.0
+    if not max_time / step <= MAX_STEPS:
+        raise ParameterError(belief.name, "max_time", f"the flight may last {max_time:.4g} s, "
+                             f"over {MAX_STEPS:,} steps of {step:g} s (a faster uav.speed, a "
+                             "longer step or a shorter max_time bounds it)", max_time)
     current = belief
     flown = [np.asarray(belief.start, dtype=float)]
     stamps = [0.0]
@@ -167,6 +176,17 @@ def simulate(belief: Scenario, truth: Scenario, planner: Planner, *, seed: int |
     metrics = evaluate(truth_world, waypoints, times) if len(waypoints) >= 2 else None
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs)
+
+
+def _check_numbers(source: str, **values: float) -> None:
+    """Refuse a NaN or negative sensing range, deviation or interval (NaN would silently turn
+    sensing off), and a step or interval of zero."""
+    for name, value in values.items():
+        positive = name in ("replan_every", "step")
+        if math.isnan(value) or value < 0 or (positive and value == 0) or (
+                name == "step" and math.isinf(value)):
+            raise ParameterError(source, name, "must be a number " + (
+                "above 0" if positive else "of at least 0"), value)
 
 
 def _fraction_done(belief: Scenario, uav: np.ndarray) -> float:

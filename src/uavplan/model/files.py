@@ -21,8 +21,8 @@ from typing import Any
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
 __all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
-           "make_folder", "parse_json", "read_text", "regular_file", "resolve_reference",
-           "write_text", "writing"]
+           "make_folder", "parse_json", "read_bytes", "read_text", "regular_file",
+           "resolve_reference", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
@@ -112,10 +112,10 @@ def resolve_reference(file: Any, base_dir: Path | None, source: str, field: str,
     return path
 
 
-def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
-    """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
-    into a ScenarioError (a larger file, and anything but a regular file, is refused without
-    reading it)."""
+def read_bytes(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``, turning every OS error into a
+    ScenarioError (a larger file, and anything but a regular file, is refused without reading
+    it)."""
     source = str(path)
     regular_file(path, what)
     try:
@@ -129,12 +129,19 @@ def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -
         raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
     if len(raw) > max_bytes:
         raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
+    return raw
+
+
+def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """Read a UTF-8 text file with :func:`read_bytes`, refusing text that is not UTF-8 or is
+    empty, in one ScenarioError."""
+    raw = read_bytes(path, what, max_bytes)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(source, "", f"not UTF-8 text (byte {exc.start})") from None
+        raise ScenarioError(str(path), "", f"not UTF-8 text (byte {exc.start})") from None
     if not text.strip():
-        raise ScenarioError(source, "", f"{what} is empty")
+        raise ScenarioError(str(path), "", f"{what} is empty")
     return text
 
 

@@ -228,6 +228,9 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
     except Exception as exc:  # rasterio raises its own error types for every bad file
         raise ScenarioError(source, "terrain.file", f"cannot read GeoTIFF: "
                             f"{' '.join(str(exc).split())}", str(path)) from None
+    if band.dtype.kind not in "iuf":  # a complex band would lose its imaginary part
+        raise ScenarioError(source, "terrain.file", "a heightmap must hold real numbers",
+                            str(band.dtype))
     if np.ma.is_masked(band) and band.mask.any():
         raise ScenarioError(source, "terrain.file", "the GeoTIFF has no-data cells: fill them "
                             "first", int(band.mask.sum()))

@@ -32,7 +32,8 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
 @click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
               help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Processes (default: every core).")
+              help="Processes (default: every core). At most one per core and one per 256 MiB "
+                   "of available memory: more is capped, with a note.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for table.md, table.csv and rows.jsonl.")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
@@ -47,8 +48,13 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     when every run succeeded and 1 otherwise.
     """
     from uavplan.cli.settings import settings_per_planner
-    from uavplan.experiments.compare import compare
+    from uavplan.experiments.compare import compare, worker_limit
     from uavplan.outputs.report import comparison_table, write_table_outputs
+
+    if workers is not None and workers > (limit := worker_limit()):
+        click.echo(f"uavplan: --workers {workers} capped at {limit} (one per core and per "
+                   "256 MiB of available memory)", err=True)
+        workers = limit
 
     files = [str(scenario_path(s)) for s in scenarios]
     for file in files:
@@ -158,7 +164,8 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
                 if advance is not None:
                     advance(done, total)
 
-            written, skipped = run_bench(loaded, files, output, scheduler, track)
+            with warnings_as_lines():
+                written, skipped = run_bench(loaded, files, output, scheduler, track)
     except KeyboardInterrupt:
         click.echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
                    "(run the same command again to finish)", err=True)
@@ -175,5 +182,7 @@ def bench_summarize(rows_file: FilePath) -> int:
     from uavplan.experiments.bench import read_rows
     from uavplan.outputs.report import comparison_table
 
-    click.echo(comparison_table(list(read_rows(rows_file))), nl=False)
+    with warnings_as_lines():
+        rows = list(read_rows(rows_file))
+    click.echo(comparison_table(rows), nl=False)
     return EXIT_OK

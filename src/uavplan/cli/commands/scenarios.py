@@ -15,6 +15,12 @@ from uavplan.cli.commands.common import (
     load_argument,
 )
 from uavplan.cli.terminal import warnings_as_lines
+from uavplan.experiments.generate import (
+    MAX_COUNT,
+    MAX_GENERATED_MOBILE,
+    MAX_GENERATED_STATIC,
+    MAX_SIZE,
+)
 from uavplan.model.files import writing
 from uavplan.model.scenario import scenario_json_schema
 
@@ -63,13 +69,15 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
 
 
 @click.command("generate")
-@click.option("--count", type=click.IntRange(min=1, max=100_000),
+@click.option("--count", type=click.IntRange(min=1, max=MAX_COUNT),
               help="How many random scenarios.")
 @click.option("--seed", type=SEED, default=0, show_default=True)
-@click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
+@click.option("--size", type=click.FloatRange(min=0, min_open=True, max=MAX_SIZE), default=20.0,
               show_default=True, help="Map side (m).")
-@click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
-@click.option("--n-mobile", type=click.IntRange(min=0), default=2, show_default=True)
+@click.option("--n-static", type=click.IntRange(min=0, max=MAX_GENERATED_STATIC), default=6,
+              show_default=True)
+@click.option("--n-mobile", type=click.IntRange(min=0, max=MAX_GENERATED_MOBILE), default=2,
+              show_default=True)
 @click.option("--suite", type=click.Choice(["scale"]),
               help="Write a fixed suite instead: 'scale' is the scaling benchmarks' problems.")
 @click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
