@@ -170,4 +170,4 @@ def csv_rows(text: str, source: str) -> list[list[str]]:
     try:
         return list(csv.reader(io.StringIO(text.removeprefix("\ufeff"))))
     except csv.Error as exc:
-        raise ScenarioError(source, "", f"not CSV: {short_repr(str(exc), 80)}") from None
+        raise ScenarioError(source, "", f"not CSV: {' '.join(str(exc).split())[:80]}") from None

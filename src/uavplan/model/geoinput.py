@@ -26,12 +26,14 @@ from uavplan.errors import ScenarioError, glimpse
 from uavplan.model.files import csv_rows, parse_json, read_text, resolve_reference
 from uavplan.model.geodesy import Origin, to_local
 
-__all__ = ["localize", "read_track", "read_zones"]
+__all__ = ["add_geographic_forms", "localize", "read_track", "read_zones"]
 
 KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
 #: Seconds a track is extended past its last report at the last velocity, unless a threat sets
 #: ``prediction_s``.
 DEFAULT_PREDICTION_S = 600.0
+#: Longest ``prediction_s`` (s): a day.
+MAX_PREDICTION_S = 86_400.0
 
 
 class _Origin(NamedTuple):
@@ -290,9 +292,9 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
             track = resolve_reference(threat.pop("track"), base_dir, source, field, confine)
             prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
             if (not isinstance(prediction, int | float) or isinstance(prediction, bool)
-                    or not 0 <= prediction <= 86_400):
+                    or not 0 <= prediction <= MAX_PREDICTION_S):
                 raise ScenarioError(source, f"mobile_threats[{i}].prediction_s",
-                                    "must be seconds in [0, 86400]", prediction)
+                                    f"must be seconds in [0, {MAX_PREDICTION_S:g}]", prediction)
             threat["trajectory"] = read_track(track, _origin(out, source, field), prediction,
                                               three_d=out.get("altitude") is not None)
     zones = out.get("no_fly_zones")
@@ -308,3 +310,40 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
                 expanded.append(zone)
         out["no_fly_zones"] = expanded
     return out
+
+
+def add_geographic_forms(schema: dict[str, Any]) -> None:
+    """Extend the scenario model's JSON Schema (in place) with the forms :func:`localize`
+    accepts before validation: ``{lat, lon}`` for start, goal and threat centres, a mobile
+    threat's ``track`` and ``prediction_s``, and a ``{file}`` entry of ``no_fly_zones``. The
+    schema then describes every file ``validate`` accepts (their values' finer rules, such as
+    needing ``geo_origin``, stay with ``validate``)."""
+    defs = schema["$defs"]
+    defs["GeoPoint"] = {
+        "type": "object", "title": "GeoPoint", "additionalProperties": False,
+        "description": "A WGS-84 position, turned into map metres east and north of "
+                       "geo_origin",
+        "required": ["lat", "lon"],
+        "properties": {"lat": {"type": "number", "minimum": -90, "maximum": 90},
+                       "lon": {"type": "number", "minimum": -180, "maximum": 180}}}
+    defs["ZoneFile"] = {
+        "type": "object", "title": "ZoneFile", "additionalProperties": False,
+        "description": "Every polygon of a GeoJSON or KML file (lon/lat), one zone each",
+        "required": ["file"], "properties": {"file": {"type": "string", "minLength": 1}}}
+    geo_point = {"$ref": "#/$defs/GeoPoint"}
+    for properties in (schema["properties"], defs["StaticThreat"]["properties"],
+                       defs["MobileThreat"]["properties"]):
+        for name in ("start", "goal", "center"):
+            if name in properties:
+                field = properties[name]
+                alternatives = field.pop("anyOf", None) or [
+                    {k: field.pop(k) for k in list(field) if k not in ("title", "default")}]
+                field["anyOf"] = [*alternatives, geo_point]
+    defs["MobileThreat"]["properties"] |= {
+        "track": {"type": "string", "minLength": 1, "title": "Track",
+                  "description": "A CSV (t,lat,lon[,alt]) or GeoJSON file of reports, "
+                                 "becoming the trajectory"},
+        "prediction_s": {"type": "number", "minimum": 0, "maximum": MAX_PREDICTION_S,
+                         "default": DEFAULT_PREDICTION_S, "title": "Prediction S"}}
+    zones = schema["properties"]["no_fly_zones"]
+    zones["items"] = {"anyOf": [zones["items"], {"$ref": "#/$defs/ZoneFile"}]}

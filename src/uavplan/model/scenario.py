@@ -806,8 +806,12 @@ def load_scenario(path: str | Path, confine: bool | None = None) -> Scenario:
 
 
 def scenario_json_schema() -> dict[str, Any]:
-    """The JSON Schema of a scenario file, generated from the model."""
+    """The JSON Schema of a scenario file, generated from the model, with the geographic
+    forms (:func:`uavplan.model.geoinput.add_geographic_forms`) that loading accepts."""
+    from uavplan.model.geoinput import add_geographic_forms
+
     schema = Scenario.model_json_schema()
+    add_geographic_forms(schema)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "uavplan scenario"
     return schema

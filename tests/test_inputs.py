@@ -1,0 +1,304 @@
+"""Input files and scenario values: what is refused, in one line, and what is accepted (issues
+"Found by trying it as a new user and as an attacker" and "Silent wrongs, leaks and unbounded
+work", the input side)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import os
+import warnings
+from pathlib import Path
+
+import jsonschema
+import numpy as np
+import pytest
+import yaml
+
+from conftest import base_dict
+from uavplan import ScenarioError, bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.cli.main import main
+from uavplan.errors import GLIMPSE_CHARS, ParameterError
+from uavplan.model.files import CONFINE_ENV, read_text, regular_file
+from uavplan.model.scenario import ClimbLimitWarning, scenario_from_dict, scenario_json_schema
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ORIGIN = {"lat": 52.0, "lon": 5.0, "alt": 10.0}
+
+
+def _geo(**changes) -> dict:
+    """A geographic scenario about ``ORIGIN`` (a 600 m × 400 m map)."""
+    return {"name": "geo", "geo_origin": ORIGIN,
+            "map": {"xmin": 0, "xmax": 600, "ymin": 0, "ymax": 400},
+            "start": [10.0, 10.0], "goal": [590.0, 390.0],
+            "grid": {"resolution": 10.0, "frame": "map"}} | changes
+
+
+def _run(argv: list[str], capsys) -> tuple[int, str, str]:
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    out, err = capsys.readouterr()
+    return int(info.value.code), out, err
+
+
+# -- regular files ------------------------------------------------------------------------------
+
+def test_a_fifo_is_refused_before_it_is_opened(tmp_path) -> None:
+    fifo = tmp_path / "zones.geojson"
+    os.mkfifo(fifo)
+    with pytest.raises(ScenarioError, match="is not a regular file"):
+        read_text(fifo, "zone file")
+    with pytest.raises(ScenarioError, match=r"s\.yaml: terrain\.file: heightmap is not a "
+                                            "regular file"):
+        regular_file(fifo, "heightmap", "s.yaml", "terrain.file")
+    assert regular_file(EXAMPLES / "belief.yaml") == EXAMPLES / "belief.yaml"
+
+
+# -- GeoJSON zones and tracks -------------------------------------------------------------------
+
+def _zones(tmp_path: Path, document: object | str) -> dict:
+    (tmp_path / "zones.geojson").write_text(
+        document if isinstance(document, str) else json.dumps(document))
+    return _geo(no_fly_zones=[{"file": "zones.geojson"}])
+
+
+@pytest.mark.parametrize(("document", "problem"), [
+    ({"type": "Polygon", "coordinates": []}, "polygon 0: a polygon needs an exterior ring"),
+    ({"type": "MultiPolygon", "coordinates": [[]]}, "polygon 0: a polygon needs an exterior"),
+    ({"type": "FeatureCollection", "features": 5}, "FeatureCollection.features: must be a list"),
+    ({"type": "GeometryCollection", "geometries": True},
+     "GeometryCollection.geometries: must be a list"),
+    ({"type": "Polygon", "coordinates": [[[5.0, 52.0], [5.001, 52.0]]]},
+     "rings must be lists of at least 3"),
+    ('{"type": "Polygon", "coordinates": [[[5.0, 52.0], [5.001, 52.0], [5.001, 1e400]]]}',
+     "lon must be in [-180, 180] and lat in [-90, 90]"),
+    ('{"type": "Polygon", "coordinates": [[[5.0, 52.0], [5.001, 52.0], [Infinity, 52.1]]]}',
+     "Infinity is not a number"),
+    ('{"type": ' + "[" * 200_000 + "]" * 200_000 + "}", "JSON nested too deep"),
+    ({"type": "Polygon", "coordinates": [[[5.0, 52.001], [5.0, 52.002], [5.0, 52.003]]]},
+     "no_fly_zones[0]: must be a simple polygon with positive area"),
+])
+def test_a_bad_zone_file_is_one_line(tmp_path, document, problem) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning of pymap3d on the way
+        with pytest.raises(ScenarioError) as info:
+            scenario_from_dict(_zones(tmp_path, document), "s.yaml", tmp_path)
+    assert problem in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_sliver_zone_is_refused_and_a_thin_one_kept() -> None:
+    sliver = [[0.0, 0.0], [100.0, 1e-9], [200.0, 0.0]]
+    with pytest.raises(ScenarioError, match=r"no_fly_zones\[0\]: is degenerate: its points "
+                                            r"are \(nearly\) collinear"):
+        scenario_from_dict(base_dict() | {"no_fly_zones": [{"polygon": sliver}]})
+    thin = [[2.0, 2.0], [8.0, 2.0], [8.0, 2.001], [2.0, 2.001]]
+    assert scenario_from_dict(base_dict() | {"no_fly_zones": [{"polygon": thin}]}).no_fly_zones
+
+
+def _track(tmp_path: Path, text: str, name: str = "track.csv", **scenario) -> dict:
+    (tmp_path / name).write_text(text)
+    return _geo(mobile_threats=[{"track": name, "radius": 20.0}], **scenario)
+
+
+@pytest.mark.parametrize(("text", "name", "problem"), [
+    ("t,lat,lon\n0,200,5.0\n", "track.csv", "report 0: lat must be in [-90, 90]"),
+    ("t,lat,lon\n0,52.0,999\n", "track.csv", "report 0: lat must be in [-90, 90] and lon"),
+    ("t,lat,lat,lon\n0,52.0,53.0,5.0\n", "track.csv", "header: column 'lat' appears more"),
+    ("t,lat,lon\n0," + "1" * 200_000 + ",5\n", "track.csv", "not CSV: field larger than"),
+    ("t,lat,lon\n0,52.0,nan\n", "track.csv", "report 0.lon: must be a finite number"),
+    (json.dumps({"features": [{"properties": {"t": "0"}, "geometry": {
+        "coordinates": [5.0, 52.0]}}]}), "track.geojson", "report 0.t: must be a finite number"),
+    (json.dumps({"features": [{"properties": {"t": True}, "geometry": {
+        "coordinates": [5.0, 52.0]}}]}), "track.geojson", "report 0.t: must be a finite number"),
+    ('{"features": ' + "[" * 100_000 + "]" * 100_000 + "}", "track.geojson", "nested too deep"),
+    (json.dumps({"features": 5}), "track.geojson", "features: a GeoJSON track is a"),
+])
+def test_a_bad_track_is_one_line_naming_the_field(tmp_path, text, name, problem) -> None:
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(_track(tmp_path, text, name), "s.yaml", tmp_path)
+    assert problem in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_track_that_is_not_a_track_shows_only_a_glimpse_of_it(tmp_path) -> None:
+    secret = "root:*:20228:0:99999:7:::"
+    with pytest.raises(ScenarioError, match="a CSV track needs columns t, lat, lon") as info:
+        scenario_from_dict(_track(tmp_path, secret + "\nmore\n"), "s.yaml", tmp_path)
+    assert secret not in str(info.value) and secret[:GLIMPSE_CHARS] in str(info.value)
+
+
+def test_a_csv_with_a_byte_order_mark_is_read(tmp_path, capsys) -> None:
+    scenario = scenario_from_dict(_track(tmp_path, "\ufefft,lat,lon\n0,52.0,5.0\n"), "s.yaml",
+                                  tmp_path)
+    assert len(scenario.mobile_threats[0].trajectory) == 1
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(base_dict() | {
+        "static_threats": [], "mobile_threats": []}))
+    (tmp_path / "path.csv").write_text("\ufeffx,y\n1,1\n9,8\n", encoding="utf-8")
+    code, out, err = _run(["evaluate", str(tmp_path / "s.yaml"), str(tmp_path / "path.csv")],
+                          capsys)
+    assert code == 0 and "total_cost" in out, err
+
+
+def _band(**altitude) -> dict:
+    return {"min": 0.0, "max": 300.0, "resolution": 10.0} | altitude
+
+
+def test_a_track_altitude_makes_a_sphere_in_3d_and_is_not_used_in_2d(tmp_path) -> None:
+    text = "t,lat,lon,alt\n0,52.001,5.002,110\n10,52.0012,5.0022,130\n"
+    three = scenario_from_dict(_track(tmp_path, text, altitude=_band()), "s.yaml", tmp_path)
+    trajectory = three.mobile_threats[0].trajectory
+    # AMSL less geo_origin.alt; the prediction knot climbs on at the last leg's rate
+    assert [p[3] for p in trajectory] == pytest.approx([100.0, 120.0, 1320.0])
+    two = scenario_from_dict(_track(tmp_path, text), "s.yaml", tmp_path)
+    assert {len(p) for p in two.mobile_threats[0].trajectory} == {3}
+
+
+def test_prediction_s_must_be_a_number(tmp_path) -> None:
+    data = _track(tmp_path, "t,lat,lon\n0,52.0,5.0\n")
+    data["mobile_threats"][0]["prediction_s"] = True
+    with pytest.raises(ScenarioError, match=r"mobile_threats\[0\]\.prediction_s: must be"):
+        scenario_from_dict(data, "s.yaml", tmp_path)
+
+
+# -- paths a scenario names ---------------------------------------------------------------------
+
+def _outside(tmp_path: Path) -> Path:
+    """A scenario in ``tmp_path/inner`` whose zone file lies one folder up."""
+    inner = tmp_path / "inner"
+    inner.mkdir()
+    (tmp_path / "zones.geojson").write_text(json.dumps(
+        {"type": "Polygon", "coordinates": [[[5.001, 52.001], [5.002, 52.001], [5.002, 52.002]]]}))
+    file = inner / "s.yaml"
+    file.write_text(yaml.safe_dump(_geo(no_fly_zones=[{"file": "../zones.geojson"}])))
+    return file
+
+
+def test_relative_paths_resolve_from_the_scenario_and_can_be_confined(tmp_path, capsys,
+                                                                       monkeypatch) -> None:
+    file = _outside(tmp_path)
+    assert len(load_scenario(file).no_fly_zones) == 1
+    with pytest.raises(ScenarioError, match=r"no_fly_zones\[0\]\.file: names a file outside "
+                                            "the scenario's folder"):
+        load_scenario(file, confine=True)
+    (file.parent / "link.geojson").symlink_to(tmp_path / "zones.geojson")
+    data = _geo(no_fly_zones=[{"file": "link.geojson"}])
+    with pytest.raises(ScenarioError, match="outside the scenario's folder"):
+        scenario_from_dict(data, "s.yaml", file.parent, confine=True)
+    monkeypatch.delenv(CONFINE_ENV, raising=False)
+    code, _, err = _run(["validate", "--confine-paths", str(file)], capsys)
+    assert code == 2 and "outside the scenario's folder" in err and err.count("\n") == 1
+    assert CONFINE_ENV not in os.environ  # the flag holds for its command only
+    assert _run(["validate", str(file)], capsys)[0] == 0
+
+
+# -- scenario values ----------------------------------------------------------------------------
+
+def test_a_climb_limit_that_leaves_no_climb_warns_with_a_resolution_that_works(capsys) -> None:
+    from uavplan.world.lattice.lattice3d import build_lattice3d
+
+    data = _geo(altitude=_band(max_climb_angle=20.0))
+    del data["geo_origin"]
+    with pytest.warns(ClimbLimitWarning, match=r"altitude\.max_climb_angle: 20° leaves no "
+                                               r"climbing move: the shallowest is 35\.3°.* at "
+                                               r"most 5\.147 m") as caught:
+        scenario = scenario_from_dict(data, "s.yaml")
+    assert len(caught) == 1 and not any(build_lattice3d(scenario).offsets[:, 2] > 0)
+    data["altitude"]["resolution"] = 5.147
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scenario = scenario_from_dict(data, "s.yaml")
+    assert any(build_lattice3d(scenario).offsets[:, 2] > 0)
+    for name in bundled_scenarios():  # the shipped limits all leave moves
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            load_scenario(bundled_scenario(name))
+
+
+def test_the_climb_check_uses_the_lattice_spacing() -> None:
+    from uavplan.world.lattice.grid import aligned_spacing
+
+    for name in bundled_scenarios():
+        scenario = load_scenario(bundled_scenario(name))
+        aligned = scenario.model_copy(update={"grid": scenario.grid.model_copy(
+            update={"frame": "aligned"})})
+        assert aligned.horizontal_spacing == pytest.approx(aligned_spacing(aligned), rel=1e-12)
+
+
+def test_a_complex_geotiff_is_refused(tmp_path) -> None:
+    rasterio = pytest.importorskip("rasterio")
+    from affine import Affine
+
+    from uavplan.model.terrain import load_heightmap
+
+    file = tmp_path / "dem.tif"
+    with rasterio.open(file, "w", driver="GTiff", height=3, width=4, count=1,
+                       dtype="complex64", crs="EPSG:32632",
+                       transform=Affine(10.0, 0.0, 500000.0, 0.0, -10.0, 5000030.0)) as out:
+        out.write(np.full((3, 4), 1 + 2j, dtype=np.complex64), 1)
+    with pytest.raises(ScenarioError, match="a heightmap must hold real numbers"):
+        load_heightmap(file)
+
+
+def test_the_scenario_is_immutable_all_the_way_down() -> None:
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    for sequence in (scenario.static_threats, scenario.mobile_threats, scenario.no_fly_zones):
+        assert isinstance(sequence, tuple)
+    with pytest.raises(AttributeError):
+        scenario.static_threats.append(scenario.static_threats[0])  # type: ignore[attr-defined]
+    zone = scenario_from_dict(base_dict() | {"no_fly_zones": [
+        {"polygon": [[2, 2], [3, 2], [3, 3]], "holes": []}]}).no_fly_zones[0]
+    assert isinstance(zone.polygon, tuple) and isinstance(zone.holes, tuple)
+    moving = scenario_from_dict(base_dict() | {"mobile_threats": [
+        {"trajectory": [[0, 1, 1], [5, 2, 2]], "radius": 1.0}]}).mobile_threats[0]
+    assert isinstance(moving.trajectory, tuple)
+    again = scenario_from_dict(scenario.model_dump(mode="json"))
+    assert again == scenario
+
+
+@pytest.mark.parametrize(("option", "value"), [("sensing_range", math.nan),
+                                               ("deviation", math.nan),
+                                               ("replan_every", math.nan)])
+def test_simulate_refuses_nan_options(option, value) -> None:
+    from uavplan.experiments.simulate import simulate
+    from uavplan.planners import get_planner
+
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    with pytest.raises(ParameterError, match=f"{option}: must be a number"):
+        simulate(scenario, scenario, get_planner("astar"), **{option: value})
+
+
+def test_simulate_bounds_the_flight_of_a_very_slow_uav() -> None:
+    from uavplan.experiments.simulate import MAX_STEPS, simulate
+    from uavplan.planners import get_planner
+
+    slow = scenario_from_dict(copy.deepcopy(base_dict()) | {"uav": {"speed": 1e-6}})
+    with pytest.raises(ParameterError, match=f"max_time: .* over {MAX_STEPS:,} steps"):
+        simulate(slow, slow, get_planner("astar"))
+
+
+# -- the schema ---------------------------------------------------------------------------------
+
+def _shipped_scenarios() -> list[Path]:
+    files = [bundled_scenario(name) for name in bundled_scenarios()]
+    files += [f for f in sorted(EXAMPLES.rglob("*.yaml")) if "planners" not in yaml.safe_load(
+        f.read_text())]  # a bench config names planners; a scenario does not
+    return files
+
+
+@pytest.mark.parametrize("file", _shipped_scenarios(), ids=lambda f: f.name)
+def test_every_shipped_scenario_validates_against_the_schema(file) -> None:
+    jsonschema.Draft202012Validator(scenario_json_schema()).validate(
+        yaml.safe_load(file.read_text()))
+    load_scenario(file)
+
+
+def test_the_schema_holds_the_geographic_forms_and_only_them() -> None:
+    validator = jsonschema.Draft202012Validator(scenario_json_schema())
+    document = _geo(start={"lat": 52.0, "lon": 5.0},
+                    static_threats=[{"center": {"lat": 52.001, "lon": 5.001}, "radius": 5.0}],
+                    mobile_threats=[{"track": "t.csv", "radius": 5.0, "prediction_s": 60}],
+                    no_fly_zones=[{"file": "zones.geojson"}])
+    validator.validate(document)
+    for bad in ({"start": {"lat": 52.0, "lon": 5.0, "x": 1}}, {"start": {"lat": 91, "lon": 5}},
+                {"no_fly_zones": [{"file": "z.geojson", "extra": 1}]}):
+        assert not validator.is_valid(document | bad)
