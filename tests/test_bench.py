@@ -253,3 +253,15 @@ def test_the_deterministic_optimum_runs_once_and_summarize_gives_its_gap(tmp_pat
 def test_the_generate_block_is_capped_like_the_command(tmp_path, generate, field) -> None:
     with pytest.raises(ScenarioError, match=field):
         _written_config(tmp_path, generate=generate)
+
+
+def test_compare_caps_its_workers_at_what_the_machine_allows(tmp_path, capsys) -> None:
+    from uavplan.cli.main import main
+    from uavplan.experiments.compare import worker_limit
+
+    with pytest.raises(SystemExit) as info:
+        main(["compare", "paper-set1-mixed", "--planners", "astar", "--seeds", "1",
+              "--workers", "4096"])
+    err = capsys.readouterr().err
+    assert info.value.code == 0
+    assert f"--workers 4096 capped at {worker_limit()}" in err and err.count("\n") == 1

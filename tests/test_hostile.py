@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -302,3 +303,160 @@ def test_a_path_needs_one_time_per_waypoint() -> None:
         TimedPath(np.zeros((3, 2)), np.zeros(2))
     with pytest.raises(PathError, match="waypoints: must be a list of"):
         TimedPath(np.zeros((3, 4)), np.zeros(3))
+
+
+# -- hostile input files: FIFOs, zones, tracks, result files, links, unbounded options --------
+
+def _write_input_files(folder: Path) -> None:
+    """The files of the input cases, written into ``folder``."""
+    for name in ("fifo.yaml", "fifo.geojson", "fifo.csv", "fifo.map", "fifo.npy", "fifo.tif",
+                 "fifo.plan", "fifo.jsonl", "fifo.json", "rows-fifo.jsonl"):
+        os.mkfifo(folder / name)
+    geo = base_dict() | {"geo_origin": {"lat": 52.0, "lon": 5.0, "alt": 0.0}}
+    band = {"altitude": {"min": 0.0, "max": 20.0, "resolution": 1.0}}
+    documents = {
+        "zones-fifo.yaml": geo | {"no_fly_zones": [{"file": "fifo.geojson"}]},
+        "track-fifo.yaml": geo | {"mobile_threats": [{"track": "fifo.csv", "radius": 1.0}]},
+        "map-fifo.yaml": {"name": "m", "start": [0.5, 0.5], "goal": [3.5, 0.5],
+                          "occupancy": {"file": "fifo.map", "format": "movingai"}},
+        "npy-fifo.yaml": {"name": "m", "start": [0.5, 0.5], "goal": [3.5, 0.5],
+                          "occupancy": {"file": "fifo.npy", "format": "npy"}},
+        "terrain-npy-fifo.yaml": base_dict() | band | {"terrain": {"file": "fifo.npy"}},
+        "terrain-tif-fifo.yaml": base_dict() | band | {"terrain": {"file": "fifo.tif"}},
+        "inf-zone.yaml": geo | {"no_fly_zones": [{"file": "inf.geojson"}]},
+        "1e400-zone.yaml": geo | {"no_fly_zones": [{"file": "1e400.geojson"}]},
+        "deep-zone.yaml": geo | {"no_fly_zones": [{"file": "deep.geojson"}]},
+        "deep-track.yaml": geo | {"mobile_threats": [{"track": "deep-track.geojson",
+                                                      "radius": 1.0}]},
+        "passwd-track.yaml": geo | {"mobile_threats": [{"track": "/etc/passwd",
+                                                        "radius": 1.0}]},
+        "bench.yaml": {"scenarios": ["paper-set1-mixed"], "planners": [{"name": "astar"}],
+                       "seeds": 1},
+    }
+    texts = {name: yaml.safe_dump(document) for name, document in documents.items()}
+    ring = "[[5.0001, 52.0001], [5.0002, 52.0001], [5.0002, {}]]"
+    texts |= {
+        "inf.geojson": '{"type": "Polygon", "coordinates": [' + ring.format("Infinity") + "]}",
+        "1e400.geojson": '{"type": "Polygon", "coordinates": [' + ring.format("1e400") + "]}",
+        "deep.geojson": '{"type": ' + "[" * 200_000 + "]" * 200_000 + "}",
+        "deep-track.geojson": '{"features": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        "deep-mission.plan": '{"mission": ' + "[" * 100_000 + "]" * 100_000 + "}",
+    }
+    result = {"planner": "astar", "scenario_file": "paper-set1-mixed",
+              "path": {"waypoints": [[1.0, 1.0], [19.0, 19.0]]}}
+    for name, change in (("r-int", {"scenario_file": 5}), ("r-list", {"scenario_file": [1]}),
+                         ("r-true", {"scenario_file": True}),
+                         ("r-nul", {"scenario_file": "paper-set1-mixed\0.yaml"})):
+        texts[f"{name}.json"] = json.dumps(result | change)
+    texts["r-deep-waypoints.json"] = json.dumps(result)[:-2] + ', "x": ' + "[" * 100_000 \
+        + "]" * 100_000 + "}}"
+    texts["r-deep.json"] = "[" * 100_000 + "]" * 100_000
+    for name, text in texts.items():
+        (folder / name).write_text(text)
+
+
+class _InFolder(dict):
+    """``folder / name`` as text for any ``name``."""
+
+    def __init__(self, folder: Path) -> None:
+        super().__init__()
+        self.folder = folder
+
+    def __missing__(self, name: str) -> str:
+        return str(self.folder / name)
+
+
+def _input_cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
+    """id -> (command line, exit code, text of the one stderr line), as :func:`_cases`."""
+    f = _InFolder(folder)
+    fifo = "is not a regular file"
+    out = str(folder / "out.kml")
+    cases = {
+        "fifo scenario": (["validate", f["fifo.yaml"]], 2, fifo),
+        "fifo zones": (["validate", f["zones-fifo.yaml"]], 2, fifo),
+        "fifo track": (["validate", f["track-fifo.yaml"]], 2, fifo),
+        "fifo .map": (["validate", f["map-fifo.yaml"]], 2, fifo),
+        "fifo .npy": (["validate", f["npy-fifo.yaml"]], 2, fifo),
+        "fifo terrain .npy": (["validate", f["terrain-npy-fifo.yaml"]], 2, fifo),
+        "fifo terrain .tif": (["validate", f["terrain-tif-fifo.yaml"]], 2, fifo),
+        "fifo mission": (["upload", f["fifo.plan"], "--connect", "udpout:127.0.0.1:9"], 2, fifo),
+        "fifo rows to summarize": (["bench", "summarize", f["fifo.jsonl"]], 2, fifo),
+        "fifo rows to write": (["bench", f["bench.yaml"], "-o", f["rows-fifo.jsonl"]], 2, fifo),
+        "fifo path": (["evaluate", "paper-set1-mixed", f["fifo.json"]], 2, fifo),
+        "fifo result": (["export", f["fifo.json"], "-o", out], 2, fifo),
+        "zone at Infinity": (["validate", f["inf-zone.yaml"]], 2, "Infinity is not a number"),
+        "zone at 1e400": (["validate", f["1e400-zone.yaml"]], 2, "lon must be in [-180, 180]"),
+        "zones nested 200,000 deep": (["validate", f["deep-zone.yaml"]], 2, "nested too deep"),
+        "track nested 100,000 deep": (["validate", f["deep-track.yaml"]], 2, "nested too deep"),
+        "track is /etc/passwd": (["validate", f["passwd-track.yaml"]], 2,
+                                 "a CSV track needs columns t, lat, lon"),
+        "mission nested 100,000 deep": (["upload", f["deep-mission.plan"], "--connect",
+                                         "udpout:127.0.0.1:9"], 2, "nested too deep"),
+        "scenario name with a newline": (["validate", f["missing\nline.yaml"]], 2,
+                                         "missing\\nline.yaml: scenario file not found"),
+        "scenario_file 5": (["export", f["r-int.json"], "-o", out], 2,
+                            "scenario_file: must be a file name"),
+        "scenario_file [1]": (["view", f["r-list.json"], "-o", out], 2,
+                              "scenario_file: must be a file name"),
+        "scenario_file true": (["animate", f["r-true.json"], "-o", out], 2,
+                               "scenario_file: must be a file name"),
+        "scenario_file with NUL": (["export", f["r-nul.json"], "-o", out], 2,
+                                   "scenario_file: must be a file name"),
+        "result waypoints 100,000 deep": (["export", f["r-deep-waypoints.json"], "-o", out], 2,
+                                          "nested too deep"),
+        "result 100,000 deep": (["view", f["r-deep.json"], "-o", out], 2, "nested too deep"),
+        "connect runs a program": (["download", "--connect", "/usr/bin/id", "-o", out], 2,
+                                   "--connect: expected udp:"),
+        "connect port 99999": (["download", "--connect", "udpout:127.0.0.1:99999", "-o", out],
+                               2, "the port must be in 1–65535"),
+        "connect empty": (["download", "--connect", "", "-o", out], 2, "expected udp:"),
+        "connect /dev/zero": (["download", "--connect", "/dev/zero", "-o", out], 2,
+                              "expected udp:"),
+        "connect /dev/urandom": (["download", "--connect", "/dev/urandom", "-o", out], 2,
+                                 "expected udp:"),
+        "connect a .tlog": (["download", "--connect", "flight.tlog", "-o", out], 2,
+                            "expected udp:"),
+        "connect a missing tty": (["download", "--connect", "/dev/ttyUSB97", "-o", out], 2,
+                                  "no such serial device"),
+        "upload --wait inf": (["upload", f["fifo.plan"], "--connect", "udpout:127.0.0.1:9",
+                               "--wait", "inf"], 2, "inf is not in the range"),
+        "generate --n-static 1e7": (["generate", "--count", "1", "--n-static", "10000000",
+                                     "--out", str(folder / "gen")], 2, "--n-static"),
+        "generate --size inf": (["generate", "--count", "1", "--size", "inf",
+                                 "--out", str(folder / "gen")], 2, "--size"),
+        "simulate --sensing-range nan": (["simulate", "paper-set1-mixed", "--truth",
+                                          "paper-set1-mixed", "--planner", "astar",
+                                          "--sensing-range", "nan"], 2,
+                                         "sensing_range: must be a number"),
+        "simulate --deviation nan": (["simulate", "paper-set1-mixed", "--truth",
+                                      "paper-set1-mixed", "--planner", "astar",
+                                      "--deviation", "nan"], 2, "deviation: must be a number"),
+    }
+    return cases
+
+
+@pytest.fixture(scope="module")
+def input_outcomes(tmp_path_factory) -> dict[str, Any]:
+    folder = tmp_path_factory.mktemp("hostile-inputs")
+    _write_input_files(folder)
+    cases = _input_cases(folder)
+    stdout = run_limited(_CLI_WORKER, json.dumps({k: v[0] for k, v in cases.items()}),
+                         timeout=120)
+    results = json.loads(stdout.strip().splitlines()[-1])
+    return {name: (results[name], cases[name]) for name in cases}
+
+
+@pytest.mark.parametrize("case", list(_input_cases(Path())))
+def test_a_hostile_input_file_is_one_line(input_outcomes, case) -> None:
+    (code, out, err), (_, expected_code, expected_text) = input_outcomes[case]
+    assert "Traceback" not in err and "Traceback" not in out and "Warning" not in err
+    assert code == expected_code, (code, err)
+    assert len(err.strip().splitlines()) == 1 and len(err) < 400, err
+    assert expected_text in err, err
+
+
+def test_an_error_quotes_no_line_of_a_file_that_is_not_the_expected_kind(input_outcomes
+                                                                         ) -> None:
+    (_, _, err), _ = input_outcomes["track is /etc/passwd"]
+    first = Path("/etc/passwd").read_text().splitlines()[0]
+    assert first not in err
