@@ -214,6 +214,16 @@ def test_a_climb_limit_that_leaves_no_climb_warns_with_a_resolution_that_works(c
             load_scenario(bundled_scenario(name))
 
 
+def test_the_command_line_shows_the_climb_warning_as_one_line(tmp_path, capsys) -> None:
+    file = tmp_path / "s.yaml"
+    data = _geo(altitude=_band(max_climb_angle=20.0))
+    del data["geo_origin"]
+    file.write_text(yaml.safe_dump(data))
+    code, out, err = _run(["validate", str(file)], capsys)
+    assert code == 0 and out == "ok: geo\n"
+    assert err.count("\n") == 1 and err.startswith("uavplan: warning: ") and "5.147 m" in err
+
+
 def test_the_climb_check_uses_the_lattice_spacing() -> None:
     from uavplan.world.lattice.grid import aligned_spacing
 

@@ -57,8 +57,9 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
         workers = limit
 
     files = [str(scenario_path(s)) for s in scenarios]
-    for file in files:
-        load_scenario(file)
+    with warnings_as_lines():
+        for file in files:
+            load_scenario(file)
     chosen = settings_per_planner(planner_list(planners), settings)
     rows: list[dict[str, Any]] = []
 
