@@ -312,3 +312,18 @@ def test_the_schema_holds_the_geographic_forms_and_only_them() -> None:
     for bad in ({"start": {"lat": 52.0, "lon": 5.0, "x": 1}}, {"start": {"lat": 91, "lon": 5}},
                 {"no_fly_zones": [{"file": "z.geojson", "extra": 1}]}):
         assert not validator.is_valid(document | bad)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"static_threats": [{"center": [1.0, 2.0], "radius": 0.01}] * 10_001},
+     "static_threats: has more than the limit of 10,000 items"),
+    ({"no_fly_zones": [{"polygon": [[1, 1], [2, 2]]}]},
+     r"no_fly_zones[0].polygon: needs at least 3 items"),
+    ({"no_fly_zones": [{"polygon": [[1, 1], [2, 2], [3]]}]},
+     "no_fly_zones[0].polygon[2]: must be [x, y]"),
+    ({"start": [1, 2, 3, 4]}, "start: must be [x, y]"),
+])
+def test_a_sequence_of_the_frozen_scenario_is_told_from_a_point(change, message) -> None:
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(base_dict() | change)
+    assert message in str(info.value)

@@ -514,6 +514,21 @@ def _loc_text(loc: tuple[Any, ...]) -> str:
     return text
 
 
+#: Fields that hold one point or vector ([x, y] or [x, y, z]).
+_POINT_FIELDS = frozenset({"start", "goal", "center", "velocity", "origin"})
+
+
+def _is_point(loc: tuple[Any, ...]) -> bool:
+    """True when ``loc`` is a point or trajectory point (not a sequence of them, which are
+    tuples too): a point field, an item of a trajectory or polygon, a point of a hole."""
+    if not loc:
+        return False
+    if loc[-1] in _POINT_FIELDS:
+        return True
+    return isinstance(loc[-1], int) and len(loc) >= 2 and (
+        loc[-2] in ("trajectory", "polygon") or (len(loc) >= 3 and loc[-3] == "holes"))
+
+
 def first_error(exc: ValidationError, source: str) -> ScenarioError:
     """The first problem of a pydantic ValidationError as a one-line ScenarioError."""
     errors = exc.errors(include_url=False)
@@ -528,8 +543,7 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     problem = error["msg"].removeprefix("Value error, ")
     if error["type"] == "extra_forbidden":
         problem = "unknown field"
-    wrong_length = (error["type"] in {"too_long", "too_short"}
-                    and error.get("ctx", {}).get("field_type") == "Tuple")
+    wrong_length = error["type"] in {"too_long", "too_short"} and _is_point(loc)
     if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
         if error["type"] == "missing":
             loc = loc[:-1]
@@ -538,6 +552,8 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
                    else "must be [x, y] (or [x, y, z] with an altitude block)")
     if error["type"] == "too_long" and not wrong_length:
         problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
+    if error["type"] == "too_short" and not wrong_length:
+        problem = f"needs at least {error['ctx']['min_length']:,} items"
     if len(errors) > 1:
         problem += f" [+{len(errors) - 1} more]"
     value = error.get("input")
