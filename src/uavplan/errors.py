@@ -16,13 +16,16 @@ was before they existed: code that catches ``ScenarioError`` still catches all t
 from __future__ import annotations
 
 import itertools
-import unicodedata
 from typing import Any
 
 import numpy as np
 
-__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "printable",
-           "short_repr"]
+__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "glimpse",
+           "printable", "short_repr"]
+
+#: Characters of a file's own text an error may quote: enough to recognise what was read,
+#: too few to leak a line of a file that is not the expected kind (a password file).
+GLIMPSE_CHARS = 12
 
 
 class UavplanError(ValueError):
@@ -34,8 +37,8 @@ class UavplanError(ValueError):
         self.problem = problem
         self.value = value
         got = "" if value is None else f" (got {short_repr(value)})"
-        where = f"{field}: " if field else ""
-        super().__init__(f"{source}: {where}{problem}{got}")
+        where = f"{printable(field)}: " if field else ""
+        super().__init__(f"{printable(source)}: {where}{printable(problem)}{got}")
 
 
 class ScenarioError(UavplanError):
@@ -55,6 +58,15 @@ def short_repr(value: Any, limit: int = 60) -> str:
     items only: its cost does not grow with the size of the value."""
     text = " ".join(_preview(value, limit + 1).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def glimpse(text: Any, limit: int = GLIMPSE_CHARS) -> str:
+    """The start of ``text`` read from a file (``...`` marks a cut), for quoting in an error;
+    lists (a CSV header) are joined with commas first."""
+    if isinstance(text, list | tuple):
+        text = ",".join(str(part) for part in text[:limit])
+    text = str(text)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _preview(value: Any, budget: int) -> str:
@@ -88,8 +100,9 @@ def printable(text: str, keep: str = "") -> str:
     """``text`` with every control character but those in ``keep`` written as its escape
     (``\\x1b``, ``\\x00``): names from input files reach a terminal (ANSI and OSC sequences
     need ESC or C1 controls) or an XML file (XML 1.0 forbids most C0 controls) only as
-    visible text. Every printer of text that holds input goes through this one function."""
+    visible text, and so do format characters (a right-to-left override) and any other
+    character that is not printable. Every printer of text that holds input goes through
+    this one function."""
     if text.isprintable():
         return text
-    return "".join(c if c in keep or unicodedata.category(c) != "Cc" else repr(c)[1:-1]
-                   for c in text)
+    return "".join(c if c in keep or c.isprintable() else repr(c)[1:-1] for c in text)

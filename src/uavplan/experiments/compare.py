@@ -15,7 +15,7 @@ from typing import Any
 
 from uavplan.experiments.runs import Progress, RunSpec, row_stats, run_many
 
-__all__ = ["compare", "gap"]
+__all__ = ["assign_gaps", "compare", "gap"]
 
 
 def gap(cost: float, optimum: float) -> float | None:
@@ -43,7 +43,7 @@ def _optimum_specs(rows: list[dict[str, Any]], files: Sequence[str],
     return specs
 
 
-def _assign_gaps(rows: list[dict[str, Any]], optima: list[dict[str, Any]]) -> None:
+def assign_gaps(rows: list[dict[str, Any]], optima: list[dict[str, Any]]) -> None:
     """Give each row its gap to the optimum of its own scenario file and lattice frame."""
     best = {(o["scenario_file"], row_stats(o).frame): o["metrics"]["total_cost"]
             for o in optima if o["status"] == "success"}
@@ -98,7 +98,7 @@ def compare(scenario_files: Sequence[str], planners: Sequence[tuple[str, dict[st
             total = len(specs) + len(optimum_specs)
             optima = run_many(optimum_specs, workers, collect(optima))
     finally:
-        _assign_gaps(colony, optima)
+        assign_gaps(colony, optima)
     rows[:] = colony + optima
     return rows
 

@@ -22,8 +22,8 @@ from uavplan.experiments import interrupts
 if TYPE_CHECKING:
     from uavplan.result import RunStats
 
-__all__ = ["ERROR", "Progress", "RunSpec", "Task", "default_workers", "error_row",
-           "planner_from_settings", "row_stats", "run_many", "run_one"]
+__all__ = ["ERROR", "WORKER_BYTES", "Progress", "RunSpec", "Task", "default_workers", "error_row",
+           "planner_from_settings", "row_stats", "run_many", "run_one", "worker_limit"]
 
 #: The status of a row whose run could not run (its message says why).
 ERROR = "error"
@@ -109,6 +109,21 @@ def default_workers() -> int:
     """The cores this process may use."""
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
                else os.cpu_count() or 1)
+
+
+#: Memory one worker process of a batch needs at its peak (bytes): about 200 MB measured on
+#: the bundled scenarios, with a margin.
+WORKER_BYTES = 256 * 2**20
+
+
+def worker_limit() -> int:
+    """The most worker processes the machine allows: one per core this process may use, and
+    no more than the available memory holds at WORKER_BYTES each (at least one)."""
+    try:
+        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError):
+        return default_workers()
+    return max(1, min(default_workers(), available // WORKER_BYTES))
 
 
 Task = Callable[[RunSpec], dict[str, Any]]

@@ -7,20 +7,31 @@ text.
 
 from __future__ import annotations
 
+import csv
+import io
+import json
+import os
+import stat
 import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-from uavplan.errors import OutputError, ScenarioError
+from uavplan.errors import OutputError, ScenarioError, short_repr
 
-__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "refuse_input", "write_text",
-           "writing"]
+__all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
+           "make_folder", "parse_json", "read_bytes", "read_text", "refuse_input",
+           "regular_file", "resolve_reference", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
 #: The file name that means standard output.
 STDOUT = "-"
+#: The environment variable that, set to anything but ``0``, confines the files every scenario
+#: names to its own folder (the command line's ``--confine-paths`` sets it, so that worker
+#: processes inherit it).
+CONFINE_ENV = "UAVPLAN_CONFINE_PATHS"
 
 
 @contextmanager
@@ -64,25 +75,110 @@ def write_text(path: Path, text: str, what: str = "output") -> None:
         handle.write(text)
 
 
-def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
-    """Read a UTF-8 text file of at most ``max_bytes``, turning every OS and decoding error
-    into a ScenarioError (a larger file is refused without reading it all)."""
-    source = str(path)
+def regular_file(path: Path | str, what: str = "file", source: str = "", field: str = ""
+                 ) -> Path:
+    """``path`` when it names a regular file (or a link to one), else one ScenarioError.
+
+    A FIFO, device or socket would block a reader forever or never end, so every input file
+    is checked here before a reader opens it. ``source`` and ``field`` name where the path was
+    given (a scenario and its field); without them the error names the path itself.
+    """
+    path = Path(path)
+    where, quoted = (source, str(path)) if source else (str(path), None)
     try:
-        with path.open("rb") as handle:
-            raw = handle.read(max_bytes + 1)
+        info = path.stat()
     except FileNotFoundError:
-        raise ScenarioError(source, "", f"{what} not found") from None
-    except IsADirectoryError:
-        raise ScenarioError(source, "", f"{what} is a directory") from None
+        raise ScenarioError(where, field, f"{what} not found", quoted) from None
+    except OSError as exc:
+        raise ScenarioError(where, field, f"cannot read {what}: {exc.strerror or exc}",
+                            quoted) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ScenarioError(where, field, f"{what} is a directory", quoted)
+    if not stat.S_ISREG(info.st_mode):
+        raise ScenarioError(where, field, f"{what} is not a regular file (a FIFO, device or "
+                            "socket is refused)", quoted)
+    return path
+
+
+def confined_by_default() -> bool:
+    """True when :data:`CONFINE_ENV` asks every scenario load to confine its files."""
+    return os.environ.get(CONFINE_ENV, "") not in ("", "0")
+
+
+def resolve_reference(file: Any, base_dir: Path | None, source: str, field: str,
+                      confine: bool = False) -> Path:
+    """The path a scenario's ``field`` names: relative to ``base_dir`` (the scenario's folder)
+    unless absolute. With ``confine``, one that leads outside ``base_dir`` (an absolute path,
+    ``..``, a symbolic link out) is refused: for services that load scenarios from others."""
+    if not isinstance(file, str) or not file or "\0" in file:
+        raise ScenarioError(source, field, "must be a file name", file)
+    path = Path(file)
+    if not path.is_absolute() and base_dir is not None:
+        path = base_dir / path
+    if confine:
+        root = (base_dir if base_dir is not None else Path.cwd()).resolve()
+        if not path.resolve().is_relative_to(root):
+            raise ScenarioError(source, field, "names a file outside the scenario's folder, "
+                                "and paths are confined to it", file)
+    return path
+
+
+def read_bytes(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``max_bytes``, turning every OS error into a
+    ScenarioError (a larger file, and anything but a regular file, is refused without reading
+    it)."""
+    source = str(path)
+    regular_file(path, what)
+    try:
+        # O_NONBLOCK: should a FIFO replace the file after the check, opening it cannot hang
+        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+        with os.fdopen(descriptor, "rb") as handle:
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                raise ScenarioError(source, "", f"{what} is not a regular file")
+            raw = handle.read(max_bytes + 1)
     except OSError as exc:
         raise ScenarioError(source, "", f"cannot read {what}: {exc.strerror or exc}") from None
     if len(raw) > max_bytes:
         raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
+    return raw
+
+
+def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:
+    """Read a UTF-8 text file with :func:`read_bytes`, refusing text that is not UTF-8 or is
+    empty, in one ScenarioError."""
+    raw = read_bytes(path, what, max_bytes)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ScenarioError(source, "", f"not UTF-8 text (byte {exc.start})") from None
+        raise ScenarioError(str(path), "", f"not UTF-8 text (byte {exc.start})") from None
     if not text.strip():
-        raise ScenarioError(source, "", f"{what} is empty")
+        raise ScenarioError(str(path), "", f"{what} is empty")
     return text
+
+
+def _refuse_constant(name: str) -> float:
+    raise ValueError(f"{name} is not a number")
+
+
+def parse_json(text: str, source: str, allow_nan: bool = False) -> Any:
+    """Parse JSON text read from ``source`` into one ScenarioError on any problem: syntax
+    (with line:column), nesting too deep for the parser, a bad value. NaN and Infinity are
+    refused unless ``allow_nan`` (for a reader that names the field that holds one)."""
+    try:
+        return json.loads(text, parse_constant=None if allow_nan else _refuse_constant)
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
+                            ) from None
+    except RecursionError:
+        raise ScenarioError(source, "", "JSON nested too deep") from None
+    except ValueError as exc:
+        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 80)}") from None
+
+
+def csv_rows(text: str, source: str) -> list[list[str]]:
+    """The rows of CSV text read from ``source``; a UTF-8 byte-order mark (spreadsheets write
+    one) is dropped, and a field past the csv module's limit is one ScenarioError."""
+    try:
+        return list(csv.reader(io.StringIO(text.removeprefix("\ufeff"))))
+    except csv.Error as exc:
+        raise ScenarioError(source, "", f"not CSV: {' '.join(str(exc).split())[:80]}") from None

@@ -12,6 +12,7 @@ import json
 import math
 import re
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -27,13 +28,14 @@ from pydantic import (
     model_validator,
 )
 
-from uavplan.errors import ScenarioError, short_repr
-from uavplan.model.files import read_text
+from uavplan.errors import ScenarioError, printable, short_repr
+from uavplan.model.files import confined_by_default, read_text, resolve_reference
 
 __all__ = [
     "SCHEMA_VERSION",
     "UAV",
     "Altitude",
+    "ClimbLimitWarning",
     "GeoOrigin",
     "GridSpec",
     "MapBounds",
@@ -70,6 +72,10 @@ MAX_START_TIME = 1e9
 MAX_MAGNITUDE = 1e12
 #: Slowest UAV (m/s): a path's flight time L / v stays finite.
 MIN_SPEED = 1e-6
+#: Smallest area of a no-fly polygon per squared metre of its perimeter (a square has 1/16):
+#: below it the polygon is a sliver of (nearly) collinear points, a digitising mistake whose
+#: inflated outline depends on rounding.
+MIN_ZONE_THINNESS = 1e-9
 #: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
 #: goal this close to the start is refused.
 POINT_TOLERANCE = 1e-6
@@ -192,7 +198,7 @@ class MobileThreat(_Strict):
 
     center: Position | None = None
     velocity: Position | None = None
-    trajectory: Annotated[list[TimedPosition],
+    trajectory: Annotated[tuple[TimedPosition, ...],
                           Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
     radius: Positive
     core_radius: NonNegative = 0.0
@@ -201,7 +207,8 @@ class MobileThreat(_Strict):
 
     @field_validator("trajectory")
     @classmethod
-    def _increasing_times(cls, value: list[TimedPosition] | None) -> list[TimedPosition] | None:
+    def _increasing_times(cls, value: tuple[TimedPosition, ...] | None
+                          ) -> tuple[TimedPosition, ...] | None:
         if value is None:
             return value
         if len(value) < 1:
@@ -247,8 +254,8 @@ class NoFlyZone(_Strict):
     like every static obstacle. In a file, ``{file: zones.geojson}`` (or ``.kml``) stands for
     every polygon of that file, in lon/lat; it is expanded when the scenario is loaded."""
 
-    polygon: list[Point] = Field(min_length=3)
-    holes: list[Annotated[list[Point], Field(min_length=3)]] = []
+    polygon: tuple[Point, ...] = Field(min_length=3)
+    holes: tuple[Annotated[tuple[Point, ...], Field(min_length=3)], ...] = ()
 
     @model_validator(mode="after")
     def _simple(self) -> NoFlyZone:
@@ -258,6 +265,9 @@ class NoFlyZone(_Strict):
         if not shape.is_valid or shape.area <= 0:
             raise ValueError(f"must be a simple polygon with positive area "
                              f"({shapely.is_valid_reason(shape)})")
+        if shape.area <= MIN_ZONE_THINNESS * shape.length ** 2:
+            raise ValueError(f"is degenerate: its points are (nearly) collinear (area "
+                             f"{shape.area:.3g} m² for a perimeter of {shape.length:.3g} m)")
         return self
 
 
@@ -355,7 +365,9 @@ def _check_z_use(scenario: Scenario) -> None:
 
 
 class Scenario(_Strict):
-    """One planning problem (MODEL.md §1). Frozen: planners never change it.
+    """One planning problem (MODEL.md §1). Frozen all the way down: its sequences are tuples,
+    so nothing, planner or caller, changes a validated scenario in place (a change is a new
+    scenario, through :func:`scenario_from_dict` or ``model_validate``).
 
     ``start_time`` is the time at which the UAV is at ``start`` (0 unless replanning in flight);
     the threats are where their motion puts them then.
@@ -373,9 +385,11 @@ class Scenario(_Strict):
     time_model: Literal["distance", "step"] = "distance"
     costs: Costs = Costs()
     geo_origin: GeoOrigin | None = None
-    static_threats: Annotated[list[StaticThreat], Field(max_length=MAX_STATIC_THREATS)] = []
-    mobile_threats: Annotated[list[MobileThreat], Field(max_length=MAX_MOBILE_THREATS)] = []
-    no_fly_zones: Annotated[list[NoFlyZone], Field(max_length=MAX_STATIC_THREATS)] = []
+    static_threats: Annotated[tuple[StaticThreat, ...],
+                              Field(max_length=MAX_STATIC_THREATS)] = ()
+    mobile_threats: Annotated[tuple[MobileThreat, ...],
+                              Field(max_length=MAX_MOBILE_THREATS)] = ()
+    no_fly_zones: Annotated[tuple[NoFlyZone, ...], Field(max_length=MAX_STATIC_THREATS)] = ()
     occupancy: Occupancy | None = None
     description: str = ""
     altitude: Altitude | None = None
@@ -428,12 +442,51 @@ class Scenario(_Strict):
         return (self.goal[0], self.goal[1])
 
     @property
+    def horizontal_spacing(self) -> float:
+        """The planning lattice's horizontal node spacing: h' = |SD| / round(|SD| / h) in the
+        aligned frame (S and D both nodes, MODEL.md §3), h in the map frame, an occupancy
+        grid's cell size there (``world.lattice.grid`` lays the lattice out on it)."""
+        if self.grid.frame == "aligned":
+            length = math.dist(self.start_xy, self.goal_xy)
+            return length / max(1, round(length / self.grid.resolution))
+        return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
+
+    @property
     def bounds(self) -> MapBounds:
         """The map rectangle (from ``map``, or from the occupancy grid's extent)."""
         if self.map is None:
             raise ScenarioError(self.name, "map", "an occupancy scenario's extent is set when "
                                 "it is loaded with load_scenario() or scenario_from_dict()")
         return self.map
+
+
+class ClimbLimitWarning(UserWarning):
+    """A climb or descent angle limit that leaves the 3-D lattice no move up (or down)."""
+
+
+def _warn_climb_limits(scenario: Scenario, source: str) -> None:
+    """Warn when an angle limit is below the shallowest climb the 3-D lattice has, one level
+    over a diagonal step (atan(dz / (√2 h'))): the lattice then has no move up (or down) at all,
+    so a ridge becomes unreachable. The warning names the largest altitude.resolution whose
+    shallowest climb is within the limit."""
+    band = scenario.altitude
+    if band is None:
+        return
+    diagonal = math.sqrt(2.0) * scenario.horizontal_spacing
+    shallowest = math.degrees(math.atan2(band.resolution, diagonal))
+    for field, limit, way in (("max_climb_angle", band.max_climb_angle, "climbing"),
+                              ("max_descent_angle", band.max_descent_angle, "descending")):
+        # as the lattice tests a move (world.validity.volumes.climb_allowed)
+        if limit >= 90.0 or band.resolution <= math.tan(math.radians(limit)) * diagonal * (
+                1 + 1e-9) + 1e-12:
+            continue
+        within = diagonal * math.tan(math.radians(limit))
+        suggestion = math.floor(within * 1e3) / 1e3  # rounded down: still within the limit
+        warnings.warn(f"{printable(source)}: altitude.{field}: {limit:g}° leaves no "
+                      f"{way} move: the shallowest is {shallowest:.1f}° (altitude.resolution "
+                      f"{band.resolution:g} m over a diagonal step of {diagonal:.4g} m); an "
+                      f"altitude.resolution of at most {suggestion:g} m gives moves within "
+                      "the limit", ClimbLimitWarning, stacklevel=3)
 
 
 def _check_points_in_map(scenario: Scenario, source: str) -> None:
@@ -461,6 +514,21 @@ def _loc_text(loc: tuple[Any, ...]) -> str:
     return text
 
 
+#: Fields that hold one point or vector ([x, y] or [x, y, z]).
+_POINT_FIELDS = frozenset({"start", "goal", "center", "velocity", "origin"})
+
+
+def _is_point(loc: tuple[Any, ...]) -> bool:
+    """True when ``loc`` is a point or trajectory point (not a sequence of them, which are
+    tuples too): a point field, an item of a trajectory or polygon, a point of a hole."""
+    if not loc:
+        return False
+    if loc[-1] in _POINT_FIELDS:
+        return True
+    return isinstance(loc[-1], int) and len(loc) >= 2 and (
+        loc[-2] in ("trajectory", "polygon") or (len(loc) >= 3 and loc[-3] == "holes"))
+
+
 def first_error(exc: ValidationError, source: str) -> ScenarioError:
     """The first problem of a pydantic ValidationError as a one-line ScenarioError."""
     errors = exc.errors(include_url=False)
@@ -475,8 +543,7 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     problem = error["msg"].removeprefix("Value error, ")
     if error["type"] == "extra_forbidden":
         problem = "unknown field"
-    wrong_length = (error["type"] in {"too_long", "too_short"}
-                    and error.get("ctx", {}).get("field_type") == "Tuple")
+    wrong_length = error["type"] in {"too_long", "too_short"} and _is_point(loc)
     if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
         if error["type"] == "missing":
             loc = loc[:-1]
@@ -485,6 +552,8 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
                    else "must be [x, y] (or [x, y, z] with an altitude block)")
     if error["type"] == "too_long" and not wrong_length:
         problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
+    if error["type"] == "too_short" and not wrong_length:
+        problem = f"needs at least {error['ctx']['min_length']:,} items"
     if len(errors) > 1:
         problem += f" [+{len(errors) - 1} more]"
     value = error.get("input")
@@ -495,29 +564,32 @@ def first_error(exc: ValidationError, source: str) -> ScenarioError:
     return ScenarioError(source, _loc_text(loc), problem, value)
 
 
-def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None
-                       ) -> Scenario:
+def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None,
+                       confine: bool | None = None) -> Scenario:
     """Validate a parsed document into a :class:`Scenario`.
 
-    ``base_dir`` resolves a relative ``occupancy.file`` and the zone and track files of
-    geographic input (:mod:`uavplan.model.geoinput`, which also turns ``{lat, lon}`` points into map
-    metres); when an occupancy grid is given and ``map`` is not, the map is the grid's extent.
+    ``base_dir`` resolves a relative ``occupancy.file``, ``terrain.file`` and the zone and
+    track files of geographic input (:mod:`uavplan.model.geoinput`, which also turns
+    ``{lat, lon}`` points into map metres); an absolute path is taken as it is. With
+    ``confine`` (default: :func:`uavplan.model.files.confined_by_default`, the command line's
+    ``--confine-paths``) every such file must lie within ``base_dir``. When an occupancy grid
+    is given and ``map`` is not, the map is the grid's extent.
     """
     if not isinstance(data, dict):
         raise ScenarioError(source, "", "the document must be a mapping of scenario fields",
                             type(data).__name__)
     from uavplan.model.geoinput import localize
 
+    confine = confined_by_default() if confine is None else confine
     try:
-        scenario = Scenario.model_validate(localize(data, source, base_dir))
+        scenario = Scenario.model_validate(localize(data, source, base_dir, confine))
     except ValidationError as exc:
         raise first_error(exc, source) from None
     if scenario.occupancy is not None:
         from uavplan.model.occupancy import load_occupancy
 
-        occ_path = Path(scenario.occupancy.file)
-        if not occ_path.is_absolute() and base_dir is not None:
-            occ_path = base_dir / occ_path
+        occ_path = resolve_reference(scenario.occupancy.file, base_dir, source,
+                                     "occupancy.file", confine)
         blocked = load_occupancy(occ_path, scenario.occupancy.format, source)
         if scenario.map is None:
             size = scenario.occupancy.cell_size
@@ -527,21 +599,21 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
         scenario = scenario.model_copy(
             update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
     if scenario.terrain is not None:
-        scenario = _resolve_terrain(scenario, source, base_dir)
+        scenario = _resolve_terrain(scenario, source, base_dir, confine)
     _check_points_in_map(scenario, source)
+    _warn_climb_limits(scenario, source)
     return scenario
 
 
-def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None) -> Scenario:
+def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, confine: bool
+                     ) -> Scenario:
     """The scenario with its terrain file's path resolved, once the heightmap is read and
     found to cover the map."""
     from uavplan.model.terrain import load_heightmap
 
     spec = scenario.terrain
     assert spec is not None
-    file = Path(spec.file)
-    if not file.is_absolute() and base_dir is not None:
-        file = base_dir / file
+    file = resolve_reference(spec.file, base_dir, source, "terrain.file", confine)
     heightmap = load_heightmap(file, spec.cell_size, spec.origin, spec.clearance, source)
     b = scenario.bounds
     if not heightmap.covers(b.xmin, b.xmax, b.ymin, b.ymax):
@@ -733,8 +805,10 @@ def _check_document_size(data: Any, source: str) -> None:
             stack.extend((child, depth + 1) for child in value)
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario file (YAML, JSON or TOML by its suffix).
+def load_scenario(path: str | Path, confine: bool | None = None) -> Scenario:
+    """Read and validate a scenario file (YAML, JSON or TOML by its suffix). The files it
+    names resolve relative to its folder; ``confine`` keeps them within it
+    (:func:`scenario_from_dict`).
 
     Examples
     --------
@@ -744,12 +818,16 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     data = parse_document(path, read_text(path, "scenario file", MAX_SCENARIO_BYTES))
-    return scenario_from_dict(data, str(path), base_dir=path.parent)
+    return scenario_from_dict(data, str(path), base_dir=path.parent, confine=confine)
 
 
 def scenario_json_schema() -> dict[str, Any]:
-    """The JSON Schema of a scenario file, generated from the model."""
+    """The JSON Schema of a scenario file, generated from the model, with the geographic
+    forms (:func:`uavplan.model.geoinput.add_geographic_forms`) that loading accepts."""
+    from uavplan.model.geoinput import add_geographic_forms
+
     schema = Scenario.model_json_schema()
+    add_geographic_forms(schema)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "uavplan scenario"
     return schema

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
-from uavplan.model.files import make_folder, write_text, writing
+from uavplan.model.files import make_folder, parse_json, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
@@ -224,11 +224,7 @@ def scenario_path(argument: str) -> FilePath:
 def _result_document(result_file: FilePath) -> dict[str, Any]:
     """The JSON object of a result file (a syntax error or another value is one line)."""
     source = str(result_file)
-    try:
-        document = json.loads(read_text(result_file, "result file"))
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "",
-                            f"JSON syntax: {exc.msg}") from None
+    document = parse_json(read_text(result_file, "result file"), source, allow_nan=True)
     if not isinstance(document, dict):
         raise ScenarioError(source, "", "a result file is a JSON object")
     return document
@@ -242,6 +238,9 @@ def _scenario_of(result_file: FilePath, document: dict[str, Any], scenario: str 
     if not reference:
         raise ScenarioError(str(result_file), "scenario_file",
                             "not in the file: give the scenario with --scenario")
+    if not isinstance(reference, str) or "\0" in reference:
+        raise ScenarioError(str(result_file), "scenario_file", "must be a file name or the "
+                            "name of a bundled scenario", reference)
     beside = result_file.parent / str(reference)
     if scenario is None and not FilePath(reference).is_absolute() and beside.exists():
         reference = str(beside)

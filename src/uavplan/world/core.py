@@ -95,7 +95,7 @@ class World:
     def with_threats(self, threats: Sequence[MobileThreat]) -> World:
         """This world with another belief about its mobile threats, sharing every static
         table (the closed loop's replans)."""
-        scenario = self.scenario.model_copy(update={"mobile_threats": list(threats)})
+        scenario = self.scenario.model_copy(update={"mobile_threats": tuple(threats)})
         return World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
                      self.volumes)
 

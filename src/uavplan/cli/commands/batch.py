@@ -7,7 +7,14 @@ from typing import Any
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo, echo_json
+from uavplan.cli.commands.common import (
+    EXIT_OK,
+    PLANNERS_HELP,
+    batch_exit,
+    confine_paths_option,
+    echo,
+    echo_json,
+)
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
@@ -26,10 +33,12 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
 @click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
               help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Processes (default: every core).")
+              help="Processes (default: every core). At most one per core and one per 256 MiB "
+                   "of available memory: more is capped, with a note.")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for table.md, table.csv and rows.jsonl.")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
+@confine_paths_option
 def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
                     settings: tuple[str, ...], workers: int | None, out: FilePath | None,
                     as_json: bool) -> int:
@@ -41,11 +50,18 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     """
     from uavplan.cli.settings import settings_per_planner
     from uavplan.experiments.compare import compare
+    from uavplan.experiments.runs import worker_limit
     from uavplan.outputs.report import comparison_table, row_appender, write_table_outputs
 
+    if workers is not None and workers > (limit := worker_limit()):
+        click.echo(f"uavplan: --workers {workers} capped at {limit} (one per core and per "
+                   "256 MiB of available memory)", err=True)
+        workers = limit
+
     files = [str(scenario_path(s)) for s in scenarios]
-    for file in files:
-        load_scenario(file)
+    with warnings_as_lines():
+        for file in files:
+            load_scenario(file)
     chosen = settings_per_planner(planner_list(planners), settings)
     rows: list[dict[str, Any]] = []
     on_row = None if out is None else row_appender(out / "rows.jsonl")
@@ -134,6 +150,7 @@ def bench_group() -> None:
               default=FilePath("rows.jsonl"), show_default=True,
               help="The rows file: each finished row is appended at once, and a rerun runs "
                    "only the tasks missing from it.")
+@confine_paths_option
 def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
     """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
     (status 'error' and why) and the batch goes on."""
@@ -151,7 +168,8 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
                 if advance is not None:
                     advance(done, total)
 
-            written, skipped = run_bench(loaded, files, output, scheduler, track)
+            with warnings_as_lines():
+                written, skipped = run_bench(loaded, files, output, scheduler, track)
     except KeyboardInterrupt:
         echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
                    "(run the same command again to finish)", err=True)
@@ -168,5 +186,7 @@ def bench_summarize(rows_file: FilePath) -> int:
     from uavplan.experiments.bench import read_rows
     from uavplan.outputs.report import comparison_table
 
-    echo(comparison_table(list(read_rows(rows_file))), nl=False)
+    with warnings_as_lines():
+        rows = list(read_rows(rows_file))
+    echo(comparison_table(rows), nl=False)
     return EXIT_OK

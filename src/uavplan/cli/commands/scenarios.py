@@ -6,21 +6,35 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo, echo_json
+from uavplan.cli.commands.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    SEED,
+    confine_paths_option,
+    echo,
+    echo_json,
+    load_argument,
+)
 from uavplan.cli.terminal import warnings_as_lines
+from uavplan.experiments.generate import (
+    MAX_COUNT,
+    MAX_GENERATED_MOBILE,
+    MAX_GENERATED_STATIC,
+    MAX_SIZE,
+)
 from uavplan.model.files import writing
-from uavplan.model.scenario import load_scenario, scenario_json_schema
-from uavplan.outputs.report import scenario_path
+from uavplan.model.scenario import scenario_json_schema
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
 
 @click.command()
 @click.argument("scenario")
+@confine_paths_option
 def validate(scenario: str) -> int:
     """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
     line."""
-    loaded = load_scenario(scenario_path(scenario))
+    loaded = load_argument(scenario)
     echo(f"ok: {loaded.name}")
     return EXIT_OK
 
@@ -36,6 +50,7 @@ def schema() -> int:
 @click.argument("scenario")
 @click.argument("path", type=click.Path(path_type=FilePath))
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
+@confine_paths_option
 def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     """Score any path (JSON or CSV) with the paper's cost: threat cost, fuel cost, total,
     length, turns, clearances and feasibility.
@@ -45,7 +60,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     """
     from uavplan.outputs.report import metrics_text, score_path_file
 
-    loaded = load_scenario(scenario_path(scenario))
+    loaded = load_argument(scenario)
     metrics = score_path_file(loaded, path)
     if as_json:
         echo_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
@@ -55,13 +70,15 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
 
 
 @click.command("generate")
-@click.option("--count", type=click.IntRange(min=1, max=100_000),
+@click.option("--count", type=click.IntRange(min=1, max=MAX_COUNT),
               help="How many random scenarios.")
 @click.option("--seed", type=SEED, default=0, show_default=True)
-@click.option("--size", type=click.FloatRange(min=0, min_open=True), default=20.0,
+@click.option("--size", type=click.FloatRange(min=0, min_open=True, max=MAX_SIZE), default=20.0,
               show_default=True, help="Map side (m).")
-@click.option("--n-static", type=click.IntRange(min=0), default=6, show_default=True)
-@click.option("--n-mobile", type=click.IntRange(min=0), default=2, show_default=True)
+@click.option("--n-static", type=click.IntRange(min=0, max=MAX_GENERATED_STATIC), default=6,
+              show_default=True)
+@click.option("--n-mobile", type=click.IntRange(min=0, max=MAX_GENERATED_MOBILE), default=2,
+              show_default=True)
 @click.option("--suite", type=click.Choice(["scale"]),
               help="Write a fixed suite instead: 'scale' is the scaling benchmarks' problems.")
 @click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
