@@ -29,8 +29,14 @@ def _problem() -> Problem:
     return default_problem()
 
 
+def _marked(check):
+    """The determinism check runs again with numpy's AVX2 kernels off (``pinned``)."""
+    pinned = check.__name__ == "check_the_same_seed_gives_the_same_result"
+    return pytest.param(check, id=check.__name__, marks=[pytest.mark.pinned] if pinned else [])
+
+
 @pytest.mark.parametrize("name", planner_names())
-@pytest.mark.parametrize("check", CHECKS, ids=lambda check: check.__name__)
+@pytest.mark.parametrize("check", [_marked(check) for check in CHECKS])
 def test_planner_contract(name: str, check) -> None:
     check(planner_class(name), _problem())
 

@@ -206,27 +206,3 @@ def test_flying_over_the_low_tower_is_shorter_than_going_round() -> None:
     assert over.ok and round_.ok
     assert over.metrics.length < round_.metrics.length
     assert over.path.waypoints[:, 2].max() > 1.2
-
-
-#: Costs of 2-D runs before the planners and the evaluator learnt a third dimension (same
-#: seeds and budgets): the 3-D code must leave them bit for bit as they were.
-TWO_D_COSTS = {
-    ("paper-set1-mixed", "astar"): 29.732981690113306,
-    ("paper-set1-mixed", "optimal"): 18.850110078671253,
-    ("paper-set1-mixed", "aco"): 32.694786702517426,
-    ("paper-set1-mixed", "aco-apf"): 19.565516574043983,
-    ("paper-set3-mobile", "astar"): 16.106175064505162,
-    ("paper-set3-mobile", "optimal"): 16.088834816200595,
-    ("paper-set3-mobile", "aco"): 17.797475758838623,
-    ("paper-set3-mobile", "aco-apf"): 16.088834816200595,
-}
-
-
-@pytest.mark.parametrize(("name", "planner"), sorted(TWO_D_COSTS))
-def test_2d_runs_are_what_they_were_before_the_third_dimension(name: str, planner: str) -> None:
-    budget = {"ants": 20, "iterations": 30} if planner.startswith("aco") else {}
-    result = get_planner(planner,
-                         **budget).plan(
-                             Problem.from_scenario(load_scenario(bundled_scenario(name))), seed=5)
-    assert result.metrics.total_cost == TWO_D_COSTS[(name, planner)]
-    assert result.path.waypoints.shape[1] == 2

@@ -17,7 +17,7 @@ from numba import njit
 from uavplan.jit import step_kernel
 from uavplan.model.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
 from uavplan.world.core import Problem
-from uavplan.world.geometry import polyline_lengths, turn_angles
+from uavplan.world.geometry import in_space, polyline_lengths, turn_angles
 from uavplan.world.lattice.grid import aligned_spacing
 from uavplan.world.threats import (
     P_CORE,
@@ -115,11 +115,9 @@ def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
                   knots: np.ndarray, params: np.ndarray) -> np.ndarray:
     out = np.empty(points.shape[0] - 1)
     for i in range(points.shape[0] - 1):
-        z0 = points[i, 2] if points.shape[1] > 2 else 0.0
-        z1 = points[i + 1, 2] if points.shape[1] > 2 else 0.0
-        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], z0, times[i], points[i + 1, 0],
-                                     points[i + 1, 1], z1, times[i + 1], knot_start, knots,
-                                     params)
+        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], points[i, 2], times[i],
+                                     points[i + 1, 0], points[i + 1, 1], points[i + 1, 2],
+                                     times[i + 1], knot_start, knots, params)
     return out
 
 
@@ -127,7 +125,7 @@ def subpath_threat_costs(problem: Problem, waypoints: np.ndarray,
                          times: np.ndarray | None = None) -> np.ndarray:
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
     points, stamps = check_path(problem.scenario, waypoints, times)
-    return _threat_costs(points, stamps, *problem.threats.arrays())
+    return _threat_costs(in_space(points), stamps, *problem.threats.arrays())
 
 
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
@@ -266,7 +264,7 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     scenario = problem.scenario
     points, stamps = check_path(scenario, waypoints, times)
     lengths = polyline_lengths(points)
-    threat = float(_threat_costs(points, stamps, *problem.threats.arrays()).sum())
+    threat = float(_threat_costs(in_space(points), stamps, *problem.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     if scenario.climb_weight > 0:
         ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())

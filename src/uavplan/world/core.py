@@ -25,6 +25,7 @@ from typing import Literal
 import numpy as np
 
 from uavplan.model.scenario import MobileThreat, Scenario
+from uavplan.world.geometry import in_space
 from uavplan.world.lattice import (
     LatticeLike,
     build_lattice,
@@ -137,7 +138,8 @@ class World:
         """Per segment of the timed polyline: the least distance to a mobile core less
         core_radius and uav.radius (negative: entering it), and the first threat entered
         (else the nearest; −1 without threats)."""
-        return mobile_clearance(points, times, self.scenario.uav.radius, *self.threats.arrays())
+        return mobile_clearance(in_space(points), times, self.scenario.uav.radius,
+                                *self.threats.arrays())
 
     def outside_map(self, points: np.ndarray) -> np.ndarray:
         """True for each point outside the map by more than the evaluator's 1e-9 m."""

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "nearest_first", "polyline_lengths", "squared_distances", "turn_angles"]
+__all__ = ["AlignedFrame", "in_space", "nearest_first", "polyline_lengths", "squared_distances",
+           "turn_angles"]
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,19 @@ class AlignedFrame:
     def to_map(self, points: np.ndarray | list[float]) -> np.ndarray:
         """Inverse of eq. 1: aligned-frame points to original-frame points."""
         return self.rotate_to_map(points) + np.asarray(self.origin)
+
+
+def in_space(points: np.ndarray) -> np.ndarray:
+    """``points`` as (N, 3) points: a plane's (N, 2) points at z 0, 3-D points as they are, so
+    that compiled kernels read one layout and never ask which dimension they hold.
+
+    Examples
+    --------
+    >>> in_space(np.array([[1.0, 2.0]])).tolist()
+    [[1.0, 2.0, 0.0]]
+    """
+    points = np.asarray(points, dtype=float)
+    return np.pad(points, ((0, 0), (0, 3 - points.shape[1])))
 
 
 def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:

@@ -266,19 +266,17 @@ def first_core_entered(x0: float, y0: float, z0: float, t0: float, x1: float, y1
 def mobile_clearance(points: np.ndarray, times: np.ndarray, margin: float,
                      knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Per segment of ``points`` ((N, 2), or (N, 3) with altitudes): the least (distance to a
-    core − core_radius − uav.radius) over the threats, and the first threat whose core it
-    enters (else the nearest; −1 without threats). Memory linear in the segments, whatever
-    the number of threats."""
+    """Per segment of ``points`` ((N, 3): a plane's at z 0, ``geometry.in_space``): the least
+    (distance to a core − core_radius − uav.radius) over the threats, and the first threat
+    whose core it enters (else the nearest; −1 without threats). Memory linear in the
+    segments, whatever the number of threats."""
     gap = np.full(points.shape[0] - 1, np.inf)
     which = np.full(points.shape[0] - 1, -1, dtype=np.int64)
     for i in range(points.shape[0] - 1):
-        z0 = points[i, 2] if points.shape[1] > 2 else 0.0
-        z1 = points[i + 1, 2] if points.shape[1] > 2 else 0.0
         for k in range(params.shape[0]):
-            d = segment_min_distance(points[i, 0], points[i, 1], z0, times[i], points[i + 1, 0],
-                                     points[i + 1, 1], z1, times[i + 1], k, knot_start, knots,
-                                     params)
+            d = segment_min_distance(points[i, 0], points[i, 1], points[i, 2], times[i],
+                                     points[i + 1, 0], points[i + 1, 1], points[i + 1, 2],
+                                     times[i + 1], k, knot_start, knots, params)
             clearance = d - params[k, P_CORE] - margin
             if clearance < gap[i] and not gap[i] < 0:
                 which[i] = k
