@@ -409,7 +409,8 @@ def test_an_interrupted_reproduce_writes_its_rows_and_tables(tmp_path) -> None:
 
 
 def test_the_help_names_every_registered_planner() -> None:
-    from uavplan.cli.commands.common import PLANNER_NAMES
+    """The help lists the registry's planners, a planner registered later included."""
+    from uavplan.cli.main import cli
     from uavplan.planners import planner_names
 
-    assert list(PLANNER_NAMES) == planner_names(), "list the new planner in PLANNER_NAMES"
+    assert all(name in cli.epilog for name in planner_names())

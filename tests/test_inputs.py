@@ -22,6 +22,7 @@ from uavplan.cli.main import main
 from uavplan.errors import GLIMPSE_CHARS, ParameterError
 from uavplan.model.files import CONFINE_ENV, read_text, regular_file
 from uavplan.model.scenario import ClimbLimitWarning, scenario_from_dict, scenario_json_schema
+from uavplan.world.core import World
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ORIGIN = {"lat": 52.0, "lon": 5.0, "alt": 10.0}
@@ -194,7 +195,7 @@ def test_relative_paths_resolve_from_the_scenario_and_can_be_confined(tmp_path, 
 # -- scenario values ----------------------------------------------------------------------------
 
 def test_a_climb_limit_that_leaves_no_climb_warns_with_a_resolution_that_works(capsys) -> None:
-    from uavplan.world.lattice.lattice3d import build_lattice3d
+    from uavplan.world.lattice import build_lattice
 
     data = _geo(altitude=_band(max_climb_angle=20.0))
     del data["geo_origin"]
@@ -202,12 +203,12 @@ def test_a_climb_limit_that_leaves_no_climb_warns_with_a_resolution_that_works(c
                                                r"climbing move: the shallowest is 35\.3°.* at "
                                                r"most 5\.147 m") as caught:
         scenario = scenario_from_dict(data, "s.yaml")
-    assert len(caught) == 1 and not any(build_lattice3d(scenario).offsets[:, 2] > 0)
+    assert len(caught) == 1 and not any(build_lattice(scenario).offsets[:, 2] > 0)
     data["altitude"]["resolution"] = 5.147
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         scenario = scenario_from_dict(data, "s.yaml")
-    assert any(build_lattice3d(scenario).offsets[:, 2] > 0)
+    assert any(build_lattice(scenario).offsets[:, 2] > 0)
     for name in bundled_scenarios():  # the shipped limits all leave moves
         with warnings.catch_warnings():
             warnings.simplefilter("error")
@@ -274,7 +275,8 @@ def test_simulate_refuses_nan_options(option, value) -> None:
 
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     with pytest.raises(ParameterError, match=f"{option}: must be a number"):
-        simulate(scenario, scenario, get_planner("astar"), **{option: value})
+        world = World.from_scenario(scenario)
+        simulate(world, world, get_planner("astar"), **{option: value})
 
 
 def test_simulate_bounds_the_flight_of_a_very_slow_uav() -> None:
@@ -283,7 +285,7 @@ def test_simulate_bounds_the_flight_of_a_very_slow_uav() -> None:
 
     slow = scenario_from_dict(copy.deepcopy(base_dict()) | {"uav": {"speed": 1e-6}})
     with pytest.raises(ParameterError, match=f"max_time: .* over {MAX_STEPS:,} steps"):
-        simulate(slow, slow, get_planner("astar"))
+        simulate(World.from_scenario(slow), World.from_scenario(slow), get_planner("astar"))
 
 
 # -- the schema ---------------------------------------------------------------------------------

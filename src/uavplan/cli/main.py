@@ -17,15 +17,16 @@ import sys
 import click
 
 from uavplan.cli.commands import batch, outputs, planning, scenarios, vehicle
-from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, PLANNER_NAMES, echo
+from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, echo
 from uavplan.errors import UavplanError
 from uavplan.experiments import interrupts
+from uavplan.planners.registry import planner_names
 
 __all__ = ["cli", "main"]
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]},
-             epilog="Planners: " + ", ".join(PLANNER_NAMES))
+             epilog="Planners: " + ", ".join(planner_names()))
 @click.version_option(package_name="uavplan")
 def cli() -> None:
     """Plan UAV paths through static and moving threats (ACO, ACO + APF, exact optima)."""

@@ -10,9 +10,15 @@ from contextlib import contextmanager
 
 import click
 
-from uavplan.cli.commands.common import echo
+from uavplan.errors import printable
 
-__all__ = ["Advance", "progress", "warnings_as_lines"]
+__all__ = ["Advance", "echo", "progress", "warnings_as_lines"]
+
+def echo(text: str, err: bool = False, nl: bool = True) -> None:
+    """Print ``text`` (which may hold names from input files) with its control characters
+    but newlines escaped, so that no input can send escape sequences to the terminal."""
+    click.echo(printable(text, keep="\n"), err=err, nl=nl)
+
 
 #: ``advance(done, total)``: move a progress bar to ``done`` of ``total``.
 Advance = Callable[[int, int], None]

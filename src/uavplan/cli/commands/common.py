@@ -11,24 +11,23 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from uavplan.errors import printable
+from uavplan.cli.terminal import echo, warnings_as_lines
 from uavplan.model.files import CONFINE_ENV, STDOUT
 from uavplan.outputs.report import json_text
+from uavplan.planners.registry import planner_names
 
 if TYPE_CHECKING:
     from uavplan.model.scenario import Scenario
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "PLANNER_NAMES", "SEED",
+__all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "SEED",
            "Seconds", "batch_exit", "confine_paths_option", "echo", "echo_json",
            "load_argument", "written"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 #: Seeds are non-negative integers (numpy's SeedSequence entropy).
 SEED = click.IntRange(min=0)
-#: The registered planners, named here so that the help does not import them all (pymoo is
-#: slow to import); tests/test_cli.py checks this against the registry.
-PLANNER_NAMES = ("aco", "aco-apf", "astar", "cmaes", "de", "fa", "ga", "optimal", "pso")
-PLANNERS_HELP = "one of: " + ", ".join(PLANNER_NAMES)
+#: The planners, from the one registry (listing them imports no planner).
+PLANNERS_HELP = "one of: " + ", ".join(planner_names())
 
 
 class Seconds(click.ParamType):
@@ -45,12 +44,6 @@ class Seconds(click.ParamType):
         if not (math.isfinite(seconds) and seconds > 0):
             self.fail(f"must be a positive, finite number of seconds (got {value})", param, ctx)
         return seconds
-
-
-def echo(text: str, err: bool = False, nl: bool = True) -> None:
-    """Print ``text`` (which may hold names from input files) with its control characters
-    but newlines escaped, so that no input can send escape sequences to the terminal."""
-    click.echo(printable(text, keep="\n"), err=err, nl=nl)
 
 
 _Command = TypeVar("_Command", bound=Callable[..., Any])
@@ -85,7 +78,6 @@ def _confine(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
 def load_argument(argument: str) -> Scenario:
     """The scenario a command's argument names (a file or a bundled scenario's name), with
     the warnings of its loading (a climb limit that leaves no climb) as one line each."""
-    from uavplan.cli.terminal import warnings_as_lines
     from uavplan.model.scenario import load_scenario
     from uavplan.outputs.report import scenario_path
 
