@@ -16,7 +16,8 @@ from hypothesis import strategies as st
 from conftest import base_dict, random_scenarios
 from uavplan import ScenarioError, Status, evaluate
 from uavplan.cli.main import main
-from uavplan.model.scenario import MAX_DEPTH, MAX_VALUES, load_scenario, scenario_from_dict
+from uavplan.model.parsing import MAX_DEPTH, MAX_VALUES
+from uavplan.model.scenario import load_scenario, scenario_from_dict
 from uavplan.planners import get_planner, planner_names
 from uavplan.planners.base import Termination
 from uavplan.result import RunStats

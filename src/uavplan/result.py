@@ -15,8 +15,7 @@ import numpy as np
 
 from uavplan.errors import glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
-from uavplan.model.files import csv_rows
-from uavplan.model.scenario import read_text
+from uavplan.model.files import csv_rows, read_text
 
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]

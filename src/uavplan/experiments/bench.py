@@ -43,8 +43,17 @@ from uavplan.experiments.runs import (
     run_one,
 )
 from uavplan.experiments.statistics import METRICS
-from uavplan.model.files import MAX_TEXT_BYTES, make_folder, read_bytes, regular_file, writing
-from uavplan.model.scenario import ScenarioError, first_error, parse_document, read_text
+from uavplan.model.files import (
+    MAX_TEXT_BYTES,
+    make_folder,
+    read_bytes,
+    read_text,
+    regular_file,
+    writing,
+)
+from uavplan.model.messages import first_error
+from uavplan.model.parsing import parse_document
+from uavplan.model.scenario import ScenarioError
 from uavplan.planners.base import prepare_planners
 from uavplan.result import Status
 

@@ -8,16 +8,12 @@ with a file is raised as :class:`ScenarioError`, whose text is one line
 from __future__ import annotations
 
 import itertools
-import json
 import math
-import re
-import tomllib
 import warnings
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import (
     BaseModel,
     ConfigDict,
@@ -28,8 +24,10 @@ from pydantic import (
     model_validator,
 )
 
-from uavplan.errors import ScenarioError, printable, short_repr
+from uavplan.errors import ScenarioError, printable
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
+from uavplan.model.messages import AtFieldError, first_error
+from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -53,13 +51,6 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
-#: Largest scenario document read (bytes): anything bigger is refused before it is parsed.
-MAX_SCENARIO_BYTES = 8 * 2**20
-#: Deepest nesting of lists and mappings in a document (a scenario needs 5 levels).
-MAX_DEPTH = 32
-#: Most values (scalars, lists, mappings) in a document, a YAML alias counted at every use: a
-#: "billion laughs" document is refused while its aliases are composed, before it grows.
-MAX_VALUES = 250_000
 #: Most static and mobile threats, and trajectory points per mobile threat, in one scenario.
 MAX_STATIC_THREATS = 10_000
 MAX_MOBILE_THREATS = 1_000
@@ -320,16 +311,6 @@ class Terrain(_Strict):
     clearance: NonNegative = 0.0
 
 
-class _AtFieldError(ValueError):
-    """A scenario-level problem located at a field path (reported by :func:`first_error`)."""
-
-    def __init__(self, field: str, problem: str, value: Any = None) -> None:
-        super().__init__(problem)
-        self.field = field
-        self.problem = problem
-        self.value = value
-
-
 def _check_z_use(scenario: Scenario) -> None:
     """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
     whose z is outside the band."""
@@ -338,29 +319,29 @@ def _check_z_use(scenario: Scenario) -> None:
         no_band = "a z needs the scenario's altitude block"
         for field in ("start", "goal"):
             if len(getattr(scenario, field)) != 2:
-                raise _AtFieldError(field, f"must be [x, y]; {no_band}",
+                raise AtFieldError(field, f"must be [x, y]; {no_band}",
                                     list(getattr(scenario, field)))
         if scenario.terrain is not None:
-            raise _AtFieldError("terrain", "needs the scenario's altitude block")
+            raise AtFieldError("terrain", "needs the scenario's altitude block")
         for i, threat in enumerate(scenario.static_threats):
             for name in ("z_min", "z_max", "shape"):
                 if getattr(threat, name) is not None:
-                    raise _AtFieldError(f"static_threats[{i}].{name}", no_band,
+                    raise AtFieldError(f"static_threats[{i}].{name}", no_band,
                                         getattr(threat, name))
         for i, threat in enumerate(scenario.mobile_threats):
             for name in ("center", "velocity"):
                 value = getattr(threat, name)
                 if value is not None and len(value) != 2:
-                    raise _AtFieldError(f"mobile_threats[{i}].{name}",
+                    raise AtFieldError(f"mobile_threats[{i}].{name}",
                                    f"must be [x, y]; {no_band}", list(value))
             if threat.trajectory is not None and len(threat.trajectory[0]) != 3:
-                raise _AtFieldError(f"mobile_threats[{i}].trajectory",
+                raise AtFieldError(f"mobile_threats[{i}].trajectory",
                                f"must be [t, x, y] points; {no_band}")
         return
     for field in ("start", "goal"):
         point = getattr(scenario, field)
         if len(point) == 3 and not band.min <= point[2] <= band.max:
-            raise _AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
+            raise AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
                            f"{band.max:g}]", list(point))
 
 
@@ -407,7 +388,7 @@ class Scenario(_Strict):
                 if len(point) == 2:
                     object.__setattr__(self, field, (*point, self.altitude.min))
             if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
-                raise _AtFieldError("goal", "is the start: there is no path to plan",
+                raise AtFieldError("goal", "is the start: there is no path to plan",
                                list(self.goal))
         return self
 
@@ -500,70 +481,6 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
                             scenario.grid.resolution)
 
 
-def _loc_text(loc: tuple[Any, ...]) -> str:
-    text = ""
-    for part in loc:
-        if isinstance(part, int):
-            text += f"[{part}]"
-        elif part in {"tuple[float, float]", "list[tuple[float, float, float]]"} or (
-            isinstance(part, str) and part.startswith(("function-", "tagged-union"))
-        ):
-            continue
-        else:
-            text += ("." if text else "") + str(part)
-    return text
-
-
-#: Fields that hold one point or vector ([x, y] or [x, y, z]).
-_POINT_FIELDS = frozenset({"start", "goal", "center", "velocity", "origin"})
-
-
-def _is_point(loc: tuple[Any, ...]) -> bool:
-    """True when ``loc`` is a point or trajectory point (not a sequence of them, which are
-    tuples too): a point field, an item of a trajectory or polygon, a point of a hole."""
-    if not loc:
-        return False
-    if loc[-1] in _POINT_FIELDS:
-        return True
-    return isinstance(loc[-1], int) and len(loc) >= 2 and (
-        loc[-2] in ("trajectory", "polygon") or (len(loc) >= 3 and loc[-3] == "holes"))
-
-
-def first_error(exc: ValidationError, source: str) -> ScenarioError:
-    """The first problem of a pydantic ValidationError as a one-line ScenarioError."""
-    errors = exc.errors(include_url=False)
-    error = errors[0]
-    loc = tuple(error["loc"])
-    located = error.get("ctx", {}).get("error")
-    if isinstance(located, _AtFieldError):
-        prefix = _loc_text(loc)
-        field = f"{prefix}.{located.field}" if prefix else located.field
-        problem = located.problem + (f" [+{len(errors) - 1} more]" if len(errors) > 1 else "")
-        return ScenarioError(source, field, problem, located.value)
-    problem = error["msg"].removeprefix("Value error, ")
-    if error["type"] == "extra_forbidden":
-        problem = "unknown field"
-    wrong_length = error["type"] in {"too_long", "too_short"} and _is_point(loc)
-    if wrong_length or (error["type"] == "missing" and loc and isinstance(loc[-1], int)):
-        if error["type"] == "missing":
-            loc = loc[:-1]
-        problem = ("must be [t, x, y] (or [t, x, y, z] with an altitude block)"
-                   if "trajectory" in loc
-                   else "must be [x, y] (or [x, y, z] with an altitude block)")
-    if error["type"] == "too_long" and not wrong_length:
-        problem = f"has more than the limit of {error['ctx']['max_length']:,} items"
-    if error["type"] == "too_short" and not wrong_length:
-        problem = f"needs at least {error['ctx']['min_length']:,} items"
-    if len(errors) > 1:
-        problem += f" [+{len(errors) - 1} more]"
-    value = error.get("input")
-    if isinstance(value, dict):
-        value = None
-    if "(got " in problem:
-        value = None
-    return ScenarioError(source, _loc_text(loc), problem, value)
-
-
 def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | None = None,
                        confine: bool | None = None) -> Scenario:
     """Validate a parsed document into a :class:`Scenario`.
@@ -620,189 +537,6 @@ def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, con
         raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
                             "cells span x, y", [round(v, 6) for v in heightmap.extent])
     return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
-
-
-class _TooLarge(yaml.YAMLError):
-    """A YAML document past MAX_DEPTH or MAX_VALUES, with where it happened."""
-
-    def __init__(self, problem: str, mark: yaml.Mark) -> None:
-        super().__init__(problem)
-        self.problem = problem
-        self.mark = mark
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A YAML SafeLoader that refuses a key repeated in one mapping, nesting deeper than
-    MAX_DEPTH, and a document that expands to more than MAX_VALUES values.
-
-    The expansion is counted while the document is composed, each alias adding the size of
-    the node it names, so an alias bomb stops at MAX_VALUES values, long before it grows.
-    """
-
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
-        self._expanded = 0
-        self._sizes: dict[int, int] = {}
-
-    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
-        mark = self.peek_event().start_mark
-        if self.check_event(yaml.AliasEvent):
-            node = super().compose_node(parent, index)
-            if id(node) not in self._sizes:
-                raise _TooLarge("an alias refers to a node that contains it", mark)
-            self._count(self._sizes[id(node)], mark)
-            return node
-        self._depth += 1
-        if self._depth > MAX_DEPTH:
-            raise _TooLarge(f"nesting deeper than {MAX_DEPTH} levels", mark)
-        self._count(1, mark)
-        node = super().compose_node(parent, index)
-        self._depth -= 1
-        children: list[yaml.Node] = []
-        if isinstance(node, yaml.SequenceNode):
-            children = node.value
-        elif isinstance(node, yaml.MappingNode):
-            children = [child for pair in node.value for child in pair]
-        self._sizes[id(node)] = 1 + sum(self._sizes[id(child)] for child in children)
-        return node
-
-    def _count(self, values: int, mark: yaml.Mark) -> None:
-        self._expanded += values
-        if self._expanded > MAX_VALUES:
-            raise _TooLarge(f"the document expands to more than {MAX_VALUES:,} values "
-                            "(an alias counts at every use)", mark)
-
-
-def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, deep: bool = False
-                              ) -> dict[Any, Any]:
-    loader.flatten_mapping(node)
-    mapping: dict[Any, Any] = {}
-    for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in mapping:
-            mark = key_node.start_mark
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {short_repr(key)}", mark)
-        mapping[key] = loader.construct_object(value_node, deep=deep)
-    return mapping
-
-
-_UniqueKeyLoader.add_constructor(
-    yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
-
-
-def _parse_yaml(text: str, source: str) -> Any:
-    loader = None
-    try:
-        loader = _UniqueKeyLoader(text)
-        return loader.get_single_data()
-    except _TooLarge as exc:
-        where = f"{exc.mark.line + 1}:{exc.mark.column + 1}"
-        raise ScenarioError(f"{source}:{where}", "", exc.problem) from None
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        where = f"{mark.line + 1}:{mark.column + 1}" if mark else "?"
-        problem = " ".join(str(exc.problem or exc).split())
-        raise ScenarioError(f"{source}:{where}", "", f"YAML syntax: {problem}") from None
-    except yaml.YAMLError as exc:
-        raise ScenarioError(source, "", f"YAML syntax: {' '.join(str(exc).split())}") from None
-    except (ValueError, TypeError) as exc:
-        raise ScenarioError(source, "", f"YAML value: {short_repr(str(exc), 120)}") from None
-    finally:
-        if loader is not None:
-            loader.dispose()
-
-
-def _reject_duplicate_json_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    mapping: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in mapping:
-            raise ValueError(f"duplicate key {key!r}")
-        mapping[key] = value
-    return mapping
-
-
-def _reject_json_constant(name: str) -> float:
-    raise ValueError(f"{name} is not a number")
-
-
-def _parse_json(text: str, source: str) -> Any:
-    try:
-        return json.loads(text, object_pairs_hook=_reject_duplicate_json_keys,
-                          parse_constant=_reject_json_constant)
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
-                            ) from None
-    except ValueError as exc:
-        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 120)}") from None
-
-
-_TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
-
-
-def _parse_toml(text: str, source: str) -> Any:
-    try:
-        return tomllib.loads(text)
-    except ValueError as exc:
-        if not isinstance(exc, tomllib.TOMLDecodeError):
-            raise ScenarioError(source, "", f"TOML value: {short_repr(str(exc), 120)}"
-                                ) from None
-        message = str(exc)
-        match = _TOML_WHERE.search(message)
-        where = ""
-        if match:
-            message = message[: match.start()]
-            if match.group(1):
-                where = f":{match.group(1)}:{match.group(2)}"
-            else:
-                lines = text.split("\n")
-                where = f":{len(lines)}:{len(lines[-1]) + 1}"
-        raise ScenarioError(f"{source}{where}", "", f"TOML syntax: {message}") from None
-
-
-def parse_document(path: Path, text: str) -> Any:
-    """Parse YAML, JSON or TOML by the file's suffix; syntax errors carry line:column.
-
-    A document over MAX_SCENARIO_BYTES, nested deeper than MAX_DEPTH or holding more than
-    MAX_VALUES values is refused with one line, at a cost bounded by those limits.
-    """
-    source = str(path)
-    suffix = path.suffix.lower()
-    parsers = {".json": _parse_json, ".toml": _parse_toml, ".yaml": _parse_yaml,
-               ".yml": _parse_yaml}
-    if suffix not in parsers:
-        raise ScenarioError(source, "", "unknown scenario format: use .yaml, .yml, .json or "
-                            ".toml", suffix or path.name)
-    if len(text) > MAX_SCENARIO_BYTES:
-        raise ScenarioError(source, "", f"the document is over the limit of "
-                            f"{MAX_SCENARIO_BYTES // 2**20} MiB", f"{len(text):,} characters")
-    try:
-        data = parsers[suffix](text, source)
-    except RecursionError:
-        raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels") from None
-    _check_document_size(data, source)
-    return data
-
-
-def _check_document_size(data: Any, source: str) -> None:
-    """Refuse a parsed document nested deeper than MAX_DEPTH or with over MAX_VALUES values
-    (shared values counted at every use); the walk stops at the first limit passed."""
-    stack = [(data, 1)]
-    values = 0
-    while stack:
-        value, depth = stack.pop()
-        values += 1
-        if values > MAX_VALUES:
-            raise ScenarioError(source, "", f"the document holds more than {MAX_VALUES:,} "
-                                "values")
-        if depth > MAX_DEPTH:
-            raise ScenarioError(source, "", f"nesting deeper than {MAX_DEPTH} levels")
-        if isinstance(value, dict):
-            values += len(value)  # the keys, as the YAML composer counts them
-            stack.extend((child, depth + 1) for child in value.values())
-        elif isinstance(value, list):
-            stack.extend((child, depth + 1) for child in value)
 
 
 def load_scenario(path: str | Path, confine: bool | None = None) -> Scenario:

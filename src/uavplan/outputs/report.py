@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
-from uavplan.model.files import make_folder, parse_json, write_text, writing
-from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
+from uavplan.model.files import make_folder, parse_json, read_text, write_text, writing
+from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
 if TYPE_CHECKING:
@@ -266,7 +266,7 @@ def _referenced_files(document: Any, folder: FilePath) -> list[FilePath]:
 def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[FilePath]:
     """What a command reading ``result_file`` reads: the result, its scenario file and every
     file the scenario names; none of them may be overwritten by its output."""
-    from uavplan.model.scenario import parse_document
+    from uavplan.model.parsing import parse_document
 
     scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
     named = parse_document(scenario_file, read_text(scenario_file, "scenario file"))
