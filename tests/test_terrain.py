@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from uavplan import ScenarioError, bundled_scenario
 from uavplan.model.terrain import Heightmap, load_heightmap, synthetic_valley
+from uavplan.world.validity.ground import max_height_under, segment_ground_gap
 
 GRID = np.array([[0.0, 1.0, 2.0], [3.0, 4.0, 5.0], [6.0, 7.0, 9.0]])
 
@@ -41,8 +42,8 @@ def test_exact_ground_gap_is_never_above_dense_sampling(coords, seed) -> None:
     p = a + t * (b - a)
     sampled_gap = (p[:, 2] - ground.height_at(p[:, 0], p[:, 1])).min()
     sampled_top = ground.height_at(p[:, 0], p[:, 1]).max()
-    exact_gap = ground.segment_ground_gap(a, b)[0]
-    exact_top = ground.max_height_under(a, b)[0]
+    exact_gap = segment_ground_gap(ground, a, b)[0]
+    exact_top = max_height_under(ground, a, b)[0]
     assert exact_gap <= sampled_gap + 1e-9
     assert exact_top >= sampled_top - 1e-9
     # and close to it: the exact value is attained on the move
@@ -55,7 +56,7 @@ def test_a_peak_between_samples_is_found() -> None:
     heights[1, 1] = 100.0
     ground = Heightmap(heights, 10.0, (0.0, 0.0))
     # a move passing exactly over the centre post sees its full height
-    assert ground.max_height_under([0.0, 15.0, 0.0], [30.0, 15.0, 0.0])[0] == pytest.approx(100.0)
+    assert max_height_under(ground, [0.0, 15.0, 0.0], [30.0, 15.0, 0.0])[0] == pytest.approx(100.0)
 
 
 def test_loading_errors_are_one_line(tmp_path) -> None:

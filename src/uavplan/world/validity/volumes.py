@@ -12,7 +12,7 @@ scenario what :mod:`uavplan.world.validity.obstacles` is to a 2-D one.
   :class:`~uavplan.world.validity.obstacles.StaticObstacles` on the move's horizontal projection.
 - A point must lie in the map and in the band [altitude.min, altitude.max], and at least
   terrain.clearance above the ground (the bilinear heightmap); a move must keep that
-  clearance all along (exact: :meth:`Heightmap.segment_ground_gap`).
+  clearance all along (exact: :func:`~uavplan.world.validity.ground.segment_ground_gap`).
 - A move may climb at most max_climb_angle and descend at most max_descent_angle from the
   horizontal (relative tolerance ``ANGLE_TOLERANCE``, so a lattice move at the limit passes).
 
@@ -32,6 +32,7 @@ from uavplan.errors import ScenarioError
 from uavplan.model.scenario import MapBounds, Scenario
 from uavplan.model.terrain import Heightmap, terrain_from_scenario
 from uavplan.world.threats import origin_segment_distance
+from uavplan.world.validity.ground import segment_ground_gap
 from uavplan.world.validity.obstacles import StaticObstacles
 
 __all__ = ["ANGLE_TOLERANCE", "StaticVolumes", "climb_allowed"]
@@ -159,7 +160,7 @@ class StaticVolumes:
         a, b = _rows(a), _rows(b)
         if self.terrain is None:
             return np.full(len(a), np.inf)
-        return self.terrain.segment_ground_gap(a, b) - self.clearance
+        return segment_ground_gap(self.terrain, a, b) - self.clearance
 
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0, *,
                       check_climb: bool = True) -> np.ndarray:
