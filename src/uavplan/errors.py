@@ -16,9 +16,8 @@ was before they existed: code that catches ``ScenarioError`` still catches all t
 from __future__ import annotations
 
 import itertools
+import sys
 from typing import Any
-
-import numpy as np
 
 __all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "short_repr"]
 
@@ -59,7 +58,8 @@ def _preview(value: Any, budget: int) -> str:
     """Roughly the start of ``repr(value)``, stopping once ``budget`` characters are written."""
     if isinstance(value, str | bytes):
         return repr(value[:budget])
-    if isinstance(value, np.ndarray):
+    numpy = sys.modules.get("numpy")  # not imported: the value cannot be an array
+    if numpy is not None and isinstance(value, numpy.ndarray):
         return f"array of shape {list(value.shape)}"
     if isinstance(value, list | tuple | dict):
         items = value.items() if isinstance(value, dict) else value

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from uavplan import scenario_path
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
 from uavplan.model.files import make_folder, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario, read_text
@@ -178,16 +179,6 @@ def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
         return evaluate(scenario, waypoints, times)
     except PathError as exc:
         raise PathError(str(file), exc.field, exc.problem, exc.value) from None
-
-
-def scenario_path(argument: str) -> FilePath:
-    """A scenario argument: a file, or the name of a bundled scenario."""
-    from uavplan import bundled_scenario, bundled_scenarios
-
-    path = FilePath(argument)
-    if not path.exists() and argument in bundled_scenarios():
-        return bundled_scenario(argument)
-    return path
 
 
 def read_result(result_file: FilePath, scenario: str | None = None

@@ -7,12 +7,11 @@ from typing import Any
 
 import click
 
+from uavplan import scenario_path
 from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo_json
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
-from uavplan.model.scenario import load_scenario
-from uavplan.outputs.report import json_text, scenario_path
 
 __all__ = ["bench_group", "compare_command", "reproduce_command"]
 
@@ -41,7 +40,8 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     """
     from uavplan.cli.settings import settings_per_planner
     from uavplan.experiments.compare import compare
-    from uavplan.outputs.report import comparison_table, write_table_outputs
+    from uavplan.model.scenario import load_scenario
+    from uavplan.outputs.report import comparison_table, json_text, write_table_outputs
 
     files = [str(scenario_path(s)) for s in scenarios]
     for file in files:

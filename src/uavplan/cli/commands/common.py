@@ -10,7 +10,6 @@ from typing import Any
 import click
 
 from uavplan.model.files import STDOUT
-from uavplan.outputs.report import json_text
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "PLANNER_NAMES", "SEED",
            "Seconds", "batch_exit", "echo_json", "written"]
@@ -42,6 +41,8 @@ class Seconds(click.ParamType):
 
 def echo_json(document: Any) -> None:
     """Print ``document`` as the commands print JSON."""
+    from uavplan.outputs.report import json_text
+
     click.echo(json_text(document), nl=False)
 
 

@@ -6,12 +6,11 @@ from pathlib import Path as FilePath
 
 import click
 
+from uavplan import scenario_path
 from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
-from uavplan.model.scenario import load_scenario
-from uavplan.outputs.report import json_text, scenario_path, scenario_reference
 
 __all__ = ["plan", "simulate_command"]
 
@@ -40,7 +39,13 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
     from uavplan.experiments.compare import planner_from_settings
-    from uavplan.outputs.report import run_summary, write_run_outputs
+    from uavplan.model.scenario import load_scenario
+    from uavplan.outputs.report import (
+        json_text,
+        run_summary,
+        scenario_reference,
+        write_run_outputs,
+    )
 
     loaded = load_scenario(scenario_path(scenario))
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
@@ -91,7 +96,13 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     a result file: export, animate and view read it."""
     from uavplan.experiments.compare import planner_from_settings
     from uavplan.experiments.simulate import simulate
-    from uavplan.outputs.report import flight_summary, write_flight_outputs
+    from uavplan.model.scenario import load_scenario
+    from uavplan.outputs.report import (
+        flight_summary,
+        json_text,
+        scenario_reference,
+        write_flight_outputs,
+    )
 
     believed = load_scenario(scenario_path(belief))
     real = load_scenario(scenario_path(truth))

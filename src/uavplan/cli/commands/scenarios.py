@@ -6,11 +6,10 @@ from pathlib import Path as FilePath
 
 import click
 
+from uavplan import scenario_path
 from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo_json
 from uavplan.cli.terminal import warnings_as_lines
 from uavplan.model.files import writing
-from uavplan.model.scenario import load_scenario, scenario_json_schema
-from uavplan.outputs.report import scenario_path
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
@@ -20,6 +19,8 @@ __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 def validate(scenario: str) -> int:
     """Check a scenario file (or a bundled scenario's name); print 'ok: NAME' or one error
     line."""
+    from uavplan.model.scenario import load_scenario
+
     loaded = load_scenario(scenario_path(scenario))
     click.echo(f"ok: {loaded.name}")
     return EXIT_OK
@@ -28,6 +29,8 @@ def validate(scenario: str) -> int:
 @click.command()
 def schema() -> int:
     """Print the JSON Schema of scenario files."""
+    from uavplan.model.scenario import scenario_json_schema
+
     echo_json(scenario_json_schema())
     return EXIT_OK
 
@@ -43,6 +46,7 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     SCENARIO is a file or the name of a bundled scenario. Exits 0 when the path is feasible and
     1 when it is not.
     """
+    from uavplan.model.scenario import load_scenario
     from uavplan.outputs.report import metrics_text, score_path_file
 
     loaded = load_scenario(scenario_path(scenario))
