@@ -27,7 +27,8 @@ from _machine import machine_description
 from uavplan import bundled_scenario, load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario
 from uavplan.planners import get_planner
-from uavplan.planners.colony import ACOAPFParams, warm_up
+from uavplan.planners.base import prepare_planners
+from uavplan.planners.colony import ACOAPFParams
 from uavplan.world.lattice.grid import build_lattice, lattice_step_times
 
 RESULTS = Path(__file__).parent / "results" / "aco_speed.md"
@@ -166,7 +167,7 @@ def main() -> None:
     parser.add_argument("--python-iterations", type=int, default=10)
     args = parser.parse_args()
     started = time.perf_counter()
-    warm_up()
+    prepare_planners(["aco", "aco-apf"])
     compile_s = time.perf_counter() - started
     rows = []
     for scenario_name in SCENARIOS:

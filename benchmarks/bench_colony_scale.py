@@ -33,7 +33,7 @@ from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suit
 from uavplan.model.occupancy import read_movingai_scen
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import prepare_planners
 
 ROOT = Path(__file__).resolve().parents[1]
 MOVINGAI = ROOT / "data" / "movingai"
@@ -164,7 +164,7 @@ def table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 def choices(seeds: int) -> None:
     """Each option of CHOICE_SETTINGS on CHOICE_CASES: success, median gap, median time."""
-    load_s = warm_up()
+    load_s = prepare_planners(["aco", "aco-apf"])
     floors = {r["scenario"]: r["total_cost"] for r in json.loads(FLOORS.read_text())
               if r["status"] == "success"}
     scenarios = []
@@ -220,7 +220,7 @@ def main() -> None:
     if args.choices:
         choices(args.seeds)
         return
-    load_s = warm_up()
+    load_s = prepare_planners(["aco", "aco-apf"])
     floors = {r["scenario"]: r["total_cost"] for r in json.loads(FLOORS.read_text())
               if r["status"] == "success"}
     started = time.perf_counter()

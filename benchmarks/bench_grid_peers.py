@@ -29,7 +29,7 @@ from peers.grid_aco import GridACO
 from uavplan.model.occupancy import load_occupancy
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import prepare_planners
 
 RESULTS = Path(__file__).parent / "results" / "grid_peers.md"
 ANTS, ITERATIONS = 50, 100
@@ -112,7 +112,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--queries", type=int, default=2)
     args = parser.parse_args()
-    load_s = warm_up()
+    load_s = prepare_planners(["aco", "aco-apf"])
     with tempfile.TemporaryDirectory() as folder:
         scenarios = [random_grid(Path(folder), 100, 0),
                      *movingai_queries("random512-20-0", args.queries)]

@@ -19,7 +19,7 @@ from _machine import machine_description
 from uavplan.experiments.bench import BenchConfig, run_bench
 from uavplan.experiments.compare import RunSpec, run_one
 from uavplan.experiments.generate import generate_scenarios, write_scenarios
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import prepare_planners
 
 RESULTS = Path(__file__).parent / "results" / "bench_throughput.md"
 
@@ -34,7 +34,7 @@ def main() -> None:
                                                  Path(folder))]
         config = BenchConfig(planners=[{"name": "aco-apf"}], seeds=args.seeds)
         tasks = len(files) * args.seeds
-        warm_up()
+        prepare_planners(["aco-apf"])
         started = time.perf_counter()
         for file in files:
             for seed in range(args.seeds):

@@ -9,8 +9,7 @@ import pytest
 from uavplan import ScenarioError, bundled_scenario, evaluate, load_scenario
 from uavplan.evaluation.evaluate import path_times
 from uavplan.planners import get_planner
-from uavplan.planners.base import Termination
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import Termination, prepare_planners
 from uavplan.world.core import World, as_world
 from uavplan.world.threats import ThreatTable
 from uavplan.world.validity.obstacles import StaticObstacles
@@ -29,7 +28,7 @@ def test_lattices_and_distance_fields_are_built_once_per_frame(world) -> None:
 
 
 def test_a_plan_builds_the_threat_table_and_obstacles_once(monkeypatch, world) -> None:
-    warm_up()  # its own tiny plans aside
+    prepare_planners(["aco-apf"])  # its own tiny plans aside
     calls = {"threats": 0, "obstacles": 0}
     for cls, key in ((ThreatTable, "threats"), (StaticObstacles, "obstacles")):
         build = cls.from_scenario.__func__

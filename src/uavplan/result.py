@@ -103,7 +103,8 @@ class RunStats:
     setup_time_s: float | None = None
     #: Seconds of the search loop itself.
     search_time_s: float | None = None
-    #: Seconds spent compiling or loading compiled kernels in this call.
+    #: Seconds spent before the clock started compiling or loading the compiled kernels this
+    #: run calls (0 when this process had them ready): never part of a time limit.
     compile_time_s: float | None = None
     #: Why the search stopped: iterations, time_limit, stagnation, cancelled, or how an exact
     #: search ended (complete, memory_limit).

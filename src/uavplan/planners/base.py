@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Protocol
 
@@ -24,6 +24,12 @@ from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import Scenario
+from uavplan.planners.prepare import (
+    prepare_kernels,
+    prepare_variants,
+    standard_variants,
+    with_compile_time,
+)
 from uavplan.result import Path, Result, Status, WarmState
 from uavplan.world.core import World, as_world
 from uavplan.world.lattice.grid import Frame, Lattice
@@ -213,7 +219,10 @@ def register(cls: type) -> type:
     :class:`World` (a scenario is converted once) and a started :class:`TerminationClock`
     (``termination`` and the ``time_limit`` shorthand combined). Before any work the public
     ``plan`` refuses a bad seed or time limit (:func:`check_run_arguments`) and any argument
-    the class's ``specs`` do not declare (:func:`_check_capabilities`).
+    the class's ``specs`` do not declare (:func:`_check_capabilities`). The clock starts once
+    every compiled function the run calls is loaded
+    (:func:`~uavplan.planners.prepare.prepare_kernels`), and the Result's
+    ``stats.compile_time_s`` says how long that took.
     """
     plan = cls.plan
 
@@ -222,12 +231,14 @@ def register(cls: type) -> type:
                      termination: Termination | None = None, time_limit: float | None = None,
                      callback: Callback | None = None, warm_start: WarmState | None = None
                      ) -> Result:
-        started = time.perf_counter()
         check_run_arguments(seed, time_limit)
         rule = _run_termination(termination, time_limit)
         _check_capabilities(cls.name, cls.specs, rule, callback, warm_start)
-        return plan(self, as_world(problem), seed=seed, stop=rule.start(started),
-                    callback=callback, warm_start=warm_start)
+        world = as_world(problem)
+        compile_s = prepare_kernels(self, world)  # never charged to the time limit
+        result = plan(self, world, seed=seed, stop=rule.start(), callback=callback,
+                      warm_start=warm_start)
+        return with_compile_time(result, compile_s)
 
     cls.plan = checked_plan
     _REGISTRY[cls.name] = cls
@@ -287,15 +298,13 @@ def planner_names() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def prepare_planners() -> float:
-    """Compile (or load from numba's cache) every registered planner's kernels once per
-    process, through each planner class's optional ``prepare()``, so that timed runs (or a
-    worker's first task) do not pay for it; returns the seconds it took."""
-    started = time.perf_counter()
-    for prepare in dict.fromkeys(getattr(cls, "prepare", None) for cls in _REGISTRY.values()):
-        if prepare is not None:
-            prepare()
-    return time.perf_counter() - started
+def prepare_planners(names: Iterable[str] | None = None) -> float:
+    """Compile (or load from numba's cache) the kernels of the registered planners ``names``
+    (every one) at their default parameters, for every kind of scenario
+    (:func:`~uavplan.planners.prepare.standard_variants`), so that a worker's first task
+    loads nothing and numba's on-disk cache is full; returns the seconds it took."""
+    planners = [get_planner(name) for name in (planner_names() if names is None else names)]
+    return prepare_variants(planners, standard_variants())
 
 
 def planner_specs(name: str) -> PlannerSpecs:

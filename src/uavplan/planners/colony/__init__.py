@@ -7,8 +7,7 @@ from uavplan.planners.colony.engine import (
     ACOParams,
     PheromoneMap,
     transfer_pheromone,
-    warm_up,
 )
 
 __all__ = ["ACO", "ACOAPF", "PAPER_PRESET", "ACOAPFParams", "ACOParams", "PheromoneMap",
-           "transfer_pheromone", "warm_up"]
+           "transfer_pheromone"]

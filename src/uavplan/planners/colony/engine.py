@@ -9,15 +9,14 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from uavplan.errors import ParameterError
-from uavplan.model.scenario import GridSpec, MapBounds, MobileThreat, Scenario
+from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     Callback,
     FrameChoice,
@@ -47,8 +46,7 @@ from uavplan.world.core import World
 from uavplan.world.lattice.grid import Frame, Lattice, lattice_shape, memory_budget
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
-           "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone",
-           "warm_up"]
+           "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone"]
 
 _EPS = 1e-6
 #: The weight a colony puts on length when the scenario's w_F is 0: the objective is then the
@@ -204,26 +202,6 @@ def _walk_spec(setup: ColonySetup, world: World, params: ACOParams, stagnation: 
     return spec._replace(static_eta=heuristic_table(spec, eta_of_node))
 
 
-_compiled = False
-
-
-def warm_up() -> float:
-    """Compile (or load from numba's cache) the colony kernels once per process by planning a
-    tiny scenario with every variant of :class:`Colony`; returns the seconds it took (0 once
-    done)."""
-    global _compiled
-    if _compiled:
-        return 0.0
-    _compiled = True
-    started = time.perf_counter()
-    tiny = Scenario(name="warm-up", map=MapBounds(xmin=0, xmax=2, ymin=0, ymax=2),
-                    start=(0.5, 0.5), goal=(1.5, 1.5), grid=GridSpec(resolution=1.0),
-                    mobile_threats=[MobileThreat(center=(1.0, 1.0), radius=0.5)])
-    for colony in Colony.__subclasses__():
-        colony(ants=2, iterations=2, snapshots=()).plan(tiny, seed=0)
-    return time.perf_counter() - started
-
-
 class Colony:
     """The shared engine: the search loop, history, snapshots and the Result."""
 
@@ -233,8 +211,10 @@ class Colony:
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
                                                  supports_callback=True,
                                                  supports_warm_start=True)
-    #: Compiles (or loads) the kernels: see :func:`~uavplan.planners.base.prepare_planners`.
-    prepare: ClassVar[Callable[[], float]] = staticmethod(warm_up)
+    #: The budget of the tiny run that loads the kernels before the clock starts
+    #: (:func:`~uavplan.planners.prepare.prepare_kernels`).
+    prepare_budget: ClassVar[dict[str, Any]] = {"ants": 2, "iterations": 2, "snapshots": (),
+                                                "stagnation": 0}
 
     def __init__(self, **params: object) -> None:
         self.params = self.params_type(**params)
@@ -266,7 +246,6 @@ class Colony:
         if warm_start is not None and not isinstance(warm_start, PheromoneMap):
             raise ParameterError(f"planner {self.name}", "warm_start", "must be a colony "
                                  "planner's warm_state", warm_start)
-        compile_s = warm_up()
         started = time.perf_counter()
         p = self.params
         frame = lattice_frame(p.frame, self.default_frame)
@@ -280,7 +259,7 @@ class Colony:
                           "no sequence of free grid moves joins the start to the goal")
         with numba_threads(p.threads):
             return self._search(world, self.setup(world, lattice, to_goal), seed, stop,
-                                callback, (started, compile_s), warm_start)
+                                callback, started, warm_start)
 
     def _chunks(self, done: int, budget: int, seconds_per_iteration: float,
                 callback: Callback | None) -> int:
@@ -293,11 +272,10 @@ class Colony:
         return min(count, min(upcoming) - done) if upcoming else count
 
     def _search(self, world: World, setup: ColonySetup, seed: int | None,
-                stop: TerminationClock, callback: Callback | None,
-                clock: tuple[float, float], warm_start: PheromoneMap | None) -> Result:
-        """Run the iterations until ``stop`` (``clock``: when the plan began, after
-        compiling, and the seconds compiling took) and build the Result."""
-        started, compile_s = clock
+                stop: TerminationClock, callback: Callback | None, started: float,
+                warm_start: PheromoneMap | None) -> Result:
+        """Run the iterations until ``stop`` (the plan began at ``started``) and build the
+        Result."""
         p = self.params
         lattice = setup.lattice
         budget = stop.budget(p.iterations)
@@ -341,7 +319,7 @@ class Colony:
             status = Status.TIMEOUT if stop.reason == "time_limit" else Status.NOT_FOUND
             message = f"no ant reached the goal in {done} iterations"
         stats = RunStats(plan_time_s=time.perf_counter() - started, setup_time_s=search_started
-                         - started, search_time_s=search_s, compile_time_s=compile_s,
+                         - started, search_time_s=search_s,
                          termination=stop.reason, iterations=done, frame=lattice.frame,
                          lattice=lattice_shape(lattice), spacing=lattice.spacing,
                          extras={"ants": p.ants, "ant_steps": int(state.counters[0]),

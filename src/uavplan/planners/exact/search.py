@@ -304,6 +304,19 @@ class Optimal:
             bucket, buckets, self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
+    def prepare(self, twin: World) -> None:
+        """Load the kernels a run on a scenario like ``twin`` calls
+        (:func:`~uavplan.planners.prepare.prepare_kernels`): a run on it, and what a tiny run
+        does not reach, the growth of the stored states and the bound of a search stopped
+        early."""
+        self.plan(twin, seed=0)
+        problem = self.problem(twin)
+        if isinstance(problem, Result):
+            return
+        state = new_space_time_state(problem.spec, 1, 1)
+        begin_space_time_search(problem.spec, state)
+        open_bound(grow_space_time_state(state, problem.spec))
+
     def plan(self, world: World, *, seed: int | None, stop: TerminationClock,
              callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""

@@ -209,6 +209,9 @@ class _PopulationPlanner:
     name: ClassVar[str]
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
                                                  supports_callback=True)
+    #: The budget of the tiny run that loads the evaluator's kernels before the clock starts
+    #: (:func:`~uavplan.planners.prepare.prepare_kernels`).
+    prepare_budget: ClassVar[dict[str, Any]] = {"pop_size": 4, "iterations": 2}
 
     def __init__(self, **params: object) -> None:
         self.params = MetaheuristicParams(**params)
