@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Create .venv beside this repository (if missing) and install uavplan with its test extras.
+# Create .venv beside this repository (if missing), install uavplan with its test extras (every
+# optional extra with them) and compile its kernels into numba's cache once (uavplan prepare).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
@@ -10,6 +11,7 @@ fi
 if [ ! -f "$stamp" ]; then
   "$venv/bin/python" -m pip install --quiet --upgrade pip
   "$venv/bin/python" -m pip install --quiet -e "$root[test]"
+  "$venv/bin/uavplan" prepare
   rm -f "$venv"/.installed-*
   touch "$stamp"
 fi

@@ -128,3 +128,16 @@ def test_prepare_planners_prepares_the_bundled_kinds() -> None:
     prepare_planners(["aco-apf"])
     world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed-3d")))
     assert prepare_kernels(get_planner("aco-apf"), world) == 0.0
+
+
+def test_the_prepare_command_readies_every_planner(capsys) -> None:
+    """``uavplan prepare`` (run once by scripts/setup-venv.sh) leaves nothing to load for any
+    planner on a bundled scenario."""
+    from uavplan.cli.main import main
+
+    with pytest.raises(SystemExit) as done:
+        main(["prepare"])
+    assert done.value.code == 0 and "kernels ready" in capsys.readouterr().out
+    world = World.from_scenario(load_scenario(bundled_scenario("terrain-valley-3d")))
+    for name in planner_names():
+        assert prepare_kernels(get_planner(name), world) == 0.0, name

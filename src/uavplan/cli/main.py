@@ -16,7 +16,7 @@ import sys
 
 import click
 
-from uavplan.cli.commands import batch, outputs, planning, scenarios, vehicle
+from uavplan.cli.commands import batch, outputs, planning, scenarios, setup, vehicle
 from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, PLANNER_NAMES
 from uavplan.errors import UavplanError
 from uavplan.experiments import interrupts
@@ -35,7 +35,7 @@ for _command in (scenarios.validate, scenarios.schema, scenarios.evaluate_comman
                  scenarios.generate_command, planning.plan, planning.simulate_command,
                  batch.compare_command, batch.reproduce_command, batch.bench_group,
                  outputs.export_command, outputs.animate_command, outputs.view_command,
-                 vehicle.upload_command, vehicle.download_command):
+                 vehicle.upload_command, vehicle.download_command, setup.prepare_command):
     cli.add_command(_command)
 
 

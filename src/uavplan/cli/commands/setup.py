@@ -1,0 +1,21 @@
+"""Getting ready to plan: prepare (numba's kernels compiled into its on-disk cache)."""
+
+from __future__ import annotations
+
+import click
+
+from uavplan.cli.commands.common import EXIT_OK
+
+__all__ = ["prepare_command"]
+
+
+@click.command("prepare")
+def prepare_command() -> int:
+    """Compile every planner's kernels for every kind of scenario into numba's on-disk cache
+    (once after installing; scripts/setup-venv.sh does it), so that a first plan only loads
+    them. Planners whose optional extra is missing are skipped, each named with the extra."""
+    from uavplan.planners.base import prepare_planners
+
+    seconds = prepare_planners()
+    click.echo(f"kernels ready for every planner and kind of scenario in {seconds:.1f} s")
+    return EXIT_OK
