@@ -11,7 +11,7 @@ from pymoo.optimize import minimize
 from conftest import random_scenarios
 from uavplan import Status, bundled_scenario, bundled_scenarios, evaluate, load_scenario
 from uavplan.planners import get_planner
-from uavplan.planners.population.metaheuristic import Firefly, WaypointProblem
+from uavplan.planners.population.algorithms import Firefly, WaypointProblem
 from uavplan.planners.smoothing import smooth_path, smooth_result
 
 FAST = {"pop_size": 16, "iterations": 25, "waypoints": 8}

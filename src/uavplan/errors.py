@@ -7,7 +7,10 @@ Three kinds, one format (``source: field: problem (got value)``) and one base,
 - :class:`ParameterError`: a planner parameter, a run argument (seed, time limit) or a
   command-line setting such as ``--set``;
 - :class:`OutputError`: an output that cannot be made or written (an export the scenario or
-  path does not allow, a mission option, a file or folder that cannot be written).
+  path does not allow, a mission option, a file or folder that cannot be written);
+
+and :class:`MissingExtraError`, a feature used whose optional extra (``uavplan[viz]``,
+``[bench]``, ``[population]``) is not installed, naming the ``pip install`` that adds it.
 
 ``ParameterError`` and ``OutputError`` subclass ``ScenarioError``, which every such error
 was before they existed: code that catches ``ScenarioError`` still catches all three.
@@ -15,11 +18,14 @@ was before they existed: code that catches ``ScenarioError`` still catches all t
 
 from __future__ import annotations
 
+import importlib
 import itertools
 import sys
+from types import ModuleType
 from typing import Any
 
-__all__ = ["OutputError", "ParameterError", "ScenarioError", "UavplanError", "short_repr"]
+__all__ = ["MissingExtraError", "OutputError", "ParameterError", "ScenarioError", "UavplanError",
+           "import_extra", "short_repr"]
 
 
 class UavplanError(ValueError):
@@ -45,6 +51,21 @@ class ParameterError(ScenarioError):
 
 class OutputError(ScenarioError):
     """An output that cannot be made from this input, or a file that cannot be written."""
+
+
+class MissingExtraError(UavplanError):
+    """A feature whose optional dependencies, an extra of the package, are not installed."""
+
+
+def import_extra(module: str, extra: str, feature: str) -> ModuleType:
+    """``module`` imported, or a :class:`MissingExtraError` saying that ``feature`` needs it
+    and which extra installs it (``feature: needs pymoo, which is not installed: pip install
+    'uavplan[population]'``)."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        raise MissingExtraError(feature, "", f"needs {module.split('.')[0]}, which is not "
+                                f"installed: pip install 'uavplan[{extra}]'") from None
 
 
 def short_repr(value: Any, limit: int = 60) -> str:

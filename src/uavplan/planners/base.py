@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import warnings
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, Protocol
@@ -21,7 +22,7 @@ import numba
 import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
-from uavplan.errors import ParameterError
+from uavplan.errors import MissingExtraError, ParameterError
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
@@ -302,8 +303,14 @@ def prepare_planners(names: Iterable[str] | None = None) -> float:
     """Compile (or load from numba's cache) the kernels of the registered planners ``names``
     (every one) at their default parameters, for every kind of scenario
     (:func:`~uavplan.planners.prepare.standard_variants`), so that a worker's first task
-    loads nothing and numba's on-disk cache is full; returns the seconds it took."""
-    planners = [get_planner(name) for name in (planner_names() if names is None else names)]
+    loads nothing and numba's on-disk cache is full; returns the seconds it took. A planner
+    whose optional extra is not installed is skipped with a warning naming the extra."""
+    planners = []
+    for name in planner_names() if names is None else names:
+        try:
+            planners.append(get_planner(name))
+        except MissingExtraError as exc:
+            warnings.warn(f"{exc}; skipped", stacklevel=2)
     return prepare_variants(planners, standard_variants())
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.errors import OutputError
+from uavplan.errors import OutputError, import_extra
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
 from uavplan.model.terrain import terrain_from_scenario
@@ -78,7 +78,7 @@ def _dome(x: float, y: float, z: float, r: float) -> dict[str, Any]:
 
 def figure3d(scenario: Scenario, path: Path, planner: str = "", frames: int = 100) -> Any:
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
-    import plotly.graph_objects as go
+    go = import_extra("plotly.graph_objects", "viz", "the 3-D viewer")
 
     if not path.is_3d or not scenario.is_3d:
         raise OutputError(scenario.name, "path", "a 3-D view needs a 3-D scenario and path")

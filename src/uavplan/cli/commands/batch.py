@@ -136,8 +136,10 @@ def bench_group() -> None:
 def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
     """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
     (status 'error' and why) and the batch goes on."""
+    from uavplan.errors import import_extra
     from uavplan.experiments.bench import load_config, run_bench
 
+    import_extra("dask.distributed", "bench", "bench")
     if str(output) == STDOUT:
         raise click.UsageError("bench appends rows to a file: give -o FILE")
     with warnings_as_lines():

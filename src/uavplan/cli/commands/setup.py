@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from uavplan.cli.commands.common import EXIT_OK
+from uavplan.cli.terminal import warnings_as_lines
 
 __all__ = ["prepare_command"]
 
@@ -16,6 +17,7 @@ def prepare_command() -> int:
     them. Planners whose optional extra is missing are skipped, each named with the extra."""
     from uavplan.planners.base import prepare_planners
 
-    seconds = prepare_planners()
+    with warnings_as_lines():
+        seconds = prepare_planners()
     click.echo(f"kernels ready for every planner and kind of scenario in {seconds:.1f} s")
     return EXIT_OK

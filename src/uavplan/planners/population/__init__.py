@@ -1,15 +1,15 @@
 """The population metaheuristics (``pso``, ``ga``, ``de``, ``fa``, ``cmaes``) on one waypoint
-encoding, each scored by the one evaluator (:mod:`.metaheuristic`, on pymoo and cma)."""
+encoding, each scored by the one evaluator (:mod:`.metaheuristic`; on pymoo and cma, the
+``population`` extra, in :mod:`.algorithms`, imported when a run starts)."""
 
 from uavplan.planners.population.metaheuristic import (
     CMAESPlanner,
     DEPlanner,
-    Firefly,
+    FireflyPlanner,
     GAPlanner,
     MetaheuristicParams,
     PSOPlanner,
-    WaypointProblem,
 )
 
-__all__ = ["CMAESPlanner", "DEPlanner", "Firefly", "GAPlanner", "MetaheuristicParams",
-           "PSOPlanner", "WaypointProblem"]
+__all__ = ["CMAESPlanner", "DEPlanner", "FireflyPlanner", "GAPlanner", "MetaheuristicParams",
+           "PSOPlanner"]
