@@ -60,6 +60,9 @@ LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
 #: Every other planner needs less (astar about half: the lattice and its construction).
 PLANNER_WORKING_BYTES = 2 * 8 * 8 + 8 * numba.config.NUMBA_NUM_THREADS + (8 * 12 + 8)
 NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
+#: The node altitudes of every 2-D lattice: none.
+_NO_ALTITUDES = np.zeros(0)
+_NO_ALTITUDES.setflags(write=False)
 #: Share of the machine's physical memory a lattice may claim.
 MEMORY_SHARE = 0.5
 #: Nodes per block of the neighbour-table construction.
@@ -120,8 +123,9 @@ class Lattice:
     @property
     def node_z(self) -> np.ndarray:
         """Node altitudes, empty on this 2-D lattice: every node is at z 0 (a 3-D lattice
-        gives one per node)."""
-        return np.zeros(0)
+        gives one per node). Read-only and contiguous like a 3-D lattice's, so that the
+        compiled searches take one type on both (compiled once, not once per dimension)."""
+        return _NO_ALTITUDES
 
     @property
     def move_table(self) -> np.ndarray:
@@ -350,7 +354,7 @@ def build_lattice(scenario: Scenario, frame: Frame | None = None,
         start_node = _connect(start, xy, free, obstacles)
         goal_node = _connect(goal, xy, free, obstacles)
     step = spacing * np.hypot(OFFSETS[:, 0], OFFSETS[:, 1])
-    for array in (xy, free, neighbors):
+    for array in (xy, free, neighbors, step):
         array.setflags(write=False)
     return Lattice(frame, spacing, ncols, nrows, xy, free, neighbors, step, int(start_node),
                    int(goal_node), start, goal)

@@ -123,8 +123,9 @@ class Lattice3D:
 
     @functools.cached_property
     def xy(self) -> np.ndarray:
-        """(n, 2) horizontal node positions (contiguous, as the compiled searches read them)."""
-        return np.ascontiguousarray(self.positions[:, :2])
+        """(n, 2) horizontal node positions (contiguous and read-only, as the compiled
+        searches read a 2-D lattice's)."""
+        return _read_only(self.positions[:, :2])
 
     @property
     def move_table(self) -> np.ndarray:
@@ -143,8 +144,8 @@ class Lattice3D:
 
     @property
     def node_z(self) -> np.ndarray:
-        """(n,) node altitudes."""
-        return self.positions[:, 2]
+        """(n,) node altitudes (contiguous and read-only, like ``xy``)."""
+        return _read_only(self.positions[:, 2])
 
     @property
     def move_rise(self) -> np.ndarray:
@@ -178,6 +179,13 @@ class Lattice3D:
     def move_fuel(self, fuel_weight: float, climb_weight: float) -> np.ndarray:
         """Fuel cost of each move, w_F (L_m + climb_weight · max(0, Δz_m)) (eq. 10 in 3-D)."""
         return fuel_weight * (self.step_length + climb_weight * self.move_rise)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """A contiguous, read-only copy of ``array``."""
+    copy = np.ascontiguousarray(array)
+    copy.setflags(write=False)
+    return copy
 
 
 def _plan_view(scenario: Scenario) -> Scenario:
