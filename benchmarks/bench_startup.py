@@ -1,0 +1,85 @@
+"""How long the quick commands take over a bare interpreter: ``uavplan --help`` and
+``uavplan validate`` (which import no compiler, scipy or extra; tests/test_startup.py checks
+the imports).
+
+    .venv/bin/python benchmarks/bench_startup.py [--runs 9]
+
+Each command runs in a fresh process; the table gives the median and the fastest of the runs
+and the median over ``python -c pass``, in wall-clock seconds and in CPU seconds (user +
+system, which a busy machine inflates less). Goal: at most 0.3 s over it on a quiet machine.
+Writes benchmarks/results/startup.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from _machine import machine_description
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "benchmarks" / "results" / "startup.md"
+GOAL_S = 0.3
+COMMANDS = {
+    "python -c pass": ["-c", "pass"],
+    "uavplan --help": ["-m", "uavplan.cli.main", "--help"],
+    "uavplan validate paper-set1-mixed": ["-m", "uavplan.cli.main", "validate",
+                                          "paper-set1-mixed"],
+    "uavplan validate terrain-valley-3d": ["-m", "uavplan.cli.main", "validate",
+                                           "terrain-valley-3d"],
+}
+
+
+def seconds(arguments: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds of one fresh interpreter running ``arguments``."""
+    environment = os.environ | {"PYTHONPATH": str(ROOT / "src")}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    started = time.perf_counter()
+    subprocess.run([sys.executable, *arguments], check=True, env=environment,
+                   stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - started
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=9)
+    args = parser.parse_args()
+    load_before = os.getloadavg()
+    times = {name: [seconds(arguments) for _ in range(args.runs)]
+             for name, arguments in COMMANDS.items()}
+    bare = [statistics.median(run[k] for run in times["python -c pass"]) for k in (0, 1)]
+    rows = []
+    for name, runs in times.items():
+        wall, cpu = ([run[k] for run in runs] for k in (0, 1))
+        over = statistics.median(wall) - bare[0]
+        goal = "–" if name.startswith("python") else ("yes" if over <= GOAL_S else "no")
+        rows.append(f"| `{name}` | {statistics.median(wall):.3f} | {min(wall):.3f} | "
+                    f"{over:.3f} | {statistics.median(cpu) - bare[1]:.3f} | {goal} |")
+    lines = [
+        "# Start-up of the quick commands",
+        "",
+        f"Machine: {machine_description()}. Load average (1, 5, 15 min) before: "
+        f"{', '.join(f'{x:.2f}' for x in load_before)}; after: "
+        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
+        "",
+        f"`benchmarks/bench_startup.py`: {args.runs} fresh processes per command, seconds of "
+        f"wall clock. Goal: at most {GOAL_S} s over `python -c pass` on a quiet machine.",
+        "",
+        "| command | median | fastest | median over python | CPU over python | goal met |",
+        "|---|---|---|---|---|---|",
+        *rows,
+    ]
+    RESULTS.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
