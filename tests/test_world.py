@@ -10,8 +10,7 @@ import pytest
 from uavplan import ScenarioError, bundled_scenario, evaluate, load_scenario
 from uavplan.evaluation.evaluate import path_times
 from uavplan.planners import get_planner
-from uavplan.planners.base import Termination
-from uavplan.planners.colony import warm_up
+from uavplan.planners.base import Termination, prepare_planners
 from uavplan.world.core import Problem, Query, World
 from uavplan.world.threats import ThreatTable
 from uavplan.world.validity.obstacles import StaticObstacles
@@ -66,7 +65,7 @@ def _count_constructions(monkeypatch) -> dict[str, int]:
 def test_plan_smooth_out_builds_the_world_once(monkeypatch, tmp_path) -> None:
     from uavplan.cli.main import main
 
-    warm_up()
+    prepare_planners(["astar"])  # the kernel twins are built before the count
     calls = _count_constructions(monkeypatch)
     with pytest.raises(SystemExit) as done:
         main(["plan", "paper-set1-mixed", "--planner", "astar", "--smooth", "--out",
@@ -83,7 +82,7 @@ def test_a_closed_loop_flight_builds_each_static_world_once(monkeypatch) -> None
     truth = belief.model_copy(update={"mobile_threats": [
         t.model_copy(update={"velocity": (t.velocity[0] + 0.2, t.velocity[1])})
         for t in belief.mobile_threats]})
-    warm_up()
+    prepare_planners(["astar"])  # the kernel twins are built before the count
     calls = _count_constructions(monkeypatch)
     flight = simulate(World.from_scenario(belief), World.from_scenario(truth),
                       get_planner("astar"), sensing_range=6.0, replan_every=1.0)
@@ -92,7 +91,7 @@ def test_a_closed_loop_flight_builds_each_static_world_once(monkeypatch) -> None
 
 
 def test_a_plan_builds_the_threat_table_and_obstacles_once(monkeypatch, world) -> None:
-    warm_up()  # its own tiny plans aside
+    prepare_planners(["aco-apf"])  # its own tiny plans aside
     calls = {"threats": 0, "obstacles": 0}
     for cls, key in ((ThreatTable, "threats"), (StaticObstacles, "obstacles")):
         build = cls.from_scenario.__func__

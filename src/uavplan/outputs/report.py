@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from uavplan import scenario_path
 from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
 from uavplan.model.files import make_folder, parse_json, read_text, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
@@ -209,16 +210,6 @@ def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
         return evaluate(Problem.from_scenario(scenario), waypoints, times)
     except PathError as exc:
         raise PathError(str(file), exc.field, exc.problem, exc.value) from None
-
-
-def scenario_path(argument: str) -> FilePath:
-    """A scenario argument: a file, or the name of a bundled scenario."""
-    from uavplan import bundled_scenario, bundled_scenarios
-
-    path = FilePath(argument)
-    if not path.exists() and argument in bundled_scenarios():
-        return bundled_scenario(argument)
-    return path
 
 
 def _result_document(result_file: FilePath) -> dict[str, Any]:

@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 import threading
 import time
+import warnings
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -24,10 +25,16 @@ import numba
 import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
-from uavplan.errors import ParameterError
+from uavplan.errors import MissingExtraError, ParameterError
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import Scenario
-from uavplan.planners.registry import BUILT_IN, planner_class
+from uavplan.planners.prepare import (
+    prepare_kernels,
+    prepare_variants,
+    standard_variants,
+    with_compile_time,
+)
+from uavplan.planners.registry import get_planner, planner_class, planner_names
 from uavplan.result import Path, Result, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.lattice import LatticeLike
@@ -255,11 +262,12 @@ class Planner(ABC):
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
-    @classmethod
-    def prepare(cls) -> float:
-        """Compile (or load from numba's cache) the planner's kernels; the seconds it took.
-        Nothing to do for a planner without compiled kernels."""
-        return 0.0
+    def _prepare_kernels(self, twin: Problem) -> None:
+        """Call every compiled function a run of this planner calls, on ``twin``, a tiny
+        problem of the same kind (:func:`~uavplan.planners.prepare.prepare_kernels`): by
+        default a run with the planner's parameters (and ``prepare_budget``, when the class
+        has one)."""
+        self.plan(twin, seed=0)
 
     def plan(self, problem: Problem, *, seed: int | None = None,
              termination: Termination | None = None, time_limit: float | None = None,
@@ -273,7 +281,6 @@ class Planner(ABC):
         ``time_limit`` shorthand stop the run, whichever comes first, and so does ``cancel``
         set from another thread.
         """
-        started = time.perf_counter()
         if not isinstance(problem, Problem):
             raise ParameterError(f"planner {self.name}", "problem",
                                  "must be a Problem: Problem.from_scenario(scenario)",
@@ -284,8 +291,10 @@ class Planner(ABC):
         if cancel is not None and not isinstance(cancel, CancelToken):
             raise ParameterError(f"planner {self.name}", "cancel", "must be a CancelToken",
                                  cancel)
-        return self._solve(problem, seed=seed, stop=rule.start(started, cancel),
-                           callback=callback, warm_start=warm_start)
+        compile_s = prepare_kernels(self, problem)  # never charged to the time limit
+        result = self._solve(problem, seed=seed, stop=rule.start(cancel=cancel),
+                             callback=callback, warm_start=warm_start)
+        return with_compile_time(result, compile_s)
 
     @abstractmethod
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
@@ -352,14 +361,19 @@ def _check_time_limit(time_limit: float) -> None:
                             time_limit)
 
 
-def prepare_planners() -> float:
-    """Compile (or load from numba's cache) every built-in planner's kernels once per
-    process, through each planner class's ``prepare()``, so that timed runs (or a worker's
-    first task) do not pay for it; returns the seconds it took."""
-    started = time.perf_counter()
-    for prepare in dict.fromkeys(planner_class(name).prepare for name in BUILT_IN):
-        prepare()
-    return time.perf_counter() - started
+def prepare_planners(names: Iterable[str] | None = None) -> float:
+    """Compile (or load from numba's cache) the kernels of the planners ``names`` (every one)
+    at their default parameters, for every kind of scenario
+    (:func:`~uavplan.planners.prepare.standard_variants`), so that a worker's first task
+    loads nothing and numba's on-disk cache is full; returns the seconds it took. A planner
+    whose optional extra is not installed is skipped with a warning naming the extra."""
+    planners = []
+    for name in planner_names() if names is None else names:
+        try:
+            planners.append(get_planner(name))
+        except MissingExtraError as exc:
+            warnings.warn(f"{exc}; skipped", stacklevel=2)
+    return prepare_variants(planners, standard_variants())
 
 
 def planner_specs(name: str) -> PlannerSpecs:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.errors import OutputError
+from uavplan.errors import OutputError, import_extra
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
 from uavplan.result import Path
@@ -77,7 +77,7 @@ def _dome(x: float, y: float, z: float, r: float) -> dict[str, Any]:
 
 def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> Any:
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
-    import plotly.graph_objects as go
+    go = import_extra("plotly.graph_objects", "viz", "the 3-D viewer")
 
     scenario = world.scenario
     if not path.is_3d or not scenario.is_3d:

@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+from uavplan import scenario_path
 from uavplan.cli.commands.common import (
     EXIT_OK,
     PLANNERS_HELP,
@@ -18,8 +19,6 @@ from uavplan.cli.commands.common import (
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
-from uavplan.model.scenario import load_scenario
-from uavplan.outputs.report import json_text, scenario_path
 
 __all__ = ["bench_group", "compare_command", "reproduce_command"]
 
@@ -51,7 +50,13 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
     from uavplan.cli.settings import settings_per_planner
     from uavplan.experiments.compare import compare
     from uavplan.experiments.runs import worker_limit
-    from uavplan.outputs.report import comparison_table, row_appender, write_table_outputs
+    from uavplan.model.scenario import load_scenario
+    from uavplan.outputs.report import (
+        comparison_table,
+        json_text,
+        row_appender,
+        write_table_outputs,
+    )
 
     if workers is not None and workers > (limit := worker_limit()):
         click.echo(f"uavplan: --workers {workers} capped at {limit} (one per core and per "
@@ -154,8 +159,10 @@ def bench_group() -> None:
 def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
     """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
     (status 'error' and why) and the batch goes on."""
+    from uavplan.errors import import_extra
     from uavplan.experiments.bench import load_config, run_bench
 
+    import_extra("dask.distributed", "bench", "bench")
     if str(output) == STDOUT:
         raise click.UsageError("bench appends rows to a file: give -o FILE")
     with warnings_as_lines():

@@ -13,7 +13,6 @@ import click
 
 from uavplan.cli.terminal import echo, warnings_as_lines
 from uavplan.model.files import CONFINE_ENV, STDOUT
-from uavplan.outputs.report import json_text
 from uavplan.planners.registry import planner_names
 
 if TYPE_CHECKING:
@@ -78,8 +77,8 @@ def _confine(ctx: click.Context, _param: click.Parameter, value: bool) -> None:
 def load_argument(argument: str) -> Scenario:
     """The scenario a command's argument names (a file or a bundled scenario's name), with
     the warnings of its loading (a climb limit that leaves no climb) as one line each."""
+    from uavplan import scenario_path
     from uavplan.model.scenario import load_scenario
-    from uavplan.outputs.report import scenario_path
 
     with warnings_as_lines():
         return load_scenario(scenario_path(argument))
@@ -87,6 +86,8 @@ def load_argument(argument: str) -> Scenario:
 
 def echo_json(document: Any) -> None:
     """Print ``document`` as the commands print JSON."""
+    from uavplan.outputs.report import json_text
+
     click.echo(json_text(document), nl=False)
 
 

@@ -19,7 +19,6 @@ from uavplan.cli.commands.common import (
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
-from uavplan.outputs.report import json_text, scenario_reference
 
 __all__ = ["plan", "simulate_command"]
 
@@ -49,7 +48,12 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
     from uavplan.experiments.runs import planner_from_settings
-    from uavplan.outputs.report import run_summary, write_run_outputs
+    from uavplan.outputs.report import (
+        json_text,
+        run_summary,
+        scenario_reference,
+        write_run_outputs,
+    )
     from uavplan.world.core import Problem
 
     loaded = load_argument(scenario)
@@ -103,7 +107,12 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     a result file: export, animate and view read it."""
     from uavplan.experiments.runs import planner_from_settings
     from uavplan.experiments.simulate import simulate
-    from uavplan.outputs.report import flight_summary, write_flight_outputs
+    from uavplan.outputs.report import (
+        flight_summary,
+        json_text,
+        scenario_reference,
+        write_flight_outputs,
+    )
     from uavplan.world.core import World
 
     believed = World.from_scenario(load_argument(belief))

@@ -23,7 +23,6 @@ from uavplan.experiments.generate import (
     MAX_SIZE,
 )
 from uavplan.model.files import writing
-from uavplan.model.scenario import scenario_json_schema
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
@@ -42,6 +41,8 @@ def validate(scenario: str) -> int:
 @click.command()
 def schema() -> int:
     """Print the JSON Schema of scenario files."""
+    from uavplan.model.scenario import scenario_json_schema
+
     echo_json(scenario_json_schema())
     return EXIT_OK
 

@@ -309,6 +309,19 @@ class Optimal(Planner):
             bucket=bucket, buckets=buckets, max_states=self.params.max_states)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
+    def _prepare_kernels(self, twin: Problem) -> None:
+        """Load the kernels a run on a problem like ``twin`` calls
+        (:func:`~uavplan.planners.prepare.prepare_kernels`): a run on it, and what a tiny run
+        does not reach, the growth of the stored states and the bound of a search stopped
+        early."""
+        self.plan(twin, seed=0)
+        expanded = self.space_time_problem(twin)
+        if isinstance(expanded, Result):
+            return
+        state = new_space_time_state(expanded.spec, 1, 1)
+        begin_space_time_search(expanded.spec, state)
+        open_bound(grow_space_time_state(state, expanded.spec))
+
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
                callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Search the time-expanded lattice for the minimum total cost."""
