@@ -345,3 +345,59 @@ def test_exports_with_hostile_strings_parse_in_their_tools(tmp_path) -> None:
     assert geojson.loads(text).is_valid
     plan = json.loads(export_path(scenario, path, "plan", 30.0, planner))
     assert plan["fileType"] == "Plan" and plan["mission"]["items"]
+
+
+def _planned_astar(tmp_path: Path, name: str) -> Path:
+    """``plan --out`` with astar on the small base scenario named ``name``: its result.json."""
+    scenario = tmp_path / "s.json"
+    scenario.write_text(json.dumps(base_dict() | {"name": name}))
+    done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", "plan", str(scenario),
+                           "--planner", "astar", "--out", str(tmp_path / "run")],
+                          capture_output=True, text=True, check=False, timeout=120,
+                          preexec_fn=_limit_address_space)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return tmp_path / "run" / "result.json"
+
+
+def test_the_2d_viewer_expands_no_marker_found_in_a_name(tmp_path) -> None:
+    """Markers of the viewer's template inside a name stay text, and the name is HTML text."""
+    from uavplan.viz.animate import write_viewer
+    from uavplan.world.core import World
+
+    name = "T__DATA__T__LAST__ <b>&</b> $x$"
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed")).model_copy(
+        update={"name": name})
+    path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
+    html = write_viewer(World.from_scenario(scenario), path, tmp_path / "v.html",
+                        "a<i>", frames=5).read_text()
+    title = html.split("<title>", 1)[1].split("</title>", 1)[0]
+    assert title == ("uavplan: T__DATA__T__LAST__ &lt;b&gt;&amp;&lt;/b&gt; &#36;x&#36; — "
+                     "a&lt;i&gt;")
+    assert html.count("__DATA__") == 2 and "<b>" not in html and '"map"' in html
+
+
+def test_animate_into_a_path_under_a_file_is_one_line(tmp_path) -> None:
+    result = _planned_astar(tmp_path, "s")
+    (tmp_path / "afile").write_text("")
+    done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", "animate", str(result),
+                           "-o", str(tmp_path / "afile" / "a.gif")],
+                          capture_output=True, text=True, check=False, timeout=120)
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert "afile: cannot write folder" in done.stderr
+
+
+def test_a_3_mb_name_is_drawn_in_normal_time_and_memory(tmp_path) -> None:
+    """plan --out, animate and simulate --out draw a 3 MB name as its first 80 characters:
+    each well within seconds and the 4 GiB address space (30 KB once took 111 s)."""
+    name = "N$\\frac{$" * 300_000
+    result = _planned_astar(tmp_path, name)
+    scenario = tmp_path / "s.json"
+    for args in (["animate", str(result), "-o", str(tmp_path / "a.gif"), "--frames", "5"],
+                 ["simulate", str(scenario), "--truth", str(scenario), "--planner", "astar",
+                  "--seed", "1", "--out", str(tmp_path / "sim")]):
+        done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", *args],
+                              capture_output=True, text=True, check=False, timeout=120,
+                              preexec_fn=_limit_address_space)
+        assert done.returncode == 0, done.stderr[-2000:]
+    for figure in ("run/plot.png", "run/threat.png", "a.gif", "sim/plot.png", "sim/flight.gif"):
+        assert (tmp_path / figure).stat().st_size > 1000, figure

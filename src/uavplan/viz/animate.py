@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import re
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -62,6 +63,7 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
         raise OutputError(str(file), "frames", f"must be between 2 and {MAX_FRAMES}", frames)
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
         raise OutputError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
+    make_folder(file.parent)  # before any drawing: a folder that cannot be made is one line
     scenario = world.scenario
     samples = timeline(world, path, frames)
     figure = new_figure(figsize=(5.5, 5.5))
@@ -104,7 +106,6 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
         return [flown, uav, clock, *zones, *cores, *ghosts]
 
     movie = FuncAnimation(figure, draw, frames=frames, blit=False)
-    make_folder(file.parent)
     writer = FFMpegWriter(fps=fps) if file.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
     with writing(file, "animation"):
         movie.save(file, writer=writer, dpi=80)
@@ -230,6 +231,10 @@ draw(Number(slider.value));
 """
 
 
+#: The viewer template's markers, each replaced by its value in one pass.
+_MARKER = re.compile(r"__(TITLE|LAST|MOBILE|PATH|DATA)__")
+
+
 def _occupancy_image(world: World) -> dict[str, object] | None:
     """The blocked cells as a PNG data URI (grey on transparent, row 0 at the bottom) with its
     map extent, or None without an occupancy grid."""
@@ -253,7 +258,7 @@ def write_viewer(world: World, path: Path, file: FilePath, planner: str = "",
     ``?frame=N`` in the address opens it at frame N; ``-`` writes it to standard output."""
     from matplotlib.colors import to_hex
 
-    from uavplan.viz.plot import MOBILE_COLORS, PLANNER_COLORS
+    from uavplan.viz.plot import MOBILE_COLORS, PLANNER_COLORS, figure_text
 
     scenario = world.scenario
     samples = timeline(world, path, frames)
@@ -271,11 +276,13 @@ def write_viewer(world: World, path: Path, file: FilePath, planner: str = "",
         "threats": samples["threats"].round(5).tolist(),
         "radii": samples["radii"].round(5).tolist(), "cores": samples["cores"].tolist(),
     }
-    title = f"{scenario.name}" + (f" — {planner}" if planner else "")
-    html = (_VIEWER.replace("__TITLE__", title.replace("<", "&lt;"))
-            .replace("__LAST__", str(frames - 1))
-            .replace("__MOBILE__", to_hex(MOBILE_COLORS[0]))
-            .replace("__PATH__", to_hex(PLANNER_COLORS.get(planner, "tab:blue")))
-            .replace("__DATA__", json.dumps(data, allow_nan=False).replace("</", "<\\/")))
+    title = figure_text(scenario.name, html=True) + (
+        f" — {figure_text(planner, html=True)}" if planner else "")
+    values = {"TITLE": title, "LAST": str(frames - 1), "MOBILE": to_hex(MOBILE_COLORS[0]),
+              "PATH": to_hex(PLANNER_COLORS.get(planner, "tab:blue")),
+              "DATA": json.dumps(data, allow_nan=False).replace("</", "<\\/")}
+    # One pass: text put in for a marker is never scanned again, so a name that holds
+    # "__DATA__" stays that text.
+    html = _MARKER.sub(lambda marker: values[marker.group(1)], _VIEWER)
     write_text(file, html, "viewer")
     return file

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
+from html import escape
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -39,11 +40,16 @@ ZONE_STYLE = {"facecolor": "tan", "edgecolor": "saddlebrown", "alpha": 0.6, "lw"
 MAX_FIGURE_NAME = 80
 
 
-def figure_text(name: str) -> str:
-    """``name`` as a figure draws it: plain text (control characters escaped, ``$`` escaped
-    so that matplotlib reads no mathtext) of at most :data:`MAX_FIGURE_NAME` characters."""
-    short = name if len(name) <= MAX_FIGURE_NAME else name[:MAX_FIGURE_NAME - 1] + "…"
-    return printable(short).replace("$", r"\$")
+def figure_text(name: str, html: bool = False) -> str:
+    """``name`` as a figure draws it: plain text of at most :data:`MAX_FIGURE_NAME` characters
+    with its control characters escaped, and ``$`` escaped so that no math is typeset —
+    for matplotlib (mathtext) by default, or for a web page (``html``: ``&``, ``<`` and ``>``
+    as entities, ``$`` as ``&#36;``, which neither the browser nor plotly's MathJax reads)."""
+    short = printable(name if len(name) <= MAX_FIGURE_NAME
+                      else name[:MAX_FIGURE_NAME - 1] + "…")
+    if html:
+        return escape(short, quote=False).replace("$", "&#36;")
+    return short.replace("$", r"\$")
 
 
 def new_figure(**options: Any) -> Figure:
