@@ -166,3 +166,32 @@ def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
 
     pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
     assert pixels.std() > 5
+
+
+def test_3d_viewer_draws_spheres_as_spheres_and_the_no_fly_zones() -> None:
+    """A mobile threat with a z is a sphere (a mesh around its centre, moving with it), one
+    without a column; the no-fly polygons stand as walls over the whole band."""
+    from uavplan.model.scenario import scenario_from_dict
+    from uavplan.viz.view3d import figure3d
+
+    data = SET1.model_dump(mode="json") | {
+        "mobile_threats": [{"center": [12.0, 3.2, 3.0], "velocity": [-0.45, 0.3, 0.0],
+                            "radius": 2.0},
+                           {"center": [6.5, 15.5], "velocity": [0.3, -0.4], "radius": 2.5}],
+        "no_fly_zones": [{"polygon": [[16.0, 1.0], [19.0, 1.0], [19.0, 4.0]]}]}
+    scenario = scenario_from_dict(data)
+    path = timed(scenario, [scenario.start, [11.2, 9.4, 3.0], scenario.goal])
+    figure = figure3d(World.from_scenario(scenario), path, "aco-apf", frames=3)
+    by_name = {trace.name: trace for trace in figure.data}
+    sphere = by_name["mobile threats (spheres)"]
+    points = np.column_stack([sphere.x, sphere.y, sphere.z])
+    np.testing.assert_allclose(np.linalg.norm(points - [12.0, 3.2, 3.0], axis=1), 2.0)
+    assert len(sphere.i) == len(sphere.j) == len(sphere.k) > 0
+    column = by_name["mobile threats (columns)"]
+    assert [v for v in column.x if v is not None] == [6.5, 6.5]  # the sphere is no column
+    later = figure.frames[-1].data[3]
+    assert later.name == "mobile threats (spheres)" and min(later.x) < min(sphere.x)
+    wall = by_name["no-fly zone"]
+    assert {(x, y) for x, y in zip(wall.x, wall.y, strict=True)} == {
+        (16.0, 1.0), (19.0, 1.0), (19.0, 4.0)}
+    assert min(wall.z) <= 1.0 and max(wall.z) >= 5.0 and len(wall.i) == 6

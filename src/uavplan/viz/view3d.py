@@ -53,11 +53,11 @@ if (first > 0) {
 
 def timeline3d(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
     """Samples at ``frames`` evenly spaced times: the UAV's (x, y, z) and each mobile threat's
-    (x, y) position and radius."""
+    (x, y, z) position (z 0 for a column) and radius."""
     t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
     uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, i]) for i in range(3)])
     table = world.threats
-    return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t)}
+    return {"t": t, "uav": uav, "threats": table.positions_3d(t), "radii": table.radii(t)}
 
 
 def _cylinder(x: float, y: float, r: float, z0: float, z1: float) -> dict[str, Any]:
@@ -75,9 +75,48 @@ def _dome(x: float, y: float, z: float, r: float) -> dict[str, Any]:
             "y": (y + r * np.sin(P) * np.sin(A)).ravel(), "z": (z + r * np.cos(P)).ravel()}
 
 
+def _spheres(centers: np.ndarray, radii: np.ndarray) -> dict[str, Any]:
+    """One triangle mesh of a sphere per centre (x, y, z) and radius: vertices and the
+    triangles' corner indices (``i``, ``j``, ``k``), the same for every frame."""
+    polar = np.linspace(0, math.pi, _RINGS + 1)
+    angles = np.linspace(0, 2 * math.pi, _SIDES, endpoint=False)
+    P, A = np.meshgrid(polar, angles, indexing="ij")
+    unit = np.stack([np.sin(P) * np.cos(A), np.sin(P) * np.sin(A), np.cos(P)], -1).reshape(-1, 3)
+    ring, side = np.meshgrid(np.arange(_RINGS), np.arange(_SIDES), indexing="ij")
+    a, b = ring * _SIDES + side, ring * _SIDES + (side + 1) % _SIDES
+    quads = np.concatenate([np.stack([a, b, a + _SIDES], -1).reshape(-1, 3),
+                            np.stack([b, b + _SIDES, a + _SIDES], -1).reshape(-1, 3)])
+    points = (centers[:, None, :] + radii[:, None, None] * unit[None]).reshape(-1, 3)
+    corners = (quads[None] + len(unit) * np.arange(len(centers))[:, None, None]).reshape(-1, 3)
+    return {"x": points[:, 0], "y": points[:, 1], "z": points[:, 2],
+            "i": corners[:, 0], "j": corners[:, 1], "k": corners[:, 2]}
+
+
+def _zone_walls(scenario: Scenario, low: float, high: float) -> list[Any]:
+    """The no-fly polygons (outer rings and holes) as walls from ``low`` to ``high``: in the
+    3-D model a no-fly zone holds at every altitude."""
+    import plotly.graph_objects as go
+
+    traces: list[Any] = []
+    for n, ring in enumerate(r for z in scenario.no_fly_zones for r in (z.polygon, *z.holes)):
+        xy = np.asarray(ring, dtype=float)[:, :2]
+        m = len(xy)
+        bottom, top = np.arange(m), np.arange(m) + m
+        after = (np.arange(m) + 1) % m
+        traces.append(go.Mesh3d(
+            x=np.tile(xy[:, 0], 2), y=np.tile(xy[:, 1], 2),
+            z=np.concatenate([np.full(m, low), np.full(m, high)]),
+            i=np.concatenate([bottom, after]), j=np.concatenate([after, top[after]]),
+            k=np.concatenate([top, top]), color="tan", opacity=0.5, name="no-fly zone",
+            showlegend=n == 0, legendgroup="zones", hoverinfo="skip"))
+    return traces
+
+
 def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> Any:
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
     import plotly.graph_objects as go
+
+    from uavplan.viz.plot import figure_text
 
     scenario = world.scenario
     if not path.is_3d or not scenario.is_3d:
@@ -114,40 +153,47 @@ def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> 
         traces.append(go.Mesh3d(**mesh, alphahull=0, color=color, opacity=0.45,
                                 name=f"static threat {i}", showlegend=i == 0,
                                 legendgroup="static"))
+    traces += _zone_walls(scenario, low, high)
     traces.append(go.Scatter3d(x=path.waypoints[:, 0], y=path.waypoints[:, 1],
                                z=path.waypoints[:, 2], mode="lines",
                                line={"color": "gray", "width": 3, "dash": "dash"},
                                name="planned path"))
     threats = samples["threats"]
-    count = threats.shape[1]
+    spheres = world.threats.has_height
+    columns = np.flatnonzero(~spheres)
+    label = figure_text(planner, html=True)
 
     def moving(i: int) -> list[Any]:
         u = samples["uav"][i]
         done = path.times <= samples["t"][i]
         trail = np.vstack([path.waypoints[done], u])
-        column_z = [low, high, None]
-        xs = [v for k in range(count) for v in (threats[i, k, 0], threats[i, k, 0], None)]
-        ys = [v for k in range(count) for v in (threats[i, k, 1], threats[i, k, 1], None)]
-        zs = column_z * count
-        return [go.Scatter3d(x=trail[:, 0], y=trail[:, 1], z=trail[:, 2], mode="lines",
-                             line={"color": "royalblue", "width": 6}, name=planner or "flown"),
-                go.Scatter3d(x=[u[0]], y=[u[1]], z=[u[2]], mode="markers",
-                             marker={"size": 6, "color": "black"}, name="UAV"),
-                go.Scatter3d(x=xs, y=ys, z=zs, mode="lines",
-                             line={"color": "crimson", "width": 10},
-                             name="mobile threats (columns)")]
+        xs = [v for k in columns for v in (threats[i, k, 0], threats[i, k, 0], None)]
+        ys = [v for k in columns for v in (threats[i, k, 1], threats[i, k, 1], None)]
+        zs = [low, high, None] * len(columns)
+        shown = [go.Scatter3d(x=trail[:, 0], y=trail[:, 1], z=trail[:, 2], mode="lines",
+                              line={"color": "royalblue", "width": 6}, name=label or "flown"),
+                 go.Scatter3d(x=[u[0]], y=[u[1]], z=[u[2]], mode="markers",
+                              marker={"size": 6, "color": "black"}, name="UAV"),
+                 go.Scatter3d(x=xs, y=ys, z=zs, mode="lines",
+                              line={"color": "crimson", "width": 10},
+                              name="mobile threats (columns)")]
+        if spheres.any():
+            shown.append(go.Mesh3d(**_spheres(threats[i, spheres], samples["radii"][i, spheres]),
+                                   color="crimson", opacity=0.35,
+                                   name="mobile threats (spheres)", showlegend=True))
+        return shown
 
     first = len(traces)
     traces += moving(0)
     figure = go.Figure(data=traces)
-    moving_indices = list(range(first, first + 3))
+    moving_indices = list(range(first, len(traces)))
     figure.frames = [go.Frame(data=moving(i), traces=moving_indices, name=str(i))
                      for i in range(frames)]
     steps = [{"method": "animate", "label": f"{samples['t'][i]:.1f}",
               "args": [[str(i)], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                   "transition": {"duration": 0}}]} for i in range(frames)]
     figure.update_layout(
-        title=f"{scenario.name}" + (f": {planner}" if planner else ""),
+        title=figure_text(scenario.name, html=True) + (f": {label}" if planner else ""),
         scene={"xaxis_title": "x (m), east", "yaxis_title": "y (m), north",
                "zaxis_title": "z (m)", "aspectmode": "manual",
                "aspectratio": _aspect(scenario, low, high)},
