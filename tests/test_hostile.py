@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import resource
 import subprocess
 import sys
@@ -401,3 +402,18 @@ def test_a_3_mb_name_is_drawn_in_normal_time_and_memory(tmp_path) -> None:
         assert done.returncode == 0, done.stderr[-2000:]
     for figure in ("run/plot.png", "run/threat.png", "a.gif", "sim/plot.png", "sim/flight.gif"):
         assert (tmp_path / figure).stat().st_size > 1000, figure
+
+
+@pytest.mark.parametrize("args", [
+    ["plan", "paper-set1-mixed", "--planner", "astar", "--json"],
+    ["plan", "paper-set1-mixed", "--planner", "astar"],
+    ["validate", "paper-set1-mixed"],
+])
+def test_a_closed_standard_output_is_one_line_and_exit_2(args) -> None:
+    """``uavplan ... >&-``: what the command prints cannot be written, so it fails."""
+    done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", *args],
+                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          check=False, timeout=120,
+                          preexec_fn=lambda: os.close(1))
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.strip() == "standard output: is closed: nothing can be written to it"

@@ -11,16 +11,25 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TextIO
 
 from uavplan.errors import OutputError, ScenarioError
 
-__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "refuse_input", "write_text",
-           "writing"]
+__all__ = ["MAX_TEXT_BYTES", "STDOUT", "make_folder", "read_text", "refuse_input",
+           "standard_output", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
 #: The file name that means standard output.
 STDOUT = "-"
+
+
+def standard_output() -> TextIO:
+    """Standard output, refused in one line when it is closed (``>&-``; Python then holds
+    None): what a command prints is its output, and it must not be lost with exit code 0."""
+    if sys.stdout is None:
+        raise OutputError("standard output", "", "is closed: nothing can be written to it")
+    return sys.stdout
 
 
 @contextmanager
@@ -54,8 +63,9 @@ def make_folder(folder: Path) -> Path:
 def write_text(path: Path, text: str, what: str = "output") -> None:
     """Write ``text`` to ``path`` (its folder created), or to standard output for ``-``."""
     if str(path) == STDOUT:
-        sys.stdout.write(text)
-        sys.stdout.flush()
+        stream = standard_output()
+        stream.write(text)
+        stream.flush()
         return
     if path.is_dir():
         raise OutputError(str(path), "", f"is a folder: give a file name for the {what}")

@@ -10,7 +10,7 @@ from typing import Any
 import click
 
 from uavplan.errors import printable
-from uavplan.model.files import STDOUT
+from uavplan.model.files import STDOUT, standard_output
 from uavplan.outputs.report import json_text
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "PLANNER_NAMES", "SEED",
@@ -44,12 +44,12 @@ class Seconds(click.ParamType):
 def echo(text: str, err: bool = False, nl: bool = True) -> None:
     """Print ``text`` (which may hold names from input files) with its control characters
     but newlines escaped, so that no input can send escape sequences to the terminal."""
-    click.echo(printable(text, keep="\n"), err=err, nl=nl)
+    click.echo(printable(text, keep="\n"), None if err else standard_output(), nl, err)
 
 
 def echo_json(document: Any) -> None:
     """Print ``document`` as the commands print JSON."""
-    click.echo(json_text(document), nl=False)
+    click.echo(json_text(document), standard_output(), nl=False)
 
 
 def written(*files: FilePath) -> None:
