@@ -298,7 +298,9 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
                            str(tmp_path / "rows.jsonl")], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
-    assert "no dask scheduler answers" in proc.stderr
+    # the form of every option's error, as --connect's: --scheduler: problem (got ADDRESS)
+    assert proc.stderr.startswith("--scheduler: no dask scheduler answers there: ")
+    assert proc.stderr.rstrip().endswith(f"(got 'tcp://127.0.0.1:{port}')")
     assert time.monotonic() - started < 20  # the connection timeout, not dask's 30 s
 
 
@@ -413,3 +415,49 @@ def test_the_help_names_every_registered_planner() -> None:
     from uavplan.planners import planner_names
 
     assert list(PLANNER_NAMES) == planner_names(), "list the new planner in PLANNER_NAMES"
+
+
+def test_optimal_shows_whether_it_is_exact_and_no_seed_it_does_not_use(tiny_file, capsys
+                                                                         ) -> None:
+    code, out, _ = run(["plan", str(tiny_file), "--planner", "optimal"], capsys)
+    head, *lines = out.splitlines()
+    assert code == 0 and head == "optimal on tiny: success"  # no drawn seed
+    exact = next(line for line in lines if line.split()[0] == "exact")
+    assert "no: arrival times merged into" in exact and "time_model: step" in exact
+    document = json.loads(run(["plan", str(tiny_file), "--planner", "optimal", "--json"],
+                              capsys)[1])
+    assert document["seed"] is None and document["stats"]["exact"] is False
+    step = tiny_file.with_name("step.yaml")
+    step.write_text(yaml.safe_dump(base_dict() | {"time_model": "step"}))
+    code, out, _ = run(["plan", str(step), "--planner", "optimal"], capsys)
+    assert code == 0 and " exact " not in out
+    code, out, _ = run(["plan", str(tiny_file), "--planner", "aco", "--iterations", "5"], capsys)
+    assert ", seed " in out.splitlines()[0]  # a colony draws one and says so
+
+
+def test_counts_are_worded_for_one(tmp_path, capsys) -> None:
+    from types import SimpleNamespace
+
+    from uavplan.outputs.report import flight_summary
+
+    flight = SimpleNamespace(replans=1, replan_times=[2.0], status="arrived", message="",
+                             metrics=None)
+    assert flight_summary(flight, "aco", 3) == "aco: arrived after 1 replan at t = 2.0 s, seed 3\n"
+    flight.replans, flight.replan_times = 2, [2.0, 4.0]
+    assert "after 2 replans" in flight_summary(flight, "aco", 3)
+    code, out, _ = run(["generate", "--count", "1", "--out", str(tmp_path / "g")], capsys)
+    assert code == 0 and out.startswith("wrote 1 scenario to ")
+
+
+def test_paired_tests_do_not_depend_on_the_order_of_the_rows(tmp_path) -> None:
+    """compare's rows come in spec order and bench's as they finish: the same signs."""
+    from uavplan.experiments.runs import RunSpec, run_one
+    from uavplan.experiments.statistics import paired_tests
+
+    file = str(tmp_path / "tiny.yaml")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(base_dict()))
+    rows = [run_one(RunSpec(file, planner, (("iterations", 10),), seed))
+            for planner in ("aco-apf", "aco") for seed in (0, 1, 2)]
+    forward, backward = paired_tests(rows), paired_tests(rows[::-1])
+    assert [(t.first, t.second) for t in forward] == [("aco", "aco-apf")]
+    assert forward == backward

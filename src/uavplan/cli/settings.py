@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import secrets
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from uavplan.errors import ParameterError
+
+if TYPE_CHECKING:
+    from uavplan.planners.base import Planner
 
 __all__ = ["parse_settings", "planner_list", "settings_per_planner", "with_seed"]
 
@@ -66,7 +69,10 @@ def settings_per_planner(names: list[str], settings: Iterable[str]
     return list(chosen.items())
 
 
-def with_seed(seed: int | None) -> int:
+def with_seed(seed: int | None, planner: Planner | None = None) -> int | None:
     """``seed``, or a fresh 32-bit one when none is given (recorded in the result, so that
-    the run can be repeated)."""
+    the run can be repeated) — none for a ``planner`` that draws no random numbers
+    (``specs.deterministic``), whose result would otherwise show a seed it never used."""
+    if seed is None and planner is not None and planner.specs.deterministic:
+        return None
     return secrets.randbits(32) if seed is None else seed

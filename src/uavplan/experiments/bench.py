@@ -227,8 +227,8 @@ def _connect(client_type: type, address: str) -> Any:
         return client_type(address, timeout=CONNECT_TIMEOUT_S)
     except (OSError, TimeoutError, ValueError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
-        raise ParameterError(address, "--scheduler", f"no dask scheduler answers there "
-                             f"({reason[:120]})") from None
+        raise ParameterError("--scheduler", "", f"no dask scheduler answers there: "
+                             f"{reason[:120]}", address) from None
 
 
 def run_bench(config: BenchConfig, files: list[str], rows_file: Path, scheduler: str = "local",

@@ -133,7 +133,9 @@ class PairTest:
 def paired_tests(rows: Iterable[dict[str, Any]], metric: str = "total_cost") -> list[PairTest]:
     """For each scenario file and pair of planner settings, a two-sided Wilcoxon signed-rank
     p-value over the seeds both succeeded on (zero differences dropped; p = 1 when none
-    remain). Planners and scenarios are named by their :class:`Summary` labels."""
+    remain). Planners and scenarios are named by their :class:`Summary` labels; each pair is
+    ordered by label, so the sign of a difference does not depend on the order the rows came
+    in (compare's spec order, bench's completion order)."""
     from scipy.stats import wilcoxon
 
     rows = list(rows)
@@ -146,7 +148,7 @@ def paired_tests(rows: Iterable[dict[str, Any]], metric: str = "total_cost") -> 
     scenarios = list(dict.fromkeys(s for s, _ in by_key))
     tests = []
     for scenario in scenarios:
-        planners = [p for s, p in by_key if s == scenario]
+        planners = sorted(p for s, p in by_key if s == scenario)
         for i, first in enumerate(planners):
             for second in planners[i + 1:]:
                 a, b = by_key[(scenario, first)], by_key[(scenario, second)]

@@ -22,10 +22,10 @@ from uavplan.result import Path, Result, path_from_document, read_path, write_pa
 if TYPE_CHECKING:
     from uavplan.world.core import Problem, World
 
-__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
-           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
-           "scenario_path", "scenario_reference", "score_path_file", "write_flight_outputs",
-           "write_run_outputs", "write_table_outputs"]
+__all__ = ["batch_failures", "comparison_table", "count_text", "flight_summary", "json_text",
+           "metrics_text", "read_result", "result_inputs", "row_appender", "rows_text",
+           "run_summary", "scenario_path", "scenario_reference", "score_path_file",
+           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -55,24 +55,39 @@ def _value_text(value: Any) -> str:
 
 
 def run_summary(result: Result) -> str:
-    """What ``plan`` prints without ``--json``: planner, status and why, seed, the metrics
-    and the planning time."""
+    """What ``plan`` prints without ``--json``: planner, status and why, the seed (none for a
+    planner that draws no random numbers), the metrics, whether an optimum is exact, and the
+    planning time."""
     text = (f"{result.planner} on {result.scenario}: {result.status.value}"
-            + (f" ({result.message})" if result.message else "") + f", seed {result.seed}\n")
+            + (f" ({result.message})" if result.message else "") + _seed_text(result.seed)
+            + "\n")
     if result.metrics is not None:
         text += metrics_text(result.metrics)
+    if result.stats.extras.get("exact") is False:
+        text += (f"{'exact':>22}  no: arrival times merged into "
+                 f"{result.stats.extras['time_bucket_s']:.4g} s buckets, optimal up to that "
+                 "rounding (exact with time_model: step); the path's cost is exact\n")
     if result.stats.plan_time_s is not None:
         text += f"{'plan_time_s':>22}  {result.stats.plan_time_s:.3f}\n"
     return text
 
 
-def flight_summary(flight: Any, planner: str, seed: int) -> str:
+def _seed_text(seed: int | None) -> str:
+    return "" if seed is None else f", seed {seed}"
+
+
+def count_text(n: int, noun: str) -> str:
+    """``1 replan``, ``2 replans``."""
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
     """What ``simulate`` prints without ``--json``: the outcome, when it replanned, why it
     stopped, the seed and the flown path's metrics."""
     replans = (f" at t = {', '.join(f'{t:.1f}' for t in flight.replan_times)} s"
                if flight.replans else "")
-    text = (f"{planner}: {flight.status} after {flight.replans} replans{replans}"
-            + (f" ({flight.message})" if flight.message else "") + f", seed {seed}\n")
+    text = (f"{planner}: {flight.status} after {count_text(flight.replans, 'replan')}{replans}"
+            + (f" ({flight.message})" if flight.message else "") + _seed_text(seed) + "\n")
     return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
 
 
@@ -183,7 +198,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     with writing(out / "flown.csv"):
         write_path(flown, out / "flown.csv")
     write_text(out / "result.json", json_text(_relative_to(document, out)))
-    _path_figure(truth, flown, f"flown ({flight.replans} replans)",
+    _path_figure(truth, flown, f"flown ({count_text(flight.replans, 'replan')})",
                  f"{figure_text(truth.scenario.name)}: {flight.status}", out / "plot.png")
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
             beliefs=flight.belief_tables())

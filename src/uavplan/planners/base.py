@@ -114,6 +114,8 @@ class PlannerSpecs:
     supports_callback: bool = False
     #: It takes ``warm_start``, the ``warm_state`` of an earlier Result of its kind.
     supports_warm_start: bool = False
+    #: It draws no random numbers: the seed changes nothing (so none is drawn for it).
+    deterministic: bool = False
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
 from uavplan.model.scenario import load_scenario
-from uavplan.outputs.report import json_text, scenario_path
+from uavplan.outputs.report import count_text, json_text, scenario_path
 
 __all__ = ["bench_group", "compare_command", "reproduce_command"]
 
@@ -153,10 +153,10 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
 
             written, skipped = run_bench(loaded, files, output, scheduler, track)
     except KeyboardInterrupt:
-        echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
+        echo(f"uavplan: interrupted; {count_text(finished['done'], 'row')} written to {output} "
                    "(run the same command again to finish)", err=True)
         raise
-    echo(f"{written} rows written to {output}, {skipped} already there")
+    echo(f"{count_text(written, 'row')} written to {output}, {skipped} already there")
     return EXIT_OK
 
 

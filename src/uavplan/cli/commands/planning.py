@@ -49,7 +49,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
         problem = Problem.from_scenario(loaded)
-        result = planner.plan(problem, seed=with_seed(seed), time_limit=time_limit,
+        result = planner.plan(problem, seed=with_seed(seed, planner), time_limit=time_limit,
                               callback=None if advance is None else
                               lambda info: advance(info.iteration, total))
     interrupts.check()
@@ -99,7 +99,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     believed = World.from_scenario(load_scenario(scenario_path(belief)))
     real = World.from_scenario(load_scenario(scenario_path(truth)))
     planner = planner_from_settings(planner_name, parse_settings(settings))
-    seed = with_seed(seed)
+    seed = with_seed(seed, planner)
     with progress("flying") as advance:
         flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
                           replan_every=replan_every, deviation=deviation,

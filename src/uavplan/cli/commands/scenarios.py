@@ -10,7 +10,7 @@ from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, SEED, echo, echo_
 from uavplan.cli.terminal import warnings_as_lines
 from uavplan.model.files import writing
 from uavplan.model.scenario import load_scenario, scenario_json_schema
-from uavplan.outputs.report import scenario_path
+from uavplan.outputs.report import count_text, scenario_path
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
@@ -90,5 +90,5 @@ def generate_command(count: int | None, seed: int, size: float, n_static: int, n
                      else generate_scenarios(count, seed, size, n_static, n_mobile))
     with writing(folder, "scenarios"):
         files = write_scenarios(scenarios, folder)
-    echo(f"wrote {len(files)} scenarios to {folder}")
+    echo(f"wrote {count_text(len(files), 'scenario')} to {folder}")
     return EXIT_OK

@@ -114,7 +114,7 @@ class AStar(Planner):
     """
 
     name: ClassVar[str] = "astar"
-    specs: ClassVar[PlannerSpecs] = PlannerSpecs(supports_callback=True)
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(supports_callback=True, deterministic=True)
     params_type = AStarParams
 
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
@@ -257,7 +257,8 @@ class Optimal(Planner):
     """
 
     name: ClassVar[str] = "optimal"
-    specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True)
+    specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True,
+                                                  deterministic=True)
     params_type = OptimalParams
 
     def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
