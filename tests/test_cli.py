@@ -461,3 +461,17 @@ def test_paired_tests_do_not_depend_on_the_order_of_the_rows(tmp_path) -> None:
     forward, backward = paired_tests(rows), paired_tests(rows[::-1])
     assert [(t.first, t.second) for t in forward] == [("aco", "aco-apf")]
     assert forward == backward
+
+
+def test_compare_takes_plans_time_limit_and_set_points_to_it(tiny_file, capsys) -> None:
+    code, out, _ = run(["compare", str(tiny_file), "--planners", "aco,optimal", "--seeds", "1",
+                        "--set", "aco.iterations=100000", "--time-limit", "0.2", "--workers",
+                        "1", "--json"], capsys)
+    rows = {row["planner"]: row for row in json.loads(out)}
+    assert rows["aco"]["stats"]["termination"] == "time_limit", rows["aco"]["stats"]
+    for args in (["compare", str(tiny_file), "--planners", "aco", "--set", "time_limit=5"],
+                 ["plan", str(tiny_file), "--planner", "aco", "--set", "time_limit=5"]):
+        code, out, err = run(args, capsys)
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+        assert err.startswith("--set: time_limit: the time limit is no planner parameter: "
+                              "give --time-limit SECONDS")

@@ -24,12 +24,17 @@ __all__ = ["parse_settings", "planner_list", "settings_per_planner", "with_seed"
 def parse_settings(settings: Iterable[str], **options: Any) -> dict[str, Any]:
     """``KEY=VALUE`` pairs, each value read as YAML (``3``, ``0.5``, ``die``, ``[1, 2]``),
     then each of ``options`` that is not None (a dedicated option such as ``--ants`` wins
-    over ``--set``)."""
+    over ``--set``). ``time_limit`` is refused with a pointer to ``--time-limit``: it limits a
+    run and is set the same way for every planner."""
     params: dict[str, Any] = {}
     for item in settings:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ParameterError("--set", key or item, "expected KEY=VALUE", item)
+        if key.strip().rpartition(".")[2] == "time_limit":
+            raise ParameterError("--set", key.strip(), "the time limit is no planner parameter: "
+                                 "give --time-limit SECONDS (plan, compare) or time_limit in a "
+                                 "bench config")
         try:
             params[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:

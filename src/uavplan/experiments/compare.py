@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
+from functools import partial
 from typing import Any
 
-from uavplan.experiments.runs import Progress, RunSpec, row_stats, run_many
+from uavplan.experiments.runs import Progress, RunSpec, row_stats, run_many, run_one
 
 __all__ = ["compare", "gap"]
 
@@ -60,10 +61,12 @@ def compare(scenario_files: Sequence[str], planners: Sequence[tuple[str, dict[st
             seeds: Iterable[int], workers: int | None = None,
             finished: list[dict[str, Any]] | None = None,
             progress: Progress | None = None,
-            on_row: Callable[[dict[str, Any]], None] | None = None) -> list[dict[str, Any]]:
+            on_row: Callable[[dict[str, Any]], None] | None = None,
+            time_limit: float | None = None) -> list[dict[str, Any]]:
     """Every scenario × planner × seed; ``optimal`` (if listed, alone or not) runs once per
     scenario and lattice frame with its own parameters, and every row gets ``gap_to_optimal``
-    against the optimum of its scenario file and lattice.
+    against the optimum of its scenario file and lattice. ``time_limit`` (seconds) holds for
+    every run, the optimum's included, as ``plan --time-limit`` does for one.
 
     ``finished``, when given, holds every finished row as it comes: an interrupt
     (KeyboardInterrupt) leaves it with the rows done so far, their gaps assigned from the
@@ -91,12 +94,13 @@ def compare(scenario_files: Sequence[str], planners: Sequence[tuple[str, dict[st
                 progress(len(rows), max(total, len(rows)))
         return take
 
+    task = partial(run_one, time_limit=time_limit)
     try:
-        colony = run_many(specs, workers, collect(colony))
+        colony = run_many(specs, workers, collect(colony), task)
         if optimal:
             optimum_specs = _optimum_specs(colony, files, optimal[0])
             total = len(specs) + len(optimum_specs)
-            optima = run_many(optimum_specs, workers, collect(optima))
+            optima = run_many(optimum_specs, workers, collect(optima), task)
     finally:
         _assign_gaps(colony, optima)
     rows[:] = colony + optima

@@ -7,7 +7,14 @@ from typing import Any
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, PLANNERS_HELP, batch_exit, echo, echo_json
+from uavplan.cli.commands.common import (
+    EXIT_OK,
+    PLANNERS_HELP,
+    Seconds,
+    batch_exit,
+    echo,
+    echo_json,
+)
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
 from uavplan.model.files import STDOUT
@@ -25,14 +32,16 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
               help="Seeds 0 … N−1 per scenario and planner.")
 @click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
               help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
+@click.option("--time-limit", type=Seconds(), default=None,
+              help="Seconds before stopping each run (the optimum's too), as for plan.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes (default: every core).")
 @click.option("--out", type=click.Path(path_type=FilePath), default=None,
               help="Folder for table.md, table.csv and rows.jsonl.")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
 def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
-                    settings: tuple[str, ...], workers: int | None, out: FilePath | None,
-                    as_json: bool) -> int:
+                    settings: tuple[str, ...], time_limit: float | None, workers: int | None,
+                    out: FilePath | None, as_json: bool) -> int:
     """Every SCENARIO × planner × seed: a table of mean ± std like the paper's Table 1, the
     gap to the optimum when 'optimal' is listed, and Wilcoxon p-values for planner pairs.
 
@@ -57,7 +66,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
 
     try:
         with progress("runs") as advance:
-            compare(files, chosen, range(seeds), workers, rows, advance, on_row)
+            compare(files, chosen, range(seeds), workers, rows, advance, on_row, time_limit)
     except KeyboardInterrupt:
         report()
         echo(f"uavplan: interrupted; {len(rows)} finished rows "
