@@ -475,3 +475,54 @@ def test_compare_takes_plans_time_limit_and_set_points_to_it(tiny_file, capsys) 
         assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
         assert err.startswith("--set: time_limit: the time limit is no planner parameter: "
                               "give --time-limit SECONDS")
+
+
+def test_planners_lists_the_registry_and_each_planners_parameters(capsys, monkeypatch
+                                                                  ) -> None:
+    from typing import Annotated, ClassVar
+
+    from pydantic import Field
+
+    from uavplan.planners import planner_class, planner_names, registry
+    from uavplan.planners.base import Planner, PlannerParams
+
+    class StepParams(PlannerParams):
+        """Parameters of ``step``."""
+
+        size: Annotated[float, Field(gt=0, le=5, description="how far a step goes")] = 1.5
+
+    class Step(Planner):
+        """A planner known only to this test.
+
+        Its second paragraph is not shown."""
+
+        name: ClassVar[str] = "step"
+        params_type = StepParams
+
+    monkeypatch.setitem(registry._REGISTERED, "step", Step)
+    code, out, _ = run(["planners"], capsys)
+    assert code == 0 and [line.split()[0] for line in out.splitlines()] == planner_names()
+    assert "\nstep     A planner known only to this test.\n" in out
+    assert "aco-apf  ACO guided by the artificial potential field" in out
+    code, out, _ = run(["planners", "step"], capsys)
+    assert code == 0 and out.splitlines()[0] == "step: A planner known only to this test."
+    assert out.splitlines()[-1].split() == ["size", "float", "(0,", "5]", "1.5", "how", "far",
+                                            "a", "step", "goes"]
+    code, out, _ = run(["planners", "aco", "--json"], capsys)
+    document = json.loads(out)
+    rho = next(p for p in document["parameters"] if p["name"] == "rho")
+    assert rho == {"name": "rho", "type": "float", "bounds": {"gt": 0, "lt": 1},
+                   "range": "(0, 1)", "default": 0.05,
+                   "description": "evaporation ρ ∈ (0, 1) (eq. 14)"}
+    assert [p["name"] for p in document["parameters"]] == list(
+        planner_class("aco").params_type.model_fields)
+    code, out, err = run(["planners", "nope"], capsys)
+    assert code == 2 and out == "" and "unknown planner; choose from aco" in err
+
+
+def test_every_built_in_parameter_says_what_it_means() -> None:
+    from uavplan.planners.catalog import parameter_entries
+    from uavplan.planners.registry import BUILT_IN
+
+    for name in BUILT_IN:
+        assert all(p["description"] for p in parameter_entries(name)), name

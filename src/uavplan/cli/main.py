@@ -33,6 +33,7 @@ def cli() -> None:
 
 for _command in (scenarios.validate, scenarios.schema, scenarios.evaluate_command,
                  scenarios.generate_command, planning.plan, planning.simulate_command,
+                 planning.planners_command,
                  batch.compare_command, batch.reproduce_command, batch.bench_group,
                  outputs.export_command, outputs.animate_command, outputs.view_command,
                  vehicle.upload_command, vehicle.download_command):

@@ -23,9 +23,10 @@ if TYPE_CHECKING:
     from uavplan.world.core import Problem, World
 
 __all__ = ["batch_failures", "comparison_table", "count_text", "flight_summary", "json_text",
-           "metrics_text", "read_result", "result_inputs", "row_appender", "rows_text",
-           "run_summary", "scenario_path", "scenario_reference", "score_path_file",
-           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+           "metrics_text", "parameters_text", "planners_text", "read_result", "result_inputs",
+           "row_appender", "rows_text", "run_summary", "scenario_path", "scenario_reference",
+           "score_path_file", "write_flight_outputs", "write_run_outputs",
+           "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -89,6 +90,26 @@ def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
     text = (f"{planner}: {flight.status} after {count_text(flight.replans, 'replan')}{replans}"
             + (f" ({flight.message})" if flight.message else "") + _seed_text(seed) + "\n")
     return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
+
+
+def planners_text(entries: list[dict[str, str]]) -> str:
+    """What ``planners`` prints: one planner a line, its name and what it is."""
+    width = max((len(e["name"]) for e in entries), default=0)
+    return "".join(f"{e['name']:<{width}}  {e['description']}\n" for e in entries)
+
+
+def parameters_text(name: str, description: str, entries: list[dict[str, Any]]) -> str:
+    """What ``planners NAME`` prints: the planner, then each parameter's name, type and
+    range, default and meaning in aligned columns."""
+    rows = [(e["name"], " ".join(filter(None, (e["type"], e["range"]))),
+             json.dumps(e["default"], ensure_ascii=False), e["description"] or "–")
+            for e in entries]
+    header = ("parameter", "type and range", "default", "meaning")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(3)]
+    lines = [f"{name}: {description}", "", *(
+        "  ".join(cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True)) + "  " + row[3]
+        for row in [header, *rows])]
+    return "\n".join(lines) + "\n"
 
 
 def batch_failures(rows: list[dict[str, Any]]) -> list[str]:

@@ -34,6 +34,7 @@ from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame
 
 __all__ = [
+    "FRAME_HELP",
     "CancelToken",
     "FrameChoice",
     "IterationInfo",
@@ -56,6 +57,9 @@ __all__ = [
 #: (the paper's for the colony planners, the scenario's for the exact ones), ``scenario`` the
 #: scenario's grid.frame, ``aligned`` and ``map`` themselves (occupancy grids are always map).
 FrameChoice = Literal["default", "scenario", "aligned", "map"]
+#: What ``frame`` means, for every planner's parameter description.
+FRAME_HELP = ("lattice frame: default (the planner's own), scenario (grid.frame), aligned "
+              "(the paper's, along S–D) or map")
 
 
 def lattice_frame(choice: FrameChoice, default: Frame | None) -> Frame | None:

@@ -6,14 +6,22 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_NO_PATH, EXIT_OK, PLANNERS_HELP, SEED, Seconds, echo
+from uavplan.cli.commands.common import (
+    EXIT_NO_PATH,
+    EXIT_OK,
+    PLANNERS_HELP,
+    SEED,
+    Seconds,
+    echo,
+    echo_json,
+)
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
 from uavplan.model.scenario import load_scenario
 from uavplan.outputs.report import json_text, scenario_path, scenario_reference
 
-__all__ = ["plan", "simulate_command"]
+__all__ = ["plan", "planners_command", "simulate_command"]
 
 
 @click.command()
@@ -114,3 +122,29 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
                nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
+
+
+@click.command("planners")
+@click.argument("name", required=False)
+@click.option("--json", "as_json", is_flag=True, help="Print the list (or NAME's parameters) "
+                                                     "as JSON.")
+def planners_command(name: str | None, as_json: bool) -> int:
+    """List every planner with what it is; with NAME, each of its parameters (for --set):
+    type and range, default and meaning."""
+    from uavplan.outputs.report import parameters_text, planners_text
+    from uavplan.planners.catalog import parameter_entries, planner_entries
+
+    entries = planner_entries()
+    if name is None:
+        if as_json:
+            echo_json(entries)
+        else:
+            echo(planners_text(entries), nl=False)
+        return EXIT_OK
+    parameters = parameter_entries(name)
+    description = next(e["description"] for e in entries if e["name"] == name)
+    if as_json:
+        echo_json({"name": name, "description": description, "parameters": parameters})
+    else:
+        echo(parameters_text(name, description, parameters), nl=False)
+    return EXIT_OK

@@ -19,6 +19,7 @@ from pydantic import Field, field_validator, model_validator
 from uavplan.errors import ParameterError
 from uavplan.model.scenario import GridSpec, MapBounds, MobileThreat, Scenario
 from uavplan.planners.base import (
+    FRAME_HELP,
     Callback,
     FrameChoice,
     IterationInfo,
@@ -85,13 +86,20 @@ class ACOParams(PlannerParams):
                                                       "best-so-far path each iteration (Elitist "
                                                       "Ant System); 0 = the paper's eqs. 14–15")
                        ] = 3.0
-    frame: FrameChoice = "default"
+    frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "default"
     preset: Annotated[Literal["default", "paper"],
                       Field(description="paper: the parameters of PAPER_PRESET not given set to "
                                         "the paper's eqs. 11–15")] = "default"
-    dead_end: Literal["die", "backtrack"] = "backtrack"
-    heuristic: Literal["euclidean", "geodesic"] = "geodesic"
-    eta: Literal["cost_to_go", "detour"] = "detour"
+    dead_end: Annotated[Literal["die", "backtrack"],
+                        Field(description="an ant with no allowed move steps back (its dead end "
+                                          "stays tabu) or dies, the paper's")] = "backtrack"
+    heuristic: Annotated[Literal["euclidean", "geodesic"],
+                         Field(description="distance to D in η: along the lattice around the "
+                                           "obstacles, or the paper's straight ‖j − D‖")
+                         ] = "geodesic"
+    eta: Annotated[Literal["cost_to_go", "detour"],
+                   Field(description="heuristic η: 1/(ε + cost to go), the paper's, or the "
+                                     "detour form scaled by detour_unit")] = "detour"
     detour_unit: Annotated[float, Field(gt=0, description="unit u of the detour form of η, "
                                                           "in axis moves' fuel cost")] = 4.0
     tau_ratio: Annotated[float, Field(ge=0, description="MAX–MIN bounds: τ kept in "
@@ -104,7 +112,9 @@ class ACOParams(PlannerParams):
                             ] = True
     threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
                                                     "cores")] = 1
-    snapshots: tuple[int, ...] = (100, 200, 300, 400)
+    snapshots: Annotated[tuple[int, ...],
+                         Field(description="iterations whose best path the result keeps "
+                                           "(the paper's Figs. 8–15)")] = (100, 200, 300, 400)
 
     @model_validator(mode="before")
     @classmethod

@@ -18,6 +18,7 @@ from pydantic import Field
 
 from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
+    FRAME_HELP,
     Callback,
     FrameChoice,
     IterationInfo,
@@ -62,13 +63,13 @@ __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem
 class AStarParams(PlannerParams):
     """Parameters of ``astar``."""
 
-    frame: FrameChoice = "scenario"
+    frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "scenario"
 
 
 class OptimalParams(PlannerParams):
     """Parameters of ``optimal``."""
 
-    frame: FrameChoice = "scenario"
+    frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "scenario"
     max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
                                                       "4 × (columns + rows + levels − 1), the "
                                                       "colony planners' step limit")] = 0
