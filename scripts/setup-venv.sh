@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create .venv beside this repository (if missing) and install uavplan with its test extras.
+# Create .venv inside this repository (if missing) and install uavplan with its test extras.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"

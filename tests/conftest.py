@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -21,6 +23,19 @@ from uavplan.model.scenario import Scenario, scenario_from_dict
 #: licences: data/ at the repository root.
 DATA = Path(__file__).resolve().parents[1] / "data"
 MOVINGAI = DATA / "movingai"
+
+
+@pytest.fixture
+def chromium() -> str:
+    """The headless browser of the viewer tests: skipped without one, except in CI
+    (``CI=true``), where a viewer test that cannot run is a failure, not a silent skip."""
+    found = shutil.which("chromium") or shutil.which("chromium-browser")
+    if found is None:
+        reason = "Debian's chromium is not installed (scripts/test.sh installs it)"
+        if os.environ.get("CI", "").lower() == "true":
+            pytest.fail(f"{reason}, and CI=true: the browser viewer test must run")
+        pytest.skip(reason)
+    return found
 
 
 def base_dict() -> dict[str, Any]:

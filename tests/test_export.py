@@ -184,14 +184,11 @@ def test_animation_gif_moves(planned, tmp_path) -> None:
     assert np.abs(first - last).sum() > 0
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                                             "(scripts/test.sh installs it)")
-def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
+def test_viewer_in_headless_chromium(planned, tmp_path, chromium) -> None:
     scenario, path, _ = planned
     html = write_viewer(World.from_scenario(scenario), path, tmp_path / "view.html", "aco-apf",
                         frames=50)
@@ -199,7 +196,7 @@ def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
     positions = []
     for frame in (0, 30):
         proc = subprocess.run(
-            [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
+            [chromium, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
              "--enable-logging=stderr", "--v=0", "--dump-dom",
              f"file://{html}?frame={frame}"], capture_output=True, text=True, timeout=120,
             check=False)
@@ -211,7 +208,7 @@ def test_viewer_in_headless_chromium(planned, tmp_path) -> None:
         np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
     assert positions[0] != positions[1]  # the slider moves the UAV
     shot = tmp_path / "shot.png"
-    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
+    subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
                     f"--screenshot={shot}", "--window-size=700,780", f"file://{html}?frame=20"],
                    capture_output=True, timeout=120, check=True)
     pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)

@@ -4,7 +4,6 @@ altitude of every waypoint, the altitude profile and the 3-D viewer in headless 
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 
@@ -126,7 +125,6 @@ def test_altitude_profile_and_result_figure(tmp_path) -> None:
     assert (tmp_path / "r.png").stat().st_size > 10_000
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
@@ -134,9 +132,7 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 BENIGN = ("GL Driver Message", "willReadFrequently", "software WebGL")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                                             "(scripts/test.sh installs it)")
-def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
+def test_3d_viewer_in_headless_chromium(tmp_path, chromium) -> None:
     html = write_viewer3d(World.from_scenario(VALLEY), VALLEY_PATH, tmp_path / "view.html",
                           "aco-apf", frames=30)
     text = html.read_text()
@@ -145,7 +141,7 @@ def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
     positions = []
     for frame in (0, 20):
         proc = subprocess.run(
-            [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
+            [chromium, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
              "--enable-logging=stderr", "--v=0", "--dump-dom",
              f"file://{html}?frame={frame}"], capture_output=True, text=True, timeout=180,
             check=False)
@@ -159,7 +155,7 @@ def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
         np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
     assert positions[0] != positions[1]
     shot = tmp_path / "shot.png"
-    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
+    subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
                     f"--screenshot={shot}", "--window-size=800,700", f"file://{html}?frame=10"],
                    capture_output=True, timeout=180, check=True)
     from PIL import Image
@@ -195,3 +191,19 @@ def test_3d_viewer_draws_spheres_as_spheres_and_the_no_fly_zones() -> None:
     assert {(x, y) for x, y in zip(wall.x, wall.y, strict=True)} == {
         (16.0, 1.0), (19.0, 1.0), (19.0, 4.0)}
     assert min(wall.z) <= 1.0 and max(wall.z) >= 5.0 and len(wall.i) == 6
+
+
+@pytest.mark.parametrize(("ci", "code", "says"), [
+    ("true", 1, "and CI=true: the browser viewer test must run"), ("", 0, "SKIPPED [1]")])
+def test_the_browser_test_fails_in_ci_when_no_browser_can_run_it(ci, code, says) -> None:
+    """Without chromium on the PATH the viewer test skips, but with CI=true it fails."""
+    import os
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "CI"} | {
+        "CI": ci, "PATH": os.path.dirname(sys.executable)}
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs",
+         f"{__file__}::test_3d_viewer_in_headless_chromium"], capture_output=True, text=True,
+        env=env, cwd=os.path.dirname(__file__), timeout=300, check=False)
+    assert done.returncode == code and says in done.stdout, done.stdout[-2000:]
