@@ -313,3 +313,31 @@ def test_on_an_occupancy_map_the_radius_keeps_off_the_blocked_cells(tmp_path) ->
     wall = shapely.box(7, 2, 8, 10)
     truth = shapely.distance(shapely.LineString(mission.path.waypoints), wall) - 0.1
     assert 0 < mission.acceptance_radius <= truth + 1e-9
+
+
+@given(st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), min_size=3, max_size=12),
+       st.floats(0.5, 500.0))
+def test_a_plane_path_merges_as_the_same_path_lifted_to_its_cruise_altitude(steps, cruise
+                                                                           ) -> None:
+    """One merge for (N, d) points: a 2-D path keeps the vertices its lift to a constant z
+    keeps, and with_cruise_altitude lifts a 2-D path and leaves a 3-D one as it is."""
+    points = np.cumsum(np.array([(0, 0), *steps], dtype=float), axis=0)
+    times = np.arange(len(points), dtype=float)
+    lifted = m.with_cruise_altitude(points, cruise)
+    assert lifted.shape == (len(points), 3) and (lifted[:, 2] == cruise).all()
+    np.testing.assert_array_equal(m.with_cruise_altitude(lifted, 1.0), lifted)
+    flat = m.merge_collinear(Path(points, times))
+    high = m.merge_collinear(Path(lifted, times))
+    np.testing.assert_array_equal(flat.times, high.times)
+    np.testing.assert_array_equal(flat.waypoints, high.waypoints[:, :2])
+
+
+def test_csv_refuses_a_plane_path_for_a_3d_scenario_as_every_export_does() -> None:
+    from uavplan.errors import OutputError
+    from uavplan.outputs.export import export_path
+
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
+    points = np.array([scenario.start[:2], scenario.goal[:2]])
+    for fmt in ("csv", "geojson"):
+        with pytest.raises(OutputError, match="the path is 2-D but the scenario is 3-D"):
+            export_path(scenario, Path(points, path_times(points, 1.0)), fmt)

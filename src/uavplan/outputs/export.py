@@ -29,7 +29,6 @@ from uavplan.model.files import STDOUT, refuse_input, write_text
 from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import GeoOrigin, Scenario
 from uavplan.outputs.mission import (
-    DEFAULT_ALTITUDE_M,
     MAV_AUTOPILOT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
     MAV_FRAME_GLOBAL_TERRAIN_ALT,
@@ -43,6 +42,7 @@ from uavplan.outputs.mission import (
     check_altitude,
     check_path_dimensions,
     home_item,
+    with_cruise_altitude,
     wpl_text,
 )
 from uavplan.result import Path
@@ -157,11 +157,9 @@ def _heights(scenario: Scenario, path: Path, altitude: float | None
     origin = scenario.geo_origin
     assert origin is not None
     check_path_dimensions(scenario, path, altitude)
-    if path.is_3d:
-        lat, lon, _ = to_geodetic(path.waypoints[:, :2], origin)
-        return lat, lon, origin.alt + path.waypoints[:, 2]
-    return to_geodetic(path.waypoints, origin, DEFAULT_ALTITUDE_M if altitude is None
-                       else altitude)
+    lat, lon, _ = to_geodetic(path.waypoints[:, :2], origin)
+    points = with_cruise_altitude(path.waypoints, check_altitude(altitude))
+    return lat, lon, origin.alt + points[:, 2]
 
 
 def _plan(scenario: Scenario, mission: Mission) -> str:
@@ -283,7 +281,10 @@ def _zone_rings(scenario: Scenario, origin: GeoOrigin) -> list[list[tuple[np.nda
 
 
 def _threat_extent(scenario: Scenario, index: int) -> dict[str, Any]:
-    """A 3-D static threat's vertical extent as properties (AMSL heights; None: unbounded)."""
+    """A 3-D static threat's vertical extent as properties (AMSL heights; None: unbounded);
+    none in 2-D, where every threat is a column of no stated height."""
+    if scenario.altitude is None:
+        return {}
     threat = scenario.static_threats[index]
     origin = scenario.geo_origin
     assert origin is not None
@@ -310,14 +311,14 @@ def _geojson(scenario: Scenario, path: Path, altitude: float | None, planner: st
     if path.is_3d:
         properties["z_m"] = path.waypoints[:, 2].tolist()
     else:
-        properties["altitude_m"] = DEFAULT_ALTITUDE_M if altitude is None else altitude
+        properties["altitude_m"] = check_altitude(altitude)
     properties["height_reference"] = "AMSL"
     features: list[dict[str, Any]] = [{"type": "Feature", "geometry": line,
                                        "properties": properties}]
     for i, threat in enumerate(scenario.static_threats):
         ring = _circle_ring(threat.center, threat.radius + scenario.uav.radius)
         rlat, rlon, _ = to_geodetic(ring, origin)
-        extra = _threat_extent(scenario, i) if scenario.is_3d else {}
+        extra = _threat_extent(scenario, i)
         features.append({
             "type": "Feature", "geometry": _polygon_geometry([(rlon, rlat)]),
             "properties": {"kind": "static_threat", "index": i,
@@ -350,13 +351,12 @@ def _kml(scenario: Scenario, path: Path, altitude: float | None, planner: str) -
         zone = ET.SubElement(document, "Placemark")
         ET.SubElement(zone, "name").text = f"static threat {i}"
         polygon = ET.SubElement(zone, "Polygon")
-        top = 0.0
-        if scenario.is_3d:  # a cylinder with a top drawn as a prism up to it (AMSL)
-            extent = _threat_extent(scenario, i)
-            if extent.get("top_amsl_m") is not None:
-                top = extent["top_amsl_m"]
-                ET.SubElement(polygon, "extrude").text = "1"
-                ET.SubElement(polygon, "altitudeMode").text = "absolute"
+        top = _threat_extent(scenario, i).get("top_amsl_m")
+        if top is not None:  # a 3-D cylinder with a top: a prism up to it (AMSL)
+            ET.SubElement(polygon, "extrude").text = "1"
+            ET.SubElement(polygon, "altitudeMode").text = "absolute"
+        else:
+            top = 0.0
         boundary = ET.SubElement(ET.SubElement(polygon, "outerBoundaryIs"), "LinearRing")
         ET.SubElement(boundary, "coordinates").text = " ".join(
             f"{o:.9f},{a:.9f},{top:g}" for a, o in zip(rlat, rlon, strict=True))
@@ -374,30 +374,21 @@ def _kml(scenario: Scenario, path: Path, altitude: float | None, planner: str) -
 
 
 def _csv(scenario: Scenario, path: Path, altitude: float | None) -> str:
+    """x, y (z), t of every waypoint, and with a geo_origin its latitude, longitude and AMSL
+    height (as in :func:`_heights`)."""
     _finite(path.waypoints, path.times)
+    check_path_dimensions(scenario, path, altitude)
     buffer = io.StringIO()
     writer = csv.writer(buffer)
-    if path.is_3d:
-        check_path_dimensions(scenario, path, altitude)
-        names = ["x", "y", "z", "t"]
-        if scenario.geo_origin is None:
-            writer.writerow(names)
-            writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
-            return buffer.getvalue()
-        lat, lon, alt = _heights(scenario, path, altitude)
-        writer.writerow([*names, "lat", "lon", "alt"])
-        for (x, y, z), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
-            writer.writerow([x, y, z, t, f"{a:.9f}", f"{o:.9f}", h])
-        return buffer.getvalue()
-    altitude = DEFAULT_ALTITUDE_M if altitude is None else altitude
+    names = [*"xyz"[:path.waypoints.shape[1]], "t"]
     if scenario.geo_origin is None:
-        writer.writerow(["x", "y", "t"])
+        writer.writerow(names)
         writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
-    else:
-        lat, lon, alt = to_geodetic(path.waypoints, scenario.geo_origin, altitude)
-        writer.writerow(["x", "y", "t", "lat", "lon", "alt"])
-        for (x, y), t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
-            writer.writerow([x, y, t, f"{a:.9f}", f"{o:.9f}", h])
+        return buffer.getvalue()
+    lat, lon, alt = _heights(scenario, path, altitude)
+    writer.writerow([*names, "lat", "lon", "alt"])
+    for point, t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
+        writer.writerow([*point, t, f"{a:.9f}", f"{o:.9f}", h])
     return buffer.getvalue()
 
 

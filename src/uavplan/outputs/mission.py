@@ -49,7 +49,7 @@ from uavplan.world.core import Problem
 __all__ = ["ALTITUDE_FRAMES", "AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission",
            "MissionItem", "acceptance_floor", "build_mission", "check_altitude",
            "check_path_dimensions", "home_item", "merge_collinear", "waypoint_altitudes",
-           "wpl_text",
+           "with_cruise_altitude", "wpl_text",
            ]
 
 Autopilot = Literal["px4", "ardupilot"]
@@ -163,8 +163,11 @@ class Mission:
         return data
 
 
-def check_altitude(altitude: float, source: str = "export") -> float:
-    """The cruise altitude above home, refused unless 0 < altitude ≤ MAX_ALTITUDE_M."""
+def check_altitude(altitude: float | None, source: str = "export") -> float:
+    """The cruise altitude above home (None: :data:`DEFAULT_ALTITUDE_M`), refused unless
+    0 < altitude ≤ MAX_ALTITUDE_M."""
+    if altitude is None:
+        return DEFAULT_ALTITUDE_M
     if not (math.isfinite(altitude) and 0 < altitude <= MAX_ALTITUDE_M):
         raise OutputError(source, "altitude", f"must be above 0 and at most "
                           f"{MAX_ALTITUDE_M:g} m above home", altitude)
@@ -177,14 +180,11 @@ def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
     points = np.asarray(path.waypoints, dtype=float)
     if len(points) <= 2:
         return path
-    before = points[1:-1] - points[:-2]
-    after = points[2:] - points[1:-1]
-    if points.shape[1] == 3:
-        cross = np.linalg.norm(np.cross(before, after), axis=1)
-        scale = np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
-    else:
-        cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
-        scale = np.hypot(*before.T) * np.hypot(*after.T)
+    space = np.pad(points, ((0, 0), (0, 3 - points.shape[1])))  # (N, 3): z 0 on a plane
+    before = space[1:-1] - space[:-2]
+    after = space[2:] - space[1:-1]
+    cross = np.linalg.norm(np.cross(before, after), axis=1)
+    scale = np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
     dot = (before * after).sum(axis=1)
     straight = (np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
     keep = np.concatenate([[True], ~straight, [True]])
@@ -221,6 +221,13 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
         path.waypoints[:-1, :2], path.waypoints[1:, :2],
         reach=min(limits) + scenario.uav.radius)
     return min(min(limits), float(cells.min()))
+
+
+def with_cruise_altitude(waypoints: np.ndarray, cruise: float) -> np.ndarray:
+    """(N, 3) points: a 3-D path's own, or a 2-D path's at ``cruise`` metres (its z column
+    when it has one, else the cruise altitude), so that one mission builder serves both."""
+    points = np.asarray(waypoints, dtype=float)
+    return np.column_stack([points, np.full(len(points), cruise)])[:, :3]
 
 
 def waypoint_altitudes(scenario: Scenario, waypoints: np.ndarray,
@@ -262,9 +269,10 @@ def waypoint_altitudes(scenario: Scenario, waypoints: np.ndarray,
 def check_path_dimensions(scenario: Scenario, path: Path, altitude: float | None) -> None:
     """Refuse a 2-D path for a 3-D scenario and the reverse, and a cruise altitude for a 3-D
     path (which carries its own)."""
-    if path.is_3d != scenario.is_3d:
-        raise OutputError(scenario.name, "path", f"the path is {3 if path.is_3d else 2}-D but "
-                          f"the scenario is {3 if scenario.is_3d else 2}-D")
+    dims, expected = path.waypoints.shape[1], len(scenario.start)
+    if dims != expected:
+        raise OutputError(scenario.name, "path", f"the path is {dims}-D but the scenario is "
+                          f"{expected}-D")
     if path.is_3d and altitude is not None:
         raise OutputError("export", "altitude", "a 3-D path carries its own altitudes: give "
                           "no cruise altitude", altitude)
@@ -332,11 +340,7 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
         raise OutputError(scenario.name, "geo_origin",
                           "a mission needs the scenario's geo_origin {lat, lon, alt}")
     check_path_dimensions(scenario, path, altitude)
-    if not path.is_3d:
-        altitude = check_altitude(DEFAULT_ALTITUDE_M if altitude is None else altitude)
-    elif altitude_frame not in ALTITUDE_FRAMES:
-        raise OutputError("export", "altitude_frame", f"choose from "
-                          f"{', '.join(ALTITUDE_FRAMES)}", altitude_frame)
+    cruise = check_altitude(altitude)
     merged = merge_collinear(path)
     allowed = _allowed_radius(scenario, merged)
     speed = scenario.uav.speed
@@ -347,13 +351,9 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
                           f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
                           f"needs at least {floor:.3g} m", radius)
     lat, lon, _ = to_geodetic(merged.waypoints[:, :2], scenario.geo_origin)
-    home_amsl = scenario.geo_origin.alt
-    heights = np.full(len(lat), altitude)
-    mav_frame = MAV_FRAME_GLOBAL_RELATIVE_ALT
-    if merged.is_3d:
-        heights, mav_frame, home_amsl = waypoint_altitudes(scenario, merged.waypoints,
-                                                           altitude_frame)
-        altitude = float(heights[0])
+    heights, mav_frame, home_amsl = waypoint_altitudes(
+        scenario, with_cruise_altitude(merged.waypoints, cruise), altitude_frame)
+    altitude = float(heights[0])
     yaw = math.nan if autopilot == "px4" else 0.0
     items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude, mav_frame),
              MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
@@ -365,5 +365,4 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     items.append(_ending(vehicle, float(lat[-1]), float(lon[-1]), mav_frame))
     return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), home_amsl),
                    tuple(items), altitude, speed, radius, merged, departure_utc,
-                   _radius_parameters(autopilot, vehicle, radius),
-                   altitude_frame if merged.is_3d else "relative")
+                   _radius_parameters(autopilot, vehicle, radius), altitude_frame)
