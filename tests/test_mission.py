@@ -271,7 +271,9 @@ def test_upload_and_download_commands(planned, tmp_path, capsys) -> None:
         main(["upload", str(file), "--connect", f"udpout:127.0.0.1:{free_udp_port()}",
               "--wait", "0.3"])
     assert info.value.code == 2
-    assert capsys.readouterr().err.count("\n") == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert err.startswith("udpout:127.0.0.1:") and ": no vehicle heartbeat within 0.3 s" in err
 
 
 def test_one_altitude_convention_in_every_format(planned) -> None:

@@ -7,9 +7,17 @@ from pathlib import Path as FilePath
 import click
 
 from uavplan.cli.commands.common import EXIT_OK, echo
+from uavplan.errors import OutputError
 from uavplan.model.files import write_text
 
-__all__ = ["download_command", "upload_command"]
+__all__ = ["download_command", "link_failure", "upload_command"]
+
+
+def link_failure(exc: Exception) -> OutputError:
+    """A failed MAVLink transfer (its text ``ADDRESS: problem``) as the one-line error every
+    command prints, in the ``source: problem`` form (no ``uavplan:`` prefix)."""
+    source, _, problem = str(exc).partition(": ")
+    return OutputError(source, "", problem)
 
 
 @click.command("upload")
@@ -34,7 +42,7 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
         count = upload_mission(items, connect, timeout=timeout, retries=retries,
                                heartbeat_timeout=wait)
     except LinkError as exc:
-        raise click.ClickException(str(exc)) from None
+        raise link_failure(exc) from None
     echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
     return EXIT_OK
 
@@ -58,7 +66,7 @@ def download_command(connect: str, timeout: float, retries: int, wait: float,
         items = download_mission(connect, timeout=timeout, retries=retries,
                                  heartbeat_timeout=wait)
     except LinkError as exc:
-        raise click.ClickException(str(exc)) from None
+        raise link_failure(exc) from None
     write_text(output, wpl_text(items), "mission file")
     echo(f"downloaded {len(items)} items to {output}")
     return EXIT_OK
