@@ -336,7 +336,8 @@ def test_exports_with_hostile_strings_parse_in_their_tools(tmp_path) -> None:
 
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
     scenario = scenario.model_copy(update={"name": HOSTILE_NAME})
-    path = get_planner("aco-apf", ants=20, iterations=60).plan(scenario, seed=3).path
+    planned = get_planner("aco-apf", ants=20, iterations=60)
+    path = planned.plan(Problem.from_scenario(scenario), seed=3).path
     planner = "aco\x00\x1b[2J"
     name = ET.fromstring(export_path(scenario, path, "kml", 30.0, planner)).find(
         ".//{http://www.opengis.net/kml/2.2}name")
