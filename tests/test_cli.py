@@ -371,7 +371,7 @@ def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers,
     lines = (tmp_path / "out" / "rows.jsonl").read_text().splitlines()
     rows = [json.loads(line) for line in lines]  # every line complete
     assert len(rows) < 120 and all(r["status"] in ("success", "not_found") for r in rows)
-    assert f"{len(rows)} finished rows" in err
+    assert f"{len(rows)} finished row" in err  # "1 finished row", "2 finished rows"
 
 
 def _rows_on_disk(file: Path, at_least: int) -> Callable[[bytes], bool]:

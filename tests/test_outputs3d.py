@@ -177,7 +177,9 @@ def test_3d_viewer_draws_spheres_as_spheres_and_the_no_fly_zones() -> None:
         "no_fly_zones": [{"polygon": [[16.0, 1.0], [19.0, 1.0], [19.0, 4.0]]}]}
     scenario = scenario_from_dict(data)
     path = timed(scenario, [scenario.start, [11.2, 9.4, 3.0], scenario.goal])
-    figure = figure3d(World.from_scenario(scenario), path, "aco-apf", frames=3)
+    figure = figure3d(World.from_scenario(scenario.model_copy(update={"name": "<b>$x$"})),
+                      path, "aco-apf", frames=3)
+    assert figure.layout.title.text == "&lt;b&gt;&#36;x&#36;: aco-apf"  # plain text in plotly
     by_name = {trace.name: trace for trace in figure.data}
     sphere = by_name["mobile threats (spheres)"]
     points = np.column_stack([sphere.x, sphere.y, sphere.z])

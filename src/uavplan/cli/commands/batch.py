@@ -69,7 +69,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
             compare(files, chosen, range(seeds), workers, rows, advance, on_row, time_limit)
     except KeyboardInterrupt:
         report()
-        echo(f"uavplan: interrupted; {len(rows)} finished rows "
+        echo(f"uavplan: interrupted; {count_text(len(rows), 'finished row')} "
                    + ("reported" if out is None else f"written to {out}"), err=True)
         raise
     report()

@@ -9,6 +9,7 @@ import click
 from uavplan.cli.commands.common import EXIT_OK, echo
 from uavplan.errors import OutputError
 from uavplan.model.files import write_text
+from uavplan.outputs.report import count_text
 
 __all__ = ["download_command", "link_failure", "upload_command"]
 
@@ -43,7 +44,7 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
                                heartbeat_timeout=wait)
     except LinkError as exc:
         raise link_failure(exc) from None
-    echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+    echo(f"uploaded {count_text(count, 'item')} ({chosen} numbering) to {connect}")
     return EXIT_OK
 
 
@@ -68,5 +69,5 @@ def download_command(connect: str, timeout: float, retries: int, wait: float,
     except LinkError as exc:
         raise link_failure(exc) from None
     write_text(output, wpl_text(items), "mission file")
-    echo(f"downloaded {len(items)} items to {output}")
+    echo(f"downloaded {count_text(len(items), 'item')} to {output}")
     return EXIT_OK
