@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create .venv beside this repository (if missing), install uavplan with its test extras (every
+# Create .venv inside this repository (if missing), install uavplan with its test extras (every
 # optional extra with them) and compile its kernels into numba's cache once (uavplan prepare).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -298,7 +298,9 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
                            str(tmp_path / "rows.jsonl")], capture_output=True, text=True,
                           check=False)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
-    assert "no dask scheduler answers" in proc.stderr
+    # the form of every option's error, as --connect's: --scheduler: problem (got ADDRESS)
+    assert proc.stderr.startswith("--scheduler: no dask scheduler answers there: ")
+    assert proc.stderr.rstrip().endswith(f"(got 'tcp://127.0.0.1:{port}')")
     assert time.monotonic() - started < 20  # the connection timeout, not dask's 30 s
 
 
@@ -369,7 +371,7 @@ def test_an_interrupt_stops_compare_keeping_the_finished_rows(tmp_path, workers,
     lines = (tmp_path / "out" / "rows.jsonl").read_text().splitlines()
     rows = [json.loads(line) for line in lines]  # every line complete
     assert len(rows) < 120 and all(r["status"] in ("success", "not_found") for r in rows)
-    assert f"{len(rows)} finished rows" in err
+    assert f"{len(rows)} finished row" in err  # "1 finished row", "2 finished rows"
 
 
 def _rows_on_disk(file: Path, at_least: int) -> Callable[[bytes], bool]:
@@ -414,3 +416,114 @@ def test_the_help_names_every_registered_planner() -> None:
     from uavplan.planners import planner_names
 
     assert all(name in cli.epilog for name in planner_names())
+
+
+def test_optimal_shows_whether_it_is_exact_and_no_seed_it_does_not_use(tiny_file, capsys
+                                                                         ) -> None:
+    code, out, _ = run(["plan", str(tiny_file), "--planner", "optimal"], capsys)
+    head, *lines = out.splitlines()
+    assert code == 0 and head == "optimal on tiny: success"  # no drawn seed
+    exact = next(line for line in lines if line.split()[0] == "exact")
+    assert "no: arrival times merged into" in exact and "time_model: step" in exact
+    document = json.loads(run(["plan", str(tiny_file), "--planner", "optimal", "--json"],
+                              capsys)[1])
+    assert document["seed"] is None and document["stats"]["exact"] is False
+    step = tiny_file.with_name("step.yaml")
+    step.write_text(yaml.safe_dump(base_dict() | {"time_model": "step"}))
+    code, out, _ = run(["plan", str(step), "--planner", "optimal"], capsys)
+    assert code == 0 and " exact " not in out
+    code, out, _ = run(["plan", str(tiny_file), "--planner", "aco", "--iterations", "5"], capsys)
+    assert ", seed " in out.splitlines()[0]  # a colony draws one and says so
+
+
+def test_counts_are_worded_for_one(tmp_path, capsys) -> None:
+    from types import SimpleNamespace
+
+    from uavplan.outputs.report import flight_summary
+
+    flight = SimpleNamespace(replans=1, replan_times=[2.0], status="arrived", message="",
+                             metrics=None)
+    assert flight_summary(flight, "aco", 3) == "aco: arrived after 1 replan at t = 2.0 s, seed 3\n"
+    flight.replans, flight.replan_times = 2, [2.0, 4.0]
+    assert "after 2 replans" in flight_summary(flight, "aco", 3)
+    code, out, _ = run(["generate", "--count", "1", "--out", str(tmp_path / "g")], capsys)
+    assert code == 0 and out.startswith("wrote 1 scenario to ")
+
+
+def test_paired_tests_do_not_depend_on_the_order_of_the_rows(tmp_path) -> None:
+    """compare's rows come in spec order and bench's as they finish: the same signs."""
+    from uavplan.experiments.runs import RunSpec, run_one
+    from uavplan.experiments.statistics import paired_tests
+
+    file = str(tmp_path / "tiny.yaml")
+    (tmp_path / "tiny.yaml").write_text(yaml.safe_dump(base_dict()))
+    rows = [run_one(RunSpec(file, planner, (("iterations", 10),), seed))
+            for planner in ("aco-apf", "aco") for seed in (0, 1, 2)]
+    forward, backward = paired_tests(rows), paired_tests(rows[::-1])
+    assert [(t.first, t.second) for t in forward] == [("aco", "aco-apf")]
+    assert forward == backward
+
+
+def test_compare_takes_plans_time_limit_and_set_points_to_it(tiny_file, capsys) -> None:
+    code, out, _ = run(["compare", str(tiny_file), "--planners", "aco,optimal", "--seeds", "1",
+                        "--set", "aco.iterations=100000", "--time-limit", "0.2", "--workers",
+                        "1", "--json"], capsys)
+    rows = {row["planner"]: row for row in json.loads(out)}
+    assert rows["aco"]["stats"]["termination"] == "time_limit", rows["aco"]["stats"]
+    for args in (["compare", str(tiny_file), "--planners", "aco", "--set", "time_limit=5"],
+                 ["plan", str(tiny_file), "--planner", "aco", "--set", "time_limit=5"]):
+        code, out, err = run(args, capsys)
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+        assert err.startswith("--set: time_limit: the time limit is no planner parameter: "
+                              "give --time-limit SECONDS")
+
+
+def test_planners_lists_the_registry_and_each_planners_parameters(capsys, monkeypatch
+                                                                  ) -> None:
+    from typing import Annotated, ClassVar
+
+    from pydantic import Field
+
+    from uavplan.planners import planner_class, planner_names, registry
+    from uavplan.planners.base import Planner, PlannerParams
+
+    class StepParams(PlannerParams):
+        """Parameters of ``step``."""
+
+        size: Annotated[float, Field(gt=0, le=5, description="how far a step goes")] = 1.5
+
+    class Step(Planner):
+        """A planner known only to this test.
+
+        Its second paragraph is not shown."""
+
+        name: ClassVar[str] = "step"
+        params_type = StepParams
+
+    monkeypatch.setitem(registry._REGISTERED, "step", Step)
+    code, out, _ = run(["planners"], capsys)
+    assert code == 0 and [line.split()[0] for line in out.splitlines()] == planner_names()
+    assert "\nstep     A planner known only to this test.\n" in out
+    assert "aco-apf  ACO guided by the artificial potential field" in out
+    code, out, _ = run(["planners", "step"], capsys)
+    assert code == 0 and out.splitlines()[0] == "step: A planner known only to this test."
+    assert out.splitlines()[-1].split() == ["size", "float", "(0,", "5]", "1.5", "how", "far",
+                                            "a", "step", "goes"]
+    code, out, _ = run(["planners", "aco", "--json"], capsys)
+    document = json.loads(out)
+    rho = next(p for p in document["parameters"] if p["name"] == "rho")
+    assert rho == {"name": "rho", "type": "float", "bounds": {"gt": 0, "lt": 1},
+                   "range": "(0, 1)", "default": 0.05,
+                   "description": "evaporation ρ ∈ (0, 1) (eq. 14)"}
+    assert [p["name"] for p in document["parameters"]] == list(
+        planner_class("aco").params_type.model_fields)
+    code, out, err = run(["planners", "nope"], capsys)
+    assert code == 2 and out == "" and "unknown planner; choose from aco" in err
+
+
+def test_every_built_in_parameter_says_what_it_means() -> None:
+    from uavplan.planners.catalog import parameter_entries
+    from uavplan.planners.registry import BUILT_IN
+
+    for name in BUILT_IN:
+        assert all(p["description"] for p in parameter_entries(name)), name

@@ -4,7 +4,6 @@ altitude of every waypoint, the altitude profile and the 3-D viewer in headless 
 from __future__ import annotations
 
 import json
-import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 
@@ -126,7 +125,6 @@ def test_altitude_profile_and_result_figure(tmp_path) -> None:
     assert (tmp_path / "r.png").stat().st_size > 10_000
 
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
@@ -134,9 +132,7 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 BENIGN = ("GL Driver Message", "willReadFrequently", "software WebGL")
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed "
-                                             "(scripts/test.sh installs it)")
-def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
+def test_3d_viewer_in_headless_chromium(tmp_path, chromium) -> None:
     html = write_viewer3d(World.from_scenario(VALLEY), VALLEY_PATH, tmp_path / "view.html",
                           "aco-apf", frames=30)
     text = html.read_text()
@@ -145,7 +141,7 @@ def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
     positions = []
     for frame in (0, 20):
         proc = subprocess.run(
-            [CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
+            [chromium, *FLAGS, f"--user-data-dir={tmp_path / f'profile{frame}'}",
              "--enable-logging=stderr", "--v=0", "--dump-dom",
              f"file://{html}?frame={frame}"], capture_output=True, text=True, timeout=180,
             check=False)
@@ -159,10 +155,57 @@ def test_3d_viewer_in_headless_chromium(tmp_path) -> None:
         np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
     assert positions[0] != positions[1]
     shot = tmp_path / "shot.png"
-    subprocess.run([CHROMIUM, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
+    subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
                     f"--screenshot={shot}", "--window-size=800,700", f"file://{html}?frame=10"],
                    capture_output=True, timeout=180, check=True)
     from PIL import Image
 
     pixels = np.asarray(Image.open(shot).convert("L"), dtype=float)
     assert pixels.std() > 5
+
+
+def test_3d_viewer_draws_spheres_as_spheres_and_the_no_fly_zones() -> None:
+    """A mobile threat with a z is a sphere (a mesh around its centre, moving with it), one
+    without a column; the no-fly polygons stand as walls over the whole band."""
+    from uavplan.model.scenario import scenario_from_dict
+    from uavplan.viz.view3d import figure3d
+
+    data = SET1.model_dump(mode="json") | {
+        "mobile_threats": [{"center": [12.0, 3.2, 3.0], "velocity": [-0.45, 0.3, 0.0],
+                            "radius": 2.0},
+                           {"center": [6.5, 15.5], "velocity": [0.3, -0.4], "radius": 2.5}],
+        "no_fly_zones": [{"polygon": [[16.0, 1.0], [19.0, 1.0], [19.0, 4.0]]}]}
+    scenario = scenario_from_dict(data)
+    path = timed(scenario, [scenario.start, [11.2, 9.4, 3.0], scenario.goal])
+    figure = figure3d(World.from_scenario(scenario.model_copy(update={"name": "<b>$x$"})),
+                      path, "aco-apf", frames=3)
+    assert figure.layout.title.text == "&lt;b&gt;&#36;x&#36;: aco-apf"  # plain text in plotly
+    by_name = {trace.name: trace for trace in figure.data}
+    sphere = by_name["mobile threats (spheres)"]
+    points = np.column_stack([sphere.x, sphere.y, sphere.z])
+    np.testing.assert_allclose(np.linalg.norm(points - [12.0, 3.2, 3.0], axis=1), 2.0)
+    assert len(sphere.i) == len(sphere.j) == len(sphere.k) > 0
+    column = by_name["mobile threats (columns)"]
+    assert [v for v in column.x if v is not None] == [6.5, 6.5]  # the sphere is no column
+    later = figure.frames[-1].data[3]
+    assert later.name == "mobile threats (spheres)" and min(later.x) < min(sphere.x)
+    wall = by_name["no-fly zone"]
+    assert {(x, y) for x, y in zip(wall.x, wall.y, strict=True)} == {
+        (16.0, 1.0), (19.0, 1.0), (19.0, 4.0)}
+    assert min(wall.z) <= 1.0 and max(wall.z) >= 5.0 and len(wall.i) == 6
+
+
+@pytest.mark.parametrize(("ci", "code", "says"), [
+    ("true", 1, "and CI=true: the browser viewer test must run"), ("", 0, "SKIPPED [1]")])
+def test_the_browser_test_fails_in_ci_when_no_browser_can_run_it(ci, code, says) -> None:
+    """Without chromium on the PATH the viewer test skips, but with CI=true it fails."""
+    import os
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "CI"} | {
+        "CI": ci, "PATH": os.path.dirname(sys.executable)}
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-rs",
+         f"{__file__}::test_3d_viewer_in_headless_chromium"], capture_output=True, text=True,
+        env=env, cwd=os.path.dirname(__file__), timeout=300, check=False)
+    assert done.returncode == code and says in done.stdout, done.stdout[-2000:]

@@ -25,7 +25,7 @@ from types import ModuleType
 from typing import Any
 
 __all__ = ["MissingExtraError", "OutputError", "ParameterError", "ScenarioError", "UavplanError",
-           "glimpse", "import_extra", "printable", "short_repr"]
+           "count_text", "glimpse", "import_extra", "printable", "short_repr"]
 
 #: Characters of a file's own text an error may quote: enough to recognise what was read,
 #: too few to leak a line of a file that is not the expected kind (a password file).
@@ -126,3 +126,8 @@ def printable(text: str, keep: str = "") -> str:
     if text.isprintable():
         return text
     return "".join(c if c in keep or c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def count_text(n: int, noun: str) -> str:
+    """``1 replan``, ``2 replans``: a count with its noun in the right number."""
+    return f"{n} {noun}" + ("" if n == 1 else "s")

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import secrets
 from collections.abc import Iterable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from uavplan.errors import ParameterError
+
+if TYPE_CHECKING:
+    from uavplan.planners.base import Planner
 
 __all__ = ["parse_settings", "planner_list", "settings_per_planner", "with_seed"]
 
@@ -21,12 +24,17 @@ __all__ = ["parse_settings", "planner_list", "settings_per_planner", "with_seed"
 def parse_settings(settings: Iterable[str], **options: Any) -> dict[str, Any]:
     """``KEY=VALUE`` pairs, each value read as YAML (``3``, ``0.5``, ``die``, ``[1, 2]``),
     then each of ``options`` that is not None (a dedicated option such as ``--ants`` wins
-    over ``--set``)."""
+    over ``--set``). ``time_limit`` is refused with a pointer to ``--time-limit``: it limits a
+    run and is set the same way for every planner."""
     params: dict[str, Any] = {}
     for item in settings:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ParameterError("--set", key or item, "expected KEY=VALUE", item)
+        if key.strip().rpartition(".")[2] == "time_limit":
+            raise ParameterError("--set", key.strip(), "the time limit is no planner parameter: "
+                                 "give --time-limit SECONDS (plan, compare) or time_limit in a "
+                                 "bench config")
         try:
             params[key.strip()] = yaml.safe_load(value)
         except yaml.YAMLError:
@@ -66,7 +74,10 @@ def settings_per_planner(names: list[str], settings: Iterable[str]
     return list(chosen.items())
 
 
-def with_seed(seed: int | None) -> int:
+def with_seed(seed: int | None, planner: Planner | None = None) -> int | None:
     """``seed``, or a fresh 32-bit one when none is given (recorded in the result, so that
-    the run can be repeated)."""
+    the run can be repeated) — none for a ``planner`` that draws no random numbers
+    (``specs.deterministic``), whose result would otherwise show a seed it never used."""
+    if seed is None and planner is not None and planner.specs.deterministic:
+        return None
     return secrets.randbits(32) if seed is None else seed

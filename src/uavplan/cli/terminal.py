@@ -11,13 +11,14 @@ from contextlib import contextmanager
 import click
 
 from uavplan.errors import printable
+from uavplan.model.files import standard_output
 
 __all__ = ["Advance", "echo", "progress", "warnings_as_lines"]
 
 def echo(text: str, err: bool = False, nl: bool = True) -> None:
     """Print ``text`` (which may hold names from input files) with its control characters
     but newlines escaped, so that no input can send escape sequences to the terminal."""
-    click.echo(printable(text, keep="\n"), err=err, nl=nl)
+    click.echo(printable(text, keep="\n"), None if err else standard_output(), nl, err)
 
 
 #: ``advance(done, total)``: move a progress bar to ``done`` of ``total``.

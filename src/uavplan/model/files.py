@@ -16,13 +16,13 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
 __all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
            "make_folder", "parse_json", "read_bytes", "read_text", "refuse_input",
-           "regular_file", "resolve_reference", "write_text", "writing"]
+           "regular_file", "resolve_reference", "standard_output", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
@@ -32,6 +32,14 @@ STDOUT = "-"
 #: names to its own folder (the command line's ``--confine-paths`` sets it, so that worker
 #: processes inherit it).
 CONFINE_ENV = "UAVPLAN_CONFINE_PATHS"
+
+
+def standard_output() -> TextIO:
+    """Standard output, refused in one line when it is closed (``>&-``; Python then holds
+    None): what a command prints is its output, and it must not be lost with exit code 0."""
+    if sys.stdout is None:
+        raise OutputError("standard output", "", "is closed: nothing can be written to it")
+    return sys.stdout
 
 
 @contextmanager
@@ -65,8 +73,9 @@ def make_folder(folder: Path) -> Path:
 def write_text(path: Path, text: str, what: str = "output") -> None:
     """Write ``text`` to ``path`` (its folder created), or to standard output for ``-``."""
     if str(path) == STDOUT:
-        sys.stdout.write(text)
-        sys.stdout.flush()
+        stream = standard_output()
+        stream.write(text)
+        stream.flush()
         return
     if path.is_dir():
         raise OutputError(str(path), "", f"is a folder: give a file name for the {what}")

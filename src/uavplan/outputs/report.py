@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from uavplan import scenario_path
+from uavplan.errors import count_text
 from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
 from uavplan.model.files import make_folder, parse_json, read_text, write_text, writing
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
@@ -23,10 +24,11 @@ from uavplan.result import Path, Result, path_from_document, read_path, write_pa
 if TYPE_CHECKING:
     from uavplan.world.core import Problem, World
 
-__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text", "metrics_text",
-           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
-           "scenario_path", "scenario_reference", "score_path_file", "write_flight_outputs",
-           "write_run_outputs", "write_table_outputs"]
+__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text",
+           "metrics_text", "parameters_text", "planners_text", "read_result", "result_inputs",
+           "row_appender", "rows_text", "run_summary", "scenario_path", "scenario_reference",
+           "score_path_file", "write_flight_outputs", "write_run_outputs",
+           "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -56,25 +58,55 @@ def _value_text(value: Any) -> str:
 
 
 def run_summary(result: Result) -> str:
-    """What ``plan`` prints without ``--json``: planner, status and why, seed, the metrics
-    and the planning time."""
+    """What ``plan`` prints without ``--json``: planner, status and why, the seed (none for a
+    planner that draws no random numbers), the metrics, whether an optimum is exact, and the
+    planning time."""
     text = (f"{result.planner} on {result.scenario}: {result.status.value}"
-            + (f" ({result.message})" if result.message else "") + f", seed {result.seed}\n")
+            + (f" ({result.message})" if result.message else "") + _seed_text(result.seed)
+            + "\n")
     if result.metrics is not None:
         text += metrics_text(result.metrics)
+    if result.stats.extras.get("exact") is False:
+        text += (f"{'exact':>22}  no: arrival times merged into "
+                 f"{result.stats.extras['time_bucket_s']:.4g} s buckets, optimal up to that "
+                 "rounding (exact with time_model: step); the path's cost is exact\n")
     if result.stats.plan_time_s is not None:
         text += f"{'plan_time_s':>22}  {result.stats.plan_time_s:.3f}\n"
     return text
 
 
-def flight_summary(flight: Any, planner: str, seed: int) -> str:
+def _seed_text(seed: int | None) -> str:
+    return "" if seed is None else f", seed {seed}"
+
+
+def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
     """What ``simulate`` prints without ``--json``: the outcome, when it replanned, why it
     stopped, the seed and the flown path's metrics."""
     replans = (f" at t = {', '.join(f'{t:.1f}' for t in flight.replan_times)} s"
                if flight.replans else "")
-    text = (f"{planner}: {flight.status} after {flight.replans} replans{replans}"
-            + (f" ({flight.message})" if flight.message else "") + f", seed {seed}\n")
+    text = (f"{planner}: {flight.status} after {count_text(flight.replans, 'replan')}{replans}"
+            + (f" ({flight.message})" if flight.message else "") + _seed_text(seed) + "\n")
     return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
+
+
+def planners_text(entries: list[dict[str, str]]) -> str:
+    """What ``planners`` prints: one planner a line, its name and what it is."""
+    width = max((len(e["name"]) for e in entries), default=0)
+    return "".join(f"{e['name']:<{width}}  {e['description']}\n" for e in entries)
+
+
+def parameters_text(name: str, description: str, entries: list[dict[str, Any]]) -> str:
+    """What ``planners NAME`` prints: the planner, then each parameter's name, type and
+    range, default and meaning in aligned columns."""
+    rows = [(e["name"], " ".join(filter(None, (e["type"], e["range"]))),
+             json.dumps(e["default"], ensure_ascii=False), e["description"] or "–")
+            for e in entries]
+    header = ("parameter", "type and range", "default", "meaning")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(3)]
+    lines = [f"{name}: {description}", "", *(
+        "  ".join(cell.ljust(w) for cell, w in zip(row[:3], widths, strict=True)) + "  " + row[3]
+        for row in [header, *rows])]
+    return "\n".join(lines) + "\n"
 
 
 def batch_failures(rows: list[dict[str, Any]]) -> list[str]:
@@ -184,7 +216,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     with writing(out / "flown.csv"):
         write_path(flown, out / "flown.csv")
     write_text(out / "result.json", json_text(_relative_to(document, out)))
-    _path_figure(truth, flown, f"flown ({flight.replans} replans)",
+    _path_figure(truth, flown, f"flown ({count_text(flight.replans, 'replan')})",
                  f"{figure_text(truth.scenario.name)}: {flight.status}", out / "plot.png")
     animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
             beliefs=flight.belief_tables())

@@ -41,6 +41,7 @@ from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame
 
 __all__ = [
+    "FRAME_HELP",
     "CancelToken",
     "FrameChoice",
     "IterationInfo",
@@ -63,6 +64,9 @@ __all__ = [
 #: (the paper's for the colony planners, the scenario's for the exact ones), ``scenario`` the
 #: scenario's grid.frame, ``aligned`` and ``map`` themselves (occupancy grids are always map).
 FrameChoice = Literal["default", "scenario", "aligned", "map"]
+#: What ``frame`` means, for every planner's parameter description.
+FRAME_HELP = ("lattice frame: default (the planner's own), scenario (grid.frame), aligned "
+              "(the paper's, along S–D) or map")
 
 
 def lattice_frame(choice: FrameChoice, default: Frame | None) -> Frame | None:
@@ -121,6 +125,8 @@ class PlannerSpecs:
     supports_callback: bool = False
     #: It takes ``warm_start``, the ``warm_state`` of an earlier Result of its kind.
     supports_warm_start: bool = False
+    #: It draws no random numbers: the seed changes nothing (so none is drawn for it).
+    deterministic: bool = False
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ from uavplan import scenario_path
 from uavplan.cli.commands.common import (
     EXIT_OK,
     PLANNERS_HELP,
+    Seconds,
     batch_exit,
     confine_paths_option,
     echo,
@@ -18,6 +19,7 @@ from uavplan.cli.commands.common import (
 )
 from uavplan.cli.settings import planner_list
 from uavplan.cli.terminal import progress, warnings_as_lines
+from uavplan.errors import count_text
 from uavplan.model.files import STDOUT
 
 __all__ = ["bench_group", "compare_command", "reproduce_command"]
@@ -31,6 +33,8 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
               help="Seeds 0 … N−1 per scenario and planner.")
 @click.option("--set", "settings", multiple=True, metavar="[PLANNER.]KEY=VALUE",
               help="Planner parameter, repeatable; PLANNER.KEY for one planner only.")
+@click.option("--time-limit", type=Seconds(), default=None,
+              help="Seconds before stopping each run (the optimum's too), as for plan.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes (default: every core). At most one per core and one per 256 MiB "
                    "of available memory: more is capped, with a note.")
@@ -39,8 +43,8 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
 @confine_paths_option
 def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
-                    settings: tuple[str, ...], workers: int | None, out: FilePath | None,
-                    as_json: bool) -> int:
+                    settings: tuple[str, ...], time_limit: float | None, workers: int | None,
+                    out: FilePath | None, as_json: bool) -> int:
     """Every SCENARIO × planner × seed: a table of mean ± std like the paper's Table 1, the
     gap to the optimum when 'optimal' is listed, and Wilcoxon p-values for planner pairs.
 
@@ -78,10 +82,10 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
 
     try:
         with progress("runs") as advance:
-            compare(files, chosen, range(seeds), workers, rows, advance, on_row)
+            compare(files, chosen, range(seeds), workers, rows, advance, on_row, time_limit)
     except KeyboardInterrupt:
         report()
-        echo(f"uavplan: interrupted; {len(rows)} finished rows "
+        echo(f"uavplan: interrupted; {count_text(len(rows), 'finished row')} "
                    + ("reported" if out is None else f"written to {out}"), err=True)
         raise
     report()
@@ -178,10 +182,10 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
             with warnings_as_lines():
                 written, skipped = run_bench(loaded, files, output, scheduler, track)
     except KeyboardInterrupt:
-        echo(f"uavplan: interrupted; {finished['done']} rows written to {output} "
+        echo(f"uavplan: interrupted; {count_text(finished['done'], 'row')} written to {output} "
                    "(run the same command again to finish)", err=True)
         raise
-    echo(f"{written} rows written to {output}, {skipped} already there")
+    echo(f"{count_text(written, 'row')} written to {output}, {skipped} already there")
     return EXIT_OK
 
 

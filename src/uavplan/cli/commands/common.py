@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from uavplan.cli.terminal import echo, warnings_as_lines
-from uavplan.model.files import CONFINE_ENV, STDOUT
+from uavplan.model.files import CONFINE_ENV, STDOUT, standard_output
 from uavplan.planners.registry import planner_names
 
 if TYPE_CHECKING:
@@ -88,7 +88,7 @@ def echo_json(document: Any) -> None:
     """Print ``document`` as the commands print JSON."""
     from uavplan.outputs.report import json_text
 
-    click.echo(json_text(document), nl=False)
+    click.echo(json_text(document), standard_output(), nl=False)
 
 
 def written(*files: FilePath) -> None:

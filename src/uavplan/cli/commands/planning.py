@@ -14,13 +14,14 @@ from uavplan.cli.commands.common import (
     Seconds,
     confine_paths_option,
     echo,
+    echo_json,
     load_argument,
 )
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
 from uavplan.experiments import interrupts
 
-__all__ = ["plan", "simulate_command"]
+__all__ = ["plan", "planners_command", "simulate_command"]
 
 
 @click.command()
@@ -62,7 +63,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
         problem = Problem.from_scenario(loaded)
-        result = planner.plan(problem, seed=with_seed(seed), time_limit=time_limit,
+        result = planner.plan(problem, seed=with_seed(seed, planner), time_limit=time_limit,
                               callback=None if advance is None else
                               lambda info: advance(info.iteration, total))
     interrupts.check()
@@ -118,7 +119,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     believed = World.from_scenario(load_argument(belief))
     real = World.from_scenario(load_argument(truth))
     planner = planner_from_settings(planner_name, parse_settings(settings))
-    seed = with_seed(seed)
+    seed = with_seed(seed, planner)
     with progress("flying") as advance:
         flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
                           replan_every=replan_every, deviation=deviation,
@@ -133,3 +134,29 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
                nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
+
+
+@click.command("planners")
+@click.argument("name", required=False)
+@click.option("--json", "as_json", is_flag=True, help="Print the list (or NAME's parameters) "
+                                                     "as JSON.")
+def planners_command(name: str | None, as_json: bool) -> int:
+    """List every planner with what it is; with NAME, each of its parameters (for --set):
+    type and range, default and meaning."""
+    from uavplan.outputs.report import parameters_text, planners_text
+    from uavplan.planners.catalog import parameter_entries, planner_entries
+
+    entries = planner_entries()
+    if name is None:
+        if as_json:
+            echo_json(entries)
+        else:
+            echo(planners_text(entries), nl=False)
+        return EXIT_OK
+    parameters = parameter_entries(name)
+    description = next(e["description"] for e in entries if e["name"] == name)
+    if as_json:
+        echo_json({"name": name, "description": description, "parameters": parameters})
+    else:
+        echo(parameters_text(name, description, parameters), nl=False)
+    return EXIT_OK

@@ -16,6 +16,7 @@ from uavplan.cli.commands.common import (
     load_argument,
 )
 from uavplan.cli.terminal import warnings_as_lines
+from uavplan.errors import count_text
 from uavplan.experiments.generate import (
     MAX_COUNT,
     MAX_GENERATED_MOBILE,
@@ -108,5 +109,5 @@ def generate_command(count: int | None, seed: int, size: float, n_static: int, n
                      else generate_scenarios(count, seed, size, n_static, n_mobile))
     with writing(folder, "scenarios"):
         files = write_scenarios(scenarios, folder)
-    echo(f"wrote {len(files)} scenarios to {folder}")
+    echo(f"wrote {count_text(len(files), 'scenario')} to {folder}")
     return EXIT_OK

@@ -7,9 +7,17 @@ from pathlib import Path as FilePath
 import click
 
 from uavplan.cli.commands.common import EXIT_OK, echo
+from uavplan.errors import OutputError, count_text
 from uavplan.model.files import write_text
 
-__all__ = ["download_command", "upload_command"]
+__all__ = ["download_command", "link_failure", "upload_command"]
+
+
+def link_failure(exc: Exception) -> OutputError:
+    """A failed MAVLink transfer (its text ``ADDRESS: problem``) as the one-line error every
+    command prints, in the ``source: problem`` form (no ``uavplan:`` prefix)."""
+    source, _, problem = str(exc).partition(": ")
+    return OutputError(source, "", problem)
 
 #: Longest wait for the first heartbeat, and for one answer (s): the whole transfer then has
 #: a deadline too (outputs.link.transfer_deadline).
@@ -42,8 +50,8 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
         count = upload_mission(items, connect, timeout=timeout, retries=retries,
                                heartbeat_timeout=wait)
     except LinkError as exc:
-        raise click.ClickException(str(exc)) from None
-    echo(f"uploaded {count} items ({chosen} numbering) to {connect}")
+        raise link_failure(exc) from None
+    echo(f"uploaded {count_text(count, 'item')} ({chosen} numbering) to {connect}")
     return EXIT_OK
 
 
@@ -67,7 +75,7 @@ def download_command(connect: str, timeout: float, retries: int, wait: float,
         items = download_mission(connect, timeout=timeout, retries=retries,
                                  heartbeat_timeout=wait)
     except LinkError as exc:
-        raise click.ClickException(str(exc)) from None
+        raise link_failure(exc) from None
     write_text(output, wpl_text(items), "mission file")
-    echo(f"downloaded {len(items)} items to {output}")
+    echo(f"downloaded {count_text(len(items), 'item')} to {output}")
     return EXIT_OK
