@@ -19,6 +19,12 @@ import numpy as np
 import yaml
 
 from uavplan.errors import ParameterError
+from uavplan.experiments.limits import (
+    MAX_COUNT,
+    MAX_GENERATED_MOBILE,
+    MAX_GENERATED_STATIC,
+    MAX_SIZE,
+)
 from uavplan.model.scenario import Scenario, scenario_from_dict
 
 __all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZE",
@@ -27,14 +33,6 @@ __all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZ
            "scale_scenario", "scale_suite", "volume_scenario", "write_scenarios"]
 
 
-#: Most random scenarios in one call, static and mobile threats asked of each, and the largest
-#: map side (m): the bounds of ``uavplan generate`` and of a bench config's ``generate``. At
-#: most a few dozen static threats fit on a map without overlap, and placing each costs 50
-#: tries, so a larger count is only unbounded work.
-MAX_COUNT = 100_000
-MAX_GENERATED_STATIC = 1_000
-MAX_GENERATED_MOBILE = 1_000
-MAX_SIZE = 1e6
 
 
 class PlacementError(ValueError):

@@ -17,7 +17,7 @@ from uavplan.cli.commands.common import (
 )
 from uavplan.cli.terminal import warnings_as_lines
 from uavplan.errors import count_text
-from uavplan.experiments.generate import (
+from uavplan.experiments.limits import (
     MAX_COUNT,
     MAX_GENERATED_MOBILE,
     MAX_GENERATED_STATIC,
