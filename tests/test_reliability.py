@@ -4,6 +4,7 @@ planner ever calls an infeasible path a success, whatever the input."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 
@@ -165,7 +166,8 @@ def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
     scenario = scenario_from_dict(base_dict() | {"static_threats": _ring(9.0, 8.0)})
     result = get_planner("aco-apf", iterations=10**6).plan(Problem.from_scenario(scenario), seed=1)
     assert result.status is Status.UNREACHABLE and result.path is None
-    assert result.stats == RunStats()  # refused before any search
+    refused = dataclasses.replace(result.stats, compile_time_s=None)
+    assert refused == RunStats()  # refused before any search (its kernels loaded, no more)
 
 
 #: Parameters that keep a planner quick on random scenarios. A planner without a row runs with

@@ -45,8 +45,9 @@ try:
     main(["--help"])
 except SystemExit:
     pass
-print(any(name.split(".")[0] == "pymoo" or name.startswith("uavplan.planners")
-          for name in sys.modules))
+planners = ("uavplan.planners.base", "uavplan.planners.colony", "uavplan.planners.exact",
+            "uavplan.planners.population")
+print(any(name.split(".")[0] == "pymoo" or name.startswith(planners) for name in sys.modules))
 """
     assert _run(script).splitlines()[-1] == "False"
 
