@@ -33,11 +33,11 @@ GOAL_S = 60.0
 
 def child(planner: str, seed: int) -> None:
     """Plan the volume with ``planner`` and ``seed``; print one JSON line of measurements."""
-    world = World.from_scenario(volume_scenario())
+    problem = World.from_scenario(volume_scenario()).problem()
     started = time.perf_counter()
-    lattice = world.lattice()
+    lattice = problem.lattice()
     lattice_s = time.perf_counter() - started
-    result = get_planner(planner).plan(world.problem(), seed=seed)
+    result = get_planner(planner).plan(problem, seed=seed)
     row = {"planner": planner, "seed": seed, "status": result.status.value,
            "total_cost": result.metrics.total_cost if result.metrics else None,
            "feasible": bool(result.metrics and result.metrics.feasible),
