@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.errors import glimpse
+from uavplan.errors import ScenarioError, glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
-from uavplan.model.files import csv_rows, read_text
+from uavplan.model.files import csv_rows, parse_json, read_text
 
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]
@@ -233,14 +233,10 @@ def _json_safe(value: Any) -> Any:
 
 def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
     try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise PathError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
-                        ) from None
-    except RecursionError:
-        raise PathError(source, "", "nesting too deep for a path file") from None
-    except ValueError as exc:
-        raise PathError(source, "", f"JSON: {exc}") from None
+        data = parse_json(text, source, allow_nan=True,
+                          too_deep="nesting too deep for a path file")
+    except ScenarioError as exc:
+        raise PathError(exc.source, exc.field, exc.problem, exc.value) from None
     return path_from_document(data, source)
 
 

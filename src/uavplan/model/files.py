@@ -169,17 +169,29 @@ def _refuse_constant(name: str) -> float:
     raise ValueError(f"{name} is not a number")
 
 
-def parse_json(text: str, source: str, allow_nan: bool = False) -> Any:
+def _refuse_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    mapping: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in mapping:
+            raise ValueError(f"duplicate key {key!r}")
+        mapping[key] = value
+    return mapping
+
+
+def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: bool = False,
+               too_deep: str = "JSON nested too deep") -> Any:
     """Parse JSON text read from ``source`` into one ScenarioError on any problem: syntax
-    (with line:column), nesting too deep for the parser, a bad value. NaN and Infinity are
-    refused unless ``allow_nan`` (for a reader that names the field that holds one)."""
+    (with line:column), nesting too deep for the parser (``too_deep`` says so), a bad value.
+    NaN and Infinity are refused unless ``allow_nan`` (for a reader that names the field that
+    holds one), and a key repeated in one object with ``unique_keys`` (a scenario document)."""
     try:
-        return json.loads(text, parse_constant=None if allow_nan else _refuse_constant)
+        return json.loads(text, parse_constant=None if allow_nan else _refuse_constant,
+                          object_pairs_hook=_refuse_duplicate_keys if unique_keys else None)
     except json.JSONDecodeError as exc:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                             ) from None
     except RecursionError:
-        raise ScenarioError(source, "", "JSON nested too deep") from None
+        raise ScenarioError(source, "", too_deep) from None
     except ValueError as exc:
         raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 80)}") from None
 

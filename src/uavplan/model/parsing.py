@@ -5,7 +5,6 @@ before anything is validated, every problem one line with its line:column (docs/
 
 from __future__ import annotations
 
-import json
 import re
 import tomllib
 from pathlib import Path
@@ -14,6 +13,7 @@ from typing import Any
 import yaml
 
 from uavplan.errors import ScenarioError, short_repr
+from uavplan.model.files import parse_json
 
 __all__ = ["MAX_DEPTH", "MAX_SCENARIO_BYTES", "MAX_VALUES", "parse_document"]
 
@@ -118,28 +118,10 @@ def _parse_yaml(text: str, source: str) -> Any:
             loader.dispose()
 
 
-def _reject_duplicate_json_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
-    mapping: dict[str, Any] = {}
-    for key, value in pairs:
-        if key in mapping:
-            raise ValueError(f"duplicate key {key!r}")
-        mapping[key] = value
-    return mapping
-
-
-def _reject_json_constant(name: str) -> float:
-    raise ValueError(f"{name} is not a number")
-
-
 def _parse_json(text: str, source: str) -> Any:
-    try:
-        return json.loads(text, object_pairs_hook=_reject_duplicate_json_keys,
-                          parse_constant=_reject_json_constant)
-    except json.JSONDecodeError as exc:
-        raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
-                            ) from None
-    except ValueError as exc:
-        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 120)}") from None
+    """A scenario document's JSON: a key repeated in one object is refused, as in YAML."""
+    return parse_json(text, source, unique_keys=True,
+                      too_deep=f"nesting deeper than {MAX_DEPTH} levels")
 
 
 _TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\)\s*$")
