@@ -359,3 +359,28 @@ def test_the_loader_bounds_anchors_aliases_and_nesting(tmp_path_factory, documen
     else:
         assert expanded == 0 and depth <= MAX_DEPTH - 2
         assert "&r" not in text or load_scenario(path).mobile_threats[0].radius == 1.0
+
+
+@pytest.mark.parametrize("name", ["astar", "optimal", "aco-apf"])
+def test_a_path_the_evaluator_cannot_score_is_a_status_not_an_exception(name: str,
+                                                                        tmp_path) -> None:
+    """Near x = 1e12 the lattice keeps node positions to about 1e-4 m, so a path's times
+    disagree with its lengths: the run ends ``infeasible`` with the evaluator's reason and
+    keeps its path, instead of raising out of the planner, and ``plan --out`` writes the
+    result and the path without figures."""
+    from uavplan.outputs.report import write_run_outputs
+
+    far = 1e12
+    scenario = scenario_from_dict(base_dict() | {
+        "map": {"xmin": far - 10.0, "xmax": far, "ymin": 0.0, "ymax": 10.0},
+        "start": [far - 9.0, 1.0], "goal": [far - 1.0, 8.0],
+        "static_threats": [{"center": [far - 5.0, 4.5], "radius": 1.0}],
+        "mobile_threats": [{"center": [far - 4.0, 1.0], "velocity": [0.0, 0.5],
+                            "radius": 2.0}]})
+    params = {"ants": 10, "iterations": 20} if name.startswith("aco") else {}
+    problem = Problem.from_scenario(scenario)
+    result = get_planner(name, **params).plan(problem, seed=1)
+    assert result.status is Status.INFEASIBLE and "disagree with the UAV's speed" in result.message
+    assert result.path is not None and result.metrics is None
+    write_run_outputs(result, problem, result.to_dict(), tmp_path)
+    assert {p.name for p in tmp_path.iterdir()} == {"result.json", "path.csv"}

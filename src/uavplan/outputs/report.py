@@ -138,7 +138,8 @@ def _path_figure(world: World, path: Path, label: str, title: str, file: FilePat
 def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any],
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
-    planning run of ``problem``, and for a 3-D path ``profile.png``, its altitude profile."""
+    planning run of ``problem``, and for a 3-D path ``profile.png``, its altitude profile (the
+    figures only for a path the evaluator could score)."""
     from uavplan.viz.plot import figure_text, plot_threat_profile
 
     scenario = problem.scenario
@@ -149,6 +150,8 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
         return
     with writing(out / "path.csv"):
         write_path(result.path, out / "path.csv")
+    if result.metrics is None:
+        return
     name, planner = figure_text(scenario.name), figure_text(result.planner)
     _path_figure(problem.world, result.path, planner,
                  f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / "plot.png")

@@ -26,7 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import MissingExtraError, ParameterError
-from uavplan.evaluation.evaluate import evaluate
+from uavplan.evaluation.evaluate import PathError, evaluate
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
     prepare_kernels,
@@ -411,13 +411,19 @@ def finish(planner: str, problem: Problem, seed: int | None, params: PlannerPara
     """Score ``path`` with the evaluator and build the Result.
 
     A path the evaluator finds infeasible never leaves as a success: its status becomes
-    ``infeasible`` with the violation as the message.
+    ``infeasible`` with the violation as the message. A path it cannot score at all (times
+    that disagree with the speed, as rounding at coordinates near 1e12 makes them) is
+    ``infeasible`` too, kept without metrics: a planning outcome, never an exception.
     """
     metrics = None
     if path is not None:
-        metrics = evaluate(problem, path.waypoints, path.times)
-        if status is Status.SUCCESS and not metrics.feasible:
-            status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
+        try:
+            metrics = evaluate(problem, path.waypoints, path.times)
+        except PathError as exc:
+            status, message = Status.INFEASIBLE, f"evaluator: {exc.field}: {exc.problem}"
+        else:
+            if status is Status.SUCCESS and not metrics.feasible:
+                status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
     return Result(planner=planner, status=status, scenario=problem.scenario.name, seed=seed,
                   params=params.model_dump(mode="json"), path=path, metrics=metrics,
                   message=message, **extra)
