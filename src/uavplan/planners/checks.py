@@ -165,17 +165,13 @@ def _bad_endpoint_problems(problem: Problem) -> dict[str, tuple[Problem, Status]
         centre = tuple(scenario.static_threats[0].center)
         inside = centre + tuple(scenario.start[2:])
         cases["start in a static threat"] = (problem.world.problem(
-            _query(problem, start=inside)), Status.INVALID_START)
+            replace(problem.query, start=inside)), Status.INVALID_START)
         cases["goal in a static threat"] = (problem.world.problem(
-            _query(problem, goal=centre + tuple(scenario.goal[2:]))), Status.INVALID_GOAL)
+            replace(problem.query, goal=centre + tuple(scenario.goal[2:]))), Status.INVALID_GOAL)
     core = MobileThreat(center=tuple(scenario.start_xy), radius=2.0, core_radius=0.5)
     cored = scenario.model_copy(update={"mobile_threats": [core]})
     cases["start in a mobile core"] = (Problem.from_scenario(cored), Status.INVALID_START)
     return cases
-
-
-def _query(problem: Problem, **change: tuple[float, ...]) -> Any:
-    return replace(problem.query, **change)
 
 
 def check_bad_endpoints_get_the_same_status(cls: type[Planner], problem: Problem) -> None:

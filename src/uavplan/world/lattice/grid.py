@@ -20,6 +20,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from uavplan.model.scenario import Scenario, ScenarioError
 from uavplan.world.geometry import AlignedFrame, nearest_first, squared_distances
+from uavplan.world.validity import StaticValidity
 from uavplan.world.validity.obstacles import StaticObstacles
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "aligned_spacing",
     "aligned_steps",
     "build_plane_lattice",
+    "connect_node",
     "goal_distance_field",
     "lattice_shape",
     "lattice_step_times",
@@ -335,17 +337,23 @@ def _neighbor_table(xy: np.ndarray, free: np.ndarray, ncols: int, nrows: int,
     return neighbors
 
 
-def _connect(point: np.ndarray, xy: np.ndarray, free: np.ndarray,
-             obstacles: StaticObstacles) -> int:
-    """The nearest free node whose straight connector from ``point`` is free, or −1."""
-    if not obstacles.points_free(point[None, :], margin=0.0)[0]:
+#: Nearest free nodes a plane lattice tries as the end of a start or goal connector.
+CONNECT_CANDIDATES = 16
+
+
+def connect_node(point: np.ndarray, positions: np.ndarray, free: np.ndarray,
+                 validity: StaticValidity, count: int = CONNECT_CANDIDATES) -> int:
+    """The nearest of the ``count`` nearest free nodes whose straight connector from
+    ``point`` is free (within the climb limits on a 3-D lattice), or −1: how S and D join a
+    lattice they are not nodes of, in 2-D and 3-D alike."""
+    if not validity.points_free(point[None, :])[0]:
         return -1
     candidates = np.flatnonzero(free)
     if len(candidates) == 0:
         return -1
-    order = candidates[nearest_first(squared_distances(xy[candidates], point), 16)]
-    ok = obstacles.segments_free(np.repeat(point[None, :], len(order), axis=0), xy[order],
-                                 margin=GRID_MARGIN)
+    order = candidates[nearest_first(squared_distances(positions[candidates], point), count)]
+    ok = validity.segments_free(np.repeat(point[None, :], len(order), axis=0), positions[order],
+                                GRID_MARGIN)
     return int(order[np.argmax(ok)]) if ok.any() else -1
 
 
@@ -373,8 +381,8 @@ def build_plane_lattice(scenario: Scenario, frame: Frame, obstacles: StaticObsta
         start_node = layout.start_node if free[layout.start_node] else -1
         goal_node = layout.goal_node if free[layout.goal_node] else -1
     else:
-        start_node = _connect(start, xy, free, obstacles)
-        goal_node = _connect(goal, xy, free, obstacles)
+        start_node = connect_node(start, xy, free, obstacles)
+        goal_node = connect_node(goal, xy, free, obstacles)
     step = layout.spacing * np.sqrt((OFFSETS * OFFSETS).sum(axis=1).astype(float))
     for array in (xy, free, neighbors, step):
         array.setflags(write=False)

@@ -28,13 +28,13 @@ import numba
 import numpy as np
 
 from uavplan.model.scenario import Scenario, ScenarioError
-from uavplan.world.geometry import nearest_first, squared_distances
 from uavplan.world.lattice.grid import (
     _BLOCK_NODES,
     GRID_MARGIN,
     OFFSETS,
     Frame,
     LatticeTooLargeError,
+    connect_node,
     memory_budget,
     plane_layout,
     waypoints_through,
@@ -255,22 +255,6 @@ def _on_level(z: float, levels: np.ndarray, dz: float) -> int:
     return k if abs(levels[k] - z) <= LEVEL_TOLERANCE * max(dz, 1.0) else -1
 
 
-def _connect(point: np.ndarray, positions: np.ndarray, free: np.ndarray,
-             volumes: StaticVolumes) -> int:
-    """The nearest free node whose straight connector from ``point`` is free (within the
-    climb limits too), or −1."""
-    if not volumes.points_free(point[None, :])[0]:
-        return -1
-    candidates = np.flatnonzero(free)
-    if len(candidates) == 0:
-        return -1
-    order = candidates[nearest_first(squared_distances(positions[candidates], point),
-                                     CONNECT_CANDIDATES)]
-    ok = volumes.segments_free(np.repeat(point[None, :], len(order), axis=0), positions[order],
-                               GRID_MARGIN)
-    return int(order[np.argmax(ok)]) if ok.any() else -1
-
-
 def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) -> Lattice3D:
     """Build the 3-D lattice of a scenario with an ``altitude`` block on ``frame``, testing
     nodes and moves against ``volumes`` (:func:`uavplan.world.lattice.build_lattice` picks
@@ -320,7 +304,7 @@ def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) ->
         if node >= 0:
             ends.append(node if free[node] else -1)
         else:
-            ends.append(_connect(point, positions, free, volumes))
+            ends.append(connect_node(point, positions, free, volumes, CONNECT_CANDIDATES))
     for array in (levels, positions, free, offsets, opposite, neighbors, step):
         array.setflags(write=False)
     return Lattice3D(plan.frame, plan.spacing, dz, plan.ncols, plan.nrows, nlevels, levels,
