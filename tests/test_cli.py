@@ -282,6 +282,21 @@ def test_help_is_plain_words_and_lists_the_planners(capsys) -> None:
     assert all(name in out for name in planner_names())
 
 
+def test_a_bench_that_finishes_prints_no_teardown_traceback(tmp_path) -> None:
+    """A bench on a local cluster that writes every row exits 0, and what dask logs while its
+    comms close (a CommClosedError traceback) never reaches stderr: only progress lines."""
+    config = tmp_path / "b.yaml"
+    config.write_text(yaml.safe_dump({"scenarios": ["paper-set2-mobile", "paper-set1-mobile"],
+                                      "planners": [{"name": "astar"}], "seeds": 2}))
+    proc = subprocess.run([sys.executable, "-m", "uavplan.cli.main", "bench", str(config),
+                           "-o", str(tmp_path / "rows.jsonl")], capture_output=True, text=True,
+                          check=False, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "rows.jsonl").read_text().count("\n") == 4
+    for banned in ("Traceback", "CommClosedError", "Error", "Exception", "distributed."):
+        assert banned not in proc.stderr, proc.stderr
+
+
 def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
     import socket
     import time

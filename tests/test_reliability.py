@@ -361,26 +361,72 @@ def test_the_loader_bounds_anchors_aliases_and_nesting(tmp_path_factory, documen
         assert "&r" not in text or load_scenario(path).mobile_threats[0].radius == 1.0
 
 
-@pytest.mark.parametrize("name", ["astar", "optimal", "aco-apf"])
-def test_a_path_the_evaluator_cannot_score_is_a_status_not_an_exception(name: str,
-                                                                        tmp_path) -> None:
-    """Near x = 1e12 the lattice keeps node positions to about 1e-4 m, so a path's times
-    disagree with its lengths: the run ends ``infeasible`` with the evaluator's reason and
-    keeps its path, instead of raising out of the planner, and ``plan --out`` writes the
-    result and the path without figures."""
-    from uavplan.outputs.report import write_run_outputs
+def _moved_dict(dx: float, frame: str) -> dict:
+    """``base_dict()`` with every position moved by dx along x (exactly: the values are
+    multiples of 0.5 and dx an integer, so that at 1e12 they are still exact doubles)."""
+    data = base_dict()
+    data["map"] = {"xmin": dx, "xmax": dx + 10.0, "ymin": 0.0, "ymax": 10.0}
+    data["grid"] = {"resolution": 0.5, "frame": frame}
+    data["start"], data["goal"] = [dx + 1.0, 1.0], [dx + 9.0, 8.0]
+    data["static_threats"][0]["center"] = [dx + 5.0, 4.5]
+    data["mobile_threats"] = [{"trajectory": [[0.0, dx + 6.0, 1.0], [8.0, dx + 6.0, 5.0]],
+                               "radius": 2.0}]
+    return data
 
-    far = 1e12
-    scenario = scenario_from_dict(base_dict() | {
-        "map": {"xmin": far - 10.0, "xmax": far, "ymin": 0.0, "ymax": 10.0},
-        "start": [far - 9.0, 1.0], "goal": [far - 1.0, 8.0],
-        "static_threats": [{"center": [far - 5.0, 4.5], "radius": 1.0}],
-        "mobile_threats": [{"center": [far - 4.0, 1.0], "velocity": [0.0, 0.5],
-                            "radius": 2.0}]})
-    params = {"ants": 10, "iterations": 20} if name.startswith("aco") else {}
-    problem = Problem.from_scenario(scenario)
-    result = get_planner(name, **params).plan(problem, seed=1)
+
+@pytest.mark.parametrize("frame", ["aligned", "map"])
+@pytest.mark.parametrize("name", planner_names())
+def test_a_map_far_from_the_origin_is_planned_as_the_same_map_near_it(name: str,
+                                                                     frame: str) -> None:
+    """Planning is relative to the map (World.local): moved out to x = 1e12, where a double
+    keeps a position to 1.2e-4 m, every planner takes the same decisions: the same times and
+    the same path moved by the offset, scored by the evaluator within the rounding of its
+    coordinates; a success stays a success."""
+    params = {"ants": 10, "iterations": 15} if name.startswith("aco") else {}
+    runs = []
+    for dx in (0.0, 1e6, 1e12 - 10.0):
+        problem = Problem.from_scenario(scenario_from_dict(_moved_dict(dx, frame)))
+        runs.append((dx, get_planner(name, **params).plan(problem, seed=3)))
+    near = runs[0][1]
+    assert near.ok, near.message
+    for dx, far in runs[1:]:
+        assert far.ok, far.message
+        np.testing.assert_array_equal(far.path.times, near.path.times)
+        np.testing.assert_array_equal(far.path.waypoints, near.path.waypoints + np.array([dx, 0.0]))
+        assert far.metrics.length == pytest.approx(near.metrics.length, rel=1e-9, abs=1e-3)
+        # the cost follows the waypoints' rounding (eps · dx, 1.2e-4 m at 1e12) times its
+        # sensitivity, up to 1/d³ next to a mobile core that astar flies through
+        assert far.metrics.total_cost == pytest.approx(near.metrics.total_cost,
+                                                       rel=max(1e-15 * dx, 1e-9))
+        assert far.metrics.waypoints == near.metrics.waypoints
+
+
+def test_the_evaluator_allows_the_rounding_of_far_coordinates_and_no_more() -> None:
+    """At x = 1e12 a waypoint is rounded to 1.2e-4 m, so lengths and times disagree by that
+    much: accepted. A time off by two millimetres of flight is still refused."""
+    far = 1e12 - 10.0
+    problem = Problem.from_scenario(scenario_from_dict(_moved_dict(far, "map")))
+    waypoints = np.array([[far + 1.0, 1.0], [far + 1.0 + 0.1 / 3.0, 2.0], [far + 9.0, 8.0]])
+    exact = np.array([[1.0, 1.0], [1.0 + 0.1 / 3.0, 2.0], [9.0, 8.0]])
+    times = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(exact, axis=0), axis=1))])
+    assert evaluate(problem, waypoints, times).length == pytest.approx(times[-1], abs=1e-3)
+    late = times + np.array([0.0, 0.0, 2e-3])
+    with pytest.raises(ScenarioError, match="disagree with the UAV's speed"):
+        evaluate(problem, waypoints, late)
+
+
+def test_a_path_the_evaluator_cannot_score_is_a_status_not_an_exception(tmp_path) -> None:
+    """A planner's path whose times disagree with the speed ends ``infeasible`` with the
+    evaluator's reason and keeps its path, instead of raising out of the planner, and
+    ``plan --out`` writes the result and the path without figures."""
+    from uavplan.outputs.report import write_run_outputs
+    from uavplan.planners.base import PlannerParams, finish
+    from uavplan.result import Path
+
+    problem = Problem.from_scenario(scenario_from_dict(base_dict()))
+    path = Path(np.array([problem.scenario.start, problem.scenario.goal]), np.array([0.0, 1.0]))
+    result = finish("mine", problem, 1, PlannerParams(), path, Status.SUCCESS)
     assert result.status is Status.INFEASIBLE and "disagree with the UAV's speed" in result.message
-    assert result.path is not None and result.metrics is None
+    assert result.path is path and result.metrics is None
     write_run_outputs(result, problem, result.to_dict(), tmp_path)
     assert {p.name for p in tmp_path.iterdir()} == {"result.json", "path.csv"}

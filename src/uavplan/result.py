@@ -141,7 +141,13 @@ class RunStats:
 class WarmState:
     """What a planner leaves in its Result (``Result.warm_state``) for a later run to start
     from: opaque to everything but the planner kind that made it, and taken (``warm_start=``)
-    only by planners whose specs declare ``supports_warm_start``. Never written to JSON."""
+    only by planners whose specs declare ``supports_warm_start``. Never written to JSON.
+    A state that holds positions keeps them in map coordinates (:meth:`moved`)."""
+
+    def moved(self, dx: float, dy: float) -> WarmState:
+        """This state with its horizontal positions moved by (dx, dy): itself when it holds
+        none."""
+        return self
 
 
 @dataclass(frozen=True)

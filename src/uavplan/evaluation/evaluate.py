@@ -35,9 +35,14 @@ __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evalua
 #: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
 SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
 #: Relative tolerance of a given subpath duration against the time model (MODEL.md §4); the
-#: rounding of the timestamps themselves (a few ulps of the clock) is allowed on top.
+#: rounding of the timestamps themselves (a few ulps of the clock) and of the waypoints (a few
+#: ulps of the largest coordinate, which far from the map's origin is what limits a length:
+#: near x = 1e12 a double keeps a position to 1.2e-4 m) is allowed on top.
 TIME_TOLERANCE = 1e-6
 _CLOCK_ULPS = 16 * np.finfo(float).eps
+#: A rounded waypoint is off by at most eps·|x| per coordinate, so a subpath's length by at
+#: most 2√3 eps·max|x|: allowed as 4 eps·max|x| of flight.
+_POSITION_ULPS = 4 * np.finfo(float).eps
 
 
 class PathError(ScenarioError):
@@ -125,7 +130,8 @@ def subpath_threat_costs(problem: Problem, waypoints: np.ndarray,
                          times: np.ndarray | None = None) -> np.ndarray:
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
     points, stamps = check_path(problem.scenario, waypoints, times)
-    return _threat_costs(in_space(points), stamps, *problem.threats.arrays())
+    local = in_space(problem.world.to_local(points))
+    return _threat_costs(local, stamps, *problem.local.threats.arrays())
 
 
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
@@ -162,7 +168,8 @@ def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | No
 
 def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray) -> None:
     """Given times must be the UAV's (MODEL.md §4): the first is ``start_time`` and subpath i
-    lasts L_i / v, to TIME_TOLERANCE relative plus the clock's rounding.
+    lasts L_i / v, to TIME_TOLERANCE relative plus the rounding of the clock and of the
+    waypoints' coordinates.
 
     Under ``time_model: step`` every lattice move takes h / v, so a diagonal move is flown at
     √2 v; subpath i may then last L_i / v or L_i / (√2 v) (a connector, a continuous path or a
@@ -176,6 +183,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
     if abs(stamps[0] - scenario.start_time) > clock:
         raise PathError("path", "times[0]", f"must be the scenario's start_time "
                         f"{scenario.start_time:g} s", float(stamps[0]))
+    rounding = clock + _POSITION_ULPS * max(float(np.abs(points).max()), 1.0) / speed
     durations = np.diff(stamps)
     flight = polyline_lengths(points) / speed
     allowed = [flight]
@@ -183,7 +191,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
         allowed += [flight / ratio for ratio in _step_speed_ratios(scenario)]
     consistent = np.zeros(len(durations), dtype=bool)
     for expected in allowed:
-        consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + clock
+        consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + rounding
     if consistent.all():
         return
     i = int(np.argmax(~consistent))
@@ -207,14 +215,19 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
     return ratios
 
 
-def _first_violation(problem: Problem, points: np.ndarray, static_gap: np.ndarray,
-                     touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
-                     times: np.ndarray) -> str | None:
-    scenario = problem.scenario
+def _endpoint_violation(scenario: Scenario, points: np.ndarray) -> str | None:
+    """Why a path in map coordinates does not join the scenario's start and goal, or None."""
     if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
     if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
         return f"the path does not end at the goal {list(scenario.goal)}"
+    return None
+
+
+def _first_violation(problem: Problem, points: np.ndarray, static_gap: np.ndarray,
+                     touches_blocked: np.ndarray, mobile: tuple[np.ndarray, np.ndarray],
+                     times: np.ndarray) -> str | None:
+    scenario = problem.scenario
     outside = problem.outside_map(points)
     candidates = []
     if outside.any():
@@ -245,7 +258,9 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     """Score a polyline for a :class:`~uavplan.world.core.Problem` (eqs. 6–10).
 
     The problem's world — threat table and static obstacles, built once — is used as it is,
-    so a planner scoring many candidates and the report scoring the result share it.
+    so a planner scoring many candidates and the report scoring the result share it. The
+    path is scored relative to the map (:attr:`Problem.local
+    <uavplan.world.core.Problem.local>`), where its planner planned it.
 
     ``times`` (one per waypoint, strictly increasing) are used when given and must agree with
     the time model (the first is ``scenario.start_time``, each subpath lasts L / v; see
@@ -261,8 +276,10 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     >>> round(m.length, 3), m.feasible
     (15.62, True)
     """
+    points, stamps = check_path(problem.scenario, waypoints, times)
+    endpoints = _endpoint_violation(problem.scenario, points)
+    points, problem = problem.world.to_local(points), problem.local
     scenario = problem.scenario
-    points, stamps = check_path(scenario, waypoints, times)
     lengths = polyline_lengths(points)
     threat = float(_threat_costs(in_space(points), stamps, *problem.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
@@ -272,7 +289,8 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     static_gap, blocked = problem.static_clearance(points)
     mobile = problem.mobile_clearance(points, stamps)
     turns = np.degrees(turn_angles(points))
-    violation = _first_violation(problem, points, static_gap, blocked, mobile, stamps)
+    violation = endpoints or _first_violation(problem, points, static_gap, blocked, mobile,
+                                              stamps)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,

@@ -432,6 +432,44 @@ class Scenario(_Strict):
             return length / max(1, round(length / self.grid.resolution))
         return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
 
+    def moved(self, dx: float, dy: float) -> Scenario:
+        """This scenario with every horizontal position (map, start, goal, threat centres and
+        trajectories, zones, the terrain's origin) moved by (dx, dy), not revalidated: the
+        frame a world far from (0, 0) is planned in (:attr:`uavplan.world.core.World.local`).
+        An occupancy grid's cells are anchored at (0, 0), so such a scenario is not moved."""
+        if self.occupancy is not None:
+            raise ValueError("an occupancy grid is anchored at (0, 0) and cannot be moved")
+
+        def point(p: tuple[float, ...]) -> tuple[float, ...]:
+            return (p[0] + dx, p[1] + dy, *p[2:])
+
+        def ring(points: tuple[tuple[float, ...], ...]) -> tuple[tuple[float, ...], ...]:
+            return tuple(point(p) for p in points)
+
+        def mobile(threat: MobileThreat) -> MobileThreat:
+            if threat.trajectory is not None:
+                timed = tuple((p[0], *point(p[1:])) for p in threat.trajectory)
+                return threat.model_copy(update={"trajectory": timed})
+            assert threat.center is not None
+            return threat.model_copy(update={"center": point(threat.center)})
+
+        update: dict[str, Any] = {
+            "start": point(self.start), "goal": point(self.goal),
+            "static_threats": tuple(t.model_copy(update={"center": point(t.center)})
+                                    for t in self.static_threats),
+            "mobile_threats": tuple(mobile(t) for t in self.mobile_threats),
+            "no_fly_zones": tuple(z.model_copy(update={
+                "polygon": ring(z.polygon), "holes": tuple(ring(h) for h in z.holes)})
+                for z in self.no_fly_zones)}
+        if self.map is not None:
+            update["map"] = MapBounds.model_construct(
+                xmin=self.map.xmin + dx, xmax=self.map.xmax + dx,
+                ymin=self.map.ymin + dy, ymax=self.map.ymax + dy)
+        if self.terrain is not None:
+            update["terrain"] = self.terrain.model_copy(
+                update={"origin": point(self.terrain.origin)})
+        return self.model_copy(update=update)
+
     @property
     def bounds(self) -> MapBounds:
         """The map rectangle (from ``map``, or from the occupancy grid's extent)."""

@@ -18,7 +18,7 @@ import time
 import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, Literal
 
 import numba
@@ -26,7 +26,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import MissingExtraError, ParameterError
-from uavplan.evaluation.evaluate import PathError, evaluate
+from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
     prepare_kernels,
@@ -285,7 +285,9 @@ class Planner(ABC):
         time limit (:func:`check_run_arguments`) and any argument the ``specs`` do not declare,
         with a one-line :class:`~uavplan.errors.ParameterError`. ``termination`` and the
         ``time_limit`` shorthand stop the run, whichever comes first, and so does ``cancel``
-        set from another thread.
+        set from another thread. The planner solves :attr:`Problem.local
+        <uavplan.world.core.Problem.local>`, the problem relative to the map, and the path,
+        snapshots and warm state come back in map coordinates.
         """
         if not isinstance(problem, Problem):
             raise ParameterError(f"planner {self.name}", "problem",
@@ -297,9 +299,14 @@ class Planner(ABC):
         if cancel is not None and not isinstance(cancel, CancelToken):
             raise ParameterError(f"planner {self.name}", "cancel", "must be a CancelToken",
                                  cancel)
-        compile_s = prepare_kernels(self, problem)  # never charged to the time limit
-        result = self._solve(problem, seed=seed, stop=rule.start(cancel=cancel),
+        local = problem.local
+        if warm_start is not None and local is not problem:
+            warm_start = warm_start.moved(*(-v for v in problem.world.origin))
+        compile_s = prepare_kernels(self, local)  # never charged to the time limit
+        result = self._solve(local, seed=seed, stop=rule.start(cancel=cancel),
                              callback=callback, warm_start=warm_start)
+        if local is not problem:
+            result = in_map_coordinates(result, problem)
         return with_compile_time(result, compile_s)
 
     @abstractmethod
@@ -411,22 +418,44 @@ def finish(planner: str, problem: Problem, seed: int | None, params: PlannerPara
     """Score ``path`` with the evaluator and build the Result.
 
     A path the evaluator finds infeasible never leaves as a success: its status becomes
-    ``infeasible`` with the violation as the message. A path it cannot score at all (times
-    that disagree with the speed, as rounding at coordinates near 1e12 makes them) is
-    ``infeasible`` too, kept without metrics: a planning outcome, never an exception.
+    ``infeasible`` with the violation as the message. A path it cannot score at all (bad
+    times) is ``infeasible`` too, kept without metrics: a planning outcome, never an
+    exception.
     """
-    metrics = None
-    if path is not None:
-        try:
-            metrics = evaluate(problem, path.waypoints, path.times)
-        except PathError as exc:
-            status, message = Status.INFEASIBLE, f"evaluator: {exc.field}: {exc.problem}"
-        else:
-            if status is Status.SUCCESS and not metrics.feasible:
-                status, message = Status.INFEASIBLE, f"evaluator: {metrics.violation}"
+    metrics, status, message = _scored(problem, path, status, message)
     return Result(planner=planner, status=status, scenario=problem.scenario.name, seed=seed,
                   params=params.model_dump(mode="json"), path=path, metrics=metrics,
                   message=message, **extra)
+
+
+def _scored(problem: Problem, path: Path | None, status: Status, message: str
+            ) -> tuple[Metrics | None, Status, str]:
+    """The evaluator's metrics of ``path`` and the status and message they leave (see
+    :func:`finish`)."""
+    if path is None:
+        return None, status, message
+    try:
+        metrics = evaluate(problem, path.waypoints, path.times)
+    except PathError as exc:
+        return None, Status.INFEASIBLE, f"evaluator: {exc.field}: {exc.problem}"
+    if status is Status.SUCCESS and not metrics.feasible:
+        return metrics, Status.INFEASIBLE, f"evaluator: {metrics.violation}"
+    return metrics, status, message
+
+
+def in_map_coordinates(result: Result, problem: Problem) -> Result:
+    """A Result of :attr:`problem.local <uavplan.world.core.Problem.local>` with its path,
+    snapshots and warm state moved to ``problem``'s map coordinates, and its path scored
+    there (where the user will score it, with the coordinates' rounding)."""
+    world = problem.world
+    path = result.path
+    if path is not None:
+        path = Path(world.to_map(path.waypoints), path.times)
+    snapshots = {k: world.to_map(np.asarray(v)).tolist() for k, v in result.snapshots.items()}
+    metrics, status, message = _scored(problem, path, result.status, result.message)
+    warm = None if result.warm_state is None else result.warm_state.moved(*world.origin)
+    return replace(result, path=path, snapshots=snapshots, metrics=metrics,
+                               status=status, message=message, warm_state=warm)
 
 
 def endpoint_result(planner: str, problem: Problem, seed: int | None, params: PlannerParams,

@@ -14,6 +14,11 @@ planning lattice of each frame with its goal distance field, built on first use 
 that query. Replanning asks the same world a new query (:meth:`World.problem`), and a new
 belief about the mobile threats shares the static tables (:meth:`World.with_threats`), so
 nothing static is built twice.
+
+Planning and scoring happen relative to the map (:attr:`World.local`: the same world with the
+map's lower-left corner at (0, 0)), so a map far from the origin is planned exactly as the same
+map near it: every decision is taken on the same numbers, and only the path handed back in map
+coordinates carries their rounding.
 """
 
 from __future__ import annotations
@@ -78,6 +83,7 @@ class World:
     threats: ThreatTable
     obstacles: StaticObstacles
     volumes: StaticVolumes | None = None
+    _local: World | None = field(default=None, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -97,8 +103,43 @@ class World:
         """This world with another belief about its mobile threats, sharing every static
         table (the closed loop's replans)."""
         scenario = self.scenario.model_copy(update={"mobile_threats": tuple(threats)})
-        return World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
-                     self.volumes)
+        world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
+                      self.volumes)
+        if self.local is not self:
+            dx, dy = self.origin
+            moved = scenario.moved(-dx, -dy).mobile_threats
+            object.__setattr__(world, "_local", self.local.with_threats(moved))
+        return world
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """The map point that is (0, 0) in :attr:`local`: the map's lower-left corner, or
+        (0, 0) itself on an occupancy grid, whose cells are anchored there."""
+        if self.scenario.occupancy is not None:
+            return (0.0, 0.0)
+        bounds = self.scenario.bounds
+        return (bounds.xmin, bounds.ymin)
+
+    @property
+    def local(self) -> World:
+        """This world with :attr:`origin` moved to (0, 0), built on first use and kept (the
+        world itself when the origin is (0, 0)): what planners plan in and the evaluator
+        scores in, so that a translated map gives the same decisions."""
+        if self.origin == (0.0, 0.0):
+            return self
+        if self._local is None:
+            dx, dy = self.origin
+            object.__setattr__(self, "_local", World.from_scenario(self.scenario.moved(-dx, -dy)))
+        assert self._local is not None
+        return self._local
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """Map points (rows of x, y[, z]) in :attr:`local`'s coordinates."""
+        return _moved_points(points, self.origin, -1.0)
+
+    def to_map(self, points: np.ndarray) -> np.ndarray:
+        """Points of :attr:`local` (rows of x, y[, z]) in map coordinates."""
+        return _moved_points(points, self.origin, 1.0)
 
     def problem(self, query: Query | None = None) -> Problem:
         """The problem of flying ``query`` (default: the scenario's own) in this world."""
@@ -160,6 +201,14 @@ class World:
                 & (mobile_gap >= 0) & vertical)
 
 
+def _moved_points(points: np.ndarray, origin: tuple[float, float], sign: float) -> np.ndarray:
+    out = np.array(points, dtype=float)
+    if origin != (0.0, 0.0):
+        out[..., 0] += sign * origin[0]
+        out[..., 1] += sign * origin[1]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class Problem:
     """A :class:`World` with a :class:`Query`: what a planner solves and the evaluator
@@ -178,6 +227,7 @@ class Problem:
     query: Query
     _lattices: dict[str, LatticeLike] = field(default_factory=dict, repr=False)
     _distances: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    _local: Problem | None = field(default=None, repr=False)
     scenario: Scenario = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -191,6 +241,20 @@ class Problem:
     def from_scenario(cls, scenario: Scenario) -> Problem:
         """The scenario's world, built once, with the scenario's own query."""
         return World.from_scenario(scenario).problem()
+
+    @property
+    def local(self) -> Problem:
+        """This problem in :attr:`World.local` (itself when the world's origin is (0, 0)),
+        built on first use and kept with its lattices: what a planner solves."""
+        if self.world.local is self.world:
+            return self
+        if self._local is None:
+            start, goal = self.world.to_local(np.array([self.query.start, self.query.goal]))
+            query = Query(tuple(map(float, start)), tuple(map(float, goal)),
+                          self.query.start_time)
+            object.__setattr__(self, "_local", self.world.local.problem(query))
+        assert self._local is not None
+        return self._local
 
     @property
     def threats(self) -> ThreatTable:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
@@ -366,6 +366,13 @@ class PheromoneMap(WarmState):
     heading: float
     moves: np.ndarray
     tau: np.ndarray
+
+    def moved(self, dx: float, dy: float) -> PheromoneMap:
+        """This pheromone with its node positions moved by (dx, dy)."""
+        positions = self.positions.copy()
+        positions[:, 0] += dx
+        positions[:, 1] += dy
+        return replace(self, positions=positions)
 
 
 def _orientation(lattice: LatticeLike) -> float:
