@@ -28,6 +28,7 @@ from uavplan.planners.colony.kernels import (
     walk_colony,
 )
 from uavplan.world.core import Problem
+from uavplan.world.geometry import in_space
 from uavplan.world.lattice import build_lattice
 from uavplan.world.lattice.grid import OFFSETS
 from uavplan.world.potential import mobile_cost
@@ -45,9 +46,9 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
                     lattice.step_length, lattice.step_length,
                     *move_classes(lattice.step_length), node_cost, np.zeros((0, len(OFFSETS))),
                     move_weight, lambda_t, EPS,
-                    start_node, -1, lattice.xy[start_node], lattice.goal, 0.0, 0.0, 0.0, 1, False,
-                    False, 0.0, 1.0, 0.0, False, *table.arrays(), alpha, beta, 0.5, 1.0, 0.0, 0,
-                    0.0, 0.0, *index)
+                    start_node, -1, in_space(lattice.xy[start_node]), in_space(lattice.goal),
+                    0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, 0.0, False, *table.arrays(),
+                    alpha, beta, 0.5, 1.0, 0.0, 0, 0.0, 0.0, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
     state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
@@ -367,8 +368,8 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
                     lattice.step_length, lattice.step_length,
                     *move_classes(lattice.step_length), h, np.zeros((0, len(OFFSETS))), 1.0,
-                    0.0, EPS, centre, -1, lattice.xy[centre],
-                    lattice.goal, 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, 0.0, False,
+                    0.0, EPS, centre, -1, in_space(lattice.xy[centre]),
+                    in_space(lattice.goal), 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, 0.0, False,
                     *table.arrays(), 1.0, beta, 0.5, 1.0, 0.0, 0, 0.0, unit, *index)
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000

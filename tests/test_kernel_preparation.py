@@ -146,10 +146,11 @@ def test_the_prepare_command_readies_every_planner(capsys) -> None:
 
 def test_both_dimensions_hand_the_searches_one_type() -> None:
     """A 2-D and a 3-D lattice give the compiled searches arrays of the same numba types, so
-    the colony walk, the space-time search and A* are compiled once, not once per dimension."""
+    the colony walk, the space-time search and A* are compiled once, not once per dimension;
+    the plane's nodes are all at z 0."""
     from numba import typeof
 
     flat, stacked = (kernel_twin(v).lattice() for v in preparation.full_variants()[:3:2])
-    assert stacked.node_z.size and not flat.node_z.size
+    assert len(flat.node_z) == flat.size and not flat.node_z.any() and stacked.node_z.any()
     for name in ("neighbors", "xy", "node_z", "step_length"):
         assert typeof(getattr(flat, name)) == typeof(getattr(stacked, name)), name

@@ -24,9 +24,9 @@ from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import Metrics, evaluate
 from uavplan.model.scenario import MobileThreat, Scenario, ScenarioError
 from uavplan.planners.base import Planner
-from uavplan.planners.lattice_search import point_height
 from uavplan.result import Result
 from uavplan.world.core import Query, World
+from uavplan.world.geometry import in_space
 from uavplan.world.threats import ThreatTable, first_core_entered
 
 __all__ = ["MAX_STEPS", "SimulationResult", "simulate"]
@@ -217,6 +217,7 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth:
     right keeps its plan).
     """
     next_look = stamps[-1] + replan_every
+    space = in_space(waypoints)  # [x, y, z] for the core test, z 0 on a plane
     for i in range(1, len(waypoints)):
         a, b = waypoints[i - 1], waypoints[i]
         ta, tb = float(times[i - 1]), float(times[i])
@@ -224,9 +225,9 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth:
         for j in range(1, pieces + 1):
             t = ta + (tb - ta) * j / pieces
             point = a + (b - a) * j / pieces
-            if first_core_entered(a[0], a[1], point_height(a), ta, point[0], point[1],
-                                  point_height(point),
-                                  t, belief.uav.radius, -1e-12, *truth.arrays()) >= 0:
+            here = space[i - 1] + (space[i] - space[i - 1]) * j / pieces
+            if first_core_entered(*space[i - 1], ta, *here, t, belief.uav.radius, -1e-12,
+                                  *truth.arrays()) >= 0:
                 flown.append(point)
                 stamps.append(t)
                 return "collided"

@@ -63,16 +63,17 @@ class AlignedFrame:
 
 
 def in_space(points: np.ndarray) -> np.ndarray:
-    """``points`` as (N, 3) points: a plane's (N, 2) points at z 0, 3-D points as they are, so
-    that compiled kernels read one layout and never ask which dimension they hold.
+    """``points`` (a point or rows of points) with three coordinates: a plane's [x, y] at
+    z 0, 3-D points as they are, so that compiled kernels read one layout and never ask which
+    dimension they hold.
 
     Examples
     --------
-    >>> in_space(np.array([[1.0, 2.0]])).tolist()
-    [[1.0, 2.0, 0.0]]
+    >>> in_space(np.array([[1.0, 2.0]])).tolist(), in_space(np.array([1.0, 2.0])).tolist()
+    ([[1.0, 2.0, 0.0]], [1.0, 2.0, 0.0])
     """
     points = np.asarray(points, dtype=float)
-    return np.pad(points, ((0, 0), (0, 3 - points.shape[1])))
+    return np.pad(points, [(0, 0)] * (points.ndim - 1) + [(0, 3 - points.shape[-1])])
 
 
 def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:

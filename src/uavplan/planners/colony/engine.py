@@ -46,6 +46,7 @@ from uavplan.planners.colony.kernels import (
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
+from uavplan.world.geometry import in_space
 from uavplan.world.lattice import LatticeLike, lattice_shape
 from uavplan.world.lattice.grid import Frame, memory_budget
 
@@ -213,8 +214,8 @@ def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnati
         step_dt=setup.step_dt, move_class=move_class, class_dt=class_dt,
         node_cost=setup.node_cost, static_eta=np.zeros((0, lattice.neighbors.shape[1])),
         move_weight=setup.move_weight, lambda_t=setup.lambda_t, eps=_EPS,
-        start_node=lattice.start_node, goal_node=lattice.goal_node, start=lattice.start,
-        goal=lattice.goal, t_origin=scenario.start_time, t_start=setup.t_start,
+        start_node=lattice.start_node, goal_node=lattice.goal_node, start=in_space(lattice.start),
+        goal=in_space(lattice.goal), t_origin=scenario.start_time, t_start=setup.t_start,
         t_goal=setup.t_goal, max_steps=max_steps, backtrack=params.dead_end == "backtrack",
         check_cores=check_cores, uav_radius=scenario.uav.radius,
         fuel_weight=setup.fuel_weight, climb_weight=climb_weight,

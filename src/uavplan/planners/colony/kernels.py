@@ -17,7 +17,7 @@ from numba import njit, prange
 
 from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import step_kernel
-from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
+from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (
     P_CORE,
@@ -90,10 +90,8 @@ class WalkSpec(NamedTuple):
     (:func:`move_classes`). ``static_eta[i, d]`` is η_ij^β of move d from node i with no mobile
     field (:func:`heuristic_table`). ``fuel_len[d]`` is the length move d costs in fuel:
     its length plus ``climb_weight`` times the height it climbs (its length in 2-D).
-    ``node_z`` holds each node's altitude on a 3-D lattice
-    and is empty on a 2-D one (z 0 throughout,
-    :func:`~uavplan.planners.lattice_search.node_height`); ``start`` and ``goal``
-    have a z on a 3-D lattice."""
+    ``node_z`` holds each node's altitude (0 on a plane), and ``start`` and ``goal`` are
+    [x, y, z] (z 0 on a plane), so the walk never asks which dimension it is on."""
 
     neighbors: np.ndarray
     xy: np.ndarray
@@ -376,7 +374,7 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
     eq. 9 cost and cannot block it. Both lists keep the increasing k of the index.
     """
     params = spec.threat_params
-    x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], node_height(spec.node_z, cur)
+    x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], spec.node_z[cur]
     t_end = clock + spec.move_time
     cores = 0
     count = 0
@@ -406,7 +404,7 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray, count
     forbidden)."""
     params = spec.threat_params
     xy = spec.xy
-    z0, z1 = node_height(spec.node_z, cur), node_height(spec.node_z, j)
+    z0, z1 = spec.node_z[cur], spec.node_z[j]
     for i in range(count):
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
@@ -481,8 +479,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         if field:
             fx, fy, fz = field_from_states(0.5 * (xy[cur, 0] + xy[j, 0]),
                                            0.5 * (xy[cur, 1] + xy[j, 1]),
-                                           0.5 * (node_height(spec.node_z, cur)
-                                                  + node_height(spec.node_z, j)),
+                                           0.5 * (spec.node_z[cur]
+                                                  + spec.node_z[j]),
                                            threats[spec.move_class[d]], reached, count,
                                            spec.threat_params)
             if fx != 0.0 or fy != 0.0 or fz != 0.0:
@@ -516,8 +514,8 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -
     move plus the fastest threat's travel during it): the same value as the evaluator's
     ``subpath_threat_cost``, since every threat left out adds exactly 0."""
     lo, hi = _threat_cell(node, t0, spec)
-    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
-    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(spec.node_z, j)
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
+    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
     travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     params = spec.threat_params
@@ -545,9 +543,9 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
     length = 0.0
     fuel_length = 0.0
     threat = 0.0
-    sx, sy, sz = spec.start[0], spec.start[1], point_height(spec.start)
+    sx, sy, sz = spec.start[0], spec.start[1], spec.start[2]
     first, last = path[0], path[n - 1]
-    x0, y0, z0 = xy[first, 0], xy[first, 1], node_height(spec.node_z, first)
+    x0, y0, z0 = xy[first, 0], xy[first, 1], spec.node_z[first]
     if t_start > t_origin:
         step = norm3(x0 - sx, y0 - sy, z0 - sz)
         length += step
@@ -563,8 +561,8 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
         fuel_length += spec.fuel_len[d]
         clock += step_dt[d]
     if t_goal > 0.0:
-        x0, y0, z0 = xy[last, 0], xy[last, 1], node_height(spec.node_z, last)
-        gx, gy, gz = spec.goal[0], spec.goal[1], point_height(spec.goal)
+        x0, y0, z0 = xy[last, 0], xy[last, 1], spec.node_z[last]
+        gx, gy, gz = spec.goal[0], spec.goal[1], spec.goal[2]
         step = norm3(gx - x0, gy - y0, gz - z0)
         length += step
         fuel_length += step + spec.climb_weight * max(0.0, gz - z0)
@@ -579,11 +577,11 @@ def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) ->
     xy = spec.xy
     first, last = path[0], path[n - 1]
     length = norm3(xy[first, 0] - spec.start[0], xy[first, 1] - spec.start[1],
-                   node_height(spec.node_z, first) - point_height(spec.start))
+                   spec.node_z[first] - spec.start[2])
     for i in range(n - 1):
         length += spec.step_len[moves[i]]
     return length + norm3(spec.goal[0] - xy[last, 0], spec.goal[1] - xy[last, 1],
-                          point_height(spec.goal) - node_height(spec.node_z, last))
+                          spec.goal[2] - spec.node_z[last])
 
 
 @step_kernel

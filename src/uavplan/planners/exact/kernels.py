@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from uavplan.evaluation.evaluate import subpath_threat_cost
-from uavplan.planners.lattice_search import CORE_MARGIN, node_height, point_height
+from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.threats import (
     P_CORE,
     first_core_entered,
@@ -223,8 +223,9 @@ class SpaceTimeSpec(NamedTuple):
     ``cost_to_go`` is the heuristic per node (inf where the goal cannot be reached);
     ``threat_speed``, ``move_reach`` and ``move_time`` bound how far a threat and the UAV get
     during one lattice move, so an expansion far from every threat skips the threat terms
-    (they are exactly zero there). ``node_z`` holds the nodes' altitudes on a 3-D lattice and
-    is empty on a 2-D one.
+    (they are exactly zero there). ``node_z`` holds the nodes' altitudes (0 on a plane), and
+    ``start`` and ``goal`` are [x, y, z] (z 0 on a plane), so the search never asks which
+    dimension it is on.
     """
 
     neighbors: np.ndarray
@@ -385,8 +386,8 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     """Store and open the first state: the start node at bucket 0, reached at ``t_start``
     after the start connector. False when that connector enters a core."""
     node = spec.start_node
-    x, y, z = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
-    g = (move_cost(spec.start[0], spec.start[1], point_height(spec.start), spec.t_origin, x, y,
+    x, y, z = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
+    g = (move_cost(spec.start[0], spec.start[1], spec.start[2], spec.t_origin, x, y,
                    z, spec.t_start, spec.fuel_weight, spec.climb_weight, spec.check_cores,
                    spec.uav_radius, spec.knot_start, spec.knots, spec.threat_params)
          if spec.t_start > spec.t_origin else 0.0)
@@ -433,11 +434,11 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     node = st.key[state] // buckets
     k = st.key[state] - node * buckets
     t0, g0 = st.time[state], st.g[state]
-    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], node_height(spec.node_z, node)
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     params = spec.threat_params
     if node == spec.goal_node:
         end = g0 + (move_cost(x0, y0, z0, t0, spec.goal[0], spec.goal[1],
-                              point_height(spec.goal), t0 + spec.t_goal, spec.fuel_weight,
+                              spec.goal[2], t0 + spec.t_goal, spec.fuel_weight,
                               spec.climb_weight, spec.check_cores, spec.uav_radius,
                               spec.knot_start, spec.knots, params)
                     if spec.t_goal > 0.0 else 0.0)
@@ -462,7 +463,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         found = _find(st.table, st.key, key)
         if found >= 0 and st.closed[found]:
             continue
-        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], node_height(spec.node_z, j)
+        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
         cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
                                spec.climb_weight, spec.check_cores, spec.uav_radius, knot_start,
                                knots, near_params)

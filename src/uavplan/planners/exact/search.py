@@ -54,6 +54,7 @@ from uavplan.planners.exact.kernels import (
 from uavplan.planners.registry import register
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
+from uavplan.world.geometry import in_space
 from uavplan.world.lattice import LatticeLike, lattice_shape
 from uavplan.world.threats import threat_speeds
 
@@ -301,7 +302,8 @@ class Optimal(Planner):
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
-            start=lattice.start, goal=lattice.goal, t_origin=scenario.start_time,
+            start=in_space(lattice.start), goal=in_space(lattice.goal),
+            t_origin=scenario.start_time,
             t_start=scenario.start_time + start_gap / speed, t_goal=connector / speed,
             fuel_weight=w_f, climb_weight=scenario.climb_weight, check_cores=check_cores,
             uav_radius=scenario.uav.radius, knot_start=knot_start, knots=knots,

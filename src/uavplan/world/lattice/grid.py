@@ -7,6 +7,7 @@ one-dimensional array", Step 2). ``neighbors[k, d]`` is the node reached by move
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import resource
@@ -55,8 +56,9 @@ _DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(len(
 GRID_MARGIN = 1e-9
 #: The memory model of a lattice planner, bytes per lattice node (measured against peak RSS
 #: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
-#: the lattice it keeps — a neighbour per move (8 × int64), position 2 × float64, free flag — ...
-LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
+#: the lattice it keeps — a neighbour per move (8 × int64), position 2 × float64, free flag, and
+#: the altitude 1 × float64 (zero on a plane, so that the compiled searches read one layout) — ...
+LATTICE_KEPT_BYTES = 8 * 8 + 3 * 8 + 1
 #: ... plus the colony's working set at its peak, when it holds together its pheromone and its
 #: table of static heuristic values (8 × float64 each), one int64 tabu stamp per node for each
 #: compiled thread, and the goal distance
@@ -64,9 +66,6 @@ LATTICE_KEPT_BYTES = 8 * 8 + 2 * 8 + 1
 #: Every other planner needs less (astar about half: the lattice and its construction).
 PLANNER_WORKING_BYTES = 2 * 8 * 8 + 8 * numba.config.NUMBA_NUM_THREADS + (8 * 12 + 8)
 NODE_BYTES = LATTICE_KEPT_BYTES + PLANNER_WORKING_BYTES
-#: The node altitudes of every 2-D lattice: none.
-_NO_ALTITUDES = np.zeros(0)
-_NO_ALTITUDES.setflags(write=False)
 #: Share of the machine's physical memory a lattice may claim.
 MEMORY_SHARE = 0.5
 #: Nodes per block of the neighbour-table construction.
@@ -124,12 +123,14 @@ class Lattice:
         """Spacing of the altitude levels: 0 on this 2-D lattice (one level)."""
         return 0.0
 
-    @property
+    @functools.cached_property
     def node_z(self) -> np.ndarray:
-        """Node altitudes, empty on this 2-D lattice: every node is at z 0 (a 3-D lattice
-        gives one per node). Read-only and contiguous like a 3-D lattice's, so that the
-        compiled searches take one type on both (compiled once, not once per dimension)."""
-        return _NO_ALTITUDES
+        """(n,) node altitudes, all 0 on this plane: read-only and contiguous like a 3-D
+        lattice's, so that the compiled searches read a node's z the same way on both and never
+        ask which dimension they search (compiled once, not once per dimension)."""
+        heights = np.zeros(self.size)
+        heights.setflags(write=False)
+        return heights
 
     @property
     def move_table(self) -> np.ndarray:
