@@ -17,9 +17,11 @@ from uavplan.errors import ScenarioError, glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
 from uavplan.model.files import csv_rows, parse_json, read_text
 
-__all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
+__all__ = ["AXES", "MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]
 
+#: The names of a waypoint's coordinates, in order: a path's are the first ``Path.dims``.
+AXES = ("x", "y", "z")
 #: How every waypoint-shape message names the 3-D form.
 _OR_3D = "(or [x, y, z] in a 3-D scenario)"
 #: Largest path file read (about a million waypoints as text).
@@ -77,6 +79,12 @@ class Path:
     def is_3d(self) -> bool:
         """True for waypoints [x, y, z]."""
         return self.waypoints.shape[1] == 3
+
+    @property
+    def dims(self) -> int:
+        """Coordinates per waypoint (2 or 3): what a writer names its columns by, so that one
+        writer serves both."""
+        return int(self.waypoints.shape[1])
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Path:
@@ -304,7 +312,7 @@ def write_path(path: Path, file: str | FilePath) -> None:
         rows = np.column_stack([path.waypoints, path.times])
         with file.open("w", newline="") as handle:
             writer = csv.writer(handle)
-            writer.writerow(["x", "y", "z", "t"] if path.is_3d else ["x", "y", "t"])
+            writer.writerow([*AXES[:path.dims], "t"])
             writer.writerows(rows.tolist())
     else:
         file.write_text(json.dumps(path.to_dict(), indent=1) + "\n")

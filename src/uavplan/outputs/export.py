@@ -45,7 +45,7 @@ from uavplan.outputs.mission import (
     with_cruise_altitude,
     wpl_text,
 )
-from uavplan.result import Path
+from uavplan.result import AXES, Path
 
 __all__ = ["WRITERS", "ExportOptions", "Exported", "Writer", "export_mission", "export_path",
            "format_of", "to_geodetic", "write_export", "writer_of"]
@@ -380,7 +380,7 @@ def _csv(scenario: Scenario, path: Path, altitude: float | None) -> str:
     check_path_dimensions(scenario, path, altitude)
     buffer = io.StringIO()
     writer = csv.writer(buffer)
-    names = [*"xyz"[:path.waypoints.shape[1]], "t"]
+    names = [*AXES[:path.dims], "t"]
     if scenario.geo_origin is None:
         writer.writerow(names)
         writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())

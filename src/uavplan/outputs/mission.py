@@ -214,7 +214,8 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
                if c is not None and math.isfinite(c)]
-    if problem.volumes is not None and scenario.terrain is not None:
+    if scenario.terrain is not None:
+        assert problem.volumes is not None  # terrain needs the altitude block: 3-D volumes
         ground = problem.volumes.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
         limits.append(max(0.0, float(ground.min())))
     cells = problem.obstacles.segment_cell_clearance(

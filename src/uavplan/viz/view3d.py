@@ -18,6 +18,7 @@ import numpy as np
 from uavplan.errors import OutputError, import_extra
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
+from uavplan.model.terrain import terrain_from_scenario
 from uavplan.result import Path
 from uavplan.world.core import World
 
@@ -127,7 +128,7 @@ def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> 
     assert band is not None
     samples = timeline3d(world, path, frames)
     traces: list[Any] = []
-    ground = world.volumes.terrain if world.volumes is not None else None
+    ground = terrain_from_scenario(scenario)
     low, high = band.min, band.max
     if ground is not None:
         b = scenario.bounds
