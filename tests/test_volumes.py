@@ -95,7 +95,7 @@ def test_climb_limits(dx, dy, dz, climb, descent) -> None:
     ok = climb_allowed([0, 0, 0], [dx, dy, dz], climb, descent)[0]
     angle = np.degrees(np.arctan2(abs(dz), np.hypot(dx, dy)))
     limit = climb if dz > 0 else descent
-    if abs(dz) < 1e-9 or limit == 90 or angle < limit - 1e-6:
+    if abs(dz) <= 1e-12 or limit == 90 or angle < limit - 1e-6:  # climb_allowed: 1e-12 m
         assert ok
     elif angle > limit + 1e-6:
         assert not ok
