@@ -16,12 +16,11 @@ import numpy as np
 from uavplan.errors import ScenarioError, glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
 from uavplan.model.files import csv_rows, parse_json, read_text
+from uavplan.model.scenario import AXES
 
-__all__ = ["AXES", "MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
+__all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
            "path_from_document", "read_path", "write_path"]
 
-#: The names of a waypoint's coordinates, in order: a path's are the first ``Path.dims``.
-AXES = ("x", "y", "z")
 #: How every waypoint-shape message names the 3-D form.
 _OR_3D = "(or [x, y, z] in a 3-D scenario)"
 #: Largest path file read (about a million waypoints as text).

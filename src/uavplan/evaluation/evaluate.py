@@ -15,7 +15,13 @@ import numpy as np
 from numba import njit
 
 from uavplan.jit import step_kernel
-from uavplan.model.scenario import POINT_TOLERANCE, Scenario, ScenarioError, finite_or_none
+from uavplan.model.scenario import (
+    AXES,
+    POINT_TOLERANCE,
+    Scenario,
+    ScenarioError,
+    finite_or_none,
+)
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, polyline_lengths, turn_angles
 from uavplan.world.lattice.grid import aligned_spacing
@@ -145,7 +151,8 @@ def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | No
     PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
     the time model."""
     points = np.asarray(waypoints, dtype=float)
-    dims, shape = (3, "[x, y, z]") if scenario.is_3d else (2, "[x, y]")
+    dims = scenario.dims
+    shape = f"[{', '.join(AXES[:dims])}]"
     if points.ndim != 2 or points.shape[1] != dims or len(points) < 2:
         raise PathError("path", "waypoints", f"need at least two {shape} points",
                         list(points.shape))

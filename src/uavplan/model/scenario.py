@@ -30,6 +30,7 @@ from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 
 __all__ = [
+    "AXES",
     "SCHEMA_VERSION",
     "UAV",
     "Altitude",
@@ -70,6 +71,9 @@ MIN_ZONE_THINNESS = 1e-9
 #: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
 #: goal this close to the start is refused.
 POINT_TOLERANCE = 1e-6
+#: The names of a point's coordinates, in order: a scenario's points and a path's waypoints
+#: have the first ``dims`` of them.
+AXES = ("x", "y", "z")
 
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
                                 le=MAX_MAGNITUDE)]
@@ -406,6 +410,11 @@ class Scenario(_Strict):
     def is_3d(self) -> bool:
         """True for a scenario with an ``altitude`` block: start and goal are [x, y, z]."""
         return self.altitude is not None
+
+    @property
+    def dims(self) -> int:
+        """Coordinates per point: 3 with an ``altitude`` block, else 2."""
+        return len(self.start)
 
     @property
     def climb_weight(self) -> float:

@@ -27,7 +27,7 @@ from shapely.geometry.polygon import orient
 from uavplan.errors import OutputError, printable
 from uavplan.model.files import STDOUT, refuse_input, write_text
 from uavplan.model.geodesy import to_geodetic
-from uavplan.model.scenario import GeoOrigin, Scenario
+from uavplan.model.scenario import AXES, GeoOrigin, Scenario
 from uavplan.outputs.mission import (
     MAV_AUTOPILOT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -45,7 +45,7 @@ from uavplan.outputs.mission import (
     with_cruise_altitude,
     wpl_text,
 )
-from uavplan.result import AXES, Path
+from uavplan.result import Path
 
 __all__ = ["WRITERS", "ExportOptions", "Exported", "Writer", "export_mission", "export_path",
            "format_of", "to_geodetic", "write_export", "writer_of"]

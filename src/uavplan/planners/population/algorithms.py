@@ -88,9 +88,9 @@ class WaypointProblem(PymooProblem):
         """Waypoints S, W_1..W_M, D in the original frame (with their altitudes in 3-D)."""
         count = len(self.x_aligned)
         inner = self.frame.to_map(np.column_stack([self.x_aligned, y[:count]]))
-        if self.scenario.is_3d:
-            inner = np.column_stack([inner, y[count:]])
-        return np.vstack([self.scenario.start, inner, self.scenario.goal])
+        altitudes = y[count:].reshape(count, -1)  # none in 2-D
+        return np.vstack([self.scenario.start, np.column_stack([inner, altitudes]),
+                          self.scenario.goal])
 
     def score(self, y: np.ndarray) -> tuple[float, Metrics]:
         """The penalised cost of one candidate and its metrics."""
@@ -99,20 +99,9 @@ class WaypointProblem(PymooProblem):
         if metrics.feasible:
             return metrics.total_cost, metrics
         violation = max(0.0, -(metrics.min_static_clearance or 0.0)) + max(
-            0.0, -(metrics.min_mobile_clearance or 0.0)) + self._vertical_violation(waypoints)
+            0.0, -(metrics.min_mobile_clearance or 0.0)) + self.problem.validity.vertical_excess(
+            waypoints)
         return self.feasible_bound + 1.0 + violation, metrics
-
-    def _vertical_violation(self, waypoints: np.ndarray) -> float:
-        """In 3-D, how far the candidate dips under the terrain clearance and leaves the band,
-        in metres (0 in 2-D): the penalty's slope out of the ground."""
-        volumes = self.problem.volumes
-        if volumes is None:
-            return 0.0
-        ground = volumes.segment_ground_gap(waypoints[:-1], waypoints[1:])
-        low, high = volumes.band
-        z = waypoints[:, 2]
-        return (float(np.maximum(0.0, -ground).sum())
-                + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum()))
 
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         out["F"] = np.array([[self.score(x)[0]] for x in X])

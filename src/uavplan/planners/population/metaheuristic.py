@@ -40,6 +40,9 @@ if TYPE_CHECKING:
 __all__ = ["CMAESPlanner", "DEPlanner", "FireflyPlanner", "GAPlanner", "MetaheuristicParams",
            "PSOPlanner"]
 
+#: What the decision variables of each interior waypoint are, per coordinate after the first.
+_ENCODED = ("y′ offsets", "altitudes")
+
 
 class MetaheuristicParams(PlannerParams):
     """Parameters shared by the population planners."""
@@ -118,8 +121,8 @@ class _PopulationPlanner(Planner):
                          search_time_s=time.perf_counter() - search_started,
                          termination=stop.reason, iterations=len(history), frame="aligned",
                          extras={"evaluations": len(history) * p.pop_size,
-                                 "encoding": f"{p.waypoints} waypoints, y′ offsets"
-                                             + (" and altitudes" if scenario.is_3d else ""),
+                                 "encoding": f"{p.waypoints} waypoints, "
+                                             + " and ".join(_ENCODED[:scenario.dims - 1]),
                                  "length": float(polyline_lengths(waypoints).sum())})
         return finish(self.name, problem, seed, p, path, status, message,
                       history={"best_cost": feasible}, stats=stats)

@@ -40,3 +40,9 @@ class StaticValidity(Protocol):
         """Per move: why it leaves the band, nears the ground or climbs too steeply, or
         None (always None in a plane)."""
         ...
+
+    def vertical_excess(self, points: np.ndarray) -> float:
+        """Metres by which the polyline ``points`` dips under the ground clearance (summed
+        over its moves) and its waypoints leave the altitude band (0 in a plane): how far a
+        candidate is from vertical feasibility, for a penalty with a slope."""
+        ...

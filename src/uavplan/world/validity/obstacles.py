@@ -176,6 +176,10 @@ class StaticObstacles:
         """No move of a plane leaves a band, the ground or a climb limit: all None."""
         return [None] * len(np.asarray(a).reshape(-1, 2))
 
+    def vertical_excess(self, points: np.ndarray) -> float:
+        """A plane has no band or ground to leave: 0."""
+        return 0.0
+
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for straight moves that stay in the map and clear every static obstacle."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)

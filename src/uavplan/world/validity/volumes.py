@@ -211,6 +211,16 @@ class StaticVolumes:
                          self.columns.segment_polygon_clearance(a[:, :2], b[:, :2]))
         return gap, self.columns.segments_touch_blocked(a[:, :2], b[:, :2])
 
+    def vertical_excess(self, points: np.ndarray) -> float:
+        """Metres the polyline dips under the terrain clearance (summed over its moves) and
+        its waypoints leave the altitude band."""
+        points = _rows(points)
+        ground = self.segment_ground_gap(points[:-1], points[1:])
+        low, high = self.band
+        z = points[:, 2]
+        return (float(np.maximum(0.0, -ground).sum())
+                + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum()))
+
     def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
         """Why each move leaves the altitude band, comes within the terrain clearance of the
         ground or climbs or descends too steeply (the first of these), or None."""
