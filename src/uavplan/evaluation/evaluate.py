@@ -23,7 +23,7 @@ from uavplan.model.scenario import (
     finite_or_none,
 )
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space, polyline_lengths, turn_angles
+from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space, polyline_lengths, turn_angles
 from uavplan.world.lattice.grid import aligned_spacing
 from uavplan.world.threats import (
     P_CORE,
@@ -38,8 +38,6 @@ from uavplan.world.threats import (
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
            "path_times", "subpath_threat_cost", "subpath_threat_costs", "subpath_threat_term"]
 
-#: The five-point rule of eq. 9: fractions of each subpath where threat cost is sampled.
-SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
 #: Relative tolerance of a given subpath duration against the time model (MODEL.md §4); the
 #: rounding of the timestamps themselves (a few ulps of the clock) and of the waypoints (a few
 #: ulps of the largest coordinate, which far from the map's origin is what limits a length:
@@ -71,10 +69,17 @@ class Metrics:
     min_mobile_clearance: float | None
     feasible: bool
     violation: str | None
+    #: Each objective term's value by its name, for a scenario with an ``objective`` block
+    #: (``total_cost`` is then their weighted sum); None for the paper's cost.
+    terms: dict[str, float] | None = None
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-ready mapping with the INTERFACE.md field names."""
-        return asdict(self)
+        """JSON-ready mapping with the INTERFACE.md field names (``terms`` only when there
+        is an objective)."""
+        out = asdict(self)
+        if self.terms is None:
+            del out["terms"]
+        return out
 
 
 @step_kernel
@@ -298,10 +303,11 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     turns = np.degrees(turn_angles(points))
     violation = endpoints or _first_violation(problem, points, static_gap, blocked, mobile,
                                               stamps)
+    terms, total = _objective(problem, points, stamps, lengths, threat, fuel)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,
-        total_cost=threat + fuel,
+        total_cost=total,
         length=float(lengths.sum()),
         duration=float(stamps[-1] - stamps[0]),
         waypoints=len(points),
@@ -311,4 +317,19 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
         min_mobile_clearance=finite_or_none(float(mobile[0].min(initial=math.inf))),
         feasible=violation is None,
         violation=violation,
+        terms=terms,
     )
+
+
+def _objective(problem: Problem, points: np.ndarray, times: np.ndarray, lengths: np.ndarray,
+               threat: float, fuel: float) -> tuple[dict[str, float] | None, float]:
+    """The scenario objective's term values and total, or (None, I_T + I_F) for the paper's
+    cost (eq. 8)."""
+    objective = problem.scenario.objective
+    if objective is None:
+        return None, threat + fuel
+    from uavplan.evaluation.objective import PathScores, objective_values, weighted_total
+
+    values = objective_values(objective, PathScores(problem, points, times, lengths, threat,
+                                                    fuel))
+    return values, weighted_total(objective, values)

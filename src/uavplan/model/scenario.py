@@ -15,8 +15,6 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     ValidationInfo,
@@ -25,8 +23,16 @@ from pydantic import (
 )
 
 from uavplan.errors import ScenarioError, printable
+from uavplan.model.fields import (
+    MAX_MAGNITUDE,
+    Finite,
+    NonNegative,
+    Positive,
+    StrictModel,
+)
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.messages import AtFieldError, first_error
+from uavplan.model.objective import Objective
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 
 __all__ = [
@@ -59,9 +65,6 @@ MAX_TRAJECTORY_POINTS = 10_000
 #: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
 #: timestamp check needs (MODEL.md §4).
 MAX_START_TIME = 1e9
-#: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
-#: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
-MAX_MAGNITUDE = 1e12
 #: Slowest UAV (m/s): a path's flight time L / v stays finite.
 MIN_SPEED = 1e-6
 #: Smallest area of a no-fly polygon per squared metre of its perimeter (a square has 1/16):
@@ -75,10 +78,6 @@ POINT_TOLERANCE = 1e-6
 #: have the first ``dims`` of them.
 AXES = ("x", "y", "z")
 
-Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
-                                le=MAX_MAGNITUDE)]
-Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_MAGNITUDE)]
-NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
 Point = tuple[Finite, Finite]
 TrajectoryPoint = tuple[Finite, Finite, Finite]
 #: A point or vector [x, y], or [x, y, z] in a scenario with an ``altitude`` block.
@@ -89,11 +88,9 @@ TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
 Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class MapBounds(_Strict):
+class MapBounds(StrictModel):
     """The rectangle a path may not leave, in the original frame xoy."""
 
     xmin: Finite
@@ -116,7 +113,7 @@ class MapBounds(_Strict):
                 and self.ymin - tol <= y <= self.ymax + tol)
 
 
-class UAV(_Strict):
+class UAV(StrictModel):
     """Constant ground speed and the safety margin added to every threat radius."""
 
     speed: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
@@ -124,20 +121,20 @@ class UAV(_Strict):
     radius: NonNegative = 0.0
 
 
-class GridSpec(_Strict):
+class GridSpec(StrictModel):
     """Planning lattice: cell size h and frame (``aligned`` is the paper's eq. 1)."""
 
     resolution: Positive = 0.5
     frame: Literal["aligned", "map"] = "aligned"
 
 
-class Costs(_Strict):
+class Costs(StrictModel):
     """Weights of the cost terms: w_F of eq. 10."""
 
     fuel_weight: NonNegative = 1.0
 
 
-class GeoOrigin(_Strict):
+class GeoOrigin(StrictModel):
     """Where map point (0, 0) lies on Earth (WGS-84); map x points east, y north."""
 
     lat: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-90, le=90)]
@@ -145,7 +142,7 @@ class GeoOrigin(_Strict):
     alt: Finite = 0.0
 
 
-class StaticThreat(_Strict):
+class StaticThreat(StrictModel):
     """A no-fly circle of radius r with an APF repulsion range R_s beyond its rim (eq. 20).
 
     In a scenario with an ``altitude`` block it is a volume: a vertical cylinder from
@@ -181,7 +178,7 @@ class StaticThreat(_Strict):
         return self.z_min is not None or self.z_max is not None or self.shape is not None
 
 
-class MobileThreat(_Strict):
+class MobileThreat(StrictModel):
     """A moving threat: cost inside ``radius`` (eq. 9), hard inside ``core_radius``.
 
     Motion is either constant velocity from ``center`` at t = 0, or a piecewise-linear
@@ -244,7 +241,7 @@ class MobileThreat(_Strict):
                      for i in range(1, traj.shape[1]))
 
 
-class NoFlyZone(_Strict):
+class NoFlyZone(StrictModel):
     """A static no-fly polygon in map metres (with optional holes), inflated by uav.radius
     like every static obstacle. In a file, ``{file: zones.geojson}`` (or ``.kml``) stands for
     every polygon of that file, in lon/lat; it is expanded when the scenario is loaded."""
@@ -266,7 +263,7 @@ class NoFlyZone(_Strict):
         return self
 
 
-class Occupancy(_Strict):
+class Occupancy(StrictModel):
     """Static obstacles from an occupancy grid file (Moving AI ``.map``, ``.npy`` or PNG)."""
 
     file: str
@@ -274,7 +271,7 @@ class Occupancy(_Strict):
     cell_size: Positive = 1.0
 
 
-class Altitude(_Strict):
+class Altitude(StrictModel):
     """The flight altitude band and the vertical moves (the 3-D model, docs/model.md "3-D").
 
     ``min`` and ``max`` bound z (m); ``resolution`` is the lattice's vertical spacing dz;
@@ -301,7 +298,7 @@ class Altitude(_Strict):
         return self
 
 
-class Terrain(_Strict):
+class Terrain(StrictModel):
     """Ground heights: a ``.npy`` heightmap (``heights[row, col]``, row 0 at the south) whose
     cell (0, 0) has its corner at ``origin`` and side ``cell_size``, or a GeoTIFF (with the
     ``geo`` extra: rasterio), whose pixel size is its geotransform's and whose lower-left
@@ -313,6 +310,22 @@ class Terrain(_Strict):
     cell_size: Positive | None = None
     origin: Point = (0.0, 0.0)
     clearance: NonNegative = 0.0
+
+
+def _check_objective(scenario: Scenario) -> None:
+    """Refuse an altitude term without the altitude block, or above the ground without
+    terrain."""
+    if scenario.objective is None:
+        return
+    for i, term in enumerate(scenario.objective.terms):
+        if term.term != "altitude_deviation":
+            continue
+        if scenario.altitude is None:
+            raise AtFieldError(f"objective.terms[{i}]", "altitude_deviation needs the "
+                               "scenario's altitude block")
+        if term.above == "ground" and scenario.terrain is None:
+            raise AtFieldError(f"objective.terms[{i}].above", "ground needs the scenario's "
+                               "terrain", term.above)
 
 
 def _check_z_use(scenario: Scenario) -> None:
@@ -349,7 +362,7 @@ def _check_z_use(scenario: Scenario) -> None:
                            f"{band.max:g}]", list(point))
 
 
-class Scenario(_Strict):
+class Scenario(StrictModel):
     """One planning problem (MODEL.md §1). Frozen all the way down: its sequences are tuples,
     so nothing, planner or caller, changes a validated scenario in place (a change is a new
     scenario, through :func:`scenario_from_dict` or ``model_validate``).
@@ -379,12 +392,14 @@ class Scenario(_Strict):
     description: str = ""
     altitude: Altitude | None = None
     terrain: Terrain | None = None
+    objective: Objective | None = None
 
     @model_validator(mode="after")
     def _map_given(self) -> Scenario:
         if self.map is None and self.occupancy is None:
             raise ValueError("give map bounds or an occupancy grid")
         _check_z_use(self)
+        _check_objective(self)
         if self.altitude is not None:
             # a start or goal given as [x, y] flies at the bottom of the band
             for field in ("start", "goal"):

@@ -127,6 +127,9 @@ class PlannerSpecs:
     supports_warm_start: bool = False
     #: It draws no random numbers: the seed changes nothing (so none is drawn for it).
     deterministic: bool = False
+    #: It minimises a scenario's ``objective`` block (any weighted sum of its terms); a planner
+    #: without it minimises the paper's cost and refuses such a scenario.
+    supports_objective: bool = False
 
 
 @dataclass(frozen=True)
@@ -296,6 +299,7 @@ class Planner(ABC):
         check_run_arguments(seed, time_limit)
         rule = _run_termination(termination, time_limit)
         _check_capabilities(self.name, self.specs, rule, callback, warm_start)
+        _check_objective(self.name, self.specs, problem)
         if cancel is not None and not isinstance(cancel, CancelToken):
             raise ParameterError(f"planner {self.name}", "cancel", "must be a CancelToken",
                                  cancel)
@@ -355,6 +359,15 @@ def _check_capabilities(name: str, specs: PlannerSpecs, rule: Termination,
         if not isinstance(warm_start, WarmState):
             raise ParameterError(where, "warm_start", "must be an earlier result's "
                                                      "warm_state", warm_start)
+
+
+def _check_objective(name: str, specs: PlannerSpecs, problem: Problem) -> None:
+    """Refuse a scenario objective a planner cannot minimise, naming those that can."""
+    if problem.scenario.objective is None or specs.supports_objective:
+        return
+    able = [other for other in planner_names() if planner_specs(other).supports_objective]
+    raise ParameterError(f"planner {name}", "objective", "not supported: it minimises the "
+                         f"paper's cost; these minimise a scenario objective: {', '.join(able)}")
 
 
 def check_run_arguments(seed: int | None, time_limit: float | None) -> None:

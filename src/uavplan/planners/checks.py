@@ -23,6 +23,7 @@ from typing import Any
 
 from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.objective import Objective
 from uavplan.model.scenario import MobileThreat
 from uavplan.planners.base import CancelToken, IterationInfo, Planner, Termination
 from uavplan.result import Result, RunStats, Status, WarmState
@@ -214,6 +215,25 @@ def check_unknown_parameters_are_refused(cls: type[Planner], problem: Problem) -
     raise _fail(cls, "an unknown run argument was accepted")
 
 
+def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Problem) -> None:
+    """A planner that declares ``supports_objective`` scores its path by a scenario's objective
+    (``metrics.terms``, ``total_cost`` their weighted sum); any other refuses the scenario."""
+    objective = Objective.model_validate(
+        {"terms": [{"term": "length", "weight": 2.0}, {"term": "turn", "weight": 0.01}]})
+    with_objective = Problem.from_scenario(problem.scenario.model_copy(
+        update={"objective": objective}))
+    if not cls.specs.supports_objective:
+        _refused(cls, lambda: cls().plan(with_objective), "objective",
+                 "a scenario objective for a planner that minimises the paper's cost")
+        return
+    result = _run(cls, with_objective)
+    if result.metrics is not None:
+        terms = result.metrics.terms or {}
+        _expect(cls, set(terms) == {"length", "turn"} and math.isclose(
+            result.metrics.total_cost, 2.0 * terms["length"] + 0.01 * terms["turn"]),
+            "the metrics do not report the objective's terms and their weighted sum")
+
+
 def check_a_scenario_is_refused(cls: type[Planner], problem: Problem) -> None:
     """``plan`` takes a Problem; a Scenario is refused in one line, not converted."""
     _refused(cls, lambda: cls().plan(problem.scenario), "problem", "a Scenario")
@@ -257,6 +277,7 @@ CHECKS: tuple[Check, ...] = (
     check_bad_endpoints_get_the_same_status,
     check_a_warm_start_is_taken_or_refused,
     check_unknown_parameters_are_refused,
+    check_an_objective_is_minimised_or_refused,
     check_a_scenario_is_refused,
     check_a_cancel_stops_it,
 )

@@ -10,8 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["AlignedFrame", "in_space", "nearest_first", "polyline_lengths", "squared_distances",
-           "turn_angles"]
+__all__ = ["SAMPLE_FRACTIONS", "AlignedFrame", "in_space", "nearest_first", "polyline_lengths",
+           "squared_distances", "turn_angles"]
+
+#: The five-point rule of eq. 9: the fractions of each subpath where a cost along it is
+#: sampled (the threat cost, and an objective's altitude deviation per metre).
+SAMPLE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.single import SingleObjectiveOutput
 
 from uavplan.evaluation.evaluate import Metrics, evaluate
+from uavplan.evaluation.objective import PathBounds, objective_bound
 from uavplan.planners.base import TerminationClock
 from uavplan.world.core import Problem
 from uavplan.world.geometry import AlignedFrame
@@ -82,7 +83,25 @@ class WaypointProblem(PymooProblem):
             shrink = 1.0 if threat.radius_rate >= 0 else 1e-3
             floor = max(threat.core_radius, 0.1 * threat.radius * shrink)
             per_metre += threat.weight / floor**2
-        return longest * per_metre
+        objective = self.scenario.objective
+        if objective is None:
+            return longest * per_metre
+        return objective_bound(objective, self._path_bounds(longest, len(spans), per_metre))
+
+    def _path_bounds(self, longest: float, interior: int, per_metre: float) -> PathBounds:
+        """The bounds every term of a candidate stays within (:func:`objective_bound`)."""
+        scenario = self.scenario
+        fuel = longest * scenario.costs.fuel_weight
+        band = scenario.altitude
+        sea = (band.min, band.max) if band is not None else (0.0, 0.0)
+        volumes = self.problem.volumes
+        terrain = None if volumes is None else volumes.terrain
+        ground = sea if terrain is None else (sea[0] - float(terrain.heights.max()),
+                                              sea[1] - float(terrain.heights.min()))
+        return PathBounds(longest=longest, interior=interior, threat=longest * per_metre - fuel,
+                          fuel=fuel, duration=longest / scenario.uav.speed,
+                          static_threats=len(scenario.static_threats), sea_heights=sea,
+                          ground_heights=ground)
 
     def decode(self, y: np.ndarray) -> np.ndarray:
         """Waypoints S, W_1..W_M, D in the original frame (with their altitudes in 3-D)."""

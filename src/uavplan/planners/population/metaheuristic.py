@@ -57,7 +57,8 @@ class _PopulationPlanner(Planner):
 
     name: ClassVar[str]
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
-                                                 supports_callback=True)
+                                                 supports_callback=True,
+                                                 supports_objective=True)
     params_type = MetaheuristicParams
     #: The budget of the tiny run that loads the evaluator's kernels before the clock starts
     #: (:func:`~uavplan.planners.prepare.prepare_kernels`).

@@ -1,0 +1,26 @@
+"""The number types and the strict base model every file model is built of: finite,
+bounded floats (no NaN, no infinity, no string or bool coerced to a number) in frozen models
+that refuse unknown fields."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import BaseModel, ConfigDict, Field
+
+__all__ = ["MAX_MAGNITUDE", "Finite", "NonNegative", "Positive", "StrictModel"]
+
+#: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
+#: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
+MAX_MAGNITUDE = 1e12
+
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
+                                le=MAX_MAGNITUDE)]
+Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_MAGNITUDE)]
+NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
+
+
+class StrictModel(BaseModel):
+    """Frozen, no unknown fields, no NaN or infinity."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)

@@ -1,0 +1,146 @@
+"""The ``objective`` block of a scenario: the cost a planner minimises, as a weighted sum of
+named terms (OMPL's MultiOptimizationObjective). Without the block the cost is the paper's,
+I = I_T + I_F (eq. 8, with the climb weight in 3-D); with it, ``total_cost`` is
+Σ weight · value over the terms, each value computed by the evaluator
+(:mod:`uavplan.evaluation.objective`) and reported term by term in ``metrics.terms``.
+
+Terms (values per path; "interior" waypoints exclude the start and the goal):
+
+- ``threat``: the paper's I_T (eq. 9); ``fuel``: its I_F = w_F · L (eq. 10, plus the climb
+  weight's share in 3-D): the two together, weight 1 each, are the default cost;
+- ``length``: L, the 3-D length; ``climb``: the total ascent; ``time``: the flight time;
+  ``energy``: ``per_metre`` · L + ``per_metre_climbed`` · ascent;
+- ``altitude_deviation``: |h − ``reference``| summed over the interior waypoints
+  (``per: node``) or integrated along the path by eq. 9's five-point rule (``per: length``),
+  h the altitude ``above`` the ground (the terrain) or the sea (z);
+- ``danger_band``: per static threat and subpath, zero when the subpath stays more than
+  ``width`` from the threat's rim (its radius plus uav.radius, horizontally), rising linearly to
+  ``value`` at the rim;
+- ``turn``: at each interior waypoint the heading change in the horizontal plane (degrees), and
+  ``climb_angle_change``: the change of the climb angle there (degrees), each counted when it
+  exceeds ``threshold_deg``: whole, or with ``excess`` only the part above the threshold.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from uavplan.model.fields import Finite, NonNegative, Positive, StrictModel
+
+__all__ = ["TERM_KINDS", "Objective", "ObjectiveTerm"]
+
+#: Most terms in one objective.
+MAX_TERMS = 32
+#: A turn or climb-angle threshold: at least 0 and below the largest angle change, 180°.
+ThresholdDeg = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, lt=180)]
+
+
+class _Term(StrictModel):
+    """What every term has: its weight in the sum and the name it is reported by (default:
+    the term's kind)."""
+
+    weight: NonNegative = 1.0
+    name: Annotated[str, Field(min_length=1, max_length=64)] | None = None
+
+    @property
+    def label(self) -> str:
+        """The key of this term in ``metrics.terms``."""
+        return self.name or self.term  # type: ignore[attr-defined]
+
+
+class ThreatTerm(_Term):
+    """The paper's threat cost I_T (eq. 9)."""
+
+    term: Literal["threat"]
+
+
+class FuelTerm(_Term):
+    """The paper's fuel cost I_F = w_F · L (eq. 10), with the climb weight's share in 3-D."""
+
+    term: Literal["fuel"]
+
+
+class LengthTerm(_Term):
+    """The path's 3-D length (m)."""
+
+    term: Literal["length"]
+
+
+class ClimbTerm(_Term):
+    """The total ascent (m)."""
+
+    term: Literal["climb"]
+
+
+class TimeTerm(_Term):
+    """The flight time (s)."""
+
+    term: Literal["time"]
+
+
+class EnergyTerm(_Term):
+    """``per_metre`` · L + ``per_metre_climbed`` · ascent."""
+
+    term: Literal["energy"]
+    per_metre: NonNegative = 1.0
+    per_metre_climbed: NonNegative = 0.0
+
+
+class AltitudeDeviationTerm(_Term):
+    """Deviation from a reference height, above the ground or the sea."""
+
+    term: Literal["altitude_deviation"]
+    reference: Finite
+    above: Literal["ground", "sea"] = "sea"
+    per: Literal["node", "length"] = "node"
+
+
+class DangerBandTerm(_Term):
+    """A linear penalty in a band of ``width`` metres outside each static threat's rim."""
+
+    term: Literal["danger_band"]
+    width: Positive
+    value: NonNegative
+
+
+class TurnTerm(_Term):
+    """Heading changes in the horizontal plane above ``threshold_deg``."""
+
+    term: Literal["turn"]
+    threshold_deg: ThresholdDeg = 0.0
+    excess: bool = False
+
+
+class ClimbAngleChangeTerm(_Term):
+    """Changes of the climb angle above ``threshold_deg``."""
+
+    term: Literal["climb_angle_change"]
+    threshold_deg: ThresholdDeg = 0.0
+    excess: bool = False
+
+
+ObjectiveTerm = Annotated[
+    ThreatTerm | FuelTerm | LengthTerm | ClimbTerm | TimeTerm | EnergyTerm
+    | AltitudeDeviationTerm | DangerBandTerm | TurnTerm | ClimbAngleChangeTerm,
+    Field(discriminator="term")]
+
+#: Every term kind, in the order the docs list them.
+TERM_KINDS = ("threat", "fuel", "length", "climb", "time", "energy", "altitude_deviation",
+              "danger_band", "turn", "climb_angle_change")
+
+
+class Objective(StrictModel):
+    """A weighted sum of named terms (see the module's docstring)."""
+
+    terms: tuple[ObjectiveTerm, ...] = Field(min_length=1, max_length=MAX_TERMS)
+
+    @model_validator(mode="after")
+    def _unique_names(self) -> Objective:
+        labels = [term.label for term in self.terms]
+        repeated = sorted({label for label in labels if labels.count(label) > 1})
+        if repeated:
+            raise ValueError(f"terms are reported by name, and {repeated[0]!r} is used twice: "
+                             "give one a name")
+        return self

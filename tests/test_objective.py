@@ -1,0 +1,225 @@
+"""The objective block: each term against a hand computation, the default against the paper's
+cost, SPSO's published cost (MyCost.m, ported in spso_mycost.py) against the evaluator on its
+own scenario, and who minimises an objective and who refuses it."""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import base_dict
+from spso_mycost import my_cost
+from test_cli import run
+from uavplan import ParameterError, ScenarioError, evaluate
+from uavplan.model.scenario import load_scenario, scenario_from_dict
+from uavplan.planners import get_planner
+from uavplan.world.core import Problem
+
+SPSO = Path(__file__).resolve().parents[1] / "examples" / "spso"
+
+
+def _problem(terms: list[dict], **changes) -> Problem:
+    data = copy.deepcopy(base_dict()) | changes
+    data["objective"] = {"terms": terms}
+    return Problem.from_scenario(scenario_from_dict(data))
+
+
+def test_without_an_objective_the_cost_is_the_papers_and_no_terms_are_reported() -> None:
+    plain = Problem.from_scenario(scenario_from_dict(base_dict()))
+    paper = _problem([{"term": "threat"}, {"term": "fuel"}])
+    path = [plain.scenario.start, [4.0, 1.0], [8.0, 3.0], plain.scenario.goal]
+    default, explicit = evaluate(plain, path), evaluate(paper, path)
+    assert default.terms is None and "terms" not in default.to_dict()
+    assert explicit.total_cost == default.total_cost == default.threat_cost + default.fuel_cost
+    assert explicit.terms == {"threat": default.threat_cost, "fuel": default.fuel_cost}
+
+
+def test_each_term_is_its_hand_computed_value() -> None:
+    """A path (1, 1) → (4, 1) → (4, 8) → (9, 8) at speed 2: legs 3, 7 and 5, two turns of
+    90°; its middle leg passes 1 m from the static threat's centre (5, 4.5), on its rim
+    (radius 1), the others 2.5 m or more outside it."""
+    terms = [{"term": "length", "weight": 2.0}, {"term": "time"},
+             {"term": "energy", "per_metre": 3.0},
+             {"term": "turn", "name": "sharp", "threshold_deg": 60.0},
+             {"term": "turn", "name": "over", "threshold_deg": 60.0, "excess": True},
+             {"term": "turn", "name": "gentle", "threshold_deg": 90.0},
+             {"term": "danger_band", "width": 2.0, "value": 4.0}]
+    problem = _problem(terms, uav={"speed": 2.0, "radius": 0.0}, mobile_threats=[])
+    metrics = evaluate(problem, np.array([[1.0, 1.0], [4.0, 1.0], [4.0, 8.0], [9.0, 8.0]]))
+    assert metrics.feasible, metrics.violation
+    expected = {"length": 15.0, "time": 7.5, "energy": 45.0, "sharp": 180.0, "over": 60.0,
+                "gentle": 0.0, "danger_band": 4.0}
+    assert metrics.terms == pytest.approx(expected, rel=1e-12)
+    assert metrics.total_cost == pytest.approx(30.0 + 7.5 + 45.0 + 180.0 + 60.0 + 4.0)
+
+
+@pytest.mark.parametrize(("x", "expected"), [(3.5, 4.0), (3.0, 3.0), (2.5, 2.0), (1.5, 0.0),
+                                             (1.2, 0.0)])
+def test_the_danger_band_is_linear_from_its_value_at_the_rim_to_zero_at_its_width(
+        x: float, expected: float) -> None:
+    """A leg along x = const passes |x − 5| from the threat's centre: its gap to the rim
+    (radius 1 + uav.radius 0.5) is 3.5 − x; the legs along y = 1 and y = 8 stay 2 m from it."""
+    problem = _problem([{"term": "danger_band", "width": 2.0, "value": 4.0}],
+                       mobile_threats=[], uav={"speed": 1.0, "radius": 0.5})
+    path = [problem.scenario.start, [x, 1.0], [x, 8.0], problem.scenario.goal]
+    assert evaluate(problem, path).terms["danger_band"] == pytest.approx(expected, abs=1e-12)
+
+
+def _flight_3d(**changes) -> dict:
+    data = copy.deepcopy(base_dict())
+    data["altitude"] = {"min": 1.0, "max": 9.0, "resolution": 1.0}
+    data["start"], data["goal"] = [1.0, 1.0, 2.0], [9.0, 8.0, 2.0]
+    return data | changes
+
+
+def test_altitude_deviation_per_node_and_per_metre_and_the_climb_terms() -> None:
+    """Level at z 5 from (1, 1) to (9, 1) over two interior waypoints, then up to the goal:
+    |5 − 3| per interior node; per metre the five-point rule on each leg."""
+    data = _flight_3d(objective={"terms": [
+        {"term": "altitude_deviation", "reference": 3.0, "name": "node"},
+        {"term": "altitude_deviation", "reference": 3.0, "per": "length", "name": "metre"},
+        {"term": "climb"}, {"term": "climb_angle_change", "name": "climbs"}]},
+        mobile_threats=[], static_threats=[])
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    path = np.array([[1.0, 1.0, 2.0], [1.0, 1.0, 5.0], [9.0, 1.0, 5.0], [9.0, 8.0, 2.0]])
+    terms = evaluate(problem, path).terms
+    assert terms["node"] == pytest.approx(2.0 + 2.0)
+    # legs: straight up 3 m (heights 2.3 … 4.7, |h − 3| mean 0.96), level 8 m at 2 m off,
+    # 7 m horizontally while descending 3 m (heights 4.7 … 2.3 again: mean 0.96)
+    descent = math.hypot(7.0, 3.0)
+    mean = np.mean(np.abs(np.array([2.3, 2.9, 3.5, 4.1, 4.7]) - 3.0))
+    assert terms["metre"] == pytest.approx(3.0 * mean + 8.0 * 2.0 + descent * mean)
+    assert terms["climb"] == pytest.approx(3.0)
+    # climb angles: straight up (no earlier move has a horizontal projection, so 90°), level,
+    # then atan2(−3, 7): changes of 90° and 23.2°
+    assert terms["climbs"] == pytest.approx(90.0 + abs(math.degrees(math.atan2(-3.0, 7.0))))
+
+
+@pytest.mark.parametrize(("nodes", "z_above_ground"), [
+    ([(218, 133), (283, 248), (296, 263), (433, 413), (467, 436), (512, 481), (559, 528),
+      (679, 648), (721, 691), (753, 736)], [150.0] * 10),
+    ([(218, 133), (283, 248), (296, 263), (433, 413), (467, 436), (512, 481), (559, 528),
+      (679, 648), (721, 691), (753, 736)],
+     [110.0, 190.0, 120.0, 200.0, 100.0, 160.0, 150.0, 180.0, 130.0, 145.0]),
+    ([(218, 133), (283, 248), (283, 248), (433, 413), (467, 436), (512, 481), (559, 528),
+      (679, 648), (721, 691), (753, 736)],
+     [160.0, 105.0, 195.0, 100.0, 130.0, 170.0, 200.0, 110.0, 150.0, 155.0]),
+])
+def test_the_evaluator_scores_spso_s_scenario_as_its_own_mycost(nodes, z_above_ground) -> None:
+    """On SPSO's scenario (examples/spso) a path of nodes on its terrain's pixels (where the
+    bilinear ground is the pixel's value, as MyCost reads H(round(y), round(x))) scores what
+    MyCost.m gives, including a climb straight up (a repeated node)."""
+    scenario = load_scenario(SPSO / "spso-benchmark.yaml")
+    heights = np.load(SPSO / "chrismas-terrain.npy")
+    problem = Problem.from_scenario(scenario)
+    x, y = [float(p[0]) for p in nodes], [float(p[1]) for p in nodes]
+    ground = [float(heights[int(yi) - 1, int(xi) - 1]) for xi, yi in zip(x, y, strict=True)]
+    path = np.array([scenario.start, *[(xi, yi, zi + gi) for xi, yi, zi, gi in
+                                       zip(x, y, z_above_ground, ground, strict=True)],
+                     scenario.goal])
+    metrics = evaluate(problem, path)
+    assert metrics.feasible, metrics.violation
+    expected = my_cost(x, y, z_above_ground, heights)
+    assert metrics.total_cost == pytest.approx(expected, rel=1e-9)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.integers(2, 1040), st.integers(2, 875),
+                          st.floats(100.0, 200.0)), min_size=10, max_size=10))
+def test_any_polyline_on_spso_s_pixels_scores_mycost(nodes) -> None:
+    """Whatever the nodes (feasible or not: a path through a cylinder is infinite to MyCost
+    and infeasible to the evaluator), the evaluator's objective is MyCost's wherever MyCost
+    is finite."""
+    scenario = load_scenario(SPSO / "spso-benchmark.yaml")
+    heights = np.load(SPSO / "chrismas-terrain.npy")
+    x, y, z = ([float(n[i]) for n in nodes] for i in range(3))
+    expected = my_cost(x, y, z, heights)
+    path = np.array([scenario.start,
+                     *[(xi, yi, zi + float(heights[int(yi) - 1, int(xi) - 1]))
+                       for xi, yi, zi in zip(x, y, z, strict=True)], scenario.goal])
+    metrics = evaluate(_spso_problem(), path)
+    if math.isfinite(expected):
+        assert metrics.total_cost == pytest.approx(expected, rel=1e-9)
+    else:
+        assert not metrics.feasible
+
+
+_SPSO_PROBLEM: list[Problem] = []
+
+
+def _spso_problem() -> Problem:
+    if not _SPSO_PROBLEM:
+        _SPSO_PROBLEM.append(Problem.from_scenario(load_scenario(SPSO / "spso-benchmark.yaml")))
+    return _SPSO_PROBLEM[0]
+
+
+@pytest.mark.parametrize("name", ["aco-apf", "aco", "astar", "optimal"])
+def test_a_planner_of_the_papers_cost_refuses_an_objective(name: str) -> None:
+    problem = _problem([{"term": "length"}])
+    with pytest.raises(ParameterError, match="objective: not supported: it minimises the "
+                                             "paper's cost; these minimise a scenario "
+                                             "objective: cmaes, de, fa, ga, pso"):
+        get_planner(name).plan(problem)
+
+
+@pytest.mark.parametrize("name", ["pso", "de"])
+def test_a_population_planner_minimises_the_objective_it_is_given(name: str) -> None:
+    """Told of a danger band around the static threat, the swarm keeps out of it, where the
+    same swarm told only of length grazes the rim: the band's path scores lower on the band's
+    objective, and its reported cost is that objective's weighted sum."""
+    band = [{"term": "length"}, {"term": "danger_band", "width": 1.5, "value": 10.0}]
+    banded = _problem(band, mobile_threats=[])
+    short = get_planner(name, iterations=40).plan(_problem([{"term": "length"}],
+                                                           mobile_threats=[]), seed=2)
+    safe = get_planner(name, iterations=40).plan(banded, seed=2)
+    assert short.ok and safe.ok
+    grazing = evaluate(banded, short.path.waypoints, short.path.times)
+    assert safe.metrics.total_cost < grazing.total_cost
+    assert safe.metrics.terms["danger_band"] == 0.0 < grazing.terms["danger_band"]
+    assert safe.metrics.min_static_clearance >= 1.5 > short.metrics.min_static_clearance
+    assert safe.metrics.total_cost == pytest.approx(sum(safe.metrics.terms.values()))
+
+
+@pytest.mark.parametrize(("objective", "message"), [
+    ({"terms": [{"term": "speed"}]}, "objective.terms[0]"),
+    ({"terms": []}, "objective.terms"),
+    ({"terms": [{"term": "length"}, {"term": "length"}]}, "'length' is used twice"),
+    ({"terms": [{"term": "turn", "threshold_deg": 180}]}, "objective.terms[0].turn"),
+    ({"terms": [{"term": "altitude_deviation", "reference": 2.0}]}, "needs the scenario's "
+                                                                    "altitude block"),
+    ({"terms": [{"term": "length", "weight": -1}]}, "objective.terms[0].length.weight"),
+])
+def test_a_bad_objective_is_one_line_naming_the_field(objective, message) -> None:
+    data = copy.deepcopy(base_dict()) | {"objective": objective}
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(data)
+    assert message in str(caught.value) and "\n" not in str(caught.value)
+
+
+def test_ground_reference_needs_terrain() -> None:
+    data = _flight_3d(objective={"terms": [{"term": "altitude_deviation", "reference": 2.0,
+                                            "above": "ground"}]})
+    with pytest.raises(ScenarioError, match=r"objective.terms\[0\].above: ground needs the "
+                                            "scenario's terrain"):
+        scenario_from_dict(data)
+
+
+def test_plan_reports_the_terms_and_refuses_in_one_line(tmp_path, capsys) -> None:
+    import json
+
+    import yaml
+
+    data = copy.deepcopy(base_dict()) | {"objective": {"terms": [{"term": "length"}]}}
+    file = tmp_path / "s.yaml"
+    file.write_text(yaml.safe_dump(data))
+    code, out, _ = run(["plan", str(file), "--planner", "de", "--json"], capsys)
+    metrics = json.loads(out)["metrics"]
+    assert code == 0 and metrics["terms"] == {"length": metrics["total_cost"]}
+    code, _, err = run(["plan", str(file), "--planner", "aco-apf"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "objective: not supported" in err
