@@ -101,6 +101,20 @@ def test_altitude_deviation_per_node_and_per_metre_and_the_climb_terms() -> None
     assert terms["climbs"] == pytest.approx(90.0 + abs(math.degrees(math.atan2(-3.0, 7.0))))
 
 
+def test_flying_over_a_capped_threat_counts_as_its_rim_at_most() -> None:
+    """A subpath over a cylinder that ends at z 3 is feasible and 0 m from its rim
+    horizontally: the band gives it its value, never more (the bound the population planners'
+    penalty rests on)."""
+    data = _flight_3d(static_threats=[{"center": [5.0, 4.5], "radius": 1.0, "z_max": 3.0}],
+                      mobile_threats=[], objective={"terms": [
+                          {"term": "danger_band", "width": 2.0, "value": 4.0}]})
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    over = evaluate(problem, [[1.0, 1.0, 2.0], [1.0, 1.0, 5.0], [9.0, 8.0, 5.0],
+                              [9.0, 8.0, 2.0]])
+    assert over.feasible, over.violation
+    assert over.terms["danger_band"] == pytest.approx(4.0)
+
+
 @pytest.mark.parametrize(("nodes", "z_above_ground"), [
     ([(218, 133), (283, 248), (296, 263), (433, 413), (467, 436), (512, 481), (559, 528),
       (679, 648), (721, 691), (753, 736)], [150.0] * 10),

@@ -401,6 +401,56 @@ def test_a_map_far_from_the_origin_is_planned_as_the_same_map_near_it(name: str,
         assert far.metrics.waypoints == near.metrics.waypoints
 
 
+def _moved_3d(dx: float, folder) -> dict:
+    """A 3-D map 20 m square from x = dx with terrain, a zone with a hole and a mobile sphere,
+    every position moved exactly (multiples of 0.5 from an integer dx)."""
+    np.save(folder / "ground.npy", np.add.outer(np.arange(5.0), np.arange(5.0)) * 0.25)
+    return {"name": "far-3d", "map": {"xmin": dx, "xmax": dx + 20.0, "ymin": -20.0,
+                                      "ymax": 0.0},
+            "start": [dx + 2.0, -18.0, 3.0], "goal": [dx + 18.0, -2.0, 3.0],
+            "grid": {"resolution": 1.0, "frame": "map"},
+            "altitude": {"min": 2.5, "max": 6.5, "resolution": 1.0},
+            "terrain": {"file": "ground.npy", "cell_size": 4.0, "origin": [dx, -20.0],
+                        "clearance": 0.5},
+            "static_threats": [{"center": [dx + 10.0, -10.0], "radius": 2.5, "z_max": 4.0}],
+            "no_fly_zones": [{"polygon": [[dx + 4.0, -8.0], [dx + 8.0, -8.0], [dx + 8.0, -4.0],
+                                          [dx + 4.0, -4.0]],
+                              "holes": [[[dx + 5.0, -7.0], [dx + 7.0, -7.0],
+                                         [dx + 6.0, -5.0]]]}],
+            "mobile_threats": [{"trajectory": [[0.0, dx + 14.0, -16.0, 4.0],
+                                               [20.0, dx + 14.0, -4.0, 4.0]], "radius": 2.0,
+                                "core_radius": 0.5}]}
+
+
+@pytest.mark.parametrize("name", ["optimal", "aco-apf", "pso"])
+def test_a_3d_map_with_terrain_and_zones_far_from_the_origin_plans_the_same(name: str,
+                                                                          tmp_path) -> None:
+    """The same with the altitude band, a heightmap, a capped cylinder, a zone with a hole
+    and a mobile sphere, moved to a negative corner and out to 1e12; and a colony warm-started
+    there from its own earlier run starts from the same pheromone."""
+    params = {"ants": 8, "iterations": 10} if name.startswith("aco") else (
+        {"iterations": 20} if name == "pso" else {})
+    runs = []
+    for dx in (0.0, -7e5, 1e12 - 20.0):
+        problem = Problem.from_scenario(scenario_from_dict(_moved_3d(dx, tmp_path),
+                                                           base_dir=tmp_path))
+        first = get_planner(name, **params).plan(problem, seed=4)
+        warm = (get_planner(name, **params).plan(problem, seed=5, warm_start=first.warm_state)
+                if first.warm_state is not None else None)
+        runs.append((dx, first, warm))
+    _, near, near_warm = runs[0]
+    assert near.ok, near.message
+    for dx, far, far_warm in runs[1:]:
+        assert far.ok, far.message
+        np.testing.assert_array_equal(far.path.times, near.path.times)
+        np.testing.assert_array_equal(far.path.waypoints[1:-1],
+                                      near.path.waypoints[1:-1] + np.array([dx, 0.0, 0.0]))
+        assert far.metrics.total_cost == pytest.approx(near.metrics.total_cost,
+                                                       rel=max(1e-15 * abs(dx), 1e-9))
+        if near_warm is not None:
+            np.testing.assert_array_equal(far_warm.path.times, near_warm.path.times)
+
+
 def test_the_evaluator_allows_the_rounding_of_far_coordinates_and_no_more() -> None:
     """At x = 1e12 a waypoint is rounded to 1.2e-4 m, so lengths and times disagree by that
     much: accepted. A time off by two millimetres of flight is still refused."""

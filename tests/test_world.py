@@ -146,3 +146,32 @@ def test_one_frame_vocabulary_and_planner_specific_parameters(world) -> None:
     assert get_planner("pso", iterations=7).params.iterations == 7
     with pytest.raises(ScenarioError, match="planner pso: generations: unknown parameter"):
         get_planner("pso", generations=7)
+
+
+def test_a_world_away_from_the_origin_builds_its_local_world_once_and_shares_the_terrain(
+        tmp_path) -> None:
+    """A 3-D map whose corner is not (0, 0): the world relative to the map is built on first
+    use and kept, every replan and new belief shares it, and its terrain reads the map's own
+    heights (no second copy of the file)."""
+    from uavplan.model.scenario import scenario_from_dict
+
+    np.save(tmp_path / "ground.npy", np.full((4, 4), 2.0))
+    scenario = scenario_from_dict({
+        "name": "away", "map": {"xmin": -30.0, "xmax": -10.0, "ymin": 5.0, "ymax": 25.0},
+        "start": [-28.0, 7.0, 4.0], "goal": [-12.0, 23.0, 4.0],
+        "altitude": {"min": 3.0, "max": 9.0, "resolution": 1.0},
+        "terrain": {"file": "ground.npy", "cell_size": 5.0, "origin": [-30.0, 5.0]},
+        "static_threats": [{"center": [-20.0, 15.0], "radius": 2.0}],
+        "mobile_threats": [{"center": [-15.0, 10.0], "velocity": [0.0, 0.5], "radius": 1.0}]},
+        base_dir=tmp_path)
+    world = World.from_scenario(scenario)
+    assert world.origin == (-30.0, 5.0) and world.local is world.local
+    assert world.local.scenario.start == (2.0, 2.0, 4.0)
+    assert world.local.scenario.terrain.origin == (0.0, 0.0)
+    assert world.local.volumes.terrain.heights is world.volumes.terrain.heights
+    problem = world.problem()
+    assert problem.local is problem.local and problem.local.world is world.local
+    later = world.problem(Query((-25.0, 9.0, 4.0), scenario.goal, 1.0))
+    assert later.local.world is world.local
+    believed = world.with_threats(scenario.mobile_threats[:0])
+    assert believed.local.obstacles is world.local.obstacles and believed.local.threats.count == 0

@@ -77,6 +77,7 @@ def objective_bound(objective: Objective, bounds: PathBounds) -> float:
 
 
 def _term_bound(term: ObjectiveTerm, b: PathBounds) -> float:
+    """The largest value ``term`` takes on a path of the family ``b``."""
     if term.term == "altitude_deviation":
         low, high = b.ground_heights if term.above == "ground" else b.sea_heights
         worst = max(abs(high - term.reference), abs(low - term.reference))
@@ -126,13 +127,15 @@ def _height(term: AltitudeDeviationTerm, scores: PathScores, points: np.ndarray)
 
 def _danger_band(term: DangerBandTerm, scores: PathScores) -> float:
     """Σ over static threats and subpaths of value · (1 − gap / width) inside the band, gap the
-    horizontal distance from the subpath to the threat's rim (radius plus uav.radius)."""
+    horizontal distance from the subpath to the threat's rim (radius plus uav.radius), taken
+    as 0 for a subpath that passes over or under a threat of limited height (so a term is at
+    most ``value``)."""
     obstacles = scores.problem.obstacles
     if not len(obstacles.centers):
         return 0.0
     a, b = scores.points[:-1, :2], scores.points[1:, :2]
     distance = _segment_point_distances(a, b, obstacles.centers)
-    gap = distance - obstacles.radii[None, :]
+    gap = np.maximum(distance - obstacles.radii[None, :], 0.0)
     inside = gap <= term.width
     return float((term.value * (1.0 - gap[inside] / term.width)).sum())
 
@@ -198,6 +201,7 @@ def _over_threshold(angles: np.ndarray, term: TurnTerm | ClimbAngleChangeTerm) -
 
 
 def _energy(term: EnergyTerm, scores: PathScores) -> float:
+    """per_metre · L + per_metre_climbed · ascent."""
     return float(term.per_metre * scores.lengths.sum() + term.per_metre_climbed * scores.ascent)
 
 

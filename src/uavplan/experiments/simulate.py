@@ -73,7 +73,8 @@ class SimulationResult:
 
 
 #: What TRUTH must share with BELIEF: the world apart from how the mobile threats move.
-_SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs")
+_SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs",
+               "objective")
 
 
 def _check_pair(belief: Scenario, truth: Scenario) -> None:
@@ -218,14 +219,14 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth:
     """
     next_look = stamps[-1] + replan_every
     space = in_space(waypoints)  # [x, y, z] for the core test, z 0 on a plane
+    dims = waypoints.shape[1]
     for i in range(1, len(waypoints)):
-        a, b = waypoints[i - 1], waypoints[i]
         ta, tb = float(times[i - 1]), float(times[i])
         pieces = max(1, math.ceil((tb - ta) / step))
         for j in range(1, pieces + 1):
             t = ta + (tb - ta) * j / pieces
-            point = a + (b - a) * j / pieces
             here = space[i - 1] + (space[i] - space[i - 1]) * j / pieces
+            point = here[:dims]
             if first_core_entered(*space[i - 1], ta, *here, t, belief.uav.radius, -1e-12,
                                   *truth.arrays()) >= 0:
                 flown.append(point)

@@ -41,13 +41,14 @@ class _Term(StrictModel):
     """What every term has: its weight in the sum and the name it is reported by (default:
     the term's kind)."""
 
+    term: str
     weight: NonNegative = 1.0
     name: Annotated[str, Field(min_length=1, max_length=64)] | None = None
 
     @property
     def label(self) -> str:
         """The key of this term in ``metrics.terms``."""
-        return self.name or self.term  # type: ignore[attr-defined]
+        return self.name or self.term
 
 
 class ThreatTerm(_Term):

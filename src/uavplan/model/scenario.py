@@ -88,8 +88,6 @@ TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
 Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
 
 
-
-
 class MapBounds(StrictModel):
     """The rectangle a path may not leave, in the original frame xoy."""
 
@@ -460,7 +458,8 @@ class Scenario(StrictModel):
         """This scenario with every horizontal position (map, start, goal, threat centres and
         trajectories, zones, the terrain's origin) moved by (dx, dy), not revalidated: the
         frame a world far from (0, 0) is planned in (:attr:`uavplan.world.core.World.local`).
-        An occupancy grid's cells are anchored at (0, 0), so such a scenario is not moved."""
+        Its ``geo_origin`` is dropped: it would name the wrong point on Earth. An occupancy
+        grid's cells are anchored at (0, 0), so such a scenario is not moved."""
         if self.occupancy is not None:
             raise ValueError("an occupancy grid is anchored at (0, 0) and cannot be moved")
 
@@ -478,7 +477,7 @@ class Scenario(StrictModel):
             return threat.model_copy(update={"center": point(threat.center)})
 
         update: dict[str, Any] = {
-            "start": point(self.start), "goal": point(self.goal),
+            "geo_origin": None, "start": point(self.start), "goal": point(self.goal),
             "static_threats": tuple(t.model_copy(update={"center": point(t.center)})
                                     for t in self.static_threats),
             "mobile_threats": tuple(mobile(t) for t in self.mobile_threats),

@@ -131,7 +131,9 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
 
 @functools.lru_cache(maxsize=8)
 def _load_cached(path: str, stamp: tuple[int, int], cell_size: float | None,
-                 origin: tuple[float, float], clearance: float, source: str) -> Heightmap:
+                 source: str) -> tuple[np.ndarray, float]:
+    """The file's read-only heights and cell size, read once while the file is unchanged (a
+    world planned relative to its map shares them with the map's own)."""
     file = Path(path)
     suffix = file.suffix.lower()
     if suffix == ".npy":
@@ -151,7 +153,7 @@ def _load_cached(path: str, stamp: tuple[int, int], cell_size: float | None,
         raise ScenarioError(source, "terrain.file", f"heights must be finite and within "
                             f"±{MAX_TERRAIN_HEIGHT:g} m", str(file))
     heights.setflags(write=False)
-    return Heightmap(heights, float(cell_size), origin, clearance)
+    return heights, float(cell_size)
 
 
 def load_heightmap(path: str | Path, cell_size: float | None = None,
@@ -160,8 +162,8 @@ def load_heightmap(path: str | Path, cell_size: float | None = None,
     """Read a ``.npy`` or GeoTIFF heightmap (cached while the file is unchanged)."""
     file = regular_file(path, "heightmap", source, "terrain.file")
     info = file.stat()
-    return _load_cached(str(file), (info.st_mtime_ns, info.st_size), cell_size,
-                        (float(origin[0]), float(origin[1])), float(clearance), source)
+    heights, size = _load_cached(str(file), (info.st_mtime_ns, info.st_size), cell_size, source)
+    return Heightmap(heights, size, (float(origin[0]), float(origin[1])), float(clearance))
 
 
 def terrain_from_scenario(scenario: object) -> Heightmap | None:

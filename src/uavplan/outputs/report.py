@@ -46,9 +46,12 @@ def json_text(document: Any) -> str:
 
 
 def metrics_text(metrics: Metrics) -> str:
-    """The metrics as aligned ``name  value`` lines (floats to four decimals, None as -)."""
-    return "".join(f"{key:>22}  {_value_text(value)}\n"
-                   for key, value in metrics.to_dict().items())
+    """The metrics as aligned ``name  value`` lines (floats to four decimals, None as -), an
+    objective's terms each on a line of its own as ``term <name>``."""
+    values = metrics.to_dict()
+    terms = values.pop("terms", None) or {}
+    values |= {f"term {name}": value for name, value in terms.items()}
+    return "".join(f"{key:>22}  {_value_text(value)}\n" for key, value in values.items())
 
 
 def _value_text(value: Any) -> str:

@@ -463,12 +463,12 @@ def in_map_coordinates(result: Result, problem: Problem) -> Result:
     world = problem.world
     path = result.path
     if path is not None:
-        path = Path(world.to_map(path.waypoints), path.times)
+        path = Path(problem.path_to_map(path.waypoints), path.times)
     snapshots = {k: world.to_map(np.asarray(v)).tolist() for k, v in result.snapshots.items()}
     metrics, status, message = _scored(problem, path, result.status, result.message)
     warm = None if result.warm_state is None else result.warm_state.moved(*world.origin)
-    return replace(result, path=path, snapshots=snapshots, metrics=metrics,
-                               status=status, message=message, warm_state=warm)
+    return replace(result, path=path, snapshots=snapshots, metrics=metrics, status=status,
+                   message=message, warm_state=warm)
 
 
 def endpoint_result(planner: str, problem: Problem, seed: int | None, params: PlannerParams,

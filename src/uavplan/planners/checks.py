@@ -227,11 +227,12 @@ def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Prob
                  "a scenario objective for a planner that minimises the paper's cost")
         return
     result = _run(cls, with_objective)
-    if result.metrics is not None:
-        terms = result.metrics.terms or {}
-        _expect(cls, set(terms) == {"length", "turn"} and math.isclose(
-            result.metrics.total_cost, 2.0 * terms["length"] + 0.01 * terms["turn"]),
-            "the metrics do not report the objective's terms and their weighted sum")
+    _expect(cls, result.ok, f"no path for an objective of length and turns: "
+                            f"{result.status.value}")
+    terms = result.metrics.terms or {}
+    _expect(cls, set(terms) == {"length", "turn"} and math.isclose(
+        result.metrics.total_cost, 2.0 * terms["length"] + 0.01 * terms["turn"]),
+        "the metrics do not report the objective's terms and their weighted sum")
 
 
 def check_a_scenario_is_refused(cls: type[Planner], problem: Problem) -> None:

@@ -76,13 +76,20 @@ def _spline(problem: Problem, path: Path, metrics: Metrics, samples: int
 
 def smooth_path(problem: Problem, path: Path, samples: int = 60
                 ) -> tuple[Path, Metrics]:
-    """Shortcut, then spline-smooth ``path``; returns the smoothed path and its metrics. A path
-    that is infeasible to begin with is returned as it is."""
+    """Shortcut, then spline-smooth ``path``, relative to the map as planners plan
+    (:attr:`Problem.local <uavplan.world.core.Problem.local>`); returns the smoothed path and
+    its metrics. A path that is infeasible to begin with, or whose smoothing the map's own
+    coordinates would make worse, is returned as it is."""
     metrics = evaluate(problem, path.waypoints, path.times)
     if not metrics.feasible:
         return path, metrics
-    path, metrics = _shortcut(problem, path, metrics)
-    return _spline(problem, path, metrics, samples)
+    local = problem.local
+    moved = Path(problem.world.to_local(path.waypoints), path.times)
+    moved, local_metrics = _shortcut(local, moved, evaluate(local, moved.waypoints, moved.times))
+    moved, _ = _spline(local, moved, local_metrics, samples)
+    smoothed = Path(problem.path_to_map(moved.waypoints), moved.times)
+    scored = evaluate(problem, smoothed.waypoints, smoothed.times)
+    return (smoothed, scored) if _no_worse(scored, metrics) else (path, metrics)
 
 
 def smooth_result(problem: Problem, result: Result) -> Result:

@@ -83,7 +83,7 @@ class World:
     threats: ThreatTable
     obstacles: StaticObstacles
     volumes: StaticVolumes | None = None
-    _local: World | None = field(default=None, repr=False)
+    _local: World | None = field(default=None, init=False, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -202,6 +202,7 @@ class World:
 
 
 def _moved_points(points: np.ndarray, origin: tuple[float, float], sign: float) -> np.ndarray:
+    """A copy of ``points`` moved by ``sign`` times ``origin`` horizontally."""
     out = np.array(points, dtype=float)
     if origin != (0.0, 0.0):
         out[..., 0] += sign * origin[0]
@@ -227,7 +228,7 @@ class Problem:
     query: Query
     _lattices: dict[str, LatticeLike] = field(default_factory=dict, repr=False)
     _distances: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
-    _local: Problem | None = field(default=None, repr=False)
+    _local: Problem | None = field(default=None, init=False, repr=False)
     scenario: Scenario = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -255,6 +256,18 @@ class Problem:
             object.__setattr__(self, "_local", self.world.local.problem(query))
         assert self._local is not None
         return self._local
+
+    def path_to_map(self, waypoints: np.ndarray) -> np.ndarray:
+        """Waypoints of a path in :attr:`local` in map coordinates, a first (last) point that
+        is the local start (goal) made the start (goal) itself: moving it back rounds, and far
+        from the origin by more than the evaluator's 1e-6 m."""
+        out = self.world.to_map(waypoints)
+        local = self.local.query
+        if np.array_equal(waypoints[0], local.start):
+            out[0] = self.query.start
+        if np.array_equal(waypoints[-1], local.goal):
+            out[-1] = self.query.goal
+        return out
 
     @property
     def threats(self) -> ThreatTable:
