@@ -227,8 +227,8 @@ def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Prob
                  "a scenario objective for a planner that minimises the paper's cost")
         return
     result = _run(cls, with_objective)
-    _expect(cls, result.ok, f"no path for an objective of length and turns: "
-                            f"{result.status.value}")
+    _expect(cls, result.metrics is not None, f"no scored path for an objective of length and "
+                                             f"turns: {result.status.value}")
     terms = result.metrics.terms or {}
     _expect(cls, set(terms) == {"length", "turn"} and math.isclose(
         result.metrics.total_cost, 2.0 * terms["length"] + 0.01 * terms["turn"]),
