@@ -1,8 +1,9 @@
 """Parameter study of ``aco-apf``: its gap to the optimum against each parameter in turn.
 
 One parameter varies at a time around the base setting (the defaults, or ``--base KEY=VALUE``);
-every value runs on the six bundled scenarios over ``--seeds`` seeds. Reported per value: the
-median gap to the optimum of each scenario, their mean and their maximum, and the mean plan time.
+every value runs on the six bundled 2-D scenarios (the paper's sets) over ``--seeds`` seeds.
+Reported per value: the median gap to the optimum of each scenario, their mean and their
+maximum, and the mean plan time.
 
     .venv/bin/python benchmarks/bench_parameter_study.py [--seeds 8] [--base elitist=3]
 
@@ -51,7 +52,7 @@ def main() -> None:
     parser.add_argument("--base", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     base = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.base)}
-    files = [str(bundled_scenario(name)) for name in bundled_scenarios()]
+    files = [str(bundled_scenario(name)) for name in bundled_scenarios(2)]
     started = time.perf_counter()
     results: dict[str, list[tuple[float, list[float], float]]] = {}
     for parameter, values in SWEEPS.items():
@@ -60,7 +61,7 @@ def main() -> None:
             per_scenario, seconds = gaps(files, {**base, parameter: value}, args.seeds)
             results[parameter].append((value, per_scenario, seconds))
             print(parameter, value, [f"{100 * g:.2f}" for g in per_scenario], flush=True)
-    names = " | ".join(bundled_scenarios())
+    names = " | ".join(bundled_scenarios(2))
     lines = [
         "# Parameter study of `aco-apf`",
         "",
@@ -71,7 +72,7 @@ def main() -> None:
         "(`benchmarks/bench_parameter_study.py`).",
         "",
         f"| parameter | value | mean of median gaps | max | {names} | plan time (s) |",
-        "|---|---|---|---|" + "---|" * len(bundled_scenarios()) + "---|",
+        "|---|---|---|---|" + "---|" * len(bundled_scenarios(2)) + "---|",
     ]
     for parameter, entries in results.items():
         for value, per_scenario, seconds in entries:
