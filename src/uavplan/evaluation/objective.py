@@ -24,7 +24,7 @@ from uavplan.model.objective import (
     TurnTerm,
 )
 from uavplan.world.core import Problem
-from uavplan.world.geometry import SAMPLE_FRACTIONS
+from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space
 
 __all__ = ["PathBounds", "PathScores", "objective_bound", "objective_values", "weighted_total"]
 
@@ -44,9 +44,7 @@ class PathScores:
     @property
     def ascent(self) -> float:
         """Total climb (m): 0 on a plane."""
-        if self.points.shape[1] < 3:
-            return 0.0
-        return float(np.maximum(0.0, np.diff(self.points[:, 2])).sum())
+        return float(np.maximum(0.0, np.diff(in_space(self.points)[:, 2])).sum())
 
 
 @dataclass(frozen=True)
@@ -162,10 +160,8 @@ def _turn(term: TurnTerm, scores: PathScores) -> float:
 def _climb_angle_change(term: ClimbAngleChangeTerm, scores: PathScores) -> float:
     """Changes of the climb angle (degrees) at each interior waypoint, over the threshold:
     the climb of each move is atan2(Δz, the length of its horizontal projection), as SPSO
-    takes it (a zero projection replaced as for the turn)."""
-    points = scores.points
-    if points.shape[1] < 3:
-        return 0.0
+    takes it (a zero projection replaced as for the turn); 0 on a plane."""
+    points = in_space(scores.points)
     before, after = _projections(points)
     rise = np.diff(points[:, 2])
     climb_in = np.degrees(np.arctan2(rise[:-1], np.linalg.norm(before, axis=1)))

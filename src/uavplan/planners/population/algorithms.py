@@ -25,6 +25,7 @@ from pymoo.util.display.single import SingleObjectiveOutput
 
 from uavplan.evaluation.evaluate import Metrics, evaluate
 from uavplan.evaluation.objective import PathBounds, objective_bound
+from uavplan.model.terrain import terrain_from_scenario
 from uavplan.planners.base import TerminationClock
 from uavplan.world.core import Problem
 from uavplan.world.geometry import AlignedFrame
@@ -94,8 +95,7 @@ class WaypointProblem(PymooProblem):
         fuel = longest * scenario.costs.fuel_weight
         band = scenario.altitude
         sea = (band.min, band.max) if band is not None else (0.0, 0.0)
-        volumes = self.problem.volumes
-        terrain = None if volumes is None else volumes.terrain
+        terrain = terrain_from_scenario(scenario)
         ground = sea if terrain is None else (sea[0] - float(terrain.heights.max()),
                                               sea[1] - float(terrain.heights.min()))
         return PathBounds(longest=longest, interior=interior, threat=longest * per_metre - fuel,
