@@ -451,6 +451,24 @@ def test_a_3d_map_with_terrain_and_zones_far_from_the_origin_plans_the_same(name
             np.testing.assert_array_equal(far_warm.path.times, near_warm.path.times)
 
 
+def test_smoothing_far_from_the_origin_keeps_the_path_feasible_and_no_worse() -> None:
+    """Smoothing works relative to the map too: at x = 1e12 it shortens the colony's path
+    exactly as near the origin (the same cost to the coordinates' rounding), and the result
+    begins and ends exactly at S and D."""
+    from uavplan.planners.smoothing import smooth_result
+
+    costs = []
+    for dx in (0.0, 1e12 - 10.0):
+        problem = Problem.from_scenario(scenario_from_dict(_moved_dict(dx, "aligned")))
+        result = get_planner("aco-apf", ants=10, iterations=15).plan(problem, seed=3)
+        smoothed = smooth_result(problem, result)
+        assert smoothed.ok and smoothed.metrics.total_cost <= result.metrics.total_cost
+        assert tuple(smoothed.path.waypoints[0]) == problem.scenario.start
+        assert tuple(smoothed.path.waypoints[-1]) == problem.scenario.goal
+        costs.append(smoothed.metrics.total_cost)
+    assert costs[1] == pytest.approx(costs[0], rel=1e-3)
+
+
 def test_the_evaluator_allows_the_rounding_of_far_coordinates_and_no_more() -> None:
     """At x = 1e12 a waypoint is rounded to 1.2e-4 m, so lengths and times disagree by that
     much: accepted. A time off by two millimetres of flight is still refused."""

@@ -84,8 +84,10 @@ def smooth_path(problem: Problem, path: Path, samples: int = 60
     if not metrics.feasible:
         return path, metrics
     local = problem.local
+    # the candidates are timed from their lengths in the local frame; the path itself keeps
+    # the metrics of its map coordinates, whose rounding the local frame cannot judge
     moved = Path(problem.world.to_local(path.waypoints), path.times)
-    moved, local_metrics = _shortcut(local, moved, evaluate(local, moved.waypoints, moved.times))
+    moved, local_metrics = _shortcut(local, moved, metrics)
     moved, _ = _spline(local, moved, local_metrics, samples)
     smoothed = Path(problem.path_to_map(moved.waypoints), moved.times)
     scored = evaluate(problem, smoothed.waypoints, smoothed.times)
