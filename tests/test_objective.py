@@ -5,6 +5,7 @@ own scenario, and who minimises an objective and who refuses it."""
 from __future__ import annotations
 
 import copy
+import functools
 import math
 from pathlib import Path
 
@@ -164,13 +165,9 @@ def test_any_polyline_on_spso_s_pixels_scores_mycost(nodes) -> None:
         assert not metrics.feasible
 
 
-_SPSO_PROBLEM: list[Problem] = []
-
-
+@functools.cache
 def _spso_problem() -> Problem:
-    if not _SPSO_PROBLEM:
-        _SPSO_PROBLEM.append(Problem.from_scenario(load_scenario(SPSO / "spso-benchmark.yaml")))
-    return _SPSO_PROBLEM[0]
+    return Problem.from_scenario(load_scenario(SPSO / "spso-benchmark.yaml"))
 
 
 @pytest.mark.parametrize("name", ["aco-apf", "aco", "astar", "optimal"])

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
+from uavplan.evaluation.objective import PathScores, objective_values, weighted_total
 from uavplan.jit import step_kernel
 from uavplan.model.scenario import (
     AXES,
@@ -328,8 +329,6 @@ def _objective(problem: Problem, points: np.ndarray, times: np.ndarray, lengths:
     objective = problem.scenario.objective
     if objective is None:
         return None, threat + fuel
-    from uavplan.evaluation.objective import PathScores, objective_values, weighted_total
-
     values = objective_values(objective, PathScores(problem, points, times, lengths, threat,
                                                     fuel))
     return values, weighted_total(objective, values)

@@ -230,6 +230,16 @@ class MobileThreat(StrictModel):
             return len(self.trajectory[0]) == 4
         return self.center is not None and len(self.center) == 3
 
+    def moved(self, dx: float, dy: float) -> MobileThreat:
+        """This threat with its centre or trajectory moved by (dx, dy) (see
+        :meth:`Scenario.moved`)."""
+        if self.trajectory is not None:
+            timed = tuple((p[0], p[1] + dx, p[2] + dy, *p[3:]) for p in self.trajectory)
+            return self.model_copy(update={"trajectory": timed})
+        assert self.center is not None
+        return self.model_copy(update={"center": (self.center[0] + dx, self.center[1] + dy,
+                                                  *self.center[2:])})
+
     def position_at_zero(self) -> tuple[float, ...]:
         """Where the threat is at t = 0 ([x, y], or [x, y, z] for a threat with a height)."""
         if self.center is not None:
@@ -469,18 +479,11 @@ class Scenario(StrictModel):
         def ring(points: tuple[tuple[float, ...], ...]) -> tuple[tuple[float, ...], ...]:
             return tuple(point(p) for p in points)
 
-        def mobile(threat: MobileThreat) -> MobileThreat:
-            if threat.trajectory is not None:
-                timed = tuple((p[0], *point(p[1:])) for p in threat.trajectory)
-                return threat.model_copy(update={"trajectory": timed})
-            assert threat.center is not None
-            return threat.model_copy(update={"center": point(threat.center)})
-
         update: dict[str, Any] = {
             "geo_origin": None, "start": point(self.start), "goal": point(self.goal),
             "static_threats": tuple(t.model_copy(update={"center": point(t.center)})
                                     for t in self.static_threats),
-            "mobile_threats": tuple(mobile(t) for t in self.mobile_threats),
+            "mobile_threats": tuple(t.moved(dx, dy) for t in self.mobile_threats),
             "no_fly_zones": tuple(z.model_copy(update={
                 "polygon": ring(z.polygon), "holes": tuple(ring(h) for h in z.holes)})
                 for z in self.no_fly_zones)}

@@ -107,7 +107,7 @@ class World:
                       self.volumes)
         if self.local is not self:
             dx, dy = self.origin
-            moved = scenario.moved(-dx, -dy).mobile_threats
+            moved = [threat.moved(-dx, -dy) for threat in threats]
             object.__setattr__(world, "_local", self.local.with_threats(moved))
         return world
 
