@@ -31,6 +31,8 @@ COMMANDS = {
     "uavplan --help": ["-m", "uavplan.cli.main", "--help"],
     "uavplan validate paper-set1-mixed": ["-m", "uavplan.cli.main", "validate",
                                           "paper-set1-mixed"],
+    "uavplan validate paper-set1-mixed-3d": ["-m", "uavplan.cli.main", "validate",
+                                             "paper-set1-mixed-3d"],
     "uavplan validate terrain-valley-3d": ["-m", "uavplan.cli.main", "validate",
                                            "terrain-valley-3d"],
 }
@@ -53,8 +55,10 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=9)
     args = parser.parse_args()
     load_before = os.getloadavg()
-    times = {name: [seconds(arguments) for _ in range(args.runs)]
-             for name, arguments in COMMANDS.items()}
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in COMMANDS}
+    for _ in range(args.runs):  # interleaved, so a change in load reaches every command alike
+        for name, arguments in COMMANDS.items():
+            times[name].append(seconds(arguments))
     bare = [statistics.median(run[k] for run in times["python -c pass"]) for k in (0, 1)]
     rows = []
     for name, runs in times.items():
@@ -70,8 +74,8 @@ def main() -> None:
         f"{', '.join(f'{x:.2f}' for x in load_before)}; after: "
         f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
         "",
-        f"`benchmarks/bench_startup.py`: {args.runs} fresh processes per command, seconds of "
-        f"wall clock. Goal: at most {GOAL_S} s over `python -c pass` on a quiet machine.",
+        f"`benchmarks/bench_startup.py`: {args.runs} fresh processes per command, the commands "
+        f"taking turns, seconds of wall clock. Goal: at most {GOAL_S} s over `python -c pass` on a quiet machine.",
         "",
         "| command | median | fastest | median over python | CPU over python | goal met |",
         "|---|---|---|---|---|---|",

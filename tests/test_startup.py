@@ -1,7 +1,8 @@
 """What the quick commands import: ``uavplan --help`` and ``uavplan validate`` never load the
-compiler (numba), scipy, the optional extras (pymoo, cma, dask, plotly) or matplotlib; each
-is checked in a fresh interpreter, where ``sys.modules`` holds only what the command pulled in.
-How long they take is measured by benchmarks/bench_first_run.py."""
+compiler (numba), scipy, the optional extras (pymoo, cma, dask, plotly) or matplotlib, and
+neither loads numpy unless the scenario names a file that needs it (a heightmap, geographic
+input); each is checked in a fresh interpreter, where ``sys.modules`` holds only what the
+command pulled in. How long they take is measured by benchmarks/bench_startup.py."""
 
 from __future__ import annotations
 
@@ -35,16 +36,18 @@ def _run(*arguments: str) -> tuple[int, set[str]]:
     return report["code"], set(report["modules"])
 
 
-@pytest.mark.parametrize("arguments", [
-    ("--help",),
-    ("validate", "paper-set1-mixed"),
-    ("validate", "terrain-valley-3d"),
-    ("validate", "examples/airfield/airfield.yaml"),
+@pytest.mark.parametrize(("arguments", "heavy"), [
+    (("--help",), (*HEAVY, "numpy", "pydantic")),
+    (("validate", "paper-set1-mixed"), (*HEAVY, "numpy", "pymap3d")),
+    (("validate", "paper-set1-mixed-3d"), (*HEAVY, "numpy", "pymap3d")),
+    (("validate", "terrain-valley-3d"), HEAVY),
+    (("validate", "examples/airfield/airfield.yaml"), HEAVY),
 ])
-def test_quick_commands_import_nothing_heavy(arguments: tuple[str, ...]) -> None:
+def test_quick_commands_import_nothing_heavy(arguments: tuple[str, ...], heavy: tuple[str, ...]
+                                             ) -> None:
     code, modules = _run(*arguments)
     assert code == 0
-    assert not modules & set(HEAVY), sorted(modules & set(HEAVY))
+    assert not modules & set(heavy), sorted(modules & set(heavy))
 
 
 def test_the_check_sees_a_heavy_import() -> None:

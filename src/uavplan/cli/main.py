@@ -12,11 +12,11 @@ text), ``--out`` a folder.
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import click
 
-from uavplan.cli.commands import batch, outputs, planning, scenarios, setup, vehicle
 from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, echo
 from uavplan.errors import UavplanError
 from uavplan.experiments import interrupts
@@ -24,21 +24,44 @@ from uavplan.planners.registry import planner_names
 
 __all__ = ["cli", "main"]
 
+#: Each command's name and where it is defined (``module:attribute`` under
+#: :mod:`uavplan.cli.commands`).
+COMMANDS = {
+    "validate": "scenarios:validate", "schema": "scenarios:schema",
+    "evaluate": "scenarios:evaluate_command", "generate": "scenarios:generate_command",
+    "plan": "planning:plan", "simulate": "planning:simulate_command",
+    "planners": "planning:planners_command",
+    "compare": "batch:compare_command", "reproduce": "batch:reproduce_command",
+    "bench": "batch:bench_group",
+    "export": "outputs:export_command", "animate": "outputs:animate_command",
+    "view": "outputs:view_command",
+    "upload": "vehicle:upload_command", "download": "vehicle:download_command",
+    "prepare": "setup:prepare_command",
+}
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]},
+
+class _LazyGroup(click.Group):
+    """A group whose commands are imported when one is called or the help lists them, so
+    ``uavplan validate`` loads only the scenario's modules (click's "lazily loading
+    subcommands")."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return None
+        module, attribute = COMMANDS[cmd_name].split(":")
+        command = getattr(importlib.import_module(f"uavplan.cli.commands.{module}"), attribute)
+        assert isinstance(command, click.Command) and command.name == cmd_name
+        return command
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]},
              epilog="Planners: " + ", ".join(planner_names()))
 @click.version_option(package_name="uavplan")
 def cli() -> None:
     """Plan UAV paths through static and moving threats (ACO, ACO + APF, exact optima)."""
-
-
-for _command in (scenarios.validate, scenarios.schema, scenarios.evaluate_command,
-                 scenarios.generate_command, planning.plan, planning.simulate_command,
-                 planning.planners_command,
-                 batch.compare_command, batch.reproduce_command, batch.bench_group,
-                 outputs.export_command, outputs.animate_command, outputs.view_command,
-                 vehicle.upload_command, vehicle.download_command, setup.prepare_command):
-    cli.add_command(_command)
 
 
 def _exit_code_of(exc: BaseException) -> int:

@@ -12,7 +12,6 @@ such a run, so a serial batch stops as a whole, not only its current run.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import signal
 import sys
@@ -95,6 +94,8 @@ def children_ignore_interrupts() -> Iterator[None]:
 
 def stop_children(timeout: float = 1.0) -> None:
     """Terminate this process's multiprocessing children, killing any that linger."""
+    import multiprocessing
+
     children = multiprocessing.active_children()
     for child in children:
         child.terminate()

@@ -16,19 +16,18 @@ from __future__ import annotations
 
 import copy
 import math
-import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import Any, NamedTuple
+from types import ModuleType
+from typing import TYPE_CHECKING, Any, NamedTuple
 
-import numpy as np
+from uavplan.errors import ScenarioError
+from uavplan.model.files import resolve_reference
 
-from uavplan.errors import ScenarioError, glimpse
-from uavplan.model.files import csv_rows, parse_json, read_text, resolve_reference
-from uavplan.model.geodesy import Origin, to_local
+if TYPE_CHECKING:
+    from uavplan.model.geodesy import Origin
 
-__all__ = ["add_geographic_forms", "localize", "read_track", "read_zones"]
+__all__ = ["add_geographic_forms", "localize"]
 
-KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
 #: Seconds a track is extended past its last report at the last velocity, unless a threat sets
 #: ``prediction_s``.
 DEFAULT_PREDICTION_S = 600.0
@@ -59,209 +58,12 @@ def _is_geo_point(value: Any) -> bool:
     return isinstance(value, dict) and set(value) == {"lat", "lon"}
 
 
-def _local_point(value: dict[str, Any], origin: Origin, source: str, field: str
-                 ) -> list[float]:
-    lat, lon = value["lat"], value["lon"]
-    if not all(isinstance(v, int | float) and math.isfinite(v) for v in (lat, lon)) or not (
-            -90 <= lat <= 90 and -180 <= lon <= 180):
-        raise ScenarioError(source, field, "lat must be in [-90, 90] and lon in [-180, 180]",
-                            value)
-    return [round(float(v), 6) for v in to_local([lat], [lon], origin)[0]]
+def _geofiles() -> ModuleType:
+    """The geographic readers (:mod:`uavplan.model.geofiles`), imported on the first
+    geographic form: they need numpy and pymap3d, which a plain scenario does not."""
+    from uavplan.model import geofiles
 
-
-def _geojson_polygons(text: str, source: str) -> list[Any]:
-    """Every Polygon (and each part of a MultiPolygon) of a GeoJSON document: rings of
-    ``[lon, lat]``, the exterior first (their shapes are checked by :func:`_rings`)."""
-    stack, polygons = [parse_json(text, source)], []
-    while stack:
-        node = stack.pop()
-        if not isinstance(node, dict):
-            continue
-        kind = node.get("type")
-        if kind == "FeatureCollection":
-            stack.extend(reversed(_members(node, "features", source)))
-        elif kind == "Feature":
-            stack.append(node.get("geometry"))
-        elif kind == "GeometryCollection":
-            stack.extend(reversed(_members(node, "geometries", source)))
-        elif kind == "Polygon":
-            polygons.append(node.get("coordinates"))
-        elif kind == "MultiPolygon":
-            polygons.extend(_members(node, "coordinates", source))
-    return polygons
-
-
-def _members(node: dict[str, Any], key: str, source: str) -> list[Any]:
-    """``node[key]``, which GeoJSON defines as an array (missing is none)."""
-    members = node.get(key, [])
-    if not isinstance(members, list):
-        raise ScenarioError(source, f"{node['type']}.{key}", "must be a list",
-                            type(members).__name__)
-    return members
-
-
-def _rings(polygon: Any, source: str, field: str) -> list[np.ndarray]:
-    """A polygon's rings as float arrays of ``[lon, lat]`` rows, checked: a list of rings,
-    the exterior first, each of at least 3 finite positions within [-180, 180] × [-90, 90]."""
-    if not isinstance(polygon, list) or not polygon:
-        raise ScenarioError(source, field, "a polygon needs an exterior ring of [lon, lat] "
-                            "positions", polygon)
-    rings = []
-    for ring in polygon:
-        try:
-            array = np.asarray(ring, dtype=float)
-        except (ValueError, TypeError):
-            array = np.empty((0, 0))
-        if array.ndim != 2 or array.shape[1] not in (2, 3) or len(array) < 3:
-            raise ScenarioError(source, field, "rings must be lists of at least 3 [lon, lat] "
-                                "positions", ring)
-        lon, lat = array[:, 0], array[:, 1]
-        if not (np.isfinite(array).all() and (np.abs(lon) <= 180).all()
-                and (np.abs(lat) <= 90).all()):
-            raise ScenarioError(source, field, "lon must be in [-180, 180] and lat in [-90, 90]",
-                                ring)
-        rings.append(array[:, :2])
-    return rings
-
-
-def _kml_ring(element: ET.Element | None, source: str) -> list[list[float]]:
-    text = element.text if element is not None else None
-    if not text:
-        raise ScenarioError(source, "Polygon", "a ring without coordinates")
-    try:
-        return [[float(v) for v in triple.split(",")[:2]] for triple in text.split()]
-    except ValueError:
-        raise ScenarioError(source, "Polygon", "coordinates must be lon,lat[,alt]") from None
-
-
-def _kml_polygons(text: str, source: str) -> list[Any]:
-    """Every KML Polygon: outer boundary then inner boundaries, rings of ``[lon, lat]``."""
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise ScenarioError(source, "", f"not KML: {exc}") from None
-    polygons = []
-    for polygon in root.iter(f"{{{KML_NAMESPACE['k']}}}Polygon"):
-        outer = polygon.find("k:outerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
-        inner = polygon.findall("k:innerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
-        polygons.append([_kml_ring(outer, source)] + [_kml_ring(r, source) for r in inner])
-    return polygons
-
-
-def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
-    """The polygons of a GeoJSON or KML file as zones in map metres
-    (``{"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...]}``)."""
-    source = str(file)
-    text = read_text(file, "zone file")
-    polygons = (_kml_polygons(text, source) if file.suffix.lower() == ".kml"
-                else _geojson_polygons(text, source))
-    if not polygons:
-        raise ScenarioError(source, "", "has no Polygon or MultiPolygon")
-    zones = []
-    for number, polygon in enumerate(polygons):
-        local = [to_local(r[:, 1], r[:, 0], origin)
-                 for r in _rings(polygon, source, f"polygon {number}")]
-        local = [ring[:-1] if len(ring) > 1 and np.allclose(ring[0], ring[-1]) else ring
-                 for ring in local]
-        zones.append({"polygon": local[0].round(6).tolist(),
-                      "holes": [ring.round(6).tolist() for ring in local[1:]]})
-    return zones
-
-
-def _geojson_track(text: str, source: str) -> list[list[Any]]:
-    """``[t, lat, lon(, alt)]`` of each Point feature of a GeoJSON track, unchecked."""
-    document = parse_json(text, source)
-    features = document.get("features") if isinstance(document, dict) else None
-    if not isinstance(features, list):
-        raise ScenarioError(source, "features", "a GeoJSON track is a FeatureCollection of "
-                            "Point features with a 't' property")
-    rows = []
-    for number, feature in enumerate(features):
-        try:
-            t = feature["properties"]["t"]
-            position = feature["geometry"]["coordinates"]
-            rows.append([t, position[1], position[0], *position[2:3]])
-        except (KeyError, TypeError, IndexError):
-            raise ScenarioError(source, f"features[{number}]", "must be a Point feature with "
-                                "a 't' property") from None
-    return rows
-
-
-def _csv_track(text: str, source: str) -> list[list[Any]]:
-    """``[t, lat, lon(, alt)]`` of each row of a CSV track (header t,lat,lon[,alt], in any
-    order, other columns ignored), unchecked."""
-    table = csv_rows(text, source)
-    header = [name.strip().lower() for name in table[0]] if table else []
-    wanted = [name for name in ("t", "lat", "lon", "alt") if name in header]
-    if not {"t", "lat", "lon"} <= set(wanted):
-        raise ScenarioError(source, "header", "a CSV track needs columns t, lat, lon",
-                            glimpse(table[0] if table else ""))
-    for name in wanted:
-        if header.count(name) > 1:
-            raise ScenarioError(source, "header", f"column {name!r} appears more than once")
-    columns = [header.index(name) for name in wanted]
-    rows = []
-    for number, row in enumerate(table[1:], 2):
-        if not any(cell.strip() for cell in row):
-            continue
-        if len(row) < len(header):
-            raise ScenarioError(f"{source}:{number}", "", f"expected {len(header)} values",
-                                len(row))
-        try:
-            rows.append([float(row[c]) for c in columns])
-        except ValueError:
-            raise ScenarioError(f"{source}:{number}", "", f"{', '.join(wanted)} must be "
-                                "numbers") from None
-    return rows
-
-
-def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
-    """``[t, lat, lon]`` rows (``[t, lat, lon, alt]`` when every report has an altitude) of a
-    CSV or GeoJSON Point track, checked: numbers (not booleans or text), finite, lat and lon
-    in range, times increasing strictly."""
-    rows = (_geojson_track(text, source) if suffix in (".geojson", ".json")
-            else _csv_track(text, source))
-    if not rows:
-        raise ScenarioError(source, "", "a track needs at least one report")
-    width = len(rows[0])
-    for number, row in enumerate(rows):
-        if len(row) != width:
-            raise ScenarioError(source, f"report {number}", "every report needs an altitude "
-                                "when one has")
-        for name, value in zip(("t", "lat", "lon", "alt"), row, strict=False):
-            if (not isinstance(value, int | float) or isinstance(value, bool)
-                    or not math.isfinite(value)):
-                raise ScenarioError(source, f"report {number}.{name}", "must be a finite number",
-                                    value)
-        if not (-90 <= row[1] <= 90 and -180 <= row[2] <= 180):
-            raise ScenarioError(source, f"report {number}", "lat must be in [-90, 90] and lon "
-                                "in [-180, 180]", row[1:3])
-    array = np.asarray(rows, dtype=float)
-    if (np.diff(array[:, 0]) <= 0).any():
-        raise ScenarioError(source, "t", "report times must increase strictly")
-    return array
-
-
-def read_track(file: Path, origin: Origin, prediction_s: float = DEFAULT_PREDICTION_S,
-               three_d: bool = False) -> list[list[float]]:
-    """A track file as a ``[[t, x, y], ...]`` trajectory in map metres: the reports, then one
-    knot ``prediction_s`` after the last at the last leg's velocity (constant-velocity
-    prediction; a single report stays put).
-
-    In a 3-D scenario (``three_d``) a track with altitudes (AMSL) is ``[[t, x, y, z], ...]``
-    with z above ``origin.alt``, the map's datum: the threat is then a sphere at that height.
-    Without altitudes it stays a vertical column, as in 2-D, where altitudes are not used.
-    """
-    rows = _track_rows(read_text(file, "track file"), str(file), file.suffix.lower())
-    xy = to_local(rows[:, 1], rows[:, 2], origin)
-    knots = np.column_stack([rows[:, 0], xy])
-    if three_d and rows.shape[1] == 4:
-        knots = np.column_stack([knots, rows[:, 3] - origin.alt])
-    if len(knots) >= 2 and prediction_s > 0:
-        last, before = knots[-1], knots[-2]
-        velocity = (last[1:] - before[1:]) / (last[0] - before[0])
-        knots = np.vstack([knots, [last[0] + prediction_s, *(last[1:] + velocity * prediction_s)]])
-    return knots.round(6).tolist()
+    return geofiles
 
 
 def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: bool = False
@@ -274,7 +76,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
     out = copy.copy(data)
     for field in ("start", "goal"):
         if _is_geo_point(out.get(field)):
-            out[field] = _local_point(out[field], _origin(out, source, field), source, field)
+            out[field] = _geofiles().local_point(out[field], _origin(out, source, field),
+                                                 source, field)
     for group in ("static_threats", "mobile_threats"):
         threats = out.get(group)
         if not isinstance(threats, list):
@@ -283,8 +86,9 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
         for i, threat in enumerate(out[group]):
             if isinstance(threat, dict) and _is_geo_point(threat.get("center")):
                 field = f"{group}[{i}].center"
-                threat["center"] = _local_point(threat["center"], _origin(out, source, field),
-                                                source, field)
+                origin = _origin(out, source, field)
+                threat["center"] = _geofiles().local_point(threat["center"], origin, source,
+                                                           field)
     mobile = out.get("mobile_threats")
     for i, threat in enumerate(mobile if isinstance(mobile, list) else []):
         if isinstance(threat, dict) and "track" in threat:
@@ -295,17 +99,17 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
                     or not 0 <= prediction <= MAX_PREDICTION_S):
                 raise ScenarioError(source, f"mobile_threats[{i}].prediction_s",
                                     f"must be seconds in [0, {MAX_PREDICTION_S:g}]", prediction)
-            threat["trajectory"] = read_track(track, _origin(out, source, field), prediction,
-                                              three_d=out.get("altitude") is not None)
+            threat["trajectory"] = _geofiles().read_track(
+                track, _origin(out, source, field), prediction,
+                three_d=out.get("altitude") is not None)
     zones = out.get("no_fly_zones")
     if isinstance(zones, list) and any(isinstance(z, dict) and "file" in z for z in zones):
         expanded = []
         for i, zone in enumerate(zones):
             if isinstance(zone, dict) and "file" in zone:
                 field = f"no_fly_zones[{i}].file"
-                expanded += read_zones(resolve_reference(zone["file"], base_dir, source, field,
-                                                         confine),
-                                       _origin(out, source, field))
+                file = resolve_reference(zone["file"], base_dir, source, field, confine)
+                expanded += _geofiles().read_zones(file, _origin(out, source, field))
             else:
                 expanded.append(zone)
         out["no_fly_zones"] = expanded

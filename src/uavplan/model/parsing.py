@@ -6,7 +6,6 @@ before anything is validated, every problem one line with its line:column (docs/
 from __future__ import annotations
 
 import re
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -128,6 +127,9 @@ _TOML_WHERE = re.compile(r"\s*\(at (?:line (\d+), column (\d+)|end of document)\
 
 
 def _parse_toml(text: str, source: str) -> Any:
+    """A scenario document's TOML (tomllib, imported here since most scenarios are YAML)."""
+    import tomllib
+
     try:
         return tomllib.loads(text)
     except ValueError as exc:

@@ -11,9 +11,8 @@ import itertools
 import math
 import warnings
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-import numpy as np
 from pydantic import (
     Field,
     ValidationError,
@@ -34,6 +33,9 @@ from uavplan.model.files import confined_by_default, read_text, resolve_referenc
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import Objective
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "AXES",
@@ -239,14 +241,6 @@ class MobileThreat(StrictModel):
         assert self.center is not None
         return self.model_copy(update={"center": (self.center[0] + dx, self.center[1] + dy,
                                                   *self.center[2:])})
-
-    def position_at_zero(self) -> tuple[float, ...]:
-        """Where the threat is at t = 0 ([x, y], or [x, y, z] for a threat with a height)."""
-        if self.center is not None:
-            return self.center
-        traj = np.asarray(self.trajectory, dtype=float)
-        return tuple(float(np.interp(0.0, traj[:, 0], traj[:, i]))
-                     for i in range(1, traj.shape[1]))
 
 
 class NoFlyZone(StrictModel):
