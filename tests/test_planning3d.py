@@ -109,7 +109,7 @@ def test_no_planner_breaks_the_climb_limits(climb: float, descent: float, seed: 
 
 def test_every_successful_path_keeps_the_terrain_clearance() -> None:
     scenario = load_scenario(bundled_scenario("terrain-valley-3d"))
-    volumes = World.from_scenario(scenario).volumes
+    volumes = World.from_scenario(scenario).validity
     successes = 0
     for name in planner_names():
         result = get_planner(name, **SMALL.get(name, {})).plan(Problem.from_scenario(scenario),

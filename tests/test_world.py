@@ -41,7 +41,7 @@ def test_a_new_query_shares_the_static_world(world) -> None:
 
 def test_a_new_belief_shares_the_static_tables(world) -> None:
     believed = world.with_threats(world.scenario.mobile_threats[:1])
-    assert believed.obstacles is world.obstacles and believed.volumes is world.volumes
+    assert believed.obstacles is world.obstacles and believed.validity is world.validity
     assert believed.threats.count == 1 and world.threats.count == 2
 
 
@@ -168,7 +168,7 @@ def test_a_world_away_from_the_origin_builds_its_local_world_once_and_shares_the
     assert world.origin == (-30.0, 5.0) and world.local is world.local
     assert world.local.scenario.start == (2.0, 2.0, 4.0)
     assert world.local.scenario.terrain.origin == (0.0, 0.0)
-    assert world.local.volumes.terrain.heights is world.volumes.terrain.heights
+    assert world.local.validity.terrain.heights is world.validity.terrain.heights
     problem = world.problem()
     assert problem.local is problem.local and problem.local.world is world.local
     later = world.problem(Query((-25.0, 9.0, 4.0), scenario.goal, 1.0))

@@ -118,9 +118,9 @@ def _height(term: AltitudeDeviationTerm, scores: PathScores, points: np.ndarray)
     """The points' heights above the sea (z) or the ground (z less the terrain under them)."""
     if term.above == "sea":
         return points[:, 2]
-    volumes = scores.problem.volumes
-    assert volumes is not None and volumes.terrain is not None  # the scenario checks it
-    return points[:, 2] - volumes.terrain.height_at(points[:, 0], points[:, 1])
+    terrain = scores.problem.validity.terrain
+    assert terrain is not None  # the scenario checks it
+    return points[:, 2] - terrain.height_at(points[:, 0], points[:, 1])
 
 
 def _danger_band(term: DangerBandTerm, scores: PathScores) -> float:

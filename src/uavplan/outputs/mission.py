@@ -45,6 +45,7 @@ from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import Scenario
 from uavplan.result import Path
 from uavplan.world.core import Problem
+from uavplan.world.geometry import polyline_lengths
 
 __all__ = ["ALTITUDE_FRAMES", "AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission",
            "MissionItem", "acceptance_floor", "build_mission", "check_altitude",
@@ -209,15 +210,12 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
     if not metrics.feasible:
         raise OutputError(scenario.name, "path", f"the path to export is not feasible: "
                           f"{metrics.violation}")
-    steps = np.diff(path.waypoints, axis=0)
-    legs = np.linalg.norm(steps, axis=1) if path.is_3d else np.hypot(*steps.T)
+    legs = polyline_lengths(path.waypoints)
+    ground = problem.validity.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
     limits = [0.5 * float(legs.min())]
-    limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance)
+    limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance,
+                           max(0.0, float(ground.min())))
                if c is not None and math.isfinite(c)]
-    if scenario.terrain is not None:
-        assert problem.volumes is not None  # terrain needs the altitude block: 3-D volumes
-        ground = problem.volumes.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
-        limits.append(max(0.0, float(ground.min())))
     cells = problem.obstacles.segment_cell_clearance(
         path.waypoints[:-1, :2], path.waypoints[1:, :2],
         reach=min(limits) + scenario.uav.radius)

@@ -1,0 +1,24 @@
+"""Figures, animations and viewers of a world and a path (:mod:`.plot`, :mod:`.animate`,
+:mod:`.view3d`), each read from a result and never re-planned."""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path as FilePath
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from uavplan.result import Path
+    from uavplan.world.core import World
+
+__all__ = ["VIEWERS", "write_view"]
+
+#: The self-contained HTML viewer of a path of each dimension: the animated plan view in 2-D,
+#: the plotly scene (the ``[viz]`` extra) in 3-D.
+VIEWERS = {2: "uavplan.viz.animate:write_viewer", 3: "uavplan.viz.view3d:write_viewer3d"}
+
+
+def write_view(world: World, path: Path, file: FilePath, planner: str = "") -> FilePath:
+    """Write the viewer :data:`VIEWERS` names for ``path``'s dimension to ``file``."""
+    module, name = VIEWERS[path.dims].split(":")
+    return getattr(importlib.import_module(module), name)(world, path, file, planner)

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from uavplan.errors import printable
-from uavplan.model.scenario import Scenario
+from uavplan.errors import OutputError, printable
+from uavplan.model.scenario import Altitude, Scenario
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -24,8 +24,8 @@ if TYPE_CHECKING:
 
     from uavplan.world.core import Problem, World
 
-__all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "figure_text", "legend_beside", "new_figure",
-           "plot_altitude_profile", "plot_convergence", "plot_path", "plot_result_3d",
+__all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "altitude_band", "figure_text", "legend_beside",
+           "new_figure", "plot_altitude_profile", "plot_convergence", "plot_path", "plot_result_3d",
            "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
@@ -200,6 +200,14 @@ def plot_threat_profile(problem: Problem, waypoints: Any, times: Any, ax: Axes |
     return ax
 
 
+def altitude_band(scenario: Scenario, points: np.ndarray, what: str) -> Altitude:
+    """The altitude band ``what`` (a 3-D figure) draws ``points`` against, refused with an
+    :class:`~uavplan.errors.OutputError` for a 2-D scenario or path."""
+    if scenario.altitude is None or points.shape[-1] != 3:
+        raise OutputError(scenario.name, "path", f"{what} needs a 3-D scenario and path")
+    return scenario.altitude
+
+
 def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = None,
                           label: str | None = None, samples: int = 600) -> Axes:
     """A 3-D path's altitude against horizontal distance flown, with the ground and the
@@ -209,9 +217,7 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
 
     ax = _axes(ax)
     points = np.asarray(waypoints, dtype=float)
-    band = scenario.altitude
-    if band is None or points.shape[1] != 3:
-        raise ValueError("an altitude profile needs a 3-D scenario and path")
+    band = altitude_band(scenario, points, "an altitude profile")
     legs = np.hypot(*np.diff(points[:, :2], axis=0).T)
     edges = np.concatenate([[0.0], np.cumsum(legs)])
     s = np.linspace(0.0, edges[-1], samples)

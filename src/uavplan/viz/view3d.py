@@ -117,15 +117,12 @@ def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> 
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
     go = import_extra("plotly.graph_objects", "viz", "the 3-D viewer")
 
-    from uavplan.viz.plot import figure_text
+    from uavplan.viz.plot import altitude_band, figure_text
 
     scenario = world.scenario
-    if not path.is_3d or not scenario.is_3d:
-        raise OutputError(scenario.name, "path", "a 3-D view needs a 3-D scenario and path")
+    band = altitude_band(scenario, path.waypoints, "a 3-D view")
     if not 2 <= frames <= MAX_VIEW_FRAMES:
         raise OutputError("view", "frames", f"must be between 2 and {MAX_VIEW_FRAMES}", frames)
-    band = scenario.altitude
-    assert band is not None
     samples = timeline3d(world, path, frames)
     traces: list[Any] = []
     ground = terrain_from_scenario(scenario)

@@ -4,9 +4,10 @@ A :class:`World` is built once from a :class:`~uavplan.model.scenario.Scenario`:
 threats as a :class:`~uavplan.world.threats.ThreatTable`, its static obstacles (the plane's
 :class:`~uavplan.world.validity.obstacles.StaticObstacles`) and, in 3-D, its static volumes
 (:class:`~uavplan.world.validity.volumes.StaticVolumes`); whichever decides what is free is
-its ``validity``. It is the one place that says whether a point or a timed move is free
-(OMPL's SpaceInformation: the StateValidityChecker and MotionValidator), so the evaluator and
-every planner ask the same questions of the same tables.
+its ``validity`` (:func:`~uavplan.world.validity.static_validity`). It is the one place that
+says whether a point or a timed move is free (OMPL's SpaceInformation: the
+StateValidityChecker and MotionValidator), so the evaluator and every planner ask the same
+questions of the same tables.
 
 A :class:`Query` is what changes from plan to plan — start, goal and the time the UAV is at
 the start — and a :class:`Problem` is a world with a query (OMPL's ProblemDefinition): the
@@ -39,7 +40,7 @@ from uavplan.world.lattice import (
 )
 from uavplan.world.lattice.grid import Frame
 from uavplan.world.threats import P_CORE, ThreatTable, mobile_clearance
-from uavplan.world.validity import StaticObstacles, StaticValidity, StaticVolumes
+from uavplan.world.validity import StaticObstacles, StaticValidity, static_validity
 
 __all__ = ["EndpointProblem", "Problem", "Query", "World"]
 
@@ -64,7 +65,8 @@ class Query:
 
 @dataclass(frozen=True, eq=False)
 class World:
-    """A scenario's static tables: threat table, obstacles, and (in 3-D) volumes.
+    """A scenario's static tables: threat table, obstacles, and what decides what is free
+    (``validity``: the obstacles in 2-D, the static volumes in 3-D).
 
     Examples
     --------
@@ -82,7 +84,7 @@ class World:
     scenario: Scenario
     threats: ThreatTable
     obstacles: StaticObstacles
-    volumes: StaticVolumes | None = None
+    validity: StaticValidity
     _local: World | None = field(default=None, init=False, repr=False)
 
     @classmethod
@@ -90,21 +92,15 @@ class World:
         """Build the threat table and the static obstacles of ``scenario`` (once), and in
         3-D its static volumes."""
         obstacles = StaticObstacles.from_scenario(scenario)
-        volumes = StaticVolumes.from_scenario(scenario) if scenario.is_3d else None
-        return cls(scenario, ThreatTable.from_scenario(scenario), obstacles, volumes)
-
-    @property
-    def validity(self) -> StaticValidity:
-        """What decides whether a point or move is free: the volumes in 3-D, else the
-        obstacles."""
-        return self.obstacles if self.volumes is None else self.volumes
+        return cls(scenario, ThreatTable.from_scenario(scenario), obstacles,
+                   static_validity(scenario, obstacles))
 
     def with_threats(self, threats: Sequence[MobileThreat]) -> World:
         """This world with another belief about its mobile threats, sharing every static
         table (the closed loop's replans)."""
         scenario = self.scenario.model_copy(update={"mobile_threats": tuple(threats)})
         world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
-                      self.volumes)
+                      self.validity)
         if self.local is not self:
             dx, dy = self.origin
             moved = [threat.moved(-dx, -dy) for threat in threats]
@@ -278,11 +274,6 @@ class Problem:
     def obstacles(self) -> StaticObstacles:
         """The world's static obstacles in plan (2-D picture)."""
         return self.world.obstacles
-
-    @property
-    def volumes(self) -> StaticVolumes | None:
-        """The world's static volumes (None in 2-D)."""
-        return self.world.volumes
 
     @property
     def validity(self) -> StaticValidity:

@@ -93,17 +93,11 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button
     (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
     from uavplan.outputs.report import read_result
-    from uavplan.viz.animate import write_viewer
+    from uavplan.viz import write_view
     from uavplan.world.core import World
 
     loaded, path, planner = read_result(result, scenario)
     target = output or result.with_suffix(".html")
-    world = World.from_scenario(loaded)
-    if path.is_3d:
-        from uavplan.viz.view3d import write_viewer3d
-
-        write_viewer3d(world, path, target, planner)
-    else:
-        write_viewer(world, path, target, planner)
+    write_view(World.from_scenario(loaded), path, target, planner)
     written(target)
     return EXIT_OK

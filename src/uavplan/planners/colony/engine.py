@@ -47,7 +47,7 @@ from uavplan.planners.parallel import numba_threads
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
-from uavplan.world.lattice import LatticeLike, lattice_shape
+from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame, memory_budget
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
@@ -343,7 +343,7 @@ class Colony(Planner):
         stats = RunStats(plan_time_s=time.perf_counter() - started, setup_time_s=search_started
                          - started, search_time_s=search_s,
                          termination=stop.reason, iterations=done, frame=lattice.frame,
-                         lattice=lattice_shape(lattice), spacing=lattice.spacing,
+                         lattice=lattice.shape, spacing=lattice.spacing,
                          extras={"ants": p.ants, "ant_steps": int(state.counters[0]),
                                  "search_cpu_s": search_cpu, "max_steps": spec.max_steps,
                                  "warm_start": warm_start is not None})

@@ -55,7 +55,7 @@ from uavplan.planners.registry import register
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
-from uavplan.world.lattice import LatticeLike, lattice_shape
+from uavplan.world.lattice import LatticeLike
 from uavplan.world.threats import threat_speeds
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
@@ -93,7 +93,7 @@ def _prepare(name: str, params: AStarParams | OptimalParams, problem: Problem, s
 
 def _lattice_stats(lattice: LatticeLike) -> dict[str, object]:
     """The RunStats fields that describe the lattice searched."""
-    return {"frame": lattice.frame, "lattice": lattice_shape(lattice),
+    return {"frame": lattice.frame, "lattice": lattice.shape,
             "spacing": lattice.spacing}
 
 

@@ -15,14 +15,13 @@ from uavplan.world.lattice.grid import (
     Lattice,
     build_plane_lattice,
     goal_distance_field,
-    lattice_shape,
     lattice_step_times,
 )
 from uavplan.world.lattice.lattice3d import Lattice3D, build_lattice3d
 from uavplan.world.validity import StaticObstacles, StaticValidity, StaticVolumes
 
 __all__ = ["Lattice", "Lattice3D", "LatticeLike", "build_lattice", "goal_distance_field",
-           "lattice_shape", "lattice_step_times"]
+           "lattice_step_times"]
 
 
 class LatticeLike(Protocol):
@@ -46,6 +45,7 @@ class LatticeLike(Protocol):
     size: int
     level_size: int
     nlevels: int
+    shape: tuple[int, ...]
     vertical_spacing: float
     positions: np.ndarray
     xy: np.ndarray

@@ -37,7 +37,6 @@ __all__ = [
     "build_plane_lattice",
     "connect_node",
     "goal_distance_field",
-    "lattice_shape",
     "lattice_step_times",
     "memory_budget",
     "plane_layout",
@@ -153,6 +152,11 @@ class Lattice:
         return 1
 
     @property
+    def shape(self) -> tuple[int, ...]:
+        """(columns, rows): the ``lattice`` of a run's stats."""
+        return (self.ncols, self.nrows)
+
+    @property
     def positions(self) -> np.ndarray:
         """Node positions as the lattice's points: (n, 2) here, (n, 3) on a 3-D lattice."""
         return self.xy
@@ -174,13 +178,6 @@ class Lattice:
         """Waypoints S, node positions, D, without zero-length connectors."""
         return waypoints_through(self.start, self.xy[np.asarray(nodes, dtype=np.int64)],
                                  self.goal)
-
-
-def lattice_shape(lattice: Lattice) -> tuple[int, ...]:
-    """(columns, rows), and the number of levels after them on a 3-D lattice: the ``lattice``
-    of a run's stats."""
-    shape = (lattice.ncols, lattice.nrows)
-    return shape if lattice.nlevels == 1 else (*shape, lattice.nlevels)
 
 
 def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -> np.ndarray:

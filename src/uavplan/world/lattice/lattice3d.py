@@ -121,6 +121,11 @@ class Lattice3D:
         """Nodes per level (n2)."""
         return self.ncols * self.nrows
 
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """(columns, rows, levels): the ``lattice`` of a run's stats."""
+        return (self.ncols, self.nrows, self.nlevels)
+
     @functools.cached_property
     def xy(self) -> np.ndarray:
         """(n, 2) horizontal node positions (contiguous and read-only, as the compiled

@@ -4,14 +4,18 @@ the altitude band, the terrain, the climb limits), behind one protocol."""
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from uavplan.world.validity.obstacles import StaticObstacles
 from uavplan.world.validity.volumes import StaticVolumes
 
-__all__ = ["StaticObstacles", "StaticValidity", "StaticVolumes"]
+if TYPE_CHECKING:
+    from uavplan.model.scenario import Scenario
+    from uavplan.model.terrain import Heightmap
+
+__all__ = ["StaticObstacles", "StaticValidity", "StaticVolumes", "static_validity"]
 
 
 class StaticValidity(Protocol):
@@ -21,6 +25,8 @@ class StaticValidity(Protocol):
 
     #: What a point that is not free lies in (for messages).
     not_free_where: str
+    #: The ground under the UAV (None in a plane, and in 3-D without a heightmap).
+    terrain: Heightmap | None
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for each point clear of everything static by more than ``margin``."""
@@ -41,8 +47,19 @@ class StaticValidity(Protocol):
         None (always None in a plane)."""
         ...
 
+    def segment_ground_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Per move: the least height above the ground less the required clearance (inf
+        without terrain)."""
+        ...
+
     def vertical_excess(self, points: np.ndarray) -> float:
         """Metres by which the polyline ``points`` dips under the ground clearance (summed
         over its moves) and its waypoints leave the altitude band (0 in a plane): how far a
         candidate is from vertical feasibility, for a penalty with a slope."""
         ...
+
+
+def static_validity(scenario: Scenario, obstacles: StaticObstacles) -> StaticValidity:
+    """What decides what is free in ``scenario``: its volumes in 3-D (built here, once), else
+    its plane ``obstacles`` (the one place that picks the plane or the volumes)."""
+    return StaticVolumes.from_scenario(scenario) if scenario.is_3d else obstacles

@@ -180,6 +180,15 @@ class StaticObstacles:
         """A plane has no band or ground to leave: 0."""
         return 0.0
 
+    @property
+    def terrain(self) -> None:
+        """A plane has no ground under it."""
+        return None
+
+    def segment_ground_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """A plane has no ground to near: inf for every move."""
+        return np.full(len(np.asarray(a).reshape(-1, 2)), np.inf)
+
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for straight moves that stay in the map and clear every static obstacle."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)
