@@ -170,13 +170,80 @@ def _spso_problem() -> Problem:
     return Problem.from_scenario(load_scenario(SPSO / "spso-benchmark.yaml"))
 
 
-@pytest.mark.parametrize("name", ["aco-apf", "aco", "astar", "optimal"])
-def test_a_planner_of_the_papers_cost_refuses_an_objective(name: str) -> None:
-    problem = _problem([{"term": "length"}])
-    with pytest.raises(ParameterError, match="objective: not supported: it minimises the "
-                                             "paper's cost; these minimise a scenario "
-                                             "objective: cmaes, de, fa, ga, pso"):
-        get_planner(name).plan(problem)
+LATTICE_PLANNERS = ["aco-apf", "aco", "astar", "optimal"]
+
+
+@pytest.mark.parametrize("name", LATTICE_PLANNERS)
+@pytest.mark.parametrize(("terms", "changes", "why"), [
+    ([{"term": "length"}, {"term": "turn"}], {}, r"terms\[1\] \(turn\) is not a weighted sum"),
+    ([{"term": "time"}], {"time_model": "step"}, r"terms\[0\] \(time\) is not a weighted sum"),
+])
+def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
+        name: str, terms: list[dict], changes: dict, why: str) -> None:
+    """Turns, and time under the step model (a diagonal move as long as an axis move), are
+    not weights on I_T, L and the ascent: refused in one line naming the planners that can."""
+    with pytest.raises(ParameterError, match=why + ".*: this planner minimises only such "
+                                               "sums; these minimise any objective: cmaes, "
+                                               "de, fa, ga, pso"):
+        get_planner(name).plan(_problem(terms, **changes))
+
+
+def test_a_term_of_weight_zero_is_not_refused() -> None:
+    result = get_planner("optimal").plan(_problem([{"term": "length"},
+                                                   {"term": "turn", "weight": 0.0}]))
+    assert result.ok and set(result.metrics.terms) == {"length", "turn"}
+    assert result.metrics.total_cost == result.metrics.terms["length"]
+
+
+def test_a_scaled_paper_cost_gives_the_same_optimum_at_the_scaled_cost() -> None:
+    """2 I_T + 2 I_F is searched with every edge cost doubled, exactly (a product by 2 has no
+    rounding), so the exact search returns the same path, at twice the cost. (The colony's
+    deposit is Q over the cost, so a scaled cost changes its search, as a scaled w_F does.)"""
+    plain = get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(base_dict())))
+    doubled = get_planner("optimal").plan(_problem([{"term": "threat", "weight": 2.0},
+                                                    {"term": "fuel", "weight": 2.0}]))
+    assert plain.ok and doubled.ok
+    assert np.array_equal(plain.path.waypoints, doubled.path.waypoints)
+    assert doubled.metrics.total_cost == 2.0 * plain.metrics.total_cost
+    assert doubled.metrics.terms == {"threat": plain.metrics.threat_cost,
+                                     "fuel": plain.metrics.fuel_cost}
+
+
+def test_optimal_on_length_alone_is_the_lattices_shortest_path_by_dijkstra() -> None:
+    """An objective of length alone drops the mobile threats' cost (weight 0): ``optimal``'s
+    length is scipy's Dijkstra distance on the same lattice, connectors included."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    problem = _problem([{"term": "length"}], grid={"resolution": 0.5, "frame": "map"})
+    result = get_planner("optimal").plan(problem)
+    lattice = problem.lattice("map")
+    rows, moves = np.nonzero(lattice.neighbors >= 0)
+    graph = csr_matrix((lattice.step_length[moves], (rows, lattice.neighbors[rows, moves])),
+                       shape=(lattice.size, lattice.size))
+    between = dijkstra(graph, indices=lattice.start_node)[lattice.goal_node]
+    expected = (between + math.dist(lattice.start, lattice.xy[lattice.start_node])
+                + math.dist(lattice.xy[lattice.goal_node], lattice.goal))
+    assert result.ok and result.metrics.terms == {"length": result.metrics.length}
+    assert result.metrics.length == pytest.approx(expected, rel=1e-12)
+    assert result.metrics.threat_cost > 0  # the threat was there, and not avoided at a cost
+
+
+def test_length_and_climb_are_the_papers_cost_with_that_climb_weight() -> None:
+    """In 3-D, L + 3 · ascent (a climb of at least 4 m) is eq. 8 with w_F = 1, a climb weight
+    of 3 and no mobile-threat cost: ``optimal`` finds the same path for both statements."""
+    stated = _flight_3d(goal=[9.0, 8.0, 6.0], objective={
+        "terms": [{"term": "length"}, {"term": "climb", "weight": 3.0}]})
+    paper = _flight_3d(goal=[9.0, 8.0, 6.0])
+    paper["altitude"] = paper["altitude"] | {"climb_weight": 3.0}
+    for threat in paper["mobile_threats"]:
+        threat["weight"] = 0.0
+    by_objective = get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(stated)))
+    by_paper = get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(paper)))
+    assert by_objective.ok and by_paper.ok
+    assert np.array_equal(by_objective.path.waypoints, by_paper.path.waypoints)
+    assert by_objective.metrics.total_cost == pytest.approx(by_paper.metrics.total_cost,
+                                                            rel=1e-12)
 
 
 @pytest.mark.parametrize("name", ["pso", "de"])
@@ -232,5 +299,9 @@ def test_plan_reports_the_terms_and_refuses_in_one_line(tmp_path, capsys) -> Non
     code, out, _ = run(["plan", str(file), "--planner", "de", "--json"], capsys)
     metrics = json.loads(out)["metrics"]
     assert code == 0 and metrics["terms"] == {"length": metrics["total_cost"]}
+    code, out, _ = run(["plan", str(file), "--planner", "aco-apf", "--json"], capsys)
+    assert code == 0 and set(json.loads(out)["metrics"]["terms"]) == {"length"}
+    data["objective"]["terms"].append({"term": "turn"})
+    file.write_text(yaml.safe_dump(data))
     code, _, err = run(["plan", str(file), "--planner", "aco-apf"], capsys)
-    assert code == 2 and err.count("\n") == 1 and "objective: not supported" in err
+    assert code == 2 and err.count("\n") == 1 and "(turn) is not a weighted sum" in err

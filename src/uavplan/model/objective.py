@@ -23,13 +23,14 @@ Terms (values per path; "interior" waypoints exclude the start and the goal):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from uavplan.model.fields import Finite, NonNegative, Positive, StrictModel
 
-__all__ = ["TERM_KINDS", "Objective", "ObjectiveTerm"]
+__all__ = ["TERM_KINDS", "LinearForm", "Objective", "ObjectiveTerm", "linear_form"]
 
 #: Most terms in one objective.
 MAX_TERMS = 32
@@ -145,3 +146,51 @@ class Objective(StrictModel):
             raise ValueError(f"terms are reported by name, and {repeated[0]!r} is used twice: "
                              "give one a name")
         return self
+
+
+@dataclass(frozen=True)
+class LinearForm:
+    """An objective that equals ``threat`` · I_T + ``length`` · L + ``ascent`` · (metres
+    climbed) for every path: eq. 8's form with other weights, which a lattice planner's edge
+    costs (threat weights T_k, w_F and the climb weight) can state exactly."""
+
+    threat: float
+    length: float
+    ascent: float
+
+
+def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float, speed: float,
+                time_model: str) -> LinearForm:
+    """``objective`` as a :class:`LinearForm`, given the scenario's w_F, climb weight, UAV speed
+    and time model, or a ValueError naming the first term that is not of that form.
+
+    ``fuel`` is w_F · (L + climb weight · ascent) (eq. 10), ``energy`` per_metre · L +
+    per_metre_climbed · ascent, and ``time`` L / v under ``time_model: distance`` (under
+    ``step`` a diagonal move takes as long as an axis move, which no weight on L states). A
+    term of weight 0 adds nothing, whatever its kind.
+    """
+    threat = length = ascent = 0.0
+    for i, term in enumerate(objective.terms):
+        w = term.weight
+        if w == 0:
+            continue
+        if isinstance(term, ThreatTerm):
+            threat += w
+        elif isinstance(term, FuelTerm):
+            length += w * fuel_weight
+            ascent += w * fuel_weight * climb_weight
+        elif isinstance(term, LengthTerm):
+            length += w
+        elif isinstance(term, ClimbTerm):
+            ascent += w
+        elif isinstance(term, EnergyTerm):
+            length += w * term.per_metre
+            ascent += w * term.per_metre_climbed
+        elif isinstance(term, TimeTerm) and time_model == "distance":
+            length += w / speed
+        else:
+            raise ValueError(f"terms[{i}] ({term.label}) is not a weighted sum of the threat "
+                             "cost, the length and the ascent")
+    if ascent > 0 and length == 0:
+        raise ValueError("an objective that charges the ascent must charge the length too")
+    return LinearForm(threat, length, ascent)

@@ -31,7 +31,7 @@ from uavplan.model.fields import (
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.messages import AtFieldError, first_error
-from uavplan.model.objective import Objective
+from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 
 if TYPE_CHECKING:
@@ -488,6 +488,33 @@ class Scenario(StrictModel):
         if self.terrain is not None:
             update["terrain"] = self.terrain.model_copy(
                 update={"origin": point(self.terrain.origin)})
+        return self.model_copy(update=update)
+
+    def linear_objective(self) -> LinearForm:
+        """The cost this scenario asks for as a weighted sum of I_T, L and the ascent: the
+        paper's I_T + w_F · (L + climb weight · ascent) without an ``objective``; a ValueError
+        naming the first term that is not of that form (:func:`~uavplan.model.objective.
+        linear_form`)."""
+        fuel_weight = self.costs.fuel_weight
+        if self.objective is None:
+            return LinearForm(1.0, fuel_weight, fuel_weight * self.climb_weight)
+        return linear_form(self.objective, fuel_weight=fuel_weight,
+                           climb_weight=self.climb_weight, speed=self.uav.speed,
+                           time_model=self.time_model)
+
+    def with_paper_cost(self, form: LinearForm) -> Scenario:
+        """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:
+        each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length`` and the
+        climb weight ``form.ascent / form.length`` (not revalidated). What a lattice planner
+        searches when a scenario's objective is linear (:meth:`linear_objective`)."""
+        update: dict[str, Any] = {
+            "objective": None,
+            "costs": self.costs.model_copy(update={"fuel_weight": form.length}),
+            "mobile_threats": tuple(t.model_copy(update={"weight": t.weight * form.threat})
+                                    for t in self.mobile_threats)}
+        if self.altitude is not None:
+            climb = form.ascent / form.length if form.length > 0 else 0.0
+            update["altitude"] = self.altitude.model_copy(update={"climb_weight": climb})
         return self.model_copy(update=update)
 
     @property

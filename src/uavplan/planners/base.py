@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import MissingExtraError, ParameterError
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
+from uavplan.model.objective import LinearForm
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
     prepare_kernels,
@@ -128,7 +129,8 @@ class PlannerSpecs:
     #: It draws no random numbers: the seed changes nothing (so none is drawn for it).
     deterministic: bool = False
     #: It minimises a scenario's ``objective`` block (any weighted sum of its terms); a planner
-    #: without it minimises the paper's cost and refuses such a scenario.
+    #: without it searches the paper's cost, so it minimises an objective that weighs only the
+    #: threat cost, the length and the ascent and refuses any other.
     supports_objective: bool = False
 
 
@@ -299,7 +301,7 @@ class Planner(ABC):
         check_run_arguments(seed, time_limit)
         rule = _run_termination(termination, time_limit)
         _check_capabilities(self.name, self.specs, rule, callback, warm_start)
-        _check_objective(self.name, self.specs, problem)
+        form = _paper_cost_form(self.name, self.specs, problem)
         if cancel is not None and not isinstance(cancel, CancelToken):
             raise ParameterError(f"planner {self.name}", "cancel", "must be a CancelToken",
                                  cancel)
@@ -307,8 +309,11 @@ class Planner(ABC):
         if warm_start is not None and local is not problem:
             warm_start = warm_start.moved(*(-v for v in problem.world.origin))
         compile_s = prepare_kernels(self, local)  # never charged to the time limit
-        result = self._solve(local, seed=seed, stop=rule.start(cancel=cancel),
+        searched = local if form is None else local.with_paper_cost(form)
+        result = self._solve(searched, seed=seed, stop=rule.start(cancel=cancel),
                              callback=callback, warm_start=warm_start)
+        if searched is not local:
+            result = _rescored(result, local)
         if local is not problem:
             result = in_map_coordinates(result, problem)
         return with_compile_time(result, compile_s)
@@ -361,13 +366,29 @@ def _check_capabilities(name: str, specs: PlannerSpecs, rule: Termination,
                                                      "warm_state", warm_start)
 
 
-def _check_objective(name: str, specs: PlannerSpecs, problem: Problem) -> None:
-    """Refuse a scenario objective a planner cannot minimise, naming those that can."""
+def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem) -> LinearForm | None:
+    """How a planner of the paper's cost searches ``problem``'s objective: None when there is
+    none or the planner minimises any objective (``specs.supports_objective``); else the
+    objective as a weighted sum of I_T, L and the ascent, which that planner searches as the
+    paper's cost with those weights (:meth:`Problem.with_paper_cost
+    <uavplan.world.core.Problem.with_paper_cost>`), exactly. Any other objective is refused,
+    naming its first other term and the planners that minimise it."""
     if problem.scenario.objective is None or specs.supports_objective:
-        return
-    able = [other for other in planner_names() if planner_specs(other).supports_objective]
-    raise ParameterError(f"planner {name}", "objective", "not supported: it minimises the "
-                         f"paper's cost; these minimise a scenario objective: {', '.join(able)}")
+        return None
+    try:
+        return problem.scenario.linear_objective()
+    except ValueError as exc:
+        able = [other for other in planner_names() if planner_specs(other).supports_objective]
+        raise ParameterError(f"planner {name}", "objective", f"{exc}: this planner minimises "
+                             f"only such sums; these minimise any objective: {', '.join(able)}"
+                             ) from None
+
+
+def _rescored(result: Result, problem: Problem) -> Result:
+    """``result`` with its path scored for ``problem`` (the status and message that leave,
+    as :func:`finish` says): a run searched on another statement of the same cost."""
+    metrics, status, message = _scored(problem, result.path, result.status, result.message)
+    return replace(result, metrics=metrics, status=status, message=message)
 
 
 def check_run_arguments(seed: int | None, time_limit: float | None) -> None:

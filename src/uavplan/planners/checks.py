@@ -216,22 +216,35 @@ def check_unknown_parameters_are_refused(cls: type[Planner], problem: Problem) -
 
 
 def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Problem) -> None:
-    """A planner that declares ``supports_objective`` scores its path by a scenario's objective
-    (``metrics.terms``, ``total_cost`` their weighted sum); any other refuses the scenario."""
+    """Every planner scores its path by a scenario's objective (``metrics.terms``,
+    ``total_cost`` their weighted sum) when the objective is a weighted sum of the threat
+    cost, the length and the ascent; one that does not declare ``supports_objective``
+    refuses any other objective."""
+    _expect_objective_scored(cls, problem, {"threat": 1.0, "length": 2.0})
+    if cls.specs.supports_objective:
+        _expect_objective_scored(cls, problem, {"length": 2.0, "turn": 0.01})
+    else:
+        _refused(cls, lambda: cls().plan(_with_objective(problem, {"length": 2.0,
+                                                                   "turn": 0.01})),
+                 "objective", "an objective with turns for a planner of the paper's cost")
+
+
+def _with_objective(problem: Problem, weights: dict[str, float]) -> Problem:
+    """``problem``'s scenario with an objective of these terms and weights."""
     objective = Objective.model_validate(
-        {"terms": [{"term": "length", "weight": 2.0}, {"term": "turn", "weight": 0.01}]})
-    with_objective = Problem.from_scenario(problem.scenario.model_copy(
-        update={"objective": objective}))
-    if not cls.specs.supports_objective:
-        _refused(cls, lambda: cls().plan(with_objective), "objective",
-                 "a scenario objective for a planner that minimises the paper's cost")
-        return
-    result = _run(cls, with_objective)
-    _expect(cls, result.metrics is not None, f"no scored path for an objective of length and "
-                                             f"turns: {result.status.value}")
+        {"terms": [{"term": term, "weight": weight} for term, weight in weights.items()]})
+    return Problem.from_scenario(problem.scenario.model_copy(update={"objective": objective}))
+
+
+def _expect_objective_scored(cls: type[Planner], problem: Problem, weights: dict[str, float]
+                             ) -> None:
+    """A run on ``problem`` with that objective reports each term and their weighted sum."""
+    result = _run(cls, _with_objective(problem, weights))
+    _expect(cls, result.metrics is not None, f"no scored path for an objective of "
+                                             f"{', '.join(weights)}: {result.status.value}")
     terms = result.metrics.terms or {}
-    _expect(cls, set(terms) == {"length", "turn"} and math.isclose(
-        result.metrics.total_cost, 2.0 * terms["length"] + 0.01 * terms["turn"]),
+    _expect(cls, set(terms) == set(weights) and math.isclose(
+        result.metrics.total_cost, sum(w * terms[term] for term, w in weights.items())),
         "the metrics do not report the objective's terms and their weighted sum")
 
 

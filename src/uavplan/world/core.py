@@ -30,6 +30,7 @@ from typing import Literal
 
 import numpy as np
 
+from uavplan.model.objective import LinearForm
 from uavplan.model.scenario import MobileThreat, Scenario
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import (
@@ -105,6 +106,17 @@ class World:
             dx, dy = self.origin
             moved = [threat.moved(-dx, -dy) for threat in threats]
             object.__setattr__(world, "_local", self.local.with_threats(moved))
+        return world
+
+    def with_paper_cost(self, form: LinearForm) -> World:
+        """This world with its scenario's cost stated as the paper's (eq. 8) weighted by
+        ``form`` (:meth:`Scenario.with_paper_cost
+        <uavplan.model.scenario.Scenario.with_paper_cost>`), sharing every static table."""
+        scenario = self.scenario.with_paper_cost(form)
+        world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
+                      self.validity)
+        if self.local is not self:
+            object.__setattr__(world, "_local", self.local.with_paper_cost(form))
         return world
 
     @property
@@ -238,6 +250,13 @@ class Problem:
     def from_scenario(cls, scenario: Scenario) -> Problem:
         """The scenario's world, built once, with the scenario's own query."""
         return World.from_scenario(scenario).problem()
+
+    def with_paper_cost(self, form: LinearForm) -> Problem:
+        """This problem with its cost stated as the paper's weighted by ``form``
+        (:meth:`World.with_paper_cost`), sharing its lattices and distance fields, which do
+        not depend on the cost."""
+        return Problem(self.world.with_paper_cost(form), self.query, self._lattices,
+                       self._distances)
 
     @property
     def local(self) -> Problem:
