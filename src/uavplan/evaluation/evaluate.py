@@ -14,7 +14,12 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
-from uavplan.evaluation.objective import PathScores, objective_values, weighted_total
+from uavplan.evaluation.objective import (
+    PathScores,
+    hover_seconds,
+    objective_values,
+    weighted_total,
+)
 from uavplan.jit import step_kernel
 from uavplan.model.scenario import (
     AXES,
@@ -73,13 +78,16 @@ class Metrics:
     #: Each objective term's value by its name, for a scenario with an ``objective`` block
     #: (``total_cost`` is then their weighted sum); None for the paper's cost.
     terms: dict[str, float] | None = None
+    #: Seconds spent hovering, for a UAV that can hover (``uav.can_hover``); else None.
+    hover_time: float | None = None
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready mapping with the INTERFACE.md field names (``terms`` only when there
-        is an objective)."""
+        is an objective, ``hover_time`` only for a UAV that can hover)."""
         out = asdict(self)
-        if self.terms is None:
-            del out["terms"]
+        for optional in ("terms", "hover_time"):
+            if out[optional] is None:
+                del out[optional]
         return out
 
 
@@ -127,14 +135,31 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
     return params[k, P_WEIGHT] * acc / 5.0
 
 
+@step_kernel
+def hover_threat_cost(x: float, y: float, z: float, t0: float, t1: float, speed: float,
+                      knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
+    """Eq. 9 for a wait at (x, y, z) from t0 to t1: the five points sampled in time, charged
+    for v · (t1 − t0), the distance the UAV would fly meanwhile, so that a second in a threat's
+    field costs the same hovering as flying (docs/model.md, "Waiting")."""
+    total = 0.0
+    for k in range(params.shape[0]):
+        total += subpath_threat_term(k, x, y, z, t0, x, y, z, t1, knot_start, knots, params)
+    return speed * (t1 - t0) * total
+
+
 @njit(cache=True)
-def _threat_costs(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
+def _threat_costs(points: np.ndarray, times: np.ndarray, speed: float, knot_start: np.ndarray,
                   knots: np.ndarray, params: np.ndarray) -> np.ndarray:
     out = np.empty(points.shape[0] - 1)
     for i in range(points.shape[0] - 1):
-        out[i] = subpath_threat_cost(points[i, 0], points[i, 1], points[i, 2], times[i],
-                                     points[i + 1, 0], points[i + 1, 1], points[i + 1, 2],
-                                     times[i + 1], knot_start, knots, params)
+        x0, y0, z0 = points[i, 0], points[i, 1], points[i, 2]
+        x1, y1, z1 = points[i + 1, 0], points[i + 1, 1], points[i + 1, 2]
+        if x0 == x1 and y0 == y1 and z0 == z1:
+            out[i] = hover_threat_cost(x0, y0, z0, times[i], times[i + 1], speed, knot_start,
+                                       knots, params)
+        else:
+            out[i] = subpath_threat_cost(x0, y0, z0, times[i], x1, y1, z1, times[i + 1],
+                                         knot_start, knots, params)
     return out
 
 
@@ -143,7 +168,8 @@ def subpath_threat_costs(problem: Problem, waypoints: np.ndarray,
     """I_T(i) of every subpath (eq. 9), the terms that eq. 6 sums."""
     points, stamps = check_path(problem.scenario, waypoints, times)
     local = in_space(problem.world.to_local(points))
-    return _threat_costs(local, stamps, *problem.local.threats.arrays())
+    return _threat_costs(local, stamps, problem.scenario.uav.speed,
+                         *problem.local.threats.arrays())
 
 
 def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> np.ndarray:
@@ -190,6 +216,9 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
     move of length L in one step is flown at L / h · v: the climbs (Δz = dz, straight up, or
     with an axis or diagonal step) add the ratios dz / h, √(1 + (dz / h)²) and
     √(2 + (dz / h)²).
+
+    A UAV that can hover (``uav.can_hover``) may also stay in place: a subpath of length 0
+    may then last any time (a wait).
     """
     speed = scenario.uav.speed
     clock = _CLOCK_ULPS * max(abs(float(stamps[0])), abs(float(stamps[-1])), 1.0)
@@ -202,7 +231,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
     allowed = [flight]
     if scenario.time_model == "step":
         allowed += [flight / ratio for ratio in _step_speed_ratios(scenario)]
-    consistent = np.zeros(len(durations), dtype=bool)
+    consistent = (flight == 0.0) & scenario.uav.can_hover
     for expected in allowed:
         consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + rounding
     if consistent.all():
@@ -294,7 +323,8 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     points, problem = problem.world.to_local(points), problem.local
     scenario = problem.scenario
     lengths = polyline_lengths(points)
-    threat = float(_threat_costs(in_space(points), stamps, *problem.threats.arrays()).sum())
+    threat = float(_threat_costs(in_space(points), stamps, scenario.uav.speed,
+                                 *problem.threats.arrays()).sum())
     fuel = float(scenario.costs.fuel_weight * lengths.sum())
     if scenario.climb_weight > 0:
         ascent = float(np.maximum(0.0, np.diff(points[:, 2])).sum())
@@ -319,16 +349,18 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
         feasible=violation is None,
         violation=violation,
         terms=terms,
+        hover_time=hover_seconds(lengths, stamps) if scenario.uav.can_hover else None,
     )
 
 
 def _objective(problem: Problem, points: np.ndarray, times: np.ndarray, lengths: np.ndarray,
                threat: float, fuel: float) -> tuple[dict[str, float] | None, float]:
     """The scenario objective's term values and total, or (None, I_T + I_F) for the paper's
-    cost (eq. 8)."""
+    cost (eq. 8), plus ``costs.hover_weight`` per second of hover."""
     objective = problem.scenario.objective
     if objective is None:
-        return None, threat + fuel
+        return None, threat + fuel + problem.scenario.costs.hover_weight * hover_seconds(
+            lengths, times)
     values = objective_values(objective, PathScores(problem, points, times, lengths, threat,
                                                     fuel))
     return values, weighted_total(objective, values)

@@ -26,7 +26,8 @@ from uavplan.model.objective import (
 from uavplan.world.core import Problem
 from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space
 
-__all__ = ["PathBounds", "PathScores", "objective_bound", "objective_values", "weighted_total"]
+__all__ = ["PathBounds", "PathScores", "hover_seconds", "objective_bound", "objective_values",
+           "weighted_total"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,16 @@ class PathScores:
     def ascent(self) -> float:
         """Total climb (m): 0 on a plane."""
         return float(np.maximum(0.0, np.diff(in_space(self.points)[:, 2])).sum())
+
+    @property
+    def hover(self) -> float:
+        """Seconds spent hovering (:func:`hover_seconds`)."""
+        return hover_seconds(self.lengths, self.times)
+
+
+def hover_seconds(lengths: np.ndarray, times: np.ndarray) -> float:
+    """Seconds spent on subpaths of length 0: the waits of a UAV that can hover."""
+    return float(np.diff(times)[lengths == 0.0].sum())
 
 
 @dataclass(frozen=True)
@@ -87,7 +98,7 @@ def _term_bound(term: ObjectiveTerm, b: PathBounds) -> float:
     if term.term in ("turn", "climb_angle_change"):
         return 180.0 * b.interior
     return {"threat": b.threat, "fuel": b.fuel, "length": b.longest, "climb": b.longest,
-            "time": b.duration}[term.term]
+            "time": b.duration, "hover": b.duration}[term.term]
 
 
 def objective_values(objective: Objective, scores: PathScores) -> dict[str, float]:
@@ -207,6 +218,7 @@ _TERMS: dict[str, Callable[..., float]] = {
     "length": lambda term, scores: float(scores.lengths.sum()),
     "climb": lambda term, scores: scores.ascent,
     "time": lambda term, scores: float(scores.times[-1] - scores.times[0]),
+    "hover": lambda term, scores: scores.hover,
     "energy": _energy,
     "altitude_deviation": _altitude_deviation,
     "danger_band": _danger_band,

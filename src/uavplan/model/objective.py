@@ -9,7 +9,8 @@ Terms (values per path; "interior" waypoints exclude the start and the goal):
 - ``threat``: the paper's I_T (eq. 9); ``fuel``: its I_F = w_F · L (eq. 10, plus the climb
   weight's share in 3-D): the two together, weight 1 each, are the default cost;
 - ``length``: L, the 3-D length; ``climb``: the total ascent; ``time``: the flight time;
-  ``energy``: ``per_metre`` · L + ``per_metre_climbed`` · ascent;
+  ``hover``: the seconds spent waiting in place (``uav.can_hover``); ``energy``:
+  ``per_metre`` · L + ``per_metre_climbed`` · ascent;
 - ``altitude_deviation``: |h − ``reference``| summed over the interior waypoints
   (``per: node``) or integrated along the path by eq. 9's five-point rule (``per: length``),
   h the altitude ``above`` the ground (the terrain) or the sea (z);
@@ -82,6 +83,12 @@ class TimeTerm(_Term):
     term: Literal["time"]
 
 
+class HoverTerm(_Term):
+    """The seconds spent hovering (waiting in place; ``uav.can_hover``)."""
+
+    term: Literal["hover"]
+
+
 class EnergyTerm(_Term):
     """``per_metre`` · L + ``per_metre_climbed`` · ascent."""
 
@@ -124,13 +131,13 @@ class ClimbAngleChangeTerm(_Term):
 
 
 ObjectiveTerm = Annotated[
-    ThreatTerm | FuelTerm | LengthTerm | ClimbTerm | TimeTerm | EnergyTerm
+    ThreatTerm | FuelTerm | LengthTerm | ClimbTerm | TimeTerm | HoverTerm | EnergyTerm
     | AltitudeDeviationTerm | DangerBandTerm | TurnTerm | ClimbAngleChangeTerm,
     Field(discriminator="term")]
 
 #: Every term kind, in the order the docs list them.
-TERM_KINDS = ("threat", "fuel", "length", "climb", "time", "energy", "altitude_deviation",
-              "danger_band", "turn", "climb_angle_change")
+TERM_KINDS = ("threat", "fuel", "length", "climb", "time", "hover", "energy",
+              "altitude_deviation", "danger_band", "turn", "climb_angle_change")
 
 
 class Objective(StrictModel):
@@ -151,12 +158,14 @@ class Objective(StrictModel):
 @dataclass(frozen=True)
 class LinearForm:
     """An objective that equals ``threat`` · I_T + ``length`` · L + ``ascent`` · (metres
-    climbed) for every path: eq. 8's form with other weights, which a lattice planner's edge
-    costs (threat weights T_k, w_F and the climb weight) can state exactly."""
+    climbed) + ``hover`` · (seconds hovering) for every path: eq. 8's form with other weights,
+    which a lattice planner's edge costs (threat weights T_k, w_F, the climb weight and the
+    hover weight) can state exactly."""
 
     threat: float
     length: float
     ascent: float
+    hover: float = 0.0
 
 
 def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float, speed: float,
@@ -165,11 +174,13 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
     and time model, or a ValueError naming the first term that is not of that form.
 
     ``fuel`` is w_F · (L + climb weight · ascent) (eq. 10), ``energy`` per_metre · L +
-    per_metre_climbed · ascent, and ``time`` L / v under ``time_model: distance`` (under
-    ``step`` a diagonal move takes as long as an axis move, which no weight on L states). A
-    term of weight 0 adds nothing, whatever its kind.
+    per_metre_climbed · ascent, and ``time`` L / v plus the hover under ``time_model:
+    distance`` (under ``step`` a diagonal move takes as long as an axis move, which no weight
+    on L states). A term of weight 0 adds nothing, whatever its kind. (An objective
+    states the cost of hovering itself, with its ``hover`` term: ``costs.hover_weight`` is the
+    paper's cost's.)
     """
-    threat = length = ascent = 0.0
+    threat = length = ascent = hover = 0.0
     for i, term in enumerate(objective.terms):
         w = term.weight
         if w == 0:
@@ -188,9 +199,12 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
             ascent += w * term.per_metre_climbed
         elif isinstance(term, TimeTerm) and time_model == "distance":
             length += w / speed
+            hover += w
+        elif isinstance(term, HoverTerm):
+            hover += w
         else:
             raise ValueError(f"terms[{i}] ({term.label}) is not a weighted sum of the threat "
                              "cost, the length and the ascent")
     if ascent > 0 and length == 0:
         raise ValueError("an objective that charges the ascent must charge the length too")
-    return LinearForm(threat, length, ascent)
+    return LinearForm(threat, length, ascent, hover)

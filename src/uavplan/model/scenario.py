@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import (
     Field,
+    StrictBool,
     ValidationError,
     ValidationInfo,
     field_validator,
@@ -114,11 +115,14 @@ class MapBounds(StrictModel):
 
 
 class UAV(StrictModel):
-    """Constant ground speed and the safety margin added to every threat radius."""
+    """Constant ground speed, the safety margin added to every threat radius, and whether the
+    vehicle can hover: hold its position for a while (a multirotor), which lets a planner wait
+    in place and the evaluator accept a path that does (docs/model.md, "Waiting")."""
 
     speed: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
                                   le=MAX_MAGNITUDE)] = 1.0
     radius: NonNegative = 0.0
+    can_hover: StrictBool = False
 
 
 class GridSpec(StrictModel):
@@ -129,9 +133,11 @@ class GridSpec(StrictModel):
 
 
 class Costs(StrictModel):
-    """Weights of the cost terms: w_F of eq. 10."""
+    """Weights of the cost terms: w_F of eq. 10, and the cost of each second spent hovering
+    (added to eq. 8; 0, the default, leaves waiting free but for its threat exposure)."""
 
     fuel_weight: NonNegative = 1.0
+    hover_weight: NonNegative = 0.0
 
 
 class GeoOrigin(StrictModel):
@@ -492,24 +498,28 @@ class Scenario(StrictModel):
 
     def linear_objective(self) -> LinearForm:
         """The cost this scenario asks for as a weighted sum of I_T, L and the ascent: the
-        paper's I_T + w_F · (L + climb weight · ascent) without an ``objective``; a ValueError
+        paper's I_T + w_F · (L + climb weight · ascent) + hover weight · hover without an
+        ``objective``; a ValueError
         naming the first term that is not of that form (:func:`~uavplan.model.objective.
         linear_form`)."""
         fuel_weight = self.costs.fuel_weight
         if self.objective is None:
-            return LinearForm(1.0, fuel_weight, fuel_weight * self.climb_weight)
+            return LinearForm(1.0, fuel_weight, fuel_weight * self.climb_weight,
+                              self.costs.hover_weight)
         return linear_form(self.objective, fuel_weight=fuel_weight,
                            climb_weight=self.climb_weight, speed=self.uav.speed,
                            time_model=self.time_model)
 
     def with_paper_cost(self, form: LinearForm) -> Scenario:
         """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:
-        each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length`` and the
-        climb weight ``form.ascent / form.length`` (not revalidated). What a lattice planner
+        each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length``, the
+        climb weight ``form.ascent / form.length`` and the hover weight ``form.hover`` (not
+        revalidated). What a lattice planner
         searches when a scenario's objective is linear (:meth:`linear_objective`)."""
         update: dict[str, Any] = {
             "objective": None,
-            "costs": self.costs.model_copy(update={"fuel_weight": form.length}),
+            "costs": self.costs.model_copy(update={"fuel_weight": form.length,
+                                                   "hover_weight": form.hover}),
             "mobile_threats": tuple(t.model_copy(update={"weight": t.weight * form.threat})
                                     for t in self.mobile_threats)}
         if self.altitude is not None:

@@ -48,10 +48,9 @@ from uavplan.world.core import Problem
 from uavplan.world.geometry import polyline_lengths
 
 __all__ = ["ALTITUDE_FRAMES", "AUTOPILOTS", "MAX_ALTITUDE_M", "VEHICLES", "Mission",
-           "MissionItem", "acceptance_floor", "build_mission", "check_altitude",
-           "check_path_dimensions", "home_item", "merge_collinear", "waypoint_altitudes",
-           "with_cruise_altitude", "wpl_text",
-           ]
+           "MissionItem", "acceptance_floor", "arrivals_and_holds", "build_mission",
+           "check_altitude", "check_path_dimensions", "home_item", "merge_collinear",
+           "waypoint_altitudes", "with_cruise_altitude", "wpl_text"]
 
 Autopilot = Literal["px4", "ardupilot"]
 AltitudeFrame = Literal["relative", "terrain"]
@@ -123,7 +122,8 @@ def wpl_text(items: list[MissionItem]) -> str:
 @dataclass(frozen=True)
 class Mission:
     """A mission ready to write or upload: ``items`` exclude the home position; ``path`` is the
-    merged path its waypoint items fly, in map metres with the planned times."""
+    merged path its waypoint items fly, in map metres with the planned times of arrival (a
+    wait is one waypoint item held for its duration)."""
 
     autopilot: Autopilot
     vehicle: Vehicle
@@ -152,7 +152,8 @@ class Mission:
             "speed_m_s": self.speed, "acceptance_radius_m": self.acceptance_radius,
             "departure_utc": self.departure_utc, "parameters": self.parameters,
             "waypoints": [{"item": seq, "lat": item.lat, "lon": item.lon, "alt_m": item.alt,
-                           "t_s": t} for (seq, item), t in
+                           "t_s": t} | ({"hold_s": item.params[0]} if item.params[0] else {})
+                          for (seq, item), t in
                           zip(waypoints, self.path.times.tolist(), strict=True)],
         }
 
@@ -192,6 +193,18 @@ def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
     return Path(points[keep], np.asarray(path.times, dtype=float)[keep])
 
 
+def arrivals_and_holds(path: Path) -> tuple[Path, np.ndarray]:
+    """The waypoints a mission flies to, with the time of arrival at each and the seconds to
+    hold there (NAV_WAYPOINT's param 1): a run of equal waypoints, a wait in place, becomes
+    one waypoint held for the run's duration."""
+    points = np.asarray(path.waypoints, dtype=float)
+    times = np.asarray(path.times, dtype=float)
+    arrived = np.concatenate([[True], np.any(points[1:] != points[:-1], axis=1)])
+    first = np.flatnonzero(arrived)
+    leave = np.append(first[1:] - 1, len(points) - 1)
+    return Path(points[first], times[first]), times[leave] - times[first]
+
+
 def acceptance_floor(autopilot: Autopilot, vehicle: Vehicle, speed: float) -> float:
     """The smallest acceptance radius the vehicle can honour: a multirotor's autopilot limit,
     or a fixed wing's turn radius v² / (g tan φ_max) at the controller's default roll limit."""
@@ -211,6 +224,7 @@ def _allowed_radius(scenario: Scenario, path: Path) -> float:
         raise OutputError(scenario.name, "path", f"the path to export is not feasible: "
                           f"{metrics.violation}")
     legs = polyline_lengths(path.waypoints)
+    legs = legs[legs > 0]  # a wait in place is no leg
     ground = problem.validity.segment_ground_gap(path.waypoints[:-1], path.waypoints[1:])
     limits = [0.5 * float(legs.min())]
     limits += [c for c in (metrics.min_static_clearance, metrics.min_mobile_clearance,
@@ -342,6 +356,10 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     cruise = check_altitude(altitude)
     merged = merge_collinear(path)
     allowed = _allowed_radius(scenario, merged)
+    merged, holds = arrivals_and_holds(merged)
+    if vehicle == "fixed-wing" and holds.any():
+        raise OutputError("export", "vehicle", "the path waits in place, which a fixed wing "
+                          "cannot: plan it for a UAV that cannot hover")
     speed = scenario.uav.speed
     floor = acceptance_floor(autopilot, vehicle, speed)
     radius = allowed if acceptance_radius is None else acceptance_radius
@@ -359,8 +377,9 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
                          (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0), 0.0, 0.0, 0.0)]
     if departure_utc is not None:
         items.append(_departure_item(autopilot, departure_utc))
-    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (0.0, radius, 0.0, yaw), float(a),
-                          float(o), float(h)) for a, o, h in zip(lat, lon, heights, strict=True)]
+    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (hold, radius, 0.0, yaw), float(a),
+                          float(o), float(h))
+              for a, o, h, hold in zip(lat, lon, heights, holds.tolist(), strict=True)]
     items.append(_ending(vehicle, float(lat[-1]), float(lon[-1]), mav_frame))
     return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), home_amsl),
                    tuple(items), altitude, speed, radius, merged, departure_utc,

@@ -429,9 +429,10 @@ def planner_specs(name: str) -> PlannerSpecs:
 
 
 def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
-                 step_dt: np.ndarray) -> Path:
+                 step_dt: np.ndarray, wait_dt: float = 0.0) -> Path:
     """A lattice node sequence as a timed path S, nodes, D from ``scenario.start_time``
-    (MODEL.md §4 time models): lattice moves take ``step_dt[d]``; connectors length / v.
+    (MODEL.md §4 time models): lattice moves take ``step_dt[d]``, a node repeated (a wait in
+    place, for a UAV that can hover) ``wait_dt``; connectors length / v.
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     waypoints = lattice.node_path_to_waypoints(nodes)
@@ -440,11 +441,24 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
     first = np.linalg.norm(lattice.positions[nodes[0]] - lattice.start)
     if first > 1e-12:
         times.append(times[-1] + first / speed)
-    times.extend(times[-1] + np.cumsum(step_dt[lattice.move_directions(nodes)]))
+    waits = np.diff(nodes) == 0
+    if waits.any() and not wait_dt > 0:
+        raise ValueError("a node sequence that stays in place needs the wait's duration")
+    times.extend(times[-1] + np.cumsum(np.where(waits, wait_dt,
+                                                step_dt[lattice.move_directions(nodes)])))
     last = np.linalg.norm(lattice.goal - lattice.positions[nodes[-1]])
     if last > 1e-12:
         times.append(times[-1] + last / speed)
-    return Path(waypoints, np.asarray(times))
+    return _one_wait_per_stay(waypoints, np.asarray(times))
+
+
+def _one_wait_per_stay(points: np.ndarray, times: np.ndarray) -> Path:
+    """The timed path with each run of waits at one place as a single wait (its first and last
+    waypoint)."""
+    same = np.all(points[1:] == points[:-1], axis=1)
+    keep = np.ones(len(points), dtype=bool)
+    keep[1:-1] = ~(same[:-1] & same[1:])
+    return Path(points[keep], times[keep])
 
 
 def finish(planner: str, problem: Problem, seed: int | None, params: PlannerParams,

@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from uavplan.evaluation.evaluate import subpath_threat_cost
+from uavplan.evaluation.evaluate import hover_threat_cost, subpath_threat_cost
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.threats import (
     P_CORE,
@@ -56,6 +56,7 @@ __all__ = [
     "sift_up",
     "space_time_chunk",
     "space_time_nodes",
+    "wait_cost",
 ]
 
 
@@ -207,6 +208,18 @@ def move_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float, 
             + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots, params))
 
 
+@njit(cache=True, inline="always")
+def wait_cost(x: float, y: float, z: float, t0: float, t1: float, speed: float,
+              check_cores: bool, uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
+              params: np.ndarray) -> float:
+    """I_T of a wait in place from t0 to t1 (:func:`hover_threat_cost
+    <uavplan.evaluation.evaluate.hover_threat_cost>`), inf when a core reaches the UAV."""
+    if check_cores and first_core_entered(x, y, z, t0, x, y, z, t1, uav_radius, CORE_MARGIN,
+                                          knot_start, knots, params) >= 0:
+        return np.inf
+    return hover_threat_cost(x, y, z, t0, t1, speed, knot_start, knots, params)
+
+
 #: What :func:`space_time_chunk` returns: the optimum is on top of the heap; the heap ran empty
 #: (no path within the horizon); the expansion budget is used up; the arrays must grow first;
 #: the next expansion could store more than ``max_states`` states.
@@ -225,7 +238,8 @@ class SpaceTimeSpec(NamedTuple):
     during one lattice move, so an expansion far from every threat skips the threat terms
     (they are exactly zero there). ``node_z`` holds the nodes' altitudes (0 on a plane), and
     ``start`` and ``goal`` are [x, y, z] (z 0 on a plane), so the search never asks which
-    dimension it is on.
+    dimension it is on. ``wait_dt`` is how long a wait in place lasts (0: the UAV cannot
+    hover), charged ``hover_weight`` per second and eq. 9's exposure at ``speed``.
     """
 
     neighbors: np.ndarray
@@ -253,6 +267,9 @@ class SpaceTimeSpec(NamedTuple):
     bucket: float
     buckets: int
     max_states: int
+    wait_dt: float
+    hover_weight: float
+    speed: float
 
 
 class SpaceTimeState(NamedTuple):
@@ -469,17 +486,39 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
                                knots, near_params)
                      if near else spec.fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0)
                                                       + spec.climb_weight * max(0.0, z1 - z0)))
-        if found < 0:
-            if not np.isfinite(cost):
-                continue
-            found = _store(st, -1 - found, key, cost, t1, state)
-        elif cost < st.g[found]:
-            st.g[found] = cost
-            st.time[found] = t1
-            st.parent[found] = state
-        else:
-            continue
-        _push(st, cost + spec.cost_to_go[j], -cost, found)
+        _relax(spec, st, state, found, key, j, cost, t1)
+    if spec.wait_dt > 0.0:
+        t1 = t0 + spec.wait_dt
+        k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
+        if k1 >= buckets:
+            return
+        key = node * buckets + k1
+        found = _find(st.table, st.key, key)
+        if found >= 0 and st.closed[found]:
+            return
+        cost = g0 + (wait_cost(x0, y0, z0, t0, t1, spec.speed, spec.check_cores,
+                               spec.uav_radius, knot_start, knots, near_params)
+                     if near else 0.0) + spec.hover_weight * spec.wait_dt
+        _relax(spec, st, state, found, key, node, cost, t1)
+
+
+@njit(cache=True, inline="always")
+def _relax(spec: SpaceTimeSpec, st: SpaceTimeState, state: int, found: int, key: int, j: int,
+           cost: float, t1: float) -> None:
+    """Store or improve the label (node ``j``, ``key``) reached from ``state`` at ``cost`` and
+    time ``t1`` and open it (``found``: its slot, or −1 − the free hash slot where it is new);
+    an infinite cost (a core entered) is no label."""
+    if found < 0:
+        if not np.isfinite(cost):
+            return
+        found = _store(st, -1 - found, key, cost, t1, state)
+    elif cost < st.g[found]:
+        st.g[found] = cost
+        st.time[found] = t1
+        st.parent[found] = state
+    else:
+        return
+    _push(st, cost + spec.cost_to_go[j], -cost, found)
 
 
 @njit(cache=True)

@@ -310,7 +310,9 @@ class Optimal(Planner):
             threat_params=threat_params,
             threat_speed=threat_speeds(knot_start, knots, threat_params),
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
-            bucket=bucket, buckets=buckets, max_states=self.params.max_states)
+            bucket=bucket, buckets=buckets, max_states=self.params.max_states,
+            wait_dt=float(step_dt.min()) if scenario.uav.can_hover else 0.0,
+            hover_weight=scenario.costs.hover_weight, speed=speed)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
     def _prepare_kernels(self, twin: Problem) -> None:
@@ -355,7 +357,7 @@ class Optimal(Planner):
         path = None
         if incumbent >= 0:
             path = lattice_path(lattice, space_time_nodes(state, spec.buckets, incumbent),
-                                problem.scenario, expanded.step_dt)
+                                problem.scenario, expanded.step_dt, spec.wait_dt)
         status, message = self._outcome(search, extras, stop, path is not None)
         stats = RunStats(plan_time_s=time.perf_counter() - started,
                          setup_time_s=search.started - started, search_time_s=search.seconds,

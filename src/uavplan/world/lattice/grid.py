@@ -181,11 +181,13 @@ class Lattice:
 
 
 def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """The polyline S, ``points``, D without its zero-length steps (a node at S or D is no
-    connector): how a lattice path, 2-D or 3-D, becomes waypoints."""
+    """The polyline S, ``points``, D without a zero-length connector (a first node at S or a
+    last one at D is no connector): how a lattice path, 2-D or 3-D, becomes waypoints. A node
+    repeated in ``points`` is a wait in place and is kept."""
     waypoints = np.concatenate([start[None, :], points, goal[None, :]])
     keep = np.ones(len(waypoints), dtype=bool)
-    keep[1:] = np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-12
+    keep[1] = np.linalg.norm(waypoints[1] - waypoints[0]) > 1e-12
+    keep[-1] = np.linalg.norm(waypoints[-1] - waypoints[-2]) > 1e-12
     return waypoints[keep]
 
 

@@ -1,0 +1,141 @@
+"""Waiting in place (``uav.can_hover``): the evaluator accepts a wait only from a UAV that can
+hover and charges its threat exposure and hover weight by hand-computed values; ``optimal``
+waits where waiting beats every path that does not (its exact floor without waits, on the same
+step lattice); a mission holds at the wait."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from conftest import base_dict
+from uavplan import evaluate
+from uavplan.errors import ScenarioError
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.outputs import mission as m
+from uavplan.planners import get_planner
+from uavplan.world.core import Problem
+
+
+def _hovering(can_hover: bool = True, **changes) -> Problem:
+    """The base scenario with one threat standing at (3, 1) (radius 3, no core)."""
+    data = copy.deepcopy(base_dict()) | {"static_threats": [], **changes}
+    data["uav"] = data["uav"] | {"can_hover": can_hover}
+    data["mobile_threats"] = [{"center": [3.0, 1.0], "velocity": [0.0, 0.0], "radius": 3.0}]
+    return Problem.from_scenario(scenario_from_dict(data))
+
+
+def _wait_then_fly(problem: Problem, wait: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hover at the start (1, 1) for ``wait`` seconds, then fly straight to the goal at v."""
+    s, g = problem.scenario.start, problem.scenario.goal
+    points = np.array([s, s, g])
+    flight = float(np.linalg.norm(np.subtract(g, s))) / problem.scenario.uav.speed
+    return points, np.array([0.0, wait, wait + flight])
+
+
+def test_only_a_uav_that_can_hover_may_wait() -> None:
+    points, times = _wait_then_fly(_hovering(False), 4.0)
+    with pytest.raises(ScenarioError, match="times disagree with the UAV's speed"):
+        evaluate(_hovering(False), points, times)
+    assert evaluate(_hovering(False), points[1:], times[1:] - 4.0).hover_time is None
+
+
+def test_a_wait_is_charged_its_exposure_and_its_hover_weight() -> None:
+    """Waiting 4 s at distance 2 from the threat (within its radius 3; d_min 0.3): each of the
+    five samples costs T / d² = 1/4 per metre, charged for the 4 m the UAV would fly at 1 m/s:
+    exactly 1 more than the same flight without the wait; a hover weight of 0.5 adds 2."""
+    problem = _hovering()
+    points, times = _wait_then_fly(problem, 4.0)
+    waited, flown = evaluate(problem, points, times), evaluate(problem, points[1:], times[1:] - 4)
+    assert waited.feasible and waited.hover_time == 4.0 and flown.hover_time == 0.0
+    assert waited.length == flown.length and waited.duration == flown.duration + 4.0
+    # the same straight flight 4 s later meets the same standing threat: only the wait differs
+    assert waited.threat_cost == pytest.approx(flown.threat_cost + 1.0, rel=1e-12)
+    weighted = _hovering(costs={"fuel_weight": 1.0, "hover_weight": 0.5})
+    assert evaluate(weighted, points, times).total_cost == pytest.approx(
+        waited.total_cost + 2.0, rel=1e-12)
+    assert "hover_time" in waited.to_dict() and "hover_time" not in evaluate(
+        _hovering(False), points[1:], times[1:] - 4.0).to_dict()
+
+
+def _corridor(can_hover: bool, **changes) -> Problem:
+    """A corridor 0.8 m wide between two no-fly zones (x 4–8), and a threat whose core (1.2 m)
+    stands in it from before the start to t ≈ 11 s, drifting north at 0.2 m/s: the UAV must
+    spend about 11 s before x = 6, hovering or flying a detour."""
+    data = {"schema_version": 1, "name": "corridor",
+            "map": {"xmin": 0.0, "xmax": 12.0, "ymin": 0.0, "ymax": 6.0},
+            "start": [1.0, 3.0], "goal": [11.0, 3.0],
+            "uav": {"speed": 1.0, "radius": 0.0, "can_hover": can_hover},
+            "grid": {"resolution": 0.5, "frame": "map"}, "time_model": "step",
+            "no_fly_zones": [{"polygon": [[4.0, 0.0], [8.0, 0.0], [8.0, 2.6], [4.0, 2.6]]},
+                             {"polygon": [[4.0, 3.4], [8.0, 3.4], [8.0, 6.0], [4.0, 6.0]]}],
+            "mobile_threats": [{"center": [6.0, 2.0], "velocity": [0.0, 0.2], "radius": 2.0,
+                                "core_radius": 1.2}]} | changes
+    return Problem.from_scenario(scenario_from_dict(data))
+
+
+def test_waiting_beats_every_path_that_does_not_wait() -> None:
+    """Without hovering ``optimal`` is the exact floor of the paths that never stop (a step
+    lattice); with it, its path waits before the corridor and costs less than that floor."""
+    flying = get_planner("optimal").plan(_corridor(False))
+    hovering = get_planner("optimal").plan(_corridor(True))
+    assert flying.ok and hovering.ok and flying.stats.extras["exact"]
+    assert hovering.metrics.total_cost < flying.metrics.total_cost - 5.0
+    assert hovering.metrics.hover_time > 10.0 and flying.metrics.hover_time is None
+    points = hovering.path.waypoints
+    stays = np.flatnonzero(np.all(points[1:] == points[:-1], axis=1))
+    assert len(stays) == 1  # one wait, however many lattice steps it lasts
+    assert points[stays[0], 0] < 4.0  # before the corridor
+
+
+def test_a_dear_hover_is_not_taken() -> None:
+    """At 100 per second of hover, waiting costs more than the detour: the optimum is the
+    flying one."""
+    flying = get_planner("optimal").plan(_corridor(False))
+    dear = get_planner("optimal").plan(_corridor(
+        True, costs={"fuel_weight": 1.0, "hover_weight": 100.0}))
+    assert dear.ok and dear.metrics.hover_time == 0.0
+    assert dear.metrics.total_cost == pytest.approx(flying.metrics.total_cost, rel=1e-12)
+
+
+def test_the_hover_term_states_the_hover_weight() -> None:
+    by_costs = get_planner("optimal").plan(_corridor(
+        True, costs={"fuel_weight": 1.0, "hover_weight": 0.3}))
+    by_objective = get_planner("optimal").plan(_corridor(True, objective={"terms": [
+        {"term": "threat"}, {"term": "fuel"}, {"term": "hover", "weight": 0.3}]}))
+    assert by_costs.ok and by_objective.ok
+    assert np.array_equal(by_costs.path.waypoints, by_objective.path.waypoints)
+    assert by_objective.metrics.terms["hover"] == by_costs.metrics.hover_time > 0
+    assert by_objective.metrics.total_cost == pytest.approx(by_costs.metrics.total_cost,
+                                                            rel=1e-12)
+
+
+def test_a_mission_holds_at_the_wait() -> None:
+    problem = _corridor(True, geo_origin={"lat": 47.0, "lon": 8.0, "alt": 400.0})
+    result = get_planner("optimal").plan(problem)
+    assert result.ok
+    mission = m.build_mission(problem.scenario, result.path)
+    holds = [item.params[0] for item in mission.items if item.command == m.MAV_CMD_NAV_WAYPOINT]
+    assert sorted(holds)[-1] == pytest.approx(result.metrics.hover_time) and holds.count(0.0) \
+        == len(holds) - 1
+    held = [w for w in mission.schedule()["waypoints"] if "hold_s" in w]
+    assert len(held) == 1 and held[0]["hold_s"] == pytest.approx(result.metrics.hover_time)
+    with pytest.raises(ScenarioError, match="a fixed wing cannot"):
+        m.build_mission(problem.scenario, result.path, vehicle="fixed-wing")
+
+
+def test_a_wait_that_a_core_passes_over_is_infeasible() -> None:
+    """A core of 0.5 m moving east at 1 m/s from (−3, 1) reaches the start (1, 1) at t = 4: a
+    wait there of 5 s is entered by it, a wait of 2 s is not."""
+    data = copy.deepcopy(base_dict()) | {"static_threats": []}
+    data["uav"] = data["uav"] | {"can_hover": True}
+    data["map"] = data["map"] | {"xmin": -5.0}
+    data["mobile_threats"] = [{"center": [-3.0, 1.0], "velocity": [1.0, 0.0], "radius": 1.0,
+                               "core_radius": 0.5}]
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    long_wait = evaluate(problem, *_wait_then_fly(problem, 5.0))
+    short_wait = evaluate(problem, *_wait_then_fly(problem, 2.0))
+    assert not long_wait.feasible and "core" in long_wait.violation
+    assert short_wait.min_mobile_clearance > 0
