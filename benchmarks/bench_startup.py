@@ -75,7 +75,8 @@ def main() -> None:
         f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
         "",
         f"`benchmarks/bench_startup.py`: {args.runs} fresh processes per command, the commands "
-        f"taking turns, seconds of wall clock. Goal: at most {GOAL_S} s over `python -c pass` on a quiet machine.",
+        f"taking turns, seconds of wall clock. Goal: at most {GOAL_S} s over `python -c pass` "
+        "on a quiet machine.",
         "",
         "| command | median | fastest | median over python | CPU over python | goal met |",
         "|---|---|---|---|---|---|",

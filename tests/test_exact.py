@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 
@@ -9,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 
-from conftest import MOVINGAI, make_scenario, random_scenarios
+from conftest import MOVINGAI, base_dict, make_scenario, random_scenarios
 from dense_optimal import dense_optimum
 from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.evaluation.evaluate import evaluate
@@ -264,3 +265,34 @@ def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None
     coarse = get_planner("optimal", time_resolution=0.25).plan(Problem.from_scenario(scenario))
     fine = get_planner("optimal", time_resolution=0.0625).plan(Problem.from_scenario(scenario))
     assert fine.metrics.total_cost <= coarse.metrics.total_cost + 1e-3
+
+
+def test_the_corridor_is_every_node_within_its_radius_by_brute_force() -> None:
+    """``corridor_mask`` against a scan of every node: within r steps of a path node along
+    columns, rows and levels."""
+    from uavplan.planners.exact.search import corridor_mask
+
+    data = copy.deepcopy(base_dict()) | {"altitude": {"min": 1.0, "max": 4.0,
+                                                      "resolution": 1.0}}
+    data["start"], data["goal"] = [1.0, 1.0, 1.0], [9.0, 8.0, 3.0]
+    lattice = Problem.from_scenario(scenario_from_dict(data)).lattice("map")
+    nodes = np.array([lattice.start_node, lattice.goal_node, lattice.size // 2])
+    where = np.stack(np.unravel_index(np.arange(lattice.size),
+                                      (lattice.nlevels, lattice.nrows, lattice.ncols)), axis=1)
+    for radius in (1, 2):
+        expected = (np.abs(where[:, None, :] - where[nodes][None, :, :]).max(axis=2)
+                    <= radius).any(axis=1)
+        assert np.array_equal(corridor_mask(lattice, nodes, radius), expected)
+
+
+@pytest.mark.parametrize("name", ["paper-set1-mixed", "paper-set2-mixed", "paper-set3-mobile"])
+def test_a_colony_path_reoptimised_in_its_corridor_is_never_worse(name: str) -> None:
+    """The exact search around the colony's best path keeps it unless it finds a cheaper one,
+    and never goes below ``optimal`` on the same lattice."""
+    problem = Problem.from_scenario(load_scenario(bundled_scenario(name)))
+    walked = get_planner("aco-apf", iterations=40).plan(problem, seed=2)
+    polished = get_planner("aco-apf", iterations=40, corridor=2).plan(problem, seed=2)
+    floor = get_planner("optimal", frame="aligned").plan(problem)
+    assert walked.ok and polished.ok and floor.ok
+    assert floor.metrics.total_cost - 1e-9 <= polished.metrics.total_cost \
+        <= walked.metrics.total_cost

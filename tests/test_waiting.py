@@ -139,3 +139,20 @@ def test_a_wait_that_a_core_passes_over_is_infeasible() -> None:
     short_wait = evaluate(problem, *_wait_then_fly(problem, 2.0))
     assert not long_wait.feasible and "core" in long_wait.violation
     assert short_wait.min_mobile_clearance > 0
+
+
+@pytest.mark.parametrize("name", ["aco", "aco-apf"])
+def test_the_colony_waits_when_it_reoptimises_its_path_in_a_corridor(name: str) -> None:
+    """The colony's ants never stop; re-optimised by the exact search within 2 steps of its
+    best path (``corridor``), the same run waits before the corridor and costs less, the same
+    for the same seed."""
+    problem = _corridor(True)
+    walked = get_planner(name).plan(problem, seed=1)
+    polished = get_planner(name, corridor=2).plan(problem, seed=1)
+    again = get_planner(name, corridor=2).plan(problem, seed=1)
+    assert walked.ok and polished.ok and walked.metrics.hover_time == 0.0
+    assert polished.metrics.hover_time > 10.0
+    assert polished.metrics.total_cost < walked.metrics.total_cost
+    assert polished.stats.extras["corridor_rounds"] >= 1 and "corridor_rounds" not in \
+        walked.stats.extras
+    assert np.array_equal(polished.path.waypoints, again.path.waypoints)

@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from uavplan.errors import ParameterError
+from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     FRAME_HELP,
@@ -43,8 +44,9 @@ from uavplan.planners.colony.kernels import (
     new_colony_state,
     run_iterations,
 )
+from uavplan.planners.exact.search import corridor_optimum
 from uavplan.planners.parallel import numba_threads
-from uavplan.result import Result, RunStats, Status, WarmState
+from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import LatticeLike
@@ -62,6 +64,8 @@ DISTANCE_TIE = 1e-9
 #: threat cost alone (eq. 8 with I_F = 0); this keeps the ants' pull to the goal (h_j) and the
 #: deposit Q / I finite and breaks ties between paths equally clear of threats by length.
 ZERO_FUEL_WEIGHT = 1e-3
+#: Most corridor searches that may improve the colony's best path in one run (``corridor``).
+MAX_CORRIDOR_ROUNDS = 8
 
 
 #: ``preset: paper``: the paper's eqs. 11–15 alone (MODEL.md §7–8): η = 1/(ε + cost to go), an
@@ -115,6 +119,11 @@ class ACOParams(PlannerParams):
                             ] = True
     threads: Annotated[int, Field(ge=0, description="threads walking the ants; 0 = all "
                                                     "cores")] = 1
+    corridor: Annotated[int, Field(ge=0, le=1_000,
+                                   description="when the run ends, re-optimise the best path "
+                                               "by the exact space-time search within this "
+                                               "many lattice steps of it (waits included for "
+                                               "a UAV that can hover); 0 = off")] = 0
     snapshots: Annotated[tuple[int, ...],
                          Field(description="iterations whose best path the result keeps "
                                            "(the paper's Figs. 8–15)")] = (100, 200, 300, 400)
@@ -336,6 +345,9 @@ class Colony(Planner):
         best = self._best_nodes(state)
         path = (None if best is None
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
+        polished: dict[str, object] = {}
+        if p.corridor and path is not None and stop.reason not in ("time_limit", "cancelled"):
+            path, polished = _polished(problem, lattice, best, path, p.corridor, stop)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -346,7 +358,7 @@ class Colony(Planner):
                          lattice=lattice.shape, spacing=lattice.spacing,
                          extras={"ants": p.ants, "ant_steps": int(state.counters[0]),
                                  "search_cpu_s": search_cpu, "max_steps": spec.max_steps,
-                                 "warm_start": warm_start is not None})
+                                 "warm_start": warm_start is not None, **polished})
         return finish(self.name, problem, seed, p, path, status, message,
                       history=_history_lists(history[:done]), snapshots=snapshots, stats=stats,
                       warm_state=PheromoneMap(lattice.positions, _orientation(lattice),
@@ -423,3 +435,26 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
     """History columns as JSON-ready lists (None where no ant has succeeded yet)."""
     return {name: [float(v) if np.isfinite(v) else None for v in history[:, i]]
             for i, name in enumerate(HISTORY_FIELDS)}
+
+
+def _polished(problem: Problem, lattice: LatticeLike, nodes: np.ndarray, path: Path,
+              radius: int, stop: TerminationClock) -> tuple[Path, dict[str, object]]:
+    """The colony's best ``path`` (through ``nodes``) after a descent by corridors: the exact
+    search in the corridor of ``radius`` steps around the current path
+    (:func:`~uavplan.planners.exact.search.corridor_optimum`) replaces it while the evaluator
+    scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop``.
+    Deterministic: the colony's seed has chosen the first corridor. Its stats: the rounds
+    that improved the path and the seconds."""
+    started = time.perf_counter()
+    current = evaluate(problem, path.waypoints, path.times)
+    improved = 0
+    while improved < MAX_CORRIDOR_ROUNDS and not stop.out_of_time():
+        found = corridor_optimum(problem, lattice, nodes, radius, stop)
+        if found is None:
+            break
+        metrics = evaluate(problem, found[1].waypoints, found[1].times)
+        if not (metrics.feasible and (not current.feasible
+                                      or metrics.total_cost < current.total_cost)):
+            break
+        (nodes, path), current, improved = found, metrics, improved + 1
+    return path, {"corridor_rounds": improved, "corridor_s": time.perf_counter() - started}

@@ -15,6 +15,7 @@ from typing import Annotated, ClassVar
 
 import numpy as np
 from pydantic import Field
+from scipy.ndimage import binary_dilation
 
 from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
@@ -52,13 +53,14 @@ from uavplan.planners.exact.kernels import (
     space_time_nodes,
 )
 from uavplan.planners.registry import register
-from uavplan.result import Result, RunStats, Status, WarmState
+from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.threats import threat_speeds
 
-__all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem"]
+__all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem",
+           "corridor_mask", "corridor_optimum"]
 
 
 class AStarParams(PlannerParams):
@@ -382,3 +384,34 @@ class Optimal(Planner):
             status, _ = stop_outcome(stop, found, "")
             return status, f"time limit of {stop.rule.time_limit:g} s reached {proved}"
         return Status.CANCELLED, f"cancelled {proved}"
+
+
+def corridor_mask(lattice: LatticeLike, nodes: np.ndarray, radius: int) -> np.ndarray:
+    """True for each lattice node within ``radius`` steps of one of ``nodes`` along every
+    axis (columns, rows and levels): a corridor around a path."""
+    inside = np.zeros(lattice.size, dtype=bool)
+    inside[np.asarray(nodes, dtype=np.int64)] = True
+    box = inside.reshape(lattice.nlevels, lattice.nrows, lattice.ncols)
+    return binary_dilation(box, structure=np.ones((3, 3, 3), dtype=bool),
+                           iterations=radius).ravel()
+
+
+def corridor_optimum(problem: Problem, lattice: LatticeLike, nodes: np.ndarray, radius: int,
+                     stop: TerminationClock) -> tuple[np.ndarray, Path] | None:
+    """The node sequence and timed path of the cheapest path on the time-expanded ``lattice``
+    whose nodes all lie in the corridor of ``radius`` steps around ``nodes``
+    (:func:`corridor_mask`): ``optimal``'s search with every node outside it unreachable,
+    which re-optimises another planner's path around itself, waits included for a UAV that can
+    hover. None when it finds none before ``stop``."""
+    expanded = Optimal(frame=lattice.frame).space_time_problem(problem)
+    if isinstance(expanded, Result):
+        return None
+    inside = corridor_mask(lattice, nodes, radius)
+    spec = expanded.spec._replace(cost_to_go=np.where(inside, expanded.spec.cost_to_go, np.inf))
+    search = _run_search(spec, stop, None)
+    incumbent = int(search.state.counters[INCUMBENT])
+    if incumbent < 0:
+        return None
+    found = space_time_nodes(search.state, spec.buckets, incumbent)
+    return found, lattice_path(lattice, found, problem.scenario, expanded.step_dt,
+                               spec.wait_dt)

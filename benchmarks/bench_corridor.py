@@ -1,0 +1,103 @@
+"""The colony's corridor local search on maps it was not tuned on: `aco-apf` with its defaults
+and with ``corridor: 3`` (when the run ends, the exact space-time search within 3 lattice steps
+of its best path replaces it while it finds a cheaper one), against the optimum on the same
+(aligned) lattice.
+
+    .venv/bin/python benchmarks/bench_corridor.py [--seeds 3]
+
+The maps are held out: the defaults were chosen on the scale suite's seed 0 and the paper's
+sets, and ``corridor: 3`` is a single value fixed before measuring, never tuned. Two generators
+with different layouts: the scale generator at seeds 11–13 (circles covering a fifth of the
+map, cored threats crossing the start–goal line), and the uniform generator
+(`generate_scenarios`: non-overlapping circles anywhere, threats in random directions) at seed
+21. Every run is one `plan` call after the kernels are loaded; *time* is the whole call. Writes
+benchmarks/results/corridor.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+from pathlib import Path
+
+from _machine import machine_description
+from uavplan.experiments.generate import ScaleCase, generate_scenarios, scale_scenario
+from uavplan.model.scenario import Scenario
+from uavplan.planners import get_planner
+from uavplan.planners.base import prepare_planners
+from uavplan.world.core import Problem
+
+RESULTS = Path(__file__).parent / "results" / "corridor.md"
+SETTINGS = {"defaults": {}, "corridor 3": {"corridor": 3}}
+
+
+def held_out_sets() -> dict[str, list[Scenario]]:
+    """The held-out maps by set."""
+    return {
+        "scale generator, 40 m, 20 static, 5 mobile, seeds 11–13":
+            [scale_scenario(ScaleCase(40, 20, 5), seed) for seed in (11, 12, 13)],
+        "scale generator, 80 m, 60 static, 10 mobile, seeds 11–13":
+            [scale_scenario(ScaleCase(80, 60, 10), seed) for seed in (11, 12, 13)],
+        "scale generator, 160 m, 200 static, 20 mobile, seeds 11–13":
+            [scale_scenario(ScaleCase(160, 200, 20), seed) for seed in (11, 12, 13)],
+        "uniform generator, 30 m, 12 static, 3 mobile, seed 21":
+            generate_scenarios(3, 21, size=30.0, n_static=12, n_mobile=3),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    args = parser.parse_args()
+    load_s = prepare_planners(["aco-apf", "optimal"])
+    rows = []
+    for label, scenarios in held_out_sets().items():
+        gaps: dict[str, list[float]] = {name: [] for name in SETTINGS}
+        seconds: dict[str, list[float]] = {name: [] for name in SETTINGS}
+        solved = dict.fromkeys(SETTINGS, 0)
+        improved = 0
+        for scenario in scenarios:
+            problem = Problem.from_scenario(scenario)
+            floor = get_planner("optimal", frame="aligned").plan(problem)
+            assert floor.ok, (scenario.name, floor.message)
+            for seed in range(1, args.seeds + 1):
+                for name, params in SETTINGS.items():
+                    tick = time.perf_counter()
+                    result = get_planner("aco-apf", **params).plan(problem, seed=seed)
+                    seconds[name].append(time.perf_counter() - tick)
+                    if result.ok:
+                        solved[name] += 1
+                        gaps[name].append(result.metrics.total_cost
+                                          / floor.metrics.total_cost - 1.0)
+                    improved += result.stats.extras.get("corridor_rounds", 0) > 0
+        runs = len(scenarios) * args.seeds
+        for name in SETTINGS:
+            rows.append(f"| {label} | {name} | {solved[name]}/{runs} | "
+                        f"{100 * statistics.median(gaps[name]):.2f} % | "
+                        f"{100 * max(gaps[name]):.2f} % | "
+                        f"{statistics.median(seconds[name]):.2f} |")
+        rows.append(f"| {label} | (corridor kept a better path) | {improved}/{runs} | | | |")
+    lines = [
+        "# The colony's corridor local search on held-out maps",
+        "",
+        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
+        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}. Kernel load before the runs: "
+        f"{load_s:.1f} s.",
+        "",
+        f"`benchmarks/bench_corridor.py`: `aco-apf` (400 iterations, 50 ants), seeds 1–"
+        f"{args.seeds} on each map; gap = I / I* − 1 against `optimal` on the same aligned "
+        "lattice (its time buckets of h / (4v) make it a near-exact floor under the distance "
+        "time model); time is the median `plan` call in seconds.",
+        "",
+        "| held-out set | setting | success | median gap | worst gap | time (s) |",
+        "|---|---|---|---|---|---|",
+        *rows,
+    ]
+    RESULTS.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
