@@ -281,10 +281,8 @@ def _zone_rings(scenario: Scenario, origin: GeoOrigin) -> list[list[tuple[np.nda
 
 
 def _threat_extent(scenario: Scenario, index: int) -> dict[str, Any]:
-    """A 3-D static threat's vertical extent as properties (AMSL heights; None: unbounded);
-    none in 2-D, where every threat is a column of no stated height."""
-    if scenario.altitude is None:
-        return {}
+    """A static threat's vertical extent as properties (AMSL heights; None: unbounded, as
+    every threat of a 2-D scenario is: a column of no stated height)."""
     threat = scenario.static_threats[index]
     origin = scenario.geo_origin
     assert origin is not None
@@ -298,7 +296,7 @@ def _threat_extent(scenario: Scenario, index: int) -> dict[str, Any]:
 
 def _geojson(scenario: Scenario, path: Path, altitude: float | None, planner: str) -> str:
     """RFC 7946 GeoJSON: the path (heights AMSL, ``geo_origin.alt`` + altitude, or + z in 3-D)
-    and the static threats as polygons (in 3-D with their vertical extent as properties);
+    and the static threats as polygons with their vertical extent as properties;
     lines and polygons that cross the antimeridian are cut there."""
     origin = _origin(scenario, "geojson")
     lat, lon, alt = _heights(scenario, path, altitude)

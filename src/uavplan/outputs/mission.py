@@ -146,8 +146,7 @@ class Mission:
             "autopilot": self.autopilot, "vehicle": self.vehicle,
             "altitude_reference": ("metres above the ground under each waypoint (terrain frame)"
                                    if self.altitude_frame == "terrain" else
-                                   "metres above home; home AMSL = geo_origin.alt"
-                                   + (" + ground at the start" if self.path.is_3d else "")),
+                                   f"metres above home ({self.home[2]:.3f} m AMSL)"),
             "home": list(self.home), "cruise_altitude_m": self.cruise_altitude,
             "speed_m_s": self.speed, "acceptance_radius_m": self.acceptance_radius,
             "departure_utc": self.departure_utc, "parameters": self.parameters,

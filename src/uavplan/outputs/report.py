@@ -158,17 +158,28 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
     name, planner = figure_text(scenario.name), figure_text(result.planner)
     _path_figure(problem.world, result.path, planner,
                  f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / "plot.png")
-    if result.path.is_3d:
-        from uavplan.viz.plot import plot_altitude_profile
-
-        altitude = plot_altitude_profile(scenario, result.path.waypoints, label=planner)
-        altitude.legend(fontsize="small")
-        altitude.set_title(f"{name}: altitude along the path")
-        _save(altitude, out / "profile.png")
+    for figure in _FIGURES_OF_DIMENSION[result.path.dims]:
+        figure(scenario, result.path, name, planner, out)
     profile = plot_threat_profile(problem, result.path.waypoints, result.path.times,
                                   label=planner)
     profile.set_title(f"{name}: I_T = {result.metrics.threat_cost:.3f}")
     _save(profile, out / "threat.png")
+
+
+def _altitude_profile(scenario: Scenario, path: Path, name: str, planner: str,
+                      out: FilePath) -> None:
+    """``profile.png``: the path's altitude along it, over the ground and the threats."""
+    from uavplan.viz.plot import plot_altitude_profile
+
+    altitude = plot_altitude_profile(scenario, path.waypoints, label=planner)
+    altitude.legend(fontsize="small")
+    altitude.set_title(f"{name}: altitude along the path")
+    _save(altitude, out / "profile.png")
+
+
+#: The figures an output folder gets beyond the path's and the threat cost's, by the path's
+#: dimension: a 3-D path's altitude profile.
+_FIGURES_OF_DIMENSION = {2: (), 3: (_altitude_profile,)}
 
 
 def rows_text(rows: list[dict[str, Any]]) -> str:
