@@ -107,6 +107,20 @@ class StaticObstacles:
                                          np.ascontiguousarray(b.reshape(-1, 2)), centers,
                                          radii, float(radii.max())).reshape(shape)
 
+    def segments_clear_of_circles(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0
+                                  ) -> np.ndarray:
+        """True for each segment [a, b] farther than ``margin`` from every inflated rim:
+        :meth:`segment_circle_clearance` > ``margin``, decided without the exact minimum, so
+        that only the circles within reach of the segment are looked at."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        shape = a.shape[:-1]
+        if len(self.radii) == 0:
+            return np.ones(shape, dtype=bool)
+        centers, radii = self._circles_by_x
+        return _segments_clear_of_circles(np.ascontiguousarray(a.reshape(-1, 2)),
+                                          np.ascontiguousarray(b.reshape(-1, 2)), centers,
+                                          radii, float(radii.max()), margin).reshape(shape)
+
     def points_in_map(self, points: np.ndarray) -> np.ndarray:
         """True for points inside the closed map rectangle."""
         p = np.asarray(points, dtype=float)
@@ -130,7 +144,7 @@ class StaticObstacles:
         p = np.asarray(points, dtype=float)
         free = (self.points_in_map(p) & ~self.points_off_grid(p)
                 & ~self.segments_touch_blocked(p, p, margin).reshape(p.shape[:-1])
-                & (self.circle_clearance(p) > margin))
+                & self.segments_clear_of_circles(p, p, margin))
         if self.polygons:
             clear = self.polygon_clearance(shapely.points(p.reshape(-1, 2))) > margin
             free &= clear.reshape(p.shape[:-1])
@@ -194,7 +208,7 @@ class StaticObstacles:
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         return (self.points_in_map(a) & self.points_in_map(b)
-                & (self.segment_circle_clearance(a, b) > margin)
+                & self.segments_clear_of_circles(a, b, margin)
                 & (self.segment_polygon_clearance(a, b) > margin)
                 & ~self.segments_touch_blocked(a, b, margin))
 
@@ -238,6 +252,37 @@ def _segment_circle_clearance(a: np.ndarray, b: np.ndarray, centers: np.ndarray,
                                                      b[s, 0], b[s, 1]) - radii[j])
             j -= 1
         out[s] = best
+    return out
+
+
+@njit(cache=True)
+def _segments_clear_of_circles(a: np.ndarray, b: np.ndarray, centers: np.ndarray,
+                               radii: np.ndarray, max_radius: float, margin: float
+                               ) -> np.ndarray:
+    """For each segment s: is (distance from s to every centre − its radius) > ``margin``?
+
+    ``centers`` are sorted by x, and a circle whose centre lies more than max_radius + margin
+    beyond the segment's x-range or y-range cannot be within ``margin`` of it, so only the
+    circles in that window are tested (with a slack of 1e-9 m, far above the rounding of a
+    distance, so that a circle left out is farther than ``margin`` whatever the rounding):
+    the same answers as :func:`_segment_circle_clearance` > ``margin``, at the cost of the
+    few circles near each segment.
+    """
+    out = np.ones(a.shape[0], dtype=np.bool_)
+    cx, cy = centers[:, 0], centers[:, 1]
+    reach = max_radius + margin + 1e-9
+    for s in range(a.shape[0]):
+        lo = min(a[s, 0], b[s, 0]) - reach
+        hi = max(a[s, 0], b[s, 0]) + reach
+        bottom = min(a[s, 1], b[s, 1]) - reach
+        top = max(a[s, 1], b[s, 1]) + reach
+        for j in range(np.searchsorted(cx, lo), np.searchsorted(cx, hi, side="right")):
+            if cy[j] < bottom or cy[j] > top:
+                continue
+            if _point_segment_distance(cx[j], cy[j], a[s, 0], a[s, 1], b[s, 0],
+                                       b[s, 1]) - radii[j] <= margin:
+                out[s] = False
+                break
     return out
 
 
