@@ -37,7 +37,7 @@ def test_eq1_by_hand() -> None:
     np.testing.assert_allclose(frame.rotate_to_aligned([0.0, 1.0]), [1.0, 0.0], atol=1e-12)
 
 
-@settings(max_examples=200)
+@settings(max_examples=200, deadline=None)  # the first call may compile the kernel
 @given(point, point, point)
 def test_segment_circle_clearance_matches_dense_sampling(a, b, c) -> None:
     """The exact segment–circle test of MODEL.md §3: a circle of radius 0 at c is cleared by
@@ -56,3 +56,26 @@ def test_segment_circle_clearance_matches_dense_sampling(a, b, c) -> None:
 def test_turn_angles_by_hand() -> None:
     angles = np.degrees(turn_angles(np.array([[0, 0], [1, 0], [1, 0], [2, 1], [2, 2]])))
     np.testing.assert_allclose(angles, [45.0, 45.0])
+
+
+@settings(max_examples=100, deadline=None)  # the first call may compile the kernel
+@given(st.integers(min_value=0, max_value=2**32 - 1),
+       st.sampled_from([0.0, 0.05, 0.5]))
+def test_the_windowed_circle_test_decides_as_the_exact_clearance(seed: int, margin: float
+                                                                 ) -> None:
+    """``segments_clear_of_circles`` (only the circles near each segment) says what
+    ``segment_circle_clearance > margin`` (the exact minimum over every circle) says, on random
+    circles of unequal radii and random short and long segments, some grazing a rim."""
+    rng = np.random.default_rng(seed)
+    centers = rng.uniform(0.0, 20.0, (30, 2))
+    radii = rng.uniform(0.1, 3.0, 30)
+    a = rng.uniform(0.0, 20.0, (400, 2))
+    b = a + rng.normal(0.0, rng.choice([0.3, 4.0]), (400, 2))
+    rim = centers[0] + np.array([radii[0] + margin, 0.0])  # margin from the first rim
+    a, b = np.vstack([a, rim]), np.vstack([b, rim + np.array([0.0, 1.0])])
+    circles = StaticObstacles(MapBounds(xmin=0.0, xmax=20.0, ymin=0.0, ymax=20.0), centers,
+                              radii)
+    exact = circles.segment_circle_clearance(a, b) > margin
+    assert np.array_equal(circles.segments_clear_of_circles(a, b, margin), exact)
+    assert np.array_equal(circles.segments_clear_of_circles(a, a, margin),
+                          circles.circle_clearance(a) > margin)
