@@ -13,6 +13,7 @@ from numba import njit
 from scipy.spatial import cKDTree
 
 from uavplan.jit import step_kernel
+from uavplan.world.geometry import in_space
 from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
@@ -149,15 +150,12 @@ def mobile_field_at(x: float, y: float, z: float, t: float, knot_start: np.ndarr
 @njit(cache=True)
 def _field_many(points: np.ndarray, times: np.ndarray, knot_start: np.ndarray,
                 knots: np.ndarray, params: np.ndarray) -> np.ndarray:
-    dims = points.shape[1]
-    out = np.empty((points.shape[0], dims))
+    """The field vector at each of the (n, 3) ``points`` at its time."""
+    out = np.empty((points.shape[0], 3))
     for i in range(points.shape[0]):
-        z = points[i, 2] if dims > 2 else 0.0
-        cx, cy, cz = mobile_field_at(points[i, 0], points[i, 1], z, times[i], knot_start, knots,
-                                     params)
-        out[i, 0], out[i, 1] = cx, cy
-        if dims > 2:
-            out[i, 2] = cz
+        out[i, 0], out[i, 1], out[i, 2] = mobile_field_at(points[i, 0], points[i, 1],
+                                                          points[i, 2], times[i], knot_start,
+                                                          knots, params)
     return out
 
 
@@ -165,9 +163,10 @@ def mobile_field(X: np.ndarray, t: float | np.ndarray, threats: ThreatTable) -> 
     """The mobile field vector Σ_k c_k at positions X ([x, y], or [x, y, z] with altitudes)
     and times t (eqs. 2–4), of X's shape."""
     X = np.asarray(X, dtype=float)
-    flat = X.reshape(-1, X.shape[-1])
+    flat = np.ascontiguousarray(in_space(X.reshape(-1, X.shape[-1])))
     times = np.broadcast_to(np.asarray(t, dtype=float), X.shape[:-1]).reshape(-1)
-    return _field_many(flat, np.ascontiguousarray(times), *threats.arrays()).reshape(X.shape)
+    field = _field_many(flat, np.ascontiguousarray(times), *threats.arrays())
+    return field[:, :X.shape[-1]].reshape(X.shape)
 
 
 def mobile_cost(X: np.ndarray, t: float | np.ndarray, threats: ThreatTable) -> np.ndarray:
