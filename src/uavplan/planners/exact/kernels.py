@@ -473,12 +473,8 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         if j < 0 or not np.isfinite(spec.cost_to_go[j]):
             continue
         t1 = t0 + spec.step_dt[d]
-        k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
-        if k1 >= buckets:
-            continue
-        key = j * buckets + k1
-        found = _find(st.table, st.key, key)
-        if found >= 0 and st.closed[found]:
+        key, found = _successor(spec, st, j, k, t1)
+        if key < 0:
             continue
         x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
         cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
@@ -489,17 +485,29 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         _relax(spec, st, state, found, key, j, cost, t1)
     if spec.wait_dt > 0.0:
         t1 = t0 + spec.wait_dt
-        k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
-        if k1 >= buckets:
-            return
-        key = node * buckets + k1
-        found = _find(st.table, st.key, key)
-        if found >= 0 and st.closed[found]:
+        key, found = _successor(spec, st, node, k, t1)
+        if key < 0:
             return
         cost = g0 + (wait_cost(x0, y0, z0, t0, t1, spec.speed, spec.check_cores,
                                spec.uav_radius, knot_start, knots, near_params)
                      if near else 0.0) + spec.hover_weight * spec.wait_dt
         _relax(spec, st, state, found, key, node, cost, t1)
+
+
+@njit(cache=True, inline="always")
+def _successor(spec: SpaceTimeSpec, st: SpaceTimeState, j: int, k: int, t1: float
+               ) -> tuple[int, int]:
+    """The key of node ``j`` reached at ``t1`` from a state in bucket ``k`` and its slot
+    (the state's, or −1 − the free hash slot where it is new); key −1 when that bucket lies
+    past the horizon or the state is closed."""
+    k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
+    if k1 >= spec.buckets:
+        return -1, 0
+    key = j * spec.buckets + k1
+    found = _find(st.table, st.key, key)
+    if found >= 0 and st.closed[found]:
+        return -1, 0
+    return key, found
 
 
 @njit(cache=True, inline="always")
