@@ -188,6 +188,20 @@ def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
         get_planner(name).plan(_problem(terms, **changes))
 
 
+def test_a_climb_term_on_a_plane_adds_nothing_and_is_not_refused() -> None:
+    """On a plane the ascent is always 0, so threat + climb is the threat cost alone."""
+    result = get_planner("optimal").plan(_problem([{"term": "threat"}, {"term": "climb"}]))
+    assert result.ok and result.metrics.terms["climb"] == 0.0
+    assert result.metrics.total_cost == result.metrics.terms["threat"]
+
+
+def test_a_climb_without_length_is_refused_in_3d() -> None:
+    """c · ascent with no weight on L is no w_F (L + climb weight · ascent)."""
+    data = _flight_3d(objective={"terms": [{"term": "threat"}, {"term": "climb"}]})
+    with pytest.raises(ParameterError, match="charges the ascent must charge the length"):
+        get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(data)))
+
+
 def test_a_term_of_weight_zero_is_not_refused() -> None:
     result = get_planner("optimal").plan(_problem([{"term": "length"},
                                                    {"term": "turn", "weight": 0.0}]))

@@ -86,8 +86,30 @@ def test_waiting_beats_every_path_that_does_not_wait() -> None:
     assert hovering.metrics.hover_time > 10.0 and flying.metrics.hover_time is None
     points = hovering.path.waypoints
     stays = np.flatnonzero(np.all(points[1:] == points[:-1], axis=1))
-    assert len(stays) == 1  # one wait, however many lattice steps it lasts
+    assert np.array_equal(stays, np.arange(stays[0], stays[0] + len(stays)))  # one stay
     assert points[stays[0], 0] < 4.0  # before the corridor
+
+
+def test_a_path_that_waits_costs_what_the_search_found() -> None:
+    """With the threat's field reaching the waiting UAV (radius 12), the exact search's cost
+    of its path and the evaluator's are the same: each lattice wait is a subpath of its own,
+    sampled as the search sampled it."""
+    problem = _corridor(True, mobile_threats=[
+        {"center": [6.0, 2.0], "velocity": [0.0, 0.2], "radius": 12.0, "core_radius": 1.2}])
+    result = get_planner("optimal").plan(problem)
+    assert result.ok and result.metrics.hover_time > 0 and result.metrics.threat_cost > 0
+    assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
+                                                      rel=1e-12)
+
+
+def test_smoothing_leaves_a_path_that_waits_as_it_is() -> None:
+    from uavplan.planners.smoothing import smooth_result
+
+    problem = _corridor(True)
+    result = get_planner("optimal").plan(problem)
+    smoothed = smooth_result(problem, result)
+    assert np.array_equal(smoothed.path.waypoints, result.path.waypoints)
+    assert smoothed.metrics.total_cost == result.metrics.total_cost
 
 
 def test_a_dear_hover_is_not_taken() -> None:
@@ -124,6 +146,8 @@ def test_a_mission_holds_at_the_wait() -> None:
     assert len(held) == 1 and held[0]["hold_s"] == pytest.approx(result.metrics.hover_time)
     with pytest.raises(ScenarioError, match="a fixed wing cannot"):
         m.build_mission(problem.scenario, result.path, vehicle="fixed-wing")
+    with pytest.raises(ScenarioError, match="ArduPilot holds a whole number of seconds"):
+        m.build_mission(problem.scenario, result.path, autopilot="ardupilot")
 
 
 def test_a_wait_that_a_core_passes_over_is_infeasible() -> None:

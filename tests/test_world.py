@@ -121,6 +121,19 @@ def test_the_motion_validator_agrees_with_the_evaluator(world) -> None:
         assert evaluate(Problem.from_scenario(s), points, times) == metrics
 
 
+def test_the_time_limit_still_stops_work_after_the_loop_ended() -> None:
+    """A run that stopped by its iteration budget and then does more work (the colony's
+    corridor search) is still held to its time limit: once the limit has passed, the clock
+    says so, and its reason becomes ``time_limit``."""
+    import time as clock_time
+
+    clock = Termination(time_limit=5.0).start(started=clock_time.perf_counter() - 10.0)
+    assert clock.update(3, 3) and clock.reason == "iterations"
+    assert clock.out_of_time() and clock.reason == "time_limit"
+    fresh = Termination(time_limit=5.0).start()
+    assert fresh.update(3, 3) and not fresh.out_of_time() and fresh.reason == "iterations"
+
+
 def test_termination_takes_the_stricter_of_each_limit() -> None:
     rule = Termination(time_limit=5.0, iterations=10) | Termination(time_limit=2.0,
                                                                     stagnation=3)

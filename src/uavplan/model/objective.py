@@ -169,16 +169,17 @@ class LinearForm:
 
 
 def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float, speed: float,
-                time_model: str) -> LinearForm:
+                time_model: str, three_d: bool) -> LinearForm:
     """``objective`` as a :class:`LinearForm`, given the scenario's w_F, climb weight, UAV speed
     and time model, or a ValueError naming the first term that is not of that form.
 
     ``fuel`` is w_F · (L + climb weight · ascent) (eq. 10), ``energy`` per_metre · L +
     per_metre_climbed · ascent, and ``time`` L / v plus the hover under ``time_model:
     distance`` (under ``step`` a diagonal move takes as long as an axis move, which no weight
-    on L states). A term of weight 0 adds nothing, whatever its kind. (An objective
-    states the cost of hovering itself, with its ``hover`` term: ``costs.hover_weight`` is the
-    paper's cost's.)
+    on L states). A term of weight 0 adds nothing, whatever its kind, and on a plane
+    (``three_d`` false) the ascent is always 0, so a climb's weight adds nothing either. (An
+    objective states the cost of hovering itself, with its ``hover`` term: ``costs.hover_weight``
+    is the paper's cost's.)
     """
     threat = length = ascent = hover = 0.0
     for i, term in enumerate(objective.terms):
@@ -204,7 +205,9 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
             hover += w
         else:
             raise ValueError(f"terms[{i}] ({term.label}) is not a weighted sum of the threat "
-                             "cost, the length and the ascent")
+                             "cost, the length, the ascent and the hover")
+    if not three_d:
+        ascent = 0.0
     if ascent > 0 and length == 0:
         raise ValueError("an objective that charges the ascent must charge the length too")
     return LinearForm(threat, length, ascent, hover)

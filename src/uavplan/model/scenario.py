@@ -497,18 +497,17 @@ class Scenario(StrictModel):
         return self.model_copy(update=update)
 
     def linear_objective(self) -> LinearForm:
-        """The cost this scenario asks for as a weighted sum of I_T, L and the ascent: the
-        paper's I_T + w_F · (L + climb weight · ascent) + hover weight · hover without an
-        ``objective``; a ValueError
-        naming the first term that is not of that form (:func:`~uavplan.model.objective.
-        linear_form`)."""
+        """The cost this scenario asks for as a weighted sum of I_T, L, the ascent and the
+        hover: the paper's I_T + w_F · (L + climb weight · ascent) + hover weight · hover
+        without an ``objective``; a ValueError naming the first term that is not of that form
+        (:func:`~uavplan.model.objective.linear_form`)."""
         fuel_weight = self.costs.fuel_weight
         if self.objective is None:
             return LinearForm(1.0, fuel_weight, fuel_weight * self.climb_weight,
                               self.costs.hover_weight)
         return linear_form(self.objective, fuel_weight=fuel_weight,
                            climb_weight=self.climb_weight, speed=self.uav.speed,
-                           time_model=self.time_model)
+                           time_model=self.time_model, three_d=self.is_3d)
 
     def with_paper_cost(self, form: LinearForm) -> Scenario:
         """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:

@@ -123,7 +123,8 @@ def wpl_text(items: list[MissionItem]) -> str:
 class Mission:
     """A mission ready to write or upload: ``items`` exclude the home position; ``path`` is the
     merged path its waypoint items fly, in map metres with the planned times of arrival (a
-    wait is one waypoint item held for its duration)."""
+    wait is one waypoint item held for its duration, so after a hold the next leg lasts the
+    hold and the flight: ``path`` is the schedule's, not a path to re-evaluate)."""
 
     autopilot: Autopilot
     vehicle: Vehicle
@@ -359,6 +360,11 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     if vehicle == "fixed-wing" and holds.any():
         raise OutputError("export", "vehicle", "the path waits in place, which a fixed wing "
                           "cannot: plan it for a UAV that cannot hover")
+    if autopilot == "ardupilot" and (holds != np.round(holds)).any():
+        raise OutputError("export", "autopilot", "ArduPilot holds a whole number of seconds at "
+                          "a waypoint (it truncates param 1) and the path waits "
+                          f"{float(holds[holds != np.round(holds)][0]):g} s: export it for "
+                          "PX4, or plan waits of whole seconds (h / v a whole number)")
     speed = scenario.uav.speed
     floor = acceptance_floor(autopilot, vehicle, speed)
     radius = allowed if acceptance_radius is None else acceptance_radius

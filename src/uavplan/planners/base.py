@@ -230,8 +230,8 @@ class TerminationClock:
         if self.cancel is not None and self.cancel.cancelled:
             self.reason = "cancelled"
         limit = self.rule.time_limit
-        if not self.reason and limit is not None and self.elapsed >= limit:
-            self.reason = "time_limit"
+        if self.reason != "cancelled" and limit is not None and self.elapsed >= limit:
+            self.reason = "time_limit"  # also after the loop ended, for work done after it
         return self.reason in ("time_limit", "cancelled")
 
     def cancelled(self) -> None:
@@ -432,7 +432,9 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
                  step_dt: np.ndarray, wait_dt: float = 0.0) -> Path:
     """A lattice node sequence as a timed path S, nodes, D from ``scenario.start_time``
     (MODEL.md §4 time models): lattice moves take ``step_dt[d]``, a node repeated (a wait in
-    place, for a UAV that can hover) ``wait_dt``; connectors length / v.
+    place, for a UAV that can hover) ``wait_dt``; connectors length / v. Each wait of the
+    sequence stays a subpath of its own, so that the evaluator samples eq. 9 over it as the
+    search did and the path costs what the search found.
     """
     nodes = np.asarray(nodes, dtype=np.int64)
     waypoints = lattice.node_path_to_waypoints(nodes)
@@ -449,16 +451,7 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
     last = np.linalg.norm(lattice.goal - lattice.positions[nodes[-1]])
     if last > 1e-12:
         times.append(times[-1] + last / speed)
-    return _one_wait_per_stay(waypoints, np.asarray(times))
-
-
-def _one_wait_per_stay(points: np.ndarray, times: np.ndarray) -> Path:
-    """The timed path with each run of waits at one place as a single wait (its first and last
-    waypoint)."""
-    same = np.all(points[1:] == points[:-1], axis=1)
-    keep = np.ones(len(points), dtype=bool)
-    keep[1:-1] = ~(same[:-1] & same[1:])
-    return Path(points[keep], times[keep])
+    return Path(waypoints, np.asarray(times))
 
 
 def finish(planner: str, problem: Problem, seed: int | None, params: PlannerParams,

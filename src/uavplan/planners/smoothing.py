@@ -2,7 +2,8 @@
 
 Every step is kept only if the evaluator finds the new path feasible and neither its total cost
 nor its total heading change is higher than before, so smoothing can only help. The path is
-flown at uav.speed from its start time (times follow from length).
+flown at uav.speed from its start time (times follow from length), so a path that waits in
+place is left as it is.
 """
 
 from __future__ import annotations
@@ -78,10 +79,11 @@ def smooth_path(problem: Problem, path: Path, samples: int = 60
                 ) -> tuple[Path, Metrics]:
     """Shortcut, then spline-smooth ``path``, relative to the map as planners plan
     (:attr:`Problem.local <uavplan.world.core.Problem.local>`); returns the smoothed path and
-    its metrics. A path that is infeasible to begin with, or whose smoothing the map's own
+    its metrics. A path that is infeasible to begin with, that waits in place (its candidates
+    are timed from their lengths, which would drop the waits), or whose smoothing the map's own
     coordinates would make worse, is returned as it is."""
     metrics = evaluate(problem, path.waypoints, path.times)
-    if not metrics.feasible:
+    if not metrics.feasible or metrics.hover_time:
         return path, metrics
     local = problem.local
     # the candidates are timed from their lengths in the local frame; the path itself keeps

@@ -44,7 +44,7 @@ from uavplan.planners.colony.kernels import (
     new_colony_state,
     run_iterations,
 )
-from uavplan.planners.exact.search import corridor_optimum
+from uavplan.planners.exact.search import Optimal, corridor_optimum
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
@@ -347,7 +347,8 @@ class Colony(Planner):
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
         polished: dict[str, object] = {}
         if p.corridor and path is not None and stop.reason not in ("time_limit", "cancelled"):
-            path, polished = _polished(problem, lattice, best, path, p.corridor, stop)
+            path, polished = _polished(problem, lattice, best, path, p.corridor, spec.max_steps,
+                                       stop)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -438,18 +439,22 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
 
 
 def _polished(problem: Problem, lattice: LatticeLike, nodes: np.ndarray, path: Path,
-              radius: int, stop: TerminationClock) -> tuple[Path, dict[str, object]]:
+              radius: int, max_steps: int, stop: TerminationClock
+              ) -> tuple[Path, dict[str, object]]:
     """The colony's best ``path`` (through ``nodes``) after a descent by corridors: the exact
-    search in the corridor of ``radius`` steps around the current path
-    (:func:`~uavplan.planners.exact.search.corridor_optimum`) replaces it while the evaluator
+    search in the corridor of ``radius`` steps around the current path, on the colony's lattice
+    and within its ``max_steps`` moves
+    (:func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
     scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop``.
     Deterministic: the colony's seed has chosen the first corridor. Its stats: the rounds
     that improved the path and the seconds."""
     started = time.perf_counter()
+    expanded = Optimal(frame=lattice.frame, max_steps=max_steps).space_time_problem(problem)
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
-    while improved < MAX_CORRIDOR_ROUNDS and not stop.out_of_time():
-        found = corridor_optimum(problem, lattice, nodes, radius, stop)
+    while (not isinstance(expanded, Result) and improved < MAX_CORRIDOR_ROUNDS
+           and not stop.out_of_time()):
+        found = corridor_optimum(problem, expanded, nodes, radius, stop)
         if found is None:
             break
         metrics = evaluate(problem, found[1].waypoints, found[1].times)

@@ -396,16 +396,15 @@ def corridor_mask(lattice: LatticeLike, nodes: np.ndarray, radius: int) -> np.nd
                            iterations=radius).ravel()
 
 
-def corridor_optimum(problem: Problem, lattice: LatticeLike, nodes: np.ndarray, radius: int,
-                     stop: TerminationClock) -> tuple[np.ndarray, Path] | None:
-    """The node sequence and timed path of the cheapest path on the time-expanded ``lattice``
-    whose nodes all lie in the corridor of ``radius`` steps around ``nodes``
-    (:func:`corridor_mask`): ``optimal``'s search with every node outside it unreachable,
-    which re-optimises another planner's path around itself, waits included for a UAV that can
-    hover. None when it finds none before ``stop``."""
-    expanded = Optimal(frame=lattice.frame).space_time_problem(problem)
-    if isinstance(expanded, Result):
-        return None
+def corridor_optimum(problem: Problem, expanded: SpaceTimeProblem, nodes: np.ndarray,
+                     radius: int, stop: TerminationClock) -> tuple[np.ndarray, Path] | None:
+    """The node sequence and timed path of the cheapest path on the time-expanded lattice
+    ``expanded`` (:meth:`Optimal.space_time_problem` of ``problem``) whose nodes all lie in
+    the corridor of ``radius`` steps around ``nodes`` (:func:`corridor_mask`): ``optimal``'s
+    search with every node outside it unreachable, which re-optimises another planner's path
+    around itself, waits included for a UAV that can hover. None when it finds none before
+    ``stop``."""
+    lattice = expanded.lattice
     inside = corridor_mask(lattice, nodes, radius)
     spec = expanded.spec._replace(cost_to_go=np.where(inside, expanded.spec.cost_to_go, np.inf))
     search = _run_search(spec, stop, None)
