@@ -123,7 +123,9 @@ class ACOParams(PlannerParams):
                                    description="when the run ends, re-optimise the best path "
                                                "by the exact space-time search within this "
                                                "many lattice steps of it (waits included for "
-                                               "a UAV that can hover); 0 = off")] = 0
+                                               "a UAV that can hover); 0 = off, but for a UAV "
+                                               "that can hover, whose route is re-timed with "
+                                               "the waits that pay")] = 0
     snapshots: Annotated[tuple[int, ...],
                          Field(description="iterations whose best path the result keeps "
                                            "(the paper's Figs. 8–15)")] = (100, 200, 300, 400)
@@ -346,7 +348,8 @@ class Colony(Planner):
         path = (None if best is None
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
         polished: dict[str, object] = {}
-        if p.corridor and path is not None and stop.reason not in ("time_limit", "cancelled"):
+        polish = p.corridor > 0 or problem.scenario.uav.can_hover
+        if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
             path, polished = _polished(problem, lattice, best, path, p.corridor, spec.max_steps,
                                        stop)
         status, message = stop_outcome(stop, path is not None,

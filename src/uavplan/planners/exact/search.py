@@ -388,9 +388,11 @@ class Optimal(Planner):
 
 def corridor_mask(lattice: LatticeLike, nodes: np.ndarray, radius: int) -> np.ndarray:
     """True for each lattice node within ``radius`` steps of one of ``nodes`` along every
-    axis (columns, rows and levels): a corridor around a path."""
+    axis (columns, rows and levels): a corridor around a path (radius 0: its own nodes)."""
     inside = np.zeros(lattice.size, dtype=bool)
     inside[np.asarray(nodes, dtype=np.int64)] = True
+    if radius == 0:  # scipy dilates until nothing changes for 0 iterations
+        return inside
     box = inside.reshape(lattice.nlevels, lattice.nrows, lattice.ncols)
     return binary_dilation(box, structure=np.ones((3, 3, 3), dtype=bool),
                            iterations=radius).ravel()
