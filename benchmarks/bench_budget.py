@@ -12,11 +12,10 @@ so a budget shorter than it is overrun by it. Writes benchmarks/results/budget.m
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import write_results
 from uavplan.experiments.generate import ScaleCase, scale_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.base import prepare_planners
@@ -55,12 +54,7 @@ def main() -> None:
                 rows.append(_row(label, budget, planner, run, result,
                                  time.perf_counter() - tick))
                 nodes = problem.lattice("aligned").size
-    lines = [
-        "# The colony and the exact search under a time budget",
-        "",
-        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
-        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
-        "",
+    write_results(RESULTS, "The colony and the exact search under a time budget", [
         f"`benchmarks/bench_budget.py`: the scale suite's 160 m case at {RESOLUTION:g} m "
         f"({nodes:,} nodes on the aligned lattice), `optimal` and `aco-apf` with its defaults "
         "under the same time limit; *bound* is the exact search's proved lower bound; "
@@ -69,9 +63,7 @@ def main() -> None:
         "| map | budget (s) | planner | run | status | cost | bound | seconds |",
         "|---|---|---|---|---|---|---|---|",
         *rows,
-    ]
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    ])
 
 
 if __name__ == "__main__":

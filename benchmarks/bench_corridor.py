@@ -17,12 +17,11 @@ benchmarks/results/corridor.md.
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import write_results
 from uavplan.experiments.generate import ScaleCase, generate_scenarios, scale_scenario
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
@@ -79,13 +78,7 @@ def main() -> None:
                         f"{100 * max(gaps[name]):.2f} % | "
                         f"{statistics.median(seconds[name]):.2f} |")
         rows.append(f"| {label} | (corridor kept a better path) | {improved}/{runs} | | | |")
-    lines = [
-        "# The colony's corridor local search on held-out maps",
-        "",
-        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
-        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}. Kernel load before the runs: "
-        f"{load_s:.1f} s.",
-        "",
+    write_results(RESULTS, "The colony's corridor local search on held-out maps", [
         f"`benchmarks/bench_corridor.py`: `aco-apf` (400 iterations, 50 ants), seeds 1–"
         f"{args.seeds} on each map; gap = I / I* − 1 against `optimal` on the same aligned "
         "lattice (its time buckets of h / (4v) make it a near-exact floor under the distance "
@@ -94,9 +87,7 @@ def main() -> None:
         "| held-out set | setting | success | median gap | worst gap | time (s) |",
         "|---|---|---|---|---|---|",
         *rows,
-    ]
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    ], f"Kernel load before the runs: {load_s:.1f} s.")
 
 
 if __name__ == "__main__":

@@ -12,14 +12,13 @@ The map is the scale suite's 160 m case (200 circles, seed 11) at ``resolution``
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import write_results
 from uavplan.experiments.generate import ScaleCase, scale_scenario
 from uavplan.world.core import Problem
 from uavplan.world.lattice.grid import OFFSETS, PlaneLayout, plane_layout
@@ -68,12 +67,7 @@ def main() -> None:
     assert np.array_equal(exact, window), "the two tests disagree"
     build_s, lattice = _seconds(lambda: Problem.from_scenario(scenario).lattice("aligned"),
                                 args.repeats)
-    lines = [
-        "# Building a large lattice",
-        "",
-        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
-        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
-        "",
+    write_results(RESULTS, "Building a large lattice", [
         f"`benchmarks/bench_lattice_build.py`: the scale suite's 160 m case (200 circles, seed "
         f"11) at {args.resolution:g} m, {lattice.size:,} nodes; {len(a):,} moves tested "
         f"against the circles; median of {args.repeats} runs, wall-clock seconds, in one run.",
@@ -87,9 +81,7 @@ def main() -> None:
         "",
         f"The two tests gave the same answer for all {len(a):,} moves "
         f"({int((~window).sum()):,} blocked).",
-    ]
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    ])
 
 
 if __name__ == "__main__":

@@ -20,7 +20,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "operator_scale.md"
@@ -124,12 +124,7 @@ def main() -> None:
             rows.append(f"| {document['name']} | {planner} | {run['nodes']:,} | {run['status']} | "
                         f"{cost} | {run['seconds']:.1f} | {run['peak'] / 2**30:.2f} | "
                         f"{'yes' if met else 'no'} |")
-    lines = [
-        "# Operator scale on real terrain",
-        "",
-        f"Machine: {machine_description()}. Load average (1, 5, 15 min) at the end: "
-        f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}.",
-        "",
+    write_results(RESULTS, "Operator scale on real terrain", [
         "`benchmarks/bench_operator_scale.py`: SPSO's Christmas terrain at 5 m pixels "
         f"(5225 m × 4395 m), band {BAND[0]:g}–{BAND[1]:g} m (100 m deep, above the highest "
         "ground, 296 m, with 10 m of clearance), lattice 25 m × 10 m, UAV at 15 m/s; one run "
@@ -138,9 +133,7 @@ def main() -> None:
         "| case | planner | lattice nodes | status | cost | seconds | peak RSS (GiB) | goal met |",
         "|---|---|---|---|---|---|---|---|",
         *rows,
-    ]
-    RESULTS.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    ])
 
 
 if __name__ == "__main__":

@@ -334,7 +334,8 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
     turns = np.degrees(turn_angles(points))
     violation = endpoints or _first_violation(problem, points, static_gap, blocked, mobile,
                                               stamps)
-    terms, total = _objective(problem, points, stamps, lengths, threat, fuel)
+    hover = hover_seconds(lengths, stamps)
+    terms, total = _objective(problem, points, stamps, lengths, threat, fuel, hover)
     return Metrics(
         threat_cost=threat,
         fuel_cost=fuel,
@@ -349,18 +350,18 @@ def evaluate(problem: Problem, waypoints: np.ndarray,
         feasible=violation is None,
         violation=violation,
         terms=terms,
-        hover_time=hover_seconds(lengths, stamps) if scenario.uav.can_hover else None,
+        hover_time=hover if scenario.uav.can_hover else None,
     )
 
 
 def _objective(problem: Problem, points: np.ndarray, times: np.ndarray, lengths: np.ndarray,
-               threat: float, fuel: float) -> tuple[dict[str, float] | None, float]:
+               threat: float, fuel: float, hover: float
+               ) -> tuple[dict[str, float] | None, float]:
     """The scenario objective's term values and total, or (None, I_T + I_F) for the paper's
     cost (eq. 8), plus ``costs.hover_weight`` per second of hover."""
     objective = problem.scenario.objective
     if objective is None:
-        return None, threat + fuel + problem.scenario.costs.hover_weight * hover_seconds(
-            lengths, times)
+        return None, threat + fuel + problem.scenario.costs.hover_weight * hover
     values = objective_values(objective, PathScores(problem, points, times, lengths, threat,
-                                                    fuel))
+                                                    fuel, hover))
     return values, weighted_total(objective, values)

@@ -33,7 +33,8 @@ __all__ = ["PathBounds", "PathScores", "hover_seconds", "objective_bound", "obje
 @dataclass(frozen=True)
 class PathScores:
     """What the terms are computed from: a path in its problem's coordinates (rows of
-    [x, y] or [x, y, z]), its times and subpath lengths, and the paper's two costs."""
+    [x, y] or [x, y, z]), its times and subpath lengths, the paper's two costs and the
+    seconds it hovers."""
 
     problem: Problem
     points: np.ndarray
@@ -41,16 +42,13 @@ class PathScores:
     lengths: np.ndarray
     threat: float
     fuel: float
+    #: Seconds spent hovering (:func:`hover_seconds`).
+    hover: float
 
     @property
     def ascent(self) -> float:
         """Total climb (m): 0 on a plane."""
         return float(np.maximum(0.0, np.diff(in_space(self.points)[:, 2])).sum())
-
-    @property
-    def hover(self) -> float:
-        """Seconds spent hovering (:func:`hover_seconds`)."""
-        return hover_seconds(self.lengths, self.times)
 
 
 def hover_seconds(lengths: np.ndarray, times: np.ndarray) -> float:

@@ -312,10 +312,10 @@ class Planner(ABC):
         searched = local if form is None else local.with_paper_cost(form)
         result = self._solve(searched, seed=seed, stop=rule.start(cancel=cancel),
                              callback=callback, warm_start=warm_start)
-        if searched is not local:
-            result = _rescored(result, local)
-        if local is not problem:
+        if local is not problem:  # scored there for the problem's own cost
             result = in_map_coordinates(result, problem)
+        elif searched is not local:
+            result = _rescored(result, local)
         return with_compile_time(result, compile_s)
 
     @abstractmethod

@@ -24,7 +24,7 @@ coordinates carries their rounding.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -99,24 +99,26 @@ class World:
     def with_threats(self, threats: Sequence[MobileThreat]) -> World:
         """This world with another belief about its mobile threats, sharing every static
         table (the closed loop's replans)."""
-        scenario = self.scenario.model_copy(update={"mobile_threats": tuple(threats)})
-        world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
-                      self.validity)
-        if self.local is not self:
-            dx, dy = self.origin
-            moved = [threat.moved(-dx, -dy) for threat in threats]
-            object.__setattr__(world, "_local", self.local.with_threats(moved))
-        return world
+        dx, dy = self.origin
+        return self._with_scenario(
+            self.scenario.model_copy(update={"mobile_threats": tuple(threats)}),
+            lambda local: local.with_threats([threat.moved(-dx, -dy) for threat in threats]))
 
     def with_paper_cost(self, form: LinearForm) -> World:
         """This world with its scenario's cost stated as the paper's (eq. 8) weighted by
         ``form`` (:meth:`Scenario.with_paper_cost
         <uavplan.model.scenario.Scenario.with_paper_cost>`), sharing every static table."""
-        scenario = self.scenario.with_paper_cost(form)
+        return self._with_scenario(self.scenario.with_paper_cost(form),
+                                   lambda local: local.with_paper_cost(form))
+
+    def _with_scenario(self, scenario: Scenario, local: Callable[[World], World]) -> World:
+        """A world of ``scenario`` (this one with other mobile threats or costs) with a new
+        threat table and this world's static tables; its :attr:`local` is ``local`` applied
+        to this world's, when that is another world."""
         world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
                       self.validity)
         if self.local is not self:
-            object.__setattr__(world, "_local", self.local.with_paper_cost(form))
+            object.__setattr__(world, "_local", local(self.local))
         return world
 
     @property
