@@ -34,11 +34,11 @@ from uavplan.world.lattice.grid import aligned_spacing
 from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
+    active_radius,
     farther_than,
     height_offset,
     norm3,
     threat_position,
-    threat_radius,
 )
 
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
@@ -121,7 +121,7 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
     acc = 0.0
     for s in (0.1, 0.3, 0.5, 0.7, 0.9):
         t = t0 + s * (t1 - t0)
-        radius = threat_radius(k, t, params)
+        radius = active_radius(k, t, params)
         if radius <= 0.0:
             continue
         px, py, pz = threat_position(k, t, knot_start, knots, params)

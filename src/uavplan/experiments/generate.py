@@ -29,7 +29,8 @@ from uavplan.model.scenario import Scenario, scenario_from_dict
 
 __all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZE",
            "SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
-           "ScaleCase", "generate_scenario", "generate_scenarios", "movingai_scenario",
+           "ScaleCase", "fleet_scenario", "generate_scenario", "generate_scenarios",
+           "movingai_scenario",
            "scale_scenario", "scale_suite", "volume_scenario", "write_scenarios"]
 
 
@@ -299,6 +300,41 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     rng = np.random.default_rng(np.random.SeedSequence([seed, n_mobile]))
     document["mobile_threats"] = _crossing_threats(rng, np.asarray(shortest.path.waypoints),
                                                    1.0, n_mobile)
+    return scenario_from_dict(document, name)
+
+
+def fleet_scenario(seed: int = 0, side: float = 80.0, n_uavs: int = 8, n_static: int = 20,
+                   n_mobile: int = 5, separation: float = 2.0, resolution: float = 0.5
+                   ) -> Scenario:
+    """A fleet whose routes all cross: ``n_uavs`` vehicles leaving evenly spaced points of a
+    circle (radius 0.42 side, turned by a random angle) for the points opposite, all at t = 0;
+    static circles as the scale suite's, clear of every start and goal; mobile threats with
+    cores crossing the vehicles' straight routes when the vehicles pass there."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, int(side), n_uavs, n_static,
+                                                        n_mobile]))
+    centre = np.array([side, side]) / 2
+    turn = rng.uniform(0, 2 * math.pi)
+    angles = turn + 2 * math.pi * np.arange(n_uavs) / n_uavs
+    ring = centre + 0.42 * side * np.column_stack([np.cos(angles), np.sin(angles)])
+    starts, goals = ring.round(4), (2 * centre - ring).round(4)
+    endpoints = [*starts, *goals]
+    routes = rng.permutation(n_uavs)[:n_mobile] if n_uavs else []
+    mobile = [threat for k in routes for threat in _crossing_threats(
+        rng, np.array([starts[k], goals[k]]), 1.0, 1)]
+    name = f"fleet-{side:g}m-{n_uavs}uav-{n_static}s-{n_mobile}m-seed{seed}"
+    document = {
+        "schema_version": 1, "name": name,
+        "description": f"fleet: {n_uavs} crossing vehicles on a {side:g} m map, {n_static} "
+                       f"static and {n_mobile} mobile threats, seed {seed}",
+        "map": {"xmin": 0.0, "xmax": side, "ymin": 0.0, "ymax": side},
+        "uav": {"speed": 1.0, "radius": 0.0},
+        "grid": {"resolution": resolution, "frame": "map"},
+        "static_threats": _scale_statics(rng, side, n_static, endpoints, resolution),
+        "mobile_threats": mobile,
+        "fleet": {"separation": separation, "uavs": [
+            {"name": f"uav{i + 1}", "start": starts[i].tolist(), "goal": goals[i].tolist()}
+            for i in range(n_uavs)]},
+    }
     return scenario_from_dict(document, name)
 
 

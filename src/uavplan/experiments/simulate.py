@@ -78,7 +78,13 @@ _SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_m
 
 
 def _check_pair(belief: Scenario, truth: Scenario) -> None:
-    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may differ."""
+    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may differ;
+    and a fleet, which the closed loop does not fly (each vehicle would have to sense the
+    others)."""
+    for scenario in (belief, truth):
+        if scenario.fleet is not None:
+            raise ScenarioError(scenario.name, "fleet", "simulate flies one UAV; plan a fleet "
+                                "with uavplan plan")
     for name in _SAME_WORLD:
         if getattr(belief, name) != getattr(truth, name):
             raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}",
@@ -100,7 +106,7 @@ def _dump(value: Any) -> Any:
 
 def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> MobileThreat:
     """Threat ``k`` as seen at ``t``: a constant-velocity prediction through where it is now
-    (in 3-D for a threat with a height)."""
+    (in 3-D for a threat with a height), in the airspace when it is."""
     dims = 3 if truth.has_height[k] else 2
     now = truth.positions_3d(t)[k, :dims]
     ahead = truth.positions_3d(t + _VELOCITY_DT)[k, :dims]
@@ -109,7 +115,8 @@ def _observe(truth: ThreatTable, k: int, t: float, source: MobileThreat) -> Mobi
     return MobileThreat(center=tuple(float(c) for c in centre),
                         velocity=tuple(float(v) for v in velocity),
                         radius=source.radius, core_radius=source.core_radius,
-                        weight=source.weight, radius_rate=source.radius_rate)
+                        weight=source.weight, radius_rate=source.radius_rate,
+                        active=source.active)
 
 
 
@@ -246,11 +253,18 @@ def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth:
     return "arrived"
 
 
+def _sensed(truth: ThreatTable, t: float, uav: np.ndarray, sensing_range: float
+            ) -> np.ndarray:
+    """The threats in the airspace at ``t`` within ``sensing_range`` of ``uav``."""
+    near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+    return near & truth.active_at(t)
+
+
 def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarray,
               sensing_range: float, deviation: float) -> bool:
     if truth.count == 0 or sensing_range <= 0:
         return False
-    seen = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+    seen = _sensed(truth, t, uav, sensing_range)
     moved = truth.positions_3d(t) - believed.positions_3d(t)
     moved[:, 2] *= truth.has_height
     return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
@@ -263,7 +277,7 @@ def _updated_belief(world: World, truth: ThreatTable, t: float, uav: np.ndarray,
     if not truth.count or sensing_range <= 0:
         return world
     threats = list(world.scenario.mobile_threats)
-    near = np.linalg.norm(truth.offsets_from(t, uav), axis=1) <= sensing_range
+    near = _sensed(truth, t, uav, sensing_range)
     for k in np.flatnonzero(near):
         threats[k] = _observe(truth, int(k), t, threats[k])
     return world.with_threats(threats) if len(np.flatnonzero(near)) else world

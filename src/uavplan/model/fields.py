@@ -8,7 +8,8 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["MAX_MAGNITUDE", "Finite", "NonNegative", "Positive", "StrictModel"]
+__all__ = ["MAX_MAGNITUDE", "MAX_START_TIME", "MIN_SPEED", "Finite", "NonNegative", "Positive",
+           "Speed", "StartTime", "StrictModel"]
 
 #: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
 #: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
@@ -18,6 +19,17 @@ Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNIT
                                 le=MAX_MAGNITUDE)]
 Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX_MAGNITUDE)]
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
+
+#: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
+#: timestamp check needs (MODEL.md §4).
+MAX_START_TIME = 1e9
+#: Slowest UAV (m/s): a path's flight time L / v stays finite.
+MIN_SPEED = 1e-6
+#: A UAV's ground speed (m/s).
+Speed = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
+                               le=MAX_MAGNITUDE)]
+#: When a UAV is at its start (s).
+StartTime = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_START_TIME)]
 
 
 class StrictModel(BaseModel):

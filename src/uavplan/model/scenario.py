@@ -24,13 +24,15 @@ from pydantic import (
 
 from uavplan.errors import ScenarioError, printable
 from uavplan.model.fields import (
-    MAX_MAGNITUDE,
     Finite,
     NonNegative,
     Positive,
+    Speed,
+    StartTime,
     StrictModel,
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
+from uavplan.model.fleet import Fleet
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
@@ -65,11 +67,6 @@ SCHEMA_VERSION = 1
 MAX_STATIC_THREATS = 10_000
 MAX_MOBILE_THREATS = 1_000
 MAX_TRAJECTORY_POINTS = 10_000
-#: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
-#: timestamp check needs (MODEL.md §4).
-MAX_START_TIME = 1e9
-#: Slowest UAV (m/s): a path's flight time L / v stays finite.
-MIN_SPEED = 1e-6
 #: Smallest area of a no-fly polygon per squared metre of its perimeter (a square has 1/16):
 #: below it the polygon is a sliver of (nearly) collinear points, a digitising mistake whose
 #: inflated outline depends on rounding.
@@ -119,8 +116,7 @@ class UAV(StrictModel):
     vehicle can hover: hold its position for a while (a multirotor), which lets a planner wait
     in place and the evaluator accept a path that does (docs/model.md, "Waiting")."""
 
-    speed: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
-                                  le=MAX_MAGNITUDE)] = 1.0
+    speed: Speed = 1.0
     radius: NonNegative = 0.0
     can_hover: StrictBool = False
 
@@ -191,7 +187,9 @@ class MobileThreat(StrictModel):
     ``trajectory`` of ``[t, x, y]`` points (held at its ends). With an ``altitude`` block the
     centre may be [x, y, z], the velocity [vx, vy, vz] and the points [t, x, y, z]: the
     threat is then a sphere; a threat without z is a vertical column (horizontal distance
-    only), exactly its 2-D meaning.
+    only), exactly its 2-D meaning. ``active: [from, until]`` puts the threat in the airspace
+    only between those times (a pop-up threat, a vehicle of a fleet): outside them it neither
+    costs nor blocks.
     """
 
     center: Position | None = None
@@ -202,6 +200,14 @@ class MobileThreat(StrictModel):
     core_radius: NonNegative = 0.0
     weight: NonNegative = 1.0
     radius_rate: Finite = 0.0
+    active: tuple[Finite, Finite] | None = None
+
+    @field_validator("active")
+    @classmethod
+    def _window_ordered(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and not value[1] > value[0]:
+            raise ValueError(f"must be [from, until] with until after from (got {list(value)})")
+        return value
 
     @field_validator("trajectory")
     @classmethod
@@ -384,8 +390,7 @@ class Scenario(StrictModel):
     map: MapBounds | None = None
     start: Position
     goal: Position
-    start_time: Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0,
-                                       le=MAX_START_TIME)] = 0.0
+    start_time: StartTime = 0.0
     uav: UAV = UAV()
     grid: GridSpec = GridSpec()
     time_model: Literal["distance", "step"] = "distance"
@@ -401,6 +406,20 @@ class Scenario(StrictModel):
     altitude: Altitude | None = None
     terrain: Terrain | None = None
     objective: Objective | None = None
+    fleet: Fleet | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _first_vehicle_endpoints(cls, data: Any) -> Any:
+        """With a fleet, a missing ``start``, ``goal`` or ``start_time`` is the first
+        vehicle's."""
+        fleet = data.get("fleet") if isinstance(data, dict) else None
+        uavs = fleet.get("uavs") if isinstance(fleet, dict) else None
+        if not (isinstance(uavs, list | tuple) and uavs and isinstance(uavs[0], dict)):
+            return data
+        filled = {field: uavs[0][field] for field in ("start", "goal", "start_time")
+                  if field not in data and field in uavs[0]}
+        return {**data, **filled}
 
     @model_validator(mode="after")
     def _map_given(self) -> Scenario:
@@ -417,6 +436,8 @@ class Scenario(StrictModel):
             if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
                 raise AtFieldError("goal", "is the start: there is no path to plan",
                                list(self.goal))
+        if self.fleet is not None:
+            object.__setattr__(self, "fleet", _checked_fleet(self, self.fleet))
         return self
 
     @field_validator("goal")
@@ -464,6 +485,20 @@ class Scenario(StrictModel):
             return length / max(1, round(length / self.grid.resolution))
         return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
 
+    def vehicle(self, index: int) -> Scenario:
+        """The single-UAV scenario of fleet vehicle ``index``: its start, goal and start time,
+        its speed and radius (the ``uav`` block's where it gives none), no fleet, and the
+        name ``scenario/vehicle`` (not revalidated)."""
+        if self.fleet is None:
+            raise ValueError(f"scenario {self.name!r} has no fleet")
+        uav = self.fleet.uavs[index]
+        own = {name: value for name in ("speed", "radius")
+               if (value := getattr(uav, name)) is not None}
+        return self.model_copy(update={
+            "name": f"{self.name}/{uav.name}", "start": uav.start, "goal": uav.goal,
+            "start_time": uav.start_time, "uav": self.uav.model_copy(update=own),
+            "fleet": None})
+
     def moved(self, dx: float, dy: float) -> Scenario:
         """This scenario with every horizontal position (map, start, goal, threat centres and
         trajectories, zones, the terrain's origin) moved by (dx, dy), not revalidated: the
@@ -487,6 +522,8 @@ class Scenario(StrictModel):
             "no_fly_zones": tuple(z.model_copy(update={
                 "polygon": ring(z.polygon), "holes": tuple(ring(h) for h in z.holes)})
                 for z in self.no_fly_zones)}
+        if self.fleet is not None:
+            update["fleet"] = self.fleet.moved(dx, dy)
         if self.map is not None:
             update["map"] = MapBounds.model_construct(
                 xmin=self.map.xmin + dx, xmax=self.map.xmax + dx,
@@ -535,6 +572,44 @@ class Scenario(StrictModel):
         return self.map
 
 
+def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
+    """The fleet with every vehicle's points of the scenario's dimension ([x, y] in 3-D flies
+    at the bottom of the band), each vehicle's start and goal apart; the top-level start, goal
+    and start time must be the first vehicle's."""
+    band = scenario.altitude
+    uavs = []
+    for i, uav in enumerate(fleet.uavs):
+        points = {}
+        for field in ("start", "goal"):
+            point = getattr(uav, field)
+            where = f"fleet.uavs[{i}].{field}"
+            if band is None and len(point) != 2:
+                raise AtFieldError(where, "must be [x, y]; a z needs the scenario's altitude "
+                                   "block", list(point))
+            if band is not None and len(point) == 2:
+                point = (*point, band.min)
+            if band is not None and not band.min <= point[2] <= band.max:
+                raise AtFieldError(where, f"z lies outside the altitude band [{band.min:g}, "
+                                   f"{band.max:g}]", list(point))
+            points[field] = point
+        if math.dist(points["start"], points["goal"]) <= POINT_TOLERANCE:
+            raise AtFieldError(f"fleet.uavs[{i}].goal", "is the vehicle's start: there is no "
+                               "path to plan", list(points["goal"]))
+        uavs.append(uav.model_copy(update=points))
+    first = uavs[0]
+    for field in ("start", "goal", "start_time"):
+        if tuple(_as_floats(getattr(scenario, field))) != tuple(_as_floats(getattr(first, field))):
+            raise AtFieldError(field, f"must be the first vehicle's ({first.name}) "
+                               f"{field}, {getattr(first, field)!s}, or be left out",
+                               getattr(scenario, field))
+    return fleet.model_copy(update={"uavs": tuple(uavs)})
+
+
+def _as_floats(value: float | tuple[float, ...]) -> tuple[float, ...]:
+    """A number or point as a tuple of floats, for comparing two fields."""
+    return (float(value),) if isinstance(value, int | float) else tuple(map(float, value))
+
+
 class ClimbLimitWarning(UserWarning):
     """A climb or descent angle limit that leaves the 3-D lattice no move up (or down)."""
 
@@ -570,6 +645,12 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
         point = getattr(scenario, field)
         if not bounds.contains(point, tol=0.0):
             raise ScenarioError(source, field, "point lies outside the map", list(point))
+    for i, uav in enumerate(scenario.fleet.uavs if scenario.fleet is not None else ()):
+        for field in ("start", "goal"):
+            point = getattr(uav, field)
+            if not bounds.contains(point, tol=0.0):
+                raise ScenarioError(source, f"fleet.uavs[{i}].{field}",
+                                    "point lies outside the map", list(point))
     if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
                             scenario.grid.resolution)
@@ -656,9 +737,17 @@ def scenario_json_schema() -> dict[str, Any]:
 
     schema = Scenario.model_json_schema()
     add_geographic_forms(schema)
+    _endpoints_or_fleet(schema)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "uavplan scenario"
     return schema
+
+
+def _endpoints_or_fleet(schema: dict[str, Any]) -> None:
+    """A scenario needs ``start`` and ``goal`` unless it has a ``fleet``, whose first vehicle
+    gives them (:meth:`Scenario._first_vehicle_endpoints`)."""
+    schema["required"] = [f for f in schema["required"] if f not in ("start", "goal")]
+    schema["anyOf"] = [{"required": ["start", "goal"]}, {"required": ["fleet"]}]
 
 
 def finite_or_none(value: float) -> float | None:

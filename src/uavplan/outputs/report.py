@@ -22,12 +22,15 @@ from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
 if TYPE_CHECKING:
+    from uavplan.evaluation.fleet import FleetMetrics
+    from uavplan.planners.fleet import FleetResult
     from uavplan.world.core import Problem, World
 
-__all__ = ["batch_failures", "comparison_table", "flight_summary", "json_text",
-           "metrics_text", "parameters_text", "planners_text", "read_result", "result_inputs",
-           "row_appender", "rows_text", "run_summary", "scenario_path", "scenario_reference",
-           "score_path_file", "write_flight_outputs", "write_run_outputs",
+__all__ = ["batch_failures", "check_fleet_result", "comparison_table", "fleet_names",
+           "fleet_summary", "flight_summary", "json_text", "metrics_text", "parameters_text",
+           "planners_text", "read_result", "result_inputs", "row_appender", "rows_text",
+           "run_summary", "scenario_path", "scenario_reference", "score_fleet_file",
+           "score_path_file", "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
            "write_table_outputs"]
 
 
@@ -80,6 +83,26 @@ def run_summary(result: Result) -> str:
 
 def _seed_text(seed: int | None) -> str:
     return "" if seed is None else f", seed {seed}"
+
+
+def fleet_summary(result: FleetResult) -> str:
+    """What ``plan`` prints for a fleet without ``--json``: planner, status and why, the seed,
+    the fleet's total cost, makespan and closest approach, then one line per vehicle."""
+    metrics = result.metrics
+    text = (f"{result.planner} on {result.scenario}: {result.status.value}"
+            + (f" ({result.message})" if result.message else "") + _seed_text(result.seed)
+            + f", {count_text(result.orderings, 'priority order')} tried\n")
+    text += f"{'total_cost':>22}  {_value_text(metrics.total_cost)}\n"
+    text += f"{'makespan':>22}  {_value_text(metrics.makespan)}\n"
+    if metrics.closest is not None:
+        closest = metrics.closest
+        text += (f"{'closest approach':>22}  {closest.first}-{closest.second} "
+                 f"{_value_text(closest.clearance)} (separation {metrics.separation:g})\n")
+    for run in result.vehicles:
+        status = "not planned" if run.result is None else run.result.status.value
+        cost = "" if run.metrics is None else f", I = {run.metrics.total_cost:.4f}"
+        text += f"{run.name:>22}  {status}{cost}\n"
+    return text + f"{'plan_time_s':>22}  {result.plan_time_s:.3f}\n"
 
 
 def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
@@ -164,6 +187,31 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
                                   label=planner)
     profile.set_title(f"{name}: I_T = {result.metrics.threat_cost:.3f}")
     _save(profile, out / "threat.png")
+
+
+def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, Any],
+                        out: FilePath) -> None:
+    """``result.json`` (``document``), ``path-NAME.csv`` for every vehicle with a path, and
+    ``plot.png``: the world with every vehicle's path and where each is at four moments."""
+    from uavplan.viz.plot import figure_text, legend_beside, plot_fleet, plot_scenario
+
+    make_folder(out)
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    flown = [(run.name, run.result.path) for run in result.vehicles
+             if run.result is not None and run.result.path is not None and run.result.ok]
+    for name, path in flown:
+        with writing(out / f"path-{name}.csv"):
+            write_path(path, out / f"path-{name}.csv")
+    if not flown:
+        return
+    moments = np.linspace(0.0, max(float(p.times[-1]) for _, p in flown), 4).tolist()
+    ax = plot_scenario(world, times=moments, track_until=moments[-1])
+    plot_fleet(flown, moments, ax)
+    total = result.metrics.total_cost
+    ax.set_title(f"{figure_text(world.scenario.name)}: {figure_text(result.planner)}, "
+                 f"{len(flown)} vehicles" + ("" if total is None else f", ΣI = {total:.3f}"))
+    legend_beside(ax)
+    _save(ax, out / "plot.png")
 
 
 def _altitude_profile(scenario: Scenario, path: Path, name: str, planner: str,
@@ -261,6 +309,41 @@ def score_path_file(scenario: Scenario, file: FilePath) -> Metrics:
         raise PathError(str(file), exc.field, exc.problem, exc.value) from None
 
 
+def score_fleet_file(scenario: Scenario, file: FilePath
+                     ) -> tuple[list[Metrics | None], FleetMetrics]:
+    """The evaluator's metrics of the fleet result in ``file`` (``plan``'s ``--json`` of a
+    fleet scenario), a vehicle without a path read as none: each vehicle's and the fleet's
+    (:func:`~uavplan.evaluation.fleet.evaluate_fleet`)."""
+    from uavplan.evaluation.evaluate import path_times
+    from uavplan.evaluation.fleet import evaluate_fleet
+    from uavplan.world.core import World
+
+    assert scenario.fleet is not None
+    source = str(file)
+    entries = _result_document(file).get("fleet")
+    if not isinstance(entries, list):
+        raise ScenarioError(source, "fleet", "a fleet scenario's paths come as a fleet result "
+                            "(plan --json): a 'fleet' list of {name, path}")
+    by_name = {e.get("name"): e for e in entries if isinstance(e, dict)}
+    paths: list[Path | None] = []
+    for index, uav in enumerate(scenario.fleet.uavs):
+        entry = by_name.get(uav.name)
+        if entry is None or entry.get("path") is None:
+            paths.append(None)
+            continue
+        waypoints, times = path_from_document(entry, f"{source}: fleet {uav.name}")
+        vehicle = scenario.vehicle(index)
+        try:
+            check_path(vehicle, waypoints, times)
+        except PathError as exc:
+            raise PathError(f"{source}: fleet {uav.name}", f"path.{exc.field}", exc.problem,
+                            exc.value) from None
+        stamps = (path_times(waypoints, vehicle.uav.speed, vehicle.start_time)
+                  if times is None else times)
+        paths.append(Path(waypoints, np.asarray(stamps, dtype=float)))
+    return evaluate_fleet(World.from_scenario(scenario), paths)
+
+
 def _result_document(result_file: FilePath) -> dict[str, Any]:
     """The JSON object of a result file (a syntax error or another value is one line)."""
     source = str(result_file)
@@ -313,17 +396,21 @@ def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[Fi
     return [result_file, scenario_file, *_referenced_files(named, scenario_file.parent)]
 
 
-def read_result(result_file: FilePath, scenario: str | None = None
+def read_result(result_file: FilePath, scenario: str | None = None, uav: str | None = None
                 ) -> tuple[Scenario, Path, str]:
     """The scenario, timed path and planner of a result file: the ``--json`` or
     ``result.json`` of ``plan`` and ``simulate``, or one compare row. The scenario is the
     file's ``scenario_file`` unless ``scenario`` is given; the path must be one the evaluator
-    can score (finite, times increasing)."""
+    can score (finite, times increasing). Of a fleet's result, ``uav`` names the vehicle
+    read, and the scenario is that vehicle's (:meth:`Scenario.vehicle
+    <uavplan.model.scenario.Scenario.vehicle>`)."""
     from uavplan.evaluation.evaluate import path_times
 
     source = str(result_file)
     document = _result_document(result_file)
     loaded = load_scenario(_scenario_of(result_file, document, scenario))
+    if "fleet" in document or uav is not None:
+        loaded, document = _vehicle_of(source, loaded, document, uav)
     if not isinstance(document.get("path"), dict):
         raise ScenarioError(source, "path", "has no path to use", document.get("status"))
     waypoints, times = path_from_document(document, source)
@@ -335,3 +422,52 @@ def read_result(result_file: FilePath, scenario: str | None = None
         raise PathError(source, f"path.{exc.field}", exc.problem, exc.value) from None
     times = path_times(waypoints, loaded.uav.speed, loaded.start_time) if times is None else times
     return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))
+
+
+def check_fleet_result(result_file: FilePath, scenario: str | None = None) -> None:
+    """Refuse a fleet result whose vehicles are not all planned or not all kept apart (the
+    evaluator's check of every pair): missions of a fleet are written for a conflict-free
+    plan only, and all of them or none."""
+    source = str(result_file)
+    loaded = load_scenario(_scenario_of(result_file, _result_document(result_file), scenario))
+    if loaded.fleet is None:
+        raise ScenarioError(source, "fleet", "is a fleet's result, but its scenario has no "
+                            "fleet")
+    own, fleet = score_fleet_file(loaded, result_file)
+    missing = [name for name, m in zip(loaded.fleet.names, own, strict=True) if m is None]
+    if missing:
+        raise ScenarioError(source, "fleet", f"has no path for {', '.join(missing)}: a fleet's "
+                            "missions need every vehicle planned")
+    if fleet.conflicts:
+        worst = min(fleet.conflicts, key=lambda c: c.clearance)
+        raise ScenarioError(source, "fleet", f"{len(fleet.conflicts)} pairs come closer than "
+                            f"the separation {fleet.separation:g} (closest: {worst.first}-"
+                            f"{worst.second}, {worst.clearance:.4g}): no missions written")
+
+
+def fleet_names(result_file: FilePath) -> list[str]:
+    """The vehicles of a fleet result file, in order (empty for a single UAV's result)."""
+    fleet = _result_document(result_file).get("fleet")
+    if not isinstance(fleet, list):
+        return []
+    return [str(entry.get("name")) for entry in fleet if isinstance(entry, dict)]
+
+
+def _vehicle_of(source: str, loaded: Scenario, document: dict[str, Any], uav: str | None
+                ) -> tuple[Scenario, dict[str, Any]]:
+    """Vehicle ``uav``'s scenario and entry of a fleet result."""
+    fleet = document.get("fleet")
+    if not isinstance(fleet, list) or loaded.fleet is None:
+        raise ScenarioError(source, "fleet", "is not a fleet's result: leave out --uav")
+    names = list(loaded.fleet.names)
+    if uav is None:
+        raise ScenarioError(source, "fleet", f"holds a fleet ({', '.join(names)}): choose a "
+                            "vehicle with --uav NAME")
+    if uav not in names:
+        raise ScenarioError(source, "fleet", f"has no vehicle {uav!r}; it has "
+                            f"{', '.join(names)}", uav)
+    index = names.index(uav)
+    entry = next((e for e in fleet if isinstance(e, dict) and e.get("name") == uav), None)
+    if entry is None:
+        raise ScenarioError(source, f"fleet[{index}]", f"has no entry for vehicle {uav!r}")
+    return loaded.vehicle(index), entry | {"planner": document.get("planner", "")}

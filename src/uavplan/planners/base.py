@@ -298,6 +298,10 @@ class Planner(ABC):
             raise ParameterError(f"planner {self.name}", "problem",
                                  "must be a Problem: Problem.from_scenario(scenario)",
                                  type(problem).__name__)
+        if problem.scenario.fleet is not None:
+            raise ParameterError(problem.scenario.name, "fleet", "Planner.plan plans one UAV; "
+                                 "plan a fleet with uavplan.planners.fleet.plan_fleet (or "
+                                 "uavplan plan)")
         check_run_arguments(seed, time_limit)
         rule = _run_termination(termination, time_limit)
         _check_capabilities(self.name, self.specs, rule, callback, warm_start)

@@ -27,13 +27,15 @@ ANIMATION_SUFFIXES = (".gif", ".mp4")
 
 def timeline(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
     """Samples at ``frames`` evenly spaced times over the flight: the UAV's position, each
-    mobile threat's position and radius, and the core radii."""
+    mobile threat's position and radius, and its core radius (plus uav.radius; 0 while the
+    threat is not in the airspace)."""
     t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
     uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, 0]),
                            np.interp(t, path.times, path.waypoints[:, 1])])
     table = world.threats
     return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t),
-            "cores": table.params[:, 2] + world.scenario.uav.radius}
+            "cores": np.where(table.active_at(t), table.params[:, 2] + world.scenario.uav.radius,
+                              0.0)}
 
 
 def animate(world: World, path: Path, file: FilePath, planner: str = "",
@@ -76,7 +78,7 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
     zones = [ax.add_patch(Circle((0, 0), 0, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
                                  alpha=0.3, lw=0)) for k in range(samples["radii"].shape[1])]
     cores = [ax.add_patch(Circle((0, 0), c, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
-                                 alpha=0.8, lw=0)) for k, c in enumerate(samples["cores"])]
+                                 alpha=0.8, lw=0)) for k, c in enumerate(samples["cores"][0])]
     ghosts = [ax.add_patch(Circle((0, 0), 0, fill=False, ls="--", lw=1.2,
                                   color=MOBILE_COLORS[k % len(MOBILE_COLORS)]))
               for k in range(samples["radii"].shape[1])] if beliefs else []
@@ -94,6 +96,7 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
             zone.set_center(samples["threats"][i, k])
             zone.set_radius(samples["radii"][i, k])
             core.set_center(samples["threats"][i, k])
+            core.set_radius(samples["cores"][i, k])
         if beliefs:
             t = samples["t"][i]
             held = [table for since, table in beliefs if since <= t]
@@ -191,7 +194,7 @@ function draw(i) {
   }
   data.threats[i].forEach((p, k) => {
     disc(p[0], p[1], data.radii[i][k], fills[k % 5]);
-    if (data.cores[k] > 0) { disc(p[0], p[1], data.cores[k], colors[k % 5]); }
+    if (data.cores[i][k] > 0) { disc(p[0], p[1], data.cores[i][k], colors[k % 5]); }
   });
   ctx.beginPath(); ctx.strokeStyle = "#999"; ctx.setLineDash([3, 3]);
   data.path.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));

@@ -25,7 +25,8 @@ if TYPE_CHECKING:
     from uavplan.world.core import Problem, World
 
 __all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "altitude_band", "figure_text", "legend_beside",
-           "new_figure", "plot_altitude_profile", "plot_convergence", "plot_path", "plot_result_3d",
+           "new_figure", "plot_altitude_profile", "plot_convergence", "plot_fleet", "plot_path",
+           "plot_result_3d",
            "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
@@ -114,7 +115,7 @@ def plot_scenario(world: World, ax: Axes | None = None,
                                 alpha=0.10 + 0.25 * (j + 1) / len(times), lw=0,
                                 label="mobile influence" if first and j == 0 else None))
             core = table.params[k, 2]
-            if core > 0:
+            if core > 0 and table.active_at(t)[k]:
                 ax.add_patch(Circle((x, y), core, color=color, alpha=0.8, lw=0,
                                     label="mobile core" if first and j == 0 else None))
     if scenario.terrain is not None:
@@ -178,6 +179,26 @@ def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
         y = np.interp(t, stamps, points[:, 1])
         ax.plot(x, y, "o", ms=5, color=color, alpha=0.25 + 0.75 * (j + 1) / len(moments),
                 mec="white", mew=0.6)
+    return ax
+
+
+def plot_fleet(flights: Sequence[tuple[str, Any]], moments: Sequence[float],
+               ax: Axes | None = None) -> Axes:
+    """Draw each vehicle of a fleet, ``flights`` as (name, path) pairs: its path in a colour
+    of its own, its start and goal, and where it is at each of ``moments`` while it is in the
+    air (as the threats in :func:`plot_scenario` at the same times)."""
+    from matplotlib import colormaps
+
+    ax = _axes(ax)
+    colors = colormaps["tab10"].colors
+    for i, (name, path) in enumerate(flights):
+        color = colors[i % len(colors)]
+        points = np.asarray(path.waypoints, dtype=float)
+        plot_path(points, ax, label=name, color=color, lw=1.4)
+        ax.plot(*points[0, :2], "^", color=color, ms=6, mec="black", mew=0.5)
+        ax.plot(*points[-1, :2], "*", color=color, ms=9, mec="black", mew=0.5)
+        airborne = [t for t in moments if path.times[0] <= t <= path.times[-1]]
+        plot_uav_positions(points, path.times, airborne, ax, color=color)
     return ax
 
 

@@ -87,6 +87,7 @@ class World:
     obstacles: StaticObstacles
     validity: StaticValidity
     _local: World | None = field(default=None, init=False, repr=False)
+    _of_radius: dict[float, World] = field(default_factory=dict, init=False, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -103,6 +104,31 @@ class World:
         return self._with_scenario(
             self.scenario.model_copy(update={"mobile_threats": tuple(threats)}),
             lambda local: local.with_threats([threat.moved(-dx, -dy) for threat in threats]))
+
+    def vehicle_problem(self, index: int, others: Sequence[MobileThreat] = ()) -> Problem:
+        """Fleet vehicle ``index``'s problem (:meth:`Scenario.vehicle
+        <uavplan.model.scenario.Scenario.vehicle>`) among the scenario's mobile threats and
+        ``others`` (the vehicles planned before it), sharing the static tables with every
+        vehicle of the same radius, which inflates them."""
+        vehicle = self.scenario.vehicle(index)
+        return self._vehicle_world(index, tuple(others)).problem(Query.from_scenario(vehicle))
+
+    def _vehicle_world(self, index: int, others: tuple[MobileThreat, ...]) -> World:
+        vehicle = self.scenario.vehicle(index)
+        dx, dy = self.origin
+        return self._of_vehicle_radius(vehicle.uav.radius)._with_scenario(
+            vehicle.model_copy(update={"mobile_threats": (*vehicle.mobile_threats, *others)}),
+            lambda local: local._vehicle_world(index, tuple(t.moved(-dx, -dy) for t in others)))
+
+    def _of_vehicle_radius(self, radius: float) -> World:
+        """This world, or the one of the same scenario for a UAV of ``radius`` (built once)."""
+        if radius == self.scenario.uav.radius:
+            return self
+        if radius not in self._of_radius:
+            uav = self.scenario.uav.model_copy(update={"radius": radius})
+            self._of_radius[radius] = World.from_scenario(
+                self.scenario.model_copy(update={"uav": uav}))
+        return self._of_radius[radius]
 
     def with_paper_cost(self, form: LinearForm) -> World:
         """This world with its scenario's cost stated as the paper's (eq. 8) weighted by
@@ -356,7 +382,8 @@ class Problem:
         limits = threats.params[:, P_CORE] + self.scenario.uav.radius
         offsets = threats.offsets_from(self.query.start_time, self.query.start)
         distance = np.linalg.norm(offsets, axis=1)
-        inside = np.flatnonzero((limits > 0) & (distance <= limits))
+        present = threats.active_at(self.query.start_time)
+        inside = np.flatnonzero(present & (limits > 0) & (distance <= limits))
         if not len(inside):
             return None
         return "invalid_start", (f"the start is inside the core of mobile threat {inside[0]} "

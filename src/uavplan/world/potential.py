@@ -18,9 +18,9 @@ from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
     ThreatTable,
+    active_radius,
     height_offset,
     threat_position,
-    threat_radius,
 )
 
 __all__ = [
@@ -100,7 +100,7 @@ def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarr
     for i in range(count):
         k = ids[i]
         out[i, 0], out[i, 1], out[i, 2] = threat_position(k, t, knot_start, knots, params)
-        out[i, 3] = threat_radius(k, t, params)
+        out[i, 3] = active_radius(k, t, params)
 
 
 @step_kernel

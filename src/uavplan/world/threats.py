@@ -28,8 +28,10 @@ __all__ = [
     "P_RATE",
     "P_WEIGHT",
     "ThreatTable",
+    "active_radius",
     "farther_than",
     "first_core_entered",
+    "flight_threat",
     "height_offset",
     "mobile_clearance",
     "norm3",
@@ -41,7 +43,7 @@ __all__ = [
 ]
 
 (P_RADIUS, P_RATE, P_CORE, P_WEIGHT, P_VBX, P_VBY, P_VAX, P_VAY, P_VBZ, P_VAZ,
- P_HAS_Z) = range(11)
+ P_HAS_Z, P_FROM, P_UNTIL) = range(13)
 
 
 @dataclass(frozen=True)
@@ -52,10 +54,12 @@ class ThreatTable:
     ----------
     knot_start : (n + 1,) int64 — threat k's knots are rows ``knot_start[k]:knot_start[k+1]``
     knots : (K, 4) float64 — ``t, x, y, z`` per knot, times increasing within a threat
-    params : (n, 11) float64 — radius, radius_rate, core_radius, weight, velocity before the
+    params : (n, 13) float64 — radius, radius_rate, core_radius, weight, velocity before the
         first knot (x, y), velocity after the last knot (x, y), the vertical velocities
-        before and after, and 1 for a threat with a height (a sphere: distances in 3-D) or 0
-        for a vertical column (z 0, distances horizontal: the 2-D meaning)
+        before and after, 1 for a threat with a height (a sphere: distances in 3-D) or 0
+        for a vertical column (z 0, distances horizontal: the 2-D meaning), and the times
+        from and until which the threat is in the airspace (−inf and inf unless ``active``
+        says otherwise: outside them it neither costs nor blocks)
     """
 
     knot_start: np.ndarray
@@ -84,10 +88,10 @@ class ThreatTable:
             starts.append(len(knots))
             params.append([threat.radius, threat.radius_rate, threat.core_radius, threat.weight,
                            before[0], before[1], after[0], after[1], before[2], after[2],
-                           float(threat.has_z)])
+                           float(threat.has_z), *(threat.active or (-math.inf, math.inf))])
         return cls(np.asarray(starts, dtype=np.int64),
                    np.asarray(knots, dtype=np.float64).reshape(-1, 4),
-                   np.asarray(params, dtype=np.float64).reshape(-1, 11))
+                   np.asarray(params, dtype=np.float64).reshape(-1, 13))
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ThreatTable:
@@ -122,9 +126,31 @@ class ThreatTable:
         return self.params[:, P_HAS_Z] > 0.0
 
     def radii(self, t: float | np.ndarray) -> np.ndarray:
-        """Influence radii R_k(t) = max(0, R_k + radius_rate · t): shape ``t.shape + (n,)``."""
+        """Influence radii R_k(t) = max(0, R_k + radius_rate · t), 0 for a threat not in the
+        airspace at t: shape ``t.shape + (n,)``."""
         times = np.asarray(t, dtype=float)[..., None]
-        return np.maximum(0.0, self.params[:, P_RADIUS] + self.params[:, P_RATE] * times)
+        radii = np.maximum(0.0, self.params[:, P_RADIUS] + self.params[:, P_RATE] * times)
+        return np.where(self.active_at(t), radii, 0.0)
+
+    def active_at(self, t: float | np.ndarray) -> np.ndarray:
+        """Whether each threat is in the airspace at time(s) ``t``: shape ``t.shape + (n,)``."""
+        times = np.asarray(t, dtype=float)[..., None]
+        return (self.params[:, P_FROM] <= times) & (times <= self.params[:, P_UNTIL])
+
+
+def flight_threat(waypoints: np.ndarray, times: np.ndarray, core_radius: float
+                  ) -> MobileThreat:
+    """A vehicle flying ``waypoints`` at ``times`` (a path in map coordinates) as a mobile
+    threat whose core is ``core_radius`` and whose influence costs nothing (weight 0). It is
+    in the airspace from its first time to its last (a fleet's vehicle takes off at its start
+    and leaves on arrival); a 3-D flight is a sphere. A waypoint at the same time as the one
+    before it adds nothing to the motion and is left out (knot times increase strictly)."""
+    keep = np.concatenate([[True], np.diff(times) > 0])
+    knots = tuple((float(t), *map(float, p))
+                  for t, p in zip(times[keep], waypoints[keep], strict=True))
+    return MobileThreat.model_construct(
+        trajectory=knots, radius=core_radius, core_radius=core_radius, weight=0.0,
+        active=(float(times[0]), float(times[-1])))
 
 
 @step_kernel(inline="always")
@@ -182,8 +208,19 @@ def threat_speeds(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
 
 @step_kernel(inline="always")
 def threat_radius(k: int, t: float, params: np.ndarray) -> float:
-    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4)."""
+    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4), whether or not
+    the threat is in the airspace at t: linear in t, so its larger end value bounds it over
+    an interval (what the reach filters need)."""
     return max(0.0, params[k, P_RADIUS] + params[k, P_RATE] * t)
+
+
+@step_kernel(inline="always")
+def active_radius(k: int, t: float, params: np.ndarray) -> float:
+    """:func:`threat_radius` while threat k is in the airspace, 0 before it enters and after
+    it leaves (``active``): the radius the eq. 9 samples and the field read."""
+    if t < params[k, P_FROM] or t > params[k, P_UNTIL]:
+        return 0.0
+    return threat_radius(k, t, params)
 
 
 #: Relative slack of :func:`farther_than`, far above the rounding of either side.
@@ -219,8 +256,18 @@ def segment_min_distance(x0: float, y0: float, z0: float, t0: float, x1: float, 
 
     The time window is split at the threat's knots; on each piece both move linearly, so the
     relative position moves along a segment and the minimum has a closed form. A window of no
-    duration is read as the whole segment against the threat frozen at ``t0``.
+    duration is read as the whole segment against the threat frozen at ``t0``. Only the part
+    of the window in which the threat is in the airspace counts (inf when none does).
     """
+    t_from, t_until = params[k, P_FROM], params[k, P_UNTIL]
+    if t0 > t_until or t1 < t_from:
+        return math.inf
+    if t1 > t0 and (t0 < t_from or t1 > t_until):
+        a, b = max(t0, t_from), min(t1, t_until)
+        wa, wb = (a - t0) / (t1 - t0), (b - t0) / (t1 - t0)
+        x0, y0, z0, x1, y1, z1 = (x0 + wa * (x1 - x0), y0 + wa * (y1 - y0), z0 + wa * (z1 - z0),
+                                  x0 + wb * (x1 - x0), y0 + wb * (y1 - y0), z0 + wb * (z1 - z0))
+        t0, t1 = a, b
     if t1 <= t0:
         px, py, pz = threat_position(k, t0, knot_start, knots, params)
         return origin_segment_distance(x0 - px, y0 - py, height_offset(k, z0, pz, params),

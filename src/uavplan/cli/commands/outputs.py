@@ -11,6 +11,10 @@ from uavplan.model.files import STDOUT
 
 __all__ = ["animate_command", "export_command", "view_command"]
 
+#: ``--uav``: which vehicle of a fleet's result a command reads.
+uav_option = click.option("--uav", default=None, metavar="NAME",
+                          help="Of a fleet's result, the vehicle to use.")
+
 
 @click.command("export")
 @click.argument("result", type=click.Path(path_type=FilePath))
@@ -37,27 +41,44 @@ __all__ = ["animate_command", "export_command", "view_command"]
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
               help="The file to write, or - for standard output.")
+@uav_option
 @confine_paths_option
 def export_command(result: FilePath, fmt: str | None, altitude: float | None,
                    altitude_frame: str, autopilot: str, vehicle: str,
                    acceptance_radius: float | None, departure_utc: str | None,
-                   scenario: str | None, output: FilePath) -> int:
+                   scenario: str | None, output: FilePath, uav: str | None) -> int:
     """Write RESULT's path as a flyable mission (QGroundControl .plan or MAVLink WPL: takeoff,
     planned speed, merged waypoints, landing or return; beside it OUTPUT.schedule.json with the
     planned time of every waypoint), or as GeoJSON, KML or CSV. Map x = east, y = north,
     placed at the scenario's geo_origin; altitudes above home. RESULT is the result.json or
-    --json output of plan or simulate."""
+    --json output of plan or simulate. Of a fleet's result, one file per vehicle, its name
+    added to OUTPUT's (mission.plan: mission-a.plan, ...), or the one vehicle --uav names."""
     from uavplan.outputs.export import format_of, write_export
-    from uavplan.outputs.report import read_result, result_inputs
+    from uavplan.outputs.report import (
+        check_fleet_result,
+        fleet_names,
+        read_result,
+        result_inputs,
+    )
 
     if fmt is None and str(output) == STDOUT:
         raise click.UsageError("writing to standard output: give --format")
     fmt = fmt or format_of(str(output))
-    loaded, path, planner = read_result(result, scenario)
-    written(*write_export(loaded, path, output, fmt, altitude, planner, autopilot=autopilot,
-                           vehicle=vehicle, acceptance_radius=acceptance_radius,
-                           departure_utc=departure_utc, altitude_frame=altitude_frame,
-                           inputs=result_inputs(result, scenario)))
+    names = fleet_names(result)
+    if names and uav is None and str(output) == STDOUT:
+        raise click.UsageError("a fleet's missions go to one file each: give -o a file name "
+                               "or --uav NAME")
+    if names:
+        check_fleet_result(result, scenario)
+    for name in [uav] if uav is not None or not names else names:
+        loaded, path, planner = read_result(result, scenario, name)
+        target = output if uav is not None or not names else output.with_name(
+            f"{output.stem}-{name}{output.suffix}")
+        written(*write_export(loaded, path, target, fmt, altitude, planner,
+                               autopilot=autopilot, vehicle=vehicle,
+                               acceptance_radius=acceptance_radius,
+                               departure_utc=departure_utc, altitude_frame=altitude_frame,
+                               inputs=result_inputs(result, scenario)))
     return EXIT_OK
 
 
@@ -68,15 +89,16 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
 @click.option("--frames", type=click.IntRange(min=2, max=1000), default=80, show_default=True)
 @click.option("--fps", type=click.IntRange(min=1, max=60), default=10, show_default=True)
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@uav_option
 @confine_paths_option
 def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
-                    scenario: str | None) -> int:
+                    scenario: str | None, uav: str | None) -> int:
     """The UAV and the mobile threats moving together, with the path flown so far."""
     from uavplan.outputs.report import read_result
     from uavplan.viz.animate import animate
     from uavplan.world.core import World
 
-    loaded, path, planner = read_result(result, scenario)
+    loaded, path, planner = read_result(result, scenario, uav)
     target = output or result.with_suffix(".gif")
     animate(World.from_scenario(loaded), path, target, planner, frames, fps)
     written(target)
@@ -88,15 +110,17 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
 @click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
               help="HTML file, or - for standard output (default: RESULT with .html).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
+@uav_option
 @confine_paths_option
-def view_command(result: FilePath, output: FilePath | None, scenario: str | None) -> int:
+def view_command(result: FilePath, output: FilePath | None, scenario: str | None,
+                 uav: str | None) -> int:
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button
     (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
     from uavplan.outputs.report import read_result
     from uavplan.viz import write_view
     from uavplan.world.core import World
 
-    loaded, path, planner = read_result(result, scenario)
+    loaded, path, planner = read_result(result, scenario, uav)
     target = output or result.with_suffix(".html")
     write_view(World.from_scenario(loaded), path, target, planner)
     written(target)

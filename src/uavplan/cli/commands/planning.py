@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path as FilePath
+from typing import TYPE_CHECKING
 
 import click
 
@@ -19,7 +20,12 @@ from uavplan.cli.commands.common import (
 )
 from uavplan.cli.settings import parse_settings, with_seed
 from uavplan.cli.terminal import progress
+from uavplan.errors import ParameterError
 from uavplan.experiments import interrupts
+
+if TYPE_CHECKING:
+    from uavplan.model.scenario import Scenario
+    from uavplan.planners.base import Planner
 
 __all__ = ["plan", "planners_command", "simulate_command"]
 
@@ -60,6 +66,9 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     loaded = load_argument(scenario)
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
+    if loaded.fleet is not None:
+        return _plan_fleet(scenario, loaded, planner, with_seed(seed, planner), time_limit,
+                           out, smooth, as_json)
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
         problem = Problem.from_scenario(loaded)
@@ -75,6 +84,33 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     if out is not None:
         write_run_outputs(result, problem, document, out)
     echo(json_text(document) if as_json else run_summary(result), nl=False)
+    return EXIT_OK if result.ok else EXIT_NO_PATH
+
+
+def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | None,
+                time_limit: float | None, out: FilePath | None, smooth: bool,
+                as_json: bool) -> int:
+    """``plan`` of a scenario with a fleet: every vehicle, by prioritized planning."""
+    from uavplan.outputs.report import (
+        fleet_summary,
+        json_text,
+        scenario_reference,
+        write_fleet_outputs,
+    )
+    from uavplan.planners.fleet import plan_fleet
+    from uavplan.world.core import World
+
+    if smooth:
+        raise ParameterError(loaded.name, "--smooth", "not for a fleet: smoothing one "
+                             "vehicle's path could bring it closer to another")
+    world = World.from_scenario(loaded)
+    with progress("planning the fleet", not as_json) as advance:
+        result = plan_fleet(world, planner, seed=seed, time_limit=time_limit, progress=advance)
+    interrupts.check()
+    document = result.to_dict() | {"scenario_file": scenario_reference(argument)}
+    if out is not None:
+        write_fleet_outputs(result, world, document, out)
+    echo(json_text(document) if as_json else fleet_summary(result), nl=False)
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 

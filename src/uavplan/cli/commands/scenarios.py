@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path as FilePath
+from typing import TYPE_CHECKING
 
 import click
 
@@ -24,6 +25,9 @@ from uavplan.experiments.limits import (
     MAX_SIZE,
 )
 from uavplan.model.files import writing
+
+if TYPE_CHECKING:
+    from uavplan.model.scenario import Scenario
 
 __all__ = ["evaluate_command", "generate_command", "schema", "validate"]
 
@@ -63,12 +67,35 @@ def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
     from uavplan.outputs.report import metrics_text, score_path_file
 
     loaded = load_argument(scenario)
+    if loaded.fleet is not None:
+        return _evaluate_fleet(loaded, path, as_json)
     metrics = score_path_file(loaded, path)
     if as_json:
         echo_json({"scenario": loaded.name, "path": str(path), "metrics": metrics.to_dict()})
     else:
         echo(metrics_text(metrics), nl=False)
     return EXIT_OK if metrics.feasible else EXIT_NO_PATH
+
+
+def _evaluate_fleet(loaded: Scenario, path: FilePath, as_json: bool) -> int:
+    """``evaluate`` of a fleet scenario: PATH is a fleet's result; every vehicle is scored and
+    every pair's separation checked."""
+    from uavplan.outputs.report import metrics_text, score_fleet_file
+
+    own, fleet = score_fleet_file(loaded, path)
+    assert loaded.fleet is not None
+    names = loaded.fleet.names
+    if as_json:
+        echo_json({"scenario": loaded.name, "path": str(path), "fleet": [
+            {"name": name, "metrics": None if m is None else m.to_dict()}
+            for name, m in zip(names, own, strict=True)], "fleet_metrics": fleet.to_dict()})
+    else:
+        text = "".join(f"{name}:\n" + ("  no path\n" if m is None else metrics_text(m))
+                       for name, m in zip(names, own, strict=True))
+        conflicts = ", ".join(f"{c.first}-{c.second} {c.clearance:.4f}" for c in fleet.conflicts)
+        echo(text + f"fleet: feasible {fleet.feasible}, total_cost {fleet.total_cost}, "
+             f"conflicts {conflicts or 'none'}\n", nl=False)
+    return EXIT_OK if fleet.feasible else EXIT_NO_PATH
 
 
 @click.command("generate")

@@ -1,0 +1,125 @@
+"""A fleet's paths scored together (docs/model.md, "Fleets"): each vehicle's own metrics from
+the one evaluator, and every pair's closest approach, exact between waypoints too.
+
+Two vehicles both fly straight at constant speed between their waypoints, so on each piece of
+time where neither turns their offset moves along a segment and its least length has a closed
+form: the distance is that of one vehicle's move to the other read as a mobile threat
+(:func:`~uavplan.world.threats.flight_threat`), the same code every core check uses. A vehicle
+is in the air from its first waypoint's time to its last one's; outside that it counts for
+nobody.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavplan.evaluation.evaluate import Metrics, evaluate
+from uavplan.model.scenario import finite_or_none
+from uavplan.result import Path
+from uavplan.world.core import World
+from uavplan.world.geometry import in_space
+from uavplan.world.threats import ThreatTable, flight_threat, mobile_clearance
+
+__all__ = ["Approach", "FleetMetrics", "closest_approaches", "evaluate_fleet"]
+
+#: How much closer than the separation two vehicles may come before it counts as a conflict:
+#: the rounding of the distance computation, far below any planner's margin.
+SEPARATION_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class Approach:
+    """Vehicles ``first`` and ``second`` at their closest: ``clearance`` is the least centre
+    distance less both radii (inf when they are never in the air together), reached during
+    the first vehicle's move that lasts ``during`` (its start and end times)."""
+
+    first: str
+    second: str
+    clearance: float
+    during: tuple[float, float]
+
+    def to_dict(self) -> dict[str, object]:
+        """The approach as JSON."""
+        return {"first": self.first, "second": self.second,
+                "clearance": finite_or_none(self.clearance), "during": list(self.during)}
+
+
+@dataclass(frozen=True)
+class FleetMetrics:
+    """What a fleet's plan scores as a whole.
+
+    ``total_cost`` sums the vehicles' costs (None unless every vehicle has a path);
+    ``makespan`` is the last arrival; ``closest`` is the pair that comes nearest (None with
+    fewer than two paths); ``conflicts`` are the pairs closer than ``separation``; ``feasible``
+    holds when every vehicle has a feasible path and there is no conflict.
+    """
+
+    feasible: bool
+    total_cost: float | None
+    makespan: float | None
+    separation: float
+    closest: Approach | None
+    conflicts: tuple[Approach, ...]
+
+    def to_dict(self) -> dict[str, object]:
+        """The metrics as JSON."""
+        return {"feasible": self.feasible, "total_cost": self.total_cost,
+                "makespan": self.makespan, "separation": self.separation,
+                "closest": None if self.closest is None else self.closest.to_dict(),
+                "conflicts": [c.to_dict() for c in self.conflicts]}
+
+
+def closest_approaches(names: Sequence[str], paths: Sequence[Path], radii: Sequence[float]
+                       ) -> list[Approach]:
+    """Every pair's closest approach, in pair order (i < j): the least clearance over the
+    moves of vehicle i against vehicle j's flight, exactly (closed form per piece). The paths
+    are best given relative to the map (:meth:`World.to_local
+    <uavplan.world.core.World.to_local>`), as the planners planned them: far from (0, 0) a
+    coordinate's rounding exceeds the separation's tolerance."""
+    out = []
+    for i, j in itertools.combinations(range(len(paths)), 2):
+        other = ThreatTable.from_threats([flight_threat(paths[j].waypoints, paths[j].times,
+                                                        0.0)])
+        points = in_space(np.asarray(paths[i].waypoints, dtype=float))
+        gaps, _ = mobile_clearance(points, np.asarray(paths[i].times, dtype=float),
+                                   radii[i] + radii[j], *other.arrays())
+        move = int(np.argmin(gaps))
+        out.append(Approach(names[i], names[j], float(gaps[move]),
+                            (float(paths[i].times[move]), float(paths[i].times[move + 1]))))
+    return out
+
+
+def evaluate_fleet(world: World, paths: Sequence[Path | None]
+                   ) -> tuple[list[Metrics | None], FleetMetrics]:
+    """Score the paths of the fleet of ``world``'s scenario, one per vehicle in fleet order
+    (None for a vehicle without one): each vehicle's :class:`Metrics` in its own problem (the
+    scenario's threats, not the other vehicles), and the fleet's :class:`FleetMetrics`."""
+    fleet = world.scenario.fleet
+    if fleet is None:
+        raise ValueError(f"scenario {world.scenario.name!r} has no fleet")
+    if len(paths) != len(fleet.uavs):
+        raise ValueError(f"{len(paths)} paths for a fleet of {len(fleet.uavs)} vehicles")
+    metrics: list[Metrics | None] = []
+    for index, path in enumerate(paths):
+        metrics.append(None if path is None else
+                       evaluate(world.vehicle_problem(index), path.waypoints, path.times))
+    flying = [i for i, path in enumerate(paths) if path is not None]
+    local = [Path(world.to_local(np.asarray(p.waypoints, dtype=float)), p.times)
+             for p in paths if p is not None]
+    approaches = closest_approaches([fleet.uavs[i].name for i in flying], local,
+                                    [world.scenario.vehicle(i).uav.radius for i in flying])
+    complete = len(flying) == len(paths)
+    conflicts = tuple(a for a in approaches
+                      if a.clearance < fleet.separation - SEPARATION_TOLERANCE)
+    feasible = complete and not conflicts and all(m is not None and m.feasible for m in metrics)
+    return metrics, FleetMetrics(
+        feasible=feasible,
+        total_cost=sum(m.total_cost for m in metrics if m is not None) if complete else None,
+        makespan=max(float(paths[i].times[-1]) for i in flying) if flying else None,
+        separation=fleet.separation,
+        closest=min(approaches, key=lambda a: a.clearance, default=None),
+        conflicts=conflicts)
