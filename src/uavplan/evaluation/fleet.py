@@ -80,13 +80,14 @@ def closest_approaches(names: Sequence[str], paths: Sequence[Path], radii: Seque
     are best given relative to the map (:meth:`World.to_local
     <uavplan.world.core.World.to_local>`), as the planners planned them: far from (0, 0) a
     coordinate's rounding exceeds the separation's tolerance."""
+    points = [in_space(np.asarray(p.waypoints, dtype=float)) for p in paths]
+    times = [np.asarray(p.times, dtype=float) for p in paths]
+    flights = [ThreatTable.from_threats([flight_threat(p.waypoints, p.times, 0.0)])
+               for p in paths]
     out = []
     for i, j in itertools.combinations(range(len(paths)), 2):
-        other = ThreatTable.from_threats([flight_threat(paths[j].waypoints, paths[j].times,
-                                                        0.0)])
-        points = in_space(np.asarray(paths[i].waypoints, dtype=float))
-        gaps, _ = mobile_clearance(points, np.asarray(paths[i].times, dtype=float),
-                                   radii[i] + radii[j], *other.arrays())
+        gaps, _ = mobile_clearance(points[i], times[i], radii[i] + radii[j],
+                                   *flights[j].arrays())
         move = int(np.argmin(gaps))
         out.append(Approach(names[i], names[j], float(gaps[move]),
                             (float(paths[i].times[move]), float(paths[i].times[move + 1]))))

@@ -26,11 +26,11 @@ if TYPE_CHECKING:
     from uavplan.planners.fleet import FleetResult
     from uavplan.world.core import Problem, World
 
-__all__ = ["batch_failures", "check_fleet_result", "comparison_table", "fleet_names",
-           "fleet_summary", "flight_summary", "json_text", "metrics_text", "parameters_text",
-           "planners_text", "read_result", "result_inputs", "row_appender", "rows_text",
-           "run_summary", "scenario_path", "scenario_reference", "score_fleet_file",
-           "score_path_file", "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
+__all__ = ["batch_failures", "comparison_table", "fleet_missions", "fleet_names", "fleet_summary",
+           "flight_summary", "json_text", "metrics_text", "parameters_text", "planners_text",
+           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
+           "scenario_path", "scenario_reference", "score_fleet_file", "score_path_file",
+           "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
            "write_table_outputs"]
 
 
@@ -314,13 +314,21 @@ def score_fleet_file(scenario: Scenario, file: FilePath
     """The evaluator's metrics of the fleet result in ``file`` (``plan``'s ``--json`` of a
     fleet scenario), a vehicle without a path read as none: each vehicle's and the fleet's
     (:func:`~uavplan.evaluation.fleet.evaluate_fleet`)."""
-    from uavplan.evaluation.evaluate import path_times
     from uavplan.evaluation.fleet import evaluate_fleet
     from uavplan.world.core import World
 
+    paths = _fleet_paths(scenario, _result_document(file), str(file))
+    return evaluate_fleet(World.from_scenario(scenario), paths)
+
+
+def _fleet_paths(scenario: Scenario, document: dict[str, Any], source: str
+                 ) -> list[Path | None]:
+    """Each fleet vehicle's path in a fleet result ``document``, in fleet order (None for a
+    vehicle without one), each one the evaluator can score for that vehicle."""
+    from uavplan.evaluation.evaluate import path_times
+
     assert scenario.fleet is not None
-    source = str(file)
-    entries = _result_document(file).get("fleet")
+    entries = document.get("fleet")
     if not isinstance(entries, list):
         raise ScenarioError(source, "fleet", "a fleet scenario's paths come as a fleet result "
                             "(plan --json): a 'fleet' list of {name, path}")
@@ -341,7 +349,7 @@ def score_fleet_file(scenario: Scenario, file: FilePath
         stamps = (path_times(waypoints, vehicle.uav.speed, vehicle.start_time)
                   if times is None else times)
         paths.append(Path(waypoints, np.asarray(stamps, dtype=float)))
-    return evaluate_fleet(World.from_scenario(scenario), paths)
+    return paths
 
 
 def _result_document(result_file: FilePath) -> dict[str, Any]:
@@ -424,25 +432,41 @@ def read_result(result_file: FilePath, scenario: str | None = None, uav: str | N
     return loaded, Path(waypoints, np.asarray(times, dtype=float)), str(document.get("planner", ""))
 
 
-def check_fleet_result(result_file: FilePath, scenario: str | None = None) -> None:
-    """Refuse a fleet result whose vehicles are not all planned or not all kept apart (the
-    evaluator's check of every pair): missions of a fleet are written for a conflict-free
-    plan only, and all of them or none."""
+def fleet_missions(result_file: FilePath, scenario: str | None = None,
+                   uav: str | None = None) -> tuple[list[tuple[str, Scenario, Path]], str]:
+    """The vehicles of a fleet result to write missions for, each as (name, its scenario, its
+    path), all of them or the one ``uav`` names, and the planner; the scenario is read once.
+    A result whose vehicles are not all planned or not all kept apart (the evaluator's check
+    of every pair) is refused: missions of a fleet are written for a conflict-free plan only,
+    and all of them or none."""
+    from uavplan.evaluation.fleet import evaluate_fleet
+    from uavplan.world.core import World
+
     source = str(result_file)
-    loaded = load_scenario(_scenario_of(result_file, _result_document(result_file), scenario))
+    document = _result_document(result_file)
+    loaded = load_scenario(_scenario_of(result_file, document, scenario))
     if loaded.fleet is None:
         raise ScenarioError(source, "fleet", "is a fleet's result, but its scenario has no "
                             "fleet")
-    own, fleet = score_fleet_file(loaded, result_file)
-    missing = [name for name, m in zip(loaded.fleet.names, own, strict=True) if m is None]
+    names = list(loaded.fleet.names)
+    if uav is not None and uav not in names:
+        raise ScenarioError(source, "fleet", f"has no vehicle {uav!r}; it has "
+                            f"{', '.join(names)}", uav)
+    paths = _fleet_paths(loaded, document, source)
+    missing = [name for name, path in zip(names, paths, strict=True) if path is None]
     if missing:
         raise ScenarioError(source, "fleet", f"has no path for {', '.join(missing)}: a fleet's "
                             "missions need every vehicle planned")
+    _, fleet = evaluate_fleet(World.from_scenario(loaded), paths)
     if fleet.conflicts:
         worst = min(fleet.conflicts, key=lambda c: c.clearance)
         raise ScenarioError(source, "fleet", f"{len(fleet.conflicts)} pairs come closer than "
                             f"the separation {fleet.separation:g} (closest: {worst.first}-"
                             f"{worst.second}, {worst.clearance:.4g}): no missions written")
+    vehicles = [(name, loaded.vehicle(i), path) for i, (name, path)
+                in enumerate(zip(names, paths, strict=True)) if path is not None
+                and uav in (None, name)]
+    return vehicles, str(document.get("planner", ""))
 
 
 def fleet_names(result_file: FilePath) -> list[str]:

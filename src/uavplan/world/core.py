@@ -110,8 +110,8 @@ class World:
         <uavplan.model.scenario.Scenario.vehicle>`) among the scenario's mobile threats and
         ``others`` (the vehicles planned before it), sharing the static tables with every
         vehicle of the same radius, which inflates them."""
-        vehicle = self.scenario.vehicle(index)
-        return self._vehicle_world(index, tuple(others)).problem(Query.from_scenario(vehicle))
+        world = self._vehicle_world(index, tuple(others))
+        return world.problem(Query.from_scenario(world.scenario))
 
     def _vehicle_world(self, index: int, others: tuple[MobileThreat, ...]) -> World:
         vehicle = self.scenario.vehicle(index)

@@ -54,31 +54,28 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
     --json output of plan or simulate. Of a fleet's result, one file per vehicle, its name
     added to OUTPUT's (mission.plan: mission-a.plan, ...), or the one vehicle --uav names."""
     from uavplan.outputs.export import format_of, write_export
-    from uavplan.outputs.report import (
-        check_fleet_result,
-        fleet_names,
-        read_result,
-        result_inputs,
-    )
+    from uavplan.outputs.report import fleet_missions, fleet_names, read_result, result_inputs
 
     if fmt is None and str(output) == STDOUT:
         raise click.UsageError("writing to standard output: give --format")
     fmt = fmt or format_of(str(output))
-    names = fleet_names(result)
-    if names and uav is None and str(output) == STDOUT:
+    if not fleet_names(result):
+        vehicles = [(None, *read_result(result, scenario, uav))]
+    elif uav is None and str(output) == STDOUT:
         raise click.UsageError("a fleet's missions go to one file each: give -o a file name "
                                "or --uav NAME")
-    if names:
-        check_fleet_result(result, scenario)
-    for name in [uav] if uav is not None or not names else names:
-        loaded, path, planner = read_result(result, scenario, name)
-        target = output if uav is not None or not names else output.with_name(
+    else:
+        missions, planner = fleet_missions(result, scenario, uav)
+        vehicles = [(name, loaded, path, planner) for name, loaded, path in missions]
+    inputs = result_inputs(result, scenario)
+    for name, loaded, path, planner in vehicles:
+        target = output if name is None or uav is not None else output.with_name(
             f"{output.stem}-{name}{output.suffix}")
         written(*write_export(loaded, path, target, fmt, altitude, planner,
                                autopilot=autopilot, vehicle=vehicle,
                                acceptance_radius=acceptance_radius,
                                departure_utc=departure_utc, altitude_frame=altitude_frame,
-                               inputs=result_inputs(result, scenario)))
+                               inputs=inputs))
     return EXIT_OK
 
 
