@@ -27,7 +27,8 @@ from uavplan.outputs.export import export_path
 from uavplan.outputs.mission import merge_collinear
 from uavplan.planners import get_planner
 from uavplan.result import Path
-from uavplan.viz.animate import animate, timeline, write_viewer
+from uavplan.viz.animate import animate, write_viewer
+from uavplan.viz.flights import solo_flight, timeline
 from uavplan.world.core import Problem, World
 
 ALTITUDE = 42.0
@@ -173,8 +174,8 @@ def test_non_finite_coordinates_are_never_written(planned) -> None:
 
 def test_animation_gif_moves(planned, tmp_path) -> None:
     scenario, path, _ = planned
-    gif = animate(World.from_scenario(scenario), path, tmp_path / "a.gif", "aco-apf", frames=12,
-                  fps=5)
+    gif = animate(World.from_scenario(scenario), solo_flight(path, "aco-apf"), tmp_path / "a.gif",
+                  "aco-apf", frames=12, fps=5)
     with Image.open(gif) as image:
         assert image.n_frames == 12
         image.seek(1)
@@ -190,9 +191,10 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
 
 def test_viewer_in_headless_chromium(planned, tmp_path, chromium) -> None:
     scenario, path, _ = planned
-    html = write_viewer(World.from_scenario(scenario), path, tmp_path / "view.html", "aco-apf",
+    flights = solo_flight(path, "aco-apf")
+    html = write_viewer(World.from_scenario(scenario), flights, tmp_path / "view.html", "aco-apf",
                         frames=50)
-    samples = timeline(World.from_scenario(scenario), path, 50)
+    samples = timeline(World.from_scenario(scenario), flights, 50)
     positions = []
     for frame in (0, 30):
         proc = subprocess.run(
@@ -205,7 +207,7 @@ def test_viewer_in_headless_chromium(planned, tmp_path, chromium) -> None:
             "CONSOLE_", ""), proc.stderr[-2000:]
         marker = proc.stdout.split('data-uav="', 1)[1].split('"', 1)[0]
         positions.append([float(v) for v in marker.split(",")])
-        np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
+        np.testing.assert_allclose(positions[-1], samples["uavs"][frame, 0], atol=1e-5)
     assert positions[0] != positions[1]  # the slider moves the UAV
     shot = tmp_path / "shot.png"
     subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",

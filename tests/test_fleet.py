@@ -347,8 +347,77 @@ def test_plan_evaluate_and_export_a_fleet(capsys, tmp_path: FilePath) -> None:
     for name in "abcd":
         mission = json.loads((tmp_path / f"m-{name}.plan").read_text())
         assert mission["fileType"] == "Plan"
-    code, _, err = run(["animate", str(out / "result.json")], capsys)
-    assert code == 2 and "holds a fleet (a, b, c, d): choose a vehicle with --uav NAME" in err
+    _check_fleet_figures(out / "result.json", capsys, tmp_path)
+
+
+def _check_fleet_figures(result: FilePath, capsys: Any, tmp_path: FilePath) -> None:
+    """animate and view draw every vehicle of a fleet's result, each where its own timed path
+    puts it (at its start until it leaves, at its goal once it has arrived), or the one
+    vehicle --uav names."""
+    from PIL import Image
+
+    code, _, _ = run(["animate", str(result), "--frames", "6", "-o", str(tmp_path / "f.gif")],
+                     capsys)
+    assert code == 0
+    with Image.open(tmp_path / "f.gif") as image:
+        assert image.n_frames == 6
+    code, _, _ = run(["view", str(result), "-o", str(tmp_path / "f.html")], capsys)
+    assert code == 0
+    data = _viewer_data(tmp_path / "f.html")
+    document = json.loads(result.read_text())
+    assert [f["name"] for f in data["flights"]] == ["a", "b", "c", "d"]
+    stamps = [np.array(vehicle["path"]["times"]) for vehicle in document["fleet"]]
+    t = np.linspace(min(s[0] for s in stamps), max(s[-1] for s in stamps), len(data["t"]))
+    np.testing.assert_allclose(data["t"], t, atol=1e-4)
+    for flight, vehicle, uav in zip(data["flights"], document["fleet"], CROSSING, strict=True):
+        waypoints = np.array(vehicle["path"]["waypoints"])
+        times = np.array(vehicle["path"]["times"])
+        expected = np.column_stack([np.interp(t, times, waypoints[:, i]) for i in range(2)])
+        np.testing.assert_allclose(flight["uav"], expected, atol=1e-6)
+        np.testing.assert_allclose(flight["uav"][0], uav["start"], atol=1e-6)
+        np.testing.assert_allclose(flight["uav"][-1], uav["goal"], atol=1e-6)
+        assert flight["airborne"] == ((times[0] <= t) & (t <= times[-1])).tolist()
+        assert flight["ring"] == pytest.approx(0.5)  # radius 0 plus half the separation 1
+    assert data["t"][0] == 0.0 and not data["flights"][3]["airborne"][0]  # d leaves at 1 s
+    code, _, _ = run(["view", str(result), "--uav", "b", "-o", str(tmp_path / "b.html")],
+                     capsys)
+    assert code == 0 and [f["name"] for f in _viewer_data(tmp_path / "b.html")["flights"]] == [
+        "optimal"]
+    code, _, err = run(["view", str(result), "--uav", "z", "-o", str(tmp_path / "z.html")],
+                       capsys)
+    assert code == 2 and "has no vehicle 'z'; it has a, b, c, d" in err
+
+
+def _viewer_data(html: FilePath) -> dict[str, Any]:
+    text = html.read_text()
+    return json.loads(text.split('<script id="data" type="application/json">', 1)[1]
+                      .split("</script>", 1)[0])
+
+
+def test_the_fleet_viewer_moves_every_vehicle_in_headless_chromium(capsys, tmp_path: FilePath,
+                                                                   chromium: str) -> None:
+    """The page puts each vehicle where the sampled timeline does at the frame asked for."""
+    import subprocess
+
+    file = tmp_path / "fleet.yaml"
+    file.write_text(yaml.safe_dump(_fleet_dict(CROSSING)))
+    code, text, _ = run(["plan", str(file), "--planner", "optimal", "--json"], capsys)
+    (tmp_path / "result.json").write_text(text)
+    code, _, _ = run(["view", str(tmp_path / "result.json"), "-o", str(tmp_path / "v.html")],
+                     capsys)
+    assert code == 0
+    data = _viewer_data(tmp_path / "v.html")
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+    frame = 120
+    proc = subprocess.run([chromium, *flags, f"--user-data-dir={tmp_path / 'profile'}",
+                           "--enable-logging=stderr", "--v=0", "--dump-dom",
+                           f"file://{tmp_path / 'v.html'}?frame={frame}"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0 and "Uncaught" not in proc.stderr, proc.stderr[-2000:]
+    marker = proc.stdout.split('data-uavs="', 1)[1].split('"', 1)[0]
+    shown = [[float(v) for v in at.split(",")] for at in marker.split(";")]
+    np.testing.assert_allclose(shown, [f["uav"][frame] for f in data["flights"]], atol=1e-5)
 
 
 def test_evaluate_finds_a_conflict_the_paths_were_not_planned_around(capsys,

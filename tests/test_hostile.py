@@ -521,14 +521,15 @@ def _planned_astar(tmp_path: Path, name: str) -> Path:
 def test_the_2d_viewer_expands_no_marker_found_in_a_name(tmp_path) -> None:
     """Markers of the viewer's template inside a name stay text, and the name is HTML text."""
     from uavplan.viz.animate import write_viewer
+    from uavplan.viz.flights import solo_flight
     from uavplan.world.core import World
 
     name = "T__DATA__T__LAST__ <b>&</b> $x$"
     scenario = load_scenario(bundled_scenario("paper-set1-mixed")).model_copy(
         update={"name": name})
     path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
-    html = write_viewer(World.from_scenario(scenario), path, tmp_path / "v.html",
-                        "a<i>", frames=5).read_text()
+    html = write_viewer(World.from_scenario(scenario), solo_flight(path, "a<i>"),
+                        tmp_path / "v.html", "a<i>", frames=5).read_text()
     title = html.split("<title>", 1)[1].split("</title>", 1)[0]
     assert title == ("uavplan: T__DATA__T__LAST__ &lt;b&gt;&amp;&lt;/b&gt; &#36;x&#36; — "
                      "a&lt;i&gt;")

@@ -16,8 +16,9 @@ from uavplan.outputs.export import export_path
 from uavplan.outputs.mission import waypoint_altitudes
 from uavplan.planners import get_planner
 from uavplan.result import Path, Result, Status, read_path, write_path
+from uavplan.viz.flights import solo_flight, timeline
 from uavplan.viz.plot import plot_altitude_profile, plot_result_3d
-from uavplan.viz.view3d import timeline3d, write_viewer3d
+from uavplan.viz.view3d import write_viewer3d
 from uavplan.world.core import Problem, World
 
 VALLEY = load_scenario(bundled_scenario("terrain-valley-3d"))
@@ -133,11 +134,12 @@ BENIGN = ("GL Driver Message", "willReadFrequently", "software WebGL")
 
 
 def test_3d_viewer_in_headless_chromium(tmp_path, chromium) -> None:
-    html = write_viewer3d(World.from_scenario(VALLEY), VALLEY_PATH, tmp_path / "view.html",
+    flights = solo_flight(VALLEY_PATH, "aco-apf")
+    html = write_viewer3d(World.from_scenario(VALLEY), flights, tmp_path / "view.html",
                           "aco-apf", frames=30)
     text = html.read_text()
     assert "https://cdn" not in text.split("<body>")[0]  # plotly.js is inlined
-    samples = timeline3d(World.from_scenario(VALLEY), VALLEY_PATH, 30)
+    samples = timeline(World.from_scenario(VALLEY), flights, 30)
     positions = []
     for frame in (0, 20):
         proc = subprocess.run(
@@ -152,7 +154,7 @@ def test_3d_viewer_in_headless_chromium(tmp_path, chromium) -> None:
         assert "Uncaught" not in proc.stderr and not console, console[:3]
         marker = proc.stdout.split('data-uav="', 1)[1].split('"', 1)[0]
         positions.append([float(v) for v in marker.split(",")])
-        np.testing.assert_allclose(positions[-1], samples["uav"][frame], atol=1e-5)
+        np.testing.assert_allclose(positions[-1], samples["uavs"][frame, 0], atol=1e-5)
     assert positions[0] != positions[1]
     shot = tmp_path / "shot.png"
     subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile-shot'}",
@@ -178,7 +180,7 @@ def test_3d_viewer_draws_spheres_as_spheres_and_the_no_fly_zones() -> None:
     scenario = scenario_from_dict(data)
     path = timed(scenario, [scenario.start, [11.2, 9.4, 3.0], scenario.goal])
     figure = figure3d(World.from_scenario(scenario.model_copy(update={"name": "<b>$x$"})),
-                      path, "aco-apf", frames=3)
+                      solo_flight(path, "aco-apf"), "aco-apf", frames=3)
     assert figure.layout.title.text == "&lt;b&gt;&#36;x&#36;: aco-apf"  # plain text in plotly
     by_name = {trace.name: trace for trace in figure.data}
     sphere = by_name["mobile threats (spheres)"]

@@ -28,9 +28,9 @@ if TYPE_CHECKING:
 
 __all__ = ["batch_failures", "comparison_table", "fleet_missions", "fleet_names", "fleet_summary",
            "flight_summary", "json_text", "metrics_text", "parameters_text", "planners_text",
-           "read_result", "result_inputs", "row_appender", "rows_text", "run_summary",
-           "scenario_path", "scenario_reference", "score_fleet_file", "score_path_file",
-           "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
+           "read_flights", "read_result", "result_inputs", "row_appender", "rows_text",
+           "run_summary", "scenario_path", "scenario_reference", "score_fleet_file",
+           "score_path_file", "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
            "write_table_outputs"]
 
 
@@ -193,6 +193,7 @@ def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, A
                         out: FilePath) -> None:
     """``result.json`` (``document``), ``path-NAME.csv`` for every vehicle with a path, and
     ``plot.png``: the world with every vehicle's path and where each is at four moments."""
+    from uavplan.viz.flights import fleet_flights
     from uavplan.viz.plot import figure_text, legend_beside, plot_fleet, plot_scenario
 
     make_folder(out)
@@ -206,7 +207,7 @@ def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, A
         return
     moments = np.linspace(0.0, max(float(p.times[-1]) for _, p in flown), 4).tolist()
     ax = plot_scenario(world, times=moments, track_until=moments[-1])
-    plot_fleet(flown, moments, ax)
+    plot_fleet(fleet_flights(world.scenario, flown), moments, ax)
     total = result.metrics.total_cost
     ax.set_title(f"{figure_text(world.scenario.name)}: {figure_text(result.planner)}, "
                  f"{len(flown)} vehicles" + ("" if total is None else f", ΣI = {total:.3f}"))
@@ -274,6 +275,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     ``flight.gif`` in the ``truth`` world: the true threats, and dashed where the UAV
     believed them."""
     from uavplan.viz.animate import animate
+    from uavplan.viz.flights import solo_flight
     from uavplan.viz.plot import figure_text
 
     make_folder(out)
@@ -283,8 +285,8 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     write_text(out / "result.json", json_text(_relative_to(document, out)))
     _path_figure(truth, flown, f"flown ({count_text(flight.replans, 'replan')})",
                  f"{figure_text(truth.scenario.name)}: {flight.status}", out / "plot.png")
-    animate(truth, flown, out / "flight.gif", document["planner"], frames=60,
-            beliefs=flight.belief_tables())
+    animate(truth, solo_flight(flown, document["planner"]), out / "flight.gif",
+            document["planner"], frames=60, beliefs=flight.belief_tables())
 
 
 def scenario_reference(argument: str) -> str:
@@ -444,15 +446,10 @@ def fleet_missions(result_file: FilePath, scenario: str | None = None,
 
     source = str(result_file)
     document = _result_document(result_file)
-    loaded = load_scenario(_scenario_of(result_file, document, scenario))
-    if loaded.fleet is None:
-        raise ScenarioError(source, "fleet", "is a fleet's result, but its scenario has no "
-                            "fleet")
+    loaded, paths = _fleet_result(source, document, _scenario_of(result_file, document,
+                                                                   scenario), uav)
+    assert loaded.fleet is not None
     names = list(loaded.fleet.names)
-    if uav is not None and uav not in names:
-        raise ScenarioError(source, "fleet", f"has no vehicle {uav!r}; it has "
-                            f"{', '.join(names)}", uav)
-    paths = _fleet_paths(loaded, document, source)
     missing = [name for name, path in zip(names, paths, strict=True) if path is None]
     if missing:
         raise ScenarioError(source, "fleet", f"has no path for {', '.join(missing)}: a fleet's "
@@ -467,6 +464,42 @@ def fleet_missions(result_file: FilePath, scenario: str | None = None,
                 in enumerate(zip(names, paths, strict=True)) if path is not None
                 and uav in (None, name)]
     return vehicles, str(document.get("planner", ""))
+
+
+def _fleet_result(source: str, document: dict[str, Any], scenario_file: str, uav: str | None
+                  ) -> tuple[Scenario, list[Path | None]]:
+    """The fleet scenario of a fleet result ``document`` and each vehicle's path in it
+    (:func:`_fleet_paths`), refused if the scenario has no fleet or no vehicle ``uav``."""
+    loaded = load_scenario(scenario_file)
+    if loaded.fleet is None:
+        raise ScenarioError(source, "fleet", "is a fleet's result, but its scenario has no "
+                            "fleet")
+    names = list(loaded.fleet.names)
+    if uav is not None and uav not in names:
+        raise ScenarioError(source, "fleet", f"has no vehicle {uav!r}; it has "
+                            f"{', '.join(names)}", uav)
+    return loaded, _fleet_paths(loaded, document, source)
+
+
+def read_flights(result_file: FilePath, scenario: str | None = None, uav: str | None = None
+                 ) -> tuple[Scenario, list[tuple[str, Path]], str]:
+    """What a figure of a result file draws: the scenario, each vehicle's (name, timed path)
+    and the planner. For a single UAV's result or with ``uav``, :func:`read_result`'s one path
+    (named by the planner); for a fleet's result, the fleet's scenario and every vehicle that
+    has a path, in fleet order."""
+    document = _result_document(result_file)
+    if "fleet" not in document or uav is not None:
+        loaded, path, planner = read_result(result_file, scenario, uav)
+        return loaded, [(planner, path)], planner
+    source = str(result_file)
+    loaded, paths = _fleet_result(source, document,
+                                  _scenario_of(result_file, document, scenario), None)
+    assert loaded.fleet is not None
+    flights = [(name, path) for name, path in zip(loaded.fleet.names, paths, strict=True)
+               if path is not None]
+    if not flights:
+        raise ScenarioError(source, "fleet", "has no vehicle with a path to draw")
+    return loaded, flights, str(document.get("planner", ""))
 
 
 def fleet_names(result_file: FilePath) -> list[str]:

@@ -8,7 +8,9 @@ from pathlib import Path as FilePath
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from uavplan.result import Path
+    from collections.abc import Sequence
+
+    from uavplan.viz.flights import Flight
     from uavplan.world.core import World
 
 __all__ = ["VIEWERS", "write_view"]
@@ -18,7 +20,8 @@ __all__ = ["VIEWERS", "write_view"]
 VIEWERS = {2: "uavplan.viz.animate:write_viewer", 3: "uavplan.viz.view3d:write_viewer3d"}
 
 
-def write_view(world: World, path: Path, file: FilePath, planner: str = "") -> FilePath:
-    """Write the viewer :data:`VIEWERS` names for ``path``'s dimension to ``file``."""
-    module, name = VIEWERS[path.dims].split(":")
-    return getattr(importlib.import_module(module), name)(world, path, file, planner)
+def write_view(world: World, flights: Sequence[Flight], file: FilePath, title: str = ""
+               ) -> FilePath:
+    """Write the viewer :data:`VIEWERS` names for the flights' dimension to ``file``."""
+    module, name = VIEWERS[flights[0].path.dims].split(":")
+    return getattr(importlib.import_module(module), name)(world, flights, file, title)

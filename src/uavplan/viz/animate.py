@@ -7,17 +7,19 @@ import base64
 import io
 import json
 import re
+from collections.abc import Callable, Sequence
 from pathlib import Path as FilePath
+from typing import Any
 
 import numpy as np
 
 from uavplan.errors import OutputError
 from uavplan.model.files import make_folder, write_text, writing
-from uavplan.result import Path
+from uavplan.viz.flights import Flight, timeline
 from uavplan.world.core import World
 from uavplan.world.threats import ThreatTable
 
-__all__ = ["ANIMATION_SUFFIXES", "MAX_FRAMES", "animate", "timeline", "write_viewer"]
+__all__ = ["ANIMATION_SUFFIXES", "MAX_FRAMES", "animate", "write_viewer"]
 
 #: Frames an animation may have: about a minute and a half at 10 frames per second.
 MAX_FRAMES = 1000
@@ -25,38 +27,20 @@ MAX_FRAMES = 1000
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 
 
-def timeline(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
-    """Samples at ``frames`` evenly spaced times over the flight: the UAV's position, each
-    mobile threat's position and radius, and its core radius (plus uav.radius; 0 while the
-    threat is not in the airspace)."""
-    t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
-    uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, 0]),
-                           np.interp(t, path.times, path.waypoints[:, 1])])
-    table = world.threats
-    return {"t": t, "uav": uav, "threats": table.positions(t), "radii": table.radii(t),
-            "cores": np.where(table.active_at(t), table.params[:, 2] + world.scenario.uav.radius,
-                              0.0)}
-
-
-def animate(world: World, path: Path, file: FilePath, planner: str = "",
+def animate(world: World, flights: Sequence[Flight], file: FilePath, title: str = "",
             frames: int = 80, fps: int = 10,
             beliefs: list[tuple[float, ThreatTable]] | None = None) -> FilePath:
-    """Write the flight as a GIF (``.gif``) or MP4 (``.mp4``, needs ffmpeg) of ``frames``
-    frames (at most ``MAX_FRAMES``).
+    """Write ``flights`` (:func:`~uavplan.viz.flights.solo_flight`, or a fleet's
+    :func:`~uavplan.viz.flights.fleet_flights`) as a GIF (``.gif``) or MP4 (``.mp4``, needs
+    ffmpeg) of ``frames`` frames (at most ``MAX_FRAMES``), titled with the scenario's name and
+    ``title``.
 
     ``beliefs`` — (time from which it held, predicted threats) — draws where the UAV believed
     the mobile threats were, as dashed rings beside the true ones.
     """
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
-    from matplotlib.patches import Circle
 
-    from uavplan.viz.plot import (
-        MOBILE_COLORS,
-        PLANNER_COLORS,
-        figure_text,
-        new_figure,
-        plot_scenario,
-    )
+    from uavplan.viz.plot import figure_text, new_figure, plot_scenario
 
     if file.suffix.lower() not in ANIMATION_SUFFIXES:
         raise OutputError(str(file), "", "an animation is a .gif, or an .mp4 with ffmpeg",
@@ -66,53 +50,104 @@ def animate(world: World, path: Path, file: FilePath, planner: str = "",
     if file.suffix.lower() == ".mp4" and not FFMpegWriter.isAvailable():
         raise OutputError(str(file), "", "MP4 needs ffmpeg on the PATH; write a .gif instead")
     make_folder(file.parent)  # before any drawing: a folder that cannot be made is one line
-    scenario = world.scenario
-    samples = timeline(world, path, frames)
+    samples = timeline(world, flights, frames)
     figure = new_figure(figsize=(5.5, 5.5))
     ax = figure.add_subplot()
     plot_scenario(world, ax, times=(), track_until=float(samples["t"][-1]))
-    ax.plot(path.waypoints[:, 0], path.waypoints[:, 1], color="0.6", lw=1, ls=":")
-    color = PLANNER_COLORS.get(planner, "tab:blue")
-    flown, = ax.plot([], [], color=color, lw=2, label=figure_text(planner) or "path")
-    uav, = ax.plot([], [], "o", color="black", ms=7)
-    zones = [ax.add_patch(Circle((0, 0), 0, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
-                                 alpha=0.3, lw=0)) for k in range(samples["radii"].shape[1])]
-    cores = [ax.add_patch(Circle((0, 0), c, color=MOBILE_COLORS[k % len(MOBILE_COLORS)],
-                                 alpha=0.8, lw=0)) for k, c in enumerate(samples["cores"][0])]
-    ghosts = [ax.add_patch(Circle((0, 0), 0, fill=False, ls="--", lw=1.2,
-                                  color=MOBILE_COLORS[k % len(MOBILE_COLORS)]))
-              for k in range(samples["radii"].shape[1])] if beliefs else []
-    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
-                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
-    ax.set_title(figure_text(scenario.name) + (f": {figure_text(planner)}" if planner else ""),
-                 fontsize=10)
+    drawn = [*_threat_artists(ax, samples, beliefs),
+             *_vehicle_artists(ax, flights, samples)]
+    ax.set_title(figure_text(world.scenario.name) + (f": {figure_text(title)}" if title
+                                                     else ""), fontsize=10)
+    if len(flights) > 1:
+        ax.legend(loc="upper right", fontsize=7)
 
-    def draw(i: int) -> list:
-        done = path.times <= samples["t"][i]
-        trail = np.vstack([path.waypoints[done], samples["uav"][i]])
-        flown.set_data(trail[:, 0], trail[:, 1])
-        uav.set_data([samples["uav"][i, 0]], [samples["uav"][i, 1]])
-        for k, (zone, core) in enumerate(zip(zones, cores, strict=True)):
-            zone.set_center(samples["threats"][i, k])
-            zone.set_radius(samples["radii"][i, k])
-            core.set_center(samples["threats"][i, k])
-            core.set_radius(samples["cores"][i, k])
-        if beliefs:
-            t = samples["t"][i]
-            held = [table for since, table in beliefs if since <= t]
-            believed = (held[-1] if held else beliefs[0][1])
-            for k, ghost in enumerate(ghosts):
-                ghost.set_center(believed.positions(t)[k])
-                ghost.set_radius(believed.radii(t)[k])
-        clock.set_text(f"t = {samples['t'][i]:5.1f} s"
-                       + ("  (dashed: belief)" if beliefs else ""))
-        return [flown, uav, clock, *zones, *cores, *ghosts]
+    def draw(i: int) -> list[Any]:
+        return [artist for update in drawn for artist in update(i)]
 
     movie = FuncAnimation(figure, draw, frames=frames, blit=False)
     writer = FFMpegWriter(fps=fps) if file.suffix.lower() == ".mp4" else PillowWriter(fps=fps)
     with writing(file, "animation"):
         movie.save(file, writer=writer, dpi=80)
     return file
+
+
+def _vehicle_artists(ax: Any, flights: Sequence[Flight], samples: dict[str, np.ndarray]
+                     ) -> list[Callable[[int], list[Any]]]:
+    """For each flight, its planned path (dotted) and the updater of the path flown so far,
+    the vehicle (filled while it flies, hollow before and after) and its separation ring."""
+    from matplotlib.patches import Circle
+
+    from uavplan.viz.plot import figure_text
+
+    solo = len(flights) == 1
+    updates: list[Callable[[int], list[Any]]] = []
+    for n, flight in enumerate(flights):
+        points = flight.path.waypoints
+        ax.plot(points[:, 0], points[:, 1], color="0.6" if solo else flight.color, lw=1,
+                ls=":", alpha=1.0 if solo else 0.6)
+        if not solo:
+            ax.plot(*points[0, :2], "^", color=flight.color, ms=6, mec="black", mew=0.5)
+            ax.plot(*points[-1, :2], "*", color=flight.color, ms=9, mec="black", mew=0.5)
+        flown, = ax.plot([], [], color=flight.color, lw=2, label=figure_text(flight.name))
+        marker, = ax.plot([], [], "o", color="black" if solo else flight.color, ms=7,
+                          mec="black")
+        ring = ax.add_patch(Circle((0, 0), flight.ring, fill=False, ls="--", lw=0.8,
+                                   color=flight.color, visible=False))
+
+        def update(i: int, n: int = n, flight: Flight = flight, flown: Any = flown,
+                   marker: Any = marker, ring: Any = ring) -> list[Any]:
+            at = samples["uavs"][i, n]
+            done = flight.path.times <= samples["t"][i]
+            trail = np.vstack([flight.path.waypoints[done], at])
+            flown.set_data(trail[:, 0], trail[:, 1])
+            marker.set_data([at[0]], [at[1]])
+            flying = bool(samples["airborne"][i, n])
+            marker.set_markerfacecolor(marker.get_color() if flying else "none")
+            ring.set_center(at[:2])
+            ring.set_visible(flying and flight.ring > 0)
+            return [flown, marker, ring]
+
+        updates.append(update)
+    return updates
+
+
+def _threat_artists(ax: Any, samples: dict[str, np.ndarray],
+                    beliefs: list[tuple[float, ThreatTable]] | None
+                    ) -> list[Callable[[int], list[Any]]]:
+    """The updater of the mobile threats (influence and core) and the clock, and of the
+    believed threats (dashed) when ``beliefs`` are given."""
+    from matplotlib.patches import Circle
+
+    from uavplan.viz.plot import MOBILE_COLORS
+
+    count = samples["radii"].shape[1]
+    color = [MOBILE_COLORS[k % len(MOBILE_COLORS)] for k in range(count)]
+    zones = [ax.add_patch(Circle((0, 0), 0, color=color[k], alpha=0.3, lw=0))
+             for k in range(count)]
+    cores = [ax.add_patch(Circle((0, 0), c, color=color[k], alpha=0.8, lw=0))
+             for k, c in enumerate(samples["cores"][0])]
+    ghosts = [ax.add_patch(Circle((0, 0), 0, fill=False, ls="--", lw=1.2, color=color[k]))
+              for k in range(count)] if beliefs else []
+    clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=10,
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+
+    def update(i: int) -> list[Any]:
+        for k, (zone, core) in enumerate(zip(zones, cores, strict=True)):
+            zone.set_center(samples["threats"][i, k, :2])
+            zone.set_radius(samples["radii"][i, k])
+            core.set_center(samples["threats"][i, k, :2])
+            core.set_radius(samples["cores"][i, k])
+        t = samples["t"][i]
+        if beliefs:
+            held = [table for since, table in beliefs if since <= t]
+            believed = (held[-1] if held else beliefs[0][1])
+            for k, ghost in enumerate(ghosts):
+                ghost.set_center(believed.positions(t)[k])
+                ghost.set_radius(believed.radii(t)[k])
+        clock.set_text(f"t = {t:5.1f} s" + ("  (dashed: belief)" if beliefs else ""))
+        return [clock, *zones, *cores, *ghosts]
+
+    return [update]
 
 
 _VIEWER = """<!DOCTYPE html>
@@ -132,7 +167,7 @@ canvas { border: 1px solid #999; }
   <span style="color:#555">&#9632;</span> blocked cell &nbsp;
   <span style="color:__MOBILE__">&#9679;</span> mobile threat (faint: influence, solid: core)
   &nbsp; <span style="color:#999">- -</span> planned path &nbsp;
-  <span style="color:__PATH__">&#9473;</span> flown so far &nbsp; x east, y north (m)
+  __FLOWN__ &nbsp; x east, y north (m)
 </div>
 <div id="controls">
   <button id="play" type="button">play</button>
@@ -196,25 +231,46 @@ function draw(i) {
     disc(p[0], p[1], data.radii[i][k], fills[k % 5]);
     if (data.cores[i][k] > 0) { disc(p[0], p[1], data.cores[i][k], colors[k % 5]); }
   });
-  ctx.beginPath(); ctx.strokeStyle = "#999"; ctx.setLineDash([3, 3]);
-  data.path.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
-  ctx.stroke(); ctx.setLineDash([]);
   const t = data.t[i];
-  ctx.beginPath(); ctx.strokeStyle = data.path_color; ctx.lineWidth = 2;
-  ctx.moveTo(px(data.path[0][0]), py(data.path[0][1]));
-  data.path.forEach((p, j) => { if (data.times[j] <= t) { ctx.lineTo(px(p[0]), py(p[1])); } });
-  const u = data.uav[i];
-  ctx.lineTo(px(u[0]), py(u[1])); ctx.stroke(); ctx.lineWidth = 1;
-  ctx.fillStyle = "black"; ctx.font = "bold 14px sans-serif";
-  ctx.fillText("S", px(data.start[0]) + 6, py(data.start[1]) - 6);
-  ctx.fillText("D", px(data.goal[0]) + 6, py(data.goal[1]) - 6);
-  dot(data.start[0], data.start[1], 3, "black");
-  dot(data.goal[0], data.goal[1], 3, "black");
-  dot(u[0], u[1], 5, "black");
+  const solo = data.flights.length === 1;
+  for (const f of data.flights) {
+    ctx.beginPath(); ctx.strokeStyle = solo ? "#999" : f.color + "99"; ctx.setLineDash([3, 3]);
+    f.path.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
+    ctx.stroke(); ctx.setLineDash([]);
+  }
+  let flying = 0;
+  for (const f of data.flights) {
+    const u = f.uav[i];
+    ctx.beginPath(); ctx.strokeStyle = f.color; ctx.lineWidth = 2;
+    ctx.moveTo(px(f.path[0][0]), py(f.path[0][1]));
+    f.path.forEach((p, j) => { if (f.times[j] <= t) { ctx.lineTo(px(p[0]), py(p[1])); } });
+    ctx.lineTo(px(u[0]), py(u[1])); ctx.stroke(); ctx.lineWidth = 1;
+    const first = f.path[0], last = f.path[f.path.length - 1];
+    ctx.fillStyle = solo ? "black" : f.color; ctx.font = "bold 14px sans-serif";
+    ctx.fillText(solo ? "S" : f.name, px(first[0]) + 6, py(first[1]) - 6);
+    if (solo) { ctx.fillText("D", px(last[0]) + 6, py(last[1]) - 6); }
+    dot(first[0], first[1], 3, solo ? "black" : f.color);
+    dot(last[0], last[1], 3, solo ? "black" : f.color);
+    const marker = solo ? "black" : f.color;
+    if (f.airborne[i]) {
+      flying += 1;
+      dot(u[0], u[1], 5, marker);
+      if (f.ring > 0) {
+        ctx.beginPath(); ctx.arc(px(u[0]), py(u[1]), f.ring * scale, 0, 2 * Math.PI);
+        ctx.strokeStyle = f.color; ctx.setLineDash([4, 3]); ctx.stroke(); ctx.setLineDash([]);
+      }
+    } else {
+      ctx.beginPath(); ctx.arc(px(u[0]), py(u[1]), 5, 0, 2 * Math.PI);
+      ctx.strokeStyle = marker; ctx.lineWidth = 2; ctx.stroke(); ctx.lineWidth = 1;
+    }
+  }
   scaleBar();
-  readout.textContent = "t = " + t.toFixed(2) + " s, UAV at (" + u[0].toFixed(3) + ", " +
-    u[1].toFixed(3) + ")";
-  document.body.dataset.uav = u[0].toFixed(6) + "," + u[1].toFixed(6);
+  const u = data.flights[0].uav[i];
+  readout.textContent = "t = " + t.toFixed(2) + " s, " + (solo ? "UAV at (" + u[0].toFixed(3) +
+    ", " + u[1].toFixed(3) + ")" : flying + " of " + data.flights.length + " in the air");
+  const at = (f) => f.uav[i][0].toFixed(6) + "," + f.uav[i][1].toFixed(6);
+  document.body.dataset.uav = at(data.flights[0]);
+  document.body.dataset.uavs = data.flights.map(at).join(";");
   document.body.dataset.frame = String(i);
 }
 let timer = null;
@@ -235,7 +291,7 @@ draw(Number(slider.value));
 
 
 #: The viewer template's markers, each replaced by its value in one pass.
-_MARKER = re.compile(r"__(TITLE|LAST|MOBILE|PATH|DATA)__")
+_MARKER = re.compile(r"__(TITLE|LAST|MOBILE|FLOWN|DATA)__")
 
 
 def _occupancy_image(world: World) -> dict[str, object] | None:
@@ -255,16 +311,19 @@ def _occupancy_image(world: World) -> dict[str, object] | None:
             "extent": [0.0, blocked.shape[1] * size, 0.0, blocked.shape[0] * size]}
 
 
-def write_viewer(world: World, path: Path, file: FilePath, planner: str = "",
+def write_viewer(world: World, flights: Sequence[Flight], file: FilePath, title: str = "",
                  frames: int = 200) -> FilePath:
-    """One self-contained HTML file: threats and UAV at time t, a slider and a play button.
-    ``?frame=N`` in the address opens it at frame N; ``-`` writes it to standard output."""
+    """One self-contained HTML file of ``flights`` (one UAV or a fleet, as for
+    :func:`animate`): threats and vehicles at time t, a slider and a play button. ``?frame=N``
+    in the address opens it at frame N; ``-`` writes it to standard output. The page's
+    ``body`` carries the first vehicle's position at the shown frame in ``data-uav`` (``x,y``)
+    and every vehicle's in ``data-uavs`` (``x,y;x,y;…``)."""
     from matplotlib.colors import to_hex
 
-    from uavplan.viz.plot import MOBILE_COLORS, PLANNER_COLORS, figure_text
+    from uavplan.viz.plot import MOBILE_COLORS, figure_text
 
     scenario = world.scenario
-    samples = timeline(world, path, frames)
+    samples = timeline(world, flights, frames)
     b = scenario.bounds
     data = {
         "map": {"xmin": b.xmin, "xmax": b.xmax, "ymin": b.ymin, "ymax": b.ymax},
@@ -272,17 +331,21 @@ def write_viewer(world: World, path: Path, file: FilePath, planner: str = "",
                    for s in scenario.static_threats],
         "zones": [[list(p) for p in z.polygon] for z in scenario.no_fly_zones],
         "occupancy": _occupancy_image(world), "colors": [to_hex(c) for c in MOBILE_COLORS],
-        "path_color": to_hex(PLANNER_COLORS.get(planner, "tab:blue")),
-        "start": list(scenario.start), "goal": list(scenario.goal),
-        "path": path.waypoints.round(6).tolist(), "times": path.times.round(6).tolist(),
-        "t": samples["t"].round(4).tolist(), "uav": samples["uav"].round(6).tolist(),
-        "threats": samples["threats"].round(5).tolist(),
+        "flights": [{"name": flight.name, "color": flight.color, "ring": flight.ring,
+                     "path": flight.path.waypoints.round(6).tolist(),
+                     "times": flight.path.times.round(6).tolist(),
+                     "uav": samples["uavs"][:, n].round(6).tolist(),
+                     "airborne": samples["airborne"][:, n].tolist()}
+                    for n, flight in enumerate(flights)],
+        "t": samples["t"].round(4).tolist(), "threats": samples["threats"].round(5).tolist(),
         "radii": samples["radii"].round(5).tolist(), "cores": samples["cores"].tolist(),
     }
-    title = figure_text(scenario.name, html=True) + (
-        f" — {figure_text(planner, html=True)}" if planner else "")
-    values = {"TITLE": title, "LAST": str(frames - 1), "MOBILE": to_hex(MOBILE_COLORS[0]),
-              "PATH": to_hex(PLANNER_COLORS.get(planner, "tab:blue")),
+    flown = " ".join(f'<span style="color:{flight.color}">&#9473;</span> '
+                     f'{figure_text(flight.name, html=True)}' for flight in flights)
+    values = {"TITLE": figure_text(scenario.name, html=True) + (
+                  f" — {figure_text(title, html=True)}" if title else ""),
+              "LAST": str(frames - 1), "MOBILE": to_hex(MOBILE_COLORS[0]),
+              "FLOWN": flown + " flown so far" if len(flights) == 1 else flown + " (flown so far)",
               "DATA": json.dumps(data, allow_nan=False).replace("</", "<\\/")}
     # One pass: text put in for a marker is never scanned again, so a name that holds
     # "__DATA__" stays that text.

@@ -22,12 +22,14 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
+    from uavplan.viz.flights import Flight
     from uavplan.world.core import Problem, World
 
 __all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "altitude_band", "figure_text", "legend_beside",
            "new_figure", "plot_altitude_profile", "plot_convergence", "plot_fleet", "plot_path",
            "plot_result_3d",
-           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure"]
+           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure",
+           "vehicle_color"]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -182,23 +184,30 @@ def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
     return ax
 
 
-def plot_fleet(flights: Sequence[tuple[str, Any]], moments: Sequence[float],
-               ax: Axes | None = None) -> Axes:
-    """Draw each vehicle of a fleet, ``flights`` as (name, path) pairs: its path in a colour
-    of its own, its start and goal, and where it is at each of ``moments`` while it is in the
-    air (as the threats in :func:`plot_scenario` at the same times)."""
+def vehicle_color(index: int) -> str:
+    """The colour (hex) of a fleet's vehicle ``index`` in every figure, animation and viewer:
+    matplotlib's ten categorical colours in turn."""
     from matplotlib import colormaps
+    from matplotlib.colors import to_hex
 
-    ax = _axes(ax)
     colors = colormaps["tab10"].colors
-    for i, (name, path) in enumerate(flights):
-        color = colors[i % len(colors)]
-        points = np.asarray(path.waypoints, dtype=float)
-        plot_path(points, ax, label=name, color=color, lw=1.4)
-        ax.plot(*points[0, :2], "^", color=color, ms=6, mec="black", mew=0.5)
-        ax.plot(*points[-1, :2], "*", color=color, ms=9, mec="black", mew=0.5)
-        airborne = [t for t in moments if path.times[0] <= t <= path.times[-1]]
-        plot_uav_positions(points, path.times, airborne, ax, color=color)
+    return to_hex(colors[index % len(colors)])
+
+
+def plot_fleet(flights: Sequence[Flight], moments: Sequence[float],
+               ax: Axes | None = None) -> Axes:
+    """Draw each vehicle of a fleet (:func:`~uavplan.viz.flights.fleet_flights`): its path in
+    its colour, its start and goal, and where it is at each of ``moments`` while it is in the
+    air (as the threats in :func:`plot_scenario` at the same times)."""
+    ax = _axes(ax)
+    for flight in flights:
+        points = np.asarray(flight.path.waypoints, dtype=float)
+        plot_path(points, ax, label=flight.name, color=flight.color, lw=1.4)
+        ax.plot(*points[0, :2], "^", color=flight.color, ms=6, mec="black", mew=0.5)
+        ax.plot(*points[-1, :2], "*", color=flight.color, ms=9, mec="black", mew=0.5)
+        times = flight.path.times
+        airborne = [t for t in moments if times[0] <= t <= times[-1]]
+        plot_uav_positions(points, times, airborne, ax, color=flight.color)
     return ax
 
 

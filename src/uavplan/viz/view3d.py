@@ -2,14 +2,16 @@
 meshes, the planned path, the mobile threats and the UAV moving with a time slider, in one
 self-contained HTML file (plotly, with plotly.js inlined: no network needed to open it).
 
-``?frame=N`` in the address opens it at frame N; the page's ``body`` carries the UAV's position
-at the shown frame in ``data-uav`` (``x,y,z``) for tests and scripts.
+``?frame=N`` in the address opens it at frame N; the page's ``body`` carries the first vehicle's
+position at the shown frame in ``data-uav`` (``x,y,z``), and every vehicle's in ``data-uavs``
+(``x,y,z;x,y,z;…``), for tests and scripts.
 """
 
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -19,10 +21,10 @@ from uavplan.errors import OutputError, import_extra
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
 from uavplan.model.terrain import terrain_from_scenario
-from uavplan.result import Path
+from uavplan.viz.flights import Flight, timeline
 from uavplan.world.core import World
 
-__all__ = ["MAX_VIEW_FRAMES", "figure3d", "timeline3d", "write_viewer3d"]
+__all__ = ["MAX_VIEW_FRAMES", "figure3d", "write_viewer3d"]
 
 #: Most slider frames of a 3-D view.
 MAX_VIEW_FRAMES = 1000
@@ -34,10 +36,12 @@ _TERRAIN_SIDE = 160
 
 _POST_SCRIPT = """
 const gd = document.getElementById('{plot_id}');
-const uav = __UAV__;
+const uavs = __UAVS__;
+const uav = uavs[0];
 function mark(i) {
-  const p = uav[i];
-  document.body.dataset.uav = p.map((v) => v.toFixed(6)).join(",");
+  const at = (positions) => positions[i].map((v) => v.toFixed(6)).join(",");
+  document.body.dataset.uav = at(uav);
+  document.body.dataset.uavs = uavs.map(at).join(";");
   document.body.dataset.frame = String(i);
 }
 gd.on('plotly_sliderchange', (e) => mark(e.step._index));
@@ -50,15 +54,6 @@ if (first > 0) {
                                       frame: {duration: 0, redraw: true}});
 }
 """
-
-
-def timeline3d(world: World, path: Path, frames: int) -> dict[str, np.ndarray]:
-    """Samples at ``frames`` evenly spaced times: the UAV's (x, y, z) and each mobile threat's
-    (x, y, z) position (z 0 for a column) and radius."""
-    t = np.linspace(float(path.times[0]), float(path.times[-1]), frames)
-    uav = np.column_stack([np.interp(t, path.times, path.waypoints[:, i]) for i in range(3)])
-    table = world.threats
-    return {"t": t, "uav": uav, "threats": table.positions_3d(t), "radii": table.radii(t)}
 
 
 def _cylinder(x: float, y: float, r: float, z0: float, z1: float) -> dict[str, Any]:
@@ -113,17 +108,19 @@ def _zone_walls(scenario: Scenario, low: float, high: float) -> list[Any]:
     return traces
 
 
-def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> Any:
+def figure3d(world: World, flights: Sequence[Flight], title: str = "", frames: int = 100
+             ) -> Any:
     """The plotly figure of :func:`write_viewer3d` (frames named "0", "1", …)."""
     go = import_extra("plotly.graph_objects", "viz", "the 3-D viewer")
 
     from uavplan.viz.plot import altitude_band, figure_text
 
     scenario = world.scenario
-    band = altitude_band(scenario, path.waypoints, "a 3-D view")
+    band = altitude_band(scenario, np.vstack([f.path.waypoints for f in flights]),
+                         "a 3-D view")
     if not 2 <= frames <= MAX_VIEW_FRAMES:
         raise OutputError("view", "frames", f"must be between 2 and {MAX_VIEW_FRAMES}", frames)
-    samples = timeline3d(world, path, frames)
+    samples = timeline(world, flights, frames)
     traces: list[Any] = []
     ground = terrain_from_scenario(scenario)
     low, high = band.min, band.max
@@ -152,29 +149,40 @@ def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> 
                                 name=f"static threat {i}", showlegend=i == 0,
                                 legendgroup="static"))
     traces += _zone_walls(scenario, low, high)
-    traces.append(go.Scatter3d(x=path.waypoints[:, 0], y=path.waypoints[:, 1],
-                               z=path.waypoints[:, 2], mode="lines",
-                               line={"color": "gray", "width": 3, "dash": "dash"},
-                               name="planned path"))
+    solo = len(flights) == 1
+    for flight in flights:
+        points = flight.path.waypoints
+        traces.append(go.Scatter3d(x=points[:, 0], y=points[:, 1], z=points[:, 2], mode="lines",
+                                   line={"color": "gray" if solo else flight.color, "width": 3,
+                                         "dash": "dash"},
+                                   name="planned path" if solo else
+                                   f"{figure_text(flight.name, html=True)} planned"))
     threats = samples["threats"]
     spheres = world.threats.has_height
     columns = np.flatnonzero(~spheres)
-    label = figure_text(planner, html=True)
+
+    def vehicle(i: int, n: int, flight: Flight) -> list[Any]:
+        u = samples["uavs"][i, n]
+        done = flight.path.times <= samples["t"][i]
+        trail = np.vstack([flight.path.waypoints[done], u])
+        name = figure_text(flight.name, html=True)
+        marker = {"size": 6, "color": "black" if solo else flight.color}
+        if not samples["airborne"][i, n]:
+            marker |= {"symbol": "circle-open"}
+        return [go.Scatter3d(x=trail[:, 0], y=trail[:, 1], z=trail[:, 2], mode="lines",
+                             line={"color": "royalblue" if solo else flight.color, "width": 6},
+                             name=name or "flown"),
+                go.Scatter3d(x=[u[0]], y=[u[1]], z=[u[2]], mode="markers", marker=marker,
+                             name="UAV" if solo else name)]
 
     def moving(i: int) -> list[Any]:
-        u = samples["uav"][i]
-        done = path.times <= samples["t"][i]
-        trail = np.vstack([path.waypoints[done], u])
         xs = [v for k in columns for v in (threats[i, k, 0], threats[i, k, 0], None)]
         ys = [v for k in columns for v in (threats[i, k, 1], threats[i, k, 1], None)]
         zs = [low, high, None] * len(columns)
-        shown = [go.Scatter3d(x=trail[:, 0], y=trail[:, 1], z=trail[:, 2], mode="lines",
-                              line={"color": "royalblue", "width": 6}, name=label or "flown"),
-                 go.Scatter3d(x=[u[0]], y=[u[1]], z=[u[2]], mode="markers",
-                              marker={"size": 6, "color": "black"}, name="UAV"),
-                 go.Scatter3d(x=xs, y=ys, z=zs, mode="lines",
-                              line={"color": "crimson", "width": 10},
-                              name="mobile threats (columns)")]
+        shown = [trace for n, flight in enumerate(flights) for trace in vehicle(i, n, flight)]
+        shown.append(go.Scatter3d(x=xs, y=ys, z=zs, mode="lines",
+                                  line={"color": "crimson", "width": 10},
+                                  name="mobile threats (columns)"))
         if spheres.any():
             shown.append(go.Mesh3d(**_spheres(threats[i, spheres], samples["radii"][i, spheres]),
                                    color="crimson", opacity=0.35,
@@ -191,7 +199,8 @@ def figure3d(world: World, path: Path, planner: str = "", frames: int = 100) -> 
               "args": [[str(i)], {"mode": "immediate", "frame": {"duration": 0, "redraw": True},
                                   "transition": {"duration": 0}}]} for i in range(frames)]
     figure.update_layout(
-        title=figure_text(scenario.name, html=True) + (f": {label}" if planner else ""),
+        title=figure_text(scenario.name, html=True) + (
+            f": {figure_text(title, html=True)}" if title else ""),
         scene={"xaxis_title": "x (m), east", "yaxis_title": "y (m), north",
                "zaxis_title": "z (m)", "aspectmode": "manual",
                "aspectratio": _aspect(scenario, low, high)},
@@ -213,14 +222,14 @@ def _aspect(scenario: Scenario, low: float, high: float) -> dict[str, float]:
             "z": max(0.15, min(1.0, 2 * (high - low) / side))}
 
 
-def write_viewer3d(world: World, path: Path, file: FilePath, planner: str = "",
+def write_viewer3d(world: World, flights: Sequence[Flight], file: FilePath, title: str = "",
                    frames: int = 100) -> FilePath:
-    """Write the 3-D view of a path in ``world`` as one self-contained HTML file (``-``:
-    standard output)."""
-    figure = figure3d(world, path, planner, frames)
-    uav = timeline3d(world, path, frames)["uav"].round(6).tolist()
+    """Write the 3-D view of ``flights`` (one UAV or a fleet) in ``world`` as one
+    self-contained HTML file (``-``: standard output)."""
+    figure = figure3d(world, flights, title, frames)
+    uavs = timeline(world, flights, frames)["uavs"].round(6).transpose(1, 0, 2).tolist()
     html = figure.to_html(include_plotlyjs=True, full_html=True, auto_play=False,
-                          post_script=_POST_SCRIPT.replace("__UAV__", json.dumps(uav)),
+                          post_script=_POST_SCRIPT.replace("__UAVS__", json.dumps(uavs)),
                           config={"displaylogo": False})
     write_text(file, html, "viewer")
     return file

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path as FilePath
+from typing import TYPE_CHECKING
 
 import click
 
 from uavplan.cli.commands.common import EXIT_OK, confine_paths_option, written
 from uavplan.model.files import STDOUT
+
+if TYPE_CHECKING:
+    from uavplan.viz.flights import Flight
+    from uavplan.world.core import World
 
 __all__ = ["animate_command", "export_command", "view_command"]
 
@@ -90,16 +95,30 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
 @confine_paths_option
 def animate_command(result: FilePath, output: FilePath | None, frames: int, fps: int,
                     scenario: str | None, uav: str | None) -> int:
-    """The UAV and the mobile threats moving together, with the path flown so far."""
-    from uavplan.outputs.report import read_result
+    """The UAV and the mobile threats moving together, with the path flown so far; of a
+    fleet's result every vehicle, each with its separation ring (one with --uav)."""
     from uavplan.viz.animate import animate
-    from uavplan.world.core import World
 
-    loaded, path, planner = read_result(result, scenario, uav)
+    world, flights, title = _result_flights(result, scenario, uav)
     target = output or result.with_suffix(".gif")
-    animate(World.from_scenario(loaded), path, target, planner, frames, fps)
+    animate(world, flights, target, title, frames, fps)
     written(target)
     return EXIT_OK
+
+
+def _result_flights(result: FilePath, scenario: str | None, uav: str | None
+                    ) -> tuple[World, list[Flight], str]:
+    """The world, the flights and the title a figure of ``result`` draws (one vehicle, or
+    every vehicle of a fleet's result with a path)."""
+    from uavplan.outputs.report import read_flights
+    from uavplan.viz.flights import fleet_flights, solo_flight
+    from uavplan.world.core import World
+
+    loaded, flights, planner = read_flights(result, scenario, uav)
+    if loaded.fleet is None:
+        return World.from_scenario(loaded), solo_flight(flights[0][1], planner), planner
+    return (World.from_scenario(loaded), fleet_flights(loaded, flights),
+            f"{planner}, {len(flights)} of {len(loaded.fleet.uavs)} vehicles")
 
 
 @click.command("view")
@@ -112,13 +131,12 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
 def view_command(result: FilePath, output: FilePath | None, scenario: str | None,
                  uav: str | None) -> int:
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button
-    (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path)."""
-    from uavplan.outputs.report import read_result
+    (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path); of a
+    fleet's result every vehicle (one with --uav)."""
     from uavplan.viz import write_view
-    from uavplan.world.core import World
 
-    loaded, path, planner = read_result(result, scenario, uav)
+    world, flights, title = _result_flights(result, scenario, uav)
     target = output or result.with_suffix(".html")
-    write_view(World.from_scenario(loaded), path, target, planner)
+    write_view(world, flights, target, title)
     written(target)
     return EXIT_OK
