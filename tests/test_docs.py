@@ -80,7 +80,7 @@ WAYPOINT_BUDGET = "--set pop_size=6"
 
 def _with_budget(command: str) -> str:
     subcommand = command.split()[1]
-    if subcommand not in BUDGETS or (subcommand == "plan" and (
+    if subcommand not in BUDGETS or (subcommand in ("plan", "simulate") and (
             "--iterations" in command or re.search(r"--planner (optimal|astar)\b", command))):
         return command
     budget = BUDGETS[subcommand]

@@ -29,7 +29,8 @@ from uavplan.world.core import Query, World
 from uavplan.world.geometry import in_space
 from uavplan.world.threats import ThreatTable, first_core_entered
 
-__all__ = ["MAX_STEPS", "SimulationResult", "simulate"]
+__all__ = ["MAX_STEPS", "SimulationResult", "check_pair", "check_simulation_numbers",
+           "collision_message", "fly", "simulate", "updated_belief"]
 
 _VELOCITY_DT = 1e-3
 #: Most steps of ``step`` seconds a flight may take (its ``max_time`` / ``step``): the flight
@@ -74,17 +75,12 @@ class SimulationResult:
 
 #: What TRUTH must share with BELIEF: the world apart from how the mobile threats move.
 _SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs",
-               "objective")
+               "objective", "fleet")
 
 
-def _check_pair(belief: Scenario, truth: Scenario) -> None:
-    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may differ;
-    and a fleet, which the closed loop does not fly (each vehicle would have to sense the
-    others)."""
-    for scenario in (belief, truth):
-        if scenario.fleet is not None:
-            raise ScenarioError(scenario.name, "fleet", "simulate flies one UAV; plan a fleet "
-                                "with uavplan plan")
+def check_pair(belief: Scenario, truth: Scenario) -> None:
+    """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may
+    differ (a fleet is the same fleet)."""
     for name in _SAME_WORLD:
         if getattr(belief, name) != getattr(truth, name):
             raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}",
@@ -138,10 +134,13 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
     ``supports_warm_start`` refuses it before the flight). ``progress(fraction)`` is told,
     after each stretch flown, how much of the start–goal distance is behind the UAV.
     """
-    _check_pair(belief.scenario, truth.scenario)
     stated = belief.scenario
-    _check_numbers(stated.name, sensing_range=sensing_range, replan_every=replan_every,
-                   deviation=deviation, step=step)
+    if stated.fleet is not None:
+        raise ScenarioError(stated.name, "fleet", "simulate flies one UAV; fly a fleet with "
+                            "uavplan.experiments.fleet_flight.simulate_fleet")
+    check_pair(stated, truth.scenario)
+    check_simulation_numbers(stated.name, sensing_range=sensing_range,
+                             replan_every=replan_every, deviation=deviation, step=step)
     if warm_start and not planner.specs.supports_warm_start:
         raise ParameterError(f"planner {planner.name}", "warm_start",
                              "not supported: this planner cannot start from an earlier run")
@@ -149,13 +148,14 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
     world = belief
     query = Query.from_scenario(stated)
     speed = stated.uav.speed
-    max_time = max_time or 20.0 * math.dist(stated.start, stated.goal) / speed + 60.0
+    max_time = max_time or (stated.start_time + 20.0 * math.dist(stated.start, stated.goal)
+                            / speed + 60.0)
     if not max_time / step <= MAX_STEPS:
         raise ParameterError(stated.name, "max_time", f"the flight may last {max_time:.4g} s, "
                              f"over {MAX_STEPS:,} steps of {step:g} s (a faster uav.speed, a "
                              "longer step or a shorter max_time bounds it)", max_time)
     flown = [np.asarray(stated.start, dtype=float)]
-    stamps = [0.0]
+    stamps = [stated.start_time]
     plan_times: list[float] = []
     beliefs: list[dict[str, Any]] = []
     replans = -1
@@ -172,16 +172,16 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
         if result.path is None or result.metrics is None or not result.metrics.feasible:
             status, message = "stuck", f"no plan from {flown[-1].tolist()}: {result.message}"
             break
-        outcome = _fly(result.path.waypoints, result.path.times, world.threats, truth_table,
+        outcome = fly(result.path.waypoints, result.path.times, world.threats, truth_table,
                        stated, sensing_range, replan_every, deviation, step, max_time, flown,
                        stamps)
         if outcome in ("arrived", "collided"):
             status = outcome
-            message = "" if outcome == "arrived" else _collision_message(flown, stamps)
+            message = "" if outcome == "arrived" else collision_message(flown, stamps)
             break
         if progress is not None:
             progress(_fraction_done(stated, flown[-1]))
-        world = _updated_belief(world, truth_table, stamps[-1], flown[-1], sensing_range)
+        world = updated_belief(world, truth_table, stamps[-1], flown[-1], sensing_range)
         query = Query(tuple(float(c) for c in flown[-1]), query.goal, float(stamps[-1]))
     waypoints = np.array(flown)
     times = np.array(stamps)
@@ -191,7 +191,7 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
                             plan_times, beliefs)
 
 
-def _check_numbers(source: str, **values: float) -> None:
+def check_simulation_numbers(source: str, **values: float) -> None:
     """Refuse a NaN or negative sensing range, deviation or interval (NaN would silently turn
     sensing off), and a step or interval of zero."""
     for name, value in values.items():
@@ -208,12 +208,12 @@ def _fraction_done(belief: Scenario, uav: np.ndarray) -> float:
     return min(1.0, max(0.0, 1.0 - math.dist(uav, belief.goal) / total)) if total else 1.0
 
 
-def _collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:
+def collision_message(flown: list[np.ndarray], stamps: list[float]) -> str:
     """Where and when the flight entered a core."""
     return f"entered a mobile core near {np.round(flown[-1], 3).tolist()} at t={stamps[-1]:.2f}"
 
 
-def _fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: ThreatTable,
+def fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: ThreatTable,
          belief: Scenario, sensing_range: float, replan_every: float, deviation: float,
          step: float, max_time: float, flown: list[np.ndarray], stamps: list[float]) -> str:
     """Fly the plan from its start, appending the waypoints passed and the point where flying
@@ -270,7 +270,7 @@ def _deviates(truth: ThreatTable, believed: ThreatTable, t: float, uav: np.ndarr
     return bool((seen & (np.linalg.norm(moved, axis=1) > deviation)).any())
 
 
-def _updated_belief(world: World, truth: ThreatTable, t: float, uav: np.ndarray,
+def updated_belief(world: World, truth: ThreatTable, t: float, uav: np.ndarray,
                     sensing_range: float) -> World:
     """The world as believed after sensing at ``t`` from ``uav``: the threats observed there
     take their observed motion, every static table is shared."""

@@ -83,6 +83,10 @@ MAX_ALTITUDE_M = 10_000.0
 #: Smallest acceptance radius a multirotor autopilot takes: PX4 NAV_ACC_RAD and ArduPilot
 #: WPNAV_RADIUS both stop at 5 cm.
 MULTIROTOR_MIN_RADIUS_M = 0.05
+#: Relative amount by which the radius a path allows may fall short of the vehicle's floor
+#: and still be the floor: what rounding takes from half a leg or a clearance computed in
+#: floating point, far below any distance the autopilot resolves.
+RADIUS_ROUNDING = 1e-9
 #: Default roll limits of the fixed-wing controllers (PX4 FW_R_LIM, ArduPlane ROLL_LIMIT_DEG).
 FIXED_WING_ROLL_LIMIT_DEG = {"px4": 50.0, "ardupilot": 45.0}
 #: Takeoff pitch for fixed wings (NAV_TAKEOFF param 1), degrees.
@@ -367,6 +371,8 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
                           "PX4, or plan waits of whole seconds (h / v a whole number)")
     speed = scenario.uav.speed
     floor = acceptance_floor(autopilot, vehicle, speed)
+    if floor * (1 - RADIUS_ROUNDING) <= allowed < floor:
+        allowed = floor  # a leg of twice the floor, or a clearance of it, as rounding left it
     radius = allowed if acceptance_radius is None else acceptance_radius
     if not (math.isfinite(radius) and floor <= radius <= allowed):
         raise OutputError("export", "acceptance_radius", f"the path allows at most "

@@ -26,12 +26,13 @@ if TYPE_CHECKING:
     from uavplan.planners.fleet import FleetResult
     from uavplan.world.core import Problem, World
 
-__all__ = ["batch_failures", "comparison_table", "fleet_missions", "fleet_names", "fleet_summary",
+__all__ = ["batch_failures", "comparison_table", "fleet_flight_summary", "fleet_missions",
+           "fleet_names", "fleet_summary",
            "flight_summary", "json_text", "metrics_text", "parameters_text", "planners_text",
            "read_flights", "read_result", "result_inputs", "row_appender", "rows_text",
            "run_summary", "scenario_path", "scenario_reference", "score_fleet_file",
-           "score_path_file", "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
-           "write_table_outputs"]
+           "score_path_file", "write_fleet_flight_outputs", "write_fleet_outputs",
+           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -115,6 +116,22 @@ def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
     return text + ("" if flight.metrics is None else metrics_text(flight.metrics))
 
 
+def fleet_flight_summary(flight: Any, planner: str, seed: int | None) -> str:
+    """What ``simulate`` prints for a fleet without ``--json``: the outcome and why, the seed,
+    the fleet's closest approach, then one line per vehicle."""
+    text = (f"{planner}: {flight.status} after {count_text(flight.replans, 'replan')}"
+            + (f" ({flight.message})" if flight.message else "") + _seed_text(seed) + "\n")
+    closest = flight.metrics.closest
+    if closest is not None:
+        text += (f"{'closest approach':>22}  {closest.first}-{closest.second} "
+                 f"{_value_text(closest.clearance)} (separation {flight.metrics.separation:g})\n")
+    for vehicle in flight.vehicles:
+        cost = "" if vehicle.metrics is None else f", I = {vehicle.metrics.total_cost:.4f}"
+        text += (f"{vehicle.name:>22}  {vehicle.status}, "
+                 f"{count_text(vehicle.replans, 'replan')}{cost}\n")
+    return text
+
+
 def planners_text(entries: list[dict[str, str]]) -> str:
     """What ``planners`` prints: one planner a line, its name and what it is."""
     width = max((len(e["name"]) for e in entries), default=0)
@@ -193,24 +210,50 @@ def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, A
                         out: FilePath) -> None:
     """``result.json`` (``document``), ``path-NAME.csv`` for every vehicle with a path, and
     ``plot.png``: the world with every vehicle's path and where each is at four moments."""
-    from uavplan.viz.flights import fleet_flights
-    from uavplan.viz.plot import figure_text, legend_beside, plot_fleet, plot_scenario
-
     make_folder(out)
     write_text(out / "result.json", json_text(_relative_to(document, out)))
     flown = [(run.name, run.result.path) for run in result.vehicles
              if run.result is not None and run.result.path is not None and run.result.ok]
+    total = result.metrics.total_cost
+    _write_fleet_paths(world, flown, "path", out,
+                       f"{result.planner}, {len(flown)} vehicles"
+                       + ("" if total is None else f", ΣI = {total:.3f}"))
+
+
+def write_fleet_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
+                               out: FilePath) -> None:
+    """A fleet's closed-loop flight (:class:`~uavplan.experiments.fleet_flight.FleetFlight`):
+    ``result.json`` (``document``), ``flown-NAME.csv`` per vehicle, ``plot.png`` and
+    ``flight.gif`` with every vehicle in the ``truth`` world."""
+    from uavplan.viz.animate import animate
+    from uavplan.viz.flights import fleet_flights
+
+    make_folder(out)
+    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    flown = [(v.name, v.flown) for v in flight.vehicles if len(v.waypoints) >= 2]
+    title = f"{document['planner']}: {flight.status}, {count_text(flight.replans, 'replan')}"
+    _write_fleet_paths(truth, flown, "flown", out, title)
+    if flown:
+        animate(truth, fleet_flights(truth.scenario, flown), out / "flight.gif", title,
+                frames=60)
+
+
+def _write_fleet_paths(world: World, flown: list[tuple[str, Path]], stem: str, out: FilePath,
+                       title: str) -> None:
+    """``STEM-NAME.csv`` for each vehicle's path in ``flown``, and ``plot.png`` with every
+    vehicle and where each is at four moments (none without a path)."""
+    from uavplan.viz.flights import fleet_flights
+    from uavplan.viz.plot import figure_text, legend_beside, plot_fleet, plot_scenario
+
     for name, path in flown:
-        with writing(out / f"path-{name}.csv"):
-            write_path(path, out / f"path-{name}.csv")
+        with writing(out / f"{stem}-{name}.csv"):
+            write_path(path, out / f"{stem}-{name}.csv")
     if not flown:
         return
     moments = np.linspace(0.0, max(float(p.times[-1]) for _, p in flown), 4).tolist()
     ax = plot_scenario(world, times=moments, track_until=moments[-1])
     plot_fleet(fleet_flights(world.scenario, flown), moments, ax)
-    total = result.metrics.total_cost
-    ax.set_title(f"{figure_text(world.scenario.name)}: {figure_text(result.planner)}, "
-                 f"{len(flown)} vehicles" + ("" if total is None else f", ΣI = {total:.3f}"))
+    ax.set_title(f"{figure_text(world.scenario.name)}: {figure_text(title)}")
     legend_beside(ax)
     _save(ax, out / "plot.png")
 

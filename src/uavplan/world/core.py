@@ -105,13 +105,15 @@ class World:
             self.scenario.model_copy(update={"mobile_threats": tuple(threats)}),
             lambda local: local.with_threats([threat.moved(-dx, -dy) for threat in threats]))
 
-    def vehicle_problem(self, index: int, others: Sequence[MobileThreat] = ()) -> Problem:
+    def vehicle_problem(self, index: int, others: Sequence[MobileThreat] = (),
+                        query: Query | None = None) -> Problem:
         """Fleet vehicle ``index``'s problem (:meth:`Scenario.vehicle
         <uavplan.model.scenario.Scenario.vehicle>`) among the scenario's mobile threats and
         ``others`` (the vehicles planned before it), sharing the static tables with every
-        vehicle of the same radius, which inflates them."""
+        vehicle of the same radius, which inflates them; ``query`` (default: the vehicle's
+        own start, goal and start time) is a replan's."""
         world = self._vehicle_world(index, tuple(others))
-        return world.problem(Query.from_scenario(world.scenario))
+        return world.problem(query or Query.from_scenario(world.scenario))
 
     def _vehicle_world(self, index: int, others: tuple[MobileThreat, ...]) -> World:
         vehicle = self.scenario.vehicle(index)

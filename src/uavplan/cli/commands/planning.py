@@ -141,13 +141,17 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                      as_json: bool) -> int:
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
     arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
-    a result file: export, animate and view read it."""
+    a result file: export, animate and view read it. A fleet flies every vehicle, each
+    replanning around the others' current plans."""
+    from uavplan.experiments.fleet_flight import simulate_fleet
     from uavplan.experiments.runs import planner_from_settings
     from uavplan.experiments.simulate import simulate
     from uavplan.outputs.report import (
+        fleet_flight_summary,
         flight_summary,
         json_text,
         scenario_reference,
+        write_fleet_flight_outputs,
         write_flight_outputs,
     )
     from uavplan.world.core import World
@@ -156,19 +160,21 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     real = World.from_scenario(load_argument(truth))
     planner = planner_from_settings(planner_name, parse_settings(settings))
     seed = with_seed(seed, planner)
+    fleet = believed.scenario.fleet is not None
+    fly = simulate_fleet if fleet else simulate
     with progress("flying") as advance:
-        flight = simulate(believed, real, planner, seed=seed, sensing_range=sensing_range,
-                          replan_every=replan_every, deviation=deviation,
-                          warm_start=warm_start,
-                          progress=None if advance is None else
-                          lambda fraction: advance(round(100 * fraction), 100))
+        flight = fly(believed, real, planner, seed=seed, sensing_range=sensing_range,
+                     replan_every=replan_every, deviation=deviation, warm_start=warm_start,
+                     progress=None if advance is None else
+                     lambda fraction: advance(round(100 * fraction), 100))
     interrupts.check()
     document = flight.to_dict() | {"planner": planner_name, "seed": seed,
                                    "scenario_file": scenario_reference(truth)}
     if out is not None:
-        write_flight_outputs(flight, real, document, out)
-    echo(json_text(document) if as_json else flight_summary(flight, planner_name, seed),
-               nl=False)
+        (write_fleet_flight_outputs if fleet else write_flight_outputs)(flight, real, document,
+                                                                         out)
+    summary = fleet_flight_summary if fleet else flight_summary
+    echo(json_text(document) if as_json else summary(flight, planner_name, seed), nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
 
 
