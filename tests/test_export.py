@@ -28,7 +28,8 @@ from uavplan.outputs.mission import merge_collinear
 from uavplan.planners import get_planner
 from uavplan.result import Path
 from uavplan.viz.animate import animate, write_viewer
-from uavplan.viz.flights import solo_flight, timeline
+from uavplan.viz.flights import timeline
+from uavplan.viz.plot import solo_flight
 from uavplan.world.core import Problem, World
 
 ALTITUDE = 42.0

@@ -521,7 +521,7 @@ def _planned_astar(tmp_path: Path, name: str) -> Path:
 def test_the_2d_viewer_expands_no_marker_found_in_a_name(tmp_path) -> None:
     """Markers of the viewer's template inside a name stay text, and the name is HTML text."""
     from uavplan.viz.animate import write_viewer
-    from uavplan.viz.flights import solo_flight
+    from uavplan.viz.plot import solo_flight
     from uavplan.world.core import World
 
     name = "T__DATA__T__LAST__ <b>&</b> $x$"

@@ -16,8 +16,8 @@ from uavplan.outputs.export import export_path
 from uavplan.outputs.mission import waypoint_altitudes
 from uavplan.planners import get_planner
 from uavplan.result import Path, Result, Status, read_path, write_path
-from uavplan.viz.flights import solo_flight, timeline
-from uavplan.viz.plot import plot_altitude_profile, plot_result_3d
+from uavplan.viz.flights import timeline
+from uavplan.viz.plot import plot_altitude_profile, plot_result_3d, solo_flight
 from uavplan.viz.view3d import write_viewer3d
 from uavplan.world.core import Problem, World
 

@@ -226,7 +226,7 @@ def write_fleet_flight_outputs(flight: Any, truth: World, document: dict[str, An
     ``result.json`` (``document``), ``flown-NAME.csv`` per vehicle, ``plot.png`` and
     ``flight.gif`` with every vehicle in the ``truth`` world."""
     from uavplan.viz.animate import animate
-    from uavplan.viz.flights import fleet_flights
+    from uavplan.viz.plot import fleet_flights
 
     make_folder(out)
     write_text(out / "result.json", json_text(_relative_to(document, out)))
@@ -242,8 +242,13 @@ def _write_fleet_paths(world: World, flown: list[tuple[str, Path]], stem: str, o
                        title: str) -> None:
     """``STEM-NAME.csv`` for each vehicle's path in ``flown``, and ``plot.png`` with every
     vehicle and where each is at four moments (none without a path)."""
-    from uavplan.viz.flights import fleet_flights
-    from uavplan.viz.plot import figure_text, legend_beside, plot_fleet, plot_scenario
+    from uavplan.viz.plot import (
+        figure_text,
+        fleet_flights,
+        legend_beside,
+        plot_fleet,
+        plot_scenario,
+    )
 
     for name, path in flown:
         with writing(out / f"{stem}-{name}.csv"):
@@ -318,8 +323,7 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
     ``flight.gif`` in the ``truth`` world: the true threats, and dashed where the UAV
     believed them."""
     from uavplan.viz.animate import animate
-    from uavplan.viz.flights import solo_flight
-    from uavplan.viz.plot import figure_text
+    from uavplan.viz.plot import figure_text, solo_flight
 
     make_folder(out)
     flown = Path(flight.waypoints, flight.times)

@@ -1,19 +1,21 @@
-"""The vehicles an animation or a viewer draws (one UAV, or every vehicle of a fleet), and
-where each of them and each mobile threat is at evenly spaced times."""
+"""The vehicles a figure, an animation or a viewer draws (one UAV, or every vehicle of a
+fleet; built by :func:`~uavplan.viz.plot.solo_flight` and
+:func:`~uavplan.viz.plot.fleet_flights`), and where each of them and each mobile threat is at
+evenly spaced times."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from uavplan.model.scenario import Scenario
-from uavplan.result import Path
-from uavplan.world.core import World
-from uavplan.world.threats import P_CORE
+if TYPE_CHECKING:
+    from uavplan.result import Path
+    from uavplan.world.core import World
 
-__all__ = ["Flight", "fleet_flights", "solo_flight", "timeline"]
+__all__ = ["Flight", "timeline", "vehicle_color"]
 
 
 @dataclass(frozen=True)
@@ -30,28 +32,14 @@ class Flight:
     ring: float = 0.0
 
 
-def solo_flight(path: Path, planner: str) -> list[Flight]:
-    """A single UAV's flight, in its planner's colour and named by the planner."""
+def vehicle_color(index: int) -> str:
+    """The colour (hex) of a fleet's vehicle ``index`` in every figure, animation and viewer:
+    matplotlib's ten categorical colours in turn."""
+    from matplotlib import colormaps
     from matplotlib.colors import to_hex
 
-    from uavplan.viz.plot import PLANNER_COLORS
-
-    return [Flight(planner or "path", path,
-                   to_hex(PLANNER_COLORS.get(planner, "tab:blue")))]
-
-
-def fleet_flights(scenario: Scenario, flights: Sequence[tuple[str, Path]]) -> list[Flight]:
-    """The vehicles of ``scenario``'s fleet given as (name, path) pairs, each in its colour
-    (:func:`~uavplan.viz.plot.vehicle_color`, by its place in the fleet, as in the plan's
-    figure) with its separation ring."""
-    from uavplan.viz.plot import vehicle_color
-
-    assert scenario.fleet is not None
-    order = list(scenario.fleet.names)
-    half = scenario.fleet.separation / 2
-    return [Flight(name, path, vehicle_color(order.index(name)),
-                   scenario.vehicle(order.index(name)).uav.radius + half)
-            for name, path in flights]
+    colors = colormaps["tab10"].colors
+    return to_hex(colors[index % len(colors)])
 
 
 def timeline(world: World, flights: Sequence[Flight], frames: int) -> dict[str, np.ndarray]:
@@ -61,6 +49,8 @@ def timeline(world: World, flights: Sequence[Flight], frames: int) -> dict[str, 
     mobile threat's position in the paths' dimensions (``threats``, z 0 for a column), its
     radius and its core radius plus uav.radius (``cores``; 0 while the threat is not in the
     airspace)."""
+    from uavplan.world.threats import P_CORE
+
     paths = [flight.path for flight in flights]
     t = np.linspace(min(float(p.times[0]) for p in paths),
                     max(float(p.times[-1]) for p in paths), frames)

@@ -17,19 +17,34 @@ import numpy as np
 
 from uavplan.errors import OutputError, printable
 from uavplan.model.scenario import Altitude, Scenario
+from uavplan.viz.flights import Flight, vehicle_color
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from uavplan.viz.flights import Flight
+    from uavplan.result import Path
     from uavplan.world.core import Problem, World
 
-__all__ = ["MAX_FIGURE_NAME", "PLANNER_COLORS", "altitude_band", "figure_text", "legend_beside",
-           "new_figure", "plot_altitude_profile", "plot_convergence", "plot_fleet", "plot_path",
-           "plot_result_3d",
-           "plot_scenario", "plot_threat_profile", "plot_uav_positions", "save_figure",
-           "vehicle_color"]
+__all__ = [
+    "MAX_FIGURE_NAME",
+    "PLANNER_COLORS",
+    "altitude_band",
+    "figure_text",
+    "fleet_flights",
+    "legend_beside",
+    "new_figure",
+    "plot_altitude_profile",
+    "plot_convergence",
+    "plot_fleet",
+    "plot_path",
+    "plot_result_3d",
+    "plot_scenario",
+    "plot_threat_profile",
+    "plot_uav_positions",
+    "save_figure",
+    "solo_flight",
+]
 
 PLANNER_COLORS = {"aco": "tab:orange", "aco-apf": "tab:blue", "astar": "tab:gray",
                   "optimal": "tab:green"}
@@ -184,14 +199,24 @@ def plot_uav_positions(waypoints: Any, times: Any, moments: Sequence[float],
     return ax
 
 
-def vehicle_color(index: int) -> str:
-    """The colour (hex) of a fleet's vehicle ``index`` in every figure, animation and viewer:
-    matplotlib's ten categorical colours in turn."""
-    from matplotlib import colormaps
+def solo_flight(path: Path, planner: str) -> list[Flight]:
+    """A single UAV's flight, in its planner's colour and named by the planner."""
     from matplotlib.colors import to_hex
 
-    colors = colormaps["tab10"].colors
-    return to_hex(colors[index % len(colors)])
+    return [Flight(planner or "path", path,
+                   to_hex(PLANNER_COLORS.get(planner, "tab:blue")))]
+
+
+def fleet_flights(scenario: Scenario, flights: Sequence[tuple[str, Path]]) -> list[Flight]:
+    """The vehicles of ``scenario``'s fleet given as (name, path) pairs, each in its colour
+    (:func:`~uavplan.viz.flights.vehicle_color`, by its place in the fleet, as in the plan's
+    figure) with its separation ring."""
+    assert scenario.fleet is not None
+    order = list(scenario.fleet.names)
+    half = scenario.fleet.separation / 2
+    return [Flight(name, path, vehicle_color(order.index(name)),
+                   scenario.vehicle(order.index(name)).uav.radius + half)
+            for name, path in flights]
 
 
 def plot_fleet(flights: Sequence[Flight], moments: Sequence[float],

@@ -111,7 +111,7 @@ def _result_flights(result: FilePath, scenario: str | None, uav: str | None
     """The world, the flights and the title a figure of ``result`` draws (one vehicle, or
     every vehicle of a fleet's result with a path)."""
     from uavplan.outputs.report import read_flights
-    from uavplan.viz.flights import fleet_flights, solo_flight
+    from uavplan.viz.plot import fleet_flights, solo_flight
     from uavplan.world.core import World
 
     loaded, flights, planner = read_flights(result, scenario, uav)
