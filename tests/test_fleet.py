@@ -381,11 +381,52 @@ def _check_fleet_figures(result: FilePath, capsys: Any, tmp_path: FilePath) -> N
     assert data["t"][0] == 0.0 and not data["flights"][3]["airborne"][0]  # d leaves at 1 s
     code, _, _ = run(["view", str(result), "--uav", "b", "-o", str(tmp_path / "b.html")],
                      capsys)
-    assert code == 0 and [f["name"] for f in _viewer_data(tmp_path / "b.html")["flights"]] == [
-        "optimal"]
+    [only] = _viewer_data(tmp_path / "b.html")["flights"]
+    assert code == 0 and only["name"] == "b" and only["color"] == data["flights"][1]["color"]
+    assert only["uav"][0] == CROSSING[1]["start"] and only["uav"][-1] == CROSSING[1]["goal"]
     code, _, err = run(["view", str(result), "--uav", "z", "-o", str(tmp_path / "z.html")],
                        capsys)
     assert code == 2 and "has no vehicle 'z'; it has a, b, c, d" in err
+
+
+def test_a_single_uavs_result_with_a_fleet_scenario_is_one_line(capsys,
+                                                                 tmp_path: FilePath) -> None:
+    file = tmp_path / "fleet.yaml"
+    file.write_text(yaml.safe_dump(_fleet_dict(HEAD_ON)))
+    alone = get_planner("astar").plan(_world(HEAD_ON).vehicle_problem(0))
+    (tmp_path / "one.json").write_text(json.dumps(alone.to_dict()))
+    for command in ("view", "animate"):
+        code, _, err = run([command, str(tmp_path / "one.json"), "--scenario", str(file),
+                            "-o", str(tmp_path / ("o.html" if command == "view" else "o.gif"))],
+                           capsys)
+        assert code == 2 and "is one UAV's result, but its scenario has a fleet" in err
+        assert len(err.strip().splitlines()) == 1
+
+
+def test_the_3d_view_of_a_fleet_marks_who_is_in_the_air() -> None:
+    """Each vehicle's marker is hollow before it leaves and after it arrives and filled
+    while it flies, in every frame (plotly merges a frame's marker into the trace, so each
+    frame states its symbol)."""
+    from uavplan.viz.plot import fleet_flights
+    from uavplan.viz.view3d import figure3d
+
+    data = _fleet_dict([{"name": "low", "start": [2.0, 10.0, 2.0], "goal": [18.0, 10.0, 2.0]},
+                        {"name": "high", "start": [18.0, 10.0, 2.0],
+                         "goal": [2.0, 10.0, 2.0], "start_time": 3.0}],
+                       altitude={"min": 2.0, "max": 6.0, "resolution": 1.0})
+    world = World.from_scenario(scenario_from_dict(data))
+    result = plan_fleet(world, get_planner("optimal"))
+    flights = fleet_flights(world.scenario, [(r.name, r.result.path) for r in result.vehicles])
+    figure = figure3d(world, flights, "optimal", frames=12)
+    t = np.linspace(0.0, max(float(f.path.times[-1]) for f in flights), 12)
+    for frame, at in zip(figure.frames, t, strict=True):
+        markers = {trace.name: trace.marker.symbol for trace in frame.data
+                   if trace.mode == "markers"}
+        for flight in flights:
+            flying = flight.path.times[0] <= at <= flight.path.times[-1]
+            assert markers[flight.name] == ("circle" if flying else "circle-open")
+    seen = {t.marker.symbol for f in figure.frames for t in f.data if t.mode == "markers"}
+    assert seen == {"circle", "circle-open"}
 
 
 def _viewer_data(html: FilePath) -> dict[str, Any]:
@@ -402,6 +443,7 @@ def test_the_fleet_viewer_moves_every_vehicle_in_headless_chromium(capsys, tmp_p
     file = tmp_path / "fleet.yaml"
     file.write_text(yaml.safe_dump(_fleet_dict(CROSSING)))
     code, text, _ = run(["plan", str(file), "--planner", "optimal", "--json"], capsys)
+    assert code == 0
     (tmp_path / "result.json").write_text(text)
     code, _, _ = run(["view", str(tmp_path / "result.json"), "-o", str(tmp_path / "v.html")],
                      capsys)

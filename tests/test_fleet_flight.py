@@ -138,3 +138,58 @@ def test_the_simulate_command_flies_a_fleet(capsys, tmp_path: FilePath) -> None:
                          str(tmp_path / "truth.yaml"), "--planner", "optimal", "--seed", "1",
                          "--replan-every", "1", "--sensing-range", "6"], capsys)
     assert code == 0 and "optimal: arrived after 2 replans" in text and "east  arrived" in text
+
+
+#: A core that comes to rest on east's goal at t = 6 s and stays: east, which believes it far
+#: away, senses it on the way and finds its goal taken.
+PARKED = {"trajectory": [[0.0, 18.0, 4.0], [6.0, 18.0, 10.0], [500.0, 18.0, 10.0]],
+          "radius": 1.0, "core_radius": 0.5}
+FAR = {"center": [18.0, 4.0], "velocity": [0.0, 0.0], "radius": 1.0, "core_radius": 0.5}
+
+
+def test_a_vehicle_whose_goal_is_taken_is_stuck_where_it_is(capsys, tmp_path: FilePath) -> None:
+    belief = World.from_scenario(scenario_from_dict(WORLD | {"mobile_threats": [FAR]}))
+    truth = World.from_scenario(scenario_from_dict(WORLD | {"mobile_threats": [PARKED]}))
+    flight = simulate_fleet(belief, truth, get_planner("optimal"), sensing_range=6.0)
+    east, west = flight.vehicles
+    assert flight.status == "stuck" and flight.message.startswith("east: no plan from")
+    assert east.status == "stuck" and east.replans >= 1 and len(east.waypoints) >= 2
+    assert west.status == "arrived"
+    document = flight.to_dict() | {"planner": "optimal",
+                                   "scenario_file": str(tmp_path / "truth.yaml")}
+    (tmp_path / "truth.yaml").write_text(yaml.safe_dump(WORLD | {"mobile_threats": [PARKED]}))
+    (tmp_path / "stuck.json").write_text(json.dumps(document))
+    code, text, _ = run(["evaluate", str(tmp_path / "truth.yaml"), str(tmp_path / "stuck.json"),
+                         "--json"], capsys)
+    scored = json.loads(text)
+    assert code == 1 and not scored["fleet"][0]["metrics"]["feasible"]
+    assert scored["fleet"][1]["metrics"]["feasible"]
+
+
+def test_no_fleet_plan_means_no_flight_and_a_result_that_says_so(capsys,
+                                                                 tmp_path: FilePath) -> None:
+    """A still core on west's goal: the fleet plan fails, nobody leaves, and the result file
+    has no path to draw (one line), which evaluate still reads."""
+    blocker = {"center": [2.0, 10.0], "velocity": [0.0, 0.0], "radius": 1.0,
+               "core_radius": 0.5}
+    data = WORLD | {"mobile_threats": [blocker]}
+    world = World.from_scenario(scenario_from_dict(data))
+    flight = simulate_fleet(world, world, get_planner("optimal"))
+    assert flight.status == "stuck" and all(v.status == "stuck" for v in flight.vehicles)
+    assert all(v.to_dict()["path"] is None for v in flight.vehicles)
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "r.json").write_text(json.dumps(
+        flight.to_dict() | {"planner": "optimal", "scenario_file": str(tmp_path / "s.yaml")}))
+    code, _, err = run(["view", str(tmp_path / "r.json"), "-o", str(tmp_path / "v.html")],
+                       capsys)
+    assert code == 2 and "has no vehicle with a path to draw" in err and len(
+        err.strip().splitlines()) == 1
+    code, _, _ = run(["evaluate", str(tmp_path / "s.yaml"), str(tmp_path / "r.json")], capsys)
+    assert code == 1
+
+
+def test_a_vehicle_out_of_time_says_so() -> None:
+    belief, truth = _worlds()
+    flight = simulate_fleet(belief, truth, get_planner("optimal"), max_time=5.0)
+    assert flight.status == "timeout"
+    assert flight.message == "east: not at the goal after 5 s"

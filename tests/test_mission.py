@@ -343,3 +343,21 @@ def test_csv_refuses_a_plane_path_for_a_3d_scenario_as_every_export_does() -> No
     for fmt in ("csv", "geojson"):
         with pytest.raises(OutputError, match="the path is 2-D but the scenario is 3-D"):
             export_path(scenario, Path(points, path_times(points, 1.0)), fmt)
+
+
+def test_a_radius_that_rounding_left_just_below_the_floor_is_the_floor(planned) -> None:
+    """A turn 0.1 m after the start, computed as 0.7999999999999999 − 0.7: half that leg
+    falls 7e-17 m short of the multirotor floor of 0.05 m. It is the floor; half a leg of
+    0.09 m stays refused."""
+    scenario, _ = planned
+    field = scenario.model_copy(update={"start": (0.7, 0.7), "goal": (3.0, 3.0),
+                                        "static_threats": (), "mobile_threats": ()})
+
+    def mission(rise: float) -> m.Mission:
+        points = np.array([[0.7, 0.7], [0.7, 0.7 + rise], [3.0, 3.0]])
+        return m.build_mission(field, Path(points, path_times(points, field.uav.speed)))
+
+    assert m.MULTIROTOR_MIN_RADIUS_M > 0.5 * ((0.7 + 0.1) - 0.7)
+    assert mission(0.1).acceptance_radius == m.MULTIROTOR_MIN_RADIUS_M
+    with pytest.raises(ScenarioError, match=r"the path allows at most 0\.045 m"):
+        mission(0.09)

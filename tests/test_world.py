@@ -4,11 +4,14 @@ query's lattices kept, the validity the evaluator's; the run arguments every pla
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
 from uavplan import ScenarioError, bundled_scenario, evaluate, load_scenario
 from uavplan.evaluation.evaluate import path_times
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.base import Termination, prepare_planners
 from uavplan.world.core import Problem, Query, World
@@ -88,6 +91,27 @@ def test_a_closed_loop_flight_builds_each_static_world_once(monkeypatch) -> None
                       get_planner("astar"), sensing_range=6.0, replan_every=1.0)
     assert flight.replans >= 2
     assert calls["obstacles"] == 2  # the belief's world and the truth's, not one per replan
+
+
+def test_a_fleet_closed_loop_builds_each_radius_static_world_once(monkeypatch) -> None:
+    """A vehicle of a radius of its own replans on tables built once for that radius, not
+    once per replan."""
+    from test_fleet_flight import BELIEVED, TRUE, WORLD
+    from uavplan.experiments.fleet_flight import simulate_fleet
+
+    fleet = WORLD["fleet"] | {"uavs": [WORLD["fleet"]["uavs"][0],
+                                       WORLD["fleet"]["uavs"][1] | {"radius": 0.2}]}
+    belief, truth = (World.from_scenario(scenario_from_dict(
+        WORLD | {"fleet": fleet, "mobile_threats": [threat]})) for threat in (BELIEVED, TRUE))
+    def fly() -> Any:
+        return simulate_fleet(World.from_scenario(belief.scenario), truth,
+                              get_planner("optimal"), sensing_range=6.0, replan_every=1.0)
+
+    fly()  # the kernel twins of this flight's plans are built before the count
+    calls = _count_constructions(monkeypatch)
+    flight = fly()
+    assert flight.status == "arrived" and flight.vehicles[1].replans >= 1
+    assert calls["obstacles"] == 2  # the belief's world and its radius-0.2 world
 
 
 def test_a_plan_builds_the_threat_table_and_obstacles_once(monkeypatch, world) -> None:

@@ -79,10 +79,10 @@ class VehicleFlight:
 
     def to_dict(self) -> dict[str, Any]:
         """The vehicle's entry of a fleet flight's JSON (a fleet result entry, its ``path``
-        the flown path)."""
+        the flown path, None for a vehicle that never left its start)."""
         flown = {"waypoints": np.array(self.waypoints).tolist(), "times": list(self.times)}
         return {"name": self.name, "status": self.status, "message": self.message,
-                "path": flown, "flown": flown,
+                "path": flown if len(self.waypoints) >= 2 else None, "flown": flown,
                 "metrics": None if self.metrics is None else self.metrics.to_dict(),
                 "replans": self.replans, "replan_times": self.replan_times,
                 "plan_time_s": self.plan_times_s}
@@ -168,8 +168,9 @@ def simulate_fleet(belief: World, truth: World, planner: Planner, *, seed: int |
         vehicle = vehicles[index]
         if outcome != "replan":
             vehicle.status = outcome
-            vehicle.message = "" if outcome != "collided" else collision_message(
-                vehicle.waypoints, vehicle.times)
+            vehicle.message = {"arrived": "",
+                               "collided": collision_message(vehicle.waypoints, vehicle.times),
+                               "timeout": f"not at the goal after {max_time:g} s"}[outcome]
         elif _replan(vehicle, vehicles, truth, planner, seed, options.sensing_range,
                      warm_start):
             heapq.heappush(events, _next_event(vehicle, truth, options))
@@ -251,8 +252,8 @@ def _finished(vehicles: list[VehicleFlight], truth: World, first_time: float) ->
     own, metrics = evaluate_fleet(truth, flown)
     for vehicle, scored in zip(vehicles, own, strict=True):
         vehicle.metrics = scored
-    worst = max(vehicles, key=lambda v: _SEVERITY[v.status or "timeout"])
-    status = worst.status or "timeout"
+    worst = max(vehicles, key=lambda v: _SEVERITY[str(v.status)])
+    status = str(worst.status)
     message = "" if status == "arrived" else f"{worst.name}: {worst.message}"
     if metrics.conflicts:
         status = "collided"

@@ -95,15 +95,21 @@ def fleet_summary(result: FleetResult) -> str:
             + f", {count_text(result.orderings, 'priority order')} tried\n")
     text += f"{'total_cost':>22}  {_value_text(metrics.total_cost)}\n"
     text += f"{'makespan':>22}  {_value_text(metrics.makespan)}\n"
-    if metrics.closest is not None:
-        closest = metrics.closest
-        text += (f"{'closest approach':>22}  {closest.first}-{closest.second} "
-                 f"{_value_text(closest.clearance)} (separation {metrics.separation:g})\n")
+    text += _closest_text(metrics)
     for run in result.vehicles:
         status = "not planned" if run.result is None else run.result.status.value
         cost = "" if run.metrics is None else f", I = {run.metrics.total_cost:.4f}"
         text += f"{run.name:>22}  {status}{cost}\n"
     return text + f"{'plan_time_s':>22}  {result.plan_time_s:.3f}\n"
+
+
+def _closest_text(metrics: FleetMetrics) -> str:
+    """The summary line of a fleet's closest pair (none with fewer than two paths)."""
+    closest = metrics.closest
+    if closest is None:
+        return ""
+    return (f"{'closest approach':>22}  {closest.first}-{closest.second} "
+            f"{_value_text(closest.clearance)} (separation {metrics.separation:g})\n")
 
 
 def flight_summary(flight: Any, planner: str, seed: int | None) -> str:
@@ -121,10 +127,7 @@ def fleet_flight_summary(flight: Any, planner: str, seed: int | None) -> str:
     the fleet's closest approach, then one line per vehicle."""
     text = (f"{planner}: {flight.status} after {count_text(flight.replans, 'replan')}"
             + (f" ({flight.message})" if flight.message else "") + _seed_text(seed) + "\n")
-    closest = flight.metrics.closest
-    if closest is not None:
-        text += (f"{'closest approach':>22}  {closest.first}-{closest.second} "
-                 f"{_value_text(closest.clearance)} (separation {flight.metrics.separation:g})\n")
+    text += _closest_text(flight.metrics)
     for vehicle in flight.vehicles:
         cost = "" if vehicle.metrics is None else f", I = {vehicle.metrics.total_cost:.4f}"
         text += (f"{vehicle.name:>22}  {vehicle.status}, "
@@ -531,21 +534,25 @@ def _fleet_result(source: str, document: dict[str, Any], scenario_file: str, uav
 def read_flights(result_file: FilePath, scenario: str | None = None, uav: str | None = None
                  ) -> tuple[Scenario, list[tuple[str, Path]], str]:
     """What a figure of a result file draws: the scenario, each vehicle's (name, timed path)
-    and the planner. For a single UAV's result or with ``uav``, :func:`read_result`'s one path
-    (named by the planner); for a fleet's result, the fleet's scenario and every vehicle that
-    has a path, in fleet order."""
-    document = _result_document(result_file)
-    if "fleet" not in document or uav is not None:
-        loaded, path, planner = read_result(result_file, scenario, uav)
-        return loaded, [(planner, path)], planner
+    and the planner. For a single UAV's result, :func:`read_result`'s one path, named by the
+    planner; for a fleet's result, the fleet's scenario and every vehicle that has a path, in
+    fleet order, or the one ``uav`` names."""
     source = str(result_file)
+    document = _result_document(result_file)
+    if "fleet" not in document:
+        loaded, path, planner = read_result(result_file, scenario, uav)
+        if loaded.fleet is not None:
+            raise ScenarioError(source, "fleet", "is one UAV's result, but its scenario has a "
+                                "fleet: give the UAV's own scenario with --scenario")
+        return loaded, [(planner, path)], planner
     loaded, paths = _fleet_result(source, document,
-                                  _scenario_of(result_file, document, scenario), None)
+                                  _scenario_of(result_file, document, scenario), uav)
     assert loaded.fleet is not None
     flights = [(name, path) for name, path in zip(loaded.fleet.names, paths, strict=True)
-               if path is not None]
+               if path is not None and uav in (None, name)]
     if not flights:
-        raise ScenarioError(source, "fleet", "has no vehicle with a path to draw")
+        raise ScenarioError(source, "fleet", "has no vehicle with a path to draw"
+                            if uav is None else f"has no path for vehicle {uav!r}")
     return loaded, flights, str(document.get("planner", ""))
 
 

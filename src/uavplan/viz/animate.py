@@ -30,8 +30,8 @@ ANIMATION_SUFFIXES = (".gif", ".mp4")
 def animate(world: World, flights: Sequence[Flight], file: FilePath, title: str = "",
             frames: int = 80, fps: int = 10,
             beliefs: list[tuple[float, ThreatTable]] | None = None) -> FilePath:
-    """Write ``flights`` (:func:`~uavplan.viz.flights.solo_flight`, or a fleet's
-    :func:`~uavplan.viz.flights.fleet_flights`) as a GIF (``.gif``) or MP4 (``.mp4``, needs
+    """Write ``flights`` (:func:`~uavplan.viz.plot.solo_flight`, or a fleet's
+    :func:`~uavplan.viz.plot.fleet_flights`) as a GIF (``.gif``) or MP4 (``.mp4``, needs
     ffmpeg) of ``frames`` frames (at most ``MAX_FRAMES``), titled with the scenario's name and
     ``title``.
 
@@ -166,8 +166,7 @@ canvas { border: 1px solid #999; }
   <span style="color:#d2b48c">&#9632;</span> no-fly zone &nbsp;
   <span style="color:#555">&#9632;</span> blocked cell &nbsp;
   <span style="color:__MOBILE__">&#9679;</span> mobile threat (faint: influence, solid: core)
-  &nbsp; <span style="color:#999">- -</span> planned path &nbsp;
-  __FLOWN__ &nbsp; x east, y north (m)
+  &nbsp; __FLOWN__ &nbsp; x east, y north (m)
 </div>
 <div id="controls">
   <button id="play" type="button">play</button>
@@ -342,10 +341,13 @@ def write_viewer(world: World, flights: Sequence[Flight], file: FilePath, title:
     }
     flown = " ".join(f'<span style="color:{flight.color}">&#9473;</span> '
                      f'{figure_text(flight.name, html=True)}' for flight in flights)
+    solo = len(flights) == 1
+    legend = (('<span style="color:#999">- -</span> planned path &nbsp; ' if solo else "")
+              + flown + (" flown so far" if solo else " (dashed: planned; solid: flown so far)"))
     values = {"TITLE": figure_text(scenario.name, html=True) + (
                   f" — {figure_text(title, html=True)}" if title else ""),
               "LAST": str(frames - 1), "MOBILE": to_hex(MOBILE_COLORS[0]),
-              "FLOWN": flown + " flown so far" if len(flights) == 1 else flown + " (flown so far)",
+              "FLOWN": legend,
               "DATA": json.dumps(data, allow_nan=False).replace("</", "<\\/")}
     # One pass: text put in for a marker is never scanned again, so a name that holds
     # "__DATA__" stays that text.

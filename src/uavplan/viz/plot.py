@@ -221,7 +221,7 @@ def fleet_flights(scenario: Scenario, flights: Sequence[tuple[str, Path]]) -> li
 
 def plot_fleet(flights: Sequence[Flight], moments: Sequence[float],
                ax: Axes | None = None) -> Axes:
-    """Draw each vehicle of a fleet (:func:`~uavplan.viz.flights.fleet_flights`): its path in
+    """Draw each vehicle of a fleet (:func:`fleet_flights`): its path in
     its colour, its start and goal, and where it is at each of ``moments`` while it is in the
     air (as the threats in :func:`plot_scenario` at the same times)."""
     ax = _axes(ax)

@@ -166,9 +166,8 @@ def figure3d(world: World, flights: Sequence[Flight], title: str = "", frames: i
         done = flight.path.times <= samples["t"][i]
         trail = np.vstack([flight.path.waypoints[done], u])
         name = figure_text(flight.name, html=True)
-        marker = {"size": 6, "color": "black" if solo else flight.color}
-        if not samples["airborne"][i, n]:
-            marker |= {"symbol": "circle-open"}
+        marker = {"size": 6, "color": "black" if solo else flight.color,
+                  "symbol": "circle" if samples["airborne"][i, n] else "circle-open"}
         return [go.Scatter3d(x=trail[:, 0], y=trail[:, 1], z=trail[:, 2], mode="lines",
                              line={"color": "royalblue" if solo else flight.color, "width": 6},
                              name=name or "flown"),

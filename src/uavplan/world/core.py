@@ -141,10 +141,12 @@ class World:
 
     def _with_scenario(self, scenario: Scenario, local: Callable[[World], World]) -> World:
         """A world of ``scenario`` (this one with other mobile threats or costs) with a new
-        threat table and this world's static tables; its :attr:`local` is ``local`` applied
-        to this world's, when that is another world."""
+        threat table and this world's static tables, those of its vehicles' radii included
+        (they lend only their static tables); its :attr:`local` is ``local`` applied to this
+        world's, when that is another world."""
         world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
                       self.validity)
+        object.__setattr__(world, "_of_radius", self._of_radius)
         if self.local is not self:
             object.__setattr__(world, "_local", local(self.local))
         return world

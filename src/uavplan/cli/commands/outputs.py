@@ -117,8 +117,9 @@ def _result_flights(result: FilePath, scenario: str | None, uav: str | None
     loaded, flights, planner = read_flights(result, scenario, uav)
     if loaded.fleet is None:
         return World.from_scenario(loaded), solo_flight(flights[0][1], planner), planner
-    return (World.from_scenario(loaded), fleet_flights(loaded, flights),
-            f"{planner}, {len(flights)} of {len(loaded.fleet.uavs)} vehicles")
+    title = (f"{planner}, vehicle {uav}" if uav is not None else
+             f"{planner}, {len(flights)} of {len(loaded.fleet.uavs)} vehicles")
+    return World.from_scenario(loaded), fleet_flights(loaded, flights), title
 
 
 @click.command("view")
