@@ -212,3 +212,28 @@ def test_a_world_away_from_the_origin_builds_its_local_world_once_and_shares_the
     assert later.local.world is world.local
     believed = world.with_threats(scenario.mobile_threats[:0])
     assert believed.local.obstacles is world.local.obstacles and believed.local.threats.count == 0
+
+
+def test_queries_share_the_map_lattice_and_join_it_as_a_build_does(monkeypatch) -> None:
+    """Every vehicle of a fleet (and every replan) reads one map-frame lattice of nodes and
+    moves; each joins its own S and D to it exactly as a lattice built for it alone would."""
+    import uavplan.world.core as core
+    from test_fleet import CROSSING, _fleet_dict
+    from uavplan.planners.fleet import plan_fleet
+    from uavplan.world.lattice import build_lattice
+
+    prepare_planners(["optimal"])
+    world = World.from_scenario(scenario_from_dict(_fleet_dict(CROSSING)))
+    plan_fleet(world, get_planner("optimal"))  # the kernel twins of these plans, built first
+    builds = []
+    monkeypatch.setattr(core, "build_lattice",
+                        lambda *args: builds.append(args[1]) or build_lattice(*args))
+    world = World.from_scenario(world.scenario)
+    assert plan_fleet(world, get_planner("optimal")).ok
+    assert builds == ["map"]
+    for i, _ in enumerate(CROSSING):
+        shared = world.vehicle_problem(i).lattice()
+        alone = build_lattice(world.scenario.vehicle(i), "map", world.validity)
+        assert (shared.start_node, shared.goal_node) == (alone.start_node, alone.goal_node)
+        assert np.array_equal(shared.neighbors, alone.neighbors)
+        np.testing.assert_array_equal(shared.start, alone.start)

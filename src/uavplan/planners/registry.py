@@ -17,6 +17,7 @@ BUILT_IN: dict[str, str] = {
     "aco-apf": "uavplan.planners.colony.aco:ACOAPF",
     "astar": "uavplan.planners.exact.search:AStar",
     "optimal": "uavplan.planners.exact.search:Optimal",
+    "sipp": "uavplan.planners.exact.sipp:SafeIntervalPlanner",
     "cmaes": "uavplan.planners.population.metaheuristic:CMAESPlanner",
     "de": "uavplan.planners.population.metaheuristic:DEPlanner",
     "fa": "uavplan.planners.population.metaheuristic:FireflyPlanner",

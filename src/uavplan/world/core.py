@@ -25,7 +25,7 @@ coordinates carries their rounding.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -39,7 +39,7 @@ from uavplan.world.lattice import (
     goal_distance_field,
     lattice_step_times,
 )
-from uavplan.world.lattice.grid import Frame
+from uavplan.world.lattice.grid import Frame, connect_node
 from uavplan.world.threats import P_CORE, ThreatTable, mobile_clearance
 from uavplan.world.validity import StaticObstacles, StaticValidity, static_validity
 
@@ -88,6 +88,7 @@ class World:
     validity: StaticValidity
     _local: World | None = field(default=None, init=False, repr=False)
     _of_radius: dict[float, World] = field(default_factory=dict, init=False, repr=False)
+    _map_lattice: dict[str, LatticeLike] = field(default_factory=dict, init=False, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -141,12 +142,13 @@ class World:
 
     def _with_scenario(self, scenario: Scenario, local: Callable[[World], World]) -> World:
         """A world of ``scenario`` (this one with other mobile threats or costs) with a new
-        threat table and this world's static tables, those of its vehicles' radii included
-        (they lend only their static tables); its :attr:`local` is ``local`` applied to this
-        world's, when that is another world."""
+        threat table and this world's static tables, those of its vehicles' radii and its
+        map-frame lattice included (they depend on the map alone); its :attr:`local` is
+        ``local`` applied to this world's, when that is another world."""
         world = World(scenario, ThreatTable.from_scenario(scenario), self.obstacles,
                       self.validity)
         object.__setattr__(world, "_of_radius", self._of_radius)
+        object.__setattr__(world, "_map_lattice", self._map_lattice)
         if self.local is not self:
             object.__setattr__(world, "_local", local(self.local))
         return world
@@ -180,6 +182,23 @@ class World:
     def to_map(self, points: np.ndarray) -> np.ndarray:
         """Points of :attr:`local` (rows of x, y[, z]) in map coordinates."""
         return _moved_points(points, self.origin, 1.0)
+
+    def map_lattice(self, scenario: Scenario) -> LatticeLike:
+        """The map-frame lattice with ``scenario``'s start and goal (this world's scenario or
+        a query of it): its nodes and moves depend on the map alone, so they are built once
+        per world and each query only joins its own S and D to them, as the build does
+        (:func:`~uavplan.world.lattice.grid.connect_node`)."""
+        base = self._map_lattice.get("map")
+        if base is None:
+            base = self._map_lattice["map"] = build_lattice(scenario, "map", self.validity)
+            return base
+        start = np.asarray(scenario.start, dtype=float)
+        goal = np.asarray(scenario.goal, dtype=float)
+        if np.array_equal(start, base.start) and np.array_equal(goal, base.goal):
+            return base
+        return replace(base, start=start, goal=goal,
+                       start_node=connect_node(start, base.positions, base.free, self.validity),
+                       goal_node=connect_node(goal, base.positions, base.free, self.validity))
 
     def problem(self, query: Query | None = None) -> Problem:
         """The problem of flying ``query`` (default: the scenario's own) in this world."""
@@ -340,7 +359,8 @@ class Problem:
         kept: the stacked 3-D lattice of a scenario with an altitude block."""
         key = self.frame(frame)
         if key not in self._lattices:
-            self._lattices[key] = build_lattice(self.scenario, key, self.world.validity)
+            self._lattices[key] = (self.world.map_lattice(self.scenario) if key == "map" else
+                                   build_lattice(self.scenario, key, self.world.validity))
         return self._lattices[key]
 
     def goal_distance(self, frame: Frame | None = None) -> np.ndarray:

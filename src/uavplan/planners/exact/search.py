@@ -60,7 +60,7 @@ from uavplan.world.lattice import LatticeLike
 from uavplan.world.threats import threat_speeds
 
 __all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem",
-           "corridor_mask", "corridor_optimum"]
+           "corridor_mask", "corridor_optimum", "lattice_stats", "prepared_lattice"]
 
 
 class AStarParams(PlannerParams):
@@ -85,15 +85,15 @@ class OptimalParams(PlannerParams):
                           ] = 40_000_000
 
 
-def _prepare(name: str, params: AStarParams | OptimalParams, problem: Problem, seed: int | None
-             ) -> LatticeLike | Result:
+def prepared_lattice(name: str, params: PlannerParams, problem: Problem, seed: int | None
+                     ) -> LatticeLike | Result:
     """The lattice on the chosen frame, or the Result that says why planning cannot start."""
     lattice = problem.lattice(lattice_frame(params.frame, None))
     refused = endpoint_result(name, problem, seed, params, lattice)
     return lattice if refused is None else refused
 
 
-def _lattice_stats(lattice: LatticeLike) -> dict[str, object]:
+def lattice_stats(lattice: LatticeLike) -> dict[str, object]:
     """The RunStats fields that describe the lattice searched."""
     return {"frame": lattice.frame, "lattice": lattice.shape,
             "spacing": lattice.spacing}
@@ -125,7 +125,7 @@ class AStar(Planner):
                callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Find the shortest path; status ``infeasible`` if it crosses a mobile core."""
         started = time.perf_counter()
-        lattice = _prepare(self.name, self.params, problem, seed)
+        lattice = prepared_lattice(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
             return lattice
         if stop.out_of_time():
@@ -134,7 +134,7 @@ class AStar(Planner):
                           f"{stop.reason.replace('_', ' ')} before the search",
                           stats=RunStats(plan_time_s=time.perf_counter() - started,
                                          termination=stop.reason,
-                                         **_lattice_stats(lattice)))
+                                         **lattice_stats(lattice)))
         search = time.perf_counter()
         length, nodes, expanded = astar_lattice(lattice.neighbors, lattice.step_length,
                                                 lattice.ncols, lattice.spacing,
@@ -147,7 +147,7 @@ class AStar(Planner):
             callback(IterationInfo(1, 1, cost, length, float(found)))
         stats = RunStats(plan_time_s=time.perf_counter() - started, search_time_s=search_s,
                          setup_time_s=search - started, termination="complete",
-                         **_lattice_stats(lattice), extras={"expanded": int(expanded)})
+                         **lattice_stats(lattice), extras={"expanded": int(expanded)})
         if not found:
             return finish(self.name, problem, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal",
@@ -282,7 +282,7 @@ class Optimal(Planner):
         """The time-expanded problem, or the Result that says why there is none (an endpoint
         not free, or no lattice path at all)."""
         scenario = problem.scenario
-        lattice = _prepare(self.name, self.params, problem, seed)
+        lattice = prepared_lattice(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
             return lattice
         distance = problem.goal_distance(lattice.frame)
@@ -364,7 +364,7 @@ class Optimal(Planner):
         stats = RunStats(plan_time_s=time.perf_counter() - started,
                          setup_time_s=search.started - started, search_time_s=search.seconds,
                          termination=_TERMINATION[search.code],
-                         **_lattice_stats(lattice), extras=extras)
+                         **lattice_stats(lattice), extras=extras)
         return finish(self.name, problem, seed, self.params, path, status, message, stats=stats)
 
     def _outcome(self, search: _Search, stats: dict[str, object], stop: TerminationClock,
