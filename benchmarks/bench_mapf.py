@@ -172,7 +172,7 @@ def _figure(rows: list[dict[str, Any]], maps: list[str], who: list[str]) -> None
         if n == 0:
             ax.set_ylabel("solved within the budget (%)")
         ax.grid(alpha=0.3)
-    figure.axes[0].legend(fontsize=7, loc="lower left")
+    figure.axes[0].legend(fontsize=7, loc="center left")
     figure.tight_layout()
     figure.savefig(FIGURE, dpi=110)
 
