@@ -101,6 +101,7 @@ class _OutOfTimeError(Exception):
 
 
 def _ring(signum: int, frame: FrameType | None) -> None:
+    """The alarm's handler: stop the peer where it is."""
     raise _OutOfTimeError
 
 
@@ -141,10 +142,12 @@ def run_peer(world: World, queries: list[MovingAIQuery], budget: float) -> dict[
 
 
 def _outcome(run: dict[str, Any]) -> str:
+    """A run's outcome as a table cell."""
     return "solved" if run["ok"] else f"failed ({run['why']})"
 
 
 def _seconds(run: dict[str, Any]) -> str:
+    """A run's seconds as a table cell (– when not run)."""
     return "–" if run["seconds"] is None else f"{run['seconds']:.1f}"
 
 
@@ -155,6 +158,7 @@ _STYLES = {"optimal": ("o-", "tab:green"), "sipp": ("^-", "tab:blue"), "peer": (
 
 
 def _figure(rows: list[dict[str, Any]], maps: list[str], who: list[str]) -> None:
+    """Solved or not against the number of agents, a panel per map, a line per planner."""
     figure = new_figure(figsize=(9, 3.2))
     for n, name in enumerate(maps):
         ax = figure.add_subplot(1, len(maps), n + 1)

@@ -89,14 +89,15 @@ def scenario_of(grid: Grid, start: tuple[int, int], goal: tuple[int, int]) -> di
 
 
 def ours(name: str, problem: Problem) -> dict[str, Any]:
+    """One uavplan plan: expansions, seconds and arrival (None: no feasible path)."""
     result = get_planner(name).plan(problem)
     return {"expanded": result.stats.extras.get("expanded"),
             "seconds": result.stats.plan_time_s,
-            "arrival": float(result.path.times[-1]) if result.ok else None,
-            "feasible": result.ok and result.metrics.feasible}
+            "arrival": float(result.path.times[-1]) if result.ok else None}
 
 
 def _cell(run: dict[str, Any]) -> str:
+    """A run's expansions, time and arrival as table cells."""
     expanded = "–" if run["expanded"] is None else f"{run['expanded']:,}"
     arrival = "no path" if run["arrival"] is None else f"{run['arrival']:g}"
     return f"{expanded} | {run['seconds']:.4f} | {arrival}"

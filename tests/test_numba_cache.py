@@ -1,15 +1,20 @@
-"""The compiled-function cache is one folder per state of the source tree
-(``uavplan.numba_cache_dir``): numba itself invalidates a cached function only when its own
-file changes, so a function that inlines one from a file updated since would run stale code."""
+"""The package's compiled functions are cached in one folder per state of its source tree
+(``uavplan.jit``): numba itself invalidates a cached function only when its own file changes,
+so a function that inlines one from a file updated since would run stale code."""
 
 from __future__ import annotations
 
+import importlib
 import os
+import pkgutil
 import subprocess
 import sys
 from pathlib import Path
 
-from uavplan import numba_cache_dir
+from numba.core.registry import CPUDispatcher
+
+import uavplan
+from uavplan.jit import PACKAGE, SourceTreeLocator, numba_cache_dir
 
 
 def _tree(root: Path) -> Path:
@@ -32,15 +37,38 @@ def test_a_change_to_any_module_moves_the_cache(tmp_path: Path) -> None:
     assert len({first, touched, numba_cache_dir(package)}) == 3
 
 
-def test_importing_uavplan_sets_the_cache_unless_the_user_chose_one(tmp_path: Path) -> None:
-    program = "import os, uavplan; print(os.environ['NUMBA_CACHE_DIR'])"
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    chosen = subprocess.run([sys.executable, "-c", program], env=env, capture_output=True,
-                            text=True, check=True).stdout.strip()
-    import uavplan
+def test_editor_files_and_dangling_links_change_nothing(tmp_path: Path) -> None:
+    package = _tree(tmp_path)
+    before = numba_cache_dir(package)
+    (package / ".#a.py").symlink_to(tmp_path / "gone")  # an editor's lock file
+    (package / ".hidden").mkdir()
+    (package / ".hidden" / "c.py").write_text("C = 3\n")
+    assert numba_cache_dir(package) == before
 
-    assert chosen == str(numba_cache_dir(Path(uavplan.__file__).parent))
-    mine = subprocess.run([sys.executable, "-c", program],
-                          env=env | {"NUMBA_CACHE_DIR": str(tmp_path)}, capture_output=True,
-                          text=True, check=True).stdout.strip()
-    assert mine == str(tmp_path)
+
+def _cached_dispatchers() -> list[CPUDispatcher]:
+    found = []
+    for info in pkgutil.walk_packages(uavplan.__path__, "uavplan."):
+        module = importlib.import_module(info.name)
+        found += [value for value in vars(module).values()
+                  if isinstance(value, CPUDispatcher) and value._cache is not None
+                  and getattr(value._cache, "_impl", None) is not None
+                  and value.__module__ == module.__name__]
+    return found
+
+
+def test_every_cached_function_of_the_package_uses_the_tree_cache() -> None:
+    dispatchers = _cached_dispatchers()
+    assert len(dispatchers) > 30
+    for dispatcher in dispatchers:
+        locator = dispatcher._cache._impl._locator
+        assert isinstance(locator, SourceTreeLocator), dispatcher
+        assert Path(locator.get_cache_path()).is_relative_to(numba_cache_dir(PACKAGE))
+
+
+def test_a_cache_folder_the_user_chose_wins(tmp_path: Path) -> None:
+    program = ("import uavplan.world.threats as t; "
+               "print(type(t.first_core_entered._cache._impl._locator).__name__)")
+    chosen = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
+                            check=True, env=os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)})
+    assert chosen.stdout.strip() == "UserProvidedCacheLocator"

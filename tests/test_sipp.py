@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 from test_fleet import CROSSING, _fleet_dict
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.planners.checks import OVERSHOOT_S
 from uavplan.planners.exact.intervals import safe_intervals, unsafe_windows
 from uavplan.planners.fleet import plan_fleet
 from uavplan.world.core import Problem, World
@@ -116,3 +117,26 @@ def test_a_fleet_planned_with_sipp_keeps_its_separation() -> None:
     assert result.ok, result.message
     assert not result.metrics.conflicts and result.metrics.closest.clearance >= 1.0
     assert math.isfinite(result.metrics.makespan)
+
+
+def test_a_time_limit_stops_a_search_among_many_long_trajectories() -> None:
+    """60 random walkers of 200 knots and a core parked on the goal from t = 1 s (no path
+    exists): every expansion computes intervals from 12,000 pieces, and the search still stops
+    within the contract's allowance past its limit (it took 30 s when its chunks were a fixed
+    20,000 expansions)."""
+    rng = np.random.default_rng(0)
+    threats = []
+    for _ in range(60):
+        steps = np.cumsum(rng.normal(0.0, 0.7, (200, 2)), axis=0) + rng.uniform(0, 48, 2)
+        threats.append({"trajectory": [[float(t), *map(float, p)] for t, p in enumerate(steps)],
+                        "radius": 0.3, "core_radius": 0.3, "weight": 0.0})
+    threats.append({"center": [47.5, 47.5], "velocity": [0.0, 0.0], "radius": 0.6,
+                    "core_radius": 0.6, "weight": 0.0, "active": [1.0, 1e9]})
+    problem = Problem.from_scenario(scenario_from_dict({
+        "schema_version": 1, "name": "walkers", "start": [0.5, 0.5], "goal": [47.5, 47.5],
+        "map": {"xmin": 0.0, "xmax": 48.0, "ymin": 0.0, "ymax": 48.0},
+        "uav": {"speed": 1.0, "radius": 0.0, "can_hover": True},
+        "grid": {"resolution": 1.0, "frame": "map"}, "mobile_threats": threats}))
+    result = get_planner("sipp").plan(problem, time_limit=0.5)
+    assert result.status.value == "timeout" and result.stats.termination == "time_limit"
+    assert result.stats.plan_time_s < 0.5 + OVERSHOOT_S  # the contract's allowance

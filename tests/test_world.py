@@ -231,9 +231,21 @@ def test_queries_share_the_map_lattice_and_join_it_as_a_build_does(monkeypatch) 
     world = World.from_scenario(world.scenario)
     assert plan_fleet(world, get_planner("optimal")).ok
     assert builds == ["map"]
-    for i, _ in enumerate(CROSSING):
+    _joined_as_built(world)
+    stacked = _fleet_dict([{"name": "low", "start": [2.0, 10.0, 2.0], "goal": [18.0, 10.0, 2.4]},
+                           {"name": "high", "start": [18.0, 9.7, 5.3], "goal": [2.0, 10.0, 2.0]}],
+                          altitude={"min": 2.0, "max": 6.0, "resolution": 1.0})
+    _joined_as_built(World.from_scenario(scenario_from_dict(stacked)))
+
+
+def _joined_as_built(world: World) -> None:
+    """Each vehicle's lattice read from the world's is the one a build for it alone gives."""
+    from uavplan.world.lattice import build_lattice
+
+    for i, _ in enumerate(world.scenario.fleet.uavs):
         shared = world.vehicle_problem(i).lattice()
         alone = build_lattice(world.scenario.vehicle(i), "map", world.validity)
         assert (shared.start_node, shared.goal_node) == (alone.start_node, alone.goal_node)
+        assert shared.start_node >= 0 and shared.goal_node >= 0
         assert np.array_equal(shared.neighbors, alone.neighbors)
         np.testing.assert_array_equal(shared.start, alone.start)

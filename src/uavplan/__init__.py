@@ -6,10 +6,7 @@ Vehicles" (Complexity, 2018), scored by one evaluator and measured against exact
 
 from __future__ import annotations
 
-import hashlib
 import importlib
-import os
-import sys
 from pathlib import Path as _FilePath
 from typing import Any
 
@@ -36,30 +33,6 @@ __all__ = [
 ]
 
 __version__ = "0.1.0"
-
-
-def numba_cache_dir(package: _FilePath) -> _FilePath:
-    """The folder numba caches this source tree's compiled functions in: one per state of
-    ``package``'s modules (their names, sizes and modification times), under its
-    ``__pycache__`` when that can be written, else under the user's cache folder.
-
-    numba invalidates a cached function only when the file that defines it changes, not
-    when a function it inlines from another module does: after an update that touched only
-    the callee's file it would run the old code. A folder per state of the whole tree never
-    hands a function compiled against other sources."""
-    stamp = hashlib.blake2b(digest_size=8)
-    for file in sorted(package.rglob("*.py")):
-        info = file.stat()
-        stamp.update(f"{file.relative_to(package)}:{info.st_size}:{info.st_mtime_ns};".encode())
-    name = f"numba-{stamp.hexdigest()}"
-    if os.access(package, os.W_OK):
-        return package / "__pycache__" / name
-    return _FilePath(os.environ.get("XDG_CACHE_HOME", _FilePath.home() / ".cache")) / (
-        "uavplan") / name
-
-
-if "NUMBA_CACHE_DIR" not in os.environ and "numba" not in sys.modules:
-    os.environ["NUMBA_CACHE_DIR"] = str(numba_cache_dir(_FilePath(__file__).parent))
 
 #: The names above that live in modules with compiled kernels (numba) or pydantic models,
 #: imported on first use (PEP 562) so that ``import uavplan`` and the command line's help and

@@ -1,4 +1,11 @@
-"""How the hot compiled functions are compiled.
+"""How the hot compiled functions are compiled and cached.
+
+Every module of the package compiles with this module's :func:`njit` (or
+:func:`step_kernel`), so that importing it first registers :class:`SourceTreeLocator`: numba's
+on-disk cache (``cache=True``) invalidates a function only when the file that defines it
+changes, not when a function it inlines from another module does, and after an update that
+touched only the callee's file it would run the old code. The package's functions are cached
+instead in one folder per state of the whole source tree (:func:`numba_cache_dir`).
 
 numba's runtime counts references to every array a compiled function is handed, with atomic
 increments and decrements on each call; for a function called once per ant-step with a
@@ -10,12 +17,61 @@ allocates nothing, and only reads and writes arrays its caller owns, needs none 
 
 from __future__ import annotations
 
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from numba import njit
+from numba.core import caching
 
-__all__ = ["step_kernel"]
+__all__ = ["SourceTreeLocator", "njit", "numba_cache_dir", "step_kernel"]
+
+#: The package's folder: the functions defined under it are cached by the tree's state.
+PACKAGE = Path(__file__).resolve().parent
+
+
+def numba_cache_dir(package: Path) -> Path:
+    """The folder the compiled functions of ``package``'s modules are cached in: one per
+    state of its modules (their names, sizes and modification times; dot files and files that
+    vanish while they are read are skipped), under its ``__pycache__``."""
+    stamp = hashlib.blake2b(digest_size=8)
+    for file in sorted(package.rglob("*.py")):
+        if any(part.startswith(".") for part in file.relative_to(package).parts):
+            continue
+        try:
+            info = file.lstat()
+        except OSError:
+            continue
+        stamp.update(f"{file.relative_to(package)}:{info.st_size}:{info.st_mtime_ns};".encode())
+    return package / "__pycache__" / f"numba-{stamp.hexdigest()}"
+
+
+class SourceTreeLocator(caching.UserProvidedCacheLocator):
+    """numba's cache locator for the package's own functions (and only those): the cache of
+    :func:`numba_cache_dir`, unless the user chose a folder (``NUMBA_CACHE_DIR``), or it
+    cannot be written (then numba's next locators decide, as for any module)."""
+
+    _tree = numba_cache_dir(PACKAGE)
+
+    def __init__(self, py_func: Callable[..., Any], py_file: str) -> None:
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(self._tree / self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
+        """This locator for a function defined under the package, else None."""
+        if os.environ.get("NUMBA_CACHE_DIR") or not Path(py_file).resolve().is_relative_to(
+                PACKAGE):
+            return None
+        return caching._SourceFileBackedLocatorMixin.from_function.__func__(cls, py_func,
+                                                                             py_file)
+
+
+if SourceTreeLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, SourceTreeLocator)
 
 
 def step_kernel(function: Callable[..., Any] | None = None, *, inline: str = "never"

@@ -12,7 +12,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from numba import njit
 
 from uavplan.evaluation.objective import (
     PathScores,
@@ -20,7 +19,7 @@ from uavplan.evaluation.objective import (
     objective_values,
     weighted_total,
 )
-from uavplan.jit import step_kernel
+from uavplan.jit import njit, step_kernel
 from uavplan.model.scenario import (
     AXES,
     POINT_TOLERANCE,

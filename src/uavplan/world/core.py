@@ -196,9 +196,9 @@ class World:
         goal = np.asarray(scenario.goal, dtype=float)
         if np.array_equal(start, base.start) and np.array_equal(goal, base.goal):
             return base
-        return replace(base, start=start, goal=goal,
-                       start_node=connect_node(start, base.positions, base.free, self.validity),
-                       goal_node=connect_node(goal, base.positions, base.free, self.validity))
+        ends = [connect_node(point, base.positions, base.free, self.validity,
+                             base.connect_candidates) for point in (start, goal)]
+        return replace(base, start=start, goal=goal, start_node=ends[0], goal_node=ends[1])
 
     def problem(self, query: Query | None = None) -> Problem:
         """The problem of flying ``query`` (default: the scenario's own) in this world."""

@@ -9,10 +9,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from scipy.spatial import cKDTree
 
-from uavplan.jit import step_kernel
+from uavplan.jit import njit, step_kernel
 from uavplan.world.geometry import in_space
 from uavplan.world.threats import (
     P_CORE,

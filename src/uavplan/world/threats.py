@@ -16,9 +16,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from uavplan.jit import step_kernel
+from uavplan.jit import njit, step_kernel
 from uavplan.model.scenario import MobileThreat, Scenario
 
 __all__ = [

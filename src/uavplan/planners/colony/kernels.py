@@ -13,10 +13,10 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
-from uavplan.jit import step_kernel
+from uavplan.jit import njit, step_kernel
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (

@@ -19,8 +19,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from uavplan.jit import njit
 from uavplan.planners.exact.kernels import EXPANDED, FOUND, HEAP_SIZE, resized, sift_down, sift_up
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.threats import (
@@ -39,14 +39,17 @@ from uavplan.world.threats import (
 
 __all__ = ["EXHAUSTED", "FULL", "GOAL", "PAUSED", "IntervalSpec", "IntervalState",
            "begin_interval_search", "grow_interval_state", "interval_chunk",
-           "new_interval_state", "per_expansion", "safe_intervals", "unsafe_windows"]
+           "new_interval_state", "safe_intervals", "unsafe_windows"]
 
 #: What :func:`interval_chunk` returns besides FOUND: the open list ran empty; the expansion
 #: budget is used up; the arrays must grow before the next expansion.
 EXHAUSTED, PAUSED, FULL = 1, 2, 3
 #: Slots of :attr:`IntervalState.counters` besides EXPANDED and HEAP_SIZE: intervals stored,
-#: and the goal state found (−1 before).
-STORED, GOAL = 3, 4
+#: the goal state found, and the room the next expansion needs when the arrays are full.
+STORED, GOAL, NEEDED = 3, 4, 5
+#: Room kept for the labels an expansion adds besides a neighbour's intervals: the state
+#: queued again, the goal's terminal label and a last interval.
+_RESERVE = 4
 #: Seconds by which every unsafe window is widened on both sides, far above the rounding of
 #: its roots: a wait the intervals allow never touches a core the exact checks would find.
 _WIDEN = 1e-9
@@ -196,8 +199,9 @@ def safe_intervals(windows: np.ndarray, count: int, lo: float, hi: float) -> np.
     return out[:found]
 
 
-def new_interval_state(spec: IntervalSpec, capacity: int) -> IntervalState:
-    """Empty arrays for ``capacity`` intervals and heap entries, no node's intervals known."""
+def new_interval_state(spec: IntervalSpec, capacity: int = 1 << 14) -> IntervalState:
+    """Empty arrays for ``capacity`` intervals and heap entries, no node's intervals known
+    (they grow as the search needs, :func:`grow_interval_state`)."""
     nodes = spec.neighbors.shape[0]
     windows = spec.threat_params.shape[0] + spec.knots.shape[0] + 1
     return IntervalState(
@@ -206,21 +210,13 @@ def new_interval_state(spec: IntervalSpec, capacity: int) -> IntervalState:
         parent=np.empty(capacity, np.int64), closed=np.empty(capacity, np.bool_),
         first=np.full(nodes, -1, np.int64), count=np.full(nodes, -1, np.int64),
         heap_f=np.empty(capacity), heap_tie=np.empty(capacity),
-        heap_item=np.empty(capacity, np.int64), counters=np.zeros(5, np.int64),
+        heap_item=np.empty(capacity, np.int64), counters=np.zeros(6, np.int64),
         window=np.empty((windows, 2)), goal_departure=np.full(1, np.inf))
 
 
-@njit(cache=True)
-def per_expansion(spec: IntervalSpec) -> int:
-    """The most intervals and heap entries one expansion can add: every neighbour's
-    intervals (at most one more than the unsafe windows) and a label in each, and the goal's."""
-    return (spec.neighbors.shape[1] + 1) * (spec.threat_params.shape[0] + spec.knots.shape[0]
-                                            + 2)
-
-
-def grow_interval_state(state: IntervalState, spec: IntervalSpec) -> IntervalState:
-    """``state`` with twice the room (and at least one expansion's more)."""
-    size = 2 * state.node.shape[0] + per_expansion(spec)
+def grow_interval_state(state: IntervalState) -> IntervalState:
+    """``state`` with twice the room, and at least the room the next expansion needs."""
+    size = 2 * state.node.shape[0] + int(state.counters[NEEDED])
     stored = int(state.counters[STORED])
     queued = int(state.counters[HEAP_SIZE])
     return state._replace(
@@ -234,11 +230,16 @@ def grow_interval_state(state: IntervalState, spec: IntervalSpec) -> IntervalSta
 
 @njit(cache=True)
 def _intervals_of(spec: IntervalSpec, st: IntervalState, node: int) -> tuple[int, int]:
-    """Node ``node``'s intervals (first index, count), computed on first use."""
+    """Node ``node``'s intervals (first index, count), computed on first use; count −1 when
+    the arrays have no room for them (``counters[NEEDED]`` says how much room)."""
     if st.count[node] < 0:
         count = unsafe_windows(spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node],
                                spec.t_first, spec.t_end, spec.uav_radius, spec.knot_start,
                                spec.knots, spec.threat_params, st.window)
+        need = count + _RESERVE
+        if st.node.shape[0] - st.counters[STORED] < need:
+            st.counters[NEEDED] = need
+            return 0, -1
         free = safe_intervals(st.window, count, spec.t_first, spec.t_end)
         first = st.counters[STORED]
         for j in range(free.shape[0]):
@@ -258,6 +259,7 @@ def _intervals_of(spec: IntervalSpec, st: IntervalState, node: int) -> tuple[int
 
 @njit(cache=True, inline="always")
 def _push(st: IntervalState, f: float, tie: float, item: int) -> None:
+    """Queue ``item`` by (f, tie)."""
     size = st.counters[HEAP_SIZE]
     sift_up(st.heap_f, st.heap_tie, st.heap_item, size, f, tie, item)
     st.counters[HEAP_SIZE] = size + 1
@@ -265,6 +267,7 @@ def _push(st: IntervalState, f: float, tie: float, item: int) -> None:
 
 @njit(cache=True, inline="always")
 def _pop(st: IntervalState) -> None:
+    """Drop the top of the open list."""
     size = st.counters[HEAP_SIZE] - 1
     st.counters[HEAP_SIZE] = size
     if size > 0:
@@ -274,6 +277,7 @@ def _pop(st: IntervalState) -> None:
 @njit(cache=True)
 def _move_is_clear(spec: IntervalSpec, x0: float, y0: float, z0: float, t0: float, x1: float,
                    y1: float, z1: float, t1: float) -> bool:
+    """Whether the straight move enters no core (plus uav.radius and the margin)."""
     return first_core_entered(x0, y0, z0, t0, x1, y1, z1, t1, spec.uav_radius, CORE_MARGIN,
                               spec.knot_start, spec.knots, spec.threat_params) < 0
 
@@ -303,18 +307,26 @@ def _earliest_departure(spec: IntervalSpec, x0: float, y0: float, z0: float, rea
     ``leave_by`` whose move of ``duration`` is clear of every core and arrives within
     [``arrive_from``, ``arrive_by``]; inf when none."""
     earliest = max(ready, arrive_from - duration) if spec.can_wait else ready
-    depart = earliest
+    depart, step, tries = earliest, spec.departure_step, 0
     while depart <= leave_by and depart + duration <= arrive_by:
         if depart + duration >= arrive_from and _move_is_clear(
                 spec, x0, y0, z0, depart, x1, y1, z1, depart + duration):
             if depart == earliest:
                 return depart
             return _first_clear(spec, x0, y0, z0, x1, y1, z1, duration,
-                                max(earliest, depart - spec.departure_step), depart)
+                                max(earliest, depart - step), depart)
         if not spec.can_wait:
             break
-        depart += spec.departure_step
+        tries += 1
+        if tries > _FINE_TRIES:
+            step *= 2.0
+        depart += step
     return np.inf
+
+
+#: Departures tried ``departure_step`` apart before the steps double: a move blocked for good
+#: (a threat parked across it) costs a few dozen checks, not one per step to the horizon.
+_FINE_TRIES = 64
 
 
 #: Halvings of a departure step in :func:`_first_clear`: a step of 1 s to about 1e-12 s.
@@ -339,9 +351,11 @@ def _first_clear(spec: IntervalSpec, x0: float, y0: float, z0: float, x1: float,
 
 
 @njit(cache=True)
-def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> None:
+def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> bool:
     """Close interval ``s``; queue the goal point from the goal node, and the earliest
-    arrival in every interval of every neighbour."""
+    arrival in every interval of every neighbour. False, with ``s`` open and queued again,
+    when a neighbour's intervals do not fit: the arrays grow and ``s`` is expanded again
+    (what it had queued stays right)."""
     st.closed[s] = True
     st.counters[EXPANDED] += 1
     node, ready, leave_by = st.node[s], st.arrival[s], st.hi[s]
@@ -360,6 +374,14 @@ def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> None:
         duration = spec.step_dt[d]
         x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
         first, count = _intervals_of(spec, st, j)
+        if count >= 0 and st.heap_f.shape[0] - st.counters[HEAP_SIZE] < count + _RESERVE:
+            st.counters[NEEDED] = count + _RESERVE
+            count = -1
+        if count < 0:
+            st.closed[s] = False
+            st.counters[EXPANDED] -= 1
+            _push(st, ready + spec.cost_to_go[node], -ready, s)
+            return False
         for u in range(first, first + count):
             if st.lo[u] > leave_by + duration:
                 break
@@ -373,6 +395,7 @@ def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> None:
                 st.departure[u] = depart
                 st.parent[u] = s
                 _push(st, arrive + spec.cost_to_go[j], -arrive, u)
+    return True
 
 
 @njit(cache=True)
@@ -380,7 +403,6 @@ def interval_chunk(spec: IntervalSpec, st: IntervalState, budget: int) -> int:
     """Run up to ``budget`` expansions: FOUND when the earliest arrival at the goal point is
     on top of the open list, EXHAUSTED when the list runs empty, PAUSED when the budget is
     used, FULL when the arrays need room for the next expansion."""
-    room = per_expansion(spec)
     for _ in range(budget):
         while st.counters[HEAP_SIZE] > 0:
             item = st.heap_item[0]
@@ -391,10 +413,11 @@ def interval_chunk(spec: IntervalSpec, st: IntervalState, budget: int) -> int:
             _pop(st)  # a stale or closed entry
         if st.counters[HEAP_SIZE] == 0:
             return EXHAUSTED
-        if st.node.shape[0] - st.counters[STORED] < room or (
-                st.heap_f.shape[0] - st.counters[HEAP_SIZE] < room):
+        if st.heap_f.shape[0] - st.counters[HEAP_SIZE] < _RESERVE:
+            st.counters[NEEDED] = _RESERVE
             return FULL
         item = st.heap_item[0]
         _pop(st)
-        _expand(spec, st, item)
+        if not _expand(spec, st, item):
+            return FULL
     return PAUSED

@@ -18,9 +18,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from uavplan.evaluation.evaluate import hover_threat_cost, subpath_threat_cost
+from uavplan.jit import njit
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.threats import (
     P_CORE,

@@ -59,8 +59,18 @@ from uavplan.world.geometry import in_space
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.threats import threat_speeds
 
-__all__ = ["AStar", "AStarParams", "Optimal", "OptimalParams", "SpaceTimeProblem",
-           "corridor_mask", "corridor_optimum", "lattice_stats", "prepared_lattice"]
+__all__ = [
+    "HEURISTIC_SHRINK",
+    "AStar",
+    "AStarParams",
+    "Optimal",
+    "OptimalParams",
+    "SpaceTimeProblem",
+    "corridor_mask",
+    "corridor_optimum",
+    "lattice_stats",
+    "prepared_lattice",
+]
 
 
 class AStarParams(PlannerParams):
@@ -191,7 +201,7 @@ _CHUNK_SECONDS = 0.05
 _INITIAL_STATES = 1 << 16
 #: The heuristic is shrunk by this factor so that rounding in the node coordinates can never
 #: make it exceed a move's cost (it stays consistent).
-_HEURISTIC_SHRINK = 1.0 - 1e-9
+HEURISTIC_SHRINK = 1.0 - 1e-9
 
 
 def _bytes_held(*states: SpaceTimeState) -> int:
@@ -298,7 +308,7 @@ class Optimal(Planner):
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
-        cost_to_go[reachable] = w_f * _HEURISTIC_SHRINK * (distance[reachable] + connector)
+        cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
         start_gap = float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
         spec = SpaceTimeSpec(

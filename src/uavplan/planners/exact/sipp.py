@@ -35,10 +35,9 @@ from uavplan.planners.exact.intervals import (
     grow_interval_state,
     interval_chunk,
     new_interval_state,
-    per_expansion,
 )
 from uavplan.planners.exact.kernels import EXPANDED, FOUND, parent_chain
-from uavplan.planners.exact.search import lattice_stats, prepared_lattice
+from uavplan.planners.exact.search import HEURISTIC_SHRINK, lattice_stats, prepared_lattice
 from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
@@ -47,11 +46,11 @@ from uavplan.world.lattice import LatticeLike
 
 __all__ = ["SafeIntervalParams", "SafeIntervalPlanner"]
 
-#: The heuristic is shrunk by this factor so that rounding can never make it exceed a move's
-#: duration (it stays consistent).
-_HEURISTIC_SHRINK = 1.0 - 1e-9
-#: Expansions per chunk between the clock, callback and Ctrl-C checks.
-_CHUNK = 20_000
+#: Expansions of the first chunk; later chunks aim at :data:`_CHUNK_SECONDS` each (at most
+#: :data:`_MAX_CHUNK` expansions) between the clock, callback and Ctrl-C checks.
+_FIRST_CHUNK = 10
+_CHUNK_SECONDS = 0.05
+_MAX_CHUNK = 1_000_000
 
 
 class SafeIntervalParams(PlannerParams):
@@ -100,7 +99,7 @@ class SafeIntervalPlanner(Planner):
         distance = problem.goal_distance(lattice.frame)
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
-        cost_to_go[reachable] = _HEURISTIC_SHRINK * (distance[reachable] * seconds_per_metre
+        cost_to_go[reachable] = HEURISTIC_SHRINK * (distance[reachable] * seconds_per_metre
                                                      + connector / speed)
         start_gap = float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
         horizon = self.params.max_steps or 4 * (lattice.ncols + lattice.nrows
@@ -118,44 +117,35 @@ class SafeIntervalPlanner(Planner):
             departure_step=min(self.params.departure_step or lattice.spacing / (4 * speed),
                                float(step_dt.min())))
 
+    def _prepare_kernels(self, twin: Problem) -> None:
+        """Load the kernels a run on a problem like ``twin`` calls: a run on it, and the
+        growth of the arrays, which a tiny run does not reach."""
+        self.plan(twin, seed=0)
+        lattice = prepared_lattice(self.name, self.params, twin, None)
+        if not isinstance(lattice, Result):
+            grow_interval_state(new_interval_state(self.interval_spec(twin, lattice), 1))
+
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
                callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Search the safe intervals for the earliest arrival."""
         started = time.perf_counter()
-        lattice = prepared_lattice(self.name, self.params, problem, seed)
-        if isinstance(lattice, Result):
-            return lattice
-        spec = self.interval_spec(problem, lattice)
-        state = new_interval_state(spec, max(1 << 14, 4 * per_expansion(spec)))
-        search_started = time.perf_counter()
-        code = PAUSED if begin_interval_search(spec, state) else EXHAUSTED
-        chunks = 0
         try:
-            while code in (PAUSED, FULL):
-                if stop.out_of_time():
-                    break
-                if code == FULL:
-                    state = grow_interval_state(state, spec)
-                code = interval_chunk(spec, state, _CHUNK)
-                chunks += 1
-                if callback is not None:
-                    callback(IterationInfo(chunks, 0, np.inf, np.nan, float(code == FOUND)))
+            lattice = prepared_lattice(self.name, self.params, problem, seed)
+            if isinstance(lattice, Result):
+                return lattice
+            if not np.isfinite(problem.goal_distance(lattice.frame)[lattice.start_node]):
+                return finish(self.name, problem, seed, self.params, None, Status.UNREACHABLE,
+                              "no sequence of free grid moves joins the start to the goal")
+            spec = self.interval_spec(problem, lattice)
         except KeyboardInterrupt:
-            stop.cancelled()
+            return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
+                          "cancelled while building the lattice, before the search",
+                          stats=RunStats(plan_time_s=time.perf_counter() - started,
+                                         termination="cancelled"))
+        search_started = time.perf_counter()
+        code, state, chunks = _run_intervals(spec, stop, callback)
         path = _interval_path(spec, state, lattice) if code == FOUND else None
-        if code == FOUND:
-            status, message = Status.SUCCESS, "earliest arrival; threats' influence ignored"
-        elif code == EXHAUSTED and spec.can_wait:
-            status, message = Status.UNREACHABLE, (f"no path within the horizon of "
-                                                   f"{spec.t_end - spec.t_first:.6g} s")
-        elif code == EXHAUSTED:
-            status, message = Status.NOT_FOUND, ("none found keeping one arrival per safe "
-                                                 "interval, which misses paths of a UAV that "
-                                                 "cannot hover; optimal searches every arrival")
-        else:
-            status, message = stop_outcome(stop, False, "")
-            message = f"{message or 'time limit'} after {int(state.counters[EXPANDED]):,} " \
-                      "expansions"
+        status, message = _outcome(code, spec, state, stop)
         stats = RunStats(plan_time_s=time.perf_counter() - started,
                          setup_time_s=search_started - started,
                          search_time_s=time.perf_counter() - search_started,
@@ -166,6 +156,56 @@ class SafeIntervalPlanner(Planner):
                                  "exact_arrival": spec.can_wait, "chunks": chunks,
                                  "departure_step_s": spec.departure_step})
         return finish(self.name, problem, seed, self.params, path, status, message, stats=stats)
+
+
+def _run_intervals(spec: IntervalSpec, stop: TerminationClock, callback: Callback | None
+                   ) -> tuple[int, IntervalState, int]:
+    """Run the compiled search in chunks until it ends, the time limit passes or the run is
+    cancelled (checked before every chunk; the first chunk is small, later ones aim at
+    :data:`_CHUNK_SECONDS`), growing the arrays when a chunk finds them full; ``callback``
+    is told after each chunk (``best_cost``: the arrival once found, else inf)."""
+    state = new_interval_state(spec)
+    code = PAUSED if begin_interval_search(spec, state) else EXHAUSTED
+    chunks, budget = 0, _FIRST_CHUNK
+    try:
+        while code in (PAUSED, FULL):
+            if stop.out_of_time():
+                break
+            if code == FULL:
+                state = grow_interval_state(state)
+            tick = time.perf_counter()
+            before = int(state.counters[EXPANDED])
+            code = interval_chunk(spec, state, budget)
+            chunks += 1
+            per_expansion = (time.perf_counter() - tick) / max(1, state.counters[EXPANDED]
+                                                                - before)
+            budget = max(1, min(_MAX_CHUNK, int(_CHUNK_SECONDS / max(per_expansion, 1e-9))))
+            if callback is not None:
+                found = code == FOUND
+                arrival = float(state.goal_departure[0]) + spec.t_goal if found else np.inf
+                callback(IterationInfo(chunks, 0, arrival, np.nan, float(found)))
+    except KeyboardInterrupt:
+        stop.cancelled()
+    return code, state, chunks
+
+
+def _outcome(code: int, spec: IntervalSpec, state: IntervalState, stop: TerminationClock
+             ) -> tuple[Status, str]:
+    """The status and message of how the search ended."""
+    if code == FOUND:
+        return Status.SUCCESS, ("earliest arrival; threats' influence ignored" if spec.can_wait
+                                else "earliest arrival kept per safe interval (not exact: "
+                                     "the UAV cannot hover); threats' influence ignored")
+    if code == EXHAUSTED and spec.can_wait:
+        return Status.UNREACHABLE, (f"no path within the horizon of "
+                                    f"{spec.t_end - spec.t_first:.6g} s")
+    if code == EXHAUSTED:
+        return Status.NOT_FOUND, ("none found keeping one arrival per safe interval, which "
+                                  "misses paths of a UAV that cannot hover; optimal searches "
+                                  "every arrival")
+    status, message = stop_outcome(stop, False, "")
+    return status, (f"{message or 'time limit'} after {int(state.counters[EXPANDED]):,} "
+                    "expansions")
 
 
 def _interval_path(spec: IntervalSpec, state: IntervalState, lattice: LatticeLike) -> Path:

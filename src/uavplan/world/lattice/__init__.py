@@ -54,6 +54,7 @@ class LatticeLike(Protocol):
     move_rise: np.ndarray
     node_bytes: int
     symmetric: bool
+    connect_candidates: int
 
     def move_directions(self, nodes: np.ndarray) -> np.ndarray:
         """Index into the move table of each step of a node sequence (−1: not a move)."""

@@ -142,6 +142,12 @@ class Lattice:
         return NODE_BYTES
 
     @property
+    def connect_candidates(self) -> int:
+        """Nearest free nodes tried as the end of a start or goal connector
+        (:data:`CONNECT_CANDIDATES`)."""
+        return CONNECT_CANDIDATES
+
+    @property
     def symmetric(self) -> bool:
         """Every move has its way back (:data:`OPPOSITE`): true of every 2-D lattice."""
         return True

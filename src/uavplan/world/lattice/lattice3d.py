@@ -143,6 +143,12 @@ class Lattice3D:
         return node_bytes_3d(len(self.offsets))
 
     @property
+    def connect_candidates(self) -> int:
+        """Nearest free nodes tried as the end of a start or goal connector
+        (:data:`CONNECT_CANDIDATES`: more than on a plane, as levels stack them)."""
+        return CONNECT_CANDIDATES
+
+    @property
     def symmetric(self) -> bool:
         """Every move has its way back (no −1 in ``opposite``)."""
         return bool((self.opposite >= 0).all())

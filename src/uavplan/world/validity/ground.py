@@ -13,8 +13,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from uavplan.jit import njit
 from uavplan.model.terrain import Heightmap
 
 __all__ = ["max_height_under", "segment_ground_gap"]

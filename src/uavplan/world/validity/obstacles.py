@@ -17,8 +17,8 @@ from typing import ClassVar
 
 import numpy as np
 import shapely
-from numba import njit
 
+from uavplan.jit import njit
 from uavplan.model.occupancy import load_occupancy
 from uavplan.model.scenario import MapBounds, Scenario
 from uavplan.world.threats import origin_segment_distance

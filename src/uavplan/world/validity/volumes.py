@@ -27,9 +27,9 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
-from numba import njit
 
 from uavplan.errors import ScenarioError
+from uavplan.jit import njit
 from uavplan.model.scenario import MapBounds, Scenario
 from uavplan.model.terrain import Heightmap, terrain_from_scenario
 from uavplan.world.threats import origin_segment_distance
