@@ -18,7 +18,7 @@ from test_fleet import CROSSING, _fleet_dict
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.checks import OVERSHOOT_S
-from uavplan.planners.exact.intervals import safe_intervals, unsafe_windows
+from uavplan.planners.exact.intervals import safe_intervals, threat_boxes, unsafe_windows
 from uavplan.planners.fleet import plan_fleet
 from uavplan.world.core import Problem, World
 from uavplan.world.threats import ThreatTable, segment_min_distance
@@ -88,26 +88,32 @@ def test_without_hovering_a_missed_path_is_not_found_not_unreachable() -> None:
 
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.floats(-4, 4), min_size=4, max_size=4), st.floats(0.2, 2.0),
-       st.floats(-3, 3), st.floats(-3, 3))
+       st.floats(-3, 3), st.floats(-3, 3), st.booleans())
 def test_unsafe_windows_are_the_sampled_ones(xy: list[float], core: float, qx: float,
-                                             qy: float) -> None:
-    """A threat through three knots, a node at (qx, qy): at every sampled time outside the
-    windows the node is farther than the core from the threat, and at every sampled time
-    inside them it is not (up to the margin)."""
-    threat = {"trajectory": [[0.0, xy[0], xy[1]], [2.0, xy[2], xy[3]], [5.0, 0.0, 0.0]],
-              "radius": core, "core_radius": core}
-    table = ThreatTable.from_threats([scenario_from_dict(copy.deepcopy(CORRIDOR) | {
-        "mobile_threats": [threat]}).mobile_threats[0]])
-    out = np.empty((8, 2))
-    count = unsafe_windows(qx, qy, 0.0, -1.0, 7.0, 0.0, *table.arrays(), out)
+                                             qy: float, active: bool) -> None:
+    """A threat through three knots (held still outside them) and one at constant velocity,
+    optionally in the airspace for a window only, and a node at (qx, qy): at every sampled
+    time inside the safe intervals the node is farther than the core from both threats, and
+    at every sampled time outside them it is not (up to the margin)."""
+    window = {"active": [1.0, 4.0]} if active else {}
+    threats = [{"trajectory": [[0.0, xy[0], xy[1]], [2.0, xy[2], xy[3]], [5.0, 0.0, 0.0]],
+                "radius": core, "core_radius": core, **window},
+               {"center": [xy[2], xy[1]], "velocity": [0.4, -0.3], "radius": core,
+                "core_radius": core}]
+    table = ThreatTable.from_threats(list(scenario_from_dict(copy.deepcopy(CORRIDOR) | {
+        "mobile_threats": threats}).mobile_threats))
+    out = np.empty((16, 2))
+    count = unsafe_windows(qx, qy, 0.0, -1.0, 7.0, 0.0, *table.arrays(),
+                           threat_boxes(*table.arrays()), out)
     free = safe_intervals(out, count, -1.0, 7.0)
     for t in np.linspace(-1.0, 7.0, 801):
-        distance = segment_min_distance(qx, qy, 0.0, t, qx, qy, 0.0, t, 0, *table.arrays())
+        distance = min(segment_min_distance(qx, qy, 0.0, t, qx, qy, 0.0, t, k, *table.arrays())
+                       for k in range(2))
         inside = bool(((free[:, 0] <= t) & (t <= free[:, 1])).any())
         if inside:
             assert distance > core - 1e-9
         elif distance > core + 1e-6:
-            pytest.fail(f"t = {t}: {distance} from the threat, outside every safe interval")
+            pytest.fail(f"t = {t}: {distance} from the threats, outside every safe interval")
 
 
 def test_a_fleet_planned_with_sipp_keeps_its_separation() -> None:

@@ -34,12 +34,12 @@ from uavplan.world.threats import (
     P_VBX,
     P_VBY,
     P_VBZ,
-    first_core_entered,
+    segment_min_distance,
 )
 
 __all__ = ["EXHAUSTED", "FULL", "GOAL", "PAUSED", "IntervalSpec", "IntervalState",
            "begin_interval_search", "grow_interval_state", "interval_chunk",
-           "new_interval_state", "safe_intervals", "unsafe_windows"]
+           "new_interval_state", "safe_intervals", "threat_boxes", "unsafe_windows"]
 
 #: What :func:`interval_chunk` returns besides FOUND: the open list ran empty; the expansion
 #: budget is used up; the arrays must grow before the next expansion.
@@ -80,6 +80,7 @@ class IntervalSpec(NamedTuple):
     knot_start: np.ndarray
     knots: np.ndarray
     threat_params: np.ndarray
+    threat_boxes: np.ndarray
     can_wait: bool
     departure_step: float
 
@@ -125,20 +126,46 @@ def _piece_window(rx: float, ry: float, rz: float, vx: float, vy: float, vz: flo
     return max(0.0, (-b - root) / (2.0 * a)), min(length, (-b + root) / (2.0 * a))
 
 
+def threat_boxes(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
+                 ) -> np.ndarray:
+    """(n, 6): the box (x, y, z minimum, then maximum) each threat never leaves, its knots'
+    when it holds still before the first and after the last, unbounded when it moves on (a
+    column's z is unbounded: distances to it are horizontal)."""
+    boxes = np.empty((params.shape[0], 6))
+    for k in range(params.shape[0]):
+        rows = knots[knot_start[k]:knot_start[k + 1], 1:]
+        boxes[k, :3], boxes[k, 3:] = rows.min(axis=0), rows.max(axis=0)
+        if np.any(params[k, [P_VBX, P_VBY, P_VBZ, P_VAX, P_VAY, P_VAZ]] != 0.0):
+            boxes[k] = [-np.inf] * 3 + [np.inf] * 3
+        if params[k, P_HAS_Z] == 0.0:
+            boxes[k, 2], boxes[k, 5] = -np.inf, np.inf
+    return boxes
+
+
+@njit(cache=True, inline="always")
+def _outside_box(x: float, y: float, z: float, box: np.ndarray, reach: float) -> bool:
+    """Whether (x, y, z) is farther than ``reach`` from the box along some axis."""
+    return (x < box[0] - reach or x > box[3] + reach or y < box[1] - reach
+            or y > box[4] + reach or z < box[2] - reach or z > box[5] + reach)
+
+
 @njit(cache=True)
 def unsafe_windows(x: float, y: float, z: float, lo: float, hi: float, uav_radius: float,
                    knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
-                   out: np.ndarray) -> int:
+                   boxes: np.ndarray, out: np.ndarray) -> int:
     """Write into ``out`` the windows of [lo, hi] in which a UAV standing at (x, y, z) is
     within some core plus ``uav_radius`` and the margin (each piece of each threat's motion
-    in its active window: before its first knot, between knots, after its last knot); return
-    how many (unsorted, possibly overlapping)."""
+    in its active window: before its first knot, between knots, after its last knot; a threat
+    whose box, :func:`threat_boxes`, is out of reach is skipped whole); return how many
+    (unsorted, possibly overlapping)."""
     count = 0
     for k in range(params.shape[0]):
         reach = params[k, P_CORE] + uav_radius
         if reach <= 0.0:
             continue
         reach += CORE_MARGIN
+        if _outside_box(x, y, z, boxes[k], reach):
+            continue
         start, stop = max(lo, params[k, P_FROM]), min(hi, params[k, P_UNTIL])
         first, last = knot_start[k], knot_start[k + 1] - 1
         height = params[k, P_HAS_Z]
@@ -235,7 +262,7 @@ def _intervals_of(spec: IntervalSpec, st: IntervalState, node: int) -> tuple[int
     if st.count[node] < 0:
         count = unsafe_windows(spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node],
                                spec.t_first, spec.t_end, spec.uav_radius, spec.knot_start,
-                               spec.knots, spec.threat_params, st.window)
+                               spec.knots, spec.threat_params, spec.threat_boxes, st.window)
         need = count + _RESERVE
         if st.node.shape[0] - st.counters[STORED] < need:
             st.counters[NEEDED] = need
@@ -277,9 +304,24 @@ def _pop(st: IntervalState) -> None:
 @njit(cache=True)
 def _move_is_clear(spec: IntervalSpec, x0: float, y0: float, z0: float, t0: float, x1: float,
                    y1: float, z1: float, t1: float) -> bool:
-    """Whether the straight move enters no core (plus uav.radius and the margin)."""
-    return first_core_entered(x0, y0, z0, t0, x1, y1, z1, t1, spec.uav_radius, CORE_MARGIN,
-                              spec.knot_start, spec.knots, spec.threat_params) < 0
+    """Whether the straight move enters no core (plus uav.radius and the margin): the test
+    of :func:`~uavplan.world.threats.first_core_entered`, on the threats whose box
+    (:func:`threat_boxes`) the move's comes within reach of."""
+    params = spec.threat_params
+    for k in range(params.shape[0]):
+        reach = params[k, P_CORE] + spec.uav_radius
+        if reach <= 0.0:
+            continue
+        reach += CORE_MARGIN
+        box = spec.threat_boxes[k]
+        if (max(x0, x1) < box[0] - reach or min(x0, x1) > box[3] + reach
+                or max(y0, y1) < box[1] - reach or min(y0, y1) > box[4] + reach
+                or max(z0, z1) < box[2] - reach or min(z0, z1) > box[5] + reach):
+            continue
+        if segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, k, spec.knot_start,
+                                spec.knots, params) <= reach:
+            return False
+    return True
 
 
 @njit(cache=True)

@@ -35,6 +35,7 @@ from uavplan.planners.exact.intervals import (
     grow_interval_state,
     interval_chunk,
     new_interval_state,
+    threat_boxes,
 )
 from uavplan.planners.exact.kernels import EXPANDED, FOUND, parent_chain
 from uavplan.planners.exact.search import HEURISTIC_SHRINK, lattice_stats, prepared_lattice
@@ -113,6 +114,7 @@ class SafeIntervalPlanner(Planner):
             t_origin=scenario.start_time, t_first=t_first, t_goal=connector / speed,
             t_end=t_first + horizon * float(step_dt.max()), uav_radius=scenario.uav.radius,
             knot_start=knot_start, knots=knots, threat_params=params,
+            threat_boxes=threat_boxes(knot_start, knots, params),
             can_wait=scenario.uav.can_hover,
             departure_step=min(self.params.departure_step or lattice.spacing / (4 * speed),
                                float(step_dt.min())))
