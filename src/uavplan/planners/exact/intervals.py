@@ -21,7 +21,14 @@ from typing import NamedTuple
 import numpy as np
 
 from uavplan.jit import njit
-from uavplan.planners.exact.kernels import EXPANDED, FOUND, HEAP_SIZE, resized, sift_down, sift_up
+from uavplan.planners.exact.kernels import (
+    EXPANDED,
+    FOUND,
+    HEAP_SIZE,
+    pop_open,
+    push_open,
+    resized,
+)
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.threats import (
     P_CORE,
@@ -284,23 +291,6 @@ def _intervals_of(spec: IntervalSpec, st: IntervalState, node: int) -> tuple[int
     return st.first[node], st.count[node]
 
 
-@njit(cache=True, inline="always")
-def _push(st: IntervalState, f: float, tie: float, item: int) -> None:
-    """Queue ``item`` by (f, tie)."""
-    size = st.counters[HEAP_SIZE]
-    sift_up(st.heap_f, st.heap_tie, st.heap_item, size, f, tie, item)
-    st.counters[HEAP_SIZE] = size + 1
-
-
-@njit(cache=True, inline="always")
-def _pop(st: IntervalState) -> None:
-    """Drop the top of the open list."""
-    size = st.counters[HEAP_SIZE] - 1
-    st.counters[HEAP_SIZE] = size
-    if size > 0:
-        sift_down(st.heap_f, st.heap_tie, st.heap_item, size)
-
-
 @njit(cache=True)
 def _move_is_clear(spec: IntervalSpec, x0: float, y0: float, z0: float, t0: float, x1: float,
                    y1: float, z1: float, t1: float) -> bool:
@@ -336,7 +326,7 @@ def begin_interval_search(spec: IntervalSpec, st: IntervalState) -> bool:
     for s in range(first, first + count):
         if st.lo[s] <= spec.t_first <= st.hi[s]:
             st.arrival[s] = spec.t_first
-            _push(st, spec.t_first + spec.cost_to_go[spec.start_node], -spec.t_first, s)
+            push_open(st, spec.t_first + spec.cost_to_go[spec.start_node], -spec.t_first, s)
             return True
     return False
 
@@ -408,7 +398,7 @@ def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> bool:
         if np.isfinite(depart) and depart < st.goal_departure[0]:
             st.goal_departure[0] = depart
             st.counters[GOAL] = s
-            _push(st, depart + spec.t_goal, -np.inf, -1 - s)
+            push_open(st, depart + spec.t_goal, -np.inf, -1 - s)
     for d in range(spec.neighbors.shape[1]):
         j = spec.neighbors[node, d]
         if j < 0 or not np.isfinite(spec.cost_to_go[j]):
@@ -422,7 +412,7 @@ def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> bool:
         if count < 0:
             st.closed[s] = False
             st.counters[EXPANDED] -= 1
-            _push(st, ready + spec.cost_to_go[node], -ready, s)
+            push_open(st, ready + spec.cost_to_go[node], -ready, s)
             return False
         for u in range(first, first + count):
             if st.lo[u] > leave_by + duration:
@@ -436,7 +426,7 @@ def _expand(spec: IntervalSpec, st: IntervalState, s: int) -> bool:
                 st.arrival[u] = arrive
                 st.departure[u] = depart
                 st.parent[u] = s
-                _push(st, arrive + spec.cost_to_go[j], -arrive, u)
+                push_open(st, arrive + spec.cost_to_go[j], -arrive, u)
     return True
 
 
@@ -452,14 +442,14 @@ def interval_chunk(spec: IntervalSpec, st: IntervalState, budget: int) -> int:
                 return FOUND
             if not st.closed[item] and -st.heap_tie[0] == st.arrival[item]:
                 break
-            _pop(st)  # a stale or closed entry
+            pop_open(st)  # a stale or closed entry
         if st.counters[HEAP_SIZE] == 0:
             return EXHAUSTED
         if st.heap_f.shape[0] - st.counters[HEAP_SIZE] < _RESERVE:
             st.counters[NEEDED] = _RESERVE
             return FULL
         item = st.heap_item[0]
-        _pop(st)
+        pop_open(st)
         if not _expand(spec, st, item):
             return FULL
     return PAUSED

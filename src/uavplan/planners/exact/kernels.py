@@ -51,6 +51,8 @@ __all__ = [
     "octile_heuristic",
     "open_bound",
     "parent_chain",
+    "pop_open",
+    "push_open",
     "resized",
     "sift_down",
     "sift_up",
@@ -370,14 +372,17 @@ def _rebuilt_table(keys: np.ndarray, count: int, slots: int) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _push(st: SpaceTimeState, f: float, tie: float, item: int) -> None:
+def push_open(st: SpaceTimeState, f: float, tie: float, item: int) -> None:
+    """Queue ``item`` by (f, tie) on a search state's open list (its ``heap_*`` arrays, its
+    size in ``counters[HEAP_SIZE]``; the safe-interval search's state has the same)."""
     size = st.counters[HEAP_SIZE]
     sift_up(st.heap_f, st.heap_tie, st.heap_item, size, f, tie, item)
     st.counters[HEAP_SIZE] = size + 1
 
 
 @njit(cache=True, inline="always")
-def _pop(st: SpaceTimeState) -> None:
+def pop_open(st: SpaceTimeState) -> None:
+    """Drop the top of a search state's open list (:func:`push_open`)."""
     size = st.counters[HEAP_SIZE] - 1
     st.counters[HEAP_SIZE] = size
     if size > 0:
@@ -412,7 +417,7 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
         return False
     key = node * spec.buckets
     state = _store(st, -1 - _find(st.table, st.key, key), key, g, spec.t_start, -1)
-    _push(st, g + spec.cost_to_go[node], -g, state)
+    push_open(st, g + spec.cost_to_go[node], -g, state)
     return True
 
 
@@ -460,7 +465,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
                               spec.knot_start, spec.knots, params)
                     if spec.t_goal > 0.0 else 0.0)
         if np.isfinite(end):
-            _push(st, end, -np.inf, -1 - state)
+            push_open(st, end, -np.inf, -1 - state)
             if end < st.incumbent[0]:
                 st.incumbent[0] = end
                 st.counters[INCUMBENT] = state
@@ -526,7 +531,7 @@ def _relax(spec: SpaceTimeSpec, st: SpaceTimeState, state: int, found: int, key:
         st.parent[found] = state
     else:
         return
-    _push(st, cost + spec.cost_to_go[j], -cost, found)
+    push_open(st, cost + spec.cost_to_go[j], -cost, found)
 
 
 @njit(cache=True)
@@ -537,7 +542,7 @@ def open_bound(st: SpaceTimeState) -> float:
         item = st.heap_item[0]
         if item < 0 or not st.closed[item]:
             return st.heap_f[0]
-        _pop(st)
+        pop_open(st)
     return np.inf
 
 
@@ -567,7 +572,7 @@ def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> in
             return STATE_LIMIT
         if c[STORED] + moves > st.key.shape[0] or c[HEAP_SIZE] + moves + 1 > st.heap_f.shape[0]:
             return FULL
-        _pop(st)
+        pop_open(st)
         _expand(spec, st, item)
     return PAUSED
 

@@ -79,13 +79,23 @@ class AStarParams(PlannerParams):
     frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "scenario"
 
 
-class OptimalParams(PlannerParams):
-    """Parameters of ``optimal``."""
+class HorizonParams(PlannerParams):
+    """Parameters of the searches over time, ``optimal`` and ``sipp``: the frame and the
+    horizon."""
 
     frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "scenario"
     max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
                                                       "4 × (columns + rows + levels − 1), the "
                                                       "colony planners' step limit")] = 0
+
+    def horizon(self, lattice: LatticeLike) -> int:
+        """The horizon in moves on ``lattice`` (``max_steps``, or its default)."""
+        return self.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
+
+
+class OptimalParams(HorizonParams):
+    """Parameters of ``optimal``."""
+
     time_resolution: Annotated[float, Field(ge=0, description="time bucket in seconds for "
                                                               "time_model distance; 0 = h / (4 v)"
                                                               )] = 0.0
@@ -279,7 +289,7 @@ class Optimal(Planner):
                  ) -> tuple[float, int, int]:
         """(bucket width in seconds, buckets in the horizon, horizon in moves)."""
         p = self.params
-        horizon = p.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
+        horizon = p.horizon(lattice)
         if scenario.time_model == "step":
             bucket = float(step_dt[0])
         else:

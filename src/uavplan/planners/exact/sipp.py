@@ -12,12 +12,9 @@ import numpy as np
 from pydantic import Field
 
 from uavplan.planners.base import (
-    FRAME_HELP,
     Callback,
-    FrameChoice,
     IterationInfo,
     Planner,
-    PlannerParams,
     PlannerSpecs,
     TerminationClock,
     finish,
@@ -38,7 +35,12 @@ from uavplan.planners.exact.intervals import (
     threat_boxes,
 )
 from uavplan.planners.exact.kernels import EXPANDED, FOUND, parent_chain
-from uavplan.planners.exact.search import HEURISTIC_SHRINK, lattice_stats, prepared_lattice
+from uavplan.planners.exact.search import (
+    HEURISTIC_SHRINK,
+    HorizonParams,
+    lattice_stats,
+    prepared_lattice,
+)
 from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
@@ -54,13 +56,9 @@ _CHUNK_SECONDS = 0.05
 _MAX_CHUNK = 1_000_000
 
 
-class SafeIntervalParams(PlannerParams):
+class SafeIntervalParams(HorizonParams):
     """Parameters of ``sipp``."""
 
-    frame: Annotated[FrameChoice, Field(description=FRAME_HELP)] = "scenario"
-    max_steps: Annotated[int, Field(ge=0, le=100_000, description="horizon in moves; 0 = "
-                                                      "4 × (columns + rows + levels − 1), "
-                                                      "optimal's")] = 0
     departure_step: Annotated[float, Field(ge=0, description="seconds by which a departure "
                                                              "a core blocks is put off each "
                                                              "try; 0 = h / (4 v)")] = 0.0
@@ -103,8 +101,7 @@ class SafeIntervalPlanner(Planner):
         cost_to_go[reachable] = HEURISTIC_SHRINK * (distance[reachable] * seconds_per_metre
                                                      + connector / speed)
         start_gap = float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
-        horizon = self.params.max_steps or 4 * (lattice.ncols + lattice.nrows
-                                                + lattice.nlevels - 1)
+        horizon = self.params.horizon(lattice)
         t_first = scenario.start_time + start_gap / speed
         knot_start, knots, params = problem.threats.arrays()
         return IntervalSpec(
