@@ -4,9 +4,11 @@ the imports).
 
     .venv/bin/python benchmarks/bench_startup.py [--runs 9]
 
-Each command runs in a fresh process; the table gives the median and the fastest of the runs
-and the median over ``python -c pass``, in wall-clock seconds and in CPU seconds (user +
-system, which a busy machine inflates less). Goal: at most 0.3 s over it on a quiet machine.
+Each command runs in a fresh process, after one untimed run that leaves the bytecode cache an
+installed package has (``PYTHONDONTWRITEBYTECODE`` is dropped from the environment); the table
+gives the median and the fastest of the runs and the median over ``python -c pass``, in wall-
+clock seconds and in CPU seconds (user + system, which a busy machine inflates less). Goal: at
+most 0.3 s over it on a quiet machine.
 Writes benchmarks/results/startup.md.
 """
 
@@ -40,7 +42,8 @@ COMMANDS = {
 
 def seconds(arguments: list[str]) -> tuple[float, float]:
     """Wall and CPU seconds of one fresh interpreter running ``arguments``."""
-    environment = os.environ | {"PYTHONPATH": str(ROOT / "src")}
+    environment = {name: value for name, value in os.environ.items()
+                   if name != "PYTHONDONTWRITEBYTECODE"} | {"PYTHONPATH": str(ROOT / "src")}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     subprocess.run([sys.executable, *arguments], check=True, env=environment,
@@ -56,6 +59,8 @@ def main() -> None:
     args = parser.parse_args()
     load_before = os.getloadavg()
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in COMMANDS}
+    for arguments in COMMANDS.values():
+        seconds(arguments)
     for _ in range(args.runs):  # interleaved, so a change in load reaches every command alike
         for name, arguments in COMMANDS.items():
             times[name].append(seconds(arguments))

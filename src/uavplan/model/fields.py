@@ -2,8 +2,6 @@
 bounded floats (no NaN, no infinity, no string or bool coerced to a number) in frozen models
 that refuse unknown fields."""
 
-from __future__ import annotations
-
 from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field

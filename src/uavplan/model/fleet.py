@@ -6,9 +6,7 @@ Each vehicle has its own start, goal and start time, and may have its own speed 
 it arrives; before and after, it is on the ground and blocks nobody.
 """
 
-from __future__ import annotations
-
-from typing import Annotated
+from typing import Annotated, Self
 
 from pydantic import Field, field_validator
 
@@ -43,7 +41,7 @@ class FleetUAV(StrictModel):
     speed: Speed | None = None
     radius: NonNegative | None = None
 
-    def moved(self, dx: float, dy: float) -> FleetUAV:
+    def moved(self, dx: float, dy: float) -> Self:
         """This vehicle with its start and goal moved by (dx, dy)."""
         return self.model_copy(update={
             "start": (self.start[0] + dx, self.start[1] + dy, *self.start[2:]),
@@ -72,6 +70,6 @@ class Fleet(StrictModel):
         """The vehicles' names, in order."""
         return tuple(uav.name for uav in self.uavs)
 
-    def moved(self, dx: float, dy: float) -> Fleet:
+    def moved(self, dx: float, dy: float) -> Self:
         """This fleet with every start and goal moved by (dx, dy)."""
         return self.model_copy(update={"uavs": tuple(u.moved(dx, dy) for u in self.uavs)})

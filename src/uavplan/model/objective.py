@@ -22,10 +22,8 @@ Terms (values per path; "interior" waypoints exclude the start and the goal):
   exceeds ``threshold_deg``: whole, or with ``excess`` only the part above the threshold.
 """
 
-from __future__ import annotations
-
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Self
 
 from pydantic import Field, model_validator
 
@@ -146,7 +144,7 @@ class Objective(StrictModel):
     terms: tuple[ObjectiveTerm, ...] = Field(min_length=1, max_length=MAX_TERMS)
 
     @model_validator(mode="after")
-    def _unique_names(self) -> Objective:
+    def _unique_names(self) -> Self:
         labels = [term.label for term in self.terms]
         repeated = sorted({label for label in labels if labels.count(label) > 1})
         if repeated:

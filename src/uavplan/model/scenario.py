@@ -5,13 +5,11 @@ with a file is raised as :class:`ScenarioError`, whose text is one line
 ``FILE: field.path: problem (got VALUE)``; syntax errors name ``line:column``.
 """
 
-from __future__ import annotations
-
 import itertools
 import math
 import warnings
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal, Self
 
 from pydantic import (
     Field,
@@ -97,14 +95,14 @@ class MapBounds(StrictModel):
     ymax: Finite
 
     @model_validator(mode="after")
-    def _ordered(self) -> MapBounds:
+    def _ordered(self) -> Self:
         if not self.xmin < self.xmax:
             raise ValueError(f"xmin must be below xmax (got xmin={self.xmin}, xmax={self.xmax})")
         if not self.ymin < self.ymax:
             raise ValueError(f"ymin must be below ymax (got ymin={self.ymin}, ymax={self.ymax})")
         return self
 
-    def contains(self, point: Point | np.ndarray, tol: float = 1e-9) -> bool:
+    def contains(self, point: "Point | np.ndarray", tol: float = 1e-9) -> bool:
         """True when ``point`` lies in the closed rectangle (with a small tolerance)."""
         x, y = float(point[0]), float(point[1])
         return (self.xmin - tol <= x <= self.xmax + tol
@@ -162,7 +160,7 @@ class StaticThreat(StrictModel):
     shape: Literal["cylinder", "dome"] | None = None
 
     @model_validator(mode="after")
-    def _vertical_extent(self) -> StaticThreat:
+    def _vertical_extent(self) -> Self:
         if self.shape == "dome":
             if self.z_min is None:
                 raise ValueError("a dome needs z_min, the height of its centre")
@@ -226,7 +224,7 @@ class MobileThreat(StrictModel):
         return value
 
     @model_validator(mode="after")
-    def _one_motion(self) -> MobileThreat:
+    def _one_motion(self) -> Self:
         if self.trajectory is not None and (self.center is not None or self.velocity is not None):
             raise ValueError("give either center (with velocity) or trajectory, not both")
         if self.trajectory is None and self.center is None:
@@ -244,7 +242,7 @@ class MobileThreat(StrictModel):
             return len(self.trajectory[0]) == 4
         return self.center is not None and len(self.center) == 3
 
-    def moved(self, dx: float, dy: float) -> MobileThreat:
+    def moved(self, dx: float, dy: float) -> Self:
         """This threat with its centre or trajectory moved by (dx, dy) (see
         :meth:`Scenario.moved`)."""
         if self.trajectory is not None:
@@ -264,7 +262,7 @@ class NoFlyZone(StrictModel):
     holes: tuple[Annotated[tuple[Point, ...], Field(min_length=3)], ...] = ()
 
     @model_validator(mode="after")
-    def _simple(self) -> NoFlyZone:
+    def _simple(self) -> Self:
         import shapely
 
         shape = shapely.Polygon(self.polygon, self.holes)
@@ -303,7 +301,7 @@ class Altitude(StrictModel):
     climb_weight: NonNegative = 0.0
 
     @model_validator(mode="after")
-    def _band(self) -> Altitude:
+    def _band(self) -> Self:
         if not self.min < self.max:
             raise ValueError(f"min must be below max (got min={self.min}, max={self.max})")
         if self.resolution > self.max - self.min:
@@ -326,7 +324,7 @@ class Terrain(StrictModel):
     clearance: NonNegative = 0.0
 
 
-def _check_objective(scenario: Scenario) -> None:
+def _check_objective(scenario: "Scenario") -> None:
     """Refuse an altitude term without the altitude block, or above the ground without
     terrain."""
     if scenario.objective is None:
@@ -342,7 +340,7 @@ def _check_objective(scenario: Scenario) -> None:
                                "terrain", term.above)
 
 
-def _check_z_use(scenario: Scenario) -> None:
+def _check_z_use(scenario: "Scenario") -> None:
     """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
     whose z is outside the band."""
     band = scenario.altitude
@@ -422,7 +420,7 @@ class Scenario(StrictModel):
         return {**data, **filled}
 
     @model_validator(mode="after")
-    def _map_given(self) -> Scenario:
+    def _map_given(self) -> Self:
         if self.map is None and self.occupancy is None:
             raise ValueError("give map bounds or an occupancy grid")
         _check_z_use(self)
@@ -485,7 +483,7 @@ class Scenario(StrictModel):
             return length / max(1, round(length / self.grid.resolution))
         return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
 
-    def vehicle(self, index: int) -> Scenario:
+    def vehicle(self, index: int) -> Self:
         """The single-UAV scenario of fleet vehicle ``index``: its start, goal and start time,
         its speed and radius (the ``uav`` block's where it gives none), no fleet, and the
         name ``scenario/vehicle`` (not revalidated)."""
@@ -499,7 +497,7 @@ class Scenario(StrictModel):
             "start_time": uav.start_time, "uav": self.uav.model_copy(update=own),
             "fleet": None})
 
-    def moved(self, dx: float, dy: float) -> Scenario:
+    def moved(self, dx: float, dy: float) -> Self:
         """This scenario with every horizontal position (map, start, goal, threat centres and
         trajectories, zones, the terrain's origin) moved by (dx, dy), not revalidated: the
         frame a world far from (0, 0) is planned in (:attr:`uavplan.world.core.World.local`).
@@ -546,7 +544,7 @@ class Scenario(StrictModel):
                            climb_weight=self.climb_weight, speed=self.uav.speed,
                            time_model=self.time_model, three_d=self.is_3d)
 
-    def with_paper_cost(self, form: LinearForm) -> Scenario:
+    def with_paper_cost(self, form: LinearForm) -> Self:
         """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:
         each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length``, the
         climb weight ``form.ascent / form.length`` and the hover weight ``form.hover`` (not
