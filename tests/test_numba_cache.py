@@ -14,7 +14,13 @@ from pathlib import Path
 from numba.core.registry import CPUDispatcher
 
 import uavplan
-from uavplan.jit import PACKAGE, SourceTreeLocator, numba_cache_dir
+from uavplan.jit import (
+    PACKAGE,
+    STALE_AFTER_S,
+    SourceTreeLocator,
+    numba_cache_dir,
+    remove_stale_caches,
+)
 
 
 def _tree(root: Path) -> Path:
@@ -44,6 +50,23 @@ def test_editor_files_and_dangling_links_change_nothing(tmp_path: Path) -> None:
     (package / ".hidden").mkdir()
     (package / ".hidden" / "c.py").write_text("C = 3\n")
     assert numba_cache_dir(package) == before
+
+
+def test_caches_of_earlier_trees_are_removed_once_a_day_old(tmp_path: Path) -> None:
+    """Only folders of other states of the tree, unchanged for a day, go: the current one
+    stays, and so does a recent one (a process may still run that state)."""
+    package = _tree(tmp_path)
+    current = numba_cache_dir(package)
+    old, recent = (package / "__pycache__" / name for name in ("numba-0ld", "numba-recent"))
+    for folder in (current, old, recent):
+        (folder / "sub").mkdir(parents=True)
+        (folder / "sub" / "index.nbi").write_text("x")
+    (package / "__pycache__" / "a.cpython-311.pyc").write_text("not a cache folder")
+    now = current.stat().st_mtime + 10.0
+    os.utime(old, (now - STALE_AFTER_S - 1, now - STALE_AFTER_S - 1))
+    assert remove_stale_caches(package, current, now=now) == [old]
+    assert current.exists() and recent.exists() and not old.exists()
+    assert (package / "__pycache__" / "a.cpython-311.pyc").exists()
 
 
 def _cached_dispatchers() -> list[CPUDispatcher]:

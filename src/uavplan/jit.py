@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -26,7 +28,7 @@ from typing import Any
 from numba import njit
 from numba.core import caching
 
-__all__ = ["SourceTreeLocator", "njit", "numba_cache_dir", "step_kernel"]
+__all__ = ["SourceTreeLocator", "njit", "numba_cache_dir", "remove_stale_caches", "step_kernel"]
 
 #: The package's folder: the functions defined under it are cached by the tree's state.
 PACKAGE = Path(__file__).resolve().parent
@@ -46,6 +48,29 @@ def numba_cache_dir(package: Path) -> Path:
             continue
         stamp.update(f"{file.relative_to(package)}:{info.st_size}:{info.st_mtime_ns};".encode())
     return package / "__pycache__" / f"numba-{stamp.hexdigest()}"
+
+
+#: A cache folder of another state of the tree unchanged this long (s) is stale.
+STALE_AFTER_S = 86_400.0
+
+
+def remove_stale_caches(package: Path, keep: Path, now: float | None = None) -> list[Path]:
+    """Remove the cache folders of ``package``'s earlier states of the tree (every
+    ``numba-*`` folder beside ``keep`` left unchanged for :data:`STALE_AFTER_S`, so that a
+    process still running an older state keeps its own), and return them. Each edit of the
+    sources starts a new folder; without this they would pile up."""
+    now = time.time() if now is None else now
+    removed = []
+    for folder in sorted((package / "__pycache__").glob("numba-*")):
+        try:
+            stale = folder != keep and folder.is_dir() and now - folder.stat().st_mtime > (
+                STALE_AFTER_S)
+        except OSError:
+            continue
+        if stale:
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(folder)
+    return removed
 
 
 class SourceTreeLocator(caching.UserProvidedCacheLocator):

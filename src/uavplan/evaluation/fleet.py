@@ -24,7 +24,7 @@ from uavplan.world.core import World
 from uavplan.world.geometry import in_space
 from uavplan.world.threats import ThreatTable, flight_threat, mobile_clearance
 
-__all__ = ["Approach", "FleetMetrics", "closest_approaches", "evaluate_fleet"]
+__all__ = ["Approach", "FleetMetrics", "closest_approaches", "closest_instant", "evaluate_fleet"]
 
 #: How much closer than the separation two vehicles may come before it counts as a conflict:
 #: the rounding of the distance computation, far below any planner's margin.
@@ -92,6 +92,37 @@ def closest_approaches(names: Sequence[str], paths: Sequence[Path], radii: Seque
         out.append(Approach(names[i], names[j], float(gaps[move]),
                             (float(paths[i].times[move]), float(paths[i].times[move + 1]))))
     return out
+
+
+def closest_instant(first: Path, second: Path, during: tuple[float, float]
+                    ) -> tuple[float, np.ndarray, np.ndarray]:
+    """The instant within ``during`` (a window of ``first``'s flight, as an :class:`Approach`
+    gives it) at which the two vehicles' centres are nearest while both are in the air, and
+    both centres then (x, y, z; z 0 in a plane). Between the cuts at both flights' waypoint
+    times both move linearly, so the nearest instant of each piece has a closed form."""
+    lo, hi = max(during[0], float(second.times[0])), min(during[1], float(second.times[-1]))
+    if lo > hi:
+        raise ValueError(f"the vehicles are never in the air together within {list(during)}")
+    knots = np.concatenate([first.times, second.times]).astype(float)
+    cuts = np.unique(np.concatenate([[lo, hi], knots[(knots > lo) & (knots < hi)]]))
+    here, there = _positions(first, cuts), _positions(second, cuts)
+    if len(cuts) == 1:
+        return lo, here[0], there[0]
+    start, change = (here - there)[:-1], np.diff(here - there, axis=0)
+    squared = np.einsum("ij,ij->i", change, change)
+    along = -np.einsum("ij,ij->i", start, change)
+    u = np.clip(np.divide(along, squared, out=np.zeros_like(along), where=squared > 0.0),
+                0.0, 1.0)
+    k = int(np.argmin(np.linalg.norm(start + u[:, None] * change, axis=1)))
+    return (float(cuts[k] + u[k] * (cuts[k + 1] - cuts[k])),
+            here[k] + u[k] * (here[k + 1] - here[k]), there[k] + u[k] * (there[k + 1] - there[k]))
+
+
+def _positions(path: Path, times: np.ndarray) -> np.ndarray:
+    """Where ``path`` is at each of ``times`` (rows x, y, z), straight and at constant speed
+    between its waypoints."""
+    points = in_space(np.asarray(path.waypoints, dtype=float))
+    return np.stack([np.interp(times, path.times, points[:, axis]) for axis in range(3)], -1)
 
 
 def evaluate_fleet(world: World, paths: Sequence[Path | None]

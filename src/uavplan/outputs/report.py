@@ -94,6 +94,7 @@ def fleet_summary(result: FleetResult) -> str:
             + (f" ({result.message})" if result.message else "") + _seed_text(result.seed)
             + f", {count_text(result.orderings, 'priority order')} tried\n")
     text += f"{'total_cost':>22}  {_value_text(metrics.total_cost)}\n"
+    text += _search_text(result)
     text += f"{'makespan':>22}  {_value_text(metrics.makespan)}\n"
     text += _closest_text(metrics)
     for run in result.vehicles:
@@ -101,6 +102,17 @@ def fleet_summary(result: FleetResult) -> str:
         cost = "" if run.metrics is None else f", I = {run.metrics.total_cost:.4f}"
         text += f"{run.name:>22}  {status}{cost}\n"
     return text + f"{'plan_time_s':>22}  {result.plan_time_s:.3f}\n"
+
+
+def _search_text(result: FleetResult) -> str:
+    """The summary line of a conflict-based search: its lower bound, whether the plan is
+    proved the joint optimum, and the nodes it expanded (nothing for prioritized planning)."""
+    if result.method != "cbs":
+        return ""
+    extras = result.extras
+    proof = "proved optimal" if extras["optimal"] else f"stopped: {extras['termination']}"
+    return (f"{'bound':>22}  {_value_text(extras['bound'])} ({proof}, "
+            f"{count_text(extras['nodes'], 'node')} expanded)\n")
 
 
 def _closest_text(metrics: FleetMetrics) -> str:

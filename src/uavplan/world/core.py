@@ -24,6 +24,7 @@ coordinates carries their rounding.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -64,6 +65,25 @@ class Query:
         return cls(tuple(scenario.start), tuple(scenario.goal), scenario.start_time)
 
 
+#: How many queries' lattices and goal distances a world keeps (:meth:`World.query_tables`).
+KEPT_QUERIES = 8
+
+
+@dataclass
+class _QueryTables:
+    """One query's lattice and, computed on first use, its goal distances."""
+
+    lattice: LatticeLike
+    _distance: np.ndarray | None = None
+
+    @property
+    def goal_distance(self) -> np.ndarray:
+        """The lattice distance from every node to the goal node (inf where unreachable)."""
+        if self._distance is None:
+            self._distance = goal_distance_field(self.lattice)
+        return self._distance
+
+
 @dataclass(frozen=True, eq=False)
 class World:
     """A scenario's static tables: threat table, obstacles, and what decides what is free
@@ -89,6 +109,8 @@ class World:
     _local: World | None = field(default=None, init=False, repr=False)
     _of_radius: dict[float, World] = field(default_factory=dict, init=False, repr=False)
     _map_lattice: dict[str, LatticeLike] = field(default_factory=dict, init=False, repr=False)
+    _queries: OrderedDict[tuple[object, ...], _QueryTables] = field(
+        default_factory=OrderedDict, init=False, repr=False)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> World:
@@ -149,6 +171,7 @@ class World:
                       self.validity)
         object.__setattr__(world, "_of_radius", self._of_radius)
         object.__setattr__(world, "_map_lattice", self._map_lattice)
+        object.__setattr__(world, "_queries", self._queries)
         if self.local is not self:
             object.__setattr__(world, "_local", local(self.local))
         return world
@@ -182,6 +205,24 @@ class World:
     def to_map(self, points: np.ndarray) -> np.ndarray:
         """Points of :attr:`local` (rows of x, y[, z]) in map coordinates."""
         return _moved_points(points, self.origin, 1.0)
+
+    def query_tables(self, scenario: Scenario, frame: Frame) -> _QueryTables:
+        """The lattice and goal distances of ``scenario``'s start and goal on ``frame``
+        (this world's scenario, a query of it or one of its fleet's vehicles): they depend
+        on the static world and the endpoints alone, so the worlds derived from this one
+        (other mobile threats or costs, a fleet's vehicles around others or around a search's
+        constraints) share them. The last :data:`KEPT_QUERIES` are kept."""
+        key = (frame, tuple(scenario.start), tuple(scenario.goal))
+        tables = self._queries.get(key)
+        if tables is None:
+            lattice = (self.map_lattice(scenario) if frame == "map" else
+                       build_lattice(scenario, frame, self.validity))
+            tables = self._queries[key] = _QueryTables(lattice)
+            while len(self._queries) > KEPT_QUERIES:
+                self._queries.popitem(last=False)
+        else:
+            self._queries.move_to_end(key)
+        return tables
 
     def map_lattice(self, scenario: Scenario) -> LatticeLike:
         """The map-frame lattice with ``scenario``'s start and goal (this world's scenario or
@@ -359,8 +400,7 @@ class Problem:
         kept: the stacked 3-D lattice of a scenario with an altitude block."""
         key = self.frame(frame)
         if key not in self._lattices:
-            self._lattices[key] = (self.world.map_lattice(self.scenario) if key == "map" else
-                                   build_lattice(self.scenario, key, self.world.validity))
+            self._lattices[key] = self.world.query_tables(self.scenario, key).lattice
         return self._lattices[key]
 
     def goal_distance(self, frame: Frame | None = None) -> np.ndarray:
@@ -368,7 +408,7 @@ class Problem:
         where unreachable), computed on first use and kept."""
         key = self.frame(frame)
         if key not in self._distances:
-            self._distances[key] = goal_distance_field(self.lattice(key))
+            self._distances[key] = self.world.query_tables(self.scenario, key).goal_distance
         return self._distances[key]
 
     def step_times(self, lattice: LatticeLike) -> np.ndarray:

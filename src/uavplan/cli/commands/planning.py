@@ -45,11 +45,14 @@ __all__ = ["plan", "planners_command", "simulate_command"]
 @click.option("--smooth", is_flag=True,
               help="Shortcut and spline-smooth the path, keeping every step that stays "
                    "feasible and no costlier.")
+@click.option("--fleet-method", type=click.Choice(["prioritized", "cbs"]), default=None,
+              help="How a fleet is planned: prioritized (default; one vehicle after "
+                   "another) or cbs (conflict-based search: the joint optimum with optimal).")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @confine_paths_option
 def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
          iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
-         out: FilePath | None, smooth: bool, as_json: bool) -> int:
+         out: FilePath | None, smooth: bool, fleet_method: str | None, as_json: bool) -> int:
     """Plan a path for SCENARIO (a file or a bundled name) with one planner.
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
@@ -68,7 +71,9 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
                                                                  iterations=iterations))
     if loaded.fleet is not None:
         return _plan_fleet(scenario, loaded, planner, with_seed(seed, planner), time_limit,
-                           out, smooth, as_json)
+                           out, smooth, fleet_method or "prioritized", as_json)
+    if fleet_method is not None:
+        raise ParameterError(loaded.name, "--fleet-method", "only for a scenario with a fleet")
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
         problem = Problem.from_scenario(loaded)
@@ -88,9 +93,9 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
 
 def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | None,
-                time_limit: float | None, out: FilePath | None, smooth: bool,
+                time_limit: float | None, out: FilePath | None, smooth: bool, method: str,
                 as_json: bool) -> int:
-    """``plan`` of a scenario with a fleet: every vehicle, by prioritized planning."""
+    """``plan`` of a scenario with a fleet: every vehicle, by ``method``."""
     from uavplan.outputs.report import (
         fleet_summary,
         json_text,
@@ -105,7 +110,8 @@ def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | N
                              "vehicle's path could bring it closer to another")
     world = World.from_scenario(loaded)
     with progress("planning the fleet", not as_json) as advance:
-        result = plan_fleet(world, planner, seed=seed, time_limit=time_limit, progress=advance)
+        result = plan_fleet(world, planner, method=method, seed=seed, time_limit=time_limit,
+                            progress=advance)
     interrupts.check()
     document = result.to_dict() | {"scenario_file": scenario_reference(argument)}
     if out is not None:

@@ -17,20 +17,15 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from typing import Any
-
-import numpy as np
 
 from uavplan.errors import ParameterError
-from uavplan.evaluation.evaluate import Metrics
-from uavplan.evaluation.fleet import FleetMetrics, evaluate_fleet
 from uavplan.planners.base import CancelToken, Planner
-from uavplan.result import Path, Result, Status
+from uavplan.planners.fleet.result import FleetResult, fleet_of, scored_fleet, vehicle_seed
+from uavplan.result import Result, Status
 from uavplan.world.core import World
 from uavplan.world.threats import flight_threat
 
-__all__ = ["FleetResult", "VehicleRun", "plan_fleet"]
+__all__ = ["prioritized_planning"]
 
 #: Statuses a different priority order cannot change: the run was stopped. (A start that is
 #: not free may be taken by a vehicle planned before, and a goal cut off by one; so those are
@@ -38,84 +33,10 @@ __all__ = ["FleetResult", "VehicleRun", "plan_fleet"]
 _FINAL = frozenset({Status.TIMEOUT, Status.CANCELLED, Status.MEMORY_LIMIT})
 
 
-@dataclass(frozen=True)
-class VehicleRun:
-    """One vehicle's part of a fleet plan: its planner result (None when the attempt that
-    ended stopped before reaching it) and its path's metrics in its own problem, among the
-    scenario's threats (None without a path)."""
-
-    name: str
-    result: Result | None
-    metrics: Metrics | None
-
-    def to_dict(self, reason: str) -> dict[str, Any]:
-        """INTERFACE's fleet entry: name, status, path, metrics (and the message)."""
-        if self.result is None:
-            return {"name": self.name, "status": Status.NOT_FOUND.value,
-                    "message": f"not planned: {reason}", "path": None, "metrics": None}
-        return {"name": self.name, "status": self.result.status.value,
-                "message": self.result.message,
-                "path": None if self.result.path is None else self.result.path.to_dict(),
-                "metrics": None if self.metrics is None else self.metrics.to_dict()}
-
-
-@dataclass(frozen=True)
-class FleetResult:
-    """A fleet's plan: one :class:`VehicleRun` per vehicle in fleet order, the priority
-    order of the last attempt, how many orders were tried, and the fleet's metrics.
-
-    ``status`` is ``success`` only when every vehicle succeeded and the evaluator found the
-    paths feasible and every pair separated; otherwise it is the status of the vehicle that
-    failed (``not_found`` when a vehicle found no path around the others in every order
-    tried), and the message says which vehicle and why.
-    """
-
-    planner: str
-    status: Status
-    scenario: str
-    seed: int | None
-    message: str
-    vehicles: tuple[VehicleRun, ...]
-    order: tuple[str, ...]
-    orderings: int
-    metrics: FleetMetrics
-    plan_time_s: float
-    params: dict[str, Any] = field(default_factory=dict)
-
-    def __post_init__(self) -> None:
-        if self.status is Status.SUCCESS and not self.metrics.feasible:
-            raise ValueError("a fleet result with status success must be feasible")
-
-    @property
-    def ok(self) -> bool:
-        """True when every vehicle has a path and the fleet is conflict-free."""
-        return self.status is Status.SUCCESS
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``--json`` object of a fleet plan (INTERFACE.md, extended by docs/model.md,
-        "Fleets"): the single-UAV fields that apply, ``fleet`` with one entry per vehicle,
-        and ``fleet_metrics``."""
-        return {
-            "planner": self.planner, "status": self.status.value, "message": self.message,
-            "seed": self.seed, "scenario": self.scenario, "params": self.params,
-            "fleet": [run.to_dict(self.message) for run in self.vehicles],
-            "fleet_metrics": self.metrics.to_dict(),
-            "stats": {"plan_time_s": self.plan_time_s, "order": list(self.order),
-                      "orderings": self.orderings}}
-
-
-def vehicle_seed(seed: int | None, index: int) -> int | None:
-    """Vehicle ``index``'s seed, drawn from the fleet's (None stays None): each vehicle's run
-    is reproducible and independent of the others'."""
-    if seed is None:
-        return None
-    return int(np.random.SeedSequence([seed, index]).generate_state(1, np.uint64)[0] >> 1)
-
-
-def plan_fleet(world: World, planner: Planner, *, seed: int | None = None,
-               time_limit: float | None = None, order: Sequence[str] | None = None,
-               max_orderings: int | None = None, cancel: CancelToken | None = None,
-               progress: Callable[[int, int], None] | None = None) -> FleetResult:
+def prioritized_planning(world: World, planner: Planner, *, seed: int | None = None,
+                         time_limit: float | None = None, order: Sequence[str] | None = None,
+                         max_orderings: int | None = None, cancel: CancelToken | None = None,
+                         progress: Callable[[int, int], None] | None = None) -> FleetResult:
     """Plan every vehicle of ``world``'s fleet with ``planner``, by prioritized planning with
     re-ordering (module docstring).
 
@@ -125,11 +46,7 @@ def plan_fleet(world: World, planner: Planner, *, seed: int | None = None,
     inside the one being planned; ``progress(planned, vehicles)`` is told after each vehicle
     of an attempt is planned.
     """
-    fleet = world.scenario.fleet
-    if fleet is None:
-        raise ParameterError(world.scenario.name, "fleet", "missing: plan_fleet plans a "
-                             "scenario's fleet; plan one UAV with Planner.plan")
-    names = list(fleet.names)
+    names = list(fleet_of(world).names)
     priority = _initial_order(names, order, world.scenario.name)
     limit = len(names) if max_orderings is None else max_orderings
     if limit < 1:
@@ -209,9 +126,6 @@ def _fleet_result(world: World, planner: Planner, seed: int | None, runs: dict[i
     """Score the last attempt's paths and state the fleet's status and message."""
     fleet = world.scenario.fleet
     assert fleet is not None
-    paths: list[Path | None] = [runs[i].path if i in runs and runs[i].ok else None
-                                for i in range(len(fleet.uavs))]
-    own, metrics = evaluate_fleet(world, paths)
     status, message = Status.SUCCESS, ""
     if failed is not None:
         result = runs[failed]
@@ -221,15 +135,6 @@ def _fleet_result(world: World, planner: Planner, seed: int | None, runs: dict[i
             f"around {', '.join(fleet.uavs[i].name for i in priority[:priority.index(failed)])}"
             f" after {orderings} priority order{'s' if orderings > 1 else ''}")
         message = f"vehicle {fleet.uavs[failed].name} found no path {where}: {result.message}"
-    elif not metrics.feasible:
-        status = Status.INFEASIBLE
-        message = ("the evaluator found the fleet infeasible: "
-                   + ", ".join(f"{c.first}-{c.second} {c.clearance:.6g}"
-                               for c in metrics.conflicts))
-    return FleetResult(
-        planner=planner.name, status=status, scenario=world.scenario.name, seed=seed,
-        message=message,
-        vehicles=tuple(VehicleRun(uav.name, runs.get(i), own[i])
-                       for i, uav in enumerate(fleet.uavs)),
-        order=tuple(fleet.uavs[i].name for i in priority), orderings=orderings,
-        metrics=metrics, plan_time_s=elapsed, params=planner.params.model_dump(mode="json"))
+    return scored_fleet(world, planner, seed, runs, status, message,
+                        order=tuple(fleet.uavs[i].name for i in priority), orderings=orderings,
+                        plan_time_s=elapsed)
