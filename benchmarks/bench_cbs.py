@@ -43,8 +43,8 @@ RADIUS = 7.5
 def crossing_fleet(name: str, uavs: int, routes: int) -> World:
     """Scenario ``name`` with a fleet of ``uavs`` vehicles from points of a circle around the
     map's centre to the points opposite, the circle turned by an angle drawn from ``routes``;
-    a point within half a metre of a static threat moves in along its ray, or turns by up to 0.3 rad,
-    until it is clear."""
+    a point within half a metre of a static threat moves in along its ray, or turns by up to
+    0.3 rad, until it is clear."""
     data: dict[str, Any] = yaml.safe_load(scenario_path(name).read_text())
     rng = np.random.default_rng(routes)
     turn = rng.uniform(0.0, 2 * math.pi)

@@ -17,8 +17,9 @@ node taken off the open list is the joint optimum of the fleet on the planner's 
 search proves it (``optimal``), exactly when every run was exact (``time_model: step``) and
 to the planner's time buckets otherwise (``exact`` false). The prioritized plan
 found first is an upper bound: nodes costing as much are never expanded, and an open list
-that empties or rises to it proves that plan optimal. Stopped early (time limit, node budget,
-Ctrl-C), the search returns the prioritized plan with the lower bound it reached.
+that empties or rises to it proves that plan optimal; repairs of the nodes taken lower it.
+Stopped early (time limit, node budget, Ctrl-C), the search returns the cheapest
+conflict-free plan it knows with the lower bound it reached.
 """
 
 from __future__ import annotations
@@ -40,11 +41,15 @@ from uavplan.planners.fleet.prioritized import prioritized_planning
 from uavplan.planners.fleet.result import FleetResult, fleet_of, scored_fleet, vehicle_seed
 from uavplan.result import Path, Result, Status
 from uavplan.world.core import World
+from uavplan.world.threats import flight_threat
 
 __all__ = ["Constraint", "Split", "conflict_based_search"]
 
 #: Nodes expanded before the search gives up, unless told otherwise.
 DEFAULT_MAX_NODES = 2_000
+#: The single-UAV statuses that stop the search, and the termination each gives it.
+_STOPS = {Status.TIMEOUT: "time_limit", Status.CANCELLED: "cancelled",
+          Status.MEMORY_LIMIT: "memory_limit"}
 #: Fleets of at most this many vehicles start from the cheapest of every priority order.
 ALL_ORDERS_UP_TO = 4
 #: A child costing this little more than the incumbent (relative) cannot improve on it.
@@ -105,6 +110,13 @@ class _Search:
     duplicates: int = 0
     #: The constraint sets of the nodes generated, by their paths.
     seen: dict[bytes, list[frozenset[Constraint]]] = field(default_factory=dict)
+    #: The cheapest conflict-free plan known (its cost, and its runs unless it is the
+    #: prioritized plan) and how many repairs improved it.
+    upper: float = math.inf
+    repaired: _Node | None = None
+    repairs: int = 0
+    #: Each vehicle's plan around each set of its constraints (None: no path).
+    plans: dict[tuple[int, frozenset[Constraint]], Result | None] = field(default_factory=dict)
     optimizing: bool = True
     exact: bool = True
     stopped: str | None = None
@@ -137,7 +149,8 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
     node. ``stats`` gain ``nodes`` (expanded), ``generated``, ``replans``, ``bound`` (a lower
     bound on the fleet's least total cost, which is the plan's when it is proved),
     ``optimal`` (proved), ``incumbent_cost`` (the prioritized plan's), ``duplicates``
-    (children dropped as a repeat of a node with fewer constraints) and ``termination``.
+    (children dropped as a repeat of a node with fewer constraints), ``repairs`` (nodes
+    turned into a cheaper conflict-free plan) and ``termination``.
     """
     fleet = fleet_of(world)
     cap = DEFAULT_MAX_NODES if max_nodes is None else max_nodes
@@ -147,21 +160,25 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
     started = time.perf_counter()
     search = _Search(math.inf if time_limit is None else started + time_limit, cap, cancel)
     incumbent = _incumbent(world, planner, seed, search)
-    upper = incumbent.metrics.total_cost if incumbent.ok else math.inf
+    search.upper = incumbent.metrics.total_cost if incumbent.ok else math.inf
+    first_upper = search.upper
     root = _root(world, planner, seed, search)
     found: _Node | None = None
-    bound = upper
+    bound = search.upper
     if root is not None:
-        found, bound = _best_first(world, planner, seed, root, upper, search, progress)
+        found, bound = _best_first(world, planner, seed, root, search, progress)
     complete = root is not None and search.stopped is None and search.optimizing
-    optimal = complete and (found is not None or incumbent.ok)
+    optimal = complete and (found is not None or search.upper < math.inf)
     extras = {"nodes": search.expanded, "generated": search.generated,
               "replans": search.replans, "duplicates": search.duplicates,
-              "incumbent_cost": None if math.isinf(upper) else upper,
+              "repairs": search.repairs,
+              "incumbent_cost": None if math.isinf(first_upper) else first_upper,
               "optimal": optimal, "exact": optimal and search.exact,
               "bound": None if math.isinf(bound) else bound,
               "termination": search.stopped or "complete"}
     elapsed = time.perf_counter() - started
+    if found is None and search.repaired is not None:
+        found = search.repaired
     if found is None:
         status, message = incumbent.status, incumbent.message
         if complete and not incumbent.ok:
@@ -220,11 +237,11 @@ def _node(world: World, constraints: tuple[Constraint, ...], runs: tuple[Result,
     return _Node(max(cost, floor), len(splits), tie, cost, constraints, runs, splits)
 
 
-def _best_first(world: World, planner: Planner, seed: int | None, root: _Node, upper: float,
+def _best_first(world: World, planner: Planner, seed: int | None, root: _Node,
                 search: _Search, progress: Callable[[int, int], None] | None
                 ) -> tuple[_Node | None, float]:
-    """The search proper: the cheapest conflict-free node below ``upper`` (or None), and the
-    lower bound on the fleet's least cost when it stopped.
+    """The search proper: the cheapest conflict-free node below the search's upper bound (or
+    None), and the lower bound on the fleet's least cost when it stopped.
 
     A node taken off the open list for the first time has both children of each of its
     conflicts planned (:func:`_try_children`); when that raises its bound it goes back on
@@ -232,28 +249,57 @@ def _best_first(world: World, planner: Planner, seed: int | None, root: _Node, u
     open_list = [root]
     ties = itertools.count(1)
     while open_list:
-        if open_list[0].bound >= upper * (1 - _COST_SLACK) or search.must_stop():
+        if open_list[0].bound >= search.upper * (1 - _COST_SLACK) or search.must_stop():
             break
         node = heapq.heappop(open_list)
         if not node.splits:
             return node, node.cost
         if node.children is None:
             first_bound = node.bound
+            _repair(world, planner, seed, node, search)
             bypass = _try_children(world, planner, seed, node, ties, search)
             if search.stopped is not None:
-                return None, min(upper, node.bound)
+                return None, min(search.upper, node.bound)
             if bypass is not None or node.bound > first_bound * (1 + _COST_SLACK):
                 heapq.heappush(open_list, bypass or node)
                 continue
         search.expanded += 1
         for child in _chosen_children(node):
             child.bound = max(child.bound, node.bound)
-            if (child.bound < upper * (1 - _COST_SLACK)
+            if (child.bound < search.upper * (1 - _COST_SLACK)
                     and not _repeats(child.runs, child.constraints, search)):
                 heapq.heappush(open_list, child)
         if progress is not None:
             progress(search.expanded, search.max_nodes)
-    return None, min(upper, open_list[0].bound) if open_list else upper
+    return None, min(search.upper, open_list[0].bound) if open_list else search.upper
+
+
+def _repair(world: World, planner: Planner, seed: int | None, node: _Node,
+            search: _Search) -> None:
+    """Try to turn ``node`` into a conflict-free plan: a vehicle that takes part in every
+    one of its conflicts is planned again around the others' paths (each a mobile threat
+    with a hard core of separation + its radius, as in prioritized planning). A plan cheaper
+    than the best known lowers the search's upper bound (anytime CBS)."""
+    fleet = fleet_of(world)
+    for vehicle in sorted(set.intersection(*({c.vehicle for c in split}
+                                             for split in node.splits))):
+        others = [flight_threat(run.path.waypoints, run.path.times,
+                                fleet.separation + world.scenario.vehicle(k).uav.radius)
+                  for k, run in enumerate(node.runs) if k != vehicle and run.path is not None]
+        left = search.left()
+        if left is not None and left <= 0:
+            return
+        result = planner.plan(world.vehicle_problem(vehicle, others),
+                              seed=vehicle_seed(seed, vehicle), time_limit=left,
+                              cancel=search.cancel)
+        search.replans += 1
+        if not result.ok or result.path is None:
+            continue
+        runs = tuple(result if k == vehicle else run for k, run in enumerate(node.runs))
+        cost = _total(list(runs))
+        if cost < search.upper * (1 - _COST_SLACK) and not _splits(world, runs):
+            search.upper, search.repairs = cost, search.repairs + 1
+            search.repaired = _Node(cost, 0, -1, cost, node.constraints, runs, ())
 
 
 def _try_children(world: World, planner: Planner, seed: int | None, node: _Node,
@@ -345,27 +391,31 @@ def _repeats(runs: Sequence[Result], constraints: tuple[Constraint, ...], search
 
 def _replan(world: World, planner: Planner, seed: int | None, index: int,
             constraints: tuple[Constraint, ...], search: _Search) -> Result | None:
-    """Vehicle ``index`` planned around its constraints; None when it finds no path (a run
-    stopped by its limit or a cancel also stops the search)."""
+    """Vehicle ``index`` planned around its own constraints, once per set of them (nodes
+    across the tree share sets); None when it finds no path (a run stopped by its limit,
+    its memory cap or a cancel also stops the search)."""
+    own = frozenset(c for c in constraints if c.vehicle == index)
+    if (index, own) in search.plans:
+        return search.plans[index, own]
     left = search.left()
     if left is not None and left <= 0:
         search.stopped = "time_limit"
         return None
-    problem = world.vehicle_problem(
-        index, [c.threat() for c in constraints if c.vehicle == index])
+    problem = world.vehicle_problem(index, [c.threat() for c in sorted(
+        own, key=lambda c: (c.time, c.centre))])
     result = planner.plan(problem, seed=vehicle_seed(seed, index), time_limit=left,
                           cancel=search.cancel)
     search.replans += 1
-    if result.stats.termination in ("time_limit", "cancelled") or result.status in (
-            Status.TIMEOUT, Status.CANCELLED, Status.MEMORY_LIMIT):
-        search.stopped = "cancelled" if result.status is Status.CANCELLED else "time_limit"
+    if result.stats.termination in ("time_limit", "cancelled") or result.status in _STOPS:
+        search.stopped = _STOPS.get(result.status, result.stats.termination)
         return None
-    if not result.ok or result.path is None:
-        return None
-    exact = result.stats.extras.get("exact")
-    search.optimizing = search.optimizing and exact is not None
-    search.exact = search.exact and exact is True
-    return result
+    found = result if result.ok and result.path is not None else None
+    if found is not None:
+        exact = result.stats.extras.get("exact")
+        search.optimizing = search.optimizing and exact is not None
+        search.exact = search.exact and exact is True
+    search.plans[index, own] = found
+    return found
 
 
 def _total(runs: list[Result]) -> float:
