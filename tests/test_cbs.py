@@ -11,7 +11,6 @@ import heapq
 import itertools
 import json
 import math
-import threading
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -55,20 +54,23 @@ def _small_world(uavs: list[dict[str, Any]], separation: float) -> World:
     return World.from_scenario(scenario_from_dict(_small_dict(uavs, separation)))
 
 
-def _pair(first: tuple[float, float, float, float], second: tuple[float, float, float, float]
-          ) -> list[dict[str, Any]]:
-    return [{"name": "a", "start": list(first[:2]), "goal": list(first[2:])},
-            {"name": "b", "start": list(second[:2]), "goal": list(second[2:])}]
+def _pair(first: tuple[float, float, float, float], second: tuple[float, float, float, float],
+          radii: tuple[float, float] = (0.0, 0.0)) -> list[dict[str, Any]]:
+    return [{"name": "a", "start": list(first[:2]), "goal": list(first[2:]),
+             "radius": radii[0]},
+            {"name": "b", "start": list(second[:2]), "goal": list(second[2:]),
+             "radius": radii[1]}]
 
 
 def _apart(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray,
-           separation: float) -> bool:
-    """Whether two vehicles flying p0 → p1 and q0 → q1 in the same second stay
-    ``separation`` apart (radius 0): their offset moves along a segment."""
+           reach: float) -> bool:
+    """Whether the centres of two vehicles flying p0 → p1 and q0 → q1 in the same second
+    stay ``reach`` (the separation plus both radii) apart: their offset moves along a
+    segment."""
     offset, change = p0 - q0, (p1 - p0) - (q1 - q0)
     squared = float(change @ change)
     u = 0.0 if squared == 0.0 else min(max(-float(offset @ change) / squared, 0.0), 1.0)
-    return float(np.linalg.norm(offset + u * change)) >= separation - 1e-9
+    return float(np.linalg.norm(offset + u * change)) >= reach - 1e-9
 
 
 def _joint_optimum(world: World, separation: float) -> float:
@@ -80,6 +82,7 @@ def _joint_optimum(world: World, separation: float) -> float:
     positions, neighbors, lengths = (lattices[0].positions, lattices[0].neighbors,
                                      lattices[0].step_length)
     goals = [lattice.goal_node for lattice in lattices]
+    reach = separation + sum(world.scenario.vehicle(i).uav.radius for i in range(2))
 
     def moves(node: int) -> list[tuple[int, float]]:
         if node == GONE:
@@ -100,7 +103,7 @@ def _joint_optimum(world: World, separation: float) -> float:
             continue
         for (a1, la), (b1, lb) in itertools.product(moves(a), moves(b)):
             if a != GONE and b != GONE and not _apart(
-                    positions[a], where(a1, a), positions[b], where(b1, b), separation):
+                    positions[a], where(a1, a), positions[b], where(b1, b), reach):
                 continue
             state = (GONE if a1 == goals[0] else a1, GONE if b1 == goals[1] else b1)
             if cost + la + lb < best.get(state, math.inf) - 1e-12:
@@ -118,6 +121,7 @@ SMALL_CASES = {
     "prioritized-fails": (_pair((4.5, 1.5, 3.5, 0.5), (4.5, 0.5, 0.5, 0.5)), 1.0),
     "crossing": (_pair((0.5, 2.5, 4.5, 2.5), (2.5, 0.5, 2.5, 4.5)), 0.5),
     "head-on": (_pair((0.5, 2.5, 4.5, 2.5), (4.5, 2.5, 0.5, 2.5)), 0.8),
+    "unequal-radii": (_pair((3.5, 1.5, 1.5, 4.5), (4.5, 2.5, 0.5, 2.5), (0.1, 0.3)), 0.6),
 }
 
 
@@ -195,11 +199,12 @@ def test_a_3d_head_on_pair_is_solved_with_balls_in_space() -> None:
     assert result.metrics.total_cost <= prioritized.metrics.total_cost + 1e-9
     assert result.extras["optimal"] and result.extras["nodes"] >= 1
     alone = tuple(get_planner("optimal").plan(world.vehicle_problem(i)) for i in range(2))
-    splits = _splits(world, alone)
-    assert splits
+    splits, sure = _splits(world, alone)
+    assert splits and sure
     first, second = splits[0]
     assert (first.vehicle, second.vehicle) == (0, 1) and first.time == second.time
-    assert len(first.centre) == 3 and first.centre == second.centre and first.radius == 0.5
+    assert len(first.centre) == 3 and first.centre == second.centre
+    assert 0.5 - 1e-8 < first.radius < 0.5
     for solo in alone:  # both flown alone reach into the ball: each child forbids its path
         where = [np.interp(first.time, solo.path.times, solo.path.waypoints[:, k])
                  for k in range(3)]
@@ -250,27 +255,45 @@ def test_a_node_budget_keeps_the_prioritized_plan_with_a_bound() -> None:
 
 
 def test_a_cancelled_search_stops_and_keeps_what_it_has() -> None:
-    """A cancel token set from another thread while the search runs stops it with
-    ``termination: cancelled`` and no claim of optimality."""
+    """A cancel token set while the search runs (here by its progress callback, after two
+    nodes; from another thread alike) stops it at once with ``termination: cancelled``, no
+    claim of optimality, and the cheapest conflict-free plan it knows."""
     world = World.from_scenario(load_scenario(CROSSING))
     token = CancelToken()
-    timer = threading.Timer(0.5, token.cancel)
-    timer.start()
-    try:
-        result = plan_fleet(world, get_planner("optimal"), method="cbs", cancel=token)
-    finally:
-        timer.cancel()
+
+    def cancel_after_two(expanded: int, _: int) -> None:
+        if expanded == 2:
+            token.cancel()
+
+    result = plan_fleet(world, get_planner("optimal"), method="cbs", cancel=token,
+                        progress=cancel_after_two)
     assert result.extras["termination"] == "cancelled" and not result.extras["optimal"]
+    assert result.extras["nodes"] == 2 and result.ok and result.metrics.feasible
+    assert result.extras["bound"] <= result.metrics.total_cost
+
+
+def test_a_time_limit_stops_the_search_with_an_honest_bound() -> None:
+    """A budget too short for the search: ``termination: time_limit``, not optimal, and a
+    bound that is a lower bound (at most the plan's cost), or none before the search began."""
+    world = World.from_scenario(load_scenario(CROSSING))
+    result = plan_fleet(world, get_planner("optimal"), method="cbs", time_limit=1.0)
+    assert result.extras["termination"] == "time_limit" and not result.extras["optimal"]
+    bound = result.extras["bound"]
+    assert bound is None or result.metrics.total_cost is None or (
+        bound <= result.metrics.total_cost + 1e-9)
+    with pytest.raises(ParameterError, match="time_limit"):
+        plan_fleet(world, get_planner("optimal"), method="cbs", time_limit=0.0)
 
 
 def test_a_colony_repairs_conflicts_without_claiming_the_optimum() -> None:
-    """With the colony as the single-UAV planner the search still ends conflict-free, but a
-    stochastic planner proves nothing: ``optimal`` is false."""
-    uavs, separation = SMALL_CASES["crossing"]
+    """With the colony as the single-UAV planner the search still ends conflict-free and no
+    cheaper than the brute-force optimum, but a stochastic planner proves nothing."""
+    uavs, separation = SMALL_CASES["prioritized-costs-2-more"]
     world = _small_world(uavs, separation)
     result = plan_fleet(world, get_planner("aco", ants=10, iterations=10), method="cbs",
                         seed=2)
     assert result.ok and result.metrics.feasible and not result.extras["optimal"]
+    assert result.metrics.total_cost >= _joint_optimum(world, separation) - 1e-9
 
 
 def test_arguments_of_the_other_method_are_refused() -> None:

@@ -63,9 +63,15 @@ def test_caches_of_earlier_trees_are_removed_once_a_day_old(tmp_path: Path) -> N
         (folder / "sub" / "index.nbi").write_text("x")
     (package / "__pycache__" / "a.cpython-311.pyc").write_text("not a cache folder")
     now = current.stat().st_mtime + 10.0
-    os.utime(old, (now - STALE_AFTER_S - 1, now - STALE_AFTER_S - 1))
+    for item in (old, old / "sub", old / "sub" / "index.nbi"):
+        os.utime(item, (now - STALE_AFTER_S - 1, now - STALE_AFTER_S - 1))
+    stale_but_touched = package / "__pycache__" / "numba-touched"
+    (stale_but_touched / "sub").mkdir(parents=True)
+    (stale_but_touched / "sub" / "index.nbi").write_text("x")
+    os.utime(stale_but_touched, (now - STALE_AFTER_S - 1, now - STALE_AFTER_S - 1))
     assert remove_stale_caches(package, current, now=now) == [old]
     assert current.exists() and recent.exists() and not old.exists()
+    assert stale_but_touched.exists()  # a file inside it changed within the day
     assert (package / "__pycache__" / "a.cpython-311.pyc").exists()
 
 

@@ -56,14 +56,14 @@ STALE_AFTER_S = 86_400.0
 
 def remove_stale_caches(package: Path, keep: Path, now: float | None = None) -> list[Path]:
     """Remove the cache folders of ``package``'s earlier states of the tree (every
-    ``numba-*`` folder beside ``keep`` left unchanged for :data:`STALE_AFTER_S`, so that a
-    process still running an older state keeps its own), and return them. Each edit of the
-    sources starts a new folder; without this they would pile up."""
+    ``numba-*`` folder beside ``keep`` in which nothing changed for :data:`STALE_AFTER_S`,
+    so that a process still compiling into an older state's keeps it), and return them.
+    Each edit of the sources starts a new folder; without this they would pile up."""
     now = time.time() if now is None else now
     removed = []
     for folder in sorted((package / "__pycache__").glob("numba-*")):
         try:
-            stale = folder != keep and folder.is_dir() and now - folder.stat().st_mtime > (
+            stale = folder != keep and folder.is_dir() and now - _newest_change(folder) > (
                 STALE_AFTER_S)
         except OSError:
             continue
@@ -71,6 +71,12 @@ def remove_stale_caches(package: Path, keep: Path, now: float | None = None) -> 
             shutil.rmtree(folder, ignore_errors=True)
             removed.append(folder)
     return removed
+
+
+def _newest_change(folder: Path) -> float:
+    """The latest modification time of ``folder`` and everything in it."""
+    return max([folder.stat().st_mtime,
+                *(item.stat().st_mtime for item in folder.rglob("*"))])
 
 
 class SourceTreeLocator(caching.UserProvidedCacheLocator):

@@ -81,6 +81,7 @@ class _QueryTables:
         """The lattice distance from every node to the goal node (inf where unreachable)."""
         if self._distance is None:
             self._distance = goal_distance_field(self.lattice)
+            self._distance.setflags(write=False)
         return self._distance
 
 

@@ -14,7 +14,7 @@ __all__ = ["prepare_command"]
 def prepare_command() -> int:
     """Compile every planner's kernels for every kind of scenario into numba's on-disk cache
     (once after installing; scripts/setup-venv.sh does it), so that a first plan only loads
-    them, and remove the caches of earlier states of the sources left unused for a day.
+    them, and remove the caches of earlier states of the sources unchanged for a day.
     Planners whose optional extra is missing are skipped, each named with the extra."""
     from uavplan.jit import PACKAGE, SourceTreeLocator, remove_stale_caches
     from uavplan.planners.base import prepare_planners

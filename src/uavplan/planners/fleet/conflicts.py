@@ -3,25 +3,26 @@ Sturtevant 2015, in continuous time as CCBS, Andreychenko et al. 2019).
 
 Each vehicle is first planned alone. Where two vehicles' paths come closer than the
 separation, the search branches in two: in one child the first vehicle, in the other the
-second, may not reach with its body into a ball of diameter ``separation`` at the instant they
-are nearest. The ball sits on the segment between the two centres, ``separation / 2`` plus its
-radius from each; two vehicles whose bodies both reach into it are closer than the
-separation, so any conflict-free plan keeps one of them out of it and lies in one child or
-the other. The constrained vehicle is planned again around every ball of its node
-(each one a mobile threat with a hard core, in the airspace for that one instant), and the
-search expands nodes by their total cost, the sum of the vehicles' costs.
+second, may not reach with its body into a ball of diameter just under ``separation`` at the
+instant they are nearest. The ball sits on the segment between the two centres, so that both
+bodies reach into it now; two bodies that both reach into it are closer than the separation,
+so any conflict-free plan keeps one of them out of it and lies in one child or the other. The
+constrained vehicle is planned again around every ball of its node (each one a mobile threat
+with a hard core, in the airspace for that one instant), and the search takes nodes by a
+lower bound on their subtree's cost (ICBS: bypass, cardinal conflicts first, the conflicts'
+least rises added over vehicle-disjoint pairs).
 
 With a single-UAV planner that minimises the vehicle's cost (``optimal``, whose runs report
-whether they are ``exact``) every child costs at least its parent, so the first conflict-free
-node taken off the open list is the joint optimum of the fleet on the planner's lattice: the
-search proves it (``optimal``), exactly when every run was exact (``time_model: step``) and
-to the planner's time buckets otherwise (``exact`` false). The prioritized plan
-found first is an upper bound: nodes costing as much are never expanded, and an open list
-that empties or rises to it proves that plan optimal; repairs of the nodes taken lower it.
-Stopped early (time limit, node budget, Ctrl-C), the search returns the cheapest
-conflict-free plan it knows with the lower bound it reached.
+whether they are ``exact``) no child costs less than its parent, so the first conflict-free
+node taken off the open list is the joint optimum of the fleet on the planner's lattice,
+within its horizon: the search proves it (``optimal``), exactly when every run was exact
+(``time_model: step``) and to the planner's time buckets otherwise (``exact`` false). The
+cheapest prioritized plan found first is an upper bound: nodes whose bound reaches it are
+never expanded, and an open list that empties or rises to it proves that plan optimal;
+repairs of the nodes taken lower it. Stopped early (time limit, node budget, memory cap,
+Ctrl-C), the search returns the cheapest conflict-free plan it knows with the lower bound it
+reached.
 """
-
 from __future__ import annotations
 
 import heapq
@@ -36,9 +37,10 @@ import numpy as np
 from uavplan.errors import ParameterError
 from uavplan.evaluation.fleet import SEPARATION_TOLERANCE, closest_approaches, closest_instant
 from uavplan.model.scenario import MobileThreat
-from uavplan.planners.base import CancelToken, Planner
+from uavplan.planners.base import CancelToken, Planner, check_run_arguments
 from uavplan.planners.fleet.prioritized import prioritized_planning
 from uavplan.planners.fleet.result import FleetResult, fleet_of, scored_fleet, vehicle_seed
+from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.result import Path, Result, Status
 from uavplan.world.core import World
 from uavplan.world.threats import flight_threat
@@ -109,7 +111,8 @@ class _Search:
     replans: int = 0
     duplicates: int = 0
     #: The constraint sets of the nodes generated, by their paths.
-    seen: dict[bytes, list[frozenset[Constraint]]] = field(default_factory=dict)
+    seen: dict[tuple[tuple[bytes, bytes], ...], list[frozenset[Constraint]]] = field(
+        default_factory=dict)
     #: The cheapest conflict-free plan known (its cost, and its runs unless it is the
     #: prioritized plan) and how many repairs improved it.
     upper: float = math.inf
@@ -127,12 +130,13 @@ class _Search:
 
     def must_stop(self) -> bool:
         """Whether the budget, the node cap or a cancel ends the search now (and why)."""
-        if self.cancel is not None and self.cancel.cancelled:
-            self.stopped = "cancelled"
-        elif time.perf_counter() >= self.deadline:
-            self.stopped = "time_limit"
-        elif self.expanded >= self.max_nodes:
-            self.stopped = "node_limit"
+        if self.stopped is None:
+            if self.cancel is not None and self.cancel.cancelled:
+                self.stopped = "cancelled"
+            elif time.perf_counter() >= self.deadline:
+                self.stopped = "time_limit"
+            elif self.expanded >= self.max_nodes:
+                self.stopped = "node_limit"
         return self.stopped is not None
 
 
@@ -153,18 +157,19 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
     turned into a cheaper conflict-free plan) and ``termination``.
     """
     fleet = fleet_of(world)
+    check_run_arguments(seed, time_limit)
     cap = DEFAULT_MAX_NODES if max_nodes is None else max_nodes
     if isinstance(cap, bool) or not isinstance(cap, int) or cap < 1:
         raise ParameterError(f"planner {planner.name}", "max_nodes",
                              "must be a positive integer", max_nodes)
     started = time.perf_counter()
     search = _Search(math.inf if time_limit is None else started + time_limit, cap, cancel)
-    incumbent = _incumbent(world, planner, seed, search)
+    incumbent, orderings = _incumbent(world, planner, seed, search)
     search.upper = incumbent.metrics.total_cost if incumbent.ok else math.inf
     first_upper = search.upper
-    root = _root(world, planner, seed, search)
+    root = None if search.stopped is not None else _root(world, planner, seed, search)
     found: _Node | None = None
-    bound = search.upper
+    bound = math.inf
     if root is not None:
         found, bound = _best_first(world, planner, seed, root, search, progress)
     complete = root is not None and search.stopped is None and search.optimizing
@@ -183,34 +188,39 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
         status, message = incumbent.status, incumbent.message
         if complete and not incumbent.ok:
             status = Status.UNREACHABLE
-            message = (f"no conflict-free plan exists on the lattice: conflict-based search "
-                       f"ran out of nodes after {search.expanded} ({incumbent.message})")
+            message = (f"no conflict-free plan exists on the lattice within the planner's "
+                       f"horizon: conflict-based search ran out of nodes after "
+                       f"{search.expanded} ({incumbent.message})")
         return replace(incumbent, status=status, message=message, method="cbs",
-                       plan_time_s=elapsed, extras=extras)
+                       orderings=orderings, plan_time_s=elapsed, extras=extras)
     return scored_fleet(world, planner, seed, dict(enumerate(found.runs)), Status.SUCCESS, "",
-                        order=tuple(fleet.names), orderings=incumbent.orderings,
+                        order=tuple(fleet.names), orderings=orderings,
                         plan_time_s=elapsed, method="cbs", extras=extras)
 
 
 def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
-               ) -> FleetResult:
-    """The search's first upper bound: the cheapest prioritized plan over every priority
-    order when there are at most :data:`ALL_ORDERS_UP_TO` vehicles (the fleet's order
-    first), else the prioritized plan with its re-ordering."""
+               ) -> tuple[FleetResult, int]:
+    """The search's first upper bound and how many priority orders it tried: the cheapest
+    prioritized plan over every order when there are at most :data:`ALL_ORDERS_UP_TO`
+    vehicles (the fleet's order first), else the prioritized plan with its re-ordering."""
     names = fleet_of(world).names
     orders = (itertools.permutations(names) if len(names) <= ALL_ORDERS_UP_TO else [None])
     best: FleetResult | None = None
+    tried = 0
     for order in orders:
         plan = prioritized_planning(world, planner, seed=seed, time_limit=search.left(),
                                     order=order, max_orderings=None if order is None else 1,
                                     cancel=search.cancel)
+        tried += plan.orderings
         if best is None or (plan.ok and (not best.ok or plan.metrics.total_cost
                                          < best.metrics.total_cost)):
             best = plan
+        if plan.status in _STOPS:
+            search.stopped = _STOPS[plan.status]
         if search.must_stop():
             break
     assert best is not None
-    return best
+    return best, tried
 
 
 def _root(world: World, planner: Planner, seed: int | None, search: _Search
@@ -232,8 +242,9 @@ def _node(world: World, constraints: tuple[Constraint, ...], runs: tuple[Result,
     """The node of ``runs`` under ``constraints``, its cost and its conflicts found; its
     bound is its cost or ``floor`` (its parent's bound, which holds for it too: pathmax)."""
     search.generated += 1
-    splits = _splits(world, runs)
-    cost = _total(runs)
+    splits, sure = _splits(world, runs)
+    search.optimizing = search.optimizing and sure
+    cost = _total(list(runs))
     return _Node(max(cost, floor), len(splits), tie, cost, constraints, runs, splits)
 
 
@@ -257,7 +268,8 @@ def _best_first(world: World, planner: Planner, seed: int | None, root: _Node,
         if node.children is None:
             first_bound = node.bound
             _repair(world, planner, seed, node, search)
-            bypass = _try_children(world, planner, seed, node, ties, search)
+            bypass = (None if search.stopped is not None else
+                      _try_children(world, planner, seed, node, ties, search))
             if search.stopped is not None:
                 return None, min(search.upper, node.bound)
             if bypass is not None or node.bound > first_bound * (1 + _COST_SLACK):
@@ -293,11 +305,13 @@ def _repair(world: World, planner: Planner, seed: int | None, node: _Node,
                               seed=vehicle_seed(seed, vehicle), time_limit=left,
                               cancel=search.cancel)
         search.replans += 1
+        if _stopped_by(result, search):
+            return
         if not result.ok or result.path is None:
             continue
         runs = tuple(result if k == vehicle else run for k, run in enumerate(node.runs))
         cost = _total(list(runs))
-        if cost < search.upper * (1 - _COST_SLACK) and not _splits(world, runs):
+        if cost < search.upper * (1 - _COST_SLACK) and not _splits(world, runs)[0]:
             search.upper, search.repairs = cost, search.repairs + 1
             search.repaired = _Node(cost, 0, -1, cost, node.constraints, runs, ())
 
@@ -378,8 +392,8 @@ def _repeats(runs: Sequence[Result], constraints: tuple[Constraint, ...], search
     """Whether a node with these paths and a subset of these constraints was generated
     before: every plan this one's subtree can reach, that node's can too, so it is dropped
     (and counted); otherwise it is remembered."""
-    key = b"".join(np.asarray(run.path.waypoints).tobytes() + np.asarray(run.path.times).tobytes()
-                   for run in runs if run.path is not None)
+    key = tuple((np.asarray(run.path.waypoints).tobytes(), np.asarray(run.path.times).tobytes())
+                for run in runs if run.path is not None)
     mine = frozenset(constraints)
     earlier = search.seen.setdefault(key, [])
     if any(other <= mine for other in earlier):
@@ -397,6 +411,8 @@ def _replan(world: World, planner: Planner, seed: int | None, index: int,
     own = frozenset(c for c in constraints if c.vehicle == index)
     if (index, own) in search.plans:
         return search.plans[index, own]
+    if search.stopped is not None:
+        return None
     left = search.left()
     if left is not None and left <= 0:
         search.stopped = "time_limit"
@@ -406,8 +422,7 @@ def _replan(world: World, planner: Planner, seed: int | None, index: int,
     result = planner.plan(problem, seed=vehicle_seed(seed, index), time_limit=left,
                           cancel=search.cancel)
     search.replans += 1
-    if result.stats.termination in ("time_limit", "cancelled") or result.status in _STOPS:
-        search.stopped = _STOPS.get(result.status, result.stats.termination)
+    if _stopped_by(result, search):
         return None
     found = result if result.ok and result.path is not None else None
     if found is not None:
@@ -418,42 +433,64 @@ def _replan(world: World, planner: Planner, seed: int | None, index: int,
     return found
 
 
+def _stopped_by(result: Result, search: _Search) -> bool:
+    """Whether ``result`` was cut short (its time limit, its memory cap or a cancel, with or
+    without a path): then the search stops too, since a cut-short run proves nothing."""
+    termination = result.stats.termination
+    if result.status in _STOPS or termination in _STOPS.values():
+        search.stopped = _STOPS.get(result.status) or termination
+        return True
+    return False
+
+
 def _total(runs: list[Result]) -> float:
     """The fleet's total cost: the sum of its vehicles' costs from the evaluator."""
     return math.fsum(run.metrics.total_cost for run in runs if run.metrics is not None)
 
 
-def _splits(world: World, runs: tuple[Result, ...]) -> tuple[Split, ...]:
+def _splits(world: World, runs: tuple[Result, ...]) -> tuple[tuple[Split, ...], bool]:
     """The splits of every conflict of ``runs`` (a pair closer than the separation, read at
     the instant its centres are nearest), earliest first: none when every pair is
-    separated."""
+    separated; and whether each split's ball holds both bodies for certain (not for a
+    conflict within a few core margins of the separation, see :func:`_ball_radius`)."""
     fleet = fleet_of(world)
     radii = [world.scenario.vehicle(i).uav.radius for i in range(len(runs))]
-    paths = [Path(world.to_local(np.asarray(r.path.waypoints, dtype=float)), r.path.times)
-             for r in runs if r.path is not None]
+    paths = []
+    for run in runs:
+        assert run.path is not None
+        paths.append(Path(world.to_local(np.asarray(run.path.waypoints, dtype=float)),
+                          run.path.times))
     pairs = itertools.combinations(range(len(paths)), 2)
-    found = []
+    found, sure = [], True
     for (i, j), approach in zip(pairs, closest_approaches(fleet.names, paths, radii),
                                 strict=True):
         if approach.clearance < fleet.separation - SEPARATION_TOLERANCE:
             instant, first, second = closest_instant(paths[i], paths[j], approach.during)
             found.append((instant, _ball(world, (i, j), instant, (first, second))))
-    return tuple(split for _, split in sorted(found, key=lambda item: item[0]))
+            sure = sure and approach.clearance < 2 * _ball_radius(fleet.separation)
+    return tuple(split for _, split in sorted(found, key=lambda item: item[0])), sure
+
+
+def _ball_radius(separation: float) -> float:
+    """The splitting ball's radius: a little under separation / 2, so that two bodies the
+    core check finds both reaching into it (to ``CORE_MARGIN`` each) are closer than the
+    separation by more than the evaluator's tolerance, for certain."""
+    return (separation - SEPARATION_TOLERANCE) / 2 - 2 * CORE_MARGIN
 
 
 def _ball(world: World, vehicles: tuple[int, int], instant: float,
           centres: tuple[np.ndarray, np.ndarray]) -> Split:
     """The two constraints that split a conflict of ``vehicles`` at ``instant``, with their
-    ``centres`` then (:attr:`World.local` coordinates): one ball of radius separation / 2,
-    forbidden at that instant to the first vehicle's body in one child and to the second's
-    in the other. It sits on the segment between the centres, dividing it in the ratio
-    separation / 2 + each radius: conflicting, the centres are less than separation + both
-    radii apart, so each body reaches into it now."""
-    separation = fleet_of(world).separation
+    ``centres`` then (:attr:`World.local` coordinates): one ball of radius ρ just under
+    separation / 2 (:func:`_ball_radius`), forbidden at that instant to the first vehicle's
+    body in one child and to the second's in the other. It sits on the segment between the
+    centres, dividing it in the ratio ρ + each radius, so that both bodies reach into it now
+    whenever the conflict's clearance is under 2ρ."""
+    radius = _ball_radius(fleet_of(world).separation)
     radii = [world.scenario.vehicle(k).uav.radius for k in vehicles]
     own, other = centres
-    centre = own + (other - own) * (separation / 2 + radii[0]) / (separation + sum(radii))
+    centre = own + (other - own) * (radius + radii[0]) / (2 * radius + sum(radii))
     point = tuple(float(v) for v in world.to_map(
         centre[None, :3 if world.scenario.is_3d else 2])[0])
-    return (Constraint(vehicles[0], float(instant), point, separation / 2),
-            Constraint(vehicles[1], float(instant), point, separation / 2))
+    return (Constraint(vehicles[0], float(instant), point, radius),
+            Constraint(vehicles[1], float(instant), point, radius))
