@@ -77,8 +77,6 @@ def in_space(points: np.ndarray) -> np.ndarray:
     ([[1.0, 2.0, 0.0]], [1.0, 2.0, 0.0])
     """
     points = np.asarray(points, dtype=float)
-    if points.shape[-1] == 3:
-        return points.copy()
     return np.concatenate([points, np.zeros((*points.shape[:-1], 3 - points.shape[-1]))], -1)
 
 

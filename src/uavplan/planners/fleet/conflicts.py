@@ -61,7 +61,7 @@ _COST_SLACK = 1e-9
 @dataclass(frozen=True)
 class Constraint:
     """Vehicle ``vehicle`` may not have its body within ``radius`` of ``centre`` (map
-    coordinates, [x, y] or [x, y, z]) at the instant ``time``."""
+    coordinates, [x, y] or [x, y, z] as the vehicles' paths) at the instant ``time``."""
 
     vehicle: int
     time: float
@@ -466,7 +466,8 @@ def _splits(world: World, runs: tuple[Result, ...]) -> tuple[tuple[Split, ...], 
                                 strict=True):
         if approach.clearance < fleet.separation - SEPARATION_TOLERANCE:
             instant, first, second = closest_instant(paths[i], paths[j], approach.during)
-            found.append((instant, _ball(world, (i, j), instant, (first, second))))
+            found.append((instant, _ball(world, (i, j), instant, (first, second),
+                                         paths[i].waypoints.shape[1])))
             sure = sure and approach.clearance < 2 * _ball_radius(fleet.separation)
     return tuple(split for _, split in sorted(found, key=lambda item: item[0])), sure
 
@@ -479,9 +480,10 @@ def _ball_radius(separation: float) -> float:
 
 
 def _ball(world: World, vehicles: tuple[int, int], instant: float,
-          centres: tuple[np.ndarray, np.ndarray]) -> Split:
+          centres: tuple[np.ndarray, np.ndarray], dimension: int) -> Split:
     """The two constraints that split a conflict of ``vehicles`` at ``instant``, with their
-    ``centres`` then (:attr:`World.local` coordinates): one ball of radius ρ just under
+    ``centres`` then (:attr:`World.local` coordinates, x, y, z; the ball keeps the
+    ``dimension`` of the paths' waypoints): one ball of radius ρ just under
     separation / 2 (:func:`_ball_radius`), forbidden at that instant to the first vehicle's
     body in one child and to the second's in the other. It sits on the segment between the
     centres, dividing it in the ratio ρ + each radius, so that both bodies reach into it now
@@ -490,7 +492,6 @@ def _ball(world: World, vehicles: tuple[int, int], instant: float,
     radii = [world.scenario.vehicle(k).uav.radius for k in vehicles]
     own, other = centres
     centre = own + (other - own) * (radius + radii[0]) / (2 * radius + sum(radii))
-    point = tuple(float(v) for v in world.to_map(
-        centre[None, :3 if world.scenario.is_3d else 2])[0])
+    point = tuple(float(v) for v in world.to_map(centre[None, :dimension])[0])
     return (Constraint(vehicles[0], float(instant), point, radius),
             Constraint(vehicles[1], float(instant), point, radius))
