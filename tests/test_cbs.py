@@ -199,7 +199,7 @@ def test_a_3d_head_on_pair_is_solved_with_balls_in_space() -> None:
     assert result.metrics.total_cost <= prioritized.metrics.total_cost + 1e-9
     assert result.extras["optimal"] and result.extras["nodes"] >= 1
     alone = tuple(get_planner("optimal").plan(world.vehicle_problem(i)) for i in range(2))
-    splits, sure = _splits(world, alone)
+    splits, sure = _splits(world, alone, (0.0, 0.0))
     assert splits and sure
     first, second = splits[0]
     assert (first.vehicle, second.vehicle) == (0, 1) and first.time == second.time

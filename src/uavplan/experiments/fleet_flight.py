@@ -39,10 +39,9 @@ from uavplan.experiments.simulate import (
     updated_belief,
 )
 from uavplan.planners.base import Planner
-from uavplan.planners.fleet import plan_fleet, vehicle_seed
+from uavplan.planners.fleet import plan_fleet, vehicle_seed, vehicle_threat
 from uavplan.result import Path, Result
 from uavplan.world.core import Query, World
-from uavplan.world.threats import flight_threat
 
 __all__ = ["FleetFlight", "VehicleFlight", "simulate_fleet"]
 
@@ -211,8 +210,7 @@ def _replan(vehicle: VehicleFlight, vehicles: list[VehicleFlight], truth: World,
     vehicle.world = updated_belief(vehicle.world, truth.threats, now, here, sensing_range)
     scenario = vehicle.world.scenario
     assert scenario.fleet is not None
-    others = [flight_threat(other.plan.waypoints, other.plan.times,
-                            scenario.fleet.separation + scenario.vehicle(other.index).uav.radius)
+    others = [vehicle_threat(vehicle.world, other.index, other.plan)
               for other in vehicles if other is not vehicle and other.status is None
               and other.plan is not None]
     query = Query(tuple(float(c) for c in here), tuple(scenario.vehicle(vehicle.index).goal),

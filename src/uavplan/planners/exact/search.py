@@ -105,6 +105,16 @@ class OptimalParams(HorizonParams):
                           ] = 40_000_000
 
 
+def cancelled_before_search(planner: Planner, problem: Problem, seed: int | None,
+                            started: float) -> Result:
+    """The result of a time search cancelled (Ctrl-C) while its lattice and tables were
+    built, before the search began: no path, no bound."""
+    return finish(planner.name, problem, seed, planner.params, None, Status.CANCELLED,
+                  "cancelled while building the lattice, before the search",
+                  stats=RunStats(plan_time_s=time.perf_counter() - started,
+                                 termination="cancelled"))
+
+
 def prepared_lattice(name: str, params: PlannerParams, problem: Problem, seed: int | None
                      ) -> LatticeLike | Result:
     """The lattice on the chosen frame, or the Result that says why planning cannot start."""
@@ -357,10 +367,7 @@ class Optimal(Planner):
         try:
             expanded = self.space_time_problem(problem, seed)
         except KeyboardInterrupt:
-            return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
-                          "cancelled while building the lattice, before the search",
-                          stats=RunStats(plan_time_s=time.perf_counter() - started,
-                                         termination="cancelled"))
+            return cancelled_before_search(self, problem, seed, started)
         if isinstance(expanded, Result):
             return expanded
         spec = expanded.spec

@@ -38,6 +38,7 @@ from uavplan.planners.exact.kernels import EXPANDED, FOUND, parent_chain
 from uavplan.planners.exact.search import (
     HEURISTIC_SHRINK,
     HorizonParams,
+    cancelled_before_search,
     lattice_stats,
     prepared_lattice,
 )
@@ -137,10 +138,7 @@ class SafeIntervalPlanner(Planner):
                               "no sequence of free grid moves joins the start to the goal")
             spec = self.interval_spec(problem, lattice)
         except KeyboardInterrupt:
-            return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
-                          "cancelled while building the lattice, before the search",
-                          stats=RunStats(plan_time_s=time.perf_counter() - started,
-                                         termination="cancelled"))
+            return cancelled_before_search(self, problem, seed, started)
         search_started = time.perf_counter()
         code, state, chunks = _run_intervals(spec, stop, callback)
         path = _interval_path(spec, state, lattice) if code == FOUND else None

@@ -12,11 +12,11 @@ from uavplan.errors import ParameterError
 from uavplan.planners.base import CancelToken, Planner
 from uavplan.planners.fleet.conflicts import Constraint, conflict_based_search
 from uavplan.planners.fleet.prioritized import prioritized_planning
-from uavplan.planners.fleet.result import FleetResult, VehicleRun, vehicle_seed
+from uavplan.planners.fleet.result import FleetResult, VehicleRun, vehicle_seed, vehicle_threat
 from uavplan.world.core import World
 
 __all__ = ["FLEET_METHODS", "Constraint", "FleetResult", "VehicleRun", "conflict_based_search",
-           "plan_fleet", "prioritized_planning", "vehicle_seed"]
+           "plan_fleet", "prioritized_planning", "vehicle_seed", "vehicle_threat"]
 
 #: How a fleet can be planned: ``prioritized`` (one vehicle after another, re-ordered on
 #: failure) and ``cbs`` (conflict-based search from the prioritized plan).

@@ -39,11 +39,16 @@ from uavplan.evaluation.fleet import SEPARATION_TOLERANCE, closest_approaches, c
 from uavplan.model.scenario import MobileThreat
 from uavplan.planners.base import CancelToken, Planner, check_run_arguments
 from uavplan.planners.fleet.prioritized import prioritized_planning
-from uavplan.planners.fleet.result import FleetResult, fleet_of, scored_fleet, vehicle_seed
+from uavplan.planners.fleet.result import (
+    FleetResult,
+    fleet_of,
+    scored_fleet,
+    vehicle_seed,
+    vehicle_threat,
+)
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.result import Path, Result, Status
 from uavplan.world.core import World
-from uavplan.world.threats import flight_threat
 
 __all__ = ["Constraint", "Split", "conflict_based_search"]
 
@@ -106,6 +111,8 @@ class _Search:
     deadline: float
     max_nodes: int
     cancel: CancelToken | None
+    #: Each vehicle's radius, in fleet order.
+    radii: tuple[float, ...]
     expanded: int = 0
     generated: int = 0
     replans: int = 0
@@ -163,7 +170,8 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
         raise ParameterError(f"planner {planner.name}", "max_nodes",
                              "must be a positive integer", max_nodes)
     started = time.perf_counter()
-    search = _Search(math.inf if time_limit is None else started + time_limit, cap, cancel)
+    search = _Search(math.inf if time_limit is None else started + time_limit, cap, cancel,
+                     tuple(world.scenario.vehicle(i).uav.radius for i in range(len(fleet.uavs))))
     incumbent, orderings = _incumbent(world, planner, seed, search)
     search.upper = incumbent.metrics.total_cost if incumbent.ok else math.inf
     first_upper = search.upper
@@ -238,14 +246,14 @@ def _root(world: World, planner: Planner, seed: int | None, search: _Search
 
 
 def _node(world: World, constraints: tuple[Constraint, ...], runs: tuple[Result, ...],
-          tie: int, search: _Search, floor: float = 0.0) -> _Node:
-    """The node of ``runs`` under ``constraints``, its cost and its conflicts found; its
-    bound is its cost or ``floor`` (its parent's bound, which holds for it too: pathmax)."""
+          tie: int, search: _Search) -> _Node:
+    """The node of ``runs`` under ``constraints``, its cost (its first bound) and its
+    conflicts found."""
     search.generated += 1
-    splits, sure = _splits(world, runs)
+    splits, sure = _splits(world, runs, search.radii)
     search.optimizing = search.optimizing and sure
-    cost = _total(list(runs))
-    return _Node(max(cost, floor), len(splits), tie, cost, constraints, runs, splits)
+    cost = _total(runs)
+    return _Node(cost, len(splits), tie, cost, constraints, runs, splits)
 
 
 def _best_first(world: World, planner: Planner, seed: int | None, root: _Node,
@@ -292,12 +300,10 @@ def _repair(world: World, planner: Planner, seed: int | None, node: _Node,
     one of its conflicts is planned again around the others' paths (each a mobile threat
     with a hard core of separation + its radius, as in prioritized planning). A plan cheaper
     than the best known lowers the search's upper bound (anytime CBS)."""
-    fleet = fleet_of(world)
     for vehicle in sorted(set.intersection(*({c.vehicle for c in split}
                                              for split in node.splits))):
-        others = [flight_threat(run.path.waypoints, run.path.times,
-                                fleet.separation + world.scenario.vehicle(k).uav.radius)
-                  for k, run in enumerate(node.runs) if k != vehicle and run.path is not None]
+        others = [vehicle_threat(world, k, run.path) for k, run in enumerate(node.runs)
+                  if k != vehicle and run.path is not None]
         left = search.left()
         if left is not None and left <= 0:
             return
@@ -310,8 +316,8 @@ def _repair(world: World, planner: Planner, seed: int | None, node: _Node,
         if not result.ok or result.path is None:
             continue
         runs = tuple(result if k == vehicle else run for k, run in enumerate(node.runs))
-        cost = _total(list(runs))
-        if cost < search.upper * (1 - _COST_SLACK) and not _splits(world, runs)[0]:
+        cost = _total(runs)
+        if cost < search.upper * (1 - _COST_SLACK) and not _splits(world, runs, search.radii)[0]:
             search.upper, search.repairs = cost, search.repairs + 1
             search.repaired = _Node(cost, 0, -1, cost, node.constraints, runs, ())
 
@@ -443,18 +449,19 @@ def _stopped_by(result: Result, search: _Search) -> bool:
     return False
 
 
-def _total(runs: list[Result]) -> float:
+def _total(runs: Sequence[Result]) -> float:
     """The fleet's total cost: the sum of its vehicles' costs from the evaluator."""
     return math.fsum(run.metrics.total_cost for run in runs if run.metrics is not None)
 
 
-def _splits(world: World, runs: tuple[Result, ...]) -> tuple[tuple[Split, ...], bool]:
-    """The splits of every conflict of ``runs`` (a pair closer than the separation, read at
+def _splits(world: World, runs: tuple[Result, ...], radii: tuple[float, ...]
+            ) -> tuple[tuple[Split, ...], bool]:
+    """The splits of every conflict of ``runs`` (vehicles of ``radii``; a pair closer than
+    the separation, read at
     the instant its centres are nearest), earliest first: none when every pair is
     separated; and whether each split's ball holds both bodies for certain (not for a
     conflict within a few core margins of the separation, see :func:`_ball_radius`)."""
     fleet = fleet_of(world)
-    radii = [world.scenario.vehicle(i).uav.radius for i in range(len(runs))]
     paths = []
     for run in runs:
         assert run.path is not None
@@ -466,8 +473,8 @@ def _splits(world: World, runs: tuple[Result, ...]) -> tuple[tuple[Split, ...], 
                                 strict=True):
         if approach.clearance < fleet.separation - SEPARATION_TOLERANCE:
             instant, first, second = closest_instant(paths[i], paths[j], approach.during)
-            found.append((instant, _ball(world, (i, j), instant, (first, second),
-                                         paths[i].waypoints.shape[1])))
+            found.append((instant, _ball(world, (i, j), (radii[i], radii[j]), instant,
+                                         (first, second), paths[i].waypoints.shape[1])))
             sure = sure and approach.clearance < 2 * _ball_radius(fleet.separation)
     return tuple(split for _, split in sorted(found, key=lambda item: item[0])), sure
 
@@ -479,17 +486,16 @@ def _ball_radius(separation: float) -> float:
     return (separation - SEPARATION_TOLERANCE) / 2 - 2 * CORE_MARGIN
 
 
-def _ball(world: World, vehicles: tuple[int, int], instant: float,
+def _ball(world: World, vehicles: tuple[int, int], radii: tuple[float, float], instant: float,
           centres: tuple[np.ndarray, np.ndarray], dimension: int) -> Split:
-    """The two constraints that split a conflict of ``vehicles`` at ``instant``, with their
-    ``centres`` then (:attr:`World.local` coordinates, x, y, z; the ball keeps the
-    ``dimension`` of the paths' waypoints): one ball of radius ρ just under
+    """The two constraints that split a conflict of ``vehicles`` (of ``radii``) at
+    ``instant``, with their ``centres`` then (:attr:`World.local` coordinates, x, y, z; the
+    ball keeps the ``dimension`` of the paths' waypoints): one ball of radius ρ just under
     separation / 2 (:func:`_ball_radius`), forbidden at that instant to the first vehicle's
     body in one child and to the second's in the other. It sits on the segment between the
     centres, dividing it in the ratio ρ + each radius, so that both bodies reach into it now
     whenever the conflict's clearance is under 2ρ."""
     radius = _ball_radius(fleet_of(world).separation)
-    radii = [world.scenario.vehicle(k).uav.radius for k in vehicles]
     own, other = centres
     centre = own + (other - own) * (radius + radii[0]) / (2 * radius + sum(radii))
     point = tuple(float(v) for v in world.to_map(centre[None, :dimension])[0])

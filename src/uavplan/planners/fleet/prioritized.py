@@ -1,15 +1,15 @@
 """Prioritized planning of a fleet (docs/model.md, "Fleets"; Erdmann & Lozano-Pérez 1987,
 with the re-ordering of Bennewitz, Burgard & Thrun 2002).
 
-The vehicles are planned one at a time, in priority order, each by the same single-UAV
-planner. Every vehicle planned becomes, for the ones after it, a mobile threat whose hard core
-is the separation plus its radius, in the airspace from its start time until it arrives
-(:func:`~uavplan.world.threats.flight_threat`); so each later vehicle keeps its distance from
-all earlier ones, and the plan is conflict-free by construction. When a vehicle finds no path
-around those before it, it moves to the front and the fleet is planned again, until an order
-succeeds, one repeats, or the budget runs out. The one evaluator then scores every vehicle and
-checks every pair's separation exactly (:func:`~uavplan.evaluation.fleet.evaluate_fleet`):
-``success`` promises that check passed.
+The vehicles are planned one at a time, in priority order, each by the same single-UAV planner.
+Every vehicle planned becomes, for the ones after it, a mobile threat whose hard core is the
+separation plus its radius, in the airspace from its start time until it arrives
+(:func:`~uavplan.planners.fleet.result.vehicle_threat`); so each later vehicle keeps its
+distance from all earlier ones, and the plan is conflict-free by construction. When a vehicle
+finds no path around those before it, it moves to the front and the fleet is planned again,
+until an order succeeds, one repeats, or the budget runs out. The one evaluator then scores
+every vehicle and checks every pair's separation exactly
+(:func:`~uavplan.evaluation.fleet.evaluate_fleet`): ``success`` promises that check passed.
 """
 
 from __future__ import annotations
@@ -20,10 +20,15 @@ from collections.abc import Callable, Sequence
 
 from uavplan.errors import ParameterError
 from uavplan.planners.base import CancelToken, Planner
-from uavplan.planners.fleet.result import FleetResult, fleet_of, scored_fleet, vehicle_seed
+from uavplan.planners.fleet.result import (
+    FleetResult,
+    fleet_of,
+    scored_fleet,
+    vehicle_seed,
+    vehicle_threat,
+)
 from uavplan.result import Result, Status
 from uavplan.world.core import World
-from uavplan.world.threats import flight_threat
 
 __all__ = ["prioritized_planning"]
 
@@ -85,8 +90,6 @@ def _attempt(world: World, planner: Planner, priority: list[int], seed: int | No
     """Plan the vehicles in ``priority`` order, each around the ones before it; stop at the
     first that fails. Returns the results by vehicle index and the one that failed (or
     None)."""
-    fleet = world.scenario.fleet
-    assert fleet is not None
     runs: dict[int, Result] = {}
     planned = []
     for index in priority:
@@ -100,8 +103,7 @@ def _attempt(world: World, planner: Planner, priority: list[int], seed: int | No
         runs[index] = result
         if not result.ok or result.path is None:
             return runs, index
-        planned.append(flight_threat(result.path.waypoints, result.path.times,
-                                     fleet.separation + problem.scenario.uav.radius))
+        planned.append(vehicle_threat(world, index, result.path))
         if progress is not None:
             progress(len(planned), len(priority))
     return runs, None

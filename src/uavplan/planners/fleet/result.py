@@ -14,11 +14,14 @@ from uavplan.evaluation.fleet import FleetMetrics, evaluate_fleet
 from uavplan.planners.base import Planner
 from uavplan.result import Path, Result, Status
 from uavplan.world.core import World
+from uavplan.world.threats import flight_threat
 
 if TYPE_CHECKING:
     from uavplan.model.fleet import Fleet
+    from uavplan.model.scenario import MobileThreat
 
-__all__ = ["FleetResult", "VehicleRun", "fleet_of", "scored_fleet", "vehicle_seed"]
+__all__ = ["FleetResult", "VehicleRun", "fleet_of", "scored_fleet", "vehicle_seed",
+           "vehicle_threat"]
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,14 @@ def fleet_of(world: World) -> Fleet:
         raise ParameterError(world.scenario.name, "fleet", "missing: plan_fleet plans a "
                              "scenario's fleet; plan one UAV with Planner.plan")
     return world.scenario.fleet
+
+
+def vehicle_threat(world: World, index: int, path: Path) -> MobileThreat:
+    """Fleet vehicle ``index`` flying ``path`` (map coordinates) as a mobile threat for the
+    others (:func:`~uavplan.world.threats.flight_threat`): a hard core of the separation plus
+    its radius (the other vehicle's radius is added as for every core), costing nothing."""
+    radius = world.scenario.vehicle(index).uav.radius
+    return flight_threat(path.waypoints, path.times, fleet_of(world).separation + radius)
 
 
 def vehicle_seed(seed: int | None, index: int) -> int | None:
