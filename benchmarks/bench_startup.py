@@ -37,6 +37,8 @@ COMMANDS = {
                                              "paper-set1-mixed-3d"],
     "uavplan validate terrain-valley-3d": ["-m", "uavplan.cli.main", "validate",
                                            "terrain-valley-3d"],
+    "uavplan validate examples/spso/spso-benchmark.yaml": [
+        "-m", "uavplan.cli.main", "validate", str(ROOT / "examples/spso/spso-benchmark.yaml")],
 }
 
 

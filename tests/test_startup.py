@@ -1,8 +1,9 @@
 """What the quick commands import: ``uavplan --help`` and ``uavplan validate`` never load the
 compiler (numba), scipy, the optional extras (pymoo, cma, dask, plotly) or matplotlib, and
-neither loads numpy unless the scenario names a file that needs it (a heightmap, geographic
-input); each is checked in a fresh interpreter, where ``sys.modules`` holds only what the
-command pulled in. How long they take is measured by benchmarks/bench_startup.py."""
+neither loads numpy unless the scenario names a file that needs it (a GeoTIFF heightmap,
+geographic input; a ``.npy`` heightmap is checked with the standard library); each is checked
+in a fresh interpreter, where ``sys.modules`` holds only what the command pulled in. How long
+they take is measured by benchmarks/bench_startup.py."""
 
 from __future__ import annotations
 
@@ -40,7 +41,8 @@ def _run(*arguments: str) -> tuple[int, set[str]]:
     (("--help",), (*HEAVY, "numpy", "pydantic")),
     (("validate", "paper-set1-mixed"), (*HEAVY, "numpy", "pymap3d")),
     (("validate", "paper-set1-mixed-3d"), (*HEAVY, "numpy", "pymap3d")),
-    (("validate", "terrain-valley-3d"), HEAVY),
+    (("validate", "terrain-valley-3d"), (*HEAVY, "numpy")),
+    (("validate", "examples/spso/spso-benchmark.yaml"), (*HEAVY, "numpy")),
     (("validate", "examples/airfield/airfield.yaml"), HEAVY),
 ])
 def test_quick_commands_import_nothing_heavy(arguments: tuple[str, ...], heavy: tuple[str, ...]

@@ -8,7 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavplan import ScenarioError, bundled_scenario
+from uavplan import ScenarioError, bundled_scenario, load_scenario
+from uavplan.model.heightfile import MAX_TERRAIN_HEIGHT, npy_summary
 from uavplan.model.terrain import Heightmap, load_heightmap, synthetic_valley
 from uavplan.world.validity.ground import max_height_under, segment_ground_gap
 
@@ -73,6 +74,93 @@ def test_loading_errors_are_one_line(tmp_path) -> None:
     (tmp_path / "h.png").write_bytes(b"x")
     with pytest.raises(ScenarioError, match=r"a heightmap is a \.npy or a GeoTIFF"):
         load_heightmap(tmp_path / "h.png")
+
+
+NATIVE_TYPES = ("<f8", "<f4", "<i2", "<i4", "<i8", "<u1", "<u2", "<u4", "<u8", "|i1")
+SPECIAL = (np.nan, np.inf, -np.inf, MAX_TERRAIN_HEIGHT, -MAX_TERRAIN_HEIGHT,
+           np.nextafter(MAX_TERRAIN_HEIGHT, np.inf), 1e308, -1e308)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from((*NATIVE_TYPES, ">f8", ">i4", "<f2")), st.integers(2, 6),
+       st.integers(2, 6), st.booleans(), st.integers(0, 2**31 - 1),
+       st.lists(st.sampled_from(SPECIAL), max_size=3))
+def test_the_header_reader_agrees_with_numpy(tmp_path_factory, dtype, rows, cols, fortran,
+                                             seed, specials) -> None:
+    """``npy_summary`` (no numpy) gives numpy's shape and the same finite-and-in-range
+    verdict on any native type; another byte order or float16 is left to numpy (None)."""
+    heights = np.random.default_rng(seed).uniform(-2e5, 2e5, rows * cols)
+    heights[rng_positions(seed, len(specials), heights.size)] = specials
+    heights = heights.reshape(rows, cols)
+    with np.errstate(invalid="ignore", over="ignore"):
+        stored = heights.astype(dtype)
+    if fortran:
+        stored = np.asfortranarray(stored)
+    path = tmp_path_factory.mktemp("npy") / "h.npy"
+    np.save(path, stored)
+    summary = npy_summary(path, "s.yaml")
+    if dtype[0] == ">" or dtype == "<f2":
+        assert summary is None
+        return
+    as_float = stored.astype(np.float64)
+    expected = bool(np.isfinite(as_float).all()
+                    and np.abs(as_float).max() <= MAX_TERRAIN_HEIGHT)
+    assert summary is not None and summary.shape == (rows, cols)
+    assert summary.heights_ok == expected
+
+
+def rng_positions(seed: int, count: int, size: int) -> np.ndarray:
+    """``count`` distinct cell positions among ``size`` drawn from ``seed``."""
+    return np.random.default_rng(seed + 1).choice(size, count, replace=False)
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (b"PK\x03\x04 not numpy", "not a .npy file"),
+    (b"\x93NUMPY\x09\x00\x10\x00{}              ", "format version 9"),
+    (b"\x93NUMPY\x01\x00\x10\x00[1, 2]          ", "the header is not a dictionary"),
+    (b"\x93NUMPY\x01\x00\x10\x00{'shape': (2,  ", "the header is not a dictionary"),
+    (b"\x93NUMPY\x01\x00\x10\x00{'shape': (2,)}", "the header lacks descr"),
+])
+def test_a_broken_npy_is_one_line_at_validation(tmp_path, content, message) -> None:
+    """Validation reads the header itself, so a broken file is one line naming the field."""
+    (tmp_path / "h.npy").write_bytes(content)
+    with pytest.raises(ScenarioError, match=rf"terrain\.file: cannot read \.npy: {message}"):
+        _validate_with_heightmap(tmp_path)
+
+
+def test_a_short_npy_and_a_record_type_are_refused_at_validation(tmp_path) -> None:
+    np.save(tmp_path / "h.npy", np.zeros((4, 4)))
+    data = (tmp_path / "h.npy").read_bytes()
+    (tmp_path / "h.npy").write_bytes(data[:-8])
+    with pytest.raises(ScenarioError, match="holds fewer than the 16 values"):
+        _validate_with_heightmap(tmp_path)
+    np.save(tmp_path / "h.npy", np.zeros((4, 4), dtype=[("z", "<f8"), ("w", "<i4")]))
+    with pytest.raises(ScenarioError, match="a heightmap must hold numbers"):
+        _validate_with_heightmap(tmp_path)
+    bad = np.zeros((4, 4))
+    bad[2, 3] = -np.inf
+    np.save(tmp_path / "h.npy", bad)
+    with pytest.raises(ScenarioError, match="heights must be finite"):
+        _validate_with_heightmap(tmp_path)
+
+
+def test_a_big_endian_heightmap_is_validated_by_numpy(tmp_path) -> None:
+    bad = np.zeros((4, 4), dtype=">f8")
+    bad[0, 0] = 2e5
+    np.save(tmp_path / "h.npy", bad)
+    with pytest.raises(ScenarioError, match="heights must be finite"):
+        _validate_with_heightmap(tmp_path)
+    np.save(tmp_path / "h.npy", np.ones((4, 4), dtype=">f8"))
+    assert _validate_with_heightmap(tmp_path).terrain is not None
+
+
+def _validate_with_heightmap(folder) -> object:
+    """Load a 3-D scenario over 3 m × 3 m whose terrain is ``folder/h.npy``."""
+    scenario = folder / "s.yaml"
+    scenario.write_text("name: t\nmap: {xmin: 0, xmax: 3, ymin: 0, ymax: 3}\n"
+                        "altitude: {min: 0, max: 5, resolution: 1}\nstart: [0.5, 0.5, 2]\n"
+                        "goal: [2.5, 2.5, 2]\nterrain: {file: h.npy}\n")
+    return load_scenario(scenario)
 
 
 def test_geotiff_is_read_with_its_geotransform(tmp_path) -> None:

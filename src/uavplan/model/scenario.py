@@ -31,6 +31,7 @@ from uavplan.model.fields import (
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.fleet import Fleet
+from uavplan.model.heightfile import checked_heightmap_extent, extent_covers
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
@@ -699,16 +700,14 @@ def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, con
                      ) -> Scenario:
     """The scenario with its terrain file's path resolved, once the heightmap is read and
     found to cover the map."""
-    from uavplan.model.terrain import load_heightmap
-
     spec = scenario.terrain
     assert spec is not None
     file = resolve_reference(spec.file, base_dir, source, "terrain.file", confine)
-    heightmap = load_heightmap(file, spec.cell_size, spec.origin, spec.clearance, source)
+    extent, cell_size = checked_heightmap_extent(file, spec.cell_size, spec.origin, source)
     b = scenario.bounds
-    if not heightmap.covers(b.xmin, b.xmax, b.ymin, b.ymax):
+    if not extent_covers(extent, cell_size, b.xmin, b.xmax, b.ymin, b.ymax):
         raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
-                            "cells span x, y", [round(v, 6) for v in heightmap.extent])
+                            "cells span x, y", [round(v, 6) for v in extent])
     return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
 
 

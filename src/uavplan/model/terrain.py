@@ -22,14 +22,18 @@ import numpy as np
 
 from uavplan.errors import ScenarioError
 from uavplan.model.files import regular_file
+from uavplan.model.heightfile import (
+    MAX_TERRAIN_CELLS,
+    MAX_TERRAIN_HEIGHT,
+    NPY_CELL_SIZE,
+    check_heightmap_shape,
+    check_heights,
+    extent_covers,
+    heightmap_extent,
+)
 
 __all__ = ["MAX_TERRAIN_CELLS", "Heightmap", "load_heightmap", "synthetic_valley",
            "terrain_from_scenario"]
-
-#: Most cells of a heightmap (float64: 512 MiB), refused before the array is read.
-MAX_TERRAIN_CELLS = 2**26
-#: Heights beyond this magnitude (m) are refused: no ground on Earth comes near.
-MAX_TERRAIN_HEIGHT = 1e5
 
 
 @dataclass(frozen=True)
@@ -44,15 +48,11 @@ class Heightmap:
     @property
     def extent(self) -> tuple[float, float, float, float]:
         """(xmin, xmax, ymin, ymax) covered by the cells."""
-        rows, cols = self.heights.shape
-        x0, y0 = self.origin
-        return (x0, x0 + cols * self.cell_size, y0, y0 + rows * self.cell_size)
+        return heightmap_extent(self.heights.shape, self.cell_size, self.origin)
 
     def covers(self, xmin: float, xmax: float, ymin: float, ymax: float) -> bool:
         """True when the cells cover the rectangle (to a millionth of a cell)."""
-        ex0, ex1, ey0, ey1 = self.extent
-        tol = 1e-6 * self.cell_size
-        return ex0 <= xmin + tol and ex1 >= xmax - tol and ey0 <= ymin + tol and ey1 >= ymax - tol
+        return extent_covers(self.extent, self.cell_size, xmin, xmax, ymin, ymax)
 
     def height_at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
         """Bilinear ground height at (x, y) (any matching shapes; vectorised)."""
@@ -77,19 +77,8 @@ def _read_npy(path: Path, source: str) -> np.ndarray:
     except (OSError, ValueError) as exc:
         raise ScenarioError(source, "terrain.file", f"cannot read .npy: {exc}",
                             str(path)) from None
-    _check_array(array.shape, array.dtype.kind, source, path)
+    check_heightmap_shape(array.shape, array.dtype.kind, source, path)
     return np.array(array, dtype=np.float64)
-
-
-def _check_array(shape: tuple[int, ...], kind: str, source: str, path: Path) -> None:
-    if len(shape) != 2 or min(shape) < 2:
-        raise ScenarioError(source, "terrain.file", "a heightmap must be 2-D with at least 2 "
-                            "rows and 2 columns", list(shape))
-    if shape[0] * shape[1] > MAX_TERRAIN_CELLS:
-        raise ScenarioError(source, "terrain.file", f"a heightmap may have at most "
-                            f"{MAX_TERRAIN_CELLS:,} cells", list(shape))
-    if kind not in "iuf":
-        raise ScenarioError(source, "terrain.file", "a heightmap must hold numbers", kind)
 
 
 def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
@@ -102,7 +91,7 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
                             "install 'uavplan[geo]' (or give a .npy heightmap)") from None
     try:
         with rasterio.open(path) as dataset:
-            _check_array((dataset.height, dataset.width), "f", source, path)
+            check_heightmap_shape((dataset.height, dataset.width), "f", source, path)
             transform = dataset.transform
             if transform.b != 0 or transform.d != 0:
                 raise ScenarioError(source, "terrain.file", "the GeoTIFF must be north-up "
@@ -139,7 +128,7 @@ def _load_cached(path: str, stamp: tuple[int, int], cell_size: float | None,
     if suffix == ".npy":
         heights = _read_npy(file, source)
         if cell_size is None:
-            cell_size = 1.0
+            cell_size = NPY_CELL_SIZE
     elif suffix in (".tif", ".tiff"):
         heights, pixel = _read_geotiff(file, source)
         if cell_size is not None and not math.isclose(cell_size, pixel, rel_tol=1e-9):
@@ -149,9 +138,8 @@ def _load_cached(path: str, stamp: tuple[int, int], cell_size: float | None,
     else:
         raise ScenarioError(source, "terrain.file", "a heightmap is a .npy or a GeoTIFF "
                             "(.tif, .tiff)", suffix or file.name)
-    if not np.isfinite(heights).all() or np.abs(heights).max() > MAX_TERRAIN_HEIGHT:
-        raise ScenarioError(source, "terrain.file", f"heights must be finite and within "
-                            f"±{MAX_TERRAIN_HEIGHT:g} m", str(file))
+    check_heights(bool(np.isfinite(heights).all()
+                       and np.abs(heights).max() <= MAX_TERRAIN_HEIGHT), source, file)
     heights.setflags(write=False)
     return heights, float(cell_size)
 

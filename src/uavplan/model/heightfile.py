@@ -1,0 +1,173 @@
+"""A heightmap file's rules, and a ``.npy`` heightmap checked with the standard library alone.
+
+``uavplan validate`` must answer in a fraction of a second, and importing numpy costs about a
+third of that budget. So a scenario's ``.npy`` heightmap is validated here by reading the file's
+header (numpy's format, NEP 1, versions 1 to 3) and scanning its values with ``math.fsum``,
+``min`` and ``max`` over a ``memoryview``; :mod:`uavplan.model.terrain` reads the same file with
+numpy when a world is built and applies the same rules (:func:`check_heightmap_shape`,
+:func:`check_heights`). A file whose values have no native layout here (another byte order,
+float16, long double) is left to numpy (:func:`npy_summary` returns None).
+"""
+
+import ast
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from uavplan.errors import ScenarioError
+from uavplan.model.files import regular_file
+
+__all__ = ["MAX_TERRAIN_CELLS", "MAX_TERRAIN_HEIGHT", "NPY_CELL_SIZE", "NpySummary",
+           "check_heightmap_shape", "check_heights", "checked_heightmap_extent",
+           "extent_covers", "heightmap_extent", "npy_summary"]
+
+#: Most cells of a heightmap (float64: 512 MiB), refused before the array is read.
+MAX_TERRAIN_CELLS = 2**26
+#: Heights beyond this magnitude (m) are refused: no ground on Earth comes near.
+MAX_TERRAIN_HEIGHT = 1e5
+#: The cell size (m) of a ``.npy`` heightmap whose scenario gives none.
+NPY_CELL_SIZE = 1.0
+
+_MAGIC = b"\x93NUMPY"
+#: (numpy's type letter, bytes per value) → the ``memoryview`` format of a native value.
+_NATIVE_FORMATS = {("f", 4): "f", ("f", 8): "d", ("i", 1): "b", ("i", 2): "h",
+                   ("i", 4): "i", ("i", 8): "q", ("u", 1): "B", ("u", 2): "H",
+                   ("u", 4): "I", ("u", 8): "Q"}
+_NATIVE_ORDER = {"little": "<", "big": ">"}[sys.byteorder]
+
+
+@dataclass(frozen=True)
+class NpySummary:
+    """What validation needs of a ``.npy`` heightmap: its shape, and whether every value is
+    finite and within ±:data:`MAX_TERRAIN_HEIGHT`."""
+
+    shape: tuple[int, ...]
+    heights_ok: bool
+
+
+def check_heightmap_shape(shape: tuple[int, ...], kind: str, source: str, path: Path) -> None:
+    """Refuse a heightmap that is not 2-D with at least 2 × 2 cells, that has more than
+    :data:`MAX_TERRAIN_CELLS` cells, or whose values are not numbers (numpy's type letter
+    ``kind``)."""
+    if len(shape) != 2 or min(shape) < 2:
+        raise ScenarioError(source, "terrain.file", "a heightmap must be 2-D with at least 2 "
+                            "rows and 2 columns", list(shape))
+    if shape[0] * shape[1] > MAX_TERRAIN_CELLS:
+        raise ScenarioError(source, "terrain.file", f"a heightmap may have at most "
+                            f"{MAX_TERRAIN_CELLS:,} cells", list(shape))
+    if kind not in ("i", "u", "f"):
+        raise ScenarioError(source, "terrain.file", "a heightmap must hold numbers", kind)
+
+
+def check_heights(heights_ok: bool, source: str, path: Path) -> None:
+    """Refuse a heightmap with a value that is not finite or beyond ±MAX_TERRAIN_HEIGHT."""
+    if not heights_ok:
+        raise ScenarioError(source, "terrain.file", f"heights must be finite and within "
+                            f"±{MAX_TERRAIN_HEIGHT:g} m", str(path))
+
+
+def heightmap_extent(shape: tuple[int, ...], cell_size: float, origin: tuple[float, float]
+                     ) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) covered by ``shape = (rows, cols)`` cells from ``origin``."""
+    rows, cols = shape
+    x0, y0 = origin
+    return (x0, x0 + cols * cell_size, y0, y0 + rows * cell_size)
+
+
+def extent_covers(extent: tuple[float, float, float, float], cell_size: float,
+                  xmin: float, xmax: float, ymin: float, ymax: float) -> bool:
+    """True when the cells spanning ``extent`` cover the rectangle (to a millionth of a
+    cell)."""
+    ex0, ex1, ey0, ey1 = extent
+    tol = 1e-6 * cell_size
+    return ex0 <= xmin + tol and ex1 >= xmax - tol and ey0 <= ymin + tol and ey1 >= ymax - tol
+
+
+def checked_heightmap_extent(path: Path, cell_size: float | None, origin: tuple[float, float],
+                             source: str) -> tuple[tuple[float, float, float, float], float]:
+    """The extent and cell size of the heightmap file at ``path``, once its shape and heights
+    pass the rules: a ``.npy`` file without numpy where :func:`npy_summary` can, any other
+    by :func:`uavplan.model.terrain.load_heightmap`."""
+    file = regular_file(path, "heightmap", source, "terrain.file")
+    summary = npy_summary(file, source) if file.suffix.lower() == ".npy" else None
+    if summary is None:
+        from uavplan.model.terrain import load_heightmap
+
+        ground = load_heightmap(file, cell_size, origin, 0.0, source)
+        return ground.extent, ground.cell_size
+    check_heights(summary.heights_ok, source, file)
+    size = NPY_CELL_SIZE if cell_size is None else cell_size
+    return heightmap_extent(summary.shape, size, origin), size
+
+
+def _unreadable(source: str, path: Path, why: str) -> ScenarioError:
+    return ScenarioError(source, "terrain.file", f"cannot read .npy: {why}", str(path))
+
+
+def _header(data: bytes, source: str, path: Path) -> tuple[dict[str, object], int]:
+    """The header dictionary of a ``.npy`` file and the offset of its first value."""
+    if data[:6] != _MAGIC or len(data) < 10:
+        raise _unreadable(source, path, "not a .npy file (no magic string)")
+    major = data[6]
+    if major not in (1, 2, 3):
+        raise _unreadable(source, path, f"format version {major} is not 1, 2 or 3")
+    size_bytes = 2 if major == 1 else 4
+    start = 8 + size_bytes
+    end = start + int.from_bytes(data[8:start], "little")
+    try:
+        header = ast.literal_eval(data[start:end].decode("latin1" if major < 3 else "utf8"))
+    except (ValueError, SyntaxError, UnicodeDecodeError, MemoryError, RecursionError):
+        header = None
+    if not isinstance(header, dict):
+        raise _unreadable(source, path, "the header is not a dictionary literal")
+    if not {"descr", "fortran_order", "shape"} <= set(header):
+        raise _unreadable(source, path, "the header lacks descr, fortran_order or shape")
+    return header, end
+
+
+def _shape(header: dict[str, object], source: str, path: Path) -> tuple[int, ...]:
+    shape = header["shape"]
+    if not (isinstance(shape, tuple)
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)):
+        raise _unreadable(source, path, f"the shape {shape!r} is not a tuple of sizes")
+    return shape
+
+
+def _heights_ok(values: memoryview) -> bool:
+    """Whether every value is finite and within ±MAX_TERRAIN_HEIGHT (exact: no rounding)."""
+    try:
+        finite = math.isfinite(math.fsum(values))
+    except OverflowError:  # finite values too large to sum are beyond the bound anyway
+        finite = True
+    except ValueError:  # inf − inf
+        finite = False
+    return finite and min(values) >= -MAX_TERRAIN_HEIGHT and max(values) <= MAX_TERRAIN_HEIGHT
+
+
+def npy_summary(path: Path, source: str) -> NpySummary | None:
+    """The shape of the ``.npy`` heightmap at ``path`` and whether its heights pass
+    :func:`check_heights`, its shape and type already checked; None when its values are of a
+    type or byte order only numpy reads. Raises a one-line :class:`ScenarioError` for an
+    unreadable file."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(source, "terrain.file", "heightmap not found", str(path)) from None
+    except OSError as exc:
+        raise _unreadable(source, path, exc.strerror or type(exc).__name__) from None
+    header, offset = _header(data, source, path)
+    shape, descr = _shape(header, source, path), header["descr"]
+    if not (isinstance(descr, str) and len(descr) >= 3 and descr[2:].isdigit()):
+        descr = "|V0"  # a record or object type: not numbers
+    order, kind, size = descr[0], descr[1], int(descr[2:])
+    check_heightmap_shape(shape, kind, source, path)
+    fmt = _NATIVE_FORMATS.get((kind, size))
+    if fmt is None or (order not in ("|", "=", _NATIVE_ORDER) and size > 1):
+        return None
+    count = shape[0] * shape[1]
+    if len(data) - offset < count * size:
+        raise _unreadable(source, path, f"the file holds fewer than the {count:,} values of "
+                          f"its shape {list(shape)}")
+    values = memoryview(data)[offset:offset + count * size].cast(fmt)
+    return NpySummary(shape, _heights_ok(values))
