@@ -18,6 +18,8 @@ from conftest import base_dict
 from spso_mycost import my_cost
 from test_cli import run
 from uavplan import ParameterError, ScenarioError, evaluate
+from uavplan.evaluation.objective import _over_threshold
+from uavplan.model.objective import TurnTerm
 from uavplan.model.scenario import load_scenario, scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.world.core import Problem
@@ -58,6 +60,24 @@ def test_each_term_is_its_hand_computed_value() -> None:
                 "gentle": 0.0, "danger_band": 4.0}
     assert metrics.terms == pytest.approx(expected, rel=1e-12)
     assert metrics.total_cost == pytest.approx(30.0 + 7.5 + 45.0 + 180.0 + 60.0 + 4.0)
+
+
+def test_a_lattice_turn_at_the_threshold_is_not_over_it_on_any_cpu() -> None:
+    """Eight-connected moves turn by exactly 45° and 90°; an angle a last bit above the
+    threshold (what another CPU's ``arctan2`` may return) still counts as at it."""
+    terms = [{"term": "turn", "name": "at45", "threshold_deg": 45.0},
+             {"term": "turn", "name": "at90", "threshold_deg": 90.0},
+             {"term": "turn", "name": "below", "threshold_deg": 44.0}]
+    problem = _problem(terms, uav={"radius": 0.0}, mobile_threats=[], static_threats=[])
+    staircase = np.array([[1.0, 1.0], [2.0, 1.0], [3.0, 2.0], [3.0, 3.0], [4.0, 3.0],
+                          [9.0, 8.0]])
+    metrics = evaluate(problem, staircase)
+    assert metrics.feasible, metrics.violation
+    # the turns are 45°, 45°, 90° and 45°
+    assert metrics.terms == {"at45": 90.0, "at90": 0.0, "below": 225.0}
+    scores = np.array([45.0, np.nextafter(45.0, 90.0), 45.0 + 1e-6])
+    over = _over_threshold(scores, TurnTerm(term="turn", threshold_deg=45.0))
+    assert over == pytest.approx(45.0 + 1e-6)
 
 
 @pytest.mark.parametrize(("x", "expected"), [(3.5, 4.0), (3.0, 3.0), (2.5, 2.0), (1.5, 0.0),

@@ -26,8 +26,13 @@ from uavplan.model.objective import (
 from uavplan.world.core import Problem
 from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space
 
-__all__ = ["PathBounds", "PathScores", "hover_seconds", "objective_bound", "objective_values",
-           "weighted_total"]
+__all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "hover_seconds", "objective_bound",
+           "objective_values", "weighted_total"]
+
+#: An angle within this many degrees of a term's threshold counts as at it (not over): a
+#: lattice turns by exactly 45° or 90°, which ``arctan2`` may return a last bit above on another
+#: CPU's SIMD path (docs/model.md, "Same answer on every machine").
+ANGLE_TIE_DEG = 1e-9
 
 
 @dataclass(frozen=True)
@@ -198,8 +203,9 @@ def _projections(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _over_threshold(angles: np.ndarray, term: TurnTerm | ClimbAngleChangeTerm) -> float:
-    """The angles above the term's threshold, summed whole or by their excess."""
-    over = angles[angles > term.threshold_deg]
+    """The angles above the term's threshold (by more than :data:`ANGLE_TIE_DEG`), summed
+    whole or by their excess."""
+    over = angles[angles > term.threshold_deg + ANGLE_TIE_DEG]
     if term.excess:
         over = over - term.threshold_deg
     return float(over.sum())
