@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from pymoo.core.problem import Problem as PymooProblem
 from pymoo.optimize import minimize
 
@@ -97,3 +98,33 @@ def test_smoothing_never_raises_cost_or_breaks_feasibility(scenario) -> None:
     assert metrics.total_turn_deg <= result.metrics.total_turn_deg + 1e-9
     assert tuple(path.waypoints[0]) == scenario.start
     assert tuple(path.waypoints[-1]) == scenario.goal
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["paper-set1-mixed", "paper-set2-mixed-3d"]))
+def test_encoding_a_decoded_candidate_gives_it_back(seed, name) -> None:
+    """``encode`` reads any polyline onto the waypoints; on one ``decode`` made, it is exact."""
+    problem = WaypointProblem(Problem.from_scenario(load_scenario(bundled_scenario(name))), 7)
+    low, high = problem.bounds()
+    y = np.random.default_rng(seed).uniform(low, high)
+    np.testing.assert_allclose(problem.encode(problem.decode(y)), y, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
+def test_a_lattice_start_holds_the_shortest_lattice_path(name) -> None:
+    """With ``initial: lattice`` the first population holds astar's path read onto the
+    waypoints: the best after one generation costs no more than that candidate, which is the
+    candidate encoded from astar's own path; the run is still reproducible."""
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    params = {**FAST, "iterations": 1, "pop_size": 8, "initial": "lattice"}
+    result = get_planner(name, **params).plan(problem, seed=2)
+    encoding = WaypointProblem(problem, FAST["waypoints"])
+    shortest = get_planner("astar").plan(problem).path.waypoints
+    expected = encoding.score(encoding.encode(shortest))[0]
+    assert result.stats.extras["initial_cost"] == expected
+    if name != "cmaes":  # CMA-ES samples around its mean rather than evaluating it
+        assert result.history["best_cost"][0] <= expected
+    again = get_planner(name, **params).plan(problem, seed=2)
+    assert again.to_dict()["path"] == result.to_dict()["path"]
+    random_start = get_planner(name, **{**params, "initial": "random"}).plan(problem, seed=2)
+    assert "initial_cost" not in random_start.stats.extras

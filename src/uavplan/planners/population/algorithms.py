@@ -7,7 +7,8 @@ Encoding (aligned frame, eq. 1): M interior waypoints at evenly spaced x′ = i 
 one decision variable y′_i each, bounded so that the waypoint lies in the map. A candidate is
 scored by the one evaluator: its total cost I when feasible, otherwise
 ``FEASIBLE_BOUND + 1 + violation``, where FEASIBLE_BOUND exceeds the cost of any feasible
-candidate, so every feasible path beats every infeasible one.
+candidate, so every feasible path beats every infeasible one. :meth:`WaypointProblem.encode`
+reads any polyline onto the encoding, which is how a run starts from a lattice path.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from uavplan.planners.base import TerminationClock
 from uavplan.world.core import Problem
 from uavplan.world.geometry import AlignedFrame
 
-__all__ = ["ClockTermination", "Firefly", "WaypointProblem"]
+__all__ = ["ClockTermination", "Firefly", "SamplingWith", "WaypointProblem"]
 
 
 class WaypointProblem(PymooProblem):
@@ -103,6 +104,19 @@ class WaypointProblem(PymooProblem):
                           static_threats=len(scenario.static_threats), sea_heights=sea,
                           ground_heights=ground)
 
+    def encode(self, waypoints: np.ndarray) -> np.ndarray:
+        """The candidate nearest a polyline from start to goal (map frame): at each station
+        x′_i, the y′ (and in 3-D the altitude) where the polyline crosses it, read along the
+        polyline's x′ made non-decreasing (its running maximum, so a stretch that turns back
+        is passed at the x′ where it returns), each clipped to its variable's bounds. The
+        inverse of :meth:`decode` on any polyline that :meth:`decode` made."""
+        points = np.asarray(waypoints, dtype=float)
+        aligned = self.frame.to_aligned(points[:, :2])
+        along = np.maximum.accumulate(aligned[:, 0])
+        columns = [aligned[:, 1], *points[:, 2:].T]
+        y = np.concatenate([np.interp(self.x_aligned, along, column) for column in columns])
+        return np.clip(y, self.xl, self.xu)
+
     def decode(self, y: np.ndarray) -> np.ndarray:
         """Waypoints S, W_1..W_M, D in the original frame (with their altitudes in 3-D)."""
         count = len(self.x_aligned)
@@ -126,6 +140,21 @@ class WaypointProblem(PymooProblem):
         out["F"] = np.array([[self.score(x)[0]] for x in X])
 
 
+class SamplingWith(FloatRandomSampling):
+    """pymoo's uniform sampling with the first sample replaced by ``candidate``: a first
+    population that holds a known path and is otherwise drawn as usual."""
+
+    def __init__(self, candidate: np.ndarray) -> None:
+        super().__init__()
+        self.candidate = np.asarray(candidate, dtype=float)
+
+    def _do(self, problem: PymooProblem, n_samples: int, *args: Any, random_state: Any = None,
+            **kwargs: Any) -> np.ndarray:
+        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        X[0] = self.candidate
+        return X
+
+
 class Firefly(Algorithm):
     """The firefly algorithm (Yang 2008) on pymoo's algorithm interface.
 
@@ -135,14 +164,15 @@ class Firefly(Algorithm):
     """
 
     def __init__(self, pop_size: int = 40, alpha: float = 0.2, beta0: float = 1.0,
-                 gamma: float = 1.0, alpha_decay: float = 0.97, **kwargs: Any) -> None:
+                 gamma: float = 1.0, alpha_decay: float = 0.97,
+                 sampling: FloatRandomSampling | None = None, **kwargs: Any) -> None:
         super().__init__(output=SingleObjectiveOutput(), **kwargs)
         self.pop_size = pop_size
         self.alpha = alpha
         self.beta0 = beta0
         self.gamma = gamma
         self.alpha_decay = alpha_decay
-        self.sampling = FloatRandomSampling()
+        self.sampling = FloatRandomSampling() if sampling is None else sampling
 
     def _initialize_infill(self) -> Population:
         return self.sampling.do(self.problem, self.pop_size, random_state=self.random_state)

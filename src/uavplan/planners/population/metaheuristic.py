@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Annotated, Any, ClassVar
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -50,6 +50,10 @@ class MetaheuristicParams(PlannerParams):
     waypoints: Annotated[int, Field(ge=1, le=200, description="interior waypoints M")] = 12
     pop_size: Annotated[int, Field(ge=2, le=10_000, description="population size")] = 40
     iterations: Annotated[int, Field(ge=1, le=1_000_000, description="generations")] = 150
+    initial: Annotated[Literal["random", "lattice"], Field(description=(
+        "the first population: random (uniform in the bounds) or lattice (one candidate is "
+        "the shortest lattice path, astar's, read onto the waypoints; CMA-ES starts its mean "
+        "there)"))] = "random"
 
 
 class _PopulationPlanner(Planner):
@@ -90,6 +94,8 @@ class _PopulationPlanner(Planner):
         if refused is not None:
             return refused
         encoding = WaypointProblem(problem, p.waypoints)
+        initial = (_lattice_candidate(problem, encoding, seed, stop) if p.initial == "lattice"
+                   else None)
         budget = stop.budget(p.iterations)
         history: list[float] = []
         best: list[np.ndarray] = []
@@ -105,7 +111,7 @@ class _PopulationPlanner(Planner):
 
         search_started = time.perf_counter()
         try:
-            minimize(encoding, self.algorithm(), ClockTermination(stop, budget),
+            minimize(encoding, self.algorithm(initial), ClockTermination(stop, budget),
                      copy_termination=False, seed=_library_seed(seed), callback=Record(),
                      verbose=False)
         except KeyboardInterrupt:
@@ -124,7 +130,8 @@ class _PopulationPlanner(Planner):
                          extras={"evaluations": len(history) * p.pop_size,
                                  "encoding": f"{p.waypoints} waypoints, "
                                              + " and ".join(_ENCODED[:scenario.dims - 1]),
-                                 "length": float(polyline_lengths(waypoints).sum())})
+                                 "length": float(polyline_lengths(waypoints).sum()),
+                                 **_initial_stats(encoding, initial, p.initial)})
         return finish(self.name, problem, seed, p, path, status, message,
                       history={"best_cost": feasible}, stats=stats)
 
@@ -135,10 +142,10 @@ class PSOPlanner(_PopulationPlanner):
 
     name = "pso"
 
-    def algorithm(self) -> Algorithm:
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.pso import PSO
 
-        return PSO(pop_size=self.params.pop_size)
+        return PSO(pop_size=self.params.pop_size, **_sampling(initial))
 
 
 @register
@@ -147,10 +154,10 @@ class GAPlanner(_PopulationPlanner):
 
     name = "ga"
 
-    def algorithm(self) -> Algorithm:
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.ga import GA
 
-        return GA(pop_size=self.params.pop_size, eliminate_duplicates=True)
+        return GA(pop_size=self.params.pop_size, eliminate_duplicates=True, **_sampling(initial))
 
 
 @register
@@ -159,10 +166,10 @@ class DEPlanner(_PopulationPlanner):
 
     name = "de"
 
-    def algorithm(self) -> Algorithm:
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.de import DE
 
-        return DE(pop_size=self.params.pop_size)
+        return DE(pop_size=self.params.pop_size, **_sampling(initial))
 
 
 @register
@@ -171,10 +178,10 @@ class FireflyPlanner(_PopulationPlanner):
 
     name = "fa"
 
-    def algorithm(self) -> Algorithm:
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from uavplan.planners.population.algorithms import Firefly
 
-        return Firefly(pop_size=self.params.pop_size)
+        return Firefly(pop_size=self.params.pop_size, **_sampling(initial))
 
 
 @register
@@ -184,10 +191,49 @@ class CMAESPlanner(_PopulationPlanner):
     name = "cmaes"
     needs = ("pymoo", "cma")
 
-    def algorithm(self) -> Algorithm:
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 
-        return CMAES(popsize=self.params.pop_size, sigma=0.3, restarts=2)
+        # from a known path, steps of a twentieth of each range search near it
+        sigma = 0.3 if initial is None else 0.05
+        return CMAES(x0=initial, popsize=self.params.pop_size, sigma=sigma, restarts=2)
+
+
+def _lattice_candidate(problem: Problem, encoding: Any, seed: int | None,
+                       stop: TerminationClock) -> np.ndarray | None:
+    """The shortest lattice path (``astar`` on ``problem``, its world shared, within what is
+    left of the run's time) read onto the encoding (:meth:`WaypointProblem.encode`), even when
+    it crosses a mobile core (it is then scored as infeasible, and still a passage between
+    the static threats); None when astar finds none in time, and the first population is then
+    drawn at random."""
+    from uavplan.model.objective import LinearForm
+    from uavplan.planners.registry import get_planner
+
+    shortest = problem.with_paper_cost(LinearForm(threat=0.0, length=1.0, ascent=0.0))
+    limit = stop.rule.time_limit
+    left = None if limit is None else max(limit - stop.elapsed, 1e-3)
+    found = get_planner("astar").plan(shortest, seed=seed, time_limit=left, cancel=stop.cancel)
+    if found.path is None:
+        return None
+    return encoding.encode(found.path.waypoints)
+
+
+def _sampling(initial: np.ndarray | None) -> dict[str, Any]:
+    """pymoo's first-population keyword for a population that holds ``initial``."""
+    if initial is None:
+        return {}
+    from uavplan.planners.population.algorithms import SamplingWith
+
+    return {"sampling": SamplingWith(initial)}
+
+
+def _initial_stats(encoding: Any, initial: np.ndarray | None, requested: str
+                   ) -> dict[str, Any]:
+    """For a run asked to start from the lattice: the lattice candidate's penalised cost
+    (``None`` when astar found no path and the population was drawn at random)."""
+    if requested != "lattice":
+        return {}
+    return {"initial_cost": None if initial is None else encoding.score(initial)[0]}
 
 
 def _library_seed(seed: int | None) -> int | None:

@@ -1,0 +1,78 @@
+"""SPSO's own 3-D benchmark (examples/spso/spso-benchmark.yaml), scored by its own cost
+(F = 5·J1 + J2 + 10·J3 + J4, the evaluator's objective, equal to MyCost.m): the population
+planners on SPSO's encoding size (10 interior nodes), started at random and from the shortest
+lattice path (``initial=lattice``), within a wall-clock budget per run.
+
+    .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 55] [--jobs 2]
+
+Each run is one ``uavplan plan ... --json`` process (its kernels load before its clock starts;
+``plan_time_s`` is the clock). SPSO itself, run as shipped (500 particles × 200 iterations,
+three seeds), scored 4,686–4,741 in 29–48 minutes each. Goal (the issue): ≤ 4,650 in ≤ 60 s.
+Writes benchmarks/results/spso.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from _machine import write_results
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = Path(__file__).parent / "results" / "spso.md"
+SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
+PLANNERS = ("pso", "cmaes")
+STARTS = ("random", "lattice")
+GOAL_COST, GOAL_S = 4650.0, 60.0
+
+
+def run(planner: str, initial: str, seed: int, time_limit: float) -> dict:
+    """One plan's JSON result."""
+    command = [sys.executable, "-m", "uavplan.cli.main", "plan", str(SCENARIO), "--planner",
+               planner, "--seed", str(seed), "--set", "waypoints=10", "--set",
+               f"initial={initial}", "--iterations", "1000000", "--time-limit",
+               str(time_limit), "--json"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
+    return json.loads(done.stdout)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--time-limit", type=float, default=55.0)
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args()
+    cases = [(p, i, s) for p in PLANNERS for i in STARTS for s in args.seeds]
+    with ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
+    rows = ["| planner | first population | seed | status | F | length (J1) | J2 | J3 | J4 "
+            "| plan s | goal met |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    best: dict[tuple[str, str], list[float]] = {}
+    for (planner, initial, seed), result in zip(cases, results, strict=True):
+        metrics, stats = result["metrics"], result["stats"]
+        terms = metrics["terms"]
+        cost = metrics["total_cost"]
+        best.setdefault((planner, initial), []).append(cost)
+        met = cost <= GOAL_COST and stats["plan_time_s"] <= GOAL_S
+        rows.append(f"| {planner} | {initial} | {seed} | {result['status']} | {cost:.1f} "
+                    f"| {terms['length']:.1f} | {terms['danger_band']:.2f} "
+                    f"| {terms['altitude_deviation']:.3f} "
+                    f"| {terms['turn'] + terms['climb_angle_change']:.1f} "
+                    f"| {stats['plan_time_s']:.1f} | {'yes' if met else 'no'} |")
+    rows += ["", "| planner | first population | median F | best F |", "|---|---|---|---|"]
+    rows += [f"| {planner} | {initial} | {statistics.median(costs):.1f} | {min(costs):.1f} |"
+             for (planner, initial), costs in best.items()]
+    note = (f"`benchmarks/bench_spso.py`: {len(args.seeds)} seeds per row, 10 interior "
+            f"waypoints, time limit {args.time_limit:g} s per run, {args.jobs} runs at a time. "
+            f"J4 is the turn and climb-angle-change terms together. Goal: F ≤ {GOAL_COST:,.0f} "
+            f"in ≤ {GOAL_S:g} s (SPSO as shipped: 4,686–4,741 in 29–48 min).")
+    write_results(RESULTS, "SPSO's benchmark, scored by its own cost", rows, note)
+
+
+if __name__ == "__main__":
+    main()
