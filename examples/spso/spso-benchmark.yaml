@@ -2,19 +2,19 @@
 # vector-based particle swarm optimization" (Applied Soft Computing 107, 2021), as its code
 # states it (github.com/duongpm/SPSO at 30bcef2: CreateModel.m and MyCost.m; README.md here).
 # Units are the terrain's pixels horizontally (x = column, y = row, 1-based, as MATLAB indexes
-# ChrismasTerrain.tif) and metres vertically. z is absolute: SPSO's start and goal fly 150 m
-# above the ground under them.
+# ChrismasTerrain.tif) and metres vertically; the band and the start and goal are heights
+# above the ground, as SPSO's are.
 schema_version: 1
 name: spso-benchmark
 description: >-
   SPSO's scenario: six cylinders, the Christmas terrain, and its cost
   F = 5 J1 + J2 + 10 J3 + J4 as an objective block.
 map: {xmin: 1.0, xmax: 1045.0, ymin: 1.0, ymax: 879.0}
-start: [200.0, 100.0, 366.9261169433594]   # 150 + H(100, 200)
-goal: [800.0, 800.0, 316.5274658203125]    # 150 + H(800, 800)
+start: {x: 200.0, y: 100.0, above_ground: 150.0}   # z = 150 + H(100, 200)
+goal: {x: 800.0, y: 800.0, above_ground: 150.0}    # z = 150 + H(800, 800)
 uav: {speed: 1.0, radius: 1.0}             # drone_size = 1
 grid: {resolution: 10.0, frame: map}
-altitude: {min: 148.0, max: 497.0, resolution: 10.0}
+altitude: {min: 100.0, max: 200.0, above: ground, resolution: 10.0}   # zmin, zmax
 terrain: {file: chrismas-terrain.npy, cell_size: 1.0, origin: [0.5, 0.5]}
 static_threats:                            # model.threats, in CreateModel.m's order
   - {center: [400.0, 500.0], radius: 80.0}

@@ -24,7 +24,7 @@ from uavplan.model.objective import (
     TurnTerm,
 )
 from uavplan.world.core import Problem
-from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space
+from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space, same_everywhere_atan2
 
 __all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "hover_seconds", "objective_bound",
            "objective_values", "weighted_total"]
@@ -168,7 +168,7 @@ def _turn(term: TurnTerm, scores: PathScores) -> float:
     before, after = _projections(scores.points)
     cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
     dot = np.sum(before * after, axis=1)
-    return _over_threshold(np.degrees(np.arctan2(np.abs(cross), dot)), term)
+    return _over_threshold(np.degrees(same_everywhere_atan2(np.abs(cross), dot)), term)
 
 
 def _climb_angle_change(term: ClimbAngleChangeTerm, scores: PathScores) -> float:
@@ -178,8 +178,8 @@ def _climb_angle_change(term: ClimbAngleChangeTerm, scores: PathScores) -> float
     points = in_space(scores.points)
     before, after = _projections(points)
     rise = np.diff(points[:, 2])
-    climb_in = np.degrees(np.arctan2(rise[:-1], np.linalg.norm(before, axis=1)))
-    climb_out = np.degrees(np.arctan2(rise[1:], np.linalg.norm(after, axis=1)))
+    climb_in = np.degrees(same_everywhere_atan2(rise[:-1], np.linalg.norm(before, axis=1)))
+    climb_out = np.degrees(same_everywhere_atan2(rise[1:], np.linalg.norm(after, axis=1)))
     return _over_threshold(np.abs(climb_out - climb_in), term)
 
 

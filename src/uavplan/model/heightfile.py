@@ -12,6 +12,7 @@ float16, long double) is left to numpy (:func:`npy_summary` returns None).
 import ast
 import math
 import sys
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,8 +20,9 @@ from uavplan.errors import ScenarioError
 from uavplan.model.files import regular_file
 
 __all__ = ["MAX_TERRAIN_CELLS", "MAX_TERRAIN_HEIGHT", "NPY_CELL_SIZE", "NpySummary",
-           "check_heightmap_shape", "check_heights", "checked_heightmap_extent",
-           "extent_covers", "heightmap_extent", "npy_summary"]
+           "bilinear_height", "check_heightmap_shape", "check_heights",
+           "checked_heightmap_extent", "extent_covers", "ground_heights", "heightmap_extent",
+           "npy_summary"]
 
 #: Most cells of a heightmap (float64: 512 MiB), refused before the array is read.
 MAX_TERRAIN_CELLS = 2**26
@@ -39,11 +41,33 @@ _NATIVE_ORDER = {"little": "<", "big": ">"}[sys.byteorder]
 
 @dataclass(frozen=True)
 class NpySummary:
-    """What validation needs of a ``.npy`` heightmap: its shape, and whether every value is
-    finite and within ±:data:`MAX_TERRAIN_HEIGHT`."""
+    """What validation needs of a ``.npy`` heightmap: its shape, whether every value is
+    finite and within ±:data:`MAX_TERRAIN_HEIGHT`, and the values (row-major as stored, or
+    column-major when ``fortran``)."""
 
     shape: tuple[int, ...]
     heights_ok: bool
+    values: memoryview
+    fortran: bool = False
+
+    def at(self, row: int, col: int) -> float:
+        """The height of cell (row, col)."""
+        rows, cols = self.shape
+        return float(self.values[col * rows + row if self.fortran else row * cols + col])
+
+
+def bilinear_height(value_at: Callable[[int, int], float], shape: tuple[int, ...],
+                    cell_size: float, origin: tuple[float, float], x: float, y: float) -> float:
+    """The bilinear ground height at (x, y) between cell centres, held at the edge values
+    beyond them: :meth:`uavplan.model.terrain.Heightmap.height_at` operation for operation
+    (so the same bits), on one point."""
+    rows, cols = shape
+    u = min(max((x - origin[0]) / cell_size - 0.5, 0.0), cols - 1.0)
+    v = min(max((y - origin[1]) / cell_size - 0.5, 0.0), rows - 1.0)
+    i, j = min(math.floor(u), cols - 2), min(math.floor(v), rows - 2)
+    fu, fv = u - i, v - j
+    return ((1 - fu) * (1 - fv) * value_at(j, i) + fu * (1 - fv) * value_at(j, i + 1)
+            + (1 - fu) * fv * value_at(j + 1, i) + fu * fv * value_at(j + 1, i + 1))
 
 
 def check_heightmap_shape(shape: tuple[int, ...], kind: str, source: str, path: Path) -> None:
@@ -99,6 +123,24 @@ def checked_heightmap_extent(path: Path, cell_size: float | None, origin: tuple[
     check_heights(summary.heights_ok, source, file)
     size = NPY_CELL_SIZE if cell_size is None else cell_size
     return heightmap_extent(summary.shape, size, origin), size
+
+
+def ground_heights(path: Path, cell_size: float | None, origin: tuple[float, float],
+                   points: Sequence[tuple[float, float]], source: str) -> list[float]:
+    """The bilinear ground height under each (x, y) of ``points``, from the heightmap file
+    at ``path`` once it passes the rules (:func:`checked_heightmap_extent`'s): without numpy
+    for a ``.npy`` file :func:`npy_summary` reads, by
+    :func:`uavplan.model.terrain.load_heightmap` otherwise."""
+    file = regular_file(path, "heightmap", source, "terrain.file")
+    summary = npy_summary(file, source) if file.suffix.lower() == ".npy" else None
+    if summary is None:
+        from uavplan.model.terrain import load_heightmap
+
+        ground = load_heightmap(file, cell_size, origin, 0.0, source)
+        return [float(ground.height_at(x, y)) for x, y in points]
+    check_heights(summary.heights_ok, source, file)
+    size = NPY_CELL_SIZE if cell_size is None else cell_size
+    return [bilinear_height(summary.at, summary.shape, size, origin, x, y) for x, y in points]
 
 
 def _unreadable(source: str, path: Path, why: str) -> ScenarioError:
@@ -170,4 +212,4 @@ def npy_summary(path: Path, source: str) -> NpySummary | None:
         raise _unreadable(source, path, f"the file holds fewer than the {count:,} values of "
                           f"its shape {list(shape)}")
     values = memoryview(data)[offset:offset + count * size].cast(fmt)
-    return NpySummary(shape, _heights_ok(values))
+    return NpySummary(shape, _heights_ok(values), values, header["fortran_order"] is True)

@@ -31,7 +31,7 @@ from uavplan.model.fields import (
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.fleet import Fleet
-from uavplan.model.heightfile import checked_heightmap_extent, extent_covers
+from uavplan.model.heightfile import checked_heightmap_extent, extent_covers, ground_heights
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
@@ -287,7 +287,10 @@ class Occupancy(StrictModel):
 class Altitude(StrictModel):
     """The flight altitude band and the vertical moves (the 3-D model, docs/model.md "3-D").
 
-    ``min`` and ``max`` bound z (m); ``resolution`` is the lattice's vertical spacing dz;
+    ``min`` and ``max`` bound z (m), or with ``above: ground`` the height above the terrain
+    (the scenario then needs ``terrain``; the lattice's levels span the ground's lowest
+    height plus ``min`` to its highest plus ``max``); ``resolution`` is the lattice's
+    vertical spacing dz;
     a move may climb at most ``max_climb_angle`` and descend at most ``max_descent_angle``
     degrees from the horizontal (90, the default, is no limit: a multirotor climbs
     vertically; a fixed wing wants 10–20); each metre climbed costs ``climb_weight`` metres'
@@ -300,6 +303,7 @@ class Altitude(StrictModel):
     max_climb_angle: Angle = 90.0
     max_descent_angle: Angle = 90.0
     climb_weight: NonNegative = 0.0
+    above: Literal["sea", "ground"] = "sea"
 
     @model_validator(mode="after")
     def _band(self) -> Self:
@@ -341,6 +345,17 @@ def _check_objective(scenario: "Scenario") -> None:
                                "terrain", term.above)
 
 
+def _floor_z(band: Altitude, field: str) -> float:
+    """The z at which a start or goal given as [x, y] flies: the bottom of an absolute band.
+    Over the ground it depends on the terrain, which :func:`scenario_from_dict` reads to place
+    the point (:func:`_placed_over_ground`); a scenario built without it must give z."""
+    if band.above == "ground":
+        raise AtFieldError(field, "give [x, y, z]: [x, y] under a band above the ground is "
+                           "placed by load_scenario() or scenario_from_dict(), which read the "
+                           "terrain")
+    return band.min
+
+
 def _check_z_use(scenario: "Scenario") -> None:
     """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
     whose z is outside the band."""
@@ -368,6 +383,11 @@ def _check_z_use(scenario: "Scenario") -> None:
                 raise AtFieldError(f"mobile_threats[{i}].trajectory",
                                f"must be [t, x, y] points; {no_band}")
         return
+    if band.above == "ground":
+        if scenario.terrain is None:
+            raise AtFieldError("altitude.above", "ground needs the scenario's terrain",
+                               band.above)
+        return  # the start and goal are held against the ground when it is read
     for field in ("start", "goal"):
         point = getattr(scenario, field)
         if len(point) == 3 and not band.min <= point[2] <= band.max:
@@ -431,7 +451,7 @@ class Scenario(StrictModel):
             for field in ("start", "goal"):
                 point = getattr(self, field)
                 if len(point) == 2:
-                    object.__setattr__(self, field, (*point, self.altitude.min))
+                    object.__setattr__(self, field, (*point, _floor_z(self.altitude, field)))
             if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
                 raise AtFieldError("goal", "is the start: there is no path to plan",
                                list(self.goal))
@@ -586,8 +606,8 @@ def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
                 raise AtFieldError(where, "must be [x, y]; a z needs the scenario's altitude "
                                    "block", list(point))
             if band is not None and len(point) == 2:
-                point = (*point, band.min)
-            if band is not None and not band.min <= point[2] <= band.max:
+                point = (*point, _floor_z(band, where))
+            if band is not None and band.above == "sea" and not band.min <= point[2] <= band.max:
                 raise AtFieldError(where, f"z lies outside the altitude band [{band.min:g}, "
                                    f"{band.max:g}]", list(point))
             points[field] = point
@@ -673,7 +693,9 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
 
     confine = confined_by_default() if confine is None else confine
     try:
-        scenario = Scenario.model_validate(localize(data, source, base_dir, confine))
+        document = _placed_over_ground(localize(data, source, base_dir, confine), source,
+                                       base_dir, confine)
+        scenario = Scenario.model_validate(document)
     except ValidationError as exc:
         raise first_error(exc, source) from None
     if scenario.occupancy is not None:
@@ -708,7 +730,112 @@ def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, con
     if not extent_covers(extent, cell_size, b.xmin, b.xmax, b.ymin, b.ymax):
         raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
                             "cells span x, y", [round(v, 6) for v in extent])
+    if scenario.altitude is not None and scenario.altitude.above == "ground":
+        _check_heights_over_ground(scenario, file, source)
     return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
+
+
+def _endpoint_fields(scenario: Scenario) -> list[tuple[str, tuple[float, ...]]]:
+    """Every start and goal of the scenario, its fleet's included, with its field name."""
+    points = [("start", scenario.start), ("goal", scenario.goal)]
+    for i, uav in enumerate(scenario.fleet.uavs if scenario.fleet is not None else ()):
+        points += [(f"fleet.uavs[{i}].start", uav.start), (f"fleet.uavs[{i}].goal", uav.goal)]
+    return points
+
+
+def _check_heights_over_ground(scenario: Scenario, file: Path, source: str) -> None:
+    """Refuse a start or goal outside a band above the ground."""
+    band, spec = scenario.altitude, scenario.terrain
+    assert band is not None and spec is not None
+    points = _endpoint_fields(scenario)
+    ground = ground_heights(file, spec.cell_size, spec.origin, [p[:2] for _, p in points],
+                            source)
+    for (field, point), height in zip(points, ground, strict=True):
+        above = point[2] - height
+        if not band.min - POINT_TOLERANCE <= above <= band.max + POINT_TOLERANCE:
+            raise ScenarioError(source, field, f"lies {above:.6g} m above the ground, outside "
+                                f"the altitude band [{band.min:g}, {band.max:g}] above it",
+                                list(point))
+
+
+def _placed_over_ground(data: Any, source: str, base_dir: Path | None, confine: bool) -> Any:
+    """``data`` with each start and goal (a fleet vehicle's too) given over the ground as
+    [x, y, z]: ``{x, y, above_ground: h}`` anywhere, and [x, y] under ``altitude.above:
+    ground`` (which flies at ``altitude.min`` above it), z being the bilinear ground under
+    (x, y) plus that height. The document is returned unchanged when it has none; a terrain
+    block that does not validate is left to the scenario's validation to report."""
+    if not isinstance(data, dict):
+        return data
+    band = data.get("altitude")
+    floor = band.get("min") if isinstance(band, dict) and band.get("above") == "ground" else None
+    out = dict(data)
+    places = _endpoint_places(out)
+    wanted = [(holder, key, field) for holder, key, field in places
+              if _height_over_ground(holder[key], floor, source, field) is not None]
+    if not wanted:
+        return data
+    terrain = out.get("terrain")
+    try:
+        spec = Terrain.model_validate(terrain)
+    except ValidationError:
+        if terrain is None:
+            raise ScenarioError(source, wanted[0][2], "a height above the ground needs the "
+                                "scenario's terrain") from None
+        spec = None
+    heights = [0.0] * len(wanted)
+    if spec is not None:
+        file = resolve_reference(spec.file, base_dir, source, "terrain.file", confine)
+        heights = ground_heights(file, spec.cell_size, spec.origin,
+                                 [_xy(holder[key]) for holder, key, _ in wanted], source)
+    for (holder, key, field), ground in zip(wanted, heights, strict=True):
+        above = _height_over_ground(holder[key], floor, source, field)
+        holder[key] = [*_xy(holder[key]), ground + float(above)]
+    return out
+
+
+def _endpoint_places(data: dict[str, Any]) -> list[tuple[dict[str, Any], str, str]]:
+    """(holder, key, field name) of each start and goal in a document, its fleet's included;
+    the fleet's mappings are copied so that placing a point leaves the caller's alone."""
+    places = [(data, field, field) for field in ("start", "goal") if field in data]
+    fleet = data.get("fleet")
+    if isinstance(fleet, dict) and isinstance(fleet.get("uavs"), list):
+        uavs = [dict(uav) if isinstance(uav, dict) else uav for uav in fleet["uavs"]]
+        data["fleet"] = {**fleet, "uavs": uavs}
+        places += [(uav, field, f"fleet.uavs[{i}].{field}") for i, uav in enumerate(uavs)
+                   if isinstance(uav, dict) for field in ("start", "goal") if field in uav]
+    return places
+
+
+def _height_over_ground(point: Any, floor: Any, source: str, field: str) -> float | None:
+    """The height above the ground at which ``point`` is given, or None when it is not given
+    over the ground: ``h`` of ``{x, y, above_ground: h}``, or ``floor`` (a ground band's
+    ``min``) for ``[x, y]``."""
+    if isinstance(point, dict) and "above_ground" in point:
+        if set(point) != {"x", "y", "above_ground"} or not all(
+                _is_finite_number(point[k]) for k in ("x", "y", "above_ground")):
+            raise ScenarioError(source, field, "a point over the ground is {x, y, "
+                                "above_ground} with finite numbers", point)
+        if point["above_ground"] < 0:
+            raise ScenarioError(source, f"{field}.above_ground", "must be at least 0",
+                                point["above_ground"])
+        return float(point["above_ground"])
+    is_plane_point = (isinstance(point, list | tuple) and len(point) == 2
+                      and all(_is_finite_number(v) for v in point))
+    if floor is not None and is_plane_point and _is_finite_number(floor):
+        return float(floor)
+    return None
+
+
+def _xy(point: Any) -> tuple[float, float]:
+    """The (x, y) of a point given as {x, y, ...} or [x, y]."""
+    if isinstance(point, dict):
+        return (float(point["x"]), float(point["y"]))
+    return (float(point[0]), float(point[1]))
+
+
+def _is_finite_number(value: Any) -> bool:
+    return (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value))
 
 
 def load_scenario(path: str | Path, confine: bool | None = None) -> Scenario:

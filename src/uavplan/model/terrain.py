@@ -32,8 +32,8 @@ from uavplan.model.heightfile import (
     heightmap_extent,
 )
 
-__all__ = ["MAX_TERRAIN_CELLS", "Heightmap", "load_heightmap", "synthetic_valley",
-           "terrain_from_scenario"]
+__all__ = ["MAX_TERRAIN_CELLS", "Heightmap", "band_z_span", "load_heightmap",
+           "synthetic_valley", "terrain_from_scenario"]
 
 
 @dataclass(frozen=True)
@@ -152,6 +152,19 @@ def load_heightmap(path: str | Path, cell_size: float | None = None,
     info = file.stat()
     heights, size = _load_cached(str(file), (info.st_mtime_ns, info.st_size), cell_size, source)
     return Heightmap(heights, size, (float(origin[0]), float(origin[1])), float(clearance))
+
+
+def band_z_span(scenario: object) -> tuple[float, float]:
+    """The lowest and highest z a 3-D scenario's altitude band allows anywhere: the band
+    itself, or for a band above the ground (``altitude.above: ground``) its bottom over the
+    lowest ground and its top over the highest."""
+    band = getattr(scenario, "altitude", None)
+    if band is None:
+        raise ValueError("a 2-D scenario has no altitude band")
+    ground = terrain_from_scenario(scenario) if band.above == "ground" else None
+    if ground is None:
+        return band.min, band.max
+    return float(ground.heights.min()) + band.min, float(ground.heights.max()) + band.max
 
 
 def terrain_from_scenario(scenario: object) -> Heightmap | None:

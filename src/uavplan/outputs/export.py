@@ -28,6 +28,7 @@ from uavplan.errors import OutputError, printable
 from uavplan.model.files import STDOUT, refuse_input, write_text
 from uavplan.model.geodesy import to_geodetic
 from uavplan.model.scenario import AXES, GeoOrigin, Scenario
+from uavplan.model.terrain import band_z_span
 from uavplan.outputs.mission import (
     MAV_AUTOPILOT,
     MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -145,9 +146,10 @@ def _fenced(scenario: Scenario) -> list[int]:
     if band is None:
         return list(range(len(scenario.static_threats)))
     pad = scenario.uav.radius
+    low, high = band_z_span(scenario)
     return [i for i, t in enumerate(scenario.static_threats)
-            if t.shape != "dome" and (t.z_min is None or t.z_min - pad <= band.min)
-            and (t.z_max is None or t.z_max + pad >= band.max)]
+            if t.shape != "dome" and (t.z_min is None or t.z_min - pad <= low)
+            and (t.z_max is None or t.z_max + pad >= high)]
 
 
 def _heights(scenario: Scenario, path: Path, altitude: float | None

@@ -268,7 +268,7 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
     """A 3-D path's altitude against horizontal distance flown, with the ground and the
     required clearance under it, the altitude band, and the vertical extent of every static
     threat where the path passes over, under or through it (its section along the path)."""
-    from uavplan.model.terrain import terrain_from_scenario
+    from uavplan.model.terrain import band_z_span, terrain_from_scenario
 
     ax = _axes(ax)
     points = np.asarray(waypoints, dtype=float)
@@ -277,8 +277,9 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
     edges = np.concatenate([[0.0], np.cumsum(legs)])
     s = np.linspace(0.0, edges[-1], samples)
     x, y = np.interp(s, edges, points[:, 0]), np.interp(s, edges, points[:, 1])
-    low, high = band.min, band.max
+    low, high = band_z_span(scenario)
     ground = terrain_from_scenario(scenario)
+    height = np.zeros(samples)
     if ground is not None:
         height = ground.height_at(x, y)
         low = min(low, float(height.min()))
@@ -303,7 +304,10 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
                         lw=0, label=None if labelled else "static threat (section)")
         labelled = True
     for level, name in ((band.min, "altitude band"), (band.max, None)):
-        ax.axhline(level, color="0.4", lw=0.8, ls="--", label=name)
+        if band.above == "ground":  # the band follows the ground under the path
+            ax.plot(s, height + level, color="0.4", lw=0.8, ls="--", label=name)
+        else:
+            ax.axhline(level, color="0.4", lw=0.8, ls="--", label=name)
     ax.plot(edges, points[:, 2], marker=".", ms=3, label=label or "path",
             color=PLANNER_COLORS.get(label or "", "tab:blue"), lw=1.8)
     ax.set_xlabel("horizontal distance flown (m)")

@@ -20,7 +20,7 @@ import numpy as np
 from uavplan.errors import OutputError, import_extra
 from uavplan.model.files import write_text
 from uavplan.model.scenario import Scenario
-from uavplan.model.terrain import terrain_from_scenario
+from uavplan.model.terrain import band_z_span, terrain_from_scenario
 from uavplan.viz.flights import Flight, timeline
 from uavplan.world.core import World
 
@@ -116,14 +116,13 @@ def figure3d(world: World, flights: Sequence[Flight], title: str = "", frames: i
     from uavplan.viz.plot import altitude_band, figure_text
 
     scenario = world.scenario
-    band = altitude_band(scenario, np.vstack([f.path.waypoints for f in flights]),
-                         "a 3-D view")
+    altitude_band(scenario, np.vstack([f.path.waypoints for f in flights]), "a 3-D view")
     if not 2 <= frames <= MAX_VIEW_FRAMES:
         raise OutputError("view", "frames", f"must be between 2 and {MAX_VIEW_FRAMES}", frames)
     samples = timeline(world, flights, frames)
     traces: list[Any] = []
     ground = terrain_from_scenario(scenario)
-    low, high = band.min, band.max
+    low, high = band_z_span(scenario)
     if ground is not None:
         b = scenario.bounds
         nx = min(_TERRAIN_SIDE, ground.heights.shape[1])

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["SAMPLE_FRACTIONS", "AlignedFrame", "in_space", "nearest_first", "polyline_lengths",
-           "squared_distances", "turn_angles"]
+           "same_everywhere_atan2", "squared_distances", "turn_angles"]
 
 #: The five-point rule of eq. 9: the fractions of each subpath where a cost along it is
 #: sampled (the threat cost, and an objective's altitude deviation per metre).
@@ -85,18 +85,29 @@ def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.diff(np.asarray(waypoints, dtype=float), axis=0), axis=1)
 
 
+def same_everywhere_atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """atan2(y, x) in radians, the same double on every CPU: numpy's float64 ``arctan2`` is a
+    SIMD kernel chosen at run time, whose last bit differs between AVX2 and AVX-512, so the
+    angle is taken in extended precision (the C library's ``atan2l``, no SIMD) and rounded
+    once (docs/model.md, "Same answer on every machine")."""
+    wide = np.arctan2(np.asarray(y, dtype=np.longdouble), np.asarray(x, dtype=np.longdouble))
+    return wide.astype(np.float64)
+
+
 def turn_angles(waypoints: np.ndarray) -> np.ndarray:
-    """Heading change in radians at each interior waypoint, ignoring zero-length subpaths; in
-    3-D the angle between successive steps (a climb or a pitch change turns too)."""
-    steps = np.diff(np.asarray(waypoints, dtype=float), axis=0)
+    """The angle in radians between successive steps at each interior waypoint, ignoring
+    zero-length subpaths: atan2(|u × v|, u · v), the heading change on a plane and in 3-D the
+    turn in space (a climb or a pitch change turns too)."""
+    steps = in_space(np.diff(np.asarray(waypoints, dtype=float), axis=0))
     steps = steps[np.linalg.norm(steps, axis=1) > 1e-12]
     if len(steps) < 2:
         return np.zeros(0)
-    if steps.shape[1] > 2:
-        unit = steps / np.linalg.norm(steps, axis=1)[:, None]
-        return np.arccos(np.clip(np.sum(unit[:-1] * unit[1:], axis=1), -1.0, 1.0))
-    headings = np.arctan2(steps[:, 1], steps[:, 0])
-    return np.abs((np.diff(headings) + np.pi) % (2 * np.pi) - np.pi)
+    u, v = steps[:-1], steps[1:]
+    cross = np.cross(u, v)
+    sine = np.sqrt(cross[:, 0] * cross[:, 0] + cross[:, 1] * cross[:, 1]
+                   + cross[:, 2] * cross[:, 2])
+    cosine = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1] + u[:, 2] * v[:, 2]
+    return same_everywhere_atan2(sine, cosine)
 
 
 def squared_distances(points: np.ndarray, point: np.ndarray) -> np.ndarray:

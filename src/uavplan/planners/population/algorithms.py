@@ -36,7 +36,8 @@ __all__ = ["ClockTermination", "Firefly", "SamplingWith", "WaypointProblem"]
 
 class WaypointProblem(PymooProblem):
     """Minimise the evaluator's total cost over the y′ offsets of M waypoints, and in 3-D
-    their altitudes too (M more variables, each in the altitude band): every candidate scored
+    their altitudes too (M more variables, each in the altitude band, and for a band above
+    the ground each a height above the ground under its waypoint): every candidate scored
     on the one problem, so its threats and obstacles are built once."""
 
     def __init__(self, problem: Problem, waypoints: int) -> None:
@@ -45,9 +46,11 @@ class WaypointProblem(PymooProblem):
         self.frame = AlignedFrame.from_endpoints(scenario.start_xy, scenario.goal_xy)
         length = math.dist(scenario.start_xy, scenario.goal_xy)
         self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
+        band = scenario.altitude
+        self.ground = (terrain_from_scenario(scenario)
+                       if band is not None and band.above == "ground" else None)
         low, high = self._bounds()
         self.feasible_bound = self._feasible_bound(high - low, length)
-        band = scenario.altitude
         if band is not None:
             low = np.concatenate([low, np.full(waypoints, band.min)])
             high = np.concatenate([high, np.full(waypoints, band.max)])
@@ -76,7 +79,7 @@ class WaypointProblem(PymooProblem):
         threat cost per metre of eq. 9, Σ_k T_k / d_min,k² (for a shrinking threat, d_min is
         taken at a thousandth of its radius)."""
         band = self.scenario.altitude
-        climb = 0.0 if band is None else (len(spans) + 1) * (band.max - band.min)
+        climb = 0.0 if band is None else (len(spans) + 1) * float(np.ptp(self._z_span()))
         longest = length + 2.0 * float(np.abs(spans).sum()) + climb + 1.0
         if band is not None:
             longest += band.climb_weight * climb
@@ -95,14 +98,26 @@ class WaypointProblem(PymooProblem):
         scenario = self.scenario
         fuel = longest * scenario.costs.fuel_weight
         band = scenario.altitude
-        sea = (band.min, band.max) if band is not None else (0.0, 0.0)
+        sea = self._z_span() if band is not None else (0.0, 0.0)
         terrain = terrain_from_scenario(scenario)
         ground = sea if terrain is None else (sea[0] - float(terrain.heights.max()),
                                               sea[1] - float(terrain.heights.min()))
+        if self.ground is not None and band is not None:
+            ground = (band.min, band.max)
         return PathBounds(longest=longest, interior=interior, threat=longest * per_metre - fuel,
                           fuel=fuel, duration=longest / scenario.uav.speed,
                           static_threats=len(scenario.static_threats), sea_heights=sea,
                           ground_heights=ground)
+
+    def _z_span(self) -> tuple[float, float]:
+        """The lowest and highest z a waypoint can take (the band's, over the ground too)."""
+        return self.problem.validity.z_span  # a 3-D problem's validity: its volumes
+
+    def _heights_under(self, xy: np.ndarray) -> np.ndarray:
+        """The ground under each waypoint (x, y) for a band above it, else 0, as a column."""
+        if self.ground is None:
+            return np.zeros((len(xy), 1))
+        return self.ground.height_at(xy[:, 0], xy[:, 1])[:, None]
 
     def encode(self, waypoints: np.ndarray) -> np.ndarray:
         """The candidate nearest a polyline from start to goal (map frame): at each station
@@ -113,8 +128,13 @@ class WaypointProblem(PymooProblem):
         points = np.asarray(waypoints, dtype=float)
         aligned = self.frame.to_aligned(points[:, :2])
         along = np.maximum.accumulate(aligned[:, 0])
-        columns = [aligned[:, 1], *points[:, 2:].T]
-        y = np.concatenate([np.interp(self.x_aligned, along, column) for column in columns])
+        offsets = np.interp(self.x_aligned, along, aligned[:, 1])
+        altitudes = np.array([np.interp(self.x_aligned, along, z) for z in points[:, 2:].T]
+                             ).T.reshape(len(self.x_aligned), -1)  # none in 2-D
+        if self.ground is not None:
+            inner = self.frame.to_map(np.column_stack([self.x_aligned, offsets]))
+            altitudes = altitudes - self._heights_under(inner)
+        y = np.concatenate([offsets, altitudes.ravel()])
         return np.clip(y, self.xl, self.xu)
 
     def decode(self, y: np.ndarray) -> np.ndarray:
@@ -122,6 +142,8 @@ class WaypointProblem(PymooProblem):
         count = len(self.x_aligned)
         inner = self.frame.to_map(np.column_stack([self.x_aligned, y[:count]]))
         altitudes = y[count:].reshape(count, -1)  # none in 2-D
+        if self.ground is not None:
+            altitudes = altitudes + self._heights_under(inner)
         return np.vstack([self.scenario.start, np.column_stack([inner, altitudes]),
                           self.scenario.goal])
 

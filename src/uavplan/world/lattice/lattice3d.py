@@ -5,7 +5,9 @@ The horizontal layout and frame are exactly :func:`uavplan.world.lattice.grid.bu
 the
 scenario's plan view (the aligned frame rotates about the vertical axis: z is never
 transformed). Levels are z_k = altitude.min + k · altitude.resolution, k = 0 … L − 1, the top
-level at most altitude.max. Node ``k = level * n2 + k2``, where ``k2 = row * ncols + col`` is
+level at most altitude.max (for a band above the ground, from the lowest ground plus
+altitude.min to the highest plus altitude.max; a node outside the band over its ground is
+not free). Node ``k = level * n2 + k2``, where ``k2 = row * ncols + col`` is
 the node of the 2-D layout (n2 nodes per level).
 
 Moves are a table (``offsets``, rows ``(dcol, drow, dlevel)``): the 8 horizontal moves of
@@ -289,8 +291,9 @@ def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) ->
                             "altitude block")
     plan = plane_layout(scenario, frame)
     dz = band.resolution
-    nlevels = math.floor((band.max - band.min) / dz + 1e-9) + 1
-    levels = np.minimum(band.min + dz * np.arange(nlevels), band.max)
+    low, high = volumes.z_span
+    nlevels = math.floor((high - low) / dz + 1e-9) + 1
+    levels = np.minimum(low + dz * np.arange(nlevels), high)
     offsets, opposite, step = _move_table(plan.spacing, dz, band.max_climb_angle,
                                           band.max_descent_angle)
     n2 = plan.ncols * plan.nrows

@@ -31,7 +31,7 @@ import numpy as np
 from uavplan.errors import ScenarioError
 from uavplan.jit import njit
 from uavplan.model.scenario import MapBounds, Scenario
-from uavplan.model.terrain import Heightmap, terrain_from_scenario
+from uavplan.model.terrain import Heightmap, band_z_span, terrain_from_scenario
 from uavplan.world.threats import origin_segment_distance
 from uavplan.world.validity.ground import segment_ground_gap
 from uavplan.world.validity.obstacles import StaticObstacles
@@ -72,6 +72,10 @@ class StaticVolumes:
     columns : no-fly polygons and blocked cells, tested in plan view
     terrain : the heightmap or None; clearance : required height above it
     max_climb_deg, max_descent_deg : the climb and descent limits
+    z_span : the lowest and highest z the band allows anywhere (:func:`band_z_span`)
+    band_ground : the terrain the band is measured from (``altitude.above: ground``), or None
+        for a band of z; band_ceiling : that terrain negated, whose exact ground gap under a
+        move with z negated is the move's least depth under the band's top
     """
 
     bounds: MapBounds
@@ -85,6 +89,9 @@ class StaticVolumes:
     clearance: float
     max_climb_deg: float
     max_descent_deg: float
+    z_span: tuple[float, float]
+    band_ground: Heightmap | None = None
+    band_ceiling: Heightmap | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> StaticVolumes:
@@ -110,19 +117,46 @@ class StaticVolumes:
         dome_order = np.argsort(dome[:, 0], kind="stable")
         columns = StaticObstacles.from_scenario(scenario, circles=False)
         terrain = terrain_from_scenario(scenario)
+        over_ground = terrain if band.above == "ground" else None
+        ceiling = None if over_ground is None else Heightmap(
+            -over_ground.heights, over_ground.cell_size, over_ground.origin)
         return cls(scenario.bounds, (band.min, band.max),
                    np.ascontiguousarray(cyl[cyl_order]), np.ascontiguousarray(dome[dome_order]),
                    np.asarray(cyl_index, dtype=np.int64)[cyl_order],
                    np.asarray(dome_index, dtype=np.int64)[dome_order], columns, terrain,
                    0.0 if terrain is None else terrain.clearance,
-                   band.max_climb_angle, band.max_descent_angle)
+                   band.max_climb_angle, band.max_descent_angle, band_z_span(scenario),
+                   over_ground, ceiling)
 
     # -- points --------------------------------------------------------------------------
 
+    def band_heights(self, points: np.ndarray) -> np.ndarray:
+        """The height each point's band is measured in: z, or z above the ground."""
+        p = np.asarray(points, dtype=float)
+        if self.band_ground is None:
+            return p[..., 2]
+        return p[..., 2] - self.band_ground.height_at(p[..., 0], p[..., 1])
+
     def points_in_band(self, points: np.ndarray) -> np.ndarray:
-        """True for points with altitude.min ≤ z ≤ altitude.max."""
-        z = np.asarray(points, dtype=float)[..., 2]
-        return (z >= self.band[0]) & (z <= self.band[1])
+        """True for points with altitude.min ≤ z ≤ altitude.max (z above the ground for a
+        band over the ground)."""
+        h = self.band_heights(points)
+        return (h >= self.band[0]) & (h <= self.band[1])
+
+    def segment_band_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """min along each move of its distance inside the band (negative: out of it by that
+        much), exact: the least of (height − altitude.min) and (altitude.max − height).
+        Between two points in a band of z a move stays in it (z is linear along it), so for
+        such a band this is taken at the ends."""
+        a, b = _rows(a), _rows(b)
+        low, high = self.band
+        if self.band_ground is None or self.band_ceiling is None:
+            ends = np.stack([self.band_heights(a), self.band_heights(b)])
+            return np.minimum(ends - low, high - ends).min(axis=0)
+        floor = segment_ground_gap(self.band_ground, a, b) - low
+        flipped = np.array([1.0, 1.0, -1.0])
+        ceiling = high + segment_ground_gap(self.band_ceiling, a * flipped, b * flipped)
+        return np.minimum(floor, ceiling)
 
     def ground_gap(self, points: np.ndarray) -> np.ndarray:
         """Height of each point above the ground less the required clearance (inf without
@@ -179,6 +213,9 @@ class StaticVolumes:
         if self.terrain is not None:
             todo = np.flatnonzero(ok)
             ok[todo] = self.segment_ground_gap(a[todo], b[todo]) >= margin
+        if self.band_ground is not None:  # held as its points are, without the margin
+            todo = np.flatnonzero(ok)
+            ok[todo] = self.segment_band_gap(a[todo], b[todo]) >= 0.0
         return ok
 
     def segment_volume_clearance(self, a: np.ndarray, b: np.ndarray
@@ -213,26 +250,30 @@ class StaticVolumes:
 
     def vertical_excess(self, points: np.ndarray) -> float:
         """Metres the polyline dips under the terrain clearance (summed over its moves) and
-        its waypoints leave the altitude band."""
+        leaves the altitude band (summed over its waypoints, or over its moves for a band
+        above the ground, which a move can leave between two waypoints in it)."""
         points = _rows(points)
-        ground = self.segment_ground_gap(points[:-1], points[1:])
+        ground = float(np.maximum(0.0, -self.segment_ground_gap(points[:-1], points[1:])).sum())
+        if self.band_ground is not None:
+            band = self.segment_band_gap(points[:-1], points[1:])
+            return ground + float(np.maximum(0.0, -band).sum())
         low, high = self.band
         z = points[:, 2]
-        return (float(np.maximum(0.0, -ground).sum())
-                + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum()))
+        return ground + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum())
 
     def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
         """Why each move leaves the altitude band, comes within the terrain clearance of the
         ground or climbs or descends too steeply (the first of these), or None."""
         a, b = _rows(a), _rows(b)
-        band = self.points_in_band(a) & self.points_in_band(b)
+        band = self.segment_band_gap(a, b) >= 0
         ground = self.segment_ground_gap(a, b)
         climb = self.climb_allowed(a, b)
         lo, hi = self.band
+        over = "" if self.band_ground is None else " above the ground"
         out: list[str | None] = [None] * len(a)
         for i in range(len(a)):
             if not band[i]:
-                out[i] = f"leaves the altitude band [{lo:g}, {hi:g}]"
+                out[i] = f"leaves the altitude band [{lo:g}, {hi:g}]{over}"
             elif ground[i] < 0:
                 out[i] = (f"comes within the terrain clearance {self.clearance:g} m of the "
                           f"ground (by {-ground[i]:.4g} m)")
