@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from uavplan import ScenarioError, evaluate
 from uavplan.model.heightfile import ground_heights
-from uavplan.model.scenario import Scenario, scenario_from_dict
+from uavplan.model.scenario import BAND_TOLERANCE, Scenario, scenario_from_dict
 from uavplan.model.terrain import Heightmap
 from uavplan.planners import get_planner
 from uavplan.world.core import Problem
@@ -120,7 +120,8 @@ def test_the_lattice_s_free_nodes_are_those_inside_the_band_over_their_ground(fo
     z = lattice.positions[:, 2]
     above = z - Heightmap(HEIGHTS, 10.0, (0.0, 0.0)).height_at(lattice.positions[:, 0],
                                                                lattice.positions[:, 1])
-    inside = (above >= BAND[0]) & (above <= BAND[1]) & (above >= GRID_MARGIN)
+    inside = ((above >= BAND[0] - BAND_TOLERANCE) & (above <= BAND[1] + BAND_TOLERANCE)
+              & (above >= GRID_MARGIN))
     np.testing.assert_array_equal(lattice.free, inside)
     assert z.min() == HEIGHTS.min() + BAND[0]
     assert z.max() <= HEIGHTS.max() + BAND[1]
@@ -143,6 +144,20 @@ def test_planned_paths_stay_in_the_band_over_the_ridge(folder, planner) -> None:
     assert above.min() >= BAND[0] - 1e-9 and above.max() <= BAND[1] + 1e-9
     # it crosses the ridge, whose lowest pass is 20 m high: at least the band's bottom above
     assert dense[:, 2].max() >= HEIGHTS[:, 2].min() + BAND[0] - 1e-9
+
+
+def test_a_point_placed_at_the_band_s_edge_over_any_ground_is_in_it(tmp_path) -> None:
+    """z = ground + min reads back a last bit under min over most grounds; the band holds it
+    (to BAND_TOLERANCE), so the start, the move from it and every planner accept it."""
+    np.save(tmp_path / "h.npy", np.full((3, 4), 126.635))
+    scenario = _scenario(tmp_path, start=[5.0, 5.0], goal={"x": 35.0, "y": 25.0,
+                                                           "above_ground": BAND[1]})
+    assert scenario.start[2] - 126.635 < BAND[0]  # it does read back under min
+    problem = Problem.from_scenario(scenario)
+    assert problem.endpoint_problem() is None
+    result = get_planner("astar").plan(problem)
+    assert result.status.value == "success", result.message
+    assert evaluate(problem, result.path.waypoints, result.path.times).feasible
 
 
 def test_a_path_leaving_the_band_between_its_waypoints_is_infeasible(folder) -> None:

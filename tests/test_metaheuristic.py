@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import functools
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -17,6 +20,7 @@ from uavplan.planners.smoothing import smooth_path, smooth_result
 from uavplan.world.core import Problem
 
 FAST = {"pop_size": 16, "iterations": 25, "waypoints": 8}
+SPSO = str(Path(__file__).resolve().parents[1] / "examples" / "spso" / "spso-benchmark.yaml")
 
 
 class Sphere(PymooProblem):
@@ -101,13 +105,20 @@ def test_smoothing_never_raises_cost_or_breaks_feasibility(scenario) -> None:
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.sampled_from(["paper-set1-mixed", "paper-set2-mixed-3d"]))
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["paper-set1-mixed", "paper-set2-mixed-3d",
+                                                   SPSO]))
 def test_encoding_a_decoded_candidate_gives_it_back(seed, name) -> None:
-    """``encode`` reads any polyline onto the waypoints; on one ``decode`` made, it is exact."""
-    problem = WaypointProblem(Problem.from_scenario(load_scenario(bundled_scenario(name))), 7)
+    """``encode`` reads any polyline onto the waypoints; on one ``decode`` made, it is exact
+    (SPSO's band is above the ground: there the altitudes are heights above it)."""
+    problem = WaypointProblem(_problem(name), 7)
     low, high = problem.bounds()
     y = np.random.default_rng(seed).uniform(low, high)
     np.testing.assert_allclose(problem.encode(problem.decode(y)), y, rtol=0, atol=1e-9)
+
+
+@functools.cache
+def _problem(name: str) -> Problem:
+    return Problem.from_scenario(load_scenario(name if name == SPSO else bundled_scenario(name)))
 
 
 @pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
@@ -122,9 +133,12 @@ def test_a_lattice_start_holds_the_shortest_lattice_path(name) -> None:
     shortest = get_planner("astar").plan(problem).path.waypoints
     expected = encoding.score(encoding.encode(shortest))[0]
     assert result.stats.extras["initial_cost"] == expected
+    random_start = get_planner(name, **{**params, "initial": "random"}).plan(problem, seed=2)
     if name != "cmaes":  # CMA-ES samples around its mean rather than evaluating it
         assert result.history["best_cost"][0] <= expected
+    else:  # its first generation, drawn near astar's path, beats one drawn anywhere
+        first, anywhere = result.history["best_cost"][0], random_start.history["best_cost"][0]
+        assert first is not None and (anywhere is None or first < anywhere)
     again = get_planner(name, **params).plan(problem, seed=2)
     assert again.to_dict()["path"] == result.to_dict()["path"]
-    random_start = get_planner(name, **{**params, "initial": "random"}).plan(problem, seed=2)
     assert "initial_cost" not in random_start.stats.extras

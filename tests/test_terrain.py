@@ -89,7 +89,8 @@ def test_the_header_reader_agrees_with_numpy(tmp_path_factory, dtype, rows, cols
                                              seed, specials) -> None:
     """``npy_summary`` (no numpy) gives numpy's shape and the same finite-and-in-range
     verdict on any native type; another byte order or float16 is left to numpy (None)."""
-    heights = np.random.default_rng(seed).uniform(-2e5, 2e5, rows * cols)
+    heights = np.random.default_rng(seed).uniform(-9e4, 9e4, rows * cols)  # in range
+    # the specials put a cell out of range, at the limit or beyond what a type holds
     heights[rng_positions(seed, len(specials), heights.size)] = specials
     heights = heights.reshape(rows, cols)
     with np.errstate(invalid="ignore", over="ignore"):

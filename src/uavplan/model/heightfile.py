@@ -10,11 +10,14 @@ float16, long double) is left to numpy (:func:`npy_summary` returns None).
 """
 
 import ast
+import functools
 import math
+import re
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from uavplan.errors import ScenarioError
 from uavplan.model.files import regular_file
@@ -37,6 +40,8 @@ _NATIVE_FORMATS = {("f", 4): "f", ("f", 8): "d", ("i", 1): "b", ("i", 2): "h",
                    ("i", 4): "i", ("i", 8): "q", ("u", 1): "B", ("u", 2): "H",
                    ("u", 4): "I", ("u", 8): "Q"}
 _NATIVE_ORDER = {"little": "<", "big": ">"}[sys.byteorder]
+#: A plain numeric type as numpy writes it: byte order, type letter, bytes per value.
+_DESCR = re.compile(r"(?P<order>[<>|=])(?P<kind>[a-zA-Z])(?P<size>[0-9]{1,2})", re.ASCII)
 
 
 @dataclass(frozen=True)
@@ -147,25 +152,37 @@ def _unreadable(source: str, path: Path, why: str) -> ScenarioError:
     return ScenarioError(source, "terrain.file", f"cannot read .npy: {why}", str(path))
 
 
-def _header(data: bytes, source: str, path: Path) -> tuple[dict[str, object], int]:
-    """The header dictionary of a ``.npy`` file and the offset of its first value."""
-    if data[:6] != _MAGIC or len(data) < 10:
+#: numpy's own limit on a header's length (``max_header_size``): a longer one is left to it.
+_MAX_HEADER_BYTES = 10_000
+_HEADER_KEYS = {"descr", "fortran_order", "shape"}
+
+
+def _header(handle: BinaryIO, source: str, path: Path) -> dict[str, object] | None:
+    """The header dictionary of the ``.npy`` file open in ``handle``, which is left at its
+    first value; None for a header numpy may read otherwise than this reader would (another
+    minor version, more keys, a non-bool ``fortran_order``, or one longer than numpy's
+    limit), which is then left to numpy."""
+    lead = handle.read(8)
+    if lead[:6] != _MAGIC or len(lead) < 8:
         raise _unreadable(source, path, "not a .npy file (no magic string)")
-    major = data[6]
+    major, minor = lead[6], lead[7]
     if major not in (1, 2, 3):
         raise _unreadable(source, path, f"format version {major} is not 1, 2 or 3")
-    size_bytes = 2 if major == 1 else 4
-    start = 8 + size_bytes
-    end = start + int.from_bytes(data[8:start], "little")
+    length = int.from_bytes(handle.read(2 if major == 1 else 4), "little")
+    if minor != 0 or length > _MAX_HEADER_BYTES:
+        return None
+    text = handle.read(length)
     try:
-        header = ast.literal_eval(data[start:end].decode("latin1" if major < 3 else "utf8"))
+        header = ast.literal_eval(text.decode("latin1" if major < 3 else "utf8"))
     except (ValueError, SyntaxError, UnicodeDecodeError, MemoryError, RecursionError):
         header = None
     if not isinstance(header, dict):
         raise _unreadable(source, path, "the header is not a dictionary literal")
-    if not {"descr", "fortran_order", "shape"} <= set(header):
+    if not set(header) >= _HEADER_KEYS:
         raise _unreadable(source, path, "the header lacks descr, fortran_order or shape")
-    return header, end
+    if set(header) != _HEADER_KEYS or not isinstance(header["fortran_order"], bool):
+        return None
+    return header
 
 
 def _shape(header: dict[str, object], source: str, path: Path) -> tuple[int, ...]:
@@ -189,27 +206,47 @@ def _heights_ok(values: memoryview) -> bool:
 
 def npy_summary(path: Path, source: str) -> NpySummary | None:
     """The shape of the ``.npy`` heightmap at ``path`` and whether its heights pass
-    :func:`check_heights`, its shape and type already checked; None when its values are of a
-    type or byte order only numpy reads. Raises a one-line :class:`ScenarioError` for an
-    unreadable file."""
+    :func:`check_heights`, its shape and type checked before its values are read; None when
+    its header or its values' type or byte order are for numpy to read. Raises a one-line
+    :class:`ScenarioError` for an unreadable file. Kept for the file's size and modification
+    time, since loading a scenario asks for it more than once."""
     try:
-        data = path.read_bytes()
+        stat = path.stat()
     except FileNotFoundError:
         raise ScenarioError(source, "terrain.file", "heightmap not found", str(path)) from None
     except OSError as exc:
         raise _unreadable(source, path, exc.strerror or type(exc).__name__) from None
-    header, offset = _header(data, source, path)
+    return _summary_of(str(path), stat.st_size, stat.st_mtime_ns, source)
+
+
+@functools.lru_cache(maxsize=2)
+def _summary_of(name: str, size_bytes: int, mtime_ns: int, source: str) -> NpySummary | None:
+    """:func:`npy_summary` of the file ``name`` as it is at that size and time."""
+    path = Path(name)
+    try:
+        with path.open("rb") as handle:
+            return _read_summary(handle, source, path)
+    except OSError as exc:
+        raise _unreadable(source, path, exc.strerror or type(exc).__name__) from None
+
+
+def _read_summary(handle: BinaryIO, source: str, path: Path) -> NpySummary | None:
+    header = _header(handle, source, path)
+    if header is None:
+        return None
     shape, descr = _shape(header, source, path), header["descr"]
-    if not (isinstance(descr, str) and len(descr) >= 3 and descr[2:].isdigit()):
-        descr = "|V0"  # a record or object type: not numbers
-    order, kind, size = descr[0], descr[1], int(descr[2:])
+    match = _DESCR.fullmatch(descr) if isinstance(descr, str) else None
+    if match is None:
+        return None  # a record, object or unusual type: numpy reads or refuses it
+    order, kind, size = match["order"], match["kind"], int(match["size"])
     check_heightmap_shape(shape, kind, source, path)
     fmt = _NATIVE_FORMATS.get((kind, size))
     if fmt is None or (order not in ("|", "=", _NATIVE_ORDER) and size > 1):
         return None
     count = shape[0] * shape[1]
-    if len(data) - offset < count * size:
+    data = handle.read(count * size)
+    if len(data) < count * size:
         raise _unreadable(source, path, f"the file holds fewer than the {count:,} values of "
                           f"its shape {list(shape)}")
-    values = memoryview(data)[offset:offset + count * size].cast(fmt)
+    values = memoryview(data).cast(fmt)
     return NpySummary(shape, _heights_ok(values), values, header["fortran_order"] is True)

@@ -41,6 +41,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "AXES",
+    "BAND_TOLERANCE",
     "SCHEMA_VERSION",
     "UAV",
     "Altitude",
@@ -73,6 +74,11 @@ MIN_ZONE_THINNESS = 1e-9
 #: Distance (m) within which two points are one: a path ends "at" the goal within it, and a
 #: goal this close to the start is refused.
 POINT_TOLERANCE = 1e-6
+#: How far (m) a height above the ground may lie outside a band over the ground and still be
+#: in it (the scenario's start and goal, the lattice's nodes and moves, the evaluator): a point
+#: placed at ``ground + min`` reads back as ``(ground + min) − ground``, which rounding may put
+#: a last bit under ``min``.
+BAND_TOLERANCE = 1e-9
 #: The names of a point's coordinates, in order: a scenario's points and a path's waypoints
 #: have the first ``dims`` of them.
 AXES = ("x", "y", "z")
@@ -752,7 +758,7 @@ def _check_heights_over_ground(scenario: Scenario, file: Path, source: str) -> N
                             source)
     for (field, point), height in zip(points, ground, strict=True):
         above = point[2] - height
-        if not band.min - POINT_TOLERANCE <= above <= band.max + POINT_TOLERANCE:
+        if not band.min - BAND_TOLERANCE <= above <= band.max + BAND_TOLERANCE:
             raise ScenarioError(source, field, f"lies {above:.6g} m above the ground, outside "
                                 f"the altitude band [{band.min:g}, {band.max:g}] above it",
                                 list(point))

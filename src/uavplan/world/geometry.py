@@ -86,10 +86,13 @@ def polyline_lengths(waypoints: np.ndarray) -> np.ndarray:
 
 
 def same_everywhere_atan2(y: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """atan2(y, x) in radians, the same double on every CPU: numpy's float64 ``arctan2`` is a
-    SIMD kernel chosen at run time, whose last bit differs between AVX2 and AVX-512, so the
-    angle is taken in extended precision (the C library's ``atan2l``, no SIMD) and rounded
-    once (docs/model.md, "Same answer on every machine")."""
+    """atan2(y, x) in radians, whatever SIMD kernels numpy picks: its float64 ``arctan2`` is
+    a SIMD kernel chosen at run time, whose last bit differs between AVX2 and AVX-512, so the
+    angle is taken in extended precision (the C library's ``atan2l``, never vectorised) and
+    rounded once. That is the same double wherever the C library's ``atan2l`` is (on x86-64
+    Linux the x87 ``fpatan``; where long double is double, the library's ``atan2``), and the
+    correctly rounded one but in rare cases of double rounding (docs/model.md, "Same answer
+    on every machine")."""
     wide = np.arctan2(np.asarray(y, dtype=np.longdouble), np.asarray(x, dtype=np.longdouble))
     return wide.astype(np.float64)
 

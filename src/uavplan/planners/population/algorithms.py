@@ -20,6 +20,7 @@ import numpy as np
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem as PymooProblem
+from pymoo.core.sampling import Sampling
 from pymoo.core.termination import Termination as PymooTermination
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.single import SingleObjectiveOutput
@@ -128,9 +129,11 @@ class WaypointProblem(PymooProblem):
         points = np.asarray(waypoints, dtype=float)
         aligned = self.frame.to_aligned(points[:, :2])
         along = np.maximum.accumulate(aligned[:, 0])
-        offsets = np.interp(self.x_aligned, along, aligned[:, 1])
+        count = len(self.x_aligned)
+        offsets = np.clip(np.interp(self.x_aligned, along, aligned[:, 1]), self.xl[:count],
+                          self.xu[:count])
         altitudes = np.array([np.interp(self.x_aligned, along, z) for z in points[:, 2:].T]
-                             ).T.reshape(len(self.x_aligned), -1)  # none in 2-D
+                             ).T.reshape(count, -1)  # none in 2-D
         if self.ground is not None:
             inner = self.frame.to_map(np.column_stack([self.x_aligned, offsets]))
             altitudes = altitudes - self._heights_under(inner)
@@ -162,17 +165,20 @@ class WaypointProblem(PymooProblem):
         out["F"] = np.array([[self.score(x)[0]] for x in X])
 
 
-class SamplingWith(FloatRandomSampling):
-    """pymoo's uniform sampling with the first sample replaced by ``candidate``: a first
-    population that holds a known path and is otherwise drawn as usual."""
+class SamplingWith(Sampling):
+    """An algorithm's own sampling (``base``: uniform, or PSO's Latin hypercube) with the first
+    sample replaced by ``candidate``: a first population that holds a known path and is
+    otherwise drawn as usual."""
 
-    def __init__(self, candidate: np.ndarray) -> None:
+    def __init__(self, candidate: np.ndarray, base: Sampling) -> None:
         super().__init__()
         self.candidate = np.asarray(candidate, dtype=float)
+        self.base = base
 
     def _do(self, problem: PymooProblem, n_samples: int, *args: Any, random_state: Any = None,
             **kwargs: Any) -> np.ndarray:
-        X = super()._do(problem, n_samples, *args, random_state=random_state, **kwargs)
+        X = np.array(self.base._do(problem, n_samples, *args, random_state=random_state,
+                                   **kwargs), dtype=float)
         X[0] = self.candidate
         return X
 
@@ -187,7 +193,7 @@ class Firefly(Algorithm):
 
     def __init__(self, pop_size: int = 40, alpha: float = 0.2, beta0: float = 1.0,
                  gamma: float = 1.0, alpha_decay: float = 0.97,
-                 sampling: FloatRandomSampling | None = None, **kwargs: Any) -> None:
+                 sampling: Sampling | None = None, **kwargs: Any) -> None:
         super().__init__(output=SingleObjectiveOutput(), **kwargs)
         self.pop_size = pop_size
         self.alpha = alpha

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
-from uavplan.errors import import_extra
+from uavplan.errors import ScenarioError, import_extra
 from uavplan.evaluation.evaluate import path_times
 from uavplan.planners.base import (
     Callback,
@@ -75,8 +75,9 @@ class _PopulationPlanner(Planner):
             import_extra(module, "population", f"planner {self.name}")
         super().__init__(**params)
 
-    def algorithm(self) -> Algorithm:
-        """The pymoo algorithm this planner runs."""
+    def algorithm(self, initial: np.ndarray | None) -> Algorithm:
+        """The pymoo algorithm this planner runs, its first population holding ``initial``
+        when one is given (``initial: lattice``)."""
         raise NotImplementedError
 
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
@@ -145,7 +146,7 @@ class PSOPlanner(_PopulationPlanner):
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.pso import PSO
 
-        return PSO(pop_size=self.params.pop_size, **_sampling(initial))
+        return PSO(pop_size=self.params.pop_size, **_sampling(initial, latin_hypercube=True))
 
 
 @register
@@ -204,27 +205,44 @@ def _lattice_candidate(problem: Problem, encoding: Any, seed: int | None,
     """The shortest lattice path (``astar`` on ``problem``, its world shared, within what is
     left of the run's time) read onto the encoding (:meth:`WaypointProblem.encode`), even when
     it crosses a mobile core (it is then scored as infeasible, and still a passage between
-    the static threats); None when astar finds none in time, and the first population is then
-    drawn at random."""
+    the static threats); None when astar finds none in time, its lattice is over the memory
+    budget or the run is cancelled, and the first population is then drawn at random (or the
+    cancelled run ends). The lattice's construction is not itself bounded by the time limit:
+    a search that starts late is stopped by it."""
     from uavplan.model.objective import LinearForm
     from uavplan.planners.registry import get_planner
 
+    if stop.out_of_time():
+        return None
     shortest = problem.with_paper_cost(LinearForm(threat=0.0, length=1.0, ascent=0.0))
     limit = stop.rule.time_limit
     left = None if limit is None else max(limit - stop.elapsed, 1e-3)
-    found = get_planner("astar").plan(shortest, seed=seed, time_limit=left, cancel=stop.cancel)
+    try:
+        found = get_planner("astar").plan(shortest, seed=seed, time_limit=left,
+                                          cancel=stop.cancel)
+    except ScenarioError:  # a lattice over the memory budget: start at random
+        return None
+    except KeyboardInterrupt:
+        stop.cancelled()
+        return None
     if found.path is None:
         return None
     return encoding.encode(found.path.waypoints)
 
 
-def _sampling(initial: np.ndarray | None) -> dict[str, Any]:
-    """pymoo's first-population keyword for a population that holds ``initial``."""
+def _sampling(initial: np.ndarray | None, *, latin_hypercube: bool = False) -> dict[str, Any]:
+    """pymoo's first-population keyword for a population that holds ``initial`` and is
+    otherwise drawn as the algorithm draws it by default (uniformly, or for PSO by Latin
+    hypercube); none without one."""
     if initial is None:
         return {}
+    from pymoo.operators.sampling.lhs import LHS
+    from pymoo.operators.sampling.rnd import FloatRandomSampling
+
     from uavplan.planners.population.algorithms import SamplingWith
 
-    return {"sampling": SamplingWith(initial)}
+    base = LHS() if latin_hypercube else FloatRandomSampling()
+    return {"sampling": SamplingWith(initial, base)}
 
 
 def _initial_stats(encoding: Any, initial: np.ndarray | None, requested: str

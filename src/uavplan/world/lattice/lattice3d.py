@@ -274,8 +274,8 @@ def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) ->
     the frame and the dimension).
 
     In the aligned frame S and D are nodes when their z lies on a level (the default z,
-    altitude.min, does); otherwise, and always in the map frame, each is joined to the
-    nearest free node whose straight connector is free and within the climb limits.
+    altitude.min, does in a band of z); otherwise, and always in the map frame, each is joined
+    to the nearest free node whose straight connector is free and within the climb limits.
 
     Examples
     --------

@@ -30,13 +30,13 @@ import numpy as np
 
 from uavplan.errors import ScenarioError
 from uavplan.jit import njit
-from uavplan.model.scenario import MapBounds, Scenario
+from uavplan.model.scenario import BAND_TOLERANCE, MapBounds, Scenario
 from uavplan.model.terrain import Heightmap, band_z_span, terrain_from_scenario
 from uavplan.world.threats import origin_segment_distance
 from uavplan.world.validity.ground import segment_ground_gap
 from uavplan.world.validity.obstacles import StaticObstacles
 
-__all__ = ["ANGLE_TOLERANCE", "StaticVolumes", "climb_allowed"]
+__all__ = ["ANGLE_TOLERANCE", "BAND_TOLERANCE", "StaticVolumes", "climb_allowed"]
 
 #: Relative slack of the climb and descent test (a move exactly at the limit is allowed).
 ANGLE_TOLERANCE = 1e-9
@@ -118,8 +118,11 @@ class StaticVolumes:
         columns = StaticObstacles.from_scenario(scenario, circles=False)
         terrain = terrain_from_scenario(scenario)
         over_ground = terrain if band.above == "ground" else None
-        ceiling = None if over_ground is None else Heightmap(
-            -over_ground.heights, over_ground.cell_size, over_ground.origin)
+        ceiling = None
+        if over_ground is not None:
+            negated = -over_ground.heights
+            negated.setflags(write=False)  # the type the ground kernels are compiled for
+            ceiling = Heightmap(negated, over_ground.cell_size, over_ground.origin)
         return cls(scenario.bounds, (band.min, band.max),
                    np.ascontiguousarray(cyl[cyl_order]), np.ascontiguousarray(dome[dome_order]),
                    np.asarray(cyl_index, dtype=np.int64)[cyl_order],
@@ -138,10 +141,11 @@ class StaticVolumes:
         return p[..., 2] - self.band_ground.height_at(p[..., 0], p[..., 1])
 
     def points_in_band(self, points: np.ndarray) -> np.ndarray:
-        """True for points with altitude.min ≤ z ≤ altitude.max (z above the ground for a
-        band over the ground)."""
+        """True for points with altitude.min ≤ z ≤ altitude.max; for a band over the ground,
+        with its height above the ground in the band to within :data:`BAND_TOLERANCE`."""
         h = self.band_heights(points)
-        return (h >= self.band[0]) & (h <= self.band[1])
+        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
+        return (h >= self.band[0] - tol) & (h <= self.band[1] + tol)
 
     def segment_band_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """min along each move of its distance inside the band (negative: out of it by that
@@ -215,7 +219,7 @@ class StaticVolumes:
             ok[todo] = self.segment_ground_gap(a[todo], b[todo]) >= margin
         if self.band_ground is not None:  # held as its points are, without the margin
             todo = np.flatnonzero(ok)
-            ok[todo] = self.segment_band_gap(a[todo], b[todo]) >= 0.0
+            ok[todo] = self.segment_band_gap(a[todo], b[todo]) >= -BAND_TOLERANCE
         return ok
 
     def segment_volume_clearance(self, a: np.ndarray, b: np.ndarray
@@ -255,7 +259,7 @@ class StaticVolumes:
         points = _rows(points)
         ground = float(np.maximum(0.0, -self.segment_ground_gap(points[:-1], points[1:])).sum())
         if self.band_ground is not None:
-            band = self.segment_band_gap(points[:-1], points[1:])
+            band = self.segment_band_gap(points[:-1], points[1:]) + BAND_TOLERANCE
             return ground + float(np.maximum(0.0, -band).sum())
         low, high = self.band
         z = points[:, 2]
@@ -265,7 +269,8 @@ class StaticVolumes:
         """Why each move leaves the altitude band, comes within the terrain clearance of the
         ground or climbs or descends too steeply (the first of these), or None."""
         a, b = _rows(a), _rows(b)
-        band = self.segment_band_gap(a, b) >= 0
+        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
+        band = self.segment_band_gap(a, b) >= -tol
         ground = self.segment_ground_gap(a, b)
         climb = self.climb_allowed(a, b)
         lo, hi = self.band
