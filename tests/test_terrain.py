@@ -78,13 +78,14 @@ def test_loading_errors_are_one_line(tmp_path) -> None:
 
 NATIVE_TYPES = ("<f8", "<f4", "<i2", "<i4", "<i8", "<u1", "<u2", "<u4", "<u8", "|i1")
 SPECIAL = (np.nan, np.inf, -np.inf, MAX_TERRAIN_HEIGHT, -MAX_TERRAIN_HEIGHT,
-           np.nextafter(MAX_TERRAIN_HEIGHT, np.inf), 1e308, -1e308)
+           np.nextafter(MAX_TERRAIN_HEIGHT, np.inf), 1e308, -1e308, 65536.0, 131072.0,
+           float(np.nextafter(np.float32(1e5), np.float32(np.inf))), -99999.99, 1e-40)
 
 
 @settings(max_examples=150, deadline=None)
 @given(st.sampled_from((*NATIVE_TYPES, ">f8", ">i4", "<f2")), st.integers(2, 6),
        st.integers(2, 6), st.booleans(), st.integers(0, 2**31 - 1),
-       st.lists(st.sampled_from(SPECIAL), max_size=3))
+       st.lists(st.sampled_from(SPECIAL), max_size=4))
 def test_the_header_reader_agrees_with_numpy(tmp_path_factory, dtype, rows, cols, fortran,
                                              seed, specials) -> None:
     """``npy_summary`` (no numpy) gives numpy's shape and the same finite-and-in-range

@@ -13,6 +13,7 @@ import ast
 import functools
 import math
 import re
+import struct
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -193,6 +194,31 @@ def _shape(header: dict[str, object], source: str, path: Path) -> tuple[int, ...
     return shape
 
 
+#: For the byte of a float32 that holds its sign and the top seven bits of its exponent: 1
+#: where the value is at least 2¹⁷ in size, infinite or NaN (above MAX_TERRAIN_HEIGHT, 1e5, for
+#: sure), and where it lies in [2¹⁶, 2¹⁷) (to be looked at); 0 below 2¹⁶.
+_F32_BEYOND = bytes(1 if b & 0x7F > 0x47 else 0 for b in range(256))
+_F32_NEAR = bytes(1 if b & 0x7F == 0x47 else 0 for b in range(256))
+
+
+def _float32_heights_ok(data: bytes, order: str) -> bool:
+    """:func:`_heights_ok` for float32 values, from their top bytes alone (a strided slice
+    and a byte translation, at C speed: a 5 km DEM takes milliseconds, not a tenth of a
+    second); only values in [2¹⁶, 2¹⁷) are read whole."""
+    top = 0 if order == ">" or (order in "=|" and sys.byteorder == "big") else 3
+    high = data[top::4]
+    if 1 in high.translate(_F32_BEYOND):
+        return False
+    near = high.translate(_F32_NEAR)
+    code = ">f" if top == 0 else "<f"
+    index = near.find(1)
+    while index >= 0:
+        if abs(struct.unpack_from(code, data, 4 * index)[0]) > MAX_TERRAIN_HEIGHT:
+            return False
+        index = near.find(1, index + 1)
+    return True
+
+
 def _heights_ok(values: memoryview) -> bool:
     """Whether every value is finite and within ±MAX_TERRAIN_HEIGHT (exact: no rounding)."""
     try:
@@ -249,4 +275,5 @@ def _read_summary(handle: BinaryIO, source: str, path: Path) -> NpySummary | Non
         raise _unreadable(source, path, f"the file holds fewer than the {count:,} values of "
                           f"its shape {list(shape)}")
     values = memoryview(data).cast(fmt)
-    return NpySummary(shape, _heights_ok(values), values, header["fortran_order"] is True)
+    heights_ok = _float32_heights_ok(data, order) if fmt == "f" else _heights_ok(values)
+    return NpySummary(shape, heights_ok, values, header["fortran_order"] is True)
