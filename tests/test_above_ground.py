@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import ScenarioError, evaluate
-from uavplan.model.heightfile import ground_heights
+from uavplan.model.ground import ground_heights
 from uavplan.model.scenario import BAND_TOLERANCE, Scenario, scenario_from_dict
 from uavplan.model.terrain import Heightmap
 from uavplan.planners import get_planner
@@ -204,3 +204,16 @@ def test_a_scenario_built_without_its_terrain_read_must_give_z(folder) -> None:
     with pytest.raises(ValueError, match=r"give \[x, y, z\]: \[x, y\] under a band above the "
                                          "ground is placed by load_scenario"):
         Scenario.model_validate(document)
+
+
+def test_the_schema_holds_the_form_over_the_ground_and_only_it() -> None:
+    import jsonschema
+
+    from uavplan.model.scenario import scenario_json_schema
+
+    validator = jsonschema.Draft202012Validator(scenario_json_schema())
+    document = _document()
+    validator.validate(document)
+    for bad in ({"x": 2.0, "y": 2.0}, {"x": 2.0, "y": 2.0, "above_ground": -1.0},
+                {"x": 2.0, "y": 2.0, "above_ground": 5.0, "z": 1.0}):
+        assert not validator.is_valid(document | {"start": bad})

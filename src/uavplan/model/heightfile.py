@@ -15,18 +15,16 @@ import math
 import re
 import struct
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
 from uavplan.errors import ScenarioError
-from uavplan.model.files import regular_file
 
 __all__ = ["MAX_TERRAIN_CELLS", "MAX_TERRAIN_HEIGHT", "NPY_CELL_SIZE", "NpySummary",
-           "bilinear_height", "check_heightmap_shape", "check_heights",
-           "checked_heightmap_extent", "extent_covers", "ground_heights", "heightmap_extent",
-           "npy_summary"]
+           "bilinear_height", "check_heightmap_shape", "check_heights", "extent_covers",
+           "heightmap_extent", "npy_summary"]
 
 #: Most cells of a heightmap (float64: 512 MiB), refused before the array is read.
 MAX_TERRAIN_CELLS = 2**26
@@ -112,41 +110,6 @@ def extent_covers(extent: tuple[float, float, float, float], cell_size: float,
     ex0, ex1, ey0, ey1 = extent
     tol = 1e-6 * cell_size
     return ex0 <= xmin + tol and ex1 >= xmax - tol and ey0 <= ymin + tol and ey1 >= ymax - tol
-
-
-def checked_heightmap_extent(path: Path, cell_size: float | None, origin: tuple[float, float],
-                             source: str) -> tuple[tuple[float, float, float, float], float]:
-    """The extent and cell size of the heightmap file at ``path``, once its shape and heights
-    pass the rules: a ``.npy`` file without numpy where :func:`npy_summary` can, any other
-    by :func:`uavplan.model.terrain.load_heightmap`."""
-    file = regular_file(path, "heightmap", source, "terrain.file")
-    summary = npy_summary(file, source) if file.suffix.lower() == ".npy" else None
-    if summary is None:
-        from uavplan.model.terrain import load_heightmap
-
-        ground = load_heightmap(file, cell_size, origin, 0.0, source)
-        return ground.extent, ground.cell_size
-    check_heights(summary.heights_ok, source, file)
-    size = NPY_CELL_SIZE if cell_size is None else cell_size
-    return heightmap_extent(summary.shape, size, origin), size
-
-
-def ground_heights(path: Path, cell_size: float | None, origin: tuple[float, float],
-                   points: Sequence[tuple[float, float]], source: str) -> list[float]:
-    """The bilinear ground height under each (x, y) of ``points``, from the heightmap file
-    at ``path`` once it passes the rules (:func:`checked_heightmap_extent`'s): without numpy
-    for a ``.npy`` file :func:`npy_summary` reads, by
-    :func:`uavplan.model.terrain.load_heightmap` otherwise."""
-    file = regular_file(path, "heightmap", source, "terrain.file")
-    summary = npy_summary(file, source) if file.suffix.lower() == ".npy" else None
-    if summary is None:
-        from uavplan.model.terrain import load_heightmap
-
-        ground = load_heightmap(file, cell_size, origin, 0.0, source)
-        return [float(ground.height_at(x, y)) for x, y in points]
-    check_heights(summary.heights_ok, source, file)
-    size = NPY_CELL_SIZE if cell_size is None else cell_size
-    return [bilinear_height(summary.at, summary.shape, size, origin, x, y) for x, y in points]
 
 
 def _unreadable(source: str, path: Path, why: str) -> ScenarioError:

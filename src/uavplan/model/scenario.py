@@ -31,7 +31,8 @@ from uavplan.model.fields import (
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.fleet import Fleet
-from uavplan.model.heightfile import checked_heightmap_extent, extent_covers, ground_heights
+from uavplan.model.ground import checked_heightmap_extent, ground_heights
+from uavplan.model.heightfile import extent_covers
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
@@ -867,10 +868,29 @@ def scenario_json_schema() -> dict[str, Any]:
 
     schema = Scenario.model_json_schema()
     add_geographic_forms(schema)
+    _add_ground_point_form(schema)
     _endpoints_or_fleet(schema)
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "uavplan scenario"
     return schema
+
+
+def _add_ground_point_form(schema: dict[str, Any]) -> None:
+    """Extend the schema (in place) with ``{x, y, above_ground}`` for every start and goal,
+    a fleet vehicle's too, which loading places over the ground (:func:`_placed_over_ground`)."""
+    defs = schema["$defs"]
+    defs["GroundPoint"] = {
+        "type": "object", "title": "GroundPoint", "additionalProperties": False,
+        "description": "A point at a height above the ground (the scenario's terrain) under it",
+        "required": ["x", "y", "above_ground"],
+        "properties": {"x": {"type": "number"}, "y": {"type": "number"},
+                       "above_ground": {"type": "number", "minimum": 0}}}
+    for properties in (schema["properties"], defs["FleetUAV"]["properties"]):
+        for name in ("start", "goal"):
+            field = properties[name]
+            alternatives = field.pop("anyOf", None) or [
+                {k: field.pop(k) for k in list(field) if k not in ("title", "default")}]
+            field["anyOf"] = [*alternatives, {"$ref": "#/$defs/GroundPoint"}]
 
 
 def _endpoints_or_fleet(schema: dict[str, Any]) -> None:
