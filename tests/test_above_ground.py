@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan import ScenarioError, evaluate
-from uavplan.model.ground import ground_heights
 from uavplan.model.scenario import BAND_TOLERANCE, Scenario, scenario_from_dict
 from uavplan.model.terrain import Heightmap
+from uavplan.model.terrainfile import ground_heights
 from uavplan.planners import get_planner
 from uavplan.world.core import Problem
 from uavplan.world.lattice.grid import GRID_MARGIN

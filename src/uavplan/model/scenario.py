@@ -31,11 +31,11 @@ from uavplan.model.fields import (
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.fleet import Fleet
-from uavplan.model.ground import checked_heightmap_extent, ground_heights
 from uavplan.model.heightfile import extent_covers
 from uavplan.model.messages import AtFieldError, first_error
 from uavplan.model.objective import LinearForm, Objective, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
+from uavplan.model.terrainfile import checked_heightmap_extent, ground_heights
 
 if TYPE_CHECKING:
     import numpy as np
