@@ -11,6 +11,7 @@ import heapq
 import itertools
 import json
 import math
+import time
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -273,10 +274,16 @@ def test_a_cancelled_search_stops_and_keeps_what_it_has() -> None:
 
 
 def test_a_time_limit_stops_the_search_with_an_honest_bound() -> None:
-    """A budget too short for the search: ``termination: time_limit``, not optimal, and a
-    bound that is a lower bound (at most the plan's cost), or none before the search began."""
+    """A budget too short for the search (a tenth of what the whole search takes on this
+    machine, so that a fast one does not finish within it): ``termination: time_limit``, not
+    optimal, and a bound that is a lower bound (at most the plan's cost), or none before the
+    search began."""
     world = World.from_scenario(load_scenario(CROSSING))
-    result = plan_fleet(world, get_planner("optimal"), method="cbs", time_limit=1.0)
+    started = time.perf_counter()
+    whole = plan_fleet(world, get_planner("optimal"), method="cbs")
+    needed = time.perf_counter() - started
+    assert whole.extras["termination"] == "complete" and whole.extras["optimal"]
+    result = plan_fleet(world, get_planner("optimal"), method="cbs", time_limit=needed / 10)
     assert result.extras["termination"] == "time_limit" and not result.extras["optimal"]
     bound = result.extras["bound"]
     assert bound is None or result.metrics.total_cost is None or (
