@@ -116,6 +116,14 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
     return out
 
 
+def add_alternative(field: dict[str, Any], alternative: dict[str, Any]) -> None:
+    """Let a field of a JSON Schema (in place) also take ``alternative``, a form loading turns
+    into one the model holds: its type becomes ``anyOf`` its forms so far and that one."""
+    forms = field.pop("anyOf", None) or [
+        {k: field.pop(k) for k in list(field) if k not in ("title", "default")}]
+    field["anyOf"] = [*forms, alternative]
+
+
 def add_geographic_forms(schema: dict[str, Any]) -> None:
     """Extend the scenario model's JSON Schema (in place) with the forms :func:`localize`
     accepts before validation: ``{lat, lon}`` for start, goal and threat centres, a mobile
@@ -139,10 +147,7 @@ def add_geographic_forms(schema: dict[str, Any]) -> None:
                        defs["MobileThreat"]["properties"]):
         for name in ("start", "goal", "center"):
             if name in properties:
-                field = properties[name]
-                alternatives = field.pop("anyOf", None) or [
-                    {k: field.pop(k) for k in list(field) if k not in ("title", "default")}]
-                field["anyOf"] = [*alternatives, geo_point]
+                add_alternative(properties[name], geo_point)
     defs["MobileThreat"]["properties"] |= {
         "track": {"type": "string", "minLength": 1, "title": "Track",
                   "description": "A CSV (t,lat,lon[,alt]) or GeoJSON file of reports, "

@@ -2,11 +2,12 @@
 
 ``uavplan validate`` must answer in a fraction of a second, and importing numpy costs about a
 third of that budget. So a scenario's ``.npy`` heightmap is validated here by reading the file's
-header (numpy's format, NEP 1, versions 1 to 3) and scanning its values with ``math.fsum``,
-``min`` and ``max`` over a ``memoryview``; :mod:`uavplan.model.terrain` reads the same file with
-numpy when a world is built and applies the same rules (:func:`check_heightmap_shape`,
-:func:`check_heights`). A file whose values have no native layout here (another byte order,
-float16, long double) is left to numpy (:func:`npy_summary` returns None).
+header (numpy's format, NEP 1, versions 1 to 3) and scanning its values: float32 ones by their
+top bytes, others with ``math.fsum``, ``min`` and ``max`` over a ``memoryview``;
+:mod:`uavplan.model.terrain` reads the same file with numpy when a world is built and applies
+the same rules (:func:`check_heightmap_shape`, :func:`check_heights`). A file whose header or
+values have no plain native layout here (another byte order, float16, long double, a record)
+is left to numpy (:func:`npy_summary` returns None).
 """
 
 import ast

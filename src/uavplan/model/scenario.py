@@ -776,9 +776,8 @@ def _placed_over_ground(data: Any, source: str, base_dir: Path | None, confine: 
     band = data.get("altitude")
     floor = band.get("min") if isinstance(band, dict) and band.get("above") == "ground" else None
     out = dict(data)
-    places = _endpoint_places(out)
-    wanted = [(holder, key, field) for holder, key, field in places
-              if _height_over_ground(holder[key], floor, source, field) is not None]
+    wanted = [(holder, key, field, above) for holder, key, field in _endpoint_places(out)
+              if (above := _height_over_ground(holder[key], floor, source, field)) is not None]
     if not wanted:
         return data
     terrain = out.get("terrain")
@@ -793,10 +792,9 @@ def _placed_over_ground(data: Any, source: str, base_dir: Path | None, confine: 
     if spec is not None:
         file = resolve_reference(spec.file, base_dir, source, "terrain.file", confine)
         heights = ground_heights(file, spec.cell_size, spec.origin,
-                                 [_xy(holder[key]) for holder, key, _ in wanted], source)
-    for (holder, key, field), ground in zip(wanted, heights, strict=True):
-        above = _height_over_ground(holder[key], floor, source, field)
-        holder[key] = [*_xy(holder[key]), ground + float(above)]
+                                 [_xy(holder[key]) for holder, key, _, _ in wanted], source)
+    for (holder, key, _, above), ground in zip(wanted, heights, strict=True):
+        holder[key] = [*_xy(holder[key]), ground + above]
     return out
 
 
@@ -878,6 +876,8 @@ def scenario_json_schema() -> dict[str, Any]:
 def _add_ground_point_form(schema: dict[str, Any]) -> None:
     """Extend the schema (in place) with ``{x, y, above_ground}`` for every start and goal,
     a fleet vehicle's too, which loading places over the ground (:func:`_placed_over_ground`)."""
+    from uavplan.model.geoinput import add_alternative
+
     defs = schema["$defs"]
     defs["GroundPoint"] = {
         "type": "object", "title": "GroundPoint", "additionalProperties": False,
@@ -887,10 +887,7 @@ def _add_ground_point_form(schema: dict[str, Any]) -> None:
                        "above_ground": {"type": "number", "minimum": 0}}}
     for properties in (schema["properties"], defs["FleetUAV"]["properties"]):
         for name in ("start", "goal"):
-            field = properties[name]
-            alternatives = field.pop("anyOf", None) or [
-                {k: field.pop(k) for k in list(field) if k not in ("title", "default")}]
-            field["anyOf"] = [*alternatives, {"$ref": "#/$defs/GroundPoint"}]
+            add_alternative(properties[name], {"$ref": "#/$defs/GroundPoint"})
 
 
 def _endpoints_or_fleet(schema: dict[str, Any]) -> None:

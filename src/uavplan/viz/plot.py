@@ -279,7 +279,6 @@ def plot_altitude_profile(scenario: Scenario, waypoints: Any, ax: Axes | None = 
     x, y = np.interp(s, edges, points[:, 0]), np.interp(s, edges, points[:, 1])
     low, high = band_z_span(scenario)
     ground = terrain_from_scenario(scenario)
-    height = np.zeros(samples)
     if ground is not None:
         height = ground.height_at(x, y)
         low = min(low, float(height.min()))

@@ -48,8 +48,8 @@ class WaypointProblem(PymooProblem):
         length = math.dist(scenario.start_xy, scenario.goal_xy)
         self.x_aligned = length * np.arange(1, waypoints + 1) / (waypoints + 1)
         band = scenario.altitude
-        self.ground = (terrain_from_scenario(scenario)
-                       if band is not None and band.above == "ground" else None)
+        #: The ground a band above it is measured from (the world's), or None.
+        self.ground = getattr(problem.validity, "band_ground", None)
         low, high = self._bounds()
         self.feasible_bound = self._feasible_bound(high - low, length)
         if band is not None:
@@ -115,9 +115,8 @@ class WaypointProblem(PymooProblem):
         return self.problem.validity.z_span  # a 3-D problem's validity: its volumes
 
     def _heights_under(self, xy: np.ndarray) -> np.ndarray:
-        """The ground under each waypoint (x, y) for a band above it, else 0, as a column."""
-        if self.ground is None:
-            return np.zeros((len(xy), 1))
+        """The ground under each waypoint (x, y) of a band above it, as a column."""
+        assert self.ground is not None
         return self.ground.height_at(xy[:, 0], xy[:, 1])[:, None]
 
     def encode(self, waypoints: np.ndarray) -> np.ndarray:

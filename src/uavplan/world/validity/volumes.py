@@ -22,6 +22,7 @@ so every move it allows is also accepted by an evaluator that asks with none.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import ClassVar
@@ -74,8 +75,7 @@ class StaticVolumes:
     max_climb_deg, max_descent_deg : the climb and descent limits
     z_span : the lowest and highest z the band allows anywhere (:func:`band_z_span`)
     band_ground : the terrain the band is measured from (``altitude.above: ground``), or None
-        for a band of z; band_ceiling : that terrain negated, whose exact ground gap under a
-        move with z negated is the move's least depth under the band's top
+        for a band of z
     """
 
     bounds: MapBounds
@@ -91,7 +91,6 @@ class StaticVolumes:
     max_descent_deg: float
     z_span: tuple[float, float]
     band_ground: Heightmap | None = None
-    band_ceiling: Heightmap | None = None
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> StaticVolumes:
@@ -118,20 +117,25 @@ class StaticVolumes:
         columns = StaticObstacles.from_scenario(scenario, circles=False)
         terrain = terrain_from_scenario(scenario)
         over_ground = terrain if band.above == "ground" else None
-        ceiling = None
-        if over_ground is not None:
-            negated = -over_ground.heights
-            negated.setflags(write=False)  # the type the ground kernels are compiled for
-            ceiling = Heightmap(negated, over_ground.cell_size, over_ground.origin)
         return cls(scenario.bounds, (band.min, band.max),
                    np.ascontiguousarray(cyl[cyl_order]), np.ascontiguousarray(dome[dome_order]),
                    np.asarray(cyl_index, dtype=np.int64)[cyl_order],
                    np.asarray(dome_index, dtype=np.int64)[dome_order], columns, terrain,
                    0.0 if terrain is None else terrain.clearance,
                    band.max_climb_angle, band.max_descent_angle, band_z_span(scenario),
-                   over_ground, ceiling)
+                   over_ground)
 
     # -- points --------------------------------------------------------------------------
+
+    @functools.cached_property
+    def band_ceiling(self) -> Heightmap:
+        """The band's ground negated: its exact ground gap under a move with z negated is the
+        least of (ground − z) along the move, so the band's top less it is the move's least
+        depth under that top (:meth:`segment_band_gap`)."""
+        assert self.band_ground is not None
+        negated = -self.band_ground.heights
+        negated.setflags(write=False)  # the type the ground kernels are compiled for
+        return Heightmap(negated, self.band_ground.cell_size, self.band_ground.origin)
 
     def band_heights(self, points: np.ndarray) -> np.ndarray:
         """The height each point's band is measured in: z, or z above the ground."""
@@ -154,7 +158,7 @@ class StaticVolumes:
         such a band this is taken at the ends."""
         a, b = _rows(a), _rows(b)
         low, high = self.band
-        if self.band_ground is None or self.band_ceiling is None:
+        if self.band_ground is None:
             ends = np.stack([self.band_heights(a), self.band_heights(b)])
             return np.minimum(ends - low, high - ends).min(axis=0)
         floor = segment_ground_gap(self.band_ground, a, b) - low
