@@ -1,4 +1,4 @@
-"""The optional extras: without ``[population]`` (pymoo, cma), ``[bench]`` (dask) and
+"""The optional extras: without ``[population]`` (pymoo), ``[bench]`` (dask) and
 ``[viz]`` (plotly) uavplan still plans with aco, aco-apf, astar and optimal, evaluates and
 draws plot.png; a feature whose extra is missing is one line naming ``pip install
 'uavplan[EXTRA]'`` and exit code 2, and the population planners stay registered. A missing
@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-EXTRAS = ("pymoo", "cma", "dask", "distributed", "plotly")
+EXTRAS = ("pymoo", "dask", "distributed", "plotly")
 PROGRAM = """
 import contextlib, io, json, sys
 blocked, commands = json.loads(sys.argv[1])
@@ -80,8 +80,8 @@ def test_a_missing_extra_is_one_line_naming_it(tmp_path) -> None:
     _one_line_naming(bench, "bench")
 
 
-def test_cmaes_names_the_extra_without_cma(tmp_path) -> None:
-    report = _without(("cma",), ["plan", "paper-set2-mixed", "--planner", "cmaes"],
+def test_cmaes_names_the_extra_without_pymoo(tmp_path) -> None:
+    report = _without(("pymoo",), ["plan", "paper-set2-mixed", "--planner", "cmaes"],
                       cwd=tmp_path)
     _one_line_naming(report["runs"][0], "population")
 

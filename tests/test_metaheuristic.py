@@ -134,11 +134,7 @@ def test_a_lattice_start_holds_the_shortest_lattice_path(name) -> None:
     expected = encoding.score(encoding.encode(shortest))[0]
     assert result.stats.extras["initial_cost"] == expected
     random_start = get_planner(name, **{**params, "initial": "random"}).plan(problem, seed=2)
-    if name != "cmaes":  # CMA-ES samples around its mean rather than evaluating it
-        assert result.history["best_cost"][0] <= expected
-    else:  # its first generation, drawn near astar's path, beats one drawn anywhere
-        first, anywhere = result.history["best_cost"][0], random_start.history["best_cost"][0]
-        assert first is not None and (anywhere is None or first < anywhere)
+    assert result.history["best_cost"][0] <= expected
     again = get_planner(name, **params).plan(problem, seed=2)
     assert again.to_dict()["path"] == result.to_dict()["path"]
     assert "initial_cost" not in random_start.stats.extras

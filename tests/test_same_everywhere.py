@@ -1,9 +1,11 @@
 """The same seed gives the same path and cost on every machine (docs/model.md, "Same answer on
 every machine"): costs pinned to the last bit and paths by a digest of their bytes, for every
-lattice planner in both frames, 2-D and 3-D, two population planners and a warm-started
-closed-loop flight. CI runs this file as is and again under NPY_DISABLE_CPU_FEATURES=X86_V3;
-the values were recorded on an AVX2 machine and held unchanged without numpy's AVX2 kernels
-and with NUMBA_CPU_NAME=generic."""
+lattice planner in both frames, 2-D and 3-D, the population planners (short runs, and
+full-length runs of each) and a warm-started closed-loop flight. CI runs this file as is and
+again with numpy's AVX2 and AVX-512 kernels off (NPY_DISABLE_CPU_FEATURES) and OpenBLAS's
+kernel for a CPU without FMA (OPENBLAS_CORETYPE=Sandybridge); the values held unchanged on an
+AVX-512 machine, with those kernels off, with OpenBLAS's Katmai and Sandy Bridge kernels and
+with NUMBA_CPU_NAME=generic."""
 
 from __future__ import annotations
 
@@ -25,33 +27,33 @@ POPULATION = {"pop_size": 10, "iterations": 8}
 
 #: (scenario, planner, frame) → (total cost, sha1 of the waypoints' bytes)[:12].
 PINNED: dict[tuple[str, str, str | None], tuple[float, str]] = {
-    ('paper-set1-mixed', 'aco', 'aligned'): (29.874376938881067, 'eb3b0d266f72'),
+    ('paper-set1-mixed', 'aco', 'aligned'): (29.87437693888107, '18ffb0737639'),
     ('paper-set1-mixed', 'aco', 'map'): (22.834864828886182, '28382a2b98a2'),
-    ('paper-set1-mixed', 'aco-apf', 'aligned'): (20.60367059244377, 'ec15468ea8c4'),
+    ('paper-set1-mixed', 'aco-apf', 'aligned'): (20.60367059244377, 'b58c496bd7f4'),
     ('paper-set1-mixed', 'aco-apf', 'map'): (20.957700270871943, 'd211c85520f7'),
-    ('paper-set1-mixed', 'astar', 'aligned'): (29.732981690113306, 'd8149475a0ce'),
+    ('paper-set1-mixed', 'astar', 'aligned'): (29.732981690113313, '06bddf4ecfc0'),
     ('paper-set1-mixed', 'astar', 'map'): (23.083840632943286, 'cd63b43d2541'),
-    ('paper-set1-mixed', 'optimal', 'aligned'): (18.850110078671253, '1b86ce449a09'),
+    ('paper-set1-mixed', 'cmaes', None): (69.51530560204814, '9e8b4d34dfe6'),
+    ('paper-set1-mixed', 'optimal', 'aligned'): (18.850110078671253, '5c5daa43e578'),
     ('paper-set1-mixed', 'optimal', 'map'): (19.396003624808998, 'bd2bbbfd05f7'),
-    ('paper-set3-mobile', 'aco', 'aligned'): (16.106175064505162, '861674a5191a'),
-    ('paper-set3-mobile', 'aco', 'map'): (19.762858367999584, 'b8d40e54861a'),
-    ('paper-set3-mobile', 'aco-apf', 'aligned'): (17.58991177693496, '7a51d040fde7'),
-    ('paper-set3-mobile', 'aco-apf', 'map'): (20.20646665008864, '401e9433c797'),
-    ('paper-set3-mobile', 'astar', 'aligned'): (16.106175064505162, '861674a5191a'),
-    ('paper-set3-mobile', 'astar', 'map'): (17.82513628851507, 'f822b3f02146'),
-    ('paper-set3-mobile', 'optimal', 'aligned'): (16.088834816200595, '00140b7c8813'),
-    ('paper-set3-mobile', 'optimal', 'map'): (17.599133262299386, 'bcdd65931ea0'),
-    ('paper-set2-mixed-3d', 'aco', 'aligned'): (21.144337833283224, '1723f842b453'),
+    ('paper-set1-mixed', 'pso', None): (46.87595310916665, '95c3780ed73e'),
+    ('paper-set2-mixed-3d', 'aco', 'aligned'): (21.144337833283224, '2f3825f7f64d'),
     ('paper-set2-mixed-3d', 'aco', 'map'): (21.201325562686737, 'e512585e2356'),
-    ('paper-set2-mixed-3d', 'aco-apf', 'aligned'): (19.440659808152272, '62e030cea7b8'),
+    ('paper-set2-mixed-3d', 'aco-apf', 'aligned'): (19.440659808152272, '08a1edd32c4f'),
     ('paper-set2-mixed-3d', 'aco-apf', 'map'): (18.250130490507043, 'eba9c6987add'),
-    ('paper-set2-mixed-3d', 'astar', 'aligned'): (17.71603392081813, '6fd0579222aa'),
+    ('paper-set2-mixed-3d', 'astar', 'aligned'): (17.71603392081813, '78513aa9dd20'),
     ('paper-set2-mixed-3d', 'astar', 'map'): (21.194688924293715, '7d67601ea873'),
     ('paper-set2-mixed-3d', 'optimal', 'aligned'): (16.106636192034546, '9418154d41ba'),
     ('paper-set2-mixed-3d', 'optimal', 'map'): (16.782871982530473, '417648325e65'),
-    ('paper-set1-mixed', 'pso', None): (46.875953109166645, 'b5651483cd19'),
-    ('paper-set1-mixed', 'cmaes', None): (54.36899712217355, 'df0cd8eba832'),
-    ('paper-set2-mixed-3d', 'pso', None): (60.79969532230082, 'efc13a7d7e46'),
+    ('paper-set2-mixed-3d', 'pso', None): (60.79969532230082, 'be7eb84d0e8f'),
+    ('paper-set3-mobile', 'aco', 'aligned'): (16.106175064505162, '861674a5191a'),
+    ('paper-set3-mobile', 'aco', 'map'): (19.762858367999584, 'b8d40e54861a'),
+    ('paper-set3-mobile', 'aco-apf', 'aligned'): (17.58991177693496, 'd9d1e822f690'),
+    ('paper-set3-mobile', 'aco-apf', 'map'): (20.20646665008864, '401e9433c797'),
+    ('paper-set3-mobile', 'astar', 'aligned'): (16.106175064505162, '861674a5191a'),
+    ('paper-set3-mobile', 'astar', 'map'): (17.82513628851507, 'f822b3f02146'),
+    ('paper-set3-mobile', 'optimal', 'aligned'): (16.0888348162006, 'd89849b31e74'),
+    ('paper-set3-mobile', 'optimal', 'map'): (17.599133262299386, 'bcdd65931ea0'),
 }
 
 
@@ -73,8 +75,28 @@ def test_a_seed_gives_the_same_path_and_cost(name: str, planner: str, frame: str
     assert _run(name, planner, frame) == PINNED[(name, planner, frame)]
 
 
+#: Full-length population runs (the planners' defaults, 40 × 150, seed 1) on paper-set3-mobile:
+#: a last-bit difference in an optimiser's step compounds over the generations, so short runs
+#: would not show one (with numpy's exp and power and the cma package, `pso`, `ga`, `fa` and
+#: `cmaes` each ended elsewhere with AVX-512 off).
+LONG_RUNS: dict[str, tuple[float, str]] = {
+    'cmaes': (16.967699182807397, 'e8cb770a18c9'),
+    'de': (16.996055361228414, '35dccce36ad2'),
+    'fa': (16.972758905508844, '6d3235ea354b'),
+    'ga': (17.070122210692357, 'd8010daea18d'),
+    'pso': (17.104252641034087, 'a6b95ef28f9e'),
+}
+
+
+@pytest.mark.parametrize("planner", sorted(LONG_RUNS))
+def test_a_full_population_run_is_the_same_everywhere(planner: str) -> None:
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set3-mobile")))
+    result = get_planner(planner).plan(problem, seed=1)
+    assert (result.metrics.total_cost, _digest(result.path.waypoints)) == LONG_RUNS[planner]
+
+
 #: The warm-started closed-loop flight: (flown cost under the truth, replans, digest).
-FLIGHT: tuple[float, int, str] = (17.397073142898492, 2, '710b6d390c92')
+FLIGHT: tuple[float, int, str] = (17.39707314289849, 2, 'fb05da9c72ae')
 
 
 def test_a_warm_started_flight_is_the_same_everywhere() -> None:

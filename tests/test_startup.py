@@ -1,5 +1,5 @@
 """What the quick commands import: ``uavplan --help`` and ``uavplan validate`` never load the
-compiler (numba), scipy, the optional extras (pymoo, cma, dask, plotly) or matplotlib, and
+compiler (numba), scipy, the optional extras (pymoo, dask, plotly) or matplotlib, and
 neither loads numpy unless the scenario names a file that needs it (a GeoTIFF heightmap,
 geographic input; a ``.npy`` heightmap is checked with the standard library); each is checked
 in a fresh interpreter, where ``sys.modules`` holds only what the command pulled in. How long
@@ -15,8 +15,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-HEAVY = ("numba", "llvmlite", "scipy", "pymoo", "cma", "dask", "distributed", "plotly",
-         "matplotlib")
+HEAVY = ("numba", "llvmlite", "scipy", "pymoo", "dask", "distributed", "plotly", "matplotlib")
 PROGRAM = """
 import json, sys
 from uavplan.cli.main import main

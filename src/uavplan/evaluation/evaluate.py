@@ -28,7 +28,13 @@ from uavplan.model.scenario import (
     finite_or_none,
 )
 from uavplan.world.core import Problem
-from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space, polyline_lengths, turn_angles
+from uavplan.world.geometry import (
+    SAMPLE_FRACTIONS,
+    in_space,
+    polyline_lengths,
+    turn_angles,
+    vector_length,
+)
 from uavplan.world.lattice.grid import aligned_spacing
 from uavplan.world.threats import (
     P_CORE,
@@ -258,9 +264,9 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
 
 def _endpoint_violation(scenario: Scenario, points: np.ndarray) -> str | None:
     """Why a path in map coordinates does not join the scenario's start and goal, or None."""
-    if np.linalg.norm(points[0] - scenario.start) > POINT_TOLERANCE:
+    if vector_length(points[0] - scenario.start) > POINT_TOLERANCE:
         return f"the path does not begin at the start {list(scenario.start)}"
-    if np.linalg.norm(points[-1] - scenario.goal) > POINT_TOLERANCE:
+    if vector_length(points[-1] - scenario.goal) > POINT_TOLERANCE:
         return f"the path does not end at the goal {list(scenario.goal)}"
     return None
 

@@ -109,8 +109,8 @@ def closest_instant(first: Path, second: Path, during: tuple[float, float]
     if len(cuts) == 1:
         return lo, here[0], there[0]
     start, change = (here - there)[:-1], np.diff(here - there, axis=0)
-    squared = np.einsum("ij,ij->i", change, change)
-    along = -np.einsum("ij,ij->i", start, change)
+    squared = (change * change).sum(axis=1)
+    along = -(start * change).sum(axis=1)
     u = np.clip(np.divide(along, squared, out=np.zeros_like(along), where=squared > 0.0),
                 0.0, 1.0)
     k = int(np.argmin(np.linalg.norm(start + u[:, None] * change, axis=1)))

@@ -124,7 +124,8 @@ def _altitude_deviation(term: AltitudeDeviationTerm, scores: PathScores) -> floa
     a, b = points[:-1], points[1:]
     total = 0.0
     for s in SAMPLE_FRACTIONS:
-        total += scores.lengths @ np.abs(_height(term, scores, a + s * (b - a)) - term.reference)
+        total += float((scores.lengths * np.abs(
+            _height(term, scores, a + s * (b - a)) - term.reference)).sum())
     return float(total / len(SAMPLE_FRACTIONS))
 
 

@@ -26,6 +26,7 @@ from uavplan.experiments.limits import (
     MAX_SIZE,
 )
 from uavplan.model.scenario import Scenario, scenario_from_dict
+from uavplan.world.geometry import vector_length
 
 __all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZE",
            "SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
@@ -69,7 +70,7 @@ def _mobile_threats(rng: np.random.Generator, size: float, count: int, start: np
     threats = []
     for _ in range(count):
         crossing = start + rng.uniform(0.3, 0.7) * (goal - start)
-        arrival = float(np.linalg.norm(crossing - start)) / speed
+        arrival = vector_length(crossing - start) / speed
         heading = rng.uniform(0, 2 * math.pi)
         velocity = rng.uniform(0.3, 0.8) * speed * np.array([math.cos(heading),
                                                              math.sin(heading)])

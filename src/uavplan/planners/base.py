@@ -38,6 +38,7 @@ from uavplan.planners.prepare import (
 from uavplan.planners.registry import get_planner, planner_class, planner_names
 from uavplan.result import Path, Result, Status, WarmState
 from uavplan.world.core import Problem
+from uavplan.world.geometry import vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame
 
@@ -444,7 +445,7 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
     waypoints = lattice.node_path_to_waypoints(nodes)
     speed = scenario.uav.speed
     times = [scenario.start_time]
-    first = np.linalg.norm(lattice.positions[nodes[0]] - lattice.start)
+    first = vector_length(lattice.positions[nodes[0]] - lattice.start)
     if first > 1e-12:
         times.append(times[-1] + first / speed)
     waits = np.diff(nodes) == 0
@@ -452,7 +453,7 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
         raise ValueError("a node sequence that stays in place needs the wait's duration")
     times.extend(times[-1] + np.cumsum(np.where(waits, wait_dt,
                                                 step_dt[lattice.move_directions(nodes)])))
-    last = np.linalg.norm(lattice.goal - lattice.positions[nodes[-1]])
+    last = vector_length(lattice.goal - lattice.positions[nodes[-1]])
     if last > 1e-12:
         times.append(times[-1] + last / speed)
     return Path(waypoints, np.asarray(times))

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["SAMPLE_FRACTIONS", "AlignedFrame", "in_space", "nearest_first", "polyline_lengths",
-           "same_everywhere_atan2", "squared_distances", "turn_angles"]
+           "same_everywhere_atan2", "squared_distances", "turn_angles", "vector_length"]
 
 #: The five-point rule of eq. 9: the fractions of each subpath where a cost along it is
 #: sampled (the threat cost, and an objective's altitude deviation per metre).
@@ -23,39 +23,54 @@ class AlignedFrame:
     """The frame x'o'y' of eq. 1: origin at S, x' axis along SD.
 
     ``to_aligned`` is eq. 1, ``[x_t, y_t] = R(θ) (p − S)`` with
-    ``R(θ) = [[cos θ, sin θ], [−sin θ, cos θ]]``; ``to_map`` is its inverse.
+    ``R(θ) = [[cos θ, sin θ], [−sin θ, cos θ]]``; ``to_map`` is its inverse. cos θ and sin θ
+    are the components of the unit vector SD/|SD| (no trigonometric call, whose last bit the
+    C library may compute differently on another CPU), and every rotation is the two products
+    and one sum of eq. 1 per coordinate, never a BLAS product (OpenBLAS's kernel, with or
+    without fused multiply-adds, is chosen by CPU).
 
     Examples
     --------
     >>> frame = AlignedFrame.from_endpoints((1.0, 1.0), (4.0, 5.0))
     >>> frame.to_aligned([4.0, 5.0]).round(12).tolist()
-    [5.0, 0.0]
+    [5.0, -0.0]
     """
 
     origin: tuple[float, float]
-    theta: float
+    #: (cos θ, sin θ).
+    direction: tuple[float, float]
 
     @classmethod
     def from_endpoints(cls, start: tuple[float, float] | np.ndarray,
                        goal: tuple[float, float] | np.ndarray) -> AlignedFrame:
-        """The frame with origin ``start`` and x' axis towards ``goal`` (θ = atan2(ΔY, ΔX))."""
+        """The frame with origin ``start`` and x' axis towards ``goal`` (θ = atan2(ΔY, ΔX);
+        along x when they coincide)."""
         sx, sy = float(start[0]), float(start[1])
-        theta = math.atan2(float(goal[1]) - sy, float(goal[0]) - sx)
-        return cls((sx, sy), theta)
+        dx, dy = float(goal[0]) - sx, float(goal[1]) - sy
+        length = math.sqrt(dx * dx + dy * dy)
+        direction = (dx / length, dy / length) if length > 0.0 else (1.0, 0.0)
+        return cls((sx, sy), direction)
+
+    @property
+    def theta(self) -> float:
+        """θ, the heading of SD (radians)."""
+        return math.atan2(self.direction[1], self.direction[0])
 
     @property
     def rotation(self) -> np.ndarray:
         """R(θ) of eq. 1: maps original-frame vectors to aligned-frame vectors."""
-        c, s = math.cos(self.theta), math.sin(self.theta)
+        c, s = self.direction
         return np.array([[c, s], [-s, c]])
 
     def rotate_to_aligned(self, vectors: np.ndarray | list[float]) -> np.ndarray:
         """Rotate free vectors (such as threat velocities) into the aligned frame."""
-        return np.asarray(vectors, dtype=float) @ self.rotation.T
+        c, s = self.direction
+        return _rotated(vectors, c, s)
 
     def rotate_to_map(self, vectors: np.ndarray | list[float]) -> np.ndarray:
         """Rotate free vectors from the aligned frame back into the original frame."""
-        return np.asarray(vectors, dtype=float) @ self.rotation
+        c, s = self.direction
+        return _rotated(vectors, c, -s)
 
     def to_aligned(self, points: np.ndarray | list[float]) -> np.ndarray:
         """Eq. 1: original-frame points to aligned-frame points."""
@@ -64,6 +79,21 @@ class AlignedFrame:
     def to_map(self, points: np.ndarray | list[float]) -> np.ndarray:
         """Inverse of eq. 1: aligned-frame points to original-frame points."""
         return self.rotate_to_map(points) + np.asarray(self.origin)
+
+
+def _rotated(vectors: np.ndarray | list[float], c: float, s: float) -> np.ndarray:
+    """[x c + y s, −x s + y c] for each row [x, y] of ``vectors``: R(θ) v with (c, s) =
+    (cos θ, sin θ), each coordinate two correctly rounded products and their sum."""
+    v = np.asarray(vectors, dtype=float)
+    x, y = v[..., 0], v[..., 1]
+    return np.stack([x * c + y * s, y * c - x * s], axis=-1)
+
+
+def vector_length(vector: np.ndarray) -> float:
+    """‖v‖ as the square root of the squares summed in index order: ``np.linalg.norm`` of a
+    vector is BLAS's dot product, whose kernel (and its rounding) is chosen by CPU."""
+    v = np.asarray(vector, dtype=float)
+    return math.sqrt(float((v * v).sum()))
 
 
 def in_space(points: np.ndarray) -> np.ndarray:

@@ -38,7 +38,7 @@ __all__ = [
 def attractive_potential(X: np.ndarray, goal: np.ndarray, k_a: float = 1.0) -> np.ndarray:
     """U_a = ½ k_a ‖X − X_d‖² (eq. 18)."""
     diff = np.asarray(X, dtype=float) - np.asarray(goal, dtype=float)
-    return 0.5 * k_a * np.einsum("...i,...i->...", diff, diff)
+    return 0.5 * k_a * (diff * diff).sum(axis=-1)
 
 
 def attractive_force(X: np.ndarray, goal: np.ndarray, k_a: float = 1.0) -> np.ndarray:

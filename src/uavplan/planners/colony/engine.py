@@ -48,7 +48,7 @@ from uavplan.planners.exact.search import Optimal, corridor_optimum
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space
+from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame, memory_budget
 
@@ -173,9 +173,9 @@ def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, fl
     """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
     return (scenario.start_time
-            + float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
+            + vector_length(lattice.positions[lattice.start_node] - lattice.start)
             / speed,
-            float(np.linalg.norm(lattice.goal - lattice.positions[lattice.goal_node])) / speed)
+            vector_length(lattice.goal - lattice.positions[lattice.goal_node]) / speed)
 
 
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:

@@ -55,7 +55,7 @@ from uavplan.planners.exact.kernels import (
 from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space
+from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.threats import threat_speeds
 
@@ -324,13 +324,13 @@ class Optimal(Planner):
         table = problem.threats
         check_cores = problem.cores_block
         speed = scenario.uav.speed
-        connector = float(np.linalg.norm(lattice.goal - lattice.positions[lattice.goal_node]))
+        connector = vector_length(lattice.goal - lattice.positions[lattice.goal_node])
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
-        start_gap = float(np.linalg.norm(lattice.positions[lattice.start_node] - lattice.start))
+        start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,

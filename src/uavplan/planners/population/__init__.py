@@ -1,6 +1,7 @@
 """The population metaheuristics (``pso``, ``ga``, ``de``, ``fa``, ``cmaes``) on one waypoint
-encoding, each scored by the one evaluator (:mod:`.metaheuristic`; on pymoo and cma, the
-``population`` extra, in :mod:`.algorithms`, imported when a run starts)."""
+encoding, each scored by the one evaluator (:mod:`.metaheuristic`; on pymoo, the
+``population`` extra, in :mod:`.algorithms`, imported when a run starts; CMA-ES's strategy in
+:mod:`.cmaes`)."""
 
 from uavplan.planners.population.metaheuristic import (
     CMAESPlanner,

@@ -1,6 +1,7 @@
 """The parts of the population planners that stand on pymoo (the ``population`` extra): the
-waypoint encoding as a pymoo problem, the firefly algorithm on pymoo's algorithm interface and
-a run's clock as a pymoo termination. Imported by :mod:`.metaheuristic` when a run starts, so
+waypoint encoding as a pymoo problem, pymoo's PSO, GA and DE with their ``exp`` and ``power``
+made portable, the firefly algorithm and CMA-ES on pymoo's algorithm interface and a run's
+clock as a pymoo termination. Imported by :mod:`.metaheuristic` when a run starts, so
 that the planners are registered and listed without pymoo.
 
 Encoding (aligned frame, eq. 1): M interior waypoints at evenly spaced x′ = i |SD| / (M + 1),
@@ -17,22 +18,33 @@ import math
 from typing import Any
 
 import numpy as np
+from pymoo.algorithms.soo.nonconvex.de import DE
+from pymoo.algorithms.soo.nonconvex.ga import FitnessSurvival
+from pymoo.algorithms.soo.nonconvex.pso import PSO
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem as PymooProblem
 from pymoo.core.sampling import Sampling
 from pymoo.core.termination import Termination as PymooTermination
+from pymoo.core.variable import get
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.util.display.single import SingleObjectiveOutput
+from pymoo.util.optimum import filter_optimum
 
 from uavplan.evaluation.evaluate import Metrics, evaluate
 from uavplan.evaluation.objective import PathBounds, objective_bound
 from uavplan.model.terrain import terrain_from_scenario
 from uavplan.planners.base import TerminationClock
+from uavplan.planners.population.cmaes import CovarianceAdaptation, mirrored
 from uavplan.world.core import Problem
 from uavplan.world.geometry import AlignedFrame
+from uavplan.world.portable import PortableArray, portable_exp
 
-__all__ = ["ClockTermination", "Firefly", "SamplingWith", "WaypointProblem"]
+__all__ = ["CMAES", "ClockTermination", "Firefly", "PortableDE", "PortablePM", "PortablePSO",
+           "PortableSBX", "SamplingWith", "WaypointProblem"]
 
 
 class WaypointProblem(PymooProblem):
@@ -60,7 +72,7 @@ class WaypointProblem(PymooProblem):
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """For each x′_i, the y′ interval whose point lies in the map rectangle."""
         b = self.scenario.bounds
-        c, s = math.cos(self.frame.theta), math.sin(self.frame.theta)
+        c, s = self.frame.direction
         sx, sy = self.frame.origin
         low = np.full(len(self.x_aligned), -np.inf)
         high = np.full(len(self.x_aligned), np.inf)
@@ -214,8 +226,9 @@ class Firefly(Algorithm):
         F = self.pop.get("F")[:, 0]
         unit = X / span
         distance2 = ((unit[:, None, :] - unit[None, :, :]) ** 2).sum(axis=-1)
-        pull = self.beta0 * np.exp(-self.gamma * distance2) * (F[None, :] < F[:, None])
-        moved = X + (pull @ X - pull.sum(axis=1, keepdims=True) * X) / np.maximum(
+        pull = self.beta0 * portable_exp(-self.gamma * distance2) * (F[None, :] < F[:, None])
+        pulled = (pull[:, :, None] * X[None, :, :]).sum(axis=1)  # pull @ X in a fixed order
+        moved = X + (pulled - pull.sum(axis=1, keepdims=True) * X) / np.maximum(
             1.0, pull.sum(axis=1, keepdims=True))
         moved += self.alpha * (self.random_state.random(X.shape) - 0.5) * span
         return Population.new("X", np.clip(moved, low, high))
@@ -225,9 +238,131 @@ class Firefly(Algorithm):
         self.alpha *= self.alpha_decay
 
 
+class PortablePSO(PSO):
+    """pymoo's PSO with its two uses of numpy's transcendental kernels made portable (their
+    last bits differ between CPUs, and the swarm would follow another trajectory): the
+    adaptive inertia weight w = 1 / (1 + 1.5 e^(−2.6 f)) (Zhan et al. 2009) taken with
+    :func:`~uavplan.world.portable.portable_exp`, and the polynomial mutation of the best
+    particle (pymoo's ``pertube_best``) done by :class:`PortablePM`, with the same draws in
+    the same order."""
+
+    def _infill(self) -> Population:
+        perturb, self.pertube_best = self.pertube_best, False
+        try:
+            off = super()._infill()
+        finally:
+            self.pertube_best = perturb
+        if perturb:
+            best = FitnessSurvival().do(self.problem, self.pop, n_survive=1,
+                                        return_indices=True)[0]
+            mutation = PortablePM(prob=0.9, eta=self.random_state.uniform(5, 30),
+                                  at_least_once=False)
+            mutant = mutation(self.problem, Population(Individual(X=self.pop[best].X)),
+                              random_state=self.random_state)[0]
+            off[best].set("X", mutant.X)
+        return off
+
+    def _adapt(self) -> None:
+        super()._adapt()
+        self.w = 1.0 / (1.0 + 1.5 * portable_exp(-2.6 * self.f))
+
+
+class PortableDE(DE):
+    """pymoo's DE with its variant's polynomial mutation (eta 20, at least one variable) done
+    by :class:`PortablePM`."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        mutation = self.mating.mutation
+        self.mating.mutation = PortablePM(prob=get(mutation.prob), eta=get(mutation.eta),
+                                          at_least_once=mutation.at_least_once)
+
+
+class PortableSBX(SBX):
+    """pymoo's simulated binary crossover run on a
+    :class:`~uavplan.world.portable.PortableArray`, so that its ``np.power`` is the same on
+    every machine."""
+
+    def _do(self, problem: PymooProblem, X: np.ndarray, *args: Any, **kwargs: Any
+            ) -> np.ndarray:
+        return np.asarray(super()._do(problem, X.view(PortableArray), *args, **kwargs))
+
+
+class PortablePM(PM):
+    """pymoo's polynomial mutation run on a :class:`~uavplan.world.portable.PortableArray`
+    (its ``np.power``, as :class:`PortableSBX`)."""
+
+    def _do(self, problem: PymooProblem, X: np.ndarray, *args: Any, **kwargs: Any
+            ) -> np.ndarray:
+        return np.asarray(super()._do(problem, X.view(PortableArray), *args, **kwargs))
+
+
+class CMAES(Algorithm):
+    """CMA-ES (:class:`~uavplan.planners.population.cmaes.CovarianceAdaptation`) on pymoo's
+    algorithm interface, on the variables scaled to the unit cube, with IPOP restarts (Auger
+    and Hansen 2005): when a run converges it starts again from the first mean with twice the
+    population, at most ``restarts`` times; after the last it sets ``converged`` and ends the
+    run. The best candidate ever evaluated is the optimum."""
+
+    def __init__(self, pop_size: int, sigma: float, restarts: int,
+                 x0: np.ndarray | None = None, **kwargs: Any) -> None:
+        super().__init__(output=SingleObjectiveOutput(), **kwargs)
+        self.pop_size = pop_size
+        self.sigma = sigma
+        self.restarts = restarts
+        self.x0 = x0
+        self.converged = False
+
+    def _initialize_infill(self) -> Population:
+        low, high = self.problem.bounds()
+        self._low, self._span = low, high - low
+        self._mean0 = (self.random_state.random(len(low)) if self.x0 is None
+                       else np.clip((np.asarray(self.x0, dtype=float) - low) / self._span,
+                                    0.0, 1.0))
+        self._restarted = 0
+        self.strategy = CovarianceAdaptation(self._mean0, self.sigma, self.pop_size,
+                                             self.random_state)
+        first = self._infill()
+        if self.x0 is None:
+            return first
+        return Population.merge(Population.new("X", np.atleast_2d(self.x0)), first)
+
+    def _infill(self) -> Population:
+        return Population.new("X", self._low + self._span * mirrored(self.strategy.ask()))
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        """The first generation; a given x0 was evaluated with it (so that the run's best is
+        never worse than its start) and is not one of the strategy's samples."""
+        self._tell(infills if self.x0 is None else infills[1:])
+        self.pop = infills
+
+    def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        self._tell(infills)
+        self.pop = infills
+
+    def _tell(self, samples: Population) -> None:
+        """Update the strategy; when it has converged, restart it or end the run."""
+        self.strategy.tell(samples.get("F")[:, 0])
+        if not self.strategy.converged():
+            return
+        if self._restarted == self.restarts:
+            self.converged = True
+            self.termination.force_termination = True  # whatever termination the run has
+            return
+        self._restarted += 1
+        self.strategy = CovarianceAdaptation(self._mean0, self.sigma,
+                                             self.strategy.constants.popsize * 2,
+                                             self.random_state)
+
+    def _set_optimum(self) -> None:
+        pop = self.pop if self.opt is None else Population.merge(self.opt, self.pop)
+        self.opt = filter_optimum(pop, least_infeasible=True)
+
+
 class ClockTermination(PymooTermination):
     """A run's :class:`~uavplan.planners.base.TerminationClock` as pymoo's termination:
-    asked after every generation, with the best score so far for stagnation."""
+    asked after every generation, with the best score so far for stagnation; an algorithm
+    that sets ``converged`` (:class:`CMAES` with no restart left) ends the run there."""
 
     def __init__(self, stop: TerminationClock, budget: int) -> None:
         super().__init__()
@@ -236,4 +371,9 @@ class ClockTermination(PymooTermination):
 
     def _update(self, algorithm: Algorithm) -> float:
         best = float(algorithm.opt.get("F")[0, 0])
-        return 1.0 if self.stop.update(algorithm.n_gen, self.budget, best) else 0.0
+        if self.stop.update(algorithm.n_gen, self.budget, best):
+            return 1.0
+        if getattr(algorithm, "converged", False):
+            self.stop.reason = "converged"
+            return 1.0
+        return 0.0

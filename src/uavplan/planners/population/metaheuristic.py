@@ -1,9 +1,9 @@
-"""Population metaheuristics on a waypoint encoding: PSO, GA, DE and CMA-ES from pymoo, and the
-firefly algorithm on pymoo's algorithm interface (the paper's future work asks for PSO, GA and
+"""Population metaheuristics on a waypoint encoding: PSO, GA and DE from pymoo, and the firefly
+algorithm and CMA-ES on pymoo's algorithm interface (the paper's future work asks for PSO, GA and
 FA beside ACO); the encoding and the algorithms themselves are in :mod:`.algorithms`.
 
-pymoo (and cma for CMA-ES) are the ``population`` extra: without them the planners are still
-registered and listed, and constructing one is a one-line
+pymoo is the ``population`` extra: without it the planners are still registered and listed,
+and constructing one is a one-line
 :class:`~uavplan.errors.MissingExtraError` naming ``pip install 'uavplan[population]'``.
 """
 
@@ -100,11 +100,13 @@ class _PopulationPlanner(Planner):
         budget = stop.budget(p.iterations)
         history: list[float] = []
         best: list[np.ndarray] = []
+        evaluations = [0]
 
         class Record(PymooCallback):
             def notify(self, algorithm: Algorithm) -> None:
                 cost = float(algorithm.opt.get("F")[0, 0])
                 history.append(cost)
+                evaluations[0] = algorithm.evaluator.n_eval
                 best[:] = [np.array(algorithm.opt.get("X")[0], dtype=float)]
                 if callback is not None:
                     callback(IterationInfo(len(history), budget, cost, math.nan,
@@ -128,7 +130,7 @@ class _PopulationPlanner(Planner):
                          setup_time_s=search_started - started,
                          search_time_s=time.perf_counter() - search_started,
                          termination=stop.reason, iterations=len(history), frame="aligned",
-                         extras={"evaluations": len(history) * p.pop_size,
+                         extras={"evaluations": evaluations[0],
                                  "encoding": f"{p.waypoints} waypoints, "
                                              + " and ".join(_ENCODED[:scenario.dims - 1]),
                                  "length": float(polyline_lengths(waypoints).sum()),
@@ -144,9 +146,10 @@ class PSOPlanner(_PopulationPlanner):
     name = "pso"
 
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
-        from pymoo.algorithms.soo.nonconvex.pso import PSO
+        from uavplan.planners.population.algorithms import PortablePSO
 
-        return PSO(pop_size=self.params.pop_size, **_sampling(initial, latin_hypercube=True))
+        return PortablePSO(pop_size=self.params.pop_size,
+                           **_sampling(initial, latin_hypercube=True))
 
 
 @register
@@ -158,7 +161,10 @@ class GAPlanner(_PopulationPlanner):
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
         from pymoo.algorithms.soo.nonconvex.ga import GA
 
-        return GA(pop_size=self.params.pop_size, eliminate_duplicates=True, **_sampling(initial))
+        from uavplan.planners.population.algorithms import PortablePM, PortableSBX
+
+        return GA(pop_size=self.params.pop_size, eliminate_duplicates=True,
+                  crossover=PortableSBX(), mutation=PortablePM(), **_sampling(initial))
 
 
 @register
@@ -168,9 +174,9 @@ class DEPlanner(_PopulationPlanner):
     name = "de"
 
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
-        from pymoo.algorithms.soo.nonconvex.de import DE
+        from uavplan.planners.population.algorithms import PortableDE
 
-        return DE(pop_size=self.params.pop_size, **_sampling(initial))
+        return PortableDE(pop_size=self.params.pop_size, **_sampling(initial))
 
 
 @register
@@ -185,19 +191,30 @@ class FireflyPlanner(_PopulationPlanner):
         return Firefly(pop_size=self.params.pop_size, **_sampling(initial))
 
 
+class CMAESParams(MetaheuristicParams):
+    """The population planners' parameters and CMA-ES's restarts."""
+
+    restarts: Annotated[int, Field(ge=0, le=20, description=(
+        "IPOP restarts: a converged run starts again with twice the population, at most "
+        "this many times; then the run ends (termination: converged)"))] = 2
+
+
 @register
 class CMAESPlanner(_PopulationPlanner):
-    """CMA-ES (pymoo's wrapper of the ``cma`` package) on the waypoint encoding."""
+    """CMA-ES (:class:`~uavplan.planners.population.algorithms.CMAES`: the tutorial's
+    (μ/μ_w, λ)-CMA-ES with IPOP restarts, the same bits on every machine) on the waypoint
+    encoding."""
 
     name = "cmaes"
-    needs = ("pymoo", "cma")
+    params_type = CMAESParams
 
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
-        from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+        from uavplan.planners.population.algorithms import CMAES
 
         # from a known path, steps of a twentieth of each range search near it
         sigma = 0.3 if initial is None else 0.05
-        return CMAES(x0=initial, popsize=self.params.pop_size, sigma=sigma, restarts=2)
+        return CMAES(pop_size=self.params.pop_size, sigma=sigma,
+                     restarts=self.params.restarts, x0=initial)
 
 
 def _lattice_candidate(problem: Problem, encoding: Any, seed: int | None,
@@ -255,8 +272,8 @@ def _initial_stats(encoding: Any, initial: np.ndarray | None, requested: str
 
 
 def _library_seed(seed: int | None) -> int | None:
-    """A seed in [1, 2³¹ − 1] drawn from ``SeedSequence(seed)``: the cma package reads 0 as
-    "pick one at random", so a user's seed 0 must not reach it as 0."""
+    """The seed pymoo is handed: one in [1, 2³¹ − 1] drawn from ``SeedSequence(seed)``, so
+    that every user seed, 0 and ones of any size included, gives its own stream."""
     if seed is None:
         return None
     return int(np.random.SeedSequence(seed).generate_state(1)[0]) % (2**31 - 1) + 1

@@ -20,7 +20,12 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from uavplan.model.scenario import Scenario, ScenarioError
-from uavplan.world.geometry import AlignedFrame, nearest_first, squared_distances
+from uavplan.world.geometry import (
+    AlignedFrame,
+    nearest_first,
+    squared_distances,
+    vector_length,
+)
 from uavplan.world.validity import StaticValidity
 from uavplan.world.validity.obstacles import StaticObstacles
 
@@ -192,8 +197,8 @@ def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -
     repeated in ``points`` is a wait in place and is kept."""
     waypoints = np.concatenate([start[None, :], points, goal[None, :]])
     keep = np.ones(len(waypoints), dtype=bool)
-    keep[1] = np.linalg.norm(waypoints[1] - waypoints[0]) > 1e-12
-    keep[-1] = np.linalg.norm(waypoints[-1] - waypoints[-2]) > 1e-12
+    keep[1] = vector_length(waypoints[1] - waypoints[0]) > 1e-12
+    keep[-1] = vector_length(waypoints[-1] - waypoints[-2]) > 1e-12
     return waypoints[keep]
 
 

@@ -1,0 +1,228 @@
+"""Transcendental functions that give the same bits on every machine.
+
+numpy's float64 ``exp``, ``log`` and ``power`` are SIMD kernels chosen at run time by CPU
+(AVX2, AVX-512), and the C library's scalar ones have FMA variants chosen the same way; their
+last bits differ between machines. An optimiser whose step size or operator goes through one
+of them follows another trajectory on another CPU. The functions here use nothing but
+additions, multiplications, divisions, ``frexp`` and ``ldexp`` in a fixed order, compiled
+without fast-math, so they round identically on every IEEE-754 machine (docs/model.md, "Same
+answer on every machine"). ``exp`` and ``log`` are within 2 ulp of the correctly rounded
+value and ``power`` within 2 (1 + |y ln x|) ulp (tested against the C library), which is all an
+optimiser needs; their point is to be the *same*.
+
+:class:`PortableArray` is an ndarray whose ``exp``, ``log`` and ``power`` are these, so that a
+library operator written in numpy (pymoo's SBX crossover, its polynomial mutation) runs
+portably when handed one; any other transcendental ufunc on it is refused rather than left to
+the CPU.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from uavplan.jit import njit
+
+__all__ = ["PortableArray", "portable_exp", "portable_log", "portable_normals", "portable_power"]
+
+#: ln 2 split so that k · LN2_HI is exact for |k| < 2¹¹ (Cody and Waite's reduction).
+LN2_HI = 6.93147180369123816490e-01
+LN2_LO = 1.90821492927058770002e-10
+INV_LN2 = 1.44269504088896338700e00
+#: Beyond these, exp overflows to inf or underflows to 0.
+EXP_OVERFLOW = 709.782712893384
+EXP_UNDERFLOW = -745.1332191019412
+#: 1/k! for k = 0 … 13: exp(r) on |r| ≤ ln2/2 to below half an ulp.
+_EXP_TAYLOR = np.array([1.0 / math.factorial(k) for k in range(14)])
+#: Integer exponents up to this are taken by repeated squaring.
+_SQUARING_LIMIT = 64.0
+
+
+@njit(cache=True, nogil=True)
+def _exp1(x: float) -> float:
+    """exp(x): x = k ln2 + r, exp(r) by its Taylor polynomial (Horner), times 2^k."""
+    if x != x:
+        return x
+    if x > EXP_OVERFLOW:
+        return math.inf
+    if x < EXP_UNDERFLOW:
+        return 0.0
+    k = math.floor(x * INV_LN2 + 0.5)
+    r = (x - k * LN2_HI) - k * LN2_LO
+    p = _EXP_TAYLOR[13]
+    for i in range(12, -1, -1):
+        p = p * r + _EXP_TAYLOR[i]
+    kk = int(k)
+    if kk > 1023:  # 2^k itself would overflow before the product is rounded
+        return math.ldexp(p * 2.0, kk - 1)
+    return math.ldexp(p, kk)
+
+
+@njit(cache=True, nogil=True)
+def _log1(x: float) -> float:
+    """log(x): x = m 2^e with m in [√½, √2), log m = 2 atanh s, s = (m − 1)/(m + 1),
+    by its odd series to s²³."""
+    if x != x or x < 0.0:
+        return math.nan
+    if x == 0.0:
+        return -math.inf
+    if x == math.inf:
+        return x
+    m, e = math.frexp(x)
+    if m < 0.7071067811865476:
+        m *= 2.0
+        e -= 1
+    s = (m - 1.0) / (m + 1.0)
+    s2 = s * s
+    series = 1.0 / 23.0
+    for k in range(10, -1, -1):
+        series = series * s2 + 1.0 / (2 * k + 1)
+    return e * LN2_HI + (e * LN2_LO + 2.0 * s * series)
+
+
+@njit(cache=True, nogil=True)
+def _power1(x: float, y: float) -> float:
+    """x^y: 1 for y = 0; by repeated squaring for an integer |y| ≤ 64 (any sign of x);
+    exp(y log x) for x > 0; the C library's conventions at 0, ±inf and for a negative x with
+    a fractional y (nan)."""
+    if y == 0.0:
+        return 1.0
+    if x != x or y != y:
+        return math.nan
+    if abs(y) <= _SQUARING_LIMIT and y == math.floor(y):
+        n = int(abs(y))
+        result = 1.0
+        base = x
+        while n:
+            if n & 1:
+                result *= base
+            base *= base
+            n >>= 1
+        if y > 0.0:
+            return result
+        return math.copysign(math.inf, result) if result == 0.0 else 1.0 / result
+    if x < 0.0:
+        return math.nan if abs(y) != math.inf else _power1(-x, y)
+    if x == 0.0:
+        return 0.0 if y > 0.0 else math.inf
+    return _exp1(y * _log1(x))
+
+
+@njit(cache=True, nogil=True)
+def _exp_all(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.size):
+        out[i] = _exp1(x[i])
+
+
+@njit(cache=True, nogil=True)
+def _log_all(x: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.size):
+        out[i] = _log1(x[i])
+
+
+@njit(cache=True, nogil=True)
+def _power_all(x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.size):
+        out[i] = _power1(x[i], y[i])
+
+
+def _apply(kernel: Any, *args: Any) -> np.ndarray | float:
+    """``kernel`` over ``args`` broadcast together as float64; a float for scalar input."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in args))
+    out = np.empty(arrays[0].shape)
+    kernel(*(np.ascontiguousarray(a).ravel() for a in arrays), out.reshape(-1))
+    return float(out) if out.ndim == 0 else out
+
+
+def portable_exp(x: Any) -> np.ndarray | float:
+    """e^x, the same bits on every machine."""
+    return _apply(_exp_all, x)
+
+
+def portable_log(x: Any) -> np.ndarray | float:
+    """The natural logarithm, the same bits on every machine."""
+    return _apply(_log_all, x)
+
+
+def portable_power(x: Any, y: Any) -> np.ndarray | float:
+    """x^y (broadcast), the same bits on every machine."""
+    return _apply(_power_all, x, y)
+
+
+#: The ufuncs a PortableArray computes portably.
+_PORTABLE = {np.exp: portable_exp, np.log: portable_log, np.power: portable_power}
+#: The ufuncs whose float results differ between machines and that have no portable form here.
+_REFUSED = {np.exp2, np.expm1, np.log2, np.log10, np.log1p, np.sin, np.cos, np.tan,
+            np.arcsin, np.arccos, np.arctan, np.arctan2, np.sinh, np.cosh, np.tanh,
+            np.arcsinh, np.arccosh, np.arctanh, np.cbrt, np.float_power, np.hypot}
+
+
+def _portable_call(ufunc: np.ufunc, method: str, inputs: list[Any], kwargs: dict[str, Any]
+                   ) -> Any:
+    """A portable ufunc called plainly, or with ``out`` (written in place); its reductions,
+    ``where`` or ``dtype`` are refused."""
+    if method != "__call__" or set(kwargs) - {"out"}:
+        raise TypeError(f"{ufunc.__name__}.{method} with {sorted(kwargs)} has no portable form")
+    result = _PORTABLE[ufunc](*inputs)
+    if "out" not in kwargs:
+        return result
+    target = kwargs["out"][0]
+    target[...] = result
+    return target
+
+
+def _plain(value: Any) -> Any:
+    return value.view(np.ndarray) if isinstance(value, PortableArray) else value
+
+
+class PortableArray(np.ndarray):
+    """An ndarray whose ``np.exp``, ``np.log`` and ``np.power`` (and ``**``) are the portable
+    functions above; float results of other ufuncs and of numpy's functions (``np.where``,
+    ``np.repeat`` …) stay PortableArrays, so a whole numpy computation started from one runs
+    portably; another transcendental ufunc raises TypeError. Take ``np.asarray(result)`` to
+    leave it."""
+
+    def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
+        return _portable(super().__array_function__(func, types, args, kwargs))
+
+    def __array_ufunc__(self, ufunc: np.ufunc, method: str, *inputs: Any, **kwargs: Any
+                        ) -> Any:
+        if ufunc in _REFUSED:
+            raise TypeError(f"{ufunc.__name__} has no portable form (uavplan.world.portable)")
+        plain = [_plain(value) for value in inputs]
+        if "out" in kwargs:
+            kwargs["out"] = tuple(_plain(value) for value in kwargs["out"])
+        if ufunc in _PORTABLE:
+            result = _portable_call(ufunc, method, plain, kwargs)
+        else:
+            result = getattr(ufunc, method)(*plain, **kwargs)
+        return _portable(result)
+
+
+def _portable(result: Any) -> Any:
+    """A float array result as a PortableArray; anything else as it is."""
+    if isinstance(result, np.ndarray) and result.dtype.kind == "f":
+        return result.view(PortableArray)
+    return result
+
+
+def portable_normals(rng: np.random.Generator, count: int) -> np.ndarray:
+    """``count`` standard normal variates by Marsaglia's polar method on ``rng``'s uniform
+    doubles (which are exact from its integers) and :func:`portable_log`: numpy's own
+    ``standard_normal`` takes the C library's ``log1p`` and ``exp`` in its tails, whose
+    last bits may differ between machines."""
+    normals: list[np.ndarray] = []
+    have = 0
+    while have < count:
+        pairs = (count - have) * 2 // 3 + 8  # each pair is kept with chance π/4
+        u, v = 2.0 * rng.random((2, pairs)) - 1.0
+        s = u * u + v * v
+        keep = (s > 0.0) & (s < 1.0)
+        u, v, s = u[keep], v[keep], s[keep]
+        factor = np.sqrt(-2.0 * np.asarray(portable_log(s)) / s)
+        drawn = np.stack([u * factor, v * factor], axis=1).ravel()
+        normals.append(drawn)
+        have += drawn.size
+    return np.concatenate(normals)[:count]

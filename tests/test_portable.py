@@ -1,0 +1,185 @@
+"""The portable transcendental functions (world/portable.py) against the C library, and the
+CMA-ES built on them (planners/population/cmaes.py) against LAPACK's eigensolver and on the
+functions CMA-ES is known to solve."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from pymoo.core.problem import Problem as PymooProblem
+from pymoo.optimize import minimize
+
+from uavplan.planners.population.algorithms import CMAES
+from uavplan.planners.population.cmaes import (
+    CovarianceAdaptation,
+    StrategyConstants,
+    jacobi_eigen,
+    mirrored,
+)
+from uavplan.world.portable import (
+    PortableArray,
+    portable_exp,
+    portable_log,
+    portable_normals,
+    portable_power,
+)
+
+
+def _ulps(value: float, truth: float) -> float:
+    return abs(value - truth) / math.ulp(truth) if truth else abs(value)
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(-745.0, 709.7))
+def test_exp_is_within_one_ulp_of_the_c_library(x: float) -> None:
+    assert _ulps(portable_exp(x), math.exp(x)) <= 1.0
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(5e-324, 1.7e308))
+def test_log_is_within_two_ulp_of_the_c_library(x: float) -> None:
+    assert _ulps(portable_log(x), math.log(x)) <= 2.0
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(1e-3, 1e3), st.floats(-40.0, 40.0))
+def test_power_is_within_its_stated_bound(x: float, y: float) -> None:
+    truth = math.pow(x, y)
+    assert _ulps(portable_power(x, y), truth) <= 2.0 * (1.0 + abs(y * math.log(x)))
+
+
+@pytest.mark.parametrize(("x", "y", "expected"), [
+    (-2.0, 3.0, -8.0), (-2.0, -2.0, 0.25), (0.0, -1.0, math.inf), (0.0, 0.5, 0.0),
+    (5.0, 0.0, 1.0), (-8.0, 1 / 3, math.nan), (3.0, 21.0, 3.0**21)])
+def test_power_follows_the_c_library_at_its_special_values(x, y, expected) -> None:
+    value = portable_power(x, y)
+    assert (math.isnan(value) and math.isnan(expected)) or value == expected
+
+
+def test_exp_and_log_at_the_edges() -> None:
+    assert portable_exp(710.0) == math.inf and portable_exp(-746.0) == 0.0
+    assert portable_exp(-745.0) == math.exp(-745.0)  # the smallest subnormal
+    assert portable_log(0.0) == -math.inf and math.isnan(portable_log(-1.0))
+    assert portable_log(5e-324) == math.log(5e-324) and portable_log(1.0) == 0.0
+
+
+def test_a_portable_array_computes_portably_through_numpy_functions() -> None:
+    x = np.linspace(0.1, 3.0, 7).view(PortableArray)
+    chosen = np.where(x > 1.0, x, 2.0 * x)  # numpy functions keep the type …
+    assert isinstance(chosen, PortableArray)
+    np.testing.assert_array_equal(np.asarray(np.power(chosen, 2.5)),
+                                  portable_power(np.asarray(chosen), 2.5))
+    np.testing.assert_array_equal(np.asarray(x ** 1.7), portable_power(np.asarray(x), 1.7))
+    out = np.empty(7)
+    np.exp(x, out=out)
+    np.testing.assert_array_equal(out, portable_exp(np.asarray(x)))
+    with pytest.raises(TypeError, match="sin has no portable form"):
+        np.sin(x)  # … and a transcendental without a portable form is refused
+
+
+def test_normals_are_standard_and_reproducible() -> None:
+    from scipy import stats
+
+    drawn = portable_normals(np.random.default_rng(4), 100_001)
+    assert drawn.shape == (100_001,)
+    assert stats.kstest(drawn, "norm").pvalue > 0.01
+    np.testing.assert_array_equal(drawn, portable_normals(np.random.default_rng(4), 100_001))
+
+
+@settings(deadline=None, max_examples=60)
+@given(arrays(np.float64, st.tuples(st.integers(1, 12), st.integers(1, 12)),
+              elements=st.floats(-10.0, 10.0)))
+def test_jacobi_agrees_with_lapack(raw: np.ndarray) -> None:
+    n = min(raw.shape)
+    matrix = raw[:n, :n] + raw[:n, :n].T
+    values, vectors = jacobi_eigen(matrix)
+    scale = max(1.0, float(np.abs(matrix).max()))
+    np.testing.assert_allclose(np.sort(values), np.linalg.eigvalsh(matrix), atol=1e-12 * scale)
+    np.testing.assert_allclose(vectors.T @ vectors, np.eye(n), atol=1e-12)
+    np.testing.assert_allclose(vectors @ np.diag(values) @ vectors.T, matrix,
+                               atol=1e-11 * scale)
+
+
+@settings(deadline=None, max_examples=200)
+@given(arrays(np.float64, 5, elements=st.floats(-1e6, 1e6)))
+def test_mirroring_folds_into_the_cube_and_keeps_it(points: np.ndarray) -> None:
+    folded = mirrored(points)
+    assert ((folded >= 0.0) & (folded <= 1.0)).all()
+    inside = (points >= 0.0) & (points <= 1.0)
+    np.testing.assert_array_equal(folded[inside], points[inside])
+    np.testing.assert_allclose(mirrored(-points), folded, atol=1e-9)  # reflected at 0
+
+
+def test_the_default_constants_are_the_tutorials() -> None:
+    """Hansen's tutorial, n = 10 with its default λ = 4 + ⌊3 ln n⌋ = 10, worked by hand from
+    its Table 1: μ = 5 weights, w_1 = 1.7047/3.7362 = 0.45627, μ_eff = 3.1673,
+    c_σ = 5.1673/18.1673 = 0.28443, d_σ = 1.28443, c_c = 4.3167/14.6335 = 0.29499,
+    c_1 = 2/130.857 = 0.015284, c_μ = 2.9661/147.167 = 0.020154, χ_n = 3.08473."""
+    c = StrategyConstants.defaults(10, 10)
+    assert c.weights.size == 5 and math.isclose(c.weights.sum(), 1.0)
+    assert c.weights[0] == pytest.approx(0.45627, abs=1e-5)
+    assert c.mu_eff == pytest.approx(3.1673, abs=1e-4)
+    assert c.c_sigma == pytest.approx(0.28443, abs=1e-5)
+    assert c.d_sigma == pytest.approx(1.28443, abs=1e-5)
+    assert c.c_c == pytest.approx(0.29499, abs=1e-5)
+    assert c.c_1 == pytest.approx(0.015284, abs=1e-6)
+    assert c.c_mu == pytest.approx(0.020154, abs=1e-6)
+    assert c.chi_n == pytest.approx(3.08473, abs=1e-5)
+
+
+def _minimise(function, n: int, generations: int, seed: int = 1) -> tuple[float, float]:
+    strategy = CovarianceAdaptation(np.full(n, 0.8), 0.3, 10, np.random.default_rng(seed))
+    best = math.inf
+    for _ in range(generations):
+        points = strategy.ask()
+        values = np.array([function(x) for x in points])
+        strategy.tell(values)
+        best = min(best, float(values.min()))
+    return best, strategy.sigma
+
+
+def _ellipsoid(x: np.ndarray) -> float:
+    """A rotated ellipsoid of condition 10⁶: solvable only by learning the covariance."""
+    rotated = np.array([x[:i + 1].sum() for i in range(x.size)]) - np.arange(1, x.size + 1) * 0.2
+    return float((10.0 ** (6 * np.arange(x.size) / (x.size - 1)) * rotated ** 2).sum())
+
+
+@pytest.mark.parametrize(("function", "n", "generations", "target"), [
+    (lambda x: float(((x - 0.3) ** 2).sum()), 8, 300, 1e-14),
+    (lambda x: float(100 * ((x[1:] - x[:-1] ** 2) ** 2).sum() + ((1 - x[:-1]) ** 2).sum()),
+     5, 700, 1e-10),
+    (_ellipsoid, 6, 900, 1e-10),
+])
+def test_cma_es_solves_the_classic_functions(function, n, generations, target) -> None:
+    best, sigma = _minimise(function, n, generations)
+    assert best < target
+    assert sigma < 1e-3  # converged, not lucky
+
+
+def test_a_seed_gives_the_same_run() -> None:
+    assert _minimise(_ellipsoid, 6, 50, seed=3) == _minimise(_ellipsoid, 6, 50, seed=3)
+    assert _minimise(_ellipsoid, 6, 50, seed=3) != _minimise(_ellipsoid, 6, 50, seed=4)
+
+
+class _Sphere(PymooProblem):
+    def __init__(self) -> None:
+        super().__init__(n_var=4, n_obj=1, xl=-5.0, xu=5.0)
+
+    def _evaluate(self, X, out, *args, **kwargs) -> None:
+        out["F"] = ((X - 1.5) ** 2).sum(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("restarts", [0, 2])
+def test_a_converged_run_restarts_with_twice_the_population(restarts: int) -> None:
+    result = minimize(_Sphere(), CMAES(pop_size=6, sigma=0.3, restarts=restarts),
+                      ("n_gen", 5000), seed=2, verbose=False)
+    algorithm = result.algorithm
+    assert algorithm.converged and algorithm.n_gen < 5000
+    assert algorithm.strategy.constants.popsize == 6 * 2**restarts
+    np.testing.assert_allclose(result.X, 1.5, atol=1e-6)
+    assert result.F[0] == min(float(f) for f in result.algorithm.opt.get("F")[:, 0])
