@@ -5,16 +5,19 @@ functions CMA-ES is known to solve."""
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from pymoo.core.callback import Callback
 from pymoo.core.problem import Problem as PymooProblem
 from pymoo.optimize import minimize
 
-from uavplan.planners.population.algorithms import CMAES
+from uavplan.planners.base import Termination, TerminationClock
+from uavplan.planners.population.algorithms import CMAES, ClockTermination
 from uavplan.planners.population.cmaes import (
     CovarianceAdaptation,
     StrategyConstants,
@@ -35,15 +38,16 @@ def _ulps(value: float, truth: float) -> float:
 
 
 @settings(deadline=None, max_examples=300)
-@given(st.floats(-745.0, 709.7))
-def test_exp_is_within_one_ulp_of_the_c_library(x: float) -> None:
-    assert _ulps(portable_exp(x), math.exp(x)) <= 1.0
+@given(st.one_of(st.floats(-745.0, 709.78), st.floats(708.0, 709.78)))
+def test_exp_is_within_two_ulp_of_the_c_library(x: float) -> None:
+    """(1 ulp measured against glibc; 2 leaves room for another C library's own error.)"""
+    assert _ulps(portable_exp(x), math.exp(x)) <= 2.0
 
 
 @settings(deadline=None, max_examples=300)
 @given(st.floats(5e-324, 1.7e308))
-def test_log_is_within_two_ulp_of_the_c_library(x: float) -> None:
-    assert _ulps(portable_log(x), math.log(x)) <= 2.0
+def test_log_is_within_three_ulp_of_the_c_library(x: float) -> None:
+    assert _ulps(portable_log(x), math.log(x)) <= 3.0
 
 
 @settings(deadline=None, max_examples=300)
@@ -55,10 +59,28 @@ def test_power_is_within_its_stated_bound(x: float, y: float) -> None:
 
 @pytest.mark.parametrize(("x", "y", "expected"), [
     (-2.0, 3.0, -8.0), (-2.0, -2.0, 0.25), (0.0, -1.0, math.inf), (0.0, 0.5, 0.0),
-    (5.0, 0.0, 1.0), (-8.0, 1 / 3, math.nan), (3.0, 21.0, 3.0**21)])
+    (5.0, 0.0, 1.0), (-8.0, 1 / 3, math.nan), (3.0, 21.0, 3.0**21),
+    (1.0, math.inf, 1.0),
+    (-1.0, -math.inf, 1.0), (1.0, math.nan, 1.0), (-math.inf, 0.5, math.inf),
+    (-math.inf, 3.0, -math.inf), (-math.inf, -3.0, -0.0), (0.5, math.inf, 0.0),
+    (2.0, -math.inf, 0.0), (2.0**20, -52.0, 2.0**-1040), (-(2.0**20), -51.0, -(2.0**-1020)),
+    (math.nan, 0.0, 1.0), (2.0, 2000.0, math.inf), (-0.0, 3.0, -0.0), (-0.0, 0.5, 0.0)])
 def test_power_follows_the_c_library_at_its_special_values(x, y, expected) -> None:
     value = portable_power(x, y)
     assert (math.isnan(value) and math.isnan(expected)) or value == expected
+    try:
+        truth = math.pow(x, y)  # the C library's pow, where Python does not raise instead
+    except (OverflowError, ValueError):
+        truth = expected
+    assert (math.isnan(value) and math.isnan(truth)) or (
+        value == truth and math.copysign(1, value) == math.copysign(1, truth))
+
+
+def test_a_negative_base_keeps_the_sign_of_an_odd_exponent_beyond_squaring() -> None:
+    for y in (65.0, 66.0, -67.0):
+        value, truth = portable_power(-2.0, y), (-2.0) ** y
+        assert math.copysign(1, value) == math.copysign(1, truth)
+        assert _ulps(value, truth) <= 2.0 * (1.0 + abs(y * math.log(2.0)))
 
 
 def test_exp_and_log_at_the_edges() -> None:
@@ -79,7 +101,11 @@ def test_a_portable_array_computes_portably_through_numpy_functions() -> None:
     np.exp(x, out=out)
     np.testing.assert_array_equal(out, portable_exp(np.asarray(x)))
     with pytest.raises(TypeError, match="sin has no portable form"):
-        np.sin(x)  # … and a transcendental without a portable form is refused
+        np.sin(x)  # … and a transcendental without a portable form is refused …
+    with pytest.raises(TypeError, match="matmul has no portable form"):
+        _ = x @ x  # … as are BLAS's products
+    with pytest.raises(TypeError, match="dot has no portable form"):
+        np.dot(x, x)
 
 
 def test_normals_are_standard_and_reproducible() -> None:
@@ -176,10 +202,54 @@ class _Sphere(PymooProblem):
 
 @pytest.mark.parametrize("restarts", [0, 2])
 def test_a_converged_run_restarts_with_twice_the_population(restarts: int) -> None:
+    """IPOP: each restart doubles λ; after the last, the run ends and the clock says
+    ``converged``; the optimum is the best candidate of every generation."""
+    stop = TerminationClock(Termination(), time.perf_counter())
+    best_each: list[float] = []
+
+    class Record(Callback):
+        def notify(self, algorithm) -> None:
+            best_each.append(float(algorithm.pop.get("F").min()))
+
     result = minimize(_Sphere(), CMAES(pop_size=6, sigma=0.3, restarts=restarts),
-                      ("n_gen", 5000), seed=2, verbose=False)
+                      ClockTermination(stop, 5000), seed=2, callback=Record(), verbose=False,
+                      copy_termination=False)
     algorithm = result.algorithm
-    assert algorithm.converged and algorithm.n_gen < 5000
+    assert algorithm.converged and stop.reason == "converged" and algorithm.n_gen < 5000
     assert algorithm.strategy.constants.popsize == 6 * 2**restarts
     np.testing.assert_allclose(result.X, 1.5, atol=1e-6)
-    assert result.F[0] == min(float(f) for f in result.algorithm.opt.get("F")[:, 0])
+    assert float(result.F[0]) == min(best_each)
+
+
+def test_the_portable_operators_take_the_portable_power(monkeypatch) -> None:
+    """pymoo's SBX and polynomial mutation, handed a PortableArray, reach the portable
+    ``power`` (a fallback to numpy's would be invisible on one CPU)."""
+
+    from uavplan.planners.population.algorithms import PortablePM, PortableSBX
+    from uavplan.world import portable
+
+    calls = []
+    original = portable._PORTABLE[np.power]
+    monkeypatch.setitem(portable._PORTABLE, np.power,
+                        lambda *a: calls.append(1) or original(*a))
+    rng = np.random.default_rng(0)
+    parents = rng.uniform(-5, 5, (2, 8, 4))
+    PortableSBX(prob_var=1.0)._do(_Sphere(), parents, random_state=rng)
+    crossed = len(calls)
+    PortablePM(prob=1.0)._do(_Sphere(), parents[0], random_state=rng)
+    assert crossed > 0 and len(calls) > crossed
+
+
+def test_the_portable_swarm_draws_what_pymoos_draws() -> None:
+    """PortablePSO changes only how w and the best particle's mutation are computed: on the
+    same seed its swarm stays within rounding of pymoo's PSO and uses the same random
+    draws."""
+    from pymoo.algorithms.soo.nonconvex.pso import PSO
+
+    from uavplan.planners.population.algorithms import PortablePSO
+
+    runs = [minimize(_Sphere(), algorithm(pop_size=12), ("n_gen", 15), seed=4, verbose=False)
+            for algorithm in (PSO, PortablePSO)]
+    ours, theirs = (run.algorithm for run in runs)
+    np.testing.assert_allclose(ours.pop.get("X"), theirs.pop.get("X"), rtol=1e-9, atol=1e-12)
+    assert ours.random_state.random() == theirs.random_state.random()

@@ -18,6 +18,7 @@ from uavplan import bundled_scenario, load_scenario
 from uavplan.experiments.simulate import simulate
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.planners.smoothing import smooth_result
 from uavplan.world.core import Problem, World
 
 pytestmark = pytest.mark.pinned
@@ -93,6 +94,26 @@ def test_a_full_population_run_is_the_same_everywhere(planner: str) -> None:
     problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set3-mobile")))
     result = get_planner(planner).plan(problem, seed=1)
     assert (result.metrics.total_cost, _digest(result.path.waypoints)) == LONG_RUNS[planner]
+
+
+#: Smoothed colony paths (``plan --smooth``: shortcuts, then scipy's B-spline fit, accepted
+#: or not by the evaluator), 12 ants × 15 iterations, seed 3: (total cost, digest).
+SMOOTHED: dict[tuple[str, str], tuple[float, str]] = {
+    ('paper-set1-mixed', 'aco'): (21.41880833952574, '5003d01696'),
+    ('paper-set1-mixed', 'aco-apf'): (19.181930754516756, 'a9508bae32'),
+    ('paper-set2-mixed-3d', 'aco'): (19.955400843095873, '92dd3db12a'),
+    ('paper-set2-mixed-3d', 'aco-apf'): (17.083436737931912, '6dfa81c26b'),
+    ('paper-set3-mobile', 'aco'): (16.4954612407146, 'f458891282'),
+    ('paper-set3-mobile', 'aco-apf'): (16.4954612407146, 'f458891282'),
+}
+
+
+@pytest.mark.parametrize(("name", "planner"), sorted(SMOOTHED))
+def test_a_smoothed_path_is_the_same_everywhere(name: str, planner: str) -> None:
+    problem = Problem.from_scenario(load_scenario(bundled_scenario(name)))
+    smoothed = smooth_result(problem, get_planner(planner, **COLONY).plan(problem, seed=3))
+    assert (smoothed.metrics.total_cost, _digest(smoothed.path.waypoints)[:10]) == SMOOTHED[
+        (name, planner)]
 
 
 #: The warm-started closed-loop flight: (flown cost under the truth, replans, digest).

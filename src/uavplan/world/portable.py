@@ -7,8 +7,8 @@ of them follows another trajectory on another CPU. The functions here use nothin
 additions, multiplications, divisions, ``frexp`` and ``ldexp`` in a fixed order, compiled
 without fast-math, so they round identically on every IEEE-754 machine (docs/model.md, "Same
 answer on every machine"). ``exp`` and ``log`` are within 2 ulp of the correctly rounded
-value and ``power`` within 2 (1 + |y ln x|) ulp (tested against the C library), which is all an
-optimiser needs; their point is to be the *same*.
+value and ``power`` within 2 (1 + |y ln x|) ulp (tested against the C library), which is all
+an optimiser needs; their point is to be the *same*.
 
 :class:`PortableArray` is an ndarray whose ``exp``, ``log`` and ``power`` are these, so that a
 library operator written in numpy (pymoo's SBX crossover, its polynomial mutation) runs
@@ -25,7 +25,8 @@ import numpy as np
 
 from uavplan.jit import njit
 
-__all__ = ["PortableArray", "portable_exp", "portable_log", "portable_normals", "portable_power"]
+__all__ = ["PortableArray", "portable_exp", "portable_log", "portable_normals", "portable_power",
+           "scalar_power"]
 
 #: ln 2 split so that k · LN2_HI is exact for |k| < 2¹¹ (Cody and Waite's reduction).
 LN2_HI = 6.93147180369123816490e-01
@@ -83,15 +84,24 @@ def _log1(x: float) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _power1(x: float, y: float) -> float:
-    """x^y: 1 for y = 0; by repeated squaring for an integer |y| ≤ 64 (any sign of x);
-    exp(y log x) for x > 0; the C library's conventions at 0, ±inf and for a negative x with
-    a fractional y (nan)."""
-    if y == 0.0:
+def scalar_power(x: float, y: float) -> float:
+    """x^y for compiled callers (:func:`portable_power` is it over arrays), with the C
+    library's conventions: 1 for y = 0 or x = 1; by repeated squaring for an integer
+    |y| ≤ 64 (any sign of x; where that over- or underflows, as below); otherwise
+    ±exp(y log |x|), negative for a negative x and an odd integer y, nan for a negative x and
+    a fractional y; the limits at 0 and ±inf."""
+    if y == 0.0 or x == 1.0:
         return 1.0
     if x != x or y != y:
         return math.nan
-    if abs(y) <= _SQUARING_LIMIT and y == math.floor(y):
+    if abs(y) == math.inf:
+        ax = abs(x)
+        if ax == 1.0:
+            return 1.0
+        return math.inf if (ax > 1.0) == (y > 0.0) else 0.0
+    integer = y == math.floor(y)
+    odd = integer and abs(y) < 2.0**53 and 0.5 * y != math.floor(0.5 * y)
+    if integer and abs(y) <= _SQUARING_LIMIT:
         n = int(abs(y))
         result = 1.0
         base = x
@@ -102,12 +112,17 @@ def _power1(x: float, y: float) -> float:
             n >>= 1
         if y > 0.0:
             return result
-        return math.copysign(math.inf, result) if result == 0.0 else 1.0 / result
-    if x < 0.0:
-        return math.nan if abs(y) != math.inf else _power1(-x, y)
-    if x == 0.0:
-        return 0.0 if y > 0.0 else math.inf
-    return _exp1(y * _log1(x))
+        if result != 0.0 and abs(result) != math.inf:
+            return 1.0 / result
+    negative = (x < 0.0 or (x == 0.0 and math.copysign(1.0, x) < 0.0)) and odd
+    ax = abs(x)
+    if ax == 0.0 or ax == math.inf:
+        magnitude = math.inf if (ax == math.inf) == (y > 0.0) else 0.0
+    elif x < 0.0 and not integer:
+        return math.nan
+    else:
+        magnitude = _exp1(y * _log1(ax))
+    return -magnitude if negative else magnitude
 
 
 @njit(cache=True, nogil=True)
@@ -125,7 +140,7 @@ def _log_all(x: np.ndarray, out: np.ndarray) -> None:
 @njit(cache=True, nogil=True)
 def _power_all(x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
     for i in range(x.size):
-        out[i] = _power1(x[i], y[i])
+        out[i] = scalar_power(x[i], y[i])
 
 
 def _apply(kernel: Any, *args: Any) -> np.ndarray | float:
@@ -154,9 +169,14 @@ def portable_power(x: Any, y: Any) -> np.ndarray | float:
 #: The ufuncs a PortableArray computes portably.
 _PORTABLE = {np.exp: portable_exp, np.log: portable_log, np.power: portable_power}
 #: The ufuncs whose float results differ between machines and that have no portable form here.
-_REFUSED = {np.exp2, np.expm1, np.log2, np.log10, np.log1p, np.sin, np.cos, np.tan,
+_REFUSED = {np.exp2, np.expm1, np.log2, np.log10, np.log1p, np.logaddexp, np.logaddexp2,
+            np.matmul, np.sin, np.cos, np.tan,
             np.arcsin, np.arccos, np.arctan, np.arctan2, np.sinh, np.cosh, np.tanh,
             np.arcsinh, np.arccosh, np.arctanh, np.cbrt, np.float_power, np.hypot}
+
+
+#: numpy functions that hand a PortableArray to BLAS or to SIMD-unrolled sums of products.
+_REFUSED_FUNCTIONS = {np.dot, np.vdot, np.inner, np.tensordot, np.einsum, np.linalg.norm}
 
 
 def _portable_call(ufunc: np.ufunc, method: str, inputs: list[Any], kwargs: dict[str, Any]
@@ -179,12 +199,15 @@ def _plain(value: Any) -> Any:
 
 class PortableArray(np.ndarray):
     """An ndarray whose ``np.exp``, ``np.log`` and ``np.power`` (and ``**``) are the portable
-    functions above; float results of other ufuncs and of numpy's functions (``np.where``,
-    ``np.repeat`` …) stay PortableArrays, so a whole numpy computation started from one runs
-    portably; another transcendental ufunc raises TypeError. Take ``np.asarray(result)`` to
-    leave it."""
+    functions above (in float64); float results of other ufuncs and of numpy's functions
+    (``np.where``, ``np.repeat`` …) stay PortableArrays, so a whole numpy computation started
+    from one runs portably; the other transcendental ufuncs, matrix products (``@``,
+    ``np.dot``, ``np.einsum`` …) and ``np.linalg.norm`` raise TypeError. Take
+    ``np.asarray(result)`` to leave it."""
 
     def __array_function__(self, func: Any, types: Any, args: Any, kwargs: Any) -> Any:
+        if func in _REFUSED_FUNCTIONS:
+            raise TypeError(f"{func.__name__} has no portable form (uavplan.world.portable)")
         return _portable(super().__array_function__(func, types, args, kwargs))
 
     def __array_ufunc__(self, ufunc: np.ufunc, method: str, *inputs: Any, **kwargs: Any

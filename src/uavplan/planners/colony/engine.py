@@ -51,6 +51,7 @@ from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import Frame, memory_budget
+from uavplan.world.portable import portable_power
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
            "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone"]
@@ -237,7 +238,7 @@ def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnati
         index_offsets=index.offsets, index_ids=index.ids, buckets=index.buckets,
         slice_t0=index.t0, slice_dt=index.dt, slices=index.slices, threat_speed=index.speed,
         move_time=index.move_time, move_travel=index.move_travel)
-    eta_of_node = (1.0 / (_EPS + setup.node_cost)) ** params.beta
+    eta_of_node = np.asarray(portable_power(1.0 / (_EPS + setup.node_cost), params.beta))
     return spec._replace(static_eta=heuristic_table(spec, eta_of_node))
 
 

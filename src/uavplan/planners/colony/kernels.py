@@ -18,6 +18,7 @@ from numba import prange
 from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import njit, step_kernel
 from uavplan.planners.lattice_search import CORE_MARGIN
+from uavplan.world.portable import scalar_power
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (
     P_CORE,
@@ -337,7 +338,9 @@ def uniform(state: np.ndarray) -> float:
 
 @step_kernel(inline="always")
 def _power(x: float, exponent: float) -> float:
-    """x ** exponent, by repeated squaring when the exponent is a small whole number."""
+    """x ** exponent, by repeated squaring when the exponent is a small whole number, else
+    the portable power (:mod:`uavplan.world.portable`; the C library's ``pow`` has FMA and
+    non-FMA variants chosen by CPU)."""
     if exponent == math.floor(exponent) and 0.0 <= exponent <= 64.0:
         result = 1.0
         n = int(exponent)
@@ -347,7 +350,7 @@ def _power(x: float, exponent: float) -> float:
             x *= x
             n >>= 1
         return result
-    return x ** exponent
+    return scalar_power(x, exponent)
 
 
 @step_kernel(inline="always")

@@ -369,11 +369,13 @@ class ClockTermination(PymooTermination):
         self.stop = stop
         self.budget = budget
 
+    def update(self, algorithm: Algorithm) -> float:
+        """pymoo's update, which skips :meth:`_update` once an algorithm has forced the end;
+        the clock then says why (``converged``) unless it already had a reason."""
+        if getattr(algorithm, "converged", False) and not self.stop.reason:
+            self.stop.reason = "converged"
+        return super().update(algorithm)
+
     def _update(self, algorithm: Algorithm) -> float:
         best = float(algorithm.opt.get("F")[0, 0])
-        if self.stop.update(algorithm.n_gen, self.budget, best):
-            return 1.0
-        if getattr(algorithm, "converged", False):
-            self.stop.reason = "converged"
-            return 1.0
-        return 0.0
+        return 1.0 if self.stop.update(algorithm.n_gen, self.budget, best) else 0.0
