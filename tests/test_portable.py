@@ -117,15 +117,21 @@ def test_normals_are_standard_and_reproducible() -> None:
     np.testing.assert_array_equal(drawn, portable_normals(np.random.default_rng(4), 100_001))
 
 
+#: Entries of the matrices Jacobi is checked on: 0 or at least 1e-100 in size (LAPACK's
+#: eigenvalues-only driver returned ±3.098 for a matrix whose eigenvalues are ±3 once its
+#: other entries were 1e-161; the driver with vectors, used below, gives ±3).
+_ENTRIES = st.floats(-10.0, 10.0).filter(lambda v: v == 0.0 or abs(v) >= 1e-100)
+
+
 @settings(deadline=None, max_examples=60)
 @given(arrays(np.float64, st.tuples(st.integers(1, 12), st.integers(1, 12)),
-              elements=st.floats(-10.0, 10.0)))
+              elements=_ENTRIES))
 def test_jacobi_agrees_with_lapack(raw: np.ndarray) -> None:
     n = min(raw.shape)
     matrix = raw[:n, :n] + raw[:n, :n].T
     values, vectors = jacobi_eigen(matrix)
     scale = max(1.0, float(np.abs(matrix).max()))
-    np.testing.assert_allclose(np.sort(values), np.linalg.eigvalsh(matrix), atol=1e-12 * scale)
+    np.testing.assert_allclose(np.sort(values), np.linalg.eigh(matrix)[0], atol=1e-12 * scale)
     np.testing.assert_allclose(vectors.T @ vectors, np.eye(n), atol=1e-12)
     np.testing.assert_allclose(vectors @ np.diag(values) @ vectors.T, matrix,
                                atol=1e-11 * scale)
