@@ -13,9 +13,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from pymoo.core.callback import Callback
-from pymoo.core.problem import Problem as PymooProblem
 from pymoo.optimize import minimize
 
+from test_metaheuristic import Sphere
 from uavplan.planners.base import Termination, TerminationClock
 from uavplan.planners.population.algorithms import CMAES, ClockTermination
 from uavplan.planners.population.cmaes import (
@@ -198,14 +198,6 @@ def test_a_seed_gives_the_same_run() -> None:
     assert _minimise(_ellipsoid, 6, 50, seed=3) != _minimise(_ellipsoid, 6, 50, seed=4)
 
 
-class _Sphere(PymooProblem):
-    def __init__(self) -> None:
-        super().__init__(n_var=4, n_obj=1, xl=-5.0, xu=5.0)
-
-    def _evaluate(self, X, out, *args, **kwargs) -> None:
-        out["F"] = ((X - 1.5) ** 2).sum(axis=1, keepdims=True)
-
-
 @pytest.mark.parametrize("restarts", [0, 2])
 def test_a_converged_run_restarts_with_twice_the_population(restarts: int) -> None:
     """IPOP: each restart doubles λ; after the last, the run ends and the clock says
@@ -217,7 +209,7 @@ def test_a_converged_run_restarts_with_twice_the_population(restarts: int) -> No
         def notify(self, algorithm) -> None:
             best_each.append(float(algorithm.pop.get("F").min()))
 
-    result = minimize(_Sphere(), CMAES(pop_size=6, sigma=0.3, restarts=restarts),
+    result = minimize(Sphere(), CMAES(pop_size=6, sigma=0.3, restarts=restarts),
                       ClockTermination(stop, 5000), seed=2, callback=Record(), verbose=False,
                       copy_termination=False)
     algorithm = result.algorithm
@@ -240,9 +232,9 @@ def test_the_portable_operators_take_the_portable_power(monkeypatch) -> None:
                         lambda *a: calls.append(1) or original(*a))
     rng = np.random.default_rng(0)
     parents = rng.uniform(-5, 5, (2, 8, 4))
-    PortableSBX(prob_var=1.0)._do(_Sphere(), parents, random_state=rng)
+    PortableSBX(prob_var=1.0)._do(Sphere(), parents, random_state=rng)
     crossed = len(calls)
-    PortablePM(prob=1.0)._do(_Sphere(), parents[0], random_state=rng)
+    PortablePM(prob=1.0)._do(Sphere(), parents[0], random_state=rng)
     assert crossed > 0 and len(calls) > crossed
 
 
@@ -254,7 +246,7 @@ def test_the_portable_swarm_draws_what_pymoos_draws() -> None:
 
     from uavplan.planners.population.algorithms import PortablePSO
 
-    runs = [minimize(_Sphere(), algorithm(pop_size=12), ("n_gen", 15), seed=4, verbose=False)
+    runs = [minimize(Sphere(), algorithm(pop_size=12), ("n_gen", 15), seed=4, verbose=False)
             for algorithm in (PSO, PortablePSO)]
     ours, theirs = (run.algorithm for run in runs)
     np.testing.assert_allclose(ours.pop.get("X"), theirs.pop.get("X"), rtol=1e-9, atol=1e-12)

@@ -90,10 +90,10 @@ def _rotated(vectors: np.ndarray | list[float], c: float, s: float) -> np.ndarra
 
 
 def vector_length(vector: np.ndarray) -> float:
-    """‖v‖ as the square root of the squares summed in index order: ``np.linalg.norm`` of a
-    vector is BLAS's dot product, whose kernel (and its rounding) is chosen by CPU."""
+    """‖v‖ as the square root of :func:`squared_distances` from the origin: ``np.linalg.norm``
+    of a vector is BLAS's dot product, whose kernel (and its rounding) is chosen by CPU."""
     v = np.asarray(vector, dtype=float)
-    return math.sqrt(float((v * v).sum()))
+    return math.sqrt(float(squared_distances(v[None, :], np.zeros_like(v))[0]))
 
 
 def in_space(points: np.ndarray) -> np.ndarray:

@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
-from uavplan.jit import njit
+from uavplan.jit import njit, step_kernel
 
 __all__ = ["PortableArray", "portable_exp", "portable_log", "portable_normals", "portable_power",
-           "scalar_power"]
+           "scalar_power", "whole_power"]
 
 #: ln 2 split so that k · LN2_HI is exact for |k| < 2¹¹ (Cody and Waite's reduction).
 LN2_HI = 6.93147180369123816490e-01
@@ -83,6 +83,18 @@ def _log1(x: float) -> float:
     return e * LN2_HI + (e * LN2_LO + 2.0 * s * series)
 
 
+@step_kernel(inline="always")
+def whole_power(x: float, n: int) -> float:
+    """x^n for a whole n ≥ 0 by repeated squaring, the products in a fixed order."""
+    result = 1.0
+    while n:
+        if n & 1:
+            result *= x
+        x *= x
+        n >>= 1
+    return result
+
+
 @njit(cache=True, nogil=True)
 def scalar_power(x: float, y: float) -> float:
     """x^y for compiled callers (:func:`portable_power` is it over arrays), with the C
@@ -102,14 +114,7 @@ def scalar_power(x: float, y: float) -> float:
     integer = y == math.floor(y)
     odd = integer and abs(y) < 2.0**53 and 0.5 * y != math.floor(0.5 * y)
     if integer and abs(y) <= _SQUARING_LIMIT:
-        n = int(abs(y))
-        result = 1.0
-        base = x
-        while n:
-            if n & 1:
-                result *= base
-            base *= base
-            n >>= 1
+        result = whole_power(x, int(abs(y)))
         if y > 0.0:
             return result
         if result != 0.0 and abs(result) != math.inf:

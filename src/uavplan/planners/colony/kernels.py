@@ -18,7 +18,7 @@ from numba import prange
 from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import njit, step_kernel
 from uavplan.planners.lattice_search import CORE_MARGIN
-from uavplan.world.portable import scalar_power
+from uavplan.world.portable import scalar_power, whole_power
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (
     P_CORE,
@@ -342,14 +342,7 @@ def _power(x: float, exponent: float) -> float:
     the portable power (:mod:`uavplan.world.portable`; the C library's ``pow`` has FMA and
     non-FMA variants chosen by CPU)."""
     if exponent == math.floor(exponent) and 0.0 <= exponent <= 64.0:
-        result = 1.0
-        n = int(exponent)
-        while n:
-            if n & 1:
-                result *= x
-            x *= x
-            n >>= 1
-        return result
+        return whole_power(x, int(exponent))
     return scalar_power(x, exponent)
 
 

@@ -278,8 +278,8 @@ class PortableDE(DE):
                                           at_least_once=mutation.at_least_once)
 
 
-class PortableSBX(SBX):
-    """pymoo's simulated binary crossover run on a
+class _OnPortableArray:
+    """A pymoo operator whose ``_do`` runs on a
     :class:`~uavplan.world.portable.PortableArray`, so that its ``np.power`` is the same on
     every machine."""
 
@@ -288,13 +288,12 @@ class PortableSBX(SBX):
         return np.asarray(super()._do(problem, X.view(PortableArray), *args, **kwargs))
 
 
-class PortablePM(PM):
-    """pymoo's polynomial mutation run on a :class:`~uavplan.world.portable.PortableArray`
-    (its ``np.power``, as :class:`PortableSBX`)."""
+class PortableSBX(_OnPortableArray, SBX):
+    """pymoo's simulated binary crossover, portably (:class:`_OnPortableArray`)."""
 
-    def _do(self, problem: PymooProblem, X: np.ndarray, *args: Any, **kwargs: Any
-            ) -> np.ndarray:
-        return np.asarray(super()._do(problem, X.view(PortableArray), *args, **kwargs))
+
+class PortablePM(_OnPortableArray, PM):
+    """pymoo's polynomial mutation, portably (:class:`_OnPortableArray`)."""
 
 
 class CMAES(Algorithm):

@@ -229,7 +229,8 @@ class CovarianceAdaptation:
         (ties ranked by index)."""
         c = self.constants
         n = self.mean.size
-        chosen = np.argsort(np.asarray(values, dtype=float), kind="stable")[:c.weights.size]
+        values = np.asarray(values, dtype=float)
+        chosen = np.argsort(values, kind="stable")[:c.weights.size]
         step = _weighted_step(self._steps, chosen, c.weights)
         self.mean = self.mean + self.sigma * step
         self.p_sigma = ((1 - c.c_sigma) * self.p_sigma
@@ -247,9 +248,9 @@ class CovarianceAdaptation:
         self.sigma *= float(portable_exp(c.c_sigma / c.d_sigma * (length / c.chi_n - 1)))
         if self.generation - self._eigen_generation > self._eigen_gap:
             self._decompose()
-        ordered = np.asarray(values, dtype=float)[chosen]
-        self._best.append(float(ordered[0]))
-        self._spread = float(np.max(values)) - float(ordered[0])
+        best = float(values[chosen[0]])
+        self._best.append(best)
+        self._spread = float(values.max()) - best
 
     def _decompose(self) -> None:
         """B and D from C = B D² Bᵀ (eigenvalues under the largest's 10⁻²⁰ held there)."""
