@@ -1,9 +1,10 @@
 """SPSO's own 3-D benchmark (examples/spso/spso-benchmark.yaml), scored by its own cost
 (F = 5·J1 + J2 + 10·J3 + J4, the evaluator's objective, equal to MyCost.m): the population
 planners on SPSO's encoding size (10 interior nodes), started at random and from the shortest
-lattice path (``initial=lattice``), within a wall-clock budget per run.
+lattice path (``initial=lattice``), within a wall-clock budget per run, each path then handed
+to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it).
 
-    .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 55] [--jobs 2]
+    .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 50] [--jobs 2]
 
 Each run is one ``uavplan plan ... --json`` process (its kernels load before its clock starts;
 ``plan_time_s`` is the clock). SPSO itself, run as shipped (500 particles × 200 iterations,
@@ -18,6 +19,7 @@ import json
 import statistics
 import subprocess
 import sys
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -31,44 +33,52 @@ STARTS = ("random", "lattice")
 GOAL_COST, GOAL_S = 4650.0, 60.0
 
 
-def run(planner: str, initial: str, seed: int, time_limit: float) -> dict:
-    """One plan's JSON result."""
+def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict, float]:
+    """One plan's JSON result and the process's wall time (s) less its kernels' loading."""
     command = [sys.executable, "-m", "uavplan.cli.main", "plan", str(SCENARIO), "--planner",
                planner, "--seed", str(seed), "--set", "waypoints=10", "--set",
                f"initial={initial}", "--iterations", "1000000", "--time-limit",
-               str(time_limit), "--json"]
+               str(time_limit), "--max-nodes", "10", "--json"]
+    started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
-    return json.loads(done.stdout)
+    result = json.loads(done.stdout)
+    return result, time.perf_counter() - started - (result["stats"].get("compile_time_s") or 0.0)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
-    parser.add_argument("--time-limit", type=float, default=55.0)
+    parser.add_argument("--time-limit", type=float, default=50.0)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
     cases = [(p, i, s) for p in PLANNERS for i in STARTS for s in args.seeds]
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
-    rows = ["| planner | first population | seed | status | F | length (J1) | J2 | J3 | J4 "
-            "| plan s | goal met |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
+            "| nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     best: dict[tuple[str, str], list[float]] = {}
-    for (planner, initial, seed), result in zip(cases, results, strict=True):
+    for (planner, initial, seed), (result, wall) in zip(cases, results, strict=True):
         metrics, stats = result["metrics"], result["stats"]
         terms = metrics["terms"]
         cost = metrics["total_cost"]
+        planned = stats.get("unlimited_total_cost", cost)
         best.setdefault((planner, initial), []).append(cost)
-        met = cost <= GOAL_COST and stats["plan_time_s"] <= GOAL_S
-        rows.append(f"| {planner} | {initial} | {seed} | {result['status']} | {cost:.1f} "
+        met = cost <= GOAL_COST and wall <= GOAL_S
+        rows.append(f"| {planner} | {initial} | {seed} | {result['status']} | {planned:.1f} "
+                    f"| {cost:.1f} | {metrics['waypoints'] - 2} "
                     f"| {terms['length']:.1f} | {terms['danger_band']:.2f} "
                     f"| {terms['altitude_deviation']:.3f} "
                     f"| {terms['turn'] + terms['climb_angle_change']:.1f} "
-                    f"| {stats['plan_time_s']:.1f} | {'yes' if met else 'no'} |")
-    rows += ["", "| planner | first population | median F | best F |", "|---|---|---|---|"]
+                    f"| {stats['plan_time_s']:.1f} | {wall:.1f} | {'yes' if met else 'no'} |")
+    rows += ["", "| planner | first population | median F, ≤ 10 nodes | best F |",
+             "|---|---|---|---|"]
     rows += [f"| {planner} | {initial} | {statistics.median(costs):.1f} | {min(costs):.1f} |"
              for (planner, initial), costs in best.items()]
     note = (f"`benchmarks/bench_spso.py`: {len(args.seeds)} seeds per row, 10 interior "
-            f"waypoints, time limit {args.time_limit:g} s per run, {args.jobs} runs at a time. "
+            f"waypoints, time limit {args.time_limit:g} s per run, {args.jobs} runs at a time, "
+            f"each then `--max-nodes 10`; wall s is the whole command less its kernels' "
+            f"loading (the planner's time limit, the choice of waypoints and the scoring). "
             f"J4 is the turn and climb-angle-change terms together. Goal: F ≤ {GOAL_COST:,.0f} "
             f"in ≤ {GOAL_S:g} s (SPSO as shipped: 4,686–4,741 in 29–48 min).")
     write_results(RESULTS, "SPSO's benchmark, scored by its own cost", rows, note)

@@ -26,8 +26,8 @@ from uavplan.model.objective import (
 from uavplan.world.core import Problem
 from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space, same_everywhere_atan2
 
-__all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "hover_seconds", "objective_bound",
-           "objective_values", "weighted_total"]
+__all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "PiecewiseCost", "hover_seconds",
+           "objective_bound", "objective_values", "weighted_total"]
 
 #: An angle within this many degrees of a term's threshold counts as at it (not over): a
 #: lattice turns by exactly 45° or 90°, which ``arctan2`` may return a last bit above on another
@@ -119,21 +119,33 @@ def _altitude_deviation(term: AltitudeDeviationTerm, scores: PathScores) -> floa
     rule, h above the ground or the sea."""
     points = scores.points
     if term.per == "node":
-        interior = points[1:-1]
-        return float(np.abs(_height(term, scores, interior) - term.reference).sum())
-    a, b = points[:-1], points[1:]
+        return float(_deviations(term, scores.problem, points[1:-1]).sum())
+    samples = _deviation_samples(term, scores.problem, points[:-1], points[1:], scores.lengths)
     total = 0.0
-    for s in SAMPLE_FRACTIONS:
-        total += float((scores.lengths * np.abs(
-            _height(term, scores, a + s * (b - a)) - term.reference)).sum())
+    for sample in samples:
+        total += float(sample.sum())
     return float(total / len(SAMPLE_FRACTIONS))
 
 
-def _height(term: AltitudeDeviationTerm, scores: PathScores, points: np.ndarray) -> np.ndarray:
+def _deviations(term: AltitudeDeviationTerm, problem: Problem, points: np.ndarray
+                ) -> np.ndarray:
+    """|h − reference| at each point."""
+    return np.abs(_height(term, problem, points) - term.reference)
+
+
+def _deviation_samples(term: AltitudeDeviationTerm, problem: Problem, a: np.ndarray,
+                       b: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(samples, subpaths): L · |h − reference| at eq. 9's five sample points of each
+    subpath [a, b]."""
+    return np.array([lengths * _deviations(term, problem, a + s * (b - a))
+                     for s in SAMPLE_FRACTIONS])
+
+
+def _height(term: AltitudeDeviationTerm, problem: Problem, points: np.ndarray) -> np.ndarray:
     """The points' heights above the sea (z) or the ground (z less the terrain under them)."""
     if term.above == "sea":
         return points[:, 2]
-    terrain = scores.problem.validity.terrain
+    terrain = problem.validity.terrain
     assert terrain is not None  # the scenario checks it
     return points[:, 2] - terrain.height_at(points[:, 0], points[:, 1])
 
@@ -143,14 +155,24 @@ def _danger_band(term: DangerBandTerm, scores: PathScores) -> float:
     horizontal distance from the subpath to the threat's rim (radius plus uav.radius), taken
     as 0 for a subpath that passes over or under a threat of limited height (so a term is at
     most ``value``)."""
-    obstacles = scores.problem.obstacles
-    if not len(obstacles.centers):
+    if not len(scores.problem.obstacles.centers):
         return 0.0
-    a, b = scores.points[:-1, :2], scores.points[1:, :2]
-    distance = _segment_point_distances(a, b, obstacles.centers)
-    gap = np.maximum(distance - obstacles.radii[None, :], 0.0)
+    gap = _rim_gaps(scores.problem, scores.points[:-1], scores.points[1:])
     inside = gap <= term.width
-    return float((term.value * (1.0 - gap[inside] / term.width)).sum())
+    return float(_band_values(term, gap[inside]).sum())
+
+
+def _rim_gaps(problem: Problem, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(subpaths, static threats): the horizontal gap from each subpath [a, b] to each
+    threat's rim (radius plus uav.radius), 0 where it reaches the rim."""
+    obstacles = problem.obstacles
+    distance = _segment_point_distances(a[:, :2], b[:, :2], obstacles.centers)
+    return np.maximum(distance - obstacles.radii[None, :], 0.0)
+
+
+def _band_values(term: DangerBandTerm, gap: np.ndarray) -> np.ndarray:
+    """value · (1 − gap / width): the band's charge at a gap inside it."""
+    return term.value * (1.0 - gap / term.width)
 
 
 def _segment_point_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) -> np.ndarray:
@@ -166,10 +188,14 @@ def _segment_point_distances(a: np.ndarray, b: np.ndarray, centers: np.ndarray) 
 
 def _turn(term: TurnTerm, scores: PathScores) -> float:
     """Heading changes (degrees) between horizontal projections, over the threshold."""
-    before, after = _projections(scores.points)
+    return _over_threshold(_turn_degrees(*_projections(scores.points)), term)
+
+
+def _turn_degrees(before: np.ndarray, after: np.ndarray) -> np.ndarray:
+    """The heading change (degrees) from each horizontal move ``before`` to ``after``."""
     cross = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0]
     dot = np.sum(before * after, axis=1)
-    return _over_threshold(np.degrees(same_everywhere_atan2(np.abs(cross), dot)), term)
+    return np.degrees(same_everywhere_atan2(np.abs(cross), dot))
 
 
 def _climb_angle_change(term: ClimbAngleChangeTerm, scores: PathScores) -> float:
@@ -177,11 +203,17 @@ def _climb_angle_change(term: ClimbAngleChangeTerm, scores: PathScores) -> float
     the climb of each move is atan2(Δz, the length of its horizontal projection), as SPSO
     takes it (a zero projection replaced as for the turn); 0 on a plane."""
     points = in_space(scores.points)
-    before, after = _projections(points)
     rise = np.diff(points[:, 2])
-    climb_in = np.degrees(same_everywhere_atan2(rise[:-1], np.linalg.norm(before, axis=1)))
-    climb_out = np.degrees(same_everywhere_atan2(rise[1:], np.linalg.norm(after, axis=1)))
-    return _over_threshold(np.abs(climb_out - climb_in), term)
+    return _over_threshold(_climb_change_degrees(*_projections(points), rise[:-1], rise[1:]),
+                           term)
+
+
+def _climb_change_degrees(before: np.ndarray, after: np.ndarray, rise_in: np.ndarray,
+                          rise_out: np.ndarray) -> np.ndarray:
+    """|climb out − climb in| (degrees), each climb atan2(rise, horizontal move length)."""
+    climb_in = np.degrees(same_everywhere_atan2(rise_in, np.linalg.norm(before, axis=1)))
+    climb_out = np.degrees(same_everywhere_atan2(rise_out, np.linalg.norm(after, axis=1)))
+    return np.abs(climb_out - climb_in)
 
 
 def _projections(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -206,10 +238,19 @@ def _projections(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _over_threshold(angles: np.ndarray, term: TurnTerm | ClimbAngleChangeTerm) -> float:
     """The angles above the term's threshold (by more than :data:`ANGLE_TIE_DEG`), summed
     whole or by their excess."""
-    over = angles[angles > term.threshold_deg + ANGLE_TIE_DEG]
-    if term.excess:
-        over = over - term.threshold_deg
-    return float(over.sum())
+    return float(_charged_angles(angles, term)[_over(angles, term)].sum())
+
+
+def _over(angles: np.ndarray, term: TurnTerm | ClimbAngleChangeTerm) -> np.ndarray:
+    """True for the angles a term charges: above its threshold by more than
+    :data:`ANGLE_TIE_DEG`."""
+    return angles > term.threshold_deg + ANGLE_TIE_DEG
+
+
+def _charged_angles(angles: np.ndarray, term: TurnTerm | ClimbAngleChangeTerm) -> np.ndarray:
+    """What each angle adds where it is charged: itself, or with ``excess`` the part above
+    the threshold."""
+    return angles - term.threshold_deg if term.excess else angles
 
 
 def _energy(term: EnergyTerm, scores: PathScores) -> float:
@@ -231,3 +272,92 @@ _TERMS: dict[str, Callable[..., float]] = {
     "climb_angle_change": _climb_angle_change,
 }
 assert tuple(_TERMS) == TERM_KINDS  # one function per kind the model accepts
+
+
+#: The terms whose value is a sum over the interior waypoints and over the corners.
+_NODE_TERMS, _CORNER_TERMS = ("altitude_deviation",), ("turn", "climb_angle_change")
+
+
+@dataclass(frozen=True)
+class PiecewiseCost:
+    """A problem's cost split into what each subpath, each interior waypoint and each corner
+    (a waypoint between two moves) adds, so that a search over waypoints can add it up: for a
+    path flown at uav.speed without waits, on a problem without mobile threats (whose cost
+    and clearance depend on when a subpath is flown), the sum over its pieces is the
+    evaluator's total cost up to rounding. Each piece is computed by the term functions the
+    evaluator uses; the path's corners must have non-zero horizontal moves on both sides."""
+
+    problem: Problem
+
+    def __post_init__(self) -> None:
+        if self.problem.threats.count:
+            raise ValueError("the cost of a problem with mobile threats depends on when each "
+                             "subpath is flown: it has no piecewise form")
+
+    @property
+    def _terms(self) -> tuple[ObjectiveTerm, ...]:
+        objective = self.problem.scenario.objective
+        return () if objective is None else tuple(objective.terms)
+
+    @property
+    def has_corners(self) -> bool:
+        """True when some weighted term charges corners (a turn or a climb-angle change)."""
+        return any(t.term in _CORNER_TERMS and t.weight > 0 for t in self._terms)
+
+    def subpaths(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """What each straight subpath a_i → b_i adds (for the paper's cost, I_F: eq. 10)."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        lengths = np.linalg.norm(b - a, axis=1)
+        rise = np.maximum(0.0, in_space(b)[:, 2] - in_space(a)[:, 2])
+        scenario = self.problem.scenario
+        fuel = scenario.costs.fuel_weight * (lengths + scenario.climb_weight * rise)
+        if scenario.objective is None:
+            return fuel
+        total = np.zeros(len(a))
+        for term in self._terms:
+            total += term.weight * self._subpath_term(term, a, b, lengths, rise, fuel)
+        return total
+
+    def _subpath_term(self, term: ObjectiveTerm, a: np.ndarray, b: np.ndarray,
+                      lengths: np.ndarray, rise: np.ndarray, fuel: np.ndarray) -> np.ndarray:
+        """One term's value on each subpath (0 for a term of waypoints or corners)."""
+        kind = term.term
+        if kind == "altitude_deviation":
+            if term.per == "node":
+                return np.zeros(len(a))
+            samples = _deviation_samples(term, self.problem, a, b, lengths)
+            return samples.sum(axis=0) / len(SAMPLE_FRACTIONS)
+        if kind == "danger_band":
+            if not len(self.problem.obstacles.centers):
+                return np.zeros(len(a))
+            gap = _rim_gaps(self.problem, a, b)
+            return np.where(gap <= term.width, _band_values(term, gap), 0.0).sum(axis=1)
+        if kind == "energy":
+            return term.per_metre * lengths + term.per_metre_climbed * rise
+        speed = self.problem.scenario.uav.speed
+        return {"threat": np.zeros(len(a)), "hover": np.zeros(len(a)), "fuel": fuel,
+                "length": lengths, "climb": rise, "time": lengths / speed,
+                "turn": np.zeros(len(a)), "climb_angle_change": np.zeros(len(a))}[kind]
+
+    def nodes(self, points: np.ndarray) -> np.ndarray:
+        """What each point adds as an interior waypoint (an altitude deviation per node)."""
+        points = np.asarray(points, dtype=float)
+        total = np.zeros(len(points))
+        for term in self._terms:
+            if term.term in _NODE_TERMS and term.per == "node":
+                total += term.weight * _deviations(term, self.problem, points)
+        return total
+
+    def corners(self, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """What each corner a_i → b_i → c_i adds at b_i (turn and climb-angle terms)."""
+        a, b, c = (in_space(np.asarray(p, dtype=float)) for p in (a, b, c))
+        before, after = b[:, :2] - a[:, :2], c[:, :2] - b[:, :2]
+        total = np.zeros(len(a))
+        for term in self._terms:
+            if term.term not in _CORNER_TERMS or term.weight == 0:
+                continue
+            angles = (_turn_degrees(before, after) if term.term == "turn" else
+                      _climb_change_degrees(before, after, b[:, 2] - a[:, 2], c[:, 2] - b[:, 2]))
+            total += term.weight * np.where(_over(angles, term), _charged_angles(angles, term),
+                                            0.0)
+        return total

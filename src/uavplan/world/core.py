@@ -294,12 +294,19 @@ class World:
         every static obstacle and every mobile core: the evaluator's feasibility per segment
         (apart from beginning at S and ending at D)."""
         points = np.asarray(points, dtype=float)
-        static_gap, blocked = self.static_clearance(points)
         mobile_gap, _ = self.mobile_clearance(points, np.asarray(times, dtype=float))
-        outside = self.outside_map(points)
-        vertical = np.array([p is None for p in self.vertical_problems(points)], dtype=bool)
-        return (~outside[:-1] & ~outside[1:] & (static_gap >= 0) & ~blocked
-                & (mobile_gap >= 0) & vertical)
+        return self.moves_free(points[:-1], points[1:]) & (mobile_gap >= 0)
+
+    def moves_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """True for each straight move a_i → b_i that stays in the map, clear of every static
+        obstacle and blocked cell, and in the altitude band, ground clearance and climb
+        limits: the evaluator's static feasibility, move by move."""
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        static_gap, blocked = self.validity.segment_clearance(a, b)
+        vertical = np.array([p is None for p in self.validity.vertical_violations(a, b)],
+                            dtype=bool)
+        return (~self.outside_map(a) & ~self.outside_map(b) & (static_gap >= 0) & ~blocked
+                & vertical)
 
 
 def _moved_points(points: np.ndarray, origin: tuple[float, float], sign: float) -> np.ndarray:
@@ -470,6 +477,10 @@ class Problem:
     def outside_map(self, points: np.ndarray) -> np.ndarray:
         """:meth:`World.outside_map`."""
         return self.world.outside_map(points)
+
+    def moves_free(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """:meth:`World.moves_free`."""
+        return self.world.moves_free(a, b)
 
     def motion_free(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:
         """:meth:`World.motion_free`."""

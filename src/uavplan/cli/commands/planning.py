@@ -45,6 +45,9 @@ __all__ = ["plan", "planners_command", "simulate_command"]
 @click.option("--smooth", is_flag=True,
               help="Shortcut and spline-smooth the path, keeping every step that stays "
                    "feasible and no costlier.")
+@click.option("--max-nodes", type=click.IntRange(min=1, max=1000), default=None, metavar="N",
+              help="Then the cheapest path of at most N interior waypoints along the planned "
+                   "one, for objectives that charge per waypoint (no mobile threats).")
 @click.option("--fleet-method", type=click.Choice(["prioritized", "cbs"]), default=None,
               help="How a fleet is planned: prioritized (default; one vehicle after "
                    "another) or cbs (conflict-based search: the joint optimum with optimal).")
@@ -52,7 +55,8 @@ __all__ = ["plan", "planners_command", "simulate_command"]
 @confine_paths_option
 def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
          iterations: int | None, settings: tuple[str, ...], time_limit: float | None,
-         out: FilePath | None, smooth: bool, fleet_method: str | None, as_json: bool) -> int:
+         out: FilePath | None, smooth: bool, max_nodes: int | None, fleet_method: str | None,
+         as_json: bool) -> int:
     """Plan a path for SCENARIO (a file or a bundled name) with one planner.
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
@@ -69,6 +73,9 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     loaded = load_argument(scenario)
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
+    if loaded.fleet is not None and max_nodes is not None:
+        raise ParameterError(loaded.name, "--max-nodes", "not for a fleet: one vehicle's "
+                             "fewer waypoints would change when it meets the others")
     if loaded.fleet is not None:
         return _plan_fleet(scenario, loaded, planner, with_seed(seed, planner), time_limit,
                            out, smooth, fleet_method or "prioritized", as_json)
@@ -85,6 +92,10 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
         from uavplan.planners.smoothing import smooth_result
 
         result = smooth_result(problem, result)
+    if max_nodes is not None:
+        from uavplan.planners.node_budget import limit_nodes
+
+        result = limit_nodes(problem, result, max_nodes, field="--max-nodes")
     document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
     if out is not None:
         write_run_outputs(result, problem, document, out)
