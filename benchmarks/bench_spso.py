@@ -23,6 +23,8 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
+
 from _machine import write_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,6 +33,21 @@ SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
 PLANNERS = ("pso", "cmaes")
 STARTS = ("random", "lattice")
 GOAL_COST, GOAL_S = 4650.0, 60.0
+TERRAIN = ROOT / "examples" / "spso" / "chrismas-terrain.npy"
+
+
+def mycost(waypoints: list[list[float]]) -> float:
+    """MyCost.m (its port in tests/spso_mycost.py) on a path's interior nodes, heights above
+    the ground taken under each node as the evaluator takes them (bilinear on the pixels)."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from spso_mycost import my_cost
+    from uavplan.model.scenario import load_scenario
+    from uavplan.world.core import Problem
+
+    ground = Problem.from_scenario(load_scenario(SCENARIO)).validity.band_ground
+    inner = np.asarray(waypoints, dtype=float)[1:-1]
+    above = inner[:, 2] - ground.height_at(inner[:, 0], inner[:, 1])
+    return my_cost(list(inner[:, 0]), list(inner[:, 1]), list(above), np.load(TERRAIN))
 
 
 def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict, float]:
@@ -55,8 +72,8 @@ def main() -> None:
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
-            "| nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     best: dict[tuple[str, str], list[float]] = {}
     for (planner, initial, seed), (result, wall) in zip(cases, results, strict=True):
         metrics, stats = result["metrics"], result["stats"]
@@ -66,7 +83,8 @@ def main() -> None:
         best.setdefault((planner, initial), []).append(cost)
         met = cost <= GOAL_COST and wall <= GOAL_S
         rows.append(f"| {planner} | {initial} | {seed} | {result['status']} | {planned:.1f} "
-                    f"| {cost:.1f} | {metrics['waypoints'] - 2} "
+                    f"| {cost:.1f} | {mycost(result['path']['waypoints']):.1f} "
+                    f"| {metrics['waypoints'] - 2} "
                     f"| {terms['length']:.1f} | {terms['danger_band']:.2f} "
                     f"| {terms['altitude_deviation']:.3f} "
                     f"| {terms['turn'] + terms['climb_angle_change']:.1f} "
