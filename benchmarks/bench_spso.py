@@ -2,7 +2,8 @@
 (F = 5·J1 + J2 + 10·J3 + J4, the evaluator's objective, equal to MyCost.m): the population
 planners on SPSO's encoding size (10 interior nodes), started at random and from the shortest
 lattice path (``initial=lattice``), within a wall-clock budget per run, each path then handed
-to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it).
+to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it); and
+``optimal`` on F without J4 (its search refuses corner terms), then the same choice under F.
 
     .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 50] [--jobs 2]
 
@@ -31,6 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "spso.md"
 SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
 PLANNERS = ("pso", "cmaes")
+CORNER_TERMS = ("turn", "climb_angle_change")
 STARTS = ("random", "lattice")
 GOAL_COST, GOAL_S = 4650.0, 60.0
 TERRAIN = ROOT / "examples" / "spso" / "chrismas-terrain.npy"
@@ -62,6 +64,30 @@ def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict,
     return result, time.perf_counter() - started - (result["stats"].get("compile_time_s") or 0.0)
 
 
+def exact_then_fewer_nodes() -> tuple[dict, float]:
+    """``optimal`` on SPSO's objective without J4 (a corner term, which its search refuses),
+    its path scored by the whole F and handed to the choice of at most 10 waypoints under
+    it: the result's dictionary and the seconds it took, kernels loaded before."""
+    from dataclasses import replace
+
+    from uavplan.evaluation.evaluate import evaluate
+    from uavplan.model.scenario import load_scenario
+    from uavplan.planners import get_planner
+    from uavplan.planners.node_budget import limit_nodes
+    from uavplan.world.core import Problem
+
+    scenario = load_scenario(SCENARIO)
+    terms = tuple(t for t in scenario.objective.terms if t.term not in CORNER_TERMS)
+    without = scenario.model_copy(update={"objective": scenario.objective.model_copy(
+        update={"terms": terms})})
+    full = Problem.from_scenario(scenario)
+    started = time.perf_counter()
+    result = get_planner("optimal").plan(Problem.from_scenario(without))
+    scored = evaluate(full, result.path.waypoints, result.path.times)
+    limited = limit_nodes(full, replace(result, metrics=scored), 10)
+    return limited.to_dict(), time.perf_counter() - started - (result.stats.compile_time_s or 0)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
@@ -71,6 +97,8 @@ def main() -> None:
     cases = [(p, i, s) for p in PLANNERS for i in STARTS for s in args.seeds]
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
+    cases.append(("optimal", "J4 left out", "–"))
+    results.append(exact_then_fewer_nodes())
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
             "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]

@@ -181,9 +181,10 @@ def test_plan_max_nodes_on_the_command_line(write_scenario, capsys) -> None:
     ("paper-set1-mobile", "mobile threats"), ("fleet", "not for a fleet")])
 def test_plan_max_nodes_refuses_in_one_line(scenario, why, write_scenario, capsys) -> None:
     if scenario == "fleet":
-        data = copy.deepcopy(base_dict()) | {"mobile_threats": [], "fleet": {"separation": 1.0, "uavs": [
-            {"name": "a", "start": [1.0, 1.0], "goal": [9.0, 8.0]},
-            {"name": "b", "start": [1.0, 8.0], "goal": [9.0, 1.0]}]}}
+        uavs = [{"name": "a", "start": [1.0, 1.0], "goal": [9.0, 8.0]},
+                {"name": "b", "start": [1.0, 8.0], "goal": [9.0, 1.0]}]
+        data = copy.deepcopy(base_dict()) | {"mobile_threats": [],
+                                             "fleet": {"separation": 1.0, "uavs": uavs}}
         del data["start"], data["goal"]
         scenario = str(write_scenario(data))
     code, out, err = run(["plan", scenario, "--planner", "astar", "--max-nodes", "3"], capsys)

@@ -285,19 +285,26 @@ class PiecewiseCost:
     path flown at uav.speed without waits, on a problem without mobile threats (whose cost
     and clearance depend on when a subpath is flown), the sum over its pieces is the
     evaluator's total cost up to rounding. Each piece is computed by the term functions the
-    evaluator uses; the path's corners must have non-zero horizontal moves on both sides."""
+    evaluator uses; the path's corners must have non-zero horizontal moves on both sides.
+    With ``kinds``, only the objective's terms of those kinds are added up (and the paper's
+    cost of a scenario without an objective not at all)."""
 
     problem: Problem
+    kinds: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
-        if self.problem.threats.count:
+        objective = self.problem.scenario.objective
+        timed = (objective is None and self.kinds is None) or any(
+            t.term == "threat" and t.weight > 0 for t in self._terms)
+        if self.problem.threats.count and timed:
             raise ValueError("the cost of a problem with mobile threats depends on when each "
                              "subpath is flown: it has no piecewise form")
 
     @property
     def _terms(self) -> tuple[ObjectiveTerm, ...]:
         objective = self.problem.scenario.objective
-        return () if objective is None else tuple(objective.terms)
+        terms = () if objective is None else tuple(objective.terms)
+        return tuple(t for t in terms if self.kinds is None or t.term in self.kinds)
 
     @property
     def has_corners(self) -> bool:
@@ -312,7 +319,7 @@ class PiecewiseCost:
         scenario = self.problem.scenario
         fuel = scenario.costs.fuel_weight * (lengths + scenario.climb_weight * rise)
         if scenario.objective is None:
-            return fuel
+            return fuel if self.kinds is None else np.zeros(len(a))
         total = np.zeros(len(a))
         for term in self._terms:
             total += term.weight * self._subpath_term(term, a, b, lengths, rise, fuel)

@@ -29,7 +29,8 @@ from pydantic import Field, model_validator
 
 from uavplan.model.fields import Finite, NonNegative, Positive, StrictModel
 
-__all__ = ["TERM_KINDS", "LinearForm", "Objective", "ObjectiveTerm", "linear_form"]
+__all__ = ["CORNER_KINDS", "EDGE_KINDS", "TERM_KINDS", "LinearForm", "Objective",
+           "ObjectiveTerm", "linear_form", "split_objective"]
 
 #: Most terms in one objective.
 MAX_TERMS = 32
@@ -136,6 +137,10 @@ ObjectiveTerm = Annotated[
 #: Every term kind, in the order the docs list them.
 TERM_KINDS = ("threat", "fuel", "length", "climb", "time", "hover", "energy",
               "altitude_deviation", "danger_band", "turn", "climb_angle_change")
+#: The kinds that are no weighted sum of I_T, L, the ascent and the hover but a sum over a
+#: path's subpaths and waypoints that does not depend on time (what a lattice search adds to
+#: its moves), and the kinds charged at corners (which need the incoming move in its state).
+EDGE_KINDS, CORNER_KINDS = ("altitude_deviation", "danger_band"), ("turn", "climb_angle_change")
 
 
 class Objective(StrictModel):
@@ -209,3 +214,11 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
     if ascent > 0 and length == 0:
         raise ValueError("an objective that charges the ascent must charge the length too")
     return LinearForm(threat, length, ascent, hover)
+
+
+def split_objective(objective: Objective) -> tuple[Objective | None, tuple[ObjectiveTerm, ...]]:
+    """``objective`` as its part of other kinds (None when there is none) and its weighted
+    terms of :data:`EDGE_KINDS`, in their order."""
+    edge = tuple(t for t in objective.terms if t.term in EDGE_KINDS and t.weight > 0)
+    rest = tuple(t for t in objective.terms if t not in edge)
+    return (Objective(terms=rest) if rest else None), edge

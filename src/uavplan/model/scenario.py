@@ -33,7 +33,7 @@ from uavplan.model.files import confined_by_default, read_text, resolve_referenc
 from uavplan.model.fleet import Fleet
 from uavplan.model.heightfile import extent_covers
 from uavplan.model.messages import AtFieldError, first_error
-from uavplan.model.objective import LinearForm, Objective, linear_form
+from uavplan.model.objective import LinearForm, Objective, ObjectiveTerm, linear_form
 from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 from uavplan.model.terrainfile import checked_heightmap_extent, ground_heights
 
@@ -572,14 +572,23 @@ class Scenario(StrictModel):
                            climb_weight=self.climb_weight, speed=self.uav.speed,
                            time_model=self.time_model, three_d=self.is_3d)
 
-    def with_paper_cost(self, form: LinearForm) -> Self:
+    def with_paper_cost(self, form: LinearForm, edge_terms: tuple[ObjectiveTerm, ...] = ()
+                        ) -> Self:
         """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:
         each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length``, the
         climb weight ``form.ascent / form.length`` and the hover weight ``form.hover`` (not
         revalidated). What a lattice planner
-        searches when a scenario's objective is linear (:meth:`linear_objective`)."""
+        searches when a scenario's objective is linear (:meth:`linear_objective`). With
+        ``edge_terms`` (subpath and waypoint terms, :data:`~uavplan.model.objective.EDGE_KINDS`)
+        the objective is that paper's cost, as its threat, fuel and hover terms, plus them."""
+        objective = None
+        if edge_terms:
+            paper = ({"term": "threat", "name": "paper threat"},
+                     {"term": "fuel", "name": "paper fuel"},
+                     {"term": "hover", "name": "paper hover", "weight": form.hover})
+            objective = Objective.model_validate({"terms": [*paper, *edge_terms]})
         update: dict[str, Any] = {
-            "objective": None,
+            "objective": objective,
             "costs": self.costs.model_copy(update={"fuel_weight": form.length,
                                                    "hover_weight": form.hover}),
             "mobile_threats": tuple(t.model_copy(update={"weight": t.weight * form.threat})

@@ -27,7 +27,7 @@ from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import MissingExtraError, ParameterError
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
-from uavplan.model.objective import LinearForm
+from uavplan.model.objective import CORNER_KINDS, LinearForm, ObjectiveTerm, split_objective
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
     prepare_kernels,
@@ -133,6 +133,11 @@ class PlannerSpecs:
     #: without it searches the paper's cost, so it minimises an objective that weighs only the
     #: threat cost, the length and the ascent and refuses any other.
     supports_objective: bool = False
+    #: It searches the paper's cost plus an objective's subpath and waypoint terms
+    #: (:data:`~uavplan.model.objective.EDGE_KINDS`: danger bands, altitude deviations), each
+    #: added to the move it belongs to, so that it minimises them exactly too; corner terms
+    #: it still refuses.
+    supports_edge_terms: bool = False
 
 
 @dataclass(frozen=True)
@@ -314,7 +319,7 @@ class Planner(ABC):
         if warm_start is not None and local is not problem:
             warm_start = warm_start.moved(*(-v for v in problem.world.origin))
         compile_s = prepare_kernels(self, local)  # never charged to the time limit
-        searched = local if form is None else local.with_paper_cost(form)
+        searched = local if form is None else local.with_paper_cost(*form)
         result = self._solve(searched, seed=seed, stop=rule.start(cancel=cancel),
                              callback=callback, warm_start=warm_start)
         if local is not problem:  # scored there for the problem's own cost
@@ -371,22 +376,38 @@ def _check_capabilities(name: str, specs: PlannerSpecs, rule: Termination,
                                                      "warm_state", warm_start)
 
 
-def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem) -> LinearForm | None:
+def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
+                     ) -> tuple[LinearForm, tuple[ObjectiveTerm, ...]] | None:
     """How a planner of the paper's cost searches ``problem``'s objective: None when there is
     none or the planner minimises any objective (``specs.supports_objective``); else the
     objective as a weighted sum of I_T, L and the ascent, which that planner searches as the
     paper's cost with those weights (:meth:`Problem.with_paper_cost
-    <uavplan.world.core.Problem.with_paper_cost>`), exactly. Any other objective is refused,
-    naming its first other term and the planners that minimise it."""
-    if problem.scenario.objective is None or specs.supports_objective:
+    <uavplan.world.core.Problem.with_paper_cost>`), exactly, and for a planner that
+    ``supports_edge_terms`` its subpath and waypoint terms beside. Any other objective is
+    refused, naming its first other term and the planners that minimise it."""
+    objective = problem.scenario.objective
+    if objective is None or specs.supports_objective:
         return None
+    edge_terms: tuple[ObjectiveTerm, ...] = ()
+    linear = objective
+    if specs.supports_edge_terms:
+        linear, edge_terms = split_objective(objective)
     try:
-        return problem.scenario.linear_objective()
+        form = (problem.scenario.model_copy(update={"objective": linear}).linear_objective()
+                if linear is not None else LinearForm(0.0, 0.0, 0.0))
     except ValueError as exc:
         able = [other for other in planner_names() if planner_specs(other).supports_objective]
-        raise ParameterError(f"planner {name}", "objective", f"{exc}: this planner minimises "
-                             f"only such sums; these minimise any objective: {', '.join(able)}"
-                             ) from None
+        corner = next((t for t in objective.terms if t.term in CORNER_KINDS and t.weight > 0),
+                      None)
+        reason = (f"{exc}: this planner minimises only such sums"
+                  + (", with danger bands and altitude deviations"
+                     if specs.supports_edge_terms else "")
+                  if corner is None or not specs.supports_edge_terms else
+                  f"terms ({corner.label}) is charged at corners, which this planner's search "
+                  "does not hold in its state")
+        raise ParameterError(f"planner {name}", "objective", f"{reason}; these minimise any "
+                             f"objective: {', '.join(able)}") from None
+    return form, edge_terms
 
 
 def _rescored(result: Result, problem: Problem) -> Result:

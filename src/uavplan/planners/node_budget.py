@@ -37,7 +37,11 @@ def path_of_at_most(problem: Problem, path: Path, interior: int,
     """The cheapest feasible path with at most ``interior`` interior waypoints chosen along
     ``path`` (:data:`CANDIDATES` of them by default, fewer with corner terms), flown at
     uav.speed from the path's start time, with its metrics; None when no such path is
-    feasible. Raises ValueError for a problem with mobile threats (no piecewise cost)."""
+    feasible. Raises ValueError for a problem with mobile threats (their cost and their cores'
+    clearance depend on when each subpath is flown)."""
+    if problem.threats.count:
+        raise ValueError("not for a problem with mobile threats: their cost and clearance "
+                         "depend on when each subpath is flown")
     cost = PiecewiseCost(problem.local)
     along = problem.world.to_local(path.waypoints)
     points, chain = _cheapest_chain(problem.local, cost, along, interior,

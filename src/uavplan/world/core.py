@@ -31,7 +31,7 @@ from typing import Literal
 
 import numpy as np
 
-from uavplan.model.objective import LinearForm
+from uavplan.model.objective import LinearForm, ObjectiveTerm
 from uavplan.model.scenario import MobileThreat, Scenario
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import (
@@ -156,12 +156,13 @@ class World:
                 self.scenario.model_copy(update={"uav": uav}))
         return self._of_radius[radius]
 
-    def with_paper_cost(self, form: LinearForm) -> World:
+    def with_paper_cost(self, form: LinearForm, edge_terms: tuple[ObjectiveTerm, ...] = ()
+                        ) -> World:
         """This world with its scenario's cost stated as the paper's (eq. 8) weighted by
-        ``form`` (:meth:`Scenario.with_paper_cost
+        ``form``, plus ``edge_terms`` (:meth:`Scenario.with_paper_cost
         <uavplan.model.scenario.Scenario.with_paper_cost>`), sharing every static table."""
-        return self._with_scenario(self.scenario.with_paper_cost(form),
-                                   lambda local: local.with_paper_cost(form))
+        return self._with_scenario(self.scenario.with_paper_cost(form, edge_terms),
+                                   lambda local: local.with_paper_cost(form, edge_terms))
 
     def _with_scenario(self, scenario: Scenario, local: Callable[[World], World]) -> World:
         """A world of ``scenario`` (this one with other mobile threats or costs) with a new
@@ -351,12 +352,13 @@ class Problem:
         """The scenario's world, built once, with the scenario's own query."""
         return World.from_scenario(scenario).problem()
 
-    def with_paper_cost(self, form: LinearForm) -> Problem:
-        """This problem with its cost stated as the paper's weighted by ``form``
-        (:meth:`World.with_paper_cost`), sharing its lattices and distance fields, which do
-        not depend on the cost."""
-        return Problem(self.world.with_paper_cost(form), self.query, self._lattices,
-                       self._distances)
+    def with_paper_cost(self, form: LinearForm, edge_terms: tuple[ObjectiveTerm, ...] = ()
+                        ) -> Problem:
+        """This problem with its cost stated as the paper's weighted by ``form``, plus
+        ``edge_terms`` (:meth:`World.with_paper_cost`), sharing its lattices and distance
+        fields, which do not depend on the cost."""
+        return Problem(self.world.with_paper_cost(form, edge_terms), self.query,
+                       self._lattices, self._distances)
 
     @property
     def local(self) -> Problem:

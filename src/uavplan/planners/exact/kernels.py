@@ -242,6 +242,10 @@ class SpaceTimeSpec(NamedTuple):
     ``start`` and ``goal`` are [x, y, z] (z 0 on a plane), so the search never asks which
     dimension it is on. ``wait_dt`` is how long a wait in place lasts (0: the UAV cannot
     hover), charged ``hover_weight`` per second and eq. 9's exposure at ``speed``.
+    With ``with_extras``, an objective's subpath and waypoint terms are added to the moves:
+    ``move_extra[node, d]`` to lattice move d from ``node`` (its subpath and the waypoint it
+    arrives at), ``wait_extra[node]`` to a wait there, ``start_extra`` to the start connector
+    and ``goal_extra`` to the goal connector; all ≥ 0, so ``cost_to_go`` stays a lower bound.
     """
 
     neighbors: np.ndarray
@@ -272,6 +276,11 @@ class SpaceTimeSpec(NamedTuple):
     wait_dt: float
     hover_weight: float
     speed: float
+    with_extras: bool
+    move_extra: np.ndarray
+    wait_extra: np.ndarray
+    start_extra: float
+    goal_extra: float
 
 
 class SpaceTimeState(NamedTuple):
@@ -412,7 +421,7 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     g = (move_cost(spec.start[0], spec.start[1], spec.start[2], spec.t_origin, x, y,
                    z, spec.t_start, spec.fuel_weight, spec.climb_weight, spec.check_cores,
                    spec.uav_radius, spec.knot_start, spec.knots, spec.threat_params)
-         if spec.t_start > spec.t_origin else 0.0)
+         if spec.t_start > spec.t_origin else 0.0) + spec.start_extra
     if not np.isfinite(g):
         return False
     key = node * spec.buckets
@@ -463,7 +472,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
                               spec.goal[2], t0 + spec.t_goal, spec.fuel_weight,
                               spec.climb_weight, spec.check_cores, spec.uav_radius,
                               spec.knot_start, spec.knots, params)
-                    if spec.t_goal > 0.0 else 0.0)
+                    if spec.t_goal > 0.0 else 0.0) + spec.goal_extra
         if np.isfinite(end):
             push_open(st, end, -np.inf, -1 - state)
             if end < st.incumbent[0]:
@@ -487,6 +496,8 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
                                knots, near_params)
                      if near else spec.fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0)
                                                       + spec.climb_weight * max(0.0, z1 - z0)))
+        if spec.with_extras:
+            cost += spec.move_extra[node, d]
         _relax(spec, st, state, found, key, j, cost, t1)
     if spec.wait_dt > 0.0:
         t1 = t0 + spec.wait_dt
@@ -496,6 +507,8 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         cost = g0 + (wait_cost(x0, y0, z0, t0, t1, spec.speed, spec.check_cores,
                                spec.uav_radius, knot_start, knots, near_params)
                      if near else 0.0) + spec.hover_weight * spec.wait_dt
+        if spec.with_extras:
+            cost += spec.wait_extra[node]
         _relax(spec, st, state, found, key, node, cost, t1)
 
 

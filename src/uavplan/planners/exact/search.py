@@ -17,6 +17,8 @@ import numpy as np
 from pydantic import Field
 from scipy.ndimage import binary_dilation
 
+from uavplan.evaluation.objective import PiecewiseCost
+from uavplan.model.objective import EDGE_KINDS
 from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     FRAME_HELP,
@@ -292,7 +294,7 @@ class Optimal(Planner):
 
     name: ClassVar[str] = "optimal"
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True,
-                                                  deterministic=True)
+                                                  deterministic=True, supports_edge_terms=True)
     params_type = OptimalParams
 
     def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
@@ -331,6 +333,8 @@ class Optimal(Planner):
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
         start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
+        extras = move_extras(problem, lattice, start_gap > 1e-12, connector > 1e-12)
+        cost_to_go[reachable] -= extras.goal_offset
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
@@ -344,7 +348,10 @@ class Optimal(Planner):
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
             wait_dt=float(step_dt.min()) if scenario.uav.can_hover else 0.0,
-            hover_weight=scenario.costs.hover_weight, speed=speed)
+            hover_weight=scenario.costs.hover_weight, speed=speed,
+            with_extras=extras.moves.size > 1, move_extra=extras.moves,
+            wait_extra=extras.waits, start_extra=extras.start,
+            goal_extra=extras.goal - extras.goal_offset)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
     def _prepare_kernels(self, twin: Problem) -> None:
@@ -423,6 +430,55 @@ def corridor_mask(lattice: LatticeLike, nodes: np.ndarray, radius: int) -> np.nd
     box = inside.reshape(lattice.nlevels, lattice.nrows, lattice.ncols)
     return binary_dilation(box, structure=np.ones((3, 3, 3), dtype=bool),
                            iterations=radius).ravel()
+
+
+@dataclass(frozen=True)
+class MoveExtras:
+    """What an objective's subpath and waypoint terms add to the lattice's moves
+    (:class:`~uavplan.planners.exact.kernels.SpaceTimeSpec`): ``moves[node, d]`` (a 1 × 1
+    zero without such terms), ``waits[node]``, the start and goal connectors'. Each move pays
+    for the waypoint it arrives at, so every path pays for its last node too; where the goal
+    node is the goal itself (no connector) that is ``goal_offset``, the same for every path,
+    taken off the goal connector and the heuristic."""
+
+    moves: np.ndarray
+    waits: np.ndarray
+    start: float
+    goal: float
+    goal_offset: float
+
+
+#: Moves whose extras are computed at a time (the danger band holds one distance per static
+#: threat for each).
+EXTRA_CHUNK = 100_000
+
+
+def move_extras(problem: Problem, lattice: LatticeLike, start_connector: bool,
+                goal_connector: bool) -> MoveExtras:
+    """The extras of ``problem``'s objective terms of :data:`~uavplan.model.objective.EDGE_KINDS`
+    on ``lattice`` (none without them), each from the evaluator's own term functions
+    (:class:`~uavplan.evaluation.objective.PiecewiseCost`)."""
+    cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
+    if problem.scenario.objective is None or not any(
+            t.term in EDGE_KINDS and t.weight > 0 for t in problem.scenario.objective.terms):
+        return MoveExtras(np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
+    points = in_space(lattice.positions)
+    nodes, moves = np.nonzero(lattice.neighbors >= 0)
+    extra = np.zeros(lattice.neighbors.shape)
+    for first in range(0, len(nodes), EXTRA_CHUNK):
+        tail = nodes[first:first + EXTRA_CHUNK]
+        head = lattice.neighbors[tail, moves[first:first + EXTRA_CHUNK]]
+        extra[tail, moves[first:first + EXTRA_CHUNK]] = (
+            cost.subpaths(points[tail], points[head]) + cost.nodes(points[head]))
+    waits = cost.subpaths(points, points) + cost.nodes(points)
+    start, goal = in_space(lattice.start)[None, :], in_space(lattice.goal)[None, :]
+    first_node = points[lattice.start_node][None, :]
+    last_node = points[lattice.goal_node][None, :]
+    start_extra = (float(cost.subpaths(start, first_node)[0] + cost.nodes(first_node)[0])
+                   if start_connector else 0.0)
+    goal_extra = float(cost.subpaths(last_node, goal)[0]) if goal_connector else 0.0
+    offset = 0.0 if goal_connector else float(cost.nodes(last_node)[0])
+    return MoveExtras(extra, waits, start_extra, goal_extra, offset)
 
 
 def corridor_optimum(problem: Problem, expanded: SpaceTimeProblem, nodes: np.ndarray,

@@ -1,0 +1,114 @@
+"""`optimal` on objectives with subpath and waypoint terms (danger bands, altitude
+deviations): the exact minimum on its lattice, against Dijkstra on edge weights computed here
+by hand; with mobile threats no costlier than the paper's optimum; corner terms refused."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from conftest import base_dict
+from uavplan import ParameterError, evaluate
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.planners import get_planner
+from uavplan.world.core import Problem
+
+#: The tiny scenario's static threat: centre and rim (radius 1, uav.radius 0).
+CENTRE, RIM = np.array([5.0, 4.5]), 1.0
+BAND = {"term": "danger_band", "width": 3.0, "value": 0.4}
+
+
+def _problem(terms: list[dict], *, three_d: bool, mobile: bool = False) -> Problem:
+    data = copy.deepcopy(base_dict())
+    if not mobile:
+        data["mobile_threats"] = []
+    if three_d:
+        data["altitude"] = {"min": 1.0, "max": 5.0, "resolution": 1.0}
+        data["start"], data["goal"] = [1.0, 1.0, 2.0], [9.0, 8.0, 2.0]
+    data["objective"] = {"terms": terms}
+    return Problem.from_scenario(scenario_from_dict(data))
+
+
+def _distances_to_centre(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Horizontal distance from the threat's centre to each segment [a, b] (to a for a move
+    straight up or down)."""
+    ab, ac = b[:, :2] - a[:, :2], CENTRE - a[:, :2]
+    squared = (ab * ab).sum(axis=1)
+    along = np.clip((ac * ab).sum(axis=1) / np.where(squared > 0, squared, 1.0), 0.0, 1.0)
+    return np.hypot(*(ac - ab * along[:, None]).T)
+
+
+def _hand_dijkstra(problem: Problem, deviation_weight: float) -> float:
+    """The cheapest lattice path by scipy's Dijkstra: each move weighs its length, the band's
+    value · (1 − gap / width) within the band, and ``deviation_weight`` · |z − 4| at the node
+    it arrives at (the goal is no interior waypoint). The aligned lattice has S and D as nodes."""
+    lattice = problem.lattice()
+    points = lattice.positions
+    if points.shape[1] == 2:
+        points = np.column_stack([points, np.zeros(len(points))])
+    tail, move = np.nonzero(lattice.neighbors >= 0)
+    head = lattice.neighbors[tail, move]
+    a, b = points[tail], points[head]
+    weight = np.linalg.norm(b - a, axis=1)
+    gap = np.maximum(_distances_to_centre(a, b) - RIM, 0.0)
+    weight += np.where(gap <= BAND["width"], BAND["value"] * (1 - gap / BAND["width"]), 0.0)
+    weight += deviation_weight * np.abs(b[:, 2] - 4.0)
+    graph = csr_matrix((weight, (tail, head)), shape=(len(points), len(points)))
+    total = dijkstra(graph, indices=lattice.start_node)[lattice.goal_node]
+    return float(total - deviation_weight * abs(points[lattice.goal_node, 2] - 4.0))
+
+
+@pytest.mark.parametrize("three_d", [False, True])
+def test_optimal_is_the_lattice_minimum_of_length_danger_band_and_deviation(three_d) -> None:
+    terms = [{"term": "length"}, BAND]
+    deviation = 0.5 if three_d else 0.0
+    if three_d:
+        terms.append({"term": "altitude_deviation", "reference": 4.0, "weight": deviation})
+    problem = _problem(terms, three_d=three_d)
+    result = get_planner("optimal").plan(problem)
+    assert result.ok and result.metrics.feasible
+    assert result.metrics.terms["danger_band"] > 0  # the optimum pays the band here
+    assert result.metrics.total_cost == pytest.approx(_hand_dijkstra(problem, deviation),
+                                                      rel=1e-12)
+    shortest = get_planner("optimal").plan(_problem([{"term": "length"}], three_d=three_d))
+    scored = evaluate(problem, shortest.path.waypoints)
+    assert result.metrics.total_cost < scored.total_cost  # it did trade length for the band
+
+
+def test_with_mobile_threats_optimal_adds_the_band_to_the_papers_cost() -> None:
+    """The paper's threat and fuel costs plus a danger band: the optimum is no costlier, by
+    that objective, than the paper's optimum path, and it pays less band."""
+    terms = [{"term": "threat"}, {"term": "fuel"}, {**BAND, "value": 2.0}]
+    problem = _problem(terms, three_d=False, mobile=True)
+    result = get_planner("optimal").plan(problem)
+    paper = get_planner("optimal").plan(_problem([{"term": "threat"}, {"term": "fuel"}],
+                                                 three_d=False, mobile=True))
+    scored = evaluate(problem, paper.path.waypoints, paper.path.times)
+    assert result.ok and result.metrics.feasible
+    assert result.metrics.total_cost <= scored.total_cost + 1e-9
+    assert result.metrics.terms["danger_band"] < scored.terms["danger_band"]
+
+
+def test_without_edge_terms_optimal_finds_the_same_path() -> None:
+    """An objective that is a weighted paper cost gives the path of that paper cost, bit for
+    bit (the extras are not there)."""
+    weighted = _problem([{"term": "threat"}, {"term": "fuel", "weight": 2.0}], three_d=False,
+                        mobile=True)
+    zero_band = _problem([{"term": "threat"}, {"term": "fuel", "weight": 2.0},
+                          {**BAND, "weight": 0.0}], three_d=False, mobile=True)
+    first, second = (get_planner("optimal").plan(p) for p in (weighted, zero_band))
+    assert np.array_equal(first.path.waypoints, second.path.waypoints)
+
+
+@pytest.mark.parametrize(("planner", "term", "why"), [
+    ("optimal", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
+    ("astar", BAND, "only such sums"),
+    ("aco", BAND, "only such sums")])
+def test_terms_a_planner_cannot_search_are_refused(planner, term, why) -> None:
+    problem = _problem([{"term": "length"}, term], three_d=False)
+    with pytest.raises(ParameterError, match=why):
+        get_planner(planner).plan(problem)
