@@ -32,7 +32,6 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "spso.md"
 SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
 PLANNERS = ("pso", "cmaes")
-CORNER_TERMS = ("turn", "climb_angle_change")
 STARTS = ("random", "lattice")
 GOAL_COST, GOAL_S = 4650.0, 60.0
 TERRAIN = ROOT / "examples" / "spso" / "chrismas-terrain.npy"
@@ -71,13 +70,14 @@ def exact_then_fewer_nodes() -> tuple[dict, float]:
     from dataclasses import replace
 
     from uavplan.evaluation.evaluate import evaluate
+    from uavplan.model.objective import CORNER_KINDS
     from uavplan.model.scenario import load_scenario
     from uavplan.planners import get_planner
     from uavplan.planners.node_budget import limit_nodes
     from uavplan.world.core import Problem
 
     scenario = load_scenario(SCENARIO)
-    terms = tuple(t for t in scenario.objective.terms if t.term not in CORNER_TERMS)
+    terms = tuple(t for t in scenario.objective.terms if t.term not in CORNER_KINDS)
     without = scenario.model_copy(update={"objective": scenario.objective.model_copy(
         update={"terms": terms})})
     full = Problem.from_scenario(scenario)

@@ -22,13 +22,19 @@ CENTRE, RIM = np.array([5.0, 4.5]), 1.0
 BAND = {"term": "danger_band", "width": 3.0, "value": 0.4}
 
 
-def _problem(terms: list[dict], *, three_d: bool, mobile: bool = False) -> Problem:
+def _problem(terms: list[dict], *, three_d: bool, mobile: bool = False,
+             frame: str = "aligned") -> Problem:
+    """The tiny scenario with ``terms``; on the map frame its start and goal lie between the
+    lattice's nodes, so that connectors join them."""
     data = copy.deepcopy(base_dict())
     if not mobile:
         data["mobile_threats"] = []
+    if frame == "map":
+        data["grid"] = {"resolution": 0.5, "frame": "map"}
+        data["start"], data["goal"] = [1.2, 1.1], [8.9, 7.8]
     if three_d:
         data["altitude"] = {"min": 1.0, "max": 5.0, "resolution": 1.0}
-        data["start"], data["goal"] = [1.0, 1.0, 2.0], [9.0, 8.0, 2.0]
+        data["start"], data["goal"] = [*data["start"], 2.0], [*data["goal"], 2.0]
     data["objective"] = {"terms": terms}
     return Problem.from_scenario(scenario_from_dict(data))
 
@@ -42,39 +48,56 @@ def _distances_to_centre(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.hypot(*(ac - ab * along[:, None]).T)
 
 
+def _move_weights(a: np.ndarray, b: np.ndarray, deviation_weight: float) -> np.ndarray:
+    """Each move a → b: its length, the band's value · (1 − gap / width) within the band, and
+    ``deviation_weight`` · |z − 4| at the point it arrives at."""
+    weight = np.linalg.norm(b - a, axis=1)
+    gap = np.maximum(_distances_to_centre(a, b) - RIM, 0.0)
+    weight += np.where(gap <= BAND["width"], BAND["value"] * (1 - gap / BAND["width"]), 0.0)
+    return weight + deviation_weight * np.abs(b[:, 2] - 4.0)
+
+
 def _hand_dijkstra(problem: Problem, deviation_weight: float) -> float:
-    """The cheapest lattice path by scipy's Dijkstra: each move weighs its length, the band's
-    value · (1 − gap / width) within the band, and ``deviation_weight`` · |z − 4| at the node
-    it arrives at (the goal is no interior waypoint). The aligned lattice has S and D as nodes."""
+    """The cheapest lattice path by scipy's Dijkstra on :func:`_move_weights`, with the
+    connectors from S to its node and from the goal's node to D where S and D are not nodes
+    (the goal itself is no interior waypoint: its arrival is not charged)."""
     lattice = problem.lattice()
     points = lattice.positions
     if points.shape[1] == 2:
         points = np.column_stack([points, np.zeros(len(points))])
     tail, move = np.nonzero(lattice.neighbors >= 0)
     head = lattice.neighbors[tail, move]
-    a, b = points[tail], points[head]
-    weight = np.linalg.norm(b - a, axis=1)
-    gap = np.maximum(_distances_to_centre(a, b) - RIM, 0.0)
-    weight += np.where(gap <= BAND["width"], BAND["value"] * (1 - gap / BAND["width"]), 0.0)
-    weight += deviation_weight * np.abs(b[:, 2] - 4.0)
+    weight = _move_weights(points[tail], points[head], deviation_weight)
     graph = csr_matrix((weight, (tail, head)), shape=(len(points), len(points)))
     total = dijkstra(graph, indices=lattice.start_node)[lattice.goal_node]
-    return float(total - deviation_weight * abs(points[lattice.goal_node, 2] - 4.0))
+    start, goal = (np.append(p, 0.0)[:3][None, :] for p in (lattice.start, lattice.goal))
+    first, last = points[[lattice.start_node]], points[[lattice.goal_node]]
+    if np.linalg.norm(first - start) > 1e-12:
+        total += _move_weights(start, first, deviation_weight)[0]
+    if np.linalg.norm(goal - last) > 1e-12:
+        total += _move_weights(last, goal, deviation_weight)[0] - deviation_weight * abs(
+            goal[0, 2] - 4.0)
+    else:
+        total -= deviation_weight * abs(last[0, 2] - 4.0)
+    return float(total)
 
 
+@pytest.mark.parametrize("frame", ["aligned", "map"])
 @pytest.mark.parametrize("three_d", [False, True])
-def test_optimal_is_the_lattice_minimum_of_length_danger_band_and_deviation(three_d) -> None:
+def test_optimal_is_the_lattice_minimum_of_length_danger_band_and_deviation(three_d,
+                                                                             frame) -> None:
     terms = [{"term": "length"}, BAND]
     deviation = 0.5 if three_d else 0.0
     if three_d:
         terms.append({"term": "altitude_deviation", "reference": 4.0, "weight": deviation})
-    problem = _problem(terms, three_d=three_d)
+    problem = _problem(terms, three_d=three_d, frame=frame)
     result = get_planner("optimal").plan(problem)
     assert result.ok and result.metrics.feasible
     assert result.metrics.terms["danger_band"] > 0  # the optimum pays the band here
     assert result.metrics.total_cost == pytest.approx(_hand_dijkstra(problem, deviation),
                                                       rel=1e-12)
-    shortest = get_planner("optimal").plan(_problem([{"term": "length"}], three_d=three_d))
+    shortest = get_planner("optimal").plan(_problem([{"term": "length"}], three_d=three_d,
+                                                    frame=frame))
     scored = evaluate(problem, shortest.path.waypoints)
     assert result.metrics.total_cost < scored.total_cost  # it did trade length for the band
 
@@ -93,15 +116,16 @@ def test_with_mobile_threats_optimal_adds_the_band_to_the_papers_cost() -> None:
     assert result.metrics.terms["danger_band"] < scored.terms["danger_band"]
 
 
-def test_without_edge_terms_optimal_finds_the_same_path() -> None:
-    """An objective that is a weighted paper cost gives the path of that paper cost, bit for
-    bit (the extras are not there)."""
-    weighted = _problem([{"term": "threat"}, {"term": "fuel", "weight": 2.0}], three_d=False,
-                        mobile=True)
-    zero_band = _problem([{"term": "threat"}, {"term": "fuel", "weight": 2.0},
-                          {**BAND, "weight": 0.0}], three_d=False, mobile=True)
+def test_extras_of_zero_change_nothing() -> None:
+    """A band whose value is 0 puts the extras in the search, all zero: the path, its times
+    and its cost are those of the weighted paper cost alone, bit for bit."""
+    paper = [{"term": "threat"}, {"term": "fuel", "weight": 2.0}]
+    weighted = _problem(paper, three_d=False, mobile=True)
+    zero_band = _problem([*paper, {**BAND, "value": 0.0}], three_d=False, mobile=True)
     first, second = (get_planner("optimal").plan(p) for p in (weighted, zero_band))
     assert np.array_equal(first.path.waypoints, second.path.waypoints)
+    assert np.array_equal(first.path.times, second.path.times)
+    assert first.metrics.total_cost == second.metrics.total_cost
 
 
 @pytest.mark.parametrize(("planner", "term", "why"), [

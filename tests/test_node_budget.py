@@ -109,9 +109,10 @@ def _brute_force(problem: Problem, path: np.ndarray, interior: int, count: int) 
                                                  ((), 3), (("length", "turn"), 1)])
 def test_the_chosen_path_is_the_cheapest_of_its_candidates(terms, interior,
                                                            monkeypatch) -> None:
-    """Against every subsequence of 10 candidates (the path's 8 vertices and 2 more): with
-    subpath and waypoint terms only, and with corner terms, where the cheapest chain without
-    them turns by a charged angle and the search with the last move in its state runs."""
+    """Against every subsequence of the candidates (the path's 8 vertices, all turning, and
+    10 points spread along it): with subpath and waypoint terms only, and with corner terms,
+    where the cheapest chain without them turns by a charged angle and the search with the
+    last move in its state runs."""
     problem = _problem(terms)
     calls = []
     with_corners = node_budget._cheapest_with_corners
@@ -134,6 +135,7 @@ def test_no_path_of_so_few_waypoints_is_none_and_refused() -> None:
     path = Path(AROUND, path_times(AROUND, 1.0))
     assert path_of_at_most(problem, path, 0) is None
     result = get_planner("astar").plan(problem, seed=0)
+    assert result.ok and result.metrics.feasible
     with pytest.raises(ParameterError, match="no feasible path of at most 0"):
         limit_nodes(problem, result, 0)
 
@@ -174,6 +176,7 @@ def test_plan_max_nodes_on_the_command_line(write_scenario, capsys) -> None:
     assert code == 0 and result["metrics"]["feasible"]
     assert len(result["path"]["waypoints"]) <= 4
     assert result["stats"]["max_nodes"] == 2
+    assert result["stats"]["unlimited_interior_waypoints"] > 2
     assert result["metrics"]["total_cost"] < result["stats"]["unlimited_total_cost"]
 
 

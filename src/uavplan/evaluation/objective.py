@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavplan.model.objective import (
+    CORNER_KINDS,
     TERM_KINDS,
     AltitudeDeviationTerm,
     ClimbAngleChangeTerm,
@@ -274,10 +275,6 @@ _TERMS: dict[str, Callable[..., float]] = {
 assert tuple(_TERMS) == TERM_KINDS  # one function per kind the model accepts
 
 
-#: The terms whose value is a sum over the interior waypoints and over the corners.
-_NODE_TERMS, _CORNER_TERMS = ("altitude_deviation",), ("turn", "climb_angle_change")
-
-
 @dataclass(frozen=True)
 class PiecewiseCost:
     """A problem's cost split into what each subpath, each interior waypoint and each corner
@@ -309,7 +306,7 @@ class PiecewiseCost:
     @property
     def has_corners(self) -> bool:
         """True when some weighted term charges corners (a turn or a climb-angle change)."""
-        return any(t.term in _CORNER_TERMS and t.weight > 0 for t in self._terms)
+        return any(t.term in CORNER_KINDS and t.weight > 0 for t in self._terms)
 
     def subpaths(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """What each straight subpath a_i → b_i adds (for the paper's cost, I_F: eq. 10)."""
@@ -341,17 +338,22 @@ class PiecewiseCost:
             return np.where(gap <= term.width, _band_values(term, gap), 0.0).sum(axis=1)
         if kind == "energy":
             return term.per_metre * lengths + term.per_metre_climbed * rise
-        speed = self.problem.scenario.uav.speed
-        return {"threat": np.zeros(len(a)), "hover": np.zeros(len(a)), "fuel": fuel,
-                "length": lengths, "climb": rise, "time": lengths / speed,
-                "turn": np.zeros(len(a)), "climb_angle_change": np.zeros(len(a))}[kind]
+        if kind == "fuel":
+            return fuel
+        if kind == "length":
+            return lengths
+        if kind == "climb":
+            return rise
+        if kind == "time":
+            return lengths / self.problem.scenario.uav.speed
+        return np.zeros(len(a))  # threat (no mobile threats), hover (no waits), corner terms
 
     def nodes(self, points: np.ndarray) -> np.ndarray:
         """What each point adds as an interior waypoint (an altitude deviation per node)."""
         points = np.asarray(points, dtype=float)
         total = np.zeros(len(points))
         for term in self._terms:
-            if term.term in _NODE_TERMS and term.per == "node":
+            if term.term == "altitude_deviation" and term.per == "node":
                 total += term.weight * _deviations(term, self.problem, points)
         return total
 
@@ -361,7 +363,7 @@ class PiecewiseCost:
         before, after = b[:, :2] - a[:, :2], c[:, :2] - b[:, :2]
         total = np.zeros(len(a))
         for term in self._terms:
-            if term.term not in _CORNER_TERMS or term.weight == 0:
+            if term.term not in CORNER_KINDS or term.weight == 0:
                 continue
             angles = (_turn_degrees(before, after) if term.term == "turn" else
                       _climb_change_degrees(before, after, b[:, 2] - a[:, 2], c[:, 2] - b[:, 2]))

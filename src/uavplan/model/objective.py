@@ -216,9 +216,10 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
     return LinearForm(threat, length, ascent, hover)
 
 
-def split_objective(objective: Objective) -> tuple[Objective | None, tuple[ObjectiveTerm, ...]]:
-    """``objective`` as its part of other kinds (None when there is none) and its weighted
-    terms of :data:`EDGE_KINDS`, in their order."""
+def split_objective(objective: Objective) -> tuple[Objective, tuple[ObjectiveTerm, ...]]:
+    """``objective`` with its terms of :data:`EDGE_KINDS` weighted 0 (the rest in place, so
+    that a term is still named by its index), and those terms of weight above 0."""
     edge = tuple(t for t in objective.terms if t.term in EDGE_KINDS and t.weight > 0)
-    rest = tuple(t for t in objective.terms if t not in edge)
-    return (Objective(terms=rest) if rest else None), edge
+    rest = tuple(t.model_copy(update={"weight": 0.0}) if t.term in EDGE_KINDS else t
+                 for t in objective.terms)
+    return objective.model_copy(update={"terms": rest}), edge

@@ -574,7 +574,7 @@ class Scenario(StrictModel):
 
     def with_paper_cost(self, form: LinearForm, edge_terms: tuple[ObjectiveTerm, ...] = ()
                         ) -> Self:
-        """This scenario without an ``objective``, its paper's cost (eq. 8) equal to ``form``:
+        """This scenario with its paper's cost (eq. 8) equal to ``form`` and no ``objective``:
         each mobile threat's weight T_k times ``form.threat``, w_F = ``form.length``, the
         climb weight ``form.ascent / form.length`` and the hover weight ``form.hover`` (not
         revalidated). What a lattice planner

@@ -393,18 +393,17 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
     if specs.supports_edge_terms:
         linear, edge_terms = split_objective(objective)
     try:
-        form = (problem.scenario.model_copy(update={"objective": linear}).linear_objective()
-                if linear is not None else LinearForm(0.0, 0.0, 0.0))
+        form = problem.scenario.model_copy(update={"objective": linear}).linear_objective()
     except ValueError as exc:
         able = [other for other in planner_names() if planner_specs(other).supports_objective]
-        corner = next((t for t in objective.terms if t.term in CORNER_KINDS and t.weight > 0),
-                      None)
-        reason = (f"{exc}: this planner minimises only such sums"
+        where = next((i for i, t in enumerate(objective.terms)
+                      if t.term in CORNER_KINDS and t.weight > 0), None)
+        reason = (f"terms[{where}] ({objective.terms[where].label}) is charged at corners, "
+                  "which this planner's search does not hold in its state"
+                  if where is not None and specs.supports_edge_terms else
+                  f"{exc}: this planner minimises only such sums"
                   + (", with danger bands and altitude deviations"
-                     if specs.supports_edge_terms else "")
-                  if corner is None or not specs.supports_edge_terms else
-                  f"terms ({corner.label}) is charged at corners, which this planner's search "
-                  "does not hold in its state")
+                     if specs.supports_edge_terms else ""))
         raise ParameterError(f"planner {name}", "objective", f"{reason}; these minimise any "
                              f"objective: {', '.join(able)}") from None
     return form, edge_terms

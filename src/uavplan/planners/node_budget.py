@@ -2,7 +2,7 @@
 points along a given path, for objectives that charge per waypoint (SPSO's altitude and angle
 terms) or planners whose encoding has n nodes.
 
-The candidates are the path's vertices and points spaced evenly along it by arc length
+The candidates are the path's turning vertices and points spaced evenly along it by arc length
 (heights above the ground interpolated when the band is above it, so a candidate keeps the
 path's clearance of the terrain). Over them, a dynamic programme minimises the problem's
 piecewise cost (:class:`~uavplan.evaluation.objective.PiecewiseCost`) exactly: subpath and
@@ -24,31 +24,40 @@ from uavplan.evaluation.objective import PiecewiseCost
 from uavplan.jit import njit
 from uavplan.result import Path, Result
 from uavplan.world.core import Problem
+from uavplan.world.geometry import in_space
 
 __all__ = ["CANDIDATES", "CANDIDATES_WITH_CORNERS", "limit_nodes", "path_of_at_most"]
 
-#: How many candidates are spread along the path: the search is O(N² n) without corner terms,
-#: and when the cheapest chain without them turns by a charged angle, O(N³ n) with them.
+#: How many candidates are spread along the path (besides its turning vertices): the search
+#: is O(N² n) without corner terms, and when the cheapest chain without them turns by a
+#: charged angle, O(N³ n) with them, on the same candidates.
 CANDIDATES, CANDIDATES_WITH_CORNERS = 200, 120
 
 
 def path_of_at_most(problem: Problem, path: Path, interior: int,
                     candidates: int | None = None) -> tuple[Path, Metrics] | None:
     """The cheapest feasible path with at most ``interior`` interior waypoints chosen along
-    ``path`` (:data:`CANDIDATES` of them by default, fewer with corner terms), flown at
-    uav.speed from the path's start time, with its metrics; None when no such path is
-    feasible. Raises ValueError for a problem with mobile threats (their cost and their cores'
-    clearance depend on when each subpath is flown)."""
+    ``path`` (its turning vertices and :data:`CANDIDATES` points spread along it, or
+    :data:`CANDIDATES_WITH_CORNERS` for an objective with corner terms), flown at uav.speed
+    from the path's start time, with its metrics; None when no such path is feasible. Raises
+    ValueError for a negative ``interior`` and for a problem with mobile threats (their cost
+    and their cores' clearance depend on when each subpath is flown)."""
+    if interior < 0:
+        raise ValueError(f"must be at least 0, not {interior}")
     if problem.threats.count:
         raise ValueError("not for a problem with mobile threats: their cost and clearance "
                          "depend on when each subpath is flown")
-    cost = PiecewiseCost(problem.local)
-    along = problem.world.to_local(path.waypoints)
-    points, chain = _cheapest_chain(problem.local, cost, along, interior,
-                                    candidates or CANDIDATES, corners=False)
+    local = problem.local
+    cost = PiecewiseCost(local)
+    count = candidates or (CANDIDATES_WITH_CORNERS if cost.has_corners else CANDIDATES)
+    points = _candidates(local, problem.world.to_local(path.waypoints), count)
+    interior = min(interior, len(points) - 2)
+    moves = _move_costs(local, cost, points)
+    waypoint_costs = cost.nodes(points)
+    chain = _cheapest(moves, waypoint_costs, interior)
     if cost.has_corners and _corner_total(cost, points[chain]) > 0:
-        points, chain = _cheapest_chain(problem.local, cost, along, interior,
-                                        candidates or CANDIDATES_WITH_CORNERS, corners=True)
+        chain = _cheapest_with_corners(moves, waypoint_costs,
+                                       _corner_costs(cost, points, moves), interior)
     if not len(chain):
         return None
     waypoints = problem.path_to_map(points[chain])
@@ -86,24 +95,9 @@ def limit_nodes(problem: Problem, result: Result, interior: int, *,
     path, metrics = found
     extras = {**result.stats.extras, "max_nodes": interior,
               "unlimited_total_cost": result.metrics.total_cost,
-              "unlimited_waypoints": len(result.path.waypoints)}
+              "unlimited_interior_waypoints": len(result.path.waypoints) - 2}
     return replace(result, path=path, metrics=metrics,
                    stats=replace(result.stats, extras=extras))
-
-
-def _cheapest_chain(problem: Problem, cost: PiecewiseCost, along: np.ndarray, interior: int,
-                    count: int, *, corners: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` candidates along the polyline ``along`` and the indices of the cheapest chain
-    through them (empty when none reaches the goal), with the corner terms or without them.
-    Without them the value is a lower bound of the one with them (a corner adds ≥ 0), so a
-    chain whose corners are not charged is the cheapest with them too."""
-    points = _candidates(problem, along, count)
-    moves = _move_costs(problem, cost, points)
-    waypoint_costs = cost.nodes(points)
-    if corners:
-        return points, _cheapest_with_corners(moves, waypoint_costs,
-                                              _corner_costs(cost, points, moves), interior)
-    return points, _cheapest(moves, waypoint_costs, interior)
 
 
 def _corner_total(cost: PiecewiseCost, chosen: np.ndarray) -> float:
@@ -114,24 +108,40 @@ def _corner_total(cost: PiecewiseCost, chosen: np.ndarray) -> float:
 
 
 def _candidates(problem: Problem, waypoints: np.ndarray, count: int) -> np.ndarray:
-    """The path's vertices and points evenly spaced by arc length, ``count`` in all at most
-    (the start and goal always), in order, with no two neighbours at the same (x, y)."""
+    """The path's start, goal and turning vertices (evenly thinned to ``count`` when there
+    are more) and ``count`` points evenly spaced by arc length, in order along the path, no
+    two neighbours at the same (x, y): a corner needs a horizontal move on each side."""
     waypoints = np.asarray(waypoints, dtype=float)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1))])
-    vertices = arc if len(arc) <= count // 2 else arc[[0, -1]]
-    spread = np.linspace(0.0, arc[-1], count - len(vertices) + 2)
-    stations = np.unique(np.concatenate([vertices, spread]))
+    turning = arc[_turning_vertices(waypoints)]
+    if len(turning) > count:
+        turning = turning[np.linspace(0, len(turning) - 1, count).round().astype(int)]
+    stations = np.unique(np.concatenate([turning, np.linspace(0.0, arc[-1], count)]))
     points = np.column_stack([np.interp(stations, arc, column) for column in waypoints.T])
     ground = getattr(problem.validity, "band_ground", None)
     if ground is not None:
         above = waypoints[:, 2] - ground.height_at(waypoints[:, 0], waypoints[:, 1])
         points[:, 2] = np.interp(stations, arc, above) + ground.height_at(points[:, 0],
                                                                           points[:, 1])
-    steps = np.abs(np.diff(points[:, :2], axis=0)).sum(axis=1)
-    keep = np.concatenate([[True], steps[:-1] > 0, [True]])
-    if steps[-1] == 0 and len(points) > 2:
-        keep[-2] = False
-    return points[keep]
+    kept = [0]
+    for i in range(1, len(points)):
+        if (points[i, :2] != points[kept[-1], :2]).any():
+            kept.append(i)
+    last = len(points) - 1
+    if kept[-1] != last:  # the goal shares the last kept point's (x, y): it takes its place
+        if len(kept) > 1:
+            kept[-1] = last
+        else:
+            kept.append(last)
+    return points[kept]
+
+
+def _turning_vertices(waypoints: np.ndarray) -> np.ndarray:
+    """The indices of the start, the goal and the vertices where the path changes direction."""
+    steps = np.diff(waypoints, axis=0)
+    cross = np.abs(np.cross(in_space(steps[:-1]), in_space(steps[1:]))).sum(axis=1)
+    bends = np.flatnonzero((cross > 1e-9) | ((steps[:-1] * steps[1:]).sum(axis=1) <= 0)) + 1
+    return np.concatenate([[0], bends, [len(waypoints) - 1]])
 
 
 def _move_costs(problem: Problem, cost: PiecewiseCost, points: np.ndarray) -> np.ndarray:

@@ -245,7 +245,9 @@ class SpaceTimeSpec(NamedTuple):
     With ``with_extras``, an objective's subpath and waypoint terms are added to the moves:
     ``move_extra[node, d]`` to lattice move d from ``node`` (its subpath and the waypoint it
     arrives at), ``wait_extra[node]`` to a wait there, ``start_extra`` to the start connector
-    and ``goal_extra`` to the goal connector; all ≥ 0, so ``cost_to_go`` stays a lower bound.
+    and ``goal_extra`` to the goal connector. All are ≥ 0 but ``goal_extra``, which may take
+    off a constant every complete path pays (``cost_to_go`` is lowered by the same), so
+    ``cost_to_go`` stays a lower bound.
     """
 
     neighbors: np.ndarray

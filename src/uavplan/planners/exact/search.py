@@ -18,7 +18,7 @@ from pydantic import Field
 from scipy.ndimage import binary_dilation
 
 from uavplan.evaluation.objective import PiecewiseCost
-from uavplan.model.objective import EDGE_KINDS
+from uavplan.model.objective import EDGE_KINDS, split_objective
 from uavplan.model.scenario import Scenario
 from uavplan.planners.base import (
     FRAME_HELP,
@@ -65,12 +65,14 @@ __all__ = [
     "HEURISTIC_SHRINK",
     "AStar",
     "AStarParams",
+    "MoveExtras",
     "Optimal",
     "OptimalParams",
     "SpaceTimeProblem",
     "corridor_mask",
     "corridor_optimum",
     "lattice_stats",
+    "move_extras",
     "prepared_lattice",
 ]
 
@@ -333,7 +335,7 @@ class Optimal(Planner):
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
         start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
-        extras = move_extras(problem, lattice, start_gap > 1e-12, connector > 1e-12)
+        extras = move_extras(problem, lattice, reachable, start_gap > 1e-12, connector > 1e-12)
         cost_to_go[reachable] -= extras.goal_offset
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
@@ -349,7 +351,7 @@ class Optimal(Planner):
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
             wait_dt=float(step_dt.min()) if scenario.uav.can_hover else 0.0,
             hover_weight=scenario.costs.hover_weight, speed=speed,
-            with_extras=extras.moves.size > 1, move_extra=extras.moves,
+            with_extras=extras.present, move_extra=extras.moves,
             wait_extra=extras.waits, start_extra=extras.start,
             goal_extra=extras.goal - extras.goal_offset)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
@@ -439,8 +441,9 @@ class MoveExtras:
     zero without such terms), ``waits[node]``, the start and goal connectors'. Each move pays
     for the waypoint it arrives at, so every path pays for its last node too; where the goal
     node is the goal itself (no connector) that is ``goal_offset``, the same for every path,
-    taken off the goal connector and the heuristic."""
+    taken off the goal connector and the heuristic. ``present`` is False without such terms."""
 
+    present: bool
     moves: np.ndarray
     waits: np.ndarray
     start: float
@@ -448,28 +451,30 @@ class MoveExtras:
     goal_offset: float
 
 
-#: Moves whose extras are computed at a time (the danger band holds one distance per static
-#: threat for each).
-EXTRA_CHUNK = 100_000
+#: Moves × static threats whose extras are computed at a time (the danger band holds one
+#: distance for each).
+EXTRA_CHUNK = 2_000_000
 
 
-def move_extras(problem: Problem, lattice: LatticeLike, start_connector: bool,
-                goal_connector: bool) -> MoveExtras:
+def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray,
+                start_connector: bool, goal_connector: bool) -> MoveExtras:
     """The extras of ``problem``'s objective terms of :data:`~uavplan.model.objective.EDGE_KINDS`
-    on ``lattice`` (none without them), each from the evaluator's own term functions
+    on ``lattice`` (none without them) for the moves into ``reachable`` nodes (the others are
+    never taken), each from the evaluator's own term functions
     (:class:`~uavplan.evaluation.objective.PiecewiseCost`)."""
+    objective = problem.scenario.objective
+    if objective is None or not split_objective(objective)[1]:
+        return MoveExtras(False, np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
     cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
-    if problem.scenario.objective is None or not any(
-            t.term in EDGE_KINDS and t.weight > 0 for t in problem.scenario.objective.terms):
-        return MoveExtras(np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
     points = in_space(lattice.positions)
-    nodes, moves = np.nonzero(lattice.neighbors >= 0)
+    taken = (lattice.neighbors >= 0) & reachable[np.maximum(lattice.neighbors, 0)]
+    nodes, moves = np.nonzero(taken)
     extra = np.zeros(lattice.neighbors.shape)
-    for first in range(0, len(nodes), EXTRA_CHUNK):
-        tail = nodes[first:first + EXTRA_CHUNK]
-        head = lattice.neighbors[tail, moves[first:first + EXTRA_CHUNK]]
-        extra[tail, moves[first:first + EXTRA_CHUNK]] = (
-            cost.subpaths(points[tail], points[head]) + cost.nodes(points[head]))
+    chunk = max(1, EXTRA_CHUNK // max(1, len(problem.obstacles.centers)))
+    for first in range(0, len(nodes), chunk):
+        tail, move = nodes[first:first + chunk], moves[first:first + chunk]
+        head = lattice.neighbors[tail, move]
+        extra[tail, move] = cost.subpaths(points[tail], points[head]) + cost.nodes(points[head])
     waits = cost.subpaths(points, points) + cost.nodes(points)
     start, goal = in_space(lattice.start)[None, :], in_space(lattice.goal)[None, :]
     first_node = points[lattice.start_node][None, :]
@@ -478,7 +483,7 @@ def move_extras(problem: Problem, lattice: LatticeLike, start_connector: bool,
                    if start_connector else 0.0)
     goal_extra = float(cost.subpaths(last_node, goal)[0]) if goal_connector else 0.0
     offset = 0.0 if goal_connector else float(cost.nodes(last_node)[0])
-    return MoveExtras(extra, waits, start_extra, goal_extra, offset)
+    return MoveExtras(True, extra, waits, start_extra, goal_extra, offset)
 
 
 def corridor_optimum(problem: Problem, expanded: SpaceTimeProblem, nodes: np.ndarray,
