@@ -206,9 +206,12 @@ LATTICE_PLANNERS = ["aco-apf", "aco", "astar", "optimal"]
 def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
         name: str, terms: list[dict], changes: dict, why: str) -> None:
     """Turns, and time under the step model (a diagonal move as long as an axis move), are
-    not weights on I_T, L and the ascent: refused in one line naming the planners that can."""
-    with pytest.raises(ParameterError, match=why + ".*: this planner minimises only such "
-                                               "sums; these minimise any objective: cmaes, "
+    not weights on I_T, L and the ascent: refused in one line naming the planners that can
+    (``optimal``, which adds subpath and waypoint terms to its moves, says a turn is charged
+    at a corner)."""
+    if name == "optimal" and "turn" in why:
+        why = r"terms\[1\] \(turn\) is charged at corners, which this planner's search does not"
+    with pytest.raises(ParameterError, match=why + ".*these minimise any objective: cmaes, "
                                                "de, fa, ga, pso"):
         get_planner(name).plan(_problem(terms, **changes))
 
