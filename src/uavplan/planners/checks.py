@@ -215,36 +215,47 @@ def check_unknown_parameters_are_refused(cls: type[Planner], problem: Problem) -
     raise _fail(cls, "an unknown run argument was accepted")
 
 
+#: Terms a check's objectives are made of: the paper's kind, a corner term, a band.
+_PAPER_KIND = ({"term": "threat"}, {"term": "length", "weight": 2.0})
+_WITH_TURNS = ({"term": "length", "weight": 2.0}, {"term": "turn", "weight": 0.01})
+_WITH_A_BAND = ({"term": "length", "weight": 2.0},
+                {"term": "danger_band", "width": 1.0, "value": 0.5})
+
+
 def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Problem) -> None:
     """Every planner scores its path by a scenario's objective (``metrics.terms``,
     ``total_cost`` their weighted sum) when the objective is a weighted sum of the threat
     cost, the length and the ascent; one that does not declare ``supports_objective``
-    refuses any other objective."""
-    _expect_objective_scored(cls, problem, {"threat": 1.0, "length": 2.0})
-    if cls.specs.supports_objective:
-        _expect_objective_scored(cls, problem, {"length": 2.0, "turn": 0.01})
-    else:
-        _refused(cls, lambda: cls().plan(_with_objective(problem, {"length": 2.0,
-                                                                   "turn": 0.01})),
-                 "objective", "an objective with turns for a planner of the paper's cost")
+    refuses any other objective, but one that declares ``supports_edge_terms`` takes danger
+    bands and altitude deviations."""
+    _expect_objective_scored(cls, problem, _PAPER_KIND)
+    for terms, able, what in (
+            (_WITH_TURNS, cls.specs.supports_objective, "turns"),
+            (_WITH_A_BAND, cls.specs.supports_objective or cls.specs.supports_edge_terms,
+             "a danger band")):
+        if able:
+            _expect_objective_scored(cls, problem, terms)
+        else:
+            _refused(cls, lambda terms=terms: cls().plan(_with_objective(problem, terms)),
+                     "objective", f"an objective with {what} for a planner of the paper's cost")
 
 
-def _with_objective(problem: Problem, weights: dict[str, float]) -> Problem:
-    """``problem``'s scenario with an objective of these terms and weights."""
-    objective = Objective.model_validate(
-        {"terms": [{"term": term, "weight": weight} for term, weight in weights.items()]})
+def _with_objective(problem: Problem, terms: tuple[dict, ...]) -> Problem:
+    """``problem``'s scenario with an objective of these terms."""
+    objective = Objective.model_validate({"terms": list(terms)})
     return Problem.from_scenario(problem.scenario.model_copy(update={"objective": objective}))
 
 
-def _expect_objective_scored(cls: type[Planner], problem: Problem, weights: dict[str, float]
+def _expect_objective_scored(cls: type[Planner], problem: Problem, terms: tuple[dict, ...]
                              ) -> None:
     """A run on ``problem`` with that objective reports each term and their weighted sum."""
-    result = _run(cls, _with_objective(problem, weights))
+    weights = {t["term"]: t.get("weight", 1.0) for t in terms}
+    result = _run(cls, _with_objective(problem, terms))
     _expect(cls, result.metrics is not None, f"no scored path for an objective of "
                                              f"{', '.join(weights)}: {result.status.value}")
-    terms = result.metrics.terms or {}
-    _expect(cls, set(terms) == set(weights) and math.isclose(
-        result.metrics.total_cost, sum(w * terms[term] for term, w in weights.items())),
+    scored = result.metrics.terms or {}
+    _expect(cls, set(scored) == set(weights) and math.isclose(
+        result.metrics.total_cost, sum(w * scored[term] for term, w in weights.items())),
         "the metrics do not report the objective's terms and their weighted sum")
 
 
