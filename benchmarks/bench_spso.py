@@ -16,6 +16,7 @@ Writes benchmarks/results/spso.md.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import statistics
 import subprocess
@@ -23,6 +24,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -37,18 +39,26 @@ GOAL_COST, GOAL_S = 4650.0, 60.0
 TERRAIN = ROOT / "examples" / "spso" / "chrismas-terrain.npy"
 
 
+@functools.cache
+def _grounds() -> tuple[Any, np.ndarray]:
+    """The scenario's ground as the evaluator reads it, and the terrain's pixels."""
+    from uavplan.model.scenario import load_scenario
+    from uavplan.world.core import Problem
+
+    return (Problem.from_scenario(load_scenario(SCENARIO)).validity.band_ground,
+            np.load(TERRAIN))
+
+
 def mycost(waypoints: list[list[float]]) -> float:
     """MyCost.m (its port in tests/spso_mycost.py) on a path's interior nodes, heights above
     the ground taken under each node as the evaluator takes them (bilinear on the pixels)."""
     sys.path.insert(0, str(ROOT / "tests"))
     from spso_mycost import my_cost
-    from uavplan.model.scenario import load_scenario
-    from uavplan.world.core import Problem
 
-    ground = Problem.from_scenario(load_scenario(SCENARIO)).validity.band_ground
+    ground, heights = _grounds()
     inner = np.asarray(waypoints, dtype=float)[1:-1]
     above = inner[:, 2] - ground.height_at(inner[:, 0], inner[:, 1])
-    return my_cost(list(inner[:, 0]), list(inner[:, 1]), list(above), np.load(TERRAIN))
+    return my_cost(list(inner[:, 0]), list(inner[:, 1]), list(above), heights)
 
 
 def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict, float]:

@@ -22,16 +22,31 @@ from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import Metrics, evaluate, path_times
 from uavplan.evaluation.objective import PiecewiseCost
 from uavplan.jit import njit
+from uavplan.model.scenario import Scenario
 from uavplan.result import Path, Result
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
 
-__all__ = ["CANDIDATES", "CANDIDATES_WITH_CORNERS", "limit_nodes", "path_of_at_most"]
+__all__ = ["CANDIDATES", "CANDIDATES_WITH_CORNERS", "limit_nodes", "path_of_at_most",
+           "unsupported"]
 
 #: How many candidates are spread along the path (besides its turning vertices): the search
 #: is O(N² n) without corner terms, and when the cheapest chain without them turns by a
 #: charged angle, O(N³ n) with them, on the same candidates.
 CANDIDATES, CANDIDATES_WITH_CORNERS = 200, 120
+
+
+def unsupported(scenario: Scenario) -> str | None:
+    """Why no path of fewer waypoints can be chosen for ``scenario`` (a fleet: one vehicle's
+    fewer waypoints would change when it meets the others; mobile threats: their cost and
+    clearance depend on when each subpath is flown), or None."""
+    if scenario.fleet is not None:
+        return ("not for a fleet: one vehicle's fewer waypoints would change when it meets "
+                "the others")
+    if scenario.mobile_threats:
+        return ("not for a scenario with mobile threats: their cost and clearance depend on "
+                "when each subpath is flown")
+    return None
 
 
 def path_of_at_most(problem: Problem, path: Path, interior: int,
@@ -44,9 +59,9 @@ def path_of_at_most(problem: Problem, path: Path, interior: int,
     and their cores' clearance depend on when each subpath is flown)."""
     if interior < 0:
         raise ValueError(f"must be at least 0, not {interior}")
-    if problem.threats.count:
-        raise ValueError("not for a problem with mobile threats: their cost and clearance "
-                         "depend on when each subpath is flown")
+    refused = unsupported(problem.scenario)
+    if refused is not None:
+        raise ValueError(refused)
     local = problem.local
     cost = PiecewiseCost(local)
     count = candidates or (CANDIDATES_WITH_CORNERS if cost.has_corners else CANDIDATES)

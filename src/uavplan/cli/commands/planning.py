@@ -73,13 +73,12 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     loaded = load_argument(scenario)
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
-    if max_nodes is not None and loaded.fleet is not None:
-        raise ParameterError(loaded.name, "--max-nodes", "not for a fleet: one vehicle's "
-                             "fewer waypoints would change when it meets the others")
-    if max_nodes is not None and loaded.mobile_threats:
-        raise ParameterError(loaded.name, "--max-nodes", "not for a scenario with mobile "
-                             "threats: their cost and clearance depend on when each subpath "
-                             "is flown")
+    if max_nodes is not None:
+        from uavplan.planners.node_budget import unsupported
+
+        refused = unsupported(loaded)
+        if refused is not None:
+            raise ParameterError(loaded.name, "--max-nodes", refused)
     if loaded.fleet is not None:
         return _plan_fleet(scenario, loaded, planner, with_seed(seed, planner), time_limit,
                            out, smooth, fleet_method or "prioritized", as_json)
