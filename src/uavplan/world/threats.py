@@ -35,6 +35,7 @@ __all__ = [
     "mobile_clearance",
     "norm3",
     "origin_segment_distance",
+    "segment_comes_within",
     "segment_min_distance",
     "threat_position",
     "threat_radius",
@@ -234,16 +235,73 @@ def farther_than(dx: float, dy: float, dz: float, reach: float) -> bool:
     return reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach * (1.0 + _FARTHER_SLACK)
 
 
-@step_kernel
-def origin_segment_distance(ax: float, ay: float, az: float, bx: float, by: float,
-                            bz: float) -> float:
-    """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
+@step_kernel(inline="always")
+def _origin_segment_closest(ax: float, ay: float, az: float, bx: float, by: float,
+                            bz: float) -> tuple[float, float, float]:
+    """The point of the segment [a, b] closest to the origin: a + u (b − a)."""
     dx, dy, dz = bx - ax, by - ay, bz - az
     dd = dx * dx + dy * dy + dz * dz
     u = 0.0
     if dd > 0.0:
         u = min(max(-(ax * dx + ay * dy + az * dz) / dd, 0.0), 1.0)
-    return norm3(ax + u * dx, ay + u * dy, az + u * dz)
+    return ax + u * dx, ay + u * dy, az + u * dz
+
+
+@step_kernel
+def origin_segment_distance(ax: float, ay: float, az: float, bx: float, by: float,
+                            bz: float) -> float:
+    """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
+    x, y, z = _origin_segment_closest(ax, ay, az, bx, by, bz)
+    return norm3(x, y, z)
+
+
+@step_kernel(inline="always")
+def _origin_segment_measure(ax: float, ay: float, az: float, bx: float, by: float, bz: float,
+                            squared: bool) -> float:
+    """:func:`origin_segment_distance`, or with ``squared`` its square without the root."""
+    x, y, z = _origin_segment_closest(ax, ay, az, bx, by, bz)
+    return x * x + y * y + z * z if squared else norm3(x, y, z)
+
+
+@step_kernel
+def _segment_min_measure(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                         z1: float, t1: float, k: int, knot_start: np.ndarray,
+                         knots: np.ndarray, params: np.ndarray, squared: bool) -> float:
+    """:func:`segment_min_distance`, or with ``squared`` the least square distance of its
+    pieces (no square root)."""
+    t_from, t_until = params[k, P_FROM], params[k, P_UNTIL]
+    if t0 > t_until or t1 < t_from:
+        return math.inf
+    if t1 > t0 and (t0 < t_from or t1 > t_until):
+        a, b = max(t0, t_from), min(t1, t_until)
+        wa, wb = (a - t0) / (t1 - t0), (b - t0) / (t1 - t0)
+        x0, y0, z0, x1, y1, z1 = (x0 + wa * (x1 - x0), y0 + wa * (y1 - y0), z0 + wa * (z1 - z0),
+                                  x0 + wb * (x1 - x0), y0 + wb * (y1 - y0), z0 + wb * (z1 - z0))
+        t0, t1 = a, b
+    if t1 <= t0:
+        px, py, pz = threat_position(k, t0, knot_start, knots, params)
+        return _origin_segment_measure(x0 - px, y0 - py, height_offset(k, z0, pz, params),
+                                       x1 - px, y1 - py, height_offset(k, z1, pz, params),
+                                       squared)
+    best = math.inf
+    a = t0
+    i = knot_start[k]
+    last = knot_start[k + 1]
+    while a < t1:
+        while i < last and knots[i, 0] <= a:
+            i += 1
+        b = t1 if i >= last else min(t1, knots[i, 0])
+        wa = (a - t0) / (t1 - t0)
+        wb = (b - t0) / (t1 - t0)
+        pax, pay, paz = threat_position(k, a, knot_start, knots, params)
+        pbx, pby, pbz = threat_position(k, b, knot_start, knots, params)
+        best = min(best, _origin_segment_measure(
+            x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
+            height_offset(k, z0 + wa * (z1 - z0), paz, params),
+            x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby,
+            height_offset(k, z0 + wb * (z1 - z0), pbz, params), squared))
+        a = b
+    return best
 
 
 @step_kernel
@@ -258,38 +316,28 @@ def segment_min_distance(x0: float, y0: float, z0: float, t0: float, x1: float, 
     duration is read as the whole segment against the threat frozen at ``t0``. Only the part
     of the window in which the threat is in the airspace counts (inf when none does).
     """
-    t_from, t_until = params[k, P_FROM], params[k, P_UNTIL]
-    if t0 > t_until or t1 < t_from:
-        return math.inf
-    if t1 > t0 and (t0 < t_from or t1 > t_until):
-        a, b = max(t0, t_from), min(t1, t_until)
-        wa, wb = (a - t0) / (t1 - t0), (b - t0) / (t1 - t0)
-        x0, y0, z0, x1, y1, z1 = (x0 + wa * (x1 - x0), y0 + wa * (y1 - y0), z0 + wa * (z1 - z0),
-                                  x0 + wb * (x1 - x0), y0 + wb * (y1 - y0), z0 + wb * (z1 - z0))
-        t0, t1 = a, b
-    if t1 <= t0:
-        px, py, pz = threat_position(k, t0, knot_start, knots, params)
-        return origin_segment_distance(x0 - px, y0 - py, height_offset(k, z0, pz, params),
-                                       x1 - px, y1 - py, height_offset(k, z1, pz, params))
-    best = math.inf
-    a = t0
-    i = knot_start[k]
-    last = knot_start[k + 1]
-    while a < t1:
-        while i < last and knots[i, 0] <= a:
-            i += 1
-        b = t1 if i >= last else min(t1, knots[i, 0])
-        wa = (a - t0) / (t1 - t0)
-        wb = (b - t0) / (t1 - t0)
-        pax, pay, paz = threat_position(k, a, knot_start, knots, params)
-        pbx, pby, pbz = threat_position(k, b, knot_start, knots, params)
-        best = min(best, origin_segment_distance(
-            x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
-            height_offset(k, z0 + wa * (z1 - z0), paz, params),
-            x0 + wb * (x1 - x0) - pbx, y0 + wb * (y1 - y0) - pby,
-            height_offset(k, z0 + wb * (z1 - z0), pbz, params)))
-        a = b
-    return best
+    return _segment_min_measure(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots, params,
+                                False)
+
+
+@step_kernel
+def segment_comes_within(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
+                         z1: float, t1: float, k: int, knot_start: np.ndarray,
+                         knots: np.ndarray, params: np.ndarray, limit: float) -> bool:
+    """``segment_min_distance(...) <= limit``, exactly, deciding by squares (no square root)
+    unless the square lies within :data:`_FARTHER_SLACK` of ``limit``²; the move checks of
+    every planner ask this, many times per step."""
+    if limit < 0.0:
+        return False
+    square = _segment_min_measure(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots, params,
+                                  True)
+    bound = limit * limit
+    if square > bound * (1.0 + _FARTHER_SLACK):
+        return False
+    if square < bound * (1.0 - _FARTHER_SLACK):
+        return True
+    return segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots,
+                                params) <= limit
 
 
 @step_kernel
@@ -302,8 +350,8 @@ def first_core_entered(x0: float, y0: float, z0: float, t0: float, x1: float, y1
         limit = params[k, P_CORE] + uav_radius
         if limit <= 0.0:
             continue
-        if segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots,
-                                params) <= limit + margin:
+        if segment_comes_within(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots, params,
+                                limit + margin):
             return k
     return -1
 

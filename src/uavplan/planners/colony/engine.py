@@ -180,11 +180,11 @@ def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, fl
 
 
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
-    """Bytes of the colony's per-ant state: each ant's path and moves (2 int64 per step) and
-    threatened flags (1 byte per step), its move weights (a float64 per move), threat work
-    space (4 float64 per class of moves and 2 int64 per mobile threat), random state and
-    counters (6 numbers)."""
-    return ants * (17 * (max_steps + 1) + (32 * classes + 16) * threats + 8 * moves + 48)
+    """Bytes of the colony's per-ant state: each ant's path, moves, clocks and move threat
+    costs (4 × 8 bytes per step) and threatened flags (1 byte per step), its move weights (a
+    float64 per move), threat work space (4 float64 per class of moves, 2 int64 and 3
+    float64 per mobile threat), random state and counters (6 numbers)."""
+    return ants * (33 * (max_steps + 1) + (32 * classes + 40) * threats + 8 * moves + 48)
 
 
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int

@@ -22,10 +22,11 @@ from uavplan.world.portable import scalar_power, whole_power
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (
     P_CORE,
+    P_HAS_Z,
     farther_than,
     height_offset,
     norm3,
-    segment_min_distance,
+    segment_comes_within,
     threat_position,
     threat_radius,
     threat_speeds,
@@ -147,14 +148,17 @@ class WalkSpec(NamedTuple):
 class ColonyState(NamedTuple):
     """What the kernels change: pheromone, random states, per-ant outputs, best-so-far path.
 
-    ``visited[w, k]`` equals the stamp of the walk worker thread w is running when that ant
-    has visited node k: the tabu lists clear in O(1) per walk, and a thread's row stays in
-    cache from one ant to the next; ``near[a]`` and ``reached[a]`` list the threats whose core
-    or influence can touch ant a's next move, and ``threatened[a, i]`` says whether its move i
-    had any threat within reach (only those moves can carry eq. 9 cost); ``best`` holds [node
+    ``visited[w, k]`` equals the stamp of the walk worker thread w is running when that ant has
+    visited node k: the tabu lists clear in O(1) per walk, and a thread's row stays in cache
+    from one ant to the next; ``near[a]`` and ``reached[a]`` list the threats whose core or
+    influence can touch ant a's next move, ``near_offsets[a, i]`` the vector from the ant's node
+    to threat ``near[a, i]`` at the move's start (vertical 0 for a column), ``threatened[a, i]``
+    says whether its move i had any threat within reach (only those moves can carry eq. 9 cost)
+    and, when the colony optimises the cost, ``move_threat[a, i]`` holds that move's eq. 9 cost,
+    found as it was taken; ``clocks[a, i]`` is the time at the path's node i, the sum of its
+    moves' durations in order (a step back reads it, never subtracts); ``best`` holds [node
     count, key (length or cost), length, total cost] of the best path; ``counters`` holds
-    [ant-steps so far, iterations since the best improved, iterations walked (for the
-    stamps)].
+    [ant-steps so far, iterations since the best improved, iterations walked (for the stamps)].
     """
 
     tau: np.ndarray
@@ -163,8 +167,11 @@ class ColonyState(NamedTuple):
     scratch: np.ndarray
     threat_scratch: np.ndarray
     near: np.ndarray
+    near_offsets: np.ndarray
     reached: np.ndarray
     threatened: np.ndarray
+    move_threat: np.ndarray
+    clocks: np.ndarray
     paths: np.ndarray
     moves: np.ndarray
     lengths: np.ndarray
@@ -198,8 +205,11 @@ def new_colony_state(spec: WalkSpec, ants: int, tau0: float, seed: int | None) -
         scratch=np.zeros((ants, moves)),
         threat_scratch=np.zeros((ants, spec.class_dt.shape[0], threats, 4)),
         near=np.zeros((ants, threats), dtype=np.int64),
+        near_offsets=np.zeros((ants, threats, 3)),
         reached=np.zeros((ants, threats), dtype=np.int64),
         threatened=np.zeros((ants, max_steps + 1), dtype=np.bool_),
+        move_threat=np.zeros((ants, max_steps + 1)),
+        clocks=np.zeros((ants, max_steps + 1)),
         paths=np.zeros((ants, max_steps + 1), dtype=np.int64),
         moves=np.zeros((ants, max_steps + 1), dtype=np.int64),
         lengths=np.zeros(ants, dtype=np.int64),
@@ -359,15 +369,17 @@ def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
 
 @step_kernel(inline="always")
 def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.ndarray,
-                          reached: np.ndarray, spec: WalkSpec) -> tuple[int, int]:
+                          near_offsets: np.ndarray, reached: np.ndarray, spec: WalkSpec
+                          ) -> tuple[int, int]:
     """Sort the threats ``spec.index_ids[lo:hi]`` by what they can do to a move from ``cur``
     starting at ``clock``; return (cores, reached) counts.
 
-    ``near[:cores]`` gets those whose core (plus uav.radius) the move could touch,
-    ``reached[:reached]`` those whose influence disk it could enter (R_k at either end of the
-    longest move): a threat farther from ``cur`` at ``clock`` than that limit plus
-    ``spec.move_travel`` can do neither, so it adds exactly nothing to the move's field or
-    eq. 9 cost and cannot block it. Both lists keep the increasing k of the index.
+    ``near[:cores]`` gets those whose core (plus uav.radius) the move could touch, with their
+    offsets from ``cur`` at ``clock`` in ``near_offsets[:cores]``, ``reached[:reached]`` those
+    whose influence disk it could enter (R_k at either end of the longest move): a threat
+    farther from ``cur`` at ``clock`` than that limit plus ``spec.move_travel`` can do neither,
+    so it adds exactly nothing to the move's field or eq. 9 cost and cannot block it. Both lists
+    keep the increasing k of the index.
     """
     params = spec.threat_params
     x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], spec.node_z[cur]
@@ -384,6 +396,8 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
         if (spec.check_cores and limit > 0.0
                 and not farther_than(dx, dy, dz, limit + CORE_MARGIN + spec.move_travel)):
             near[cores] = k
+            near_offsets[cores, 0], near_offsets[cores, 1] = dx, dy
+            near_offsets[cores, 2] = -dz
             cores += 1
         radius = max(threat_radius(k, clock, params), threat_radius(k, t_end, params))
         if radius > 0.0 and not farther_than(dx, dy, dz, radius + spec.move_travel):
@@ -393,19 +407,35 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
 
 
 @step_kernel(inline="always")
-def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray, count: int,
-                 spec: WalkSpec) -> bool:
+def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
+                 near_offsets: np.ndarray, count: int, spec: WalkSpec) -> bool:
     """Whether the move from node ``cur`` to ``j`` comes within core_radius + uav.radius
     (+ :data:`CORE_MARGIN`) of any threat of ``near[:count]`` (MODEL.md §4: such a move is
-    forbidden)."""
+    forbidden).
+
+    A threat is first bounded from below: it stays within ``spec.threat_speed`` · (t1 − t0)
+    of where it was at ``t0`` (``near_offsets``) while the UAV flies the segment, so one
+    farther than that plus the limit from the segment cannot be met; only the others are
+    checked exactly (:func:`~uavplan.world.threats.segment_comes_within`). The bound only
+    skips moves the exact check clears, so no walk changes."""
     params = spec.threat_params
     xy = spec.xy
     z0, z1 = spec.node_z[cur], spec.node_z[j]
+    mx, my, mz = xy[j, 0] - xy[cur, 0], xy[j, 1] - xy[cur, 1], z1 - z0
+    travel = spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     for i in range(count):
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
-        if segment_min_distance(xy[cur, 0], xy[cur, 1], z0, t0, xy[j, 0], xy[j, 1], z1, t1, k,
-                                spec.knot_start, spec.knots, params) <= limit + CORE_MARGIN:
+        ax, ay, az = near_offsets[i, 0], near_offsets[i, 1], near_offsets[i, 2]
+        rise = mz * params[k, P_HAS_Z]
+        dd = mx * mx + my * my + rise * rise
+        u = 0.0
+        if dd > 0.0:
+            u = min(max((ax * mx + ay * my + az * rise) / dd, 0.0), 1.0)
+        if farther_than(ax - u * mx, ay - u * my, az - u * rise, limit + CORE_MARGIN + travel):
+            continue
+        if segment_comes_within(xy[cur, 0], xy[cur, 1], z0, t0, xy[j, 0], xy[j, 1], z1, t1, k,
+                                spec.knot_start, spec.knots, params, limit + CORE_MARGIN):
             return True
     return False
 
@@ -441,10 +471,11 @@ def heuristic_table(spec: WalkSpec, eta_of_node: np.ndarray) -> np.ndarray:
 
 @step_kernel(inline="always")
 def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
-                        near: np.ndarray, reached: np.ndarray, visited: np.ndarray, stamp: int,
-                        tau: np.ndarray, spec: WalkSpec) -> tuple[float, bool]:
+                        near: np.ndarray, near_offsets: np.ndarray, reached: np.ndarray,
+                        visited: np.ndarray, stamp: int,
+                        tau: np.ndarray, spec: WalkSpec) -> tuple[float, int]:
     """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum
-    and whether any threat's influence can reach the next move.
+    and how many threats' influence can reach the next move (listed in ``reached``).
 
     η_ij is :func:`_move_eta` of g_ij = move_weight·d_ij + node_cost[j] + λ_T d_ij
     c_mob(mid_ij, t_mid), read from ``spec.static_eta`` wherever the mobile field at the
@@ -457,7 +488,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
     lo, hi = _threat_cell(cur, clock, spec)
     cores = count = 0
     if hi > lo:
-        cores, count = _threats_within_reach(cur, clock, lo, hi, near, reached, spec)
+        cores, count = _threats_within_reach(cur, clock, lo, hi, near, near_offsets, reached,
+                                             spec)
     field = spec.lambda_t > 0.0 and count > 0
     if field:
         for c in range(spec.class_dt.shape[0]):
@@ -469,7 +501,8 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         j = spec.neighbors[cur, d]
         if j < 0 or visited[j] == stamp:
             continue
-        if cores and _enters_core(cur, j, clock, clock + step_dt[d], near, cores, spec):
+        if cores and _enters_core(cur, j, clock, clock + step_dt[d], near, near_offsets, cores,
+                                  spec):
             continue
         eta_b = spec.static_eta[cur, d]
         if field:
@@ -486,7 +519,7 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
         w = _power(t, spec.alpha) * eta_b
         weights[d] = w
         total += w
-    return total, count > 0
+    return total, count
 
 
 @step_kernel
@@ -504,12 +537,13 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
 
 
 @step_kernel
-def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -> float:
+def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, lo: int,
+                      hi: int, spec: WalkSpec) -> float:
     """I_T(i) of eq. 9 for the lattice move from ``node`` to ``j``, summed over the threats
-    the :class:`ThreatIndex` lists for it that are within reach at its start (R_k plus the
-    move plus the fastest threat's travel during it): the same value as the evaluator's
+    ``ids[lo:hi]`` (in increasing k: those the :class:`ThreatIndex` lists for the move, or those
+    :func:`_threats_within_reach` kept from them) that are within reach at its start (R_k plus
+    the move plus the fastest threat's travel during it): the same value as the evaluator's
     ``subpath_threat_cost``, since every threat left out adds exactly 0."""
-    lo, hi = _threat_cell(node, t0, spec)
     x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
@@ -517,7 +551,7 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -
     params = spec.threat_params
     total = 0.0
     for i in range(lo, hi):
-        k = spec.index_ids[i]
+        k = ids[i]
         px, py, pz = threat_position(k, t0, spec.knot_start, spec.knots, params)
         reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
         if not farther_than(px - x0, py - y0, height_offset(k, z0, pz, params), reach):
@@ -527,12 +561,29 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, spec: WalkSpec) -
 
 
 @step_kernel
-def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: int,
-               spec: WalkSpec) -> tuple[float, float]:
+def _fill_move_threats(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray,
+                       move_threat: np.ndarray, n: int, spec: WalkSpec) -> None:
+    """``move_threat[i]``: the eq. 9 cost of each move of S → path[0..n-1] that ``threatened``
+    marks, from the threats the :class:`ThreatIndex` lists for it (for a colony that ranks by
+    length and scores only its best path)."""
+    clock = spec.t_start
+    for i in range(n - 1):
+        d = moves[i]
+        if threatened[i]:
+            lo, hi = _threat_cell(path[i], clock, spec)
+            move_threat[i] = _move_threat_cost(path[i], path[i + 1], clock,
+                                               clock + spec.step_dt[d], spec.index_ids, lo, hi,
+                                               spec)
+        clock += spec.step_dt[d]
+
+
+@step_kernel
+def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarray,
+               path: np.ndarray, n: int, spec: WalkSpec) -> tuple[float, float]:
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
-    leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost, the
-    others add exactly 0. The fuel term counts each metre climbed ``climb_weight`` times on
-    top of the length (``fuel_len``)."""
+    leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost
+    (``move_threat``), the others add exactly 0. The fuel term counts each metre climbed
+    ``climb_weight`` times on top of the length (``fuel_len``)."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     t_start, t_goal, t_origin = spec.t_start, spec.t_goal, spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
@@ -552,7 +603,7 @@ def _path_cost(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray, n: i
     for i in range(n - 1):
         d = moves[i]
         if threatened[i]:
-            threat += _move_threat_cost(path[i], path[i + 1], clock, clock + step_dt[d], spec)
+            threat += move_threat[i]
         length += step_len[d]
         fuel_length += spec.fuel_len[d]
         clock += step_dt[d]
@@ -588,36 +639,42 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     weights = st.scratch[a]
     seen = st.visited[numba.get_thread_id()]
     paths, moves, flags = st.paths[a], st.moves[a], st.threatened[a]
+    move_threat, clocks = st.move_threat[a], st.clocks[a]
     stamp = st.counters[2] * st.seeds.shape[0] + a + 1
     cur = spec.start_node
     clock = spec.t_start
     n = 1
     paths[0] = cur
+    clocks[0] = clock
     seen[cur] = stamp
     taken = 0
     status = ANT_STEP_LIMIT
     while taken < spec.max_steps:
         if cur == spec.goal_node:
             break
-        total, threatened = _transition_weights(cur, clock, weights, st.threat_scratch[a],
-                                                st.near[a], st.reached[a], seen, stamp, st.tau,
-                                                spec)
+        total, reaching = _transition_weights(cur, clock, weights, st.threat_scratch[a],
+                                              st.near[a], st.near_offsets[a], st.reached[a],
+                                              seen, stamp, st.tau, spec)
         taken += 1
         if total <= 0.0:
             if not spec.backtrack or n == 1:
                 status = ANT_DEAD_END
                 break
             n -= 1
-            clock -= spec.step_dt[moves[n - 1]]
+            clock = clocks[n - 1]
             cur = paths[n - 1]
             continue
         d = _roulette(weights, total, state)
         j = spec.neighbors[cur, d]
         moves[n - 1] = d
-        flags[n - 1] = threatened
+        flags[n - 1] = reaching > 0
+        if reaching and spec.optimise_cost:
+            move_threat[n - 1] = _move_threat_cost(cur, j, clock, clock + spec.step_dt[d],
+                                                   st.reached[a], 0, reaching, spec)
         paths[n] = j
-        n += 1
         clock += spec.step_dt[d]
+        clocks[n] = clock
+        n += 1
         seen[j] = stamp
         cur = j
     if cur == spec.goal_node:
@@ -629,7 +686,7 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     st.cost[a] = np.inf
     if status == ANT_SUCCESS:
         if spec.optimise_cost:
-            st.length[a], st.cost[a] = _path_cost(paths, moves, flags, n, spec)
+            st.length[a], st.cost[a] = _path_cost(moves, flags, move_threat, paths, n, spec)
         else:
             st.length[a] = _path_length(paths, moves, n, spec)
 
@@ -703,8 +760,11 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
     if spec.optimise_cost:
         st.best[BEST_LENGTH], st.best[BEST_COST] = st.length[a], st.cost[a]
     else:
-        st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.paths[a], st.moves[a],
-                                                              st.threatened[a], n, spec)
+        _fill_move_threats(st.paths[a], st.moves[a], st.threatened[a], st.move_threat[a], n,
+                           spec)
+        st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.moves[a], st.threatened[a],
+                                                              st.move_threat[a], st.paths[a],
+                                                              n, spec)
     return True
 
 

@@ -41,7 +41,7 @@ from uavplan.world.threats import (
     P_VBX,
     P_VBY,
     P_VBZ,
-    segment_min_distance,
+    segment_comes_within,
 )
 
 __all__ = ["EXHAUSTED", "FULL", "GOAL", "PAUSED", "IntervalSpec", "IntervalState",
@@ -308,8 +308,8 @@ def _move_is_clear(spec: IntervalSpec, x0: float, y0: float, z0: float, t0: floa
                 or max(y0, y1) < box[1] - reach or min(y0, y1) > box[4] + reach
                 or max(z0, z1) < box[2] - reach or min(z0, z1) > box[5] + reach):
             continue
-        if segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, k, spec.knot_start,
-                                spec.knots, params) <= reach:
+        if segment_comes_within(x0, y0, z0, t0, x1, y1, z1, t1, k, spec.knot_start,
+                                spec.knots, params, reach):
             return False
     return True
 
