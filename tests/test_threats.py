@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan.model.scenario import MobileThreat
-from uavplan.world.threats import ThreatTable, segment_min_distance
+from uavplan.world.threats import ThreatTable, segment_comes_within, segment_min_distance
 
 coord = st.floats(-20, 20, allow_nan=False)
 speed = st.floats(-2, 2, allow_nan=False)
@@ -54,3 +54,24 @@ def test_segment_min_distance_matches_dense_sampling(threat, x0, y0, x1, y1, t0,
     tolerance = np.linalg.norm(np.diff(relative, axis=0), axis=1).max() + 1e-9
     assert exact <= sampled + 1e-9
     assert sampled - exact <= tolerance
+
+
+@settings(max_examples=300, deadline=None)
+@given(threats(), coord, coord, coord, coord, st.floats(-3, 3), st.floats(0.0, 8.0),
+       st.floats(-1e-12, 1e-12), st.floats(0.0, 30.0))
+def test_segment_comes_within_decides_as_the_exact_distance(threat, x0, y0, x1, y1, t0,
+                                                            duration, nudge, limit):
+    """Deciding by squares gives ``segment_min_distance <= limit`` exactly: at limits drawn
+    anywhere, and at the distance itself give or take a relative 1e-12 and a few ulps, where
+    only the exact distance can decide."""
+    table = ThreatTable.from_threats([threat])
+    t1 = t0 + duration
+    exact = segment_min_distance(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays())
+    limits = [limit, -limit]
+    if np.isfinite(exact):
+        near = exact * (1.0 + nudge)
+        limits += [exact, near, np.nextafter(exact, 0.0), np.nextafter(exact, np.inf),
+                   np.nextafter(np.nextafter(exact, np.inf), np.inf)]
+    for bound in limits:
+        assert segment_comes_within(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays(),
+                                    bound) == (exact <= bound)

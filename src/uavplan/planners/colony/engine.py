@@ -34,17 +34,21 @@ from uavplan.planners.base import (
     stop_outcome,
 )
 from uavplan.planners.colony.kernels import (
+    BEST_COST,
+    BEST_LENGTH,
     BEST_NODES,
     HISTORY_FIELDS,
     ColonyState,
     WalkSpec,
     build_threat_index,
     heuristic_table,
+    iteration_best,
     move_classes,
     new_colony_state,
+    offer_best,
     run_iterations,
 )
-from uavplan.planners.exact.search import Optimal, corridor_optimum
+from uavplan.planners.exact.search import Optimal, SpaceTimeProblem, corridor_optimum
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
@@ -127,6 +131,14 @@ class ACOParams(PlannerParams):
                                                "a UAV that can hover); 0 = off, but for a UAV "
                                                "that can hover, whose route is re-timed with "
                                                "the waits that pay")] = 0
+    local_search: Annotated[int, Field(ge=0, le=1_000_000,
+                                       description="every this many iterations, the "
+                                                   "iteration's best ant is re-optimised by "
+                                                   "the exact search within `corridor` steps "
+                                                   "of its path (without waits) and becomes "
+                                                   "the best-so-far, deposited by the elitist "
+                                                   "rule, when it beats it; 0 = off; needs "
+                                                   "corridor > 0")] = 0
     snapshots: Annotated[tuple[int, ...],
                          Field(description="iterations whose best path the result keeps "
                                            "(the paper's Figs. 8–15)")] = (100, 200, 300, 400)
@@ -139,6 +151,14 @@ class ACOParams(PlannerParams):
         if isinstance(data, dict) and data.get("preset") == "paper":
             return {**PAPER_PRESET, **data}
         return data
+
+    @model_validator(mode="after")
+    def _local_search_needs_a_corridor(self) -> ACOParams:
+        """``local_search`` searches a corridor, so it needs ``corridor`` > 0."""
+        if self.local_search and not self.corridor:
+            raise ValueError("local_search needs corridor > 0 (the corridor's width in "
+                             "lattice steps)")
+        return self
 
     @field_validator("snapshots")
     @classmethod
@@ -303,6 +323,9 @@ class Colony(Planner):
             return 1
         count = max(1, min(budget - done, int(0.05 / seconds_per_iteration)))
         upcoming = [s for s in self.params.snapshots if s > done]
+        every = self.params.local_search
+        if every:
+            upcoming.append(every * (done // every + 1))
         return min(count, min(upcoming) - done) if upcoming else count
 
     def _search(self, problem: Problem, setup: ColonySetup, seed: int | None,
@@ -320,6 +343,11 @@ class Colony(Planner):
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
+        polish = p.corridor > 0 or problem.scenario.uav.can_hover
+        expanded = (Optimal(frame=lattice.frame, max_steps=spec.max_steps)
+                    .space_time_problem(problem) if polish else None)
+        local = (LocalSearch(problem, expanded, p.corridor)
+                 if p.local_search and isinstance(expanded, SpaceTimeProblem) else None)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
@@ -331,6 +359,9 @@ class Colony(Planner):
                 ran = run_iterations(spec, state, count, history[done:done + count])
                 per_iteration = (time.perf_counter() - tick) / ran
                 done += ran
+                if (local is not None and done % p.local_search == 0
+                        and not stop.out_of_time() and local.improve(spec, state, stop)):
+                    history[done - 1, :2] = state.best[BEST_COST], state.best[BEST_LENGTH]
                 best = self._best_nodes(state)
                 if done in p.snapshots and best is not None:
                     snapshots[done] = lattice.node_path_to_waypoints(best).tolist()
@@ -348,11 +379,11 @@ class Colony(Planner):
         best = self._best_nodes(state)
         path = (None if best is None
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
-        polished: dict[str, object] = {}
-        polish = p.corridor > 0 or problem.scenario.uav.can_hover
-        if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
-            path, polished = _polished(problem, lattice, best, path, p.corridor, spec.max_steps,
-                                       stop)
+        polished: dict[str, object] = {} if local is None else local.stats()
+        if (isinstance(expanded, SpaceTimeProblem) and path is not None
+                and stop.reason not in ("time_limit", "cancelled")):
+            path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
+            polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -373,6 +404,50 @@ class Colony(Planner):
     def _best_nodes(state: ColonyState) -> np.ndarray | None:
         count = int(state.best[BEST_NODES])
         return state.best_nodes[:count].copy() if count else None
+
+
+@dataclass
+class LocalSearch:
+    """The colony's local search during a run (``local_search``; Dorigo and Stützle's ACO with
+    local search, MMAS-LS): the iteration's best ant re-optimised by the exact space-time search
+    in the corridor of ``radius`` lattice steps around its path, on the colony's lattice and
+    within its moves (``expanded``, waits left out: the colony's paths have none), offered as
+    the best-so-far (:func:`~uavplan.planners.colony.kernels.offer_best`), which the elitist
+    deposit then reinforces. Deterministic: it runs at fixed iterations on the path the seed
+    chose. Its stats: searches run, searches that gave a new best-so-far, seconds."""
+
+    problem: Problem
+    expanded: SpaceTimeProblem
+    radius: int
+    runs: int = 0
+    improved: int = 0
+    seconds: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.expanded = replace(self.expanded, spec=self.expanded.spec._replace(wait_dt=0.0))
+
+    def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock) -> bool:
+        """Search the corridor of the last iteration's best ant; True if it gave a new
+        best-so-far."""
+        tick = time.perf_counter()
+        ant = iteration_best(spec, state)
+        better = False
+        if ant >= 0:
+            found = corridor_optimum(self.problem, self.expanded,
+                                     state.paths[ant, :state.lengths[ant]], self.radius, stop)
+            nodes = None if found is None else found[0]
+            if nodes is not None and len(nodes) <= len(state.best_nodes):
+                better = offer_best(spec, state, nodes,
+                                    self.expanded.lattice.move_directions(nodes))
+        self.runs += 1
+        self.improved += better
+        self.seconds += time.perf_counter() - tick
+        return better
+
+    def stats(self) -> dict[str, object]:
+        """``local_search_runs``, ``local_search_improved`` and ``local_search_s``."""
+        return {"local_search_runs": self.runs, "local_search_improved": self.improved,
+                "local_search_s": self.seconds}
 
 
 @dataclass(frozen=True)
@@ -442,22 +517,19 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
             for i, name in enumerate(HISTORY_FIELDS)}
 
 
-def _polished(problem: Problem, lattice: LatticeLike, nodes: np.ndarray, path: Path,
-              radius: int, max_steps: int, stop: TerminationClock
-              ) -> tuple[Path, dict[str, object]]:
+def _polished(problem: Problem, expanded: SpaceTimeProblem, nodes: np.ndarray, path: Path,
+              radius: int, stop: TerminationClock) -> tuple[Path, dict[str, object]]:
     """The colony's best ``path`` (through ``nodes``) after a descent by corridors: the exact
     search in the corridor of ``radius`` steps around the current path, on the colony's lattice
-    and within its ``max_steps`` moves
-    (:func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
+    and within its ``max_steps`` moves (``expanded``, waits included for a UAV that can hover;
+    :func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
     scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop``.
     Deterministic: the colony's seed has chosen the first corridor. Its stats: the rounds
     that improved the path and the seconds."""
     started = time.perf_counter()
-    expanded = Optimal(frame=lattice.frame, max_steps=max_steps).space_time_problem(problem)
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
-    while (not isinstance(expanded, Result) and improved < MAX_CORRIDOR_ROUNDS
-           and not stop.out_of_time()):
+    while improved < MAX_CORRIDOR_ROUNDS and not stop.out_of_time():
         found = corridor_optimum(problem, expanded, nodes, radius, stop)
         if found is None:
             break

@@ -45,8 +45,10 @@ __all__ = [
     "build_threat_index",
     "deposit",
     "heuristic_table",
+    "iteration_best",
     "move_classes",
     "new_colony_state",
+    "offer_best",
     "run_iterations",
     "uniform",
     "walk_colony",
@@ -739,6 +741,18 @@ TIE_TOLERANCE = 1e-12
 
 
 @njit(cache=True)
+def iteration_best(spec: WalkSpec, st: ColonyState) -> int:
+    """The last iteration's best successful ant (−1: none), by cost or length as the colony
+    ranks; keys within a relative :data:`TIE_TOLERANCE` are ties, kept by the earlier ant."""
+    key = st.cost if spec.optimise_cost else st.length
+    a = -1
+    for i in range(key.shape[0]):
+        if st.status[i] == ANT_SUCCESS and (a < 0 or key[i] < key[a] * (1.0 - TIE_TOLERANCE)):
+            a = i
+    return a
+
+
+@njit(cache=True)
 def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
     """Keep the iteration's best ant when it beats the best-so-far path; True if it did.
 
@@ -746,10 +760,7 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
     earlier iteration: many lattice paths have the same cost, and rounding must not choose
     among them (a translated or rotated scenario then gives the same walks)."""
     key = st.cost if spec.optimise_cost else st.length
-    a = -1
-    for i in range(key.shape[0]):
-        if st.status[i] == ANT_SUCCESS and (a < 0 or key[i] < key[a] * (1.0 - TIE_TOLERANCE)):
-            a = i
+    a = iteration_best(spec, st)
     if a < 0 or key[a] >= st.best[BEST_KEY] * (1.0 - TIE_TOLERANCE):
         return False
     n = st.lengths[a]
@@ -765,6 +776,29 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
         st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.moves[a], st.threatened[a],
                                                               st.move_threat[a], st.paths[a],
                                                               n, spec)
+    return True
+
+
+@njit(cache=True)
+def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.ndarray) -> bool:
+    """Make the lattice path through ``nodes`` (by ``moves``: its moves' indices, each
+    allowed) the best-so-far when it beats it by the colony's own key (cost or length, as
+    :func:`_record_best` ranks); True if it did. The colony's local search hands it the paths
+    it finds."""
+    n = nodes.shape[0]
+    threatened = np.ones(n, dtype=np.bool_)
+    move_threat = np.zeros(n)
+    _fill_move_threats(nodes, moves, threatened, move_threat, n, spec)
+    length, cost = _path_cost(moves, threatened, move_threat, nodes, n, spec)
+    key = cost if spec.optimise_cost else length
+    if not key < st.best[BEST_KEY] * (1.0 - TIE_TOLERANCE):
+        return False
+    st.best_nodes[:n] = nodes
+    st.best_moves[:n - 1] = moves[:n - 1]
+    st.best[BEST_NODES] = n
+    st.best[BEST_KEY] = key
+    st.best[BEST_LENGTH], st.best[BEST_COST] = length, cost
+    st.counters[1] = 0
     return True
 
 
