@@ -1,12 +1,14 @@
-"""The colony's corridor local search on maps it was not tuned on: `aco-apf` with its defaults
-and with ``corridor: 3`` (when the run ends, the exact space-time search within 3 lattice steps
-of its best path replaces it while it finds a cheaper one), against the optimum on the same
-(aligned) lattice.
+"""The colony's corridor local search on maps it was not tuned on: `aco-apf` with its defaults,
+with ``corridor: 3`` (when the run ends, the exact space-time search within 3 lattice steps
+of its best path replaces it while it finds a cheaper one), and with ``local_search`` every 100
+or 50 iterations on top (the iteration's best ant re-optimised in its corridor during the run
+and offered as the best-so-far), against the optimum on the same (aligned) lattice.
 
     .venv/bin/python benchmarks/bench_corridor.py [--seeds 3]
 
 The maps are held out: the defaults were chosen on the scale suite's seed 0 and the paper's
-sets, and ``corridor: 3`` is a single value fixed before measuring, never tuned. Two generators
+sets, and ``corridor: 3`` and the two ``local_search`` intervals are values fixed before measuring,
+never tuned. Two generators
 with different layouts: the scale generator at seeds 11–13 (circles covering a fifth of the
 map, cored threats crossing the start–goal line), and the uniform generator
 (`generate_scenarios`: non-overlapping circles anywhere, threats in random directions) at seed
@@ -29,7 +31,9 @@ from uavplan.planners.base import prepare_planners
 from uavplan.world.core import Problem
 
 RESULTS = Path(__file__).parent / "results" / "corridor.md"
-SETTINGS = {"defaults": {}, "corridor 3": {"corridor": 3}}
+SETTINGS = {"defaults": {}, "corridor 3": {"corridor": 3},
+            "corridor 3, local search every 100": {"corridor": 3, "local_search": 100},
+            "corridor 3, local search every 50": {"corridor": 3, "local_search": 50}}
 
 
 def held_out_sets() -> dict[str, list[Scenario]]:
@@ -56,7 +60,7 @@ def main() -> None:
         gaps: dict[str, list[float]] = {name: [] for name in SETTINGS}
         seconds: dict[str, list[float]] = {name: [] for name in SETTINGS}
         solved = dict.fromkeys(SETTINGS, 0)
-        improved = 0
+        improved = dict.fromkeys(SETTINGS, 0)
         for scenario in scenarios:
             problem = Problem.from_scenario(scenario)
             floor = get_planner("optimal", frame="aligned").plan(problem)
@@ -70,22 +74,24 @@ def main() -> None:
                         solved[name] += 1
                         gaps[name].append(result.metrics.total_cost
                                           / floor.metrics.total_cost - 1.0)
-                    improved += result.stats.extras.get("corridor_rounds", 0) > 0
+                    extras = result.stats.extras
+                    improved[name] += (extras.get("corridor_rounds", 0) > 0
+                                       or extras.get("local_search_improved", 0) > 0)
         runs = len(scenarios) * args.seeds
         for name in SETTINGS:
             rows.append(f"| {label} | {name} | {solved[name]}/{runs} | "
                         f"{100 * statistics.median(gaps[name]):.2f} % | "
                         f"{100 * max(gaps[name]):.2f} % | "
-                        f"{statistics.median(seconds[name]):.2f} |")
-        rows.append(f"| {label} | (corridor kept a better path) | {improved}/{runs} | | | |")
+                        f"{statistics.median(seconds[name]):.2f} | {improved[name]}/{runs} |")
     write_results(RESULTS, "The colony's corridor local search on held-out maps", [
         f"`benchmarks/bench_corridor.py`: `aco-apf` (400 iterations, 50 ants), seeds 1–"
         f"{args.seeds} on each map; gap = I / I* − 1 against `optimal` on the same aligned "
         "lattice (its time buckets of h / (4v) make it a near-exact floor under the distance "
-        "time model); time is the median `plan` call in seconds.",
+        "time model); time is the median `plan` call in seconds; *improved* counts the runs "
+        "in which a corridor search replaced the colony's path (at the end or during the run).",
         "",
-        "| held-out set | setting | success | median gap | worst gap | time (s) |",
-        "|---|---|---|---|---|---|",
+        "| held-out set | setting | success | median gap | worst gap | time (s) | improved |",
+        "|---|---|---|---|---|---|---|",
         *rows,
     ], f"Kernel load before the runs: {load_s:.1f} s.")
 
