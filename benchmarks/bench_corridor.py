@@ -7,12 +7,13 @@ and offered as the best-so-far), against the optimum on the same (aligned) latti
     .venv/bin/python benchmarks/bench_corridor.py [--seeds 3]
 
 The maps are held out: the defaults were chosen on the scale suite's seed 0 and the paper's
-sets, and ``corridor: 3`` and the two ``local_search`` intervals are values fixed before measuring,
-never tuned. Two generators
-with different layouts: the scale generator at seeds 11–13 (circles covering a fifth of the
-map, cored threats crossing the start–goal line), and the uniform generator
-(`generate_scenarios`: non-overlapping circles anywhere, threats in random directions) at seed
-21. Every run is one `plan` call after the kernels are loaded; *time* is the whole call. Writes
+sets, and ``corridor: 3`` and the two ``local_search`` intervals are values fixed before
+measuring, never tuned. Three generators with different layouts: the scale generator at seeds
+11–13 (circles covering a fifth of the map, cored threats crossing the start–goal line), the
+uniform generator (`generate_scenarios`: non-overlapping circles anywhere, threats in random
+directions) at seed 21, and the encounter generator (`encounter_scenario`: circles in clusters,
+cored threats meeting the route head-on, overtaking, crossing and turning) at seeds 11–13. Every
+run is one `plan` call after the kernels are loaded; *time* is the whole call. Writes
 benchmarks/results/corridor.md.
 """
 
@@ -24,7 +25,12 @@ import time
 from pathlib import Path
 
 from _machine import write_results
-from uavplan.experiments.generate import ScaleCase, generate_scenarios, scale_scenario
+from uavplan.experiments.generate import (
+    ScaleCase,
+    encounter_scenario,
+    generate_scenarios,
+    scale_scenario,
+)
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
 from uavplan.planners.base import prepare_planners
@@ -47,6 +53,10 @@ def held_out_sets() -> dict[str, list[Scenario]]:
             [scale_scenario(ScaleCase(160, 200, 20), seed) for seed in (11, 12, 13)],
         "uniform generator, 30 m, 12 static, 3 mobile, seed 21":
             generate_scenarios(3, 21, size=30.0, n_static=12, n_mobile=3),
+        "encounter generator, 40 m, 4 clusters, 8 mobile, seeds 11–13":
+            [encounter_scenario(seed, 40.0, clusters=4, n_mobile=8) for seed in (11, 12, 13)],
+        "encounter generator, 80 m, 8 clusters, 12 mobile, seeds 11–13":
+            [encounter_scenario(seed, 80.0, clusters=8, n_mobile=12) for seed in (11, 12, 13)],
     }
 
 

@@ -7,9 +7,11 @@ import pytest
 
 from conftest import MOVINGAI
 from uavplan.experiments.generate import (
+    ENCOUNTERS,
     SCALE_CASES,
     PlacementError,
     ScaleCase,
+    encounter_scenario,
     movingai_scenario,
     scale_scenario,
 )
@@ -54,3 +56,47 @@ def test_movingai_case_crosses_the_shortest_path() -> None:
     from uavplan.planners import get_planner
 
     assert get_planner("astar").plan(Problem.from_scenario(scenario)).status.value == "infeasible"
+
+
+@pytest.mark.parametrize("seed", [0, 5])
+def test_encounter_threats_meet_the_uav_as_their_kind_says(seed: int) -> None:
+    """Each threat of the encounter generator is where the UAV flying SD straight is when it
+    gets there (within rounding to 4 decimals); head-on ones move against the route, overtaking
+    ones with it and slower, crossing ones across it, and turning ones turn there by 60–120°.
+    The static circles are clustered, apart by two cells and clear of the endpoints."""
+    scenario = encounter_scenario(seed, 40.0)
+    start, goal = np.array(scenario.start), np.array(scenario.goal)
+    along = (goal - start) / np.linalg.norm(goal - start)
+    table = ThreatTable.from_scenario(scenario)
+    times = np.linspace(0, np.linalg.norm(goal - start) / scenario.uav.speed, 40001)
+    line = start + (goal - start) * (times / times[-1])[:, None]
+    gap = np.linalg.norm(table.positions(times) - line[:, None], axis=2).min(axis=0)
+    assert gap.max() < 2e-3
+    for i, threat in enumerate(scenario.mobile_threats):
+        kind = ENCOUNTERS[i % len(ENCOUNTERS)]
+        assert threat.core_radius > 0
+        if kind == "turning":
+            points = np.array(threat.trajectory)[:, 1:]
+            before, after = points[1] - points[0], points[2] - points[1]
+            turn = np.degrees(np.arccos(before @ after / np.linalg.norm(before)
+                                        / np.linalg.norm(after)))
+            assert 60 - 1e-6 <= turn <= 120 + 1e-6 and abs(before @ along) < 1e-3
+            continue
+        velocity = np.array(threat.velocity)
+        cosine = velocity @ along / np.linalg.norm(velocity)
+        expected = {"head-on": -1.0, "overtaking": 1.0, "crossing": 0.0}[kind]
+        assert cosine == pytest.approx(expected, abs=1e-3)
+        if kind == "overtaking":
+            assert np.linalg.norm(velocity) < 0.61 * scenario.uav.speed
+    centres = np.array([t.center for t in scenario.static_threats])
+    radii = np.array([t.radius for t in scenario.static_threats])
+    gaps = np.hypot(*(centres[:, None] - centres[None]).transpose(2, 0, 1)) - radii - radii[:, None]
+    np.fill_diagonal(gaps, np.inf)
+    assert gaps.min() >= 2 * scenario.grid.resolution
+    assert min(np.linalg.norm(centres - p, axis=1).min() for p in (start, goal)) > radii.max()
+    # Clustered: the counts in 4 × 4 quadrats vary more than a uniform field's (index of
+    # dispersion 1; the scale generator's hard-core circles stay below it).
+    counts = np.histogram2d(*centres.T, bins=4, range=[[0, 40], [0, 40]])[0].ravel()
+    assert counts.var() / counts.mean() > 1.5
+    assert encounter_scenario(seed, 40.0) == scenario
+    assert encounter_scenario(seed + 1, 40.0) != scenario

@@ -6,6 +6,10 @@ The *scale suite* (:func:`scale_suite`) is the fixed set of large problems every
 scaling is measured on: open maps of 20–160 m at 0.5 m with 9–200 static and 2–20 mobile
 threats (with hard cores), and Moving AI city maps with moving threats placed to cross the
 shortest path when the UAV passes.
+
+The *encounter* generator (:func:`encounter_scenario`) is a third, independent layout for
+held-out measurements: static circles in clusters, and cored threats that meet the UAV's
+straight route head-on, overtaking, crossing, or turning where they cross it.
 """
 
 from __future__ import annotations
@@ -28,11 +32,28 @@ from uavplan.experiments.limits import (
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.world.geometry import vector_length
 
-__all__ = ["MAX_COUNT", "MAX_GENERATED_MOBILE", "MAX_GENERATED_STATIC", "MAX_SIZE",
-           "SCALE_CASES", "VOLUME_BAND", "VOLUME_CRUISE", "PlacementError", "PlacementWarning",
-           "ScaleCase", "fleet_scenario", "generate_scenario", "generate_scenarios",
-           "movingai_scenario",
-           "scale_scenario", "scale_suite", "volume_scenario", "write_scenarios"]
+__all__ = [
+    "ENCOUNTERS",
+    "MAX_COUNT",
+    "MAX_GENERATED_MOBILE",
+    "MAX_GENERATED_STATIC",
+    "MAX_SIZE",
+    "SCALE_CASES",
+    "VOLUME_BAND",
+    "VOLUME_CRUISE",
+    "PlacementError",
+    "PlacementWarning",
+    "ScaleCase",
+    "encounter_scenario",
+    "fleet_scenario",
+    "generate_scenario",
+    "generate_scenarios",
+    "movingai_scenario",
+    "scale_scenario",
+    "scale_suite",
+    "volume_scenario",
+    "write_scenarios",
+]
 
 
 
@@ -223,6 +244,98 @@ def scale_scenario(case: ScaleCase, seed: int = 0, resolution: float = 0.5) -> S
                                             case.n_mobile),
     }
     return scenario_from_dict(document, case.name)
+
+
+#: The kinds of meeting between a mobile threat and the UAV's straight route that
+#: :func:`encounter_scenario` cycles through.
+ENCOUNTERS = ("head-on", "overtaking", "crossing", "turning")
+
+
+def _clustered_statics(rng: np.random.Generator, side: float, clusters: int, per_cluster: int,
+                       endpoints: list[np.ndarray], gap: float) -> list[dict]:
+    """Up to ``clusters`` × ``per_cluster`` circles gathered round cluster centres in the
+    middle of the map (spread 6 % of its side), each clear of the others by ``gap`` and of the
+    endpoints."""
+    centres = np.empty((0, 2))
+    radii = np.empty(0)
+    for middle in rng.uniform(0.2 * side, 0.8 * side, size=(clusters, 2)):
+        placed = 0
+        for _ in range(50 * per_cluster):
+            if placed == per_cluster:
+                break
+            radius = float(rng.uniform(0.02, 0.045) * side)
+            centre = middle + rng.normal(0.0, 0.06 * side, size=2)
+            if not (radius <= centre).all() or not (centre <= side - radius).all():
+                continue
+            if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
+                continue
+            if len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any():
+                continue
+            centres = np.vstack([centres, centre])
+            radii = np.append(radii, radius)
+            placed += 1
+    return [{"center": c.round(4).tolist(), "radius": round(float(r), 4),
+             "influence": round(0.5 * float(r), 4)} for c, r in zip(centres, radii, strict=True)]
+
+
+def _encounter_threat(rng: np.random.Generator, kind: str, start: np.ndarray, goal: np.ndarray,
+                      speed: float) -> dict:
+    """A cored threat that is at a point of the segment SD (its middle 80 %) when the UAV
+    flying it at ``speed`` from t = 0 passes there, moving against the UAV (``head-on``), with
+    it at 0.3–0.6 of its speed (``overtaking``: the UAV catches up), across it, or across it
+    until then and turning by 60–120° there (``turning``, a trajectory held at its ends)."""
+    route = goal - start
+    along = route / vector_length(route)
+    fraction = rng.uniform(0.1, 0.9)
+    crossing = start + fraction * route
+    arrival = fraction * vector_length(route) / speed
+    normal = np.array([-along[1], along[0]]) * rng.choice([-1.0, 1.0])
+    if kind == "head-on":
+        velocity = -rng.uniform(0.3, 0.8) * speed * along
+    elif kind == "overtaking":
+        velocity = rng.uniform(0.3, 0.6) * speed * along
+    else:
+        velocity = rng.uniform(0.3, 0.8) * speed * normal
+    threat = {"radius": SCALE_MOBILE_RADIUS, "core_radius": SCALE_MOBILE_CORE, "weight": 1.0}
+    if kind != "turning":
+        return {**threat, "center": (crossing - velocity * arrival).round(4).tolist(),
+                "velocity": velocity.round(4).tolist()}
+    turn = rng.uniform(math.pi / 3, 2 * math.pi / 3) * rng.choice([-1.0, 1.0])
+    after = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]]
+                     ) @ velocity
+    horizon = 2.0 * vector_length(route) / speed
+    points = [(0.0, crossing - velocity * arrival), (arrival, crossing),
+              (horizon, crossing + after * (horizon - arrival))]
+    return {**threat, "trajectory": [[round(t, 4), *p.round(4).tolist()] for t, p in points]}
+
+
+def encounter_scenario(seed: int = 0, side: float = 40.0, clusters: int = 4,
+                       per_cluster: int = 5, n_mobile: int = 8, resolution: float = 0.5
+                       ) -> Scenario:
+    """A ``side`` m open map at ``resolution`` with static circles in ``clusters`` clusters
+    and ``n_mobile`` cored threats meeting the UAV's straight route, their kinds cycling
+    through :data:`ENCOUNTERS` (a layout independent of :func:`scale_scenario` and
+    :func:`generate_scenario`, for held-out measurements)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, int(side), clusters, per_cluster,
+                                                        n_mobile, 7]))
+    start = np.array([0.05 * side, rng.uniform(0.3, 0.7) * side])
+    goal = np.array([0.95 * side, rng.uniform(0.3, 0.7) * side])
+    speed = 1.0
+    name = f"encounter-{side:g}m-{seed}"
+    document = {
+        "schema_version": 1, "name": name,
+        "description": f"encounter generator: {side:g} m map, {clusters} clusters of up to "
+                       f"{per_cluster} static threats, {n_mobile} mobile threats, seed {seed}",
+        "map": {"xmin": 0.0, "xmax": side, "ymin": 0.0, "ymax": side},
+        "start": start.round(4).tolist(), "goal": goal.round(4).tolist(),
+        "uav": {"speed": speed, "radius": 0.0},
+        "grid": {"resolution": resolution, "frame": "aligned"},
+        "static_threats": _clustered_statics(rng, side, clusters, per_cluster, [start, goal],
+                                             2 * resolution),
+        "mobile_threats": [_encounter_threat(rng, ENCOUNTERS[i % len(ENCOUNTERS)], start, goal,
+                                             speed) for i in range(n_mobile)],
+    }
+    return scenario_from_dict(document, name)
 
 
 #: The 3-D benchmark volume's band and cruise height (m).
