@@ -343,11 +343,8 @@ class Colony(Planner):
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        polish = p.corridor > 0 or problem.scenario.uav.can_hover
-        expanded = (Optimal(frame=lattice.frame, max_steps=spec.max_steps)
-                    .space_time_problem(problem) if polish else None)
-        local = (LocalSearch(problem, expanded, p.corridor)
-                 if p.local_search and isinstance(expanded, SpaceTimeProblem) else None)
+        local = (LocalSearch.for_run(problem, lattice, spec.max_steps, p.corridor)
+                 if p.local_search else None)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
@@ -380,10 +377,13 @@ class Colony(Planner):
         path = (None if best is None
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
         polished: dict[str, object] = {} if local is None else local.stats()
-        if (isinstance(expanded, SpaceTimeProblem) and path is not None
-                and stop.reason not in ("time_limit", "cancelled")):
-            path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
-            polished.update(corridor)
+        polish = p.corridor > 0 or problem.scenario.uav.can_hover
+        if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
+            expanded = (_space_time(problem, lattice, spec.max_steps) if local is None
+                        else local.full)
+            if isinstance(expanded, SpaceTimeProblem):
+                path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
+                polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -406,25 +406,35 @@ class Colony(Planner):
         return state.best_nodes[:count].copy() if count else None
 
 
+def _space_time(problem: Problem, lattice: LatticeLike, max_steps: int
+                ) -> SpaceTimeProblem | Result:
+    """``optimal``'s time-expanded problem on the colony's lattice and within its moves (or
+    the Result that says why there is none)."""
+    return Optimal(frame=lattice.frame, max_steps=max_steps).space_time_problem(problem)
+
+
 @dataclass
 class LocalSearch:
     """The colony's local search during a run (``local_search``; Dorigo and Stützle's ACO with
     local search, MMAS-LS): the iteration's best ant re-optimised by the exact space-time search
     in the corridor of ``radius`` lattice steps around its path, on the colony's lattice and
-    within its moves (``expanded``, waits left out: the colony's paths have none), offered as
+    within its moves (``full``, with waits left out: the colony's paths have none), offered as
     the best-so-far (:func:`~uavplan.planners.colony.kernels.offer_best`), which the elitist
     deposit then reinforces. Deterministic: it runs at fixed iterations on the path the seed
     chose. Its stats: searches run, searches that gave a new best-so-far, seconds."""
 
     problem: Problem
-    expanded: SpaceTimeProblem
+    full: SpaceTimeProblem | Result
     radius: int
     runs: int = 0
     improved: int = 0
     seconds: float = 0.0
 
-    def __post_init__(self) -> None:
-        self.expanded = replace(self.expanded, spec=self.expanded.spec._replace(wait_dt=0.0))
+    @classmethod
+    def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, radius: int
+                ) -> LocalSearch:
+        """The local search of a colony run on ``lattice`` within ``max_steps`` moves."""
+        return cls(problem, _space_time(problem, lattice, max_steps), radius)
 
     def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock) -> bool:
         """Search the corridor of the last iteration's best ant; True if it gave a new
@@ -432,13 +442,13 @@ class LocalSearch:
         tick = time.perf_counter()
         ant = iteration_best(spec, state)
         better = False
-        if ant >= 0:
-            found = corridor_optimum(self.problem, self.expanded,
+        if ant >= 0 and isinstance(self.full, SpaceTimeProblem):
+            flying = replace(self.full, spec=self.full.spec._replace(wait_dt=0.0))
+            found = corridor_optimum(self.problem, flying,
                                      state.paths[ant, :state.lengths[ant]], self.radius, stop)
             nodes = None if found is None else found[0]
             if nodes is not None and len(nodes) <= len(state.best_nodes):
-                better = offer_best(spec, state, nodes,
-                                    self.expanded.lattice.move_directions(nodes))
+                better = offer_best(spec, state, nodes, flying.lattice.move_directions(nodes))
         self.runs += 1
         self.improved += better
         self.seconds += time.perf_counter() - tick
