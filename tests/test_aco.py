@@ -37,18 +37,36 @@ from uavplan.world.threats import ThreatTable
 EPS = 1e-6
 
 
+def _one_step_spec(lattice, table, node_cost, start_node, *, move_weight, lambda_t, alpha,
+                   beta, detour_unit) -> WalkSpec:
+    """The walk's input for ants of one step from ``start_node`` (no goal node, no cores, no
+    fuel or climb weight, no objective extras), ``static_eta`` left for the caller."""
+    index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
+                               0.0, *table.arrays())
+    move_class, class_dt = move_classes(lattice.step_length)
+    knot_start, knots, threat_params = table.arrays()
+    return WalkSpec(
+        neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z,
+        step_len=lattice.step_length, fuel_len=lattice.step_length,
+        step_dt=lattice.step_length, move_class=move_class, class_dt=class_dt,
+        node_cost=node_cost, static_eta=np.zeros((0, len(OFFSETS))), move_weight=move_weight,
+        lambda_t=lambda_t, eps=EPS, start_node=start_node, goal_node=-1,
+        start=in_space(lattice.xy[start_node]), goal=in_space(lattice.goal), t_origin=0.0,
+        t_start=0.0, t_goal=0.0, max_steps=1, backtrack=False, check_cores=False,
+        uav_radius=0.0, fuel_weight=1.0, climb_weight=0.0, optimise_cost=False,
+        knot_start=knot_start, knots=knots, threat_params=threat_params, alpha=alpha, beta=beta,
+        rho=0.5, q=1.0, elitist=0.0, stagnation=0, tau_ratio=0.0, detour_unit=detour_unit,
+        with_extras=False, move_extra=np.zeros((1, 1)), start_extra=0.0, goal_extra=0.0,
+        node_bucket=index.node_bucket, index_offsets=index.offsets, index_ids=index.ids,
+        buckets=index.buckets, slice_t0=index.t0, slice_dt=index.dt, slices=index.slices,
+        threat_speed=index.speed, move_time=index.move_time, move_travel=index.move_travel)
+
+
 def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, beta, ants,
                  start_node):
     """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
-    index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
-                               0.0, *table.arrays())
-    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
-                    lattice.step_length, lattice.step_length,
-                    *move_classes(lattice.step_length), node_cost, np.zeros((0, len(OFFSETS))),
-                    move_weight, lambda_t, EPS,
-                    start_node, -1, in_space(lattice.xy[start_node]), in_space(lattice.goal),
-                    0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, 0.0, False, *table.arrays(),
-                    alpha, beta, 0.5, 1.0, 0.0, 0, 0.0, 0.0, *index)
+    spec = _one_step_spec(lattice, table, node_cost, start_node, move_weight=move_weight,
+                          lambda_t=lambda_t, alpha=alpha, beta=beta, detour_unit=0.0)
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
     state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
@@ -362,15 +380,9 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     centre = 1 * lattice.ncols + 1
     h = np.linalg.norm(lattice.xy - lattice.goal, axis=1)
     table = ThreatTable.from_threats([])
-    index = build_threat_index(lattice.xy, lattice.step_length, lattice.step_length, 0.0, 2.0,
-                               0.0, *table.arrays())
     unit, beta = 2.0, 3.0
-    spec = WalkSpec(lattice.neighbors, lattice.xy, lattice.node_z, lattice.step_length,
-                    lattice.step_length, lattice.step_length,
-                    *move_classes(lattice.step_length), h, np.zeros((0, len(OFFSETS))), 1.0,
-                    0.0, EPS, centre, -1, in_space(lattice.xy[centre]),
-                    in_space(lattice.goal), 0.0, 0.0, 0.0, 1, False, False, 0.0, 1.0, 0.0, False,
-                    *table.arrays(), 1.0, beta, 0.5, 1.0, 0.0, 0, 0.0, unit, *index)
+    spec = _one_step_spec(lattice, table, h, centre, move_weight=1.0, lambda_t=0.0, alpha=1.0,
+                          beta=beta, detour_unit=unit)
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
     state = new_colony_state(spec, ants, 1.0, 3)

@@ -1,6 +1,8 @@
-"""`optimal` on objectives with subpath and waypoint terms (danger bands, altitude
-deviations): the exact minimum on its lattice, against Dijkstra on edge weights computed here
-by hand; with mobile threats no costlier than the paper's optimum; corner terms refused."""
+"""`optimal` and `aco-apf` on objectives with subpath and waypoint terms (danger bands,
+altitude deviations): `optimal` the exact minimum on its lattice, against Dijkstra on edge
+weights computed here by hand, and with mobile threats no costlier than the paper's optimum;
+the colony ranks its ants by the evaluator's total and pays less band when the band weighs
+more; corner terms refused."""
 
 from __future__ import annotations
 
@@ -128,8 +130,43 @@ def test_extras_of_zero_change_nothing() -> None:
     assert first.metrics.total_cost == second.metrics.total_cost
 
 
+@pytest.mark.parametrize("three_d", [False, True])
+@pytest.mark.parametrize("mobile", [False, True])
+def test_the_colony_ranks_its_ants_by_the_evaluators_total(three_d: bool, mobile: bool) -> None:
+    """With a danger band (and an altitude deviation in 3-D), the colony's own cost of its
+    best path, the key its ants are ranked and rewarded by (the history's ``best_cost``), is
+    the evaluator's total of the path it returns; `optimal` on the same lattice is no
+    costlier."""
+    terms = [{"term": "threat"}, {"term": "fuel"}, BAND]
+    if three_d:
+        terms.append({"term": "altitude_deviation", "reference": 4.0, "weight": 0.5})
+    problem = _problem(terms, three_d=three_d, mobile=mobile)
+    result = get_planner("aco-apf", iterations=30).plan(problem, seed=5)
+    assert result.ok and result.metrics.feasible
+    assert result.metrics.terms["danger_band"] > 0
+    assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost,
+                                                            rel=1e-12)
+    floor = get_planner("optimal", frame="aligned").plan(problem)
+    assert floor.metrics.total_cost <= result.metrics.total_cost + 1e-9
+
+
+def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
+    """The same seed with the band weighed 0 and 20: the heavier band's path pays less of it,
+    and less of it than the light one's path would by the heavier objective."""
+    def problem(weight: float) -> Problem:
+        return _problem([{"term": "threat"}, {"term": "fuel"}, {**BAND, "weight": weight}],
+                        three_d=False, mobile=True)
+    light, heavy = (get_planner("aco-apf", iterations=60).plan(problem(w), seed=2)
+                    for w in (0.0, 20.0))
+    assert light.ok and heavy.ok
+    assert heavy.metrics.terms["danger_band"] < light.metrics.terms["danger_band"]
+    rescored = evaluate(problem(20.0), light.path.waypoints, light.path.times)
+    assert heavy.metrics.total_cost < rescored.total_cost
+
+
 @pytest.mark.parametrize(("planner", "term", "why"), [
     ("optimal", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
+    ("aco-apf", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
     ("astar", BAND, "only such sums"),
     ("aco", BAND, "only such sums")])
 def test_terms_a_planner_cannot_search_are_refused(planner, term, why) -> None:

@@ -8,11 +8,13 @@ in the parts plugged into :class:`~uavplan.planners.colony.engine.ColonySetup`.
 
 from __future__ import annotations
 
-from typing import Annotated
+from dataclasses import replace
+from typing import Annotated, ClassVar
 
 import numpy as np
 from pydantic import Field
 
+from uavplan.planners.base import PlannerSpecs
 from uavplan.planners.colony.engine import (
     ACOParams,
     Colony,
@@ -20,8 +22,10 @@ from uavplan.planners.colony.engine import (
     colony_fuel_weight,
     connector_times,
 )
+from uavplan.planners.exact.search import move_extras
 from uavplan.planners.registry import register
 from uavplan.world.core import Problem
+from uavplan.world.geometry import vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.potential import repulsive_potential
 
@@ -87,12 +91,15 @@ class ACOAPF(Colony):
     default_frame = "aligned"
     params_type = ACOAPFParams
     params: ACOAPFParams
+    specs: ClassVar[PlannerSpecs] = replace(Colony.specs, supports_edge_terms=True)
 
     def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
         h_j = w_F ‖j − D‖; deposit Q / I. In 3-D, U_r counts the static threats that are
         columns (no vertical extent) only: a volume the UAV may fly over or under is left to
-        the lattice, where it is hard, rather than pushing the ants off a way past it."""
+        the lattice, where it is hard, rather than pushing the ants off a way past it. An
+        objective's danger bands and altitude deviations add to g_ij and to each ant's cost
+        what each move pays for them (:func:`~uavplan.planners.exact.search.move_extras`)."""
         scenario = problem.scenario
         obstacles = problem.obstacles
         columns = np.array([not t.is_volume for t in scenario.static_threats], dtype=bool)
@@ -106,5 +113,9 @@ class ACOAPF(Colony):
         t_start, t_goal = connector_times(lattice, scenario)
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
+        extras = move_extras(
+            problem, lattice, np.isfinite(to_goal),
+            vector_length(lattice.positions[lattice.start_node] - lattice.start) > 1e-12,
+            vector_length(lattice.goal - lattice.positions[lattice.goal_node]) > 1e-12)
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           problem.step_times(lattice), t_start, t_goal)
+                           problem.step_times(lattice), t_start, t_goal, extras)

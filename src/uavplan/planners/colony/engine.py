@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
@@ -48,7 +48,13 @@ from uavplan.planners.colony.kernels import (
     offer_best,
     run_iterations,
 )
-from uavplan.planners.exact.search import Optimal, SpaceTimeProblem, corridor_optimum
+from uavplan.planners.exact.search import (
+    MoveExtras,
+    Optimal,
+    SpaceTimeProblem,
+    corridor_optimum,
+    no_extras,
+)
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
@@ -182,6 +188,9 @@ class ColonySetup:
     step_dt: np.ndarray
     t_start: float
     t_goal: float
+    #: What an objective's danger bands and altitude deviations add to each move (none by
+    #: default: :func:`no_extras`).
+    extras: MoveExtras = field(default_factory=no_extras)
 
 
 def colony_fuel_weight(scenario: Scenario) -> float:
@@ -254,7 +263,9 @@ def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnati
         optimise_cost=setup.optimise_cost, knot_start=knot_start, knots=knots,
         threat_params=threat_params, alpha=params.alpha, beta=params.beta, rho=params.rho,
         q=params.q, elitist=params.elitist, stagnation=stagnation, tau_ratio=params.tau_ratio,
-        detour_unit=setup.detour_unit, node_bucket=index.node_bucket,
+        detour_unit=setup.detour_unit, with_extras=setup.extras.present,
+        move_extra=setup.extras.moves, start_extra=setup.extras.start,
+        goal_extra=setup.extras.goal - setup.extras.goal_offset, node_bucket=index.node_bucket,
         index_offsets=index.offsets, index_ids=index.ids, buckets=index.buckets,
         slice_t0=index.t0, slice_dt=index.dt, slices=index.slices, threat_speed=index.speed,
         move_time=index.move_time, move_travel=index.move_travel)

@@ -95,7 +95,10 @@ class WalkSpec(NamedTuple):
     field (:func:`heuristic_table`). ``fuel_len[d]`` is the length move d costs in fuel:
     its length plus ``climb_weight`` times the height it climbs (its length in 2-D).
     ``node_z`` holds each node's altitude (0 on a plane), and ``start`` and ``goal`` are
-    [x, y, z] (z 0 on a plane), so the walk never asks which dimension it is on."""
+    [x, y, z] (z 0 on a plane), so the walk never asks which dimension it is on. With
+    ``with_extras``, an objective's subpath and waypoint terms add ``move_extra[i, d]`` to move
+    d from node i, ``start_extra`` and ``goal_extra`` to the connectors
+    (:class:`~uavplan.planners.exact.search.MoveExtras`), in η and in each ant's cost."""
 
     neighbors: np.ndarray
     xy: np.ndarray
@@ -135,6 +138,10 @@ class WalkSpec(NamedTuple):
     stagnation: int
     tau_ratio: float
     detour_unit: float
+    with_extras: bool
+    move_extra: np.ndarray
+    start_extra: float
+    goal_extra: float
     node_bucket: np.ndarray
     index_offsets: np.ndarray
     index_ids: np.ndarray
@@ -448,8 +455,11 @@ def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> fl
     node_cost[j] + ``field_cost``: 1 / (ε + g_ij) (MODEL §8), or with ``detour_unit`` u > 0
     the detour form 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost
     still to go, in units u of one step's cost, which tells good moves from bad ones as
-    sharply far from the goal as near it."""
+    sharply far from the goal as near it. An objective's extras (``spec.with_extras``) add what
+    the move pays for its subpath and the node it arrives at."""
     g = spec.move_weight * spec.fuel_len[d] + spec.node_cost[j] + field_cost
+    if spec.with_extras:
+        g += spec.move_extra[cur, d]
     if spec.detour_unit > 0.0:
         g = max(0.0, g - spec.node_cost[cur]) / spec.detour_unit
         return _power(1.0 / (1.0 + g), spec.beta)
@@ -585,7 +595,8 @@ def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarra
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
     leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost
     (``move_threat``), the others add exactly 0. The fuel term counts each metre climbed
-    ``climb_weight`` times on top of the length (``fuel_len``)."""
+    ``climb_weight`` times on top of the length (``fuel_len``); an objective's subpath and
+    waypoint terms add their extras (:func:`_path_extra`)."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     t_start, t_goal, t_origin = spec.t_start, spec.t_goal, spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
@@ -617,7 +628,20 @@ def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarra
         fuel_length += step + spec.climb_weight * max(0.0, gz - z0)
         threat += subpath_threat_cost(x0, y0, z0, clock, gx, gy, gz, clock + t_goal, knot_start,
                                       knots, params)
-    return length, threat + spec.fuel_weight * fuel_length
+    cost = threat + spec.fuel_weight * fuel_length
+    if spec.with_extras:
+        cost += _path_extra(path, moves, n, spec)
+    return length, cost
+
+
+@step_kernel
+def _path_extra(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) -> float:
+    """What an objective's subpath and waypoint terms add to S → path[0..n-1] → D: the start
+    connector's, each move's and the goal connector's extras."""
+    extra = spec.start_extra
+    for i in range(n - 1):
+        extra += spec.move_extra[path[i], moves[i]]
+    return extra + spec.goal_extra
 
 
 @step_kernel

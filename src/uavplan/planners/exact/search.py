@@ -73,6 +73,7 @@ __all__ = [
     "corridor_optimum",
     "lattice_stats",
     "move_extras",
+    "no_extras",
     "prepared_lattice",
 ]
 
@@ -456,6 +457,11 @@ class MoveExtras:
 EXTRA_CHUNK = 2_000_000
 
 
+def no_extras() -> MoveExtras:
+    """The :class:`MoveExtras` of an objective without subpath or waypoint terms."""
+    return MoveExtras(False, np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
+
+
 def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray,
                 start_connector: bool, goal_connector: bool) -> MoveExtras:
     """The extras of ``problem``'s objective terms of :data:`~uavplan.model.objective.EDGE_KINDS`
@@ -464,7 +470,7 @@ def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray,
     (:class:`~uavplan.evaluation.objective.PiecewiseCost`)."""
     objective = problem.scenario.objective
     if objective is None or not split_objective(objective)[1]:
-        return MoveExtras(False, np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
+        return no_extras()
     cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
     points = in_space(lattice.positions)
     taken = (lattice.neighbors >= 0) & reachable[np.maximum(lattice.neighbors, 0)]
