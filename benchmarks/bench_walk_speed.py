@@ -34,7 +34,8 @@ from uavplan.experiments.generate import SCALE_CASES, scale_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.base import lattice_frame
 from uavplan.planners.colony.engine import _walk_spec
-from uavplan.planners.colony.kernels import HISTORY_FIELDS, new_colony_state, run_iterations
+from uavplan.planners.colony.kernels import (BEST_COST, HISTORY_FIELDS, new_colony_state,
+                                             run_iterations)
 from uavplan.world.core import Problem
 
 name, iterations = sys.argv[1], int(sys.argv[2])
@@ -50,7 +51,8 @@ run_iterations(spec, state, 1, history[:1])
 cpu = time.process_time()
 run_iterations(spec, state, iterations, history[1:])
 cpu = time.process_time() - cpu
-print(json.dumps({"steps": int(state.counters[0]), "cpu": cpu, "best": float(state.best[3])}))
+print(json.dumps({"steps": int(state.counters[0]), "cpu": cpu,
+                  "best": float(state.best[BEST_COST])}))
 """
 
 

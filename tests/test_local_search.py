@@ -64,18 +64,44 @@ def test_an_offered_path_is_scored_as_the_evaluator_scores_it(name: str) -> None
 
 
 def test_the_local_search_runs_at_its_iterations_and_keeps_the_contract() -> None:
-    """Every ``local_search`` iterations one search, counted in its stats; the run is the same
-    twice with one seed, its best cost never rises, and success means feasible."""
+    """Every ``local_search`` iterations one search, counted in its stats; on this map and seed
+    two of them give a new best-so-far, each seen in the history as a drop at a search's
+    iteration; the run is the same twice with one seed, its best cost never rises, and
+    success means feasible."""
     problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mixed")))
     planner = get_planner("aco-apf", iterations=60, corridor=2, local_search=20)
     first, second = planner.plan(problem, seed=4), planner.plan(problem, seed=4)
     assert first.ok and first.metrics.feasible
     extras = first.stats.extras
-    assert extras["local_search_runs"] == 3
-    assert 0 <= extras["local_search_improved"] <= 3 and extras["local_search_s"] > 0
+    assert extras["local_search_runs"] == 3 and extras["local_search_improved"] == 2
     assert np.array_equal(first.path.waypoints, second.path.waypoints)
     best = np.array(first.history["best_cost"], dtype=float)
     assert np.all(np.diff(best[np.isfinite(best)]) <= 0)
+    drops = {i + 1 for i in range(1, len(best)) if best[i] < best[i - 1]}
+    assert len(drops & {20, 40, 60}) >= extras["local_search_improved"]
+
+
+@pytest.mark.parametrize("callback", [None, lambda info: None])
+def test_stagnation_stops_a_run_that_searches_or_reports_every_iteration(callback) -> None:
+    """Stagnation ends the run whether the iterations run in chunks, one at a time for a
+    local search at every iteration, or one at a time for a callback."""
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mixed")))
+    params = {"corridor": 2, "local_search": 1} if callback is None else {}
+    result = get_planner("aco-apf", iterations=300, stagnation=10, **params).plan(
+        problem, seed=1, callback=callback)
+    assert result.stats.termination == "stagnation" and result.stats.iterations < 300
+
+
+def test_a_uav_that_can_hover_searches_without_waits_during_the_run() -> None:
+    """The local search hands the colony wait-free paths only; the end-of-run corridor may
+    still add the waits that pay. The result is feasible."""
+    scenario = load_scenario(bundled_scenario("paper-set3-mobile"))
+    scenario = scenario.model_copy(update={"uav": scenario.uav.model_copy(
+        update={"can_hover": True})})
+    result = get_planner("aco-apf", iterations=40, corridor=2, local_search=10).plan(
+        Problem.from_scenario(scenario), seed=2)
+    assert result.ok and result.metrics.feasible
+    assert result.stats.extras["local_search_runs"] == 4
 
 
 def test_a_local_search_without_a_corridor_is_refused() -> None:

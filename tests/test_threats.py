@@ -56,22 +56,43 @@ def test_segment_min_distance_matches_dense_sampling(threat, x0, y0, x1, y1, t0,
     assert sampled - exact <= tolerance
 
 
-@settings(max_examples=300, deadline=None)
-@given(threats(), coord, coord, coord, coord, st.floats(-3, 3), st.floats(0.0, 8.0),
-       st.floats(-1e-12, 1e-12), st.floats(0.0, 30.0))
-def test_segment_comes_within_decides_as_the_exact_distance(threat, x0, y0, x1, y1, t0,
+@st.composite
+def threats_of_any_kind(draw):
+    """A column or a ball (with z), moving at constant velocity or along knots, maybe in the
+    airspace for a window only, maybe growing or shrinking."""
+    ball = draw(st.booleans())
+    extra = {"radius_rate": draw(st.sampled_from([0.0, -0.1, 0.2]))}
+    if draw(st.booleans()):
+        start = draw(st.floats(-3, 3))
+        extra["active"] = (start, start + draw(st.floats(0.1, 6)))
+    if draw(st.booleans()):
+        centre = (draw(coord), draw(coord), *([draw(coord)] if ball else []))
+        velocity = (draw(speed), draw(speed), *([draw(speed)] if ball else []))
+        return MobileThreat(center=centre, velocity=velocity, radius=5.0, **extra)
+    n = draw(st.integers(1, 4))
+    times = np.cumsum(draw(st.lists(st.floats(0.1, 5), min_size=n, max_size=n))) - 2.0
+    return MobileThreat(trajectory=[(float(t), draw(coord), draw(coord),
+                                     *([draw(coord)] if ball else [])) for t in times],
+                        radius=5.0, **extra)
+
+
+@settings(max_examples=400, deadline=None)
+@given(threats_of_any_kind(), coord, coord, coord, coord, coord, coord, st.floats(-3, 3),
+       st.sampled_from([0.0, 0.5, 3.0]), st.floats(-1e-12, 1e-12), st.floats(0.0, 30.0))
+def test_segment_comes_within_decides_as_the_exact_distance(threat, x0, y0, z0, x1, y1, z1, t0,
                                                             duration, nudge, limit):
-    """Deciding by squares gives ``segment_min_distance <= limit`` exactly: at limits drawn
-    anywhere, and at the distance itself give or take a relative 1e-12 and a few ulps, where
-    only the exact distance can decide."""
+    """Deciding by squares gives ``segment_min_distance <= limit`` exactly, for columns and
+    balls, windows and changing radii, moves of no duration: at limits drawn anywhere, and at
+    the distance itself give or take a relative 1e-12 and a few ulps, where only the exact
+    distance can decide."""
     table = ThreatTable.from_threats([threat])
     t1 = t0 + duration
-    exact = segment_min_distance(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays())
+    exact = segment_min_distance(x0, y0, z0, t0, x1, y1, z1, t1, 0, *table.arrays())
     limits = [limit, -limit]
     if np.isfinite(exact):
         near = exact * (1.0 + nudge)
         limits += [exact, near, np.nextafter(exact, 0.0), np.nextafter(exact, np.inf),
                    np.nextafter(np.nextafter(exact, np.inf), np.inf)]
     for bound in limits:
-        assert segment_comes_within(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays(),
+        assert segment_comes_within(x0, y0, z0, t0, x1, y1, z1, t1, 0, *table.arrays(),
                                     bound) == (exact <= bound)

@@ -34,6 +34,7 @@ __all__ = [
     "height_offset",
     "mobile_clearance",
     "norm3",
+    "origin_segment_closest",
     "origin_segment_distance",
     "segment_comes_within",
     "segment_min_distance",
@@ -236,7 +237,7 @@ def farther_than(dx: float, dy: float, dz: float, reach: float) -> bool:
 
 
 @step_kernel(inline="always")
-def _origin_segment_closest(ax: float, ay: float, az: float, bx: float, by: float,
+def origin_segment_closest(ax: float, ay: float, az: float, bx: float, by: float,
                             bz: float) -> tuple[float, float, float]:
     """The point of the segment [a, b] closest to the origin: a + u (b − a)."""
     dx, dy, dz = bx - ax, by - ay, bz - az
@@ -251,15 +252,14 @@ def _origin_segment_closest(ax: float, ay: float, az: float, bx: float, by: floa
 def origin_segment_distance(ax: float, ay: float, az: float, bx: float, by: float,
                             bz: float) -> float:
     """Distance from the origin to the segment [a, b]: min over u of |a + u (b − a)|."""
-    x, y, z = _origin_segment_closest(ax, ay, az, bx, by, bz)
-    return norm3(x, y, z)
+    return _origin_segment_measure(ax, ay, az, bx, by, bz, False)
 
 
 @step_kernel(inline="always")
 def _origin_segment_measure(ax: float, ay: float, az: float, bx: float, by: float, bz: float,
                             squared: bool) -> float:
     """:func:`origin_segment_distance`, or with ``squared`` its square without the root."""
-    x, y, z = _origin_segment_closest(ax, ay, az, bx, by, bz)
+    x, y, z = origin_segment_closest(ax, ay, az, bx, by, bz)
     return x * x + y * y + z * z if squared else norm3(x, y, z)
 
 
@@ -326,7 +326,8 @@ def segment_comes_within(x0: float, y0: float, z0: float, t0: float, x1: float, 
                          knots: np.ndarray, params: np.ndarray, limit: float) -> bool:
     """``segment_min_distance(...) <= limit``, exactly, deciding by squares (no square root)
     unless the square lies within :data:`_FARTHER_SLACK` of ``limit``²; the move checks of
-    every planner ask this, many times per step."""
+    every planner ask this, many times per step. Exact for distances and limits above about
+    1e-150 m, where neither square falls into the subnormal range."""
     if limit < 0.0:
         return False
     square = _segment_min_measure(x0, y0, z0, t0, x1, y1, z1, t1, k, knot_start, knots, params,

@@ -142,9 +142,9 @@ class ACOParams(PlannerParams):
                                                    "iteration's best ant is re-optimised by "
                                                    "the exact search within `corridor` steps "
                                                    "of its path (without waits) and becomes "
-                                                   "the best-so-far, deposited by the elitist "
-                                                   "rule, when it beats it; 0 = off; needs "
-                                                   "corridor > 0")] = 0
+                                                   "the best-so-far when it beats it (the "
+                                                   "elitist deposit then reinforces it); 0 = "
+                                                   "off; needs corridor > 0")] = 0
     snapshots: Annotated[tuple[int, ...],
                          Field(description="iterations whose best path the result keeps "
                                            "(the paper's Figs. 8–15)")] = (100, 200, 300, 400)
@@ -282,10 +282,15 @@ class Colony(Planner):
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(iterative=True, anytime=True,
                                                  supports_callback=True,
                                                  supports_warm_start=True)
-    #: The budget of the tiny run that loads the kernels before the clock starts
-    #: (:func:`~uavplan.planners.prepare.prepare_kernels`).
-    prepare_budget: ClassVar[dict[str, Any]] = {"ants": 2, "iterations": 2, "snapshots": (),
-                                                "stagnation": 0}
+    @property
+    def prepare_budget(self) -> dict[str, Any]:
+        """The budget of the tiny run that loads the kernels before the clock starts
+        (:func:`~uavplan.planners.prepare.prepare_kernels`); with a local search, one at each
+        of its iterations, so that the search and the offer load too."""
+        budget: dict[str, Any] = {"ants": 2, "iterations": 2, "snapshots": (), "stagnation": 0}
+        if self.params.local_search:
+            budget["local_search"] = 1
+        return budget
 
     def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
@@ -370,6 +375,7 @@ class Colony(Planner):
                 if (local is not None and done % p.local_search == 0
                         and not stop.out_of_time() and local.improve(spec, state, stop)):
                     history[done - 1, :2] = state.best[BEST_COST], state.best[BEST_LENGTH]
+                stagnant = spec.stagnation > 0 and state.counters[1] >= spec.stagnation
                 best = self._best_nodes(state)
                 if done in p.snapshots and best is not None:
                     snapshots[done] = lattice.node_path_to_waypoints(best).tolist()
@@ -378,7 +384,7 @@ class Colony(Planner):
                     callback(IterationInfo(done, budget, float(row[0]), float(row[1]),
                                            float(row[3])))
                 stop.update(done, budget)
-                if ran < count:
+                if stagnant:
                     stop.reason = "stagnation"
         except KeyboardInterrupt:
             stop.cancelled()
@@ -392,9 +398,8 @@ class Colony(Planner):
         if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
             expanded = (_space_time(problem, lattice, spec.max_steps) if local is None
                         else local.full)
-            if isinstance(expanded, SpaceTimeProblem):
-                path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
-                polished.update(corridor)
+            path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
+            polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -436,6 +441,7 @@ class LocalSearch:
 
     problem: Problem
     full: SpaceTimeProblem | Result
+    flying: SpaceTimeProblem | None
     radius: int
     runs: int = 0
     improved: int = 0
@@ -444,8 +450,13 @@ class LocalSearch:
     @classmethod
     def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, radius: int
                 ) -> LocalSearch:
-        """The local search of a colony run on ``lattice`` within ``max_steps`` moves."""
-        return cls(problem, _space_time(problem, lattice, max_steps), radius)
+        """The local search of a colony run on ``lattice`` within ``max_steps`` moves:
+        ``full`` the space-time problem (the end-of-run corridor's too), ``flying`` it
+        without waits (None when there is none)."""
+        full = _space_time(problem, lattice, max_steps)
+        flying = (replace(full, spec=full.spec._replace(wait_dt=0.0))
+                  if isinstance(full, SpaceTimeProblem) else None)
+        return cls(problem, full, flying, radius)
 
     def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock) -> bool:
         """Search the corridor of the last iteration's best ant; True if it gave a new
@@ -453,13 +464,13 @@ class LocalSearch:
         tick = time.perf_counter()
         ant = iteration_best(spec, state)
         better = False
-        if ant >= 0 and isinstance(self.full, SpaceTimeProblem):
-            flying = replace(self.full, spec=self.full.spec._replace(wait_dt=0.0))
-            found = corridor_optimum(self.problem, flying,
+        if ant >= 0 and self.flying is not None:
+            found = corridor_optimum(self.problem, self.flying,
                                      state.paths[ant, :state.lengths[ant]], self.radius, stop)
-            nodes = None if found is None else found[0]
-            if nodes is not None and len(nodes) <= len(state.best_nodes):
-                better = offer_best(spec, state, nodes, flying.lattice.move_directions(nodes))
+            if found is not None:
+                nodes = found[0]
+                better = offer_best(spec, state, nodes,
+                                    self.flying.lattice.move_directions(nodes))
         self.runs += 1
         self.improved += better
         self.seconds += time.perf_counter() - tick
@@ -538,19 +549,22 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
             for i, name in enumerate(HISTORY_FIELDS)}
 
 
-def _polished(problem: Problem, expanded: SpaceTimeProblem, nodes: np.ndarray, path: Path,
-              radius: int, stop: TerminationClock) -> tuple[Path, dict[str, object]]:
+def _polished(problem: Problem, expanded: SpaceTimeProblem | Result, nodes: np.ndarray,
+              path: Path, radius: int, stop: TerminationClock
+              ) -> tuple[Path, dict[str, object]]:
     """The colony's best ``path`` (through ``nodes``) after a descent by corridors: the exact
     search in the corridor of ``radius`` steps around the current path, on the colony's lattice
     and within its ``max_steps`` moves (``expanded``, waits included for a UAV that can hover;
     :func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
-    scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop``.
-    Deterministic: the colony's seed has chosen the first corridor. Its stats: the rounds
-    that improved the path and the seconds."""
+    scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop`` (none
+    when ``expanded`` is the Result that says there is no such problem). Deterministic: the
+    colony's seed has chosen the first corridor. Its stats: the rounds that improved the path
+    and the seconds."""
     started = time.perf_counter()
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
-    while improved < MAX_CORRIDOR_ROUNDS and not stop.out_of_time():
+    while (isinstance(expanded, SpaceTimeProblem) and improved < MAX_CORRIDOR_ROUNDS
+           and not stop.out_of_time()):
         found = corridor_optimum(problem, expanded, nodes, radius, stop)
         if found is None:
             break

@@ -26,6 +26,7 @@ from uavplan.world.threats import (
     farther_than,
     height_offset,
     norm3,
+    origin_segment_closest,
     segment_comes_within,
     threat_position,
     threat_radius,
@@ -436,12 +437,9 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
         ax, ay, az = near_offsets[i, 0], near_offsets[i, 1], near_offsets[i, 2]
-        rise = mz * params[k, P_HAS_Z]
-        dd = mx * mx + my * my + rise * rise
-        u = 0.0
-        if dd > 0.0:
-            u = min(max((ax * mx + ay * my + az * rise) / dd, 0.0), 1.0)
-        if farther_than(ax - u * mx, ay - u * my, az - u * rise, limit + CORE_MARGIN + travel):
+        x, y, z = origin_segment_closest(ax, ay, az, ax - mx, ay - my,
+                                         az - mz * params[k, P_HAS_Z])
+        if farther_than(x, y, z, limit + CORE_MARGIN + travel):
             continue
         if segment_comes_within(xy[cur, 0], xy[cur, 1], z0, t0, xy[j, 0], xy[j, 1], z1, t1, k,
                                 spec.knot_start, spec.knots, params, limit + CORE_MARGIN):
@@ -576,8 +574,9 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, 
 def _fill_move_threats(path: np.ndarray, moves: np.ndarray, threatened: np.ndarray,
                        move_threat: np.ndarray, n: int, spec: WalkSpec) -> None:
     """``move_threat[i]``: the eq. 9 cost of each move of S → path[0..n-1] that ``threatened``
-    marks, from the threats the :class:`ThreatIndex` lists for it (for a colony that ranks by
-    length and scores only its best path)."""
+    marks, from the threats the :class:`ThreatIndex` lists for it: for a path no ant has
+    scored as it walked (the best path of a colony that ranks by length, a path offered by the
+    local search)."""
     clock = spec.t_start
     for i in range(n - 1):
         d = moves[i]
@@ -805,11 +804,17 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
 
 @njit(cache=True)
 def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.ndarray) -> bool:
-    """Make the lattice path through ``nodes`` (by ``moves``: its moves' indices, each
-    allowed) the best-so-far when it beats it by the colony's own key (cost or length, as
+    """Make the lattice path through ``nodes`` (by ``moves``: its moves' indices) the
+    best-so-far when it beats it by the colony's own key (cost or length, as
     :func:`_record_best` ranks); True if it did. The colony's local search hands it the paths
-    it finds."""
+    it finds; one longer than an ant's longest, or with a step that is no move (−1: a wait),
+    is refused (False)."""
     n = nodes.shape[0]
+    if n > st.best_nodes.shape[0] or n < 1:
+        return False
+    for i in range(n - 1):
+        if moves[i] < 0:
+            return False
     threatened = np.ones(n, dtype=np.bool_)
     move_threat = np.zeros(n)
     _fill_move_threats(nodes, moves, threatened, move_threat, n, spec)
