@@ -551,24 +551,20 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, 
                       hi: int, spec: WalkSpec) -> float:
     """I_T(i) of eq. 9 for the lattice move from ``node`` to ``j``, summed over the threats
     ``ids[lo:hi]`` (in increasing k: those the :class:`ThreatIndex` lists for the move, or those
-    :func:`_threats_within_reach` kept from them) whose influence the move can enter: the
-    threat stays within the fastest threat's travel during the move of where it was at the
-    start, so one farther than that plus its larger end radius from the whole segment has
-    none of eq. 9's five samples inside it. The same value as the evaluator's
+    :func:`_threats_within_reach` kept from them) that are within reach at its start (R_k plus
+    the move plus the fastest threat's travel during it): the same value as the evaluator's
     ``subpath_threat_cost``, since every threat left out adds exactly 0."""
     x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
-    travel = spec.threat_speed * (t1 - t0) + _INDEX_SLACK
+    travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
     params = spec.threat_params
     total = 0.0
     for i in range(lo, hi):
         k = ids[i]
         px, py, pz = threat_position(k, t0, spec.knot_start, spec.knots, params)
         reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
-        cx, cy, cz = origin_segment_closest(x0 - px, y0 - py, height_offset(k, z0, pz, params),
-                                            x1 - px, y1 - py, height_offset(k, z1, pz, params))
-        if not farther_than(cx, cy, cz, reach):
+        if not farther_than(px - x0, py - y0, height_offset(k, z0, pz, params), reach):
             total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, spec.knot_start,
                                          spec.knots, params)
     return length * total
