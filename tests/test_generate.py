@@ -8,6 +8,7 @@ import pytest
 from conftest import MOVINGAI
 from uavplan.experiments.generate import (
     ENCOUNTERS,
+    OVERTAKING_CLEARANCE,
     SCALE_CASES,
     PlacementError,
     ScaleCase,
@@ -100,3 +101,19 @@ def test_encounter_threats_meet_the_uav_as_their_kind_says(seed: int) -> None:
     assert counts.var() / counts.mean() > 1.5
     assert encounter_scenario(seed, 40.0) == scenario
     assert encounter_scenario(seed + 1, 40.0) != scenario
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_an_overtaking_threat_starts_clear_of_the_uav_even_on_a_short_route(seed: int) -> None:
+    """On a 12 m map the overtaking threats start at least their core plus the clearance ahead
+    of the start (they would start on it if placed by the fraction alone); a route too short
+    for any such start is refused."""
+    scenario = encounter_scenario(seed, 12.0, clusters=1, per_cluster=1, n_mobile=4)
+    start = np.array(scenario.start)
+    table = ThreatTable.from_scenario(scenario)
+    for k, threat in enumerate(scenario.mobile_threats):
+        if ENCOUNTERS[k % len(ENCOUNTERS)] == "overtaking":
+            gap = np.linalg.norm(table.positions(0.0)[k] - start)
+            assert gap >= threat.core_radius + OVERTAKING_CLEARANCE - 1e-3
+    with pytest.raises(PlacementError, match="too short for an overtaking threat"):
+        encounter_scenario(seed, 1.5, clusters=1, per_cluster=1, n_mobile=2)

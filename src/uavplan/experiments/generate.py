@@ -38,6 +38,7 @@ __all__ = [
     "MAX_GENERATED_MOBILE",
     "MAX_GENERATED_STATIC",
     "MAX_SIZE",
+    "OVERTAKING_CLEARANCE",
     "SCALE_CASES",
     "VOLUME_BAND",
     "VOLUME_CRUISE",
@@ -249,6 +250,8 @@ def scale_scenario(case: ScaleCase, seed: int = 0, resolution: float = 0.5) -> S
 #: The kinds of meeting between a mobile threat and the UAV's straight route that
 #: :func:`encounter_scenario` cycles through.
 ENCOUNTERS = ("head-on", "overtaking", "crossing", "turning")
+#: How far (m) beyond its core an overtaking threat starts ahead of the UAV at t = 0.
+OVERTAKING_CLEARANCE = 0.5
 
 
 def _clustered_statics(rng: np.random.Generator, side: float, clusters: int, per_cluster: int,
@@ -282,7 +285,9 @@ def _encounter_threat(rng: np.random.Generator, kind: str, start: np.ndarray, go
                       speed: float) -> dict:
     """A cored threat that is at a point of the segment SD (its middle 80 %) when the UAV
     flying it at ``speed`` from t = 0 passes there, moving against the UAV (``head-on``), with
-    it at 0.3–0.6 of its speed (``overtaking``: the UAV catches up), across it, or across it
+    it at 0.3–0.6 of its speed (``overtaking``: the UAV catches up, from a point far enough
+    along that the threat starts :data:`OVERTAKING_CLEARANCE` beyond its core ahead of the
+    UAV; :class:`PlacementError` on a route too short for that), across it, or across it
     until then and turning by 60–120° there (``turning``, a trajectory held at its ends)."""
     route = goal - start
     along = route / vector_length(route)
@@ -293,7 +298,16 @@ def _encounter_threat(rng: np.random.Generator, kind: str, start: np.ndarray, go
     if kind == "head-on":
         velocity = -rng.uniform(0.3, 0.8) * speed * along
     elif kind == "overtaking":
-        velocity = rng.uniform(0.3, 0.6) * speed * along
+        share = rng.uniform(0.3, 0.6)
+        velocity = share * speed * along
+        least = ((SCALE_MOBILE_CORE + OVERTAKING_CLEARANCE)
+                 / (vector_length(route) * (1.0 - share)))
+        if least > 0.9:
+            raise PlacementError(f"a route of {vector_length(route):g} m is too short for an "
+                                 "overtaking threat to start clear of the UAV")
+        fraction = max(fraction, least)
+        crossing = start + fraction * route
+        arrival = fraction * vector_length(route) / speed
     else:
         velocity = rng.uniform(0.3, 0.8) * speed * normal
     threat = {"radius": SCALE_MOBILE_RADIUS, "core_radius": SCALE_MOBILE_CORE, "weight": 1.0}
