@@ -178,6 +178,14 @@ SCALE_MOBILE_CORE = 0.75
 SCALE_STATIC_COVER = 0.2
 
 
+def _circle_fits(centre: np.ndarray, radius: float, centres: np.ndarray, radii: np.ndarray,
+                 endpoints: list[np.ndarray], gap: float) -> bool:
+    """Whether a circle clears the endpoints by two ``gap`` and the placed circles by one."""
+    if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
+        return False
+    return not (len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any())
+
+
 def _scale_statics(rng: np.random.Generator, side: float, count: int,
                    endpoints: list[np.ndarray], resolution: float) -> list[dict]:
     """Exactly ``count`` circles covering about ``SCALE_STATIC_COVER`` of the map, each clear of
@@ -191,9 +199,7 @@ def _scale_statics(rng: np.random.Generator, side: float, count: int,
             break
         radius = float(rng.uniform(0.6, 1.4) * mean_radius)
         centre = rng.uniform(radius, side - radius, size=2)
-        if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
-            continue
-        if len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any():
+        if not _circle_fits(centre, radius, centres, radii, endpoints, gap):
             continue
         centres = np.vstack([centres, centre])
         radii = np.append(radii, radius)
@@ -270,9 +276,7 @@ def _clustered_statics(rng: np.random.Generator, side: float, clusters: int, per
             centre = middle + rng.normal(0.0, 0.06 * side, size=2)
             if not (radius <= centre).all() or not (centre <= side - radius).all():
                 continue
-            if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
-                continue
-            if len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any():
+            if not _circle_fits(centre, radius, centres, radii, endpoints, gap):
                 continue
             centres = np.vstack([centres, centre])
             radii = np.append(radii, radius)

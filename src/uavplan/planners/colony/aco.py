@@ -25,7 +25,6 @@ from uavplan.planners.colony.engine import (
 from uavplan.planners.exact.search import move_extras
 from uavplan.planners.registry import register
 from uavplan.world.core import Problem
-from uavplan.world.geometry import vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.potential import repulsive_potential
 
@@ -113,9 +112,6 @@ class ACOAPF(Colony):
         t_start, t_goal = connector_times(lattice, scenario)
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
-        extras = move_extras(
-            problem, lattice, np.isfinite(to_goal),
-            vector_length(lattice.positions[lattice.start_node] - lattice.start) > 1e-12,
-            vector_length(lattice.goal - lattice.positions[lattice.goal_node]) > 1e-12)
+        extras = move_extras(problem, lattice, np.isfinite(to_goal))
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
                            problem.step_times(lattice), t_start, t_goal, extras)

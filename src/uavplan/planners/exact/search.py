@@ -336,7 +336,7 @@ class Optimal(Planner):
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
         start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
-        extras = move_extras(problem, lattice, reachable, start_gap > 1e-12, connector > 1e-12)
+        extras = move_extras(problem, lattice, reachable)
         cost_to_go[reachable] -= extras.goal_offset
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
@@ -462,16 +462,17 @@ def no_extras() -> MoveExtras:
     return MoveExtras(False, np.zeros((1, 1)), np.zeros(1), 0.0, 0.0, 0.0)
 
 
-def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray,
-                start_connector: bool, goal_connector: bool) -> MoveExtras:
+def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray) -> MoveExtras:
     """The extras of ``problem``'s objective terms of :data:`~uavplan.model.objective.EDGE_KINDS`
     on ``lattice`` (none without them) for the moves into ``reachable`` nodes (the others are
-    never taken), each from the evaluator's own term functions
-    (:class:`~uavplan.evaluation.objective.PiecewiseCost`)."""
+    never taken) and the connectors where the start or goal is no node, each from the
+    evaluator's own term functions (:class:`~uavplan.evaluation.objective.PiecewiseCost`)."""
     objective = problem.scenario.objective
     if objective is None or not split_objective(objective)[1]:
         return no_extras()
     cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
+    start_connector = vector_length(lattice.positions[lattice.start_node] - lattice.start) > 1e-12
+    goal_connector = vector_length(lattice.goal - lattice.positions[lattice.goal_node]) > 1e-12
     points = in_space(lattice.positions)
     taken = (lattice.neighbors >= 0) & reachable[np.maximum(lattice.neighbors, 0)]
     nodes, moves = np.nonzero(taken)
