@@ -3,7 +3,8 @@
 planners on SPSO's encoding size (10 interior nodes), started at random and from the shortest
 lattice path (``initial=lattice``), within a wall-clock budget per run, each path then handed
 to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it); and
-``optimal`` on F without J4 (its search refuses corner terms), then the same choice under F.
+``optimal`` on the whole F, the exact optimum over the paths of its lattice (every lattice node
+a waypoint, so J2, J3 and J4 are charged at each), then the same choice along it.
 
     .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 50] [--jobs 2]
 
@@ -74,28 +75,18 @@ def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict,
 
 
 def exact_then_fewer_nodes() -> tuple[dict, float]:
-    """``optimal`` on SPSO's objective without J4 (a corner term, which its search refuses),
-    its path scored by the whole F and handed to the choice of at most 10 waypoints under
-    it: the result's dictionary and the seconds it took, kernels loaded before."""
-    from dataclasses import replace
-
-    from uavplan.evaluation.evaluate import evaluate
-    from uavplan.model.objective import CORNER_KINDS
+    """``optimal`` on SPSO's whole objective, its path handed to the choice of at most 10
+    waypoints along it: the result's dictionary and the seconds it took, kernels loaded
+    before."""
     from uavplan.model.scenario import load_scenario
     from uavplan.planners import get_planner
     from uavplan.planners.node_budget import limit_nodes
     from uavplan.world.core import Problem
 
-    scenario = load_scenario(SCENARIO)
-    terms = tuple(t for t in scenario.objective.terms if t.term not in CORNER_KINDS)
-    without = scenario.model_copy(update={"objective": scenario.objective.model_copy(
-        update={"terms": terms})})
-    full = Problem.from_scenario(scenario)
+    problem = Problem.from_scenario(load_scenario(SCENARIO))
     started = time.perf_counter()
-    result = get_planner("optimal").plan(Problem.from_scenario(without))
-    scored = evaluate(full, result.path.waypoints, result.path.times)
-    limited = limit_nodes(full, replace(result, metrics=scored), 10)
-    return limited.to_dict(), time.perf_counter() - started - (result.stats.compile_time_s or 0)
+    result = limit_nodes(problem, get_planner("optimal").plan(problem), 10)
+    return result.to_dict(), time.perf_counter() - started - (result.stats.compile_time_s or 0)
 
 
 def main() -> None:
@@ -107,7 +98,7 @@ def main() -> None:
     cases = [(p, i, s) for p in PLANNERS for i in STARTS for s in args.seeds]
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
-    cases.append(("optimal", "J4 left out", "–"))
+    cases.append(("optimal", "lattice optimum", "–"))
     results.append(exact_then_fewer_nodes())
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
             "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
@@ -135,8 +126,11 @@ def main() -> None:
             f"waypoints, time limit {args.time_limit:g} s per run, {args.jobs} runs at a time, "
             f"each then `--max-nodes 10`; wall s is the whole command less its kernels' "
             f"loading (the planner's time limit, the choice of waypoints and the scoring). "
-            f"J4 is the turn and climb-angle-change terms together. Goal: F ≤ {GOAL_COST:,.0f} "
-            f"in ≤ {GOAL_S:g} s (SPSO as shipped: 4,686–4,741 in 29–48 min).")
+            f"J4 is the turn and climb-angle-change terms together. `optimal`'s F is the "
+            f"exact minimum over the paths of its lattice (10 m, every node a waypoint): a "
+            f"floor for lattice paths, not for paths of 10 nodes, which pay J2–J4 at fewer "
+            f"places. Goal: F ≤ {GOAL_COST:,.0f} in ≤ {GOAL_S:g} s (SPSO as shipped: "
+            f"4,686–4,741 in 29–48 min).")
     write_results(RESULTS, "SPSO's benchmark, scored by its own cost", rows, note)
 
 

@@ -2,7 +2,7 @@
 altitude deviations): `optimal` the exact minimum on its lattice, against Dijkstra on edge
 weights computed here by hand, and with mobile threats no costlier than the paper's optimum;
 the colony ranks its ants by the evaluator's total and pays less band when the band weighs
-more; corner terms refused."""
+more; the colony refuses corner terms (`optimal` minimises them: tests/test_corner_terms.py)."""
 
 from __future__ import annotations
 
@@ -165,7 +165,6 @@ def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
 
 
 @pytest.mark.parametrize(("planner", "term", "why"), [
-    ("optimal", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
     ("aco-apf", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
     ("astar", BAND, "only such sums"),
     ("aco", BAND, "only such sums")])

@@ -207,9 +207,14 @@ def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
         name: str, terms: list[dict], changes: dict, why: str) -> None:
     """Turns, and time under the step model (a diagonal move as long as an axis move), are
     not weights on I_T, L and the ascent: refused in one line naming the planners that can
-    (``optimal`` and ``aco-apf``, which add subpath and waypoint terms to their moves, say a
-    turn is charged at a corner)."""
-    if get_planner(name).specs.supports_edge_terms and "turn" in why:
+    (``aco-apf``, which adds subpath and waypoint terms to its moves, says a turn is charged
+    at a corner; ``optimal``, which holds the incoming move in its state, minimises it)."""
+    specs = get_planner(name).specs
+    if specs.supports_corner_terms and "turn" in why:
+        result = get_planner(name).plan(_problem(terms, **changes))
+        assert result.ok and set(result.metrics.terms) == {"length", "turn"}
+        return
+    if specs.supports_edge_terms and "turn" in why:
         why = r"terms\[1\] \(turn\) is charged at corners, which this planner's search does not"
     with pytest.raises(ParameterError, match=why + ".*these minimise any objective: cmaes, "
                                                "de, fa, ga, pso"):

@@ -253,10 +253,12 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
 
 def _step_speed_ratios(scenario: Scenario) -> list[float]:
     """The speeds, in units of v, at which the lattice moves other than an axis step are
-    flown under ``time_model: step`` (a move of length L takes h / v)."""
+    flown under ``time_model: step`` (a move of length L takes h / v). A start straight
+    below or above the goal has no aligned frame, so no aligned spacing."""
     ratios = [math.sqrt(2.0)]
     if scenario.altitude is not None:
-        for spacing in {scenario.grid.resolution, aligned_spacing(scenario)}:  # both frames
+        spacings = {scenario.grid.resolution, aligned_spacing(scenario)} - {0.0}  # both frames
+        for spacing in spacings:
             q = scenario.altitude.resolution / spacing
             ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
     return ratios

@@ -216,10 +216,11 @@ def linear_form(objective: Objective, *, fuel_weight: float, climb_weight: float
     return LinearForm(threat, length, ascent, hover)
 
 
-def split_objective(objective: Objective) -> tuple[Objective, tuple[ObjectiveTerm, ...]]:
-    """``objective`` with its terms of :data:`EDGE_KINDS` weighted 0 (the rest in place, so
-    that a term is still named by its index), and those terms of weight above 0."""
-    edge = tuple(t for t in objective.terms if t.term in EDGE_KINDS and t.weight > 0)
-    rest = tuple(t.model_copy(update={"weight": 0.0}) if t.term in EDGE_KINDS else t
+def split_objective(objective: Objective, kinds: tuple[str, ...] = EDGE_KINDS
+                    ) -> tuple[Objective, tuple[ObjectiveTerm, ...]]:
+    """``objective`` with its terms of ``kinds`` weighted 0 (the rest in place, so that a
+    term is still named by its index), and those terms of weight above 0."""
+    edge = tuple(t for t in objective.terms if t.term in kinds and t.weight > 0)
+    rest = tuple(t.model_copy(update={"weight": 0.0}) if t.term in kinds else t
                  for t in objective.terms)
     return objective.model_copy(update={"terms": rest}), edge

@@ -579,7 +579,8 @@ class Scenario(StrictModel):
         climb weight ``form.ascent / form.length`` and the hover weight ``form.hover`` (not
         revalidated). What a lattice planner
         searches when a scenario's objective is linear (:meth:`linear_objective`). With
-        ``edge_terms`` (subpath and waypoint terms, :data:`~uavplan.model.objective.EDGE_KINDS`)
+        ``edge_terms`` (subpath, waypoint and corner terms:
+        :data:`~uavplan.model.objective.EDGE_KINDS`, :data:`~uavplan.model.objective.CORNER_KINDS`)
         the objective is that paper's cost, as its threat, fuel and hover terms, plus them."""
         objective = None
         if edge_terms:

@@ -27,7 +27,13 @@ from pydantic import BaseModel, ConfigDict, field_validator
 
 from uavplan.errors import MissingExtraError, ParameterError
 from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
-from uavplan.model.objective import CORNER_KINDS, LinearForm, ObjectiveTerm, split_objective
+from uavplan.model.objective import (
+    CORNER_KINDS,
+    EDGE_KINDS,
+    LinearForm,
+    ObjectiveTerm,
+    split_objective,
+)
 from uavplan.model.scenario import Scenario
 from uavplan.planners.prepare import (
     prepare_kernels,
@@ -135,9 +141,12 @@ class PlannerSpecs:
     supports_objective: bool = False
     #: It searches the paper's cost plus an objective's subpath and waypoint terms
     #: (:data:`~uavplan.model.objective.EDGE_KINDS`: danger bands, altitude deviations), each
-    #: added to the move it belongs to, so that it minimises them exactly too; corner terms
-    #: it still refuses.
+    #: added to the move it belongs to, so that it minimises them exactly too.
     supports_edge_terms: bool = False
+    #: With ``supports_edge_terms``, it also searches the terms charged at corners
+    #: (:data:`~uavplan.model.objective.CORNER_KINDS`: turns, climb-angle changes), holding the
+    #: incoming move in its state.
+    supports_corner_terms: bool = False
 
 
 @dataclass(frozen=True)
@@ -391,7 +400,8 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
     edge_terms: tuple[ObjectiveTerm, ...] = ()
     linear = objective
     if specs.supports_edge_terms:
-        linear, edge_terms = split_objective(objective)
+        linear, edge_terms = split_objective(
+            objective, EDGE_KINDS + (CORNER_KINDS if specs.supports_corner_terms else ()))
     try:
         form = problem.scenario.model_copy(update={"objective": linear}).linear_objective()
     except ValueError as exc:

@@ -227,10 +227,12 @@ def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Prob
     ``total_cost`` their weighted sum) when the objective is a weighted sum of the threat
     cost, the length and the ascent; one that does not declare ``supports_objective``
     refuses any other objective, but one that declares ``supports_edge_terms`` takes danger
-    bands and altitude deviations."""
+    bands and altitude deviations, and with ``supports_corner_terms`` turns too."""
     _expect_objective_scored(cls, problem, _PAPER_KIND)
+    specs = cls.specs
     for terms, able, what in (
-            (_WITH_TURNS, cls.specs.supports_objective, "turns"),
+            (_WITH_TURNS, specs.supports_objective
+             or (specs.supports_edge_terms and specs.supports_corner_terms), "turns"),
             (_WITH_A_BAND, cls.specs.supports_objective or cls.specs.supports_edge_terms,
              "a danger band")):
         if able:

@@ -230,6 +230,8 @@ FOUND, EXHAUSTED, PAUSED, FULL, STATE_LIMIT = range(5)
 STORED, HEAP_SIZE, EXPANDED, INCUMBENT = range(4)
 #: Hash table slots per state of capacity (load factor at most 1/2).
 SLOTS_PER_STATE = 2
+#: The corner table's moves after the lattice's (:mod:`uavplan.planners.exact.corners`).
+CORNER_WAIT, CORNER_START, CORNER_GOAL = 0, 1, 2
 
 
 class SpaceTimeSpec(NamedTuple):
@@ -247,7 +249,12 @@ class SpaceTimeSpec(NamedTuple):
     arrives at), ``wait_extra[node]`` to a wait there, ``start_extra`` to the start connector
     and ``goal_extra`` to the goal connector. All are ≥ 0 but ``goal_extra``, which may take
     off a constant every complete path pays (``cost_to_go`` is lowered by the same), so
-    ``cost_to_go`` stays a lower bound.
+    ``cost_to_go`` stays a lower bound. ``corner_*`` is the automaton of an objective's corner
+    terms (:class:`~uavplan.planners.exact.corners.CornerTable`: a state is then (node,
+    bucket, corner state), each move charging its corner); with one corner state, the search
+    without them. ``branching`` bounds the labels one expansion stores. A ``timeless``
+    search keeps every label in bucket 0, with no horizon: exact where no cost or constraint
+    depends on time (no mobile threats, no waits).
     """
 
     neighbors: np.ndarray
@@ -283,18 +290,28 @@ class SpaceTimeSpec(NamedTuple):
     wait_extra: np.ndarray
     start_extra: float
     goal_extra: float
+    corner_states: int
+    corner_moves: int
+    corner_first: np.ndarray
+    corner_next: np.ndarray
+    corner_cost: np.ndarray
+    corner_terminal: np.ndarray
+    branching: int
+    timeless: bool
 
 
 class SpaceTimeState(NamedTuple):
     """The stored states and the open list of one search.
 
-    State ``s`` is (node, bucket) = divmod(``key[s]``, buckets) with its best cost ``g``, the
-    exact ``time`` of that label, its ``parent`` state (−1 for the first) and ``closed`` flag.
-    ``table`` maps a key's hash slot to its state (−1 empty; linear probing, size a power of
-    two). Heap items are states, or −1 − s for the terminal label of goal state s.
-    ``counters`` holds [stored states, heap entries, expansions, incumbent state (−1: none)],
-    ``incumbent`` the cost of the best terminal label pushed so far. ``near_*`` is room for a
-    threat table of the threats near the state being expanded (:func:`_near_threats`).
+    State ``s`` is (node, bucket, corner state), ``key[s]`` = (node × buckets + bucket) ×
+    corner states + corner state (:func:`space_time_nodes` reads the nodes back), with its
+    best cost ``g``, the exact ``time`` of that label, its ``parent`` state (−1 for the
+    first) and ``closed`` flag. ``table`` maps a key's hash slot to its state (−1 empty;
+    linear probing, size a power of two). Heap items are states, or −1 − s for the terminal
+    label of goal state s. ``counters`` holds [stored states, heap entries, expansions,
+    incumbent state (−1: none)], ``incumbent`` the cost of the best terminal label pushed so
+    far. ``near_*`` is room for a threat table of the threats near the state being expanded
+    (:func:`_near_threats`).
     """
 
     key: np.ndarray
@@ -336,7 +353,7 @@ def grow_space_time_state(state: SpaceTimeState, spec: SpaceTimeSpec) -> SpaceTi
     heap entries, whichever :func:`space_time_chunk` found short; the table is rebuilt."""
     stored, heap_size = int(state.counters[STORED]), int(state.counters[HEAP_SIZE])
     capacity, heap_capacity = state.key.shape[0], state.heap_f.shape[0]
-    moves = spec.neighbors.shape[1]
+    moves = spec.branching
     if stored + moves > capacity:
         capacity = min(2 * capacity, spec.max_states)
         key = resized(state.key, capacity, stored)
@@ -414,10 +431,19 @@ def _store(st: SpaceTimeState, slot: int, key: int, g: float, t: float, parent: 
     return state
 
 
+@njit(cache=True, inline="always")
+def _corner_moves(spec: SpaceTimeSpec, corner: int, move: int) -> tuple[int, int]:
+    """Bounds in ``spec.corner_next`` / ``corner_cost`` of the corner states table move
+    ``move`` leads to from corner state ``corner``."""
+    at = corner * spec.corner_moves + move
+    return spec.corner_first[at], spec.corner_first[at + 1]
+
+
 @njit(cache=True)
 def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
-    """Store and open the first state: the start node at bucket 0, reached at ``t_start``
-    after the start connector. False when that connector enters a core."""
+    """Store and open the first states: the start node at bucket 0, reached at ``t_start``
+    after the start connector, in each corner state the connector leads to. False when that
+    connector enters a core."""
     node = spec.start_node
     x, y, z = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     g = (move_cost(spec.start[0], spec.start[1], spec.start[2], spec.t_origin, x, y,
@@ -426,9 +452,13 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
          if spec.t_start > spec.t_origin else 0.0) + spec.start_extra
     if not np.isfinite(g):
         return False
-    key = node * spec.buckets
-    state = _store(st, -1 - _find(st.table, st.key, key), key, g, spec.t_start, -1)
-    push_open(st, g + spec.cost_to_go[node], -g, state)
+    lo, hi = _corner_moves(spec, 0, spec.neighbors.shape[1] + CORNER_START)
+    for e in range(lo, hi):
+        key = node * spec.buckets * spec.corner_states + spec.corner_next[e]
+        found = _find(st.table, st.key, key)
+        if found < 0:
+            state = _store(st, -1 - found, key, g, spec.t_start, -1)
+            push_open(st, g + spec.cost_to_go[node], -g, state)
     return True
 
 
@@ -463,18 +493,21 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     """Close ``state``, push its terminal label if it is the goal node, and relax its moves."""
     st.closed[state] = True
     st.counters[EXPANDED] += 1
-    buckets = spec.buckets
-    node = st.key[state] // buckets
-    k = st.key[state] - node * buckets
+    cell = st.key[state] // spec.corner_states
+    corner = st.key[state] - cell * spec.corner_states
+    node = cell // spec.buckets
+    k = cell - node * spec.buckets
     t0, g0 = st.time[state], st.g[state]
     x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     params = spec.threat_params
+    moves = spec.neighbors.shape[1]
     if node == spec.goal_node:
         end = g0 + (move_cost(x0, y0, z0, t0, spec.goal[0], spec.goal[1],
                               spec.goal[2], t0 + spec.t_goal, spec.fuel_weight,
                               spec.climb_weight, spec.check_cores, spec.uav_radius,
                               spec.knot_start, spec.knots, params)
                     if spec.t_goal > 0.0 else 0.0) + spec.goal_extra
+        end += _goal_corner(spec, corner)
         if np.isfinite(end):
             push_open(st, end, -np.inf, -1 - state)
             if end < st.incumbent[0]:
@@ -484,50 +517,73 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
     knot_start = st.near_knot_start[:near + 1]
     knots = st.near_knots[:knot_start[near]]
     near_params = st.near_params[:near]
-    for d in range(spec.neighbors.shape[1]):
-        j = spec.neighbors[node, d]
+    for d in range(moves + (1 if spec.wait_dt > 0.0 else 0)):
+        j = node if d == moves else spec.neighbors[node, d]
         if j < 0 or not np.isfinite(spec.cost_to_go[j]):
             continue
-        t1 = t0 + spec.step_dt[d]
-        key, found = _successor(spec, st, j, k, t1)
-        if key < 0:
+        t1 = t0 + (spec.wait_dt if d == moves else spec.step_dt[d])
+        k1 = _bucket_after(spec, k, t1)
+        if k1 < 0:
             continue
-        x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
-        cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
-                               spec.climb_weight, spec.check_cores, spec.uav_radius, knot_start,
-                               knots, near_params)
-                     if near else spec.fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0)
-                                                      + spec.climb_weight * max(0.0, z1 - z0)))
-        if spec.with_extras:
-            cost += spec.move_extra[node, d]
-        _relax(spec, st, state, found, key, j, cost, t1)
-    if spec.wait_dt > 0.0:
-        t1 = t0 + spec.wait_dt
-        key, found = _successor(spec, st, node, k, t1)
-        if key < 0:
-            return
-        cost = g0 + (wait_cost(x0, y0, z0, t0, t1, spec.speed, spec.check_cores,
-                               spec.uav_radius, knot_start, knots, near_params)
-                     if near else 0.0) + spec.hover_weight * spec.wait_dt
-        if spec.with_extras:
-            cost += spec.wait_extra[node]
-        _relax(spec, st, state, found, key, node, cost, t1)
+        lo, hi = _corner_moves(spec, corner, moves + CORNER_WAIT if d == moves else d)
+        cell = (j * spec.buckets + k1) * spec.corner_states
+        cost = np.inf
+        priced = False
+        for e in range(lo, hi):
+            key = cell + spec.corner_next[e]
+            found = _find(st.table, st.key, key)
+            if found >= 0 and st.closed[found]:
+                continue
+            if not priced:
+                cost = _step_cost(spec, node, d, j, t0, t1, g0, near, knot_start, knots,
+                                  near_params)
+                priced = True
+            _relax(spec, st, state, found, key, j, cost + spec.corner_cost[e], t1)
 
 
 @njit(cache=True, inline="always")
-def _successor(spec: SpaceTimeSpec, st: SpaceTimeState, j: int, k: int, t1: float
-               ) -> tuple[int, int]:
-    """The key of node ``j`` reached at ``t1`` from a state in bucket ``k`` and its slot
-    (the state's, or −1 − the free hash slot where it is new); key −1 when that bucket lies
-    past the horizon or the state is closed."""
+def _step_cost(spec: SpaceTimeSpec, node: int, d: int, j: int, t0: float, t1: float,
+               g0: float, near: int, knot_start: np.ndarray, knots: np.ndarray,
+               near_params: np.ndarray) -> float:
+    """The cost of a label reached from ``node`` (cost ``g0`` at ``t0``) by lattice move
+    ``d`` to ``j`` at ``t1``, or by a wait in place (``d`` = the lattice's move count): the
+    move's or wait's cost (inf into a core), its extras, the threats of the ``near`` table
+    only (none near: the fuel alone, or nothing for a wait)."""
+    x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
+    if d == spec.neighbors.shape[1]:
+        cost = g0 + (wait_cost(x0, y0, z0, t0, t1, spec.speed, spec.check_cores,
+                               spec.uav_radius, knot_start, knots, near_params)
+                     if near else 0.0) + spec.hover_weight * spec.wait_dt
+        return cost + spec.wait_extra[node] if spec.with_extras else cost
+    x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
+    cost = g0 + (move_cost(x0, y0, z0, t0, x1, y1, z1, t1, spec.fuel_weight,
+                           spec.climb_weight, spec.check_cores, spec.uav_radius, knot_start,
+                           knots, near_params)
+                 if near else spec.fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0)
+                                                  + spec.climb_weight * max(0.0, z1 - z0)))
+    return cost + spec.move_extra[node, d] if spec.with_extras else cost
+
+
+@njit(cache=True, inline="always")
+def _goal_corner(spec: SpaceTimeSpec, corner: int) -> float:
+    """What the goal connector's corner charges from corner state ``corner``, at the least
+    over the corner states a path may end in (inf: none, a promise left unkept)."""
+    lo, hi = _corner_moves(spec, corner, spec.neighbors.shape[1] + CORNER_GOAL)
+    best = np.inf
+    for e in range(lo, hi):
+        if spec.corner_terminal[spec.corner_next[e]]:
+            best = min(best, spec.corner_cost[e])
+    return best
+
+
+@njit(cache=True, inline="always")
+def _bucket_after(spec: SpaceTimeSpec, k: int, t1: float) -> int:
+    """The bucket of a label reached at ``t1`` from a state in bucket ``k`` (at least one
+    more; 0 in a ``timeless`` search), −1 when it lies past the horizon."""
+    if spec.timeless:
+        return 0
     k1 = max(round((t1 - spec.t_start) / spec.bucket), k + 1)
-    if k1 >= spec.buckets:
-        return -1, 0
-    key = j * spec.buckets + k1
-    found = _find(st.table, st.key, key)
-    if found >= 0 and st.closed[found]:
-        return -1, 0
-    return key, found
+    return -1 if k1 >= spec.buckets else k1
 
 
 @njit(cache=True, inline="always")
@@ -582,7 +638,7 @@ def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> in
             c[INCUMBENT] = -1 - item
             st.incumbent[0] = st.heap_f[0]
             return FOUND
-        moves = spec.neighbors.shape[1]
+        moves = spec.branching
         if c[STORED] + moves > spec.max_states:
             return STATE_LIMIT
         if c[STORED] + moves > st.key.shape[0] or c[HEAP_SIZE] + moves + 1 > st.heap_f.shape[0]:
@@ -593,6 +649,6 @@ def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> in
 
 
 @njit(cache=True)
-def space_time_nodes(st: SpaceTimeState, buckets: int, state: int) -> np.ndarray:
+def space_time_nodes(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> np.ndarray:
     """Lattice nodes from the first state to ``state`` along the parents."""
-    return st.key[parent_chain(st.parent, state)] // buckets
+    return st.key[parent_chain(st.parent, state)] // (spec.buckets * spec.corner_states)

@@ -35,6 +35,7 @@ from uavplan.planners.base import (
     lattice_path,
     stop_outcome,
 )
+from uavplan.planners.exact.corners import corner_table
 from uavplan.planners.exact.kernels import (
     EXHAUSTED,
     EXPANDED,
@@ -297,7 +298,8 @@ class Optimal(Planner):
 
     name: ClassVar[str] = "optimal"
     specs: ClassVar[PlannerSpecs] = PlannerSpecs(anytime=True, supports_callback=True,
-                                                  deterministic=True, supports_edge_terms=True)
+                                                  deterministic=True, supports_edge_terms=True,
+                                                  supports_corner_terms=True)
     params_type = OptimalParams
 
     def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
@@ -338,6 +340,7 @@ class Optimal(Planner):
         start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
         extras = move_extras(problem, lattice, reachable)
         cost_to_go[reachable] -= extras.goal_offset
+        corners = corner_table(problem, lattice)
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
@@ -354,7 +357,11 @@ class Optimal(Planner):
             hover_weight=scenario.costs.hover_weight, speed=speed,
             with_extras=extras.present, move_extra=extras.moves,
             wait_extra=extras.waits, start_extra=extras.start,
-            goal_extra=extras.goal - extras.goal_offset)
+            goal_extra=extras.goal - extras.goal_offset, corner_states=corners.states,
+            corner_moves=corners.moves, corner_first=corners.first, corner_next=corners.next,
+            corner_cost=corners.cost, corner_terminal=corners.terminal,
+            branching=corners.branching,
+            timeless=corners.states > 1 and not table.count and not scenario.uav.can_hover)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
     def _prepare_kernels(self, twin: Problem) -> None:
@@ -391,11 +398,12 @@ class Optimal(Planner):
                   "peak_memory_mib": search.peak_bytes / 2**20,
                   "bound": float(state.incumbent[0]) if found else open_bound(state),
                   "search_cost": float(state.incumbent[0]), "chunks": search.chunks,
-                  "exact": problem.scenario.time_model == "step", "time_bucket_s": spec.bucket,
+                  "exact": problem.scenario.time_model == "step" or spec.timeless,
+                  "time_bucket_s": spec.bucket,
                   "time_buckets": spec.buckets, "horizon_steps": expanded.horizon}
         path = None
         if incumbent >= 0:
-            path = lattice_path(lattice, space_time_nodes(state, spec.buckets, incumbent),
+            path = lattice_path(lattice, space_time_nodes(spec, state, incumbent),
                                 problem.scenario, expanded.step_dt, spec.wait_dt)
         status, message = self._outcome(search, extras, stop, path is not None)
         stats = RunStats(plan_time_s=time.perf_counter() - started,
@@ -508,6 +516,6 @@ def corridor_optimum(problem: Problem, expanded: SpaceTimeProblem, nodes: np.nda
     incumbent = int(search.state.counters[INCUMBENT])
     if incumbent < 0:
         return None
-    found = space_time_nodes(search.state, spec.buckets, incumbent)
+    found = space_time_nodes(spec, search.state, incumbent)
     return found, lattice_path(lattice, found, problem.scenario, expanded.step_dt,
                                spec.wait_dt)

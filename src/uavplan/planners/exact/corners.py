@@ -1,0 +1,188 @@
+"""Corner terms (``turn``, ``climb_angle_change``) as transitions of a small automaton, so that
+the space-time search minimises them exactly with the incoming move in its state.
+
+The evaluator charges each interior waypoint by the horizontal projections of the moves into
+and out of it; a move with no horizontal projection (a climb straight up or down, a wait)
+takes the projection of the nearest earlier move that has one on the way in, and of the
+nearest later one on the way out (:func:`~uavplan.evaluation.objective._projections`, SPSO's
+rule), its own rise kept. So a corner's charge depends on the last horizontal move ``a``
+before it and, inside a run of moves without projection, on the horizontal move ``b`` that
+ends the run. The automaton's states are
+
+- ``FRESH``: no move yet;
+- ``H(a)``: the last move was ``a``, which has a projection;
+- ``Z(z, a, b)``: the last move ``z`` has none, ``a`` is the last move with one (or none
+  yet), and the run is promised to end with ``b`` (or with the path: ``END``).
+
+A move out of a state charges the corner at the current node and leads to the next state;
+out of ``H(a)`` or ``FRESH`` a move without projection branches into one ``Z`` state per
+promise, and out of ``Z(z, a, b)`` the only move with a projection allowed is ``b``. A path
+may end in ``FRESH``, ``H`` or ``Z(…, END)``. Each branch is one label of the search, so the
+search is exact over every promise. Every charge is the evaluator's own
+(:meth:`~uavplan.evaluation.objective.PiecewiseCost.corners`), on the moves' vectors.
+
+The moves of the table are the lattice's moves, then :data:`WAIT`, :data:`START` (the start
+connector) and :data:`GOAL` (the goal connector) counted from the lattice's move count; a
+connector of no length (the start or goal is a node) leaves the state as it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uavplan.evaluation.objective import PiecewiseCost
+from uavplan.model.objective import CORNER_KINDS
+from uavplan.planners.exact.kernels import CORNER_GOAL, CORNER_START, CORNER_WAIT
+from uavplan.world.core import Problem
+from uavplan.world.geometry import in_space, vector_length
+from uavplan.world.lattice import LatticeLike
+
+__all__ = ["GOAL", "START", "WAIT", "CornerTable", "corner_table", "no_corners"]
+
+#: The table's extra moves, after the lattice's own: a wait, the start and goal connectors.
+WAIT, START, GOAL = CORNER_WAIT, CORNER_START, CORNER_GOAL
+#: Connectors shorter than this are no move (as :func:`~uavplan.planners.base.lattice_path`
+#: leaves them out of the path).
+CONNECTOR_MIN = 1e-12
+
+
+@dataclass(frozen=True)
+class CornerTable:
+    """The automaton of one search: ``states`` states (0 is ``FRESH``); the successors of
+    state c by table move m are ``next[first[c·moves + m]:first[c·moves + m + 1]]`` with
+    the charges ``cost`` at the same places (``moves`` = lattice moves + 3); ``terminal[c]``
+    says whether a path may end in state c; ``branching`` bounds the labels one expansion
+    stores (every lattice move and the wait)."""
+
+    states: int
+    moves: int
+    first: np.ndarray
+    next: np.ndarray
+    cost: np.ndarray
+    terminal: np.ndarray
+    branching: int
+
+
+def no_corners(lattice_moves: int) -> CornerTable:
+    """The one-state table of an objective without corner terms: every move stays in
+    ``FRESH`` at no charge, so the search is the one without corners, label for label."""
+    moves = lattice_moves + 3
+    return CornerTable(1, moves, np.arange(moves + 1, dtype=np.int64),
+                       np.zeros(moves, dtype=np.int64), np.zeros(moves),
+                       np.ones(1, dtype=np.bool_), lattice_moves + 1)
+
+
+def corner_table(problem: Problem, lattice: LatticeLike) -> CornerTable:
+    """The automaton of ``problem``'s corner terms on ``lattice`` (:func:`no_corners`
+    without such terms)."""
+    cost = PiecewiseCost(problem, kinds=CORNER_KINDS)
+    count = lattice.neighbors.shape[1]
+    if not cost.has_corners:
+        return no_corners(count)
+    vectors = _move_vectors(lattice)
+    present = np.ones(len(vectors), dtype=bool)
+    present[count + START] = vector_length(vectors[count + START]) > CONNECTOR_MIN
+    present[count + GOAL] = vector_length(vectors[count + GOAL]) > CONNECTOR_MIN
+    return _Automaton(cost, vectors, present, count).table()
+
+
+def _move_vectors(lattice: LatticeLike) -> np.ndarray:
+    """(lattice moves + 3, 3): each lattice move's displacement (taken where it first
+    exists; 0 for a move that exists nowhere), a wait's (0), and the two connectors'."""
+    points = in_space(lattice.positions)
+    count = lattice.neighbors.shape[1]
+    vectors = np.zeros((count + 3, 3))
+    for d in range(count):
+        tails = np.flatnonzero(lattice.neighbors[:, d] >= 0)
+        if len(tails):
+            vectors[d] = points[lattice.neighbors[tails[0], d]] - points[tails[0]]
+    vectors[count + START] = points[lattice.start_node] - in_space(lattice.start)
+    vectors[count + GOAL] = in_space(lattice.goal) - points[lattice.goal_node]
+    return vectors
+
+
+class _Automaton:
+    """Builds a :class:`CornerTable` from the table moves' vectors."""
+
+    def __init__(self, cost: PiecewiseCost, vectors: np.ndarray, present: np.ndarray,
+                 lattice_moves: int) -> None:
+        self.cost = cost
+        self.vectors = vectors
+        self.present = present
+        self.lattice_moves = lattice_moves
+        flat = (vectors[:, :2] != 0.0).any(axis=1)
+        self.level = [m for m in range(len(vectors)) if flat[m] and present[m]]
+        self.plumb = [m for m in range(len(vectors)) if not flat[m] and present[m]]
+        self.promises = [m for m in self.level if m != lattice_moves + START] + [-1]
+        self.index: dict[tuple, int] = {("fresh",): 0}
+        for a in self.level:
+            self.index[("h", a)] = len(self.index)
+        for z in self.plumb:
+            for a in [*self.level, -1]:
+                for b in self.promises:
+                    self.index[("z", z, a, b)] = len(self.index)
+
+    def table(self) -> CornerTable:
+        """The table: every state's successors by every table move."""
+        moves = len(self.vectors)
+        first = [0]
+        successors: list[int] = []
+        charges: list[float] = []
+        branching = 0
+        for state in self.index:
+            fan = 0
+            for m in range(moves):
+                pairs = self._successors(state, m)
+                successors.extend(self.index[s] for s, _ in pairs)
+                charges.extend(c for _, c in pairs)
+                first.append(len(successors))
+                if m <= self.lattice_moves + WAIT:
+                    fan += len(pairs)
+            branching = max(branching, fan)
+        terminal = np.array([s[0] != "z" or s[3] == -1 for s in self.index])
+        return CornerTable(len(self.index), moves, np.array(first, dtype=np.int64),
+                           np.array(successors, dtype=np.int64), np.array(charges),
+                           terminal, branching)
+
+    def _successors(self, state: tuple, m: int) -> list[tuple[tuple, float]]:
+        """(next state, charge) pairs of table move ``m`` out of ``state``."""
+        if not self.present[m]:
+            return [(state, 0.0)]
+        kind = state[0]
+        if m in self.level:
+            if kind == "z" and state[3] != m:
+                return []
+            if kind == "fresh":
+                return [(("h", m), 0.0)]
+            before, rise_in = self._horizontal(state), self._rise_in(state)
+            return [(("h", m), self._charge(before, m, rise_in, self.vectors[m, 2]))]
+        if kind == "z":
+            _, _, a, b = state
+            return [(("z", m, a, b), self._charge(self._horizontal(state), b,
+                                                   self._rise_in(state), self.vectors[m, 2]))]
+        a = state[1] if kind == "h" else -1
+        if kind == "fresh":
+            return [(("z", m, -1, b), 0.0) for b in self.promises]
+        return [(("z", m, a, b), self._charge(a, b, self.vectors[a, 2], self.vectors[m, 2]))
+                for b in self.promises]
+
+    @staticmethod
+    def _horizontal(state: tuple) -> int:
+        """The last move with a projection before the corner (−1: none)."""
+        return state[1] if state[0] == "h" else state[2]
+
+    def _rise_in(self, state: tuple) -> float:
+        """The rise of the move into the corner (the last move: ``a`` of ``H(a)``, ``z`` of
+        ``Z(z, a, b)``)."""
+        return float(self.vectors[state[1], 2])
+
+    def _charge(self, before: int, after: int, rise_in: float, rise_out: float) -> float:
+        """The evaluator's charge at a corner whose projections in and out are those of
+        moves ``before`` and ``after`` (−1: none, the zero vector) with these rises."""
+        into = np.zeros(3) if before < 0 else self.vectors[before].copy()
+        out = np.zeros(3) if after < 0 else self.vectors[after].copy()
+        into[2], out[2] = rise_in, rise_out
+        corner = np.zeros((1, 3))
+        return float(self.cost.corners(corner - into, corner, corner + out)[0])

@@ -1,0 +1,122 @@
+"""`optimal` on objectives with corner terms (turn, climb-angle change): the exact minimum over
+every walk of its lattice, against brute force that scores each walk with the evaluator; the
+search's own cost equals the evaluator's on its path, with mobile threats and waits too."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from conftest import base_dict
+from uavplan import evaluate
+from uavplan.model.scenario import scenario_from_dict
+from uavplan.planners import get_planner
+from uavplan.planners.base import lattice_path
+from uavplan.world.core import Problem
+
+TURN = {"term": "turn", "threshold_deg": 30.0, "weight": 0.02}
+CLIMB = {"term": "climb_angle_change", "threshold_deg": 30.0, "weight": 0.02}
+#: Lighter corner weights for the 3-D brute force (a longer bound would take minutes); the
+#: optima it checks climb straight up between horizontal moves, and after the last one.
+LIGHT = [{**TURN, "weight": 0.005}, {**CLIMB, "weight": 0.005}]
+
+
+def _tiny(terms: list[dict], *, three_d: bool, start: list[float], goal: list[float],
+          static: bool = True, hover: bool = False) -> Problem:
+    """A 3 m × 2 m map at 1 m (4 × 3 nodes; with altitude 1–3 m, 3 levels) with ``terms``."""
+    data = copy.deepcopy(base_dict())
+    data["map"] = {"xmin": 0.0, "xmax": 3.0, "ymin": 0.0, "ymax": 2.0}
+    data["grid"] = {"resolution": 1.0, "frame": "map"}
+    data["static_threats"] = []
+    data["mobile_threats"] = [] if static else [
+        {"center": [1.5, -1.0], "velocity": [0.0, 0.5], "radius": 1.0}]
+    data["start"], data["goal"] = start, goal
+    data["time_model"] = "step"
+    if three_d:
+        data["altitude"] = {"min": 1.0, "max": 3.0, "resolution": 1.0}
+    if hover:
+        data["uav"]["can_hover"] = True
+    data["objective"] = {"terms": terms}
+    return Problem.from_scenario(scenario_from_dict(data))
+
+
+def _cheapest_walk(problem: Problem, bound: float) -> float:
+    """The least evaluator total over every lattice walk (nodes may repeat) from the start
+    node to the goal node whose length is under ``bound`` (each term is ≥ 0 and the
+    objective weighs the length 1, so no cheaper walk is longer)."""
+    lattice = problem.lattice()
+    step_dt = problem.step_times(lattice)
+    best = math.inf
+    stack = [([lattice.start_node], 0.0)]
+    while stack:
+        nodes, length = stack.pop()
+        last = nodes[-1]
+        if last == lattice.goal_node:
+            path = lattice_path(lattice, np.array(nodes), problem.scenario, step_dt)
+            metrics = evaluate(problem, path.waypoints, path.times)
+            if metrics.feasible:
+                best = min(best, metrics.total_cost)
+        for d, j in enumerate(lattice.neighbors[last]):
+            if j >= 0 and length + lattice.step_length[d] < bound:
+                stack.append(([*nodes, int(j)], length + float(lattice.step_length[d])))
+    return best
+
+
+@pytest.mark.parametrize(("three_d", "start", "goal", "terms"), [
+    (False, [0.0, 0.0], [3.0, 2.0], [{"term": "length"}, TURN]),
+    (False, [0.0, 1.0], [3.0, 0.0], [{"term": "length"}, {**TURN, "excess": True}]),
+    (True, [0.0, 0.0, 1.0], [2.0, 1.0, 3.0], [{"term": "length"}, *LIGHT]),
+    (True, [1.0, 0.0, 1.0], [1.0, 1.0, 3.0], [{"term": "length"}, *LIGHT]),
+    (True, [0.0, 1.0, 1.0], [2.0, 1.0, 3.0], [{"term": "length"}, *LIGHT]),
+    (True, [0.5, 0.5, 1.0], [0.5, 0.5, 3.0], [{"term": "length"}, *LIGHT]),
+])
+def test_optimal_is_the_cheapest_walk_with_corner_terms(three_d, start, goal, terms) -> None:
+    problem = _tiny(terms, three_d=three_d, start=start, goal=goal)
+    result = get_planner("optimal").plan(problem)
+    assert result.ok and result.metrics.feasible
+    assert result.stats.extras["exact"]
+    assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
+                                                      rel=1e-12)
+    brute = _cheapest_walk(problem, result.metrics.total_cost + 1e-9)
+    assert result.metrics.total_cost == pytest.approx(brute, rel=1e-12)
+
+
+def test_the_optimum_turns_once_where_the_shortest_path_may_zigzag() -> None:
+    """From node (0.5, 0.5) to node (7.5, 3.5) on a 1 m lattice no path keeps one heading,
+    and lattice turns are multiples of 45°: the optimum of length + 0.02 per degree turned
+    over 30° is a shortest path (3 diagonals, 4 axis steps) with one 45° turn, 3√2 + 4 + 0.9
+    (hand-computed); a shortest path that zigzags scores more."""
+    data = copy.deepcopy(base_dict())
+    data.update(static_threats=[], mobile_threats=[], start=[0.5, 0.5], goal=[7.5, 3.5],
+                grid={"resolution": 1.0, "frame": "map"},
+                objective={"terms": [{"term": "length"}, TURN]})
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    result = get_planner("optimal").plan(problem)
+    assert result.metrics.terms["turn"] == pytest.approx(45.0)
+    assert result.metrics.total_cost == pytest.approx(3 * math.sqrt(2) + 4 + 0.9, rel=1e-12)
+    zigzag = np.array([[0.5, 0.5], [1.5, 1.5], [2.5, 1.5], [3.5, 2.5], [4.5, 2.5], [5.5, 3.5],
+                       [7.5, 3.5]])
+    scored = evaluate(problem, zigzag)
+    assert scored.length == pytest.approx(result.metrics.length)
+    assert scored.total_cost > result.metrics.total_cost + 1.0
+
+
+@pytest.mark.parametrize("hover", [False, True])
+def test_with_mobile_threats_the_search_cost_is_the_evaluators(hover) -> None:
+    """Time matters (a threat crosses the map; a UAV that hovers may wait): the search's
+    cost of its path equals the evaluator's, and no path the paper's optimum flies is
+    cheaper by the objective."""
+    terms = [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB]
+    args = {"three_d": True, "start": [0.0, 0.0, 1.0], "goal": [3.0, 2.0, 2.0],
+            "static": False, "hover": hover}
+    problem = _tiny(terms, **args)
+    result = get_planner("optimal").plan(problem)
+    assert result.ok and result.metrics.feasible
+    assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
+                                                      rel=1e-12)
+    paper = get_planner("optimal").plan(_tiny(terms[:2], **args))
+    scored = evaluate(problem, paper.path.waypoints, paper.path.times)
+    assert result.metrics.total_cost <= scored.total_cost + 1e-12
