@@ -27,14 +27,26 @@ LIGHT = [{**TURN, "weight": 0.005}, {**CLIMB, "weight": 0.005}]
 def _tiny(terms: list[dict], *, three_d: bool, start: list[float], goal: list[float],
           static: bool = True, hover: bool = False) -> Problem:
     """A 3 m × 2 m map at 1 m (4 × 3 nodes; with altitude 1–3 m, 3 levels) with ``terms``."""
+    return _problem(terms, three_d=three_d, start=start, goal=goal, static=static,
+                    hover=hover)
+
+
+def _problem(terms: list[dict], *, three_d: bool, start: list[float], goal: list[float],
+             static: bool = True, hover: bool = False, frame: str = "map",
+             origin: tuple[float, float] = (0.0, 0.0), time_model: str = "step") -> Problem:
+    """:func:`_tiny` on the lattice ``frame``, the map's lower-left corner at ``origin``
+    (start and goal given from it) and ``time_model``."""
     data = copy.deepcopy(base_dict())
-    data["map"] = {"xmin": 0.0, "xmax": 3.0, "ymin": 0.0, "ymax": 2.0}
-    data["grid"] = {"resolution": 1.0, "frame": "map"}
+    x0, y0 = origin
+    data["map"] = {"xmin": x0, "xmax": x0 + 3.0, "ymin": y0, "ymax": y0 + 2.0}
+    data["grid"] = {"resolution": 1.0, "frame": frame}
+    start = [start[0] + x0, start[1] + y0, *start[2:]]
+    goal = [goal[0] + x0, goal[1] + y0, *goal[2:]]
     data["static_threats"] = []
     data["mobile_threats"] = [] if static else [
         {"center": [1.5, -1.0], "velocity": [0.0, 0.5], "radius": 1.0}]
     data["start"], data["goal"] = start, goal
-    data["time_model"] = "step"
+    data["time_model"] = time_model
     if three_d:
         data["altitude"] = {"min": 1.0, "max": 3.0, "resolution": 1.0}
     if hover:
@@ -78,6 +90,21 @@ def test_optimal_is_the_cheapest_walk_with_corner_terms(three_d, start, goal, te
     result = get_planner("optimal").plan(problem)
     assert result.ok and result.metrics.feasible
     assert result.stats.extras["exact"]
+    assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
+                                                      rel=1e-12)
+    brute = _cheapest_walk(problem, result.metrics.total_cost + 1e-9)
+    assert result.metrics.total_cost == pytest.approx(brute, rel=1e-12)
+
+
+def test_straight_up_from_a_start_between_levels_on_a_moved_map() -> None:
+    """The aligned frame on a map far from the origin, the start and goal between altitude
+    levels (vertical connectors, which keep a last-bit horizontal offset in map coordinates)
+    and the distance time model: still the cheapest walk, at the evaluator's cost."""
+    problem = _problem([{"term": "length"}, *LIGHT], three_d=True, start=[0.3, 0.4, 1.5],
+                       goal=[2.6, 1.7, 2.5], frame="aligned", origin=(1234.567, -89.01),
+                       time_model="distance")
+    result = get_planner("optimal").plan(problem)
+    assert result.ok and result.stats.extras["exact"]
     assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
                                                       rel=1e-12)
     brute = _cheapest_walk(problem, result.metrics.total_cost + 1e-9)

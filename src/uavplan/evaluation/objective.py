@@ -34,6 +34,10 @@ __all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "PiecewiseCost", "hover_
 #: lattice turns by exactly 45° or 90°, which ``arctan2`` may return a last bit above on another
 #: CPU's SIMD path (docs/model.md, "Same answer on every machine").
 ANGLE_TIE_DEG = 1e-9
+#: A horizontal step shorter than this (m) has no projection for the corner terms: the
+#: connector straight up from a start between altitude levels keeps a last-bit offset when the
+#: path is moved back to map coordinates, which must not turn the path.
+FLAT_STEP = 1e-9
 
 
 @dataclass(frozen=True)
@@ -219,10 +223,10 @@ def _climb_change_degrees(before: np.ndarray, after: np.ndarray, rise_in: np.nda
 
 def _projections(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For each interior waypoint, the horizontal projections of the move into it and out of
-    it; a move with a zero projection is replaced by the nearest earlier (into) or later (out
-    of) move with a non-zero one, and stays zero when there is none."""
+    it; a move with no projection (shorter than :data:`FLAT_STEP`) is replaced by the nearest
+    earlier (into) or later (out of) move with one, and is zero when there is none."""
     steps = np.diff(points[:, :2], axis=0)
-    moving = np.flatnonzero((steps != 0.0).any(axis=1))
+    moving = np.flatnonzero(np.hypot(steps[:, 0], steps[:, 1]) > FLAT_STEP)
     count = len(steps)
     last_before = np.full(count, -1)
     first_after = np.full(count, -1)

@@ -233,7 +233,7 @@ def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Prob
     for terms, able, what in (
             (_WITH_TURNS, specs.supports_objective
              or (specs.supports_edge_terms and specs.supports_corner_terms), "turns"),
-            (_WITH_A_BAND, cls.specs.supports_objective or cls.specs.supports_edge_terms,
+            (_WITH_A_BAND, specs.supports_objective or specs.supports_edge_terms,
              "a danger band")):
         if able:
             _expect_objective_scored(cls, problem, terms)

@@ -21,9 +21,12 @@ may end in ``FRESH``, ``H`` or ``Z(…, END)``. Each branch is one label of the 
 search is exact over every promise. Every charge is the evaluator's own
 (:meth:`~uavplan.evaluation.objective.PiecewiseCost.corners`), on the moves' vectors.
 
-The moves of the table are the lattice's moves, then :data:`WAIT`, :data:`START` (the start
-connector) and :data:`GOAL` (the goal connector) counted from the lattice's move count; a
-connector of no length (the start or goal is a node) leaves the state as it is.
+The moves of the table are the lattice's moves, then a wait, the start connector and the goal
+connector (``CORNER_WAIT``, ``CORNER_START``, ``CORNER_GOAL`` of
+:mod:`~uavplan.planners.exact.kernels`, counted from the lattice's move count); a connector of
+no length (the start or goal is a node) and a lattice move that exists nowhere leave the state
+as it is. A projection counts as none below :data:`~uavplan.evaluation.objective.FLAT_STEP`,
+as the evaluator counts it.
 """
 
 from __future__ import annotations
@@ -32,17 +35,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavplan.evaluation.objective import PiecewiseCost
+from uavplan.evaluation.objective import FLAT_STEP, PiecewiseCost
 from uavplan.model.objective import CORNER_KINDS
 from uavplan.planners.exact.kernels import CORNER_GOAL, CORNER_START, CORNER_WAIT
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 
-__all__ = ["GOAL", "START", "WAIT", "CornerTable", "corner_table", "no_corners"]
+__all__ = ["CornerTable", "corner_table", "no_corners"]
 
-#: The table's extra moves, after the lattice's own: a wait, the start and goal connectors.
-WAIT, START, GOAL = CORNER_WAIT, CORNER_START, CORNER_GOAL
 #: Connectors shorter than this are no move (as :func:`~uavplan.planners.base.lattice_path`
 #: leaves them out of the path).
 CONNECTOR_MIN = 1e-12
@@ -82,9 +83,9 @@ def corner_table(problem: Problem, lattice: LatticeLike) -> CornerTable:
     if not cost.has_corners:
         return no_corners(count)
     vectors = _move_vectors(lattice)
-    present = np.ones(len(vectors), dtype=bool)
-    present[count + START] = vector_length(vectors[count + START]) > CONNECTOR_MIN
-    present[count + GOAL] = vector_length(vectors[count + GOAL]) > CONNECTOR_MIN
+    present = np.append((lattice.neighbors >= 0).any(axis=0), np.ones(3, dtype=bool))
+    for connector in (CORNER_START, CORNER_GOAL):
+        present[count + connector] = vector_length(vectors[count + connector]) > CONNECTOR_MIN
     return _Automaton(cost, vectors, present, count).table()
 
 
@@ -98,8 +99,8 @@ def _move_vectors(lattice: LatticeLike) -> np.ndarray:
         tails = np.flatnonzero(lattice.neighbors[:, d] >= 0)
         if len(tails):
             vectors[d] = points[lattice.neighbors[tails[0], d]] - points[tails[0]]
-    vectors[count + START] = points[lattice.start_node] - in_space(lattice.start)
-    vectors[count + GOAL] = in_space(lattice.goal) - points[lattice.goal_node]
+    vectors[count + CORNER_START] = points[lattice.start_node] - in_space(lattice.start)
+    vectors[count + CORNER_GOAL] = in_space(lattice.goal) - points[lattice.goal_node]
     return vectors
 
 
@@ -112,10 +113,10 @@ class _Automaton:
         self.vectors = vectors
         self.present = present
         self.lattice_moves = lattice_moves
-        flat = (vectors[:, :2] != 0.0).any(axis=1)
+        flat = np.hypot(vectors[:, 0], vectors[:, 1]) > FLAT_STEP
         self.level = [m for m in range(len(vectors)) if flat[m] and present[m]]
         self.plumb = [m for m in range(len(vectors)) if not flat[m] and present[m]]
-        self.promises = [m for m in self.level if m != lattice_moves + START] + [-1]
+        self.promises = [m for m in self.level if m != lattice_moves + CORNER_START] + [-1]
         self.index: dict[tuple, int] = {("fresh",): 0}
         for a in self.level:
             self.index[("h", a)] = len(self.index)
@@ -138,7 +139,7 @@ class _Automaton:
                 successors.extend(self.index[s] for s, _ in pairs)
                 charges.extend(c for _, c in pairs)
                 first.append(len(successors))
-                if m <= self.lattice_moves + WAIT:
+                if m <= self.lattice_moves + CORNER_WAIT:
                     fan += len(pairs)
             branching = max(branching, fan)
         terminal = np.array([s[0] != "z" or s[3] == -1 for s in self.index])

@@ -4,9 +4,10 @@ Both use one binary heap keyed by (f, tie), lowest f first and then the lower ti
 deletion of stale entries: the lattice A* ties on h, the space-time search on −g (both prefer
 the deeper label).
 
-The space-time search stores only the states it reaches. A state (node, time bucket) is a row
-of flat arrays (:class:`SpaceTimeState`), found through an open-addressing hash table of its key
-``node × buckets + bucket``, so memory grows with the search and not with nodes × buckets. It
+The space-time search stores only the states it reaches. A state (node, time bucket, corner
+state) is a row of flat arrays (:class:`SpaceTimeState`), found through an open-addressing hash
+table of its key ``(node × buckets + bucket) × corner states + corner state``, so memory grows
+with the search and not with nodes × buckets. It
 runs in chunks of expansions (:func:`space_time_chunk`): between chunks the caller watches the
 clock, calls back, takes a KeyboardInterrupt and grows the arrays when a chunk reports them full
 (:func:`grow_space_time_state`).
@@ -453,12 +454,10 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
     if not np.isfinite(g):
         return False
     lo, hi = _corner_moves(spec, 0, spec.neighbors.shape[1] + CORNER_START)
-    for e in range(lo, hi):
+    for e in range(lo, hi):  # distinct corner states: each key is new
         key = node * spec.buckets * spec.corner_states + spec.corner_next[e]
-        found = _find(st.table, st.key, key)
-        if found < 0:
-            state = _store(st, -1 - found, key, g, spec.t_start, -1)
-            push_open(st, g + spec.cost_to_go[node], -g, state)
+        state = _store(st, -1 - _find(st.table, st.key, key), key, g, spec.t_start, -1)
+        push_open(st, g + spec.cost_to_go[node], -g, state)
     return True
 
 
@@ -526,11 +525,11 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
         if k1 < 0:
             continue
         lo, hi = _corner_moves(spec, corner, moves + CORNER_WAIT if d == moves else d)
-        cell = (j * spec.buckets + k1) * spec.corner_states
+        first_key = (j * spec.buckets + k1) * spec.corner_states
         cost = np.inf
         priced = False
         for e in range(lo, hi):
-            key = cell + spec.corner_next[e]
+            key = first_key + spec.corner_next[e]
             found = _find(st.table, st.key, key)
             if found >= 0 and st.closed[found]:
                 continue
@@ -621,9 +620,10 @@ def open_bound(st: SpaceTimeState) -> float:
 def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> int:
     """Up to ``budget`` expansions of the space-time A* (MODEL.md §9); returns why it stopped.
 
-    A state (node, bucket) has bucket = round((t − t_start) / ``bucket``), at least one more
-    than its parent's, below ``buckets``; it keeps the exact time of its best label. With
-    durations that are multiples of ``bucket`` (``time_model: step``) the search is exact. The
+    A state (node, bucket, corner state) has bucket = round((t − t_start) / ``bucket``), at
+    least one more than its parent's, below ``buckets`` (0 in a ``timeless`` search); it keeps
+    the exact time of its best label. With durations that are multiples of ``bucket``
+    (``time_model: step``), or timeless, the search is exact. The
     heuristic ``cost_to_go`` (w_F × the lattice distance to the goal) is consistent, so a state
     is closed with its best cost. Reaching D is a terminal label carrying the goal connector's
     cost, so the first terminal on top of the heap is optimal: ``FOUND`` leaves its state in

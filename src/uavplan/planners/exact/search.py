@@ -244,7 +244,8 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
     :class:`IterationInfo` after every chunk: ``iteration`` counts chunks, ``iterations`` is 0
     (unknown in advance), ``best_cost`` is the cost of the best complete path so far (inf
     before one, and ``success_rate`` 0 until then, 1 after), ``best_length`` is nan."""
-    state = new_space_time_state(spec, min(_INITIAL_STATES, spec.max_states), _INITIAL_STATES)
+    room = max(min(_INITIAL_STATES, spec.max_states), spec.branching + 1)
+    state = new_space_time_state(spec, room, max(_INITIAL_STATES, spec.branching + 1))
     peak = _bytes_held(state)
     search_started = time.perf_counter()
     code = PAUSED if begin_space_time_search(spec, state) else EXHAUSTED
@@ -283,6 +284,10 @@ class Optimal(Planner):
     A* over the states (node, time bucket) it reaches, with w_F × the lattice distance to the
     goal as heuristic. Exact for ``time_model: step``; for ``distance`` states share a time
     bucket of ``time_resolution`` seconds (see docs/results.md for cost against resolution).
+    An objective's corner terms add the incoming move to the state
+    (:mod:`~uavplan.planners.exact.corners`); where nothing then depends on time (no mobile
+    threats, no waits) the search keeps one time bucket, exact with either time model and
+    with no horizon in moves.
     The time limit, ``max_states`` and Ctrl-C stop it with status ``timeout``,
     ``memory_limit`` or ``cancelled``, the best lower bound it proved in ``stats["bound"]``
     and the best complete path found so far, if any.
@@ -341,6 +346,10 @@ class Optimal(Planner):
         extras = move_extras(problem, lattice, reachable)
         cost_to_go[reachable] -= extras.goal_offset
         corners = corner_table(problem, lattice)
+        wait_dt = float(step_dt.min()) if scenario.uav.can_hover else 0.0
+        timeless = corners.states > 1 and not table.count and wait_dt == 0.0
+        if timeless:
+            buckets = 1
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
@@ -353,15 +362,13 @@ class Optimal(Planner):
             threat_speed=threat_speeds(knot_start, knots, threat_params),
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
-            wait_dt=float(step_dt.min()) if scenario.uav.can_hover else 0.0,
-            hover_weight=scenario.costs.hover_weight, speed=speed,
+            wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=speed,
             with_extras=extras.present, move_extra=extras.moves,
             wait_extra=extras.waits, start_extra=extras.start,
             goal_extra=extras.goal - extras.goal_offset, corner_states=corners.states,
             corner_moves=corners.moves, corner_first=corners.first, corner_next=corners.next,
             corner_cost=corners.cost, corner_terminal=corners.terminal,
-            branching=corners.branching,
-            timeless=corners.states > 1 and not table.count and not scenario.uav.can_hover)
+            branching=corners.branching, timeless=timeless)
         return SpaceTimeProblem(lattice, spec, step_dt, horizon)
 
     def _prepare_kernels(self, twin: Problem) -> None:
@@ -400,7 +407,8 @@ class Optimal(Planner):
                   "search_cost": float(state.incumbent[0]), "chunks": search.chunks,
                   "exact": problem.scenario.time_model == "step" or spec.timeless,
                   "time_bucket_s": spec.bucket,
-                  "time_buckets": spec.buckets, "horizon_steps": expanded.horizon}
+                  "time_buckets": spec.buckets,
+                  "horizon_steps": None if spec.timeless else expanded.horizon}
         path = None
         if incumbent >= 0:
             path = lattice_path(lattice, space_time_nodes(spec, state, incumbent),
@@ -421,7 +429,9 @@ class Optimal(Planner):
         if search.code == FOUND:
             return Status.SUCCESS, ""
         if search.code == EXHAUSTED:
-            return Status.UNREACHABLE, f"no path within {stats['horizon_steps']} moves"
+            within = stats["horizon_steps"]
+            return Status.UNREACHABLE, ("no path" if within is None
+                                        else f"no path within {within} moves")
         if search.code == STATE_LIMIT:
             stopped = f"stopped at max_states = {self.params.max_states:,} {proved}"
             return (Status.SUCCESS if found else Status.MEMORY_LIMIT), stopped
