@@ -24,18 +24,12 @@ CLIMB = {"term": "climb_angle_change", "threshold_deg": 30.0, "weight": 0.02}
 LIGHT = [{**TURN, "weight": 0.005}, {**CLIMB, "weight": 0.005}]
 
 
-def _tiny(terms: list[dict], *, three_d: bool, start: list[float], goal: list[float],
-          static: bool = True, hover: bool = False) -> Problem:
-    """A 3 m × 2 m map at 1 m (4 × 3 nodes; with altitude 1–3 m, 3 levels) with ``terms``."""
-    return _problem(terms, three_d=three_d, start=start, goal=goal, static=static,
-                    hover=hover)
-
-
 def _problem(terms: list[dict], *, three_d: bool, start: list[float], goal: list[float],
              static: bool = True, hover: bool = False, frame: str = "map",
              origin: tuple[float, float] = (0.0, 0.0), time_model: str = "step") -> Problem:
-    """:func:`_tiny` on the lattice ``frame``, the map's lower-left corner at ``origin``
-    (start and goal given from it) and ``time_model``."""
+    """A 3 m × 2 m map at 1 m (4 × 3 nodes; with altitude 1–3 m, 3 levels) with ``terms``, on
+    the lattice ``frame``, the map's lower-left corner at ``origin`` (start and goal given
+    from it) and ``time_model``."""
     data = copy.deepcopy(base_dict())
     x0, y0 = origin
     data["map"] = {"xmin": x0, "xmax": x0 + 3.0, "ymin": y0, "ymax": y0 + 2.0}
@@ -86,7 +80,7 @@ def _cheapest_walk(problem: Problem, bound: float) -> float:
     (True, [0.5, 0.5, 1.0], [0.5, 0.5, 3.0], [{"term": "length"}, *LIGHT]),
 ])
 def test_optimal_is_the_cheapest_walk_with_corner_terms(three_d, start, goal, terms) -> None:
-    problem = _tiny(terms, three_d=three_d, start=start, goal=goal)
+    problem = _problem(terms, three_d=three_d, start=start, goal=goal)
     result = get_planner("optimal").plan(problem)
     assert result.ok and result.metrics.feasible
     assert result.stats.extras["exact"]
@@ -139,11 +133,11 @@ def test_with_mobile_threats_the_search_cost_is_the_evaluators(hover) -> None:
     terms = [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB]
     args = {"three_d": True, "start": [0.0, 0.0, 1.0], "goal": [3.0, 2.0, 2.0],
             "static": False, "hover": hover}
-    problem = _tiny(terms, **args)
+    problem = _problem(terms, **args)
     result = get_planner("optimal").plan(problem)
     assert result.ok and result.metrics.feasible
     assert result.metrics.total_cost == pytest.approx(result.stats.extras["search_cost"],
                                                       rel=1e-12)
-    paper = get_planner("optimal").plan(_tiny(terms[:2], **args))
+    paper = get_planner("optimal").plan(_problem(terms[:2], **args))
     scored = evaluate(problem, paper.path.waypoints, paper.path.times)
     assert result.metrics.total_cost <= scored.total_cost + 1e-12

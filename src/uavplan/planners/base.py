@@ -46,7 +46,7 @@ from uavplan.result import Path, Result, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import vector_length
 from uavplan.world.lattice import LatticeLike
-from uavplan.world.lattice.grid import Frame
+from uavplan.world.lattice.grid import CONNECTOR_MIN, Frame
 
 __all__ = [
     "FRAME_HELP",
@@ -476,7 +476,7 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
     speed = scenario.uav.speed
     times = [scenario.start_time]
     first = vector_length(lattice.positions[nodes[0]] - lattice.start)
-    if first > 1e-12:
+    if first > CONNECTOR_MIN:
         times.append(times[-1] + first / speed)
     waits = np.diff(nodes) == 0
     if waits.any() and not wait_dt > 0:
@@ -484,7 +484,7 @@ def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
     times.extend(times[-1] + np.cumsum(np.where(waits, wait_dt,
                                                 step_dt[lattice.move_directions(nodes)])))
     last = vector_length(lattice.goal - lattice.positions[nodes[-1]])
-    if last > 1e-12:
+    if last > CONNECTOR_MIN:
         times.append(times[-1] + last / speed)
     return Path(waypoints, np.asarray(times))
 

@@ -238,7 +238,7 @@ def farther_than(dx: float, dy: float, dz: float, reach: float) -> bool:
 
 @step_kernel(inline="always")
 def origin_segment_closest(ax: float, ay: float, az: float, bx: float, by: float,
-                            bz: float) -> tuple[float, float, float]:
+                           bz: float) -> tuple[float, float, float]:
     """The point of the segment [a, b] closest to the origin: a + u (b − a)."""
     dx, dy, dz = bx - ax, by - ay, bz - az
     dd = dx * dx + dy * dy + dz * dz

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
@@ -441,7 +442,6 @@ class LocalSearch:
 
     problem: Problem
     full: SpaceTimeProblem | Result
-    flying: SpaceTimeProblem | None
     radius: int
     runs: int = 0
     improved: int = 0
@@ -450,13 +450,17 @@ class LocalSearch:
     @classmethod
     def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, radius: int
                 ) -> LocalSearch:
-        """The local search of a colony run on ``lattice`` within ``max_steps`` moves:
-        ``full`` the space-time problem (the end-of-run corridor's too), ``flying`` it
-        without waits (None when there is none)."""
-        full = _space_time(problem, lattice, max_steps)
-        flying = (replace(full, spec=full.spec._replace(wait_dt=0.0))
-                  if isinstance(full, SpaceTimeProblem) else None)
-        return cls(problem, full, flying, radius)
+        """The local search of a colony run on ``lattice`` within ``max_steps`` moves,
+        ``full`` its space-time problem (the end-of-run corridor's too)."""
+        return cls(problem, _space_time(problem, lattice, max_steps), radius)
+
+    @cached_property
+    def flying(self) -> SpaceTimeProblem | None:
+        """``full`` without waits, which the corridors search (None when there is no
+        space-time problem)."""
+        if not isinstance(self.full, SpaceTimeProblem):
+            return None
+        return replace(self.full, spec=self.full.spec._replace(wait_dt=0.0))
 
     def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock) -> bool:
         """Search the corridor of the last iteration's best ant; True if it gave a new

@@ -41,12 +41,10 @@ from uavplan.planners.exact.kernels import CORNER_GOAL, CORNER_START, CORNER_WAI
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
+from uavplan.world.lattice.grid import CONNECTOR_MIN
 
 __all__ = ["CornerTable", "corner_table", "no_corners"]
 
-#: Connectors shorter than this are no move (as :func:`~uavplan.planners.base.lattice_path`
-#: leaves them out of the path).
-CONNECTOR_MIN = 1e-12
 
 
 @dataclass(frozen=True)
@@ -113,9 +111,9 @@ class _Automaton:
         self.vectors = vectors
         self.present = present
         self.lattice_moves = lattice_moves
-        flat = np.hypot(vectors[:, 0], vectors[:, 1]) > FLAT_STEP
-        self.level = [m for m in range(len(vectors)) if flat[m] and present[m]]
-        self.plumb = [m for m in range(len(vectors)) if not flat[m] and present[m]]
+        self.flat = np.hypot(vectors[:, 0], vectors[:, 1]) > FLAT_STEP
+        self.level = [m for m in range(len(vectors)) if self.flat[m] and present[m]]
+        self.plumb = [m for m in range(len(vectors)) if not self.flat[m] and present[m]]
         self.promises = [m for m in self.level if m != lattice_moves + CORNER_START] + [-1]
         self.index: dict[tuple, int] = {("fresh",): 0}
         for a in self.level:
@@ -151,22 +149,20 @@ class _Automaton:
         """(next state, charge) pairs of table move ``m`` out of ``state``."""
         if not self.present[m]:
             return [(state, 0.0)]
-        kind = state[0]
-        if m in self.level:
-            if kind == "z" and state[3] != m:
-                return []
-            if kind == "fresh":
-                return [(("h", m), 0.0)]
-            before, rise_in = self._horizontal(state), self._rise_in(state)
-            return [(("h", m), self._charge(before, m, rise_in, self.vectors[m, 2]))]
-        if kind == "z":
-            _, _, a, b = state
-            return [(("z", m, a, b), self._charge(self._horizontal(state), b,
-                                                   self._rise_in(state), self.vectors[m, 2]))]
-        a = state[1] if kind == "h" else -1
-        if kind == "fresh":
-            return [(("z", m, -1, b), 0.0) for b in self.promises]
-        return [(("z", m, a, b), self._charge(a, b, self.vectors[a, 2], self.vectors[m, 2]))
+        level = self.flat[m]
+        if state[0] == "fresh":
+            return ([(("h", m), 0.0)] if level
+                    else [(("z", m, -1, b), 0.0) for b in self.promises])
+        before, rise_in = self._horizontal(state), self._rise_in(state)
+        rise_out = float(self.vectors[m, 2])
+        if state[0] == "z":
+            b = state[3]
+            if level:
+                return [(("h", m), self._charge(before, m, rise_in, rise_out))] if m == b else []
+            return [(("z", m, before, b), self._charge(before, b, rise_in, rise_out))]
+        if level:
+            return [(("h", m), self._charge(before, m, rise_in, rise_out))]
+        return [(("z", m, before, b), self._charge(before, b, rise_in, rise_out))
                 for b in self.promises]
 
     @staticmethod

@@ -60,6 +60,7 @@ from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
+from uavplan.world.lattice.grid import CONNECTOR_MIN
 from uavplan.world.threats import threat_speeds
 
 __all__ = [
@@ -489,8 +490,9 @@ def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray) -
     if objective is None or not split_objective(objective)[1]:
         return no_extras()
     cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
-    start_connector = vector_length(lattice.positions[lattice.start_node] - lattice.start) > 1e-12
-    goal_connector = vector_length(lattice.goal - lattice.positions[lattice.goal_node]) > 1e-12
+    start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
+    goal_gap = vector_length(lattice.goal - lattice.positions[lattice.goal_node])
+    start_connector, goal_connector = start_gap > CONNECTOR_MIN, goal_gap > CONNECTOR_MIN
     points = in_space(lattice.positions)
     taken = (lattice.neighbors >= 0) & reachable[np.maximum(lattice.neighbors, 0)]
     nodes, moves = np.nonzero(taken)

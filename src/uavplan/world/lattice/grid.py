@@ -30,6 +30,7 @@ from uavplan.world.validity import StaticValidity
 from uavplan.world.validity.obstacles import StaticObstacles
 
 __all__ = [
+    "CONNECTOR_MIN",
     "GRID_MARGIN",
     "NODE_BYTES",
     "OFFSETS",
@@ -58,6 +59,9 @@ _DIRECTION_OF_CODE = np.full(9, -1, dtype=np.int64)
 _DIRECTION_OF_CODE[(OFFSETS[:, 0] + 1) * 3 + OFFSETS[:, 1] + 1] = np.arange(len(OFFSETS))
 #: Safety margin of the grid's validity tests, so the evaluator accepts every allowed move.
 GRID_MARGIN = 1e-9
+#: A connector (S to its first node, the last node to D) shorter than this (m) is none: the
+#: start or goal is that node, and a path leaves it out (:func:`waypoints_through`).
+CONNECTOR_MIN = 1e-12
 #: The memory model of a lattice planner, bytes per lattice node (measured against peak RSS
 #: by benchmarks/bench_memory_model.py and tests/test_hostile.py, within 1.5×):
 #: the lattice it keeps — a neighbour per move (8 × int64), position 2 × float64, free flag, and
@@ -197,8 +201,8 @@ def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -
     repeated in ``points`` is a wait in place and is kept."""
     waypoints = np.concatenate([start[None, :], points, goal[None, :]])
     keep = np.ones(len(waypoints), dtype=bool)
-    keep[1] = vector_length(waypoints[1] - waypoints[0]) > 1e-12
-    keep[-1] = vector_length(waypoints[-1] - waypoints[-2]) > 1e-12
+    keep[1] = vector_length(waypoints[1] - waypoints[0]) > CONNECTOR_MIN
+    keep[-1] = vector_length(waypoints[-1] - waypoints[-2]) > CONNECTOR_MIN
     return waypoints[keep]
 
 
