@@ -47,9 +47,11 @@ setup = planner.setup(problem, lattice, problem.goal_distance(frame))
 spec = _walk_spec(setup, problem, planner.params, 0)
 state = new_colony_state(spec, planner.params.ants, planner.params.tau0, 1)
 history = np.zeros((iterations + 1, len(HISTORY_FIELDS)))
-run_iterations(spec, state, 1, history[:1])
+# a tree whose kernels take an objective's corner terms is given none
+corners = (None,) * (run_iterations.py_func.__code__.co_argcount - 4)
+run_iterations(spec, state, 1, history[:1], *corners)
 cpu = time.process_time()
-run_iterations(spec, state, iterations, history[1:])
+run_iterations(spec, state, iterations, history[1:], *corners)
 cpu = time.process_time() - cpu
 print(json.dumps({"steps": int(state.counters[0]), "cpu": cpu,
                   "best": float(state.best[BEST_COST])}))

@@ -70,7 +70,7 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
     state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
-    walk_colony(spec, state)
+    walk_colony(spec, state, None)
     return state.moves[:, 0]
 
 
@@ -386,7 +386,7 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
     state = new_colony_state(spec, ants, 1.0, 3)
-    walk_colony(spec, state)
+    walk_colony(spec, state, None)
     counts = np.bincount(state.moves[:, 0], minlength=8)
     # η_d = 1 / (1 + max(0, d_ij + ‖j − D‖ − ‖i − D‖) / u), ‖i − D‖ = √13 from (1.5, 1.5)
     dist = np.array([math.sqrt(8), math.sqrt(5), math.sqrt(10), math.sqrt(17), math.sqrt(20),

@@ -1,6 +1,8 @@
-"""`optimal` on objectives with corner terms (turn, climb-angle change): the exact minimum over
+"""Objectives with corner terms (turn, climb-angle change). `optimal`: the exact minimum over
 every walk of its lattice, against brute force that scores each walk with the evaluator; the
-search's own cost equals the evaluator's on its path, with mobile threats and waits too."""
+search's own cost equals the evaluator's on its path, with mobile threats and waits too.
+`aco-apf`: an ant's score of any walk is the evaluator's, and a heavier turn weight turns
+less."""
 
 from __future__ import annotations
 
@@ -11,10 +13,13 @@ import numpy as np
 import pytest
 
 from conftest import base_dict
-from uavplan import evaluate
+from uavplan import bundled_scenario, evaluate, load_scenario
+from uavplan.model.objective import CORNER_KINDS, Objective
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.base import lattice_path
+from uavplan.planners.colony.corners import corner_walk, path_corner_cost
+from uavplan.planners.exact.corners import corner_table
 from uavplan.world.core import Problem
 
 TURN = {"term": "turn", "threshold_deg": 30.0, "weight": 0.02}
@@ -49,26 +54,28 @@ def _problem(terms: list[dict], *, three_d: bool, start: list[float], goal: list
     return Problem.from_scenario(scenario_from_dict(data))
 
 
-def _cheapest_walk(problem: Problem, bound: float) -> float:
-    """The least evaluator total over every lattice walk (nodes may repeat) from the start
-    node to the goal node whose length is under ``bound`` (each term is ≥ 0 and the
-    objective weighs the length 1, so no cheaper walk is longer)."""
+def _walks(problem: Problem, bound: float):
+    """Every lattice walk (nodes may repeat) from the start node to the goal node whose
+    length is under ``bound``, as (nodes, evaluator metrics of its path)."""
     lattice = problem.lattice()
     step_dt = problem.step_times(lattice)
-    best = math.inf
     stack = [([lattice.start_node], 0.0)]
     while stack:
         nodes, length = stack.pop()
         last = nodes[-1]
         if last == lattice.goal_node:
             path = lattice_path(lattice, np.array(nodes), problem.scenario, step_dt)
-            metrics = evaluate(problem, path.waypoints, path.times)
-            if metrics.feasible:
-                best = min(best, metrics.total_cost)
+            yield np.array(nodes), evaluate(problem, path.waypoints, path.times)
         for d, j in enumerate(lattice.neighbors[last]):
             if j >= 0 and length + lattice.step_length[d] < bound:
                 stack.append(([*nodes, int(j)], length + float(lattice.step_length[d])))
-    return best
+
+
+def _cheapest_walk(problem: Problem, bound: float) -> float:
+    """The least evaluator total over every lattice walk under ``bound`` (each term is ≥ 0
+    and the objective weighs the length 1, so no cheaper walk is longer)."""
+    return min((metrics.total_cost for _, metrics in _walks(problem, bound)
+                if metrics.feasible), default=math.inf)
 
 
 @pytest.mark.parametrize(("three_d", "start", "goal", "terms"), [
@@ -141,3 +148,68 @@ def test_with_mobile_threats_the_search_cost_is_the_evaluators(hover) -> None:
     paper = get_planner("optimal").plan(_problem(terms[:2], **args))
     scored = evaluate(problem, paper.path.waypoints, paper.path.times)
     assert result.metrics.total_cost <= scored.total_cost + 1e-12
+
+
+@pytest.mark.parametrize(("three_d", "start", "goal", "terms", "bound"), [
+    (False, [0.0, 0.0], [3.0, 2.0], [{"term": "length"}, TURN], 5.5),
+    (False, [0.0, 1.0], [3.0, 0.0], [{"term": "length"}, {**TURN, "excess": True}], 5.5),
+    (True, [0.0, 0.0, 1.0], [2.0, 1.0, 3.0], [{"term": "length"}, TURN, CLIMB], 5.0),
+    (True, [0.5, 0.5, 1.0], [0.5, 0.5, 3.0], [{"term": "length"}, TURN, CLIMB], 4.5),
+    (True, [0.3, 0.4, 1.5], [2.6, 1.7, 2.5], [{"term": "length"}, TURN, CLIMB], 4.5),
+])
+def test_an_ants_corner_score_of_every_walk_is_the_evaluators(three_d, start, goal, terms,
+                                                              bound) -> None:
+    """The colony's score of a walk's corners (the automaton walked along it, each run
+    without a horizontal projection on the promise of the move that ends it) equals the
+    evaluator's weighted corner terms on every walk under ``bound``: straight up and down
+    between and after horizontal moves, repeated nodes, connectors off the lattice."""
+    problem = _problem(terms, three_d=three_d, start=start, goal=goal)
+    lattice = problem.lattice()
+    corners = corner_walk(corner_table(problem, lattice), lattice.neighbors.shape[1])
+    weights = {t["term"]: t["weight"] for t in terms if t["term"] in CORNER_KINDS}
+    checked = 0
+    for nodes, metrics in _walks(problem, bound):
+        expected = sum(w * metrics.terms[kind] for kind, w in weights.items())
+        moves = lattice.move_directions(nodes)
+        assert path_corner_cost(moves, len(nodes), corners) == pytest.approx(
+            expected, rel=1e-12, abs=1e-12)
+        checked += 1
+    assert checked > 20
+
+
+@pytest.mark.parametrize(("three_d", "static"), [(False, False), (True, True), (True, False)])
+def test_the_colony_ranks_its_ants_by_the_evaluators_total_with_corners(three_d, static
+                                                                        ) -> None:
+    """The colony's own cost of its best path (the history's ``best_cost``, which its ants
+    are ranked and rewarded by) is the evaluator's total, corner terms included."""
+    terms = [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB]
+    start, goal = ([0.0, 0.0, 1.0], [3.0, 2.0, 3.0]) if three_d else ([0.0, 0.0], [3.0, 2.0])
+    problem = _problem(terms, three_d=three_d, start=start, goal=goal, static=static)
+    result = get_planner("aco-apf", ants=10, iterations=20).plan(problem, seed=3)
+    assert result.ok and result.metrics.feasible
+    assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost,
+                                                            rel=1e-12)
+
+
+def test_a_heavier_turn_weight_turns_less_and_the_corridor_finds_the_optimum() -> None:
+    """On the paper's first scenario, seeds 1–3: with turns weighed 0.5 a degree, the
+    colony's path turns less than its path without the term, and costs less by that
+    objective; with its corridor search (exact for corners) it reaches `optimal`'s cost."""
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+
+    def problem(weight: float) -> Problem:
+        terms = [{"term": "threat"}, {"term": "fuel"}, {"term": "turn", "weight": weight}]
+        return Problem.from_scenario(scenario.model_copy(update={
+            "objective": Objective.model_validate({"terms": terms})}))
+
+    blind, turns = problem(0.0), problem(0.5)
+    floor = get_planner("optimal").plan(turns).metrics.total_cost
+    for seed in (1, 2, 3):
+        plain = get_planner("aco-apf", ants=30, iterations=150).plan(blind, seed=seed)
+        weighed = get_planner("aco-apf", ants=30, iterations=150).plan(turns, seed=seed)
+        assert weighed.metrics.terms["turn"] < plain.metrics.terms["turn"]
+        rescored = evaluate(turns, plain.path.waypoints, plain.path.times)
+        assert weighed.metrics.total_cost < rescored.total_cost
+        mended = get_planner("aco-apf", ants=30, iterations=150, corridor=3).plan(turns,
+                                                                                   seed=seed)
+        assert mended.metrics.total_cost == pytest.approx(floor, rel=1e-9)

@@ -2,11 +2,13 @@
 altitude deviations): `optimal` the exact minimum on its lattice, against Dijkstra on edge
 weights computed here by hand, and with mobile threats no costlier than the paper's optimum;
 the colony ranks its ants by the evaluator's total and pays less band when the band weighs
-more; the colony refuses corner terms (`optimal` minimises them: tests/test_corner_terms.py)."""
+more; a planner of edge terms that does not declare corner terms refuses them (`optimal` and
+`aco-apf` take them: tests/test_corner_terms.py)."""
 
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -17,6 +19,7 @@ from conftest import base_dict
 from uavplan import ParameterError, evaluate
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.planners.colony.aco import ACOAPF
 from uavplan.world.core import Problem
 
 #: The tiny scenario's static threat: centre and rim (radius 1, uav.radius 0).
@@ -164,8 +167,20 @@ def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
     assert heavy.metrics.total_cost < rescored.total_cost
 
 
+class _EdgeTermsOnly(ACOAPF):
+    """A third party's colony that searches edge terms and declares no corner terms."""
+
+    specs = replace(ACOAPF.specs, supports_corner_terms=False)
+
+
+def test_a_planner_of_edge_terms_only_refuses_a_corner_term() -> None:
+    problem = _problem([{"term": "length"}, {"term": "turn", "threshold_deg": 30.0}],
+                       three_d=False)
+    with pytest.raises(ParameterError, match=r"terms\[1\] \(turn\) is charged at corners"):
+        _EdgeTermsOnly().plan(problem)
+
+
 @pytest.mark.parametrize(("planner", "term", "why"), [
-    ("aco-apf", {"term": "turn", "threshold_deg": 30.0}, "charged at corners"),
     ("astar", BAND, "only such sums"),
     ("aco", BAND, "only such sums")])
 def test_terms_a_planner_cannot_search_are_refused(planner, term, why) -> None:

@@ -15,6 +15,7 @@ from numba.core.dispatcher import Dispatcher
 
 from conftest import DATA
 from uavplan import Status, bundled_scenario, load_scenario
+from uavplan.model.objective import Objective
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.planners import get_planner, planner_names
 from uavplan.planners import prepare as preparation
@@ -27,9 +28,14 @@ from uavplan.world.core import Problem
 PARAMS = {"aco": {"ants": 4, "iterations": 4}, "aco-apf": {"ants": 4, "iterations": 4},
           "astar": {}, "optimal": {}, "pso": {"pop_size": 4, "iterations": 2}}
 #: Scenarios of every kind: 2-D in both frames, mobile only, 3-D with columns and low volumes,
-#: 3-D over terrain, geographic input with no-fly polygons and tracks, an occupancy grid.
+#: 3-D over terrain, geographic input with no-fly polygons and tracks, an occupancy grid, and
+#: objectives with corner terms in 2-D and 3-D (planned only by the planners that take them).
 SCENARIOS = ("paper-set1-mixed", "paper-set2-mobile", "paper-set3-mixed-3d",
-             "terrain-valley-3d", "airfield", "classic-grid")
+             "terrain-valley-3d", "airfield", "classic-grid", "paper-set1-mixed+turns",
+             "paper-set3-mixed-3d+turns")
+#: The corner terms of the ``+turns`` scenarios.
+TURNS = {"terms": [{"term": "threat"}, {"term": "fuel"}, {"term": "turn", "weight": 0.05},
+                   {"term": "climb_angle_change", "weight": 0.05}]}
 
 
 def _loaded() -> int:
@@ -41,6 +47,9 @@ def _loaded() -> int:
 
 @functools.cache
 def _scenario(name: str, tmp: str) -> Scenario:
+    if name.endswith("+turns"):
+        return _scenario(name.removesuffix("+turns"), tmp).model_copy(update={
+            "objective": Objective.model_validate(TURNS)})
     if name == "airfield":
         from pathlib import Path
 
@@ -76,6 +85,8 @@ def test_after_preparing_a_run_loads_no_kernel(name: str, scenario: str, scratch
     path compile and load nothing: every kernel was ready before the clock started."""
     world = Problem.from_scenario(_scenario(scenario, scratch))
     planner = get_planner(name, **PARAMS[name])
+    if world.scenario.objective is not None and not planner.specs.takes_corner_terms:
+        pytest.skip(f"{name} refuses corner terms")
     prepare_kernels(planner, world)
     before = _loaded()
     result = planner.plan(world, seed=1, time_limit=60)

@@ -37,7 +37,7 @@ def _colony(name: str, iterations: int):
     setup = planner.setup(problem, lattice, problem.goal_distance(frame))
     spec = _walk_spec(setup, problem, planner.params, 0)
     state = new_colony_state(spec, 10, 1.0, 3)
-    run_iterations(spec, state, iterations, np.zeros((iterations, len(HISTORY_FIELDS))))
+    run_iterations(spec, state, iterations, np.zeros((iterations, len(HISTORY_FIELDS))), None)
     return problem, lattice, setup, spec, state
 
 
@@ -52,14 +52,14 @@ def test_an_offered_path_is_scored_as_the_evaluator_scores_it(name: str) -> None
     nodes, _ = corridor_optimum(problem, expanded, np.array([lattice.start_node]), 10_000,
                                 TerminationClock(Termination(), time.perf_counter()))
     moves = lattice.move_directions(nodes)
-    assert offer_best(spec, state, nodes, moves)
+    assert offer_best(spec, state, nodes, moves, None)
     path = lattice_path(lattice, nodes, problem.scenario, setup.step_dt)
     metrics = evaluate(problem, path.waypoints, path.times)
     assert state.best[BEST_COST] == pytest.approx(metrics.total_cost, rel=1e-12)
     assert state.best[BEST_LENGTH] == pytest.approx(metrics.length, rel=1e-12)
     assert state.best[BEST_KEY] < walked[BEST_KEY]
     offered = state.best.copy()
-    assert not offer_best(spec, state, nodes, moves)
+    assert not offer_best(spec, state, nodes, moves, None)
     assert np.array_equal(state.best, offered)
 
 

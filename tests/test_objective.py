@@ -207,15 +207,12 @@ def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
         name: str, terms: list[dict], changes: dict, why: str) -> None:
     """Turns, and time under the step model (a diagonal move as long as an axis move), are
     not weights on I_T, L and the ascent: refused in one line naming the planners that can
-    (``aco-apf``, which adds subpath and waypoint terms to its moves, says a turn is charged
-    at a corner; ``optimal``, which holds the incoming move in its state, minimises it)."""
+    (``optimal`` and ``aco-apf``, which take corner terms, minimise a turn)."""
     specs = get_planner(name).specs
     if specs.supports_corner_terms and "turn" in why:
         result = get_planner(name).plan(_problem(terms, **changes))
         assert result.ok and set(result.metrics.terms) == {"length", "turn"}
         return
-    if specs.supports_edge_terms and "turn" in why:
-        why = r"terms\[1\] \(turn\) is charged at corners, which this planner's search does not"
     with pytest.raises(ParameterError, match=why + ".*these minimise any objective: cmaes, "
                                                "de, fa, ga, pso"):
         get_planner(name).plan(_problem(terms, **changes))
@@ -350,5 +347,5 @@ def test_plan_reports_the_terms_and_refuses_in_one_line(tmp_path, capsys) -> Non
     assert code == 0 and set(json.loads(out)["metrics"]["terms"]) == {"length"}
     data["objective"]["terms"].append({"term": "turn"})
     file.write_text(yaml.safe_dump(data))
-    code, _, err = run(["plan", str(file), "--planner", "aco-apf"], capsys)
-    assert code == 2 and err.count("\n") == 1 and "(turn) is charged at corners" in err
+    code, _, err = run(["plan", str(file), "--planner", "aco"], capsys)
+    assert code == 2 and err.count("\n") == 1 and "(turn) is not a weighted sum" in err

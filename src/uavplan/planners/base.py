@@ -144,9 +144,15 @@ class PlannerSpecs:
     #: added to the move it belongs to, so that it minimises them exactly too.
     supports_edge_terms: bool = False
     #: With ``supports_edge_terms``, it also searches the terms charged at corners
-    #: (:data:`~uavplan.model.objective.CORNER_KINDS`: turns, climb-angle changes), holding the
-    #: incoming move in its state.
+    #: (:data:`~uavplan.model.objective.CORNER_KINDS`: turns, climb-angle changes): the exact
+    #: search with the incoming move in its state, the colony in each path's score.
     supports_corner_terms: bool = False
+
+    @property
+    def takes_corner_terms(self) -> bool:
+        """Whether it minimises an objective with turn or climb-angle-change terms."""
+        return self.supports_objective or (self.supports_edge_terms
+                                           and self.supports_corner_terms)
 
 
 @dataclass(frozen=True)

@@ -231,8 +231,7 @@ def check_an_objective_is_minimised_or_refused(cls: type[Planner], problem: Prob
     _expect_objective_scored(cls, problem, _PAPER_KIND)
     specs = cls.specs
     for terms, able, what in (
-            (_WITH_TURNS, specs.supports_objective
-             or (specs.supports_edge_terms and specs.supports_corner_terms), "turns"),
+            (_WITH_TURNS, specs.takes_corner_terms, "turns"),
             (_WITH_A_BAND, specs.supports_objective or specs.supports_edge_terms,
              "a danger band")):
         if able:

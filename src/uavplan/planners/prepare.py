@@ -6,8 +6,8 @@ run must not pay for that inside its time limit.
 *kernel twin* of the run's scenario: a 6 m × 6 m scenario with the same features (2-D or
 3-D, frame, time model, occupancy grid, terrain, kinds of static threat, no-fly polygons and
 their holes, mobile threats, trajectories, spheres, cores, growth, a UAV radius, climb
-limits), so it calls the same compiled functions with the same types as the run will —
-lattice, validity, threat index, search, evaluator. :meth:`Planner.plan
+limits, an objective's corner terms), so it calls the same compiled functions with the same
+types as the run will — lattice, validity, threat index, search, evaluator. :meth:`Planner.plan
 <uavplan.planners.base.Planner.plan>` calls it before it starts the run's
 :class:`~uavplan.planners.base.TerminationClock`, and reports the seconds it took as
 ``stats.compile_time_s`` (0 once this process has prepared that planner for that kind of
@@ -29,6 +29,7 @@ from collections.abc import Iterable
 from importlib import resources
 from typing import Any, NamedTuple
 
+from uavplan.model.objective import CORNER_KINDS
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.result import Result
 from uavplan.world.core import Problem
@@ -57,6 +58,7 @@ class KernelVariant(NamedTuple):
     growth: bool
     uav_radius: bool
     climb_limits: bool
+    corners: bool
 
 
 def kernel_variant(scenario: Scenario) -> KernelVariant:
@@ -75,7 +77,9 @@ def kernel_variant(scenario: Scenario) -> KernelVariant:
         spheres=any(t.has_z for t in mobiles), cores=any(t.core_radius > 0 for t in mobiles),
         growth=any(t.radius_rate != 0 for t in mobiles), uav_radius=scenario.uav.radius > 0,
         climb_limits=band is not None and min(band.max_climb_angle,
-                                              band.max_descent_angle) < 90.0)
+                                              band.max_descent_angle) < 90.0,
+        corners=scenario.objective is not None and any(
+            t.term in CORNER_KINDS and t.weight > 0 for t in scenario.objective.terms))
 
 
 def _data_folder() -> Any:
@@ -122,6 +126,10 @@ def _twin_document(v: KernelVariant) -> dict[str, Any]:
                                 "max_climb_angle": limit, "max_descent_angle": limit}
     if v.terrain:
         document["terrain"] = {"file": "terrain.npy", "cell_size": 1.0, "clearance": 0.2}
+    if v.corners:
+        document["objective"] = {"terms": [{"term": "threat"}, {"term": "fuel"},
+                                           *({"term": kind, "weight": 0.01}
+                                             for kind in CORNER_KINDS)]}
     return document
 
 
@@ -173,14 +181,18 @@ def with_compile_time(result: Result, seconds: float) -> Result:
 
 def full_variants() -> list[KernelVariant]:
     """Every feature at once, per dimension and frame (and on an occupancy grid in 2-D): the
-    kinds of scenario whose preparation compiles every kernel."""
-    full = dict.fromkeys(KernelVariant._fields, True) | {"time_model": "distance"}
+    kinds of scenario whose preparation compiles every kernel; an objective with corner
+    terms only on the aligned frame, the colony's that takes them (its kernels are compiled
+    apart for them, :mod:`uavplan.planners.colony.corners`)."""
+    full = dict.fromkeys(KernelVariant._fields, True) | {"time_model": "distance",
+                                                         "corners": False}
     variants = [KernelVariant(**full | {"is_3d": is_3d, "frame": frame, "occupancy": False,
                                         "terrain": is_3d, "spheres": is_3d,
                                         "cylinders": is_3d, "domes": is_3d,
                                         "climb_limits": is_3d})
                 for is_3d in (False, True) for frame in ("aligned", "map")]
-    return [*variants, variants[1]._replace(occupancy=True)]
+    with_corners = [v._replace(corners=True) for v in variants if v.frame == "aligned"]
+    return [*variants, variants[1]._replace(occupancy=True), *with_corners]
 
 
 def standard_variants() -> list[KernelVariant]:
@@ -195,10 +207,12 @@ def standard_variants() -> list[KernelVariant]:
 
 
 def prepare_variants(planners: Iterable[Any], variants: Iterable[KernelVariant]) -> float:
-    """Prepare each of ``planners`` for each of ``variants``; the seconds it took."""
+    """Prepare each of ``planners`` for each of ``variants`` it can plan (an objective's
+    corner terms only for a planner that takes them); the seconds it took."""
     started = time.perf_counter()
     variants = list(variants)
     for planner in planners:
         for variant in variants:
-            prepare_kernels(planner, kernel_twin(variant))
+            if planner.specs.takes_corner_terms or not variant.corners:
+                prepare_kernels(planner, kernel_twin(variant))
     return time.perf_counter() - started

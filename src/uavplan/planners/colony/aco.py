@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import Field
 
 from uavplan.planners.base import PlannerSpecs
+from uavplan.planners.colony.corners import corner_walk
 from uavplan.planners.colony.engine import (
     ACOParams,
     Colony,
@@ -22,6 +23,7 @@ from uavplan.planners.colony.engine import (
     colony_fuel_weight,
     connector_times,
 )
+from uavplan.planners.exact.corners import corner_table
 from uavplan.planners.exact.search import move_extras
 from uavplan.planners.registry import register
 from uavplan.world.core import Problem
@@ -90,7 +92,8 @@ class ACOAPF(Colony):
     default_frame = "aligned"
     params_type = ACOAPFParams
     params: ACOAPFParams
-    specs: ClassVar[PlannerSpecs] = replace(Colony.specs, supports_edge_terms=True)
+    specs: ClassVar[PlannerSpecs] = replace(Colony.specs, supports_edge_terms=True,
+                                            supports_corner_terms=True)
 
     def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """η_ij = 1 / (ε + g_ij + h_j) with g_ij = w_F d + λ_T d c_mob + λ_R U_r(j) and
@@ -98,7 +101,9 @@ class ACOAPF(Colony):
         columns (no vertical extent) only: a volume the UAV may fly over or under is left to
         the lattice, where it is hard, rather than pushing the ants off a way past it. An
         objective's danger bands and altitude deviations add to g_ij and to each ant's cost
-        what each move pays for them (:func:`~uavplan.planners.exact.search.move_extras`)."""
+        what each move pays for them (:func:`~uavplan.planners.exact.search.move_extras`), its
+        turns and climb-angle changes what each corner pays
+        (:mod:`uavplan.planners.colony.corners`)."""
         scenario = problem.scenario
         obstacles = problem.obstacles
         columns = np.array([not t.is_volume for t in scenario.static_threats], dtype=bool)
@@ -113,5 +118,6 @@ class ACOAPF(Colony):
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
         extras = move_extras(problem, lattice, np.isfinite(to_goal))
+        corners = corner_walk(corner_table(problem, lattice), lattice.neighbors.shape[1])
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           problem.step_times(lattice), t_start, t_goal, extras)
+                           problem.step_times(lattice), t_start, t_goal, extras, corners)

@@ -34,6 +34,7 @@ from uavplan.planners.base import (
     lattice_path,
     stop_outcome,
 )
+from uavplan.planners.colony.corners import CornerWalk
 from uavplan.planners.colony.kernels import (
     BEST_COST,
     BEST_LENGTH,
@@ -192,6 +193,8 @@ class ColonySetup:
     #: What an objective's danger bands and altitude deviations add to each move (none by
     #: default: :func:`no_extras`).
     extras: MoveExtras = field(default_factory=no_extras)
+    #: What its turns and climb-angle changes charge at each corner (None: no such terms).
+    corners: CornerWalk | None = None
 
 
 def colony_fuel_weight(scenario: Scenario) -> float:
@@ -370,11 +373,13 @@ class Colony(Planner):
             while not stop.reason:
                 count = self._chunks(done, budget, per_iteration, callback)
                 tick = time.perf_counter()
-                ran = run_iterations(spec, state, count, history[done:done + count])
+                ran = run_iterations(spec, state, count, history[done:done + count],
+                                     setup.corners)
                 per_iteration = (time.perf_counter() - tick) / ran
                 done += ran
                 if (local is not None and done % p.local_search == 0
-                        and not stop.out_of_time() and local.improve(spec, state, stop)):
+                        and not stop.out_of_time() and local.improve(spec, state, stop,
+                                                              setup.corners)):
                     history[done - 1, :2] = state.best[BEST_COST], state.best[BEST_LENGTH]
                 stagnant = spec.stagnation > 0 and state.counters[1] >= spec.stagnation
                 best = self._best_nodes(state)
@@ -462,9 +467,10 @@ class LocalSearch:
             return None
         return replace(self.full, spec=self.full.spec._replace(wait_dt=0.0))
 
-    def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock) -> bool:
+    def improve(self, spec: WalkSpec, state: ColonyState, stop: TerminationClock,
+                corners: CornerWalk | None) -> bool:
         """Search the corridor of the last iteration's best ant; True if it gave a new
-        best-so-far."""
+        best-so-far (scored with ``corners``, as the ants are)."""
         tick = time.perf_counter()
         ant = iteration_best(spec, state)
         better = False
@@ -474,7 +480,7 @@ class LocalSearch:
             if found is not None:
                 nodes = found[0]
                 better = offer_best(spec, state, nodes,
-                                    self.flying.lattice.move_directions(nodes))
+                                    self.flying.lattice.move_directions(nodes), corners)
         self.runs += 1
         self.improved += better
         self.seconds += time.perf_counter() - tick

@@ -17,6 +17,7 @@ from numba import prange
 
 from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import njit, step_kernel
+from uavplan.planners.colony.corners import CornerWalk, path_corner_cost
 from uavplan.planners.lattice_search import CORE_MARGIN
 from uavplan.world.portable import scalar_power, whole_power
 from uavplan.world.potential import field_from_states, threat_states_at
@@ -590,12 +591,14 @@ def _fill_move_threats(path: np.ndarray, moves: np.ndarray, threatened: np.ndarr
 
 @step_kernel
 def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarray,
-               path: np.ndarray, n: int, spec: WalkSpec) -> tuple[float, float]:
+               path: np.ndarray, n: int, spec: WalkSpec, corners: CornerWalk | None
+               ) -> tuple[float, float]:
     """(length, total cost I of eq. 8) of S → path[0..n-1] → D with the ant's clock, the UAV
     leaving S at ``t_origin``; only the moves ``threatened`` marks can carry eq. 9 cost
     (``move_threat``), the others add exactly 0. The fuel term counts each metre climbed
     ``climb_weight`` times on top of the length (``fuel_len``); an objective's subpath and
-    waypoint terms add their extras (:func:`_path_extra`)."""
+    waypoint terms add their extras (:func:`_path_extra`), its corner terms their charges
+    (:func:`~uavplan.planners.colony.corners.path_corner_cost`)."""
     xy, step_dt, step_len = spec.xy, spec.step_dt, spec.step_len
     t_start, t_goal, t_origin = spec.t_start, spec.t_goal, spec.t_origin
     knot_start, knots, params = spec.knot_start, spec.knots, spec.threat_params
@@ -630,6 +633,8 @@ def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarra
     cost = threat + spec.fuel_weight * fuel_length
     if spec.with_extras:
         cost += _path_extra(path, moves, n, spec)
+    if corners is not None:
+        cost += path_corner_cost(moves, n, corners)
     return length, cost
 
 
@@ -657,9 +662,10 @@ def _path_length(path: np.ndarray, moves: np.ndarray, n: int, spec: WalkSpec) ->
 
 
 @step_kernel
-def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
+def _walk_ant(a: int, spec: WalkSpec, st: ColonyState, corners: CornerWalk | None) -> None:
     """Ant ``a`` walks from the start node until it reaches the goal node, meets a dead end,
-    or uses ``max_steps`` moves (Step 3); its path, status and length go to ``st``."""
+    or uses ``max_steps`` moves (Step 3); its path, status and length go to ``st``, and its
+    cost, scored with an objective's ``corners``, when the colony ranks by cost."""
     state = st.seeds[a:a + 1]
     weights = st.scratch[a]
     seen = st.visited[numba.get_thread_id()]
@@ -711,21 +717,23 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState) -> None:
     st.cost[a] = np.inf
     if status == ANT_SUCCESS:
         if spec.optimise_cost:
-            st.length[a], st.cost[a] = _path_cost(moves, flags, move_threat, paths, n, spec)
+            st.length[a], st.cost[a] = _path_cost(moves, flags, move_threat, paths, n, spec,
+                                                  corners)
         else:
             st.length[a] = _path_length(paths, moves, n, spec)
 
 
 @njit(cache=True, parallel=True)
-def walk_colony(spec: WalkSpec, st: ColonyState) -> None:
-    """One iteration's walks, one ant per prange index (eqs. 11–13).
+def walk_colony(spec: WalkSpec, st: ColonyState, corners: CornerWalk | None) -> None:
+    """One iteration's walks, one ant per prange index (eqs. 11–13); ``corners``: an
+    objective's corner terms (None: none).
 
     Each ant draws from its own SplitMix64 state ``st.seeds[a]``, so the outcome does not
     depend on the number of threads. Each walk's own stamp clears its tabu list.
     """
     st.counters[2] += 1
     for a in prange(st.seeds.shape[0]):
-        _walk_ant(a, spec, st)
+        _walk_ant(a, spec, st, corners)
 
 
 @step_kernel
@@ -776,7 +784,7 @@ def iteration_best(spec: WalkSpec, st: ColonyState) -> int:
 
 
 @njit(cache=True)
-def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
+def _record_best(spec: WalkSpec, st: ColonyState, corners: CornerWalk | None) -> bool:
     """Keep the iteration's best ant when it beats the best-so-far path; True if it did.
 
     Keys within a relative :data:`TIE_TOLERANCE` are ties, kept by the earlier ant and the
@@ -798,12 +806,13 @@ def _record_best(spec: WalkSpec, st: ColonyState) -> bool:
                            spec)
         st.best[BEST_LENGTH], st.best[BEST_COST] = _path_cost(st.moves[a], st.threatened[a],
                                                               st.move_threat[a], st.paths[a],
-                                                              n, spec)
+                                                              n, spec, corners)
     return True
 
 
 @njit(cache=True)
-def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.ndarray) -> bool:
+def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.ndarray,
+               corners: CornerWalk | None) -> bool:
     """Make the lattice path through ``nodes`` (by ``moves``: its moves' indices) the
     best-so-far when it beats it by the colony's own key (cost or length, as
     :func:`_record_best` ranks); True if it did. The colony's local search hands it the paths
@@ -818,7 +827,7 @@ def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.nda
     threatened = np.ones(n, dtype=np.bool_)
     move_threat = np.zeros(n)
     _fill_move_threats(nodes, moves, threatened, move_threat, n, spec)
-    length, cost = _path_cost(moves, threatened, move_threat, nodes, n, spec)
+    length, cost = _path_cost(moves, threatened, move_threat, nodes, n, spec, corners)
     key = cost if spec.optimise_cost else length
     if not key < st.best[BEST_KEY] * (1.0 - TIE_TOLERANCE):
         return False
@@ -832,12 +841,14 @@ def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.nda
 
 
 @njit(cache=True)
-def run_iterations(spec: WalkSpec, st: ColonyState, count: int, history: np.ndarray) -> int:
+def run_iterations(spec: WalkSpec, st: ColonyState, count: int, history: np.ndarray,
+                   corners: CornerWalk | None) -> int:
     """Run up to ``count`` iterations (walks, best-so-far, deposit) and write one history row
-    each (:data:`HISTORY_FIELDS`); stop early on stagnation. Returns the iterations run."""
+    each (:data:`HISTORY_FIELDS`), the paths scored with an objective's ``corners`` (None:
+    none); stop early on stagnation. Returns the iterations run."""
     for it in range(count):
-        walk_colony(spec, st)
-        improved = _record_best(spec, st)
+        walk_colony(spec, st, corners)
+        improved = _record_best(spec, st, corners)
         st.counters[1] = 0 if improved else st.counters[1] + 1
         successes = 0
         dead = 0

@@ -43,8 +43,10 @@ from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import CONNECTOR_MIN
 
-__all__ = ["CornerTable", "corner_table", "no_corners"]
+__all__ = ["NO_PROMISE", "CornerTable", "corner_table", "no_corners"]
 
+#: :attr:`CornerTable.promise` of a state that promises nothing (``FRESH`` and ``H``).
+NO_PROMISE = -2
 
 
 @dataclass(frozen=True)
@@ -53,7 +55,10 @@ class CornerTable:
     state c by table move m are ``next[first[c·moves + m]:first[c·moves + m + 1]]`` with
     the charges ``cost`` at the same places (``moves`` = lattice moves + 3); ``terminal[c]``
     says whether a path may end in state c; ``branching`` bounds the labels one expansion
-    stores (every lattice move and the wait)."""
+    stores (every lattice move and the wait). For a walker that knows its whole path (the
+    colony scores each ant's path after its walk): ``promise[c]`` is the move a ``Z`` state
+    is promised to end its run with (−1: the path's end; −2 for ``FRESH`` and ``H``), and
+    ``heading_state[m]`` is ``H(m)`` for a move with a projection (−1 for the others)."""
 
     states: int
     moves: int
@@ -62,6 +67,8 @@ class CornerTable:
     cost: np.ndarray
     terminal: np.ndarray
     branching: int
+    promise: np.ndarray
+    heading_state: np.ndarray
 
 
 def no_corners(lattice_moves: int) -> CornerTable:
@@ -70,7 +77,9 @@ def no_corners(lattice_moves: int) -> CornerTable:
     moves = lattice_moves + 3
     return CornerTable(1, moves, np.arange(moves + 1, dtype=np.int64),
                        np.zeros(moves, dtype=np.int64), np.zeros(moves),
-                       np.ones(1, dtype=np.bool_), lattice_moves + 1)
+                       np.ones(1, dtype=np.bool_), lattice_moves + 1,
+                       np.full(1, NO_PROMISE, dtype=np.int64),
+                       np.full(moves, -1, dtype=np.int64))
 
 
 def corner_table(problem: Problem, lattice: LatticeLike) -> CornerTable:
@@ -141,9 +150,13 @@ class _Automaton:
                     fan += len(pairs)
             branching = max(branching, fan)
         terminal = np.array([s[0] != "z" or s[3] == -1 for s in self.index])
+        promise = np.array([s[3] if s[0] == "z" else NO_PROMISE for s in self.index],
+                           dtype=np.int64)
+        heading = np.array([self.index.get(("h", m), -1) for m in range(moves)],
+                           dtype=np.int64)
         return CornerTable(len(self.index), moves, np.array(first, dtype=np.int64),
                            np.array(successors, dtype=np.int64), np.array(charges),
-                           terminal, branching)
+                           terminal, branching, promise, heading)
 
     def _successors(self, state: tuple, m: int) -> list[tuple[tuple, float]]:
         """(next state, charge) pairs of table move ``m`` out of ``state``."""
