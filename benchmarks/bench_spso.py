@@ -2,9 +2,10 @@
 (F = 5·J1 + J2 + 10·J3 + J4, the evaluator's objective, equal to MyCost.m): the population
 planners on SPSO's encoding size (10 interior nodes), started at random and from the shortest
 lattice path (``initial=lattice``), within a wall-clock budget per run, each path then handed
-to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it); and
+to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it);
 ``optimal`` on the whole F, the exact optimum over the paths of its lattice (every lattice node
-a waypoint, so J2, J3 and J4 are charged at each), then the same choice along it.
+a waypoint, so J2, J3 and J4 are charged at each), then the same choice along it; and
+``aco-apf`` (its defaults) on the whole F on the same lattice, then the same choice.
 
     .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 50] [--jobs 2]
 
@@ -74,9 +75,9 @@ def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict,
     return result, time.perf_counter() - started - (result["stats"].get("compile_time_s") or 0.0)
 
 
-def exact_then_fewer_nodes() -> tuple[dict, float]:
-    """``optimal`` on SPSO's whole objective, its path handed to the choice of at most 10
-    waypoints along it: the result's dictionary and the seconds it took, kernels loaded
+def lattice_then_fewer_nodes(planner: str, seed: int | None) -> tuple[dict, float]:
+    """A lattice planner on SPSO's whole objective, its path handed to the choice of at most
+    10 waypoints along it: the result's dictionary and the seconds it took, kernels loaded
     before."""
     from uavplan.model.scenario import load_scenario
     from uavplan.planners import get_planner
@@ -85,7 +86,7 @@ def exact_then_fewer_nodes() -> tuple[dict, float]:
 
     problem = Problem.from_scenario(load_scenario(SCENARIO))
     started = time.perf_counter()
-    result = limit_nodes(problem, get_planner("optimal").plan(problem), 10)
+    result = limit_nodes(problem, get_planner(planner).plan(problem, seed=seed), 10)
     return result.to_dict(), time.perf_counter() - started - (result.stats.compile_time_s or 0)
 
 
@@ -99,7 +100,10 @@ def main() -> None:
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
     cases.append(("optimal", "lattice optimum", "–"))
-    results.append(exact_then_fewer_nodes())
+    results.append(lattice_then_fewer_nodes("optimal", None))
+    for seed in args.seeds:
+        cases.append(("aco-apf", "lattice", seed))
+        results.append(lattice_then_fewer_nodes("aco-apf", seed))
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
             "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -129,7 +133,8 @@ def main() -> None:
             f"J4 is the turn and climb-angle-change terms together. `optimal`'s F is the "
             f"exact minimum over the paths of its lattice (10 m, every node a waypoint): a "
             f"floor for lattice paths, not for paths of 10 nodes, which pay J2–J4 at fewer "
-            f"places. Goal: F ≤ {GOAL_COST:,.0f} in ≤ {GOAL_S:g} s (SPSO as shipped: "
+            f"places; `aco-apf` (its defaults, no time limit) plans the same lattice. "
+            f"Goal: F ≤ {GOAL_COST:,.0f} in ≤ {GOAL_S:g} s (SPSO as shipped: "
             f"4,686–4,741 in 29–48 min).")
     write_results(RESULTS, "SPSO's benchmark, scored by its own cost", rows, note)
 

@@ -170,6 +170,30 @@ def test_a_path_leaving_the_band_between_its_waypoints_is_infeasible(folder) -> 
     assert "leaves the altitude band [3, 12] above the ground" in metrics.violation
 
 
+def test_a_band_held_at_the_waypoints_lets_a_move_leave_it_but_not_the_ground(folder) -> None:
+    """``altitude.hold: waypoints`` (SPSO's statement): a move between two waypoints in the
+    band may dip under its floor over the ridge's flank (2.4 m under it at x = 25, the ground
+    20 m there and the move at 20.6 m, by hand), which ``hold: path`` refuses; a move through
+    the ridge still meets the ground, and a waypoint outside the band is refused, the penalty
+    slope counting its height over the band (13.5 m over the ground at x = 30, 12.5 m)."""
+    band = _document()["altitude"]
+    path_held, waypoints_held = (
+        Problem.from_scenario(_scenario(folder, altitude=band | {"hold": hold}))
+        for hold in ("path", "waypoints"))
+    start, goal = list(path_held.scenario.start), list(path_held.scenario.goal)
+    over_the_flank = [start, [30.0, 2.0, 24.0], [38.0, 10.0, 14.0], goal]
+    assert "leaves the altitude band" in evaluate(path_held, over_the_flank).violation
+    assert evaluate(waypoints_held, over_the_flank).feasible
+    through = evaluate(waypoints_held, [start, [38.0, 2.0, 10.0], goal])
+    assert "comes within the terrain clearance" in through.violation
+    volumes = waypoints_held.validity
+    assert volumes.vertical_excess(np.array(over_the_flank)) == 0.0
+    high = np.array([start, [30.0, 2.0, 26.0], [38.0, 10.0, 14.0], goal])
+    assert "leaves the altitude band" in evaluate(waypoints_held, high).violation
+    assert volumes.vertical_excess(high) == pytest.approx(
+        26.0 - 12.5 - BAND[1] - BAND_TOLERANCE, abs=1e-12)
+
+
 @pytest.mark.parametrize(("changes", "message"), [
     ({"terrain": None}, "altitude.above: ground needs the scenario's terrain"),
     ({"start": {"x": 2.0, "above_ground": 5.0}},

@@ -136,7 +136,7 @@ def test_flying_over_a_capped_threat_counts_as_its_rim_at_most() -> None:
     assert over.terms["danger_band"] == pytest.approx(4.0)
 
 
-@pytest.mark.parametrize(("nodes", "z_above_ground", "in_band"), [
+@pytest.mark.parametrize(("nodes", "z_above_ground", "band_along_moves"), [
     ([(218, 133), (283, 248), (296, 263), (433, 413), (467, 436), (512, 481), (559, 528),
       (679, 648), (721, 691), (753, 736)], [150.0] * 10, True),
     ([(218, 133), (283, 248), (296, 263), (433, 413), (467, 436), (512, 481), (559, 528),
@@ -147,12 +147,12 @@ def test_flying_over_a_capped_threat_counts_as_its_rim_at_most() -> None:
      [160.0, 105.0, 195.0, 100.0, 130.0, 170.0, 200.0, 110.0, 150.0, 155.0], True),
 ])
 def test_the_evaluator_scores_spso_s_scenario_as_its_own_mycost(nodes, z_above_ground,
-                                                                in_band) -> None:
+                                                                band_along_moves) -> None:
     """On SPSO's scenario (examples/spso) a path of nodes on its terrain's pixels (where the
     bilinear ground is the pixel's value, as MyCost reads H(round(y), round(x))) scores what
-    MyCost.m gives, including a climb straight up (a repeated node). SPSO holds its band at
-    the nodes; here the band holds all along each move, so a path whose nodes are in it may
-    still leave it between them (and be infeasible), as the second does."""
+    MyCost.m gives, including a climb straight up (a repeated node), and is feasible: its
+    nodes are in the band, which SPSO holds at the nodes (``hold: waypoints``). Held all
+    along each move (``hold: path``), the second leaves it between its nodes."""
     scenario = load_scenario(SPSO / "spso-benchmark.yaml")
     heights = np.load(SPSO / "chrismas-terrain.npy")
     problem = Problem.from_scenario(scenario)
@@ -162,11 +162,15 @@ def test_the_evaluator_scores_spso_s_scenario_as_its_own_mycost(nodes, z_above_g
                                        zip(x, y, z_above_ground, ground, strict=True)],
                      scenario.goal])
     metrics = evaluate(problem, path)
-    assert metrics.feasible or "leaves the altitude band [100, 200] above the ground" in (
-        metrics.violation or ""), metrics.violation
-    assert metrics.feasible == in_band
+    assert metrics.feasible, metrics.violation
     expected = my_cost(x, y, z_above_ground, heights)
     assert metrics.total_cost == pytest.approx(expected, rel=1e-9)
+    band = scenario.altitude.model_copy(update={"hold": "path"})
+    along = evaluate(Problem.from_scenario(scenario.model_copy(update={"altitude": band})),
+                     path)
+    assert along.feasible == band_along_moves
+    assert along.feasible or "leaves the altitude band [100, 200] above the ground" in (
+        along.violation or ""), along.violation
 
 
 @settings(max_examples=25, deadline=None)

@@ -14,7 +14,8 @@ start: {x: 200.0, y: 100.0, above_ground: 150.0}   # z = 150 + H(100, 200)
 goal: {x: 800.0, y: 800.0, above_ground: 150.0}    # z = 150 + H(800, 800)
 uav: {speed: 1.0, radius: 1.0}             # drone_size = 1
 grid: {resolution: 10.0, frame: map}
-altitude: {min: 100.0, max: 200.0, above: ground, resolution: 10.0}   # zmin, zmax
+# zmin, zmax: SPSO bounds the nodes' heights (its decision variables), not the moves between
+altitude: {min: 100.0, max: 200.0, above: ground, resolution: 10.0, hold: waypoints}
 terrain: {file: chrismas-terrain.npy, cell_size: 1.0, origin: [0.5, 0.5]}
 static_threats:                            # model.threats, in CreateModel.m's order
   - {center: [400.0, 500.0], radius: 80.0}

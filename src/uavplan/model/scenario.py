@@ -301,7 +301,10 @@ class Altitude(StrictModel):
     a move may climb at most ``max_climb_angle`` and descend at most ``max_descent_angle``
     degrees from the horizontal (90, the default, is no limit: a multirotor climbs
     vertically; a fixed wing wants 10–20); each metre climbed costs ``climb_weight`` metres'
-    worth of fuel on top of eq. 10 (0, the default, is eq. 10 on the 3-D length).
+    worth of fuel on top of eq. 10 (0, the default, is eq. 10 on the 3-D length). The band
+    binds the whole path (``hold: path``, the default) or, as a benchmark that bounds the
+    altitudes of its decision variables states it (SPSO's), its waypoints only
+    (``hold: waypoints``); the terrain clearance binds every move either way.
     """
 
     min: Finite
@@ -311,6 +314,7 @@ class Altitude(StrictModel):
     max_descent_angle: Angle = 90.0
     climb_weight: NonNegative = 0.0
     above: Literal["sea", "ground"] = "sea"
+    hold: Literal["path", "waypoints"] = "path"
 
     @model_validator(mode="after")
     def _band(self) -> Self:

@@ -76,6 +76,8 @@ class StaticVolumes:
     z_span : the lowest and highest z the band allows anywhere (:func:`band_z_span`)
     band_ground : the terrain the band is measured from (``altitude.above: ground``), or None
         for a band of z
+    band_on_moves : whether the band binds every point of a move (``altitude.hold: path``) or
+        its ends only (``hold: waypoints``)
     """
 
     bounds: MapBounds
@@ -91,6 +93,7 @@ class StaticVolumes:
     max_descent_deg: float
     z_span: tuple[float, float]
     band_ground: Heightmap | None = None
+    band_on_moves: bool = True
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> StaticVolumes:
@@ -123,7 +126,7 @@ class StaticVolumes:
                    np.asarray(dome_index, dtype=np.int64)[dome_order], columns, terrain,
                    0.0 if terrain is None else terrain.clearance,
                    band.max_climb_angle, band.max_descent_angle, band_z_span(scenario),
-                   over_ground)
+                   over_ground, band.hold == "path")
 
     # -- points --------------------------------------------------------------------------
 
@@ -155,10 +158,11 @@ class StaticVolumes:
         """min along each move of its distance inside the band (negative: out of it by that
         much), exact: the least of (height − altitude.min) and (altitude.max − height).
         Between two points in a band of z a move stays in it (z is linear along it), so for
-        such a band this is taken at the ends."""
+        such a band this is taken at the ends, and so it is for a band held at the waypoints
+        only (``altitude.hold: waypoints``)."""
         a, b = _rows(a), _rows(b)
         low, high = self.band
-        if self.band_ground is None:
+        if self.band_ground is None or not self.band_on_moves:
             ends = np.stack([self.band_heights(a), self.band_heights(b)])
             return np.minimum(ends - low, high - ends).min(axis=0)
         floor = segment_ground_gap(self.band_ground, a, b) - low
@@ -259,15 +263,17 @@ class StaticVolumes:
     def vertical_excess(self, points: np.ndarray) -> float:
         """Metres the polyline dips under the terrain clearance (summed over its moves) and
         leaves the altitude band (summed over its waypoints, or over its moves for a band
-        above the ground, which a move can leave between two waypoints in it)."""
+        above the ground held along them, which a move can leave between two waypoints in
+        it)."""
         points = _rows(points)
         ground = float(np.maximum(0.0, -self.segment_ground_gap(points[:-1], points[1:])).sum())
-        if self.band_ground is not None:
+        if self.band_ground is not None and self.band_on_moves:
             band = self.segment_band_gap(points[:-1], points[1:]) + BAND_TOLERANCE
             return ground + float(np.maximum(0.0, -band).sum())
-        low, high = self.band
-        z = points[:, 2]
-        return ground + float(np.maximum(0.0, low - z).sum() + np.maximum(0.0, z - high).sum())
+        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
+        low, high = self.band[0] - tol, self.band[1] + tol
+        h = self.band_heights(points)
+        return ground + float(np.maximum(0.0, low - h).sum() + np.maximum(0.0, h - high).sum())
 
     def vertical_violations(self, a: np.ndarray, b: np.ndarray) -> list[str | None]:
         """Why each move leaves the altitude band, comes within the terrain clearance of the
