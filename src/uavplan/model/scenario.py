@@ -15,7 +15,6 @@ from pydantic import (
     Field,
     StrictBool,
     ValidationError,
-    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -367,43 +366,58 @@ def _floor_z(band: Altitude, field: str) -> float:
     return band.min
 
 
+#: Why a z is refused in a scenario without an ``altitude`` block.
+_NO_BAND = "a z needs the scenario's altitude block"
+
+
+def _placed_endpoint(point: tuple[float, ...], band: Altitude | None, field: str
+                     ) -> tuple[float, ...]:
+    """A start or goal (``field``, a fleet vehicle's too) of the scenario's dimension: [x, y]
+    without an altitude block; with one, [x, y] flies at the bottom of the band
+    (:func:`_floor_z`), and its z must lie in a band of z (a band above the ground is held
+    once the ground is read: :func:`_check_heights_over_ground`)."""
+    if band is None:
+        if len(point) != 2:
+            raise AtFieldError(field, f"must be [x, y]; {_NO_BAND}", list(point))
+        return point
+    if len(point) == 2:
+        point = (*point, _floor_z(band, field))
+    if band.above == "sea" and not band.min <= point[2] <= band.max:
+        raise AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
+                           f"{band.max:g}]", list(point))
+    return point
+
+
+def _distinct_endpoints(start: tuple[float, ...], goal: tuple[float, ...], field: str,
+                        whose: str) -> None:
+    """Refuse a goal (``field``) at ``whose`` start: there is no path to plan."""
+    if math.dist(start, goal) <= POINT_TOLERANCE:
+        raise AtFieldError(field, f"is {whose} start: there is no path to plan", list(goal))
+
+
 def _check_z_use(scenario: "Scenario") -> None:
-    """Refuse a z anywhere in a scenario without an ``altitude`` block; refuse a start or goal
-    whose z is outside the band."""
+    """Refuse a z anywhere but the start and goal (:func:`_placed_endpoint`) in a scenario
+    without an ``altitude`` block, and a band above the ground without terrain."""
     band = scenario.altitude
     if band is None:
-        no_band = "a z needs the scenario's altitude block"
-        for field in ("start", "goal"):
-            if len(getattr(scenario, field)) != 2:
-                raise AtFieldError(field, f"must be [x, y]; {no_band}",
-                                    list(getattr(scenario, field)))
         if scenario.terrain is not None:
             raise AtFieldError("terrain", "needs the scenario's altitude block")
         for i, threat in enumerate(scenario.static_threats):
             for name in ("z_min", "z_max", "shape"):
                 if getattr(threat, name) is not None:
-                    raise AtFieldError(f"static_threats[{i}].{name}", no_band,
+                    raise AtFieldError(f"static_threats[{i}].{name}", _NO_BAND,
                                         getattr(threat, name))
         for i, threat in enumerate(scenario.mobile_threats):
             for name in ("center", "velocity"):
                 value = getattr(threat, name)
                 if value is not None and len(value) != 2:
                     raise AtFieldError(f"mobile_threats[{i}].{name}",
-                                   f"must be [x, y]; {no_band}", list(value))
+                                   f"must be [x, y]; {_NO_BAND}", list(value))
             if threat.trajectory is not None and len(threat.trajectory[0]) != 3:
                 raise AtFieldError(f"mobile_threats[{i}].trajectory",
-                               f"must be [t, x, y] points; {no_band}")
-        return
-    if band.above == "ground":
-        if scenario.terrain is None:
-            raise AtFieldError("altitude.above", "ground needs the scenario's terrain",
-                               band.above)
-        return  # the start and goal are held against the ground when it is read
-    for field in ("start", "goal"):
-        point = getattr(scenario, field)
-        if len(point) == 3 and not band.min <= point[2] <= band.max:
-            raise AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
-                           f"{band.max:g}]", list(point))
+                               f"must be [t, x, y] points; {_NO_BAND}")
+    elif band.above == "ground" and scenario.terrain is None:
+        raise AtFieldError("altitude.above", "ground needs the scenario's terrain", band.above)
 
 
 class Scenario(StrictModel):
@@ -457,28 +471,13 @@ class Scenario(StrictModel):
             raise ValueError("give map bounds or an occupancy grid")
         _check_z_use(self)
         _check_objective(self)
-        if self.altitude is not None:
-            # a start or goal given as [x, y] flies at the bottom of the band
-            for field in ("start", "goal"):
-                point = getattr(self, field)
-                if len(point) == 2:
-                    object.__setattr__(self, field, (*point, _floor_z(self.altitude, field)))
-            if math.dist(self.start, self.goal) <= POINT_TOLERANCE:
-                raise AtFieldError("goal", "is the start: there is no path to plan",
-                               list(self.goal))
+        for field in ("start", "goal"):
+            object.__setattr__(self, field,
+                               _placed_endpoint(getattr(self, field), self.altitude, field))
+        _distinct_endpoints(self.start, self.goal, "goal", "the")
         if self.fleet is not None:
             object.__setattr__(self, "fleet", _checked_fleet(self, self.fleet))
         return self
-
-    @field_validator("goal")
-    @classmethod
-    def _goal_not_start(cls, goal: tuple[float, ...], info: ValidationInfo
-                        ) -> tuple[float, ...]:
-        start = info.data.get("start")
-        if (start is not None and len(start) == len(goal) == 2
-                and math.dist(start, goal) <= POINT_TOLERANCE):
-            raise ValueError("is the start: there is no path to plan")
-        return goal
 
     @property
     def is_3d(self) -> bool:
@@ -616,25 +615,12 @@ def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
     """The fleet with every vehicle's points of the scenario's dimension ([x, y] in 3-D flies
     at the bottom of the band), each vehicle's start and goal apart; the top-level start, goal
     and start time must be the first vehicle's."""
-    band = scenario.altitude
     uavs = []
     for i, uav in enumerate(fleet.uavs):
-        points = {}
-        for field in ("start", "goal"):
-            point = getattr(uav, field)
-            where = f"fleet.uavs[{i}].{field}"
-            if band is None and len(point) != 2:
-                raise AtFieldError(where, "must be [x, y]; a z needs the scenario's altitude "
-                                   "block", list(point))
-            if band is not None and len(point) == 2:
-                point = (*point, _floor_z(band, where))
-            if band is not None and band.above == "sea" and not band.min <= point[2] <= band.max:
-                raise AtFieldError(where, f"z lies outside the altitude band [{band.min:g}, "
-                                   f"{band.max:g}]", list(point))
-            points[field] = point
-        if math.dist(points["start"], points["goal"]) <= POINT_TOLERANCE:
-            raise AtFieldError(f"fleet.uavs[{i}].goal", "is the vehicle's start: there is no "
-                               "path to plan", list(points["goal"]))
+        where = f"fleet.uavs[{i}]"
+        points = {field: _placed_endpoint(getattr(uav, field), scenario.altitude,
+                                          f"{where}.{field}") for field in ("start", "goal")}
+        _distinct_endpoints(points["start"], points["goal"], f"{where}.goal", "the vehicle's")
         uavs.append(uav.model_copy(update=points))
     first = uavs[0]
     for field in ("start", "goal", "start_time"):
