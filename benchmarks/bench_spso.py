@@ -102,7 +102,7 @@ def main() -> None:
     cases.append(("optimal", "lattice optimum", "–"))
     results.append(lattice_then_fewer_nodes("optimal", None))
     for seed in args.seeds:
-        cases.append(("aco-apf", "lattice", seed))
+        cases.append(("aco-apf", "—", seed))
         results.append(lattice_then_fewer_nodes("aco-apf", seed))
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
             "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",

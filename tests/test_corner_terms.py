@@ -150,20 +150,25 @@ def test_with_mobile_threats_the_search_cost_is_the_evaluators(hover) -> None:
     assert result.metrics.total_cost <= scored.total_cost + 1e-12
 
 
-@pytest.mark.parametrize(("three_d", "start", "goal", "terms", "bound"), [
-    (False, [0.0, 0.0], [3.0, 2.0], [{"term": "length"}, TURN], 5.5),
-    (False, [0.0, 1.0], [3.0, 0.0], [{"term": "length"}, {**TURN, "excess": True}], 5.5),
-    (True, [0.0, 0.0, 1.0], [2.0, 1.0, 3.0], [{"term": "length"}, TURN, CLIMB], 5.0),
-    (True, [0.5, 0.5, 1.0], [0.5, 0.5, 3.0], [{"term": "length"}, TURN, CLIMB], 4.5),
-    (True, [0.3, 0.4, 1.5], [2.6, 1.7, 2.5], [{"term": "length"}, TURN, CLIMB], 4.5),
+@pytest.mark.parametrize(("three_d", "start", "goal", "terms", "bound", "frame"), [
+    (False, [0.0, 0.0], [3.0, 2.0], [{"term": "length"}, TURN], 5.5, "map"),
+    (False, [0.0, 1.0], [3.0, 0.0], [{"term": "length"}, {**TURN, "excess": True}], 5.5, "map"),
+    (False, [0.2, 0.3], [2.9, 1.6], [{"term": "length"}, TURN], 6.0, "aligned"),
+    (True, [0.0, 0.0, 1.0], [2.0, 1.0, 3.0], [{"term": "length"}, TURN, CLIMB], 5.0, "map"),
+    (True, [0.5, 0.5, 1.0], [0.5, 0.5, 3.0], [{"term": "length"}, TURN, CLIMB], 4.5, "map"),
+    (True, [0.5, 0.5, 1.5], [1.5, 0.5, 2.5], [{"term": "length"}, TURN, CLIMB], 4.5, "map"),
+    (True, [0.3, 0.4, 1.5], [2.6, 1.7, 2.5], [{"term": "length"}, TURN, CLIMB], 4.5, "map"),
+    (True, [0.3, 0.4, 1.5], [2.6, 1.7, 2.5], [{"term": "length"}, TURN, CLIMB], 4.5,
+     "aligned"),
 ])
 def test_an_ants_corner_score_of_every_walk_is_the_evaluators(three_d, start, goal, terms,
-                                                              bound) -> None:
+                                                              bound, frame) -> None:
     """The colony's score of a walk's corners (the automaton walked along it, each run
     without a horizontal projection on the promise of the move that ends it) equals the
     evaluator's weighted corner terms on every walk under ``bound``: straight up and down
-    between and after horizontal moves, repeated nodes, connectors off the lattice."""
-    problem = _problem(terms, three_d=three_d, start=start, goal=goal)
+    between and after horizontal moves, repeated nodes, connectors off the lattice and
+    straight up to it, both frames."""
+    problem = _problem(terms, three_d=three_d, start=start, goal=goal, frame=frame)
     lattice = problem.lattice()
     corners = corner_walk(corner_table(problem, lattice), lattice.neighbors.shape[1])
     weights = {t["term"]: t["weight"] for t in terms if t["term"] in CORNER_KINDS}
@@ -177,30 +182,39 @@ def test_an_ants_corner_score_of_every_walk_is_the_evaluators(three_d, start, go
     assert checked > 20
 
 
-@pytest.mark.parametrize(("three_d", "static"), [(False, False), (True, True), (True, False)])
-def test_the_colony_ranks_its_ants_by_the_evaluators_total_with_corners(three_d, static
+def _bundled(name: str, terms: list[dict]) -> Problem:
+    """The bundled scenario ``name`` with an objective of ``terms``."""
+    scenario = load_scenario(bundled_scenario(name))
+    return Problem.from_scenario(scenario.model_copy(update={
+        "objective": Objective.model_validate({"terms": terms})}))
+
+
+@pytest.mark.parametrize("name", ["paper-set1-mixed", "paper-set3-mixed-3d"])
+@pytest.mark.parametrize("local_search", [0, 5])
+def test_the_colony_ranks_its_ants_by_the_evaluators_total_with_corners(name, local_search
                                                                         ) -> None:
-    """The colony's own cost of its best path (the history's ``best_cost``, which its ants
-    are ranked and rewarded by) is the evaluator's total, corner terms included."""
-    terms = [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB]
-    start, goal = ([0.0, 0.0, 1.0], [3.0, 2.0, 3.0]) if three_d else ([0.0, 0.0], [3.0, 2.0])
-    problem = _problem(terms, three_d=three_d, start=start, goal=goal, static=static)
-    result = get_planner("aco-apf", ants=10, iterations=20).plan(problem, seed=3)
+    """Among mobile threats, in 2-D and 3-D, with and without the local search (whose paths
+    `offer_best` scores): the colony's own cost of its best path (the history's
+    ``best_cost``, which its ants are ranked and rewarded by) is the evaluator's total,
+    corner terms included, on a path that turns and pays threat cost."""
+    problem = _bundled(name, [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB])
+    params = {"corridor": 2, "local_search": local_search} if local_search else {}
+    result = get_planner("aco-apf", ants=10, iterations=30, **params).plan(problem, seed=3)
     assert result.ok and result.metrics.feasible
+    assert result.metrics.terms["turn"] > 0 and result.metrics.terms["threat"] > 0
     assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost,
                                                             rel=1e-12)
+    if local_search:
+        assert result.stats.extras["local_search_improved"] >= 1
 
 
 def test_a_heavier_turn_weight_turns_less_and_the_corridor_finds_the_optimum() -> None:
     """On the paper's first scenario, seeds 1–3: with turns weighed 0.5 a degree, the
     colony's path turns less than its path without the term, and costs less by that
     objective; with its corridor search (exact for corners) it reaches `optimal`'s cost."""
-    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-
     def problem(weight: float) -> Problem:
-        terms = [{"term": "threat"}, {"term": "fuel"}, {"term": "turn", "weight": weight}]
-        return Problem.from_scenario(scenario.model_copy(update={
-            "objective": Objective.model_validate({"terms": terms})}))
+        return _bundled("paper-set1-mixed", [{"term": "threat"}, {"term": "fuel"},
+                                             {"term": "turn", "weight": weight}])
 
     blind, turns = problem(0.0), problem(0.5)
     floor = get_planner("optimal").plan(turns).metrics.total_cost

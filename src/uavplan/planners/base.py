@@ -407,7 +407,7 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
     linear = objective
     if specs.supports_edge_terms:
         linear, edge_terms = split_objective(
-            objective, EDGE_KINDS + (CORNER_KINDS if specs.supports_corner_terms else ()))
+            objective, EDGE_KINDS + (CORNER_KINDS if specs.takes_corner_terms else ()))
     try:
         form = problem.scenario.model_copy(update={"objective": linear}).linear_objective()
     except ValueError as exc:
@@ -420,6 +420,10 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
                   f"{exc}: this planner minimises only such sums"
                   + (", with danger bands and altitude deviations"
                      if specs.supports_edge_terms else ""))
+        if where is not None:
+            lattice = [other for other in planner_names()
+                       if planner_specs(other).takes_corner_terms and other not in able]
+            reason += f" ({', '.join(lattice)} minimise it on their lattices)"
         raise ParameterError(f"planner {name}", "objective", f"{reason}; these minimise any "
                              f"objective: {', '.join(able)}") from None
     return form, edge_terms

@@ -32,8 +32,7 @@ __all__ = ["CornerWalk", "corner_walk", "path_corner_cost"]
 class CornerWalk(NamedTuple):
     """A :class:`~uavplan.planners.exact.corners.CornerTable` as the colony's kernels read it:
     its transitions (``first``, ``next``, ``cost``; ``moves`` table moves, of which the first
-    ``lattice_moves`` are the lattice's), ``promise``, and ``heading`` (its
-    ``heading_state``: ≥ 0 for a move with a horizontal projection)."""
+    ``lattice_moves`` are the lattice's), ``promise`` and ``projected``."""
 
     first: np.ndarray
     next: np.ndarray
@@ -41,7 +40,7 @@ class CornerWalk(NamedTuple):
     moves: int
     lattice_moves: int
     promise: np.ndarray
-    heading: np.ndarray
+    projected: np.ndarray
 
 
 def corner_walk(table: CornerTable, lattice_moves: int) -> CornerWalk | None:
@@ -50,7 +49,7 @@ def corner_walk(table: CornerTable, lattice_moves: int) -> CornerWalk | None:
     if table.states == 1:
         return None
     return CornerWalk(table.first, table.next, table.cost, table.moves, lattice_moves,
-                      table.promise, table.heading_state)
+                      table.promise, table.projected)
 
 
 @step_kernel(inline="always")
@@ -70,7 +69,7 @@ def _run_end(moves: np.ndarray, n: int, i: int, corners: CornerWalk) -> int:
     move that ends a run without one."""
     for k in range(i, n + 1):
         m = _table_move(moves, n, k, corners)
-        if corners.heading[m] >= 0:
+        if corners.projected[m]:
             return m
     return -1
 
@@ -85,7 +84,7 @@ def path_corner_cost(moves: np.ndarray, n: int, corners: CornerWalk) -> float:
     for i in range(n + 1):
         at = state * corners.moves + _table_move(moves, n, i, corners)
         pick, last = corners.first[at], corners.first[at + 1]
-        if pick == last:
+        if pick == last:  # a move no path of the table's lattice makes here
             return np.inf
         if last - pick > 1:
             end = _run_end(moves, n, i + 1, corners)

@@ -58,7 +58,7 @@ class CornerTable:
     stores (every lattice move and the wait). For a walker that knows its whole path (the
     colony scores each ant's path after its walk): ``promise[c]`` is the move a ``Z`` state
     is promised to end its run with (−1: the path's end; −2 for ``FRESH`` and ``H``), and
-    ``heading_state[m]`` is ``H(m)`` for a move with a projection (−1 for the others)."""
+    ``projected[m]`` says whether table move m exists and has a horizontal projection."""
 
     states: int
     moves: int
@@ -68,7 +68,7 @@ class CornerTable:
     terminal: np.ndarray
     branching: int
     promise: np.ndarray
-    heading_state: np.ndarray
+    projected: np.ndarray
 
 
 def no_corners(lattice_moves: int) -> CornerTable:
@@ -78,8 +78,7 @@ def no_corners(lattice_moves: int) -> CornerTable:
     return CornerTable(1, moves, np.arange(moves + 1, dtype=np.int64),
                        np.zeros(moves, dtype=np.int64), np.zeros(moves),
                        np.ones(1, dtype=np.bool_), lattice_moves + 1,
-                       np.full(1, NO_PROMISE, dtype=np.int64),
-                       np.full(moves, -1, dtype=np.int64))
+                       np.full(1, NO_PROMISE, dtype=np.int64), np.zeros(moves, dtype=np.bool_))
 
 
 def corner_table(problem: Problem, lattice: LatticeLike) -> CornerTable:
@@ -152,11 +151,10 @@ class _Automaton:
         terminal = np.array([s[0] != "z" or s[3] == -1 for s in self.index])
         promise = np.array([s[3] if s[0] == "z" else NO_PROMISE for s in self.index],
                            dtype=np.int64)
-        heading = np.array([self.index.get(("h", m), -1) for m in range(moves)],
-                           dtype=np.int64)
+        projected = np.array([("h", m) in self.index for m in range(moves)])
         return CornerTable(len(self.index), moves, np.array(first, dtype=np.int64),
                            np.array(successors, dtype=np.int64), np.array(charges),
-                           terminal, branching, promise, heading)
+                           terminal, branching, promise, projected)
 
     def _successors(self, state: tuple, m: int) -> list[tuple[tuple, float]]:
         """(next state, charge) pairs of table move ``m`` out of ``state``."""

@@ -115,8 +115,8 @@ class WaypointProblem(PymooProblem):
         terrain = terrain_from_scenario(scenario)
         ground = sea if terrain is None else (sea[0] - float(terrain.heights.max()),
                                               sea[1] - float(terrain.heights.min()))
-        if self.ground is not None and band is not None:
-            ground = (band.min, band.max)
+        if self.ground is not None and band is not None and band.hold == "path":
+            ground = (band.min, band.max)  # between waypoints too
         return PathBounds(longest=longest, interior=interior, threat=longest * per_metre - fuel,
                           fuel=fuel, duration=longest / scenario.uav.speed,
                           static_threats=len(scenario.static_threats), sea_heights=sea,

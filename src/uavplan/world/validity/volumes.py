@@ -147,11 +147,17 @@ class StaticVolumes:
             return p[..., 2]
         return p[..., 2] - self.band_ground.height_at(p[..., 0], p[..., 1])
 
+    @property
+    def band_tolerance(self) -> float:
+        """How far a point may lie outside the band and count as in it: 0 for a band of z,
+        :data:`BAND_TOLERANCE` for one over the ground (whose heights are interpolated)."""
+        return 0.0 if self.band_ground is None else BAND_TOLERANCE
+
     def points_in_band(self, points: np.ndarray) -> np.ndarray:
         """True for points with altitude.min ≤ z ≤ altitude.max; for a band over the ground,
         with its height above the ground in the band to within :data:`BAND_TOLERANCE`."""
         h = self.band_heights(points)
-        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
+        tol = self.band_tolerance
         return (h >= self.band[0] - tol) & (h <= self.band[1] + tol)
 
     def segment_band_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -270,8 +276,7 @@ class StaticVolumes:
         if self.band_ground is not None and self.band_on_moves:
             band = self.segment_band_gap(points[:-1], points[1:]) + BAND_TOLERANCE
             return ground + float(np.maximum(0.0, -band).sum())
-        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
-        low, high = self.band[0] - tol, self.band[1] + tol
+        low, high = self.band[0] - self.band_tolerance, self.band[1] + self.band_tolerance
         h = self.band_heights(points)
         return ground + float(np.maximum(0.0, low - h).sum() + np.maximum(0.0, h - high).sum())
 
@@ -279,8 +284,7 @@ class StaticVolumes:
         """Why each move leaves the altitude band, comes within the terrain clearance of the
         ground or climbs or descends too steeply (the first of these), or None."""
         a, b = _rows(a), _rows(b)
-        tol = 0.0 if self.band_ground is None else BAND_TOLERANCE
-        band = self.segment_band_gap(a, b) >= -tol
+        band = self.segment_band_gap(a, b) >= -self.band_tolerance
         ground = self.segment_ground_gap(a, b)
         climb = self.climb_allowed(a, b)
         lo, hi = self.band
