@@ -7,7 +7,7 @@ moves without a horizontal projection takes the promise of the move with one tha
 (or of the path's end), as the evaluator does (SPSO's rule), and the automaton gives the
 evaluator's own charges.
 
-η does not see them (docs/model.md, "Corner terms"): a corner's charge in η is myopic, and
+η does not see them (docs/model.md, "Objectives"): a corner's charge in η is myopic, and
 measured so it steered the ants into longer paths with more turning; the colony's corridor
 search (``corridor``, ``local_search``) is exact for them.
 
