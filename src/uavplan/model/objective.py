@@ -157,6 +157,13 @@ class Objective(StrictModel):
                              "give one a name")
         return self
 
+    @property
+    def first_corner_term(self) -> int | None:
+        """The index of the first term of weight above 0 charged at corners (a turn or a
+        climb-angle change), or None without one."""
+        return next((i for i, t in enumerate(self.terms)
+                     if t.term in CORNER_KINDS and t.weight > 0), None)
+
 
 @dataclass(frozen=True)
 class LinearForm:

@@ -412,8 +412,7 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
         form = problem.scenario.model_copy(update={"objective": linear}).linear_objective()
     except ValueError as exc:
         able = [other for other in planner_names() if planner_specs(other).supports_objective]
-        where = next((i for i, t in enumerate(objective.terms)
-                      if t.term in CORNER_KINDS and t.weight > 0), None)
+        where = objective.first_corner_term
         reason = (f"terms[{where}] ({objective.terms[where].label}) is charged at corners, "
                   "which this planner's search does not hold in its state"
                   if where is not None and specs.supports_edge_terms else

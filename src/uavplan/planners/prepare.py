@@ -78,8 +78,8 @@ def kernel_variant(scenario: Scenario) -> KernelVariant:
         growth=any(t.radius_rate != 0 for t in mobiles), uav_radius=scenario.uav.radius > 0,
         climb_limits=band is not None and min(band.max_climb_angle,
                                               band.max_descent_angle) < 90.0,
-        corners=scenario.objective is not None and any(
-            t.term in CORNER_KINDS and t.weight > 0 for t in scenario.objective.terms))
+        corners=(scenario.objective is not None
+                 and scenario.objective.first_corner_term is not None))
 
 
 def _data_folder() -> Any:
