@@ -1,4 +1,5 @@
-"""The colony at scale: `aco` and `aco-apf`, with their defaults and with the paper preset, on
+"""The colony at scale: `aco` and `aco-apf`, with their defaults, without their end-of-run
+corridor search (the ants' own paths) and with the paper preset, on
 the scale suite (the same scenarios as benchmarks/bench_optimal_scale.py) against the optimum
 in benchmarks/results/optimal_scale.json, and `aco` on random occupancy grids with 20 % of
 cells blocked against the shortest path (`astar`).
@@ -41,7 +42,8 @@ MOVINGAI = ROOT / "data" / "movingai"
 FLOORS = Path(__file__).parent / "results" / "optimal_scale.json"
 RESULTS = Path(__file__).parent / "results" / "colony_scale.md"
 CHOICES = Path(__file__).parent / "results" / "colony_choices.md"
-#: The options tried, each row adding to the paper preset; the last row is the defaults.
+#: The options tried, each row adding to the paper preset (which has no corridor search); the
+#: row marked "the defaults" is the defaults, the three after it try more on the ants' own search.
 CHOICE_SETTINGS = {
     "paper preset": {"preset": "paper"},
     "+ elitist e = 3": {"preset": "paper", "elitist": 3.0},
@@ -53,13 +55,14 @@ CHOICE_SETTINGS = {
                           "lambda_t": 4.0},
     "+ detour η, u = 4": {"preset": "paper", "elitist": 3.0, "heuristic": "geodesic",
                           "dead_end": "backtrack", "eta": "detour", "lambda_t": 4.0},
-    "+ λ_T = 8 (the defaults)": {},
-    "defaults + MAX–MIN bounds (ratio 50)": {"tau_ratio": 50.0},
-    "defaults + elitist e = 10": {"elitist": 10.0},
-    "defaults with β = 4": {"beta": 4.0},
+    "+ λ_T = 8": {"corridor": 0},
+    "+ corridor 3 (the defaults)": {},
+    "λ_T = 8 + MAX–MIN bounds (ratio 50)": {"corridor": 0, "tau_ratio": 50.0},
+    "λ_T = 8 + elitist e = 10": {"corridor": 0, "elitist": 10.0},
+    "λ_T = 8 with β = 4": {"corridor": 0, "beta": 4.0},
 }
 CHOICE_CASES = ("paper-set1-mixed", "paper-set3-mixed", "scale-40m-20s-5m", "scale-80m-60s-10m")
-SETTINGS = {"defaults": {}, "paper preset": {"preset": "paper"}}
+SETTINGS = {"defaults": {}, "corridor off": {"corridor": 0}, "paper preset": {"preset": "paper"}}
 #: The issue's goal figures for aco-apf with defaults: (max median gap %, max seconds per run).
 GOALS = {"scale-80m-60s-10m": (5.0, 20.0), "scale-160m-200s-20m": (10.0, 60.0),
          "Boston_0_256-10m": (10.0, 60.0), "den520d-10m": (10.0, 60.0)}
@@ -205,7 +208,8 @@ def choices(seeds: int) -> None:
         f"× 400 iterations, one thread, kernels loaded first ({load_s:.2f} s). Each cell: "
         "successful runs, median gap to `optimal` (benchmarks/results/optimal_scale.json for "
         "the scale cases, computed here for the paper's sets), median plan time. Rows add one "
-        "option at a time to the paper preset; the last rows try more on top of the defaults.",
+        "option at a time to the paper preset, the end-of-run corridor search last (the "
+        "defaults); the last three try more on the ants' own search, without the corridor.",
         "",
         *table(["setting", *CHOICE_CASES], rows),
     ]

@@ -149,7 +149,7 @@ def test_one_pheromone_update_equals_eqs_14_and_15() -> None:
 @pytest.mark.parametrize("name", ["aco", "aco-apf"])
 def test_same_seed_same_result_different_seed_different_path(name) -> None:
     scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
-    planner = get_planner(name, ants=20, iterations=30)
+    planner = get_planner(name, ants=20, iterations=30, corridor=0)
     a = planner.plan(Problem.from_scenario(scenario), seed=11)
     b = planner.plan(Problem.from_scenario(scenario), seed=11)
     c = planner.plan(Problem.from_scenario(scenario), seed=12)
@@ -195,12 +195,13 @@ def test_result_contract(name) -> None:
 
 
 def test_aco_apf_has_lower_mean_threat_cost_than_aco_on_the_mixed_sets() -> None:
+    """The paper's comparison of the two colonies' own search (no corridor search after it)."""
     seeds = range(10)
     for i in (1, 2, 3):
         scenario = load_scenario(bundled_scenario(f"paper-set{i}-mixed"))
-        cost = {name: np.mean([get_planner(name,
-                                           iterations=200).plan(Problem.from_scenario(scenario),
-                                                                seed=s)
+        cost = {name: np.mean([get_planner(name, iterations=200,
+                                           corridor=0).plan(Problem.from_scenario(scenario),
+                                                            seed=s)
                                .metrics.threat_cost for s in seeds])
                 for name in ("aco", "aco-apf")}
         assert cost["aco-apf"] < cost["aco"], (i, cost)

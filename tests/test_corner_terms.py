@@ -198,7 +198,7 @@ def test_the_colony_ranks_its_ants_by_the_evaluators_total_with_corners(name, lo
     ``best_cost``, which its ants are ranked and rewarded by) is the evaluator's total,
     corner terms included, on a path that turns and pays threat cost."""
     problem = _bundled(name, [{"term": "threat"}, {"term": "fuel"}, TURN, CLIMB])
-    params = {"corridor": 2, "local_search": local_search} if local_search else {}
+    params = {"corridor": 2 if local_search else 0, "local_search": local_search}
     result = get_planner("aco-apf", ants=10, iterations=30, **params).plan(problem, seed=3)
     assert result.ok and result.metrics.feasible
     assert result.metrics.terms["turn"] > 0 and result.metrics.terms["threat"] > 0

@@ -144,7 +144,7 @@ def test_the_colony_ranks_its_ants_by_the_evaluators_total(three_d: bool, mobile
     if three_d:
         terms.append({"term": "altitude_deviation", "reference": 4.0, "weight": 0.5})
     problem = _problem(terms, three_d=three_d, mobile=mobile)
-    result = get_planner("aco-apf", iterations=30).plan(problem, seed=5)
+    result = get_planner("aco-apf", iterations=30, corridor=0).plan(problem, seed=5)
     assert result.ok and result.metrics.feasible
     assert result.metrics.terms["danger_band"] > 0
     assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost,

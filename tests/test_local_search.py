@@ -106,4 +106,4 @@ def test_a_uav_that_can_hover_searches_without_waits_during_the_run() -> None:
 
 def test_a_local_search_without_a_corridor_is_refused() -> None:
     with pytest.raises(ParameterError, match="local_search needs corridor > 0"):
-        get_planner("aco-apf", local_search=10)
+        get_planner("aco-apf", local_search=10, corridor=0)

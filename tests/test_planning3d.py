@@ -148,8 +148,8 @@ def test_the_colony_scores_its_3d_paths_as_the_evaluator_does() -> None:
     scenario = scenario3d(60.0, start=[1.0, 1.0, 0.7], goal=[9.0, 8.0, 2.2],
                           altitude={"min": 0.0, "max": 3.0, "resolution": 0.5,
                                     "climb_weight": 2.0})
-    result = get_planner("aco-apf", ants=10, iterations=25).plan(Problem.from_scenario(scenario),
-                                                                 seed=2)
+    planner = get_planner("aco-apf", ants=10, iterations=25, corridor=0)
+    result = planner.plan(Problem.from_scenario(scenario), seed=2)
     assert result.ok
     assert result.history["best_cost"][-1] == pytest.approx(result.metrics.total_cost, 1e-9)
 
@@ -181,10 +181,11 @@ def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
 
 
 def test_fly_sense_replan_in_3d() -> None:
-    """The closed loop in the valley with the patrol faster than believed: the UAV replans
-    on what it senses and arrives on a path that is feasible in the real world, in 3-D."""
+    """The closed loop in the valley with the patrol twice as fast as believed: the UAV
+    replans on what it senses and arrives on a path that is feasible in the real world, in
+    3-D."""
     belief = load_scenario(bundled_scenario("terrain-valley-3d"))
-    faster = [t.model_copy(update={"velocity": tuple(1.3 * v for v in t.velocity)})
+    faster = [t.model_copy(update={"velocity": tuple(2.0 * v for v in t.velocity)})
               for t in belief.mobile_threats]
     truth = belief.model_copy(update={"mobile_threats": faster})
     flown = simulate(World.from_scenario(belief), World.from_scenario(truth),

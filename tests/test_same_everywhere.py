@@ -23,7 +23,8 @@ from uavplan.world.core import Problem, World
 
 pytestmark = pytest.mark.pinned
 
-COLONY = {"ants": 12, "iterations": 15}
+#: Short colony runs, the ants' own paths (no corridor search: CORRIDOR pins it).
+COLONY = {"ants": 12, "iterations": 15, "corridor": 0}
 POPULATION = {"pop_size": 10, "iterations": 8}
 
 #: (scenario, planner, frame) → (total cost, sha1 of the waypoints' bytes)[:12].
@@ -74,6 +75,34 @@ def _run(name: str, planner: str, frame: str | None) -> tuple[float, str]:
 @pytest.mark.parametrize(("name", "planner", "frame"), sorted(PINNED, key=str))
 def test_a_seed_gives_the_same_path_and_cost(name: str, planner: str, frame: str | None) -> None:
     assert _run(name, planner, frame) == PINNED[(name, planner, frame)]
+
+
+#: The same short colony runs with their default corridor search after them (the exact search
+#: within 3 steps of the ants' best path): (total cost, digest).
+CORRIDOR: dict[tuple[str, str, str], tuple[float, str]] = {
+    ('paper-set1-mixed', 'aco', 'aligned'): (18.850110078671253, '5c5daa43e578'),
+    ('paper-set1-mixed', 'aco', 'map'): (19.396003624808998, 'bd2bbbfd05f7'),
+    ('paper-set1-mixed', 'aco-apf', 'aligned'): (18.850110078671253, '5c5daa43e578'),
+    ('paper-set1-mixed', 'aco-apf', 'map'): (19.396003624808998, 'bd2bbbfd05f7'),
+    ('paper-set2-mixed-3d', 'aco', 'aligned'): (16.558168922734055, 'b4866dedbc18'),
+    ('paper-set2-mixed-3d', 'aco', 'map'): (16.782871982530473, '417648325e65'),
+    ('paper-set2-mixed-3d', 'aco-apf', 'aligned'): (16.558168922734055, 'b4866dedbc18'),
+    ('paper-set2-mixed-3d', 'aco-apf', 'map'): (16.782871982530473, '417648325e65'),
+    ('paper-set3-mobile', 'aco', 'aligned'): (16.0888348162006, 'd89849b31e74'),
+    ('paper-set3-mobile', 'aco', 'map'): (17.599133262299386, 'bcdd65931ea0'),
+    ('paper-set3-mobile', 'aco-apf', 'aligned'): (16.0888348162006, 'd89849b31e74'),
+    ('paper-set3-mobile', 'aco-apf', 'map'): (17.690613203725995, 'cada53da7732'),
+}
+
+
+@pytest.mark.parametrize(("name", "planner", "frame"), sorted(CORRIDOR))
+def test_a_colony_run_with_its_corridor_search_is_the_same_everywhere(name: str, planner: str,
+                                                                       frame: str) -> None:
+    problem = Problem.from_scenario(load_scenario(bundled_scenario(name)))
+    result = get_planner(planner, ants=12, iterations=15, frame=frame).plan(problem, seed=3)
+    assert result.stats.extras["corridor_rounds"] >= 1
+    assert (result.metrics.total_cost, _digest(result.path.waypoints)) == CORRIDOR[
+        (name, planner, frame)]
 
 
 #: Full-length population runs (the planners' defaults, 40 × 150, seed 1) on paper-set3-mobile:

@@ -171,8 +171,8 @@ def test_the_colony_waits_when_it_reoptimises_its_path_in_a_corridor(name: str) 
     best path (``corridor``), the run waits before the corridor and costs less than the same
     seed's walk for a UAV that cannot hover, and no more than the route re-timed on its own
     nodes; the same for the same seed."""
-    walked = get_planner(name).plan(_corridor(False), seed=1)
-    retimed = get_planner(name).plan(_corridor(True), seed=1)
+    walked = get_planner(name, corridor=0).plan(_corridor(False), seed=1)
+    retimed = get_planner(name, corridor=0).plan(_corridor(True), seed=1)
     polished = get_planner(name, corridor=2).plan(_corridor(True), seed=1)
     again = get_planner(name, corridor=2).plan(_corridor(True), seed=1)
     assert walked.ok and polished.ok and walked.metrics.hover_time is None
@@ -187,10 +187,10 @@ def test_the_colony_waits_when_it_reoptimises_its_path_in_a_corridor(name: str) 
 @pytest.mark.parametrize("name", ["aco", "aco-apf"])
 def test_the_colony_retimes_its_route_with_the_waits_that_pay(name: str) -> None:
     """For a UAV that can hover the colony's route is re-timed by the exact search on its own
-    nodes (a corridor of 0 steps), without being asked: it waits, and costs less than the same
-    seed's walk for a UAV that cannot hover."""
-    flying = get_planner(name).plan(_corridor(False), seed=1)
-    waiting = get_planner(name).plan(_corridor(True), seed=1)
+    nodes (a corridor of 0 steps) even with the corridor search off: it waits, and costs less
+    than the same seed's walk for a UAV that cannot hover."""
+    flying = get_planner(name, corridor=0).plan(_corridor(False), seed=1)
+    waiting = get_planner(name, corridor=0).plan(_corridor(True), seed=1)
     assert flying.ok and waiting.ok and "corridor_rounds" not in flying.stats.extras
     assert waiting.metrics.hover_time > 0
     assert waiting.metrics.total_cost < flying.metrics.total_cost

@@ -1,7 +1,9 @@
 """The paper's experiments (Huang et al. 2018, §4): Table 1 and Figs. 6–15 on the bundled sets.
 
 Both colony planners run with one parameter set (their defaults, as the paper uses "the same
-parameters settings"), over many seeds, beside the exact optimum of each lattice.
+parameters settings", without the corridor search that ends a default run: the table compares
+the two colonies' own search, which an exact search around their paths would mask), over many
+seeds, beside the exact optimum of each lattice.
 """
 
 from __future__ import annotations
@@ -72,8 +74,9 @@ def _name(set_number: int, kind: str) -> str:
 
 
 def _planners(config: ReproduceConfig) -> list[tuple[str, dict[str, Any]]]:
-    """The colony planners with one parameter set, any others at their defaults, and optimal."""
-    colony = {"iterations": config.iterations,
+    """The colony planners with one parameter set (corridor off), any others at their
+    defaults, and optimal."""
+    colony = {"iterations": config.iterations, "corridor": 0,
               "snapshots": [s for s in config.snapshots if s <= config.iterations]}
     chosen = [(name, colony if name in ALGORITHMS else {}) for name in config.planners
               if name != "optimal"]

@@ -82,9 +82,11 @@ MAX_CORRIDOR_ROUNDS = 8
 
 
 #: ``preset: paper``: the paper's eqs. 11–15 alone (MODEL.md §7–8): η = 1/(ε + cost to go), an
-#: ant dies at a dead end, no elitist deposit, no pheromone bounds, ‖j − D‖ as the distance.
+#: ant dies at a dead end, no elitist deposit, no pheromone bounds, ‖j − D‖ as the distance,
+#: no corridor search after the run.
 PAPER_PRESET: dict[str, object] = {"eta": "cost_to_go", "heuristic": "euclidean",
-                                   "dead_end": "die", "elitist": 0.0, "tau_ratio": 0.0}
+                                   "dead_end": "die", "elitist": 0.0, "tau_ratio": 0.0,
+                                   "corridor": 0}
 
 
 class ACOParams(PlannerParams):
@@ -136,9 +138,10 @@ class ACOParams(PlannerParams):
                                    description="when the run ends, re-optimise the best path "
                                                "by the exact space-time search within this "
                                                "many lattice steps of it (waits included for "
-                                               "a UAV that can hover); 0 = off, but for a UAV "
-                                               "that can hover, whose route is re-timed with "
-                                               "the waits that pay")] = 0
+                                               "a UAV that can hover), chosen on held-out "
+                                               "maps; 0 = off, but for a UAV that can hover, "
+                                               "whose route is re-timed with the waits that "
+                                               "pay")] = 3
     local_search: Annotated[int, Field(ge=0, le=1_000_000,
                                        description="every this many iterations, the "
                                                    "iteration's best ant is re-optimised by "
