@@ -30,7 +30,8 @@ RESULTS = Path(__file__).parent / "results" / "classic_grid.md"
 OPTIMUM = 37.899
 
 SETTINGS = {
-    "defaults (detour η, geodesic distance, backtracking, e = 3)": {},
+    "defaults (detour η, geodesic distance, backtracking, e = 3, corridor 3)": {},
+    "defaults without the corridor search (corridor 0)": {"corridor": 0},
     "the paper preset (eqs. 11–15 alone: e = 0, dies at dead ends)": {"preset": "paper"},
     "paper preset with the Elitist Ant System (e = 3)": {"preset": "paper", "elitist": 3.0},
     "paper preset, backtracking at dead ends": {"preset": "paper", "dead_end": "backtrack"},

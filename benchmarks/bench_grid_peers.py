@@ -2,8 +2,10 @@
 Python peer found, benchmarks/peers/grid_aco.py), side by side on the same occupancy grids:
 a 100 × 100 grid with 20 % of cells blocked at random (corner to corner) and the longest
 queries of Moving AI's random512-20-0. Both 8-connected without corner cutting, 50 ants ×
-100 iterations, the same seeds; `aco` with its defaults, the peer with its own (α 1, β 5,
-evaporation 0.3, Q 150, 10 % elite, stop after 8 iterations without improvement).
+100 iterations, the same seeds; `aco` with its defaults but without the corridor search that
+ends a default run (the peer has none: the two colonies' own search is compared), the peer with
+its own (α 1, β 5, evaporation 0.3, Q 150, 10 % elite, stop after 8 iterations without
+improvement).
 
     .venv/bin/python benchmarks/bench_grid_peers.py [--seeds 3] [--queries 2]
 
@@ -83,7 +85,7 @@ def compare(scenario: Scenario, seeds: int) -> list[str]:
         for seed in range(seeds):
             started = time.process_time()
             if name == "aco":
-                result = get_planner("aco", ants=ANTS, iterations=ITERATIONS,
+                result = get_planner("aco", ants=ANTS, iterations=ITERATIONS, corridor=0,
                                      snapshots=()).plan(Problem.from_scenario(scenario), seed=seed)
                 length = result.metrics.length if result.ok else np.inf
                 steps = result.stats.extras["ant_steps"]
@@ -101,7 +103,7 @@ def compare(scenario: Scenario, seeds: int) -> list[str]:
                if len(found) == seeds else "n/a")
         best = f"{min(found):.1f} / {statistics.median(found):.1f} / {max(found):.1f}" if found \
             else "n/a"
-        label = "`aco` (defaults)" if name == "aco" else "peer grid ACO"
+        label = "`aco` (defaults, corridor 0)" if name == "aco" else "peer grid ACO"
         rows.append(f"| {scenario.name} (shortest {shortest:.1f}) | {label} | {len(found)}/{seeds}"
                     f" | {best} | {gap} | {statistics.median(times):.1f} | "
                     f"{statistics.median(rates):,.0f} |")

@@ -1,6 +1,7 @@
 """Parameter study of ``aco-apf``: its gap to the optimum against each parameter in turn.
 
-One parameter varies at a time around the base setting (the defaults, or ``--base KEY=VALUE``);
+One parameter varies at a time around the base setting (the defaults without the corridor search
+that ends a default run, so that the ants' own search is measured, or ``--base KEY=VALUE``);
 every value runs on the six bundled 2-D scenarios (the paper's sets) over ``--seeds`` seeds.
 Reported per value: the median gap to the optimum of each scenario, their mean and their
 maximum, and the mean plan time.
@@ -51,7 +52,8 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=8)
     parser.add_argument("--base", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
-    base = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.base)}
+    base = {"corridor": 0} | {k: yaml.safe_load(v)
+                              for k, v in (item.split("=", 1) for item in args.base)}
     files = [str(bundled_scenario(name)) for name in bundled_scenarios(2)]
     started = time.perf_counter()
     results: dict[str, list[tuple[float, list[float], float]]] = {}
@@ -66,7 +68,8 @@ def main() -> None:
         "# Parameter study of `aco-apf`",
         "",
         f"Machine: {machine_description()}.",
-        f"Base setting: the defaults{' with ' + str(base) if base else ''}; one parameter "
+        f"Base setting: the defaults with {base} (corridor 0: the ants' own search); one "
+        "parameter "
         f"varied at a time; {args.seeds} seeds per scenario; gap = I / I* − 1 against "
         f"`optimal` on the same (aligned) lattice; {time.perf_counter() - started:.0f} s in all "
         "(`benchmarks/bench_parameter_study.py`).",

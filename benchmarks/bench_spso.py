@@ -5,7 +5,8 @@ lattice path (``initial=lattice``), within a wall-clock budget per run, each pat
 to ``--max-nodes 10`` (the cheapest path of at most 10 interior waypoints along it);
 ``optimal`` on the whole F, the exact optimum over the paths of its lattice (every lattice node
 a waypoint, so J2, J3 and J4 are charged at each), then the same choice along it; and
-``aco-apf`` (its defaults) on the whole F on the same lattice, then the same choice.
+``aco-apf`` on the whole F on the same lattice, with its defaults and without its corridor
+search (``corridor: 0``, the ants' own path), then the same choice.
 
     .venv/bin/python benchmarks/bench_spso.py [--seeds 1 2 3] [--time-limit 50] [--jobs 2]
 
@@ -75,10 +76,11 @@ def run(planner: str, initial: str, seed: int, time_limit: float) -> tuple[dict,
     return result, time.perf_counter() - started - (result["stats"].get("compile_time_s") or 0.0)
 
 
-def lattice_then_fewer_nodes(planner: str, seed: int | None) -> tuple[dict, float]:
-    """A lattice planner on SPSO's whole objective, its path handed to the choice of at most
-    10 waypoints along it: the result's dictionary and the seconds it took, kernels loaded
-    before."""
+def lattice_then_fewer_nodes(planner: str, seed: int | None, **params: object
+                             ) -> tuple[dict, float]:
+    """A lattice planner with ``params`` on SPSO's whole objective, its path handed to the
+    choice of at most 10 waypoints along it: the result's dictionary and the seconds it took,
+    kernels loaded before."""
     from uavplan.model.scenario import load_scenario
     from uavplan.planners import get_planner
     from uavplan.planners.node_budget import limit_nodes
@@ -86,7 +88,7 @@ def lattice_then_fewer_nodes(planner: str, seed: int | None) -> tuple[dict, floa
 
     problem = Problem.from_scenario(load_scenario(SCENARIO))
     started = time.perf_counter()
-    result = limit_nodes(problem, get_planner(planner).plan(problem, seed=seed), 10)
+    result = limit_nodes(problem, get_planner(planner, **params).plan(problem, seed=seed), 10)
     return result.to_dict(), time.perf_counter() - started - (result.stats.compile_time_s or 0)
 
 
@@ -101,9 +103,10 @@ def main() -> None:
         results = list(pool.map(lambda case: run(*case, args.time_limit), cases))
     cases.append(("optimal", "lattice optimum", "–"))
     results.append(lattice_then_fewer_nodes("optimal", None))
-    for seed in args.seeds:
-        cases.append(("aco-apf", "—", seed))
-        results.append(lattice_then_fewer_nodes("aco-apf", seed))
+    for label, params in (("aco-apf", {}), ("aco-apf, corridor 0", {"corridor": 0})):
+        for seed in args.seeds:
+            cases.append((label, "—", seed))
+            results.append(lattice_then_fewer_nodes("aco-apf", seed, **params))
     rows = ["| planner | first population | seed | status | planner's F | F, ≤ 10 nodes "
             "| MyCost.m | nodes | length (J1) | J2 | J3 | J4 | plan s | wall s | goal met |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -133,7 +136,8 @@ def main() -> None:
             f"J4 is the turn and climb-angle-change terms together. `optimal`'s F is the "
             f"exact minimum over the paths of its lattice (10 m, every node a waypoint): a "
             f"floor for lattice paths, not for paths of 10 nodes, which pay J2–J4 at fewer "
-            f"places; `aco-apf` (its defaults, no time limit) plans the same lattice. "
+            f"places; `aco-apf` (no time limit) plans the same lattice, with its defaults and "
+            f"with `corridor: 0` (the ants' own path, without the exact search around it). "
             f"Goal: F ≤ {GOAL_COST:,.0f} in ≤ {GOAL_S:g} s (SPSO as shipped: "
             f"4,686–4,741 in 29–48 min).")
     write_results(RESULTS, "SPSO's benchmark, scored by its own cost", rows, note)

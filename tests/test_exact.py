@@ -287,12 +287,15 @@ def test_the_corridor_is_every_node_within_its_radius_by_brute_force() -> None:
 
 @pytest.mark.parametrize("name", ["paper-set1-mixed", "paper-set2-mixed", "paper-set3-mobile"])
 def test_a_colony_path_reoptimised_in_its_corridor_is_never_worse(name: str) -> None:
-    """The exact search around the colony's best path keeps it unless it finds a cheaper one,
-    and never goes below ``optimal`` on the same lattice."""
+    """The exact search around the colony's best path (the default corridor of 3 steps, and
+    2) keeps it unless it finds a cheaper one, and never goes below ``optimal`` on the same
+    lattice."""
     problem = Problem.from_scenario(load_scenario(bundled_scenario(name)))
-    walked = get_planner("aco-apf", iterations=40).plan(problem, seed=2)
-    polished = get_planner("aco-apf", iterations=40, corridor=2).plan(problem, seed=2)
+    walked = get_planner("aco-apf", iterations=40, corridor=0).plan(problem, seed=2)
     floor = get_planner("optimal", frame="aligned").plan(problem)
-    assert walked.ok and polished.ok and floor.ok
-    assert floor.metrics.total_cost - 1e-9 <= polished.metrics.total_cost \
-        <= walked.metrics.total_cost
+    for radius in (2, 3):
+        polished = get_planner("aco-apf", iterations=40, corridor=radius).plan(problem, seed=2)
+        assert walked.ok and polished.ok and floor.ok
+        assert floor.metrics.total_cost - 1e-9 <= polished.metrics.total_cost \
+            <= walked.metrics.total_cost
+    assert get_planner("aco-apf").params.corridor == 3
