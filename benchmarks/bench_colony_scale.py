@@ -7,12 +7,13 @@ cells blocked against the shortest path (`astar`).
     .venv/bin/python benchmarks/bench_colony_scale.py [--seeds 5] [--queries 3]
     .venv/bin/python benchmarks/bench_colony_scale.py --choices [--seeds 2]
 
-Writes benchmarks/results/colony_scale.md; with ``--choices``, the measurements the defaults
-were picked by (each option added in turn to the paper preset, on two scale cases and two of
-the paper's sets) to benchmarks/results/colony_choices.md. Each run is one `plan` call in this
-process after the kernels are loaded (their load time is reported apart); *time* is the whole
-call (lattice, distance field, threat index, search, evaluation), *ant-steps/s* the search
-loop's rate.
+Writes benchmarks/results/colony_scale.md; with ``--choices``, the measurements the ants'
+parameters were picked by (each option added in turn to the paper preset, on two scale cases
+and two of the paper's sets; then the corridor search of the defaults, which
+benchmarks/bench_corridor.py chose on other maps) to benchmarks/results/colony_choices.md.
+Each run is one `plan` call in this process after the kernels are loaded (their load time is
+reported apart); *time* is the whole call (lattice, distance field, threat index, search,
+evaluation), *ant-steps/s* the search loop's rate.
 """
 
 from __future__ import annotations
@@ -141,7 +142,7 @@ def movingai_queries(stem: str, count: int) -> list[Scenario]:
 
 
 def grid_rows(scenarios: list[Scenario], seeds: int) -> list[list[str]]:
-    """`aco` (defaults and paper preset) against `astar` on each occupancy-grid scenario."""
+    """`aco` (each of SETTINGS) against `astar` on each occupancy-grid scenario."""
     rows = []
     for scenario in scenarios:
         shortest = get_planner("astar").plan(Problem.from_scenario(scenario)).metrics.length

@@ -40,10 +40,12 @@ from uavplan.planners.base import prepare_planners
 from uavplan.world.core import Problem
 
 RESULTS = Path(__file__).parent / "results" / "corridor.md"
-#: The settings run on the choice maps; the test maps run the first two.
+#: The settings run on the choice maps.
 SETTINGS = {"corridor off": {"corridor": 0}, "defaults (corridor 3)": {},
             "corridor 3, local search every 100": {"corridor": 3, "local_search": 100},
             "corridor 3, local search every 50": {"corridor": 3, "local_search": 50}}
+#: The settings run on the test maps.
+TEST_SETTINGS = ("corridor off", "defaults (corridor 3)")
 #: Map seeds of the choice maps and of the test maps: (scale and encounter, uniform).
 MAP_SEEDS = {"choice": ((11, 12, 13), 21), "test": ((31, 32, 33), 41)}
 
@@ -108,7 +110,8 @@ def main() -> None:
             "|---|---|---|---|---|---|---|"]
     tables: dict[str, list[str]] = {}
     for kind, (seeds, uniform_seed) in MAP_SEEDS.items():
-        settings = SETTINGS if kind == "choice" else dict(list(SETTINGS.items())[:2])
+        settings = SETTINGS if kind == "choice" else {name: SETTINGS[name]
+                                                        for name in TEST_SETTINGS}
         tables[kind] = [*head]
         for label, scenarios in held_out_sets(seeds, uniform_seed).items():
             tables[kind] += set_rows(label, scenarios, settings, args.seeds)

@@ -64,12 +64,12 @@ def main() -> None:
             results[parameter].append((value, per_scenario, seconds))
             print(parameter, value, [f"{100 * g:.2f}" for g in per_scenario], flush=True)
     names = " | ".join(bundled_scenarios(2))
+    ants_only = " (corridor 0: the ants' own search)" if base.get("corridor") == 0 else ""
     lines = [
         "# Parameter study of `aco-apf`",
         "",
         f"Machine: {machine_description()}.",
-        f"Base setting: the defaults with {base} (corridor 0: the ants' own search); one "
-        "parameter "
+        f"Base setting: the defaults with {base}{ants_only}; one parameter "
         f"varied at a time; {args.seeds} seeds per scenario; gap = I / I* − 1 against "
         f"`optimal` on the same (aligned) lattice; {time.perf_counter() - started:.0f} s in all "
         "(`benchmarks/bench_parameter_study.py`).",

@@ -162,9 +162,9 @@ def test_same_seed_same_result_different_seed_different_path(name) -> None:
 @pytest.mark.parametrize("name", ["aco", "aco-apf"])
 def test_threads_do_not_change_the_result(name) -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
-    one = get_planner(name, ants=16, iterations=20,
+    one = get_planner(name, ants=16, iterations=20, corridor=0,
                       threads=1).plan(Problem.from_scenario(scenario), seed=5)
-    two = get_planner(name, ants=16, iterations=20,
+    two = get_planner(name, ants=16, iterations=20, corridor=0,
                       threads=2).plan(Problem.from_scenario(scenario), seed=5)
     assert one.to_dict()["path"] == two.to_dict()["path"]
 
@@ -219,7 +219,7 @@ def _classic_grid(tmp_path):
 
 def test_classic_grid_median_within_one_percent_of_the_optimum(tmp_path) -> None:
     scenario = _classic_grid(tmp_path)
-    planner = get_planner("aco", ants=50, iterations=100)
+    planner = get_planner("aco", ants=50, iterations=100, corridor=0)
     lengths = [planner.plan(Problem.from_scenario(scenario),
                             seed=s).metrics.length for s in range(11)]
     assert np.median(lengths) <= 37.899 * 1.01
@@ -365,12 +365,12 @@ def test_a_path_of_no_cost_deposits_a_finite_amount() -> None:
 
 def test_the_paper_preset_sets_the_papers_rules_unless_a_parameter_is_given() -> None:
     paper = get_planner("aco-apf", preset="paper").params
-    assert (paper.eta, paper.heuristic, paper.dead_end, paper.elitist, paper.tau_ratio) == (
-        "cost_to_go", "euclidean", "die", 0.0, 0.0)
+    assert (paper.eta, paper.heuristic, paper.dead_end, paper.elitist, paper.tau_ratio,
+            paper.corridor) == ("cost_to_go", "euclidean", "die", 0.0, 0.0, 0)
     assert get_planner("aco", preset="paper", elitist=2.0).params.elitist == 2.0
     defaults = get_planner("aco").params
-    assert (defaults.eta, defaults.heuristic, defaults.dead_end) == ("detour", "geodesic",
-                                                                    "backtrack")
+    assert (defaults.eta, defaults.heuristic, defaults.dead_end, defaults.corridor) == (
+        "detour", "geodesic", "backtrack", 3)
 
 
 def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> None:

@@ -219,8 +219,10 @@ def test_a_heavier_turn_weight_turns_less_and_the_corridor_finds_the_optimum() -
     blind, turns = problem(0.0), problem(0.5)
     floor = get_planner("optimal").plan(turns).metrics.total_cost
     for seed in (1, 2, 3):
-        plain = get_planner("aco-apf", ants=30, iterations=150).plan(blind, seed=seed)
-        weighed = get_planner("aco-apf", ants=30, iterations=150).plan(turns, seed=seed)
+        plain = get_planner("aco-apf", ants=30, iterations=150, corridor=0).plan(blind,
+                                                                                 seed=seed)
+        weighed = get_planner("aco-apf", ants=30, iterations=150, corridor=0).plan(turns,
+                                                                                   seed=seed)
         assert weighed.metrics.terms["turn"] < plain.metrics.terms["turn"]
         rescored = evaluate(turns, plain.path.waypoints, plain.path.times)
         assert weighed.metrics.total_cost < rescored.total_cost

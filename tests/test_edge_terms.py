@@ -159,7 +159,7 @@ def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
     def problem(weight: float) -> Problem:
         return _problem([{"term": "threat"}, {"term": "fuel"}, {**BAND, "weight": weight}],
                         three_d=False, mobile=True)
-    light, heavy = (get_planner("aco-apf", iterations=60).plan(problem(w), seed=2)
+    light, heavy = (get_planner("aco-apf", iterations=60, corridor=0).plan(problem(w), seed=2)
                     for w in (0.0, 20.0))
     assert light.ok and heavy.ok
     assert heavy.metrics.terms["danger_band"] < light.metrics.terms["danger_band"]

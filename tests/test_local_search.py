@@ -107,3 +107,26 @@ def test_a_uav_that_can_hover_searches_without_waits_during_the_run() -> None:
 def test_a_local_search_without_a_corridor_is_refused() -> None:
     with pytest.raises(ParameterError, match="local_search needs corridor > 0"):
         get_planner("aco-apf", local_search=10, corridor=0)
+
+
+@pytest.mark.parametrize("when", ["building", "searching"])
+def test_ctrl_c_in_the_end_of_run_corridor_search_keeps_the_ants_path(monkeypatch, when: str
+                                                                      ) -> None:
+    """Ctrl-C while the default corridor search builds its problem or searches ends the run
+    as cancelled with the ants' best path (feasible), not with a KeyboardInterrupt out of
+    ``plan``."""
+    from uavplan.planners.colony import engine
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    target = "_space_time" if when == "building" else "corridor_optimum"
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    walked = get_planner("aco-apf", iterations=20, corridor=0).plan(problem, seed=1)
+    planner = get_planner("aco-apf", iterations=20)
+    planner.plan(problem, seed=1)  # kernels ready before the interrupt is planted
+    monkeypatch.setattr(engine, target, interrupted)
+    result = planner.plan(problem, seed=1)
+    assert result.status.value == "cancelled" and result.stats.termination == "cancelled"
+    assert result.metrics.feasible
+    assert np.array_equal(result.path.waypoints, walked.path.waypoints)

@@ -181,15 +181,15 @@ def test_the_optimum_is_the_floor_of_every_colony_run(name: str) -> None:
 
 
 def test_fly_sense_replan_in_3d() -> None:
-    """The closed loop in the valley with the patrol twice as fast as believed: the UAV
-    replans on what it senses and arrives on a path that is feasible in the real world, in
-    3-D."""
+    """The closed loop in the valley with the patrol faster than believed: the UAV replans
+    on what it senses and arrives on a path that is feasible in the real world, in 3-D (the
+    ants' own plan, corridor 0, passes close enough to the patrol to see it depart)."""
     belief = load_scenario(bundled_scenario("terrain-valley-3d"))
-    faster = [t.model_copy(update={"velocity": tuple(2.0 * v for v in t.velocity)})
+    faster = [t.model_copy(update={"velocity": tuple(1.3 * v for v in t.velocity)})
               for t in belief.mobile_threats]
     truth = belief.model_copy(update={"mobile_threats": faster})
     flown = simulate(World.from_scenario(belief), World.from_scenario(truth),
-                     get_planner("aco-apf", iterations=40), seed=1,
+                     get_planner("aco-apf", iterations=40, corridor=0), seed=1,
                      sensing_range=300.0, replan_every=60.0)
     assert flown.status == "arrived" and flown.replans >= 1
     assert flown.waypoints.shape[1] == 3

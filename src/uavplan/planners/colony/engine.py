@@ -138,8 +138,9 @@ class ACOParams(PlannerParams):
                                    description="when the run ends, re-optimise the best path "
                                                "by the exact space-time search within this "
                                                "many lattice steps of it (waits included for "
-                                               "a UAV that can hover), chosen on held-out "
-                                               "maps; 0 = off, but for a UAV that can hover, "
+                                               "a UAV that can hover), chosen on maps the "
+                                               "ants were not tuned on and checked on held-out "
+                                               "ones; 0 = off, but for a UAV that can hover, "
                                                "whose route is re-timed with the waits that "
                                                "pay")] = 3
     local_search: Annotated[int, Field(ge=0, le=1_000_000,
@@ -168,7 +169,7 @@ class ACOParams(PlannerParams):
         """``local_search`` searches a corridor, so it needs ``corridor`` > 0."""
         if self.local_search and not self.corridor:
             raise ValueError("local_search needs corridor > 0 (the corridor's width in "
-                             "lattice steps)")
+                             "lattice steps; preset: paper sets it to 0)")
         return self
 
     @field_validator("snapshots")
@@ -299,6 +300,15 @@ class Colony(Planner):
             budget["local_search"] = 1
         return budget
 
+    def _prepare_kernels(self, twin: Problem) -> None:
+        """A tiny run on ``twin``, and, when the run ends with a corridor search, what that
+        tiny search does not reach: the exact search's growth of its stored states
+        (:meth:`Optimal._prepare_kernels` on the colony's frame)."""
+        self.plan(twin, seed=0)
+        if self.params.corridor > 0 or twin.scenario.uav.can_hover:
+            frame = lattice_frame(self.params.frame, self.default_frame)
+            Optimal(frame=frame)._prepare_kernels(twin)
+
     def setup(self, problem: Problem, lattice: LatticeLike, to_goal: np.ndarray) -> ColonySetup:
         """The variant's heuristic, deposit and clocks on ``lattice``; ``to_goal`` is the
         lattice distance field to the goal (:meth:`~uavplan.world.core.Problem.goal_distance`)."""
@@ -405,10 +415,14 @@ class Colony(Planner):
         polished: dict[str, object] = {} if local is None else local.stats()
         polish = p.corridor > 0 or problem.scenario.uav.can_hover
         if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
-            expanded = (_space_time(problem, lattice, spec.max_steps) if local is None
-                        else local.full)
-            path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
-            polished.update(corridor)
+            try:
+                expanded = (_space_time(problem, lattice, spec.max_steps) if local is None
+                            else local.full)
+            except KeyboardInterrupt:
+                stop.cancelled()
+            else:
+                path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
+                polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -570,20 +584,24 @@ def _polished(problem: Problem, expanded: SpaceTimeProblem | Result, nodes: np.n
     and within its ``max_steps`` moves (``expanded``, waits included for a UAV that can hover;
     :func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
     scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop`` (none
-    when ``expanded`` is the Result that says there is no such problem). Deterministic: the
+    when ``expanded`` is the Result that says there is no such problem); Ctrl-C keeps the path
+    reached so far and marks the run cancelled. Deterministic: the
     colony's seed has chosen the first corridor. Its stats: the rounds that improved the path
     and the seconds."""
     started = time.perf_counter()
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
-    while (isinstance(expanded, SpaceTimeProblem) and improved < MAX_CORRIDOR_ROUNDS
-           and not stop.out_of_time()):
-        found = corridor_optimum(problem, expanded, nodes, radius, stop)
-        if found is None:
-            break
-        metrics = evaluate(problem, found[1].waypoints, found[1].times)
-        if not (metrics.feasible and (not current.feasible
-                                      or metrics.total_cost < current.total_cost)):
-            break
-        (nodes, path), current, improved = found, metrics, improved + 1
+    try:
+        while (isinstance(expanded, SpaceTimeProblem) and improved < MAX_CORRIDOR_ROUNDS
+               and not stop.out_of_time()):
+            found = corridor_optimum(problem, expanded, nodes, radius, stop)
+            if found is None:
+                break
+            metrics = evaluate(problem, found[1].waypoints, found[1].times)
+            if not (metrics.feasible and (not current.feasible
+                                          or metrics.total_cost < current.total_cost)):
+                break
+            (nodes, path), current, improved = found, metrics, improved + 1
+    except KeyboardInterrupt:
+        stop.cancelled()
     return path, {"corridor_rounds": improved, "corridor_s": time.perf_counter() - started}
