@@ -23,8 +23,10 @@ from uavplan.world.core import Problem, World
 
 pytestmark = pytest.mark.pinned
 
-#: Short colony runs, the ants' own paths (no corridor search: CORRIDOR pins it).
-COLONY = {"ants": 12, "iterations": 15, "corridor": 0}
+#: Short colony runs (SHORT), pinned as the ants' own paths (COLONY: no corridor search) and
+#: with the default corridor search after them (CORRIDOR).
+SHORT = {"ants": 12, "iterations": 15}
+COLONY = SHORT | {"corridor": 0}
 POPULATION = {"pop_size": 10, "iterations": 8}
 
 #: (scenario, planner, frame) → (total cost, sha1 of the waypoints' bytes)[:12].
@@ -77,8 +79,8 @@ def test_a_seed_gives_the_same_path_and_cost(name: str, planner: str, frame: str
     assert _run(name, planner, frame) == PINNED[(name, planner, frame)]
 
 
-#: The same short colony runs with their default corridor search after them (the exact search
-#: within 3 steps of the ants' best path): (total cost, digest).
+#: SHORT colony runs with their default corridor search after them (the exact search within 3
+#: steps of the ants' best path): (total cost, digest).
 CORRIDOR: dict[tuple[str, str, str], tuple[float, str]] = {
     ('paper-set1-mixed', 'aco', 'aligned'): (18.850110078671253, '5c5daa43e578'),
     ('paper-set1-mixed', 'aco', 'map'): (19.396003624808998, 'bd2bbbfd05f7'),
@@ -99,7 +101,7 @@ CORRIDOR: dict[tuple[str, str, str], tuple[float, str]] = {
 def test_a_colony_run_with_its_corridor_search_is_the_same_everywhere(name: str, planner: str,
                                                                        frame: str) -> None:
     problem = Problem.from_scenario(load_scenario(bundled_scenario(name)))
-    result = get_planner(planner, ants=12, iterations=15, frame=frame).plan(problem, seed=3)
+    result = get_planner(planner, **SHORT, frame=frame).plan(problem, seed=3)
     assert result.stats.extras["corridor_rounds"] >= 1
     assert (result.metrics.total_cost, _digest(result.path.waypoints)) == CORRIDOR[
         (name, planner, frame)]

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, partial
 from typing import Annotated, Any, ClassVar, Literal
 
 import numpy as np
@@ -305,7 +306,7 @@ class Colony(Planner):
         tiny search does not reach: the exact search's growth of its stored states
         (:meth:`Optimal._prepare_kernels` on the colony's frame)."""
         self.plan(twin, seed=0)
-        if self.params.corridor > 0 or twin.scenario.uav.can_hover:
+        if _ends_with_a_corridor_search(self.params, twin):
             frame = lattice_frame(self.params.frame, self.default_frame)
             Optimal(frame=frame)._prepare_kernels(twin)
 
@@ -413,16 +414,12 @@ class Colony(Planner):
         path = (None if best is None
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
         polished: dict[str, object] = {} if local is None else local.stats()
-        polish = p.corridor > 0 or problem.scenario.uav.can_hover
-        if polish and path is not None and stop.reason not in ("time_limit", "cancelled"):
-            try:
-                expanded = (_space_time(problem, lattice, spec.max_steps) if local is None
-                            else local.full)
-            except KeyboardInterrupt:
-                stop.cancelled()
-            else:
-                path, corridor = _polished(problem, expanded, best, path, p.corridor, stop)
-                polished.update(corridor)
+        if (_ends_with_a_corridor_search(p, problem) and path is not None
+                and stop.reason not in ("time_limit", "cancelled")):
+            expand = (partial(_space_time, problem, lattice, spec.max_steps) if local is None
+                      else lambda: local.full)
+            path, corridor = _polished(problem, expand, best, path, p.corridor, stop)
+            polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
@@ -576,22 +573,30 @@ def _history_lists(history: np.ndarray) -> dict[str, list[float | None]]:
             for i, name in enumerate(HISTORY_FIELDS)}
 
 
-def _polished(problem: Problem, expanded: SpaceTimeProblem | Result, nodes: np.ndarray,
-              path: Path, radius: int, stop: TerminationClock
+def _ends_with_a_corridor_search(params: ACOParams, problem: Problem) -> bool:
+    """Whether a run ends with :func:`_polished`: with a corridor, or for a UAV that can hover
+    (its route re-timed on its own nodes)."""
+    return params.corridor > 0 or problem.scenario.uav.can_hover
+
+
+def _polished(problem: Problem, expand: Callable[[], SpaceTimeProblem | Result],
+              nodes: np.ndarray, path: Path, radius: int, stop: TerminationClock
               ) -> tuple[Path, dict[str, object]]:
     """The colony's best ``path`` (through ``nodes``) after a descent by corridors: the exact
     search in the corridor of ``radius`` steps around the current path, on the colony's lattice
-    and within its ``max_steps`` moves (``expanded``, waits included for a UAV that can hover;
-    :func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while the evaluator
-    scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until ``stop`` (none
-    when ``expanded`` is the Result that says there is no such problem); Ctrl-C keeps the path
-    reached so far and marks the run cancelled. Deterministic: the
+    and within its ``max_steps`` moves (the problem ``expand`` builds, waits included for a UAV
+    that can hover; :func:`~uavplan.planners.exact.search.corridor_optimum`), replaces it while
+    the evaluator scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until
+    ``stop`` (none when ``expand`` gives the Result that says there is no such problem);
+    Ctrl-C, while it builds or searches, keeps the path reached so far and marks the run
+    cancelled. Deterministic: the
     colony's seed has chosen the first corridor. Its stats: the rounds that improved the path
     and the seconds."""
     started = time.perf_counter()
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
     try:
+        expanded = expand()
         while (isinstance(expanded, SpaceTimeProblem) and improved < MAX_CORRIDOR_ROUNDS
                and not stop.out_of_time()):
             found = corridor_optimum(problem, expanded, nodes, radius, stop)
