@@ -6,9 +6,9 @@ defaults (50 ants, the compiled loop alone: walks, best-so-far, deposit) on the 
 seconds of the loop. Both trees must walk the same ants to the same best path, which the table
 checks, so the ratio is of the same work.
 
-    .venv/bin/python benchmarks/bench_walk_speed.py --base 9e6bcbf [--rounds 5]
+    .venv/bin/python benchmarks/bench_walk_speed.py --base 9e6bcbf [--rounds 5] [--out NAME]
 
-Writes benchmarks/results/walk_speed.md.
+Writes benchmarks/results/walk_speed.md (or NAME.md there).
 """
 
 from __future__ import annotations
@@ -71,6 +71,8 @@ def main() -> None:
     parser.add_argument("--base", required=True, help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=100)
+    parser.add_argument("--out", default=RESULTS.stem,
+                        help="name of the results file in benchmarks/results, without .md")
     args = parser.parse_args()
     base = subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT, check=True,
                           capture_output=True, text=True).stdout.strip()
@@ -100,8 +102,10 @@ def main() -> None:
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
                            check=True)
-    write_results(RESULTS, "The colony's walk speed against a base revision", [
-        f"`benchmarks/bench_walk_speed.py --base {base}`: `aco-apf` with its defaults, "
+    write_results(RESULTS.with_stem(args.out), "The colony's walk speed against a base revision", [
+        f"`benchmarks/bench_walk_speed.py --base {base} --rounds {args.rounds}"
+        f"{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: `aco-apf` with its "
+        "defaults, "
         f"{args.iterations} iterations of 50 ants after one that loads the kernels, one "
         f"thread; the fastest of {args.rounds} rounds per tree, the trees alternating, in "
         "ant-steps per CPU second of the compiled loop; *same walks*: both trees walked the "

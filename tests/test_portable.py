@@ -1,17 +1,20 @@
-"""The portable transcendental functions (world/portable.py) against the C library, and the
-CMA-ES built on them (planners/population/cmaes.py) against LAPACK's eigensolver and on the
-functions CMA-ES is known to solve."""
+"""The portable transcendental functions and hypot (world/portable.py) against the C library
+and exact arithmetic, and the CMA-ES built on them (planners/population/cmaes.py) against
+LAPACK's eigensolver and on the functions CMA-ES is known to solve."""
 
 from __future__ import annotations
 
 import math
+import platform
 import time
+from decimal import Context, Decimal
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from numba import njit
 from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
 
@@ -27,9 +30,11 @@ from uavplan.planners.population.cmaes import (
 from uavplan.world.portable import (
     PortableArray,
     portable_exp,
+    portable_hypot,
     portable_log,
     portable_normals,
     portable_power,
+    scalar_hypot,
 )
 
 
@@ -90,6 +95,67 @@ def test_exp_and_log_at_the_edges() -> None:
     assert portable_log(5e-324) == math.log(5e-324) and portable_log(1.0) == 0.0
 
 
+def _exact_hypot(x: float, y: float) -> float:
+    """√(x² + y²) to 60 digits, then to the nearest double."""
+    context = Context(prec=60)
+    return float(context.sqrt(context.add(context.multiply(Decimal(x), Decimal(x)),
+                                          context.multiply(Decimal(y), Decimal(y)))))
+
+
+_ANY_SIZE = st.floats(-1.7e308, 1.7e308, allow_nan=False, allow_infinity=False)
+
+
+@settings(deadline=None, max_examples=500)
+@given(_ANY_SIZE, _ANY_SIZE)
+def test_hypot_is_within_an_ulp_of_the_exact_value(x: float, y: float) -> None:
+    truth = _exact_hypot(x, y)
+    value = scalar_hypot(x, y)
+    assert value == truth or abs(value - truth) <= math.ulp(truth)
+    assert scalar_hypot(y, -x) == value  # symmetric, and blind to signs
+
+
+@settings(deadline=None, max_examples=300)
+@given(st.floats(1e-300, 1e300), st.floats(1e-300, 1e300), st.integers(-300, 300))
+def test_hypot_scales_exactly_by_powers_of_two(x: float, y: float, k: int) -> None:
+    value = scalar_hypot(x, y)
+    if math.log2(min(x, y)) + k > -1000 and math.log2(value) + k < 1000:
+        assert scalar_hypot(math.ldexp(x, k), math.ldexp(y, k)) == math.ldexp(value, k)
+    assert max(x, y) <= value <= x + y
+
+
+@pytest.mark.parametrize(("x", "y", "bits"), [
+    (0.1, 0.2, "0x1.c9f25c5bfeddap-3"), (3e-160, 1e-160, "0x1.1c894a6a87fdfp-530"),
+    (1e300, 7e299, "0x1.d29d16afeaf95p+996"), (5e-324, 5e-324, "0x0.0000000000001p-1022"),
+    (0.7071067811865476, 0.7071067811865475, "0x1.0000000000000p+0"),
+    (2.5, 1e-17, "0x1.4000000000000p+1"), (3.0, -4.0, "0x1.4000000000000p+2"),
+    (0.0, -0.0, "0x0.0p+0"), (1.7976931348623157e308, 1.0, "0x1.fffffffffffffp+1023")])
+def test_hypot_gives_these_bits_on_every_machine(x: float, y: float, bits: str) -> None:
+    assert scalar_hypot(x, y).hex() == bits
+
+
+def test_hypot_at_infinities_and_nans() -> None:
+    assert scalar_hypot(math.inf, math.nan) == math.inf == scalar_hypot(math.nan, -math.inf)
+    assert math.isnan(scalar_hypot(math.nan, 1.0)) and math.isnan(scalar_hypot(0.0, math.nan))
+    assert scalar_hypot(1e308, 1e308) == 1.4142135623730951e308
+
+
+@pytest.mark.skipif(platform.system() != "Linux" or platform.machine() != "x86_64"
+                    or platform.libc_ver()[0] != "glibc"
+                    or tuple(map(int, platform.libc_ver()[1].split(".")[:2])) < (2, 35),
+                    reason="the same algorithm as the C library's hypot only in glibc >= 2.35 "
+                           "on x86-64")
+def test_hypot_has_the_bits_of_this_c_librarys_hypot() -> None:
+    """(The C library's as compiled code calls it; Python's math.hypot is CPython's own.)"""
+    c_hypot = njit(lambda x, y: math.hypot(x, y))
+    rng = np.random.default_rng(7)
+    exponents = rng.integers(-1074, 1024, (2, 20_000))
+    x, y = np.ldexp(rng.uniform(0.5, 1.0, (2, 20_000)), exponents)
+    near = rng.uniform(-100.0, 100.0, (2, 20_000))
+    for a, b in ((x, y), (x, x * rng.uniform(0.5, 2.0, x.size)), (near[0], near[1])):
+        ours = portable_hypot(a, b)
+        assert [v.hex() for v in ours] == [c_hypot(p, q).hex() for p, q in zip(a, b, strict=True)]
+
+
 def test_a_portable_array_computes_portably_through_numpy_functions() -> None:
     x = np.linspace(0.1, 3.0, 7).view(PortableArray)
     chosen = np.where(x > 1.0, x, 2.0 * x)  # numpy functions keep the type …
@@ -100,6 +166,7 @@ def test_a_portable_array_computes_portably_through_numpy_functions() -> None:
     out = np.empty(7)
     np.exp(x, out=out)
     np.testing.assert_array_equal(out, portable_exp(np.asarray(x)))
+    np.testing.assert_array_equal(np.asarray(np.hypot(x, 2.0)), portable_hypot(np.asarray(x), 2.0))
     with pytest.raises(TypeError, match="sin has no portable form"):
         np.sin(x)  # … and a transcendental without a portable form is refused …
     with pytest.raises(TypeError, match="matmul has no portable form"):

@@ -36,6 +36,7 @@ from uavplan.world.geometry import (
     vector_length,
 )
 from uavplan.world.lattice.grid import aligned_spacing
+from uavplan.world.portable import scalar_hypot
 from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
@@ -260,7 +261,7 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
         spacings = {scenario.grid.resolution, aligned_spacing(scenario)} - {0.0}  # both frames
         for spacing in spacings:
             q = scenario.altitude.resolution / spacing
-            ratios += [q, math.hypot(1.0, q), math.sqrt(2.0 + q * q)]
+            ratios += [q, scalar_hypot(1.0, q), math.sqrt(2.0 + q * q)]
     return ratios
 
 

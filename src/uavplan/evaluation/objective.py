@@ -26,6 +26,7 @@ from uavplan.model.objective import (
 )
 from uavplan.world.core import Problem
 from uavplan.world.geometry import SAMPLE_FRACTIONS, in_space, same_everywhere_atan2
+from uavplan.world.portable import portable_hypot
 
 __all__ = ["ANGLE_TIE_DEG", "PathBounds", "PathScores", "PiecewiseCost", "hover_seconds",
            "objective_bound", "objective_values", "weighted_total"]
@@ -226,7 +227,7 @@ def _projections(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     it; a move with no projection (shorter than :data:`FLAT_STEP`) is replaced by the nearest
     earlier (into) or later (out of) move with one, and is zero when there is none."""
     steps = np.diff(points[:, :2], axis=0)
-    moving = np.flatnonzero(np.hypot(steps[:, 0], steps[:, 1]) > FLAT_STEP)
+    moving = np.flatnonzero(portable_hypot(steps[:, 0], steps[:, 1]) > FLAT_STEP)
     count = len(steps)
     last_before = np.full(count, -1)
     first_after = np.full(count, -1)

@@ -31,6 +31,7 @@ from uavplan.experiments.limits import (
 )
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.world.geometry import vector_length
+from uavplan.world.portable import portable_hypot
 
 __all__ = [
     "ENCOUNTERS",
@@ -183,7 +184,7 @@ def _circle_fits(centre: np.ndarray, radius: float, centres: np.ndarray, radii: 
     """Whether a circle clears the endpoints by two ``gap`` and the placed circles by one."""
     if any(math.dist(centre, p) < radius + 2 * gap for p in endpoints):
         return False
-    return not (len(radii) and (np.hypot(*(centres - centre).T) < radii + radius + gap).any())
+    return not (len(radii) and (portable_hypot(*(centres - centre).T) < radii + radius + gap).any())
 
 
 def _scale_statics(rng: np.random.Generator, side: float, count: int,
@@ -213,7 +214,7 @@ def _crossing_threats(rng: np.random.Generator, route: np.ndarray, speed: float,
                       t0: float = 0.0) -> list[dict]:
     """``count`` constant-velocity threats, each reaching a point of the polyline ``route``
     (spread over its middle 80 %) when a UAV flying it at ``speed`` from ``t0`` passes there."""
-    legs = np.hypot(*np.diff(route, axis=0).T)
+    legs = portable_hypot(*np.diff(route, axis=0).T)
     along = np.concatenate([[0.0], np.cumsum(legs)])
     threats = []
     for fraction in np.sort(rng.uniform(0.1, 0.9, size=count)):

@@ -1,4 +1,4 @@
-"""Transcendental functions that give the same bits on every machine.
+"""Transcendental functions, and ``hypot``, that give the same bits on every machine.
 
 numpy's float64 ``exp``, ``log`` and ``power`` are SIMD kernels chosen at run time by CPU
 (AVX2, AVX-512), and the C library's scalar ones have FMA variants chosen the same way; their
@@ -8,12 +8,15 @@ additions, multiplications, divisions, ``frexp`` and ``ldexp`` in a fixed order,
 without fast-math, so they round identically on every IEEE-754 machine (docs/model.md, "Same
 answer on every machine"). ``exp`` and ``log`` are within 2 ulp of the correctly rounded
 value and ``power`` within 2 (1 + |y ln x|) ulp (tested against the C library), which is all
-an optimiser needs; their point is to be the *same*.
+an optimiser needs; their point is to be the *same*. ``hypot`` (every distance a cost is made
+of) is Borges' corrected algorithm, which is also what the GNU C library computes on x86-64
+from version 2.35: within an ulp of the exact value, and the same bits as that library, on
+a machine whose C library has another ``hypot`` (macOS, musl, an older glibc) too.
 
-:class:`PortableArray` is an ndarray whose ``exp``, ``log`` and ``power`` are these, so that a
-library operator written in numpy (pymoo's SBX crossover, its polynomial mutation) runs
-portably when handed one; any other transcendental ufunc on it is refused rather than left to
-the CPU.
+:class:`PortableArray` is an ndarray whose ``exp``, ``log``, ``power`` and ``hypot`` are
+these, so that a library operator written in numpy (pymoo's SBX crossover, its polynomial
+mutation) runs portably when handed one; any other transcendental ufunc on it is refused
+rather than left to the CPU.
 """
 
 from __future__ import annotations
@@ -25,8 +28,8 @@ import numpy as np
 
 from uavplan.jit import njit, step_kernel
 
-__all__ = ["PortableArray", "portable_exp", "portable_log", "portable_normals", "portable_power",
-           "scalar_power", "whole_power"]
+__all__ = ["PortableArray", "portable_exp", "portable_hypot", "portable_log", "portable_normals",
+           "portable_power", "scalar_hypot", "scalar_power", "whole_power"]
 
 #: ln 2 split so that k · LN2_HI is exact for |k| < 2¹¹ (Cody and Waite's reduction).
 LN2_HI = 6.93147180369123816490e-01
@@ -39,6 +42,13 @@ EXP_UNDERFLOW = -745.1332191019412
 _EXP_TAYLOR = np.array([1.0 / math.factorial(k) for k in range(14)])
 #: Integer exponents up to this are taken by repeated squaring.
 _SQUARING_LIMIT = 64.0
+#: hypot's scaling: operands above _HYPOT_LARGE or below _HYPOT_TINY are multiplied by
+#: 2^∓600 (exactly) so that their squares neither overflow nor lose bits as subnormals, and
+#: one below _HYPOT_EPS times the other adds less than half an ulp to it.
+_HYPOT_SCALE = 2.0**-600
+_HYPOT_LARGE = 2.0**511
+_HYPOT_TINY = 2.0**-459
+_HYPOT_EPS = 2.0**-54
 
 
 @njit(cache=True, nogil=True)
@@ -95,6 +105,46 @@ def whole_power(x: float, n: int) -> float:
     return result
 
 
+@step_kernel(inline="always")
+def _hypot_corrected(ax: float, ay: float) -> float:
+    """√(ax² + ay²) for ax ≥ ay ≥ 0 of moderate size: the rounded square root h, less
+    (h² − ax² − ay²) / 2h, the error of h's square computed without rounding error from
+    h − ay or h − ax (Borges, "An improved algorithm for hypot(a, b)", 2019, without FMA)."""
+    h = math.sqrt(ax * ax + ay * ay)
+    if h <= 2.0 * ay:
+        delta = h - ay
+        t1 = ax * (2.0 * delta - ax)
+        t2 = (delta - 2.0 * (ax - ay)) * delta
+    else:
+        delta = h - ax
+        t1 = 2.0 * delta * (ax - 2.0 * ay)
+        t2 = (4.0 * delta - ay) * ay + delta * delta
+    return h - (t1 + t2) / (2.0 * h)
+
+
+@step_kernel(inline="always")
+def scalar_hypot(x: float, y: float) -> float:
+    """√(x² + y²) without overflow or underflow on the way, within an ulp of the exact value,
+    from additions, multiplications, divisions and one correctly rounded square root: the same
+    bits on every machine (inf when either is infinite, else nan when either is nan)."""
+    if math.isinf(x) or math.isinf(y):
+        return math.inf
+    if x != x or y != y:
+        return x + y
+    ax, ay = max(abs(x), abs(y)), min(abs(x), abs(y))
+    if ax > _HYPOT_LARGE:
+        if ay <= ax * _HYPOT_EPS:
+            return ax + ay
+        return _hypot_corrected(ax * _HYPOT_SCALE, ay * _HYPOT_SCALE) / _HYPOT_SCALE
+    if ay < _HYPOT_TINY:
+        if ax >= ay / _HYPOT_EPS:
+            return ax + ay
+        return _hypot_corrected(ax / _HYPOT_SCALE, ay / _HYPOT_SCALE) * _HYPOT_SCALE
+    if ay <= ax * _HYPOT_EPS:
+        return ax + ay
+    return _hypot_corrected(ax, ay)
+
+
 @njit(cache=True, nogil=True)
 def scalar_power(x: float, y: float) -> float:
     """x^y for compiled callers (:func:`portable_power` is it over arrays), with the C
@@ -148,6 +198,12 @@ def _power_all(x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
         out[i] = scalar_power(x[i], y[i])
 
 
+@njit(cache=True, nogil=True)
+def _hypot_all(x: np.ndarray, y: np.ndarray, out: np.ndarray) -> None:
+    for i in range(x.size):
+        out[i] = scalar_hypot(x[i], y[i])
+
+
 def _apply(kernel: Any, *args: Any) -> np.ndarray | float:
     """``kernel`` over ``args`` broadcast together as float64; a float for scalar input."""
     arrays = np.broadcast_arrays(*(np.asarray(a, dtype=np.float64) for a in args))
@@ -171,13 +227,19 @@ def portable_power(x: Any, y: Any) -> np.ndarray | float:
     return _apply(_power_all, x, y)
 
 
+def portable_hypot(x: Any, y: Any) -> np.ndarray | float:
+    """√(x² + y²) (broadcast; :func:`scalar_hypot`), the same bits on every machine."""
+    return _apply(_hypot_all, x, y)
+
+
 #: The ufuncs a PortableArray computes portably.
-_PORTABLE = {np.exp: portable_exp, np.log: portable_log, np.power: portable_power}
+_PORTABLE = {np.exp: portable_exp, np.log: portable_log, np.power: portable_power,
+             np.hypot: portable_hypot}
 #: The ufuncs whose float results differ between machines and that have no portable form here.
 _REFUSED = {np.exp2, np.expm1, np.log2, np.log10, np.log1p, np.logaddexp, np.logaddexp2,
             np.matmul, np.sin, np.cos, np.tan,
             np.arcsin, np.arccos, np.arctan, np.arctan2, np.sinh, np.cosh, np.tanh,
-            np.arcsinh, np.arccosh, np.arctanh, np.cbrt, np.float_power, np.hypot}
+            np.arcsinh, np.arccosh, np.arctanh, np.cbrt, np.float_power}
 
 
 #: numpy functions that hand a PortableArray to BLAS or to SIMD-unrolled sums of products.

@@ -19,6 +19,7 @@ import numpy as np
 
 from uavplan.jit import njit, step_kernel
 from uavplan.model.scenario import MobileThreat, Scenario
+from uavplan.world.portable import portable_hypot, scalar_hypot
 
 __all__ = [
     "P_CORE",
@@ -184,12 +185,13 @@ def height_offset(k: int, z: float, threat_z: float, params: np.ndarray) -> floa
     return (z - threat_z) * params[k, P_HAS_Z]
 
 
-@step_kernel(inline="always")
+@step_kernel
 def norm3(x: float, y: float, z: float) -> float:
-    """|(x, y, z)|, exactly ``math.hypot(x, y)`` when z is 0 (so 2-D numbers stay bit for
-    bit what they were)."""
-    horizontal = math.hypot(x, y)
-    return horizontal if z == 0.0 else math.hypot(horizontal, z)
+    """|(x, y, z)|, exactly the portable ``hypot(x, y)`` when z is 0 (so 2-D numbers stay bit
+    for bit what they were). A function of its own, not inlined: inlined into its callers'
+    loops, the hypot's branches slowed the colony's walk by a fifth."""
+    horizontal = scalar_hypot(x, y)
+    return horizontal if z == 0.0 else scalar_hypot(horizontal, z)
 
 
 def threat_speeds(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
@@ -197,13 +199,14 @@ def threat_speeds(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
     """An upper bound on each threat's speed (3-D for one with a height; a column's vertical
     speed is 0): its velocities outside its knots and the speed of every piece between knots
     (knot times increase strictly)."""
-    speeds = np.maximum(np.hypot(np.hypot(params[:, P_VBX], params[:, P_VBY]), params[:, P_VBZ]),
-                        np.hypot(np.hypot(params[:, P_VAX], params[:, P_VAY]), params[:, P_VAZ]))
+    speeds = np.maximum(
+        portable_hypot(portable_hypot(params[:, P_VBX], params[:, P_VBY]), params[:, P_VBZ]),
+        portable_hypot(portable_hypot(params[:, P_VAX], params[:, P_VAY]), params[:, P_VAZ]))
     for k in range(len(params)):
         steps = np.diff(knots[knot_start[k]:knot_start[k + 1]], axis=0)
         if len(steps):
-            speeds[k] = max(speeds[k], float((np.hypot(np.hypot(steps[:, 1], steps[:, 2]),
-                                                       steps[:, 3]) / steps[:, 0]).max()))
+            piece = portable_hypot(portable_hypot(steps[:, 1], steps[:, 2]), steps[:, 3])
+            speeds[k] = max(speeds[k], float((piece / steps[:, 0]).max()))
     return speeds
 
 

@@ -42,6 +42,7 @@ from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
 from uavplan.world.lattice.grid import CONNECTOR_MIN
+from uavplan.world.portable import portable_hypot
 
 __all__ = ["NO_PROMISE", "CornerTable", "corner_table", "no_corners"]
 
@@ -119,7 +120,7 @@ class _Automaton:
         self.vectors = vectors
         self.present = present
         self.lattice_moves = lattice_moves
-        self.flat = np.hypot(vectors[:, 0], vectors[:, 1]) > FLAT_STEP
+        self.flat = portable_hypot(vectors[:, 0], vectors[:, 1]) > FLAT_STEP
         self.level = [m for m in range(len(vectors)) if self.flat[m] and present[m]]
         self.plumb = [m for m in range(len(vectors)) if not self.flat[m] and present[m]]
         self.promises = [m for m in self.level if m != lattice_moves + CORNER_START] + [-1]

@@ -21,6 +21,7 @@ import shapely
 from uavplan.jit import njit
 from uavplan.model.occupancy import load_occupancy
 from uavplan.model.scenario import MapBounds, Scenario
+from uavplan.world.portable import scalar_hypot
 from uavplan.world.threats import origin_segment_distance
 
 __all__ = ["StaticObstacles"]
@@ -320,7 +321,7 @@ def _segment_box_distance(ax: float, ay: float, bx: float, by: float, x0: float,
         return 0.0
     best = math.inf
     for px, py in ((ax, ay), (bx, by)):
-        best = min(best, math.hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1)))
+        best = min(best, scalar_hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1)))
     for cx, cy in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
         best = min(best, _point_segment_distance(cx, cy, ax, ay, bx, by))
     return best

@@ -33,6 +33,7 @@ from uavplan.errors import ScenarioError
 from uavplan.jit import njit
 from uavplan.model.scenario import BAND_TOLERANCE, MapBounds, Scenario
 from uavplan.model.terrain import Heightmap, band_z_span, terrain_from_scenario
+from uavplan.world.portable import portable_hypot, scalar_hypot
 from uavplan.world.threats import origin_segment_distance
 from uavplan.world.validity.ground import segment_ground_gap
 from uavplan.world.validity.obstacles import StaticObstacles
@@ -50,7 +51,7 @@ def climb_allowed(a: np.ndarray, b: np.ndarray, max_climb_deg: float,
     a = np.asarray(a, dtype=float).reshape(-1, 3)
     b = np.asarray(b, dtype=float).reshape(-1, 3)
     dz = b[:, 2] - a[:, 2]
-    dh = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    dh = portable_hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
     ok = np.ones(len(a), dtype=bool)
     for sign, limit in ((1.0, max_climb_deg), (-1.0, max_descent_deg)):
         if limit < 90.0:
@@ -386,7 +387,7 @@ def _cylinder_gap_at(a: np.ndarray, b: np.ndarray, c: np.ndarray, t: float) -> f
     x = a[0] + t * (b[0] - a[0])
     y = a[1] + t * (b[1] - a[1])
     z = a[2] + t * (b[2] - a[2])
-    return max(math.hypot(x - c[0], y - c[1]) - c[2], c[3] - z, z - c[4])
+    return max(scalar_hypot(x - c[0], y - c[1]) - c[2], c[3] - z, z - c[4])
 
 
 @njit(cache=True)
