@@ -130,3 +130,28 @@ def test_ctrl_c_in_the_end_of_run_corridor_search_keeps_the_ants_path(monkeypatc
     assert result.status.value == "cancelled" and result.stats.termination == "cancelled"
     assert result.metrics.feasible
     assert np.array_equal(result.path.waypoints, walked.path.waypoints)
+
+
+def test_the_corridor_search_stores_no_more_states_than_the_memory_budget_leaves(monkeypatch
+                                                                                 ) -> None:
+    """The end-of-run corridor search may store only the states the memory budget leaves
+    beside the colony's lattice and ants. With room for ten, it stops at once and the run
+    keeps the ants' own path; with the machine's budget it mends it."""
+    from uavplan.planners.colony import engine
+    from uavplan.planners.exact.search import STATE_BYTES
+
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    walked = get_planner("aco-apf", iterations=20, corridor=0).plan(problem, seed=1)
+    mended = get_planner("aco-apf", iterations=20).plan(problem, seed=1)
+    assert mended.stats.extras["corridor_rounds"] >= 1
+    assert mended.metrics.total_cost < walked.metrics.total_cost
+    held: dict[str, int] = {}
+    check = engine._check_ant_memory
+    monkeypatch.setattr(engine, "_check_ant_memory",
+                        lambda *args: held.setdefault("bytes", check(*args)))
+    monkeypatch.setattr(engine, "memory_budget",
+                        lambda: held.get("bytes", 2**62) + 10 * STATE_BYTES)
+    capped = get_planner("aco-apf", iterations=20).plan(problem, seed=1)
+    assert capped.ok and capped.metrics.feasible
+    assert capped.stats.extras["corridor_rounds"] == 0
+    assert np.array_equal(capped.path.waypoints, walked.path.waypoints)

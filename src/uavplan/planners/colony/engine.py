@@ -52,8 +52,10 @@ from uavplan.planners.colony.kernels import (
     run_iterations,
 )
 from uavplan.planners.exact.search import (
+    STATE_BYTES,
     MoveExtras,
     Optimal,
+    OptimalParams,
     SpaceTimeProblem,
     corridor_optimum,
     no_extras,
@@ -226,9 +228,10 @@ def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int
 
 
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int
-                      ) -> None:
+                      ) -> int:
     """Refuse, before allocating, ants × max_steps that would not fit beside the lattice
-    (``node_bytes`` a node) in :func:`~uavplan.world.lattice.grid.memory_budget`."""
+    (``node_bytes`` a node) in :func:`~uavplan.world.lattice.grid.memory_budget`; else return
+    the bytes the lattice and the ants hold."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
     need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
@@ -239,6 +242,16 @@ def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_byte
                              f"{max_steps:,} steps on {nodes:,} nodes need about "
                              f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: "
                              f"use fewer ants or a smaller max_steps", params.ants)
+    return need
+
+
+def _corridor_states(held: int) -> int:
+    """The most states a corridor search may store beside the ``held`` bytes of the colony's
+    lattice and ants: what :func:`~uavplan.world.lattice.grid.memory_budget` leaves at
+    :data:`~uavplan.planners.exact.search.STATE_BYTES` a state, and no more than
+    ``optimal``'s own default; a search that reaches it stops, and the path stays as it is."""
+    default = OptimalParams.model_fields["max_states"].default
+    return max(1, min(default, (memory_budget() - held) // STATE_BYTES))
 
 
 def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnation: int
@@ -371,14 +384,15 @@ class Colony(Planner):
         lattice = setup.lattice
         budget = stop.budget(p.iterations)
         spec = _walk_spec(setup, problem, p, stop.stagnation(p.stagnation))
-        _check_ant_memory(self.name, p, spec, lattice.node_bytes)
+        corridor_states = _corridor_states(_check_ant_memory(self.name, p, spec,
+                                                             lattice.node_bytes))
         state = new_colony_state(spec, p.ants, p.tau0, seed)
         if warm_start is not None:
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        local = (LocalSearch.for_run(problem, lattice, spec.max_steps, p.corridor)
-                 if p.local_search else None)
+        local = (LocalSearch.for_run(problem, lattice, spec.max_steps, corridor_states,
+                                     p.corridor) if p.local_search else None)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
@@ -416,8 +430,8 @@ class Colony(Planner):
         polished: dict[str, object] = {} if local is None else local.stats()
         if (_ends_with_a_corridor_search(p, problem) and path is not None
                 and stop.reason not in ("time_limit", "cancelled")):
-            expand = (partial(_space_time, problem, lattice, spec.max_steps) if local is None
-                      else lambda: local.full)
+            expand = (partial(_space_time, problem, lattice, spec.max_steps, corridor_states)
+                      if local is None else lambda: local.full)
             path, corridor = _polished(problem, expand, best, path, p.corridor, stop)
             polished.update(corridor)
         status, message = stop_outcome(stop, path is not None,
@@ -442,11 +456,12 @@ class Colony(Planner):
         return state.best_nodes[:count].copy() if count else None
 
 
-def _space_time(problem: Problem, lattice: LatticeLike, max_steps: int
+def _space_time(problem: Problem, lattice: LatticeLike, max_steps: int, max_states: int
                 ) -> SpaceTimeProblem | Result:
-    """``optimal``'s time-expanded problem on the colony's lattice and within its moves (or
-    the Result that says why there is none)."""
-    return Optimal(frame=lattice.frame, max_steps=max_steps).space_time_problem(problem)
+    """``optimal``'s time-expanded problem on the colony's lattice, within its moves and
+    storing at most ``max_states`` states (or the Result that says why there is none)."""
+    return Optimal(frame=lattice.frame, max_steps=max_steps,
+                   max_states=max_states).space_time_problem(problem)
 
 
 @dataclass
@@ -467,11 +482,12 @@ class LocalSearch:
     seconds: float = 0.0
 
     @classmethod
-    def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, radius: int
-                ) -> LocalSearch:
-        """The local search of a colony run on ``lattice`` within ``max_steps`` moves,
-        ``full`` its space-time problem (the end-of-run corridor's too)."""
-        return cls(problem, _space_time(problem, lattice, max_steps), radius)
+    def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, max_states: int,
+                radius: int) -> LocalSearch:
+        """The local search of a colony run on ``lattice`` within ``max_steps`` moves and
+        ``max_states`` stored states, ``full`` its space-time problem (the end-of-run
+        corridor's too)."""
+        return cls(problem, _space_time(problem, lattice, max_steps, max_states), radius)
 
     @cached_property
     def flying(self) -> SpaceTimeProblem | None:

@@ -100,6 +100,11 @@ class HorizonParams(PlannerParams):
         return self.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
 
 
+#: Bytes a stored state of the search holds at its peak (its arrays, its share of the hash
+#: table and the open list, growth copies included; docs/model.md: 80–100).
+STATE_BYTES = 100
+
+
 class OptimalParams(HorizonParams):
     """Parameters of ``optimal``."""
 
