@@ -103,9 +103,9 @@ def main() -> None:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
                            check=True)
     write_results(RESULTS.with_stem(args.out), "The colony's walk speed against a base revision", [
-        f"`benchmarks/bench_walk_speed.py --base {base} --rounds {args.rounds}"
-        f"{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: `aco-apf` with its "
-        "defaults, "
+        f"`benchmarks/bench_walk_speed.py --base {base} --rounds {args.rounds} --iterations "
+        f"{args.iterations}{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: "
+        "`aco-apf` with its defaults, "
         f"{args.iterations} iterations of 50 ants after one that loads the kernels, one "
         f"thread; the fastest of {args.rounds} rounds per tree, the trees alternating, in "
         "ant-steps per CPU second of the compiled loop; *same walks*: both trees walked the "

@@ -144,14 +144,27 @@ def test_the_corridor_search_stores_no_more_states_than_the_memory_budget_leaves
     walked = get_planner("aco-apf", iterations=20, corridor=0).plan(problem, seed=1)
     mended = get_planner("aco-apf", iterations=20).plan(problem, seed=1)
     assert mended.stats.extras["corridor_rounds"] >= 1
+    assert mended.stats.extras["corridor_max_states"] > 10_000  # any machine has the room
     assert mended.metrics.total_cost < walked.metrics.total_cost
-    held: dict[str, int] = {}
     check = engine._check_ant_memory
-    monkeypatch.setattr(engine, "_check_ant_memory",
-                        lambda *args: held.setdefault("bytes", check(*args)))
-    monkeypatch.setattr(engine, "memory_budget",
-                        lambda: held.get("bytes", 2**62) + 10 * STATE_BYTES)
+
+    def room_for_ten_states(*args: object) -> int:
+        check(*args)
+        return 10 * STATE_BYTES
+
+    monkeypatch.setattr(engine, "_check_ant_memory", room_for_ten_states)
     capped = get_planner("aco-apf", iterations=20).plan(problem, seed=1)
     assert capped.ok and capped.metrics.feasible
+    assert capped.stats.extras["corridor_max_states"] == 10
     assert capped.stats.extras["corridor_rounds"] == 0
     assert np.array_equal(capped.path.waypoints, walked.path.waypoints)
+
+
+@pytest.mark.parametrize(("room", "states"), [
+    (0, 1), (99, 1), (100, 1), (250, 2), (10**9, 10**7), (10**12, 40_000_000)])
+def test_the_corridors_state_cap_is_the_room_at_state_bytes_a_state(room: int, states: int
+                                                                     ) -> None:
+    """At least one state, STATE_BYTES (100) a state, and no more than optimal's default."""
+    from uavplan.planners.colony.engine import _corridor_states
+
+    assert _corridor_states(room) == states

@@ -128,9 +128,33 @@ def test_hypot_scales_exactly_by_powers_of_two(x: float, y: float, k: int) -> No
     (1e300, 7e299, "0x1.d29d16afeaf95p+996"), (5e-324, 5e-324, "0x0.0000000000001p-1022"),
     (0.7071067811865476, 0.7071067811865475, "0x1.0000000000000p+0"),
     (2.5, 1e-17, "0x1.4000000000000p+1"), (3.0, -4.0, "0x1.4000000000000p+2"),
-    (0.0, -0.0, "0x0.0p+0"), (1.7976931348623157e308, 1.0, "0x1.fffffffffffffp+1023")])
+    (0.0, -0.0, "0x0.0p+0"), (1.7976931348623157e308, 1.0, "0x1.fffffffffffffp+1023"),
+    # where the correction changes the rounded root (√ of the rounded x² + y² is 1 ulp off) …
+    (1.3167991554874137, 83.746908209646, "0x1.4f076f272416ep+6"),
+    (99.56448355104628, 47.026350752244795, "0x1.b87246c9e5cadp+6"),
+    # … and where the variant with FMA (√ of a fused x² + y²) rounds the other way
+    (89.5448239414126, 22.73185251609081, "0x1.718a600a980f7p+6")])
 def test_hypot_gives_these_bits_on_every_machine(x: float, y: float, bits: str) -> None:
     assert scalar_hypot(x, y).hex() == bits
+
+
+def test_hypot_is_correctly_rounded_almost_always() -> None:
+    """The correction is what makes it so: the plain √(x² + y²) is correctly rounded for
+    about 82 % of such pairs."""
+    x, y = np.random.default_rng(11).uniform(-100.0, 100.0, (2, 2_000))
+    exact = [_exact_hypot(float(a), float(b)) for a, b in zip(x, y, strict=True)]
+    assert np.mean(portable_hypot(x, y) == np.array(exact)) >= 0.98
+
+
+def test_hypot_is_compiled_without_fused_or_fast_arithmetic() -> None:
+    """Same bits everywhere needs every product rounded on its own: no FMA contraction and no
+    fast-math flags in the compiled code."""
+    fresh = njit(cache=False)(scalar_hypot.py_func)  # the cached copy cannot be inspected
+    fresh(3.0, 4.0)
+    ir = fresh.inspect_llvm(fresh.signatures[0])
+    assert "fmul double" in ir and "llvm.sqrt" in ir
+    for flag in (" fast ", " contract ", "llvm.fma", "llvm.fmuladd", " reassoc "):
+        assert flag not in ir
 
 
 def test_hypot_at_infinities_and_nans() -> None:
@@ -145,8 +169,12 @@ def test_hypot_at_infinities_and_nans() -> None:
                     reason="the same algorithm as the C library's hypot only in glibc >= 2.35 "
                            "on x86-64")
 def test_hypot_has_the_bits_of_this_c_librarys_hypot() -> None:
-    """(The C library's as compiled code calls it; Python's math.hypot is CPython's own.)"""
+    """Where glibc is built without FMA (as for baseline x86-64, Debian's and Ubuntu's), its
+    hypot is this algorithm. The C library's as compiled code calls it; Python's math.hypot
+    is CPython's own."""
     c_hypot = njit(lambda x, y: math.hypot(x, y))
+    if c_hypot(89.5448239414126, 22.73185251609081).hex() != "0x1.718a600a980f7p+6":
+        pytest.skip("this glibc's hypot is its variant with FMA")
     rng = np.random.default_rng(7)
     exponents = rng.integers(-1074, 1024, (2, 20_000))
     x, y = np.ldexp(rng.uniform(0.5, 1.0, (2, 20_000)), exponents)

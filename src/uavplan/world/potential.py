@@ -111,8 +111,8 @@ def field_from_states(x: float, y: float, z: float, states: np.ndarray, ids: np.
 
     A threat farther than R_k adds exactly nothing, so summing over a superset of the threats
     within reach, in increasing k, gives the same bits as summing over all of them. d is the
-    plain square root of the squares (the field guides, it is not a cost: libm's overflow-safe
-    hypot would cost four times as much in the colony's inner loop). d is floored
+    plain square root of the squares (the field guides, it is not a cost: an overflow-safe
+    hypot would cost a division and a correction more in the colony's inner loop). d is floored
     at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays finite at a
     threat's centre.
     """

@@ -189,7 +189,7 @@ def height_offset(k: int, z: float, threat_z: float, params: np.ndarray) -> floa
 def norm3(x: float, y: float, z: float) -> float:
     """|(x, y, z)|, exactly the portable ``hypot(x, y)`` when z is 0 (so 2-D numbers stay bit
     for bit what they were). A function of its own, not inlined: inlined into its callers'
-    loops, the hypot's branches slowed the colony's walk by a fifth."""
+    loops, the hypot's branches slowed the colony's walk."""
     horizontal = scalar_hypot(x, y)
     return horizontal if z == 0.0 else scalar_hypot(horizontal, z)
 
@@ -234,8 +234,9 @@ _FARTHER_SLACK = 1e-12
 @step_kernel(inline="always")
 def farther_than(dx: float, dy: float, dz: float, reach: float) -> bool:
     """True only if ``norm3(dx, dy, dz) > reach`` for certain, by squares and without the
-    square root (libm's hypot costs five square roots): a filter that never drops a point
-    the exact distance would keep, so that distance is computed only for what passes it."""
+    square root (an overflow-safe hypot costs a root and a division more): a filter that never
+    drops a point the exact distance would keep, so that distance is computed only for what
+    passes it."""
     return reach < 0.0 or dx * dx + dy * dy + dz * dz > reach * reach * (1.0 + _FARTHER_SLACK)
 
 

@@ -231,7 +231,7 @@ def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_byte
                       ) -> int:
     """Refuse, before allocating, ants × max_steps that would not fit beside the lattice
     (``node_bytes`` a node) in :func:`~uavplan.world.lattice.grid.memory_budget`; else return
-    the bytes the lattice and the ants hold."""
+    the bytes of the budget they leave."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
     need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
@@ -242,16 +242,17 @@ def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_byte
                              f"{max_steps:,} steps on {nodes:,} nodes need about "
                              f"{need / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB budget: "
                              f"use fewer ants or a smaller max_steps", params.ants)
-    return need
+    return budget - need
 
 
-def _corridor_states(held: int) -> int:
-    """The most states a corridor search may store beside the ``held`` bytes of the colony's
-    lattice and ants: what :func:`~uavplan.world.lattice.grid.memory_budget` leaves at
-    :data:`~uavplan.planners.exact.search.STATE_BYTES` a state, and no more than
-    ``optimal``'s own default; a search that reaches it stops, and the path stays as it is."""
+def _corridor_states(room: int) -> int:
+    """The most states a corridor search (at the end of the run, or the local search during
+    it) may store in the ``room`` bytes the colony's lattice and ants leave of the memory
+    budget: :data:`~uavplan.planners.exact.search.STATE_BYTES` a state, at least one, and no
+    more than ``optimal``'s own default. A search that reaches it stops with the best
+    complete path it found, if any, which replaces the colony's only when it is cheaper."""
     default = OptimalParams.model_fields["max_states"].default
-    return max(1, min(default, (memory_budget() - held) // STATE_BYTES))
+    return max(1, min(default, room // STATE_BYTES))
 
 
 def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnation: int
@@ -434,6 +435,8 @@ class Colony(Planner):
                       if local is None else lambda: local.full)
             path, corridor = _polished(problem, expand, best, path, p.corridor, stop)
             polished.update(corridor)
+        if polished:
+            polished["corridor_max_states"] = corridor_states
         status, message = stop_outcome(stop, path is not None,
                                        f"no ant reached the goal in {done} iterations")
         if status is Status.CANCELLED:
