@@ -608,9 +608,8 @@ def _polished(problem: Problem, expand: Callable[[], SpaceTimeProblem | Result],
     the evaluator scores its path lower, at most :data:`MAX_CORRIDOR_ROUNDS` times and until
     ``stop`` (none when ``expand`` gives the Result that says there is no such problem);
     Ctrl-C, while it builds or searches, keeps the path reached so far and marks the run
-    cancelled. Deterministic: the
-    colony's seed has chosen the first corridor. Its stats: the rounds that improved the path
-    and the seconds."""
+    cancelled. Deterministic: the colony's seed has chosen the first corridor. Its stats: the
+    rounds that improved the path and the seconds."""
     started = time.perf_counter()
     current = evaluate(problem, path.waypoints, path.times)
     improved = 0
