@@ -167,6 +167,43 @@ def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
     assert heavy.metrics.total_cost < rescored.total_cost
 
 
+
+def test_the_colonys_corridor_shares_its_move_extras_and_its_memory_check_counts_them(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The objective's move extras (a float64 per node and move) are computed once per run,
+    for the ants and the corridor search alike, and the colony's memory check leaves that
+    much less room than for the same lattice without them."""
+    from uavplan.planners.colony import engine
+    from uavplan.planners.exact import search
+
+    calls: list[int] = []
+    rooms: list[int] = []
+    extras, check = search.move_extras, engine._check_ant_memory
+
+    def counted(*args, **kwargs):
+        found = extras(*args, **kwargs)
+        calls.append(found.moves.size)
+        return found
+
+    def recorded(*args, **kwargs) -> int:
+        rooms.append(check(*args, **kwargs))
+        return rooms[-1]
+
+    band = _problem([{"term": "threat"}, {"term": "fuel"}, BAND], three_d=False)
+    plain = _problem([{"term": "threat"}, {"term": "fuel"}], three_d=False)
+    planner = get_planner("aco-apf", iterations=5, corridor=2, local_search=2)
+    for problem in (band, plain):  # the kernels' preparation, on problems of its own
+        planner.plan(problem, seed=3)
+    monkeypatch.setattr(search, "move_extras", counted)
+    monkeypatch.setattr("uavplan.planners.colony.aco.move_extras", counted)
+    monkeypatch.setattr(engine, "_check_ant_memory", recorded)
+    monkeypatch.setattr(engine, "memory_budget", lambda: 2**40)
+    runs = [planner.plan(problem, seed=3) for problem in (band, plain)]
+    assert all(r.ok for r in runs) and "corridor_rounds" in runs[0].stats.extras
+    lattice = band.lattice("aligned")
+    assert calls == [lattice.neighbors.size, 1]  # with the band; without it, no extras
+    assert rooms[1] - rooms[0] == 8 * lattice.neighbors.size - 8
+
 class _EdgeTermsOnly(ACOAPF):
     """A third party's colony that searches edge terms and declares no corner terms."""
 

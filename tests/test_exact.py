@@ -299,3 +299,21 @@ def test_a_colony_path_reoptimised_in_its_corridor_is_never_worse(name: str) -> 
         assert floor.metrics.total_cost - 1e-9 <= polished.metrics.total_cost \
             <= walked.metrics.total_cost
     assert get_planner("aco-apf").params.corridor == 3
+
+
+def test_a_space_time_too_large_for_its_state_keys_is_refused_not_misanswered() -> None:
+    """Keys (node × buckets + bucket) × corner states + corner state are int64: at 1e-15 s
+    buckets a reachable goal read as unreachable once the keys wrapped around. Such a search
+    is now refused, naming the field to change, and one just inside the range still plans."""
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mobile")))
+    planner = get_planner("optimal", time_resolution=1e-15)
+    with pytest.raises(exact.ParameterError, match=r"time_resolution: .*64-bit keys .*> 2\^63"):
+        planner.plan(problem)
+    fine = get_planner("optimal", time_resolution=1e-12)
+    expanded = fine.space_time_problem(problem)
+    spec = expanded.spec
+    assert expanded.lattice.size * spec.buckets * spec.corner_states <= exact.MAX_STATE_KEY
+    assert fine.plan(problem).status is Status.SUCCESS
+    with pytest.raises(exact.ParameterError, match=r"max_steps: .*64-bit keys"):
+        get_planner("optimal", max_steps=100_000)._check_state_keys(
+            expanded.lattice, exact.MAX_STATE_KEY // expanded.lattice.size + 1, 1)

@@ -92,6 +92,31 @@ def test_the_danger_band_is_linear_from_its_value_at_the_rim_to_zero_at_its_widt
     assert evaluate(problem, path).terms["danger_band"] == pytest.approx(expected, abs=1e-12)
 
 
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-2.0, 12.0, allow_nan=False)] * 4), min_size=1,
+                max_size=40),
+       st.floats(0.01, 3.0, allow_nan=False))
+def test_a_subpaths_band_charge_is_the_same_whether_or_not_it_is_culled(
+        segments: list[tuple[float, float, float, float]], width: float) -> None:
+    """The lattice's moves are charged only where their bounding box may reach a rim
+    (objective._may_reach_rims): every charge equals, bit for bit, the one computed over every
+    threat, and a culled subpath is one the full computation charges 0."""
+    from uavplan.evaluation.objective import _band_charges, _band_values, _rim_gaps
+    from uavplan.model.objective import DangerBandTerm
+
+    statics = [{"center": [5.0, 4.5], "radius": 1.0, "influence": 1.0},
+               {"center": [2.0, 8.0], "radius": 0.5, "influence": 1.0}]
+    problem = _problem([{"term": "danger_band", "width": width, "value": 4.0}],
+                       mobile_threats=[], static_threats=statics)
+    term = problem.scenario.objective.terms[0]
+    assert isinstance(term, DangerBandTerm)
+    rows = np.array(segments)
+    a, b = rows[:, :2], rows[:, 2:]
+    gap = _rim_gaps(problem, a, b)
+    full = np.where(gap <= width, _band_values(term, gap), 0.0).sum(axis=1)
+    assert _band_charges(term, problem, a, b).tobytes() == full.tobytes()
+
 def _flight_3d(**changes) -> dict:
     data = copy.deepcopy(base_dict())
     data["altitude"] = {"min": 1.0, "max": 9.0, "resolution": 1.0}

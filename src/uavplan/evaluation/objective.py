@@ -176,6 +176,36 @@ def _rim_gaps(problem: Problem, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.maximum(distance - obstacles.radii[None, :], 0.0)
 
 
+def _band_charges(term: DangerBandTerm, problem: Problem, a: np.ndarray, b: np.ndarray
+                  ) -> np.ndarray:
+    """Each subpath's charge by the band, Σ over static threats of value · (1 − gap / width)
+    inside it, computed for the subpaths that :func:`_may_reach_rims` keeps (every other one
+    is charged exactly 0): a lattice has millions of moves, few of them near a threat."""
+    charges = np.zeros(len(a))
+    near = np.flatnonzero(_may_reach_rims(problem, a, b, term.width))
+    if len(near):
+        gap = _rim_gaps(problem, a[near], b[near])
+        charges[near] = np.where(gap <= term.width, _band_values(term, gap), 0.0).sum(axis=1)
+    return charges
+
+
+def _may_reach_rims(problem: Problem, a: np.ndarray, b: np.ndarray, width: float
+                    ) -> np.ndarray:
+    """Whether each subpath [a, b] may come within ``width`` of a static threat's rim: its
+    horizontal bounding box, grown by the rim's radius plus ``width`` (and a relative 1e-9),
+    holds the threat's centre. A subpath for which no box does is farther than that from
+    every rim."""
+    obstacles = problem.obstacles
+    x_low, x_high = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    y_low, y_high = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+    near = np.zeros(len(a), dtype=bool)
+    for (x, y), radius in zip(obstacles.centers, obstacles.radii, strict=True):
+        reach = (radius + width) * (1 + 1e-9) + 1e-9
+        near |= (x_low - reach <= x) & (x <= x_high + reach) & (y_low - reach <= y) & (
+            y <= y_high + reach)
+    return near
+
+
 def _band_values(term: DangerBandTerm, gap: np.ndarray) -> np.ndarray:
     """value · (1 − gap / width): the band's charge at a gap inside it."""
     return term.value * (1.0 - gap / term.width)
@@ -337,10 +367,7 @@ class PiecewiseCost:
             samples = _deviation_samples(term, self.problem, a, b, lengths)
             return samples.sum(axis=0) / len(SAMPLE_FRACTIONS)
         if kind == "danger_band":
-            if not len(self.problem.obstacles.centers):
-                return np.zeros(len(a))
-            gap = _rim_gaps(self.problem, a, b)
-            return np.where(gap <= term.width, _band_values(term, gap), 0.0).sum(axis=1)
+            return _band_charges(term, self.problem, a, b)
         if kind == "energy":
             return term.per_metre * lengths + term.per_metre_climbed * rise
         if kind == "fuel":

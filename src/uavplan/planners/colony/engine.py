@@ -230,12 +230,13 @@ def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int
                       ) -> int:
     """Refuse, before allocating, ants × max_steps that would not fit beside the lattice
-    (``node_bytes`` a node) in :func:`~uavplan.world.lattice.grid.memory_budget`; else return
-    the bytes of the budget they leave."""
+    (``node_bytes`` a node) and an objective's move extras (a float64 per node and move, which
+    the corridor search shares) in :func:`~uavplan.world.lattice.grid.memory_budget`; else
+    return the bytes of the budget they leave."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
     need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
-                       spec.class_dt.shape[0]) + nodes * node_bytes)
+                       spec.class_dt.shape[0]) + nodes * node_bytes + spec.move_extra.nbytes)
     budget = memory_budget()
     if need > budget:
         raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
@@ -392,7 +393,7 @@ class Colony(Planner):
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        local = (LocalSearch.for_run(problem, lattice, spec.max_steps, corridor_states,
+        local = (LocalSearch.for_run(problem, setup, spec.max_steps, corridor_states,
                                      p.corridor) if p.local_search else None)
         done = 0
         search_started = time.perf_counter()
@@ -431,7 +432,7 @@ class Colony(Planner):
         polished: dict[str, object] = {} if local is None else local.stats()
         if (_ends_with_a_corridor_search(p, problem) and path is not None
                 and stop.reason not in ("time_limit", "cancelled")):
-            expand = (partial(_space_time, problem, lattice, spec.max_steps, corridor_states)
+            expand = (partial(_space_time, problem, setup, spec.max_steps, corridor_states)
                       if local is None else lambda: local.full)
             path, corridor = _polished(problem, expand, best, path, p.corridor, stop)
             polished.update(corridor)
@@ -459,12 +460,13 @@ class Colony(Planner):
         return state.best_nodes[:count].copy() if count else None
 
 
-def _space_time(problem: Problem, lattice: LatticeLike, max_steps: int, max_states: int
+def _space_time(problem: Problem, setup: ColonySetup, max_steps: int, max_states: int
                 ) -> SpaceTimeProblem | Result:
     """``optimal``'s time-expanded problem on the colony's lattice, within its moves and
-    storing at most ``max_states`` states (or the Result that says why there is none)."""
-    return Optimal(frame=lattice.frame, max_steps=max_steps,
-                   max_states=max_states).space_time_problem(problem)
+    storing at most ``max_states`` states, with the objective's move extras the colony already
+    holds (or the Result that says why there is none)."""
+    return Optimal(frame=setup.lattice.frame, max_steps=max_steps,
+                   max_states=max_states).space_time_problem(problem, extras=setup.extras)
 
 
 @dataclass
@@ -485,12 +487,12 @@ class LocalSearch:
     seconds: float = 0.0
 
     @classmethod
-    def for_run(cls, problem: Problem, lattice: LatticeLike, max_steps: int, max_states: int,
+    def for_run(cls, problem: Problem, setup: ColonySetup, max_steps: int, max_states: int,
                 radius: int) -> LocalSearch:
-        """The local search of a colony run on ``lattice`` within ``max_steps`` moves and
-        ``max_states`` stored states, ``full`` its space-time problem (the end-of-run
-        corridor's too)."""
-        return cls(problem, _space_time(problem, lattice, max_steps, max_states), radius)
+        """The local search of a colony run on ``setup``'s lattice within ``max_steps``
+        moves and ``max_states`` stored states, ``full`` its space-time problem (the
+        end-of-run corridor's too)."""
+        return cls(problem, _space_time(problem, setup, max_steps, max_states), radius)
 
     @cached_property
     def flying(self) -> SpaceTimeProblem | None:

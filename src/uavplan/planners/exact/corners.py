@@ -32,6 +32,7 @@ as the evaluator counts it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -111,6 +112,16 @@ def _move_vectors(lattice: LatticeLike) -> np.ndarray:
     return vectors
 
 
+class _Corner(NamedTuple):
+    """A corner the automaton charges: the moves whose projections lead into and out of it
+    (−1: none) and the rises of the moves into and out of it."""
+
+    before: int
+    after: int
+    rise_in: float
+    rise_out: float
+
+
 class _Automaton:
     """Builds a :class:`CornerTable` from the table moves' vectors."""
 
@@ -133,18 +144,19 @@ class _Automaton:
                     self.index[("z", z, a, b)] = len(self.index)
 
     def table(self) -> CornerTable:
-        """The table: every state's successors by every table move."""
+        """The table: every state's successors by every table move, every charge computed
+        in one call of the evaluator's corner cost."""
         moves = len(self.vectors)
         first = [0]
         successors: list[int] = []
-        charges: list[float] = []
+        corners: list[_Corner | None] = []
         branching = 0
         for state in self.index:
             fan = 0
             for m in range(moves):
                 pairs = self._successors(state, m)
                 successors.extend(self.index[s] for s, _ in pairs)
-                charges.extend(c for _, c in pairs)
+                corners.extend(c for _, c in pairs)
                 first.append(len(successors))
                 if m <= self.lattice_moves + CORNER_WAIT:
                     fan += len(pairs)
@@ -154,27 +166,28 @@ class _Automaton:
                            dtype=np.int64)
         projected = np.array([("h", m) in self.index for m in range(moves)])
         return CornerTable(len(self.index), moves, np.array(first, dtype=np.int64),
-                           np.array(successors, dtype=np.int64), np.array(charges),
+                           np.array(successors, dtype=np.int64), self._charges(corners),
                            terminal, branching, promise, projected)
 
-    def _successors(self, state: tuple, m: int) -> list[tuple[tuple, float]]:
-        """(next state, charge) pairs of table move ``m`` out of ``state``."""
+    def _successors(self, state: tuple, m: int) -> list[tuple[tuple, _Corner | None]]:
+        """(next state, the corner it charges or None) pairs of table move ``m`` out of
+        ``state``."""
         if not self.present[m]:
-            return [(state, 0.0)]
+            return [(state, None)]
         level = self.flat[m]
         if state[0] == "fresh":
-            return ([(("h", m), 0.0)] if level
-                    else [(("z", m, -1, b), 0.0) for b in self.promises])
+            return ([(("h", m), None)] if level
+                    else [(("z", m, -1, b), None) for b in self.promises])
         before, rise_in = self._horizontal(state), self._rise_in(state)
         rise_out = float(self.vectors[m, 2])
         if state[0] == "z":
             b = state[3]
             if level:
-                return [(("h", m), self._charge(before, m, rise_in, rise_out))] if m == b else []
-            return [(("z", m, before, b), self._charge(before, b, rise_in, rise_out))]
+                return [(("h", m), _Corner(before, m, rise_in, rise_out))] if m == b else []
+            return [(("z", m, before, b), _Corner(before, b, rise_in, rise_out))]
         if level:
-            return [(("h", m), self._charge(before, m, rise_in, rise_out))]
-        return [(("z", m, before, b), self._charge(before, b, rise_in, rise_out))
+            return [(("h", m), _Corner(before, m, rise_in, rise_out))]
+        return [(("z", m, before, b), _Corner(before, b, rise_in, rise_out))
                 for b in self.promises]
 
     @staticmethod
@@ -187,11 +200,25 @@ class _Automaton:
         ``Z(z, a, b)``)."""
         return float(self.vectors[state[1], 2])
 
-    def _charge(self, before: int, after: int, rise_in: float, rise_out: float) -> float:
-        """The evaluator's charge at a corner whose projections in and out are those of
-        moves ``before`` and ``after`` (−1: none, the zero vector) with these rises."""
-        into = np.zeros(3) if before < 0 else self.vectors[before].copy()
-        out = np.zeros(3) if after < 0 else self.vectors[after].copy()
-        into[2], out[2] = rise_in, rise_out
-        corner = np.zeros((1, 3))
-        return float(self.cost.corners(corner - into, corner, corner + out)[0])
+    def _charges(self, corners: list[_Corner | None]) -> np.ndarray:
+        """The evaluator's charge at each corner (0 for None), whose projections in and out
+        are those of its moves ``before`` and ``after`` (−1: none, the zero vector) with its
+        rises: one call for all of them, the same numbers as one call per corner (the cost
+        works row by row)."""
+        charged = [i for i, c in enumerate(corners) if c is not None]
+        charges = np.zeros(len(corners))
+        if not charged:
+            return charges
+        into = np.zeros((len(charged), 3))
+        out = np.zeros((len(charged), 3))
+        for row, i in enumerate(charged):
+            corner = corners[i]
+            assert corner is not None
+            if corner.before >= 0:
+                into[row] = self.vectors[corner.before]
+            if corner.after >= 0:
+                out[row] = self.vectors[corner.after]
+            into[row, 2], out[row, 2] = corner.rise_in, corner.rise_out
+        origin = np.zeros((len(charged), 3))
+        charges[charged] = self.cost.corners(origin - into, origin, origin + out)
+        return charges

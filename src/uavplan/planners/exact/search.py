@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import Field
 from scipy.ndimage import binary_dilation
 
+from uavplan.errors import ParameterError
 from uavplan.evaluation.objective import PiecewiseCost
 from uavplan.model.objective import EDGE_KINDS, split_objective
 from uavplan.model.scenario import Scenario
@@ -103,6 +104,10 @@ class HorizonParams(PlannerParams):
 #: Bytes a stored state of the search holds at its peak (its arrays, its share of the hash
 #: table and the open list, growth copies included; docs/model.md: 80–100).
 STATE_BYTES = 100
+
+#: The largest state key the search stores: (node × buckets + bucket) × corner states + corner
+#: state is an int64 (:mod:`~uavplan.planners.exact.kernels`).
+MAX_STATE_KEY = 2**63 - 1
 
 
 class OptimalParams(HorizonParams):
@@ -312,6 +317,9 @@ class Optimal(Planner):
                                                   deterministic=True, supports_edge_terms=True,
                                                   supports_corner_terms=True)
     params_type = OptimalParams
+    #: The tiny run that loads the kernels keeps its own horizon and time buckets: a
+    #: resolution that suits a user's lattice need not suit the twin's.
+    prepare_budget: ClassVar[dict[str, object]] = {"time_resolution": 0.0, "max_steps": 0}
 
     def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
                  ) -> tuple[float, int, int]:
@@ -325,10 +333,25 @@ class Optimal(Planner):
             bucket = min(bucket, float(step_dt.min()))
         return bucket, math.ceil(horizon * float(step_dt.max()) / bucket) + 1, horizon
 
-    def space_time_problem(self, problem: Problem, seed: int | None = None
-                           ) -> SpaceTimeProblem | Result:
+    def _check_state_keys(self, lattice: LatticeLike, buckets: int, corner_states: int
+                          ) -> None:
+        """Refuse a time-expanded lattice whose states cannot all have a key below
+        :data:`MAX_STATE_KEY` (a finer ``time_resolution`` or a longer horizon multiplies the
+        buckets): the keys would wrap around and the search would answer for another lattice."""
+        if lattice.size * buckets * corner_states <= MAX_STATE_KEY:
+            return
+        field = "time_resolution" if self.params.time_resolution > 0 else "max_steps"
+        raise ParameterError(f"planner {self.name}", field,
+                             f"the time-expanded lattice has too many states for 64-bit keys "
+                             f"({lattice.size} nodes × {buckets} time buckets × {corner_states} "
+                             f"corner states > 2^63): give a coarser time_resolution or a "
+                             f"smaller max_steps", getattr(self.params, field))
+
+    def space_time_problem(self, problem: Problem, seed: int | None = None,
+                           extras: MoveExtras | None = None) -> SpaceTimeProblem | Result:
         """The time-expanded problem, or the Result that says why there is none (an endpoint
-        not free, or no lattice path at all)."""
+        not free, or no lattice path at all); ``extras``: the objective's
+        :func:`move_extras` on the same lattice, when the caller already holds them."""
         scenario = problem.scenario
         lattice = prepared_lattice(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
@@ -349,13 +372,15 @@ class Optimal(Planner):
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
         start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
-        extras = move_extras(problem, lattice, reachable)
+        if extras is None:
+            extras = move_extras(problem, lattice, reachable)
         cost_to_go[reachable] -= extras.goal_offset
         corners = corner_table(problem, lattice)
         wait_dt = float(step_dt.min()) if scenario.uav.can_hover else 0.0
         timeless = corners.states > 1 and not table.count and wait_dt == 0.0
         if timeless:
             buckets = 1
+        self._check_state_keys(lattice, buckets, corners.states)
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
