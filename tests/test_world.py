@@ -214,6 +214,29 @@ def test_a_world_away_from_the_origin_builds_its_local_world_once_and_shares_the
     assert believed.local.obstacles is world.local.obstacles and believed.local.threats.count == 0
 
 
+
+def test_the_kept_queries_stay_within_their_share_of_the_memory_budget(monkeypatch) -> None:
+    """Replans on new aligned lattices: the world keeps the newest queries whose lattices fit
+    in KEPT_SHARE of the budget by the memory model (at least the newest one, at most
+    KEPT_QUERIES), and a query dropped is built again, the same, when asked for again."""
+    import uavplan.world.core as core
+
+    world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    starts = [(2.0 + 0.5 * i, 2.0) for i in range(5)]
+    first = world.problem(Query(starts[0], world.scenario.goal)).lattice("aligned")
+    one = first.size * first.node_bytes
+    monkeypatch.setattr(core, "memory_budget", lambda: int(2.5 * one / core.KEPT_SHARE))
+    for start in starts[1:]:
+        world.problem(Query(start, world.scenario.goal)).lattice("aligned")
+    kept = [key[1] for key in world._queries]
+    assert kept == starts[-2:]
+    again = world.problem(Query(starts[0], world.scenario.goal)).lattice("aligned")
+    assert again is not first and np.array_equal(again.neighbors, first.neighbors)
+    monkeypatch.setattr(core, "memory_budget", lambda: int(0.5 * one / core.KEPT_SHARE))
+    newest = world.problem(Query(starts[2], world.scenario.goal)).lattice("aligned")
+    assert [key[1] for key in world._queries] == [starts[2]]
+    assert world.problem(Query(starts[2], world.scenario.goal)).lattice("aligned") is newest
+
 def test_queries_share_the_map_lattice_and_join_it_as_a_build_does(monkeypatch) -> None:
     """Every vehicle of a fleet (and every replan) reads one map-frame lattice of nodes and
     moves; each joins its own S and D to it exactly as a lattice built for it alone would."""

@@ -40,7 +40,7 @@ from uavplan.world.lattice import (
     goal_distance_field,
     lattice_step_times,
 )
-from uavplan.world.lattice.grid import Frame, connect_node
+from uavplan.world.lattice.grid import Frame, connect_node, memory_budget
 from uavplan.world.threats import P_CORE, ThreatTable, mobile_clearance
 from uavplan.world.validity import StaticObstacles, StaticValidity, static_validity
 
@@ -67,6 +67,9 @@ class Query:
 
 #: How many queries' lattices and goal distances a world keeps (:meth:`World.query_tables`).
 KEPT_QUERIES = 8
+#: The share of :func:`~uavplan.world.lattice.grid.memory_budget` the kept queries' lattices
+#: may claim together, by the memory model (``node_bytes`` a node); the newest is always kept.
+KEPT_SHARE = 0.25
 
 
 @dataclass
@@ -213,14 +216,18 @@ class World:
         (this world's scenario, a query of it or one of its fleet's vehicles): they depend
         on the static world and the endpoints alone, so the worlds derived from this one
         (other mobile threats or costs, a fleet's vehicles around others or around a search's
-        constraints) share them. The last :data:`KEPT_QUERIES` are kept."""
+        constraints) share them. The last :data:`KEPT_QUERIES` are kept, fewer when their
+        lattices would together claim more than :data:`KEPT_SHARE` of the memory budget (a
+        closed loop on a large 3-D map replans on a new aligned lattice each time)."""
         key = (frame, tuple(scenario.start), tuple(scenario.goal))
         tables = self._queries.get(key)
         if tables is None:
             lattice = (self.map_lattice(scenario) if frame == "map" else
                        build_lattice(scenario, frame, self.validity))
             tables = self._queries[key] = _QueryTables(lattice)
-            while len(self._queries) > KEPT_QUERIES:
+            room = KEPT_SHARE * memory_budget()
+            while len(self._queries) > 1 and (len(self._queries) > KEPT_QUERIES or sum(
+                    t.lattice.size * t.lattice.node_bytes for t in self._queries.values()) > room):
                 self._queries.popitem(last=False)
         else:
             self._queries.move_to_end(key)

@@ -63,8 +63,8 @@ from uavplan.planners.exact.search import (
 from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space, vector_length
-from uavplan.world.lattice import LatticeLike
+from uavplan.world.geometry import in_space
+from uavplan.world.lattice import LatticeLike, connector_lengths
 from uavplan.world.lattice.grid import Frame, memory_budget
 from uavplan.world.portable import portable_power
 
@@ -213,10 +213,8 @@ def colony_fuel_weight(scenario: Scenario) -> float:
 def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, float]:
     """(clock at the start node, duration of the goal connector)."""
     speed = scenario.uav.speed
-    return (scenario.start_time
-            + vector_length(lattice.positions[lattice.start_node] - lattice.start)
-            / speed,
-            vector_length(lattice.goal - lattice.positions[lattice.goal_node]) / speed)
+    start_gap, goal_gap = connector_lengths(lattice)
+    return scenario.start_time + start_gap / speed, goal_gap / speed
 
 
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:

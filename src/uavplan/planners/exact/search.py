@@ -59,8 +59,8 @@ from uavplan.planners.exact.kernels import (
 from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space, vector_length
-from uavplan.world.lattice import LatticeLike
+from uavplan.world.geometry import in_space
+from uavplan.world.lattice import LatticeLike, connector_lengths
 from uavplan.world.lattice.grid import CONNECTOR_MIN
 from uavplan.world.threats import threat_speeds
 
@@ -365,13 +365,12 @@ class Optimal(Planner):
         table = problem.threats
         check_cores = problem.cores_block
         speed = scenario.uav.speed
-        connector = vector_length(lattice.goal - lattice.positions[lattice.goal_node])
+        start_gap, connector = connector_lengths(lattice)
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
-        start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
         if extras is None:
             extras = move_extras(problem, lattice, reachable)
         cost_to_go[reachable] -= extras.goal_offset
@@ -520,8 +519,7 @@ def move_extras(problem: Problem, lattice: LatticeLike, reachable: np.ndarray) -
     if objective is None or not split_objective(objective)[1]:
         return no_extras()
     cost = PiecewiseCost(problem, kinds=EDGE_KINDS)
-    start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
-    goal_gap = vector_length(lattice.goal - lattice.positions[lattice.goal_node])
+    start_gap, goal_gap = connector_lengths(lattice)
     start_connector, goal_connector = start_gap > CONNECTOR_MIN, goal_gap > CONNECTOR_MIN
     points = in_space(lattice.positions)
     taken = (lattice.neighbors >= 0) & reachable[np.maximum(lattice.neighbors, 0)]

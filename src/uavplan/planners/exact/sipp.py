@@ -45,8 +45,8 @@ from uavplan.planners.exact.search import (
 from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
-from uavplan.world.geometry import in_space, vector_length
-from uavplan.world.lattice import LatticeLike
+from uavplan.world.geometry import in_space
+from uavplan.world.lattice import LatticeLike, connector_lengths
 
 __all__ = ["SafeIntervalParams", "SafeIntervalPlanner"]
 
@@ -95,13 +95,12 @@ class SafeIntervalPlanner(Planner):
         speed = scenario.uav.speed
         step_dt = problem.step_times(lattice)
         seconds_per_metre = float((step_dt / lattice.step_length).min())
-        connector = vector_length(lattice.goal - lattice.positions[lattice.goal_node])
+        start_gap, connector = connector_lengths(lattice)
         distance = problem.goal_distance(lattice.frame)
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = HEURISTIC_SHRINK * (distance[reachable] * seconds_per_metre
                                                      + connector / speed)
-        start_gap = vector_length(lattice.positions[lattice.start_node] - lattice.start)
         horizon = self.params.horizon(lattice)
         t_first = scenario.start_time + start_gap / speed
         knot_start, knots, params = problem.threats.arrays()

@@ -10,6 +10,7 @@ from typing import Protocol
 import numpy as np
 
 from uavplan.model.scenario import Scenario
+from uavplan.world.geometry import vector_length
 from uavplan.world.lattice.grid import (
     Frame,
     Lattice,
@@ -20,8 +21,8 @@ from uavplan.world.lattice.grid import (
 from uavplan.world.lattice.lattice3d import Lattice3D, build_lattice3d
 from uavplan.world.validity import StaticObstacles, StaticValidity, StaticVolumes
 
-__all__ = ["Lattice", "Lattice3D", "LatticeLike", "build_lattice", "goal_distance_field",
-           "lattice_step_times"]
+__all__ = ["Lattice", "Lattice3D", "LatticeLike", "build_lattice", "connector_lengths",
+           "goal_distance_field", "lattice_step_times"]
 
 
 class LatticeLike(Protocol):
@@ -63,6 +64,13 @@ class LatticeLike(Protocol):
     def node_path_to_waypoints(self, nodes: np.ndarray) -> np.ndarray:
         """Waypoints S, node positions, D, without zero-length connectors."""
         ...
+
+
+def connector_lengths(lattice: LatticeLike) -> tuple[float, float]:
+    """The lengths of the start connector (S to the start node) and of the goal connector
+    (the goal node to D), 0 where S or D is a node: what every path flies off the lattice."""
+    return (vector_length(lattice.positions[lattice.start_node] - lattice.start),
+            vector_length(lattice.goal - lattice.positions[lattice.goal_node]))
 
 
 def build_lattice(scenario: Scenario, frame: Frame | None = None,
