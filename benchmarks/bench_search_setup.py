@@ -7,7 +7,7 @@ the aligned and the map lattice (after one build that loads the kernels); the fa
 of each tree counts. Both trees must build the same problem, every array and number of its
 spec bit for bit, which the table checks.
 
-    .venv/bin/python benchmarks/bench_search_setup.py --base 9e6bcbf [--rounds 3]
+    .venv/bin/python benchmarks/bench_search_setup.py --base f5773ab [--rounds 3]
 
 Writes benchmarks/results/search_setup.md.
 """

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -167,12 +168,12 @@ def test_the_colony_pays_less_band_when_the_band_weighs_more() -> None:
     assert heavy.metrics.total_cost < rescored.total_cost
 
 
-
 def test_the_colonys_corridor_shares_its_move_extras_and_its_memory_check_counts_them(
         monkeypatch: pytest.MonkeyPatch) -> None:
     """The objective's move extras (a float64 per node and move) are computed once per run,
-    for the ants and the corridor search alike, and the colony's memory check leaves that
-    much less room than for the same lattice without them."""
+    for the ants and the corridor search alike; the colony's memory check leaves that much
+    less room than for the same lattice without them, and refuses, naming the objective, a
+    run whose lattice fits the budget but not with its extras beside it."""
     from uavplan.planners.colony import engine
     from uavplan.planners.exact import search
 
@@ -180,12 +181,12 @@ def test_the_colonys_corridor_shares_its_move_extras_and_its_memory_check_counts
     rooms: list[int] = []
     extras, check = search.move_extras, engine._check_ant_memory
 
-    def counted(*args, **kwargs):
+    def counted(*args: Any, **kwargs: Any) -> search.MoveExtras:
         found = extras(*args, **kwargs)
         calls.append(found.moves.size)
         return found
 
-    def recorded(*args, **kwargs) -> int:
+    def recorded(*args: Any, **kwargs: Any) -> int:
         rooms.append(check(*args, **kwargs))
         return rooms[-1]
 
@@ -201,8 +202,17 @@ def test_the_colonys_corridor_shares_its_move_extras_and_its_memory_check_counts
     runs = [planner.plan(problem, seed=3) for problem in (band, plain)]
     assert all(r.ok for r in runs) and "corridor_rounds" in runs[0].stats.extras
     lattice = band.lattice("aligned")
-    assert calls == [lattice.neighbors.size, 1]  # with the band; without it, no extras
+    # with the band: the colony's, shared; without it: no extras, the colony's and the
+    # search's own
+    assert calls == [lattice.neighbors.size, 1, 1]
     assert rooms[1] - rooms[0] == 8 * lattice.neighbors.size - 8
+    beside = lattice.size * lattice.node_bytes + 4 * lattice.neighbors.size
+    monkeypatch.setattr(engine, "memory_budget", lambda: beside)
+    with pytest.raises(ParameterError, match=r"objective: the lattice of .* move extras"):
+        planner.plan(band, seed=3)
+    with pytest.raises(ParameterError, match="ants: 50 ants of"):  # the lattice alone fits
+        planner.plan(plain, seed=3)
+
 
 class _EdgeTermsOnly(ACOAPF):
     """A third party's colony that searches edge terms and declares no corner terms."""

@@ -13,6 +13,7 @@ from hypothesis import assume, given, settings
 from conftest import MOVINGAI, base_dict, make_scenario, random_scenarios
 from dense_optimal import dense_optimum
 from uavplan import Status, bundled_scenario, bundled_scenarios, load_scenario
+from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.experiments.generate import generate_scenario
 from uavplan.model.occupancy import read_movingai_scen
@@ -21,6 +22,7 @@ from uavplan.planners import get_planner
 from uavplan.planners.base import lattice_path
 from uavplan.planners.exact import search as exact
 from uavplan.planners.exact.kernels import astar_lattice
+from uavplan.planners.prepare import prepare_kernels
 from uavplan.result import Result
 from uavplan.world import core as world
 from uavplan.world.core import Problem
@@ -304,16 +306,20 @@ def test_a_colony_path_reoptimised_in_its_corridor_is_never_worse(name: str) -> 
 def test_a_space_time_too_large_for_its_state_keys_is_refused_not_misanswered() -> None:
     """Keys (node × buckets + bucket) × corner states + corner state are int64: at 1e-15 s
     buckets a reachable goal read as unreachable once the keys wrapped around. Such a search
-    is now refused, naming the field to change, and one just inside the range still plans."""
+    is now refused, naming the field to change (down to buckets too many to count in a
+    float), and one a thousandfold inside the range still plans; the run that loads the
+    kernels keeps its own buckets."""
     problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set2-mobile")))
-    planner = get_planner("optimal", time_resolution=1e-15)
-    with pytest.raises(exact.ParameterError, match=r"time_resolution: .*64-bit keys .*> 2\^63"):
-        planner.plan(problem)
+    for resolution in (1e-15, 1e-310):
+        with pytest.raises(ParameterError, match=r"time_resolution: .*64-bit keys .*≥ 2\^63"):
+            get_planner("optimal", time_resolution=resolution).plan(problem)
     fine = get_planner("optimal", time_resolution=1e-12)
     expanded = fine.space_time_problem(problem)
     spec = expanded.spec
     assert expanded.lattice.size * spec.buckets * spec.corner_states <= exact.MAX_STATE_KEY
     assert fine.plan(problem).status is Status.SUCCESS
-    with pytest.raises(exact.ParameterError, match=r"max_steps: .*64-bit keys"):
-        get_planner("optimal", max_steps=100_000)._check_state_keys(
-            expanded.lattice, exact.MAX_STATE_KEY // expanded.lattice.size + 1, 1)
+    coarse = get_planner("optimal", time_resolution=1.0)  # capped at the shortest move's time
+    with pytest.raises(ParameterError, match=r"max_steps: .*64-bit keys.*give a smaller max_steps"):
+        coarse._check_state_keys(expanded.lattice, 1.0 / 3, exact.MAX_STATE_KEY
+                                 // expanded.lattice.size + 1, 1)
+    prepare_kernels(get_planner("optimal", time_resolution=1e-15), problem)

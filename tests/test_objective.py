@@ -92,30 +92,57 @@ def test_the_danger_band_is_linear_from_its_value_at_the_rim_to_zero_at_its_widt
     assert evaluate(problem, path).terms["danger_band"] == pytest.approx(expected, abs=1e-12)
 
 
-
-@settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(*[st.floats(-2.0, 12.0, allow_nan=False)] * 4), min_size=1,
-                max_size=40),
-       st.floats(0.01, 3.0, allow_nan=False))
-def test_a_subpaths_band_charge_is_the_same_whether_or_not_it_is_culled(
-        segments: list[tuple[float, float, float, float]], width: float) -> None:
-    """The lattice's moves are charged only where their bounding box may reach a rim
-    (objective._may_reach_rims): every charge equals, bit for bit, the one computed over every
-    threat, and a culled subpath is one the full computation charges 0."""
+def _band_rows_checked(segments: np.ndarray, width: float, uav_radius: float) -> np.ndarray:
+    """The band's charge of each subpath (rows a, b) by objective._band_charges, asserted
+    equal, bit for bit, to the one computed over every threat; the charges."""
     from uavplan.evaluation.objective import _band_charges, _band_values, _rim_gaps
     from uavplan.model.objective import DangerBandTerm
 
     statics = [{"center": [5.0, 4.5], "radius": 1.0, "influence": 1.0},
                {"center": [2.0, 8.0], "radius": 0.5, "influence": 1.0}]
     problem = _problem([{"term": "danger_band", "width": width, "value": 4.0}],
-                       mobile_threats=[], static_threats=statics)
+                       mobile_threats=[], static_threats=statics,
+                       uav={"speed": 1.0, "radius": uav_radius})
     term = problem.scenario.objective.terms[0]
     assert isinstance(term, DangerBandTerm)
-    rows = np.array(segments)
-    a, b = rows[:, :2], rows[:, 2:]
+    half = segments.shape[1] // 2
+    a, b = segments[:, :half], segments[:, half:]
     gap = _rim_gaps(problem, a, b)
     full = np.where(gap <= width, _band_values(term, gap), 0.0).sum(axis=1)
-    assert _band_charges(term, problem, a, b).tobytes() == full.tobytes()
+    charges = _band_charges(term, problem, a, b)
+    assert charges.tobytes() == full.tobytes()
+    return charges
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(*[st.floats(-2.0, 12.0, allow_nan=False)] * 4), min_size=1,
+                max_size=40),
+       st.floats(0.01, 3.0, allow_nan=False), st.floats(0.0, 0.5, allow_nan=False))
+def test_a_subpaths_band_charge_is_the_same_whether_or_not_it_is_culled(
+        segments: list[tuple[float, float, float, float]], width: float,
+        uav_radius: float) -> None:
+    """The lattice's moves are charged only where their bounding box may reach a rim
+    (objective._may_reach_rims): every charge equals, bit for bit, the one computed over
+    every threat."""
+    _band_rows_checked(np.array(segments), width, uav_radius)
+
+
+def test_the_band_culls_no_subpath_at_the_edge_of_its_reach() -> None:
+    """Subpaths whose nearest point lies one ulp inside the band's outer edge (the rim, 1.25,
+    plus the width, 2) are charged a sliver, kept by the cull; one at the edge is charged 0;
+    3-D subpaths (z unused), a point subpath and one through the threat are the full
+    computation's too."""
+    edge = 5.0 + 1.25 + 2.0
+    inside = np.nextafter(edge, 0.0)
+    rows = np.array([[inside, 0.0, 0.0, inside, 9.0, 3.0],   # vertical, right of the threat
+                     [edge, 0.0, 1.0, edge, 9.0, 1.0],
+                     [0.0, 4.5 - 3.25 + 1e-15, 2.0, 9.0, 4.5 - 3.25 + 1e-15, 2.0],
+                     [inside, 4.5, 5.0, inside, 4.5, 5.0],   # a point
+                     [0.0, 4.5, 0.0, 9.0, 4.5, 0.0]])        # through the first threat
+    charges = _band_rows_checked(rows, 2.0, 0.25)
+    assert 0.0 < charges[0] < 1e-12 and charges[1] == 0.0 and 0.0 < charges[2] < 1e-12
+    assert 0.0 < charges[3] < 1e-12 and charges[4] == pytest.approx(4.0)
+
 
 def _flight_3d(**changes) -> dict:
     data = copy.deepcopy(base_dict())

@@ -103,6 +103,7 @@ def test_a_fleet_closed_loop_builds_each_radius_static_world_once(monkeypatch) -
                                        WORLD["fleet"]["uavs"][1] | {"radius": 0.2}]}
     belief, truth = (World.from_scenario(scenario_from_dict(
         WORLD | {"fleet": fleet, "mobile_threats": [threat]})) for threat in (BELIEVED, TRUE))
+
     def fly() -> Any:
         return simulate_fleet(World.from_scenario(belief.scenario), truth,
                               get_planner("optimal"), sensing_range=6.0, replan_every=1.0)
@@ -214,28 +215,36 @@ def test_a_world_away_from_the_origin_builds_its_local_world_once_and_shares_the
     assert believed.local.obstacles is world.local.obstacles and believed.local.threats.count == 0
 
 
-
 def test_the_kept_queries_stay_within_their_share_of_the_memory_budget(monkeypatch) -> None:
-    """Replans on new aligned lattices: the world keeps the newest queries whose lattices fit
-    in KEPT_SHARE of the budget by the memory model (at least the newest one, at most
-    KEPT_QUERIES), and a query dropped is built again, the same, when asked for again."""
+    """Replans on new aligned lattices: the world keeps the newest queries whose lattices and
+    goal distances fit in KEPT_SHARE of the budget (at least the newest one, at most
+    KEPT_QUERIES), and a query dropped is built again, the same, when asked for again. A
+    map-frame query holds only its goal distances: it shares the world's map lattice."""
     import uavplan.world.core as core
 
     world = World.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
     starts = [(2.0 + 0.5 * i, 2.0) for i in range(5)]
     first = world.problem(Query(starts[0], world.scenario.goal)).lattice("aligned")
-    one = first.size * first.node_bytes
+    (tables,) = world._queries.values()
+    one = tables.held_bytes
+    assert one > 8 * first.size + first.neighbors.nbytes
     monkeypatch.setattr(core, "memory_budget", lambda: int(2.5 * one / core.KEPT_SHARE))
     for start in starts[1:]:
         world.problem(Query(start, world.scenario.goal)).lattice("aligned")
-    kept = [key[1] for key in world._queries]
-    assert kept == starts[-2:]
+    assert [key[1] for key in world._queries] == starts[-2:]
     again = world.problem(Query(starts[0], world.scenario.goal)).lattice("aligned")
     assert again is not first and np.array_equal(again.neighbors, first.neighbors)
     monkeypatch.setattr(core, "memory_budget", lambda: int(0.5 * one / core.KEPT_SHARE))
     newest = world.problem(Query(starts[2], world.scenario.goal)).lattice("aligned")
     assert [key[1] for key in world._queries] == [starts[2]]
     assert world.problem(Query(starts[2], world.scenario.goal)).lattice("aligned") is newest
+    on_map = World.from_scenario(world.scenario)
+    for start in starts:
+        on_map.problem(Query(start, world.scenario.goal)).lattice("map")
+    assert [t.held_bytes for t in on_map._queries.values()] == [
+        8 * on_map.problem(Query(start, world.scenario.goal)).lattice("map").size
+        for start in starts]
+
 
 def test_queries_share_the_map_lattice_and_join_it_as_a_build_does(monkeypatch) -> None:
     """Every vehicle of a fleet (and every replan) reads one map-frame lattice of nodes and

@@ -192,9 +192,9 @@ def _band_charges(term: DangerBandTerm, problem: Problem, a: np.ndarray, b: np.n
 def _may_reach_rims(problem: Problem, a: np.ndarray, b: np.ndarray, width: float
                     ) -> np.ndarray:
     """Whether each subpath [a, b] may come within ``width`` of a static threat's rim: its
-    horizontal bounding box, grown by the rim's radius plus ``width`` (and a relative 1e-9),
-    holds the threat's centre. A subpath for which no box does is farther than that from
-    every rim."""
+    horizontal bounding box, grown by the rim's radius plus ``width`` (and a billionth of that
+    plus 1e-9 m, against rounding), holds the threat's centre. A subpath for which no box
+    does is farther than that from every rim."""
     obstacles = problem.obstacles
     x_low, x_high = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
     y_low, y_high = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])

@@ -67,17 +67,26 @@ class Query:
 
 #: How many queries' lattices and goal distances a world keeps (:meth:`World.query_tables`).
 KEPT_QUERIES = 8
-#: The share of :func:`~uavplan.world.lattice.grid.memory_budget` the kept queries' lattices
-#: may claim together, by the memory model (``node_bytes`` a node); the newest is always kept.
+#: The share of :func:`~uavplan.world.lattice.grid.memory_budget` the kept queries' tables
+#: may hold together (:attr:`_QueryTables.held_bytes`); the newest is always kept.
 KEPT_SHARE = 0.25
 
 
 @dataclass
 class _QueryTables:
-    """One query's lattice and, computed on first use, its goal distances."""
+    """One query's lattice and, computed on first use, its goal distances; ``owned``: the
+    bytes of the lattice's arrays that are its own (0 for a map-frame query, which shares the
+    world's map lattice)."""
 
     lattice: LatticeLike
+    owned: int
     _distance: np.ndarray | None = None
+
+    @property
+    def held_bytes(self) -> int:
+        """What keeping this query holds: its own arrays and its goal distances (a float64 a
+        node, counted before they are computed)."""
+        return self.owned + 8 * self.lattice.size
 
     @property
     def goal_distance(self) -> np.ndarray:
@@ -216,18 +225,22 @@ class World:
         (this world's scenario, a query of it or one of its fleet's vehicles): they depend
         on the static world and the endpoints alone, so the worlds derived from this one
         (other mobile threats or costs, a fleet's vehicles around others or around a search's
-        constraints) share them. The last :data:`KEPT_QUERIES` are kept, fewer when their
-        lattices would together claim more than :data:`KEPT_SHARE` of the memory budget (a
-        closed loop on a large 3-D map replans on a new aligned lattice each time)."""
+        constraints) share them. The last :data:`KEPT_QUERIES` are kept, fewer when they
+        would together hold more than :data:`KEPT_SHARE` of the memory budget (a closed loop
+        on a large 3-D map replans on a new aligned lattice each time)."""
         key = (frame, tuple(scenario.start), tuple(scenario.goal))
         tables = self._queries.get(key)
         if tables is None:
-            lattice = (self.map_lattice(scenario) if frame == "map" else
-                       build_lattice(scenario, frame, self.validity))
-            tables = self._queries[key] = _QueryTables(lattice)
+            if frame == "map":
+                tables = _QueryTables(self.map_lattice(scenario), 0)
+            else:
+                lattice = build_lattice(scenario, frame, self.validity)
+                tables = _QueryTables(lattice, sum(
+                    a.nbytes for a in vars(lattice).values() if isinstance(a, np.ndarray)))
+            self._queries[key] = tables
             room = KEPT_SHARE * memory_budget()
             while len(self._queries) > 1 and (len(self._queries) > KEPT_QUERIES or sum(
-                    t.lattice.size * t.lattice.node_bytes for t in self._queries.values()) > room):
+                    t.held_bytes for t in self._queries.values()) > room):
                 self._queries.popitem(last=False)
         else:
             self._queries.move_to_end(key)

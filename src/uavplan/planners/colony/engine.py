@@ -198,7 +198,7 @@ class ColonySetup:
     t_start: float
     t_goal: float
     #: What an objective's danger bands and altitude deviations add to each move (none by
-    #: default: :func:`no_extras`).
+    #: default: :func:`no_extras`); the corridor search takes them too, when present.
     extras: MoveExtras = field(default_factory=no_extras)
     #: What its turns and climb-angle changes charge at each corner (None: no such terms).
     corners: CornerWalk | None = None
@@ -233,9 +233,15 @@ def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_byte
     return the bytes of the budget they leave."""
     nodes, moves = spec.neighbors.shape
     max_steps = spec.max_steps
-    need = (_ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
-                       spec.class_dt.shape[0]) + nodes * node_bytes + spec.move_extra.nbytes)
+    fixed = nodes * node_bytes + spec.move_extra.nbytes
+    need = fixed + _ant_bytes(params.ants, max_steps, spec.threat_params.shape[0], moves,
+                              spec.class_dt.shape[0])
     budget = memory_budget()
+    if fixed > budget:
+        raise ParameterError(f"planner {planner}", "objective", f"the lattice of {nodes:,} "
+                             f"nodes and the objective's move extras ({moves} float64 a node) "
+                             f"need about {fixed / 2**30:.1f} GiB of a {budget / 2**30:.1f} GiB "
+                             "budget: use a coarser grid.resolution")
     if need > budget:
         raise ParameterError(f"planner {planner}", "ants", f"{params.ants:,} ants of "
                              f"{max_steps:,} steps on {nodes:,} nodes need about "
@@ -463,8 +469,9 @@ def _space_time(problem: Problem, setup: ColonySetup, max_steps: int, max_states
     """``optimal``'s time-expanded problem on the colony's lattice, within its moves and
     storing at most ``max_states`` states, with the objective's move extras the colony already
     holds (or the Result that says why there is none)."""
+    extras = setup.extras if setup.extras.present else None  # else the search's own
     return Optimal(frame=setup.lattice.frame, max_steps=max_steps,
-                   max_states=max_states).space_time_problem(problem, extras=setup.extras)
+                   max_states=max_states).space_time_problem(problem, extras=extras)
 
 
 @dataclass

@@ -205,20 +205,18 @@ class _Automaton:
         are those of its moves ``before`` and ``after`` (−1: none, the zero vector) with its
         rises: one call for all of them, the same numbers as one call per corner (the cost
         works row by row)."""
-        charged = [i for i, c in enumerate(corners) if c is not None]
+        charged = [(i, c) for i, c in enumerate(corners) if c is not None]
         charges = np.zeros(len(corners))
         if not charged:
             return charges
         into = np.zeros((len(charged), 3))
         out = np.zeros((len(charged), 3))
-        for row, i in enumerate(charged):
-            corner = corners[i]
-            assert corner is not None
+        for row, (_, corner) in enumerate(charged):
             if corner.before >= 0:
                 into[row] = self.vectors[corner.before]
             if corner.after >= 0:
                 out[row] = self.vectors[corner.after]
             into[row, 2], out[row, 2] = corner.rise_in, corner.rise_out
         origin = np.zeros((len(charged), 3))
-        charges[charged] = self.cost.corners(origin - into, origin, origin + out)
+        charges[[i for i, _ in charged]] = self.cost.corners(origin - into, origin, origin + out)
         return charges

@@ -105,8 +105,8 @@ class HorizonParams(PlannerParams):
 #: table and the open list, growth copies included; docs/model.md: 80–100).
 STATE_BYTES = 100
 
-#: The largest state key the search stores: (node × buckets + bucket) × corner states + corner
-#: state is an int64 (:mod:`~uavplan.planners.exact.kernels`).
+#: The largest int64, the type of the search's state keys, (node × buckets + bucket) × corner
+#: states + corner state (:mod:`~uavplan.planners.exact.kernels`).
 MAX_STATE_KEY = 2**63 - 1
 
 
@@ -323,7 +323,8 @@ class Optimal(Planner):
 
     def _buckets(self, lattice: LatticeLike, scenario: Scenario, step_dt: np.ndarray
                  ) -> tuple[float, int, int]:
-        """(bucket width in seconds, buckets in the horizon, horizon in moves)."""
+        """(bucket width in seconds, buckets in the horizon, horizon in moves); more than
+        :data:`MAX_STATE_KEY` buckets count as one more than it."""
         p = self.params
         horizon = p.horizon(lattice)
         if scenario.time_model == "step":
@@ -331,21 +332,26 @@ class Optimal(Planner):
         else:
             bucket = p.time_resolution or lattice.spacing / (4 * scenario.uav.speed)
             bucket = min(bucket, float(step_dt.min()))
-        return bucket, math.ceil(horizon * float(step_dt.max()) / bucket) + 1, horizon
+        count = horizon * float(step_dt.max()) / bucket
+        buckets = math.ceil(count) + 1 if count < MAX_STATE_KEY else MAX_STATE_KEY + 1
+        return bucket, buckets, horizon
 
-    def _check_state_keys(self, lattice: LatticeLike, buckets: int, corner_states: int
-                          ) -> None:
-        """Refuse a time-expanded lattice whose states cannot all have a key below
-        :data:`MAX_STATE_KEY` (a finer ``time_resolution`` or a longer horizon multiplies the
-        buckets): the keys would wrap around and the search would answer for another lattice."""
+    def _check_state_keys(self, lattice: LatticeLike, bucket: float, buckets: int,
+                          corner_states: int) -> None:
+        """Refuse a time-expanded lattice whose states cannot all have a key of at most
+        :data:`MAX_STATE_KEY`: the keys would wrap around and the search would answer for
+        another lattice. The field named is ``time_resolution`` when it set the bucket width,
+        else ``max_steps``, the horizon."""
         if lattice.size * buckets * corner_states <= MAX_STATE_KEY:
             return
-        field = "time_resolution" if self.params.time_resolution > 0 else "max_steps"
+        if 0 < self.params.time_resolution == bucket:
+            field, remedy = "time_resolution", "a coarser time_resolution or a smaller max_steps"
+        else:
+            field, remedy = "max_steps", "a smaller max_steps"
         raise ParameterError(f"planner {self.name}", field,
                              f"the time-expanded lattice has too many states for 64-bit keys "
                              f"({lattice.size} nodes × {buckets} time buckets × {corner_states} "
-                             f"corner states > 2^63): give a coarser time_resolution or a "
-                             f"smaller max_steps", getattr(self.params, field))
+                             f"corner states ≥ 2^63): give {remedy}", getattr(self.params, field))
 
     def space_time_problem(self, problem: Problem, seed: int | None = None,
                            extras: MoveExtras | None = None) -> SpaceTimeProblem | Result:
@@ -371,15 +377,17 @@ class Optimal(Planner):
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
-        if extras is None:
-            extras = move_extras(problem, lattice, reachable)
-        cost_to_go[reachable] -= extras.goal_offset
         corners = corner_table(problem, lattice)
         wait_dt = float(step_dt.min()) if scenario.uav.can_hover else 0.0
         timeless = corners.states > 1 and not table.count and wait_dt == 0.0
         if timeless:
             buckets = 1
-        self._check_state_keys(lattice, buckets, corners.states)
+        self._check_state_keys(lattice, bucket, buckets, corners.states)
+        if extras is None:
+            extras = move_extras(problem, lattice, reachable)
+        elif extras.present and extras.moves.shape != lattice.neighbors.shape:
+            raise ValueError("move extras of another lattice")
+        cost_to_go[reachable] -= extras.goal_offset
         spec = SpaceTimeSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
