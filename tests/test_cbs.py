@@ -330,7 +330,7 @@ def test_plan_command_runs_conflict_based_search(capsys, tmp_path: FilePath) -> 
     assert document["fleet_metrics"]["conflicts"] == []
     code, out, _ = run(["plan", str(file), "--planner", "optimal", "--fleet-method", "cbs"],
                        capsys)
-    assert code == 0 and "proved optimal" in out
+    assert code == 0 and "proved optimal on its lattice, " in out and "buckets" not in out
     code, _, err = run(["plan", "paper-set1-mixed", "--planner", "astar",
                         "--fleet-method", "cbs"], capsys)
     assert code == 2 and "--fleet-method" in err and "Traceback" not in err

@@ -106,11 +106,16 @@ def fleet_summary(result: FleetResult) -> str:
 
 def _search_text(result: FleetResult) -> str:
     """The summary line of a conflict-based search: its lower bound, whether the plan is
-    proved the joint optimum, and the nodes it expanded (nothing for prioritized planning)."""
+    proved the joint optimum (on the lattice ``optimal`` searched, to its time buckets unless
+    every run was exact: a planner on another lattice may find a cheaper plan), and the nodes
+    it expanded (nothing for prioritized planning)."""
     if result.method != "cbs":
         return ""
     extras = result.extras
-    proof = "proved optimal" if extras["optimal"] else f"stopped: {extras['termination']}"
+    proof = f"stopped: {extras['termination']}"
+    if extras["optimal"]:
+        proof = "proved optimal on its lattice" + ("" if extras["exact"] else
+                                                   ", to its time buckets")
     return (f"{'bound':>22}  {_value_text(extras['bound'])} ({proof}, "
             f"{count_text(extras['nodes'], 'node')} expanded)\n")
 
