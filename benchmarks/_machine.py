@@ -1,11 +1,18 @@
-"""The machine a benchmark ran on, for its results file."""
+"""The machine a benchmark ran on, for its results file, and the base revision a benchmark
+compares this tree against."""
 
 from __future__ import annotations
 
 import os
 import platform
+import subprocess
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from importlib.metadata import version
 from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def machine_description() -> str:
@@ -33,3 +40,20 @@ def write_results(file: Path, title: str, body: list[str], note: str = "") -> No
              f"{load}.{' ' + note if note else ''}", "", *body]
     file.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+@contextmanager
+def base_tree(revision: str) -> Iterator[tuple[str, Path]]:
+    """A detached worktree of ``revision``, for a side-by-side run against this tree: its
+    short hash and its ``src`` folder (for PYTHONPATH); removed afterwards."""
+    short = subprocess.run(["git", "rev-parse", "--short", revision], cwd=ROOT, check=True,
+                           capture_output=True, text=True).stdout.strip()
+    with tempfile.TemporaryDirectory() as folder:
+        tree = Path(folder) / "base"
+        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(tree), short], cwd=ROOT,
+                       check=True)
+        try:
+            yield short, tree / "src"
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
+                           check=True)

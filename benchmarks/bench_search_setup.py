@@ -19,12 +19,10 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from _machine import write_results
+from _machine import ROOT, base_tree, write_results
 
-ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "search_setup.md"
 SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
 #: What each process runs: one build that loads the kernels, then the timed one.
@@ -65,31 +63,22 @@ def main() -> None:
     parser.add_argument("--base", required=True, help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
-    base = subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT, check=True,
-                          capture_output=True, text=True).stdout.strip()
     rows = []
-    with tempfile.TemporaryDirectory() as folder:
-        tree = Path(folder) / "base"
-        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(tree), base], cwd=ROOT,
-                       check=True)
-        try:
-            trees = {"base": tree / "src", "this tree": ROOT / "src"}
-            for frame in ("aligned", "map"):
-                runs: dict[str, list[dict[str, object]]] = {label: [] for label in trees}
-                for _ in range(args.rounds):
-                    for label, src in trees.items():
-                        runs[label].append(measure(src, frame))
-                fastest = {label: min(float(r["seconds"]) for r in found)
-                           for label, found in runs.items()}
-                same = len({str(r["digest"]) for found in runs.values() for r in found}) == 1
-                first = runs["this tree"][0]
-                rows.append(f"| {frame} | {first['nodes']:,} | {first['corner_states']:,} | "
-                            f"{fastest['base']:.2f} | {fastest['this tree']:.2f} | "
-                            f"{fastest['base'] / fastest['this tree']:.2f}× | "
-                            f"{'yes' if same else 'NO'} |")
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
-                           check=True)
+    with base_tree(args.base) as (base, base_src):
+        trees = {"base": base_src, "this tree": ROOT / "src"}
+        for frame in ("aligned", "map"):
+            runs: dict[str, list[dict[str, object]]] = {label: [] for label in trees}
+            for _ in range(args.rounds):
+                for label, src in trees.items():
+                    runs[label].append(measure(src, frame))
+            fastest = {label: min(float(r["seconds"]) for r in found)
+                       for label, found in runs.items()}
+            same = len({str(r["digest"]) for found in runs.values() for r in found}) == 1
+            first = runs["this tree"][0]
+            rows.append(f"| {frame} | {first['nodes']:,} | {first['corner_states']:,} | "
+                        f"{fastest['base']:.2f} | {fastest['this tree']:.2f} | "
+                        f"{fastest['base'] / fastest['this tree']:.2f}× | "
+                        f"{'yes' if same else 'NO'} |")
     write_results(RESULTS, "Building optimal's time-expanded problem against a base revision", [
         f"`benchmarks/bench_search_setup.py --base {base} --rounds {args.rounds}`: "
         "`Optimal.space_time_problem` on examples/spso/spso-benchmark.yaml (its lattice and "

@@ -18,12 +18,10 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-from _machine import write_results
+from _machine import ROOT, base_tree, write_results
 
-ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "walk_speed.md"
 CASES = ("scale-80m-60s-10m", "scale-160m-200s-20m")
 #: What each process runs: the case's colony loop after one iteration that loads the kernels.
@@ -74,34 +72,25 @@ def main() -> None:
     parser.add_argument("--out", default=RESULTS.stem,
                         help="name of the results file in benchmarks/results, without .md")
     args = parser.parse_args()
-    base = subprocess.run(["git", "rev-parse", "--short", args.base], cwd=ROOT, check=True,
-                          capture_output=True, text=True).stdout.strip()
     rows = []
-    with tempfile.TemporaryDirectory() as folder:
-        tree = Path(folder) / "base"
-        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(tree), base], cwd=ROOT,
-                       check=True)
-        try:
-            trees = {"base": tree / "src", "this tree": ROOT / "src"}
-            for case in CASES:
-                for src in trees.values():
-                    measure(src, case, 1)
-                runs: dict[str, list[dict[str, float]]] = {label: [] for label in trees}
-                for _ in range(args.rounds):
-                    for label, src in trees.items():
-                        runs[label].append(measure(src, case, args.iterations))
-                fastest = {label: min(r["cpu"] for r in found) for label, found in runs.items()}
-                first = {label: found[0] for label, found in runs.items()}
-                same = (first["base"]["steps"] == first["this tree"]["steps"]
-                        and first["base"]["best"] == first["this tree"]["best"])
-                steps = first["this tree"]["steps"]
-                rows.append(f"| {case} | {steps:,} | {steps / fastest['base'] / 1e6:.2f} M | "
-                            f"{steps / fastest['this tree'] / 1e6:.2f} M | "
-                            f"{fastest['base'] / fastest['this tree']:.2f}× | "
-                            f"{'yes' if same else 'NO'} |")
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
-                           check=True)
+    with base_tree(args.base) as (base, base_src):
+        trees = {"base": base_src, "this tree": ROOT / "src"}
+        for case in CASES:
+            for src in trees.values():
+                measure(src, case, 1)
+            runs: dict[str, list[dict[str, float]]] = {label: [] for label in trees}
+            for _ in range(args.rounds):
+                for label, src in trees.items():
+                    runs[label].append(measure(src, case, args.iterations))
+            fastest = {label: min(r["cpu"] for r in found) for label, found in runs.items()}
+            first = {label: found[0] for label, found in runs.items()}
+            same = (first["base"]["steps"] == first["this tree"]["steps"]
+                    and first["base"]["best"] == first["this tree"]["best"])
+            steps = first["this tree"]["steps"]
+            rows.append(f"| {case} | {steps:,} | {steps / fastest['base'] / 1e6:.2f} M | "
+                        f"{steps / fastest['this tree'] / 1e6:.2f} M | "
+                        f"{fastest['base'] / fastest['this tree']:.2f}× | "
+                        f"{'yes' if same else 'NO'} |")
     write_results(RESULTS.with_stem(args.out), "The colony's walk speed against a base revision", [
         f"`benchmarks/bench_walk_speed.py --base {base} --rounds {args.rounds} --iterations "
         f"{args.iterations}{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: "
