@@ -91,11 +91,9 @@ class WaypointProblem(PymooProblem):
         waypoint moves at most its span off the line) times the fuel weight plus the largest
         threat cost per metre of eq. 9, Σ_k T_k / d_min,k² (for a shrinking threat, d_min is
         taken at a thousandth of its radius)."""
-        band = self.scenario.altitude
-        climb = 0.0 if band is None else (len(spans) + 1) * float(np.ptp(self._z_span()))
+        climb = (len(spans) + 1) * float(np.ptp(self._z_span()))  # 0 in a plane
         longest = length + 2.0 * float(np.abs(spans).sum()) + climb + 1.0
-        if band is not None:
-            longest += band.climb_weight * climb
+        longest += self.scenario.climb_weight * climb
         per_metre = self.scenario.costs.fuel_weight
         for threat in self.scenario.mobile_threats:
             shrink = 1.0 if threat.radius_rate >= 0 else 1e-3
@@ -111,7 +109,7 @@ class WaypointProblem(PymooProblem):
         scenario = self.scenario
         fuel = longest * scenario.costs.fuel_weight
         band = scenario.altitude
-        sea = self._z_span() if band is not None else (0.0, 0.0)
+        sea = self._z_span()
         terrain = terrain_from_scenario(scenario)
         ground = sea if terrain is None else (sea[0] - float(terrain.heights.max()),
                                               sea[1] - float(terrain.heights.min()))
@@ -123,8 +121,9 @@ class WaypointProblem(PymooProblem):
                           ground_heights=ground)
 
     def _z_span(self) -> tuple[float, float]:
-        """The lowest and highest z a waypoint can take (the band's, over the ground too)."""
-        return self.problem.validity.z_span  # a 3-D problem's validity: its volumes
+        """The lowest and highest z a waypoint can take (the band's, over the ground too;
+        (0, 0) in a plane)."""
+        return self.problem.validity.z_span
 
     def _heights_under(self, xy: np.ndarray) -> np.ndarray:
         """The ground under each waypoint (x, y) of a band above it, as a column."""

@@ -27,6 +27,8 @@ class StaticValidity(Protocol):
     not_free_where: str
     #: The ground under the UAV (None in a plane, and in 3-D without a heightmap).
     terrain: Heightmap | None
+    #: The lowest and highest z a path may take anywhere ((0, 0) in a plane).
+    z_span: tuple[float, float]
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for each point clear of everything static by more than ``margin``."""

@@ -200,6 +200,12 @@ class StaticObstacles:
         """A plane has no ground under it."""
         return None
 
+    @property
+    def z_span(self) -> tuple[float, float]:
+        """A plane's paths fly at z = 0 (the z that :func:`~uavplan.world.geometry.in_space`
+        gives a 2-D point)."""
+        return (0.0, 0.0)
+
     def segment_ground_gap(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """A plane has no ground to near: inf for every move."""
         return np.full(len(np.asarray(a).reshape(-1, 2)), np.inf)
