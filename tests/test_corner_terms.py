@@ -229,3 +229,28 @@ def test_a_heavier_turn_weight_turns_less_and_the_corridor_finds_the_optimum() -
         mended = get_planner("aco-apf", ants=30, iterations=150, corridor=3).plan(turns,
                                                                                    seed=seed)
         assert mended.metrics.total_cost == pytest.approx(floor, rel=1e-9)
+
+
+def test_a_colony_run_builds_its_corner_table_once(monkeypatch) -> None:
+    """The colony's corridor and local searches take the corner table the ants walk with,
+    rather than building it again; a table of another lattice is refused."""
+    import uavplan.planners.colony.aco as aco_module
+    import uavplan.planners.exact.search as search_module
+
+    built = []
+
+    def counted(problem, lattice):
+        built.append(lattice.size)
+        return corner_table(problem, lattice)
+
+    monkeypatch.setattr(aco_module, "corner_table", counted)
+    monkeypatch.setattr(search_module, "corner_table", counted)
+    problem = _bundled("paper-set1-mixed", [{"term": "threat"}, {"term": "fuel"}, TURN])
+    result = get_planner("aco-apf", ants=10, iterations=10, corridor=2,
+                         local_search=5).plan(problem, seed=1)
+    assert result.ok and result.stats.extras["local_search_runs"] >= 1
+    assert built.count(problem.lattice().size) == 1  # the others: the kernels' tiny twins
+    volumes = _bundled("paper-set1-mixed-3d", [{"term": "threat"}, {"term": "fuel"}, TURN])
+    with pytest.raises(ValueError, match="corner table of another lattice"):
+        get_planner("optimal").space_time_problem(
+            problem, corners=corner_table(volumes, volumes.lattice()))

@@ -15,7 +15,6 @@ import numpy as np
 from pydantic import Field
 
 from uavplan.planners.base import PlannerSpecs
-from uavplan.planners.colony.corners import corner_walk
 from uavplan.planners.colony.engine import (
     ACOParams,
     Colony,
@@ -118,6 +117,6 @@ class ACOAPF(Colony):
         unit = (self.params.detour_unit * w_f * lattice.spacing if self.params.eta == "detour"
                 else 0.0)
         extras = move_extras(problem, lattice, np.isfinite(to_goal))
-        corners = corner_walk(corner_table(problem, lattice), lattice.neighbors.shape[1])
         return ColonySetup(lattice, node_cost, w_f, self.params.lambda_t, True, w_f, unit,
-                           problem.step_times(lattice), t_start, t_goal, extras, corners)
+                           problem.step_times(lattice), t_start, t_goal, extras,
+                           corner_table(problem, lattice))

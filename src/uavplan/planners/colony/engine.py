@@ -35,7 +35,7 @@ from uavplan.planners.base import (
     lattice_path,
     stop_outcome,
 )
-from uavplan.planners.colony.corners import CornerWalk
+from uavplan.planners.colony.corners import CornerWalk, corner_walk
 from uavplan.planners.colony.kernels import (
     BEST_COST,
     BEST_LENGTH,
@@ -51,6 +51,7 @@ from uavplan.planners.colony.kernels import (
     offer_best,
     run_iterations,
 )
+from uavplan.planners.exact.corners import CornerTable
 from uavplan.planners.exact.search import (
     STATE_BYTES,
     MoveExtras,
@@ -200,8 +201,16 @@ class ColonySetup:
     #: What an objective's danger bands and altitude deviations add to each move (none by
     #: default: :func:`no_extras`); the corridor search takes them too, when present.
     extras: MoveExtras = field(default_factory=no_extras)
-    #: What its turns and climb-angle changes charge at each corner (None: no such terms).
-    corners: CornerWalk | None = None
+    #: What its turns and climb-angle changes charge at each corner (None: no such terms);
+    #: the corridor search takes it too.
+    corner_table: CornerTable | None = None
+
+    @cached_property
+    def corners(self) -> CornerWalk | None:
+        """The corner table as the colony's kernels read it (None: no corner terms)."""
+        if self.corner_table is None:
+            return None
+        return corner_walk(self.corner_table, self.lattice.neighbors.shape[1])
 
 
 def colony_fuel_weight(scenario: Scenario) -> float:
@@ -467,11 +476,12 @@ class Colony(Planner):
 def _space_time(problem: Problem, setup: ColonySetup, max_steps: int, max_states: int
                 ) -> SpaceTimeProblem | Result:
     """``optimal``'s time-expanded problem on the colony's lattice, within its moves and
-    storing at most ``max_states`` states, with the objective's move extras the colony already
-    holds (or the Result that says why there is none)."""
+    storing at most ``max_states`` states, with the objective's move extras and corner table
+    the colony already holds (or the Result that says why there is none)."""
     extras = setup.extras if setup.extras.present else None  # else the search's own
     return Optimal(frame=setup.lattice.frame, max_steps=max_steps,
-                   max_states=max_states).space_time_problem(problem, extras=extras)
+                   max_states=max_states).space_time_problem(problem, extras=extras,
+                                                             corners=setup.corner_table)
 
 
 @dataclass

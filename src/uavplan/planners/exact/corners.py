@@ -38,7 +38,7 @@ import numpy as np
 
 from uavplan.evaluation.objective import FLAT_STEP, PiecewiseCost
 from uavplan.model.objective import CORNER_KINDS
-from uavplan.planners.exact.kernels import CORNER_GOAL, CORNER_START, CORNER_WAIT
+from uavplan.planners.exact.kernels import CORNER_EXTRA, CORNER_GOAL, CORNER_START, CORNER_WAIT
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space, vector_length
 from uavplan.world.lattice import LatticeLike
@@ -76,7 +76,7 @@ class CornerTable:
 def no_corners(lattice_moves: int) -> CornerTable:
     """The one-state table of an objective without corner terms: every move stays in
     ``FRESH`` at no charge, so the search is the one without corners, label for label."""
-    moves = lattice_moves + 3
+    moves = lattice_moves + CORNER_EXTRA
     return CornerTable(1, moves, np.arange(moves + 1, dtype=np.int64),
                        np.zeros(moves, dtype=np.int64), np.zeros(moves),
                        np.ones(1, dtype=np.bool_), lattice_moves + 1,
@@ -102,7 +102,7 @@ def _move_vectors(lattice: LatticeLike) -> np.ndarray:
     exists; 0 for a move that exists nowhere), a wait's (0), and the two connectors'."""
     points = in_space(lattice.positions)
     count = lattice.neighbors.shape[1]
-    vectors = np.zeros((count + 3, 3))
+    vectors = np.zeros((count + CORNER_EXTRA, 3))
     for d in range(count):
         tails = np.flatnonzero(lattice.neighbors[:, d] >= 0)
         if len(tails):

@@ -231,8 +231,10 @@ FOUND, EXHAUSTED, PAUSED, FULL, STATE_LIMIT = range(5)
 STORED, HEAP_SIZE, EXPANDED, INCUMBENT = range(4)
 #: Hash table slots per state of capacity (load factor at most 1/2).
 SLOTS_PER_STATE = 2
-#: The corner table's moves after the lattice's (:mod:`uavplan.planners.exact.corners`).
+#: The corner table's moves after the lattice's (:mod:`uavplan.planners.exact.corners`),
+#: and how many there are.
 CORNER_WAIT, CORNER_START, CORNER_GOAL = 0, 1, 2
+CORNER_EXTRA = 3
 
 
 class SpaceTimeSpec(NamedTuple):

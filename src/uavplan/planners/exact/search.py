@@ -36,8 +36,9 @@ from uavplan.planners.base import (
     lattice_path,
     stop_outcome,
 )
-from uavplan.planners.exact.corners import corner_table
+from uavplan.planners.exact.corners import CornerTable, corner_table
 from uavplan.planners.exact.kernels import (
+    CORNER_EXTRA,
     EXHAUSTED,
     EXPANDED,
     FOUND,
@@ -354,10 +355,12 @@ class Optimal(Planner):
                              f"corner states ≥ 2^63): give {remedy}", getattr(self.params, field))
 
     def space_time_problem(self, problem: Problem, seed: int | None = None,
-                           extras: MoveExtras | None = None) -> SpaceTimeProblem | Result:
+                           extras: MoveExtras | None = None, corners: CornerTable | None = None
+                           ) -> SpaceTimeProblem | Result:
         """The time-expanded problem, or the Result that says why there is none (an endpoint
-        not free, or no lattice path at all); ``extras``: the objective's
-        :func:`move_extras` on the same lattice, when the caller already holds them."""
+        not free, or no lattice path at all); ``extras`` and ``corners``: the objective's
+        :func:`move_extras` and :func:`~uavplan.planners.exact.corners.corner_table` on the
+        same lattice, when the caller already holds them."""
         scenario = problem.scenario
         lattice = prepared_lattice(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
@@ -377,7 +380,10 @@ class Optimal(Planner):
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = w_f * HEURISTIC_SHRINK * (distance[reachable] + connector)
         knot_start, knots, threat_params = table.arrays()
-        corners = corner_table(problem, lattice)
+        if corners is None:
+            corners = corner_table(problem, lattice)
+        elif corners.moves != lattice.neighbors.shape[1] + CORNER_EXTRA:
+            raise ValueError("a corner table of another lattice")
         wait_dt = float(step_dt.min()) if scenario.uav.can_hover else 0.0
         timeless = corners.states > 1 and not table.count and wait_dt == 0.0
         if timeless:
