@@ -32,8 +32,7 @@ from uavplan.evaluation.evaluate import Metrics
 from uavplan.evaluation.fleet import FleetMetrics, evaluate_fleet
 from uavplan.experiments.simulate import (
     MAX_STEPS,
-    check_pair,
-    check_simulation_numbers,
+    check_flight,
     collision_message,
     fly,
     updated_belief,
@@ -134,12 +133,8 @@ def simulate_fleet(belief: World, truth: World, planner: Planner, *, seed: int |
     if fleet is None:
         raise ParameterError(stated.name, "fleet", "missing: simulate_fleet flies a "
                              "scenario's fleet; fly one UAV with simulate")
-    check_pair(stated, truth.scenario)
-    check_simulation_numbers(stated.name, sensing_range=sensing_range,
-                             replan_every=replan_every, deviation=deviation, step=step)
-    if warm_start and not planner.specs.supports_warm_start:
-        raise ParameterError(f"planner {planner.name}", "warm_start",
-                             "not supported: this planner cannot start from an earlier run")
+    check_flight(stated, truth.scenario, planner, warm_start, sensing_range=sensing_range,
+                 replan_every=replan_every, deviation=deviation, step=step)
     vehicles_of = [stated.vehicle(i) for i in range(len(fleet.uavs))]
     max_time = max_time or max(v.start_time + 20.0 * math.dist(v.start, v.goal) / v.uav.speed
                                for v in vehicles_of) + 60.0

@@ -29,8 +29,8 @@ from uavplan.world.core import Query, World
 from uavplan.world.geometry import in_space
 from uavplan.world.threats import ThreatTable, first_core_entered
 
-__all__ = ["MAX_STEPS", "SimulationResult", "check_pair", "check_simulation_numbers",
-           "collision_message", "fly", "simulate", "updated_belief"]
+__all__ = ["MAX_STEPS", "SimulationResult", "check_flight", "check_pair",
+           "check_simulation_numbers", "collision_message", "fly", "simulate", "updated_belief"]
 
 _VELOCITY_DT = 1e-3
 #: Most steps of ``step`` seconds a flight may take (its ``max_time`` / ``step``): the flight
@@ -138,12 +138,8 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
     if stated.fleet is not None:
         raise ScenarioError(stated.name, "fleet", "simulate flies one UAV; fly a fleet with "
                             "uavplan.experiments.fleet_flight.simulate_fleet")
-    check_pair(stated, truth.scenario)
-    check_simulation_numbers(stated.name, sensing_range=sensing_range,
-                             replan_every=replan_every, deviation=deviation, step=step)
-    if warm_start and not planner.specs.supports_warm_start:
-        raise ParameterError(f"planner {planner.name}", "warm_start",
-                             "not supported: this planner cannot start from an earlier run")
+    check_flight(stated, truth.scenario, planner, warm_start, sensing_range=sensing_range,
+                 replan_every=replan_every, deviation=deviation, step=step)
     truth_table = truth.threats
     world = belief
     query = Query.from_scenario(stated)
@@ -189,6 +185,17 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
                else None)
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs)
+
+
+def check_flight(belief: Scenario, truth: Scenario, planner: Planner, warm_start: bool,
+                 **values: float) -> None:
+    """Refuse, before a flight: a TRUTH that is not BELIEF's world (:func:`check_pair`), a
+    warm start the planner cannot take, and bad numbers (:func:`check_simulation_numbers`)."""
+    check_pair(belief, truth)
+    check_simulation_numbers(belief.name, **values)
+    if warm_start and not planner.specs.supports_warm_start:
+        raise ParameterError(f"planner {planner.name}", "warm_start",
+                             "not supported: this planner cannot start from an earlier run")
 
 
 def check_simulation_numbers(source: str, **values: float) -> None:
