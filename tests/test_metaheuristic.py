@@ -14,6 +14,7 @@ from pymoo.optimize import minimize
 
 from conftest import random_scenarios
 from uavplan import Status, bundled_scenario, bundled_scenarios, evaluate, load_scenario
+from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.population.algorithms import Firefly, WaypointProblem
 from uavplan.planners.smoothing import smooth_path, smooth_result
@@ -102,6 +103,26 @@ def test_smoothing_never_raises_cost_or_breaks_feasibility(scenario) -> None:
     assert metrics.total_turn_deg <= result.metrics.total_turn_deg + 1e-9
     assert tuple(path.waypoints[0]) == scenario.start
     assert tuple(path.waypoints[-1]) == scenario.goal
+
+
+def test_smoothing_a_path_that_loops_back_to_a_point() -> None:
+    """A UAV that cannot hover may loop to let a threat clear the goal: here the colony's
+    path comes back to its start twice. A shortcut from a point to itself would have no length
+    (the evaluator refuses such times); the shortcuts that are joins still smooth it."""
+    scenario = scenario_from_dict({
+        "schema_version": 1, "name": "loop", "map": {"xmin": 0, "xmax": 10, "ymin": 0,
+                                                     "ymax": 10},
+        "start": [2.0, 2.0], "goal": [3.0, 1.0], "uav": {"speed": 1.0, "radius": 0.0},
+        "grid": {"resolution": 0.7, "frame": "aligned"}, "time_model": "distance",
+        "static_threats": [{"center": [1.0, 1.0], "radius": 1.0}],
+        "mobile_threats": [{"center": [3.0, 1.0], "velocity": [0.0, 0.5], "radius": 1.0}]})
+    problem = Problem.from_scenario(scenario)
+    result = get_planner("aco-apf", ants=10, iterations=20).plan(problem, seed=1)
+    points = [tuple(p) for p in result.path.waypoints]
+    assert result.ok and points.count(scenario.start) > 1
+    path, metrics = smooth_path(problem, result.path)
+    assert metrics.feasible and metrics.total_cost <= result.metrics.total_cost + 1e-12
+    assert len(path.waypoints) < len(points)
 
 
 @settings(max_examples=40, deadline=None)

@@ -34,12 +34,15 @@ def _shortcut(problem: Problem, path: Path, metrics: Metrics) -> tuple[Path, Met
     """Greedy shortcutting: from each kept waypoint, jump to the farthest later one whose
     straight join keeps the whole path feasible and no worse. A join that is not free itself
     (:meth:`World.motion_free <uavplan.world.core.World.motion_free>`) cannot make a feasible path,
-    so only the others are scored whole."""
+    so only the others are scored whole; a join back to the same point (a path that loops, as
+    one that cannot hover may, to let a threat pass) has no length and is no join."""
     points = path.waypoints
     start = float(path.times[0])
     i = 0
     while i < len(points) - 2:
         for j in range(len(points) - 1, i + 1, -1):
+            if np.array_equal(points[i], points[j]):
+                continue
             candidate = _timed(problem, np.vstack([points[: i + 1], points[j:]]), start)
             if not problem.motion_free(candidate.waypoints[i:i + 2], candidate.times[i:i + 2])[0]:
                 continue
