@@ -88,6 +88,7 @@ MALFORMED = [
     (["uav", "wingspan"], 2.0, "uav.wingspan"),
     (["grid", "resolution"], 0.0, "grid.resolution"),
     (["grid", "resolution"], 50.0, "grid.resolution"),
+    (["grid", "resolution"], 1e-200, "grid.resolution: is too fine"),
     (["grid", "frame"], "polar", "grid.frame"),
     (["map", "xmax"], -5.0, "map"),
     (["map", "ymin"], 11.0, "map"),

@@ -38,6 +38,7 @@ def load(**changes):
      "start: z lies outside the altitude band [10, 100]"),
     ({"altitude": BAND | {"min": 200.0}}, "altitude: min must be below max"),
     ({"altitude": BAND | {"resolution": 500.0}}, "altitude: resolution 500.0 is larger"),
+    ({"altitude": BAND | {"resolution": 1e-300}}, "altitude: resolution 1e-300 is too fine"),
     ({"altitude": BAND | {"max_climb_angle": 95.0}}, "altitude.max_climb_angle:"),
     ({"altitude": BAND | {"climb_weight": -1.0}}, "altitude.climb_weight:"),
     ({"altitude": BAND, "static_threats": [

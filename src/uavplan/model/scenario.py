@@ -67,6 +67,9 @@ SCHEMA_VERSION = 1
 MAX_STATIC_THREATS = 10_000
 MAX_MOBILE_THREATS = 1_000
 MAX_TRAJECTORY_POINTS = 10_000
+#: Most lattice cells along the map's longer side (or altitude levels in the band): a finer
+#: resolution is a typo, far beyond any memory, whose node count no float could hold.
+MAX_CELLS_PER_SIDE = 10**9
 #: Smallest area of a no-fly polygon per squared metre of its perimeter (a square has 1/16):
 #: below it the polygon is a sliver of (nearly) collinear points, a digitising mistake whose
 #: inflated outline depends on rounding.
@@ -322,6 +325,10 @@ class Altitude(StrictModel):
         if self.resolution > self.max - self.min:
             raise ValueError(f"resolution {self.resolution} is larger than the band "
                              f"{self.max - self.min}")
+        if (self.max - self.min) / self.resolution > MAX_CELLS_PER_SIDE:
+            raise ValueError(f"resolution {self.resolution} is too fine: the band of "
+                             f"{self.max - self.min:g} m would span more than "
+                             f"{MAX_CELLS_PER_SIDE:,} levels")
         return self
 
 
@@ -677,8 +684,13 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
             if not bounds.contains(point, tol=0.0):
                 raise ScenarioError(source, f"fleet.uavs[{i}].{field}",
                                     "point lies outside the map", list(point))
-    if scenario.grid.resolution > max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin):
+    extent = max(bounds.xmax - bounds.xmin, bounds.ymax - bounds.ymin)
+    if scenario.grid.resolution > extent:
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
+                            scenario.grid.resolution)
+    if extent / scenario.grid.resolution > MAX_CELLS_PER_SIDE:
+        raise ScenarioError(source, "grid.resolution", f"is too fine: the map's {extent:g} m "
+                            f"would span more than {MAX_CELLS_PER_SIDE:,} cells",
                             scenario.grid.resolution)
 
 
