@@ -90,8 +90,11 @@ def test_violations_are_named() -> None:
 
 
 @pytest.mark.parametrize(("points", "times", "field"), [
-    ([[1, 1]], None, "waypoints"),
+    ([[1, 1]], None, "waypoints: need at least two points"),
     ([[1, 1], [math.nan, 2]], None, "waypoints"),
+    ([[1, 1, 1], [2, 2, 1]], None, r"waypoints: must be \[x, y\] points: the scenario is 2-D"),
+    # squares of such coordinates overflow: lengths and turns would be inf and nan
+    ([[1, 1], [1e160, 1e160], [9, 8]], None, "waypoints: must lie within 1e\\+15 m"),
     ([[1, 1], [2, 2]], [0.0], "times"),
     ([[1, 1], [2, 2], [3, 3]], [0.0, 2.0, 2.0], "times"),
     # 62 times too fast, shifted by 1000 s, negative: the times are not the UAV's.

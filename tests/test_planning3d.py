@@ -76,7 +76,7 @@ def test_the_evaluator_refuses_a_path_of_the_wrong_dimension() -> None:
     from uavplan.evaluation.evaluate import PathError
 
     scenario = scenario3d()
-    with pytest.raises(PathError, match=r"\[x, y, z\]"):
+    with pytest.raises(PathError, match=r"\[x, y, z\] points: the scenario is 3-D"):
         evaluate(Problem.from_scenario(scenario), [scenario.start_xy, scenario.goal_xy])
 
 

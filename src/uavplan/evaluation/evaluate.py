@@ -59,6 +59,9 @@ _CLOCK_ULPS = 16 * np.finfo(float).eps
 #: A rounded waypoint is off by at most eps·|x| per coordinate, so a subpath's length by at
 #: most 2√3 eps·max|x|: allowed as 4 eps·max|x| of flight.
 _POSITION_ULPS = 4 * np.finfo(float).eps
+#: Farthest a waypoint may lie from the map's origin (m): a thousand times the 1e12 m above,
+#: where lengths and turn angles still square without overflow.
+MAX_COORDINATE = 1e15
 
 
 class PathError(ScenarioError):
@@ -186,16 +189,21 @@ def path_times(waypoints: np.ndarray, speed: float, start_time: float = 0.0) -> 
 def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | None
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Waypoints and their times (derived from length and speed when not given), or a
-    PathError for a path that cannot be scored: bad shape, NaN, or times that disagree with
-    the time model."""
+    PathError for a path that cannot be scored: bad shape, NaN or coordinates too far out to
+    square, or times that disagree with the time model."""
     points = np.asarray(waypoints, dtype=float)
     dims = scenario.dims
-    shape = f"[{', '.join(AXES[:dims])}]"
-    if points.ndim != 2 or points.shape[1] != dims or len(points) < 2:
-        raise PathError("path", "waypoints", f"need at least two {shape} points",
-                        list(points.shape))
+    if points.ndim != 2 or points.shape[1] != dims:
+        raise PathError("path", "waypoints", f"must be [{', '.join(AXES[:dims])}] points: the "
+                        f"scenario is {dims}-D", list(points.shape))
+    if len(points) < 2:
+        raise PathError("path", "waypoints", "need at least two points", len(points))
     if not np.isfinite(points).all():
         raise PathError("path", "waypoints", "must be finite numbers")
+    farthest = float(np.abs(points).max())
+    if farthest > MAX_COORDINATE:
+        raise PathError("path", "waypoints", f"must lie within {MAX_COORDINATE:g} m of the "
+                        "map's origin", farthest)
     if times is None:
         return points, path_times(points, scenario.uav.speed, scenario.start_time)
     stamps = np.asarray(times, dtype=float).reshape(-1)
