@@ -60,6 +60,18 @@ def test_the_same_scenario_reads_from_each_format(tmp_path, suffix) -> None:
     assert scenario.mobile_threats[0].velocity == (0.0, 0.5)
 
 
+def test_yaml_reads_numbers_with_an_exponent_as_json_does(write_scenario) -> None:
+    """YAML 1.1 (PyYAML's) reads 2e1 and 1e-1 as strings; a scenario reads them as the
+    numbers JSON and YAML 1.2 make of them, and the words that only look alike stay words."""
+    import yaml
+
+    text = yaml.safe_dump(base_dict()).replace("speed: 1.0", "speed: 2e1").replace(
+        "resolution: 0.5", "resolution: 5E-1").replace("name: tiny", "name: 1e")
+    scenario = load_scenario(write_scenario(text))
+    assert scenario.uav.speed == 20.0 and scenario.grid.resolution == 0.5
+    assert scenario.name == "1e"
+
+
 def _error(write_scenario, data, suffix=".yaml") -> str:
     with pytest.raises(ScenarioError) as info:
         load_scenario(write_scenario(data, suffix))

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from uavplan.errors import ParameterError
+from uavplan.model.parsing import parse_yaml_value
 
 if TYPE_CHECKING:
     from uavplan.planners.base import Planner
@@ -36,7 +37,7 @@ def parse_settings(settings: Iterable[str], **options: Any) -> dict[str, Any]:
                                  "give --time-limit SECONDS (plan, compare) or time_limit in a "
                                  "bench config")
         try:
-            params[key.strip()] = yaml.safe_load(value)
+            params[key.strip()] = parse_yaml_value(value)
         except yaml.YAMLError:
             raise ParameterError("--set", key, "value is not readable", value) from None
     return params | {key: value for key, value in options.items() if value is not None}

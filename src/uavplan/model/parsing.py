@@ -14,7 +14,7 @@ import yaml
 from uavplan.errors import ScenarioError, short_repr
 from uavplan.model.files import parse_json
 
-__all__ = ["MAX_DEPTH", "MAX_SCENARIO_BYTES", "MAX_VALUES", "parse_document"]
+__all__ = ["MAX_DEPTH", "MAX_SCENARIO_BYTES", "MAX_VALUES", "parse_document", "parse_yaml_value"]
 
 #: Largest scenario document read (bytes): anything bigger is refused before it is parsed.
 MAX_SCENARIO_BYTES = 8 * 2**20
@@ -93,6 +93,17 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
 
 _UniqueKeyLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+#: The numbers YAML 1.2 (and JSON) write with an exponent that YAML 1.1, PyYAML's, reads as
+#: strings: ``1e-6``, ``2e1``, ``1.5e3``, ``3.E+2``. Tried after PyYAML's own float pattern.
+_EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
+_UniqueKeyLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT,
+                                       list("-+0123456789."))
+
+
+def parse_yaml_value(text: str) -> Any:
+    """One YAML value, read as scenario documents are (``1e-6`` a number, duplicate keys
+    refused): what ``--set KEY=VALUE`` takes. Raises yaml.YAMLError."""
+    return _UniqueKeyLoader(text).get_single_data()
 
 
 def _parse_yaml(text: str, source: str) -> Any:
