@@ -26,7 +26,7 @@ from uavplan.model.scenario import scenario_from_dict
 from uavplan.outputs.export import export_path
 from uavplan.outputs.mission import merge_collinear
 from uavplan.planners import get_planner
-from uavplan.result import Path
+from uavplan.result import Path, read_path
 from uavplan.viz.animate import animate, write_viewer
 from uavplan.viz.flights import timeline
 from uavplan.viz.plot import solo_flight
@@ -145,6 +145,9 @@ def test_kml_and_csv_read_back(planned, tmp_path, capsys) -> None:
     np.testing.assert_allclose(rows[:, :2], path.waypoints, atol=1e-9)
     np.testing.assert_allclose(_enu(scenario, rows[:, 3], rows[:, 4]), path.waypoints,
                                atol=0.01)
+    waypoints, times = read_path(tmp_path / "m.csv")  # what evaluate reads: x, y, t
+    np.testing.assert_array_equal(waypoints, rows[:, :2])
+    np.testing.assert_array_equal(times, rows[:, 2])
 
 
 def test_export_without_geo_origin_is_a_one_line_error(tmp_path, capsys) -> None:

@@ -23,6 +23,8 @@ __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState"
 
 #: How every waypoint-shape message names the 3-D form.
 _OR_3D = "(or [x, y, z] in a 3-D scenario)"
+#: The columns after a path CSV's own that ``export`` writes with a geo_origin.
+GEODETIC_COLUMNS = ("lat", "lon", "alt")
 #: Largest path file read (about a million waypoints as text).
 MAX_PATH_BYTES = 32 * 2**20
 
@@ -275,12 +277,16 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
 
 
 def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """Rows of a CSV ``x,y[,z][,t]`` (spaces around the names and the numbers are allowed)."""
+    """Rows of a CSV ``x,y[,z][,t]`` (spaces around the names and the numbers are allowed),
+    and of ``export``'s CSV, whose columns ``lat,lon,alt`` after them restate the map points on
+    Earth and are not read."""
     rows = csv_rows(text, source)
     header = [name.strip() for name in rows[0]] if rows else []
-    if header not in (["x", "y"], ["x", "y", "t"], ["x", "y", "z"], ["x", "y", "z", "t"]):
+    local = header[:-3] if header[-3:] == list(GEODETIC_COLUMNS) else header
+    if local not in (["x", "y"], ["x", "y", "t"], ["x", "y", "z"], ["x", "y", "z", "t"]):
         raise PathError(source, "header", "a path CSV has the header x,y or x,y,t (x,y,z or "
-                        "x,y,z,t in 3-D)", glimpse(rows[0] if rows else ""))
+                        "x,y,z,t in 3-D), then lat,lon,alt or not",
+                        glimpse(rows[0] if rows else ""))
     body = [row for row in rows[1:] if any(cell.strip() for cell in row)]
     for number, row in enumerate(body, 2):
         if len(row) != len(header):
@@ -291,8 +297,8 @@ def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | Non
                                                                                    len(header))
     except ValueError as exc:
         raise PathError(source, "row", f"not a number: {exc}") from None
-    width = 3 if "z" in header else 2
-    return values[:, :width], (values[:, -1] if header[-1] == "t" else None)
+    width = 3 if "z" in local else 2
+    return values[:, :width], (values[:, len(local) - 1] if local[-1] == "t" else None)
 
 
 def read_path(path: str | FilePath) -> tuple[np.ndarray, np.ndarray | None]:

@@ -46,7 +46,7 @@ from uavplan.outputs.mission import (
     with_cruise_altitude,
     wpl_text,
 )
-from uavplan.result import Path
+from uavplan.result import GEODETIC_COLUMNS, Path
 
 __all__ = ["WRITERS", "ExportOptions", "Exported", "Writer", "export_mission", "export_path",
            "format_of", "to_geodetic", "write_export", "writer_of"]
@@ -386,7 +386,7 @@ def _csv(scenario: Scenario, path: Path, altitude: float | None) -> str:
         writer.writerows(np.column_stack([path.waypoints, path.times]).tolist())
         return buffer.getvalue()
     lat, lon, alt = _heights(scenario, path, altitude)
-    writer.writerow([*names, "lat", "lon", "alt"])
+    writer.writerow([*names, *GEODETIC_COLUMNS])
     for point, t, a, o, h in zip(path.waypoints, path.times, lat, lon, alt, strict=True):
         writer.writerow([*point, t, f"{a:.9f}", f"{o:.9f}", h])
     return buffer.getvalue()
