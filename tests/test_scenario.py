@@ -210,6 +210,18 @@ def test_occupancy_scenario_takes_the_grid_extent(tmp_path) -> None:
                                   "inline", base_dir=tmp_path)
     assert scenario.map is not None
     assert (scenario.map.xmax, scenario.map.ymax) == (6.0, 4.0)
+    # a map within the grid is a part of it; one beyond it has cells nobody said are free
+    inner = {"xmin": 1.0, "xmax": 6.0, "ymin": 0.0, "ymax": 4.0}
+    part = scenario_from_dict({"name": "occ", "start": [1.5, 0.5], "goal": [5.5, 3.5],
+                               "map": inner, "occupancy": {"file": "g.npy", "format": "npy"}},
+                              "inline", base_dir=tmp_path)
+    assert part.map.xmin == 1.0
+    with pytest.raises(ScenarioError, match="occupancy: the grid does not cover the map: its "
+                                            "6 × 4 cells of 1 m span x, y"):
+        scenario_from_dict({"name": "occ", "start": [0.5, 0.5], "goal": [5.5, 3.5],
+                            "map": inner | {"xmax": 9.0},
+                            "occupancy": {"file": "g.npy", "format": "npy"}},
+                           "inline", base_dir=tmp_path)
 
 
 def test_error_previews_are_short_and_cost_nothing_for_huge_values() -> None:

@@ -723,11 +723,16 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
         occ_path = resolve_reference(scenario.occupancy.file, base_dir, source,
                                      "occupancy.file", confine)
         blocked = load_occupancy(occ_path, scenario.occupancy.format, source)
+        size = scenario.occupancy.cell_size
+        extent = MapBounds(xmin=0.0, xmax=blocked.shape[1] * size,
+                           ymin=0.0, ymax=blocked.shape[0] * size)
         if scenario.map is None:
-            size = scenario.occupancy.cell_size
-            extent = MapBounds(xmin=0.0, xmax=blocked.shape[1] * size,
-                               ymin=0.0, ymax=blocked.shape[0] * size)
             scenario = scenario.model_copy(update={"map": extent})
+        elif not _covers(extent, scenario.map):
+            raise ScenarioError(source, "occupancy", f"the grid does not cover the map: its "
+                                f"{blocked.shape[1]} × {blocked.shape[0]} cells of {size:g} m "
+                                "span x, y", [extent.xmin, extent.xmax, extent.ymin,
+                                              extent.ymax])
         scenario = scenario.model_copy(
             update={"occupancy": scenario.occupancy.model_copy(update={"file": str(occ_path)})})
     if scenario.terrain is not None:
@@ -735,6 +740,12 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
     _check_points_in_map(scenario, source)
     _warn_climb_limits(scenario, source)
     return scenario
+
+
+def _covers(outer: MapBounds, inner: MapBounds) -> bool:
+    """Whether the rectangle ``outer`` holds all of ``inner``."""
+    return (outer.xmin <= inner.xmin and inner.xmax <= outer.xmax
+            and outer.ymin <= inner.ymin and inner.ymax <= outer.ymax)
 
 
 def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, confine: bool
