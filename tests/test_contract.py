@@ -66,6 +66,63 @@ def test_a_planner_that_breaks_the_contract_fails_the_checks() -> None:
         check_the_callback_is_called_or_refused(Silent, _problem())
 
 
+def _straight(name: str, **solve):
+    """A one-file planner that flies straight from S to D (the docs' example), with
+    ``solve(self, result, stop)`` to break it."""
+    from uavplan.evaluation.evaluate import path_times
+    from uavplan.planners.base import PlannerSpecs, endpoint_result, finish
+    from uavplan.result import Path, RunStats
+
+    def _solve(self, problem, *, seed, stop, callback, warm_start):
+        refused = endpoint_result(self.name, problem, seed, self.params)
+        if refused is not None:
+            return refused
+        s = problem.scenario
+        waypoints = np.array([s.start, s.goal])
+        result = finish(self.name, problem, seed, self.params,
+                        Path(waypoints, path_times(waypoints, s.uav.speed, s.start_time)),
+                        Status.SUCCESS, stats=RunStats(plan_time_s=stop.elapsed,
+                                                       termination="complete"))
+        return solve.get("broken", lambda result, stop: result)(result, stop)
+
+    return type(name, (Planner,), {"name": name, "specs": PlannerSpecs(), "_solve": _solve})
+
+
+def test_the_checks_catch_a_wrong_seed_a_late_return_and_no_success() -> None:
+    """The docs' straight-line planner passes; one that records another seed, one that
+    returns seconds after a tiny time limit while its own stats say it did not, and one
+    that never succeeds are each caught by the check for it."""
+    import dataclasses
+    import time
+
+    from uavplan.planners.checks import (
+        check_a_tiny_time_limit_stops_it,
+        check_success_is_feasible_to_the_evaluator,
+        check_the_recorded_seed_repeats_the_run,
+    )
+
+    def late(result, stop):
+        if stop.rule.time_limit is not None and stop.rule.time_limit < 1e-3:
+            time.sleep(6.0)
+        return result
+
+    for check in (check_a_tiny_time_limit_stops_it, check_success_is_feasible_to_the_evaluator,
+                  check_the_recorded_seed_repeats_the_run):
+        check(_straight("straight"), _problem())
+    broken = {
+        check_the_recorded_seed_repeats_the_run: ("wrong-seed", lambda result, stop:
+                                                  dataclasses.replace(result, seed=12345)),
+        check_a_tiny_time_limit_stops_it: ("late", late),
+        check_success_is_feasible_to_the_evaluator: ("never", lambda result, stop:
+                                                     dataclasses.replace(
+                                                         result, status=Status.NOT_FOUND,
+                                                         path=None, metrics=None)),
+    }
+    for check, (name, breaking) in broken.items():
+        with pytest.raises(ContractError, match=rf"\({name}\): "):
+            check(_straight(name, broken=breaking), _problem())
+
+
 def test_every_planner_declares_specs() -> None:
     for name in planner_names():
         planner: Planner = get_planner(name)

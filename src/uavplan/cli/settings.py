@@ -7,7 +7,6 @@ are imported only when a setting is checked against them, so reading settings is
 
 from __future__ import annotations
 
-import secrets
 from collections.abc import Iterable
 from typing import TYPE_CHECKING, Any
 
@@ -77,8 +76,8 @@ def settings_per_planner(names: list[str], settings: Iterable[str]
 
 def with_seed(seed: int | None, planner: Planner | None = None) -> int | None:
     """``seed``, or a fresh 32-bit one when none is given (recorded in the result, so that
-    the run can be repeated) — none for a ``planner`` that draws no random numbers
-    (``specs.deterministic``), whose result would otherwise show a seed it never used."""
-    if seed is None and planner is not None and planner.specs.deterministic:
-        return None
-    return secrets.randbits(32) if seed is None else seed
+    the run can be repeated) — none for a ``planner`` that draws no random numbers:
+    :func:`~uavplan.planners.base.run_seed` of its specs."""
+    from uavplan.planners.base import PlannerSpecs, run_seed
+
+    return run_seed(seed, PlannerSpecs() if planner is None else planner.specs)

@@ -13,6 +13,7 @@ for more is refused, never ignored.
 from __future__ import annotations
 
 import math
+import secrets
 import threading
 import time
 import warnings
@@ -65,6 +66,7 @@ __all__ = [
     "lattice_path",
     "planner_specs",
     "prepare_planners",
+    "run_seed",
     "stop_outcome",
 ]
 
@@ -309,9 +311,10 @@ class Planner(ABC):
 
         Before any work it refuses a problem that is not a :class:`Problem`, a bad seed or
         time limit (:func:`check_run_arguments`) and any argument the ``specs`` do not declare,
-        with a one-line :class:`~uavplan.errors.ParameterError`. ``termination`` and the
-        ``time_limit`` shorthand stop the run, whichever comes first, and so does ``cancel``
-        set from another thread. The planner solves :attr:`Problem.local
+        with a one-line :class:`~uavplan.errors.ParameterError`. Without a ``seed`` it draws
+        one and records it in the result (:func:`run_seed`), so that the run can be repeated.
+        ``termination`` and the ``time_limit`` shorthand stop the run, whichever comes first,
+        and so does ``cancel`` set from another thread. The planner solves :attr:`Problem.local
         <uavplan.world.core.Problem.local>`, the problem relative to the map, and the path,
         snapshots and warm state come back in map coordinates.
         """
@@ -324,6 +327,7 @@ class Planner(ABC):
                                  "plan a fleet with uavplan.planners.fleet.plan_fleet (or "
                                  "uavplan plan)")
         check_run_arguments(seed, time_limit)
+        seed = run_seed(seed, self.specs)
         rule = _run_termination(termination, time_limit)
         _check_capabilities(self.name, self.specs, rule, callback, warm_start)
         form = _paper_cost_form(self.name, self.specs, problem)
@@ -347,6 +351,15 @@ class Planner(ABC):
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
                callback: Callback | None, warm_start: WarmState | None) -> Result:
         """Solve ``problem`` until ``stop`` says so; arguments already checked."""
+
+
+def run_seed(seed: int | None, specs: PlannerSpecs) -> int | None:
+    """The seed a run uses and its result records: ``seed``, or a fresh 32-bit one when none
+    is given, so that the run can be repeated; None for a planner that draws no random numbers
+    (``specs.deterministic``), whose result would otherwise show a seed that changed nothing."""
+    if specs.deterministic:
+        return None
+    return secrets.randbits(32) if seed is None else seed
 
 
 def stop_outcome(stop: TerminationClock, found: bool, missing: str) -> tuple[Status, str]:

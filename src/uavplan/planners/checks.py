@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from typing import Any
@@ -77,9 +78,14 @@ def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
 
 
 def check_a_tiny_time_limit_stops_it(cls: type[Planner], problem: Problem) -> None:
-    """A time limit is honoured: the run returns soon after it, ``timeout`` without a path
-    and ``success`` (termination ``time_limit``) with one."""
+    """A time limit is honoured: the run returns soon after it by the caller's clock (less
+    the kernels' loading, which is never charged), ``timeout`` without a path and
+    ``success`` (termination ``time_limit``) with one."""
+    started = time.perf_counter()
     result = _run(cls, problem, time_limit=1e-6)
+    waited = time.perf_counter() - started - (result.stats.compile_time_s or 0.0)
+    _expect(cls, waited < OVERSHOOT_S, f"returned {waited:.3g} s after a 1 µs time limit "
+                                       "by the caller's clock")
     _expect(cls, result.status in (Status.TIMEOUT, Status.SUCCESS, Status.INFEASIBLE),
             f"a tiny time limit ended with status {result.status.value}")
     if result.status is Status.TIMEOUT:
@@ -132,19 +138,45 @@ def check_the_callback_is_called_or_refused(cls: type[Planner], problem: Problem
 def check_the_same_seed_gives_the_same_result(cls: type[Planner], problem: Problem) -> None:
     """Two runs with one seed give the same status, path, metrics, history and snapshots."""
     first, second = _run(cls, problem).to_dict(), _run(cls, problem).to_dict()
+    _expect_same_run(cls, first, second, "the same seed")
+
+
+def check_the_recorded_seed_repeats_the_run(cls: type[Planner], problem: Problem) -> None:
+    """A result records the seed it ran with: the one given, or, without one, the one
+    ``plan`` drew, which repeats the run (None for a ``deterministic`` planner, whose seed
+    changes nothing)."""
+    given, drawn = _run(cls, problem, seed=7), _run(cls, problem, seed=None)
+    if cls.specs.deterministic:
+        _expect(cls, given.seed is None and drawn.seed is None,
+                f"a deterministic planner recorded seeds {given.seed} and {drawn.seed}")
+        return
+    _expect(cls, given.seed == 7, f"seed 7 given, {given.seed} recorded")
+    _expect(cls, isinstance(drawn.seed, int), f"no seed given, {drawn.seed!r} recorded")
+    _expect_same_run(cls, drawn.to_dict(), _run(cls, problem, seed=drawn.seed).to_dict(),
+                     "the recorded seed")
+
+
+def _expect_same_run(cls: type[Planner], first: dict[str, Any], second: dict[str, Any],
+                     how: str) -> None:
+    """Two results' ``to_dict`` agree on everything a seed decides."""
     for key in ("status", "path", "metrics", "params", "history", "snapshots"):
-        _expect(cls, first[key] == second[key], f"the same seed gave another {key}")
+        _expect(cls, first[key] == second[key], f"{how} gave another {key}")
 
 
 def check_success_is_feasible_to_the_evaluator(cls: type[Planner], problem: Problem) -> None:
     """A success is a path the evaluator finds feasible, with the metrics it computes; every
-    status is one of the shared vocabulary."""
-    result = _run(cls, problem)
-    _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
-    if result.ok:
-        metrics = evaluate(problem, result.path.waypoints, result.path.times)
-        _expect(cls, metrics.feasible and metrics == result.metrics,
-                "a success that the evaluator does not score as reported")
+    status is one of the shared vocabulary; and on an open field (``problem``'s map without
+    its threats) the planner succeeds, so that this is ever put to the test."""
+    open_field = Problem.from_scenario(problem.scenario.model_copy(
+        update={"static_threats": (), "mobile_threats": (), "no_fly_zones": ()}))
+    for case, planned in (("the problem", problem), ("an open field", open_field)):
+        result = _run(cls, planned)
+        _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
+        if result.ok:
+            metrics = evaluate(planned, result.path.waypoints, result.path.times)
+            _expect(cls, metrics.feasible and metrics == result.metrics,
+                    f"{case}: a success that the evaluator does not score as reported")
+    _expect(cls, result.ok, f"an open field ended {result.status.value}: {result.message}")
 
 
 def check_the_result_round_trips_through_json(cls: type[Planner], problem: Problem) -> None:
@@ -298,6 +330,7 @@ CHECKS: tuple[Check, ...] = (
     check_stagnation_stops_an_iterative_planner,
     check_the_callback_is_called_or_refused,
     check_the_same_seed_gives_the_same_result,
+    check_the_recorded_seed_repeats_the_run,
     check_success_is_feasible_to_the_evaluator,
     check_the_result_round_trips_through_json,
     check_bad_endpoints_get_the_same_status,

@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal
 
 from uavplan.errors import ParameterError
-from uavplan.planners.base import CancelToken, Planner
+from uavplan.planners.base import CancelToken, Planner, run_seed
 from uavplan.planners.fleet.conflicts import Constraint, conflict_based_search
 from uavplan.planners.fleet.prioritized import prioritized_planning
 from uavplan.planners.fleet.result import FleetResult, VehicleRun, vehicle_seed, vehicle_threat
@@ -35,8 +35,10 @@ def plan_fleet(world: World, planner: Planner, *,
     ``order`` and ``max_orderings`` steer prioritized planning
     (:func:`prioritized_planning`), ``max_nodes`` caps the conflict-based search
     (:func:`conflict_based_search`) and is refused for the other; ``progress(done, total)``
-    is told as the plan advances.
+    is told as the plan advances. Without a ``seed`` one is drawn and recorded
+    (:func:`~uavplan.planners.base.run_seed`); each vehicle's is drawn from it.
     """
+    seed = run_seed(seed, planner.specs)
     if method == "prioritized":
         if max_nodes is not None:
             raise ParameterError(f"planner {planner.name}", "max_nodes", "only for "
