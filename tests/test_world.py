@@ -4,6 +4,7 @@ query's lattices kept, the validity the evaluator's; the run arguments every pla
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -281,3 +282,38 @@ def _joined_as_built(world: World) -> None:
         assert shared.start_node >= 0 and shared.goal_node >= 0
         assert np.array_equal(shared.neighbors, alone.neighbors)
         np.testing.assert_array_equal(shared.start, alone.start)
+
+
+@pytest.mark.parametrize(("start", "goal", "start_time", "message"), [
+    ((float("nan"), 2.0), None, 0.0, "query: start[0]: Input should be a finite number"),
+    ((2.0, 2.0, 1.0), None, 0.0, "query: start: must be [x, y]; a z needs the scenario's "
+                                 "altitude block"),
+    ("goal", None, 0.0, "query: goal: is the start: there is no path to plan"),
+    (None, None, -5.0, "query: start_time: Input should be greater than or equal to 0"),
+    (None, None, float("inf"), "query: start_time: Input should be a finite number"),
+])
+def test_a_query_is_held_to_the_rules_of_a_scenarios_own(start, goal, start_time,
+                                                         message) -> None:
+    """A query that a scenario file could not state is refused in one line naming the query's
+    field, before any planner sees it (every planner alike); one it could state plans."""
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    world = World.from_scenario(scenario)
+    start = scenario.goal if start == "goal" else start or scenario.start
+    with pytest.raises(ScenarioError, match="^" + re.escape(f"paper-set1-mixed: {message}")):
+        world.problem(Query(start, goal or scenario.goal, start_time))
+    fine = world.problem(Query((3, 2), scenario.goal, 2))
+    assert fine.query == Query((3.0, 2.0), scenario.goal, 2.0)
+    assert get_planner("astar").plan(fine).ok
+
+
+def test_a_query_in_3d_is_placed_in_the_band_as_a_scenarios_start_is() -> None:
+    """[x, y] flies at the bottom of the band; a z a rounding out of it is taken (a point
+    flown along a move at the band's edge), one farther out is refused."""
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
+    world = World.from_scenario(scenario)
+    band = scenario.altitude
+    assert world.problem(Query((2.0, 2.0), scenario.goal)).query.start == (2.0, 2.0, band.min)
+    edge = world.problem(Query((2.0, 2.0, band.max * (1 + 1e-15)), scenario.goal))
+    assert edge.scenario.start[2] > band.max
+    with pytest.raises(ScenarioError, match="query: start: z lies outside the altitude band"):
+        world.problem(Query((2.0, 2.0, band.max + 1e-6), scenario.goal))

@@ -15,6 +15,7 @@ from pydantic import (
     Field,
     StrictBool,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
@@ -377,19 +378,19 @@ def _floor_z(band: Altitude, field: str) -> float:
 _NO_BAND = "a z needs the scenario's altitude block"
 
 
-def _placed_endpoint(point: tuple[float, ...], band: Altitude | None, field: str
-                     ) -> tuple[float, ...]:
+def _placed_endpoint(point: tuple[float, ...], band: Altitude | None, field: str,
+                     slack: float = 0.0) -> tuple[float, ...]:
     """A start or goal (``field``, a fleet vehicle's too) of the scenario's dimension: [x, y]
     without an altitude block; with one, [x, y] flies at the bottom of the band
     (:func:`_floor_z`), and its z must lie in a band of z (a band above the ground is held
-    once the ground is read: :func:`_check_heights_over_ground`)."""
+    once the ground is read: :func:`_check_heights_over_ground`), within ``slack``."""
     if band is None:
         if len(point) != 2:
             raise AtFieldError(field, f"must be [x, y]; {_NO_BAND}", list(point))
         return point
     if len(point) == 2:
         point = (*point, _floor_z(band, field))
-    if band.above == "sea" and not band.min <= point[2] <= band.max:
+    if band.above == "sea" and not band.min - slack <= point[2] <= band.max + slack:
         raise AtFieldError(field, f"z lies outside the altitude band [{band.min:g}, "
                            f"{band.max:g}]", list(point))
     return point
@@ -400,6 +401,40 @@ def _distinct_endpoints(start: tuple[float, ...], goal: tuple[float, ...], field
     """Refuse a goal (``field``) at ``whose`` start: there is no path to plan."""
     if math.dist(start, goal) <= POINT_TOLERANCE:
         raise AtFieldError(field, f"is {whose} start: there is no path to plan", list(goal))
+
+
+class _QueryFields(StrictModel):
+    """A query's start, goal and start time, checked as a scenario checks its own, the
+    altitude band coming in the validation context (``{"band": ...}``); a z may stray
+    :data:`BAND_TOLERANCE` out of the band, as a point flown along a move at its edge does."""
+
+    start: Position
+    goal: Position
+    start_time: StartTime = 0.0
+
+    @model_validator(mode="after")
+    def _placed(self, info: ValidationInfo) -> Self:
+        band = (info.context or {}).get("band")
+        for field in ("start", "goal"):
+            object.__setattr__(self, field, _placed_endpoint(getattr(self, field), band, field,
+                                                             BAND_TOLERANCE))
+        _distinct_endpoints(self.start, self.goal, "goal", "the")
+        return self
+
+
+def checked_query(scenario: "Scenario", start: Any, goal: Any, start_time: Any
+                  ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
+    """(start, goal, start_time) of a query in ``scenario``'s world, held to the rules of
+    the scenario's own (finite numbers of its dimension, in its band, a start time in range,
+    a goal apart from the start), or a one-line ScenarioError naming ``query.`` and the
+    field."""
+    try:
+        fields = _QueryFields.model_validate(
+            {"start": start, "goal": goal, "start_time": start_time},
+            context={"band": scenario.altitude})
+    except ValidationError as exc:
+        raise first_error(exc, f"{scenario.name}: query") from None
+    return fields.start, fields.goal, fields.start_time
 
 
 def _check_z_use(scenario: "Scenario") -> None:

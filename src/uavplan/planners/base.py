@@ -354,12 +354,13 @@ class Planner(ABC):
 
 
 def run_seed(seed: int | None, specs: PlannerSpecs) -> int | None:
-    """The seed a run uses and its result records: ``seed``, or a fresh 32-bit one when none
-    is given, so that the run can be repeated; None for a planner that draws no random numbers
-    (``specs.deterministic``), whose result would otherwise show a seed that changed nothing."""
-    if specs.deterministic:
-        return None
-    return secrets.randbits(32) if seed is None else seed
+    """The seed a run uses and its result records: ``seed``, or, when none is given, a fresh
+    32-bit one, so that the run can be repeated — but none for a planner that draws no random
+    numbers (``specs.deterministic``), whose result would otherwise show a seed that changed
+    nothing."""
+    if seed is None and not specs.deterministic:
+        return secrets.randbits(32)
+    return seed
 
 
 def stop_outcome(stop: TerminationClock, found: bool, missing: str) -> tuple[Status, str]:

@@ -143,14 +143,13 @@ def check_the_same_seed_gives_the_same_result(cls: type[Planner], problem: Probl
 
 def check_the_recorded_seed_repeats_the_run(cls: type[Planner], problem: Problem) -> None:
     """A result records the seed it ran with: the one given, or, without one, the one
-    ``plan`` drew, which repeats the run (None for a ``deterministic`` planner, whose seed
+    ``plan`` drew, which repeats the run (none for a ``deterministic`` planner, whose seed
     changes nothing)."""
     given, drawn = _run(cls, problem, seed=7), _run(cls, problem, seed=None)
-    if cls.specs.deterministic:
-        _expect(cls, given.seed is None and drawn.seed is None,
-                f"a deterministic planner recorded seeds {given.seed} and {drawn.seed}")
-        return
     _expect(cls, given.seed == 7, f"seed 7 given, {given.seed} recorded")
+    if cls.specs.deterministic:
+        _expect(cls, drawn.seed is None, f"a deterministic planner drew seed {drawn.seed}")
+        return
     _expect(cls, isinstance(drawn.seed, int), f"no seed given, {drawn.seed!r} recorded")
     _expect_same_run(cls, drawn.to_dict(), _run(cls, problem, seed=drawn.seed).to_dict(),
                      "the recorded seed")

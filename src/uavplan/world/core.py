@@ -32,7 +32,7 @@ from typing import Literal
 import numpy as np
 
 from uavplan.model.objective import LinearForm, ObjectiveTerm
-from uavplan.model.scenario import MobileThreat, Scenario
+from uavplan.model.scenario import MobileThreat, Scenario, checked_query
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import (
     LatticeLike,
@@ -362,10 +362,14 @@ class Problem:
 
     def __post_init__(self) -> None:
         own = self.world.scenario
-        scenario = own if Query.from_scenario(own) == self.query else own.model_copy(update={
-            "start": self.query.start, "goal": self.query.goal,
-            "start_time": self.query.start_time})
-        object.__setattr__(self, "scenario", scenario)
+        if Query.from_scenario(own) == self.query:
+            object.__setattr__(self, "scenario", own)
+            return
+        query = Query(*checked_query(own, self.query.start, self.query.goal,
+                                     self.query.start_time))
+        object.__setattr__(self, "query", query)
+        object.__setattr__(self, "scenario", own.model_copy(update={
+            "start": query.start, "goal": query.goal, "start_time": query.start_time}))
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> Problem:
