@@ -78,16 +78,35 @@ def _corridor(can_hover: bool, **changes) -> Problem:
 
 def test_waiting_beats_every_path_that_does_not_wait() -> None:
     """Without hovering ``optimal`` is the exact floor of the paths that never stop (a step
-    lattice); with it, its path waits before the corridor and costs less than that floor."""
+    lattice); with it, its path waits before the corridor and costs less than that floor. It
+    waits no longer than it must: passing x = 6 after t = 11 s, 5 m of flight from the start,
+    takes more than 6 s of waiting, and the same route with one step (0.5 s) less of it meets
+    the threat's influence on the way, so costs more."""
     flying = get_planner("optimal").plan(_corridor(False))
-    hovering = get_planner("optimal").plan(_corridor(True))
+    problem = _corridor(True)
+    hovering = get_planner("optimal").plan(problem)
     assert flying.ok and hovering.ok and flying.stats.extras["exact"]
     assert hovering.metrics.total_cost < flying.metrics.total_cost - 5.0
-    assert hovering.metrics.hover_time > 10.0 and flying.metrics.hover_time is None
-    points = hovering.path.waypoints
+    assert hovering.metrics.hover_time > 6.0 and flying.metrics.hover_time is None
+    points, times = hovering.path.waypoints, hovering.path.times
     stays = np.flatnonzero(np.all(points[1:] == points[:-1], axis=1))
     assert np.array_equal(stays, np.arange(stays[0], stays[0] + len(stays)))  # one stay
     assert points[stays[0], 0] < 4.0  # before the corridor
+    sooner = np.concatenate([times[:stays[0] + 1], times[stays[0] + 2:] - 0.5])
+    shorter = evaluate(problem, np.delete(points, stays[0], axis=0), sooner)
+    assert shorter.feasible and shorter.total_cost > hovering.metrics.total_cost
+
+
+def test_a_uav_free_to_hover_does_not_hover_for_nothing() -> None:
+    """Hovering at no cost (hover_weight 0) leaves many optimal paths, most of them waiting;
+    on an open field, in either time model, ``optimal`` flies the one that does not."""
+    for time_model in ("step", "distance"):
+        data = copy.deepcopy(base_dict()) | {"static_threats": [], "mobile_threats": [],
+                                             "time_model": time_model}
+        data["uav"] = data["uav"] | {"can_hover": True}
+        result = get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(data)))
+        assert result.ok and result.metrics.hover_time == 0.0
+        assert result.metrics.duration == pytest.approx(result.metrics.length)
 
 
 def test_a_path_that_waits_costs_what_the_search_found() -> None:
@@ -176,7 +195,7 @@ def test_the_colony_waits_when_it_reoptimises_its_path_in_a_corridor(name: str) 
     polished = get_planner(name, corridor=2).plan(_corridor(True), seed=1)
     again = get_planner(name, corridor=2).plan(_corridor(True), seed=1)
     assert walked.ok and polished.ok and walked.metrics.hover_time is None
-    assert polished.metrics.hover_time > 10.0
+    assert polished.metrics.hover_time > 6.0
     assert polished.metrics.total_cost < walked.metrics.total_cost
     assert polished.metrics.total_cost <= retimed.metrics.total_cost
     assert polished.stats.extras["corridor_rounds"] >= 1 and "corridor_rounds" not in \

@@ -2,7 +2,7 @@
 
 Both use one binary heap keyed by (f, tie), lowest f first and then the lower tie, with lazy
 deletion of stale entries: the lattice A* ties on h, the space-time search on −g (both prefer
-the deeper label).
+the deeper label; its labels at the goal node before those, the earliest arrival first).
 
 The space-time search stores only the states it reaches. A state (node, time bucket, corner
 state) is a row of flat arrays (:class:`SpaceTimeState`), found through an open-addressing hash
@@ -565,6 +565,20 @@ def _step_cost(spec: SpaceTimeSpec, node: int, d: int, j: int, t0: float, t1: fl
     return cost + spec.move_extra[node, d] if spec.with_extras else cost
 
 
+#: The open list's ties of labels at the goal node lie in (2, 1] times this: below every
+#: other label's −g (and above a terminal label's −inf).
+_GOAL_TIE = -1e300
+
+
+@njit(cache=True, inline="always")
+def _goal_node_tie(arrival: float) -> float:
+    """The open list's tie of a label at the goal node reached at ``arrival`` (≥ 0): before
+    every other label of its f, and among those the earliest arrival. Ties reorder only labels
+    of one f, so the search stays exact; but a UAV that may hover at no cost has many optimal
+    paths, all but one waiting for nothing, and this takes the one that does not."""
+    return _GOAL_TIE * (2.0 - arrival / (1.0 + arrival))
+
+
 @njit(cache=True, inline="always")
 def _goal_corner(spec: SpaceTimeSpec, corner: int) -> float:
     """What the goal connector's corner charges from corner state ``corner``, at the least
@@ -603,7 +617,8 @@ def _relax(spec: SpaceTimeSpec, st: SpaceTimeState, state: int, found: int, key:
         st.parent[found] = state
     else:
         return
-    push_open(st, cost + spec.cost_to_go[j], -cost, found)
+    push_open(st, cost + spec.cost_to_go[j], _goal_node_tie(t1) if j == spec.goal_node else -cost,
+              found)
 
 
 @njit(cache=True)
