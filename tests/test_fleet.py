@@ -229,12 +229,13 @@ def test_a_vehicle_blocked_at_its_start_goes_first() -> None:
 
 def test_no_conflict_free_order_is_a_clear_failure(capsys, tmp_path: FilePath) -> None:
     """Two vehicles leaving one point at one time: every order puts a start inside the other's
-    core."""
+    core, which the message names as that vehicle (it is a mobile threat to the planner)."""
     uavs = [{"name": "a", "start": [2.0, 10.0], "goal": [18.0, 10.0]},
             {"name": "b", "start": [2.0, 10.0], "goal": [18.0, 12.0]}]
     result = plan_fleet(_world(uavs), get_planner("optimal"))
     assert result.status is Status.NOT_FOUND and result.orderings == 2
-    assert result.message.startswith("vehicle a found no path around b after 2 priority orders")
+    assert result.message == ("vehicle a found no path around b after 2 priority orders: the "
+                              "start is inside vehicle b's separation at t=0")
     file = tmp_path / "stuck.yaml"
     file.write_text(yaml.safe_dump(_fleet_dict(uavs)))
     code, out, _ = run(["plan", str(file), "--planner", "optimal", "--json"], capsys)

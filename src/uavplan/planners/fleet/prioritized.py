@@ -15,8 +15,10 @@ every vehicle and checks every pair's separation exactly
 from __future__ import annotations
 
 import math
+import re
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 
 from uavplan.errors import ParameterError
 from uavplan.planners.base import CancelToken, Planner
@@ -116,6 +118,22 @@ def _out_of_time(planner: Planner, scenario: str) -> Result:
                   message="the fleet's time limit ran out before this vehicle")
 
 
+def _vehicles_named(message: str, world: World, before: list[int]) -> str:
+    """A vehicle's planner ``message`` with each mobile threat that is a vehicle planned
+    before it (its threats are the scenario's, then those vehicles in order) named as that
+    vehicle's separation."""
+    fleet, own = world.scenario.fleet, len(world.scenario.mobile_threats)
+    assert fleet is not None
+
+    def named(match: re.Match[str]) -> str:
+        k = int(match.group(1)) - own
+        if not 0 <= k < len(before):
+            return match.group(0)
+        return f"vehicle {fleet.uavs[before[k]].name}'s separation"
+
+    return re.sub(r"the core of mobile threat (\d+)", named, message)
+
+
 def _worth_reordering(result: Result, failed: int, priority: list[int]) -> bool:
     """Whether giving the failed vehicle the first place may help: not when it already had
     it (it failed alone) or when its run was stopped."""
@@ -130,11 +148,13 @@ def _fleet_result(world: World, planner: Planner, seed: int | None, runs: dict[i
     assert fleet is not None
     status, message = Status.SUCCESS, ""
     if failed is not None:
-        result = runs[failed]
+        before = priority[:priority.index(failed)]
+        result = runs[failed] = replace(runs[failed], message=_vehicles_named(
+            runs[failed].message, world, before))
         alone = priority[0] == failed
         status = result.status if alone or result.status in _FINAL else Status.NOT_FOUND
         where = "alone" if alone else (
-            f"around {', '.join(fleet.uavs[i].name for i in priority[:priority.index(failed)])}"
+            f"around {', '.join(fleet.uavs[i].name for i in before)}"
             f" after {orderings} priority order{'s' if orderings > 1 else ''}")
         message = f"vehicle {fleet.uavs[failed].name} found no path {where}: {result.message}"
     return scored_fleet(world, planner, seed, runs, status, message,
