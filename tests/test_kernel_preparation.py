@@ -26,7 +26,9 @@ from uavplan.world.core import Problem
 
 #: Small budgets: what is checked is which kernels a run calls, not what it finds.
 PARAMS = {"aco": {"ants": 4, "iterations": 4}, "aco-apf": {"ants": 4, "iterations": 4},
-          "astar": {}, "optimal": {}, "pso": {"pop_size": 4, "iterations": 2}}
+          "astar": {}, "optimal": {}, "pso": {"pop_size": 4, "iterations": 2},
+          # enough generations for the lazy eigendecomposition's kernel to be called
+          "cmaes": {"pop_size": 4, "iterations": 30}}
 #: Scenarios of every kind: 2-D in both frames, mobile only, 3-D with columns and low volumes,
 #: 3-D over terrain, geographic input with no-fly polygons and tracks, an occupancy grid, and
 #: objectives with corner terms in 2-D and 3-D (planned only by the planners that take them).

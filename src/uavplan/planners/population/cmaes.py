@@ -200,12 +200,12 @@ class CovarianceAdaptation:
         self.mean = np.array(mean, dtype=float)
         self.sigma = float(sigma)
         self.cov = np.eye(n)
-        self.basis = np.eye(n)
-        self.scales = np.ones(n)
         self.p_sigma = np.zeros(n)
         self.p_c = np.zeros(n)
         self.generation = 0
-        self._eigen_generation = 0
+        # B = D = I, found by the decomposition so that its kernel loads with the planner's
+        # kernels and never inside a time limit
+        self._decompose()
         #: (1 − c_σ)^(2g), by repeated multiplication (no ``pow``).
         self._path_decay = 1.0
         self._steps = np.zeros((popsize, n))
