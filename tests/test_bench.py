@@ -123,6 +123,22 @@ def test_a_failing_task_writes_an_error_row_and_the_batch_goes_on(tmp_path) -> N
     assert run_bench(config, files, rows_file, "local") == (0, 4)  # error rows count as done
 
 
+def test_bench_run_exits_1_when_a_row_is_no_success_as_compare_does(tmp_path, capsys) -> None:
+    from uavplan.cli.main import main
+
+    path = tmp_path / "bench.yaml"
+    config = {"scenarios": ["paper-set2-mobile"], "planners": [{"name": "astar"}], "seeds": [0]}
+    codes = []
+    for planners in ([{"name": "astar"}], [{"name": "aco", "params": {"ants": 10_000,
+                                                                      "max_steps": 100_000}}]):
+        path.write_text(yaml.safe_dump(config | {"planners": planners}))
+        with pytest.raises(SystemExit) as info:
+            main(["bench", "run", str(path), "-o", str(tmp_path / "rows.jsonl")])
+        codes.append(info.value.code)
+    assert codes == [0, 1]  # the second run's file holds the astar row and an error row
+    assert "could not run" in capsys.readouterr().err
+
+
 def test_a_second_bench_on_the_same_rows_file_is_refused(config_file, tmp_path) -> None:
     config, files = load_config(config_file)
     rows_file = tmp_path / "rows.jsonl"

@@ -162,9 +162,10 @@ def bench_group() -> None:
 @confine_paths_option
 def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
     """Run every scenario × planner × seed of CONFIG. A task that fails writes an error row
-    (status 'error' and why) and the batch goes on."""
+    (status 'error' and why) and the batch goes on. Exits 0 when every row of the file is a
+    success, as compare does."""
     from uavplan.errors import import_extra
-    from uavplan.experiments.bench import load_config, run_bench
+    from uavplan.experiments.bench import load_config, read_rows, run_bench
 
     import_extra("dask.distributed", "bench", "bench")
     if str(output) == STDOUT:
@@ -186,7 +187,7 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
                    "(run the same command again to finish)", err=True)
         raise
     echo(f"{count_text(written, 'row')} written to {output}, {skipped} already there")
-    return EXIT_OK
+    return batch_exit(list(read_rows(output)))
 
 
 @bench_group.command("summarize")
