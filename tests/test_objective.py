@@ -372,6 +372,7 @@ def test_a_population_planner_minimises_the_objective_it_is_given(name: str) -> 
     ({"terms": [{"term": "altitude_deviation", "reference": 2.0}]}, "needs the scenario's "
                                                                     "altitude block"),
     ({"terms": [{"term": "length", "weight": -1}]}, "objective.terms[0].length.weight"),
+    ({"terms": [{"term": "turn", "excess": "yes"}]}, "objective.terms[0].turn.excess"),
 ])
 def test_a_bad_objective_is_one_line_naming_the_field(objective, message) -> None:
     data = copy.deepcopy(base_dict()) | {"objective": objective}

@@ -25,7 +25,7 @@ Terms (values per path; "interior" waypoints exclude the start and the goal):
 from dataclasses import dataclass
 from typing import Annotated, Literal, Self
 
-from pydantic import Field, model_validator
+from pydantic import Field, StrictBool, model_validator
 
 from uavplan.model.fields import Finite, NonNegative, Positive, StrictModel
 
@@ -118,7 +118,7 @@ class TurnTerm(_Term):
 
     term: Literal["turn"]
     threshold_deg: ThresholdDeg = 0.0
-    excess: bool = False
+    excess: StrictBool = False
 
 
 class ClimbAngleChangeTerm(_Term):
@@ -126,7 +126,7 @@ class ClimbAngleChangeTerm(_Term):
 
     term: Literal["climb_angle_change"]
     threshold_deg: ThresholdDeg = 0.0
-    excess: bool = False
+    excess: StrictBool = False
 
 
 ObjectiveTerm = Annotated[
