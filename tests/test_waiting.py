@@ -6,6 +6,7 @@ step lattice); a mission holds at the wait."""
 from __future__ import annotations
 
 import copy
+import itertools
 
 import numpy as np
 import pytest
@@ -99,14 +100,21 @@ def test_waiting_beats_every_path_that_does_not_wait() -> None:
 
 def test_a_uav_free_to_hover_does_not_hover_for_nothing() -> None:
     """Hovering at no cost (hover_weight 0) leaves many optimal paths, most of them waiting;
-    on an open field, in either time model, ``optimal`` flies the one that does not."""
-    for time_model in ("step", "distance"):
+    on an open field, in either time model and frame (S and D nodes of the aligned lattice,
+    off the map-frame lattice, whose connectors make the terminal labels' f the larger), and
+    at any start time, ``optimal`` flies the one that does not."""
+    for time_model, frame, start_time in itertools.product(("step", "distance"),
+                                                           ("aligned", "map"), (0.0, 9e8)):
         data = copy.deepcopy(base_dict()) | {"static_threats": [], "mobile_threats": [],
-                                             "time_model": time_model}
+                                             "time_model": time_model, "start_time": start_time}
         data["uav"] = data["uav"] | {"can_hover": True}
+        data["grid"] = data["grid"] | {"frame": frame}
+        data["start"], data["goal"] = [1.1, 1.3], [8.8, 7.7]
         result = get_planner("optimal").plan(Problem.from_scenario(scenario_from_dict(data)))
-        assert result.ok and result.metrics.hover_time == 0.0
-        assert result.metrics.duration == pytest.approx(result.metrics.length)
+        assert result.ok and result.metrics.hover_time == 0.0, (time_model, frame, start_time)
+        if time_model == "distance":  # a step's move lasts one step whatever its length
+            assert result.metrics.duration == pytest.approx(result.metrics.length
+                                                            / data["uav"]["speed"])
 
 
 def test_a_path_that_waits_costs_what_the_search_found() -> None:

@@ -2,7 +2,8 @@
 
 Both use one binary heap keyed by (f, tie), lowest f first and then the lower tie, with lazy
 deletion of stale entries: the lattice A* ties on h, the space-time search on −g (both prefer
-the deeper label; its labels at the goal node before those, the earliest arrival first).
+the deeper label; its terminal labels and then its labels at the goal node before those, each
+the earliest arrival first).
 
 The space-time search stores only the states it reaches. A state (node, time bucket, corner
 state) is a row of flat arrays (:class:`SpaceTimeState`), found through an open-addressing hash
@@ -510,7 +511,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
                     if spec.t_goal > 0.0 else 0.0) + spec.goal_extra
         end += _goal_corner(spec, corner)
         if np.isfinite(end):
-            push_open(st, end, -np.inf, -1 - state)
+            push_open(st, end, _arrival_tie(spec, t0 + spec.t_goal, 3.0), -1 - state)
             if end < st.incumbent[0]:
                 st.incumbent[0] = end
                 st.counters[INCUMBENT] = state
@@ -565,18 +566,22 @@ def _step_cost(spec: SpaceTimeSpec, node: int, d: int, j: int, t0: float, t1: fl
     return cost + spec.move_extra[node, d] if spec.with_extras else cost
 
 
-#: The open list's ties of labels at the goal node lie in (2, 1] times this: below every
-#: other label's −g (and above a terminal label's −inf).
-_GOAL_TIE = -1e300
+#: Scale of the open list's ties that put earlier arrivals first (:func:`_arrival_tie`): far
+#: below every label's −g.
+_ARRIVAL_TIE = -1e300
 
 
 @njit(cache=True, inline="always")
-def _goal_node_tie(arrival: float) -> float:
-    """The open list's tie of a label at the goal node reached at ``arrival`` (≥ 0): before
-    every other label of its f, and among those the earliest arrival. Ties reorder only labels
-    of one f, so the search stays exact; but a UAV that may hover at no cost has many optimal
-    paths, all but one waiting for nothing, and this takes the one that does not."""
-    return _GOAL_TIE * (2.0 - arrival / (1.0 + arrival))
+def _arrival_tie(spec: SpaceTimeSpec, arrival: float, level: float) -> float:
+    """The open list's tie of a label at the goal node (``level`` 1) or a terminal label at D
+    (``level`` 3) arriving at ``arrival``: (level, level + 1] × :data:`_ARRIVAL_TIE`, so that
+    terminal labels go before labels at the goal node, those before every other label of
+    their f, and within each the earliest arrival (counted from the start, so that the order
+    keeps its resolution at any start time) first. Ties reorder only labels of one f, so the
+    search stays exact; but a UAV that may hover at no cost has many optimal paths, all but
+    one waiting for nothing, and this takes the one that does not."""
+    since = max(0.0, arrival - spec.t_origin)
+    return _ARRIVAL_TIE * (level + 1.0 - since / (1.0 + since))
 
 
 @njit(cache=True, inline="always")
@@ -617,8 +622,8 @@ def _relax(spec: SpaceTimeSpec, st: SpaceTimeState, state: int, found: int, key:
         st.parent[found] = state
     else:
         return
-    push_open(st, cost + spec.cost_to_go[j], _goal_node_tie(t1) if j == spec.goal_node else -cost,
-              found)
+    push_open(st, cost + spec.cost_to_go[j],
+              _arrival_tie(spec, t1, 1.0) if j == spec.goal_node else -cost, found)
 
 
 @njit(cache=True)
