@@ -53,6 +53,23 @@ def test_a_turning_threat_hits_the_one_shot_plan_but_not_the_replanning_flight()
     assert (np.diff(flight.times) > 0).all()
 
 
+def test_a_look_at_the_last_point_is_an_arrival_not_a_replan() -> None:
+    """The periodic look falls on the plan's last point (16 s of straight flight, a look
+    after 15.95 s) and finds the threat off its predicted track: the UAV is at the goal, so
+    the flight has arrived; a replan from there would ask for a path from the goal to
+    itself."""
+    believed = {"center": [10.0, 18.0], "velocity": [0.0, 0.0], "radius": 1.0}
+    drifting = believed | {"velocity": [0.05, 0.0]}
+    world = WORLD | {"grid": {"resolution": 0.5, "frame": "aligned"}}
+    belief = scenario_from_dict(world | {"mobile_threats": [believed]})
+    truth = scenario_from_dict(world | {"mobile_threats": [drifting]})
+    flight = simulate(World.from_scenario(belief), World.from_scenario(truth),
+                      get_planner("astar"), sensing_range=100.0, replan_every=15.95,
+                      deviation=1e9, step=0.1)
+    assert flight.status == "arrived" and flight.replans == 0
+    np.testing.assert_allclose(flight.waypoints[-1], belief.goal)
+
+
 def test_planning_from_a_later_start_time_equals_moving_the_threats(tmp_path) -> None:
     t0 = 3.0
     later = scenario_from_dict(WORLD | {"start_time": t0, "mobile_threats": [BELIEVED]})

@@ -229,7 +229,7 @@ def fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: 
     Every ``step`` seconds the sensed threats are compared with the belief; a departure beyond
     ``deviation`` stops the flight for a replan at once, and so does the periodic observation
     every ``replan_every`` seconds when it finds any departure at all (a belief that is still
-    right keeps its plan).
+    right keeps its plan). A UAV at the plan's last point has arrived, whatever it senses.
     """
     next_look = stamps[-1] + replan_every
     space = in_space(waypoints)  # [x, y, z] for the core test, z 0 on a plane
@@ -255,7 +255,7 @@ def fly(waypoints: np.ndarray, times: np.ndarray, believed: ThreatTable, truth: 
             if stop or j == pieces:
                 flown.append(point)
                 stamps.append(t)
-            if stop:
+            if stop and not (i == len(waypoints) - 1 and j == pieces):
                 return "timeout" if t >= max_time else "replan"
     return "arrived"
 
