@@ -62,14 +62,17 @@ def test_the_same_scenario_reads_from_each_format(tmp_path, suffix) -> None:
 
 def test_yaml_reads_numbers_with_an_exponent_as_json_does(write_scenario) -> None:
     """YAML 1.1 (PyYAML's) reads 2e1 and 1e-1 as strings; a scenario reads them as the
-    numbers JSON and YAML 1.2 make of them, and the words that only look alike stay words."""
+    numbers JSON and YAML 1.2 make of them. A quoted "1e5" stays a name, and an unquoted one
+    is a number, as YAML 1.2 reads it, which a name refuses."""
     import yaml
 
     text = yaml.safe_dump(base_dict()).replace("speed: 1.0", "speed: 2e1").replace(
-        "resolution: 0.5", "resolution: 5E-1").replace("name: tiny", "name: 1e")
-    scenario = load_scenario(write_scenario(text))
+        "resolution: 0.5", "resolution: 5E-1")
+    scenario = load_scenario(write_scenario(text.replace("name: tiny", "name: '1e5'")))
     assert scenario.uav.speed == 20.0 and scenario.grid.resolution == 0.5
-    assert scenario.name == "1e"
+    assert scenario.name == "1e5"
+    assert "name: Input should be a valid string (got 100000.0)" in _error(
+        write_scenario, text.replace("name: tiny", "name: 1e5"))
 
 
 def _error(write_scenario, data, suffix=".yaml") -> str:
@@ -216,6 +219,12 @@ def test_occupancy_scenario_takes_the_grid_extent(tmp_path) -> None:
                                "map": inner, "occupancy": {"file": "g.npy", "format": "npy"}},
                               "inline", base_dir=tmp_path)
     assert part.map.xmin == 1.0
+    whole = scenario_from_dict({"name": "occ", "start": [0.15, 0.15], "goal": [1.65, 1.05],
+                                "map": {"xmin": 0.0, "xmax": 1.8, "ymin": 0.0, "ymax": 1.2},
+                                "occupancy": {"file": "g.npy", "format": "npy",
+                                              "cell_size": 0.3}},
+                               "inline", base_dir=tmp_path)  # 6 × 0.3 is 1.7999999999999998
+    assert whole.map.xmax == 1.8
     with pytest.raises(ScenarioError, match="occupancy: the grid does not cover the map: its "
                                             "6 × 4 cells of 1 m span x, y"):
         scenario_from_dict({"name": "occ", "start": [0.5, 0.5], "goal": [5.5, 3.5],

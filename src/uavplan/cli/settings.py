@@ -8,17 +8,14 @@ are imported only when a setting is checked against them, so reading settings is
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import yaml
 
 from uavplan.errors import ParameterError
 from uavplan.model.parsing import parse_yaml_value
 
-if TYPE_CHECKING:
-    from uavplan.planners.base import Planner
-
-__all__ = ["parse_settings", "planner_list", "settings_per_planner", "with_seed"]
+__all__ = ["parse_settings", "planner_list", "settings_per_planner"]
 
 
 def parse_settings(settings: Iterable[str], **options: Any) -> dict[str, Any]:
@@ -72,12 +69,3 @@ def settings_per_planner(names: list[str], settings: Iterable[str]
     for name, params in chosen.items():
         planner_from_settings(name, params)
     return list(chosen.items())
-
-
-def with_seed(seed: int | None, planner: Planner | None = None) -> int | None:
-    """``seed``, or a fresh 32-bit one when none is given (recorded in the result, so that
-    the run can be repeated) — none for a ``planner`` that draws no random numbers:
-    :func:`~uavplan.planners.base.run_seed` of its specs."""
-    from uavplan.planners.base import PlannerSpecs, run_seed
-
-    return run_seed(seed, PlannerSpecs() if planner is None else planner.specs)

@@ -93,8 +93,10 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
 
 _UniqueKeyLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
-#: The numbers YAML 1.2 (and JSON) write with an exponent that YAML 1.1, PyYAML's, reads as
-#: strings: ``1e-6``, ``2e1``, ``1.5e3``, ``3.E+2``. Tried after PyYAML's own float pattern.
+#: The numbers with an exponent that YAML 1.1, PyYAML's, reads as strings and YAML 1.2 and
+#: JSON read as numbers: ``1e-6``, ``2e1``, ``1.5e3``, ``3.E+2`` (with the underscores PyYAML
+#: allows in every number). Tried after PyYAML's own float pattern. A name such as 1e5 is
+#: then a number, as in YAML 1.2: quoted, "1e5", it stays a name.
 _EXPONENT_FLOAT = re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$")
 _UniqueKeyLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXPONENT_FLOAT,
                                        list("-+0123456789."))

@@ -425,9 +425,10 @@ class _QueryFields(StrictModel):
 def checked_query(scenario: "Scenario", start: Any, goal: Any, start_time: Any
                   ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """(start, goal, start_time) of a query in ``scenario``'s world, held to the rules of
-    the scenario's own (finite numbers of its dimension, in its band, a start time in range,
-    a goal apart from the start), or a one-line ScenarioError naming ``query.`` and the
-    field."""
+    the scenario's own (finite numbers of its dimension, in a band above the sea, a start
+    time in range, a goal apart from the start), or a one-line ScenarioError naming
+    ``query.`` and the field. Over a band above the ground the planners judge a z (the
+    endpoint statuses), as they judge a point in an obstacle."""
     try:
         fields = _QueryFields.model_validate(
             {"start": start, "goal": goal, "start_time": start_time},
@@ -778,9 +779,11 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
 
 
 def _covers(outer: MapBounds, inner: MapBounds) -> bool:
-    """Whether the rectangle ``outer`` holds all of ``inner``."""
-    return (outer.xmin <= inner.xmin and inner.xmax <= outer.xmax
-            and outer.ymin <= inner.ymin and inner.ymax <= outer.ymax)
+    """Whether the rectangle ``outer`` holds all of ``inner``, to :data:`POINT_TOLERANCE`
+    (a grid's extent is its cells times their size, 3 × 0.3 = 0.8999999999999999)."""
+    tol = POINT_TOLERANCE
+    return (outer.xmin - tol <= inner.xmin and inner.xmax <= outer.xmax + tol
+            and outer.ymin - tol <= inner.ymin and inner.ymax <= outer.ymax + tol)
 
 
 def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, confine: bool

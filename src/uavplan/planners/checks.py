@@ -168,14 +168,21 @@ def check_success_is_feasible_to_the_evaluator(cls: type[Planner], problem: Prob
     its threats) the planner succeeds, so that this is ever put to the test."""
     open_field = Problem.from_scenario(problem.scenario.model_copy(
         update={"static_threats": (), "mobile_threats": (), "no_fly_zones": ()}))
-    for case, planned in (("the problem", problem), ("an open field", open_field)):
-        result = _run(cls, planned)
-        _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
-        if result.ok:
-            metrics = evaluate(planned, result.path.waypoints, result.path.times)
-            _expect(cls, metrics.feasible and metrics == result.metrics,
-                    f"{case}: a success that the evaluator does not score as reported")
+    _expect_scored_as_reported(cls, problem, "the problem")
+    result = _expect_scored_as_reported(cls, open_field, "an open field")
     _expect(cls, result.ok, f"an open field ended {result.status.value}: {result.message}")
+
+
+def _expect_scored_as_reported(cls: type[Planner], problem: Problem, case: str) -> Result:
+    """A run on ``problem`` ends with a known status, and a success with a path the evaluator
+    scores as the result reports."""
+    result = _run(cls, problem)
+    _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
+    if result.ok:
+        metrics = evaluate(problem, result.path.waypoints, result.path.times)
+        _expect(cls, metrics.feasible and metrics == result.metrics,
+                f"{case}: a success that the evaluator does not score as reported")
+    return result
 
 
 def check_the_result_round_trips_through_json(cls: type[Planner], problem: Problem) -> None:

@@ -18,7 +18,7 @@ from uavplan.cli.commands.common import (
     echo_json,
     load_argument,
 )
-from uavplan.cli.settings import parse_settings, with_seed
+from uavplan.cli.settings import parse_settings
 from uavplan.cli.terminal import progress
 from uavplan.errors import ParameterError
 from uavplan.experiments import interrupts
@@ -80,14 +80,14 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
         if refused is not None:
             raise ParameterError(loaded.name, "--max-nodes", refused)
     if loaded.fleet is not None:
-        return _plan_fleet(scenario, loaded, planner, with_seed(seed, planner), time_limit,
+        return _plan_fleet(scenario, loaded, planner, seed, time_limit,
                            out, smooth, fleet_method or "prioritized", as_json)
     if fleet_method is not None:
         raise ParameterError(loaded.name, "--fleet-method", "only for a scenario with a fleet")
     total = getattr(planner.params, "iterations", 0)
     with progress("planning", not as_json and total > 0) as advance:
         problem = Problem.from_scenario(loaded)
-        result = planner.plan(problem, seed=with_seed(seed, planner), time_limit=time_limit,
+        result = planner.plan(problem, seed=seed, time_limit=time_limit,
                               callback=None if advance is None else
                               lambda info: advance(info.iteration, total))
     interrupts.check()
@@ -174,12 +174,13 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
         write_fleet_flight_outputs,
         write_flight_outputs,
     )
+    from uavplan.planners.base import run_seed
     from uavplan.world.core import World
 
     believed = World.from_scenario(load_argument(belief))
     real = World.from_scenario(load_argument(truth))
     planner = planner_from_settings(planner_name, parse_settings(settings))
-    seed = with_seed(seed, planner)
+    seed = run_seed(seed, planner.specs)  # one for the flight's every replan, recorded
     fleet = believed.scenario.fleet is not None
     fly = simulate_fleet if fleet else simulate
     with progress("flying") as advance:
