@@ -70,6 +70,22 @@ def test_a_look_at_the_last_point_is_an_arrival_not_a_replan() -> None:
     np.testing.assert_allclose(flight.waypoints[-1], belief.goal)
 
 
+def test_a_flight_without_a_seed_records_the_one_it_drew() -> None:
+    """Every plan of a flight uses one seed, drawn when none is given and recorded, so that
+    the flight repeats; a planner that draws no random numbers records none."""
+    belief, truth = _pair()
+    planner = get_planner("aco", ants=10, iterations=20)
+    flights = [simulate(World.from_scenario(belief), World.from_scenario(truth), planner,
+                        sensing_range=6.0, replan_every=1.0) for _ in range(2)]
+    assert all(isinstance(f.seed, int) for f in flights) and flights[0].replans > 0
+    again = simulate(World.from_scenario(belief), World.from_scenario(truth), planner,
+                     seed=flights[0].seed, sensing_range=6.0, replan_every=1.0)
+    np.testing.assert_array_equal(again.waypoints, flights[0].waypoints)
+    fixed = simulate(World.from_scenario(belief), World.from_scenario(truth),
+                     get_planner("astar"), sensing_range=6.0, replan_every=1.0)
+    assert fixed.seed is None
+
+
 def test_planning_from_a_later_start_time_equals_moving_the_threats(tmp_path) -> None:
     t0 = 3.0
     later = scenario_from_dict(WORLD | {"start_time": t0, "mobile_threats": [BELIEVED]})

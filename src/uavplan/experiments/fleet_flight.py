@@ -37,7 +37,7 @@ from uavplan.experiments.simulate import (
     fly,
     updated_belief,
 )
-from uavplan.planners.base import Planner
+from uavplan.planners.base import Planner, run_seed
 from uavplan.planners.fleet import plan_fleet, vehicle_seed, vehicle_threat
 from uavplan.result import Path, Result
 from uavplan.world.core import Query, World
@@ -91,13 +91,16 @@ class FleetFlight:
     """A fleet's closed-loop flight: ``arrived`` when every vehicle arrived and no two came
     closer than the separation, else the worst vehicle's status (``collided`` also when a
     pair lost its separation), one :class:`VehicleFlight` per vehicle in fleet order, and
-    the fleet's metrics of the flown paths in the truth."""
+    the fleet's metrics of the flown paths in the truth; ``seed``: the fleet's, from which
+    every vehicle's plans draw theirs (drawn when none was given, so that the flight can be
+    repeated)."""
 
     status: str
     message: str
     vehicles: tuple[VehicleFlight, ...]
     metrics: FleetMetrics
     first_plan_time_s: float
+    seed: int | None = None
 
     @property
     def replans(self) -> int:
@@ -142,6 +145,7 @@ def simulate_fleet(belief: World, truth: World, planner: Planner, *, seed: int |
         raise ParameterError(stated.name, "max_time", f"the flight may last {max_time:.4g} s, "
                              f"over {MAX_STEPS:,} steps of {step:g} s", max_time)
     tick = time.perf_counter()
+    seed = run_seed(seed, planner.specs)
     first = plan_fleet(belief, planner, seed=seed)
     first_time = time.perf_counter() - tick
     vehicles = [VehicleFlight(uav.name, i, belief, None,
@@ -170,7 +174,7 @@ def simulate_fleet(belief: World, truth: World, planner: Planner, *, seed: int |
             heapq.heappush(events, _next_event(vehicle, truth, options))
         if progress is not None:
             progress(_fraction_done(vehicles))
-    return _finished(vehicles, truth, first_time)
+    return _finished(vehicles, truth, first_time, seed)
 
 
 @dataclass(frozen=True)
@@ -239,8 +243,10 @@ def _fraction_done(vehicles: list[VehicleFlight]) -> float:
     return sum(v.status is not None for v in vehicles) / len(vehicles)
 
 
-def _finished(vehicles: list[VehicleFlight], truth: World, first_time: float) -> FleetFlight:
-    """Score the flown paths in the truth and state the fleet's outcome."""
+def _finished(vehicles: list[VehicleFlight], truth: World, first_time: float,
+              seed: int | None) -> FleetFlight:
+    """Score the flown paths in the truth and state the fleet's outcome (the flight's
+    ``seed``)."""
     flown = [v.flown if len(v.waypoints) >= 2 else None for v in vehicles]
     own, metrics = evaluate_fleet(truth, flown)
     for vehicle, scored in zip(vehicles, own, strict=True):
@@ -252,4 +258,4 @@ def _finished(vehicles: list[VehicleFlight], truth: World, first_time: float) ->
         status = "collided"
         message = "lost separation: " + ", ".join(
             f"{c.first}-{c.second} {c.clearance:.4g}" for c in metrics.conflicts)
-    return FleetFlight(status, message, tuple(vehicles), metrics, first_time)
+    return FleetFlight(status, message, tuple(vehicles), metrics, first_time, seed)

@@ -23,7 +23,7 @@ import numpy as np
 from uavplan.errors import ParameterError
 from uavplan.evaluation.evaluate import Metrics, evaluate
 from uavplan.model.scenario import MobileThreat, Scenario, ScenarioError
-from uavplan.planners.base import Planner
+from uavplan.planners.base import Planner, run_seed
 from uavplan.result import Result
 from uavplan.world.core import Query, World
 from uavplan.world.geometry import in_space
@@ -40,7 +40,8 @@ MAX_STEPS = 10_000_000
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Outcome of a closed-loop flight."""
+    """Outcome of a closed-loop flight; ``seed``: the one every plan of it used (drawn when
+    none was given, so that the flight can be repeated)."""
 
     status: str
     message: str
@@ -50,6 +51,7 @@ class SimulationResult:
     replans: int
     plan_times_s: list[float] = field(default_factory=list)
     beliefs: list[dict[str, Any]] = field(default_factory=list)
+    seed: int | None = None
 
     @property
     def replan_times(self) -> list[float]:
@@ -140,6 +142,7 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
                             "uavplan.experiments.fleet_flight.simulate_fleet")
     check_flight(stated, truth.scenario, planner, warm_start, sensing_range=sensing_range,
                  replan_every=replan_every, deviation=deviation, step=step)
+    seed = run_seed(seed, planner.specs)
     truth_table = truth.threats
     world = belief
     query = Query.from_scenario(stated)
@@ -184,7 +187,7 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
     metrics = (evaluate(truth.problem(), waypoints, times) if len(waypoints) >= 2
                else None)
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
-                            plan_times, beliefs)
+                            plan_times, beliefs, seed)
 
 
 def check_flight(belief: Scenario, truth: Scenario, planner: Planner, warm_start: bool,

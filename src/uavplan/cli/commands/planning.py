@@ -174,13 +174,11 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
         write_fleet_flight_outputs,
         write_flight_outputs,
     )
-    from uavplan.planners.base import run_seed
     from uavplan.world.core import World
 
     believed = World.from_scenario(load_argument(belief))
     real = World.from_scenario(load_argument(truth))
     planner = planner_from_settings(planner_name, parse_settings(settings))
-    seed = run_seed(seed, planner.specs)  # one for the flight's every replan, recorded
     fleet = believed.scenario.fleet is not None
     fly = simulate_fleet if fleet else simulate
     with progress("flying") as advance:
@@ -189,13 +187,14 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                      progress=None if advance is None else
                      lambda fraction: advance(round(100 * fraction), 100))
     interrupts.check()
-    document = flight.to_dict() | {"planner": planner_name, "seed": seed,
+    document = flight.to_dict() | {"planner": planner_name, "seed": flight.seed,
                                    "scenario_file": scenario_reference(truth)}
     if out is not None:
         (write_fleet_flight_outputs if fleet else write_flight_outputs)(flight, real, document,
                                                                          out)
     summary = fleet_flight_summary if fleet else flight_summary
-    echo(json_text(document) if as_json else summary(flight, planner_name, seed), nl=False)
+    echo(json_text(document) if as_json else summary(flight, planner_name, flight.seed),
+         nl=False)
     return EXIT_OK if flight.status == "arrived" else EXIT_NO_PATH
 
 
