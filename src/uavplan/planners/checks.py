@@ -120,19 +120,23 @@ def check_stagnation_stops_an_iterative_planner(cls: type[Planner], problem: Pro
 
 
 def check_the_callback_is_called_or_refused(cls: type[Planner], problem: Problem) -> None:
-    """A planner that reports progress calls back with IterationInfo in order; any other
-    refuses a callback."""
+    """A planner that reports progress calls back with IterationInfo in order, the last
+    report of a run that found its path holding that path's cost (finite); any other refuses
+    a callback."""
     seen: list[IterationInfo] = []
     if not cls.specs.supports_callback:
         _refused(cls, lambda: cls().plan(problem, callback=seen.append), "callback",
                  "a callback for a planner that reports no progress")
         return
-    _run(cls, problem, callback=seen.append)
+    result = _run(cls, problem, callback=seen.append)
     _expect(cls, bool(seen) and all(isinstance(info, IterationInfo) for info in seen),
             "the callback was not called with IterationInfo")
     steps = [info.iteration for info in seen]
     _expect(cls, steps == list(range(1, len(steps) + 1)),
             f"IterationInfo.iteration must count 1, 2, …; got {steps[:5]}")
+    _expect(cls, result.status is not Status.SUCCESS or math.isfinite(seen[-1].best_cost),
+            "the last report of a run that found a path must hold its cost (best_cost "
+            f"finite; got {seen[-1].best_cost})")
 
 
 def check_the_same_seed_gives_the_same_result(cls: type[Planner], problem: Problem) -> None:

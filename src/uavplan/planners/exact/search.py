@@ -253,7 +253,8 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
     """Run the compiled search in chunks until it ends, the time limit passes (checked before
     every chunk, so one shorter than the setup stops before the first), or a KeyboardInterrupt
     (Ctrl-C, or raised by ``callback``) cancels it. ``callback`` gets an
-    :class:`IterationInfo` after every chunk: ``iteration`` counts chunks, ``iterations`` is 0
+    :class:`IterationInfo` after every chunk, the last one too (the one that ends the search):
+    ``iteration`` counts chunks, ``iterations`` is 0
     (unknown in advance), ``best_cost`` is the cost of the best complete path so far (inf
     before one, and ``success_rate`` 0 until then, 1 after), ``best_length`` is nan."""
     room = max(min(_INITIAL_STATES, spec.max_states), spec.branching + 1)
@@ -274,11 +275,13 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
             tick = time.perf_counter()
             before = int(state.counters[EXPANDED])
             code = space_time_chunk(spec, state, budget)
-            if code != PAUSED:
+            if code == FULL:
                 continue
             chunks += 1
-            per_expansion = (time.perf_counter() - tick) / max(1, state.counters[EXPANDED] - before)
-            budget = max(_FIRST_CHUNK, int(_CHUNK_SECONDS / max(per_expansion, 1e-9)))
+            if code == PAUSED:
+                per_expansion = ((time.perf_counter() - tick)
+                                 / max(1, state.counters[EXPANDED] - before))
+                budget = max(_FIRST_CHUNK, int(_CHUNK_SECONDS / max(per_expansion, 1e-9)))
             if callback is not None:
                 best = float(state.incumbent[0])
                 callback(IterationInfo(chunks, 0, best, math.nan, float(math.isfinite(best))))
