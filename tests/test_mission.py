@@ -361,3 +361,42 @@ def test_a_radius_that_rounding_left_just_below_the_floor_is_the_floor(planned) 
     assert mission(0.1).acceptance_radius == m.MULTIROTOR_MIN_RADIUS_M
     with pytest.raises(ScenarioError, match=r"the path allows at most 0\.045 m"):
         mission(0.09)
+
+
+def _flown_arrivals(mission: m.Mission) -> np.ndarray:
+    """The time the vehicle reaches each waypoint item, flying the items in order: each leg at
+    the ground speed the last DO_CHANGE_SPEED set, after the hold of the waypoint it leaves."""
+    points = mission.path.waypoints
+    arrivals = [float(mission.path.times[0])]
+    speed, hold, reached = math.nan, 0.0, 0
+    for item in mission.items:
+        if item.command == m.MAV_CMD_DO_CHANGE_SPEED:
+            speed = item.params[1]
+        elif item.command == m.MAV_CMD_NAV_WAYPOINT:
+            if reached:
+                leg = float(np.linalg.norm(points[reached] - points[reached - 1]))
+                arrivals.append(arrivals[-1] + hold + leg / speed)
+            hold, reached = item.params[0], reached + 1
+    return np.array(arrivals)
+
+
+@pytest.mark.parametrize("name", ["paper-set1-mixed", "paper-set1-mixed-3d"])
+def test_a_step_time_model_mission_changes_speed_where_the_plan_does(name) -> None:
+    """Under ``time_model: step`` a diagonal lattice step lasts h / v like an axis step, so it
+    is flown √2 times faster: the mission sets each leg's ground speed, and flying its items
+    reaches every waypoint at the planned time (the distance model's missions keep one speed)."""
+    base = load_scenario(bundled_scenario(name))
+    scenario = base.model_copy(update={"time_model": "step"})
+    path = get_planner("optimal").plan(Problem.from_scenario(scenario)).path
+    mission = m.build_mission(scenario, path)
+    speeds = [i.params[1] for i in mission.items if i.command == m.MAV_CMD_DO_CHANGE_SPEED]
+    assert len(speeds) > 1 and max(speeds) == pytest.approx(math.sqrt(2) * scenario.uav.speed)
+    np.testing.assert_allclose(_flown_arrivals(mission), mission.path.times, rtol=0, atol=1e-9)
+    changes = [w["leaves_at_m_s"] for w in mission.schedule()["waypoints"] if "leaves_at_m_s" in w]
+    assert changes == speeds[1:]
+    assert evaluate(Problem.from_scenario(scenario), mission.path.waypoints,
+                    mission.path.times).feasible
+    same = m.build_mission(base, get_planner("optimal").plan(Problem.from_scenario(base)).path)
+    assert [i.params[1] for i in same.items if i.command == m.MAV_CMD_DO_CHANGE_SPEED] == [
+        base.uav.speed]
+    np.testing.assert_allclose(_flown_arrivals(same), same.path.times, rtol=0, atol=1e-9)

@@ -17,6 +17,7 @@ from uavplan.errors import ScenarioError
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.outputs import mission as m
 from uavplan.planners import get_planner
+from uavplan.result import Path
 from uavplan.world.core import Problem
 
 
@@ -221,3 +222,20 @@ def test_the_colony_retimes_its_route_with_the_waits_that_pay(name: str) -> None
     assert flying.ok and waiting.ok and "corridor_rounds" not in flying.stats.extras
     assert waiting.metrics.hover_time > 0
     assert waiting.metrics.total_cost < flying.metrics.total_cost
+
+
+def test_an_ardupilot_hold_of_whole_seconds_survives_the_clocks_rounding() -> None:
+    """Held from 8.407106781186548 s to 17.40710678118655 s, the UAV waits
+    9.000000000000002 s by subtraction: ArduPilot holds it as 9 whole seconds; a wait of
+    9.5 s is still refused."""
+    start = 8.407106781186548
+    problem = _hovering(start_time=start, geo_origin={"lat": 47.0, "lon": 8.0, "alt": 400.0})
+    points, times = _wait_then_fly(problem, 9.0)
+    times = np.array([start, 17.40710678118655, 17.40710678118655 + times[2] - 9.0])
+    assert times[1] - times[0] != 9.0 and evaluate(problem, points, times).feasible
+    mission = m.build_mission(problem.scenario, Path(points, times), autopilot="ardupilot")
+    holds = [item.params[0] for item in mission.items if item.command == m.MAV_CMD_NAV_WAYPOINT]
+    assert holds == [9.0, 0.0]
+    longer = np.array([start, start + 9.5, start + 9.5 + times[2] - times[1]])
+    with pytest.raises(ScenarioError, match=r"waits 9\.5 s"):
+        m.build_mission(problem.scenario, Path(points, longer), autopilot="ardupilot")

@@ -25,10 +25,12 @@ Conventions (docs/model.md, "Missions"):
   skipped) and at most the smaller of the static and mobile clearances the evaluator reports.
   A vehicle that cannot fly so tight a radius (a fixed wing's turn radius ``v² / (g tan φ)``)
   is refused with a one-line error.
-- Timing: the mission flies at the planned ground speed from the start; each waypoint's planned
-  time goes to a companion schedule. On ArduPilot a departure time of day becomes a
-  ``MAV_CMD_NAV_DELAY`` (time-of-day form) after the takeoff; PX4 delays by seconds only, so
-  a time of day is refused there.
+- Timing: the mission flies each leg at its planned ground speed (a DO_CHANGE_SPEED after the
+  takeoff, and another wherever the speed changes: under ``time_model: step`` a diagonal
+  lattice step is flown √2 times faster than an axis step, and merged legs never mix the
+  two); each waypoint's planned time goes to a companion schedule. On ArduPilot a departure
+  time of day becomes a ``MAV_CMD_NAV_DELAY`` (time-of-day form) after the takeoff; PX4
+  delays by seconds only, so a time of day is refused there.
 """
 
 from __future__ import annotations
@@ -87,6 +89,12 @@ MULTIROTOR_MIN_RADIUS_M = 0.05
 #: and still be the floor: what rounding takes from half a leg or a clearance computed in
 #: floating point, far below any distance the autopilot resolves.
 RADIUS_ROUNDING = 1e-9
+#: Seconds a hold may differ from a whole number and still be that number for ArduPilot (the
+#: planned times it is the difference of carry the clock's rounding).
+HOLD_TOLERANCE_S = 1e-6
+#: Relative difference under which two legs fly at one speed (their times carry the rounding
+#: of the scenario's clock).
+SPEED_TOLERANCE = 1e-6
 #: Default roll limits of the fixed-wing controllers (PX4 FW_R_LIM, ArduPlane ROLL_LIMIT_DEG).
 FIXED_WING_ROLL_LIMIT_DEG = {"px4": 50.0, "ardupilot": 45.0}
 #: Takeoff pitch for fixed wings (NAV_TAKEOFF param 1), degrees.
@@ -128,7 +136,9 @@ class Mission:
     """A mission ready to write or upload: ``items`` exclude the home position; ``path`` is the
     merged path its waypoint items fly, in map metres with the planned times of arrival (a
     wait is one waypoint item held for its duration, so after a hold the next leg lasts the
-    hold and the flight: ``path`` is the schedule's, not a path to re-evaluate)."""
+    hold and the flight: ``path`` is the schedule's, not a path to re-evaluate). ``speed`` is
+    the ground speed set after the takeoff, that of the first leg; a later leg planned at
+    another speed has its own DO_CHANGE_SPEED after the waypoint it leaves."""
 
     autopilot: Autopilot
     vehicle: Vehicle
@@ -143,10 +153,9 @@ class Mission:
     altitude_frame: AltitudeFrame = "relative"
 
     def schedule(self) -> dict[str, object]:
-        """The companion schedule: when each waypoint item is to be reached (scenario clock)
-        and the vehicle parameters the mission relies on."""
-        waypoints = [(seq, item) for seq, item in enumerate(self.items, start=1)
-                     if item.command == MAV_CMD_NAV_WAYPOINT]
+        """The companion schedule: when each waypoint item is to be reached (scenario clock),
+        the ground speed it leaves at where that changes, and the vehicle parameters the
+        mission relies on."""
         return {
             "autopilot": self.autopilot, "vehicle": self.vehicle,
             "altitude_reference": ("metres above the ground under each waypoint (terrain frame)"
@@ -155,11 +164,22 @@ class Mission:
             "home": list(self.home), "cruise_altitude_m": self.cruise_altitude,
             "speed_m_s": self.speed, "acceptance_radius_m": self.acceptance_radius,
             "departure_utc": self.departure_utc, "parameters": self.parameters,
-            "waypoints": [{"item": seq, "lat": item.lat, "lon": item.lon, "alt_m": item.alt,
-                           "t_s": t} | ({"hold_s": item.params[0]} if item.params[0] else {})
-                          for (seq, item), t in
-                          zip(waypoints, self.path.times.tolist(), strict=True)],
+            "waypoints": self._timed_waypoints(),
         }
+
+    def _timed_waypoints(self) -> list[dict[str, object]]:
+        """Each waypoint item with its planned time of arrival, its hold, and the speed a
+        DO_CHANGE_SPEED right after it sets for the next leg."""
+        entries: list[dict[str, object]] = []
+        times = iter(self.path.times.tolist())
+        for seq, item in enumerate(self.items, start=1):
+            if item.command == MAV_CMD_NAV_WAYPOINT:
+                entries.append({"item": seq, "lat": item.lat, "lon": item.lon, "alt_m": item.alt,
+                                "t_s": next(times)}
+                               | ({"hold_s": item.params[0]} if item.params[0] else {}))
+            elif item.command == MAV_CMD_DO_CHANGE_SPEED and entries:
+                entries[-1]["leaves_at_m_s"] = item.params[1]
+        return entries
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready form (items as dicts)."""
@@ -181,20 +201,47 @@ def check_altitude(altitude: float | None, source: str = "export") -> float:
 
 
 def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
-    """``path`` without the interior vertices where it goes straight on (same heading before
-    and after): positions and times of the flight are unchanged at constant speed."""
+    """``path`` without the interior vertices where it goes straight on at the same speed
+    (same heading and ground speed before and after): positions and times of the flight are
+    unchanged. A diagonal lattice step of ``time_model: step`` is flown faster than an axis
+    step, so a run of diagonals never merges with the axis leg it continues."""
     points = np.asarray(path.waypoints, dtype=float)
     if len(points) <= 2:
         return path
+    times = np.asarray(path.times, dtype=float)
     space = np.pad(points, ((0, 0), (0, 3 - points.shape[1])))  # (N, 3): z 0 on a plane
     before = space[1:-1] - space[:-2]
     after = space[2:] - space[1:-1]
     cross = np.linalg.norm(np.cross(before, after), axis=1)
     scale = np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
     dot = (before * after).sum(axis=1)
-    straight = (np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
+    speeds = _speeds(np.linalg.norm(np.diff(space, axis=0), axis=1), np.diff(times))
+    straight = ((np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
+                & ~_speed_changes(speeds[:-1], speeds[1:]))
     keep = np.concatenate([[True], ~straight, [True]])
-    return Path(points[keep], np.asarray(path.times, dtype=float)[keep])
+    return Path(points[keep], times[keep])
+
+
+def _speeds(lengths: np.ndarray, seconds: np.ndarray) -> np.ndarray:
+    """Ground speed of legs of ``lengths`` flown in ``seconds`` (0 for a wait in place)."""
+    return np.divide(lengths, seconds, out=np.zeros_like(lengths), where=seconds > 0)
+
+
+def _speed_changes(current: np.ndarray, following: np.ndarray) -> np.ndarray:
+    """Whether each ``following`` speed differs from the ``current`` one beyond
+    :data:`SPEED_TOLERANCE`."""
+    return np.abs(following - current) > SPEED_TOLERANCE * np.maximum(current, following)
+
+
+def leg_speeds(path: Path, holds: np.ndarray, speed: float) -> np.ndarray:
+    """The ground speed of each leg of a mission's ``path`` (waypoints with their times of
+    arrival, each held ``holds`` seconds before leaving): length over the time from leaving
+    one waypoint to reaching the next; a leg flown at the UAV's ``speed`` reads that speed
+    exactly."""
+    points = np.asarray(path.waypoints, dtype=float)
+    seconds = np.diff(np.asarray(path.times, dtype=float)) - holds[:-1]
+    speeds = _speeds(np.linalg.norm(np.diff(points, axis=0), axis=1), seconds)
+    return np.where(_speed_changes(np.full_like(speeds, speed), speeds), speeds, speed)
 
 
 def arrivals_and_holds(path: Path) -> tuple[Path, np.ndarray]:
@@ -334,6 +381,26 @@ def _ending(vehicle: Vehicle, lat: float, lon: float,
     return MissionItem(command, frame, (0.0, 0.0, 0.0, math.nan), lat, lon, 0.0)
 
 
+def _whole_seconds(holds: np.ndarray) -> np.ndarray:
+    """``holds`` as the whole seconds ArduPilot holds for (it truncates NAV_WAYPOINT's param
+    1), refused where a hold is not one: the difference of two planned times of a whole
+    number of seconds apart is taken as that number."""
+    whole = np.round(holds)
+    fractional = np.abs(holds - whole) > HOLD_TOLERANCE_S
+    if fractional.any():
+        raise OutputError("export", "autopilot", "ArduPilot holds a whole number of seconds at "
+                          "a waypoint (it truncates param 1) and the path waits "
+                          f"{float(holds[fractional][0]):g} s: export it for PX4, or plan "
+                          "waits of whole seconds (h / v a whole number)")
+    return whole
+
+
+def _speed_item(speed: float) -> MissionItem:
+    """MAV_CMD_DO_CHANGE_SPEED to ``speed`` m/s over the ground, for the legs that follow."""
+    return MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
+                       (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0), 0.0, 0.0, 0.0)
+
+
 def _radius_parameters(autopilot: Autopilot, vehicle: Vehicle, radius: float
                        ) -> dict[str, float]:
     """Vehicle parameters that set the acceptance radius where the autopilot ignores the
@@ -364,19 +431,18 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     if vehicle == "fixed-wing" and holds.any():
         raise OutputError("export", "vehicle", "the path waits in place, which a fixed wing "
                           "cannot: plan it for a UAV that cannot hover")
-    if autopilot == "ardupilot" and (holds != np.round(holds)).any():
-        raise OutputError("export", "autopilot", "ArduPilot holds a whole number of seconds at "
-                          "a waypoint (it truncates param 1) and the path waits "
-                          f"{float(holds[holds != np.round(holds)][0]):g} s: export it for "
-                          "PX4, or plan waits of whole seconds (h / v a whole number)")
-    speed = scenario.uav.speed
-    floor = acceptance_floor(autopilot, vehicle, speed)
+    if autopilot == "ardupilot":
+        holds = _whole_seconds(holds)
+    speeds = leg_speeds(merged, holds, scenario.uav.speed)
+    speed = float(speeds[0])
+    fastest = float(speeds.max())
+    floor = acceptance_floor(autopilot, vehicle, fastest)
     if floor * (1 - RADIUS_ROUNDING) <= allowed < floor:
         allowed = floor  # a leg of twice the floor, or a clearance of it, as rounding left it
     radius = allowed if acceptance_radius is None else acceptance_radius
     if not (math.isfinite(radius) and floor <= radius <= allowed):
         raise OutputError("export", "acceptance_radius", f"the path allows at most "
-                          f"{allowed:.3g} m and a {autopilot} {vehicle} at {speed:g} m/s "
+                          f"{allowed:.3g} m and a {autopilot} {vehicle} at {fastest:g} m/s "
                           f"needs at least {floor:.3g} m", radius)
     lat, lon, _ = to_geodetic(merged.waypoints[:, :2], scenario.geo_origin)
     heights, mav_frame, home_amsl = waypoint_altitudes(
@@ -384,13 +450,16 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     altitude = float(heights[0])
     yaw = math.nan if autopilot == "px4" else 0.0
     items = [_takeoff(autopilot, vehicle, float(lat[0]), float(lon[0]), altitude, mav_frame),
-             MissionItem(MAV_CMD_DO_CHANGE_SPEED, MAV_FRAME_MISSION,
-                         (float(SPEED_TYPE_GROUNDSPEED), speed, -1.0, 0.0), 0.0, 0.0, 0.0)]
+             _speed_item(speed)]
     if departure_utc is not None:
         items.append(_departure_item(autopilot, departure_utc))
-    items += [MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (hold, radius, 0.0, yaw), float(a),
-                          float(o), float(h))
-              for a, o, h, hold in zip(lat, lon, heights, holds.tolist(), strict=True)]
+    changes = np.concatenate([[False], _speed_changes(speeds[:-1], speeds[1:]), [False]])
+    for a, o, h, hold, change, following in zip(lat, lon, heights, holds.tolist(), changes,
+                                                np.append(speeds, speed), strict=True):
+        items.append(MissionItem(MAV_CMD_NAV_WAYPOINT, mav_frame, (hold, radius, 0.0, yaw),
+                                 float(a), float(o), float(h)))
+        if change:  # the next leg flies at another speed (a diagonal step of time_model: step)
+            items.append(_speed_item(float(following)))
     items.append(_ending(vehicle, float(lat[-1]), float(lon[-1]), mav_frame))
     return Mission(autopilot, vehicle, (float(lat[0]), float(lon[0]), home_amsl),
                    tuple(items), altitude, speed, radius, merged, departure_utc,
