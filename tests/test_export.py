@@ -298,3 +298,28 @@ def test_every_format_is_one_registered_writer() -> None:
     assert list(WRITERS) == ["plan", "wpl", "geojson", "kml", "csv"]
     for writer in WRITERS.values():
         assert all(format_of(f"a{suffix}") == writer.name for suffix in writer.suffixes)
+
+
+def test_a_geofence_keeps_the_hole_of_a_no_fly_zone_open() -> None:
+    """A .plan geofence has no holes: a zone around a hole that holds the whole flight is
+    fenced as hole-free pieces whose union is the zone (read back in metres), none holding
+    home or a waypoint; before, the outer ring alone fenced the vehicle in."""
+    import shapely
+
+    data = {"schema_version": 1, "name": "hole", "geo_origin": {"lat": 10.0, "lon": 10.0,
+                                                                 "alt": 5.0},
+            "map": {"xmin": 0, "xmax": 200, "ymin": 0, "ymax": 200},
+            "start": [60.0, 100.0], "goal": [140.0, 100.0],
+            "uav": {"speed": 5.0, "radius": 1.0}, "grid": {"resolution": 5.0, "frame": "map"},
+            "no_fly_zones": [{"polygon": [[10, 10], [190, 10], [190, 190], [10, 190]],
+                              "holes": [[[40, 40], [160, 40], [160, 160], [40, 160]],
+                                        [[170, 20], [180, 20], [175, 30]]]}]}
+    scenario = scenario_from_dict(data)
+    path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
+    fence = json.loads(export_path(scenario, path, "plan"))["geoFence"]["polygons"]
+    parts = [shapely.Polygon(_enu(scenario, *np.array(p["polygon"]).T)) for p in fence]
+    zone = shapely.Polygon(data["no_fly_zones"][0]["polygon"], data["no_fly_zones"][0]["holes"])
+    assert len(parts) > 1 and all(p.is_valid and not p.interiors for p in parts)
+    assert not any(f["inclusion"] for f in fence)
+    assert shapely.union_all(parts).symmetric_difference(zone).area < 1e-5 * zone.area
+    assert not any(p.intersects(shapely.Point(w)) for p in parts for w in path.waypoints)

@@ -22,6 +22,7 @@ from typing import Any, Literal
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.geometry.polygon import orient
 
 from uavplan.errors import OutputError, printable
@@ -175,8 +176,12 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
         circles.append({"circle": {"center": [float(clat[0]), float(clon[0])],
                                    "radius": threat.radius + scenario.uav.radius},
                         "inclusion": False, "version": 1})
-    polygons = [{"inclusion": False, "polygon": np.column_stack([lat, lon])[:-1].tolist(),
-                 "version": 1} for (lon, lat), *_ in _zone_rings(scenario, origin)]
+    polygons = []
+    for zone in scenario.no_fly_zones:
+        for part in _hole_free_parts(shapely.Polygon(zone.polygon, zone.holes)):
+            lat, lon, _ = to_geodetic(np.asarray(orient(part, sign=1.0).exterior.coords), origin)
+            polygons.append({"inclusion": False,
+                             "polygon": np.column_stack([lat, lon])[:-1].tolist(), "version": 1})
     plan = {
         "fileType": "Plan",
         "geoFence": {"circles": circles, "polygons": polygons, "version": 2},
@@ -192,6 +197,20 @@ def _plan(scenario: Scenario, mission: Mission) -> str:
         "version": 1,
     }
     return json.dumps(plan, indent=2, allow_nan=False) + "\n"
+
+
+def _hole_free_parts(zone: shapely.Polygon) -> list[shapely.Polygon]:
+    """Polygons without holes whose union is ``zone``, for a geofence, which has none: a zone
+    with a hole is cut by the vertical line through a point inside it, and each piece again
+    until none has a hole (an exclusion fence of the outer ring alone would fence in home
+    and a path that fly inside the hole)."""
+    if not zone.interiors:
+        return [zone]
+    x = shapely.Polygon(zone.interiors[0]).representative_point().x
+    _, low, _, high = zone.bounds
+    cut = shapely.LineString([(x, low - 1.0), (x, high + 1.0)])
+    pieces = shapely.ops.split(zone, cut).geoms
+    return [part for piece in pieces for part in _hole_free_parts(piece)]
 
 
 def _unwrapped(lon: np.ndarray) -> np.ndarray:
