@@ -270,7 +270,21 @@ def test_export_never_overwrites_an_input(planned, tmp_path, capsys) -> None:
                                        capsys)
         assert code == 2 and len(err.strip().splitlines()) == 1, err
         assert "is an input of this command" in err
+    for command, target in (("view", scenario_file), ("view", result_file),
+                            ("animate", zones)):
+        with pytest.raises(SystemExit) as info:
+            main([command, str(result_file), "-o", str(target)])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and "is an input of this command" in err, err
     assert {f: f.read_bytes() for f in before} == before
+
+
+def test_the_viewer_is_written_only_as_html(planned, tmp_path, capsys) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["view", str(planned[2]), "-o", str(tmp_path / "view.png")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and len(err.strip().splitlines()) == 1
+    assert "the viewer is an HTML page" in err and not list(tmp_path.iterdir())
 
 
 @pytest.mark.parametrize("device", ["/dev/null", "/dev/stdout"])

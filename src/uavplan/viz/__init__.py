@@ -18,10 +18,19 @@ __all__ = ["VIEWERS", "write_view"]
 #: The self-contained HTML viewer of a path of each dimension: the animated plan view in 2-D,
 #: the plotly scene (the ``[viz]`` extra) in 3-D.
 VIEWERS = {2: "uavplan.viz.animate:write_viewer", 3: "uavplan.viz.view3d:write_viewer3d"}
+#: The viewer's file suffixes (``-``, standard output, takes any).
+VIEW_SUFFIXES = (".html", ".htm")
 
 
 def write_view(world: World, flights: Sequence[Flight], file: FilePath, title: str = ""
                ) -> FilePath:
-    """Write the viewer :data:`VIEWERS` names for the flights' dimension to ``file``."""
+    """Write the viewer :data:`VIEWERS` names for the flights' dimension to ``file``: an
+    HTML page, so a file of another suffix is refused."""
+    from uavplan.errors import OutputError
+    from uavplan.model.files import STDOUT
+
+    if str(file) != STDOUT and file.suffix.lower() not in VIEW_SUFFIXES:
+        raise OutputError(str(file), "", "the viewer is an HTML page: give a file ending in "
+                          ".html, or - for standard output", file.suffix or file.name)
     module, name = VIEWERS[flights[0].path.dims].split(":")
     return getattr(importlib.import_module(module), name)(world, flights, file, title)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import click
 
 from uavplan.cli.commands.common import EXIT_OK, confine_paths_option, written
-from uavplan.model.files import STDOUT
+from uavplan.model.files import STDOUT, refuse_input
 
 if TYPE_CHECKING:
     from uavplan.viz.flights import Flight
@@ -97,10 +97,12 @@ def animate_command(result: FilePath, output: FilePath | None, frames: int, fps:
                     scenario: str | None, uav: str | None) -> int:
     """The UAV and the mobile threats moving together, with the path flown so far; of a
     fleet's result every vehicle, each with its separation ring (one with --uav)."""
+    from uavplan.outputs.report import result_inputs
     from uavplan.viz.animate import animate
 
     world, flights, title = _result_flights(result, scenario, uav)
     target = output or result.with_suffix(".gif")
+    refuse_input(target, result_inputs(result, scenario))
     animate(world, flights, target, title, frames, fps)
     written(target)
     return EXIT_OK
@@ -134,10 +136,13 @@ def view_command(result: FilePath, output: FilePath | None, scenario: str | None
     """One self-contained HTML page: threats and UAV at time t, a slider and a play button
     (for a 3-D result an interactive 3-D view: terrain, threat volumes, the path); of a
     fleet's result every vehicle (one with --uav)."""
+    from uavplan.outputs.report import result_inputs
     from uavplan.viz import write_view
 
     world, flights, title = _result_flights(result, scenario, uav)
     target = output or result.with_suffix(".html")
+    if str(target) != STDOUT:
+        refuse_input(target, result_inputs(result, scenario))
     write_view(world, flights, target, title)
     written(target)
     return EXIT_OK
