@@ -127,8 +127,9 @@ def test_departure_time_of_day_is_a_nav_delay_on_ardupilot_only(planned) -> None
     assert mission.schedule()["departure_utc"] == "14:05:30"
     with pytest.raises(ScenarioError, match="PX4 missions can wait a number of seconds only"):
         m.build_mission(scenario, path, autopilot="px4", departure_utc="14:05:30")
-    with pytest.raises(ScenarioError, match="HH:MM:SS"):
-        m.build_mission(scenario, path, autopilot="ardupilot", departure_utc="25:00:00")
+    for clock in ("25:00:00", "\uff11\uff14:05:00", "+1:+2:+3", " 1: 2: 3", "1:2:3"):
+        with pytest.raises(ScenarioError, match="HH:MM:SS"):
+            m.build_mission(scenario, path, autopilot="ardupilot", departure_utc=clock)
 
 
 def test_schedule_gives_each_waypoint_its_planned_time(planned) -> None:

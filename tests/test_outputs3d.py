@@ -110,9 +110,13 @@ def test_missions_fly_each_waypoint_at_its_altitude() -> None:
     relative = waypoint_altitudes(VALLEY, valley_path.waypoints, "relative")[0]
     flown = {round(float(r[10]), 3) for r in waypoints}
     assert len(flown) > 1 and flown <= {round(float(z), 3) for z in relative}
-    plan = json.loads(export_path(VALLEY, valley_path, "plan", altitude_frame="terrain"))
+    plan = json.loads(export_path(VALLEY, valley_path, "plan", autopilot="ardupilot",
+                                  altitude_frame="terrain"))
     assert plan["mission"]["globalPlanAltitudeMode"] == 4
     assert {i["frame"] for i in plan["mission"]["items"] if i["command"] == 16} == {10}
+    # PX4 parses global frames with altitudes above home or AMSL only (mavlink_mission.cpp)
+    with pytest.raises(OutputError, match="PX4 missions take altitudes above home"):
+        export_path(VALLEY, valley_path, "plan", altitude_frame="terrain")
 
 
 def test_altitude_profile_and_result_figure(tmp_path) -> None:

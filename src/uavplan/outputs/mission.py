@@ -36,6 +36,7 @@ Conventions (docs/model.md, "Missions"):
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import asdict, dataclass, field
 from typing import Literal
 
@@ -348,11 +349,10 @@ def _departure_item(autopilot: Autopilot, departure_utc: str) -> MissionItem:
         raise OutputError("export", "departure_utc", "PX4 missions can wait a number of "
                           "seconds only, not until a time of day; start the mission on time "
                           "or use --autopilot ardupilot", departure_utc)
-    try:
-        hour, minute, second = (int(part) for part in departure_utc.split(":"))
-    except ValueError:
-        raise OutputError("export", "departure_utc", "expected HH:MM:SS",
-                          departure_utc) from None
+    clock = re.fullmatch(r"([0-9]{2}):([0-9]{2}):([0-9]{2})", departure_utc)
+    if clock is None:
+        raise OutputError("export", "departure_utc", "expected HH:MM:SS", departure_utc)
+    hour, minute, second = (int(part) for part in clock.groups())
     if not (0 <= hour < 24 and 0 <= minute < 60 and 0 <= second < 60):
         raise OutputError("export", "departure_utc", "expected HH:MM:SS", departure_utc)
     return MissionItem(MAV_CMD_NAV_DELAY, MAV_FRAME_MISSION,
@@ -424,6 +424,10 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
         raise OutputError(scenario.name, "geo_origin",
                           "a mission needs the scenario's geo_origin {lat, lon, alt}")
     check_path_dimensions(scenario, path, altitude)
+    if altitude_frame == "terrain" and autopilot == "px4":
+        raise OutputError("export", "altitude_frame", "PX4 missions take altitudes above home "
+                          "or above mean sea level only (it refuses terrain-frame items): use "
+                          "altitude frame relative, or autopilot ardupilot", altitude_frame)
     cruise = check_altitude(altitude)
     merged = merge_collinear(path)
     allowed = _allowed_radius(scenario, merged)
