@@ -337,3 +337,20 @@ def test_a_geofence_keeps_the_hole_of_a_no_fly_zone_open() -> None:
     assert not any(f["inclusion"] for f in fence)
     assert shapely.union_all(parts).symmetric_difference(zone).area < 1e-5 * zone.area
     assert not any(p.intersects(shapely.Point(w)) for p in parts for w in path.waypoints)
+
+
+@pytest.mark.parametrize("option", [["--departure-utc", "14:05:00"], ["--vehicle", "vtol"],
+                                    ["--autopilot", "ardupilot"], ["--acceptance-radius", "1"]])
+@pytest.mark.parametrize("fmt", ["geojson", "kml", "csv"])
+def test_a_mission_option_for_a_gis_format_is_refused(planned, tmp_path, capsys, option,
+                                                      fmt) -> None:
+    """A GIS file has no takeoff, speed or acceptance radius: an option only a mission reads is
+    refused rather than ignored."""
+    code, _, err = _export_lines([str(planned[2]), "-o", str(tmp_path / f"p.{fmt}"), *option],
+                                 capsys)
+    name = option[0][2:].replace("-", "_")
+    value = float(option[1]) if name == "acceptance_radius" else option[1]
+    assert code == 2 and err.strip() == (f"export: {name}: is an option of the flyable "
+                                         f"missions (plan, wpl), which {fmt} is not (got "
+                                         f"{value!r})"), err
+    assert not list(tmp_path.iterdir())

@@ -53,6 +53,9 @@ __all__ = ["WRITERS", "ExportOptions", "Exported", "Writer", "export_mission", "
            "format_of", "to_geodetic", "write_export", "writer_of"]
 
 Format = Literal["plan", "wpl", "geojson", "kml", "csv"]
+#: The formats that are flyable missions, and the options only they read.
+MISSION_FORMATS = ("plan", "wpl")
+MISSION_OPTIONS = ("autopilot", "vehicle", "acceptance_radius", "departure_utc", "altitude_frame")
 CIRCLE_SIDES = 64
 
 
@@ -481,9 +484,21 @@ def _exported(scenario: Scenario, path: Path, fmt: str, options: ExportOptions) 
     if options.altitude_frame == "terrain" and not path.is_3d:
         raise OutputError("export", "altitude_frame", "terrain is for a 3-D path; a 2-D path "
                           "flies at --altitude above home", options.altitude_frame)
+    if fmt not in MISSION_FORMATS:
+        _refuse_mission_options(fmt, options)
     if options.altitude is not None:
         options = replace(options, altitude=check_altitude(options.altitude))
     return writer_of(fmt).write(scenario, path, options)
+
+
+def _refuse_mission_options(fmt: str, options: ExportOptions) -> None:
+    """Refuse, for a GIS format, an option only a flyable mission reads (it would be ignored)."""
+    defaults = ExportOptions()
+    for name in MISSION_OPTIONS:
+        value = getattr(options, name)
+        if value != getattr(defaults, name):
+            raise OutputError("export", name, f"is an option of the flyable missions "
+                              f"({', '.join(MISSION_FORMATS)}), which {fmt} is not", value)
 
 
 def _regular_file(file: FilePath) -> bool:
