@@ -488,3 +488,28 @@ def test_evaluate_finds_a_conflict_the_paths_were_not_planned_around(capsys,
                         str(tmp_path / "m.plan"), "--uav", "east"], capsys)
     assert code == 2 and "come closer than the separation 1 (closest: east-west" in err
     assert not list(tmp_path.glob("m*.plan"))
+
+
+@pytest.mark.parametrize("method", ["prioritized", "cbs"])
+@pytest.mark.parametrize(("argument", "value"), [("seed", -1), ("seed", 1.5), ("seed", True),
+                                                 ("time_limit", 0), ("time_limit", -1.0),
+                                                 ("time_limit", "5"),
+                                                 ("time_limit", math.inf)])
+def test_a_fleet_refuses_the_seed_and_time_limit_a_plan_refuses(method, argument,
+                                                                value) -> None:
+    with pytest.raises(ParameterError, match=f"planner: {argument}: must be"):
+        plan_fleet(_world(CROSSING), get_planner("sipp"), method=method, **{argument: value})
+
+
+def test_numpy_seeds_and_limits_run_as_their_python_numbers() -> None:
+    """A numpy integer seed is recorded as an int (the result stays JSON), and numpy numbers
+    serve as a time limit and an iteration budget."""
+    from uavplan.planners.base import Termination
+
+    problem = Problem.from_scenario(_world(CROSSING).scenario.model_copy(update={"fleet": None}))
+    result = get_planner("aco", ants=5).plan(problem, seed=np.int64(3), time_limit=np.float32(60),
+                                             termination=Termination(iterations=np.int64(2)))
+    assert type(result.seed) is int and result.seed == 3 and result.stats.iterations == 2
+    assert json.loads(json.dumps(result.to_dict()))["seed"] == 3
+    fleet = plan_fleet(_world(CROSSING), get_planner("sipp"), seed=np.uint32(7))
+    assert type(fleet.seed) is int and json.dumps(fleet.to_dict())

@@ -13,6 +13,7 @@ for more is refused, never ignored.
 from __future__ import annotations
 
 import math
+import numbers
 import secrets
 import threading
 import time
@@ -172,11 +173,14 @@ class Termination:
     def __post_init__(self) -> None:
         if self.time_limit is not None:
             _check_time_limit(self.time_limit)
+            object.__setattr__(self, "time_limit", float(self.time_limit))
         for name in ("iterations", "stagnation"):
             value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, int)
-                                      or value < 1):
+            if value is not None and (isinstance(value, bool)
+                                      or not isinstance(value, int | np.integer) or value < 1):
                 raise ParameterError("termination", name, "must be a positive integer", value)
+            if value is not None:
+                object.__setattr__(self, name, int(value))
 
     def __or__(self, other: Termination) -> Termination:
         """Stop when either would: the stricter of each limit."""
@@ -358,9 +362,9 @@ def run_seed(seed: int | None, specs: PlannerSpecs) -> int | None:
     32-bit one, so that the run can be repeated — but none for a planner that draws no random
     numbers (``specs.deterministic``), whose result would otherwise show a seed that changed
     nothing."""
-    if seed is None and not specs.deterministic:
-        return secrets.randbits(32)
-    return seed
+    if seed is None:
+        return None if specs.deterministic else secrets.randbits(32)
+    return int(seed)  # a numpy integer too, recorded as the int a result file can hold
 
 
 def stop_outcome(stop: TerminationClock, found: bool, missing: str) -> tuple[Status, str]:
@@ -460,7 +464,7 @@ def check_run_arguments(seed: int | None, time_limit: float | None) -> None:
 
 
 def _check_time_limit(time_limit: float) -> None:
-    if (isinstance(time_limit, bool) or not isinstance(time_limit, int | float)
+    if (isinstance(time_limit, bool) or not isinstance(time_limit, numbers.Real)
             or not math.isfinite(time_limit) or time_limit <= 0):
         raise ParameterError("planner", "time_limit", "must be a positive number of seconds",
                             time_limit)

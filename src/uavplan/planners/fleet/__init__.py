@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal
 
 from uavplan.errors import ParameterError
-from uavplan.planners.base import CancelToken, Planner, run_seed
+from uavplan.planners.base import CancelToken, Planner, check_run_arguments, run_seed
 from uavplan.planners.fleet.conflicts import Constraint, conflict_based_search
 from uavplan.planners.fleet.prioritized import prioritized_planning
 from uavplan.planners.fleet.result import FleetResult, VehicleRun, vehicle_seed, vehicle_threat
@@ -38,6 +38,7 @@ def plan_fleet(world: World, planner: Planner, *,
     is told as the plan advances. Without a ``seed`` one is drawn and recorded
     (:func:`~uavplan.planners.base.run_seed`); each vehicle's is drawn from it.
     """
+    check_run_arguments(seed, time_limit)
     seed = run_seed(seed, planner.specs)
     if method == "prioritized":
         if max_nodes is not None:
