@@ -334,6 +334,31 @@ def check_a_cancel_stops_it(cls: type[Planner], problem: Problem) -> None:
             f"returned {result.stats.plan_time_s} s after the cancel")
 
 
+def check_an_interrupt_from_the_callback_cancels_it(cls: type[Planner],
+                                                    problem: Problem) -> None:
+    """A callback that raises KeyboardInterrupt (Ctrl-C while it runs) cancels the run: status
+    ``cancelled``, never the exception, and an anytime planner keeps the path it reported."""
+    if not cls.specs.supports_callback:
+        return
+    reported: list[float] = []
+
+    def interrupt(info: IterationInfo) -> None:
+        reported.append(info.best_cost)
+        raise KeyboardInterrupt
+
+    try:
+        result = _run(cls, problem, callback=interrupt)
+    except KeyboardInterrupt:
+        raise _fail(cls, "a KeyboardInterrupt from the callback escaped instead of "
+                         "cancelling the run") from None
+    _expect(cls, result.status is Status.CANCELLED and result.stats.termination == "cancelled",
+            f"an interrupt from the callback ended {result.status.value}, termination "
+            f"{result.stats.termination}")
+    if cls.specs.anytime and reported and math.isfinite(reported[0]):
+        _expect(cls, result.path is not None, "an anytime planner dropped its best path on an "
+                                              "interrupt")
+
+
 CHECKS: tuple[Check, ...] = (
     check_a_tiny_time_limit_stops_it,
     check_an_iteration_budget_is_honoured_or_refused,
@@ -349,6 +374,7 @@ CHECKS: tuple[Check, ...] = (
     check_an_objective_is_minimised_or_refused,
     check_a_scenario_is_refused,
     check_a_cancel_stops_it,
+    check_an_interrupt_from_the_callback_cancels_it,
 )
 
 

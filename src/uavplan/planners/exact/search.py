@@ -192,10 +192,16 @@ class AStar(Planner):
         found = math.isfinite(length)
         if callback is not None:
             cost = problem.scenario.costs.fuel_weight * length
-            callback(IterationInfo(1, 1, cost, length, float(found)))
+            try:
+                callback(IterationInfo(1, 1, cost, length, float(found)))
+            except KeyboardInterrupt:
+                stop.cancelled()
         stats = RunStats(plan_time_s=time.perf_counter() - started, search_time_s=search_s,
-                         setup_time_s=search - started, termination="complete",
+                         setup_time_s=search - started, termination=stop.reason or "complete",
                          **lattice_stats(lattice), extras={"expanded": int(expanded)})
+        if stop.reason == "cancelled":  # by the callback: no path, astar is not anytime
+            return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
+                          "cancelled", stats=stats)
         if not found:
             return finish(self.name, problem, seed, self.params, None, Status.UNREACHABLE,
                           "no sequence of free grid moves joins the start to the goal",
