@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import MOVINGAI
+from uavplan.errors import ScenarioError
 from uavplan.experiments.generate import (
     ENCOUNTERS,
     OVERTAKING_CLEARANCE,
@@ -117,3 +118,31 @@ def test_an_overtaking_threat_starts_clear_of_the_uav_even_on_a_short_route(seed
             assert gap >= threat.core_radius + OVERTAKING_CLEARANCE - 1e-3
     with pytest.raises(PlacementError, match="too short for an overtaking threat"):
         encounter_scenario(seed, 1.5, clusters=1, per_cluster=1, n_mobile=2)
+
+
+def _movingai_map(folder, scen: str, blocked_start: bool = False):
+    """A 20 × 20 open Moving AI map in ``folder`` with ``scen`` as its .scen file."""
+    rows = ["." * 20 for _ in range(20)]
+    if blocked_start:
+        rows[1] = ".@" + "." * 18
+    map_file = folder / "open.map"
+    map_file.write_text("type octile\nheight 20\nwidth 20\nmap\n" + "\n".join(rows) + "\n")
+    (folder / "open.map.scen").write_text(scen)
+    return map_file
+
+
+@pytest.mark.parametrize(("scen", "problem"), [
+    ("version 1\n0\topen.map\t20\t20\tX\t1\t5\t5\t5.0\n", "open.map.scen:2: fields 1 and 3-8"),
+    ("version 1\n0\topen.map\t20\t20\t1\t1\t5\t5\tnan\n", "open.map.scen:2: cells and the"),
+    ("version 1\n", "open.map.scen: holds no query"),
+])
+def test_a_bad_movingai_query_list_is_a_one_line_error(tmp_path, scen, problem) -> None:
+    with pytest.raises(ScenarioError, match=problem):
+        movingai_scenario(_movingai_map(tmp_path, scen))
+
+
+def test_a_movingai_query_without_a_path_is_a_one_line_error(tmp_path) -> None:
+    scen = "version 1\n0\topen.map\t20\t20\t1\t1\t15\t15\t19.79898987\n"
+    with pytest.raises(ScenarioError, match=r"open.map.scen: its longest query has no path "
+                                            r"on the map: invalid_start"):
+        movingai_scenario(_movingai_map(tmp_path, scen, blocked_start=True))

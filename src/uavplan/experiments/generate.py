@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from uavplan.errors import ParameterError
+from uavplan.errors import ParameterError, ScenarioError
 from uavplan.experiments.limits import (
     MAX_COUNT,
     MAX_GENERATED_MOBILE,
@@ -430,6 +430,10 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     }
     shortest = get_planner("astar").plan(Problem.from_scenario(scenario_from_dict(document,
                                                                                   name)))
+    if shortest.path is None:
+        raise ScenarioError(f"{map_file}.scen", "", f"its longest query has no path on the "
+                            f"map: {shortest.status.value} ({shortest.message})",
+                            [*query.start, *query.goal])
     rng = np.random.default_rng(np.random.SeedSequence([seed, n_mobile]))
     document["mobile_threats"] = _crossing_threats(rng, np.asarray(shortest.path.waypoints),
                                                    1.0, n_mobile)

@@ -7,6 +7,7 @@ Cell (col, row) covers ``[col, col+1] × [row, row+1]`` times the cell size (INT
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,8 +131,19 @@ def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
         if len(parts) != 9:
             raise ScenarioError(f"{source}:{number}", "", "expected 9 tab-separated fields",
                                 glimpse(line))
+        try:
+            cells = [int(parts[i]) for i in (0, 2, 3, 4, 5, 6, 7)]
+            optimal = float(parts[8])
+        except ValueError:
+            raise ScenarioError(f"{source}:{number}", "", "fields 1 and 3-8 are whole numbers "
+                                "and field 9 a length", glimpse(line)) from None
+        if min(cells) < 0 or not math.isfinite(optimal) or optimal < 0:
+            raise ScenarioError(f"{source}:{number}", "", "cells and the optimal length are "
+                                "never negative", glimpse(line))
+        bucket, width, height, sx, sy, gx, gy = cells
         decimals = len(parts[8].partition(".")[2])
-        queries.append(MovingAIQuery(int(parts[0]), parts[1], int(parts[2]), int(parts[3]),
-                                     (int(parts[4]), int(parts[5])),
-                                     (int(parts[6]), int(parts[7])), float(parts[8]), decimals))
+        queries.append(MovingAIQuery(bucket, parts[1], width, height, (sx, sy), (gx, gy),
+                                     optimal, decimals))
+    if not queries:
+        raise ScenarioError(source, "", "holds no query")
     return queries
