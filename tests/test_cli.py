@@ -79,6 +79,34 @@ def test_bad_path_file_names_the_file(tmp_path, capsys) -> None:
     assert code == 2 and err.startswith(f"{path}: times: must increase strictly")
 
 
+@pytest.mark.parametrize(("document", "error"), [
+    ('{"waypoints": [[2, 2], [14, "12"]]}', "waypoints[1][1]: must be a number (got '12')"),
+    ('{"waypoints": [[2, 2], [true, 12], [14, 12]]}', "waypoints[1][0]: must be a number "
+                                                      "(got True)"),
+    ('{"waypoints": [[2, 2], [14, 12]], "times": [0, "a"]}', "times[1]: must be a number "
+                                                             "(got 'a')"),
+    ('{"waypoints": [[2, 2], [14, 12]], "times": [false, 15.6]}', "times[0]: must be a number "
+                                                                  "(got False)"),
+    ('{"waypoints": [[2, 2], [14, 12]], "times": [[0], [15.6]]}', "times[0]: must be a number "
+                                                                  "(got [0])"),
+    ('{"waypoints": [[2, 2], [14]]}', "waypoints: must be a list of [x, y] points (or [x, y, "
+                                      "z] in a 3-D scenario), all of one length (got [1, 2])"),
+])
+def test_a_path_file_holds_numbers_only(tmp_path, capsys, document, error) -> None:
+    """A path file is read as strictly as a scenario: a string or a boolean is no number."""
+    path = tmp_path / "p.json"
+    path.write_text(document)
+    code, out, err = run(["evaluate", "paper-set1-mixed", str(path)], capsys)
+    assert (code, out, err) == (2, "", f"{path}: {error}\n")
+
+
+def test_a_path_csv_names_the_line_of_a_bad_number(tmp_path, capsys) -> None:
+    path = tmp_path / "p.csv"
+    path.write_text("x,y\n2,2\nabc,3\n")
+    code, _, err = run(["evaluate", "paper-set1-mixed", str(path)], capsys)
+    assert (code, err) == (2, f"{path}:3: row: not a number (got 'abc')\n")
+
+
 def test_real_process_has_no_traceback(tmp_path) -> None:
     path = tmp_path / "bad.json"
     path.write_text('{"name": "x", "start": [1, 2], ')

@@ -264,16 +264,41 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
     unknown = set(data) - {"waypoints", "times"}
     if unknown:
         raise PathError(source, sorted(unknown)[0], "unknown field")
-    try:
-        waypoints = np.asarray(data["waypoints"], dtype=float)
-        times = None if data.get("times") is None else np.asarray(data["times"], dtype=float)
-    except (TypeError, ValueError):
-        raise PathError(source, "waypoints", f"must be a list of [x, y] numbers {_OR_3D}"
-                        ) from None
-    if waypoints.ndim != 2 or waypoints.shape[-1] not in (2, 3):
-        raise PathError(source, "waypoints", f"must be a list of [x, y] points {_OR_3D}",
-                        list(waypoints.shape))
-    return waypoints, times
+    points = data["waypoints"]
+    if not isinstance(points, list) or not all(isinstance(point, list) for point in points):
+        raise PathError(source, "waypoints", f"must be a list of [x, y] numbers {_OR_3D}")
+    for i, point in enumerate(points):
+        _check_numbers(point, f"waypoints[{i}]", source)
+    if not points or {len(point) for point in points} not in ({2}, {3}):
+        raise PathError(source, "waypoints", f"must be a list of [x, y] points {_OR_3D}, "
+                        "all of one length", sorted({len(point) for point in points}))
+    times = data.get("times")
+    if times is not None:
+        if not isinstance(times, list):
+            raise PathError(source, "times", "must be a list of numbers", times)
+        _check_numbers(times, "times", source)
+    return (np.asarray(points, dtype=float),
+            None if times is None else np.asarray(times, dtype=float))
+
+
+def _check_numbers(values: list[Any], field: str, source: str) -> None:
+    """Refuse an item of ``values`` that is not a JSON number (a string, a boolean, null, a
+    list), naming it ``field[i]``: a path file is read as strictly as a scenario."""
+    for i, value in enumerate(values):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise PathError(source, f"{field}[{i}]", "must be a number", value)
+
+
+def _csv_numbers(row: list[str], source: str) -> list[float]:
+    """The numbers of one CSV row, a cell that is not one refused naming ``source`` (its
+    line)."""
+    numbers = []
+    for cell in row:
+        try:
+            numbers.append(float(cell))
+        except ValueError:
+            raise PathError(source, "row", "not a number", glimpse(cell.strip())) from None
+    return numbers
 
 
 def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
@@ -292,11 +317,8 @@ def _path_from_csv(text: str, source: str) -> tuple[np.ndarray, np.ndarray | Non
         if len(row) != len(header):
             raise PathError(f"{source}:{number}", "row", f"expected {len(header)} values",
                             len(row))
-    try:
-        values = np.array([[float(cell) for cell in row] for row in body]).reshape(-1,
-                                                                                   len(header))
-    except ValueError as exc:
-        raise PathError(source, "row", f"not a number: {exc}") from None
+    values = np.array([_csv_numbers(row, f"{source}:{number}")
+                       for number, row in enumerate(body, 2)]).reshape(-1, len(header))
     width = 3 if "z" in local else 2
     return values[:, :width], (values[:, len(local) - 1] if local[-1] == "t" else None)
 
