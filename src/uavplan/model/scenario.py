@@ -403,6 +403,24 @@ def _distinct_endpoints(start: tuple[float, ...], goal: tuple[float, ...], field
         raise AtFieldError(field, f"is {whose} start: there is no path to plan", list(goal))
 
 
+def _aligned_endpoints(start: tuple[float, ...], goal: tuple[float, ...], grid: GridSpec,
+                       field: str) -> None:
+    """Refuse, on an aligned lattice, a goal closer to the start in plan than half the
+    resolution, naming ``field`` (the goal, or the scenario's grid.resolution): the aligned
+    frame (eq. 1) lays the lattice along SD with both as nodes, which needs |SD| ≥ h/2 (a goal
+    straight above the start has no SD direction at all)."""
+    apart = math.dist(start[:2], goal[:2])
+    if grid.frame != "aligned" or apart >= grid.resolution / 2:
+        return
+    if field == "grid.resolution":
+        raise AtFieldError(field, f"is over twice the start-goal distance in plan ({apart:.3g}):"
+                           " the aligned lattice needs both as nodes; give a finer resolution "
+                           "or grid.frame map", grid.resolution)
+    raise AtFieldError(field, f"is {apart:.3g} from the start in plan, under half "
+                       f"grid.resolution ({grid.resolution:g}): the aligned lattice needs both "
+                       "as nodes; plan it with grid.frame map", list(goal))
+
+
 class _QueryFields(StrictModel):
     """A query's start, goal and start time, checked as a scenario checks its own, the
     altitude band coming in the validation context (``{"band": ...}``); a z may stray
@@ -414,11 +432,14 @@ class _QueryFields(StrictModel):
 
     @model_validator(mode="after")
     def _placed(self, info: ValidationInfo) -> Self:
-        band = (info.context or {}).get("band")
+        context = info.context or {}
         for field in ("start", "goal"):
-            object.__setattr__(self, field, _placed_endpoint(getattr(self, field), band, field,
+            object.__setattr__(self, field, _placed_endpoint(getattr(self, field),
+                                                             context.get("band"), field,
                                                              BAND_TOLERANCE))
         _distinct_endpoints(self.start, self.goal, "goal", "the")
+        if "grid" in context:
+            _aligned_endpoints(self.start, self.goal, context["grid"], "goal")
         return self
 
 
@@ -432,7 +453,7 @@ def checked_query(scenario: "Scenario", start: Any, goal: Any, start_time: Any
     try:
         fields = _QueryFields.model_validate(
             {"start": start, "goal": goal, "start_time": start_time},
-            context={"band": scenario.altitude})
+            context={"band": scenario.altitude, "grid": scenario.grid})
     except ValidationError as exc:
         raise first_error(exc, f"{scenario.name}: query") from None
     return fields.start, fields.goal, fields.start_time
@@ -518,6 +539,7 @@ class Scenario(StrictModel):
             object.__setattr__(self, field,
                                _placed_endpoint(getattr(self, field), self.altitude, field))
         _distinct_endpoints(self.start, self.goal, "goal", "the")
+        _aligned_endpoints(self.start, self.goal, self.grid, "grid.resolution")
         if self.fleet is not None:
             object.__setattr__(self, "fleet", _checked_fleet(self, self.fleet))
         return self
@@ -664,6 +686,7 @@ def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
         points = {field: _placed_endpoint(getattr(uav, field), scenario.altitude,
                                           f"{where}.{field}") for field in ("start", "goal")}
         _distinct_endpoints(points["start"], points["goal"], f"{where}.goal", "the vehicle's")
+        _aligned_endpoints(points["start"], points["goal"], scenario.grid, f"{where}.goal")
         uavs.append(uav.model_copy(update=points))
     first = uavs[0]
     for field in ("start", "goal", "start_time"):

@@ -252,9 +252,10 @@ def _aligned_layout(scenario: Scenario) -> PlaneLayout:
     resolution = scenario.grid.resolution
     if length < resolution / 2:
         raise ScenarioError(scenario.name, "grid.resolution",
-                            f"start and goal are {length:.3g} apart, under half the resolution: "
-                            "the aligned lattice needs both as nodes (use grid.frame map, or a "
-                            f"resolution of at most {2 * length:.3g})", resolution)
+                            f"start and goal are {length:.3g} apart in plan, under half the "
+                            "resolution: the aligned lattice needs both as nodes (plan on the "
+                            "map frame: grid.frame map, or the planner's frame map)",
+                            resolution)
     steps = aligned_steps(scenario)
     spacing = length / steps
     b = scenario.bounds
