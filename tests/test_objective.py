@@ -368,11 +368,12 @@ def test_a_population_planner_minimises_the_objective_it_is_given(name: str) -> 
     ({"terms": [{"term": "speed"}]}, "objective.terms[0]"),
     ({"terms": []}, "objective.terms"),
     ({"terms": [{"term": "length"}, {"term": "length"}]}, "'length' is used twice"),
-    ({"terms": [{"term": "turn", "threshold_deg": 180}]}, "objective.terms[0].turn"),
+    ({"terms": [{"term": "turn", "threshold_deg": 180}]},
+     "objective.terms[0].threshold_deg: Input should be less than 180"),
     ({"terms": [{"term": "altitude_deviation", "reference": 2.0}]}, "needs the scenario's "
                                                                     "altitude block"),
-    ({"terms": [{"term": "length", "weight": -1}]}, "objective.terms[0].length.weight"),
-    ({"terms": [{"term": "turn", "excess": "yes"}]}, "objective.terms[0].turn.excess"),
+    ({"terms": [{"term": "length", "weight": -1}]}, "objective.terms[0].weight: Input should be"),
+    ({"terms": [{"term": "turn", "excess": "yes"}]}, "objective.terms[0].excess: Input should be"),
 ])
 def test_a_bad_objective_is_one_line_naming_the_field(objective, message) -> None:
     data = copy.deepcopy(base_dict()) | {"objective": objective}

@@ -9,6 +9,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from uavplan.errors import ScenarioError
+from uavplan.model.objective import TERM_KINDS
 
 __all__ = ["AtFieldError", "first_error"]
 
@@ -24,13 +25,16 @@ class AtFieldError(ValueError):
 
 
 def _loc_text(loc: tuple[Any, ...]) -> str:
+    """The field path of a pydantic error location as the file writes it: without the names
+    pydantic adds for a type, a validator or the tag of an objective term (terms[0].weight,
+    not terms[0].threat.weight)."""
     text = ""
-    for part in loc:
+    for before, part in zip((None, *loc), loc, strict=False):
         if isinstance(part, int):
             text += f"[{part}]"
         elif part in {"tuple[float, float]", "list[tuple[float, float, float]]"} or (
             isinstance(part, str) and part.startswith(("function-", "tagged-union"))
-        ):
+        ) or (isinstance(before, int) and part in TERM_KINDS):
             continue
         else:
             text += ("." if text else "") + str(part)
