@@ -117,6 +117,7 @@ MALFORMED = [
     (["costs", "fuel_weight"], -1.0, "costs.fuel_weight"),
     (["schema_version"], 7, "schema_version"),
     (["name"], "", "name"),
+    (["name"], "two\nlines", "name: must be one line of text, without control characters"),
     (["colour"], "red", "colour"),
     (["static_threats", 0, "radius"], -1.0, "static_threats[0].radius"),
     (["static_threats", 0, "center"], [1.0, 2.0, 3.0], "static_threats[0].center"),

@@ -7,6 +7,7 @@ with a file is raised as :class:`ScenarioError`, whose text is one line
 
 import itertools
 import math
+import unicodedata
 import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal, Self
@@ -528,6 +529,14 @@ class Scenario(StrictModel):
         filled = {field: uavs[0][field] for field in ("start", "goal", "start_time")
                   if field not in data and field in uavs[0]}
         return {**data, **filled}
+
+    @field_validator("name")
+    @classmethod
+    def _one_line(cls, name: str) -> str:
+        """A name is printed in one-line messages and tables: no control characters."""
+        if any(unicodedata.category(c) == "Cc" for c in name):
+            raise ValueError("must be one line of text, without control characters")
+        return name
 
     @model_validator(mode="after")
     def _map_given(self) -> Self:
