@@ -570,3 +570,14 @@ def test_every_built_in_parameter_says_what_it_means() -> None:
 
     for name in BUILT_IN:
         assert all(p["description"] for p in parameter_entries(name)), name
+
+
+@pytest.mark.parametrize("args", [["plan", "paper-set1-mixed", "--planner", "astar", "--out", ""],
+                                  ["export", str(BUNDLED_PATH), "-o", " "],
+                                  ["evaluate", "paper-set1-mixed", ""]])
+def test_an_empty_file_name_is_refused(tmp_path, capsys, monkeypatch, args) -> None:
+    """An empty name would be the current folder: nothing is written there unasked."""
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(args, capsys)
+    assert code == 2 and "is empty: give a file or folder name" in err
+    assert len(err.strip().splitlines()) == 1 and not list(tmp_path.iterdir())

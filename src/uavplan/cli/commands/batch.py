@@ -10,6 +10,7 @@ import click
 from uavplan import scenario_path
 from uavplan.cli.commands.common import (
     EXIT_OK,
+    FILE,
     PLANNERS_HELP,
     Seconds,
     batch_exit,
@@ -38,7 +39,7 @@ __all__ = ["bench_group", "compare_command", "reproduce_command"]
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes (default: every core). At most one per core and one per 256 MiB "
                    "of available memory: more is capped, with a note.")
-@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+@click.option("--out", type=FILE, default=None,
               help="Folder for table.md, table.csv and rows.jsonl.")
 @click.option("--json", "as_json", is_flag=True, help="Print the list of result objects.")
 @confine_paths_option
@@ -100,7 +101,7 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
               help="Colony iterations (default 400).")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Processes (default: every core).")
-@click.option("--out", type=click.Path(path_type=FilePath), default=FilePath("out/reproduce"),
+@click.option("--out", type=FILE, default=FilePath("out/reproduce"),
               show_default=True, help="Folder for the tables and figures.")
 @click.option("--planners", default="aco,aco-apf", show_default=True, metavar="A,B,...",
               help="Planners beside the optimum (the paper's two, and any other).")
@@ -151,11 +152,11 @@ def bench_group() -> None:
 
 
 @bench_group.command("run")
-@click.argument("config", type=click.Path(path_type=FilePath))
+@click.argument("config", type=FILE)
 @click.option("--scheduler", default="local", show_default=True,
               help="'local' (a cluster of one process per core on this machine) or the "
                    "address of a dask scheduler, such as tcp://host:8786.")
-@click.option("-o", "--output", type=click.Path(path_type=FilePath),
+@click.option("-o", "--output", type=FILE,
               default=FilePath("rows.jsonl"), show_default=True,
               help="The rows file: each finished row is appended at once, and a rerun runs "
                    "only the tasks missing from it.")
@@ -191,7 +192,7 @@ def bench_run(config: FilePath, scheduler: str, output: FilePath) -> int:
 
 
 @bench_group.command("summarize")
-@click.argument("rows_file", metavar="ROWS.jsonl", type=click.Path(path_type=FilePath))
+@click.argument("rows_file", metavar="ROWS.jsonl", type=FILE)
 def bench_summarize(rows_file: FilePath) -> int:
     """The tables of compare from the rows of bench: one line per scenario, planner with its
     parameters, and lattice."""

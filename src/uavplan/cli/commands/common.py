@@ -45,6 +45,23 @@ class Seconds(click.ParamType):
         return seconds
 
 
+class FileName(click.Path):
+    """A file or folder name, never empty: ``--out ''`` would otherwise be the current
+    folder, written into unasked."""
+
+    def __init__(self) -> None:
+        super().__init__(path_type=FilePath)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+                ) -> Any:
+        if isinstance(value, str) and not value.strip():
+            self.fail("is empty: give a file or folder name", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+#: Every file or folder a command names.
+FILE = FileName()
+
 _Command = TypeVar("_Command", bound=Callable[..., Any])
 
 

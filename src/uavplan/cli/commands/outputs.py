@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, confine_paths_option, written
+from uavplan.cli.commands.common import EXIT_OK, FILE, confine_paths_option, written
 from uavplan.model.files import STDOUT, refuse_input
 
 if TYPE_CHECKING:
@@ -22,7 +22,7 @@ uav_option = click.option("--uav", default=None, metavar="NAME",
 
 
 @click.command("export")
-@click.argument("result", type=click.Path(path_type=FilePath))
+@click.argument("result", type=FILE)
 @click.option("--format", "fmt", default=None,
               type=click.Choice(["plan", "wpl", "geojson", "kml", "csv"]),
               help="Default: from the output's suffix (.plan, .waypoints, .wpl, .geojson, "
@@ -44,7 +44,7 @@ uav_option = click.option("--uav", default=None, metavar="NAME",
 @click.option("--departure-utc", default=None, metavar="HH:MM:SS",
               help="Leave the start at this time of day (ArduPilot: NAV_DELAY after takeoff).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+@click.option("-o", "--output", type=FILE, required=True,
               help="The file to write, or - for standard output.")
 @uav_option
 @confine_paths_option
@@ -85,8 +85,8 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
 
 
 @click.command("animate")
-@click.argument("result", type=click.Path(path_type=FilePath))
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+@click.argument("result", type=FILE)
+@click.option("-o", "--output", type=FILE, default=None,
               help="A .gif, or an .mp4 with ffmpeg (default: RESULT with .gif).")
 @click.option("--frames", type=click.IntRange(min=2, max=1000), default=80, show_default=True)
 @click.option("--fps", type=click.IntRange(min=1, max=60), default=10, show_default=True)
@@ -125,8 +125,8 @@ def _result_flights(result: FilePath, scenario: str | None, uav: str | None
 
 
 @click.command("view")
-@click.argument("result", type=click.Path(path_type=FilePath))
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), default=None,
+@click.argument("result", type=FILE)
+@click.option("-o", "--output", type=FILE, default=None,
               help="HTML file, or - for standard output (default: RESULT with .html).")
 @click.option("--scenario", default=None, help="Scenario file (default: the result's own).")
 @uav_option

@@ -10,6 +10,7 @@ import click
 from uavplan.cli.commands.common import (
     EXIT_NO_PATH,
     EXIT_OK,
+    FILE,
     PLANNERS_HELP,
     SEED,
     Seconds,
@@ -40,7 +41,7 @@ __all__ = ["plan", "planners_command", "simulate_command"]
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="Any planner parameter, repeatable.")
 @click.option("--time-limit", type=Seconds(), default=None, help="Seconds before stopping.")
-@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+@click.option("--out", type=FILE, default=None,
               help="Folder for result.json, path.csv, plot.png and threat.png.")
 @click.option("--smooth", is_flag=True,
               help="Shortcut and spline-smooth the path, keeping every step that stays "
@@ -151,7 +152,7 @@ def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | N
               help="Seed each replan of a colony planner with the last plan's pheromone.")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="Planner parameter, repeatable.")
-@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+@click.option("--out", type=FILE, default=None,
               help="Folder for flown.csv, result.json, plot.png and flight.gif.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @confine_paths_option

@@ -10,6 +10,7 @@ import click
 from uavplan.cli.commands.common import (
     EXIT_NO_PATH,
     EXIT_OK,
+    FILE,
     SEED,
     confine_paths_option,
     echo,
@@ -54,7 +55,7 @@ def schema() -> int:
 
 @click.command("evaluate")
 @click.argument("scenario")
-@click.argument("path", type=click.Path(path_type=FilePath))
+@click.argument("path", type=FILE)
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
 @confine_paths_option
 def evaluate_command(scenario: str, path: FilePath, as_json: bool) -> int:
@@ -113,9 +114,9 @@ def _evaluate_fleet(loaded: Scenario, path: FilePath, as_json: bool) -> int:
 @click.option("--movingai", type=click.Path(path_type=FilePath, file_okay=False, exists=True),
               help="With --suite scale: a folder with Boston_0_256.map and den520d.map (and "
                    "their .scen files) to add the two city-map cases.")
-@click.option("--out", type=click.Path(path_type=FilePath), default=None,
+@click.option("--out", type=FILE, default=None,
               help="Folder for the scenario files.")
-@click.option("-o", "--output", "old_out", type=click.Path(path_type=FilePath), default=None,
+@click.option("-o", "--output", "old_out", type=FILE, default=None,
               hidden=True)
 def generate_command(count: int | None, seed: int, size: float, n_static: int, n_mobile: int,
                      suite: str | None, movingai: FilePath | None, out: FilePath | None,

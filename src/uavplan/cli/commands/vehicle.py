@@ -6,7 +6,7 @@ from pathlib import Path as FilePath
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, echo
+from uavplan.cli.commands.common import EXIT_OK, FILE, echo
 from uavplan.errors import OutputError, count_text
 from uavplan.model.files import write_text
 
@@ -26,7 +26,7 @@ MAX_TIMEOUT_S = 60.0
 
 
 @click.command("upload")
-@click.argument("mission", type=click.Path(path_type=FilePath))
+@click.argument("mission", type=FILE)
 @click.option("--connect", required=True, metavar="ADDRESS",
               help="The vehicle: udp:, udpin:, udpout:, tcp: or tcpin:HOST:PORT (e.g. "
                    "udpout:127.0.0.1:14550 for SITL), or a serial port DEVICE[,BAUD] (e.g. "
@@ -63,7 +63,7 @@ def upload_command(mission: FilePath, connect: str, autopilot: str | None, timeo
 @click.option("--wait", type=click.FloatRange(min=0, min_open=True, max=MAX_WAIT_S),
               default=10.0, show_default=True,
               help="Seconds to wait for the vehicle's first heartbeat.")
-@click.option("-o", "--output", type=click.Path(path_type=FilePath), required=True,
+@click.option("-o", "--output", type=FILE, required=True,
               help="QGC WPL 110 file to write.")
 def download_command(connect: str, timeout: float, retries: int, wait: float,
                      output: FilePath) -> int:
