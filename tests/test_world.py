@@ -291,6 +291,8 @@ def _joined_as_built(world: World) -> None:
     ("goal", None, 0.0, "query: goal: is the start: there is no path to plan"),
     (None, None, -5.0, "query: start_time: Input should be greater than or equal to 0"),
     (None, None, float("inf"), "query: start_time: Input should be a finite number"),
+    ((-5.0, -5.0), None, 0.0, "query: start: point lies outside the map (got [-5.0, -5.0])"),
+    (None, (20.0, 20.000001001), 0.0, "query: goal: point lies outside the map"),
 ])
 def test_a_query_is_held_to_the_rules_of_a_scenarios_own(start, goal, start_time,
                                                          message) -> None:

@@ -448,15 +448,20 @@ def checked_query(scenario: "Scenario", start: Any, goal: Any, start_time: Any
                   ) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """(start, goal, start_time) of a query in ``scenario``'s world, held to the rules of
     the scenario's own (finite numbers of its dimension, in a band above the sea, a start
-    time in range, a goal apart from the start), or a one-line ScenarioError naming
-    ``query.`` and the field. Over a band above the ground the planners judge a z (the
-    endpoint statuses), as they judge a point in an obstacle."""
+    time in range, a goal apart from the start, both in the map), or a one-line
+    ScenarioError naming ``query.`` and the field. Over a band above the ground the planners
+    judge a z (the endpoint statuses), as they judge a point in an obstacle."""
     try:
         fields = _QueryFields.model_validate(
             {"start": start, "goal": goal, "start_time": start_time},
             context={"band": scenario.altitude, "grid": scenario.grid})
     except ValidationError as exc:
         raise first_error(exc, f"{scenario.name}: query") from None
+    for field in ("start", "goal"):
+        point = getattr(fields, field)
+        if not scenario.bounds.contains(point, tol=POINT_TOLERANCE):
+            raise ScenarioError(f"{scenario.name}: query", field, "point lies outside the map",
+                                list(point))
     return fields.start, fields.goal, fields.start_time
 
 
