@@ -162,6 +162,24 @@ def test_a_bad_track_file_is_one_line(tmp_path) -> None:
                   mobile_threats=[{"track": "traffic.csv", "radius": 2.0}])
 
 
+@pytest.mark.parametrize(("fields", "message"), [
+    ({"mobile_threats": [{"track": "traffic.csv", "radius": 2.0,
+                          "trajectory": [[0, 1, 1], [5, 2, 2]]}]},
+     r"mobile_threats\[0\]: give either track or trajectory, not both"),
+    ({"no_fly_zones": [{"file": "zones.geojson", "buffer_m": 50}]},
+     r"no_fly_zones\[0\]\.buffer_m: unknown field beside file"),
+    ({"no_fly_zones": [{"file": "zones.geojson", "polygon": [[0, 0], [1, 0], [1, 1]]}]},
+     r"no_fly_zones\[0\]\.polygon: unknown field beside file"),
+])
+def test_what_a_geographic_file_would_replace_is_refused(tmp_path, fields, message) -> None:
+    """A track replaces a trajectory and a zone file its entry: anything given beside them
+    would be silently dropped, so it is refused, naming the field."""
+    (tmp_path / "traffic.csv").write_text("t,lat,lon\n0,1,2\n")
+    _write_geojson(tmp_path / "zones.geojson", [shapely.box(1, 1, 2, 2)])
+    with pytest.raises(ScenarioError, match=message):
+        _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, **fields)
+
+
 def test_a_self_crossing_zone_is_refused(tmp_path) -> None:
     with pytest.raises(ScenarioError, match=r"no_fly_zones\[0\]: must be a simple polygon"):
         _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},

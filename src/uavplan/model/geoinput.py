@@ -93,6 +93,9 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
     for i, threat in enumerate(mobile if isinstance(mobile, list) else []):
         if isinstance(threat, dict) and "track" in threat:
             field = f"mobile_threats[{i}].track"
+            if "trajectory" in threat:
+                raise ScenarioError(source, f"mobile_threats[{i}]", "give either track or "
+                                    "trajectory, not both")
             track = resolve_reference(threat.pop("track"), base_dir, source, field, confine)
             prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
             if (not isinstance(prediction, int | float) or isinstance(prediction, bool)
@@ -108,6 +111,11 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
         for i, zone in enumerate(zones):
             if isinstance(zone, dict) and "file" in zone:
                 field = f"no_fly_zones[{i}].file"
+                extra = sorted(set(zone) - {"file"})
+                if extra:
+                    raise ScenarioError(source, f"no_fly_zones[{i}].{extra[0]}", "unknown field "
+                                        "beside file (a zone file's polygons are used as they "
+                                        "are)")
                 file = resolve_reference(zone["file"], base_dir, source, field, confine)
                 expanded += _geofiles().read_zones(file, _origin(out, source, field))
             else:
