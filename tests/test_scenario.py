@@ -118,6 +118,8 @@ MALFORMED = [
     (["schema_version"], 7, "schema_version"),
     (["name"], "", "name"),
     (["name"], "two\nlines", "name: must be one line of text, without control characters"),
+    (["fleet"], {"uavs": []}, "fleet.uavs: needs at least 1 vehicle"),
+    (["fleet"], {"uavs": None}, "fleet.uavs: needs at least 1 vehicle"),
     (["colour"], "red", "colour"),
     (["static_threats", 0, "radius"], -1.0, "static_threats[0].radius"),
     (["static_threats", 0, "center"], [1.0, 2.0, 3.0], "static_threats[0].center"),

@@ -529,7 +529,9 @@ class Scenario(StrictModel):
         vehicle's."""
         fleet = data.get("fleet") if isinstance(data, dict) else None
         uavs = fleet.get("uavs") if isinstance(fleet, dict) else None
-        if not (isinstance(uavs, list | tuple) and uavs and isinstance(uavs[0], dict)):
+        if isinstance(fleet, dict) and not uavs:  # before start and goal are missed
+            raise AtFieldError("fleet.uavs", "needs at least 1 vehicle", uavs)
+        if not (isinstance(uavs, list | tuple) and isinstance(uavs[0], dict)):
             return data
         filled = {field: uavs[0][field] for field in ("start", "goal", "start_time")
                   if field not in data and field in uavs[0]}
