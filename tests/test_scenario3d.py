@@ -84,6 +84,12 @@ def test_terrain_is_resolved_and_must_cover_the_map(tmp_path) -> None:
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
     with pytest.raises(ScenarioError, match="terrain: the heightmap does not cover the map"):
         load_scenario(tmp_path / "s.yaml")
+    del data["terrain"]["cell_size"]  # a .npy without one has cells of 1 m, which it says
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError, match=r"its cells at terrain.cell_size 1 m, the default "
+                                            r"of a heightmap without one span x, y \(got "
+                                            r"\[0.0, 4.0, 0.0, 4.0\]\)"):
+        load_scenario(tmp_path / "s.yaml")
     data["terrain"]["cell_size"] = 3.0
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(data))
     scenario = load_scenario(tmp_path / "s.yaml")

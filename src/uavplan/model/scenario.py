@@ -835,8 +835,10 @@ def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, con
     extent, cell_size = checked_heightmap_extent(file, spec.cell_size, spec.origin, source)
     b = scenario.bounds
     if not extent_covers(extent, cell_size, b.xmin, b.xmax, b.ymin, b.ymax):
-        raise ScenarioError(source, "terrain", "the heightmap does not cover the map: its "
-                            "cells span x, y", [round(v, 6) for v in extent])
+        size = ("" if spec.cell_size is not None else
+                f" at terrain.cell_size {cell_size:g} m, the default of a heightmap without one")
+        raise ScenarioError(source, "terrain", f"the heightmap does not cover the map: its "
+                            f"cells{size} span x, y", [round(v, 6) for v in extent])
     if scenario.altitude is not None and scenario.altitude.above == "ground":
         _check_heights_over_ground(scenario, file, source)
     return scenario.model_copy(update={"terrain": spec.model_copy(update={"file": str(file)})})
