@@ -274,3 +274,19 @@ def test_an_aligned_lattice_needs_start_and_goal_half_a_cell_apart(write_scenari
     result = get_planner("optimal").plan(World.from_scenario(on_map).problem(
         Query((14.0, 12.0, 1.0), (14.0, 12.0, 3.0))))
     assert result.ok and result.path.waypoints[-1].tolist() == [14.0, 12.0, 3.0]
+
+
+def test_a_file_that_is_no_npy_array_is_said_to_be_none(tmp_path) -> None:
+    """A PNG named as an occupancy .npy: numpy takes its bytes for pickled objects; the error
+    says the file is no array, never to load it unsafely."""
+    from PIL import Image
+
+    from uavplan.model.scenario import scenario_from_dict
+
+    Image.new("L", (6, 4)).save(tmp_path / "grid.png")
+    occupancy = {"name": "occ", "start": [0.5, 0.5], "goal": [5.5, 3.5],
+                 "occupancy": {"file": "grid.png", "format": "npy", "cell_size": 1.0}}
+    with pytest.raises(ScenarioError) as caught:
+        scenario_from_dict(occupancy, "inline", base_dir=tmp_path)
+    assert str(caught.value) == (f"{tmp_path / 'grid.png'}: not a .npy array (numpy.save of an "
+                                 "array of numbers); pickled data is never loaded")

@@ -21,7 +21,7 @@ from typing import Any, TextIO
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
 __all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
-           "make_folder", "parse_json", "read_bytes", "read_text", "refuse_input",
+           "make_folder", "npy_problem", "parse_json", "read_bytes", "read_text", "refuse_input",
            "regular_file", "resolve_reference", "standard_output", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
@@ -150,6 +150,15 @@ def read_bytes(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) 
     if len(raw) > max_bytes:
         raise ScenarioError(source, "", f"{what} is over the limit of {max_bytes // 2**20} MiB")
     return raw
+
+
+def npy_problem(exc: OSError | ValueError) -> str:
+    """Why numpy could not read a ``.npy`` file, for an error line: a file numpy did not
+    write as an array (another format, bytes numpy takes for pickled objects) is said to be
+    no array, without numpy's advice to load it unsafely."""
+    if "pickle" in str(exc):
+        return "not a .npy array (numpy.save of an array of numbers); pickled data is never loaded"
+    return f"cannot read .npy: {exc}"
 
 
 def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -> str:

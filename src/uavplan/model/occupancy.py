@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from uavplan.errors import ScenarioError, glimpse
-from uavplan.model.files import read_text, regular_file
+from uavplan.model.files import npy_problem, read_text, regular_file
 
 __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai_map",
            "read_movingai_scen"]
@@ -61,7 +61,7 @@ def _read_npy(path: Path) -> np.ndarray:
     try:
         array = np.load(path, allow_pickle=False, mmap_mode="r")
     except (OSError, ValueError) as exc:
-        raise ScenarioError(str(path), "", f"cannot read .npy: {exc}") from None
+        raise ScenarioError(str(path), "", npy_problem(exc)) from None
     _check_shape(array.shape, str(path))
     if array.dtype.kind not in "biuf":
         raise ScenarioError(str(path), "", "an occupancy array must hold booleans or numbers",

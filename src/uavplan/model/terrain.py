@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from uavplan.errors import ScenarioError
-from uavplan.model.files import regular_file
+from uavplan.model.files import npy_problem, regular_file
 from uavplan.model.heightfile import (
     MAX_TERRAIN_CELLS,
     MAX_TERRAIN_HEIGHT,
@@ -75,8 +75,7 @@ def _read_npy(path: Path, source: str) -> np.ndarray:
     except FileNotFoundError:
         raise ScenarioError(source, "terrain.file", "heightmap not found", str(path)) from None
     except (OSError, ValueError) as exc:
-        raise ScenarioError(source, "terrain.file", f"cannot read .npy: {exc}",
-                            str(path)) from None
+        raise ScenarioError(source, "terrain.file", npy_problem(exc), str(path)) from None
     check_heightmap_shape(array.shape, array.dtype.kind, source, path)
     return np.array(array, dtype=np.float64)
 
