@@ -107,6 +107,12 @@ def test_malformed_paths_raise(points, times, field) -> None:
         evaluate(Problem.from_scenario(make_scenario()), np.array(points, dtype=float), times)
 
 
+@pytest.mark.parametrize("points", [[[1, 1], [1.0], [9, 8]], [[1, 1], ["x", 2], [9, 8]]])
+def test_waypoints_that_are_no_array_of_points_raise_a_path_error(points) -> None:
+    with pytest.raises(PathError, match=r"waypoints: must be \[x, y\] points"):
+        evaluate(Problem.from_scenario(make_scenario()), points)
+
+
 def test_min_clearances() -> None:
     scenario = make_scenario(mobile_threats=[], start=[1.0, 4.5], goal=[9.0, 4.5],
                              static_threats=[{"center": [5.0, 2.5], "radius": 1.0}])

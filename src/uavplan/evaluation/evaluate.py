@@ -191,11 +191,14 @@ def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | No
     """Waypoints and their times (derived from length and speed when not given), or a
     PathError for a path that cannot be scored: bad shape, NaN or coordinates too far out to
     square, or times that disagree with the time model."""
-    points = np.asarray(waypoints, dtype=float)
     dims = scenario.dims
+    shape = f"must be [{', '.join(AXES[:dims])}] points: the scenario is {dims}-D"
+    try:
+        points = np.asarray(waypoints, dtype=float)
+    except (TypeError, ValueError):  # ragged, or not numbers
+        raise PathError("path", "waypoints", shape) from None
     if points.ndim != 2 or points.shape[1] != dims:
-        raise PathError("path", "waypoints", f"must be [{', '.join(AXES[:dims])}] points: the "
-                        f"scenario is {dims}-D", list(points.shape))
+        raise PathError("path", "waypoints", shape, list(points.shape))
     if len(points) < 2:
         raise PathError("path", "waypoints", "need at least two points", len(points))
     if not np.isfinite(points).all():
