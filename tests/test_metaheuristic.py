@@ -159,3 +159,19 @@ def test_a_lattice_start_holds_the_shortest_lattice_path(name) -> None:
     again = get_planner(name, **params).plan(problem, seed=2)
     assert again.to_dict()["path"] == result.to_dict()["path"]
     assert "initial_cost" not in random_start.stats.extras
+
+
+@pytest.mark.parametrize("name", ["ga", "cmaes"])
+def test_a_large_population_stops_within_its_first_generation(name) -> None:
+    """10,000 candidates take about 15 s to score; a 0.05 s time limit stops the scoring
+    within the first generation (the rest stay unscored) instead of after it, and the run
+    keeps the best candidate it scored. (pso's Latin hypercube sampling of so many, which
+    comes before any scoring, is not interruptible.)"""
+    from uavplan.planners.checks import OVERSHOOT_S
+
+    problem = _problem("paper-set1-mixed")
+    result = get_planner(name, pop_size=10_000, iterations=3).plan(problem, seed=1,
+                                                                   time_limit=0.05)
+    assert result.stats.termination == "time_limit" and result.stats.iterations == 1
+    assert result.stats.search_time_s < OVERSHOOT_S and result.path is not None
+    assert result.stats.extras["evaluations"] == 10_000  # pymoo counts the unscored too

@@ -53,8 +53,11 @@ class WaypointProblem(PymooProblem):
     the ground each a height above the ground under its waypoint): every candidate scored
     on the one problem, so its threats and obstacles are built once."""
 
-    def __init__(self, problem: Problem, waypoints: int) -> None:
+    def __init__(self, problem: Problem, waypoints: int,
+                 stop: TerminationClock | None = None) -> None:
         self.problem = problem
+        #: The run's clock, read between candidates (:meth:`_evaluate`).
+        self.stop = stop
         self.scenario = scenario = problem.scenario
         self.frame = AlignedFrame.from_endpoints(scenario.start_xy, scenario.goal_xy)
         length = math.dist(scenario.start_xy, scenario.goal_xy)
@@ -172,7 +175,16 @@ class WaypointProblem(PymooProblem):
         return self.feasible_bound + 1.0 + violation, metrics
 
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
-        out["F"] = np.array([[self.score(x)[0]] for x in X])
+        """Score each candidate; once the run's time limit has passed (or it was cancelled)
+        the rest of the generation stays unscored (inf) after the first, so that a large
+        population cannot hold the run past its limit: the run ends after this generation,
+        with the best candidate scored."""
+        scores = np.full((len(X), 1), np.inf)
+        for i, x in enumerate(X):
+            if i and self.stop is not None and self.stop.out_of_time():
+                break
+            scores[i, 0] = self.score(x)[0]
+        out["F"] = scores
 
 
 class SamplingWith(Sampling):

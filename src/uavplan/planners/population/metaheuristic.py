@@ -94,7 +94,7 @@ class _PopulationPlanner(Planner):
         refused = endpoint_result(self.name, problem, seed, p)
         if refused is not None:
             return refused
-        encoding = WaypointProblem(problem, p.waypoints)
+        encoding = WaypointProblem(problem, p.waypoints, stop)
         initial = (_lattice_candidate(problem, encoding, seed, stop) if p.initial == "lattice"
                    else None)
         budget = stop.budget(p.iterations)
