@@ -342,6 +342,8 @@ def test_plan_evaluate_and_export_a_fleet(capsys, tmp_path: FilePath) -> None:
     assert code == 0 and scored["fleet_metrics"]["feasible"]
     assert [v["metrics"]["total_cost"] for v in scored["fleet"]] == [
         v["metrics"]["total_cost"] for v in document["fleet"]]
+    code, _, err = run(["evaluate", str(file), str(out / "path-a.csv")], capsys)
+    assert code == 2 and "a fleet scenario's paths come as its fleet result" in err
     code, _, _ = run(["export", str(out / "result.json"), "-o", str(tmp_path / "m.plan")],
                      capsys)
     assert code == 0

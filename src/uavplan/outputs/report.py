@@ -386,6 +386,10 @@ def score_fleet_file(scenario: Scenario, file: FilePath
     from uavplan.evaluation.fleet import evaluate_fleet
     from uavplan.world.core import World
 
+    if file.suffix.lower() == ".csv":
+        raise ScenarioError(str(file), "", "a fleet scenario's paths come as its fleet result "
+                            "(the result.json of plan --out, or plan --json), which holds "
+                            "every vehicle's; a CSV holds one path")
     paths = _fleet_paths(scenario, _result_document(file), str(file))
     return evaluate_fleet(World.from_scenario(scenario), paths)
 
