@@ -314,20 +314,41 @@ def test_every_format_is_one_registered_writer() -> None:
         assert all(format_of(f"a{suffix}") == writer.name for suffix in writer.suffixes)
 
 
+HOLED = {"schema_version": 1, "name": "hole",
+         "geo_origin": {"lat": 10.0, "lon": 10.0, "alt": 5.0},
+         "map": {"xmin": 0, "xmax": 200, "ymin": 0, "ymax": 200},
+         "start": [60.0, 100.0], "goal": [140.0, 100.0],
+         "uav": {"speed": 5.0, "radius": 1.0}, "grid": {"resolution": 5.0, "frame": "map"},
+         "no_fly_zones": [{"polygon": [[10, 10], [190, 10], [190, 190], [10, 190]],
+                           "holes": [[[40, 40], [160, 40], [160, 160], [40, 160]],
+                                     [[170, 20], [180, 20], [175, 30]]]}]}
+
+
+def test_the_viewer_draws_a_no_fly_zone_with_its_holes(tmp_path, chromium) -> None:
+    """The page fills each zone even-odd over its outline and holes: the flight inside the
+    hole is drawn on open ground, and the page runs without an error."""
+    scenario = scenario_from_dict(HOLED)
+    path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
+    html = write_viewer(World.from_scenario(scenario), solo_flight(path, "astar"),
+                        tmp_path / "view.html", "astar", frames=10)
+    data = json.loads(html.read_text().split('<script id="data" type="application/json">', 1)[1]
+                      .split("</script>", 1)[0])
+    assert [len(rings) for rings in data["zones"]] == [3]
+    proc = subprocess.run([chromium, *FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                           "--enable-logging=stderr", "--v=0", "--dump-dom",
+                           f"file://{html}?frame=5"], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert proc.returncode == 0 and "Uncaught" not in proc.stderr, proc.stderr[-2000:]
+    assert 'data-uav="' in proc.stdout
+
+
 def test_a_geofence_keeps_the_hole_of_a_no_fly_zone_open() -> None:
     """A .plan geofence has no holes: a zone around a hole that holds the whole flight is
     fenced as hole-free pieces whose union is the zone (read back in metres), none holding
     home or a waypoint; before, the outer ring alone fenced the vehicle in."""
     import shapely
 
-    data = {"schema_version": 1, "name": "hole", "geo_origin": {"lat": 10.0, "lon": 10.0,
-                                                                 "alt": 5.0},
-            "map": {"xmin": 0, "xmax": 200, "ymin": 0, "ymax": 200},
-            "start": [60.0, 100.0], "goal": [140.0, 100.0],
-            "uav": {"speed": 5.0, "radius": 1.0}, "grid": {"resolution": 5.0, "frame": "map"},
-            "no_fly_zones": [{"polygon": [[10, 10], [190, 10], [190, 190], [10, 190]],
-                              "holes": [[[40, 40], [160, 40], [160, 160], [40, 160]],
-                                        [[170, 20], [180, 20], [175, 30]]]}]}
+    data = HOLED
     scenario = scenario_from_dict(data)
     path = get_planner("astar").plan(Problem.from_scenario(scenario)).path
     fence = json.loads(export_path(scenario, path, "plan"))["geoFence"]["polygons"]

@@ -220,10 +220,13 @@ function draw(i) {
     ctx.drawImage(blocked, px(e[0]), py(e[3]), (e[1] - e[0]) * scale, (e[3] - e[2]) * scale);
   }
   for (const s of data.static) { disc(s.x, s.y, s.r, "rgba(230,190,0,0.85)"); }
-  for (const ring of data.zones) {
+  for (const rings of data.zones) {  // the outline, then its holes: filled even-odd
     ctx.beginPath();
-    ring.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
-    ctx.closePath(); ctx.fillStyle = "rgba(210,180,140,0.7)"; ctx.fill();
+    for (const ring of rings) {
+      ring.forEach((p, j) => j ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1])));
+      ctx.closePath();
+    }
+    ctx.fillStyle = "rgba(210,180,140,0.7)"; ctx.fill("evenodd");
     ctx.strokeStyle = "#8b4513"; ctx.stroke();
   }
   data.threats[i].forEach((p, k) => {
@@ -328,7 +331,8 @@ def write_viewer(world: World, flights: Sequence[Flight], file: FilePath, title:
         "map": {"xmin": b.xmin, "xmax": b.xmax, "ymin": b.ymin, "ymax": b.ymax},
         "static": [{"x": s.center[0], "y": s.center[1], "r": s.radius + scenario.uav.radius}
                    for s in scenario.static_threats],
-        "zones": [[list(p) for p in z.polygon] for z in scenario.no_fly_zones],
+        "zones": [[[list(p) for p in ring] for ring in (z.polygon, *z.holes)]
+                  for z in scenario.no_fly_zones],
         "occupancy": _occupancy_image(world), "colors": [to_hex(c) for c in MOBILE_COLORS],
         "flights": [{"name": flight.name, "color": flight.color, "ring": flight.ring,
                      "path": flight.path.waypoints.round(6).tolist(),
