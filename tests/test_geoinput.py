@@ -202,9 +202,10 @@ def test_zones_are_exported_and_read_back(tmp_path) -> None:
     again = shapely.Polygon(back.no_fly_zones[0].polygon, back.no_fly_zones[0].holes)
     assert again.hausdorff_distance(shapely.Polygon(zone, [hole])) < 1e-3  # 9 decimals of a degree
     plan = json.loads(export_path(scenario, Path(path.waypoints, path.times), "plan"))
-    fence = plan["geoFence"]["polygons"]
-    assert len(fence) == 1 and fence[0]["inclusion"] is False and len(fence[0]["polygon"]) == 4
-    assert math.isclose(fence[0]["polygon"][0][0], ORIGIN["lat"], abs_tol=1e-3)
+    fence = plan["geoFence"]["polygons"]  # a fence has no holes: the zone in two pieces
+    assert len(fence) == 2 and not any(piece["inclusion"] for piece in fence)
+    assert all(math.isclose(piece["polygon"][0][0], ORIGIN["lat"], abs_tol=1e-3)
+               for piece in fence)
 
 
 def test_the_airfield_example_is_planned_exported_and_viewed(tmp_path, capsys) -> None:

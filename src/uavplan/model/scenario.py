@@ -404,22 +404,24 @@ def _distinct_endpoints(start: tuple[float, ...], goal: tuple[float, ...], field
         raise AtFieldError(field, f"is {whose} start: there is no path to plan", list(goal))
 
 
-def _aligned_endpoints(start: tuple[float, ...], goal: tuple[float, ...], grid: GridSpec,
-                       field: str) -> None:
-    """Refuse, on an aligned lattice, a goal closer to the start in plan than half the
-    resolution, naming ``field`` (the goal, or the scenario's grid.resolution): the aligned
-    frame (eq. 1) lays the lattice along SD with both as nodes, which needs |SD| ≥ h/2 (a goal
-    straight above the start has no SD direction at all)."""
+def _too_close_for_aligned(start: tuple[float, ...], goal: tuple[float, ...],
+                           grid: GridSpec) -> float | None:
+    """The distance in plan from ``start`` to ``goal`` when the aligned lattice cannot hold
+    both as nodes, else None: the aligned frame (eq. 1) lays the lattice along SD, which
+    needs |SD| ≥ h/2 (a goal straight above the start has no SD direction at all)."""
     apart = math.dist(start[:2], goal[:2])
-    if grid.frame != "aligned" or apart >= grid.resolution / 2:
-        return
-    if field == "grid.resolution":
-        raise AtFieldError(field, f"is over twice the start-goal distance in plan ({apart:.3g}):"
-                           " the aligned lattice needs both as nodes; give a finer resolution "
-                           "or grid.frame map", grid.resolution)
-    raise AtFieldError(field, f"is {apart:.3g} from the start in plan, under half "
-                       f"grid.resolution ({grid.resolution:g}): the aligned lattice needs both "
-                       "as nodes; plan it with grid.frame map", list(goal))
+    return apart if grid.frame == "aligned" and apart < grid.resolution / 2 else None
+
+
+def _aligned_goal(start: tuple[float, ...], goal: tuple[float, ...], grid: GridSpec,
+                  field: str) -> None:
+    """Refuse a query's or a fleet vehicle's goal (``field``) too close to its start for the
+    aligned lattice (:func:`_too_close_for_aligned`)."""
+    apart = _too_close_for_aligned(start, goal, grid)
+    if apart is not None:
+        raise AtFieldError(field, f"is {apart:.3g} from the start in plan, under half "
+                           f"grid.resolution ({grid.resolution:g}): the aligned lattice needs "
+                           "both as nodes; plan it with grid.frame map", list(goal))
 
 
 class _QueryFields(StrictModel):
@@ -440,7 +442,7 @@ class _QueryFields(StrictModel):
                                                              BAND_TOLERANCE))
         _distinct_endpoints(self.start, self.goal, "goal", "the")
         if "grid" in context:
-            _aligned_endpoints(self.start, self.goal, context["grid"], "goal")
+            _aligned_goal(self.start, self.goal, context["grid"], "goal")
         return self
 
 
@@ -555,7 +557,6 @@ class Scenario(StrictModel):
             object.__setattr__(self, field,
                                _placed_endpoint(getattr(self, field), self.altitude, field))
         _distinct_endpoints(self.start, self.goal, "goal", "the")
-        _aligned_endpoints(self.start, self.goal, self.grid, "grid.resolution")
         if self.fleet is not None:
             object.__setattr__(self, "fleet", _checked_fleet(self, self.fleet))
         return self
@@ -702,7 +703,7 @@ def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
         points = {field: _placed_endpoint(getattr(uav, field), scenario.altitude,
                                           f"{where}.{field}") for field in ("start", "goal")}
         _distinct_endpoints(points["start"], points["goal"], f"{where}.goal", "the vehicle's")
-        _aligned_endpoints(points["start"], points["goal"], scenario.grid, f"{where}.goal")
+        _aligned_goal(points["start"], points["goal"], scenario.grid, f"{where}.goal")
         uavs.append(uav.model_copy(update=points))
     first = uavs[0]
     for field in ("start", "goal", "start_time"):
@@ -763,6 +764,11 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
     if scenario.grid.resolution > extent:
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
                             scenario.grid.resolution)
+    apart = _too_close_for_aligned(scenario.start, scenario.goal, scenario.grid)
+    if apart is not None:
+        raise ScenarioError(source, "grid.resolution", f"is over twice the start-goal distance "
+                            f"in plan ({apart:.3g}): the aligned lattice needs both as nodes; "
+                            "give a finer resolution or grid.frame map", scenario.grid.resolution)
     if extent / scenario.grid.resolution > MAX_CELLS_PER_SIDE:
         raise ScenarioError(source, "grid.resolution", f"is too fine: the map's {extent:g} m "
                             f"would span more than {MAX_CELLS_PER_SIDE:,} cells",
