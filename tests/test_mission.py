@@ -164,8 +164,9 @@ def test_a_fast_fixed_wing_that_cannot_turn_tightly_enough_is_refused(planned) -
     fast_path = Path(path.waypoints, path_times(path.waypoints, 20.0))
     floor = m.acceptance_floor("px4", "fixed-wing", 20.0)
     assert floor == pytest.approx(20.0**2 / (9.80665 * math.tan(math.radians(50))))
-    with pytest.raises(ScenarioError, match="needs at least"):
+    with pytest.raises(ScenarioError, match="needs at least") as caught:
         m.build_mission(fast, fast_path, vehicle="fixed-wing")
+    assert "(got" not in str(caught.value)  # no radius was given: none is quoted back
 
 
 lattice_moves = st.lists(st.sampled_from([(1, 0), (1, 1), (0, 1), (-1, 1), (0, -1), (1, -1)]),

@@ -447,7 +447,7 @@ def build_mission(scenario: Scenario, path: Path, *, autopilot: Autopilot = "px4
     if not (math.isfinite(radius) and floor <= radius <= allowed):
         raise OutputError("export", "acceptance_radius", f"the path allows at most "
                           f"{allowed:.3g} m and a {autopilot} {vehicle} at {fastest:g} m/s "
-                          f"needs at least {floor:.3g} m", radius)
+                          f"needs at least {floor:.3g} m", acceptance_radius)
     lat, lon, _ = to_geodetic(merged.waypoints[:, :2], scenario.geo_origin)
     heights, mav_frame, home_amsl = waypoint_altitudes(
         scenario, with_cruise_altitude(merged.waypoints, cruise), altitude_frame)
