@@ -180,6 +180,18 @@ def test_what_a_geographic_file_would_replace_is_refused(tmp_path, fields, messa
         _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, **fields)
 
 
+@pytest.mark.parametrize(("fields", "message"), [
+    ({"mobile_threats": [{"track": "nope.csv", "radius": 2.0}]},
+     r"scenario\.yaml: mobile_threats\[0\]\.track: track file not found \(got '/"),
+    ({"no_fly_zones": [{"file": "nope.geojson"}]},
+     r"scenario\.yaml: no_fly_zones\[0\]\.file: zone file not found \(got '/"),
+])
+def test_a_missing_geographic_file_names_the_scenario_and_field(tmp_path, fields,
+                                                                message) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, **fields)
+
+
 def test_a_self_crossing_zone_is_refused(tmp_path) -> None:
     with pytest.raises(ScenarioError, match=r"no_fly_zones\[0\]: must be a simple polygon"):
         _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},

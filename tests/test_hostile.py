@@ -310,20 +310,35 @@ def test_a_path_needs_one_time_per_waypoint() -> None:
 HOSTILE_NAME = "bad\x01\x0bname\x00\x1b]0;owned\x07\x1b[31m\x9b $\\frac{$ $\\undefined$"
 
 
+#: Characters a name may hold that a terminal would act on: a right-to-left override and a
+#: zero-width space (format characters, not controls).
+FORMAT_NAME = "bad\u202ename\u200b"
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "uavplan.cli.main", *args],
+                          capture_output=True, text=True, check=False, timeout=120,
+                          preexec_fn=_limit_address_space)
+
+
 def test_hostile_names_reach_the_terminal_escaped(tmp_path) -> None:
-    """validate, the plan summary and the written-files lines print no control character."""
-    data = base_dict() | {"name": HOSTILE_NAME}
+    """A name with control characters is refused in one line that prints none of them; one
+    with format characters is taken, and validate, the plan summary and the written-files
+    lines print them escaped."""
     scenario = tmp_path / "s.json"
-    scenario.write_text(json.dumps(data))
+    scenario.write_text(json.dumps(base_dict() | {"name": HOSTILE_NAME}))
+    done = _cli("validate", str(scenario))
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert not any(c in done.stderr for c in "\x00\x01\x0b\x1b\x07\x9b"), done.stderr
+    assert "bad\\x01\\x0bname\\x00\\x1b]0;owned" in done.stderr
+    scenario.write_text(json.dumps(base_dict() | {"name": FORMAT_NAME}))
     for args in (["validate", str(scenario)],
                  ["plan", str(scenario), "--planner", "astar", "--out", str(tmp_path / "r")]):
-        done = subprocess.run([sys.executable, "-m", "uavplan.cli.main", *args],
-                              capture_output=True, text=True, check=False, timeout=120,
-                              preexec_fn=_limit_address_space)
+        done = _cli(*args)
         assert done.returncode == 0, done.stderr
         shown = done.stdout + done.stderr
-        assert not any(c in shown for c in "\x00\x01\x0b\x1b\x07\x9b"), shown
-        assert "bad\\x01\\x0bname\\x00\\x1b]0;owned" in shown
+        assert "\u202e" not in shown and "\u200b" not in shown, shown
+        assert "bad\\u202ename\\u200b" in shown
 
 
 def test_exports_with_hostile_strings_parse_in_their_tools(tmp_path) -> None:

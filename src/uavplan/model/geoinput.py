@@ -21,7 +21,7 @@ from types import ModuleType
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from uavplan.errors import ScenarioError
-from uavplan.model.files import resolve_reference
+from uavplan.model.files import regular_file, resolve_reference
 
 if TYPE_CHECKING:
     from uavplan.model.geodesy import Origin
@@ -96,7 +96,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
             if "trajectory" in threat:
                 raise ScenarioError(source, f"mobile_threats[{i}]", "give either track or "
                                     "trajectory, not both")
-            track = resolve_reference(threat.pop("track"), base_dir, source, field, confine)
+            track = regular_file(resolve_reference(threat.pop("track"), base_dir, source, field,
+                                                   confine), "track file", source, field)
             prediction = threat.pop("prediction_s", DEFAULT_PREDICTION_S)
             if (not isinstance(prediction, int | float) or isinstance(prediction, bool)
                     or not 0 <= prediction <= MAX_PREDICTION_S):
@@ -116,7 +117,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
                     raise ScenarioError(source, f"no_fly_zones[{i}].{extra[0]}", "unknown field "
                                         "beside file (a zone file's polygons are used as they "
                                         "are)")
-                file = resolve_reference(zone["file"], base_dir, source, field, confine)
+                file = regular_file(resolve_reference(zone["file"], base_dir, source, field,
+                                                      confine), "zone file", source, field)
                 expanded += _geofiles().read_zones(file, _origin(out, source, field))
             else:
                 expanded.append(zone)
