@@ -146,3 +146,17 @@ def test_a_movingai_query_without_a_path_is_a_one_line_error(tmp_path) -> None:
     with pytest.raises(ScenarioError, match=r"open.map.scen: its longest query has no path "
                                             r"on the map: invalid_start"):
         movingai_scenario(_movingai_map(tmp_path, scen, blocked_start=True))
+
+
+def test_the_smallest_map_side_still_has_threats_of_some_size() -> None:
+    """Coordinates and radii are written to 0.1 mm: on the smallest map side allowed every
+    threat keeps a radius; a smaller side is refused, naming it."""
+    from uavplan.errors import ParameterError
+    from uavplan.experiments.generate import generate_scenarios
+    from uavplan.experiments.limits import MIN_SIZE
+
+    (scenario,) = generate_scenarios(1, seed=1, size=MIN_SIZE)
+    assert all(t.radius > 0 for t in (*scenario.static_threats, *scenario.mobile_threats))
+    with pytest.raises(ParameterError, match=r"size: must be in \[0.01, 1e\+06\]"):
+        generate_scenarios(1, seed=1, size=MIN_SIZE / 10)
+

@@ -483,6 +483,9 @@ def _input_cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
                                      "--out", str(folder / "gen")], 2, "--n-static"),
         "generate --size inf": (["generate", "--count", "1", "--size", "inf",
                                  "--out", str(folder / "gen")], 2, "--size"),
+        "generate --size 0.001": (["generate", "--count", "1", "--size", "0.001",
+                                   "--out", str(folder / "gen")], 2, "'--size': 0.001 is not in "
+                                                                     "the range 0.01<=x"),
         "simulate --sensing-range nan": (["simulate", "paper-set1-mixed", "--truth",
                                           "paper-set1-mixed", "--planner", "astar",
                                           "--sensing-range", "nan"], 2,

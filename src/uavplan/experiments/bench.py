@@ -33,6 +33,7 @@ from uavplan.experiments.generate import (
     MAX_GENERATED_MOBILE,
     MAX_GENERATED_STATIC,
     MAX_SIZE,
+    MIN_SIZE,
 )
 from uavplan.experiments.runs import (
     ERROR,
@@ -75,7 +76,7 @@ class GenerateSpec(_Strict):
 
     count: Annotated[int, Field(ge=1, le=MAX_COUNT)]
     seed: Annotated[int, Field(ge=0)] = 0
-    size: Annotated[float, Field(gt=0, le=MAX_SIZE)] = 20.0
+    size: Annotated[float, Field(ge=MIN_SIZE, le=MAX_SIZE)] = 20.0
     n_static: Annotated[int, Field(ge=0, le=MAX_GENERATED_STATIC)] = 6
     n_mobile: Annotated[int, Field(ge=0, le=MAX_GENERATED_MOBILE)] = 2
 

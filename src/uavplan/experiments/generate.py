@@ -28,6 +28,7 @@ from uavplan.experiments.limits import (
     MAX_GENERATED_MOBILE,
     MAX_GENERATED_STATIC,
     MAX_SIZE,
+    MIN_SIZE,
 )
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.world.geometry import vector_length
@@ -134,12 +135,11 @@ def generate_scenarios(count: int, seed: int, size: float = 20.0, n_static: int 
     """``count`` scenarios, each from its own stream spawned from ``SeedSequence(seed)``
     (each argument within the bounds above, else one ParameterError)."""
     for name, value, low, high in (("count", count, 1, MAX_COUNT),
-                                   ("size", size, 0, MAX_SIZE),
+                                   ("size", size, MIN_SIZE, MAX_SIZE),
                                    ("n_static", n_static, 0, MAX_GENERATED_STATIC),
                                    ("n_mobile", n_mobile, 0, MAX_GENERATED_MOBILE)):
-        if not low <= value <= high or (name == "size" and value == 0):
-            raise ParameterError("generate", name, f"must be in {'(' if name == 'size' else '['}"
-                                 f"{low:g}, {high:g}]", value)
+        if not low <= value <= high:
+            raise ParameterError("generate", name, f"must be in [{low:g}, {high:g}]", value)
     streams = np.random.SeedSequence(seed).spawn(count)
     return [generate_scenario(np.random.default_rng(s), f"generated-{seed}-{i:04d}", size,
                               n_static, n_mobile) for i, s in enumerate(streams)]

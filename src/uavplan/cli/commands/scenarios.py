@@ -24,6 +24,7 @@ from uavplan.experiments.limits import (
     MAX_GENERATED_MOBILE,
     MAX_GENERATED_STATIC,
     MAX_SIZE,
+    MIN_SIZE,
 )
 from uavplan.model.files import writing
 
@@ -103,7 +104,7 @@ def _evaluate_fleet(loaded: Scenario, path: FilePath, as_json: bool) -> int:
 @click.option("--count", type=click.IntRange(min=1, max=MAX_COUNT),
               help="How many random scenarios.")
 @click.option("--seed", type=SEED, default=0, show_default=True)
-@click.option("--size", type=click.FloatRange(min=0, min_open=True, max=MAX_SIZE), default=20.0,
+@click.option("--size", type=click.FloatRange(min=MIN_SIZE, max=MAX_SIZE), default=20.0,
               show_default=True, help="Map side (m).")
 @click.option("--n-static", type=click.IntRange(min=0, max=MAX_GENERATED_STATIC), default=6,
               show_default=True)
