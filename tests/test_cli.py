@@ -185,6 +185,15 @@ def test_compare_with_the_optimum_alone(tiny_file, capsys) -> None:
     assert code == 0 and row["planner"] == "optimal" and row["gap_to_optimal"] == 0.0
 
 
+def test_a_scenario_named_twice_is_compared_once(tiny_file, capsys) -> None:
+    """Its seeds are the samples behind the mean and the tests: the same file under two names
+    does not count twice."""
+    again = tiny_file.parent / "." / tiny_file.name
+    code, stdout, _ = run(["compare", str(tiny_file), str(again), "--planners", "astar,astar",
+                           "--seeds", "2", "--json"], capsys)
+    assert code == 0 and len(json.loads(stdout)) == 2
+
+
 def test_plan_without_a_seed_records_the_one_it_drew(tiny_file, capsys) -> None:
     args = ["plan", str(tiny_file), "--planner", "aco", "--iterations", "15", "--json"]
     first = json.loads(run(args, capsys)[1])

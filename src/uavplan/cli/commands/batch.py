@@ -68,7 +68,13 @@ def compare_command(scenarios: tuple[str, ...], planners: str, seeds: int,
                    "256 MiB of available memory)", err=True)
         workers = limit
 
-    files = [str(scenario_path(s)) for s in scenarios]
+    # a scenario named twice (by any name) runs once: its seeds are the samples, as a
+    # planner listed twice runs once
+    named: dict[FilePath, str] = {}
+    for scenario in scenarios:
+        file = scenario_path(scenario)
+        named.setdefault(file.resolve(), str(file))
+    files = list(named.values())
     with warnings_as_lines():
         for file in files:
             load_scenario(file)
