@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -129,6 +130,16 @@ def test_latitude_longitude_points_become_map_metres(tmp_path) -> None:
     e, n, _ = pymap3d.geodetic2enu(lat[1], lon[0], ORIGIN["alt"], ORIGIN["lat"], ORIGIN["lon"],
                                    ORIGIN["alt"])
     assert scenario.static_threats[0].center == pytest.approx((e, n), abs=1e-5)
+
+
+@pytest.mark.parametrize(("point", "problem"), [
+    ({"lat": 1.0, "lon": 2.0, "alt": 5.0}, "(unknown key 'alt')"),
+    ({"lat": 1.0}, "(no lon)"),
+])
+def test_a_latitude_longitude_point_of_other_keys_is_named(tmp_path, point, problem) -> None:
+    with pytest.raises(ScenarioError, match=re.escape(f"start: a lat/lon point is {{lat, lon}} "
+                                                      f"{problem}")):
+        _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, start=point)
 
 
 def test_latitude_longitude_without_geo_origin_is_one_line() -> None:

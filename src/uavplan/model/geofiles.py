@@ -23,6 +23,11 @@ KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
 
 def local_point(value: dict[str, Any], origin: Origin, source: str, field: str
                  ) -> list[float]:
+    keys = set(value)
+    if keys != {"lat", "lon"}:
+        wrong = (f"unknown key {sorted(keys - {'lat', 'lon'})[0]!r}" if keys - {"lat", "lon"}
+                 else f"no {sorted({'lat', 'lon'} - keys)[0]}")
+        raise ScenarioError(source, field, f"a lat/lon point is {{lat, lon}} ({wrong})")
     lat, lon = value["lat"], value["lon"]
     if not all(isinstance(v, int | float) and math.isfinite(v) for v in (lat, lon)) or not (
             -90 <= lat <= 90 and -180 <= lon <= 180):

@@ -55,7 +55,9 @@ def _origin(data: dict[str, Any], source: str, field: str) -> Origin:
 
 
 def _is_geo_point(value: Any) -> bool:
-    return isinstance(value, dict) and set(value) == {"lat", "lon"}
+    """Whether ``value`` is meant as a latitude/longitude point (a mapping naming lat or lon;
+    :func:`~uavplan.model.geofiles.local_point` holds it to exactly those two keys)."""
+    return isinstance(value, dict) and bool({"lat", "lon"} & set(value))
 
 
 def _geofiles() -> ModuleType:
