@@ -169,6 +169,14 @@ def test_duplicate_keys_are_refused_in_yaml_and_json(write_scenario) -> None:
     assert "duplicate key 'name'" in _error(write_scenario, '{"name": "a", "name": "b"}', ".json")
 
 
+def test_a_list_as_a_key_and_a_huge_integer_are_one_line_each(write_scenario) -> None:
+    text = _error(write_scenario, "name: x\n? [1, 2]\n: 2\n")
+    assert ":2:3: YAML syntax: a key must be a name or a number, not list" in text
+    huge = '{"name": "x", "start": [' + "1" * 5000 + ", 1]}"
+    assert _error(write_scenario, huge, ".json").endswith(
+        "JSON: a number has more digits than the 4,300 an integer may have")
+
+
 @pytest.mark.parametrize(("text", "suffix", "where"), [
     ("name: [unclosed\n", ".yaml", ":2:1:"),
     ('{"name": "x",\n  "start": [1, 2,]}', ".json", ":2:"),

@@ -201,8 +201,10 @@ def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: boo
                             ) from None
     except RecursionError:
         raise ScenarioError(source, "", too_deep) from None
-    except ValueError as exc:
-        raise ScenarioError(source, "", f"JSON: {short_repr(str(exc), 80)}") from None
+    except ValueError as exc:  # CPython's limit on an integer's digits
+        problem = ("a number has more digits than the 4,300 an integer may have"
+                   if "digits" in str(exc) else short_repr(str(exc), 80))
+        raise ScenarioError(source, "", f"JSON: {problem}") from None
 
 
 def csv_rows(text: str, source: str) -> list[list[str]]:

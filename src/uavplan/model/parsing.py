@@ -6,6 +6,7 @@ before anything is validated, every problem one line with its line:column (docs/
 from __future__ import annotations
 
 import re
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Any
 
@@ -83,6 +84,10 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
     mapping: dict[Any, Any] = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=deep)
+        if not isinstance(key, Hashable):
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a key must be a name or a number, not {type(key).__name__}",
+                key_node.start_mark)
         if key in mapping:
             mark = key_node.start_mark
             raise yaml.constructor.ConstructorError(
