@@ -161,17 +161,19 @@ def test_a_lattice_start_holds_the_shortest_lattice_path(name) -> None:
     assert "initial_cost" not in random_start.stats.extras
 
 
-@pytest.mark.parametrize("name", ["ga", "cmaes"])
-def test_a_large_population_stops_within_its_first_generation(name) -> None:
-    """10,000 candidates take about 15 s to score; a 0.05 s time limit stops the scoring
-    within the first generation (the rest stay unscored) instead of after it, and the run
-    keeps the best candidate it scored. (pso's Latin hypercube sampling of so many, which
-    comes before any scoring, is not interruptible.)"""
-    from uavplan.planners.checks import OVERSHOOT_S
-
+@pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
+def test_a_time_limit_stops_the_scoring_within_a_generation(name, monkeypatch) -> None:
+    """The time limit is read between candidates: a run whose limit has passed scores the
+    first candidate of its first generation and no other (before, all 200; 10,000 of them
+    took about 15 s), ending after that generation with the candidate it scored."""
     problem = _problem("paper-set1-mixed")
-    result = get_planner(name, pop_size=10_000, iterations=3).plan(problem, seed=1,
-                                                                   time_limit=0.05)
+    get_planner(name, pop_size=4, iterations=1).plan(problem, seed=1)  # loads the kernels
+    scored = []
+    score = WaypointProblem.score
+    monkeypatch.setattr(WaypointProblem, "score", lambda self, y: scored.append(1) or
+                        score(self, y))
+    result = get_planner(name, pop_size=200, iterations=3).plan(problem, seed=1,
+                                                                time_limit=1e-9)
+    assert len(scored) == 1
     assert result.stats.termination == "time_limit" and result.stats.iterations == 1
-    assert result.stats.search_time_s < OVERSHOOT_S and result.path is not None
-    assert result.stats.extras["evaluations"] == 10_000  # pymoo counts the unscored too
+    assert result.path is not None and result.metrics is not None
