@@ -78,4 +78,4 @@ def test_an_output_error_at_the_command_line_is_one_line_and_exit_2(tmp_path, ca
         main(["plan", str(_tiny(tmp_path)), "--planner", "astar", "--out", str(_tiny(tmp_path))])
     _, err = capsys.readouterr()
     assert info.value.code == 2 and len(err.strip().splitlines()) == 1
-    assert "cannot write folder" in err
+    assert f"cannot write folder: {_tiny(tmp_path)} is a file, not a folder" in err

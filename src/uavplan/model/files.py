@@ -65,6 +65,11 @@ def refuse_input(output: Path, inputs: Sequence[Path]) -> None:
 
 def make_folder(folder: Path) -> Path:
     """Create ``folder`` and its parents (nothing when it exists); return it."""
+    blocking = next((p for p in (folder, *folder.parents) if p.exists() and not p.is_dir()),
+                    None)
+    if blocking is not None:
+        raise OutputError(str(folder), "", f"cannot write folder: {blocking} is a file, not a "
+                          "folder")
     with writing(folder, "folder"):
         folder.mkdir(parents=True, exist_ok=True)
     return folder
