@@ -118,6 +118,7 @@ MALFORMED = [
     (["schema_version"], 7, "schema_version"),
     (["name"], "", "name"),
     (["name"], "two\nlines", "name: must be one line of text, without control characters"),
+    (["name"], "two\u2028lines", "name: must be one line of text"),
     (["fleet"], {"uavs": []}, "fleet.uavs: needs at least 1 vehicle"),
     (["fleet"], {"uavs": None}, "fleet.uavs: needs at least 1 vehicle"),
     (["colour"], "red", "colour"),
@@ -260,27 +261,19 @@ def test_error_previews_are_short_and_cost_nothing_for_huge_values() -> None:
 def test_start_and_goal_must_differ(write_scenario) -> None:
     with pytest.raises(ScenarioError, match="goal: is the start: there is no path to plan"):
         load_scenario(write_scenario(base_dict() | {"goal": [1.0, 1.0 + 1e-7]}))
-    on_map = base_dict() | {"goal": [1.0, 1.001], "grid": {"resolution": 0.5, "frame": "map"}}
-    assert load_scenario(write_scenario(on_map)).goal == (1.0, 1.001)
+    assert load_scenario(write_scenario(base_dict() | {"goal": [1.0, 1.001]})).goal == (1.0, 1.001)
 
 
-def test_an_aligned_lattice_needs_start_and_goal_half_a_cell_apart(write_scenario) -> None:
-    """The aligned frame lays its lattice along SD with both as nodes (eq. 1): a goal within
-    h/2 of the start in plan (straight above it in 3-D) is refused once, in validation and in
-    a query, for every planner alike, not in the middle of a plan."""
-    close = base_dict() | {"goal": [1.0, 1.2]}
-    with pytest.raises(ScenarioError, match=r"grid.resolution: is over twice the start-goal "
-                                            r"distance in plan \(0.2\)"):
-        load_scenario(write_scenario(close))
-    assert load_scenario(write_scenario(close | {"grid": {"resolution": 0.3}})).goal == (1.0, 1.2)
+def test_an_aligned_lattice_too_coarse_for_its_endpoints_is_one_line() -> None:
+    """The aligned frame lays its lattice along SD with both as nodes (eq. 1): for a goal
+    within h/2 of the start in plan (straight above it, in 3-D) an aligned planner refuses in
+    one line naming grid.resolution, and a map-frame lattice plans it."""
     scenario = load_scenario(bundled_scenario("paper-set1-mixed-3d"))
-    with pytest.raises(ScenarioError, match=r"query: goal: is 0 from the start in plan, under "
-                                            r"half grid.resolution \(0.5\)"):
-        World.from_scenario(scenario).problem(Query((14.0, 12.0, 1.0), (14.0, 12.0, 3.0)))
-    on_map = scenario.model_copy(update={"grid": scenario.grid.model_copy(
-        update={"frame": "map"})})
-    result = get_planner("optimal").plan(World.from_scenario(on_map).problem(
-        Query((14.0, 12.0, 1.0), (14.0, 12.0, 3.0))))
+    above = World.from_scenario(scenario).problem(Query((14.0, 12.0, 1.0), (14.0, 12.0, 3.0)))
+    with pytest.raises(ScenarioError, match=r"grid.resolution: start and goal are 0 apart in "
+                                            r"plan, under half the resolution"):
+        get_planner("aco-apf").plan(above)
+    result = get_planner("optimal", frame="map").plan(above)
     assert result.ok and result.path.waypoints[-1].tolist() == [14.0, 12.0, 3.0]
 
 

@@ -70,11 +70,8 @@ def test_z_defaults_to_the_bottom_of_the_band_and_is_kept_when_given() -> None:
     assert scenario.is_3d
     assert scenario.start == (1.0, 1.0, 10.0) and scenario.goal == (9.0, 8.0, 55.0)
     assert scenario.start_xy == (1.0, 1.0)
-    same_xy = load(altitude=BAND, start=[1.0, 1.0, 10.0], goal=[1.0, 1.0, 50.0],
-                   grid={"resolution": 0.5, "frame": "map"})
-    assert same_xy.goal == (1.0, 1.0, 50.0)  # straight up is a path to plan on the map frame
-    with pytest.raises(ScenarioError, match="over twice the start-goal distance in plan"):
-        load(altitude=BAND, start=[1.0, 1.0, 10.0], goal=[1.0, 1.0, 50.0])  # SD has no heading
+    same_xy = load(altitude=BAND, start=[1.0, 1.0, 10.0], goal=[1.0, 1.0, 50.0])
+    assert same_xy.goal == (1.0, 1.0, 50.0)  # straight up is a path to plan
 
 
 def test_terrain_is_resolved_and_must_cover_the_map(tmp_path) -> None:

@@ -404,26 +404,6 @@ def _distinct_endpoints(start: tuple[float, ...], goal: tuple[float, ...], field
         raise AtFieldError(field, f"is {whose} start: there is no path to plan", list(goal))
 
 
-def _too_close_for_aligned(start: tuple[float, ...], goal: tuple[float, ...],
-                           grid: GridSpec) -> float | None:
-    """The distance in plan from ``start`` to ``goal`` when the aligned lattice cannot hold
-    both as nodes, else None: the aligned frame (eq. 1) lays the lattice along SD, which
-    needs |SD| ≥ h/2 (a goal straight above the start has no SD direction at all)."""
-    apart = math.dist(start[:2], goal[:2])
-    return apart if grid.frame == "aligned" and apart < grid.resolution / 2 else None
-
-
-def _aligned_goal(start: tuple[float, ...], goal: tuple[float, ...], grid: GridSpec,
-                  field: str) -> None:
-    """Refuse a query's or a fleet vehicle's goal (``field``) too close to its start for the
-    aligned lattice (:func:`_too_close_for_aligned`)."""
-    apart = _too_close_for_aligned(start, goal, grid)
-    if apart is not None:
-        raise AtFieldError(field, f"is {apart:.3g} from the start in plan, under half "
-                           f"grid.resolution ({grid.resolution:g}): the aligned lattice needs "
-                           "both as nodes; plan it with grid.frame map", list(goal))
-
-
 class _QueryFields(StrictModel):
     """A query's start, goal and start time, checked as a scenario checks its own, the
     altitude band coming in the validation context (``{"band": ...}``); a z may stray
@@ -435,14 +415,11 @@ class _QueryFields(StrictModel):
 
     @model_validator(mode="after")
     def _placed(self, info: ValidationInfo) -> Self:
-        context = info.context or {}
+        band = (info.context or {}).get("band")
         for field in ("start", "goal"):
-            object.__setattr__(self, field, _placed_endpoint(getattr(self, field),
-                                                             context.get("band"), field,
+            object.__setattr__(self, field, _placed_endpoint(getattr(self, field), band, field,
                                                              BAND_TOLERANCE))
         _distinct_endpoints(self.start, self.goal, "goal", "the")
-        if "grid" in context:
-            _aligned_goal(self.start, self.goal, context["grid"], "goal")
         return self
 
 
@@ -456,7 +433,7 @@ def checked_query(scenario: "Scenario", start: Any, goal: Any, start_time: Any
     try:
         fields = _QueryFields.model_validate(
             {"start": start, "goal": goal, "start_time": start_time},
-            context={"band": scenario.altitude, "grid": scenario.grid})
+            context={"band": scenario.altitude})
     except ValidationError as exc:
         raise first_error(exc, f"{scenario.name}: query") from None
     for field in ("start", "goal"):
@@ -542,8 +519,9 @@ class Scenario(StrictModel):
     @field_validator("name")
     @classmethod
     def _one_line(cls, name: str) -> str:
-        """A name is printed in one-line messages and tables: no control characters."""
-        if any(unicodedata.category(c) == "Cc" for c in name):
+        """A name is printed in one-line messages and tables: no control characters, and no
+        line or paragraph separator."""
+        if any(unicodedata.category(c) in ("Cc", "Zl", "Zp") for c in name):
             raise ValueError("must be one line of text, without control characters")
         return name
 
@@ -703,7 +681,6 @@ def _checked_fleet(scenario: Scenario, fleet: Fleet) -> Fleet:
         points = {field: _placed_endpoint(getattr(uav, field), scenario.altitude,
                                           f"{where}.{field}") for field in ("start", "goal")}
         _distinct_endpoints(points["start"], points["goal"], f"{where}.goal", "the vehicle's")
-        _aligned_goal(points["start"], points["goal"], scenario.grid, f"{where}.goal")
         uavs.append(uav.model_copy(update=points))
     first = uavs[0]
     for field in ("start", "goal", "start_time"):
@@ -764,11 +741,6 @@ def _check_points_in_map(scenario: Scenario, source: str) -> None:
     if scenario.grid.resolution > extent:
         raise ScenarioError(source, "grid.resolution", "is larger than the map",
                             scenario.grid.resolution)
-    apart = _too_close_for_aligned(scenario.start, scenario.goal, scenario.grid)
-    if apart is not None:
-        raise ScenarioError(source, "grid.resolution", f"is over twice the start-goal distance "
-                            f"in plan ({apart:.3g}): the aligned lattice needs both as nodes; "
-                            "give a finer resolution or grid.frame map", scenario.grid.resolution)
     if extent / scenario.grid.resolution > MAX_CELLS_PER_SIDE:
         raise ScenarioError(source, "grid.resolution", f"is too fine: the map's {extent:g} m "
                             f"would span more than {MAX_CELLS_PER_SIDE:,} cells",
