@@ -91,13 +91,16 @@ def test_bad_path_file_names_the_file(tmp_path, capsys) -> None:
                                                                   "(got [0])"),
     ('{"waypoints": [[2, 2], [14]]}', "waypoints: must be a list of [x, y] points (or [x, y, "
                                       "z] in a 3-D scenario), all of one length (got [1, 2])"),
+    ('{"waypoints": [[2, 2], [1' + "0" * 400 + ', 12]]}', "waypoints[1][0]: must be at most "
+                                                       "1e+300 in size (got 1000000"),
 ])
 def test_a_path_file_holds_numbers_only(tmp_path, capsys, document, error) -> None:
     """A path file is read as strictly as a scenario: a string or a boolean is no number."""
     path = tmp_path / "p.json"
     path.write_text(document)
     code, out, err = run(["evaluate", "paper-set1-mixed", str(path)], capsys)
-    assert (code, out, err) == (2, "", f"{path}: {error}\n")
+    assert (code, out) == (2, "") and err.startswith(f"{path}: {error}")
+    assert len(err.splitlines()) == 1
 
 
 def test_a_path_csv_names_the_line_of_a_bad_number(tmp_path, capsys) -> None:
@@ -582,7 +585,7 @@ def test_every_built_in_parameter_says_what_it_means() -> None:
 
 
 @pytest.mark.parametrize("args", [["plan", "paper-set1-mixed", "--planner", "astar", "--out", ""],
-                                  ["export", str(BUNDLED_PATH), "-o", " "],
+                                  ["export", str(BUNDLED_PATH), "-o", ""],
                                   ["evaluate", "paper-set1-mixed", ""]])
 def test_an_empty_file_name_is_refused(tmp_path, capsys, monkeypatch, args) -> None:
     """An empty name would be the current folder: nothing is written there unasked."""

@@ -375,3 +375,25 @@ def test_a_mission_option_for_a_gis_format_is_refused(planned, tmp_path, capsys,
                                          f"missions (plan, wpl), which {fmt} is not (got "
                                          f"{value!r})"), err
     assert not list(tmp_path.iterdir())
+
+
+def test_a_zone_with_many_holes_is_fenced_in_hole_free_pieces_without_recursion() -> None:
+    """150 holes in a row: every piece hole-free, their union the zone, and no call stack that
+    grows with the holes (a zone file may carry thousands)."""
+    import inspect
+    import sys
+
+    import shapely
+
+    from uavplan.outputs.export import _hole_free_parts
+
+    holes = [[[x, 10.0], [x + 0.5, 10.0], [x + 0.5, 11.0]] for x in range(1, 151)]
+    zone = shapely.Polygon([[0, 0], [160, 0], [160, 20], [0, 20]], holes)
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(len(inspect.stack()) + 100)
+    try:
+        parts = _hole_free_parts(zone)
+    finally:
+        sys.setrecursionlimit(limit)
+    assert all(p.is_valid and not p.interiors for p in parts)
+    assert shapely.union_all(parts).symmetric_difference(zone).area < 1e-9

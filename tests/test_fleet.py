@@ -513,5 +513,6 @@ def test_numpy_seeds_and_limits_run_as_their_python_numbers() -> None:
                                              termination=Termination(iterations=np.int64(2)))
     assert type(result.seed) is int and result.seed == 3 and result.stats.iterations == 2
     assert json.loads(json.dumps(result.to_dict()))["seed"] == 3
-    fleet = plan_fleet(_world(CROSSING), get_planner("sipp"), seed=np.uint32(7))
-    assert type(fleet.seed) is int and json.dumps(fleet.to_dict())
+    fleet = plan_fleet(_world(CROSSING), get_planner("sipp"), seed=np.uint32(7),
+                       time_limit=np.float32(60))
+    assert type(fleet.seed) is int and json.dumps(fleet.to_dict()) and fleet.ok

@@ -281,12 +281,21 @@ def path_from_document(data: Any, source: str) -> tuple[np.ndarray, np.ndarray |
             None if times is None else np.asarray(times, dtype=float))
 
 
+#: The largest integer a path file may hold (a float that large is already refused as
+#: non-finite or out of the map by the evaluator; an integer beyond a float's range would
+#: overflow converting).
+MAX_PATH_NUMBER = 1e300
+
+
 def _check_numbers(values: list[Any], field: str, source: str) -> None:
     """Refuse an item of ``values`` that is not a JSON number (a string, a boolean, null, a
     list), naming it ``field[i]``: a path file is read as strictly as a scenario."""
     for i, value in enumerate(values):
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise PathError(source, f"{field}[{i}]", "must be a number", value)
+        if isinstance(value, int) and not -MAX_PATH_NUMBER <= value <= MAX_PATH_NUMBER:
+            raise PathError(source, f"{field}[{i}]", f"must be at most {MAX_PATH_NUMBER:g} in "
+                            "size", value)
 
 
 def _csv_numbers(row: list[str], source: str) -> list[float]:

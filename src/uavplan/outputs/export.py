@@ -207,13 +207,17 @@ def _hole_free_parts(zone: shapely.Polygon) -> list[shapely.Polygon]:
     with a hole is cut by the vertical line through a point inside it, and each piece again
     until none has a hole (an exclusion fence of the outer ring alone would fence in home
     and a path that fly inside the hole)."""
-    if not zone.interiors:
-        return [zone]
-    x = shapely.Polygon(zone.interiors[0]).representative_point().x
-    _, low, _, high = zone.bounds
-    cut = shapely.LineString([(x, low - 1.0), (x, high + 1.0)])
-    pieces = shapely.ops.split(zone, cut).geoms
-    return [part for piece in pieces for part in _hole_free_parts(piece)]
+    parts, pending = [], [zone]
+    while pending:  # a worklist: a zone may hold thousands of holes
+        piece = pending.pop()
+        if not piece.interiors:
+            parts.append(piece)
+            continue
+        x = shapely.Polygon(piece.interiors[0]).representative_point().x
+        _, low, _, high = piece.bounds
+        cut = shapely.LineString([(x, low - 1.0), (x, high + 1.0)])
+        pending.extend(reversed(shapely.ops.split(piece, cut).geoms))
+    return parts
 
 
 def _unwrapped(lon: np.ndarray) -> np.ndarray:

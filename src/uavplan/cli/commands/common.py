@@ -54,7 +54,7 @@ class FileName(click.Path):
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None
                 ) -> Any:
-        if isinstance(value, str) and not value.strip():
+        if isinstance(value, str) and not value:
             self.fail("is empty: give a file or folder name", param, ctx)
         return super().convert(value, param, ctx)
 

@@ -40,6 +40,7 @@ def plan_fleet(world: World, planner: Planner, *,
     """
     check_run_arguments(seed, time_limit)
     seed = run_seed(seed, planner.specs)
+    time_limit = None if time_limit is None else float(time_limit)  # a numpy float too
     if method == "prioritized":
         if max_nodes is not None:
             raise ParameterError(f"planner {planner.name}", "max_nodes", "only for "
