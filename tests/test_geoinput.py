@@ -53,8 +53,9 @@ def _write_geojson(file, polygons) -> None:
     file.write_text(json.dumps({"type": "FeatureCollection", "features": features}))
 
 
-def _write_kml(file, polygons) -> None:
-    kml = ET.Element("kml", xmlns="http://www.opengis.net/kml/2.2")
+def _write_kml(file, polygons, namespace: str | None = "http://www.opengis.net/kml/2.2"
+               ) -> None:
+    kml = ET.Element("kml", **({} if namespace is None else {"xmlns": namespace}))
     document = ET.SubElement(kml, "Document")
     for polygon in polygons:
         shape = ET.SubElement(ET.SubElement(document, "Placemark"), "Polygon")
@@ -90,6 +91,23 @@ def test_zone_files_block_the_same_cells_as_the_occupancy_grid(tmp_path, suffix)
     union = _cells_union()
     inside = shapely.contains_xy(union, zones.xy[:, 0], zones.xy[:, 1])
     np.testing.assert_array_equal(~inside, zones.free)
+
+
+@pytest.mark.parametrize("namespace", [None, "http://earth.google.com/kml/2.1"])
+def test_kml_in_another_namespace_or_none_reads_the_same_zones(tmp_path, namespace) -> None:
+    """Hand-written KML often has no namespace and older files Google's: the zones are the
+    same as from OGC KML 2.2; a file whose root is not <kml> is refused in one line."""
+    polygons = list(_cells_union().geoms)
+    _write_kml(tmp_path / "ogc.kml", polygons)
+    _write_kml(tmp_path / "other.kml", polygons, namespace)
+    bounds = {"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}
+    ogc = _scenario(tmp_path, map=bounds, no_fly_zones=[{"file": "ogc.kml"}])
+    other = _scenario(tmp_path, map=bounds, no_fly_zones=[{"file": "other.kml"}])
+    assert other.no_fly_zones == ogc.no_fly_zones and len(ogc.no_fly_zones) == 3
+    (tmp_path / "gml.kml").write_text("<gml><Polygon/></gml>")
+    with pytest.raises(ScenarioError, match=r"gml\.kml: not KML: its root element is not "
+                                            r"<kml> \(got 'gml'\)"):
+        _scenario(tmp_path, map=bounds, no_fly_zones=[{"file": "gml.kml"}])
 
 
 def test_the_pocket_of_a_u_is_reached_only_through_its_mouth(tmp_path) -> None:

@@ -19,7 +19,6 @@ from uavplan.model.geodesy import Origin, to_local
 
 __all__ = ["local_point", "read_track", "read_zones"]
 
-KML_NAMESPACE = {"k": "http://www.opengis.net/kml/2.2"}
 
 def local_point(value: dict[str, Any], origin: Origin, source: str, field: str
                  ) -> list[float]:
@@ -102,15 +101,22 @@ def _kml_ring(element: ET.Element | None, source: str) -> list[list[float]]:
 
 
 def _kml_polygons(text: str, source: str) -> list[Any]:
-    """Every KML Polygon: outer boundary then inner boundaries, rings of ``[lon, lat]``."""
+    """Every KML Polygon: outer boundary then inner boundaries, rings of ``[lon, lat]``. The
+    elements are read by their local names, so a file in the OGC KML 2.2 namespace, in Google's
+    older ones or in none (as hand-written files often are) reads alike."""
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ScenarioError(source, "", f"not KML: {exc}") from None
+    for element in root.iter():
+        if isinstance(element.tag, str):  # comments and processing instructions have none
+            element.tag = element.tag.rpartition("}")[2]
+    if root.tag != "kml":
+        raise ScenarioError(source, "", "not KML: its root element is not <kml>", root.tag)
     polygons = []
-    for polygon in root.iter(f"{{{KML_NAMESPACE['k']}}}Polygon"):
-        outer = polygon.find("k:outerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
-        inner = polygon.findall("k:innerBoundaryIs/k:LinearRing/k:coordinates", KML_NAMESPACE)
+    for polygon in root.iter("Polygon"):
+        outer = polygon.find("outerBoundaryIs/LinearRing/coordinates")
+        inner = polygon.findall("innerBoundaryIs/LinearRing/coordinates")
         polygons.append([_kml_ring(outer, source)] + [_kml_ring(r, source) for r in inner])
     return polygons
 
