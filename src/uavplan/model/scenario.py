@@ -798,9 +798,8 @@ def scenario_from_dict(data: Any, source: str = "<scenario>", base_dir: Path | N
 def _covers(outer: MapBounds, inner: MapBounds) -> bool:
     """Whether the rectangle ``outer`` holds all of ``inner``, to :data:`POINT_TOLERANCE`
     (a grid's extent is its cells times their size, 3 × 0.3 = 0.8999999999999999)."""
-    tol = POINT_TOLERANCE
-    return (outer.xmin - tol <= inner.xmin and inner.xmax <= outer.xmax + tol
-            and outer.ymin - tol <= inner.ymin and inner.ymax <= outer.ymax + tol)
+    return all(outer.contains(corner, tol=POINT_TOLERANCE)
+               for corner in ((inner.xmin, inner.ymin), (inner.xmax, inner.ymax)))
 
 
 def _resolve_terrain(scenario: Scenario, source: str, base_dir: Path | None, confine: bool

@@ -211,12 +211,12 @@ def merge_collinear(path: Path, tolerance: float = 1e-9) -> Path:
         return path
     times = np.asarray(path.times, dtype=float)
     space = np.pad(points, ((0, 0), (0, 3 - points.shape[1])))  # (N, 3): z 0 on a plane
-    before = space[1:-1] - space[:-2]
-    after = space[2:] - space[1:-1]
+    steps, lengths = np.diff(space, axis=0), polyline_lengths(space)
+    before, after = steps[:-1], steps[1:]
     cross = np.linalg.norm(np.cross(before, after), axis=1)
-    scale = np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1)
+    scale = lengths[:-1] * lengths[1:]
     dot = (before * after).sum(axis=1)
-    speeds = _speeds(np.linalg.norm(np.diff(space, axis=0), axis=1), np.diff(times))
+    speeds = _speeds(lengths, np.diff(times))
     straight = ((np.abs(cross) <= tolerance * np.maximum(scale, 1e-300)) & (dot > 0)
                 & ~_speed_changes(speeds[:-1], speeds[1:]))
     keep = np.concatenate([[True], ~straight, [True]])
@@ -239,9 +239,8 @@ def leg_speeds(path: Path, holds: np.ndarray, speed: float) -> np.ndarray:
     arrival, each held ``holds`` seconds before leaving): length over the time from leaving
     one waypoint to reaching the next; a leg flown at the UAV's ``speed`` reads that speed
     exactly."""
-    points = np.asarray(path.waypoints, dtype=float)
     seconds = np.diff(np.asarray(path.times, dtype=float)) - holds[:-1]
-    speeds = _speeds(np.linalg.norm(np.diff(points, axis=0), axis=1), seconds)
+    speeds = _speeds(polyline_lengths(path.waypoints), seconds)
     return np.where(_speed_changes(np.full_like(speeds, speed), speeds), speeds, speed)
 
 
