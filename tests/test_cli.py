@@ -593,3 +593,25 @@ def test_an_empty_file_name_is_refused(tmp_path, capsys, monkeypatch, args) -> N
     code, _, err = run(args, capsys)
     assert code == 2 and "is empty: give a file or folder name" in err
     assert len(err.strip().splitlines()) == 1 and not list(tmp_path.iterdir())
+
+
+def test_a_semaphore_freed_twice_while_exiting_after_an_interrupt_prints_nothing(
+        tmp_path) -> None:
+    """A pool's thread can drop its queues while the resource tracker frees their semaphores
+    during the exit after an interrupt: the semaphore's own finalizer then finds it gone. That
+    race is made certain here (the semaphore unlinked first, dropped while the children stop),
+    and the exit stays quiet."""
+    script = """
+import multiprocessing, sys
+from _multiprocessing import sem_unlink
+from uavplan.experiments import interrupts
+interrupts.quiet_resource_tracker()
+held = [multiprocessing.get_context("spawn").Lock()]
+sem_unlink(held[0]._semlock.name)
+interrupts.stop_children = lambda: held.clear()
+print("stopping", file=sys.stderr)
+interrupts.exit_now(130)
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          cwd=tmp_path, check=False)
+    assert done.returncode == 130 and done.stderr == "stopping\n"

@@ -119,13 +119,22 @@ def quiet_resource_tracker() -> None:
 
 def exit_now(code: int) -> None:
     """End the process after an interrupt: flush the output, stop the children, and skip the
-    interpreter's own shutdown, which can wait on library threads the interrupt cut short."""
+    interpreter's own shutdown, which can wait on library threads the interrupt cut short.
+
+    From here on, cleanup that fails unraisably (in a finalizer) is not reported: a pool's
+    thread can drop its queues while the resource tracker frees their semaphores, and their
+    own finalizer then finds them gone, which printed a traceback after a clean stop."""
     for stream in (sys.stdout, sys.stderr):
         with suppress(OSError, ValueError):
             stream.flush()
+    sys.unraisablehook = _ignore_unraisable
     stop_children()
     _stop_resource_tracker()
     os._exit(code)
+
+
+def _ignore_unraisable(unraisable: Any) -> None:
+    """An unraisable-exception hook that reports nothing (:func:`exit_now`)."""
 
 
 def _stop_resource_tracker() -> None:
