@@ -8,6 +8,7 @@ import copy
 import functools
 import itertools
 import json
+from dataclasses import replace
 from pathlib import Path as FilePath
 
 import numpy as np
@@ -193,3 +194,19 @@ def test_plan_max_nodes_refuses_in_one_line(scenario, why, write_scenario, capsy
     code, out, err = run(["plan", scenario, "--planner", "astar", "--max-nodes", "3"], capsys)
     assert code != 0 and not out
     assert "--max-nodes" in err and why in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_path_kept_because_it_has_so_few_waypoints_still_records_the_budget() -> None:
+    """The straight start–goal path of an open field has no interior waypoint: it is kept,
+    and its stats still say what was asked and what the plan was."""
+    problem = Problem.from_scenario(scenario_from_dict(
+        copy.deepcopy(base_dict()) | {"mobile_threats": [], "static_threats": []}))
+    waypoints = np.array([problem.scenario.start, problem.scenario.goal])
+    planned = get_planner("astar").plan(problem, seed=0)
+    straight = evaluate(problem, waypoints)
+    result = limit_nodes(problem, replace(planned, path=Path(waypoints, path_times(
+        waypoints, problem.scenario.uav.speed)), metrics=straight), 3)
+    assert result.path.waypoints.tolist() == waypoints.tolist()
+    assert result.stats.extras["max_nodes"] == 3
+    assert result.stats.extras["unlimited_total_cost"] == straight.total_cost
+    assert result.stats.extras["unlimited_interior_waypoints"] == 0

@@ -83,11 +83,17 @@ def path_of_at_most(problem: Problem, path: Path, interior: int,
     return (timed, metrics) if metrics.feasible else None
 
 
+#: Relative difference under which the planned path counts as no costlier than the one chosen
+#: along it (a straight path and the same line through collinear waypoints differ by rounding).
+SAME_COST = 1e-12
+
+
 def limit_nodes(problem: Problem, result: Result, interior: int, *,
                 field: str = "max_nodes") -> Result:
     """``result`` with its path replaced by the cheapest one of at most ``interior`` interior
     waypoints along it (:func:`path_of_at_most`), re-scored; the path itself is kept when it
-    has so few and is no costlier. A result without a feasible path is returned as it is.
+    has so few and is no costlier. Either way its stats record the budget and the planned
+    path's cost and waypoints. A result without a feasible path is returned as it is.
     Raises :class:`~uavplan.errors.ParameterError` naming ``field`` for a problem with
     mobile threats, a path that waits in place, or a path along which no path of so few
     waypoints is feasible."""
@@ -102,11 +108,12 @@ def limit_nodes(problem: Problem, result: Result, interior: int, *,
     except ValueError as error:
         raise ParameterError(name, field, str(error)) from None
     has_few = len(result.path.waypoints) - 2 <= interior
-    if found is None or (has_few and found[1].total_cost >= result.metrics.total_cost):
-        if has_few:
-            return result
-        raise ParameterError(name, field, f"no feasible path of at most {interior} "
-                             f"interior waypoints along the planned one")
+    if found is None or (has_few and found[1].total_cost
+                         >= result.metrics.total_cost * (1.0 - SAME_COST)):
+        if not has_few:
+            raise ParameterError(name, field, f"no feasible path of at most {interior} "
+                                 f"interior waypoints along the planned one")
+        found = result.path, result.metrics
     path, metrics = found
     extras = {**result.stats.extras, "max_nodes": interior,
               "unlimited_total_cost": result.metrics.total_cost,
