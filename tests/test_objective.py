@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import functools
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -272,6 +273,19 @@ def test_a_planner_of_the_papers_cost_refuses_an_objective_it_cannot_state(
     with pytest.raises(ParameterError, match=why + ".*these minimise any objective: cmaes, "
                                                "de, fa, ga, pso"):
         get_planner(name).plan(_problem(terms, **changes))
+
+
+@pytest.mark.parametrize(("name", "beside"), [
+    ("optimal", ", with danger bands, altitude deviations, turns and climb-angle changes;"),
+    ("aco-apf", ", with danger bands, altitude deviations, turns and climb-angle changes;"),
+    ("astar", ";"), ("aco", ";")])
+def test_a_refused_objective_names_what_else_the_planner_minimises(name: str,
+                                                                   beside: str) -> None:
+    """Beside the linear sums, the planners that take edge and corner terms minimise danger
+    bands, altitude deviations, turns and climb-angle changes, and the refusal says so."""
+    with pytest.raises(ParameterError, match="this planner minimises only such sums"
+                                             + re.escape(beside)):
+        get_planner(name).plan(_problem([{"term": "time"}], time_model="step"))
 
 
 def test_a_climb_term_on_a_plane_adds_nothing_and_is_not_refused() -> None:

@@ -435,8 +435,7 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
                   "which this planner's search does not hold in its state"
                   if where is not None and specs.supports_edge_terms else
                   f"{exc}: this planner minimises only such sums"
-                  + (", with danger bands and altitude deviations"
-                     if specs.supports_edge_terms else ""))
+                  + _edge_terms_beside(specs))
         if where is not None:
             lattice = [other for other in planner_names()
                        if planner_specs(other).takes_corner_terms and other not in able]
@@ -444,6 +443,17 @@ def _paper_cost_form(name: str, specs: PlannerSpecs, problem: Problem
         raise ParameterError(f"planner {name}", "objective", f"{reason}; these minimise any "
                              f"objective: {', '.join(able)}") from None
     return form, edge_terms
+
+
+def _edge_terms_beside(specs: PlannerSpecs) -> str:
+    """What a planner that ``supports_edge_terms`` minimises beside a linear sum, in words
+    (empty for one that does not)."""
+    if not specs.supports_edge_terms:
+        return ""
+    kinds = ["danger bands", "altitude deviations"]
+    if specs.takes_corner_terms:
+        kinds += ["turns", "climb-angle changes"]
+    return f", with {', '.join(kinds[:-1])} and {kinds[-1]}"
 
 
 def _rescored(result: Result, problem: Problem) -> Result:
