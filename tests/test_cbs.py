@@ -334,3 +334,25 @@ def test_plan_command_runs_conflict_based_search(capsys, tmp_path: FilePath) -> 
     code, _, err = run(["plan", "paper-set1-mixed", "--planner", "astar",
                         "--fleet-method", "cbs"], capsys)
     assert code == 2 and "--fleet-method" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("walled", [False, True])
+def test_a_vehicle_that_cannot_fly_alone_ends_the_search_with_its_own_status(walled) -> None:
+    """Vehicle b's goal is inside a static threat, or walled in by a no-fly zone: no priority
+    order can help, and the search says so with b's own status (invalid_goal, unreachable),
+    as prioritized planning does (docs/model.md, "Fleets")."""
+    data = _small_dict([{"name": "a", "start": [1.5, 5.5], "goal": [8.5, 5.5]},
+                        {"name": "b", "start": [5.5, 1.5],
+                         "goal": [9.5, 9.5] if walled else [5.5, 8.5]}], 1.0)
+    data["map"] = {"xmin": 0.0, "xmax": 10.0, "ymin": 0.0, "ymax": 10.0}
+    if walled:
+        data["no_fly_zones"] = [{"polygon": [[7, 7], [10, 7], [10, 7.9], [7.9, 7.9],
+                                             [7.9, 10], [7, 10]]}]
+    else:
+        data["static_threats"] = [{"center": [5.5, 8.5], "radius": 1.0}]
+    world = World.from_scenario(scenario_from_dict(data))
+    prioritized = plan_fleet(world, get_planner("optimal"))
+    searched = plan_fleet(world, get_planner("optimal"), method="cbs")
+    assert prioritized.status is (Status.UNREACHABLE if walled else Status.INVALID_GOAL)
+    assert "vehicle b found no path alone" in prioritized.message
+    assert (searched.status, searched.message) == (prioritized.status, prioritized.message)

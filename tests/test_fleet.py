@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import time
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -516,3 +517,43 @@ def test_numpy_seeds_and_limits_run_as_their_python_numbers() -> None:
     fleet = plan_fleet(_world(CROSSING), get_planner("sipp"), seed=np.uint32(7),
                        time_limit=np.float32(60))
     assert type(fleet.seed) is int and json.dumps(fleet.to_dict()) and fleet.ok
+
+
+@pytest.mark.parametrize("method", ["prioritized", "cbs"])
+def test_loading_kernels_is_not_charged_to_the_fleets_budget(monkeypatch, method) -> None:
+    """Each vehicle's plan loads its kernels first (0.4 s more here, as on a cold cache): a
+    fleet budget of 0.6 s still plans both vehicles, and the plan time leaves the loading out
+    (conflict-based search plans at least four times, every order's prioritized plan, and
+    may use the whole budget)."""
+    import uavplan.planners.base as base
+
+    real = base.prepare_kernels
+
+    def slow_loading(planner, problem) -> float:
+        loading = real(planner, problem)
+        time.sleep(0.4)
+        return loading + 0.4
+
+    monkeypatch.setattr(base, "prepare_kernels", slow_loading)
+    world = _world(HEAD_ON)
+    result = plan_fleet(world, get_planner("optimal"), method=method, time_limit=0.6)
+    assert result.ok, result.message
+    assert result.plan_time_s < 1.0
+
+
+def test_a_vehicle_the_budget_left_no_time_for_is_named_as_not_planned(monkeypatch) -> None:
+    """When the budget runs out before a vehicle, the message says it was not planned, not
+    that it found no path."""
+    import uavplan.planners.base as base
+
+    real = base.prepare_kernels
+
+    def slow_run(planner, problem) -> float:
+        loading = real(planner, problem)
+        time.sleep(0.3)  # charged: the plan's own work
+        return loading
+
+    monkeypatch.setattr(base, "prepare_kernels", slow_run)
+    result = plan_fleet(_world(HEAD_ON), get_planner("optimal"), time_limit=0.2)
+    assert result.status is Status.TIMEOUT
+    assert result.message == "the fleet's time limit ran out before vehicle west was planned"

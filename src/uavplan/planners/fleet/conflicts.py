@@ -28,7 +28,6 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -38,7 +37,7 @@ from uavplan.errors import ParameterError
 from uavplan.evaluation.fleet import SEPARATION_TOLERANCE, closest_approaches, closest_instant
 from uavplan.model.scenario import MobileThreat
 from uavplan.planners.base import CancelToken, Planner, check_run_arguments
-from uavplan.planners.fleet.prioritized import prioritized_planning
+from uavplan.planners.fleet.prioritized import FleetClock, prioritized_on
 from uavplan.planners.fleet.result import (
     FleetResult,
     fleet_of,
@@ -108,7 +107,7 @@ class _Node:
 class _Search:
     """The search's counters and its stop: why it ended and the bound it reached."""
 
-    deadline: float
+    clock: FleetClock
     max_nodes: int
     cancel: CancelToken | None
     #: Each vehicle's radius, in fleet order.
@@ -131,16 +130,12 @@ class _Search:
     exact: bool = True
     stopped: str | None = None
 
-    def left(self) -> float | None:
-        """Seconds left for one replan (None without a time limit)."""
-        return None if math.isinf(self.deadline) else self.deadline - time.perf_counter()
-
     def must_stop(self) -> bool:
         """Whether the budget, the node cap or a cancel ends the search now (and why)."""
         if self.stopped is None:
             if self.cancel is not None and self.cancel.cancelled:
                 self.stopped = "cancelled"
-            elif time.perf_counter() >= self.deadline:
+            elif self.clock.out_of_time():
                 self.stopped = "time_limit"
             elif self.expanded >= self.max_nodes:
                 self.stopped = "node_limit"
@@ -169,8 +164,8 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
     if isinstance(cap, bool) or not isinstance(cap, int) or cap < 1:
         raise ParameterError(f"planner {planner.name}", "max_nodes",
                              "must be a positive integer", max_nodes)
-    started = time.perf_counter()
-    search = _Search(math.inf if time_limit is None else started + time_limit, cap, cancel,
+    clock = FleetClock.starting(time_limit)
+    search = _Search(clock, cap, cancel,
                      tuple(world.scenario.vehicle(i).uav.radius for i in range(len(fleet.uavs))))
     incumbent, orderings = _incumbent(world, planner, seed, search)
     search.upper = incumbent.metrics.total_cost if incumbent.ok else math.inf
@@ -189,7 +184,7 @@ def conflict_based_search(world: World, planner: Planner, *, seed: int | None = 
               "optimal": optimal, "exact": optimal and search.exact,
               "bound": None if math.isinf(bound) else bound,
               "termination": search.stopped or "complete"}
-    elapsed = time.perf_counter() - started
+    elapsed = clock.elapsed()
     if found is None and search.repaired is not None:
         found = search.repaired
     if found is None:
@@ -210,19 +205,22 @@ def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
                ) -> tuple[FleetResult, int]:
     """The search's first upper bound and how many priority orders it tried: the cheapest
     prioritized plan over every order when there are at most :data:`ALL_ORDERS_UP_TO`
-    vehicles (the fleet's order first), else the prioritized plan with its re-ordering."""
+    vehicles (the fleet's order first), else the prioritized plan with its re-ordering. An
+    order whose first vehicle fails alone ends the trial with that plan: no order can help."""
     names = fleet_of(world).names
     orders = (itertools.permutations(names) if len(names) <= ALL_ORDERS_UP_TO else [None])
     best: FleetResult | None = None
     tried = 0
     for order in orders:
-        plan = prioritized_planning(world, planner, seed=seed, time_limit=search.left(),
-                                    order=order, max_orderings=None if order is None else 1,
-                                    cancel=search.cancel)
+        plan = prioritized_on(world, planner, search.clock, seed=seed, order=order,
+                              max_orderings=None if order is None else 1, cancel=search.cancel)
         tried += plan.orderings
-        if best is None or (plan.ok and (not best.ok or plan.metrics.total_cost
-                                         < best.metrics.total_cost)):
+        failed_alone = not plan.ok and plan.status is not Status.NOT_FOUND
+        if best is None or failed_alone or (plan.ok and (
+                not best.ok or plan.metrics.total_cost < best.metrics.total_cost)):
             best = plan
+        if failed_alone and plan.status not in _STOPS:
+            break
         if plan.status in _STOPS:
             search.stopped = _STOPS[plan.status]
         if search.must_stop():
@@ -304,12 +302,10 @@ def _repair(world: World, planner: Planner, seed: int | None, node: _Node,
                                              for split in node.splits))):
         others = [vehicle_threat(world, k, run.path) for k, run in enumerate(node.runs)
                   if k != vehicle and run.path is not None]
-        left = search.left()
-        if left is not None and left <= 0:
+        if search.clock.out_of_time():
             return
-        result = planner.plan(world.vehicle_problem(vehicle, others),
-                              seed=vehicle_seed(seed, vehicle), time_limit=left,
-                              cancel=search.cancel)
+        result = search.clock.plan(planner, world.vehicle_problem(vehicle, others),
+                                   seed=vehicle_seed(seed, vehicle), cancel=search.cancel)
         search.replans += 1
         if _stopped_by(result, search):
             return
@@ -419,14 +415,13 @@ def _replan(world: World, planner: Planner, seed: int | None, index: int,
         return search.plans[index, own]
     if search.stopped is not None:
         return None
-    left = search.left()
-    if left is not None and left <= 0:
+    if search.clock.out_of_time():
         search.stopped = "time_limit"
         return None
     problem = world.vehicle_problem(index, [c.threat() for c in sorted(
         own, key=lambda c: (c.time, c.centre))])
-    result = planner.plan(problem, seed=vehicle_seed(seed, index), time_limit=left,
-                          cancel=search.cancel)
+    result = search.clock.plan(planner, problem, seed=vehicle_seed(seed, index),
+                               cancel=search.cancel)
     search.replans += 1
     if _stopped_by(result, search):
         return None

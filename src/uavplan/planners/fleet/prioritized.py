@@ -18,7 +18,8 @@ import math
 import re
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import Any
 
 from uavplan.errors import ParameterError
 from uavplan.planners.base import CancelToken, Planner
@@ -30,14 +31,59 @@ from uavplan.planners.fleet.result import (
     vehicle_threat,
 )
 from uavplan.result import Result, Status
-from uavplan.world.core import World
+from uavplan.world.core import Problem, World
 
-__all__ = ["prioritized_planning"]
+__all__ = ["FleetClock", "prioritized_planning"]
 
 #: Statuses a different priority order cannot change: the run was stopped. (A start that is
 #: not free may be taken by a vehicle planned before, and a goal cut off by one; so those are
 #: re-ordered like a missing path.)
 _FINAL = frozenset({Status.TIMEOUT, Status.CANCELLED, Status.MEMORY_LIMIT})
+
+
+#: The message of a vehicle the fleet's budget left no time for.
+_NO_TIME_LEFT = "the fleet's time limit ran out before this vehicle"
+
+
+@dataclass
+class FleetClock:
+    """The whole fleet's time budget, shared by its vehicles' plans. Loading kernels is never
+    charged to a time limit, a fleet's included: each plan's ``compile_time_s`` moves the
+    deadline on by as much (so a fleet's outcome does not depend on a cold kernel cache)."""
+
+    deadline: float
+    started: float
+    #: Seconds of kernel loading the plans reported so far.
+    loading_s: float = 0.0
+
+    @classmethod
+    def starting(cls, time_limit: float | None) -> FleetClock:
+        """A clock started now with ``time_limit`` seconds (None: no limit)."""
+        now = time.perf_counter()
+        return cls(math.inf if time_limit is None else now + time_limit, now)
+
+    def left(self) -> float | None:
+        """Seconds left (None without a limit)."""
+        return None if math.isinf(self.deadline) else self.deadline - time.perf_counter()
+
+    def out_of_time(self) -> bool:
+        """Whether the budget is spent."""
+        return time.perf_counter() >= self.deadline
+
+    def elapsed(self) -> float:
+        """Seconds since the start, less the kernel loading."""
+        return time.perf_counter() - self.started - self.loading_s
+
+    def plan(self, planner: Planner, problem: Problem, **arguments: Any) -> Result:
+        """``planner.plan(problem, **arguments)`` with the time left as its limit, its kernel
+        loading given back to the budget."""
+        left = self.left()
+        limit = None if left is None else max(left, 1e-9)  # a limit must be positive
+        result = planner.plan(problem, time_limit=limit, **arguments)
+        loading = result.stats.compile_time_s or 0.0
+        self.deadline += loading
+        self.loading_s += loading
+        return result
 
 
 def prioritized_planning(world: World, planner: Planner, *, seed: int | None = None,
@@ -53,18 +99,28 @@ def prioritized_planning(world: World, planner: Planner, *, seed: int | None = N
     inside the one being planned; ``progress(planned, vehicles)`` is told after each vehicle
     of an attempt is planned.
     """
+    return prioritized_on(world, planner, FleetClock.starting(time_limit), seed=seed,
+                          order=order, max_orderings=max_orderings, cancel=cancel,
+                          progress=progress)
+
+
+def prioritized_on(world: World, planner: Planner, clock: FleetClock, *,
+                   seed: int | None = None, order: Sequence[str] | None = None,
+                   max_orderings: int | None = None, cancel: CancelToken | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> FleetResult:
+    """:func:`prioritized_planning` on the budget of ``clock`` (which conflict-based search
+    shares with the prioritized plans it starts from)."""
     names = list(fleet_of(world).names)
     priority = _initial_order(names, order, world.scenario.name)
     limit = len(names) if max_orderings is None else max_orderings
     if limit < 1:
         raise ParameterError(f"planner {planner.name}", "max_orderings", "must be at least 1",
                              max_orderings)
-    started = time.perf_counter()
-    deadline = math.inf if time_limit is None else started + time_limit
+    started = clock.elapsed()
     tried: set[tuple[int, ...]] = set()
     while True:
         tried.add(tuple(priority))
-        runs, failed = _attempt(world, planner, priority, seed, deadline, cancel, progress)
+        runs, failed = _attempt(world, planner, priority, seed, clock, cancel, progress)
         if failed is None or not _worth_reordering(runs[failed], failed, priority):
             break
         reordered = [failed, *(i for i in priority if i != failed)]
@@ -72,7 +128,7 @@ def prioritized_planning(world: World, planner: Planner, *, seed: int | None = N
             break
         priority = reordered
     return _fleet_result(world, planner, seed, runs, failed, priority, len(tried),
-                         time.perf_counter() - started)
+                         clock.elapsed() - started)
 
 
 def _initial_order(names: list[str], order: Sequence[str] | None, source: str) -> list[int]:
@@ -86,7 +142,7 @@ def _initial_order(names: list[str], order: Sequence[str] | None, source: str) -
 
 
 def _attempt(world: World, planner: Planner, priority: list[int], seed: int | None,
-             deadline: float, cancel: CancelToken | None,
+             clock: FleetClock, cancel: CancelToken | None,
              progress: Callable[[int, int], None] | None
              ) -> tuple[dict[int, Result], int | None]:
     """Plan the vehicles in ``priority`` order, each around the ones before it; stop at the
@@ -96,12 +152,10 @@ def _attempt(world: World, planner: Planner, priority: list[int], seed: int | No
     planned = []
     for index in priority:
         problem = world.vehicle_problem(index, planned)
-        left = deadline - time.perf_counter()
-        if left <= 0:
+        if clock.out_of_time():
             runs[index] = _out_of_time(planner, problem.scenario.name)
             return runs, index
-        result = planner.plan(problem, seed=vehicle_seed(seed, index),
-                              time_limit=None if math.isinf(left) else left, cancel=cancel)
+        result = clock.plan(planner, problem, seed=vehicle_seed(seed, index), cancel=cancel)
         runs[index] = result
         if not result.ok or result.path is None:
             return runs, index
@@ -115,7 +169,7 @@ def _out_of_time(planner: Planner, scenario: str) -> Result:
     """The result of a vehicle the fleet's budget left no time for."""
     return Result(planner=planner.name, status=Status.TIMEOUT, scenario=scenario, seed=None,
                   params={}, path=None, metrics=None,
-                  message="the fleet's time limit ran out before this vehicle")
+                  message=_NO_TIME_LEFT)
 
 
 def _vehicles_named(message: str, world: World, before: list[int]) -> str:
@@ -157,6 +211,9 @@ def _fleet_result(world: World, planner: Planner, seed: int | None, runs: dict[i
             f"around {', '.join(fleet.uavs[i].name for i in before)}"
             f" after {orderings} priority order{'s' if orderings > 1 else ''}")
         message = f"vehicle {fleet.uavs[failed].name} found no path {where}: {result.message}"
+        if result.message == _NO_TIME_LEFT:
+            message = (f"the fleet's time limit ran out before vehicle "
+                       f"{fleet.uavs[failed].name} was planned")
     return scored_fleet(world, planner, seed, runs, status, message,
                         order=tuple(fleet.uavs[i].name for i in priority), orderings=orderings,
                         plan_time_s=elapsed)
