@@ -557,3 +557,25 @@ def test_a_vehicle_the_budget_left_no_time_for_is_named_as_not_planned(monkeypat
     result = plan_fleet(_world(HEAD_ON), get_planner("optimal"), time_limit=0.2)
     assert result.status is Status.TIMEOUT
     assert result.message == "the fleet's time limit ran out before vehicle west was planned"
+
+
+@pytest.mark.parametrize(("entries", "message"), [
+    ([{"name": ["a"], "path": None}], "fleet[0].name: must be a vehicle's name (a string)"),
+    ([{"name": "a", "path": None}, "b"], "fleet[1]: must be an object {name, path}"),
+    ([{"name": "a", "path": None}, {"name": "a", "path": None}],
+     "fleet[1].name: names a vehicle given before"),
+])
+@pytest.mark.parametrize("command", ["evaluate", "export", "view"])
+def test_a_fleet_result_with_bad_entries_is_refused_in_one_line(
+        capsys, tmp_path: FilePath, entries, message, command) -> None:
+    """Each entry of a fleet result file is an object naming one vehicle once: anything else
+    is one line naming the entry (a name that is a list was a traceback)."""
+    scenario = tmp_path / "fleet.yaml"
+    scenario.write_text(yaml.safe_dump(_fleet_dict(HEAD_ON)))
+    result = tmp_path / "result.json"
+    result.write_text(json.dumps({"scenario_file": str(scenario), "fleet": entries}))
+    args = {"evaluate": ["evaluate", str(scenario), str(result)],
+            "export": ["export", str(result), "-o", str(tmp_path / "m.plan")],
+            "view": ["view", str(result), "-o", str(tmp_path / "v.html")]}[command]
+    code, _, err = run(args, capsys)
+    assert code == 2 and err.count("\n") == 1 and err.startswith(f"{result}: {message} (got ")

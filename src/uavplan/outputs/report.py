@@ -405,7 +405,7 @@ def _fleet_paths(scenario: Scenario, document: dict[str, Any], source: str
     if not isinstance(entries, list):
         raise ScenarioError(source, "fleet", "a fleet scenario's paths come as a fleet result "
                             "(plan --json): a 'fleet' list of {name, path}")
-    by_name = {e.get("name"): e for e in entries if isinstance(e, dict)}
+    by_name = _entries_by_name(entries, source)
     paths: list[Path | None] = []
     for index, uav in enumerate(scenario.fleet.uavs):
         entry = by_name.get(uav.name)
@@ -423,6 +423,24 @@ def _fleet_paths(scenario: Scenario, document: dict[str, Any], source: str
                   if times is None else times)
         paths.append(Path(waypoints, np.asarray(stamps, dtype=float)))
     return paths
+
+
+def _entries_by_name(entries: list[Any], source: str) -> dict[str, dict[str, Any]]:
+    """A fleet result's entries by vehicle name, each an object with a name of its own."""
+    by_name: dict[str, dict[str, Any]] = {}
+    for i, entry in enumerate(entries):
+        if not isinstance(entry, dict):
+            raise ScenarioError(source, f"fleet[{i}]", "must be an object {name, path}",
+                                entry)
+        name = entry.get("name")
+        if not isinstance(name, str):
+            raise ScenarioError(source, f"fleet[{i}].name", "must be a vehicle's name (a "
+                                "string)", name)
+        if name in by_name:
+            raise ScenarioError(source, f"fleet[{i}].name", "names a vehicle given before",
+                                name)
+        by_name[name] = entry
+    return by_name
 
 
 def _result_document(result_file: FilePath) -> dict[str, Any]:
