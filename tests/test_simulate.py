@@ -173,9 +173,16 @@ def test_a_warm_start_the_planner_cannot_take_is_refused_before_the_flight() -> 
                  warm_start=True)
 
 
+#: A no-fly zone across the straight route, which only TRUTH states.
+ZONE = [{"polygon": [[9.0, 8.0], [11.0, 8.0], [11.0, 13.0], [9.0, 13.0]]}]
+
+
 @pytest.mark.parametrize(("field", "value"), [
     ("goal", [18.0, 12.0]), ("start", [2.0, 9.0]), ("uav", {"speed": 2.0}),
     ("map", {"xmin": 0.0, "xmax": 30.0, "ymin": 0.0, "ymax": 20.0}),
+    ("no_fly_zones", ZONE), ("static_threats", [{"center": [10.0, 4.0], "radius": 1.0}]),
+    ("grid", {"resolution": 0.25}),
+    ("geo_origin", {"lat": 47.0, "lon": 8.0, "alt": 0.0}),
 ])
 def test_a_truth_of_another_world_is_refused(field, value) -> None:
     from uavplan.model.scenario import ScenarioError
@@ -184,3 +191,18 @@ def test_a_truth_of_another_world_is_refused(field, value) -> None:
     truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], field: value})
     with pytest.raises(ScenarioError, match=f"{field}: TRUTH needs BELIEF's {field}"):
         simulate(World.from_scenario(belief), World.from_scenario(truth), get_planner("astar"))
+
+
+def test_a_flight_the_evaluator_finds_infeasible_never_arrives(monkeypatch) -> None:
+    """Were a TRUTH with a no-fly zone BELIEF lacks let through (as it was), the flight
+    through the zone would end at the goal: it is then ``infeasible`` with the evaluator's
+    reason, never ``arrived``."""
+    import uavplan.experiments.simulate as simulation
+
+    belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
+    truth = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED], "no_fly_zones": ZONE})
+    monkeypatch.setattr(simulation, "check_pair", lambda belief, truth: None)
+    flight = simulate(World.from_scenario(belief), World.from_scenario(truth),
+                      get_planner("astar"))
+    assert not flight.metrics.feasible and flight.status == "infeasible"
+    assert flight.message.startswith("the flown path is infeasible: ")

@@ -75,24 +75,26 @@ class SimulationResult:
                 "plan_time_s": self.plan_times_s}
 
 
-#: What TRUTH must share with BELIEF: the world apart from how the mobile threats move.
-_SAME_WORLD = ("map", "start", "goal", "uav", "occupancy", "start_time", "time_model", "costs",
-               "objective", "fleet")
+#: What TRUTH may state otherwise than BELIEF: its name and how its mobile threats move.
+_MAY_DIFFER = frozenset({"schema_version", "name", "description", "mobile_threats"})
+#: What TRUTH must share with BELIEF: every other field of the scenario (its static world:
+#: threats, no-fly zones, occupancy, terrain, altitude band, grid, …), a field added later too.
+_SAME_WORLD = tuple(name for name in Scenario.model_fields if name not in _MAY_DIFFER)
 
 
 def check_pair(belief: Scenario, truth: Scenario) -> None:
     """Refuse a TRUTH that is not BELIEF's world: only the mobile threats' motion may
     differ (a fleet is the same fleet)."""
     for name in _SAME_WORLD:
-        if getattr(belief, name) != getattr(truth, name):
-            raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}",
-                                _dump(getattr(truth, name)))
+        value = getattr(truth, name)
+        if getattr(belief, name) != value:
+            if isinstance(value, list):  # a list of threats or zones: too long to quote
+                raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}")
+            raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}", _dump(value))
     if len(belief.mobile_threats) != len(truth.mobile_threats):
         raise ScenarioError(truth.name, "mobile_threats",
                             "TRUTH needs the same mobile threats as BELIEF, by index",
                             len(truth.mobile_threats))
-    if belief.static_threats != truth.static_threats:
-        raise ScenarioError(truth.name, "static_threats", "TRUTH needs BELIEF's static threats")
 
 
 def _dump(value: Any) -> Any:
@@ -186,6 +188,8 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
     times = np.array(stamps)
     metrics = (evaluate(truth.problem(), waypoints, times) if len(waypoints) >= 2
                else None)
+    if status == "arrived" and metrics is not None and not metrics.feasible:
+        status, message = "infeasible", f"the flown path is infeasible: {metrics.violation}"
     return SimulationResult(status, message, waypoints, times, metrics, max(replans, 0),
                             plan_times, beliefs, seed)
 
