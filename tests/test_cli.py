@@ -615,3 +615,24 @@ interrupts.exit_now(130)
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           cwd=tmp_path, check=False)
     assert done.returncode == 130 and done.stderr == "stopping\n"
+
+
+@pytest.mark.parametrize("command", ["plan", "simulate"])
+def test_an_out_folder_holding_an_input_under_an_output_name_is_refused(
+        tmp_path, capsys, command) -> None:
+    """A scenario saved as OUT/result.json (JSON is a scenario format) would be replaced by
+    the run's result: refused before the run, the scenario intact; a scenario in the folder
+    under its own name is no obstacle."""
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    scenario = yaml.safe_load((examples / "belief.yaml").read_text())
+    kept = tmp_path / "result.json"
+    kept.write_text(json.dumps(scenario))
+    (tmp_path / "own.json").write_text(json.dumps(scenario))
+    tail = (["--truth", str(examples / "truth.yaml"), "--planner", "optimal"]
+            if command == "simulate" else ["--planner", "astar"]) + ["--out", str(tmp_path)]
+    code, _, err = run([command, str(kept), *tail], capsys)
+    assert code == 2 and err.strip() == (f"{kept}: is an input of this command ({kept}): "
+                                         "choose another output file")
+    assert json.loads(kept.read_text()) == scenario
+    code, _, _ = run([command, str(tmp_path / "own.json"), *tail], capsys)
+    assert code == 0 and json.loads(kept.read_text())["status"] in ("success", "arrived")

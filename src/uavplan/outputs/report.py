@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from fnmatch import fnmatch
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
 
@@ -17,7 +18,14 @@ import numpy as np
 from uavplan import scenario_path
 from uavplan.errors import count_text
 from uavplan.evaluation.evaluate import Metrics, PathError, check_path, evaluate
-from uavplan.model.files import make_folder, parse_json, read_text, write_text, writing
+from uavplan.model.files import (
+    make_folder,
+    parse_json,
+    read_text,
+    refuse_input,
+    write_text,
+    writing,
+)
 from uavplan.model.scenario import Scenario, ScenarioError, load_scenario
 from uavplan.result import Path, Result, path_from_document, read_path, write_path
 
@@ -488,11 +496,31 @@ def _referenced_files(document: Any, folder: FilePath) -> list[FilePath]:
 def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[FilePath]:
     """What a command reading ``result_file`` reads: the result, its scenario file and every
     file the scenario names; none of them may be overwritten by its output."""
+    scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
+    return [result_file, *scenario_inputs(scenario_file)]
+
+
+def scenario_inputs(scenario_file: FilePath) -> list[FilePath]:
+    """A scenario file and every file it names: what a command reading it reads."""
     from uavplan.model.parsing import parse_document
 
-    scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
     named = parse_document(scenario_file, read_text(scenario_file, "scenario file"))
-    return [result_file, scenario_file, *_referenced_files(named, scenario_file.parent)]
+    return [scenario_file, *_referenced_files(named, scenario_file.parent)]
+
+
+#: The files ``plan --out`` and ``simulate --out`` write in their folder (NAME: a vehicle's).
+RUN_OUTPUTS = ("result.json", "path.csv", "path-*.csv", "flown.csv", "flown-*.csv", "plot.png",
+               "threat.png", "profile.png", "flight.gif")
+
+
+def refuse_run_outputs_over(out: FilePath, inputs: Sequence[FilePath]) -> None:
+    """Refuse an ``--out`` folder where a file the run writes (:data:`RUN_OUTPUTS`) is one of
+    its ``inputs`` (by any name): checked before the run, so nothing is planned in vain."""
+    if not out.is_dir():
+        return
+    for file in out.iterdir():
+        if any(fnmatch(file.name, pattern) for pattern in RUN_OUTPUTS):
+            refuse_input(file, inputs)
 
 
 def read_result(result_file: FilePath, scenario: str | None = None, uav: str | None = None

@@ -62,16 +62,21 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
     Exits 0 on success and 1 when the planner found no valid path (the status says why).
     """
+    from uavplan import scenario_path
     from uavplan.experiments.runs import planner_from_settings
     from uavplan.outputs.report import (
         json_text,
+        refuse_run_outputs_over,
         run_summary,
+        scenario_inputs,
         scenario_reference,
         write_run_outputs,
     )
     from uavplan.world.core import Problem
 
     loaded = load_argument(scenario)
+    if out is not None:
+        refuse_run_outputs_over(out, scenario_inputs(scenario_path(scenario)))
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
     if max_nodes is not None:
@@ -164,6 +169,7 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
     a result file: export, animate and view read it. A fleet flies every vehicle, each
     replanning around the others' current plans."""
+    from uavplan import scenario_path
     from uavplan.experiments.fleet_flight import simulate_fleet
     from uavplan.experiments.runs import planner_from_settings
     from uavplan.experiments.simulate import simulate
@@ -171,6 +177,8 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
         fleet_flight_summary,
         flight_summary,
         json_text,
+        refuse_run_outputs_over,
+        scenario_inputs,
         scenario_reference,
         write_fleet_flight_outputs,
         write_flight_outputs,
@@ -179,6 +187,9 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
 
     believed = World.from_scenario(load_argument(belief))
     real = World.from_scenario(load_argument(truth))
+    if out is not None:
+        refuse_run_outputs_over(out, [*scenario_inputs(scenario_path(belief)),
+                                      *scenario_inputs(scenario_path(truth))])
     planner = planner_from_settings(planner_name, parse_settings(settings))
     fleet = believed.scenario.fleet is not None
     fly = simulate_fleet if fleet else simulate
