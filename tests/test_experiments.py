@@ -50,6 +50,22 @@ def test_wilcoxon_on_paired_seeds_by_hand() -> None:
     assert test.median_difference == pytest.approx(-1.25)
 
 
+def test_a_setting_on_two_frames_is_two_settings_in_the_tests() -> None:
+    """``a`` on the map lattice and on the aligned one are two rows of the summary and two
+    names in the tests (they were one, each seed's value overwriting the other's); ``b`` on
+    one frame keeps its plain name."""
+    on_map = [_row("a", s, 1.0, 10.0 + s) | {"params": {"frame": "map"},
+                                                 "stats": {"frame": "map"}} for s in range(6)]
+    aligned = [_row("a", s, 2.0 + 0.1 * s, 10.0 + s) for s in range(6)]
+    other = [_row("b", s, 2.0 + 0.1 * s, 10.0 + s) for s in range(6)]
+    assert len(summarize(on_map + aligned + other)) == 3
+    tests = {(t.first, t.second): t for t in paired_tests(on_map + aligned + other)}
+    assert set(tests) == {("a [aligned]", "a [map]"), ("a [aligned]", "b"), ("a [map]", "b")}
+    assert tests[("a [map]", "b")].median_difference == pytest.approx(-1.25)
+    assert tests[("a [map]", "b")].p_value == pytest.approx(0.03125)
+    assert tests[("a [aligned]", "b")].p_value == 1.0
+
+
 def test_identical_planners_have_p_one() -> None:
     rows = [_row(p, s, 1.0, 2.0) for p in ("a", "b") for s in range(5)]
     assert paired_tests(rows)[0].p_value == 1.0

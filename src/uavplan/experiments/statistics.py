@@ -118,6 +118,17 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[Summary]:
     return out
 
 
+def _named_by_frame(by_setting: dict[tuple[str, str, str], dict[int, float]]
+                    ) -> dict[tuple[str, str], dict[int, float]]:
+    """The values of each (scenario, label, frame) under its name in the tests: its label, or
+    ``label [frame]`` where the scenario holds the label on more than one frame."""
+    frames: dict[tuple[str, str], set[str]] = defaultdict(set)
+    for scenario, label, frame in by_setting:
+        frames[(scenario, label)].add(frame)
+    return {(scenario, label if len(frames[(scenario, label)]) == 1 else f"{label} [{frame}]"):
+            values for (scenario, label, frame), values in by_setting.items()}
+
+
 @dataclass(frozen=True)
 class PairTest:
     """Wilcoxon signed-rank test of two planners' total cost on paired seeds."""
@@ -133,18 +144,22 @@ class PairTest:
 def paired_tests(rows: Iterable[dict[str, Any]], metric: str = "total_cost") -> list[PairTest]:
     """For each scenario file and pair of planner settings, a two-sided Wilcoxon signed-rank
     p-value over the seeds both succeeded on (zero differences dropped; p = 1 when none
-    remain). Planners and scenarios are named by their :class:`Summary` labels; each pair is
-    ordered by label, so the sign of a difference does not depend on the order the rows came
-    in (compare's spec order, bench's completion order)."""
+    remain). Planners and scenarios are named by their :class:`Summary` labels, a setting run
+    on two lattice frames in one scenario by its label and frame (``aco [map]``), as the
+    summary's rows group them; each pair is ordered by name, so the sign of a difference does
+    not depend on the order the rows came in (compare's spec order, bench's completion
+    order)."""
     from scipy.stats import wilcoxon
 
     rows = list(rows)
     labels, scenario_labels = _planner_labels(rows), _scenario_labels(rows)
-    by_key: dict[tuple[str, str], dict[int, float]] = defaultdict(dict)
+    by_setting: dict[tuple[str, str, str], dict[int, float]] = defaultdict(dict)
     for row in rows:
         if row["status"] == "success" and row["seed"] is not None:
-            by_key[(_scenario_key(row), labels[(row["planner"], _params_key(row))])][
+            label = labels[(row["planner"], _params_key(row))]
+            by_setting[(_scenario_key(row), label, row_stats(row).frame or "")][
                 row["seed"]] = row["metrics"][metric]
+    by_key = _named_by_frame(by_setting)
     scenarios = list(dict.fromkeys(s for s, _ in by_key))
     tests = []
     for scenario in scenarios:
