@@ -246,8 +246,10 @@ def test_the_deterministic_optimum_runs_once_and_summarize_gives_its_gap(tmp_pat
     config, files = _written_config(tmp_path, planners=[{"name": "optimal"}, {"name": "aco"}],
                                     seeds=[0, 1, 2])
     tasks = _tasks(config, files)
-    assert [spec.planner for _, spec in tasks].count("optimal") == 1
-    assert [spec.seed for _, spec in tasks if spec.planner == "optimal"] == [None]
+    optima = [spec for _, spec in tasks if spec.planner == "optimal"]
+    # once on its own frame (the scenario's, aligned) and once on aco's map lattice
+    assert [(spec.seed, dict(spec.params).get("frame")) for spec in optima] == [
+        (None, None), (None, "map")]
 
     def row(task, planner, cost):
         return {"task": task, "scenario": "s", "scenario_file": "s.yaml", "planner": planner,
@@ -260,6 +262,22 @@ def test_the_deterministic_optimum_runs_once_and_summarize_gives_its_gap(tmp_pat
         row("o", "optimal", 100.0), row("a", "aco", 110.0), row("b", "aco", 120.0))))
     gaps = {r["task"]: r["gap_to_optimal"] for r in read_rows(rows_file)}
     assert gaps == pytest.approx({"o": 0.0, "a": 0.1, "b": 0.2})
+
+
+def test_every_lattice_row_gets_its_gap_to_the_optimum_on_its_own_frame(tmp_path) -> None:
+    """aco on the map lattice and aco-apf on the aligned one: optimal runs on both, and every
+    colony row has its gap (the map rows had none)."""
+    config, files = _written_config(tmp_path, planners=[
+        {"name": "aco", "params": {"iterations": 5, "ants": 4, "frame": "map"}},
+        {"name": "aco-apf", "params": {"iterations": 5, "ants": 4}}, {"name": "optimal"},
+        {"name": "pso", "params": {"iterations": 2, "pop_size": 4}}])
+    rows_file = tmp_path / "rows.jsonl"
+    run_bench(config, files, rows_file, "local")
+    rows = list(read_rows(rows_file))
+    frames = sorted(r["stats"]["frame"] for r in rows if r["planner"] == "optimal")
+    assert frames == ["aligned", "map"]
+    colony = [r for r in rows if r["planner"] in ("aco", "aco-apf")]
+    assert len(colony) == 4 and all(r["gap_to_optimal"] is not None for r in colony)
 
 
 @pytest.mark.parametrize(("generate", "field"), [

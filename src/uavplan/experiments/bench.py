@@ -54,8 +54,8 @@ from uavplan.model.files import (
 )
 from uavplan.model.messages import first_error
 from uavplan.model.parsing import parse_document
-from uavplan.model.scenario import ScenarioError
-from uavplan.planners.base import prepare_planners
+from uavplan.model.scenario import ScenarioError, load_scenario
+from uavplan.planners.base import lattice_frame, prepare_planners
 from uavplan.result import Status
 
 __all__ = ["MAX_SEEDS", "BadRowsWarning", "BenchConfig", "load_config", "pending_tasks",
@@ -167,10 +167,37 @@ class BadRowsWarning(UserWarning):
 
 
 def _tasks(config: BenchConfig, files: list[str]) -> list[tuple[str, RunSpec]]:
-    return [(task_key(file, p.name, p.params, seed),
-             RunSpec(file, p.name, tuple(sorted(p.params.items())), seed))
-            for file in files for p in config.planners
+    """One task per (scenario file, planner setting, seed); ``optimal`` without a seed, and
+    once more on each other lattice frame the batch's planners plan the file on, so that
+    every row has an optimum on its own lattice to take its gap to (as compare runs one per
+    frame used)."""
+    return [(task_key(file, p.name, params, seed),
+             RunSpec(file, p.name, tuple(sorted(params.items())), seed))
+            for file in files for p in config.planners for params in _settings_of(p, file,
+                                                                                  config)
             for seed in ([None] if p.name in DETERMINISTIC else config.seed_list())]
+
+
+def _settings_of(planner: PlannerSpec, file: str, config: BenchConfig
+                 ) -> list[dict[str, Any]]:
+    """The parameter settings ``planner`` runs with on ``file``: its own, and for ``optimal``
+    with no frame of its own, one more per other frame the other planners plan on."""
+    if planner.name not in DETERMINISTIC or "frame" in planner.params:
+        return [planner.params]
+    scenario_frame = load_scenario(file).grid.frame
+    own = _frame_of(planner, scenario_frame)
+    others = {_frame_of(p, scenario_frame) for p in config.planners if p is not planner}
+    return [planner.params, *({**planner.params, "frame": frame}
+                              for frame in sorted(others - {own, None}))]
+
+
+def _frame_of(planner: PlannerSpec, scenario_frame: str) -> str | None:
+    """The lattice frame ``planner`` plans on (None: it plans no lattice)."""
+    made = planner_from_settings(planner.name, planner.params)
+    choice = getattr(made.params, "frame", None)
+    if choice is None:
+        return None
+    return lattice_frame(choice, getattr(made, "default_frame", None)) or scenario_frame
 
 
 def _is_number(value: Any) -> bool:
