@@ -1,7 +1,7 @@
 """Running many plans: one row per run, over a pool of worker processes.
 
 A row is the ``--json`` result object of a run plus its ``scenario_file``. A run that cannot
-run — a parameter its planner refuses, a memory guard, an exception, a worker process that
+run — a scenario its planner refuses, a memory guard, an exception, a worker process that
 dies — is a row too, with status ``error`` and the reason as its message: one run never costs
 the others their rows.
 """
