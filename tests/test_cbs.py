@@ -356,3 +356,35 @@ def test_a_vehicle_that_cannot_fly_alone_ends_the_search_with_its_own_status(wal
     assert prioritized.status is (Status.UNREACHABLE if walled else Status.INVALID_GOAL)
     assert "vehicle b found no path alone" in prioritized.message
     assert (searched.status, searched.message) == (prioritized.status, prioritized.message)
+
+
+class _CutShortAt:
+    """``optimal``, but its ``nth`` plan comes back cut short by its time limit (no path)."""
+
+    def __init__(self, nth: int) -> None:
+        self._inner, self._calls, self._nth = get_planner("optimal"), 0, nth
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+    def plan(self, problem, **arguments):
+        from dataclasses import replace
+
+        self._calls += 1
+        result = self._inner.plan(problem, **arguments)
+        if self._calls == self._nth:
+            return replace(result, status=Status.TIMEOUT, path=None, metrics=None,
+                           message="time limit reached")
+        return result
+
+
+def test_a_later_order_cut_short_keeps_the_plan_an_earlier_order_found() -> None:
+    """The first priority order plans both vehicles; the second's first plan is cut short by
+    the time limit. The search ends with the first order's conflict-free plan (a timed-out
+    order replaced it), as prioritized planning does."""
+    world = World.from_scenario(scenario_from_dict(_small_dict(
+        [{"name": "east", "start": [0.5, 2.5], "goal": [4.5, 2.5]},
+         {"name": "west", "start": [4.5, 2.5], "goal": [0.5, 2.5]}], 1.0)))
+    assert plan_fleet(world, _CutShortAt(3)).ok
+    searched = plan_fleet(world, _CutShortAt(3), method="cbs")
+    assert searched.ok and searched.extras["termination"] == "time_limit", searched.message

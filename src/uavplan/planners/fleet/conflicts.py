@@ -215,11 +215,11 @@ def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
         plan = prioritized_on(world, planner, search.clock, seed=seed, order=order,
                               max_orderings=None if order is None else 1, cancel=search.cancel)
         tried += plan.orderings
-        failed_alone = not plan.ok and plan.status is not Status.NOT_FOUND
+        failed_alone = not plan.ok and plan.status not in (Status.NOT_FOUND, *_STOPS)
         if best is None or failed_alone or (plan.ok and (
                 not best.ok or plan.metrics.total_cost < best.metrics.total_cost)):
             best = plan
-        if failed_alone and plan.status not in _STOPS:
+        if failed_alone:
             break
         if plan.status in _STOPS:
             search.stopped = _STOPS[plan.status]
