@@ -280,6 +280,29 @@ def test_every_lattice_row_gets_its_gap_to_the_optimum_on_its_own_frame(tmp_path
     assert len(colony) == 4 and all(r["gap_to_optimal"] is not None for r in colony)
 
 
+def test_an_optimum_also_named_on_a_frame_is_one_task(tmp_path) -> None:
+    """optimal, optimal on the map lattice and aco (map): the map optimum is one task."""
+    config, files = _written_config(tmp_path, planners=[
+        {"name": "optimal"}, {"name": "optimal", "params": {"frame": "map"}}, {"name": "aco"}])
+    keys = [key for key, spec in _tasks(config, files) if spec.planner == "optimal"]
+    assert len(keys) == len(set(keys)) == 2
+
+
+def test_a_scenario_that_does_not_load_still_gets_its_tasks(tmp_path) -> None:
+    """A broken scenario file beside a good one, with optimal in the batch: the task list is
+    built (each of the bad file's tasks then writes its error row), not refused as a whole."""
+    from uavplan import bundled_scenario
+
+    (tmp_path / "good.yaml").write_text(bundled_scenario("paper-set2-mobile").read_text())
+    (tmp_path / "bad.yaml").write_text(bundled_scenario("paper-set2-mobile").read_text()
+                                       .replace("goal: [", "goal: [900, "))
+    config, files = _written_config(tmp_path, scenarios=["good.yaml", "bad.yaml"], planners=[
+        {"name": "optimal"}, {"name": "aco"}])
+    tasks = _tasks(config, files)
+    assert sorted({spec.scenario_file for _, spec in tasks}) == sorted(files)
+    assert len(tasks) == 2 * (2 + 2)  # per file: aco on two seeds, optimal on two frames
+
+
 @pytest.mark.parametrize(("generate", "field"), [
     ({"count": 100_000_000}, "generate.count"), ({"count": 1, "n_static": 10_000_000},
                                                  "generate.n_static"),

@@ -54,7 +54,7 @@ from uavplan.model.files import (
 )
 from uavplan.model.messages import first_error
 from uavplan.model.parsing import parse_document
-from uavplan.model.scenario import ScenarioError, load_scenario
+from uavplan.model.scenario import GridSpec, ScenarioError
 from uavplan.planners.base import lattice_frame, prepare_planners
 from uavplan.result import Status
 
@@ -170,12 +170,13 @@ def _tasks(config: BenchConfig, files: list[str]) -> list[tuple[str, RunSpec]]:
     """One task per (scenario file, planner setting, seed); ``optimal`` without a seed, and
     once more on each other lattice frame the batch's planners plan the file on, so that
     every row has an optimum on its own lattice to take its gap to (as compare runs one per
-    frame used)."""
-    return [(task_key(file, p.name, params, seed),
-             RunSpec(file, p.name, tuple(sorted(params.items())), seed))
-            for file in files for p in config.planners for params in _settings_of(p, file,
-                                                                                  config)
-            for seed in ([None] if p.name in DETERMINISTIC else config.seed_list())]
+    frame used); a task listed twice (an optimum the config also names on that frame) once."""
+    tasks = {task_key(file, p.name, params, seed):
+             RunSpec(file, p.name, tuple(sorted(params.items())), seed)
+             for file in files for p in config.planners
+             for params in _settings_of(p, file, config)
+             for seed in ([None] if p.name in DETERMINISTIC else config.seed_list())}
+    return list(tasks.items())
 
 
 def _settings_of(planner: PlannerSpec, file: str, config: BenchConfig
@@ -184,11 +185,28 @@ def _settings_of(planner: PlannerSpec, file: str, config: BenchConfig
     with no frame of its own, one more per other frame the other planners plan on."""
     if planner.name not in DETERMINISTIC or "frame" in planner.params:
         return [planner.params]
-    scenario_frame = load_scenario(file).grid.frame
+    scenario_frame = _grid_frame(file)
+    if scenario_frame is None:  # a file that does not read: its tasks give its error rows
+        return [planner.params]
     own = _frame_of(planner, scenario_frame)
-    others = {_frame_of(p, scenario_frame) for p in config.planners if p is not planner}
+    others = {_frame_of(p, scenario_frame) for p in config.planners
+              if p.name not in DETERMINISTIC}
     return [planner.params, *({**planner.params, "frame": frame}
                               for frame in sorted(others - {own, None}))]
+
+
+def _grid_frame(file: str) -> str | None:
+    """The ``grid.frame`` a scenario file states (its default when it states none), read from
+    the document alone, not the scenario it loads into (that is each task's); None when the
+    file does not read as a document with a grid."""
+    try:
+        document = parse_document(Path(file), read_text(Path(file), "scenario file"))
+    except ScenarioError:
+        return None
+    grid = document.get("grid", {}) if isinstance(document, dict) else None
+    frame = grid.get("frame", GridSpec.model_fields["frame"].default) if isinstance(
+        grid, dict) else None
+    return frame if frame in ("aligned", "map") else None
 
 
 def _frame_of(planner: PlannerSpec, scenario_frame: str) -> str | None:
