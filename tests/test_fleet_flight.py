@@ -193,3 +193,19 @@ def test_a_vehicle_out_of_time_says_so() -> None:
     flight = simulate_fleet(belief, truth, get_planner("optimal"), max_time=5.0)
     assert flight.status == "timeout"
     assert flight.message == "east: not at the goal after 5 s"
+
+
+def test_a_vehicle_whose_flown_path_the_evaluator_rejects_never_arrives(monkeypatch) -> None:
+    """Were a TRUTH with a no-fly zone BELIEF lacks let through, the vehicles flying through
+    it would arrive: each is ``infeasible`` with the evaluator's reason, and so is the fleet."""
+    import uavplan.experiments.simulate as simulation
+
+    zone = [{"polygon": [[9.0, 5.0], [11.0, 5.0], [11.0, 15.0], [9.0, 15.0]]}]
+    belief, _ = _worlds()
+    truth = World.from_scenario(scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED],
+                                                            "no_fly_zones": zone}))
+    monkeypatch.setattr(simulation, "check_pair", lambda belief, truth: None)
+    flight = simulate_fleet(belief, truth, get_planner("optimal"), seed=1)
+    assert flight.status == "infeasible" and flight.message.startswith(
+        "east: the flown path is infeasible: ")
+    assert all(v.status == "infeasible" and not v.metrics.feasible for v in flight.vehicles)

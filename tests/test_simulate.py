@@ -206,3 +206,26 @@ def test_a_flight_the_evaluator_finds_infeasible_never_arrives(monkeypatch) -> N
                       get_planner("astar"))
     assert not flight.metrics.feasible and flight.status == "infeasible"
     assert flight.message.startswith("the flown path is infeasible: ")
+
+
+def test_one_truth_file_reached_by_two_names_is_belief_s_world() -> None:
+    """The terrain scenario as BELIEF and, through another path to the same files, as TRUTH:
+    the same world (its terrain file was compared as the path written, and refused)."""
+    from uavplan import bundled_scenario
+    from uavplan.experiments.simulate import check_pair
+    from uavplan.model.scenario import load_scenario
+
+    file = bundled_scenario("terrain-valley-3d")
+    detour = file.parent / ".." / file.parent.name / file.name
+    check_pair(load_scenario(file), load_scenario(detour))
+
+
+def test_a_truth_with_other_zones_is_refused_without_quoting_them() -> None:
+    """A list of zones or threats is named, not dumped as object reprs."""
+    from uavplan.experiments.simulate import check_pair
+
+    belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
+    truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], "no_fly_zones": ZONE})
+    with pytest.raises(ScenarioError) as refused:
+        check_pair(belief, truth)
+    assert str(refused.value) == "turning-threat: no_fly_zones: TRUTH needs BELIEF's no_fly_zones"

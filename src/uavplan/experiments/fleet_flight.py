@@ -48,8 +48,9 @@ __all__ = ["FleetFlight", "VehicleFlight", "simulate_fleet"]
 @dataclass
 class VehicleFlight:
     """One vehicle's closed-loop flight: its status (``arrived``, ``collided``, ``stuck``,
-    ``timeout``; None while it flies), the flown path, its metrics in the truth (alone
-    among the mobile threats), and its replans with their planning times and beliefs."""
+    ``timeout``, ``infeasible`` when the evaluator rejects what it flew; None while it
+    flies), the flown path, its metrics in the truth (alone among the mobile threats), and
+    its replans with their planning times and beliefs."""
 
     name: str
     index: int
@@ -118,7 +119,7 @@ class FleetFlight:
 
 
 #: A vehicle's outcome ranked by how bad it is for the fleet's status.
-_SEVERITY = {"arrived": 0, "timeout": 1, "stuck": 2, "collided": 3}
+_SEVERITY = {"arrived": 0, "timeout": 1, "stuck": 2, "infeasible": 3, "collided": 4}
 
 
 def simulate_fleet(belief: World, truth: World, planner: Planner, *, seed: int | None = None,
@@ -251,6 +252,9 @@ def _finished(vehicles: list[VehicleFlight], truth: World, first_time: float,
     own, metrics = evaluate_fleet(truth, flown)
     for vehicle, scored in zip(vehicles, own, strict=True):
         vehicle.metrics = scored
+        if vehicle.status == "arrived" and scored is not None and not scored.feasible:
+            vehicle.status = "infeasible"
+            vehicle.message = f"the flown path is infeasible: {scored.violation}"
     worst = max(vehicles, key=lambda v: _SEVERITY[str(v.status)])
     status = str(worst.status)
     message = "" if status == "arrived" else f"{worst.name}: {worst.message}"

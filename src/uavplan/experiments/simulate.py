@@ -13,6 +13,7 @@ could only reproduce it.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -87,14 +88,24 @@ def check_pair(belief: Scenario, truth: Scenario) -> None:
     differ (a fleet is the same fleet)."""
     for name in _SAME_WORLD:
         value = getattr(truth, name)
-        if getattr(belief, name) != value:
-            if isinstance(value, list):  # a list of threats or zones: too long to quote
+        if _comparable(getattr(belief, name)) != _comparable(value):
+            if isinstance(value, list | tuple) and any(hasattr(v, "model_dump") for v in value):
                 raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}")
             raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}", _dump(value))
     if len(belief.mobile_threats) != len(truth.mobile_threats):
         raise ScenarioError(truth.name, "mobile_threats",
                             "TRUTH needs the same mobile threats as BELIEF, by index",
                             len(truth.mobile_threats))
+
+
+def _comparable(value: Any) -> Any:
+    """A field's value as the two scenarios are compared: a file it names (terrain, occupancy)
+    by its real path, so one file reached by two names (a relative and an absolute path, a
+    link) is the same."""
+    file = getattr(value, "file", None)
+    if isinstance(file, str):
+        return value.model_copy(update={"file": os.path.realpath(file)})
+    return value
 
 
 def _dump(value: Any) -> Any:
@@ -133,7 +144,9 @@ def simulate(belief: World, truth: World, planner: Planner, *, seed: int | None 
 
     With ``replan_every = inf`` and ``sensing_range = 0`` this is the one-shot plan flown open
     loop. Statuses: ``arrived``, ``collided`` (a true core was entered), ``stuck`` (no plan from
-    where the UAV is), ``timeout`` (``max_time`` passed). ``warm_start`` seeds each replan
+    where the UAV is), ``timeout`` (``max_time`` passed), ``infeasible`` (the evaluator finds
+    the flown path infeasible under the truth: a safety net, a flight it rejects never
+    arrives). ``warm_start`` seeds each replan
     with the previous plan's ``warm_state`` (a planner whose specs do not declare
     ``supports_warm_start`` refuses it before the flight). ``progress(fraction)`` is told,
     after each stretch flown, how much of the start–goal distance is behind the UAV.

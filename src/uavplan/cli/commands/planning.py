@@ -166,9 +166,9 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
                      warm_start: bool, settings: tuple[str, ...], out: FilePath | None,
                      as_json: bool) -> int:
     """Fly the plan for BELIEF through TRUTH, sensing and replanning. Exits 0 when the UAV
-    arrives and 1 otherwise (collided, stuck, timeout). The JSON (and --out's result.json) is
-    a result file: export, animate and view read it. A fleet flies every vehicle, each
-    replanning around the others' current plans."""
+    arrives and 1 otherwise (collided, stuck, timeout, infeasible). The JSON (and --out's
+    result.json) is a result file: export, animate and view read it. A fleet flies every
+    vehicle, each replanning around the others' current plans."""
     from uavplan import scenario_path
     from uavplan.experiments.fleet_flight import simulate_fleet
     from uavplan.experiments.runs import planner_from_settings
