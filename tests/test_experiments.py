@@ -66,6 +66,19 @@ def test_a_setting_on_two_frames_is_two_settings_in_the_tests() -> None:
     assert tests[("a [aligned]", "b")].p_value == 1.0
 
 
+def test_a_frame_set_to_the_planners_own_is_its_own_setting_in_the_tests() -> None:
+    """``a`` with no parameters and ``a`` with frame aligned plan one lattice but are two
+    summary rows: two names in the tests too."""
+    plain = [_row("a", s, 1.0, 10.0 + s) for s in range(6)]
+    framed = [_row("a", s, 2.0 + 0.1 * s, 10.0 + s) | {"params": {"frame": "aligned"}}
+              for s in range(6)]
+    assert len(summarize(plain + framed)) == 2
+    (test,) = paired_tests(plain + framed)
+    assert (test.first, test.second, test.pairs) == (
+        'a [aligned, {"frame": "aligned"}]', "a [aligned, {}]", 6)
+    assert test.p_value == pytest.approx(0.03125)
+
+
 def test_identical_planners_have_p_one() -> None:
     rows = [_row(p, s, 1.0, 2.0) for p in ("a", "b") for s in range(5)]
     assert paired_tests(rows)[0].p_value == 1.0

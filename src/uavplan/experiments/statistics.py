@@ -118,15 +118,21 @@ def summarize(rows: Iterable[dict[str, Any]]) -> list[Summary]:
     return out
 
 
-def _named_by_frame(by_setting: dict[tuple[str, str, str], dict[int, float]]
+def _named_by_frame(by_setting: dict[tuple[str, str, str, str], dict[int, float]]
                     ) -> dict[tuple[str, str], dict[int, float]]:
-    """The values of each (scenario, label, frame) under its name in the tests: its label, or
-    ``label [frame]`` where the scenario holds the label on more than one frame."""
-    frames: dict[tuple[str, str], set[str]] = defaultdict(set)
-    for scenario, label, frame in by_setting:
-        frames[(scenario, label)].add(frame)
-    return {(scenario, label if len(frames[(scenario, label)]) == 1 else f"{label} [{frame}]"):
-            values for (scenario, label, frame), values in by_setting.items()}
+    """The values of each (scenario, label, frame, parameters) under its name in the tests,
+    one name per summary row: its label; ``label [frame]`` where the scenario holds the label
+    on more than one frame; and the parameters too where that still names two settings (a
+    frame set to the planner's own beside none)."""
+    def named(scenario: str, label: str, frame: str, params: str) -> str:
+        settings = [key for key in by_setting if key[:2] == (scenario, label)]
+        if len(settings) == 1:
+            return label
+        if sum(key[2] == frame for key in settings) == 1:
+            return f"{label} [{frame}]"
+        return f"{label} [{frame}, {params}]"
+
+    return {(key[0], named(*key)): values for key, values in by_setting.items()}
 
 
 @dataclass(frozen=True)
@@ -153,12 +159,12 @@ def paired_tests(rows: Iterable[dict[str, Any]], metric: str = "total_cost") -> 
 
     rows = list(rows)
     labels, scenario_labels = _planner_labels(rows), _scenario_labels(rows)
-    by_setting: dict[tuple[str, str, str], dict[int, float]] = defaultdict(dict)
+    by_setting: dict[tuple[str, str, str, str], dict[int, float]] = defaultdict(dict)
     for row in rows:
         if row["status"] == "success" and row["seed"] is not None:
-            label = labels[(row["planner"], _params_key(row))]
-            by_setting[(_scenario_key(row), label, row_stats(row).frame or "")][
-                row["seed"]] = row["metrics"][metric]
+            params = _params_key(row)
+            by_setting[(_scenario_key(row), labels[(row["planner"], params)],
+                        row_stats(row).frame or "", params)][row["seed"]] = row["metrics"][metric]
     by_key = _named_by_frame(by_setting)
     scenarios = list(dict.fromkeys(s for s, _ in by_key))
     tests = []
