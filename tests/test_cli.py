@@ -636,3 +636,18 @@ def test_an_out_folder_holding_an_input_under_an_output_name_is_refused(
     assert json.loads(kept.read_text()) == scenario
     code, _, _ = run([command, str(tmp_path / "own.json"), *tail], capsys)
     assert code == 0 and json.loads(kept.read_text())["status"] in ("success", "arrived")
+
+
+def test_only_the_files_a_run_writes_are_checked_against_its_inputs(tmp_path) -> None:
+    """An input named flown.csv (a track file, say) is in the way of simulate, which writes
+    that name, and not of plan, which does not; path-NAME.csv only of a fleet's plan."""
+    from uavplan.errors import OutputError
+    from uavplan.outputs.report import refuse_run_outputs_over
+
+    for name in ("flown.csv", "path-a.csv"):
+        (tmp_path / name).write_text("x,y\n")
+    inputs = [tmp_path / "flown.csv", tmp_path / "path-a.csv"]
+    refuse_run_outputs_over(tmp_path, inputs, "plan", False)
+    for command, fleet, name in (("simulate", False, "flown.csv"), ("plan", True, "path-a.csv")):
+        with pytest.raises(OutputError, match=f"{name}: is an input of this command"):
+            refuse_run_outputs_over(tmp_path, inputs, command, fleet)

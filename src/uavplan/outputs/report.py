@@ -508,18 +508,25 @@ def scenario_inputs(scenario_file: FilePath) -> list[FilePath]:
     return [scenario_file, *_referenced_files(named, scenario_file.parent)]
 
 
-#: The files ``plan --out`` and ``simulate --out`` write in their folder (NAME: a vehicle's).
-RUN_OUTPUTS = ("result.json", "path.csv", "path-*.csv", "flown.csv", "flown-*.csv", "plot.png",
-               "threat.png", "profile.png", "flight.gif")
+#: The files ``plan --out`` and ``simulate --out`` write in their folder, of one UAV or of a
+#: fleet (``*``: a vehicle's name).
+RUN_OUTPUTS = {
+    ("plan", False): ("result.json", "path.csv", "plot.png", "threat.png", "profile.png"),
+    ("plan", True): ("result.json", "path-*.csv", "plot.png"),
+    ("simulate", False): ("result.json", "flown.csv", "plot.png", "flight.gif"),
+    ("simulate", True): ("result.json", "flown-*.csv", "plot.png", "flight.gif"),
+}
 
 
-def refuse_run_outputs_over(out: FilePath, inputs: Sequence[FilePath]) -> None:
-    """Refuse an ``--out`` folder where a file the run writes (:data:`RUN_OUTPUTS`) is one of
-    its ``inputs`` (by any name): checked before the run, so nothing is planned in vain."""
+def refuse_run_outputs_over(out: FilePath, inputs: Sequence[FilePath], command: str,
+                            fleet: bool) -> None:
+    """Refuse an ``--out`` folder where a file ``command`` writes (:data:`RUN_OUTPUTS`) is one
+    of its ``inputs`` (by any name): checked before the run, so nothing is planned in vain."""
     if not out.is_dir():
         return
+    patterns = RUN_OUTPUTS[(command, fleet)]
     for file in out.iterdir():
-        if any(fnmatch(file.name, pattern) for pattern in RUN_OUTPUTS):
+        if any(fnmatch(file.name, pattern) for pattern in patterns):
             refuse_input(file, inputs)
 
 

@@ -76,7 +76,8 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
 
     loaded = load_argument(scenario)
     if out is not None:
-        refuse_run_outputs_over(out, scenario_inputs(scenario_path(scenario)))
+        refuse_run_outputs_over(out, scenario_inputs(scenario_path(scenario)), "plan",
+                                loaded.fleet is not None)
     planner = planner_from_settings(planner_name, parse_settings(settings, ants=ants,
                                                                  iterations=iterations))
     if max_nodes is not None:
@@ -189,7 +190,8 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
     real = World.from_scenario(load_argument(truth))
     if out is not None:
         refuse_run_outputs_over(out, [*scenario_inputs(scenario_path(belief)),
-                                      *scenario_inputs(scenario_path(truth))])
+                                      *scenario_inputs(scenario_path(truth))], "simulate",
+                                believed.scenario.fleet is not None)
     planner = planner_from_settings(planner_name, parse_settings(settings))
     fleet = believed.scenario.fleet is not None
     fly = simulate_fleet if fleet else simulate
