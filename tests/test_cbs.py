@@ -358,11 +358,12 @@ def test_a_vehicle_that_cannot_fly_alone_ends_the_search_with_its_own_status(wal
     assert (searched.status, searched.message) == (prioritized.status, prioritized.message)
 
 
-class _CutShortAt:
-    """``optimal``, but its ``nth`` plan comes back cut short by its time limit (no path)."""
+class _Scripted:
+    """``optimal``, but the plans numbered in ``outcomes`` come back with that status and no
+    path (``timeout``: cut short by the time limit)."""
 
-    def __init__(self, nth: int) -> None:
-        self._inner, self._calls, self._nth = get_planner("optimal"), 0, nth
+    def __init__(self, outcomes: dict[int, Status]) -> None:
+        self._inner, self._calls, self._outcomes = get_planner("optimal"), 0, outcomes
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._inner, name)
@@ -372,19 +373,30 @@ class _CutShortAt:
 
         self._calls += 1
         result = self._inner.plan(problem, **arguments)
-        if self._calls == self._nth:
-            return replace(result, status=Status.TIMEOUT, path=None, metrics=None,
-                           message="time limit reached")
+        if self._calls in self._outcomes:
+            return replace(result, status=self._outcomes[self._calls], path=None,
+                           metrics=None, message="scripted")
         return result
+
+
+def _east_west() -> World:
+    return World.from_scenario(scenario_from_dict(_small_dict(
+        [{"name": "east", "start": [0.5, 2.5], "goal": [4.5, 2.5]},
+         {"name": "west", "start": [4.5, 2.5], "goal": [0.5, 2.5]}], 1.0)))
 
 
 def test_a_later_order_cut_short_keeps_the_plan_an_earlier_order_found() -> None:
     """The first priority order plans both vehicles; the second's first plan is cut short by
-    the time limit. The search ends with the first order's conflict-free plan (a timed-out
-    order replaced it), as prioritized planning does."""
-    world = World.from_scenario(scenario_from_dict(_small_dict(
-        [{"name": "east", "start": [0.5, 2.5], "goal": [4.5, 2.5]},
-         {"name": "west", "start": [4.5, 2.5], "goal": [0.5, 2.5]}], 1.0)))
-    assert plan_fleet(world, _CutShortAt(3)).ok
-    searched = plan_fleet(world, _CutShortAt(3), method="cbs")
+    the time limit. The search ends with the first order's conflict-free plan (the timed-out
+    order replaced it)."""
+    searched = plan_fleet(_east_west(), _Scripted({3: Status.TIMEOUT}), method="cbs")
     assert searched.ok and searched.extras["termination"] == "time_limit", searched.message
+
+
+def test_a_later_order_cut_short_after_a_failed_one_is_a_timeout() -> None:
+    """The first order's second vehicle finds no path; the second order is cut short by the
+    time limit: the search says it ran out of time, as prioritized planning does, not that
+    no path was found."""
+    scripted = {2: Status.UNREACHABLE, 3: Status.TIMEOUT}
+    assert plan_fleet(_east_west(), _Scripted(scripted)).status is Status.TIMEOUT
+    assert plan_fleet(_east_west(), _Scripted(scripted), method="cbs").status is Status.TIMEOUT

@@ -226,6 +226,8 @@ def test_a_truth_with_other_zones_is_refused_without_quoting_them() -> None:
 
     belief = scenario_from_dict(WORLD | {"mobile_threats": [BELIEVED]})
     truth = scenario_from_dict(WORLD | {"mobile_threats": [TRUE], "no_fly_zones": ZONE})
-    with pytest.raises(ScenarioError) as refused:
-        check_pair(belief, truth)
-    assert str(refused.value) == "turning-threat: no_fly_zones: TRUTH needs BELIEF's no_fly_zones"
+    for first, second in ((belief, truth), (truth, belief)):  # zones only in one, either way
+        with pytest.raises(ScenarioError) as refused:
+            check_pair(first, second)
+        assert str(refused.value) == ("turning-threat: no_fly_zones: TRUTH needs BELIEF's "
+                                      "no_fly_zones")

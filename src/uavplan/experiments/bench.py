@@ -53,7 +53,7 @@ from uavplan.model.files import (
     writing,
 )
 from uavplan.model.messages import first_error
-from uavplan.model.parsing import parse_document
+from uavplan.model.parsing import MAX_SCENARIO_BYTES, parse_document
 from uavplan.model.scenario import GridSpec, ScenarioError
 from uavplan.planners.base import lattice_frame, prepare_planners
 from uavplan.result import Status
@@ -200,7 +200,8 @@ def _grid_frame(file: str) -> str | None:
     the document alone, not the scenario it loads into (that is each task's); None when the
     file does not read as a document with a grid."""
     try:
-        document = parse_document(Path(file), read_text(Path(file), "scenario file"))
+        document = parse_document(Path(file), read_text(Path(file), "scenario file",
+                                                        MAX_SCENARIO_BYTES))
     except ScenarioError:
         return None
     grid = document.get("grid", {}) if isinstance(document, dict) else None

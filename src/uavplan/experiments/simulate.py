@@ -89,7 +89,7 @@ def check_pair(belief: Scenario, truth: Scenario) -> None:
     for name in _SAME_WORLD:
         value = getattr(truth, name)
         if _comparable(getattr(belief, name)) != _comparable(value):
-            if isinstance(value, list | tuple) and any(hasattr(v, "model_dump") for v in value):
+            if name.endswith(("threats", "zones")):  # a list of them: too long to quote
                 raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}")
             raise ScenarioError(truth.name, name, f"TRUTH needs BELIEF's {name}", _dump(value))
     if len(belief.mobile_threats) != len(truth.mobile_threats):

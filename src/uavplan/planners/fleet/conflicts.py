@@ -206,7 +206,9 @@ def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
     """The search's first upper bound and how many priority orders it tried: the cheapest
     prioritized plan over every order when there are at most :data:`ALL_ORDERS_UP_TO`
     vehicles (the fleet's order first), else the prioritized plan with its re-ordering. An
-    order whose first vehicle fails alone ends the trial with that plan: no order can help."""
+    order whose first vehicle fails alone ends the trial with that plan: no order can help.
+    An order cut short (time limit, cancel, memory) stops it, and says why unless an earlier
+    order found a plan."""
     names = fleet_of(world).names
     orders = (itertools.permutations(names) if len(names) <= ALL_ORDERS_UP_TO else [None])
     best: FleetResult | None = None
@@ -215,8 +217,9 @@ def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
         plan = prioritized_on(world, planner, search.clock, seed=seed, order=order,
                               max_orderings=None if order is None else 1, cancel=search.cancel)
         tried += plan.orderings
-        failed_alone = not plan.ok and plan.status not in (Status.NOT_FOUND, *_STOPS)
-        if best is None or failed_alone or (plan.ok and (
+        stopped = plan.status in _STOPS
+        failed_alone = not plan.ok and not stopped and plan.status is not Status.NOT_FOUND
+        if best is None or failed_alone or (stopped and not best.ok) or (plan.ok and (
                 not best.ok or plan.metrics.total_cost < best.metrics.total_cost)):
             best = plan
         if failed_alone:
