@@ -188,12 +188,12 @@ def simulate_command(belief: str, truth: str, planner_name: str, seed: int | Non
 
     believed = World.from_scenario(load_argument(belief))
     real = World.from_scenario(load_argument(truth))
+    fleet = believed.scenario.fleet is not None
     if out is not None:
         refuse_run_outputs_over(out, [*scenario_inputs(scenario_path(belief)),
                                       *scenario_inputs(scenario_path(truth))], "simulate",
-                                believed.scenario.fleet is not None)
+                                fleet)
     planner = planner_from_settings(planner_name, parse_settings(settings))
-    fleet = believed.scenario.fleet is not None
     fly = simulate_fleet if fleet else simulate
     with progress("flying") as advance:
         flight = fly(believed, real, planner, seed=seed, sensing_range=sensing_range,

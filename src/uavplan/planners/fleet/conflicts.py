@@ -224,7 +224,7 @@ def _incumbent(world: World, planner: Planner, seed: int | None, search: _Search
             best = plan
         if failed_alone:
             break
-        if plan.status in _STOPS:
+        if stopped:
             search.stopped = _STOPS[plan.status]
         if search.must_stop():
             break

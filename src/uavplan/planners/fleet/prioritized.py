@@ -48,31 +48,31 @@ _NO_TIME_LEFT = "the fleet's time limit ran out before this vehicle"
 @dataclass
 class FleetClock:
     """The whole fleet's time budget, shared by its vehicles' plans. Loading kernels is never
-    charged to a time limit, a fleet's included: each plan's ``compile_time_s`` moves the
-    deadline on by as much (so a fleet's outcome does not depend on a cold kernel cache)."""
+    charged to a time limit, a fleet's included: each plan's ``compile_time_s`` is left out of
+    the time spent (so a fleet's outcome does not depend on a cold kernel cache)."""
 
-    deadline: float
     started: float
+    #: The budget in seconds (inf: none).
+    limit: float
     #: Seconds of kernel loading the plans reported so far.
     loading_s: float = 0.0
 
     @classmethod
     def starting(cls, time_limit: float | None) -> FleetClock:
         """A clock started now with ``time_limit`` seconds (None: no limit)."""
-        now = time.perf_counter()
-        return cls(math.inf if time_limit is None else now + time_limit, now)
-
-    def left(self) -> float | None:
-        """Seconds left (None without a limit)."""
-        return None if math.isinf(self.deadline) else self.deadline - time.perf_counter()
-
-    def out_of_time(self) -> bool:
-        """Whether the budget is spent."""
-        return time.perf_counter() >= self.deadline
+        return cls(time.perf_counter(), math.inf if time_limit is None else time_limit)
 
     def elapsed(self) -> float:
         """Seconds since the start, less the kernel loading."""
         return time.perf_counter() - self.started - self.loading_s
+
+    def left(self) -> float | None:
+        """Seconds left (None without a limit)."""
+        return None if math.isinf(self.limit) else self.limit - self.elapsed()
+
+    def out_of_time(self) -> bool:
+        """Whether the budget is spent."""
+        return self.elapsed() >= self.limit
 
     def plan(self, planner: Planner, problem: Problem, **arguments: Any) -> Result:
         """``planner.plan(problem, **arguments)`` with the time left as its limit, its kernel
@@ -80,9 +80,7 @@ class FleetClock:
         left = self.left()
         limit = None if left is None else max(left, 1e-9)  # a limit must be positive
         result = planner.plan(problem, time_limit=limit, **arguments)
-        loading = result.stats.compile_time_s or 0.0
-        self.deadline += loading
-        self.loading_s += loading
+        self.loading_s += result.stats.compile_time_s or 0.0
         return result
 
 
