@@ -4,7 +4,10 @@ check by registering, with nothing to add here."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
+import math
+import time
 
 import numpy as np
 import pytest
@@ -12,9 +15,20 @@ import pytest
 from uavplan import Status, bundled_scenario, evaluate, load_scenario
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner, planner_class, planner_names
-from uavplan.planners.base import Planner, Termination, planner_specs
+from uavplan.planners.base import (
+    IterationInfo,
+    Planner,
+    PlannerParams,
+    PlannerSpecs,
+    Termination,
+    TerminationClock,
+    endpoint_result,
+    finish,
+    planner_specs,
+    stop_outcome,
+)
 from uavplan.planners.checks import CHECKS, ContractError, check_planner, default_problem
-from uavplan.result import Result
+from uavplan.result import Result, RunStats
 from uavplan.world.core import Problem
 
 BUDGET = Termination(iterations=3)
@@ -160,3 +174,195 @@ def test_the_contract_holds_in_3d(name: str) -> None:
                                       termination=budget,
                                       warm_start=first.warm_state)
         assert warm.stats.extras["warm_start"] and warm.path.waypoints.shape[1] == 3
+
+
+class _WalkerParams(PlannerParams):
+    iterations: int = 5
+
+
+class _Walker(Planner):
+    """An iterative anytime planner that keeps astar's path and pauses each iteration, made
+    to break one rule of the contract at a time by overriding one hook."""
+
+    name = "walker"
+    specs = PlannerSpecs(iterative=True, anytime=True, supports_callback=True)
+    params_type = _WalkerParams
+    pause = 0.005
+
+    def _stopped(self, stop: TerminationClock) -> bool:
+        return stop.out_of_time()
+
+    def _report(self, info: IterationInfo) -> IterationInfo:
+        return info
+
+    def _ended(self, result: Result) -> Result:
+        return result
+
+    def _solve(self, problem, *, seed, stop, callback, warm_start):
+        refused = endpoint_result(self.name, problem, seed, self.params)
+        if refused is not None:
+            return refused
+        path = get_planner("astar").plan(problem).path
+        cost = math.inf if path is None else evaluate(problem, path.waypoints,
+                                                      path.times).total_cost
+        budget = stop.budget(self.params.iterations)
+        iteration = 0
+        while True:
+            iteration += 1
+            time.sleep(self.pause)
+            if callback is not None:
+                callback(self._report(IterationInfo(iteration, budget, cost, math.nan, 1.0)))
+            if iteration >= budget:
+                stop.reason = "iterations"
+                break
+            if self._stopped(stop):
+                break
+        status, message = stop_outcome(stop, path is not None, "astar found no path")
+        kept = path if status in (Status.SUCCESS, Status.CANCELLED) else None
+        return self._ended(finish(self.name, problem, seed, self.params, kept, status, message,
+                                  stats=RunStats(plan_time_s=stop.elapsed,
+                                                 termination=stop.reason,
+                                                 iterations=iteration)))
+
+
+class _EndlessParams(PlannerParams):
+    iterations: int = 10**6
+
+
+class _DeafToTheClock(_Walker):
+    name = "deaf-to-the-clock"
+    params_type = _EndlessParams
+
+    def _stopped(self, stop):
+        return False
+
+
+class _DeafToTheCancel(_Walker):
+    name = "deaf-to-the-cancel"
+    params_type = _EndlessParams
+
+    def _stopped(self, stop):
+        limit = stop.rule.time_limit
+        return limit is not None and stop.elapsed >= limit
+
+
+class _SlowOneShot(_Walker):
+    name = "slow-one-shot"
+    specs = PlannerSpecs()
+
+    def _solve(self, problem, *, seed, stop, callback, warm_start):
+        time.sleep(1.0)
+        return super()._solve(problem, seed=seed, stop=stop, callback=None, warm_start=None)
+
+
+class _ZeroesTheThreats(_Walker):
+    name = "zeroes-the-threats"
+
+    def _solve(self, problem, *, seed, stop, callback, warm_start):
+        problem.world.threats.params[:, 3] = 0.0  # every mobile threat's weight
+        return super()._solve(problem, seed=seed, stop=stop, callback=callback,
+                              warm_start=warm_start)
+
+
+class _CancelledWithMadeUpMetrics(_Walker):
+    name = "made-up-metrics"
+    params_type = _EndlessParams
+
+    def _ended(self, result):
+        if result.status is Status.CANCELLED:
+            return dataclasses.replace(result, metrics=dataclasses.replace(result.metrics,
+                                                                           total_cost=0.0))
+        return result
+
+
+class _TimeoutWithoutALimit(_Walker):
+    name = "timeout-without-a-limit"
+
+    def _ended(self, result):
+        if result.status is Status.SUCCESS:
+            return dataclasses.replace(result, status=Status.TIMEOUT, path=None, metrics=None)
+        return result
+
+
+class _NegativePlan(_Walker):
+    name = "negative-plan"
+
+    def _report(self, info):
+        return dataclasses.replace(info, iterations=-5)
+
+
+class _WalledGoalSuccess(_Walker):
+    name = "walled-goal-success"
+
+    def _ended(self, result):
+        if result.status is Status.NOT_FOUND:
+            return dataclasses.replace(result, status=Status.TIMEOUT, stats=dataclasses.replace(
+                result.stats, termination="time_limit"))
+        return result
+
+
+@pytest.mark.parametrize(("planner", "check", "broken"), [
+    (_DeafToTheClock, "check_a_tiny_time_limit_stops_it", "still running 3 s after a 1 µs"),
+    (_SlowOneShot, "check_a_tiny_time_limit_stops_it", "returned 1.* s after a 1 µs time limit"),
+    (_DeafToTheCancel, "check_a_cancel_stops_it", "still running 3 s after a cancel"),
+    (_ZeroesTheThreats, "check_the_problem_is_left_as_it_was",
+     r"changed the problem it was given: \['world.threats.params'\]"),
+    (_CancelledWithMadeUpMetrics, "check_a_cancel_stops_it",
+     "a cancelled result whose metrics are not the evaluator's"),
+    (_TimeoutWithoutALimit, "check_success_is_feasible_to_the_evaluator",
+     "timeout from a run that had no time limit"),
+    (_NegativePlan, "check_the_callback_is_called_or_refused",
+     "IterationInfo.iterations must be one count"),
+    (_WalledGoalSuccess, "check_a_walled_goal_is_not_a_success",
+     "timeout from a run that had no time limit"),
+])
+def test_the_checks_fail_a_planner_that_breaks_their_rule(planner, check, broken,
+                                                          monkeypatch) -> None:
+    """Each check fails a planner built to break its rule, where the well-behaved walker
+    passes it (a planner that runs its default budget of a million iterations, deaf to its
+    clock or to a cancel, is left to end on its own)."""
+    from uavplan.planners import checks
+
+    monkeypatch.setattr(checks, "STUCK_S", 3.0)
+    monkeypatch.setattr(checks, "GRACE_S", 0.5)
+    run = getattr(checks, check)
+    run(type("walker", (_Walker,), {"params_type": planner.params_type}), _problem())
+    with pytest.raises(ContractError, match=rf"\({planner.name}\): .*{broken}"):
+        run(planner, _problem())
+
+
+def test_a_planner_is_prepared_by_a_tiny_run_whatever_its_budget() -> None:
+    """The run that loads a planner's kernels before the clock starts is at most
+    PREPARE_ITERATIONS iterations, not the million its parameters plan (the caller's time
+    limit would wait for them)."""
+    from uavplan.planners.base import PREPARE_ITERATIONS
+
+    walked: list[int] = []
+
+    class Counted(_Walker):
+        name = "counted"
+        params_type = _EndlessParams
+        pause = 0.0
+
+        def _stopped(self, stop):
+            walked.append(1)
+            return super()._stopped(stop)
+
+    result = Counted().plan(_problem(), seed=1, termination=Termination(iterations=3))
+    assert result.ok and result.stats.iterations == 3
+    assert len(walked) == (PREPARE_ITERATIONS - 1) + (3 - 1)  # the last iteration ends first
+
+
+def test_a_cancelled_path_the_evaluator_rejects_says_why() -> None:
+    """A cancelled run keeps its best path even when the evaluator rejects it (a population
+    planner's candidate), its message saying what the evaluator found."""
+    from uavplan.evaluation.evaluate import path_times
+    from uavplan.result import Path
+
+    problem = _problem()
+    s = problem.scenario
+    waypoints = np.array([s.start, s.static_threats[0].center, s.goal])
+    path = Path(waypoints, path_times(waypoints, s.uav.speed, s.start_time))
+    result = finish("walker", problem, 1, _WalkerParams(), path, Status.CANCELLED, "cancelled")
+    assert result.status is Status.CANCELLED and not result.metrics.feasible
+    assert result.message.startswith("cancelled; evaluator: ") and "static" in result.message

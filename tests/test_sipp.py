@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from test_fleet import CROSSING, _fleet_dict
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
-from uavplan.planners.checks import OVERSHOOT_S
+from uavplan.planners.checks import GRACE_S
 from uavplan.planners.exact.intervals import safe_intervals, threat_boxes, unsafe_windows
 from uavplan.planners.fleet import plan_fleet
 from uavplan.world.core import Problem, World
@@ -145,4 +145,4 @@ def test_a_time_limit_stops_a_search_among_many_long_trajectories() -> None:
         "grid": {"resolution": 1.0, "frame": "map"}, "mobile_threats": threats}))
     result = get_planner("sipp").plan(problem, time_limit=0.5)
     assert result.status.value == "timeout" and result.stats.termination == "time_limit"
-    assert result.stats.plan_time_s < 0.5 + OVERSHOOT_S  # the contract's allowance
+    assert result.stats.plan_time_s < 0.5 + GRACE_S  # the contract's allowance

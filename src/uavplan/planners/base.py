@@ -199,6 +199,10 @@ class Termination:
                                 cancel=cancel)
 
 
+#: The iterations of the tiny run that loads an iterative planner's kernels.
+PREPARE_ITERATIONS = 2
+
+
 class CancelToken:
     """Stops a run from another thread (a GUI's stop button, a service's request deadline):
     the planner sees it at its next check of the clock — between colony iterations, search
@@ -304,8 +308,10 @@ class Planner(ABC):
         """Call every compiled function a run of this planner calls, on ``twin``, a tiny
         problem of the same kind (:func:`~uavplan.planners.prepare.prepare_kernels`): by
         default a run with the planner's parameters (and ``prepare_budget``, when the class
-        has one)."""
-        self.plan(twin, seed=0)
+        has one) of at most :data:`PREPARE_ITERATIONS` iterations, so that a planner's
+        preparation stays tiny whatever budget its parameters plan."""
+        self.plan(twin, seed=0, termination=Termination(iterations=PREPARE_ITERATIONS)
+                  if self.specs.iterative else None)
 
     def plan(self, problem: Problem, *, seed: int | None = None,
              termination: Termination | None = None, time_limit: float | None = None,
@@ -343,8 +349,11 @@ class Planner(ABC):
             warm_start = warm_start.moved(*(-v for v in problem.world.origin))
         compile_s = prepare_kernels(self, local)  # never charged to the time limit
         searched = local if form is None else local.with_paper_cost(*form)
-        result = self._solve(searched, seed=seed, stop=rule.start(cancel=cancel),
-                             callback=callback, warm_start=warm_start)
+        stop = rule.start(cancel=cancel)
+        result = self._solve(searched, seed=seed, stop=stop, callback=callback,
+                             warm_start=warm_start)
+        if result.stats.plan_time_s is None:  # a run that ended before it began (endpoints)
+            result = replace(result, stats=replace(result.stats, plan_time_s=stop.elapsed))
         if local is not problem:  # scored there for the problem's own cost
             result = in_map_coordinates(result, problem)
         elif searched is not local:
@@ -531,8 +540,9 @@ def finish(planner: str, problem: Problem, seed: int | None, params: PlannerPara
     """Score ``path`` with the evaluator and build the Result.
 
     A path the evaluator finds infeasible never leaves as a success: its status becomes
-    ``infeasible`` with the violation as the message. A path it cannot score at all (bad
-    times) is ``infeasible`` too, kept without metrics: a planning outcome, never an
+    ``infeasible`` with the violation as the message (a cancelled run's best path too keeps
+    its status, with the violation added to its message). A path it cannot score at all
+    (bad times) is ``infeasible``, kept without metrics: a planning outcome, never an
     exception.
     """
     metrics, status, message = _scored(problem, path, status, message)
@@ -553,6 +563,8 @@ def _scored(problem: Problem, path: Path | None, status: Status, message: str
         return None, Status.INFEASIBLE, f"evaluator: {exc.field}: {exc.problem}"
     if status is Status.SUCCESS and not metrics.feasible:
         return metrics, Status.INFEASIBLE, f"evaluator: {metrics.violation}"
+    if not metrics.feasible and "evaluator:" not in message:
+        message = "; ".join(filter(None, (message, f"evaluator: {metrics.violation}")))
     return metrics, status, message
 
 

@@ -15,6 +15,7 @@ planner's own parameters, so its defaults are enough.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import threading
 import time
@@ -22,11 +23,15 @@ from collections.abc import Callable, Iterator
 from dataclasses import replace
 from typing import Any
 
+import numpy as np
+from pydantic import BaseModel
+
 from uavplan.errors import ParameterError
-from uavplan.evaluation.evaluate import evaluate
+from uavplan.evaluation.evaluate import Metrics, PathError, evaluate
 from uavplan.model.objective import Objective
-from uavplan.model.scenario import MobileThreat
+from uavplan.model.scenario import MobileThreat, NoFlyZone
 from uavplan.planners.base import CancelToken, IterationInfo, Planner, Termination
+from uavplan.planners.prepare import prepare_kernels
 from uavplan.result import Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 
@@ -34,8 +39,13 @@ __all__ = ["ContractError", "check_planner", "planner_checks"]
 
 #: An iterative planner's budget in these checks.
 BUDGET = Termination(iterations=3)
-#: How long past a tiny time limit a planner may take to return (setup and one step).
-OVERSHOOT_S = 5.0
+#: A budget an iterative planner could never finish: only its clock or a cancel stops it.
+ENDLESS = Termination(iterations=10**9)
+#: How long after its time limit or a cancel a planner may take to return (its next check of
+#: the clock, with room for a loaded machine).
+GRACE_S = 2.0
+#: How long a check waits for a run that ignores its stop before calling it stuck.
+STUCK_S = 10.0
 #: The statuses a run may end with.
 STATUSES = frozenset(Status)
 
@@ -73,26 +83,100 @@ def _budget(cls: type[Planner]) -> Termination | None:
 
 
 def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
+    """A run of ``cls`` with its defaults (seed 1, :data:`BUDGET`), checked by
+    :func:`_expect_consistent`."""
     kwargs.setdefault("termination", _budget(cls))
-    return cls().plan(problem, seed=kwargs.pop("seed", 1), **kwargs)
+    result = cls().plan(problem, seed=kwargs.pop("seed", 1), **kwargs)
+    _expect_consistent(cls, problem, result, limited=kwargs.get("time_limit") is not None)
+    return result
+
+
+def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
+                       limited: bool) -> None:
+    """What every result must be, whatever stopped its run: a known status; a path scored
+    as the evaluator scores it, whatever the status (a success's feasible); ``timeout``
+    only for a run with a time limit (``limited``), with termination ``time_limit`` and no
+    path; ``cancelled`` with termination ``cancelled``; timings kept."""
+    status = result.status
+    _expect(cls, status in STATUSES, f"unknown status {status}")
+    _expect(cls, isinstance(result.stats, RunStats) and result.stats.plan_time_s is not None,
+            "stats must be RunStats with plan_time_s")
+    if result.path is not None:
+        _expect(cls, _scored(problem, result) == result.metrics,
+                f"a {status.value} result whose metrics are not the evaluator's of its path")
+    if status is Status.SUCCESS:
+        _expect(cls, result.path is not None and result.metrics.feasible,
+                "a success without a feasible path")
+    if status is Status.TIMEOUT:
+        _expect(cls, limited, "timeout from a run that had no time limit")
+        _expect(cls, result.path is None and result.stats.termination == "time_limit",
+                "a timeout carries no path and says termination time_limit")
+    if status is Status.CANCELLED:
+        _expect(cls, result.stats.termination == "cancelled", "termination must say cancelled")
+
+
+def _scored(problem: Problem, result: Result) -> Metrics | None:
+    """The evaluator's metrics of the result's path (None for one it cannot score)."""
+    try:
+        return evaluate(problem, result.path.waypoints, result.path.times)
+    except PathError:
+        return None
+
+
+def _within(cls: type[Planner], seconds: float, what: str, call: Callable[[], Result]
+            ) -> tuple[Result, float]:
+    """(the Result of ``call``, its seconds by the caller's clock), run in a thread given
+    ``seconds`` to return: a planner that ignores its stop fails the check rather than hang
+    it (its thread is left to end on its own)."""
+    outcome: dict[str, Any] = {}
+
+    def target() -> None:
+        started = time.perf_counter()
+        try:
+            outcome["result"] = call()
+        except BaseException as exc:  # raised again in the caller's thread
+            outcome["error"] = exc
+        outcome["seconds"] = time.perf_counter() - started
+
+    thread = threading.Thread(target=target, name=f"check {cls.__name__}", daemon=True)
+    thread.start()
+    thread.join(seconds)
+    _expect(cls, not thread.is_alive(), f"still running {seconds:g} s after {what}")
+    if "error" in outcome:
+        raise outcome["error"]
+    return outcome["result"], outcome["seconds"]
+
+
+def _loaded(cls: type[Planner], problem: Problem) -> None:
+    """Load the kernels a default run of ``cls`` on ``problem`` calls, so that a timed check
+    measures the run alone (loading is never charged to a time limit)."""
+    prepare_kernels(cls(), problem.local)
+
+
+def _seconds(cls: type[Planner], problem: Problem, **kwargs: Any) -> float:
+    """How long a default run takes by the caller's clock, the kernels loaded."""
+    _loaded(cls, problem)
+    started = time.perf_counter()
+    _run(cls, problem, **kwargs)
+    return time.perf_counter() - started
 
 
 def check_a_tiny_time_limit_stops_it(cls: type[Planner], problem: Problem) -> None:
-    """A time limit is honoured: the run returns soon after it by the caller's clock (less
-    the kernels' loading, which is never charged), ``timeout`` without a path and
-    ``success`` (termination ``time_limit``) with one."""
-    started = time.perf_counter()
-    result = _run(cls, problem, time_limit=1e-6)
-    waited = time.perf_counter() - started - (result.stats.compile_time_s or 0.0)
-    _expect(cls, waited < OVERSHOOT_S, f"returned {waited:.3g} s after a 1 µs time limit "
-                                       "by the caller's clock")
+    """A time limit is honoured by the caller's clock: a run with a 1 µs limit (an iterative
+    one with a budget it could never finish) returns within :data:`GRACE_S`, or half the
+    time an ordinary run takes, whichever is longer, the kernels loaded beforehand; with
+    ``timeout`` and no path, ``success`` with one, or ``infeasible`` with a path the
+    evaluator rejects."""
+    allowed = max(GRACE_S, 0.5 * _seconds(cls, problem))
+    endless = ENDLESS if cls.specs.iterative else None
+    result, seconds = _within(cls, STUCK_S, "a 1 µs time limit",
+                              lambda: cls().plan(problem, seed=1, time_limit=1e-6,
+                                                 termination=endless))
+    _expect_consistent(cls, problem, result, limited=True)
+    _expect(cls, seconds <= allowed, f"returned {seconds:.3g} s after a 1 µs time limit by "
+                                     f"the caller's clock (at most {allowed:.3g} s)")
     _expect(cls, result.status in (Status.TIMEOUT, Status.SUCCESS, Status.INFEASIBLE),
             f"a tiny time limit ended with status {result.status.value}")
-    if result.status is Status.TIMEOUT:
-        _expect(cls, result.path is None and result.stats.termination == "time_limit",
-                "a timeout carries no path and says termination time_limit")
-    _expect(cls, result.stats.plan_time_s is not None and result.stats.plan_time_s < OVERSHOOT_S,
-            f"returned {result.stats.plan_time_s} s after a 1 µs time limit")
 
 
 def check_an_iteration_budget_is_honoured_or_refused(cls: type[Planner],
@@ -134,6 +218,9 @@ def check_the_callback_is_called_or_refused(cls: type[Planner], problem: Problem
     steps = [info.iteration for info in seen]
     _expect(cls, steps == list(range(1, len(steps) + 1)),
             f"IterationInfo.iteration must count 1, 2, …; got {steps[:5]}")
+    planned = {info.iterations for info in seen}
+    _expect(cls, len(planned) == 1 and planned.pop() >= 0,
+            "IterationInfo.iterations must be one count of planned reports (0 when unknown)")
     _expect(cls, result.status is not Status.SUCCESS or math.isfinite(seen[-1].best_cost),
             "the last report of a run that found a path must hold its cost (best_cost "
             f"finite; got {seen[-1].best_cost})")
@@ -225,6 +312,81 @@ def check_bad_endpoints_get_the_same_status(cls: type[Planner], problem: Problem
                 f"{case}: status {result.status.value}, expected {status.value}")
 
 
+def _walled_goal(problem: Problem) -> Problem:
+    """``problem`` with its goal free but walled in: in the hole of a no-fly ring around it,
+    the ring one lattice step or more thick."""
+    scenario = problem.scenario
+    gx, gy = scenario.goal_xy
+    inner, outer = 4 * scenario.grid.resolution, 8 * scenario.grid.resolution
+
+    def square(half: float) -> tuple[tuple[float, float], ...]:
+        return ((gx - half, gy - half), (gx + half, gy - half), (gx + half, gy + half),
+                (gx - half, gy + half))
+
+    ring = NoFlyZone(polygon=square(outer), holes=(square(inner),))
+    walled = scenario.model_copy(update={"no_fly_zones": (*scenario.no_fly_zones, ring),
+                                         "static_threats": (), "mobile_threats": ()})
+    return Problem.from_scenario(walled)
+
+
+def check_a_walled_goal_is_not_a_success(cls: type[Planner], problem: Problem) -> None:
+    """A goal no path can reach ends ``unreachable`` (proved), ``not_found`` (a search that
+    gave up) or ``infeasible`` (a candidate the evaluator rejects): never a success, never
+    a ``timeout`` without a time limit."""
+    result = _run(cls, _walled_goal(problem))
+    _expect(cls, result.status in (Status.UNREACHABLE, Status.NOT_FOUND, Status.INFEASIBLE),
+            f"a walled-in goal ended {result.status.value}")
+
+
+def _fingerprint(problem: Problem) -> dict[str, str]:
+    """A digest of every array the problem's world and query hold, and of its scenario, by
+    where they are held: what no run may change (caches the run fills are not there yet)."""
+    digests: dict[str, str] = {"scenario": problem.scenario.model_dump_json()}
+    seen: set[int] = set()
+
+    def visit(value: Any, where: str) -> None:
+        if id(value) in seen or where.count(".") > 6:
+            return
+        seen.add(id(value))
+        if isinstance(value, np.ndarray):
+            digests[where] = hashlib.sha256(np.ascontiguousarray(value).view(np.uint8)
+                                            ).hexdigest()
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                visit(item, f"{where}[{key!r}]")
+        elif isinstance(value, (list, tuple)):
+            for i, item in enumerate(value):
+                visit(item, f"{where}[{i}]")
+        elif not isinstance(value, (type, BaseModel)) and not callable(value):
+            for key in _attribute_names(value):
+                visit(getattr(value, key, None), f"{where}.{key}")
+
+    visit(problem.world, "world")
+    visit(problem.query, "query")
+    visit(problem.local.world, "local.world")
+    return digests
+
+
+def _attribute_names(value: Any) -> list[str]:
+    """The instance attributes of ``value``: its ``__dict__`` and every class's slots."""
+    names = list(getattr(value, "__dict__", {}))
+    for klass in type(value).__mro__:
+        slots = klass.__dict__.get("__slots__", ())
+        names += [slots] if isinstance(slots, str) else list(slots)
+    return [name for name in names if name not in ("__dict__", "__weakref__")]
+
+
+def check_the_problem_is_left_as_it_was(cls: type[Planner], problem: Problem) -> None:
+    """A run changes nothing of the Problem it was given (its world is shared by every
+    later query and planner): every array and the scenario hold the same bytes after it."""
+    problem = Problem.from_scenario(problem.scenario)
+    before = _fingerprint(problem)
+    _run(cls, problem)
+    after = _fingerprint(problem)
+    changed = [where for where, digest in before.items() if after.get(where) != digest]
+    _expect(cls, not changed, f"the run changed the problem it was given: {changed[:3]}")
+
+
 def check_a_warm_start_is_taken_or_refused(cls: type[Planner], problem: Problem) -> None:
     """A planner that declares warm starts takes its own ``warm_state`` and refuses another
     kind; any other refuses a warm start."""
@@ -308,30 +470,39 @@ def check_a_scenario_is_refused(cls: type[Planner], problem: Problem) -> None:
 
 
 def check_a_cancel_stops_it(cls: type[Planner], problem: Problem) -> None:
-    """A cancel token set from another thread stops the run with status ``cancelled`` (a run
-    that finished first is ``success``), and an anytime planner keeps the best path it had
-    reported."""
+    """A cancel token set from another thread stops the run within :data:`GRACE_S` by the
+    caller's clock, with status ``cancelled`` (a run that ended before the cancel keeps its
+    own), and an anytime planner keeps the best path it had reported."""
     token = CancelToken()
+    cancelled_at: list[float] = []
     reported: list[float] = []
     callback = ((lambda info: reported.append(info.best_cost))
                 if cls.specs.supports_callback else None)
-    timer = threading.Timer(0.05, token.cancel)
+
+    def cancel() -> None:
+        cancelled_at.append(time.perf_counter())
+        token.cancel()
+
+    _loaded(cls, problem)
+    timer = threading.Timer(0.05, cancel)
     timer.start()
     try:
-        result = cls().plan(problem, seed=1, cancel=token, callback=callback, time_limit=60.0,
-                            termination=Termination(iterations=10**6) if cls.specs.iterative
-                            else None)
+        result, _ = _within(cls, STUCK_S, "a cancel", lambda: cls().plan(
+            problem, seed=1, cancel=token, callback=callback,
+            termination=ENDLESS if cls.specs.iterative else None))
     finally:
         timer.cancel()
+    returned = time.perf_counter()
+    _expect_consistent(cls, problem, result, limited=False)
+    if cancelled_at:
+        late = returned - cancelled_at[0]
+        _expect(cls, late <= GRACE_S, f"returned {late:.3g} s after the cancel "
+                                      f"({result.status.value})")
     _expect(cls, result.status in (Status.CANCELLED, Status.SUCCESS, Status.INFEASIBLE),
             f"a cancelled run ended {result.status.value}")
-    if result.status is Status.CANCELLED:
-        _expect(cls, result.stats.termination == "cancelled", "termination must say cancelled")
-        if cls.specs.anytime and any(math.isfinite(cost) for cost in reported):
-            _expect(cls, result.path is not None,
-                    "an anytime planner dropped its best path on cancel")
-    _expect(cls, result.stats.plan_time_s is not None and result.stats.plan_time_s < 30.0,
-            f"returned {result.stats.plan_time_s} s after the cancel")
+    if result.status is Status.CANCELLED and cls.specs.anytime:
+        _expect(cls, result.path is not None or not any(map(math.isfinite, reported)),
+                "an anytime planner dropped its best path on cancel")
 
 
 def check_an_interrupt_from_the_callback_cancels_it(cls: type[Planner],
@@ -369,6 +540,8 @@ CHECKS: tuple[Check, ...] = (
     check_success_is_feasible_to_the_evaluator,
     check_the_result_round_trips_through_json,
     check_bad_endpoints_get_the_same_status,
+    check_a_walled_goal_is_not_a_success,
+    check_the_problem_is_left_as_it_was,
     check_a_warm_start_is_taken_or_refused,
     check_unknown_parameters_are_refused,
     check_an_objective_is_minimised_or_refused,
