@@ -146,3 +146,33 @@ def test_too_large_a_lattice_is_refused(monkeypatch) -> None:
     with pytest.raises(LatticeTooLargeError, match=r"altitude.resolution: the 3-D lattice "
                                                     r"would have [\d,]+ nodes"):
         build_lattice(scenario3d())
+
+
+@pytest.mark.filterwarnings("ignore::uavplan.model.scenario.ClimbLimitWarning")
+@pytest.mark.parametrize(("goal", "climb", "descent"), [
+    ((2.5, 2.6, 0.4), 40.0, 90.0),   # nearest node below D: a 63° climb into it
+    ((1.5, 1.5, 1.5), 90.0, 10.0),   # D above the top level: straight up into it
+])
+@pytest.mark.parametrize("planner", ["optimal", "astar", "sipp"])
+def test_the_goal_connector_is_tested_as_it_is_flown(goal, climb, descent, planner) -> None:
+    """D joins the lattice by a connector flown from the node into D, so a climb into D is
+    held to the climb limit (it was tested from D, as a descent): each planner's path is
+    feasible to the evaluator, where a limited climb into D was an infeasible path and an
+    unlimited one a refused goal."""
+    from uavplan import Problem, evaluate
+    from uavplan.planners import get_planner
+
+    scenario = scenario_from_dict({
+        "schema_version": 1, "name": "goal-connector", "start": [0.5, 0.5, 0.0],
+        "goal": list(goal), "map": {"xmin": 0, "xmax": 3, "ymin": 0, "ymax": 3},
+        "uav": {"speed": 1.0, "can_hover": planner == "sipp"},
+        "grid": {"resolution": 1.0, "frame": "map"}, "time_model": "step",
+        "altitude": {"min": 0.0, "max": max(1.0, goal[2]), "resolution": 1.0,
+                     "max_climb_angle": climb, "max_descent_angle": descent}})
+    lattice = build_lattice(scenario, "map")
+    node = lattice.positions[lattice.goal_node]
+    assert climb_allowed(node, np.array(goal), climb, descent).all()
+    problem = Problem.from_scenario(scenario)
+    result = get_planner(planner).plan(problem)
+    assert result.ok, result.message
+    assert evaluate(problem, result.path.waypoints, result.path.times).feasible

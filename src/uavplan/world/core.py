@@ -260,7 +260,8 @@ class World:
         if np.array_equal(start, base.start) and np.array_equal(goal, base.goal):
             return base
         ends = [connect_node(point, base.positions, base.free, self.validity,
-                             base.connect_candidates) for point in (start, goal)]
+                             base.connect_candidates, arriving=arriving)
+                for point, arriving in ((start, False), (goal, True))]
         return replace(base, start=start, goal=goal, start_node=ends[0], goal_node=ends[1])
 
     def problem(self, query: Query | None = None) -> Problem:

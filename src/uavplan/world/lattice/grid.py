@@ -358,18 +358,21 @@ CONNECT_CANDIDATES = 16
 
 
 def connect_node(point: np.ndarray, positions: np.ndarray, free: np.ndarray,
-                 validity: StaticValidity, count: int = CONNECT_CANDIDATES) -> int:
-    """The nearest of the ``count`` nearest free nodes whose straight connector from
+                 validity: StaticValidity, count: int = CONNECT_CANDIDATES, *,
+                 arriving: bool = False) -> int:
+    """The nearest of the ``count`` nearest free nodes whose straight connector with
     ``point`` is free (within the climb limits on a 3-D lattice), or −1: how S and D join a
-    lattice they are not nodes of, in 2-D and 3-D alike."""
+    lattice they are not nodes of, in 2-D and 3-D alike. The connector is tested the way it
+    is flown: from ``point`` to the node (S's), or, ``arriving``, from the node to ``point``
+    (D's: a climb into D is a descent the other way, under another limit)."""
     if not validity.points_free(point[None, :])[0]:
         return -1
     candidates = np.flatnonzero(free)
     if len(candidates) == 0:
         return -1
     order = candidates[nearest_first(squared_distances(positions[candidates], point), count)]
-    ok = validity.segments_free(np.repeat(point[None, :], len(order), axis=0), positions[order],
-                                GRID_MARGIN)
+    ends = (np.repeat(point[None, :], len(order), axis=0), positions[order])
+    ok = validity.segments_free(*(ends[::-1] if arriving else ends), GRID_MARGIN)
     return int(order[np.argmax(ok)]) if ok.any() else -1
 
 
@@ -398,7 +401,7 @@ def build_plane_lattice(scenario: Scenario, frame: Frame, obstacles: StaticObsta
         goal_node = layout.goal_node if free[layout.goal_node] else -1
     else:
         start_node = connect_node(start, xy, free, obstacles)
-        goal_node = connect_node(goal, xy, free, obstacles)
+        goal_node = connect_node(goal, xy, free, obstacles, arriving=True)
     step = layout.spacing * np.sqrt((OFFSETS * OFFSETS).sum(axis=1).astype(float))
     for array in (xy, free, neighbors, step):
         array.setflags(write=False)

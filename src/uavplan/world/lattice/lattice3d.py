@@ -314,11 +314,12 @@ def build_lattice3d(scenario: Scenario, frame: Frame, volumes: StaticVolumes) ->
     neighbors = _neighbor_table(positions, free, plan.ncols, plan.nrows, nlevels, offsets,
                                 opposite, volumes)
     ends = []
-    for point, node in zip((start, goal), on_nodes, strict=True):
+    for point, node, arriving in zip((start, goal), on_nodes, (False, True), strict=True):
         if node >= 0:
             ends.append(node if free[node] else -1)
         else:
-            ends.append(connect_node(point, positions, free, volumes, CONNECT_CANDIDATES))
+            ends.append(connect_node(point, positions, free, volumes, CONNECT_CANDIDATES,
+                                     arriving=arriving))
     for array in (levels, positions, free, offsets, opposite, neighbors, step):
         array.setflags(write=False)
     return Lattice3D(plan.frame, plan.spacing, dz, plan.ncols, plan.nrows, nlevels, levels,
