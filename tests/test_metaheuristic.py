@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import functools
+import itertools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -177,3 +179,18 @@ def test_a_time_limit_stops_the_scoring_within_a_generation(name, monkeypatch) -
     assert len(scored) == 1
     assert result.stats.termination == "time_limit" and result.stats.iterations == 1
     assert result.path is not None and result.metrics is not None
+
+
+@pytest.mark.parametrize("name", ["pso", "ga", "de", "fa", "cmaes"])
+def test_the_best_candidate_found_is_kept_to_the_end(name) -> None:
+    """Every population planner is anytime: its best cost never rises from one generation to
+    the next, and the path it returns is the best it scored, with a lattice start no worse
+    than that start (the firefly moved every firefly, the best too, and lost it: a success
+    at 20.5 after 20.2, an infeasible end after a feasible start)."""
+    problem = _problem("paper-set1-mixed")
+    result = get_planner(name, **{**FAST, "iterations": 30, "pop_size": 3,
+                                  "initial": "lattice"}).plan(problem, seed=2)
+    costs = [math.inf if c is None else c for c in result.history["best_cost"]]
+    assert all(b <= a for a, b in itertools.pairwise(costs)), costs
+    assert result.ok and result.metrics.total_cost <= result.stats.extras["initial_cost"]
+    assert math.isclose(result.metrics.total_cost, costs[-1], rel_tol=1e-9)

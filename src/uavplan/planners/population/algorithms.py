@@ -248,6 +248,13 @@ class Firefly(Algorithm):
         self.pop = infills
         self.alpha *= self.alpha_decay
 
+    def _set_optimum(self) -> None:
+        """The best candidate of every generation so far, not of the last one alone: every
+        firefly moves, the brightest too, so the best one found would otherwise be lost (as
+        pymoo's CMA-ES keeps its own)."""
+        pop = self.pop if self.opt is None else Population.merge(self.opt, self.pop)
+        self.opt = filter_optimum(pop, least_infeasible=True)
+
 
 class PortablePSO(PSO):
     """pymoo's PSO with its two uses of numpy's transcendental kernels made portable (their
