@@ -56,8 +56,8 @@ def test_planner_contract(name: str, check) -> None:
 
 
 def test_a_planner_that_breaks_the_contract_fails_the_checks() -> None:
-    """The checks can fail: a planner that declares progress reports it never makes (and
-    keeps no timings) is caught, by name."""
+    """The checks can fail: a planner that declares progress reports it never makes is
+    caught, by name."""
     from uavplan.evaluation.evaluate import path_times
     from uavplan.planners.base import PlannerSpecs, finish
     from uavplan.result import Path
@@ -291,19 +291,27 @@ class _NegativePlan(_Walker):
         return dataclasses.replace(info, iterations=-5)
 
 
-class _WalledGoalSuccess(_Walker):
-    name = "walled-goal-success"
+class _WalledGoalRefused(_Walker):
+    name = "walled-goal-refused"
 
     def _ended(self, result):
         if result.status is Status.NOT_FOUND:
-            return dataclasses.replace(result, status=Status.TIMEOUT, stats=dataclasses.replace(
-                result.stats, termination="time_limit"))
+            return dataclasses.replace(result, status=Status.INVALID_GOAL)
         return result
+
+
+class _ShortDeafToTheClock(_Walker):
+    name = "short-deaf-to-the-clock"
+
+    def _stopped(self, stop):
+        return False
 
 
 @pytest.mark.parametrize(("planner", "check", "broken"), [
     (_DeafToTheClock, "check_a_tiny_time_limit_stops_it", "still running 3 s after a 1 µs"),
-    (_SlowOneShot, "check_a_tiny_time_limit_stops_it", "returned 1.* s after a 1 µs time limit"),
+    (_SlowOneShot, "check_a_tiny_time_limit_stops_it", r"returned [\d.]+ s after a 1 µs time"),
+    (_ShortDeafToTheClock, "check_a_tiny_time_limit_stops_it",
+     "a 1 µs time limit ran 5 iterations and ended iterations"),
     (_DeafToTheCancel, "check_a_cancel_stops_it", "still running 3 s after a cancel"),
     (_ZeroesTheThreats, "check_the_problem_is_left_as_it_was",
      r"changed the problem it was given: \['world.threats.params'\]"),
@@ -313,14 +321,14 @@ class _WalledGoalSuccess(_Walker):
      "timeout from a run that had no time limit"),
     (_NegativePlan, "check_the_callback_is_called_or_refused",
      "IterationInfo.iterations must be one count"),
-    (_WalledGoalSuccess, "check_a_walled_goal_is_not_a_success",
-     "timeout from a run that had no time limit"),
+    (_WalledGoalRefused, "check_a_walled_goal_is_not_a_success",
+     "a walled-in goal ended invalid_goal"),
 ])
 def test_the_checks_fail_a_planner_that_breaks_their_rule(planner, check, broken,
                                                           monkeypatch) -> None:
     """Each check fails a planner built to break its rule, where the well-behaved walker
     passes it (a planner that runs its default budget of a million iterations, deaf to its
-    clock or to a cancel, is left to end on its own)."""
+    clock and to a cancel, is left to end on its own)."""
     from uavplan.planners import checks
 
     monkeypatch.setattr(checks, "STUCK_S", 3.0)

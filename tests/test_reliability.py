@@ -166,8 +166,9 @@ def test_an_enclosed_goal_ends_quickly_with_unreachable() -> None:
     scenario = scenario_from_dict(base_dict() | {"static_threats": _ring(9.0, 8.0)})
     result = get_planner("aco-apf", iterations=10**6).plan(Problem.from_scenario(scenario), seed=1)
     assert result.status is Status.UNREACHABLE and result.path is None
-    refused = dataclasses.replace(result.stats, compile_time_s=None)
+    refused = dataclasses.replace(result.stats, compile_time_s=None, plan_time_s=None)
     assert refused == RunStats()  # refused before any search (its kernels loaded, no more)
+    assert 0.0 <= result.stats.plan_time_s < 1.0  # the refusal's own time, as every run's
 
 
 #: Parameters that keep a planner quick on random scenarios. A planner without a row runs with

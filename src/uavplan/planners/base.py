@@ -108,10 +108,11 @@ class IterationInfo:
     """What every planner reports to its callback after each unit of progress, meaning the
     same in each: ``iteration`` counts the reports (1, 2, …: colony iterations, generations,
     chunks of the exact search); ``iterations`` is how many are planned (0 when unknown in
-    advance); ``best_cost`` is the planner's own cost of the best complete path so far (inf
-    before one; the fuel cost of the shortest path for ``astar``); ``best_length`` its length
-    (nan where the planner does not track it); ``success_rate`` the share of this report's
-    candidates that reached the goal (an exact search: 0 before a path, 1 after)."""
+    advance), the same in every report of a run; ``best_cost`` is the planner's own cost of
+    the best complete path so far (inf before one; the fuel cost of the shortest path for
+    ``astar``); ``best_length`` its length (nan where the planner does not track it);
+    ``success_rate`` the share of this report's candidates that reached the goal (an exact
+    search: 0 before a path, 1 after)."""
 
     iteration: int
     iterations: int

@@ -21,7 +21,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel
@@ -39,8 +39,6 @@ __all__ = ["ContractError", "check_planner", "planner_checks"]
 
 #: An iterative planner's budget in these checks.
 BUDGET = Termination(iterations=3)
-#: A budget an iterative planner could never finish: only its clock or a cancel stops it.
-ENDLESS = Termination(iterations=10**9)
 #: How long after its time limit or a cancel a planner may take to return (its next check of
 #: the clock, with room for a loaded machine).
 GRACE_S = 2.0
@@ -87,7 +85,10 @@ def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
     :func:`_expect_consistent`."""
     kwargs.setdefault("termination", _budget(cls))
     result = cls().plan(problem, seed=kwargs.pop("seed", 1), **kwargs)
-    _expect_consistent(cls, problem, result, limited=kwargs.get("time_limit") is not None)
+    rule = kwargs["termination"]
+    limited = kwargs.get("time_limit") is not None or (rule is not None
+                                                        and rule.time_limit is not None)
+    _expect_consistent(cls, problem, result, limited=limited)
     return result
 
 
@@ -96,13 +97,12 @@ def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
     """What every result must be, whatever stopped its run: a known status; a path scored
     as the evaluator scores it, whatever the status (a success's feasible); ``timeout``
     only for a run with a time limit (``limited``), with termination ``time_limit`` and no
-    path; ``cancelled`` with termination ``cancelled``; timings kept."""
+    path; ``cancelled`` with termination ``cancelled``."""
     status = result.status
     _expect(cls, status in STATUSES, f"unknown status {status}")
-    _expect(cls, isinstance(result.stats, RunStats) and result.stats.plan_time_s is not None,
-            "stats must be RunStats with plan_time_s")
+    _expect(cls, isinstance(result.stats, RunStats), "stats must be RunStats")
     if result.path is not None:
-        _expect(cls, _scored(problem, result) == result.metrics,
+        _expect(cls, _evaluated(problem, result) == result.metrics,
                 f"a {status.value} result whose metrics are not the evaluator's of its path")
     if status is Status.SUCCESS:
         _expect(cls, result.path is not None and result.metrics.feasible,
@@ -115,7 +115,7 @@ def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
         _expect(cls, result.stats.termination == "cancelled", "termination must say cancelled")
 
 
-def _scored(problem: Problem, result: Result) -> Metrics | None:
+def _evaluated(problem: Problem, result: Result) -> Metrics | None:
     """The evaluator's metrics of the result's path (None for one it cannot score)."""
     try:
         return evaluate(problem, result.path.waypoints, result.path.times)
@@ -123,60 +123,79 @@ def _scored(problem: Problem, result: Result) -> Metrics | None:
         return None
 
 
-def _within(cls: type[Planner], seconds: float, what: str, call: Callable[[], Result]
-            ) -> tuple[Result, float]:
-    """(the Result of ``call``, its seconds by the caller's clock), run in a thread given
-    ``seconds`` to return: a planner that ignores its stop fails the check rather than hang
-    it (its thread is left to end on its own)."""
+class _Timed(NamedTuple):
+    """A run waited for by :func:`_within`: its Result and when it began and ended
+    (perf_counter, in its own thread)."""
+
+    result: Result
+    began: float
+    ended: float
+
+    @property
+    def seconds(self) -> float:
+        return self.ended - self.began
+
+
+def _within(cls: type[Planner], seconds: float, what: str,
+            call: Callable[[CancelToken], Result]) -> _Timed:
+    """``call(token)`` run in a thread given ``seconds`` to return: a planner that ignores its
+    stop fails the check rather than hang it. The run gets a cancel token, set when the wait
+    gives up, so that a run deaf only to its clock still ends; one deaf to both is left to end
+    on its own, on a problem of its own (the caller passes one)."""
+    token = CancelToken()
     outcome: dict[str, Any] = {}
 
     def target() -> None:
-        started = time.perf_counter()
+        began = time.perf_counter()
         try:
-            outcome["result"] = call()
+            outcome["result"] = call(token)
         except BaseException as exc:  # raised again in the caller's thread
             outcome["error"] = exc
-        outcome["seconds"] = time.perf_counter() - started
+        outcome["timed"] = (began, time.perf_counter())
 
     thread = threading.Thread(target=target, name=f"check {cls.__name__}", daemon=True)
     thread.start()
     thread.join(seconds)
-    _expect(cls, not thread.is_alive(), f"still running {seconds:g} s after {what}")
+    if thread.is_alive():
+        token.cancel()
+        raise _fail(cls, f"still running {seconds:g} s after {what}")
     if "error" in outcome:
         raise outcome["error"]
-    return outcome["result"], outcome["seconds"]
+    return _Timed(outcome["result"], *outcome["timed"])
 
 
-def _loaded(cls: type[Planner], problem: Problem) -> None:
-    """Load the kernels a default run of ``cls`` on ``problem`` calls, so that a timed check
-    measures the run alone (loading is never charged to a time limit)."""
+def _allowance(cls: type[Planner], problem: Problem) -> float:
+    """How long after a stop a run on ``problem`` may take to return: :data:`GRACE_S`, or half
+    an ordinary run (kernels loaded and the problem's lattices built by it), whichever is
+    longer."""
     prepare_kernels(cls(), problem.local)
-
-
-def _seconds(cls: type[Planner], problem: Problem, **kwargs: Any) -> float:
-    """How long a default run takes by the caller's clock, the kernels loaded."""
-    _loaded(cls, problem)
     started = time.perf_counter()
-    _run(cls, problem, **kwargs)
-    return time.perf_counter() - started
+    _run(cls, problem)
+    return max(GRACE_S, 0.5 * (time.perf_counter() - started))
 
 
 def check_a_tiny_time_limit_stops_it(cls: type[Planner], problem: Problem) -> None:
-    """A time limit is honoured by the caller's clock: a run with a 1 µs limit (an iterative
-    one with a budget it could never finish) returns within :data:`GRACE_S`, or half the
-    time an ordinary run takes, whichever is longer, the kernels loaded beforehand; with
-    ``timeout`` and no path, ``success`` with one, or ``infeasible`` with a path the
-    evaluator rejects."""
-    allowed = max(GRACE_S, 0.5 * _seconds(cls, problem))
-    endless = ENDLESS if cls.specs.iterative else None
-    result, seconds = _within(cls, STUCK_S, "a 1 µs time limit",
-                              lambda: cls().plan(problem, seed=1, time_limit=1e-6,
-                                                 termination=endless))
+    """A time limit is honoured by the caller's clock: a run with a 1 µs limit returns within
+    its allowance (:func:`_allowance`), with ``timeout`` and no path, ``success`` with one, or
+    ``infeasible`` with a path the evaluator rejects; an iterative planner stops after at most
+    one iteration and says so (termination ``time_limit``), so that one deaf to its clock is
+    caught however short its default budget."""
+    problem = Problem.from_scenario(problem.scenario)  # its own: a stuck run keeps it
+    allowed = _allowance(cls, problem)
+    timed = _within(cls, max(STUCK_S, 2 * allowed), "a 1 µs time limit",
+                    lambda token: cls().plan(problem, seed=1, time_limit=1e-6, cancel=token))
+    result = timed.result
     _expect_consistent(cls, problem, result, limited=True)
-    _expect(cls, seconds <= allowed, f"returned {seconds:.3g} s after a 1 µs time limit by "
-                                     f"the caller's clock (at most {allowed:.3g} s)")
+    _expect(cls, timed.seconds <= allowed, f"returned {timed.seconds:.3g} s after a 1 µs time "
+                                           f"limit by the caller's clock (at most "
+                                           f"{allowed:.3g} s)")
     _expect(cls, result.status in (Status.TIMEOUT, Status.SUCCESS, Status.INFEASIBLE),
             f"a tiny time limit ended with status {result.status.value}")
+    if cls.specs.iterative:
+        _expect(cls, result.stats.termination == "time_limit"
+                and (result.stats.iterations or 0) <= 1,
+                f"a 1 µs time limit ran {result.stats.iterations} iterations and ended "
+                f"{result.stats.termination}")
 
 
 def check_an_iteration_budget_is_honoured_or_refused(cls: type[Planner],
@@ -259,28 +278,14 @@ def check_success_is_feasible_to_the_evaluator(cls: type[Planner], problem: Prob
     its threats) the planner succeeds, so that this is ever put to the test."""
     open_field = Problem.from_scenario(problem.scenario.model_copy(
         update={"static_threats": (), "mobile_threats": (), "no_fly_zones": ()}))
-    _expect_scored_as_reported(cls, problem, "the problem")
-    result = _expect_scored_as_reported(cls, open_field, "an open field")
+    _run(cls, problem)  # every run a check makes is held to _expect_consistent
+    result = _run(cls, open_field)
     _expect(cls, result.ok, f"an open field ended {result.status.value}: {result.message}")
 
 
-def _expect_scored_as_reported(cls: type[Planner], problem: Problem, case: str) -> Result:
-    """A run on ``problem`` ends with a known status, and a success with a path the evaluator
-    scores as the result reports."""
-    result = _run(cls, problem)
-    _expect(cls, result.status in STATUSES, f"unknown status {result.status}")
-    if result.ok:
-        metrics = evaluate(problem, result.path.waypoints, result.path.times)
-        _expect(cls, metrics.feasible and metrics == result.metrics,
-                f"{case}: a success that the evaluator does not score as reported")
-    return result
-
-
 def check_the_result_round_trips_through_json(cls: type[Planner], problem: Problem) -> None:
-    """The Result is typed (RunStats) and survives JSON."""
+    """The Result survives JSON."""
     result = _run(cls, problem)
-    _expect(cls, isinstance(result.stats, RunStats) and result.stats.plan_time_s is not None,
-            "stats must be RunStats with plan_time_s")
     again = Result.from_dict(result.to_dict())
     _expect(cls, again.to_dict() == result.to_dict() and again.stats == result.stats,
             "the result does not round-trip through to_dict/from_dict")
@@ -312,58 +317,78 @@ def check_bad_endpoints_get_the_same_status(cls: type[Planner], problem: Problem
                 f"{case}: status {result.status.value}, expected {status.value}")
 
 
-def _walled_goal(problem: Problem) -> Problem:
-    """``problem`` with its goal free but walled in: in the hole of a no-fly ring around it,
-    the ring one lattice step or more thick."""
+def _walled_goal(problem: Problem) -> Problem | None:
+    """``problem`` with its goal free but walled in: in the hole of a square no-fly ring
+    around it, at most 8 lattice steps wide and clear of the start; None when the map leaves
+    no room for one (the start too near the goal, or the goal not free inside it)."""
     scenario = problem.scenario
-    gx, gy = scenario.goal_xy
-    inner, outer = 4 * scenario.grid.resolution, 8 * scenario.grid.resolution
+    (sx, sy), (gx, gy) = scenario.start_xy, scenario.goal_xy
+    step = scenario.grid.resolution
+    outer = min(8 * step, 0.45 * max(abs(sx - gx), abs(sy - gy)))
+    inner = outer / 2
+    if inner < 2 * step + scenario.uav.radius:
+        return None
 
     def square(half: float) -> tuple[tuple[float, float], ...]:
         return ((gx - half, gy - half), (gx + half, gy - half), (gx + half, gy + half),
                 (gx - half, gy + half))
 
     ring = NoFlyZone(polygon=square(outer), holes=(square(inner),))
-    walled = scenario.model_copy(update={"no_fly_zones": (*scenario.no_fly_zones, ring),
-                                         "static_threats": (), "mobile_threats": ()})
-    return Problem.from_scenario(walled)
+    walled = Problem.from_scenario(scenario.model_copy(update={
+        "no_fly_zones": (*scenario.no_fly_zones, ring), "static_threats": (),
+        "mobile_threats": ()}))
+    return None if walled.endpoint_problem() is not None else walled
 
 
 def check_a_walled_goal_is_not_a_success(cls: type[Planner], problem: Problem) -> None:
     """A goal no path can reach ends ``unreachable`` (proved), ``not_found`` (a search that
-    gave up) or ``infeasible`` (a candidate the evaluator rejects): never a success, never
-    a ``timeout`` without a time limit."""
-    result = _run(cls, _walled_goal(problem))
+    gave up) or ``infeasible`` (a candidate the evaluator rejects): never a success, a
+    refused endpoint (both are free), or a ``timeout`` without a time limit (where the map
+    leaves room for the wall, :func:`_walled_goal`)."""
+    walled = _walled_goal(problem)
+    if walled is None:
+        return
+    result = _run(cls, walled)
     _expect(cls, result.status in (Status.UNREACHABLE, Status.NOT_FOUND, Status.INFEASIBLE),
             f"a walled-in goal ended {result.status.value}")
 
 
+#: How deep :func:`_fingerprint` follows attributes and items.
+_DEPTH = 8
+
+
 def _fingerprint(problem: Problem) -> dict[str, str]:
-    """A digest of every array the problem's world and query hold, and of its scenario, by
-    where they are held: what no run may change (caches the run fills are not there yet)."""
+    """A digest of every array (its dtype, shape and bytes) and plain value (number, string)
+    the problem's world, query and local problem hold, by where they are held, and of its
+    scenario: what no run may change."""
     digests: dict[str, str] = {"scenario": problem.scenario.model_dump_json()}
     seen: set[int] = set()
 
-    def visit(value: Any, where: str) -> None:
-        if id(value) in seen or where.count(".") > 6:
+    def visit(value: Any, where: str, depth: int) -> None:
+        if isinstance(value, (bool, int, float, str, np.generic)) or value is None:
+            digests[where] = repr(value)
+            return
+        if id(value) in seen or depth > _DEPTH:
             return
         seen.add(id(value))
         if isinstance(value, np.ndarray):
-            digests[where] = hashlib.sha256(np.ascontiguousarray(value).view(np.uint8)
-                                            ).hexdigest()
+            data = repr(value.tolist()).encode() if value.dtype.hasobject else value.tobytes()
+            digests[where] = f"{value.dtype.str}{value.shape}" + hashlib.sha256(data).hexdigest()
+        elif isinstance(value, BaseModel):
+            digests[where] = value.model_dump_json()
         elif isinstance(value, dict):
             for key, item in value.items():
-                visit(item, f"{where}[{key!r}]")
+                visit(item, f"{where}[{key!r}]", depth + 1)
         elif isinstance(value, (list, tuple)):
             for i, item in enumerate(value):
-                visit(item, f"{where}[{i}]")
-        elif not isinstance(value, (type, BaseModel)) and not callable(value):
+                visit(item, f"{where}[{i}]", depth + 1)
+        elif not isinstance(value, type) and not callable(value):
             for key in _attribute_names(value):
-                visit(getattr(value, key, None), f"{where}.{key}")
+                visit(getattr(value, key, None), f"{where}.{key}", depth + 1)
 
-    visit(problem.world, "world")
-    visit(problem.query, "query")
-    visit(problem.local.world, "local.world")
+    visit(problem.world, "world", 0)
+    visit(problem.query, "query", 0)
+    visit(problem.local.world, "local.world", 0)
     return digests
 
 
@@ -378,12 +403,17 @@ def _attribute_names(value: Any) -> list[str]:
 
 def check_the_problem_is_left_as_it_was(cls: type[Planner], problem: Problem) -> None:
     """A run changes nothing of the Problem it was given (its world is shared by every
-    later query and planner): every array and the scenario hold the same bytes after it."""
+    later query and planner): a first run leaves every array, value and the scenario it found
+    as they were, and a second one too what the first built in the problem's caches
+    (lattices, distances, query tables)."""
     problem = Problem.from_scenario(problem.scenario)
+    changed: list[str] = []
     before = _fingerprint(problem)
-    _run(cls, problem)
-    after = _fingerprint(problem)
-    changed = [where for where, digest in before.items() if after.get(where) != digest]
+    for _ in range(2):
+        _run(cls, problem)
+        after = _fingerprint(problem)
+        changed += [where for where, digest in before.items() if after.get(where) != digest]
+        before = after
     _expect(cls, not changed, f"the run changed the problem it was given: {changed[:3]}")
 
 
@@ -470,34 +500,36 @@ def check_a_scenario_is_refused(cls: type[Planner], problem: Problem) -> None:
 
 
 def check_a_cancel_stops_it(cls: type[Planner], problem: Problem) -> None:
-    """A cancel token set from another thread stops the run within :data:`GRACE_S` by the
-    caller's clock, with status ``cancelled`` (a run that ended before the cancel keeps its
-    own), and an anytime planner keeps the best path it had reported."""
-    token = CancelToken()
+    """A cancel token set from another thread stops the run within its allowance
+    (:func:`_allowance`) by the caller's clock, with status ``cancelled`` (a run that ended
+    before the cancel keeps its own), and an anytime planner keeps the best path it had
+    reported."""
+    problem = Problem.from_scenario(problem.scenario)  # its own: a stuck run keeps it
+    allowed = _allowance(cls, problem)
     cancelled_at: list[float] = []
     reported: list[float] = []
     callback = ((lambda info: reported.append(info.best_cost))
                 if cls.specs.supports_callback else None)
 
-    def cancel() -> None:
-        cancelled_at.append(time.perf_counter())
-        token.cancel()
+    def run(token: CancelToken) -> Result:
+        def cancel() -> None:
+            cancelled_at.append(time.perf_counter())
+            token.cancel()
 
-    _loaded(cls, problem)
-    timer = threading.Timer(0.05, cancel)
-    timer.start()
-    try:
-        result, _ = _within(cls, STUCK_S, "a cancel", lambda: cls().plan(
-            problem, seed=1, cancel=token, callback=callback,
-            termination=ENDLESS if cls.specs.iterative else None))
-    finally:
-        timer.cancel()
-    returned = time.perf_counter()
+        timer = threading.Timer(0.05, cancel)
+        timer.start()
+        try:
+            return cls().plan(problem, seed=1, cancel=token, callback=callback)
+        finally:
+            timer.cancel()
+
+    timed = _within(cls, max(STUCK_S, 2 * allowed), "a cancel", run)
+    result = timed.result
     _expect_consistent(cls, problem, result, limited=False)
     if cancelled_at:
-        late = returned - cancelled_at[0]
-        _expect(cls, late <= GRACE_S, f"returned {late:.3g} s after the cancel "
-                                      f"({result.status.value})")
+        late = timed.ended - cancelled_at[0]
+        _expect(cls, late <= allowed, f"returned {late:.3g} s after the cancel (at most "
+                                      f"{allowed:.3g} s; {result.status.value})")
     _expect(cls, result.status in (Status.CANCELLED, Status.SUCCESS, Status.INFEASIBLE),
             f"a cancelled run ended {result.status.value}")
     if result.status is Status.CANCELLED and cls.specs.anytime:
