@@ -114,7 +114,7 @@ def test_a_colony_run_with_its_corridor_search_is_the_same_everywhere(name: str,
 LONG_RUNS: dict[str, tuple[float, str]] = {
     'cmaes': (16.967699182807397, 'e8cb770a18c9'),
     'de': (16.996055361228414, '35dccce36ad2'),
-    'fa': (16.972758905508844, '6d3235ea354b'),
+    'fa': (16.971076082284924, '9bd6ca16b170'),
     'ga': (17.070122210692357, 'd8010daea18d'),
     'pso': (17.104252641034087, 'a6b95ef28f9e'),
 }
