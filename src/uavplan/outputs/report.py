@@ -206,6 +206,14 @@ def _path_figure(world: World, path: Path, label: str, title: str, file: FilePat
     _save(ax, file)
 
 
+#: The files an output folder holds: the run's document, its path (one per vehicle of a fleet,
+#: ``STEM-NAME.csv``), the figures and the flight's animation.
+RESULT_FILE = "result.json"
+PATH_STEM, FLOWN_STEM = "path", "flown"
+PLOT_FILE, THREAT_FILE, PROFILE_FILE, FLIGHT_FILE = (
+    "plot.png", "threat.png", "profile.png", "flight.gif")
+
+
 def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any],
                       out: FilePath) -> None:
     """``result.json`` (``document``), ``path.csv``, ``plot.png`` and ``threat.png`` of one
@@ -216,22 +224,23 @@ def write_run_outputs(result: Result, problem: Problem, document: dict[str, Any]
     scenario = problem.scenario
 
     make_folder(out)
-    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    write_text(out / RESULT_FILE, json_text(_relative_to(document, out)))
     if result.path is None:
         return
-    with writing(out / "path.csv"):
-        write_path(result.path, out / "path.csv")
+    path_file = out / f"{PATH_STEM}.csv"
+    with writing(path_file):
+        write_path(result.path, path_file)
     if result.metrics is None:
         return
     name, planner = figure_text(scenario.name), figure_text(result.planner)
     _path_figure(problem.world, result.path, planner,
-                 f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / "plot.png")
+                 f"{name}: {planner}, I = {result.metrics.total_cost:.3f}", out / PLOT_FILE)
     for figure in _FIGURES_OF_DIMENSION[result.path.dims]:
         figure(scenario, result.path, name, planner, out)
     profile = plot_threat_profile(problem, result.path.waypoints, result.path.times,
                                   label=planner)
     profile.set_title(f"{name}: I_T = {result.metrics.threat_cost:.3f}")
-    _save(profile, out / "threat.png")
+    _save(profile, out / THREAT_FILE)
 
 
 def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, Any],
@@ -239,11 +248,11 @@ def write_fleet_outputs(result: FleetResult, world: World, document: dict[str, A
     """``result.json`` (``document``), ``path-NAME.csv`` for every vehicle with a path, and
     ``plot.png``: the world with every vehicle's path and where each is at four moments."""
     make_folder(out)
-    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    write_text(out / RESULT_FILE, json_text(_relative_to(document, out)))
     flown = [(run.name, run.result.path) for run in result.vehicles
              if run.result is not None and run.result.path is not None and run.result.ok]
     total = result.metrics.total_cost
-    _write_fleet_paths(world, flown, "path", out,
+    _write_fleet_paths(world, flown, PATH_STEM, out,
                        f"{result.planner}, {len(flown)} vehicles"
                        + ("" if total is None else f", ΣI = {total:.3f}"))
 
@@ -257,12 +266,12 @@ def write_fleet_flight_outputs(flight: Any, truth: World, document: dict[str, An
     from uavplan.viz.plot import fleet_flights
 
     make_folder(out)
-    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    write_text(out / RESULT_FILE, json_text(_relative_to(document, out)))
     flown = [(v.name, v.flown) for v in flight.vehicles if len(v.waypoints) >= 2]
     title = f"{document['planner']}: {flight.status}, {count_text(flight.replans, 'replan')}"
-    _write_fleet_paths(truth, flown, "flown", out, title)
+    _write_fleet_paths(truth, flown, FLOWN_STEM, out, title)
     if flown:
-        animate(truth, fleet_flights(truth.scenario, flown), out / "flight.gif", title,
+        animate(truth, fleet_flights(truth.scenario, flown), out / FLIGHT_FILE, title,
                 frames=60)
 
 
@@ -279,8 +288,9 @@ def _write_fleet_paths(world: World, flown: list[tuple[str, Path]], stem: str, o
     )
 
     for name, path in flown:
-        with writing(out / f"{stem}-{name}.csv"):
-            write_path(path, out / f"{stem}-{name}.csv")
+        path_file = out / f"{stem}-{name}.csv"
+        with writing(path_file):
+            write_path(path, path_file)
     if not flown:
         return
     moments = np.linspace(0.0, max(float(p.times[-1]) for _, p in flown), 4).tolist()
@@ -288,7 +298,7 @@ def _write_fleet_paths(world: World, flown: list[tuple[str, Path]], stem: str, o
     plot_fleet(fleet_flights(world.scenario, flown), moments, ax)
     ax.set_title(f"{figure_text(world.scenario.name)}: {figure_text(title)}")
     legend_beside(ax)
-    _save(ax, out / "plot.png")
+    _save(ax, out / PLOT_FILE)
 
 
 def _altitude_profile(scenario: Scenario, path: Path, name: str, planner: str,
@@ -299,7 +309,7 @@ def _altitude_profile(scenario: Scenario, path: Path, name: str, planner: str,
     altitude = plot_altitude_profile(scenario, path.waypoints, label=planner)
     altitude.legend(fontsize="small")
     altitude.set_title(f"{name}: altitude along the path")
-    _save(altitude, out / "profile.png")
+    _save(altitude, out / PROFILE_FILE)
 
 
 #: The figures an output folder gets beyond the path's and the threat cost's, by the path's
@@ -355,12 +365,13 @@ def write_flight_outputs(flight: Any, truth: World, document: dict[str, Any],
 
     make_folder(out)
     flown = Path(flight.waypoints, flight.times)
-    with writing(out / "flown.csv"):
-        write_path(flown, out / "flown.csv")
-    write_text(out / "result.json", json_text(_relative_to(document, out)))
+    flown_file = out / f"{FLOWN_STEM}.csv"
+    with writing(flown_file):
+        write_path(flown, flown_file)
+    write_text(out / RESULT_FILE, json_text(_relative_to(document, out)))
     _path_figure(truth, flown, f"flown ({count_text(flight.replans, 'replan')})",
-                 f"{figure_text(truth.scenario.name)}: {flight.status}", out / "plot.png")
-    animate(truth, solo_flight(flown, document["planner"]), out / "flight.gif",
+                 f"{figure_text(truth.scenario.name)}: {flight.status}", out / PLOT_FILE)
+    animate(truth, solo_flight(flown, document["planner"]), out / FLIGHT_FILE,
             document["planner"], frames=60, beliefs=flight.belief_tables())
 
 
@@ -511,10 +522,10 @@ def scenario_inputs(scenario_file: FilePath) -> list[FilePath]:
 #: The files ``plan --out`` and ``simulate --out`` write in their folder, of one UAV or of a
 #: fleet (``*``: a vehicle's name).
 RUN_OUTPUTS = {
-    ("plan", False): ("result.json", "path.csv", "plot.png", "threat.png", "profile.png"),
-    ("plan", True): ("result.json", "path-*.csv", "plot.png"),
-    ("simulate", False): ("result.json", "flown.csv", "plot.png", "flight.gif"),
-    ("simulate", True): ("result.json", "flown-*.csv", "plot.png", "flight.gif"),
+    ("plan", False): (RESULT_FILE, f"{PATH_STEM}.csv", PLOT_FILE, THREAT_FILE, PROFILE_FILE),
+    ("plan", True): (RESULT_FILE, f"{PATH_STEM}-*.csv", PLOT_FILE),
+    ("simulate", False): (RESULT_FILE, f"{FLOWN_STEM}.csv", PLOT_FILE, FLIGHT_FILE),
+    ("simulate", True): (RESULT_FILE, f"{FLOWN_STEM}-*.csv", PLOT_FILE, FLIGHT_FILE),
 }
 
 
