@@ -108,3 +108,36 @@ def test_the_package_has_at_most_twelve_parts() -> None:
              if (p.suffix == ".py" and p.name != "__init__.py")
              or (p.is_dir() and (p / "__init__.py").exists())]
     assert len(parts) <= 12, sorted(parts)
+
+
+#: A fresh process where looking up the exact planners' package is slow (a cold disk): one
+#: thread asks for ``sipp`` and, while that package loads, another for ``optimal``.
+SLOW_PACKAGE_PROGRAM = """
+import importlib.abc, sys, threading, time
+class SlowLookup(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path, target=None):
+        if name == "uavplan.planners.exact":
+            time.sleep(0.3)
+        return None
+sys.meta_path.insert(0, SlowLookup())
+import pydantic
+from uavplan.planners import get_planner
+errors = []
+def ask(name):
+    try:
+        get_planner(name)
+    except BaseException as error:
+        errors.append(repr(error))
+first = threading.Thread(target=ask, args=("sipp",))
+second = threading.Thread(target=ask, args=("optimal",))
+first.start(); time.sleep(0.1); second.start(); first.join(); second.join()
+print(errors)
+"""
+
+
+def test_two_threads_asking_for_planners_of_one_package_both_get_them() -> None:
+    """Without one import at a time each thread could hold the module lock the other waits
+    for, and Python's import raises a deadlock error in one of them."""
+    done = subprocess.run([sys.executable, "-c", SLOW_PACKAGE_PROGRAM], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "[]", done.stdout + done.stderr

@@ -239,3 +239,26 @@ def test_an_ardupilot_hold_of_whole_seconds_survives_the_clocks_rounding() -> No
     longer = np.array([start, start + 9.5, start + 9.5 + times[2] - times[1]])
     with pytest.raises(ScenarioError, match=r"waits 9\.5 s"):
         m.build_mission(problem.scenario, Path(points, longer), autopilot="ardupilot")
+
+
+def test_a_wait_at_the_start_of_a_map_far_from_the_origin_stays_a_wait() -> None:
+    """A map whose corner is not (0, 0) is planned relative to it and the path moved back: a
+    wait at the start (the first point repeated) must come back as the start, exactly, twice,
+    not as a 1e-16 m flight the evaluator cannot time (the threat stands in the passage for 6 s,
+    so the cheapest plan waits there)."""
+    data = {"name": "far-wait", "map": {"xmin": -20.0, "xmax": 0.0, "ymin": 0.0, "ymax": 10.0},
+            "start": [-3.3, 5.0], "goal": [-17.1, 5.0],
+            "uav": {"speed": 1.0, "can_hover": True}, "grid": {"resolution": 1.0},
+            "static_threats": [{"center": [-5.3, 7.5], "radius": 2.0},
+                               {"center": [-5.3, 2.5], "radius": 2.0}],
+            "mobile_threats": [{"trajectory": [[0.0, -5.3, 5.0], [6.0, -5.3, 5.0],
+                                               [9.0, -5.3, 30.0]],
+                                "radius": 1.2, "core_radius": 1.0}]}
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    assert problem.world.origin != (0.0, 0.0)
+    for planner in (get_planner("optimal"), get_planner("aco-apf", iterations=20)):
+        result = planner.plan(problem, seed=1)
+        points = result.path.waypoints
+        assert result.status == "success", result.message
+        assert result.metrics.hover_time > 0
+        assert np.array_equal(points[0], points[1]) and list(points[0]) == [-3.3, 5.0]

@@ -319,3 +319,64 @@ def test_a_query_in_3d_is_placed_in_the_band_as_a_scenarios_start_is() -> None:
     assert edge.scenario.start[2] > band.max
     with pytest.raises(ScenarioError, match="query: start: z lies outside the altitude band"):
         world.problem(Query((2.0, 2.0, band.max + 1e-6), scenario.goal))
+
+
+def test_threads_with_their_own_queries_share_one_world(monkeypatch) -> None:
+    """Threads asking one world for lattices of their own start points add and evict kept
+    queries one at a time: with the sum over the kept queries made slow (20 ms a query, a
+    window another thread's insertion fell into), each gets its lattice, the same as alone."""
+    import threading
+    import time
+
+    from uavplan.world import core
+
+    held = core._QueryTables.held_bytes.fget
+    monkeypatch.setattr(core._QueryTables, "held_bytes",
+                        property(lambda tables: (time.sleep(0.02), held(tables))[1]))
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    world = World.from_scenario(scenario)
+    world.problem().lattice()
+    queries = [Query((1.0 + i, 2.0), tuple(scenario.goal), 0.0) for i in range(4)]
+    alone = [World.from_scenario(scenario).problem(q).lattice().xy for q in queries]
+    got: dict[int, Any] = {}
+
+    def plan_lattice(i: int) -> None:
+        try:
+            got[i] = world.problem(queries[i]).lattice().xy
+        except Exception as error:
+            got[i] = error
+
+    threads = [threading.Thread(target=plan_lattice, args=(i,)) for i in range(4)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert all(np.array_equal(got[i], alone[i]) for i in range(4)), got
+
+
+def test_a_thread_waits_for_kernels_another_is_loading_before_its_clock() -> None:
+    """Two threads making a planner's first plans at once: the one that finds the kernels
+    being loaded waits for them and reports the wait as its loading time, so that it is never
+    charged to its time limit (one that returned at once would start its clock and wait
+    inside it)."""
+    import threading
+    import time
+
+    from uavplan.planners.prepare import prepare_kernels
+
+    class SlowToLoad(type(get_planner("astar"))):
+        def _prepare_kernels(self, twin: Problem) -> None:
+            time.sleep(0.3)
+
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    waits: list[float] = []
+    threads = [threading.Thread(target=lambda: waits.append(prepare_kernels(SlowToLoad(),
+                                                                            problem)))
+               for _ in range(2)]
+    for thread in threads:
+        thread.start()
+        time.sleep(0.05)
+    for thread in threads:
+        thread.join()
+    assert len(waits) == 2 and min(waits) >= 0.2, waits
+    assert prepare_kernels(SlowToLoad(), problem) == 0.0

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import threading
 import time
 from collections.abc import Iterable
 from importlib import resources
@@ -143,6 +144,11 @@ def kernel_twin(variant: KernelVariant) -> Problem:
 
 
 _PREPARED: set[tuple[Any, ...]] = set()
+#: The preparations under way, and the lock that lets one thread prepare at a time: a thread
+#: that asks while another loads the same kernels waits for it before its own clock starts.
+#: The tiny run's own plan call re-enters it and finds its key under way.
+_LOADING: set[tuple[Any, ...]] = set()
+_PREPARING = threading.RLock()
 
 
 def _key(planner: Any, variant: KernelVariant, budget: dict[str, Any]) -> tuple[Any, ...]:
@@ -156,20 +162,23 @@ def prepare_kernels(planner: Any, problem: Problem) -> float:
     """Compile or load every compiled function ``planner`` calls on ``problem``, by its
     ``_prepare_kernels`` on the problem's :func:`kernel_twin`; the seconds it took (0 when
     this process has done so already for this planner, its parameters and this kind of
-    scenario)."""
+    scenario; the wait when another thread was loading them)."""
     variant = kernel_variant(problem.scenario)
     budget = dict(getattr(planner, "prepare_budget", {}))
     key = _key(planner, variant, budget)
     if key in _PREPARED:
         return 0.0
-    _PREPARED.add(key)  # the tiny run's own plan call finds it prepared
     started = time.perf_counter()
-    try:
-        tiny = type(planner)(**(planner.params.model_dump() | budget))
-        tiny._prepare_kernels(kernel_twin(variant))
-    except BaseException:
-        _PREPARED.discard(key)
-        raise
+    with _PREPARING:
+        if key in _PREPARED or key in _LOADING:
+            return time.perf_counter() - started
+        _LOADING.add(key)
+        try:
+            tiny = type(planner)(**(planner.params.model_dump() | budget))
+            tiny._prepare_kernels(kernel_twin(variant))
+        finally:
+            _LOADING.discard(key)
+        _PREPARED.add(key)
     return time.perf_counter() - started
 
 

@@ -5,6 +5,7 @@ since (:func:`register`, for a planner defined outside the package)."""
 from __future__ import annotations
 
 import importlib
+import threading
 from typing import Any
 
 from uavplan.errors import ParameterError
@@ -25,6 +26,9 @@ BUILT_IN: dict[str, str] = {
     "pso": "uavplan.planners.population.metaheuristic:PSOPlanner",
 }
 _REGISTERED: dict[str, type] = {}
+#: One planner module imported at a time: two threads importing two planners of one package
+#: at once could each hold the other's module lock (Python's import reports a deadlock).
+_IMPORTING = threading.RLock()
 
 
 def register(cls: type) -> type:
@@ -53,7 +57,8 @@ def planner_class(name: str) -> type:
         raise ParameterError("planner", "name", f"unknown planner; choose from "
                              f"{', '.join(planner_names())}", name)
     module, qualname = BUILT_IN[name].split(":")
-    return getattr(importlib.import_module(module), qualname)
+    with _IMPORTING:
+        return getattr(importlib.import_module(module), qualname)
 
 
 def get_planner(name: str, **params: Any) -> Any:

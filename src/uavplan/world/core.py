@@ -24,6 +24,7 @@ coordinates carries their rounding.
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -70,6 +71,10 @@ KEPT_QUERIES = 8
 #: The share of :func:`~uavplan.world.lattice.grid.memory_budget` the kept queries' tables
 #: may hold together (:attr:`_QueryTables.held_bytes`); the newest is always kept.
 KEPT_SHARE = 0.25
+#: Guards every world's kept queries (derived worlds share them): threads that plan on one
+#: world with their own queries look them up, add and evict them one at a time, while the
+#: lattices themselves are built outside it.
+_QUERIES_LOCK = threading.Lock()
 
 
 @dataclass
@@ -229,21 +234,23 @@ class World:
         would together hold more than :data:`KEPT_SHARE` of the memory budget (a closed loop
         on a large 3-D map replans on a new aligned lattice each time)."""
         key = (frame, tuple(scenario.start), tuple(scenario.goal))
-        tables = self._queries.get(key)
-        if tables is None:
-            if frame == "map":
-                tables = _QueryTables(self.map_lattice(scenario), 0)
-            else:
-                lattice = build_lattice(scenario, frame, self.validity)
-                tables = _QueryTables(lattice, sum(
-                    a.nbytes for a in vars(lattice).values() if isinstance(a, np.ndarray)))
-            self._queries[key] = tables
+        with _QUERIES_LOCK:
+            tables = self._queries.get(key)
+            if tables is not None:
+                self._queries.move_to_end(key)
+                return tables
+        if frame == "map":
+            tables = _QueryTables(self.map_lattice(scenario), 0)
+        else:
+            lattice = build_lattice(scenario, frame, self.validity)
+            tables = _QueryTables(lattice, sum(
+                a.nbytes for a in vars(lattice).values() if isinstance(a, np.ndarray)))
+        with _QUERIES_LOCK:
+            tables = self._queries.setdefault(key, tables)
             room = KEPT_SHARE * memory_budget()
             while len(self._queries) > 1 and (len(self._queries) > KEPT_QUERIES or sum(
                     t.held_bytes for t in self._queries.values()) > room):
                 self._queries.popitem(last=False)
-        else:
-            self._queries.move_to_end(key)
         return tables
 
     def map_lattice(self, scenario: Scenario) -> LatticeLike:
@@ -270,13 +277,13 @@ class World:
 
     def frame(self, frame: Frame | None = None) -> Frame:
         """The lattice frame a request for ``frame`` gets: the scenario's grid.frame when
-        None, and always ``map`` on an occupancy grid (MODEL.md §3)."""
+        None, and always ``map`` on an occupancy grid (docs/model.md §3)."""
         if self.scenario.occupancy is not None:
             return "map"
         return frame or self.scenario.grid.frame
 
     def step_times(self, lattice: LatticeLike) -> np.ndarray:
-        """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
+        """Duration of each move of ``lattice`` under the time model (docs/model.md §4)."""
         return lattice_step_times(lattice, self.scenario)
 
     @property
@@ -400,15 +407,14 @@ class Problem:
         return self._local
 
     def path_to_map(self, waypoints: np.ndarray) -> np.ndarray:
-        """Waypoints of a path in :attr:`local` in map coordinates, a first (last) point that
-        is the local start (goal) made the start (goal) itself: moving it back rounds, and far
-        from the origin by more than the evaluator's 1e-6 m."""
+        """Waypoints of a path in :attr:`local` in map coordinates, every point that is the
+        local start (goal) made the start (goal) itself: moving it back rounds, far from the
+        origin by more than the evaluator's 1e-6 m, and a wait at the start (a repeated first
+        point) must stay a wait, of length exactly 0."""
         out = self.world.to_map(waypoints)
         local = self.local.query
-        if np.array_equal(waypoints[0], local.start):
-            out[0] = self.query.start
-        if np.array_equal(waypoints[-1], local.goal):
-            out[-1] = self.query.goal
+        for point, exact in ((local.start, self.query.start), (local.goal, self.query.goal)):
+            out[np.all(waypoints == np.asarray(point), axis=1)] = exact
         return out
 
     @property
@@ -447,7 +453,7 @@ class Problem:
         return self._distances[key]
 
     def step_times(self, lattice: LatticeLike) -> np.ndarray:
-        """Duration of each move of ``lattice`` under the time model (MODEL §4)."""
+        """Duration of each move of ``lattice`` under the time model (docs/model.md §4)."""
         return self.world.step_times(lattice)
 
     @property
