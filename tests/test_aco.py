@@ -1,4 +1,4 @@
-"""The colony planners (MODEL.md §7–8): kernel against eqs. 11–15, seeds, statuses, quality."""
+"""The colony planners (docs/model.md §7–8): kernel against eqs. 11–15, seeds, statuses, quality."""
 
 from __future__ import annotations
 
@@ -113,7 +113,8 @@ def test_apf_transition_frequencies_follow_eq_11_with_the_apf_heuristic() -> Non
     centre, lambda_t, w_f = 4, 1.5, 1.0
     h = w_f * np.linalg.norm(lattice.xy - lattice.goal, axis=1)
     tau = np.ones((lattice.size, 8))
-    # η_ij = 1 / (ε + w_F d_ij + λ_T d_ij c_mob(mid, t_mid) + h_j) (MODEL §8), t_mid = d_ij / 2.
+    # η_ij = 1 / (ε + w_F d_ij + λ_T d_ij c_mob(mid, t_mid) + h_j) (docs/model.md §8),
+    # t_mid = d_ij / 2.
     weights = []
     for d in range(8):
         j = lattice.neighbors[centre, d]

@@ -317,7 +317,7 @@ def test_help_is_plain_words_and_lists_the_planners(capsys) -> None:
 
     for command in ("plan", "simulate", "compare", "evaluate", "validate", "export"):
         code, out, _ = run([command, "--help"], capsys)
-        assert code == 0 and "``" not in out and "MODEL.md" not in out
+        assert code == 0 and "``" not in out and "model.md" not in out
     code, out, _ = run(["plan", "--help"], capsys)
     assert all(name in out for name in planner_names())
 

@@ -248,3 +248,49 @@ def test_the_example_planner_runs_and_passes_the_contract() -> None:
     done = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
                           cwd=ROOT / "tests", timeout=300)
     assert done.returncode == 0 and "contract ok" in done.stdout, done.stderr
+
+
+#: Where the generated tables live: the benchmarks' results and the commands' output folders.
+GENERATED_TABLES = ("benchmarks/results/*.md", "docs/*/**/*.md")
+
+
+def markdown_tables(text: str) -> list[tuple[list[str], list[list[str]]]]:
+    """(header cells, row cells) of each pipe table of ``text``, its rule line left out."""
+    tables: list[tuple[list[str], list[list[str]]]] = []
+    in_table = False
+    for line in text.splitlines():
+        if not line.startswith("|"):
+            in_table = False
+            continue
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if not in_table:
+            tables.append((cells, []))
+            in_table = True
+        elif not set("".join(cells)) <= set("-: "):
+            tables[-1][1].append(cells)
+    return tables
+
+
+def _projected(header: list[str], source: tuple[list[str], list[list[str]]]
+               ) -> list[list[str]]:
+    """The rows of ``source`` cut down to the columns named in ``header``, in its order."""
+    columns = [source[0].index(name) for name in header]
+    return [[row[c] if c < len(row) else "" for c in columns] for row in source[1]]
+
+
+def test_every_copied_table_equals_its_generated_source() -> None:
+    """A table of docs/results.md whose columns are all columns of a generated table is a
+    copy of one: each of its rows is that table's row, the same in every copied cell."""
+    sources = [table for pattern in GENERATED_TABLES for path in sorted(ROOT.glob(pattern))
+               for table in markdown_tables(path.read_text())]
+    copies = 0
+    for header, rows in markdown_tables((ROOT / "docs" / "results.md").read_text()):
+        candidates = [_projected(header, s) for s in sources
+                      if len(header) >= 3 and set(header) <= set(s[0])]
+        if not candidates:
+            continue
+        copies += 1
+        stale = min(([row for row in rows if row not in projected] for projected in candidates),
+                    key=len)
+        assert not stale, f"docs/results.md table {header[:3]} differs from its source: {stale}"
+    assert copies >= 15

@@ -1,4 +1,4 @@
-"""The exact planners (MODEL.md §9) against independent truth."""
+"""The exact planners (docs/model.md §9) against independent truth."""
 
 from __future__ import annotations
 

@@ -40,7 +40,7 @@ def test_eq1_by_hand() -> None:
 @settings(max_examples=200, deadline=None)  # the first call may compile the kernel
 @given(point, point, point)
 def test_segment_circle_clearance_matches_dense_sampling(a, b, c) -> None:
-    """The exact segment–circle test of MODEL.md §3: a circle of radius 0 at c is cleared by
+    """The exact segment–circle test of docs/model.md §3: a circle of radius 0 at c is cleared by
     the segment's distance to c."""
     s = np.linspace(0.0, 1.0, 20001)[:, None]
     sampled = np.linalg.norm(np.array(a) + s * (np.array(b) - np.array(a)) - np.array(c),

@@ -1,4 +1,4 @@
-"""The lattice (MODEL.md §3) against independent checks."""
+"""The lattice (docs/model.md §3) against independent checks."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Scenario files: formats, strict validation and one-line errors (MODEL.md §1)."""
+"""Scenario files: formats, strict validation and one-line errors (docs/model.md §1)."""
 
 from __future__ import annotations
 

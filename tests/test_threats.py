@@ -1,4 +1,4 @@
-"""Threat motion (MODEL.md §4) and the closed-form moving distance against dense sampling."""
+"""Threat motion (docs/model.md §4) and the closed-form moving distance against dense sampling."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Paths, statuses and the one Result type every planner returns (INTERFACE.md)."""
+"""Paths, statuses and the one Result type every planner returns (and its ``--json`` form)."""
 
 from __future__ import annotations
 
@@ -100,8 +100,8 @@ class RunStats:
     """How a run went, in the fields experiments, bench and reports read (each None when the
     planner does not measure it), plus the planner's own measures in ``extras``.
 
-    In JSON (INTERFACE.md ``stats``) it is one flat object: the fields that are set, then the
-    extras, so ``{"iterations": 400, "ants": 50, "ant_steps": ..., "plan_time_s": 0.41}``
+    In JSON (a ``--json`` result's ``stats``) it is one flat object: the fields that are set,
+    then the extras, so ``{"iterations": 400, "ants": 50, "ant_steps": ..., "plan_time_s": 0.41}``
     reads back as ``iterations`` and ``plan_time_s`` with ``ants`` and ``ant_steps`` in
     ``extras``.
     """
@@ -187,7 +187,7 @@ class Result:
         return self.status is Status.SUCCESS
 
     def to_dict(self) -> dict[str, Any]:
-        """The INTERFACE.md ``--json`` object."""
+        """The ``--json`` object."""
         return {
             "planner": self.planner,
             "status": self.status.value,

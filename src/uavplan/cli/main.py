@@ -1,4 +1,4 @@
-"""The ``uavplan`` command line (INTERFACE.md): one group of the commands in
+"""The ``uavplan`` command line (README.md): one group of the commands in
 :mod:`uavplan.cli.commands`, and every error turned into one line and an exit code.
 
 Exit codes: 0 success; 1 the planner ran but found no valid path (or, for ``evaluate``, the

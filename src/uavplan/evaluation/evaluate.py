@@ -1,9 +1,10 @@
-"""The one evaluator (MODEL.md §5; paper eqs. 6–10): every path of every planner is scored here.
+"""The one evaluator (docs/model.md §5; paper eqs. 6–10): every path of every planner is scored
+here.
 
 It takes any polyline with optional times and the scenario, and returns :class:`Metrics`:
 costs, length, duration, smoothness, clearances, and feasibility with the first violation
 named. It knows nothing of how the path was found. Given times must agree with the scenario's
-time model and uav.speed (MODEL.md §4), or the path is refused as inconsistent, not scored.
+time model and uav.speed (docs/model.md §4), or the path is refused as inconsistent, not scored.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ from uavplan.world.threats import (
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
            "path_times", "subpath_threat_cost", "subpath_threat_costs", "subpath_threat_term"]
 
-#: Relative tolerance of a given subpath duration against the time model (MODEL.md §4); the
+#: Relative tolerance of a given subpath duration against the time model (docs/model.md §4); the
 #: rounding of the timestamps themselves (a few ulps of the clock) and of the waypoints (a few
 #: ulps of the largest coordinate, which far from the map's origin is what limits a length:
 #: near x = 1e12 a double keeps a position to 1.2e-4 m) is allowed on top.
@@ -70,7 +71,7 @@ class PathError(ScenarioError):
 
 @dataclass(frozen=True)
 class Metrics:
-    """Scores of one path (INTERFACE.md ``metrics``)."""
+    """Scores of one path (``metrics`` of a ``--json`` result)."""
 
     threat_cost: float
     fuel_cost: float
@@ -91,7 +92,7 @@ class Metrics:
     hover_time: float | None = None
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-ready mapping with the INTERFACE.md field names (``terms`` only when there
+        """JSON-ready mapping with the ``--json`` result's field names (``terms`` only when there
         is an objective, ``hover_time`` only for a UAV that can hover)."""
         out = asdict(self)
         for optional in ("terms", "hover_time"):
@@ -104,7 +105,7 @@ class Metrics:
 def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
                         z1: float, t1: float, knot_start: np.ndarray, knots: np.ndarray,
                         params: np.ndarray) -> float:
-    """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (MODEL.md §5), L_i
+    """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (docs/model.md §5), L_i
     the subpath's 3-D length (its length when z0 = z1, as in 2-D).
 
     c_{k,s} = 1 / max(d, d_min,k)² when the sample point is within R_k(t) of threat k, with
@@ -223,7 +224,7 @@ def check_path(scenario: Scenario, waypoints: np.ndarray, times: np.ndarray | No
 
 
 def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray) -> None:
-    """Given times must be the UAV's (MODEL.md §4): the first is ``start_time`` and subpath i
+    """Given times must be the UAV's (docs/model.md §4): the first is ``start_time`` and subpath i
     lasts L_i / v, to TIME_TOLERANCE relative plus the rounding of the clock and of the
     waypoints' coordinates.
 

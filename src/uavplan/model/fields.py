@@ -19,7 +19,7 @@ Positive = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=MAX
 NonNegative = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_MAGNITUDE)]
 
 #: Latest start time (s, about 31 years): later clocks lose the precision the evaluator's
-#: timestamp check needs (MODEL.md §4).
+#: timestamp check needs (docs/model.md §4).
 MAX_START_TIME = 1e9
 #: Slowest UAV (m/s): a path's flight time L / v stays finite.
 MIN_SPEED = 1e-6

@@ -1,7 +1,7 @@
 """Occupancy-grid obstacles and the Moving AI benchmark files (Sturtevant 2012).
 
 A grid is a boolean array ``blocked[row, col]``, row 0 being the file's first grid line.
-Cell (col, row) covers ``[col, col+1] × [row, row+1]`` times the cell size (INTERFACE.md).
+Cell (col, row) covers ``[col, col+1] × [row, row+1]`` times the cell size.
 """
 
 from __future__ import annotations

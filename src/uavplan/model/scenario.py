@@ -1,4 +1,4 @@
-"""The scenario: what the UAV must fly through (MODEL.md §1, INTERFACE.md "Scenario file").
+"""The scenario: what the UAV must fly through (docs/model.md §1).
 
 A scenario is a frozen, strictly validated value read from YAML, JSON or TOML. Every problem
 with a file is raised as :class:`ScenarioError`, whose text is one line
@@ -470,7 +470,7 @@ def _check_z_use(scenario: "Scenario") -> None:
 
 
 class Scenario(StrictModel):
-    """One planning problem (MODEL.md §1). Frozen all the way down: its sequences are tuples,
+    """One planning problem (docs/model.md §1). Frozen all the way down: its sequences are tuples,
     so nothing, planner or caller, changes a validated scenario in place (a change is a new
     scenario, through :func:`scenario_from_dict` or ``model_validate``).
 
@@ -567,7 +567,7 @@ class Scenario(StrictModel):
     @property
     def horizontal_spacing(self) -> float:
         """The planning lattice's horizontal node spacing: h' = |SD| / round(|SD| / h) in the
-        aligned frame (S and D both nodes, MODEL.md §3), h in the map frame, an occupancy
+        aligned frame (S and D both nodes, docs/model.md §3), h in the map frame, an occupancy
         grid's cell size there (``world.lattice.grid`` lays the lattice out on it)."""
         if self.grid.frame == "aligned":
             length = math.dist(self.start_xy, self.goal_xy)

@@ -513,7 +513,7 @@ def planner_specs(name: str) -> PlannerSpecs:
 def lattice_path(lattice: LatticeLike, nodes: np.ndarray, scenario: Scenario,
                  step_dt: np.ndarray, wait_dt: float = 0.0) -> Path:
     """A lattice node sequence as a timed path S, nodes, D from ``scenario.start_time``
-    (MODEL.md §4 time models): lattice moves take ``step_dt[d]``, a node repeated (a wait in
+    (docs/model.md §4 time models): lattice moves take ``step_dt[d]``, a node repeated (a wait in
     place, for a UAV that can hover) ``wait_dt``; connectors length / v. Each wait of the
     sequence stays a subpath of its own, so that the evaluator samples eq. 9 over it as the
     search did and the path costs what the search found.

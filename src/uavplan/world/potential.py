@@ -1,4 +1,4 @@
-"""The artificial potential field (MODEL.md §6; paper eqs. 2–5 and 16–21), vectorised.
+"""The artificial potential field (docs/model.md §6; paper eqs. 2–5 and 16–21), vectorised.
 
 Positions ``X`` are arrays with a trailing axis of size 2 (or 3 with altitudes) in the original
 map frame.

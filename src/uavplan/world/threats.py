@@ -1,4 +1,4 @@
-"""Mobile-threat motion (MODEL.md §4) as flat arrays and compiled scalar functions.
+"""Mobile-threat motion (docs/model.md §4) as flat arrays and compiled scalar functions.
 
 Every mobile threat is stored as a list of knots ``(t, x, y)`` with a velocity before the first
 knot and after the last one. A constant-velocity threat (the paper's §3.1 model) is one knot at
@@ -212,7 +212,7 @@ def threat_speeds(knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray
 
 @step_kernel(inline="always")
 def threat_radius(k: int, t: float, params: np.ndarray) -> float:
-    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (MODEL.md §4), whether or not
+    """Influence radius R_k(t) = max(0, R_k + radius_rate · t) (docs/model.md §4), whether or not
     the threat is in the airspace at t: linear in t, so its larger end value bounds it over
     an interval (what the reach filters need)."""
     return max(0.0, params[k, P_RADIUS] + params[k, P_RATE] * t)
@@ -350,7 +350,7 @@ def first_core_entered(x0: float, y0: float, z0: float, t0: float, x1: float, y1
                        z1: float, t1: float, uav_radius: float, margin: float,
                        knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> int:
     """Index of the first threat whose core (plus ``uav_radius``) the move comes within
-    ``margin`` of, or −1 (MODEL.md §4: such a move is forbidden)."""
+    ``margin`` of, or −1 (docs/model.md §4: such a move is forbidden)."""
     for k in range(params.shape[0]):
         limit = params[k, P_CORE] + uav_radius
         if limit <= 0.0:

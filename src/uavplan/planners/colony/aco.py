@@ -1,6 +1,6 @@
 """The paper's two colony planners on one engine (:mod:`uavplan.planners.colony.engine`).
 
-``aco`` is the paper's baseline (MODEL.md §7): map-frame grid, η = 1/‖j − D‖, deposit Q / L,
+``aco`` is the paper's baseline (docs/model.md §7): map-frame grid, η = 1/‖j − D‖, deposit Q / L,
 blind to the mobile threats' cost. ``aco-apf`` is the proposed algorithm (§8, Steps 1–4):
 aligned-frame grid, each ant's clock, the APF heuristic and deposit Q / I. The two differ only
 in the parts plugged into :class:`~uavplan.planners.colony.engine.ColonySetup`.
@@ -47,7 +47,7 @@ class ACOAPFParams(ACOParams):
 
 @register
 class ACO(Colony):
-    """Classic grid ACO, the paper's baseline (MODEL.md §7, eqs. 11–15).
+    """Classic grid ACO, the paper's baseline (docs/model.md §7, eqs. 11–15).
 
     Examples
     --------
@@ -76,7 +76,7 @@ class ACO(Colony):
 
 @register
 class ACOAPF(Colony):
-    """ACO guided by the artificial potential field, the paper's proposal (MODEL.md §8).
+    """ACO guided by the artificial potential field, the paper's proposal (docs/model.md §8).
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""The ant-colony engine (MODEL.md §7–8): parameters, the search loop on the compiled
+"""The ant-colony engine (docs/model.md §7–8): parameters, the search loop on the compiled
 kernels, history, snapshots, pheromone carried between runs, and the Result.
 
 A variant (:mod:`uavplan.planners.colony.aco`) subclasses :class:`Colony` and supplies only
@@ -85,7 +85,7 @@ ZERO_FUEL_WEIGHT = 1e-3
 MAX_CORRIDOR_ROUNDS = 8
 
 
-#: ``preset: paper``: the paper's eqs. 11–15 alone (MODEL.md §7–8): η = 1/(ε + cost to go), an
+#: ``preset: paper``: the paper's eqs. 11–15 alone (docs/model.md §7–8): η = 1/(ε + cost to go), an
 #: ant dies at a dead end, no elitist deposit, no pheromone bounds, ‖j − D‖ as the distance,
 #: no corridor search after the run.
 PAPER_PRESET: dict[str, object] = {"eta": "cost_to_go", "heuristic": "euclidean",

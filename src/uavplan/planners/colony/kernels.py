@@ -421,7 +421,7 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
 def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
                  near_offsets: np.ndarray, count: int, spec: WalkSpec) -> bool:
     """Whether the move from node ``cur`` to ``j`` comes within core_radius + uav.radius
-    (+ :data:`CORE_MARGIN`) of any threat of ``near[:count]`` (MODEL.md §4: such a move is
+    (+ :data:`CORE_MARGIN`) of any threat of ``near[:count]`` (docs/model.md §4: such a move is
     forbidden).
 
     A threat is first bounded from below: it stays within ``spec.threat_speed`` · (t1 − t0)
@@ -451,7 +451,7 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
 @step_kernel(inline="always")
 def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> float:
     """η_ij^β of move d from ``cur`` to ``j`` (eqs. 12–13), g_ij = move_weight·d_ij +
-    node_cost[j] + ``field_cost``: 1 / (ε + g_ij) (MODEL §8), or with ``detour_unit`` u > 0
+    node_cost[j] + ``field_cost``: 1 / (ε + g_ij) (docs/model.md §8), or with ``detour_unit`` u > 0
     the detour form 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost
     still to go, in units u of one step's cost, which tells good moves from bad ones as
     sharply far from the goal as near it. An objective's extras (``spec.with_extras``) add what
@@ -468,8 +468,8 @@ def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> fl
 @njit(cache=True)
 def heuristic_table(spec: WalkSpec, eta_of_node: np.ndarray) -> np.ndarray:
     """``static_eta`` of :class:`WalkSpec`: η_ij^β of every move with no mobile field, or,
-    when η depends on j alone (move_weight = λ_T = 0: the classic η_j = 1/‖j − D‖ of MODEL
-    §7), ``eta_of_node[j]``; 0 where a move leaves the lattice."""
+    when η depends on j alone (move_weight = λ_T = 0: the classic η_j = 1/‖j − D‖ of
+    docs/model.md §7), ``eta_of_node[j]``; 0 where a move leaves the lattice."""
     table = np.zeros(spec.neighbors.shape)
     dynamic = spec.move_weight > 0.0 or spec.lambda_t > 0.0
     for i in range(table.shape[0]):

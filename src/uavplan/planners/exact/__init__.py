@@ -1,4 +1,4 @@
-"""The exact reference planners (MODEL.md §9): ``astar`` and ``optimal`` (:mod:`.search`) on
+"""The exact reference planners (docs/model.md §9): ``astar`` and ``optimal`` (:mod:`.search`) on
 their compiled searches (:mod:`.kernels`: one binary heap, lattice A* and the sparse
 space-time A*)."""
 

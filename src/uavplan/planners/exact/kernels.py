@@ -1,4 +1,5 @@
-"""Compiled exact searches: A* on the lattice and A* on the time-expanded lattice (MODEL.md §9).
+"""Compiled exact searches: A* on the lattice and A* on the time-expanded lattice
+(docs/model.md §9).
 
 Both use one binary heap keyed by (f, tie), lowest f first and then the lower tie, with lazy
 deletion of stale entries: the lattice A* ties on h, the space-time search on −g (both prefer
@@ -239,7 +240,7 @@ CORNER_EXTRA = 3
 
 
 class SpaceTimeSpec(NamedTuple):
-    """The time-expanded problem, fixed for one search (MODEL.md §9).
+    """The time-expanded problem, fixed for one search (docs/model.md §9).
 
     ``cost_to_go`` is the heuristic per node (inf where the goal cannot be reached);
     ``threat_speed``, ``move_reach`` and ``move_time`` bound how far a threat and the UAV get
@@ -469,7 +470,7 @@ def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, z
                   t: float) -> int:
     """Copy the threats whose influence or core a move from (x, y, z) at ``t`` may reach, in
     their order, into the state's ``near_*`` table; return how many. A threat left out adds
-    exactly zero to every such move's cost and cannot be entered (MODEL.md §4–5), so the
+    exactly zero to every such move's cost and cannot be entered (docs/model.md §4–5), so the
     costs on the smaller table are the same numbers."""
     params = spec.threat_params
     count = 0
@@ -640,7 +641,7 @@ def open_bound(st: SpaceTimeState) -> float:
 
 @njit(cache=True)
 def space_time_chunk(spec: SpaceTimeSpec, st: SpaceTimeState, budget: int) -> int:
-    """Up to ``budget`` expansions of the space-time A* (MODEL.md §9); returns why it stopped.
+    """Up to ``budget`` expansions of the space-time A* (docs/model.md §9); returns why it stopped.
 
     A state (node, bucket, corner state) has bucket = round((t − t_start) / ``bucket``), at
     least one more than its parent's, below ``buckets`` (0 in a ``timeless`` search); it keeps

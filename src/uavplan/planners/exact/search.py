@@ -1,4 +1,4 @@
-"""The exact reference planners (MODEL.md §9).
+"""The exact reference planners (docs/model.md §9).
 
 ``astar`` is the shortest path on the lattice (static threats or an occupancy grid; mobile
 threats ignored). ``optimal`` is the minimum total cost I (eq. 8) over the time-expanded
@@ -300,7 +300,7 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
 
 @register
 class Optimal(Planner):
-    """The exact minimum of the total cost I over the time-expanded lattice (MODEL.md §9).
+    """The exact minimum of the total cost I over the time-expanded lattice (docs/model.md §9).
 
     A* over the states (node, time bucket) it reaches, with w_F × the lattice distance to the
     goal as heuristic. Exact for ``time_model: step``; for ``distance`` states share a time

@@ -35,7 +35,7 @@ class VehicleRun:
     metrics: Metrics | None
 
     def to_dict(self, reason: str) -> dict[str, Any]:
-        """INTERFACE's fleet entry: name, status, path, metrics (and the message)."""
+        """A fleet result's entry: name, status, path, metrics (and the message)."""
         if self.result is None:
             return {"name": self.name, "status": Status.NOT_FOUND.value,
                     "message": f"not planned: {reason}", "path": None, "metrics": None}
@@ -81,9 +81,8 @@ class FleetResult:
         return self.status is Status.SUCCESS
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``--json`` object of a fleet plan (INTERFACE.md, extended by docs/model.md,
-        "Fleets"): the single-UAV fields that apply, ``fleet`` with one entry per vehicle,
-        and ``fleet_metrics``."""
+        """The ``--json`` object of a fleet plan (docs/model.md, "Fleets"): the single-UAV
+        fields that apply, ``fleet`` with one entry per vehicle, and ``fleet_metrics``."""
         return {
             "planner": self.planner, "status": self.status.value, "message": self.message,
             "seed": self.seed, "scenario": self.scenario, "params": self.params,

@@ -1,4 +1,4 @@
-"""Planning lattices (MODEL.md §3) as flat arrays for compiled kernels: the plane
+"""Planning lattices (docs/model.md §3) as flat arrays for compiled kernels: the plane
 (:mod:`.grid`) and the plane stacked on altitude levels (:mod:`.lattice3d`), behind one
 protocol (:class:`LatticeLike`) and one builder (:func:`build_lattice`), so that planners,
 the exact searches and the path readers never ask which one they hold."""

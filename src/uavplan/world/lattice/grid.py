@@ -1,4 +1,4 @@
-"""The planning lattice (MODEL.md §3) as flat arrays for compiled kernels.
+"""The planning lattice (docs/model.md §3) as flat arrays for compiled kernels.
 
 Nodes are indexed ``k = row * ncols + col`` (the paper's "compress the vertical coordinate into a
 one-dimensional array", Step 2). ``neighbors[k, d]`` is the node reached by move ``d`` of
@@ -207,7 +207,7 @@ def waypoints_through(start: np.ndarray, points: np.ndarray, goal: np.ndarray) -
 
 
 def aligned_steps(scenario: Scenario) -> int:
-    """n = round(|SD| / h), at least 1 (MODEL.md §3): the aligned lattice's steps from S to D
+    """n = round(|SD| / h), at least 1 (docs/model.md §3): the aligned lattice's steps from S to D
     (|SD| in plan in 3-D), its spacing h' = |SD| / n so that S and D are both nodes."""
     return max(1, round(math.dist(scenario.start_xy, scenario.goal_xy)
                         / scenario.grid.resolution))
@@ -412,7 +412,7 @@ def build_plane_lattice(scenario: Scenario, frame: Frame, obstacles: StaticObsta
 def lattice_step_times(lattice: Lattice, scenario: Scenario) -> np.ndarray:
     """Duration of each move of a 2-D or 3-D lattice: L / v (``distance``: v along the 3-D
     path) or h / v for every move, climbs included (``step``: each move is one step)
-    (MODEL §4)."""
+    (docs/model.md §4)."""
     speed = scenario.uav.speed
     if scenario.time_model == "step":
         return np.full(len(lattice.step_length), lattice.spacing / speed)

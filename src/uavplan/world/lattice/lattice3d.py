@@ -1,4 +1,4 @@
-"""The 3-D planning lattice: the 2-D lattice (MODEL.md §3) stacked on altitude levels, as flat
+"""The 3-D planning lattice: the 2-D lattice (docs/model.md §3) stacked on altitude levels, as flat
 arrays for compiled kernels (docs/model.md, "3-D").
 
 The horizontal layout and frame are exactly :func:`uavplan.world.lattice.grid.build_lattice`'s on
