@@ -13,9 +13,11 @@ from conftest import MOVINGAI, make_scenario
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.occupancy import read_movingai_map
 from uavplan.model.scenario import ScenarioError, scenario_from_dict
+from uavplan.planners import get_planner
 from uavplan.world.core import Problem
 from uavplan.world.lattice import build_lattice
 from uavplan.world.lattice.grid import OFFSETS, LatticeTooLargeError
+from uavplan.world.validity.obstacles import NODE_EDGE_SLACK
 
 
 @st.composite
@@ -50,9 +52,9 @@ def test_no_allowed_move_crosses_an_inflated_circle(scenario) -> None:
     for threat in scenario.static_threats:
         inflated = threat.radius + scenario.uav.radius
         assert (np.linalg.norm(samples - threat.center, axis=-1) > inflated).all()
-    b = scenario.map
-    assert ((samples[..., 0] >= b.xmin) & (samples[..., 0] <= b.xmax)).all()
-    assert ((samples[..., 1] >= b.ymin) & (samples[..., 1] <= b.ymax)).all()
+    b, slack = scenario.map, NODE_EDGE_SLACK
+    assert ((samples[..., 0] >= b.xmin - slack) & (samples[..., 0] <= b.xmax + slack)).all()
+    assert ((samples[..., 1] >= b.ymin - slack) & (samples[..., 1] <= b.ymax + slack)).all()
     # moves are symmetric and join lattice neighbours
     back = (direction + 4) % 8
     assert (lattice.neighbors[target, back] == source).all()
@@ -183,3 +185,35 @@ def test_pruned_circle_clearance_equals_brute_force(circles, seed) -> None:
     assert np.allclose(obstacles.circle_clearance(a),
                        np.min(np.linalg.norm(a[:, None] - centers, axis=-1) - radii, axis=1),
                        rtol=0, atol=1e-12)
+
+
+#: Map offsets whose start rounds to 3 m above the edge exactly, a little above and below.
+EDGE_SHIFTS = [0.0, 30.98, 1.1, 5.72]
+
+
+@pytest.mark.parametrize("altitude", [None, {"min": 1.0, "max": 3.0, "resolution": 1.0}])
+@pytest.mark.parametrize("shift", EDGE_SHIFTS)
+def test_a_moved_map_keeps_the_lattice_nodes_on_its_edge(shift, altitude) -> None:
+    """Start and goal 3 m above the map's lower edge, 1 m apart in rows: the aligned lattice
+    has a row on that edge wherever the map lies. Moved by a decimal offset, the row's
+    coordinates round exactly onto the edge, a little inside it (30.98) or a little outside
+    (1.1, 5.72); it must stay, with the optimum that flies along it (past the threat standing
+    on the route)."""
+    data = {"name": "edge", "map": {"xmin": 0.0, "xmax": 20.0, "ymin": shift,
+                                    "ymax": 14.0 + shift},
+            "start": [2.0, 3.0 + shift], "goal": [18.0, 3.0 + shift],
+            "grid": {"resolution": 1.0},
+            "static_threats": [{"center": [10.0, 3.0 + shift], "radius": 2.0}],
+            "mobile_threats": [{"center": [12.0, shift], "velocity": [0.0, 0.5],
+                                "radius": 3.0, "core_radius": 0.5}]}
+    if altitude is not None:
+        data |= {"altitude": altitude, "start": [*data["start"], 2.0],
+                 "goal": [*data["goal"], 2.0]}
+    problem = Problem.from_scenario(scenario_from_dict(data))
+    lattice = problem.local.lattice("aligned")
+    nodes = lattice.positions if altitude else lattice.xy
+    on_edge = np.abs(nodes[:, 1]) < 1e-9
+    assert lattice.free[on_edge].sum() == (21 if altitude is None else 3 * 21)
+    result = get_planner("optimal").plan(problem)
+    assert result.status == "success"
+    assert result.metrics.total_cost == pytest.approx(18.48528137423857, rel=1e-12)

@@ -364,19 +364,22 @@ def test_a_thread_waits_for_kernels_another_is_loading_before_its_clock() -> Non
 
     from uavplan.planners.prepare import prepare_kernels
 
+    loading = threading.Event()
+
     class SlowToLoad(type(get_planner("astar"))):
         def _prepare_kernels(self, twin: Problem) -> None:
-            time.sleep(0.3)
+            loading.set()
+            time.sleep(1.0)
 
     problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
     waits: list[float] = []
     threads = [threading.Thread(target=lambda: waits.append(prepare_kernels(SlowToLoad(),
                                                                             problem)))
                for _ in range(2)]
-    for thread in threads:
-        thread.start()
-        time.sleep(0.05)
+    threads[0].start()
+    assert loading.wait(timeout=30)
+    threads[1].start()
     for thread in threads:
         thread.join()
-    assert len(waits) == 2 and min(waits) >= 0.2, waits
+    assert len(waits) == 2 and min(waits) >= 0.5, waits
     assert prepare_kernels(SlowToLoad(), problem) == 0.0

@@ -310,7 +310,9 @@ class Planner(ABC):
         problem of the same kind (:func:`~uavplan.planners.prepare.prepare_kernels`): by
         default a run with the planner's parameters (and ``prepare_budget``, when the class
         has one) of at most :data:`PREPARE_ITERATIONS` iterations, so that a planner's
-        preparation stays tiny whatever budget its parameters plan."""
+        preparation stays tiny whatever budget its parameters plan. It runs in the thread
+        that asked, holding the preparation lock: one that plans in threads of its own and
+        waits for them must not have them start plans of their own (they would wait for it)."""
         self.plan(twin, seed=0, termination=Termination(iterations=PREPARE_ITERATIONS)
                   if self.specs.iterative else None)
 

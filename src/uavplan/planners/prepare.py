@@ -145,8 +145,9 @@ def kernel_twin(variant: KernelVariant) -> Problem:
 
 _PREPARED: set[tuple[Any, ...]] = set()
 #: The preparations under way, and the lock that lets one thread prepare at a time: a thread
-#: that asks while another loads the same kernels waits for it before its own clock starts.
-#: The tiny run's own plan call re-enters it and finds its key under way.
+#: that asks while another prepares waits for it before its own clock starts (and then finds
+#: its kernels loaded, if they were the same). The tiny run's own plan call re-enters it and
+#: finds its key under way.
 _LOADING: set[tuple[Any, ...]] = set()
 _PREPARING = threading.RLock()
 
@@ -162,7 +163,7 @@ def prepare_kernels(planner: Any, problem: Problem) -> float:
     """Compile or load every compiled function ``planner`` calls on ``problem``, by its
     ``_prepare_kernels`` on the problem's :func:`kernel_twin`; the seconds it took (0 when
     this process has done so already for this planner, its parameters and this kind of
-    scenario; the wait when another thread was loading them)."""
+    scenario; the wait when another thread was preparing kernels meanwhile)."""
     variant = kernel_variant(problem.scenario)
     budget = dict(getattr(planner, "prepare_budget", {}))
     key = _key(planner, variant, budget)

@@ -44,6 +44,7 @@ from uavplan.world.lattice import (
 from uavplan.world.lattice.grid import Frame, connect_node, memory_budget
 from uavplan.world.threats import P_CORE, ThreatTable, mobile_clearance
 from uavplan.world.validity import StaticObstacles, StaticValidity, static_validity
+from uavplan.world.validity.obstacles import MAP_TOLERANCE
 
 __all__ = ["EndpointProblem", "Problem", "Query", "World"]
 
@@ -245,9 +246,10 @@ class World:
             lattice = build_lattice(scenario, frame, self.validity)
             tables = _QueryTables(lattice, sum(
                 a.nbytes for a in vars(lattice).values() if isinstance(a, np.ndarray)))
+        room = KEPT_SHARE * memory_budget()
         with _QUERIES_LOCK:
             tables = self._queries.setdefault(key, tables)
-            room = KEPT_SHARE * memory_budget()
+            self._queries.move_to_end(key)
             while len(self._queries) > 1 and (len(self._queries) > KEPT_QUERIES or sum(
                     t.held_bytes for t in self._queries.values()) > room):
                 self._queries.popitem(last=False)
@@ -313,10 +315,10 @@ class World:
                                 *self.threats.arrays())
 
     def outside_map(self, points: np.ndarray) -> np.ndarray:
-        """True for each point outside the map by more than the evaluator's 1e-9 m."""
-        b = self.scenario.bounds
-        return ((points[:, 0] < b.xmin - 1e-9) | (points[:, 0] > b.xmax + 1e-9)
-                | (points[:, 1] < b.ymin - 1e-9) | (points[:, 1] > b.ymax + 1e-9))
+        """True for each point outside the map by more than :data:`MAP_TOLERANCE`."""
+        b, tol = self.scenario.bounds, MAP_TOLERANCE
+        return ((points[:, 0] < b.xmin - tol) | (points[:, 0] > b.xmax + tol)
+                | (points[:, 1] < b.ymin - tol) | (points[:, 1] > b.ymax + tol))
 
     def motion_free(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:
         """True for each timed segment of the polyline that stays in the map and clear of
@@ -413,8 +415,10 @@ class Problem:
         point) must stay a wait, of length exactly 0."""
         out = self.world.to_map(waypoints)
         local = self.local.query
+        points = np.asarray(waypoints, dtype=float)
         for point, exact in ((local.start, self.query.start), (local.goal, self.query.goal)):
-            out[np.all(waypoints == np.asarray(point), axis=1)] = exact
+            if points.ndim == 2 and points.shape[1] == len(point):
+                out[np.all(points == np.asarray(point), axis=1)] = exact
         return out
 
     @property

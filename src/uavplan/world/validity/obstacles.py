@@ -1,6 +1,6 @@
 """Static validity: the one place that says whether a point or a straight move is free of the
 map edge, the inflated static threats, the no-fly polygons and blocked occupancy cells
-(MODEL.md §3).
+(docs/model.md §3).
 
 Both the grid builder and the evaluator ask this module; the grid adds a small safety margin
 (``margin``) so that every move the grid allows is also accepted by the evaluator. The safety
@@ -24,7 +24,16 @@ from uavplan.model.scenario import MapBounds, Scenario
 from uavplan.world.portable import scalar_hypot
 from uavplan.world.threats import origin_segment_distance
 
-__all__ = ["StaticObstacles"]
+__all__ = ["MAP_TOLERANCE", "StaticObstacles"]
+
+#: How far outside the map rectangle a waypoint may lie and still count as in it (the
+#: evaluator's rule, :meth:`~uavplan.world.core.World.outside_map`).
+MAP_TOLERANCE = 1e-9
+#: How far outside it a lattice node or move end may lie and count as in it: a tenth of the
+#: evaluator's tolerance, above the rounding of coordinates on maps up to about 10⁵ m across,
+#: so that a node that lies on the map's edge is kept whichever way its coordinates rounded (a
+#: moved or turned map keeps its edge rows).
+NODE_EDGE_SLACK = MAP_TOLERANCE / 10
 
 
 @dataclass(frozen=True)
@@ -123,11 +132,12 @@ class StaticObstacles:
                                           radii, float(radii.max()), margin).reshape(shape)
 
     def points_in_map(self, points: np.ndarray) -> np.ndarray:
-        """True for points inside the closed map rectangle."""
+        """True for points inside the closed map rectangle, or outside it by no more than
+        :data:`NODE_EDGE_SLACK`."""
         p = np.asarray(points, dtype=float)
-        b = self.bounds
-        return ((p[..., 0] >= b.xmin) & (p[..., 0] <= b.xmax)
-                & (p[..., 1] >= b.ymin) & (p[..., 1] <= b.ymax))
+        b, slack = self.bounds, NODE_EDGE_SLACK
+        return ((p[..., 0] >= b.xmin - slack) & (p[..., 0] <= b.xmax + slack)
+                & (p[..., 1] >= b.ymin - slack) & (p[..., 1] <= b.ymax + slack))
 
     def points_off_grid(self, points: np.ndarray) -> np.ndarray:
         """True for points outside the occupancy grid (never, without one)."""
@@ -141,7 +151,8 @@ class StaticObstacles:
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """True for points in the map and on the grid, farther than uav.radius + margin from
         every blocked cell and every no-fly polygon, and than r + margin from every inflated
-        circle centre (a node is free iff this holds, MODEL.md §3)."""
+        circle centre (a node is free iff this holds, docs/model.md §3); in the map means
+        within :data:`NODE_EDGE_SLACK` of it (:meth:`points_in_map`)."""
         p = np.asarray(points, dtype=float)
         free = (self.points_in_map(p) & ~self.points_off_grid(p)
                 & ~self.segments_touch_blocked(p, p, margin).reshape(p.shape[:-1])
@@ -211,7 +222,8 @@ class StaticObstacles:
         return np.full(len(np.asarray(a).reshape(-1, 2)), np.inf)
 
     def segments_free(self, a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> np.ndarray:
-        """True for straight moves that stay in the map and clear every static obstacle."""
+        """True for straight moves that stay in the map (both ends within
+        :data:`NODE_EDGE_SLACK` of it) and clear every static obstacle."""
         a = np.asarray(a, dtype=float).reshape(-1, 2)
         b = np.asarray(b, dtype=float).reshape(-1, 2)
         return (self.points_in_map(a) & self.points_in_map(b)
