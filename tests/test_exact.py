@@ -260,6 +260,26 @@ def test_ctrl_c_while_building_the_lattice_is_a_cancelled_result(monkeypatch) ->
     assert result.status is Status.CANCELLED and result.path is None
 
 
+@pytest.mark.parametrize("name", ["optimal", "astar", "aco-apf"])
+def test_ctrl_c_after_the_search_is_a_cancelled_result(monkeypatch, name) -> None:
+    """A Ctrl-C that lands after the planner's own loops (here while its path is read off the
+    lattice) still ends the run as ``cancelled``, with termination ``cancelled``, rather than
+    escaping ``plan``."""
+    from uavplan.planners.colony import engine
+    from uavplan.planners.exact import search
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    for module in (search, engine):
+        if hasattr(module, "lattice_path"):
+            monkeypatch.setattr(module, "lattice_path", interrupted)
+    planner = get_planner(name, iterations=5) if name == "aco-apf" else get_planner(name)
+    result = planner.plan(
+        Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed"))), seed=1)
+    assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
+
+
 def test_step_time_model_is_exact_and_cost_falls_as_resolution_refines() -> None:
     scenario = load_scenario(bundled_scenario("paper-set2-mixed"))
     step = scenario.model_copy(update={"time_model": "step"})

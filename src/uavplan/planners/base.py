@@ -44,7 +44,7 @@ from uavplan.planners.prepare import (
     with_compile_time,
 )
 from uavplan.planners.registry import get_planner, planner_class, planner_names
-from uavplan.result import Path, Result, Status, WarmState
+from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import vector_length
 from uavplan.world.lattice import LatticeLike
@@ -353,8 +353,11 @@ class Planner(ABC):
         compile_s = prepare_kernels(self, local)  # never charged to the time limit
         searched = local if form is None else local.with_paper_cost(*form)
         stop = rule.start(cancel=cancel)
-        result = self._solve(searched, seed=seed, stop=stop, callback=callback,
-                             warm_start=warm_start)
+        try:
+            result = self._solve(searched, seed=seed, stop=stop, callback=callback,
+                                 warm_start=warm_start)
+        except KeyboardInterrupt:
+            result = self._interrupted(searched, seed, stop)
         if result.stats.plan_time_s is None:  # a run that ended before it began (endpoints)
             result = replace(result, stats=replace(result.stats, plan_time_s=stop.elapsed))
         if local is not problem:  # scored there for the problem's own cost
@@ -362,6 +365,16 @@ class Planner(ABC):
         elif searched is not local:
             result = _rescored(result, local)
         return with_compile_time(result, compile_s)
+
+    def _interrupted(self, problem: Problem, seed: int | None, stop: TerminationClock
+                     ) -> Result:
+        """The ``cancelled`` result of a run whose Ctrl-C reached ``plan`` rather than the
+        planner's own loops (before or after them: setup, scoring): no path, as the planner
+        had none to give back."""
+        stop.cancelled()
+        return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
+                      "cancelled", stats=RunStats(plan_time_s=stop.elapsed,
+                                                  termination="cancelled"))
 
     @abstractmethod
     def _solve(self, problem: Problem, *, seed: int | None, stop: TerminationClock,
