@@ -316,9 +316,7 @@ class World:
 
     def outside_map(self, points: np.ndarray) -> np.ndarray:
         """True for each point outside the map by more than :data:`MAP_TOLERANCE`."""
-        b, tol = self.scenario.bounds, MAP_TOLERANCE
-        return ((points[:, 0] < b.xmin - tol) | (points[:, 0] > b.xmax + tol)
-                | (points[:, 1] < b.ymin - tol) | (points[:, 1] > b.ymax + tol))
+        return ~self.obstacles.points_in_map(points, MAP_TOLERANCE)
 
     def motion_free(self, points: np.ndarray, times: np.ndarray) -> np.ndarray:
         """True for each timed segment of the polyline that stays in the map and clear of

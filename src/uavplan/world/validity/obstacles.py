@@ -131,11 +131,12 @@ class StaticObstacles:
                                           np.ascontiguousarray(b.reshape(-1, 2)), centers,
                                           radii, float(radii.max()), margin).reshape(shape)
 
-    def points_in_map(self, points: np.ndarray) -> np.ndarray:
+    def points_in_map(self, points: np.ndarray, slack: float = NODE_EDGE_SLACK) -> np.ndarray:
         """True for points inside the closed map rectangle, or outside it by no more than
-        :data:`NODE_EDGE_SLACK`."""
+        ``slack`` (:data:`NODE_EDGE_SLACK` for the lattice, :data:`MAP_TOLERANCE` for the
+        evaluator)."""
         p = np.asarray(points, dtype=float)
-        b, slack = self.bounds, NODE_EDGE_SLACK
+        b = self.bounds
         return ((p[..., 0] >= b.xmin - slack) & (p[..., 0] <= b.xmax + slack)
                 & (p[..., 1] >= b.ymin - slack) & (p[..., 1] <= b.ymax + slack))
 
