@@ -15,6 +15,7 @@ from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
+from uavplan.planners.base import CancelToken
 from uavplan.planners.colony.kernels import (
     ANT_SUCCESS,
     MIN_QUALITY,
@@ -252,6 +253,26 @@ def test_cancel_returns_the_best_path_so_far() -> None:
                                                   callback=interrupt)
     assert result.status is Status.CANCELLED and result.metrics.feasible
     assert result.stats.iterations == 5
+
+
+def test_a_cancel_in_the_iteration_that_stagnates_stands() -> None:
+    """A cancel that arrives in the iteration whose best stops improving ends the run as
+    cancelled: the stagnation must not replace it (the corridor search would then run after
+    the cancel and the run end as a success)."""
+    scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+    token = CancelToken()
+    best: list[float] = []
+
+    def cancel_when_flat(info) -> None:
+        if best and info.best_cost >= best[-1]:
+            token.cancel()
+        best.append(info.best_cost)
+
+    result = get_planner("aco-apf", ants=10, stagnation=1).plan(
+        Problem.from_scenario(scenario), seed=1, callback=cancel_when_flat, cancel=token)
+    assert token.cancelled
+    assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
+    assert "corridor_rounds" not in result.stats.extras and result.metrics.feasible
 
 
 def test_time_limit_and_stagnation_stop_the_run() -> None:

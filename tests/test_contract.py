@@ -16,6 +16,7 @@ from uavplan import Status, bundled_scenario, evaluate, load_scenario
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner, planner_class, planner_names
 from uavplan.planners.base import (
+    CancelToken,
     IterationInfo,
     Planner,
     PlannerParams,
@@ -53,6 +54,23 @@ def _marked(check):
 @pytest.mark.parametrize("check", [_marked(check) for check in CHECKS])
 def test_planner_contract(name: str, check) -> None:
     check(planner_class(name), _problem())
+
+
+@pytest.mark.parametrize("name", planner_names())
+def test_a_token_set_before_the_run_ends_it_before_any_work(name: str, monkeypatch) -> None:
+    """A cancel that arrived while the kernels loaded (or before plan was called) is seen
+    before the planner starts: cancelled, no path, and its solver never entered."""
+    cls = planner_class(name)
+
+    def solve(*args, **kwargs):
+        raise AssertionError(f"{name} started after its run was cancelled")
+
+    monkeypatch.setattr(cls, "_solve", solve)
+    token = CancelToken()
+    token.cancel()
+    result = cls().plan(_problem(), seed=1, termination=_budget(name), cancel=token)
+    assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
+    assert result.path is None
 
 
 def test_a_planner_that_breaks_the_contract_fails_the_checks() -> None:

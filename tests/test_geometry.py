@@ -35,6 +35,7 @@ def test_eq1_by_hand() -> None:
     frame = AlignedFrame.from_endpoints((1.0, 2.0), (1.0, 5.0))
     np.testing.assert_allclose(frame.to_aligned([3.0, 2.0]), [0.0, -2.0], atol=1e-12)
     np.testing.assert_allclose(frame.rotate_to_aligned([0.0, 1.0]), [1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(frame.rotation, [[0.0, 1.0], [-1.0, 0.0]], atol=1e-12)
 
 
 @settings(max_examples=200, deadline=None)  # the first call may compile the kernel

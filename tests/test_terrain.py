@@ -137,7 +137,10 @@ def test_a_short_npy_and_a_record_type_are_refused_at_validation(tmp_path) -> No
     with pytest.raises(ScenarioError, match="holds fewer than the 16 values"):
         _validate_with_heightmap(tmp_path)
     np.save(tmp_path / "h.npy", np.zeros((4, 4), dtype=[("z", "<f8"), ("w", "<i4")]))
-    with pytest.raises(ScenarioError, match="a heightmap must hold numbers"):
+    with pytest.raises(ScenarioError, match=r"h\.npy: a heightmap must hold numbers"):
+        _validate_with_heightmap(tmp_path)
+    np.save(tmp_path / "h.npy", np.zeros((4, 4, 2)))
+    with pytest.raises(ScenarioError, match=r"h\.npy: a heightmap must be 2-D"):
         _validate_with_heightmap(tmp_path)
     bad = np.zeros((4, 4))
     bad[2, 3] = -np.inf

@@ -78,15 +78,16 @@ def bilinear_height(value_at: Callable[[int, int], float], shape: tuple[int, ...
 def check_heightmap_shape(shape: tuple[int, ...], kind: str, source: str, path: Path) -> None:
     """Refuse a heightmap that is not 2-D with at least 2 × 2 cells, that has more than
     :data:`MAX_TERRAIN_CELLS` cells, or whose values are not numbers (numpy's type letter
-    ``kind``)."""
+    ``kind``), naming the heightmap file ``path`` (the scenario ``source`` names another)."""
     if len(shape) != 2 or min(shape) < 2:
-        raise ScenarioError(source, "terrain.file", "a heightmap must be 2-D with at least 2 "
-                            "rows and 2 columns", list(shape))
+        raise ScenarioError(source, "terrain.file", f"{path}: a heightmap must be 2-D with at "
+                            "least 2 rows and 2 columns", list(shape))
     if shape[0] * shape[1] > MAX_TERRAIN_CELLS:
-        raise ScenarioError(source, "terrain.file", f"a heightmap may have at most "
+        raise ScenarioError(source, "terrain.file", f"{path}: a heightmap may have at most "
                             f"{MAX_TERRAIN_CELLS:,} cells", list(shape))
     if kind not in ("i", "u", "f"):
-        raise ScenarioError(source, "terrain.file", "a heightmap must hold numbers", kind)
+        raise ScenarioError(source, "terrain.file", f"{path}: a heightmap must hold numbers",
+                            kind)
 
 
 def check_heights(heights_ok: bool, source: str, path: Path) -> None:

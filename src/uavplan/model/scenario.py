@@ -89,7 +89,6 @@ BAND_TOLERANCE = 1e-9
 AXES = ("x", "y", "z")
 
 Point = tuple[Finite, Finite]
-TrajectoryPoint = tuple[Finite, Finite, Finite]
 #: A point or vector [x, y], or [x, y, z] in a scenario with an ``altitude`` block.
 Position = Annotated[tuple[Finite, ...], Field(min_length=2, max_length=3)]
 #: A trajectory point [t, x, y], or [t, x, y, z] in a scenario with an ``altitude`` block.

@@ -28,7 +28,6 @@ from uavplan.model.heightfile import (
     NPY_CELL_SIZE,
     check_heightmap_shape,
     check_heights,
-    extent_covers,
     heightmap_extent,
 )
 
@@ -49,10 +48,6 @@ class Heightmap:
     def extent(self) -> tuple[float, float, float, float]:
         """(xmin, xmax, ymin, ymax) covered by the cells."""
         return heightmap_extent(self.heights.shape, self.cell_size, self.origin)
-
-    def covers(self, xmin: float, xmax: float, ymin: float, ymax: float) -> bool:
-        """True when the cells cover the rectangle (to a millionth of a cell)."""
-        return extent_covers(self.extent, self.cell_size, xmin, xmax, ymin, ymax)
 
     def height_at(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
         """Bilinear ground height at (x, y) (any matching shapes; vectorised)."""

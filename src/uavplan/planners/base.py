@@ -270,6 +270,13 @@ class TerminationClock:
         """Record that the run was cancelled (Ctrl-C inside a planner's loop)."""
         self.reason = "cancelled"
 
+    def stagnated(self) -> None:
+        """Record that the run's best stopped improving (a planner that counts its own
+        stagnation), unless its time limit or a cancel has already ended it: those say that
+        nothing more may run (a colony's corridor search after it, say), so they stand."""
+        if self.reason not in ("time_limit", "cancelled"):
+            self.reason = "stagnation"
+
     def update(self, iteration: int, budget: int, best_cost: float | None = None) -> bool:
         """After ``iteration`` (1-based) of ``budget``: True, with ``reason`` set, when the run
         should stop. Stagnation is counted here only when ``best_cost`` is given (the colony
@@ -327,9 +334,11 @@ class Planner(ABC):
         with a one-line :class:`~uavplan.errors.ParameterError`. Without a ``seed`` it draws
         one and records it in the result (:func:`run_seed`), so that the run can be repeated.
         ``termination`` and the ``time_limit`` shorthand stop the run, whichever comes first,
-        and so does ``cancel`` set from another thread. The planner solves :attr:`Problem.local
-        <uavplan.world.core.Problem.local>`, the problem relative to the map, and the path,
-        snapshots and warm state come back in map coordinates.
+        and so does ``cancel`` set from another thread; one set before the run begins (while
+        its kernels load, say) ends it before any work, ``cancelled`` with no path. The
+        planner solves :attr:`Problem.local <uavplan.world.core.Problem.local>`, the problem
+        relative to the map, and the path, snapshots and warm state come back in map
+        coordinates.
         """
         if not isinstance(problem, Problem):
             raise ParameterError(f"planner {self.name}", "problem",
@@ -354,8 +363,10 @@ class Planner(ABC):
         searched = local if form is None else local.with_paper_cost(*form)
         stop = rule.start(cancel=cancel)
         try:
-            result = self._solve(searched, seed=seed, stop=stop, callback=callback,
-                                 warm_start=warm_start)
+            result = (self._interrupted(searched, seed, stop)
+                      if cancel is not None and cancel.cancelled
+                      else self._solve(searched, seed=seed, stop=stop, callback=callback,
+                                       warm_start=warm_start))
         except KeyboardInterrupt:
             result = self._interrupted(searched, seed, stop)
         if result.stats.plan_time_s is None:  # a run that ended before it began (endpoints)
@@ -369,8 +380,8 @@ class Planner(ABC):
     def _interrupted(self, problem: Problem, seed: int | None, stop: TerminationClock
                      ) -> Result:
         """The ``cancelled`` result of a run whose Ctrl-C reached ``plan`` rather than the
-        planner's own loops (before or after them: setup, scoring): no path, as the planner
-        had none to give back."""
+        planner's own loops (before or after them: setup, scoring), or whose token was set
+        before it began: no path, as the planner had none to give back."""
         stop.cancelled()
         return finish(self.name, problem, seed, self.params, None, Status.CANCELLED,
                       "cancelled", stats=RunStats(plan_time_s=stop.elapsed,

@@ -20,13 +20,12 @@ from uavplan.planners.colony.engine import (
     Colony,
     ColonySetup,
     colony_fuel_weight,
-    connector_times,
 )
 from uavplan.planners.exact.corners import corner_table
 from uavplan.planners.exact.search import move_extras
 from uavplan.planners.registry import register
 from uavplan.world.core import Problem
-from uavplan.world.lattice import LatticeLike
+from uavplan.world.lattice import LatticeLike, connector_times
 from uavplan.world.potential import repulsive_potential
 
 __all__ = ["ACO", "ACOAPF", "ACOAPFParams"]

@@ -65,12 +65,12 @@ from uavplan.planners.parallel import numba_threads
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
-from uavplan.world.lattice import LatticeLike, connector_lengths
+from uavplan.world.lattice import LatticeLike, step_limit
 from uavplan.world.lattice.grid import Frame, memory_budget
 from uavplan.world.portable import portable_power
 
 __all__ = ["PAPER_PRESET", "ZERO_FUEL_WEIGHT", "ACOParams", "Colony", "ColonySetup",
-           "PheromoneMap", "colony_fuel_weight", "connector_times", "transfer_pheromone"]
+           "PheromoneMap", "colony_fuel_weight", "transfer_pheromone"]
 
 _EPS = 1e-6
 #: Headings (rad) and distances (in spacings) this close count as equal when pheromone is
@@ -219,13 +219,6 @@ def colony_fuel_weight(scenario: Scenario) -> float:
     return scenario.costs.fuel_weight or ZERO_FUEL_WEIGHT
 
 
-def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, float]:
-    """(clock at the start node, duration of the goal connector)."""
-    speed = scenario.uav.speed
-    start_gap, goal_gap = connector_lengths(lattice)
-    return scenario.start_time + start_gap / speed, goal_gap / speed
-
-
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
     """Bytes of the colony's per-ant state: each ant's path, moves, clocks and move threat
     costs (4 × 8 bytes per step) and threatened flags (1 byte per step), its move weights (a
@@ -277,7 +270,7 @@ def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnati
     scenario = problem.scenario
     table = problem.threats
     check_cores = problem.cores_block
-    max_steps = params.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
+    max_steps = step_limit(lattice, params.max_steps)
     index = build_threat_index(lattice.xy, lattice.step_length, setup.step_dt, setup.t_start,
                                setup.t_start + max_steps * float(setup.step_dt.max()),
                                scenario.uav.radius, *table.arrays(),
@@ -434,7 +427,7 @@ class Colony(Planner):
                                            float(row[3])))
                 stop.update(done, budget)
                 if stagnant:
-                    stop.reason = "stagnation"
+                    stop.stagnated()
         except KeyboardInterrupt:
             stop.cancelled()
         search_s = time.perf_counter() - search_started

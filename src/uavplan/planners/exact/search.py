@@ -61,7 +61,7 @@ from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
-from uavplan.world.lattice import LatticeLike, connector_lengths
+from uavplan.world.lattice import LatticeLike, connector_lengths, connector_times, step_limit
 from uavplan.world.lattice.grid import CONNECTOR_MIN
 from uavplan.world.threats import threat_speeds
 
@@ -99,7 +99,7 @@ class HorizonParams(PlannerParams):
 
     def horizon(self, lattice: LatticeLike) -> int:
         """The horizon in moves on ``lattice`` (``max_steps``, or its default)."""
-        return self.max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
+        return step_limit(lattice, self.max_steps)
 
 
 #: Bytes a stored state of the search holds at its peak (its arrays, its share of the hash
@@ -382,8 +382,8 @@ class Optimal(Planner):
         bucket, buckets, horizon = self._buckets(lattice, scenario, step_dt)
         table = problem.threats
         check_cores = problem.cores_block
-        speed = scenario.uav.speed
-        start_gap, connector = connector_lengths(lattice)
+        connector = connector_lengths(lattice)[1]
+        t_start, t_goal = connector_times(lattice, scenario)
         w_f = scenario.costs.fuel_weight
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
@@ -408,14 +408,14 @@ class Optimal(Planner):
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
             start=in_space(lattice.start), goal=in_space(lattice.goal),
             t_origin=scenario.start_time,
-            t_start=scenario.start_time + start_gap / speed, t_goal=connector / speed,
+            t_start=t_start, t_goal=t_goal,
             fuel_weight=w_f, climb_weight=scenario.climb_weight, check_cores=check_cores,
             uav_radius=scenario.uav.radius, knot_start=knot_start, knots=knots,
             threat_params=threat_params,
             threat_speed=threat_speeds(knot_start, knots, threat_params),
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
-            wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=speed,
+            wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=scenario.uav.speed,
             with_extras=extras.present, move_extra=extras.moves,
             wait_extra=extras.waits, start_extra=extras.start,
             goal_extra=extras.goal - extras.goal_offset, corner_states=corners.states,

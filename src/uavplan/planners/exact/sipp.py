@@ -46,7 +46,7 @@ from uavplan.planners.registry import register
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
-from uavplan.world.lattice import LatticeLike, connector_lengths
+from uavplan.world.lattice import LatticeLike, connector_times
 
 __all__ = ["SafeIntervalParams", "SafeIntervalPlanner"]
 
@@ -95,20 +95,19 @@ class SafeIntervalPlanner(Planner):
         speed = scenario.uav.speed
         step_dt = problem.step_times(lattice)
         seconds_per_metre = float((step_dt / lattice.step_length).min())
-        start_gap, connector = connector_lengths(lattice)
+        t_first, t_goal = connector_times(lattice, scenario)
         distance = problem.goal_distance(lattice.frame)
         cost_to_go = np.full(lattice.size, np.inf)
         reachable = np.isfinite(distance)
         cost_to_go[reachable] = HEURISTIC_SHRINK * (distance[reachable] * seconds_per_metre
-                                                     + connector / speed)
+                                                     + t_goal)
         horizon = self.params.horizon(lattice)
-        t_first = scenario.start_time + start_gap / speed
         knot_start, knots, params = problem.threats.arrays()
         return IntervalSpec(
             neighbors=lattice.neighbors, xy=lattice.xy, node_z=lattice.node_z, step_dt=step_dt,
             cost_to_go=cost_to_go, start_node=lattice.start_node, goal_node=lattice.goal_node,
             start=in_space(lattice.start), goal=in_space(lattice.goal),
-            t_origin=scenario.start_time, t_first=t_first, t_goal=connector / speed,
+            t_origin=scenario.start_time, t_first=t_first, t_goal=t_goal,
             t_end=t_first + horizon * float(step_dt.max()), uav_radius=scenario.uav.radius,
             knot_start=knot_start, knots=knots, threat_params=params,
             threat_boxes=threat_boxes(knot_start, knots, params),

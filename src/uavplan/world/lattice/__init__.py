@@ -22,7 +22,7 @@ from uavplan.world.lattice.lattice3d import Lattice3D, build_lattice3d
 from uavplan.world.validity import StaticObstacles, StaticValidity, StaticVolumes
 
 __all__ = ["Lattice", "Lattice3D", "LatticeLike", "build_lattice", "connector_lengths",
-           "goal_distance_field", "lattice_step_times"]
+           "connector_times", "goal_distance_field", "lattice_step_times", "step_limit"]
 
 
 class LatticeLike(Protocol):
@@ -71,6 +71,20 @@ def connector_lengths(lattice: LatticeLike) -> tuple[float, float]:
     (the goal node to D), 0 where S or D is a node: what every path flies off the lattice."""
     return (vector_length(lattice.positions[lattice.start_node] - lattice.start),
             vector_length(lattice.goal - lattice.positions[lattice.goal_node]))
+
+
+def connector_times(lattice: LatticeLike, scenario: Scenario) -> tuple[float, float]:
+    """(clock at the start node, duration of the goal connector): the connectors of
+    :func:`connector_lengths` flown at the UAV's speed from the scenario's start time."""
+    speed = scenario.uav.speed
+    start_gap, goal_gap = connector_lengths(lattice)
+    return scenario.start_time + start_gap / speed, goal_gap / speed
+
+
+def step_limit(lattice: LatticeLike, max_steps: int = 0) -> int:
+    """``max_steps``, or when it is 0 the default 4 × (columns + rows + levels − 1) of
+    ``lattice``: the colony's step limit per ant and the time searches' horizon in moves."""
+    return max_steps or 4 * (lattice.ncols + lattice.nrows + lattice.nlevels - 1)
 
 
 def build_lattice(scenario: Scenario, frame: Frame | None = None,

@@ -165,10 +165,6 @@ class Lattice3D:
         """Height each move climbs (0 for a level or descending move)."""
         return np.maximum(0.0, self.offsets[:, 2] * self.vertical_spacing)
 
-    def node_level(self, nodes: np.ndarray) -> np.ndarray:
-        """The level of each node."""
-        return np.asarray(nodes, dtype=np.int64) // self.level_size
-
     def move_directions(self, nodes: np.ndarray) -> np.ndarray:
         """Index into ``offsets`` of each move of a node sequence (−1 for a step that is not
         a move of the table)."""

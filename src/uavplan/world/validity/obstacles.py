@@ -307,7 +307,7 @@ def _segments_clear_of_circles(a: np.ndarray, b: np.ndarray, centers: np.ndarray
 
 
 @njit(cache=True)
-def _clip_axis(p: float, d: float, bmin: float, bmax: float, lo: float, hi: float
+def clip_to_slab(p: float, d: float, bmin: float, bmax: float, lo: float, hi: float
                ) -> tuple[float, float]:
     """One Liang–Barsky slab: narrow [lo, hi] to the parameters inside [bmin, bmax]."""
     if d == 0.0:
@@ -322,10 +322,10 @@ def _clip_axis(p: float, d: float, bmin: float, bmax: float, lo: float, hi: floa
 def _segment_touches_box(ax: float, ay: float, bx: float, by: float, x0: float, y0: float,
                          x1: float, y1: float) -> bool:
     """Liang–Barsky: does segment a→b meet the closed box [x0, x1] × [y0, y1]?"""
-    lo, hi = _clip_axis(ax, bx - ax, x0, x1, 0.0, 1.0)
+    lo, hi = clip_to_slab(ax, bx - ax, x0, x1, 0.0, 1.0)
     if lo > hi:
         return False
-    lo, hi = _clip_axis(ay, by - ay, y0, y1, lo, hi)
+    lo, hi = clip_to_slab(ay, by - ay, y0, y1, lo, hi)
     return lo <= hi
 
 

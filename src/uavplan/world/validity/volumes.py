@@ -36,7 +36,7 @@ from uavplan.model.terrain import Heightmap, band_z_span, terrain_from_scenario
 from uavplan.world.portable import portable_hypot, scalar_hypot
 from uavplan.world.threats import origin_segment_distance
 from uavplan.world.validity.ground import segment_ground_gap
-from uavplan.world.validity.obstacles import StaticObstacles
+from uavplan.world.validity.obstacles import StaticObstacles, clip_to_slab
 
 __all__ = ["ANGLE_TOLERANCE", "BAND_TOLERANCE", "StaticVolumes", "climb_allowed"]
 
@@ -326,17 +326,6 @@ def _rows(points: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _z_window(z0: float, dz: float, low: float, high: float) -> tuple[float, float]:
-    """The parameters t in [0, 1] where z0 + t dz lies in [low, high] (lo > hi: none)."""
-    if dz == 0.0:
-        return (0.0, 1.0) if low <= z0 <= high else (1.0, 0.0)
-    ta, tb = (low - z0) / dz, (high - z0) / dz
-    if ta > tb:
-        ta, tb = tb, ta
-    return max(ta, 0.0), min(tb, 1.0)
-
-
-@njit(cache=True)
 def _segment_point_distance3(a: np.ndarray, b: np.ndarray, cx: float, cy: float, cz: float
                              ) -> float:
     """Distance from (cx, cy, cz) to the 3-D segment [a, b]."""
@@ -358,7 +347,7 @@ def _hits(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray, margi
         i0 = np.searchsorted(cyl[:, 0], lo - cyl_reach)
         i1 = np.searchsorted(cyl[:, 0], hi + cyl_reach, side="right")
         for j in range(i0, i1):
-            ta, tb = _z_window(a[s, 2], dz, cyl[j, 3] - margin, cyl[j, 4] + margin)
+            ta, tb = clip_to_slab(a[s, 2], dz, cyl[j, 3] - margin, cyl[j, 4] + margin, 0.0, 1.0)
             if ta > tb:
                 continue
             d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
@@ -424,7 +413,7 @@ def _clearances(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray
         for j in range(cyl.shape[0]):
             g = _cylinder_gap(a[s], b[s], cyl[j])
             # a move that touches the solid is reported as entering it, whatever the value
-            ta, tb = _z_window(a[s, 2], b[s, 2] - a[s, 2], cyl[j, 3], cyl[j, 4])
+            ta, tb = clip_to_slab(a[s, 2], b[s, 2] - a[s, 2], cyl[j, 3], cyl[j, 4], 0.0, 1.0)
             if ta <= tb:
                 dx, dy = b[s, 0] - a[s, 0], b[s, 1] - a[s, 1]
                 d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
