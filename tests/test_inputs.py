@@ -20,9 +20,11 @@ from conftest import base_dict
 from uavplan import ScenarioError, bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.cli.main import main
 from uavplan.errors import GLIMPSE_CHARS, ParameterError
+from uavplan.evaluation.evaluate import evaluate
+from uavplan.model.fields import MAX_MAGNITUDE, MIN_THREAT_RADIUS
 from uavplan.model.files import CONFINE_ENV, read_text, regular_file
 from uavplan.model.scenario import ClimbLimitWarning, scenario_from_dict, scenario_json_schema
-from uavplan.world.core import World
+from uavplan.world.core import Problem, World
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 ORIGIN = {"lat": 52.0, "lon": 5.0, "alt": 10.0}
@@ -329,3 +331,37 @@ def test_a_sequence_of_the_frozen_scenario_is_told_from_a_point(change, message)
     with pytest.raises(ScenarioError) as info:
         scenario_from_dict(base_dict() | change)
     assert message in str(info.value)
+
+
+def test_a_threat_radius_too_small_for_a_finite_cost_is_refused() -> None:
+    """Eq. 9 charges a sample at a threat's centre T_k / (0.1 R_k)²: a radius of 1e-160 m made
+    that infinite, and a path through it a 'success' of infinite cost whose JSON could not be
+    written. Below MIN_THREAT_RADIUS the radius is refused by name; at it, with the largest
+    weight, a path through the centre still costs a finite amount (T / (0.1 R)² · L / 5)."""
+    threat = {"center": [2.0, 1.0], "velocity": [0.0, 0.0], "weight": MAX_MAGNITUDE}
+    data = base_dict() | {"static_threats": []}
+    with pytest.raises(ScenarioError, match=r"mobile_threats\[0\]\.radius: .*greater than"):
+        scenario_from_dict(data | {"mobile_threats": [threat | {"radius": 1e-160}]})
+    smallest = scenario_from_dict(data | {"mobile_threats": [threat | {
+        "radius": MIN_THREAT_RADIUS}]})
+    metrics = evaluate(Problem.from_scenario(smallest), np.array([[1.0, 1.0], [3.0, 1.0]]))
+    expected = MAX_MAGNITUDE / (0.1 * MIN_THREAT_RADIUS) ** 2 * 2.0 / 5.0
+    assert math.isfinite(metrics.threat_cost)
+    assert metrics.threat_cost == pytest.approx(expected, rel=1e-12)
+
+
+def test_an_error_found_after_loading_names_the_scenario_file(tmp_path, capsys) -> None:
+    """The lattice guard and the aligned-layout check raise once the scenario is loaded,
+    naming it by its ``name``; the command reports the file it was given, as it does for the
+    errors found while loading."""
+    file = tmp_path / "fine.yaml"
+    file.write_text(yaml.safe_dump(base_dict() | {"grid": {"resolution": 1e-4,
+                                                           "frame": "aligned"}}))
+    code, out, err = _run(["plan", str(file), "--planner", "astar"], capsys)
+    assert code == 2 and out == ""
+    assert err.startswith(f"{file}: grid.resolution: the lattice would have ")
+    assert err.count("\n") == 1
+    close = tmp_path / "close.yaml"
+    close.write_text(yaml.safe_dump(base_dict() | {"goal": [1.00001, 1.0]}))
+    code, out, err = _run(["plan", str(close), "--planner", "astar"], capsys)
+    assert code == 2 and err.startswith(f"{close}: grid.resolution: start and goal are ")

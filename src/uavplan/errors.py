@@ -44,6 +44,10 @@ class UavplanError(ValueError):
         where = f"{printable(field)}: " if field else ""
         super().__init__(f"{printable(source)}: {where}{printable(problem)}{got}")
 
+    def with_source(self, source: str) -> UavplanError:
+        """The same error reported from ``source`` (a scenario's file for its name)."""
+        return type(self)(source, self.field, self.problem, self.value)
+
 
 class ScenarioError(UavplanError):
     """A bad scenario or other input file (path, result, mission, config), field or value."""

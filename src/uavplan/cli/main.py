@@ -17,7 +17,13 @@ import sys
 
 import click
 
-from uavplan.cli.commands.common import EXIT_BAD_INPUT, EXIT_OK, echo
+from uavplan.cli.commands.common import (
+    EXIT_BAD_INPUT,
+    EXIT_OK,
+    echo,
+    forget_arguments,
+    reported,
+)
 from uavplan.errors import UavplanError
 from uavplan.experiments import interrupts
 from uavplan.planners.registry import planner_names
@@ -73,10 +79,11 @@ def main(argv: list[str] | None = None) -> None:
     """Entry point: run the CLI; every bad input is one line and exit code 2, an interrupt
     exits 130 (143 for SIGTERM) with the worker processes stopped."""
     interrupts.install()
+    forget_arguments()
     try:
         code = cli.main(args=argv, prog_name="uavplan", standalone_mode=False)
     except UavplanError as exc:
-        echo(str(exc), err=True)
+        echo(str(reported(exc)), err=True)
         sys.exit(EXIT_BAD_INPUT)
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""

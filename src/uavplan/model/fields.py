@@ -6,8 +6,8 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["MAX_MAGNITUDE", "MAX_START_TIME", "MIN_SPEED", "Finite", "NonNegative", "Positive",
-           "Speed", "StartTime", "StrictModel"]
+__all__ = ["MAX_MAGNITUDE", "MAX_START_TIME", "MIN_SPEED", "MIN_THREAT_RADIUS", "Finite",
+           "NonNegative", "Positive", "Speed", "StartTime", "StrictModel", "ThreatRadius"]
 
 #: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
 #: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
@@ -26,6 +26,13 @@ MIN_SPEED = 1e-6
 #: A UAV's ground speed (m/s).
 Speed = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
                                le=MAX_MAGNITUDE)]
+#: Smallest influence radius of a mobile threat (m): eq. 9 charges a sample up to
+#: T_k / (0.1 R_k)², which at this radius and T_k ≤ MAX_MAGNITUDE stays finite (1e26), where a
+#: radius of 1e-160 m made a path's cost infinite.
+MIN_THREAT_RADIUS = 1e-6
+#: A mobile threat's influence radius R_k (m).
+ThreatRadius = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_THREAT_RADIUS,
+                                      le=MAX_MAGNITUDE)]
 #: When a UAV is at its start (s).
 StartTime = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=MAX_START_TIME)]
 

@@ -29,6 +29,7 @@ from uavplan.model.fields import (
     Speed,
     StartTime,
     StrictModel,
+    ThreatRadius,
 )
 from uavplan.model.files import confined_by_default, read_text, resolve_reference
 from uavplan.model.fleet import Fleet
@@ -205,7 +206,7 @@ class MobileThreat(StrictModel):
     velocity: Position | None = None
     trajectory: Annotated[tuple[TimedPosition, ...],
                           Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
-    radius: Positive
+    radius: ThreatRadius
     core_radius: NonNegative = 0.0
     weight: NonNegative = 1.0
     radius_rate: Finite = 0.0

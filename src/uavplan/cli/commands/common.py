@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from uavplan.cli.terminal import echo, warnings_as_lines
+from uavplan.errors import UavplanError
 from uavplan.model.files import CONFINE_ENV, STDOUT, standard_output
 from uavplan.planners.registry import planner_names
 
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "SEED",
            "Seconds", "batch_exit", "confine_paths_option", "echo", "echo_json",
-           "load_argument", "written"]
+           "forget_arguments", "load_argument", "reported", "written"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 #: Seeds are non-negative integers (numpy's SeedSequence entropy).
@@ -98,7 +99,31 @@ def load_argument(argument: str) -> Scenario:
     from uavplan.model.scenario import load_scenario
 
     with warnings_as_lines():
-        return load_scenario(scenario_path(argument))
+        scenario = load_scenario(scenario_path(argument))
+    _remember_argument(scenario.name, argument)
+    return scenario
+
+
+#: The argument each scenario this command loaded was named by, by the scenario's ``name``
+#: (None where two arguments gave one name): what :func:`reported` names instead.
+_ARGUMENTS: dict[str, str | None] = {}
+
+
+def forget_arguments() -> None:
+    """Start a command with no scenario loaded (:func:`reported`'s names are its own)."""
+    _ARGUMENTS.clear()
+
+
+def _remember_argument(name: str, argument: str) -> None:
+    _ARGUMENTS[name] = argument if _ARGUMENTS.get(name, argument) == argument else None
+
+
+def reported(error: UavplanError) -> UavplanError:
+    """``error`` as the command reports it: an error raised once a scenario was loaded (its
+    lattice too large, its path not exportable) names the scenario by its ``name``; it is
+    reported from the file (or bundled name) the command was given for it instead."""
+    argument = _ARGUMENTS.get(error.source)
+    return error if argument is None else error.with_source(argument)
 
 
 def echo_json(document: Any) -> None:
