@@ -71,9 +71,9 @@ def held_out_sets(seeds: tuple[int, ...], uniform_seed: int) -> dict[str, list[S
 
 
 def set_rows(label: str, scenarios: list[Scenario], settings: dict[str, dict[str, int]],
-             seeds: int) -> list[str]:
-    """The table rows of one held-out set: each setting over ``seeds`` colony seeds on each
-    map, against ``optimal`` on the same lattice."""
+             seeds: int, first_seed: int = 1) -> list[str]:
+    """The table rows of one held-out set: each setting over ``seeds`` colony seeds from
+    ``first_seed`` on each map, against ``optimal`` on the same lattice."""
     gaps: dict[str, list[float]] = {name: [] for name in settings}
     seconds: dict[str, list[float]] = {name: [] for name in settings}
     solved = dict.fromkeys(settings, 0)
@@ -82,7 +82,7 @@ def set_rows(label: str, scenarios: list[Scenario], settings: dict[str, dict[str
         problem = Problem.from_scenario(scenario)
         floor = get_planner("optimal", frame="aligned").plan(problem)
         assert floor.ok, (scenario.name, floor.message)
-        for seed in range(1, seeds + 1):
+        for seed in range(first_seed, first_seed + seeds):
             for name, params in settings.items():
                 tick = time.perf_counter()
                 result = get_planner("aco-apf", **params).plan(problem, seed=seed)

@@ -95,7 +95,8 @@ def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
 def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
                        limited: bool) -> None:
     """What every result must be, whatever stopped its run: a known status; a path scored
-    as the evaluator scores it, whatever the status (a success's feasible); ``timeout``
+    as the evaluator scores it, whatever the status (a success's feasible, at a finite
+    cost); ``timeout``
     only for a run with a time limit (``limited``), with termination ``time_limit`` and no
     path; ``cancelled`` with termination ``cancelled``."""
     status = result.status
@@ -107,6 +108,8 @@ def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
     if status is Status.SUCCESS:
         _expect(cls, result.path is not None and result.metrics.feasible,
                 "a success without a feasible path")
+        _expect(cls, math.isfinite(result.metrics.total_cost),
+                f"a success at cost {result.metrics.total_cost}")
     if status is Status.TIMEOUT:
         _expect(cls, limited, "timeout from a run that had no time limit")
         _expect(cls, result.path is None and result.stats.termination == "time_limit",
