@@ -334,6 +334,20 @@ def _segment_point_distance3(a: np.ndarray, b: np.ndarray, cx: float, cy: float,
 
 
 @njit(cache=True)
+def _meets_cylinder(a: np.ndarray, b: np.ndarray, c: np.ndarray, margin: float) -> bool:
+    """Whether the segment [a, b] comes within ``margin`` of cylinder row ``c`` (a closed
+    set): the part of the segment within its z-span (widened by ``margin``), then that part's
+    horizontal distance to its axis against its radius plus ``margin``."""
+    ta, tb = clip_to_slab(a[2], b[2] - a[2], c[3] - margin, c[4] + margin, 0.0, 1.0)
+    if ta > tb:
+        return False
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return origin_segment_distance(a[0] + ta * dx - c[0], a[1] + ta * dy - c[1], 0.0,
+                                   a[0] + tb * dx - c[0], a[1] + tb * dy - c[1],
+                                   0.0) <= c[2] + margin
+
+
+@njit(cache=True)
 def _hits(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray, margin: float
           ) -> np.ndarray:
     """True where move s comes within ``margin`` of a cylinder or a dome (closed sets)."""
@@ -343,18 +357,10 @@ def _hits(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray, margi
     for s in range(a.shape[0]):
         lo = min(a[s, 0], b[s, 0])
         hi = max(a[s, 0], b[s, 0])
-        dx, dy, dz = b[s, 0] - a[s, 0], b[s, 1] - a[s, 1], b[s, 2] - a[s, 2]
         i0 = np.searchsorted(cyl[:, 0], lo - cyl_reach)
         i1 = np.searchsorted(cyl[:, 0], hi + cyl_reach, side="right")
         for j in range(i0, i1):
-            ta, tb = clip_to_slab(a[s, 2], dz, cyl[j, 3] - margin, cyl[j, 4] + margin, 0.0, 1.0)
-            if ta > tb:
-                continue
-            d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
-                                        a[s, 1] + ta * dy - cyl[j, 1], 0.0,
-                                        a[s, 0] + tb * dx - cyl[j, 0],
-                                        a[s, 1] + tb * dy - cyl[j, 1], 0.0)
-            if d <= cyl[j, 2] + margin:
+            if _meets_cylinder(a[s], b[s], cyl[j], margin):
                 out[s] = True
                 break
         if out[s]:
@@ -412,16 +418,8 @@ def _clearances(a: np.ndarray, b: np.ndarray, cyl: np.ndarray, dome: np.ndarray
     for s in range(n):
         for j in range(cyl.shape[0]):
             g = _cylinder_gap(a[s], b[s], cyl[j])
-            # a move that touches the solid is reported as entering it, whatever the value
-            ta, tb = clip_to_slab(a[s, 2], b[s, 2] - a[s, 2], cyl[j, 3], cyl[j, 4], 0.0, 1.0)
-            if ta <= tb:
-                dx, dy = b[s, 0] - a[s, 0], b[s, 1] - a[s, 1]
-                d = origin_segment_distance(a[s, 0] + ta * dx - cyl[j, 0],
-                                            a[s, 1] + ta * dy - cyl[j, 1], 0.0,
-                                            a[s, 0] + tb * dx - cyl[j, 0],
-                                            a[s, 1] + tb * dy - cyl[j, 1], 0.0)
-                if d <= cyl[j, 2]:
-                    g = min(g, 0.0)
+            if _meets_cylinder(a[s], b[s], cyl[j], 0.0):  # touching the solid is entering it
+                g = min(g, 0.0)
             if g < gap[s]:
                 gap[s], row[s], is_dome[s] = g, j, False
         for j in range(dome.shape[0]):
