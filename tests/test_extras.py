@@ -80,6 +80,23 @@ def test_a_missing_extra_is_one_line_naming_it(tmp_path) -> None:
     _one_line_naming(bench, "bench")
 
 
+def test_an_extra_that_does_not_import_is_one_line_naming_it(tmp_path) -> None:
+    """A package of an extra that is there but does not have what uavplan imports (a pymoo
+    older than the extra's pin, a dask without distributed: here empty packages first on the
+    path) is refused as a missing one is, saying that its import failed."""
+    for package in ("pymoo", "dask"):
+        (tmp_path / package).mkdir()
+        (tmp_path / package / "__init__.py").write_text("")
+    report = _without((), ["plan", "paper-set2-mixed", "--planner", "pso", "--iterations", "2"],
+                      ["bench", str(ROOT / "examples" / "batch.yaml"), "-o",
+                       str(tmp_path / "rows.jsonl")], cwd=tmp_path)
+    pso, bench = report["runs"]
+    _one_line_naming(pso, "population")
+    assert "needs pymoo, whose import failed (No module named 'pymoo." in pso[1], pso
+    _one_line_naming(bench, "bench")
+    assert "needs dask, whose import failed (No module named 'dask.distributed')" in bench[1]
+
+
 def test_cmaes_names_the_extra_without_pymoo(tmp_path) -> None:
     report = _without(("pymoo",), ["plan", "paper-set2-mixed", "--planner", "cmaes"],
                       cwd=tmp_path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from types import SimpleNamespace
 from typing import Any
@@ -13,6 +14,7 @@ import pytest
 
 from uavplan import ParameterError, ScenarioError
 from uavplan.cli.main import main
+from uavplan.errors import MissingExtraError
 from uavplan.outputs import link
 from uavplan.outputs.link import (
     LinkError,
@@ -75,11 +77,19 @@ def test_a_program_given_as_the_address_is_never_run(tmp_path, capsys) -> None:
 
 def test_a_serial_port_without_pyserial_names_it(monkeypatch) -> None:
     monkeypatch.setattr(link, "check_address", lambda address: ("/dev/ttyS0", 57600))
-    real = link.importlib.util.find_spec
-    monkeypatch.setattr(link.importlib.util, "find_spec",
-                        lambda name: None if name == "serial" else real(name))
-    with pytest.raises(ParameterError, match=r"needs pyserial .*pip install 'uavplan\[mavlink\]'"):
+    monkeypatch.setitem(sys.modules, "serial", None)  # every import of it fails
+    missing = r"needs pyserial \(for a serial port\), which is not installed: pip install "
+    with pytest.raises(MissingExtraError, match=missing + r"'uavplan\[mavlink\]'"):
         upload_mission([], "/dev/ttyS0", heartbeat_timeout=0.1)
+
+
+def test_a_pymavlink_that_does_not_import_names_the_extra(monkeypatch) -> None:
+    """A pymavlink that is there but fails to import (a broken or partial install) is one
+    line too, not the ImportError of the link's own import."""
+    monkeypatch.setitem(sys.modules, "pymavlink.mavutil", None)
+    with pytest.raises(MissingExtraError, match=r"--connect: needs pymavlink, whose import "
+                                                r"failed .*pip install 'uavplan\[mavlink\]'"):
+        upload_mission([], "udpout:127.0.0.1:9", heartbeat_timeout=0.1)
 
 
 def _plan(**item: Any) -> str:

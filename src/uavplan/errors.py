@@ -65,15 +65,23 @@ class MissingExtraError(UavplanError):
     """A feature whose optional dependencies, an extra of the package, are not installed."""
 
 
-def import_extra(module: str, extra: str, feature: str) -> ModuleType:
-    """``module`` imported, or a :class:`MissingExtraError` saying that ``feature`` needs it
-    and which extra installs it (``feature: needs pymoo, which is not installed: pip install
-    'uavplan[population]'``)."""
+def import_extra(module: str, extra: str, feature: str, package: str | None = None
+                 ) -> ModuleType:
+    """``module`` imported, or a :class:`MissingExtraError` saying that ``feature`` needs
+    ``package`` (default: the module's top-level package) and which extra installs it:
+    ``feature: needs pymoo, which is not installed: pip install 'uavplan[population]'``, or,
+    for a package that is there but does not import (a release too old for the extra, a broken
+    install), ``needs pymoo, whose import failed (No module named 'pymoo.core'): ...`` — the
+    same pip command then upgrades it to the extra's pinned release."""
+    top = module.split(".")[0]
     try:
         return importlib.import_module(module)
-    except ImportError:
-        raise MissingExtraError(feature, "", f"needs {module.split('.')[0]}, which is not "
-                                f"installed: pip install 'uavplan[{extra}]'") from None
+    except ImportError as exc:
+        absent = isinstance(exc, ModuleNotFoundError) and exc.name == top
+        state = ("which is not installed" if absent
+                 else f"whose import failed ({' '.join(str(exc).split())})")
+        raise MissingExtraError(feature, "", f"needs {package or top}, {state}: pip install "
+                                f"'uavplan[{extra}]'") from None
 
 
 def short_repr(value: Any, limit: int = 60) -> str:

@@ -25,7 +25,7 @@ from typing import IO, Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from uavplan.errors import OutputError, ParameterError
+from uavplan.errors import OutputError, ParameterError, import_extra
 from uavplan.experiments import interrupts
 from uavplan.experiments.compare import assign_gaps
 from uavplan.experiments.generate import (
@@ -338,19 +338,20 @@ def _client(scheduler: str) -> Iterator[Any]:
     """A dask client: of a LocalCluster (one single-threaded worker process per core, started
     ignoring SIGINT so that only this process handles Ctrl-C) or of a scheduler address.
 
-    On an interrupt the local workers are stopped at once rather than drained."""
-    from dask.distributed import Client, LocalCluster
-
+    On an interrupt the local workers are stopped at once rather than drained. Without the
+    ``bench`` extra: one :class:`~uavplan.errors.MissingExtraError` naming it."""
+    distributed = import_extra("dask.distributed", "bench", "bench")
     cluster = None
     if scheduler == "local":
         interrupts.quiet_resource_tracker()
         with interrupts.children_ignore_interrupts():
-            cluster = LocalCluster(n_workers=default_workers(), threads_per_worker=1,
-                                   processes=True, dashboard_address=":0",
-                                   silence_logs=logging.ERROR)
-        client = Client(cluster)
+            cluster = distributed.LocalCluster(n_workers=default_workers(),
+                                               threads_per_worker=1,
+                                               processes=True, dashboard_address=":0",
+                                               silence_logs=logging.ERROR)
+        client = distributed.Client(cluster)
     else:
-        client = _connect(Client, scheduler)
+        client = _connect(distributed.Client, scheduler)
     try:
         yield client
     except BaseException:

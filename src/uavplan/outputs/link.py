@@ -12,7 +12,6 @@ Missions are read from the files ``uavplan export`` writes (QGroundControl ``.pl
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import os
 import re
@@ -23,7 +22,7 @@ from functools import partial
 from pathlib import Path as FilePath
 from typing import Any, Literal
 
-from uavplan.errors import ParameterError, ScenarioError
+from uavplan.errors import ParameterError, ScenarioError, import_extra
 from uavplan.model.files import parse_json, read_text
 from uavplan.outputs.mission import MAV_AUTOPILOT, MissionItem, home_item
 
@@ -92,10 +91,9 @@ def check_address(address: str) -> tuple[str, int]:
 
 
 def _require(module: str, package: str) -> None:
-    """One ParameterError naming the package to install when ``module`` is missing."""
-    if importlib.util.find_spec(module) is None:
-        raise ParameterError("--connect", "", f"this link needs {package}: pip install "
-                             "'uavplan[mavlink]'")
+    """``module`` imported, or one line naming ``package`` and the extra that installs it
+    (:func:`~uavplan.errors.import_extra`), whether it is missing or fails to import."""
+    import_extra(module, "mavlink", "--connect", package)
 
 
 def read_mission_file(file: FilePath, autopilot: Autopilot | None = None
@@ -210,7 +208,7 @@ def _connect(address: str, heartbeat_timeout: float) -> Any:
     ``udpout:127.0.0.1:14550``) and wait for the vehicle's heartbeat, sending ours meanwhile
     so that a listening endpoint learns of us."""
     device, baud = check_address(address)
-    _require("pymavlink", "pymavlink")
+    _require("pymavlink.mavutil", "pymavlink")
     if _NETWORK.fullmatch(address) is None:
         _require("serial", "pyserial (for a serial port)")
     from pymavlink import mavutil

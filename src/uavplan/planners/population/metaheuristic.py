@@ -40,6 +40,11 @@ if TYPE_CHECKING:
 __all__ = ["CMAESPlanner", "DEPlanner", "FireflyPlanner", "GAPlanner", "MetaheuristicParams",
            "PSOPlanner"]
 
+#: The module of the pymoo algorithms every population planner runs: importing it (and with it
+#: every part of pymoo they use) is the check that the ``population`` extra is installed and
+#: recent enough.
+_ALGORITHMS = "uavplan.planners.population.algorithms"
+
 #: What the decision variables of each interior waypoint are, per coordinate after the first.
 _ENCODED = ("y′ offsets", "altitudes")
 
@@ -67,12 +72,8 @@ class _PopulationPlanner(Planner):
     #: The budget of the tiny run that loads the evaluator's kernels before the clock starts
     #: (:func:`~uavplan.planners.prepare.prepare_kernels`).
     prepare_budget: ClassVar[dict[str, Any]] = {"pop_size": 4, "iterations": 2}
-    #: The modules of the ``population`` extra this planner runs on.
-    needs: ClassVar[tuple[str, ...]] = ("pymoo",)
-
     def __init__(self, **params: object) -> None:
-        for module in self.needs:
-            import_extra(module, "population", f"planner {self.name}")
+        import_extra(_ALGORITHMS, "population", f"planner {self.name}", package="pymoo")
         super().__init__(**params)
 
     def algorithm(self, initial: np.ndarray | None) -> Algorithm:
