@@ -257,8 +257,8 @@ def test_cancel_returns_the_best_path_so_far() -> None:
 
 def test_a_cancel_in_the_iteration_that_stagnates_stands() -> None:
     """A cancel that arrives in the iteration whose best stops improving ends the run as
-    cancelled: the stagnation must not replace it (the corridor search would then run after
-    the cancel and the run end as a success)."""
+    cancelled and nothing runs after it: the stagnation must not replace it (the corridor
+    search then ran after the cancel)."""
     scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
     token = CancelToken()
     best: list[float] = []
@@ -273,6 +273,22 @@ def test_a_cancel_in_the_iteration_that_stagnates_stands() -> None:
     assert token.cancelled
     assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
     assert "corridor_rounds" not in result.stats.extras and result.metrics.feasible
+
+
+def test_a_cancel_in_the_last_iteration_stands() -> None:
+    """A cancel that arrives with the last iteration of the budget ends the run as cancelled,
+    not as a run that used its iterations (which went on to the corridor search)."""
+    scenario = load_scenario(bundled_scenario("paper-set1-mobile"))
+    token = CancelToken()
+
+    def cancel_at_the_end(info) -> None:
+        if info.iteration == info.iterations:
+            token.cancel()
+
+    result = get_planner("aco-apf", ants=10, iterations=6).plan(
+        Problem.from_scenario(scenario), seed=1, callback=cancel_at_the_end, cancel=token)
+    assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
+    assert result.stats.iterations == 6 and "corridor_rounds" not in result.stats.extras
 
 
 def test_time_limit_and_stagnation_stop_the_run() -> None:

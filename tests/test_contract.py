@@ -29,6 +29,7 @@ from uavplan.planners.base import (
     stop_outcome,
 )
 from uavplan.planners.checks import CHECKS, ContractError, check_planner, default_problem
+from uavplan.planners.prepare import prepare_kernels
 from uavplan.result import Result, RunStats
 from uavplan.world.core import Problem
 
@@ -61,6 +62,8 @@ def test_a_token_set_before_the_run_ends_it_before_any_work(name: str, monkeypat
     """A cancel that arrived while the kernels loaded (or before plan was called) is seen
     before the planner starts: cancelled, no path, and its solver never entered."""
     cls = planner_class(name)
+    problem = _problem()
+    prepare_kernels(cls(), problem.local)  # loading them runs the planner on a twin
 
     def solve(*args, **kwargs):
         raise AssertionError(f"{name} started after its run was cancelled")
@@ -68,7 +71,7 @@ def test_a_token_set_before_the_run_ends_it_before_any_work(name: str, monkeypat
     monkeypatch.setattr(cls, "_solve", solve)
     token = CancelToken()
     token.cancel()
-    result = cls().plan(_problem(), seed=1, termination=_budget(name), cancel=token)
+    result = cls().plan(problem, seed=1, termination=_budget(name), cancel=token)
     assert result.status is Status.CANCELLED and result.stats.termination == "cancelled"
     assert result.path is None
 
@@ -153,6 +156,23 @@ def test_the_checks_catch_a_wrong_seed_a_late_return_and_no_success() -> None:
     for check, (name, breaking) in broken.items():
         with pytest.raises(ContractError, match=rf"\({name}\): "):
             check(_straight(name, broken=breaking), _problem())
+
+
+def test_the_checks_catch_a_success_at_an_infinite_cost() -> None:
+    """A success must cost a finite amount: the straight-line planner on a scenario built
+    past validation, a threat of radius 1e-160 m on the midpoint sample of its one subpath
+    (eq. 9 there is T / (0.1 R)², inf), is caught."""
+    from conftest import base_dict
+    from uavplan.model.scenario import scenario_from_dict
+    from uavplan.planners.checks import check_success_is_feasible_to_the_evaluator
+
+    valid = scenario_from_dict(base_dict() | {"static_threats": [], "mobile_threats": [
+        {"center": [5.0, 4.5], "velocity": [0.0, 0.0], "radius": 1.0}]})
+    tiny = valid.model_copy(update={"mobile_threats": [
+        valid.mobile_threats[0].model_copy(update={"radius": 1e-160})]})
+    with pytest.raises(ContractError, match=r"\(straight\): a success at cost inf"):
+        check_success_is_feasible_to_the_evaluator(_straight("straight"),
+                                                   Problem.from_scenario(tiny))
 
 
 def test_every_planner_declares_specs() -> None:

@@ -365,3 +365,9 @@ def test_an_error_found_after_loading_names_the_scenario_file(tmp_path, capsys) 
     close.write_text(yaml.safe_dump(base_dict() | {"goal": [1.00001, 1.0]}))
     code, out, err = _run(["plan", str(close), "--planner", "astar"], capsys)
     assert code == 2 and err.startswith(f"{close}: grid.resolution: start and goal are ")
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    fleet = yaml.safe_load((examples / "fleet" / "crossing.yaml").read_text())
+    fine_fleet = tmp_path / "fleet.yaml"
+    fine_fleet.write_text(yaml.safe_dump(fleet | {"grid": {"resolution": 1e-4, "frame": "map"}}))
+    code, out, err = _run(["plan", str(fine_fleet), "--planner", "astar"], capsys)
+    assert code == 2 and err.startswith(f"{fine_fleet} (vehicle a): grid.resolution: ")

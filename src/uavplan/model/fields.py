@@ -26,9 +26,10 @@ MIN_SPEED = 1e-6
 #: A UAV's ground speed (m/s).
 Speed = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_SPEED,
                                le=MAX_MAGNITUDE)]
-#: Smallest influence radius of a mobile threat (m): eq. 9 charges a sample up to
-#: T_k / (0.1 R_k)², which at this radius and T_k ≤ MAX_MAGNITUDE stays finite (1e26), where a
-#: radius of 1e-160 m made a path's cost infinite.
+#: Smallest influence radius of a mobile threat (m): eq. 9 charges a sample T_k / (0.1 R_k(t))²
+#: at most, 1e26 at this radius and T_k ≤ MAX_MAGNITUDE, and finite still for a threat that
+#: shrinks (R_k(t) = R_k + rate · t stays 0 or above ~1e-22 m), where a radius of 1e-160 m
+#: made a path's cost infinite.
 MIN_THREAT_RADIUS = 1e-6
 #: A mobile threat's influence radius R_k (m).
 ThreatRadius = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=MIN_THREAT_RADIUS,

@@ -286,7 +286,7 @@ class TerminationClock:
             self._best = min(self._best, best_cost)
         stale = (best_cost is not None and self.rule.stagnation is not None
                  and self._stale >= self.rule.stagnation)
-        if iteration >= budget:
+        if iteration >= budget and not (self.cancel is not None and self.cancel.cancelled):
             self.reason = "iterations"
         elif not self.out_of_time() and stale:
             self.reason = "stagnation"
@@ -334,8 +334,9 @@ class Planner(ABC):
         with a one-line :class:`~uavplan.errors.ParameterError`. Without a ``seed`` it draws
         one and records it in the result (:func:`run_seed`), so that the run can be repeated.
         ``termination`` and the ``time_limit`` shorthand stop the run, whichever comes first,
-        and so does ``cancel`` set from another thread; one set before the run begins (while
-        its kernels load, say) ends it before any work, ``cancelled`` with no path. The
+        and so does ``cancel`` set from another thread; one set before the planner starts
+        (before ``plan`` is called, or while its kernels load) ends the run there, ``cancelled``
+        with no path, and one set before the call loads no kernels either. The
         planner solves :attr:`Problem.local <uavplan.world.core.Problem.local>`, the problem
         relative to the map, and the path, snapshots and warm state come back in map
         coordinates.
@@ -359,12 +360,13 @@ class Planner(ABC):
         local = problem.local
         if warm_start is not None and local is not problem:
             warm_start = warm_start.moved(*(-v for v in problem.world.origin))
-        compile_s = prepare_kernels(self, local)  # never charged to the time limit
+        cancelled = cancel is not None and cancel.cancelled
+        compile_s = 0.0 if cancelled else prepare_kernels(self, local)  # not charged to the limit
         searched = local if form is None else local.with_paper_cost(*form)
         stop = rule.start(cancel=cancel)
         try:
             result = (self._interrupted(searched, seed, stop)
-                      if cancel is not None and cancel.cancelled
+                      if cancelled or (cancel is not None and cancel.cancelled)
                       else self._solve(searched, seed=seed, stop=stop, callback=callback,
                                        warm_start=warm_start))
         except KeyboardInterrupt:

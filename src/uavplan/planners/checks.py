@@ -95,10 +95,9 @@ def _run(cls: type[Planner], problem: Problem, **kwargs: Any) -> Result:
 def _expect_consistent(cls: type[Planner], problem: Problem, result: Result, *,
                        limited: bool) -> None:
     """What every result must be, whatever stopped its run: a known status; a path scored
-    as the evaluator scores it, whatever the status (a success's feasible, at a finite
-    cost); ``timeout``
-    only for a run with a time limit (``limited``), with termination ``time_limit`` and no
-    path; ``cancelled`` with termination ``cancelled``."""
+    as the evaluator scores it, whatever the status (a success's feasible, at a finite cost);
+    ``timeout`` only for a run with a time limit (``limited``), with termination
+    ``time_limit`` and no path; ``cancelled`` with termination ``cancelled``."""
     status = result.status
     _expect(cls, status in STATUSES, f"unknown status {status}")
     _expect(cls, isinstance(result.stats, RunStats), "stats must be RunStats")

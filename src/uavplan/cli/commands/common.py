@@ -120,10 +120,15 @@ def _remember_argument(name: str, argument: str) -> None:
 
 def reported(error: UavplanError) -> UavplanError:
     """``error`` as the command reports it: an error raised once a scenario was loaded (its
-    lattice too large, its path not exportable) names the scenario by its ``name``; it is
-    reported from the file (or bundled name) the command was given for it instead."""
+    lattice too large, say) names the scenario by its ``name``, a fleet vehicle's by
+    ``name/vehicle``; it is reported from the file (or bundled name) the command was given
+    for it instead, ``FILE (vehicle a)`` for a vehicle's."""
     argument = _ARGUMENTS.get(error.source)
-    return error if argument is None else error.with_source(argument)
+    if argument is not None:
+        return error.with_source(argument)
+    name, _, vehicle = error.source.rpartition("/")
+    owner = _ARGUMENTS.get(name) if name else None
+    return error if owner is None else error.with_source(f"{owner} (vehicle {vehicle})")
 
 
 def echo_json(document: Any) -> None:

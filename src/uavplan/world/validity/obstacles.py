@@ -308,7 +308,7 @@ def _segments_clear_of_circles(a: np.ndarray, b: np.ndarray, centers: np.ndarray
 
 @njit(cache=True)
 def clip_to_slab(p: float, d: float, bmin: float, bmax: float, lo: float, hi: float
-               ) -> tuple[float, float]:
+                 ) -> tuple[float, float]:
     """One Liang–Barsky slab: narrow [lo, hi] to the parameters inside [bmin, bmax]."""
     if d == 0.0:
         return (lo, hi) if bmin <= p <= bmax else (1.0, 0.0)
