@@ -31,6 +31,28 @@ def run(args: list[str], capsys) -> tuple[int, str, str]:
     return info.value.code, out, err
 
 
+def test_scenarios_lists_every_bundled_scenario_as_loaded(capsys) -> None:
+    """``uavplan scenarios`` names each bundled scenario once, with the dimension, map and
+    threat counts of the file itself; each name is one the other commands take."""
+    from uavplan import bundled_scenario, bundled_scenarios, load_scenario
+
+    code, out, _ = run(["scenarios", "--json"], capsys)
+    rows = json.loads(out)
+    assert code == 0 and [row["name"] for row in rows] == bundled_scenarios()
+    for row in rows:
+        scenario = load_scenario(bundled_scenario(row["name"]))
+        assert row["dimensions"] == (3 if scenario.altitude is not None else 2)
+        assert row["map"] == [scenario.map.xmin, scenario.map.xmax, scenario.map.ymin,
+                              scenario.map.ymax]
+        assert (row["static_threats"], row["mobile_threats"]) == (
+            len(scenario.static_threats), len(scenario.mobile_threats))
+    code, out, _ = run(["scenarios"], capsys)
+    lines = out.splitlines()
+    assert code == 0 and [line.split()[0] for line in lines] == bundled_scenarios()
+    assert "terrain-valley-3d      3-D  3200 × 2000 m  2 static, 1 mobile threat" in lines
+    assert run(["validate", rows[0]["name"]], capsys)[:2] == (0, f"ok: {rows[0]['name']}\n")
+
+
 def test_validate_prints_ok(capsys) -> None:
     code, out, _ = run(["validate", "paper-set2-mixed"], capsys)
     assert code == 0 and out.strip() == "ok: paper-set2-mixed"

@@ -33,6 +33,7 @@ __all__ = ["cli", "main"]
 #: Each command's name and where it is defined (``module:attribute`` under
 #: :mod:`uavplan.cli.commands`).
 COMMANDS = {
+    "scenarios": "scenarios:scenarios_command",
     "validate": "scenarios:validate", "schema": "scenarios:schema",
     "evaluate": "scenarios:evaluate_command", "generate": "scenarios:generate_command",
     "plan": "planning:plan", "simulate": "planning:simulate_command",

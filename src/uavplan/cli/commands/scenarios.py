@@ -1,4 +1,4 @@
-"""Scenario and path files: validate, schema, evaluate, generate."""
+"""Scenario and path files: scenarios, validate, schema, evaluate, generate."""
 
 from __future__ import annotations
 
@@ -31,7 +31,36 @@ from uavplan.model.files import writing
 if TYPE_CHECKING:
     from uavplan.model.scenario import Scenario
 
-__all__ = ["evaluate_command", "generate_command", "schema", "validate"]
+__all__ = ["evaluate_command", "generate_command", "scenarios_command", "schema", "validate"]
+
+
+@click.command("scenarios")
+@click.option("--json", "as_json", is_flag=True, help="Print them as JSON.")
+def scenarios_command(as_json: bool) -> int:
+    """List the bundled scenarios, which every command takes by name: each one's name, its
+    dimension, its map and its threats."""
+    from uavplan import bundled_scenario, bundled_scenarios
+    from uavplan.model.scenario import load_scenario
+
+    rows = [_scenario_summary(name, load_scenario(bundled_scenario(name)))
+            for name in bundled_scenarios()]
+    if as_json:
+        echo_json(rows)
+        return EXIT_OK
+    for row in rows:
+        xmin, xmax, ymin, ymax = row["map"]
+        echo(f"{row['name']:<22} {row['dimensions']}-D  {xmax - xmin:g} × {ymax - ymin:g} m  "
+             f"{row['static_threats']} static, "
+             f"{count_text(row['mobile_threats'], 'mobile threat')}")
+    return EXIT_OK
+
+
+def _scenario_summary(name: str, scenario: Scenario) -> dict[str, object]:
+    bounds = scenario.map
+    return {"name": name, "dimensions": len(scenario.start),
+            "map": [bounds.xmin, bounds.xmax, bounds.ymin, bounds.ymax],
+            "static_threats": len(scenario.static_threats),
+            "mobile_threats": len(scenario.mobile_threats)}
 
 
 @click.command()
