@@ -371,3 +371,19 @@ def test_an_error_found_after_loading_names_the_scenario_file(tmp_path, capsys) 
     fine_fleet.write_text(yaml.safe_dump(fleet | {"grid": {"resolution": 1e-4, "frame": "map"}}))
     code, out, err = _run(["plan", str(fine_fleet), "--planner", "astar"], capsys)
     assert code == 2 and err.startswith(f"{fine_fleet} (vehicle a): grid.resolution: ")
+
+
+def test_an_export_refusal_names_the_scenario_file(tmp_path, capsys) -> None:
+    """``export`` loads its scenario through the result file; a refusal about the scenario
+    (no geo_origin for a KML file) names that scenario file, as ``plan`` names its own."""
+    file = tmp_path / "s.yaml"
+    file.write_text(yaml.safe_dump(base_dict()))
+    run = tmp_path / "run"
+    assert _run(["plan", str(file), "--planner", "astar", "--out", str(run)], capsys)[0] == 0
+    code, out, err = _run(["export", str(run / "result.json"), "-o", str(tmp_path / "x.kml")],
+                          capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert err.startswith(f"{run / '..' / 's.yaml'}: geo_origin: a kml export needs"), err
+    code, out, err = _run(["export", str(run / "result.json"), "--scenario", str(file), "-o",
+                           str(tmp_path / "x.kml")], capsys)
+    assert code == 2 and out == "" and err.startswith(f"{file}: geo_origin: "), err

@@ -37,10 +37,11 @@ if TYPE_CHECKING:
 __all__ = ["batch_failures", "comparison_table", "fleet_flight_summary", "fleet_missions",
            "fleet_names", "fleet_summary",
            "flight_summary", "json_text", "metrics_text", "parameters_text", "planners_text",
-           "read_flights", "read_result", "result_inputs", "row_appender", "rows_text",
-           "run_summary", "scenario_path", "scenario_reference", "score_fleet_file",
-           "score_path_file", "write_fleet_flight_outputs", "write_fleet_outputs",
-           "write_flight_outputs", "write_run_outputs", "write_table_outputs"]
+           "read_flights", "read_result", "result_inputs", "result_scenario_file",
+           "row_appender", "rows_text", "run_summary", "scenario_path", "scenario_reference",
+           "score_fleet_file", "score_path_file", "write_fleet_flight_outputs",
+           "write_fleet_outputs", "write_flight_outputs", "write_run_outputs",
+           "write_table_outputs"]
 
 
 def _relative_to(document: dict[str, Any], folder: FilePath) -> dict[str, Any]:
@@ -507,8 +508,13 @@ def _referenced_files(document: Any, folder: FilePath) -> list[FilePath]:
 def result_inputs(result_file: FilePath, scenario: str | None = None) -> list[FilePath]:
     """What a command reading ``result_file`` reads: the result, its scenario file and every
     file the scenario names; none of them may be overwritten by its output."""
-    scenario_file = _scenario_of(result_file, _result_document(result_file), scenario)
-    return [result_file, *scenario_inputs(scenario_file)]
+    return [result_file, *scenario_inputs(result_scenario_file(result_file, scenario))]
+
+
+def result_scenario_file(result_file: FilePath, scenario: str | None = None) -> FilePath:
+    """The scenario file a command reading ``result_file`` loads: ``scenario`` when given,
+    else the result's ``scenario_file``."""
+    return _scenario_of(result_file, _result_document(result_file), scenario)
 
 
 def scenario_inputs(scenario_file: FilePath) -> list[FilePath]:

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "EXIT_OK", "PLANNERS_HELP", "SEED",
            "Seconds", "batch_exit", "confine_paths_option", "echo", "echo_json",
-           "forget_arguments", "load_argument", "reported", "written"]
+           "forget_arguments", "load_argument", "remember_source", "reported", "written"]
 
 EXIT_OK, EXIT_NO_PATH, EXIT_BAD_INPUT = 0, 1, 2
 #: Seeds are non-negative integers (numpy's SeedSequence entropy).
@@ -100,7 +100,7 @@ def load_argument(argument: str) -> Scenario:
 
     with warnings_as_lines():
         scenario = load_scenario(scenario_path(argument))
-    _remember_argument(scenario.name, argument)
+    remember_source(scenario.name, argument)
     return scenario
 
 
@@ -114,8 +114,10 @@ def forget_arguments() -> None:
     _ARGUMENTS.clear()
 
 
-def _remember_argument(name: str, argument: str) -> None:
-    _ARGUMENTS[name] = argument if _ARGUMENTS.get(name, argument) == argument else None
+def remember_source(name: str, source: str) -> None:
+    """Report errors that name the scenario ``name`` from ``source`` (:func:`reported`): the
+    argument or file it was loaded from (two sources for one name: neither)."""
+    _ARGUMENTS[name] = source if _ARGUMENTS.get(name, source) == source else None
 
 
 def reported(error: UavplanError) -> UavplanError:

@@ -7,7 +7,13 @@ from typing import TYPE_CHECKING
 
 import click
 
-from uavplan.cli.commands.common import EXIT_OK, FILE, confine_paths_option, written
+from uavplan.cli.commands.common import (
+    EXIT_OK,
+    FILE,
+    confine_paths_option,
+    remember_source,
+    written,
+)
 from uavplan.model.files import STDOUT, refuse_input
 
 if TYPE_CHECKING:
@@ -59,7 +65,13 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
     --json output of plan or simulate. Of a fleet's result, one file per vehicle, its name
     added to OUTPUT's (mission.plan: mission-a.plan, ...), or the one vehicle --uav names."""
     from uavplan.outputs.export import format_of, write_export
-    from uavplan.outputs.report import fleet_missions, fleet_names, read_result, result_inputs
+    from uavplan.outputs.report import (
+        fleet_missions,
+        fleet_names,
+        read_result,
+        result_inputs,
+        result_scenario_file,
+    )
 
     if fmt is None and str(output) == STDOUT:
         raise click.UsageError("writing to standard output: give --format")
@@ -73,6 +85,9 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
         missions, planner = fleet_missions(result, scenario, uav)
         vehicles = [(name, loaded, path, planner) for name, loaded, path in missions]
     inputs = result_inputs(result, scenario)
+    first = vehicles[0][1].name  # a fleet vehicle's scenario is named FLEET/VEHICLE
+    remember_source(first.rpartition("/")[0] if fleet_names(result) else first,
+                    str(result_scenario_file(result, scenario)))
     for name, loaded, path, planner in vehicles:
         target = output if name is None or uav is not None else output.with_name(
             f"{output.stem}-{name}{output.suffix}")
@@ -112,11 +127,12 @@ def _result_flights(result: FilePath, scenario: str | None, uav: str | None
                     ) -> tuple[World, list[Flight], str]:
     """The world, the flights and the title a figure of ``result`` draws (one vehicle, or
     every vehicle of a fleet's result with a path)."""
-    from uavplan.outputs.report import read_flights
+    from uavplan.outputs.report import read_flights, result_scenario_file
     from uavplan.viz.plot import fleet_flights, solo_flight
     from uavplan.world.core import World
 
     loaded, flights, planner = read_flights(result, scenario, uav)
+    remember_source(loaded.name, str(result_scenario_file(result, scenario)))
     if loaded.fleet is None:
         return World.from_scenario(loaded), solo_flight(flights[0][1], planner), planner
     title = (f"{planner}, vehicle {uav}" if uav is not None else
