@@ -63,6 +63,7 @@ __all__ = [
     "check_run_arguments",
     "endpoint_result",
     "finish",
+    "is_cancelled",
     "lattice_frame",
     "lattice_path",
     "planner_specs",
@@ -230,6 +231,11 @@ class CancelToken:
         return self._event.is_set()
 
 
+def is_cancelled(token: CancelToken | None) -> bool:
+    """Whether ``token`` is given and set (a run without one is never cancelled by it)."""
+    return token is not None and token.cancelled
+
+
 @dataclass
 class TerminationClock:
     """A :class:`Termination` applied to one run; ``reason`` says why it stopped once it has
@@ -259,11 +265,17 @@ class TerminationClock:
     def out_of_time(self) -> bool:
         """True, with ``reason`` set, once the time limit has passed or the run was cancelled
         (``reason`` ``cancelled``: by the token, or by :meth:`cancelled` on Ctrl-C)."""
-        if self.cancel is not None and self.cancel.cancelled:
+        if is_cancelled(self.cancel):
             self.reason = "cancelled"
         limit = self.rule.time_limit
         if self.reason != "cancelled" and limit is not None and self.elapsed >= limit:
             self.reason = "time_limit"  # also after the loop ended, for work done after it
+        return self.cut_short
+
+    @property
+    def cut_short(self) -> bool:
+        """Whether the time limit or a cancel ended the run: nothing more may run after it
+        (as it stands when the run was last checked, :meth:`out_of_time`)."""
         return self.reason in ("time_limit", "cancelled")
 
     def cancelled(self) -> None:
@@ -274,7 +286,7 @@ class TerminationClock:
         """Record that the run's best stopped improving (a planner that counts its own
         stagnation), unless its time limit or a cancel has already ended it: those say that
         nothing more may run (a colony's corridor search after it, say), so they stand."""
-        if self.reason not in ("time_limit", "cancelled"):
+        if not self.cut_short:
             self.reason = "stagnation"
 
     def update(self, iteration: int, budget: int, best_cost: float | None = None) -> bool:
@@ -286,7 +298,7 @@ class TerminationClock:
             self._best = min(self._best, best_cost)
         stale = (best_cost is not None and self.rule.stagnation is not None
                  and self._stale >= self.rule.stagnation)
-        if iteration >= budget and not (self.cancel is not None and self.cancel.cancelled):
+        if iteration >= budget and not is_cancelled(self.cancel):
             self.reason = "iterations"
         elif not self.out_of_time() and stale:
             self.reason = "stagnation"
@@ -360,13 +372,12 @@ class Planner(ABC):
         local = problem.local
         if warm_start is not None and local is not problem:
             warm_start = warm_start.moved(*(-v for v in problem.world.origin))
-        cancelled = cancel is not None and cancel.cancelled
-        compile_s = 0.0 if cancelled else prepare_kernels(self, local)  # not charged to the limit
+        compile_s = (0.0 if is_cancelled(cancel)  # never charged to the time limit
+                     else prepare_kernels(self, local))
         searched = local if form is None else local.with_paper_cost(*form)
         stop = rule.start(cancel=cancel)
         try:
-            result = (self._interrupted(searched, seed, stop)
-                      if cancelled or (cancel is not None and cancel.cancelled)
+            result = (self._interrupted(searched, seed, stop) if is_cancelled(cancel)
                       else self._solve(searched, seed=seed, stop=stop, callback=callback,
                                        warm_start=warm_start))
         except KeyboardInterrupt:

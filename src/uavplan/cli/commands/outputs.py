@@ -76,7 +76,8 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
     if fmt is None and str(output) == STDOUT:
         raise click.UsageError("writing to standard output: give --format")
     fmt = fmt or format_of(str(output))
-    if not fleet_names(result):
+    fleet = bool(fleet_names(result))
+    if not fleet:
         vehicles = [(None, *read_result(result, scenario, uav))]
     elif uav is None and str(output) == STDOUT:
         raise click.UsageError("a fleet's missions go to one file each: give -o a file name "
@@ -86,7 +87,7 @@ def export_command(result: FilePath, fmt: str | None, altitude: float | None,
         vehicles = [(name, loaded, path, planner) for name, loaded, path in missions]
     inputs = result_inputs(result, scenario)
     first = vehicles[0][1].name  # a fleet vehicle's scenario is named FLEET/VEHICLE
-    remember_source(first.rpartition("/")[0] if fleet_names(result) else first,
+    remember_source(first.rpartition("/")[0] if fleet else first,
                     str(result_scenario_file(result, scenario)))
     for name, loaded, path, planner in vehicles:
         target = output if name is None or uav is not None else output.with_name(

@@ -437,7 +437,7 @@ class Colony(Planner):
                 else lattice_path(lattice, best, problem.scenario, setup.step_dt))
         polished: dict[str, object] = {} if local is None else local.stats()
         if (_ends_with_a_corridor_search(p, problem) and path is not None
-                and stop.reason not in ("time_limit", "cancelled")):
+                and not stop.cut_short):
             expand = (partial(_space_time, problem, setup, spec.max_steps, corridor_states)
                       if local is None else lambda: local.full)
             path, corridor = _polished(problem, expand, best, path, p.corridor, stop)

@@ -36,7 +36,7 @@ import numpy as np
 from uavplan.errors import ParameterError
 from uavplan.evaluation.fleet import SEPARATION_TOLERANCE, closest_approaches, closest_instant
 from uavplan.model.scenario import MobileThreat
-from uavplan.planners.base import CancelToken, Planner, check_run_arguments
+from uavplan.planners.base import CancelToken, Planner, check_run_arguments, is_cancelled
 from uavplan.planners.fleet.prioritized import FleetClock, prioritized_on
 from uavplan.planners.fleet.result import (
     FleetResult,
@@ -133,7 +133,7 @@ class _Search:
     def must_stop(self) -> bool:
         """Whether the budget, the node cap or a cancel ends the search now (and why)."""
         if self.stopped is None:
-            if self.cancel is not None and self.cancel.cancelled:
+            if is_cancelled(self.cancel):
                 self.stopped = "cancelled"
             elif self.clock.out_of_time():
                 self.stopped = "time_limit"
