@@ -221,6 +221,23 @@ def test_a_missing_geographic_file_names_the_scenario_and_field(tmp_path, fields
         _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, **fields)
 
 
+@pytest.mark.parametrize(("fields", "file", "message"), [
+    ({"no_fly_zones": [{"file": "zones.gpx"}]}, "zones.gpx",
+     r"scenario\.yaml: no_fly_zones\[0\]\.file: a zone file's suffix tells its format, one of "
+     r"\.geojson, \.json, \.kml \(got 'zones\.gpx'\)"),
+    ({"mobile_threats": [{"track": "traffic.gpx", "radius": 2.0}]}, "traffic.gpx",
+     r"scenario\.yaml: mobile_threats\[0\]\.track: a track file's suffix tells its format, "
+     r"one of \.csv, \.geojson, \.json \(got 'traffic\.gpx'\)"),
+])
+def test_a_geographic_file_of_another_format_is_refused_by_its_suffix(tmp_path, fields, file,
+                                                                      message) -> None:
+    """Neither reader takes a GPX file: it is refused in one line naming the scenario's field,
+    rather than parsed as GeoJSON or CSV (which printed a JSON or CSV syntax error)."""
+    (tmp_path / file).write_text('<?xml version="1.0"?><gpx version="1.1"><trk/></gpx>')
+    with pytest.raises(ScenarioError, match=message):
+        _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10}, **fields)
+
+
 def test_a_self_crossing_zone_is_refused(tmp_path) -> None:
     with pytest.raises(ScenarioError, match=r"no_fly_zones\[0\]: must be a simple polygon"):
         _scenario(tmp_path, map={"xmin": 0, "xmax": 14, "ymin": 0, "ymax": 10},

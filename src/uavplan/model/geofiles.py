@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +18,7 @@ from uavplan.errors import ScenarioError, glimpse
 from uavplan.model.files import csv_rows, parse_json, read_text
 from uavplan.model.geodesy import Origin, to_local
 
-__all__ = ["local_point", "read_track", "read_zones"]
+__all__ = ["TRACK_READERS", "ZONE_READERS", "local_point", "read_track", "read_zones"]
 
 
 def local_point(value: dict[str, Any], origin: Origin, source: str, field: str
@@ -121,13 +122,26 @@ def _kml_polygons(text: str, source: str) -> list[Any]:
     return polygons
 
 
-def read_zones(file: Path, origin: Origin) -> list[dict[str, Any]]:
-    """The polygons of a GeoJSON or KML file as zones in map metres
-    (``{"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...]}``)."""
+def _reader(file: Path, readers: dict[str, Callable[[str, str], Any]], kind: str,
+            reference: tuple[str, str]) -> Callable[[str, str], Any]:
+    """The reader of ``file``'s format, told by its suffix; a file of another kind (a GPX
+    track, say) is refused in one line naming the ``reference`` to it (scenario file, field)
+    rather than parsed as the wrong format."""
+    reader = readers.get(file.suffix.lower())
+    if reader is None:
+        raise ScenarioError(*reference, f"a {kind}'s suffix tells its format, one of "
+                            f"{', '.join(readers)}", file.name)
+    return reader
+
+
+def read_zones(file: Path, origin: Origin, reference: tuple[str, str]
+               ) -> list[dict[str, Any]]:
+    """The polygons of a GeoJSON or KML file (by its suffix, :data:`ZONE_READERS`) as zones
+    in map metres (``{"polygon": [[x, y], ...], "holes": [[[x, y], ...], ...]}``);
+    ``reference``: the scenario file and field that name it."""
     source = str(file)
-    text = read_text(file, "zone file")
-    polygons = (_kml_polygons(text, source) if file.suffix.lower() == ".kml"
-                else _geojson_polygons(text, source))
+    reader = _reader(file, ZONE_READERS, "zone file", reference)
+    polygons = reader(read_text(file, "zone file"), source)
     if not polygons:
         raise ScenarioError(source, "", "has no Polygon or MultiPolygon")
     zones = []
@@ -188,12 +202,13 @@ def _csv_track(text: str, source: str) -> list[list[Any]]:
     return rows
 
 
-def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
+def _track_rows(file: Path, reference: tuple[str, str]) -> np.ndarray:
     """``[t, lat, lon]`` rows (``[t, lat, lon, alt]`` when every report has an altitude) of a
-    CSV or GeoJSON Point track, checked: numbers (not booleans or text), finite, lat and lon
-    in range, times increasing strictly."""
-    rows = (_geojson_track(text, source) if suffix in (".geojson", ".json")
-            else _csv_track(text, source))
+    CSV or GeoJSON Point track (by its suffix, :data:`TRACK_READERS`), checked: numbers (not
+    booleans or text), finite, lat and lon in range, times increasing strictly."""
+    source = str(file)
+    reader = _reader(file, TRACK_READERS, "track file", reference)
+    rows = reader(read_text(file, "track file"), source)
     if not rows:
         raise ScenarioError(source, "", "a track needs at least one report")
     width = len(rows[0])
@@ -215,8 +230,8 @@ def _track_rows(text: str, source: str, suffix: str) -> np.ndarray:
     return array
 
 
-def read_track(file: Path, origin: Origin, prediction_s: float, three_d: bool = False
-               ) -> list[list[float]]:
+def read_track(file: Path, origin: Origin, prediction_s: float, reference: tuple[str, str],
+               three_d: bool = False) -> list[list[float]]:
     """A track file as a ``[[t, x, y], ...]`` trajectory in map metres: the reports, then one
     knot ``prediction_s`` after the last at the last leg's velocity (constant-velocity
     prediction; a single report stays put).
@@ -224,8 +239,9 @@ def read_track(file: Path, origin: Origin, prediction_s: float, three_d: bool = 
     In a 3-D scenario (``three_d``) a track with altitudes (AMSL) is ``[[t, x, y, z], ...]``
     with z above ``origin.alt``, the map's datum: the threat is then a sphere at that height.
     Without altitudes it stays a vertical column, as in 2-D, where altitudes are not used.
+    ``reference``: the scenario file and field that name the track.
     """
-    rows = _track_rows(read_text(file, "track file"), str(file), file.suffix.lower())
+    rows = _track_rows(file, reference)
     xy = to_local(rows[:, 1], rows[:, 2], origin)
     knots = np.column_stack([rows[:, 0], xy])
     if three_d and rows.shape[1] == 4:
@@ -235,3 +251,11 @@ def read_track(file: Path, origin: Origin, prediction_s: float, three_d: bool = 
         velocity = (last[1:] - before[1:]) / (last[0] - before[0])
         knots = np.vstack([knots, [last[0] + prediction_s, *(last[1:] + velocity * prediction_s)]])
     return knots.round(6).tolist()
+
+
+#: The zone file formats, by suffix.
+ZONE_READERS: dict[str, Callable[[str, str], Any]] = {
+    ".geojson": _geojson_polygons, ".json": _geojson_polygons, ".kml": _kml_polygons}
+#: The track file formats, by suffix.
+TRACK_READERS: dict[str, Callable[[str, str], Any]] = {
+    ".csv": _csv_track, ".geojson": _geojson_track, ".json": _geojson_track}

@@ -106,7 +106,7 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
                 raise ScenarioError(source, f"mobile_threats[{i}].prediction_s",
                                     f"must be seconds in [0, {MAX_PREDICTION_S:g}]", prediction)
             threat["trajectory"] = _geofiles().read_track(
-                track, _origin(out, source, field), prediction,
+                track, _origin(out, source, field), prediction, (source, field),
                 three_d=out.get("altitude") is not None)
     zones = out.get("no_fly_zones")
     if isinstance(zones, list) and any(isinstance(z, dict) and "file" in z for z in zones):
@@ -121,7 +121,8 @@ def localize(data: dict[str, Any], source: str, base_dir: Path | None, confine: 
                                         "are)")
                 file = regular_file(resolve_reference(zone["file"], base_dir, source, field,
                                                       confine), "zone file", source, field)
-                expanded += _geofiles().read_zones(file, _origin(out, source, field))
+                expanded += _geofiles().read_zones(file, _origin(out, source, field),
+                                                   (source, field))
             else:
                 expanded.append(zone)
         out["no_fly_zones"] = expanded
