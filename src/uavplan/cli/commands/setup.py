@@ -22,7 +22,7 @@ def prepare_command() -> int:
     with warnings_as_lines():
         seconds = prepare_planners()
     removed = remove_stale_caches(PACKAGE, SourceTreeLocator._tree)
-    click.echo(f"kernels ready for every planner and kind of scenario in {seconds:.1f} s"
+    click.echo(f"kernels ready for every installed planner and kind of scenario in {seconds:.1f} s"
                + (f"; {len(removed)} stale cache folder{'s' * (len(removed) > 1)} removed"
                   if removed else ""))
     return EXIT_OK
