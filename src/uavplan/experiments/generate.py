@@ -18,6 +18,7 @@ import math
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import yaml
@@ -33,6 +34,9 @@ from uavplan.experiments.limits import (
 from uavplan.model.scenario import Scenario, scenario_from_dict
 from uavplan.world.geometry import vector_length
 from uavplan.world.portable import portable_hypot
+
+if TYPE_CHECKING:
+    from uavplan.model.occupancy import MovingAIQuery
 
 __all__ = [
     "ENCOUNTERS",
@@ -409,6 +413,19 @@ def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mo
     return scenario_from_dict(document, name)
 
 
+def _check_query_map(query: MovingAIQuery, map_file: Path, source: str) -> None:
+    """A ``.scen`` query names its map and that map's size: refuse one written for another map
+    (a .scen copied beside the wrong .map would plan between cells it never meant)."""
+    from uavplan.model.occupancy import load_occupancy
+
+    height, width = load_occupancy(map_file, "movingai").shape
+    if Path(query.map_name).name != map_file.name or (query.width, query.height) != (width,
+                                                                                     height):
+        raise ScenarioError(source, "", f"its queries are for {Path(query.map_name).name} of "
+                            f"{query.width} × {query.height} cells, not {map_file.name} of "
+                            f"{width} × {height}")
+
+
 def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scenario:
     """A Moving AI map (1 m cells) planned between the ends of the longest query of its
     ``.scen`` file, with ``n_mobile`` threats crossing the shortest path when the UAV passes."""
@@ -416,7 +433,9 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     from uavplan.planners.registry import get_planner
     from uavplan.world.core import Problem
 
-    query = max(read_movingai_scen(Path(f"{map_file}.scen")), key=lambda q: q.optimal_length)
+    queries = Path(f"{map_file}.scen")
+    query = max(read_movingai_scen(queries), key=lambda q: q.optimal_length)
+    _check_query_map(query, Path(map_file), str(queries))
     name = f"{Path(map_file).stem}-{n_mobile}m"
     start, goal = query.points()
     document = {
