@@ -3,6 +3,7 @@ compares this tree against."""
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import subprocess
@@ -13,6 +14,15 @@ from importlib.metadata import version
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def bench_parser(doc: str) -> argparse.ArgumentParser:
+    """The command line of a benchmark: its docstring's first paragraph as the description and
+    the rest (how to run it, what it writes) after the options, so that ``--help`` shows it
+    and an option the benchmark does not take is refused before anything runs."""
+    first, _, rest = doc.strip().partition("\n\n")
+    return argparse.ArgumentParser(description=first, epilog=rest.strip(),
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
 def machine_description() -> str:

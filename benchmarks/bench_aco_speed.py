@@ -14,7 +14,6 @@ Writes benchmarks/results/aco_speed.md.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import random
@@ -23,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario
 from uavplan.planners import get_planner
@@ -164,7 +163,7 @@ def compiled_rows(name: str, scenario, iterations: int, py_rate: float) -> list[
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--iterations", type=int, default=100)
     parser.add_argument("--python-iterations", type=int, default=10)
     args = parser.parse_args()

@@ -11,11 +11,10 @@ so a budget shorter than it is overrun by it. Writes benchmarks/results/budget.m
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.experiments.generate import ScaleCase, scale_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.base import prepare_planners
@@ -34,7 +33,7 @@ def _row(label: str, budget: float, planner: str, run: str, result, seconds: flo
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--budgets", type=float, nargs="+", default=[1.0, 5.0])
     parser.add_argument("--maps", type=int, nargs="+", default=[11, 12])
     args = parser.parse_args()

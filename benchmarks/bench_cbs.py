@@ -14,7 +14,6 @@ proved for every fleet of ≤ 4 UAVs. Writes benchmarks/results/cbs.md.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import math
 import time
@@ -24,7 +23,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan import scenario_path
 from uavplan.evaluation.fleet import evaluate_fleet
 from uavplan.model.scenario import scenario_from_dict
@@ -88,7 +87,7 @@ def _cost(value: float | None) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--uavs", type=int, nargs="+", default=[2, 3, 4])
     parser.add_argument("--routes", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--time-limit", type=float, default=60.0)

@@ -9,7 +9,6 @@ Writes benchmarks/results/classic_grid.md.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import tempfile
@@ -17,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.world.core import Problem
@@ -50,7 +49,7 @@ def classic_scenario(folder: Path):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=21)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:

@@ -18,7 +18,6 @@ evaluation), *ant-steps/s* the search loop's rate.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -29,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suite
 from uavplan.model.occupancy import read_movingai_scen
@@ -219,7 +218,7 @@ def choices(seeds: int) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--queries", type=int, default=3,
                         help="longest random512-20-0 queries to run")

@@ -22,12 +22,11 @@ benchmarks/results/corridor.md.
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from pathlib import Path
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.experiments.generate import (
     ScaleCase,
     encounter_scenario,
@@ -102,7 +101,7 @@ def set_rows(label: str, scenarios: list[Scenario], settings: dict[str, dict[str
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=3)
     args = parser.parse_args()
     load_s = prepare_planners(["aco-apf", "optimal"])

@@ -13,7 +13,6 @@ benchmarks/results/first_run.md.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -22,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "first_run.md"
@@ -76,7 +75,7 @@ def measure(src: Path) -> tuple[list[str], float | None]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--src", type=Path, default=ROOT / "src")
     parser.add_argument("--output", type=Path, default=RESULTS)
     args = parser.parse_args()

@@ -13,11 +13,10 @@ benchmarks/results/fleet.md.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.evaluation.fleet import evaluate_fleet
 from uavplan.experiments.generate import fleet_scenario
 from uavplan.planners import get_planner
@@ -40,7 +39,7 @@ def _lower_bound(world: World) -> tuple[float, int]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--maps", type=int, nargs="+", default=list(range(10)))
     parser.add_argument("--uavs", type=int, default=8)
     args = parser.parse_args()

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.model.scenario import Scenario
 from uavplan.planners import get_planner
@@ -47,6 +47,7 @@ def optimum(scenario: Scenario) -> tuple[float, float, float]:
 
 
 def main() -> None:
+    bench_parser(__doc__).parse_args()
     rows = []
     for name in bundled_scenarios(3):
         flat = name.removesuffix("-3d")

@@ -14,7 +14,6 @@ Writes benchmarks/results/grid_peers.md.
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import tempfile
@@ -25,7 +24,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from bench_colony_scale import movingai_queries, random_grid
 from peers.grid_aco import GridACO
 from uavplan.model.occupancy import load_occupancy
@@ -111,7 +110,7 @@ def compare(scenario: Scenario, seeds: int) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--queries", type=int, default=2)
     args = parser.parse_args()

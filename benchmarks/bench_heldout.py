@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from bench_corridor import SETTINGS, held_out_sets, set_rows
 from uavplan.planners.base import prepare_planners
 
@@ -26,6 +26,7 @@ FIRST_SEED, SEEDS = 4, 3
 
 
 def main() -> None:
+    bench_parser(__doc__).parse_args()
     load_s = prepare_planners(["aco-apf", "optimal"])
     defaults = {"defaults (corridor 3)": SETTINGS["defaults (corridor 3)"]}
     rows = ["| fresh held-out set | setting | success | median gap | worst gap | time (s) "

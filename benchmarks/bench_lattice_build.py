@@ -11,14 +11,13 @@ The map is the scale suite's 160 m case (200 circles, seed 11) at ``resolution``
 
 from __future__ import annotations
 
-import argparse
 import statistics
 import time
 from pathlib import Path
 
 import numpy as np
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.experiments.generate import ScaleCase, scale_scenario
 from uavplan.world.core import Problem
 from uavplan.world.lattice.grid import OFFSETS, PlaneLayout, plane_layout
@@ -51,7 +50,7 @@ def _moves(layout: PlaneLayout) -> tuple[np.ndarray, np.ndarray]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--resolution", type=float, default=0.15)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()

@@ -27,7 +27,6 @@ Writes benchmarks/results/mapf.md and benchmarks/results/mapf.png.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import signal
@@ -39,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.model.occupancy import MovingAIQuery, read_movingai_scen
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
@@ -182,7 +181,7 @@ def _figure(rows: list[dict[str, Any]], maps: list[str], who: list[str]) -> None
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--maps", nargs="+",
                         default=["random512-20-0", "den520d", "Boston_0_256"])
     parser.add_argument("--agents", type=int, nargs="+", default=[10, 20, 30, 50, 100, 200])

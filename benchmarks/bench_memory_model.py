@@ -11,14 +11,13 @@ Writes benchmarks/results/memory_model.md.
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.world.lattice.grid import NODE_BYTES
 
 RESULTS = Path(__file__).parent / "results" / "memory_model.md"
@@ -70,7 +69,7 @@ def measure(what: str, side: int) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--sides", type=int, nargs="+", default=[1000, 1500, 2000])
     args = parser.parse_args()
     rows = []

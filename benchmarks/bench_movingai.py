@@ -14,7 +14,6 @@ Writes benchmarks/results/movingai.md.
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.model.occupancy import read_movingai_scen
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners.exact.kernels import astar_lattice
@@ -64,7 +63,7 @@ def sample(queries, count: int, rng: np.random.Generator):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--per-map", type=int, default=40)
     parser.add_argument("--networkx-per-map", type=int, default=5)
     args = parser.parse_args()

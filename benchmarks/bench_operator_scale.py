@@ -20,7 +20,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "operator_scale.md"
@@ -111,6 +111,7 @@ def fifty_threats() -> dict:
 
 
 def main() -> None:
+    bench_parser(__doc__).parse_args()
     environment = os.environ | {"PYTHONPATH": str(ROOT / "src")}
     rows = []
     for document in (six_threats(), fifty_threats()):

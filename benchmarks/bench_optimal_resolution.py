@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.experiments.generate import scale_suite
 from uavplan.planners import get_planner
@@ -26,6 +26,7 @@ FRACTIONS = (1.0, 0.5, 0.25, 0.125, 0.0625)
 
 
 def main() -> None:
+    bench_parser(__doc__).parse_args()
     header = " | ".join(f"h/{round(1 / f)}v" if f < 1 else "h/v" for f in FRACTIONS)
     lines = [
         "# `optimal`: total cost against time resolution",

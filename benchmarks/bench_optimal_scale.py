@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import load_scenario
 from uavplan.experiments.generate import SCALE_CASES, scale_scenario, scale_suite, write_scenarios
 from uavplan.model.scenario import Scenario
@@ -137,7 +137,7 @@ def table_row(scenario: Scenario, row: dict, dense: dict | None, dense_gib: floa
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--child", nargs=2, metavar=("FILE", "MODE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:

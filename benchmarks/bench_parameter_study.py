@@ -13,14 +13,13 @@ Writes benchmarks/results/parameter_study.md and docs/figures/parameter-study.pn
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, bundled_scenarios
 from uavplan.experiments.compare import compare
 from uavplan.experiments.statistics import summarize
@@ -48,7 +47,7 @@ def gaps(files: list[str], params: dict, seeds: int) -> tuple[list[float], float
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=8)
     parser.add_argument("--base", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()

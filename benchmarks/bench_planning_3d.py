@@ -11,7 +11,6 @@ and ``optimal`` each at most 60 s per run.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import resource
@@ -21,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.experiments.generate import volume_scenario
 from uavplan.planners import get_planner
 from uavplan.world.core import World
@@ -55,7 +54,7 @@ def measure(planner: str, seed: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--child", nargs=2)
     args = parser.parse_args()

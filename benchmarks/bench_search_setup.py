@@ -14,14 +14,13 @@ Writes benchmarks/results/search_setup.md.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-from _machine import ROOT, base_tree, write_results
+from _machine import ROOT, base_tree, bench_parser, write_results
 
 RESULTS = Path(__file__).parent / "results" / "search_setup.md"
 SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
@@ -59,7 +58,7 @@ def measure(src: Path, frame: str) -> dict[str, object]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--base", required=True, help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()

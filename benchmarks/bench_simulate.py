@@ -13,14 +13,13 @@ Writes benchmarks/results/simulate.md.
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.experiments.simulate import simulate
 from uavplan.model.scenario import ScenarioError, scenario_from_dict
 from uavplan.planners import get_planner
@@ -65,7 +64,7 @@ def world_pair(rng: np.random.Generator) -> tuple:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--pairs", type=int, default=50)
     parser.add_argument("--iterations", type=int, default=150)
     parser.add_argument("--stagnation", type=int, default=30)

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 from uavplan.model.scenario import scenario_from_dict
 from uavplan.planners import get_planner
 from uavplan.planners.base import prepare_planners
@@ -104,6 +104,7 @@ def _cell(run: dict[str, Any]) -> str:
 
 
 def main() -> None:
+    bench_parser(__doc__).parse_args()
     prepare_planners(["sipp", "optimal"])
     body = ["| arrangement | planner | expanded | time (s) | arrival (s) |",
             "|---|---|---|---|---|"]

@@ -8,12 +8,11 @@ Writes benchmarks/results/smoothing.md.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan import bundled_scenario, bundled_scenarios, load_scenario
 from uavplan.planners import get_planner
 from uavplan.planners.smoothing import smooth_result
@@ -23,7 +22,7 @@ RESULTS = Path(__file__).parent / "results" / "smoothing.md"
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, default=10)
     args = parser.parse_args()
     lines = [

@@ -18,7 +18,6 @@ Writes benchmarks/results/spso.md.
 
 from __future__ import annotations
 
-import argparse
 import functools
 import json
 import statistics
@@ -31,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from _machine import write_results
+from _machine import bench_parser, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(__file__).parent / "results" / "spso.md"
@@ -93,7 +92,7 @@ def lattice_then_fewer_nodes(planner: str, seed: int | None, **params: object
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--time-limit", type=float, default=50.0)
     parser.add_argument("--jobs", type=int, default=2)

@@ -14,7 +14,6 @@ Writes benchmarks/results/startup.md.
 
 from __future__ import annotations
 
-import argparse
 import os
 import resource
 import statistics
@@ -23,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results" / "startup.md"
@@ -56,7 +55,7 @@ def seconds(arguments: list[str]) -> tuple[float, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--runs", type=int, default=9)
     args = parser.parse_args()
     load_before = os.getloadavg()

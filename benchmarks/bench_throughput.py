@@ -10,12 +10,11 @@ Writes benchmarks/results/bench_throughput.md.
 
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 from pathlib import Path
 
-from _machine import machine_description
+from _machine import bench_parser, machine_description
 from uavplan.experiments.bench import BenchConfig, run_bench
 from uavplan.experiments.generate import generate_scenarios, write_scenarios
 from uavplan.experiments.runs import RunSpec, run_one
@@ -25,7 +24,7 @@ RESULTS = Path(__file__).parent / "results" / "bench_throughput.md"
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--scenarios", type=int, default=12)
     parser.add_argument("--seeds", type=int, default=4)
     args = parser.parse_args()

@@ -13,14 +13,13 @@ Writes benchmarks/results/walk_speed.md (or NAME.md there).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-from _machine import ROOT, base_tree, write_results
+from _machine import ROOT, base_tree, bench_parser, write_results
 
 RESULTS = Path(__file__).parent / "results" / "walk_speed.md"
 CASES = ("scale-80m-60s-10m", "scale-160m-200s-20m")
@@ -65,7 +64,7 @@ def measure(src: Path, case: str, iterations: int) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = bench_parser(__doc__)
     parser.add_argument("--base", required=True, help="git revision to compare against")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=100)
