@@ -579,3 +579,29 @@ def test_a_fleet_result_with_bad_entries_is_refused_in_one_line(
             "view": ["view", str(result), "-o", str(tmp_path / "v.html")]}[command]
     code, _, err = run(args, capsys)
     assert code == 2 and err.count("\n") == 1 and err.startswith(f"{result}: {message} (got ")
+
+
+def test_a_failed_vehicle_keeps_its_partial_path_with_the_evaluators_metrics() -> None:
+    """A vehicle whose run failed but kept a path (a population planner's best, infeasible)
+    is written with that path: its metrics and the fleet's makespan are the evaluator's, as
+    ``evaluate`` scores the written result, not null beside a path."""
+    from uavplan.planners.fleet.result import scored_fleet
+    from uavplan.result import Result
+
+    world = _world(HEAD_ON)
+    planner = get_planner("astar")
+    through = np.array([[2.0, 10.0], [5.0, 5.0], [18.0, 10.0]])
+    times = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(through, axis=0).T))])
+    failed = Result(planner="astar", status=Status.INFEASIBLE, scenario="fleet", seed=None,
+                    params={}, path=Path(through, times), metrics=None)
+    flown = planner.plan(world.vehicle_problem(1))
+    fleet = scored_fleet(world, planner, None, {0: failed, 1: flown}, Status.INFEASIBLE,
+                         "east: infeasible", order=("east", "west"), orderings=1,
+                         plan_time_s=0.0)
+    expected = evaluate(world.vehicle_problem(0), through, times)
+    assert not expected.feasible and "static threat" in expected.violation
+    assert fleet.vehicles[0].metrics == expected
+    entry = fleet.to_dict()["fleet"][0]
+    assert entry["path"] is not None and entry["metrics"] == expected.to_dict()
+    assert fleet.metrics.makespan == max(times[-1], float(flown.path.times[-1]))
+    assert fleet.metrics.total_cost == expected.total_cost + flown.metrics.total_cost

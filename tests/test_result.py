@@ -28,3 +28,29 @@ def test_bad_times_are_refused_naming_the_first_bad_one(times, expected) -> None
 def test_equal_times_are_allowed() -> None:
     path = Path(WAYPOINTS, np.array([0.0, 1.0, 1.0]))
     assert path.to_dict()["times"] == [0.0, 1.0, 1.0]
+
+
+def test_paths_and_results_compare_by_value() -> None:
+    """``==`` on a Path compares its arrays value for value (it raised 'truth value of an
+    array is ambiguous'), so a Result read back from its JSON equals the one written."""
+    from uavplan import bundled_scenario
+    from uavplan.errors import ScenarioError
+    from uavplan.model.scenario import load_scenario
+    from uavplan.planners import get_planner
+    from uavplan.result import Result
+    from uavplan.world.core import Problem
+
+    path = Path(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([0.0, 1.0]))
+    assert path == Path(path.waypoints.copy(), path.times.copy())
+    assert path != Path(path.waypoints, np.array([0.0, 2.0]))
+    assert path != Path(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0]]), np.zeros(3))
+    with pytest.raises(TypeError, match="unhashable"):
+        hash(path)
+    result = get_planner("astar").plan(Problem.from_scenario(
+        load_scenario(bundled_scenario("paper-set1-mixed"))))
+    again = Result.from_dict(result.to_dict())
+    assert again == result and again.path == result.path
+    row = {**result.to_dict(), "status": "error"}
+    with pytest.raises(ScenarioError, match=r"^result: status: must be one of success, .*a row "
+                                            r"with status error records a run that raised"):
+        Result.from_dict(row)

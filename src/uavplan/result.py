@@ -49,7 +49,7 @@ class Status(StrEnum):
     MEMORY_LIMIT = "memory_limit"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Path:
     """A timed polyline in the original map frame: (n, 2) waypoints — (n, 3), [x, y, z], in a
     3-D scenario — and one time for each.
@@ -71,6 +71,16 @@ class Path:
             raise PathError("path", "times", f"need one time per waypoint ({shape[0]})",
                             list(count))
         _check_times(self.times)
+
+    def __eq__(self, other: object) -> bool:
+        """The same waypoints and times, value for value (a Path holds arrays, which ``==``
+        compares element by element); unhashable, as its arrays are."""
+        if not isinstance(other, Path):
+            return NotImplemented
+        return (np.array_equal(self.waypoints, other.waypoints)
+                and np.array_equal(self.times, other.times))
+
+    __hash__ = None  # type: ignore[assignment]
 
     def to_dict(self) -> dict[str, list[Any]]:
         """``{"waypoints": [[x, y], ...], "times": [...]}`` (``[x, y, z]`` in 3-D)."""
@@ -207,7 +217,7 @@ class Result:
         """The Result of a :meth:`to_dict` object (a ``--json`` result or a row); its
         ``warm_state``, never written, is None."""
         path, metrics = data.get("path"), data.get("metrics")
-        return cls(planner=data["planner"], status=Status(data["status"]),
+        return cls(planner=data["planner"], status=_status(data["status"]),
                    scenario=data["scenario"], seed=data.get("seed"),
                    params=dict(data.get("params", {})),
                    path=None if path is None else Path.from_dict(path),
@@ -215,6 +225,17 @@ class Result:
                    message=data.get("message", ""), history=dict(data.get("history", {})),
                    snapshots={int(k): v for k, v in data.get("snapshots", {}).items()},
                    stats=RunStats.from_dict(data.get("stats", {})))
+
+
+def _status(value: Any) -> Status:
+    """The :class:`Status` named ``value``, or a one-line error: a row of ``compare`` or
+    ``bench`` whose run raised has status ``error`` and records no result."""
+    try:
+        return Status(value)
+    except ValueError:
+        kinds = ", ".join(s.value for s in Status)
+        raise ScenarioError("result", "status", f"must be one of {kinds} (a row with status "
+                            "error records a run that raised, not a result)", value) from None
 
 
 def _check_times(times: Any) -> None:
