@@ -235,6 +235,11 @@ def test_geojson_is_cut_at_the_antimeridian() -> None:
     assert line["geometry"]["type"] == "MultiLineString"
     west, east = line["geometry"]["coordinates"]
     assert west[-1][0] == 180.0 and east[0][0] == -180.0 and west[-1][1:] == east[0][1:]
+    # the times follow the parts, one per position, the cut's on both sides between its ends
+    times = line["properties"]["times_s"]
+    assert [len(part) for part in times] == [len(west), len(east)] == [3, 2]
+    assert times[0][:2] == [0.0, 4.0] and times[1][-1] == 8.0
+    assert 4.0 < times[0][-1] == times[1][0] < 8.0
     assert all(0 < p[0] <= 180 for p in west) and all(-180 <= p[0] < 0 for p in east)
     east_of_origin = _enu(scenario, [west[-1][1]], [west[-1][0]])[0]
     assert east_of_origin[1] == pytest.approx(1.0, abs=0.01)  # the cut lies on the path

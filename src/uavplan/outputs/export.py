@@ -235,21 +235,26 @@ def _world_copy(lon: float) -> int:
     return math.floor((lon + 180.0) / 360.0)
 
 
-def _split_line(lon: np.ndarray, lat: np.ndarray, height: np.ndarray) -> list[list[list[float]]]:
-    """A line's ``[lon, lat, h]`` parts, cut where it crosses the antimeridian (RFC 7946
-    §3.1.9), the crossing point interpolated and written on both sides."""
+def _split_line(lon: np.ndarray, lat: np.ndarray, values: np.ndarray
+                ) -> list[tuple[list[list[float]], list[list[float]]]]:
+    """A line's parts where it crosses the antimeridian (RFC 7946 §3.1.9): each part's
+    ``[lon, lat]`` positions and the rows of ``values`` (one row per point: height, time, …)
+    at them; a crossing point, written on both sides, gets its position and values
+    interpolated along its segment."""
     lon = _unwrapped(lon)
-    parts: list[list[list[float]]] = [[]]
+    parts: list[tuple[list[list[float]], list[list[float]]]] = [([], [])]
     for i in range(len(lon)):
         if i and _world_copy(lon[i - 1]) != _world_copy(lon[i]):
             edge = 360.0 * max(_world_copy(lon[i - 1]), _world_copy(lon[i])) - 180.0
             f = (edge - lon[i - 1]) / (lon[i] - lon[i - 1])
-            cut = [float(lat[i - 1] + f * (lat[i] - lat[i - 1])),
-                   float(height[i - 1] + f * (height[i] - height[i - 1]))]
+            cut_lat = float(lat[i - 1] + f * (lat[i] - lat[i - 1]))
+            cut = (values[i - 1] + f * (values[i] - values[i - 1])).tolist()
             side = 180.0 if lon[i] > lon[i - 1] else -180.0
-            parts[-1].append([side, *cut])
-            parts.append([[-side, *cut]])
-        parts[-1].append([float(_wrapped(lon[i])), float(lat[i]), float(height[i])])
+            parts[-1][0].append([side, cut_lat])
+            parts[-1][1].append(cut)
+            parts.append(([[-side, cut_lat]], [cut]))
+        parts[-1][0].append([float(_wrapped(lon[i])), float(lat[i])])
+        parts[-1][1].append(values[i].tolist())
     return parts
 
 
@@ -329,13 +334,22 @@ def _geojson(scenario: Scenario, path: Path, altitude: float | None, planner: st
     origin = _origin(scenario, "geojson")
     lat, lon, alt = _heights(scenario, path, altitude)
     _finite(lat, lon, alt, path.times)
-    parts = _split_line(lon, lat, alt)
-    line = ({"type": "LineString", "coordinates": parts[0]} if len(parts) == 1
-            else {"type": "MultiLineString", "coordinates": parts})
+    per_point = [alt, path.times] + ([path.waypoints[:, 2]] if path.is_3d else [])
+    parts = _split_line(lon, lat, np.column_stack(per_point))
+    coordinates = [[[*position, row[0]] for position, row in zip(*part, strict=True)]
+                   for part in parts]
+
+    def along(column: int) -> list[Any]:
+        """A per-point value in the nesting of the line's coordinates."""
+        values = [[row[column] for row in part[1]] for part in parts]
+        return values[0] if len(parts) == 1 else values
+
+    line = ({"type": "LineString", "coordinates": coordinates[0]} if len(parts) == 1
+            else {"type": "MultiLineString", "coordinates": coordinates})
     properties: dict[str, Any] = {"kind": "path", "scenario": scenario.name,
-                                  "planner": planner, "times_s": path.times.tolist()}
+                                  "planner": planner, "times_s": along(1)}
     if path.is_3d:
-        properties["z_m"] = path.waypoints[:, 2].tolist()
+        properties["z_m"] = along(2)
     else:
         properties["altitude_m"] = check_altitude(altitude)
     properties["height_reference"] = "AMSL"
