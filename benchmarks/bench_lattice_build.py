@@ -6,7 +6,7 @@ by side on the same moves, with the answers checked equal; then the whole lattic
     .venv/bin/python benchmarks/bench_lattice_build.py [--resolution 0.15] [--repeats 3]
 
 The map is the scale suite's 160 m case (200 circles, seed 11) at ``resolution`` metres: about
-1.1 million nodes at 0.15 m. Writes benchmarks/results/lattice_build.md.
+1.2 million nodes at 0.15 m. Writes benchmarks/results/lattice_build.md.
 """
 
 from __future__ import annotations
