@@ -89,6 +89,57 @@ def test_violations_are_named() -> None:
     assert fast.feasible and fast.min_mobile_clearance == pytest.approx(expected, rel=1e-12)
 
 
+def test_a_subpath_with_two_violations_names_the_first_by_kind_not_by_wording() -> None:
+    """Waypoint 1 lies outside the map and subpath 0, which reaches it, crosses a static
+    threat: the map edge is named (docs/model.md, the order of the violations), where the
+    alphabetical order of the messages named the threat."""
+    scenario = make_scenario(static_threats=[{"center": [3.0, 6.0], "radius": 1.0}],
+                             mobile_threats=[])
+    metrics = evaluate(Problem.from_scenario(scenario), [[1, 1], [5, 11], [9, 8]])
+    assert not metrics.feasible and metrics.violation == "waypoint 1 lies outside the map"
+    inside = evaluate(Problem.from_scenario(scenario), [[1, 1], [5, 9], [9, 8]])
+    assert inside.violation.startswith("subpath 0 enters a static threat")
+
+
+@pytest.mark.parametrize("frame", ["map", "aligned"])
+def test_under_the_step_model_only_a_lattice_moves_shape_may_be_flown_faster(frame) -> None:
+    """A diagonal move takes h / v, flown at √2 v: a subpath along a diagonal of either
+    frame's lattice may last L / (√2 v), one along no lattice move only L / v (any subpath
+    at √2 v was accepted, so a path could claim a speed the UAV never flies)."""
+    scenario = make_scenario(time_model="step", mobile_threats=[], static_threats=[],
+                             grid={"resolution": 0.5, "frame": frame})
+    problem = Problem.from_scenario(scenario)
+    across = np.array([[1.0, 1.0], [9.0, 8.0]])  # along SD: no diagonal of either lattice
+    length = math.hypot(8.0, 7.0)
+    assert evaluate(problem, across, [0.0, length]).feasible
+    with pytest.raises(PathError, match=r"times\[1\]: subpath 0 lasts 7\.5\d+ s .* along a "
+                                        r"lattice move, its share of h / v"):
+        evaluate(problem, across, [0.0, length / math.sqrt(2.0)])
+    # a map-frame diagonal, then the rest at v; and a diagonal of the aligned frame
+    map_diagonal = np.array([[1.0, 1.0], [4.0, 4.0], [9.0, 8.0]])
+    times = [0.0, 3.0, 3.0 + math.hypot(5.0, 4.0)]
+    assert evaluate(problem, map_diagonal, times).feasible
+    c, s = np.array([8.0, 7.0]) / length
+    corner = np.array([1.0, 1.0]) + 2.0 * np.array([c - s, s + c])  # 45° off SD
+    aligned_diagonal = np.array([[1.0, 1.0], corner, [9.0, 8.0]])
+    first = 2.0 * math.sqrt(2.0)
+    rest = float(np.hypot(*(aligned_diagonal[2] - corner)))
+    assert evaluate(problem, aligned_diagonal, [0.0, first / math.sqrt(2.0),
+                                                 first / math.sqrt(2.0) + rest]).feasible
+
+
+def test_a_repeated_waypoint_scores_alike_with_its_times_given_or_derived() -> None:
+    """A repeated waypoint takes no time: the times derived for it are equal, and given
+    explicitly they are accepted and score the same (they were refused as not increasing)."""
+    problem = Problem.from_scenario(make_scenario())
+    waypoints = np.array([[1.0, 1.0], [5.0, 1.0], [5.0, 1.0], [9.0, 8.0]])
+    derived = evaluate(problem, waypoints)
+    assert evaluate(problem, waypoints, path_times(waypoints, 1.0, 0.0)) == derived
+    with pytest.raises(PathError, match=r"times: must increase strictly \(two may be equal "
+                                        r"only at a repeated waypoint"):
+        evaluate(problem, waypoints[[0, 1, 3]], [0.0, 4.0, 4.0])
+
+
 @pytest.mark.parametrize(("points", "times", "field"), [
     ([[1, 1]], None, "waypoints: need at least two points"),
     ([[1, 1], [math.nan, 2]], None, "waypoints"),
