@@ -94,6 +94,14 @@ def test_bad_scenarios_exit_2_with_one_line(tmp_path, capsys, field, value) -> N
     assert field in err
 
 
+def test_an_empty_scenario_argument_is_refused_by_name(capsys) -> None:
+    """An empty argument named the current folder ('.: scenario file is a directory')."""
+    code, out, err = run(["validate", ""], capsys)
+    assert code == 2 and out == ""
+    assert err == ("scenario: is empty: give a scenario file or the name of a bundled scenario "
+                   "(uavplan scenarios lists them)\n")
+
+
 def test_bad_path_file_names_the_file(tmp_path, capsys) -> None:
     path = tmp_path / "p.json"
     path.write_text('{"waypoints": [[1, 1], [2, 2]], "times": [0, 0]}')

@@ -319,6 +319,27 @@ def test_the_schema_holds_the_geographic_forms_and_only_them() -> None:
 
 
 @pytest.mark.parametrize(("change", "message"), [
+    ({"map": None}, "map: give map bounds or an occupancy grid"),
+    ({"mobile_threats": [{"trajectory": [], "radius": 1.0}]},
+     "a trajectory needs at least one [t, x, y] point"),
+    ({"mobile_threats": [{"center": [1, 1], "trajectory": [[0, 1, 1]], "radius": 1.0}]},
+     "give either center (with velocity) or trajectory, not both"),
+    ({"mobile_threats": [{"radius": 1.0}]}, "give center (with velocity) or trajectory"),
+    ({"name": "two\nlines"}, "name: must be one line of text"),
+    ({"name": "x\u2028y"}, "name: must be one line of text"),
+])
+def test_the_schema_refuses_what_the_loader_refuses(change, message) -> None:
+    """Choices between fields and the one-line name are in the schema too: a document the
+    schema passed was refused on loading (and a scenario without map or occupancy named no
+    field)."""
+    document = {k: v for k, v in (base_dict() | change).items() if v is not None}
+    assert not jsonschema.Draft202012Validator(scenario_json_schema()).is_valid(document)
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(document, "s.yaml")
+    assert str(info.value).startswith("s.yaml: ") and message in str(info.value)
+
+
+@pytest.mark.parametrize(("change", "message"), [
     ({"static_threats": [{"center": [1.0, 2.0], "radius": 0.01}] * 10_001},
      "static_threats: has more than the limit of 10,000 items"),
     ({"no_fly_zones": [{"polygon": [[1, 1], [2, 2]]}]},

@@ -84,7 +84,11 @@ def bundled_scenario(name: str) -> _FilePath:
 
 
 def scenario_path(argument: str) -> _FilePath:
-    """A scenario argument: a file, or the name of a bundled scenario."""
+    """A scenario argument: a file, or the name of a bundled scenario (an empty one is
+    refused: it would name the current folder)."""
+    if not argument:
+        raise ScenarioError("scenario", "", "is empty: give a scenario file or the name of a "
+                            "bundled scenario (uavplan scenarios lists them)")
     path = _FilePath(argument)
     if not path.exists() and argument in bundled_scenarios():
         return bundled_scenario(argument)

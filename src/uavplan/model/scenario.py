@@ -98,6 +98,11 @@ TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
 Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
 
 
+#: A JSON Schema pattern for one line of text: no control character (Unicode's Cc) and no
+#: line or paragraph separator, as :meth:`Scenario._one_line` checks.
+ONE_LINE_PATTERN = "^[^\\u0000-\\u001f\\u007f-\\u009f\\u2028\\u2029]*$"
+
+
 class MapBounds(StrictModel):
     """The rectangle a path may not leave, in the original frame xoy."""
 
@@ -205,7 +210,8 @@ class MobileThreat(StrictModel):
     center: Position | None = None
     velocity: Position | None = None
     trajectory: Annotated[tuple[TimedPosition, ...],
-                          Field(max_length=MAX_TRAJECTORY_POINTS)] | None = None
+                          Field(max_length=MAX_TRAJECTORY_POINTS,
+                                json_schema_extra={"minItems": 1})] | None = None
     radius: ThreatRadius
     core_radius: NonNegative = 0.0
     weight: NonNegative = 1.0
@@ -479,7 +485,7 @@ class Scenario(StrictModel):
     """
 
     schema_version: Literal[1] = SCHEMA_VERSION
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1, json_schema_extra={"pattern": ONE_LINE_PATTERN})
     map: MapBounds | None = None
     start: Position
     goal: Position
@@ -528,7 +534,7 @@ class Scenario(StrictModel):
     @model_validator(mode="after")
     def _map_given(self) -> Self:
         if self.map is None and self.occupancy is None:
-            raise ValueError("give map bounds or an occupancy grid")
+            raise AtFieldError("map", "give map bounds or an occupancy grid")
         _check_z_use(self)
         _check_objective(self)
         for field in ("start", "goal"):
@@ -970,10 +976,27 @@ def _add_ground_point_form(schema: dict[str, Any]) -> None:
 
 
 def _endpoints_or_fleet(schema: dict[str, Any]) -> None:
-    """A scenario needs ``start`` and ``goal`` unless it has a ``fleet``, whose first vehicle
-    gives them (:meth:`Scenario._first_vehicle_endpoints`)."""
+    """The choices between fields the loader makes (in place): a scenario needs ``start``
+    and ``goal`` unless it has a ``fleet``, whose first vehicle gives them
+    (:meth:`Scenario._first_vehicle_endpoints`), and ``map`` bounds or an ``occupancy`` grid;
+    a mobile threat moves in one way: from a ``center`` (with a ``velocity``), along a
+    ``trajectory`` or, in the geographic form, along a ``track``
+    (:meth:`MobileThreat._one_motion`)."""
     schema["required"] = [f for f in schema["required"] if f not in ("start", "goal")]
-    schema["anyOf"] = [{"required": ["start", "goal"]}, {"required": ["fleet"]}]
+    schema["allOf"] = [{"anyOf": [{"required": ["start", "goal"]}, {"required": ["fleet"]}]},
+                       {"anyOf": [{"required": ["map"]}, {"required": ["occupancy"]}]}]
+    threat = schema["$defs"]["MobileThreat"]
+    motions = [m for m in ("center", "trajectory", "track") if m in threat["properties"]]
+    threat["oneOf"] = [{"required": [motion],
+                        "not": {"anyOf": [{"required": [field]}
+                                          for field in _besides_motion(motion, motions)]}}
+                       for motion in motions]
+
+
+def _besides_motion(motion: str, motions: list[str]) -> list[str]:
+    """The fields a mobile threat moving by ``motion`` may not give too: the other motions,
+    and a ``velocity`` unless it moves from a ``center``."""
+    return [m for m in motions if m != motion] + ([] if motion == "center" else ["velocity"])
 
 
 def finite_or_none(value: float) -> float | None:
