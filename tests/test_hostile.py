@@ -389,6 +389,8 @@ def _write_input_files(folder: Path) -> None:
                                                       "radius": 1.0}]},
         "passwd-track.yaml": geo | {"mobile_threats": [{"track": "/etc/passwd",
                                                         "radius": 1.0}]},
+        "passwd-csv-track.yaml": geo | {"mobile_threats": [{"track": "passwd.csv",
+                                                            "radius": 1.0}]},
         "bench.yaml": {"scenarios": ["paper-set1-mixed"], "planners": [{"name": "astar"}],
                        "seeds": 1},
     }
@@ -400,6 +402,7 @@ def _write_input_files(folder: Path) -> None:
         "deep.geojson": '{"type": ' + "[" * 200_000 + "]" * 200_000 + "}",
         "deep-track.geojson": '{"features": ' + "[" * 100_000 + "]" * 100_000 + "}",
         "deep-mission.plan": '{"mission": ' + "[" * 100_000 + "]" * 100_000 + "}",
+        "passwd.csv": Path("/etc/passwd").read_text(),
     }
     result = {"planner": "astar", "scenario_file": "paper-set1-mixed",
               "path": {"waypoints": [[1.0, 1.0], [19.0, 19.0]]}}
@@ -448,7 +451,9 @@ def _input_cases(folder: Path) -> dict[str, tuple[list[str], int | None, str]]:
         "zones nested 200,000 deep": (["validate", f["deep-zone.yaml"]], 2, "nested too deep"),
         "track nested 100,000 deep": (["validate", f["deep-track.yaml"]], 2, "nested too deep"),
         "track is /etc/passwd": (["validate", f["passwd-track.yaml"]], 2,
-                                 "a CSV track needs columns t, lat, lon"),
+                                 "a track file's suffix tells its format"),
+        "track is /etc/passwd named .csv": (["validate", f["passwd-csv-track.yaml"]], 2,
+                                            "a CSV track needs columns t, lat, lon"),
         "mission nested 100,000 deep": (["upload", f["deep-mission.plan"], "--connect",
                                          "udpout:127.0.0.1:9"], 2, "nested too deep"),
         "scenario name with a newline": (["validate", f["missing\nline.yaml"]], 2,
@@ -519,9 +524,10 @@ def test_a_hostile_input_file_is_one_line(input_outcomes, case) -> None:
 
 def test_an_error_quotes_no_line_of_a_file_that_is_not_the_expected_kind(input_outcomes
                                                                          ) -> None:
-    (_, _, err), _ = input_outcomes["track is /etc/passwd"]
     first = Path("/etc/passwd").read_text().splitlines()[0]
-    assert first not in err
+    for case in ("track is /etc/passwd", "track is /etc/passwd named .csv"):
+        (_, _, err), _ = input_outcomes[case]
+        assert first not in err
 
 
 def _planned_astar(tmp_path: Path, name: str) -> Path:
