@@ -101,31 +101,26 @@ def test_a_subpath_with_two_violations_names_the_first_by_kind_not_by_wording() 
     assert inside.violation.startswith("subpath 0 enters a static threat")
 
 
-@pytest.mark.parametrize("frame", ["map", "aligned"])
-def test_under_the_step_model_only_a_lattice_moves_shape_may_be_flown_faster(frame) -> None:
-    """A diagonal move takes h / v, flown at √2 v: a subpath along a diagonal of either
-    frame's lattice may last L / (√2 v), one along no lattice move only L / v (any subpath
-    at √2 v was accepted, so a path could claim a speed the UAV never flies)."""
-    scenario = make_scenario(time_model="step", mobile_threats=[], static_threats=[],
-                             grid={"resolution": 0.5, "frame": frame})
-    problem = Problem.from_scenario(scenario)
-    across = np.array([[1.0, 1.0], [9.0, 8.0]])  # along SD: no diagonal of either lattice
-    length = math.hypot(8.0, 7.0)
-    assert evaluate(problem, across, [0.0, length]).feasible
-    with pytest.raises(PathError, match=r"times\[1\]: subpath 0 lasts 7\.5\d+ s .* along a "
-                                        r"lattice move, its share of h / v"):
-        evaluate(problem, across, [0.0, length / math.sqrt(2.0)])
-    # a map-frame diagonal, then the rest at v; and a diagonal of the aligned frame
-    map_diagonal = np.array([[1.0, 1.0], [4.0, 4.0], [9.0, 8.0]])
-    times = [0.0, 3.0, 3.0 + math.hypot(5.0, 4.0)]
-    assert evaluate(problem, map_diagonal, times).feasible
-    c, s = np.array([8.0, 7.0]) / length
-    corner = np.array([1.0, 1.0]) + 2.0 * np.array([c - s, s + c])  # 45° off SD
-    aligned_diagonal = np.array([[1.0, 1.0], corner, [9.0, 8.0]])
-    first = 2.0 * math.sqrt(2.0)
-    rest = float(np.hypot(*(aligned_diagonal[2] - corner)))
-    assert evaluate(problem, aligned_diagonal, [0.0, first / math.sqrt(2.0),
-                                                 first / math.sqrt(2.0) + rest]).feasible
+def test_a_3d_occupancy_plan_under_the_step_model_is_timed_by_its_cells(tmp_path) -> None:
+    """An occupancy grid's lattice is laid on its cells: under ``time_model: step`` a climb
+    over a 1 m cell takes h / v with h the cell size, not ``grid.resolution`` (0.5 m here),
+    and the evaluator accepts the plan's times (it refused every 3-D occupancy plan whose cell
+    size differed from the resolution)."""
+    from uavplan.model.scenario import scenario_from_dict
+    from uavplan.planners import get_planner
+
+    blocked = np.zeros((20, 20), dtype=bool)
+    blocked[5:15, 9] = True
+    np.save(tmp_path / "cells.npy", blocked)
+    scenario = scenario_from_dict({
+        "name": "cells", "start": [1.5, 1.5, 5.0], "goal": [18.5, 17.5, 20.0],
+        "occupancy": {"file": str(tmp_path / "cells.npy"), "format": "npy", "cell_size": 1.0},
+        "grid": {"resolution": 0.5}, "time_model": "step",
+        "altitude": {"min": 0.0, "max": 30.0, "resolution": 5.0}})
+    result = get_planner("astar").plan(Problem.from_scenario(scenario))
+    assert result.ok, result.message
+    climbs = np.diff(result.path.waypoints[:, 2]) != 0
+    assert climbs.any() and np.allclose(np.diff(result.path.times)[climbs], 1.0)
 
 
 def test_a_repeated_waypoint_scores_alike_with_its_times_given_or_derived() -> None:

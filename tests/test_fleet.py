@@ -592,16 +592,24 @@ def test_a_failed_vehicle_keeps_its_partial_path_with_the_evaluators_metrics() -
     planner = get_planner("astar")
     through = np.array([[2.0, 10.0], [5.0, 5.0], [18.0, 10.0]])
     times = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(through, axis=0).T))])
-    failed = Result(planner="astar", status=Status.INFEASIBLE, scenario="fleet", seed=None,
-                    params={}, path=Path(through, times), metrics=None)
-    flown = planner.plan(world.vehicle_problem(1))
-    fleet = scored_fleet(world, planner, None, {0: failed, 1: flown}, Status.INFEASIBLE,
-                         "east: infeasible", order=("east", "west"), orderings=1,
-                         plan_time_s=0.0)
     expected = evaluate(world.vehicle_problem(0), through, times)
     assert not expected.feasible and "static threat" in expected.violation
+    failed = Result(planner="astar", status=Status.INFEASIBLE, scenario="fleet", seed=None,
+                    params={}, path=Path(through, times), metrics=expected)
+    flown = planner.plan(world.vehicle_problem(1))
+
+    def scored(run: Result) -> Any:
+        return scored_fleet(world, planner, None, {0: run, 1: flown}, Status.INFEASIBLE,
+                            "east: infeasible", order=("east", "west"), orderings=1,
+                            plan_time_s=0.0)
+
+    fleet = scored(failed)
     assert fleet.vehicles[0].metrics == expected
     entry = fleet.to_dict()["fleet"][0]
     assert entry["path"] is not None and entry["metrics"] == expected.to_dict()
     assert fleet.metrics.makespan == max(times[-1], float(flown.path.times[-1]))
     assert fleet.metrics.total_cost == expected.total_cost + flown.metrics.total_cost
+    # a kept path the evaluator refused (its times too fast: no metrics) stays unscored
+    hurried = Result(planner="astar", status=Status.INFEASIBLE, scenario="fleet", seed=None,
+                     params={}, path=Path(through, times / 10), metrics=None)
+    assert scored(hurried).vehicles[0].metrics is None

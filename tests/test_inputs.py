@@ -327,6 +327,7 @@ def test_the_schema_holds_the_geographic_forms_and_only_them() -> None:
     ({"mobile_threats": [{"radius": 1.0}]}, "give center (with velocity) or trajectory"),
     ({"name": "two\nlines"}, "name: must be one line of text"),
     ({"name": "x\u2028y"}, "name: must be one line of text"),
+    ({"name": "ends in a newline\n"}, "name: must be one line of text"),
 ])
 def test_the_schema_refuses_what_the_loader_refuses(change, message) -> None:
     """Choices between fields and the one-line name are in the schema too: a document the
@@ -337,6 +338,17 @@ def test_the_schema_refuses_what_the_loader_refuses(change, message) -> None:
     with pytest.raises(ScenarioError) as info:
         scenario_from_dict(document, "s.yaml")
     assert str(info.value).startswith("s.yaml: ") and message in str(info.value)
+
+
+@pytest.mark.parametrize("threat", [
+    {"trajectory": [[0, 5, 5]], "velocity": None, "radius": 1.0},
+    {"trajectory": [[0, 5, 5]], "center": None, "radius": 1.0},
+    {"center": [5, 5], "trajectory": None, "radius": 1.0},
+])
+def test_the_schema_reads_a_null_field_as_not_given_as_the_loader_does(threat) -> None:
+    document = base_dict() | {"mobile_threats": [threat], "occupancy": None}
+    assert jsonschema.Draft202012Validator(scenario_json_schema()).is_valid(document)
+    scenario_from_dict(document)
 
 
 @pytest.mark.parametrize(("change", "message"), [

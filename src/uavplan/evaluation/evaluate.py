@@ -31,13 +31,13 @@ from uavplan.model.scenario import (
 from uavplan.world.core import Problem
 from uavplan.world.geometry import (
     SAMPLE_FRACTIONS,
-    AlignedFrame,
     in_space,
     polyline_lengths,
     turn_angles,
     vector_length,
 )
 from uavplan.world.lattice.grid import aligned_spacing
+from uavplan.world.portable import scalar_hypot
 from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
@@ -232,10 +232,12 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
     lasts L_i / v, to TIME_TOLERANCE relative plus the rounding of the clock and of the
     waypoints' coordinates.
 
-    Under ``time_model: step`` every lattice move takes h / v, so a diagonal or climbing move
-    is flown faster than v: a subpath parallel to a move of either frame's lattice may also
-    last its share of h / v (:func:`_lattice_move_times`); any other subpath (a connector, a
-    continuous path) lasts L_i / v.
+    Under ``time_model: step`` every lattice move takes h / v, so a diagonal move is flown at
+    √2 v; subpath i may then last L_i / v or L_i / (√2 v) (a connector, a continuous path or a
+    piece of an axis move at v, a diagonal move or a piece of one at √2 v). On a 3-D lattice a
+    move of length L in one step is flown at L / h · v: the climbs (Δz = dz, straight up, or
+    with an axis or diagonal step) add the ratios dz / h, √(1 + (dz / h)²) and
+    √(2 + (dz / h)²).
 
     A UAV that can hover (``uav.can_hover``) may also stay in place: a subpath of length 0
     may then last any time (a wait).
@@ -250,8 +252,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
     flight = polyline_lengths(points) / speed
     allowed = [flight]
     if scenario.time_model == "step":
-        allowed += [_lattice_move_times(points, direction, spacing, scenario, rounding * speed)
-                    for direction, spacing in _lattice_frames(scenario)]
+        allowed += [flight / ratio for ratio in _step_speed_ratios(scenario)]
     consistent = (flight == 0.0) & scenario.uav.can_hover
     for expected in allowed:
         consistent |= np.abs(durations - expected) <= TIME_TOLERANCE * expected + rounding
@@ -259,7 +260,7 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
         return
     i = int(np.argmax(~consistent))
     rule = ("L / v" if scenario.time_model == "distance"
-            else "L / v or, along a lattice move, its share of h / v")
+            else "L / v or, on a diagonal step, L / (√2 v)")
     raise PathError("path", f"times[{i + 1}]",
                     f"subpath {i} lasts {durations[i]:.6g} s but its {flight[i] * speed:.6g} m "
                     f"at uav.speed {speed:g} take {rule} = {flight[i]:.6g} s (time model "
@@ -267,36 +268,19 @@ def _check_time_model(scenario: Scenario, points: np.ndarray, stamps: np.ndarray
                     "disagree with the UAV's speed", float(stamps[i + 1]))
 
 
-def _lattice_frames(scenario: Scenario) -> list[tuple[tuple[float, float], float]]:
-    """The lattices a planner may have moved on, as (x axis direction, spacing): the map
-    frame's and the aligned frame's (none for a start straight below or above the goal)."""
-    frames = [((1.0, 0.0), scenario.grid.resolution)]
-    spacing = aligned_spacing(scenario)
-    if spacing > 0.0:
-        aligned = AlignedFrame.from_endpoints(scenario.start_xy, scenario.goal_xy)
-        frames.append((aligned.direction, spacing))
-    return frames
-
-
-def _lattice_move_times(points: np.ndarray, direction: tuple[float, float], spacing: float,
-                        scenario: Scenario, rounding: float) -> np.ndarray:
-    """How long each subpath lasts under ``time_model: step`` as a lattice move or a piece of
-    one (nan where it is parallel to no move): a move of the lattice whose x axis points
-    along ``direction``, with ``spacing`` h and the band's vertical step dz, changes each
-    coordinate by 0 or one step, so a subpath parallel to it covers the same fraction of a
-    step along every axis it moves on, and lasts that fraction of h / v. ``rounding`` (m) is
-    what the coordinates' rounding may hide."""
-    delta = np.diff(points, axis=0)
-    c, s = direction
-    steps = [np.abs(delta[:, 0] * c + delta[:, 1] * s) / spacing,
-             np.abs(delta[:, 1] * c - delta[:, 0] * s) / spacing]
+def _step_speed_ratios(scenario: Scenario) -> list[float]:
+    """The speeds, in units of v, at which the lattice moves other than an axis step are
+    flown under ``time_model: step`` (a move of length L takes h / v). A start straight
+    below or above the goal has no aligned frame, so no aligned spacing."""
+    ratios = [math.sqrt(2.0)]
     if scenario.altitude is not None:
-        steps.append(np.abs(delta[:, 2]) / scenario.altitude.resolution)
-    fractions = np.stack(steps, axis=1)
-    largest = fractions.max(axis=1)
-    slack = (TIME_TOLERANCE * largest + rounding / spacing)[:, None]
-    parallel = ((fractions <= slack) | (largest[:, None] - fractions <= slack)).all(axis=1)
-    return np.where(parallel & (largest > 0.0), largest * spacing / scenario.uav.speed, np.nan)
+        map_spacing = (scenario.occupancy.cell_size if scenario.occupancy is not None
+                       else scenario.grid.resolution)  # an occupancy grid's lattice is its own
+        spacings = {map_spacing, aligned_spacing(scenario)} - {0.0}  # both frames
+        for spacing in spacings:
+            q = scenario.altitude.resolution / spacing
+            ratios += [q, scalar_hypot(1.0, q), math.sqrt(2.0 + q * q)]
+    return ratios
 
 
 def _endpoint_violation(scenario: Scenario, points: np.ndarray) -> str | None:

@@ -98,9 +98,10 @@ TimedPosition = Annotated[tuple[Finite, ...], Field(min_length=3, max_length=4)]
 Angle = Annotated[float, Field(strict=True, allow_inf_nan=False, gt=0, le=90)]
 
 
-#: A JSON Schema pattern for one line of text: no control character (Unicode's Cc) and no
-#: line or paragraph separator, as :meth:`Scenario._one_line` checks.
-ONE_LINE_PATTERN = "^[^\\u0000-\\u001f\\u007f-\\u009f\\u2028\\u2029]*$"
+#: A JSON Schema pattern that finds what one line of text may not hold: a control character
+#: (Unicode's Cc) or a line or paragraph separator, as :meth:`Scenario._one_line` checks (a
+#: search, not an anchored match: Python's ``$`` also matches before a final newline).
+LINE_BREAKING_PATTERN = "[\\u0000-\\u001f\\u007f-\\u009f\\u2028\\u2029]"
 
 
 class MapBounds(StrictModel):
@@ -485,7 +486,7 @@ class Scenario(StrictModel):
     """
 
     schema_version: Literal[1] = SCHEMA_VERSION
-    name: str = Field(min_length=1, json_schema_extra={"pattern": ONE_LINE_PATTERN})
+    name: str = Field(min_length=1, json_schema_extra={"not": {"pattern": LINE_BREAKING_PATTERN}})
     map: MapBounds | None = None
     start: Position
     goal: Position
@@ -984,13 +985,17 @@ def _endpoints_or_fleet(schema: dict[str, Any]) -> None:
     (:meth:`MobileThreat._one_motion`)."""
     schema["required"] = [f for f in schema["required"] if f not in ("start", "goal")]
     schema["allOf"] = [{"anyOf": [{"required": ["start", "goal"]}, {"required": ["fleet"]}]},
-                       {"anyOf": [{"required": ["map"]}, {"required": ["occupancy"]}]}]
+                       {"anyOf": [_given("map"), _given("occupancy")]}]
     threat = schema["$defs"]["MobileThreat"]
     motions = [m for m in ("center", "trajectory", "track") if m in threat["properties"]]
-    threat["oneOf"] = [{"required": [motion],
-                        "not": {"anyOf": [{"required": [field]}
-                                          for field in _besides_motion(motion, motions)]}}
-                       for motion in motions]
+    threat["oneOf"] = [_given(motion) | {"not": {"anyOf": [
+        _given(field) for field in _besides_motion(motion, motions)]}} for motion in motions]
+
+
+def _given(field: str) -> dict[str, Any]:
+    """A schema that holds when ``field`` is given, not null (the loader reads null as not
+    given)."""
+    return {"required": [field], "properties": {field: {"not": {"type": "null"}}}}
 
 
 def _besides_motion(motion: str, motions: list[str]) -> list[str]:

@@ -120,14 +120,15 @@ def vehicle_seed(seed: int | None, index: int) -> int | None:
 def scored_fleet(world: World, planner: Planner, seed: int | None, runs: dict[int, Result],
                  status: Status, message: str, **details: Any) -> FleetResult:
     """The fleet result of ``runs`` (by vehicle index), scored by the evaluator: every path a
-    run kept, a failed run's partial path too, with its metrics (as ``evaluate`` scores the
-    written result); a ``success`` the evaluator finds infeasible becomes ``infeasible``,
-    naming the pairs too close. ``details`` are the remaining :class:`FleetResult` fields
-    (order, orderings, plan_time_s, method, extras)."""
+    run kept that the evaluator could score, a failed run's partial path too (as ``evaluate``
+    scores the written result; one whose times it refused has no metrics and stays out); a
+    ``success`` the evaluator finds infeasible becomes ``infeasible``, naming the pairs too
+    close. ``details`` are the remaining :class:`FleetResult` fields (order, orderings,
+    plan_time_s, method, extras)."""
     fleet = world.scenario.fleet
     assert fleet is not None
-    paths: list[Path | None] = [runs[i].path if i in runs else None
-                                for i in range(len(fleet.uavs))]
+    paths: list[Path | None] = [runs[i].path if i in runs and runs[i].metrics is not None
+                                else None for i in range(len(fleet.uavs))]
     own, metrics = evaluate_fleet(world, paths)
     if status is Status.SUCCESS and not metrics.feasible:
         status = Status.INFEASIBLE
