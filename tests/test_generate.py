@@ -143,8 +143,10 @@ def test_a_bad_movingai_query_list_is_a_one_line_error(tmp_path, scen, problem) 
 
 @pytest.mark.parametrize("query", ["other.map\t20\t20", "open.map\t20\t30"])
 def test_a_movingai_query_list_of_another_map_is_a_one_line_error(tmp_path, query) -> None:
-    """A .scen names its map and the map's size: one of another map is refused, not planned."""
-    scen = f"version 1\n0\t{query}\t1\t1\t5\t5\t5.65685425\n"
+    """A .scen names its map and the map's size in every query: a list with one of another
+    map (here not the longest, the one planned) is refused, not planned."""
+    scen = (f"version 1\n0\topen.map\t20\t20\t1\t1\t15\t15\t19.79898987\n"
+            f"0\t{query}\t1\t1\t5\t5\t5.65685425\n")
     with pytest.raises(ScenarioError, match=r"open\.map\.scen: its queries are for \S+ of "
                                             r"20 × \d+ cells, not open\.map of 20 × 20"):
         movingai_scenario(_movingai_map(tmp_path, scen))

@@ -413,17 +413,19 @@ def volume_scenario(seed: int = 0, side: float = 100.0, n_static: int = 20, n_mo
     return scenario_from_dict(document, name)
 
 
-def _check_query_map(query: MovingAIQuery, map_file: Path, source: str) -> None:
-    """A ``.scen`` query names its map and that map's size: refuse one written for another map
-    (a .scen copied beside the wrong .map would plan between cells it never meant)."""
+def _check_query_map(queries: list[MovingAIQuery], map_file: Path, source: str) -> None:
+    """Each ``.scen`` query names its map and that map's size: refuse a list with one written
+    for another map (a .scen copied beside the wrong .map would plan between cells it never
+    meant)."""
     from uavplan.model.occupancy import load_occupancy
 
     height, width = load_occupancy(map_file, "movingai").shape
-    if Path(query.map_name).name != map_file.name or (query.width, query.height) != (width,
-                                                                                     height):
-        raise ScenarioError(source, "", f"its queries are for {Path(query.map_name).name} of "
-                            f"{query.width} × {query.height} cells, not {map_file.name} of "
-                            f"{width} × {height}")
+    for query in queries:
+        if Path(query.map_name).name != map_file.name or (query.width,
+                                                          query.height) != (width, height):
+            raise ScenarioError(source, "", f"its queries are for {Path(query.map_name).name} "
+                                f"of {query.width} × {query.height} cells, not {map_file.name} "
+                                f"of {width} × {height}")
 
 
 def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scenario:
@@ -433,9 +435,10 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     from uavplan.planners.registry import get_planner
     from uavplan.world.core import Problem
 
-    queries = Path(f"{map_file}.scen")
-    query = max(read_movingai_scen(queries), key=lambda q: q.optimal_length)
-    _check_query_map(query, Path(map_file), str(queries))
+    listing = Path(f"{map_file}.scen")
+    queries = read_movingai_scen(listing)
+    _check_query_map(queries, Path(map_file), str(listing))
+    query = max(queries, key=lambda q: q.optimal_length)
     name = f"{Path(map_file).stem}-{n_mobile}m"
     start, goal = query.points()
     document = {
