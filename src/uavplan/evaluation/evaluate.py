@@ -274,9 +274,7 @@ def _step_speed_ratios(scenario: Scenario) -> list[float]:
     below or above the goal has no aligned frame, so no aligned spacing."""
     ratios = [math.sqrt(2.0)]
     if scenario.altitude is not None:
-        map_spacing = (scenario.occupancy.cell_size if scenario.occupancy is not None
-                       else scenario.grid.resolution)  # an occupancy grid's lattice is its own
-        spacings = {map_spacing, aligned_spacing(scenario)} - {0.0}  # both frames
+        spacings = {scenario.map_spacing, aligned_spacing(scenario)} - {0.0}  # both frames
         for spacing in spacings:
             q = scenario.altitude.resolution / spacing
             ratios += [q, scalar_hypot(1.0, q), math.sqrt(2.0 + q * q)]

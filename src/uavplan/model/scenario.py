@@ -579,6 +579,12 @@ class Scenario(StrictModel):
         if self.grid.frame == "aligned":
             length = math.dist(self.start_xy, self.goal_xy)
             return length / max(1, round(length / self.grid.resolution))
+        return self.map_spacing
+
+    @property
+    def map_spacing(self) -> float:
+        """The map frame's lattice spacing: an occupancy grid's cell size (the lattice is laid
+        out on its cells), else h = ``grid.resolution``."""
         return self.occupancy.cell_size if self.occupancy is not None else self.grid.resolution
 
     def vehicle(self, index: int) -> Self:
