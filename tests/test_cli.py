@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import pty
+import re
 import select
 import signal
 import subprocess
@@ -390,39 +392,52 @@ def test_a_dead_scheduler_address_fails_fast_with_one_line(tmp_path) -> None:
 
 
 def interrupt_midway(args: list[str], cwd: Path, started: Callable[[bytes], bool],
-                     sig: int = signal.SIGINT, times: int = 1) -> tuple[int, float, list, str]:
-    """Run ``uavplan ARGS`` with stderr on a terminal; once ``started(stderr so far)``, send
-    ``sig`` (``times`` times, 0.2 s apart). Returns the exit code, the seconds it took to
-    exit, the command lines of the processes it had started that outlive it by 3 s, and its
-    stderr."""
+                     sig: int = signal.SIGINT, times: int = 1, stdout: Path | None = None
+                     ) -> tuple[int, float, list, str]:
+    """Run ``uavplan ARGS`` with stderr on a terminal (stdout into the file ``stdout``, if
+    given); once ``started(stderr so far)``, send ``sig`` (``times`` times, 0.2 s apart).
+    Returns the exit code, the seconds it took to exit, the command lines of the processes
+    it had started that outlive it by 3 s, and its stderr."""
     import psutil
 
     master, slave = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "uavplan.cli.main", *args], cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=slave)
+    with contextlib.ExitStack() as files:
+        output = (subprocess.DEVNULL if stdout is None
+                  else files.enter_context(stdout.open("wb")))
+        proc = subprocess.Popen([sys.executable, "-m", "uavplan.cli.main", *args], cwd=cwd,
+                                stdout=output, stderr=slave)
     os.close(slave)
-    seen = b""
-    deadline = time.monotonic() + 120
-    while not started(seen) and time.monotonic() < deadline:
-        if select.select([master], [], [], 0.2)[0]:
-            seen += os.read(master, 65536)
-    time.sleep(1.0)
+    seen = _read_terminal(master, 120, started)
+    seen += _read_terminal(master, 1.0)
     children = psutil.Process(proc.pid).children(recursive=True)
     sent = time.monotonic()
     for _ in range(times):
         proc.send_signal(sig)
-        time.sleep(0.2)
-    code = proc.wait(timeout=60)
+        seen += _read_terminal(master, 0.2)
+    seen += _read_terminal(master, 60, lambda _: proc.poll() is not None)
+    code = proc.wait(timeout=1)
     took = time.monotonic() - sent
-    while select.select([master], [], [], 0.2)[0]:
-        try:
-            seen += os.read(master, 65536)
-        except OSError:
-            break
+    seen += _read_terminal(master, 0.2)
     os.close(master)
     _, alive = psutil.wait_procs(children, timeout=3)  # the orphans, should there be any
     return code, took, [_command_line(c) for c in alive if _running(c)], seen.decode(
         errors="replace")
+
+
+def _read_terminal(master: int, seconds: float,
+                   until: Callable[[bytes], bool] | None = None) -> bytes:
+    """What the terminal ``master`` receives for ``seconds``, or until ``until(what came so
+    far)``: read all along, as a terminal does, so that a command writing a progress bar
+    never blocks on a full terminal buffer."""
+    seen = b""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and not (until is not None and until(seen)):
+        if select.select([master], [], [], 0.02)[0]:
+            try:
+                seen += os.read(master, 65536)
+            except OSError:  # the other side closed
+                break
+    return seen
 
 
 def _running(process) -> bool:
@@ -479,6 +494,24 @@ def test_an_interrupted_compare_out_writes_the_rows_streamed_so_far_and_its_tabl
     cells = [line.split("|") for line in (out / "table.md").read_text().splitlines()]
     runs = sum(int(c[4]) for c in cells if len(c) > 4 and c[2].strip() in ("aco", "aco-apf"))
     assert runs == len(rows) and len((out / "table.csv").read_text().splitlines()) >= 2
+
+
+@pytest.mark.parametrize("out", [False, True])
+def test_an_interrupted_plan_prints_the_cancelled_run_with_the_best_path_so_far(tmp_path,
+                                                                                out) -> None:
+    """Ctrl-C on ``plan`` of an anytime planner prints its ``cancelled`` result, the best path
+    the colony kept, and exits 130; ``--out`` (whose plots outlast the grace) is not written,
+    and stderr says so."""
+    args = ["plan", "paper-set1-mixed", "--planner", "aco-apf", "--iterations", "100000",
+            "--seed", "1", "--smooth", *(["--out", "run"] if out else [])]
+    printed = tmp_path / "stdout.txt"
+    code, took, _, err = interrupt_midway(args, tmp_path, lambda seen: b"/100000" in seen,
+                                          stdout=printed)
+    assert code == 130 and took < interrupts.SHUTDOWN_GRACE_S and "Traceback" not in err
+    summary = printed.read_text()
+    assert summary.startswith("aco-apf on paper-set1-mixed: cancelled (cancelled after ")
+    assert re.search(r"\n *feasible  True\n", summary) and "waypoints" in summary
+    assert ("run was not written" in err) == out and not (tmp_path / "run").exists()
 
 
 def test_an_interrupted_reproduce_writes_its_rows_and_tables(tmp_path) -> None:

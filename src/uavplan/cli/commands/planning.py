@@ -97,20 +97,34 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
         result = planner.plan(problem, seed=seed, time_limit=time_limit,
                               callback=None if advance is None else
                               lambda info: advance(info.iteration, total))
-    interrupts.check()
-    if smooth:
+    interrupted = interrupts.requested() is not None
+    if smooth and not interrupted:
         from uavplan.planners.smoothing import smooth_result
 
         result = smooth_result(problem, result)
-    if max_nodes is not None:
+    if max_nodes is not None and not interrupted:
         from uavplan.planners.node_budget import limit_nodes
 
         result = limit_nodes(problem, result, max_nodes, field="--max-nodes")
     document = result.to_dict() | {"scenario_file": scenario_reference(scenario)}
-    if out is not None:
+    if out is not None and not interrupted:
         write_run_outputs(result, problem, document, out)
     echo(json_text(document) if as_json else run_summary(result), nl=False)
+    _exit_if_interrupted(out)
     return EXIT_OK if result.ok else EXIT_NO_PATH
+
+
+def _exit_if_interrupted(out: FilePath | None) -> None:
+    """After an interrupted run has printed its ``cancelled`` result (with the best path an
+    anytime planner kept), exit 130 (143 for SIGTERM) as every command does: nothing more
+    runs (no smoothing, no ``--max-nodes``), and ``--out``, whose plots outlast the shutdown's
+    grace, is not written."""
+    if interrupts.requested() is None:
+        return
+    if out is not None:
+        echo(f"uavplan: interrupted: {out} was not written; the result above is the run's "
+             "so far", err=True)
+    interrupts.check()
 
 
 def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | None,
@@ -133,11 +147,11 @@ def _plan_fleet(argument: str, loaded: Scenario, planner: Planner, seed: int | N
     with progress("planning the fleet", not as_json) as advance:
         result = plan_fleet(world, planner, method=method, seed=seed, time_limit=time_limit,
                             progress=advance)
-    interrupts.check()
     document = result.to_dict() | {"scenario_file": scenario_reference(argument)}
-    if out is not None:
+    if out is not None and interrupts.requested() is None:
         write_fleet_outputs(result, world, document, out)
     echo(json_text(document) if as_json else fleet_summary(result), nl=False)
+    _exit_if_interrupted(out)
     return EXIT_OK if result.ok else EXIT_NO_PATH
 
 
