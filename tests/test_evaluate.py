@@ -55,6 +55,16 @@ def test_the_cost_floor_d_min_applies_near_a_threat_centre() -> None:
     assert metrics.threat_cost == pytest.approx(expected)
 
 
+def test_a_sample_exactly_on_a_threat_radius_counts() -> None:
+    """Eq. 9 counts a sample within R_k, its edge included: the middle sample of (0, 0) →
+    (6, 0) is 5 from a threat at (3, 5) of R 5 (d² = 25 = R²); the others are farther."""
+    threat = {"center": [3.0, 5.0], "velocity": [0.0, 0.0], "radius": 5.0}
+    scenario = make_scenario(static_threats=[], mobile_threats=[threat], start=[0.0, 0.0],
+                             goal=[6.0, 0.0])
+    metrics = evaluate(Problem.from_scenario(scenario), [[0, 0], [6, 0]])
+    assert metrics.threat_cost == pytest.approx(6 * (1 / 25) / 5, rel=1e-15)
+
+
 def test_given_times_are_used() -> None:
     # Under time_model step a diagonal lattice move takes h / v: flown at √2 v, it passes B's
     # disc at other times than the same polyline flown at v.

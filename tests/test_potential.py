@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -72,6 +73,27 @@ def test_mobile_field_by_hand_eqs_2_to_5() -> None:
     np.testing.assert_allclose(mobile_field(X, 1.0, threats), [-1 / 9, 2 / 9])
     np.testing.assert_allclose(mobile_cost(X, 1.0, threats), np.sqrt(5) / 9)
     assert mobile_cost(np.array([20.0, 20.0]), 1.0, threats) == 0.0
+
+
+@pytest.mark.parametrize("offset", [0.0, 1e-300, 1e-9, 0.2, 0.5])
+def test_the_mobile_cost_within_the_floor_is_t_over_d_min_squared_at_the_centre_too(
+        offset: float) -> None:
+    """Within d_min = max(core, 0.1 R) of a threat's centre c_mob is T / d_min² (the floor
+    of eq. 9, docs/model.md §6), the centre included, where the field has no direction."""
+    threats = ThreatTable.from_threats([MobileThreat(center=(3.0, 4.0), radius=5.0,
+                                                     weight=2.0)])
+    assert mobile_cost(np.array([3.0 + offset, 4.0]), 0.0, threats) == pytest.approx(
+        2.0 / 0.5**2, rel=1e-15)
+
+
+def test_the_field_at_a_threat_centre_adds_to_the_others_along_x() -> None:
+    """At one threat's centre its T / d_min² is taken along x and summed with the others'."""
+    threats = ThreatTable.from_threats([
+        MobileThreat(center=(0.0, 0.0), radius=5.0),  # d_min 0.5: 4 along x
+        MobileThreat(center=(0.0, 3.0), radius=5.0),  # (0, −3) / 27
+    ])
+    np.testing.assert_allclose(mobile_field(np.array([0.0, 0.0]), 0.0, threats),
+                               [4.0, -1 / 9], rtol=1e-15)
 
 
 def test_repulsive_potential_over_many_points_equals_the_sum_over_every_threat() -> None:

@@ -55,7 +55,7 @@ PINNED: dict[tuple[str, str, str | None], tuple[float, str]] = {
     ('paper-set3-mobile', 'aco-apf', 'aligned'): (17.58991177693496, 'd9d1e822f690'),
     ('paper-set3-mobile', 'aco-apf', 'map'): (20.20646665008864, '401e9433c797'),
     ('paper-set3-mobile', 'astar', 'aligned'): (16.106175064505162, '861674a5191a'),
-    ('paper-set3-mobile', 'astar', 'map'): (17.82513628851507, 'f822b3f02146'),
+    ('paper-set3-mobile', 'astar', 'map'): (17.825136288515072, 'f822b3f02146'),
     ('paper-set3-mobile', 'optimal', 'aligned'): (16.0888348162006, 'd89849b31e74'),
     ('paper-set3-mobile', 'optimal', 'map'): (17.599133262299386, 'bcdd65931ea0'),
 }

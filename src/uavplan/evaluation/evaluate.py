@@ -42,7 +42,6 @@ from uavplan.world.threats import (
     P_CORE,
     P_WEIGHT,
     active_radius,
-    farther_than,
     height_offset,
     norm3,
     threat_position,
@@ -109,7 +108,7 @@ def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y
     the subpath's 3-D length (its length when z0 = z1, as in 2-D).
 
     c_{k,s} = 1 / max(d, d_min,k)² when the sample point is within R_k(t) of threat k, with
-    d_min,k = max(core_radius_k, 0.1 R_k).
+    d_min,k = max(core_radius_k, 0.1 R_k) (:func:`subpath_threat_term`).
     """
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
     if length == 0.0:
@@ -127,7 +126,12 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
                         knots: np.ndarray, params: np.ndarray) -> float:
     """Threat k's part of eq. 9 per unit length, T_k mean_s c_{k,s}: exactly 0 when no sample
     point is within R_k(t), so a planner may skip threats that cannot reach the subpath. The
-    distance is 3-D to a threat with a height, horizontal to a column."""
+    distance is 3-D to a threat with a height, horizontal to a column.
+
+    c_{k,s} = 1 / max(d², d_min,k²) is read from the squared distance, with no root: the
+    sample is within R_k when d² ≤ R_k², and the square is what eq. 9 divides by (the
+    colony's inner loop computes this for every threat near each move it takes). Squares of
+    coordinates within :data:`MAX_COORDINATE` neither overflow nor lose the floor."""
     acc = 0.0
     for s in (0.1, 0.3, 0.5, 0.7, 0.9):
         t = t0 + s * (t1 - t0)
@@ -137,11 +141,10 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
         px, py, pz = threat_position(k, t, knot_start, knots, params)
         dx, dy = x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py
         dz = height_offset(k, z0 + s * (z1 - z0), pz, params)
-        if farther_than(dx, dy, dz, radius):
-            continue
-        d = norm3(dx, dy, dz)
-        if d <= radius:
-            acc += 1.0 / max(d, params[k, P_CORE], 0.1 * radius) ** 2
+        square = dx * dx + dy * dy + dz * dz
+        if square <= radius * radius:
+            floor = max(params[k, P_CORE], 0.1 * radius)
+            acc += 1.0 / max(square, floor * floor)
     return params[k, P_WEIGHT] * acc / 5.0
 
 

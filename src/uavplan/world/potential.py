@@ -114,7 +114,10 @@ def field_from_states(x: float, y: float, z: float, states: np.ndarray, ids: np.
     plain square root of the squares (the field guides, it is not a cost: an overflow-safe
     hypot would cost a division and a correction more in the colony's inner loop). d is floored
     at max(core_radius, 0.1 R_k) as in the evaluator's eq. 9, so the field stays finite at a
-    threat's centre.
+    threat's centre: within the floor each c_k has the magnitude T_k / d_min², pointing away
+    from the threat. At the centre itself, where X − p_k has no direction, that magnitude is
+    taken along x, so that a point there is charged as every point near it (a move through a
+    threat's centre read no field at all).
     """
     cx = cy = cz = 0.0
     for i in range(count):
@@ -123,10 +126,13 @@ def field_from_states(x: float, y: float, z: float, states: np.ndarray, ids: np.
         dx, dy = x - states[i, 0], y - states[i, 1]
         dz = height_offset(k, z, states[i, 2], params)
         d2 = dx * dx + dy * dy + dz * dz
-        if radius <= 0.0 or d2 > radius * radius or d2 == 0.0:
+        if radius <= 0.0 or d2 > radius * radius:
+            continue
+        floor = max(params[k, P_CORE], 0.1 * radius)
+        if d2 == 0.0:
+            cx += params[k, P_WEIGHT] / floor ** 2
             continue
         d = math.sqrt(d2)
-        floor = max(params[k, P_CORE], 0.1 * radius)
         scale = params[k, P_WEIGHT] / (d * max(d, floor) ** 2)
         cx += scale * dx
         cy += scale * dy

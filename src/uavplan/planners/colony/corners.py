@@ -1,6 +1,6 @@
 """Corner terms (``turn``, ``climb_angle_change``) in the colony: each ant's path is scored on
 the exact search's automaton (:class:`~uavplan.planners.exact.corners.CornerTable`), so the
-pheromone it deposits (Q / I, eq. 14) and the best-so-far rank by them.
+pheromone it deposits (Q / I, eq. 15) and the best-so-far rank by them.
 
 An ant knows its whole path once it has walked it, so its score needs no promises: a run of
 moves without a horizontal projection takes the promise of the move with one that ends it

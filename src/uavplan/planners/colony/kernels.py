@@ -450,7 +450,7 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
 
 @step_kernel(inline="always")
 def _move_eta(cur: int, d: int, j: int, field_cost: float, spec: WalkSpec) -> float:
-    """η_ij^β of move d from ``cur`` to ``j`` (eqs. 12–13), g_ij = move_weight·d_ij +
+    """η_ij^β of move d from ``cur`` to ``j`` (eq. 12), g_ij = move_weight·d_ij +
     node_cost[j] + ``field_cost``: 1 / (ε + g_ij) (docs/model.md §8), or with ``detour_unit`` u > 0
     the detour form 1 / (1 + max(0, g_ij − node_cost[i]) / u): what the move adds to the cost
     still to go, in units u of one step's cost, which tells good moves from bad ones as
