@@ -324,3 +324,20 @@ def test_compare_caps_its_workers_at_what_the_machine_allows(tmp_path, capsys) -
     err = capsys.readouterr().err
     assert info.value.code == 0
     assert f"--workers 4096 capped at {worker_limit()}" in err and err.count("\n") == 1
+
+
+def test_a_row_with_an_integer_beyond_any_float_is_skipped_as_no_row(tmp_path) -> None:
+    """10**400 as a metric parsed as a Python integer, and the summary's mean raised."""
+    good = {"task": "a", "scenario": "s", "scenario_file": "s.yaml", "planner": "astar",
+            "status": "success", "seed": 0, "params": {}, "stats": {},
+            "metrics": {"threat_cost": 1.0, "fuel_cost": 2.0, "total_cost": 3.0,
+                        "length": 2.0, "duration": 2.0, "waypoints": 4,
+                        "total_turn_deg": 0.0, "max_turn_deg": 0.0,
+                        "min_static_clearance": None, "min_mobile_clearance": None,
+                        "feasible": True, "violation": None}}
+    huge = json.dumps(good | {"task": "b"}).replace('"threat_cost": 1.0',
+                                                    '"threat_cost": 1' + "0" * 400)
+    rows_file = tmp_path / "rows.jsonl"
+    rows_file.write_text(json.dumps(good) + "\n" + huge + "\n")
+    with pytest.warns(BadRowsWarning, match=r"skipped 1 line that is not a complete row \(line 2"):
+        assert [row["task"] for row in read_rows(rows_file)] == ["a"]

@@ -81,6 +81,8 @@ def _zones(tmp_path: Path, document: object | str) -> dict:
     ('{"type": ' + "[" * 200_000 + "]" * 200_000 + "}", "JSON nested too deep"),
     ({"type": "Polygon", "coordinates": [[[5.0, 52.001], [5.0, 52.002], [5.0, 52.003]]]},
      "no_fly_zones[0]: must be a simple polygon with positive area"),
+    ('{"type": "Polygon", "coordinates": [[[1' + "0" * 400 + ', 52.0], [5.001, 52.0], '
+     '[5.001, 52.1]]]}', "an integer of 401 digits is larger than any number"),
 ])
 def test_a_bad_zone_file_is_one_line(tmp_path, document, problem) -> None:
     with warnings.catch_warnings():
@@ -116,6 +118,8 @@ def _track(tmp_path: Path, text: str, name: str = "track.csv", **scenario) -> di
         "coordinates": [5.0, 52.0]}}]}), "track.geojson", "report 0.t: must be a finite number"),
     ('{"features": ' + "[" * 100_000 + "]" * 100_000 + "}", "track.geojson", "nested too deep"),
     (json.dumps({"features": 5}), "track.geojson", "features: a GeoJSON track is a"),
+    ('{"features": [{"properties": {"t": 1' + "0" * 400 + '}, "geometry": {"coordinates": '
+     '[5.0, 52.0]}}]}', "track.geojson", "an integer of 401 digits is larger than any number"),
 ])
 def test_a_bad_track_is_one_line_naming_the_field(tmp_path, text, name, problem) -> None:
     with pytest.raises(ScenarioError) as info:
@@ -420,3 +424,69 @@ def test_an_export_refusal_names_the_scenario_file(tmp_path, capsys) -> None:
     code, out, err = _run(["export", str(run / "result.json"), "--scenario", str(file), "-o",
                            str(tmp_path / "x.kml")], capsys)
     assert code == 2 and out == "" and err.startswith(f"{file}: geo_origin: "), err
+
+
+# -- occupancy files ----------------------------------------------------------------------------
+
+def _occupancy_error(tmp_path: Path, name: str, fmt: str, capsys) -> str:
+    """The one line ``uavplan validate`` prints for a scenario over the occupancy file
+    ``name`` (exit code 2 asserted)."""
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump({
+        "name": "g", "start": [0.5, 0.5], "goal": [2.5, 2.5],
+        "occupancy": {"file": name, "format": fmt}}))
+    with pytest.raises(SystemExit) as info:
+        main(["validate", str(tmp_path / "s.yaml")])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and len(err.strip().splitlines()) == 1
+    return err
+
+
+def test_an_empty_npy_occupancy_grid_is_bad_input_not_an_interrupt(tmp_path, capsys) -> None:
+    """numpy raises EOFError on an empty .npy, which click reported as an abort: exit 130
+    and nothing printed."""
+    (tmp_path / "g.npy").write_bytes(b"")
+    assert "g.npy: cannot read .npy: the file is empty" in _occupancy_error(
+        tmp_path, "g.npy", "npy", capsys)
+
+
+def test_an_occupancy_grid_with_nan_is_refused(tmp_path, capsys) -> None:
+    np.save(tmp_path / "g.npy", np.array([[0.0, np.nan, 0.0]] * 3))
+    assert "must hold finite numbers" in _occupancy_error(tmp_path, "g.npy", "npy", capsys)
+
+
+def test_a_16_bit_occupancy_image_is_thresholded_at_half_its_range(tmp_path) -> None:
+    """A 30 % grey wall in a 16-bit image is dark, so blocked, as in an 8-bit one (Pillow's
+    8-bit conversion clipped it to white)."""
+    from PIL import Image
+
+    from uavplan.model.occupancy import load_occupancy
+
+    for name, dtype, grey, white in (("w16.png", np.uint16, 20000, 65535),
+                                     ("w8.png", np.uint8, 78, 255)):
+        pixels = np.full((3, 3), white, dtype=dtype)
+        pixels[:, 1] = grey
+        Image.fromarray(pixels).save(tmp_path / name)
+        np.testing.assert_array_equal(load_occupancy(tmp_path / name, "png"),
+                                      [[False, True, False]] * 3)
+
+
+def test_a_float_occupancy_image_is_refused_naming_its_mode(tmp_path, capsys) -> None:
+    from PIL import Image
+
+    Image.fromarray(np.zeros((3, 3), dtype=np.float32)).save(tmp_path / "g.tiff")
+    assert "an occupancy image must be black and white, 8-bit or 16-bit grey" in (
+        _occupancy_error(tmp_path, "g.tiff", "png", capsys))
+
+
+def test_an_eof_error_of_any_reader_is_bad_input(tmp_path, capsys, monkeypatch) -> None:
+    """click turns an EOFError into an abort, which the command line read as Ctrl-C."""
+    import uavplan.model.occupancy as occupancy
+
+    def cut_short(path: Path) -> np.ndarray:
+        raise EOFError("no data left in file")
+
+    monkeypatch.setattr(occupancy, "_read_npy", cut_short)
+    occupancy._load_cached.cache_clear()
+    np.save(tmp_path / "g.npy", np.zeros((3, 3)))
+    assert _occupancy_error(tmp_path, "g.npy", "npy", capsys).strip() == (
+        "uavplan: an input ended unexpectedly: no data left in file")

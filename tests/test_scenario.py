@@ -179,6 +179,20 @@ def test_a_list_as_a_key_and_a_huge_integer_are_one_line_each(write_scenario) ->
 
 
 @pytest.mark.parametrize(("text", "suffix", "where"), [
+    ("name: x\nstart: [1" + "0" * 400 + ", 1]\n", ".yaml", ":2:9: "),
+    ('{"name": "x", "start": [1' + "0" * 400 + ", 1]}", ".json", ": JSON: "),
+    ('name = "x"\nstart = [1' + "0" * 400 + ", 1]\n", ".toml", ": start[0]: "),
+])
+def test_an_integer_beyond_any_float_is_one_line_where_it_is_written(write_scenario, text,
+                                                                      suffix, where) -> None:
+    """Below CPython's 4,300 digits an integer parses, but no float holds 10**400: it is
+    refused where it is written, not by a conversion deep in the loader (a traceback)."""
+    error = _error(write_scenario, text, suffix)
+    assert error.endswith("an integer of 401 digits is larger than any number (about 1.8e308)")
+    assert where in error and "\n" not in error
+
+
+@pytest.mark.parametrize(("text", "suffix", "where"), [
     ("name: [unclosed\n", ".yaml", ":2:1:"),
     ('{"name": "x",\n  "start": [1, 2,]}', ".json", ":2:"),
     ('name = "x"\nstart = [1, 2\n', ".toml", ":3:"),

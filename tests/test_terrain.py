@@ -186,6 +186,39 @@ def test_geotiff_is_read_with_its_geotransform(tmp_path) -> None:
         load_heightmap(file, cell_size=5.0)
 
 
+def _write_geotiff(file, heights, crs: str, **profile) -> None:
+    import rasterio
+    from affine import Affine
+
+    with rasterio.open(file, "w", driver="GTiff", height=heights.shape[0],
+                       width=heights.shape[1], count=1, dtype=heights.dtype.name, crs=crs,
+                       transform=Affine(10.0, 0.0, 500000.0, 0.0, -10.0, 5000030.0)) as out:
+        out.write(heights, 1)
+        for name, value in profile.items():
+            setattr(out, name, value)
+
+
+def test_a_geotiff_s_scale_and_offset_make_its_heights(tmp_path) -> None:
+    """Stored values v of a band with scale s and offset o are heights s·v + o (as GDAL
+    reads them): decimetres stored as integers are read in metres."""
+    pytest.importorskip("rasterio")
+    stored = np.array([[1000, 1005], [1010, 1020]], dtype=np.int16)
+    file = tmp_path / "dem.tif"
+    _write_geotiff(file, stored, "EPSG:32632", scales=(0.1,), offsets=(-50.0,))
+    ground = load_heightmap(file, origin=(0.0, 0.0))
+    np.testing.assert_allclose(ground.heights, [[51.0, 52.0], [50.0, 50.5]])
+
+
+def test_a_geotiff_in_feet_is_refused(tmp_path) -> None:
+    """A projected CRS in US survey feet has 10 ft pixels, not 10 m: refused, named."""
+    pytest.importorskip("rasterio")
+    file = tmp_path / "dem.tif"
+    _write_geotiff(file, np.zeros((3, 4), dtype=np.float32), "EPSG:2229")
+    with pytest.raises(ScenarioError, match="in metres, not US survey foot") as info:
+        load_heightmap(file)
+    assert "\n" not in str(info.value)
+
+
 def test_missing_rasterio_is_one_clear_line(tmp_path, monkeypatch) -> None:
     import builtins
 

@@ -92,6 +92,9 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(EXIT_BAD_INPUT)
     except (KeyboardInterrupt, click.exceptions.Abort) as exc:
         cause = exc.__cause__ if isinstance(exc, click.exceptions.Abort) else exc
+        if isinstance(cause, EOFError):  # click reports a reader's EOFError as an abort
+            echo(f"uavplan: an input ended unexpectedly: {cause or 'no data left'}", err=True)
+            sys.exit(EXIT_BAD_INPUT)
         interrupts.exit_now(_exit_code_of(cause or exc))
     except click.ClickException as exc:
         echo(f"uavplan: {exc.format_message()}", err=True)

@@ -46,6 +46,7 @@ from uavplan.experiments.runs import (
 from uavplan.experiments.statistics import METRICS
 from uavplan.model.files import (
     MAX_TEXT_BYTES,
+    float_sized_int,
     make_folder,
     read_bytes,
     read_text,
@@ -248,7 +249,7 @@ def _parse_rows(raw: bytes, source: str) -> list[dict[str, Any]]:
         if not line.strip():
             continue
         try:
-            row = json.loads(line.decode("utf-8"))
+            row = json.loads(line.decode("utf-8"), parse_int=float_sized_int)
         except (UnicodeDecodeError, ValueError, RecursionError):
             row = None
         if _is_row(row):
@@ -321,7 +322,7 @@ def _repair_last_line(handle: IO[bytes], source: str) -> None:
         return
     cut = data.rfind(b"\n") + 1
     try:
-        complete = _is_row(json.loads(data[cut:].decode("utf-8")))
+        complete = _is_row(json.loads(data[cut:].decode("utf-8"), parse_int=float_sized_int))
     except (UnicodeDecodeError, ValueError, RecursionError):
         complete = False
     if complete:

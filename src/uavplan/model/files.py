@@ -20,9 +20,10 @@ from typing import Any, TextIO
 
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
-__all__ = ["CONFINE_ENV", "MAX_TEXT_BYTES", "STDOUT", "confined_by_default", "csv_rows",
-           "make_folder", "npy_problem", "parse_json", "read_bytes", "read_text", "refuse_input",
-           "regular_file", "resolve_reference", "standard_output", "write_text", "writing"]
+__all__ = ["CONFINE_ENV", "LARGEST_NUMBER", "MAX_TEXT_BYTES", "STDOUT", "NumberTooLargeError",
+           "confined_by_default", "csv_rows", "float_sized_int", "make_folder", "npy_problem",
+           "parse_json", "read_bytes", "read_text", "refuse_input", "regular_file",
+           "resolve_reference", "standard_output", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
 MAX_TEXT_BYTES = 256 * 2**20
@@ -157,10 +158,12 @@ def read_bytes(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) 
     return raw
 
 
-def npy_problem(exc: OSError | ValueError) -> str:
+def npy_problem(exc: OSError | ValueError | EOFError) -> str:
     """Why numpy could not read a ``.npy`` file, for an error line: a file numpy did not
     write as an array (another format, bytes numpy takes for pickled objects) is said to be
-    no array, without numpy's advice to load it unsafely."""
+    no array, without numpy's advice to load it unsafely; an empty file is said to be empty."""
+    if isinstance(exc, EOFError):
+        return "cannot read .npy: the file is empty"
     if "pickle" in str(exc):
         return "not a .npy array (numpy.save of an array of numbers); pickled data is never loaded"
     return f"cannot read .npy: {exc}"
@@ -177,6 +180,28 @@ def read_text(path: Path, what: str = "file", max_bytes: int = MAX_TEXT_BYTES) -
     if not text.strip():
         raise ScenarioError(str(path), "", f"{what} is empty")
     return text
+
+
+#: The largest integer a document's number may be: beyond it no float holds the value.
+LARGEST_NUMBER = int(sys.float_info.max)
+
+
+class NumberTooLargeError(ValueError):
+    """An integer in a document that no float can hold."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__(f"an integer of {len(text.strip().lstrip('+-'))} digits is larger "
+                         "than any number (about 1.8e308)")
+
+
+def float_sized_int(text: str) -> int:
+    """A JSON or YAML integer, refused (:class:`NumberTooLargeError`) beyond
+    :data:`LARGEST_NUMBER`: every number field is a float, and 10**400 would pass the parser
+    only to fail its conversion later."""
+    value = int(text)
+    if abs(value) > LARGEST_NUMBER:
+        raise NumberTooLargeError(text)
+    return value
 
 
 def _refuse_constant(name: str) -> float:
@@ -197,15 +222,19 @@ def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: boo
     """Parse JSON text read from ``source`` into one ScenarioError on any problem: syntax
     (with line:column), nesting too deep for the parser (``too_deep`` says so), a bad value.
     NaN and Infinity are refused unless ``allow_nan`` (for a reader that names the field that
-    holds one), and a key repeated in one object with ``unique_keys`` (a scenario document)."""
+    holds one), an integer beyond any float always (:func:`float_sized_int`), and a key
+    repeated in one object with ``unique_keys`` (a scenario document)."""
     try:
         return json.loads(text, parse_constant=None if allow_nan else _refuse_constant,
+                          parse_int=float_sized_int,
                           object_pairs_hook=_refuse_duplicate_keys if unique_keys else None)
     except json.JSONDecodeError as exc:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
                             ) from None
     except RecursionError:
         raise ScenarioError(source, "", too_deep) from None
+    except NumberTooLargeError as exc:
+        raise ScenarioError(source, "", f"JSON: {exc}") from None
     except ValueError as exc:  # CPython's limit on an integer's digits
         problem = ("a number has more digits than the 4,300 an integer may have"
                    if "digits" in str(exc) else short_repr(str(exc), 80))

@@ -60,13 +60,23 @@ def _check_shape(shape: tuple[int, ...], source: str) -> None:
 def _read_npy(path: Path) -> np.ndarray:
     try:
         array = np.load(path, allow_pickle=False, mmap_mode="r")
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, EOFError) as exc:
         raise ScenarioError(str(path), "", npy_problem(exc)) from None
     _check_shape(array.shape, str(path))
     if array.dtype.kind not in "biuf":
         raise ScenarioError(str(path), "", "an occupancy array must hold booleans or numbers",
                             str(array.dtype))
+    if array.dtype.kind == "f" and not np.isfinite(array).all():
+        raise ScenarioError(str(path), "", "an occupancy array must hold finite numbers "
+                            "(0 free, anything else blocked), not NaN or inf")
     return np.asarray(array != 0)
+
+
+#: Image modes an occupancy image may have, each with the value from which a pixel is free:
+#: half its range, so that dark is blocked and light is free at any bit depth (Pillow's
+#: ``convert("L")`` clips a 16-bit grey at 255, so a 30 % grey wall read as free).
+_IMAGE_MIDDLE = {"1": 128, "L": 128, "LA": 128, "P": 128, "RGB": 128, "RGBA": 128,
+                 "I;16": 32768, "I;16B": 32768, "I;16L": 32768}
 
 
 def _read_png(path: Path) -> np.ndarray:
@@ -75,10 +85,15 @@ def _read_png(path: Path) -> np.ndarray:
     try:
         with Image.open(path) as image:
             _check_shape((image.height, image.width), str(path))
-            gray = np.asarray(image.convert("L"))
+            middle = _IMAGE_MIDDLE.get(image.mode)
+            if middle is None:
+                raise ScenarioError(str(path), "", "an occupancy image must be black and white, "
+                                    "8-bit or 16-bit grey, palette or RGB(A) (dark is "
+                                    "blocked); save other grids as .npy", image.mode)
+            gray = np.asarray(image if middle > 128 else image.convert("L"))
     except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
         raise ScenarioError(str(path), "", f"cannot read PNG: {exc}") from None
-    return gray < 128
+    return gray < middle
 
 
 @functools.lru_cache(maxsize=16)

@@ -13,7 +13,7 @@ from typing import Any
 import yaml
 
 from uavplan.errors import ScenarioError, short_repr
-from uavplan.model.files import parse_json
+from uavplan.model.files import LARGEST_NUMBER, NumberTooLargeError, parse_json
 
 __all__ = ["MAX_DEPTH", "MAX_SCENARIO_BYTES", "MAX_VALUES", "parse_document", "parse_yaml_value"]
 
@@ -98,6 +98,18 @@ def _construct_unique_mapping(loader: _UniqueKeyLoader, node: yaml.MappingNode, 
 
 _UniqueKeyLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_unique_mapping)
+
+
+def _construct_float_sized_int(loader: _UniqueKeyLoader, node: yaml.ScalarNode) -> int:
+    """A YAML integer, refused where it is written when no float can hold it
+    (:func:`~uavplan.model.files.float_sized_int`)."""
+    value = loader.construct_yaml_int(node)
+    if abs(value) > LARGEST_NUMBER:
+        raise _TooLarge(str(NumberTooLargeError(node.value.replace("_", ""))), node.start_mark)
+    return value
+
+
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _construct_float_sized_int)
 #: The numbers with an exponent that YAML 1.1, PyYAML's, reads as strings and YAML 1.2 and
 #: JSON read as numbers: ``1e-6``, ``2e1``, ``1.5e3``, ``3.E+2`` (with the underscores PyYAML
 #: allows in every number). Tried after PyYAML's own float pattern. A name such as 1e5 is
@@ -149,7 +161,7 @@ def _parse_toml(text: str, source: str) -> Any:
     import tomllib
 
     try:
-        return tomllib.loads(text)
+        document = tomllib.loads(text)
     except ValueError as exc:
         if not isinstance(exc, tomllib.TOMLDecodeError):
             raise ScenarioError(source, "", f"TOML value: {short_repr(str(exc), 120)}"
@@ -165,6 +177,26 @@ def _parse_toml(text: str, source: str) -> Any:
                 lines = text.split("\n")
                 where = f":{len(lines)}:{len(lines[-1]) + 1}"
         raise ScenarioError(f"{source}{where}", "", f"TOML syntax: {message}") from None
+    field, value = _integer_beyond_floats(document)
+    if field is not None:
+        raise ScenarioError(source, field, str(NumberTooLargeError(str(value))))
+    return document
+
+
+def _integer_beyond_floats(document: Any) -> tuple[str | None, int]:
+    """The field and value of an integer no float holds in a parsed document (TOML reads
+    integers of any size and has no hook for them), or (None, 0)."""
+    stack: list[tuple[str, Any]] = [("", document)]
+    while stack:
+        field, value = stack.pop()
+        if isinstance(value, dict):
+            stack.extend((f"{field}.{key}" if field else str(key), item)
+                         for key, item in value.items())
+        elif isinstance(value, list):
+            stack.extend((f"{field}[{i}]", item) for i, item in enumerate(value))
+        elif isinstance(value, int) and abs(value) > LARGEST_NUMBER:
+            return field, value
+    return None, 0
 
 
 def parse_document(path: Path, text: str) -> Any:

@@ -77,7 +77,8 @@ def _read_npy(path: Path, source: str) -> np.ndarray:
 
 def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
     """Band 1 of a north-up GeoTIFF in a projected (metre) CRS, rows flipped so that row 0 is
-    the south, and its pixel size."""
+    the south, as heights (its values times the band's scale plus its offset, as GDAL reads
+    them), and its pixel size."""
     try:
         import rasterio
     except ImportError:
@@ -93,6 +94,11 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
             if dataset.crs is not None and dataset.crs.is_geographic:
                 raise ScenarioError(source, "terrain.file", "the GeoTIFF must be in a projected "
                                     "CRS in metres, not degrees", str(dataset.crs))
+            if dataset.crs is not None and dataset.crs.linear_units_factor[1] != 1.0:
+                raise ScenarioError(source, "terrain.file", "the GeoTIFF must be in a projected "
+                                    f"CRS in metres, not {dataset.crs.linear_units}",
+                                    str(dataset.crs))
+            scale, offset = float(dataset.scales[0]), float(dataset.offsets[0])
             dx, dy = float(transform.a), float(-transform.e)
             if not (dx > 0 and dy > 0 and math.isclose(dx, dy, rel_tol=1e-9)):
                 raise ScenarioError(source, "terrain.file", "the GeoTIFF's pixels must be "
@@ -109,7 +115,8 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
     if np.ma.is_masked(band) and band.mask.any():
         raise ScenarioError(source, "terrain.file", "the GeoTIFF has no-data cells: fill them "
                             "first", int(band.mask.sum()))
-    return np.asarray(band, dtype=np.float64)[::-1].copy(), dx
+    with np.errstate(over="ignore", invalid="ignore"):  # the heights' check names either
+        return np.asarray(band, dtype=np.float64)[::-1] * scale + offset, dx
 
 
 @functools.lru_cache(maxsize=8)
