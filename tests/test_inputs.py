@@ -488,5 +488,5 @@ def test_an_eof_error_of_any_reader_is_bad_input(tmp_path, capsys, monkeypatch) 
     monkeypatch.setattr(occupancy, "_read_npy", cut_short)
     occupancy._load_cached.cache_clear()
     np.save(tmp_path / "g.npy", np.zeros((3, 3)))
-    assert _occupancy_error(tmp_path, "g.npy", "npy", capsys).strip() == (
-        "uavplan: an input ended unexpectedly: no data left in file")
+    assert _occupancy_error(tmp_path, "g.npy", "npy", capsys) == (
+        "uavplan: an input ended unexpectedly: no data left in file\n")

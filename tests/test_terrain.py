@@ -219,6 +219,17 @@ def test_a_geotiff_in_feet_is_refused(tmp_path) -> None:
     assert "\n" not in str(info.value)
 
 
+def test_a_geotiff_in_a_local_metre_crs_is_read(tmp_path) -> None:
+    """A CRS neither geographic nor projected (a local one in metres) has no linear units
+    factor to ask for: it is read, as before the check for feet."""
+    pytest.importorskip("rasterio")
+    file = tmp_path / "dem.tif"
+    local = ('LOCAL_CS["arbitrary",LOCAL_DATUM["x",0],UNIT["metre",1],AXIS["X",EAST],'
+             'AXIS["Y",NORTH]]')
+    _write_geotiff(file, np.full((3, 4), 7.0, dtype=np.float32), local)
+    assert load_heightmap(file).heights.max() == 7.0
+
+
 def test_missing_rasterio_is_one_clear_line(tmp_path, monkeypatch) -> None:
     import builtins
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import importlib
 import sys
+from typing import Any
 
 import click
 
@@ -55,6 +56,15 @@ class _LazyGroup(click.Group):
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(COMMANDS)
 
+    def invoke(self, ctx: click.Context) -> Any:
+        """Run the command; an EOFError of a reader (a file cut short that no reader of its
+        own named) is bad input, where click would report it as an abort, that is Ctrl-C."""
+        try:
+            return super().invoke(ctx)
+        except EOFError as exc:
+            raise UavplanError("uavplan", "", "an input ended unexpectedly: "
+                               f"{str(exc) or 'no data left'}") from None
+
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name not in COMMANDS:
             return None
@@ -92,9 +102,6 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(EXIT_BAD_INPUT)
     except (KeyboardInterrupt, click.exceptions.Abort) as exc:
         cause = exc.__cause__ if isinstance(exc, click.exceptions.Abort) else exc
-        if isinstance(cause, EOFError):  # click reports a reader's EOFError as an abort
-            echo(f"uavplan: an input ended unexpectedly: {cause or 'no data left'}", err=True)
-            sys.exit(EXIT_BAD_INPUT)
         interrupts.exit_now(_exit_code_of(cause or exc))
     except click.ClickException as exc:
         echo(f"uavplan: {exc.format_message()}", err=True)

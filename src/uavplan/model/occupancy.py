@@ -86,11 +86,13 @@ def _read_png(path: Path) -> np.ndarray:
         with Image.open(path) as image:
             _check_shape((image.height, image.width), str(path))
             middle = _IMAGE_MIDDLE.get(image.mode)
+            gray = np.asarray(image if middle is None or middle > 128 else image.convert("L"))
+            if image.mode == "I" and gray.size and gray.min() >= 0 and gray.max() <= 65535:
+                middle = 32768  # Pillow 10.2 opens a 16-bit grey PNG as 32-bit "I"
             if middle is None:
                 raise ScenarioError(str(path), "", "an occupancy image must be black and white, "
                                     "8-bit or 16-bit grey, palette or RGB(A) (dark is "
                                     "blocked); save other grids as .npy", image.mode)
-            gray = np.asarray(image if middle > 128 else image.convert("L"))
     except (OSError, UnidentifiedImageError, Image.DecompressionBombError) as exc:
         raise ScenarioError(str(path), "", f"cannot read PNG: {exc}") from None
     return gray < middle

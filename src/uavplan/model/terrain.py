@@ -94,7 +94,8 @@ def _read_geotiff(path: Path, source: str) -> tuple[np.ndarray, float]:
             if dataset.crs is not None and dataset.crs.is_geographic:
                 raise ScenarioError(source, "terrain.file", "the GeoTIFF must be in a projected "
                                     "CRS in metres, not degrees", str(dataset.crs))
-            if dataset.crs is not None and dataset.crs.linear_units_factor[1] != 1.0:
+            if (dataset.crs is not None and dataset.crs.is_projected
+                    and dataset.crs.linear_units_factor[1] != 1.0):
                 raise ScenarioError(source, "terrain.file", "the GeoTIFF must be in a projected "
                                     f"CRS in metres, not {dataset.crs.linear_units}",
                                     str(dataset.crs))

@@ -8,8 +8,9 @@ additions, multiplications, divisions, ``frexp`` and ``ldexp`` in a fixed order,
 without fast-math, so they round identically on every IEEE-754 machine (docs/model.md, "Same
 answer on every machine"). ``exp`` and ``log`` are within 2 ulp of the correctly rounded
 value and ``power`` within 2 (1 + |y ln x|) ulp (tested against the C library), which is all
-an optimiser needs; their point is to be the *same*. ``hypot`` (every distance a cost is made
-of) is Borges' corrected algorithm, which is also what the GNU C library computes on x86-64
+an optimiser needs; their point is to be the *same*. ``hypot`` (the lengths, clearances and
+filters a cost or a decision is made of; eq. 9's samples compare squares and need none) is
+Borges' corrected algorithm, which is also what the GNU C library computes on x86-64
 from version 2.35: within an ulp of the exact value, and the same bits as that library, on
 a machine whose C library has another ``hypot`` (macOS, musl, an older glibc) too.
 
