@@ -269,7 +269,7 @@ def _json_safe(value: Any) -> Any:
 
 def _path_from_json(text: str, source: str) -> tuple[np.ndarray, np.ndarray | None]:
     try:
-        data = parse_json(text, source, allow_nan=True,
+        data = parse_json(text, source, allow_nan=True, any_integer=True,
                           too_deep="nesting too deep for a path file")
     except ScenarioError as exc:
         raise PathError(exc.source, exc.field, exc.problem, exc.value) from None

@@ -218,15 +218,16 @@ def _refuse_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: bool = False,
-               too_deep: str = "JSON nested too deep") -> Any:
+               too_deep: str = "JSON nested too deep", any_integer: bool = False) -> Any:
     """Parse JSON text read from ``source`` into one ScenarioError on any problem: syntax
     (with line:column), nesting too deep for the parser (``too_deep`` says so), a bad value.
     NaN and Infinity are refused unless ``allow_nan`` (for a reader that names the field that
-    holds one), an integer beyond any float always (:func:`float_sized_int`), and a key
-    repeated in one object with ``unique_keys`` (a scenario document)."""
+    holds one), an integer beyond any float (:func:`float_sized_int`) unless ``any_integer``
+    (for a reader that bounds every number itself and names its field: a path file), and a
+    key repeated in one object with ``unique_keys`` (a scenario document)."""
     try:
         return json.loads(text, parse_constant=None if allow_nan else _refuse_constant,
-                          parse_int=float_sized_int,
+                          parse_int=int if any_integer else float_sized_int,
                           object_pairs_hook=_refuse_duplicate_keys if unique_keys else None)
     except json.JSONDecodeError as exc:
         raise ScenarioError(f"{source}:{exc.lineno}:{exc.colno}", "", f"JSON syntax: {exc.msg}"
