@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -104,6 +105,28 @@ def test_movingai_map_has_the_right_free_cell_count() -> None:
     lattice = build_lattice(scenario)
     assert lattice.free.sum() == expected_free
     assert lattice.frame == "map"
+
+
+@pytest.mark.parametrize(("text", "problem"), [
+    ("type octile\nheight 2\nwidth 3\nmap\n...\n....\n", "expected 2 rows of 3 cells"),
+    ("type octile\nheight 2\nwidth 3\nmap\n...\n...\n@@@\n", "expected 2 rows of 3 cells"),
+    ("type octile\nheight 2\nwidth 3\nmap\n.x.\n...\n", "cells are one of . G S (free)"),
+    ("type octile\nheight 2\nwidth 3\nmap\n.\t.\n...\n", "cells are one of . G S (free)"),
+    ("type octile\nheight 1_0\nwidth 3\nmap\n...\n", "needs integer 'height' and 'width'"),
+])
+def test_a_malformed_movingai_map_is_refused(tmp_path, text, problem) -> None:
+    """A row longer than the header's width, a row past its height or an unknown character
+    was cut, dropped or read as free without a word."""
+    (tmp_path / "m.map").write_text(text)
+    with pytest.raises(ScenarioError, match=re.escape(problem)):
+        read_movingai_map(tmp_path / "m.map")
+
+
+def test_a_movingai_map_may_end_with_blank_lines_and_crlf(tmp_path) -> None:
+    (tmp_path / "m.map").write_bytes(b"type octile\r\nheight 2\r\nwidth 3\r\nmap\r\n"
+                                     b".@S\r\nGTW\r\n\r\n\n")
+    np.testing.assert_array_equal(read_movingai_map(tmp_path / "m.map"),
+                                  [[False, True, False], [False, True, True]])
 
 
 def test_occupancy_moves_follow_the_no_corner_cutting_rule(tmp_path) -> None:

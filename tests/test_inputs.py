@@ -81,6 +81,10 @@ def _zones(tmp_path: Path, document: object | str) -> dict:
     ('{"type": ' + "[" * 200_000 + "]" * 200_000 + "}", "JSON nested too deep"),
     ({"type": "Polygon", "coordinates": [[[5.0, 52.001], [5.0, 52.002], [5.0, 52.003]]]},
      "no_fly_zones[0]: must be a simple polygon with positive area"),
+    ({"type": "Polygon", "coordinates": [[[5.0, 52.0], [5.001, True], [5.001, 52.1]]]},
+     "a position is a list of numbers, not of strings or booleans"),
+    ({"type": "Polygon", "coordinates": [[[5.0, 52.0], ["5.001", 52.0], [5.001, 52.1]]]},
+     "a position is a list of numbers, not of strings or booleans"),
     ('{"type": "Polygon", "coordinates": [[[1' + "0" * 400 + ', 52.0], [5.001, 52.0], '
      '[5.001, 52.1]]]}', "an integer of 401 digits is larger than any number"),
 ])

@@ -67,6 +67,13 @@ def _members(node: dict[str, Any], key: str, source: str) -> list[Any]:
     return members
 
 
+def _numbers_only(position: Any) -> bool:
+    """Whether a GeoJSON position holds numbers only (numpy would read ``true`` as 1 and
+    ``"5.5"`` as 5.5); a position of another shape is left to the ring's shape check."""
+    return not isinstance(position, list) or all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in position)
+
+
 def _rings(polygon: Any, source: str, field: str) -> list[np.ndarray]:
     """A polygon's rings as float arrays of ``[lon, lat]`` rows, checked: a list of rings,
     the exterior first, each of at least 3 finite positions within [-180, 180] × [-90, 90]."""
@@ -75,6 +82,9 @@ def _rings(polygon: Any, source: str, field: str) -> list[np.ndarray]:
                             "positions", polygon)
     rings = []
     for ring in polygon:
+        if isinstance(ring, list) and not all(_numbers_only(position) for position in ring):
+            raise ScenarioError(source, field, "a position is a list of numbers, not of strings "
+                                "or booleans", ring)
         try:
             array = np.asarray(ring, dtype=float)
         except (ValueError, TypeError):

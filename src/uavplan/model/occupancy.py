@@ -20,6 +20,8 @@ __all__ = ["MOVINGAI_BLOCKED", "MovingAIQuery", "load_occupancy", "read_movingai
            "read_movingai_scen"]
 
 MOVINGAI_BLOCKED = frozenset("@OTW")
+#: Every terrain character of the format: ``.`` ``G`` ground and ``S`` swamp are free.
+MOVINGAI_TERRAIN = MOVINGAI_BLOCKED | frozenset(".GS")
 #: Most cells of an occupancy grid (16384², a quarter GiB as bytes): refused before reading.
 MAX_CELLS = 2**28
 
@@ -35,15 +37,23 @@ def read_movingai_map(path: str | Path) -> np.ndarray:
         if len(parts) == 2:
             header[parts[0].lower()] = parts[1]
         index += 1
-    try:
-        height, width = int(header["height"]), int(header["width"])
-    except (KeyError, ValueError):
-        raise ScenarioError(source, "header", "needs integer 'height' and 'width' lines") from None
+    if not all(header.get(key, "").isascii() and header.get(key, "").isdigit()
+               for key in ("height", "width")):
+        raise ScenarioError(source, "header", "needs integer 'height' and 'width' lines")
+    height, width = int(header["height"]), int(header["width"])
     _check_shape((height, width), source)
-    rows = [line.rstrip("\r\n") for line in lines[index + 1: index + 1 + height]]
-    if len(rows) != height or any(len(row) < width for row in rows):
-        raise ScenarioError(source, "map", f"expected {height} rows of {width} cells")
-    chars = np.array([list(row[:width]) for row in rows])
+    body = [line.rstrip("\r\n") for line in lines[index + 1:]]
+    while body and not body[-1].strip():
+        body.pop()
+    if len(body) != height or any(len(row) != width for row in body):
+        raise ScenarioError(source, "map", f"expected {height} rows of {width} cells, as the "
+                            "header says", f"{len(body)} rows of "
+                            f"{sorted({len(row) for row in body})} cells")
+    chars = np.array([list(row) for row in body])
+    unknown = sorted(set(np.unique(chars)) - MOVINGAI_TERRAIN)
+    if unknown:
+        raise ScenarioError(source, "map", "cells are one of . G S (free) and @ O T W "
+                            "(blocked)", "".join(unknown[:5]))
     return np.isin(chars, list(MOVINGAI_BLOCKED))
 
 
