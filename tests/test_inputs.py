@@ -122,6 +122,12 @@ def _track(tmp_path: Path, text: str, name: str = "track.csv", **scenario) -> di
         "coordinates": [5.0, 52.0]}}]}), "track.geojson", "report 0.t: must be a finite number"),
     ('{"features": ' + "[" * 100_000 + "]" * 100_000 + "}", "track.geojson", "nested too deep"),
     (json.dumps({"features": 5}), "track.geojson", "features: a GeoJSON track is a"),
+    ("t,lat,lon\n0,52.0,5.0\n1e300,52.0,5.0\n", "track.csv",
+     "track.csv: report 1: t in the map must be within ±1e+12 s (got 1e+300)"),
+    ("t,lat,lon\n0,52.0,5.0\n1e-300,52.001,5.0\n", "track.csv",
+     "past the last report (at the last two reports' velocity): x in the map must be within"),
+    ("t,lat,lon\n" + "".join(f"{i},52.0,5.0\n" for i in range(10_000)), "track.csv",
+     "a track may have at most 10,000 reports, its prediction included (got 10000)"),
     ('{"features": [{"properties": {"t": 1' + "0" * 400 + '}, "geometry": {"coordinates": '
      '[5.0, 52.0]}}]}', "track.geojson", "an integer of 401 digits is larger than any number"),
 ])

@@ -6,12 +6,15 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field
 
-__all__ = ["MAX_MAGNITUDE", "MAX_START_TIME", "MIN_SPEED", "MIN_THREAT_RADIUS", "Finite",
-           "NonNegative", "Positive", "Speed", "StartTime", "StrictModel", "ThreatRadius"]
+__all__ = ["MAX_MAGNITUDE", "MAX_START_TIME", "MAX_TRAJECTORY_POINTS", "MIN_SPEED",
+           "MIN_THREAT_RADIUS", "Finite", "NonNegative", "Positive", "Speed", "StartTime",
+           "StrictModel", "ThreatRadius"]
 
 #: Largest magnitude of any number in a scenario (m, s, m/s, weights): products of positions,
 #: velocities and times then stay far from overflow, so no distance or cost turns into NaN.
 MAX_MAGNITUDE = 1e12
+#: Most points of one mobile threat's trajectory (a track's reports and its prediction too).
+MAX_TRAJECTORY_POINTS = 10_000
 
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=-MAX_MAGNITUDE,
                                 le=MAX_MAGNITUDE)]

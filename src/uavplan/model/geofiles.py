@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from uavplan.errors import ScenarioError, glimpse
+from uavplan.model.fields import MAX_MAGNITUDE, MAX_TRAJECTORY_POINTS
 from uavplan.model.files import csv_rows, parse_json, read_text
 from uavplan.model.geodesy import Origin, to_local
 
@@ -252,15 +253,37 @@ def read_track(file: Path, origin: Origin, prediction_s: float, reference: tuple
     ``reference``: the scenario file and field that name the track.
     """
     rows = _track_rows(file, reference)
+    source = str(file)
+    if len(rows) + (prediction_s > 0) > MAX_TRAJECTORY_POINTS:
+        raise ScenarioError(source, "", f"a track may have at most {MAX_TRAJECTORY_POINTS:,} "
+                            "reports, its prediction included", len(rows))
     xy = to_local(rows[:, 1], rows[:, 2], origin)
     knots = np.column_stack([rows[:, 0], xy])
     if three_d and rows.shape[1] == 4:
         knots = np.column_stack([knots, rows[:, 3] - origin.alt])
+    _check_knots(knots, source, "report")
     if len(knots) >= 2 and prediction_s > 0:
         last, before = knots[-1], knots[-2]
-        velocity = (last[1:] - before[1:]) / (last[0] - before[0])
-        knots = np.vstack([knots, [last[0] + prediction_s, *(last[1:] + velocity * prediction_s)]])
+        with np.errstate(over="ignore", invalid="ignore"):  # checked just below
+            velocity = (last[1:] - before[1:]) / (last[0] - before[0])
+            predicted = np.array([last[0] + prediction_s, *(last[1:] + velocity * prediction_s)])
+        _check_knots(predicted[None], source, f"prediction {prediction_s:g} s past the last "
+                     "report (at the last two reports' velocity)")
+        knots = np.vstack([knots, predicted])
     return knots.round(6).tolist()
+
+
+def _check_knots(knots: np.ndarray, source: str, what: str) -> None:
+    """Every time and map coordinate of a track's ``knots`` is a number a scenario may hold
+    (finite, within ±MAX_MAGNITUDE), refused naming the report (or the prediction) in the
+    track file rather than a trajectory the user never wrote."""
+    bad = ~(np.isfinite(knots) & (np.abs(knots) <= MAX_MAGNITUDE))
+    if bad.any():
+        row, column = (int(v) for v in np.argwhere(bad)[0])
+        name, unit = (("t", "s"), ("x", "m"), ("y", "m"), ("z", "m"))[column]
+        where = f"{what} {row}" if what == "report" else what
+        raise ScenarioError(source, where, f"{name} in the map must be within "
+                            f"±{MAX_MAGNITUDE:g} {unit}", float(knots[row, column]))
 
 
 #: The zone file formats, by suffix.

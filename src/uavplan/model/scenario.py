@@ -23,6 +23,7 @@ from pydantic import (
 
 from uavplan.errors import ScenarioError, printable
 from uavplan.model.fields import (
+    MAX_TRAJECTORY_POINTS,
     Finite,
     NonNegative,
     Positive,
@@ -66,10 +67,10 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 
-#: Most static and mobile threats, and trajectory points per mobile threat, in one scenario.
+#: Most static and mobile threats in one scenario (trajectory points per mobile threat:
+#: :data:`~uavplan.model.fields.MAX_TRAJECTORY_POINTS`).
 MAX_STATIC_THREATS = 10_000
 MAX_MOBILE_THREATS = 1_000
-MAX_TRAJECTORY_POINTS = 10_000
 #: Most lattice cells along the map's longer side (or altitude levels in the band): a finer
 #: resolution is a typo, far beyond any memory, whose node count no float could hold.
 MAX_CELLS_PER_SIDE = 10**9
