@@ -164,6 +164,17 @@ def test_nan_and_infinity_are_refused(write_scenario) -> None:
     assert "Infinity" in text
 
 
+@pytest.mark.parametrize(("text", "where"), [
+    ('{"name": "Infinity",\n "start": [NaN, 1]}', ":2:12: JSON: NaN is not a number"),
+    ('{"name": "x", "start": [1, -Infinity]}', ":1:28: JSON: -Infinity is not a number"),
+])
+def test_a_json_nan_or_infinity_is_refused_at_its_line_and_column(write_scenario, text,
+                                                                  where) -> None:
+    """json reports no position for a constant its hook refuses; the error finds the token
+    outside the document's strings."""
+    assert where in _error(write_scenario, text, ".json")
+
+
 def test_duplicate_keys_are_refused_in_yaml_and_json(write_scenario) -> None:
     text = _error(write_scenario, "name: a\nname: b\n")
     assert "duplicate key 'name'" in text and ":2:1:" in text
@@ -180,7 +191,7 @@ def test_a_list_as_a_key_and_a_huge_integer_are_one_line_each(write_scenario) ->
 
 @pytest.mark.parametrize(("text", "suffix", "where"), [
     ("name: x\nstart: [1" + "0" * 400 + ", 1]\n", ".yaml", ":2:9: "),
-    ('{"name": "x", "start": [1' + "0" * 400 + ", 1]}", ".json", ": JSON: "),
+    ('{"name": "x", "start": [1' + "0" * 400 + ", 1]}", ".json", ":1:25: JSON: "),
     ('name = "x"\nstart = [1' + "0" * 400 + ", 1]\n", ".toml", ": start[0]: "),
 ])
 def test_an_integer_beyond_any_float_is_one_line_where_it_is_written(write_scenario, text,

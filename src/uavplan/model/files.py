@@ -11,6 +11,7 @@ import csv
 import io
 import json
 import os
+import re
 import stat
 import sys
 from collections.abc import Iterator, Sequence
@@ -187,11 +188,31 @@ LARGEST_NUMBER = int(sys.float_info.max)
 
 
 class NumberTooLargeError(ValueError):
-    """An integer in a document that no float can hold."""
+    """An integer in a document that no float can hold (``literal``: as written)."""
 
-    def __init__(self, text: str) -> None:
-        super().__init__(f"an integer of {len(text.strip().lstrip('+-'))} digits is larger "
+    def __init__(self, literal: str) -> None:
+        super().__init__(f"an integer of {len(literal.strip().lstrip('+-'))} digits is larger "
                          "than any number (about 1.8e308)")
+        self.literal = literal
+
+
+class _ConstantError(ValueError):
+    """NaN or ±Infinity in a JSON document that refuses them (``literal``: as written)."""
+
+    def __init__(self, literal: str) -> None:
+        super().__init__(f"{literal} is not a number")
+        self.literal = literal
+
+
+def _json_position(text: str, literal: str) -> str:
+    """``:line:column`` of the first token ``literal`` outside the strings of JSON ``text``
+    (json reports no position for a value its hooks refuse), or '' if none is found."""
+    token = re.compile(r'"(?:[^"\\]|\\.)*"|(?<![\w.+-])' + re.escape(literal) + r"(?![\w.])")
+    for match in token.finditer(text):
+        if not match.group().startswith('"'):
+            line = text.count("\n", 0, match.start()) + 1
+            return f":{line}:{match.start() - text.rfind(chr(10), 0, match.start())}"
+    return ""
 
 
 def float_sized_int(text: str) -> int:
@@ -205,7 +226,7 @@ def float_sized_int(text: str) -> int:
 
 
 def _refuse_constant(name: str) -> float:
-    raise ValueError(f"{name} is not a number")
+    raise _ConstantError(name)
 
 
 def _refuse_duplicate_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -234,8 +255,9 @@ def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: boo
                             ) from None
     except RecursionError:
         raise ScenarioError(source, "", too_deep) from None
-    except NumberTooLargeError as exc:
-        raise ScenarioError(source, "", f"JSON: {exc}") from None
+    except (NumberTooLargeError, _ConstantError) as exc:
+        where = _json_position(text, exc.literal)
+        raise ScenarioError(f"{source}{where}", "", f"JSON: {exc}") from None
     except ValueError as exc:  # CPython's limit on an integer's digits
         problem = ("a number has more digits than the 4,300 an integer may have"
                    if "digits" in str(exc) else short_repr(str(exc), 80))
