@@ -343,3 +343,21 @@ def test_a_space_time_too_large_for_its_state_keys_is_refused_not_misanswered() 
         coarse._check_state_keys(expanded.lattice, 1.0 / 3, exact.MAX_STATE_KEY
                                  // expanded.lattice.size + 1, 1)
     prepare_kernels(get_planner("optimal", time_resolution=1e-15), problem)
+
+
+def test_memory_running_out_before_max_states_is_memory_limit_with_a_bound(monkeypatch) -> None:
+    """An address-space limit (or the machine) can refuse the states' growth before
+    max_states: the search stops there as at its cap, status memory_limit with its bound,
+    instead of a MemoryError out of ``plan``."""
+    def refused(state, spec):
+        raise MemoryError("Allocation failed (probably too large).")
+
+    scenario = load_scenario(bundled_scenario("paper-set1-mixed"))
+    full = get_planner("optimal").plan(Problem.from_scenario(scenario))
+    monkeypatch.setattr(exact, "_INITIAL_STATES", 1024)
+    assert full.stats.extras["stored_states"] > 1024  # so the state has to grow
+    monkeypatch.setattr(exact, "grow_space_time_state", refused)
+    stopped = get_planner("optimal").plan(Problem.from_scenario(scenario))
+    assert stopped.status is Status.MEMORY_LIMIT and stopped.stats.termination == "memory_limit"
+    assert "stopped at the memory this process may use" in stopped.message
+    assert stopped.stats.extras["bound"] <= full.metrics.total_cost

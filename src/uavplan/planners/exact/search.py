@@ -235,10 +235,13 @@ class _Search:
     seconds: float
 
 
-_TIMEOUT, _CANCELLED = -1, -2
+#: Codes of the ends decided outside the kernels: the time limit, a cancel, and the machine's
+#: memory (or an address-space limit) running out before ``max_states`` when the state grows.
+_TIMEOUT, _CANCELLED, _OUT_OF_MEMORY = -1, -2, -3
 #: ``RunStats.termination`` of each way a search ends.
 _TERMINATION = {FOUND: "complete", EXHAUSTED: "complete", STATE_LIMIT: "memory_limit",
-                _TIMEOUT: "time_limit", _CANCELLED: "cancelled"}
+                _OUT_OF_MEMORY: "memory_limit", _TIMEOUT: "time_limit",
+                _CANCELLED: "cancelled"}
 #: Expansions of the first chunk; later chunks aim at :data:`_CHUNK_SECONDS` each.
 _FIRST_CHUNK = 1_000
 _CHUNK_SECONDS = 0.05
@@ -275,7 +278,11 @@ def _run_search(spec: SpaceTimeSpec, stop: TerminationClock, callback: Callback 
                 code = _CANCELLED if stop.reason == "cancelled" else _TIMEOUT
                 break
             if code == FULL:
-                grown = grow_space_time_state(state, spec)
+                try:
+                    grown = grow_space_time_state(state, spec)
+                except MemoryError:  # the search so far stands, as at max_states
+                    code = _OUT_OF_MEMORY
+                    break
                 peak = max(peak, _bytes_held(state, grown))
                 state = grown
             tick = time.perf_counter()
@@ -485,8 +492,10 @@ class Optimal(Planner):
             within = stats["horizon_steps"]
             return Status.UNREACHABLE, ("no path" if within is None
                                         else f"no path within {within} moves")
-        if search.code == STATE_LIMIT:
-            stopped = f"stopped at max_states = {self.params.max_states:,} {proved}"
+        if search.code in (STATE_LIMIT, _OUT_OF_MEMORY):
+            cap = (f"max_states = {self.params.max_states:,}" if search.code == STATE_LIMIT
+                   else "the memory this process may use")
+            stopped = f"stopped at {cap} {proved}"
             return (Status.SUCCESS if found else Status.MEMORY_LIMIT), stopped
         if search.code == _TIMEOUT:
             status, _ = stop_outcome(stop, found, "")
