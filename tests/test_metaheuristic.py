@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import time
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +91,27 @@ def test_smoothing_the_bundled_colony_paths_lowers_turn_and_cost() -> None:
         if raw.metrics.total_turn_deg > 0:
             assert smoothed.metrics.total_turn_deg < raw.metrics.total_turn_deg
         assert smoothed.stats.extras["unsmoothed_total_cost"] == raw.metrics.total_cost
+
+
+def test_smoothing_stops_at_its_deadline_with_what_it_has(monkeypatch) -> None:
+    """``plan --smooth --time-limit`` gives smoothing what is left of the limit: past its
+    deadline it shortcuts no more and tries no spline (it took minutes on a 4,788-waypoint
+    path whatever the limit), and says so in the stats."""
+    import uavplan.planners.smoothing as smoothing
+
+    problem = Problem.from_scenario(load_scenario(bundled_scenario("paper-set1-mixed")))
+    raw = get_planner("astar").plan(problem)
+    scored = []
+    monkeypatch.setattr(smoothing, "evaluate",
+                        lambda *args, **kw: scored.append(1) or evaluate(*args, **kw))
+    free = smooth_result(problem, raw, deadline=None)
+    assert len(scored) > 3 and free.metrics.total_cost < raw.metrics.total_cost
+    assert "smoothing_cut_short" not in free.stats.extras
+    scored.clear()
+    late = smooth_result(problem, raw, deadline=time.perf_counter() - 1.0)
+    assert late.stats.extras["smoothing_cut_short"] is True
+    assert len(scored) == 2  # the path as given, and the same path mapped back: no candidate
+    assert late.metrics.total_cost == raw.metrics.total_cost
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -8,6 +8,7 @@ place is left as it is.
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -30,17 +31,26 @@ def _no_worse(candidate: Metrics, current: Metrics) -> bool:
             and candidate.total_turn_deg <= current.total_turn_deg + 1e-9)
 
 
-def _shortcut(problem: Problem, path: Path, metrics: Metrics) -> tuple[Path, Metrics]:
+def _past(deadline: float | None) -> bool:
+    """Whether the ``time.perf_counter()`` deadline (None: none) has passed."""
+    return deadline is not None and time.perf_counter() > deadline
+
+
+def _shortcut(problem: Problem, path: Path, metrics: Metrics, deadline: float | None = None
+              ) -> tuple[Path, Metrics]:
     """Greedy shortcutting: from each kept waypoint, jump to the farthest later one whose
     straight join keeps the whole path feasible and no worse. A join that is not free itself
     (:meth:`World.motion_free <uavplan.world.core.World.motion_free>`) cannot make a feasible path,
     so only the others are scored whole; a join back to the same point (a path that loops, as
-    one that cannot hover may, to let a threat pass) has no length and is no join."""
+    one that cannot hover may, to let a threat pass) has no length and is no join. At the
+    ``deadline`` it stops with the shortcuts taken so far."""
     points = path.waypoints
     start = float(path.times[0])
     i = 0
-    while i < len(points) - 2:
+    while i < len(points) - 2 and not _past(deadline):
         for j in range(len(points) - 1, i + 1, -1):
+            if _past(deadline):
+                break
             if np.array_equal(points[i], points[j]):
                 continue
             candidate = _timed(problem, np.vstack([points[: i + 1], points[j:]]), start)
@@ -78,13 +88,14 @@ def _spline(problem: Problem, path: Path, metrics: Metrics, samples: int
     return path, metrics
 
 
-def smooth_path(problem: Problem, path: Path, samples: int = 60
-                ) -> tuple[Path, Metrics]:
+def smooth_path(problem: Problem, path: Path, samples: int = 60,
+                deadline: float | None = None) -> tuple[Path, Metrics]:
     """Shortcut, then spline-smooth ``path``, relative to the map as planners plan
     (:attr:`Problem.local <uavplan.world.core.Problem.local>`); returns the smoothed path and
     its metrics. A path that is infeasible to begin with, that waits in place (its candidates
     are timed from their lengths, which would drop the waits), or whose smoothing the map's own
-    coordinates would make worse, is returned as it is."""
+    coordinates would make worse, is returned as it is. At the ``time.perf_counter()``
+    ``deadline`` the shortcutting stops with what it has and the spline is not tried."""
     metrics = evaluate(problem, path.waypoints, path.times)
     if not metrics.feasible or metrics.hover_time:
         return path, metrics
@@ -92,20 +103,25 @@ def smooth_path(problem: Problem, path: Path, samples: int = 60
     # the candidates are timed from their lengths in the local frame; the path itself keeps
     # the metrics of its map coordinates, whose rounding the local frame cannot judge
     moved = Path(problem.world.to_local(path.waypoints), path.times)
-    moved, local_metrics = _shortcut(local, moved, metrics)
-    moved, _ = _spline(local, moved, local_metrics, samples)
+    moved, local_metrics = _shortcut(local, moved, metrics, deadline)
+    if not _past(deadline):
+        moved, _ = _spline(local, moved, local_metrics, samples)
     smoothed = Path(problem.path_to_map(moved.waypoints), moved.times)
     scored = evaluate(problem, smoothed.waypoints, smoothed.times)
     return (smoothed, scored) if _no_worse(scored, metrics) else (path, metrics)
 
 
-def smooth_result(problem: Problem, result: Result) -> Result:
-    """``result`` with its path smoothed and re-scored (a planner-independent option)."""
+def smooth_result(problem: Problem, result: Result, deadline: float | None = None) -> Result:
+    """``result`` with its path smoothed and re-scored (a planner-independent option), within
+    the ``time.perf_counter()`` ``deadline`` if one is given (``smoothing_cut_short`` in its
+    stats says whether it stopped there)."""
     if result.path is None or result.metrics is None or not result.metrics.feasible:
         return result
-    path, metrics = smooth_path(problem, result.path)
+    path, metrics = smooth_path(problem, result.path, deadline=deadline)
     extras = {**result.stats.extras, "smoothed": True,
               "unsmoothed_total_cost": result.metrics.total_cost,
               "unsmoothed_total_turn_deg": result.metrics.total_turn_deg}
+    if deadline is not None:
+        extras["smoothing_cut_short"] = _past(deadline)
     return replace(result, path=path, metrics=metrics, stats=replace(result.stats,
                                                                      extras=extras))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING
 
@@ -27,6 +28,7 @@ from uavplan.experiments import interrupts
 if TYPE_CHECKING:
     from uavplan.model.scenario import Scenario
     from uavplan.planners.base import Planner
+    from uavplan.result import Result
 
 __all__ = ["plan", "planners_command", "simulate_command"]
 
@@ -45,7 +47,7 @@ __all__ = ["plan", "planners_command", "simulate_command"]
               help="Folder for result.json, path.csv, plot.png and threat.png.")
 @click.option("--smooth", is_flag=True,
               help="Shortcut and spline-smooth the path, keeping every step that stays "
-                   "feasible and no costlier.")
+                   "feasible and no costlier (within what is left of --time-limit).")
 @click.option("--max-nodes", type=click.IntRange(min=1, max=1000), default=None, metavar="N",
               help="Then the cheapest path of at most N interior waypoints along the planned "
                    "one, for objectives that charge per waypoint (no mobile threats).")
@@ -101,7 +103,7 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     if smooth and not interrupted:
         from uavplan.planners.smoothing import smooth_result
 
-        result = smooth_result(problem, result)
+        result = smooth_result(problem, result, _smoothing_deadline(time_limit, result))
     if max_nodes is not None and not interrupted:
         from uavplan.planners.node_budget import limit_nodes
 
@@ -112,6 +114,15 @@ def plan(scenario: str, planner_name: str, seed: int | None, ants: int | None,
     echo(json_text(document) if as_json else run_summary(result), nl=False)
     _exit_if_interrupted(out)
     return EXIT_OK if result.ok else EXIT_NO_PATH
+
+
+def _smoothing_deadline(time_limit: float | None, result: Result) -> float | None:
+    """When ``--smooth`` must stop (a ``time.perf_counter()`` value): what is left of the time
+    limit after the planner's own ``plan_time_s`` (kernel loading not counted, as for the
+    planner), or None without a limit."""
+    if time_limit is None:
+        return None
+    return time.perf_counter() + max(0.0, time_limit - (result.stats.plan_time_s or 0.0))
 
 
 def _exit_if_interrupted(out: FilePath | None) -> None:
