@@ -18,7 +18,10 @@ from uavplan.evaluation.evaluate import Metrics, evaluate, path_times
 from uavplan.result import Path, Result
 from uavplan.world.core import Problem
 
-__all__ = ["smooth_path", "smooth_result"]
+__all__ = ["SAMPLES", "smooth_path", "smooth_result"]
+
+#: Waypoints the spline is re-sampled to.
+SAMPLES = 60
 
 
 def _timed(problem: Problem, waypoints: np.ndarray, start_time: float) -> Path:
@@ -88,7 +91,7 @@ def _spline(problem: Problem, path: Path, metrics: Metrics, samples: int
     return path, metrics
 
 
-def smooth_path(problem: Problem, path: Path, samples: int = 60,
+def smooth_path(problem: Problem, path: Path, samples: int = SAMPLES,
                 deadline: float | None = None) -> tuple[Path, Metrics]:
     """Shortcut, then spline-smooth ``path``, relative to the map as planners plan
     (:attr:`Problem.local <uavplan.world.core.Problem.local>`); returns the smoothed path and
@@ -96,19 +99,29 @@ def smooth_path(problem: Problem, path: Path, samples: int = 60,
     are timed from their lengths, which would drop the waits), or whose smoothing the map's own
     coordinates would make worse, is returned as it is. At the ``time.perf_counter()``
     ``deadline`` the shortcutting stops with what it has and the spline is not tried."""
+    smoothed, metrics, _ = _smoothed(problem, path, samples, deadline)
+    return smoothed, metrics
+
+
+def _smoothed(problem: Problem, path: Path, samples: int, deadline: float | None
+              ) -> tuple[Path, Metrics, bool]:
+    """:func:`smooth_path`, and whether its ``deadline`` cut it short (before the spline)."""
     metrics = evaluate(problem, path.waypoints, path.times)
     if not metrics.feasible or metrics.hover_time:
-        return path, metrics
+        return path, metrics, False
     local = problem.local
     # the candidates are timed from their lengths in the local frame; the path itself keeps
     # the metrics of its map coordinates, whose rounding the local frame cannot judge
     moved = Path(problem.world.to_local(path.waypoints), path.times)
     moved, local_metrics = _shortcut(local, moved, metrics, deadline)
-    if not _past(deadline):
+    cut_short = _past(deadline)
+    if not cut_short:
         moved, _ = _spline(local, moved, local_metrics, samples)
     smoothed = Path(problem.path_to_map(moved.waypoints), moved.times)
     scored = evaluate(problem, smoothed.waypoints, smoothed.times)
-    return (smoothed, scored) if _no_worse(scored, metrics) else (path, metrics)
+    if _no_worse(scored, metrics):
+        return smoothed, scored, cut_short
+    return path, metrics, cut_short
 
 
 def smooth_result(problem: Problem, result: Result, deadline: float | None = None) -> Result:
@@ -117,11 +130,11 @@ def smooth_result(problem: Problem, result: Result, deadline: float | None = Non
     stats says whether it stopped there)."""
     if result.path is None or result.metrics is None or not result.metrics.feasible:
         return result
-    path, metrics = smooth_path(problem, result.path, deadline=deadline)
+    path, metrics, cut_short = _smoothed(problem, result.path, SAMPLES, deadline)
     extras = {**result.stats.extras, "smoothed": True,
               "unsmoothed_total_cost": result.metrics.total_cost,
               "unsmoothed_total_turn_deg": result.metrics.total_turn_deg}
     if deadline is not None:
-        extras["smoothing_cut_short"] = _past(deadline)
+        extras["smoothing_cut_short"] = cut_short
     return replace(result, path=path, metrics=metrics, stats=replace(result.stats,
                                                                      extras=extras))
