@@ -96,9 +96,12 @@ def _read_png(path: Path) -> np.ndarray:
         with Image.open(path) as image:
             _check_shape((image.height, image.width), str(path))
             middle = _IMAGE_MIDDLE.get(image.mode)
-            gray = np.asarray(image if middle is None or middle > 128 else image.convert("L"))
-            if image.mode == "I" and gray.size and gray.min() >= 0 and gray.max() <= 65535:
-                middle = 32768  # Pillow 10.2 opens a 16-bit grey PNG as 32-bit "I"
+            if middle == 128:  # 8-bit modes, read as 8-bit grey
+                gray = np.asarray(image.convert("L"))
+            else:
+                gray = np.asarray(image)
+                if image.mode == "I" and gray.size and gray.min() >= 0 and gray.max() <= 65535:
+                    middle = 32768  # Pillow 10.2 opens a 16-bit grey PNG as 32-bit "I"
             if middle is None:
                 raise ScenarioError(str(path), "", "an occupancy image must be black and white, "
                                     "8-bit or 16-bit grey, palette or RGB(A) (dark is "
