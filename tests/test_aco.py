@@ -59,8 +59,9 @@ def _one_step_spec(lattice, table, node_cost, start_node, *, move_weight, lambda
         rho=0.5, q=1.0, elitist=0.0, stagnation=0, tau_ratio=0.0, detour_unit=detour_unit,
         with_extras=False, move_extra=np.zeros((1, 1)), start_extra=0.0, goal_extra=0.0,
         node_bucket=index.node_bucket, index_offsets=index.offsets, index_ids=index.ids,
-        buckets=index.buckets, slice_t0=index.t0, slice_dt=index.dt, slices=index.slices,
-        threat_speed=index.speed, move_time=index.move_time, move_travel=index.move_travel)
+        index_knots=index.knots_from, buckets=index.buckets, slice_t0=index.t0,
+        slice_dt=index.dt, slices=index.slices, threat_speed=index.speed,
+        move_time=index.move_time, move_travel=index.move_travel)
 
 
 def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, beta, ants,
@@ -323,16 +324,22 @@ def test_bad_parameters_name_the_field(params, field) -> None:
         get_planner("aco", **params)
 
 
-def _crowded_scenario(**changes):
-    """Twelve mobile threats with cores on a 30 m map: constant velocity, a trajectory, a
-    growing radius and a UAV radius, so that every part of the threat index is exercised."""
+def _crowded_scenario(track_knots: int = 3, **changes):
+    """Twelve mobile threats with cores on a 30 m map: constant velocity, a trajectory (of
+    ``track_knots`` knots), a growing radius and a UAV radius, so that every part of the threat
+    index is exercised."""
     rng = np.random.default_rng(4)
     threats = [{"center": rng.uniform(3, 27, 2).round(3).tolist(),
                 "velocity": rng.uniform(-0.7, 0.7, 2).round(3).tolist(),
                 "radius": float(rng.uniform(1.5, 3.0)), "core_radius": 0.6,
                 "weight": float(rng.uniform(0.5, 2.0))} for _ in range(10)]
-    threats.append({"trajectory": [[0, 10, 25], [20, 20, 5], [40, 5, 15]], "radius": 2.5,
-                    "core_radius": 0.8})
+    track = [[0, 10, 25], [20, 20, 5], [40, 5, 15]]
+    if track_knots != 3:  # a long track winding along the same corners
+        times = np.linspace(0.0, 40.0, track_knots)
+        xs, ys = np.interp(times, [0, 20, 40], [10, 20, 5]), np.interp(times, [0, 20, 40],
+                                                                       [25, 5, 15])
+        track = np.column_stack([times, xs + np.sin(times), ys]).round(6).tolist()
+    threats.append({"trajectory": track, "radius": 2.5, "core_radius": 0.8})
     threats.append({"center": [15, 15], "radius": 1.0, "radius_rate": 0.05, "core_radius": 0.4})
     document = {"map": {"xmin": 0, "xmax": 30, "ymin": 0, "ymax": 30}, "start": [1.5, 2.0],
                 "goal": [28.0, 27.5], "uav": {"radius": 0.1},
@@ -344,12 +351,15 @@ def _crowded_scenario(**changes):
     return make_scenario(**document)
 
 
-@pytest.mark.parametrize(("name", "settings"), [
-    ("aco-apf", {}), ("aco", {}),
-    ("aco-apf", {"eta": "cost_to_go", "dead_end": "die", "heuristic": "euclidean"}),
+@pytest.mark.parametrize(("name", "settings", "track_knots"), [
+    ("aco-apf", {}, 3), ("aco", {}, 3),
+    ("aco-apf", {"eta": "cost_to_go", "dead_end": "die", "heuristic": "euclidean"}, 3),
+    ("aco-apf", {}, 400), ("aco", {}, 400),
 ])
-def test_the_threat_index_never_changes_a_walk(name, settings) -> None:
-    scenario = _crowded_scenario()
+def test_the_threat_index_never_changes_a_walk(name, settings, track_knots) -> None:
+    """Nor where the scans of a long track start: without the index every threat's knots are
+    scanned from its first."""
+    scenario = _crowded_scenario(track_knots)
     runs = [get_planner(name, ants=12, iterations=15, threat_index=on, **settings)
             .plan(Problem.from_scenario(scenario), seed=9) for on in (True, False)]
     assert runs[0].ok

@@ -248,3 +248,37 @@ def test_evaluate_rejects_any_time_vector_inconsistent_with_the_speed(
         bad[i + 1:] += (times[i + 1] - times[i]) * change
     with pytest.raises(PathError, match="times"):
         evaluate(Problem.from_scenario(scenario), points, bad)
+
+
+def test_subpath_costs_along_long_tracks_are_those_scanned_from_the_first_knot() -> None:
+    """The evaluator reads each threat's knots on from where the subpath before left them; a
+    subpath priced alone, every track scanned from its first knot, costs the same bits."""
+    from uavplan.evaluation.evaluate import (
+        hover_threat_cost,
+        subpath_threat_cost,
+        subpath_threat_costs,
+    )
+    from uavplan.world.geometry import in_space
+
+    times = np.linspace(0.0, 20.0, 300)
+    tracks = [{"trajectory": np.column_stack([times, 1.0 + 0.3 * times + np.sin(w * times),
+                                              3.0 + np.cos(w * times)]).tolist(),
+               "radius": 2.5, "weight": 1.0} for w in (1.0, 2.5)]
+    scenario = make_scenario(static_threats=[], mobile_threats=tracks, start=[0.0, 0.0],
+                             goal=[9.0, 3.0], uav={"speed": 1.0, "radius": 0.0, "can_hover": True})
+    problem = Problem.from_scenario(scenario)
+    waypoints = [[0, 0], [2, 1], [4, 3], [4, 3], [6, 4], [9, 3]]
+    stamps = [0.0, math.sqrt(5), math.sqrt(5) + math.sqrt(8)]
+    stamps += [stamps[-1] + 2.5, stamps[-1] + 2.5 + math.sqrt(5)]
+    stamps.append(stamps[-1] + math.sqrt(10))
+    parts = subpath_threat_costs(problem, waypoints, np.array(stamps))
+    knot_start, knots, params = problem.local.threats.arrays()
+    points = in_space(problem.world.to_local(np.asarray(waypoints, dtype=float)))
+    alone = [hover_threat_cost(*points[i], stamps[i], stamps[i + 1], 1.0, knot_start,
+                               knot_start, knots, params)
+             if (points[i] == points[i + 1]).all() else
+             subpath_threat_cost(*points[i], stamps[i], *points[i + 1], stamps[i + 1],
+                                 knot_start, knot_start, knots, params)
+             for i in range(len(points) - 1)]
+    assert parts.tolist() == alone
+    assert (parts > 0).sum() >= 3

@@ -54,8 +54,9 @@ def test_eq9_in_3d_by_hand() -> None:
     by_hand_sphere = 2.0 * 2.0 * sum(1.0 / max(math.hypot(x, 3.0), floor) ** 2 for x in xs) / 5
     by_hand_column = 2.0 * 2.0 * sum(1.0 / max(math.hypot(x, 0.1), floor) ** 2 for x in xs) / 5
     args = (-1.0, 0.0, 3.0, 0.0, 1.0, 0.0, 3.0, 2.0)
-    assert subpath_threat_cost(*args, *sphere.arrays()) == pytest.approx(by_hand_sphere, 1e-12)
-    assert subpath_threat_cost(*args, *column.arrays()) == pytest.approx(by_hand_column, 1e-12)
+    for table, by_hand in ((sphere, by_hand_sphere), (column, by_hand_column)):
+        scan = table.knot_start  # every threat's knots scanned from its first
+        assert subpath_threat_cost(*args, scan, *table.arrays()) == pytest.approx(by_hand, 1e-12)
 
 
 def test_fuel_counts_the_climb_weight_and_the_3d_length() -> None:

@@ -7,7 +7,16 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavplan.model.scenario import MobileThreat
-from uavplan.world.threats import ThreatTable, segment_comes_within, segment_min_distance
+from uavplan.world.threats import (
+    ThreatTable,
+    first_knot_after,
+    knot_window,
+    last_knot_before,
+    segment_comes_within,
+    segment_min_distance,
+    threat_position,
+    threat_position_from,
+)
 
 coord = st.floats(-20, 20, allow_nan=False)
 speed = st.floats(-2, 2, allow_nan=False)
@@ -96,3 +105,66 @@ def test_segment_comes_within_decides_as_the_exact_distance(threat, x0, y0, z0, 
     for bound in limits:
         assert segment_comes_within(x0, y0, z0, t0, x1, y1, z1, t1, 0, *table.arrays(),
                                     bound) == (exact <= bound)
+
+
+@st.composite
+def long_tracks(draw):
+    """A trajectory of 1 to 60 knots (past SCANNED_KNOTS, where the knots are bisected), its
+    times increasing, and a time to place it at: before, after, between or on a knot."""
+    n = draw(st.integers(1, 60))
+    times = np.cumsum(draw(st.lists(st.floats(0.05, 3), min_size=n, max_size=n))) - 5.0
+    knots = [(float(t), draw(coord), draw(coord)) for t in times]
+    t = draw(st.one_of(st.floats(-8.0, float(times[-1]) + 3.0),
+                       st.sampled_from([float(v) for v in times])))
+    return MobileThreat(trajectory=knots, radius=1.0), t
+
+
+@settings(max_examples=300, deadline=None)
+@given(long_tracks())
+def test_a_scan_from_any_knot_before_t_places_a_threat_where_a_scan_from_the_first_does(case
+                                                                                        ) -> None:
+    threat, t = case
+    table = ThreatTable.from_threats([threat])
+    knot_start, knots, params = table.arrays()
+    times = knots[:, 0]
+    first, last = int(knot_start[0]), int(knot_start[1]) - 1
+    before = int(np.searchsorted(times, t, side="left")) - 1  # the last knot earlier than t
+    assert last_knot_before(t, first, last, knots) == max(first, before)
+    assert first_knot_after(t, 0, knot_start, knots) == np.searchsorted(times, t, side="right")
+    expected = threat_position(0, t, knot_start, knots, params)
+    for scan_from in range(first, max(first, before) + 1):
+        assert threat_position_from(0, t, scan_from, knot_start, knots, params) == expected
+
+
+@settings(max_examples=100, deadline=None)
+@given(long_tracks(), coord, coord, st.floats(0.0, 4.0))
+def test_the_moving_distance_to_a_long_track_matches_dense_sampling(case, x0, y0, duration
+                                                                    ) -> None:
+    threat, t0 = case
+    table = ThreatTable.from_threats([threat])
+    x1, y1, t1 = x0 + 1.5, y0 - 0.5, t0 + duration
+    exact = segment_min_distance(x0, y0, 0.0, t0, x1, y1, 0.0, t1, 0, *table.arrays())
+    s = np.linspace(0.0, 1.0, 40001)
+    uav = np.column_stack([x0 + s * (x1 - x0), y0 + s * (y1 - y0)])
+    relative = uav - table.positions(t0 + s * (t1 - t0))[:, 0]
+    sampled = np.linalg.norm(relative, axis=1).min()
+    tolerance = np.linalg.norm(np.diff(relative, axis=0), axis=1).max() + 1e-9
+    assert exact <= sampled + 1e-9
+    assert sampled - exact <= tolerance
+
+
+@settings(max_examples=200, deadline=None)
+@given(long_tracks(), st.floats(0.0, 4.0), coord, coord)
+def test_a_knot_window_places_a_threat_over_its_times_as_the_whole_track_does(case, duration,
+                                                                             x0, y0) -> None:
+    threat, t0 = case
+    t1 = t0 + duration
+    table = ThreatTable.from_threats([threat])
+    knot_start, knots, params = table.arrays()
+    scan, stop = knot_window(0, t0, t1, knot_start, knots)
+    window = (np.array([0, stop - scan]), knots[scan:stop].copy(), params)
+    inside = knots[:, 0][(knots[:, 0] >= t0) & (knots[:, 0] <= t1)]
+    for t in [t0, t1, *np.linspace(t0, t1, 7), *inside]:
+        assert threat_position(0, t, *window) == threat_position(0, t, knot_start, knots, params)
+    move = (x0, y0, 0.0, t0, x0 + 1.0, y0 - 2.0, 0.0, t1, 0)
+    assert segment_min_distance(*move, *window) == segment_min_distance(*move, *table.arrays())

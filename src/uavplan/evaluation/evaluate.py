@@ -44,7 +44,7 @@ from uavplan.world.threats import (
     active_radius,
     height_offset,
     norm3,
-    threat_position,
+    threat_position_from,
 )
 
 __all__ = ["SAMPLE_FRACTIONS", "TIME_TOLERANCE", "Metrics", "PathError", "evaluate",
@@ -102,10 +102,12 @@ class Metrics:
 
 @step_kernel
 def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
-                        z1: float, t1: float, knot_start: np.ndarray, knots: np.ndarray,
-                        params: np.ndarray) -> float:
+                        z1: float, t1: float, scan: np.ndarray, knot_start: np.ndarray,
+                        knots: np.ndarray, params: np.ndarray) -> float:
     """I_T(i) = L_i Σ_k T_k mean_s c_{k,s} over the five points of eq. 9 (docs/model.md §5), L_i
-    the subpath's 3-D length (its length when z0 = z1, as in 2-D).
+    the subpath's 3-D length (its length when z0 = z1, as in 2-D); threat k's knots are
+    scanned from ``scan[k]`` (``knot_start`` itself, or a later knot no later than the last
+    before t0: :func:`~uavplan.world.threats.threat_position_from`).
 
     c_{k,s} = 1 / max(d, d_min,k)² when the sample point is within R_k(t) of threat k, with
     d_min,k = max(core_radius_k, 0.1 R_k) (:func:`subpath_threat_term`).
@@ -115,18 +117,19 @@ def subpath_threat_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y
         return 0.0
     total = 0.0
     for k in range(params.shape[0]):
-        total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots,
-                                     params)
+        total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, scan[k], knot_start,
+                                     knots, params)
     return length * total
 
 
 @step_kernel
 def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: float,
-                        y1: float, z1: float, t1: float, knot_start: np.ndarray,
+                        y1: float, z1: float, t1: float, scan_from: int, knot_start: np.ndarray,
                         knots: np.ndarray, params: np.ndarray) -> float:
     """Threat k's part of eq. 9 per unit length, T_k mean_s c_{k,s}: exactly 0 when no sample
     point is within R_k(t), so a planner may skip threats that cannot reach the subpath. The
-    distance is 3-D to a threat with a height, horizontal to a column.
+    distance is 3-D to a threat with a height, horizontal to a column. Its knots are scanned
+    from ``scan_from``, ``knot_start[k]`` or a knot no later than the last before t0.
 
     c_{k,s} = 1 / max(d², d_min,k²) is read from the squared distance, with no root: the
     sample is within R_k when d² ≤ R_k², and the square is what eq. 9 divides by (the
@@ -138,7 +141,7 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
         radius = active_radius(k, t, params)
         if radius <= 0.0:
             continue
-        px, py, pz = threat_position(k, t, knot_start, knots, params)
+        px, py, pz = threat_position_from(k, t, scan_from, knot_start, knots, params)
         dx, dy = x0 + s * (x1 - x0) - px, y0 + s * (y1 - y0) - py
         dz = height_offset(k, z0 + s * (z1 - z0), pz, params)
         square = dx * dx + dy * dy + dz * dz
@@ -150,28 +153,36 @@ def subpath_threat_term(k: int, x0: float, y0: float, z0: float, t0: float, x1: 
 
 @step_kernel
 def hover_threat_cost(x: float, y: float, z: float, t0: float, t1: float, speed: float,
-                      knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray) -> float:
+                      scan: np.ndarray, knot_start: np.ndarray, knots: np.ndarray,
+                      params: np.ndarray) -> float:
     """Eq. 9 for a wait at (x, y, z) from t0 to t1: the five points sampled in time, charged
     for v · (t1 − t0), the distance the UAV would fly meanwhile, so that a second in a threat's
     field costs the same hovering as flying (docs/model.md, "Waiting")."""
     total = 0.0
     for k in range(params.shape[0]):
-        total += subpath_threat_term(k, x, y, z, t0, x, y, z, t1, knot_start, knots, params)
+        total += subpath_threat_term(k, x, y, z, t0, x, y, z, t1, scan[k], knot_start, knots,
+                                     params)
     return speed * (t1 - t0) * total
 
 
 @njit(cache=True)
 def _threat_costs(points: np.ndarray, times: np.ndarray, speed: float, knot_start: np.ndarray,
                   knots: np.ndarray, params: np.ndarray) -> np.ndarray:
+    """Eq. 9 of every subpath. The path's times increase, so each threat's knots are scanned
+    on from where the subpath before left them: a long track is read once along the path."""
     out = np.empty(points.shape[0] - 1)
+    scan = knot_start[:-1].copy()
     for i in range(points.shape[0] - 1):
         x0, y0, z0 = points[i, 0], points[i, 1], points[i, 2]
         x1, y1, z1 = points[i + 1, 0], points[i + 1, 1], points[i + 1, 2]
+        for k in range(scan.shape[0]):
+            while scan[k] + 1 < knot_start[k + 1] and knots[scan[k] + 1, 0] < times[i]:
+                scan[k] += 1
         if x0 == x1 and y0 == y1 and z0 == z1:
-            out[i] = hover_threat_cost(x0, y0, z0, times[i], times[i + 1], speed, knot_start,
-                                       knots, params)
+            out[i] = hover_threat_cost(x0, y0, z0, times[i], times[i + 1], speed, scan,
+                                       knot_start, knots, params)
         else:
-            out[i] = subpath_threat_cost(x0, y0, z0, times[i], x1, y1, z1, times[i + 1],
+            out[i] = subpath_threat_cost(x0, y0, z0, times[i], x1, y1, z1, times[i + 1], scan,
                                          knot_start, knots, params)
     return out
 

@@ -19,7 +19,7 @@ from uavplan.world.threats import (
     ThreatTable,
     active_radius,
     height_offset,
-    threat_position,
+    threat_position_from,
 )
 
 __all__ = [
@@ -92,13 +92,16 @@ def repulsive_force(X: np.ndarray, centers: np.ndarray, radii: np.ndarray,
 
 
 @step_kernel
-def threat_states_at(t: float, ids: np.ndarray, count: int, knot_start: np.ndarray,
-                     knots: np.ndarray, params: np.ndarray, out: np.ndarray) -> None:
+def threat_states_at(t: float, ids: np.ndarray, count: int, scan: np.ndarray,
+                     knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
+                     out: np.ndarray) -> None:
     """Fill ``out[i] = (x, y, z, R_k(t))`` for the mobile threats ``k = ids[i]``, i <
-    ``count``, at time ``t``."""
+    ``count``, at time ``t``, threat k's knots scanned from ``scan[k]`` (``knot_start``, or
+    knots no later than the last before t: :func:`~uavplan.world.threats.threat_position_from`)."""
     for i in range(count):
         k = ids[i]
-        out[i, 0], out[i, 1], out[i, 2] = threat_position(k, t, knot_start, knots, params)
+        out[i, 0], out[i, 1], out[i, 2] = threat_position_from(k, t, scan[k], knot_start, knots,
+                                                               params)
         out[i, 3] = active_radius(k, t, params)
 
 
@@ -148,7 +151,7 @@ def mobile_field_at(x: float, y: float, z: float, t: float, knot_start: np.ndarr
     count = params.shape[0]
     ids = np.arange(count)
     states = np.empty((count, 4))
-    threat_states_at(t, ids, count, knot_start, knots, params, states)
+    threat_states_at(t, ids, count, knot_start, knot_start, knots, params, states)
     return field_from_states(x, y, z, states, ids, count, params)
 
 

@@ -27,12 +27,16 @@ __all__ = [
     "P_RADIUS",
     "P_RATE",
     "P_WEIGHT",
+    "SCANNED_KNOTS",
     "ThreatTable",
     "active_radius",
     "farther_than",
     "first_core_entered",
+    "first_knot_after",
     "flight_threat",
     "height_offset",
+    "knot_window",
+    "last_knot_before",
     "mobile_clearance",
     "norm3",
     "origin_segment_closest",
@@ -40,6 +44,7 @@ __all__ = [
     "segment_comes_within",
     "segment_min_distance",
     "threat_position",
+    "threat_position_from",
     "threat_radius",
     "threat_speeds",
 ]
@@ -155,11 +160,40 @@ def flight_threat(waypoints: np.ndarray, times: np.ndarray, core_radius: float
         active=(float(times[0]), float(times[-1])))
 
 
+#: Knot counts up to which a threat's knots are scanned in order; longer tracks are bisected.
+#: Both find the same knot, so no number depends on which; the scan is the faster for the few
+#: knots of most threats, the bisection keeps long tracks (thousands of knots) O(log n).
+SCANNED_KNOTS = 16
+
+
+@step_kernel(inline="always")
+def last_knot_before(t: float, first: int, last: int, knots: np.ndarray) -> int:
+    """The last of the knots ``first..last`` (times increasing) earlier than ``t``, by
+    bisection; ``first`` when none is (knots[first] is the threat's first knot)."""
+    lo, hi = first, last + 1  # knots[lo] < t, or lo == first; knots[hi] >= t, or hi past last
+    while hi - lo > 1:
+        middle = (lo + hi) >> 1
+        if knots[middle, 0] < t:
+            lo = middle
+        else:
+            hi = middle
+    return lo
+
+
 @step_kernel(inline="always")
 def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
                     params: np.ndarray) -> tuple[float, float, float]:
     """Position (x, y, z) of threat ``k`` at time ``t`` (linear between knots, extrapolated
     outside; z 0 for a column)."""
+    return threat_position_from(k, t, knot_start[k], knot_start, knots, params)
+
+
+@step_kernel(inline="always")
+def threat_position_from(k: int, t: float, scan_from: int, knot_start: np.ndarray,
+                         knots: np.ndarray, params: np.ndarray) -> tuple[float, float, float]:
+    """:func:`threat_position`, threat k's knots scanned from ``scan_from``, one of them no
+    later than the last knot before ``t``: the same position, in fewer steps along a long
+    track when the caller knows where it is on it."""
     first = knot_start[k]
     last = knot_start[k + 1] - 1
     if t <= knots[first, 0]:
@@ -170,7 +204,7 @@ def threat_position(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray,
         dt = t - knots[last, 0]
         return (knots[last, 1] + params[k, P_VAX] * dt, knots[last, 2] + params[k, P_VAY] * dt,
                 knots[last, 3] + params[k, P_VAZ] * dt)
-    i = first
+    i = scan_from
     while knots[i + 1, 0] < t:
         i += 1
     w = (t - knots[i, 0]) / (knots[i + 1, 0] - knots[i, 0])
@@ -267,6 +301,32 @@ def _origin_segment_measure(ax: float, ay: float, az: float, bx: float, by: floa
     return x * x + y * y + z * z if squared else norm3(x, y, z)
 
 
+@step_kernel(inline="always")
+def first_knot_after(t: float, k: int, knot_start: np.ndarray, knots: np.ndarray) -> int:
+    """Index of threat k's first knot later than ``t`` (``knot_start[k + 1]`` when none is)."""
+    first, end = knot_start[k], knot_start[k + 1]
+    i = first
+    if end - first > SCANNED_KNOTS:
+        i = last_knot_before(t, first, end - 1, knots)
+    while i < end and knots[i, 0] <= t:
+        i += 1
+    return i
+
+
+@step_kernel(inline="always")
+def knot_window(k: int, t0: float, t1: float, knot_start: np.ndarray, knots: np.ndarray
+                ) -> tuple[int, int]:
+    """(scan, stop): threat k's knots ``scan:stop`` place it at every time in [t0, t1] as its
+    whole track does, bit for bit: from the last knot before t0 (its first if none is) to the
+    first after t1 (its last if none is). No time of the window falls before ``knots[scan]``
+    unless that is the track's first knot, nor after ``knots[stop - 1]`` unless that is its
+    last, so neither end is extrapolated from where the track is not; a long track is bisected
+    for them."""
+    first, end = knot_start[k], knot_start[k + 1]
+    scan = first if end - first <= SCANNED_KNOTS else last_knot_before(t0, first, end - 1, knots)
+    return scan, min(end, first_knot_after(t1, k, knot_start, knots) + 1)
+
+
 @step_kernel
 def _segment_min_measure(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float,
                          z1: float, t1: float, k: int, knot_start: np.ndarray,
@@ -289,7 +349,8 @@ def _segment_min_measure(x0: float, y0: float, z0: float, t0: float, x1: float, 
                                        squared)
     best = math.inf
     a = t0
-    i = knot_start[k]
+    first = knot_start[k]
+    i = first_knot_after(t0, k, knot_start, knots)
     last = knot_start[k + 1]
     while a < t1:
         while i < last and knots[i, 0] <= a:
@@ -297,8 +358,9 @@ def _segment_min_measure(x0: float, y0: float, z0: float, t0: float, x1: float, 
         b = t1 if i >= last else min(t1, knots[i, 0])
         wa = (a - t0) / (t1 - t0)
         wb = (b - t0) / (t1 - t0)
-        pax, pay, paz = threat_position(k, a, knot_start, knots, params)
-        pbx, pby, pbz = threat_position(k, b, knot_start, knots, params)
+        scan_from = max(first, i - 2)  # knots[i - 1] <= a < knots[i]: a and b follow i - 2 or later
+        pax, pay, paz = threat_position_from(k, a, scan_from, knot_start, knots, params)
+        pbx, pby, pbz = threat_position_from(k, b, scan_from, knot_start, knots, params)
         best = min(best, _origin_segment_measure(
             x0 + wa * (x1 - x0) - pax, y0 + wa * (y1 - y0) - pay,
             height_offset(k, z0 + wa * (z1 - z0), paz, params),

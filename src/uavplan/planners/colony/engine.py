@@ -222,9 +222,9 @@ def colony_fuel_weight(scenario: Scenario) -> float:
 def _ant_bytes(ants: int, max_steps: int, threats: int, moves: int, classes: int) -> int:
     """Bytes of the colony's per-ant state: each ant's path, moves, clocks and move threat
     costs (4 × 8 bytes per step) and threatened flags (1 byte per step), its move weights (a
-    float64 per move), threat work space (4 float64 per class of moves, 2 int64 and 3
+    float64 per move), threat work space (4 float64 per class of moves, 3 int64 and 3
     float64 per mobile threat), random state and counters (6 numbers)."""
-    return ants * (33 * (max_steps + 1) + (32 * classes + 40) * threats + 8 * moves + 48)
+    return ants * (33 * (max_steps + 1) + (32 * classes + 48) * threats + 8 * moves + 48)
 
 
 def _check_ant_memory(planner: str, params: ACOParams, spec: WalkSpec, node_bytes: int
@@ -296,7 +296,8 @@ def _walk_spec(setup: ColonySetup, problem: Problem, params: ACOParams, stagnati
         detour_unit=setup.detour_unit, with_extras=setup.extras.present,
         move_extra=setup.extras.moves, start_extra=setup.extras.start,
         goal_extra=setup.extras.goal - setup.extras.goal_offset, node_bucket=index.node_bucket,
-        index_offsets=index.offsets, index_ids=index.ids, buckets=index.buckets,
+        index_offsets=index.offsets, index_ids=index.ids, index_knots=index.knots_from,
+        buckets=index.buckets,
         slice_t0=index.t0, slice_dt=index.dt, slices=index.slices, threat_speed=index.speed,
         move_time=index.move_time, move_travel=index.move_travel)
     eta_of_node = np.asarray(portable_power(1.0 / (_EPS + setup.node_cost), params.beta))

@@ -25,11 +25,14 @@ from uavplan.world.threats import (
     P_CORE,
     P_HAS_Z,
     farther_than,
+    first_knot_after,
     height_offset,
+    last_knot_before,
     norm3,
     origin_segment_closest,
     segment_comes_within,
     threat_position,
+    threat_position_from,
     threat_radius,
     threat_speeds,
 )
@@ -71,14 +74,19 @@ class ThreatIndex(NamedTuple):
     ``buckets`` square buckets, node k lying in ``node_bucket[k]``. Cell ``s·buckets + b`` lists,
     in increasing k, ``ids[offsets[c]:offsets[c+1]]``: every threat whose influence disk or core
     (plus uav.radius) can come within one move of a node of bucket b while a move that starts in
-    slice s lasts. The cell after the last lists every threat, for clocks outside the slices. A
-    threat absent from a move's cell adds exactly nothing to its field or threat cost and cannot
-    block it, so the index changes no walk; with no slices it is the plain loop over all threats.
+    slice s lasts, and ``knots_from[i]`` holds the last knot of threat ``ids[i]`` before the
+    slice begins, from which its knots are scanned for a clock in the slice
+    (:func:`~uavplan.world.threats.threat_position_from`: a long track is not read from its
+    first knot at every step). The cell after the last lists every threat, for clocks outside
+    the slices, each scanned from its first knot. A threat absent from a move's cell adds
+    exactly nothing to its field or threat cost and cannot block it, so the index changes no
+    walk; with no slices it is the plain loop over all threats.
     """
 
     node_bucket: np.ndarray
     offsets: np.ndarray
     ids: np.ndarray
+    knots_from: np.ndarray
     buckets: int
     t0: float
     dt: float
@@ -147,6 +155,7 @@ class WalkSpec(NamedTuple):
     node_bucket: np.ndarray
     index_offsets: np.ndarray
     index_ids: np.ndarray
+    index_knots: np.ndarray
     buckets: int
     slice_t0: float
     slice_dt: float
@@ -163,7 +172,9 @@ class ColonyState(NamedTuple):
     visited node k: the tabu lists clear in O(1) per walk, and a thread's row stays in cache
     from one ant to the next; ``near[a]`` and ``reached[a]`` list the threats whose core or
     influence can touch ant a's next move, ``near_offsets[a, i]`` the vector from the ant's node
-    to threat ``near[a, i]`` at the move's start (vertical 0 for a column), ``threatened[a, i]``
+    to threat ``near[a, i]`` at the move's start (vertical 0 for a column), ``knot_scan[a, k]``
+    the knot from which threat k's knots are scanned for the move (:class:`ThreatIndex`),
+    ``threatened[a, i]``
     says whether its move i had any threat within reach (only those moves can carry eq. 9 cost)
     and, when the colony optimises the cost, ``move_threat[a, i]`` holds that move's eq. 9 cost,
     found as it was taken; ``clocks[a, i]`` is the time at the path's node i, the sum of its
@@ -180,6 +191,7 @@ class ColonyState(NamedTuple):
     near: np.ndarray
     near_offsets: np.ndarray
     reached: np.ndarray
+    knot_scan: np.ndarray
     threatened: np.ndarray
     move_threat: np.ndarray
     clocks: np.ndarray
@@ -218,6 +230,7 @@ def new_colony_state(spec: WalkSpec, ants: int, tau0: float, seed: int | None) -
         near=np.zeros((ants, threats), dtype=np.int64),
         near_offsets=np.zeros((ants, threats, 3)),
         reached=np.zeros((ants, threats), dtype=np.int64),
+        knot_scan=np.zeros((ants, threats), dtype=np.int64),
         threatened=np.zeros((ants, max_steps + 1), dtype=np.bool_),
         move_threat=np.zeros((ants, max_steps + 1)),
         clocks=np.zeros((ants, max_steps + 1)),
@@ -273,12 +286,12 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
         cols = rows = 1
         slices = 0
         node_bucket[:] = 0
-    offsets, ids = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start, dt, slices,
-                                      float(step_dt.max()), step, uav_radius, knot_start, knots,
-                                      params)
+    offsets, ids, knots_from = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start,
+                                                  dt, slices, float(step_dt.max()), step,
+                                                  uav_radius, knot_start, knots, params)
     move_time = float(step_dt.max())
-    return ThreatIndex(node_bucket, offsets, ids, int(cols * rows), t_start, dt, slices, speed,
-                       move_time, step + speed * move_time + _INDEX_SLACK)
+    return ThreatIndex(node_bucket, offsets, ids, knots_from, int(cols * rows), t_start, dt,
+                       slices, speed, move_time, step + speed * move_time + _INDEX_SLACK)
 
 
 @njit(cache=True)
@@ -290,10 +303,11 @@ def _threat_box(k: int, ta: float, tb: float, knot_start: np.ndarray, knots: np.
     xa, ya, _ = threat_position(k, ta, knot_start, knots, params)
     xb, yb, _ = threat_position(k, tb, knot_start, knots, params)
     xmin, xmax, ymin, ymax = min(xa, xb), max(xa, xb), min(ya, yb), max(ya, yb)
-    for i in range(knot_start[k], knot_start[k + 1]):
-        if ta < knots[i, 0] < tb:
-            xmin, xmax = min(xmin, knots[i, 1]), max(xmax, knots[i, 1])
-            ymin, ymax = min(ymin, knots[i, 2]), max(ymax, knots[i, 2])
+    i = first_knot_after(ta, k, knot_start, knots)
+    while i < knot_start[k + 1] and knots[i, 0] < tb:
+        xmin, xmax = min(xmin, knots[i, 1]), max(xmax, knots[i, 1])
+        ymin, ymax = min(ymin, knots[i, 2]), max(ymax, knots[i, 2])
+        i += 1
     radius = max(threat_radius(k, ta, params), threat_radius(k, tb, params))
     return xmin, xmax, ymin, ymax, radius
 
@@ -302,19 +316,22 @@ def _threat_box(k: int, ta: float, tb: float, knot_start: np.ndarray, knots: np.
 def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, t0: float,
                        dt: float, slices: int, move_time: float, move_length: float,
                        uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
-                       params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(offsets, ids) of :class:`ThreatIndex`: two passes over slices × threats × covered
-    buckets, the first counting, the second listing (threats in increasing k per cell)."""
+                       params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(offsets, ids, knots_from) of :class:`ThreatIndex`: two passes over slices × threats ×
+    covered buckets, the first counting, the second listing (threats in increasing k per
+    cell)."""
     buckets = cols * rows
     cells = slices * buckets + 1
     count = params.shape[0]
     offsets = np.zeros(cells + 1, dtype=np.int64)
     ids = np.zeros(0, dtype=np.int64)
+    knots_from = np.zeros(0, dtype=np.int64)
     cursor = np.zeros(cells, dtype=np.int64)
     for fill in range(2):
         if fill:
             offsets[1:] = np.cumsum(offsets[1:])
             ids = np.empty(offsets[-1], dtype=np.int64)
+            knots_from = np.empty(offsets[-1], dtype=np.int64)
             cursor[:] = offsets[:-1]
         for s in range(slices):
             ta = t0 + s * dt - _INDEX_SLACK * (1.0 + abs(t0 + s * dt))
@@ -329,21 +346,24 @@ def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, 
                 c1 = min(cols - 1.0, math.floor((xmax + reach - x0) / size))
                 r0 = max(0.0, math.floor((ymin - reach - y0) / size))
                 r1 = min(rows - 1.0, math.floor((ymax + reach - y0) / size))
+                scan_from = last_knot_before(ta, knot_start[k], knot_start[k + 1] - 1, knots)
                 for r in range(int(r0), int(r1) + 1):
                     for c in range(int(c0), int(c1) + 1):
                         cell = s * buckets + r * cols + c
                         if fill:
                             ids[cursor[cell]] = k
+                            knots_from[cursor[cell]] = scan_from
                             cursor[cell] += 1
                         else:
                             offsets[cell + 1] += 1
         for k in range(count):  # the last cell: every threat
             if fill:
                 ids[cursor[cells - 1]] = k
+                knots_from[cursor[cells - 1]] = knot_start[k]
                 cursor[cells - 1] += 1
             else:
                 offsets[cells] += 1
-    return offsets, ids
+    return offsets, ids, knots_from
 
 
 @step_kernel
@@ -380,8 +400,8 @@ def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
 
 @step_kernel(inline="always")
 def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.ndarray,
-                          near_offsets: np.ndarray, reached: np.ndarray, spec: WalkSpec
-                          ) -> tuple[int, int]:
+                          near_offsets: np.ndarray, reached: np.ndarray, scan: np.ndarray,
+                          spec: WalkSpec) -> tuple[int, int]:
     """Sort the threats ``spec.index_ids[lo:hi]`` by what they can do to a move from ``cur``
     starting at ``clock``; return (cores, reached) counts.
 
@@ -390,7 +410,8 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
     whose influence disk it could enter (R_k at either end of the longest move): a threat
     farther from ``cur`` at ``clock`` than that limit plus ``spec.move_travel`` can do neither,
     so it adds exactly nothing to the move's field or eq. 9 cost and cannot block it. Both lists
-    keep the increasing k of the index.
+    keep the increasing k of the index. ``scan[k]`` gets the knot of each listed threat k from
+    which its knots are scanned for this move (:class:`ThreatIndex`).
     """
     params = spec.threat_params
     x, y, z = spec.xy[cur, 0], spec.xy[cur, 1], spec.node_z[cur]
@@ -399,7 +420,8 @@ def _threats_within_reach(cur: int, clock: float, lo: int, hi: int, near: np.nda
     count = 0
     for i in range(lo, hi):
         k = spec.index_ids[i]
-        dx, dy, pz = threat_position(k, clock, spec.knot_start, spec.knots, params)
+        scan[k] = spec.index_knots[i]
+        dx, dy, pz = threat_position_from(k, clock, scan[k], spec.knot_start, spec.knots, params)
         dx -= x
         dy -= y
         dz = height_offset(k, z, pz, params)
@@ -483,7 +505,7 @@ def heuristic_table(spec: WalkSpec, eta_of_node: np.ndarray) -> np.ndarray:
 @step_kernel(inline="always")
 def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np.ndarray,
                         near: np.ndarray, near_offsets: np.ndarray, reached: np.ndarray,
-                        visited: np.ndarray, stamp: int,
+                        scan: np.ndarray, visited: np.ndarray, stamp: int,
                         tau: np.ndarray, spec: WalkSpec) -> tuple[float, int]:
     """Fill ``weights[d] = τ_ij^α η_ij^β`` over the allowed moves (eqs. 11–13); return the sum
     and how many threats' influence can reach the next move (listed in ``reached``).
@@ -500,12 +522,12 @@ def _transition_weights(cur: int, clock: float, weights: np.ndarray, threats: np
     cores = count = 0
     if hi > lo:
         cores, count = _threats_within_reach(cur, clock, lo, hi, near, near_offsets, reached,
-                                             spec)
+                                             scan, spec)
     field = spec.lambda_t > 0.0 and count > 0
     if field:
         for c in range(spec.class_dt.shape[0]):
-            threat_states_at(clock + 0.5 * spec.class_dt[c], reached, count, spec.knot_start,
-                             spec.knots, spec.threat_params, threats[c])
+            threat_states_at(clock + 0.5 * spec.class_dt[c], reached, count, scan,
+                             spec.knot_start, spec.knots, spec.threat_params, threats[c])
     total = 0.0
     for d in range(weights.shape[0]):
         weights[d] = 0.0
@@ -549,12 +571,13 @@ def _roulette(weights: np.ndarray, total: float, state: np.ndarray) -> int:
 
 @step_kernel
 def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, lo: int,
-                      hi: int, spec: WalkSpec) -> float:
+                      hi: int, scan: np.ndarray, spec: WalkSpec) -> float:
     """I_T(i) of eq. 9 for the lattice move from ``node`` to ``j``, summed over the threats
     ``ids[lo:hi]`` (in increasing k: those the :class:`ThreatIndex` lists for the move, or those
     :func:`_threats_within_reach` kept from them) that are within reach at its start (R_k plus
     the move plus the fastest threat's travel during it): the same value as the evaluator's
-    ``subpath_threat_cost``, since every threat left out adds exactly 0."""
+    ``subpath_threat_cost``, since every threat left out adds exactly 0. Threat k's knots are
+    scanned from ``scan[k]``."""
     x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
@@ -563,11 +586,11 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, 
     total = 0.0
     for i in range(lo, hi):
         k = ids[i]
-        px, py, pz = threat_position(k, t0, spec.knot_start, spec.knots, params)
+        px, py, pz = threat_position_from(k, t0, scan[k], spec.knot_start, spec.knots, params)
         reach = max(threat_radius(k, t0, params), threat_radius(k, t1, params)) + travel
         if not farther_than(px - x0, py - y0, height_offset(k, z0, pz, params), reach):
-            total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, spec.knot_start,
-                                         spec.knots, params)
+            total += subpath_threat_term(k, x0, y0, z0, t0, x1, y1, z1, t1, scan[k],
+                                         spec.knot_start, spec.knots, params)
     return length * total
 
 
@@ -585,7 +608,7 @@ def _fill_move_threats(path: np.ndarray, moves: np.ndarray, threatened: np.ndarr
             lo, hi = _threat_cell(path[i], clock, spec)
             move_threat[i] = _move_threat_cost(path[i], path[i + 1], clock,
                                                clock + spec.step_dt[d], spec.index_ids, lo, hi,
-                                               spec)
+                                               spec.knot_start, spec)
         clock += spec.step_dt[d]
 
 
@@ -613,7 +636,7 @@ def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarra
         length += step
         fuel_length += step + spec.climb_weight * max(0.0, z0 - sz)
         threat += subpath_threat_cost(sx, sy, sz, t_origin, x0, y0, z0, t_start, knot_start,
-                                      knots, params)
+                                      knot_start, knots, params)
     clock = t_start
     for i in range(n - 1):
         d = moves[i]
@@ -629,7 +652,7 @@ def _path_cost(moves: np.ndarray, threatened: np.ndarray, move_threat: np.ndarra
         length += step
         fuel_length += step + spec.climb_weight * max(0.0, gz - z0)
         threat += subpath_threat_cost(x0, y0, z0, clock, gx, gy, gz, clock + t_goal, knot_start,
-                                      knots, params)
+                                      knot_start, knots, params)
     cost = threat + spec.fuel_weight * fuel_length
     if spec.with_extras:
         cost += _path_extra(path, moves, n, spec)
@@ -685,7 +708,7 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState, corners: CornerWalk | Non
             break
         total, reaching = _transition_weights(cur, clock, weights, st.threat_scratch[a],
                                               st.near[a], st.near_offsets[a], st.reached[a],
-                                              seen, stamp, st.tau, spec)
+                                              st.knot_scan[a], seen, stamp, st.tau, spec)
         taken += 1
         if total <= 0.0:
             if not spec.backtrack or n == 1:
@@ -701,7 +724,8 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState, corners: CornerWalk | Non
         flags[n - 1] = reaching > 0
         if reaching and spec.optimise_cost:
             move_threat[n - 1] = _move_threat_cost(cur, j, clock, clock + spec.step_dt[d],
-                                                   st.reached[a], 0, reaching, spec)
+                                                   st.reached[a], 0, reaching, st.knot_scan[a],
+                                                   spec)
         paths[n] = j
         clock += spec.step_dt[d]
         clocks[n] = clock

@@ -29,8 +29,9 @@ from uavplan.world.threats import (
     P_CORE,
     first_core_entered,
     height_offset,
+    knot_window,
     norm3,
-    threat_position,
+    threat_position_from,
     threat_radius,
 )
 
@@ -210,7 +211,8 @@ def move_cost(x0: float, y0: float, z0: float, t0: float, x1: float, y1: float, 
                                           CORE_MARGIN, knot_start, knots, params) >= 0:
         return np.inf
     return (fuel_weight * (norm3(x1 - x0, y1 - y0, z1 - z0) + climb_weight * max(0.0, z1 - z0))
-            + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knots, params))
+            + subpath_threat_cost(x0, y0, z0, t0, x1, y1, z1, t1, knot_start, knot_start, knots,
+                                  params))
 
 
 @njit(cache=True, inline="always")
@@ -222,7 +224,7 @@ def wait_cost(x: float, y: float, z: float, t0: float, t1: float, speed: float,
     if check_cores and first_core_entered(x, y, z, t0, x, y, z, t1, uav_radius, CORE_MARGIN,
                                           knot_start, knots, params) >= 0:
         return np.inf
-    return hover_threat_cost(x, y, z, t0, t1, speed, knot_start, knots, params)
+    return hover_threat_cost(x, y, z, t0, t1, speed, knot_start, knot_start, knots, params)
 
 
 #: What :func:`space_time_chunk` returns: the optimum is on top of the heap; the heap ran empty
@@ -471,23 +473,24 @@ def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, z
     """Copy the threats whose influence or core a move from (x, y, z) at ``t`` may reach, in
     their order, into the state's ``near_*`` table; return how many. A threat left out adds
     exactly zero to every such move's cost and cannot be entered (docs/model.md §4–5), so the
-    costs on the smaller table are the same numbers."""
+    costs on the smaller table are the same numbers. Of a threat's knots only the
+    :func:`~uavplan.world.threats.knot_window` of such a move's times is copied."""
     params = spec.threat_params
     count = 0
     st.near_knot_start[0] = 0
     for k in range(params.shape[0]):
-        px, py, pz = threat_position(k, t, spec.knot_start, spec.knots, params)
+        scan, stop = knot_window(k, t, t + spec.move_time, spec.knot_start, spec.knots)
+        px, py, pz = threat_position_from(k, t, scan, spec.knot_start, spec.knots, params)
         radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
                      params[k, P_CORE] + spec.uav_radius + CORE_MARGIN)
         reach = radius + spec.move_reach + spec.threat_speed[k] * spec.move_time
         if norm3(x - px, y - py, height_offset(k, z, pz, params)) > reach * (1.0 + 1e-9) + 1e-9:
             continue
-        first, last = spec.knot_start[k], spec.knot_start[k + 1]
         start = st.near_knot_start[count]
-        st.near_knots[start:start + last - first] = spec.knots[first:last]
+        st.near_knots[start:start + stop - scan] = spec.knots[scan:stop]
         st.near_params[count] = params[k]
         count += 1
-        st.near_knot_start[count] = start + last - first
+        st.near_knot_start[count] = start + stop - scan
     return count
 
 
