@@ -135,11 +135,20 @@ def test_a_path_file_holds_numbers_only(tmp_path, capsys, document, error) -> No
     assert len(err.splitlines()) == 1
 
 
-def test_a_path_csv_names_the_line_of_a_bad_number(tmp_path, capsys) -> None:
+@pytest.mark.parametrize("cell", ["abc", "1_0", "١٢"])
+def test_a_path_csv_names_the_line_of_a_bad_number(tmp_path, capsys, cell) -> None:
+    """Python's float reads "1_0" as 10 and Arabic-Indic digits as numbers; CSV does not."""
     path = tmp_path / "p.csv"
-    path.write_text("x,y\n2,2\nabc,3\n")
+    path.write_text(f"x,y\n2,2\n{cell},3\n")
     code, _, err = run(["evaluate", "paper-set1-mixed", str(path)], capsys)
-    assert (code, err) == (2, f"{path}:3: row: not a number (got 'abc')\n")
+    assert (code, err) == (2, f"{path}:3: row: not a number (got {cell!r})\n")
+
+
+def test_a_path_csv_with_a_quote_left_open_is_refused(tmp_path, capsys) -> None:
+    path = tmp_path / "p.csv"
+    path.write_text('x,y\n2,2\n"9,3\n10,4\n')
+    code, _, err = run(["evaluate", "paper-set1-mixed", str(path)], capsys)
+    assert (code, err) == (2, f"{path}: not CSV: unexpected end of data\n")
 
 
 def test_real_process_has_no_traceback(tmp_path) -> None:

@@ -116,6 +116,11 @@ def _track(tmp_path: Path, text: str, name: str = "track.csv", **scenario) -> di
     ("t,lat,lat,lon\n0,52.0,53.0,5.0\n", "track.csv", "header: column 'lat' appears more"),
     ("t,lat,lon\n0," + "1" * 200_000 + ",5\n", "track.csv", "not CSV: field larger than"),
     ("t,lat,lon\n0,52.0,nan\n", "track.csv", "report 0.lon: must be a finite number"),
+    ("t,lat,lon\n0,52.0,5.0\n1_000,52.0,5.0\n", "track.csv", "track.csv:3: t, lat, lon must be"),
+    # the open quote in an ignored column swallowed the reports after it
+    ('t,lat,lon,note\n0,52.0,5.0,"a\n1,52.1,5.0,b\n', "track.csv",
+     "not CSV: unexpected end of data"),
+    ('t,lat,lon\n0,"52.0"1,5.0\n', "track.csv", "not CSV: ',' expected after '\"'"),
     (json.dumps({"features": [{"properties": {"t": "0"}, "geometry": {
         "coordinates": [5.0, 52.0]}}]}), "track.geojson", "report 0.t: must be a finite number"),
     (json.dumps({"features": [{"properties": {"t": True}, "geometry": {

@@ -15,7 +15,7 @@ import numpy as np
 
 from uavplan.errors import ScenarioError, glimpse
 from uavplan.evaluation.evaluate import Metrics, PathError
-from uavplan.model.files import csv_rows, parse_json, read_text
+from uavplan.model.files import csv_number, csv_rows, parse_json, read_text
 from uavplan.model.scenario import AXES
 
 __all__ = ["MAX_PATH_BYTES", "Path", "Result", "RunStats", "Status", "WarmState",
@@ -325,7 +325,7 @@ def _csv_numbers(row: list[str], source: str) -> list[float]:
     numbers = []
     for cell in row:
         try:
-            numbers.append(float(cell))
+            numbers.append(csv_number(cell))
         except ValueError:
             raise PathError(source, "row", "not a number", glimpse(cell.strip())) from None
     return numbers

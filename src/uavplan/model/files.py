@@ -22,8 +22,8 @@ from typing import Any, TextIO
 from uavplan.errors import OutputError, ScenarioError, short_repr
 
 __all__ = ["CONFINE_ENV", "LARGEST_NUMBER", "MAX_TEXT_BYTES", "STDOUT", "NumberTooLargeError",
-           "confined_by_default", "csv_rows", "float_sized_int", "make_folder", "npy_problem",
-           "parse_json", "read_bytes", "read_text", "refuse_input", "regular_file",
+           "confined_by_default", "csv_number", "csv_rows", "float_sized_int", "make_folder",
+           "npy_problem", "parse_json", "read_bytes", "read_text", "refuse_input", "regular_file",
            "resolve_reference", "standard_output", "write_text", "writing"]
 
 #: Largest text file of any other kind (path, map, rows) read.
@@ -264,10 +264,26 @@ def parse_json(text: str, source: str, allow_nan: bool = False, unique_keys: boo
         raise ScenarioError(source, "", f"JSON: {problem}") from None
 
 
+#: A number as CSV writes one: ASCII decimal digits with an optional sign, point and exponent,
+#: or nan / inf (refused later as not finite, naming the field), spaces around it allowed.
+_CSV_NUMBER = re.compile(r"\s*[+-]?(([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?|nan|inf"
+                         r"|infinity)\s*", re.IGNORECASE)
+
+
+def csv_number(cell: str) -> float:
+    """The number in a CSV cell; ValueError for any other text, including what ``float`` alone
+    would read as a number: digit separators (``1_000``) and digits of other scripts."""
+    if not _CSV_NUMBER.fullmatch(cell):
+        raise ValueError(f"not a number: {cell!r}")
+    return float(cell)
+
+
 def csv_rows(text: str, source: str) -> list[list[str]]:
     """The rows of CSV text read from ``source``; a UTF-8 byte-order mark (spreadsheets write
-    one) is dropped, and a field past the csv module's limit is one ScenarioError."""
+    one) is dropped, and a field past the csv module's limit or a quote left open or followed
+    by more than a delimiter (the reader would take the rest of the file, or glue the text
+    after it on) is one ScenarioError."""
     try:
-        return list(csv.reader(io.StringIO(text.removeprefix("\ufeff"))))
+        return list(csv.reader(io.StringIO(text.removeprefix("\ufeff")), strict=True))
     except csv.Error as exc:
         raise ScenarioError(source, "", f"not CSV: {' '.join(str(exc).split())[:80]}") from None

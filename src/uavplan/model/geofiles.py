@@ -16,7 +16,7 @@ import numpy as np
 
 from uavplan.errors import ScenarioError, glimpse
 from uavplan.model.fields import MAX_MAGNITUDE, MAX_TRAJECTORY_POINTS
-from uavplan.model.files import csv_rows, parse_json, read_text
+from uavplan.model.files import csv_number, csv_rows, parse_json, read_text
 from uavplan.model.geodesy import Origin, to_local
 
 __all__ = ["TRACK_READERS", "ZONE_READERS", "local_point", "read_track", "read_zones"]
@@ -206,7 +206,7 @@ def _csv_track(text: str, source: str) -> list[list[Any]]:
             raise ScenarioError(f"{source}:{number}", "", f"expected {len(header)} values",
                                 len(row))
         try:
-            rows.append([float(row[c]) for c in columns])
+            rows.append([csv_number(row[c]) for c in columns])
         except ValueError:
             raise ScenarioError(f"{source}:{number}", "", f"{', '.join(wanted)} must be "
                                 "numbers") from None
