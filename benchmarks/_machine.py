@@ -25,6 +25,14 @@ def bench_parser(doc: str) -> argparse.ArgumentParser:
                                    formatter_class=argparse.RawDescriptionHelpFormatter)
 
 
+def comparison_parser(doc: str) -> argparse.ArgumentParser:
+    """:func:`bench_parser` with the ``--base REV`` of a benchmark that runs this tree beside a
+    revision (:func:`compared_trees`)."""
+    parser = bench_parser(doc)
+    parser.add_argument("--base", required=True, help="git revision to compare against")
+    return parser
+
+
 def machine_description() -> str:
     """One line: CPU model, cores, OS, Python and the key library versions."""
     cpu = platform.processor() or "unknown CPU"
@@ -67,3 +75,11 @@ def base_tree(revision: str) -> Iterator[tuple[str, Path]]:
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
                            check=True)
+
+
+@contextmanager
+def compared_trees(revision: str) -> Iterator[tuple[str, dict[str, Path]]]:
+    """The short hash of ``revision`` and the ``src`` folders to run side by side, labelled
+    ``base`` (a worktree of it, :func:`base_tree`) and ``this tree``."""
+    with base_tree(revision) as (short, src):
+        yield short, {"base": src, "this tree": ROOT / "src"}

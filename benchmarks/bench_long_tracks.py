@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _machine import ROOT, base_tree, bench_parser, write_results
+from _machine import compared_trees, comparison_parser, write_results
 
 RESULTS = Path(__file__).parent / "results" / "long_tracks.md"
 CASES = ((200, 5000), (1000, 5000))
@@ -65,15 +65,13 @@ def measure(src: Path, planner: str, count: int, knots: int, limit: float) -> di
 
 
 def main() -> None:
-    parser = bench_parser(__doc__)
-    parser.add_argument("--base", required=True, help="git revision to compare against")
+    parser = comparison_parser(__doc__)
     parser.add_argument("--limit", type=float, default=2.0, help="--time-limit of each plan")
     parser.add_argument("--out", default=RESULTS.stem,
                         help="name of the results file in benchmarks/results, without .md")
     args = parser.parse_args()
     rows = []
-    with base_tree(args.base) as (base, base_src):
-        trees = {"base": base_src, "this tree": ROOT / "src"}
+    with compared_trees(args.base) as (base, trees):
         for count, knots in CASES:
             for planner in PLANNERS:
                 found = {label: measure(src, planner, count, knots, args.limit)

@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _machine import ROOT, base_tree, bench_parser, write_results
+from _machine import ROOT, compared_trees, comparison_parser, write_results
 
 RESULTS = Path(__file__).parent / "results" / "search_setup.md"
 SCENARIO = ROOT / "examples" / "spso" / "spso-benchmark.yaml"
@@ -58,13 +58,11 @@ def measure(src: Path, frame: str) -> dict[str, object]:
 
 
 def main() -> None:
-    parser = bench_parser(__doc__)
-    parser.add_argument("--base", required=True, help="git revision to compare against")
+    parser = comparison_parser(__doc__)
     parser.add_argument("--rounds", type=int, default=3)
     args = parser.parse_args()
     rows = []
-    with base_tree(args.base) as (base, base_src):
-        trees = {"base": base_src, "this tree": ROOT / "src"}
+    with compared_trees(args.base) as (base, trees):
         for frame in ("aligned", "map"):
             runs: dict[str, list[dict[str, object]]] = {label: [] for label in trees}
             for _ in range(args.rounds):

@@ -19,7 +19,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from _machine import ROOT, base_tree, bench_parser, write_results
+from _machine import compared_trees, comparison_parser, write_results
 
 RESULTS = Path(__file__).parent / "results" / "walk_speed.md"
 CASES = ("scale-80m-60s-10m", "scale-160m-200s-20m")
@@ -64,16 +64,14 @@ def measure(src: Path, case: str, iterations: int) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = bench_parser(__doc__)
-    parser.add_argument("--base", required=True, help="git revision to compare against")
+    parser = comparison_parser(__doc__)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--iterations", type=int, default=100)
     parser.add_argument("--out", default=RESULTS.stem,
                         help="name of the results file in benchmarks/results, without .md")
     args = parser.parse_args()
     rows = []
-    with base_tree(args.base) as (base, base_src):
-        trees = {"base": base_src, "this tree": ROOT / "src"}
+    with compared_trees(args.base) as (base, trees):
         for case in CASES:
             for src in trees.values():
                 measure(src, case, 1)
