@@ -51,7 +51,8 @@ tick = time.perf_counter()
 result = get_planner(planner).plan(problem, time_limit=limit, seed=1)
 wall = time.perf_counter() - tick
 print(json.dumps({"wall": wall, "plan": result.stats.plan_time_s, "status": result.status.value,
-                  "iterations": result.stats.iterations}))
+                  "iterations": result.stats.iterations,
+                  "cost": result.metrics.total_cost if result.metrics else None}))
 """
 
 
@@ -78,6 +79,7 @@ def main() -> None:
                          for label, src in trees.items()}
                 cells = [f"{r['wall']:.2f} s ({r['plan']:.2f} s) {r['status']}"
                          + ("" if r["iterations"] is None else f", {r['iterations']} iterations")
+                         + ("" if r["cost"] is None else f", cost {r['cost']:.6f}")
                          for r in found.values()]
                 rows.append(f"| {count} × {knots:,} | {planner} | {' | '.join(cells)} |")
     write_results(RESULTS.with_stem(args.out), "Time limits on long mobile-threat tracks", [
@@ -85,7 +87,7 @@ def main() -> None:
         f"{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: threats × knots on a "
         f"100 m map at 1 m, `plan` with a {args.limit:g} s time limit after one that loads "
         "the kernels; each cell is the wall time of the call (the result's plan_time_s), its "
-        "status and, for the colony, its iterations.",
+        "status, for the colony its iterations, and the evaluator's total cost of the path.",
         "",
         f"| threats × knots | planner | base ({base}) | this tree |",
         "|---|---|---|---|",

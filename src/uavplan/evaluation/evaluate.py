@@ -168,8 +168,9 @@ def hover_threat_cost(x: float, y: float, z: float, t0: float, t1: float, speed:
 @njit(cache=True)
 def _threat_costs(points: np.ndarray, times: np.ndarray, speed: float, knot_start: np.ndarray,
                   knots: np.ndarray, params: np.ndarray) -> np.ndarray:
-    """Eq. 9 of every subpath. The path's times increase, so each threat's knots are scanned
-    on from where the subpath before left them: a long track is read once along the path."""
+    """Eq. 9 of every subpath. The path's times never decrease (:func:`check_path`), so each
+    threat's knots are scanned on from where the subpath before left them: a long track is
+    read once along the path."""
     out = np.empty(points.shape[0] - 1)
     scan = knot_start[:-1].copy()
     for i in range(points.shape[0] - 1):
