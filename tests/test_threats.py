@@ -10,7 +10,8 @@ from uavplan.model.scenario import MobileThreat
 from uavplan.world.threats import (
     ThreatTable,
     first_knot_after,
-    knot_window,
+    knot_scan_start,
+    knot_window_end,
     last_knot_before,
     segment_comes_within,
     segment_min_distance,
@@ -161,7 +162,8 @@ def test_a_knot_window_places_a_threat_over_its_times_as_the_whole_track_does(ca
     t1 = t0 + duration
     table = ThreatTable.from_threats([threat])
     knot_start, knots, params = table.arrays()
-    scan, stop = knot_window(0, t0, t1, knot_start, knots)
+    scan, stop = knot_scan_start(0, t0, knot_start, knots), knot_window_end(0, t1, knot_start,
+                                                                            knots)
     window = (np.array([0, stop - scan]), knots[scan:stop].copy(), params)
     inside = knots[:, 0][(knots[:, 0] >= t0) & (knots[:, 0] <= t1)]
     for t in [t0, t1, *np.linspace(t0, t1, 7), *inside]:

@@ -35,7 +35,8 @@ __all__ = [
     "first_knot_after",
     "flight_threat",
     "height_offset",
-    "knot_window",
+    "knot_scan_start",
+    "knot_window_end",
     "last_knot_before",
     "mobile_clearance",
     "norm3",
@@ -302,29 +303,32 @@ def _origin_segment_measure(ax: float, ay: float, az: float, bx: float, by: floa
 
 
 @step_kernel(inline="always")
+def knot_scan_start(k: int, t: float, knot_start: np.ndarray, knots: np.ndarray) -> int:
+    """A knot of threat k from which a scan for time ``t`` may start (no later than the last
+    knot before t, :func:`threat_position_from`): its first knot on a track of at most
+    :data:`SCANNED_KNOTS`, else the last knot before t by bisection."""
+    first, end = knot_start[k], knot_start[k + 1]
+    return first if end - first <= SCANNED_KNOTS else last_knot_before(t, first, end - 1, knots)
+
+
+@step_kernel(inline="always")
 def first_knot_after(t: float, k: int, knot_start: np.ndarray, knots: np.ndarray) -> int:
     """Index of threat k's first knot later than ``t`` (``knot_start[k + 1]`` when none is)."""
-    first, end = knot_start[k], knot_start[k + 1]
-    i = first
-    if end - first > SCANNED_KNOTS:
-        i = last_knot_before(t, first, end - 1, knots)
+    end = knot_start[k + 1]
+    i = knot_scan_start(k, t, knot_start, knots)
     while i < end and knots[i, 0] <= t:
         i += 1
     return i
 
 
 @step_kernel(inline="always")
-def knot_window(k: int, t0: float, t1: float, knot_start: np.ndarray, knots: np.ndarray
-                ) -> tuple[int, int]:
-    """(scan, stop): threat k's knots ``scan:stop`` place it at every time in [t0, t1] as its
-    whole track does, bit for bit: from the last knot before t0 (its first if none is) to the
-    first after t1 (its last if none is). No time of the window falls before ``knots[scan]``
-    unless that is the track's first knot, nor after ``knots[stop - 1]`` unless that is its
-    last, so neither end is extrapolated from where the track is not; a long track is bisected
-    for them."""
-    first, end = knot_start[k], knot_start[k + 1]
-    scan = first if end - first <= SCANNED_KNOTS else last_knot_before(t0, first, end - 1, knots)
-    return scan, min(end, first_knot_after(t1, k, knot_start, knots) + 1)
+def knot_window_end(k: int, t1: float, knot_start: np.ndarray, knots: np.ndarray) -> int:
+    """``stop`` such that threat k's knots ``knot_scan_start(k, t0):stop`` place it at every
+    time in [t0, t1] as its whole track does, bit for bit: one past its first knot after t1 (its
+    last if none is). No time of [t0, t1] falls before the window's first knot unless that is
+    the track's first, nor after its last unless that is the track's last, so neither end is
+    extrapolated from where the track is not."""
+    return min(knot_start[k + 1], first_knot_after(t1, k, knot_start, knots) + 1)
 
 
 @step_kernel

@@ -27,7 +27,7 @@ from uavplan.world.threats import (
     farther_than,
     first_knot_after,
     height_offset,
-    last_knot_before,
+    knot_scan_start,
     norm3,
     origin_segment_closest,
     segment_comes_within,
@@ -74,10 +74,9 @@ class ThreatIndex(NamedTuple):
     ``buckets`` square buckets, node k lying in ``node_bucket[k]``. Cell ``s·buckets + b`` lists,
     in increasing k, ``ids[offsets[c]:offsets[c+1]]``: every threat whose influence disk or core
     (plus uav.radius) can come within one move of a node of bucket b while a move that starts in
-    slice s lasts, and ``knots_from[i]`` holds the last knot of threat ``ids[i]`` before the
-    slice begins, from which its knots are scanned for a clock in the slice
-    (:func:`~uavplan.world.threats.threat_position_from`: a long track is not read from its
-    first knot at every step). The cell after the last lists every threat, for clocks outside
+    slice s lasts, and ``knots_from[i]`` the knot of threat ``ids[i]`` from which its knots are
+    scanned for a clock in the slice (:func:`~uavplan.world.threats.knot_scan_start` at the
+    slice's start: a long track is not read from its first knot at every step). The cell after the last lists every threat, for clocks outside
     the slices, each scanned from its first knot. A threat absent from a move's cell adds
     exactly nothing to its field or threat cost and cannot block it, so the index changes no
     walk; with no slices it is the plain loop over all threats.
@@ -346,7 +345,7 @@ def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, 
                 c1 = min(cols - 1.0, math.floor((xmax + reach - x0) / size))
                 r0 = max(0.0, math.floor((ymin - reach - y0) / size))
                 r1 = min(rows - 1.0, math.floor((ymax + reach - y0) / size))
-                scan_from = last_knot_before(ta, knot_start[k], knot_start[k + 1] - 1, knots)
+                scan_from = knot_scan_start(k, ta, knot_start, knots)
                 for r in range(int(r0), int(r1) + 1):
                     for c in range(int(c0), int(c1) + 1):
                         cell = s * buckets + r * cols + c

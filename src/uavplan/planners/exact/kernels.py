@@ -29,7 +29,8 @@ from uavplan.world.threats import (
     P_CORE,
     first_core_entered,
     height_offset,
-    knot_window,
+    knot_scan_start,
+    knot_window_end,
     norm3,
     threat_position_from,
     threat_radius,
@@ -473,19 +474,22 @@ def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, z
     """Copy the threats whose influence or core a move from (x, y, z) at ``t`` may reach, in
     their order, into the state's ``near_*`` table; return how many. A threat left out adds
     exactly zero to every such move's cost and cannot be entered (docs/model.md §4–5), so the
-    costs on the smaller table are the same numbers. Of a threat's knots only the
-    :func:`~uavplan.world.threats.knot_window` of such a move's times is copied."""
+    costs on the smaller table are the same numbers. Of a near threat's knots only those that
+    place it over such a move's times are copied (from
+    :func:`~uavplan.world.threats.knot_scan_start` to
+    :func:`~uavplan.world.threats.knot_window_end`)."""
     params = spec.threat_params
     count = 0
     st.near_knot_start[0] = 0
     for k in range(params.shape[0]):
-        scan, stop = knot_window(k, t, t + spec.move_time, spec.knot_start, spec.knots)
+        scan = knot_scan_start(k, t, spec.knot_start, spec.knots)
         px, py, pz = threat_position_from(k, t, scan, spec.knot_start, spec.knots, params)
         radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
                      params[k, P_CORE] + spec.uav_radius + CORE_MARGIN)
         reach = radius + spec.move_reach + spec.threat_speed[k] * spec.move_time
         if norm3(x - px, y - py, height_offset(k, z, pz, params)) > reach * (1.0 + 1e-9) + 1e-9:
             continue
+        stop = knot_window_end(k, t + spec.move_time, spec.knot_start, spec.knots)
         start = st.near_knot_start[count]
         st.near_knots[start:start + stop - scan] = spec.knots[scan:stop]
         st.near_params[count] = params[k]
