@@ -76,10 +76,11 @@ class ThreatIndex(NamedTuple):
     (plus uav.radius) can come within one move of a node of bucket b while a move that starts in
     slice s lasts, and ``knots_from[i]`` the knot of threat ``ids[i]`` from which its knots are
     scanned for a clock in the slice (:func:`~uavplan.world.threats.knot_scan_start` at the
-    slice's start: a long track is not read from its first knot at every step). The cell after the last lists every threat, for clocks outside
-    the slices, each scanned from its first knot. A threat absent from a move's cell adds
-    exactly nothing to its field or threat cost and cannot block it, so the index changes no
-    walk; with no slices it is the plain loop over all threats.
+    slice's start: a long track is not read from its first knot at every step). The cell
+    after the last lists every threat, for clocks outside the slices, each scanned from its
+    first knot. A threat absent from a move's cell adds exactly nothing to its field or threat
+    cost and cannot block it, so the index changes no walk; with no slices it is the plain loop
+    over all threats.
     """
 
     node_bucket: np.ndarray
