@@ -18,7 +18,9 @@ from uavplan.planners import get_planner
 from uavplan.planners.base import CancelToken
 from uavplan.planners.colony.kernels import (
     ANT_SUCCESS,
+    HISTORY_FIELDS,
     MIN_QUALITY,
+    ColonyState,
     WalkSpec,
     bound_pheromone,
     build_threat_index,
@@ -26,7 +28,7 @@ from uavplan.planners.colony.kernels import (
     heuristic_table,
     move_classes,
     new_colony_state,
-    walk_colony,
+    run_iterations,
 )
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
@@ -64,6 +66,11 @@ def _one_step_spec(lattice, table, node_cost, start_node, *, move_weight, lambda
         move_time=index.move_time, move_travel=index.move_travel)
 
 
+def _walk_once(spec: WalkSpec, state: ColonyState) -> None:
+    """One iteration of the colony's compiled loop: every ant walks once (then the deposit)."""
+    run_iterations(spec, state, 1, np.zeros((1, len(HISTORY_FIELDS))), None)
+
+
 def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, beta, ants,
                  start_node):
     """Walk `ants` one-step ants from `start_node` and return the direction each chose."""
@@ -72,7 +79,7 @@ def _first_moves(lattice, tau, node_cost, move_weight, lambda_t, table, alpha, b
     spec = spec._replace(static_eta=heuristic_table(spec, (1 / (EPS + node_cost)) ** beta))
     state = new_colony_state(spec, ants, 1.0, 7)
     state.tau[:] = tau
-    walk_colony(spec, state, None)
+    _walk_once(spec, state)
     return state.moves[:, 0]
 
 
@@ -435,7 +442,7 @@ def test_the_detour_form_follows_eq_11_with_the_hand_computed_heuristic() -> Non
     spec = spec._replace(static_eta=heuristic_table(spec, h))
     ants = 60_000
     state = new_colony_state(spec, ants, 1.0, 3)
-    walk_colony(spec, state, None)
+    _walk_once(spec, state)
     counts = np.bincount(state.moves[:, 0], minlength=8)
     # η_d = 1 / (1 + max(0, d_ij + ‖j − D‖ − ‖i − D‖) / u), ‖i − D‖ = √13 from (1.5, 1.5)
     dist = np.array([math.sqrt(8), math.sqrt(5), math.sqrt(10), math.sqrt(17), math.sqrt(20),

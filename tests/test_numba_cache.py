@@ -101,3 +101,16 @@ def test_a_cache_folder_the_user_chose_wins(tmp_path: Path) -> None:
     chosen = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
                             check=True, env=os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)})
     assert chosen.stdout.strip() == "UserProvidedCacheLocator"
+
+
+def test_no_compiled_function_calls_a_parallel_one() -> None:
+    """numba's cache reloads a compiled function that calls a cached ``parallel=True`` one as a
+    crash (numba issue 8578: the first process that compiles the caller against the callee
+    loaded from the cache writes an entry that segfaults every later process). So a parallel
+    function is one Python calls, never one compiled code calls."""
+    dispatchers = _cached_dispatchers()
+    parallel = {d.py_func.__name__ for d in dispatchers if d.targetoptions.get("parallel")}
+    assert "run_iterations" in parallel  # the colony's loop
+    for dispatcher in dispatchers:
+        called = parallel & set(dispatcher.py_func.__code__.co_names)
+        assert not called, f"{dispatcher.py_func.__qualname__} calls {sorted(called)}"

@@ -56,7 +56,6 @@ __all__ = [
     "offer_best",
     "run_iterations",
     "uniform",
-    "walk_colony",
 ]
 
 ANT_SUCCESS, ANT_DEAD_END, ANT_STEP_LIMIT = 0, 1, 2
@@ -747,19 +746,6 @@ def _walk_ant(a: int, spec: WalkSpec, st: ColonyState, corners: CornerWalk | Non
             st.length[a] = _path_length(paths, moves, n, spec)
 
 
-@njit(cache=True, parallel=True)
-def walk_colony(spec: WalkSpec, st: ColonyState, corners: CornerWalk | None) -> None:
-    """One iteration's walks, one ant per prange index (eqs. 11–13); ``corners``: an
-    objective's corner terms (None: none).
-
-    Each ant draws from its own SplitMix64 state ``st.seeds[a]``, so the outcome does not
-    depend on the number of threads. Each walk's own stamp clears its tabu list.
-    """
-    st.counters[2] += 1
-    for a in prange(st.seeds.shape[0]):
-        _walk_ant(a, spec, st, corners)
-
-
 @step_kernel
 def deposit(tau: np.ndarray, rho: float, q: float, paths: np.ndarray, moves: np.ndarray,
             lengths: np.ndarray, status: np.ndarray, quality: np.ndarray,
@@ -864,14 +850,22 @@ def offer_best(spec: WalkSpec, st: ColonyState, nodes: np.ndarray, moves: np.nda
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def run_iterations(spec: WalkSpec, st: ColonyState, count: int, history: np.ndarray,
                    corners: CornerWalk | None) -> int:
     """Run up to ``count`` iterations (walks, best-so-far, deposit) and write one history row
     each (:data:`HISTORY_FIELDS`), the paths scored with an objective's ``corners`` (None:
-    none); stop early on stagnation. Returns the iterations run."""
+    none); stop early on stagnation. Returns the iterations run.
+
+    An iteration's walks run one ant per prange index (eqs. 11–13). Each ant draws from its
+    own SplitMix64 state ``st.seeds[a]``, so the outcome does not depend on the number of
+    threads; each walk's own stamp clears its tabu list. The parallel loop is here, in the
+    function Python calls, and not in a compiled function this one calls: numba's cache
+    reloads a function that calls a cached parallel one as a crash (numba issue 8578)."""
     for it in range(count):
-        walk_colony(spec, st, corners)
+        st.counters[2] += 1
+        for a in prange(st.seeds.shape[0]):
+            _walk_ant(a, spec, st, corners)
         improved = _record_best(spec, st, corners)
         st.counters[1] = 0 if improved else st.counters[1] + 1
         successes = 0
