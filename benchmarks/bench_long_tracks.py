@@ -8,6 +8,7 @@ per tree, the trees alternating. *wall* is the ``plan`` call from entry to retur
 scoring included), *plan_time_s* what the result reports.
 
     .venv/bin/python benchmarks/bench_long_tracks.py --base c483258 [--limit 2] [--out NAME]
+        [--planners optimal] [--cases 1000x2,1000x5000]
 
 Writes benchmarks/results/long_tracks.md (or NAME.md there).
 """
@@ -65,16 +66,27 @@ def measure(src: Path, planner: str, count: int, knots: int, limit: float) -> di
     return json.loads(out.strip().splitlines()[-1])
 
 
+def _cases(text: str) -> list[tuple[int, int]]:
+    """``THREATSxKNOTS,...`` as (threats, knots) pairs."""
+    return [(int(count), int(knots)) for count, knots in
+            (case.split("x") for case in text.split(","))]
+
+
 def main() -> None:
     parser = comparison_parser(__doc__)
     parser.add_argument("--limit", type=float, default=2.0, help="--time-limit of each plan")
     parser.add_argument("--out", default=RESULTS.stem,
                         help="name of the results file in benchmarks/results, without .md")
+    parser.add_argument("--planners", default=",".join(PLANNERS),
+                        help="comma-separated planners")
+    parser.add_argument("--cases", type=_cases, default=list(CASES),
+                        help="comma-separated THREATSxKNOTS")
     args = parser.parse_args()
     rows = []
+    command = " ".join(sys.argv[1:])
     with compared_trees(args.base) as (base, trees):
-        for count, knots in CASES:
-            for planner in PLANNERS:
+        for count, knots in args.cases:
+            for planner in args.planners.split(","):
                 found = {label: measure(src, planner, count, knots, args.limit)
                          for label, src in trees.items()}
                 cells = [f"{r['wall']:.2f} s ({r['plan']:.2f} s) {r['status']}"
@@ -83,8 +95,7 @@ def main() -> None:
                          for r in found.values()]
                 rows.append(f"| {count} × {knots:,} | {planner} | {' | '.join(cells)} |")
     write_results(RESULTS.with_stem(args.out), "Time limits on long mobile-threat tracks", [
-        f"`benchmarks/bench_long_tracks.py --base {base} --limit {args.limit:g}"
-        f"{'' if args.out == RESULTS.stem else ' --out ' + args.out}`: threats × knots on a "
+        f"`benchmarks/bench_long_tracks.py {command}`: threats × knots on a "
         f"100 m map at 1 m, `plan` with a {args.limit:g} s time limit after one that loads "
         "the kernels; each cell is the wall time of the call (the result's plan_time_s), its "
         "status, for the colony its iterations, and the evaluator's total cost of the path.",

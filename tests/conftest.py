@@ -11,6 +11,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import assume
@@ -105,3 +106,30 @@ def random_scenarios(draw, size: float = 10.0):
         "grid": {"resolution": 0.7, "frame": draw(st.sampled_from(["aligned", "map"]))},
         "time_model": draw(st.sampled_from(["distance", "step"])),
         "uav": {"speed": draw(st.floats(0.5, 2.0)), "radius": draw(st.floats(0.0, 0.2))}})
+
+
+def crowded_scenario(track_knots: int = 3, **changes: Any) -> Scenario:
+    """Twelve mobile threats with cores on a 30 m map: constant velocity, a trajectory (of
+    ``track_knots`` knots), a growing radius and a UAV radius, so that every part of the threat
+    index is exercised."""
+    rng = np.random.default_rng(4)
+    threats = [{"center": rng.uniform(3, 27, 2).round(3).tolist(),
+                "velocity": rng.uniform(-0.7, 0.7, 2).round(3).tolist(),
+                "radius": float(rng.uniform(1.5, 3.0)), "core_radius": 0.6,
+                "weight": float(rng.uniform(0.5, 2.0))} for _ in range(10)]
+    track = [[0, 10, 25], [20, 20, 5], [40, 5, 15]]
+    if track_knots != 3:  # a long track winding along the same corners
+        times = np.linspace(0.0, 40.0, track_knots)
+        xs, ys = np.interp(times, [0, 20, 40], [10, 20, 5]), np.interp(times, [0, 20, 40],
+                                                                       [25, 5, 15])
+        track = np.column_stack([times, xs + np.sin(times), ys]).round(6).tolist()
+    threats.append({"trajectory": track, "radius": 2.5, "core_radius": 0.8})
+    threats.append({"center": [15, 15], "radius": 1.0, "radius_rate": 0.05, "core_radius": 0.4})
+    document = {"map": {"xmin": 0, "xmax": 30, "ymin": 0, "ymax": 30}, "start": [1.5, 2.0],
+                "goal": [28.0, 27.5], "uav": {"radius": 0.1},
+                "grid": {"resolution": 0.5, "frame": "aligned"},
+                "static_threats": [{"center": [12, 12], "radius": 3, "influence": 1},
+                                   {"center": [20, 22], "radius": 2.5, "influence": 1}],
+                "mobile_threats": threats}
+    document.update(changes)
+    return make_scenario(**document)

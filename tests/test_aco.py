@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.stats import chisquare
 
-from conftest import DATA, make_scenario
+from conftest import DATA, crowded_scenario, make_scenario
 from uavplan import Status, bundled_scenario, load_scenario
 from uavplan.evaluation.evaluate import evaluate
 from uavplan.model.scenario import scenario_from_dict
@@ -23,13 +23,13 @@ from uavplan.planners.colony.kernels import (
     ColonyState,
     WalkSpec,
     bound_pheromone,
-    build_threat_index,
     deposit,
     heuristic_table,
     move_classes,
     new_colony_state,
     run_iterations,
 )
+from uavplan.planners.threat_index import build_threat_index
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
 from uavplan.world.lattice import build_lattice
@@ -331,33 +331,6 @@ def test_bad_parameters_name_the_field(params, field) -> None:
         get_planner("aco", **params)
 
 
-def _crowded_scenario(track_knots: int = 3, **changes):
-    """Twelve mobile threats with cores on a 30 m map: constant velocity, a trajectory (of
-    ``track_knots`` knots), a growing radius and a UAV radius, so that every part of the threat
-    index is exercised."""
-    rng = np.random.default_rng(4)
-    threats = [{"center": rng.uniform(3, 27, 2).round(3).tolist(),
-                "velocity": rng.uniform(-0.7, 0.7, 2).round(3).tolist(),
-                "radius": float(rng.uniform(1.5, 3.0)), "core_radius": 0.6,
-                "weight": float(rng.uniform(0.5, 2.0))} for _ in range(10)]
-    track = [[0, 10, 25], [20, 20, 5], [40, 5, 15]]
-    if track_knots != 3:  # a long track winding along the same corners
-        times = np.linspace(0.0, 40.0, track_knots)
-        xs, ys = np.interp(times, [0, 20, 40], [10, 20, 5]), np.interp(times, [0, 20, 40],
-                                                                       [25, 5, 15])
-        track = np.column_stack([times, xs + np.sin(times), ys]).round(6).tolist()
-    threats.append({"trajectory": track, "radius": 2.5, "core_radius": 0.8})
-    threats.append({"center": [15, 15], "radius": 1.0, "radius_rate": 0.05, "core_radius": 0.4})
-    document = {"map": {"xmin": 0, "xmax": 30, "ymin": 0, "ymax": 30}, "start": [1.5, 2.0],
-                "goal": [28.0, 27.5], "uav": {"radius": 0.1},
-                "grid": {"resolution": 0.5, "frame": "aligned"},
-                "static_threats": [{"center": [12, 12], "radius": 3, "influence": 1},
-                                   {"center": [20, 22], "radius": 2.5, "influence": 1}],
-                "mobile_threats": threats}
-    document.update(changes)
-    return make_scenario(**document)
-
-
 @pytest.mark.parametrize(("name", "settings", "track_knots"), [
     ("aco-apf", {}, 3), ("aco", {}, 3),
     ("aco-apf", {"eta": "cost_to_go", "dead_end": "die", "heuristic": "euclidean"}, 3),
@@ -366,35 +339,13 @@ def _crowded_scenario(track_knots: int = 3, **changes):
 def test_the_threat_index_never_changes_a_walk(name, settings, track_knots) -> None:
     """Nor where the scans of a long track start: without the index every threat's knots are
     scanned from its first."""
-    scenario = _crowded_scenario(track_knots)
+    scenario = crowded_scenario(track_knots)
     runs = [get_planner(name, ants=12, iterations=15, threat_index=on, **settings)
             .plan(Problem.from_scenario(scenario), seed=9) for on in (True, False)]
     assert runs[0].ok
     assert runs[0].to_dict()["path"] == runs[1].to_dict()["path"]
     assert runs[0].history == runs[1].history
     assert runs[0].stats.extras["ant_steps"] == runs[1].stats.extras["ant_steps"]
-
-
-def test_the_threat_index_lists_every_threat_within_reach() -> None:
-    scenario = _crowded_scenario()
-    lattice = build_lattice(scenario)
-    table = ThreatTable.from_scenario(scenario)
-    step_dt = lattice.step_length
-    index = build_threat_index(lattice.xy, lattice.step_length, step_dt, 0.0, 60.0, 0.1,
-                               *table.arrays())
-    assert index.slices > 1 and index.buckets > 1
-    rng = np.random.default_rng(0)
-    for node, clock in zip(rng.integers(0, lattice.size, 400), rng.uniform(0, 59, 400),
-                           strict=True):
-        cell = int(clock // index.dt) * index.buckets + index.node_bucket[node]
-        listed = set(index.ids[index.offsets[cell]:index.offsets[cell + 1]].tolist())
-        # brute force: every threat that comes within its reach + one move of the node during
-        # a move starting at `clock` (sampled finely) must be listed
-        times = np.linspace(clock, clock + step_dt.max(), 20)
-        reach = np.maximum(table.radii(times), table.params[:, 2] + 0.1)
-        gap = np.linalg.norm(table.positions(times) - lattice.xy[node], axis=-1)
-        near = np.flatnonzero((gap <= reach + lattice.step_length.max()).any(axis=0))
-        assert set(near.tolist()) <= listed
 
 
 def test_zero_fuel_weight_minimises_the_threat_cost_alone() -> None:
@@ -460,7 +411,7 @@ def test_max_min_bounds_clamp_every_edge_by_hand() -> None:
 
 
 def test_threads_do_not_change_a_walk_among_cored_threats() -> None:
-    scenario = _crowded_scenario()
+    scenario = crowded_scenario()
     one, two = (get_planner("aco-apf", ants=16, iterations=10,
                             threads=t).plan(Problem.from_scenario(scenario), seed=3)
                 for t in (1, 2))
@@ -477,7 +428,7 @@ def test_the_per_ant_memory_model_is_what_the_colony_allocates() -> None:
         return sum(a.nbytes for a in state._asdict().values() if isinstance(a, np.ndarray)
                    and a.ndim >= 1 and a.shape[0] == 7)
 
-    scenario = _crowded_scenario()
+    scenario = crowded_scenario()
     world = Problem.from_scenario(scenario)
     planner = ACOAPF(max_steps=300)
     lattice = world.lattice("aligned")

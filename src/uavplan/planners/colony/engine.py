@@ -43,7 +43,6 @@ from uavplan.planners.colony.kernels import (
     HISTORY_FIELDS,
     ColonyState,
     WalkSpec,
-    build_threat_index,
     heuristic_table,
     iteration_best,
     move_classes,
@@ -62,6 +61,7 @@ from uavplan.planners.exact.search import (
     no_extras,
 )
 from uavplan.planners.parallel import numba_threads
+from uavplan.planners.threat_index import ThreatIndex, build_threat_index
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
@@ -400,8 +400,8 @@ class Colony(Planner):
             state.tau[:] = transfer_pheromone(warm_start, lattice, p.tau0)
         history = np.full((budget, len(HISTORY_FIELDS)), np.nan)
         snapshots: dict[int, list[list[float]]] = {}
-        local = (LocalSearch.for_run(problem, setup, spec.max_steps, corridor_states,
-                                     p.corridor) if p.local_search else None)
+        local = (LocalSearch.for_run(problem, setup, spec, corridor_states, p.corridor)
+                 if p.local_search else None)
         done = 0
         search_started = time.perf_counter()
         search_cpu = time.process_time()
@@ -439,7 +439,7 @@ class Colony(Planner):
         polished: dict[str, object] = {} if local is None else local.stats()
         if (_ends_with_a_corridor_search(p, problem) and path is not None
                 and not stop.cut_short):
-            expand = (partial(_space_time, problem, setup, spec.max_steps, corridor_states)
+            expand = (partial(_space_time, problem, setup, spec, corridor_states)
                       if local is None else lambda: local.full)
             path, corridor = _polished(problem, expand, best, path, p.corridor, stop)
             polished.update(corridor)
@@ -467,15 +467,20 @@ class Colony(Planner):
         return state.best_nodes[:count].copy() if count else None
 
 
-def _space_time(problem: Problem, setup: ColonySetup, max_steps: int, max_states: int
+def _space_time(problem: Problem, setup: ColonySetup, spec: WalkSpec, max_states: int
                 ) -> SpaceTimeProblem | Result:
-    """``optimal``'s time-expanded problem on the colony's lattice, within its moves and
-    storing at most ``max_states`` states, with the objective's move extras and corner table
+    """``optimal``'s time-expanded problem on the colony's lattice, within its moves
+    (``spec.max_steps``) and storing at most ``max_states`` states, with the objective's move
+    extras and corner table and the threat index (of the same moves over the same horizon)
     the colony already holds (or the Result that says why there is none)."""
     extras = setup.extras if setup.extras.present else None  # else the search's own
-    return Optimal(frame=setup.lattice.frame, max_steps=max_steps,
+    index = ThreatIndex(spec.node_bucket, spec.index_offsets, spec.index_ids, spec.index_knots,
+                        spec.buckets, spec.slice_t0, spec.slice_dt, spec.slices,
+                        spec.threat_speed, spec.move_time, spec.move_travel)
+    return Optimal(frame=setup.lattice.frame, max_steps=spec.max_steps,
                    max_states=max_states).space_time_problem(problem, extras=extras,
-                                                             corners=setup.corner_table)
+                                                             corners=setup.corner_table,
+                                                             threat_index=index)
 
 
 @dataclass
@@ -496,12 +501,12 @@ class LocalSearch:
     seconds: float = 0.0
 
     @classmethod
-    def for_run(cls, problem: Problem, setup: ColonySetup, max_steps: int, max_states: int,
+    def for_run(cls, problem: Problem, setup: ColonySetup, spec: WalkSpec, max_states: int,
                 radius: int) -> LocalSearch:
-        """The local search of a colony run on ``setup``'s lattice within ``max_steps``
-        moves and ``max_states`` stored states, ``full`` its space-time problem (the
-        end-of-run corridor's too)."""
-        return cls(problem, _space_time(problem, setup, max_steps, max_states), radius)
+        """The local search of a colony run on ``setup``'s lattice within ``spec``'s moves
+        and ``max_states`` stored states, ``full`` its space-time problem (the end-of-run
+        corridor's too)."""
+        return cls(problem, _space_time(problem, setup, spec, max_states), radius)
 
     @cached_property
     def flying(self) -> SpaceTimeProblem | None:

@@ -19,22 +19,19 @@ from uavplan.evaluation.evaluate import subpath_threat_cost, subpath_threat_term
 from uavplan.jit import njit, step_kernel
 from uavplan.planners.colony.corners import CornerWalk, path_corner_cost
 from uavplan.planners.lattice_search import CORE_MARGIN
+from uavplan.planners.threat_index import INDEX_SLACK, index_cell
 from uavplan.world.portable import scalar_power, whole_power
 from uavplan.world.potential import field_from_states, threat_states_at
 from uavplan.world.threats import (
     P_CORE,
     P_HAS_Z,
     farther_than,
-    first_knot_after,
     height_offset,
-    knot_scan_start,
     norm3,
     origin_segment_closest,
     segment_comes_within,
-    threat_position,
     threat_position_from,
     threat_radius,
-    threat_speeds,
 )
 
 __all__ = [
@@ -44,10 +41,8 @@ __all__ = [
     "HISTORY_FIELDS",
     "MIN_QUALITY",
     "ColonyState",
-    "ThreatIndex",
     "WalkSpec",
     "bound_pheromone",
-    "build_threat_index",
     "deposit",
     "heuristic_table",
     "iteration_best",
@@ -64,35 +59,6 @@ MIN_QUALITY = 1e-12
 #: Columns of the per-iteration history that :func:`run_iterations` writes.
 HISTORY_FIELDS = ("best_cost", "best_length", "mean_length", "success_rate", "dead_end_rate")
 BEST_NODES, BEST_KEY, BEST_LENGTH, BEST_COST = range(4)
-
-
-class ThreatIndex(NamedTuple):
-    """Which mobile threats can matter to a move, by time slice and region (built once per run).
-
-    Time from ``t0`` is cut into ``slices`` slices of ``dt``; the lattice's extent into
-    ``buckets`` square buckets, node k lying in ``node_bucket[k]``. Cell ``s·buckets + b`` lists,
-    in increasing k, ``ids[offsets[c]:offsets[c+1]]``: every threat whose influence disk or core
-    (plus uav.radius) can come within one move of a node of bucket b while a move that starts in
-    slice s lasts, and ``knots_from[i]`` the knot of threat ``ids[i]`` from which its knots are
-    scanned for a clock in the slice (:func:`~uavplan.world.threats.knot_scan_start` at the
-    slice's start: a long track is not read from its first knot at every step). The cell
-    after the last lists every threat, for clocks outside the slices, each scanned from its
-    first knot. A threat absent from a move's cell adds exactly nothing to its field or threat
-    cost and cannot block it, so the index changes no walk; with no slices it is the plain loop
-    over all threats.
-    """
-
-    node_bucket: np.ndarray
-    offsets: np.ndarray
-    ids: np.ndarray
-    knots_from: np.ndarray
-    buckets: int
-    t0: float
-    dt: float
-    slices: int
-    speed: float
-    move_time: float
-    move_travel: float
 
 
 class WalkSpec(NamedTuple):
@@ -247,124 +213,6 @@ def new_colony_state(spec: WalkSpec, ants: int, tau0: float, seed: int | None) -
     )
 
 
-#: Most (slice, bucket) cells a threat index may hold; slices lengthen to stay under it.
-MAX_INDEX_CELLS = 1 << 22
-#: Slack added to every reach and time window of the index, against rounding.
-_INDEX_SLACK = 1e-6
-
-
-def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray,
-                       t_start: float, horizon: float, uav_radius: float,
-                       knot_start: np.ndarray, knots: np.ndarray, params: np.ndarray,
-                       enabled: bool = True) -> ThreatIndex:
-    """The :class:`ThreatIndex` of a run whose ant clocks lie in [t_start, horizon].
-
-    Buckets are about one threat reach wide (largest influence or core radius plus one move),
-    and a slice lasts as long as the fastest threat takes to cross a bucket, so each threat is
-    listed in a few buckets per slice; ``speed`` is that top speed, ``move_time`` the longest
-    move's duration and ``move_travel`` the longest move plus what the fastest threat covers
-    while it lasts. ``enabled=False`` gives the index with no slices, where every move checks
-    every threat.
-    """
-    count = len(params)
-    reach = float(np.maximum(params[:, 0], params[:, P_CORE] + uav_radius).max(initial=0.0))
-    step = float(step_len.max())
-    size = max(reach + step, 2 * step)
-    x0, y0 = xy.min(axis=0)
-    cols, rows = (np.floor((xy.max(axis=0) - (x0, y0)) / size).astype(np.int64) + 1)
-    speed = float(threat_speeds(knot_start, knots, params).max(initial=0.0))
-    span = max(horizon - t_start, float(step_dt.max()))
-    dt = span if speed == 0.0 else max(size / speed, float(step_dt.max()))
-    slices = math.ceil(span / dt) + 1
-    if slices * cols * rows > MAX_INDEX_CELLS:
-        slices = max(1, MAX_INDEX_CELLS // int(cols * rows))
-        dt = span / (slices - 1) if slices > 1 else span * 2
-    node_bucket = (np.floor((xy[:, 1] - y0) / size).astype(np.int64) * cols
-                   + np.floor((xy[:, 0] - x0) / size).astype(np.int64))
-    if not enabled or count == 0 or cols * rows > MAX_INDEX_CELLS:
-        cols = rows = 1
-        slices = 0
-        node_bucket[:] = 0
-    offsets, ids, knots_from = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start,
-                                                  dt, slices, float(step_dt.max()), step,
-                                                  uav_radius, knot_start, knots, params)
-    move_time = float(step_dt.max())
-    return ThreatIndex(node_bucket, offsets, ids, knots_from, int(cols * rows), t_start, dt,
-                       slices, speed, move_time, step + speed * move_time + _INDEX_SLACK)
-
-
-@njit(cache=True)
-def _threat_box(k: int, ta: float, tb: float, knot_start: np.ndarray, knots: np.ndarray,
-                params: np.ndarray) -> tuple[float, float, float, float, float]:
-    """(xmin, xmax, ymin, ymax, largest R_k) of threat k over the times [ta, tb]: its positions
-    at both ends and at every knot between (motion is linear between knots). Heights are left
-    out: the index lists a threat with a height wherever its column would be listed."""
-    xa, ya, _ = threat_position(k, ta, knot_start, knots, params)
-    xb, yb, _ = threat_position(k, tb, knot_start, knots, params)
-    xmin, xmax, ymin, ymax = min(xa, xb), max(xa, xb), min(ya, yb), max(ya, yb)
-    i = first_knot_after(ta, k, knot_start, knots)
-    while i < knot_start[k + 1] and knots[i, 0] < tb:
-        xmin, xmax = min(xmin, knots[i, 1]), max(xmax, knots[i, 1])
-        ymin, ymax = min(ymin, knots[i, 2]), max(ymax, knots[i, 2])
-        i += 1
-    radius = max(threat_radius(k, ta, params), threat_radius(k, tb, params))
-    return xmin, xmax, ymin, ymax, radius
-
-
-@njit(cache=True)
-def _fill_threat_index(x0: float, y0: float, size: float, cols: int, rows: int, t0: float,
-                       dt: float, slices: int, move_time: float, move_length: float,
-                       uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
-                       params: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(offsets, ids, knots_from) of :class:`ThreatIndex`: two passes over slices × threats ×
-    covered buckets, the first counting, the second listing (threats in increasing k per
-    cell)."""
-    buckets = cols * rows
-    cells = slices * buckets + 1
-    count = params.shape[0]
-    offsets = np.zeros(cells + 1, dtype=np.int64)
-    ids = np.zeros(0, dtype=np.int64)
-    knots_from = np.zeros(0, dtype=np.int64)
-    cursor = np.zeros(cells, dtype=np.int64)
-    for fill in range(2):
-        if fill:
-            offsets[1:] = np.cumsum(offsets[1:])
-            ids = np.empty(offsets[-1], dtype=np.int64)
-            knots_from = np.empty(offsets[-1], dtype=np.int64)
-            cursor[:] = offsets[:-1]
-        for s in range(slices):
-            ta = t0 + s * dt - _INDEX_SLACK * (1.0 + abs(t0 + s * dt))
-            tb = t0 + (s + 1) * dt + move_time + _INDEX_SLACK * (1.0 + abs(t0 + (s + 1) * dt))
-            for k in range(count):
-                xmin, xmax, ymin, ymax, radius = _threat_box(k, ta, tb, knot_start, knots, params)
-                core = params[k, P_CORE] + uav_radius
-                if radius <= 0.0 and core <= 0.0:
-                    continue
-                reach = max(radius, core + CORE_MARGIN) + move_length + _INDEX_SLACK
-                c0 = max(0.0, math.floor((xmin - reach - x0) / size))
-                c1 = min(cols - 1.0, math.floor((xmax + reach - x0) / size))
-                r0 = max(0.0, math.floor((ymin - reach - y0) / size))
-                r1 = min(rows - 1.0, math.floor((ymax + reach - y0) / size))
-                scan_from = knot_scan_start(k, ta, knot_start, knots)
-                for r in range(int(r0), int(r1) + 1):
-                    for c in range(int(c0), int(c1) + 1):
-                        cell = s * buckets + r * cols + c
-                        if fill:
-                            ids[cursor[cell]] = k
-                            knots_from[cursor[cell]] = scan_from
-                            cursor[cell] += 1
-                        else:
-                            offsets[cell + 1] += 1
-        for k in range(count):  # the last cell: every threat
-            if fill:
-                ids[cursor[cells - 1]] = k
-                knots_from[cursor[cells - 1]] = knot_start[k]
-                cursor[cells - 1] += 1
-            else:
-                offsets[cells] += 1
-    return offsets, ids, knots_from
-
-
 @step_kernel
 def uniform(state: np.ndarray) -> float:
     """Next uniform [0, 1) double of a SplitMix64 stream held in ``state[0]`` (uint64)."""
@@ -390,11 +238,8 @@ def _power(x: float, exponent: float) -> float:
 def _threat_cell(node: int, clock: float, spec: WalkSpec) -> tuple[int, int]:
     """Bounds in ``spec.index_ids`` of the threats that can matter to a move from ``node``
     starting at ``clock`` (:class:`ThreatIndex`)."""
-    s = (clock - spec.slice_t0) / spec.slice_dt
-    cell = spec.slices * spec.buckets
-    if 0.0 <= s < spec.slices:
-        cell = int(s) * spec.buckets + spec.node_bucket[node]
-    return spec.index_offsets[cell], spec.index_offsets[cell + 1]
+    return index_cell(spec.node_bucket, spec.index_offsets, spec.buckets, spec.slice_t0,
+                      spec.slice_dt, spec.slices, node, clock)
 
 
 @step_kernel(inline="always")
@@ -454,7 +299,7 @@ def _enters_core(cur: int, j: int, t0: float, t1: float, near: np.ndarray,
     xy = spec.xy
     z0, z1 = spec.node_z[cur], spec.node_z[j]
     mx, my, mz = xy[j, 0] - xy[cur, 0], xy[j, 1] - xy[cur, 1], z1 - z0
-    travel = spec.threat_speed * (t1 - t0) + _INDEX_SLACK
+    travel = spec.threat_speed * (t1 - t0) + INDEX_SLACK
     for i in range(count):
         k = near[i]
         limit = params[k, P_CORE] + spec.uav_radius
@@ -580,7 +425,7 @@ def _move_threat_cost(node: int, j: int, t0: float, t1: float, ids: np.ndarray, 
     x0, y0, z0 = spec.xy[node, 0], spec.xy[node, 1], spec.node_z[node]
     x1, y1, z1 = spec.xy[j, 0], spec.xy[j, 1], spec.node_z[j]
     length = norm3(x1 - x0, y1 - y0, z1 - z0)
-    travel = length + spec.threat_speed * (t1 - t0) + _INDEX_SLACK
+    travel = length + spec.threat_speed * (t1 - t0) + INDEX_SLACK
     params = spec.threat_params
     total = 0.0
     for i in range(lo, hi):

@@ -25,6 +25,7 @@ import numpy as np
 from uavplan.evaluation.evaluate import hover_threat_cost, subpath_threat_cost
 from uavplan.jit import njit
 from uavplan.planners.lattice_search import CORE_MARGIN
+from uavplan.planners.threat_index import ThreatIndex, index_cell
 from uavplan.world.threats import (
     P_CORE,
     first_core_entered,
@@ -248,10 +249,12 @@ class SpaceTimeSpec(NamedTuple):
     ``cost_to_go`` is the heuristic per node (inf where the goal cannot be reached);
     ``threat_speed``, ``move_reach`` and ``move_time`` bound how far a threat and the UAV get
     during one lattice move, so an expansion far from every threat skips the threat terms
-    (they are exactly zero there). ``node_z`` holds the nodes' altitudes (0 on a plane), and
-    ``start`` and ``goal`` are [x, y, z] (z 0 on a plane), so the search never asks which
-    dimension it is on. ``wait_dt`` is how long a wait in place lasts (0: the UAV cannot
-    hover), charged ``hover_weight`` per second and eq. 9's exposure at ``speed``.
+    (they are exactly zero there); ``threat_index`` lists the threats that can reach a move
+    by region and time slice, so an expansion looks only at those. ``node_z`` holds the nodes'
+    altitudes (0 on a plane), and ``start`` and ``goal`` are [x, y, z] (z 0 on a plane), so
+    the search never asks which dimension it is on. ``wait_dt`` is how long a wait in place
+    lasts (0: the UAV cannot hover), charged ``hover_weight`` per second and eq. 9's exposure
+    at ``speed``.
     With ``with_extras``, an objective's subpath and waypoint terms are added to the moves:
     ``move_extra[node, d]`` to lattice move d from ``node`` (its subpath and the waypoint it
     arrives at), ``wait_extra[node]`` to a wait there, ``start_extra`` to the start connector
@@ -287,6 +290,7 @@ class SpaceTimeSpec(NamedTuple):
     threat_speed: np.ndarray
     move_reach: float
     move_time: float
+    threat_index: ThreatIndex
     bucket: float
     buckets: int
     max_states: int
@@ -469,19 +473,24 @@ def begin_space_time_search(spec: SpaceTimeSpec, st: SpaceTimeState) -> bool:
 
 
 @njit(cache=True)
-def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, x: float, y: float, z: float,
-                  t: float) -> int:
-    """Copy the threats whose influence or core a move from (x, y, z) at ``t`` may reach, in
-    their order, into the state's ``near_*`` table; return how many. A threat left out adds
-    exactly zero to every such move's cost and cannot be entered (docs/model.md §4–5), so the
-    costs on the smaller table are the same numbers. Of a near threat's knots only those that
-    place it over such a move's times are copied (from
+def _near_threats(spec: SpaceTimeSpec, st: SpaceTimeState, node: int, x: float, y: float,
+                  z: float, t: float) -> int:
+    """Copy the threats whose influence or core a move from ``node`` at (x, y, z) and ``t``
+    may reach, in their order, into the state's ``near_*`` table; return how many. Only the
+    threats the threat index lists for the node and time are looked at. A threat left out
+    adds exactly zero to every such move's cost and cannot be entered (docs/model.md §4–5),
+    so the costs on the smaller table are the same numbers. Of a near threat's knots only
+    those that place it over such a move's times are copied (from
     :func:`~uavplan.world.threats.knot_scan_start` to
     :func:`~uavplan.world.threats.knot_window_end`)."""
     params = spec.threat_params
+    index = spec.threat_index
+    lo, hi = index_cell(index.node_bucket, index.offsets, index.buckets, index.t0, index.dt,
+                        index.slices, node, t)
     count = 0
     st.near_knot_start[0] = 0
-    for k in range(params.shape[0]):
+    for i in range(lo, hi):
+        k = index.ids[i]
         scan = knot_scan_start(k, t, spec.knot_start, spec.knots)
         px, py, pz = threat_position_from(k, t, scan, spec.knot_start, spec.knots, params)
         radius = max(threat_radius(k, t, params), threat_radius(k, t + spec.move_time, params),
@@ -523,7 +532,7 @@ def _expand(spec: SpaceTimeSpec, st: SpaceTimeState, state: int) -> None:
             if end < st.incumbent[0]:
                 st.incumbent[0] = end
                 st.counters[INCUMBENT] = state
-    near = _near_threats(spec, st, x0, y0, z0, t0)
+    near = _near_threats(spec, st, node, x0, y0, z0, t0)
     knot_start = st.near_knot_start[:near + 1]
     knots = st.near_knots[:knot_start[near]]
     near_params = st.near_params[:near]

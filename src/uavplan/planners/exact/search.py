@@ -58,6 +58,7 @@ from uavplan.planners.exact.kernels import (
     space_time_nodes,
 )
 from uavplan.planners.registry import register
+from uavplan.planners.threat_index import ThreatIndex, build_threat_index
 from uavplan.result import Path, Result, RunStats, Status, WarmState
 from uavplan.world.core import Problem
 from uavplan.world.geometry import in_space
@@ -121,6 +122,10 @@ class OptimalParams(HorizonParams):
                                      description="cap on stored states: the search stops with "
                                                  "status memory_limit before it would pass it")
                           ] = 40_000_000
+    threat_index: Annotated[bool, Field(description="look only at the mobile threats that can "
+                                                    "reach a state's moves (exact: the same "
+                                                    "search); off = every threat at every "
+                                                    "expansion")] = True
 
 
 def cancelled_before_search(planner: Planner, problem: Problem, seed: int | None,
@@ -371,12 +376,14 @@ class Optimal(Planner):
                              f"corner states ≥ 2^63): give {remedy}", getattr(self.params, field))
 
     def space_time_problem(self, problem: Problem, seed: int | None = None,
-                           extras: MoveExtras | None = None, corners: CornerTable | None = None
+                           extras: MoveExtras | None = None, corners: CornerTable | None = None,
+                           threat_index: ThreatIndex | None = None
                            ) -> SpaceTimeProblem | Result:
         """The time-expanded problem, or the Result that says why there is none (an endpoint
-        not free, or no lattice path at all); ``extras`` and ``corners``: the objective's
-        :func:`move_extras` and :func:`~uavplan.planners.exact.corners.corner_table` on the
-        same lattice, when the caller already holds them."""
+        not free, or no lattice path at all); ``extras``, ``corners`` and ``threat_index``: the
+        objective's :func:`move_extras` and
+        :func:`~uavplan.planners.exact.corners.corner_table`, and the threat index of the same
+        lattice's moves over the search's horizon, when the caller already holds them."""
         scenario = problem.scenario
         lattice = prepared_lattice(self.name, self.params, problem, seed)
         if isinstance(lattice, Result):
@@ -421,6 +428,10 @@ class Optimal(Planner):
             threat_params=threat_params,
             threat_speed=threat_speeds(knot_start, knots, threat_params),
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
+            threat_index=threat_index or build_threat_index(
+                lattice.xy, lattice.step_length, step_dt, t_start,
+                t_start + horizon * float(step_dt.max()), scenario.uav.radius, knot_start,
+                knots, threat_params, enabled=self.params.threat_index and not timeless),
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
             wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=scenario.uav.speed,
             with_extras=extras.present, move_extra=extras.moves,
