@@ -8,6 +8,7 @@ import pytest
 
 from conftest import crowded_scenario
 from uavplan.planners import get_planner
+from uavplan.planners.exact import search as exact_search
 from uavplan.planners.threat_index import build_threat_index, index_cell
 from uavplan.world.core import Problem
 from uavplan.world.lattice import build_lattice
@@ -59,11 +60,14 @@ def test_a_clock_outside_the_slices_gets_every_threat() -> None:
     (400, {}),
     (3, {"uav": {"radius": 0.1, "can_hover": True}}),
     (3, {"altitude": {"min": 0.0, "max": 2.0, "resolution": 1.0}}),
+    (3, {"start_time": 3.7, "time_model": "step"}),
 ])
-def test_the_threat_index_never_changes_the_exact_search(track_knots, changes) -> None:
+def test_the_threat_index_never_changes_the_exact_search(track_knots, changes,
+                                                         monkeypatch) -> None:
     """The same labels expanded in the same order: the same path bits, cost, bound and counts
     with the index as when every expansion looks at every threat (a 400-knot track, waits
     in place, a 3-D band)."""
+    monkeypatch.setattr(exact_search, "INDEXED_THREATS", 1)
     problem = Problem.from_scenario(crowded_scenario(track_knots, **changes))
     runs = [get_planner("optimal", threat_index=on).plan(problem) for on in (True, False)]
     assert runs[0].ok
@@ -74,3 +78,13 @@ def test_the_threat_index_never_changes_the_exact_search(track_knots, changes) -
               if key not in _TIMINGS} for run in runs]
     assert stats[0] == stats[1]
     assert stats[0]["expanded"] > 500
+
+
+def test_the_exact_search_indexes_only_many_threats() -> None:
+    few = Problem.from_scenario(crowded_scenario())
+    assert few.threats.count < exact_search.INDEXED_THREATS
+    assert get_planner("optimal").space_time_problem(few).spec.threat_index.slices == 0
+    many = Problem.from_scenario(crowded_scenario(
+        mobile_threats=[{"center": [1.0 + i % 28, 5.0 + i // 28], "velocity": [0.1, 0.0],
+                         "radius": 0.5} for i in range(exact_search.INDEXED_THREATS)]))
+    assert get_planner("optimal").space_time_problem(many).spec.threat_index.slices > 1

@@ -72,30 +72,46 @@ def build_threat_index(xy: np.ndarray, step_len: np.ndarray, step_dt: np.ndarray
     every threat.
     """
     count = len(params)
-    reach = float(np.maximum(params[:, 0], params[:, P_CORE] + uav_radius).max(initial=0.0))
     step = float(step_len.max())
+    move_time = float(step_dt.max())
+    speed = float(threat_speeds(knot_start, knots, params).max(initial=0.0))
+    span = max(horizon - t_start, move_time)
+    travel = step + speed * move_time + INDEX_SLACK
+    if not enabled or count == 0:
+        return _unsliced(len(xy), t_start, span, speed, move_time, travel, uav_radius,
+                         knot_start, knots, params)
+    reach = float(np.maximum(params[:, 0], params[:, P_CORE] + uav_radius).max(initial=0.0))
     size = max(reach + step, 2 * step)
     x0, y0 = xy.min(axis=0)
     cols, rows = (np.floor((xy.max(axis=0) - (x0, y0)) / size).astype(np.int64) + 1)
-    speed = float(threat_speeds(knot_start, knots, params).max(initial=0.0))
-    span = max(horizon - t_start, float(step_dt.max()))
-    dt = span if speed == 0.0 else max(size / speed, float(step_dt.max()))
+    if cols * rows > MAX_INDEX_CELLS:
+        return _unsliced(len(xy), t_start, span, speed, move_time, travel, uav_radius,
+                         knot_start, knots, params)
+    dt = span if speed == 0.0 else max(size / speed, move_time)
     slices = math.ceil(span / dt) + 1
     if slices * cols * rows > MAX_INDEX_CELLS:
         slices = max(1, MAX_INDEX_CELLS // int(cols * rows))
         dt = span / (slices - 1) if slices > 1 else span * 2
     node_bucket = (np.floor((xy[:, 1] - y0) / size).astype(np.int64) * cols
                    + np.floor((xy[:, 0] - x0) / size).astype(np.int64))
-    if not enabled or count == 0 or cols * rows > MAX_INDEX_CELLS:
-        cols = rows = 1
-        slices = 0
-        node_bucket[:] = 0
     offsets, ids, knots_from = _fill_threat_index(x0, y0, size, int(cols), int(rows), t_start,
-                                                  dt, slices, float(step_dt.max()), step,
-                                                  uav_radius, knot_start, knots, params)
-    move_time = float(step_dt.max())
+                                                  dt, slices, move_time, step, uav_radius,
+                                                  knot_start, knots, params)
     return ThreatIndex(node_bucket, offsets, ids, knots_from, int(cols * rows), t_start, dt,
-                       slices, speed, move_time, step + speed * move_time + INDEX_SLACK)
+                       slices, speed, move_time, travel)
+
+
+def _unsliced(nodes: int, t_start: float, span: float, speed: float, move_time: float,
+              travel: float, uav_radius: float, knot_start: np.ndarray, knots: np.ndarray,
+              params: np.ndarray) -> ThreatIndex:
+    """The index with no slices, whose one cell lists every threat (each scanned from its
+    first knot): for a run without the index, without mobile threats, or on a lattice too wide
+    for its buckets. Built without reading the nodes' positions."""
+    offsets, ids, knots_from = _fill_threat_index(0.0, 0.0, 1.0, 1, 1, t_start, span, 0,
+                                                  move_time, 0.0, uav_radius, knot_start,
+                                                  knots, params)
+    return ThreatIndex(np.zeros(nodes, dtype=np.int64), offsets, ids, knots_from, 1, t_start,
+                       span, 0, speed, move_time, travel)
 
 
 @njit(cache=True)

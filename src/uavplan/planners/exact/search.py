@@ -107,6 +107,12 @@ class HorizonParams(PlannerParams):
 #: table and the open list, growth copies included; docs/model.md: 80–100).
 STATE_BYTES = 100
 
+#: Fewest mobile threats for which the search builds a threat index. With few threats, placing
+#: every one at every expansion costs less than building the index: on the 160 m scale map (20
+#: threats) its 3.6 million (slice, bucket) cells took 0.07 s against a 0.11 s search. From 300
+#: threats on it pays (docs/results.md, "Long tracks").
+INDEXED_THREATS = 100
+
 #: The largest int64, the type of the search's state keys, (node × buckets + bucket) × corner
 #: states + corner state (:mod:`~uavplan.planners.exact.kernels`).
 MAX_STATE_KEY = 2**63 - 1
@@ -122,10 +128,10 @@ class OptimalParams(HorizonParams):
                                      description="cap on stored states: the search stops with "
                                                  "status memory_limit before it would pass it")
                           ] = 40_000_000
-    threat_index: Annotated[bool, Field(description="look only at the mobile threats that can "
-                                                    "reach a state's moves (exact: the same "
-                                                    "search); off = every threat at every "
-                                                    "expansion")] = True
+    threat_index: Annotated[bool, Field(description="with at least 100 mobile threats, look "
+                                                    "only at those that can reach a state's "
+                                                    "moves (exact: the same search); off = "
+                                                    "every threat at every expansion")] = True
 
 
 def cancelled_before_search(planner: Planner, problem: Problem, seed: int | None,
@@ -431,7 +437,9 @@ class Optimal(Planner):
             threat_index=threat_index or build_threat_index(
                 lattice.xy, lattice.step_length, step_dt, t_start,
                 t_start + horizon * float(step_dt.max()), scenario.uav.radius, knot_start,
-                knots, threat_params, enabled=self.params.threat_index and not timeless),
+                knots, threat_params,
+                enabled=(self.params.threat_index and not timeless
+                         and table.count >= INDEXED_THREATS)),
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
             wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=scenario.uav.speed,
             with_extras=extras.present, move_extra=extras.moves,
