@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from numba.core.registry import CPUDispatcher
 
 import uavplan
@@ -21,6 +22,12 @@ from uavplan.jit import (
     numba_cache_dir,
     remove_stale_caches,
 )
+
+
+@pytest.fixture(autouse=True)
+def _no_chosen_cache_folder(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The trees these tests build keep their caches in their own ``__pycache__``."""
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
 
 
 def _tree(root: Path) -> Path:
@@ -95,12 +102,18 @@ def test_every_cached_function_of_the_package_uses_the_tree_cache() -> None:
         assert Path(locator.get_cache_path()).is_relative_to(numba_cache_dir(PACKAGE))
 
 
-def test_a_cache_folder_the_user_chose_wins(tmp_path: Path) -> None:
+def test_a_cache_folder_the_user_chose_holds_the_tree_cache(tmp_path: Path) -> None:
+    """``NUMBA_CACHE_DIR`` moves the folders of the tree's states there; it does not hand the
+    package back to numba's own locator, whose per-file check would run stale code."""
     program = ("import uavplan.world.threats as t; "
-               "print(type(t.first_core_entered._cache._impl._locator).__name__)")
+               "locator = t.first_core_entered._cache._impl._locator; "
+               "print(type(locator).__name__); print(locator.get_cache_path())")
     chosen = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
                             check=True, env=os.environ | {"NUMBA_CACHE_DIR": str(tmp_path)})
-    assert chosen.stdout.strip() == "UserProvidedCacheLocator"
+    name, path = chosen.stdout.split()
+    assert name == "SourceTreeLocator"
+    assert Path(path).relative_to(tmp_path).parts[:2] == (
+        "uavplan", numba_cache_dir(PACKAGE).name)
 
 
 def test_no_compiled_function_calls_a_parallel_one() -> None:

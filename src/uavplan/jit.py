@@ -28,16 +28,24 @@ from typing import Any
 from numba import njit
 from numba.core import caching
 
-__all__ = ["SourceTreeLocator", "njit", "numba_cache_dir", "remove_stale_caches", "step_kernel"]
+__all__ = ["SourceTreeLocator", "cache_root", "njit", "numba_cache_dir", "remove_stale_caches",
+           "step_kernel"]
 
 #: The package's folder: the functions defined under it are cached by the tree's state.
 PACKAGE = Path(__file__).resolve().parent
 
 
+def cache_root(package: Path) -> Path:
+    """Where the cache folders of ``package``'s states go: its ``__pycache__``, or the folder
+    ``package``'s name in the one the user chose (``NUMBA_CACHE_DIR``)."""
+    chosen = os.environ.get("NUMBA_CACHE_DIR")
+    return Path(chosen) / package.name if chosen else package / "__pycache__"
+
+
 def numba_cache_dir(package: Path) -> Path:
     """The folder the compiled functions of ``package``'s modules are cached in: one per
     state of its modules (their names, sizes and modification times; dot files and files that
-    vanish while they are read are skipped), under its ``__pycache__``."""
+    vanish while they are read are skipped), under :func:`cache_root`."""
     stamp = hashlib.blake2b(digest_size=8)
     for file in sorted(package.rglob("*.py")):
         if any(part.startswith(".") for part in file.relative_to(package).parts):
@@ -47,7 +55,7 @@ def numba_cache_dir(package: Path) -> Path:
         except OSError:
             continue
         stamp.update(f"{file.relative_to(package)}:{info.st_size}:{info.st_mtime_ns};".encode())
-    return package / "__pycache__" / f"numba-{stamp.hexdigest()}"
+    return cache_root(package) / f"numba-{stamp.hexdigest()}"
 
 
 #: A cache folder of another state of the tree unchanged this long (s) is stale.
@@ -61,7 +69,7 @@ def remove_stale_caches(package: Path, keep: Path, now: float | None = None) -> 
     Each edit of the sources starts a new folder; without this they would pile up."""
     now = time.time() if now is None else now
     removed = []
-    for folder in sorted((package / "__pycache__").glob("numba-*")):
+    for folder in sorted(cache_root(package).glob("numba-*")):
         try:
             stale = folder != keep and folder.is_dir() and now - _newest_change(folder) > (
                 STALE_AFTER_S)
@@ -81,8 +89,10 @@ def _newest_change(folder: Path) -> float:
 
 class SourceTreeLocator(caching.UserProvidedCacheLocator):
     """numba's cache locator for the package's own functions (and only those): the cache of
-    :func:`numba_cache_dir`, unless the user chose a folder (``NUMBA_CACHE_DIR``), or it
-    cannot be written (then numba's next locators decide, as for any module)."""
+    :func:`numba_cache_dir`, inside the folder the user chose (``NUMBA_CACHE_DIR``) if any,
+    unless it cannot be written (then numba's next locators decide, as for any module). In
+    the user's folder numba's own locator would again run a function against the stale copy
+    of one it inlines from another file."""
 
     _tree = numba_cache_dir(PACKAGE)
 
@@ -94,8 +104,7 @@ class SourceTreeLocator(caching.UserProvidedCacheLocator):
     @classmethod
     def from_function(cls, py_func: Callable[..., Any], py_file: str) -> Any:
         """This locator for a function defined under the package, else None."""
-        if os.environ.get("NUMBA_CACHE_DIR") or not Path(py_file).resolve().is_relative_to(
-                PACKAGE):
+        if not Path(py_file).resolve().is_relative_to(PACKAGE):
             return None
         return caching._SourceFileBackedLocatorMixin.from_function.__func__(cls, py_func,
                                                                              py_file)
