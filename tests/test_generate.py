@@ -147,16 +147,25 @@ def test_a_movingai_query_list_of_another_map_is_a_one_line_error(tmp_path, quer
     map (here not the longest, the one planned) is refused, not planned."""
     scen = (f"version 1\n0\topen.map\t20\t20\t1\t1\t15\t15\t19.79898987\n"
             f"0\t{query}\t1\t1\t5\t5\t5.65685425\n")
-    with pytest.raises(ScenarioError, match=r"open\.map\.scen: its queries are for \S+ of "
-                                            r"20 × \d+ cells, not open\.map of 20 × 20"):
+    with pytest.raises(ScenarioError, match=r"open\.map\.scen:3: its queries are for \S+ "
+                                            r"of 20 × \d+ cells, not open\.map of 20 × 20"):
         movingai_scenario(_movingai_map(tmp_path, scen))
 
 
 def test_a_movingai_query_without_a_path_is_a_one_line_error(tmp_path) -> None:
     scen = "version 1\n0\topen.map\t20\t20\t1\t1\t15\t15\t19.79898987\n"
-    with pytest.raises(ScenarioError, match=r"open.map.scen: its longest query has no path "
-                                            r"on the map: invalid_start"):
+    with pytest.raises(ScenarioError, match=r"open.map.scen:2: its longest query has no "
+                                            r"path on the map: invalid_start"):
         movingai_scenario(_movingai_map(tmp_path, scen, blocked_start=True))
+
+
+def test_a_movingai_query_off_the_map_names_its_line(tmp_path) -> None:
+    """The query's ends are checked as a scenario's, and the error names the .scen line."""
+    scen = ("version 1\n0\topen.map\t20\t20\t1\t1\t5\t5\t5.65685425\n"
+            "0\topen.map\t20\t20\t1\t1\t25\t1\t24.0\n")
+    with pytest.raises(ScenarioError, match=r"open\.map\.scen:3: goal: point lies outside "
+                                            r"the map"):
+        movingai_scenario(_movingai_map(tmp_path, scen))
 
 
 def test_the_smallest_map_side_still_has_threats_of_some_size() -> None:

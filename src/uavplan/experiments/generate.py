@@ -423,7 +423,8 @@ def _check_query_map(queries: list[MovingAIQuery], map_file: Path, source: str) 
     for query in queries:
         if Path(query.map_name).name != map_file.name or (query.width,
                                                           query.height) != (width, height):
-            raise ScenarioError(source, "", f"its queries are for {Path(query.map_name).name} "
+            raise ScenarioError(f"{source}:{query.line}", "", f"its queries are for "
+                                f"{Path(query.map_name).name} "
                                 f"of {query.width} × {query.height} cells, not {map_file.name} "
                                 f"of {width} × {height}")
 
@@ -439,6 +440,7 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
     queries = read_movingai_scen(listing)
     _check_query_map(queries, Path(map_file), str(listing))
     query = max(queries, key=lambda q: q.optimal_length)
+    source = f"{listing}:{query.line}"  # errors in the query name its line
     name = f"{Path(map_file).stem}-{n_mobile}m"
     start, goal = query.points()
     document = {
@@ -451,10 +453,10 @@ def movingai_scenario(map_file: Path, n_mobile: int = 10, seed: int = 0) -> Scen
         "occupancy": {"file": str(Path(map_file).resolve()), "format": "movingai"},
     }
     shortest = get_planner("astar").plan(Problem.from_scenario(scenario_from_dict(document,
-                                                                                  name)))
+                                                                                  source)))
     if shortest.path is None:
-        raise ScenarioError(f"{map_file}.scen", "", f"its longest query has no path on the "
-                            f"map: {shortest.status.value} ({shortest.message})",
+        raise ScenarioError(source, "", f"its longest query has no path on the map: "
+                            f"{shortest.status.value} ({shortest.message})",
                             [*query.start, *query.goal])
     rng = np.random.default_rng(np.random.SeedSequence([seed, n_mobile]))
     document["mobile_threats"] = _crossing_threats(rng, np.asarray(shortest.path.waypoints),

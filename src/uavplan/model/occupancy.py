@@ -127,7 +127,8 @@ def load_occupancy(path: str | Path, fmt: str, source: str = "") -> np.ndarray:
 
 @dataclass(frozen=True)
 class MovingAIQuery:
-    """One line of a Moving AI ``.scen`` file: a start, a goal and the optimal octile length."""
+    """One line of a Moving AI ``.scen`` file (its number ``line``): a start, a goal and the
+    optimal octile length."""
 
     bucket: int
     map_name: str
@@ -137,6 +138,7 @@ class MovingAIQuery:
     goal: tuple[int, int]
     optimal_length: float
     printed_decimals: int
+    line: int
 
     @property
     def tolerance(self) -> float:
@@ -173,7 +175,7 @@ def read_movingai_scen(path: str | Path) -> list[MovingAIQuery]:
         bucket, width, height, sx, sy, gx, gy = cells
         decimals = len(parts[8].partition(".")[2])
         queries.append(MovingAIQuery(bucket, parts[1], width, height, (sx, sy), (gx, gy),
-                                     optimal, decimals))
+                                     optimal, decimals, number))
     if not queries:
         raise ScenarioError(source, "", "holds no query")
     return queries
