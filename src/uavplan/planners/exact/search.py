@@ -418,6 +418,12 @@ class Optimal(Planner):
         if timeless:
             buckets = 1
         self._check_state_keys(lattice, bucket, buckets, corners.states)
+        if threat_index is None:
+            threat_index = build_threat_index(
+                lattice.xy, lattice.step_length, step_dt, t_start,
+                t_start + horizon * float(step_dt.max()), scenario.uav.radius, knot_start,
+                knots, threat_params,
+                enabled=self.params.threat_index and table.count >= INDEXED_THREATS)
         if extras is None:
             extras = move_extras(problem, lattice, reachable)
         elif extras.present and extras.moves.shape != lattice.neighbors.shape:
@@ -434,12 +440,7 @@ class Optimal(Planner):
             threat_params=threat_params,
             threat_speed=threat_speeds(knot_start, knots, threat_params),
             move_reach=float(lattice.step_length.max()), move_time=float(step_dt.max()),
-            threat_index=threat_index or build_threat_index(
-                lattice.xy, lattice.step_length, step_dt, t_start,
-                t_start + horizon * float(step_dt.max()), scenario.uav.radius, knot_start,
-                knots, threat_params,
-                enabled=(self.params.threat_index and not timeless
-                         and table.count >= INDEXED_THREATS)),
+            threat_index=threat_index,
             bucket=bucket, buckets=buckets, max_states=self.params.max_states,
             wait_dt=wait_dt, hover_weight=scenario.costs.hover_weight, speed=scenario.uav.speed,
             with_extras=extras.present, move_extra=extras.moves,
